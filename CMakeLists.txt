@@ -1,0 +1,50 @@
+# topovox: topological voxelization (Laine's intersection targets) on Embree and oneTBB.
+cmake_minimum_required(VERSION 3.25)
+project(topovox VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS ON)  # __float128 in the exact predicates of verify
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(TOPOVOX_WERROR "Treat warnings as errors" OFF)
+option(TOPOVOX_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TOPOVOX_BUILD_TESTS "Build the tests" ON)
+option(TOPOVOX_BUILD_BENCH "Build the benchmarks" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(TopovoxFlags)
+
+find_package(embree 3.13 CONFIG REQUIRED)
+find_package(TBB CONFIG REQUIRED COMPONENTS tbb)
+find_package(Threads REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(client)
+add_subdirectory(server)
+add_subdirectory(proto)
+
+if(TOPOVOX_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TOPOVOX_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# clang-format over every tracked C++ source: `cmake --build build --target format`
+# (format-check fails on drift; CI runs it).
+file(GLOB_RECURSE TOPOVOX_FORMAT_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/core/*.h ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/client/*.h ${CMAKE_CURRENT_SOURCE_DIR}/client/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/server/*.h ${CMAKE_CURRENT_SOURCE_DIR}/server/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.h ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.h ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+find_program(CLANG_FORMAT clang-format)
+if(CLANG_FORMAT)
+  add_custom_target(format COMMAND ${CLANG_FORMAT} -i ${TOPOVOX_FORMAT_SOURCES})
+  add_custom_target(format-check COMMAND ${CLANG_FORMAT} --dry-run --Werror ${TOPOVOX_FORMAT_SOURCES})
+endif()

@@ -1,0 +1,1 @@
+# Benchmarks: whole-program scripts (bench/run.sh) and the OpenVDB baseline program.

@@ -1,0 +1,16 @@
+# Warning and sanitizer flags as INTERFACE targets that every topovox target links.
+add_library(topovox_warnings INTERFACE)
+add_library(topovox::warnings ALIAS topovox_warnings)
+target_compile_options(topovox_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+  -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual)
+if(TOPOVOX_WERROR)
+  target_compile_options(topovox_warnings INTERFACE -Werror)
+endif()
+
+add_library(topovox_sanitize INTERFACE)
+add_library(topovox::sanitize ALIAS topovox_sanitize)
+if(TOPOVOX_SANITIZE)
+  target_compile_options(topovox_sanitize INTERFACE -fsanitize=address,undefined
+    -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(topovox_sanitize INTERFACE -fsanitize=address,undefined)
+endif()

@@ -1,0 +1,20 @@
+# topovox::core: the engine (Embree 3 + oneTBB only) and topovox::io (Assimp import, exporters).
+add_library(topovox_core STATIC
+  src/status.cpp
+  src/geometry.cpp
+  src/grid.cpp
+  src/targets.cpp
+  src/voxel_set.cpp
+  src/voxelize.cpp
+  src/tiling.cpp
+  src/embree_engine.cpp
+  src/projection_engine.cpp
+  src/verify.cpp
+)
+add_library(topovox::core ALIAS topovox_core)
+target_include_directories(topovox_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(topovox_core PRIVATE embree TBB::tbb topovox::warnings
+  PUBLIC topovox::sanitize Threads::Threads)
+
+add_subdirectory(io)

@@ -1,0 +1,54 @@
+// Geometry that topovox voxelizes: triangle and quad meshes in world space, and the one
+// validation gate (validate) that untrusted meshes pass before any algorithm sees them.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "topovox/status.h"
+
+namespace topovox {
+
+struct Vec3d {
+  double x = 0, y = 0, z = 0;
+  double operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }
+  double& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
+};
+
+// Axis-aligned box; empty() when lo > hi on any axis (the default).
+struct Box3d {
+  Vec3d lo{1e300, 1e300, 1e300};
+  Vec3d hi{-1e300, -1e300, -1e300};
+  bool empty() const { return lo.x > hi.x || lo.y > hi.y || lo.z > hi.z; }
+  void extend(const Vec3d& p);
+};
+
+// An indexed polygon mesh: positions as packed xyz floats, and either triangles (3 indices each)
+// or quads (4 indices each, planar or not; Embree splits each along its 0-2 diagonal).
+// The voxelizer never changes it; it may be shared read-only between threads.
+struct Mesh {
+  std::string name;                // for messages: file name or scene geometry name
+  std::vector<float> positions;    // 3 per vertex, world units
+  std::vector<uint32_t> triangles; // 3 per triangle, indices into the vertices
+  std::vector<uint32_t> quads;     // 4 per quad, indices into the vertices
+
+  size_t vertex_count() const { return positions.size() / 3; }
+  size_t triangle_count() const { return triangles.size() / 3; }
+  size_t quad_count() const { return quads.size() / 4; }
+  Vec3d vertex(size_t i) const {
+    return {positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]};
+  }
+};
+
+// The validation gate for untrusted meshes: array lengths are multiples of 3/4, every coordinate
+// is finite, every index is in range, the counts are within `max_primitives`, and there is at least
+// one primitive. The message names the mesh and the offending field and element.
+Status validate(const Mesh& mesh, uint64_t max_primitives = uint64_t{1} << 32);
+
+// Bounds of the vertices that primitives reference (unreferenced vertices are ignored).
+// Requires a valid mesh.
+Box3d referenced_bounds(const Mesh& mesh);
+
+}  // namespace topovox

@@ -1,0 +1,30 @@
+// The catalogue of intersection targets: the small shape inside each voxel that the geometry must
+// meet for the voxel to be kept, and the topological guarantee that shape gives.
+#pragma once
+
+#include <optional>
+#include <string_view>
+#include <vector>
+
+namespace topovox {
+
+enum class Target {
+  kCrosshair,       // three segments joining opposite face centres: 6-separating, thin
+  kDiagonals,       // the four space diagonals: 26-separating
+  kEdges,           // the twelve voxel edges: 26-separating
+  kSingleDiagonal,  // one space diagonal, all-even to all-odd corner (paper Fig. 14): 6-separating
+};
+
+struct TargetInfo {
+  Target target;
+  std::string_view name;         // as on the command line: "crosshair", "single-diagonal"
+  std::string_view guarantee;    // e.g. "6-separating, thin, 6-tunnel-free"
+  std::string_view description;  // the shape in words
+  int separation;                // k of the k-separation it guarantees for closed surfaces
+};
+
+const std::vector<TargetInfo>& target_catalogue();
+const TargetInfo& target_info(Target target);
+std::optional<Target> parse_target(std::string_view name);
+
+}  // namespace topovox

@@ -1,0 +1,96 @@
+// The voxelizer: meshes in, sparse voxels out, tile by tile, with cancellation and a memory budget.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "topovox/geometry.h"
+#include "topovox/grid.h"
+#include "topovox/status.h"
+#include "topovox/targets.h"
+#include "topovox/voxel_set.h"
+
+namespace topovox {
+
+// Cooperative cancellation, checked at tile and ray-packet-row grain. Thread-safe.
+class CancelToken {
+ public:
+  void cancel() { cancelled_.store(true, std::memory_order_relaxed); }
+  void set_deadline(std::chrono::steady_clock::time_point t) { deadline_ = t; }
+  // Throws Error(kCancelled) or Error(kDeadlineExceeded) when it should stop.
+  void check() const;
+  bool stop_requested() const;
+
+ private:
+  std::atomic<bool> cancelled_{false};
+  std::optional<std::chrono::steady_clock::time_point> deadline_;
+};
+
+enum class EngineKind {
+  kAuto,        // projection where it applies (triangles + crosshair), Embree everywhere else
+  kEmbree,      // target segments cast as rays against an Embree BVH
+  kProjection,  // the paper's single 2D projection (section 5.2.2); triangles + crosshair only
+};
+
+enum class RayMode {
+  kLong,   // one ray per lattice line through the tile, every hit collected (fast)
+  kShort,  // each candidate voxel's own target segments as short rays (the paper's literal test)
+};
+
+struct VoxelizeOptions {
+  Target target = Target::kCrosshair;
+  EngineKind engine = EngineKind::kAuto;
+  RayMode rays = RayMode::kLong;
+  int threads = 0;          // 0: all hardware threads
+  int tile_size = 128;      // voxels per tile edge; a multiple of 8 in [8, 1024]
+  // Bytes the call may hold: BVH, binning, tiles in flight and the output kept by the caller's
+  // sink are estimated against it; over budget -> Error(kResourceExhausted), checked before the
+  // allocation where the size is known up front and per tile for the output.
+  uint64_t memory_budget = uint64_t{8} << 30;
+  uint64_t max_bricks = uint64_t{1} << 32;  // output bricks over this -> kResourceExhausted
+  const CancelToken* cancel = nullptr;      // optional
+  // Called (from the sink's thread) with the fraction of tiles done, at most ~100 times.
+  std::function<void(double)> progress;
+};
+
+// Receives finished tiles in deterministic order (tiles by z, then y, then x), one at a time,
+// never concurrently. It may block (backpressure): the engine then stops taking new tiles. It may
+// throw to abort the job (the exception propagates out of voxelize).
+class VoxelSink {
+ public:
+  virtual ~VoxelSink() = default;
+  virtual void consume(TileBricks&& tile) = 0;
+};
+
+struct VoxelizeStats {
+  EngineKind engine_used = EngineKind::kEmbree;
+  uint64_t voxels = 0;
+  uint64_t bricks = 0;
+  uint64_t tiles = 0;           // tiles that geometry touches (the ones processed)
+  uint64_t rays = 0;            // rays cast (Embree engine)
+  uint64_t hits = 0;            // hits delivered to the filter (Embree engine)
+  double setup_seconds = 0;     // lattice transform, binning, BVH build
+  double seconds = 0;           // whole call
+};
+
+// Voxelizes `meshes` (already validated, see validate(Mesh)) into `grid` with `options.target`.
+// Thread-safe for distinct sinks; runs on its own oneTBB arena of options.threads threads.
+// Throws Error: kInvalidArgument (options), kResourceExhausted, kCancelled, kDeadlineExceeded.
+// Worst-case memory: BVH (~100 bytes per primitive) + binning (~16 bytes per primitive-tile pair)
+// + 2 * threads tiles of tile_size^3 / 8 bytes, plus what the sink keeps.
+VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
+                       const VoxelizeOptions& options, VoxelSink& sink);
+
+// Convenience: collects every tile into a VoxelSet.
+VoxelSet voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
+                  const VoxelizeOptions& options, VoxelizeStats* stats = nullptr);
+
+Status validate(const VoxelizeOptions& options);
+const char* engine_name(EngineKind engine);
+std::optional<EngineKind> parse_engine(std::string_view name);
+
+}  // namespace topovox

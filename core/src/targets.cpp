@@ -1,0 +1,31 @@
+// The target catalogue as `topovox targets` prints it.
+#include "topovox/targets.h"
+
+namespace topovox {
+
+const std::vector<TargetInfo>& target_catalogue() {
+  static const std::vector<TargetInfo> catalogue = {
+      {Target::kCrosshair, "crosshair", "6-separating, thin, 6-tunnel-free",
+       "three segments joining opposite face centres", 6},
+      {Target::kDiagonals, "diagonals", "26-separating", "the four space diagonals", 26},
+      {Target::kEdges, "edges", "26-separating",
+       "the twelve voxel edges (a hit on an edge marks the 4 voxels sharing it)", 26},
+      {Target::kSingleDiagonal, "single-diagonal", "6-separating, sparsest target",
+       "one space diagonal, from the all-even corner to the all-odd corner (paper Fig. 14)", 6},
+  };
+  return catalogue;
+}
+
+const TargetInfo& target_info(Target target) {
+  for (const TargetInfo& info : target_catalogue())
+    if (info.target == target) return info;
+  return target_catalogue().front();
+}
+
+std::optional<Target> parse_target(std::string_view name) {
+  for (const TargetInfo& info : target_catalogue())
+    if (info.name == name) return info.target;
+  return std::nullopt;
+}
+
+}  // namespace topovox

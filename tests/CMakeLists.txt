@@ -1,0 +1,46 @@
+# Tests: one GoogleTest executable per tests/<module>/<name>_test.cpp, registered with CTest.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Real closed meshes from Debian's libcgal-demo (data/meshes/*.off inside data.tar.gz).
+set(TOPOVOX_TESTDATA_DIR ${CMAKE_BINARY_DIR}/testdata)
+set(CGAL_DATA /usr/share/doc/libcgal-dev/data.tar.gz)
+set(CGAL_MESHES bunny00.off fandisk.off elephant.off femur.off)
+if(NOT EXISTS ${TOPOVOX_TESTDATA_DIR}/bunny00.off)
+  if(NOT EXISTS ${CGAL_DATA})
+    message(FATAL_ERROR "${CGAL_DATA} is missing: run scripts/install-deps.sh (package libcgal-demo)")
+  endif()
+  file(MAKE_DIRECTORY ${TOPOVOX_TESTDATA_DIR})
+  set(members)
+  foreach(m ${CGAL_MESHES})
+    list(APPEND members data/meshes/${m})
+  endforeach()
+  execute_process(COMMAND tar -xzf ${CGAL_DATA} -C ${TOPOVOX_TESTDATA_DIR} --strip-components=2
+    ${members} RESULT_VARIABLE tar_result)
+  if(NOT tar_result EQUAL 0)
+    message(FATAL_ERROR "could not extract the test meshes from ${CGAL_DATA}")
+  endif()
+endif()
+
+add_library(topovox_test_support STATIC support/test_meshes.cpp)
+target_include_directories(topovox_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(topovox_test_support PUBLIC topovox::core topovox::io GTest::gtest
+  PRIVATE topovox::warnings)
+target_compile_definitions(topovox_test_support PUBLIC
+  TOPOVOX_TESTDATA_DIR="${TOPOVOX_TESTDATA_DIR}"
+  TOPOVOX_CLI="$<TARGET_FILE:topovox>")
+
+file(GLOB TOPOVOX_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_test.cpp)
+foreach(src ${TOPOVOX_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  get_filename_component(dir ${src} DIRECTORY)
+  get_filename_component(module ${dir} NAME)
+  set(target ${module}_${name})
+  add_executable(${target} ${src})
+  target_link_libraries(${target} PRIVATE topovox_test_support GTest::gtest_main topovox::warnings)
+  if(module STREQUAL "e2e")
+    add_dependencies(${target} topovox)
+  endif()
+  gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS ${module})
+endforeach()
