@@ -1,1 +1,161 @@
+// Strict argument parsing for `topovox voxelize` and `topovox verify`.
+#include "cli_args.h"
 
+#include <charconv>
+#include <cmath>
+
+namespace topovox::cli {
+
+namespace {
+
+[[noreturn]] void usage_error(const std::string& message) {
+  throw Error(StatusCode::kInvalidArgument, message);
+}
+
+// Cursor over the arguments that fetches a flag's values.
+class ArgCursor {
+ public:
+  explicit ArgCursor(const std::vector<std::string>& args) : args_(args) {}
+  bool done() const { return i_ >= args_.size(); }
+  const std::string& next() { return args_[i_++]; }
+  const std::string& value(const std::string& flag) {
+    if (done()) usage_error(flag + ": needs a value");
+    return next();
+  }
+
+ private:
+  const std::vector<std::string>& args_;
+  size_t i_ = 0;
+};
+
+}  // namespace
+
+int64_t parse_int(const std::string& flag, const std::string& text, int64_t lo, int64_t hi) {
+  int64_t v = 0;
+  const char* end = text.data() + text.size();
+  auto [p, ec] = std::from_chars(text.data(), end, v);
+  if (ec != std::errc() || p != end) usage_error(flag + ": '" + text + "' is not an integer");
+  if (v < lo || v > hi)
+    usage_error(flag + ": " + text + " is outside [" + std::to_string(lo) + ", " +
+                std::to_string(hi) + "]");
+  return v;
+}
+
+double parse_double(const std::string& flag, const std::string& text) {
+  double v = 0;
+  const char* end = text.data() + text.size();
+  auto [p, ec] = std::from_chars(text.data(), end, v);
+  if (ec != std::errc() || p != end) usage_error(flag + ": '" + text + "' is not a number");
+  if (!std::isfinite(v)) usage_error(flag + ": " + text + " is not finite");
+  return v;
+}
+
+VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {
+  VoxelizeArgs out;
+  ArgCursor c(args);
+  std::array<int64_t, 3> dims{};
+  Vec3d origin;
+  bool has_origin = false, has_dims = false;
+  while (!c.done()) {
+    const std::string a = c.next();
+    if (a == "-o" || a == "--output") {
+      out.outputs.push_back(c.value(a));
+    } else if (a == "--resolution" || a == "-r") {
+      out.grid.resolution = parse_int(a, c.value(a), 1, kMaxGridDim);
+    } else if (a == "--voxel-size") {
+      const double s = parse_double(a, c.value(a));
+      if (!(s > 0)) usage_error(a + ": must be > 0");
+      out.grid.voxel_size = s;
+    } else if (a == "--origin") {
+      for (int i = 0; i < 3; ++i) origin[i] = parse_double(a, c.value(a));
+      has_origin = true;
+    } else if (a == "--dims") {
+      for (int i = 0; i < 3; ++i) dims[size_t(i)] = parse_int(a, c.value(a), 1, kMaxGridDim);
+      has_dims = true;
+    } else if (a == "--padding") {
+      out.grid.padding = parse_int(a, c.value(a), 0, 1024);
+    } else if (a == "--target" || a == "-t") {
+      const std::string name = c.value(a);
+      const auto t = parse_target(name);
+      if (!t) usage_error(a + ": unknown target '" + name + "' (see `topovox targets`)");
+      out.options.target = *t;
+    } else if (a == "--engine") {
+      const std::string name = c.value(a);
+      const auto e = parse_engine(name);
+      if (!e) usage_error(a + ": '" + name + "' is not one of auto, embree, projection");
+      out.options.engine = *e;
+    } else if (a == "--rays") {
+      const std::string v = c.value(a);
+      if (v == "long")
+        out.options.rays = RayMode::kLong;
+      else if (v == "short")
+        out.options.rays = RayMode::kShort;
+      else
+        usage_error(a + ": '" + v + "' is not long or short");
+    } else if (a == "--threads" || a == "-j") {
+      out.options.threads = int(parse_int(a, c.value(a), 0, 1024));
+    } else if (a == "--tile") {
+      out.options.tile_size = int(parse_int(a, c.value(a), 8, 1024));
+    } else if (a == "--memory-budget") {
+      out.memory_budget_mib = uint64_t(parse_int(a, c.value(a), 1, int64_t(1) << 30));
+    } else if (a == "--quiet" || a == "-q") {
+      out.quiet = true;
+    } else if (a == "--stats-json") {
+      out.stats_json = c.value(a);
+    } else if (!a.empty() && a[0] == '-') {
+      usage_error("unknown option '" + a + "' (see `topovox --help`)");
+    } else if (out.input.empty()) {
+      out.input = a;
+    } else {
+      usage_error("unexpected argument '" + a + "': give one input file");
+    }
+  }
+  if (out.input.empty()) usage_error("voxelize: an input mesh file is required");
+  if (out.outputs.empty()) usage_error("voxelize: -o OUTPUT is required");
+  if (has_origin != has_dims)
+    usage_error("--origin and --dims go together (with --voxel-size) for an explicit grid");
+  if (has_origin) {
+    if (!out.grid.voxel_size) usage_error("--origin/--dims: an explicit grid needs --voxel-size");
+    if (out.grid.resolution) usage_error("--resolution: not with an explicit --origin/--dims grid");
+    out.grid.origin = origin;
+    out.grid.dims = dims;
+  }
+  if (out.grid.resolution && out.grid.voxel_size)
+    usage_error("--resolution and --voxel-size: give one of them");
+  if (!out.grid.resolution && !out.grid.voxel_size) out.grid.resolution = 256;
+  out.options.memory_budget = out.memory_budget_mib << 20;
+  return out;
+}
+
+VerifyArgs parse_verify(const std::vector<std::string>& args) {
+  VerifyArgs out;
+  ArgCursor c(args);
+  std::vector<std::string> positional;
+  while (!c.done()) {
+    const std::string a = c.next();
+    if (a == "--target" || a == "-t") {
+      const std::string name = c.value(a);
+      const auto t = parse_target(name);
+      if (!t) usage_error(a + ": unknown target '" + name + "' (see `topovox targets`)");
+      out.target = *t;
+    } else if (a == "--thin") {
+      out.thin_axis = int(parse_int(a, c.value(a), 0, 2));
+    } else if (a == "--connectivity") {
+      const int64_t k = parse_int(a, c.value(a), 6, 26);
+      if (k != 6 && k != 18 && k != 26) usage_error(a + ": must be 6, 18 or 26");
+      out.connectivity = int(k);
+    } else if (a == "--no-cover") {
+      out.cover = false;
+    } else if (!a.empty() && a[0] == '-') {
+      usage_error("unknown option '" + a + "' (see `topovox --help`)");
+    } else {
+      positional.push_back(a);
+    }
+  }
+  if (positional.size() != 2) usage_error("verify: give INPUT_MESH and VOXELS (.ijk or .binvox)");
+  out.input = positional[0];
+  out.voxels = positional[1];
+  return out;
+}
+
+}  // namespace topovox::cli

@@ -1,1 +1,235 @@
-int main() { return 0; }
+// topovox: the command-line client. Runs the engine in-process: voxelize, verify, targets.
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "cli_args.h"
+#include "topovox/io/mesh_io.h"
+#include "topovox/io/voxel_io.h"
+#include "topovox/verify.h"
+#include "topovox/voxelize.h"
+
+namespace {
+
+using namespace topovox;
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kUsage = R"(topovox: topological voxelization (Laine's intersection targets)
+
+usage:
+  topovox voxelize INPUT -o OUTPUT [-o OUTPUT ...] [grid] [options]
+  topovox verify INPUT VOXELS [--target NAME] [--thin AXIS] [--connectivity K] [--no-cover]
+  topovox targets
+  topovox --help | --version
+
+grid (one of; default --resolution 256):
+  --resolution N            the longest side of the input's bounds spans N voxels
+  --voxel-size S            voxels of S world units
+  --origin X Y Z --dims NX NY NZ --voxel-size S   an explicit grid
+  --padding P               empty voxels added per side (default 1; not for explicit grids)
+
+options:
+  --target NAME             crosshair (default), diagonals, edges, single-diagonal
+  --engine E                auto (default), embree, projection
+  --rays long|short         long lattice rays (default) or the paper's per-voxel segments
+  --threads N               worker threads (default: all cores)
+  --tile N                  tile edge in voxels, a multiple of 8 (default 128)
+  --memory-budget MIB       refuse jobs that need more (default 8192)
+  --stats-json FILE         write timings and counts as JSON
+  --quiet                   no summary line
+
+outputs by extension: .binvox .vdb .vox .ply .ijk .png
+verify reads .ijk or .binvox and checks the target's separation guarantee on a closed mesh,
+that every voxel meets the surface, and optionally thinness and connectivity.
+exit status: 0 ok, 1 a verified property fails, 2 bad usage or input, 3 over a limit, 4 internal
+)";
+
+int exit_code(StatusCode code) {
+  switch (code) {
+    case StatusCode::kInvalidArgument:
+    case StatusCode::kNotFound:
+      return 2;
+    case StatusCode::kResourceExhausted:
+    case StatusCode::kCancelled:
+    case StatusCode::kDeadlineExceeded:
+      return 3;
+    default:
+      return 4;
+  }
+}
+
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+double peak_rss_mib() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return double(ru.ru_maxrss) / 1024.0;
+}
+
+// A progress bar on stderr, shown only on a terminal and only once the job has run a while.
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled && isatty(2)), start_(Clock::now()) {}
+  void update(double fraction) {
+    if (!enabled_ || since(start_) < 0.5) return;
+    const int width = 40, filled = int(fraction * width);
+    std::fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################",
+                 width - filled, "", int(fraction * 100));
+    shown_ = true;
+  }
+  void finish() {
+    if (shown_) std::fprintf(stderr, "\r%60s\r", "");
+  }
+
+ private:
+  bool enabled_;
+  bool shown_ = false;
+  Clock::time_point start_;
+};
+
+int run_voxelize(const std::vector<std::string>& argv) {
+  const auto t0 = Clock::now();
+  cli::VoxelizeArgs args = cli::parse_voxelize(argv);
+  for (const std::string& out : args.outputs)
+    if (!io::is_voxel_output(out))
+      throw Error(StatusCode::kInvalidArgument,
+                  "-o " + out + ": unknown output format (use .binvox .vdb .vox .ply .ijk .png)");
+  io::ImportStats import;
+  std::vector<Mesh> meshes;
+  meshes.push_back(io::load_mesh(args.input, &import));
+  const double load_s = since(t0);
+  const Grid grid = make_grid(args.grid, referenced_bounds(meshes[0]));
+
+  ProgressBar bar(!args.quiet);
+  args.options.progress = [&](double f) { bar.update(f); };
+  VoxelizeStats stats;
+  const VoxelSet voxels = voxelize(meshes, grid, args.options, &stats);
+  bar.finish();
+
+  const auto tw = Clock::now();
+  for (const std::string& out : args.outputs) io::write_voxels(out, voxels);
+  const double write_s = since(tw), total_s = since(t0);
+
+  if (!args.quiet) {
+    std::string outs;
+    for (const std::string& o : args.outputs) outs += (outs.empty() ? "" : ", ") + o;
+    std::printf(
+        "topovox: %llu voxels in %llu bricks, grid %lldx%lldx%lld, target %s, engine %s: "
+        "%.3f s (%.1f M voxels/s); total %.3f s -> %s\n",
+        static_cast<unsigned long long>(stats.voxels),
+        static_cast<unsigned long long>(stats.bricks), static_cast<long long>(grid.dims[0]),
+        static_cast<long long>(grid.dims[1]), static_cast<long long>(grid.dims[2]),
+        std::string(target_info(args.options.target).name).c_str(), engine_name(stats.engine_used),
+        stats.seconds, double(stats.voxels) / std::max(1e-9, stats.seconds) / 1e6, total_s,
+        outs.c_str());
+  }
+  if (!args.stats_json.empty()) {
+    std::ofstream js(args.stats_json);
+    char buf[1024];
+    std::snprintf(
+        buf, sizeof buf,
+        "{\"input\": \"%s\", \"triangles\": %zu, \"target\": \"%s\", \"engine\": \"%s\", "
+        "\"dims\": [%lld, %lld, %lld], \"voxel_size\": %.17g, \"voxels\": %llu, "
+        "\"bricks\": %llu, \"tiles\": %llu, \"rays\": %llu, \"hits\": %llu, "
+        "\"load_seconds\": %.6f, \"setup_seconds\": %.6f, \"engine_seconds\": %.6f, "
+        "\"write_seconds\": %.6f, \"total_seconds\": %.6f, \"peak_rss_mib\": %.1f}\n",
+        args.input.c_str(), import.triangles,
+        std::string(target_info(args.options.target).name).c_str(), engine_name(stats.engine_used),
+        static_cast<long long>(grid.dims[0]), static_cast<long long>(grid.dims[1]),
+        static_cast<long long>(grid.dims[2]), grid.voxel_size,
+        static_cast<unsigned long long>(stats.voxels),
+        static_cast<unsigned long long>(stats.bricks), static_cast<unsigned long long>(stats.tiles),
+        static_cast<unsigned long long>(stats.rays), static_cast<unsigned long long>(stats.hits),
+        load_s, stats.setup_seconds, stats.seconds, write_s, total_s, peak_rss_mib());
+    js << buf;
+    if (!js)
+      throw Error(StatusCode::kInternal, "--stats-json " + args.stats_json + ": cannot write");
+  }
+  return 0;
+}
+
+int run_verify(const std::vector<std::string>& argv) {
+  const cli::VerifyArgs args = cli::parse_verify(argv);
+  const std::vector<Mesh> meshes = {io::load_mesh(args.input)};
+  const VoxelSet voxels = io::read_voxels(args.voxels);
+  const TargetInfo& info = target_info(args.target);
+  bool ok = true;
+  const SeparationReport sep = check_separation(meshes, voxels, info.separation);
+  std::printf("%s-separating (target %s): %s  [inside %llu, outside %llu voxels]%s%s\n",
+              std::to_string(info.separation).c_str(), std::string(info.name).c_str(),
+              sep.separating ? "yes" : "NO", static_cast<unsigned long long>(sep.inside_voxels),
+              static_cast<unsigned long long>(sep.outside_voxels), sep.message.empty() ? "" : " ",
+              sep.message.c_str());
+  ok = ok && sep.separating;
+  if (args.cover) {
+    const CoverReport cover = check_within_cover(meshes, voxels);
+    std::printf("within the cover: %s", cover.stray_voxels == 0 ? "yes\n" : "NO");
+    if (cover.stray_voxels)
+      std::printf(" (%llu stray voxels, first at %lld %lld %lld)\n",
+                  static_cast<unsigned long long>(cover.stray_voxels),
+                  static_cast<long long>(cover.first_stray[0]),
+                  static_cast<long long>(cover.first_stray[1]),
+                  static_cast<long long>(cover.first_stray[2]));
+    ok = ok && cover.stray_voxels == 0;
+  }
+  if (args.thin_axis) {
+    const int64_t m = max_voxels_per_column(voxels, *args.thin_axis);
+    std::printf("thin along %c: %s (at most %lld voxels per column)\n", "xyz"[*args.thin_axis],
+                m <= 1 ? "yes" : "NO", static_cast<long long>(m));
+    ok = ok && m <= 1;
+  }
+  if (args.connectivity) {
+    const uint64_t n = connected_components(voxels, *args.connectivity);
+    std::printf("%d-connected: %s (%llu components)\n", *args.connectivity, n == 1 ? "yes" : "NO",
+                static_cast<unsigned long long>(n));
+    ok = ok && n == 1;
+  }
+  return ok ? 0 : 1;
+}
+
+int run_targets() {
+  std::printf("%-16s %-36s %s\n", "target", "guarantee", "shape");
+  for (const TargetInfo& t : target_catalogue())
+    std::printf("%-16s %-36s %s\n", std::string(t.name).c_str(), std::string(t.guarantee).c_str(),
+                std::string(t.description).c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::fputs(kUsage, args.empty() ? stderr : stdout);
+    return args.empty() ? 2 : 0;
+  }
+  if (args[0] == "--version") {
+    std::puts("topovox 0.1.0");
+    return 0;
+  }
+  const std::string cmd = args[0];
+  args.erase(args.begin());
+  try {
+    if (cmd == "voxelize") return run_voxelize(args);
+    if (cmd == "verify") return run_verify(args);
+    if (cmd == "targets") return run_targets();
+    std::fprintf(stderr, "topovox: unknown command '%s' (see `topovox --help`)\n", cmd.c_str());
+    return 2;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "topovox %s: error: %s\n", cmd.c_str(), e.what());
+    return exit_code(e.code());
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "topovox %s: error: out of memory\n", cmd.c_str());
+    return 3;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "topovox %s: internal error: %s\n", cmd.c_str(), e.what());
+    return 4;
+  }
+}

@@ -7,6 +7,7 @@ add_library(topovox_core STATIC
   src/voxel_set.cpp
   src/voxelize.cpp
   src/tiling.cpp
+  src/lattice_lines.cpp
   src/embree_engine.cpp
   src/projection_engine.cpp
   src/verify.cpp

@@ -1,1 +1,504 @@
-// placeholder while the engine lands
+// The Embree engine: each target's segments are cast as rays along lattice lines (long rays
+// through a tile, or the paper's short per-voxel segments), collecting every hit in an
+// intersection filter and marking the voxels that own the hit piece.
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <limits>
+#include <mutex>
+#include <string>
+
+#include "engine_internal.h"
+#include "lattice_lines.h"
+
+namespace topovox::detail {
+namespace {
+
+constexpr int kPacket = 16;
+constexpr double kRayMargin = 0.25;  // rays start/end this far outside their span (ties at ends)
+constexpr double kNearTie = 1e-3;    // float hits this close to an integer are settled exactly
+
+class EmbreeEngine;
+
+// Per-packet state the intersection filter reads, behind the Embree context.
+struct HitContext {
+  RTCIntersectContext rtc;
+  const EmbreeEngine* engine = nullptr;
+  const LineFamily* family = nullptr;
+  TileGrid* out = nullptr;
+  int64_t W0 = 0;
+  int64_t ia[kPacket], ib[kPacket];
+  double wstart[kPacket];         // w coordinate of each ray's origin
+  int64_t own_piece[kPacket];     // short rays: only this piece counts
+  int64_t own_voxel[kPacket][3];  // short rays: only this voxel is marked
+  bool short_rays = false;
+  uint64_t hits = 0;
+};
+
+struct DeviceBudget {
+  std::atomic<int64_t> remaining{0};
+};
+
+bool memory_monitor(void* user, ssize_t bytes, bool /*post*/) {
+  auto* b = static_cast<DeviceBudget*>(user);
+  const int64_t left = b->remaining.fetch_sub(int64_t(bytes)) - int64_t(bytes);
+  if (bytes > 0 && left < 0) {
+    b->remaining.fetch_add(int64_t(bytes));
+    return false;
+  }
+  return true;
+}
+
+void error_callback(void* user, RTCError code, const char* message) {
+  auto* last = static_cast<std::string*>(user);
+  if (last->empty()) *last = "Embree error " + std::to_string(int(code)) + ": " + message;
+}
+
+void filter_hits(const RTCFilterFunctionNArguments* args);
+
+class EmbreeEngine final : public TileEngine {
+ public:
+  EmbreeEngine(const LatticeGeometry& g, Target target, RayMode rays, uint64_t budget)
+      : g_(g),
+        families_(line_families(target)),
+        short_rays_(rays == RayMode::kShort),
+        target_(target) {
+    budget_.remaining = int64_t(std::min<uint64_t>(budget, uint64_t(1) << 62));
+    device_ = rtcNewDevice("verbose=0");
+    if (!device_) throw Error(StatusCode::kInternal, "Embree: could not create a device");
+    rtcSetDeviceErrorFunction(device_, error_callback, &error_);
+    rtcSetDeviceMemoryMonitorFunction(device_, memory_monitor, &budget_);
+    scene_ = rtcNewScene(device_);
+    rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
+    const size_t nv = g.positions.size() / 3;
+    auto add = [&](RTCGeometryType type, const std::vector<uint32_t>& idx, int per,
+                   RTCFormat format) {
+      if (idx.empty()) return;
+      RTCGeometry geom = rtcNewGeometry(device_, type);
+      auto* v = static_cast<float*>(
+          rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 12, nv));
+      auto* i = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
+          geom, RTC_BUFFER_TYPE_INDEX, 0, format, size_t(per) * 4, idx.size() / size_t(per)));
+      if (!v || !i) {
+        rtcReleaseGeometry(geom);
+        fail_build();
+      }
+      std::memcpy(v, g.positions.data(), g.positions.size() * sizeof(float));
+      std::memcpy(i, idx.data(), idx.size() * sizeof(uint32_t));
+      rtcSetGeometryIntersectFilterFunction(geom, filter_hits);
+      rtcCommitGeometry(geom);
+      const unsigned id = rtcAttachGeometry(scene_, geom);
+      rtcReleaseGeometry(geom);
+      if (type == RTC_GEOMETRY_TYPE_TRIANGLE) tri_geom_ = id;
+    };
+    add(RTC_GEOMETRY_TYPE_TRIANGLE, g.triangles, 3, RTC_FORMAT_UINT3);
+    add(RTC_GEOMETRY_TYPE_QUAD, g.quads, 4, RTC_FORMAT_UINT4);
+    rtcCommitScene(scene_);
+    if (rtcGetDeviceError(device_) != RTC_ERROR_NONE || !error_.empty()) fail_build();
+  }
+
+  ~EmbreeEngine() override {
+    if (scene_) rtcReleaseScene(scene_);
+    if (device_) rtcReleaseDevice(device_);
+  }
+
+  void process(const TileJob& job, TileGrid& out, TileCounters& counters,
+               const CancelToken* cancel) const override {
+    HitContext ctx;
+    rtcInitIntersectContext(&ctx.rtc);
+    ctx.engine = this;
+    ctx.out = &out;
+    if (short_rays_) {
+      cast_short(job, ctx, counters, cancel);
+    } else {
+      ctx.rtc.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      for (const LineFamily& f : families_) cast_long(job, f, ctx, counters, cancel);
+    }
+    counters.hits += ctx.hits;
+  }
+
+  // Called by the filter for every hit at lattice coordinate w along the family's axis.
+  void record(HitContext& ctx, int lane, double w, unsigned geom, unsigned prim) const {
+    ++ctx.hits;
+    const LineFamily& f = *ctx.family;
+    PieceRange pr;
+    const double r = std::nearbyint(w);
+    if (std::fabs(w - r) > kNearTie) {
+      const int64_t k = int64_t(std::floor(w));
+      pr = {k, k};
+    } else {
+      pr = exact_pieces(ctx, lane, geom, prim, w);
+    }
+    if (ctx.short_rays) {
+      if (ctx.own_piece[lane] < pr.first || ctx.own_piece[lane] > pr.last) return;
+      ctx.out->mark(ctx.own_voxel[lane][0], ctx.own_voxel[lane][1], ctx.own_voxel[lane][2]);
+      return;
+    }
+    for (int64_t k = pr.first; k <= pr.last; ++k) {
+      int64_t v[3];
+      v[f.w] = k;
+      v[f.a] = f.voxel_a(ctx.ia[lane], k, ctx.W0);
+      v[f.b] = f.voxel_b(ctx.ib[lane], k, ctx.W0);
+      if (!f.four) {
+        ctx.out->mark(v[0], v[1], v[2]);
+        continue;
+      }
+      for (int oa = -1; oa <= 0; ++oa)
+        for (int ob = -1; ob <= 0; ++ob) {
+          int64_t u[3] = {v[0], v[1], v[2]};
+          u[f.a] += oa;
+          u[f.b] += ob;
+          ctx.out->mark(u[0], u[1], u[2]);
+        }
+    }
+  }
+
+ private:
+  [[noreturn]] void fail_build() {
+    const bool oom =
+        budget_.remaining.load() < 0 || rtcGetDeviceError(device_) == RTC_ERROR_OUT_OF_MEMORY;
+    const std::string msg = error_.empty() ? std::string("Embree could not build the BVH") : error_;
+    if (scene_) rtcReleaseScene(scene_);
+    rtcReleaseDevice(device_);
+    scene_ = nullptr;
+    device_ = nullptr;
+    if (oom || msg.find("out of memory") != std::string::npos)
+      throw Error(StatusCode::kResourceExhausted,
+                  "memory_budget: the BVH does not fit (" + msg + ")");
+    throw Error(StatusCode::kInternal, msg);
+  }
+
+  // Settles a hit within kNearTie of a piece end in double precision from the float vertices
+  // the BVH holds; exact ties follow the perturbation rule.
+  PieceRange exact_pieces(const HitContext& ctx, int lane, unsigned geom, unsigned prim,
+                          double w_float) const {
+    const LineFamily& f = *ctx.family;
+    double P[3], D[3];
+    f.point(ctx.ia[lane], ctx.ib[lane], ctx.W0, P);
+    f.direction(D);
+    uint32_t tri[2][3];
+    int ntri;
+    if (geom == tri_geom_) {
+      const uint32_t* t = &g_.triangles[3 * size_t(prim)];
+      tri[0][0] = t[0], tri[0][1] = t[1], tri[0][2] = t[2];
+      ntri = 1;
+    } else {
+      const uint32_t* q = &g_.quads[4 * size_t(prim)];
+      // Embree splits quad (v0,v1,v2,v3) into (v0,v1,v3) and (v2,v3,v1).
+      tri[0][0] = q[0], tri[0][1] = q[1], tri[0][2] = q[3];
+      tri[1][0] = q[2], tri[1][1] = q[3], tri[1][2] = q[1];
+      ntri = 2;
+    }
+    bool any = false;
+    PieceRange out{0, 0};
+    for (int t = 0; t < ntri; ++t) {
+      const auto a = g_.vertex(tri[t][0]), b = g_.vertex(tri[t][1]), c = g_.vertex(tri[t][2]);
+      double s, n[3];
+      bool boundary;
+      if (!line_triangle(P, D, a.data(), b.data(), c.data(), s, n, boundary)) continue;
+      const PieceRange pr = pieces_for_hit(double(ctx.W0) + s, n, D, boundary);
+      out = any ? PieceRange{std::min(out.first, pr.first), std::max(out.last, pr.last)} : pr;
+      any = true;
+    }
+    if (any) return out;
+    // The float tracer saw a hit that double precision puts just outside the primitive: keep
+    // both candidate pieces (conservative).
+    const int64_t k = int64_t(std::nearbyint(w_float));
+    return {k - 1, k};
+  }
+
+  // Span of t (= w - W0) over which line (ia, ib) of family f is inside the tile's closed box.
+  static bool line_span(const LineFamily& f, const TileJob& job, int64_t ia, int64_t ib, double& t0,
+                        double& t1) {
+    t0 = 0;
+    t1 = job.size[f.w];
+    const double off = f.centred ? 0.5 : 0.0;
+    auto clip = [&](int axis, int64_t i, int d) {
+      const double lo = double(job.origin[axis]), hi = lo + job.size[axis];
+      const double p = double(i) + off;
+      if (d == 0) return p >= lo && p <= hi;
+      // p + d*t in [lo, hi]
+      double ta = (lo - p) / d, tb = (hi - p) / d;
+      if (ta > tb) std::swap(ta, tb);
+      t0 = std::max(t0, ta);
+      t1 = std::min(t1, tb);
+      return t0 <= t1;
+    };
+    return clip(f.a, ia, f.da) && clip(f.b, ib, f.db) && t0 <= t1;
+  }
+
+  struct LineRange {
+    int64_t first = 0;  // first line coordinate
+    int64_t count = 0;  // number of lines (spaced by stride)
+  };
+
+  static LineRange line_range(const LineFamily& f, const TileJob& job, int axis, int d) {
+    const int64_t lo = job.origin[axis], size = job.size[axis], sw = job.size[f.w];
+    int64_t first, last;
+    if (d == 0) {
+      first = lo;
+      last = f.centred ? lo + size - 1 : lo + size;
+    } else if (d > 0) {
+      first = lo - sw;
+      last = lo + size;
+    } else {
+      first = lo;
+      last = lo + size + sw;
+    }
+    if (f.stride == 2) {
+      if (first & 1) ++first;
+      if (last & 1) --last;
+    }
+    return {first, last < first ? 0 : (last - first) / f.stride + 1};
+  }
+
+  void cast_long(const TileJob& job, const LineFamily& f, HitContext& ctx, TileCounters& counters,
+                 const CancelToken* cancel) const {
+    const LineRange ra = line_range(f, job, f.a, f.da), rb = line_range(f, job, f.b, f.db);
+    if (ra.count == 0 || rb.count == 0) return;
+    const int64_t W0 = job.origin[f.w];
+    const double wl_tile = double(W0), wh_tile = double(W0 + job.size[f.w]);
+    // Footprint: the lines whose path meets some primitive's bounds inside the tile.
+    std::vector<uint8_t> active(size_t(ra.count * rb.count), 0);
+    const double off = f.centred ? 0.5 : 0.0;
+    bool any = false;
+    for (uint32_t p : job.primitives) {
+      float lo[3], hi[3];
+      primitive_bounds(g_, p, lo, hi);
+      const double wl = std::max(double(lo[f.w]) - kBinMargin, wl_tile);
+      const double wh = std::min(double(hi[f.w]) + kBinMargin, wh_tile);
+      if (wl > wh) continue;
+      auto range = [&](int axis, int d, const LineRange& r, int64_t& i0, int64_t& i1) {
+        const double l = double(lo[axis]) - kBinMargin, h = double(hi[axis]) + kBinMargin;
+        double cl, ch;  // bounds on the line coordinate at W0
+        if (d == 0) {
+          cl = l - off, ch = h - off;
+        } else if (d > 0) {
+          cl = l - (wh - wl_tile), ch = h - (wl - wl_tile);
+        } else {
+          cl = l + (wl - wl_tile), ch = h + (wh - wl_tile);
+        }
+        i0 = std::max<int64_t>(0, int64_t(std::ceil((std::ceil(cl) - double(r.first)) / f.stride)));
+        i1 = std::min<int64_t>(r.count - 1,
+                               int64_t(std::floor((std::floor(ch) - double(r.first)) / f.stride)));
+        return i0 <= i1;
+      };
+      int64_t a0, a1, b0, b1;
+      if (!range(f.a, f.da, ra, a0, a1) || !range(f.b, f.db, rb, b0, b1)) continue;
+      for (int64_t ib = b0; ib <= b1; ++ib)
+        std::memset(&active[size_t(ib * ra.count + a0)], 1, size_t(a1 - a0 + 1));
+      any = true;
+    }
+    if (!any) return;
+    ctx.family = &f;
+    ctx.W0 = W0;
+    ctx.short_rays = false;
+    alignas(64) RTCRayHit16 rh;
+    alignas(64) int valid[kPacket];
+    double D[3];
+    f.direction(D);
+    for (int64_t by = 0; by < rb.count; by += 4) {
+      if (cancel) cancel->check();
+      for (int64_t bx = 0; bx < ra.count; bx += 4) {
+        int lanes = 0;
+        for (int l = 0; l < kPacket; ++l) {
+          const int64_t x = bx + (l & 3), y = by + (l >> 2);
+          valid[l] = 0;
+          if (x >= ra.count || y >= rb.count || !active[size_t(y * ra.count + x)]) continue;
+          const int64_t ia = ra.first + x * f.stride, ib = rb.first + y * f.stride;
+          double t0, t1;
+          if (!line_span(f, job, ia, ib, t0, t1)) continue;
+          double P[3];
+          f.point(ia, ib, W0, P);
+          const double ts = t0 - kRayMargin;
+          rh.ray.org_x[l] = float(P[0] + ts * D[0]);
+          rh.ray.org_y[l] = float(P[1] + ts * D[1]);
+          rh.ray.org_z[l] = float(P[2] + ts * D[2]);
+          rh.ray.dir_x[l] = float(D[0]);
+          rh.ray.dir_y[l] = float(D[1]);
+          rh.ray.dir_z[l] = float(D[2]);
+          rh.ray.tnear[l] = 0.0f;
+          rh.ray.tfar[l] = float(t1 - t0 + 2 * kRayMargin);
+          rh.ray.time[l] = 0.0f;
+          rh.ray.mask[l] = 0xFFFFFFFFu;
+          rh.ray.id[l] = unsigned(l);
+          rh.ray.flags[l] = 0;
+          rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+          ctx.ia[l] = ia;
+          ctx.ib[l] = ib;
+          ctx.wstart[l] = double(W0) + ts;
+          valid[l] = -1;
+          ++lanes;
+        }
+        if (!lanes) continue;
+        counters.rays += uint64_t(lanes);
+        rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
+      }
+    }
+  }
+
+  // The paper's literal test: for every candidate voxel (its box meets a primitive's plane slab
+  // and bounds), each of its own target segments is cast as a short ray.
+  void cast_short(const TileJob& job, HitContext& ctx, TileCounters& counters,
+                  const CancelToken* cancel) const {
+    TileGrid candidates;
+    candidates.reset(job);
+    for (uint32_t p : job.primitives) mark_candidates(p, candidates);
+    const TileBricks cand = candidates.extract();
+    ctx.short_rays = true;
+    alignas(64) RTCRayHit16 rh;
+    alignas(64) int valid[kPacket];
+    int lanes = 0;
+    const LineFamily* lane_family = nullptr;
+    auto flush = [&]() {
+      if (!lanes) return;
+      for (int l = lanes; l < kPacket; ++l) valid[l] = 0;
+      ctx.family = lane_family;
+      counters.rays += uint64_t(lanes);
+      rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
+      lanes = 0;
+    };
+    auto add_ray = [&](const LineFamily& f, int64_t ia, int64_t ib, int64_t W0, int64_t k,
+                       const int64_t voxel[3]) {
+      if (lane_family != &f) flush();
+      lane_family = &f;
+      ctx.W0 = W0;
+      double P[3], D[3];
+      f.point(ia, ib, W0, P);
+      f.direction(D);
+      const double ts = double(k - W0) - kRayMargin;
+      const int l = lanes++;
+      rh.ray.org_x[l] = float(P[0] + ts * D[0]);
+      rh.ray.org_y[l] = float(P[1] + ts * D[1]);
+      rh.ray.org_z[l] = float(P[2] + ts * D[2]);
+      rh.ray.dir_x[l] = float(D[0]);
+      rh.ray.dir_y[l] = float(D[1]);
+      rh.ray.dir_z[l] = float(D[2]);
+      rh.ray.tnear[l] = 0.0f;
+      rh.ray.tfar[l] = float(1 + 2 * kRayMargin);
+      rh.ray.time[l] = 0.0f;
+      rh.ray.mask[l] = 0xFFFFFFFFu;
+      rh.ray.id[l] = unsigned(l);
+      rh.ray.flags[l] = 0;
+      rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+      ctx.ia[l] = ia;
+      ctx.ib[l] = ib;
+      ctx.wstart[l] = double(W0) + ts;
+      ctx.own_piece[l] = k;
+      for (int a = 0; a < 3; ++a) ctx.own_voxel[l][a] = voxel[a];
+      valid[l] = -1;
+      if (lanes == kPacket) flush();
+    };
+    size_t done = 0;
+    for (const Brick& brick : cand.bricks) {
+      if (cancel && (++done & 63) == 0) cancel->check();
+      for (int lz = 0; lz < 8; ++lz)
+        for (int ly = 0; ly < 8; ++ly)
+          for (int lx = 0; lx < 8; ++lx) {
+            if (!brick.test(lx, ly, lz)) continue;
+            const int64_t v[3] = {int64_t(brick.coord.x) * 8 + lx, int64_t(brick.coord.y) * 8 + ly,
+                                  int64_t(brick.coord.z) * 8 + lz};
+            for (const LineFamily& f : families_) {
+              const int64_t W0 = job.origin[f.w], k = v[f.w];
+              if (f.da == 0 && f.db == 0) {
+                if (!f.four) {
+                  add_ray(f, v[f.a], v[f.b], W0, k, v);
+                } else {
+                  for (int oa = 0; oa <= 1; ++oa)
+                    for (int ob = 0; ob <= 1; ++ob) add_ray(f, v[f.a] + oa, v[f.b] + ob, W0, k, v);
+                }
+                continue;
+              }
+              // Diagonal through the voxel in direction (da, db, 1): its corner at w = k.
+              const int64_t ak = v[f.a] + (f.da < 0 ? 1 : 0), bk = v[f.b] + (f.db < 0 ? 1 : 0);
+              if (f.stride == 2) {
+                // single-diagonal: the voxel's one diagonal runs through its all-even corner.
+                const int sa = (v[f.a] & 1) ? -1 : 1, sb = (v[f.b] & 1) ? -1 : 1,
+                          sw = (v[f.w] & 1) ? -1 : 1;
+                if (f.da != sa * sw || f.db != sb * sw) continue;
+              }
+              add_ray(f, ak - f.da * (k - W0), bk - f.db * (k - W0), W0, k, v);
+            }
+          }
+    }
+    flush();
+  }
+
+  void mark_candidates(uint32_t p, TileGrid& cand) const {
+    float lo[3], hi[3];
+    primitive_bounds(g_, p, lo, hi);
+    int64_t l[3], h[3];
+    for (int a = 0; a < 3; ++a) {
+      l[a] = std::max<int64_t>(cand.origin()[a], int64_t(std::floor(lo[a] - kBinMargin)));
+      h[a] = std::min<int64_t>(cand.origin()[a] + cand.size()[a] - 1,
+                               int64_t(std::floor(hi[a] + kBinMargin)));
+      if (l[a] > h[a]) return;
+    }
+    // Plane slab of the primitive's triangles: the voxel box meets the plane.
+    std::vector<std::array<double, 4>> planes;
+    auto add_plane = [&](uint32_t i0, uint32_t i1, uint32_t i2) {
+      const auto a = g_.vertex(i0), b = g_.vertex(i1), c = g_.vertex(i2);
+      const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+      const double e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+      const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                           e1[0] * e2[1] - e1[1] * e2[0]};
+      planes.push_back({n[0], n[1], n[2], -(n[0] * a[0] + n[1] * a[1] + n[2] * a[2])});
+    };
+    if (p < g_.triangle_count()) {
+      const uint32_t* t = &g_.triangles[3 * size_t(p)];
+      add_plane(t[0], t[1], t[2]);
+    } else {
+      const uint32_t* q = &g_.quads[4 * (size_t(p) - g_.triangle_count())];
+      add_plane(q[0], q[1], q[3]);
+      add_plane(q[2], q[3], q[1]);
+    }
+    for (int64_t z = l[2]; z <= h[2]; ++z)
+      for (int64_t y = l[1]; y <= h[1]; ++y)
+        for (int64_t x = l[0]; x <= h[0]; ++x) {
+          bool meets = false;
+          for (const auto& pl : planes) {
+            const double d = pl[0] * (double(x) + 0.5) + pl[1] * (double(y) + 0.5) +
+                             pl[2] * (double(z) + 0.5) + pl[3];
+            const double r = 0.5 * (std::fabs(pl[0]) + std::fabs(pl[1]) + std::fabs(pl[2]));
+            const bool degenerate = r == 0;
+            meets = meets || degenerate || std::fabs(d) <= r * (1 + 1e-6) + 1e-9;
+          }
+          if (meets) cand.mark(x, y, z);
+        }
+  }
+
+  const LatticeGeometry& g_;
+  std::vector<LineFamily> families_;
+  bool short_rays_;
+  Target target_;
+  DeviceBudget budget_;
+  std::string error_;
+  RTCDevice device_ = nullptr;
+  RTCScene scene_ = nullptr;
+  unsigned tri_geom_ = RTC_INVALID_GEOMETRY_ID;
+};
+
+void filter_hits(const RTCFilterFunctionNArguments* args) {
+  auto* ctx = reinterpret_cast<HitContext*>(args->context);
+  const unsigned N = args->N;
+  for (unsigned i = 0; i < N; ++i) {
+    if (args->valid[i] == 0) continue;
+    args->valid[i] = 0;  // reject, so that traversal goes on and delivers every hit
+    const unsigned lane = RTCRayN_id(args->ray, N, i);
+    const double w = ctx->wstart[lane] + double(RTCRayN_tfar(args->ray, N, i));
+    ctx->engine->record(*ctx, int(lane), w, RTCHitN_geomID(args->hit, N, i),
+                        RTCHitN_primID(args->hit, N, i));
+  }
+}
+
+}  // namespace
+
+std::unique_ptr<TileEngine> make_embree_engine(const LatticeGeometry& g, Target target,
+                                               RayMode rays, uint64_t memory_budget) {
+  return std::make_unique<EmbreeEngine>(g, target, rays, memory_budget);
+}
+
+}  // namespace topovox::detail

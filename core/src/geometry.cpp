@@ -24,8 +24,8 @@ Status check_indices(const Mesh& mesh, const std::vector<uint32_t>& indices, con
   const uint64_t n = mesh.vertex_count();
   for (size_t i = 0; i < indices.size(); ++i) {
     if (indices[i] >= n) {
-      return invalid(mesh, std::string(field) + "[" + std::to_string(i) + "] = " +
-                               std::to_string(indices[i]) + " is out of range (" +
+      return invalid(mesh, std::string(field) + "[" + std::to_string(i) +
+                               "] = " + std::to_string(indices[i]) + " is out of range (" +
                                std::to_string(n) + " vertices)");
     }
   }
@@ -42,8 +42,8 @@ Status validate(const Mesh& mesh, uint64_t max_primitives) {
     return invalid(mesh, "triangles has " + std::to_string(mesh.triangles.size()) +
                              " indices, not a multiple of 3");
   if (mesh.quads.size() % 4 != 0)
-    return invalid(mesh, "quads has " + std::to_string(mesh.quads.size()) +
-                             " indices, not a multiple of 4");
+    return invalid(
+        mesh, "quads has " + std::to_string(mesh.quads.size()) + " indices, not a multiple of 4");
   const uint64_t primitives = mesh.triangle_count() + mesh.quad_count();
   if (primitives == 0) return invalid(mesh, "has no triangles or quads");
   if (primitives > max_primitives)
@@ -55,8 +55,8 @@ Status validate(const Mesh& mesh, uint64_t max_primitives) {
     return invalid(mesh, "positions has more than 2^32-1 vertices");
   for (size_t i = 0; i < mesh.positions.size(); ++i) {
     if (!std::isfinite(mesh.positions[i])) {
-      return invalid(mesh, "positions[" + std::to_string(i) + "] (vertex " +
-                               std::to_string(i / 3) + ", " + "xyz"[i % 3] + ") is not finite");
+      return invalid(mesh, "positions[" + std::to_string(i) + "] (vertex " + std::to_string(i / 3) +
+                               ", " + "xyz"[i % 3] + ") is not finite");
     }
   }
   if (Status s = check_indices(mesh, mesh.triangles, "triangles"); !s.ok()) return s;

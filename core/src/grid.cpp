@@ -8,7 +8,9 @@ namespace topovox {
 
 namespace {
 
-Status invalid(const std::string& message) { return {StatusCode::kInvalidArgument, message}; }
+Status invalid(const std::string& message) {
+  return {StatusCode::kInvalidArgument, message};
+}
 
 std::string num(double v) {
   char buf[64];

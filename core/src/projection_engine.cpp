@@ -1,1 +1,183 @@
-// placeholder while the engine lands
+// The paper's single 2D projection algorithm for the crosshair target on triangles
+// (section 5.2.2): each triangle is rasterized along its dominant normal axis. Pixel centres it
+// covers give the voxel at the triangle's depth (the crosshair arm along that axis); at pixels
+// it only partly covers, the two in-plane arms are tested from the triangle's extent on the
+// pixel's bisectors. Ties follow the same perturbation rule as the Embree engine.
+#include <algorithm>
+#include <cmath>
+
+#include "engine_internal.h"
+
+namespace topovox::detail {
+namespace {
+
+constexpr double kEps = 1e-9;  // relative tolerance for "on the triangle's boundary"
+
+struct Extent {
+  double lo, hi;
+  bool ok;
+};
+
+// Extent along axis `s` of the triangle's intersection with the line t = tc (2D coordinates
+// (s, t) of the three projected vertices).
+inline Extent line_extent(const double s[3], const double t[3], double tc) {
+  Extent e{1e300, -1e300, false};
+  for (int i = 0; i < 3; ++i) {
+    const int j = (i + 1) % 3;
+    const double ti = t[i] - tc, tj = t[j] - tc;
+    if (ti * tj > 0) continue;
+    if (ti == tj) {  // edge lies on the line
+      e.lo = std::min({e.lo, s[i], s[j]});
+      e.hi = std::max({e.hi, s[i], s[j]});
+    } else {
+      const double x = s[i] + (s[j] - s[i]) * (ti / (ti - tj));
+      e.lo = std::min(e.lo, x);
+      e.hi = std::max(e.hi, x);
+    }
+    e.ok = true;
+  }
+  if (e.ok) {
+    const double slack = kEps * (1 + std::max(std::fabs(e.lo), std::fabs(e.hi)));
+    e.lo -= slack;
+    e.hi += slack;
+  }
+  return e;
+}
+
+class ProjectionEngine final : public TileEngine {
+ public:
+  explicit ProjectionEngine(const LatticeGeometry& g) : g_(g) {}
+
+  void process(const TileJob& job, TileGrid& out, TileCounters& /*counters*/,
+               const CancelToken* cancel) const override {
+    size_t n = 0;
+    for (uint32_t p : job.primitives) {
+      if (cancel && (++n & 1023) == 0) cancel->check();
+      triangle(p, job, out);
+    }
+  }
+
+ private:
+  void triangle(uint32_t p, const TileJob& job, TileGrid& out) const {
+    const uint32_t* t = &g_.triangles[3 * size_t(p)];
+    const auto P0 = g_.vertex(t[0]), P1 = g_.vertex(t[1]), P2 = g_.vertex(t[2]);
+    const double e1[3] = {P1[0] - P0[0], P1[1] - P0[1], P1[2] - P0[2]};
+    const double e2[3] = {P2[0] - P0[0], P2[1] - P0[1], P2[2] - P0[2]};
+    const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                         e1[0] * e2[1] - e1[1] * e2[0]};
+    int w = 0;
+    if (std::fabs(n[1]) > std::fabs(n[w])) w = 1;
+    if (std::fabs(n[2]) > std::fabs(n[w])) w = 2;
+    if (n[w] == 0) return;  // zero area: met by no target under the perturbation
+    const int u = w == 0 ? 1 : 0, v = w == 2 ? 1 : 2;
+    const double us[3] = {P0[u], P1[u], P2[u]}, vs[3] = {P0[v], P1[v], P2[v]};
+    const double d = n[0] * P0[0] + n[1] * P0[1] + n[2] * P0[2];
+    const double gu = -n[u] / n[w], gv = -n[v] / n[w];
+    double dir_u[3] = {0, 0, 0}, dir_v[3] = {0, 0, 0}, dir_w[3] = {0, 0, 0};
+    dir_u[u] = dir_v[v] = dir_w[w] = 1;
+    const int64_t U0 = job.origin[u], U1 = U0 + job.size[u];  // tile voxel range [U0, U1)
+    const int64_t V0 = job.origin[v], V1 = V0 + job.size[v];
+    const double umin = std::min({us[0], us[1], us[2]}), umax = std::max({us[0], us[1], us[2]});
+    const double vmin = std::min({vs[0], vs[1], vs[2]}), vmax = std::max({vs[0], vs[1], vs[2]});
+    auto mark = [&](int64_t iu, int64_t iv, int64_t iw) {
+      int64_t x[3];
+      x[u] = iu, x[v] = iv, x[w] = iw;
+      out.mark(x[0], x[1], x[2]);
+    };
+
+    // In-plane arm test on one line of the projection: the arm along axis `along` at cross
+    // coordinate `cross` (pixel row/column), over [sl, sr] of the triangle's extent [lo, hi]
+    // clipped to one pixel. Depth is linear with slope g along the arm.
+    auto arms = [&](int along, double w_at0, double g, double sl, double sr, double lo, double hi,
+                    const double* dir, int64_t cross) {
+      const double wl = w_at0 + g * sl, wr = w_at0 + g * sr;
+      const double wmin = std::min(wl, wr), wmax = std::max(wl, wr);
+      const double slack = kEps * (1 + std::fabs(wmax));
+      const int64_t c0 = int64_t(std::ceil(wmin - 0.5 - slack));
+      const int64_t c1 = int64_t(std::floor(wmax - 0.5 + slack));
+      for (int64_t c = c0; c <= c1; ++c) {
+        if (g == 0) continue;  // the arm lies in the triangle's plane: no hit, as perturbed
+        double s = (double(c) + 0.5 - w_at0) / g;
+        s = std::clamp(s, sl, sr);
+        const double bs = kEps * (1 + std::fabs(s));
+        const bool boundary = s - lo <= bs || hi - s <= bs;
+        const PieceRange pr = pieces_for_hit(s, n, dir, boundary);
+        for (int64_t k = pr.first; k <= pr.last; ++k) {
+          if (along == u)
+            mark(k, cross, c);
+          else
+            mark(cross, k, c);
+        }
+      }
+    };
+
+    // Rows: pixel centres (the arm along w) and the u-arms at the row's end pixels.
+    const int64_t b0 =
+        std::max<int64_t>(V0, int64_t(std::ceil(vmin - 0.5 - kEps * (1 + std::fabs(vmin)))));
+    const int64_t b1 =
+        std::min<int64_t>(V1 - 1, int64_t(std::floor(vmax - 0.5 + kEps * (1 + std::fabs(vmax)))));
+    for (int64_t b = b0; b <= b1; ++b) {
+      const double vc = double(b) + 0.5;
+      const Extent e = line_extent(us, vs, vc);
+      if (!e.ok) continue;
+      const double w_row = (d - n[v] * vc) / n[w];
+      // A triangle edge lying on the row line puts every centre of the row on the boundary.
+      bool edge_on_row = false;
+      for (int i = 0; i < 3; ++i)
+        edge_on_row = edge_on_row || (vs[i] == vc && vs[(i + 1) % 3] == vc);
+      const int64_t a0 = std::max<int64_t>(U0, int64_t(std::ceil(e.lo - 0.5)));
+      const int64_t a1 = std::min<int64_t>(U1 - 1, int64_t(std::floor(e.hi - 0.5)));
+      for (int64_t a = a0; a <= a1; ++a) {
+        const double uc = double(a) + 0.5;
+        const double wd = w_row + gu * uc;
+        const double bs = kEps * (1 + std::fabs(uc));
+        const bool boundary = edge_on_row || uc - e.lo <= 2 * bs || e.hi - uc <= 2 * bs;
+        const PieceRange pr = pieces_for_hit(wd, n, dir_w, boundary);
+        for (int64_t k = pr.first; k <= pr.last; ++k) mark(a, b, k);
+      }
+      const int64_t ends[2] = {int64_t(std::floor(e.lo)), int64_t(std::floor(e.hi))};
+      for (int i = 0; i < 2; ++i) {
+        const int64_t a = ends[i];
+        if (i == 1 && a == ends[0]) break;
+        const double uc = double(a) + 0.5;
+        if (uc >= e.lo && uc <= e.hi) continue;  // centre covered: the w-arm decided it
+        if (a < U0 - 1 || a > U1) continue;
+        const double sl = std::max(e.lo, double(a)), sr = std::min(e.hi, double(a + 1));
+        if (sl > sr) continue;
+        arms(u, w_row, gu, sl, sr, e.lo, e.hi, dir_u, b);
+      }
+    }
+    // Columns: the v-arms at the column's end pixels.
+    const int64_t c0 =
+        std::max<int64_t>(U0, int64_t(std::ceil(umin - 0.5 - kEps * (1 + std::fabs(umin)))));
+    const int64_t c1 =
+        std::min<int64_t>(U1 - 1, int64_t(std::floor(umax - 0.5 + kEps * (1 + std::fabs(umax)))));
+    for (int64_t a = c0; a <= c1; ++a) {
+      const double uc = double(a) + 0.5;
+      const Extent e = line_extent(vs, us, uc);
+      if (!e.ok) continue;
+      const double w_col = (d - n[u] * uc) / n[w];
+      const int64_t ends[2] = {int64_t(std::floor(e.lo)), int64_t(std::floor(e.hi))};
+      for (int i = 0; i < 2; ++i) {
+        const int64_t b = ends[i];
+        if (i == 1 && b == ends[0]) break;
+        const double vc = double(b) + 0.5;
+        if (vc >= e.lo && vc <= e.hi) continue;
+        if (b < V0 - 1 || b > V1) continue;
+        const double sl = std::max(e.lo, double(b)), sr = std::min(e.hi, double(b + 1));
+        if (sl > sr) continue;
+        arms(v, w_col, gv, sl, sr, e.lo, e.hi, dir_v, a);
+      }
+    }
+  }
+
+  const LatticeGeometry& g_;
+};
+
+}  // namespace
+
+std::unique_ptr<TileEngine> make_projection_engine(const LatticeGeometry& g) {
+  return std::make_unique<ProjectionEngine>(g);
+}
+
+}  // namespace topovox::detail

@@ -1,1 +1,190 @@
-// placeholder while the engine lands
+// Lattice transform, binning of primitives into tiles, and the dense per-tile bitmask.
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <atomic>
+#include <bit>
+#include <cstring>
+
+#include "engine_internal.h"
+
+namespace topovox::detail {
+
+LatticeGeometry to_lattice(const std::vector<Mesh>& meshes, const Grid& grid) {
+  LatticeGeometry g;
+  size_t verts = 0, tris = 0, quads = 0;
+  for (const Mesh& m : meshes) {
+    verts += m.positions.size();
+    tris += m.triangles.size();
+    quads += m.quads.size();
+  }
+  g.positions.resize(verts);
+  g.triangles.reserve(tris);
+  g.quads.reserve(quads);
+  size_t base = 0;
+  const double inv = 1.0 / grid.voxel_size;
+  for (const Mesh& m : meshes) {
+    const size_t n = m.positions.size();
+    float* dst = g.positions.data() + base;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n / 3, 1 << 14), [&](const auto& r) {
+      for (size_t v = r.begin(); v < r.end(); ++v)
+        for (int a = 0; a < 3; ++a)
+          dst[3 * v + a] = float((double(m.positions[3 * v + a]) - grid.origin[a]) * inv);
+    });
+    const uint32_t offset = uint32_t(base / 3);
+    for (uint32_t i : m.triangles) g.triangles.push_back(i + offset);
+    for (uint32_t i : m.quads) g.quads.push_back(i + offset);
+    base += n;
+  }
+  return g;
+}
+
+void primitive_bounds(const LatticeGeometry& g, uint32_t p, float lo[3], float hi[3]) {
+  const uint32_t* idx;
+  int n;
+  if (p < g.triangle_count()) {
+    idx = &g.triangles[3 * size_t(p)];
+    n = 3;
+  } else {
+    idx = &g.quads[4 * (size_t(p) - g.triangle_count())];
+    n = 4;
+  }
+  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = g.positions[3 * size_t(idx[0]) + a];
+  for (int c = 1; c < n; ++c)
+    for (int a = 0; a < 3; ++a) {
+      const float v = g.positions[3 * size_t(idx[c]) + a];
+      lo[a] = std::min(lo[a], v);
+      hi[a] = std::max(hi[a], v);
+    }
+}
+
+namespace {
+
+struct TileRange {
+  int32_t lo[3], hi[3];
+  bool empty;
+};
+
+TileRange tile_range(const LatticeGeometry& g, uint32_t p, const int64_t tiles[3], int tile_size) {
+  float lo[3], hi[3];
+  primitive_bounds(g, p, lo, hi);
+  TileRange r{};
+  r.empty = false;
+  for (int a = 0; a < 3; ++a) {
+    const double l = std::floor((double(lo[a]) - kBinMargin) / tile_size);
+    const double h = std::floor((double(hi[a]) + kBinMargin) / tile_size);
+    if (h < 0 || l >= double(tiles[a])) r.empty = true;
+    r.lo[a] = int32_t(std::clamp(l, 0.0, double(tiles[a] - 1)));
+    r.hi[a] = int32_t(std::clamp(h, 0.0, double(tiles[a] - 1)));
+  }
+  return r;
+}
+
+uint64_t tile_key(int32_t x, int32_t y, int32_t z) {
+  return uint64_t(z) << 42 | uint64_t(y) << 21 | uint64_t(x);
+}
+
+}  // namespace
+
+TileBins bin_primitives(const LatticeGeometry& g, const Grid& grid, int tile_size,
+                        uint64_t budget) {
+  const int64_t tiles[3] = {(grid.dims[0] + tile_size - 1) / tile_size,
+                            (grid.dims[1] + tile_size - 1) / tile_size,
+                            (grid.dims[2] + tile_size - 1) / tile_size};
+  const size_t n = g.primitive_count();
+  // Pass 1: how many (tile, primitive) pairs, so the memory is checked before it is taken.
+  std::vector<uint32_t> counts(n);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
+    for (size_t p = r.begin(); p < r.end(); ++p) {
+      const TileRange t = tile_range(g, uint32_t(p), tiles, tile_size);
+      counts[p] = t.empty ? 0
+                          : uint32_t(t.hi[0] - t.lo[0] + 1) * uint32_t(t.hi[1] - t.lo[1] + 1) *
+                                uint32_t(t.hi[2] - t.lo[2] + 1);
+    }
+  });
+  std::vector<uint64_t> start(n + 1, 0);
+  for (size_t p = 0; p < n; ++p) start[p + 1] = start[p] + counts[p];
+  const uint64_t pairs = start[n];
+  const uint64_t bytes = pairs * (sizeof(uint64_t) + 2 * sizeof(uint32_t));
+  if (bytes > budget)
+    throw Error(StatusCode::kResourceExhausted,
+                "memory_budget: binning " + std::to_string(pairs) + " primitive-tile pairs needs " +
+                    std::to_string(bytes >> 20) + " MiB; raise the budget or use larger tiles");
+  counts = {};
+  struct Pair {
+    uint64_t key;
+    uint32_t prim;
+  };
+  std::vector<Pair> all(pairs);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
+    for (size_t p = r.begin(); p < r.end(); ++p) {
+      const TileRange t = tile_range(g, uint32_t(p), tiles, tile_size);
+      if (t.empty) continue;
+      uint64_t o = start[p];
+      for (int32_t z = t.lo[2]; z <= t.hi[2]; ++z)
+        for (int32_t y = t.lo[1]; y <= t.hi[1]; ++y)
+          for (int32_t x = t.lo[0]; x <= t.hi[0]; ++x) all[o++] = {tile_key(x, y, z), uint32_t(p)};
+    }
+  });
+  start = {};
+  tbb::parallel_sort(all.begin(), all.end(), [](const Pair& a, const Pair& b) {
+    return a.key != b.key ? a.key < b.key : a.prim < b.prim;
+  });
+  TileBins bins;
+  bins.prims.resize(pairs);
+  for (uint64_t i = 0; i < pairs; ++i) {
+    if (i == 0 || all[i].key != all[i - 1].key) {
+      const uint64_t k = all[i].key;
+      bins.tiles.push_back(
+          {int32_t(k & 0x1FFFFF), int32_t((k >> 21) & 0x1FFFFF), int32_t(k >> 42)});
+      bins.offsets.push_back(i);
+    }
+    bins.prims[i] = all[i].prim;
+  }
+  bins.offsets.push_back(pairs);
+  return bins;
+}
+
+TileJob TileBins::job(size_t t, const Grid& grid, int tile_size) const {
+  TileJob job;
+  job.coord = tiles[t];
+  for (int a = 0; a < 3; ++a) {
+    job.origin[a] = int64_t(tiles[t][a]) * tile_size;
+    job.size[a] = int32_t(std::min<int64_t>(tile_size, grid.dims[a] - job.origin[a]));
+  }
+  job.primitives =
+      std::span<const uint32_t>(prims.data() + offsets[t], offsets[t + 1] - offsets[t]);
+  return job;
+}
+
+void TileGrid::reset(const TileJob& job) {
+  coord_ = job.coord;
+  origin_ = job.origin;
+  size_ = job.size;
+  for (int a = 0; a < 3; ++a) nb_[a] = size_t((size_[a] + 7) / 8);
+  const size_t words = nb_[0] * nb_[1] * nb_[2] * 8;
+  if (masks_.size() < words) masks_.resize(words, 0);  // extract() leaves it zeroed
+}
+
+TileBricks TileGrid::extract() {
+  TileBricks out;
+  out.tile = coord_;
+  const int32_t bx0 = int32_t(origin_[0] / 8), by0 = int32_t(origin_[1] / 8),
+                bz0 = int32_t(origin_[2] / 8);
+  size_t brick = 0;
+  for (size_t z = 0; z < nb_[2]; ++z)
+    for (size_t y = 0; y < nb_[1]; ++y)
+      for (size_t x = 0; x < nb_[0]; ++x, ++brick) {
+        uint64_t* m = &masks_[brick * 8];
+        if ((m[0] | m[1] | m[2] | m[3] | m[4] | m[5] | m[6] | m[7]) == 0) continue;
+        Brick b;
+        b.coord = {bx0 + int32_t(x), by0 + int32_t(y), bz0 + int32_t(z)};
+        std::memcpy(b.mask.data(), m, 64);
+        std::memset(m, 0, 64);
+        out.bricks.push_back(b);
+      }
+  return out;
+}
+
+}  // namespace topovox::detail

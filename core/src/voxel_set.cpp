@@ -19,7 +19,9 @@ bool Brick::empty() const {
   return true;
 }
 
-bool operator==(const Brick& a, const Brick& b) { return a.coord == b.coord && a.mask == b.mask; }
+bool operator==(const Brick& a, const Brick& b) {
+  return a.coord == b.coord && a.mask == b.mask;
+}
 
 void VoxelSet::append(TileBricks&& tile) {
   for (const Brick& b : tile.bricks) voxels_ += uint64_t(b.count());
@@ -47,7 +49,8 @@ void VoxelSet::for_each_voxel(const std::function<void(int64_t, int64_t, int64_t
 std::vector<Brick> VoxelSet::sorted_bricks() const {
   std::vector<Brick> all;
   all.reserve(bricks_);
-  for (const TileBricks& tile : tiles_) all.insert(all.end(), tile.bricks.begin(), tile.bricks.end());
+  for (const TileBricks& tile : tiles_)
+    all.insert(all.end(), tile.bricks.begin(), tile.bricks.end());
   std::sort(all.begin(), all.end(),
             [](const Brick& a, const Brick& b) { return a.coord < b.coord; });
   std::vector<Brick> merged;
@@ -68,7 +71,9 @@ uint64_t brick_key(int64_t bx, int64_t by, int64_t bz) {
   return (uint64_t(bz) & 0x1FFFFF) << 42 | (uint64_t(by) & 0x1FFFFF) << 21 |
          (uint64_t(bx) & 0x1FFFFF);
 }
-int64_t floor_div8(int64_t v) { return v >= 0 ? v / 8 : -((-v + 7) / 8); }
+int64_t floor_div8(int64_t v) {
+  return v >= 0 ? v / 8 : -((-v + 7) / 8);
+}
 }  // namespace
 
 VoxelLookup::VoxelLookup(const VoxelSet& set) {

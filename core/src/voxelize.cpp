@@ -1,1 +1,199 @@
-// placeholder while the engine lands
+// voxelize(): validation of options, engine choice, and the tile pipeline (parallel tiles,
+// delivered to the sink in deterministic order with a bounded number of tiles in flight).
+#include "topovox/voxelize.h"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
+#include <chrono>
+#include <thread>
+
+#include "engine_internal.h"
+
+namespace topovox {
+
+void CancelToken::check() const {
+  if (cancelled_.load(std::memory_order_relaxed))
+    throw Error(StatusCode::kCancelled, "the job was cancelled");
+  if (deadline_ && std::chrono::steady_clock::now() > *deadline_)
+    throw Error(StatusCode::kDeadlineExceeded, "the job's deadline passed");
+}
+
+bool CancelToken::stop_requested() const {
+  return cancelled_.load(std::memory_order_relaxed) ||
+         (deadline_ && std::chrono::steady_clock::now() > *deadline_);
+}
+
+const char* engine_name(EngineKind engine) {
+  switch (engine) {
+    case EngineKind::kAuto:
+      return "auto";
+    case EngineKind::kEmbree:
+      return "embree";
+    case EngineKind::kProjection:
+      return "projection";
+  }
+  return "?";
+}
+
+std::optional<EngineKind> parse_engine(std::string_view name) {
+  for (EngineKind e : {EngineKind::kAuto, EngineKind::kEmbree, EngineKind::kProjection})
+    if (name == engine_name(e)) return e;
+  return std::nullopt;
+}
+
+Status validate(const VoxelizeOptions& o) {
+  if (o.threads < 0 || o.threads > 1024)
+    return {StatusCode::kInvalidArgument,
+            "options.threads = " + std::to_string(o.threads) + " is outside [0, 1024]"};
+  if (o.tile_size < 8 || o.tile_size > 1024 || o.tile_size % 8 != 0)
+    return {StatusCode::kInvalidArgument, "options.tile_size = " + std::to_string(o.tile_size) +
+                                              " must be a multiple of 8 in [8, 1024]"};
+  if (o.engine == EngineKind::kProjection && o.target != Target::kCrosshair)
+    return {StatusCode::kInvalidArgument,
+            "options.engine: the projection engine implements only the crosshair target"};
+  if (o.engine == EngineKind::kProjection && o.rays == RayMode::kShort)
+    return {StatusCode::kInvalidArgument,
+            "options.rays: short rays belong to the embree engine, not projection"};
+  return Status::Ok();
+}
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+class CollectingSink final : public VoxelSink {
+ public:
+  explicit CollectingSink(VoxelSet& set) : set_(set) {}
+  void consume(TileBricks&& tile) override { set_.append(std::move(tile)); }
+
+ private:
+  VoxelSet& set_;
+};
+
+}  // namespace
+
+VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
+                       const VoxelizeOptions& options, VoxelSink& sink) {
+  const auto t0 = std::chrono::steady_clock::now();
+  throw_if_error(validate(options));
+  throw_if_error(validate(grid));
+  bool has_quads = false;
+  for (const Mesh& m : meshes) has_quads = has_quads || !m.quads.empty();
+  EngineKind engine = options.engine;
+  if (engine == EngineKind::kAuto)
+    engine = (options.target == Target::kCrosshair && options.rays == RayMode::kLong && !has_quads)
+                 ? EngineKind::kProjection
+                 : EngineKind::kEmbree;
+  if (engine == EngineKind::kProjection && has_quads)
+    throw Error(StatusCode::kInvalidArgument,
+                "options.engine: the projection engine takes triangles only; the scene has quads");
+
+  const int threads = options.threads > 0 ? options.threads
+                                          : int(std::max(1u, std::thread::hardware_concurrency()));
+  const int tile_size = options.tile_size;
+  // Fixed costs first, so an impossible job is refused before anything large is allocated.
+  uint64_t prims = 0, verts = 0;
+  for (const Mesh& m : meshes) {
+    prims += m.triangle_count() + m.quad_count();
+    verts += m.vertex_count();
+  }
+  const uint64_t tile_bytes = uint64_t(tile_size) * tile_size * tile_size / 8;
+  const uint64_t fixed = verts * 12 + prims * 16 +
+                         (engine == EngineKind::kEmbree ? prims * 128 : 0) +
+                         uint64_t(2 * threads + 2) * tile_bytes;
+  if (fixed > options.memory_budget)
+    throw Error(StatusCode::kResourceExhausted,
+                "memory_budget: " + std::to_string(options.memory_budget >> 20) +
+                    " MiB is less than the job's fixed cost of about " +
+                    std::to_string(fixed >> 20) + " MiB");
+
+  VoxelizeStats stats;
+  stats.engine_used = engine;
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    const detail::LatticeGeometry lattice = detail::to_lattice(meshes, grid);
+    const detail::TileBins bins =
+        detail::bin_primitives(lattice, grid, tile_size, options.memory_budget - fixed);
+    std::unique_ptr<detail::TileEngine> eng =
+        engine == EngineKind::kProjection
+            ? detail::make_projection_engine(lattice)
+            : detail::make_embree_engine(lattice, options.target, options.rays,
+                                         options.memory_budget - fixed);
+    stats.setup_seconds = seconds_since(t0);
+    stats.tiles = bins.size();
+
+    struct Result {
+      TileBricks bricks;
+      detail::TileCounters counters;
+    };
+    tbb::enumerable_thread_specific<detail::TileGrid> grids;
+    size_t next = 0, delivered = 0;
+    int last_percent = -1;
+    const uint64_t output_budget = options.memory_budget - fixed;
+    tbb::parallel_pipeline(
+        size_t(2 * threads),
+        tbb::make_filter<void, size_t>(tbb::filter_mode::serial_in_order,
+                                       [&](tbb::flow_control& fc) -> size_t {
+                                         if (next >= bins.size()) {
+                                           fc.stop();
+                                           return 0;
+                                         }
+                                         if (options.cancel) options.cancel->check();
+                                         return next++;
+                                       }) &
+            tbb::make_filter<size_t, std::shared_ptr<Result>>(
+                tbb::filter_mode::parallel,
+                [&](size_t t) {
+                  const detail::TileJob job = bins.job(t, grid, tile_size);
+                  detail::TileGrid& tg = grids.local();
+                  tg.reset(job);
+                  auto r = std::make_shared<Result>();
+                  eng->process(job, tg, r->counters, options.cancel);
+                  r->bricks = tg.extract();
+                  return r;
+                }) &
+            tbb::make_filter<std::shared_ptr<Result>, void>(
+                tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Result> r) {
+                  stats.rays += r->counters.rays;
+                  stats.hits += r->counters.hits;
+                  ++delivered;
+                  if (!r->bricks.bricks.empty()) {
+                    for (const Brick& b : r->bricks.bricks) stats.voxels += uint64_t(b.count());
+                    stats.bricks += r->bricks.bricks.size();
+                    if (stats.bricks > options.max_bricks)
+                      throw Error(StatusCode::kResourceExhausted,
+                                  "max_bricks: the result exceeds " +
+                                      std::to_string(options.max_bricks) + " bricks");
+                    if (sink.keeps_bricks() && stats.bricks * sizeof(Brick) > output_budget)
+                      throw Error(StatusCode::kResourceExhausted,
+                                  "memory_budget: the result exceeds the memory budget after " +
+                                      std::to_string(stats.bricks) + " bricks");
+                    sink.consume(std::move(r->bricks));
+                  }
+                  if (options.progress) {
+                    const int percent = int(100 * delivered / std::max<size_t>(1, bins.size()));
+                    if (percent != last_percent) {
+                      last_percent = percent;
+                      options.progress(double(delivered) / double(bins.size()));
+                    }
+                  }
+                }));
+  });
+  stats.seconds = seconds_since(t0);
+  return stats;
+}
+
+VoxelSet voxelize(const std::vector<Mesh>& meshes, const Grid& grid, const VoxelizeOptions& options,
+                  VoxelizeStats* stats) {
+  VoxelSet set(grid);
+  CollectingSink sink(set);
+  const VoxelizeStats s = voxelize(meshes, grid, options, sink);
+  if (stats) *stats = s;
+  return set;
+}
+
+}  // namespace topovox

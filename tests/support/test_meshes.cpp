@@ -45,7 +45,8 @@ Mesh make_sphere(double r, Vec3d c, int slices, int stacks) {
       add_triangle(m, ring(i, j), ring(i + 1, j + 1), ring(i, j + 1));
     }
   }
-  for (int j = 0; j < slices; ++j) add_triangle(m, bottom, ring(stacks - 1, j + 1), ring(stacks - 1, j));
+  for (int j = 0; j < slices; ++j)
+    add_triangle(m, bottom, ring(stacks - 1, j + 1), ring(stacks - 1, j));
   return m;
 }
 
@@ -123,9 +124,13 @@ Mesh make_plane(Vec3d centre, Vec3d n, double h) {
   return m;
 }
 
-std::string testdata_path(const std::string& file) { return std::string(TOPOVOX_TESTDATA_DIR) + "/" + file; }
+std::string testdata_path(const std::string& file) {
+  return std::string(TOPOVOX_TESTDATA_DIR) + "/" + file;
+}
 
-Mesh load_cgal_mesh(const std::string& name) { return io::load_mesh(testdata_path(name + ".off")); }
+Mesh load_cgal_mesh(const std::string& name) {
+  return io::load_mesh(testdata_path(name + ".off"));
+}
 
 void rotate(Mesh& mesh, double ax, double ay, double az) {
   const Box3d b = referenced_bounds(mesh);

@@ -29,10 +29,10 @@ struct Box3d {
 // or quads (4 indices each, planar or not; Embree splits each along its 0-2 diagonal).
 // The voxelizer never changes it; it may be shared read-only between threads.
 struct Mesh {
-  std::string name;                // for messages: file name or scene geometry name
-  std::vector<float> positions;    // 3 per vertex, world units
-  std::vector<uint32_t> triangles; // 3 per triangle, indices into the vertices
-  std::vector<uint32_t> quads;     // 4 per quad, indices into the vertices
+  std::string name;                 // for messages: file name or scene geometry name
+  std::vector<float> positions;     // 3 per vertex, world units
+  std::vector<uint32_t> triangles;  // 3 per triangle, indices into the vertices
+  std::vector<uint32_t> quads;      // 4 per quad, indices into the vertices
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }

@@ -15,30 +15,27 @@ namespace topovox {
 inline constexpr int64_t kMaxGridDim = int64_t{1} << 20;
 
 struct Grid {
-  Vec3d origin;                    // world position of lattice point (0,0,0), the grid's min corner
-  double voxel_size = 1;           // world units per voxel edge, > 0
-  std::array<int64_t, 3> dims{};   // voxels per axis, each in [1, kMaxGridDim]
+  Vec3d origin;                   // world position of lattice point (0,0,0), the grid's min corner
+  double voxel_size = 1;          // world units per voxel edge, > 0
+  std::array<int64_t, 3> dims{};  // voxels per axis, each in [1, kMaxGridDim]
 
   Vec3d lattice_from_world(const Vec3d& p) const {
     return {(p.x - origin.x) / voxel_size, (p.y - origin.y) / voxel_size,
             (p.z - origin.z) / voxel_size};
   }
   Vec3d world_from_lattice(const Vec3d& p) const {
-    return {origin.x + p.x * voxel_size, origin.y + p.y * voxel_size,
-            origin.z + p.z * voxel_size};
+    return {origin.x + p.x * voxel_size, origin.y + p.y * voxel_size, origin.z + p.z * voxel_size};
   }
-  uint64_t voxel_count() const {
-    return uint64_t(dims[0]) * uint64_t(dims[1]) * uint64_t(dims[2]);
-  }
+  uint64_t voxel_count() const { return uint64_t(dims[0]) * uint64_t(dims[1]) * uint64_t(dims[2]); }
 };
 
 // How the user asks for a grid. Exactly one of: resolution; voxel_size; voxel_size + origin + dims.
 struct GridSpec {
-  std::optional<int64_t> resolution;   // voxels spanning the longest side of the input bounds
-  std::optional<double> voxel_size;    // world units per voxel
-  std::optional<Vec3d> origin;         // explicit grid: min corner in world units
+  std::optional<int64_t> resolution;  // voxels spanning the longest side of the input bounds
+  std::optional<double> voxel_size;   // world units per voxel
+  std::optional<Vec3d> origin;        // explicit grid: min corner in world units
   std::optional<std::array<int64_t, 3>> dims;  // explicit grid: voxels per axis
-  int64_t padding = 1;                 // empty voxels added on every side (resolution/voxel_size)
+  int64_t padding = 1;  // empty voxels added on every side (resolution/voxel_size)
 };
 
 // Checks a spec on its own (ranges, finiteness, a consistent combination of fields).

@@ -17,8 +17,8 @@ namespace topovox {
 struct SeparationReport {
   bool separating = false;
   int k = 6;
-  uint64_t inside_voxels = 0;    // |I^d|: untouched voxels whose centre is inside
-  uint64_t outside_voxels = 0;   // |O^d| within the checked box (the box is the grid + 1 layer)
+  uint64_t inside_voxels = 0;   // |I^d|: untouched voxels whose centre is inside
+  uint64_t outside_voxels = 0;  // |O^d| within the checked box (the box is the grid + 1 layer)
   // When not separating: a free (non-result) voxel of I^d reached from O^d by a k-path.
   std::array<int64_t, 3> leak{};
   std::string message;
@@ -33,7 +33,7 @@ SeparationReport check_separation(const std::vector<Mesh>& closed_meshes, const 
                                   int k, uint64_t max_voxels = uint64_t{1} << 30);
 
 struct CoverReport {
-  uint64_t stray_voxels = 0;          // result voxels whose closed box meets no primitive
+  uint64_t stray_voxels = 0;  // result voxels whose closed box meets no primitive
   std::array<int64_t, 3> first_stray{};
 };
 // Every result voxel must meet the surface (the cover is the conservative superset).

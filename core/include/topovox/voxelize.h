@@ -45,8 +45,8 @@ struct VoxelizeOptions {
   Target target = Target::kCrosshair;
   EngineKind engine = EngineKind::kAuto;
   RayMode rays = RayMode::kLong;
-  int threads = 0;          // 0: all hardware threads
-  int tile_size = 128;      // voxels per tile edge; a multiple of 8 in [8, 1024]
+  int threads = 0;      // 0: all hardware threads
+  int tile_size = 128;  // voxels per tile edge; a multiple of 8 in [8, 1024]
   // Bytes the call may hold: BVH, binning, tiles in flight and the output kept by the caller's
   // sink are estimated against it; over budget -> Error(kResourceExhausted), checked before the
   // allocation where the size is known up front and per tile for the output.
@@ -64,17 +64,19 @@ class VoxelSink {
  public:
   virtual ~VoxelSink() = default;
   virtual void consume(TileBricks&& tile) = 0;
+  // Whether the sink keeps what it consumes (counted against the memory budget) or streams it on.
+  virtual bool keeps_bricks() const { return true; }
 };
 
 struct VoxelizeStats {
   EngineKind engine_used = EngineKind::kEmbree;
   uint64_t voxels = 0;
   uint64_t bricks = 0;
-  uint64_t tiles = 0;           // tiles that geometry touches (the ones processed)
-  uint64_t rays = 0;            // rays cast (Embree engine)
-  uint64_t hits = 0;            // hits delivered to the filter (Embree engine)
-  double setup_seconds = 0;     // lattice transform, binning, BVH build
-  double seconds = 0;           // whole call
+  uint64_t tiles = 0;        // tiles that geometry touches (the ones processed)
+  uint64_t rays = 0;         // rays cast (Embree engine)
+  uint64_t hits = 0;         // hits delivered to the filter (Embree engine)
+  double setup_seconds = 0;  // lattice transform, binning, BVH build
+  double seconds = 0;        // whole call
 };
 
 // Voxelizes `meshes` (already validated, see validate(Mesh)) into `grid` with `options.target`.
@@ -86,8 +88,8 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
                        const VoxelizeOptions& options, VoxelSink& sink);
 
 // Convenience: collects every tile into a VoxelSet.
-VoxelSet voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
-                  const VoxelizeOptions& options, VoxelizeStats* stats = nullptr);
+VoxelSet voxelize(const std::vector<Mesh>& meshes, const Grid& grid, const VoxelizeOptions& options,
+                  VoxelizeStats* stats = nullptr);
 
 Status validate(const VoxelizeOptions& options);
 const char* engine_name(EngineKind engine);

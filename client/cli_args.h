@@ -1,0 +1,41 @@
+// Strict command-line parsing for the topovox CLI: every value is checked and every error names
+// the flag it came from.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "topovox/grid.h"
+#include "topovox/voxelize.h"
+
+namespace topovox::cli {
+
+struct VoxelizeArgs {
+  std::string input;
+  std::vector<std::string> outputs;
+  GridSpec grid;
+  VoxelizeOptions options;
+  uint64_t memory_budget_mib = 8192;
+  bool quiet = false;
+  std::string stats_json;  // write timings and counts as JSON to this file
+};
+
+struct VerifyArgs {
+  std::string input;
+  std::string voxels;
+  Target target = Target::kCrosshair;
+  std::optional<int> thin_axis;     // check at most one voxel per column along this axis
+  std::optional<int> connectivity;  // check the result is one k-connected component
+  bool cover = true;
+};
+
+// Throws Error(kInvalidArgument) with a message naming the flag.
+VoxelizeArgs parse_voxelize(const std::vector<std::string>& args);
+VerifyArgs parse_verify(const std::vector<std::string>& args);
+
+// Parsers for one value; `flag` names it in errors.
+int64_t parse_int(const std::string& flag, const std::string& text, int64_t lo, int64_t hi);
+double parse_double(const std::string& flag, const std::string& text);
+
+}  // namespace topovox::cli

@@ -1,0 +1,162 @@
+// Shared internals of the two engines: lattice-space geometry, triangle binning into tiles, the
+// dense per-tile bitmask, and the tie rule of the infinitesimal perturbation (paper section 3.2).
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "topovox/voxelize.h"
+
+namespace topovox::detail {
+
+// Every input mesh moved into lattice space (voxel (i,j,k) = [i,i+1]^3) as float, the precision
+// the BVH sees. Quads are kept as quads for Embree; `triangles` is used by the projection engine.
+struct LatticeGeometry {
+  std::vector<float> positions;     // xyz per vertex, lattice space
+  std::vector<uint32_t> triangles;  // 3 per triangle
+  std::vector<uint32_t> quads;      // 4 per quad
+  size_t triangle_count() const { return triangles.size() / 3; }
+  size_t quad_count() const { return quads.size() / 4; }
+  size_t primitive_count() const { return triangle_count() + quad_count(); }
+  // Primitive p: triangles first, then quads.
+  std::array<double, 3> vertex(uint32_t v) const {
+    return {positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]};
+  }
+};
+
+LatticeGeometry to_lattice(const std::vector<Mesh>& meshes, const Grid& grid);
+
+// Closed lattice bounds of primitive p.
+void primitive_bounds(const LatticeGeometry& g, uint32_t p, float lo[3], float hi[3]);
+
+struct TileJob {
+  std::array<int32_t, 3> coord{};        // tile index
+  std::array<int64_t, 3> origin{};       // first voxel of the tile
+  std::array<int32_t, 3> size{};         // voxels of the tile inside the grid (<= tile_size)
+  std::span<const uint32_t> primitives;  // primitives whose bounds meet the tile (+ epsilon)
+};
+
+// Primitives binned into the tiles their bounds meet, tiles in deterministic z-y-x order.
+struct TileBins {
+  std::vector<std::array<int32_t, 3>> tiles;
+  std::vector<uint64_t> offsets;  // tiles.size() + 1 entries into prims
+  std::vector<uint32_t> prims;
+  size_t size() const { return tiles.size(); }
+  TileJob job(size_t t, const Grid& grid, int tile_size) const;
+};
+
+// Margin by which primitive bounds are grown for binning and culling: a primitive that merely
+// touches a tile boundary can still own a voxel inside it through the tie rule.
+inline constexpr float kBinMargin = 1.0f / 64;
+
+// Bins all primitives into tiles. Checks the binning's memory against `budget` before
+// allocating it (Error kResourceExhausted).
+TileBins bin_primitives(const LatticeGeometry& g, const Grid& grid, int tile_size, uint64_t budget);
+
+// Dense occupancy of one tile in brick-major layout (brick masks exactly as in Brick).
+class TileGrid {
+ public:
+  void reset(const TileJob& job);
+  // Marks voxel (x,y,z) (global indices); ignored outside the tile.
+  void mark(int64_t x, int64_t y, int64_t z) {
+    const int64_t lx = x - origin_[0], ly = y - origin_[1], lz = z - origin_[2];
+    if (uint64_t(lx) >= uint64_t(size_[0]) || uint64_t(ly) >= uint64_t(size_[1]) ||
+        uint64_t(lz) >= uint64_t(size_[2]))
+      return;
+    const size_t brick = (size_t(lz >> 3) * nb_[1] + size_t(ly >> 3)) * nb_[0] + size_t(lx >> 3);
+    masks_[brick * 8 + size_t(lz & 7)] |= uint64_t{1} << ((lx & 7) + 8 * (ly & 7));
+  }
+  // Moves the non-empty bricks out (sorted z-y-x) and leaves the grid empty.
+  TileBricks extract();
+  const std::array<int64_t, 3>& origin() const { return origin_; }
+  const std::array<int32_t, 3>& size() const { return size_; }
+
+ private:
+  std::array<int32_t, 3> coord_{};
+  std::array<int64_t, 3> origin_{};
+  std::array<int32_t, 3> size_{};
+  std::array<size_t, 3> nb_{};
+  std::vector<uint64_t> masks_;
+};
+
+// --- The tie rule ---------------------------------------------------------------------------
+// The input is shifted by d = (e, e^2, e^3). A hit of a ray o + t*dir on a surface with normal n
+// moves by (n.d)/(n.dir): it belongs to the later of two consecutive pieces iff
+// s(n) * (n.dir) > 0, where s(n) is the sign of the first nonzero component of n.
+
+// Sign of the first nonzero component; 0 when the first component that is not exactly zero is
+// too small relative to |n| to trust its sign (then the caller marks both pieces).
+inline int perturbation_sign(const double n[3]) {
+  const double scale = std::fabs(n[0]) + std::fabs(n[1]) + std::fabs(n[2]);
+  for (int c = 0; c < 3; ++c) {
+    if (n[c] == 0) continue;
+    if (std::fabs(n[c]) < 1e-12 * scale) return 0;
+    return n[c] > 0 ? 1 : -1;
+  }
+  return 0;
+}
+
+enum class Tie { kEarlier = 1, kLater = 2, kBoth = 3 };
+
+// Decides an exact tie for a hit strictly inside a surface of normal n on direction dir.
+inline Tie decide_tie(const double n[3], const double dir[3]) {
+  const int s = perturbation_sign(n);
+  const double nd = n[0] * dir[0] + n[1] * dir[1] + n[2] * dir[2];
+  const double scale = (std::fabs(n[0]) + std::fabs(n[1]) + std::fabs(n[2])) *
+                       (std::fabs(dir[0]) + std::fabs(dir[1]) + std::fabs(dir[2]));
+  if (s == 0 || !(std::fabs(nd) > 1e-12 * scale)) return Tie::kBoth;
+  return s * nd > 0 ? Tie::kLater : Tie::kEarlier;
+}
+
+// Tolerance under which a double-precision lattice coordinate counts as exactly on a lattice
+// plane. Exact ties come from geometry placed on the lattice; everything else is far from it.
+inline double tie_tolerance(double magnitude) {
+  return 1e-11 * (1.0 + std::fabs(magnitude));
+}
+
+// Piece indices a hit at lattice coordinate `w` (along the piece axis) belongs to.
+// first..last inclusive (last == first + 1 when both pieces of a tie are marked).
+struct PieceRange {
+  int64_t first, last;
+};
+
+// `at_boundary`: the hit is on the primitive's boundary (mesh edge/vertex), where the normal is
+// not unique: a tie there marks both pieces.
+inline PieceRange pieces_for_hit(double w, const double n[3], const double dir[3],
+                                 bool at_boundary) {
+  const double r = std::nearbyint(w);
+  if (std::fabs(w - r) > tie_tolerance(w)) {
+    const int64_t k = int64_t(std::floor(w));
+    return {k, k};
+  }
+  const int64_t k = int64_t(r);
+  const Tie t = at_boundary ? Tie::kBoth : decide_tie(n, dir);
+  if (t == Tie::kLater) return {k, k};
+  if (t == Tie::kEarlier) return {k - 1, k - 1};
+  return {k - 1, k};
+}
+
+// --- Engines ------------------------------------------------------------------------------------
+
+struct TileCounters {
+  uint64_t rays = 0;
+  uint64_t hits = 0;
+};
+
+// One engine instance per voxelize call; process() is called concurrently for distinct tiles.
+class TileEngine {
+ public:
+  virtual ~TileEngine() = default;
+  virtual void process(const TileJob& job, TileGrid& out, TileCounters& counters,
+                       const CancelToken* cancel) const = 0;
+};
+
+std::unique_ptr<TileEngine> make_embree_engine(const LatticeGeometry& g, Target target,
+                                               RayMode rays, uint64_t memory_budget);
+std::unique_ptr<TileEngine> make_projection_engine(const LatticeGeometry& g);
+
+}  // namespace topovox::detail

@@ -1,0 +1,56 @@
+// Families of lattice lines along which target segments line up, and exact line/triangle hits
+// in double precision (used to settle ties that the float ray tracer can only approximate).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "engine_internal.h"
+
+namespace topovox::detail {
+
+// A family of parallel lines. Coordinates are named (a, b, w): w is the axis the lines advance
+// along by one per unit of ray parameter (direction component 1), a and b the other two.
+// A line is named by its integer coordinates (ia, ib) at the tile's first w-plane W0:
+//   centred lines pass through (ia + 0.5, ib + 0.5) (voxel centres, crosshair),
+//   lattice lines through (ia, ib) (edges, diagonals).
+// Every unit piece [k, k+1] in w of a line is one target segment of one voxel (or, for `four`,
+// the edge shared by four voxels).
+struct LineFamily {
+  int w, a, b;   // axes
+  int da, db;    // direction components along a and b (-1, 0, 1)
+  bool centred;  // through voxel centres instead of lattice points
+  int stride;    // 2: only lines through all-even lattice points (single-diagonal)
+  bool four;     // a hit marks the four voxels around the line (edges target)
+
+  void direction(double d[3]) const {
+    d[w] = 1;
+    d[a] = da;
+    d[b] = db;
+  }
+  // Voxel index along a (and b) of the piece k of line ia (ia at plane W0).
+  int64_t voxel_a(int64_t ia, int64_t k, int64_t W0) const {
+    return ia + da * (k - W0) + (da < 0 ? -1 : 0);
+  }
+  int64_t voxel_b(int64_t ib, int64_t k, int64_t W0) const {
+    return ib + db * (k - W0) + (db < 0 ? -1 : 0);
+  }
+  // The point of line (ia, ib) on the plane w = W0, in xyz.
+  void point(int64_t ia, int64_t ib, int64_t W0, double p[3]) const {
+    const double off = centred ? 0.5 : 0.0;
+    p[a] = double(ia) + off;
+    p[b] = double(ib) + off;
+    p[w] = double(W0);
+  }
+};
+
+std::vector<LineFamily> line_families(Target target);
+
+// Exact-enough intersection of the line P + s*D with triangle (p0, p1, p2), all in lattice
+// coordinates (double). On a hit (boundary included, with a relative tolerance) sets s, the
+// unnormalized normal n and whether the hit lies on the triangle's boundary.
+bool line_triangle(const double P[3], const double D[3], const double p0[3], const double p1[3],
+                   const double p2[3], double& s, double n[3], bool& on_boundary);
+
+}  // namespace topovox::detail

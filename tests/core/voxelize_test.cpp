@@ -1,0 +1,329 @@
+// Properties of the voxelizer: each target's separation guarantee on real and procedural closed
+// meshes in random poses, thinness, engine agreement, determinism, degenerate alignments.
+#include "topovox/voxelize.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "support/test_meshes.h"
+#include "topovox/verify.h"
+
+namespace topovox {
+namespace {
+
+using test::grid_for;
+
+VoxelSet run(const Mesh& mesh, const Grid& grid, Target target, EngineKind engine,
+             RayMode rays = RayMode::kLong, int threads = 2, int tile = 128) {
+  VoxelizeOptions o;
+  o.target = target;
+  o.engine = engine;
+  o.rays = rays;
+  o.threads = threads;
+  o.tile_size = tile;
+  return voxelize({mesh}, grid, o);
+}
+
+struct Case {
+  Target target;
+  EngineKind engine;
+};
+
+const Case kCases[] = {
+    {Target::kCrosshair, EngineKind::kEmbree},      {Target::kCrosshair, EngineKind::kProjection},
+    {Target::kDiagonals, EngineKind::kEmbree},      {Target::kEdges, EngineKind::kEmbree},
+    {Target::kSingleDiagonal, EngineKind::kEmbree},
+};
+
+std::string describe(const Case& c) {
+  return std::string(target_info(c.target).name) + "/" + engine_name(c.engine);
+}
+
+void expect_guarantee(const Mesh& mesh, const Grid& grid, const Case& c, const std::string& what) {
+  const VoxelSet v = run(mesh, grid, c.target, c.engine);
+  ASSERT_GT(v.voxel_count(), 0u) << what;
+  const int k = target_info(c.target).separation;
+  const SeparationReport sep = check_separation({mesh}, v, k);
+  EXPECT_TRUE(sep.separating) << what << " " << describe(c) << ": " << sep.message << " leak at "
+                              << sep.leak[0] << " " << sep.leak[1] << " " << sep.leak[2];
+  EXPECT_GT(sep.inside_voxels, 0u) << what;
+  const CoverReport cover = check_within_cover({mesh}, v);
+  EXPECT_EQ(cover.stray_voxels, 0u)
+      << what << " " << describe(c) << ": stray voxel at " << cover.first_stray[0] << " "
+      << cover.first_stray[1] << " " << cover.first_stray[2];
+}
+
+TEST(Separation, EveryTargetKeepsItsGuaranteeOnProceduralMeshesInRandomPoses) {
+  std::mt19937 rng(12345);
+  for (int res : {16, 23, 64, 128}) {
+    for (int shape = 0; shape < 2; ++shape) {
+      Mesh m =
+          shape == 0 ? test::make_sphere(1.0, {0, 0, 0}) : test::make_torus(1.0, 0.35, {0, 0, 0});
+      test::random_pose(m, rng);
+      const Grid g = grid_for(m, res);
+      for (const Case& c : kCases) expect_guarantee(m, g, c, m.name + " at " + std::to_string(res));
+    }
+  }
+}
+
+class RealMesh : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(RealMesh, EveryTargetKeepsItsGuaranteeInRandomPoses) {
+  const Mesh base = test::load_cgal_mesh(GetParam());
+  std::mt19937 rng(777 + uint32_t(GetParam().size()));
+  for (int res : {16, 61, 160}) {
+    Mesh m = base;
+    test::random_pose(m, rng);
+    const Grid g = grid_for(m, res);
+    for (const Case& c : kCases)
+      expect_guarantee(m, g, c, GetParam() + " at " + std::to_string(res));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cgal, RealMesh,
+                         ::testing::Values("bunny00", "fandisk", "elephant", "femur"));
+
+TEST(Separation, BunnyAt256KeepsCrosshairAndDiagonalsGuarantees) {
+  Mesh m = test::load_cgal_mesh("bunny00");
+  test::rotate(m, 0.3, -0.2, 0.9);
+  const Grid g = grid_for(m, 256);
+  expect_guarantee(m, g, {Target::kCrosshair, EngineKind::kProjection}, "bunny00 at 256");
+  expect_guarantee(m, g, {Target::kDiagonals, EngineKind::kEmbree}, "bunny00 at 256");
+}
+
+TEST(Crosshair, IsThinOnTiltedPlanes) {
+  std::mt19937 rng(99);
+  std::normal_distribution<double> nd;
+  std::uniform_real_distribution<double> off(-0.5, 0.5);
+  for (int i = 0; i < 40; ++i) {
+    const Vec3d n{nd(rng), nd(rng), nd(rng)};
+    const Mesh plane = test::make_plane({off(rng), off(rng), off(rng)}, n, 20.0);
+    GridSpec spec;
+    spec.voxel_size = 0.37;
+    const Grid g = make_grid(spec, referenced_bounds(plane));
+    int axis = 0;
+    for (int a = 1; a < 3; ++a)
+      if (std::fabs(n[a]) > std::fabs(n[axis])) axis = a;
+    for (EngineKind e : {EngineKind::kEmbree, EngineKind::kProjection}) {
+      const VoxelSet v = run(plane, g, Target::kCrosshair, e);
+      ASSERT_GT(v.voxel_count(), 100u);
+      EXPECT_EQ(max_voxels_per_column(v, axis), 1) << "plane " << i << " " << engine_name(e);
+      // A thin plane voxelization is 26-connected... and its crosshair result is 6-separating
+      // locally; at least it must be one 26-connected piece.
+      EXPECT_EQ(connected_components(v, 26), 1u) << "plane " << i << " " << engine_name(e);
+    }
+  }
+}
+
+TEST(Projection, GivesTheSameVoxelsAsEmbreeCrosshair) {
+  std::mt19937 rng(4242);
+  for (const char* name : {"bunny00", "fandisk", "femur"}) {
+    for (int res : {96, 300}) {
+      Mesh m = test::load_cgal_mesh(name);
+      test::random_pose(m, rng);
+      const Grid g = grid_for(m, res);
+      const auto a = run(m, g, Target::kCrosshair, EngineKind::kEmbree).sorted_bricks();
+      const auto b = run(m, g, Target::kCrosshair, EngineKind::kProjection).sorted_bricks();
+      EXPECT_EQ(a.size(), b.size()) << name << " at " << res;
+      EXPECT_TRUE(a == b) << name << " at " << res;
+    }
+  }
+}
+
+TEST(Determinism, ResultIsIdenticalWithOneAndTwoThreads) {
+  Mesh m = test::load_cgal_mesh("bunny00");
+  test::rotate(m, 1.0, 0.5, -0.3);
+  const Grid g = grid_for(m, 200);
+  for (const Case& c : kCases) {
+    const VoxelSet one = run(m, g, c.target, c.engine, RayMode::kLong, 1, 32);
+    const VoxelSet two = run(m, g, c.target, c.engine, RayMode::kLong, 2, 32);
+    ASSERT_EQ(one.tiles().size(), two.tiles().size()) << describe(c);
+    for (size_t t = 0; t < one.tiles().size(); ++t) {
+      ASSERT_EQ(one.tiles()[t].tile, two.tiles()[t].tile) << describe(c);
+      ASSERT_TRUE(one.tiles()[t].bricks == two.tiles()[t].bricks) << describe(c);
+    }
+  }
+}
+
+TEST(Tiling, TileSizeDoesNotChangeTheVoxelSet) {
+  std::mt19937 rng(5);
+  Mesh m = test::make_torus(1.0, 0.4, {0, 0, 0});
+  test::random_pose(m, rng);
+  const Grid g = grid_for(m, 100);
+  for (const Case& c : kCases) {
+    const auto big = run(m, g, c.target, c.engine, RayMode::kLong, 2, 128).sorted_bricks();
+    for (int tile : {8, 16, 40}) {
+      const auto small = run(m, g, c.target, c.engine, RayMode::kLong, 2, tile).sorted_bricks();
+      EXPECT_TRUE(big == small) << describe(c) << " tile " << tile;
+    }
+  }
+}
+
+TEST(ShortRays, GiveTheSameVoxelsAsLongRays) {
+  std::mt19937 rng(8);
+  Mesh sphere = test::make_sphere(1.0, {0, 0, 0});
+  test::random_pose(sphere, rng);
+  Mesh bunny = test::load_cgal_mesh("bunny00");
+  test::random_pose(bunny, rng);
+  for (const Mesh* m : {&sphere, &bunny}) {
+    const Grid g = grid_for(*m, 48);
+    for (Target t :
+         {Target::kCrosshair, Target::kDiagonals, Target::kEdges, Target::kSingleDiagonal}) {
+      const auto lng = run(*m, g, t, EngineKind::kEmbree, RayMode::kLong).sorted_bricks();
+      const auto shrt = run(*m, g, t, EngineKind::kEmbree, RayMode::kShort).sorted_bricks();
+      EXPECT_FALSE(lng.empty());
+      EXPECT_TRUE(lng == shrt) << m->name << " " << target_info(t).name;
+    }
+  }
+}
+
+// Geometry on the lattice: faces on lattice planes, edges through voxel centres and corners.
+// Here the tie rule decides; a hole would break separation.
+TEST(Degenerate, LatticeAlignedShapesHaveNoHolesForEveryTarget) {
+  struct Shape {
+    Mesh mesh;
+    const char* what;
+  };
+  // Lattice space equals world space with this explicit grid (origin 0, voxel size 1).
+  GridSpec spec;
+  spec.origin = Vec3d{0, 0, 0};
+  spec.voxel_size = 1.0;
+  spec.dims = std::array<int64_t, 3>{24, 24, 24};
+  const Grid g = make_grid(spec, {});
+  std::vector<Shape> shapes;
+  shapes.push_back({test::make_box({4, 4, 4}, {18, 17, 16}), "box on integer planes"});
+  shapes.push_back({test::make_box({4.5, 4.5, 4.5}, {17.5, 16.5, 15.5}), "box on centre planes"});
+  shapes.push_back({test::make_box({4, 4.5, 4}, {18.5, 17, 16.5}), "box on mixed planes"});
+  shapes.push_back({test::make_octahedron(8, {12.5, 12.5, 12.5}), "octahedron about a centre"});
+  shapes.push_back({test::make_octahedron(8, {12, 12, 12}), "octahedron about a corner"});
+  shapes.push_back({test::make_octahedron(7.5, {12, 12.5, 12}), "octahedron, mixed"});
+  for (const Shape& s : shapes) {
+    for (const Case& c : kCases) {
+      const VoxelSet v = run(s.mesh, g, c.target, c.engine);
+      const SeparationReport sep = check_separation({s.mesh}, v, target_info(c.target).separation);
+      EXPECT_TRUE(sep.separating) << s.what << " " << describe(c) << ": " << sep.message
+                                  << " leak at " << sep.leak[0] << " " << sep.leak[1] << " "
+                                  << sep.leak[2];
+      EXPECT_GT(sep.inside_voxels, 0u) << s.what;
+      EXPECT_EQ(check_within_cover({s.mesh}, v).stray_voxels, 0u) << s.what << " " << describe(c);
+      const auto shrt = run(s.mesh, g, c.target, EngineKind::kEmbree, RayMode::kShort);
+      if (c.engine == EngineKind::kEmbree)
+        EXPECT_TRUE(v.sorted_bricks() == shrt.sorted_bricks()) << s.what << " " << describe(c);
+    }
+  }
+}
+
+// On a box whose faces lie on lattice planes, a one-sided tie rule ("hits on a face go to the +
+// side") drops the faces whose normal's sign disagrees with the ray direction.
+TEST(Degenerate, SingleDiagonalOnALatticePlaneBoxIsSixSeparatingAndOneVoxelThick) {
+  GridSpec spec;
+  spec.origin = Vec3d{0, 0, 0};
+  spec.voxel_size = 1.0;
+  spec.dims = std::array<int64_t, 3>{20, 20, 20};
+  const Grid g = make_grid(spec, {});
+  const Mesh box = test::make_box({4, 4, 4}, {14, 15, 16});
+  const VoxelSet v = run(box, g, Target::kSingleDiagonal, EngineKind::kEmbree);
+  const SeparationReport sep = check_separation({box}, v, 6);
+  EXPECT_TRUE(sep.separating) << sep.message;
+  // The perturbation moves the surface off the lattice planes by (e, e^2, e^3): the crosshair
+  // result is exactly one layer of voxels per face, no doubled walls.
+  const VoxelSet c = run(box, g, Target::kCrosshair, EngineKind::kEmbree);
+  const VoxelSet p = run(box, g, Target::kCrosshair, EngineKind::kProjection);
+  const uint64_t shell = uint64_t(11 * 12 * 13 - 9 * 10 * 11);
+  EXPECT_EQ(c.voxel_count(), shell);
+  EXPECT_EQ(p.voxel_count(), shell);
+}
+
+TEST(Limits, MemoryBudgetAndBrickLimitRefuseWorkCleanly) {
+  const Mesh m = test::make_sphere(1.0, {0, 0, 0});
+  const Grid g = grid_for(m, 64);
+  VoxelizeOptions o;
+  o.engine = EngineKind::kEmbree;
+  o.memory_budget = 1024;
+  try {
+    voxelize({m}, g, o);
+    FAIL() << "expected kResourceExhausted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), StatusCode::kResourceExhausted);
+    EXPECT_NE(std::string(e.what()).find("memory_budget"), std::string::npos) << e.what();
+  }
+  o.memory_budget = uint64_t{1} << 30;
+  o.max_bricks = 3;
+  try {
+    voxelize({m}, g, o);
+    FAIL() << "expected kResourceExhausted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), StatusCode::kResourceExhausted);
+    EXPECT_NE(std::string(e.what()).find("max_bricks"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Cancellation, ACancelledJobStopsWithCancelled) {
+  const Mesh m = test::load_cgal_mesh("bunny00");
+  const Grid g = grid_for(m, 512);
+  for (EngineKind e : {EngineKind::kEmbree, EngineKind::kProjection}) {
+    CancelToken token;
+    VoxelizeOptions o;
+    o.engine = e;
+    o.tile_size = 32;
+    o.cancel = &token;
+    int calls = 0;
+    o.progress = [&](double) {
+      if (++calls == 2) token.cancel();
+    };
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      voxelize({m}, g, o);
+      FAIL() << "expected kCancelled";
+    } catch (const Error& err) {
+      EXPECT_EQ(err.code(), StatusCode::kCancelled);
+    }
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0);
+    CancelToken expired;
+    expired.set_deadline(std::chrono::steady_clock::now());
+    o.cancel = &expired;
+    o.progress = nullptr;
+    try {
+      voxelize({m}, g, o);
+      FAIL() << "expected kDeadlineExceeded";
+    } catch (const Error& err) {
+      EXPECT_EQ(err.code(), StatusCode::kDeadlineExceeded);
+    }
+  }
+}
+
+TEST(Options, InvalidOptionsAreRejectedNamingTheField) {
+  VoxelizeOptions o;
+  o.tile_size = 12;
+  EXPECT_NE(validate(o).message().find("tile_size"), std::string::npos);
+  o = {};
+  o.engine = EngineKind::kProjection;
+  o.target = Target::kDiagonals;
+  EXPECT_EQ(validate(o).code(), StatusCode::kInvalidArgument);
+  o = {};
+  o.threads = -1;
+  EXPECT_NE(validate(o).message().find("threads"), std::string::npos);
+}
+
+TEST(Auto, PicksProjectionForTrianglesWithCrosshairAndEmbreeOtherwise) {
+  const Mesh m = test::make_sphere(1.0, {0, 0, 0});
+  const Grid g = grid_for(m, 32);
+  VoxelizeOptions o;
+  VoxelizeStats s;
+  voxelize({m}, g, o, &s);
+  EXPECT_EQ(s.engine_used, EngineKind::kProjection);
+  o.target = Target::kEdges;
+  voxelize({m}, g, o, &s);
+  EXPECT_EQ(s.engine_used, EngineKind::kEmbree);
+  Mesh quads = test::make_box({0, 0, 0}, {1, 1, 1});
+  quads.quads = {0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5};
+  quads.triangles.clear();
+  o.target = Target::kCrosshair;
+  const VoxelSet qv = voxelize({quads}, grid_for(quads, 16), o, &s);
+  EXPECT_EQ(s.engine_used, EngineKind::kEmbree);
+  EXPECT_TRUE(check_separation({test::make_box({0, 0, 0}, {1, 1, 1})}, qv, 6).separating);
+}
+
+}  // namespace
+}  // namespace topovox
