@@ -14,6 +14,11 @@ option(TOPOVOX_WERROR "Treat warnings as errors" OFF)
 option(TOPOVOX_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TOPOVOX_BUILD_TESTS "Build the tests" ON)
 option(TOPOVOX_BUILD_BENCH "Build the benchmarks" ON)
+# x86-64-v2 (SSE4.2, POPCNT; every x86-64 CPU since about 2009) inlines floor/round/popcount.
+set(TOPOVOX_ARCH "x86-64-v2" CACHE STRING "Value of -march (empty: compiler default)")
+if(TOPOVOX_ARCH)
+  add_compile_options(-march=${TOPOVOX_ARCH})
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TopovoxFlags)

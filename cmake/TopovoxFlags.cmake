@@ -2,7 +2,9 @@
 add_library(topovox_warnings INTERFACE)
 add_library(topovox::warnings ALIAS topovox_warnings)
 target_compile_options(topovox_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-  -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual)
+  -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual
+  # GCC 12 reports -Wrestrict falsely inside std::string concatenation at -O3 (GCC bug 105329).
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 if(TOPOVOX_WERROR)
   target_compile_options(topovox_warnings INTERFACE -Werror)
 endif()

@@ -34,6 +34,8 @@ struct HitContext {
   int64_t own_piece[kPacket];     // short rays: only this piece counts
   int64_t own_voxel[kPacket][3];  // short rays: only this voxel is marked
   bool short_rays = false;
+  bool axis_lane = false;        // family along an axis through centres: va holds the column
+  int64_t va[kPacket][3];
   uint64_t hits = 0;
 };
 
@@ -115,7 +117,10 @@ class EmbreeEngine final : public TileEngine {
       cast_short(job, ctx, counters, cancel);
     } else {
       ctx.rtc.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-      for (const LineFamily& f : families_) cast_long(job, f, ctx, counters, cancel);
+      std::vector<std::array<float, 6>> bounds(job.primitives.size());
+      for (size_t i = 0; i < bounds.size(); ++i)
+        primitive_bounds(g_, job.primitives[i], &bounds[i][0], &bounds[i][3]);
+      for (const LineFamily& f : families_) cast_long(job, f, bounds, ctx, counters, cancel);
     }
     counters.hits += ctx.hits;
   }
@@ -125,10 +130,18 @@ class EmbreeEngine final : public TileEngine {
     ++ctx.hits;
     const LineFamily& f = *ctx.family;
     PieceRange pr;
-    const double r = std::nearbyint(w);
-    if (std::fabs(w - r) > kNearTie) {
-      const int64_t k = int64_t(std::floor(w));
-      pr = {k, k};
+    const int64_t kf = fast_floor(w);
+    const double frac = w - double(kf);
+    if (frac > kNearTie && frac < 1 - kNearTie) {
+      if (ctx.axis_lane) {  // crosshair: the common case, one voxel with a fixed column
+        int64_t v[3] = {ctx.va[lane][0], ctx.va[lane][1], ctx.va[lane][2]};
+        v[f.w] = kf;
+        if (!ctx.short_rays) {
+          ctx.out->mark(v[0], v[1], v[2]);
+          return;
+        }
+      }
+      pr = {kf, kf};
     } else {
       pr = exact_pieces(ctx, lane, geom, prim, w);
     }
@@ -255,8 +268,9 @@ class EmbreeEngine final : public TileEngine {
     return {first, last < first ? 0 : (last - first) / f.stride + 1};
   }
 
-  void cast_long(const TileJob& job, const LineFamily& f, HitContext& ctx, TileCounters& counters,
-                 const CancelToken* cancel) const {
+  void cast_long(const TileJob& job, const LineFamily& f,
+                 const std::vector<std::array<float, 6>>& bounds, HitContext& ctx,
+                 TileCounters& counters, const CancelToken* cancel) const {
     const LineRange ra = line_range(f, job, f.a, f.da), rb = line_range(f, job, f.b, f.db);
     if (ra.count == 0 || rb.count == 0) return;
     const int64_t W0 = job.origin[f.w];
@@ -265,9 +279,9 @@ class EmbreeEngine final : public TileEngine {
     std::vector<uint8_t> active(size_t(ra.count * rb.count), 0);
     const double off = f.centred ? 0.5 : 0.0;
     bool any = false;
-    for (uint32_t p : job.primitives) {
-      float lo[3], hi[3];
-      primitive_bounds(g_, p, lo, hi);
+    for (const auto& bx : bounds) {
+      const float* lo = &bx[0];
+      const float* hi = &bx[3];
       const double wl = std::max(double(lo[f.w]) - kBinMargin, wl_tile);
       const double wh = std::min(double(hi[f.w]) + kBinMargin, wh_tile);
       if (wl > wh) continue;
@@ -296,6 +310,7 @@ class EmbreeEngine final : public TileEngine {
     ctx.family = &f;
     ctx.W0 = W0;
     ctx.short_rays = false;
+    ctx.axis_lane = f.da == 0 && f.db == 0 && f.centred && !f.four;
     alignas(64) RTCRayHit16 rh;
     alignas(64) int valid[kPacket];
     double D[3];
@@ -309,8 +324,8 @@ class EmbreeEngine final : public TileEngine {
           valid[l] = 0;
           if (x >= ra.count || y >= rb.count || !active[size_t(y * ra.count + x)]) continue;
           const int64_t ia = ra.first + x * f.stride, ib = rb.first + y * f.stride;
-          double t0, t1;
-          if (!line_span(f, job, ia, ib, t0, t1)) continue;
+          double t0 = 0, t1 = job.size[f.w];
+          if ((f.da | f.db) != 0 && !line_span(f, job, ia, ib, t0, t1)) continue;
           double P[3];
           f.point(ia, ib, W0, P);
           const double ts = t0 - kRayMargin;
@@ -329,6 +344,8 @@ class EmbreeEngine final : public TileEngine {
           rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
           ctx.ia[l] = ia;
           ctx.ib[l] = ib;
+          ctx.va[l][f.a] = ia;
+          ctx.va[l][f.b] = ib;
           ctx.wstart[l] = double(W0) + ts;
           valid[l] = -1;
           ++lanes;
@@ -349,6 +366,7 @@ class EmbreeEngine final : public TileEngine {
     for (uint32_t p : job.primitives) mark_candidates(p, candidates);
     const TileBricks cand = candidates.extract();
     ctx.short_rays = true;
+    ctx.axis_lane = false;
     alignas(64) RTCRayHit16 rh;
     alignas(64) int valid[kPacket];
     int lanes = 0;

@@ -112,6 +112,9 @@ inline Tie decide_tie(const double n[3], const double dir[3]) {
   return s * nd > 0 ? Tie::kLater : Tie::kEarlier;
 }
 
+// floor() of a lattice coordinate as an integer (one roundsd with SSE4.1, see TOPOVOX_ARCH).
+inline int64_t fast_floor(double w) { return int64_t(std::floor(w)); }
+
 // Tolerance under which a double-precision lattice coordinate counts as exactly on a lattice
 // plane. Exact ties come from geometry placed on the lattice; everything else is far from it.
 inline double tie_tolerance(double magnitude) {
@@ -128,12 +131,10 @@ struct PieceRange {
 // not unique: a tie there marks both pieces.
 inline PieceRange pieces_for_hit(double w, const double n[3], const double dir[3],
                                  bool at_boundary) {
-  const double r = std::nearbyint(w);
-  if (std::fabs(w - r) > tie_tolerance(w)) {
-    const int64_t k = int64_t(std::floor(w));
-    return {k, k};
-  }
-  const int64_t k = int64_t(r);
+  const int64_t f = fast_floor(w);
+  const double frac = w - double(f), tol = tie_tolerance(w);
+  if (frac > tol && frac < 1 - tol) return {f, f};
+  const int64_t k = frac <= tol ? f : f + 1;
   const Tie t = at_boundary ? Tie::kBoth : decide_tie(n, dir);
   if (t == Tie::kLater) return {k, k};
   if (t == Tie::kEarlier) return {k - 1, k - 1};

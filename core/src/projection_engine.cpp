@@ -130,6 +130,13 @@ class ProjectionEngine final : public TileEngine {
       for (int64_t a = a0; a <= a1; ++a) {
         const double uc = double(a) + 0.5;
         const double wd = w_row + gu * uc;
+        const int64_t kf = fast_floor(wd);
+        const double frac = wd - double(kf);
+        const double tol = tie_tolerance(wd);
+        if (frac > tol && frac < 1 - tol) {  // far from a tie: the common case
+          mark(a, b, kf);
+          continue;
+        }
         const double bs = kEps * (1 + std::fabs(uc));
         const bool boundary = edge_on_row || uc - e.lo <= 2 * bs || e.hi - uc <= 2 * bs;
         const PieceRange pr = pieces_for_hit(wd, n, dir_w, boundary);
