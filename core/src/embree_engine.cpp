@@ -34,7 +34,7 @@ struct HitContext {
   int64_t own_piece[kPacket];     // short rays: only this piece counts
   int64_t own_voxel[kPacket][3];  // short rays: only this voxel is marked
   bool short_rays = false;
-  bool axis_lane = false;        // family along an axis through centres: va holds the column
+  bool axis_lane = false;  // family along an axis through centres: va holds the column
   int64_t va[kPacket][3];
   uint64_t hits = 0;
 };
@@ -205,20 +205,23 @@ class EmbreeEngine final : public TileEngine {
       tri[1][0] = q[2], tri[1][1] = q[3], tri[1][2] = q[1];
       ntri = 2;
     }
+    // The float tracer located the hit on this primitive; in double it may fall just outside
+    // (onto a neighbour across a shared edge). Its plane still locates the crossing; only a tie
+    // then needs both pieces, since the neighbour's normal may decide the other way.
     bool any = false;
     PieceRange out{0, 0};
     for (int t = 0; t < ntri; ++t) {
       const auto a = g_.vertex(tri[t][0]), b = g_.vertex(tri[t][1]), c = g_.vertex(tri[t][2]);
       double s, n[3];
-      bool boundary;
-      if (!line_triangle(P, D, a.data(), b.data(), c.data(), s, n, boundary)) continue;
-      const PieceRange pr = pieces_for_hit(double(ctx.W0) + s, n, D, boundary);
+      const Hit where = line_triangle(P, D, a.data(), b.data(), c.data(), s, n);
+      if (where == Hit::kParallel || (ntri == 2 && where == Hit::kOutside)) continue;
+      const PieceRange pr = pieces_for_hit(double(ctx.W0) + s, n, D, where != Hit::kInside);
       out = any ? PieceRange{std::min(out.first, pr.first), std::max(out.last, pr.last)} : pr;
       any = true;
     }
     if (any) return out;
-    // The float tracer saw a hit that double precision puts just outside the primitive: keep
-    // both candidate pieces (conservative).
+    // No usable plane (degenerate primitive, or a quad whose halves both miss): keep both
+    // candidate pieces (conservative).
     const int64_t k = int64_t(std::nearbyint(w_float));
     return {k - 1, k};
   }

@@ -26,8 +26,8 @@ std::vector<LineFamily> line_families(Target target) {
   return f;
 }
 
-bool line_triangle(const double P[3], const double D[3], const double p0[3], const double p1[3],
-                   const double p2[3], double& s, double n[3], bool& on_boundary) {
+Hit line_triangle(const double P[3], const double D[3], const double p0[3], const double p1[3],
+                  const double p2[3], double& s, double n[3]) {
   const double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
   const double e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
   n[0] = e1[1] * e2[2] - e1[2] * e2[1];
@@ -35,7 +35,7 @@ bool line_triangle(const double P[3], const double D[3], const double p0[3], con
   n[2] = e1[0] * e2[1] - e1[1] * e2[0];
   const double nd = n[0] * D[0] + n[1] * D[1] + n[2] * D[2];
   const double nscale = std::fabs(n[0]) + std::fabs(n[1]) + std::fabs(n[2]);
-  if (!(std::fabs(nd) > 1e-14 * nscale)) return false;  // line parallel to the plane
+  if (!(std::fabs(nd) > 1e-14 * nscale)) return Hit::kParallel;
   const double q[3] = {p0[0] - P[0], p0[1] - P[1], p0[2] - P[2]};
   s = (n[0] * q[0] + n[1] * q[1] + n[2] * q[2]) / nd;
   const double X[3] = {P[0] + s * D[0], P[1] + s * D[1], P[2] + s * D[2]};
@@ -53,15 +53,15 @@ bool line_triangle(const double P[3], const double D[3], const double p0[3], con
     lam[i] = (B[u] - A[u]) * (X[v] - A[v]) - (B[v] - A[v]) * (X[u] - A[u]);
     area += lam[i];
   }
-  if (area == 0) return false;
+  if (area == 0) return Hit::kParallel;
   const double tol = 1e-9 * std::fabs(area);
-  on_boundary = false;
+  Hit where = Hit::kInside;
   for (int i = 0; i < 3; ++i) {
     const double l = lam[i] * (area > 0 ? 1 : -1);
-    if (l < -tol) return false;
-    if (l <= tol) on_boundary = true;
+    if (l < -tol) return Hit::kOutside;
+    if (l <= tol) where = Hit::kBoundary;
   }
-  return true;
+  return where;
 }
 
 }  // namespace topovox::detail

@@ -47,10 +47,12 @@ struct LineFamily {
 
 std::vector<LineFamily> line_families(Target target);
 
-// Exact-enough intersection of the line P + s*D with triangle (p0, p1, p2), all in lattice
-// coordinates (double). On a hit (boundary included, with a relative tolerance) sets s, the
-// unnormalized normal n and whether the hit lies on the triangle's boundary.
-bool line_triangle(const double P[3], const double D[3], const double p0[3], const double p1[3],
-                   const double p2[3], double& s, double n[3], bool& on_boundary);
+enum class Hit { kParallel, kOutside, kBoundary, kInside };
+
+// Intersection of the line P + s*D with the plane of triangle (p0, p1, p2), all in lattice
+// coordinates (double): sets s and the unnormalized normal n, and says where the point lies
+// relative to the triangle (boundary within a relative tolerance). kParallel: no plane hit.
+Hit line_triangle(const double P[3], const double D[3], const double p0[3], const double p1[3],
+                  const double p2[3], double& s, double n[3]);
 
 }  // namespace topovox::detail

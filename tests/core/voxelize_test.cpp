@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <set>
 
 #include "support/test_meshes.h"
 #include "topovox/verify.h"
@@ -208,31 +209,173 @@ TEST(Degenerate, LatticeAlignedShapesHaveNoHolesForEveryTarget) {
       EXPECT_GT(sep.inside_voxels, 0u) << s.what;
       EXPECT_EQ(check_within_cover({s.mesh}, v).stray_voxels, 0u) << s.what << " " << describe(c);
       const auto shrt = run(s.mesh, g, c.target, EngineKind::kEmbree, RayMode::kShort);
-      if (c.engine == EngineKind::kEmbree)
+      if (c.engine == EngineKind::kEmbree) {
         EXPECT_TRUE(v.sorted_bricks() == shrt.sorted_bricks()) << s.what << " " << describe(c);
+      }
     }
   }
 }
 
-// On a box whose faces lie on lattice planes, a one-sided tie rule ("hits on a face go to the +
-// side") drops the faces whose normal's sign disagrees with the ray direction.
-TEST(Degenerate, SingleDiagonalOnALatticePlaneBoxIsSixSeparatingAndOneVoxelThick) {
+// --- An exact oracle for axis-aligned boxes under the perturbation d = (e, e^2, e^3) ----------
+
+// A number plus infinitesimal parts: value + c[0] e + c[1] e^2 + c[2] e^3, compared
+// lexicographically (e is infinitesimal).
+struct Perturbed {
+  double v;
+  double c[3];
+  bool operator<(const Perturbed& o) const {
+    if (v != o.v) return v < o.v;
+    for (int i = 0; i < 3; ++i)
+      if (c[i] != o.c[i]) return c[i] < o.c[i];
+    return false;
+  }
+};
+
+// Does segment p0 -> p0 + dir (dir components in {-1, 0, 1}) meet the surface of the box
+// [lo, hi] shifted by d? It does iff the part of the segment inside the open shifted box is
+// neither empty nor the whole segment.
+bool segment_meets_shifted_box(const double p0[3], const int dir[3], const Vec3d& lo,
+                               const Vec3d& hi) {
+  Perturbed tlo{-1e300, {0, 0, 0}}, thi{1e300, {0, 0, 0}};
+  for (int a = 0; a < 3; ++a) {
+    if (dir[a] == 0) {
+      // lo + e^(a+1) < p < hi + e^(a+1)  <=>  lo < p <= hi
+      if (!(p0[a] > lo[a] && p0[a] <= hi[a])) return false;
+      continue;
+    }
+    Perturbed t1{(lo[a] - p0[a]) / dir[a], {0, 0, 0}}, t2{(hi[a] - p0[a]) / dir[a], {0, 0, 0}};
+    t1.c[a] = t2.c[a] = 1.0 / dir[a];
+    if (t2 < t1) std::swap(t1, t2);
+    if (tlo < t1) tlo = t1;
+    if (t2 < thi) thi = t2;
+  }
+  const Perturbed zero{0, {0, 0, 0}}, one{1, {0, 0, 0}};
+  const Perturbed a = tlo < zero ? zero : tlo, b = one < thi ? one : thi;
+  if (!(a < b)) return false;         // never inside
+  return !(tlo < zero && one < thi);  // not inside all along
+}
+
+// The segments of a voxel's target as (start, direction).
+std::vector<std::pair<std::array<double, 3>, std::array<int, 3>>> target_segments(Target t,
+                                                                                  int64_t i,
+                                                                                  int64_t j,
+                                                                                  int64_t k) {
+  std::vector<std::pair<std::array<double, 3>, std::array<int, 3>>> s;
+  const double x = double(i), y = double(j), z = double(k);
+  switch (t) {
+    case Target::kCrosshair:
+      s.push_back({{x, y + 0.5, z + 0.5}, {1, 0, 0}});
+      s.push_back({{x + 0.5, y, z + 0.5}, {0, 1, 0}});
+      s.push_back({{x + 0.5, y + 0.5, z}, {0, 0, 1}});
+      break;
+    case Target::kDiagonals:
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) s.push_back({{x + a, y + b, z}, {a ? -1 : 1, b ? -1 : 1, 1}});
+      break;
+    case Target::kEdges:
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) {
+          s.push_back({{x, y + a, z + b}, {1, 0, 0}});
+          s.push_back({{x + a, y, z + b}, {0, 1, 0}});
+          s.push_back({{x + a, y + b, z}, {0, 0, 1}});
+        }
+      break;
+    case Target::kSingleDiagonal: {
+      // From the all-even corner to the all-odd one.
+      const int64_t v[3] = {i, j, k};
+      std::array<double, 3> e;
+      std::array<int, 3> d;
+      for (int a = 0; a < 3; ++a) {
+        const bool even = v[a] % 2 == 0;
+        e[a] = double(even ? v[a] : v[a] + 1);
+        d[a] = even ? 1 : -1;
+      }
+      s.push_back({e, d});
+      break;
+    }
+  }
+  return s;
+}
+
+// Whether voxel v's closed box meets an edge of one of the mesh's triangles (slab test).
+bool voxel_meets_mesh_edge(const int64_t v[3], const Mesh& m) {
+  for (size_t t = 0; t < m.triangle_count(); ++t)
+    for (int e = 0; e < 3; ++e) {
+      const Vec3d p = m.vertex(m.triangles[3 * t + e]),
+                  q = m.vertex(m.triangles[3 * t + (e + 1) % 3]);
+      double t0 = 0, t1 = 1;
+      bool hit = true;
+      for (int a = 0; a < 3 && hit; ++a) {
+        const double lo = double(v[a]), hi = lo + 1, d = q[a] - p[a];
+        if (d == 0) {
+          hit = p[a] >= lo && p[a] <= hi;
+          continue;
+        }
+        double ta = (lo - p[a]) / d, tb = (hi - p[a]) / d;
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+        hit = t0 <= t1;
+      }
+      if (hit) return true;
+    }
+  return false;
+}
+
+std::vector<std::array<int64_t, 3>> box_oracle(Target t, const Vec3d& lo, const Vec3d& hi,
+                                               const Grid& g) {
+  std::vector<std::array<int64_t, 3>> out;
+  for (int64_t k = 0; k < g.dims[2]; ++k)
+    for (int64_t j = 0; j < g.dims[1]; ++j)
+      for (int64_t i = 0; i < g.dims[0]; ++i)
+        for (const auto& [p, d] : target_segments(t, i, j, k))
+          if (segment_meets_shifted_box(p.data(), d.data(), lo, hi)) {
+            out.push_back({i, j, k});
+            break;
+          }
+  return out;
+}
+
+// Boxes with faces on lattice planes: the tie rule decides every hit. A one-sided rule ("a hit on
+// a face goes to the + side") drops the faces whose normal disagrees with the ray direction, and
+// leaves single-diagonal with holes. The result must contain the exact perturbed answer; on
+// crosshair with faces on integer planes (no contact at target ends other than face hits) it
+// must equal it: one voxel layer per face, no doubled walls.
+TEST(Degenerate, LatticePlaneBoxesMatchTheExactPerturbationOracle) {
   GridSpec spec;
   spec.origin = Vec3d{0, 0, 0};
   spec.voxel_size = 1.0;
   spec.dims = std::array<int64_t, 3>{20, 20, 20};
   const Grid g = make_grid(spec, {});
-  const Mesh box = test::make_box({4, 4, 4}, {14, 15, 16});
-  const VoxelSet v = run(box, g, Target::kSingleDiagonal, EngineKind::kEmbree);
-  const SeparationReport sep = check_separation({box}, v, 6);
-  EXPECT_TRUE(sep.separating) << sep.message;
-  // The perturbation moves the surface off the lattice planes by (e, e^2, e^3): the crosshair
-  // result is exactly one layer of voxels per face, no doubled walls.
-  const VoxelSet c = run(box, g, Target::kCrosshair, EngineKind::kEmbree);
-  const VoxelSet p = run(box, g, Target::kCrosshair, EngineKind::kProjection);
-  const uint64_t shell = uint64_t(11 * 12 * 13 - 9 * 10 * 11);
-  EXPECT_EQ(c.voxel_count(), shell);
-  EXPECT_EQ(p.voxel_count(), shell);
+  const std::pair<Vec3d, Vec3d> boxes[] = {{{4, 4, 4}, {14, 15, 16}},
+                                           {{4.5, 4.5, 4.5}, {14.5, 13.5, 15.5}},
+                                           {{4, 4.5, 5}, {13.5, 15, 14.5}}};
+  for (const auto& [lo, hi] : boxes) {
+    const Mesh box = test::make_box(lo, hi);
+    for (const Case& c : kCases) {
+      const VoxelSet v = run(box, g, c.target, c.engine);
+      const auto want = box_oracle(c.target, lo, hi, g);
+      const VoxelLookup got(v);
+      size_t missing = 0;
+      for (const auto& w : want) missing += got.contains(w[0], w[1], w[2]) ? 0 : 1;
+      EXPECT_EQ(missing, 0u) << describe(c) << " box at " << lo.x << " " << lo.y << " " << lo.z;
+      // Extra voxels are allowed only where the normal may not be unique: at mesh edges.
+      std::set<std::array<int64_t, 3>> wanted(want.begin(), want.end());
+      uint64_t extra = 0;
+      v.for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
+        if (wanted.count({i, j, k})) return;
+        ++extra;
+        const int64_t vox[3] = {i, j, k};
+        EXPECT_TRUE(voxel_meets_mesh_edge(vox, box))
+            << describe(c) << ": extra voxel " << i << " " << j << " " << k << " off the edges";
+      });
+      if (c.target == Target::kCrosshair && lo.x == 4 && lo.y == 4) {
+        EXPECT_EQ(extra, 0u);
+      }
+      EXPECT_TRUE(check_separation({box}, v, target_info(c.target).separation).separating)
+          << describe(c);
+    }
+  }
 }
 
 TEST(Limits, MemoryBudgetAndBrickLimitRefuseWorkCleanly) {

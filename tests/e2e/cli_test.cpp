@@ -1,0 +1,182 @@
+// End-to-end tests of the `topovox` command: real files in, real files out, exit codes and
+// messages for bad input.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "support/test_meshes.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int code;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs the CLI through the shell, with a 2 GB address-space limit so that an attempt to allocate
+// something absurd shows up as a failure instead of passing unnoticed.
+CliRun topovox(const std::string& args) {
+  const std::string cmd = "ulimit -v 2000000; " + std::string(TOPOVOX_CLI) + " " + args + " 2>&1";
+  CliRun r{-1, {}};
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("topovox_cli_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string write(const std::string& name, const std::string& text) const {
+    std::ofstream(path(name)) << text;
+    return path(name);
+  }
+  static std::string bunny() { return topovox::test::testdata_path("bunny00.off"); }
+  fs::path dir_;
+};
+
+std::string read_file(const std::string& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+TEST_F(Cli, VoxelizesARealMeshIntoEveryFormat) {
+  const std::string outs = " -o " + path("b.vdb") + " -o " + path("b.binvox") + " -o " +
+                           path("b.vox") + " -o " + path("b.ply") + " -o " + path("b.ijk") +
+                           " -o " + path("b.png");
+  const CliRun r = topovox("voxelize " + bunny() + " --resolution 64" + outs);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("voxels in"), std::string::npos) << r.output;
+  for (const char* f : {"b.vdb", "b.binvox", "b.vox", "b.ply", "b.ijk", "b.png"}) {
+    ASSERT_TRUE(fs::exists(path(f))) << f;
+    EXPECT_GT(fs::file_size(path(f)), 100u) << f;
+    EXPECT_FALSE(fs::exists(path(std::string(f) + ".tmp"))) << f;
+  }
+  EXPECT_EQ(read_file(path("b.binvox")).rfind("#binvox 1", 0), 0u);
+  EXPECT_EQ(read_file(path("b.vox")).rfind("VOX ", 0), 0u);
+}
+
+TEST_F(Cli, VerifyAcceptsEveryTargetsResultAndRejectsAHoledOne) {
+  for (const char* target : {"crosshair", "diagonals", "edges", "single-diagonal"}) {
+    const CliRun v = topovox("voxelize " + bunny() + " --resolution 48 --target " + target +
+                             " -o " + path("r.ijk"));
+    ASSERT_EQ(v.code, 0) << v.output;
+    const CliRun ok = topovox("verify " + bunny() + " " + path("r.ijk") + " --target " + target);
+    EXPECT_EQ(ok.code, 0) << target << ": " << ok.output;
+    EXPECT_NE(ok.output.find("separating (target"), std::string::npos) << ok.output;
+  }
+  // Drop every third voxel: the bunny's shell leaks.
+  std::ifstream in(path("r.ijk"));
+  std::ofstream out(path("holed.ijk"));
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    if (line[0] == '#' || n++ % 3 != 0) out << line << "\n";
+  }
+  out.close();
+  const CliRun bad = topovox("verify " + bunny() + " " + path("holed.ijk") + " --target crosshair");
+  EXPECT_EQ(bad.code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("NO"), std::string::npos) << bad.output;
+}
+
+TEST_F(Cli, OutputIsTheSameWithOneAndTwoThreads) {
+  for (const char* engine : {"embree", "projection"}) {
+    ASSERT_EQ(topovox("voxelize " + bunny() + " -r 100 --threads 1 --engine " + engine + " -o " +
+                      path("one.ijk"))
+                  .code,
+              0);
+    ASSERT_EQ(topovox("voxelize " + bunny() + " -r 100 --threads 2 --engine " + engine + " -o " +
+                      path("two.ijk"))
+                  .code,
+              0);
+    EXPECT_EQ(read_file(path("one.ijk")), read_file(path("two.ijk"))) << engine;
+  }
+}
+
+TEST_F(Cli, RejectsANaNVertexNamingIt) {
+  const std::string f = write("nan.off", "OFF\n3 1 0\n0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n");
+  const CliRun r = topovox("voxelize " + f + " -o " + path("x.ijk"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("finite"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("x.ijk")));
+}
+
+TEST_F(Cli, RejectsAnOutOfRangeIndex) {
+  const std::string f = write("idx.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n");
+  const CliRun r = topovox("voxelize " + f + " -o " + path("x.ijk"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("index 7"), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, RejectsEmptyAndMissingFiles) {
+  const std::string empty = write("empty.off", "");
+  CliRun r = topovox("voxelize " + empty + " -o " + path("x.ijk"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("empty.off"), std::string::npos) << r.output;
+  r = topovox("voxelize " + path("missing.obj") + " -o " + path("x.ijk"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("missing.obj"), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, RejectsAbsurdGridsBeforeAllocating) {
+  CliRun r = topovox("voxelize " + bunny() + " --resolution 100000000 -o " + path("x.ijk"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("resolution"), std::string::npos) << r.output;
+  r = topovox("voxelize " + bunny() + " --voxel-size 1e-12 -o " + path("x.ijk"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("voxels, over the limit"), std::string::npos) << r.output;
+  r = topovox("voxelize " + bunny() + " --voxel-size -1 -o " + path("x.ijk"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  r = topovox("voxelize " + bunny() + " --voxel-size nan -o " + path("x.ijk"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  // A huge sparse grid is fine: the result never allocates anything dense in the grid size.
+  r = topovox("voxelize " + bunny() + " --voxel-size 0.005 --origin -1000 -1000 -1000 " +
+              "--dims 1048576 1048576 1048576 -o " + path("far.ijk"));
+  EXPECT_EQ(r.code, 0) << r.output;
+}
+
+TEST_F(Cli, UnknownOptionsAndTargetsAreNamed) {
+  CliRun r = topovox("voxelize " + bunny() + " --bogus 3 -o " + path("x.ijk"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--bogus"), std::string::npos) << r.output;
+  r = topovox("voxelize " + bunny() + " --target spiral -o " + path("x.ijk"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("spiral"), std::string::npos) << r.output;
+  r = topovox("voxelize " + bunny() + " -o " + path("x.unknown"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("x.unknown"), std::string::npos) << r.output;
+  r = topovox("voxelize " + bunny() + " --engine projection --target edges -o " + path("x.ijk"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("projection"), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, TargetsListsTheCatalogueWithGuarantees) {
+  const CliRun r = topovox("targets");
+  ASSERT_EQ(r.code, 0);
+  for (const char* s :
+       {"crosshair", "diagonals", "edges", "single-diagonal", "26-separating", "6-separating"})
+    EXPECT_NE(r.output.find(s), std::string::npos) << s;
+}
+
+}  // namespace
