@@ -1,14 +1,15 @@
-#!/ usr / bin / env bash
-#The first command of the README : installs what is missing, builds, and voxelizes a real mesh
-#(the Stanford bunny from Debian's libcgal-demo) into every output format.
-set - euo pipefail cd "$(dirname " $0 ")/.."./ scripts / install -
-    deps.sh./ scripts / build.sh build mkdir - p out tar - xzf / usr / share / doc / libcgal -
-    dev / data.tar.gz - C out-- strip -
-    components = 2 data / meshes / bunny00.off./ build / client / topovox voxelize out /
-                     bunny00.off-- resolution 256 --target crosshair -
-                 o out / bunny.vdb - o out / bunny.binvox - o out / bunny.vox - o out / bunny.ply -
-                 o out / bunny.ijk -
-                 o out / bunny.png./ build / client / topovox verify out / bunny00.off out /
-                     bunny.ijk-- target crosshair echo echo
-                     "demo: the voxelized bunny is in $(pwd)/out/ (bunny.vdb .binvox .vox .ply "
-                     ".ijk, picture bunny.png)"
+#!/usr/bin/env bash
+# The first command of the README: installs what is missing, builds, and voxelizes a real mesh
+# (the Stanford bunny from Debian's libcgal-demo) into every output format.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+./scripts/install-deps.sh
+./scripts/build.sh build
+mkdir -p out
+tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C out --strip-components=2 data/meshes/bunny00.off
+./build/client/topovox voxelize out/bunny00.off --resolution 256 --target crosshair \
+  -o out/bunny.vdb -o out/bunny.binvox -o out/bunny.vox -o out/bunny.ply -o out/bunny.ijk \
+  -o out/bunny.png
+./build/client/topovox verify out/bunny00.off out/bunny.ijk --target crosshair
+echo
+echo "demo: the voxelized bunny is in $(pwd)/out/ (bunny.vdb .binvox .vox .ply .ijk, picture bunny.png)"
