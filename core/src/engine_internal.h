@@ -113,7 +113,9 @@ inline Tie decide_tie(const double n[3], const double dir[3]) {
 }
 
 // floor() of a lattice coordinate as an integer (one roundsd with SSE4.1, see TOPOVOX_ARCH).
-inline int64_t fast_floor(double w) { return int64_t(std::floor(w)); }
+inline int64_t fast_floor(double w) {
+  return int64_t(std::floor(w));
+}
 
 // Tolerance under which a double-precision lattice coordinate counts as exactly on a lattice
 // plane. Exact ties come from geometry placed on the lattice; everything else is far from it.
