@@ -1,1 +1,13 @@
 # Benchmarks: whole-program scripts (bench/run.sh) and the OpenVDB baseline program.
+# The OpenVDB Find module sets BUILD_SHARED_LIBS=ON in this scope: any add_library here says STATIC.
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
+
+# OpenVDB's meshToVolume on the same mesh and voxel size: the reference narrow-band voxelizer.
+add_executable(topovox_openvdb_baseline openvdb_baseline.cpp)
+target_link_libraries(topovox_openvdb_baseline PRIVATE topovox::io OpenVDB::openvdb TBB::tbb
+  topovox::warnings)
+
+# 1-to-4^K midpoint subdivision: the same surface with many more triangles.
+add_executable(topovox_split_mesh split_mesh.cpp)
+target_link_libraries(topovox_split_mesh PRIVATE topovox::io topovox::warnings)
