@@ -31,7 +31,19 @@ struct LatticeGeometry {
 LatticeGeometry to_lattice(const std::vector<Mesh>& meshes, const Grid& grid);
 
 // Closed lattice bounds of primitive p.
-void primitive_bounds(const LatticeGeometry& g, uint32_t p, float lo[3], float hi[3]);
+inline void primitive_bounds(const LatticeGeometry& g, uint32_t p, float lo[3], float hi[3]) {
+  const bool tri = p < g.triangle_count();
+  const uint32_t* idx =
+      tri ? &g.triangles[3 * size_t(p)] : &g.quads[4 * (size_t(p) - g.triangle_count())];
+  const int n = tri ? 3 : 4;
+  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = g.positions[3 * size_t(idx[0]) + a];
+  for (int c = 1; c < n; ++c)
+    for (int a = 0; a < 3; ++a) {
+      const float v = g.positions[3 * size_t(idx[c]) + a];
+      lo[a] = v < lo[a] ? v : lo[a];
+      hi[a] = v > hi[a] ? v : hi[a];
+    }
+}
 
 struct TileJob {
   std::array<int32_t, 3> coord{};        // tile index

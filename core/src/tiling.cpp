@@ -40,25 +40,6 @@ LatticeGeometry to_lattice(const std::vector<Mesh>& meshes, const Grid& grid) {
   return g;
 }
 
-void primitive_bounds(const LatticeGeometry& g, uint32_t p, float lo[3], float hi[3]) {
-  const uint32_t* idx;
-  int n;
-  if (p < g.triangle_count()) {
-    idx = &g.triangles[3 * size_t(p)];
-    n = 3;
-  } else {
-    idx = &g.quads[4 * (size_t(p) - g.triangle_count())];
-    n = 4;
-  }
-  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = g.positions[3 * size_t(idx[0]) + a];
-  for (int c = 1; c < n; ++c)
-    for (int a = 0; a < 3; ++a) {
-      const float v = g.positions[3 * size_t(idx[c]) + a];
-      lo[a] = std::min(lo[a], v);
-      hi[a] = std::max(hi[a], v);
-    }
-}
-
 namespace {
 
 struct TileRange {
@@ -103,15 +84,70 @@ TileBins bin_primitives(const LatticeGeometry& g, const Grid& grid, int tile_siz
                                 uint32_t(t.hi[2] - t.lo[2] + 1);
     }
   });
-  std::vector<uint64_t> start(n + 1, 0);
-  for (size_t p = 0; p < n; ++p) start[p + 1] = start[p] + counts[p];
-  const uint64_t pairs = start[n];
-  const uint64_t bytes = pairs * (sizeof(uint64_t) + 2 * sizeof(uint32_t));
+  uint64_t pairs = 0;
+  for (uint32_t c : counts) pairs += c;
+  const uint64_t tile_total = uint64_t(tiles[0]) * uint64_t(tiles[1]) * uint64_t(tiles[2]);
+  // A dense per-tile table when the grid has few enough tiles (the usual case): counting sort.
+  // Otherwise sort (tile key, primitive) pairs. Both give primitives in ascending order per tile.
+  const bool dense = tile_total <= (uint64_t(1) << 22);
+  const uint64_t bytes = dense ? pairs * sizeof(uint32_t) + tile_total * 2 * sizeof(uint64_t)
+                               : pairs * (sizeof(uint64_t) + 2 * sizeof(uint32_t));
   if (bytes > budget)
     throw Error(StatusCode::kResourceExhausted,
                 "memory_budget: binning " + std::to_string(pairs) + " primitive-tile pairs needs " +
                     std::to_string(bytes >> 20) + " MiB; raise the budget or use larger tiles");
   counts = {};
+  TileBins bins;
+  if (dense) {
+    auto index = [&](int32_t x, int32_t y, int32_t z) {
+      return (uint64_t(z) * uint64_t(tiles[1]) + uint64_t(y)) * uint64_t(tiles[0]) + uint64_t(x);
+    };
+    std::vector<std::atomic<uint32_t>> per_tile(tile_total);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
+      for (size_t p = r.begin(); p < r.end(); ++p) {
+        const TileRange t = tile_range(g, uint32_t(p), tiles, tile_size);
+        if (t.empty) continue;
+        for (int32_t z = t.lo[2]; z <= t.hi[2]; ++z)
+          for (int32_t y = t.lo[1]; y <= t.hi[1]; ++y)
+            for (int32_t x = t.lo[0]; x <= t.hi[0]; ++x)
+              per_tile[index(x, y, z)].fetch_add(1, std::memory_order_relaxed);
+      }
+    });
+    std::vector<uint64_t> cursor(tile_total);
+    uint64_t at = 0;
+    for (int32_t z = 0; z < tiles[2]; ++z)
+      for (int32_t y = 0; y < tiles[1]; ++y)
+        for (int32_t x = 0; x < tiles[0]; ++x) {
+          const uint64_t i = index(x, y, z);
+          const uint32_t c = per_tile[i].load(std::memory_order_relaxed);
+          cursor[i] = at;
+          if (c == 0) continue;
+          bins.tiles.push_back({x, y, z});
+          bins.offsets.push_back(at);
+          at += c;
+        }
+    bins.offsets.push_back(at);
+    per_tile = std::vector<std::atomic<uint32_t>>();
+    bins.prims.resize(pairs);
+    // Sequential fill keeps primitives ascending within each tile (deterministic order).
+    for (size_t p = 0; p < n; ++p) {
+      const TileRange t = tile_range(g, uint32_t(p), tiles, tile_size);
+      if (t.empty) continue;
+      for (int32_t z = t.lo[2]; z <= t.hi[2]; ++z)
+        for (int32_t y = t.lo[1]; y <= t.hi[1]; ++y)
+          for (int32_t x = t.lo[0]; x <= t.hi[0]; ++x)
+            bins.prims[cursor[index(x, y, z)]++] = uint32_t(p);
+    }
+    return bins;
+  }
+  std::vector<uint64_t> start(n + 1, 0);
+  for (size_t p = 0; p < n; ++p) {
+    const TileRange t = tile_range(g, uint32_t(p), tiles, tile_size);
+    start[p + 1] =
+        start[p] + (t.empty ? 0
+                            : uint64_t(t.hi[0] - t.lo[0] + 1) * uint64_t(t.hi[1] - t.lo[1] + 1) *
+                                  uint64_t(t.hi[2] - t.lo[2] + 1));
+  }
   struct Pair {
     uint64_t key;
     uint32_t prim;
@@ -131,7 +167,6 @@ TileBins bin_primitives(const LatticeGeometry& g, const Grid& grid, int tile_siz
   tbb::parallel_sort(all.begin(), all.end(), [](const Pair& a, const Pair& b) {
     return a.key != b.key ? a.key < b.key : a.prim < b.prim;
   });
-  TileBins bins;
   bins.prims.resize(pairs);
   for (uint64_t i = 0; i < pairs; ++i) {
     if (i == 0 || all[i].key != all[i - 1].key) {
