@@ -24,11 +24,14 @@ struct SeparationReport {
   std::string message;
 };
 
-// Decides whether `result` is k-separating (k = 6 or 26) for the closed meshes: no k-connected
+// Decides whether `result` is k-separating (k = 6, 18 or 26) for the closed meshes: no k-connected
 // path of non-result voxels from a voxel wholly inside to one wholly outside. "Wholly" is exact:
 // no triangle meets the closed voxel box (exact overlap test, inclusive), and the centre's inside
-// status comes from crossing parity along z with simulation-of-simplicity ties. Dense in the grid:
-// refuses (kResourceExhausted) grids over `max_voxels`.
+// status comes from crossing parity along z with simulation-of-simplicity ties. The checked box is
+// the grid plus one voxel layer on every side. With I^d or O^d empty the answer is separating and
+// the message says there was nothing to separate. Dense in the grid: about 4 bits per voxel of the
+// checked box; refuses (kResourceExhausted) boxes over `max_voxels` before allocating. Meshes are
+// validated (kInvalidArgument); several meshes combine by the even-odd rule. Thread-safe.
 SeparationReport check_separation(const std::vector<Mesh>& closed_meshes, const VoxelSet& result,
                                   int k, uint64_t max_voxels = uint64_t{1} << 30);
 
@@ -45,5 +48,40 @@ int64_t max_voxels_per_column(const VoxelSet& result, int axis);
 
 // Number of k-connected components (k = 6, 18 or 26) of the voxel set.
 uint64_t connected_components(const VoxelSet& result, int k);
+
+// The exact per-voxel classification that check_separation decides with, exposed so that tests and
+// tools can look at single voxels. kTouched: some primitive meets the closed voxel box (the overlap
+// test errs toward touched by ~1e-12 relative); kInside / kOutside: untouched, and the centre's
+// z-line crosses the meshes an odd / even number of times below it (simulation of simplicity).
+enum class VoxelClass : uint8_t { kTouched = 0, kInside = 1, kOutside = 2 };
+
+struct VoxelClassification {
+  std::array<int64_t, 3> lo{};      // lattice index of the first voxel of the box
+  std::array<int64_t, 3> size{};    // voxels per axis
+  std::vector<VoxelClass> classes;  // voxel lo + (x, y, z) at x + size[0] * (y + size[1] * z)
+  VoxelClass at(int64_t i, int64_t j, int64_t k) const {
+    return classes[size_t((i - lo[0]) + size[0] * ((j - lo[1]) + size[1] * (k - lo[2])))];
+  }
+};
+
+// Classifies the voxel box [lo, lo + size) of `grid`'s lattice (it may reach outside the grid).
+// One byte per voxel plus two bits during the work; refuses (kResourceExhausted) boxes over
+// `max_voxels` before allocating. Meshes must be closed for kInside to mean anything.
+VoxelClassification classify_voxels(const std::vector<Mesh>& closed_meshes, const Grid& grid,
+                                    const std::array<int64_t, 3>& lo,
+                                    const std::array<int64_t, 3>& size,
+                                    uint64_t max_voxels = uint64_t{1} << 30);
+
+// The exact predicates the judge decides with, exposed for their own tests. Exact for all finite
+// inputs below 2^60 in magnitude (a double filter, then binary128 or expansion arithmetic).
+namespace verify_detail {
+// Sign of (b - a) x (c - a): +1 when a, b, c turn counterclockwise in the xy plane.
+int orient2d(double ax, double ay, double bx, double by, double cx, double cy);
+// Sign of (p - a) . ((b - a) x (c - a)).
+int orient3d(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& p);
+// Whether the closed triangle meets the closed voxel box [i,i+1]x[j,j+1]x[k,k+1] (lattice space);
+// errs toward true within ~1e-12 of the triangle's coordinate magnitude.
+bool triangle_meets_voxel(const std::array<Vec3d, 3>& triangle, int64_t i, int64_t j, int64_t k);
+}  // namespace verify_detail
 
 }  // namespace topovox
