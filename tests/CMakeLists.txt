@@ -44,3 +44,15 @@ foreach(src ${TOPOVOX_TEST_SOURCES})
   gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS ${module})
 endforeach()
+
+# The io tests that read results back with the libraries themselves (only those two link them).
+if(TARGET io_vdb_test)
+  list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+  find_package(OpenVDB REQUIRED)  # sets BUILD_SHARED_LIBS=ON here: libraries above say STATIC
+  target_link_libraries(io_vdb_test PRIVATE OpenVDB::openvdb)
+endif()
+if(TARGET io_png_test)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(TOPOVOX_TEST_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+  target_link_libraries(io_png_test PRIVATE PkgConfig::TOPOVOX_TEST_OIIO)
+endif()

@@ -9,6 +9,7 @@ pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
 add_library(topovox_io STATIC
   src/import.cpp
+  src/import_off.cpp
   src/export.cpp
   src/export_binvox.cpp
   src/export_vdb.cpp

@@ -24,13 +24,21 @@ struct PngOptions {
   int height = 800;
 };
 
-// Writes `voxels` to `path` in the format its extension names. Writes to path + ".tmp" first and
-// renames, so a failed write leaves no partial file. Throws Error (kInvalidArgument: unknown
-// extension; kInternal: I/O failure, naming the path).
+// Writes `voxels` to `path` in the format its extension names (case-insensitive). Writes to
+// path + ".tmp" (".png": path + ".tmp.png") first and renames, so a failed write leaves no partial
+// file and an existing file at `path` is either kept or wholly replaced. Throws Error naming the
+// path: kInvalidArgument (unknown extension, invalid grid, voxels outside the grid, png size
+// outside [1, 16384]), kResourceExhausted (a .binvox cube over 8192 per side, too many voxels
+// for .vox's 2 GiB chunks, out of memory), kInternal (I/O failure). Memory: at most about one copy
+// of the bricks (.vdb: OpenVDB's tree of them; .png: plus 9 bytes per pixel), never dense in the
+// grid. Thread-safe for distinct paths.
 void write_voxels(const std::string& path, const VoxelSet& voxels, const PngOptions& png = {});
 
-// Reads a result back: .ijk (exact grid) and .binvox (grid from its header). Throws Error naming
-// the file and line on malformed input; rejects dims over kMaxGridDim before allocating.
+// Reads a result back: .ijk (exact grid) and .binvox (grid from its header; cubic D^3). The file
+// may be untrusted. Throws Error naming the file (and the line, or the data byte for binvox):
+// kNotFound (no such file), kInvalidArgument (malformed input, voxels outside the grid, invalid
+// grid, dims over kMaxGridDim; rejected before anything is allocated). The result is one tile of
+// bricks sorted by BrickCoord, like voxel_set_from_indices.
 VoxelSet read_voxels(const std::string& path);
 
 }  // namespace topovox::io

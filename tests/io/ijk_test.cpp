@@ -1,0 +1,185 @@
+// Tests of the .ijk writer (core/io/src/export.cpp) and reader (core/io/src/read_voxels.cpp).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include "topovox/io/voxel_io.h"
+
+namespace topovox {
+namespace {
+
+namespace fs = std::filesystem;
+
+class ScratchDir {
+ public:
+  ScratchDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = fs::temp_directory_path() /
+            ("topovox_io_ijk_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~ScratchDir() { fs::remove_all(path_); }
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  fs::path path_;
+};
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string write_text(const std::string& path, const std::string& text) {
+  std::ofstream(path, std::ios::binary) << text;
+  return path;
+}
+
+std::vector<std::array<int64_t, 3>> random_voxels(const Grid& g, int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::vector<std::array<int64_t, 3>> v;
+  for (int i = 0; i < n; ++i) {
+    std::array<int64_t, 3> p;
+    for (size_t a = 0; a < 3; ++a)
+      p[a] = std::uniform_int_distribution<int64_t>(0, g.dims[a] - 1)(rng);
+    v.push_back(p);
+  }
+  v.push_back({0, 0, 0});
+  v.push_back({g.dims[0] - 1, g.dims[1] - 1, g.dims[2] - 1});
+  return v;
+}
+
+// Expects read_voxels(path) to throw kInvalidArgument with every piece of `parts` in its message.
+void expect_rejected(const std::string& path, const std::vector<std::string>& parts) {
+  try {
+    io::read_voxels(path);
+    ADD_FAILURE() << path << " was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), StatusCode::kInvalidArgument) << e.what();
+    for (const std::string& p : parts)
+      EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what() << " lacks " << p;
+  }
+}
+
+TEST(IjkRoundTrip, PreservesGridAndVoxels) {
+  ScratchDir dir;
+  Grid g;
+  // Values without short decimal forms: the round trip must still be bit-exact.
+  g.origin = {0.1, -1.0 / 3.0, 1e-7 + 12345.678};
+  g.voxel_size = 0.0123456789012345;
+  g.dims = {37, 300, 9};
+  const VoxelSet set = voxel_set_from_indices(g, random_voxels(g, 5000, 1));
+  const std::string path = dir.file("round.ijk");
+  io::write_voxels(path, set);
+  const VoxelSet back = io::read_voxels(path);
+  EXPECT_EQ(back.grid().origin.x, g.origin.x);
+  EXPECT_EQ(back.grid().origin.y, g.origin.y);
+  EXPECT_EQ(back.grid().origin.z, g.origin.z);
+  EXPECT_EQ(back.grid().voxel_size, g.voxel_size);
+  EXPECT_EQ(back.grid().dims, g.dims);
+  EXPECT_EQ(back.voxel_count(), set.voxel_count());
+  EXPECT_TRUE(back.sorted_bricks() == set.sorted_bricks());
+}
+
+TEST(Ijk, ListsVoxelsInTheSetsIterationOrder) {
+  ScratchDir dir;
+  Grid g;
+  g.dims = {32, 32, 32};
+  // Two tiles, the second holding a brick that sorts before the first's: file order must follow
+  // the set's iteration order, not a sorted one.
+  VoxelSet set(g);
+  TileBricks late, early;
+  Brick a;
+  a.coord = {2, 1, 3};
+  a.set(1, 2, 3);
+  a.set(7, 0, 3);
+  a.set(0, 0, 5);
+  late.bricks.push_back(a);
+  Brick b;
+  b.coord = {0, 0, 0};
+  b.set(4, 4, 4);
+  early.bricks.push_back(b);
+  set.append(std::move(late));
+  set.append(std::move(early));
+
+  std::string expected = "# origin 0 0 0\n# voxel_size 1\n# dims 32 32 32\n";
+  set.for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
+    expected += std::to_string(i) + " " + std::to_string(j) + " " + std::to_string(k) + "\n";
+  });
+  const std::string path = dir.file("order.ijk");
+  io::write_voxels(path, set);
+  EXPECT_EQ(read_text(path), expected);
+  EXPECT_NE(expected.find("23 8 27\n17 10 27\n16 8 29\n4 4 4\n"), std::string::npos);
+}
+
+TEST(Ijk, RejectsMalformedLinesNamingFileAndLine) {
+  ScratchDir dir;
+  const std::string header = "# origin 0 0 0\n# voxel_size 1\n# dims 10 10 10\n";
+  expect_rejected(write_text(dir.file("two.ijk"), header + "1 2 3\n\n4 5\n"), {"two.ijk:6:"});
+  expect_rejected(write_text(dir.file("word.ijk"), header + "1 2 x\n"), {"word.ijk:4:"});
+  expect_rejected(write_text(dir.file("four.ijk"), header + "1 2 3 4\n"), {"four.ijk:4:"});
+  expect_rejected(write_text(dir.file("frac.ijk"), header + "1 2.5 3\n"), {"frac.ijk:4:"});
+  expect_rejected(write_text(dir.file("origin.ijk"), "# origin 0 zero 0\n"), {"origin.ijk:1:"});
+  expect_rejected(write_text(dir.file("nohead.ijk"), "# origin 0 0 0\n1 2 3\n"),
+                  {"nohead.ijk:2:", "dims"});
+  expect_rejected(write_text(dir.file("late.ijk"), header + "1 2 3\n# dims 20 20 20\n"),
+                  {"late.ijk:5:"});
+}
+
+TEST(Ijk, RejectsVoxelsOutsideTheGrid) {
+  ScratchDir dir;
+  const std::string header = "# origin 0 0 0\n# voxel_size 1\n# dims 10 20 30\n";
+  expect_rejected(write_text(dir.file("x.ijk"), header + "0 0 0\n10 0 0\n"),
+                  {"x.ijk:5:", "outside"});
+  expect_rejected(write_text(dir.file("neg.ijk"), header + "0 -1 0\n"), {"neg.ijk:4:", "outside"});
+  expect_rejected(write_text(dir.file("z.ijk"), header + "9 19 30\n"), {"z.ijk:4:", "outside"});
+}
+
+TEST(Ijk, RejectsInvalidGridsBeforeBuilding) {
+  ScratchDir dir;
+  expect_rejected(
+      write_text(dir.file("size.ijk"), "# origin 0 0 0\n# voxel_size 0\n# dims 10 10 10\n1 1 1\n"),
+      {"size.ijk"});
+  expect_rejected(
+      write_text(dir.file("nan.ijk"), "# origin nan 0 0\n# voxel_size 1\n# dims 10 10 10\n"),
+      {"nan.ijk"});
+  expect_rejected(write_text(dir.file("huge.ijk"),
+                             "# origin 0 0 0\n# voxel_size 1\n# dims 10 2000000 10\n1 1 1\n"),
+                  {"huge.ijk"});
+  expect_rejected(
+      write_text(dir.file("zero.ijk"), "# origin 0 0 0\n# voxel_size 1\n# dims 0 1 1\n"),
+      {"zero.ijk"});
+}
+
+TEST(Ijk, HeaderOnlyIsAnEmptySet) {
+  ScratchDir dir;
+  const VoxelSet set = io::read_voxels(
+      write_text(dir.file("empty.ijk"),
+                 "# origin 1 2 3\r\n# voxel_size 0.5\r\n# a comment\r\n# dims 4 5 6\r\n"));
+  EXPECT_EQ(set.voxel_count(), 0u);
+  EXPECT_EQ(set.grid().dims, (std::array<int64_t, 3>{4, 5, 6}));
+  EXPECT_EQ(set.grid().origin.y, 2);
+  EXPECT_EQ(set.grid().voxel_size, 0.5);
+}
+
+TEST(Ijk, MissingFileIsNotFound) {
+  ScratchDir dir;
+  try {
+    io::read_voxels(dir.file("absent.ijk"));
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), StatusCode::kNotFound);
+    EXPECT_NE(std::string(e.what()).find("absent.ijk"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace topovox

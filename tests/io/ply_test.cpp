@@ -1,0 +1,62 @@
+// Tests of the .ply writer (core/io/src/export.cpp): binary little-endian voxel centres.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "topovox/io/voxel_io.h"
+
+namespace topovox {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(Ply, WritesVoxelCentresInWorldUnits) {
+  const fs::path dir = fs::temp_directory_path() / ("topovox_io_ply_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string path = (dir / "centres.ply").string();
+  Grid g;
+  g.origin = {-1, 2, 10};
+  g.voxel_size = 0.25;
+  g.dims = {64, 64, 64};
+  const VoxelSet set = voxel_set_from_indices(g, {{0, 0, 0}, {1, 2, 3}, {63, 9, 40}, {8, 8, 8}});
+  io::write_voxels(path, set);
+
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  const std::string file = s.str();
+  fs::remove_all(dir);
+  const std::string end = "end_header\n";
+  const size_t body = file.find(end);
+  ASSERT_NE(body, std::string::npos);
+  const std::string header = file.substr(0, body + end.size());
+  EXPECT_EQ(header.rfind("ply\nformat binary_little_endian 1.0\n", 0), 0u) << header;
+  EXPECT_NE(header.find("element vertex 4\nproperty float x\nproperty float y\nproperty float z\n"),
+            std::string::npos)
+      << header;
+  ASSERT_EQ(file.size() - header.size(), 4 * 3 * sizeof(float));
+
+  std::vector<float> expected;
+  set.for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
+    expected.push_back(float(g.origin.x + (double(i) + 0.5) * g.voxel_size));
+    expected.push_back(float(g.origin.y + (double(j) + 0.5) * g.voxel_size));
+    expected.push_back(float(g.origin.z + (double(k) + 0.5) * g.voxel_size));
+  });
+  std::vector<float> got(12);
+  std::memcpy(got.data(), file.data() + header.size(), 12 * sizeof(float));
+  EXPECT_EQ(got, expected);
+  // Voxel (1,2,3) has its centre at (-1 + 1.5 * 0.25, 2 + 2.5 * 0.25, 10 + 3.5 * 0.25).
+  bool found = false;
+  for (size_t p = 0; p < 4; ++p)
+    found =
+        found || (got[3 * p] == -0.625f && got[3 * p + 1] == 2.625f && got[3 * p + 2] == 10.875f);
+  EXPECT_TRUE(found);
+}
+
+}  // namespace
+}  // namespace topovox

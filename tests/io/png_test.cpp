@@ -1,0 +1,167 @@
+// Tests of the .png writer (core/io/src/export_png.cpp), read back with OpenImageIO.
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+
+#include "topovox/io/voxel_io.h"
+
+namespace topovox {
+namespace {
+
+namespace fs = std::filesystem;
+using Voxel = std::array<int64_t, 3>;
+
+struct Image {
+  int width = 0, height = 0, channels = 0;
+  std::vector<uint8_t> pixels;
+  std::array<uint8_t, 3> at(int x, int y) const {
+    const size_t p = (size_t(y) * size_t(width) + size_t(x)) * size_t(channels);
+    return {pixels[p], pixels[p + 1], pixels[p + 2]};
+  }
+};
+
+class PngTest : public ::testing::Test {
+ protected:
+  PngTest()
+      : dir_(fs::temp_directory_path() /
+             ("topovox_io_png_" +
+              std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+              std::to_string(::getpid()))) {
+    fs::create_directories(dir_);
+  }
+  ~PngTest() override { fs::remove_all(dir_); }
+
+  std::string file(const std::string& name) const { return (dir_ / name).string(); }
+
+  Image render(const std::string& name, const VoxelSet& set, io::PngOptions options = {}) {
+    const std::string path = file(name);
+    io::write_voxels(path, set, options);
+    EXPECT_FALSE(fs::exists(path + ".tmp.png"));
+    Image image;
+    std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path);
+    if (!in) {
+      ADD_FAILURE() << "OpenImageIO cannot open " << path << ": " << OIIO::geterror();
+      return image;
+    }
+    const OIIO::ImageSpec& spec = in->spec();
+    EXPECT_EQ(std::string(in->format_name()), "png");
+    image.width = spec.width;
+    image.height = spec.height;
+    image.channels = spec.nchannels;
+    image.pixels.resize(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
+    EXPECT_TRUE(
+        in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT8, image.pixels.data()));
+    in->close();
+    return image;
+  }
+
+ private:
+  fs::path dir_;
+};
+
+VoxelSet sphere_shell(int n) {
+  Grid g;
+  g.dims = {n, n, n};
+  std::vector<Voxel> voxels;
+  const double c = 0.5 * n, r = 0.4 * n;
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t j = 0; j < n; ++j)
+      for (int64_t k = 0; k < n; ++k) {
+        const double d = std::hypot(double(i) + 0.5 - c, double(j) + 0.5 - c, double(k) + 0.5 - c);
+        if (d <= r && d > r - 2) voxels.push_back({i, j, k});
+      }
+  return voxel_set_from_indices(g, voxels);
+}
+
+TEST_F(PngTest, ReadsBackWithOpenImageIO) {
+  const Image image = render("sphere.png", sphere_shell(48), {320, 240});
+  ASSERT_EQ(image.width, 320);
+  ASSERT_EQ(image.height, 240);
+  ASSERT_EQ(image.channels, 3);
+  const std::array<uint8_t, 3> background = image.at(0, 0);
+  EXPECT_EQ(image.at(319, 239), background);
+  int drawn = 0, x0 = 320, x1 = -1, y0 = 240, y1 = -1;
+  for (int y = 0; y < 240; ++y)
+    for (int x = 0; x < 320; ++x)
+      if (image.at(x, y) != background) {
+        ++drawn;
+        x0 = std::min(x0, x);
+        x1 = std::max(x1, x);
+        y0 = std::min(y0, y);
+        y1 = std::max(y1, y);
+      }
+  EXPECT_GT(drawn, 320 * 240 / 5);
+  // Fitted with a margin: nothing touches the border, and the sphere fills most of the height.
+  EXPECT_GT(x0, 0);
+  EXPECT_GT(y0, 0);
+  EXPECT_LT(x1, 319);
+  EXPECT_LT(y1, 239);
+  EXPECT_GT(y1 - y0, 240 * 3 / 4);
+}
+
+TEST_F(PngTest, ShadesTheThreeVisibleFacesDifferently) {
+  Grid g;
+  g.dims = {4, 4, 4};
+  const Image image = render("cube.png", voxel_set_from_indices(g, {{1, 2, 3}}), {200, 200});
+  ASSERT_EQ(image.width, 200);
+  // One voxel fills the image as a hexagon: the +z face on top, +x lower left, +y lower right.
+  const std::array<uint8_t, 3> background = image.at(0, 0);
+  const std::array<uint8_t, 3> top = image.at(100, 60), left = image.at(65, 120),
+                               right = image.at(135, 120);
+  EXPECT_NE(top, background);
+  EXPECT_NE(left, background);
+  EXPECT_NE(right, background);
+  EXPECT_NE(top, left);
+  EXPECT_NE(top, right);
+  EXPECT_NE(left, right);
+  EXPECT_GT(int(top[0]) + top[1] + top[2], int(left[0]) + left[1] + left[2]);
+  EXPECT_GT(int(top[0]) + top[1] + top[2], int(right[0]) + right[1] + right[2]);
+}
+
+TEST_F(PngTest, HiddenFacesNeverShowThrough) {
+  // A solid block and its one-voxel shell look the same from outside: faces inside the solid are
+  // not exposed, and the shell's inner faces lie behind its near walls in the z-buffer. Checked
+  // with voxels of many pixels (sampled at pixel centres) and of less than two (jittered samples).
+  Grid g;
+  g.dims = {20, 20, 20};
+  std::vector<Voxel> solid, shell;
+  for (int64_t i = 2; i < 18; ++i)
+    for (int64_t j = 2; j < 18; ++j)
+      for (int64_t k = 2; k < 18; ++k) {
+        solid.push_back({i, j, k});
+        if (i == 2 || i == 17 || j == 2 || j == 17 || k == 2 || k == 17) shell.push_back({i, j, k});
+      }
+  // Without its near walls (one corner voxel kept, so the bounds and the fit are the same) the
+  // inside shows and the picture differs.
+  std::vector<Voxel> open = {{17, 17, 17}};
+  for (const Voxel& v : shell)
+    if (v[0] != 17 && v[1] != 17 && v[2] != 17) open.push_back(v);
+  for (const int size : {256, 40}) {
+    SCOPED_TRACE(size);
+    const Image a = render("solid.png", voxel_set_from_indices(g, solid), {size, size});
+    const Image b = render("shell.png", voxel_set_from_indices(g, shell), {size, size});
+    ASSERT_EQ(a.pixels.size(), b.pixels.size());
+    EXPECT_TRUE(a.pixels == b.pixels);
+    const Image c = render("open.png", voxel_set_from_indices(g, open), {size, size});
+    EXPECT_FALSE(a.pixels == c.pixels);
+    // The solid has no holes: the pixel at the centre of its silhouette is drawn.
+    EXPECT_NE(a.at(size / 2, size / 2), a.at(0, 0));
+  }
+}
+
+TEST_F(PngTest, RejectsImpossibleSizes) {
+  Grid g;
+  g.dims = {4, 4, 4};
+  const std::string path = file("bad.png");
+  EXPECT_THROW(io::write_voxels(path, voxel_set_from_indices(g, {{0, 0, 0}}), {0, 100}), Error);
+  EXPECT_THROW(io::write_voxels(path, voxel_set_from_indices(g, {{0, 0, 0}}), {100, 100000}),
+               Error);
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(path + ".tmp.png"));
+}
+
+}  // namespace
+}  // namespace topovox
