@@ -306,7 +306,7 @@ class Renderer {
 }  // namespace
 
 void write_png(const std::string& file_path, const std::string& display_path,
-               const VoxelSet& voxels, const PngOptions& options) {
+               const VoxelSet& voxels, const PngOptions& options) {  // in the module
   if (options.width < 1 || options.width > kMaxImageSide || options.height < 1 ||
       options.height > kMaxImageSide)
     throw Error(StatusCode::kInvalidArgument,
@@ -377,3 +377,12 @@ void write_png(const std::string& file_path, const std::string& display_path,
 }
 
 }  // namespace topovox::io::detail
+
+// Entry point of the libtopovox_png module. OpenImageIO drags in some 250 shared libraries whose
+// symbol binding costs ~0.2 s at every process start, so the writer lives in a module that
+// png_module.cpp loads only when a .png is asked for.
+extern "C" __attribute__((visibility("default"))) void topovox_png_write(
+    const std::string& file_path, const std::string& display_path, const topovox::VoxelSet& voxels,
+    const topovox::io::PngOptions& options) {
+  topovox::io::detail::write_png(file_path, display_path, voxels, options);
+}
