@@ -723,45 +723,6 @@ TEST(CheckSeparation, TwoHundredFiftyEightCubedBoxTakesWellUnderASecond) {
   EXPECT_FALSE(empty.separating);
 }
 
-TEST(CheckSeparation, DISABLED_FiveHundredTwelveCubedTiming) {
-  const Mesh sphere = test::make_sphere(1.0, {0, 0, 0}, 384, 192);
-  Grid g;
-  g.dims = {512, 512, 512};
-  g.voxel_size = 2.2 / 512;
-  g.origin = {-1.1, -1.1, -1.1};
-  const double rl = 1.0 / g.voxel_size;
-  const Vec3d c = g.lattice_from_world({0, 0, 0});
-  std::vector<V3> shell;
-  for (int64_t k = 0; k < 512; ++k)
-    for (int64_t j = 0; j < 512; ++j)
-      for (int64_t i = 0; i < 512; ++i)
-        if (std::fabs(std::hypot(mid(i) - c.x, mid(j) - c.y, mid(k) - c.z) - rl) <= 1.0)
-          shell.push_back({i, j, k});
-  const VoxelSet result = voxel_set_from_indices(g, shell);
-  for (int k : {6, 26}) {
-    const auto start = std::chrono::steady_clock::now();
-    const SeparationReport rep = check_separation({sphere}, result, k);
-    std::printf("check_separation 514^3, k=%d: %.3f s\n", k,
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    EXPECT_TRUE(rep.separating) << rep.message;
-  }
-  auto start = std::chrono::steady_clock::now();
-  const CoverReport cover = check_within_cover({sphere}, result);
-  std::printf("check_within_cover, %zu voxels: %.3f s (%llu strays)\n", shell.size(),
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
-              static_cast<unsigned long long>(cover.stray_voxels));
-  start = std::chrono::steady_clock::now();
-  const uint64_t components = connected_components(result, 26);
-  std::printf("connected_components: %.3f s (%llu)\n",
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
-              static_cast<unsigned long long>(components));
-  start = std::chrono::steady_clock::now();
-  const int64_t thick = max_voxels_per_column(result, 2);
-  std::printf("max_voxels_per_column: %.3f s (%lld)\n",
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
-              static_cast<long long>(thick));
-}
-
 // ================================================================================================
 // The classification behind it: exact counts on lattice-aligned shapes.
 
