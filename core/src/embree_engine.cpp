@@ -58,6 +58,33 @@ void error_callback(void* user, RTCError code, const char* message) {
   if (last->empty()) *last = "Embree error " + std::to_string(int(code)) + ": " + message;
 }
 
+// Fills lane l of a packet with the span [ts, ts + length] (in w) of line (ia, ib) of family f,
+// and the lane data the filter reads.
+void set_lane(RTCRayHit16& rh, HitContext& ctx, int l, const LineFamily& f, int64_t ia, int64_t ib,
+              int64_t W0, double ts, double length) {
+  double P[3], D[3];
+  f.point(ia, ib, W0, P);
+  f.direction(D);
+  rh.ray.org_x[l] = float(P[0] + ts * D[0]);
+  rh.ray.org_y[l] = float(P[1] + ts * D[1]);
+  rh.ray.org_z[l] = float(P[2] + ts * D[2]);
+  rh.ray.dir_x[l] = float(D[0]);
+  rh.ray.dir_y[l] = float(D[1]);
+  rh.ray.dir_z[l] = float(D[2]);
+  rh.ray.tnear[l] = 0.0f;
+  rh.ray.tfar[l] = float(length);
+  rh.ray.time[l] = 0.0f;
+  rh.ray.mask[l] = 0xFFFFFFFFu;
+  rh.ray.id[l] = unsigned(l);
+  rh.ray.flags[l] = 0;
+  rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+  ctx.ia[l] = ia;
+  ctx.ib[l] = ib;
+  ctx.va[l][f.a] = ia;
+  ctx.va[l][f.b] = ib;
+  ctx.wstart[l] = double(W0) + ts;
+}
+
 void filter_hits(const RTCFilterFunctionNArguments* args);
 
 class EmbreeEngine final : public TileEngine {
@@ -316,8 +343,6 @@ class EmbreeEngine final : public TileEngine {
     ctx.axis_lane = f.da == 0 && f.db == 0 && f.centred && !f.four;
     alignas(64) RTCRayHit16 rh;
     alignas(64) int valid[kPacket];
-    double D[3];
-    f.direction(D);
     for (int64_t by = 0; by < rb.count; by += 4) {
       if (cancel) cancel->check();
       for (int64_t bx = 0; bx < ra.count; bx += 4) {
@@ -329,27 +354,7 @@ class EmbreeEngine final : public TileEngine {
           const int64_t ia = ra.first + x * f.stride, ib = rb.first + y * f.stride;
           double t0 = 0, t1 = job.size[f.w];
           if ((f.da | f.db) != 0 && !line_span(f, job, ia, ib, t0, t1)) continue;
-          double P[3];
-          f.point(ia, ib, W0, P);
-          const double ts = t0 - kRayMargin;
-          rh.ray.org_x[l] = float(P[0] + ts * D[0]);
-          rh.ray.org_y[l] = float(P[1] + ts * D[1]);
-          rh.ray.org_z[l] = float(P[2] + ts * D[2]);
-          rh.ray.dir_x[l] = float(D[0]);
-          rh.ray.dir_y[l] = float(D[1]);
-          rh.ray.dir_z[l] = float(D[2]);
-          rh.ray.tnear[l] = 0.0f;
-          rh.ray.tfar[l] = float(t1 - t0 + 2 * kRayMargin);
-          rh.ray.time[l] = 0.0f;
-          rh.ray.mask[l] = 0xFFFFFFFFu;
-          rh.ray.id[l] = unsigned(l);
-          rh.ray.flags[l] = 0;
-          rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
-          ctx.ia[l] = ia;
-          ctx.ib[l] = ib;
-          ctx.va[l][f.a] = ia;
-          ctx.va[l][f.b] = ib;
-          ctx.wstart[l] = double(W0) + ts;
+          set_lane(rh, ctx, l, f, ia, ib, W0, t0 - kRayMargin, t1 - t0 + 2 * kRayMargin);
           valid[l] = -1;
           ++lanes;
         }
@@ -387,27 +392,8 @@ class EmbreeEngine final : public TileEngine {
       if (lane_family != &f) flush();
       lane_family = &f;
       ctx.W0 = W0;
-      double P[3], D[3];
-      f.point(ia, ib, W0, P);
-      f.direction(D);
-      const double ts = double(k - W0) - kRayMargin;
       const int l = lanes++;
-      rh.ray.org_x[l] = float(P[0] + ts * D[0]);
-      rh.ray.org_y[l] = float(P[1] + ts * D[1]);
-      rh.ray.org_z[l] = float(P[2] + ts * D[2]);
-      rh.ray.dir_x[l] = float(D[0]);
-      rh.ray.dir_y[l] = float(D[1]);
-      rh.ray.dir_z[l] = float(D[2]);
-      rh.ray.tnear[l] = 0.0f;
-      rh.ray.tfar[l] = float(1 + 2 * kRayMargin);
-      rh.ray.time[l] = 0.0f;
-      rh.ray.mask[l] = 0xFFFFFFFFu;
-      rh.ray.id[l] = unsigned(l);
-      rh.ray.flags[l] = 0;
-      rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
-      ctx.ia[l] = ia;
-      ctx.ib[l] = ib;
-      ctx.wstart[l] = double(W0) + ts;
+      set_lane(rh, ctx, l, f, ia, ib, W0, double(k - W0) - kRayMargin, 1 + 2 * kRayMargin);
       ctx.own_piece[l] = k;
       for (int a = 0; a < 3; ++a) ctx.own_voxel[l][a] = voxel[a];
       valid[l] = -1;
