@@ -7,14 +7,16 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
+#include "support/scratch_dir.h"
 #include "support/test_meshes.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using topovox::test::read_text;
+using topovox::test::write_text;
 
 struct CliRun {
   int code;
@@ -38,28 +40,13 @@ CliRun topovox(const std::string& args) {
 
 class Cli : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("topovox_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string path(const std::string& name) const { return dir_.file(name); }
   std::string write(const std::string& name, const std::string& text) const {
-    std::ofstream(path(name)) << text;
-    return path(name);
+    return write_text(path(name), text);
   }
   static std::string bunny() { return topovox::test::testdata_path("bunny00.off"); }
-  fs::path dir_;
+  topovox::test::ScratchDir dir_{"cli"};
 };
-
-std::string read_file(const std::string& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
 TEST_F(Cli, VoxelizesARealMeshIntoEveryFormat) {
   const std::string outs = " -o " + path("b.vdb") + " -o " + path("b.binvox") + " -o " +
@@ -73,8 +60,8 @@ TEST_F(Cli, VoxelizesARealMeshIntoEveryFormat) {
     EXPECT_GT(fs::file_size(path(f)), 100u) << f;
     EXPECT_FALSE(fs::exists(path(std::string(f) + ".tmp"))) << f;
   }
-  EXPECT_EQ(read_file(path("b.binvox")).rfind("#binvox 1", 0), 0u);
-  EXPECT_EQ(read_file(path("b.vox")).rfind("VOX ", 0), 0u);
+  EXPECT_EQ(read_text(path("b.binvox")).rfind("#binvox 1", 0), 0u);
+  EXPECT_EQ(read_text(path("b.vox")).rfind("VOX ", 0), 0u);
 }
 
 TEST_F(Cli, VerifyAcceptsEveryTargetsResultAndRejectsAHoledOne) {
@@ -110,7 +97,7 @@ TEST_F(Cli, OutputIsTheSameWithOneAndTwoThreads) {
                       path("two.ijk"))
                   .code,
               0);
-    EXPECT_EQ(read_file(path("one.ijk")), read_file(path("two.ijk"))) << engine;
+    EXPECT_EQ(read_text(path("one.ijk")), read_text(path("two.ijk"))) << engine;
   }
 }
 

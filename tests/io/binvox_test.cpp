@@ -1,14 +1,12 @@
 // Tests of the .binvox writer (core/io/src/export_binvox.cpp) and reader (read_voxels.cpp).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <random>
-#include <sstream>
 #include <string>
 
+#include "support/scratch_dir.h"
 #include "topovox/io/voxel_io.h"
 
 namespace topovox {
@@ -16,33 +14,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class ScratchDir {
- public:
-  ScratchDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("topovox_io_binvox_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~ScratchDir() { fs::remove_all(path_); }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string write_text(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-  return path;
-}
+using test::read_text;
+using test::ScratchDir;
+using test::write_text;
 
 // The (value, count) pairs after "data\n".
 std::vector<std::pair<int, int>> runs_of(const std::string& file) {
@@ -67,7 +41,7 @@ void expect_rejected(const std::string& path, const std::string& part) {
 }
 
 TEST(Binvox, HeaderAndVoxelOrderFollowTheBinvoxConvention) {
-  ScratchDir dir;
+  ScratchDir dir("io_binvox");
   Grid g;
   g.origin = {1, 2, 3};
   g.voxel_size = 0.5;
@@ -92,7 +66,7 @@ TEST(Binvox, HeaderAndVoxelOrderFollowTheBinvoxConvention) {
 }
 
 TEST(Binvox, RoundTripsSparseRuns) {
-  ScratchDir dir;
+  ScratchDir dir("io_binvox");
   Grid g;
   g.origin = {1.5, -2, 0.25};
   g.voxel_size = 0.5;
@@ -129,7 +103,7 @@ TEST(Binvox, RoundTripsSparseRuns) {
 }
 
 TEST(Binvox, EmptyLargeGridIsWrittenAndReadWithoutDenseMemory) {
-  ScratchDir dir;
+  ScratchDir dir("io_binvox");
   Grid g;
   g.dims = {1024, 1024, 1024};  // 2^30 voxels: a dense byte array would be 1 GiB
   const std::string path = dir.file("empty.binvox");
@@ -147,7 +121,7 @@ TEST(Binvox, EmptyLargeGridIsWrittenAndReadWithoutDenseMemory) {
 }
 
 TEST(Binvox, RefusesCubesTooLargeForTheDenseFormat) {
-  ScratchDir dir;
+  ScratchDir dir("io_binvox");
   Grid g;
   g.dims = {10000, 1, 1};  // D^3 = 10^12 voxels: at least 7.8 GB of zero runs
   const std::string path = dir.file("wide.binvox");
@@ -163,7 +137,7 @@ TEST(Binvox, RefusesCubesTooLargeForTheDenseFormat) {
 }
 
 TEST(Binvox, RejectsOversizedDimsBeforeAllocating) {
-  ScratchDir dir;
+  ScratchDir dir("io_binvox");
   expect_rejected(write_text(dir.file("huge.binvox"),
                              "#binvox 1\ndim 2000000 2000000 2000000\ntranslate 0 0 0\nscale 1\n"
                              "data\n"),
@@ -174,7 +148,7 @@ TEST(Binvox, RejectsOversizedDimsBeforeAllocating) {
 }
 
 TEST(Binvox, RejectsMalformedHeadersAndRuns) {
-  ScratchDir dir;
+  ScratchDir dir("io_binvox");
   const std::string header = "#binvox 1\ndim 2 2 2\ntranslate 0 0 0\nscale 1\ndata\n";
   auto with_runs = [&](const std::string& name, std::initializer_list<int> bytes) {
     std::string s = header;

@@ -1,12 +1,10 @@
 // Tests of write_voxels' dispatch and temporary-file protocol (core/io/src/export.cpp).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 
+#include "support/scratch_dir.h"
 #include "topovox/io/voxel_io.h"
 
 namespace topovox {
@@ -14,31 +12,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class ScratchDir {
- public:
-  ScratchDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("topovox_io_export_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~ScratchDir() { fs::remove_all(path_); }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  size_t entries() const {
-    return size_t(std::distance(fs::directory_iterator(path_), fs::directory_iterator()));
-  }
-
- private:
-  fs::path path_;
-};
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::read_text;
+using test::ScratchDir;
+using test::write_text;
 
 VoxelSet small_set() {
   Grid g;
@@ -53,7 +29,7 @@ std::string temporary_of(const std::string& path) {
 }
 
 TEST(AtomicWrite, FailedWriteLeavesNoFile) {
-  ScratchDir dir;
+  ScratchDir dir("io_export");
   // The target is a directory: every format writes its temporary file, then the rename fails.
   for (const std::string& ext : io::voxel_output_extensions()) {
     const std::string path = dir.file("target" + ext);
@@ -73,19 +49,19 @@ TEST(AtomicWrite, FailedWriteLeavesNoFile) {
 }
 
 TEST(AtomicWrite, FailedWriteKeepsThePreviousFile) {
-  ScratchDir dir;
+  ScratchDir dir("io_export");
   const std::string path = dir.file("keep.ijk");
-  std::ofstream(path) << "previous contents\n";
+  write_text(path, "previous contents\n");
   fs::create_directory(path + ".tmp");  // the temporary file cannot be created
   EXPECT_THROW(io::write_voxels(path, small_set()), Error);
   EXPECT_EQ(read_text(path), "previous contents\n");
 }
 
 TEST(AtomicWrite, SuccessReplacesTheFileAndLeavesNoTemporary) {
-  ScratchDir dir;
+  ScratchDir dir("io_export");
   for (const std::string& ext : io::voxel_output_extensions()) {
     const std::string path = dir.file("out" + ext);
-    std::ofstream(path) << "stale";
+    write_text(path, "stale");
     io::write_voxels(path, small_set(), {64, 64});
     EXPECT_FALSE(fs::exists(temporary_of(path))) << ext;
     EXPECT_GT(fs::file_size(path), 5u) << ext;
@@ -95,7 +71,7 @@ TEST(AtomicWrite, SuccessReplacesTheFileAndLeavesNoTemporary) {
 }
 
 TEST(Export, ExtensionsAreCaseInsensitive) {
-  ScratchDir dir;
+  ScratchDir dir("io_export");
   EXPECT_TRUE(io::is_voxel_output("a/b.BinVox"));
   EXPECT_TRUE(io::is_voxel_output("x.PNG"));
   EXPECT_FALSE(io::is_voxel_output("x.obj"));
@@ -108,7 +84,7 @@ TEST(Export, ExtensionsAreCaseInsensitive) {
 }
 
 TEST(Export, UnknownExtensionIsInvalidArgument) {
-  ScratchDir dir;
+  ScratchDir dir("io_export");
   const std::string path = dir.file("voxels.xyz");
   try {
     io::write_voxels(path, small_set());
@@ -121,7 +97,7 @@ TEST(Export, UnknownExtensionIsInvalidArgument) {
 }
 
 TEST(Export, RejectsInvalidGridsAndVoxelsOutsideTheGrid) {
-  ScratchDir dir;
+  ScratchDir dir("io_export");
   EXPECT_THROW(io::write_voxels(dir.file("nogrid.ijk"), VoxelSet()), Error);
 
   Grid g;

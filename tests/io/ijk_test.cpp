@@ -1,47 +1,18 @@
 // Tests of the .ijk writer (core/io/src/export.cpp) and reader (core/io/src/read_voxels.cpp).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <filesystem>
-#include <fstream>
 #include <random>
-#include <sstream>
 #include <string>
 
+#include "support/scratch_dir.h"
 #include "topovox/io/voxel_io.h"
 
 namespace topovox {
 namespace {
 
-namespace fs = std::filesystem;
-
-class ScratchDir {
- public:
-  ScratchDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("topovox_io_ijk_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~ScratchDir() { fs::remove_all(path_); }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string write_text(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-  return path;
-}
+using test::read_text;
+using test::ScratchDir;
+using test::write_text;
 
 std::vector<std::array<int64_t, 3>> random_voxels(const Grid& g, int n, unsigned seed) {
   std::mt19937 rng(seed);
@@ -70,7 +41,7 @@ void expect_rejected(const std::string& path, const std::vector<std::string>& pa
 }
 
 TEST(IjkRoundTrip, PreservesGridAndVoxels) {
-  ScratchDir dir;
+  ScratchDir dir("io_ijk");
   Grid g;
   // Values without short decimal forms: the round trip must still be bit-exact.
   g.origin = {0.1, -1.0 / 3.0, 1e-7 + 12345.678};
@@ -90,7 +61,7 @@ TEST(IjkRoundTrip, PreservesGridAndVoxels) {
 }
 
 TEST(Ijk, ListsVoxelsInTheSetsIterationOrder) {
-  ScratchDir dir;
+  ScratchDir dir("io_ijk");
   Grid g;
   g.dims = {32, 32, 32};
   // Two tiles, the second holding a brick that sorts before the first's: file order must follow
@@ -121,7 +92,7 @@ TEST(Ijk, ListsVoxelsInTheSetsIterationOrder) {
 }
 
 TEST(Ijk, RejectsMalformedLinesNamingFileAndLine) {
-  ScratchDir dir;
+  ScratchDir dir("io_ijk");
   const std::string header = "# origin 0 0 0\n# voxel_size 1\n# dims 10 10 10\n";
   expect_rejected(write_text(dir.file("two.ijk"), header + "1 2 3\n\n4 5\n"), {"two.ijk:6:"});
   expect_rejected(write_text(dir.file("word.ijk"), header + "1 2 x\n"), {"word.ijk:4:"});
@@ -135,7 +106,7 @@ TEST(Ijk, RejectsMalformedLinesNamingFileAndLine) {
 }
 
 TEST(Ijk, RejectsVoxelsOutsideTheGrid) {
-  ScratchDir dir;
+  ScratchDir dir("io_ijk");
   const std::string header = "# origin 0 0 0\n# voxel_size 1\n# dims 10 20 30\n";
   expect_rejected(write_text(dir.file("x.ijk"), header + "0 0 0\n10 0 0\n"),
                   {"x.ijk:5:", "outside"});
@@ -144,7 +115,7 @@ TEST(Ijk, RejectsVoxelsOutsideTheGrid) {
 }
 
 TEST(Ijk, RejectsInvalidGridsBeforeBuilding) {
-  ScratchDir dir;
+  ScratchDir dir("io_ijk");
   expect_rejected(
       write_text(dir.file("size.ijk"), "# origin 0 0 0\n# voxel_size 0\n# dims 10 10 10\n1 1 1\n"),
       {"size.ijk"});
@@ -160,7 +131,7 @@ TEST(Ijk, RejectsInvalidGridsBeforeBuilding) {
 }
 
 TEST(Ijk, HeaderOnlyIsAnEmptySet) {
-  ScratchDir dir;
+  ScratchDir dir("io_ijk");
   const VoxelSet set = io::read_voxels(
       write_text(dir.file("empty.ijk"),
                  "# origin 1 2 3\r\n# voxel_size 0.5\r\n# a comment\r\n# dims 4 5 6\r\n"));
@@ -171,7 +142,7 @@ TEST(Ijk, HeaderOnlyIsAnEmptySet) {
 }
 
 TEST(Ijk, MissingFileIsNotFound) {
-  ScratchDir dir;
+  ScratchDir dir("io_ijk");
   try {
     io::read_voxels(dir.file("absent.ijk"));
     FAIL() << "no error";

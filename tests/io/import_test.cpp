@@ -1,41 +1,19 @@
 // Tests of load_mesh (core/io/src/import.cpp): formats, transforms, skipped primitives, and the
 // rejection of missing files, NaN coordinates and bad indices.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <filesystem>
 #include <fstream>
 #include <string>
 
+#include "support/scratch_dir.h"
 #include "support/test_meshes.h"
 #include "topovox/io/mesh_io.h"
 
 namespace topovox {
 namespace {
 
-namespace fs = std::filesystem;
-
-// A fresh directory per test, removed at the end.
-class ScratchDir {
- public:
-  ScratchDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("topovox_io_import_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~ScratchDir() { fs::remove_all(path_); }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
-
-std::string write_text(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-  return path;
-}
+using test::ScratchDir;
+using test::write_text;
 
 // The unit cube [0,1]^3 scaled to [lo, hi]: its 8 corners and 6 quads (outward facing).
 const char* const kCubeVertices[8] = {"0 0 0", "1 0 0", "1 1 0", "0 1 0",
@@ -102,7 +80,7 @@ void expect_unit_cube(const Mesh& mesh, const std::string& what) {
 }
 
 TEST(Import, LoadsOffPlyStlObj) {
-  ScratchDir dir;
+  ScratchDir dir("io_import");
   for (const auto& [name, text] : {std::pair{"cube.off", cube_off()},
                                    {"cube.obj", cube_obj()},
                                    {"cube.ply", cube_ply()},
@@ -126,7 +104,7 @@ TEST(Import, LoadsRealMeshWithEveryTriangle) {
 }
 
 TEST(Import, AppliesNodeTransforms) {
-  ScratchDir dir;
+  ScratchDir dir("io_import");
   // One triangle in a glTF node translated by (10, 20, 30) and scaled by 2.
   const float tri[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
   std::ofstream(dir.file("tri.bin"), std::ios::binary)
@@ -151,7 +129,7 @@ TEST(Import, AppliesNodeTransforms) {
 }
 
 TEST(Import, MergesMeshesAndSkipsPointsAndLines) {
-  ScratchDir dir;
+  ScratchDir dir("io_import");
   // Two objects (two Assimp meshes), a point and a line.
   const std::string obj =
       "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 5 5\nv 6 5 5\nv 5 6 5\n"
@@ -171,7 +149,7 @@ TEST(Import, MergesMeshesAndSkipsPointsAndLines) {
 }
 
 TEST(Import, RejectsNaNAndBadIndices) {
-  ScratchDir dir;
+  ScratchDir dir("io_import");
   const std::pair<std::string, std::string> bad[] = {
       {"nan.off", "OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n"},
       {"nan.obj", "v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n"},
@@ -201,7 +179,7 @@ TEST(Import, RejectsNaNAndBadIndices) {
 }
 
 TEST(Import, MissingFileIsNotFound) {
-  ScratchDir dir;
+  ScratchDir dir("io_import");
   const std::string path = dir.file("no_such_mesh.obj");
   try {
     io::load_mesh(path);

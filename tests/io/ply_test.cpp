@@ -1,24 +1,18 @@
 // Tests of the .ply writer (core/io/src/export.cpp): binary little-endian voxel centres.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 
+#include "support/scratch_dir.h"
 #include "topovox/io/voxel_io.h"
 
 namespace topovox {
 namespace {
 
-namespace fs = std::filesystem;
-
 TEST(Ply, WritesVoxelCentresInWorldUnits) {
-  const fs::path dir = fs::temp_directory_path() / ("topovox_io_ply_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const std::string path = (dir / "centres.ply").string();
+  const test::ScratchDir dir("io_ply");
+  const std::string path = dir.file("centres.ply");
   Grid g;
   g.origin = {-1, 2, 10};
   g.voxel_size = 0.25;
@@ -26,11 +20,7 @@ TEST(Ply, WritesVoxelCentresInWorldUnits) {
   const VoxelSet set = voxel_set_from_indices(g, {{0, 0, 0}, {1, 2, 3}, {63, 9, 40}, {8, 8, 8}});
   io::write_voxels(path, set);
 
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  const std::string file = s.str();
-  fs::remove_all(dir);
+  const std::string file = test::read_text(path);
   const std::string end = "end_header\n";
   const size_t body = file.find(end);
   ASSERT_NE(body, std::string::npos);

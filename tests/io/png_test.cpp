@@ -1,11 +1,11 @@
 // Tests of the .png writer (core/io/src/export_png.cpp), read back with OpenImageIO.
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <string>
 
+#include "support/scratch_dir.h"
 #include "topovox/io/voxel_io.h"
 
 namespace topovox {
@@ -25,16 +25,7 @@ struct Image {
 
 class PngTest : public ::testing::Test {
  protected:
-  PngTest()
-      : dir_(fs::temp_directory_path() /
-             ("topovox_io_png_" +
-              std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-              std::to_string(::getpid()))) {
-    fs::create_directories(dir_);
-  }
-  ~PngTest() override { fs::remove_all(dir_); }
-
-  std::string file(const std::string& name) const { return (dir_ / name).string(); }
+  std::string file(const std::string& name) const { return dir_.file(name); }
 
   Image render(const std::string& name, const VoxelSet& set, io::PngOptions options = {}) {
     const std::string path = file(name);
@@ -59,7 +50,7 @@ class PngTest : public ::testing::Test {
   }
 
  private:
-  fs::path dir_;
+  test::ScratchDir dir_{"io_png"};
 };
 
 VoxelSet sphere_shell(int n) {

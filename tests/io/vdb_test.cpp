@@ -1,24 +1,20 @@
 // Tests of the .vdb writer (core/io/src/export_vdb.cpp), read back with OpenVDB itself.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
-#include <filesystem>
 #include <random>
 #include <set>
 
+#include "support/scratch_dir.h"
 #include "topovox/io/voxel_io.h"
 
 namespace topovox {
 namespace {
 
-namespace fs = std::filesystem;
-
 TEST(Vdb, ReadBackHasSameActiveVoxelsAndTransform) {
-  const fs::path dir = fs::temp_directory_path() / ("topovox_io_vdb_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const std::string path = (dir / "voxels.vdb").string();
+  const test::ScratchDir dir("io_vdb");
+  const std::string path = dir.file("voxels.vdb");
 
   Grid g;
   g.origin = {-3.5, 0.125, 100};
@@ -42,7 +38,6 @@ TEST(Vdb, ReadBackHasSameActiveVoxelsAndTransform) {
   file.open();
   openvdb::GridBase::Ptr base = file.readGrid("voxels");
   file.close();
-  fs::remove_all(dir);
   openvdb::BoolGrid::Ptr grid = openvdb::gridPtrCast<openvdb::BoolGrid>(base);
   ASSERT_TRUE(grid) << "grid 'voxels' is not a BoolGrid";
 

@@ -1,11 +1,8 @@
 // Tests of the .vox writer (core/io/src/export_vox.cpp): the chunks are parsed back here and the
 // scene graph is resolved to world voxel positions.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <functional>
 #include <map>
 #include <random>
@@ -13,12 +10,12 @@
 #include <sstream>
 #include <string>
 
+#include "support/scratch_dir.h"
 #include "topovox/io/voxel_io.h"
 
 namespace topovox {
 namespace {
 
-namespace fs = std::filesystem;
 using Voxel = std::array<int64_t, 3>;
 
 struct VoxModel {
@@ -158,15 +155,10 @@ std::multiset<Voxel> resolve(const VoxScene& scene, std::set<int32_t>* models_se
 }
 
 std::string write_and_read(const std::string& name, const VoxelSet& set) {
-  const fs::path dir = fs::temp_directory_path() / ("topovox_io_vox_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const std::string path = (dir / name).string();
+  const test::ScratchDir dir("io_vox");
+  const std::string path = dir.file(name);
   io::write_voxels(path, set);
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  fs::remove_all(dir);
-  return s.str();
+  return test::read_text(path);
 }
 
 TEST(Vox, SplitsWideGridsIntoModels) {
