@@ -8,6 +8,7 @@ add_library(topovox_core STATIC
   src/voxelize.cpp
   src/tiling.cpp
   src/lattice_lines.cpp
+  src/exact.cpp
   src/embree_engine.cpp
   src/projection_engine.cpp
   src/verify.cpp

@@ -18,7 +18,11 @@ namespace {
 
 constexpr int kPacket = 16;
 constexpr double kRayMargin = 0.25;  // rays start/end this far outside their span (ties at ends)
-constexpr double kNearTie = 1e-3;    // float hits this close to an integer are settled exactly
+// Float hits this close to a piece end are settled on the exact (double) geometry. It grows with
+// the coordinates: the BVH's float vertices are off by up to half an ulp of their magnitude.
+double near_tie_window(double max_coordinate) {
+  return std::max(1e-3, 8.0 * std::ldexp(max_coordinate + 1.0, -24));
+}
 
 class EmbreeEngine;
 
@@ -28,6 +32,7 @@ struct HitContext {
   const EmbreeEngine* engine = nullptr;
   const LineFamily* family = nullptr;
   TileGrid* out = nullptr;
+  std::span<const uint32_t> prims;  // the tile's primitives (owners of ties on mesh edges)
   int64_t W0 = 0;
   int64_t ia[kPacket], ib[kPacket];
   double wstart[kPacket];         // w coordinate of each ray's origin
@@ -140,11 +145,12 @@ class EmbreeEngine final : public TileEngine {
     rtcInitIntersectContext(&ctx.rtc);
     ctx.engine = this;
     ctx.out = &out;
+    ctx.prims = job.primitives;
     if (short_rays_) {
       cast_short(job, ctx, counters, cancel);
     } else {
       ctx.rtc.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-      std::vector<std::array<float, 6>> bounds(job.primitives.size());
+      std::vector<std::array<double, 6>> bounds(job.primitives.size());
       for (size_t i = 0; i < bounds.size(); ++i)
         primitive_bounds(g_, job.primitives[i], &bounds[i][0], &bounds[i][3]);
       for (const LineFamily& f : families_) cast_long(job, f, bounds, ctx, counters, cancel);
@@ -159,7 +165,7 @@ class EmbreeEngine final : public TileEngine {
     PieceRange pr;
     const int64_t kf = fast_floor(w);
     const double frac = w - double(kf);
-    if (frac > kNearTie && frac < 1 - kNearTie) {
+    if (frac > near_tie_ && frac < 1 - near_tie_) {
       if (ctx.axis_lane) {  // crosshair: the common case, one voxel with a fixed column
         int64_t v[3] = {ctx.va[lane][0], ctx.va[lane][1], ctx.va[lane][2]};
         v[f.w] = kf;
@@ -172,6 +178,7 @@ class EmbreeEngine final : public TileEngine {
     } else {
       pr = exact_pieces(ctx, lane, geom, prim, w);
     }
+    if (pr.empty()) return;
     if (ctx.short_rays) {
       if (ctx.own_piece[lane] < pr.first || ctx.own_piece[lane] > pr.last) return;
       ctx.out->mark(ctx.own_voxel[lane][0], ctx.own_voxel[lane][1], ctx.own_voxel[lane][2]);
@@ -211,46 +218,76 @@ class EmbreeEngine final : public TileEngine {
     throw Error(StatusCode::kInternal, msg);
   }
 
-  // Settles a hit within kNearTie of a piece end in double precision from the float vertices
-  // the BVH holds; exact ties follow the perturbation rule.
+  // The triangles of primitive p (a quad is split as Embree splits it: (v0,v1,v3), (v2,v3,v1)).
+  int primitive_triangles(uint32_t p, uint32_t tri[2][3]) const {
+    if (p < g_.triangle_count()) {
+      const uint32_t* t = &g_.triangles[3 * size_t(p)];
+      tri[0][0] = t[0], tri[0][1] = t[1], tri[0][2] = t[2];
+      return 1;
+    }
+    const uint32_t* q = &g_.quads[4 * (size_t(p) - g_.triangle_count())];
+    tri[0][0] = q[0], tri[0][1] = q[1], tri[0][2] = q[3];
+    tri[1][0] = q[2], tri[1][1] = q[3], tri[1][2] = q[1];
+    return 2;
+  }
+
+  // Settles a hit within near_tie_ of a piece end on the exact (double) lattice geometry.
   PieceRange exact_pieces(const HitContext& ctx, int lane, unsigned geom, unsigned prim,
                           double w_float) const {
     const LineFamily& f = *ctx.family;
     double P[3], D[3];
     f.point(ctx.ia[lane], ctx.ib[lane], ctx.W0, P);
     f.direction(D);
+    const uint32_t p = geom == tri_geom_ ? prim : uint32_t(g_.triangle_count()) + prim;
     uint32_t tri[2][3];
-    int ntri;
-    if (geom == tri_geom_) {
-      const uint32_t* t = &g_.triangles[3 * size_t(prim)];
-      tri[0][0] = t[0], tri[0][1] = t[1], tri[0][2] = t[2];
-      ntri = 1;
-    } else {
-      const uint32_t* q = &g_.quads[4 * size_t(prim)];
-      // Embree splits quad (v0,v1,v2,v3) into (v0,v1,v3) and (v2,v3,v1).
-      tri[0][0] = q[0], tri[0][1] = q[1], tri[0][2] = q[3];
-      tri[1][0] = q[2], tri[1][1] = q[3], tri[1][2] = q[1];
-      ntri = 2;
-    }
-    // The float tracer located the hit on this primitive; in double it may fall just outside
-    // (onto a neighbour across a shared edge). Its plane still locates the crossing; only a tie
-    // then needs both pieces, since the neighbour's normal may decide the other way.
-    bool any = false;
-    PieceRange out{0, 0};
-    for (int t = 0; t < ntri; ++t) {
+    const int ntri = primitive_triangles(p, tri);
+    // The float tracer found the hit on this primitive; in double it may fall just outside (onto
+    // a neighbour across a shared edge), but its plane still locates the crossing.
+    double s = 0;
+    Hit where = Hit::kParallel;
+    int located = 0;
+    for (int t = 0; t < ntri && where != Hit::kInside && where != Hit::kBoundary; ++t) {
       const auto a = g_.vertex(tri[t][0]), b = g_.vertex(tri[t][1]), c = g_.vertex(tri[t][2]);
-      double s, n[3];
-      const Hit where = line_triangle(P, D, a.data(), b.data(), c.data(), s, n);
-      if (where == Hit::kParallel || (ntri == 2 && where == Hit::kOutside)) continue;
-      const PieceRange pr = pieces_for_hit(double(ctx.W0) + s, n, D, where != Hit::kInside);
-      out = any ? PieceRange{std::min(out.first, pr.first), std::max(out.last, pr.last)} : pr;
-      any = true;
+      double st, nt[3];
+      const Hit h = line_triangle(P, D, a.data(), b.data(), c.data(), st, nt);
+      if (h == Hit::kParallel || (where != Hit::kParallel && h == Hit::kOutside)) continue;
+      where = h, s = st, located = t;
     }
-    if (any) return out;
-    // No usable plane (degenerate primitive, or a quad whose halves both miss): keep both
-    // candidate pieces (conservative).
-    const int64_t k = int64_t(std::nearbyint(w_float));
-    return {k - 1, k};
+    if (where == Hit::kParallel) {  // no usable plane: keep both candidate pieces
+      const int64_t k = int64_t(std::nearbyint(w_float));
+      return {k - 1, k};
+    }
+    // The piece end next to the crossing, and on which side of it the crossing lies, exactly.
+    const int64_t k = int64_t(std::nearbyint(double(ctx.W0) + s));
+    double X[3];
+    for (int i = 0; i < 3; ++i) X[i] = P[i] + double(k - ctx.W0) * D[i];
+    const auto a = g_.vertex(tri[located][0]), b = g_.vertex(tri[located][1]),
+               c = g_.vertex(tri[located][2]);
+    const int side = crossing_side(a.data(), b.data(), c.data(), X, D);
+    if (side == 1) return {k, k};
+    if (side == -1) return {k - 1, k - 1};
+    if (side == 2) return {k - 1, k};
+    // An exact tie. Inside the triangle the normal is unique and it is the one owner.
+    if (where == Hit::kInside) return exact_tie_pieces(k, a.data(), b.data(), c.data(), D);
+    // On a mesh edge or vertex: the perturbed line crosses one of the primitives around the
+    // point (or, grazing, none or two). Ask each of the tile's primitives near it exactly, since
+    // the float tracer need not have reported the owner.
+    PieceRange out{0, -1};
+    for (uint32_t q : ctx.prims) {
+      double lo[3], hi[3];
+      primitive_bounds(g_, q, lo, hi);
+      bool near = true;
+      for (int i = 0; i < 3; ++i) near = near && X[i] >= lo[i] && X[i] <= hi[i];
+      if (!near) continue;
+      uint32_t qt[2][3];
+      const int nq = primitive_triangles(q, qt);
+      for (int t = 0; t < nq; ++t) {
+        const auto qa = g_.vertex(qt[t][0]), qb = g_.vertex(qt[t][1]), qc = g_.vertex(qt[t][2]);
+        if (!perturbed_line_meets_triangle(X, D, qa.data(), qb.data(), qc.data())) continue;
+        out = merge(out, exact_tie_pieces(k, qa.data(), qb.data(), qc.data(), D));
+      }
+    }
+    return out;
   }
 
   // Span of t (= w - W0) over which line (ia, ib) of family f is inside the tile's closed box.
@@ -299,7 +336,7 @@ class EmbreeEngine final : public TileEngine {
   }
 
   void cast_long(const TileJob& job, const LineFamily& f,
-                 const std::vector<std::array<float, 6>>& bounds, HitContext& ctx,
+                 const std::vector<std::array<double, 6>>& bounds, HitContext& ctx,
                  TileCounters& counters, const CancelToken* cancel) const {
     const LineRange ra = line_range(f, job, f.a, f.da), rb = line_range(f, job, f.b, f.db);
     if (ra.count == 0 || rb.count == 0) return;
@@ -310,8 +347,8 @@ class EmbreeEngine final : public TileEngine {
     const double off = f.centred ? 0.5 : 0.0;
     bool any = false;
     for (const auto& bx : bounds) {
-      const float* lo = &bx[0];
-      const float* hi = &bx[3];
+      const double* lo = &bx[0];
+      const double* hi = &bx[3];
       const double wl = std::max(double(lo[f.w]) - kBinMargin, wl_tile);
       const double wh = std::min(double(hi[f.w]) + kBinMargin, wh_tile);
       if (wl > wh) continue;
@@ -435,7 +472,7 @@ class EmbreeEngine final : public TileEngine {
   }
 
   void mark_candidates(uint32_t p, TileGrid& cand) const {
-    float lo[3], hi[3];
+    double lo[3], hi[3];
     primitive_bounds(g_, p, lo, hi);
     int64_t l[3], h[3];
     for (int a = 0; a < 3; ++a) {
@@ -478,6 +515,7 @@ class EmbreeEngine final : public TileEngine {
   }
 
   const LatticeGeometry& g_;
+  const double near_tie_ = near_tie_window(g_.max_coordinate);
   std::vector<LineFamily> families_;
   bool short_rays_;
   Target target_;

@@ -2,6 +2,7 @@
 // dense per-tile bitmask, and the tie rule of the infinitesimal perturbation (paper section 3.2).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -13,10 +14,14 @@
 
 namespace topovox::detail {
 
-// Every input mesh moved into lattice space (voxel (i,j,k) = [i,i+1]^3) as float, the precision
-// the BVH sees. Quads are kept as quads for Embree; `triangles` is used by the projection engine.
+// Every input mesh moved into lattice space (voxel (i,j,k) = [i,i+1]^3). `exact` holds the lattice
+// coordinates in double, computed as Grid::lattice_from_world does (so verify sees the same
+// geometry): every decision is made on them. `positions` rounds them to float for the BVH, which
+// only finds hits; hits near a piece end are settled on `exact`. Quads stay quads for Embree.
 struct LatticeGeometry {
-  std::vector<float> positions;     // xyz per vertex, lattice space
+  std::vector<double> exact;        // xyz per vertex, lattice space
+  std::vector<float> positions;     // the same, rounded to float (Embree's vertex buffer)
+  double max_coordinate = 0;        // largest |lattice coordinate| of any vertex
   std::vector<uint32_t> triangles;  // 3 per triangle
   std::vector<uint32_t> quads;      // 4 per quad
   size_t triangle_count() const { return triangles.size() / 3; }
@@ -24,22 +29,22 @@ struct LatticeGeometry {
   size_t primitive_count() const { return triangle_count() + quad_count(); }
   // Primitive p: triangles first, then quads.
   std::array<double, 3> vertex(uint32_t v) const {
-    return {positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]};
+    return {exact[3 * v], exact[3 * v + 1], exact[3 * v + 2]};
   }
 };
 
 LatticeGeometry to_lattice(const std::vector<Mesh>& meshes, const Grid& grid);
 
 // Closed lattice bounds of primitive p.
-inline void primitive_bounds(const LatticeGeometry& g, uint32_t p, float lo[3], float hi[3]) {
+inline void primitive_bounds(const LatticeGeometry& g, uint32_t p, double lo[3], double hi[3]) {
   const bool tri = p < g.triangle_count();
   const uint32_t* idx =
       tri ? &g.triangles[3 * size_t(p)] : &g.quads[4 * (size_t(p) - g.triangle_count())];
   const int n = tri ? 3 : 4;
-  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = g.positions[3 * size_t(idx[0]) + a];
+  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = g.exact[3 * size_t(idx[0]) + a];
   for (int c = 1; c < n; ++c)
     for (int a = 0; a < 3; ++a) {
-      const float v = g.positions[3 * size_t(idx[c]) + a];
+      const double v = g.exact[3 * size_t(idx[c]) + a];
       lo[a] = v < lo[a] ? v : lo[a];
       hi[a] = v > hi[a] ? v : hi[a];
     }
@@ -63,7 +68,7 @@ struct TileBins {
 
 // Margin by which primitive bounds are grown for binning and culling: a primitive that merely
 // touches a tile boundary can still own a voxel inside it through the tie rule.
-inline constexpr float kBinMargin = 1.0f / 64;
+inline constexpr double kBinMargin = 1.0 / 64;
 
 // Bins all primitives into tiles. Checks the binning's memory against `budget` before
 // allocating it (Error kResourceExhausted).
@@ -95,64 +100,33 @@ class TileGrid {
   std::vector<uint64_t> masks_;
 };
 
-// --- The tie rule ---------------------------------------------------------------------------
+// --- Ties ---------------------------------------------------------------------------------
 // The input is shifted by d = (e, e^2, e^3). A hit of a ray o + t*dir on a surface with normal n
 // moves by (n.d)/(n.dir): it belongs to the later of two consecutive pieces iff
-// s(n) * (n.dir) > 0, where s(n) is the sign of the first nonzero component of n.
-
-// Sign of the first nonzero component; 0 when the first component that is not exactly zero is
-// too small relative to |n| to trust its sign (then the caller marks both pieces).
-inline int perturbation_sign(const double n[3]) {
-  const double scale = std::fabs(n[0]) + std::fabs(n[1]) + std::fabs(n[2]);
-  for (int c = 0; c < 3; ++c) {
-    if (n[c] == 0) continue;
-    if (std::fabs(n[c]) < 1e-12 * scale) return 0;
-    return n[c] > 0 ? 1 : -1;
-  }
-  return 0;
-}
-
-enum class Tie { kEarlier = 1, kLater = 2, kBoth = 3 };
-
-// Decides an exact tie for a hit strictly inside a surface of normal n on direction dir.
-inline Tie decide_tie(const double n[3], const double dir[3]) {
-  const int s = perturbation_sign(n);
-  const double nd = n[0] * dir[0] + n[1] * dir[1] + n[2] * dir[2];
-  const double scale = (std::fabs(n[0]) + std::fabs(n[1]) + std::fabs(n[2])) *
-                       (std::fabs(dir[0]) + std::fabs(dir[1]) + std::fabs(dir[2]));
-  if (s == 0 || !(std::fabs(nd) > 1e-12 * scale)) return Tie::kBoth;
-  return s * nd > 0 ? Tie::kLater : Tie::kEarlier;
-}
+// s(n) * (n.dir) > 0, where s(n) is the sign of the first nonzero component of n. The engines
+// decide ties with the exact predicates of lattice_lines.h.
 
 // floor() of a lattice coordinate as an integer (one roundsd with SSE4.1, see TOPOVOX_ARCH).
 inline int64_t fast_floor(double w) {
   return int64_t(std::floor(w));
 }
 
-// Tolerance under which a double-precision lattice coordinate counts as exactly on a lattice
-// plane. Exact ties come from geometry placed on the lattice; everything else is far from it.
+// Distance from a piece end within which a double-precision coordinate is settled by the exact
+// predicates instead of by floor(): far above double rounding, far below any real feature.
 inline double tie_tolerance(double magnitude) {
   return 1e-11 * (1.0 + std::fabs(magnitude));
 }
 
-// Piece indices a hit at lattice coordinate `w` (along the piece axis) belongs to.
-// first..last inclusive (last == first + 1 when both pieces of a tie are marked).
+// Piece indices first..last (inclusive) a hit belongs to; empty when first > last.
 struct PieceRange {
   int64_t first, last;
+  bool empty() const { return first > last; }
 };
 
-// `at_boundary`: the hit is on the primitive's boundary (mesh edge/vertex), where the normal is
-// not unique: a tie there marks both pieces.
-inline PieceRange pieces_for_hit(double w, const double n[3], const double dir[3],
-                                 bool at_boundary) {
-  const int64_t f = fast_floor(w);
-  const double frac = w - double(f), tol = tie_tolerance(w);
-  if (frac > tol && frac < 1 - tol) return {f, f};
-  const int64_t k = frac <= tol ? f : f + 1;
-  const Tie t = at_boundary ? Tie::kBoth : decide_tie(n, dir);
-  if (t == Tie::kLater) return {k, k};
-  if (t == Tie::kEarlier) return {k - 1, k - 1};
-  return {k - 1, k};
+inline PieceRange merge(const PieceRange& x, const PieceRange& y) {
+  if (x.empty()) return y;
+  if (y.empty()) return x;
+  return {std::min(x.first, y.first), std::max(x.last, y.last)};
 }
 
 // --- Engines ------------------------------------------------------------------------------------

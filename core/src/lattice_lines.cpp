@@ -1,6 +1,8 @@
 // Line families of each target, and the double-precision line/triangle test used for ties.
 #include "lattice_lines.h"
 
+#include "exact.h"
+
 namespace topovox::detail {
 
 std::vector<LineFamily> line_families(Target target) {
@@ -62,6 +64,91 @@ Hit line_triangle(const double P[3], const double D[3], const double p0[3], cons
     if (l <= tol) where = Hit::kBoundary;
   }
   return where;
+}
+
+}  // namespace topovox::detail
+
+namespace topovox::detail {
+
+namespace {
+
+using exact::Expansion;
+
+void edges(const double p0[3], const double p1[3], const double p2[3], exact::Vec& a,
+           exact::Vec& b) {
+  for (int i = 0; i < 3; ++i) {
+    a[i] = Expansion::difference(p1[i], p0[i]);
+    b[i] = Expansion::difference(p2[i], p0[i]);
+  }
+}
+
+}  // namespace
+
+int crossing_side(const double p0[3], const double p1[3], const double p2[3], const double X[3],
+                  const double D[3]) {
+  exact::Vec a, b, c, d;
+  edges(p0, p1, p2, a, b);
+  for (int i = 0; i < 3; ++i) {
+    c[i] = Expansion::difference(X[i], p0[i]);
+    d[i] = Expansion(D[i]);
+  }
+  const int nd = exact::det3_sign(a, b, d);
+  if (nd == 0) return 2;
+  // n.(X + t D - p0) = 0 with n = a x b: t = -det[a,b,X-p0] / det[a,b,D].
+  return -exact::det3_sign(a, b, c) * nd;
+}
+
+PieceRange exact_tie_pieces(int64_t k, const double p0[3], const double p1[3], const double p2[3],
+                            const double D[3]) {
+  exact::Vec a, b, d;
+  edges(p0, p1, p2, a, b);
+  for (int i = 0; i < 3; ++i) d[i] = Expansion(D[i]);
+  const int nd = exact::det3_sign(a, b, d);
+  int s = 0;
+  for (int i = 0; i < 3 && s == 0; ++i) {
+    const int j = (i + 1) % 3, l = (i + 2) % 3;
+    s = (a[j] * b[l] - a[l] * b[j]).sign();  // n_i
+  }
+  if (s == 0 || nd == 0) return {k - 1, k};  // degenerate: keep both (conservative)
+  return s * nd > 0 ? PieceRange{k, k} : PieceRange{k - 1, k - 1};
+}
+
+bool perturbed_line_meets_triangle(const double X[3], const double D[3], const double p0[3],
+                                   const double p1[3], const double p2[3]) {
+  // Project along D onto the plane of the two other axes: M(p) = (p_a - ka p_w, p_b - kb p_w).
+  int w = 0;
+  if (std::fabs(D[1]) > std::fabs(D[w])) w = 1;
+  if (std::fabs(D[2]) > std::fabs(D[w])) w = 2;
+  const int a = w == 0 ? 1 : 0, b = w == 2 ? 1 : 2;
+  const double ka = D[a] / D[w], kb = D[b] / D[w];  // exact: components are -1, 0 or 1
+  auto project = [&](const double p[3], Expansion q[2]) {
+    q[0] = Expansion::difference(p[a], ka * p[w]);
+    q[1] = Expansion::difference(p[b], kb * p[w]);
+  };
+  Expansion A[2], B[2], C[2], Q[2];
+  project(p0, A);
+  project(p1, B);
+  project(p2, C);
+  project(X, Q);
+  // Shifting the input by d moves the line by -d relative to it; its projection by -M(d), with
+  // coefficients of (e, e^2, e^3):
+  double du[3] = {0, 0, 0}, dv[3] = {0, 0, 0};
+  du[a] += 1, du[w] -= ka;
+  dv[b] += 1, dv[w] -= kb;
+  const int sigma = ((B[0] - A[0]) * (C[1] - A[1]) - (B[1] - A[1]) * (C[0] - A[0])).sign();
+  if (sigma == 0) return false;  // the line is parallel to the triangle's plane
+  const Expansion* pts[3] = {A, B, C};
+  for (int i = 0; i < 3; ++i) {
+    const Expansion* E0 = pts[i];
+    const Expansion* E1 = pts[(i + 1) % 3];
+    const Expansion eu = E1[0] - E0[0], ev = E1[1] - E0[1];
+    int sign = (eu * (Q[1] - E0[1]) - ev * (Q[0] - E0[0])).sign();
+    // On the edge exactly: orient(E0, E1, Q - M(d)) = -(eu dv - ev du) in powers of e.
+    for (int p = 0; p < 3 && sign == 0; ++p) sign = -(eu * dv[p] - ev * du[p]).sign();
+    if (sign == 0) return false;  // degenerate edge
+    if (sign != sigma) return false;
+  }
+  return true;
 }
 
 }  // namespace topovox::detail

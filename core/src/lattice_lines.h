@@ -56,3 +56,41 @@ Hit line_triangle(const double P[3], const double D[3], const double p0[3], cons
                   const double p2[3], double& s, double n[3]);
 
 }  // namespace topovox::detail
+
+namespace topovox::detail {
+
+// Exact predicates on the double lattice geometry (expansion arithmetic, see exact.h). X and
+// D must be exact (lattice points and directions with components in {-1, 0, 1}).
+
+// Where the line X + t*D crosses the plane of triangle (p0, p1, p2): sign of t (-1, 0, +1), or 2
+// when the line is parallel to the plane.
+int crossing_side(const double p0[3], const double p1[3], const double p2[3], const double X[3],
+                  const double D[3]);
+
+// Whether the line X + t*D meets triangle (p0, p1, p2) after the input is shifted by the
+// infinitesimal d = (e, e^2, e^3) of the paper's perturbation: the line's projection along D is
+// tested against the triangle's edges, and an edge through the point exactly is decided by the
+// first nonzero power of e. A line parallel to the plane never meets the shifted triangle.
+bool perturbed_line_meets_triangle(const double X[3], const double D[3], const double p0[3],
+                                   const double p1[3], const double p2[3]);
+
+// The pieces an exact tie at piece end k on direction D gives when the triangle owns it: the
+// later piece iff s(n) * (n.D) > 0, s(n) the sign of n's first nonzero component (exact signs).
+PieceRange exact_tie_pieces(int64_t k, const double p0[3], const double p1[3], const double p2[3],
+                            const double D[3]);
+
+// Whether lattice coordinate w is next to a piece end (TieKind::kNear: k is that end) or clearly
+// inside piece k = floor(w) (kNone).
+enum class TieKind { kNone, kNear };
+inline TieKind tie_kind(double w, int64_t& k) {
+  const double f = std::floor(w);
+  const double frac = w - f, tol = tie_tolerance(w);
+  if (frac > tol && frac < 1 - tol) {
+    k = int64_t(f);
+    return TieKind::kNone;
+  }
+  k = int64_t(frac <= tol ? f : f + 1);
+  return TieKind::kNear;
+}
+
+}  // namespace topovox::detail

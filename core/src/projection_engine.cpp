@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "engine_internal.h"
+#include "lattice_lines.h"
 
 namespace topovox::detail {
 namespace {
@@ -85,23 +86,43 @@ class ProjectionEngine final : public TileEngine {
       out.mark(x[0], x[1], x[2]);
     };
 
-    // In-plane arm test on one line of the projection: the arm along axis `along` at cross
-    // coordinate `cross` (pixel row/column), over [sl, sr] of the triangle's extent [lo, hi]
-    // clipped to one pixel. Depth is linear with slope g along the arm.
-    auto arms = [&](int along, double w_at0, double g, double sl, double sr, double lo, double hi,
-                    const double* dir, int64_t cross) {
+    // The pieces a crossing of the arm line P + s*dir at coordinate `at` (along dir) gives. An
+    // exact tie is this triangle's only if the perturbed line crosses it; if it crosses a
+    // neighbour instead, that neighbour's own pass marks it.
+    auto resolve = [&](double at, const double P[3], const double* dir) -> PieceRange {
+      int64_t k;
+      if (tie_kind(at, k) == TieKind::kNone) return {k, k};
+      // Next to piece end k: decide the side exactly, and an exact tie by the perturbation.
+      double X[3];
+      for (int i = 0; i < 3; ++i) X[i] = P[i] + double(k) * dir[i];
+      const int side = crossing_side(P0.data(), P1.data(), P2.data(), X, dir);
+      if (side == 1) return {k, k};
+      if (side == -1) return {k - 1, k - 1};
+      if (side == 2) return {0, -1};  // parallel: no crossing
+      if (!perturbed_line_meets_triangle(X, dir, P0.data(), P1.data(), P2.data())) return {0, -1};
+      return exact_tie_pieces(k, P0.data(), P1.data(), P2.data(), dir);
+    };
+
+    // In-plane arms on one row (along = u) or column (along = v) of the projection, at cross
+    // pixel index `cross`, over [sl, sr] of the triangle's extent clipped to one pixel. Depth is
+    // linear with slope g along the arm.
+    auto arms = [&](int along, double w_at0, double g, double sl, double sr, const double* dir,
+                    int64_t cross) {
+      if (n[along] == 0) return;  // the arms lie parallel to the plane: no hit, as perturbed
+      const int other = along == u ? v : u;
       const double wl = w_at0 + g * sl, wr = w_at0 + g * sr;
       const double wmin = std::min(wl, wr), wmax = std::max(wl, wr);
       const double slack = kEps * (1 + std::fabs(wmax));
       const int64_t c0 = int64_t(std::ceil(wmin - 0.5 - slack));
       const int64_t c1 = int64_t(std::floor(wmax - 0.5 + slack));
       for (int64_t c = c0; c <= c1; ++c) {
-        if (g == 0) continue;  // the arm lies in the triangle's plane: no hit, as perturbed
-        double s = (double(c) + 0.5 - w_at0) / g;
-        s = std::clamp(s, sl, sr);
-        const double bs = kEps * (1 + std::fabs(s));
-        const bool boundary = s - lo <= bs || hi - s <= bs;
-        const PieceRange pr = pieces_for_hit(s, n, dir, boundary);
+        double P[3];
+        P[along] = 0, P[other] = double(cross) + 0.5, P[w] = double(c) + 0.5;
+        // Where the arm line meets the plane, from the plane equation (exact on lattice input).
+        const double at = (d - n[other] * P[other] - n[w] * P[w]) / n[along];
+        const double ss = kEps * (1 + std::fabs(at));
+        if (at < sl - ss || at > sr + ss) continue;
+        const PieceRange pr = resolve(at, P, dir);
         for (int64_t k = pr.first; k <= pr.last; ++k) {
           if (along == u)
             mark(k, cross, c);
@@ -121,10 +142,6 @@ class ProjectionEngine final : public TileEngine {
       const Extent e = line_extent(us, vs, vc);
       if (!e.ok) continue;
       const double w_row = (d - n[v] * vc) / n[w];
-      // A triangle edge lying on the row line puts every centre of the row on the boundary.
-      bool edge_on_row = false;
-      for (int i = 0; i < 3; ++i)
-        edge_on_row = edge_on_row || (vs[i] == vc && vs[(i + 1) % 3] == vc);
       const int64_t a0 = std::max<int64_t>(U0, int64_t(std::ceil(e.lo - 0.5)));
       const int64_t a1 = std::min<int64_t>(U1 - 1, int64_t(std::floor(e.hi - 0.5)));
       for (int64_t a = a0; a <= a1; ++a) {
@@ -137,10 +154,18 @@ class ProjectionEngine final : public TileEngine {
           mark(a, b, kf);
           continue;
         }
-        const double bs = kEps * (1 + std::fabs(uc));
-        const bool boundary = edge_on_row || uc - e.lo <= 2 * bs || e.hi - uc <= 2 * bs;
-        const PieceRange pr = pieces_for_hit(wd, n, dir_w, boundary);
+        double P[3];
+        P[u] = uc, P[v] = vc, P[w] = 0;
+        const PieceRange pr = resolve((d - n[u] * uc - n[v] * vc) / n[w], P, dir_w);
         for (int64_t k = pr.first; k <= pr.last; ++k) mark(a, b, k);
+        // Thinness lets covered pixels skip their in-plane arms only when the centre's hit is
+        // generic. At a tie the perturbation may put the centre's hit elsewhere (or nowhere)
+        // while an in-plane arm of this pixel is still met: test both arms here.
+        arms(u, w_row, gu, std::max(e.lo, double(a)), std::min(e.hi, double(a + 1)), dir_u, b);
+        const Extent ce = line_extent(vs, us, uc);
+        if (ce.ok)
+          arms(v, (d - n[u] * uc) / n[w], gv, std::max(ce.lo, double(b)),
+               std::min(ce.hi, double(b + 1)), dir_v, a);
       }
       const int64_t ends[2] = {int64_t(std::floor(e.lo)), int64_t(std::floor(e.hi))};
       for (int i = 0; i < 2; ++i) {
@@ -151,7 +176,7 @@ class ProjectionEngine final : public TileEngine {
         if (a < U0 - 1 || a > U1) continue;
         const double sl = std::max(e.lo, double(a)), sr = std::min(e.hi, double(a + 1));
         if (sl > sr) continue;
-        arms(u, w_row, gu, sl, sr, e.lo, e.hi, dir_u, b);
+        arms(u, w_row, gu, sl, sr, dir_u, b);
       }
     }
     // Columns: the v-arms at the column's end pixels.
@@ -173,7 +198,7 @@ class ProjectionEngine final : public TileEngine {
         if (b < V0 - 1 || b > V1) continue;
         const double sl = std::max(e.lo, double(b)), sr = std::min(e.hi, double(b + 1));
         if (sl > sr) continue;
-        arms(v, w_col, gv, sl, sr, e.lo, e.hi, dir_v, a);
+        arms(v, w_col, gv, sl, sr, dir_v, a);
       }
     }
   }

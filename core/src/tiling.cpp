@@ -1,5 +1,6 @@
 // Lattice transform, binning of primitives into tiles, and the dense per-tile bitmask.
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
@@ -20,23 +21,38 @@ LatticeGeometry to_lattice(const std::vector<Mesh>& meshes, const Grid& grid) {
     quads += m.quads.size();
   }
   g.positions.resize(verts);
+  g.exact.resize(verts);
   g.triangles.reserve(tris);
   g.quads.reserve(quads);
   size_t base = 0;
-  const double inv = 1.0 / grid.voxel_size;
+  double max_coordinate = 0;
   for (const Mesh& m : meshes) {
     const size_t n = m.positions.size();
     float* dst = g.positions.data() + base;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, n / 3, 1 << 14), [&](const auto& r) {
-      for (size_t v = r.begin(); v < r.end(); ++v)
-        for (int a = 0; a < 3; ++a)
-          dst[3 * v + a] = float((double(m.positions[3 * v + a]) - grid.origin[a]) * inv);
-    });
+    double* exact = g.exact.data() + base;
+    max_coordinate =
+        std::max(max_coordinate, tbb::parallel_reduce(
+                                     tbb::blocked_range<size_t>(0, n / 3, 1 << 14), 0.0,
+                                     [&](const auto& r, double mx) {
+                                       for (size_t v = r.begin(); v < r.end(); ++v)
+                                         for (int a = 0; a < 3; ++a) {
+                                           // As Grid::lattice_from_world, bit for bit.
+                                           const double l =
+                                               (double(m.positions[3 * v + a]) - grid.origin[a]) /
+                                               grid.voxel_size;
+                                           exact[3 * v + a] = l;
+                                           dst[3 * v + a] = float(l);
+                                           mx = std::max(mx, std::fabs(l));
+                                         }
+                                       return mx;
+                                     },
+                                     [](double x, double y) { return std::max(x, y); }));
     const uint32_t offset = uint32_t(base / 3);
     for (uint32_t i : m.triangles) g.triangles.push_back(i + offset);
     for (uint32_t i : m.quads) g.quads.push_back(i + offset);
     base += n;
   }
+  g.max_coordinate = max_coordinate;
   return g;
 }
 
@@ -48,7 +64,7 @@ struct TileRange {
 };
 
 TileRange tile_range(const LatticeGeometry& g, uint32_t p, const int64_t tiles[3], int tile_size) {
-  float lo[3], hi[3];
+  double lo[3], hi[3];
   primitive_bounds(g, p, lo, hi);
   TileRange r{};
   r.empty = false;

@@ -26,7 +26,12 @@ struct CliRun {
 // Runs the CLI through the shell, with a 2 GB address-space limit so that an attempt to allocate
 // something absurd shows up as a failure instead of passing unnoticed.
 CliRun topovox(const std::string& args) {
-  const std::string cmd = "ulimit -v 2000000; " + std::string(TOPOVOX_CLI) + " " + args + " 2>&1";
+#ifdef __SANITIZE_ADDRESS__
+  const std::string limit;  // AddressSanitizer reserves terabytes of shadow address space
+#else
+  const std::string limit = "ulimit -v 2000000; ";
+#endif
+  const std::string cmd = limit + std::string(TOPOVOX_CLI) + " " + args + " 2>&1";
   CliRun r{-1, {}};
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
