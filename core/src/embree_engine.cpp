@@ -159,13 +159,14 @@ class EmbreeEngine final : public TileEngine {
   }
 
   // Called by the filter for every hit at lattice coordinate w along the family's axis.
-  void record(HitContext& ctx, int lane, double w, unsigned geom, unsigned prim) const {
+  void record(HitContext& ctx, int lane, double w, unsigned geom, unsigned prim,
+              bool boundary) const {
     ++ctx.hits;
     const LineFamily& f = *ctx.family;
     PieceRange pr;
     const int64_t kf = fast_floor(w);
     const double frac = w - double(kf);
-    if (frac > near_tie_ && frac < 1 - near_tie_) {
+    if (!boundary && frac > near_tie_ && frac < 1 - near_tie_) {
       if (ctx.axis_lane) {  // crosshair: the common case, one voxel with a fixed column
         int64_t v[3] = {ctx.va[lane][0], ctx.va[lane][1], ctx.va[lane][2]};
         v[f.w] = kf;
@@ -231,7 +232,8 @@ class EmbreeEngine final : public TileEngine {
     return 2;
   }
 
-  // Settles a hit within near_tie_ of a piece end on the exact (double) lattice geometry.
+  // Settles a hit within near_tie_ of a piece end, or near its primitive's boundary, on the exact
+  // (double) lattice geometry.
   PieceRange exact_pieces(const HitContext& ctx, int lane, unsigned geom, unsigned prim,
                           double w_float) const {
     const LineFamily& f = *ctx.family;
@@ -257,37 +259,51 @@ class EmbreeEngine final : public TileEngine {
       const int64_t k = int64_t(std::nearbyint(w_float));
       return {k - 1, k};
     }
-    // The piece end next to the crossing, and on which side of it the crossing lies, exactly.
-    const int64_t k = int64_t(std::nearbyint(double(ctx.W0) + s));
-    double X[3];
-    for (int i = 0; i < 3; ++i) X[i] = P[i] + double(k - ctx.W0) * D[i];
     const auto a = g_.vertex(tri[located][0]), b = g_.vertex(tri[located][1]),
                c = g_.vertex(tri[located][2]);
-    const int side = crossing_side(a.data(), b.data(), c.data(), X, D);
-    if (side == 1) return {k, k};
-    if (side == -1) return {k - 1, k - 1};
-    if (side == 2) return {k - 1, k};
-    // An exact tie. Inside the triangle the normal is unique and it is the one owner.
-    if (where == Hit::kInside) return exact_tie_pieces(k, a.data(), b.data(), c.data(), D);
-    // On a mesh edge or vertex: the perturbed line crosses one of the primitives around the
-    // point (or, grazing, none or two). Ask each of the tile's primitives near it exactly, since
-    // the float tracer need not have reported the owner.
+    // Strictly inside the located triangle, it is the one owner of the crossing.
+    if (where == Hit::kInside) return owner_pieces(a.data(), b.data(), c.data(), P, D, ctx.W0);
+    // On (or, in double, just off) its boundary: the perturbed line crosses one of the
+    // primitives around the point (or, grazing, none or two). Ask each of the tile's primitives
+    // near it exactly, since the float tracer need not have reported the owner.
+    const double H[3] = {P[0] + s * D[0], P[1] + s * D[1], P[2] + s * D[2]};
     PieceRange out{0, -1};
     for (uint32_t q : ctx.prims) {
       double lo[3], hi[3];
       primitive_bounds(g_, q, lo, hi);
       bool near = true;
-      for (int i = 0; i < 3; ++i) near = near && X[i] >= lo[i] && X[i] <= hi[i];
+      for (int i = 0; i < 3; ++i) {
+        const double slack = 1e-7 * (1 + std::fabs(H[i]));
+        near = near && H[i] >= lo[i] - slack && H[i] <= hi[i] + slack;
+      }
       if (!near) continue;
       uint32_t qt[2][3];
       const int nq = primitive_triangles(q, qt);
       for (int t = 0; t < nq; ++t) {
         const auto qa = g_.vertex(qt[t][0]), qb = g_.vertex(qt[t][1]), qc = g_.vertex(qt[t][2]);
-        if (!perturbed_line_meets_triangle(X, D, qa.data(), qb.data(), qc.data())) continue;
-        out = merge(out, exact_tie_pieces(k, qa.data(), qb.data(), qc.data(), D));
+        if (!perturbed_line_meets_triangle(P, D, qa.data(), qb.data(), qc.data())) continue;
+        out = merge(out, owner_pieces(qa.data(), qb.data(), qc.data(), P, D, ctx.W0));
       }
     }
     return out;
+  }
+
+  // The piece(s) of the crossing of line P + s*D (P on the plane w = W0) with triangle
+  // (a, b, c), which owns it: floor of its position, decided exactly next to a piece end, and
+  // an exact tie by the perturbation rule.
+  static PieceRange owner_pieces(const double a[3], const double b[3], const double c[3],
+                                 const double P[3], const double D[3], int64_t W0) {
+    double s, n[3];
+    if (line_triangle(P, D, a, b, c, s, n) == Hit::kParallel) return {0, -1};
+    int64_t k;
+    if (tie_kind(double(W0) + s, k) == TieKind::kNone) return {k, k};
+    double X[3];
+    for (int i = 0; i < 3; ++i) X[i] = P[i] + double(k - W0) * D[i];
+    const int side = crossing_side(a, b, c, X, D);
+    if (side == 1) return {k, k};
+    if (side == -1) return {k - 1, k - 1};
+    if (side == 2) return {0, -1};
+    return exact_tie_pieces(k, a, b, c, D);
   }
 
   // Span of t (= w - W0) over which line (ia, ib) of family f is inside the tile's closed box.
@@ -534,8 +550,13 @@ void filter_hits(const RTCFilterFunctionNArguments* args) {
     args->valid[i] = 0;  // reject, so that traversal goes on and delivers every hit
     const unsigned lane = RTCRayN_id(args->ray, N, i);
     const double w = ctx->wstart[lane] + double(RTCRayN_tfar(args->ray, N, i));
+    // Near the primitive's boundary (a mesh edge or vertex, or a quad's diagonal) the
+    // perturbation decides which primitive the line crosses: settle it exactly.
+    const float u = RTCHitN_u(args->hit, N, i), v = RTCHitN_v(args->hit, N, i);
+    constexpr float kEdge = 1e-4f;
+    const bool boundary = std::min({u, v, 1 - u, 1 - v, std::fabs(1 - u - v)}) < kEdge;
     ctx->engine->record(*ctx, int(lane), w, RTCHitN_geomID(args->hit, N, i),
-                        RTCHitN_primID(args->hit, N, i));
+                        RTCHitN_primID(args->hit, N, i), boundary);
   }
 }
 

@@ -15,14 +15,15 @@ namespace {
 constexpr double kEps = 1e-9;  // relative tolerance for "on the triangle's boundary"
 
 struct Extent {
-  double lo, hi;
+  double lo, hi;  // grown by `slack` on both sides
   bool ok;
+  double slack;
 };
 
 // Extent along axis `s` of the triangle's intersection with the line t = tc (2D coordinates
 // (s, t) of the three projected vertices).
 inline Extent line_extent(const double s[3], const double t[3], double tc) {
-  Extent e{1e300, -1e300, false};
+  Extent e{1e300, -1e300, false, 0};
   for (int i = 0; i < 3; ++i) {
     const int j = (i + 1) % 3;
     const double ti = t[i] - tc, tj = t[j] - tc;
@@ -38,9 +39,9 @@ inline Extent line_extent(const double s[3], const double t[3], double tc) {
     e.ok = true;
   }
   if (e.ok) {
-    const double slack = kEps * (1 + std::max(std::fabs(e.lo), std::fabs(e.hi)));
-    e.lo -= slack;
-    e.hi += slack;
+    e.slack = kEps * (1 + std::max(std::fabs(e.lo), std::fabs(e.hi)));
+    e.lo -= e.slack;
+    e.hi += e.slack;
   }
   return e;
 }
@@ -86,10 +87,14 @@ class ProjectionEngine final : public TileEngine {
       out.mark(x[0], x[1], x[2]);
     };
 
-    // The pieces a crossing of the arm line P + s*dir at coordinate `at` (along dir) gives. An
-    // exact tie is this triangle's only if the perturbed line crosses it; if it crosses a
-    // neighbour instead, that neighbour's own pass marks it.
-    auto resolve = [&](double at, const double P[3], const double* dir) -> PieceRange {
+    // The pieces a crossing of the arm line P + s*dir at coordinate `at` (along dir) gives.
+    // `boundary`: the crossing is on the triangle's edge or vertex, where the perturbation decides
+    // whether this triangle is crossed at all; if a neighbour is crossed instead, the
+    // neighbour's own pass marks it. An exact tie at a piece end follows the perturbation rule.
+    auto resolve = [&](double at, const double P[3], const double* dir,
+                       bool boundary) -> PieceRange {
+      if (boundary && !perturbed_line_meets_triangle(P, dir, P0.data(), P1.data(), P2.data()))
+        return {0, -1};
       int64_t k;
       if (tie_kind(at, k) == TieKind::kNone) return {k, k};
       // Next to piece end k: decide the side exactly, and an exact tie by the perturbation.
@@ -99,15 +104,20 @@ class ProjectionEngine final : public TileEngine {
       if (side == 1) return {k, k};
       if (side == -1) return {k - 1, k - 1};
       if (side == 2) return {0, -1};  // parallel: no crossing
-      if (!perturbed_line_meets_triangle(X, dir, P0.data(), P1.data(), P2.data())) return {0, -1};
+      if (!boundary && !perturbed_line_meets_triangle(X, dir, P0.data(), P1.data(), P2.data()))
+        return {0, -1};
       return exact_tie_pieces(k, P0.data(), P1.data(), P2.data(), dir);
+    };
+    auto near_end = [](double x, const Extent& e) {
+      return x - e.lo <= 2 * e.slack || e.hi - x <= 2 * e.slack;
     };
 
     // In-plane arms on one row (along = u) or column (along = v) of the projection, at cross
-    // pixel index `cross`, over [sl, sr] of the triangle's extent clipped to one pixel. Depth is
-    // linear with slope g along the arm.
-    auto arms = [&](int along, double w_at0, double g, double sl, double sr, const double* dir,
-                    int64_t cross) {
+    // pixel index `cross`, over [sl, sr] of the triangle's extent `e` on that line clipped to one
+    // pixel. Depth is linear with slope g along the arm. `edge_on_line`: a triangle edge lies on
+    // the line, so every crossing on it is on the boundary.
+    auto arms = [&](int along, double w_at0, double g, double sl, double sr, const Extent& e,
+                    bool edge_on_line, const double* dir, int64_t cross) {
       if (n[along] == 0) return;  // the arms lie parallel to the plane: no hit, as perturbed
       const int other = along == u ? v : u;
       const double wl = w_at0 + g * sl, wr = w_at0 + g * sr;
@@ -122,7 +132,7 @@ class ProjectionEngine final : public TileEngine {
         const double at = (d - n[other] * P[other] - n[w] * P[w]) / n[along];
         const double ss = kEps * (1 + std::fabs(at));
         if (at < sl - ss || at > sr + ss) continue;
-        const PieceRange pr = resolve(at, P, dir);
+        const PieceRange pr = resolve(at, P, dir, edge_on_line || near_end(at, e));
         for (int64_t k = pr.first; k <= pr.last; ++k) {
           if (along == u)
             mark(k, cross, c);
@@ -130,6 +140,11 @@ class ProjectionEngine final : public TileEngine {
             mark(cross, k, c);
         }
       }
+    };
+    auto edge_on = [](const double* coord, double value) {
+      for (int i = 0; i < 3; ++i)
+        if (coord[i] == value && coord[(i + 1) % 3] == value) return true;
+      return false;
     };
 
     // Rows: pixel centres (the arm along w) and the u-arms at the row's end pixels.
@@ -142,6 +157,7 @@ class ProjectionEngine final : public TileEngine {
       const Extent e = line_extent(us, vs, vc);
       if (!e.ok) continue;
       const double w_row = (d - n[v] * vc) / n[w];
+      const bool edge_on_row = edge_on(vs, vc);
       const int64_t a0 = std::max<int64_t>(U0, int64_t(std::ceil(e.lo - 0.5)));
       const int64_t a1 = std::min<int64_t>(U1 - 1, int64_t(std::floor(e.hi - 0.5)));
       for (int64_t a = a0; a <= a1; ++a) {
@@ -150,22 +166,24 @@ class ProjectionEngine final : public TileEngine {
         const int64_t kf = fast_floor(wd);
         const double frac = wd - double(kf);
         const double tol = tie_tolerance(wd);
-        if (frac > tol && frac < 1 - tol) {  // far from a tie: the common case
+        const bool boundary = edge_on_row || near_end(uc, e);
+        if (!boundary && frac > tol && frac < 1 - tol) {  // the common case
           mark(a, b, kf);
           continue;
         }
         double P[3];
         P[u] = uc, P[v] = vc, P[w] = 0;
-        const PieceRange pr = resolve((d - n[u] * uc - n[v] * vc) / n[w], P, dir_w);
+        const PieceRange pr = resolve((d - n[u] * uc - n[v] * vc) / n[w], P, dir_w, boundary);
         for (int64_t k = pr.first; k <= pr.last; ++k) mark(a, b, k);
         // Thinness lets covered pixels skip their in-plane arms only when the centre's hit is
-        // generic. At a tie the perturbation may put the centre's hit elsewhere (or nowhere)
-        // while an in-plane arm of this pixel is still met: test both arms here.
-        arms(u, w_row, gu, std::max(e.lo, double(a)), std::min(e.hi, double(a + 1)), dir_u, b);
+        // generic. At a tie or on the boundary the perturbation may put the centre's hit
+        // elsewhere (or nowhere) while an in-plane arm of this pixel is still met.
+        arms(u, w_row, gu, std::max(e.lo, double(a)), std::min(e.hi, double(a + 1)), e, edge_on_row,
+             dir_u, b);
         const Extent ce = line_extent(vs, us, uc);
         if (ce.ok)
           arms(v, (d - n[u] * uc) / n[w], gv, std::max(ce.lo, double(b)),
-               std::min(ce.hi, double(b + 1)), dir_v, a);
+               std::min(ce.hi, double(b + 1)), ce, edge_on(us, uc), dir_v, a);
       }
       const int64_t ends[2] = {int64_t(std::floor(e.lo)), int64_t(std::floor(e.hi))};
       for (int i = 0; i < 2; ++i) {
@@ -176,7 +194,7 @@ class ProjectionEngine final : public TileEngine {
         if (a < U0 - 1 || a > U1) continue;
         const double sl = std::max(e.lo, double(a)), sr = std::min(e.hi, double(a + 1));
         if (sl > sr) continue;
-        arms(u, w_row, gu, sl, sr, dir_u, b);
+        arms(u, w_row, gu, sl, sr, e, edge_on_row, dir_u, b);
       }
     }
     // Columns: the v-arms at the column's end pixels.
@@ -189,6 +207,7 @@ class ProjectionEngine final : public TileEngine {
       const Extent e = line_extent(vs, us, uc);
       if (!e.ok) continue;
       const double w_col = (d - n[u] * uc) / n[w];
+      const bool edge_on_col = edge_on(us, uc);
       const int64_t ends[2] = {int64_t(std::floor(e.lo)), int64_t(std::floor(e.hi))};
       for (int i = 0; i < 2; ++i) {
         const int64_t b = ends[i];
@@ -198,7 +217,7 @@ class ProjectionEngine final : public TileEngine {
         if (b < V0 - 1 || b > V1) continue;
         const double sl = std::max(e.lo, double(b)), sr = std::min(e.hi, double(b + 1));
         if (sl > sr) continue;
-        arms(v, w_col, gv, sl, sr, dir_v, a);
+        arms(v, w_col, gv, sl, sr, e, edge_on_col, dir_v, a);
       }
     }
   }

@@ -297,31 +297,6 @@ std::vector<std::pair<std::array<double, 3>, std::array<int, 3>>> target_segment
   return s;
 }
 
-// Whether voxel v's closed box meets an edge of one of the mesh's triangles (slab test).
-bool voxel_meets_mesh_edge(const int64_t v[3], const Mesh& m) {
-  for (size_t t = 0; t < m.triangle_count(); ++t)
-    for (int e = 0; e < 3; ++e) {
-      const Vec3d p = m.vertex(m.triangles[3 * t + e]),
-                  q = m.vertex(m.triangles[3 * t + (e + 1) % 3]);
-      double t0 = 0, t1 = 1;
-      bool hit = true;
-      for (int a = 0; a < 3 && hit; ++a) {
-        const double lo = double(v[a]), hi = lo + 1, d = q[a] - p[a];
-        if (d == 0) {
-          hit = p[a] >= lo && p[a] <= hi;
-          continue;
-        }
-        double ta = (lo - p[a]) / d, tb = (hi - p[a]) / d;
-        if (ta > tb) std::swap(ta, tb);
-        t0 = std::max(t0, ta);
-        t1 = std::min(t1, tb);
-        hit = t0 <= t1;
-      }
-      if (hit) return true;
-    }
-  return false;
-}
-
 std::vector<std::array<int64_t, 3>> box_oracle(Target t, const Vec3d& lo, const Vec3d& hi,
                                                const Grid& g) {
   std::vector<std::array<int64_t, 3>> out;
@@ -338,9 +313,8 @@ std::vector<std::array<int64_t, 3>> box_oracle(Target t, const Vec3d& lo, const 
 
 // Boxes with faces on lattice planes: the tie rule decides every hit. A one-sided rule ("a hit on
 // a face goes to the + side") drops the faces whose normal disagrees with the ray direction, and
-// leaves single-diagonal with holes. The result must contain the exact perturbed answer; on
-// crosshair with faces on integer planes (no contact at target ends other than face hits) it
-// must equal it: one voxel layer per face, no doubled walls.
+// leaves single-diagonal with holes; marking both sides of every tie doubles the walls. The
+// result must equal the exact perturbed answer for every target and engine.
 TEST(Degenerate, LatticePlaneBoxesMatchTheExactPerturbationOracle) {
   GridSpec spec;
   spec.origin = Vec3d{0, 0, 0};
@@ -359,19 +333,14 @@ TEST(Degenerate, LatticePlaneBoxesMatchTheExactPerturbationOracle) {
       size_t missing = 0;
       for (const auto& w : want) missing += got.contains(w[0], w[1], w[2]) ? 0 : 1;
       EXPECT_EQ(missing, 0u) << describe(c) << " box at " << lo.x << " " << lo.y << " " << lo.z;
-      // Extra voxels are allowed only where the normal may not be unique: at mesh edges.
+      // Nothing extra either: ties on faces, edges and corners follow the perturbation exactly.
       std::set<std::array<int64_t, 3>> wanted(want.begin(), want.end());
       uint64_t extra = 0;
       v.for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
-        if (wanted.count({i, j, k})) return;
-        ++extra;
-        const int64_t vox[3] = {i, j, k};
-        EXPECT_TRUE(voxel_meets_mesh_edge(vox, box))
-            << describe(c) << ": extra voxel " << i << " " << j << " " << k << " off the edges";
+        if (!wanted.count({i, j, k}) && ++extra <= 3)
+          ADD_FAILURE() << describe(c) << " extra voxel " << i << " " << j << " " << k;
       });
-      if (c.target == Target::kCrosshair && lo.x == 4 && lo.y == 4) {
-        EXPECT_EQ(extra, 0u);
-      }
+      EXPECT_EQ(extra, 0u) << describe(c) << " box at " << lo.x << " " << lo.y << " " << lo.z;
       EXPECT_TRUE(check_separation({box}, v, target_info(c.target).separation).separating)
           << describe(c);
     }
