@@ -12,25 +12,31 @@ add_library(topovox_io STATIC
   src/import_off.cpp
   src/export.cpp
   src/export_binvox.cpp
-  src/export_vdb.cpp
   src/export_vox.cpp
-  src/png_module.cpp
+  src/modules.cpp
   src/read_voxels.cpp
 )
 add_library(topovox::io ALIAS topovox_io)
 target_include_directories(topovox_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(topovox_io PUBLIC topovox::core
-  PRIVATE assimp::assimp OpenVDB::openvdb TBB::tbb topovox::warnings ${CMAKE_DL_LIBS})
+  PRIVATE assimp::assimp TBB::tbb topovox::warnings ${CMAKE_DL_LIBS})
 
-# The .png writer is a module loaded on demand: OpenImageIO's ~250 shared libraries would cost
-# every process ~0.2 s of dynamic linking at start-up (see png_module.cpp).
-add_library(topovox_png MODULE src/export_png.cpp)
-target_include_directories(topovox_png PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include
-  ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(topovox_png PRIVATE topovox::core PkgConfig::OIIO TBB::tbb topovox::warnings)
-set_target_properties(topovox_png PROPERTIES PREFIX "lib" CXX_VISIBILITY_PRESET hidden)
-target_link_options(topovox_png PRIVATE -Wl,--exclude-libs,ALL)
-target_compile_definitions(topovox_io PRIVATE
-  TOPOVOX_PNG_MODULE_BUILD_PATH="$<TARGET_FILE:topovox_png>")
-add_dependencies(topovox_io topovox_png)
+# The .png and .vdb writers are modules loaded on demand (see modules.cpp): OpenImageIO's ~250
+# shared libraries and OpenVDB's ~27 MiB of resident library pages are paid only when used.
+function(topovox_writer_module name source)
+  add_library(topovox_${name} MODULE ${source})
+  target_include_directories(topovox_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include
+    ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(topovox_${name} PRIVATE topovox::core TBB::tbb topovox::warnings ${ARGN})
+  # Default visibility: OpenVDB's grid registry needs the module's template instances to unify
+  # with the library's (hidden ones crash openvdb::initialize()).
+  set_target_properties(topovox_${name} PROPERTIES PREFIX "lib")
+  target_link_options(topovox_${name} PRIVATE -Wl,--exclude-libs,ALL)
+  string(TOUPPER ${name} upper)
+  target_compile_definitions(topovox_io PRIVATE
+    TOPOVOX_${upper}_MODULE_BUILD_PATH="$<TARGET_FILE:topovox_${name}>")
+  add_dependencies(topovox_io topovox_${name})
+endfunction()
+topovox_writer_module(png src/export_png.cpp PkgConfig::OIIO)
+topovox_writer_module(vdb src/export_vdb.cpp OpenVDB::openvdb)

@@ -378,9 +378,7 @@ void write_png(const std::string& file_path, const std::string& display_path,
 
 }  // namespace topovox::io::detail
 
-// Entry point of the libtopovox_png module. OpenImageIO drags in some 250 shared libraries whose
-// symbol binding costs ~0.2 s at every process start, so the writer lives in a module that
-// png_module.cpp loads only when a .png is asked for.
+// Entry point of the libtopovox_png module (see modules.cpp for why it is one).
 extern "C" __attribute__((visibility("default"))) void topovox_png_write(
     const std::string& file_path, const std::string& display_path, const topovox::VoxelSet& voxels,
     const topovox::io::PngOptions& options) {

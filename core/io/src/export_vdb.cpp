@@ -32,8 +32,7 @@ std::array<uint64_t, 8> vdb_words(const Brick& brick) {
 
 }  // namespace
 
-void write_vdb(const std::string& file_path, const std::string& /*display_path*/,
-               const VoxelSet& voxels) {
+void write_vdb_grid(const std::string& file_path, const VoxelSet& voxels) {
   static std::once_flag initialized;
   std::call_once(initialized, [] { openvdb::initialize(); });
 
@@ -76,3 +75,10 @@ void write_vdb(const std::string& file_path, const std::string& /*display_path*/
 }
 
 }  // namespace topovox::io::detail
+
+// Entry point of the libtopovox_vdb module (see modules.cpp for why it is one).
+extern "C" __attribute__((visibility("default"))) void topovox_vdb_write(
+    const std::string& file_path, const std::string& /*display_path*/,
+    const topovox::VoxelSet& voxels) {
+  topovox::io::detail::write_vdb_grid(file_path, voxels);
+}

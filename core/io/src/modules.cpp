@@ -1,0 +1,107 @@
+// Writers that live in modules loaded on first use. OpenImageIO drags in some 250 shared
+// libraries (~0.2 s of symbol binding at every process start) and OpenVDB's library alone is
+// ~27 MiB resident once loaded, so a run pays for them only when it writes a .png or a .vdb.
+// Search order: $TOPOVOX_MODULE_DIR, the build tree, the executable's directory, and
+// ../lib/topovox next to the executable (the installed layout).
+#include <dlfcn.h>
+#include <unistd.h>
+
+#include <climits>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "export_formats.h"
+
+namespace topovox::io::detail {
+
+namespace {
+
+std::string executable_dir() {
+  char buf[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return ".";
+  std::string path(buf, size_t(n));
+  const size_t slash = path.rfind('/');
+  return slash == std::string::npos ? "." : path.substr(0, slash);
+}
+
+// dlopen()s module `name` (e.g. "libtopovox_png.so") and returns `symbol`, or nullptr with the
+// places tried in `error`.
+void* load_symbol(const std::string& name, const char* build_path, const char* symbol,
+                  std::string& error) {
+  std::vector<std::string> candidates;
+  if (const char* dir = std::getenv("TOPOVOX_MODULE_DIR"))
+    candidates.push_back(std::string(dir) + "/" + name);
+  if (build_path) candidates.push_back(build_path);
+  const std::string exe = executable_dir();
+  candidates.push_back(exe + "/" + name);
+  candidates.push_back(exe + "/../lib/topovox/" + name);
+  for (const std::string& c : candidates) {
+    if (access(c.c_str(), R_OK) != 0) {
+      error += " " + c;
+      continue;
+    }
+    void* handle = dlopen(c.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!handle) {
+      error += " " + c + " (" + dlerror() + ")";
+      continue;
+    }
+    if (void* sym = dlsym(handle, symbol)) return sym;
+    error += " " + c + " (no " + symbol + ")";
+  }
+  return nullptr;
+}
+
+// One module's entry point, loaded once (thread-safe).
+template <typename Fn>
+class ModuleFunction {
+ public:
+  ModuleFunction(const char* module, const char* build_path, const char* symbol)
+      : module_(module), build_path_(build_path), symbol_(symbol) {}
+  Fn get(const std::string& display_path) {
+    std::call_once(once_, [this] {
+      fn_ = reinterpret_cast<Fn>(load_symbol(module_, build_path_, symbol_, error_));
+    });
+    if (!fn_)
+      throw Error(StatusCode::kInternal, display_path + ": this output needs the module " +
+                                             module_ +
+                                             ", which could not be loaded; tried:" + error_);
+    return fn_;
+  }
+
+ private:
+  std::string module_;
+  const char* build_path_;
+  const char* symbol_;
+  std::once_flag once_;
+  Fn fn_ = nullptr;
+  std::string error_;
+};
+
+#ifndef TOPOVOX_PNG_MODULE_BUILD_PATH
+#define TOPOVOX_PNG_MODULE_BUILD_PATH nullptr
+#endif
+#ifndef TOPOVOX_VDB_MODULE_BUILD_PATH
+#define TOPOVOX_VDB_MODULE_BUILD_PATH nullptr
+#endif
+
+}  // namespace
+
+void write_png(const std::string& file_path, const std::string& display_path,
+               const VoxelSet& voxels, const PngOptions& options) {
+  using Fn = void (*)(const std::string&, const std::string&, const VoxelSet&, const PngOptions&);
+  static ModuleFunction<Fn> fn("libtopovox_png.so", TOPOVOX_PNG_MODULE_BUILD_PATH,
+                               "topovox_png_write");
+  fn.get(display_path)(file_path, display_path, voxels, options);
+}
+
+void write_vdb(const std::string& file_path, const std::string& display_path,
+               const VoxelSet& voxels) {
+  using Fn = void (*)(const std::string&, const std::string&, const VoxelSet&);
+  static ModuleFunction<Fn> fn("libtopovox_vdb.so", TOPOVOX_VDB_MODULE_BUILD_PATH,
+                               "topovox_vdb_write");
+  fn.get(display_path)(file_path, display_path, voxels);
+}
+
+}  // namespace topovox::io::detail
