@@ -101,8 +101,8 @@ best_of() {
   done
 }
 
-topovox_run() {  # ID MESH-LABEL MESH RES TARGET ENGINE RAYS
-  local out=$OUT/$1.vdb
+topovox_run() {  # ID MESH-LABEL MESH RES TARGET ENGINE RAYS [OUTPUT-EXTENSION, default vdb]
+  local out=$OUT/$1.${8:-vdb}
   echo "topovox $2 $5 engine $6 rays $7 at $4" >&2
   best_of "$1" "$2" "$4" "$5" "$6" "$7" 600 -- \
     "$TOPOVOX" voxelize "$3" -o "$out" --resolution "$4" --target "$5" --engine "$6" \
@@ -119,6 +119,8 @@ for res in 256 512; do
   topovox_run "crosshair-embree-short-$res" bunny00 "$BUNNY" "$res" crosshair embree short
 done
 topovox_run "split-crosshair-auto-1024" bunny00x16 "$BUNNY16" 1024 crosshair auto long
+# Peak RSS without OpenVDB: its library (~27 MiB resident) and BoolGrid tree dominate .vdb runs.
+topovox_run "crosshair-auto-2048-ply" "bunny00 (.ply out)" "$BUNNY" 2048 crosshair auto long ply
 
 for res in $RESOLUTIONS; do
   echo "openvdb meshToVolume at $res" >&2

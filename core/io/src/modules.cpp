@@ -42,7 +42,7 @@ void* load_symbol(const std::string& name, const char* build_path, const char* s
       error += " " + c;
       continue;
     }
-    void* handle = dlopen(c.c_str(), RTLD_NOW | RTLD_LOCAL);
+    void* handle = dlopen(c.c_str(), RTLD_LAZY | RTLD_LOCAL);
     if (!handle) {
       error += " " + c + " (" + dlerror() + ")";
       continue;
