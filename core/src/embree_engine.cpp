@@ -311,10 +311,9 @@ class EmbreeEngine final : public TileEngine {
                         double& t1) {
     t0 = 0;
     t1 = job.size[f.w];
-    const double off = f.centred ? 0.5 : 0.0;
     auto clip = [&](int axis, int64_t i, int d) {
       const double lo = double(job.origin[axis]), hi = lo + job.size[axis];
-      const double p = double(i) + off;
+      const double p = double(i) + f.offset(axis);
       if (d == 0) return p >= lo && p <= hi;
       // p + d*t in [lo, hi]
       double ta = (lo - p) / d, tb = (hi - p) / d;
@@ -336,7 +335,7 @@ class EmbreeEngine final : public TileEngine {
     int64_t first, last;
     if (d == 0) {
       first = lo;
-      last = f.centred ? lo + size - 1 : lo + size;
+      last = f.offset(axis) > 0 ? lo + size - 1 : lo + size;
     } else if (d > 0) {
       first = lo - sw;
       last = lo + size;
@@ -360,7 +359,6 @@ class EmbreeEngine final : public TileEngine {
     const double wl_tile = double(W0), wh_tile = double(W0 + job.size[f.w]);
     // Footprint: the lines whose path meets some primitive's bounds inside the tile.
     std::vector<uint8_t> active(size_t(ra.count * rb.count), 0);
-    const double off = f.centred ? 0.5 : 0.0;
     bool any = false;
     for (const auto& bx : bounds) {
       const double* lo = &bx[0];
@@ -372,7 +370,7 @@ class EmbreeEngine final : public TileEngine {
         const double l = double(lo[axis]) - kBinMargin, h = double(hi[axis]) + kBinMargin;
         double cl, ch;  // bounds on the line coordinate at W0
         if (d == 0) {
-          cl = l - off, ch = h - off;
+          cl = l - f.offset(axis), ch = h - f.offset(axis);
         } else if (d > 0) {
           cl = l - (wh - wl_tile), ch = h - (wl - wl_tile);
         } else {
@@ -393,7 +391,7 @@ class EmbreeEngine final : public TileEngine {
     ctx.family = &f;
     ctx.W0 = W0;
     ctx.short_rays = false;
-    ctx.axis_lane = f.da == 0 && f.db == 0 && f.centred && !f.four;
+    ctx.axis_lane = f.through_centres() && !f.four;
     alignas(64) RTCRayHit16 rh;
     alignas(64) int valid[kPacket];
     for (int64_t by = 0; by < rb.count; by += 4) {

@@ -12,16 +12,35 @@ std::vector<LineFamily> line_families(Target target) {
     case Target::kEdges: {
       const bool centred = target == Target::kCrosshair;
       const bool four = target == Target::kEdges;
-      f.push_back({0, 1, 2, 0, 0, centred, 1, four});
-      f.push_back({1, 0, 2, 0, 0, centred, 1, four});
-      f.push_back({2, 0, 1, 0, 0, centred, 1, four});
+      f.push_back({0, 1, 2, 0, 0, centred, centred, 1, four});
+      f.push_back({1, 0, 2, 0, 0, centred, centred, 1, four});
+      f.push_back({2, 0, 1, 0, 0, centred, centred, 1, four});
+      break;
+    }
+    case Target::kTunnelFree18:
+    case Target::kTunnelFree26: {
+      // Centre to face centres: the crosshair's axis lines.
+      f.push_back({0, 1, 2, 0, 0, true, true, 1, false});
+      f.push_back({1, 0, 2, 0, 0, true, true, 1, false});
+      f.push_back({2, 0, 1, 0, 0, true, true, 1, false});
+      // Centre to edge midpoints: face-diagonal lines through centres, which pass through edge
+      // midpoints at integer w. (w, a) is the diagonal's plane, b the axis it keeps.
+      for (int da : {1, -1}) {
+        f.push_back({0, 1, 2, da, 0, false, true, 1, false});  // xy plane
+        f.push_back({0, 2, 1, da, 0, false, true, 1, false});  // xz plane
+        f.push_back({1, 2, 0, da, 0, false, true, 1, false});  // yz plane
+      }
+      // Centre to corners: the space diagonals (the diagonals target).
+      if (target == Target::kTunnelFree26)
+        for (int db : {1, -1})
+          for (int da : {1, -1}) f.push_back({2, 0, 1, da, db, false, false, 1, false});
       break;
     }
     case Target::kDiagonals:
     case Target::kSingleDiagonal: {
       const int stride = target == Target::kSingleDiagonal ? 2 : 1;
       for (int db : {1, -1})
-        for (int da : {1, -1}) f.push_back({2, 0, 1, da, db, false, stride, false});
+        for (int da : {1, -1}) f.push_back({2, 0, 1, da, db, false, false, stride, false});
       break;
     }
   }

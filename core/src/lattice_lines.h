@@ -12,17 +12,21 @@ namespace topovox::detail {
 
 // A family of parallel lines. Coordinates are named (a, b, w): w is the axis the lines advance
 // along by one per unit of ray parameter (direction component 1), a and b the other two.
-// A line is named by its integer coordinates (ia, ib) at the tile's first w-plane W0:
-//   centred lines pass through (ia + 0.5, ib + 0.5) (voxel centres, crosshair),
-//   lattice lines through (ia, ib) (edges, diagonals).
+// A line is named by its integer coordinates (ia, ib) at the tile's first w-plane W0; along an
+// axis marked centred it sits half a voxel further: crosshair lines pass through voxel centres
+// (ia + 0.5, ib + 0.5), edge and diagonal lines through lattice points (ia, ib), face-diagonal
+// lines of the tunnel-free targets through edge midpoints (ia, ib + 0.5) at integer w.
 // Every unit piece [k, k+1] in w of a line is one target segment of one voxel (or, for `four`,
 // the edge shared by four voxels).
 struct LineFamily {
-  int w, a, b;   // axes
-  int da, db;    // direction components along a and b (-1, 0, 1)
-  bool centred;  // through voxel centres instead of lattice points
-  int stride;    // 2: only lines through all-even lattice points (single-diagonal)
-  bool four;     // a hit marks the four voxels around the line (edges target)
+  int w, a, b;                // axes
+  int da, db;                 // direction components along a and b (-1, 0, 1)
+  bool centred_a, centred_b;  // half a voxel off the lattice along a (b)
+  int stride;                 // 2: only lines through all-even lattice points (single-diagonal)
+  bool four;                  // a hit marks the four voxels around the line (edges target)
+
+  double offset(int axis) const { return (axis == a ? centred_a : centred_b) ? 0.5 : 0.0; }
+  bool through_centres() const { return da == 0 && db == 0 && centred_a && centred_b; }
 
   void direction(double d[3]) const {
     d[w] = 1;
@@ -38,9 +42,8 @@ struct LineFamily {
   }
   // The point of line (ia, ib) on the plane w = W0, in xyz.
   void point(int64_t ia, int64_t ib, int64_t W0, double p[3]) const {
-    const double off = centred ? 0.5 : 0.0;
-    p[a] = double(ia) + off;
-    p[b] = double(ib) + off;
+    p[a] = double(ia) + offset(a);
+    p[b] = double(ib) + offset(b);
     p[w] = double(W0);
   }
 };

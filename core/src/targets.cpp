@@ -6,12 +6,16 @@ namespace topovox {
 const std::vector<TargetInfo>& target_catalogue() {
   static const std::vector<TargetInfo> catalogue = {
       {Target::kCrosshair, "crosshair", "6-separating, thin, 6-tunnel-free",
-       "three segments joining opposite face centres", 6},
-      {Target::kDiagonals, "diagonals", "26-separating", "the four space diagonals", 26},
+       "three segments joining opposite face centres", 6, 6},
+      {Target::kDiagonals, "diagonals", "26-separating", "the four space diagonals", 26, 0},
       {Target::kEdges, "edges", "26-separating",
-       "the twelve voxel edges (a hit on an edge marks the 4 voxels sharing it)", 26},
+       "the twelve voxel edges (a hit on an edge marks the 4 voxels sharing it)", 26, 0},
       {Target::kSingleDiagonal, "single-diagonal", "6-separating, sparsest target",
-       "one space diagonal, from the all-even corner to the all-odd corner (paper Fig. 14)", 6},
+       "one space diagonal, from the all-even corner to the all-odd corner (paper Fig. 14)", 6, 0},
+      {Target::kTunnelFree18, "tunnel-free-18", "18-tunnel-free, 18-separating",
+       "the centre joined to the 6 face centres and the 12 edge midpoints", 18, 18},
+      {Target::kTunnelFree26, "tunnel-free-26", "26-tunnel-free, 26-separating",
+       "the centre joined to the face centres, edge midpoints and the 8 corners", 26, 26},
   };
   return catalogue;
 }

@@ -34,7 +34,8 @@ struct Case {
 const Case kCases[] = {
     {Target::kCrosshair, EngineKind::kEmbree},      {Target::kCrosshair, EngineKind::kProjection},
     {Target::kDiagonals, EngineKind::kEmbree},      {Target::kEdges, EngineKind::kEmbree},
-    {Target::kSingleDiagonal, EngineKind::kEmbree},
+    {Target::kSingleDiagonal, EngineKind::kEmbree}, {Target::kTunnelFree18, EngineKind::kEmbree},
+    {Target::kTunnelFree26, EngineKind::kEmbree},
 };
 
 std::string describe(const Case& c) {
@@ -280,6 +281,20 @@ std::vector<std::pair<std::array<double, 3>, std::array<int, 3>>> target_segment
           s.push_back({{x + a, y + b, z}, {0, 0, 1}});
         }
       break;
+    case Target::kTunnelFree18:
+    case Target::kTunnelFree26:
+      // Centre to face centres (the axis arms), centre to edge midpoints (face diagonals through
+      // the centre, from one edge midpoint to the opposite one), centre to corners (diagonals).
+      for (const auto& arm : target_segments(Target::kCrosshair, i, j, k)) s.push_back(arm);
+      for (int sgn : {1, -1}) {
+        const double lo = sgn > 0 ? 0 : 1;
+        s.push_back({{x, y + lo, z + 0.5}, {1, sgn, 0}});
+        s.push_back({{x, y + 0.5, z + lo}, {1, 0, sgn}});
+        s.push_back({{x + 0.5, y, z + lo}, {0, 1, sgn}});
+      }
+      if (t == Target::kTunnelFree26)
+        for (const auto& d : target_segments(Target::kDiagonals, i, j, k)) s.push_back(d);
+      break;
     case Target::kSingleDiagonal: {
       // From the all-even corner to the all-odd one.
       const int64_t v[3] = {i, j, k};
@@ -435,6 +450,35 @@ TEST(Auto, PicksProjectionForTrianglesWithCrosshairAndEmbreeOtherwise) {
   const VoxelSet qv = voxelize({quads}, grid_for(quads, 16), o, &s);
   EXPECT_EQ(s.engine_used, EngineKind::kEmbree);
   EXPECT_TRUE(check_separation({test::make_box({0, 0, 0}, {1, 1, 1})}, qv, 6).separating);
+}
+
+}  // namespace
+}  // namespace topovox
+
+namespace topovox {
+namespace {
+
+// A target that contains another gives a superset of its voxels: crosshair is part of
+// tunnel-free-18, which is part of tunnel-free-26, which also contains diagonals.
+TEST(TunnelFree, ResultsContainThoseOfTheTargetsTheyContain) {
+  std::mt19937 rng(31);
+  Mesh m = test::load_cgal_mesh("fandisk");
+  test::random_pose(m, rng);
+  const Grid g = grid_for(m, 90);
+  auto get = [&](Target t) { return run(m, g, t, EngineKind::kEmbree); };
+  const VoxelSet cross = get(Target::kCrosshair), diag = get(Target::kDiagonals),
+                 tf18 = get(Target::kTunnelFree18), tf26 = get(Target::kTunnelFree26);
+  auto subset = [](const VoxelSet& a, const VoxelSet& b) {
+    const VoxelLookup in_b(b);
+    uint64_t missing = 0;
+    a.for_each_voxel([&](int64_t i, int64_t j, int64_t k) { missing += !in_b.contains(i, j, k); });
+    return missing;
+  };
+  EXPECT_EQ(subset(cross, tf18), 0u);
+  EXPECT_EQ(subset(tf18, tf26), 0u);
+  EXPECT_EQ(subset(diag, tf26), 0u);
+  EXPECT_GT(tf18.voxel_count(), cross.voxel_count());
+  EXPECT_GT(tf26.voxel_count(), tf18.voxel_count());
 }
 
 }  // namespace

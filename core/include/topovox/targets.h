@@ -13,6 +13,8 @@ enum class Target {
   kDiagonals,       // the four space diagonals: 26-separating
   kEdges,           // the twelve voxel edges: 26-separating
   kSingleDiagonal,  // one space diagonal, all-even to all-odd corner (paper Fig. 14): 6-separating
+  kTunnelFree18,    // centre joined to face centres and edge midpoints: 18-tunnel-free
+  kTunnelFree26,    // ... and to the corners: 26-tunnel-free (contains kDiagonals)
 };
 
 struct TargetInfo {
@@ -21,6 +23,7 @@ struct TargetInfo {
   std::string_view guarantee;    // e.g. "6-separating, thin, 6-tunnel-free"
   std::string_view description;  // the shape in words
   int separation;                // k of the k-separation it guarantees for closed surfaces
+  int tunnel_free;               // k of the k-tunnel-freeness it guarantees (0: none promised)
 };
 
 const std::vector<TargetInfo>& target_catalogue();
