@@ -144,6 +144,10 @@ VerifyArgs parse_verify(const std::vector<std::string>& args) {
       const int64_t k = parse_int(a, c.value(a), 6, 26);
       if (k != 6 && k != 18 && k != 26) usage_error(a + ": must be 6, 18 or 26");
       out.connectivity = int(k);
+    } else if (a == "--tunnel-free") {
+      const int64_t k = parse_int(a, c.value(a), 6, 26);
+      if (k != 6 && k != 18 && k != 26) usage_error(a + ": must be 6, 18 or 26");
+      out.tunnel_free = int(k);
     } else if (a == "--no-cover") {
       out.cover = false;
     } else if (!a.empty() && a[0] == '-') {

@@ -27,6 +27,7 @@ struct VerifyArgs {
   Target target = Target::kCrosshair;
   std::optional<int> thin_axis;     // check at most one voxel per column along this axis
   std::optional<int> connectivity;  // check the result is one k-connected component
+  std::optional<int> tunnel_free;   // check the result is k-tunnel-free (k = 6, 18 or 26)
   bool cover = true;
 };
 

@@ -23,7 +23,8 @@ constexpr const char* kUsage = R"(topovox: topological voxelization (Laine's int
 
 usage:
   topovox voxelize INPUT -o OUTPUT [-o OUTPUT ...] [grid] [options]
-  topovox verify INPUT VOXELS [--target NAME] [--thin AXIS] [--connectivity K] [--no-cover]
+  topovox verify INPUT VOXELS [--target NAME] [--thin AXIS] [--connectivity K]
+                 [--tunnel-free K] [--no-cover]
   topovox targets
   topovox --help | --version
 
@@ -34,7 +35,8 @@ grid (one of; default --resolution 256):
   --padding P               empty voxels added per side (default 1; not for explicit grids)
 
 options:
-  --target NAME             crosshair (default), diagonals, edges, single-diagonal
+  --target NAME             crosshair (default), diagonals, edges, single-diagonal,
+                            tunnel-free-18, tunnel-free-26, cover (see `topovox targets`)
   --engine E                auto (default), embree, projection
   --rays long|short         long lattice rays (default) or the paper's per-voxel segments
   --threads N               worker threads (default: all cores)
@@ -45,7 +47,9 @@ options:
 
 outputs by extension: .binvox .vdb .vox .ply .ijk .png
 verify reads .ijk or .binvox and checks the target's separation guarantee on a closed mesh,
-that every voxel meets the surface, and optionally thinness and connectivity.
+that every voxel meets the surface, and optionally thinness, connectivity and k-tunnel-freeness
+(--tunnel-free K: no segment between the centres of two k-neighbouring voxels outside the result
+meets the surface; K is 6, 18 or 26).
 exit status: 0 ok, 1 a verified property fails, 2 bad usage or input, 3 over a limit, 4 internal
 )";
 
@@ -190,6 +194,12 @@ int run_verify(const std::vector<std::string>& argv) {
     std::printf("%d-connected: %s (%llu components)\n", *args.connectivity, n == 1 ? "yes" : "NO",
                 static_cast<unsigned long long>(n));
     ok = ok && n == 1;
+  }
+  if (args.tunnel_free) {
+    const TunnelReport tunnel = check_tunnel_free(meshes, voxels, *args.tunnel_free);
+    std::printf("%d-tunnel-free: %s (%s)\n", *args.tunnel_free, tunnel.tunnel_free ? "yes" : "NO",
+                tunnel.message.c_str());
+    ok = ok && tunnel.tunnel_free;
   }
   return ok ? 0 : 1;
 }

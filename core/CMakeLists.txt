@@ -11,6 +11,7 @@ add_library(topovox_core STATIC
   src/exact.cpp
   src/embree_engine.cpp
   src/projection_engine.cpp
+  src/cover_engine.cpp
   src/verify.cpp
 )
 add_library(topovox::core ALIAS topovox_core)

@@ -50,6 +50,14 @@ Status validate(const VoxelizeOptions& o) {
   if (o.tile_size < 8 || o.tile_size > 1024 || o.tile_size % 8 != 0)
     return {StatusCode::kInvalidArgument, "options.tile_size = " + std::to_string(o.tile_size) +
                                               " must be a multiple of 8 in [8, 1024]"};
+  // The cover target has its own engine (exact box overlap, no rays): only kAuto selects it.
+  if (o.target == Target::kCover && o.engine != EngineKind::kAuto)
+    return {StatusCode::kInvalidArgument,
+            std::string("options.engine = ") + engine_name(o.engine) +
+                ": the cover target is decided by exact box overlap; use engine auto"};
+  if (o.target == Target::kCover && o.rays == RayMode::kShort)
+    return {StatusCode::kInvalidArgument,
+            "options.rays: the cover target casts no rays; short rays do not apply"};
   if (o.engine == EngineKind::kProjection && o.target != Target::kCrosshair)
     return {StatusCode::kInvalidArgument,
             "options.engine: the projection engine implements only the crosshair target"};
@@ -84,7 +92,9 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
   bool has_quads = false;
   for (const Mesh& m : meshes) has_quads = has_quads || !m.quads.empty();
   EngineKind engine = options.engine;
-  if (engine == EngineKind::kAuto)
+  // Cover: engine stays kAuto (its engine is neither kEmbree nor kProjection, see targets.h).
+  const bool cover = options.target == Target::kCover;
+  if (engine == EngineKind::kAuto && !cover)
     engine = (options.target == Target::kCrosshair && options.rays == RayMode::kLong && !has_quads)
                  ? EngineKind::kProjection
                  : EngineKind::kEmbree;
@@ -119,7 +129,8 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
     const detail::TileBins bins =
         detail::bin_primitives(lattice, grid, tile_size, options.memory_budget - fixed);
     std::unique_ptr<detail::TileEngine> eng =
-        engine == EngineKind::kProjection
+        cover ? detail::make_cover_engine(lattice)
+        : engine == EngineKind::kProjection
             ? detail::make_projection_engine(lattice)
             : detail::make_embree_engine(lattice, options.target, options.rays,
                                          options.memory_budget - fixed);

@@ -26,7 +26,7 @@ struct Box3d {
 };
 
 // An indexed polygon mesh: positions as packed xyz floats, and either triangles (3 indices each)
-// or quads (4 indices each, planar or not; Embree splits each along its 0-2 diagonal).
+// or quads (4 indices each, planar or not; split, as Embree does, into (0,1,3) and (2,3,1)).
 // The voxelizer never changes it; it may be shared read-only between threads.
 struct Mesh {
   std::string name;                 // for messages: file name or scene geometry name

@@ -15,6 +15,12 @@ enum class Target {
   kSingleDiagonal,  // one space diagonal, all-even to all-odd corner (paper Fig. 14): 6-separating
   kTunnelFree18,    // centre joined to face centres and edge midpoints: 18-tunnel-free
   kTunnelFree26,    // ... and to the corners: 26-tunnel-free (contains kDiagonals)
+  // The whole closed voxel box: kept iff it meets a primitive (quads as Embree's triangles
+  // (v0,v1,v3) and (v2,v3,v1)), touching included, decided exactly. 26-separating and
+  // conservative: every other target's result is a subset. Triangles and quads only; it has its
+  // own engine (options.engine must be kAuto, options.rays kLong), and VoxelizeStats::engine_used
+  // reports kAuto for it, since that engine is neither kEmbree nor kProjection.
+  kCover,
 };
 
 struct TargetInfo {

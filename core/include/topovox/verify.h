@@ -1,6 +1,6 @@
 // Independent checks of a voxelization against its target's promise: k-separation for closed
-// meshes (the paper's definition), no stray voxels outside the cover, thinness, connectivity.
-// Nothing here shares code with the engine; it decides with exact predicates and dense bitmaps.
+// meshes (the paper's definition), k-tunnel-freeness, no stray voxels outside the cover, thinness,
+// connectivity. Nothing here shares code with the engine; it decides with exact predicates.
 #pragma once
 
 #include <array>
@@ -48,6 +48,30 @@ int64_t max_voxels_per_column(const VoxelSet& result, int axis);
 
 // Number of k-connected components (k = 6, 18 or 26) of the voxel set.
 uint64_t connected_components(const VoxelSet& result, int k);
+
+struct TunnelReport {
+  bool tunnel_free = false;
+  int k = 6;
+  uint64_t segments_checked = 0;  // candidate (triangle, voxel pair) segment tests
+  // When not tunnel-free: the first pair found (triangles in order, then voxels z-y-x within the
+  // triangle's range, then offsets), neither in the result; b - a is the k-neighbour offset.
+  std::array<int64_t, 3> a{}, b{};
+  std::string message;
+};
+
+// Decides whether `result` is k-tunnel-free (k = 6, 18 or 26) for the surface of `meshes`
+// (Cohen-Or and Kaufman, as in the paper's section 5.2.2): no segment joining the centres of two
+// k-neighbouring voxels, both outside the result, meets the surface. The surface need not be
+// closed; quads are split along their 0-2 diagonal. Only pairs of voxels of result.grid() are
+// considered (the result cannot hold others). The segment/triangle test is exact for the closed
+// segment and the closed triangle (orientation predicates; zero-area triangles are segments or
+// points), so a tunnel is reported only if the segment really meets the surface, including a
+// touch at a single point.
+// Work: for every triangle, the voxel centres in its bounding box grown by one voxel, times half
+// the k-neighbourhood; over 2^31 such checks in total -> Error(kResourceExhausted) before any
+// of them is done. Memory: a hash map of the result's bricks (sparse, never dense in the grid).
+// Meshes are validated (kInvalidArgument), and so is k. Thread-safe; single-threaded.
+TunnelReport check_tunnel_free(const std::vector<Mesh>& meshes, const VoxelSet& result, int k);
 
 // The exact per-voxel classification that check_separation decides with, exposed so that tests and
 // tools can look at single voxels. kTouched: some primitive meets the closed voxel box (the overlap
