@@ -98,6 +98,10 @@ VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {
       out.options.tile_size = int(parse_int(a, c.value(a), 8, 1024));
     } else if (a == "--memory-budget") {
       out.memory_budget_mib = uint64_t(parse_int(a, c.value(a), 1, int64_t(1) << 30));
+    } else if (a == "--fill") {
+      out.options.fill = true;
+    } else if (a == "--solid-vote") {
+      out.options.solid_vote = true;
     } else if (a == "--quiet" || a == "-q") {
       out.quiet = true;
     } else if (a == "--stats-json") {
@@ -123,6 +127,8 @@ VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {
   if (out.grid.resolution && out.grid.voxel_size)
     usage_error("--resolution and --voxel-size: give one of them");
   if (!out.grid.resolution && !out.grid.voxel_size) out.grid.resolution = 256;
+  if (out.options.solid_vote && !out.options.fill && out.options.target != Target::kCenter)
+    usage_error("--solid-vote: only with --target center or --fill");
   out.options.memory_budget = out.memory_budget_mib << 20;
   return out;
 }

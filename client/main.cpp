@@ -36,7 +36,12 @@ grid (one of; default --resolution 256):
 
 options:
   --target NAME             crosshair (default), diagonals, edges, single-diagonal,
-                            tunnel-free-18, tunnel-free-26, cover (see `topovox targets`)
+                            tunnel-free-18, tunnel-free-26, cover, center (solid: voxel
+                            centres inside by non-zero winding; see `topovox targets`)
+  --fill                    add the center target's inside voxels to the target's result
+                            (e.g. --target crosshair --fill: a solid voxelization)
+  --solid-vote              center/--fill: inside iff 2 of the 3 axis windings are non-zero
+                            (for open meshes; z only by default, which streaks at holes)
   --engine E                auto (default), embree, projection
   --rays long|short         long lattice rays (default) or the paper's per-voxel segments
   --threads N               worker threads (default: all cores)

@@ -12,6 +12,7 @@ add_library(topovox_core STATIC
   src/embree_engine.cpp
   src/projection_engine.cpp
   src/cover_engine.cpp
+  src/center_engine.cpp
   src/verify.cpp
 )
 add_library(topovox::core ALIAS topovox_core)

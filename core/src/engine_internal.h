@@ -91,6 +91,16 @@ class TileGrid {
   TileBricks extract();
   const std::array<int64_t, 3>& origin() const { return origin_; }
   const std::array<int32_t, 3>& size() const { return size_; }
+  // ORs the voxelwise majority of a, b and c (reset with the same job as this grid) into this
+  // grid and leaves a, b and c empty, as extract() would.
+  void or_majority(TileGrid& a, TileGrid& b, TileGrid& c) {
+    const size_t words = nb_[0] * nb_[1] * nb_[2] * 8;
+    for (size_t i = 0; i < words; ++i) {
+      const uint64_t x = a.masks_[i], y = b.masks_[i], z = c.masks_[i];
+      masks_[i] |= (x & y) | (x & z) | (y & z);
+      a.masks_[i] = b.masks_[i] = c.masks_[i] = 0;
+    }
+  }
 
  private:
   std::array<int32_t, 3> coord_{};
@@ -98,6 +108,42 @@ class TileGrid {
   std::array<int32_t, 3> size_{};
   std::array<size_t, 3> nb_{};
   std::vector<uint64_t> masks_;
+};
+
+// --- Solids -------------------------------------------------------------------------------------
+// The center target needs tiles that no primitive touches (the inside of a big solid) and, for
+// every tile, the crossings below it on its lines. Both come from primitives binned into columns
+// of tiles along an axis w: a column is a pair of tile coordinates (a, b) on the other two axes
+// (a < b), and holds every primitive whose bounds (+ kBinMargin) meet it, at any w, even outside
+// the grid along w.
+struct ColumnBins {
+  int w = 2, a = 0, b = 1;
+  std::vector<std::array<int32_t, 2>> columns;  // (tile a, tile b), sorted by b, then a
+  std::vector<int32_t> first, last;  // tile range along w spanned by the column's primitives
+  std::vector<uint64_t> offsets;     // columns.size() + 1 entries into prims
+  std::vector<uint32_t> prims;       // ascending within a column
+  // Index of column (ta, tb), or -1 when no primitive meets it.
+  int64_t find(int32_t ta, int32_t tb) const;
+};
+
+// The tiles of a solid pass: along z only, or (vote) along all three axes. A tile belongs to the
+// pass iff it lies between the first and last tile of some column that contains it. Tiles are
+// produced one layer (tile z) at a time, never as a dense list of the grid's tiles.
+class SolidTiles {
+ public:
+  // Checks the binning's memory against `budget` (Error kResourceExhausted).
+  SolidTiles(const LatticeGeometry& g, const Grid& grid, int tile_size, bool vote, uint64_t budget);
+  int32_t layers() const { return layers_; }
+  // Appends the pass's tiles of layer z, sorted by y, then x, without duplicates.
+  void layer(int32_t z, std::vector<std::array<int32_t, 3>>& out) const;
+  const ColumnBins& axis(int w) const { return axes_[size_t(w)]; }
+  bool vote() const { return vote_; }
+  uint64_t bytes() const;
+
+ private:
+  std::array<ColumnBins, 3> axes_;
+  bool vote_;
+  int32_t layers_;
 };
 
 // --- Ties ---------------------------------------------------------------------------------
@@ -149,5 +195,8 @@ std::unique_ptr<TileEngine> make_embree_engine(const LatticeGeometry& g, Target 
 std::unique_ptr<TileEngine> make_projection_engine(const LatticeGeometry& g);
 // The cover target: exact closed triangle/box overlap for every candidate voxel of each primitive.
 std::unique_ptr<TileEngine> make_cover_engine(const LatticeGeometry& g);
+// The center target (voxel centres inside by non-zero winding) for the tile; marks `out`, which
+// may already hold a surface target's voxels (--fill: union). `tiles` must outlive the engine.
+std::unique_ptr<TileEngine> make_center_engine(const LatticeGeometry& g, const SolidTiles& tiles);
 
 }  // namespace topovox::detail

@@ -19,6 +19,8 @@ const std::vector<TargetInfo>& target_catalogue() {
       {Target::kCover, "cover", "26-separating, conservative (the whole closed voxel)",
        "the whole closed voxel box (exact overlap; every other target's result is a subset)", 26,
        0},
+      {Target::kCenter, "center", "solid: voxel centres inside (non-zero winding)",
+       "the voxel centre (solids: inside by the winding number along the centre lines)", 6, 0},
   };
   return catalogue;
 }

@@ -58,6 +58,16 @@ Status validate(const VoxelizeOptions& o) {
   if (o.target == Target::kCover && o.rays == RayMode::kShort)
     return {StatusCode::kInvalidArgument,
             "options.rays: the cover target casts no rays; short rays do not apply"};
+  if (o.target == Target::kCenter && o.engine != EngineKind::kAuto)
+    return {StatusCode::kInvalidArgument,
+            std::string("options.engine = ") + engine_name(o.engine) +
+                ": the center target counts windings with its own engine; use engine auto"};
+  if (o.target == Target::kCenter && o.rays == RayMode::kShort)
+    return {StatusCode::kInvalidArgument,
+            "options.rays: the center target casts no rays; short rays do not apply"};
+  if (o.solid_vote && !o.fill && o.target != Target::kCenter)
+    return {StatusCode::kInvalidArgument,
+            "options.solid_vote: applies only to the center target or with options.fill"};
   if (o.engine == EngineKind::kProjection && o.target != Target::kCrosshair)
     return {StatusCode::kInvalidArgument,
             "options.engine: the projection engine implements only the crosshair target"};
@@ -92,9 +102,11 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
   bool has_quads = false;
   for (const Mesh& m : meshes) has_quads = has_quads || !m.quads.empty();
   EngineKind engine = options.engine;
-  // Cover: engine stays kAuto (its engine is neither kEmbree nor kProjection, see targets.h).
+  // Cover and center: engine stays kAuto (their engines are neither kEmbree nor kProjection).
   const bool cover = options.target == Target::kCover;
-  if (engine == EngineKind::kAuto && !cover)
+  const bool center = options.target == Target::kCenter;
+  const bool solid = center || options.fill;  // a center pass, alone or added to a surface
+  if (engine == EngineKind::kAuto && !cover && !center)
     engine = (options.target == Target::kCrosshair && options.rays == RayMode::kLong && !has_quads)
                  ? EngineKind::kProjection
                  : EngineKind::kEmbree;
@@ -112,9 +124,11 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
     verts += m.vertex_count();
   }
   const uint64_t tile_bytes = uint64_t(tile_size) * tile_size * tile_size / 8;
+  // The vote keeps three more tiles per thread (one per axis).
   const uint64_t fixed = verts * 12 + prims * 16 +
                          (engine == EngineKind::kEmbree ? prims * 128 : 0) +
-                         uint64_t(2 * threads + 2) * tile_bytes;
+                         uint64_t(2 * threads + 2) * tile_bytes +
+                         (solid && options.solid_vote ? uint64_t(3 * threads) * tile_bytes : 0);
   if (fixed > options.memory_budget)
     throw Error(StatusCode::kResourceExhausted,
                 "memory_budget: " + std::to_string(options.memory_budget >> 20) +
@@ -126,44 +140,119 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
   tbb::task_arena arena(threads);
   arena.execute([&] {
     const detail::LatticeGeometry lattice = detail::to_lattice(meshes, grid);
+    // The center target alone needs no surface bins (its tiles come from its own columns).
     const detail::TileBins bins =
-        detail::bin_primitives(lattice, grid, tile_size, options.memory_budget - fixed);
+        center ? detail::TileBins{}
+               : detail::bin_primitives(lattice, grid, tile_size, options.memory_budget - fixed);
     std::unique_ptr<detail::TileEngine> eng =
-        cover ? detail::make_cover_engine(lattice)
+        center  ? nullptr
+        : cover ? detail::make_cover_engine(lattice)
         : engine == EngineKind::kProjection
             ? detail::make_projection_engine(lattice)
             : detail::make_embree_engine(lattice, options.target, options.rays,
                                          options.memory_budget - fixed);
+    std::optional<detail::SolidTiles> solid_tiles;
+    std::unique_ptr<detail::TileEngine> center_eng;
+    if (solid) {
+      const uint64_t binned = bins.prims.size() * 4 + bins.tiles.size() * 20;
+      const uint64_t left = options.memory_budget - fixed;
+      solid_tiles.emplace(lattice, grid, tile_size, options.solid_vote,
+                          left - std::min(left, binned));
+      center_eng = detail::make_center_engine(lattice, *solid_tiles);
+    }
     stats.setup_seconds = seconds_since(t0);
-    stats.tiles = bins.size();
+
+    // The tile stream in z-y-x order: the surface bins' tiles, merged with the solid pass's tiles
+    // one layer at a time (never a dense list of the grid's tiles).
+    struct TileRef {
+      std::array<int32_t, 3> coord;
+      int64_t bin;  // index into bins, or -1: no primitive meets the tile
+    };
+    std::vector<TileRef> layer;
+    size_t layer_next = 0, bin_next = 0;
+    int32_t next_layer = 0;
+    auto fill_layer = [&](int32_t z, size_t& bin_cursor, std::vector<TileRef>& refs) {
+      refs.clear();
+      std::vector<std::array<int32_t, 3>> coords;
+      solid_tiles->layer(z, coords);
+      size_t c = 0;
+      while (c < coords.size() || (bin_cursor < bins.size() && bins.tiles[bin_cursor][2] == z)) {
+        const bool has_bin = bin_cursor < bins.size() && bins.tiles[bin_cursor][2] == z;
+        const auto yx_less = [](const std::array<int32_t, 3>& x, const std::array<int32_t, 3>& y) {
+          return x[1] != y[1] ? x[1] < y[1] : x[0] < y[0];
+        };
+        if (has_bin && (c == coords.size() || !yx_less(coords[c], bins.tiles[bin_cursor]))) {
+          if (c < coords.size() && coords[c] == bins.tiles[bin_cursor]) ++c;
+          refs.push_back({bins.tiles[bin_cursor], int64_t(bin_cursor)});
+          ++bin_cursor;
+        } else {
+          refs.push_back({coords[c++], -1});
+        }
+      }
+    };
+    size_t total_tiles = bins.size();
+    if (solid) {
+      total_tiles = 0;
+      size_t cursor = 0;
+      std::vector<TileRef> refs;
+      for (int32_t z = 0; z < solid_tiles->layers(); ++z) {
+        fill_layer(z, cursor, refs);
+        total_tiles += refs.size();
+      }
+    }
+    stats.tiles = total_tiles;
+    auto job_for = [&](const TileRef& ref) {
+      if (ref.bin >= 0) return bins.job(size_t(ref.bin), grid, tile_size);
+      detail::TileJob job;
+      job.coord = ref.coord;
+      for (size_t a = 0; a < 3; ++a) {
+        job.origin[a] = int64_t(ref.coord[a]) * tile_size;
+        job.size[a] = int32_t(std::min<int64_t>(tile_size, grid.dims[a] - job.origin[a]));
+      }
+      return job;
+    };
 
     struct Result {
       TileBricks bricks;
       detail::TileCounters counters;
     };
     tbb::enumerable_thread_specific<detail::TileGrid> grids;
-    size_t next = 0, delivered = 0;
+    size_t delivered = 0;
     int last_percent = -1;
     const uint64_t output_budget = options.memory_budget - fixed;
     tbb::parallel_pipeline(
         size_t(2 * threads),
-        tbb::make_filter<void, size_t>(tbb::filter_mode::serial_in_order,
-                                       [&](tbb::flow_control& fc) -> size_t {
-                                         if (next >= bins.size()) {
-                                           fc.stop();
-                                           return 0;
-                                         }
-                                         if (options.cancel) options.cancel->check();
-                                         return next++;
-                                       }) &
-            tbb::make_filter<size_t, std::shared_ptr<Result>>(
+        tbb::make_filter<void, TileRef>(tbb::filter_mode::serial_in_order,
+                                        [&](tbb::flow_control& fc) -> TileRef {
+                                          if (options.cancel) options.cancel->check();
+                                          if (!solid) {
+                                            if (bin_next >= bins.size()) {
+                                              fc.stop();
+                                              return {};
+                                            }
+                                            const size_t t = bin_next++;
+                                            return {bins.tiles[t], int64_t(t)};
+                                          }
+                                          while (layer_next >= layer.size() &&
+                                                 next_layer < solid_tiles->layers()) {
+                                            fill_layer(next_layer++, bin_next, layer);
+                                            layer_next = 0;
+                                          }
+                                          if (layer_next >= layer.size()) {
+                                            fc.stop();
+                                            return {};
+                                          }
+                                          return layer[layer_next++];
+                                        }) &
+            tbb::make_filter<TileRef, std::shared_ptr<Result>>(
                 tbb::filter_mode::parallel,
-                [&](size_t t) {
-                  const detail::TileJob job = bins.job(t, grid, tile_size);
+                [&](const TileRef& ref) {
+                  const detail::TileJob job = job_for(ref);
                   detail::TileGrid& tg = grids.local();
                   tg.reset(job);
                   auto r = std::make_shared<Result>();
-                  eng->process(job, tg, r->counters, options.cancel);
+                  if (eng && ref.bin >= 0) eng->process(job, tg, r->counters, options.cancel);
+                  if (center_eng) center_eng->process(job, tg, r->counters, options.cancel);
                   r->bricks = tg.extract();
                   return r;
                 }) &
@@ -186,10 +275,11 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
                     sink.consume(std::move(r->bricks));
                   }
                   if (options.progress) {
-                    const int percent = int(100 * delivered / std::max<size_t>(1, bins.size()));
+                    const size_t total = std::max<size_t>(1, total_tiles);
+                    const int percent = int(100 * delivered / total);
                     if (percent != last_percent) {
                       last_percent = percent;
-                      options.progress(double(delivered) / double(bins.size()));
+                      options.progress(double(delivered) / double(total));
                     }
                   }
                 }));

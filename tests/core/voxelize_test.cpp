@@ -295,6 +295,7 @@ std::vector<std::pair<std::array<double, 3>, std::array<int, 3>>> target_segment
       if (t == Target::kTunnelFree26)
         for (const auto& d : target_segments(Target::kDiagonals, i, j, k)) s.push_back(d);
       break;
+    case Target::kCenter:
     case Target::kCover:  // not a set of segments; cover_test.cpp has its own reference
       break;
     case Target::kSingleDiagonal: {

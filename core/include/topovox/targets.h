@@ -21,6 +21,16 @@ enum class Target {
   // own engine (options.engine must be kAuto, options.rays kLong), and VoxelizeStats::engine_used
   // reports kAuto for it, since that engine is neither kEmbree nor kProjection.
   kCover,
+  // A solid target: the voxel centre. Kept iff the centre is inside the geometry by the non-zero
+  // winding rule along the z line through it (or the majority of the x, y and z windings, see
+  // VoxelizeOptions::solid_vote), crossings counted from outside the scene and decided exactly
+  // under the perturbation (a centre on a face belongs to the side the shifted input leaves it on;
+  // a line through a shared mesh edge or vertex crosses exactly one of its triangles). Nested
+  // shells of the same orientation stay inside; a shell of reversed orientation inside another
+  // cancels it (a hollow). Triangles and quads; own engine (engine kAuto, rays kLong). Separation
+  // 6 in check_separation's sense: on a closed mesh every untouched inside voxel is in the result,
+  // so no free path starts inside (the result is not within the cover: check with --no-cover).
+  kCenter,
 };
 
 struct TargetInfo {

@@ -47,6 +47,21 @@ struct VoxelizeOptions {
   RayMode rays = RayMode::kLong;
   int threads = 0;      // 0: all hardware threads
   int tile_size = 128;  // voxels per tile edge; a multiple of 8 in [8, 1024]
+  // Adds the center target's voxels (centres inside by non-zero winding) to the result of
+  // `target`: the union, the usual "solid voxelization" (crosshair + fill: a shell with its
+  // inside). With target kCenter it changes nothing.
+  bool fill = false;
+  // Center target / fill only (else kInvalidArgument). false: inside iff the winding along z is
+  // non-zero. true: inside iff at least 2 of the 3 axis windings (x, y, z lines through the
+  // centre) are non-zero; about three times the work.
+  // Open meshes (holes, missing faces, surfaces that do not bound a solid) have no well-defined
+  // winding: a line through a hole misses one crossing, so with z only every voxel of its column
+  // past the hole flips (a column artefact: a hollow streak inside, or a streak above or below the
+  // object out to the end of the geometry's tiles). The vote suppresses most of them, since a hole
+  // spoils only the lines through it along one axis at a time; it is a fallback, not a repair:
+  // large openings still give wrong voxels. Closed meshes give the same answer either way except
+  // where the shells intersect themselves.
+  bool solid_vote = false;
   // Bytes the call may hold: BVH, binning, tiles in flight and the output kept by the caller's
   // sink are estimated against it; over budget -> Error(kResourceExhausted), checked before the
   // allocation where the size is known up front and per tile for the output.
@@ -72,7 +87,8 @@ struct VoxelizeStats {
   EngineKind engine_used = EngineKind::kEmbree;
   uint64_t voxels = 0;
   uint64_t bricks = 0;
-  uint64_t tiles = 0;        // tiles that geometry touches (the ones processed)
+  uint64_t tiles = 0;        // tiles processed: those geometry touches, plus, for the center
+                             // target or fill, those between geometry along the centre lines
   uint64_t rays = 0;         // rays cast (Embree engine)
   uint64_t hits = 0;         // hits delivered to the filter (Embree engine)
   double setup_seconds = 0;  // lattice transform, binning, BVH build
@@ -83,7 +99,9 @@ struct VoxelizeStats {
 // Thread-safe for distinct sinks; runs on its own oneTBB arena of options.threads threads.
 // Throws Error: kInvalidArgument (options), kResourceExhausted, kCancelled, kDeadlineExceeded.
 // Worst-case memory: BVH (~100 bytes per primitive) + binning (~16 bytes per primitive-tile pair)
-// + 2 * threads tiles of tile_size^3 / 8 bytes, plus what the sink keeps.
+// + 2 * threads tiles of tile_size^3 / 8 bytes, plus what the sink keeps. The center target and
+// fill add ~12 bytes per primitive-column pair (per axis with the vote, which also keeps 3 more
+// tiles per thread) and a list of crossings per tile in flight.
 VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
                        const VoxelizeOptions& options, VoxelSink& sink);
 

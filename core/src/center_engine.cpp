@@ -1,0 +1,365 @@
+// The center target: a voxel is kept iff its centre is inside the geometry by the non-zero winding
+// rule, counted along the lattice lines through voxel centres from below the scene, with every
+// decision exact under the paper's perturbation d = (e, e^2, e^3).
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "engine_internal.h"
+#include "exact.h"
+#include "lattice_lines.h"
+
+namespace topovox::detail {
+
+namespace {
+
+int64_t tiles_along(const Grid& grid, int axis, int tile_size) {
+  return (grid.dims[size_t(axis)] + tile_size - 1) / tile_size;
+}
+
+bool column_less(const std::array<int32_t, 2>& x, const std::array<int32_t, 2>& y) {
+  return x[1] != y[1] ? x[1] < y[1] : x[0] < y[0];
+}
+
+// Primitives into columns of tiles along w: sorted (column, primitive) pairs.
+ColumnBins bin_columns(const LatticeGeometry& g, const Grid& grid, int tile_size, int w,
+                       uint64_t budget) {
+  ColumnBins bins;
+  bins.w = w;
+  bins.a = w == 0 ? 1 : 0;
+  bins.b = w == 2 ? 1 : 2;
+  const int64_t n_tiles[3] = {tiles_along(grid, 0, tile_size), tiles_along(grid, 1, tile_size),
+                              tiles_along(grid, 2, tile_size)};
+  struct Range {
+    int32_t lo[3], hi[3];
+    bool empty;
+  };
+  auto range = [&](uint32_t p) {
+    double lo[3], hi[3];
+    primitive_bounds(g, p, lo, hi);
+    Range r{};
+    r.empty = false;
+    for (int ax = 0; ax < 3; ++ax) {
+      const double l = std::floor((lo[ax] - kBinMargin) / tile_size);
+      const double h = std::floor((hi[ax] + kBinMargin) / tile_size);
+      // Along w a primitive outside the grid still crosses the grid's lines: it is kept, at the
+      // nearest tile.
+      if (ax != w && (h < 0 || l >= double(n_tiles[ax]))) r.empty = true;
+      r.lo[ax] = int32_t(std::clamp(l, 0.0, double(n_tiles[ax] - 1)));
+      r.hi[ax] = int32_t(std::clamp(h, 0.0, double(n_tiles[ax] - 1)));
+    }
+    return r;
+  };
+  const size_t n = g.primitive_count();
+  std::vector<uint64_t> start(n + 1, 0);
+  for (size_t p = 0; p < n; ++p) {
+    const Range r = range(uint32_t(p));
+    start[p + 1] = start[p] + (r.empty ? 0
+                                       : uint64_t(r.hi[bins.a] - r.lo[bins.a] + 1) *
+                                             uint64_t(r.hi[bins.b] - r.lo[bins.b] + 1));
+  }
+  const uint64_t pairs = start[n];
+  struct Pair {
+    uint64_t key;  // tile b, then tile a
+    uint32_t prim;
+  };
+  const uint64_t bytes = pairs * (sizeof(Pair) + sizeof(uint32_t));
+  if (bytes > budget)
+    throw Error(StatusCode::kResourceExhausted,
+                "memory_budget: binning " + std::to_string(pairs) +
+                    " primitive-column pairs for the center target needs " +
+                    std::to_string(bytes >> 20) + " MiB; raise the budget or use larger tiles");
+  std::vector<Pair> all(pairs);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& rg) {
+    for (size_t p = rg.begin(); p < rg.end(); ++p) {
+      const Range r = range(uint32_t(p));
+      if (r.empty) continue;
+      uint64_t o = start[p];
+      for (int32_t tb = r.lo[bins.b]; tb <= r.hi[bins.b]; ++tb)
+        for (int32_t ta = r.lo[bins.a]; ta <= r.hi[bins.a]; ++ta)
+          all[o++] = {uint64_t(uint32_t(tb)) << 32 | uint32_t(ta), uint32_t(p)};
+    }
+  });
+  start = {};
+  tbb::parallel_sort(all.begin(), all.end(), [](const Pair& x, const Pair& y) {
+    return x.key != y.key ? x.key < y.key : x.prim < y.prim;
+  });
+  bins.prims.resize(pairs);
+  for (uint64_t i = 0; i < pairs; ++i) {
+    if (i == 0 || all[i].key != all[i - 1].key) {
+      bins.columns.push_back({int32_t(all[i].key & 0xFFFFFFFFu), int32_t(all[i].key >> 32)});
+      bins.offsets.push_back(i);
+      bins.first.push_back(INT32_MAX);
+      bins.last.push_back(INT32_MIN);
+    }
+    bins.prims[i] = all[i].prim;
+    const Range r = range(all[i].prim);
+    bins.first.back() = std::min(bins.first.back(), r.lo[w]);
+    bins.last.back() = std::max(bins.last.back(), r.hi[w]);
+  }
+  bins.offsets.push_back(pairs);
+  return bins;
+}
+
+using exact::Expansion;
+
+// Exact sign of the normal's component along w of triangle (p0, p1, p2).
+int normal_sign(const double p0[3], const double p1[3], const double p2[3], int w) {
+  const int u = (w + 1) % 3, v = (w + 2) % 3;
+  const Expansion e1u = Expansion::difference(p1[u], p0[u]);
+  const Expansion e1v = Expansion::difference(p1[v], p0[v]);
+  const Expansion e2u = Expansion::difference(p2[u], p0[u]);
+  const Expansion e2v = Expansion::difference(p2[v], p0[v]);
+  return (e1u * e2v - e1v * e2u).sign();
+}
+
+// One crossing of a line with the geometry: from voxel k (local) on, the winding changes by s.
+struct Crossing {
+  uint32_t line;
+  int32_t k;
+  int32_t s;
+};
+
+class CenterEngine final : public TileEngine {
+ public:
+  CenterEngine(const LatticeGeometry& g, const SolidTiles& tiles) : g_(g), tiles_(tiles) {}
+
+  void process(const TileJob& job, TileGrid& out, TileCounters& counters,
+               const CancelToken* cancel) const override {
+    if (cancel) cancel->check();
+    if (!tiles_.vote()) {
+      axis_pass(2, job, out, counters, cancel);
+      return;
+    }
+    // Vote: a voxel is inside iff at least two of the three axis windings are non-zero.
+    std::array<TileGrid, 3>& per_axis = local_.local();
+    for (int w = 0; w < 3; ++w) {
+      per_axis[size_t(w)].reset(job);
+      axis_pass(w, job, per_axis[size_t(w)], counters, cancel);
+    }
+    out.or_majority(per_axis[0], per_axis[1], per_axis[2]);
+  }
+
+ private:
+  // Marks the voxels of the tile whose winding along w is non-zero.
+  void axis_pass(int w, const TileJob& job, TileGrid& out, TileCounters& counters,
+                 const CancelToken* cancel) const {
+    const ColumnBins& bins = tiles_.axis(w);
+    const int a = bins.a, b = bins.b;
+    const int64_t column = bins.find(job.coord[size_t(a)], job.coord[size_t(b)]);
+    if (column < 0) return;
+    const int64_t W0 = job.origin[size_t(w)], NW = job.size[size_t(w)];
+    // A primitive whose lowest point is above the tile's last centre changes nothing in it.
+    const double top = double(W0 + NW) - 0.5 + kBinMargin;
+    std::vector<Crossing> crossings;
+    size_t count = 0;
+    for (uint64_t i = bins.offsets[size_t(column)]; i < bins.offsets[size_t(column) + 1]; ++i) {
+      if (cancel && (++count & 1023) == 0) cancel->check();
+      const uint32_t p = bins.prims[i];
+      double lo[3], hi[3];
+      primitive_bounds(g_, p, lo, hi);
+      if (lo[w] > top) continue;
+      if (p < g_.triangle_count()) {
+        const uint32_t* t = &g_.triangles[3 * size_t(p)];
+        triangle(g_.vertex(t[0]), g_.vertex(t[1]), g_.vertex(t[2]), w, a, b, job, crossings);
+      } else {
+        const uint32_t* q = &g_.quads[4 * (size_t(p) - g_.triangle_count())];
+        // As Embree splits quads: (v0, v1, v3) and (v2, v3, v1), sharing the edge v1-v3.
+        triangle(g_.vertex(q[0]), g_.vertex(q[1]), g_.vertex(q[3]), w, a, b, job, crossings);
+        triangle(g_.vertex(q[2]), g_.vertex(q[3]), g_.vertex(q[1]), w, a, b, job, crossings);
+      }
+    }
+    counters.hits += crossings.size();
+    std::sort(crossings.begin(), crossings.end(), [](const Crossing& x, const Crossing& y) {
+      return x.line != y.line ? x.line < y.line : x.k < y.k;
+    });
+    const int64_t A0 = job.origin[size_t(a)], NA = job.size[size_t(a)];
+    const int64_t B0 = job.origin[size_t(b)];
+    for (size_t i = 0; i < crossings.size();) {
+      const uint32_t line = crossings[i].line;
+      int64_t c[3];
+      c[a] = A0 + int64_t(line % uint64_t(NA));
+      c[b] = B0 + int64_t(line / uint64_t(NA));
+      int64_t winding = 0;
+      while (i < crossings.size() && crossings[i].line == line) {
+        const int32_t k = crossings[i].k;
+        while (i < crossings.size() && crossings[i].line == line && crossings[i].k == k)
+          winding += crossings[i++].s;
+        const int64_t end = i < crossings.size() && crossings[i].line == line ? crossings[i].k : NW;
+        if (winding == 0) continue;
+        for (int64_t z = k; z < end; ++z) {
+          c[w] = W0 + z;
+          out.mark(c[0], c[1], c[2]);
+        }
+      }
+    }
+  }
+
+  // Crossings of triangle (p0, p1, p2) with the tile's lines along w.
+  void triangle(const std::array<double, 3>& P0, const std::array<double, 3>& P1,
+                const std::array<double, 3>& P2, int w, int a, int b, const TileJob& job,
+                std::vector<Crossing>& out) const {
+    const int64_t A0 = job.origin[size_t(a)], NA = job.size[size_t(a)];
+    const int64_t B0 = job.origin[size_t(b)], NB = job.size[size_t(b)];
+    const int64_t W0 = job.origin[size_t(w)], NW = job.size[size_t(w)];
+    const double* V[3] = {P0.data(), P1.data(), P2.data()};
+    double lo_a = V[0][a], hi_a = V[0][a], lo_b = V[0][b], hi_b = V[0][b];
+    double mag = 1;
+    for (int i = 0; i < 3; ++i) {
+      lo_a = std::min(lo_a, V[i][a]), hi_a = std::max(hi_a, V[i][a]);
+      lo_b = std::min(lo_b, V[i][b]), hi_b = std::max(hi_b, V[i][b]);
+      for (int ax = 0; ax < 3; ++ax) mag = std::max(mag, std::fabs(V[i][ax]));
+    }
+    // Lines (ia + 0.5, ib + 0.5) within the projected bounds, padded: the exact test decides.
+    const double pad = 1e-9 * mag;
+    const int64_t ia0 = std::max<int64_t>(A0, int64_t(std::ceil(lo_a - 0.5 - pad)));
+    const int64_t ia1 = std::min<int64_t>(A0 + NA - 1, int64_t(std::floor(hi_a - 0.5 + pad)));
+    const int64_t ib0 = std::max<int64_t>(B0, int64_t(std::ceil(lo_b - 0.5 - pad)));
+    const int64_t ib1 = std::min<int64_t>(B0 + NB - 1, int64_t(std::floor(hi_b - 0.5 + pad)));
+    if (ia0 > ia1 || ib0 > ib1) return;
+
+    const double e1[3] = {V[1][0] - V[0][0], V[1][1] - V[0][1], V[1][2] - V[0][2]};
+    const double e2[3] = {V[2][0] - V[0][0], V[2][1] - V[0][1], V[2][2] - V[0][2]};
+    const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                         e1[0] * e2[1] - e1[1] * e2[0]};
+    // Orientation of the projection onto (a, b) (a < b): n_w, except -n_y for w = y.
+    const double flip = w == 1 ? -1 : 1;
+    const double orient = flip * n[w];
+    const double orient_tol =
+        1e-13 * (std::fabs(e1[a] * e2[b]) + std::fabs(e1[b] * e2[a])) + 1e-300;
+    const bool clear_orient = std::fabs(orient) > orient_tol;
+    const double sigma = orient > 0 ? 1 : -1;
+    double D[3] = {0, 0, 0};
+    D[w] = 1;
+    int normal = 0;  // exact sign of n_w, once needed
+    auto normal_w = [&] {
+      if (normal == 0)
+        normal = clear_orient ? (n[w] > 0 ? 1 : -1) : normal_sign(V[0], V[1], V[2], w);
+      return normal;
+    };
+    // Depth along w of the plane at a line, with an error bound.
+    const double slope_a = -n[a] / n[w], slope_b = -n[b] / n[w];
+    const bool depth_ok = std::isfinite(slope_a) && std::isfinite(slope_b);
+    const double depth_tol =
+        1e-9 * (1 + mag) * (1 + (depth_ok ? std::fabs(slope_a) + std::fabs(slope_b) : 0));
+
+    for (int64_t ib = ib0; ib <= ib1; ++ib)
+      for (int64_t ia = ia0; ia <= ia1; ++ia) {
+        const double qa = double(ia) + 0.5, qb = double(ib) + 0.5;
+        double X[3];
+        X[a] = qa, X[b] = qb, X[w] = 0;
+        // Containment of the line's point in the projection: a double filter, then exact.
+        int verdict = clear_orient ? 1 : 0;  // 1 inside, -1 outside, 0 undecided
+        for (int i = 0; i < 3 && verdict != 0; ++i) {
+          const double* E0 = V[i];
+          const double* E1 = V[(i + 1) % 3];
+          const double da = E1[a] - E0[a], db = E1[b] - E0[b];
+          const double ra = qa - E0[a], rb = qb - E0[b];
+          const double l = sigma * (da * rb - db * ra);
+          const double tol = 1e-13 * (std::fabs(da * rb) + std::fabs(db * ra)) + 1e-300;
+          if (l < -tol)
+            verdict = -1;
+          else if (l <= tol)
+            verdict = 0;
+          if (verdict == -1) break;
+        }
+        if (verdict == -1) continue;
+        if (verdict == 0 && !perturbed_line_meets_triangle(X, D, V[0], V[1], V[2])) continue;
+        // Entering a solid along +w crosses a face whose normal points to -w: +1.
+        const int32_t s = -normal_w();
+        // The first voxel k whose centre k + 0.5 lies above the crossing.
+        int64_t lo_k = W0, hi_k = W0 + NW;  // the answer is searched in [lo_k, hi_k]
+        if (depth_ok) {
+          const double depth = V[0][w] + slope_a * (qa - V[0][a]) + slope_b * (qb - V[0][b]);
+          const double m_lo = std::floor(depth - 0.5 - depth_tol);
+          const double m_hi = std::floor(depth - 0.5 + depth_tol);
+          if (m_hi + 1 <= double(W0)) {
+            out.push_back({uint32_t((ib - B0) * NA + (ia - A0)), 0, s});
+            continue;
+          }
+          if (m_lo + 1 >= double(W0 + NW)) continue;
+          lo_k = std::max<int64_t>(W0, int64_t(m_lo) + 1);
+          hi_k = std::min<int64_t>(W0 + NW, int64_t(m_hi) + 1);
+        }
+        // Whether the crossing lies above centre m: exact, ties by the perturbation.
+        auto above = [&](int64_t m) {
+          X[w] = double(m) + 0.5;
+          const int side = crossing_side(V[0], V[1], V[2], X, D);
+          if (side == 1) return true;
+          if (side == -1 || side == 2) return false;
+          return exact_tie_pieces(m, V[0], V[1], V[2], D).first == m;
+        };
+        while (lo_k < hi_k) {
+          const int64_t mid = lo_k + (hi_k - lo_k) / 2;
+          if (above(mid))
+            lo_k = mid + 1;
+          else
+            hi_k = mid;
+        }
+        if (lo_k >= W0 + NW) continue;
+        out.push_back({uint32_t((ib - B0) * NA + (ia - A0)), int32_t(lo_k - W0), s});
+      }
+  }
+
+  const LatticeGeometry& g_;
+  const SolidTiles& tiles_;
+  mutable tbb::enumerable_thread_specific<std::array<TileGrid, 3>> local_;
+};
+
+}  // namespace
+
+int64_t ColumnBins::find(int32_t ta, int32_t tb) const {
+  const std::array<int32_t, 2> key{ta, tb};
+  const auto it = std::lower_bound(columns.begin(), columns.end(), key, column_less);
+  if (it == columns.end() || (*it)[0] != ta || (*it)[1] != tb) return -1;
+  return int64_t(it - columns.begin());
+}
+
+SolidTiles::SolidTiles(const LatticeGeometry& g, const Grid& grid, int tile_size, bool vote,
+                       uint64_t budget)
+    : vote_(vote), layers_(int32_t(tiles_along(grid, 2, tile_size))) {
+  uint64_t used = 0;
+  for (int w : {2, 0, 1}) {
+    if (!vote && w != 2) continue;
+    axes_[size_t(w)] = bin_columns(g, grid, tile_size, w, budget - std::min(budget, used));
+    used += axes_[size_t(w)].prims.size() * sizeof(uint32_t) + axes_[size_t(w)].columns.size() * 24;
+  }
+}
+
+uint64_t SolidTiles::bytes() const {
+  uint64_t total = 0;
+  for (const ColumnBins& c : axes_) total += c.prims.size() * 4 + c.columns.size() * 24;
+  return total;
+}
+
+void SolidTiles::layer(int32_t z, std::vector<std::array<int32_t, 3>>& out) const {
+  const size_t begin = out.size();
+  const ColumnBins& zc = axes_[2];
+  for (size_t c = 0; c < zc.columns.size(); ++c)
+    if (zc.first[c] <= z && z <= zc.last[c]) out.push_back({zc.columns[c][0], zc.columns[c][1], z});
+  if (!vote_) return;
+  // Columns along x (a = y, b = z) and y (a = x, b = z) of this layer: sorted by b first.
+  for (int w : {0, 1}) {
+    const ColumnBins& cb = axes_[size_t(w)];
+    auto it = std::lower_bound(cb.columns.begin(), cb.columns.end(),
+                               std::array<int32_t, 2>{INT32_MIN, z}, column_less);
+    for (; it != cb.columns.end() && (*it)[1] == z; ++it) {
+      const size_t c = size_t(it - cb.columns.begin());
+      for (int32_t t = cb.first[c]; t <= cb.last[c]; ++t)
+        out.push_back(w == 0 ? std::array<int32_t, 3>{t, (*it)[0], z}
+                             : std::array<int32_t, 3>{(*it)[0], t, z});
+    }
+  }
+  std::sort(out.begin() + std::ptrdiff_t(begin), out.end(),
+            [](const auto& x, const auto& y) { return x[1] != y[1] ? x[1] < y[1] : x[0] < y[0]; });
+  out.erase(std::unique(out.begin() + std::ptrdiff_t(begin), out.end()), out.end());
+}
+
+std::unique_ptr<TileEngine> make_center_engine(const LatticeGeometry& g, const SolidTiles& tiles) {
+  return std::make_unique<CenterEngine>(g, tiles);
+}
+
+}  // namespace topovox::detail
