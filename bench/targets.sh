@@ -13,7 +13,7 @@ mkdir -p "$WORK"
   tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C "$WORK" --strip-components=2 data/meshes/bunny00.off
 [ -x "$TOPOVOX" ] || { echo "targets.sh: build first (bench/run.sh builds $BUILD_DIR)" >&2; exit 2; }
 declare -A voxels seconds engines
-targets=(cover crosshair single-diagonal diagonals edges tunnel-free-18 tunnel-free-26 center)
+targets=(cover crosshair single-diagonal diagonals edges tunnel-free-18 tunnel-free-26 foam center)
 for t in "${targets[@]}"; do
   best=
   for rep in 1 2 3; do

@@ -3,6 +3,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 
 namespace topovox::cli {
 
@@ -94,6 +95,8 @@ VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {
         usage_error(a + ": '" + v + "' is not long or short");
     } else if (a == "--threads" || a == "-j") {
       out.options.threads = int(parse_int(a, c.value(a), 0, 1024));
+    } else if (a == "--seed") {
+      out.options.foam_seed = uint64_t(parse_int(a, c.value(a), 0, INT64_MAX));
     } else if (a == "--tile") {
       out.options.tile_size = int(parse_int(a, c.value(a), 8, 1024));
     } else if (a == "--memory-budget") {

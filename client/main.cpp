@@ -44,6 +44,7 @@ options:
                             (for open meshes; z only by default, which streaks at holes)
   --engine E                auto (default), embree, projection
   --rays long|short         long lattice rays (default) or the paper's per-voxel segments
+  --seed N                  the foam target's random points (default 1)
   --threads N               worker threads (default: all cores)
   --tile N                  tile edge in voxels, a multiple of 8 (default 128)
   --memory-budget MIB       refuse jobs that need more (default 8192)

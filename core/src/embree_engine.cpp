@@ -39,6 +39,8 @@ struct HitContext {
   int64_t own_piece[kPacket];     // short rays: only this piece counts
   int64_t own_voxel[kPacket][3];  // short rays: only this voxel is marked
   bool short_rays = false;
+  bool foam = false;  // lanes are foam segments: seg_start + s * seg_dir, s in [0, 1]
+  double seg_start[kPacket][3], seg_dir[kPacket][3];
   bool axis_lane = false;  // family along an axis through centres: va holds the column
   int64_t va[kPacket][3];
   uint64_t hits = 0;
@@ -94,11 +96,13 @@ void filter_hits(const RTCFilterFunctionNArguments* args);
 
 class EmbreeEngine final : public TileEngine {
  public:
-  EmbreeEngine(const LatticeGeometry& g, Target target, RayMode rays, uint64_t budget)
+  EmbreeEngine(const LatticeGeometry& g, Target target, uint64_t foam_seed, RayMode rays,
+               uint64_t budget)
       : g_(g),
         families_(line_families(target)),
         short_rays_(rays == RayMode::kShort),
-        target_(target) {
+        target_(target),
+        foam_seed_(foam_seed) {
     budget_.remaining = int64_t(std::min<uint64_t>(budget, uint64_t(1) << 62));
     device_ = rtcNewDevice("verbose=0");
     if (!device_) throw Error(StatusCode::kInternal, "Embree: could not create a device");
@@ -146,7 +150,9 @@ class EmbreeEngine final : public TileEngine {
     ctx.engine = this;
     ctx.out = &out;
     ctx.prims = job.primitives;
-    if (short_rays_) {
+    if (target_ == Target::kFoam) {
+      cast_foam(job, ctx, counters, cancel);
+    } else if (short_rays_) {
       cast_short(job, ctx, counters, cancel);
     } else {
       ctx.rtc.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
@@ -162,6 +168,11 @@ class EmbreeEngine final : public TileEngine {
   void record(HitContext& ctx, int lane, double w, unsigned geom, unsigned prim,
               bool boundary) const {
     ++ctx.hits;
+    if (ctx.foam) {
+      if (foam_segment_hit(ctx, lane, geom, prim))
+        ctx.out->mark(ctx.own_voxel[lane][0], ctx.own_voxel[lane][1], ctx.own_voxel[lane][2]);
+      return;
+    }
     const LineFamily& f = *ctx.family;
     PieceRange pr;
     const int64_t kf = fast_floor(w);
@@ -485,6 +496,121 @@ class EmbreeEngine final : public TileEngine {
     flush();
   }
 
+  // --- foam ---------------------------------------------------------------------------------
+  static uint64_t mix(uint64_t x) {  // splitmix64 finalizer
+    x += 0x9E3779B97F4A7C15ull;
+    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+    return x ^ (x >> 31);
+  }
+  // A random offset in (0.05, 0.95) on a 1/1024 lattice (exact in float for coordinates < 2^13).
+  static double unit(uint64_t h) { return (51.0 + double(h % 922) + 0.5) / 1024.0; }
+  uint64_t point_hash(int64_t i, int64_t j, int64_t k, uint64_t tag) const {
+    return mix(mix(mix(mix(foam_seed_ ^ tag) + uint64_t(i)) + uint64_t(j)) + uint64_t(k));
+  }
+  // The voxel's interior point, and the point of the face on axis `a` at lattice plane
+  // v[a] + side (side 0 or 1), which the neighbour across that face computes identically.
+  void foam_centre(const int64_t v[3], double p[3]) const {
+    const uint64_t h = point_hash(v[0], v[1], v[2], 7);
+    p[0] = double(v[0]) + unit(h);
+    p[1] = double(v[1]) + unit(h >> 20);
+    p[2] = double(v[2]) + unit(h >> 40);
+  }
+  void foam_face(const int64_t v[3], int a, int side, double p[3]) const {
+    int64_t f[3] = {v[0], v[1], v[2]};
+    f[a] += side;
+    const uint64_t h = point_hash(f[0], f[1], f[2], uint64_t(a) + 1);
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    p[a] = double(f[a]);
+    p[b] = double(f[b]) + unit(h);
+    p[c] = double(f[c]) + unit(h >> 20);
+  }
+
+  // Whether the segment of the lane meets the hit primitive, settled on the exact geometry: the
+  // crossing's parameter along the segment, inclusive at both ends (a hit exactly at the shared
+  // face point is kept on both sides: conservative).
+  bool foam_segment_hit(const HitContext& ctx, int lane, unsigned geom, unsigned prim) const {
+    const uint32_t p = geom == tri_geom_ ? prim : uint32_t(g_.triangle_count()) + prim;
+    uint32_t tri[2][3];
+    const int ntri = primitive_triangles(p, tri);
+    bool parallel_only = true;
+    for (int t = 0; t < ntri; ++t) {
+      const auto a = g_.vertex(tri[t][0]), b = g_.vertex(tri[t][1]), c = g_.vertex(tri[t][2]);
+      double s, n[3];
+      const Hit h =
+          line_triangle(ctx.seg_start[lane], ctx.seg_dir[lane], a.data(), b.data(), c.data(), s, n);
+      if (h == Hit::kParallel) continue;
+      parallel_only = false;
+      if (ntri == 2 && h == Hit::kOutside) continue;
+      if (s >= -1e-9 && s <= 1 + 1e-9) return true;
+    }
+    return parallel_only;  // a segment in the primitive's plane: keep it (conservative)
+  }
+
+  void cast_foam(const TileJob& job, HitContext& ctx, TileCounters& counters,
+                 const CancelToken* cancel) const {
+    TileGrid candidates;
+    candidates.reset(job);
+    for (uint32_t p : job.primitives) mark_candidates(p, candidates);
+    const TileBricks cand = candidates.extract();
+    ctx.foam = true;
+    ctx.short_rays = true;
+    ctx.axis_lane = false;
+    alignas(64) RTCRayHit16 rh;
+    alignas(64) int valid[kPacket];
+    int lanes = 0;
+    auto flush = [&]() {
+      if (!lanes) return;
+      for (int l = lanes; l < kPacket; ++l) valid[l] = 0;
+      counters.rays += uint64_t(lanes);
+      rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
+      lanes = 0;
+    };
+    constexpr double kExtend = 1e-3;  // rays reach this far past both ends; the filter decides
+    size_t done = 0;
+    for (const Brick& brick : cand.bricks) {
+      if (cancel && (++done & 63) == 0) cancel->check();
+      for (int lz = 0; lz < 8; ++lz)
+        for (int ly = 0; ly < 8; ++ly)
+          for (int lx = 0; lx < 8; ++lx) {
+            if (!brick.test(lx, ly, lz)) continue;
+            const int64_t v[3] = {int64_t(brick.coord.x) * 8 + lx, int64_t(brick.coord.y) * 8 + ly,
+                                  int64_t(brick.coord.z) * 8 + lz};
+            double c[3];
+            foam_centre(v, c);
+            for (int a = 0; a < 3; ++a)
+              for (int side = 0; side <= 1; ++side) {
+                double f[3], d[3];
+                foam_face(v, a, side, f);
+                for (int i = 0; i < 3; ++i) d[i] = f[i] - c[i];
+                const int l = lanes++;
+                rh.ray.org_x[l] = float(c[0] - kExtend * d[0]);
+                rh.ray.org_y[l] = float(c[1] - kExtend * d[1]);
+                rh.ray.org_z[l] = float(c[2] - kExtend * d[2]);
+                rh.ray.dir_x[l] = float(d[0]);
+                rh.ray.dir_y[l] = float(d[1]);
+                rh.ray.dir_z[l] = float(d[2]);
+                rh.ray.tnear[l] = 0.0f;
+                rh.ray.tfar[l] = float(1 + 2 * kExtend);
+                rh.ray.time[l] = 0.0f;
+                rh.ray.mask[l] = 0xFFFFFFFFu;
+                rh.ray.id[l] = unsigned(l);
+                rh.ray.flags[l] = 0;
+                rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+                ctx.wstart[l] = 0;  // unused by foam lanes
+                for (int i = 0; i < 3; ++i) {
+                  ctx.seg_start[l][i] = c[i];
+                  ctx.seg_dir[l][i] = d[i];
+                  ctx.own_voxel[l][i] = v[i];
+                }
+                valid[l] = -1;
+                if (lanes == kPacket) flush();
+              }
+          }
+    }
+    flush();
+  }
+
   void mark_candidates(uint32_t p, TileGrid& cand) const {
     double lo[3], hi[3];
     primitive_bounds(g_, p, lo, hi);
@@ -533,6 +659,7 @@ class EmbreeEngine final : public TileEngine {
   std::vector<LineFamily> families_;
   bool short_rays_;
   Target target_;
+  uint64_t foam_seed_;
   DeviceBudget budget_;
   std::string error_;
   RTCDevice device_ = nullptr;
@@ -561,8 +688,9 @@ void filter_hits(const RTCFilterFunctionNArguments* args) {
 }  // namespace
 
 std::unique_ptr<TileEngine> make_embree_engine(const LatticeGeometry& g, Target target,
-                                               RayMode rays, uint64_t memory_budget) {
-  return std::make_unique<EmbreeEngine>(g, target, rays, memory_budget);
+                                               uint64_t foam_seed, RayMode rays,
+                                               uint64_t memory_budget) {
+  return std::make_unique<EmbreeEngine>(g, target, foam_seed, rays, memory_budget);
 }
 
 }  // namespace topovox::detail

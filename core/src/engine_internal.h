@@ -191,7 +191,8 @@ class TileEngine {
 };
 
 std::unique_ptr<TileEngine> make_embree_engine(const LatticeGeometry& g, Target target,
-                                               RayMode rays, uint64_t memory_budget);
+                                               uint64_t foam_seed, RayMode rays,
+                                               uint64_t memory_budget);
 std::unique_ptr<TileEngine> make_projection_engine(const LatticeGeometry& g);
 // The cover target: exact closed triangle/box overlap for every candidate voxel of each primitive.
 std::unique_ptr<TileEngine> make_cover_engine(const LatticeGeometry& g);

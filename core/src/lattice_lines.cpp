@@ -43,6 +43,7 @@ std::vector<LineFamily> line_families(Target target) {
         for (int da : {1, -1}) f.push_back({2, 0, 1, da, db, false, false, stride, false});
       break;
     }
+    case Target::kFoam:  // short per-voxel segments, not lines (embree_engine.cpp)
     case Target::kCenter:
     case Target::kCover:  // decided by box overlap (cover_engine.cpp), not by lines
       break;

@@ -16,6 +16,10 @@ const std::vector<TargetInfo>& target_catalogue() {
        "the centre joined to the 6 face centres and the 12 edge midpoints", 18, 18},
       {Target::kTunnelFree26, "tunnel-free-26", "26-tunnel-free, 26-separating",
        "the centre joined to the face centres, edge midpoints and the 8 corners", 26, 26},
+      {Target::kFoam, "foam", "6-separating, irregular (seeded)",
+       "a seeded random point inside joined to seeded random points on the faces (shared with "
+       "the neighbour)",
+       6, 0},
       {Target::kCover, "cover", "26-separating, conservative (the whole closed voxel)",
        "the whole closed voxel box (exact overlap; every other target's result is a subset)", 26,
        0},

@@ -149,7 +149,7 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
         : cover ? detail::make_cover_engine(lattice)
         : engine == EngineKind::kProjection
             ? detail::make_projection_engine(lattice)
-            : detail::make_embree_engine(lattice, options.target, options.rays,
+            : detail::make_embree_engine(lattice, options.target, options.foam_seed, options.rays,
                                          options.memory_budget - fixed);
     std::optional<detail::SolidTiles> solid_tiles;
     std::unique_ptr<detail::TileEngine> center_eng;

@@ -35,7 +35,7 @@ const Case kCases[] = {
     {Target::kCrosshair, EngineKind::kEmbree},      {Target::kCrosshair, EngineKind::kProjection},
     {Target::kDiagonals, EngineKind::kEmbree},      {Target::kEdges, EngineKind::kEmbree},
     {Target::kSingleDiagonal, EngineKind::kEmbree}, {Target::kTunnelFree18, EngineKind::kEmbree},
-    {Target::kTunnelFree26, EngineKind::kEmbree},
+    {Target::kTunnelFree26, EngineKind::kEmbree},   {Target::kFoam, EngineKind::kEmbree},
 };
 
 std::string describe(const Case& c) {
@@ -296,6 +296,7 @@ std::vector<std::pair<std::array<double, 3>, std::array<int, 3>>> target_segment
         for (const auto& d : target_segments(Target::kDiagonals, i, j, k)) s.push_back(d);
       break;
     case Target::kCenter:
+    case Target::kFoam:   // seeded points: compared with the oracle below only by separation
     case Target::kCover:  // not a set of segments; cover_test.cpp has its own reference
       break;
     case Target::kSingleDiagonal: {
@@ -345,6 +346,7 @@ TEST(Degenerate, LatticePlaneBoxesMatchTheExactPerturbationOracle) {
   for (const auto& [lo, hi] : boxes) {
     const Mesh box = test::make_box(lo, hi);
     for (const Case& c : kCases) {
+      if (c.target == Target::kFoam) continue;  // random points: no oracle here (separation is)
       const VoxelSet v = run(box, g, c.target, c.engine);
       const auto want = box_oracle(c.target, lo, hi, g);
       const VoxelLookup got(v);
@@ -482,6 +484,34 @@ TEST(TunnelFree, ResultsContainThoseOfTheTargetsTheyContain) {
   EXPECT_EQ(subset(diag, tf26), 0u);
   EXPECT_GT(tf18.voxel_count(), cross.voxel_count());
   EXPECT_GT(tf26.voxel_count(), tf18.voxel_count());
+}
+
+}  // namespace
+}  // namespace topovox
+
+namespace topovox {
+namespace {
+
+// Foam's points depend on the seed alone: another seed moves them (a different pattern, still
+// 6-separating), the same seed reproduces the result bit for bit.
+TEST(Foam, SeedChoosesThePatternAndTheResultKeepsSeparating) {
+  std::mt19937 rng(17);
+  Mesh m = test::load_cgal_mesh("bunny00");
+  test::random_pose(m, rng);
+  const Grid g = grid_for(m, 80);
+  VoxelizeOptions o;
+  o.target = Target::kFoam;
+  o.threads = 2;
+  const auto a = voxelize({m}, g, o).sorted_bricks();
+  o.tile_size = 16;
+  o.threads = 1;
+  const auto again = voxelize({m}, g, o).sorted_bricks();
+  EXPECT_TRUE(a == again);
+  o.foam_seed = 12345;
+  const VoxelSet other = voxelize({m}, g, o);
+  EXPECT_FALSE(a == other.sorted_bricks());
+  EXPECT_TRUE(check_separation({m}, other, 6).separating);
+  EXPECT_EQ(check_within_cover({m}, other).stray_voxels, 0u);
 }
 
 }  // namespace

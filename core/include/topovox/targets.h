@@ -15,6 +15,12 @@ enum class Target {
   kSingleDiagonal,  // one space diagonal, all-even to all-odd corner (paper Fig. 14): 6-separating
   kTunnelFree18,    // centre joined to face centres and edge midpoints: 18-tunnel-free
   kTunnelFree26,    // ... and to the corners: 26-tunnel-free (contains kDiagonals)
+  // A seeded random point inside each voxel joined to a seeded random point on each of its six
+  // faces; a face's point is shared with the neighbour across it, so the target stays connected
+  // across faces: 6-separating, with an irregular pattern (paper section 6). Points are on a
+  // 1/1024-voxel lattice, a function of (seed, voxel or face) only: the same whatever the
+  // tiling, threads or machine. Cast as short rays per candidate voxel (Embree engine).
+  kFoam,
   // The whole closed voxel box: kept iff it meets a primitive (quads as Embree's triangles
   // (v0,v1,v3) and (v2,v3,v1)), touching included, decided exactly. 26-separating and
   // conservative: every other target's result is a subset. Triangles and quads only; it has its

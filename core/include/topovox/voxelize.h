@@ -45,8 +45,9 @@ struct VoxelizeOptions {
   Target target = Target::kCrosshair;
   EngineKind engine = EngineKind::kAuto;
   RayMode rays = RayMode::kLong;
-  int threads = 0;      // 0: all hardware threads
-  int tile_size = 128;  // voxels per tile edge; a multiple of 8 in [8, 1024]
+  int threads = 0;         // 0: all hardware threads
+  uint64_t foam_seed = 1;  // the foam target's random points are a function of this seed
+  int tile_size = 128;     // voxels per tile edge; a multiple of 8 in [8, 1024]
   // Adds the center target's voxels (centres inside by non-zero winding) to the result of
   // `target`: the union, the usual "solid voxelization" (crosshair + fill: a shell with its
   // inside). With target kCenter it changes nothing.
