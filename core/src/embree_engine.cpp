@@ -196,23 +196,7 @@ class EmbreeEngine final : public TileEngine {
       ctx.out->mark(ctx.own_voxel[lane][0], ctx.own_voxel[lane][1], ctx.own_voxel[lane][2]);
       return;
     }
-    for (int64_t k = pr.first; k <= pr.last; ++k) {
-      int64_t v[3];
-      v[f.w] = k;
-      v[f.a] = f.voxel_a(ctx.ia[lane], k, ctx.W0);
-      v[f.b] = f.voxel_b(ctx.ib[lane], k, ctx.W0);
-      if (!f.four) {
-        ctx.out->mark(v[0], v[1], v[2]);
-        continue;
-      }
-      for (int oa = -1; oa <= 0; ++oa)
-        for (int ob = -1; ob <= 0; ++ob) {
-          int64_t u[3] = {v[0], v[1], v[2]};
-          u[f.a] += oa;
-          u[f.b] += ob;
-          ctx.out->mark(u[0], u[1], u[2]);
-        }
-    }
+    mark_pieces(*ctx.out, f, ctx.ia[lane], ctx.ib[lane], ctx.W0, pr);
   }
 
  private:
@@ -278,8 +262,15 @@ class EmbreeEngine final : public TileEngine {
     // primitives around the point (or, grazing, none or two). Ask each of the tile's primitives
     // near it exactly, since the float tracer need not have reported the owner.
     const double H[3] = {P[0] + s * D[0], P[1] + s * D[1], P[2] + s * D[2]};
+    return owners_near(ctx.prims, P, D, ctx.W0, H);
+  }
+
+  // The pieces that the primitives around point H (of the line P + s*D) give the line under the
+  // perturbation: each primitive the shifted line crosses owns its crossing.
+  PieceRange owners_near(std::span<const uint32_t> prims, const double P[3], const double D[3],
+                         int64_t W0, const double H[3]) const {
     PieceRange out{0, -1};
-    for (uint32_t q : ctx.prims) {
+    for (uint32_t q : prims) {
       double lo[3], hi[3];
       primitive_bounds(g_, q, lo, hi);
       bool near = true;
@@ -293,10 +284,72 @@ class EmbreeEngine final : public TileEngine {
       for (int t = 0; t < nq; ++t) {
         const auto qa = g_.vertex(qt[t][0]), qb = g_.vertex(qt[t][1]), qc = g_.vertex(qt[t][2]);
         if (!perturbed_line_meets_triangle(P, D, qa.data(), qb.data(), qc.data())) continue;
-        out = merge(out, owner_pieces(qa.data(), qb.data(), qc.data(), P, D, ctx.W0));
+        out = merge(out, owner_pieces(qa.data(), qb.data(), qc.data(), P, D, W0));
       }
     }
     return out;
+  }
+
+  // Marks the voxels owning pieces pr of line (ia, ib) of family f.
+  static void mark_pieces(TileGrid& out, const LineFamily& f, int64_t ia, int64_t ib, int64_t W0,
+                          PieceRange pr) {
+    for (int64_t k = pr.first; k <= pr.last; ++k) {
+      int64_t v[3];
+      v[f.w] = k;
+      v[f.a] = f.voxel_a(ia, k, W0);
+      v[f.b] = f.voxel_b(ib, k, W0);
+      if (!f.four) {
+        out.mark(v[0], v[1], v[2]);
+        continue;
+      }
+      for (int oa = -1; oa <= 0; ++oa)
+        for (int ob = -1; ob <= 0; ++ob) {
+          int64_t u[3] = {v[0], v[1], v[2]};
+          u[f.a] += oa;
+          u[f.b] += ob;
+          out.mark(u[0], u[1], u[2]);
+        }
+    }
+  }
+
+  struct LineRange {
+    int64_t first = 0;  // first line coordinate
+    int64_t count = 0;  // number of lines (spaced by stride)
+  };
+
+  // A line exactly through a mesh vertex: the float tracer may report none of the triangles
+  // around it (Embree is watertight along edges, not at vertices). Every vertex that lies on one
+  // of the tile's lines of family f is settled here directly, by the perturbed owner test.
+  void vertices_on_lines(const TileJob& job, const LineFamily& f, const LineRange& ra,
+                         const LineRange& rb, TileGrid& out) const {
+    const int64_t W0 = job.origin[f.w];
+    const double wlo = double(W0) - 1, whi = double(W0 + job.size[f.w]) + 1;
+    double D[3];
+    f.direction(D);
+    auto line_index = [&](double c, double off, const LineRange& r, int64_t& i) {
+      const double x = c - off;
+      if (x != std::floor(x)) return false;
+      i = int64_t(x);
+      if (f.stride == 2 && (i & 1)) return false;
+      return i >= r.first && i <= r.first + (r.count - 1) * f.stride;
+    };
+    for (uint32_t p : job.primitives) {
+      uint32_t tri[2][3];
+      const int nt = primitive_triangles(p, tri);
+      for (int t = 0; t < nt; ++t)
+        for (int c = 0; c < 3; ++c) {
+          const auto v = g_.vertex(tri[t][c]);
+          if (v[f.w] < wlo || v[f.w] > whi) continue;
+          const double dw = v[f.w] - double(W0);
+          int64_t ia, ib;
+          if (!line_index(v[f.a] - f.da * dw, f.offset(f.a), ra, ia) ||
+              !line_index(v[f.b] - f.db * dw, f.offset(f.b), rb, ib))
+            continue;
+          double P[3];
+          f.point(ia, ib, W0, P);
+          mark_pieces(out, f, ia, ib, W0, owners_near(job.primitives, P, D, W0, v.data()));
+        }
+    }
   }
 
   // The piece(s) of the crossing of line P + s*D (P on the plane w = W0) with triangle
@@ -335,11 +388,6 @@ class EmbreeEngine final : public TileEngine {
     };
     return clip(f.a, ia, f.da) && clip(f.b, ib, f.db) && t0 <= t1;
   }
-
-  struct LineRange {
-    int64_t first = 0;  // first line coordinate
-    int64_t count = 0;  // number of lines (spaced by stride)
-  };
 
   static LineRange line_range(const LineFamily& f, const TileJob& job, int axis, int d) {
     const int64_t lo = job.origin[axis], size = job.size[axis], sw = job.size[f.w];
@@ -399,6 +447,7 @@ class EmbreeEngine final : public TileEngine {
       any = true;
     }
     if (!any) return;
+    vertices_on_lines(job, f, ra, rb, *ctx.out);
     ctx.family = &f;
     ctx.W0 = W0;
     ctx.short_rays = false;
