@@ -269,6 +269,8 @@ class EmbreeEngine final : public TileEngine {
   // perturbation: each primitive the shifted line crosses owns its crossing.
   PieceRange owners_near(std::span<const uint32_t> prims, const double P[3], const double D[3],
                          int64_t W0, const double H[3]) const {
+    const double sH = ((H[0] - P[0]) * D[0] + (H[1] - P[1]) * D[1] + (H[2] - P[2]) * D[2]) /
+                      (D[0] * D[0] + D[1] * D[1] + D[2] * D[2]);
     PieceRange out{0, -1};
     for (uint32_t q : prims) {
       double lo[3], hi[3];
@@ -284,6 +286,11 @@ class EmbreeEngine final : public TileEngine {
       for (int t = 0; t < nq; ++t) {
         const auto qa = g_.vertex(qt[t][0]), qb = g_.vertex(qt[t][1]), qc = g_.vertex(qt[t][2]);
         if (!perturbed_line_meets_triangle(P, D, qa.data(), qb.data(), qc.data())) continue;
+        // Only the crossing at H: another crossing of the same line is its own contact.
+        double st, nt[3];
+        if (line_triangle(P, D, qa.data(), qb.data(), qc.data(), st, nt) == Hit::kParallel)
+          continue;
+        if (std::fabs(st - sH) > 1e-6 * (1 + std::fabs(sH))) continue;
         out = merge(out, owner_pieces(qa.data(), qb.data(), qc.data(), P, D, W0));
       }
     }
@@ -317,37 +324,73 @@ class EmbreeEngine final : public TileEngine {
     int64_t count = 0;  // number of lines (spaced by stride)
   };
 
-  // A line exactly through a mesh vertex: the float tracer may report none of the triangles
-  // around it (Embree is watertight along edges, not at vertices). Every vertex that lies on one
-  // of the tile's lines of family f is settled here directly, by the perturbed owner test.
-  void vertices_on_lines(const TileJob& job, const LineFamily& f, const LineRange& ra,
+  // A line exactly through a mesh vertex or along no more than a point of a mesh edge: the float
+  // tracer may report none of the triangles there (Embree breaks such ties its own way, and a
+  // neighbour may be missing: an open boundary, or a face parallel to the ray). Every place where
+  // one of the tile's lines of family f passes exactly (or within rounding) through a primitive's
+  // vertex or edge is settled here directly by the perturbed owner test, which is exact and
+  // idempotent: a candidate that is not a real contact only re-marks the true owners' voxels.
+  void contacts_on_lines(const TileJob& job, const LineFamily& f, const LineRange& ra,
                          const LineRange& rb, TileGrid& out) const {
     const int64_t W0 = job.origin[f.w];
     const double wlo = double(W0) - 1, whi = double(W0 + job.size[f.w]) + 1;
+    const double offa = f.offset(f.a), offb = f.offset(f.b);
+    const int64_t a_last = ra.first + (ra.count - 1) * f.stride;
+    const int64_t b_last = rb.first + (rb.count - 1) * f.stride;
     double D[3];
     f.direction(D);
-    auto line_index = [&](double c, double off, const LineRange& r, int64_t& i) {
-      const double x = c - off;
-      if (x != std::floor(x)) return false;
-      i = int64_t(x);
-      if (f.stride == 2 && (i & 1)) return false;
-      return i >= r.first && i <= r.first + (r.count - 1) * f.stride;
+    // The line's 2D coordinates: the point where the line through p meets the plane w = W0.
+    auto project = [&](const std::array<double, 3>& p, double q[2]) {
+      const double dw = p[f.w] - double(W0);
+      q[0] = p[f.a] - f.da * dw;
+      q[1] = p[f.b] - f.db * dw;
+    };
+    auto settle = [&](int64_t ia, int64_t ib, const double H[3]) {
+      if (ia < ra.first || ia > a_last || ib < rb.first || ib > b_last) return;
+      if (f.stride == 2 && ((ia | ib) & 1)) return;
+      double P[3];
+      f.point(ia, ib, W0, P);
+      mark_pieces(out, f, ia, ib, W0, owners_near(job.primitives, P, D, W0, H));
+    };
+    auto near_int = [](double x, int64_t& i) {
+      const double r = std::nearbyint(x);
+      i = int64_t(r);
+      return std::fabs(x - r) <= 1e-9 * (1 + std::fabs(x));
     };
     for (uint32_t p : job.primitives) {
       uint32_t tri[2][3];
       const int nt = primitive_triangles(p, tri);
       for (int t = 0; t < nt; ++t)
-        for (int c = 0; c < 3; ++c) {
-          const auto v = g_.vertex(tri[t][c]);
-          if (v[f.w] < wlo || v[f.w] > whi) continue;
-          const double dw = v[f.w] - double(W0);
+        for (int e = 0; e < 3; ++e) {
+          const auto v0 = g_.vertex(tri[t][e]), v1 = g_.vertex(tri[t][(e + 1) % 3]);
+          if (std::max(v0[f.w], v1[f.w]) < wlo || std::min(v0[f.w], v1[f.w]) > whi) continue;
+          double q0[2], q1[2];
+          project(v0, q0);
+          project(v1, q1);
           int64_t ia, ib;
-          if (!line_index(v[f.a] - f.da * dw, f.offset(f.a), ra, ia) ||
-              !line_index(v[f.b] - f.db * dw, f.offset(f.b), rb, ib))
-            continue;
-          double P[3];
-          f.point(ia, ib, W0, P);
-          mark_pieces(out, f, ia, ib, W0, owners_near(job.primitives, P, D, W0, v.data()));
+          if (near_int(q0[0] - offa, ia) && near_int(q0[1] - offb, ib)) settle(ia, ib, v0.data());
+          const double dx = q1[0] - q0[0], dy = q1[1] - q0[1];
+          if (dx == 0 && dy == 0) continue;  // edge along the lines: no single contact point
+          // Walk the lattice of lines along the edge's longer projected axis.
+          const bool along_a = std::fabs(dx) >= std::fabs(dy);
+          const double lo = std::min(along_a ? q0[0] : q0[1], along_a ? q1[0] : q1[1]);
+          const double hi = std::max(along_a ? q0[0] : q0[1], along_a ? q1[0] : q1[1]);
+          const double off_major = along_a ? offa : offb, off_minor = along_a ? offb : offa;
+          const int64_t first = int64_t(std::ceil(lo - off_major - 1e-9 * (1 + std::fabs(lo))));
+          const int64_t last = int64_t(std::floor(hi - off_major + 1e-9 * (1 + std::fabs(hi))));
+          for (int64_t m = first; m <= last; ++m) {
+            const double x = double(m) + off_major;
+            const double u = (x - (along_a ? q0[0] : q0[1])) / (along_a ? dx : dy);
+            const double y = (along_a ? q0[1] : q0[0]) + u * (along_a ? dy : dx);
+            int64_t n;
+            if (!near_int(y - off_minor, n)) continue;
+            const double H[3] = {v0[0] + u * (v1[0] - v0[0]), v0[1] + u * (v1[1] - v0[1]),
+                                 v0[2] + u * (v1[2] - v0[2])};
+            if (along_a)
+              settle(m, n, H);
+            else
+              settle(n, m, H);
+          }
         }
     }
   }
@@ -447,7 +490,7 @@ class EmbreeEngine final : public TileEngine {
       any = true;
     }
     if (!any) return;
-    vertices_on_lines(job, f, ra, rb, *ctx.out);
+    contacts_on_lines(job, f, ra, rb, *ctx.out);
     ctx.family = &f;
     ctx.W0 = W0;
     ctx.short_rays = false;

@@ -719,17 +719,9 @@ TEST(OracleAdversarial, EnginesContainOracle) {
     RecordProperty(key + "_missing", std::to_string(missing));
     RecordProperty(key + "_extra", std::to_string(extra));
     if (smallest != nullptr) std::printf("SMALLEST %s\n", smallest_msg.c_str());
-    // Known engine defects (reported, not fixed here): the Embree engine's crosshair, edges,
-    // tunnel-free-18 and tunnel-free-26 drop contacts the perturbation assigns to them (e.g. a ray
-    // running inside a face's plane along a mesh edge and ending on the adjacent face). Only the
-    // combinations that hold are asserted; the others are printed and recorded above.
-    const bool known_missing =
-        run.engine == EngineKind::kEmbree &&
-        (tc.target == Target::kCrosshair || tc.target == Target::kEdges ||
-         tc.target == Target::kTunnelFree18 || tc.target == Target::kTunnelFree26);
-    if (!known_missing) {
-      EXPECT_EQ(missing, 0u) << key << "\n" << smallest_msg;
-    }
+    // Every engine and target gives exactly the perturbed answer: nothing missing, nothing extra.
+    EXPECT_EQ(missing, 0u) << key << "\n" << smallest_msg;
+    EXPECT_EQ(extra, 0u) << key;
     if (tc.target == Target::kCrosshair) {
       EXPECT_EQ(inside_extra, 0u) << key << ": extras on triangles strictly inside voxels";
     }

@@ -120,10 +120,6 @@ TEST(Tessellation, SplittingEveryTriangleIntoFourKeepsTheVoxels) {
     const auto p = run(m, g, Target::kCrosshair, EngineKind::kProjection);
     EXPECT_TRUE(p == run(m4, g, Target::kCrosshair, EngineKind::kProjection)) << m.name << i;
     EXPECT_TRUE(p == run(m16, g, Target::kCrosshair, EngineKind::kProjection)) << m.name << i;
-    // The Embree engine still loses some contacts exactly at mesh vertices and edges on
-    // lattice lines (see the counts core/oracle_test.cpp prints), which the split moves: it is
-    // held to this only on the boxes and octahedra, whose contacts it settles exactly.
-    if (i >= 2) continue;
     for (Target t : kSegmentTargets) {
       const auto base = run(m, g, t, EngineKind::kEmbree);
       EXPECT_TRUE(base == run(m4, g, t, EngineKind::kEmbree))
