@@ -569,9 +569,14 @@ std::string tri_str(const Tri& t) {
   return p(t.a) + " " + p(t.b) + " " + p(t.c);
 }
 
-TEST(OracleAdversarial, EnginesContainOracle) {
+TEST(OracleAdversarial, EnginesEqualTheOracle) {
   const auto t_start = std::chrono::steady_clock::now();
+#ifdef __SANITIZE_ADDRESS__
+  // The sanitizer build checks memory and UB on a slice; the Release build runs all 10,240.
+  const std::array<int64_t, 3> cells = {16, 16, 5};  // 1280 cases
+#else
   const std::array<int64_t, 3> cells = {16, 16, 40};  // 10240 cases
+#endif
   Grid grid;
   grid.origin = {0, 0, 0};
   grid.voxel_size = 1;
