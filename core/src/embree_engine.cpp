@@ -519,6 +519,23 @@ class EmbreeEngine final : public TileEngine {
     }
   }
 
+  // Calls f(voxel) for every voxel of the candidate bricks, checking `cancel` every 64 bricks.
+  template <typename F>
+  static void for_each_candidate(const TileBricks& cand, const CancelToken* cancel, F&& f) {
+    size_t done = 0;
+    for (const Brick& brick : cand.bricks) {
+      if (cancel && (++done & 63) == 0) cancel->check();
+      for (int lz = 0; lz < 8; ++lz)
+        for (int ly = 0; ly < 8; ++ly)
+          for (int lx = 0; lx < 8; ++lx) {
+            if (!brick.test(lx, ly, lz)) continue;
+            const int64_t v[3] = {int64_t(brick.coord.x) * 8 + lx, int64_t(brick.coord.y) * 8 + ly,
+                                  int64_t(brick.coord.z) * 8 + lz};
+            f(v);
+          }
+    }
+  }
+
   // The paper's literal test: for every candidate voxel (its box meets a primitive's plane slab
   // and bounds), each of its own target segments is cast as a short ray.
   void cast_short(const TileJob& job, HitContext& ctx, TileCounters& counters,
@@ -553,38 +570,29 @@ class EmbreeEngine final : public TileEngine {
       valid[l] = -1;
       if (lanes == kPacket) flush();
     };
-    size_t done = 0;
-    for (const Brick& brick : cand.bricks) {
-      if (cancel && (++done & 63) == 0) cancel->check();
-      for (int lz = 0; lz < 8; ++lz)
-        for (int ly = 0; ly < 8; ++ly)
-          for (int lx = 0; lx < 8; ++lx) {
-            if (!brick.test(lx, ly, lz)) continue;
-            const int64_t v[3] = {int64_t(brick.coord.x) * 8 + lx, int64_t(brick.coord.y) * 8 + ly,
-                                  int64_t(brick.coord.z) * 8 + lz};
-            for (const LineFamily& f : families_) {
-              const int64_t W0 = job.origin[f.w], k = v[f.w];
-              if (f.da == 0 && f.db == 0) {
-                if (!f.four) {
-                  add_ray(f, v[f.a], v[f.b], W0, k, v);
-                } else {
-                  for (int oa = 0; oa <= 1; ++oa)
-                    for (int ob = 0; ob <= 1; ++ob) add_ray(f, v[f.a] + oa, v[f.b] + ob, W0, k, v);
-                }
-                continue;
-              }
-              // Diagonal through the voxel in direction (da, db, 1): its corner at w = k.
-              const int64_t ak = v[f.a] + (f.da < 0 ? 1 : 0), bk = v[f.b] + (f.db < 0 ? 1 : 0);
-              if (f.stride == 2) {
-                // single-diagonal: the voxel's one diagonal runs through its all-even corner.
-                const int sa = (v[f.a] & 1) ? -1 : 1, sb = (v[f.b] & 1) ? -1 : 1,
-                          sw = (v[f.w] & 1) ? -1 : 1;
-                if (f.da != sa * sw || f.db != sb * sw) continue;
-              }
-              add_ray(f, ak - f.da * (k - W0), bk - f.db * (k - W0), W0, k, v);
-            }
+    for_each_candidate(cand, cancel, [&](const int64_t v[3]) {
+      for (const LineFamily& f : families_) {
+        const int64_t W0 = job.origin[f.w], k = v[f.w];
+        if (f.da == 0 && f.db == 0) {
+          if (!f.four) {
+            add_ray(f, v[f.a], v[f.b], W0, k, v);
+          } else {
+            for (int oa = 0; oa <= 1; ++oa)
+              for (int ob = 0; ob <= 1; ++ob) add_ray(f, v[f.a] + oa, v[f.b] + ob, W0, k, v);
           }
-    }
+          continue;
+        }
+        // Diagonal through the voxel in direction (da, db, 1): its corner at w = k.
+        const int64_t ak = v[f.a] + (f.da < 0 ? 1 : 0), bk = v[f.b] + (f.db < 0 ? 1 : 0);
+        if (f.stride == 2) {
+          // single-diagonal: the voxel's one diagonal runs through its all-even corner.
+          const int sa = (v[f.a] & 1) ? -1 : 1, sb = (v[f.b] & 1) ? -1 : 1,
+                    sw = (v[f.w] & 1) ? -1 : 1;
+          if (f.da != sa * sw || f.db != sb * sw) continue;
+        }
+        add_ray(f, ak - f.da * (k - W0), bk - f.db * (k - W0), W0, k, v);
+      }
+    });
     flush();
   }
 
@@ -659,47 +667,38 @@ class EmbreeEngine final : public TileEngine {
       lanes = 0;
     };
     constexpr double kExtend = 1e-3;  // rays reach this far past both ends; the filter decides
-    size_t done = 0;
-    for (const Brick& brick : cand.bricks) {
-      if (cancel && (++done & 63) == 0) cancel->check();
-      for (int lz = 0; lz < 8; ++lz)
-        for (int ly = 0; ly < 8; ++ly)
-          for (int lx = 0; lx < 8; ++lx) {
-            if (!brick.test(lx, ly, lz)) continue;
-            const int64_t v[3] = {int64_t(brick.coord.x) * 8 + lx, int64_t(brick.coord.y) * 8 + ly,
-                                  int64_t(brick.coord.z) * 8 + lz};
-            double c[3];
-            foam_centre(v, c);
-            for (int a = 0; a < 3; ++a)
-              for (int side = 0; side <= 1; ++side) {
-                double f[3], d[3];
-                foam_face(v, a, side, f);
-                for (int i = 0; i < 3; ++i) d[i] = f[i] - c[i];
-                const int l = lanes++;
-                rh.ray.org_x[l] = float(c[0] - kExtend * d[0]);
-                rh.ray.org_y[l] = float(c[1] - kExtend * d[1]);
-                rh.ray.org_z[l] = float(c[2] - kExtend * d[2]);
-                rh.ray.dir_x[l] = float(d[0]);
-                rh.ray.dir_y[l] = float(d[1]);
-                rh.ray.dir_z[l] = float(d[2]);
-                rh.ray.tnear[l] = 0.0f;
-                rh.ray.tfar[l] = float(1 + 2 * kExtend);
-                rh.ray.time[l] = 0.0f;
-                rh.ray.mask[l] = 0xFFFFFFFFu;
-                rh.ray.id[l] = unsigned(l);
-                rh.ray.flags[l] = 0;
-                rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
-                ctx.wstart[l] = 0;  // unused by foam lanes
-                for (int i = 0; i < 3; ++i) {
-                  ctx.seg_start[l][i] = c[i];
-                  ctx.seg_dir[l][i] = d[i];
-                  ctx.own_voxel[l][i] = v[i];
-                }
-                valid[l] = -1;
-                if (lanes == kPacket) flush();
-              }
+    for_each_candidate(cand, cancel, [&](const int64_t v[3]) {
+      double c[3];
+      foam_centre(v, c);
+      for (int a = 0; a < 3; ++a)
+        for (int side = 0; side <= 1; ++side) {
+          double f[3], d[3];
+          foam_face(v, a, side, f);
+          for (int i = 0; i < 3; ++i) d[i] = f[i] - c[i];
+          const int l = lanes++;
+          rh.ray.org_x[l] = float(c[0] - kExtend * d[0]);
+          rh.ray.org_y[l] = float(c[1] - kExtend * d[1]);
+          rh.ray.org_z[l] = float(c[2] - kExtend * d[2]);
+          rh.ray.dir_x[l] = float(d[0]);
+          rh.ray.dir_y[l] = float(d[1]);
+          rh.ray.dir_z[l] = float(d[2]);
+          rh.ray.tnear[l] = 0.0f;
+          rh.ray.tfar[l] = float(1 + 2 * kExtend);
+          rh.ray.time[l] = 0.0f;
+          rh.ray.mask[l] = 0xFFFFFFFFu;
+          rh.ray.id[l] = unsigned(l);
+          rh.ray.flags[l] = 0;
+          rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+          ctx.wstart[l] = 0;  // unused by foam lanes
+          for (int i = 0; i < 3; ++i) {
+            ctx.seg_start[l][i] = c[i];
+            ctx.seg_dir[l][i] = d[i];
+            ctx.own_voxel[l][i] = v[i];
           }
-    }
+          valid[l] = -1;
+          if (lanes == kPacket) flush();
+        }
+    });
     flush();
   }
 

@@ -41,13 +41,7 @@ std::set<Voxel> voxels_of(const VoxelSet& v) {
   return out;
 }
 
-Grid unit_grid(int64_t n) {
-  Grid g;
-  g.origin = {0, 0, 0};
-  g.voxel_size = 1;
-  g.dims = {n, n, n};
-  return g;
-}
+using test::unit_grid;
 
 void invert(Mesh& m) {
   for (size_t t = 0; t + 2 < m.triangles.size(); t += 3)

@@ -24,13 +24,7 @@ VoxelSet run_cover(const std::vector<Mesh>& meshes, const Grid& grid, int thread
   return voxelize(meshes, grid, o);
 }
 
-Grid unit_grid(int64_t n) {
-  Grid g;
-  g.origin = {0, 0, 0};
-  g.voxel_size = 1;
-  g.dims = {n, n, n};
-  return g;
-}
+using test::unit_grid;
 
 // Reference: the separating axis theorem in integers (coordinates times 4), the box projected by
 // brute force over its 8 corners. Closed sets: only a strict gap separates.

@@ -22,13 +22,7 @@ namespace {
 
 using V3 = std::array<int64_t, 3>;
 
-Grid unit_grid(int64_t n) {
-  Grid g;
-  g.origin = {0, 0, 0};
-  g.voxel_size = 1;
-  g.dims = {n, n, n};
-  return g;
-}
+using test::unit_grid;
 
 VoxelSet run(const Mesh& mesh, const Grid& grid, Target target, EngineKind engine) {
   VoxelizeOptions o;

@@ -172,6 +172,14 @@ Mesh merge(const std::vector<Mesh>& parts) {
   return m;
 }
 
+Grid unit_grid(int64_t n) {
+  Grid g;
+  g.origin = {0, 0, 0};
+  g.voxel_size = 1;
+  g.dims = {n, n, n};
+  return g;
+}
+
 Grid grid_for(const Mesh& mesh, int resolution, int padding) {
   GridSpec spec;
   spec.resolution = resolution;

@@ -33,6 +33,9 @@ void rotate(Mesh& mesh, double ax, double ay, double az);
 // Merges several meshes into one.
 Mesh merge(const std::vector<Mesh>& parts);
 
+// The grid whose lattice space is world space: origin 0, voxel size 1, n voxels per axis.
+Grid unit_grid(int64_t n);
+
 // A grid spanning `resolution` voxels along the longest side, 2 voxels of padding.
 Grid grid_for(const Mesh& mesh, int resolution, int padding = 2);
 
