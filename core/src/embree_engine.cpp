@@ -65,16 +65,11 @@ void error_callback(void* user, RTCError code, const char* message) {
   if (last->empty()) *last = "Embree error " + std::to_string(int(code)) + ": " + message;
 }
 
-// Fills lane l of a packet with the span [ts, ts + length] (in w) of line (ia, ib) of family f,
-// and the lane data the filter reads.
-void set_lane(RTCRayHit16& rh, HitContext& ctx, int l, const LineFamily& f, int64_t ia, int64_t ib,
-              int64_t W0, double ts, double length) {
-  double P[3], D[3];
-  f.point(ia, ib, W0, P);
-  f.direction(D);
-  rh.ray.org_x[l] = float(P[0] + ts * D[0]);
-  rh.ray.org_y[l] = float(P[1] + ts * D[1]);
-  rh.ray.org_z[l] = float(P[2] + ts * D[2]);
+// Lane l of a packet: origin O, direction D (not normalized), t in [0, length].
+void set_ray(RTCRayHit16& rh, int l, const double O[3], const double D[3], double length) {
+  rh.ray.org_x[l] = float(O[0]);
+  rh.ray.org_y[l] = float(O[1]);
+  rh.ray.org_z[l] = float(O[2]);
   rh.ray.dir_x[l] = float(D[0]);
   rh.ray.dir_y[l] = float(D[1]);
   rh.ray.dir_z[l] = float(D[2]);
@@ -85,6 +80,17 @@ void set_lane(RTCRayHit16& rh, HitContext& ctx, int l, const LineFamily& f, int6
   rh.ray.id[l] = unsigned(l);
   rh.ray.flags[l] = 0;
   rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+}
+
+// Fills lane l of a packet with the span [ts, ts + length] (in w) of line (ia, ib) of family f,
+// and the lane data the filter reads.
+void set_lane(RTCRayHit16& rh, HitContext& ctx, int l, const LineFamily& f, int64_t ia, int64_t ib,
+              int64_t W0, double ts, double length) {
+  double P[3], D[3];
+  f.point(ia, ib, W0, P);
+  f.direction(D);
+  const double O[3] = {P[0] + ts * D[0], P[1] + ts * D[1], P[2] + ts * D[2]};
+  set_ray(rh, l, O, D, length);
   ctx.ia[l] = ia;
   ctx.ib[l] = ib;
   ctx.va[l][f.a] = ia;
@@ -536,14 +542,20 @@ class EmbreeEngine final : public TileEngine {
     }
   }
 
+  // The tile's candidate voxels for short rays: those whose box meets a primitive's plane slab
+  // and bounds (a superset of every voxel the surface passes through).
+  TileBricks candidates(const TileJob& job) const {
+    TileGrid grid;
+    grid.reset(job);
+    for (uint32_t p : job.primitives) mark_candidates(p, grid);
+    return grid.extract();
+  }
+
   // The paper's literal test: for every candidate voxel (its box meets a primitive's plane slab
   // and bounds), each of its own target segments is cast as a short ray.
   void cast_short(const TileJob& job, HitContext& ctx, TileCounters& counters,
                   const CancelToken* cancel) const {
-    TileGrid candidates;
-    candidates.reset(job);
-    for (uint32_t p : job.primitives) mark_candidates(p, candidates);
-    const TileBricks cand = candidates.extract();
+    const TileBricks cand = candidates(job);
     ctx.short_rays = true;
     ctx.axis_lane = false;
     alignas(64) RTCRayHit16 rh;
@@ -649,10 +661,7 @@ class EmbreeEngine final : public TileEngine {
 
   void cast_foam(const TileJob& job, HitContext& ctx, TileCounters& counters,
                  const CancelToken* cancel) const {
-    TileGrid candidates;
-    candidates.reset(job);
-    for (uint32_t p : job.primitives) mark_candidates(p, candidates);
-    const TileBricks cand = candidates.extract();
+    const TileBricks cand = candidates(job);
     ctx.foam = true;
     ctx.short_rays = true;
     ctx.axis_lane = false;
@@ -676,19 +685,8 @@ class EmbreeEngine final : public TileEngine {
           foam_face(v, a, side, f);
           for (int i = 0; i < 3; ++i) d[i] = f[i] - c[i];
           const int l = lanes++;
-          rh.ray.org_x[l] = float(c[0] - kExtend * d[0]);
-          rh.ray.org_y[l] = float(c[1] - kExtend * d[1]);
-          rh.ray.org_z[l] = float(c[2] - kExtend * d[2]);
-          rh.ray.dir_x[l] = float(d[0]);
-          rh.ray.dir_y[l] = float(d[1]);
-          rh.ray.dir_z[l] = float(d[2]);
-          rh.ray.tnear[l] = 0.0f;
-          rh.ray.tfar[l] = float(1 + 2 * kExtend);
-          rh.ray.time[l] = 0.0f;
-          rh.ray.mask[l] = 0xFFFFFFFFu;
-          rh.ray.id[l] = unsigned(l);
-          rh.ray.flags[l] = 0;
-          rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+          const double o[3] = {c[0] - kExtend * d[0], c[1] - kExtend * d[1], c[2] - kExtend * d[2]};
+          set_ray(rh, l, o, d, 1 + 2 * kExtend);
           ctx.wstart[l] = 0;  // unused by foam lanes
           for (int i = 0; i < 3; ++i) {
             ctx.seg_start[l][i] = c[i];
