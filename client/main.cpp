@@ -42,8 +42,9 @@ options:
                             (e.g. --target crosshair --fill: a solid voxelization)
   --solid-vote              center/--fill: inside iff 2 of the 3 axis windings are non-zero
                             (for open meshes; z only by default, which streaks at holes)
-  --engine E                auto (default), embree, projection
-  --rays long|short         long lattice rays (default) or the paper's per-voxel segments
+  --engine E                auto (default: projection), embree, projection
+  --rays long|short         embree: long lattice rays (default) or the paper's per-voxel
+                            segments as short rays (short makes auto pick embree)
   --seed N                  the foam target's random points (default 1)
   --threads N               worker threads (default: all cores)
   --tile N                  tile edge in voxels, a multiple of 8 (default 128)

@@ -11,6 +11,7 @@ add_library(topovox_core STATIC
   src/exact.cpp
   src/embree_engine.cpp
   src/projection_engine.cpp
+  src/family_engine.cpp
   src/cover_engine.cpp
   src/center_engine.cpp
   src/verify.cpp

@@ -173,9 +173,20 @@ class CenterEngine final : public TileEngine {
       }
     }
     counters.hits += crossings.size();
+    if (w == 2)
+      fill_layers(job, crossings, out);
+    else
+      fill_lines(w, a, b, job, crossings, out);
+  }
+
+  // Marks, line by line, the voxels from each crossing up to the next where the winding is
+  // non-zero.
+  static void fill_lines(int w, int a, int b, const TileJob& job, std::vector<Crossing>& crossings,
+                         TileGrid& out) {
     std::sort(crossings.begin(), crossings.end(), [](const Crossing& x, const Crossing& y) {
       return x.line != y.line ? x.line < y.line : x.k < y.k;
     });
+    const int64_t W0 = job.origin[size_t(w)], NW = job.size[size_t(w)];
     const int64_t A0 = job.origin[size_t(a)], NA = job.size[size_t(a)];
     const int64_t B0 = job.origin[size_t(b)];
     for (size_t i = 0; i < crossings.size();) {
@@ -194,6 +205,45 @@ class CenterEngine final : public TileEngine {
           c[w] = W0 + z;
           out.mark(c[0], c[1], c[2]);
         }
+      }
+    }
+  }
+
+  // Lines along z: the 64 lines of each 8x8 brick column are swept together, layer by layer,
+  // so that each layer of a brick is one 64-bit word (bit x + 8y, as in Brick) written once.
+  static void fill_layers(const TileJob& job, std::vector<Crossing>& crossings, TileGrid& out) {
+    const int64_t NX = job.size[0], NZ = job.size[2];  // crossings have 0 <= k < NZ
+    const int64_t nbx = (NX + 7) / 8;
+    auto column = [&](const Crossing& c) {
+      const int64_t x = int64_t(c.line % uint64_t(NX)), y = int64_t(c.line / uint64_t(NX));
+      return (y >> 3) * nbx + (x >> 3);
+    };
+    std::sort(crossings.begin(), crossings.end(), [&](const Crossing& p, const Crossing& q) {
+      const int64_t cp = column(p), cq = column(q);
+      return cp != cq ? cp < cq : p.k < q.k;
+    });
+    int32_t winding[64];
+    for (size_t i = 0; i < crossings.size();) {
+      const int64_t col = column(crossings[i]);
+      std::fill(winding, winding + 64, 0);
+      uint64_t inside = 0;
+      int64_t z = crossings[i].k;
+      while (z < NZ) {
+        for (; i < crossings.size() && column(crossings[i]) == col && crossings[i].k == z; ++i) {
+          const int64_t x = int64_t(crossings[i].line % uint64_t(NX));
+          const int64_t y = int64_t(crossings[i].line / uint64_t(NX));
+          const int bit = int((x & 7) + 8 * (y & 7));
+          winding[bit] += crossings[i].s;
+          inside = winding[bit] != 0 ? inside | uint64_t{1} << bit : inside & ~(uint64_t{1} << bit);
+        }
+        const bool more = i < crossings.size() && column(crossings[i]) == col;
+        const int64_t next = more ? crossings[i].k : NZ;
+        if (inside)
+          for (; z < next; ++z)
+            out.or_word(job.origin[0] + (col % nbx) * 8, job.origin[1] + (col / nbx) * 8,
+                        job.origin[2] + z, inside);
+        z = next;
+        if (!more) break;
       }
     }
   }

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "engine_internal.h"
+#include "foam_points.h"
 #include "lattice_lines.h"
 
 namespace topovox::detail {
@@ -108,7 +109,7 @@ class EmbreeEngine final : public TileEngine {
         families_(line_families(target)),
         short_rays_(rays == RayMode::kShort),
         target_(target),
-        foam_seed_(foam_seed) {
+        foam_(foam_seed) {
     budget_.remaining = int64_t(std::min<uint64_t>(budget, uint64_t(1) << 62));
     device_ = rtcNewDevice("verbose=0");
     if (!device_) throw Error(StatusCode::kInternal, "Embree: could not create a device");
@@ -222,15 +223,7 @@ class EmbreeEngine final : public TileEngine {
 
   // The triangles of primitive p (a quad is split as Embree splits it: (v0,v1,v3), (v2,v3,v1)).
   int primitive_triangles(uint32_t p, uint32_t tri[2][3]) const {
-    if (p < g_.triangle_count()) {
-      const uint32_t* t = &g_.triangles[3 * size_t(p)];
-      tri[0][0] = t[0], tri[0][1] = t[1], tri[0][2] = t[2];
-      return 1;
-    }
-    const uint32_t* q = &g_.quads[4 * (size_t(p) - g_.triangle_count())];
-    tri[0][0] = q[0], tri[0][1] = q[1], tri[0][2] = q[3];
-    tri[1][0] = q[2], tri[1][1] = q[3], tri[1][2] = q[1];
-    return 2;
+    return detail::primitive_triangles(g_, p, tri);
   }
 
   // Settles a hit within near_tie_ of a piece end, or near its primitive's boundary, on the exact
@@ -301,28 +294,6 @@ class EmbreeEngine final : public TileEngine {
       }
     }
     return out;
-  }
-
-  // Marks the voxels owning pieces pr of line (ia, ib) of family f.
-  static void mark_pieces(TileGrid& out, const LineFamily& f, int64_t ia, int64_t ib, int64_t W0,
-                          PieceRange pr) {
-    for (int64_t k = pr.first; k <= pr.last; ++k) {
-      int64_t v[3];
-      v[f.w] = k;
-      v[f.a] = f.voxel_a(ia, k, W0);
-      v[f.b] = f.voxel_b(ib, k, W0);
-      if (!f.four) {
-        out.mark(v[0], v[1], v[2]);
-        continue;
-      }
-      for (int oa = -1; oa <= 0; ++oa)
-        for (int ob = -1; ob <= 0; ++ob) {
-          int64_t u[3] = {v[0], v[1], v[2]};
-          u[f.a] += oa;
-          u[f.b] += ob;
-          out.mark(u[0], u[1], u[2]);
-        }
-    }
   }
 
   struct LineRange {
@@ -609,35 +580,6 @@ class EmbreeEngine final : public TileEngine {
   }
 
   // --- foam ---------------------------------------------------------------------------------
-  static uint64_t mix(uint64_t x) {  // splitmix64 finalizer
-    x += 0x9E3779B97F4A7C15ull;
-    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-    return x ^ (x >> 31);
-  }
-  // A random offset in (0.05, 0.95) on a 1/1024 lattice (exact in float for coordinates < 2^13).
-  static double unit(uint64_t h) { return (51.0 + double(h % 922) + 0.5) / 1024.0; }
-  uint64_t point_hash(int64_t i, int64_t j, int64_t k, uint64_t tag) const {
-    return mix(mix(mix(mix(foam_seed_ ^ tag) + uint64_t(i)) + uint64_t(j)) + uint64_t(k));
-  }
-  // The voxel's interior point, and the point of the face on axis `a` at lattice plane
-  // v[a] + side (side 0 or 1), which the neighbour across that face computes identically.
-  void foam_centre(const int64_t v[3], double p[3]) const {
-    const uint64_t h = point_hash(v[0], v[1], v[2], 7);
-    p[0] = double(v[0]) + unit(h);
-    p[1] = double(v[1]) + unit(h >> 20);
-    p[2] = double(v[2]) + unit(h >> 40);
-  }
-  void foam_face(const int64_t v[3], int a, int side, double p[3]) const {
-    int64_t f[3] = {v[0], v[1], v[2]};
-    f[a] += side;
-    const uint64_t h = point_hash(f[0], f[1], f[2], uint64_t(a) + 1);
-    const int b = (a + 1) % 3, c = (a + 2) % 3;
-    p[a] = double(f[a]);
-    p[b] = double(f[b]) + unit(h);
-    p[c] = double(f[c]) + unit(h >> 20);
-  }
-
   // Whether the segment of the lane meets the hit primitive, settled on the exact geometry: the
   // crossing's parameter along the segment, inclusive at both ends (a hit exactly at the shared
   // face point is kept on both sides: conservative).
@@ -678,11 +620,11 @@ class EmbreeEngine final : public TileEngine {
     constexpr double kExtend = 1e-3;  // rays reach this far past both ends; the filter decides
     for_each_candidate(cand, cancel, [&](const int64_t v[3]) {
       double c[3];
-      foam_centre(v, c);
+      foam_.centre(v, c);
       for (int a = 0; a < 3; ++a)
         for (int side = 0; side <= 1; ++side) {
           double f[3], d[3];
-          foam_face(v, a, side, f);
+          foam_.face(v, a, side, f);
           for (int i = 0; i < 3; ++i) d[i] = f[i] - c[i];
           const int l = lanes++;
           const double o[3] = {c[0] - kExtend * d[0], c[1] - kExtend * d[1], c[2] - kExtend * d[2]};
@@ -701,46 +643,11 @@ class EmbreeEngine final : public TileEngine {
   }
 
   void mark_candidates(uint32_t p, TileGrid& cand) const {
-    double lo[3], hi[3];
-    primitive_bounds(g_, p, lo, hi);
-    int64_t l[3], h[3];
-    for (int a = 0; a < 3; ++a) {
-      l[a] = std::max<int64_t>(cand.origin()[a], int64_t(std::floor(lo[a] - kBinMargin)));
-      h[a] = std::min<int64_t>(cand.origin()[a] + cand.size()[a] - 1,
-                               int64_t(std::floor(hi[a] + kBinMargin)));
-      if (l[a] > h[a]) return;
-    }
-    // Plane slab of the primitive's triangles: the voxel box meets the plane.
-    std::vector<std::array<double, 4>> planes;
-    auto add_plane = [&](uint32_t i0, uint32_t i1, uint32_t i2) {
-      const auto a = g_.vertex(i0), b = g_.vertex(i1), c = g_.vertex(i2);
-      const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-      const double e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-      const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
-                           e1[0] * e2[1] - e1[1] * e2[0]};
-      planes.push_back({n[0], n[1], n[2], -(n[0] * a[0] + n[1] * a[1] + n[2] * a[2])});
-    };
-    if (p < g_.triangle_count()) {
-      const uint32_t* t = &g_.triangles[3 * size_t(p)];
-      add_plane(t[0], t[1], t[2]);
-    } else {
-      const uint32_t* q = &g_.quads[4 * (size_t(p) - g_.triangle_count())];
-      add_plane(q[0], q[1], q[3]);
-      add_plane(q[2], q[3], q[1]);
-    }
-    for (int64_t z = l[2]; z <= h[2]; ++z)
-      for (int64_t y = l[1]; y <= h[1]; ++y)
-        for (int64_t x = l[0]; x <= h[0]; ++x) {
-          bool meets = false;
-          for (const auto& pl : planes) {
-            const double d = pl[0] * (double(x) + 0.5) + pl[1] * (double(y) + 0.5) +
-                             pl[2] * (double(z) + 0.5) + pl[3];
-            const double r = 0.5 * (std::fabs(pl[0]) + std::fabs(pl[1]) + std::fabs(pl[2]));
-            const bool degenerate = r == 0;
-            meets = meets || degenerate || std::fabs(d) <= r * (1 + 1e-6) + 1e-9;
-          }
-          if (meets) cand.mark(x, y, z);
-        }
+    uint32_t tri[2][3];
+    const int ntri = primitive_triangles(p, tri);
+    for (int t = 0; t < ntri; ++t)
+      for_each_voxel_near_triangle(g_, tri[t], cand.origin(), cand.size(),
+                                   [&](int64_t x, int64_t y, int64_t z) { cand.mark(x, y, z); });
   }
 
   const LatticeGeometry& g_;
@@ -748,7 +655,7 @@ class EmbreeEngine final : public TileEngine {
   std::vector<LineFamily> families_;
   bool short_rays_;
   Target target_;
-  uint64_t foam_seed_;
+  FoamPoints foam_;
   DeviceBudget budget_;
   std::string error_;
   RTCDevice device_ = nullptr;

@@ -50,6 +50,20 @@ inline void primitive_bounds(const LatticeGeometry& g, uint32_t p, double lo[3],
     }
 }
 
+// The triangles of primitive p as vertex indices: a triangle, or a quad's two triangles
+// (0, 1, 3) and (2, 3, 1), the split Embree uses. Returns how many.
+inline int primitive_triangles(const LatticeGeometry& g, uint32_t p, uint32_t tri[2][3]) {
+  if (p < g.triangle_count()) {
+    const uint32_t* t = &g.triangles[3 * size_t(p)];
+    tri[0][0] = t[0], tri[0][1] = t[1], tri[0][2] = t[2];
+    return 1;
+  }
+  const uint32_t* q = &g.quads[4 * (size_t(p) - g.triangle_count())];
+  tri[0][0] = q[0], tri[0][1] = q[1], tri[0][2] = q[3];
+  tri[1][0] = q[2], tri[1][1] = q[3], tri[1][2] = q[1];
+  return 2;
+}
+
 struct TileJob {
   std::array<int32_t, 3> coord{};        // tile index
   std::array<int64_t, 3> origin{};       // first voxel of the tile
@@ -80,12 +94,23 @@ class TileGrid {
   void reset(const TileJob& job);
   // Marks voxel (x,y,z) (global indices); ignored outside the tile.
   void mark(int64_t x, int64_t y, int64_t z) {
-    const int64_t lx = x - origin_[0], ly = y - origin_[1], lz = z - origin_[2];
-    if (uint64_t(lx) >= uint64_t(size_[0]) || uint64_t(ly) >= uint64_t(size_[1]) ||
-        uint64_t(lz) >= uint64_t(size_[2]))
-      return;
-    const size_t brick = (size_t(lz >> 3) * nb_[1] + size_t(ly >> 3)) * nb_[0] + size_t(lx >> 3);
-    masks_[brick * 8 + size_t(lz & 7)] |= uint64_t{1} << ((lx & 7) + 8 * (ly & 7));
+    size_t word;
+    int bit;
+    if (locate(x, y, z, word, bit)) masks_[word] |= uint64_t{1} << bit;
+  }
+  // ORs `bits` (bit x + 8y, as in Brick) into the layer z of the brick whose first voxel is
+  // (x, y) (x and y multiples of 8, inside the tile, as z). Bits of voxels outside the tile must
+  // be clear.
+  void or_word(int64_t x, int64_t y, int64_t z, uint64_t bits) {
+    size_t word;
+    int bit;
+    if (locate(x, y, z, word, bit)) masks_[word] |= bits;
+  }
+  // Whether voxel (x,y,z) is marked (false outside the tile).
+  bool test(int64_t x, int64_t y, int64_t z) const {
+    size_t word;
+    int bit;
+    return locate(x, y, z, word, bit) && ((masks_[word] >> bit) & 1);
   }
   // Moves the non-empty bricks out (sorted z-y-x) and leaves the grid empty.
   TileBricks extract();
@@ -103,12 +128,54 @@ class TileGrid {
   }
 
  private:
+  bool locate(int64_t x, int64_t y, int64_t z, size_t& word, int& bit) const {
+    const int64_t lx = x - origin_[0], ly = y - origin_[1], lz = z - origin_[2];
+    if (uint64_t(lx) >= uint64_t(size_[0]) || uint64_t(ly) >= uint64_t(size_[1]) ||
+        uint64_t(lz) >= uint64_t(size_[2]))
+      return false;
+    const size_t brick = (size_t(lz >> 3) * nb_[1] + size_t(ly >> 3)) * nb_[0] + size_t(lx >> 3);
+    word = brick * 8 + size_t(lz & 7);
+    bit = int((lx & 7) + 8 * (ly & 7));
+    return true;
+  }
+
   std::array<int32_t, 3> coord_{};
   std::array<int64_t, 3> origin_{};
   std::array<int32_t, 3> size_{};
   std::array<size_t, 3> nb_{};
   std::vector<uint64_t> masks_;
 };
+
+// Calls f(x, y, z) for every voxel of the box [origin, origin + size) within the bounds of
+// triangle tri (+ kBinMargin) whose closed box meets the triangle's plane (with a relative
+// tolerance): a superset of the voxels the triangle passes through. A triangle of zero area
+// gives every voxel of its bounds.
+template <typename F>
+void for_each_voxel_near_triangle(const LatticeGeometry& g, const uint32_t tri[3],
+                                  const std::array<int64_t, 3>& origin,
+                                  const std::array<int32_t, 3>& size, F&& f) {
+  const auto a = g.vertex(tri[0]), b = g.vertex(tri[1]), c = g.vertex(tri[2]);
+  int64_t l[3], h[3];
+  for (int i = 0; i < 3; ++i) {
+    const double lo = std::min({a[i], b[i], c[i]}), hi = std::max({a[i], b[i], c[i]});
+    l[i] = std::max<int64_t>(origin[i], int64_t(std::floor(lo - kBinMargin)));
+    h[i] = std::min<int64_t>(origin[i] + size[i] - 1, int64_t(std::floor(hi + kBinMargin)));
+    if (l[i] > h[i]) return;
+  }
+  const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+  const double e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  const double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                       e1[0] * e2[1] - e1[1] * e2[0]};
+  const double d = -(n[0] * a[0] + n[1] * a[1] + n[2] * a[2]);
+  const double r = 0.5 * (std::fabs(n[0]) + std::fabs(n[1]) + std::fabs(n[2]));
+  for (int64_t z = l[2]; z <= h[2]; ++z)
+    for (int64_t y = l[1]; y <= h[1]; ++y)
+      for (int64_t x = l[0]; x <= h[0]; ++x) {
+        const double dist =
+            n[0] * (double(x) + 0.5) + n[1] * (double(y) + 0.5) + n[2] * (double(z) + 0.5) + d;
+        if (r == 0 || std::fabs(dist) <= r * (1 + 1e-6) + 1e-9) f(x, y, z);
+      }
+}
 
 // --- Solids -------------------------------------------------------------------------------------
 // The center target needs tiles that no primitive touches (the inside of a big solid) and, for
@@ -193,7 +260,12 @@ class TileEngine {
 std::unique_ptr<TileEngine> make_embree_engine(const LatticeGeometry& g, Target target,
                                                uint64_t foam_seed, RayMode rays,
                                                uint64_t memory_budget);
+// The paper's single projection for crosshair on triangles (projection_engine.cpp).
 std::unique_ptr<TileEngine> make_projection_engine(const LatticeGeometry& g);
+// Projection along each line family of any segment target, and foam, on triangles and quads
+// (family_engine.cpp).
+std::unique_ptr<TileEngine> make_family_engine(const LatticeGeometry& g, Target target,
+                                               uint64_t foam_seed);
 // The cover target: exact closed triangle/box overlap for every candidate voxel of each primitive.
 std::unique_ptr<TileEngine> make_cover_engine(const LatticeGeometry& g);
 // The center target (voxel centres inside by non-zero winding) for the tile; marks `out`, which

@@ -68,9 +68,6 @@ Status validate(const VoxelizeOptions& o) {
   if (o.solid_vote && !o.fill && o.target != Target::kCenter)
     return {StatusCode::kInvalidArgument,
             "options.solid_vote: applies only to the center target or with options.fill"};
-  if (o.engine == EngineKind::kProjection && o.target != Target::kCrosshair)
-    return {StatusCode::kInvalidArgument,
-            "options.engine: the projection engine implements only the crosshair target"};
   if (o.engine == EngineKind::kProjection && o.rays == RayMode::kShort)
     return {StatusCode::kInvalidArgument,
             "options.rays: short rays belong to the embree engine, not projection"};
@@ -106,13 +103,10 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
   const bool cover = options.target == Target::kCover;
   const bool center = options.target == Target::kCenter;
   const bool solid = center || options.fill;  // a center pass, alone or added to a surface
+  // Auto: projection for every segment target and foam (no ray tracing), unless the caller
+  // asks for the paper's literal short rays, which only the Embree engine casts.
   if (engine == EngineKind::kAuto && !cover && !center)
-    engine = (options.target == Target::kCrosshair && options.rays == RayMode::kLong && !has_quads)
-                 ? EngineKind::kProjection
-                 : EngineKind::kEmbree;
-  if (engine == EngineKind::kProjection && has_quads)
-    throw Error(StatusCode::kInvalidArgument,
-                "options.engine: the projection engine takes triangles only; the scene has quads");
+    engine = options.rays == RayMode::kLong ? EngineKind::kProjection : EngineKind::kEmbree;
 
   const int threads = options.threads > 0 ? options.threads
                                           : int(std::max(1u, std::thread::hardware_concurrency()));
@@ -148,7 +142,9 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
         center  ? nullptr
         : cover ? detail::make_cover_engine(lattice)
         : engine == EngineKind::kProjection
-            ? detail::make_projection_engine(lattice)
+            ? (options.target == Target::kCrosshair && !has_quads
+                   ? detail::make_projection_engine(lattice)
+                   : detail::make_family_engine(lattice, options.target, options.foam_seed))
             : detail::make_embree_engine(lattice, options.target, options.foam_seed, options.rays,
                                          options.memory_budget - fixed);
     std::optional<detail::SolidTiles> solid_tiles;

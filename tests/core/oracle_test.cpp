@@ -645,10 +645,21 @@ TEST(OracleAdversarial, EnginesEqualTheOracle) {
   struct Run {
     size_t target;
     EngineKind engine;
+    bool quad = false;  // add a quad outside the grid: projection then projects every family
   };
   std::vector<Run> runs;
-  for (size_t t = 0; t < targets.size(); ++t) runs.push_back({t, EngineKind::kEmbree});
-  runs.push_back({0, EngineKind::kProjection});
+  for (size_t t = 0; t < targets.size(); ++t) {
+    runs.push_back({t, EngineKind::kEmbree});
+    runs.push_back({t, EngineKind::kProjection});
+  }
+  runs.push_back({0, EngineKind::kProjection, true});
+  Mesh with_quad = mesh;
+  {
+    const uint32_t v0 = uint32_t(with_quad.vertex_count());
+    for (float p : {-9.f, -9.f, -9.f, -8.f, -9.f, -9.f, -8.f, -8.f, -9.f, -9.f, -8.f, -9.f})
+      with_quad.positions.push_back(p);
+    with_quad.quads = {v0, v0 + 1, v0 + 2, v0 + 3};
+  }
 
   std::printf("oracle: %zu cases, %zu triangles, %.2f s\n", cases.size(), mesh.triangle_count(),
               oracle_seconds);
@@ -661,7 +672,7 @@ TEST(OracleAdversarial, EnginesEqualTheOracle) {
     // result does not depend on the tiling).
     o.tile_size = 32;
     const auto t0 = std::chrono::steady_clock::now();
-    const VoxelSet got = voxelize({mesh}, grid, o);
+    const VoxelSet got = voxelize({run.quad ? with_quad : mesh}, grid, o);
     const double run_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::vector<uint8_t> engine(size_t(grid.voxel_count()), 0);
@@ -712,15 +723,17 @@ TEST(OracleAdversarial, EnginesEqualTheOracle) {
               if (c.kind == kInside) ++inside_extra;
             }
           }
-    std::printf("%-16s %-10s oracle %8llu missing %6llu extra %7llu (", tc.name,
-                engine_name(run.engine), static_cast<unsigned long long>(oracle_count),
+    const std::string engine_label =
+        std::string(engine_name(run.engine)) + (run.quad ? "+quad" : "");
+    std::printf("%-16s %-15s oracle %8llu missing %6llu extra %7llu (", tc.name,
+                engine_label.c_str(), static_cast<unsigned long long>(oracle_count),
                 static_cast<unsigned long long>(missing), static_cast<unsigned long long>(extra));
     for (int kk = 0; kk < kKindCount; ++kk)
       std::printf("%s%s %llu/%llu", kk ? ", " : "", kind_name(kk),
                   static_cast<unsigned long long>(missing_by_kind[kk]),
                   static_cast<unsigned long long>(extra_by_kind[kk]));
     std::printf(" missing/extra) %.2f s\n", run_seconds);
-    const std::string key = std::string(tc.name) + "_" + engine_name(run.engine);
+    const std::string key = std::string(tc.name) + "_" + engine_label;
     RecordProperty(key + "_missing", std::to_string(missing));
     RecordProperty(key + "_extra", std::to_string(extra));
     if (smallest != nullptr) std::printf("SMALLEST %s\n", smallest_msg.c_str());

@@ -3,10 +3,12 @@
 // exact in float and the split surface is the same point set.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 #include <random>
 
 #include "support/test_meshes.h"
+#include "topovox/voxel_set.h"
 #include "topovox/voxelize.h"
 
 namespace topovox {
@@ -98,11 +100,9 @@ TEST(Tessellation, APlanarQuadSplitAlongEitherDiagonalGivesTheSameVoxels) {
     b.triangles = {0, 1, 3, 1, 2, 3};
     ++planar;
     for (Target t : kSegmentTargets)
-      EXPECT_TRUE(run(a, g, t, EngineKind::kEmbree) == run(b, g, t, EngineKind::kEmbree))
-          << target_info(t).name << " quad " << c;
-    EXPECT_TRUE(run(a, g, Target::kCrosshair, EngineKind::kProjection) ==
-                run(b, g, Target::kCrosshair, EngineKind::kProjection))
-        << "projection quad " << c;
+      for (EngineKind e : {EngineKind::kEmbree, EngineKind::kProjection})
+        EXPECT_TRUE(run(a, g, t, e) == run(b, g, t, e))
+            << target_info(t).name << " " << engine_name(e) << " quad " << c;
   }
   EXPECT_EQ(planar, 60);
 }
@@ -120,14 +120,117 @@ TEST(Tessellation, SplittingEveryTriangleIntoFourKeepsTheVoxels) {
     const auto p = run(m, g, Target::kCrosshair, EngineKind::kProjection);
     EXPECT_TRUE(p == run(m4, g, Target::kCrosshair, EngineKind::kProjection)) << m.name << i;
     EXPECT_TRUE(p == run(m16, g, Target::kCrosshair, EngineKind::kProjection)) << m.name << i;
-    for (Target t : kSegmentTargets) {
-      const auto base = run(m, g, t, EngineKind::kEmbree);
-      EXPECT_TRUE(base == run(m4, g, t, EngineKind::kEmbree))
-          << target_info(t).name << " " << m.name;
-      EXPECT_TRUE(base == run(m16, g, t, EngineKind::kEmbree))
-          << target_info(t).name << " " << m.name;
-    }
+    for (Target t : kSegmentTargets)
+      for (EngineKind e : {EngineKind::kEmbree, EngineKind::kProjection}) {
+        const auto base = run(m, g, t, e);
+        EXPECT_TRUE(base == run(m4, g, t, e)) << target_info(t).name << " " << m.name;
+        EXPECT_TRUE(base == run(m16, g, t, e)) << target_info(t).name << " " << m.name;
+        EXPECT_TRUE(base == run(m, g, t, EngineKind::kEmbree)) << target_info(t).name << m.name;
+      }
     EXPECT_TRUE(p == run(m, g, Target::kCrosshair, EngineKind::kEmbree)) << m.name;
+  }
+}
+
+// The same sphere tessellated twice: the second refines a random cap (every triangle there split
+// into 4, the new vertices pushed out onto the sphere). Away from the cap the two surfaces are the
+// same triangles, and there the voxels must be the same; inside it they may differ.
+TEST(Tessellation, SphereRefinedInACapKeepsTheVoxelsWhereTheSurfacesCoincide) {
+  std::mt19937 rng(31);
+  std::normal_distribution<double> nd;
+  for (int round = 0; round < 3; ++round) {
+    const Vec3d c{0.1 * nd(rng), 0.1 * nd(rng), 0.1 * nd(rng)};
+    Vec3d u{nd(rng), nd(rng), nd(rng)};
+    const double ul = std::sqrt(u.x * u.x + u.y * u.y + u.z * u.z);
+    u = {u.x / ul, u.y / ul, u.z / ul};
+    const double r = 1.0;
+    const Mesh a = test::make_sphere(r, c, 40, 20);
+    Mesh b;
+    b.name = "sphere, refined cap";
+    b.positions = a.positions;
+    auto vertex = [](const Mesh& m, uint32_t i) {
+      return Vec3d{m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]};
+    };
+    std::vector<std::array<Vec3d, 3>> changed;  // triangles of either mesh that are not shared
+    for (size_t t = 0; t < a.triangle_count(); ++t) {
+      const uint32_t* v = &a.triangles[3 * t];
+      const Vec3d p[3] = {vertex(a, v[0]), vertex(a, v[1]), vertex(a, v[2])};
+      bool cap = true;
+      for (const Vec3d& q : p)
+        cap = cap && (q.x - c.x) * u.x + (q.y - c.y) * u.y + (q.z - c.z) * u.z > 0.3;
+      if (!cap) {
+        b.triangles.insert(b.triangles.end(), {v[0], v[1], v[2]});
+        continue;
+      }
+      changed.push_back({p[0], p[1], p[2]});
+      uint32_t m[3];
+      Vec3d mp[3];
+      for (int e = 0; e < 3; ++e) {
+        const Vec3d x = p[e], y = p[(e + 1) % 3];
+        Vec3d q{0.5 * (x.x + y.x) - c.x, 0.5 * (x.y + y.y) - c.y, 0.5 * (x.z + y.z) - c.z};
+        const double ql = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z);
+        mp[e] = {c.x + r * q.x / ql, c.y + r * q.y / ql, c.z + r * q.z / ql};
+        m[e] = uint32_t(b.vertex_count());
+        b.positions.insert(b.positions.end(), {float(mp[e].x), float(mp[e].y), float(mp[e].z)});
+        mp[e] = vertex(b, m[e]);
+      }
+      const uint32_t kids[4][3] = {
+          {v[0], m[0], m[2]}, {m[0], v[1], m[1]}, {m[2], m[1], v[2]}, {m[0], m[1], m[2]}};
+      for (const auto& k : kids) {
+        b.triangles.insert(b.triangles.end(), {k[0], k[1], k[2]});
+        changed.push_back({vertex(b, k[0]), vertex(b, k[1]), vertex(b, k[2])});
+      }
+    }
+    ASSERT_GT(changed.size(), 20u);
+    const Grid g = test::grid_for(a, round == 0 ? 90 : 40);
+    // Lattice bounds of the changed triangles, grown by one voxel.
+    std::vector<std::array<double, 6>> boxes;
+    for (const auto& t : changed) {
+      std::array<double, 6> bx{1e300, 1e300, 1e300, -1e300, -1e300, -1e300};
+      for (const Vec3d& p : t) {
+        const Vec3d l = g.lattice_from_world(p);
+        const double q[3] = {l.x, l.y, l.z};
+        for (int i = 0; i < 3; ++i)
+          bx[i] = std::min(bx[i], q[i] - 1), bx[3 + i] = std::max(bx[3 + i], q[i] + 1);
+      }
+      boxes.push_back(bx);
+    }
+    auto coincide = [&](int64_t i, int64_t j, int64_t k) {
+      const double v[3] = {double(i), double(j), double(k)};
+      for (const auto& bx : boxes) {
+        bool apart = false;
+        for (int x = 0; x < 3 && !apart; ++x) apart = v[x] + 1 < bx[x] || v[x] > bx[3 + x];
+        if (!apart) return false;
+      }
+      return true;
+    };
+    uint64_t cap_differences = 0;
+    for (Target t : kSegmentTargets)
+      for (EngineKind e : {EngineKind::kEmbree, EngineKind::kProjection}) {
+        VoxelizeOptions o;
+        o.target = t;
+        o.engine = e;
+        const VoxelSet va = voxelize({a}, g, o), vb = voxelize({b}, g, o);
+        const VoxelLookup la(va), lb(vb);
+        uint64_t compared = 0, differ = 0, differ_in_cap = 0;
+        auto check = [&](const VoxelLookup& other) {
+          return [&](int64_t i, int64_t j, int64_t k) {
+            if (other.contains(i, j, k)) return;
+            if (coincide(i, j, k))
+              ++differ;
+            else
+              ++differ_in_cap;
+          };
+        };
+        va.for_each_voxel([&](int64_t i, int64_t j, int64_t k) { compared += coincide(i, j, k); });
+        va.for_each_voxel(check(lb));
+        vb.for_each_voxel(check(la));
+        const std::string what = std::string(target_info(t).name) + " " + engine_name(e) +
+                                 " round " + std::to_string(round);
+        EXPECT_EQ(differ, 0u) << what;
+        EXPECT_GT(compared, va.voxel_count() / 2) << what;  // most of the sphere is compared
+        cap_differences += differ_in_cap;
+      }
+    EXPECT_GT(cap_differences, 0u) << "round " << round;  // the cap is a different surface
   }
 }
 

@@ -31,11 +31,22 @@ struct Case {
   EngineKind engine;
 };
 
+// Every segment target and foam on both engines (projection is what auto runs).
 const Case kCases[] = {
-    {Target::kCrosshair, EngineKind::kEmbree},      {Target::kCrosshair, EngineKind::kProjection},
-    {Target::kDiagonals, EngineKind::kEmbree},      {Target::kEdges, EngineKind::kEmbree},
-    {Target::kSingleDiagonal, EngineKind::kEmbree}, {Target::kTunnelFree18, EngineKind::kEmbree},
-    {Target::kTunnelFree26, EngineKind::kEmbree},   {Target::kFoam, EngineKind::kEmbree},
+    {Target::kCrosshair, EngineKind::kEmbree},
+    {Target::kCrosshair, EngineKind::kProjection},
+    {Target::kDiagonals, EngineKind::kEmbree},
+    {Target::kDiagonals, EngineKind::kProjection},
+    {Target::kEdges, EngineKind::kEmbree},
+    {Target::kEdges, EngineKind::kProjection},
+    {Target::kSingleDiagonal, EngineKind::kEmbree},
+    {Target::kSingleDiagonal, EngineKind::kProjection},
+    {Target::kTunnelFree18, EngineKind::kEmbree},
+    {Target::kTunnelFree18, EngineKind::kProjection},
+    {Target::kTunnelFree26, EngineKind::kEmbree},
+    {Target::kTunnelFree26, EngineKind::kProjection},
+    {Target::kFoam, EngineKind::kEmbree},
+    {Target::kFoam, EngineKind::kProjection},
 };
 
 std::string describe(const Case& c) {
@@ -118,17 +129,24 @@ TEST(Crosshair, IsThinOnTiltedPlanes) {
   }
 }
 
-TEST(Projection, GivesTheSameVoxelsAsEmbreeCrosshair) {
+// Two independent implementations of every target (rays against a float BVH settled on the
+// exact geometry, and projection in double with exact fallbacks) agree voxel for voxel.
+TEST(Projection, GivesTheSameVoxelsAsEmbree) {
   std::mt19937 rng(4242);
   for (const char* name : {"bunny00", "fandisk", "femur"}) {
     for (int res : {96, 300}) {
       Mesh m = test::load_cgal_mesh(name);
       test::random_pose(m, rng);
       const Grid g = grid_for(m, res);
-      const auto a = run(m, g, Target::kCrosshair, EngineKind::kEmbree).sorted_bricks();
-      const auto b = run(m, g, Target::kCrosshair, EngineKind::kProjection).sorted_bricks();
-      EXPECT_EQ(a.size(), b.size()) << name << " at " << res;
-      EXPECT_TRUE(a == b) << name << " at " << res;
+      for (Target t :
+           {Target::kCrosshair, Target::kDiagonals, Target::kEdges, Target::kSingleDiagonal,
+            Target::kTunnelFree18, Target::kTunnelFree26, Target::kFoam}) {
+        if (res > 100 && t != Target::kCrosshair && t != Target::kTunnelFree26) continue;
+        const auto a = run(m, g, t, EngineKind::kEmbree).sorted_bricks();
+        const auto b = run(m, g, t, EngineKind::kProjection).sorted_bricks();
+        EXPECT_FALSE(a.empty());
+        EXPECT_TRUE(a == b) << name << " at " << res << " " << target_info(t).name;
+      }
     }
   }
 }
@@ -432,13 +450,20 @@ TEST(Options, InvalidOptionsAreRejectedNamingTheField) {
   o = {};
   o.engine = EngineKind::kProjection;
   o.target = Target::kDiagonals;
-  EXPECT_EQ(validate(o).code(), StatusCode::kInvalidArgument);
+  EXPECT_TRUE(validate(o).ok());
+  o.rays = RayMode::kShort;  // short rays are the Embree engine's
+  EXPECT_NE(validate(o).message().find("options.rays"), std::string::npos);
+  o = {};
+  o.engine = EngineKind::kProjection;
+  o.target = Target::kCover;
+  EXPECT_NE(validate(o).message().find("options.engine"), std::string::npos);
   o = {};
   o.threads = -1;
   EXPECT_NE(validate(o).message().find("threads"), std::string::npos);
 }
 
-TEST(Auto, PicksProjectionForTrianglesWithCrosshairAndEmbreeOtherwise) {
+// Auto projects every segment target and foam, on triangles and quads; short rays go to Embree.
+TEST(Auto, PicksProjectionUnlessShortRaysAreAsked) {
   const Mesh m = test::make_sphere(1.0, {0, 0, 0});
   const Grid g = grid_for(m, 32);
   VoxelizeOptions o;
@@ -447,14 +472,25 @@ TEST(Auto, PicksProjectionForTrianglesWithCrosshairAndEmbreeOtherwise) {
   EXPECT_EQ(s.engine_used, EngineKind::kProjection);
   o.target = Target::kEdges;
   voxelize({m}, g, o, &s);
+  EXPECT_EQ(s.engine_used, EngineKind::kProjection);
+  o.rays = RayMode::kShort;
+  voxelize({m}, g, o, &s);
   EXPECT_EQ(s.engine_used, EngineKind::kEmbree);
+  o.rays = RayMode::kLong;
   Mesh quads = test::make_box({0, 0, 0}, {1, 1, 1});
   quads.quads = {0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5};
   quads.triangles.clear();
-  o.target = Target::kCrosshair;
-  const VoxelSet qv = voxelize({quads}, grid_for(quads, 16), o, &s);
-  EXPECT_EQ(s.engine_used, EngineKind::kEmbree);
-  EXPECT_TRUE(check_separation({test::make_box({0, 0, 0}, {1, 1, 1})}, qv, 6).separating);
+  const Mesh box = test::make_box({0, 0, 0}, {1, 1, 1});
+  for (Target t : {Target::kCrosshair, Target::kDiagonals, Target::kFoam}) {
+    o.target = t;
+    const VoxelSet qv = voxelize({quads}, grid_for(quads, 16), o, &s);
+    EXPECT_EQ(s.engine_used, EngineKind::kProjection);
+    EXPECT_TRUE(check_separation({box}, qv, target_info(t).separation).separating);
+    o.engine = EngineKind::kEmbree;
+    EXPECT_TRUE(voxelize({quads}, grid_for(quads, 16), o).sorted_bricks() == qv.sorted_bricks())
+        << target_info(t).name;
+    o.engine = EngineKind::kAuto;
+  }
 }
 
 }  // namespace

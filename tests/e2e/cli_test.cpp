@@ -158,7 +158,7 @@ TEST_F(Cli, UnknownOptionsAndTargetsAreNamed) {
   r = topovox("voxelize " + bunny() + " -o " + path("x.unknown"));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("x.unknown"), std::string::npos) << r.output;
-  r = topovox("voxelize " + bunny() + " --engine projection --target edges -o " + path("x.ijk"));
+  r = topovox("voxelize " + bunny() + " --engine projection --target cover -o " + path("x.ijk"));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("projection"), std::string::npos) << r.output;
 }

@@ -31,9 +31,13 @@ class CancelToken {
 };
 
 enum class EngineKind {
-  kAuto,        // projection where it applies (triangles + crosshair), Embree everywhere else
-  kEmbree,      // target segments cast as rays against an Embree BVH
-  kProjection,  // the paper's single 2D projection (section 5.2.2); triangles + crosshair only
+  kAuto,    // projection for segment targets and foam (Embree with short rays); cover and
+            // center use their own engines
+  kEmbree,  // target segments cast as rays against an Embree BVH
+  // Triangles and quads projected along each of the target's line families, no ray tracing;
+  // crosshair on triangles uses the paper's single 2D projection (section 5.2.2). Foam tests
+  // each candidate voxel's seeded segments against the triangle directly.
+  kProjection,
 };
 
 enum class RayMode {

@@ -1,0 +1,365 @@
+// The projection engine for every segment target and for foam, on triangles and quads (a quad
+// is its two triangles, split as Embree splits it).
+//
+// Segment targets: a target's segments lie on families of parallel lattice lines
+// (lattice_lines.h). Each triangle is projected along each family's direction onto the plane
+// w = 0, where the family's lines are the integer points (x, y) (even points only for
+// single-diagonal). The lines inside the projected triangle are exactly the lines that cross
+// it; the crossing's depth w along the line names the piece and so the voxel. It is the paper's
+// single-projection idea (section 5.2.2) applied to every family instead of one, with no ray
+// tracing at all. Decisions are exact: a line within rounding of the projected triangle's
+// boundary is settled by the perturbed containment test, and a depth within rounding of a piece
+// end by the exact side test and the perturbation's tie rule, as in the other engines. Every
+// "clearly inside / clearly outside / clearly inside a piece" call has an error bound far above
+// double rounding (see the tolerances below), so the result equals the exact oracle's.
+//
+// Foam: every voxel near a triangle's plane (for_each_voxel_near_triangle) tests its six seeded
+// segments against the triangle directly (the same points as the Embree engine's short rays).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "engine_internal.h"
+#include "exact.h"
+#include "foam_points.h"
+#include "lattice_lines.h"
+
+namespace topovox::detail {
+namespace {
+
+using exact::Expansion;
+
+struct Triangle {
+  std::array<double, 3> p[3];
+  double n[3];   // (p1 - p0) x (p2 - p0)
+  double n1;     // |n|_1
+  double scale;  // |p1 - p0|_1 * |p2 - p0|_1: bounds the rounding error of n
+};
+
+Triangle make_triangle(const LatticeGeometry& g, const uint32_t v[3]) {
+  Triangle t;
+  for (int i = 0; i < 3; ++i) t.p[i] = g.vertex(v[i]);
+  double e1[3], e2[3];
+  for (int i = 0; i < 3; ++i) e1[i] = t.p[1][i] - t.p[0][i], e2[i] = t.p[2][i] - t.p[0][i];
+  t.n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+  t.n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+  t.n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+  t.n1 = std::fabs(t.n[0]) + std::fabs(t.n[1]) + std::fabs(t.n[2]);
+  t.scale = (std::fabs(e1[0]) + std::fabs(e1[1]) + std::fabs(e1[2])) *
+            (std::fabs(e2[0]) + std::fabs(e2[1]) + std::fabs(e2[2]));
+  return t;
+}
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Values of x with lo <= c0 + c1 * x <= hi, intersected into [xl, xh].
+inline void clip_linear(double c0, double c1, double lo, double hi, double& xl, double& xh) {
+  if (c1 == 0) {
+    if (c0 < lo || c0 > hi) xl = kInf, xh = -kInf;
+    return;
+  }
+  double a = (lo - c0) / c1, b = (hi - c0) / c1;
+  if (c1 < 0) std::swap(a, b);
+  xl = std::max(xl, a);
+  xh = std::min(xh, b);
+}
+
+class FamilyEngine final : public TileEngine {
+ public:
+  FamilyEngine(const LatticeGeometry& g, Target target, uint64_t foam_seed)
+      : g_(g),
+        families_(line_families(target)),
+        foam_(target == Target::kFoam),
+        points_(foam_seed) {}
+
+  void process(const TileJob& job, TileGrid& out, TileCounters& /*counters*/,
+               const CancelToken* cancel) const override {
+    size_t n = 0;
+    for (uint32_t p : job.primitives) {
+      if (cancel && (++n & 255) == 0) cancel->check();
+      uint32_t tri[2][3];
+      const int count = primitive_triangles(g_, p, tri);
+      for (int t = 0; t < count; ++t) {
+        const Triangle T = make_triangle(g_, tri[t]);
+        if (foam_) {
+          foam(T, tri[t], job, out);
+          continue;
+        }
+        for (const LineFamily& f : families_) raster(T, f, job, out);
+      }
+    }
+  }
+
+ private:
+  // --- segment targets ---------------------------------------------------------------------------
+
+  void raster(const Triangle& T, const LineFamily& f, const TileJob& job, TileGrid& out) const {
+    const double maxc = g_.max_coordinate;
+    const int w = f.w, a = f.a, b = f.b;
+    const double offa = f.offset(a), offb = f.offset(b);
+    // Projected vertices in line coordinates: line (x, y) passes through (x + offa, y + offb) at
+    // w = 0.
+    double qx[3], qy[3];
+    for (int i = 0; i < 3; ++i) {
+      qx[i] = T.p[i][a] - f.da * T.p[i][w] - offa;
+      qy[i] = T.p[i][b] - f.db * T.p[i][w] - offb;
+    }
+    const double xmin = std::min({qx[0], qx[1], qx[2]}), xmax = std::max({qx[0], qx[1], qx[2]});
+    const double ymin = std::min({qy[0], qy[1], qy[2]}), ymax = std::max({qy[0], qy[1], qy[2]});
+    const double ext = (xmax - xmin) + (ymax - ymin) + 2;
+    // q is within about 2 ulp of (1 + maxc) of its exact value; every tolerance below is a
+    // hundred times the error bound it covers.
+    const double qerr = 1e-13 * (1 + maxc);
+
+    // Orientation of the projection (the sign of n.D): exact when the double is not clearly
+    // nonzero. Zero: the family's lines are parallel to the triangle and never meet it.
+    const double area = (qx[1] - qx[0]) * (qy[2] - qy[0]) - (qy[1] - qy[0]) * (qx[2] - qx[0]);
+    int sigma = area > 0 ? 1 : -1;
+    if (std::fabs(area) <= qerr * (ext + 1) * (ext + 1)) {
+      sigma = exact_orientation(T, f);
+      if (sigma == 0) return;
+    }
+    double A[3], B[3], tol[3], invA[3];
+    for (int i = 0; i < 3; ++i) {
+      const int j = (i + 1) % 3;
+      A[i] = -sigma * (qy[j] - qy[i]);
+      B[i] = sigma * (qx[j] - qx[i]);
+      tol[i] = qerr * (std::fabs(A[i]) + std::fabs(B[i]) + ext);
+      invA[i] = A[i] != 0 ? 1 / A[i] : 0;
+    }
+
+    // Depth along line (x, y): w = (n . (p0 - X)) / (n . D), X = (x + offa, y + offb, 0).
+    const double* n = T.n;
+    const double nD = n[w] + f.da * n[a] + f.db * n[b];
+    const double inv = nD != 0 ? 1 / nD : 0;
+    const double errw =
+        nD != 0 ? 1e-13 * (T.n1 + T.scale) * (2 + maxc + ext) / std::fabs(nD) : kInf;
+    const bool depth_ok = errw < 0.25;
+    const double wtol = std::max(1e-11 * (1 + maxc), errw);
+    const double* p0 = T.p[0].data();
+    const double row_const = n[a] * (p0[a] - offa) + n[w] * p0[w];
+
+    // The part of the projection that can mark voxels of this tile (a superset, by two voxels).
+    const int64_t W0 = job.origin[w], W1 = W0 + job.size[w];
+    const int64_t A0 = job.origin[a], A1 = A0 + job.size[a];
+    const int64_t B0 = job.origin[b], B1 = B0 + job.size[b];
+    const double pwmin = std::min({T.p[0][w], T.p[1][w], T.p[2][w]});
+    const double pwmax = std::max({T.p[0][w], T.p[1][w], T.p[2][w]});
+    const double wl = std::max(pwmin, double(W0) - 2), wh = std::min(pwmax, double(W1) + 2);
+    if (wl > wh) return;
+    bool clip = false;
+    for (int i = 0; i < 3; ++i) {
+      const double lo = std::min({T.p[0][i], T.p[1][i], T.p[2][i]});
+      const double hi = std::max({T.p[0][i], T.p[1][i], T.p[2][i]});
+      clip = clip || lo < double(job.origin[i]) - 1 || hi > double(job.origin[i] + job.size[i]) + 1;
+    }
+    auto range = [](double lo, double hi, double off, int d, double wlo, double whi, double& rl,
+                    double& rh) {  // line coordinates whose crossing at w in [wlo, whi] is in range
+      rl = lo - off - std::max(d * wlo, d * whi);
+      rh = hi - off - std::min(d * wlo, d * whi);
+    };
+    double xl_tile = -kInf, xh_tile = kInf, yl = ymin, yh = ymax;
+    if (clip) {
+      double r0, r1;
+      range(double(A0) - 2, double(A1) + 2, offa, f.da, wl, wh, xl_tile, xh_tile);
+      range(double(B0) - 2, double(B1) + 2, offb, f.db, wl, wh, r0, r1);
+      yl = std::max(yl, r0);
+      yh = std::min(yh, r1);
+    }
+    const double slack = 1e-9 * (1 + maxc + ext);
+    int64_t y0 = int64_t(std::ceil(yl - slack)), y1 = int64_t(std::floor(yh + slack));
+    if (f.stride == 2 && (y0 & 1)) ++y0;
+
+    for (int64_t y = y0; y <= y1; y += f.stride) {
+      const double yd = double(y);
+      // Edge i: E_i(x) = A_i (x - qx_i) + B_i (y - qy_i) > 0 inside. `lo..hi`: where E_i >= -tol
+      // for all i (lines to visit); `clo..chi`: where E_i > tol for all i (clearly inside).
+      double lo = xl_tile, hi = xh_tile, clo = -kInf, chi = kInf;
+      bool row_boundary = false, empty = false;
+      for (int i = 0; i < 3 && !empty; ++i) {
+        const double s = B[i] * (yd - qy[i]);
+        if (A[i] == 0) {
+          if (s < -tol[i]) empty = true;
+          row_boundary = row_boundary || s <= tol[i];
+          continue;
+        }
+        // (The inverse is off by an ulp; e below is far larger.)
+        const double xi = qx[i] - (s + tol[i]) * invA[i], xc = qx[i] + (tol[i] - s) * invA[i];
+        const double e = 1e-12 * (1 + std::fabs(xi) + std::fabs(xc));
+        if (A[i] > 0) {
+          lo = std::max(lo, xi - e);
+          clo = std::max(clo, xc + e);
+        } else {
+          hi = std::min(hi, xi + e);
+          chi = std::min(chi, xc - e);
+        }
+      }
+      if (empty) continue;
+      const double cr = row_const + n[b] * (p0[b] - offb - yd);  // w = (cr - n_a x) / nD
+      if (clip && depth_ok) {
+        const double c0 = cr * inv, c1 = -n[a] * inv;
+        clip_linear(c0, c1, double(W0) - 2, double(W1) + 2, lo, hi);
+        clip_linear(offa + f.da * c0, 1 + f.da * c1, double(A0) - 2, double(A1) + 2, lo, hi);
+        clip_linear(yd + offb + f.db * c0, f.db * c1, double(B0) - 2, double(B1) + 2, lo, hi);
+      }
+      if (!(lo <= hi) || !std::isfinite(lo) || !std::isfinite(hi)) continue;
+      int64_t x0 = int64_t(std::ceil(lo)), x1 = int64_t(std::floor(hi));
+      if (f.stride == 2 && (x0 & 1)) ++x0;
+      for (int64_t x = x0; x <= x1; x += f.stride) {
+        const double xd = double(x);
+        bool boundary = row_boundary || xd < clo || xd > chi;
+        if (boundary) {
+          bool outside = false, inside = true;
+          for (int i = 0; i < 3; ++i) {
+            const double E = A[i] * (xd - qx[i]) + B[i] * (yd - qy[i]);
+            outside = outside || E < -tol[i];
+            inside = inside && E > tol[i];
+          }
+          if (outside) continue;
+          boundary = !inside;
+        }
+        const double wd = (cr - n[a] * xd) * inv;
+        if (!boundary && depth_ok) {
+          const double fl = std::floor(wd), frac = wd - fl;
+          if (frac > wtol && frac < 1 - wtol) {  // the common case
+            mark_pieces(out, f, x, y, 0, {int64_t(fl), int64_t(fl)});
+            continue;
+          }
+        }
+        mark_pieces(out, f, x, y, 0, resolve(T, f, x, y, wd, errw, wtol, boundary));
+      }
+    }
+  }
+
+  // The exact sign of the projected triangle's orientation in line coordinates.
+  static int exact_orientation(const Triangle& T, const LineFamily& f) {
+    Expansion q[3][2];
+    for (int i = 0; i < 3; ++i) {
+      q[i][0] = Expansion::difference(T.p[i][f.a], f.da * T.p[i][f.w]);
+      q[i][1] = Expansion::difference(T.p[i][f.b], f.db * T.p[i][f.w]);
+    }
+    return ((q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]))
+        .sign();
+  }
+
+  // The pieces of line (x, y) owned by the triangle when the fast path cannot decide: the line
+  // is near the boundary (perturbed containment decides whether it crosses at all), the depth is
+  // near a piece end (exact side test, then the tie rule), or the depth is ill-conditioned
+  // (exact search over the piece ends).
+  PieceRange resolve(const Triangle& T, const LineFamily& f, int64_t x, int64_t y, double wd,
+                     double errw, double wtol, bool boundary) const {
+    const double *p0 = T.p[0].data(), *p1 = T.p[1].data(), *p2 = T.p[2].data();
+    double X[3], D[3];
+    f.point(x, y, 0, X);
+    f.direction(D);
+    if (boundary && !perturbed_line_meets_triangle(X, D, p0, p1, p2)) return {0, -1};
+    auto at = [&](int64_t k, double Xk[3]) {
+      for (int i = 0; i < 3; ++i) Xk[i] = X[i] + double(k) * D[i];
+    };
+    auto tie = [&](int64_t k, const double Xk[3]) -> PieceRange {
+      if (!boundary && !perturbed_line_meets_triangle(Xk, D, p0, p1, p2)) return {0, -1};
+      return exact_tie_pieces(k, p0, p1, p2, D);
+    };
+    double Xk[3];
+    if (errw < 0.25) {
+      const double r = std::nearbyint(wd);
+      if (std::fabs(wd - r) > wtol) {
+        const int64_t k = int64_t(std::floor(wd));
+        return {k, k};
+      }
+      const int64_t k = int64_t(r);
+      at(k, Xk);
+      const int side = crossing_side(p0, p1, p2, Xk, D);
+      if (side == 1) return {k, k};
+      if (side == -1) return {k - 1, k - 1};
+      if (side == 2) return {0, -1};
+      return tie(k, Xk);
+    }
+    // The crossing's depth lies within the triangle's extent along w: bisect on the exact side
+    // of the piece ends (the side is +1 before the crossing and -1 after it).
+    const int w = f.w;
+    int64_t lo = int64_t(std::floor(std::min({p0[w], p1[w], p2[w]}))) - 1;
+    int64_t hi = int64_t(std::ceil(std::max({p0[w], p1[w], p2[w]}))) + 1;
+    while (hi - lo > 1) {  // side(lo) >= 0 > side(hi)
+      const int64_t mid = lo + (hi - lo) / 2;
+      at(mid, Xk);
+      const int side = crossing_side(p0, p1, p2, Xk, D);
+      if (side == 2) return {0, -1};
+      if (side >= 0)
+        lo = mid;
+      else
+        hi = mid;
+    }
+    at(lo, Xk);
+    const int side = crossing_side(p0, p1, p2, Xk, D);
+    if (side == 2) return {0, -1};
+    if (side == 0) return tie(lo, Xk);
+    return {lo, lo};
+  }
+
+  // --- foam ---------------------------------------------------------------------------------
+
+  void foam(const Triangle& T, const uint32_t tri[3], const TileJob& job, TileGrid& out) const {
+    const double* n = T.n;
+    const double d = n[0] * T.p[0][0] + n[1] * T.p[0][1] + n[2] * T.p[0][2];
+    // Plane side of a point, with a tolerance far above its rounding (segments are at most two
+    // voxels long, so a sign change anywhere near the plane is passed on to the full test).
+    const double tol = 1e-9 * (T.n1 + T.scale) * (1 + g_.max_coordinate);
+    auto side = [&](const double q[3]) {
+      const double s = n[0] * q[0] + n[1] * q[1] + n[2] * q[2] - d;
+      return s > tol ? 1 : s < -tol ? -1 : 0;
+    };
+    for_each_voxel_near_triangle(g_, tri, job.origin, job.size,
+                                 [&](int64_t x, int64_t y, int64_t z) {
+                                   if (out.test(x, y, z)) return;
+                                   const int64_t v[3] = {x, y, z};
+                                   double c[3];
+                                   points_.centre(v, c);
+                                   const int sc = side(c);
+                                   for (int a = 0; a < 3; ++a)
+                                     for (int s = 0; s <= 1; ++s) {
+                                       double q[3];
+                                       points_.face(v, a, s, q);
+                                       if (sc != 0 && side(q) == sc) continue;
+                                       if (segment_meets(T, c, q)) {
+                                         out.mark(x, y, z);
+                                         return;
+                                       }
+                                     }
+                                 });
+  }
+
+  // Whether segment [c, q] meets the triangle, inclusive at both ends and on the triangle's
+  // boundary within rounding (conservative: a contact exactly at the shared face point keeps both
+  // voxels); a segment in the triangle's plane is kept when it meets the triangle's bounds.
+  static bool segment_meets(const Triangle& T, const double c[3], const double q[3]) {
+    const double dir[3] = {q[0] - c[0], q[1] - c[1], q[2] - c[2]};
+    double s, nn[3];
+    const Hit h = line_triangle(c, dir, T.p[0].data(), T.p[1].data(), T.p[2].data(), s, nn);
+    if (h == Hit::kParallel) {
+      for (int i = 0; i < 3; ++i) {
+        const double lo = std::min({T.p[0][i], T.p[1][i], T.p[2][i]});
+        const double hi = std::max({T.p[0][i], T.p[1][i], T.p[2][i]});
+        if (std::max(c[i], q[i]) < lo || std::min(c[i], q[i]) > hi) return false;
+      }
+      const double dist =
+          nn[0] * (c[0] - T.p[0][0]) + nn[1] * (c[1] - T.p[0][1]) + nn[2] * (c[2] - T.p[0][2]);
+      return std::fabs(dist) <= 1e-9 * (T.n1 + T.scale);
+    }
+    return h != Hit::kOutside && s >= -1e-9 && s <= 1 + 1e-9;
+  }
+
+  const LatticeGeometry& g_;
+  std::vector<LineFamily> families_;
+  bool foam_;
+  FoamPoints points_;
+};
+
+}  // namespace
+
+std::unique_ptr<TileEngine> make_family_engine(const LatticeGeometry& g, Target target,
+                                               uint64_t foam_seed) {
+  return std::make_unique<FamilyEngine>(g, target, foam_seed);
+}
+
+}  // namespace topovox::detail
