@@ -27,6 +27,7 @@ best() {
     read -r v s e < <(/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(d["voxels"], d["engine_seconds"], d["engine"])' "$WORK/targets.json")
     if [ -z "$b" ] || awk -v a="$s" -v b="$b" 'BEGIN { exit !(a < b) }'; then b=$s; fi
   done
+  case $name in cover) e="cover (exact box overlap)" ;; center) e="center (winding)" ;; esac
   voxels[$name]=$v seconds[$name]=$b engines[$name]=$e
 }
 
