@@ -10,6 +10,7 @@
 
 #include "cli_args.h"
 #include "topovox/io/mesh_io.h"
+#include "topovox/io/scene_io.h"
 #include "topovox/io/voxel_io.h"
 #include "topovox/verify.h"
 #include "topovox/voxelize.h"
@@ -52,6 +53,9 @@ options:
   --stats-json FILE         write timings and counts as JSON
   --quiet                   no summary line
 
+INPUT: a mesh file (anything Assimp reads; .off by topovox's own reader) or a .json scene of
+meshes, instances and analytic primitives (sphere, ellipsoid, box, cylinder, cone, capsule,
+torus; format in README.md)
 outputs by extension: .binvox .vdb .vox .ply .ijk .png
 verify reads .ijk or .binvox and checks the target's separation guarantee on a closed mesh,
 that every voxel meets the surface, and optionally thinness, connectivity and k-tunnel-freeness
@@ -113,15 +117,19 @@ int run_voxelize(const std::vector<std::string>& argv) {
       throw Error(StatusCode::kInvalidArgument,
                   "-o " + out + ": unknown output format (use .binvox .vdb .vox .ply .ijk .png)");
   io::ImportStats import;
-  std::vector<Mesh> meshes;
-  meshes.push_back(io::load_mesh(args.input, &import));
+  Scene scene;
+  const bool is_scene = args.input.size() > 5 && args.input.ends_with(".json");
+  if (is_scene)
+    scene = io::load_scene(args.input, &import.triangles);
+  else
+    scene.meshes.push_back(io::load_mesh(args.input, &import));
   const double load_s = since(t0);
-  const Grid grid = make_grid(args.grid, referenced_bounds(meshes[0]));
+  const Grid grid = make_grid(args.grid, scene_bounds(scene));
 
   ProgressBar bar(!args.quiet);
   args.options.progress = [&](double f) { bar.update(f); };
   VoxelizeStats stats;
-  const VoxelSet voxels = voxelize(meshes, grid, args.options, &stats);
+  const VoxelSet voxels = voxelize(scene, grid, args.options, &stats);
   bar.finish();
 
   const auto tw = Clock::now();

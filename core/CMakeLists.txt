@@ -2,6 +2,7 @@
 add_library(topovox_core STATIC
   src/status.cpp
   src/geometry.cpp
+  src/analytic.cpp
   src/grid.cpp
   src/targets.cpp
   src/voxel_set.cpp

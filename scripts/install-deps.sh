@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config clang-format
   libembree-dev libtbb-dev
-  libassimp-dev libopenvdb-dev libboost-iostreams-dev
+  libassimp-dev libopenvdb-dev libboost-iostreams-dev nlohmann-json3-dev
   libopenimageio-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libgtest-dev libgmock-dev libbenchmark-dev

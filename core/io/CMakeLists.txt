@@ -1,5 +1,6 @@
 # topovox::io: mesh import (Assimp) and voxel export (.binvox .vdb .vox .ply .ijk .png).
 find_package(assimp CONFIG REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)  # its Find module sets BUILD_SHARED_LIBS=ON: libraries say STATIC
 # OpenImageIO through pkg-config: Debian's CMake config needs openimageio-tools and names
@@ -15,12 +16,13 @@ add_library(topovox_io STATIC
   src/export_vox.cpp
   src/modules.cpp
   src/read_voxels.cpp
+  src/scene_io.cpp
 )
 add_library(topovox::io ALIAS topovox_io)
 target_include_directories(topovox_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(topovox_io PUBLIC topovox::core
-  PRIVATE assimp::assimp TBB::tbb topovox::warnings ${CMAKE_DL_LIBS})
+  PRIVATE assimp::assimp nlohmann_json::nlohmann_json TBB::tbb topovox::warnings ${CMAKE_DL_LIBS})
 
 # The .png and .vdb writers are modules loaded on demand (see modules.cpp): OpenImageIO's ~250
 # shared libraries and OpenVDB's ~27 MiB of resident library pages are paid only when used.

@@ -162,7 +162,9 @@ class CenterEngine final : public TileEngine {
       double lo[3], hi[3];
       primitive_bounds(g_, p, lo, hi);
       if (lo[w] > top) continue;
-      if (p < g_.triangle_count()) {
+      if (g_.is_shape(p)) {
+        if (g_.shape(p).prim->closed()) shape(g_.shape(p), w, a, b, job, crossings);
+      } else if (p < g_.triangle_count()) {
         const uint32_t* t = &g_.triangles[3 * size_t(p)];
         triangle(g_.vertex(t[0]), g_.vertex(t[1]), g_.vertex(t[2]), w, a, b, job, crossings);
       } else {
@@ -246,6 +248,44 @@ class CenterEngine final : public TileEngine {
         if (!more) break;
       }
     }
+  }
+
+  // Crossings of an analytic or user primitive with the tile's lines along w: a crossing of a
+  // surface whose normal points to -w enters the solid (+1).
+  void shape(const LatticeShape& sh, int w, int a, int b, const TileJob& job,
+             std::vector<Crossing>& out) const {
+    const int64_t A0 = job.origin[size_t(a)], NA = job.size[size_t(a)];
+    const int64_t B0 = job.origin[size_t(b)], NB = job.size[size_t(b)];
+    const int64_t W0 = job.origin[size_t(w)], NW = job.size[size_t(w)];
+    const int64_t ia0 = std::max<int64_t>(A0, int64_t(std::ceil(sh.lo[a] - 0.5)));
+    const int64_t ia1 = std::min<int64_t>(A0 + NA - 1, int64_t(std::floor(sh.hi[a] - 0.5)));
+    const int64_t ib0 = std::max<int64_t>(B0, int64_t(std::ceil(sh.lo[b] - 0.5)));
+    const int64_t ib1 = std::min<int64_t>(B0 + NB - 1, int64_t(std::floor(sh.hi[b] - 0.5)));
+    Vec3d dir{0, 0, 0};
+    dir[w] = g_.voxel_size;
+    struct Hits final : LineHits {
+      std::vector<Crossing>* out;
+      uint32_t line;
+      int w;
+      int64_t W0, NW;
+      void hit(double t, const Vec3d& n) override {
+        // The first voxel whose centre lies above the crossing.
+        const int64_t k = int64_t(std::floor(t - 0.5)) + 1;
+        const int32_t s = n[w] < 0 ? 1 : -1;
+        if (k <= W0)
+          out->push_back({line, 0, s});
+        else if (k < W0 + NW)
+          out->push_back({line, int32_t(k - W0), s});
+      }
+    } hits;
+    hits.out = &out, hits.w = w, hits.W0 = W0, hits.NW = NW;
+    for (int64_t ib = ib0; ib <= ib1; ++ib)
+      for (int64_t ia = ia0; ia <= ia1; ++ia) {
+        double X[3];
+        X[a] = double(ia) + 0.5, X[b] = double(ib) + 0.5, X[w] = 0;
+        hits.line = uint32_t((ib - B0) * NA + (ia - A0));
+        sh.prim->intersect(g_.world(X), dir, sh.lo[w] - 1, double(W0 + NW), hits);
+      }
   }
 
   // Crossings of triangle (p0, p1, p2) with the tile's lines along w.

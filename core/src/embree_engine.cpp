@@ -44,6 +44,10 @@ struct HitContext {
   double seg_start[kPacket][3], seg_dir[kPacket][3];
   bool axis_lane = false;  // family along an axis through centres: va holds the column
   int64_t va[kPacket][3];
+  // The crossing being passed to the filter by the user-geometry callback, in double: lattice w
+  // along the lane's line (foam: the parameter along its segment) and the surface normal.
+  double shape_w[kPacket];
+  Vec3d shape_n[kPacket];
   uint64_t hits = 0;
 };
 
@@ -100,6 +104,9 @@ void set_lane(RTCRayHit16& rh, HitContext& ctx, int l, const LineFamily& f, int6
 }
 
 void filter_hits(const RTCFilterFunctionNArguments* args);
+void shape_bounds(const RTCBoundsFunctionArguments* args);
+void shape_intersect(const RTCIntersectFunctionNArguments* args);
+constexpr double kFoamExtend = 1e-3;  // foam rays reach this far past both ends; the filter decides
 
 class EmbreeEngine final : public TileEngine {
  public:
@@ -141,6 +148,19 @@ class EmbreeEngine final : public TileEngine {
     };
     add(RTC_GEOMETRY_TYPE_TRIANGLE, g.triangles, 3, RTC_FORMAT_UINT3);
     add(RTC_GEOMETRY_TYPE_QUAD, g.quads, 4, RTC_FORMAT_UINT4);
+    if (!g.shapes.empty()) {
+      // Analytic and user primitives as Embree user geometry: the callback intersects each one
+      // in closed form (double precision) and passes every crossing through the filter.
+      RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
+      rtcSetGeometryUserPrimitiveCount(geom, unsigned(g.shapes.size()));
+      rtcSetGeometryUserData(geom, this);
+      rtcSetGeometryBoundsFunction(geom, shape_bounds, this);
+      rtcSetGeometryIntersectFunction(geom, shape_intersect);
+      rtcSetGeometryIntersectFilterFunction(geom, filter_hits);
+      rtcCommitGeometry(geom);
+      shape_geom_ = rtcAttachGeometry(scene_, geom);
+      rtcReleaseGeometry(geom);
+    }
     rtcCommitScene(scene_);
     if (rtcGetDeviceError(device_) != RTC_ERROR_NONE || !error_.empty()) fail_build();
   }
@@ -169,6 +189,47 @@ class EmbreeEngine final : public TileEngine {
       for (const LineFamily& f : families_) cast_long(job, f, bounds, ctx, counters, cancel);
     }
     counters.hits += ctx.hits;
+  }
+
+  const LatticeGeometry& geometry() const { return g_; }
+  unsigned shape_geom() const { return shape_geom_; }
+
+  // The double-precision line of a lane: origin O (at the ray's t = 0) and direction D, lattice
+  // space.
+  void lane_line(const HitContext& ctx, int lane, double O[3], double D[3]) const {
+    if (ctx.foam) {
+      for (int i = 0; i < 3; ++i) {
+        D[i] = ctx.seg_dir[lane][i];
+        O[i] = ctx.seg_start[lane][i] - kFoamExtend * D[i];
+      }
+      return;
+    }
+    double P[3];
+    ctx.family->point(ctx.ia[lane], ctx.ib[lane], ctx.W0, P);
+    ctx.family->direction(D);
+    const double ts = ctx.wstart[lane] - double(ctx.W0);
+    for (int i = 0; i < 3; ++i) O[i] = P[i] + ts * D[i];
+  }
+
+  // A crossing of an analytic or user primitive, in double (see HitContext::shape_w).
+  void record_shape(HitContext& ctx, int lane) const {
+    ++ctx.hits;
+    const double w = ctx.shape_w[lane];
+    if (ctx.foam) {
+      if (w >= 0 && w <= 1)
+        ctx.out->mark(ctx.own_voxel[lane][0], ctx.own_voxel[lane][1], ctx.own_voxel[lane][2]);
+      return;
+    }
+    const LineFamily& f = *ctx.family;
+    double D[3];
+    f.direction(D);
+    const PieceRange pr = shape_piece(w, ctx.shape_n[lane], D);
+    if (ctx.short_rays) {
+      if (ctx.own_piece[lane] >= pr.first && ctx.own_piece[lane] <= pr.last)
+        ctx.out->mark(ctx.own_voxel[lane][0], ctx.own_voxel[lane][1], ctx.own_voxel[lane][2]);
+      return;
+    }
+    mark_pieces(*ctx.out, f, ctx.ia[lane], ctx.ib[lane], ctx.W0, pr);
   }
 
   // Called by the filter for every hit at lattice coordinate w along the family's axis.
@@ -272,6 +333,7 @@ class EmbreeEngine final : public TileEngine {
                       (D[0] * D[0] + D[1] * D[1] + D[2] * D[2]);
     PieceRange out{0, -1};
     for (uint32_t q : prims) {
+      if (g_.is_shape(q)) break;  // shapes come after the meshes' primitives
       double lo[3], hi[3];
       primitive_bounds(g_, q, lo, hi);
       bool near = true;
@@ -335,6 +397,7 @@ class EmbreeEngine final : public TileEngine {
       return std::fabs(x - r) <= 1e-9 * (1 + std::fabs(x));
     };
     for (uint32_t p : job.primitives) {
+      if (g_.is_shape(p)) break;  // shapes come after the meshes' primitives
       uint32_t tri[2][3];
       const int nt = primitive_triangles(p, tri);
       for (int t = 0; t < nt; ++t)
@@ -617,7 +680,6 @@ class EmbreeEngine final : public TileEngine {
       rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
       lanes = 0;
     };
-    constexpr double kExtend = 1e-3;  // rays reach this far past both ends; the filter decides
     for_each_candidate(cand, cancel, [&](const int64_t v[3]) {
       double c[3];
       foam_.centre(v, c);
@@ -627,8 +689,9 @@ class EmbreeEngine final : public TileEngine {
           foam_.face(v, a, side, f);
           for (int i = 0; i < 3; ++i) d[i] = f[i] - c[i];
           const int l = lanes++;
-          const double o[3] = {c[0] - kExtend * d[0], c[1] - kExtend * d[1], c[2] - kExtend * d[2]};
-          set_ray(rh, l, o, d, 1 + 2 * kExtend);
+          const double o[3] = {c[0] - kFoamExtend * d[0], c[1] - kFoamExtend * d[1],
+                               c[2] - kFoamExtend * d[2]};
+          set_ray(rh, l, o, d, 1 + 2 * kFoamExtend);
           ctx.wstart[l] = 0;  // unused by foam lanes
           for (int i = 0; i < 3; ++i) {
             ctx.seg_start[l][i] = c[i];
@@ -643,6 +706,11 @@ class EmbreeEngine final : public TileEngine {
   }
 
   void mark_candidates(uint32_t p, TileGrid& cand) const {
+    if (g_.is_shape(p)) {
+      for_each_voxel_near_shape(g_, g_.shape(p), cand.origin(), cand.size(),
+                                [&](int64_t x, int64_t y, int64_t z) { cand.mark(x, y, z); });
+      return;
+    }
     uint32_t tri[2][3];
     const int ntri = primitive_triangles(p, tri);
     for (int t = 0; t < ntri; ++t)
@@ -661,7 +729,86 @@ class EmbreeEngine final : public TileEngine {
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
   unsigned tri_geom_ = RTC_INVALID_GEOMETRY_ID;
+  unsigned shape_geom_ = RTC_INVALID_GEOMETRY_ID;
 };
+
+void shape_bounds(const RTCBoundsFunctionArguments* args) {
+  const auto* engine = static_cast<const EmbreeEngine*>(args->geometryUserPtr);
+  const LatticeShape& s = engine->geometry().shapes[args->primID];
+  // Float bounds that contain the double ones.
+  auto down = [](double v) { return std::nextafter(float(v), -std::numeric_limits<float>::max()); };
+  auto up = [](double v) { return std::nextafter(float(v), std::numeric_limits<float>::max()); };
+  args->bounds_o->lower_x = down(s.lo[0]);
+  args->bounds_o->lower_y = down(s.lo[1]);
+  args->bounds_o->lower_z = down(s.lo[2]);
+  args->bounds_o->upper_x = up(s.hi[0]);
+  args->bounds_o->upper_y = up(s.hi[1]);
+  args->bounds_o->upper_z = up(s.hi[2]);
+}
+
+// Intersects the packet's lanes with one analytic or user primitive, in double on the lane's
+// exact line, and passes every crossing inside the ray's span to the filter (which records it
+// and rejects it, so the ray stays open for the next).
+void shape_intersect(const RTCIntersectFunctionNArguments* args) {
+  const auto* engine = static_cast<const EmbreeEngine*>(args->geometryUserPtr);
+  auto* ctx = reinterpret_cast<HitContext*>(args->context);
+  const LatticeGeometry& g = engine->geometry();
+  const LatticeShape& s = g.shapes[args->primID];
+  RTCRayN* rays = RTCRayHitN_RayN(args->rayhit, args->N);
+  struct Hits final : LineHits {
+    const RTCIntersectFunctionNArguments* args;
+    HitContext* ctx;
+    RTCRay ray;
+    int lane;
+    double wstart;  // w (foam: segment parameter) at the ray's t = 0
+    void hit(double t, const Vec3d& n) override {
+      ctx->shape_w[lane] = ctx->foam ? t - kFoamExtend : wstart + t;
+      ctx->shape_n[lane] = n;
+      RTCRay r = ray;
+      r.tfar = float(t);
+      RTCHit h{};
+      h.Ng_x = float(n.x), h.Ng_y = float(n.y), h.Ng_z = float(n.z);
+      h.u = h.v = 0.25f;
+      h.primID = args->primID;
+      h.geomID = args->geomID;
+      h.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      int valid = -1;
+      RTCFilterFunctionNArguments fa;
+      fa.valid = &valid;
+      fa.geometryUserPtr = args->geometryUserPtr;
+      fa.context = args->context;
+      fa.ray = reinterpret_cast<RTCRayN*>(&r);
+      fa.hit = reinterpret_cast<RTCHitN*>(&h);
+      fa.N = 1;
+      rtcFilterIntersection(args, &fa);
+    }
+  } hits;
+  hits.args = args;
+  hits.ctx = ctx;
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] == 0) continue;
+    const int lane = int(RTCRayN_id(rays, args->N, i));
+    double O[3], D[3];
+    engine->lane_line(*ctx, lane, O, D);
+    RTCRay& r = hits.ray;
+    r.org_x = RTCRayN_org_x(rays, args->N, i);
+    r.org_y = RTCRayN_org_y(rays, args->N, i);
+    r.org_z = RTCRayN_org_z(rays, args->N, i);
+    r.tnear = RTCRayN_tnear(rays, args->N, i);
+    r.dir_x = RTCRayN_dir_x(rays, args->N, i);
+    r.dir_y = RTCRayN_dir_y(rays, args->N, i);
+    r.dir_z = RTCRayN_dir_z(rays, args->N, i);
+    r.time = RTCRayN_time(rays, args->N, i);
+    r.tfar = RTCRayN_tfar(rays, args->N, i);
+    r.mask = RTCRayN_mask(rays, args->N, i);
+    r.id = RTCRayN_id(rays, args->N, i);
+    r.flags = RTCRayN_flags(rays, args->N, i);
+    hits.lane = lane;
+    hits.wstart = ctx->foam ? 0 : ctx->wstart[lane];
+    const Vec3d dir{g.voxel_size * D[0], g.voxel_size * D[1], g.voxel_size * D[2]};
+    s.prim->intersect(g.world(O), dir, double(r.tnear), double(r.tfar), hits);
+  }
+}
 
 void filter_hits(const RTCFilterFunctionNArguments* args) {
   auto* ctx = reinterpret_cast<HitContext*>(args->context);
@@ -670,6 +817,10 @@ void filter_hits(const RTCFilterFunctionNArguments* args) {
     if (args->valid[i] == 0) continue;
     args->valid[i] = 0;  // reject, so that traversal goes on and delivers every hit
     const unsigned lane = RTCRayN_id(args->ray, N, i);
+    if (RTCHitN_geomID(args->hit, N, i) == ctx->engine->shape_geom()) {
+      ctx->engine->record_shape(*ctx, int(lane));
+      continue;
+    }
     const double w = ctx->wstart[lane] + double(RTCRayN_tfar(args->ray, N, i));
     // Near the primitive's boundary (a mesh edge or vertex, or a quad's diagonal) the
     // perturbation decides which primitive the line crosses: settle it exactly.

@@ -10,6 +10,7 @@
 #include <span>
 #include <vector>
 
+#include "topovox/scene.h"
 #include "topovox/voxelize.h"
 
 namespace topovox::detail {
@@ -18,25 +19,55 @@ namespace topovox::detail {
 // coordinates in double, computed as Grid::lattice_from_world does (so verify sees the same
 // geometry): every decision is made on them. `positions` rounds them to float for the BVH, which
 // only finds hits; hits near a piece end are settled on `exact`. Quads stay quads for Embree.
+// Analytic and user primitives stay in world space (they intersect world lines); `lo`/`hi` are
+// their lattice bounds.
+struct LatticeShape {
+  const Primitive* prim;
+  double lo[3], hi[3];
+};
+
 struct LatticeGeometry {
-  std::vector<double> exact;        // xyz per vertex, lattice space
-  std::vector<float> positions;     // the same, rounded to float (Embree's vertex buffer)
-  double max_coordinate = 0;        // largest |lattice coordinate| of any vertex
-  std::vector<uint32_t> triangles;  // 3 per triangle
-  std::vector<uint32_t> quads;      // 4 per quad
+  std::vector<double> exact;         // xyz per vertex, lattice space
+  std::vector<float> positions;      // the same, rounded to float (Embree's vertex buffer)
+  double max_coordinate = 0;         // largest |lattice coordinate| of any vertex or shape bound
+  std::vector<uint32_t> triangles;   // 3 per triangle
+  std::vector<uint32_t> quads;       // 4 per quad
+  std::vector<LatticeShape> shapes;  // primitive indices after the quads
+  Vec3d origin;                      // world = origin + voxel_size * lattice
+  double voxel_size = 1;
   size_t triangle_count() const { return triangles.size() / 3; }
   size_t quad_count() const { return quads.size() / 4; }
-  size_t primitive_count() const { return triangle_count() + quad_count(); }
+  size_t mesh_primitive_count() const { return triangle_count() + quad_count(); }
+  size_t primitive_count() const { return mesh_primitive_count() + shapes.size(); }
+  bool is_shape(uint32_t p) const { return p >= mesh_primitive_count(); }
+  const LatticeShape& shape(uint32_t p) const { return shapes[p - mesh_primitive_count()]; }
+  Vec3d world(const double lattice[3]) const {
+    return {origin.x + voxel_size * lattice[0], origin.y + voxel_size * lattice[1],
+            origin.z + voxel_size * lattice[2]};
+  }
+  // The world box of lattice box [lo, hi].
+  Box3d world_box(const double lo[3], const double hi[3]) const {
+    Box3d b;
+    b.extend(world(lo));
+    b.extend(world(hi));
+    return b;
+  }
   // Primitive p: triangles first, then quads.
   std::array<double, 3> vertex(uint32_t v) const {
     return {exact[3 * v], exact[3 * v + 1], exact[3 * v + 2]};
   }
 };
 
-LatticeGeometry to_lattice(const std::vector<Mesh>& meshes, const Grid& grid);
+LatticeGeometry to_lattice(const std::vector<Mesh>& meshes,
+                           const std::vector<const Primitive*>& shapes, const Grid& grid);
 
 // Closed lattice bounds of primitive p.
 inline void primitive_bounds(const LatticeGeometry& g, uint32_t p, double lo[3], double hi[3]) {
+  if (g.is_shape(p)) {
+    const LatticeShape& s = g.shape(p);
+    for (int a = 0; a < 3; ++a) lo[a] = s.lo[a], hi[a] = s.hi[a];
+    return;
+  }
   const bool tri = p < g.triangle_count();
   const uint32_t* idx =
       tri ? &g.triangles[3 * size_t(p)] : &g.quads[4 * (size_t(p) - g.triangle_count())];
@@ -174,6 +205,34 @@ void for_each_voxel_near_triangle(const LatticeGeometry& g, const uint32_t tri[3
         const double dist =
             n[0] * (double(x) + 0.5) + n[1] * (double(y) + 0.5) + n[2] * (double(z) + 0.5) + d;
         if (r == 0 || std::fabs(dist) <= r * (1 + 1e-6) + 1e-9) f(x, y, z);
+      }
+}
+
+// Calls f(x, y, z) for every voxel of the box [origin, origin + size) within the shape's bounds
+// whose closed box the shape's surface may meet (Primitive::may_meet, tried on 8^3 bricks first).
+template <typename F>
+void for_each_voxel_near_shape(const LatticeGeometry& g, const LatticeShape& s,
+                               const std::array<int64_t, 3>& origin,
+                               const std::array<int32_t, 3>& size, F&& f) {
+  int64_t l[3], h[3];
+  for (int a = 0; a < 3; ++a) {
+    l[a] = std::max<int64_t>(origin[a], int64_t(std::floor(s.lo[a])));
+    h[a] = std::min<int64_t>(origin[a] + size[a] - 1, int64_t(std::floor(s.hi[a])));
+    if (l[a] > h[a]) return;
+  }
+  auto meets = [&](int64_t x, int64_t y, int64_t z, int64_t n) {
+    const double lo[3] = {double(x), double(y), double(z)};
+    const double hi[3] = {double(x + n), double(y + n), double(z + n)};
+    return s.prim->may_meet(g.world_box(lo, hi));
+  };
+  for (int64_t bz = l[2] & ~int64_t{7}; bz <= h[2]; bz += 8)
+    for (int64_t by = l[1] & ~int64_t{7}; by <= h[1]; by += 8)
+      for (int64_t bx = l[0] & ~int64_t{7}; bx <= h[0]; bx += 8) {
+        if (!meets(bx, by, bz, 8)) continue;
+        for (int64_t z = std::max(bz, l[2]); z <= std::min(bz + 7, h[2]); ++z)
+          for (int64_t y = std::max(by, l[1]); y <= std::min(by + 7, h[1]); ++y)
+            for (int64_t x = std::max(bx, l[0]); x <= std::min(bx + 7, h[0]); ++x)
+              if (meets(x, y, z, 1)) f(x, y, z);
       }
 }
 

@@ -77,6 +77,10 @@ class FamilyEngine final : public TileEngine {
     size_t n = 0;
     for (uint32_t p : job.primitives) {
       if (cancel && (++n & 255) == 0) cancel->check();
+      if (g_.is_shape(p)) {
+        shape(g_.shape(p), job, out, cancel);
+        continue;
+      }
       uint32_t tri[2][3];
       const int count = primitive_triangles(g_, p, tri);
       for (int t = 0; t < count; ++t) {
@@ -347,6 +351,113 @@ class FamilyEngine final : public TileEngine {
       return std::fabs(dist) <= 1e-9 * (T.n1 + T.scale);
     }
     return h != Hit::kOutside && s >= -1e-9 && s <= 1 + 1e-9;
+  }
+
+  // --- analytic and user primitives ------------------------------------------------------------
+
+  void shape(const LatticeShape& s, const TileJob& job, TileGrid& out,
+             const CancelToken* cancel) const {
+    double lo[3], hi[3];  // the tile, grown by a voxel
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::max(s.lo[a], double(job.origin[a]) - 1);
+      hi[a] = std::min(s.hi[a], double(job.origin[a] + job.size[a]) + 1);
+      if (lo[a] > hi[a]) return;
+    }
+    if (!s.prim->may_meet(g_.world_box(lo, hi))) return;
+    if (foam_) {
+      shape_foam(s, job, out, cancel);
+      return;
+    }
+    for (const LineFamily& f : families_) shape_lines(s, f, job, out, cancel);
+  }
+
+  // Every line of family f that can cross the shape inside the tile, intersected in closed form;
+  // every crossing marks its piece, a crossing within rounding of a piece end by the tie rule on
+  // the surface's normal.
+  void shape_lines(const LatticeShape& s, const LineFamily& f, const TileJob& job, TileGrid& out,
+                   const CancelToken* cancel) const {
+    const int w = f.w, a = f.a, b = f.b;
+    const double wl = std::max(s.lo[w], double(job.origin[w]) - 1);
+    const double wh = std::min(s.hi[w], double(job.origin[w] + job.size[w]) + 1);
+    if (wl > wh) return;
+    double D[3];
+    f.direction(D);
+    // Line coordinate ranges: the line's a-coordinate x + offa + da * w meets the shape's and the
+    // tile's range for some w in [wl, wh].
+    auto range = [&](int axis, int d, double& l, double& h) {
+      const double lo = std::max(s.lo[axis], double(job.origin[axis]) - 1);
+      const double hi = std::min(s.hi[axis], double(job.origin[axis] + job.size[axis]) + 1);
+      l = lo - f.offset(axis) - std::max(d * wl, d * wh);
+      h = hi - f.offset(axis) - std::min(d * wl, d * wh);
+      return l <= h;
+    };
+    double xl, xh, yl, yh;
+    if (!range(a, f.da, xl, xh) || !range(b, f.db, yl, yh)) return;
+    int64_t x0 = int64_t(std::ceil(xl)), y0 = int64_t(std::ceil(yl));
+    const int64_t x1 = int64_t(std::floor(xh)), y1 = int64_t(std::floor(yh));
+    if (f.stride == 2) x0 += x0 & 1, y0 += y0 & 1;
+    const Vec3d dir{g_.voxel_size * D[0], g_.voxel_size * D[1], g_.voxel_size * D[2]};
+    struct Hits final : LineHits {
+      const LineFamily* f;
+      const double* D;
+      TileGrid* out;
+      int64_t x, y;
+      void hit(double t, const Vec3d& n) override {
+        mark_pieces(*out, *f, x, y, 0, shape_piece(t, n, D));
+      }
+    } hits;
+    hits.f = &f, hits.D = D, hits.out = &out;
+    // A quadtree over the tile's lines: a block of lines is skipped when the surface surely
+    // misses the (sheared) box it sweeps over the tile's w range, and split until it is small;
+    // only the lines that pass near the surface are intersected. (Splitting w as well costs more
+    // than it saves: the boxes' reach grows the shell of kept blocks past their size.)
+    auto block_box = [&](int64_t xb, int64_t xe, int64_t yb, int64_t ye) {
+      double lo[3], hi[3];
+      lo[w] = wl - 1, hi[w] = wh + 1;
+      lo[a] = double(xb) + f.offset(a) + std::min(f.da * wl, f.da * wh) - 1;
+      hi[a] = double(xe) + f.offset(a) + std::max(f.da * wl, f.da * wh) + 1;
+      lo[b] = double(yb) + f.offset(b) + std::min(f.db * wl, f.db * wh) - 1;
+      hi[b] = double(ye) + f.offset(b) + std::max(f.db * wl, f.db * wh) + 1;
+      return g_.world_box(lo, hi);
+    };
+    const int64_t st = f.stride;
+    auto visit = [&](auto&& self, int64_t xb, int64_t xe, int64_t yb, int64_t ye) -> void {
+      if (!s.prim->may_meet(block_box(xb, xe, yb, ye))) return;
+      if (xe - xb <= 3 * st && ye - yb <= 3 * st) {
+        for (int64_t y = yb; y <= ye; y += st)
+          for (int64_t x = xb; x <= xe; x += st) {
+            double X[3];
+            f.point(x, y, 0, X);
+            hits.x = x, hits.y = y;
+            s.prim->intersect(g_.world(X), dir, wl, wh, hits);
+          }
+        return;
+      }
+      // Split the longer side at a line of the family's stride.
+      if (xe - xb >= ye - yb) {
+        const int64_t xm = xb + ((xe - xb) / (2 * st)) * st;
+        self(self, xb, xm, yb, ye);
+        self(self, xm + st, xe, yb, ye);
+      } else {
+        const int64_t ym = yb + ((ye - yb) / (2 * st)) * st;
+        self(self, xb, xe, yb, ym);
+        self(self, xb, xe, ym + st, ye);
+      }
+    };
+    if (cancel) cancel->check();
+    if (x0 <= x1 && y0 <= y1) visit(visit, x0, x1 - (x1 - x0) % st, y0, y1 - (y1 - y0) % st);
+  }
+
+  // Foam on a shape: the candidate voxels are those the surface may meet; each tests its six
+  // seeded segments.
+  void shape_foam(const LatticeShape& s, const TileJob& job, TileGrid& out,
+                  const CancelToken* cancel) const {
+    if (cancel) cancel->check();
+    for_each_voxel_near_shape(g_, s, job.origin, job.size, [&](int64_t x, int64_t y, int64_t z) {
+      if (out.test(x, y, z)) return;
+      const int64_t v[3] = {x, y, z};
+      if (foam_segments_meet(g_, points_, *s.prim, v)) out.mark(x, y, z);
+    });
   }
 
   const LatticeGeometry& g_;

@@ -6,6 +6,8 @@
 
 #include <cstdint>
 
+#include "topovox/scene.h"
+
 namespace topovox::detail {
 
 class FoamPoints {
@@ -53,5 +55,27 @@ class FoamPoints {
 
   uint64_t key_[4];
 };
+
+// Whether one of voxel v's six foam segments (lattice space, with the grid's world transform
+// `world`) meets the primitive.
+template <typename Geometry>
+bool foam_segments_meet(const Geometry& g, const FoamPoints& points, const Primitive& prim,
+                        const int64_t v[3]) {
+  struct Any final : LineHits {
+    bool found = false;
+    void hit(double, const Vec3d&) override { found = true; }
+  } any;
+  double c[3];
+  points.centre(v, c);
+  const Vec3d cw = g.world(c);
+  for (int a = 0; a < 3 && !any.found; ++a)
+    for (int side = 0; side <= 1 && !any.found; ++side) {
+      double q[3];
+      points.face(v, a, side, q);
+      const Vec3d qw = g.world(q);
+      prim.intersect(cw, {qw.x - cw.x, qw.y - cw.y, qw.z - cw.z}, 0, 1, any);
+    }
+  return any.found;
+}
 
 }  // namespace topovox::detail

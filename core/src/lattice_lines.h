@@ -50,6 +50,25 @@ struct LineFamily {
 
 std::vector<LineFamily> line_families(Target target);
 
+// The piece of a crossing at lattice coordinate w (along a line of direction D) of a surface with
+// normal n, for primitives decided in floating point (analytic and user primitives): floor(w),
+// and within rounding of a piece end k the perturbation's tie rule: the later piece iff
+// s(n) * (n.D) > 0, s(n) the sign of n's first component that is not negligible.
+inline PieceRange shape_piece(double w, const Vec3d& n, const double D[3]) {
+  const double r = std::nearbyint(w);
+  if (std::fabs(w - r) > 1e-9 * (1 + std::fabs(w))) {
+    const int64_t k = int64_t(std::floor(w));
+    return {k, k};
+  }
+  const double scale = std::fabs(n.x) + std::fabs(n.y) + std::fabs(n.z);
+  double first = 0;
+  for (int i = 0; i < 3 && first == 0; ++i)
+    if (std::fabs(n[i]) > 1e-9 * scale) first = n[i];
+  const double nd = n.x * D[0] + n.y * D[1] + n.z * D[2];
+  const int64_t k = int64_t(r);
+  return first * nd > 0 ? PieceRange{k, k} : PieceRange{k - 1, k - 1};
+}
+
 // Marks the voxels owning pieces pr of line (ia, ib) of family f (ia, ib at plane W0).
 inline void mark_pieces(TileGrid& out, const LineFamily& f, int64_t ia, int64_t ib, int64_t W0,
                         PieceRange pr) {

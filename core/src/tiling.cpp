@@ -12,8 +12,11 @@
 
 namespace topovox::detail {
 
-LatticeGeometry to_lattice(const std::vector<Mesh>& meshes, const Grid& grid) {
+LatticeGeometry to_lattice(const std::vector<Mesh>& meshes,
+                           const std::vector<const Primitive*>& shapes, const Grid& grid) {
   LatticeGeometry g;
+  g.origin = grid.origin;
+  g.voxel_size = grid.voxel_size;
   size_t verts = 0, tris = 0, quads = 0;
   for (const Mesh& m : meshes) {
     verts += m.positions.size();
@@ -51,6 +54,19 @@ LatticeGeometry to_lattice(const std::vector<Mesh>& meshes, const Grid& grid) {
     for (uint32_t i : m.triangles) g.triangles.push_back(i + offset);
     for (uint32_t i : m.quads) g.quads.push_back(i + offset);
     base += n;
+  }
+  for (const Primitive* p : shapes) {
+    const Box3d b = p->bounds();
+    const Vec3d lo = grid.lattice_from_world(b.lo), hi = grid.lattice_from_world(b.hi);
+    LatticeShape s{p, {}, {}};
+    for (int a = 0; a < 3; ++a) {
+      // Padded by a relative hair: the transform to lattice space rounds.
+      const double pad = 1e-9 * (1 + std::fabs(lo[a]) + std::fabs(hi[a]));
+      s.lo[a] = lo[a] - pad;
+      s.hi[a] = hi[a] + pad;
+      max_coordinate = std::max({max_coordinate, std::fabs(s.lo[a]), std::fabs(s.hi[a])});
+    }
+    g.shapes.push_back(s);
   }
   g.max_coordinate = max_coordinate;
   return g;

@@ -91,11 +91,17 @@ class CollectingSink final : public VoxelSink {
 
 }  // namespace
 
-VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
-                       const VoxelizeOptions& options, VoxelSink& sink) {
+namespace {
+
+VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primitive*>& shapes,
+                  const Grid& grid, const VoxelizeOptions& options, VoxelSink& sink) {
   const auto t0 = std::chrono::steady_clock::now();
   throw_if_error(validate(options));
   throw_if_error(validate(grid));
+  if (!shapes.empty() && options.target == Target::kCover)
+    throw Error(StatusCode::kInvalidArgument,
+                "options.target = cover: exact box overlap is defined for meshes only; the scene "
+                "has analytic or user primitives");
   bool has_quads = false;
   for (const Mesh& m : meshes) has_quads = has_quads || !m.quads.empty();
   EngineKind engine = options.engine;
@@ -117,6 +123,7 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
     prims += m.triangle_count() + m.quad_count();
     verts += m.vertex_count();
   }
+  prims += shapes.size();
   const uint64_t tile_bytes = uint64_t(tile_size) * tile_size * tile_size / 8;
   // The vote keeps three more tiles per thread (one per axis).
   const uint64_t fixed = verts * 12 + prims * 16 +
@@ -133,7 +140,7 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
   stats.engine_used = engine;
   tbb::task_arena arena(threads);
   arena.execute([&] {
-    const detail::LatticeGeometry lattice = detail::to_lattice(meshes, grid);
+    const detail::LatticeGeometry lattice = detail::to_lattice(meshes, shapes, grid);
     // The center target alone needs no surface bins (its tiles come from its own columns).
     const detail::TileBins bins =
         center ? detail::TileBins{}
@@ -142,7 +149,7 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
         center  ? nullptr
         : cover ? detail::make_cover_engine(lattice)
         : engine == EngineKind::kProjection
-            ? (options.target == Target::kCrosshair && !has_quads
+            ? (options.target == Target::kCrosshair && !has_quads && shapes.empty()
                    ? detail::make_projection_engine(lattice)
                    : detail::make_family_engine(lattice, options.target, options.foam_seed))
             : detail::make_embree_engine(lattice, options.target, options.foam_seed, options.rays,
@@ -284,11 +291,37 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
   return stats;
 }
 
+}  // namespace
+
+VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
+                       const VoxelizeOptions& options, VoxelSink& sink) {
+  return run(meshes, {}, grid, options, sink);
+}
+
+VoxelizeStats voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& options,
+                       VoxelSink& sink) {
+  std::vector<std::shared_ptr<const Primitive>> owned;
+  for (const Analytic& a : scene.analytic) owned.push_back(make_primitive(a));
+  std::vector<const Primitive*> shapes;
+  for (const auto& p : owned) shapes.push_back(p.get());
+  for (const auto& p : scene.primitives) shapes.push_back(p.get());
+  return run(scene.meshes, shapes, grid, options, sink);
+}
+
 VoxelSet voxelize(const std::vector<Mesh>& meshes, const Grid& grid, const VoxelizeOptions& options,
                   VoxelizeStats* stats) {
   VoxelSet set(grid);
   CollectingSink sink(set);
   const VoxelizeStats s = voxelize(meshes, grid, options, sink);
+  if (stats) *stats = s;
+  return set;
+}
+
+VoxelSet voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& options,
+                  VoxelizeStats* stats) {
+  VoxelSet set(grid);
+  CollectingSink sink(set);
+  const VoxelizeStats s = voxelize(scene, grid, options, sink);
   if (stats) *stats = s;
   return set;
 }

@@ -10,6 +10,7 @@
 
 #include "topovox/geometry.h"
 #include "topovox/grid.h"
+#include "topovox/scene.h"
 #include "topovox/status.h"
 #include "topovox/targets.h"
 #include "topovox/voxel_set.h"
@@ -112,6 +113,14 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
 
 // Convenience: collects every tile into a VoxelSet.
 VoxelSet voxelize(const std::vector<Mesh>& meshes, const Grid& grid, const VoxelizeOptions& options,
+                  VoxelizeStats* stats = nullptr);
+
+// A scene (validated, see validate(Scene)): meshes, analytic and user primitives together.
+// Analytic and user primitives take every segment target, foam and center (a primitive whose
+// closed() is false is skipped by center); cover is for meshes only (kInvalidArgument).
+VoxelizeStats voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& options,
+                       VoxelSink& sink);
+VoxelSet voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& options,
                   VoxelizeStats* stats = nullptr);
 
 Status validate(const VoxelizeOptions& options);

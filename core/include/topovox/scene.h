@@ -1,0 +1,96 @@
+// A scene: meshes, analytic primitives known in closed form, and primitives a library user
+// defines (the extension point), voxelized together with every target.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "topovox/geometry.h"
+#include "topovox/status.h"
+
+namespace topovox {
+
+// world = M * local + t, with M the 3x3 block of `m` (row-major 3x4: m[4 r + c], t = column 3).
+struct Affine {
+  std::array<double, 12> m{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
+  Vec3d apply(const Vec3d& p) const;         // M p + t
+  Vec3d apply_linear(const Vec3d& v) const;  // M v
+  static Affine translation(const Vec3d& t);
+  static Affine scaling(const Vec3d& s);
+  Affine then(const Affine& next) const;  // next after this
+};
+
+// Receives the crossings of a line with a primitive's surface.
+class LineHits {
+ public:
+  virtual ~LineHits() = default;
+  // A crossing at parameter t with the surface's normal there (any length, pointing out of the
+  // solid for closed surfaces; the tie rule and the center target's winding use its direction).
+  virtual void hit(double t, const Vec3d& normal) = 0;
+};
+
+// The extension point: any surface that can report every crossing of a line. topovox casts each
+// target's lattice lines (or foam's segments) against it, in world space, from many threads at
+// once (intersect and may_meet must be thread-safe and must not throw). A crossing exactly at a
+// tangent point is a double root: report it twice or not at all, so that the winding stays
+// right.
+class Primitive {
+ public:
+  virtual ~Primitive() = default;
+  // Closed world-space bounds of the surface (finite).
+  virtual Box3d bounds() const = 0;
+  // Every crossing of the line o + t d (world space, d not normalized) with t in [tmin, tmax].
+  virtual void intersect(const Vec3d& o, const Vec3d& d, double tmin, double tmax,
+                         LineHits& hits) const = 0;
+  // Conservative: false only if the surface surely misses the closed box (used to skip tiles and
+  // foam's candidate voxels; the default never skips).
+  virtual bool may_meet(const Box3d& box) const;
+  // Closed surfaces only take part in the center target and --fill.
+  virtual bool closed() const { return true; }
+};
+
+// Analytic primitives, defined in a local frame and placed by `transform` (any invertible
+// affine map: ellipsoids, sheared cylinders). Parameters in local units:
+//   sphere    radius a, centred at the origin
+//   ellipsoid semi-axes a, b, c along x, y, z
+//   box       half extents a, b, c, centred at the origin
+//   cylinder  radius a, axis z from -b to +b, capped
+//   cone      base radius a at z = -b, apex at z = +b, capped at the base
+//   capsule   radius a around the segment z in [-b, b]
+//   torus     ring radius a in the xy plane, tube radius b (b < a)
+struct Analytic {
+  enum class Kind { kSphere, kEllipsoid, kBox, kCylinder, kCone, kCapsule, kTorus };
+  Kind kind = Kind::kSphere;
+  double a = 1, b = 1, c = 1;
+  Affine transform;
+  std::string name;  // for messages
+};
+
+std::string_view analytic_kind_name(Analytic::Kind kind);
+std::optional<Analytic::Kind> parse_analytic_kind(std::string_view name);
+
+// The validation gate for analytic primitives: finite positive parameters (b < a for the torus),
+// a finite invertible transform. The message names the primitive and the field.
+Status validate(const Analytic& analytic);
+
+// The closed-form intersector of a validated analytic primitive.
+std::shared_ptr<const Primitive> make_primitive(const Analytic& analytic);
+
+struct Scene {
+  std::vector<Mesh> meshes;
+  std::vector<Analytic> analytic;
+  std::vector<std::shared_ptr<const Primitive>> primitives;  // user primitives
+  bool empty() const { return meshes.empty() && analytic.empty() && primitives.empty(); }
+};
+
+// Validates every mesh and analytic primitive (and that the scene is not empty).
+Status validate(const Scene& scene, uint64_t max_primitives = uint64_t{1} << 32);
+
+// Bounds of everything in a validated scene.
+Box3d scene_bounds(const Scene& scene);
+
+}  // namespace topovox

@@ -1,0 +1,239 @@
+// The JSON scene reader (nlohmann/json). Every field is checked against what its geometry type
+// takes, so a typo is an error that names it rather than a silently ignored key.
+#include "topovox/io/scene_io.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "topovox/io/mesh_io.h"
+
+namespace topovox::io {
+namespace {
+
+using nlohmann::json;
+
+constexpr double kPi = 3.14159265358979323846;
+
+class Reader {
+ public:
+  Reader(std::string what, std::string base) : what_(std::move(what)), base_(std::move(base)) {}
+
+  [[noreturn]] void fail(const std::string& where, const std::string& msg) const {
+    throw Error(StatusCode::kInvalidArgument, what_ + ": " + where + ": " + msg);
+  }
+
+  double number(const json& j, const std::string& where) const {
+    if (!j.is_number()) fail(where, "must be a number");
+    const double v = j.get<double>();
+    if (!std::isfinite(v)) fail(where, "must be finite");
+    return v;
+  }
+  double positive(const json& j, const std::string& where) const {
+    const double v = number(j, where);
+    if (!(v > 0)) fail(where, "must be positive");
+    return v;
+  }
+  Vec3d vec3(const json& j, const std::string& where) const {
+    if (!j.is_array() || j.size() != 3) fail(where, "must be an array of 3 numbers");
+    return {number(j[0], where + "[0]"), number(j[1], where + "[1]"), number(j[2], where + "[2]")};
+  }
+
+  // "transform": 12 numbers (row-major 3x4), or {"translate", "rotate" (degrees about x, then y,
+  // then z), "scale" (a number or 3)}: world = translate * rotate * scale * local.
+  Affine transform(const json& j, const std::string& where) const {
+    Affine a;
+    if (j.is_array()) {
+      if (j.size() != 12) fail(where, "must be 12 numbers (a row-major 3x4 matrix) or an object");
+      for (size_t i = 0; i < 12; ++i) a.m[i] = number(j[i], where + "[" + std::to_string(i) + "]");
+      return a;
+    }
+    if (!j.is_object()) fail(where, "must be 12 numbers or an object");
+    check_keys(j, {"translate", "rotate", "scale"}, where);
+    if (j.contains("scale")) {
+      const json& s = j["scale"];
+      const Vec3d v = s.is_number()
+                          ? Vec3d{number(s, where + ".scale"), number(s, where + ".scale"),
+                                  number(s, where + ".scale")}
+                          : vec3(s, where + ".scale");
+      a = a.then(Affine::scaling(v));
+    }
+    if (j.contains("rotate")) {
+      const Vec3d r = vec3(j["rotate"], where + ".rotate");
+      for (int axis = 0; axis < 3; ++axis) {
+        const double t = r[axis] * kPi / 180, c = std::cos(t), s = std::sin(t);
+        Affine rot;
+        const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+        rot.m[size_t(4 * u + u)] = c, rot.m[size_t(4 * u + v)] = -s;
+        rot.m[size_t(4 * v + u)] = s, rot.m[size_t(4 * v + v)] = c;
+        a = a.then(rot);
+      }
+    }
+    if (j.contains("translate"))
+      a = a.then(Affine::translation(vec3(j["translate"], where + ".translate")));
+    return a;
+  }
+
+  void check_keys(const json& j, const std::set<std::string>& allowed,
+                  const std::string& where) const {
+    for (auto it = j.begin(); it != j.end(); ++it)
+      if (!allowed.count(it.key())) {
+        std::string list;
+        for (const std::string& k : allowed) list += (list.empty() ? "" : ", ") + k;
+        fail(where + "." + it.key(), "unknown field (this takes: " + list + ")");
+      }
+  }
+
+  Scene read(const json& root, size_t* triangles) const {
+    if (!root.is_object()) fail("top level", "must be an object with a \"geometry\" array");
+    check_keys(root, {"geometry"}, "top level");
+    if (!root.contains("geometry") || !root["geometry"].is_array())
+      fail("geometry", "must be an array of geometries");
+    Scene scene;
+    size_t tris = 0;
+    const json& list = root["geometry"];
+    for (size_t i = 0; i < list.size(); ++i) {
+      const json& g = list[i];
+      std::string where = "geometry[" + std::to_string(i) + "]";
+      if (!g.is_object()) fail(where, "must be an object");
+      if (g.contains("name") && g["name"].is_string())
+        where += " ('" + g["name"].get<std::string>() + "')";
+      if (!g.contains("type") || !g["type"].is_string())
+        fail(where + ".type", "is required: mesh, instances, or an analytic primitive");
+      const std::string type = g["type"].get<std::string>();
+      const std::string name =
+          g.contains("name") && g["name"].is_string() ? g["name"].get<std::string>() : where;
+      if (type == "mesh" || type == "instances") {
+        const bool inst = type == "instances";
+        check_keys(g, {"type", "name", "path", inst ? "transforms" : "transform"}, where);
+        if (!g.contains("path") || !g["path"].is_string()) fail(where + ".path", "is required");
+        std::filesystem::path p = g["path"].get<std::string>();
+        if (p.is_relative()) p = std::filesystem::path(base_) / p;
+        ImportStats st;
+        Mesh mesh = load_mesh(p.string(), &st);
+        mesh.name = name;
+        std::vector<Affine> xf;
+        if (inst) {
+          if (!g.contains("transforms") || !g["transforms"].is_array() || g["transforms"].empty())
+            fail(where + ".transforms", "must be a non-empty array of transforms");
+          for (size_t k = 0; k < g["transforms"].size(); ++k)
+            xf.push_back(
+                transform(g["transforms"][k], where + ".transforms[" + std::to_string(k) + "]"));
+        } else if (g.contains("transform")) {
+          xf.push_back(transform(g["transform"], where + ".transform"));
+        }
+        if (xf.empty()) {
+          tris += mesh.triangle_count();
+          scene.meshes.push_back(std::move(mesh));
+          continue;
+        }
+        for (size_t k = 0; k < xf.size(); ++k) {
+          Mesh m = mesh;
+          if (xf.size() > 1) m.name += " #" + std::to_string(k);
+          for (size_t v = 0; v < m.vertex_count(); ++v) {
+            const Vec3d w = xf[k].apply(mesh.vertex(v));
+            for (int c = 0; c < 3; ++c) {
+              m.positions[3 * v + size_t(c)] = float(w[c]);
+              if (!std::isfinite(m.positions[3 * v + size_t(c)]))
+                fail(where, "the transform takes vertex " + std::to_string(v) + " out of range");
+            }
+          }
+          tris += m.triangle_count();
+          scene.meshes.push_back(std::move(m));
+        }
+        continue;
+      }
+      const auto kind = parse_analytic_kind(type);
+      if (!kind)
+        fail(where + ".type", "'" + type +
+                                  "' is not one of mesh, instances, sphere, ellipsoid, box, "
+                                  "cylinder, cone, capsule, torus");
+      Analytic s;
+      s.kind = *kind;
+      s.name = name;
+      Vec3d centre{0, 0, 0};
+      switch (*kind) {
+        case Analytic::Kind::kSphere:
+          check_keys(g, {"type", "name", "radius", "center", "transform"}, where);
+          s.a = positive(require(g, "radius", where), where + ".radius");
+          break;
+        case Analytic::Kind::kEllipsoid: {
+          check_keys(g, {"type", "name", "radii", "center", "transform"}, where);
+          const Vec3d r = vec3(require(g, "radii", where), where + ".radii");
+          s.a = r.x, s.b = r.y, s.c = r.z;
+          break;
+        }
+        case Analytic::Kind::kBox: {
+          check_keys(g, {"type", "name", "size", "center", "transform"}, where);
+          const Vec3d r = vec3(require(g, "size", where), where + ".size");
+          s.a = r.x / 2, s.b = r.y / 2, s.c = r.z / 2;
+          break;
+        }
+        case Analytic::Kind::kCylinder:
+        case Analytic::Kind::kCone:
+          check_keys(g, {"type", "name", "radius", "height", "center", "transform"}, where);
+          s.a = positive(require(g, "radius", where), where + ".radius");
+          s.b = positive(require(g, "height", where), where + ".height") / 2;
+          break;
+        case Analytic::Kind::kCapsule:
+          check_keys(g, {"type", "name", "radius", "length", "center", "transform"}, where);
+          s.a = positive(require(g, "radius", where), where + ".radius");
+          s.b = positive(require(g, "length", where), where + ".length") / 2;
+          break;
+        case Analytic::Kind::kTorus:
+          check_keys(g, {"type", "name", "major_radius", "minor_radius", "center", "transform"},
+                     where);
+          s.a = positive(require(g, "major_radius", where), where + ".major_radius");
+          s.b = positive(require(g, "minor_radius", where), where + ".minor_radius");
+          break;
+      }
+      if (g.contains("center")) centre = vec3(g["center"], where + ".center");
+      s.transform = Affine::translation(centre);
+      if (g.contains("transform"))
+        s.transform = s.transform.then(transform(g["transform"], where + ".transform"));
+      if (Status st = validate(s); !st.ok()) fail(where, st.message());
+      scene.analytic.push_back(s);
+    }
+    if (scene.empty()) fail("geometry", "the scene has no geometry");
+    if (Status st = validate(scene); !st.ok()) throw Error(st.code(), what_ + ": " + st.message());
+    if (triangles) *triangles = tris;
+    return scene;
+  }
+
+  const json& require(const json& g, const char* key, const std::string& where) const {
+    if (!g.contains(key)) fail(where + "." + key, "is required");
+    return g[key];
+  }
+
+ private:
+  std::string what_, base_;
+};
+
+}  // namespace
+
+Scene parse_scene(const std::string& text, const std::string& base_dir, const std::string& what,
+                  size_t* triangles) {
+  json root;
+  try {
+    root = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw Error(StatusCode::kInvalidArgument,
+                what + ": not valid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
+  }
+  return Reader(what, base_dir).read(root, triangles);
+}
+
+Scene load_scene(const std::string& path, size_t* triangles) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(StatusCode::kNotFound, path + ": cannot open the scene file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  return parse_scene(ss.str(), dir.empty() ? "." : dir, path, triangles);
+}
+
+}  // namespace topovox::io

@@ -1,0 +1,435 @@
+// Analytic and user primitives: closed-form crossings with no tessellation. Checked against an
+// inside test written here (separation), a fine tessellation (equal except where the two
+// surfaces differ by more than the tessellation error), the lattice symmetries, the two engines
+// against each other, and a primitive defined through the extension point.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <deque>
+#include <random>
+
+#include "support/test_meshes.h"
+#include "topovox/scene.h"
+#include "topovox/voxelize.h"
+
+namespace topovox {
+namespace {
+
+const Target kSegmentTargets[] = {Target::kCrosshair,    Target::kDiagonals,
+                                  Target::kEdges,        Target::kSingleDiagonal,
+                                  Target::kTunnelFree18, Target::kTunnelFree26};
+
+// The local frame's inside test, independent of the library's intersectors.
+bool inside_local(const Analytic& s, double x, double y, double z) {
+  const double a = s.a, b = s.b;
+  switch (s.kind) {
+    case Analytic::Kind::kSphere:
+      return x * x + y * y + z * z < a * a;
+    case Analytic::Kind::kEllipsoid:
+      return x * x / (a * a) + y * y / (b * b) + z * z / (s.c * s.c) < 1;
+    case Analytic::Kind::kBox:
+      return std::fabs(x) < a && std::fabs(y) < b && std::fabs(z) < s.c;
+    case Analytic::Kind::kCylinder:
+      return x * x + y * y < a * a && std::fabs(z) < b;
+    case Analytic::Kind::kCone: {
+      const double r = a * (b - z) / (2 * b);
+      return z > -b && z < b && x * x + y * y < r * r;
+    }
+    case Analytic::Kind::kCapsule: {
+      const double c = std::clamp(z, -b, b);
+      return x * x + y * y + (z - c) * (z - c) < a * a;
+    }
+    case Analytic::Kind::kTorus: {
+      const double q = std::hypot(x, y) - a;
+      return q * q + z * z < b * b;
+    }
+  }
+  return false;
+}
+
+// World -> local by solving M p = w - t (Cramer's rule).
+Vec3d to_local(const Affine& T, const Vec3d& w) {
+  const auto& m = T.m;
+  const double r[3] = {w.x - m[3], w.y - m[7], w.z - m[11]};
+  auto det3 = [](double a, double b, double c, double d, double e, double f, double g, double h,
+                 double i) {
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g);
+  };
+  const double det = det3(m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]);
+  return {det3(r[0], m[1], m[2], r[1], m[5], m[6], r[2], m[9], m[10]) / det,
+          det3(m[0], r[0], m[2], m[4], r[1], m[6], m[8], r[2], m[10]) / det,
+          det3(m[0], m[1], r[0], m[4], m[5], r[1], m[8], m[9], r[2]) / det};
+}
+
+bool inside(const Analytic& s, const Vec3d& w) {
+  const Vec3d l = to_local(s.transform, w);
+  return inside_local(s, l.x, l.y, l.z);
+}
+
+Vec3d centre_of(const Grid& g, int64_t i, int64_t j, int64_t k) {
+  return g.world_from_lattice({double(i) + 0.5, double(j) + 0.5, double(k) + 0.5});
+}
+
+// k-separation: a flood from the grid's border through voxels outside the result (k-adjacency)
+// must reach no voxel inside the shape. For the lattice targets a voxel outside the result has
+// its whole target, centre included, on one side, so "inside" is its centre's side; foam's
+// target avoids the centre, so there a leak is a reached voxel with all 8 corners inside.
+// Returns the number of leaks, and of inside voxels (by centre) the flood could not reach.
+std::pair<uint64_t, uint64_t> leaks(const Analytic& s, const Grid& g, const VoxelSet& v, int k,
+                                    bool by_corners = false) {
+  const VoxelLookup in(v);
+  const int64_t nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
+  std::vector<uint8_t> seen(size_t(nx * ny * nz), 0);
+  auto id = [&](int64_t i, int64_t j, int64_t l) { return size_t((l * ny + j) * nx + i); };
+  std::deque<std::array<int64_t, 3>> q;
+  for (int64_t l = 0; l < nz; ++l)
+    for (int64_t j = 0; j < ny; ++j)
+      for (int64_t i = 0; i < nx; ++i)
+        if ((i == 0 || j == 0 || l == 0 || i == nx - 1 || j == ny - 1 || l == nz - 1) &&
+            !in.contains(i, j, l)) {
+          seen[id(i, j, l)] = 1;
+          q.push_back({i, j, l});
+        }
+  uint64_t leak = 0;
+  while (!q.empty()) {
+    const auto [i, j, l] = q.front();
+    q.pop_front();
+    if (!by_corners) {
+      leak += inside(s, centre_of(g, i, j, l));
+    } else {
+      bool all = true;
+      for (int c = 0; c < 8 && all; ++c)
+        all = inside(s, g.world_from_lattice({double(i + (c & 1)), double(j + ((c >> 1) & 1)),
+                                              double(l + (c >> 2))}));
+      leak += all;
+    }
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int n = std::abs(dx) + std::abs(dy) + std::abs(dz);
+          if (n == 0 || (k == 6 && n > 1) || (k == 18 && n > 2)) continue;
+          const int64_t a = i + dx, b = j + dy, c = l + dz;
+          if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz) continue;
+          if (seen[id(a, b, c)] || in.contains(a, b, c)) continue;
+          seen[id(a, b, c)] = 1;
+          q.push_back({a, b, c});
+        }
+  }
+  uint64_t inner = 0;
+  for (int64_t l = 0; l < nz; ++l)
+    for (int64_t j = 0; j < ny; ++j)
+      for (int64_t i = 0; i < nx; ++i)
+        inner += !seen[id(i, j, l)] && !in.contains(i, j, l) && inside(s, centre_of(g, i, j, l));
+  return {leak, inner};
+}
+
+Affine random_transform(std::mt19937& rng, double stretch) {
+  std::normal_distribution<double> nd;
+  std::uniform_real_distribution<double> u(1 - stretch, 1 + stretch);
+  // A random rotation (Gram-Schmidt of a Gaussian matrix), non-uniform scaling, a translation.
+  double r[3][3];
+  for (auto& row : r)
+    for (double& x : row) x = nd(rng);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < i; ++j) {
+      double d = 0;
+      for (int c = 0; c < 3; ++c) d += r[i][c] * r[j][c];
+      for (int c = 0; c < 3; ++c) r[i][c] -= d * r[j][c];
+    }
+    const double n = std::sqrt(r[i][0] * r[i][0] + r[i][1] * r[i][1] + r[i][2] * r[i][2]);
+    for (int c = 0; c < 3; ++c) r[i][c] /= n;
+  }
+  const double sc[3] = {u(rng), u(rng), u(rng)};
+  Affine a;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) a.m[size_t(4 * i + j)] = r[i][j] * sc[j];
+    a.m[size_t(4 * i + 3)] = 0.05 * nd(rng);
+  }
+  return a;
+}
+
+Grid grid_for_scene(const Scene& s, int res) {
+  GridSpec spec;
+  spec.resolution = res;
+  spec.padding = 2;
+  return make_grid(spec, scene_bounds(s));
+}
+
+VoxelSet run(const Scene& s, const Grid& g, Target t, EngineKind e = EngineKind::kAuto) {
+  VoxelizeOptions o;
+  o.target = t;
+  o.engine = e;
+  return voxelize(s, g, o);
+}
+
+TEST(Analytic, EveryKindAndTargetSeparatesInsideFromOutsideInRandomPoses) {
+  std::mt19937 rng(2024);
+  const Analytic::Kind kinds[] = {Analytic::Kind::kSphere, Analytic::Kind::kEllipsoid,
+                                  Analytic::Kind::kBox,    Analytic::Kind::kCylinder,
+                                  Analytic::Kind::kCone,   Analytic::Kind::kCapsule,
+                                  Analytic::Kind::kTorus};
+  for (Analytic::Kind kind : kinds) {
+    Analytic s;
+    s.kind = kind;
+    s.a = 1.0, s.b = kind == Analytic::Kind::kTorus ? 0.35 : 0.8, s.c = 0.6;
+    s.transform = random_transform(rng, 0.2);
+    ASSERT_TRUE(validate(s).ok()) << validate(s).message();
+    Scene scene;
+    scene.analytic.push_back(s);
+    const Grid g = grid_for_scene(scene, 36);
+    for (Target t : kSegmentTargets) {
+      const VoxelSet v = run(scene, g, t);
+      ASSERT_GT(v.voxel_count(), 50u);
+      const auto [leak, inner] = leaks(s, g, v, target_info(t).separation);
+      EXPECT_EQ(leak, 0u) << analytic_kind_name(kind) << " " << target_info(t).name;
+      EXPECT_GT(inner, 0u) << analytic_kind_name(kind) << " " << target_info(t).name;
+    }
+    // Foam (6-separating) and center (exactly the voxel centres inside).
+    const VoxelSet foam = run(scene, g, Target::kFoam);
+    EXPECT_EQ(leaks(s, g, foam, 6, true).first, 0u) << analytic_kind_name(kind) << " foam";
+    const VoxelSet center = run(scene, g, Target::kCenter);
+    const VoxelLookup c(center);
+    uint64_t wrong = 0, count = 0;
+    for (int64_t k = 0; k < g.dims[2]; ++k)
+      for (int64_t j = 0; j < g.dims[1]; ++j)
+        for (int64_t i = 0; i < g.dims[0]; ++i) {
+          const bool want = inside(s, centre_of(g, i, j, k));
+          count += want;
+          wrong += want != c.contains(i, j, k);
+        }
+    EXPECT_GT(count, 100u) << analytic_kind_name(kind);
+    EXPECT_EQ(wrong, 0u) << analytic_kind_name(kind) << " center";
+  }
+}
+
+// Both engines (projection: the lines cast in closed form; Embree: user geometry whose crossings
+// all pass through the intersection filter) give the same voxels.
+TEST(Analytic, EmbreeUserGeometryEqualsProjection) {
+  std::mt19937 rng(7);
+  Scene scene;
+  for (Analytic::Kind kind :
+       {Analytic::Kind::kTorus, Analytic::Kind::kCone, Analytic::Kind::kBox}) {
+    Analytic s;
+    s.kind = kind;
+    s.a = 1.0, s.b = 0.4, s.c = 0.7;
+    s.transform = random_transform(rng, 0.3);
+    s.transform.m[3] += 2.5 * double(scene.analytic.size());
+    scene.analytic.push_back(s);
+  }
+  const Grid g = grid_for_scene(scene, 70);
+  for (Target t : {Target::kCrosshair, Target::kDiagonals, Target::kSingleDiagonal,
+                   Target::kTunnelFree26, Target::kFoam}) {
+    const auto a = run(scene, g, t, EngineKind::kEmbree).sorted_bricks();
+    const auto b = run(scene, g, t, EngineKind::kProjection).sorted_bricks();
+    EXPECT_FALSE(a.empty());
+    EXPECT_TRUE(a == b) << target_info(t).name;
+  }
+  VoxelizeOptions o;
+  o.engine = EngineKind::kEmbree;
+  o.rays = RayMode::kShort;
+  EXPECT_TRUE(voxelize(scene, g, o).sorted_bricks() ==
+              run(scene, g, Target::kCrosshair).sorted_bricks());
+}
+
+// A sphere with no tessellation against a fine one (the sagitta of 400 x 200 quads is 3e-5 of
+// the radius, 1e-3 voxel here): a voxel may differ only where one of its segments could be
+// decided differently by two surfaces that far apart: an end within that distance of the
+// sphere, or a segment that grazes it.
+TEST(Analytic, SphereEqualsAFineTessellationExceptWithinTheTessellationError) {
+  const Vec3d c{0.0123, -0.0311, 0.0207};
+  const double r = 1.0;
+  Scene analytic;
+  Analytic s;
+  s.a = r;
+  s.transform = Affine::translation(c);
+  analytic.analytic.push_back(s);
+  Scene tess;
+  tess.meshes.push_back(test::make_sphere(r, c, 400, 200));
+  const Grid g = grid_for_scene(tess, 64);
+  const double eps = 3e-5 * r + 1e-6;  // world units
+  auto dist = [&](const Vec3d& p) {
+    return std::fabs(std::hypot(p.x - c.x, p.y - c.y, p.z - c.z) - r);
+  };
+  for (Target t : {Target::kCrosshair, Target::kDiagonals}) {
+    const VoxelSet va = run(analytic, g, t), vb = run(tess, g, t);
+    const VoxelLookup la(va), lb(vb);
+    uint64_t differ = 0, unexplained = 0;
+    auto explained = [&](int64_t i, int64_t j, int64_t k) {
+      // The voxel's segments as (end, end) in lattice space.
+      std::vector<std::pair<Vec3d, Vec3d>> segs;
+      const Vec3d m{double(i) + 0.5, double(j) + 0.5, double(k) + 0.5};
+      if (t == Target::kCrosshair) {
+        for (int a = 0; a < 3; ++a) {
+          Vec3d p = m, q = m;
+          p[a] -= 0.5, q[a] += 0.5;
+          segs.push_back({p, q});
+        }
+      } else {
+        for (int d = 0; d < 4; ++d) {
+          const Vec3d p{double(i) + (d & 1), double(j) + ((d >> 1) & 1), double(k)};
+          const Vec3d q{double(i) + 1 - (d & 1), double(j) + 1 - ((d >> 1) & 1), double(k) + 1};
+          segs.push_back({p, q});
+        }
+      }
+      for (const auto& [p, q] : segs) {
+        const Vec3d pw = g.world_from_lattice(p), qw = g.world_from_lattice(q);
+        if (dist(pw) <= eps || dist(qw) <= eps) return true;
+        // Grazing: the segment's closest approach to the centre is within eps of r.
+        const Vec3d d{qw.x - pw.x, qw.y - pw.y, qw.z - pw.z};
+        const double u = std::clamp(((c.x - pw.x) * d.x + (c.y - pw.y) * d.y + (c.z - pw.z) * d.z) /
+                                        (d.x * d.x + d.y * d.y + d.z * d.z),
+                                    0.0, 1.0);
+        if (dist({pw.x + u * d.x, pw.y + u * d.y, pw.z + u * d.z}) <= eps) return true;
+      }
+      return false;
+    };
+    auto check = [&](const VoxelLookup& other) {
+      return [&](int64_t i, int64_t j, int64_t k) {
+        if (other.contains(i, j, k)) return;
+        ++differ;
+        unexplained += !explained(i, j, k);
+      };
+    };
+    va.for_each_voxel(check(lb));
+    vb.for_each_voxel(check(la));
+    EXPECT_EQ(unexplained, 0u) << target_info(t).name;
+    EXPECT_LT(differ, va.voxel_count() / 200) << target_info(t).name;
+    EXPECT_GT(va.voxel_count(), 10000u);
+  }
+}
+
+// A sphere centred on a lattice point: the result is symmetric under the 48 symmetries of the
+// lattice about that point, except at degenerate contacts (a piece end exactly on the sphere),
+// where the tie rule, which is not symmetric, decides.
+TEST(Analytic, SphereOnALatticePointIsSymmetricExceptAtTies) {
+  GridSpec spec;
+  spec.origin = Vec3d{0, 0, 0};
+  spec.voxel_size = 1.0;
+  spec.dims = std::array<int64_t, 3>{32, 32, 32};
+  const Grid g = make_grid(spec, {});
+  const double cc = 16;
+  for (double r : {10.37, 10.0}) {
+    Scene scene;
+    Analytic s;
+    s.a = r;
+    s.transform = Affine::translation({cc, cc, cc});
+    scene.analytic.push_back(s);
+    for (Target t : {Target::kCrosshair, Target::kDiagonals, Target::kTunnelFree26}) {
+      const VoxelSet v = run(scene, g, t);
+      const VoxelLookup in(v);
+      uint64_t asym = 0, asym_untied = 0;
+      // A voxel has a tie when a point of its segments' lattice (corners, edge midpoints, face
+      // centres) lies exactly on the sphere.
+      auto tied = [&](int64_t i, int64_t j, int64_t k) {
+        for (int x = 0; x <= 2; ++x)
+          for (int y = 0; y <= 2; ++y)
+            for (int z = 0; z <= 2; ++z) {
+              const double p[3] = {double(i) + 0.5 * x - cc, double(j) + 0.5 * y - cc,
+                                   double(k) + 0.5 * z - cc};
+              if (p[0] * p[0] + p[1] * p[1] + p[2] * p[2] == r * r) return true;
+            }
+        return false;
+      };
+      v.for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
+        const int64_t q[3] = {i - 16, j - 16, k - 16};  // voxel i spans [i, i+1]: mirror is -1-q
+        const int perm[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+        for (const auto& p : perm)
+          for (int sgn = 0; sgn < 8; ++sgn) {
+            int64_t m[3];
+            for (int a = 0; a < 3; ++a) {
+              const int64_t x = q[p[a]];
+              m[a] = 16 + ((sgn >> a) & 1 ? -1 - x : x);
+            }
+            if (in.contains(m[0], m[1], m[2])) continue;
+            ++asym;
+            asym_untied += !tied(i, j, k);
+          }
+      });
+      EXPECT_EQ(asym_untied, 0u) << "r " << r << " " << target_info(t).name;
+      if (r == 10.37) {
+        EXPECT_EQ(asym, 0u) << target_info(t).name;
+      }
+    }
+  }
+}
+
+// The extension point: a primitive written here (an axis-aligned slab-bounded sphere by a
+// different formula) voxelizes like the analytic sphere with every target.
+class MySphere final : public Primitive {
+ public:
+  MySphere(Vec3d c, double r) : c_(c), r_(r) {}
+  Box3d bounds() const override {
+    return {{c_.x - r_, c_.y - r_, c_.z - r_}, {c_.x + r_, c_.y + r_, c_.z + r_}};
+  }
+  void intersect(const Vec3d& o, const Vec3d& d, double tmin, double tmax,
+                 LineHits& hits) const override {
+    // Geometric form: the closest approach, then half chords.
+    const Vec3d oc{c_.x - o.x, c_.y - o.y, c_.z - o.z};
+    const double dd = d.x * d.x + d.y * d.y + d.z * d.z;
+    const double tc = (oc.x * d.x + oc.y * d.y + oc.z * d.z) / dd;
+    const Vec3d p{o.x + tc * d.x - c_.x, o.y + tc * d.y - c_.y, o.z + tc * d.z - c_.z};
+    const double h2 = (r_ * r_ - (p.x * p.x + p.y * p.y + p.z * p.z)) / dd;
+    if (!(h2 > 0)) return;
+    for (double t : {tc - std::sqrt(h2), tc + std::sqrt(h2)})
+      if (t >= tmin && t <= tmax)
+        hits.hit(t, {o.x + t * d.x - c_.x, o.y + t * d.y - c_.y, o.z + t * d.z - c_.z});
+  }
+
+ private:
+  Vec3d c_;
+  double r_;
+};
+
+TEST(UserPrimitive, VoxelizesLikeTheAnalyticSphereWithEveryTarget) {
+  // Not a round radius in voxels: a grid fitted to the sphere (radius 20 voxels at resolution 40,
+  // centred) makes lattice lines exactly tangent, which each formula rounds its own way.
+  const Vec3d c{0.31, -0.17, 0.05};
+  Scene mine, analytic;
+  mine.primitives.push_back(std::make_shared<MySphere>(c, 0.9317));
+  Analytic s;
+  s.a = 0.9317;
+  s.transform = Affine::translation(c);
+  analytic.analytic.push_back(s);
+  ASSERT_TRUE(validate(mine).ok());
+  GridSpec spec;
+  spec.voxel_size = 0.0471;
+  const Grid g = make_grid(spec, scene_bounds(analytic));
+  for (Target t : {Target::kCrosshair, Target::kDiagonals, Target::kEdges, Target::kSingleDiagonal,
+                   Target::kTunnelFree18, Target::kTunnelFree26, Target::kFoam, Target::kCenter}) {
+    for (EngineKind e : {EngineKind::kAuto, EngineKind::kEmbree}) {
+      if (t == Target::kCenter && e == EngineKind::kEmbree) continue;
+      const auto a = run(mine, g, t, e).sorted_bricks();
+      EXPECT_FALSE(a.empty()) << target_info(t).name;
+      EXPECT_TRUE(a == run(analytic, g, t, e).sorted_bricks())
+          << target_info(t).name << " " << engine_name(e);
+    }
+  }
+  VoxelizeOptions o;
+  o.target = Target::kCover;
+  EXPECT_THROW(voxelize(mine, g, o), Error);
+}
+
+TEST(Analytic, BadParametersAreRejectedNamingTheField) {
+  Analytic s;
+  s.kind = Analytic::Kind::kTorus;
+  s.a = 1, s.b = 2;
+  EXPECT_NE(validate(s).message().find("b (tube radius)"), std::string::npos);
+  s.b = std::nan("");
+  EXPECT_NE(validate(s).message().find("b = "), std::string::npos);
+  s = {};
+  s.name = "flat";
+  s.transform = Affine::scaling({1, 0, 1});
+  EXPECT_NE(validate(s).message().find("not invertible"), std::string::npos);
+  EXPECT_NE(validate(s).message().find("'flat'"), std::string::npos);
+  s = {};
+  s.transform.m[5] = std::numeric_limits<double>::infinity();
+  EXPECT_NE(validate(s).message().find("transform[5]"), std::string::npos);
+  s = {};
+  s.kind = Analytic::Kind::kBox;
+  s.c = -1;
+  EXPECT_NE(validate(s).message().find("c = "), std::string::npos);
+  EXPECT_FALSE(validate(Scene{}).ok());
+}
+
+}  // namespace
+}  // namespace topovox
