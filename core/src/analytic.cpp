@@ -9,6 +9,8 @@
 
 namespace topovox {
 
+bool detail_quadric(const Primitive& p, double Q[9], double t[3]);
+
 Vec3d Affine::apply(const Vec3d& p) const {
   return {m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3], m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7],
           m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11]};
@@ -194,6 +196,8 @@ class AnalyticPrimitive final : public Primitive {
   }
 
   Box3d bounds() const override { return bounds_; }
+  const Analytic& spec() const { return s_; }
+  const double* inverse() const { return inv_; }
 
   void intersect(const Vec3d& o, const Vec3d& d, double tmin, double tmax,
                  LineHits& hits) const override {
@@ -410,6 +414,34 @@ class AnalyticPrimitive final : public Primitive {
 };
 
 }  // namespace
+
+namespace detail {
+
+// The world quadric (w - t)^T Q (w - t) = 1 of an analytic sphere or ellipsoid (false for other
+// primitives): Q = inv^T diag(1/a^2, 1/b^2, 1/c^2) inv, inv the transform's inverse.
+bool analytic_quadric(const Primitive& p, double Q[9], double t[3]) {
+  return detail_quadric(p, Q, t);
+}
+
+}  // namespace detail
+
+bool detail_quadric(const Primitive& p, double Q[9], double t[3]) {
+  const auto* a = dynamic_cast<const AnalyticPrimitive*>(&p);
+  if (!a) return false;
+  const Analytic& s = a->spec();
+  if (s.kind != Analytic::Kind::kSphere && s.kind != Analytic::Kind::kEllipsoid) return false;
+  const double k[3] = {s.a, s.kind == Analytic::Kind::kSphere ? s.a : s.b,
+                       s.kind == Analytic::Kind::kSphere ? s.a : s.c};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) {
+      double v = 0;
+      for (int i = 0; i < 3; ++i)
+        v += a->inverse()[3 * i + r] * a->inverse()[3 * i + c] / (k[i] * k[i]);
+      Q[3 * r + c] = v;
+    }
+  t[0] = s.transform.m[3], t[1] = s.transform.m[7], t[2] = s.transform.m[11];
+  return true;
+}
 
 std::string_view analytic_kind_name(Analytic::Kind kind) {
   return kKindNames[int(kind)];

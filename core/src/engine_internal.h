@@ -24,7 +24,14 @@ namespace topovox::detail {
 struct LatticeShape {
   const Primitive* prim;
   double lo[3], hi[3];
+  // Spheres and ellipsoids: the lattice quadric (L - c)^T Q (L - c) = 1, which the projection
+  // engine solves per line with a few multiplications instead of a call.
+  bool quadric = false;
+  double Q[9], c[3];
 };
+
+// The world quadric of an analytic sphere or ellipsoid (analytic.cpp).
+bool analytic_quadric(const Primitive& p, double Q[9], double t[3]);
 
 struct LatticeGeometry {
   std::vector<double> exact;         // xyz per vertex, lattice space

@@ -368,7 +368,93 @@ class FamilyEngine final : public TileEngine {
       shape_foam(s, job, out, cancel);
       return;
     }
-    for (const LineFamily& f : families_) shape_lines(s, f, job, out, cancel);
+    for (const LineFamily& f : families_) {
+      if (s.quadric)
+        quadric_lines(s, f, job, out, cancel);
+      else
+        shape_lines(s, f, job, out, cancel);
+    }
+  }
+
+  // Spheres and ellipsoids: on line (x, y) the crossing solves A t^2 + B t + C = 0 with A fixed
+  // per family and B, C polynomials in x; per row the lines with a positive discriminant form
+  // one interval, found in closed form, so only lines that cross are visited.
+  void quadric_lines(const LatticeShape& s, const LineFamily& f, const TileJob& job, TileGrid& out,
+                     const CancelToken* cancel) const {
+    const int w = f.w, a = f.a, b = f.b;
+    const double wl = std::max(s.lo[w], double(job.origin[w]) - 1);
+    const double wh = std::min(s.hi[w], double(job.origin[w] + job.size[w]) + 1);
+    if (wl > wh) return;
+    double D[3];
+    f.direction(D);
+    const double* Q = s.Q;
+    auto qf = [&](const double u[3], const double v[3]) {  // u^T Q v
+      double r = 0;
+      for (int i = 0; i < 3; ++i)
+        r += u[i] * (Q[3 * i] * v[0] + Q[3 * i + 1] * v[1] + Q[3 * i + 2] * v[2]);
+      return r;
+    };
+    double ea[3] = {0, 0, 0};
+    ea[a] = 1;
+    const double A = qf(D, D);
+    if (!(A > 0)) return;
+    const double B1 = 2 * qf(D, ea), C2 = qf(ea, ea);
+    // Line coordinate ranges from the bounds, as in shape_lines.
+    auto range = [&](int axis, int d, double& l, double& h) {
+      const double lo = std::max(s.lo[axis], double(job.origin[axis]) - 1);
+      const double hi = std::min(s.hi[axis], double(job.origin[axis] + job.size[axis]) + 1);
+      l = lo - f.offset(axis) - std::max(d * wl, d * wh);
+      h = hi - f.offset(axis) - std::min(d * wl, d * wh);
+      return l <= h;
+    };
+    double xl, xh, yl, yh;
+    if (!range(a, f.da, xl, xh) || !range(b, f.db, yl, yh)) return;
+    int64_t y0 = int64_t(std::ceil(yl));
+    const int64_t y1 = int64_t(std::floor(yh));
+    if (f.stride == 2) y0 += y0 & 1;
+    for (int64_t y = y0; y <= y1; y += f.stride) {
+      if (cancel && (y & 63) == 0) cancel->check();
+      double X0[3];
+      f.point(0, y, 0, X0);
+      const double q0[3] = {X0[0] - s.c[0], X0[1] - s.c[1], X0[2] - s.c[2]};
+      // B(x) = B0 + B1 x, C(x) = C0 + C1 x + C2 x^2; disc = B^2 - 4 A C.
+      const double B0 = 2 * qf(D, q0), C0 = qf(q0, q0) - 1, C1 = 2 * qf(ea, q0);
+      const double al = B1 * B1 - 4 * A * C2, be = 2 * B0 * B1 - 4 * A * C1,
+                   ga = B0 * B0 - 4 * A * C0;
+      double lo = xl, hi = xh;
+      if (al < 0) {
+        const double d2 = be * be - 4 * al * ga;
+        if (!(d2 > 0)) continue;
+        const double sq = std::sqrt(d2);
+        double r1 = (-be + sq) / (2 * al), r2 = (-be - sq) / (2 * al);
+        if (r1 > r2) std::swap(r1, r2);
+        lo = std::max(lo, r1 - 1), hi = std::min(hi, r2 + 1);  // a line of slack each side
+      }
+      if (!(lo <= hi)) continue;
+      int64_t x0 = int64_t(std::ceil(lo));
+      const int64_t x1 = int64_t(std::floor(hi));
+      if (f.stride == 2) x0 += x0 & 1;
+      for (int64_t x = x0; x <= x1; x += f.stride) {
+        const double xd = double(x);
+        const double Bx = B0 + B1 * xd, Cx = C0 + (C1 + C2 * xd) * xd;
+        const double disc = Bx * Bx - 4 * A * Cx;
+        if (!(disc > 0)) continue;  // a tangent line crosses nothing
+        const double sq = std::sqrt(disc);
+        const double qq = -0.5 * (Bx + std::copysign(sq, Bx));
+        const double roots[2] = {qq / A, Cx / qq};
+        for (double t : roots) {
+          if (t < wl || t > wh) continue;
+          double L[3];
+          f.point(x, y, 0, L);
+          const double p[3] = {L[0] + t * D[0] - s.c[0], L[1] + t * D[1] - s.c[1],
+                               L[2] + t * D[2] - s.c[2]};
+          const Vec3d nrm{Q[0] * p[0] + Q[1] * p[1] + Q[2] * p[2],
+                          Q[3] * p[0] + Q[4] * p[1] + Q[5] * p[2],
+                          Q[6] * p[0] + Q[7] * p[1] + Q[8] * p[2]};
+          mark_pieces(out, f, x, y, 0, shape_piece(t, nrm, D));
+        }
+      }
+    }
   }
 
   // Every line of family f that can cross the shape inside the tile, intersected in closed form;

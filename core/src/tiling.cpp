@@ -58,7 +58,14 @@ LatticeGeometry to_lattice(const std::vector<Mesh>& meshes,
   for (const Primitive* p : shapes) {
     const Box3d b = p->bounds();
     const Vec3d lo = grid.lattice_from_world(b.lo), hi = grid.lattice_from_world(b.hi);
-    LatticeShape s{p, {}, {}};
+    LatticeShape s{p, {}, {}, false, {}, {}};
+    double Q[9], t[3];
+    if (analytic_quadric(*p, Q, t)) {
+      s.quadric = true;
+      for (int i = 0; i < 9; ++i) s.Q[i] = Q[i] * grid.voxel_size * grid.voxel_size;
+      const Vec3d lc = grid.lattice_from_world({t[0], t[1], t[2]});
+      s.c[0] = lc.x, s.c[1] = lc.y, s.c[2] = lc.z;
+    }
     for (int a = 0; a < 3; ++a) {
       // Padded by a relative hair: the transform to lattice space rounds.
       const double pad = 1e-9 * (1 + std::fabs(lo[a]) + std::fabs(hi[a]));
