@@ -3,6 +3,8 @@ add_library(topovox_core STATIC
   src/status.cpp
   src/geometry.cpp
   src/analytic.cpp
+  src/curves.cpp
+  src/curve_engine.cpp
   src/grid.cpp
   src/targets.cpp
   src/voxel_set.cpp

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 
+#include "curve_internal.h"
 #include "topovox/scene.h"
 
 namespace topovox {
@@ -493,6 +494,10 @@ Status validate(const Scene& scene, uint64_t max_primitives) {
   for (const Analytic& a : scene.analytic)
     if (Status s = validate(a); !s.ok()) return s;
   total += scene.analytic.size() + scene.primitives.size();
+  for (const Curves& c : scene.curves) {
+    if (Status s = validate(c); !s.ok()) return s;
+    total += c.segments.size();
+  }
   for (size_t i = 0; i < scene.primitives.size(); ++i) {
     if (!scene.primitives[i])
       return {StatusCode::kInvalidArgument, "scene.primitives[" + std::to_string(i) + "] is null"};
@@ -522,6 +527,10 @@ Box3d scene_bounds(const Scene& scene) {
   for (const auto& p : scene.primitives) {
     const Box3d pb = p->bounds();
     b.extend(pb.lo), b.extend(pb.hi);
+  }
+  for (const Curves& c : scene.curves) {
+    const Box3d cb = curve_bounds(c);
+    b.extend(cb.lo), b.extend(cb.hi);
   }
   return b;
 }

@@ -333,7 +333,7 @@ class EmbreeEngine final : public TileEngine {
                       (D[0] * D[0] + D[1] * D[1] + D[2] * D[2]);
     PieceRange out{0, -1};
     for (uint32_t q : prims) {
-      if (g_.is_shape(q)) break;  // shapes come after the meshes' primitives
+      if (!g_.is_mesh(q)) break;  // shapes and curves come after the meshes' primitives
       double lo[3], hi[3];
       primitive_bounds(g_, q, lo, hi);
       bool near = true;
@@ -397,7 +397,7 @@ class EmbreeEngine final : public TileEngine {
       return std::fabs(x - r) <= 1e-9 * (1 + std::fabs(x));
     };
     for (uint32_t p : job.primitives) {
-      if (g_.is_shape(p)) break;  // shapes come after the meshes' primitives
+      if (!g_.is_mesh(p)) break;  // shapes and curves come after the meshes' primitives
       uint32_t tri[2][3];
       const int nt = primitive_triangles(p, tri);
       for (int t = 0; t < nt; ++t)

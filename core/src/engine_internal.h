@@ -33,6 +33,12 @@ struct LatticeShape {
 // The world quadric of an analytic sphere or ellipsoid (analytic.cpp).
 bool analytic_quadric(const Primitive& p, double Q[9], double t[3]);
 
+// A curve segment's centre line in lattice space: q[axis][k] t^k, t in [0, 1].
+struct LatticeCurve {
+  double q[3][4];
+  double lo[3], hi[3];
+};
+
 struct LatticeGeometry {
   std::vector<double> exact;         // xyz per vertex, lattice space
   std::vector<float> positions;      // the same, rounded to float (Embree's vertex buffer)
@@ -40,14 +46,22 @@ struct LatticeGeometry {
   std::vector<uint32_t> triangles;   // 3 per triangle
   std::vector<uint32_t> quads;       // 4 per quad
   std::vector<LatticeShape> shapes;  // primitive indices after the quads
+  std::vector<LatticeCurve> curves;  // primitive indices after the shapes
   Vec3d origin;                      // world = origin + voxel_size * lattice
   double voxel_size = 1;
   size_t triangle_count() const { return triangles.size() / 3; }
   size_t quad_count() const { return quads.size() / 4; }
   size_t mesh_primitive_count() const { return triangle_count() + quad_count(); }
-  size_t primitive_count() const { return mesh_primitive_count() + shapes.size(); }
-  bool is_shape(uint32_t p) const { return p >= mesh_primitive_count(); }
+  size_t primitive_count() const { return mesh_primitive_count() + shapes.size() + curves.size(); }
+  bool is_mesh(uint32_t p) const { return p < mesh_primitive_count(); }
+  bool is_shape(uint32_t p) const {
+    return p >= mesh_primitive_count() && p < mesh_primitive_count() + shapes.size();
+  }
+  bool is_curve(uint32_t p) const { return p >= mesh_primitive_count() + shapes.size(); }
   const LatticeShape& shape(uint32_t p) const { return shapes[p - mesh_primitive_count()]; }
+  const LatticeCurve& curve(uint32_t p) const {
+    return curves[p - mesh_primitive_count() - shapes.size()];
+  }
   Vec3d world(const double lattice[3]) const {
     return {origin.x + voxel_size * lattice[0], origin.y + voxel_size * lattice[1],
             origin.z + voxel_size * lattice[2]};
@@ -66,13 +80,19 @@ struct LatticeGeometry {
 };
 
 LatticeGeometry to_lattice(const std::vector<Mesh>& meshes,
-                           const std::vector<const Primitive*>& shapes, const Grid& grid);
+                           const std::vector<const Primitive*>& shapes,
+                           const std::vector<Curves>& curves, const Grid& grid);
 
 // Closed lattice bounds of primitive p.
 inline void primitive_bounds(const LatticeGeometry& g, uint32_t p, double lo[3], double hi[3]) {
   if (g.is_shape(p)) {
     const LatticeShape& s = g.shape(p);
     for (int a = 0; a < 3; ++a) lo[a] = s.lo[a], hi[a] = s.hi[a];
+    return;
+  }
+  if (g.is_curve(p)) {
+    const LatticeCurve& c = g.curve(p);
+    for (int a = 0; a < 3; ++a) lo[a] = c.lo[a], hi[a] = c.hi[a];
     return;
   }
   const bool tri = p < g.triangle_count();
@@ -336,6 +356,8 @@ std::unique_ptr<TileEngine> make_family_engine(const LatticeGeometry& g, Target 
 std::unique_ptr<TileEngine> make_cover_engine(const LatticeGeometry& g);
 // The center target (voxel centres inside by non-zero winding) for the tile; marks `out`, which
 // may already hold a surface target's voxels (--fill: union). `tiles` must outlive the engine.
+// The 1D targets (sheets, faces) on curves: their crossings with the lattice planes.
+std::unique_ptr<TileEngine> make_curve_engine(const LatticeGeometry& g, Target target);
 std::unique_ptr<TileEngine> make_center_engine(const LatticeGeometry& g, const SolidTiles& tiles);
 
 }  // namespace topovox::detail

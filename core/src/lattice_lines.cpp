@@ -45,7 +45,9 @@ std::vector<LineFamily> line_families(Target target) {
     }
     case Target::kFoam:  // short per-voxel segments, not lines (embree_engine.cpp)
     case Target::kCenter:
-    case Target::kCover:  // decided by box overlap (cover_engine.cpp), not by lines
+    case Target::kCover:   // decided by box overlap (cover_engine.cpp), not by lines
+    case Target::kSheets:  // curves against planes (curve_engine.cpp)
+    case Target::kFaces:
       break;
   }
   return f;

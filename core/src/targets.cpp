@@ -25,6 +25,14 @@ const std::vector<TargetInfo>& target_catalogue() {
        0},
       {Target::kCenter, "center", "solid: voxel centres inside (non-zero winding)",
        "the voxel centre (solids: inside by the winding number along the centre lines)", 6, 0},
+      {Target::kSheets, "sheets", "curves: 26-connected",
+       "the three squares bisecting the voxel (a curve's crossing of a mid-plane marks the voxel "
+       "it lies in)",
+       0, 0, 26},
+      {Target::kFaces, "faces", "curves: 6-connected",
+       "the voxel's boundary (a curve's crossing of a face marks both voxels, of an edge 4, of a "
+       "corner 8)",
+       0, 0, 6},
   };
   return catalogue;
 }

@@ -8,12 +8,14 @@
 #include <bit>
 #include <cstring>
 
+#include "curve_internal.h"
 #include "engine_internal.h"
 
 namespace topovox::detail {
 
 LatticeGeometry to_lattice(const std::vector<Mesh>& meshes,
-                           const std::vector<const Primitive*>& shapes, const Grid& grid) {
+                           const std::vector<const Primitive*>& shapes,
+                           const std::vector<Curves>& curves, const Grid& grid) {
   LatticeGeometry g;
   g.origin = grid.origin;
   g.voxel_size = grid.voxel_size;
@@ -75,6 +77,22 @@ LatticeGeometry to_lattice(const std::vector<Mesh>& meshes,
     }
     g.shapes.push_back(s);
   }
+  for (const Curves& c : curves)
+    for (size_t seg = 0; seg < c.segments.size(); ++seg) {
+      double q[3][4];
+      segment_cubic(c, seg, q);
+      LatticeCurve lc{};
+      const double o[3] = {grid.origin.x, grid.origin.y, grid.origin.z};
+      for (int a = 0; a < 3; ++a) {
+        lc.q[a][0] = (q[a][0] - o[a]) / grid.voxel_size;
+        for (int k = 1; k < 4; ++k) lc.q[a][k] = q[a][k] / grid.voxel_size;
+        cubic_bounds(lc.q[a], lc.lo[a], lc.hi[a]);
+        const double pad = 1e-9 * (1 + std::fabs(lc.lo[a]) + std::fabs(lc.hi[a]));
+        lc.lo[a] -= pad, lc.hi[a] += pad;
+        max_coordinate = std::max({max_coordinate, std::fabs(lc.lo[a]), std::fabs(lc.hi[a])});
+      }
+      g.curves.push_back(lc);
+    }
   g.max_coordinate = max_coordinate;
   return g;
 }

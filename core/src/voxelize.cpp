@@ -62,6 +62,13 @@ Status validate(const VoxelizeOptions& o) {
     return {StatusCode::kInvalidArgument,
             std::string("options.engine = ") + engine_name(o.engine) +
                 ": the center target counts windings with its own engine; use engine auto"};
+  if (is_curve_target(o.target) && (o.engine != EngineKind::kAuto || o.rays != RayMode::kLong))
+    return {StatusCode::kInvalidArgument,
+            std::string("options.engine/rays: the ") + std::string(target_info(o.target).name) +
+                " target solves curves against the lattice planes with its own engine; use "
+                "engine auto and long rays"};
+  if (is_curve_target(o.target) && o.fill)
+    return {StatusCode::kInvalidArgument, "options.fill: curves bound no solid"};
   if (o.target == Target::kCenter && o.rays == RayMode::kShort)
     return {StatusCode::kInvalidArgument,
             "options.rays: the center target casts no rays; short rays do not apply"};
@@ -94,10 +101,23 @@ class CollectingSink final : public VoxelSink {
 namespace {
 
 VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primitive*>& shapes,
-                  const Grid& grid, const VoxelizeOptions& options, VoxelSink& sink) {
+                  const std::vector<Curves>& curves, const Grid& grid,
+                  const VoxelizeOptions& options, VoxelSink& sink) {
   const auto t0 = std::chrono::steady_clock::now();
   throw_if_error(validate(options));
   throw_if_error(validate(grid));
+  const bool curve_target = is_curve_target(options.target);
+  if (curve_target && (!meshes.empty() || !shapes.empty()))
+    throw Error(StatusCode::kInvalidArgument,
+                std::string("options.target = ") + std::string(target_info(options.target).name) +
+                    ": the 1D targets take curves; the scene also has meshes or primitives "
+                    "(voxelize those with a surface target)");
+  if (!curve_target && !curves.empty())
+    throw Error(StatusCode::kInvalidArgument,
+                std::string("options.target = ") + std::string(target_info(options.target).name) +
+                    ": the scene has curves, which are voxelized as their centre lines with the "
+                    "1D targets sheets or faces (curves as tubes for surface targets are not "
+                    "supported yet)");
   if (!shapes.empty() && options.target == Target::kCover)
     throw Error(StatusCode::kInvalidArgument,
                 "options.target = cover: exact box overlap is defined for meshes only; the scene "
@@ -111,7 +131,7 @@ VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primi
   const bool solid = center || options.fill;  // a center pass, alone or added to a surface
   // Auto: projection for every segment target and foam (no ray tracing), unless the caller
   // asks for the paper's literal short rays, which only the Embree engine casts.
-  if (engine == EngineKind::kAuto && !cover && !center)
+  if (engine == EngineKind::kAuto && !cover && !center && !curve_target)
     engine = options.rays == RayMode::kLong ? EngineKind::kProjection : EngineKind::kEmbree;
 
   const int threads = options.threads > 0 ? options.threads
@@ -124,6 +144,7 @@ VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primi
     verts += m.vertex_count();
   }
   prims += shapes.size();
+  for (const Curves& c : curves) prims += c.segments.size();
   const uint64_t tile_bytes = uint64_t(tile_size) * tile_size * tile_size / 8;
   // The vote keeps three more tiles per thread (one per axis).
   const uint64_t fixed = verts * 12 + prims * 16 +
@@ -140,14 +161,15 @@ VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primi
   stats.engine_used = engine;
   tbb::task_arena arena(threads);
   arena.execute([&] {
-    const detail::LatticeGeometry lattice = detail::to_lattice(meshes, shapes, grid);
+    const detail::LatticeGeometry lattice = detail::to_lattice(meshes, shapes, curves, grid);
     // The center target alone needs no surface bins (its tiles come from its own columns).
     const detail::TileBins bins =
         center ? detail::TileBins{}
                : detail::bin_primitives(lattice, grid, tile_size, options.memory_budget - fixed);
     std::unique_ptr<detail::TileEngine> eng =
-        center  ? nullptr
-        : cover ? detail::make_cover_engine(lattice)
+        center         ? nullptr
+        : cover        ? detail::make_cover_engine(lattice)
+        : curve_target ? detail::make_curve_engine(lattice, options.target)
         : engine == EngineKind::kProjection
             ? (options.target == Target::kCrosshair && !has_quads && shapes.empty()
                    ? detail::make_projection_engine(lattice)
@@ -295,7 +317,7 @@ VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primi
 
 VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
                        const VoxelizeOptions& options, VoxelSink& sink) {
-  return run(meshes, {}, grid, options, sink);
+  return run(meshes, {}, {}, grid, options, sink);
 }
 
 VoxelizeStats voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& options,
@@ -305,7 +327,7 @@ VoxelizeStats voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptio
   std::vector<const Primitive*> shapes;
   for (const auto& p : owned) shapes.push_back(p.get());
   for (const auto& p : scene.primitives) shapes.push_back(p.get());
-  return run(scene.meshes, shapes, grid, options, sink);
+  return run(scene.meshes, shapes, scene.curves, grid, options, sink);
 }
 
 VoxelSet voxelize(const std::vector<Mesh>& meshes, const Grid& grid, const VoxelizeOptions& options,

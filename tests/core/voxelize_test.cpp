@@ -314,6 +314,8 @@ std::vector<std::pair<std::array<double, 3>, std::array<int, 3>>> target_segment
         for (const auto& d : target_segments(Target::kDiagonals, i, j, k)) s.push_back(d);
       break;
     case Target::kCenter:
+    case Target::kSheets:  // curves only (curves_test.cpp)
+    case Target::kFaces:
     case Target::kFoam:   // seeded points: compared with the oracle below only by separation
     case Target::kCover:  // not a set of segments; cover_test.cpp has its own reference
       break;

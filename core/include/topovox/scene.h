@@ -80,11 +80,42 @@ Status validate(const Analytic& analytic);
 // The closed-form intersector of a validated analytic primitive.
 std::shared_ptr<const Primitive> make_primitive(const Analytic& analytic);
 
+// Curves (Embree's bases), voxelized as their centre lines with the 1D targets (sheets, faces):
+// each segment is a cubic (linear: a line) in its parameter t in [0, 1], and its crossings with
+// the lattice planes are the polynomial's roots, found to full double precision (no flattening).
+// Consecutive segments that share an end point give one connected curve.
+struct Curves {
+  enum class Basis { kLinear, kBezier, kBSpline, kCatmullRom, kHermite };
+  Basis basis = Basis::kBezier;
+  // x, y, z, radius per control point (world units; the radius is kept for tubes and reported,
+  // the centre line ignores it).
+  std::vector<float> points;
+  // Hermite only: the derivative (x, y, z, radius) at each control point.
+  std::vector<float> tangents;
+  // The first control point of each segment: linear and Hermite segments use points i, i+1;
+  // Bezier, B-spline and Catmull-Rom use i..i+3 (Bezier chains share ends: 0, 3, 6, ...).
+  std::vector<uint32_t> segments;
+  std::string name;
+  size_t point_count() const { return points.size() / 4; }
+};
+
+std::string_view curve_basis_name(Curves::Basis basis);
+std::optional<Curves::Basis> parse_curve_basis(std::string_view name);
+// Control points per segment: 2 (linear, Hermite) or 4.
+int points_per_segment(Curves::Basis basis);
+
+// The validation gate for curves: whole points, finite coordinates, radii >= 0, tangents for
+// Hermite, every segment's control points in range; the message names the curves and field.
+Status validate(const Curves& curves);
+
 struct Scene {
   std::vector<Mesh> meshes;
   std::vector<Analytic> analytic;
   std::vector<std::shared_ptr<const Primitive>> primitives;  // user primitives
-  bool empty() const { return meshes.empty() && analytic.empty() && primitives.empty(); }
+  std::vector<Curves> curves;
+  bool empty() const {
+    return meshes.empty() && analytic.empty() && primitives.empty() && curves.empty();
+  }
 };
 
 // Validates every mesh and analytic primitive (and that the scene is not empty).

@@ -37,6 +37,13 @@ enum class Target {
   // 6 in check_separation's sense: on a closed mesh every untouched inside voxel is in the result,
   // so no free path starts inside (the result is not within the cover: check with --no-cover).
   kCenter,
+  // Targets for effectively one-dimensional input (curves, as their centre lines; paper section
+  // 3.1, Figs. 9c and 10). kSheets: the three squares bisecting the voxel (the mid-planes
+  // x = i + 1/2 etc. inside it); a crossing of a mid-plane marks the voxel it lies in:
+  // 26-connected. kFaces: the voxel's boundary; a crossing of an integer plane marks both voxels
+  // of the face (of a lattice edge all 4, of a corner all 8): 6-connected. Curves only.
+  kSheets,
+  kFaces,
 };
 
 struct TargetInfo {
@@ -46,7 +53,13 @@ struct TargetInfo {
   std::string_view description;  // the shape in words
   int separation;                // k of the k-separation it guarantees for closed surfaces
   int tunnel_free;               // k of the k-tunnel-freeness it guarantees (0: none promised)
+  int curve_connectivity = 0;    // 1D targets: k of the k-connectivity of a curve's voxels
 };
+
+// Whether the target is for one-dimensional input (curves): kSheets, kFaces.
+inline bool is_curve_target(Target t) {
+  return t == Target::kSheets || t == Target::kFaces;
+}
 
 const std::vector<TargetInfo>& target_catalogue();
 const TargetInfo& target_info(Target target);

@@ -78,6 +78,24 @@ class Reader {
     return a;
   }
 
+  // Points as [x, y, z, r] arrays or one flat array of 4 numbers per point.
+  std::vector<float> floats4(const json& j, const std::string& where) const {
+    if (!j.is_array()) fail(where, "must be an array of [x, y, z, radius] points");
+    std::vector<float> out;
+    for (size_t k = 0; k < j.size(); ++k) {
+      if (j[k].is_array()) {
+        if (j[k].size() != 4)
+          fail(where + "[" + std::to_string(k) + "]", "must be [x, y, z, radius]");
+        for (size_t c = 0; c < 4; ++c)
+          out.push_back(float(number(j[k][c], where + "[" + std::to_string(k) + "]")));
+      } else {
+        out.push_back(float(number(j[k], where + "[" + std::to_string(k) + "]")));
+      }
+    }
+    if (out.size() % 4 != 0) fail(where, "must hold 4 numbers (x, y, z, radius) per point");
+    return out;
+  }
+
   void check_keys(const json& j, const std::set<std::string>& allowed,
                   const std::string& where) const {
     for (auto it = j.begin(); it != j.end(); ++it)
@@ -147,11 +165,43 @@ class Reader {
         }
         continue;
       }
+      if (type == "curves") {
+        check_keys(g, {"type", "name", "basis", "points", "tangents", "segments"}, where);
+        Curves c;
+        c.name = name;
+        if (g.contains("basis")) {
+          if (!g["basis"].is_string()) fail(where + ".basis", "must be a string");
+          const auto b = parse_curve_basis(g["basis"].get<std::string>());
+          if (!b)
+            fail(where + ".basis", "'" + g["basis"].get<std::string>() +
+                                       "' is not one of linear, bezier, bspline, catmull-rom, "
+                                       "hermite");
+          c.basis = *b;
+        }
+        c.points = floats4(require(g, "points", where), where + ".points");
+        if (g.contains("tangents")) c.tangents = floats4(g["tangents"], where + ".tangents");
+        const size_t n = c.points.size() / 4, per = size_t(points_per_segment(c.basis));
+        if (g.contains("segments")) {
+          const json& sg = g["segments"];
+          if (!sg.is_array()) fail(where + ".segments", "must be an array of indices");
+          for (size_t k = 0; k < sg.size(); ++k) {
+            if (!sg[k].is_number_unsigned())
+              fail(where + ".segments[" + std::to_string(k) + "]", "must be an index >= 0");
+            c.segments.push_back(sg[k].get<uint32_t>());
+          }
+        } else {  // consecutive: Bezier chains share ends (0, 3, 6, ...), the others step by 1
+          const size_t stride = c.basis == Curves::Basis::kBezier ? 3 : 1;
+          for (size_t k = 0; k + per <= n; k += stride) c.segments.push_back(uint32_t(k));
+        }
+        if (Status st = validate(c); !st.ok()) fail(where, st.message());
+        scene.curves.push_back(std::move(c));
+        continue;
+      }
       const auto kind = parse_analytic_kind(type);
       if (!kind)
         fail(where + ".type", "'" + type +
-                                  "' is not one of mesh, instances, sphere, ellipsoid, box, "
-                                  "cylinder, cone, capsule, torus");
+                                  "' is not one of mesh, instances, curves, sphere, ellipsoid, "
+                                  "box, cylinder, cone, capsule, torus");
       Analytic s;
       s.kind = *kind;
       s.name = name;

@@ -1,0 +1,290 @@
+// Curves as centre lines with the 1D targets: sheets gives 26-connected voxels, faces
+// 6-connected ones, every voxel within reach of the curve, on random Bezier splines, helices and
+// a knot in every basis, in random poses; ties on lattice planes follow the perturbation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "topovox/scene.h"
+#include "topovox/verify.h"
+#include "topovox/voxelize.h"
+
+namespace topovox {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// An independent evaluation of a segment (the bases written out as weights, not as the
+// library's power form).
+Vec3d eval(const Curves& c, size_t s, double t) {
+  const size_t i = c.segments[s];
+  auto P = [&](size_t k) {
+    return Vec3d{c.points[4 * (i + k)], c.points[4 * (i + k) + 1], c.points[4 * (i + k) + 2]};
+  };
+  double w[4] = {0, 0, 0, 0};
+  const double u = 1 - t;
+  switch (c.basis) {
+    case Curves::Basis::kLinear:
+      w[0] = u, w[1] = t;
+      break;
+    case Curves::Basis::kBezier:
+      w[0] = u * u * u, w[1] = 3 * u * u * t, w[2] = 3 * u * t * t, w[3] = t * t * t;
+      break;
+    case Curves::Basis::kBSpline:
+      w[0] = u * u * u / 6, w[1] = (3 * t * t * t - 6 * t * t + 4) / 6;
+      w[2] = (-3 * t * t * t + 3 * t * t + 3 * t + 1) / 6, w[3] = t * t * t / 6;
+      break;
+    case Curves::Basis::kCatmullRom:
+      w[0] = 0.5 * (-t + 2 * t * t - t * t * t), w[1] = 0.5 * (2 - 5 * t * t + 3 * t * t * t);
+      w[2] = 0.5 * (t + 4 * t * t - 3 * t * t * t), w[3] = 0.5 * (-t * t + t * t * t);
+      break;
+    case Curves::Basis::kHermite: {
+      const Vec3d p0 = P(0), p1 = P(1);
+      const Vec3d m0{c.tangents[4 * i], c.tangents[4 * i + 1], c.tangents[4 * i + 2]};
+      const Vec3d m1{c.tangents[4 * i + 4], c.tangents[4 * i + 5], c.tangents[4 * i + 6]};
+      const double h00 = 2 * t * t * t - 3 * t * t + 1, h10 = t * t * t - 2 * t * t + t;
+      const double h01 = -2 * t * t * t + 3 * t * t, h11 = t * t * t - t * t;
+      return {h00 * p0.x + h10 * m0.x + h01 * p1.x + h11 * m1.x,
+              h00 * p0.y + h10 * m0.y + h01 * p1.y + h11 * m1.y,
+              h00 * p0.z + h10 * m0.z + h01 * p1.z + h11 * m1.z};
+    }
+  }
+  Vec3d r;
+  for (int k = 0; k < points_per_segment(c.basis); ++k) {
+    const Vec3d p = P(size_t(k));
+    r.x += w[k] * p.x, r.y += w[k] * p.y, r.z += w[k] * p.z;
+  }
+  return r;
+}
+
+void add_point(Curves& c, const Vec3d& p) {
+  c.points.insert(c.points.end(), {float(p.x), float(p.y), float(p.z), 0.01f});
+}
+
+// A curve through `pts` (a smooth path) in the given basis; consecutive segments share ends.
+Curves through(const std::vector<Vec3d>& pts, Curves::Basis basis) {
+  Curves c;
+  c.basis = basis;
+  c.name = std::string(curve_basis_name(basis));
+  const size_t n = pts.size();
+  switch (basis) {
+    case Curves::Basis::kLinear:
+      for (const Vec3d& p : pts) add_point(c, p);
+      for (uint32_t i = 0; i + 1 < n; ++i) c.segments.push_back(i);
+      break;
+    case Curves::Basis::kBezier:  // Catmull-Rom tangents as Bezier handles
+      for (size_t i = 0; i + 1 < n; ++i) {
+        const Vec3d a = pts[i], b = pts[i + 1];
+        const Vec3d pa = pts[i == 0 ? 0 : i - 1], nb = pts[std::min(n - 1, i + 2)];
+        if (i == 0) add_point(c, a);
+        add_point(c, {a.x + (b.x - pa.x) / 6, a.y + (b.y - pa.y) / 6, a.z + (b.z - pa.z) / 6});
+        add_point(c, {b.x - (nb.x - a.x) / 6, b.y - (nb.y - a.y) / 6, b.z - (nb.z - a.z) / 6});
+        add_point(c, b);
+        c.segments.push_back(uint32_t(3 * i));
+      }
+      break;
+    case Curves::Basis::kBSpline:
+    case Curves::Basis::kCatmullRom:
+      for (const Vec3d& p : pts) add_point(c, p);
+      for (uint32_t i = 0; i + 3 < n; ++i) c.segments.push_back(i);
+      break;
+    case Curves::Basis::kHermite:
+      for (size_t i = 0; i < n; ++i) {
+        add_point(c, pts[i]);
+        const Vec3d a = pts[i == 0 ? 0 : i - 1], b = pts[std::min(n - 1, i + 1)];
+        c.tangents.insert(c.tangents.end(), {float((b.x - a.x) / 2), float((b.y - a.y) / 2),
+                                             float((b.z - a.z) / 2), 0});
+      }
+      for (uint32_t i = 0; i + 1 < n; ++i) c.segments.push_back(i);
+      break;
+  }
+  return c;
+}
+
+std::vector<Vec3d> helix(std::mt19937& rng, int n) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  const double r = 0.6 + 0.2 * u(rng), pitch = 0.3 + 0.1 * u(rng), phase = 3 * u(rng);
+  std::vector<Vec3d> p;
+  for (int i = 0; i < n; ++i) {
+    const double t = 0.35 * i + phase;
+    p.push_back({r * std::cos(t), r * std::sin(t), pitch * t});
+  }
+  return p;
+}
+
+std::vector<Vec3d> trefoil(int n) {
+  std::vector<Vec3d> p;
+  for (int i = 0; i <= n; ++i) {
+    const double t = 2 * kPi * i / n;
+    p.push_back(
+        {std::sin(t) + 2 * std::sin(2 * t), std::cos(t) - 2 * std::cos(2 * t), -std::sin(3 * t)});
+  }
+  return p;
+}
+
+std::vector<Vec3d> random_walk(std::mt19937& rng, int n) {
+  std::normal_distribution<double> nd;
+  std::vector<Vec3d> p{{0, 0, 0}};
+  Vec3d d{1, 0, 0};
+  for (int i = 1; i < n; ++i) {
+    d = {d.x + 0.6 * nd(rng), d.y + 0.6 * nd(rng), d.z + 0.6 * nd(rng)};
+    const double l = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+    d = {d.x / l, d.y / l, d.z / l};
+    p.push_back({p.back().x + 0.4 * d.x, p.back().y + 0.4 * d.y, p.back().z + 0.4 * d.z});
+  }
+  return p;
+}
+
+// A random rotation and offset of the path.
+void pose(std::vector<Vec3d>& pts, std::mt19937& rng) {
+  std::uniform_real_distribution<double> ang(0, 2 * kPi), off(-0.3, 0.3);
+  const double a = ang(rng), b = ang(rng), c = ang(rng);
+  const Vec3d o{off(rng), off(rng), off(rng)};
+  for (Vec3d& p : pts) {
+    Vec3d q{p.x * std::cos(a) - p.y * std::sin(a), p.x * std::sin(a) + p.y * std::cos(a), p.z};
+    q = {q.x, q.y * std::cos(b) - q.z * std::sin(b), q.y * std::sin(b) + q.z * std::cos(b)};
+    q = {q.x * std::cos(c) + q.z * std::sin(c), q.y, -q.x * std::sin(c) + q.z * std::cos(c)};
+    p = {q.x + o.x, q.y + o.y, q.z + o.z};
+  }
+}
+
+VoxelSet run(const Curves& c, const Grid& g, Target t, int tile = 128) {
+  Scene s;
+  s.curves.push_back(c);
+  VoxelizeOptions o;
+  o.target = t;
+  o.tile_size = tile;
+  return voxelize(s, g, o);
+}
+
+Grid grid_for(const Curves& c, int res) {
+  Scene s;
+  s.curves.push_back(c);
+  GridSpec spec;
+  spec.resolution = res;
+  spec.padding = 2;
+  return make_grid(spec, scene_bounds(s));
+}
+
+TEST(Curves, SheetsAre26ConnectedAndFaces6ConnectedInEveryBasis) {
+  std::mt19937 rng(99);
+  const Curves::Basis bases[] = {Curves::Basis::kLinear, Curves::Basis::kBezier,
+                                 Curves::Basis::kBSpline, Curves::Basis::kCatmullRom,
+                                 Curves::Basis::kHermite};
+  int checked = 0;
+  for (int shape = 0; shape < 3; ++shape)
+    for (Curves::Basis basis : bases) {
+      std::vector<Vec3d> pts = shape == 0   ? helix(rng, 30)
+                               : shape == 1 ? trefoil(40)
+                                            : random_walk(rng, 30);
+      pose(pts, rng);
+      const Curves c = through(pts, basis);
+      ASSERT_TRUE(validate(c).ok()) << validate(c).message();
+      for (int res : {40, 150}) {
+        const Grid g = grid_for(c, res);
+        // Dense samples of the curve (world), for the distance check.
+        std::vector<Vec3d> samples;
+        for (size_t s = 0; s < c.segments.size(); ++s)
+          for (int k = 0; k <= 400; ++k) samples.push_back(eval(c, s, k / 400.0));
+        for (Target t : {Target::kSheets, Target::kFaces}) {
+          const VoxelSet v = run(c, g, t);
+          const std::string what = std::string(curve_basis_name(basis)) + " shape " +
+                                   std::to_string(shape) + " at " + std::to_string(res) + " " +
+                                   std::string(target_info(t).name);
+          ASSERT_GT(v.voxel_count(), 10u) << what;
+          EXPECT_EQ(connected_components(v, target_info(t).curve_connectivity), 1u) << what;
+          // Every voxel holds a point of the curve (on a mid-plane or a face of it): its centre
+          // is within sqrt(3)/2 voxel of the curve, up to the sampling's spacing.
+          double worst = 0;
+          v.for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
+            const Vec3d m =
+                g.world_from_lattice({double(i) + 0.5, double(j) + 0.5, double(k) + 0.5});
+            double best = 1e300;
+            for (const Vec3d& p : samples)
+              best = std::min(best, std::hypot(p.x - m.x, p.y - m.y, p.z - m.z));
+            worst = std::max(worst, best / g.voxel_size);
+          });
+          EXPECT_LE(worst, std::sqrt(3.0) / 2 + 0.05) << what;
+          ++checked;
+        }
+      }
+    }
+  EXPECT_EQ(checked, 60);
+}
+
+TEST(Curves, ResultDoesNotDependOnTiles) {
+  std::mt19937 rng(5);
+  std::vector<Vec3d> pts = random_walk(rng, 60);
+  const Curves c = through(pts, Curves::Basis::kBezier);
+  const Grid g = grid_for(c, 200);
+  for (Target t : {Target::kSheets, Target::kFaces}) {
+    const auto a = run(c, g, t).sorted_bricks();
+    EXPECT_TRUE(a == run(c, g, t, 16).sorted_bricks());
+    EXPECT_TRUE(a == run(c, g, t, 40).sorted_bricks());
+  }
+}
+
+// A straight line on lattice planes: the perturbation shifts it by +e, so a line exactly on a
+// mid-plane does not cross it, and a line along a lattice edge lies on its 4 faces.
+TEST(Curves, LinesOnLatticePlanesFollowThePerturbation) {
+  GridSpec spec;
+  spec.origin = Vec3d{0, 0, 0};
+  spec.voxel_size = 1;
+  spec.dims = std::array<int64_t, 3>{12, 12, 12};
+  const Grid g = make_grid(spec, {});
+  Curves c;
+  c.basis = Curves::Basis::kLinear;
+  add_point(c, {1.3, 5.5, 6.5});  // along x, in the mid-planes y = 5.5 and z = 6.5
+  add_point(c, {9.3, 5.5, 6.5});
+  c.segments = {0};
+  VoxelSet v = run(c, g, Target::kSheets);
+  EXPECT_EQ(v.voxel_count(), 8u);  // the x mid-planes 1.5 .. 8.5, each in voxel (m, 5, 6)
+  const VoxelLookup l(v);
+  for (int m = 1; m <= 8; ++m) EXPECT_TRUE(l.contains(m, 5, 6)) << m;
+  // Along the lattice edge y = 5, z = 6: each x face crossing marks 2 x 4 voxels.
+  c.points = {1.3f, 5, 6, 0, 9.3f, 5, 6, 0};
+  v = run(c, g, Target::kFaces);
+  EXPECT_EQ(v.voxel_count(), 9u * 4u);  // voxels 1..9 along x, 4 around the edge
+  const VoxelLookup f(v);
+  for (int x = 1; x <= 9; ++x)
+    for (int y = 4; y <= 5; ++y)
+      for (int z = 5; z <= 6; ++z) EXPECT_TRUE(f.contains(x, y, z)) << x << y << z;
+}
+
+TEST(Curves, BadCurvesAreRejectedNamingTheField) {
+  Curves c;
+  c.name = "hair";
+  c.basis = Curves::Basis::kBezier;
+  c.points = {0, 0, 0, 1, 1, 0, 0, 1, 2, 0, 0, 1};
+  c.segments = {0};
+  EXPECT_NE(validate(c).message().find("segments[0]"), std::string::npos);
+  EXPECT_NE(validate(c).message().find("'hair'"), std::string::npos);
+  c.points.push_back(3), c.points.push_back(0), c.points.push_back(0), c.points.push_back(-1);
+  EXPECT_NE(validate(c).message().find("radius is negative"), std::string::npos);
+  c.points.back() = 1;
+  EXPECT_TRUE(validate(c).ok());
+  c.points[5] = std::nanf("");
+  EXPECT_NE(validate(c).message().find("points[1]"), std::string::npos);
+  c.points[5] = 0;
+  c.basis = Curves::Basis::kHermite;
+  EXPECT_NE(validate(c).message().find("tangents"), std::string::npos);
+  // Curves go with the 1D targets only, and those with curves only.
+  c.basis = Curves::Basis::kBezier;
+  Scene s;
+  s.curves.push_back(c);
+  const Grid g = grid_for(c, 16);
+  VoxelizeOptions o;
+  try {
+    voxelize(s, g, o);
+    FAIL() << "crosshair on curves";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("options.target"), std::string::npos);
+  }
+  s.analytic.push_back({});
+  o.target = Target::kSheets;
+  EXPECT_THROW(voxelize(s, g, o), Error);
+}
+
+}  // namespace
+}  // namespace topovox
