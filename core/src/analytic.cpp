@@ -52,8 +52,10 @@ bool Primitive::may_meet(const Box3d& /*box*/) const {
 
 namespace {
 
-constexpr const char* kKindNames[] = {"sphere", "ellipsoid", "box",  "cylinder",
-                                      "cone",   "capsule",   "torus"};
+constexpr const char* kKindNames[] = {"sphere", "ellipsoid", "box",   "cylinder",
+                                      "cone",   "capsule",   "torus", "disc"};
+constexpr int kKinds = int(sizeof kKindNames / sizeof kKindNames[0]);
+static_assert(kKinds == int(Analytic::Kind::kDisc) + 1, "a name for every analytic kind");
 
 double dot(const Vec3d& a, const Vec3d& b) {
   return a.x * b.x + a.y * b.y + a.z * b.z;
@@ -197,6 +199,7 @@ class AnalyticPrimitive final : public Primitive {
   }
 
   Box3d bounds() const override { return bounds_; }
+  bool closed() const override { return s_.kind != Analytic::Kind::kDisc; }
   const Analytic& spec() const { return s_; }
   const double* inverse() const { return inv_; }
 
@@ -295,6 +298,13 @@ class AnalyticPrimitive final : public Primitive {
         }
         break;
       }
+      case Analytic::Kind::kDisc: {
+        if (dl.z == 0) break;  // a line in the disc's plane: no crossing, as perturbed
+        const double s = -ol.z / dl.z;
+        const Vec3d p = at(s);
+        if (s >= lo && s <= hi && p.x * p.x + p.y * p.y < s_.a * s_.a) report(s, {0, 0, 1});
+        break;
+      }
       case Analytic::Kind::kTorus: {
         // (|p|^2 + a^2 - b^2)^2 = 4 a^2 (x^2 + y^2)
         const double a2 = s_.a * s_.a;
@@ -349,6 +359,8 @@ class AnalyticPrimitive final : public Primitive {
         return {s_.a, s_.a, s_.b + s_.a};
       case Analytic::Kind::kTorus:
         return {s_.a + s_.b, s_.a + s_.b, s_.b};
+      case Analytic::Kind::kDisc:
+        return {s_.a, s_.a, 0};
     }
     return {};
   }
@@ -388,6 +400,8 @@ class AnalyticPrimitive final : public Primitive {
       }
       case Analytic::Kind::kTorus:
         return std::fabs(std::hypot(std::hypot(p.x, p.y) - a, p.z) - b);
+      case Analytic::Kind::kDisc:
+        return std::hypot(std::max(std::hypot(p.x, p.y) - a, 0.0), p.z);
     }
     return 0;
   }
@@ -449,7 +463,7 @@ std::string_view analytic_kind_name(Analytic::Kind kind) {
 }
 
 std::optional<Analytic::Kind> parse_analytic_kind(std::string_view name) {
-  for (int i = 0; i < 7; ++i)
+  for (int i = 0; i < kKinds; ++i)
     if (name == kKindNames[i]) return Analytic::Kind(i);
   return std::nullopt;
 }
@@ -460,7 +474,7 @@ Status validate(const Analytic& s) {
   auto bad = [&](const std::string& what) {
     return Status{StatusCode::kInvalidArgument, who + ": " + what};
   };
-  const bool uses_b = s.kind != Analytic::Kind::kSphere;
+  const bool uses_b = s.kind != Analytic::Kind::kSphere && s.kind != Analytic::Kind::kDisc;
   const bool uses_c = s.kind == Analytic::Kind::kEllipsoid || s.kind == Analytic::Kind::kBox;
   const std::pair<const char*, double> params[] = {{"a", s.a}, {"b", s.b}, {"c", s.c}};
   for (int i = 0; i < 3; ++i) {

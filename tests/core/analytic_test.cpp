@@ -10,6 +10,7 @@
 
 #include "support/test_meshes.h"
 #include "topovox/scene.h"
+#include "topovox/verify.h"
 #include "topovox/voxelize.h"
 
 namespace topovox {
@@ -43,6 +44,8 @@ bool inside_local(const Analytic& s, double x, double y, double z) {
       const double q = std::hypot(x, y) - a;
       return q * q + z * z < b * b;
     }
+    case Analytic::Kind::kDisc:
+      return false;
   }
   return false;
 }
@@ -407,6 +410,31 @@ TEST(UserPrimitive, VoxelizesLikeTheAnalyticSphereWithEveryTarget) {
   VoxelizeOptions o;
   o.target = Target::kCover;
   EXPECT_THROW(voxelize(mine, g, o), Error);
+}
+
+// A disc is a flat surface: crosshair keeps one voxel per column along its dominant axis and one
+// 26-connected piece; center skips it (no inside).
+TEST(Analytic, DiscIsThinAndConnectedAndHasNoInside) {
+  std::mt19937 rng(3);
+  for (int i = 0; i < 6; ++i) {
+    Analytic d;
+    d.kind = Analytic::Kind::kDisc;
+    d.a = 1;
+    d.transform = random_transform(rng, 0);
+    Scene scene;
+    scene.analytic.push_back(d);
+    const Grid g = grid_for_scene(scene, 48);
+    const VoxelSet v = run(scene, g, Target::kCrosshair);
+    // The disc's normal: the transform's third column.
+    const double n[3] = {d.transform.m[2], d.transform.m[6], d.transform.m[10]};
+    int axis = 0;
+    for (int a = 1; a < 3; ++a)
+      if (std::fabs(n[a]) > std::fabs(n[axis])) axis = a;
+    ASSERT_GT(v.voxel_count(), 500u);
+    EXPECT_EQ(max_voxels_per_column(v, axis), 1) << i;
+    EXPECT_EQ(connected_components(v, 26), 1u) << i;
+    EXPECT_EQ(run(scene, g, Target::kCenter).voxel_count(), 0u);
+  }
 }
 
 TEST(Analytic, BadParametersAreRejectedNamingTheField) {

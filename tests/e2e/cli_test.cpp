@@ -92,6 +92,28 @@ TEST_F(Cli, VerifyAcceptsEveryTargetsResultAndRejectsAHoledOne) {
   EXPECT_NE(bad.output.find("NO"), std::string::npos) << bad.output;
 }
 
+// A JSON scene: a mesh instanced twice beside an analytic torus voxelizes, and a bad field is
+// named with its geometry (exit 2).
+TEST_F(Cli, VoxelizesAJsonSceneAndNamesItsErrors) {
+  topovox::test::write_text(path("scene.json"), std::string(R"({"geometry": [
+      {"type": "instances", "path": ")") + bunny() + R"(",
+       "transforms": [{"translate": [0, 0, 0]}, {"translate": [0.3, 0, 0], "scale": 0.5}]},
+      {"type": "torus", "major_radius": 0.08, "minor_radius": 0.02, "center": [0.3, 0.1, 0]}]})");
+  const CliRun r = topovox("voxelize " + path("scene.json") + " --resolution 96 -o " +
+                           path("s.ijk") + " --target diagonals");
+  ASSERT_EQ(r.code, 0) << r.output;
+  size_t lines = 0;
+  std::ifstream in(path("s.ijk"));
+  for (std::string line; std::getline(in, line);) lines += line[0] != '#';
+  EXPECT_GT(lines, 5000u);
+  topovox::test::write_text(path("bad.json"),
+                            R"({"geometry": [{"type": "torus", "name": "ring", "major_radius": 1,
+                                 "minor_radius": 0}]})");
+  const CliRun bad = topovox("voxelize " + path("bad.json") + " -o " + path("b.ijk"));
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find("geometry[0] ('ring').minor_radius"), std::string::npos) << bad.output;
+}
+
 TEST_F(Cli, OutputIsTheSameWithOneAndTwoThreads) {
   for (const char* engine : {"embree", "projection"}) {
     ASSERT_EQ(topovox("voxelize " + bunny() + " -r 100 --threads 1 --engine " + engine + " -o " +

@@ -62,8 +62,9 @@ class Primitive {
 //   cone      base radius a at z = -b, apex at z = +b, capped at the base
 //   capsule   radius a around the segment z in [-b, b]
 //   torus     ring radius a in the xy plane, tube radius b (b < a)
+//   disc      radius a in the xy plane (a surface with no inside: center and fill skip it)
 struct Analytic {
-  enum class Kind { kSphere, kEllipsoid, kBox, kCylinder, kCone, kCapsule, kTorus };
+  enum class Kind { kSphere, kEllipsoid, kBox, kCylinder, kCone, kCapsule, kTorus, kDisc };
   Kind kind = Kind::kSphere;
   double a = 1, b = 1, c = 1;
   Affine transform;

@@ -96,6 +96,23 @@ class Reader {
     return out;
   }
 
+  // A rotation taking +z to the unit vector along n.
+  Affine orient_z(const Vec3d& n, const std::string& where) const {
+    const double l = std::sqrt(n.x * n.x + n.y * n.y + n.z * n.z);
+    if (!(l > 0)) fail(where, "must not be zero");
+    const Vec3d z{n.x / l, n.y / l, n.z / l};
+    // Any unit x perpendicular to z, then y = z cross x.
+    Vec3d x = std::fabs(z.x) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0};
+    const double d = x.x * z.x + x.y * z.y + x.z * z.z;
+    x = {x.x - d * z.x, x.y - d * z.y, x.z - d * z.z};
+    const double xl = std::sqrt(x.x * x.x + x.y * x.y + x.z * x.z);
+    x = {x.x / xl, x.y / xl, x.z / xl};
+    const Vec3d y{z.y * x.z - z.z * x.y, z.z * x.x - z.x * x.z, z.x * x.y - z.y * x.x};
+    Affine a;
+    a.m = {x.x, y.x, z.x, 0, x.y, y.y, z.y, 0, x.z, y.z, z.z, 0};
+    return a;
+  }
+
   void check_keys(const json& j, const std::set<std::string>& allowed,
                   const std::string& where) const {
     for (auto it = j.begin(); it != j.end(); ++it)
@@ -132,7 +149,12 @@ class Reader {
         std::filesystem::path p = g["path"].get<std::string>();
         if (p.is_relative()) p = std::filesystem::path(base_) / p;
         ImportStats st;
-        Mesh mesh = load_mesh(p.string(), &st);
+        Mesh mesh;
+        try {
+          mesh = load_mesh(p.string(), &st);
+        } catch (const Error& e) {
+          throw Error(e.code(), what_ + ": " + where + ".path: " + e.what());
+        }
         mesh.name = name;
         std::vector<Affine> xf;
         if (inst) {
@@ -162,6 +184,36 @@ class Reader {
           }
           tris += m.triangle_count();
           scene.meshes.push_back(std::move(m));
+        }
+        continue;
+      }
+      if (type == "points") {
+        // Spheres or (oriented) discs: one analytic primitive per point.
+        check_keys(g, {"type", "name", "shape", "points", "normals"}, where);
+        const std::string shape = g.contains("shape") && g["shape"].is_string()
+                                      ? g["shape"].get<std::string>()
+                                      : "sphere";
+        if (shape != "sphere" && shape != "disc")
+          fail(where + ".shape", "'" + shape + "' is not one of sphere, disc");
+        const std::vector<float> p = floats4(require(g, "points", where), where + ".points");
+        const bool disc = shape == "disc";
+        if (disc && (!g.contains("normals") || !g["normals"].is_array() ||
+                     g["normals"].size() != p.size() / 4))
+          fail(where + ".normals", "discs need one [nx, ny, nz] normal per point");
+        for (size_t k = 0; k < p.size() / 4; ++k) {
+          Analytic s;
+          s.kind = disc ? Analytic::Kind::kDisc : Analytic::Kind::kSphere;
+          s.name = name + " #" + std::to_string(k);
+          s.a = p[4 * k + 3];
+          s.transform = Affine::translation({p[4 * k], p[4 * k + 1], p[4 * k + 2]});
+          const std::string pw = where + ".points[" + std::to_string(k) + "]";
+          if (disc)
+            s.transform =
+                orient_z(vec3(g["normals"][k], where + ".normals[" + std::to_string(k) + "]"),
+                         where + ".normals[" + std::to_string(k) + "]")
+                    .then(s.transform);
+          if (Status st = validate(s); !st.ok()) fail(pw, st.message());
+          scene.analytic.push_back(s);
         }
         continue;
       }
@@ -200,8 +252,8 @@ class Reader {
       const auto kind = parse_analytic_kind(type);
       if (!kind)
         fail(where + ".type", "'" + type +
-                                  "' is not one of mesh, instances, curves, sphere, ellipsoid, "
-                                  "box, cylinder, cone, capsule, torus");
+                                  "' is not one of mesh, instances, curves, points, sphere, "
+                                  "ellipsoid, box, cylinder, cone, capsule, torus, disc");
       Analytic s;
       s.kind = *kind;
       s.name = name;
@@ -234,6 +286,10 @@ class Reader {
           s.a = positive(require(g, "radius", where), where + ".radius");
           s.b = positive(require(g, "length", where), where + ".length") / 2;
           break;
+        case Analytic::Kind::kDisc:
+          check_keys(g, {"type", "name", "radius", "center", "normal", "transform"}, where);
+          s.a = positive(require(g, "radius", where), where + ".radius");
+          break;
         case Analytic::Kind::kTorus:
           check_keys(g, {"type", "name", "major_radius", "minor_radius", "center", "transform"},
                      where);
@@ -243,6 +299,9 @@ class Reader {
       }
       if (g.contains("center")) centre = vec3(g["center"], where + ".center");
       s.transform = Affine::translation(centre);
+      if (g.contains("normal"))
+        s.transform =
+            orient_z(vec3(g["normal"], where + ".normal"), where + ".normal").then(s.transform);
       if (g.contains("transform"))
         s.transform = s.transform.then(transform(g["transform"], where + ".transform"));
       if (Status st = validate(s); !st.ok()) fail(where, st.message());

@@ -1,0 +1,123 @@
+// Tests of the JSON scene reader (core/io/src/scene_io.cpp): every geometry type read into the
+// scene it describes, transforms composed as documented, and malformed input rejected with a
+// message naming the geometry and the field.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "support/scratch_dir.h"
+#include "support/test_meshes.h"
+#include "topovox/io/scene_io.h"
+#include "topovox/voxelize.h"
+
+namespace topovox {
+namespace {
+
+using test::ScratchDir;
+using test::write_text;
+
+TEST(Scene, ReadsEveryGeometryType) {
+  ScratchDir dir("scene");
+  write_text(dir.file("tri.off"), "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  write_text(dir.file("scene.json"), R"({"geometry": [
+    {"type": "mesh", "name": "tri", "path": "tri.off", "transform": {"translate": [1, 2, 3]}},
+    {"type": "instances", "path": "tri.off", "transforms": [{"scale": 2}, {"rotate": [0, 0, 90]}]},
+    {"type": "sphere", "radius": 0.5, "center": [1, 1, 1]},
+    {"type": "box", "size": [2, 4, 6], "transform": [1, 0, 0, 5, 0, 1, 0, 0, 0, 0, 1, 0]},
+    {"type": "torus", "major_radius": 1, "minor_radius": 0.25},
+    {"type": "disc", "radius": 1, "normal": [0, 0, 2]},
+    {"type": "points", "shape": "sphere", "points": [[0, 0, 0, 0.1], [1, 0, 0, 0.2]]},
+    {"type": "curves", "basis": "bezier", "points": [0, 0, 0, 0.1, 1, 0, 0, 0.1, 1, 1, 0, 0.1,
+                                                     2, 1, 0, 0.1, 3, 1, 0, 0.1, 3, 2, 0, 0.1,
+                                                     4, 2, 0, 0.1]}
+  ]})");
+  size_t tris = 0;
+  const Scene s = io::load_scene(dir.file("scene.json"), &tris);
+  ASSERT_EQ(s.meshes.size(), 3u);  // the mesh and two instances
+  EXPECT_EQ(tris, 3u);
+  EXPECT_FLOAT_EQ(s.meshes[0].positions[0], 1.0f);  // translated
+  EXPECT_FLOAT_EQ(s.meshes[0].positions[2], 3.0f);
+  EXPECT_FLOAT_EQ(s.meshes[1].positions[3], 2.0f);   // scaled: (1, 0, 0) -> (2, 0, 0)
+  EXPECT_NEAR(s.meshes[2].positions[4], 1.0, 1e-6);  // rotated 90 about z: (1, 0, 0) -> (0, 1, 0)
+  ASSERT_EQ(s.analytic.size(), 6u);
+  EXPECT_EQ(s.analytic[0].kind, Analytic::Kind::kSphere);
+  EXPECT_DOUBLE_EQ(s.analytic[0].transform.m[3], 1.0);
+  EXPECT_EQ(s.analytic[1].kind, Analytic::Kind::kBox);
+  EXPECT_DOUBLE_EQ(s.analytic[1].b, 2.0);  // half of size[1]
+  EXPECT_DOUBLE_EQ(s.analytic[1].transform.m[3], 5.0);
+  EXPECT_EQ(s.analytic[3].kind, Analytic::Kind::kDisc);
+  EXPECT_NEAR(s.analytic[3].transform.m[10], 1.0, 1e-12);  // normal +z kept
+  EXPECT_DOUBLE_EQ(s.analytic[5].a, double(0.2f));
+  ASSERT_EQ(s.curves.size(), 1u);
+  EXPECT_EQ(s.curves[0].segments, (std::vector<uint32_t>{0, 3}));  // a Bezier chain by default
+  EXPECT_TRUE(validate(s).ok());
+}
+
+TEST(Scene, MalformedScenesNameTheGeometryAndField) {
+  ScratchDir dir("scene");
+  struct Bad {
+    const char* json;
+    const char* expect;
+  };
+  const Bad bad[] = {
+      {R"({"geometry": [{"type": "sphere", "radius": -1}]})", "geometry[0].radius"},
+      {R"({"geometry": [{"type": "sphere"}]})", "geometry[0].radius: is required"},
+      {R"({"geometry": [{"type": "cube"}]})", "'cube' is not one of"},
+      {R"({"geometry": [{"name": "a", "type": "sphere", "radius": 1, "colour": 1}]})",
+       "geometry[0] ('a').colour: unknown field"},
+      {R"({"geometry": [{"type": "sphere", "radius": 1, "center": [0, 0]}]})", "center"},
+      {R"({"geometry": [{"type": "torus", "major_radius": 1, "minor_radius": 2}]})", "tube radius"},
+      {R"({"geometry": [{"type": "box", "size": [1, 1, 1], "transform": {"scale": 0}}]})",
+       "not invertible"},
+      {R"({"geometry": [{"type": "curves", "basis": "nurbs", "points": []}]})", "'nurbs'"},
+      {R"({"geometry": [{"type": "curves", "points": [0, 0, 0, 1, 1, 1, 1]}]})", "4 numbers"},
+      {R"({"geometry": [{"type": "curves", "points": [0, 0, 0, 1], "segments": [5]}]})",
+       "segments[0]"},
+      {R"({"geometry": [{"type": "mesh", "path": "missing.off"}]})", "missing.off"},
+      {R"({"geometry": [{"type": "points", "shape": "disc", "points": [[0, 0, 0, 1]]}]})",
+       "normals"},
+      {R"({"geometry": []})", "no geometry"},
+      {R"({"geometry": [)", "not valid JSON"},
+      {R"([1, 2])", "top level"},
+  };
+  for (const Bad& b : bad) {
+    write_text(dir.file("bad.json"), b.json);
+    try {
+      io::load_scene(dir.file("bad.json"));
+      ADD_FAILURE() << "accepted: " << b.json;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(b.expect), std::string::npos)
+          << b.json << "\n  -> " << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// A scene voxelizes like its parts: a mesh and an analytic sphere together give the union of
+// each alone (they are apart, so nothing else can change).
+TEST(Scene, VoxelizesAsTheUnionOfItsParts) {
+  ScratchDir dir("scene");
+  write_text(dir.file("scene.json"), R"({"geometry": [
+    {"type": "sphere", "radius": 1, "center": [-2, 0, 0]},
+    {"type": "torus", "major_radius": 1, "minor_radius": 0.3, "center": [2, 0, 0],
+     "transform": {"rotate": [30, 0, 0]}}]})");
+  const Scene both = io::load_scene(dir.file("scene.json"));
+  Scene a, b;
+  a.analytic.push_back(both.analytic[0]);
+  b.analytic.push_back(both.analytic[1]);
+  GridSpec spec;
+  spec.resolution = 60;
+  const Grid g = make_grid(spec, scene_bounds(both));
+  VoxelizeOptions o;
+  const VoxelSet vb = voxelize(both, g, o), va = voxelize(a, g, o), vt = voxelize(b, g, o);
+  EXPECT_EQ(vb.voxel_count(), va.voxel_count() + vt.voxel_count());
+  const VoxelLookup l(vb);
+  uint64_t missing = 0;
+  va.for_each_voxel([&](int64_t i, int64_t j, int64_t k) { missing += !l.contains(i, j, k); });
+  vt.for_each_voxel([&](int64_t i, int64_t j, int64_t k) { missing += !l.contains(i, j, k); });
+  EXPECT_EQ(missing, 0u);
+}
+
+}  // namespace
+}  // namespace topovox
