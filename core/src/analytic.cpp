@@ -512,6 +512,10 @@ Status validate(const Scene& scene, uint64_t max_primitives) {
     if (Status s = validate(c); !s.ok()) return s;
     total += c.segments.size();
   }
+  for (const SubdivisionMesh& m : scene.subdivision) {
+    if (Status s = validate(m); !s.ok()) return s;
+    total += m.face_sizes.size();
+  }
   for (size_t i = 0; i < scene.primitives.size(); ++i) {
     if (!scene.primitives[i])
       return {StatusCode::kInvalidArgument, "scene.primitives[" + std::to_string(i) + "] is null"};
@@ -543,9 +547,16 @@ Box3d scene_bounds(const Scene& scene) {
     b.extend(pb.lo), b.extend(pb.hi);
   }
   for (const Curves& c : scene.curves) {
-    const Box3d cb = curve_bounds(c);
+    Box3d cb = curve_bounds(c);
+    double r = 0;  // tubes reach their radius past the centre line
+    for (size_t i = 3; i < c.points.size(); i += 4) r = std::max(r, double(c.points[i]));
+    cb.lo = {cb.lo.x - r, cb.lo.y - r, cb.lo.z - r};
+    cb.hi = {cb.hi.x + r, cb.hi.y + r, cb.hi.z + r};
     b.extend(cb.lo), b.extend(cb.hi);
   }
+  for (const SubdivisionMesh& m : scene.subdivision)
+    for (size_t v = 0; v < m.vertex_count(); ++v)
+      b.extend({m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]});
   return b;
 }
 

@@ -61,6 +61,54 @@ Status validate(const Curves& c) {
   return Status::Ok();
 }
 
+Status validate(const SubdivisionMesh& m) {
+  const std::string who =
+      "subdivision mesh" + (m.name.empty() ? std::string() : " '" + m.name + "'");
+  auto bad = [&](const std::string& what) {
+    return Status{StatusCode::kInvalidArgument, who + ": " + what};
+  };
+  if (m.positions.size() % 3 != 0) return bad("positions is not a multiple of 3");
+  for (size_t i = 0; i < m.positions.size(); ++i)
+    if (!std::isfinite(m.positions[i]))
+      return bad("positions[" + std::to_string(i / 3) + "] is not finite");
+  if (m.face_sizes.empty()) return bad("has no faces");
+  uint64_t total = 0;
+  for (size_t f = 0; f < m.face_sizes.size(); ++f) {
+    if (m.face_sizes[f] < 3)
+      return bad("face_sizes[" + std::to_string(f) + "] = " + std::to_string(m.face_sizes[f]) +
+                 " (a face needs 3 or more vertices)");
+    total += m.face_sizes[f];
+  }
+  if (total != m.indices.size())
+    return bad("indices has " + std::to_string(m.indices.size()) +
+               " entries, face_sizes add up to " + std::to_string(total));
+  const uint64_t n = m.vertex_count();
+  auto in_range = [&](const std::vector<uint32_t>& v, const char* field) -> Status {
+    for (size_t i = 0; i < v.size(); ++i)
+      if (v[i] >= n)
+        return bad(std::string(field) + "[" + std::to_string(i) + "] = " + std::to_string(v[i]) +
+                   " is out of range (" + std::to_string(n) + " vertices)");
+    return Status::Ok();
+  };
+  for (auto [v, field] :
+       {std::pair{&m.indices, "indices"}, std::pair{&m.crease_edges, "crease_edges"},
+        std::pair{&m.crease_vertices, "crease_vertices"}})
+    if (Status st = in_range(*v, field); !st.ok()) return st;
+  if (m.crease_edges.size() % 2 != 0) return bad("crease_edges is not a list of pairs");
+  if (m.crease_weights.size() != m.crease_edges.size() / 2)
+    return bad("crease_weights needs one weight per creased edge");
+  if (m.vertex_crease_weights.size() != m.crease_vertices.size())
+    return bad("vertex_crease_weights needs one weight per creased vertex");
+  for (auto [v, field] : {std::pair{&m.crease_weights, "crease_weights"},
+                          std::pair{&m.vertex_crease_weights, "vertex_crease_weights"}})
+    for (size_t i = 0; i < v->size(); ++i)
+      if (!((*v)[i] >= 0))
+        return bad(std::string(field) + "[" + std::to_string(i) + "] must be >= 0");
+  if (!(m.level_per_voxel > 0 && m.level_per_voxel <= 16))
+    return bad("level_per_voxel must be in (0, 16]");
+  return Status::Ok();
+}
+
 namespace detail {
 
 void segment_cubic(const Curves& c, size_t segment, double out[3][4]) {

@@ -148,6 +148,7 @@ class EmbreeEngine final : public TileEngine {
     };
     add(RTC_GEOMETRY_TYPE_TRIANGLE, g.triangles, 3, RTC_FORMAT_UINT3);
     add(RTC_GEOMETRY_TYPE_QUAD, g.quads, 4, RTC_FORMAT_UINT4);
+    for (const LatticeEmbreeOnly& e : g.embree_only) add_embree_only(e);
     if (!g.shapes.empty()) {
       // Analytic and user primitives as Embree user geometry: the callback intersects each one
       // in closed form (double precision) and passes every crossing through the filter.
@@ -192,6 +193,31 @@ class EmbreeEngine final : public TileEngine {
   }
 
   const LatticeGeometry& geometry() const { return g_; }
+  bool float_geom(unsigned id) const { return id < float_geoms_.size() && float_geoms_[id]; }
+
+  // A hit on a subdivision surface or a curve tube: Embree's float t is all there is, so a hit
+  // within near_tie_ of a piece end marks both pieces (conservative: the guarantee holds, one
+  // voxel may be extra).
+  void record_float(HitContext& ctx, int lane, float t) const {
+    ++ctx.hits;
+    if (ctx.foam) {
+      const double s = double(t) - kFoamExtend;
+      if (s >= -near_tie_ && s <= 1 + near_tie_)
+        ctx.out->mark(ctx.own_voxel[lane][0], ctx.own_voxel[lane][1], ctx.own_voxel[lane][2]);
+      return;
+    }
+    const double w = ctx.wstart[lane] + double(t);
+    const double r = std::nearbyint(w);
+    const PieceRange pr = std::fabs(w - r) <= near_tie_
+                              ? PieceRange{int64_t(r) - 1, int64_t(r)}
+                              : PieceRange{int64_t(std::floor(w)), int64_t(std::floor(w))};
+    if (ctx.short_rays) {
+      if (ctx.own_piece[lane] >= pr.first && ctx.own_piece[lane] <= pr.last)
+        ctx.out->mark(ctx.own_voxel[lane][0], ctx.own_voxel[lane][1], ctx.own_voxel[lane][2]);
+      return;
+    }
+    mark_pieces(*ctx.out, *ctx.family, ctx.ia[lane], ctx.ib[lane], ctx.W0, pr);
+  }
   unsigned shape_geom() const { return shape_geom_; }
 
   // The double-precision line of a lane: origin O (at the ray's t = 0) and direction D, lattice
@@ -268,6 +294,76 @@ class EmbreeEngine final : public TileEngine {
   }
 
  private:
+  // A subdivision surface or a curve tube as native Embree geometry (lattice space, float).
+  void add_embree_only(const LatticeEmbreeOnly& e) {
+    RTCGeometry geom = nullptr;
+    auto buffer = [&](RTCBufferType type, unsigned slot, RTCFormat format, size_t stride,
+                      size_t count, const void* data) {
+      if (count == 0) return;
+      void* p = rtcSetNewGeometryBuffer(geom, type, slot, format, stride, count);
+      if (!p) {
+        rtcReleaseGeometry(geom);
+        fail_build();
+      }
+      std::memcpy(p, data, stride * count);
+    };
+    if (e.subdivision) {
+      const SubdivisionMesh& m = *e.subdivision;
+      geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_SUBDIVISION);
+      buffer(RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 12, e.points.size() / 3,
+             e.points.data());
+      buffer(RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT, 4, m.indices.size(), m.indices.data());
+      buffer(RTC_BUFFER_TYPE_FACE, 0, RTC_FORMAT_UINT, 4, m.face_sizes.size(), m.face_sizes.data());
+      // The tessellation level of each face edge: level_per_voxel per voxel of its length.
+      std::vector<float> level(m.indices.size());
+      size_t base = 0;
+      for (uint32_t n : m.face_sizes) {
+        for (uint32_t k = 0; k < n; ++k) {
+          const uint32_t a = m.indices[base + k], b = m.indices[base + (k + 1) % n];
+          double len = 0;
+          for (int c = 0; c < 3; ++c) {
+            const double d = double(e.points[3 * a + size_t(c)]) - e.points[3 * b + size_t(c)];
+            len += d * d;
+          }
+          level[base + k] = float(std::clamp(std::sqrt(len) * m.level_per_voxel, 1.0, 256.0));
+        }
+        base += n;
+      }
+      buffer(RTC_BUFFER_TYPE_LEVEL, 0, RTC_FORMAT_FLOAT, 4, level.size(), level.data());
+      buffer(RTC_BUFFER_TYPE_EDGE_CREASE_INDEX, 0, RTC_FORMAT_UINT2, 8, m.crease_edges.size() / 2,
+             m.crease_edges.data());
+      buffer(RTC_BUFFER_TYPE_EDGE_CREASE_WEIGHT, 0, RTC_FORMAT_FLOAT, 4, m.crease_weights.size(),
+             m.crease_weights.data());
+      buffer(RTC_BUFFER_TYPE_VERTEX_CREASE_INDEX, 0, RTC_FORMAT_UINT, 4, m.crease_vertices.size(),
+             m.crease_vertices.data());
+      buffer(RTC_BUFFER_TYPE_VERTEX_CREASE_WEIGHT, 0, RTC_FORMAT_FLOAT, 4,
+             m.vertex_crease_weights.size(), m.vertex_crease_weights.data());
+      const RTCSubdivisionMode modes[] = {
+          RTC_SUBDIVISION_MODE_NO_BOUNDARY, RTC_SUBDIVISION_MODE_SMOOTH_BOUNDARY,
+          RTC_SUBDIVISION_MODE_PIN_CORNERS, RTC_SUBDIVISION_MODE_PIN_BOUNDARY,
+          RTC_SUBDIVISION_MODE_PIN_ALL};
+      rtcSetGeometrySubdivisionMode(geom, 0, modes[int(m.boundary)]);
+    } else {
+      const Curves& c = *e.curves;
+      const RTCGeometryType types[] = {
+          RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE, RTC_GEOMETRY_TYPE_ROUND_BEZIER_CURVE,
+          RTC_GEOMETRY_TYPE_ROUND_BSPLINE_CURVE, RTC_GEOMETRY_TYPE_ROUND_CATMULL_ROM_CURVE,
+          RTC_GEOMETRY_TYPE_ROUND_HERMITE_CURVE};
+      geom = rtcNewGeometry(device_, types[int(c.basis)]);
+      buffer(RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 16, e.points.size() / 4,
+             e.points.data());
+      buffer(RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT, 4, c.segments.size(), c.segments.data());
+      buffer(RTC_BUFFER_TYPE_TANGENT, 0, RTC_FORMAT_FLOAT4, 16, e.tangents.size() / 4,
+             e.tangents.data());
+    }
+    rtcSetGeometryIntersectFilterFunction(geom, filter_hits);
+    rtcCommitGeometry(geom);
+    const unsigned id = rtcAttachGeometry(scene_, geom);
+    rtcReleaseGeometry(geom);
+    if (float_geoms_.size() <= id) float_geoms_.resize(id + 1, false);
+    float_geoms_[id] = true;
+  }
+
   [[noreturn]] void fail_build() {
     const bool oom =
         budget_.remaining.load() < 0 || rtcGetDeviceError(device_) == RTC_ERROR_OUT_OF_MEMORY;
@@ -706,6 +802,19 @@ class EmbreeEngine final : public TileEngine {
   }
 
   void mark_candidates(uint32_t p, TileGrid& cand) const {
+    if (g_.is_embree_only(p)) {  // every voxel of its bounds
+      double lo[3], hi[3];
+      primitive_bounds(g_, p, lo, hi);
+      int64_t l[3], h[3];
+      for (int a = 0; a < 3; ++a) {
+        l[a] = std::max<int64_t>(cand.origin()[a], int64_t(std::floor(lo[a])));
+        h[a] = std::min<int64_t>(cand.origin()[a] + cand.size()[a] - 1, int64_t(std::floor(hi[a])));
+      }
+      for (int64_t z = l[2]; z <= h[2]; ++z)
+        for (int64_t y = l[1]; y <= h[1]; ++y)
+          for (int64_t x = l[0]; x <= h[0]; ++x) cand.mark(x, y, z);
+      return;
+    }
     if (g_.is_shape(p)) {
       for_each_voxel_near_shape(g_, g_.shape(p), cand.origin(), cand.size(),
                                 [&](int64_t x, int64_t y, int64_t z) { cand.mark(x, y, z); });
@@ -730,6 +839,7 @@ class EmbreeEngine final : public TileEngine {
   RTCScene scene_ = nullptr;
   unsigned tri_geom_ = RTC_INVALID_GEOMETRY_ID;
   unsigned shape_geom_ = RTC_INVALID_GEOMETRY_ID;
+  std::vector<bool> float_geoms_;  // by geometry id: subdivision surfaces and curve tubes
 };
 
 void shape_bounds(const RTCBoundsFunctionArguments* args) {
@@ -817,8 +927,13 @@ void filter_hits(const RTCFilterFunctionNArguments* args) {
     if (args->valid[i] == 0) continue;
     args->valid[i] = 0;  // reject, so that traversal goes on and delivers every hit
     const unsigned lane = RTCRayN_id(args->ray, N, i);
-    if (RTCHitN_geomID(args->hit, N, i) == ctx->engine->shape_geom()) {
+    const unsigned geom = RTCHitN_geomID(args->hit, N, i);
+    if (geom == ctx->engine->shape_geom()) {
       ctx->engine->record_shape(*ctx, int(lane));
+      continue;
+    }
+    if (ctx->engine->float_geom(geom)) {
+      ctx->engine->record_float(*ctx, int(lane), RTCRayN_tfar(args->ray, N, i));
       continue;
     }
     const double w = ctx->wstart[lane] + double(RTCRayN_tfar(args->ray, N, i));

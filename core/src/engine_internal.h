@@ -39,6 +39,16 @@ struct LatticeCurve {
   double lo[3], hi[3];
 };
 
+// Geometry only the Embree engine intersects (in float, on Embree's own surfaces): subdivision
+// surfaces and curve tubes, one primitive each, in lattice space.
+struct LatticeEmbreeOnly {
+  const SubdivisionMesh* subdivision = nullptr;  // or
+  const Curves* curves = nullptr;
+  std::vector<float> points;    // subdivision: xyz per vertex; curves: xyzr per control point
+  std::vector<float> tangents;  // Hermite curves: xyzr per control point
+  double lo[3], hi[3];
+};
+
 struct LatticeGeometry {
   std::vector<double> exact;         // xyz per vertex, lattice space
   std::vector<float> positions;      // the same, rounded to float (Embree's vertex buffer)
@@ -47,17 +57,26 @@ struct LatticeGeometry {
   std::vector<uint32_t> quads;       // 4 per quad
   std::vector<LatticeShape> shapes;  // primitive indices after the quads
   std::vector<LatticeCurve> curves;  // primitive indices after the shapes
-  Vec3d origin;                      // world = origin + voxel_size * lattice
+  std::vector<LatticeEmbreeOnly> embree_only;  // primitive indices after the curves
+  Vec3d origin;                                // world = origin + voxel_size * lattice
   double voxel_size = 1;
   size_t triangle_count() const { return triangles.size() / 3; }
   size_t quad_count() const { return quads.size() / 4; }
   size_t mesh_primitive_count() const { return triangle_count() + quad_count(); }
-  size_t primitive_count() const { return mesh_primitive_count() + shapes.size() + curves.size(); }
+  size_t primitive_count() const {
+    return mesh_primitive_count() + shapes.size() + curves.size() + embree_only.size();
+  }
   bool is_mesh(uint32_t p) const { return p < mesh_primitive_count(); }
   bool is_shape(uint32_t p) const {
     return p >= mesh_primitive_count() && p < mesh_primitive_count() + shapes.size();
   }
-  bool is_curve(uint32_t p) const { return p >= mesh_primitive_count() + shapes.size(); }
+  bool is_curve(uint32_t p) const {
+    return p >= mesh_primitive_count() + shapes.size() &&
+           p < mesh_primitive_count() + shapes.size() + curves.size();
+  }
+  bool is_embree_only(uint32_t p) const {
+    return p >= mesh_primitive_count() + shapes.size() + curves.size();
+  }
   const LatticeShape& shape(uint32_t p) const { return shapes[p - mesh_primitive_count()]; }
   const LatticeCurve& curve(uint32_t p) const {
     return curves[p - mesh_primitive_count() - shapes.size()];
@@ -79,9 +98,11 @@ struct LatticeGeometry {
   }
 };
 
+// `curves` become centre lines (the 1D targets); `tubes` and `subdivision` go to embree_only.
 LatticeGeometry to_lattice(const std::vector<Mesh>& meshes,
                            const std::vector<const Primitive*>& shapes,
-                           const std::vector<Curves>& curves, const Grid& grid);
+                           const std::vector<Curves>& curves, const std::vector<Curves>& tubes,
+                           const std::vector<SubdivisionMesh>& subdivision, const Grid& grid);
 
 // Closed lattice bounds of primitive p.
 inline void primitive_bounds(const LatticeGeometry& g, uint32_t p, double lo[3], double hi[3]) {
@@ -93,6 +114,12 @@ inline void primitive_bounds(const LatticeGeometry& g, uint32_t p, double lo[3],
   if (g.is_curve(p)) {
     const LatticeCurve& c = g.curve(p);
     for (int a = 0; a < 3; ++a) lo[a] = c.lo[a], hi[a] = c.hi[a];
+    return;
+  }
+  if (g.is_embree_only(p)) {
+    const LatticeEmbreeOnly& e =
+        g.embree_only[p - g.mesh_primitive_count() - g.shapes.size() - g.curves.size()];
+    for (int a = 0; a < 3; ++a) lo[a] = e.lo[a], hi[a] = e.hi[a];
     return;
   }
   const bool tri = p < g.triangle_count();

@@ -15,7 +15,8 @@ namespace topovox::detail {
 
 LatticeGeometry to_lattice(const std::vector<Mesh>& meshes,
                            const std::vector<const Primitive*>& shapes,
-                           const std::vector<Curves>& curves, const Grid& grid) {
+                           const std::vector<Curves>& curves, const std::vector<Curves>& tubes,
+                           const std::vector<SubdivisionMesh>& subdivision, const Grid& grid) {
   LatticeGeometry g;
   g.origin = grid.origin;
   g.voxel_size = grid.voxel_size;
@@ -93,6 +94,46 @@ LatticeGeometry to_lattice(const std::vector<Mesh>& meshes,
       }
       g.curves.push_back(lc);
     }
+  // Subdivision surfaces and tubes: float lattice copies for Embree, bounds from the control
+  // points (the limit surface lies in the control mesh's hull; a tube within its radius of the
+  // centre line's bounds).
+  auto to_float = [&](double v, int a) { return float((v - grid.origin[a]) / grid.voxel_size); };
+  for (const SubdivisionMesh& m : subdivision) {
+    LatticeEmbreeOnly e;
+    e.subdivision = &m;
+    e.points.resize(m.positions.size());
+    for (int a = 0; a < 3; ++a) e.lo[a] = 1e300, e.hi[a] = -1e300;
+    for (size_t i = 0; i < m.positions.size(); ++i) {
+      const int a = int(i % 3);
+      e.points[i] = to_float(m.positions[i], a);
+      e.lo[a] = std::min(e.lo[a], double(e.points[i]) - 1e-3);
+      e.hi[a] = std::max(e.hi[a], double(e.points[i]) + 1e-3);
+    }
+    g.embree_only.push_back(std::move(e));
+  }
+  for (const Curves& c : tubes) {
+    LatticeEmbreeOnly e;
+    e.curves = &c;
+    e.points.resize(c.points.size());
+    e.tangents.resize(c.tangents.size());
+    const Box3d b = curve_bounds(c);
+    double rmax = 0;
+    for (size_t i = 0; i < c.points.size(); ++i) {
+      const int a = int(i % 4);
+      e.points[i] = a < 3 ? to_float(c.points[i], a) : float(c.points[i] / grid.voxel_size);
+      if (a == 3) rmax = std::max(rmax, double(e.points[i]));
+    }
+    for (size_t i = 0; i < c.tangents.size(); ++i)
+      e.tangents[i] = float(c.tangents[i] / grid.voxel_size);
+    for (int a = 0; a < 3; ++a) {
+      e.lo[a] = (b.lo[a] - grid.origin[a]) / grid.voxel_size - rmax - 1e-3;
+      e.hi[a] = (b.hi[a] - grid.origin[a]) / grid.voxel_size + rmax + 1e-3;
+    }
+    g.embree_only.push_back(std::move(e));
+  }
+  for (const LatticeEmbreeOnly& e : g.embree_only)
+    for (int a = 0; a < 3; ++a)
+      max_coordinate = std::max({max_coordinate, std::fabs(e.lo[a]), std::fabs(e.hi[a])});
   g.max_coordinate = max_coordinate;
   return g;
 }

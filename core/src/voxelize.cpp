@@ -101,23 +101,31 @@ class CollectingSink final : public VoxelSink {
 namespace {
 
 VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primitive*>& shapes,
-                  const std::vector<Curves>& curves, const Grid& grid,
+                  const std::vector<Curves>& curves,
+                  const std::vector<SubdivisionMesh>& subdivision, const Grid& grid,
                   const VoxelizeOptions& options, VoxelSink& sink) {
   const auto t0 = std::chrono::steady_clock::now();
   throw_if_error(validate(options));
   throw_if_error(validate(grid));
   const bool curve_target = is_curve_target(options.target);
-  if (curve_target && (!meshes.empty() || !shapes.empty()))
+  if (curve_target && (!meshes.empty() || !shapes.empty() || !subdivision.empty()))
     throw Error(StatusCode::kInvalidArgument,
                 std::string("options.target = ") + std::string(target_info(options.target).name) +
                     ": the 1D targets take curves; the scene also has meshes or primitives "
                     "(voxelize those with a surface target)");
-  if (!curve_target && !curves.empty())
+  // Subdivision surfaces and curve tubes exist only as Embree geometry.
+  const bool embree_only = !subdivision.empty() || (!curve_target && !curves.empty());
+  if (embree_only &&
+      (options.target == Target::kCover || options.target == Target::kCenter || options.fill))
     throw Error(StatusCode::kInvalidArgument,
                 std::string("options.target = ") + std::string(target_info(options.target).name) +
-                    ": the scene has curves, which are voxelized as their centre lines with the "
-                    "1D targets sheets or faces (curves as tubes for surface targets are not "
-                    "supported yet)");
+                    (options.fill ? " with fill" : "") +
+                    ": subdivision surfaces and curve tubes take the segment targets and foam "
+                    "(Embree engine)");
+  if (embree_only && options.engine == EngineKind::kProjection)
+    throw Error(StatusCode::kInvalidArgument,
+                "options.engine = projection: subdivision surfaces and curve tubes are "
+                "intersected by Embree; use engine auto or embree");
   if (!shapes.empty() && options.target == Target::kCover)
     throw Error(StatusCode::kInvalidArgument,
                 "options.target = cover: exact box overlap is defined for meshes only; the scene "
@@ -132,7 +140,8 @@ VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primi
   // Auto: projection for every segment target and foam (no ray tracing), unless the caller
   // asks for the paper's literal short rays, which only the Embree engine casts.
   if (engine == EngineKind::kAuto && !cover && !center && !curve_target)
-    engine = options.rays == RayMode::kLong ? EngineKind::kProjection : EngineKind::kEmbree;
+    engine = options.rays == RayMode::kLong && !embree_only ? EngineKind::kProjection
+                                                            : EngineKind::kEmbree;
 
   const int threads = options.threads > 0 ? options.threads
                                           : int(std::max(1u, std::thread::hardware_concurrency()));
@@ -145,6 +154,7 @@ VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primi
   }
   prims += shapes.size();
   for (const Curves& c : curves) prims += c.segments.size();
+  prims += subdivision.size();
   const uint64_t tile_bytes = uint64_t(tile_size) * tile_size * tile_size / 8;
   // The vote keeps three more tiles per thread (one per axis).
   const uint64_t fixed = verts * 12 + prims * 16 +
@@ -161,7 +171,10 @@ VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primi
   stats.engine_used = engine;
   tbb::task_arena arena(threads);
   arena.execute([&] {
-    const detail::LatticeGeometry lattice = detail::to_lattice(meshes, shapes, curves, grid);
+    const std::vector<Curves> none;
+    const detail::LatticeGeometry lattice =
+        detail::to_lattice(meshes, shapes, curve_target ? curves : none,
+                           curve_target ? none : curves, subdivision, grid);
     // The center target alone needs no surface bins (its tiles come from its own columns).
     const detail::TileBins bins =
         center ? detail::TileBins{}
@@ -317,7 +330,7 @@ VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primi
 
 VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
                        const VoxelizeOptions& options, VoxelSink& sink) {
-  return run(meshes, {}, {}, grid, options, sink);
+  return run(meshes, {}, {}, {}, grid, options, sink);
 }
 
 VoxelizeStats voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& options,
@@ -327,7 +340,7 @@ VoxelizeStats voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptio
   std::vector<const Primitive*> shapes;
   for (const auto& p : owned) shapes.push_back(p.get());
   for (const auto& p : scene.primitives) shapes.push_back(p.get());
-  return run(scene.meshes, shapes, scene.curves, grid, options, sink);
+  return run(scene.meshes, shapes, scene.curves, scene.subdivision, grid, options, sink);
 }
 
 VoxelSet voxelize(const std::vector<Mesh>& meshes, const Grid& grid, const VoxelizeOptions& options,

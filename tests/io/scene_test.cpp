@@ -30,7 +30,10 @@ TEST(Scene, ReadsEveryGeometryType) {
     {"type": "points", "shape": "sphere", "points": [[0, 0, 0, 0.1], [1, 0, 0, 0.2]]},
     {"type": "curves", "basis": "bezier", "points": [0, 0, 0, 0.1, 1, 0, 0, 0.1, 1, 1, 0, 0.1,
                                                      2, 1, 0, 0.1, 3, 1, 0, 0.1, 3, 2, 0, 0.1,
-                                                     4, 2, 0, 0.1]}
+                                                     4, 2, 0, 0.1]},
+    {"type": "subdivision", "positions": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1]],
+     "faces": [[0, 3, 2, 1], [0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]],
+     "creases": [[0, 1, "inf"]], "corners": [[4, 2.5]], "boundary": "pin-corners"}
   ]})");
   size_t tris = 0;
   const Scene s = io::load_scene(dir.file("scene.json"), &tris);
@@ -51,6 +54,11 @@ TEST(Scene, ReadsEveryGeometryType) {
   EXPECT_DOUBLE_EQ(s.analytic[5].a, double(0.2f));
   ASSERT_EQ(s.curves.size(), 1u);
   EXPECT_EQ(s.curves[0].segments, (std::vector<uint32_t>{0, 3}));  // a Bezier chain by default
+  ASSERT_EQ(s.subdivision.size(), 1u);
+  EXPECT_EQ(s.subdivision[0].face_sizes, (std::vector<uint32_t>{4, 3, 3, 3, 3}));
+  EXPECT_TRUE(std::isinf(s.subdivision[0].crease_weights[0]));
+  EXPECT_FLOAT_EQ(s.subdivision[0].vertex_crease_weights[0], 2.5f);
+  EXPECT_EQ(s.subdivision[0].boundary, SubdivisionMesh::Boundary::kPinCorners);
   EXPECT_TRUE(validate(s).ok());
 }
 
@@ -78,6 +86,12 @@ TEST(Scene, MalformedScenesNameTheGeometryAndField) {
       {R"({"geometry": [{"type": "points", "shape": "disc", "points": [[0, 0, 0, 1]]}]})",
        "normals"},
       {R"({"geometry": []})", "no geometry"},
+      {R"({"geometry": [{"type": "subdivision", "positions": [[0, 0, 0]], "faces": [[0, 0]]}]})",
+       "face_sizes[0]"},
+      {R"({"geometry": [{"type": "subdivision", "positions": [[0, 0, 0]], "faces": [[0, 1, 2]]}]})",
+       "indices[1]"},
+      {R"({"geometry": [{"type": "subdivision", "positions": [], "faces": [], "boundary": "x"}]})",
+       "boundary"},
       {R"({"geometry": [)", "not valid JSON"},
       {R"([1, 2])", "top level"},
   };

@@ -109,13 +109,40 @@ int points_per_segment(Curves::Basis basis);
 // Hermite, every segment's control points in range; the message names the curves and field.
 Status validate(const Curves& curves);
 
+// A Catmull-Clark subdivision surface (Embree SUBDIVISION): the limit surface of the control
+// mesh, with edge and vertex creases (weight infinity: sharp) and a boundary rule. Voxelized by
+// the Embree engine on Embree's tessellation of the limit surface, `level_per_voxel` segments per
+// voxel of control-edge length (1: the tessellation error is well under a voxel; at most 16).
+struct SubdivisionMesh {
+  enum class Boundary { kNone, kSmooth, kPinCorners, kPinBoundary, kPinAll };
+  std::vector<float> positions;              // 3 per vertex, world units
+  std::vector<uint32_t> face_sizes;          // vertices per face (3 or more)
+  std::vector<uint32_t> indices;             // the faces' vertices, face after face
+  std::vector<uint32_t> crease_edges;        // 2 vertex indices per creased edge
+  std::vector<float> crease_weights;         // 1 per creased edge, >= 0
+  std::vector<uint32_t> crease_vertices;     // creased (corner) vertices
+  std::vector<float> vertex_crease_weights;  // 1 per creased vertex, >= 0
+  Boundary boundary = Boundary::kSmooth;
+  float level_per_voxel = 1;
+  std::string name;
+  size_t vertex_count() const { return positions.size() / 3; }
+};
+
+// The validation gate for subdivision meshes (sizes, finite coordinates, indices in range,
+// weights >= 0, level in (0, 16]); the message names the mesh and the field.
+Status validate(const SubdivisionMesh& mesh);
+
 struct Scene {
   std::vector<Mesh> meshes;
   std::vector<Analytic> analytic;
   std::vector<std::shared_ptr<const Primitive>> primitives;  // user primitives
+  // With the 1D targets (sheets, faces): centre lines. With the surface targets: tubes of the
+  // control points' radii (Embree round curves, Embree engine).
   std::vector<Curves> curves;
+  std::vector<SubdivisionMesh> subdivision;
   bool empty() const {
-    return meshes.empty() && analytic.empty() && primitives.empty() && curves.empty();
+    return meshes.empty() && analytic.empty() && primitives.empty() && curves.empty() &&
+           subdivision.empty();
   }
 };
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -187,6 +188,107 @@ class Reader {
         }
         continue;
       }
+      if (type == "subdivision") {
+        check_keys(g,
+                   {"type", "name", "path", "positions", "faces", "creases", "corners", "boundary",
+                    "level_per_voxel", "transform"},
+                   where);
+        SubdivisionMesh m;
+        m.name = name;
+        if (g.contains("path")) {
+          if (g.contains("positions") || g.contains("faces"))
+            fail(where + ".path", "give either path or positions and faces");
+          if (!g["path"].is_string()) fail(where + ".path", "must be a string");
+          std::filesystem::path p = g["path"].get<std::string>();
+          if (p.is_relative()) p = std::filesystem::path(base_) / p;
+          Mesh mesh;
+          try {
+            mesh = load_mesh(p.string());
+          } catch (const Error& e) {
+            throw Error(e.code(), what_ + ": " + where + ".path: " + e.what());
+          }
+          m.positions = mesh.positions;
+          for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+            m.face_sizes.push_back(3);
+            m.indices.insert(m.indices.end(), &mesh.triangles[3 * t], &mesh.triangles[3 * t] + 3);
+          }
+          for (size_t q = 0; q < mesh.quad_count(); ++q) {
+            m.face_sizes.push_back(4);
+            m.indices.insert(m.indices.end(), &mesh.quads[4 * q], &mesh.quads[4 * q] + 4);
+          }
+        } else {
+          const json& pos = require(g, "positions", where);
+          if (!pos.is_array()) fail(where + ".positions", "must be an array of [x, y, z]");
+          for (size_t k = 0; k < pos.size(); ++k) {
+            const Vec3d v = vec3(pos[k], where + ".positions[" + std::to_string(k) + "]");
+            m.positions.insert(m.positions.end(), {float(v.x), float(v.y), float(v.z)});
+          }
+          const json& faces = require(g, "faces", where);
+          if (!faces.is_array()) fail(where + ".faces", "must be an array of vertex index lists");
+          for (size_t f = 0; f < faces.size(); ++f) {
+            const std::string fw = where + ".faces[" + std::to_string(f) + "]";
+            if (!faces[f].is_array()) fail(fw, "must be an array of vertex indices");
+            m.face_sizes.push_back(uint32_t(faces[f].size()));
+            for (size_t k = 0; k < faces[f].size(); ++k) {
+              if (!faces[f][k].is_number_unsigned()) fail(fw, "must hold indices >= 0");
+              m.indices.push_back(faces[f][k].get<uint32_t>());
+            }
+          }
+        }
+        auto weight = [&](const json& j, const std::string& w) {
+          if (j.is_string() && j.get<std::string>() == "inf")
+            return std::numeric_limits<float>::infinity();
+          return float(number(j, w));
+        };
+        if (g.contains("creases")) {  // [[v0, v1, weight or "inf"], ...]
+          const json& c = g["creases"];
+          if (!c.is_array()) fail(where + ".creases", "must be an array of [v0, v1, weight]");
+          for (size_t k = 0; k < c.size(); ++k) {
+            const std::string cw = where + ".creases[" + std::to_string(k) + "]";
+            if (!c[k].is_array() || c[k].size() != 3 || !c[k][0].is_number_unsigned() ||
+                !c[k][1].is_number_unsigned())
+              fail(cw, "must be [v0, v1, weight]");
+            m.crease_edges.push_back(c[k][0].get<uint32_t>());
+            m.crease_edges.push_back(c[k][1].get<uint32_t>());
+            m.crease_weights.push_back(weight(c[k][2], cw));
+          }
+        }
+        if (g.contains("corners")) {  // [[v, weight or "inf"], ...]
+          const json& c = g["corners"];
+          if (!c.is_array()) fail(where + ".corners", "must be an array of [v, weight]");
+          for (size_t k = 0; k < c.size(); ++k) {
+            const std::string cw = where + ".corners[" + std::to_string(k) + "]";
+            if (!c[k].is_array() || c[k].size() != 2 || !c[k][0].is_number_unsigned())
+              fail(cw, "must be [v, weight]");
+            m.crease_vertices.push_back(c[k][0].get<uint32_t>());
+            m.vertex_crease_weights.push_back(weight(c[k][1], cw));
+          }
+        }
+        if (g.contains("boundary")) {
+          const std::string b = g["boundary"].is_string() ? g["boundary"].get<std::string>() : "";
+          const char* names[] = {"none", "smooth", "pin-corners", "pin-boundary", "pin-all"};
+          int found = -1;
+          for (int k = 0; k < 5; ++k)
+            if (b == names[k]) found = k;
+          if (found < 0)
+            fail(where + ".boundary",
+                 "must be one of none, smooth, pin-corners, pin-boundary, pin-all");
+          m.boundary = SubdivisionMesh::Boundary(found);
+        }
+        if (g.contains("level_per_voxel"))
+          m.level_per_voxel = float(positive(g["level_per_voxel"], where + ".level_per_voxel"));
+        if (g.contains("transform")) {
+          const Affine a = transform(g["transform"], where + ".transform");
+          for (size_t v = 0; v < m.vertex_count(); ++v) {
+            const Vec3d w =
+                a.apply({m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]});
+            for (int c = 0; c < 3; ++c) m.positions[3 * v + size_t(c)] = float(w[c]);
+          }
+        }
+        if (Status st = validate(m); !st.ok()) fail(where, st.message());
+        scene.subdivision.push_back(std::move(m));
+        continue;
+      }
       if (type == "points") {
         // Spheres or (oriented) discs: one analytic primitive per point.
         check_keys(g, {"type", "name", "shape", "points", "normals"}, where);
@@ -252,8 +354,8 @@ class Reader {
       const auto kind = parse_analytic_kind(type);
       if (!kind)
         fail(where + ".type", "'" + type +
-                                  "' is not one of mesh, instances, curves, points, sphere, "
-                                  "ellipsoid, box, cylinder, cone, capsule, torus, disc");
+                                  "' is not one of mesh, instances, subdivision, curves, points, "
+                                  "sphere, ellipsoid, box, cylinder, cone, capsule, torus, disc");
       Analytic s;
       s.kind = *kind;
       s.name = name;
