@@ -269,15 +269,18 @@ TEST(Curves, BadCurvesAreRejectedNamingTheField) {
   c.points[5] = 0;
   c.basis = Curves::Basis::kHermite;
   EXPECT_NE(validate(c).message().find("tangents"), std::string::npos);
-  // Curves go with the 1D targets only, and those with curves only.
+  // The 1D targets take curves only; with surface targets curves are tubes, which have no
+  // solid for center.
   c.basis = Curves::Basis::kBezier;
   Scene s;
   s.curves.push_back(c);
   const Grid g = grid_for(c, 16);
   VoxelizeOptions o;
+  EXPECT_GT(voxelize(s, g, o).voxel_count(), 0u);  // crosshair: the tube
+  o.target = Target::kCenter;
   try {
     voxelize(s, g, o);
-    FAIL() << "crosshair on curves";
+    FAIL() << "center on curves";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("options.target"), std::string::npos);
   }
