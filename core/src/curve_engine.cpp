@@ -45,8 +45,15 @@ class CurveEngine final : public TileEngine {
                const CancelToken* cancel) const override {
     size_t n = 0;
     for (uint32_t p : job.primitives) {
-      if (!g_.is_curve(p)) continue;
       if (cancel && (++n & 1023) == 0) cancel->check();
+      if (g_.is_mesh(p)) {
+        uint32_t tri[2][3];
+        const int nt = primitive_triangles(g_, p, tri);
+        for (int t = 0; t < nt; ++t)
+          for (int axis = 0; axis < 3; ++axis) triangle(tri[t], axis, job, out);
+        continue;
+      }
+      if (!g_.is_curve(p)) continue;
       const LatticeCurve& c = g_.curve(p);
       for (int axis = 0; axis < 3; ++axis) segment(c, axis, job, out, counters);
     }
@@ -77,6 +84,74 @@ class CurveEngine final : public TileEngine {
         const double t = solve(q, p, t0, t1);
         ++counters.hits;
         mark(c, axis, m, t, out);
+      }
+    }
+  }
+
+  // Effectively 1D triangles (a thin strip or tube): the triangle's section by each plane is a
+  // segment, and the voxels are those whose sheet (or face) square the closed segment meets.
+  void triangle(const uint32_t tri[3], int axis, const TileJob& job, TileGrid& out) const {
+    const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    const auto P0 = g_.vertex(tri[0]), P1 = g_.vertex(tri[1]), P2 = g_.vertex(tri[2]);
+    const std::array<double, 3>* P[3] = {&P0, &P1, &P2};
+    const double off = faces_ ? 0.0 : 0.5;
+    const double lo = std::min({P0[axis], P1[axis], P2[axis]});
+    const double hi = std::max({P0[axis], P1[axis], P2[axis]});
+    const double tile_lo = double(job.origin[axis]) - 1;
+    const double tile_hi = double(job.origin[axis] + job.size[axis]) + 1;
+    const int64_t m0 = int64_t(std::ceil(std::max(lo, tile_lo) - off));
+    const int64_t m1 = int64_t(std::floor(std::min(hi, tile_hi) - off));
+    for (int64_t m = m0; m <= m1; ++m) {
+      const double p = double(m) + off;
+      // The section: where the edges cross the plane. The perturbation lifts the triangle by +e
+      // along the axis, so a vertex exactly on the plane is above it: 0 or 2 crossing edges.
+      double su[2], sv[2];
+      int ns = 0;
+      for (int e = 0; e < 3 && ns < 2; ++e) {
+        const auto& A = *P[e];
+        const auto& B = *P[(e + 1) % 3];
+        const double da = A[axis] - p, db = B[axis] - p;
+        if ((da >= 0) == (db >= 0)) continue;
+        const double t = da / (da - db);
+        su[ns] = A[u] + t * (B[u] - A[u]), sv[ns] = A[v] + t * (B[v] - A[v]), ++ns;
+      }
+      if (ns == 0) continue;
+      if (ns == 1) su[1] = su[0], sv[1] = sv[0];
+      cells(axis, m, su, sv, out);
+    }
+  }
+
+  // Marks the voxels whose square on plane m of `axis` the closed segment (su, sv) meets.
+  void cells(int axis, int64_t m, const double su[2], const double sv[2], TileGrid& out) const {
+    const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    const double ulo = std::min(su[0], su[1]), uhi = std::max(su[0], su[1]);
+    // Columns j whose closed strip [j, j + 1] meets [ulo, uhi].
+    const int64_t j0 = int64_t(std::ceil(ulo)) - 1, j1 = int64_t(std::floor(uhi));
+    for (int64_t j = j0; j <= j1; ++j) {
+      // The segment clipped to the strip, as a v range.
+      const double a = std::max(ulo, double(j)), b = std::min(uhi, double(j + 1));
+      if (a > b) continue;
+      double va, vb;
+      if (su[1] == su[0]) {
+        va = std::min(sv[0], sv[1]), vb = std::max(sv[0], sv[1]);
+      } else {
+        const double ta = (a - su[0]) / (su[1] - su[0]), tb = (b - su[0]) / (su[1] - su[0]);
+        va = sv[0] + ta * (sv[1] - sv[0]), vb = sv[0] + tb * (sv[1] - sv[0]);
+        if (va > vb) std::swap(va, vb);
+      }
+      const int64_t k0 = int64_t(std::ceil(va)) - 1, k1 = int64_t(std::floor(vb));
+      for (int64_t k = k0; k <= k1; ++k) {
+        if (double(k + 1) < va || double(k) > vb) continue;
+        int64_t x[3];
+        x[u] = j, x[v] = k;
+        x[axis] = m;
+        if (!faces_) {
+          out.mark(x[0], x[1], x[2]);
+          continue;
+        }
+        out.mark(x[0], x[1], x[2]);
+        x[axis] = m - 1;
+        out.mark(x[0], x[1], x[2]);
       }
     }
   }

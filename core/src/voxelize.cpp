@@ -108,11 +108,11 @@ VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primi
   throw_if_error(validate(options));
   throw_if_error(validate(grid));
   const bool curve_target = is_curve_target(options.target);
-  if (curve_target && (!meshes.empty() || !shapes.empty() || !subdivision.empty()))
+  if (curve_target && (!shapes.empty() || !subdivision.empty()))
     throw Error(StatusCode::kInvalidArgument,
                 std::string("options.target = ") + std::string(target_info(options.target).name) +
-                    ": the 1D targets take curves; the scene also has meshes or primitives "
-                    "(voxelize those with a surface target)");
+                    ": the 1D targets take curves and effectively 1D meshes (thin strips and "
+                    "tubes); the scene also has analytic, user or subdivision primitives");
   // Subdivision surfaces and curve tubes exist only as Embree geometry.
   const bool embree_only = !subdivision.empty() || (!curve_target && !curves.empty());
   if (embree_only &&

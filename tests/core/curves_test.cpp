@@ -213,6 +213,73 @@ TEST(Curves, SheetsAre26ConnectedAndFaces6ConnectedInEveryBasis) {
   EXPECT_EQ(checked, 60);
 }
 
+// The paper's "hair made of triangles": a thin tube of triangles around a curve is effectively
+// 1D; the 1D targets slice its triangles with the planes and stay connected.
+TEST(Curves, ThinTriangleTubesAreConnectedToo) {
+  std::mt19937 rng(21);
+  for (int shape = 0; shape < 3; ++shape) {
+    std::vector<Vec3d> pts = shape == 0   ? helix(rng, 30)
+                             : shape == 1 ? trefoil(40)
+                                          : random_walk(rng, 40);
+    pose(pts, rng);
+    const Curves c = through(pts, Curves::Basis::kCatmullRom);
+    const Grid g = grid_for(c, 120);
+    // Samples of the centre line, then a 5-sided tube of radius 0.2 voxel around them.
+    std::vector<Vec3d> line;
+    for (size_t s = 0; s < c.segments.size(); ++s)
+      for (int k = 0; k < 20; ++k) line.push_back(eval(c, s, k / 20.0));
+    const double r = 0.2 * g.voxel_size;
+    Mesh tube;
+    tube.name = "tube";
+    const int sides = 5;
+    for (size_t i = 0; i < line.size(); ++i) {
+      const Vec3d& p = line[i];
+      const Vec3d& q = line[std::min(i + 1, line.size() - 1)];
+      const Vec3d& o = line[i == 0 ? 0 : i - 1];
+      Vec3d t{q.x - o.x, q.y - o.y, q.z - o.z};
+      const double tl = std::sqrt(t.x * t.x + t.y * t.y + t.z * t.z);
+      t = {t.x / tl, t.y / tl, t.z / tl};
+      Vec3d a = std::fabs(t.x) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0};
+      const double d = a.x * t.x + a.y * t.y + a.z * t.z;
+      a = {a.x - d * t.x, a.y - d * t.y, a.z - d * t.z};
+      const double al = std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z);
+      a = {a.x / al, a.y / al, a.z / al};
+      const Vec3d b{t.y * a.z - t.z * a.y, t.z * a.x - t.x * a.z, t.x * a.y - t.y * a.x};
+      for (int k = 0; k < sides; ++k) {
+        const double ang = 2 * kPi * k / sides;
+        const double ca = r * std::cos(ang), sa = r * std::sin(ang);
+        tube.positions.insert(tube.positions.end(),
+                              {float(p.x + ca * a.x + sa * b.x), float(p.y + ca * a.y + sa * b.y),
+                               float(p.z + ca * a.z + sa * b.z)});
+      }
+      if (i == 0) continue;
+      const uint32_t r0 = uint32_t((i - 1) * sides), r1 = uint32_t(i * sides);
+      for (uint32_t k = 0; k < uint32_t(sides); ++k) {
+        const uint32_t k1 = (k + 1) % uint32_t(sides);
+        tube.triangles.insert(tube.triangles.end(),
+                              {r0 + k, r0 + k1, r1 + k, r0 + k1, r1 + k1, r1 + k});
+      }
+    }
+    ASSERT_TRUE(validate(tube).ok());
+    Scene s;
+    s.meshes.push_back(tube);
+    for (Target t : {Target::kSheets, Target::kFaces}) {
+      VoxelizeOptions o;
+      o.target = t;
+      const VoxelSet v = voxelize(s, g, o);
+      ASSERT_GT(v.voxel_count(), 50u);
+      EXPECT_EQ(connected_components(v, target_info(t).curve_connectivity), 1u)
+          << "shape " << shape << " " << target_info(t).name;
+      // And it is about the curve's own voxelization: nearly the same voxels.
+      const VoxelSet cv = run(c, g, t);
+      const VoxelLookup lc(cv);
+      uint64_t shared = 0;
+      v.for_each_voxel([&](int64_t i, int64_t j, int64_t k) { shared += lc.contains(i, j, k); });
+      EXPECT_GT(shared, cv.voxel_count() * 8 / 10) << "shape " << shape;
+    }
+  }
+}
+
 TEST(Curves, ResultDoesNotDependOnTiles) {
   std::mt19937 rng(5);
   std::vector<Vec3d> pts = random_walk(rng, 60);
