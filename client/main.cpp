@@ -149,6 +149,8 @@ int run_voxelize(const std::vector<std::string>& argv) {
         stats.seconds, double(stats.voxels) / std::max(1e-9, stats.seconds) / 1e6, total_s,
         outs.c_str());
   }
+  if (!args.quiet && !stats.dimensions.empty())
+    std::printf("topovox: effective dimensions: %s\n", stats.dimensions.c_str());
   if (!args.stats_json.empty()) {
     std::ofstream js(args.stats_json);
     char buf[1024];

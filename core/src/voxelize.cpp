@@ -333,6 +333,47 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
   return run(meshes, {}, {}, {}, grid, options, sink);
 }
 
+namespace {
+
+// Merges two results tile by tile (both in z-y-x tile order, bricks sorted) into the sink.
+void merge_into(const VoxelSet& a, const VoxelSet& b, VoxelSink& sink, VoxelizeStats& stats) {
+  auto key = [](const TileBricks& t) {
+    return std::array<int32_t, 3>{t.tile[2], t.tile[1], t.tile[0]};
+  };
+  size_t i = 0, j = 0;
+  stats.voxels = stats.bricks = 0;
+  while (i < a.tiles().size() || j < b.tiles().size()) {
+    TileBricks out;
+    const bool take_a =
+        j >= b.tiles().size() || (i < a.tiles().size() && key(a.tiles()[i]) <= key(b.tiles()[j]));
+    const bool take_b =
+        i >= a.tiles().size() || (j < b.tiles().size() && key(b.tiles()[j]) <= key(a.tiles()[i]));
+    const std::vector<Brick> none;
+    const std::vector<Brick>& x = take_a ? a.tiles()[i].bricks : none;
+    const std::vector<Brick>& y = take_b ? b.tiles()[j].bricks : none;
+    out.tile = take_a ? a.tiles()[i].tile : b.tiles()[j].tile;
+    size_t p = 0, q = 0;
+    while (p < x.size() || q < y.size()) {
+      if (q >= y.size() || (p < x.size() && x[p].coord < y[q].coord)) {
+        out.bricks.push_back(x[p++]);
+      } else if (p >= x.size() || y[q].coord < x[p].coord) {
+        out.bricks.push_back(y[q++]);
+      } else {
+        Brick m = x[p++];
+        for (int w = 0; w < 8; ++w) m.mask[size_t(w)] |= y[q].mask[size_t(w)];
+        ++q;
+        out.bricks.push_back(m);
+      }
+    }
+    i += take_a, j += take_b;
+    for (const Brick& br : out.bricks) stats.voxels += uint64_t(br.count());
+    stats.bricks += out.bricks.size();
+    if (!out.bricks.empty()) sink.consume(std::move(out));
+  }
+}
+
+}  // namespace
+
 VoxelizeStats voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& options,
                        VoxelSink& sink) {
   std::vector<std::shared_ptr<const Primitive>> owned;
@@ -340,7 +381,69 @@ VoxelizeStats voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptio
   std::vector<const Primitive*> shapes;
   for (const auto& p : owned) shapes.push_back(p.get());
   for (const auto& p : scene.primitives) shapes.push_back(p.get());
-  return run(scene.meshes, shapes, scene.curves, scene.subdivision, grid, options, sink);
+  const bool line_target = is_curve_target(options.target);
+  // Effective dimensions: split the curves and meshes into 1D and surface parts.
+  std::vector<Curves> lines, tubes;
+  std::vector<Mesh> line_meshes, surface_meshes;
+  for (const Curves& c : scene.curves) {
+    double r = 0;
+    for (size_t i = 3; i < c.points.size(); i += 4) r = std::max(r, double(c.points[i]));
+    const bool one_d = line_target || c.dimension == Dimension::kCurve ||
+                       (c.dimension == Dimension::kAuto && r < 0.5 * grid.voxel_size);
+    (one_d ? lines : tubes).push_back(c);
+  }
+  for (const Mesh& m : scene.meshes)
+    (line_target || m.dimension == Dimension::kCurve ? line_meshes : surface_meshes).push_back(m);
+  std::string note;
+  if (!scene.curves.empty() || !line_meshes.empty()) {
+    const Target lt = line_target                                    ? options.target
+                      : target_info(options.target).separation == 26 ? Target::kFaces
+                                                                     : Target::kSheets;
+    auto count = [](size_t n, const std::string& what) {
+      return std::to_string(n) + " " + what + (n == 1 ? "" : what.back() == 'h' ? "es" : "s");
+    };
+    if (!lines.empty() || !line_meshes.empty())
+      note = count(lines.size(), "curve") + " and " + count(line_meshes.size(), "mesh") +
+             " as 1D (" + std::string(target_info(lt).name) + ")";
+    if (!tubes.empty())
+      note += std::string(note.empty() ? "" : ", ") + count(tubes.size(), "curve") + " as tubes";
+  }
+  const bool has_surface =
+      !surface_meshes.empty() || !shapes.empty() || !tubes.empty() || !scene.subdivision.empty();
+  const bool has_lines = !lines.empty() || !line_meshes.empty();
+  VoxelizeStats stats;
+  if (!has_lines || line_target) {
+    // With a 1D target everything is 1D (run() refuses the rest with a message).
+    stats = line_target
+                ? run(line_meshes, shapes, lines, scene.subdivision, grid, options, sink)
+                : run(surface_meshes, shapes, tubes, scene.subdivision, grid, options, sink);
+  } else {
+    VoxelizeOptions lo = options;
+    lo.target = target_info(options.target).separation == 26 ? Target::kFaces : Target::kSheets;
+    lo.engine = EngineKind::kAuto;
+    lo.rays = RayMode::kLong;
+    lo.fill = false;
+    lo.solid_vote = false;
+    if (!has_surface) {
+      stats = run(line_meshes, {}, lines, {}, grid, lo, sink);
+    } else {
+      VoxelSet a(grid), b(grid);
+      CollectingSink sa(a), sb(b);
+      VoxelizeOptions so = options;
+      so.progress = nullptr;
+      lo.progress = nullptr;
+      stats = run(surface_meshes, shapes, tubes, scene.subdivision, grid, so, sa);
+      const VoxelizeStats ls = run(line_meshes, {}, lines, {}, grid, lo, sb);
+      stats.setup_seconds += ls.setup_seconds;
+      stats.tiles += ls.tiles;
+      stats.hits += ls.hits;
+      merge_into(a, b, sink, stats);
+      stats.seconds += ls.seconds;
+      if (options.progress) options.progress(1.0);
+    }
+  }
+  stats.dimensions = note;
+  return stats;
 }
 
 VoxelSet voxelize(const std::vector<Mesh>& meshes, const Grid& grid, const VoxelizeOptions& options,

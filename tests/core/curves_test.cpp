@@ -149,6 +149,12 @@ void pose(std::vector<Vec3d>& pts, std::mt19937& rng) {
   }
 }
 
+uint64_t voxel_count(const std::vector<Brick>& bricks) {
+  uint64_t n = 0;
+  for (const Brick& b : bricks) n += uint64_t(b.count());
+  return n;
+}
+
 VoxelSet run(const Curves& c, const Grid& g, Target t, int tile = 128) {
   Scene s;
   s.curves.push_back(c);
@@ -278,6 +284,51 @@ TEST(Curves, ThinTriangleTubesAreConnectedToo) {
       EXPECT_GT(shared, cv.voxel_count() * 8 / 10) << "shape " << shape;
     }
   }
+}
+
+// Effective dimension: with a surface target, a curve thinner than half a voxel is 1D (sheets for
+// a 6-separating target, faces for a 26-separating one), a thick one is a tube; the scene's
+// result is the union of its parts, and the stats say what was chosen.
+TEST(Curves, EffectiveDimensionMixesOneAndTwoDimensionalParts) {
+  std::mt19937 rng(8);
+  std::vector<Vec3d> pts = helix(rng, 20);
+  Curves hair = through(pts, Curves::Basis::kBezier);  // radius 0.01: 1D at this resolution
+  Analytic ball;
+  ball.a = 0.5;
+  ball.transform = Affine::translation({0, 0, 4});
+  Scene mixed, only_ball, only_hair;
+  mixed.curves.push_back(hair);
+  mixed.analytic.push_back(ball);
+  only_ball.analytic.push_back(ball);
+  only_hair.curves.push_back(hair);
+  GridSpec spec;
+  spec.resolution = 100;
+  const Grid g = make_grid(spec, scene_bounds(mixed));
+  for (auto [t, line] : {std::pair{Target::kCrosshair, Target::kSheets},
+                         std::pair{Target::kDiagonals, Target::kFaces}}) {
+    VoxelizeOptions o;
+    o.target = t;
+    VoxelizeStats st;
+    const auto got = voxelize(mixed, g, o, &st).sorted_bricks();
+    EXPECT_NE(st.dimensions.find("1 curve and 0 meshes as 1D (" +
+                                 std::string(target_info(line).name) + ")"),
+              std::string::npos)
+        << st.dimensions;
+    // The union of the sphere with t and the hair with its 1D target.
+    VoxelSet want = voxelize(only_ball, g, o);
+    o.target = line;
+    const VoxelSet h = voxelize(only_hair, g, o);
+    for (const TileBricks& tb : h.tiles()) want.append(TileBricks(tb));
+    EXPECT_TRUE(got == want.sorted_bricks()) << target_info(t).name;
+    EXPECT_EQ(st.voxels, voxel_count(got));
+  }
+  // A thick curve (radius 0.3 here) is a tube: 2D.
+  for (size_t i = 3; i < hair.points.size(); i += 4) hair.points[i] = 0.3f;
+  Scene thick;
+  thick.curves.push_back(hair);
+  VoxelizeStats st;
+  voxelize(thick, g, VoxelizeOptions{}, &st);
+  EXPECT_NE(st.dimensions.find("1 curve as tubes"), std::string::npos) << st.dimensions;
 }
 
 TEST(Curves, ResultDoesNotDependOnTiles) {

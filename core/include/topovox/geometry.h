@@ -25,6 +25,12 @@ struct Box3d {
   void extend(const Vec3d& p);
 };
 
+// Effective dimension of a geometry (paper section 3.1): what its voxels should look like.
+// kCurve: a 1D object (hair, wire, a thin strip of triangles): the 1D targets sheets / faces.
+// kSurface: the segment targets. kAuto: a curve whose radius is under half a voxel is 1D,
+// thicker curves are tubes (2D); a mesh is 2D (1D with the 1D targets).
+enum class Dimension { kAuto, kCurve, kSurface };
+
 // An indexed polygon mesh: positions as packed xyz floats, and either triangles (3 indices each)
 // or quads (4 indices each, planar or not; split, as Embree does, into (0,1,3) and (2,3,1)).
 // The voxelizer never changes it; it may be shared read-only between threads.
@@ -33,6 +39,7 @@ struct Mesh {
   std::vector<float> positions;     // 3 per vertex, world units
   std::vector<uint32_t> triangles;  // 3 per triangle, indices into the vertices
   std::vector<uint32_t> quads;      // 4 per quad, indices into the vertices
+  Dimension dimension = Dimension::kAuto;
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }

@@ -97,6 +97,7 @@ struct Curves {
   // Bezier, B-spline and Catmull-Rom use i..i+3 (Bezier chains share ends: 0, 3, 6, ...).
   std::vector<uint32_t> segments;
   std::string name;
+  Dimension dimension = Dimension::kAuto;
   size_t point_count() const { return points.size() / 4; }
 };
 

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "topovox/geometry.h"
@@ -93,10 +94,13 @@ struct VoxelizeStats {
   EngineKind engine_used = EngineKind::kEmbree;
   uint64_t voxels = 0;
   uint64_t bricks = 0;
-  uint64_t tiles = 0;        // tiles processed: those geometry touches, plus, for the center
-                             // target or fill, those between geometry along the centre lines
-  uint64_t rays = 0;         // rays cast (Embree engine)
-  uint64_t hits = 0;         // hits delivered to the filter (Embree engine)
+  uint64_t tiles = 0;  // tiles processed: those geometry touches, plus, for the center
+                       // target or fill, those between geometry along the centre lines
+  uint64_t rays = 0;   // rays cast (Embree engine)
+  uint64_t hits = 0;   // hits delivered to the filter (Embree engine)
+  // What the effective dimensions decided, when the scene has curves or 1D meshes, e.g. "2
+  // curves as centre lines (sheets), 1 as tubes"; empty otherwise.
+  std::string dimensions;
   double setup_seconds = 0;  // lattice transform, binning, BVH build
   double seconds = 0;        // whole call
 };
@@ -118,6 +122,10 @@ VoxelSet voxelize(const std::vector<Mesh>& meshes, const Grid& grid, const Voxel
 // A scene (validated, see validate(Scene)): meshes, analytic and user primitives together.
 // Analytic and user primitives take every segment target, foam and center (a primitive whose
 // closed() is false is skipped by center); cover is for meshes only (kInvalidArgument).
+// Effective dimensions: with a surface target, 1D curves and meshes (see Dimension) are
+// voxelized with the 1D target of the matching topology (sheets, 26-connected, for a
+// 6-separating target; faces, 6-connected, for a 26-separating one) and the two results are
+// united; the mixed case collects both parts before the sink sees the merged tiles.
 VoxelizeStats voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& options,
                        VoxelSink& sink);
 VoxelSet voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& options,

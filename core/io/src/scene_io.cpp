@@ -79,6 +79,16 @@ class Reader {
     return a;
   }
 
+  // "dimension": "auto", 1 or 2 (3 is the center target or --fill, not a per-geometry choice).
+  Dimension dimension(const json& g, const std::string& where) const {
+    if (!g.contains("dimension")) return Dimension::kAuto;
+    const json& d = g["dimension"];
+    if (d.is_string() && d.get<std::string>() == "auto") return Dimension::kAuto;
+    if (d.is_number_integer() && d.get<int>() == 1) return Dimension::kCurve;
+    if (d.is_number_integer() && d.get<int>() == 2) return Dimension::kSurface;
+    fail(where + ".dimension", "must be \"auto\", 1 or 2 (solids: --target center or --fill)");
+  }
+
   // Points as [x, y, z, r] arrays or one flat array of 4 numbers per point.
   std::vector<float> floats4(const json& j, const std::string& where) const {
     if (!j.is_array()) fail(where, "must be an array of [x, y, z, radius] points");
@@ -145,7 +155,8 @@ class Reader {
           g.contains("name") && g["name"].is_string() ? g["name"].get<std::string>() : where;
       if (type == "mesh" || type == "instances") {
         const bool inst = type == "instances";
-        check_keys(g, {"type", "name", "path", inst ? "transforms" : "transform"}, where);
+        check_keys(g, {"type", "name", "path", "dimension", inst ? "transforms" : "transform"},
+                   where);
         if (!g.contains("path") || !g["path"].is_string()) fail(where + ".path", "is required");
         std::filesystem::path p = g["path"].get<std::string>();
         if (p.is_relative()) p = std::filesystem::path(base_) / p;
@@ -157,6 +168,7 @@ class Reader {
           throw Error(e.code(), what_ + ": " + where + ".path: " + e.what());
         }
         mesh.name = name;
+        mesh.dimension = dimension(g, where);
         std::vector<Affine> xf;
         if (inst) {
           if (!g.contains("transforms") || !g["transforms"].is_array() || g["transforms"].empty())
@@ -320,9 +332,11 @@ class Reader {
         continue;
       }
       if (type == "curves") {
-        check_keys(g, {"type", "name", "basis", "points", "tangents", "segments"}, where);
+        check_keys(g, {"type", "name", "basis", "points", "tangents", "segments", "dimension"},
+                   where);
         Curves c;
         c.name = name;
+        c.dimension = dimension(g, where);
         if (g.contains("basis")) {
           if (!g["basis"].is_string()) fail(where + ".basis", "must be a string");
           const auto b = parse_curve_basis(g["basis"].get<std::string>());
