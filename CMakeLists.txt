@@ -27,11 +27,16 @@ include(TopovoxFlags)
 find_package(embree 3.13 CONFIG REQUIRED)
 find_package(TBB CONFIG REQUIRED COMPONENTS tbb)
 find_package(Threads REQUIRED)
+# The service (proto/, server/, the client's --server): gRPC 1.51 and Protobuf 3.21 as Debian 12
+# ships them (see DEBIAN-NOTES), and OpenSSL's SHA-256 for content-hash scene ids.
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 
 add_subdirectory(core)
-add_subdirectory(client)
-add_subdirectory(server)
 add_subdirectory(proto)
+add_subdirectory(server)
+add_subdirectory(client)
 
 if(TOPOVOX_BUILD_TESTS)
   enable_testing()

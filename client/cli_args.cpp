@@ -101,6 +101,15 @@ VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {
       out.options.tile_size = int(parse_int(a, c.value(a), 8, 1024));
     } else if (a == "--memory-budget") {
       out.memory_budget_mib = uint64_t(parse_int(a, c.value(a), 1, int64_t(1) << 30));
+      out.memory_budget_set = true;
+    } else if (a == "--server") {
+      out.server = c.value(a);
+      if (out.server.find(':') == std::string::npos) usage_error(a + ": give HOST:PORT");
+    } else if (a == "--upload") {
+      out.upload = true;
+    } else if (a == "--deadline") {
+      out.deadline_seconds = parse_double(a, c.value(a));
+      if (!(out.deadline_seconds > 0)) usage_error(a + ": must be > 0 seconds");
     } else if (a == "--fill") {
       out.options.fill = true;
     } else if (a == "--solid-vote") {

@@ -19,6 +19,11 @@ struct VoxelizeArgs {
   uint64_t memory_budget_mib = 8192;
   bool quiet = false;
   std::string stats_json;  // write timings and counts as JSON to this file
+  // Remote runs (client/remote.cpp): the engine runs on a topovox-server.
+  std::string server;              // HOST:PORT; empty: in-process engine
+  bool upload = false;             // always send the scene with UploadScene, however small
+  bool memory_budget_set = false;  // --memory-budget given (else the server's own budget)
+  double deadline_seconds = 0;     // the call's deadline; 0: none (the server's maximum applies)
 };
 
 struct VerifyArgs {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli_args.h"
+#include "remote.h"
 #include "topovox/io/mesh_io.h"
 #include "topovox/io/voxel_io.h"
 #include "topovox/verify.h"
@@ -26,6 +27,7 @@ usage:
   topovox verify INPUT VOXELS [--target NAME] [--thin AXIS] [--connectivity K]
                  [--tunnel-free K] [--no-cover]
   topovox targets
+  topovox health --server HOST:PORT [--service NAME] [--timeout S]
   topovox --help | --version
 
 grid (one of; default --resolution 256):
@@ -50,6 +52,10 @@ options:
   --memory-budget MIB       refuse jobs that need more (default 8192)
   --stats-json FILE         write timings and counts as JSON
   --quiet                   no summary line
+  --server HOST:PORT        run the engine on a topovox-server (same output files, byte for
+                            byte); scenes over 1 MiB are uploaded once and then sent by id
+  --upload                  with --server: always send the scene by id (UploadScene)
+  --deadline S              with --server: give up after S seconds
 
 outputs by extension: .binvox .vdb .vox .ply .ijk .png
 verify reads .ijk or .binvox and checks the target's separation guarantee on a closed mesh,
@@ -107,6 +113,7 @@ class ProgressBar {
 int run_voxelize(const std::vector<std::string>& argv) {
   const auto t0 = Clock::now();
   cli::VoxelizeArgs args = cli::parse_voxelize(argv);
+  if (!args.server.empty()) return remote::run_voxelize(args);
   for (const std::string& out : args.outputs)
     if (!io::is_voxel_output(out))
       throw Error(StatusCode::kInvalidArgument,
@@ -236,6 +243,7 @@ int main(int argc, char** argv) {
     if (cmd == "voxelize") return run_voxelize(args);
     if (cmd == "verify") return run_verify(args);
     if (cmd == "targets") return run_targets();
+    if (cmd == "health") return remote::run_health(args);
     std::fprintf(stderr, "topovox: unknown command '%s' (see `topovox --help`)\n", cmd.c_str());
     return 2;
   } catch (const Error& e) {

@@ -1,1 +1,57 @@
-# The wire contract (topovox/v1/*.proto) lands with the service issue; nothing is built here yet.
+# The wire contract: C++ messages and gRPC stubs generated from topovox/v1/*.proto (plus the
+# standard grpc.health.v1 proto from Debian's grpc-proto, for the client's health check) into
+# one library (topovox::proto) that the server, the client and the tests link.
+set(TOPOVOX_HEALTH_PROTO_DIR /usr/share/grpc-proto)
+if(NOT EXISTS ${TOPOVOX_HEALTH_PROTO_DIR}/grpc/health/v1/health.proto)
+  message(FATAL_ERROR "grpc/health/v1/health.proto is missing: run scripts/install-deps.sh "
+    "(package grpc-proto)")
+endif()
+
+set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)
+set(py_dir ${CMAKE_BINARY_DIR}/python)
+find_program(TOPOVOX_GRPC_PYTHON_PLUGIN grpc_python_plugin REQUIRED)
+set(gen_sources)
+set(py_outputs)
+
+# topovox_protoc(<import dir> <file relative to it>): C++ and Python code for one proto file.
+function(topovox_protoc import_dir rel)
+  string(REGEX REPLACE "\\.proto$" "" stem ${rel})
+  set(out ${gen_dir}/${stem})
+  add_custom_command(
+    OUTPUT ${out}.pb.cc ${out}.pb.h ${out}.grpc.pb.cc ${out}.grpc.pb.h
+    COMMAND protobuf::protoc
+      --proto_path=${import_dir}
+      --cpp_out=${gen_dir}
+      --grpc_out=${gen_dir}
+      --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>
+      ${import_dir}/${rel}
+    DEPENDS ${import_dir}/${rel} protobuf::protoc gRPC::grpc_cpp_plugin
+    COMMENT "protoc ${rel}"
+    VERBATIM)
+  add_custom_command(
+    OUTPUT ${py_dir}/${stem}_pb2.py ${py_dir}/${stem}_pb2_grpc.py
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${py_dir}
+    COMMAND protobuf::protoc --proto_path=${import_dir} --python_out=${py_dir}
+      --grpc_python_out=${py_dir} --plugin=protoc-gen-grpc_python=${TOPOVOX_GRPC_PYTHON_PLUGIN}
+      ${import_dir}/${rel}
+    DEPENDS ${import_dir}/${rel} protobuf::protoc
+    COMMENT "protoc --python_out ${rel}"
+    VERBATIM)
+  set(gen_sources ${gen_sources} ${out}.pb.cc ${out}.grpc.pb.cc PARENT_SCOPE)
+  set(py_outputs ${py_outputs} ${py_dir}/${stem}_pb2.py ${py_dir}/${stem}_pb2_grpc.py PARENT_SCOPE)
+endfunction()
+
+file(MAKE_DIRECTORY ${gen_dir}/topovox/v1 ${gen_dir}/grpc/health/v1)
+topovox_protoc(${CMAKE_CURRENT_SOURCE_DIR} topovox/v1/scene.proto)
+topovox_protoc(${CMAKE_CURRENT_SOURCE_DIR} topovox/v1/voxelizer.proto)
+topovox_protoc(${TOPOVOX_HEALTH_PROTO_DIR} grpc/health/v1/health.proto)
+
+add_library(topovox_proto STATIC ${gen_sources})
+add_library(topovox::proto ALIAS topovox_proto)
+# Generated code is not ours to warn about: its include directory is a system one.
+target_include_directories(topovox_proto SYSTEM PUBLIC ${gen_dir})
+target_link_libraries(topovox_proto PUBLIC protobuf::libprotobuf gRPC::grpc++ topovox::sanitize)
+
+# Python stubs for client/python in build/python (the tests put it on PYTHONPATH).
+add_custom_target(topovox_python_stubs ALL DEPENDS ${py_outputs})
+set(TOPOVOX_PYTHON_STUBS_DIR ${py_dir} CACHE INTERNAL "generated Python stubs")

@@ -8,7 +8,8 @@ packages=(
   libembree-dev libtbb-dev
   libassimp-dev libopenvdb-dev libboost-iostreams-dev
   libopenimageio-dev
-  libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
+  libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto libssl-dev
+  python3 python3-grpcio python3-protobuf
   libgtest-dev libgmock-dev libbenchmark-dev
   libcgal-demo
 )

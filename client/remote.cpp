@@ -1,0 +1,289 @@
+// `topovox voxelize --server` and `topovox health`: gRPC calls to topovox-server, chunks decoded
+// into the local VoxelSet, the same writers as a local run.
+#include "remote.h"
+
+#include <grpcpp/grpcpp.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "topovox/io/mesh_io.h"
+#include "topovox/io/voxel_io.h"
+#include "topovox/service/wire.h"
+#include "topovox/v1/voxelizer.grpc.pb.h"
+
+namespace topovox::remote {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr size_t kUploadThreshold = size_t{1} << 20;  // bigger scenes go by id
+constexpr size_t kUploadPiece = size_t{1} << 20;
+
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+// The one translation of gRPC status codes into the CLI's errors.
+Error remote_error(const std::string& server, const grpc::Status& s) {
+  StatusCode code = StatusCode::kInternal;
+  std::string what;
+  switch (s.error_code()) {
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      code = StatusCode::kInvalidArgument;
+      what = "the server rejected the request";
+      break;
+    case grpc::StatusCode::NOT_FOUND:
+      code = StatusCode::kNotFound;
+      what = "not found on the server";
+      break;
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      code = StatusCode::kResourceExhausted;
+      what = "over a server limit";
+      break;
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      code = StatusCode::kDeadlineExceeded;
+      what = "the deadline passed";
+      break;
+    case grpc::StatusCode::CANCELLED:
+      code = StatusCode::kCancelled;
+      what = "the call was cancelled";
+      break;
+    case grpc::StatusCode::UNAVAILABLE:
+      what = "the server is unavailable (not running, unreachable or draining)";
+      break;
+    case grpc::StatusCode::UNIMPLEMENTED:
+      what = "the server does not implement this call";
+      break;
+    default:
+      what = "the server failed";
+      break;
+  }
+  return Error(code, "--server " + server + ": " + what + ": " + s.error_message());
+}
+
+std::shared_ptr<grpc::Channel> open_channel(const std::string& server) {
+  grpc::ChannelArguments ch;
+  ch.SetMaxReceiveMessageSize(64 << 20);
+  ch.SetMaxSendMessageSize(64 << 20);
+  return grpc::CreateCustomChannel(server, grpc::InsecureChannelCredentials(), ch);
+}
+
+void set_deadline(grpc::ClientContext& ctx, double seconds) {
+  if (seconds > 0)
+    ctx.set_deadline(std::chrono::system_clock::now() +
+                     std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                         std::chrono::duration<double>(seconds)));
+}
+
+// Uploads `bytes` (a serialized Scene) in pieces; returns the server's scene id.
+std::string upload(v1::Voxelizer::Stub& stub, const std::string& server, const std::string& bytes,
+                   double deadline) {
+  grpc::ClientContext ctx;
+  set_deadline(ctx, deadline);
+  v1::UploadSceneResponse response;
+  auto writer = stub.UploadScene(&ctx, &response);
+  v1::UploadSceneRequest part;
+  for (size_t off = 0; off < bytes.size(); off += kUploadPiece) {
+    part.set_scene_part(bytes.substr(off, kUploadPiece));
+    if (!writer->Write(part)) break;  // the server ended the call: Finish says why
+  }
+  writer->WritesDone();
+  const grpc::Status s = writer->Finish();
+  if (!s.ok()) throw remote_error(server, s);
+  return response.scene_id();
+}
+
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled && isatty(2)), start_(Clock::now()) {}
+  void update(double fraction) {
+    if (!enabled_ || since(start_) < 0.5) return;
+    const int width = 40, filled = int(fraction * width);
+    std::fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################",
+                 width - filled, "", int(fraction * 100));
+    shown_ = true;
+  }
+  void finish() {
+    if (shown_) std::fprintf(stderr, "\r%60s\r", "");
+  }
+
+ private:
+  bool enabled_;
+  bool shown_ = false;
+  Clock::time_point start_;
+};
+
+struct StreamResult {
+  grpc::Status status;
+  bool got_header = false;
+  v1::Summary summary;
+};
+
+StreamResult voxelize_stream(v1::Voxelizer::Stub& stub, const v1::VoxelizeRequest& request,
+                             double deadline, VoxelSet& out, ProgressBar& bar) {
+  StreamResult r;
+  grpc::ClientContext ctx;
+  set_deadline(ctx, deadline);
+  auto reader = stub.Voxelize(&ctx, request);
+  v1::VoxelizeResponse msg;
+  std::optional<service::ChunkDecoder> decoder;
+  Status bad;
+  bool summary = false;
+  while (reader->Read(&msg)) {
+    if (msg.has_header()) {
+      Grid grid;
+      bad = service::grid_from_proto(msg.header().grid(), &grid);
+      if (!bad.ok()) break;
+      out = VoxelSet(grid);
+      decoder.emplace(out);
+      r.got_header = true;
+    } else if (msg.has_chunk()) {
+      if (!decoder) {
+        bad = {StatusCode::kInternal, "the server sent a chunk before the header"};
+        break;
+      }
+      bad = decoder->add(msg.chunk());
+      if (!bad.ok()) break;
+    } else if (msg.has_progress()) {
+      bar.update(msg.progress().fraction());
+    } else if (msg.has_summary()) {
+      r.summary = msg.summary();
+      summary = true;
+    }
+  }
+  if (!bad.ok()) {
+    ctx.TryCancel();
+    reader->Finish();
+    throw Error(StatusCode::kInternal, "the server's stream is malformed: " + bad.message());
+  }
+  r.status = reader->Finish();
+  if (r.status.ok()) {
+    if (!summary || !decoder)
+      throw Error(StatusCode::kInternal, "the server's stream ended without a summary");
+    if (Status s = decoder->finish(); !s.ok())
+      throw Error(StatusCode::kInternal, "the server's stream is malformed: " + s.message());
+    if (r.summary.bricks() != decoder->bricks())
+      throw Error(StatusCode::kInternal,
+                  "the server's summary counts " + std::to_string(r.summary.bricks()) +
+                      " bricks but sent " + std::to_string(decoder->bricks()));
+  }
+  return r;
+}
+
+}  // namespace
+
+int run_voxelize(const cli::VoxelizeArgs& args) {
+  const auto t0 = Clock::now();
+  for (const std::string& o : args.outputs)
+    if (!io::is_voxel_output(o))
+      throw Error(StatusCode::kInvalidArgument,
+                  "-o " + o + ": unknown output format (use .binvox .vdb .vox .ply .ijk .png)");
+  std::vector<Mesh> meshes;
+  meshes.push_back(io::load_mesh(args.input));
+
+  v1::VoxelizeRequest request;
+  v1::GridRequest* g = request.mutable_grid();
+  if (args.grid.resolution) g->set_resolution(*args.grid.resolution);
+  if (args.grid.voxel_size) g->set_voxel_size(*args.grid.voxel_size);
+  if (args.grid.origin) {
+    g->mutable_origin()->set_x(args.grid.origin->x);
+    g->mutable_origin()->set_y(args.grid.origin->y);
+    g->mutable_origin()->set_z(args.grid.origin->z);
+  }
+  if (args.grid.dims)
+    for (int64_t d : *args.grid.dims) g->add_dims(d);
+  g->set_padding(args.grid.padding);
+  const VoxelizeOptions& o = args.options;
+  request.set_target(std::string(target_info(o.target).name));
+  v1::VoxelizeOptions* po = request.mutable_options();
+  po->set_engine(o.engine == EngineKind::kEmbree       ? v1::ENGINE_EMBREE
+                 : o.engine == EngineKind::kProjection ? v1::ENGINE_PROJECTION
+                                                       : v1::ENGINE_AUTO);
+  po->set_rays(o.rays == RayMode::kShort ? v1::RAYS_SHORT : v1::RAYS_LONG);
+  po->set_fill(o.fill);
+  po->set_solid_vote(o.solid_vote);
+  po->set_seed(o.foam_seed);
+  po->set_tile_size(o.tile_size);
+  if (args.memory_budget_set) po->set_memory_budget_mib(args.memory_budget_mib);
+
+  auto channel = open_channel(args.server);
+  auto stub = v1::Voxelizer::NewStub(channel);
+  const v1::Scene scene = service::scene_to_proto(meshes);
+  ProgressBar bar(!args.quiet);
+  VoxelSet voxels;
+  StreamResult result;
+  std::string how = "inline";
+  if (!args.upload && scene.ByteSizeLong() <= kUploadThreshold) {
+    *request.mutable_scene() = scene;
+    result = voxelize_stream(*stub, request, args.deadline_seconds, voxels, bar);
+  } else {
+    // By id: the server may have the scene already (same content, same hash); upload if not.
+    const std::string bytes = scene.SerializeAsString();
+    request.set_scene_id(service::content_hash(bytes));
+    how = "cached";
+    result = voxelize_stream(*stub, request, args.deadline_seconds, voxels, bar);
+    if (result.status.error_code() == grpc::StatusCode::NOT_FOUND && !result.got_header) {
+      request.set_scene_id(upload(*stub, args.server, bytes, args.deadline_seconds));
+      how = "uploaded";
+      result = voxelize_stream(*stub, request, args.deadline_seconds, voxels, bar);
+    }
+  }
+  bar.finish();
+  if (!result.status.ok()) throw remote_error(args.server, result.status);
+
+  for (const std::string& out : args.outputs) io::write_voxels(out, voxels);
+  const double total_s = since(t0);
+  if (!args.quiet) {
+    std::string outs;
+    for (const std::string& out : args.outputs) outs += (outs.empty() ? "" : ", ") + out;
+    const Grid& grid = voxels.grid();
+    const v1::Summary& s = result.summary;
+    std::printf(
+        "topovox: %llu voxels in %llu bricks, grid %lldx%lldx%lld, target %s, engine %s on %s "
+        "(scene %s): %.3f s on the server; total %.3f s -> %s\n",
+        static_cast<unsigned long long>(s.voxels()), static_cast<unsigned long long>(s.bricks()),
+        static_cast<long long>(grid.dims[0]), static_cast<long long>(grid.dims[1]),
+        static_cast<long long>(grid.dims[2]), request.target().c_str(), s.engine_used().c_str(),
+        args.server.c_str(), how.c_str(), s.total_seconds(), total_s, outs.c_str());
+  }
+  return 0;
+}
+
+int run_health(const std::vector<std::string>& argv) {
+  std::string server, service_name;
+  double timeout = 5;
+  for (size_t i = 0; i < argv.size(); ++i) {
+    const std::string& a = argv[i];
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= argv.size()) throw Error(StatusCode::kInvalidArgument, a + ": needs a value");
+      return argv[++i];
+    };
+    if (a == "--server")
+      server = value();
+    else if (a == "--service")
+      service_name = value();
+    else if (a == "--timeout")
+      timeout = cli::parse_double(a, value());
+    else
+      throw Error(StatusCode::kInvalidArgument, "health: unexpected argument '" + a + "'");
+  }
+  if (server.empty())
+    throw Error(StatusCode::kInvalidArgument, "health: --server HOST:PORT is required");
+  auto stub = grpc::health::v1::Health::NewStub(open_channel(server));
+  grpc::ClientContext ctx;
+  set_deadline(ctx, timeout);
+  grpc::health::v1::HealthCheckRequest req;
+  req.set_service(service_name);
+  grpc::health::v1::HealthCheckResponse resp;
+  const grpc::Status s = stub->Check(&ctx, req, &resp);
+  if (!s.ok()) throw remote_error(server, s);
+  const bool serving = resp.status() == grpc::health::v1::HealthCheckResponse::SERVING;
+  std::printf("%s: %s\n", server.c_str(),
+              grpc::health::v1::HealthCheckResponse::ServingStatus_Name(resp.status()).c_str());
+  return serving ? 0 : 1;
+}
+
+}  // namespace topovox::remote

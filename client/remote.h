@@ -1,0 +1,23 @@
+// The remote side of the topovox CLI: `topovox voxelize ... --server HOST:PORT` and
+// `topovox health --server HOST:PORT`. The engine runs on a topovox-server; the result is decoded
+// into the same VoxelSet the local engine makes and written with the same writers.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "cli_args.h"
+
+namespace topovox::remote {
+
+// Voxelizes args.input on args.server and writes args.outputs (atomically, after the summary).
+// Scenes over 1 MiB, or any with args.upload, go by id: the client first asks for the scene's
+// content hash and uploads it (in 1 MiB pieces) only if the server does not have it.
+// Throws Error with the server's status turned into a clear message.
+int run_voxelize(const cli::VoxelizeArgs& args);
+
+// `topovox health --server HOST:PORT [--service NAME] [--timeout S]`: prints SERVING or
+// NOT_SERVING; exit 0 only when serving.
+int run_health(const std::vector<std::string>& argv);
+
+}  // namespace topovox::remote

@@ -1,0 +1,190 @@
+// topovox-server: the gRPC voxelization service. Flags (or TOPOVOX_SERVER_* environment
+// variables) set the address, threads and every limit; SIGTERM/SIGINT drain and exit 0.
+#include <signal.h>
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "topovox/service/server.h"
+#include "topovox/status.h"
+
+namespace {
+
+using topovox::Error;
+using topovox::StatusCode;
+using topovox::service::ServerConfig;
+
+constexpr const char* kUsage = R"(topovox-server: the topovox gRPC voxelization service
+
+usage: topovox-server [flags]
+
+Each flag can also come from the environment: --max-jobs N is TOPOVOX_SERVER_MAX_JOBS=N
+(a flag wins over the environment).
+
+  --listen HOST:PORT        address (default 127.0.0.1:50051; port 0: any free port, printed)
+  --port N                  shorthand for --listen 0.0.0.0:N
+  --threads N               engine threads per job (default 0: all cores)
+  --max-jobs N              Voxelize jobs running at once (default 2)
+  --max-queued N            jobs waiting for a slot, beyond that RESOURCE_EXHAUSTED (default 16)
+  --queue-wait-ms N         longest wait for a slot (default 2000)
+  --max-triangles N         triangles + quads per scene (default 67108864)
+  --max-grid-dim N          voxels per grid axis (default 16384)
+  --max-bricks N            output bricks per job (default 67108864)
+  --memory-budget-mib N     engine memory per job (default 4096)
+  --max-job-seconds S       job time limit when the client sets no earlier deadline (default 600)
+  --max-scene-mib N         UploadScene size (default 1024)
+  --max-message-mib N       largest received message (default 64)
+  --cache-mib N             scene cache, LRU (default 2048)
+  --chunk-kib N             default BrickChunk payload (default 256)
+  --drain-seconds S         SIGTERM grace for in-flight jobs (default 30)
+  --quiet                   no per-request log lines
+)";
+
+[[noreturn]] void usage_error(const std::string& message) {
+  throw Error(StatusCode::kInvalidArgument, message);
+}
+
+int64_t to_int(const std::string& flag, const std::string& text, int64_t lo, int64_t hi) {
+  int64_t v = 0;
+  const char* end = text.data() + text.size();
+  auto [p, ec] = std::from_chars(text.data(), end, v);
+  if (ec != std::errc() || p != end) usage_error(flag + ": '" + text + "' is not an integer");
+  if (v < lo || v > hi)
+    usage_error(flag + ": " + text + " is outside [" + std::to_string(lo) + ", " +
+                std::to_string(hi) + "]");
+  return v;
+}
+
+double to_seconds(const std::string& flag, const std::string& text) {
+  double v = 0;
+  const char* end = text.data() + text.size();
+  auto [p, ec] = std::from_chars(text.data(), end, v);
+  if (ec != std::errc() || p != end || !std::isfinite(v) || v < 0 || v > 1e7)
+    usage_error(flag + ": '" + text + "' is not a number of seconds in [0, 1e7]");
+  return v;
+}
+
+// Applies one flag; false if `name` is not a known flag.
+bool apply(ServerConfig& c, const std::string& name, const std::string& value) {
+  const std::string flag = "--" + name;
+  constexpr int64_t kBig = int64_t{1} << 40;
+  if (name == "listen") {
+    c.listen = value;
+  } else if (name == "port") {
+    c.listen = "0.0.0.0:" + std::to_string(to_int(flag, value, 0, 65535));
+  } else if (name == "threads") {
+    c.engine_threads = int(to_int(flag, value, 0, 1024));
+  } else if (name == "max-jobs") {
+    c.max_jobs = int(to_int(flag, value, 1, 4096));
+  } else if (name == "max-queued") {
+    c.max_queued = int(to_int(flag, value, 0, 1 << 20));
+  } else if (name == "queue-wait-ms") {
+    c.queue_wait_seconds = double(to_int(flag, value, 0, 3600000)) / 1e3;
+  } else if (name == "max-triangles") {
+    c.max_triangles = uint64_t(to_int(flag, value, 1, kBig));
+  } else if (name == "max-grid-dim") {
+    c.max_grid_dim = to_int(flag, value, 1, int64_t{1} << 20);
+  } else if (name == "max-bricks") {
+    c.max_bricks = uint64_t(to_int(flag, value, 1, kBig));
+  } else if (name == "memory-budget-mib") {
+    c.memory_budget = uint64_t(to_int(flag, value, 1, 1 << 24)) << 20;
+  } else if (name == "max-job-seconds") {
+    c.max_job_seconds = to_seconds(flag, value);
+  } else if (name == "max-scene-mib") {
+    c.max_scene_bytes = uint64_t(to_int(flag, value, 1, 1 << 16)) << 20;
+  } else if (name == "max-message-mib") {
+    c.max_message_bytes = uint64_t(to_int(flag, value, 1, 2047)) << 20;
+  } else if (name == "cache-mib") {
+    c.cache_bytes = uint64_t(to_int(flag, value, 0, 1 << 24)) << 20;
+  } else if (name == "chunk-kib") {
+    c.default_chunk_bytes = uint32_t(to_int(flag, value, 1, 4096)) << 10;
+  } else if (name == "drain-seconds") {
+    c.drain_seconds = to_seconds(flag, value);
+  } else {
+    return false;
+  }
+  return true;
+}
+
+const std::vector<std::string>& flag_names() {
+  static const std::vector<std::string> names = {
+      "listen",          "port",          "threads",         "max-jobs",   "max-queued",
+      "queue-wait-ms",   "max-triangles", "max-grid-dim",    "max-bricks", "memory-budget-mib",
+      "max-job-seconds", "max-scene-mib", "max-message-mib", "cache-mib",  "chunk-kib",
+      "drain-seconds"};
+  return names;
+}
+
+ServerConfig parse(const std::vector<std::string>& args) {
+  ServerConfig c;
+  for (const std::string& name : flag_names()) {
+    std::string env = "TOPOVOX_SERVER_";
+    for (char ch : name)
+      env += ch == '-' ? '_' : char(std::toupper(static_cast<unsigned char>(ch)));
+    if (const char* v = std::getenv(env.c_str())) {
+      if (!apply(c, name, v)) usage_error(env + ": unknown setting");
+    }
+  }
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--quiet") {
+      c.log = false;
+      continue;
+    }
+    if (a.rfind("--", 0) != 0) usage_error("unexpected argument '" + a + "'");
+    std::string name = a.substr(2), value;
+    if (const size_t eq = name.find('='); eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+    } else {
+      if (i + 1 >= args.size()) usage_error(a + ": needs a value");
+      value = args[++i];
+    }
+    if (!apply(c, name, value)) usage_error("unknown flag '" + a + "' (see --help)");
+  }
+  if (c.default_chunk_bytes > c.max_chunk_bytes) c.max_chunk_bytes = c.default_chunk_bytes;
+  return c;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  for (const std::string& a : args)
+    if (a == "--help" || a == "-h") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    }
+  try {
+    const ServerConfig config = parse(args);
+    // Signals are taken by sigwait below: block them before any thread exists.
+    sigset_t signals;
+    sigemptyset(&signals);
+    sigaddset(&signals, SIGTERM);
+    sigaddset(&signals, SIGINT);
+    pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+    topovox::service::Server server(config);
+    const std::string host = config.listen.substr(0, config.listen.rfind(':'));
+    std::printf("topovox-server: listening on %s:%d\n", host.c_str(), server.port());
+    std::fflush(stdout);
+    int sig = 0;
+    sigwait(&signals, &sig);
+    std::fprintf(stderr, "topovox-server: %s: draining (grace %.0f s)\n",
+                 sig == SIGTERM ? "SIGTERM" : "SIGINT", config.drain_seconds);
+    const bool clean = server.drain();
+    std::fprintf(stderr, "topovox-server: %s\n",
+                 clean ? "drained, exiting" : "grace period over, remaining jobs cancelled");
+    return 0;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "topovox-server: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "topovox-server: internal error: %s\n", e.what());
+    return 4;
+  }
+}
