@@ -41,6 +41,16 @@ foreach(src ${TOPOVOX_TEST_SOURCES})
   if(module STREQUAL "e2e")
     add_dependencies(${target} topovox)
   endif()
+  # The service tests: a real gRPC server (in the test process, or the topovox-server binary),
+  # the remote CLI and the Python client with its generated stubs.
+  if(module STREQUAL "server")
+    target_link_libraries(${target} PRIVATE topovox::server)
+    add_dependencies(${target} topovox topovox-server topovox_python_stubs)
+    target_compile_definitions(${target} PRIVATE
+      TOPOVOX_SERVER_BIN="$<TARGET_FILE:topovox-server>"
+      TOPOVOX_PYTHON_STUBS="${TOPOVOX_PYTHON_STUBS_DIR}"
+      TOPOVOX_PYTHON_CLIENT="${CMAKE_SOURCE_DIR}/client/python/topovox_client.py")
+  endif()
   gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS ${module})
 endforeach()

@@ -6,6 +6,8 @@
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <thread>
 
@@ -83,6 +85,43 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Whether tile `coord` (tile_size voxels per edge) meets the region.
+bool tile_meets(const std::array<int32_t, 3>& coord, int tile_size, const VoxelRegion& region) {
+  for (size_t a = 0; a < 3; ++a) {
+    const int64_t lo = int64_t(coord[a]) * tile_size, hi = lo + tile_size;
+    if (hi <= region.lo[a] || lo >= region.hi[a]) return false;
+  }
+  return true;
+}
+
+// Clips the tile's bricks to the region and drops the bricks left empty.
+void clip_to(TileBricks& tile, const VoxelRegion& region) {
+  size_t kept = 0;
+  for (Brick& b : tile.bricks) {
+    const int64_t base[3] = {int64_t(b.coord.x) * kBrickSize, int64_t(b.coord.y) * kBrickSize,
+                             int64_t(b.coord.z) * kBrickSize};
+    int lo[3], hi[3];
+    bool whole = true, none = false;
+    for (size_t a = 0; a < 3; ++a) {
+      lo[a] = int(std::clamp<int64_t>(region.lo[a] - base[a], 0, kBrickSize));
+      hi[a] = int(std::clamp<int64_t>(region.hi[a] - base[a], 0, kBrickSize));
+      none = none || lo[a] >= hi[a];
+      whole = whole && lo[a] == 0 && hi[a] == kBrickSize;
+    }
+    if (none) continue;
+    if (!whole) {
+      const uint64_t row = ((uint64_t{1} << (hi[0] - lo[0])) - 1) << lo[0];
+      uint64_t plane = 0;
+      for (int y = lo[1]; y < hi[1]; ++y) plane |= row << (8 * y);
+      for (int z = 0; z < kBrickSize; ++z)
+        b.mask[size_t(z)] = (z >= lo[2] && z < hi[2]) ? b.mask[size_t(z)] & plane : 0;
+      if (b.empty()) continue;
+    }
+    tile.bricks[kept++] = b;
+  }
+  tile.bricks.resize(kept);
+}
+
 class CollectingSink final : public VoxelSink {
  public:
   explicit CollectingSink(VoxelSet& set) : set_(set) {}
@@ -99,6 +138,16 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
   const auto t0 = std::chrono::steady_clock::now();
   throw_if_error(validate(options));
   throw_if_error(validate(grid));
+  if (options.region) {
+    for (size_t a = 0; a < 3; ++a) {
+      const int64_t lo = options.region->lo[a], hi = options.region->hi[a];
+      if (lo < 0 || hi > grid.dims[a] || lo >= hi)
+        throw Error(StatusCode::kInvalidArgument,
+                    std::string("options.region: ") + "xyz"[a] + " range [" + std::to_string(lo) +
+                        ", " + std::to_string(hi) + ") must be non-empty and inside [0, " +
+                        std::to_string(grid.dims[a]) + ")");
+    }
+  }
   bool has_quads = false;
   for (const Mesh& m : meshes) has_quads = has_quads || !m.quads.empty();
   EngineKind engine = options.engine;
@@ -216,6 +265,26 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
       TileBricks bricks;
       detail::TileCounters counters;
     };
+    // The next tile of the stream that meets the region; tiles outside it count as delivered.
+    std::atomic<size_t> skipped{0};
+    auto next_tile = [&](TileRef& ref) {
+      for (;;) {
+        if (!solid) {
+          if (bin_next >= bins.size()) return false;
+          const size_t t = bin_next++;
+          ref = {bins.tiles[t], int64_t(t)};
+        } else {
+          while (layer_next >= layer.size() && next_layer < solid_tiles->layers()) {
+            fill_layer(next_layer++, bin_next, layer);
+            layer_next = 0;
+          }
+          if (layer_next >= layer.size()) return false;
+          ref = layer[layer_next++];
+        }
+        if (!options.region || tile_meets(ref.coord, tile_size, *options.region)) return true;
+        skipped.fetch_add(1, std::memory_order_relaxed);
+      }
+    };
     tbb::enumerable_thread_specific<detail::TileGrid> grids;
     size_t delivered = 0;
     int last_percent = -1;
@@ -225,24 +294,12 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
         tbb::make_filter<void, TileRef>(tbb::filter_mode::serial_in_order,
                                         [&](tbb::flow_control& fc) -> TileRef {
                                           if (options.cancel) options.cancel->check();
-                                          if (!solid) {
-                                            if (bin_next >= bins.size()) {
-                                              fc.stop();
-                                              return {};
-                                            }
-                                            const size_t t = bin_next++;
-                                            return {bins.tiles[t], int64_t(t)};
-                                          }
-                                          while (layer_next >= layer.size() &&
-                                                 next_layer < solid_tiles->layers()) {
-                                            fill_layer(next_layer++, bin_next, layer);
-                                            layer_next = 0;
-                                          }
-                                          if (layer_next >= layer.size()) {
+                                          TileRef ref;
+                                          if (!next_tile(ref)) {
                                             fc.stop();
                                             return {};
                                           }
-                                          return layer[layer_next++];
+                                          return ref;
                                         }) &
             tbb::make_filter<TileRef, std::shared_ptr<Result>>(
                 tbb::filter_mode::parallel,
@@ -254,6 +311,7 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
                   if (eng && ref.bin >= 0) eng->process(job, tg, r->counters, options.cancel);
                   if (center_eng) center_eng->process(job, tg, r->counters, options.cancel);
                   r->bricks = tg.extract();
+                  if (options.region) clip_to(r->bricks, *options.region);
                   return r;
                 }) &
             tbb::make_filter<std::shared_ptr<Result>, void>(
@@ -276,13 +334,16 @@ VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
                   }
                   if (options.progress) {
                     const size_t total = std::max<size_t>(1, total_tiles);
-                    const int percent = int(100 * delivered / total);
+                    const size_t done =
+                        std::min(total, delivered + skipped.load(std::memory_order_relaxed));
+                    const int percent = int(100 * done / total);
                     if (percent != last_percent) {
                       last_percent = percent;
-                      options.progress(double(delivered) / double(total));
+                      options.progress(double(done) / double(total));
                     }
                   }
                 }));
+    stats.tiles -= skipped.load();
   });
   stats.seconds = seconds_since(t0);
   return stats;

@@ -414,7 +414,7 @@ class VoxelizeCall final : public grpc::ServerWriteReactor<v1::VoxelizeResponse>
         : call_(call), job_(job), chunk_bytes_(chunk_bytes) {}
     void consume(TileBricks&& tile) override {
       const size_t held = tile.bricks.size() * sizeof(Brick);
-      encode_tile(tile, job_.region, chunk_bytes_, [&](v1::BrickChunk&& chunk) {
+      encode_tile(tile, chunk_bytes_, [&](v1::BrickChunk&& chunk) {
         v1::VoxelizeResponse r;
         *r.mutable_chunk() = std::move(chunk);
         call_.write(std::move(r), held);

@@ -201,6 +201,7 @@ Status job_from_proto(const v1::VoxelizeRequest& request, const Box3d& bounds,
                        " must satisfy 0 <= lo < hi <= dims." + axis + " = " +
                        std::to_string(job.grid.dims[a]));
     }
+    job.options.region = job.region;
   }
 
   // Options.
@@ -257,40 +258,7 @@ Status job_from_proto(const v1::VoxelizeRequest& request, const Box3d& bounds,
   return Status::Ok();
 }
 
-namespace {
-
-// Bits of one mask word for local x in [x0, x1) and local y in [y0, y1).
-uint64_t plane_mask(int x0, int x1, int y0, int y1) {
-  const uint64_t row = ((uint64_t{1} << (x1 - x0)) - 1) << x0;  // x1 - x0 <= 8
-  uint64_t m = 0;
-  for (int y = y0; y < y1; ++y) m |= row << (8 * y);
-  return m;
-}
-
-// The brick clipped to the region; false when nothing is left.
-bool clip(Brick& b, const VoxelRegion& r) {
-  const int64_t base[3] = {int64_t(b.coord.x) * 8, int64_t(b.coord.y) * 8, int64_t(b.coord.z) * 8};
-  int lo[3], hi[3];
-  bool whole = true;
-  for (size_t a = 0; a < 3; ++a) {
-    lo[a] = int(std::clamp<int64_t>(r.lo[a] - base[a], 0, 8));
-    hi[a] = int(std::clamp<int64_t>(r.hi[a] - base[a], 0, 8));
-    if (lo[a] >= hi[a]) return false;
-    whole = whole && lo[a] == 0 && hi[a] == 8;
-  }
-  if (whole) return true;
-  const uint64_t plane = plane_mask(lo[0], hi[0], lo[1], hi[1]);
-  bool any = false;
-  for (int z = 0; z < 8; ++z) {
-    b.mask[size_t(z)] = (z >= lo[2] && z < hi[2]) ? b.mask[size_t(z)] & plane : 0;
-    any = any || b.mask[size_t(z)] != 0;
-  }
-  return any;
-}
-
-}  // namespace
-
-void encode_tile(const TileBricks& tile, const VoxelRegion& region, size_t max_chunk_bytes,
+void encode_tile(const TileBricks& tile, size_t max_chunk_bytes,
                  const std::function<void(v1::BrickChunk&&)>& emit) {
   const size_t per_chunk = std::max<size_t>(1, max_chunk_bytes / kBrickWireBytes);
   v1::BrickChunk chunk;
@@ -305,8 +273,7 @@ void encode_tile(const TileBricks& tile, const VoxelRegion& region, size_t max_c
     in_chunk = 0;
   };
   bool pending = false;  // a chunk with bricks is waiting to be emitted
-  for (Brick b : tile.bricks) {
-    if (!clip(b, region)) continue;
+  for (const Brick& b : tile.bricks) {
     if (pending && in_chunk == per_chunk) {
       emit(std::move(chunk));
       pending = false;

@@ -1,6 +1,7 @@
 // The voxelizer: meshes in, sparse voxels out, tile by tile, with cancellation and a memory budget.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -41,6 +42,11 @@ enum class RayMode {
   kShort,  // each candidate voxel's own target segments as short rays (the paper's literal test)
 };
 
+// A box of voxel indices: voxels (i, j, k) with lo <= (i, j, k) < hi on every axis.
+struct VoxelRegion {
+  std::array<int64_t, 3> lo{}, hi{};
+};
+
 struct VoxelizeOptions {
   Target target = Target::kCrosshair;
   EngineKind engine = EngineKind::kAuto;
@@ -68,7 +74,12 @@ struct VoxelizeOptions {
   // allocation where the size is known up front and per tile for the output.
   uint64_t memory_budget = uint64_t{8} << 30;
   uint64_t max_bricks = uint64_t{1} << 32;  // output bricks over this -> kResourceExhausted
-  const CancelToken* cancel = nullptr;      // optional
+  // Optional sub-box of the grid (0 <= lo < hi <= dims per axis, else kInvalidArgument): only
+  // tiles that meet it are computed and their bricks are clipped to it. The result is exactly the
+  // whole grid's result restricted to the box (same tiles, bricks and order), so a big job can be
+  // split into disjoint regions computed apart whose union is the whole result.
+  std::optional<VoxelRegion> region;
+  const CancelToken* cancel = nullptr;  // optional
   // Called (from the sink's thread) with the fraction of tiles done, at most ~100 times.
   std::function<void(double)> progress;
 };

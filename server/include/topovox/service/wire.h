@@ -39,20 +39,10 @@ Status scene_from_proto(const v1::Scene& scene, uint64_t max_primitives, SceneDa
 // The meshes as a Scene message (identity transforms), e.g. for the client to send.
 v1::Scene scene_to_proto(const std::vector<Mesh>& meshes);
 
-// A box of voxel indices [lo, hi).
-struct VoxelRegion {
-  std::array<int64_t, 3> lo{}, hi{};
-  bool contains_all(const Grid& grid) const {
-    for (int a = 0; a < 3; ++a)
-      if (lo[size_t(a)] != 0 || hi[size_t(a)] != grid.dims[size_t(a)]) return false;
-    return true;
-  }
-};
-
 // What a VoxelizeRequest asks for, past the gate.
 struct JobSpec {
   Grid grid;
-  VoxelRegion region;  // the whole grid when the request names none
+  VoxelRegion region;  // options.region, or the whole grid when the request names none
   VoxelizeOptions options;
   uint32_t max_chunk_bytes = 0;  // 0: the server's default
 };
@@ -79,10 +69,9 @@ Status grid_from_proto(const v1::Grid& message, Grid* out);
 v1::VoxelBox region_to_proto(const VoxelRegion& region);
 
 // Splits a tile's bricks into chunks of at most max(kBrickWireBytes, max_chunk_bytes) payload
-// bytes each and calls `emit` with each in order (the last has tile_done). Bricks outside
-// `region` are dropped and partial ones clipped; emits nothing if nothing is left. Builds one
-// chunk at a time: memory is one chunk.
-void encode_tile(const TileBricks& tile, const VoxelRegion& region, size_t max_chunk_bytes,
+// bytes each and calls `emit` with each in order (the last has tile_done); nothing for a tile
+// without bricks. Builds one chunk at a time: memory is one chunk.
+void encode_tile(const TileBricks& tile, size_t max_chunk_bytes,
                  const std::function<void(v1::BrickChunk&&)>& emit);
 
 // Rebuilds a VoxelSet from chunks: tiles are appended in arrival order, so the set equals the
