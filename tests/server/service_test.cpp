@@ -188,7 +188,9 @@ TEST_F(Service, BadRequestsAreRefusedNamingTheFieldAndTheServerGoesOn) {
        [&](v1::VoxelizeRequest& r) { r.mutable_scene()->mutable_meshes(0)->set_positions(4, nan); },
        grpc::StatusCode::INVALID_ARGUMENT, "positions[4] (vertex 1, y) is not finite"},
       {"index out of range",
-       [](v1::VoxelizeRequest& r) { r.mutable_scene()->mutable_meshes(0)->set_triangles(5, 99999); },
+       [](v1::VoxelizeRequest& r) {
+         r.mutable_scene()->mutable_meshes(0)->set_triangles(5, 99999);
+       },
        grpc::StatusCode::INVALID_ARGUMENT, "triangles[5] = 99999 is out of range"},
       {"ragged triangles",
        [](v1::VoxelizeRequest& r) { r.mutable_scene()->mutable_meshes(0)->add_triangles(0); },
