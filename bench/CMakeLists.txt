@@ -11,3 +11,8 @@ target_link_libraries(topovox_openvdb_baseline PRIVATE topovox::io OpenVDB::open
 # 1-to-4^K midpoint subdivision: the same surface with many more triangles.
 add_executable(topovox_split_mesh split_mesh.cpp)
 target_link_libraries(topovox_split_mesh PRIVATE topovox::io topovox::warnings)
+
+# The service benchmark (bench/service.sh): remote against in-process, first chunk, small requests.
+add_executable(topovox_service_bench service_bench.cpp)
+target_link_libraries(topovox_service_bench PRIVATE topovox::service topovox::io gRPC::grpc++
+  topovox::warnings)

@@ -3,7 +3,9 @@
 
 #include <openssl/evp.h>
 
+#include <bit>
 #include <cmath>
+#include <cstring>
 #include <string>
 
 namespace topovox::service {
@@ -286,8 +288,12 @@ void encode_tile(const TileBricks& tile, size_t max_chunk_bytes,
     chunk.add_brick_coords(b.coord.y);
     chunk.add_brick_coords(b.coord.z);
     char bytes[64];
-    for (size_t w = 0; w < 8; ++w)
-      for (size_t k = 0; k < 8; ++k) bytes[8 * w + k] = char((b.mask[w] >> (8 * k)) & 0xFF);
+    if constexpr (std::endian::native == std::endian::little) {
+      std::memcpy(bytes, b.mask.data(), 64);  // the wire's words are little-endian
+    } else {
+      for (size_t w = 0; w < 8; ++w)
+        for (size_t k = 0; k < 8; ++k) bytes[8 * w + k] = char((b.mask[w] >> (8 * k)) & 0xFF);
+    }
     masks->append(bytes, 64);
     ++in_chunk;
   }
@@ -325,10 +331,14 @@ Status ChunkDecoder::add(const v1::BrickChunk& chunk) {
       if (c[a] < 0 || int64_t(c[a]) * 8 >= grid.dims[a])
         return invalid("chunk.brick_coords[" + std::to_string(3 * b + a) +
                        "] = " + std::to_string(c[a]) + " is outside the grid");
-    for (size_t w = 0; w < 8; ++w) {
-      uint64_t word = 0;
-      for (size_t k = 0; k < 8; ++k) word |= uint64_t(bytes[64 * b + 8 * w + k]) << (8 * k);
-      brick.mask[w] = word;
+    if constexpr (std::endian::native == std::endian::little) {
+      std::memcpy(brick.mask.data(), bytes + 64 * b, 64);
+    } else {
+      for (size_t w = 0; w < 8; ++w) {
+        uint64_t word = 0;
+        for (size_t k = 0; k < 8; ++k) word |= uint64_t(bytes[64 * b + 8 * w + k]) << (8 * k);
+        brick.mask[w] = word;
+      }
     }
     open_->bricks.push_back(brick);
   }

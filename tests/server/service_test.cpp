@@ -447,7 +447,7 @@ TEST_F(Service, JobsOverTheLimitAreRefusedQuicklyWithResourceExhausted) {
   std::atomic<int> ready{0};
   for (size_t i = 0; i < outcomes.size(); ++i)
     clients.emplace_back([&, i] {
-      auto stub = test::voxelizer_stub(server_->port());
+      auto stub = test::voxelizer_stub(server_->port(), /*connect=*/true);
       ++ready;
       while (ready.load() < 32) std::this_thread::yield();
       const auto t0 = Clock::now();

@@ -14,14 +14,18 @@
 
 namespace topovox::test {
 
-inline std::unique_ptr<v1::Voxelizer::Stub> voxelizer_stub(int port) {
+// A stub on a fresh connection (tests do not share HTTP/2 flow control); with `connect`, the
+// connection is made before it returns, so that calls measure the server, not the handshake.
+inline std::unique_ptr<v1::Voxelizer::Stub> voxelizer_stub(int port, bool connect = false) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(64 << 20);
   args.SetMaxSendMessageSize(64 << 20);
-  // A fresh connection per stub, so that tests do not share HTTP/2 flow control.
   args.SetInt("grpc.use_local_subchannel_pool", 1);
-  return v1::Voxelizer::NewStub(grpc::CreateCustomChannel(
-      "127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials(), args));
+  auto channel = grpc::CreateCustomChannel("127.0.0.1:" + std::to_string(port),
+                                           grpc::InsecureChannelCredentials(), args);
+  if (connect)
+    channel->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  return v1::Voxelizer::NewStub(channel);
 }
 
 struct RemoteResult {
