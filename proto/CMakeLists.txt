@@ -52,6 +52,21 @@ add_library(topovox::proto ALIAS topovox_proto)
 target_include_directories(topovox_proto SYSTEM PUBLIC ${gen_dir})
 target_link_libraries(topovox_proto PUBLIC protobuf::libprotobuf gRPC::grpc++ topovox::sanitize)
 
+# Python stubs of grpc.reflection.v1alpha for the tests' reflection check: generated from the
+# proto's own directory, so the module is `reflection_pb2` (a `grpc.*` module path would clash
+# with the grpc package).
+set(reflection_dir ${TOPOVOX_HEALTH_PROTO_DIR}/grpc/reflection/v1alpha)
+add_custom_command(
+  OUTPUT ${py_dir}/reflection_pb2.py ${py_dir}/reflection_pb2_grpc.py
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${py_dir}
+  COMMAND protobuf::protoc --proto_path=${reflection_dir} --python_out=${py_dir}
+    --grpc_python_out=${py_dir} --plugin=protoc-gen-grpc_python=${TOPOVOX_GRPC_PYTHON_PLUGIN}
+    ${reflection_dir}/reflection.proto
+  DEPENDS ${reflection_dir}/reflection.proto protobuf::protoc
+  COMMENT "protoc --python_out reflection.proto"
+  VERBATIM)
+list(APPEND py_outputs ${py_dir}/reflection_pb2.py ${py_dir}/reflection_pb2_grpc.py)
+
 # Python stubs for client/python in build/python (the tests put it on PYTHONPATH).
 add_custom_target(topovox_python_stubs ALL DEPENDS ${py_outputs})
 set(TOPOVOX_PYTHON_STUBS_DIR ${py_dir} CACHE INTERNAL "generated Python stubs")

@@ -149,6 +149,28 @@ TEST_F(Process, HealthAndServerErrorsBecomeClearMessages) {
   EXPECT_NE(r.output.find("unavailable"), std::string::npos) << r.output;
 }
 
+TEST_F(Process, ReflectionListsTheServicesAndServesTheirDescriptors) {
+  start();
+  const std::string script = dir_.file("reflect.py");
+  test::write_text(script,
+                   "import sys\n"
+                   "sys.path.insert(0, sys.argv[1])\n"
+                   "import grpc, reflection_pb2 as r, reflection_pb2_grpc as g\n"
+                   "stub = g.ServerReflectionStub(grpc.insecure_channel(sys.argv[2]))\n"
+                   "ask = lambda **kw: next(stub.ServerReflectionInfo(iter(["
+                   "r.ServerReflectionRequest(**kw)])))\n"
+                   "for s in ask(list_services='').list_services_response.service:\n"
+                   "    print('service', s.name)\n"
+                   "d = ask(file_containing_symbol='topovox.v1.Voxelizer')\n"
+                   "print('descriptors', len(d.file_descriptor_response.file_descriptor_proto))\n");
+  const CmdRun r =
+      shell("/usr/bin/python3 " + script + " " + TOPOVOX_PYTHON_STUBS + " " + server_->address());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("service topovox.v1.Voxelizer"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("service grpc.health.v1.Health"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("descriptors 0"), std::string::npos) << r.output;
+}
+
 TEST_F(Process, SigtermFinishesJobsInFlightRefusesNewOnesAndExitsZero) {
   start({"--drain-seconds", "60"});
   const Mesh bunny = test::load_cgal_mesh("bunny00");

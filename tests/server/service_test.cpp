@@ -436,8 +436,16 @@ TEST_F(Service, JobsOverTheLimitAreRefusedQuicklyWithResourceExhausted) {
   c.queue_wait_seconds = 0.2;
   start(c);
   const Mesh bunny = test::load_cgal_mesh("bunny00");
-  // Each admitted job takes a second or more, so all 32 arrive while the first ones run.
-  v1::VoxelizeRequest req = request_for(bunny, 512, "foam");
+  // Each admitted job takes a second or more, so all 32 arrive while the first ones run. The
+  // scene goes by id: the requests are small, so a refusal costs no parsing of a 1 MB message.
+  std::string id;
+  ASSERT_TRUE(
+      test::upload_scene(*stub_, service::scene_to_proto({bunny}).SerializeAsString(), 1 << 20, &id)
+          .ok());
+  v1::VoxelizeRequest req;
+  req.set_scene_id(id);
+  req.mutable_grid()->set_resolution(512);
+  req.set_target("foam");
   struct Outcome {
     grpc::StatusCode code;
     double seconds;
