@@ -249,6 +249,29 @@ int run_voxelize(const cli::VoxelizeArgs& args) {
         static_cast<long long>(grid.dims[2]), request.target().c_str(), s.engine_used().c_str(),
         args.server.c_str(), how.c_str(), s.total_seconds(), total_s, outs.c_str());
   }
+  if (!args.stats_json.empty()) {
+    const v1::Summary& s = result.summary;
+    const Grid& grid = voxels.grid();
+    char buf[1024];
+    std::snprintf(
+        buf, sizeof buf,
+        "{\"input\": \"%s\", \"server\": \"%s\", \"scene\": \"%s\", \"target\": \"%s\", "
+        "\"engine\": \"%s\", \"dims\": [%lld, %lld, %lld], \"voxel_size\": %.17g, "
+        "\"voxels\": %llu, \"bricks\": %llu, \"tiles\": %llu, \"chunks\": %llu, "
+        "\"queue_seconds\": %.6f, \"setup_seconds\": %.6f, \"engine_seconds\": %.6f, "
+        "\"server_seconds\": %.6f, \"total_seconds\": %.6f}\n",
+        args.input.c_str(), args.server.c_str(), how.c_str(), request.target().c_str(),
+        s.engine_used().c_str(), static_cast<long long>(grid.dims[0]),
+        static_cast<long long>(grid.dims[1]), static_cast<long long>(grid.dims[2]), grid.voxel_size,
+        static_cast<unsigned long long>(s.voxels()), static_cast<unsigned long long>(s.bricks()),
+        static_cast<unsigned long long>(s.tiles()), static_cast<unsigned long long>(s.chunks()),
+        s.queue_seconds(), s.setup_seconds(), s.engine_seconds(), s.total_seconds(), since(t0));
+    std::FILE* f = std::fopen(args.stats_json.c_str(), "w");
+    const bool ok = f && std::fputs(buf, f) >= 0;
+    if (f) std::fclose(f);
+    if (!ok)
+      throw Error(StatusCode::kInternal, "--stats-json " + args.stats_json + ": cannot write");
+  }
   return 0;
 }
 

@@ -254,6 +254,16 @@ class VoxelizerService final : public v1::Voxelizer::CallbackService {
   uint64_t next_id() { return ++next_id_; }
   void count_refused() { ++refused_; }
   void count_started() { ++started_; }
+  // Bytes buffered by all uploads in progress, bounded by the scene cache's size (every upload
+  // ends in the cache, so buffering more at once cannot succeed). False: over the bound.
+  bool reserve_upload(uint64_t bytes) {
+    uint64_t now = upload_bytes_.load();
+    do {
+      if (now + bytes > config_.cache_bytes) return false;
+    } while (!upload_bytes_.compare_exchange_weak(now, now + bytes));
+    return true;
+  }
+  void release_upload(uint64_t bytes) { upload_bytes_ -= bytes; }
 
   // Runs `f` on a new worker thread that drain and shutdown wait for.
   template <class F>
@@ -300,7 +310,7 @@ class VoxelizerService final : public v1::Voxelizer::CallbackService {
   JobSlots slots_;
   Logger log_;
   std::atomic<bool> draining_{false};
-  std::atomic<uint64_t> next_id_{0}, started_{0}, refused_{0};
+  std::atomic<uint64_t> next_id_{0}, started_{0}, refused_{0}, upload_bytes_{0};
 
   std::mutex workers_mutex_;
   std::condition_variable workers_cv_;
@@ -626,13 +636,23 @@ class UploadCall final : public grpc::ServerReadReactor<v1::UploadSceneRequest> 
   }
   void OnReadDone(bool ok) override {
     if (ok) {
-      if (bytes_.size() + part_.scene_part().size() > service_->config().max_scene_bytes) {
+      const uint64_t part = part_.scene_part().size();
+      if (bytes_.size() + part > service_->config().max_scene_bytes) {
         const Status s{StatusCode::kResourceExhausted,
-                       "scene_part: the scene exceeds the server's --max-scene-bytes " +
-                           std::to_string(service_->config().max_scene_bytes)};
+                       "scene_part: the scene exceeds the server's limit of " +
+                           std::to_string(service_->config().max_scene_bytes) +
+                           " bytes (--max-scene-mib)"};
         done(s, to_grpc(s));
         return;
       }
+      if (!service_->reserve_upload(part)) {
+        const Status s{StatusCode::kResourceExhausted,
+                       "scene_part: the uploads in progress would exceed the server's scene "
+                       "cache (--cache-mib); retry later"};
+        done(s, to_grpc(s));
+        return;
+      }
+      reserved_ += part;
       bytes_ += part_.scene_part();
       ++parts_;
       StartRead(&part_);
@@ -668,6 +688,8 @@ class UploadCall final : public grpc::ServerReadReactor<v1::UploadSceneRequest> 
 
  private:
   void done(const Status&, const grpc::Status& g) {
+    service_->release_upload(reserved_);
+    reserved_ = 0;
     service_->log().line("rpc=UploadScene id=" + std::to_string(id_) + " bytes=" +
                          std::to_string(bytes_.size()) + " parts=" + std::to_string(parts_) +
                          " scene=" + (response_->scene_id().empty() ? "-" : response_->scene_id()) +
@@ -685,6 +707,7 @@ class UploadCall final : public grpc::ServerReadReactor<v1::UploadSceneRequest> 
   v1::UploadSceneRequest part_;
   std::string bytes_;
   uint64_t parts_ = 0;
+  uint64_t reserved_ = 0;  // bytes counted in the service's upload bound
 };
 
 }  // namespace
@@ -710,6 +733,8 @@ grpc::ServerUnaryReactor* VoxelizerService::ListTargets(grpc::CallbackServerCont
     out->set_separation(t.separation);
     out->set_tunnel_free(t.tunnel_free);
   }
+  log_.line("rpc=ListTargets id=" + std::to_string(next_id()) +
+            " targets=" + std::to_string(response->targets_size()) + " status=OK");
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   reactor->Finish(grpc::Status::OK);
   return reactor;

@@ -139,8 +139,10 @@ TEST_F(Process, HealthAndServerErrorsBecomeClearMessages) {
   EXPECT_EQ(r.code, 3) << r.output;
   EXPECT_NE(r.output.find("--max-grid-dim 300"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(path("x.ijk"))) << "a failed run left an output";
-  r = cli("voxelize " + box + " -r 50 -o " + path("x.ijk") + " --server " + server_->address());
+  r = cli("voxelize " + box + " -r 50 -o " + path("x.ijk") + " --server " + server_->address() +
+          " --stats-json " + path("stats.json"));
   EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(read_text(path("stats.json")).find("\"voxels\": "), std::string::npos);
   // Nobody listening.
   server_->signal(SIGKILL);
   server_->wait_exit(5);

@@ -296,7 +296,29 @@ TEST_F(Service, MalformedUploadBytesAndOversizedScenesAreRefused) {
   s = test::upload_scene(*stub_, service::scene_to_proto({bunny}).SerializeAsString(), 32 << 10,
                          &id);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << s.error_message();
-  EXPECT_NE(s.error_message().find("--max-scene-bytes"), std::string::npos) << s.error_message();
+  EXPECT_NE(s.error_message().find("--max-scene-mib"), std::string::npos) << s.error_message();
+  // Uploads in progress together are bounded by the cache size.
+  c.max_triangles = 1 << 20;
+  c.cache_bytes = 150 << 10;
+  start(c);
+  {
+    grpc::ClientContext first_ctx;
+    v1::UploadSceneResponse first_resp;
+    auto first = stub_->UploadScene(&first_ctx, &first_resp);
+    v1::UploadSceneRequest part;
+    part.set_scene_part(std::string(50 << 10, '\0'));  // under --max-message-mib (64 KiB here)
+    ASSERT_TRUE(first->Write(part));
+    ASSERT_TRUE(first->Write(part));  // 100 KiB held by an upload that has not finished
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    s = test::upload_scene(*stub_, std::string(60 << 10, '\0'), 30 << 10, &id);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << s.error_message();
+    EXPECT_NE(s.error_message().find("--cache-mib"), std::string::npos) << s.error_message();
+    first_ctx.TryCancel();
+    first->Finish();
+  }
+  c.max_triangles = 5000;
+  c.cache_bytes = 64 << 20;
+  start(c);
   const Mesh sphere = test::make_sphere(1, {0, 0, 0}, 96, 48);  // 9k triangles, ~100 KB
   s = test::upload_scene(*stub_, service::scene_to_proto({sphere}).SerializeAsString(), 32 << 10,
                          &id);
