@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <thread>
 
 #include "grpc/health/v1/health.grpc.pb.h"
@@ -119,7 +120,10 @@ TEST_F(Process, PythonClientDecodesTheSameVoxelsAsTheCppClient) {
 }
 
 TEST_F(Process, HealthAndServerErrorsBecomeClearMessages) {
-  start({"--max-triangles", "1000", "--max-grid-dim", "300"});
+  // One limit from a flag, one from the environment.
+  setenv("TOPOVOX_SERVER_MAX_GRID_DIM", "300", 1);
+  start({"--max-triangles", "1000"});
+  unsetenv("TOPOVOX_SERVER_MAX_GRID_DIM");
   CmdRun r = cli("health --server " + server_->address());
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("SERVING"), std::string::npos) << r.output;
@@ -242,6 +246,38 @@ TEST_F(Process, SigtermFinishesJobsInFlightRefusesNewOnesAndExitsZero) {
   const std::string log = read_text(dir_.file("log"));
   EXPECT_NE(log.find("SIGTERM: draining"), std::string::npos) << log;
   EXPECT_NE(log.find("status=UNAVAILABLE"), std::string::npos) << log;
+}
+
+}  // namespace
+}  // namespace topovox
+
+namespace topovox {
+namespace {
+
+TEST_F(Process, SigtermCancelsJobsStillRunningAfterTheGracePeriodAndExitsZero) {
+  start({"--drain-seconds", "0.3"});
+  const Mesh bunny = test::load_cgal_mesh("bunny00");
+  v1::VoxelizeRequest req;  // several seconds of work
+  *req.mutable_scene() = service::scene_to_proto({bunny});
+  req.mutable_grid()->set_resolution(768);
+  req.set_target("tunnel-free-26");
+  req.mutable_options()->set_rays(v1::RAYS_SHORT);
+  req.mutable_options()->set_tile_size(32);
+  auto stub = test::voxelizer_stub(server_->port());
+  grpc::ClientContext ctx;
+  auto reader = stub->Voxelize(&ctx, req);
+  v1::VoxelizeResponse msg;
+  ASSERT_TRUE(reader->Read(&msg));
+  ASSERT_TRUE(msg.has_header());
+  const auto t0 = std::chrono::steady_clock::now();
+  server_->signal(SIGTERM);
+  while (reader->Read(&msg)) {
+  }
+  const grpc::Status s = reader->Finish();
+  EXPECT_FALSE(s.ok()) << "the job cannot have finished within the grace period";
+  EXPECT_EQ(server_->wait_exit(20), 0) << read_text(dir_.file("log"));
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+  EXPECT_NE(read_text(dir_.file("log")).find("grace period over"), std::string::npos);
 }
 
 }  // namespace

@@ -120,6 +120,7 @@ TEST_F(Service, RemoteResultEqualsLocalTileByTileForSeveralMeshesTargetsAndResol
     EXPECT_LE(r.largest_chunk_payload, size_t(1 << 10)) << what << ": a chunk over its bound";
     EXPECT_GT(r.chunks, r.voxels.tiles().size()) << what << ": tiles were not split into chunks";
     EXPECT_EQ(r.header.brick_size(), 8);
+    EXPECT_GE(r.progress, 1u) << what << ": no progress message";
   }
 }
 
