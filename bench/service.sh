@@ -6,7 +6,7 @@
 # writes bench/results/service.md.
 #
 # usage: bench/service.sh      (about a minute on 2 cores)
-# knobs (environment): BUILD_DIR (default build), JOBS (2), THREADS (2), REPS (5), CLIENTS (4),
+# knobs (environment): BUILD_DIR (default build), JOBS (2), THREADS (2), REPS (5), CLIENTS (2),
 #   SECONDS_SMALL (5)
 set -euo pipefail
 
@@ -16,7 +16,7 @@ BUILD_DIR=${BUILD_DIR:-$ROOT/build}
 JOBS=${JOBS:-2}
 THREADS=${THREADS:-2}
 REPS=${REPS:-5}
-CLIENTS=${CLIENTS:-4}
+CLIENTS=${CLIENTS:-2}
 SECONDS_SMALL=${SECONDS_SMALL:-5}
 WORK=$BENCH/work/service
 mkdir -p "$WORK" "$BENCH/results"

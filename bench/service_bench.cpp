@@ -92,7 +92,7 @@ Timed voxelize_by_id(v1::Voxelizer::Stub& stub, const std::string& id, int64_t r
 int main(int argc, char** argv) {
   std::string server, big_mesh, small_mesh;
   int64_t big_res = 1024, small_res = 128;
-  int reps = 5, clients = 4, threads = 2;
+  int reps = 5, clients = 2, threads = 2;
   double seconds = 5;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
@@ -109,7 +109,7 @@ int main(int argc, char** argv) {
   if (server.empty() || big_mesh.empty() || small_mesh.empty()) {
     std::fprintf(stderr,
                  "usage: topovox_service_bench --server HOST:PORT --big MESH --small MESH "
-                 "[--big-resolution 1024] [--small-resolution 128] [--reps 5] [--clients 4] "
+                 "[--big-resolution 1024] [--small-resolution 128] [--reps 5] [--clients 2] "
                  "[--seconds 5] [--threads 2]\n");
     return 2;
   }
@@ -128,11 +128,16 @@ int main(int argc, char** argv) {
     std::vector<double> firsts;
     uint64_t local_voxels = 0, remote_voxels = 0;
     voxelize_by_id(*stub, big_id, big_res, "crosshair");  // warm-up
+    // A pause before each measured run: oneTBB's idle workers (here, or in the server after its
+    // job) spin for a while before they sleep, and would steal the cores of the next run.
+    const auto settle = [] { std::this_thread::sleep_for(std::chrono::milliseconds(100)); };
     for (int r = 0; r < reps; ++r) {
+      settle();
       const auto t0 = Clock::now();
       const VoxelSet set = voxelize({big}, grid, o);
       local_best = std::min(local_best, since(t0));
       local_voxels = set.voxel_count();
+      settle();
       const Timed t = voxelize_by_id(*stub, big_id, big_res, "crosshair");
       remote_best = std::min(remote_best, t.total);
       first_best = std::min(first_best, t.first_chunk);
