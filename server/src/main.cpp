@@ -126,7 +126,11 @@ ServerConfig parse(const std::vector<std::string>& args) {
     for (char ch : name)
       env += ch == '-' ? '_' : char(std::toupper(static_cast<unsigned char>(ch)));
     if (const char* v = std::getenv(env.c_str())) {
-      if (!apply(c, name, v)) usage_error(env + ": unknown setting");
+      try {
+        apply(c, name, v);
+      } catch (const Error& e) {
+        usage_error(env + " (" + e.what() + ")");
+      }
     }
   }
   for (size_t i = 0; i < args.size(); ++i) {
