@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli_args.h"
+#include "rasterize.h"
 #include "topovox/io/mesh_io.h"
 #include "topovox/io/voxel_io.h"
 #include "topovox/verify.h"
@@ -26,6 +27,8 @@ usage:
   topovox verify INPUT VOXELS [--target NAME] [--thin AXIS] [--connectivity K]
                  [--tunnel-free K] [--no-cover]
   topovox targets
+  topovox rasterize INPUT.svg|INPUT.json -o OUT.png|.tif|.exr|.txt --size W[xH] [--target NAME]
+                 (2D paths; see `topovox rasterize --help`)
   topovox --help | --version
 
 grid (one of; default --resolution 256):
@@ -236,6 +239,7 @@ int main(int argc, char** argv) {
     if (cmd == "voxelize") return run_voxelize(args);
     if (cmd == "verify") return run_verify(args);
     if (cmd == "targets") return run_targets();
+    if (cmd == "rasterize") return cli::run_rasterize(args);
     std::fprintf(stderr, "topovox: unknown command '%s' (see `topovox --help`)\n", cmd.c_str());
     return 2;
   } catch (const Error& e) {

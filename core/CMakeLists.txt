@@ -14,6 +14,9 @@ add_library(topovox_core STATIC
   src/cover_engine.cpp
   src/center_engine.cpp
   src/verify.cpp
+  src/raster2d/curve.cpp
+  src/raster2d/path.cpp
+  src/raster2d/rasterize.cpp
 )
 add_library(topovox::core ALIAS topovox_core)
 target_include_directories(topovox_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

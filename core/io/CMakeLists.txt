@@ -6,6 +6,8 @@ find_package(OpenVDB REQUIRED)  # its Find module sets BUILD_SHARED_LIBS=ON: lib
 # /usr/include/opencv4, which need not exist.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(tinyxml2 CONFIG REQUIRED)       # SVG input of rasterize
+find_package(nlohmann_json 3 CONFIG REQUIRED)  # JSON path input of rasterize
 
 add_library(topovox_io STATIC
   src/import.cpp
@@ -15,12 +17,15 @@ add_library(topovox_io STATIC
   src/export_vox.cpp
   src/modules.cpp
   src/read_voxels.cpp
+  src/path_import.cpp
+  src/raster_export.cpp
 )
 add_library(topovox::io ALIAS topovox_io)
 target_include_directories(topovox_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(topovox_io PUBLIC topovox::core
-  PRIVATE assimp::assimp TBB::tbb topovox::warnings ${CMAKE_DL_LIBS})
+  PRIVATE assimp::assimp TBB::tbb topovox::warnings ${CMAKE_DL_LIBS} tinyxml2::tinyxml2
+  nlohmann_json::nlohmann_json)
 
 # The .png and .vdb writers are modules loaded on demand (see modules.cpp): OpenImageIO's ~250
 # shared libraries and OpenVDB's ~27 MiB of resident library pages are paid only when used.
@@ -40,3 +45,4 @@ function(topovox_writer_module name source)
 endfunction()
 topovox_writer_module(png src/export_png.cpp PkgConfig::OIIO)
 topovox_writer_module(vdb src/export_vdb.cpp OpenVDB::openvdb)
+topovox_writer_module(image src/export_image.cpp PkgConfig::OIIO)

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "export_formats.h"
+#include "image_module.h"
 
 namespace topovox::io::detail {
 
@@ -85,6 +86,9 @@ class ModuleFunction {
 #ifndef TOPOVOX_VDB_MODULE_BUILD_PATH
 #define TOPOVOX_VDB_MODULE_BUILD_PATH nullptr
 #endif
+#ifndef TOPOVOX_IMAGE_MODULE_BUILD_PATH
+#define TOPOVOX_IMAGE_MODULE_BUILD_PATH nullptr
+#endif
 
 }  // namespace
 
@@ -102,6 +106,14 @@ void write_vdb(const std::string& file_path, const std::string& display_path,
   static ModuleFunction<Fn> fn("libtopovox_vdb.so", TOPOVOX_VDB_MODULE_BUILD_PATH,
                                "topovox_vdb_write");
   fn.get(display_path)(file_path, display_path, voxels);
+}
+
+void write_image(const std::string& file_path, const std::string& display_path,
+                 const ImageBuffer& image) {
+  using Fn = void (*)(const std::string&, const std::string&, const ImageBuffer&);
+  static ModuleFunction<Fn> fn("libtopovox_image.so", TOPOVOX_IMAGE_MODULE_BUILD_PATH,
+                               "topovox_image_write");
+  fn.get(display_path)(file_path, display_path, image);
 }
 
 }  // namespace topovox::io::detail
