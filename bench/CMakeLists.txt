@@ -11,3 +11,7 @@ target_link_libraries(topovox_openvdb_baseline PRIVATE topovox::io OpenVDB::open
 # 1-to-4^K midpoint subdivision: the same surface with many more triangles.
 add_executable(topovox_split_mesh split_mesh.cpp)
 target_link_libraries(topovox_split_mesh PRIVATE topovox::io topovox::warnings)
+
+# The rasterize floor: 10,000 random cubic Beziers on 4096^2 with crosshair-2d.
+add_executable(topovox_raster2d_bench raster2d_bench.cpp)
+target_link_libraries(topovox_raster2d_bench PRIVATE topovox::core topovox::warnings)

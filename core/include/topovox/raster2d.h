@@ -158,8 +158,10 @@ struct Pixel {
 
 struct RasterStats {
   uint64_t segments = 0;
-  uint64_t crossings = 0;  // target crossings found (1D targets) or row crossings (fills)
-  double seconds = 0;
+  uint64_t crossings = 0;   // target crossings found (1D targets) or row crossings (fills)
+  double mark_seconds = 0;  // finding crossings and marking the bitmap
+  double list_seconds = 0;  // turning the bitmap into the sparse pixel list
+  double seconds = 0;       // the whole call
 };
 
 struct RasterResult {

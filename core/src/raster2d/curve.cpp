@@ -60,17 +60,14 @@ Curve make_curve(const Segment& s) {
       }
       break;
   }
+  // |dp/dt| of a Bezier is at most degree * its longest control leg; conics with weights below
+  // 2 stay within a small multiple of that.
+  const int legs = s.kind == SegmentKind::kLine ? 1 : s.kind == SegmentKind::kCubic ? 3 : 2;
+  double leg = 0;
+  for (int k = 0; k < legs; ++k)
+    leg = std::max(leg, std::hypot(p[k + 1].x - p[k].x, p[k + 1].y - p[k].y));
+  c.speed = legs * leg * (s.kind == SegmentKind::kConic ? 2 * std::max(1.0, s.weight) : 1.0);
   return c;
-}
-
-Point point_at(const Curve& c, double t) {
-  double x = eval(c.X, c.degree, t), y = eval(c.Y, c.degree, t);
-  if (c.rational) {
-    const double w = eval(c.W, c.degree, t);
-    x /= w;
-    y /= w;
-  }
-  return {x, y};
 }
 
 Point tangent_at(const Curve& c, double t) {

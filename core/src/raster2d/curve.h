@@ -17,6 +17,7 @@ struct Curve {
   bool rational = false;
   Point p0, p1;  // the exact end points (the segment's own)
   bool straight = false;
+  double speed = 1;  // a bound on |dp/dt| over [0, 1] (degree times the longest control leg)
 };
 
 Curve make_curve(const Segment& s);
@@ -32,7 +33,15 @@ inline double eval_derivative(const double (&c)[4], int degree, double t) {
   return v;
 }
 
-Point point_at(const Curve& c, double t);
+inline Point point_at(const Curve& c, double t) {
+  double x = eval(c.X, c.degree, t), y = eval(c.Y, c.degree, t);
+  if (c.rational) {
+    const double w = eval(c.W, c.degree, t);
+    x /= w;
+    y /= w;
+  }
+  return {x, y};
+}
 // A direction of the curve at t (not normalized; the second derivative where the first vanishes,
 // the chord where both do).
 Point tangent_at(const Curve& c, double t);

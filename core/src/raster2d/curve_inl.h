@@ -10,6 +10,19 @@ namespace topovox::raster2d::detail {
 // Near-degenerate leading coefficients fall back to the linear root.
 int quadratic_roots_in_unit(double a, double b, double c, double out[2]);
 
+// The value and first two derivatives of a polynomial at t (Horner).
+inline void eval2(const double (&c)[4], int degree, double t, double& v, double& d1, double& d2) {
+  v = c[degree];
+  d1 = 0;
+  d2 = 0;
+  for (int i = degree - 1; i >= 0; --i) {
+    d2 = d2 * t + d1;
+    d1 = d1 * t + v;
+    v = v * t + c[i];
+  }
+  d2 *= 2;
+}
+
 inline int64_t floor_to_multiple(int64_t k, int64_t step) {
   const int64_t q = k >= 0 ? k / step : -((-k + step - 1) / step);
   return q * step;
@@ -55,6 +68,14 @@ uint64_t for_each_crossing(const Curve& cv, double nx, double ny, double level_o
     return u < level;
   };
 
+  // Newton stops once a step moves the point by less than ~1e-9 pixel (the error after that step
+  // is of the order of its square): `speed` bounds |dp/dt|.
+  const double tol_t = 1e-9 / std::max(1.0, cv.speed);
+  // A bound of |U''| over [0, 1] for polynomial curves (the error after a Newton step s is at
+  // most about m2 s^2 / (2 |g'|)); conics stop on the step size alone.
+  const double m2 = cv.rational ? INFINITY : 2 * std::abs(U[2]) + 6 * std::abs(U[3]);
+  const double u_end0 = nx * cv.p0.x + ny * cv.p0.y, u_end1 = nx * cv.p1.x + ny * cv.p1.y;
+  const double end_slack = 1e-9 * (std::abs(u_end0) + std::abs(u_end1) + 1);
   uint64_t count = 0;
   double u_prev = u_at(0);
   for (int piece = 0; piece + 1 < n_split; ++piece) {
@@ -80,56 +101,125 @@ uint64_t for_each_crossing(const Curve& cv, double nx, double ny, double level_o
     if (kf > kl) continue;
 
     const double sgn = rising ? 1.0 : -1.0;
-    double a = ta;
+    // The levels in the order the curve meets them, L_0 .. L_{n-1}, are solved by two streams,
+    // one from each end of the piece, meeting in the middle: two independent dependency chains
+    // for the processor to overlap. Each keeps the Taylor values of U (and W) at the last point
+    // it evaluated, for its next prediction. The last roots of both streams bracket the rest.
+    struct Stream {
+      bool have_taylor = false;
+      double t_taylor = 0, tu0 = 0, tu1 = 0, tu2 = 0, tw0 = 1, tw1 = 0, tw2 = 0;
+    };
+    Stream streams[2];
+    double bound[2] = {ta, tb};  // last root of stream 0 (from ta) and of stream 1 (from tb)
     const int64_t n_levels = (kl - kf) / k_step + 1;
-    for (int64_t n = 0; n < n_levels; ++n) {
-      const int64_t k = rising ? kf + n * k_step : kl - n * k_step;
+    auto level_of = [&](int64_t i) { return rising ? kf + i * k_step : kl - i * k_step; };
+    auto solve = [&](int64_t k, Stream& st) {
       const double level = level_offset + double(k);
       Crossing x{k, 0, {}, rising ? 1 : -1, false};
+      const double lo_b = bound[0], hi_b = bound[1];
       // A level through an exact end point is crossed there.
-      if (ib == n_split - 1 && side(nx, ny, cv.p1, level) == 0) {
+      if (ib == n_split - 1 && std::abs(u_end1 - level) <= end_slack &&
+          side(nx, ny, cv.p1, level) == 0) {
         x.t = 1;
         x.p = cv.p1;
         x.at_end = true;
-      } else if (ia == 0 && side(nx, ny, cv.p0, level) == 0) {
+        return x;
+      }
+      if (ia == 0 && std::abs(u_end0 - level) <= end_slack && side(nx, ny, cv.p0, level) == 0) {
         x.t = 0;
         x.p = cv.p0;
         x.at_end = true;
-      } else if (d == 1 && !cv.rational) {
+        return x;
+      }
+      if (d == 1 && !cv.rational) {
         x.t = std::clamp((level - U[0]) / U[1], ta, tb);
         x.p = point_at(cv, x.t);
-      } else {
-        // Bracketed Newton on g(t) = U(t) - level W(t), sign(g) * sgn < 0 before the root.
-        double lo_t = a, hi_t = tb, t = a;
-        for (int iter = 0; iter < 100; ++iter) {
-          double g, dg;
-          if (cv.rational) {
-            g = eval(U, d, t) - level * eval(cv.W, d, t);
-            dg = eval_derivative(U, d, t) - level * eval_derivative(cv.W, d, t);
-          } else {
-            g = eval(U, d, t) - level;
-            dg = eval_derivative(U, d, t);
-          }
-          if (g * sgn < 0)
-            lo_t = t;
-          else if (g * sgn > 0)
-            hi_t = t;
-          else
-            break;
-          double tn = t - g / dg;
-          if (!(tn > lo_t && tn < hi_t)) tn = 0.5 * (lo_t + hi_t);
-          if (std::abs(tn - t) <= 1e-16 || hi_t - lo_t <= 1e-16) {
-            t = tn;
-            break;
-          }
-          t = tn;
-        }
-        x.t = t;
-        x.p = point_at(cv, t);
+        return x;
       }
-      a = x.t;
+      // Bracketed Newton on g(t) = U(t) - level W(t) (sign(g) * sgn < 0 before the root),
+      // started from a second-order prediction off the stream's Taylor values, and stopped once
+      // the error after the step, at most about m2 s^2 / (2 |g'|) for a step s, is below tol_t:
+      // about one evaluation per crossing along a smooth piece.
+      double lo_t = lo_b, hi_t = hi_b;
+      double t = &st == &streams[0] ? lo_b : hi_b;
+      double inv_g1 = 0;  // 1 / g' at the Taylor point: the slope of the first (chord) step
+      if (st.have_taylor) {
+        const double g = st.tu0 - level * st.tw0, g1 = st.tu1 - level * st.tw1,
+                     g2 = st.tu2 - level * st.tw2;
+        inv_g1 = 1 / g1;
+        const double dlt = -g * inv_g1;
+        const double guess = st.t_taylor + dlt - 0.5 * g2 * dlt * dlt * inv_g1;
+        if (guess > lo_t && guess < hi_t)
+          t = guess;
+        else
+          inv_g1 = 0;
+      }
+      if (inv_g1 != 0 && !cv.rational) {
+        // One chord step from the prediction, accepted when its error bound is under tol_t.
+        double v0, v1, v2;
+        eval2(U, d, t, v0, v1, v2);
+        const double g = v0 - level;
+        const double step = -g * inv_g1;
+        const double tn = t + step;
+        const double err =
+            std::abs(step) * std::abs(1 - v1 * inv_g1) + 0.5 * m2 * step * step * std::abs(inv_g1);
+        st.tu0 = v0;
+        st.tu1 = v1;
+        st.tu2 = v2;
+        st.t_taylor = t;
+        if (err <= tol_t && tn > lo_t && tn < hi_t && (g * sgn <= 0 ? tn >= t : tn <= t)) {
+          x.t = tn;
+          x.p = point_at(cv, tn);
+          return x;
+        }
+      }
+      for (int iter = 0; iter < 100; ++iter) {
+        eval2(U, d, t, st.tu0, st.tu1, st.tu2);
+        if (cv.rational) {
+          eval2(cv.W, d, t, st.tw0, st.tw1, st.tw2);
+        } else {
+          st.tw0 = 1;
+          st.tw1 = st.tw2 = 0;
+        }
+        st.t_taylor = t;
+        st.have_taylor = true;
+        const double g = st.tu0 - level * st.tw0, g1 = st.tu1 - level * st.tw1;
+        if (g * sgn < 0)
+          lo_t = t;
+        else if (g * sgn > 0)
+          hi_t = t;
+        else
+          break;
+        const double step = -g / g1;
+        const double tn = t + step;
+        if (!(tn > lo_t && tn < hi_t)) {
+          t = 0.5 * (lo_t + hi_t);
+          if (hi_t - lo_t <= 1e-16) break;
+          continue;
+        }
+        t = tn;
+        if (std::abs(step) <= tol_t || m2 * step * step <= std::abs(g1) * tol_t) break;
+      }
+      x.t = t;
+      x.p = point_at(cv, t);
+      return x;
+    };
+    int64_t next_front = 0, next_back = n_levels - 1;
+    while (next_front <= next_back) {
+      const Crossing x0 = solve(level_of(next_front++), streams[0]);
+      bound[0] = x0.t;
+      Crossing x1{0, 0, {}, 0, false};
+      const bool two = next_front <= next_back;
+      if (two) {
+        x1 = solve(level_of(next_back--), streams[1]);
+        bound[1] = x1.t;
+      }
       ++count;
-      f(x);
+      f(x0);
+      if (two) {
+        ++count;
+        f(x1);
+      }
     }
   }
   return count;

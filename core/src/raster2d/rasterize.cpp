@@ -84,17 +84,20 @@ int64_t floor_i(double v) {
   return int64_t(std::floor(v));
 }
 
-// The image's marks: a bitmap (atomic OR) and optionally the last path index + 1 per pixel.
+// The image's marks: a bitmap of 8x8-pixel tiles, one 64-bit word each (bit 8 * (y % 8) + x % 8),
+// so that steps along a curve in x or in y mostly stay in one word, set with atomic ORs; and
+// optionally the last path index + 1 per pixel (atomic max).
 class Marks {
  public:
-  Marks(int w, int h, bool with_index) : w_(w), h_(h), row_words_((size_t(w) + 63) / 64) {
-    bits_.assign(row_words_ * size_t(h), 0);
+  Marks(int w, int h, bool with_index)
+      : w_(w), h_(h), tiles_x_((size_t(w) + 7) / 8), tiles_y_((size_t(h) + 7) / 8) {
+    bits_.assign(tiles_x_ * tiles_y_, 0);
     if (with_index) index_.assign(size_t(w) * size_t(h), 0);
   }
   void mark(int64_t x, int64_t y, uint32_t path) {
     if (x < 0 || y < 0 || x >= w_ || y >= h_) return;
-    uint64_t& word = bits_[size_t(y) * row_words_ + size_t(x >> 6)];
-    const uint64_t bit = uint64_t{1} << (x & 63);
+    uint64_t& word = bits_[size_t(y >> 3) * tiles_x_ + size_t(x >> 3)];
+    const uint64_t bit = uint64_t{1} << ((y & 7) * 8 + (x & 7));
     std::atomic_ref<uint64_t> a(word);
     if (!(a.load(std::memory_order_relaxed) & bit)) a.fetch_or(bit, std::memory_order_relaxed);
     if (!index_.empty()) set_index(size_t(y) * size_t(w_) + size_t(x), path);
@@ -105,21 +108,24 @@ class Marks {
     x0 = std::max<int64_t>(x0, 0);
     x1 = std::min<int64_t>(x1, w_ - 1);
     if (x0 > x1) return;
-    uint64_t* row = &bits_[size_t(y) * row_words_];
-    for (int64_t wi = x0 >> 6; wi <= x1 >> 6; ++wi) {
-      const int64_t lo = std::max(x0, wi * 64) - wi * 64, hi = std::min(x1, wi * 64 + 63) - wi * 64;
-      const uint64_t m =
-          (hi == 63 ? ~uint64_t{0} : (uint64_t{1} << (hi + 1)) - 1) & ~((uint64_t{1} << lo) - 1);
-      std::atomic_ref<uint64_t>(row[wi]).fetch_or(m, std::memory_order_relaxed);
+    uint64_t* row = &bits_[size_t(y >> 3) * tiles_x_];
+    const int shift = int(y & 7) * 8;
+    for (int64_t tx = x0 >> 3; tx <= x1 >> 3; ++tx) {
+      const int64_t lo = std::max(x0, tx * 8) - tx * 8, hi = std::min(x1, tx * 8 + 7) - tx * 8;
+      const uint64_t m = ((uint64_t{1} << (hi + 1)) - 1) & ~((uint64_t{1} << lo) - 1);
+      std::atomic_ref<uint64_t>(row[tx]).fetch_or(m << shift, std::memory_order_relaxed);
     }
     if (!index_.empty())
       for (int64_t x = x0; x <= x1; ++x) set_index(size_t(y) * size_t(w_) + size_t(x), path);
   }
+  // The 8 bits of row y in tile column tx (bit i: pixel 8 tx + i).
+  unsigned row_bits(int y, size_t tx) const {
+    return unsigned(bits_[size_t(y >> 3) * tiles_x_ + tx] >> ((y & 7) * 8)) & 0xFFu;
+  }
   int width() const { return w_; }
   int height() const { return h_; }
-  size_t row_words() const { return row_words_; }
-  const std::vector<uint64_t>& bits() const { return bits_; }
-  const std::vector<uint32_t>& index() const { return index_; }
+  size_t tiles_x() const { return tiles_x_; }
+  uint32_t index_at(int x, int y) const { return index_[size_t(y) * size_t(w_) + size_t(x)]; }
 
  private:
   void set_index(size_t p, uint32_t path) {
@@ -129,7 +135,7 @@ class Marks {
     }
   }
   int w_, h_;
-  size_t row_words_;
+  size_t tiles_x_, tiles_y_;
   std::vector<uint64_t> bits_;
   std::vector<uint32_t> index_;
 };
@@ -141,7 +147,7 @@ int tie_side(const Family& f, const Curve& c, const Crossing& x, double b) {
   if (x.at_end || !c.straight) {
     if (x.at_end) {
       if (v != b) return v > b ? 1 : -1;
-    } else if (std::abs(v - b) > 1e-9 * std::max(1.0, std::abs(v))) {
+    } else if (std::abs(v - b) > 1e-8 * std::max(1.0, std::abs(v))) {
       return v > b ? 1 : -1;
     } else {
       return 0;  // a curve crossing within float error of a piece end: both owners
@@ -173,8 +179,9 @@ int tie_side(const Family& f, const Curve& c, const Crossing& x, double b) {
   return 0;
 }
 
-void mark_piece(const Family& f, int64_t k, int64_t m, Marks& marks, uint32_t path) {
-  switch (f.owner) {
+template <Owner kOwner>
+inline void mark_piece(int64_t k, int64_t m, Marks& marks, uint32_t path) {
+  switch (kOwner) {
     case Owner::kRowArm:
       marks.mark(m, k, path);
       break;
@@ -191,7 +198,7 @@ void mark_piece(const Family& f, int64_t k, int64_t m, Marks& marks, uint32_t pa
     case Owner::kDiamondAnti: {
       const double xm = (double(m) + 0.5) * 0.5;
       const double level = double(k) + 0.5;
-      const double ym = f.owner == Owner::kDiamondMain ? xm - level : level - xm;
+      const double ym = kOwner == Owner::kDiamondMain ? xm - level : level - xm;
       marks.mark(floor_i(xm), floor_i(ym), path);
       break;
     }
@@ -228,26 +235,49 @@ void level_range(const Family& f, int w, int h, int64_t& k_min, int64_t& k_max) 
   k_max = floor_i(hi - f.offset) + 1;
 }
 
-uint64_t rasterize_family(const Family& f, const Curve& c, Marks& marks, uint32_t path) {
+template <Owner kOwner>
+uint64_t rasterize_family_as(const Family& f, const Curve& c, Marks& marks, uint32_t path) {
   int64_t k_min, k_max;
   level_range(f, marks.width(), marks.height(), k_min, k_max);
-  return detail::for_each_crossing(c, f.nx, f.ny, f.offset, f.k_step, k_min, k_max,
-                                   [&](const Crossing& x) {
-                                     const double v = f.along == 0 ? x.p.x : x.p.y;
-                                     const double scaled = v / f.spacing;
-                                     int64_t m = floor_i(scaled);
-                                     // The nearest piece end, and whether the crossing is (nearly)
-                                     // on it.
-                                     const int64_t nearest = int64_t(std::llround(scaled));
-                                     const double b = double(nearest) * f.spacing;
-                                     if (std::abs(v - b) <= 1e-6 * std::max(1.0, std::abs(v))) {
-                                       const int s = tie_side(f, c, x, b);
-                                       if (s >= 0) mark_piece(f, x.k, nearest, marks, path);
-                                       if (s <= 0) mark_piece(f, x.k, nearest - 1, marks, path);
-                                       return;
-                                     }
-                                     mark_piece(f, x.k, m, marks, path);
-                                   });
+  const double scale = 1 / f.spacing;  // 1 or 2: exact
+  return detail::for_each_crossing(
+      c, f.nx, f.ny, f.offset, f.k_step, k_min, k_max, [&](const Crossing& x) {
+        const double v = f.along == 0 ? x.p.x : x.p.y;
+        const double scaled = v * scale;
+        // The nearest piece end, and whether the crossing is (nearly) on it.
+        const double nearest_d = std::floor(scaled + 0.5);
+        const double b = nearest_d * f.spacing;
+        if (std::abs(v - b) <= 1e-6 * std::max(1.0, std::abs(v))) [[unlikely]] {
+          const int64_t nearest = int64_t(nearest_d);
+          const int s = tie_side(f, c, x, b);
+          if (s >= 0) mark_piece<kOwner>(x.k, nearest, marks, path);
+          if (s <= 0) mark_piece<kOwner>(x.k, nearest - 1, marks, path);
+          return;
+        }
+        mark_piece<kOwner>(x.k, floor_i(scaled), marks, path);
+      });
+}
+
+uint64_t rasterize_family(const Family& f, const Curve& c, Marks& marks, uint32_t path) {
+  switch (f.owner) {
+    case Owner::kRowArm:
+      return rasterize_family_as<Owner::kRowArm>(f, c, marks, path);
+    case Owner::kColumnArm:
+      return rasterize_family_as<Owner::kColumnArm>(f, c, marks, path);
+    case Owner::kMainDiag:
+      return rasterize_family_as<Owner::kMainDiag>(f, c, marks, path);
+    case Owner::kAntiDiag:
+      return rasterize_family_as<Owner::kAntiDiag>(f, c, marks, path);
+    case Owner::kDiamondMain:
+      return rasterize_family_as<Owner::kDiamondMain>(f, c, marks, path);
+    case Owner::kDiamondAnti:
+      return rasterize_family_as<Owner::kDiamondAnti>(f, c, marks, path);
+    case Owner::kRowEdge:
+      return rasterize_family_as<Owner::kRowEdge>(f, c, marks, path);
+    case Owner::kColumnEdge:
+      return rasterize_family_as<Owner::kColumnEdge>(f, c, marks, path);
+  }
+  return 0;
 }
 
 // foam-2d: points on a 1/1024 lattice in [1/8, 7/8] of the pixel or edge, from (seed, key).
@@ -293,7 +323,8 @@ uint64_t rasterize_foam(const Curve& c, uint64_t seed, Marks& marks, uint32_t pa
       const double v = f->along == 0 ? x.p.x : x.p.y;
       const int64_t m = floor_i(v);
       const bool near_end = std::abs(v - std::round(v)) < 1e-6;
-      const int64_t m0 = near_end ? int64_t(std::llround(v)) - 1 : m, m1 = near_end ? m0 + 1 : m;
+      const int64_t m0 = near_end ? int64_t(std::floor(v + 0.5)) - 1 : m,
+                    m1 = near_end ? m0 + 1 : m;
       for (int64_t mm = m0; mm <= m1; ++mm)
         for (int64_t kk = x.k - 1; kk <= x.k; ++kk) f->along == 0 ? add(mm, kk) : add(kk, mm);
     });
@@ -559,27 +590,25 @@ RasterResult rasterize(const RasterInput& input, const RasterOptions& options) {
   if (options.cancel) options.cancel->check();
   if (stop) throw Error(StatusCode::kCancelled, "rasterize: cancelled");
 
+  const auto t_list = std::chrono::steady_clock::now();
+  result.stats.mark_seconds = std::chrono::duration<double>(t_list - t0).count();
   // The sparse list, row by row (blocks of rows in parallel, then concatenated in order).
   const int h = input.height;
   const int block = 64;
   const int blocks = (h + block - 1) / block;
   std::vector<std::vector<Pixel>> parts(static_cast<size_t>(blocks));
   std::vector<std::vector<uint32_t>> part_index(static_cast<size_t>(blocks));
-  const size_t rw = marks.row_words();
   arena.execute([&] {
     tbb::parallel_for(0, blocks, [&](int b) {
       std::vector<Pixel>& out = parts[size_t(b)];
       for (int y = b * block; y < std::min(h, (b + 1) * block); ++y)
-        for (size_t wi = 0; wi < rw; ++wi) {
-          uint64_t word = marks.bits()[size_t(y) * rw + wi];
-          while (word) {
-            const int bit = std::countr_zero(word);
-            word &= word - 1;
-            const int x = int(wi * 64) + bit;
+        for (size_t tx = 0; tx < marks.tiles_x(); ++tx) {
+          unsigned bits = marks.row_bits(y, tx);
+          while (bits) {
+            const int x = int(tx * 8) + std::countr_zero(bits);
+            bits &= bits - 1;
             out.push_back({x, y});
-            if (options.path_index)
-              part_index[size_t(b)].push_back(
-                  marks.index()[size_t(y) * size_t(input.width) + size_t(x)] - 1);
+            if (options.path_index) part_index[size_t(b)].push_back(marks.index_at(x, y) - 1);
           }
         }
     });
@@ -594,8 +623,9 @@ RasterResult rasterize(const RasterInput& input, const RasterOptions& options) {
       result.path_of_pixel.insert(result.path_of_pixel.end(), p.begin(), p.end());
   }
   result.stats.crossings = crossings.load();
-  result.stats.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto t_end = std::chrono::steady_clock::now();
+  result.stats.list_seconds = std::chrono::duration<double>(t_end - t_list).count();
+  result.stats.seconds = std::chrono::duration<double>(t_end - t0).count();
   return result;
 }
 
