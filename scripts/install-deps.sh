@@ -8,6 +8,7 @@ packages=(
   libembree-dev libtbb-dev
   libassimp-dev libopenvdb-dev libboost-iostreams-dev
   libopenimageio-dev
+  libtinyxml2-dev nlohmann-json3-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libgtest-dev libgmock-dev libbenchmark-dev
   libcgal-demo

@@ -1,0 +1,139 @@
+// End-to-end tests of `topovox rasterize`: SVG and JSON in, images and pixel lists out, warnings
+// for unsupported SVG, exit codes and messages for bad input and absurd sizes.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "support/scratch_dir.h"
+
+namespace {
+
+using topovox::test::read_text;
+using topovox::test::write_text;
+
+struct CliRun {
+  int code;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs the CLI with a 2 GB address-space limit (not under ASan), so an absurd allocation fails.
+CliRun topovox(const std::string& args) {
+#ifdef __SANITIZE_ADDRESS__
+  const std::string limit;
+#else
+  const std::string limit = "ulimit -v 2000000; ";
+#endif
+  const std::string cmd = limit + std::string(TOPOVOX_CLI) + " " + args + " 2>&1";
+  CliRun r{-1, {}};
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class RasterizeCli : public ::testing::Test {
+ protected:
+  std::string path(const std::string& name) const { return dir_.file(name); }
+  std::string write(const std::string& name, const std::string& text) const {
+    return write_text(path(name), text);
+  }
+  topovox::test::ScratchDir dir_{"rasterize_cli"};
+};
+
+constexpr const char* kSvg = R"svg(<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 32 32">
+  <g transform="rotate(15 16 16)">
+    <circle cx="16" cy="16" r="10" fill="none" stroke="red" stroke-width="0.1"/>
+    <path d="M4 4 C 10 30, 20 -5, 28 28" fill="none" stroke="blue" stroke-width="0.1"/>
+  </g>
+  <text x="1" y="1">label</text>
+</svg>
+)svg";
+
+TEST_F(RasterizeCli, WritesImagesAndThePixelListAndWarnsAboutUnsupportedSvg) {
+  const std::string in = write("a.svg", kSvg);
+  const CliRun r = topovox("rasterize " + in + " -o " + path("a.png") + " -o " + path("a.exr") +
+                           " -o " + path("a.txt") + " --size 128 --target crosshair-2d --color");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("warning"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("<text>"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(path("a.png")));
+  EXPECT_TRUE(std::filesystem::exists(path("a.exr")));
+  const std::string txt = read_text(path("a.txt"));
+  EXPECT_EQ(txt.rfind("# topovox raster 128 128", 0), 0u) << txt.substr(0, 80);
+  EXPECT_GT(std::count(txt.begin(), txt.end(), '\n'), 100);
+}
+
+TEST_F(RasterizeCli, EveryTargetRunsAndThreadsDoNotChangeTheResult) {
+  const std::string in = write("a.svg", kSvg);
+  for (const char* t : {"cross-diagonal", "crosshair-2d", "diamond", "square", "single-diagonal-2d",
+                        "foam-2d", "tunnel-free-8", "center"}) {
+    const std::string t1 = path(std::string(t) + "1.txt"), t2 = path(std::string(t) + "2.txt");
+    ASSERT_EQ(topovox("rasterize " + in + " -o " + t1 + " --size 96x64 --quiet --threads 1 " +
+                      "--target " + t)
+                  .code,
+              0)
+        << t;
+    ASSERT_EQ(topovox("rasterize " + in + " -o " + t2 + " --size 96x64 --quiet --threads 2 " +
+                      "--target " + t)
+                  .code,
+              0)
+        << t;
+    EXPECT_EQ(read_text(t1), read_text(t2)) << t;
+    EXPECT_EQ(read_text(t1).rfind("# topovox raster 96 64", 0), 0u);
+  }
+}
+
+TEST_F(RasterizeCli, JsonInput) {
+  const std::string in = write("p.json", R"({"paths": [
+    {"commands": [["M", 2, 2], ["C", 30, 2, 2, 30, 30, 30]], "stroke_width": 0.5},
+    {"d": "M 5 25 L 25 5", "stroke_width": 3, "cap": "round"}]})");
+  const CliRun r = topovox("rasterize " + in + " -o " + path("p.tif") + " --size 32 --stats-json " +
+                           path("s.json"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(read_text(path("s.json")).find("\"target\": \"crosshair-2d\""), std::string::npos);
+}
+
+TEST_F(RasterizeCli, BadInputIsNamedAndAbsurdSizesAreRefusedBeforeAllocating) {
+  const std::string bad = write("b.svg",
+                                "<svg xmlns=\"http://www.w3.org/2000/svg\">\n"
+                                "<path id=\"curve\" d=\"M 0 0 Q 1\"/></svg>");
+  CliRun r = topovox("rasterize " + bad + " -o " + path("b.png") + " --size 16");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("<path id=\"curve\"> (line 2) attribute d"), std::string::npos)
+      << r.output;
+  const std::string badj = write("b.json", R"({"paths": [{"commands": [["M", 0]]}]})");
+  r = topovox("rasterize " + badj + " -o " + path("b.png") + " --size 16");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("paths[0].commands[0]: M takes 2 numbers, got 1"), std::string::npos)
+      << r.output;
+  const std::string good = write("g.svg", kSvg);
+  r = topovox("rasterize " + good + " -o " + path("g.png") + " --size 65536");
+  EXPECT_EQ(r.code, 3) << r.output;  // 2^32 pixels: over --max-pixels, refused up front
+  EXPECT_NE(r.output.find("--max-pixels"), std::string::npos) << r.output;
+  r = topovox("rasterize " + good + " -o " + path("g.png") + " --size 0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--size"), std::string::npos);
+  r = topovox("rasterize " + good + " -o " + path("g.bmpx") + " --size 8");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unknown output format"), std::string::npos);
+  r = topovox("rasterize " + good + " -o " + path("g.png") + " --size 8 --target crosshair3");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unknown 2D target 'crosshair3'"), std::string::npos);
+  r = topovox("rasterize " + path("missing.svg") + " -o " + path("g.png") + " --size 8");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("cannot open"), std::string::npos);
+  r = topovox("rasterize --help");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.output.find("--target NAME"), std::string::npos);
+}
+
+}  // namespace
