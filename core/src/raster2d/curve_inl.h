@@ -142,7 +142,7 @@ uint64_t for_each_crossing(const Curve& cv, double nx, double ny, double level_o
       // about one evaluation per crossing along a smooth piece.
       double lo_t = lo_b, hi_t = hi_b;
       double t = &st == &streams[0] ? lo_b : hi_b;
-      double inv_g1 = 0;  // 1 / g' at the Taylor point: the slope of the first (chord) step
+      double inv_g1 = 0;  // 1 / g' at the Taylor point (0: no prediction)
       if (st.have_taylor) {
         const double g = st.tu0 - level * st.tw0, g1 = st.tu1 - level * st.tw1,
                      g2 = st.tu2 - level * st.tw2;
@@ -155,14 +155,13 @@ uint64_t for_each_crossing(const Curve& cv, double nx, double ny, double level_o
           inv_g1 = 0;
       }
       if (inv_g1 != 0 && !cv.rational) {
-        // One chord step from the prediction, accepted when its error bound is under tol_t.
+        // One Newton step from the prediction, accepted when its error bound is under tol_t.
         double v0, v1, v2;
         eval2(U, d, t, v0, v1, v2);
         const double g = v0 - level;
-        const double step = -g * inv_g1;
+        const double step = -g / v1;
         const double tn = t + step;
-        const double err =
-            std::abs(step) * std::abs(1 - v1 * inv_g1) + 0.5 * m2 * step * step * std::abs(inv_g1);
+        const double err = 0.5 * m2 * step * step / std::abs(v1);
         st.tu0 = v0;
         st.tu1 = v1;
         st.tu2 = v2;
@@ -204,22 +203,85 @@ uint64_t for_each_crossing(const Curve& cv, double nx, double ny, double level_o
       x.p = point_at(cv, t);
       return x;
     };
-    int64_t next_front = 0, next_back = n_levels - 1;
-    while (next_front <= next_back) {
-      const Crossing x0 = solve(level_of(next_front++), streams[0]);
-      bound[0] = x0.t;
-      Crossing x1{0, 0, {}, 0, false};
-      const bool two = next_front <= next_back;
-      if (two) {
-        x1 = solve(level_of(next_back--), streams[1]);
-        bound[1] = x1.t;
-      }
-      ++count;
-      f(x0);
-      if (two) {
+    if (cv.rational || d < 2 || n_levels < 3) {
+      // Lines, conics and short runs: the general solver, from both ends.
+      int64_t next_front = 0, next_back = n_levels - 1;
+      while (next_front <= next_back) {
+        const Crossing x0 = solve(level_of(next_front++), streams[0]);
+        bound[0] = x0.t;
+        Crossing x1{0, 0, {}, 0, false};
+        const bool two = next_front <= next_back;
+        if (two) {
+          x1 = solve(level_of(next_back--), streams[1]);
+          bound[1] = x1.t;
+        }
         ++count;
-        f(x1);
+        f(x0);
+        if (two) {
+          ++count;
+          f(x1);
+        }
       }
+      continue;
+    }
+    // Polynomial curves: the first and last levels (which may pass through an end point) by the
+    // general solver; the levels between by a lean loop of fixed degree 3 (quadratics have a zero
+    // cubic term): prediction, one Newton step, its error bound; anything unusual (a prediction
+    // outside the bracket, an error over tol_t) goes to the general solver.
+    const double c0 = U[0], c1 = U[1], c2 = U[2], c3 = d == 3 ? U[3] : 0;
+    const double X0 = cv.X[0], X1 = cv.X[1], X2 = cv.X[2], X3 = d == 3 ? cv.X[3] : 0;
+    const double Y0 = cv.Y[0], Y1 = cv.Y[1], Y2 = cv.Y[2], Y3 = d == 3 ? cv.Y[3] : 0;
+    Stream& st = streams[0];
+    {
+      const Crossing x = solve(level_of(0), st);
+      bound[0] = x.t;
+      ++count;
+      f(x);
+    }
+    for (int64_t i = 1; i + 1 < n_levels; ++i) {
+      const int64_t k = level_of(i);
+      const double level = level_offset + double(k);
+      const double lo_t = bound[0], hi_t = tb;
+      if (st.have_taylor) {
+        const double g = st.tu0 - level, g1 = st.tu1, g2 = st.tu2;
+        const double dlt = -g / g1;
+        const double t = st.t_taylor + dlt - 0.5 * g2 * dlt * dlt / g1;
+        if (t > lo_t && t < hi_t) {
+          const double v0 = ((c3 * t + c2) * t + c1) * t + c0;
+          const double v1 = (3 * c3 * t + 2 * c2) * t + c1;
+          const double v2 = 6 * c3 * t + 2 * c2;
+          const double step = -(v0 - level) / v1;
+          const double tn = t + step;
+          st.t_taylor = t;
+          st.tu0 = v0;
+          st.tu1 = v1;
+          st.tu2 = v2;
+          // Newton's error after the step is g''(xi) e^2 / (2 g'), e (the error before it) about
+          // the step: bounded with e <= 2 |step| and g'' within 6 |c3| 2 |step| of v2.
+          const double e = 2 * std::abs(step);
+          const double err = 0.5 * (std::abs(v2) + 6 * std::abs(c3) * e) * e * e;
+          if (err <= tol_t * std::abs(v1) && tn > lo_t && tn < hi_t) {
+            Crossing x{k,
+                       tn,
+                       {((X3 * tn + X2) * tn + X1) * tn + X0, ((Y3 * tn + Y2) * tn + Y1) * tn + Y0},
+                       rising ? 1 : -1,
+                       false};
+            bound[0] = tn;
+            ++count;
+            f(x);
+            continue;
+          }
+        }
+      }
+      const Crossing x = solve(k, st);
+      bound[0] = x.t;
+      ++count;
+      f(x);
+    }
+    {
+      const Crossing x = solve(level_of(n_levels - 1), st);
+      ++count;
+      f(x);
     }
   }
   return count;

@@ -249,37 +249,44 @@ Status validate(const RasterInput& input, const RasterOptions& options) {
     return invalid("threads", std::to_string(options.threads) + " is outside [0, 4096]");
   const double limit = kMaxCoordinate + std::max(input.width, input.height);
   uint64_t segments = 0;
+  // Field names are built only for the message of a failure: validation is on every call's path.
+  auto pf = [](size_t pi) { return "paths[" + std::to_string(pi) + "]"; };
+  auto cf = [&](size_t pi, size_t ci) { return pf(pi) + ".contours[" + std::to_string(ci) + "]"; };
+  auto sf = [&](size_t pi, size_t ci, size_t si) {
+    return cf(pi, ci) + ".segments[" + std::to_string(si) + "]";
+  };
   for (size_t pi = 0; pi < input.paths.size(); ++pi) {
     const Path& path = input.paths[pi];
-    const std::string pf = "paths[" + std::to_string(pi) + "]";
     if (!std::isfinite(path.stroke_width) || path.stroke_width < 0)
-      return invalid(pf + ".stroke_width", "must be finite and >= 0");
+      return invalid(pf(pi) + ".stroke_width", "must be finite and >= 0");
     for (size_t ci = 0; ci < path.contours.size(); ++ci) {
       const Contour& c = path.contours[ci];
-      const std::string cf = pf + ".contours[" + std::to_string(ci) + "]";
       segments += c.segments.size();
       if (segments > options.max_segments)
         return {StatusCode::kResourceExhausted,
                 "paths: more than " + std::to_string(options.max_segments) + " segments"};
       for (size_t si = 0; si < c.segments.size(); ++si) {
         const Segment& s = c.segments[si];
-        const std::string sf = cf + ".segments[" + std::to_string(si) + "]";
-        if (int(s.kind) > int(SegmentKind::kConic)) return invalid(sf + ".kind", "unknown kind");
+        if (int(s.kind) > int(SegmentKind::kConic))
+          return invalid(sf(pi, ci, si) + ".kind", "unknown kind");
         const int n = s.kind == SegmentKind::kLine ? 2 : s.kind == SegmentKind::kCubic ? 4 : 3;
         for (int k = 0; k < n; ++k) {
           const Point q = s.p[size_t(k)];
-          const std::string qf = sf + ".p[" + std::to_string(k) + "]";
+          if (std::isfinite(q.x) && std::isfinite(q.y) && std::abs(q.x) <= limit &&
+              std::abs(q.y) <= limit)
+            continue;
+          const std::string qf = sf(pi, ci, si) + ".p[" + std::to_string(k) + "]";
           if (!std::isfinite(q.x)) return invalid(qf + ".x", "not finite");
           if (!std::isfinite(q.y)) return invalid(qf + ".y", "not finite");
-          if (std::abs(q.x) > limit || std::abs(q.y) > limit)
-            return invalid(qf, "coordinates beyond 2^24 pixels of the image");
+          return invalid(qf, "coordinates beyond 2^24 pixels of the image");
         }
         if (s.kind == SegmentKind::kConic && !(s.weight > 0 && std::isfinite(s.weight)))
-          return invalid(sf + ".weight", "must be finite and > 0");
+          return invalid(sf(pi, ci, si) + ".weight", "must be finite and > 0");
         if (si > 0) {
           const Point a = c.segments[si - 1].end(), b = s.p[0];
           if (a.x != b.x || a.y != b.y)
-            return invalid(sf + ".p[0]", "does not start where the previous segment ends");
+            return invalid(sf(pi, ci, si) + ".p[0]",
+                           "does not start where the previous segment ends");
         }
       }
     }

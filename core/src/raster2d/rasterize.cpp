@@ -3,6 +3,7 @@
 // pieces per candidate pixel, fills by pixel-centre scanlines, wide strokes as filled outlines.
 // Marks go into one shared bitmap with atomic ORs (and a last-path index with atomic max), so the
 // result does not depend on the order work runs in.
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -85,22 +86,26 @@ int64_t floor_i(double v) {
 }
 
 // The image's marks: a bitmap of 8x8-pixel tiles, one 64-bit word each (bit 8 * (y % 8) + x % 8),
-// so that steps along a curve in x or in y mostly stay in one word, set with atomic ORs; and
-// optionally the last path index + 1 per pixel (atomic max).
+// so that steps along a curve in x or in y mostly stay in one word; and optionally the last path
+// index + 1 per pixel (atomic max). A Marks is a view: either of one shared bitmap set with atomic
+// ORs, or of a bitmap private to a worker thread (plain ORs; the bitmaps are ORed together at the
+// end), so the result never depends on the order work runs in.
 class Marks {
  public:
-  Marks(int w, int h, bool with_index)
-      : w_(w), h_(h), tiles_x_((size_t(w) + 7) / 8), tiles_y_((size_t(h) + 7) / 8) {
-    bits_.assign(tiles_x_ * tiles_y_, 0);
-    if (with_index) index_.assign(size_t(w) * size_t(h), 0);
-  }
-  void mark(int64_t x, int64_t y, uint32_t path) {
+  Marks(int w, int h, uint64_t* bits, bool atomic, uint32_t* index)
+      : w_(w), h_(h), tiles_x_((size_t(w) + 7) / 8), bits_(bits), atomic_(atomic), index_(index) {}
+  static size_t words(int w, int h) { return ((size_t(w) + 7) / 8) * ((size_t(h) + 7) / 8); }
+  __attribute__((always_inline)) void mark(int64_t x, int64_t y, uint32_t path) {
     if (x < 0 || y < 0 || x >= w_ || y >= h_) return;
     uint64_t& word = bits_[size_t(y >> 3) * tiles_x_ + size_t(x >> 3)];
     const uint64_t bit = uint64_t{1} << ((y & 7) * 8 + (x & 7));
-    std::atomic_ref<uint64_t> a(word);
-    if (!(a.load(std::memory_order_relaxed) & bit)) a.fetch_or(bit, std::memory_order_relaxed);
-    if (!index_.empty()) set_index(size_t(y) * size_t(w_) + size_t(x), path);
+    if (!atomic_) {
+      word |= bit;
+    } else {
+      std::atomic_ref<uint64_t> a(word);
+      if (!(a.load(std::memory_order_relaxed) & bit)) a.fetch_or(bit, std::memory_order_relaxed);
+    }
+    if (index_) set_index(size_t(y) * size_t(w_) + size_t(x), path);
   }
   // Pixels [x0, x1] of row y.
   void mark_span(int64_t y, int64_t x0, int64_t x1, uint32_t path) {
@@ -112,16 +117,20 @@ class Marks {
     const int shift = int(y & 7) * 8;
     for (int64_t tx = x0 >> 3; tx <= x1 >> 3; ++tx) {
       const int64_t lo = std::max(x0, tx * 8) - tx * 8, hi = std::min(x1, tx * 8 + 7) - tx * 8;
-      const uint64_t m = ((uint64_t{1} << (hi + 1)) - 1) & ~((uint64_t{1} << lo) - 1);
-      std::atomic_ref<uint64_t>(row[tx]).fetch_or(m << shift, std::memory_order_relaxed);
+      const uint64_t m = (((uint64_t{1} << (hi + 1)) - 1) & ~((uint64_t{1} << lo) - 1)) << shift;
+      if (atomic_)
+        std::atomic_ref<uint64_t>(row[tx]).fetch_or(m, std::memory_order_relaxed);
+      else
+        row[tx] |= m;
     }
-    if (!index_.empty())
+    if (index_)
       for (int64_t x = x0; x <= x1; ++x) set_index(size_t(y) * size_t(w_) + size_t(x), path);
   }
   // The 8 bits of row y in tile column tx (bit i: pixel 8 tx + i).
   unsigned row_bits(int y, size_t tx) const {
     return unsigned(bits_[size_t(y >> 3) * tiles_x_ + tx] >> ((y & 7) * 8)) & 0xFFu;
   }
+  uint64_t tile(int y, size_t tx) const { return bits_[size_t(y >> 3) * tiles_x_ + tx]; }
   int width() const { return w_; }
   int height() const { return h_; }
   size_t tiles_x() const { return tiles_x_; }
@@ -135,9 +144,10 @@ class Marks {
     }
   }
   int w_, h_;
-  size_t tiles_x_, tiles_y_;
-  std::vector<uint64_t> bits_;
-  std::vector<uint32_t> index_;
+  size_t tiles_x_;
+  uint64_t* bits_;
+  bool atomic_;
+  uint32_t* index_;
 };
 
 // Which side of a piece end `b` (along the line) the crossing belongs to: +1 the later piece,
@@ -241,7 +251,8 @@ uint64_t rasterize_family_as(const Family& f, const Curve& c, Marks& marks, uint
   level_range(f, marks.width(), marks.height(), k_min, k_max);
   const double scale = 1 / f.spacing;  // 1 or 2: exact
   return detail::for_each_crossing(
-      c, f.nx, f.ny, f.offset, f.k_step, k_min, k_max, [&](const Crossing& x) {
+      c, f.nx, f.ny, f.offset, f.k_step, k_min,
+      k_max, [&](const Crossing& x) __attribute__((always_inline)) {
         const double v = f.along == 0 ? x.p.x : x.p.y;
         const double scaled = v * scale;
         // The nearest piece end, and whether the crossing is (nearly) on it.
@@ -529,7 +540,18 @@ RasterResult rasterize(const RasterInput& input, const RasterOptions& options) {
   RasterResult result;
   result.width = input.width;
   result.height = input.height;
-  Marks marks(input.width, input.height, options.path_index);
+  const size_t words = Marks::words(input.width, input.height);
+  std::vector<uint64_t> bits(words, 0);
+  std::vector<uint32_t> index(options.path_index ? size_t(input.width) * size_t(input.height) : 0);
+  const int threads =
+      options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
+  // Private bitmaps per worker (no atomic read-modify-writes in the hot loop) while they cost at
+  // most 64 MiB together; a shared atomic one otherwise, and with the path index.
+  const bool private_bits =
+      !options.path_index && words * 8 * size_t(threads) <= (size_t{64} << 20);
+  tbb::enumerable_thread_specific<std::vector<uint64_t>> private_words;
+  const Marks shared(input.width, input.height, bits.data(), true,
+                     options.path_index ? index.data() : nullptr);
 
   const bool fill_all = options.target == Target2D::kCenter;
   std::vector<WorkItem> items;
@@ -552,7 +574,7 @@ RasterResult rasterize(const RasterInput& input, const RasterOptions& options) {
   const FamilySet fams = families_of(options.target);
   std::atomic<uint64_t> crossings{0};
   std::atomic<bool> stop{false};
-  auto run = [&](const WorkItem& item) -> uint64_t {
+  auto run = [&](const WorkItem& item, Marks& marks) -> uint64_t {
     const Path& path = input.paths[item.path];
     if (item.contour < 0) {
       uint64_t n = 0;
@@ -571,8 +593,6 @@ RasterResult rasterize(const RasterInput& input, const RasterOptions& options) {
     return n;
   };
 
-  const int threads =
-      options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, items.size(), 16),
@@ -582,14 +602,30 @@ RasterResult rasterize(const RasterInput& input, const RasterOptions& options) {
                           stop = true;
                           return;
                         }
+                        Marks marks = shared;
+                        if (private_bits) {
+                          std::vector<uint64_t>& mine = private_words.local();
+                          if (mine.empty()) mine.assign(words, 0);
+                          marks = Marks(input.width, input.height, mine.data(), false, nullptr);
+                        }
                         uint64_t n = 0;
-                        for (size_t i = r.begin(); i != r.end(); ++i) n += run(items[i]);
+                        for (size_t i = r.begin(); i != r.end(); ++i) n += run(items[i], marks);
                         crossings.fetch_add(n, std::memory_order_relaxed);
                       });
   });
   if (options.cancel) options.cancel->check();
   if (stop) throw Error(StatusCode::kCancelled, "rasterize: cancelled");
 
+  if (private_bits) {
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, words, 4096),
+                        [&](const tbb::blocked_range<size_t>& r) {
+                          for (const std::vector<uint64_t>& mine : private_words)
+                            for (size_t i = r.begin(); i != r.end(); ++i) bits[i] |= mine[i];
+                        });
+    });
+  }
+  const Marks& marks = shared;
   const auto t_list = std::chrono::steady_clock::now();
   result.stats.mark_seconds = std::chrono::duration<double>(t_list - t0).count();
   // The sparse list, row by row (blocks of rows in parallel, then concatenated in order).
@@ -600,17 +636,26 @@ RasterResult rasterize(const RasterInput& input, const RasterOptions& options) {
   std::vector<std::vector<uint32_t>> part_index(static_cast<size_t>(blocks));
   arena.execute([&] {
     tbb::parallel_for(0, blocks, [&](int b) {
+      const int y0 = b * block, y1 = std::min(h, (b + 1) * block);
+      size_t n = 0;
+      for (int y = y0; y < y1; y += 8)
+        for (size_t tx = 0; tx < marks.tiles_x(); ++tx)
+          n += size_t(std::popcount(marks.tile(y, tx)));
       std::vector<Pixel>& out = parts[size_t(b)];
-      for (int y = b * block; y < std::min(h, (b + 1) * block); ++y)
+      out.resize(n);
+      Pixel* o = out.data();
+      for (int y = y0; y < y1; ++y)
         for (size_t tx = 0; tx < marks.tiles_x(); ++tx) {
-          unsigned bits = marks.row_bits(y, tx);
-          while (bits) {
-            const int x = int(tx * 8) + std::countr_zero(bits);
-            bits &= bits - 1;
-            out.push_back({x, y});
-            if (options.path_index) part_index[size_t(b)].push_back(marks.index_at(x, y) - 1);
+          unsigned row = marks.row_bits(y, tx);
+          while (row) {
+            *o++ = {int(tx * 8) + std::countr_zero(row), y};
+            row &= row - 1;
           }
         }
+      if (options.path_index) {
+        part_index[size_t(b)].reserve(n);
+        for (const Pixel& p : out) part_index[size_t(b)].push_back(marks.index_at(p.x, p.y) - 1);
+      }
     });
   });
   size_t total = 0;
