@@ -369,6 +369,69 @@ INSTANTIATE_TEST_SUITE_P(Raster2D, TargetPromise,
                            return n;
                          });
 
+// The crosshair target by definition, from the dense samples: a pixel is in `definite` where the
+// sampled curve crosses one of its arms away from the arm's ends and is not nearly tangent to
+// the arm's line; pixels near such degenerate contacts go to `ambiguous`.
+void crosshair_reference(const std::vector<std::vector<Point>>& polys,
+                         std::set<std::pair<int, int>>& definite,
+                         std::set<std::pair<int, int>>& ambiguous) {
+  const double eps = 1e-3;
+  for (const auto& poly : polys)
+    for (size_t i = 0; i + 1 < poly.size(); ++i) {
+      const Point a = poly[i], b = poly[i + 1];
+      for (int axis = 0; axis < 2; ++axis) {
+        // Lines u = k + 1/2 of coordinate u (y for row arms, x for column arms).
+        const double ua = axis == 0 ? a.y : a.x, ub = axis == 0 ? b.y : b.x;
+        const double va = axis == 0 ? a.x : a.y, vb = axis == 0 ? b.x : b.y;
+        const int k0 = int(std::floor(std::min(ua, ub) - 0.5 - eps)),
+                  k1 = int(std::ceil(std::max(ua, ub) - 0.5 + eps));
+        for (int k = k0; k <= k1; ++k) {
+          const double level = k + 0.5;
+          auto pix = [&](int m) {
+            return axis == 0 ? std::pair<int, int>{m, k} : std::pair<int, int>{k, m};
+          };
+          const bool near_a = std::abs(ua - level) < eps, near_b = std::abs(ub - level) < eps;
+          if (near_a || near_b) {  // close to the line: a tangency or a crossing at a sample
+            const double v = near_a ? va : vb;
+            ambiguous.insert(pix(int(std::floor(v))));
+            ambiguous.insert(pix(int(std::floor(v - 2 * eps))));
+            ambiguous.insert(pix(int(std::floor(v + 2 * eps))));
+            continue;
+          }
+          if ((ua < level) == (ub < level)) continue;
+          const double v = va + (level - ua) * (vb - va) / (ub - ua);
+          if (std::abs(v - std::round(v)) < eps) {
+            ambiguous.insert(pix(int(std::round(v)) - 1));
+            ambiguous.insert(pix(int(std::round(v))));
+          } else {
+            definite.insert(pix(int(std::floor(v))));
+          }
+        }
+      }
+    }
+}
+
+TEST(Raster2D, CrosshairOnCurvesEqualsTheTargetsDefinition) {
+  // Cubic and quadratic splines (the engine skips the arm crossings the other arm family is sure
+  // to find; this checks that no pixel changes), and conics.
+  std::mt19937_64 rng(31);
+  for (int iter = 0; iter < 120; ++iter) {
+    const Shape s = random_shape(iter % 3 == 2 ? 2 : iter % 3 == 1 ? 3 : 1, rng);
+    const RasterResult r = run(s.path, Target2D::kCrosshair);
+    std::set<std::pair<int, int>> got, definite, ambiguous;
+    for (const Pixel& p : r.pixels) got.insert({p.x, p.y});
+    crosshair_reference(sample(s.path, 0.002), definite, ambiguous);
+    for (const auto& p : definite)
+      if (p.first >= 0 && p.second >= 0 && p.first < kSize && p.second < kSize) {
+        EXPECT_TRUE(got.count(p)) << s.kind << " case " << iter << ": missing " << p.first << " "
+                                  << p.second;
+      }
+    for (const auto& p : got)
+      EXPECT_TRUE(definite.count(p) || ambiguous.count(p))
+          << s.kind << " case " << iter << ": extra " << p.first << " " << p.second;
+  }
+}
+
 TEST(Raster2D, CrosshairIsFourTunnelFreeAndTunnelFree8IsEightTunnelFree) {
   std::mt19937_64 rng(77);
   for (int kind = 0; kind < 4; ++kind)

@@ -62,9 +62,12 @@ struct Crossing {
 // [k_min, k_max]) that the curve crosses under the perturbation rule: a point with n.p == c is
 // on the side n.p > c (n's first nonzero component must be positive). A level touched by an
 // extremum from the far side is crossed twice (or not at all), never once. Returns the count.
+// [t_lo, t_hi] restricts the parameter range: an end strictly inside (0, 1) is classified by its
+// computed point, the same way for both ranges that share it.
 template <class F>
 uint64_t for_each_crossing(const Curve& c, double nx, double ny, double level_offset,
-                           int64_t k_step, int64_t k_min, int64_t k_max, F&& f);
+                           int64_t k_step, int64_t k_min, int64_t k_max, F&& f, double t_lo = 0,
+                           double t_hi = 1);
 
 }  // namespace topovox::raster2d::detail
 

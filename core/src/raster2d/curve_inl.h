@@ -30,7 +30,8 @@ inline int64_t floor_to_multiple(int64_t k, int64_t step) {
 
 template <class F>
 uint64_t for_each_crossing(const Curve& cv, double nx, double ny, double level_offset,
-                           int64_t k_step, int64_t k_min, int64_t k_max, F&& f) {
+                           int64_t k_step, int64_t k_min, int64_t k_max, F&& f, double t_lo,
+                           double t_hi) {
   const int d = cv.degree;
   double U[4]{};
   for (int i = 0; i <= d; ++i) U[i] = nx * cv.X[i] + ny * cv.Y[i];
@@ -50,11 +51,13 @@ uint64_t for_each_crossing(const Curve& cv, double nx, double ny, double level_o
   }
   double split[4];
   int n_split = 0;
-  split[n_split++] = 0;
+  split[n_split++] = t_lo;
   double roots[2];
   const int nr = d >= 2 ? quadratic_roots_in_unit(na, nb, nc, roots) : 0;
-  for (int i = 0; i < nr; ++i) split[n_split++] = roots[i];
-  split[n_split++] = 1;
+  for (int i = 0; i < nr; ++i)
+    if (roots[i] > t_lo && roots[i] < t_hi) split[n_split++] = roots[i];
+  split[n_split++] = t_hi;
+  const bool exact_lo = t_lo == 0, exact_hi = t_hi == 1;  // the segment's own end points
 
   auto u_at = [&](double t) {
     const double u = eval(U, d, t);
@@ -63,8 +66,8 @@ uint64_t for_each_crossing(const Curve& cv, double nx, double ny, double level_o
   // Whether split point i is strictly below level index k (the ends by their exact points).
   auto below = [&](int i, int64_t k, double u) {
     const double level = level_offset + double(k);
-    if (i == 0) return side(nx, ny, cv.p0, level) < 0;
-    if (i == n_split - 1) return side(nx, ny, cv.p1, level) < 0;
+    if (i == 0 && exact_lo) return side(nx, ny, cv.p0, level) < 0;
+    if (i == n_split - 1 && exact_hi) return side(nx, ny, cv.p1, level) < 0;
     return u < level;
   };
 
@@ -77,7 +80,7 @@ uint64_t for_each_crossing(const Curve& cv, double nx, double ny, double level_o
   const double u_end0 = nx * cv.p0.x + ny * cv.p0.y, u_end1 = nx * cv.p1.x + ny * cv.p1.y;
   const double end_slack = 1e-9 * (std::abs(u_end0) + std::abs(u_end1) + 1);
   uint64_t count = 0;
-  double u_prev = u_at(0);
+  double u_prev = u_at(t_lo);
   for (int piece = 0; piece + 1 < n_split; ++piece) {
     const int ia = piece, ib = piece + 1;
     const double ta = split[ia], tb = split[ib];
@@ -118,14 +121,15 @@ uint64_t for_each_crossing(const Curve& cv, double nx, double ny, double level_o
       Crossing x{k, 0, {}, rising ? 1 : -1, false};
       const double lo_b = bound[0], hi_b = bound[1];
       // A level through an exact end point is crossed there.
-      if (ib == n_split - 1 && std::abs(u_end1 - level) <= end_slack &&
+      if (exact_hi && ib == n_split - 1 && std::abs(u_end1 - level) <= end_slack &&
           side(nx, ny, cv.p1, level) == 0) {
         x.t = 1;
         x.p = cv.p1;
         x.at_end = true;
         return x;
       }
-      if (ia == 0 && std::abs(u_end0 - level) <= end_slack && side(nx, ny, cv.p0, level) == 0) {
+      if (exact_lo && ia == 0 && std::abs(u_end0 - level) <= end_slack &&
+          side(nx, ny, cv.p0, level) == 0) {
         x.t = 0;
         x.p = cv.p0;
         x.at_end = true;

@@ -246,13 +246,14 @@ void level_range(const Family& f, int w, int h, int64_t& k_min, int64_t& k_max) 
 }
 
 template <Owner kOwner>
-uint64_t rasterize_family_as(const Family& f, const Curve& c, Marks& marks, uint32_t path) {
+uint64_t rasterize_family_as(const Family& f, const Curve& c, Marks& marks, uint32_t path,
+                             double t_lo = 0, double t_hi = 1) {
   int64_t k_min, k_max;
   level_range(f, marks.width(), marks.height(), k_min, k_max);
   const double scale = 1 / f.spacing;  // 1 or 2: exact
   return detail::for_each_crossing(
-      c, f.nx, f.ny, f.offset, f.k_step, k_min,
-      k_max, [&](const Crossing& x) __attribute__((always_inline)) {
+      c, f.nx, f.ny, f.offset, f.k_step, k_min, k_max,
+      [&](const Crossing& x) __attribute__((always_inline)) {
         const double v = f.along == 0 ? x.p.x : x.p.y;
         const double scaled = v * scale;
         // The nearest piece end, and whether the crossing is (nearly) on it.
@@ -266,7 +267,8 @@ uint64_t rasterize_family_as(const Family& f, const Curve& c, Marks& marks, uint
           return;
         }
         mark_piece<kOwner>(x.k, floor_i(scaled), marks, path);
-      });
+      },
+      t_lo, t_hi);
 }
 
 uint64_t rasterize_family(const Family& f, const Curve& c, Marks& marks, uint32_t path) {
@@ -289,6 +291,85 @@ uint64_t rasterize_family(const Family& f, const Curve& c, Marks& marks, uint32_
       return rasterize_family_as<Owner::kColumnEdge>(f, c, marks, path);
   }
   return 0;
+}
+
+// The crosshair's two arm families on a polynomial curve, skipping the crossings the other family
+// is sure to find. On a sub-arc where the curve is x-major (|y'| <= |x'|, so x is monotone), a
+// crossing of a row arm y = j + 1/2 at x_h in column m marks (m, j); if the sub-arc also reaches
+// the column's centre line x = m + 1/2, it meets it within |x_h - (m + 1/2)| < 1/2 of y = j + 1/2,
+// i.e. on the column arm of the same pixel, which the column family marks (a crossing there near
+// a piece end is a tie, whose conservative rule keeps this pixel too). So row arms are needed only
+// where the sub-arc has not yet reached, or has passed, its first and last column centre lines
+// (with half a column to spare); symmetrically for column arms on y-major sub-arcs. This halves
+// the root finding on long curves and changes no pixel.
+uint64_t rasterize_crosshair_arms(const Curve& c, Marks& marks, uint32_t path) {
+  // Sub-arcs between the roots of x' - y' and x' + y'.
+  double dX[3] = {c.X[1], 2 * c.X[2], 3 * c.X[3]}, dY[3] = {c.Y[1], 2 * c.Y[2], 3 * c.Y[3]};
+  if (c.degree < 3) dX[2] = dY[2] = 0;
+  if (c.degree < 2) dX[1] = dY[1] = 0;
+  double split[6];
+  int n = 0;
+  split[n++] = 0;
+  for (double sgn : {-1.0, 1.0}) {
+    double r[2];
+    const int nr = detail::quadratic_roots_in_unit(dX[2] + sgn * dY[2], dX[1] + sgn * dY[1],
+                                                   dX[0] + sgn * dY[0], r);
+    for (int i = 0; i < nr; ++i) split[n++] = r[i];
+  }
+  split[n++] = 1;
+  for (int i = 1; i < n; ++i)  // insertion sort of at most 6
+    for (int j = i; j > 0 && split[j - 1] > split[j]; --j) std::swap(split[j - 1], split[j]);
+  auto x_at = [&](double t, int axis) {
+    const double* P = axis == 0 ? c.X : c.Y;
+    return ((P[3] * t + P[2]) * t + P[1]) * t + P[0];
+  };
+  // The parameter where the monotone coordinate `axis` reaches v on [ta, tb] (bisection: the
+  // margins make precision irrelevant).
+  auto solve_axis = [&](double ta, double tb, int axis, double v) {
+    const bool rising = x_at(tb, axis) > x_at(ta, axis);
+    for (int i = 0; i < 64; ++i) {
+      const double tm = 0.5 * (ta + tb);
+      if ((x_at(tm, axis) < v) == rising)
+        ta = tm;
+      else
+        tb = tm;
+    }
+    return 0.5 * (ta + tb);
+  };
+  uint64_t count = 0;
+  for (int i = 0; i + 1 < n; ++i) {
+    const double ta = split[i], tb = split[i + 1];
+    if (!(tb > ta)) continue;
+    const double tm = 0.5 * (ta + tb);
+    const double dx = (dX[2] * tm + dX[1]) * tm + dX[0], dy = (dY[2] * tm + dY[1]) * tm + dY[0];
+    const int major = std::abs(dx) >= std::abs(dy) ? 0 : 1;  // 0: x-major
+    // The family along the major axis (column arms for x-major) runs over the whole sub-arc.
+    if (major == 0)
+      count += rasterize_family_as<Owner::kColumnArm>(kColumnArms, c, marks, path, ta, tb);
+    else
+      count += rasterize_family_as<Owner::kRowArm>(kRowArms, c, marks, path, ta, tb);
+    // The other family only near the sub-arc's ends.
+    const double va = x_at(ta, major), vb = x_at(tb, major);
+    const double lo = std::min(va, vb), hi = std::max(va, vb);
+    const double first = std::floor(lo + 1e-6 - 0.5) + 1.5;  // first centre line past lo
+    const double last = std::ceil(hi - 1e-6 - 0.5) - 0.5;    // last one before hi
+    auto other = [&](double t0, double t1) {
+      if (!(t1 > t0)) return;
+      if (major == 0)
+        count += rasterize_family_as<Owner::kRowArm>(kRowArms, c, marks, path, t0, t1);
+      else
+        count += rasterize_family_as<Owner::kColumnArm>(kColumnArms, c, marks, path, t0, t1);
+    };
+    if (!(first <= last) || std::abs(dx) == std::abs(dy)) {
+      other(ta, tb);
+      continue;
+    }
+    const double t_first = solve_axis(ta, tb, major, first);
+    const double t_last = solve_axis(ta, tb, major, last);
+    other(ta, std::min(t_first, t_last));
+    other(std::max(t_first, t_last), tb);
+  }
+  return count;
 }
 
 // foam-2d: points on a 1/1024 lattice in [1/8, 7/8] of the pixel or edge, from (seed, key).
@@ -589,7 +670,12 @@ RasterResult rasterize(const RasterInput& input, const RasterOptions& options) {
     if (options.target == Target2D::kFoam)
       return rasterize_foam(c, options.foam_seed, marks, item.path);
     uint64_t n = 0;
-    for (int f = 0; f < fams.n; ++f) n += rasterize_family(*fams.f[f], c, marks, item.path);
+    int f0 = 0;
+    if (fams.n >= 2 && fams.f[0] == &kRowArms && fams.f[1] == &kColumnArms && !c.rational) {
+      n += rasterize_crosshair_arms(c, marks, item.path);
+      f0 = 2;
+    }
+    for (int f = f0; f < fams.n; ++f) n += rasterize_family(*fams.f[f], c, marks, item.path);
     return n;
   };
 
