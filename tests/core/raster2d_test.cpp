@@ -203,6 +203,15 @@ bool segments_cross(Point a, Point b, Point c, Point d) {
 // curve. Returns the number of tunnels.
 int tunnels(const Image& result, const std::vector<std::vector<Point>>& polys, int k) {
   const Image touch = touched(polys, 1.0);
+  // The sample chords (each at most ~0.01 long) bucketed by the pixels of their end points.
+  std::vector<std::vector<std::pair<Point, Point>>> bucket(size_t(kSize) * kSize);
+  for (const auto& poly : polys)
+    for (size_t i = 0; i + 1 < poly.size(); ++i)
+      for (const Point& e : {poly[i], poly[i + 1]}) {
+        const int x = int(std::floor(e.x)), y = int(std::floor(e.y));
+        if (x >= 0 && y >= 0 && x < kSize && y < kSize)
+          bucket[size_t(y) * kSize + size_t(x)].push_back({poly[i], poly[i + 1]});
+      }
   int n = 0;
   for (int y = 0; y < kSize; ++y)
     for (int x = 0; x < kSize; ++x) {
@@ -213,17 +222,14 @@ int tunnels(const Image& result, const std::vector<std::vector<Point>>& polys, i
         if (nx < 0 || ny < 0 || nx >= kSize || ny >= kSize || result.get(nx, ny)) continue;
         const Point a{x + 0.5, y + 0.5}, b{nx + 0.5, ny + 0.5};
         bool hit = false;
-        for (const auto& poly : polys) {
-          for (size_t i = 0; i + 1 < poly.size() && !hit; ++i) {
-            const Point p = poly[i], q = poly[i + 1];
-            if (std::max(p.x, q.x) < std::min(a.x, b.x) - 0.01 ||
-                std::min(p.x, q.x) > std::max(a.x, b.x) + 0.01 ||
-                std::max(p.y, q.y) < std::min(a.y, b.y) - 0.01 ||
-                std::min(p.y, q.y) > std::max(a.y, b.y) + 0.01)
-              continue;
-            hit = segments_cross(a, b, p, q);
-          }
-        }
+        // The centre-to-centre segment lies in the pixels between x..nx and y..ny.
+        for (int by = std::min(y, ny); by <= std::max(y, ny) && !hit; ++by)
+          for (int bx = std::min(x, nx); bx <= std::max(x, nx) && !hit; ++bx)
+            for (const auto& [p, q] : bucket[size_t(by) * kSize + size_t(bx)])
+              if (segments_cross(a, b, p, q)) {
+                hit = true;
+                break;
+              }
         if (hit) ++n;
       }
     }
@@ -458,6 +464,12 @@ TEST(Raster2D, TheCheckerCatchesAHoleAndAnEightPathLeak) {
   EXPECT_FALSE(leaks(im, sample(circle), 8));
   im.at(r.pixels[r.pixels.size() / 2].x, r.pixels[r.pixels.size() / 2].y) = 0;
   EXPECT_TRUE(leaks(im, sample(circle), 8));
+  // And a tunnel: tunnel-free-8 without one of its pixels.
+  const RasterResult t = run(circle, Target2D::kTunnelFree8);
+  Image holed = to_image(t);
+  EXPECT_EQ(tunnels(holed, sample(circle), 8), 0);
+  holed.at(t.pixels[t.pixels.size() / 3].x, t.pixels[t.pixels.size() / 3].y) = 0;
+  EXPECT_GT(tunnels(holed, sample(circle), 8), 0);
 }
 
 TEST(Raster2D, CrosshairAndDiamondAreThinOnSteepCurves) {

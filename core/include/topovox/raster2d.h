@@ -17,7 +17,7 @@
 //  - A crossing exactly at the shared end of two pieces on one line moves along the line by
 //    (L.d) - (n.d)(L.T)/(n.T) (T the curve's tangent there, L the line's direction): the leading
 //    term's sign says whether the later or the earlier piece owns it. For straight segments this
-//    is decided exactly (expansion arithmetic); for curves a crossing within ~1e-9 pixel of a
+//    is decided exactly (expansion arithmetic); for curves a crossing within 1e-8 pixel of a
 //    piece end, or a crossing with n.T = 0, marks the owners of both pieces (conservative, section
 //    3.2: an extra pixel never breaks connectivity or separation, a missing one would).
 //  - Fills sample pixel centres: a centre exactly on the boundary is inside iff the shifted shape
