@@ -16,3 +16,7 @@ target_link_libraries(topovox_split_mesh PRIVATE topovox::io topovox::warnings)
 add_executable(topovox_service_bench service_bench.cpp)
 target_link_libraries(topovox_service_bench PRIVATE topovox::service topovox::io gRPC::grpc++
   topovox::warnings)
+
+# The rasterize floor: 10,000 random cubic Beziers on 4096^2 with crosshair-2d.
+add_executable(topovox_raster2d_bench raster2d_bench.cpp)
+target_link_libraries(topovox_raster2d_bench PRIVATE topovox::core topovox::warnings)

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli_args.h"
+#include "rasterize.h"
 #include "remote.h"
 #include "topovox/io/mesh_io.h"
 #include "topovox/io/scene_io.h"
@@ -29,6 +30,8 @@ usage:
                  [--tunnel-free K] [--no-cover]
   topovox targets
   topovox health --server HOST:PORT [--service NAME] [--timeout S]
+  topovox rasterize INPUT.svg|INPUT.json -o OUT.png|.tif|.exr|.txt --size W[xH] [--target NAME]
+                 (2D paths; see `topovox rasterize --help`)
   topovox --help | --version
 
 grid (one of; default --resolution 256):
@@ -255,6 +258,7 @@ int main(int argc, char** argv) {
     if (cmd == "verify") return run_verify(args);
     if (cmd == "targets") return run_targets();
     if (cmd == "health") return remote::run_health(args);
+    if (cmd == "rasterize") return cli::run_rasterize(args);
     std::fprintf(stderr, "topovox: unknown command '%s' (see `topovox --help`)\n", cmd.c_str());
     return 2;
   } catch (const Error& e) {

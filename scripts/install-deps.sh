@@ -8,6 +8,7 @@ packages=(
   libembree-dev libtbb-dev
   libassimp-dev libopenvdb-dev libboost-iostreams-dev nlohmann-json3-dev
   libopenimageio-dev
+  libtinyxml2-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto libssl-dev
   python3 python3-grpcio python3-protobuf
   libgtest-dev libgmock-dev libbenchmark-dev
