@@ -50,6 +50,21 @@ Status validate(const Curves& c) {
   } else if (!c.tangents.empty()) {
     return bad("tangents are for the hermite basis only");
   }
+  if (c.shape == Curves::Shape::kRibbon) {
+    if (c.basis == Curves::Basis::kLinear || c.basis == Curves::Basis::kHermite)
+      return bad("ribbons take the bezier, bspline or catmull-rom basis");
+    if (c.normals.size() != 3 * c.point_count())
+      return bad("normals must have one (x, y, z) per control point (ribbons)");
+    for (size_t i = 0; i < c.normals.size(); i += 3) {
+      const double n2 = double(c.normals[i]) * c.normals[i] +
+                        double(c.normals[i + 1]) * c.normals[i + 1] +
+                        double(c.normals[i + 2]) * c.normals[i + 2];
+      if (!std::isfinite(n2) || !(n2 > 0))
+        return bad("normals[" + std::to_string(i / 3) + "] must be finite and not zero");
+    }
+  } else if (!c.normals.empty()) {
+    return bad("normals are for ribbons only");
+  }
   if (c.segments.empty()) return bad("has no segments");
   const uint64_t need = uint64_t(points_per_segment(c.basis));
   for (size_t s = 0; s < c.segments.size(); ++s)

@@ -345,11 +345,21 @@ class EmbreeEngine final : public TileEngine {
       rtcSetGeometrySubdivisionMode(geom, 0, modes[int(m.boundary)]);
     } else {
       const Curves& c = *e.curves;
-      const RTCGeometryType types[] = {
+      const RTCGeometryType round[] = {
           RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE, RTC_GEOMETRY_TYPE_ROUND_BEZIER_CURVE,
           RTC_GEOMETRY_TYPE_ROUND_BSPLINE_CURVE, RTC_GEOMETRY_TYPE_ROUND_CATMULL_ROM_CURVE,
           RTC_GEOMETRY_TYPE_ROUND_HERMITE_CURVE};
-      geom = rtcNewGeometry(device_, types[int(c.basis)]);
+      // Ribbons (validated: Bezier, B-spline or Catmull-Rom).
+      const RTCGeometryType ribbon[] = {RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE,
+                                        RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_BEZIER_CURVE,
+                                        RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_BSPLINE_CURVE,
+                                        RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_CATMULL_ROM_CURVE,
+                                        RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_HERMITE_CURVE};
+      const bool flat = c.shape == Curves::Shape::kRibbon;
+      geom = rtcNewGeometry(device_, flat ? ribbon[int(c.basis)] : round[int(c.basis)]);
+      if (flat)  // a direction: the lattice transform scales it uniformly, so it stays valid
+        buffer(RTC_BUFFER_TYPE_NORMAL, 0, RTC_FORMAT_FLOAT3, 12, c.normals.size() / 3,
+               c.normals.data());
       buffer(RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 16, e.points.size() / 4,
              e.points.data());
       buffer(RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT, 4, c.segments.size(), c.segments.data());

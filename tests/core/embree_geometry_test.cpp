@@ -207,6 +207,35 @@ TEST(Tubes, ABezierLoopIsATorus) {
   }
 }
 
+// A ribbon (Embree normal-oriented curve) with normals +z along a wavy path in the xy plane is a
+// flat strip in that plane: crosshair keeps one voxel per z column, in one 26-connected piece,
+// within a voxel of z = 0.
+TEST(Tubes, ARibbonIsAFlatStrip) {
+  Curves c;
+  c.name = "ribbon";
+  c.shape = Curves::Shape::kRibbon;
+  c.basis = Curves::Basis::kCatmullRom;
+  for (int i = 0; i < 12; ++i) {
+    c.points.insert(c.points.end(), {float(0.3 * i), float(0.2 * std::sin(0.9 * i)), 0, 0.15f});
+    c.normals.insert(c.normals.end(), {0, 0, 1});
+  }
+  for (uint32_t i = 0; i + 3 < 12; ++i) c.segments.push_back(i);
+  ASSERT_TRUE(validate(c).ok()) << validate(c).message();
+  Scene s;
+  s.curves.push_back(c);
+  const Grid g = grid_for(s, 80);
+  const VoxelSet v = run(s, g, Target::kCrosshair);
+  ASSERT_GT(v.voxel_count(), 200u);
+  EXPECT_EQ(max_voxels_per_column(v, 2), 1);
+  EXPECT_EQ(connected_components(v, 26), 1u);
+  v.for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
+    const Vec3d p = g.world_from_lattice({double(i) + 0.5, double(j) + 0.5, double(k) + 0.5});
+    ASSERT_LE(std::fabs(p.z), g.voxel_size);
+  });
+  c.normals.pop_back();
+  EXPECT_NE(validate(c).message().find("normals"), std::string::npos);
+}
+
 TEST(Subdivision, BadMeshesAreRejectedNamingTheField) {
   SubdivisionMesh m = cube(0, {0, 0, 0});
   m.face_sizes[2] = 2;

@@ -31,14 +31,17 @@ TEST(Scene, ReadsEveryGeometryType) {
     {"type": "curves", "basis": "bezier", "points": [0, 0, 0, 0.1, 1, 0, 0, 0.1, 1, 1, 0, 0.1,
                                                      2, 1, 0, 0.1, 3, 1, 0, 0.1, 3, 2, 0, 0.1,
                                                      4, 2, 0, 0.1]},
+    {"type": "grid", "width": 3, "height": 2, "positions": [[0, 0, 5], [1, 0, 5], [2, 0, 5],
+                                                          [0, 1, 5], [1, 1, 5], [2, 1, 6]]},
     {"type": "subdivision", "positions": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1]],
      "faces": [[0, 3, 2, 1], [0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]],
      "creases": [[0, 1, "inf"]], "corners": [[4, 2.5]], "boundary": "pin-corners"}
   ]})");
   size_t tris = 0;
   const Scene s = io::load_scene(dir.file("scene.json"), &tris);
-  ASSERT_EQ(s.meshes.size(), 3u);  // the mesh and two instances
-  EXPECT_EQ(tris, 3u);
+  ASSERT_EQ(s.meshes.size(), 4u);  // the mesh, two instances, the grid
+  EXPECT_EQ(s.meshes[3].quads, (std::vector<uint32_t>{0, 1, 4, 3, 1, 2, 5, 4}));
+  EXPECT_EQ(tris, 3u + 4u);                         // 3 triangles and 2 quads as 4 triangles
   EXPECT_FLOAT_EQ(s.meshes[0].positions[0], 1.0f);  // translated
   EXPECT_FLOAT_EQ(s.meshes[0].positions[2], 3.0f);
   EXPECT_FLOAT_EQ(s.meshes[1].positions[3], 2.0f);   // scaled: (1, 0, 0) -> (2, 0, 0)
@@ -86,6 +89,11 @@ TEST(Scene, MalformedScenesNameTheGeometryAndField) {
       {R"({"geometry": [{"type": "points", "shape": "disc", "points": [[0, 0, 0, 1]]}]})",
        "normals"},
       {R"({"geometry": []})", "no geometry"},
+      {R"({"geometry": [{"type": "grid", "width": 2, "height": 2, "positions": [[0, 0, 0]]}]})",
+       "width x height = 4"},
+      {R"({"geometry": [{"type": "curves", "shape": "ribbon", "points": [0, 0, 0, 1, 1, 0, 0, 1,
+        2, 0, 0, 1, 3, 0, 0, 1]}]})",
+       "normals"},
       {R"({"geometry": [{"type": "subdivision", "positions": [[0, 0, 0]], "faces": [[0, 0]]}]})",
        "face_sizes[0]"},
       {R"({"geometry": [{"type": "subdivision", "positions": [[0, 0, 0]], "faces": [[0, 1, 2]]}]})",

@@ -87,12 +87,18 @@ std::shared_ptr<const Primitive> make_primitive(const Analytic& analytic);
 // Consecutive segments that share an end point give one connected curve.
 struct Curves {
   enum class Basis { kLinear, kBezier, kBSpline, kCatmullRom, kHermite };
+  // As surfaces: round tubes, or flat ribbons of width 2 * radius facing `normals` (Embree's
+  // normal-oriented curves; Bezier, B-spline and Catmull-Rom). Both are their centre line in 1D.
+  enum class Shape { kRound, kRibbon };
   Basis basis = Basis::kBezier;
+  Shape shape = Shape::kRound;
   // x, y, z, radius per control point (world units; the radius is kept for tubes and reported,
   // the centre line ignores it).
   std::vector<float> points;
   // Hermite only: the derivative (x, y, z, radius) at each control point.
   std::vector<float> tangents;
+  // Ribbons only: the strip's normal (x, y, z) at each control point.
+  std::vector<float> normals;
   // The first control point of each segment: linear and Hermite segments use points i, i+1;
   // Bezier, B-spline and Catmull-Rom use i..i+3 (Bezier chains share ends: 0, 3, 6, ...).
   std::vector<uint32_t> segments;

@@ -200,6 +200,40 @@ class Reader {
         }
         continue;
       }
+      if (type == "grid") {
+        // A W x H grid of vertices (row after row) as W-1 x H-1 quads (Embree's GRID geometry
+        // in the form every engine takes).
+        check_keys(g, {"type", "name", "width", "height", "positions", "transform", "dimension"},
+                   where);
+        const json& wj = require(g, "width", where);
+        const json& hj = require(g, "height", where);
+        if (!wj.is_number_unsigned() || wj.get<uint64_t>() < 2 || wj.get<uint64_t>() > (1u << 16))
+          fail(where + ".width", "must be an integer in [2, 65536]");
+        if (!hj.is_number_unsigned() || hj.get<uint64_t>() < 2 || hj.get<uint64_t>() > (1u << 16))
+          fail(where + ".height", "must be an integer in [2, 65536]");
+        const uint32_t W = wj.get<uint32_t>(), H = hj.get<uint32_t>();
+        const json& pos = require(g, "positions", where);
+        if (!pos.is_array() || pos.size() != uint64_t(W) * H)
+          fail(where + ".positions", "must hold width x height = " +
+                                         std::to_string(uint64_t(W) * H) + " [x, y, z] points");
+        Mesh m;
+        m.name = name;
+        m.dimension = dimension(g, where);
+        const Affine a =
+            g.contains("transform") ? transform(g["transform"], where + ".transform") : Affine{};
+        for (size_t k = 0; k < pos.size(); ++k) {
+          const Vec3d v = a.apply(vec3(pos[k], where + ".positions[" + std::to_string(k) + "]"));
+          m.positions.insert(m.positions.end(), {float(v.x), float(v.y), float(v.z)});
+        }
+        for (uint32_t y = 0; y + 1 < H; ++y)
+          for (uint32_t x = 0; x + 1 < W; ++x)
+            m.quads.insert(m.quads.end(),
+                           {y * W + x, y * W + x + 1, (y + 1) * W + x + 1, (y + 1) * W + x});
+        if (Status st = validate(m); !st.ok()) fail(where, st.message());
+        tris += 2 * m.quad_count();
+        scene.meshes.push_back(std::move(m));
+        continue;
+      }
       if (type == "subdivision") {
         check_keys(g,
                    {"type", "name", "path", "positions", "faces", "creases", "corners", "boundary",
@@ -332,11 +366,26 @@ class Reader {
         continue;
       }
       if (type == "curves") {
-        check_keys(g, {"type", "name", "basis", "points", "tangents", "segments", "dimension"},
+        check_keys(g,
+                   {"type", "name", "basis", "shape", "points", "tangents", "normals", "segments",
+                    "dimension"},
                    where);
         Curves c;
         c.name = name;
         c.dimension = dimension(g, where);
+        if (g.contains("shape")) {
+          const std::string sh = g["shape"].is_string() ? g["shape"].get<std::string>() : "";
+          if (sh != "round" && sh != "ribbon") fail(where + ".shape", "must be round or ribbon");
+          c.shape = sh == "ribbon" ? Curves::Shape::kRibbon : Curves::Shape::kRound;
+        }
+        if (g.contains("normals")) {
+          const json& nj = g["normals"];
+          if (!nj.is_array()) fail(where + ".normals", "must be an array of [nx, ny, nz]");
+          for (size_t k = 0; k < nj.size(); ++k) {
+            const Vec3d n = vec3(nj[k], where + ".normals[" + std::to_string(k) + "]");
+            c.normals.insert(c.normals.end(), {float(n.x), float(n.y), float(n.z)});
+          }
+        }
         if (g.contains("basis")) {
           if (!g["basis"].is_string()) fail(where + ".basis", "must be a string");
           const auto b = parse_curve_basis(g["basis"].get<std::string>());
@@ -367,9 +416,10 @@ class Reader {
       }
       const auto kind = parse_analytic_kind(type);
       if (!kind)
-        fail(where + ".type", "'" + type +
-                                  "' is not one of mesh, instances, subdivision, curves, points, "
-                                  "sphere, ellipsoid, box, cylinder, cone, capsule, torus, disc");
+        fail(where + ".type",
+             "'" + type +
+                 "' is not one of mesh, instances, grid, subdivision, curves, points, "
+                 "sphere, ellipsoid, box, cylinder, cone, capsule, torus, disc");
       Analytic s;
       s.kind = *kind;
       s.name = name;
