@@ -4,14 +4,9 @@
 # Markdown table with the ratio analytic / tessellated of the same run (issue floor: 2x).
 # Usage: bench/analytic.sh [RES] (after a build in $BUILD_DIR, default build-bench).
 set -euo pipefail
-ROOT=$(cd "$(dirname "$0")/.." && pwd)
-BUILD_DIR=${BUILD_DIR:-$ROOT/build-bench}
 RES=${1:-1024}
-REPS=${REPS:-3}
-TOPOVOX=$BUILD_DIR/client/topovox
-WORK=$ROOT/bench/work
-mkdir -p "$WORK"
-[ -x "$TOPOVOX" ] || { echo "analytic.sh: build first (bench/run.sh builds $BUILD_DIR)" >&2; exit 2; }
+# shellcheck source=bench/lib.sh
+source "$(dirname "$0")/lib.sh"
 /usr/bin/python3 - "$WORK/sphere100k.off" <<'PY'
 import math, sys
 sl, st = 225, 224  # 2 * 225 * 223 = 100,350 triangles
@@ -35,23 +30,13 @@ with open(sys.argv[1], "w") as out:
     out.writelines("3 %d %d %d\n" % t for t in f)
 PY
 echo '{"geometry": [{"type": "sphere", "name": "analytic sphere", "radius": 1.0}]}' >"$WORK/sphere.json"
-best() {  # best engine seconds and the voxel count of one configuration
-  local b= v s
-  for _ in $(seq "$REPS"); do
-    "$TOPOVOX" voxelize "$@" -r "$RES" -o "$WORK/analytic.ijk" --threads 2 --quiet \
-      --stats-json "$WORK/analytic.json"
-    read -r v s < <(/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(d["voxels"], d["engine_seconds"])' "$WORK/analytic.json")
-    if [ -z "$b" ] || awk -v a="$s" -v b="$b" 'BEGIN { exit !(a < b) }'; then b=$s; fi
-  done
-  echo "$b $v"
-}
 echo "sphere at $RES across, 2 threads, best of $REPS"
 echo
 echo "| target | tessellated (100,350 triangles) s | voxels | analytic s | voxels | analytic / tessellated |"
 echo "|---|---:|---:|---:|---:|---:|"
 for t in crosshair diagonals tunnel-free-26 center; do
-  read -r ts tv < <(best "$WORK/sphere100k.off" -t "$t")
-  read -r as av < <(best "$WORK/sphere.json" -t "$t")
+  read -r ts tv _ < <(best "$WORK/sphere100k.off" -r "$RES" -t "$t")
+  read -r as av _ < <(best "$WORK/sphere.json" -r "$RES" -t "$t")
   awk -v t="$t" -v ts="$ts" -v tv="$tv" -v as="$as" -v av="$av" \
     'BEGIN { printf "| `%s` | %.3f | %d | %.3f | %d | %.2fx |\n", t, ts, tv, as, av, as / ts }'
 done

@@ -4,17 +4,10 @@
 # times on 2 threads (issue floor: sheets under 1 s), with crosshair on bunny00 at the same
 # resolution in the same run as a reference. Usage: bench/hair.sh [RES] [N]
 set -euo pipefail
-ROOT=$(cd "$(dirname "$0")/.." && pwd)
-BUILD_DIR=${BUILD_DIR:-$ROOT/build-bench}
 RES=${1:-1024}
 N=${2:-10000}
-REPS=${REPS:-3}
-TOPOVOX=$BUILD_DIR/client/topovox
-WORK=$ROOT/bench/work
-mkdir -p "$WORK"
-[ -x "$TOPOVOX" ] || { echo "hair.sh: build first (bench/run.sh builds $BUILD_DIR)" >&2; exit 2; }
-[ -f "$WORK/bunny00.off" ] ||
-  tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C "$WORK" --strip-components=2 data/meshes/bunny00.off
+# shellcheck source=bench/lib.sh
+source "$(dirname "$0")/lib.sh"
 /usr/bin/python3 - "$WORK/hair.json" "$N" <<'PY'
 import json, math, random, sys
 random.seed(7)
@@ -38,23 +31,13 @@ geometry = [{"type": "curves", "name": "hair", "basis": "bezier",
              "segments": [13 * i + 3 * k for i in range(len(pts)) for k in range(4)]}]
 json.dump({"geometry": geometry}, open(sys.argv[1], "w"))
 PY
-best() {
-  local b= v s
-  for _ in $(seq "$REPS"); do
-    "$TOPOVOX" voxelize "$@" -r "$RES" -o "$WORK/hair.ijk" --threads 2 --quiet \
-      --stats-json "$WORK/hair-stats.json"
-    read -r v s < <(/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(d["voxels"], d["engine_seconds"])' "$WORK/hair-stats.json")
-    if [ -z "$b" ] || awk -v a="$s" -v b="$b" 'BEGIN { exit !(a < b) }'; then b=$s; fi
-  done
-  echo "$b $v"
-}
 echo "$N Bezier hairs (4 segments each) at $RES across, 2 threads, best of $REPS"
 echo
 echo "| input | target | engine s | voxels |"
 echo "|---|---|---:|---:|"
 for t in sheets faces; do
-  read -r s v < <(best "$WORK/hair.json" -t "$t")
+  read -r s v _ < <(best "$WORK/hair.json" -r "$RES" -t "$t")
   echo "| hair | \`$t\` | $s | $v |"
 done
-read -r s v < <(best "$WORK/bunny00.off" -t crosshair)
+read -r s v _ < <(best "$WORK/bunny00.off" -r "$RES" -t crosshair)
 echo "| bunny00 (reference) | \`crosshair\` | $s | $v |"

@@ -5,39 +5,27 @@
 # for every target, 6x for foam, 2x for center fill). Prints a Markdown table.
 # Usage: bench/targets.sh [RES] (after a build in $BUILD_DIR, default build-bench).
 set -euo pipefail
-ROOT=$(cd "$(dirname "$0")/.." && pwd)
-BUILD_DIR=${BUILD_DIR:-$ROOT/build-bench}
 RES=${1:-1024}
-REPS=${REPS:-3}
-TOPOVOX=$BUILD_DIR/client/topovox
-WORK=$ROOT/bench/work
-mkdir -p "$WORK"
-[ -f "$WORK/bunny00.off" ] ||
-  tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C "$WORK" --strip-components=2 data/meshes/bunny00.off
-[ -x "$TOPOVOX" ] || { echo "targets.sh: build first (bench/run.sh builds $BUILD_DIR)" >&2; exit 2; }
+# shellcheck source=bench/lib.sh
+source "$(dirname "$0")/lib.sh"
 
-# best NAME ARGS...: best-of-REPS engine time of one configuration into voxels/seconds/engines.
+# record NAME ARGS...: the best run of one configuration into voxels/seconds/engines.
 declare -A voxels seconds engines
-best() {
-  local name=$1 b= v s e
+record() {
+  local name=$1 s v e
   shift
-  for _ in $(seq "$REPS"); do
-    "$TOPOVOX" voxelize "$WORK/bunny00.off" -r "$RES" -o "$WORK/targets.ijk" --threads 2 --quiet \
-      --stats-json "$WORK/targets.json" "$@"
-    read -r v s e < <(/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(d["voxels"], d["engine_seconds"], d["engine"])' "$WORK/targets.json")
-    if [ -z "$b" ] || awk -v a="$s" -v b="$b" 'BEGIN { exit !(a < b) }'; then b=$s; fi
-  done
+  read -r s v e < <(best "$WORK/bunny00.off" -r "$RES" "$@")
   case $name in cover) e="cover (exact box overlap)" ;; center) e="center (winding)" ;; esac
-  voxels[$name]=$v seconds[$name]=$b engines[$name]=$e
+  voxels[$name]=$v seconds[$name]=$s engines[$name]=$e
 }
 
 targets=(cover crosshair single-diagonal diagonals edges tunnel-free-18 tunnel-free-26 foam center)
-best baseline -t crosshair --engine embree
+record baseline -t crosshair --engine embree
 for t in "${targets[@]}"; do
-  best "$t" -t "$t"
-  case $t in cover | center) ;; *) best "$t/embree" -t "$t" --engine embree ;; esac
+  record "$t" -t "$t"
+  case $t in cover | center) ;; *) record "$t/embree" -t "$t" --engine embree ;; esac
 done
-best fill -t crosshair --fill
+record fill -t crosshair --fill
 base=${seconds[baseline]}
 
 echo "bunny00 at $RES, 2 threads, best of $REPS; baseline: crosshair on the Embree engine, ${base} s"

@@ -399,16 +399,10 @@ class FamilyEngine final : public TileEngine {
     const double A = qf(D, D);
     if (!(A > 0)) return;
     const double B1 = 2 * qf(D, ea), C2 = qf(ea, ea);
-    // Line coordinate ranges from the bounds, as in shape_lines.
-    auto range = [&](int axis, int d, double& l, double& h) {
-      const double lo = std::max(s.lo[axis], double(job.origin[axis]) - 1);
-      const double hi = std::min(s.hi[axis], double(job.origin[axis] + job.size[axis]) + 1);
-      l = lo - f.offset(axis) - std::max(d * wl, d * wh);
-      h = hi - f.offset(axis) - std::min(d * wl, d * wh);
-      return l <= h;
-    };
     double xl, xh, yl, yh;
-    if (!range(a, f.da, xl, xh) || !range(b, f.db, yl, yh)) return;
+    if (!line_range(s, f, job, a, f.da, wl, wh, xl, xh) ||
+        !line_range(s, f, job, b, f.db, wl, wh, yl, yh))
+      return;
     int64_t y0 = int64_t(std::ceil(yl));
     const int64_t y1 = int64_t(std::floor(yh));
     if (f.stride == 2) y0 += y0 & 1;
@@ -457,6 +451,17 @@ class FamilyEngine final : public TileEngine {
     }
   }
 
+  // Line coordinates [l, h] along `axis` (a or b of f) whose line meets the shape's and the tile's
+  // range on that axis (grown by a voxel) for some w in [wl, wh]: x + offset + d * w in range.
+  static bool line_range(const LatticeShape& s, const LineFamily& f, const TileJob& job, int axis,
+                         int d, double wl, double wh, double& l, double& h) {
+    const double lo = std::max(s.lo[axis], double(job.origin[axis]) - 1);
+    const double hi = std::min(s.hi[axis], double(job.origin[axis] + job.size[axis]) + 1);
+    l = lo - f.offset(axis) - std::max(d * wl, d * wh);
+    h = hi - f.offset(axis) - std::min(d * wl, d * wh);
+    return l <= h;
+  }
+
   // Every line of family f that can cross the shape inside the tile, intersected in closed form;
   // every crossing marks its piece, a crossing within rounding of a piece end by the tie rule on
   // the surface's normal.
@@ -468,17 +473,10 @@ class FamilyEngine final : public TileEngine {
     if (wl > wh) return;
     double D[3];
     f.direction(D);
-    // Line coordinate ranges: the line's a-coordinate x + offa + da * w meets the shape's and the
-    // tile's range for some w in [wl, wh].
-    auto range = [&](int axis, int d, double& l, double& h) {
-      const double lo = std::max(s.lo[axis], double(job.origin[axis]) - 1);
-      const double hi = std::min(s.hi[axis], double(job.origin[axis] + job.size[axis]) + 1);
-      l = lo - f.offset(axis) - std::max(d * wl, d * wh);
-      h = hi - f.offset(axis) - std::min(d * wl, d * wh);
-      return l <= h;
-    };
     double xl, xh, yl, yh;
-    if (!range(a, f.da, xl, xh) || !range(b, f.db, yl, yh)) return;
+    if (!line_range(s, f, job, a, f.da, wl, wh, xl, xh) ||
+        !line_range(s, f, job, b, f.db, wl, wh, yl, yh))
+      return;
     int64_t x0 = int64_t(std::ceil(xl)), y0 = int64_t(std::ceil(yl));
     const int64_t x1 = int64_t(std::floor(xh)), y1 = int64_t(std::floor(yh));
     if (f.stride == 2) x0 += x0 & 1, y0 += y0 & 1;

@@ -5,9 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <deque>
 #include <random>
 
+#include "support/flood.h"
 #include "support/test_meshes.h"
 #include "topovox/scene.h"
 #include "topovox/verify.h"
@@ -80,50 +80,16 @@ Vec3d centre_of(const Grid& g, int64_t i, int64_t j, int64_t k) {
 // Returns the number of leaks, and of inside voxels (by centre) the flood could not reach.
 std::pair<uint64_t, uint64_t> leaks(const Analytic& s, const Grid& g, const VoxelSet& v, int k,
                                     bool by_corners = false) {
-  const VoxelLookup in(v);
-  const int64_t nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
-  std::vector<uint8_t> seen(size_t(nx * ny * nz), 0);
-  auto id = [&](int64_t i, int64_t j, int64_t l) { return size_t((l * ny + j) * nx + i); };
-  std::deque<std::array<int64_t, 3>> q;
-  for (int64_t l = 0; l < nz; ++l)
-    for (int64_t j = 0; j < ny; ++j)
-      for (int64_t i = 0; i < nx; ++i)
-        if ((i == 0 || j == 0 || l == 0 || i == nx - 1 || j == ny - 1 || l == nz - 1) &&
-            !in.contains(i, j, l)) {
-          seen[id(i, j, l)] = 1;
-          q.push_back({i, j, l});
-        }
-  uint64_t leak = 0;
-  while (!q.empty()) {
-    const auto [i, j, l] = q.front();
-    q.pop_front();
-    if (!by_corners) {
-      leak += inside(s, centre_of(g, i, j, l));
-    } else {
-      bool all = true;
-      for (int c = 0; c < 8 && all; ++c)
-        all = inside(s, g.world_from_lattice({double(i + (c & 1)), double(j + ((c >> 1) & 1)),
-                                              double(l + (c >> 2))}));
-      leak += all;
-    }
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int n = std::abs(dx) + std::abs(dy) + std::abs(dz);
-          if (n == 0 || (k == 6 && n > 1) || (k == 18 && n > 2)) continue;
-          const int64_t a = i + dx, b = j + dy, c = l + dz;
-          if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz) continue;
-          if (seen[id(a, b, c)] || in.contains(a, b, c)) continue;
-          seen[id(a, b, c)] = 1;
-          q.push_back({a, b, c});
-        }
-  }
-  uint64_t inner = 0;
-  for (int64_t l = 0; l < nz; ++l)
-    for (int64_t j = 0; j < ny; ++j)
-      for (int64_t i = 0; i < nx; ++i)
-        inner += !seen[id(i, j, l)] && !in.contains(i, j, l) && inside(s, centre_of(g, i, j, l));
-  return {leak, inner};
+  auto in = [&](int64_t i, int64_t j, int64_t l) { return inside(s, centre_of(g, i, j, l)); };
+  auto leak = [&](int64_t i, int64_t j, int64_t l) {
+    if (!by_corners) return in(i, j, l);
+    for (int c = 0; c < 8; ++c)
+      if (!inside(s, g.world_from_lattice(
+                         {double(i + (c & 1)), double(j + ((c >> 1) & 1)), double(l + (c >> 2))})))
+        return false;
+    return true;
+  };
+  return test::flood_leaks(g, v, k, leak, in);
 }
 
 Affine random_transform(std::mt19937& rng, double stretch) {

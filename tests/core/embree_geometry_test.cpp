@@ -4,9 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <deque>
 #include <random>
 
+#include "support/flood.h"
 #include "support/test_meshes.h"
 #include "topovox/scene.h"
 #include "topovox/verify.h"
@@ -50,49 +50,13 @@ Mesh as_triangles(const SubdivisionMesh& s) {
   return m;
 }
 
-// Flood from the border through voxels outside the result (k-adjacency): how many reached voxels
-// are inside by `inside` (leaks), and how many inside voxels it could not reach.
+// Flood leaks (see support/flood.h) with inside decided at voxel centres.
 template <typename Inside>
 std::pair<uint64_t, uint64_t> leaks(const Grid& g, const VoxelSet& v, int k, Inside inside) {
-  const VoxelLookup in(v);
-  const int64_t nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
-  std::vector<uint8_t> seen(size_t(nx * ny * nz), 0);
-  auto id = [&](int64_t i, int64_t j, int64_t l) { return size_t((l * ny + j) * nx + i); };
-  auto centre = [&](int64_t i, int64_t j, int64_t l) {
-    return g.world_from_lattice({double(i) + 0.5, double(j) + 0.5, double(l) + 0.5});
+  auto at = [&](int64_t i, int64_t j, int64_t l) {
+    return inside(g.world_from_lattice({double(i) + 0.5, double(j) + 0.5, double(l) + 0.5}));
   };
-  std::deque<std::array<int64_t, 3>> q;
-  for (int64_t l = 0; l < nz; ++l)
-    for (int64_t j = 0; j < ny; ++j)
-      for (int64_t i = 0; i < nx; ++i)
-        if ((i == 0 || j == 0 || l == 0 || i == nx - 1 || j == ny - 1 || l == nz - 1) &&
-            !in.contains(i, j, l)) {
-          seen[id(i, j, l)] = 1;
-          q.push_back({i, j, l});
-        }
-  uint64_t leak = 0;
-  while (!q.empty()) {
-    const auto [i, j, l] = q.front();
-    q.pop_front();
-    leak += inside(centre(i, j, l));
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int n = std::abs(dx) + std::abs(dy) + std::abs(dz);
-          if (n == 0 || (k == 6 && n > 1)) continue;
-          const int64_t a = i + dx, b = j + dy, c = l + dz;
-          if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz) continue;
-          if (seen[id(a, b, c)] || in.contains(a, b, c)) continue;
-          seen[id(a, b, c)] = 1;
-          q.push_back({a, b, c});
-        }
-  }
-  uint64_t inner = 0;
-  for (int64_t l = 0; l < nz; ++l)
-    for (int64_t j = 0; j < ny; ++j)
-      for (int64_t i = 0; i < nx; ++i)
-        inner += !seen[id(i, j, l)] && !in.contains(i, j, l) && inside(centre(i, j, l));
-  return {leak, inner};
+  return test::flood_leaks(g, v, k, at, at);
 }
 
 Grid grid_for(const Scene& s, int res) {
