@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <string>
 
+#include "support/run_cli.h"
 #include "support/scratch_dir.h"
 
 namespace {
@@ -16,29 +17,8 @@ namespace {
 using topovox::test::read_text;
 using topovox::test::write_text;
 
-struct CliRun {
-  int code;
-  std::string output;  // stdout and stderr together
-};
-
-// Runs the CLI with a 2 GB address-space limit (not under ASan), so an absurd allocation fails.
-CliRun topovox(const std::string& args) {
-#ifdef __SANITIZE_ADDRESS__
-  const std::string limit;
-#else
-  const std::string limit = "ulimit -v 2000000; ";
-#endif
-  const std::string cmd = limit + std::string(TOPOVOX_CLI) + " " + args + " 2>&1";
-  CliRun r{-1, {}};
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using CliRun = topovox::test::CmdRun;
+using topovox::test::topovox;
 
 class RasterizeCli : public ::testing::Test {
  protected:

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "support/run_cli.h"
 #include "support/scratch_dir.h"
 #include "support/server_process.h"
 #include "support/service_client.h"
@@ -18,22 +19,8 @@ namespace {
 
 using test::read_text;
 
-struct CmdRun {
-  int code;
-  std::string output;  // stdout and stderr together
-};
-
-CmdRun shell(const std::string& cmd) {
-  CmdRun r{-1, {}};
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using topovox::test::CmdRun;
+using topovox::test::shell;
 
 CmdRun cli(const std::string& args) {
   return shell(std::string(TOPOVOX_CLI) + " " + args);
