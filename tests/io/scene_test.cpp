@@ -9,6 +9,7 @@
 #include "support/scratch_dir.h"
 #include "support/test_meshes.h"
 #include "topovox/io/scene_io.h"
+#include "topovox/verify.h"
 #include "topovox/voxelize.h"
 
 namespace topovox {
@@ -139,6 +140,28 @@ TEST(Scene, VoxelizesAsTheUnionOfItsParts) {
   va.for_each_voxel([&](int64_t i, int64_t j, int64_t k) { missing += !l.contains(i, j, k); });
   vt.for_each_voxel([&](int64_t i, int64_t j, int64_t k) { missing += !l.contains(i, j, k); });
   EXPECT_EQ(missing, 0u);
+}
+
+// Instances of a closed mesh are closed: crosshair keeps every placement 6-separating.
+TEST(Scene, InstancesOfAClosedMeshAreSeparating) {
+  ScratchDir dir("scene");
+  const std::string bunny = test::testdata_path("bunny00.off");
+  write_text(dir.file("scene.json"), std::string(R"({"geometry": [{"type": "instances", "path": ")") +
+                                         bunny + R"(", "transforms": [
+    {"translate": [0, 0, 0]}, {"translate": [0.25, 0.05, 0], "rotate": [0, 0, 40], "scale": 0.7},
+    {"translate": [-0.2, 0.1, 0.15], "rotate": [70, 10, 0], "scale": [0.5, 0.6, 0.4]}]}]})");
+  const Scene s = io::load_scene(dir.file("scene.json"));
+  ASSERT_EQ(s.meshes.size(), 3u);
+  GridSpec spec;
+  spec.resolution = 120;
+  const Grid g = make_grid(spec, scene_bounds(s));
+  VoxelizeOptions o;
+  const VoxelSet v = voxelize(s, g, o);
+  for (const Mesh& m : s.meshes) {
+    const SeparationReport r = check_separation({m}, v, 6);
+    EXPECT_TRUE(r.separating) << m.name << ": " << r.message;
+    EXPECT_GT(r.inside_voxels, 100u) << m.name;
+  }
 }
 
 }  // namespace
