@@ -505,6 +505,28 @@ Status validate(const Scene& scene, uint64_t max_primitives) {
     if (Status s = validate(m, max_primitives); !s.ok()) return s;
     total += m.triangle_count() + m.quad_count();
   }
+  for (const Mesh& m : scene.prototypes)
+    if (Status s = validate(m, max_primitives); !s.ok()) return s;
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const Instance& inst = scene.instances[i];
+    const std::string where = "scene.instances[" + std::to_string(i) + "]";
+    if (inst.prototype >= scene.prototypes.size())
+      return {StatusCode::kInvalidArgument,
+              where + ".prototype = " + std::to_string(inst.prototype) + " is out of range (" +
+                  std::to_string(scene.prototypes.size()) + " prototypes)"};
+    for (size_t k = 0; k < inst.transform.m.size(); ++k)
+      if (!std::isfinite(inst.transform.m[k]))
+        return {StatusCode::kInvalidArgument,
+                where + ".transform[" + std::to_string(k) + "] is not finite"};
+    const Mesh& p = scene.prototypes[inst.prototype];
+    total += p.triangle_count() + p.quad_count();
+    for (size_t v = 0; v < p.vertex_count(); ++v) {
+      const Vec3d w = inst.transform.apply(p.vertex(v));
+      if (!std::isfinite(w.x) || !std::isfinite(w.y) || !std::isfinite(w.z))
+        return {StatusCode::kInvalidArgument,
+                where + ".transform takes vertex " + std::to_string(v) + " out of range"};
+    }
+  }
   for (const Analytic& a : scene.analytic)
     if (Status s = validate(a); !s.ok()) return s;
   total += scene.analytic.size() + scene.primitives.size();
@@ -532,11 +554,31 @@ Status validate(const Scene& scene, uint64_t max_primitives) {
   return Status::Ok();
 }
 
+std::vector<Mesh> scene_meshes(const Scene& scene) {
+  std::vector<Mesh> out = scene.meshes;
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const Instance& inst = scene.instances[i];
+    Mesh m = scene.prototypes[inst.prototype];
+    m.name += " #" + std::to_string(i);
+    for (size_t v = 0; v < m.vertex_count(); ++v) {
+      const Vec3d w = inst.transform.apply(m.vertex(v));
+      for (int c = 0; c < 3; ++c) m.positions[3 * v + size_t(c)] = float(w[c]);
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
 Box3d scene_bounds(const Scene& scene) {
   Box3d b;
   for (const Mesh& m : scene.meshes) {
     const Box3d mb = referenced_bounds(m);
     if (!mb.empty()) b.extend(mb.lo), b.extend(mb.hi);
+  }
+  for (const Instance& inst : scene.instances) {
+    const Mesh& p = scene.prototypes[inst.prototype];
+    for (uint32_t i : p.triangles) b.extend(inst.transform.apply(p.vertex(i)));
+    for (uint32_t i : p.quads) b.extend(inst.transform.apply(p.vertex(i)));
   }
   for (const Analytic& a : scene.analytic) {
     const Box3d ab = make_primitive(a)->bounds();

@@ -98,8 +98,14 @@ struct LatticeGeometry {
   }
 };
 
+// A mesh where the scene puts it: its own coordinates, or through an instance's transform.
+struct MeshPlacement {
+  const Mesh* mesh;
+  const Affine* transform = nullptr;  // null: the identity
+};
+
 // `curves` become centre lines (the 1D targets); `tubes` and `subdivision` go to embree_only.
-LatticeGeometry to_lattice(const std::vector<Mesh>& meshes,
+LatticeGeometry to_lattice(const std::vector<MeshPlacement>& meshes,
                            const std::vector<const Primitive*>& shapes,
                            const std::vector<Curves>& curves, const std::vector<Curves>& tubes,
                            const std::vector<SubdivisionMesh>& subdivision, const Grid& grid);

@@ -13,7 +13,7 @@
 
 namespace topovox::detail {
 
-LatticeGeometry to_lattice(const std::vector<Mesh>& meshes,
+LatticeGeometry to_lattice(const std::vector<MeshPlacement>& meshes,
                            const std::vector<const Primitive*>& shapes,
                            const std::vector<Curves>& curves, const std::vector<Curves>& tubes,
                            const std::vector<SubdivisionMesh>& subdivision, const Grid& grid) {
@@ -21,10 +21,10 @@ LatticeGeometry to_lattice(const std::vector<Mesh>& meshes,
   g.origin = grid.origin;
   g.voxel_size = grid.voxel_size;
   size_t verts = 0, tris = 0, quads = 0;
-  for (const Mesh& m : meshes) {
-    verts += m.positions.size();
-    tris += m.triangles.size();
-    quads += m.quads.size();
+  for (const MeshPlacement& mp : meshes) {
+    verts += mp.mesh->positions.size();
+    tris += mp.mesh->triangles.size();
+    quads += mp.mesh->quads.size();
   }
   g.positions.resize(verts);
   g.exact.resize(verts);
@@ -32,27 +32,30 @@ LatticeGeometry to_lattice(const std::vector<Mesh>& meshes,
   g.quads.reserve(quads);
   size_t base = 0;
   double max_coordinate = 0;
-  for (const Mesh& m : meshes) {
+  for (const MeshPlacement& mp : meshes) {
+    const Mesh& m = *mp.mesh;
+    const Affine* T = mp.transform;
     const size_t n = m.positions.size();
     float* dst = g.positions.data() + base;
     double* exact = g.exact.data() + base;
-    max_coordinate =
-        std::max(max_coordinate, tbb::parallel_reduce(
-                                     tbb::blocked_range<size_t>(0, n / 3, 1 << 14), 0.0,
-                                     [&](const auto& r, double mx) {
-                                       for (size_t v = r.begin(); v < r.end(); ++v)
-                                         for (int a = 0; a < 3; ++a) {
-                                           // As Grid::lattice_from_world, bit for bit.
-                                           const double l =
-                                               (double(m.positions[3 * v + a]) - grid.origin[a]) /
-                                               grid.voxel_size;
-                                           exact[3 * v + a] = l;
-                                           dst[3 * v + a] = float(l);
-                                           mx = std::max(mx, std::fabs(l));
-                                         }
-                                       return mx;
-                                     },
-                                     [](double x, double y) { return std::max(x, y); }));
+    max_coordinate = std::max(max_coordinate,
+                              tbb::parallel_reduce(
+                                  tbb::blocked_range<size_t>(0, n / 3, 1 << 14), 0.0,
+                                  [&](const auto& r, double mx) {
+                                    for (size_t v = r.begin(); v < r.end(); ++v) {
+                                      // Instances: the transform in double, then as
+                                      // Grid::lattice_from_world, bit for bit.
+                                      const Vec3d w = T ? T->apply(m.vertex(v)) : m.vertex(v);
+                                      for (int a = 0; a < 3; ++a) {
+                                        const double l = (w[a] - grid.origin[a]) / grid.voxel_size;
+                                        exact[3 * v + a] = l;
+                                        dst[3 * v + a] = float(l);
+                                        mx = std::max(mx, std::fabs(l));
+                                      }
+                                    }
+                                    return mx;
+                                  },
+                                  [](double x, double y) { return std::max(x, y); }));
     const uint32_t offset = uint32_t(base / 3);
     for (uint32_t i : m.triangles) g.triangles.push_back(i + offset);
     for (uint32_t i : m.quads) g.quads.push_back(i + offset);

@@ -139,8 +139,8 @@ class CollectingSink final : public VoxelSink {
 
 namespace {
 
-VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primitive*>& shapes,
-                  const std::vector<Curves>& curves,
+VoxelizeStats run(const std::vector<detail::MeshPlacement>& meshes,
+                  const std::vector<const Primitive*>& shapes, const std::vector<Curves>& curves,
                   const std::vector<SubdivisionMesh>& subdivision, const Grid& grid,
                   const VoxelizeOptions& options, VoxelSink& sink) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -180,7 +180,7 @@ VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primi
     }
   }
   bool has_quads = false;
-  for (const Mesh& m : meshes) has_quads = has_quads || !m.quads.empty();
+  for (const detail::MeshPlacement& m : meshes) has_quads = has_quads || !m.mesh->quads.empty();
   EngineKind engine = options.engine;
   // Cover and center: engine stays kAuto (their engines are neither kEmbree nor kProjection).
   const bool cover = options.target == Target::kCover;
@@ -197,9 +197,9 @@ VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primi
   const int tile_size = options.tile_size;
   // Fixed costs first, so an impossible job is refused before anything large is allocated.
   uint64_t prims = 0, verts = 0;
-  for (const Mesh& m : meshes) {
-    prims += m.triangle_count() + m.quad_count();
-    verts += m.vertex_count();
+  for (const detail::MeshPlacement& m : meshes) {
+    prims += m.mesh->triangle_count() + m.mesh->quad_count();
+    verts += m.mesh->vertex_count();
   }
   prims += shapes.size();
   for (const Curves& c : curves) prims += c.segments.size();
@@ -391,7 +391,9 @@ VoxelizeStats run(const std::vector<Mesh>& meshes, const std::vector<const Primi
 
 VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
                        const VoxelizeOptions& options, VoxelSink& sink) {
-  return run(meshes, {}, {}, {}, grid, options, sink);
+  std::vector<detail::MeshPlacement> placed;
+  for (const Mesh& m : meshes) placed.push_back({&m, nullptr});
+  return run(placed, {}, {}, {}, grid, options, sink);
 }
 
 namespace {
@@ -445,7 +447,7 @@ VoxelizeStats voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptio
   const bool line_target = is_curve_target(options.target);
   // Effective dimensions: split the curves and meshes into 1D and surface parts.
   std::vector<Curves> lines, tubes;
-  std::vector<Mesh> line_meshes, surface_meshes;
+  std::vector<detail::MeshPlacement> line_meshes, surface_meshes;
   for (const Curves& c : scene.curves) {
     double r = 0;
     for (size_t i = 3; i < c.points.size(); i += 4) r = std::max(r, double(c.points[i]));
@@ -453,8 +455,13 @@ VoxelizeStats voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptio
                        (c.dimension == Dimension::kAuto && r < 0.5 * grid.voxel_size);
     (one_d ? lines : tubes).push_back(c);
   }
-  for (const Mesh& m : scene.meshes)
-    (line_target || m.dimension == Dimension::kCurve ? line_meshes : surface_meshes).push_back(m);
+  auto place = [&](const Mesh& m, const Affine* t) {
+    (line_target || m.dimension == Dimension::kCurve ? line_meshes : surface_meshes)
+        .push_back({&m, t});
+  };
+  for (const Mesh& m : scene.meshes) place(m, nullptr);
+  for (const Instance& inst : scene.instances)
+    place(scene.prototypes[inst.prototype], &inst.transform);
   std::string note;
   if (!scene.curves.empty() || !line_meshes.empty()) {
     const Target lt = line_target                                    ? options.target

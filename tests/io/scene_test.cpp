@@ -40,13 +40,17 @@ TEST(Scene, ReadsEveryGeometryType) {
   ]})");
   size_t tris = 0;
   const Scene s = io::load_scene(dir.file("scene.json"), &tris);
-  ASSERT_EQ(s.meshes.size(), 4u);  // the mesh, two instances, the grid
-  EXPECT_EQ(s.meshes[3].quads, (std::vector<uint32_t>{0, 1, 4, 3, 1, 2, 5, 4}));
-  EXPECT_EQ(tris, 3u + 4u);                         // 3 triangles and 2 quads as 4 triangles
+  ASSERT_EQ(s.meshes.size(), 2u);  // the mesh and the grid; the instances share a prototype
+  EXPECT_EQ(s.meshes[1].quads, (std::vector<uint32_t>{0, 1, 4, 3, 1, 2, 5, 4}));
+  ASSERT_EQ(s.prototypes.size(), 1u);
+  ASSERT_EQ(s.instances.size(), 2u);
+  const std::vector<Mesh> expanded = scene_meshes(s);
+  ASSERT_EQ(expanded.size(), 4u);
+  EXPECT_EQ(tris, 3u + 4u);  // 3 triangles (one mesh, two instances), 2 quads as 4 triangles
   EXPECT_FLOAT_EQ(s.meshes[0].positions[0], 1.0f);  // translated
   EXPECT_FLOAT_EQ(s.meshes[0].positions[2], 3.0f);
-  EXPECT_FLOAT_EQ(s.meshes[1].positions[3], 2.0f);   // scaled: (1, 0, 0) -> (2, 0, 0)
-  EXPECT_NEAR(s.meshes[2].positions[4], 1.0, 1e-6);  // rotated 90 about z: (1, 0, 0) -> (0, 1, 0)
+  EXPECT_FLOAT_EQ(expanded[2].positions[3], 2.0f);   // scaled: (1, 0, 0) -> (2, 0, 0)
+  EXPECT_NEAR(expanded[3].positions[4], 1.0, 1e-6);  // rotated 90 about z: (1, 0, 0) -> (0, 1, 0)
   ASSERT_EQ(s.analytic.size(), 6u);
   EXPECT_EQ(s.analytic[0].kind, Analytic::Kind::kSphere);
   EXPECT_DOUBLE_EQ(s.analytic[0].transform.m[3], 1.0);
@@ -146,18 +150,24 @@ TEST(Scene, VoxelizesAsTheUnionOfItsParts) {
 TEST(Scene, InstancesOfAClosedMeshAreSeparating) {
   ScratchDir dir("scene");
   const std::string bunny = test::testdata_path("bunny00.off");
-  write_text(dir.file("scene.json"), std::string(R"({"geometry": [{"type": "instances", "path": ")") +
-                                         bunny + R"(", "transforms": [
+  write_text(dir.file("scene.json"),
+             std::string(R"({"geometry": [{"type": "instances", "path": ")") + bunny +
+                 R"(", "transforms": [
     {"translate": [0, 0, 0]}, {"translate": [0.25, 0.05, 0], "rotate": [0, 0, 40], "scale": 0.7},
     {"translate": [-0.2, 0.1, 0.15], "rotate": [70, 10, 0], "scale": [0.5, 0.6, 0.4]}]}]})");
   const Scene s = io::load_scene(dir.file("scene.json"));
-  ASSERT_EQ(s.meshes.size(), 3u);
+  ASSERT_EQ(s.instances.size(), 3u);
   GridSpec spec;
   spec.resolution = 120;
   const Grid g = make_grid(spec, scene_bounds(s));
   VoxelizeOptions o;
   const VoxelSet v = voxelize(s, g, o);
-  for (const Mesh& m : s.meshes) {
+  // The same as voxelizing the expanded copies.
+  const std::vector<Mesh> copies = scene_meshes(s);
+  Scene flat;
+  flat.meshes = copies;
+  EXPECT_TRUE(voxelize(flat, g, o).sorted_bricks() == v.sorted_bricks());
+  for (const Mesh& m : copies) {
     const SeparationReport r = check_separation({m}, v, 6);
     EXPECT_TRUE(r.separating) << m.name << ": " << r.message;
     EXPECT_GT(r.inside_voxels, 100u) << m.name;

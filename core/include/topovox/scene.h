@@ -139,8 +139,17 @@ struct SubdivisionMesh {
 // weights >= 0, level in (0, 16]); the message names the mesh and the field.
 Status validate(const SubdivisionMesh& mesh);
 
+// One more placement of a prototype mesh (Scene::prototypes) by an affine map: instancing
+// without copying the mesh (the engines transform its vertices straight into lattice space).
+struct Instance {
+  uint32_t prototype = 0;
+  Affine transform;
+};
+
 struct Scene {
   std::vector<Mesh> meshes;
+  std::vector<Mesh> prototypes;  // meshes voxelized only where instances place them
+  std::vector<Instance> instances;
   std::vector<Analytic> analytic;
   std::vector<std::shared_ptr<const Primitive>> primitives;  // user primitives
   // With the 1D targets (sheets, faces): centre lines. With the surface targets: tubes of the
@@ -148,10 +157,14 @@ struct Scene {
   std::vector<Curves> curves;
   std::vector<SubdivisionMesh> subdivision;
   bool empty() const {
-    return meshes.empty() && analytic.empty() && primitives.empty() && curves.empty() &&
-           subdivision.empty();
+    return meshes.empty() && instances.empty() && analytic.empty() && primitives.empty() &&
+           curves.empty() && subdivision.empty();
   }
 };
+
+// The scene's meshes with every instance expanded into a transformed copy (for tools and checks
+// that take plain meshes, such as check_separation).
+std::vector<Mesh> scene_meshes(const Scene& scene);
 
 // Validates every mesh and analytic primitive (and that the scene is not empty).
 Status validate(const Scene& scene, uint64_t max_primitives = uint64_t{1} << 32);

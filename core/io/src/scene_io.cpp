@@ -179,25 +179,26 @@ class Reader {
         } else if (g.contains("transform")) {
           xf.push_back(transform(g["transform"], where + ".transform"));
         }
-        if (xf.empty()) {
+        if (!inst) {  // one placement: transformed in place
+          if (!xf.empty()) {
+            for (size_t v = 0; v < mesh.vertex_count(); ++v) {
+              const Vec3d w = xf[0].apply(mesh.vertex(v));
+              for (int c = 0; c < 3; ++c) {
+                mesh.positions[3 * v + size_t(c)] = float(w[c]);
+                if (!std::isfinite(mesh.positions[3 * v + size_t(c)]))
+                  fail(where, "the transform takes vertex " + std::to_string(v) + " out of range");
+              }
+            }
+          }
           tris += mesh.triangle_count();
           scene.meshes.push_back(std::move(mesh));
           continue;
         }
-        for (size_t k = 0; k < xf.size(); ++k) {
-          Mesh m = mesh;
-          if (xf.size() > 1) m.name += " #" + std::to_string(k);
-          for (size_t v = 0; v < m.vertex_count(); ++v) {
-            const Vec3d w = xf[k].apply(mesh.vertex(v));
-            for (int c = 0; c < 3; ++c) {
-              m.positions[3 * v + size_t(c)] = float(w[c]);
-              if (!std::isfinite(m.positions[3 * v + size_t(c)]))
-                fail(where, "the transform takes vertex " + std::to_string(v) + " out of range");
-            }
-          }
-          tris += m.triangle_count();
-          scene.meshes.push_back(std::move(m));
-        }
+        // Instances: one prototype, placed by each transform without a copy.
+        tris += mesh.triangle_count() * xf.size();
+        const uint32_t proto = uint32_t(scene.prototypes.size());
+        scene.prototypes.push_back(std::move(mesh));
+        for (const Affine& a : xf) scene.instances.push_back({proto, a});
         continue;
       }
       if (type == "grid") {
