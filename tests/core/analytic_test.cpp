@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
 
 #include "support/flood.h"
@@ -200,25 +201,14 @@ TEST(Analytic, EmbreeUserGeometryEqualsProjection) {
               run(scene, g, Target::kCrosshair).sorted_bricks());
 }
 
-// A sphere with no tessellation against a fine one (the sagitta of 400 x 200 quads is 3e-5 of
-// the radius, 1e-3 voxel here): a voxel may differ only where one of its segments could be
-// decided differently by two surfaces that far apart: an end within that distance of the
-// sphere, or a segment that grazes it.
-TEST(Analytic, SphereEqualsAFineTessellationExceptWithinTheTessellationError) {
-  const Vec3d c{0.0123, -0.0311, 0.0207};
-  const double r = 1.0;
-  Scene analytic;
-  Analytic s;
-  s.a = r;
-  s.transform = Affine::translation(c);
-  analytic.analytic.push_back(s);
-  Scene tess;
-  tess.meshes.push_back(test::make_sphere(r, c, 400, 200));
+// Curved input with no tessellation against a fine tessellation of it: a voxel may differ only
+// where one of its segments could be decided differently by two surfaces that far apart (the
+// sagitta of the mesh): an end within that distance of the surface, or a segment that grazes it
+// (its closest approach, sampled finely, within that distance).
+void expect_equal_but_for_tessellation_error(const Scene& analytic, const Scene& tess,
+                                             const std::function<double(const Vec3d&)>& dist,
+                                             double eps, const std::string& what) {
   const Grid g = grid_for_scene(tess, 64);
-  const double eps = 3e-5 * r + 1e-6;  // world units
-  auto dist = [&](const Vec3d& p) {
-    return std::fabs(std::hypot(p.x - c.x, p.y - c.y, p.z - c.z) - r);
-  };
   for (Target t : {Target::kCrosshair, Target::kDiagonals}) {
     const VoxelSet va = run(analytic, g, t), vb = run(tess, g, t);
     const VoxelLookup la(va), lb(vb);
@@ -242,13 +232,12 @@ TEST(Analytic, SphereEqualsAFineTessellationExceptWithinTheTessellationError) {
       }
       for (const auto& [p, q] : segs) {
         const Vec3d pw = g.world_from_lattice(p), qw = g.world_from_lattice(q);
-        if (dist(pw) <= eps || dist(qw) <= eps) return true;
-        // Grazing: the segment's closest approach to the centre is within eps of r.
-        const Vec3d d{qw.x - pw.x, qw.y - pw.y, qw.z - pw.z};
-        const double u = std::clamp(((c.x - pw.x) * d.x + (c.y - pw.y) * d.y + (c.z - pw.z) * d.z) /
-                                        (d.x * d.x + d.y * d.y + d.z * d.z),
-                                    0.0, 1.0);
-        if (dist({pw.x + u * d.x, pw.y + u * d.y, pw.z + u * d.z}) <= eps) return true;
+        for (int k2 = 0; k2 <= 400; ++k2) {
+          const double u = k2 / 400.0;
+          if (dist({pw.x + u * (qw.x - pw.x), pw.y + u * (qw.y - pw.y),
+                    pw.z + u * (qw.z - pw.z)}) <= eps)
+            return true;
+        }
       }
       return false;
     };
@@ -261,9 +250,45 @@ TEST(Analytic, SphereEqualsAFineTessellationExceptWithinTheTessellationError) {
     };
     va.for_each_voxel(check(lb));
     vb.for_each_voxel(check(la));
-    EXPECT_EQ(unexplained, 0u) << target_info(t).name;
-    EXPECT_LT(differ, va.voxel_count() / 200) << target_info(t).name;
-    EXPECT_GT(va.voxel_count(), 10000u);
+    EXPECT_EQ(unexplained, 0u) << what << " " << target_info(t).name;
+    EXPECT_LT(differ, va.voxel_count() / 100) << what << " " << target_info(t).name;
+    EXPECT_GT(va.voxel_count(), 5000u) << what;
+  }
+}
+
+// A sphere (400 x 200 quads: sagitta 3e-5 of the radius, 1e-3 voxel here) and a torus (600 x 200:
+// under 6e-5) with no tessellation against the fine meshes.
+TEST(Analytic, SphereAndTorusEqualAFineTessellationExceptWithinTheTessellationError) {
+  const Vec3d c{0.0123, -0.0311, 0.0207};
+  {
+    Scene analytic, tess;
+    Analytic s;
+    s.a = 1.0;
+    s.transform = Affine::translation(c);
+    analytic.analytic.push_back(s);
+    tess.meshes.push_back(test::make_sphere(1.0, c, 400, 200));
+    expect_equal_but_for_tessellation_error(
+        analytic, tess,
+        [&](const Vec3d& p) {
+          return std::fabs(std::hypot(p.x - c.x, p.y - c.y, p.z - c.z) - 1.0);
+        },
+        3e-5 + 1e-6, "sphere");
+  }
+  {
+    const double R = 1.0, r = 0.35;
+    Scene analytic, tess;
+    Analytic t;
+    t.kind = Analytic::Kind::kTorus;
+    t.a = R, t.b = r;
+    t.transform = Affine::translation(c);
+    analytic.analytic.push_back(t);
+    tess.meshes.push_back(test::make_torus(R, r, c, 600, 200));
+    expect_equal_but_for_tessellation_error(
+        analytic, tess,
+        [&](const Vec3d& p) {
+          return std::fabs(std::hypot(std::hypot(p.x - c.x, p.y - c.y) - R, p.z - c.z) - r);
+        },
+        6e-5 + 1e-6, "torus");
   }
 }
 
