@@ -10,6 +10,7 @@
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "topovox/io/mesh_io.h"
+#include "topovox/io/scene_io.h"
 #include "topovox/io/voxel_io.h"
 #include "topovox/service/wire.h"
 #include "topovox/v1/voxelizer.grpc.pb.h"
@@ -181,8 +182,12 @@ int run_voxelize(const cli::VoxelizeArgs& args) {
     if (!io::is_voxel_output(o))
       throw Error(StatusCode::kInvalidArgument,
                   "-o " + o + ": unknown output format (use .binvox .vdb .vox .ply .ijk .png)");
-  std::vector<Mesh> meshes;
-  meshes.push_back(io::load_mesh(args.input));
+  // The same loading as the local run (main.cpp): a .json scene with every kind, else one mesh.
+  Scene local;
+  if (args.input.size() > 5 && args.input.ends_with(".json"))
+    local = io::load_scene(args.input);
+  else
+    local.meshes.push_back(io::load_mesh(args.input));
 
   v1::VoxelizeRequest request;
   v1::GridRequest* g = request.mutable_grid();
@@ -211,7 +216,7 @@ int run_voxelize(const cli::VoxelizeArgs& args) {
 
   auto channel = open_channel(args.server);
   auto stub = v1::Voxelizer::NewStub(channel);
-  const v1::Scene scene = service::scene_to_proto(meshes);
+  const v1::Scene scene = service::to_proto(local);
   ProgressBar bar(!args.quiet);
   VoxelSet voxels;
   StreamResult result;

@@ -31,7 +31,9 @@ Each flag can also come from the environment: --max-jobs N is TOPOVOX_SERVER_MAX
   --max-jobs N              Voxelize jobs running at once (default 2)
   --max-queued N            jobs waiting for a slot, beyond that RESOURCE_EXHAUSTED (default 16)
   --queue-wait-ms N         longest wait for a slot (default 2000)
-  --max-triangles N         triangles + quads per scene (default 67108864)
+  --max-triangles N         primitives per scene: triangles + quads (instanced copies included),
+                            analytic primitives, curve segments, subdivision faces; also the
+                            limit of control points (default 67108864)
   --max-grid-dim N          voxels per grid axis (default 16384)
   --max-bricks N            output bricks per job (default 67108864)
   --memory-budget-mib N     engine memory per job (default 4096)

@@ -516,7 +516,8 @@ class VoxelizeCall final : public grpc::ServerWriteReactor<v1::VoxelizeResponse>
     limits.memory_budget = cfg.memory_budget;
     limits.engine_threads = cfg.engine_threads;
     JobSpec job;
-    if (Status s = job_from_proto(*request_, scene_bounds(scene->meshes), limits, &job); !s.ok())
+    if (Status s = job_from_proto(*request_, topovox::scene_bounds(scene->scene), limits, &job);
+        !s.ok())
       return s;
     grid_ = job.grid;
     target_ = std::string(target_info(job.options.target).name);
@@ -548,7 +549,7 @@ class VoxelizeCall final : public grpc::ServerWriteReactor<v1::VoxelizeResponse>
             : std::clamp<size_t>(job.max_chunk_bytes, kBrickWireBytes, cfg.max_chunk_bytes);
     StreamingSink sink(*this, job, chunk_bytes);
     const auto t_engine = Clock::now();
-    const VoxelizeStats stats = voxelize(scene->meshes, job.grid, job.options, sink);
+    const VoxelizeStats stats = voxelize(scene->scene, job.grid, job.options, sink);
     engine_stopped_ = Clock::now();
 
     v1::VoxelizeResponse sum;
@@ -560,6 +561,7 @@ class VoxelizeCall final : public grpc::ServerWriteReactor<v1::VoxelizeResponse>
     s->set_bricks(stats.bricks);
     s->set_tiles(stats.tiles);
     s->set_engine_used(engine_name(stats.engine_used));
+    s->set_dimensions(stats.dimensions);
     s->set_queue_seconds(seconds_between(arrived_, admitted_));
     s->set_setup_seconds(seconds_between(admitted_, t_engine) + stats.setup_seconds);
     s->set_engine_seconds(seconds_between(t_engine, engine_stopped_));

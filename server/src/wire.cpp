@@ -6,6 +6,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <string>
 
 namespace topovox::service {
@@ -22,57 +23,304 @@ std::string field(const char* base, size_t i) {
 
 }  // namespace
 
+namespace {
+
+// A transform message: 0 values (identity, *out stays empty) or 12 finite ones.
+Status transform_from_proto(const v1::Transform& t, const std::string& where,
+                            std::optional<Affine>* out) {
+  const int nt = t.m_size();
+  if (nt != 0 && nt != 12)
+    return invalid(where + ".m: has " + std::to_string(nt) +
+                   " values; give 0 (identity) or 12 (3x4 row-major)");
+  for (int k = 0; k < nt; ++k)
+    if (!std::isfinite(t.m(k)))
+      return invalid(where + ".m[" + std::to_string(k) + "] is not finite");
+  out->reset();
+  if (nt == 12) {
+    Affine a;
+    for (size_t k = 0; k < 12; ++k) a.m[k] = t.m(int(k));
+    *out = a;
+  }
+  return Status::Ok();
+}
+
+// Maps 3-float positions through `a` in double and rounds to float (as the JSON reader does).
+Status transform_positions(const Affine& a, const std::string& where, std::vector<float>& pos) {
+  for (size_t v = 0; v < pos.size() / 3; ++v) {
+    const Vec3d w = a.apply({pos[3 * v], pos[3 * v + 1], pos[3 * v + 2]});
+    for (int r = 0; r < 3; ++r) {
+      const float f = float(w[r]);
+      if (!std::isfinite(f))
+        return invalid(where + ": maps vertex " + std::to_string(v) +
+                       " to a non-finite (or float-overflowing) position");
+      pos[3 * v + size_t(r)] = f;
+    }
+  }
+  return Status::Ok();
+}
+
+// A core validation message ("curves: segments[3] = ...") re-rooted at the proto field `where`
+// ("scene.curves[0].segments[3] = ..."). The core object was validated without a name, so its
+// message is "<kind>: <field or sentence>".
+Status at_field(const Status& s, const std::string& where) {
+  if (s.ok()) return s;
+  const std::string& msg = s.message();
+  const size_t colon = msg.find(": ");
+  const std::string rest = colon == std::string::npos ? msg : msg.substr(colon + 2);
+  const bool sentence = rest.rfind("has ", 0) == 0;
+  return {s.code(), where + (sentence ? ": " : ".") + rest};
+}
+
+Status dimension_from_proto(v1::Dimension d, const std::string& where, Dimension* out) {
+  switch (d) {
+    case v1::DIMENSION_AUTO:
+      *out = Dimension::kAuto;
+      return Status::Ok();
+    case v1::DIMENSION_CURVE:
+      *out = Dimension::kCurve;
+      return Status::Ok();
+    case v1::DIMENSION_SURFACE:
+      *out = Dimension::kSurface;
+      return Status::Ok();
+    default:
+      return invalid(where + ".effective_dimension = " + std::to_string(int(d)) +
+                     " is not a known dimension (0 auto, 1 curve, 2 surface)");
+  }
+}
+
+// A mesh in its own coordinates (its transform not applied), validated.
+Status mesh_from_proto(const v1::TriangleMesh& m, const std::string& where, uint64_t max_primitives,
+                       Mesh* out) {
+  Mesh mesh;
+  mesh.name = m.name();
+  if (Status s = dimension_from_proto(m.effective_dimension(), where, &mesh.dimension); !s.ok())
+    return s;
+  mesh.positions.assign(m.positions().begin(), m.positions().end());
+  mesh.triangles.assign(m.triangles().begin(), m.triangles().end());
+  mesh.quads.assign(m.quads().begin(), m.quads().end());
+  if (Status s = validate(mesh, max_primitives); !s.ok())
+    return {s.code(), where + ": " + s.message()};
+  *out = std::move(mesh);
+  return Status::Ok();
+}
+
+Status analytic_from_proto(const v1::Analytic& p, const std::string& where, Analytic* out) {
+  const int kind = int(p.kind());
+  if (kind == v1::ANALYTIC_KIND_UNSPECIFIED)
+    return invalid(where +
+                   ".kind is required (sphere, ellipsoid, box, cylinder, cone, capsule, "
+                   "torus, disc)");
+  if (kind < v1::ANALYTIC_KIND_SPHERE || kind > v1::ANALYTIC_KIND_DISC)
+    return invalid(where + ".kind = " + std::to_string(kind) + " is not a known analytic kind");
+  Analytic a;
+  a.kind = Analytic::Kind(kind - v1::ANALYTIC_KIND_SPHERE);
+  a.a = p.a();
+  a.b = p.b();
+  a.c = p.c();
+  std::optional<Affine> t;
+  if (Status s = transform_from_proto(p.transform(), where + ".transform", &t); !s.ok()) return s;
+  if (t) a.transform = *t;
+  if (Status s = validate(a); !s.ok()) return at_field(s, where);
+  a.name = p.name().empty() ? where : p.name();
+  *out = std::move(a);
+  return Status::Ok();
+}
+
+Status curves_from_proto(const v1::Curves& p, const std::string& where, Curves* out) {
+  const int basis = int(p.basis());
+  if (basis == v1::CURVE_BASIS_UNSPECIFIED)
+    return invalid(where + ".basis is required (linear, bezier, bspline, catmull-rom, hermite)");
+  if (basis < v1::CURVE_BASIS_LINEAR || basis > v1::CURVE_BASIS_HERMITE)
+    return invalid(where + ".basis = " + std::to_string(basis) + " is not a known curve basis");
+  Curves c;
+  c.basis = Curves::Basis(basis - v1::CURVE_BASIS_LINEAR);
+  if (Status s = dimension_from_proto(p.effective_dimension(), where, &c.dimension); !s.ok())
+    return s;
+  c.points.assign(p.points().begin(), p.points().end());
+  c.tangents.assign(p.tangents().begin(), p.tangents().end());
+  c.segments.assign(p.segments().begin(), p.segments().end());
+  if (Status s = validate(c); !s.ok()) return at_field(s, where);
+  c.name = p.name().empty() ? where : p.name();
+  *out = std::move(c);
+  return Status::Ok();
+}
+
+Status subdivision_from_proto(const v1::SubdivisionMesh& p, const std::string& where,
+                              SubdivisionMesh* out) {
+  SubdivisionMesh m;
+  switch (p.boundary()) {
+    case v1::SUBDIVISION_BOUNDARY_SMOOTH:
+      m.boundary = SubdivisionMesh::Boundary::kSmooth;
+      break;
+    case v1::SUBDIVISION_BOUNDARY_NONE:
+      m.boundary = SubdivisionMesh::Boundary::kNone;
+      break;
+    case v1::SUBDIVISION_BOUNDARY_PIN_CORNERS:
+      m.boundary = SubdivisionMesh::Boundary::kPinCorners;
+      break;
+    case v1::SUBDIVISION_BOUNDARY_PIN_BOUNDARY:
+      m.boundary = SubdivisionMesh::Boundary::kPinBoundary;
+      break;
+    case v1::SUBDIVISION_BOUNDARY_PIN_ALL:
+      m.boundary = SubdivisionMesh::Boundary::kPinAll;
+      break;
+    default:
+      return invalid(where + ".boundary = " + std::to_string(int(p.boundary())) +
+                     " is not a known boundary rule");
+  }
+  m.level_per_voxel = p.has_level_per_voxel() ? p.level_per_voxel() : 1.0f;
+  std::optional<Affine> t;
+  if (Status s = transform_from_proto(p.transform(), where + ".transform", &t); !s.ok()) return s;
+  m.positions.assign(p.positions().begin(), p.positions().end());
+  m.face_sizes.assign(p.face_sizes().begin(), p.face_sizes().end());
+  m.indices.assign(p.indices().begin(), p.indices().end());
+  m.crease_edges.assign(p.crease_edges().begin(), p.crease_edges().end());
+  m.crease_weights.assign(p.crease_weights().begin(), p.crease_weights().end());
+  m.crease_vertices.assign(p.crease_vertices().begin(), p.crease_vertices().end());
+  m.vertex_crease_weights.assign(p.vertex_crease_weights().begin(),
+                                 p.vertex_crease_weights().end());
+  if (Status s = validate(m); !s.ok()) return at_field(s, where);
+  if (t)
+    if (Status s = transform_positions(*t, where + ".transform", m.positions); !s.ok()) return s;
+  m.name = p.name().empty() ? where : p.name();
+  *out = std::move(m);
+  return Status::Ok();
+}
+
+uint64_t mesh_primitives(const v1::TriangleMesh& m) {
+  return uint64_t(m.triangles_size() / 3) + uint64_t(m.quads_size() / 4);
+}
+
+Status over_limit(const char* what, uint64_t count, uint64_t limit) {
+  return {StatusCode::kResourceExhausted, std::string("scene: ") + std::to_string(count) + " " +
+                                              what + " exceed the server's limit of " +
+                                              std::to_string(limit) + " (--max-triangles)"};
+}
+
+}  // namespace
+
 Status scene_from_proto(const v1::Scene& scene, uint64_t max_primitives, SceneData* out) {
-  if (scene.meshes_size() == 0) return invalid("scene: has no geometry (no meshes)");
-  // Counts first, so an oversized scene is refused before anything is copied.
-  uint64_t primitives = 0;
-  for (const v1::TriangleMesh& m : scene.meshes())
-    primitives += uint64_t(m.triangles_size() / 3) + uint64_t(m.quads_size() / 4);
-  if (primitives > max_primitives)
-    return {StatusCode::kResourceExhausted,
-            "scene: " + std::to_string(primitives) +
-                " triangles and quads exceed the server's limit of " +
-                std::to_string(max_primitives) + " (--max-triangles)"};
+  if (scene.meshes_size() == 0 && scene.subdivision_surfaces_size() == 0 &&
+      scene.curves_size() == 0 && scene.analytic_size() == 0)
+    return invalid("scene: has no geometry (no meshes, subdivision_surfaces, curves or analytic)");
+  // Instances refer to meshes by index: checked first, since they decide the counts.
+  std::vector<char> prototype(size_t(scene.meshes_size()), 0);
+  for (int i = 0; i < scene.instances_size(); ++i) {
+    const v1::Instances& in = scene.instances(i);
+    const std::string where = field("scene.instances", size_t(i));
+    if (in.mesh() >= uint32_t(scene.meshes_size()))
+      return invalid(where + ".mesh = " + std::to_string(in.mesh()) + " is out of range (" +
+                     std::to_string(scene.meshes_size()) + " meshes)");
+    if (in.transforms_size() == 0) return invalid(where + ".transforms: needs at least one");
+    prototype[in.mesh()] = 1;
+  }
+  // Counts first, so an oversized scene is refused before anything is copied. Each term is at
+  // most 2^31 * 2^31, and the sum is checked after every step, so nothing overflows.
+  uint64_t primitives = 0, points = 0;
+  auto add = [&](uint64_t& total, uint64_t n) {
+    total += n;
+    return total <= max_primitives;
+  };
+  for (int i = 0; i < scene.meshes_size(); ++i)
+    if (!prototype[size_t(i)] && !add(primitives, mesh_primitives(scene.meshes(i))))
+      return over_limit("triangles and quads", primitives, max_primitives);
+  for (const v1::Instances& in : scene.instances())
+    if (!add(primitives,
+             mesh_primitives(scene.meshes(int(in.mesh()))) * uint64_t(in.transforms_size())))
+      return over_limit("triangles and quads (instanced copies included)", primitives,
+                        max_primitives);
+  if (!add(primitives, uint64_t(scene.analytic_size())))
+    return over_limit("primitives (with the analytic ones)", primitives, max_primitives);
+  for (const v1::Curves& c : scene.curves()) {
+    if (!add(primitives, uint64_t(c.segments_size())))
+      return over_limit("primitives (with the curve segments)", primitives, max_primitives);
+    if (!add(points, uint64_t(c.points_size() / 4)))
+      return over_limit("control points", points, max_primitives);
+  }
+  for (const v1::SubdivisionMesh& m : scene.subdivision_surfaces()) {
+    if (!add(primitives, uint64_t(m.face_sizes_size())))
+      return over_limit("primitives (with the subdivision faces)", primitives, max_primitives);
+    if (!add(points, uint64_t(m.positions_size() / 3)))
+      return over_limit("control points", points, max_primitives);
+  }
+
   SceneData data;
-  data.meshes.reserve(size_t(scene.meshes_size()));
+  Scene& out_scene = data.scene;
+  std::vector<Mesh> local(size_t(scene.meshes_size()));  // prototypes, in their own coordinates
   for (int i = 0; i < scene.meshes_size(); ++i) {
     const v1::TriangleMesh& m = scene.meshes(i);
     const std::string where = field("scene.meshes", size_t(i));
-    const int nt = m.transform().m_size();
-    if (nt != 0 && nt != 12)
-      return invalid(where + ".transform.m: has " + std::to_string(nt) +
-                     " values; give 0 (identity) or 12 (3x4 row-major)");
-    for (int k = 0; k < nt; ++k)
-      if (!std::isfinite(m.transform().m(k)))
-        return invalid(where + ".transform.m[" + std::to_string(k) + "] is not finite");
+    std::optional<Affine> t;
+    if (Status s = transform_from_proto(m.transform(), where + ".transform", &t); !s.ok()) return s;
     Mesh mesh;
-    mesh.name = m.name();
-    mesh.positions.assign(m.positions().begin(), m.positions().end());
-    mesh.triangles.assign(m.triangles().begin(), m.triangles().end());
-    mesh.quads.assign(m.quads().begin(), m.quads().end());
-    if (Status s = validate(mesh, max_primitives); !s.ok())
-      return {s.code(), where + ": " + s.message()};
-    if (nt == 12) {
-      const auto& t = m.transform().m();
-      for (size_t v = 0; v < mesh.vertex_count(); ++v) {
-        const double p[3] = {mesh.positions[3 * v], mesh.positions[3 * v + 1],
-                             mesh.positions[3 * v + 2]};
-        for (int r = 0; r < 3; ++r) {
-          const double w =
-              t[4 * r] * p[0] + t[4 * r + 1] * p[1] + t[4 * r + 2] * p[2] + t[4 * r + 3];
-          const float f = float(w);
-          if (!std::isfinite(f))
-            return invalid(where + ".transform: maps vertex " + std::to_string(v) +
-                           " to a non-finite (or float-overflowing) position");
-          mesh.positions[3 * v + size_t(r)] = f;
-        }
-      }
+    if (Status s = mesh_from_proto(m, where, max_primitives, &mesh); !s.ok()) return s;
+    if (prototype[size_t(i)]) {
+      local[size_t(i)] = std::move(mesh);  // only its instances are voxelized
+      continue;
     }
-    data.primitives += mesh.triangle_count() + mesh.quad_count();
-    data.bytes += (mesh.positions.size() + mesh.triangles.size() + mesh.quads.size()) * 4 +
-                  sizeof(Mesh) + mesh.name.size();
-    data.meshes.push_back(std::move(mesh));
+    if (t)
+      if (Status s = transform_positions(*t, where + ".transform", mesh.positions); !s.ok())
+        return s;
+    out_scene.meshes.push_back(std::move(mesh));
   }
+  for (int i = 0; i < scene.instances_size(); ++i) {
+    const v1::Instances& in = scene.instances(i);
+    const std::string where = field("scene.instances", size_t(i));
+    const Mesh& proto_mesh = local[in.mesh()];
+    const std::string base = !in.name().empty() ? in.name() : proto_mesh.name;
+    for (int k = 0; k < in.transforms_size(); ++k) {
+      const std::string tw = where + ".transforms[" + std::to_string(k) + "]";
+      std::optional<Affine> t;
+      if (Status s = transform_from_proto(in.transforms(k), tw, &t); !s.ok()) return s;
+      Mesh copy = proto_mesh;
+      copy.name = in.transforms_size() > 1 ? base + " #" + std::to_string(k) : base;
+      if (t)
+        if (Status s = transform_positions(*t, tw, copy.positions); !s.ok()) return s;
+      out_scene.meshes.push_back(std::move(copy));
+    }
+  }
+  for (int i = 0; i < scene.analytic_size(); ++i) {
+    Analytic a;
+    if (Status s = analytic_from_proto(scene.analytic(i), field("scene.analytic", size_t(i)), &a);
+        !s.ok())
+      return s;
+    out_scene.analytic.push_back(std::move(a));
+  }
+  for (int i = 0; i < scene.curves_size(); ++i) {
+    Curves c;
+    if (Status s = curves_from_proto(scene.curves(i), field("scene.curves", size_t(i)), &c);
+        !s.ok())
+      return s;
+    out_scene.curves.push_back(std::move(c));
+  }
+  for (int i = 0; i < scene.subdivision_surfaces_size(); ++i) {
+    SubdivisionMesh m;
+    if (Status s = subdivision_from_proto(scene.subdivision_surfaces(i),
+                                          field("scene.subdivision_surfaces", size_t(i)), &m);
+        !s.ok())
+      return s;
+    out_scene.subdivision.push_back(std::move(m));
+  }
+  // The core's gate over the whole scene (counts, emptiness): every part passed it above, so
+  // this only fails for a scene whose parts are fine but whose whole is not.
+  if (Status s = validate(out_scene, max_primitives); !s.ok())
+    return {s.code(), "scene: " + s.message()};
+
+  uint64_t bytes = sizeof(Scene);
+  for (const Mesh& m : out_scene.meshes)
+    bytes += (m.positions.size() + m.triangles.size() + m.quads.size()) * 4 + sizeof(Mesh) +
+             m.name.size();
+  bytes += out_scene.analytic.size() * sizeof(Analytic);
+  for (const Curves& c : out_scene.curves)
+    bytes += (c.points.size() + c.tangents.size() + c.segments.size()) * 4 + sizeof(Curves) +
+             c.name.size();
+  for (const SubdivisionMesh& m : out_scene.subdivision)
+    bytes += (m.positions.size() + m.face_sizes.size() + m.indices.size() + m.crease_edges.size() +
+              m.crease_weights.size() + m.crease_vertices.size() + m.vertex_crease_weights.size()) *
+                 4 +
+             sizeof(SubdivisionMesh) + m.name.size();
+  data.primitives = primitives;
+  data.bytes = bytes;
   *out = std::move(data);
   return Status::Ok();
 }
@@ -85,8 +333,72 @@ v1::Scene scene_to_proto(const std::vector<Mesh>& meshes) {
     pm->mutable_positions()->Add(m.positions.begin(), m.positions.end());
     pm->mutable_triangles()->Add(m.triangles.begin(), m.triangles.end());
     pm->mutable_quads()->Add(m.quads.begin(), m.quads.end());
+    pm->set_effective_dimension(m.dimension == Dimension::kCurve     ? v1::DIMENSION_CURVE
+                                : m.dimension == Dimension::kSurface ? v1::DIMENSION_SURFACE
+                                                                     : v1::DIMENSION_AUTO);
   }
   return scene;
+}
+
+v1::Scene to_proto(const Scene& scene) {
+  if (!scene.primitives.empty())
+    throw Error(StatusCode::kInvalidArgument,
+                "scene: user primitives (C++ topovox::Primitive) have no wire form");
+  auto dim = [](Dimension d) {
+    return d == Dimension::kCurve     ? v1::DIMENSION_CURVE
+           : d == Dimension::kSurface ? v1::DIMENSION_SURFACE
+                                      : v1::DIMENSION_AUTO;
+  };
+  v1::Scene out = scene_to_proto(scene.meshes);
+  for (const Analytic& a : scene.analytic) {
+    v1::Analytic* p = out.add_analytic();
+    p->set_name(a.name);
+    p->set_kind(v1::AnalyticKind(int(a.kind) + v1::ANALYTIC_KIND_SPHERE));
+    p->set_a(a.a);
+    p->set_b(a.b);
+    p->set_c(a.c);
+    p->mutable_transform()->mutable_m()->Add(a.transform.m.begin(), a.transform.m.end());
+  }
+  for (const Curves& c : scene.curves) {
+    v1::Curves* p = out.add_curves();
+    p->set_name(c.name);
+    p->set_basis(v1::CurveBasis(int(c.basis) + v1::CURVE_BASIS_LINEAR));
+    p->mutable_points()->Add(c.points.begin(), c.points.end());
+    p->mutable_tangents()->Add(c.tangents.begin(), c.tangents.end());
+    p->mutable_segments()->Add(c.segments.begin(), c.segments.end());
+    p->set_effective_dimension(dim(c.dimension));
+  }
+  for (const SubdivisionMesh& m : scene.subdivision) {
+    v1::SubdivisionMesh* p = out.add_subdivision_surfaces();
+    p->set_name(m.name);
+    p->mutable_positions()->Add(m.positions.begin(), m.positions.end());
+    p->mutable_face_sizes()->Add(m.face_sizes.begin(), m.face_sizes.end());
+    p->mutable_indices()->Add(m.indices.begin(), m.indices.end());
+    p->mutable_crease_edges()->Add(m.crease_edges.begin(), m.crease_edges.end());
+    p->mutable_crease_weights()->Add(m.crease_weights.begin(), m.crease_weights.end());
+    p->mutable_crease_vertices()->Add(m.crease_vertices.begin(), m.crease_vertices.end());
+    p->mutable_vertex_crease_weights()->Add(m.vertex_crease_weights.begin(),
+                                            m.vertex_crease_weights.end());
+    switch (m.boundary) {
+      case SubdivisionMesh::Boundary::kNone:
+        p->set_boundary(v1::SUBDIVISION_BOUNDARY_NONE);
+        break;
+      case SubdivisionMesh::Boundary::kSmooth:
+        p->set_boundary(v1::SUBDIVISION_BOUNDARY_SMOOTH);
+        break;
+      case SubdivisionMesh::Boundary::kPinCorners:
+        p->set_boundary(v1::SUBDIVISION_BOUNDARY_PIN_CORNERS);
+        break;
+      case SubdivisionMesh::Boundary::kPinBoundary:
+        p->set_boundary(v1::SUBDIVISION_BOUNDARY_PIN_BOUNDARY);
+        break;
+      case SubdivisionMesh::Boundary::kPinAll:
+        p->set_boundary(v1::SUBDIVISION_BOUNDARY_PIN_ALL);
+        break;
+    }
+    p->set_level_per_voxel(m.level_per_voxel);
+  }
+  return out;
 }
 
 Box3d scene_bounds(const std::vector<Mesh>& meshes) {

@@ -92,10 +92,11 @@ TEST(SceneGate, AppliesTransformsAndNamesTheMeshOfABadField) {
   service::SceneData data;
   ASSERT_TRUE(service::scene_from_proto(scene, 1000, &data).ok());
   EXPECT_EQ(data.primitives, 24u);
-  const Box3d b = service::scene_bounds(data.meshes);
+  const Box3d b = service::scene_bounds(data.scene.meshes);
   EXPECT_EQ(b.hi.x, 12.0);
   EXPECT_EQ(b.lo.x, 0.0);
-  EXPECT_EQ(data.meshes[0].positions, box.positions) << "identity must keep positions bit for bit";
+  EXPECT_EQ(data.scene.meshes[0].positions, box.positions)
+      << "identity must keep positions bit for bit";
 
   scene.mutable_meshes(1)->mutable_transform()->set_m(5, std::numeric_limits<double>::infinity());
   Status s = service::scene_from_proto(scene, 1000, &data);

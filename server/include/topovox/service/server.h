@@ -25,7 +25,7 @@ struct ServerConfig {
   int max_jobs = 2;                        // Voxelize jobs running at once
   int max_queued = 16;                     // jobs waiting for a slot; more -> RESOURCE_EXHAUSTED
   double queue_wait_seconds = 2.0;         // longest wait for a slot -> RESOURCE_EXHAUSTED
-  uint64_t max_triangles = uint64_t{1} << 26;    // triangles + quads per scene
+  uint64_t max_triangles = uint64_t{1} << 26;    // primitives (and control points) per scene
   int64_t max_grid_dim = 16384;                  // voxels per grid axis
   uint64_t max_bricks = uint64_t{1} << 26;       // output bricks per job
   uint64_t memory_budget = uint64_t{4} << 30;    // bytes per job (engine estimate)

@@ -13,6 +13,7 @@
 
 #include "topovox/geometry.h"
 #include "topovox/grid.h"
+#include "topovox/scene.h"
 #include "topovox/status.h"
 #include "topovox/v1/voxelizer.pb.h"
 #include "topovox/voxel_set.h"
@@ -23,21 +24,31 @@ namespace topovox::service {
 // Bytes of one brick on the wire: 3 coordinates (counted as 4 bytes each) + a 64-byte mask.
 inline constexpr size_t kBrickWireBytes = 12 + 64;
 
-// A validated scene: meshes in world units (transforms applied) and its size.
+// A validated scene in world units (mesh and subdivision transforms applied, instances expanded)
+// and its size.
 struct SceneData {
-  std::vector<Mesh> meshes;
-  uint64_t primitives = 0;  // triangles + quads
-  uint64_t bytes = 0;       // memory held by the meshes' arrays
+  Scene scene;
+  uint64_t primitives = 0;  // triangles + quads (instanced copies included) + analytic + curve
+                            // segments + subdivision faces
+  uint64_t bytes = 0;       // memory held by the geometry's arrays
 };
 
-// The gate for untrusted scenes: every array length, number and index is checked, as is the
-// transform; primitives over `max_primitives` (all meshes together) -> kResourceExhausted before
-// anything is copied. Messages name the field ("scene.meshes[2]: ...positions[7]... not finite").
+// The gate for untrusted scenes (every kind: meshes, subdivision surfaces, curves, analytic
+// primitives, instances): every array length, number, enum value and index is checked, as are
+// the transforms, then the whole scene passes topovox::validate(Scene). Primitives over
+// `max_primitives` (all kinds together, instanced copies counted) or control points over it ->
+// kResourceExhausted before anything is copied. Messages name the proto field
+// ("scene.meshes[2].positions[7] is not finite", "scene.curves[0].segments[3] = 9 needs ...").
 // Thread-safe.
 Status scene_from_proto(const v1::Scene& scene, uint64_t max_primitives, SceneData* out);
 
 // The meshes as a Scene message (identity transforms), e.g. for the client to send.
 v1::Scene scene_to_proto(const std::vector<Mesh>& meshes);
+
+// A whole core scene as a Scene message (identity transforms; analytic transforms as their 12
+// doubles), so that scene_from_proto gives back the same geometry bit for bit. User primitives
+// have no wire form: kInvalidArgument (thrown as Error) if the scene has any.
+v1::Scene to_proto(const Scene& scene);
 
 // What a VoxelizeRequest asks for, past the gate.
 struct JobSpec {
