@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "server/geometry_scene.h"
 #include "support/scratch_dir.h"
 #include "support/server_process.h"
 #include "support/service_client.h"
@@ -96,6 +97,50 @@ TEST_F(Process, RemoteCliWritesByteIdenticalFilesToTheLocalRun) {
   ASSERT_EQ(again.code, 0) << again.output;
   EXPECT_NE(again.output.find("(scene cached)"), std::string::npos) << again.output;
   EXPECT_EQ(read_text(path("again.ijk")), read_text(path("local1.ijk")));
+}
+
+TEST_F(Process, RemoteCliSendsAWholeJsonSceneAndWritesByteIdenticalFiles) {
+  start();
+  // Analytic primitives, 1D curves, tubes, a subdivision cube and instances of a mesh file: the
+  // CLI reads the scene as the local run does and sends every kind; the server must voxelize
+  // exactly the same geometry (a kind dropped or a dimension lost changes the files).
+  test::write_text(path("tet.off"), test::kInstancedOff);
+  const std::string scene = test::write_text(path("mixed.json"), test::kMixedScene);
+  const std::string flags[] = {"--resolution 96",
+                               "--resolution 80 --target tunnel-free-26 --upload",
+                               "--resolution 70 --target edges --tile 32"};
+  int n = 0;
+  for (const std::string& f : flags) {
+    const std::string tag = "scene" + std::to_string(n++);
+    std::string local_outs, remote_outs;
+    for (const char* ext : {".ply", ".ijk", ".binvox", ".vox"}) {
+      local_outs += " -o " + path(tag + "_local" + ext);
+      remote_outs += " -o " + path(tag + "_remote" + ext);
+    }
+    const CmdRun local = cli("voxelize " + scene + " " + f + local_outs);
+    ASSERT_EQ(local.code, 0) << local.output;
+    const CmdRun remote =
+        cli("voxelize " + scene + " " + f + remote_outs + " --server " + server_->address());
+    ASSERT_EQ(remote.code, 0) << remote.output;
+    EXPECT_NE(remote.output.find(f.find("--upload") != std::string::npos ? "(scene uploaded)"
+                                                                         : "(scene inline)"),
+              std::string::npos)
+        << remote.output;
+    for (const char* ext : {".ply", ".ijk", ".binvox", ".vox"}) {
+      const std::string a = read_text(path(tag + "_local" + ext)),
+                        b = read_text(path(tag + "_remote" + ext));
+      EXPECT_GT(a.size(), 100u) << f << ext;
+      EXPECT_TRUE(a == b) << f << ": " << ext << " differs";
+    }
+  }
+  // A bad scene is named by the local reader before anything is sent.
+  const std::string bad = test::write_text(
+      path("bad.json"),
+      R"({"geometry": [{"type": "curves", "basis": "linear", "points": [0, 0, 0, 1], "segments": [3]}]})");
+  const CmdRun r = cli("voxelize " + bad + " --resolution 16 -o " + path("bad.ijk") + " --server " +
+                       server_->address());
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("segments[0] = 3"), std::string::npos) << r.output;
 }
 
 TEST_F(Process, PythonClientDecodesTheSameVoxelsAsTheCppClient) {
