@@ -35,6 +35,8 @@ Each flag can also come from the environment: --max-jobs N is TOPOVOX_SERVER_MAX
                             analytic primitives, curve segments, subdivision faces; also the
                             limit of control points (default 67108864)
   --max-grid-dim N          voxels per grid axis (default 16384)
+  --max-raster-pixels N     Rasterize: width * height per image (default 268435456)
+  --max-raster-segments N   Rasterize: path segments per request (default 67108864)
   --max-bricks N            output bricks per job (default 67108864)
   --memory-budget-mib N     engine memory per job (default 4096)
   --max-job-seconds S       job time limit when the client sets no earlier deadline (default 600)
@@ -88,6 +90,10 @@ bool apply(ServerConfig& c, const std::string& name, const std::string& value) {
     c.queue_wait_seconds = double(to_int(flag, value, 0, 3600000)) / 1e3;
   } else if (name == "max-triangles") {
     c.max_triangles = uint64_t(to_int(flag, value, 1, kBig));
+  } else if (name == "max-raster-pixels") {
+    c.max_raster_pixels = uint64_t(to_int(flag, value, 1, int64_t{1} << 32));
+  } else if (name == "max-raster-segments") {
+    c.max_raster_segments = uint64_t(to_int(flag, value, 1, kBig));
   } else if (name == "max-grid-dim") {
     c.max_grid_dim = to_int(flag, value, 1, int64_t{1} << 20);
   } else if (name == "max-bricks") {
@@ -113,11 +119,24 @@ bool apply(ServerConfig& c, const std::string& name, const std::string& value) {
 }
 
 const std::vector<std::string>& flag_names() {
-  static const std::vector<std::string> names = {
-      "listen",          "port",          "threads",         "max-jobs",   "max-queued",
-      "queue-wait-ms",   "max-triangles", "max-grid-dim",    "max-bricks", "memory-budget-mib",
-      "max-job-seconds", "max-scene-mib", "max-message-mib", "cache-mib",  "chunk-kib",
-      "drain-seconds"};
+  static const std::vector<std::string> names = {"listen",
+                                                 "port",
+                                                 "threads",
+                                                 "max-jobs",
+                                                 "max-queued",
+                                                 "queue-wait-ms",
+                                                 "max-triangles",
+                                                 "max-grid-dim",
+                                                 "max-bricks",
+                                                 "memory-budget-mib",
+                                                 "max-job-seconds",
+                                                 "max-scene-mib",
+                                                 "max-message-mib",
+                                                 "cache-mib",
+                                                 "chunk-kib",
+                                                 "drain-seconds",
+                                                 "max-raster-pixels",
+                                                 "max-raster-segments"};
   return names;
 }
 

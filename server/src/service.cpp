@@ -220,6 +220,8 @@ class VoxelizerService final : public v1::Voxelizer::CallbackService {
   grpc::ServerUnaryReactor* ListTargets(grpc::CallbackServerContext* context,
                                         const v1::ListTargetsRequest* request,
                                         v1::ListTargetsResponse* response) override;
+  grpc::ServerWriteReactor<v1::RasterizeResponse>* Rasterize(
+      grpc::CallbackServerContext* context, const v1::RasterizeRequest* request) override;
 
   void start_draining() { draining_.store(true); }
   bool draining() const { return draining_.load(); }
@@ -712,7 +714,209 @@ class UploadCall final : public grpc::ServerReadReactor<v1::UploadSceneRequest> 
   uint64_t reserved_ = 0;  // bytes counted in the service's upload bound
 };
 
+// --- Rasterize ----------------------------------------------------------------------------------
+
+// One Rasterize call: admitted like a Voxelize job (the same slots), validated, rasterized with
+// the call's token (deadline, cancel), then the pixels streamed chunk by chunk with backpressure.
+// As with VoxelizeCall, the worker thread starts every write and Finishes.
+class RasterizeCall final : public grpc::ServerWriteReactor<v1::RasterizeResponse> {
+ public:
+  RasterizeCall(VoxelizerService* service, grpc::CallbackServerContext* context,
+                const v1::RasterizeRequest* request)
+      : service_(service), request_(request), arrived_(Clock::now()) {
+    id_ = service_->next_id();
+    if (service_->draining()) {
+      log({grpc::StatusCode::UNAVAILABLE, "the server is draining"});
+      Finish({grpc::StatusCode::UNAVAILABLE, "the server is draining (shutting down)"});
+      return;
+    }
+    if (!service_->slots().try_enqueue()) {
+      service_->count_refused();
+      finish_now({StatusCode::kResourceExhausted,
+                  "max_jobs: " + std::to_string(service_->config().max_jobs) +
+                      " jobs running and " + std::to_string(service_->config().max_queued) +
+                      " queued; retry later"});
+      return;
+    }
+    const auto client = context->deadline();
+    const auto sys_now = std::chrono::system_clock::now();
+    deadline_ = arrived_ + std::chrono::duration_cast<Clock::duration>(
+                               std::chrono::duration<double>(service_->config().max_job_seconds));
+    if (client < sys_now + std::chrono::hours(24 * 365))
+      deadline_ = std::min(
+          deadline_, arrived_ + std::chrono::duration_cast<Clock::duration>(client - sys_now));
+    token_.set_deadline(deadline_);
+    service_->spawn([this] { run(); });
+  }
+
+  void OnWriteDone(bool ok) override {
+    {
+      std::lock_guard lock(mutex_);
+      in_flight_ = false;
+      if (!ok) stop_locked();
+    }
+    cv_.notify_all();
+  }
+  void OnCancel() override {
+    {
+      std::lock_guard lock(mutex_);
+      stop_locked();
+    }
+    cv_.notify_all();
+  }
+  void OnDone() override { delete this; }
+
+ private:
+  void stop_locked() {
+    broken_ = true;
+    token_.cancel();
+  }
+
+  void finish_now(const Status& s) {
+    log(to_grpc(s));
+    Finish(to_grpc(s));
+  }
+
+  void log(const grpc::Status& g) {
+    service_->log().line(
+        "rpc=Rasterize id=" + std::to_string(id_) + " request_id=" +
+        quoted(request_->request_id()) + " size=" + std::to_string(request_->width()) + "x" +
+        std::to_string(request_->height()) + " paths=" + std::to_string(request_->paths_size()) +
+        " pixels=" + std::to_string(pixels_) + " chunks=" + std::to_string(chunks_) +
+        " ms=" + std::to_string(int64_t(1e3 * seconds_between(arrived_, Clock::now()))) +
+        " status=" + grpc_code_name(g.error_code()) +
+        (g.ok() ? "" : " msg=" + quoted(g.error_message())));
+  }
+
+  // Writes one message after the previous write completed (backpressure).
+  void write(v1::RasterizeResponse&& message) {
+    std::unique_lock lock(mutex_);
+    if (!cv_.wait_until(lock, deadline_, [&] { return !in_flight_ || broken_; }))
+      throw Error(StatusCode::kDeadlineExceeded,
+                  "the job's deadline passed while the client was not reading");
+    if (broken_) throw Error(StatusCode::kCancelled, "the client cancelled or went away");
+    current_ = std::move(message);
+    in_flight_ = true;
+    if (current_.has_chunk()) ++chunks_;
+    lock.unlock();
+    StartWrite(&current_);
+  }
+
+  void run() {
+    const ServerConfig& cfg = service_->config();
+    if (!service_->slots().acquire(std::min(
+            deadline_, arrived_ + std::chrono::duration_cast<Clock::duration>(
+                                      std::chrono::duration<double>(cfg.queue_wait_seconds))))) {
+      service_->count_refused();
+      finish({StatusCode::kResourceExhausted, "max_jobs: no job slot became free within " +
+                                                  std::to_string(cfg.queue_wait_seconds) +
+                                                  " s; retry later"});
+      return;
+    }
+    const auto admitted = Clock::now();
+    service_->count_started();
+    service_->register_job(id_, &token_);
+    raster2d::RasterResult result;
+    double engine_s = 0;
+    Status status = guarded([&]() -> Status {
+      RasterLimits limits;
+      limits.max_pixels = cfg.max_raster_pixels;
+      limits.max_segments = cfg.max_raster_segments;
+      limits.threads = cfg.engine_threads;
+      RasterJob job;
+      if (Status s = raster_from_proto(*request_, limits, &job); !s.ok()) return s;
+      job.options.cancel = &token_;
+      token_.check();  // a request that expired in the queue does no work
+      const auto t0 = Clock::now();
+      result = raster2d::rasterize(job.input, job.options);
+      engine_s = seconds_between(t0, Clock::now());
+      path_index_ = job.options.path_index;
+      target_ = std::string(raster2d::target2d_info(job.options.target).name);
+      chunk_bytes_ = job.max_chunk_bytes == 0
+                         ? cfg.default_chunk_bytes
+                         : std::clamp<size_t>(job.max_chunk_bytes, 15, cfg.max_chunk_bytes);
+      return Status::Ok();
+    });
+    service_->slots().release();  // streaming holds the result, not the engine
+    if (status.ok())
+      status = guarded([&]() -> Status {
+        v1::RasterizeResponse head;
+        v1::RasterizeHeader* h = head.mutable_header();
+        h->set_width(result.width);
+        h->set_height(result.height);
+        h->set_target(target_);
+        h->set_path_index(path_index_);
+        write(std::move(head));
+        const size_t per = pixels_per_chunk(chunk_bytes_, path_index_);
+        for (size_t at = 0; at < result.pixels.size(); at += per) {
+          token_.check();
+          const size_t n = std::min(per, result.pixels.size() - at);
+          v1::RasterizeResponse r;
+          v1::PixelChunk* c = r.mutable_chunk();
+          c->mutable_xy()->Reserve(int(2 * n));
+          for (size_t i = at; i < at + n; ++i) {
+            c->add_xy(result.pixels[i].x);
+            c->add_xy(result.pixels[i].y);
+          }
+          if (path_index_)
+            c->mutable_path_index()->Add(result.path_of_pixel.begin() + std::ptrdiff_t(at),
+                                         result.path_of_pixel.begin() + std::ptrdiff_t(at + n));
+          write(std::move(r));
+        }
+        pixels_ = result.pixels.size();
+        v1::RasterizeResponse sum;
+        v1::RasterizeSummary* s = sum.mutable_summary();
+        s->set_pixels(result.pixels.size());
+        s->set_segments(result.stats.segments);
+        s->set_crossings(result.stats.crossings);
+        s->set_chunks(chunks_);
+        s->set_queue_seconds(seconds_between(arrived_, admitted));
+        s->set_engine_seconds(engine_s);
+        s->set_total_seconds(seconds_between(arrived_, Clock::now()));
+        write(std::move(sum));
+        return Status::Ok();
+      });
+    service_->update_job(id_, [&](JobRecord& r) {
+      r.running = false;
+      r.status = grpc_code_name(to_grpc(status).error_code());
+      r.chunks = chunks_;
+    });
+    service_->unregister_job(id_);
+    finish(status);
+  }
+
+  // Waits for the last write, then finishes (the reactor may be deleted after Finish).
+  void finish(const Status& status) {
+    {
+      std::unique_lock lock(mutex_);
+      cv_.wait_for(lock, std::chrono::seconds(10), [&] { return !in_flight_; });
+    }
+    const grpc::Status g = to_grpc(status);
+    log(g);
+    Finish(g);
+  }
+
+  VoxelizerService* service_;
+  const v1::RasterizeRequest* request_;
+  Clock::time_point arrived_, deadline_;
+  uint64_t id_ = 0;
+  CancelToken token_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool in_flight_ = false, broken_ = false;
+  v1::RasterizeResponse current_;
+  bool path_index_ = false;
+  std::string target_;
+  size_t chunk_bytes_ = 0;
+  uint64_t chunks_ = 0, pixels_ = 0;
+};
+
 }  // namespace
+
+grpc::ServerWriteReactor<v1::RasterizeResponse>* VoxelizerService::Rasterize(
+    grpc::CallbackServerContext* context, const v1::RasterizeRequest* request) {
+  return new RasterizeCall(this, context, request);
+}
 
 grpc::ServerWriteReactor<v1::VoxelizeResponse>* VoxelizerService::Voxelize(
     grpc::CallbackServerContext* context, const v1::VoxelizeRequest* request) {

@@ -335,13 +335,6 @@ TEST_F(Service, ListTargetsGivesTheCatalogue) {
   ASSERT_EQ(size_t(resp.targets_size()), target_catalogue().size());
   EXPECT_EQ(resp.targets(0).name(), "crosshair");
   EXPECT_EQ(resp.targets(0).separation(), 6);
-  grpc::ClientContext ctx2;
-  v1::RasterizeRequest rq;
-  auto reader = stub_->Rasterize(&ctx2, rq);
-  v1::RasterizeResponse rr;
-  while (reader->Read(&rr)) {
-  }
-  EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::UNIMPLEMENTED);
 }
 
 TEST_F(Service, CancellationMidStreamStopsTheEngineWithinASecond) {

@@ -25,10 +25,12 @@ struct ServerConfig {
   int max_jobs = 2;                        // Voxelize jobs running at once
   int max_queued = 16;                     // jobs waiting for a slot; more -> RESOURCE_EXHAUSTED
   double queue_wait_seconds = 2.0;         // longest wait for a slot -> RESOURCE_EXHAUSTED
-  uint64_t max_triangles = uint64_t{1} << 26;    // primitives (and control points) per scene
-  int64_t max_grid_dim = 16384;                  // voxels per grid axis
-  uint64_t max_bricks = uint64_t{1} << 26;       // output bricks per job
-  uint64_t memory_budget = uint64_t{4} << 30;    // bytes per job (engine estimate)
+  uint64_t max_triangles = uint64_t{1} << 26;        // primitives (and control points) per scene
+  int64_t max_grid_dim = 16384;                      // voxels per grid axis
+  uint64_t max_raster_pixels = uint64_t{1} << 28;    // Rasterize: width * height
+  uint64_t max_raster_segments = uint64_t{1} << 26;  // Rasterize: segments over all paths
+  uint64_t max_bricks = uint64_t{1} << 26;           // output bricks per job
+  uint64_t memory_budget = uint64_t{4} << 30;        // bytes per job (engine estimate)
   double max_job_seconds = 600;                  // applied when the client sets no earlier deadline
   uint64_t max_scene_bytes = uint64_t{1} << 30;  // UploadScene total
   uint64_t max_message_bytes = uint64_t{64} << 20;  // one received message

@@ -13,6 +13,7 @@
 
 #include "topovox/geometry.h"
 #include "topovox/grid.h"
+#include "topovox/raster2d.h"
 #include "topovox/scene.h"
 #include "topovox/status.h"
 #include "topovox/v1/voxelizer.pb.h"
@@ -101,6 +102,35 @@ class ChunkDecoder {
   std::optional<TileBricks> open_;
   uint64_t bricks_ = 0;
 };
+
+// --- Rasterize ---
+
+struct RasterLimits {
+  uint64_t max_pixels = raster2d::kDefaultMaxRasterPixels;  // width * height
+  uint64_t max_segments = uint64_t{1} << 26;                // over all paths
+  int threads = 0;
+};
+
+struct RasterJob {
+  raster2d::RasterInput input;
+  raster2d::RasterOptions options;
+  uint32_t max_chunk_bytes = 0;  // 0: the server's default
+};
+
+// The gate for Rasterize requests: size and segment counts against `limits` first
+// (kResourceExhausted, before anything is copied), then every array length, enum value and
+// number of the packed paths (kInvalidArgument naming the field, "paths[1].points[6] is not
+// finite"), then raster2d::validate. Thread-safe.
+Status raster_from_proto(const v1::RasterizeRequest& request, const RasterLimits& limits,
+                         RasterJob* out);
+
+// Paths in packed form (each contour's segments must be chained, as validate requires), with
+// the image size; target and options are left for the caller.
+v1::RasterizeRequest raster_to_proto(const raster2d::RasterInput& input);
+
+// Pixels per PixelChunk for a payload bound: 10 bytes per pixel (two varints of at most 5
+// bytes), 15 with the path index; at least 1.
+size_t pixels_per_chunk(size_t max_chunk_bytes, bool path_index);
 
 // "sha256:" + 64 lowercase hex digits of `bytes`.
 std::string content_hash(std::string_view bytes);
