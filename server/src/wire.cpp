@@ -224,11 +224,16 @@ Status scene_from_proto(const v1::Scene& scene, uint64_t max_primitives, SceneDa
   for (int i = 0; i < scene.meshes_size(); ++i)
     if (!prototype[size_t(i)] && !add(primitives, mesh_primitives(scene.meshes(i))))
       return over_limit("triangles and quads", primitives, max_primitives);
-  for (const v1::Instances& in : scene.instances())
-    if (!add(primitives,
-             mesh_primitives(scene.meshes(int(in.mesh()))) * uint64_t(in.transforms_size())))
+  for (const v1::Instances& in : scene.instances()) {
+    const v1::TriangleMesh& m = scene.meshes(int(in.mesh()));
+    const uint64_t copies = uint64_t(in.transforms_size());
+    if (!add(primitives, mesh_primitives(m) * copies))
       return over_limit("triangles and quads (instanced copies included)", primitives,
                         max_primitives);
+    // The copies' vertices are allocated by the server, unlike the message's own arrays.
+    if (!add(points, uint64_t(m.positions_size() / 3) * copies))
+      return over_limit("control points and instanced vertices", points, max_primitives);
+  }
   if (!add(primitives, uint64_t(scene.analytic_size())))
     return over_limit("primitives (with the analytic ones)", primitives, max_primitives);
   for (const v1::Curves& c : scene.curves()) {

@@ -213,6 +213,15 @@ TEST_F(Geometry, InstancesAreExpandedByTheServerAsTheJsonReaderDoes) {
   EXPECT_EQ(over.status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_NE(over.status.error_message().find("instanced"), std::string::npos)
       << over.status.error_message();
+  // A prototype with few triangles but many vertices: the copies' vertices are counted too.
+  v1::Scene wide = service::scene_to_proto({tet});
+  for (int k = 0; k < 3 * 200; ++k) wide.mutable_meshes(0)->add_positions(0.25f);
+  v1::Instances* some = wide.add_instances();
+  for (int k = 0; k < 2; ++k) some->add_transforms();  // 8 triangles, 2 * 204 vertices > 100
+  const test::RemoteResult wide_r = test::voxelize_remote(*stub_, request(wide, 16, "crosshair"));
+  EXPECT_EQ(wide_r.status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(wide_r.status.error_message().find("instanced vertices"), std::string::npos)
+      << wide_r.status.error_message();
   expect_still_serving();
 }
 
