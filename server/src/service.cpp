@@ -837,7 +837,8 @@ class RasterizeCall final : public grpc::ServerWriteReactor<v1::RasterizeRespons
                          : std::clamp<size_t>(job.max_chunk_bytes, 15, cfg.max_chunk_bytes);
       return Status::Ok();
     });
-    service_->slots().release();  // streaming holds the result, not the engine
+    // The slot is held while streaming: a slow reader keeps its result and its slot, so the
+    // results held at once are bounded by --max-jobs.
     if (status.ok())
       status = guarded([&]() -> Status {
         v1::RasterizeResponse head;
@@ -876,6 +877,7 @@ class RasterizeCall final : public grpc::ServerWriteReactor<v1::RasterizeRespons
         write(std::move(sum));
         return Status::Ok();
       });
+    service_->slots().release();
     service_->update_job(id_, [&](JobRecord& r) {
       r.running = false;
       r.status = grpc_code_name(to_grpc(status).error_code());

@@ -308,8 +308,7 @@ Status scene_from_proto(const v1::Scene& scene, uint64_t max_primitives, SceneDa
   }
   // The core's gate over the whole scene (counts, emptiness): every part passed it above, so
   // this only fails for a scene whose parts are fine but whose whole is not.
-  if (Status s = validate(out_scene, max_primitives); !s.ok())
-    return {s.code(), "scene: " + s.message()};
+  if (Status s = validate(out_scene, max_primitives); !s.ok()) return s;  // "scene: ..."
 
   uint64_t bytes = sizeof(Scene);
   for (const Mesh& m : out_scene.meshes)
