@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "cli_args.h"
+#include "remote.h"
 #include "topovox/io/path_io.h"
 #include "topovox/raster2d.h"
 
@@ -34,6 +35,8 @@ options:
   --seed N              foam-2d's random points (default 1)
   --threads N           worker threads (default: all cores)
   --max-pixels N        refuse images over N pixels (default 268435456)
+  --server HOST:PORT    rasterize on a topovox-server (the Rasterize RPC); the same outputs
+  --deadline S          with --server: give up after S seconds (default: none)
   --stats-json FILE     write counts and timings as JSON
   --quiet               no summary line
 )";
@@ -47,7 +50,8 @@ options:
 int run_rasterize(const std::vector<std::string>& args) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  std::string input, stats_json, paint = "auto", fill_rule;
+  std::string input, stats_json, paint = "auto", fill_rule, server;
+  double deadline = 0;
   std::vector<std::string> outputs;
   int width = 0, height = 0;
   bool color = false, quiet = false;
@@ -96,6 +100,10 @@ int run_rasterize(const std::vector<std::string>& args) {
       options.threads = int(parse_int(a, value(), 0, 4096));
     } else if (a == "--max-pixels") {
       options.max_image_pixels = uint64_t(parse_int(a, value(), 1, INT64_MAX));
+    } else if (a == "--server") {
+      server = value();
+    } else if (a == "--deadline") {
+      deadline = parse_double(a, value());
     } else if (a == "--stats-json") {
       stats_json = value();
     } else if (a == "--quiet") {
@@ -142,7 +150,9 @@ int run_rasterize(const std::vector<std::string>& args) {
   }
   const double load_s = std::chrono::duration<double>(Clock::now() - t0).count();
   options.path_index = color;
-  const raster2d::RasterResult result = raster2d::rasterize(in, options);
+  const raster2d::RasterResult result = server.empty()
+                                            ? raster2d::rasterize(in, options)
+                                            : remote::rasterize(server, in, options, deadline);
 
   const auto tw = Clock::now();
   io::RasterWriteOptions wo;

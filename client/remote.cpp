@@ -280,6 +280,64 @@ int run_voxelize(const cli::VoxelizeArgs& args) {
   return 0;
 }
 
+raster2d::RasterResult rasterize(const std::string& server, const raster2d::RasterInput& input,
+                                 const raster2d::RasterOptions& options, double deadline_seconds) {
+  v1::RasterizeRequest request = service::raster_to_proto(input);
+  request.set_target(std::string(raster2d::target2d_info(options.target).name));
+  request.mutable_options()->set_seed(options.foam_seed);
+  request.mutable_options()->set_path_index(options.path_index);
+  auto stub = v1::Voxelizer::NewStub(open_channel(server));
+  grpc::ClientContext ctx;
+  set_deadline(ctx, deadline_seconds);
+  auto reader = stub->Rasterize(&ctx, request);
+  raster2d::RasterResult result;
+  result.width = input.width;
+  result.height = input.height;
+  v1::RasterizeResponse msg;
+  bool header = false, summary = false;
+  std::string bad;  // the first inconsistency of the stream
+  while (reader->Read(&msg)) {
+    if (msg.has_header()) {
+      header = true;
+      if (msg.header().width() != input.width || msg.header().height() != input.height)
+        bad = "the header's size differs from the request's";
+    } else if (msg.has_chunk()) {
+      const v1::PixelChunk& c = msg.chunk();
+      const size_t n = size_t(c.xy_size()) / 2;
+      if (!header || c.xy_size() % 2 != 0 ||
+          (options.path_index && size_t(c.path_index_size()) != n)) {
+        if (bad.empty()) bad = "a malformed chunk";
+        continue;
+      }
+      for (size_t i = 0; i < n; ++i) {
+        const raster2d::Pixel px{c.xy(int(2 * i)), c.xy(int(2 * i + 1))};
+        if (px.x < 0 || px.y < 0 || px.x >= input.width || px.y >= input.height) {
+          if (bad.empty()) bad = "a pixel outside the image";
+          continue;
+        }
+        result.pixels.push_back(px);
+      }
+      result.path_of_pixel.insert(result.path_of_pixel.end(), c.path_index().begin(),
+                                  c.path_index().end());
+    } else if (msg.has_summary()) {
+      summary = true;
+      result.stats.segments = msg.summary().segments();
+      result.stats.crossings = msg.summary().crossings();
+      result.stats.seconds = msg.summary().engine_seconds();
+      if (msg.summary().pixels() != result.pixels.size())
+        bad = "the summary's pixel count differs from the pixels sent";
+    }
+  }
+  const grpc::Status s = reader->Finish();
+  if (!s.ok()) throw remote_error(server, s);
+  if (!summary && bad.empty()) bad = "the stream ended without a summary";
+  for (uint32_t p : result.path_of_pixel)
+    if (p >= input.paths.size() && bad.empty()) bad = "a path index out of range";
+  if (!bad.empty())
+    throw Error(StatusCode::kInternal, "--server " + server + ": the server sent " + bad);
+  return result;
+}
+
 int run_health(const std::vector<std::string>& argv) {
   std::string server, service_name;
   double timeout = 5;

@@ -1,12 +1,14 @@
-// The remote side of the topovox CLI: `topovox voxelize ... --server HOST:PORT` and
-// `topovox health --server HOST:PORT`. The engine runs on a topovox-server; the result is decoded
-// into the same VoxelSet the local engine makes and written with the same writers.
+// The remote side of the topovox CLI: `topovox voxelize ... --server HOST:PORT`,
+// `topovox rasterize ... --server HOST:PORT` and `topovox health --server HOST:PORT`. The engine
+// runs on a topovox-server; the result is decoded into the same VoxelSet (or RasterResult) the
+// local engine makes and written with the same writers.
 #pragma once
 
 #include <string>
 #include <vector>
 
 #include "cli_args.h"
+#include "topovox/raster2d.h"
 
 namespace topovox::remote {
 
@@ -15,6 +17,13 @@ namespace topovox::remote {
 // content hash and uploads it (in 1 MiB pieces) only if the server does not have it.
 // Throws Error with the server's status turned into a clear message.
 int run_voxelize(const cli::VoxelizeArgs& args);
+
+// `topovox rasterize ... --server HOST:PORT`: rasterizes `input` with `options` (target, seed,
+// path index; threads are the server's) through the Rasterize RPC and returns the result as the
+// local rasterize() would (pixels, path indices, segment and crossing counts). The stream is
+// checked (pixels inside the image, sizes consistent). Throws Error with the server's status.
+raster2d::RasterResult rasterize(const std::string& server, const raster2d::RasterInput& input,
+                                 const raster2d::RasterOptions& options, double deadline_seconds);
 
 // `topovox health --server HOST:PORT [--service NAME] [--timeout S]`: prints SERVING or
 // NOT_SERVING; exit 0 only when serving.

@@ -143,6 +143,43 @@ TEST_F(Process, RemoteCliSendsAWholeJsonSceneAndWritesByteIdenticalFiles) {
   EXPECT_NE(r.output.find("segments[0] = 3"), std::string::npos) << r.output;
 }
 
+TEST_F(Process, RemoteRasterizeWritesByteIdenticalFilesToTheLocalRun) {
+  start();
+  const std::string paths = test::write_text(path("paths.json"), R"({"paths": [
+    {"d": "M 3.5 4 L 180 20 L 60 120 Z", "color": "#ff8000"},
+    {"commands": [["M", 10, 140], ["Q", 90, 20, 190, 130], ["C", 150, 60, 40, 60, 12, 100]]},
+    {"d": "M 100 75 A 40 25 30 1 1 140 60", "stroke_width": 0.5, "color": [0, 200, 50]},
+    {"d": "M 20 20 L 80 20 L 80 80 L 20 80 Z M 35 35 L 65 35 L 65 65 L 35 65 Z",
+     "fill": "evenodd", "stroke": false},
+    {"d": "M 120 100 C 150 140 170 90 195 145", "stroke_width": 4.5, "cap": "round"}]})");
+  const std::string flags[] = {"--size 200x150", "--size 160 --target foam-2d --seed 3 --color",
+                               "--size 200x150 --target center", "--size 90 --paint stroke"};
+  int n = 0;
+  for (const std::string& f : flags) {
+    const std::string tag = "r" + std::to_string(n++);
+    const CmdRun local = cli("rasterize " + paths + " " + f + " -o " + path(tag + "_local.txt") +
+                             " -o " + path(tag + "_local.png"));
+    ASSERT_EQ(local.code, 0) << local.output;
+    const CmdRun remote =
+        cli("rasterize " + paths + " " + f + " -o " + path(tag + "_remote.txt") + " -o " +
+            path(tag + "_remote.png") + " --server " + server_->address());
+    ASSERT_EQ(remote.code, 0) << remote.output;
+    for (const char* ext : {".txt", ".png"}) {
+      const std::string a = read_text(path(tag + "_local" + ext)),
+                        b = read_text(path(tag + "_remote" + ext));
+      EXPECT_GT(a.size(), 50u) << f << ext;
+      EXPECT_TRUE(a == b) << f << ": " << ext << " differs";
+    }
+  }
+  // A server limit becomes the CLI's exit code 3 with the server's message.
+  server_.reset();
+  start({"--max-raster-pixels", "1000"});
+  const CmdRun over = cli("rasterize " + paths + " --size 200x150 -o " + path("over.txt") +
+                          " --server " + server_->address());
+  EXPECT_EQ(over.code, 3) << over.output;
+  EXPECT_NE(over.output.find("--max-raster-pixels"), std::string::npos) << over.output;
+}
+
 TEST_F(Process, PythonClientDecodesTheSameVoxelsAsTheCppClient) {
   start();
   for (const std::string& flags :
