@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "server/geometry_scene.h"
 #include "support/run_cli.h"
 #include "support/scratch_dir.h"
 #include "support/server_process.h"
@@ -83,6 +84,87 @@ TEST_F(Process, RemoteCliWritesByteIdenticalFilesToTheLocalRun) {
   ASSERT_EQ(again.code, 0) << again.output;
   EXPECT_NE(again.output.find("(scene cached)"), std::string::npos) << again.output;
   EXPECT_EQ(read_text(path("again.ijk")), read_text(path("local1.ijk")));
+}
+
+TEST_F(Process, RemoteCliSendsAWholeJsonSceneAndWritesByteIdenticalFiles) {
+  start();
+  // Analytic primitives, 1D curves, tubes, a subdivision cube and instances of a mesh file: the
+  // CLI reads the scene as the local run does and sends every kind; the server must voxelize
+  // exactly the same geometry (a kind dropped or a dimension lost changes the files).
+  test::write_text(path("tet.off"), test::kInstancedOff);
+  const std::string scene = test::write_text(path("mixed.json"), test::kMixedScene);
+  const std::string flags[] = {"--resolution 96",
+                               "--resolution 80 --target tunnel-free-26 --upload",
+                               "--resolution 70 --target edges --tile 32"};
+  int n = 0;
+  for (const std::string& f : flags) {
+    const std::string tag = "scene" + std::to_string(n++);
+    std::string local_outs, remote_outs;
+    for (const char* ext : {".ply", ".ijk", ".binvox", ".vox"}) {
+      local_outs += " -o " + path(tag + "_local" + ext);
+      remote_outs += " -o " + path(tag + "_remote" + ext);
+    }
+    const CmdRun local = cli("voxelize " + scene + " " + f + local_outs);
+    ASSERT_EQ(local.code, 0) << local.output;
+    const CmdRun remote =
+        cli("voxelize " + scene + " " + f + remote_outs + " --server " + server_->address());
+    ASSERT_EQ(remote.code, 0) << remote.output;
+    EXPECT_NE(remote.output.find(f.find("--upload") != std::string::npos ? "(scene uploaded)"
+                                                                         : "(scene inline)"),
+              std::string::npos)
+        << remote.output;
+    for (const char* ext : {".ply", ".ijk", ".binvox", ".vox"}) {
+      const std::string a = read_text(path(tag + "_local" + ext)),
+                        b = read_text(path(tag + "_remote" + ext));
+      EXPECT_GT(a.size(), 100u) << f << ext;
+      EXPECT_TRUE(a == b) << f << ": " << ext << " differs";
+    }
+  }
+  // A bad scene is named by the local reader before anything is sent.
+  const std::string bad = test::write_text(
+      path("bad.json"),
+      R"({"geometry": [{"type": "curves", "basis": "linear", "points": [0, 0, 0, 1], "segments": [3]}]})");
+  const CmdRun r = cli("voxelize " + bad + " --resolution 16 -o " + path("bad.ijk") + " --server " +
+                       server_->address());
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("segments[0] = 3"), std::string::npos) << r.output;
+}
+
+TEST_F(Process, RemoteRasterizeWritesByteIdenticalFilesToTheLocalRun) {
+  start();
+  const std::string paths = test::write_text(path("paths.json"), R"({"paths": [
+    {"d": "M 3.5 4 L 180 20 L 60 120 Z", "color": "#ff8000"},
+    {"commands": [["M", 10, 140], ["Q", 90, 20, 190, 130], ["C", 150, 60, 40, 60, 12, 100]]},
+    {"d": "M 100 75 A 40 25 30 1 1 140 60", "stroke_width": 0.5, "color": [0, 200, 50]},
+    {"d": "M 20 20 L 80 20 L 80 80 L 20 80 Z M 35 35 L 65 35 L 65 65 L 35 65 Z",
+     "fill": "evenodd", "stroke": false},
+    {"d": "M 120 100 C 150 140 170 90 195 145", "stroke_width": 4.5, "cap": "round"}]})");
+  const std::string flags[] = {"--size 200x150", "--size 160 --target foam-2d --seed 3 --color",
+                               "--size 200x150 --target center", "--size 90 --paint stroke"};
+  int n = 0;
+  for (const std::string& f : flags) {
+    const std::string tag = "r" + std::to_string(n++);
+    const CmdRun local = cli("rasterize " + paths + " " + f + " -o " + path(tag + "_local.txt") +
+                             " -o " + path(tag + "_local.png"));
+    ASSERT_EQ(local.code, 0) << local.output;
+    const CmdRun remote =
+        cli("rasterize " + paths + " " + f + " -o " + path(tag + "_remote.txt") + " -o " +
+            path(tag + "_remote.png") + " --server " + server_->address());
+    ASSERT_EQ(remote.code, 0) << remote.output;
+    for (const char* ext : {".txt", ".png"}) {
+      const std::string a = read_text(path(tag + "_local" + ext)),
+                        b = read_text(path(tag + "_remote" + ext));
+      EXPECT_GT(a.size(), 50u) << f << ext;
+      EXPECT_TRUE(a == b) << f << ": " << ext << " differs";
+    }
+  }
+  // A server limit becomes the CLI's exit code 3 with the server's message.
+  server_.reset();
+  start({"--max-raster-pixels", "1000"});
+  const CmdRun over = cli("rasterize " + paths + " --size 200x150 -o " + path("over.txt") +
+                          " --server " + server_->address());
+  EXPECT_EQ(over.code, 3) << over.output;
+  EXPECT_NE(over.output.find("--max-raster-pixels"), std::string::npos) << over.output;
 }
 
 TEST_F(Process, PythonClientDecodesTheSameVoxelsAsTheCppClient) {
