@@ -1,6 +1,7 @@
 // Strict argument parsing for `topovox voxelize` and `topovox verify`.
 #include "cli_args.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -104,7 +105,18 @@ VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {
       out.memory_budget_set = true;
     } else if (a == "--server") {
       out.server = c.value(a);
-      if (out.server.find(':') == std::string::npos) usage_error(a + ": give HOST:PORT");
+      out.servers.clear();
+      for (size_t b = 0;;) {
+        const size_t e = std::min(out.server.find(',', b), out.server.size());
+        const std::string one = out.server.substr(b, e - b);
+        if (one.find(':') == std::string::npos)
+          usage_error(a + ": '" + one + "' is not HOST:PORT (give HOST:PORT[,HOST:PORT...])");
+        out.servers.push_back(one);
+        if (e == out.server.size()) break;
+        b = e + 1;
+      }
+    } else if (a == "--shards") {
+      out.shards = int(parse_int(a, c.value(a), 1, 4096));
     } else if (a == "--upload") {
       out.upload = true;
     } else if (a == "--deadline") {
@@ -136,6 +148,8 @@ VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {
     out.grid.origin = origin;
     out.grid.dims = dims;
   }
+  if (out.shards > 1 && out.server.empty())
+    usage_error("--shards: only with --server (the regions go to the servers)");
   if (out.grid.resolution && out.grid.voxel_size)
     usage_error("--resolution and --voxel-size: give one of them");
   if (!out.grid.resolution && !out.grid.voxel_size) out.grid.resolution = 256;

@@ -20,10 +20,12 @@ struct VoxelizeArgs {
   bool quiet = false;
   std::string stats_json;  // write timings and counts as JSON to this file
   // Remote runs (client/remote.cpp): the engine runs on a topovox-server.
-  std::string server;              // HOST:PORT; empty: in-process engine
-  bool upload = false;             // always send the scene with UploadScene, however small
-  bool memory_budget_set = false;  // --memory-budget given (else the server's own budget)
-  double deadline_seconds = 0;     // the call's deadline; 0: none (the server's maximum applies)
+  std::string server;                // HOST:PORT[,HOST:PORT...] as given; empty: in-process engine
+  std::vector<std::string> servers;  // --server split at commas (client/shard.cpp: several)
+  int shards = 1;                    // --shards K: regions of the grid (client/shard.cpp)
+  bool upload = false;               // always send the scene with UploadScene, however small
+  bool memory_budget_set = false;    // --memory-budget given (else the server's own budget)
+  double deadline_seconds = 0;       // the call's deadline; 0: none (the server's maximum applies)
 };
 
 struct VerifyArgs {

@@ -61,6 +61,8 @@ options:
                             byte); scenes over 1 MiB are uploaded once and then sent by id
   --upload                  with --server: always send the scene by id (UploadScene)
   --deadline S              with --server: give up after S seconds
+  --server A,B,C --shards K split the grid into K regions sent to the servers concurrently
+                            (a failed region is retried on another server); same output files
 
 INPUT: a mesh file (anything Assimp reads; .off by topovox's own reader) or a .json scene of
 meshes, instances and analytic primitives (sphere, ellipsoid, box, cylinder, cone, capsule,

@@ -2,6 +2,8 @@
 // into the local VoxelSet, the same writers as a local run.
 #include "remote.h"
 
+#include "shard.h"
+
 #include <grpcpp/grpcpp.h>
 #include <unistd.h>
 
@@ -208,6 +210,7 @@ int run_voxelize(const cli::VoxelizeArgs& args) {
   po->set_seed(o.foam_seed);
   po->set_tile_size(o.tile_size);
   if (args.memory_budget_set) po->set_memory_budget_mib(args.memory_budget_mib);
+  if (args.servers.size() > 1 || args.shards > 1) return shard::run_sharded(args, meshes, request);
 
   auto channel = open_channel(args.server);
   auto stub = v1::Voxelizer::NewStub(channel);

@@ -45,9 +45,10 @@ foreach(src ${TOPOVOX_TEST_SOURCES})
   # the remote CLI and the Python client with its generated stubs.
   if(module STREQUAL "server")
     target_link_libraries(${target} PRIVATE topovox::server)
-    add_dependencies(${target} topovox topovox-server topovox_python_stubs)
+    add_dependencies(${target} topovox topovox-server topovox-load topovox_python_stubs)
     target_compile_definitions(${target} PRIVATE
       TOPOVOX_SERVER_BIN="$<TARGET_FILE:topovox-server>"
+      TOPOVOX_LOAD_BIN="$<TARGET_FILE:topovox-load>"
       TOPOVOX_PYTHON_STUBS="${TOPOVOX_PYTHON_STUBS_DIR}"
       TOPOVOX_PYTHON_CLIENT="${CMAKE_SOURCE_DIR}/client/python/topovox_client.py")
   endif()
