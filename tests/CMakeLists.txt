@@ -1,5 +1,6 @@
 # Tests: one GoogleTest executable per tests/<module>/<name>_test.cpp, registered with CTest.
 find_package(GTest REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)  # the load test reads topovox-load's JSON report
 include(GoogleTest)
 
 # Real closed meshes from Debian's libcgal-demo (data/meshes/*.off inside data.tar.gz).
@@ -44,7 +45,7 @@ foreach(src ${TOPOVOX_TEST_SOURCES})
   # The service tests: a real gRPC server (in the test process, or the topovox-server binary),
   # the remote CLI and the Python client with its generated stubs.
   if(module STREQUAL "server")
-    target_link_libraries(${target} PRIVATE topovox::server)
+    target_link_libraries(${target} PRIVATE topovox::server nlohmann_json::nlohmann_json)
     add_dependencies(${target} topovox topovox-server topovox-load topovox_python_stubs)
     target_compile_definitions(${target} PRIVATE
       TOPOVOX_SERVER_BIN="$<TARGET_FILE:topovox-server>"
