@@ -327,11 +327,18 @@ class Runner {
   void upload() {
     for (const std::string& server : o_.servers) {
       auto stub = v1::Voxelizer::NewStub(channel(server, -1));
-      for (const MeshSpec& m : sc_.meshes) {
+      for (const MeshSpec& m : sc_.meshes) upload_to(*stub, m, server);
+    }
+  }
+  uint64_t uploads() const { return uploads_; }
+
+  static void upload_to(v1::Voxelizer::Stub& stub, const MeshSpec& m, const std::string& server) {
+    {
+      {
         grpc::ClientContext ctx;
         ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
         v1::UploadSceneResponse resp;
-        auto w = stub->UploadScene(&ctx, &resp);
+        auto w = stub.UploadScene(&ctx, &resp);
         v1::UploadSceneRequest part;
         const size_t piece = size_t{1} << 20;
         for (size_t off = 0; off < m.bytes.size(); off += piece) {
@@ -417,6 +424,7 @@ class Runner {
                     {"scenario", o_.scenario},
                     {"loadBalancing", "round_robin"}};
     r["clientCpuSeconds"] = cpu_seconds;
+    r["reuploads"] = uploads_.load();
     r["clientCpuPercent"] = 100.0 * cpu_seconds / std::max(1e-9, elapsed_);
     json per = json::object();
     for (size_t k = 0; k < sc_.kinds.size(); ++k)
@@ -495,6 +503,7 @@ class Runner {
                          std::chrono::duration<double>(o_.timeout)));
     auto& stub = *stubs_[size_t(i) % stubs_.size()];
     auto reader = stub.Voxelize(&ctx, req);
+    bool header = false;
     if (cancel && cancel_after == 0) ctx.TryCancel();
     v1::VoxelizeResponse msg;
     int messages = 0;
@@ -508,6 +517,7 @@ class Runner {
       const auto t = Clock::now();
       ++messages;
       bytes += msg.ByteSizeLong();
+      header = header || msg.has_header();
       if (msg.has_chunk()) {
         if (chunks == 0)
           ttfc = std::chrono::duration_cast<std::chrono::nanoseconds>(t - intended).count();
@@ -519,7 +529,29 @@ class Runner {
       }
       if (cancel && messages == cancel_after) ctx.TryCancel();
     }
-    const grpc::Status s = reader->Finish();
+    grpc::Status s = reader->Finish();
+    if (s.error_code() == grpc::StatusCode::NOT_FOUND && !header && !invalid) {
+      // A replica the upload did not reach (a name that resolves to several, e.g. a headless
+      // Service): upload through this channel and call again; the latency includes both.
+      ++uploads_;
+      try {
+        upload_to(stub, sc_.meshes[kind.mesh_index], "(by name)");
+      } catch (const Error&) {  // the call below fails and is counted with its status
+      }
+      grpc::ClientContext again;
+      again.set_deadline(ctx.deadline());
+      auto r2 = stub.Voxelize(&again, req);
+      while (r2->Read(&msg)) {
+        bytes += msg.ByteSizeLong();
+        if (msg.has_chunk()) {
+          if (chunks == 0)
+            ttfc = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - intended)
+                       .count();
+          ++chunks;
+        }
+      }
+      s = r2->Finish();
+    }
     const uint64_t ns = uint64_t(
         std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - intended).count());
     if (!record) return;
@@ -547,6 +579,7 @@ class Runner {
   double total_weight_ = 0;
   std::vector<Stats> stats_;
   std::atomic<int64_t> done_{0};
+  std::atomic<uint64_t> uploads_{0};
   Clock::time_point started_;
   double elapsed_ = 0;
   std::string date_;
