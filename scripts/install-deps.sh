@@ -10,7 +10,7 @@ packages=(
   libopenimageio-dev
   libtinyxml2-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto libssl-dev
-  python3 python3-grpcio python3-protobuf
+  python3 python3-grpcio python3-protobuf python3-yaml
   libgtest-dev libgmock-dev libbenchmark-dev
   libcgal-demo
 )

@@ -71,3 +71,11 @@ if(TARGET io_png_test)
     target_link_libraries(io_raster_image_test PRIVATE PkgConfig::TOPOVOX_TEST_OIIO)
   endif()
 endif()
+
+# docker/: the Dockerfile, compose and Kubernetes files parsed and checked for consistency (image,
+# port, probes, server limits vs resources); the real server is started with the Deployment's env.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME deploy.files_are_consistent
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_deploy.py
+    ${CMAKE_SOURCE_DIR} $<TARGET_FILE:topovox-server> $<TARGET_FILE:topovox>)
+set_tests_properties(deploy.files_are_consistent PROPERTIES LABELS deploy TIMEOUT 60)

@@ -1,0 +1,55 @@
+# Three topovox-server replicas and a topovox-load client spreading calls over them with gRPC
+# round_robin. `docker compose -f docker/compose.yaml up --build` (from the repository root);
+# the load client prints its report and exits.
+x-server: &server
+  image: topovox:0.1.0
+  build:
+    context: ..
+    dockerfile: docker/Dockerfile
+  environment:
+    TOPOVOX_SERVER_LISTEN: "0.0.0.0:50051"
+    TOPOVOX_SERVER_THREADS: "2"
+    TOPOVOX_SERVER_MAX_JOBS: "2"
+    TOPOVOX_SERVER_MEMORY_BUDGET_MIB: "1536"
+    TOPOVOX_SERVER_CACHE_MIB: "512"
+  expose:
+    - "50051"
+  healthcheck:
+    test: ["CMD", "topovox", "health", "--server", "127.0.0.1:50051", "--timeout", "2"]
+    interval: 10s
+    timeout: 3s
+    retries: 3
+    start_period: 5s
+  restart: unless-stopped
+
+services:
+  server1:
+    <<: *server
+    ports:
+      - "50051:50051"
+  server2:
+    <<: *server
+  server3:
+    <<: *server
+  load:
+    image: topovox:0.1.0
+    entrypoint: ["topovox-load"]
+    command:
+      - "--server"
+      - "server1:50051,server2:50051,server3:50051"
+      - "--concurrency"
+      - "16"
+      - "--duration"
+      - "30"
+      - "--warmup"
+      - "2"
+      - "--resolution"
+      - "64"
+    depends_on:
+      server1:
+        condition: service_healthy
+      server2:
+        condition: service_healthy
+      server3:
+        condition: service_healthy
+    restart: "no"

@@ -1,0 +1,18 @@
+# Headless: the DNS name resolves to every ready pod, so clients balance themselves with gRPC
+# round_robin (topovox-load --server dns:///topovox-server.NAMESPACE.svc.cluster.local:50051).
+apiVersion: v1
+kind: Service
+metadata:
+  name: topovox-server
+  labels:
+    app.kubernetes.io/name: topovox-server
+spec:
+  clusterIP: None
+  selector:
+    app.kubernetes.io/name: topovox-server
+  ports:
+    - name: grpc
+      port: 50051
+      targetPort: grpc
+      protocol: TCP
+      appProtocol: grpc
