@@ -5,6 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "../../client/load/histogram.h"
 #include "support/run_cli.h"
 #include "support/scratch_dir.h"
 #include "support/server_process.h"
@@ -21,6 +22,36 @@ using test::shell;
 uint64_t code(const json& report, const char* name) {
   const json& d = report["statusCodeDistribution"];
   return d.contains(name) ? d[name].get<uint64_t>() : 0;
+}
+
+TEST(LoadHistogram, PercentilesAreWithinATenthOfAPercentAndBucketsAreContiguous) {
+  load::Histogram h;
+  for (uint64_t v = 1; v <= 1000000; ++v) h.record(v * 1000);  // 1 us .. 1 s, uniform
+  EXPECT_EQ(h.count(), 1000000u);
+  EXPECT_EQ(h.min(), 1000u);
+  EXPECT_EQ(h.max(), 1000000000u);
+  EXPECT_EQ(h.percentile(100), 1000000000u);
+  for (double p : {50.0, 90.0, 99.0, 99.9}) {
+    const double want = p / 100 * 1e9, got = double(h.percentile(p));
+    EXPECT_NEAR(got, want, want * 1e-3) << "p" << p;
+  }
+  EXPECT_NEAR(h.mean(), 500000500.0, 1.0);
+  // Every value falls in the bucket whose range holds it; buckets tile the integers.
+  for (uint64_t v : {0ull, 1ull, 2047ull, 2048ull, 2049ull, 4095ull, 4096ull, 123456789ull,
+                     (1ull << 40) + 12345}) {
+    const size_t i = load::Histogram::index(v);
+    EXPECT_GE(load::Histogram::upper(i), v) << v;
+    if (i > 0) {
+      EXPECT_LT(load::Histogram::upper(i - 1), v) << v;
+    }
+  }
+  load::Histogram a, b;
+  a.record(5);
+  b.record(7000);
+  a.merge(b);
+  EXPECT_EQ(a.count(), 2u);
+  EXPECT_EQ(a.percentile(50), 5u);
+  EXPECT_EQ(a.percentile(100), 7000u);
 }
 
 class Load : public ::testing::Test {
