@@ -239,8 +239,11 @@ int run_sharded(const cli::VoxelizeArgs& args, const std::vector<Mesh>& meshes,
         down[pick] = true;
       }
       if (!args.quiet)
-        std::fprintf(stderr, "topovox: region %zu %s failed on %s (%s); retrying elsewhere\n", i,
-                     region_name(r).c_str(), servers[pick].c_str(), last.c_str());
+        std::fprintf(stderr,
+                     "topovox: region %zu %s failed on %s after %llu bricks received (%s); "
+                     "retrying elsewhere\n",
+                     i, region_name(r).c_str(), servers[pick].c_str(),
+                     static_cast<unsigned long long>(a.voxels.brick_count()), last.c_str());
     }
     std::lock_guard lock(mutex);
     failures[i] = last.empty() ? "no attempt" : last;

@@ -100,6 +100,41 @@ TEST_F(Shards, ARegionOnAKilledServerIsRetriedElsewhereAndTheResultIsExact) {
   EXPECT_NE(dead.output.find("failed on every server"), std::string::npos) << dead.output;
 }
 
+TEST_F(Shards, AServerKilledMidStreamLosesNoVoxelsAndAddsNone) {
+  // The victim streams small chunks on one thread, so its region takes a while; it is killed
+  // after a delay. Whatever it had sent is thrown away and the region recomputed elsewhere. A
+  // try counts when the CLI reports bricks received before the failure (a kill mid-stream);
+  // every try's result must be exact.
+  const std::string mesh = test::testdata_path("bunny00.off"),
+                    flags = " --resolution 1000 --tile 16 -o ";
+  const CmdRun local = cli("voxelize " + mesh + flags + path("local.ijk"));
+  ASSERT_EQ(local.code, 0) << local.output;
+  const std::string expected = read_text(path("local.ijk"));
+  int mid_stream = 0;
+  for (int delay_ms : {300, 150, 500, 80, 700}) {
+    servers_[1] = std::make_unique<test::ServerProcess>(
+        TOPOVOX_SERVER_BIN, std::vector<std::string>{"--threads", "1", "--chunk-kib", "4"},
+        path("victim.log"));
+    ASSERT_GT(servers_[1]->port(), 0);
+    CmdRun remote{-1, {}};
+    std::thread job([&] {
+      remote = cli("voxelize " + mesh + flags + path("remote.ijk") + " --server " + list() +
+                   " --shards 3");
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    servers_[1]->signal(SIGKILL);
+    job.join();
+    ASSERT_EQ(remote.code, 0) << remote.output;
+    ASSERT_TRUE(read_text(path("remote.ijk")) == expected) << "kill after " << delay_ms << " ms";
+    const size_t at = remote.output.find(" bricks received");
+    if (at != std::string::npos && remote.output.find("after 0 bricks") == std::string::npos) {
+      ++mid_stream;
+      break;
+    }
+  }
+  EXPECT_EQ(mid_stream, 1) << "no try killed the server while it was streaming";
+}
+
 TEST_F(Shards, BadServerListsAndShardCountsNameTheFlag) {
   const std::string mesh = test::testdata_path("bunny00.off");
   CmdRun r = cli("voxelize " + mesh + " -o " + path("x.ijk") + " --server " +
