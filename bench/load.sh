@@ -61,17 +61,19 @@ run_load large --mesh "$WORK/bunny00.off" --resolution 1024 --concurrency 2
   --mesh triangle --resolution 8 --concurrency 24 --connections 2 >"$WORK/floor.json"
 
 # Sharding: 1 request on 1 replica vs 3 regions on 3 replicas (best of $REPS each).
-best_total() {
-  local best=
+best_total() {  # ARGS: --server ... for remote runs (by id: --upload), else in-process
+  local best= up=()
+  [[ " $* " == *" --server "* ]] && up=(--upload)
   for _ in $(seq "$REPS"); do
     "$TOPOVOX" voxelize "$WORK/bunny00.off" --resolution "$RES_SHARD" -o "$WORK/shard.vdb" --quiet \
-      --upload --stats-json "$WORK/shard.json" "$@"
+      --stats-json "$WORK/shard.json" "${up[@]}" "$@"
     local t
     t=$(field "$WORK/shard.json" 'd["total_seconds"]')
     if [ -z "$best" ] || awk -v x="$t" -v y="$best" 'BEGIN { exit !(x < y) }'; then best=$t; fi
   done
   echo "$best"
 }
+local_best=$(best_total --threads "$THREADS")
 one=$(best_total --server "$a")
 three=$(best_total --server "$a,$b,$c" --shards 3)
 ratio=$(awk -v x="$one" -v y="$three" 'BEGIN { printf "%.2f", x / y }')
@@ -96,8 +98,10 @@ row() {  # row NAME LABEL
   echo
   echo "| run | total s |"
   echo "|---|---|"
+  echo "| in-process engine ($THREADS threads, same output) | $local_best |"
   echo "| 1 request on 1 replica | $one |"
   echo "| 3 regions on 3 replicas (\`--shards 3\`) | $three |"
   echo "| speed-up (1 replica / 3 replicas) | $ratio |"
+  echo "| remote 1 replica / in-process | $(awk -v x="$one" -v y="$local_best" 'BEGIN { printf "%.2f", x / y }') |"
 } >"$BENCH/results/load.md"
 cat "$BENCH/results/load.md"

@@ -211,7 +211,12 @@ int run_sharded(const cli::VoxelizeArgs& args, const std::vector<Mesh>& meshes,
         for (size_t step = 0; step < servers.size() && down[pick]; ++step)
           pick = (pick + 1) % servers.size();
       }
-      if (attempt > 0) ++retries;
+      if (attempt > 0) {
+        ++retries;
+        // All replicas busy (RESOURCE_EXHAUSTED) or restarting: back off a little per round.
+        if (attempt >= servers.size())
+          std::this_thread::sleep_for(std::chrono::milliseconds(100 * (attempt / servers.size())));
+      }
       Attempt a = stream_region(*stubs[pick], request, args.deadline_seconds);
       if (by_id && a.status.error_code() == grpc::StatusCode::NOT_FOUND && !a.got_header) {
         grpc::Status up;
