@@ -1,5 +1,6 @@
 # Tests: one GoogleTest executable per tests/<module>/<name>_test.cpp, registered with CTest.
 find_package(GTest REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)  # the load test reads topovox-load's JSON report
 include(GoogleTest)
 
 # Real closed meshes from Debian's libcgal-demo (data/meshes/*.off inside data.tar.gz).
@@ -44,10 +45,11 @@ foreach(src ${TOPOVOX_TEST_SOURCES})
   # The service tests: a real gRPC server (in the test process, or the topovox-server binary),
   # the remote CLI and the Python client with its generated stubs.
   if(module STREQUAL "server")
-    target_link_libraries(${target} PRIVATE topovox::server)
-    add_dependencies(${target} topovox topovox-server topovox_python_stubs)
+    target_link_libraries(${target} PRIVATE topovox::server nlohmann_json::nlohmann_json)
+    add_dependencies(${target} topovox topovox-server topovox-load topovox_python_stubs)
     target_compile_definitions(${target} PRIVATE
       TOPOVOX_SERVER_BIN="$<TARGET_FILE:topovox-server>"
+      TOPOVOX_LOAD_BIN="$<TARGET_FILE:topovox-load>"
       TOPOVOX_PYTHON_STUBS="${TOPOVOX_PYTHON_STUBS_DIR}"
       TOPOVOX_PYTHON_CLIENT="${CMAKE_SOURCE_DIR}/client/python/topovox_client.py")
   endif()
@@ -69,3 +71,11 @@ if(TARGET io_png_test)
     target_link_libraries(io_raster_image_test PRIVATE PkgConfig::TOPOVOX_TEST_OIIO)
   endif()
 endif()
+
+# docker/: the Dockerfile, compose and Kubernetes files parsed and checked for consistency (image,
+# port, probes, server limits vs resources); the real server is started with the Deployment's env.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME deploy.files_are_consistent
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_deploy.py
+    ${CMAKE_SOURCE_DIR} $<TARGET_FILE:topovox-server> $<TARGET_FILE:topovox>)
+set_tests_properties(deploy.files_are_consistent PROPERTIES LABELS deploy TIMEOUT 60)
