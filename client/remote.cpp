@@ -215,7 +215,7 @@ int run_voxelize(const cli::VoxelizeArgs& args) {
   po->set_seed(o.foam_seed);
   po->set_tile_size(o.tile_size);
   if (args.memory_budget_set) po->set_memory_budget_mib(args.memory_budget_mib);
-  if (args.servers.size() > 1 || args.shards > 1) return shard::run_sharded(args, meshes, request);
+  if (args.servers.size() > 1 || args.shards > 1) return shard::run_sharded(args, local, request);
 
   auto channel = open_channel(args.server);
   auto stub = v1::Voxelizer::NewStub(channel);

@@ -162,18 +162,18 @@ std::vector<Region> split_grid(const std::array<int64_t, 3>& dims, int tile, int
   return out;
 }
 
-int run_sharded(const cli::VoxelizeArgs& args, const std::vector<Mesh>& meshes,
+int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene_in,
                 const v1::VoxelizeRequest& base) {
   const auto t0 = Clock::now();
   const std::vector<std::string>& servers = args.servers;
   // The grid exactly as the servers decide it: the same gate on the same bounds.
   service::JobSpec spec;
-  if (Status s = service::job_from_proto(base, service::scene_bounds(meshes), {}, &spec); !s.ok())
+  if (Status s = service::job_from_proto(base, topovox::scene_bounds(scene_in), {}, &spec); !s.ok())
     throw Error(s.code(), "--server: " + s.message());
   const int tile = spec.options.tile_size > 0 ? spec.options.tile_size : 128;
   const std::vector<Region> regions = split_grid(spec.grid.dims, tile, args.shards);
 
-  const v1::Scene scene = service::scene_to_proto(meshes);
+  const v1::Scene scene = service::to_proto(scene_in);
   const std::string bytes = scene.SerializeAsString();
   const bool by_id = args.upload || bytes.size() > kInlineLimit;
   v1::VoxelizeRequest templ = base;

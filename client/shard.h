@@ -7,6 +7,7 @@
 
 #include "cli_args.h"
 #include "topovox/geometry.h"
+#include "topovox/scene.h"
 #include "topovox/v1/voxelizer.pb.h"
 
 namespace topovox::shard {
@@ -23,7 +24,7 @@ std::vector<Region> split_grid(const std::array<int64_t, 3>& dims, int tile, int
 
 // Runs `request` (grid, target, options; no scene) over args.servers in args.shards regions and
 // writes args.outputs. Throws Error naming the server and region that failed everywhere.
-int run_sharded(const cli::VoxelizeArgs& args, const std::vector<Mesh>& meshes,
+int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene,
                 const v1::VoxelizeRequest& request);
 
 }  // namespace topovox::shard

@@ -361,10 +361,17 @@ v1::Scene to_proto(const Scene& scene) {
   const uint32_t first = uint32_t(out.meshes_size());
   const v1::Scene protos = scene_to_proto(scene.prototypes);
   for (const v1::TriangleMesh& m : protos.meshes()) *out.add_meshes() = m;
+  // One Instances entry per prototype, its placements in the scene's order.
+  std::vector<int> entry(scene.prototypes.size(), -1);
   for (const Instance& inst : scene.instances) {
-    v1::Instances* p = out.add_instances();
-    p->set_mesh(first + inst.prototype);
-    p->add_transforms()->mutable_m()->Add(inst.transform.m.begin(), inst.transform.m.end());
+    if (entry[inst.prototype] < 0) {
+      entry[inst.prototype] = out.instances_size();
+      out.add_instances()->set_mesh(first + inst.prototype);
+    }
+    out.mutable_instances(entry[inst.prototype])
+        ->add_transforms()
+        ->mutable_m()
+        ->Add(inst.transform.m.begin(), inst.transform.m.end());
   }
   for (const Analytic& a : scene.analytic) {
     v1::Analytic* p = out.add_analytic();

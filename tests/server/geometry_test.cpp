@@ -264,8 +264,8 @@ TEST_F(Geometry, BadInputOfEveryKindIsRefusedNamingTheFieldAndTheServerGoesOn) {
        [](v1::Scene& s) { s.mutable_curves(0)->set_effective_dimension(v1::Dimension(3)); },
        grpc::StatusCode::INVALID_ARGUMENT, "scene.curves[0].effective_dimension = 3"},
       {"unknown mesh dimension",
-       [](v1::Scene& s) { s.mutable_meshes(1)->set_effective_dimension(v1::Dimension(-1)); },
-       grpc::StatusCode::INVALID_ARGUMENT, "scene.meshes[1].effective_dimension = -1"},
+       [](v1::Scene& s) { s.mutable_meshes(0)->set_effective_dimension(v1::Dimension(-1)); },
+       grpc::StatusCode::INVALID_ARGUMENT, "scene.meshes[0].effective_dimension = -1"},
       {"singular analytic transform",
        [](v1::Scene& s) {
          v1::Transform* t = s.mutable_analytic(1)->mutable_transform();
@@ -315,17 +315,24 @@ TEST_F(Geometry, BadInputOfEveryKindIsRefusedNamingTheFieldAndTheServerGoesOn) {
          s.mutable_subdivision_surfaces(0)->set_boundary(v1::SubdivisionBoundary(9));
        },
        grpc::StatusCode::INVALID_ARGUMENT, "scene.subdivision_surfaces[0].boundary = 9"},
+      // (The good scene places its prototype with instances[0]: the spoiled entry replaces it.)
       {"instance of a missing mesh",
        [](v1::Scene& s) {
+         s.clear_instances();
          v1::Instances* in = s.add_instances();
          in->set_mesh(7);
          in->add_transforms();
        },
        grpc::StatusCode::INVALID_ARGUMENT, "scene.instances[0].mesh = 7"},
-      {"instance without transforms", [](v1::Scene& s) { s.add_instances()->set_mesh(0); },
+      {"instance without transforms",
+       [](v1::Scene& s) {
+         s.clear_instances();
+         s.add_instances()->set_mesh(0);
+       },
        grpc::StatusCode::INVALID_ARGUMENT, "scene.instances[0].transforms"},
       {"instance transform of 5 values",
        [](v1::Scene& s) {
+         s.clear_instances();
          v1::Instances* in = s.add_instances();
          in->add_transforms();
          for (int k = 0; k < 5; ++k) in->add_transforms()->add_m(1);

@@ -434,7 +434,9 @@ TEST_F(Service, ThirtyTwoConcurrentClientsAllGetCorrectResults) {
   std::vector<std::thread> clients;
   for (size_t i = 0; i < results.size(); ++i)
     clients.emplace_back([&, i] {
-      auto stub = test::voxelizer_stub(server_->port());
+      // Connected first: 32 simultaneous first connections on a loaded machine can fail one
+      // attempt transiently, which is the channel's business, not the server's.
+      auto stub = test::voxelizer_stub(server_->port(), /*connect=*/true);
       results[i] = test::voxelize_remote(*stub, request_for(torus, 48, targets[i % 4]));
     });
   for (std::thread& t : clients) t.join();
