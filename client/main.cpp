@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli_args.h"
+#include "progress.h"
 #include "rasterize.h"
 #include "remote.h"
 #include "topovox/io/mesh_io.h"
@@ -99,26 +100,7 @@ double peak_rss_mib() {
   return double(ru.ru_maxrss) / 1024.0;
 }
 
-// A progress bar on stderr, shown only on a terminal and only once the job has run a while.
-class ProgressBar {
- public:
-  explicit ProgressBar(bool enabled) : enabled_(enabled && isatty(2)), start_(Clock::now()) {}
-  void update(double fraction) {
-    if (!enabled_ || since(start_) < 0.5) return;
-    const int width = 40, filled = int(fraction * width);
-    std::fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################",
-                 width - filled, "", int(fraction * 100));
-    shown_ = true;
-  }
-  void finish() {
-    if (shown_) std::fprintf(stderr, "\r%60s\r", "");
-  }
-
- private:
-  bool enabled_;
-  bool shown_ = false;
-  Clock::time_point start_;
-};
+using cli::ProgressBar;
 
 int run_voxelize(const std::vector<std::string>& argv) {
   const auto t0 = Clock::now();

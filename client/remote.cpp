@@ -2,6 +2,9 @@
 // into the local VoxelSet, the same writers as a local run.
 #include "remote.h"
 
+#include "channel.h"
+#include "progress.h"
+
 #include "shard.h"
 
 #include <grpcpp/grpcpp.h>
@@ -18,6 +21,10 @@
 #include "topovox/v1/voxelizer.grpc.pb.h"
 
 namespace topovox::remote {
+
+using cli::open_channel;
+using cli::ProgressBar;
+using cli::set_deadline;
 
 namespace {
 
@@ -67,20 +74,6 @@ Error remote_error(const std::string& server, const grpc::Status& s) {
   return Error(code, "--server " + server + ": " + what + ": " + s.error_message());
 }
 
-std::shared_ptr<grpc::Channel> open_channel(const std::string& server) {
-  grpc::ChannelArguments ch;
-  ch.SetMaxReceiveMessageSize(64 << 20);
-  ch.SetMaxSendMessageSize(64 << 20);
-  return grpc::CreateCustomChannel(server, grpc::InsecureChannelCredentials(), ch);
-}
-
-void set_deadline(grpc::ClientContext& ctx, double seconds) {
-  if (seconds > 0)
-    ctx.set_deadline(std::chrono::system_clock::now() +
-                     std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                         std::chrono::duration<double>(seconds)));
-}
-
 // Uploads `bytes` (a serialized Scene) in pieces; returns the server's scene id.
 std::string upload(v1::Voxelizer::Stub& stub, const std::string& server, const std::string& bytes,
                    double deadline) {
@@ -98,26 +91,6 @@ std::string upload(v1::Voxelizer::Stub& stub, const std::string& server, const s
   if (!s.ok()) throw remote_error(server, s);
   return response.scene_id();
 }
-
-class ProgressBar {
- public:
-  explicit ProgressBar(bool enabled) : enabled_(enabled && isatty(2)), start_(Clock::now()) {}
-  void update(double fraction) {
-    if (!enabled_ || since(start_) < 0.5) return;
-    const int width = 40, filled = int(fraction * width);
-    std::fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################",
-                 width - filled, "", int(fraction * 100));
-    shown_ = true;
-  }
-  void finish() {
-    if (shown_) std::fprintf(stderr, "\r%60s\r", "");
-  }
-
- private:
-  bool enabled_;
-  bool shown_ = false;
-  Clock::time_point start_;
-};
 
 struct StreamResult {
   grpc::Status status;

@@ -1,6 +1,8 @@
 // Region sharding over several topovox-servers (see shard.h).
 #include "shard.h"
 
+#include "channel.h"
+
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
@@ -17,25 +19,14 @@
 
 namespace topovox::shard {
 
+using cli::open_channel;
+using cli::set_deadline;
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr size_t kInlineLimit = size_t{1} << 20;  // bigger scenes go by id, as remote.cpp does
 constexpr size_t kUploadPiece = size_t{1} << 20;
-
-std::shared_ptr<grpc::Channel> open_channel(const std::string& server) {
-  grpc::ChannelArguments ch;
-  ch.SetMaxReceiveMessageSize(64 << 20);
-  ch.SetMaxSendMessageSize(64 << 20);
-  return grpc::CreateCustomChannel(server, grpc::InsecureChannelCredentials(), ch);
-}
-
-void set_deadline(grpc::ClientContext& ctx, double seconds) {
-  if (seconds > 0)
-    ctx.set_deadline(std::chrono::system_clock::now() +
-                     std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                         std::chrono::duration<double>(seconds)));
-}
 
 StatusCode to_code(grpc::StatusCode c) {
   switch (c) {
