@@ -30,7 +30,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr size_t kUploadThreshold = size_t{1} << 20;  // bigger scenes go by id
-constexpr size_t kUploadPiece = size_t{1} << 20;
 
 double since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
@@ -77,19 +76,10 @@ Error remote_error(const std::string& server, const grpc::Status& s) {
 // Uploads `bytes` (a serialized Scene) in pieces; returns the server's scene id.
 std::string upload(v1::Voxelizer::Stub& stub, const std::string& server, const std::string& bytes,
                    double deadline) {
-  grpc::ClientContext ctx;
-  set_deadline(ctx, deadline);
-  v1::UploadSceneResponse response;
-  auto writer = stub.UploadScene(&ctx, &response);
-  v1::UploadSceneRequest part;
-  for (size_t off = 0; off < bytes.size(); off += kUploadPiece) {
-    part.set_scene_part(bytes.substr(off, kUploadPiece));
-    if (!writer->Write(part)) break;  // the server ended the call: Finish says why
-  }
-  writer->WritesDone();
-  const grpc::Status s = writer->Finish();
+  grpc::Status s;
+  const std::string id = cli::upload_scene(stub, bytes, deadline, &s);
   if (!s.ok()) throw remote_error(server, s);
-  return response.scene_id();
+  return id;
 }
 
 struct StreamResult {

@@ -26,7 +26,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr size_t kInlineLimit = size_t{1} << 20;  // bigger scenes go by id, as remote.cpp does
-constexpr size_t kUploadPiece = size_t{1} << 20;
 
 StatusCode to_code(grpc::StatusCode c) {
   switch (c) {
@@ -109,22 +108,6 @@ Attempt stream_region(v1::Voxelizer::Stub& stub, const v1::VoxelizeRequest& requ
       a.malformed = "the summary's brick count differs from the bricks sent";
   }
   return a;
-}
-
-std::string upload(v1::Voxelizer::Stub& stub, const std::string& bytes, double deadline,
-                   grpc::Status* status) {
-  grpc::ClientContext ctx;
-  set_deadline(ctx, deadline);
-  v1::UploadSceneResponse response;
-  auto writer = stub.UploadScene(&ctx, &response);
-  v1::UploadSceneRequest part;
-  for (size_t off = 0; off < bytes.size(); off += kUploadPiece) {
-    part.set_scene_part(bytes.substr(off, kUploadPiece));
-    if (!writer->Write(part)) break;
-  }
-  writer->WritesDone();
-  *status = writer->Finish();
-  return response.scene_id();
 }
 
 bool same_grid(const Grid& a, const Grid& b) {
@@ -211,7 +194,7 @@ int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene_in,
       Attempt a = stream_region(*stubs[pick], request, args.deadline_seconds);
       if (by_id && a.status.error_code() == grpc::StatusCode::NOT_FOUND && !a.got_header) {
         grpc::Status up;
-        upload(*stubs[pick], bytes, args.deadline_seconds, &up);
+        cli::upload_scene(*stubs[pick], bytes, args.deadline_seconds, &up);
         if (up.ok())
           a = stream_region(*stubs[pick], request, args.deadline_seconds);
         else

@@ -381,11 +381,9 @@ class FamilyEngine final : public TileEngine {
   // one interval, found in closed form, so only lines that cross are visited.
   void quadric_lines(const LatticeShape& s, const LineFamily& f, const TileJob& job, TileGrid& out,
                      const CancelToken* cancel) const {
-    const int w = f.w, a = f.a, b = f.b;
-    const double wl = std::max(s.lo[w], double(job.origin[w]) - 1);
-    const double wh = std::min(s.hi[w], double(job.origin[w] + job.size[w]) + 1);
-    if (wl > wh) return;
-    double D[3];
+    const int a = f.a, b = f.b;
+    double wl, wh, D[3];
+    if (!w_range(s, f, job, wl, wh)) return;
     f.direction(D);
     const double* Q = s.Q;
     auto qf = [&](const double u[3], const double v[3]) {  // u^T Q v
@@ -451,6 +449,15 @@ class FamilyEngine final : public TileEngine {
     }
   }
 
+  // The w range [wl, wh] where the shape's crossings can mark voxels of the tile (a voxel of
+  // slack).
+  static bool w_range(const LatticeShape& s, const LineFamily& f, const TileJob& job, double& wl,
+                      double& wh) {
+    wl = std::max(s.lo[f.w], double(job.origin[f.w]) - 1);
+    wh = std::min(s.hi[f.w], double(job.origin[f.w] + job.size[f.w]) + 1);
+    return wl <= wh;
+  }
+
   // Line coordinates [l, h] along `axis` (a or b of f) whose line meets the shape's and the tile's
   // range on that axis (grown by a voxel) for some w in [wl, wh]: x + offset + d * w in range.
   static bool line_range(const LatticeShape& s, const LineFamily& f, const TileJob& job, int axis,
@@ -467,11 +474,9 @@ class FamilyEngine final : public TileEngine {
   // the surface's normal.
   void shape_lines(const LatticeShape& s, const LineFamily& f, const TileJob& job, TileGrid& out,
                    const CancelToken* cancel) const {
-    const int w = f.w, a = f.a, b = f.b;
-    const double wl = std::max(s.lo[w], double(job.origin[w]) - 1);
-    const double wh = std::min(s.hi[w], double(job.origin[w] + job.size[w]) + 1);
-    if (wl > wh) return;
-    double D[3];
+    const int a = f.a, b = f.b;
+    double wl, wh, D[3];
+    if (!w_range(s, f, job, wl, wh)) return;
     f.direction(D);
     double xl, xh, yl, yh;
     if (!line_range(s, f, job, a, f.da, wl, wh, xl, xh) ||
@@ -497,7 +502,7 @@ class FamilyEngine final : public TileEngine {
     // than it saves: the boxes' reach grows the shell of kept blocks past their size.)
     auto block_box = [&](int64_t xb, int64_t xe, int64_t yb, int64_t ye) {
       double lo[3], hi[3];
-      lo[w] = wl - 1, hi[w] = wh + 1;
+      lo[f.w] = wl - 1, hi[f.w] = wh + 1;
       lo[a] = double(xb) + f.offset(a) + std::min(f.da * wl, f.da * wh) - 1;
       hi[a] = double(xe) + f.offset(a) + std::max(f.da * wl, f.da * wh) + 1;
       lo[b] = double(yb) + f.offset(b) + std::min(f.db * wl, f.db * wh) - 1;
