@@ -325,6 +325,24 @@ class VoxelizerService final : public v1::Voxelizer::CallbackService {
 
 namespace {
 
+// A job's deadline: the client's, or the server's maximum job time after arrival if earlier.
+Clock::time_point job_deadline(const grpc::CallbackServerContext& context,
+                               Clock::time_point arrived, double max_job_seconds) {
+  const auto client = context.deadline();
+  const auto sys_now = std::chrono::system_clock::now();
+  Clock::time_point d = arrived + std::chrono::duration_cast<Clock::duration>(
+                                      std::chrono::duration<double>(max_job_seconds));
+  if (client < sys_now + std::chrono::hours(24 * 365))
+    d = std::min(d, arrived + std::chrono::duration_cast<Clock::duration>(client - sys_now));
+  return d;
+}
+
+// The refusal of a job over the max_jobs / max_queued limits.
+std::string jobs_full_message(const ServerConfig& c) {
+  return "max_jobs: " + std::to_string(c.max_jobs) + " jobs running and " +
+         std::to_string(c.max_queued) + " queued; retry later";
+}
+
 // --- Voxelize -----------------------------------------------------------------------------------
 
 // One Voxelize call. The reactor only flips flags; the job's worker thread does everything else
@@ -342,21 +360,12 @@ class VoxelizeCall final : public grpc::ServerWriteReactor<v1::VoxelizeResponse>
     }
     if (!service_->slots().try_enqueue()) {
       service_->count_refused();
-      const std::string msg = "max_jobs: " + std::to_string(service_->config().max_jobs) +
-                              " jobs running and " + std::to_string(service_->config().max_queued) +
-                              " queued; retry later";
+      const std::string msg = jobs_full_message(service_->config());
       log_refusal("RESOURCE_EXHAUSTED", msg);
       Finish({grpc::StatusCode::RESOURCE_EXHAUSTED, msg});
       return;
     }
-    // Deadline: the client's, or the server's maximum job time if that is earlier.
-    const auto client = context_->deadline();
-    const auto sys_now = std::chrono::system_clock::now();
-    deadline_ = arrived_ + std::chrono::duration_cast<Clock::duration>(
-                               std::chrono::duration<double>(service_->config().max_job_seconds));
-    if (client < sys_now + std::chrono::hours(24 * 365))
-      deadline_ = std::min(
-          deadline_, arrived_ + std::chrono::duration_cast<Clock::duration>(client - sys_now));
+    deadline_ = job_deadline(*context_, arrived_, service_->config().max_job_seconds);
     token_.set_deadline(deadline_);
     service_->spawn([this] { run(); });
   }
@@ -732,19 +741,10 @@ class RasterizeCall final : public grpc::ServerWriteReactor<v1::RasterizeRespons
     }
     if (!service_->slots().try_enqueue()) {
       service_->count_refused();
-      finish_now({StatusCode::kResourceExhausted,
-                  "max_jobs: " + std::to_string(service_->config().max_jobs) +
-                      " jobs running and " + std::to_string(service_->config().max_queued) +
-                      " queued; retry later"});
+      finish_now({StatusCode::kResourceExhausted, jobs_full_message(service_->config())});
       return;
     }
-    const auto client = context->deadline();
-    const auto sys_now = std::chrono::system_clock::now();
-    deadline_ = arrived_ + std::chrono::duration_cast<Clock::duration>(
-                               std::chrono::duration<double>(service_->config().max_job_seconds));
-    if (client < sys_now + std::chrono::hours(24 * 365))
-      deadline_ = std::min(
-          deadline_, arrived_ + std::chrono::duration_cast<Clock::duration>(client - sys_now));
+    deadline_ = job_deadline(*context, arrived_, service_->config().max_job_seconds);
     token_.set_deadline(deadline_);
     service_->spawn([this] { run(); });
   }
