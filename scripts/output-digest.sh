@@ -19,7 +19,7 @@ mkdir -p "$work"
 src=$(pwd)
 
 # A mixed scene: analytic primitives, 1D curves, tubes, a subdivision cage, instances.
-cat > "$work/tet.off" <<'OFF'
+cat > "$work/tet.off" <<'MESH'
 OFF
 4 4 0
 0 0 0
@@ -30,7 +30,7 @@ OFF
 3 0 1 3
 3 0 3 2
 3 1 2 3
-OFF
+MESH
 cat > "$work/mixed.json" <<'JSON'
 {"geometry": [
   {"type": "sphere", "radius": 0.45, "center": [0, 0, 0]},
@@ -134,7 +134,7 @@ for t in crosshair-2d cross-diagonal diamond square single-diagonal-2d foam-2d t
     -o "$work/raster-$t.png"
 done
 run raster-color rasterize "$work/drawing.svg" --size 200 --color -o "$work/raster-color.txt" \
-  -o "$work/raster-color.tif"
+  -o "$work/raster-color.png" -o "$work/raster-color.exr"
 
 cd "$work"
 for f in $(ls | grep -v -e '\.log$' -e '\.json$' -e '\.svg$' -e '^tet.off$' | sort); do
