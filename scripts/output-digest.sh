@@ -4,8 +4,8 @@
 # Two builds that must behave the same print the same lines:
 #   scripts/output-digest.sh build-old > old.txt; scripts/output-digest.sh build-new > new.txt
 #   diff old.txt new.txt
-# .vdb files carry a random UUID, so they are compared through `topovox` reading nothing of them:
-# their digest is taken of the file with the 16-byte UUID field blanked (offset found by name).
+# .vdb files carry a random UUID: their digest is taken with the UUID blanked. TIFF and EXR store
+# the time of writing, so the 2D outputs are .txt and .png.
 # Usage: scripts/output-digest.sh [BUILD_DIR] [WORK_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -15,7 +15,14 @@ cli=$build/client/topovox
 data=$build/testdata
 [ -x "$cli" ] || { echo "output-digest: $cli is missing (build first)" >&2; exit 2; }
 [ -f "$data/bunny00.off" ] || { echo "output-digest: $data/bunny00.off is missing (configure the tests)" >&2; exit 2; }
+# A work directory this script made before is emptied; any other must be empty or absent.
+if [ -f "$work/.output-digest" ]; then rm -rf "$work"; fi
+if [ -d "$work" ] && [ -n "$(ls -A "$work")" ]; then
+  echo "output-digest: $work is not empty" >&2
+  exit 2
+fi
 mkdir -p "$work"
+touch "$work/.output-digest"
 src=$(pwd)
 
 # A mixed scene: analytic primitives, 1D curves, tubes, a subdivision cage, instances.
@@ -134,7 +141,7 @@ for t in crosshair-2d cross-diagonal diamond square single-diagonal-2d foam-2d t
     -o "$work/raster-$t.png"
 done
 run raster-color rasterize "$work/drawing.svg" --size 200 --color -o "$work/raster-color.txt" \
-  -o "$work/raster-color.png" -o "$work/raster-color.exr"
+  -o "$work/raster-color.png"
 
 cd "$work"
 for f in $(ls | grep -v -e '\.log$' -e '\.json$' -e '\.svg$' -e '^tet.off$' | sort); do
