@@ -50,6 +50,7 @@ endif()
 # (format-check fails on drift; CI runs it).
 file(GLOB_RECURSE TOPOVOX_FORMAT_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/core/*.h ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/proto/*.h ${CMAKE_CURRENT_SOURCE_DIR}/proto/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/client/*.h ${CMAKE_CURRENT_SOURCE_DIR}/client/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/server/*.h ${CMAKE_CURRENT_SOURCE_DIR}/server/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.h ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.cpp

@@ -14,7 +14,7 @@ target_link_libraries(topovox_split_mesh PRIVATE topovox::io topovox::warnings)
 
 # The service benchmark (bench/service.sh): remote against in-process, first chunk, small requests.
 add_executable(topovox_service_bench service_bench.cpp)
-target_link_libraries(topovox_service_bench PRIVATE topovox::service topovox::io gRPC::grpc++
+target_link_libraries(topovox_service_bench PRIVATE topovox::client_rpc topovox::io
   topovox::warnings)
 
 # The rasterize floor: 10,000 random cubic Beziers on 4096^2 with crosshair-2d.

@@ -1,8 +1,6 @@
 // Service benchmark against a running topovox-server: a big job remote end to end (scene already
 // uploaded) against the in-process engine in the same run, time to first chunk, and the rate
 // and tail latency of small requests by id. Prints one "key value" line per figure.
-#include <grpcpp/grpcpp.h>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -11,10 +9,12 @@
 #include <thread>
 #include <vector>
 
+#include "topovox/client/rpc.h"
 #include "topovox/io/mesh_io.h"
-#include "topovox/service/wire.h"
 #include "topovox/v1/voxelizer.grpc.pb.h"
 #include "topovox/voxelize.h"
+#include "topovox/wire/scene.h"
+#include "topovox/wire/voxelize_stream.h"
 
 namespace {
 
@@ -26,28 +26,17 @@ double since(Clock::time_point t) {
 }
 
 std::unique_ptr<v1::Voxelizer::Stub> stub_for(const std::string& server) {
-  grpc::ChannelArguments args;
-  args.SetMaxReceiveMessageSize(64 << 20);
-  args.SetMaxSendMessageSize(64 << 20);
-  args.SetInt("grpc.use_local_subchannel_pool", 1);  // one connection per client
-  return v1::Voxelizer::NewStub(
-      grpc::CreateCustomChannel(server, grpc::InsecureChannelCredentials(), args));
+  client::ChannelOptions options;
+  options.own_connection = true;  // one connection per client
+  return v1::Voxelizer::NewStub(client::open_channel(server, options));
 }
 
 std::string upload(v1::Voxelizer::Stub& stub, const Mesh& mesh) {
-  const std::string bytes = service::scene_to_proto({mesh}).SerializeAsString();
-  grpc::ClientContext ctx;
-  v1::UploadSceneResponse resp;
-  auto w = stub.UploadScene(&ctx, &resp);
-  v1::UploadSceneRequest part;
-  for (size_t off = 0; off < bytes.size(); off += 1 << 20) {
-    part.set_scene_part(bytes.substr(off, 1 << 20));
-    w->Write(part);
-  }
-  w->WritesDone();
-  const grpc::Status s = w->Finish();
+  std::string id;
+  const grpc::Status s =
+      client::upload_scene(stub, wire::scene_to_proto({mesh}).SerializeAsString(), 0, &id);
   if (!s.ok()) throw Error(StatusCode::kInternal, "upload: " + s.error_message());
-  return resp.scene_id();
+  return id;
 }
 
 struct Timed {
@@ -65,25 +54,17 @@ Timed voxelize_by_id(v1::Voxelizer::Stub& stub, const std::string& id, int64_t r
   Timed t;
   const auto t0 = Clock::now();
   grpc::ClientContext ctx;
-  auto reader = stub.Voxelize(&ctx, req);
-  v1::VoxelizeResponse msg;
-  VoxelSet set;
-  std::optional<service::ChunkDecoder> dec;
-  while (reader->Read(&msg)) {
-    if (msg.has_header()) {
-      Grid g;
-      service::grid_from_proto(msg.header().grid(), &g);
-      set = VoxelSet(g);
-      dec.emplace(set);
-    } else if (msg.has_chunk()) {
-      if (t.first_chunk == 0) t.first_chunk = since(t0);
-      dec->add(msg.chunk());
-    }
-  }
-  const grpc::Status s = reader->Finish();
+  wire::VoxelizeStreamReader stream;
+  const grpc::Status s =
+      client::read_voxelize(stub, ctx, req, stream, [&](const v1::VoxelizeResponse& m) {
+        if (m.has_chunk() && t.first_chunk == 0) t.first_chunk = since(t0);
+      });
   if (!s.ok()) throw Error(StatusCode::kInternal, "voxelize: " + s.error_message());
+  if (Status bad = stream.finish(); !bad.ok())
+    throw Error(StatusCode::kInternal,
+                "voxelize: the server's stream is malformed: " + bad.message());
   t.total = since(t0);
-  t.voxels = set.voxel_count();
+  t.voxels = stream.voxels().voxel_count();
   return t;
 }
 

@@ -1,10 +1,12 @@
 # topovox: the command-line client (in-process engine by default, --server for a topovox-server).
-add_executable(topovox main.cpp cli_args.cpp remote.cpp shard.cpp rasterize.cpp)
-target_link_libraries(topovox PRIVATE topovox::core topovox::io topovox::service
-  topovox::warnings)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
+add_subdirectory(rpc)
+
+add_executable(topovox main.cpp cli_args.cpp remote.cpp shard.cpp rasterize.cpp stats_json.cpp)
+target_link_libraries(topovox PRIVATE topovox::core topovox::io topovox::client_rpc
+  nlohmann_json::nlohmann_json topovox::warnings)
 
 # topovox-load: the load generator for topovox-server (client/load/).
-find_package(nlohmann_json 3 CONFIG REQUIRED)
 add_executable(topovox-load load/main.cpp cli_args.cpp)
-target_link_libraries(topovox-load PRIVATE topovox::core topovox::io topovox::service
-  gRPC::grpc++ nlohmann_json::nlohmann_json topovox::warnings)
+target_link_libraries(topovox-load PRIVATE topovox::core topovox::io topovox::wire gRPC::grpc++
+  nlohmann_json::nlohmann_json topovox::warnings)

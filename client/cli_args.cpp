@@ -32,6 +32,12 @@ class ArgCursor {
 
 }  // namespace
 
+std::string joined(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
+  return out;
+}
+
 int64_t parse_int(const std::string& flag, const std::string& text, int64_t lo, int64_t hi) {
   int64_t v = 0;
   const char* end = text.data() + text.size();

@@ -42,6 +42,9 @@ struct VerifyArgs {
 VoxelizeArgs parse_voxelize(const std::vector<std::string>& args);
 VerifyArgs parse_verify(const std::vector<std::string>& args);
 
+// "a, b, c": the outputs as the summary lines list them.
+std::string joined(const std::vector<std::string>& items);
+
 // Parsers for one value; `flag` names it in errors.
 int64_t parse_int(const std::string& flag, const std::string& text, int64_t lo, int64_t hi);
 double parse_double(const std::string& flag, const std::string& text);

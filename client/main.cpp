@@ -4,7 +4,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <fstream>
 #include <string>
 #include <vector>
 
@@ -12,6 +11,7 @@
 #include "progress.h"
 #include "rasterize.h"
 #include "remote.h"
+#include "stats_json.h"
 #include "topovox/io/mesh_io.h"
 #include "topovox/io/scene_io.h"
 #include "topovox/io/voxel_io.h"
@@ -105,11 +105,11 @@ using cli::ProgressBar;
 int run_voxelize(const std::vector<std::string>& argv) {
   const auto t0 = Clock::now();
   cli::VoxelizeArgs args = cli::parse_voxelize(argv);
-  if (!args.server.empty()) return remote::run_voxelize(args);
   for (const std::string& out : args.outputs)
     if (!io::is_voxel_output(out))
       throw Error(StatusCode::kInvalidArgument,
                   "-o " + out + ": unknown output format (use .binvox .vdb .vox .ply .ijk .png)");
+  if (!args.server.empty()) return remote::run_voxelize(args);
   io::ImportStats import;
   Scene scene;
   const bool is_scene = args.input.size() > 5 && args.input.ends_with(".json");
@@ -131,8 +131,6 @@ int run_voxelize(const std::vector<std::string>& argv) {
   const double write_s = since(tw), total_s = since(t0);
 
   if (!args.quiet) {
-    std::string outs;
-    for (const std::string& o : args.outputs) outs += (outs.empty() ? "" : ", ") + o;
     std::printf(
         "topovox: %llu voxels in %llu bricks, grid %lldx%lldx%lld, target %s, engine %s: "
         "%.3f s (%.1f M voxels/s); total %.3f s -> %s\n",
@@ -141,32 +139,29 @@ int run_voxelize(const std::vector<std::string>& argv) {
         static_cast<long long>(grid.dims[1]), static_cast<long long>(grid.dims[2]),
         std::string(target_info(args.options.target).name).c_str(), engine_name(stats.engine_used),
         stats.seconds, double(stats.voxels) / std::max(1e-9, stats.seconds) / 1e6, total_s,
-        outs.c_str());
+        cli::joined(args.outputs).c_str());
   }
   if (!args.quiet && !stats.dimensions.empty())
     std::printf("topovox: effective dimensions: %s\n", stats.dimensions.c_str());
-  if (!args.stats_json.empty()) {
-    std::ofstream js(args.stats_json);
-    char buf[1024];
-    std::snprintf(
-        buf, sizeof buf,
-        "{\"input\": \"%s\", \"triangles\": %zu, \"target\": \"%s\", \"engine\": \"%s\", "
-        "\"dims\": [%lld, %lld, %lld], \"voxel_size\": %.17g, \"voxels\": %llu, "
-        "\"bricks\": %llu, \"tiles\": %llu, \"rays\": %llu, \"hits\": %llu, "
-        "\"load_seconds\": %.6f, \"setup_seconds\": %.6f, \"engine_seconds\": %.6f, "
-        "\"write_seconds\": %.6f, \"total_seconds\": %.6f, \"peak_rss_mib\": %.1f}\n",
-        args.input.c_str(), import.triangles,
-        std::string(target_info(args.options.target).name).c_str(), engine_name(stats.engine_used),
-        static_cast<long long>(grid.dims[0]), static_cast<long long>(grid.dims[1]),
-        static_cast<long long>(grid.dims[2]), grid.voxel_size,
-        static_cast<unsigned long long>(stats.voxels),
-        static_cast<unsigned long long>(stats.bricks), static_cast<unsigned long long>(stats.tiles),
-        static_cast<unsigned long long>(stats.rays), static_cast<unsigned long long>(stats.hits),
-        load_s, stats.setup_seconds, stats.seconds, write_s, total_s, peak_rss_mib());
-    js << buf;
-    if (!js)
-      throw Error(StatusCode::kInternal, "--stats-json " + args.stats_json + ": cannot write");
-  }
+  if (!args.stats_json.empty())
+    cli::write_stats_json(args.stats_json,
+                          {{"input", args.input},
+                           {"triangles", import.triangles},
+                           {"target", std::string(target_info(args.options.target).name)},
+                           {"engine", engine_name(stats.engine_used)},
+                           {"dims", grid.dims},
+                           {"voxel_size", grid.voxel_size},
+                           {"voxels", stats.voxels},
+                           {"bricks", stats.bricks},
+                           {"tiles", stats.tiles},
+                           {"rays", stats.rays},
+                           {"hits", stats.hits},
+                           {"load_seconds", load_s},
+                           {"setup_seconds", stats.setup_seconds},
+                           {"engine_seconds", stats.seconds},
+                           {"write_seconds", write_s},
+                           {"total_seconds", total_s},
+                           {"peak_rss_mib", peak_rss_mib()}});
   return 0;
 }
 

@@ -4,10 +4,10 @@
 
 #include <chrono>
 #include <cstdio>
-#include <fstream>
 
 #include "cli_args.h"
 #include "remote.h"
+#include "stats_json.h"
 #include "topovox/io/path_io.h"
 #include "topovox/raster2d.h"
 
@@ -45,17 +45,19 @@ options:
   throw Error(StatusCode::kInvalidArgument, message);
 }
 
-}  // namespace
-
-int run_rasterize(const std::vector<std::string>& args) {
-  using Clock = std::chrono::steady_clock;
-  const auto t0 = Clock::now();
+// The command line of `topovox rasterize`, every value checked.
+struct RasterArgs {
   std::string input, stats_json, paint = "auto", fill_rule, server;
   double deadline = 0;
   std::vector<std::string> outputs;
   int width = 0, height = 0;
   bool color = false, quiet = false;
+  bool help = false;  // --help came before anything wrong: print the usage, nothing else
   raster2d::RasterOptions options;
+};
+
+RasterArgs parse_raster_args(const std::vector<std::string>& args) {
+  RasterArgs r;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> const std::string& {
@@ -63,17 +65,17 @@ int run_rasterize(const std::vector<std::string>& args) {
       return args[++i];
     };
     if (a == "--help" || a == "-h") {
-      std::fputs(kRasterUsage, stdout);
-      return 0;
+      r.help = true;
+      return r;
     } else if (a == "-o" || a == "--output") {
-      outputs.push_back(value());
+      r.outputs.push_back(value());
     } else if (a == "--size") {
       const std::string v = value();
       const size_t x = v.find('x');
-      width = int(parse_int(a, v.substr(0, x), 1, raster2d::kMaxRasterSide));
-      height = x == std::string::npos
-                   ? width
-                   : int(parse_int(a, v.substr(x + 1), 1, raster2d::kMaxRasterSide));
+      r.width = int(parse_int(a, v.substr(0, x), 1, raster2d::kMaxRasterSide));
+      r.height = x == std::string::npos
+                     ? r.width
+                     : int(parse_int(a, v.substr(x + 1), 1, raster2d::kMaxRasterSide));
     } else if (a == "--target" || a == "-t") {
       const std::string name = value();
       const auto t = raster2d::parse_target2d(name);
@@ -83,108 +85,126 @@ int run_rasterize(const std::vector<std::string>& args) {
           names += (names.empty() ? "" : ", ") + std::string(info.name);
         usage(a + ": unknown 2D target '" + name + "' (one of " + names + ")");
       }
-      options.target = *t;
+      r.options.target = *t;
     } else if (a == "--paint") {
-      paint = value();
-      if (paint != "auto" && paint != "stroke" && paint != "fill")
-        usage(a + ": must be auto, stroke or fill, got '" + paint + "'");
+      r.paint = value();
+      if (r.paint != "auto" && r.paint != "stroke" && r.paint != "fill")
+        usage(a + ": must be auto, stroke or fill, got '" + r.paint + "'");
     } else if (a == "--fill-rule") {
-      fill_rule = value();
-      if (fill_rule != "nonzero" && fill_rule != "evenodd")
-        usage(a + ": must be nonzero or evenodd, got '" + fill_rule + "'");
+      r.fill_rule = value();
+      if (r.fill_rule != "nonzero" && r.fill_rule != "evenodd")
+        usage(a + ": must be nonzero or evenodd, got '" + r.fill_rule + "'");
     } else if (a == "--color" || a == "--colour") {
-      color = true;
+      r.color = true;
     } else if (a == "--seed") {
-      options.foam_seed = uint64_t(parse_int(a, value(), 0, INT64_MAX));
+      r.options.foam_seed = uint64_t(parse_int(a, value(), 0, INT64_MAX));
     } else if (a == "--threads") {
-      options.threads = int(parse_int(a, value(), 0, 4096));
+      r.options.threads = int(parse_int(a, value(), 0, 4096));
     } else if (a == "--max-pixels") {
-      options.max_image_pixels = uint64_t(parse_int(a, value(), 1, INT64_MAX));
+      r.options.max_image_pixels = uint64_t(parse_int(a, value(), 1, INT64_MAX));
     } else if (a == "--server") {
-      server = value();
+      r.server = value();
     } else if (a == "--deadline") {
-      deadline = parse_double(a, value());
+      r.deadline = parse_double(a, value());
     } else if (a == "--stats-json") {
-      stats_json = value();
+      r.stats_json = value();
     } else if (a == "--quiet") {
-      quiet = true;
+      r.quiet = true;
     } else if (!a.empty() && a[0] == '-') {
       usage("unknown option '" + a + "' (see topovox rasterize --help)");
-    } else if (input.empty()) {
-      input = a;
+    } else if (r.input.empty()) {
+      r.input = a;
     } else {
-      usage("more than one INPUT ('" + input + "' and '" + a + "')");
+      usage("more than one INPUT ('" + r.input + "' and '" + a + "')");
     }
   }
-  if (input.empty()) usage("missing INPUT (see topovox rasterize --help)");
-  if (outputs.empty()) usage("-o: at least one output is needed");
-  if (width == 0) usage("--size: missing (e.g. --size 512 or --size 640x480)");
-  for (const std::string& o : outputs)
+  if (r.input.empty()) usage("missing INPUT (see topovox rasterize --help)");
+  if (r.outputs.empty()) usage("-o: at least one output is needed");
+  if (r.width == 0) usage("--size: missing (e.g. --size 512 or --size 640x480)");
+  for (const std::string& o : r.outputs)
     if (!io::is_raster_output(o))
       usage("-o " + o + ": unknown output format (use .png .tif .tiff .exr .txt)");
-  if (uint64_t(width) * uint64_t(height) > options.max_image_pixels)
+  if (uint64_t(r.width) * uint64_t(r.height) > r.options.max_image_pixels)
     throw Error(StatusCode::kResourceExhausted,
-                "--size: " + std::to_string(width) + "x" + std::to_string(height) +
-                    " is over --max-pixels " + std::to_string(options.max_image_pixels));
+                "--size: " + std::to_string(r.width) + "x" + std::to_string(r.height) +
+                    " is over --max-pixels " + std::to_string(r.options.max_image_pixels));
 
-  io::PathImport imported = io::load_paths(input, width, height);
+  return r;
+}
+
+// The paths of r.input fitted to the image, with --paint and --fill-rule applied.
+raster2d::RasterInput load_input(const RasterArgs& r) {
+  io::PathImport imported = io::load_paths(r.input, r.width, r.height);
   for (const std::string& w : imported.warnings)
-    std::fprintf(stderr, "topovox rasterize: warning: %s: unsupported: %s\n", input.c_str(),
+    std::fprintf(stderr, "topovox rasterize: warning: %s: unsupported: %s\n", r.input.c_str(),
                  w.c_str());
   raster2d::RasterInput in;
-  in.width = width;
-  in.height = height;
+  in.width = r.width;
+  in.height = r.height;
   in.paths = std::move(imported.paths);
   for (raster2d::Path& p : in.paths) {
-    if (paint == "stroke") {
+    if (r.paint == "stroke") {
       p.fill = false;
       p.stroke = true;
       p.stroke_width = 0;
-    } else if (paint == "fill") {
+    } else if (r.paint == "fill") {
       p.fill = true;
       p.stroke = false;
     }
-    if (!fill_rule.empty())
+    if (!r.fill_rule.empty())
       p.fill_rule =
-          fill_rule == "nonzero" ? raster2d::FillRule::kNonZero : raster2d::FillRule::kEvenOdd;
+          r.fill_rule == "nonzero" ? raster2d::FillRule::kNonZero : raster2d::FillRule::kEvenOdd;
   }
+  return in;
+}
+
+}  // namespace
+
+int run_rasterize(const std::vector<std::string>& args) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  const RasterArgs r = parse_raster_args(args);
+  if (r.help) {
+    std::fputs(kRasterUsage, stdout);
+    return 0;
+  }
+  const raster2d::RasterInput in = load_input(r);
+  raster2d::RasterOptions options = r.options;
   const double load_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  options.path_index = color;
-  const raster2d::RasterResult result = server.empty()
+  options.path_index = r.color;
+  const raster2d::RasterResult result = r.server.empty()
                                             ? raster2d::rasterize(in, options)
-                                            : remote::rasterize(server, in, options, deadline);
+                                            : remote::rasterize(r.server, in, options, r.deadline);
 
   const auto tw = Clock::now();
   io::RasterWriteOptions wo;
-  wo.color = color;
+  wo.color = r.color;
   for (const raster2d::Path& p : in.paths) wo.path_colors.push_back(p.color);
-  for (const std::string& o : outputs) io::write_raster(o, result, wo);
+  for (const std::string& o : r.outputs) io::write_raster(o, result, wo);
   const double write_s = std::chrono::duration<double>(Clock::now() - tw).count();
   const double total_s = std::chrono::duration<double>(Clock::now() - t0).count();
   const std::string target(raster2d::target2d_info(options.target).name);
-  if (!quiet)
+  if (!r.quiet)
     std::printf(
         "topovox: %zu pixels from %zu paths (%llu segments, %llu crossings), %dx%d, target %s: "
         "%.3f s raster, %.3f s write, %.3f s total\n",
         result.pixels.size(), in.paths.size(),
         static_cast<unsigned long long>(result.stats.segments),
-        static_cast<unsigned long long>(result.stats.crossings), width, height, target.c_str(),
+        static_cast<unsigned long long>(result.stats.crossings), r.width, r.height, target.c_str(),
         result.stats.seconds, write_s, total_s);
-  if (!stats_json.empty()) {
-    std::ofstream js(stats_json);
-    char buf[768];
-    std::snprintf(buf, sizeof buf,
-                  "{\"input\": \"%s\", \"width\": %d, \"height\": %d, \"target\": \"%s\", "
-                  "\"paths\": %zu, \"segments\": %llu, \"crossings\": %llu, \"pixels\": %zu, "
-                  "\"load_seconds\": %.6f, \"raster_seconds\": %.6f, \"write_seconds\": %.6f, "
-                  "\"total_seconds\": %.6f}\n",
-                  input.c_str(), width, height, target.c_str(), in.paths.size(),
-                  static_cast<unsigned long long>(result.stats.segments),
-                  static_cast<unsigned long long>(result.stats.crossings), result.pixels.size(),
-                  load_s, result.stats.seconds, write_s, total_s);
-    js << buf;
-    if (!js) throw Error(StatusCode::kInternal, "--stats-json " + stats_json + ": cannot write");
-  }
+  if (!r.stats_json.empty())
+    write_stats_json(r.stats_json, {{"input", r.input},
+                                    {"width", r.width},
+                                    {"height", r.height},
+                                    {"target", target},
+                                    {"paths", in.paths.size()},
+                                    {"segments", result.stats.segments},
+                                    {"crossings", result.stats.crossings},
+                                    {"pixels", result.pixels.size()},
+                                    {"load_seconds", load_s},
+                                    {"raster_seconds", result.stats.seconds},
+                                    {"write_seconds", write_s},
+                                    {"total_seconds", total_s}});
   return 0;
 }
 

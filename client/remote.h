@@ -12,9 +12,10 @@
 
 namespace topovox::remote {
 
-// Voxelizes args.input on args.server and writes args.outputs (atomically, after the summary).
-// Scenes over 1 MiB, or any with args.upload, go by id: the client first asks for the scene's
-// content hash and uploads it (in 1 MiB pieces) only if the server does not have it.
+// Voxelizes args.input on args.server and writes args.outputs (atomically, after the summary;
+// the caller has checked their formats). Scenes over client::kInlineSceneLimit (1 MiB), or any
+// with args.upload, go by id: the client first asks for the scene's content hash and uploads it
+// (in 1 MiB pieces) only if the server does not have it.
 // Throws Error with the server's status turned into a clear message.
 int run_voxelize(const cli::VoxelizeArgs& args);
 

@@ -1,8 +1,6 @@
 // Region sharding over several topovox-servers (see shard.h).
 #include "shard.h"
 
-#include "channel.h"
-
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
@@ -10,39 +8,22 @@
 #include <chrono>
 #include <cstdio>
 #include <mutex>
-#include <optional>
 #include <thread>
 
+#include "stats_json.h"
+#include "topovox/client/rpc.h"
 #include "topovox/io/voxel_io.h"
-#include "topovox/service/wire.h"
 #include "topovox/v1/voxelizer.grpc.pb.h"
+#include "topovox/wire/grpc_status.h"
+#include "topovox/wire/job.h"
+#include "topovox/wire/scene.h"
+#include "topovox/wire/voxelize_stream.h"
 
 namespace topovox::shard {
-
-using cli::open_channel;
-using cli::set_deadline;
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr size_t kInlineLimit = size_t{1} << 20;  // bigger scenes go by id, as remote.cpp does
-
-StatusCode to_code(grpc::StatusCode c) {
-  switch (c) {
-    case grpc::StatusCode::INVALID_ARGUMENT:
-      return StatusCode::kInvalidArgument;
-    case grpc::StatusCode::NOT_FOUND:
-      return StatusCode::kNotFound;
-    case grpc::StatusCode::RESOURCE_EXHAUSTED:
-      return StatusCode::kResourceExhausted;
-    case grpc::StatusCode::DEADLINE_EXCEEDED:
-      return StatusCode::kDeadlineExceeded;
-    case grpc::StatusCode::CANCELLED:
-      return StatusCode::kCancelled;
-    default:
-      return StatusCode::kInternal;
-  }
-}
 
 // Errors that the same request would get from every server: no point retrying elsewhere.
 bool is_final(grpc::StatusCode c) {
@@ -61,52 +42,23 @@ std::string region_name(const Region& r) {
 
 struct Attempt {
   grpc::Status status;
-  bool got_header = false;
   std::string malformed;  // non-empty: the stream broke the protocol
   Grid grid;
   VoxelSet voxels;
   v1::Summary summary;
 };
 
+// One region on one server (the scene uploaded there first when it lacks it).
 Attempt stream_region(v1::Voxelizer::Stub& stub, const v1::VoxelizeRequest& request,
-                      double deadline) {
+                      const std::string& scene_bytes, double deadline) {
   Attempt a;
-  grpc::ClientContext ctx;
-  set_deadline(ctx, deadline);
-  auto reader = stub.Voxelize(&ctx, request);
-  v1::VoxelizeResponse msg;
-  std::optional<service::ChunkDecoder> decoder;
-  bool summary = false;
-  while (a.malformed.empty() && reader->Read(&msg)) {
-    if (msg.has_header()) {
-      if (Status s = service::grid_from_proto(msg.header().grid(), &a.grid); !s.ok()) {
-        a.malformed = s.message();
-        break;
-      }
-      a.voxels = VoxelSet(a.grid);
-      decoder.emplace(a.voxels);
-      a.got_header = true;
-    } else if (msg.has_chunk()) {
-      if (!decoder) {
-        a.malformed = "a chunk before the header";
-        break;
-      }
-      if (Status s = decoder->add(msg.chunk()); !s.ok()) a.malformed = s.message();
-    } else if (msg.has_summary()) {
-      a.summary = msg.summary();
-      summary = true;
-    }
-  }
-  if (!a.malformed.empty()) ctx.TryCancel();
-  a.status = reader->Finish();
-  if (a.malformed.empty() && a.status.ok()) {
-    if (!summary || !decoder)
-      a.malformed = "the stream ended without a summary";
-    else if (Status s = decoder->finish(); !s.ok())
-      a.malformed = s.message();
-    else if (a.summary.bricks() != decoder->bricks())
-      a.malformed = "the summary's brick count differs from the bricks sent";
-  }
+  wire::VoxelizeStreamReader stream;
+  a.status = client::voxelize(stub, request, scene_bytes, deadline, stream);
+  if (!stream.error().ok() || (a.status.ok() && !stream.finish().ok()))
+    a.malformed = stream.error().message();
+  a.summary = stream.summary();
+  a.grid = stream.voxels().grid();
+  a.voxels = stream.take_voxels();
   return a;
 }
 
@@ -136,157 +88,167 @@ std::vector<Region> split_grid(const std::array<int64_t, 3>& dims, int tile, int
   return out;
 }
 
-int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene_in,
-                const v1::VoxelizeRequest& base) {
-  const auto t0 = Clock::now();
-  const std::vector<std::string>& servers = args.servers;
-  // The grid exactly as the servers decide it: the same gate on the same bounds.
-  service::JobSpec spec;
-  if (Status s = service::job_from_proto(base, topovox::scene_bounds(scene_in), {}, &spec); !s.ok())
-    throw Error(s.code(), "--server: " + s.message());
-  const int tile = spec.options.tile_size > 0 ? spec.options.tile_size : 128;
-  const std::vector<Region> regions = split_grid(spec.grid.dims, tile, args.shards);
+namespace {
 
-  const v1::Scene scene = service::to_proto(scene_in);
-  const std::string bytes = scene.SerializeAsString();
-  const bool by_id = args.upload || bytes.size() > kInlineLimit;
-  v1::VoxelizeRequest templ = base;
-  if (by_id)
-    templ.set_scene_id(service::content_hash(bytes));
-  else
-    *templ.mutable_scene() = scene;
+// The replicas as the regions' workers share them: a stub each, and which were seen down.
+class Replicas {
+ public:
+  explicit Replicas(const std::vector<std::string>& servers) : servers_(servers) {
+    for (const std::string& s : servers)
+      stubs_.push_back(v1::Voxelizer::NewStub(client::open_channel(s)));
+    down_.assign(servers.size(), false);
+  }
+  size_t size() const { return servers_.size(); }
+  const std::string& name(size_t i) const { return servers_[i]; }
+  v1::Voxelizer::Stub& stub(size_t i) { return *stubs_[i]; }
+  // The replica for a region's attempt: round-robin from the region's own, skipping those seen
+  // down (unless all are).
+  size_t pick(size_t region, size_t attempt) {
+    size_t pick = (region + attempt) % servers_.size();
+    std::lock_guard lock(mutex_);
+    for (size_t step = 0; step < servers_.size() && down_[pick]; ++step)
+      pick = (pick + 1) % servers_.size();
+    return pick;
+  }
+  void mark_down(size_t i) {
+    std::lock_guard lock(mutex_);
+    down_[i] = true;
+  }
 
-  std::vector<std::unique_ptr<v1::Voxelizer::Stub>> stubs;
-  for (const std::string& s : servers) stubs.push_back(v1::Voxelizer::NewStub(open_channel(s)));
-  std::mutex mutex;
-  std::vector<bool> down(servers.size(), false);
-  std::vector<Attempt> results(regions.size());
-  std::vector<std::string> failures(regions.size());
-  std::atomic<int> retries{0};
+ private:
+  const std::vector<std::string>& servers_;
+  std::vector<std::unique_ptr<v1::Voxelizer::Stub>> stubs_;
+  std::mutex mutex_;
+  std::vector<bool> down_;
+};
 
-  auto work = [&](size_t i) {
-    v1::VoxelizeRequest request = templ;
-    const Region& r = regions[i];
-    v1::VoxelBox* box = request.mutable_grid()->mutable_region();
-    box->set_lo_x(r.lo[0]);
-    box->set_lo_y(r.lo[1]);
-    box->set_lo_z(r.lo[2]);
-    box->set_hi_x(r.hi[0]);
-    box->set_hi_y(r.hi[1]);
-    box->set_hi_z(r.hi[2]);
-    request.set_request_id("shard-" + std::to_string(i) + "/" + std::to_string(regions.size()));
-    std::string last;
-    const size_t max_attempts = 2 * servers.size();
-    for (size_t attempt = 0; attempt < max_attempts; ++attempt) {
-      // The replica: round-robin from the region's own, skipping those seen down (unless all are).
-      size_t pick = (i + attempt) % servers.size();
-      {
-        std::lock_guard lock(mutex);
-        for (size_t step = 0; step < servers.size() && down[pick]; ++step)
-          pick = (pick + 1) % servers.size();
-      }
-      if (attempt > 0) {
-        ++retries;
-        // All replicas busy (RESOURCE_EXHAUSTED) or restarting: back off a little per round.
-        if (attempt >= servers.size())
-          std::this_thread::sleep_for(std::chrono::milliseconds(100 * (attempt / servers.size())));
-      }
-      Attempt a = stream_region(*stubs[pick], request, args.deadline_seconds);
-      if (by_id && a.status.error_code() == grpc::StatusCode::NOT_FOUND && !a.got_header) {
-        grpc::Status up;
-        cli::upload_scene(*stubs[pick], bytes, args.deadline_seconds, &up);
-        if (up.ok())
-          a = stream_region(*stubs[pick], request, args.deadline_seconds);
-        else
-          a.status = up;
-      }
-      if (a.malformed.empty() && a.status.ok()) {
-        results[i] = std::move(a);
-        return;
-      }
-      last = "--server " + servers[pick] + ": " +
-             (a.malformed.empty() ? a.status.error_message()
-                                  : "the server's stream is malformed: " + a.malformed);
-      if (a.malformed.empty() && is_final(a.status.error_code())) {
-        std::lock_guard lock(mutex);
-        failures[i] = last;
-        results[i].status = a.status;
-        return;
-      }
-      if (a.status.error_code() == grpc::StatusCode::UNAVAILABLE) {
-        std::lock_guard lock(mutex);
-        down[pick] = true;
-      }
-      if (!args.quiet)
-        std::fprintf(stderr,
-                     "topovox: region %zu %s failed on %s after %llu bricks received (%s); "
-                     "retrying elsewhere\n",
-                     i, region_name(r).c_str(), servers[pick].c_str(),
-                     static_cast<unsigned long long>(a.voxels.brick_count()), last.c_str());
+// Runs region `i` until a replica gives its result, a final error, or every attempt failed;
+// *failure is then the last error ("" on success).
+Attempt run_region(const cli::VoxelizeArgs& args, Replicas& replicas, const std::string& bytes,
+                   v1::VoxelizeRequest request, size_t i, size_t regions, const Region& r,
+                   std::atomic<int>& retries, std::string* failure) {
+  request.set_request_id("shard-" + std::to_string(i) + "/" + std::to_string(regions));
+  VoxelRegion box;
+  box.lo = r.lo;
+  box.hi = r.hi;
+  *request.mutable_grid()->mutable_region() = wire::region_to_proto(box);
+  std::string last;
+  const size_t max_attempts = 2 * replicas.size();
+  for (size_t attempt = 0; attempt < max_attempts; ++attempt) {
+    const size_t pick = replicas.pick(i, attempt);
+    if (attempt > 0) {
+      ++retries;
+      // All replicas busy (RESOURCE_EXHAUSTED) or restarting: back off a little per round.
+      if (attempt >= replicas.size())
+        std::this_thread::sleep_for(std::chrono::milliseconds(100 * (attempt / replicas.size())));
     }
-    std::lock_guard lock(mutex);
-    failures[i] = last.empty() ? "no attempt" : last;
-    results[i].status = grpc::Status(grpc::StatusCode::UNAVAILABLE, last);
-  };
-  std::vector<std::thread> threads;
-  for (size_t i = 0; i < regions.size(); ++i) threads.emplace_back(work, i);
-  for (std::thread& t : threads) t.join();
-  for (size_t i = 0; i < regions.size(); ++i)
-    if (!failures[i].empty())
-      throw Error(to_code(results[i].status.error_code()),
-                  "region " + std::to_string(i) + " " + region_name(regions[i]) +
-                      " failed on every server: " + failures[i]);
+    Attempt a = stream_region(replicas.stub(pick), request, bytes, args.deadline_seconds);
+    if (a.malformed.empty() && a.status.ok()) {
+      failure->clear();
+      return a;
+    }
+    last = "--server " + replicas.name(pick) + ": " +
+           (a.malformed.empty() ? a.status.error_message()
+                                : "the server's stream is malformed: " + a.malformed);
+    if (a.malformed.empty() && is_final(a.status.error_code())) {
+      *failure = last;
+      Attempt failed;
+      failed.status = a.status;
+      return failed;
+    }
+    if (a.status.error_code() == grpc::StatusCode::UNAVAILABLE) replicas.mark_down(pick);
+    if (!args.quiet)
+      std::fprintf(stderr,
+                   "topovox: region %zu %s failed on %s after %llu bricks received (%s); "
+                   "retrying elsewhere\n",
+                   i, region_name(r).c_str(), replicas.name(pick).c_str(),
+                   static_cast<unsigned long long>(a.voxels.brick_count()), last.c_str());
+  }
+  *failure = last.empty() ? "no attempt" : last;
+  Attempt failed;
+  failed.status = grpc::Status(grpc::StatusCode::UNAVAILABLE, last);
+  return failed;
+}
 
-  // Merge: the regions hold whole, disjoint tiles; the engine's order is tiles by z, y, x.
+// The regions' results as one VoxelSet: the regions hold whole, disjoint tiles, put back in the
+// engine's order (tiles by z, y, x). Adds the summaries up into *total.
+VoxelSet merge(std::vector<Attempt>& results, v1::Summary* total) {
   VoxelSet merged(results[0].grid);
   std::vector<TileBricks> tiles;
-  v1::Summary total;
   for (Attempt& a : results) {
     if (!same_grid(a.grid, results[0].grid))
       throw Error(StatusCode::kInternal, "--server: the servers decided different grids");
     for (const TileBricks& t : a.voxels.tiles()) tiles.push_back(t);
-    total.set_voxels(total.voxels() + a.summary.voxels());
-    total.set_bricks(total.bricks() + a.summary.bricks());
-    total.set_chunks(total.chunks() + a.summary.chunks());
-    total.set_total_seconds(std::max(total.total_seconds(), a.summary.total_seconds()));
+    total->set_voxels(total->voxels() + a.summary.voxels());
+    total->set_bricks(total->bricks() + a.summary.bricks());
+    total->set_chunks(total->chunks() + a.summary.chunks());
+    total->set_total_seconds(std::max(total->total_seconds(), a.summary.total_seconds()));
     a.voxels = VoxelSet();
   }
   std::sort(tiles.begin(), tiles.end(), [](const TileBricks& x, const TileBricks& y) {
     return std::tie(x.tile[2], x.tile[1], x.tile[0]) < std::tie(y.tile[2], y.tile[1], y.tile[0]);
   });
   for (TileBricks& t : tiles) merged.append(std::move(t));
+  return merged;
+}
+
+}  // namespace
+
+int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene_in,
+                const v1::VoxelizeRequest& base) {
+  const auto t0 = Clock::now();
+  // The grid exactly as the servers decide it: the same gate on the same bounds.
+  wire::JobSpec spec;
+  if (Status s = wire::job_from_proto(base, topovox::scene_bounds(scene_in), {}, &spec); !s.ok())
+    throw Error(s.code(), "--server: " + s.message());
+  const int tile = spec.options.tile_size > 0 ? spec.options.tile_size : 128;
+  const std::vector<Region> regions = split_grid(spec.grid.dims, tile, args.shards);
+
+  const client::SceneSource source(wire::to_proto(scene_in), args.upload);
+  v1::VoxelizeRequest templ = base;
+  source.attach(&templ);
+  Replicas replicas(args.servers);
+  std::vector<Attempt> results(regions.size());
+  std::vector<std::string> failures(regions.size());
+  std::atomic<int> retries{0};
+  std::vector<std::thread> threads;
+  for (size_t i = 0; i < regions.size(); ++i)
+    threads.emplace_back([&, i] {
+      results[i] = run_region(args, replicas, source.bytes, templ, i, regions.size(), regions[i],
+                              retries, &failures[i]);
+    });
+  for (std::thread& t : threads) t.join();
+  for (size_t i = 0; i < regions.size(); ++i)
+    if (!failures[i].empty())
+      throw Error(wire::from_grpc(results[i].status.error_code()),
+                  "region " + std::to_string(i) + " " + region_name(regions[i]) +
+                      " failed on every server: " + failures[i]);
+
+  v1::Summary total;
+  const VoxelSet merged = merge(results, &total);
   for (const std::string& out : args.outputs) io::write_voxels(out, merged);
   const double total_s = std::chrono::duration<double>(Clock::now() - t0).count();
   if (!args.quiet) {
     const Grid& g = merged.grid();
-    std::string outs;
-    for (const std::string& out : args.outputs) outs += (outs.empty() ? "" : ", ") + out;
     std::printf(
         "topovox: %llu voxels in %llu bricks, grid %lldx%lldx%lld, target %s, %zu regions on %zu "
         "servers (%d retried): %.3f s on the slowest server; total %.3f s -> %s\n",
         static_cast<unsigned long long>(merged.voxel_count()),
         static_cast<unsigned long long>(merged.brick_count()), static_cast<long long>(g.dims[0]),
         static_cast<long long>(g.dims[1]), static_cast<long long>(g.dims[2]), base.target().c_str(),
-        regions.size(), servers.size(), retries.load(), total.total_seconds(), total_s,
-        outs.c_str());
+        regions.size(), replicas.size(), retries.load(), total.total_seconds(), total_s,
+        cli::joined(args.outputs).c_str());
   }
-  if (!args.stats_json.empty()) {
-    std::FILE* f = std::fopen(args.stats_json.c_str(), "w");
-    const bool ok =
-        f &&
-        std::fprintf(f,
-                     "{\"input\": \"%s\", \"servers\": %zu, \"regions\": %zu, \"retries\": %d, "
-                     "\"voxels\": %llu, \"bricks\": %llu, \"chunks\": %llu, "
-                     "\"server_seconds\": %.6f, \"total_seconds\": %.6f}\n",
-                     args.input.c_str(), servers.size(), regions.size(), retries.load(),
-                     static_cast<unsigned long long>(merged.voxel_count()),
-                     static_cast<unsigned long long>(merged.brick_count()),
-                     static_cast<unsigned long long>(total.chunks()), total.total_seconds(),
-                     total_s) > 0;
-    if (f) std::fclose(f);
-    if (!ok)
-      throw Error(StatusCode::kInternal, "--stats-json " + args.stats_json + ": cannot write");
-  }
+  if (!args.stats_json.empty())
+    cli::write_stats_json(args.stats_json, {{"input", args.input},
+                                            {"servers", replicas.size()},
+                                            {"regions", regions.size()},
+                                            {"retries", retries.load()},
+                                            {"voxels", merged.voxel_count()},
+                                            {"bricks", merged.brick_count()},
+                                            {"chunks", total.chunks()},
+                                            {"server_seconds", total.total_seconds()},
+                                            {"total_seconds", total_s}});
   return 0;
 }
 

@@ -70,3 +70,6 @@ list(APPEND py_outputs ${py_dir}/reflection_pb2.py ${py_dir}/reflection_pb2_grpc
 # Python stubs for client/python in build/python (the tests put it on PYTHONPATH).
 add_custom_target(topovox_python_stubs ALL DEPENDS ${py_outputs})
 set(TOPOVOX_PYTHON_STUBS_DIR ${py_dir} CACHE INTERNAL "generated Python stubs")
+
+# The wire codec in C++ over the generated messages (proto/wire/).
+add_subdirectory(wire)

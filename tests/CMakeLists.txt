@@ -45,7 +45,8 @@ foreach(src ${TOPOVOX_TEST_SOURCES})
   # The service tests: a real gRPC server (in the test process, or the topovox-server binary),
   # the remote CLI and the Python client with its generated stubs.
   if(module STREQUAL "server")
-    target_link_libraries(${target} PRIVATE topovox::server nlohmann_json::nlohmann_json)
+    target_link_libraries(${target} PRIVATE topovox::server topovox::client_rpc
+      nlohmann_json::nlohmann_json)
     add_dependencies(${target} topovox topovox-server topovox-load topovox_python_stubs)
     target_compile_definitions(${target} PRIVATE
       TOPOVOX_SERVER_BIN="$<TARGET_FILE:topovox-server>"

@@ -20,8 +20,9 @@
 #include "../cli_args.h"
 #include "histogram.h"
 #include "topovox/io/mesh_io.h"
-#include "topovox/service/wire.h"
 #include "topovox/v1/voxelizer.grpc.pb.h"
+#include "topovox/wire/content_hash.h"
+#include "topovox/wire/scene.h"
 
 namespace topovox::load {
 namespace {
@@ -118,8 +119,8 @@ Mesh builtin_mesh(const std::string& name) {
 MeshSpec make_mesh(const std::string& name, const Mesh& mesh) {
   MeshSpec s;
   s.name = name;
-  s.bytes = service::scene_to_proto({mesh}).SerializeAsString();
-  s.id = service::content_hash(s.bytes);
+  s.bytes = wire::scene_to_proto({mesh}).SerializeAsString();
+  s.id = wire::content_hash(s.bytes);
   return s;
 }
 

@@ -14,8 +14,13 @@
 #include <unordered_map>
 
 #include "topovox/service/server.h"
-#include "topovox/service/wire.h"
 #include "topovox/targets.h"
+#include "topovox/wire/chunks.h"
+#include "topovox/wire/content_hash.h"
+#include "topovox/wire/grpc_status.h"
+#include "topovox/wire/job.h"
+#include "topovox/wire/raster.h"
+#include "topovox/wire/scene.h"
 
 namespace topovox::service {
 
@@ -27,49 +32,8 @@ double seconds_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
-// The one translation of core status codes into gRPC's.
-grpc::Status to_grpc(const Status& s) {
-  switch (s.code()) {
-    case StatusCode::kOk:
-      return grpc::Status::OK;
-    case StatusCode::kInvalidArgument:
-      return {grpc::StatusCode::INVALID_ARGUMENT, s.message()};
-    case StatusCode::kNotFound:
-      return {grpc::StatusCode::NOT_FOUND, s.message()};
-    case StatusCode::kResourceExhausted:
-      return {grpc::StatusCode::RESOURCE_EXHAUSTED, s.message()};
-    case StatusCode::kCancelled:
-      return {grpc::StatusCode::CANCELLED, s.message()};
-    case StatusCode::kDeadlineExceeded:
-      return {grpc::StatusCode::DEADLINE_EXCEEDED, s.message()};
-    case StatusCode::kInternal:
-      break;
-  }
-  return {grpc::StatusCode::INTERNAL, s.message()};
-}
-
-const char* grpc_code_name(grpc::StatusCode c) {
-  switch (c) {
-    case grpc::StatusCode::OK:
-      return "OK";
-    case grpc::StatusCode::CANCELLED:
-      return "CANCELLED";
-    case grpc::StatusCode::INVALID_ARGUMENT:
-      return "INVALID_ARGUMENT";
-    case grpc::StatusCode::DEADLINE_EXCEEDED:
-      return "DEADLINE_EXCEEDED";
-    case grpc::StatusCode::NOT_FOUND:
-      return "NOT_FOUND";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED:
-      return "RESOURCE_EXHAUSTED";
-    case grpc::StatusCode::UNAVAILABLE:
-      return "UNAVAILABLE";
-    case grpc::StatusCode::UNIMPLEMENTED:
-      return "UNIMPLEMENTED";
-    default:
-      return "INTERNAL";
-  }
-}
+using wire::grpc_code_name;
+using wire::to_grpc;
 
 // Runs `f` and turns whatever it throws into a Status.
 template <class F>
@@ -90,7 +54,7 @@ class SceneCache {
  public:
   explicit SceneCache(uint64_t capacity) : capacity_(capacity) {}
 
-  std::shared_ptr<const SceneData> get(const std::string& id) {
+  std::shared_ptr<const wire::SceneData> get(const std::string& id) {
     std::lock_guard lock(mutex_);
     auto it = index_.find(id);
     if (it == index_.end()) return nullptr;
@@ -98,7 +62,7 @@ class SceneCache {
     return it->second->second;
   }
   // False when the scene alone is larger than the cache.
-  bool put(const std::string& id, std::shared_ptr<const SceneData> scene) {
+  bool put(const std::string& id, std::shared_ptr<const wire::SceneData> scene) {
     std::lock_guard lock(mutex_);
     if (scene->bytes > capacity_) return false;
     if (auto it = index_.find(id); it != index_.end()) {
@@ -121,7 +85,7 @@ class SceneCache {
   }
 
  private:
-  using Entry = std::pair<std::string, std::shared_ptr<const SceneData>>;
+  using Entry = std::pair<std::string, std::shared_ptr<const wire::SceneData>>;
   mutable std::mutex mutex_;
   uint64_t capacity_;
   uint64_t bytes_ = 0;
@@ -431,11 +395,11 @@ class VoxelizeCall final : public grpc::ServerWriteReactor<v1::VoxelizeResponse>
   // The engine's sink: each finished tile becomes chunks, written one at a time.
   class StreamingSink final : public VoxelSink {
    public:
-    StreamingSink(VoxelizeCall& call, const JobSpec& job, size_t chunk_bytes)
+    StreamingSink(VoxelizeCall& call, const wire::JobSpec& job, size_t chunk_bytes)
         : call_(call), job_(job), chunk_bytes_(chunk_bytes) {}
     void consume(TileBricks&& tile) override {
       const size_t held = tile.bricks.size() * sizeof(Brick);
-      encode_tile(tile, chunk_bytes_, [&](v1::BrickChunk&& chunk) {
+      wire::encode_tile(tile, chunk_bytes_, [&](v1::BrickChunk&& chunk) {
         v1::VoxelizeResponse r;
         *r.mutable_chunk() = std::move(chunk);
         call_.write(std::move(r), held);
@@ -446,7 +410,7 @@ class VoxelizeCall final : public grpc::ServerWriteReactor<v1::VoxelizeResponse>
 
    private:
     VoxelizeCall& call_;
-    const JobSpec& job_;
+    const wire::JobSpec& job_;
     size_t chunk_bytes_;
   };
 
@@ -503,11 +467,12 @@ class VoxelizeCall final : public grpc::ServerWriteReactor<v1::VoxelizeResponse>
 
   Status execute() {
     const ServerConfig& cfg = service_->config();
-    std::shared_ptr<const SceneData> scene;
+    std::shared_ptr<const wire::SceneData> scene;
     std::string scene_name = "inline";
     if (request_->has_scene()) {
-      auto data = std::make_shared<SceneData>();
-      if (Status s = scene_from_proto(request_->scene(), cfg.max_triangles, data.get()); !s.ok())
+      auto data = std::make_shared<wire::SceneData>();
+      if (Status s = wire::scene_from_proto(request_->scene(), cfg.max_triangles, data.get());
+          !s.ok())
         return s;
       scene = std::move(data);
     } else if (request_->scene_source_case() == v1::VoxelizeRequest::kSceneId) {
@@ -521,13 +486,14 @@ class VoxelizeCall final : public grpc::ServerWriteReactor<v1::VoxelizeResponse>
     }
     primitives_ = scene->primitives;
     scene_name_ = scene_name;
-    RequestLimits limits;
+    wire::RequestLimits limits;
     limits.max_grid_dim = cfg.max_grid_dim;
     limits.max_bricks = cfg.max_bricks;
     limits.memory_budget = cfg.memory_budget;
     limits.engine_threads = cfg.engine_threads;
-    JobSpec job;
-    if (Status s = job_from_proto(*request_, topovox::scene_bounds(scene->scene), limits, &job);
+    wire::JobSpec job;
+    if (Status s =
+            wire::job_from_proto(*request_, topovox::scene_bounds(scene->scene), limits, &job);
         !s.ok())
       return s;
     grid_ = job.grid;
@@ -537,11 +503,11 @@ class VoxelizeCall final : public grpc::ServerWriteReactor<v1::VoxelizeResponse>
 
     v1::VoxelizeResponse head;
     v1::VoxelizeHeader* h = head.mutable_header();
-    *h->mutable_grid() = grid_to_proto(job.grid);
+    *h->mutable_grid() = wire::grid_to_proto(job.grid);
     h->set_brick_size(kBrickSize);
     h->set_tile_size(job.options.tile_size);
     h->set_target(target_);
-    *h->mutable_region() = region_to_proto(job.region);
+    *h->mutable_region() = wire::region_to_proto(job.region);
     if (scene_name != "inline") h->set_scene_id(scene_name);
     write(std::move(head));
 
@@ -557,7 +523,7 @@ class VoxelizeCall final : public grpc::ServerWriteReactor<v1::VoxelizeResponse>
     const size_t chunk_bytes =
         job.max_chunk_bytes == 0
             ? cfg.default_chunk_bytes
-            : std::clamp<size_t>(job.max_chunk_bytes, kBrickWireBytes, cfg.max_chunk_bytes);
+            : std::clamp<size_t>(job.max_chunk_bytes, wire::kBrickWireBytes, cfg.max_chunk_bytes);
     StreamingSink sink(*this, job, chunk_bytes);
     const auto t_engine = Clock::now();
     const VoxelizeStats stats = voxelize(scene->scene, job.grid, job.options, sink);
@@ -680,11 +646,11 @@ class UploadCall final : public grpc::ServerReadReactor<v1::UploadSceneRequest> 
           return {StatusCode::kInvalidArgument, "scene_part: the " + std::to_string(bytes_.size()) +
                                                     " bytes received in " + std::to_string(parts_) +
                                                     " parts are not a serialized topovox.v1.Scene"};
-        auto data = std::make_shared<SceneData>();
-        if (Status v = scene_from_proto(scene, service_->config().max_triangles, data.get());
+        auto data = std::make_shared<wire::SceneData>();
+        if (Status v = wire::scene_from_proto(scene, service_->config().max_triangles, data.get());
             !v.ok())
           return v;
-        id = content_hash(bytes_);
+        id = wire::content_hash(bytes_);
         if (!service_->cache().put(id, data))
           return {StatusCode::kResourceExhausted,
                   "scene: " + std::to_string(data->bytes) +
@@ -819,12 +785,12 @@ class RasterizeCall final : public grpc::ServerWriteReactor<v1::RasterizeRespons
     raster2d::RasterResult result;
     double engine_s = 0;
     Status status = guarded([&]() -> Status {
-      RasterLimits limits;
+      wire::RasterLimits limits;
       limits.max_pixels = cfg.max_raster_pixels;
       limits.max_segments = cfg.max_raster_segments;
       limits.threads = cfg.engine_threads;
-      RasterJob job;
-      if (Status s = raster_from_proto(*request_, limits, &job); !s.ok()) return s;
+      wire::RasterJob job;
+      if (Status s = wire::raster_from_proto(*request_, limits, &job); !s.ok()) return s;
       job.options.cancel = &token_;
       token_.check();  // a request that expired in the queue does no work
       const auto t0 = Clock::now();
@@ -848,7 +814,7 @@ class RasterizeCall final : public grpc::ServerWriteReactor<v1::RasterizeRespons
         h->set_target(target_);
         h->set_path_index(path_index_);
         write(std::move(head));
-        const size_t per = pixels_per_chunk(chunk_bytes_, path_index_);
+        const size_t per = wire::pixels_per_chunk(chunk_bytes_, path_index_);
         for (size_t at = 0; at < result.pixels.size(); at += per) {
           token_.check();
           const size_t n = std::min(per, result.pixels.size() - at);

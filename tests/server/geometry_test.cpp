@@ -16,6 +16,7 @@
 #include "topovox/io/scene_io.h"
 #include "topovox/service/server.h"
 #include "topovox/voxelize.h"
+#include "topovox/wire/scene.h"
 
 namespace topovox {
 namespace {
@@ -63,7 +64,7 @@ class Geometry : public ::testing::Test {
   void expect_still_serving() {
     const Mesh box = test::make_box({0, 0, 0}, {1, 1, 1});
     const test::RemoteResult r =
-        test::voxelize_remote(*stub_, request(service::scene_to_proto({box}), 16, "crosshair"));
+        test::voxelize_remote(*stub_, request(wire::scene_to_proto({box}), 16, "crosshair"));
     EXPECT_TRUE(r.status.ok()) << r.status.error_message();
     EXPECT_GT(r.voxels.voxel_count(), 0u);
   }
@@ -88,7 +89,7 @@ TEST_F(Geometry, TheSceneHasEveryKind) {
 
 TEST_F(Geometry, RemoteResultEqualsLocalForEveryKindAndMixedDimensions) {
   start();
-  const v1::Scene wire = service::to_proto(scene_);
+  const v1::Scene wire = wire::to_proto(scene_);
   struct Case {
     const char* target;
     Target local_target;
@@ -131,7 +132,7 @@ TEST_F(Geometry, RemoteResultEqualsLocalForEveryKindAndMixedDimensions) {
     Scene solids;
     solids.analytic = scene_.analytic;
     solids.meshes = scene_.meshes;
-    v1::VoxelizeRequest req = request(service::to_proto(solids), 64, "crosshair");
+    v1::VoxelizeRequest req = request(wire::to_proto(solids), 64, "crosshair");
     req.mutable_options()->set_fill(true);
     const test::RemoteResult r = test::voxelize_remote(*stub_, req);
     ASSERT_TRUE(r.status.ok()) << r.status.error_message();
@@ -145,7 +146,7 @@ TEST_F(Geometry, RemoteResultEqualsLocalForEveryKindAndMixedDimensions) {
   for (auto [name, target] : {std::pair{"sheets", Target::kSheets}, {"faces", Target::kFaces}}) {
     const VoxelSet expected = local(curves, 90, target);
     const test::RemoteResult r =
-        test::voxelize_remote(*stub_, request(service::to_proto(curves), 90, name));
+        test::voxelize_remote(*stub_, request(wire::to_proto(curves), 90, name));
     ASSERT_TRUE(r.status.ok()) << name << ": " << r.status.error_message();
     ASSERT_GT(expected.voxel_count(), 100u) << name;
     test::expect_same_result(expected, r.voxels, name);
@@ -178,7 +179,7 @@ TEST_F(Geometry, InstancesArePlacedByTheServerAsTheJsonReaderDoes) {
            {"translate": [1.2, -0.4, 0.8]}, {"translate": [-0.8, 0.5, 0.9], "scale": 0.8},
            [0, -1, 0, -0.2,  1, 0, 0, -0.6,  0, 0, 1, 0.9]]}]})",
       dir_->path().string(), "inst.json");
-  v1::Scene wire = service::scene_to_proto({tet});
+  v1::Scene wire = wire::scene_to_proto({tet});
   // A prototype's own transform is not applied to its instances (nor is it placed itself).
   for (int k = 0; k < 12; ++k) wire.mutable_meshes(0)->mutable_transform()->add_m(k % 5 + 1);
   v1::Instances* in = wire.add_instances();
@@ -191,8 +192,8 @@ TEST_F(Geometry, InstancesArePlacedByTheServerAsTheJsonReaderDoes) {
   const double* ms[3] = {m0, m1, m2};
   for (int i = 0; i < 3; ++i)
     for (int k = 0; k < 12; ++k) in->mutable_transforms(i)->add_m(ms[i][k]);
-  service::SceneData data;
-  ASSERT_TRUE(service::scene_from_proto(wire, 1000, &data).ok());
+  wire::SceneData data;
+  ASSERT_TRUE(wire::scene_from_proto(wire, 1000, &data).ok());
   EXPECT_TRUE(data.scene.meshes.empty()) << "the prototype itself is not placed";
   ASSERT_EQ(data.scene.instances.size(), json.instances.size());
   const std::vector<Mesh> got = scene_meshes(data.scene), want = scene_meshes(json);
@@ -210,7 +211,7 @@ TEST_F(Geometry, InstancesArePlacedByTheServerAsTheJsonReaderDoes) {
   service::ServerConfig c = test_config();
   c.max_triangles = 100;
   start(c);
-  v1::Scene many = service::scene_to_proto({tet});
+  v1::Scene many = wire::scene_to_proto({tet});
   v1::Instances* lots = many.add_instances();
   for (int k = 0; k < 30; ++k) lots->add_transforms();  // 30 x 4 triangles > 100
   const test::RemoteResult over = test::voxelize_remote(*stub_, request(many, 16, "crosshair"));
@@ -218,7 +219,7 @@ TEST_F(Geometry, InstancesArePlacedByTheServerAsTheJsonReaderDoes) {
   EXPECT_NE(over.status.error_message().find("instanced"), std::string::npos)
       << over.status.error_message();
   // A prototype with few triangles but many vertices: the copies' vertices are counted too.
-  v1::Scene wide = service::scene_to_proto({tet});
+  v1::Scene wide = wire::scene_to_proto({tet});
   for (int k = 0; k < 3 * 200; ++k) wide.mutable_meshes(0)->add_positions(0.25f);
   v1::Instances* some = wide.add_instances();
   for (int k = 0; k < 2; ++k) some->add_transforms();  // 8 triangles, 2 * 204 vertices > 100
@@ -231,7 +232,7 @@ TEST_F(Geometry, InstancesArePlacedByTheServerAsTheJsonReaderDoes) {
 
 TEST_F(Geometry, BadInputOfEveryKindIsRefusedNamingTheFieldAndTheServerGoesOn) {
   start();
-  const v1::Scene good = service::to_proto(scene_);
+  const v1::Scene good = wire::to_proto(scene_);
   // The wire scene's layout: analytic 0 sphere, 1 torus; curves 0 hair (bezier), 1 wire, 2 rope;
   // subdivision 0 the cage; meshes 0..2 the instanced copies.
   const float nan = std::numeric_limits<float>::quiet_NaN();
@@ -366,7 +367,7 @@ TEST_F(Geometry, AnOldMeshOnlyRequestIsServedAsBefore) {
   // The bytes a client of the previous proto sends (field 1 only, TriangleMesh fields 1-5) parse
   // into a scene with auto-dimension meshes, and give the local mesh result.
   const Mesh torus = test::make_torus(1, 0.3, {0, 0, 0});
-  const v1::Scene wire = service::scene_to_proto({torus});
+  const v1::Scene wire = wire::scene_to_proto({torus});
   EXPECT_EQ(wire.meshes(0).effective_dimension(), v1::DIMENSION_AUTO);
   const test::RemoteResult r = test::voxelize_remote(*stub_, request(wire, 50, "crosshair"));
   ASSERT_TRUE(r.status.ok()) << r.status.error_message();

@@ -14,6 +14,7 @@
 #include "support/server_process.h"
 #include "support/service_client.h"
 #include "support/test_meshes.h"
+#include "topovox/wire/scene.h"
 
 namespace topovox {
 namespace {
@@ -251,7 +252,7 @@ TEST_F(Process, SigtermFinishesJobsInFlightRefusesNewOnesAndExitsZero) {
   const Mesh bunny = test::load_cgal_mesh("bunny00");
   // Two jobs of about a second together, both streaming when SIGTERM arrives.
   v1::VoxelizeRequest req;
-  *req.mutable_scene() = service::scene_to_proto({bunny});
+  *req.mutable_scene() = wire::scene_to_proto({bunny});
   req.mutable_grid()->set_resolution(512);
   req.set_target("foam");
   req.mutable_options()->set_tile_size(32);
@@ -287,7 +288,7 @@ TEST_F(Process, SigtermFinishesJobsInFlightRefusesNewOnesAndExitsZero) {
   auto late_stub = test::voxelizer_stub(server_->port());
   const Mesh box = test::make_box({0, 0, 0}, {1, 1, 1});
   v1::VoxelizeRequest late;
-  *late.mutable_scene() = service::scene_to_proto({box});
+  *late.mutable_scene() = wire::scene_to_proto({box});
   late.mutable_grid()->set_resolution(16);
   const test::RemoteResult refused = test::voxelize_remote(*late_stub, late, 10);
   EXPECT_EQ(refused.status.error_code(), grpc::StatusCode::UNAVAILABLE)
@@ -327,7 +328,7 @@ TEST_F(Process, SigtermCancelsJobsStillRunningAfterTheGracePeriodAndExitsZero) {
   start({"--drain-seconds", "0.3"});
   const Mesh bunny = test::load_cgal_mesh("bunny00");
   v1::VoxelizeRequest req;  // several seconds of work
-  *req.mutable_scene() = service::scene_to_proto({bunny});
+  *req.mutable_scene() = wire::scene_to_proto({bunny});
   req.mutable_grid()->set_resolution(768);
   req.set_target("tunnel-free-26");
   req.mutable_options()->set_rays(v1::RAYS_SHORT);

@@ -14,6 +14,7 @@
 #include "topovox/io/path_io.h"
 #include "topovox/raster2d.h"
 #include "topovox/service/server.h"
+#include "topovox/wire/raster.h"
 
 namespace topovox {
 namespace {
@@ -44,31 +45,18 @@ RasterRemote rasterize_remote(v1::Voxelizer::Stub& stub, const v1::RasterizeRequ
   RasterRemote r;
   grpc::ClientContext local_ctx;
   grpc::ClientContext& ctx = own ? *own : local_ctx;
-  ctx.set_deadline(std::chrono::system_clock::now() +
-                   std::chrono::milliseconds(int64_t(deadline_s * 1e3)));
-  auto reader = stub.Rasterize(&ctx, request);
-  v1::RasterizeResponse msg;
-  bool header = false;
-  while (reader->Read(&msg)) {
-    if (msg.has_header()) {
-      if (header) r.error = "two headers";
-      header = true;
-      r.header = msg.header();
-    } else if (msg.has_chunk()) {
-      if (!header) r.error = "chunk before header";
-      const v1::PixelChunk& c = msg.chunk();
-      const size_t n = size_t(c.xy_size()) / 2;
-      if (c.xy_size() % 2 != 0) r.error = "odd xy";
-      if (r.header.path_index() && size_t(c.path_index_size()) != n) r.error = "path_index size";
-      for (size_t i = 0; i < n; ++i) r.pixels.push_back({c.xy(int(2 * i)), c.xy(int(2 * i + 1))});
-      r.path_index.insert(r.path_index.end(), c.path_index().begin(), c.path_index().end());
-      r.largest_chunk_pixels = std::max(r.largest_chunk_pixels, n);
-      ++r.chunks;
-    } else if (msg.has_summary()) {
-      r.summary = msg.summary();
-    }
-  }
-  r.status = reader->Finish();
+  client::set_deadline(ctx, deadline_s);
+  wire::RasterizeStreamReader stream(request);
+  r.status = client::read_rasterize(stub, ctx, request, stream);
+  if (!stream.error().ok() || (r.status.ok() && !stream.finish().ok()))
+    r.error = stream.error().message();
+  r.header = stream.header();
+  r.summary = stream.summary();
+  r.chunks = stream.chunks();
+  r.largest_chunk_pixels = stream.largest_chunk_pixels();
+  raster2d::RasterResult result = stream.take_result();
+  r.pixels = std::move(result.pixels);
+  r.path_index = std::move(result.path_of_pixel);
   return r;
 }
 
@@ -98,7 +86,7 @@ class Raster : public ::testing::Test {
     return in;
   }
   void expect_still_serving() {
-    v1::RasterizeRequest r = service::raster_to_proto(input(40, 30));
+    v1::RasterizeRequest r = wire::raster_to_proto(input(40, 30));
     const RasterRemote rr = rasterize_remote(*stub_, r);
     EXPECT_TRUE(rr.status.ok()) << rr.status.error_message();
     EXPECT_GT(rr.pixels.size(), 0u);
@@ -120,7 +108,7 @@ TEST_F(Raster, RemotePixelsEqualTheLocalRasterizerForEveryTarget) {
     const raster2d::RasterResult expected = raster2d::rasterize(in, o);
     ASSERT_GT(expected.pixels.size(), 500u) << what;
 
-    v1::RasterizeRequest req = service::raster_to_proto(in);
+    v1::RasterizeRequest req = wire::raster_to_proto(in);
     req.set_target(what);
     req.mutable_options()->set_path_index(true);
     req.mutable_options()->set_seed(7);
@@ -141,7 +129,7 @@ TEST_F(Raster, RemotePixelsEqualTheLocalRasterizerForEveryTarget) {
     EXPECT_GE(r.chunks, expected.pixels.size() / 100) << what;
   }
   // Without the index and with the server's default chunk size: one chunk, no indices.
-  const RasterRemote plain = rasterize_remote(*stub_, service::raster_to_proto(in));
+  const RasterRemote plain = rasterize_remote(*stub_, wire::raster_to_proto(in));
   ASSERT_TRUE(plain.status.ok()) << plain.status.error_message();
   raster2d::RasterOptions o;
   EXPECT_TRUE(plain.pixels == raster2d::rasterize(in, o).pixels);
@@ -151,7 +139,7 @@ TEST_F(Raster, RemotePixelsEqualTheLocalRasterizerForEveryTarget) {
 
 TEST_F(Raster, BadInputIsRefusedNamingTheFieldAndAbsurdSizesBeforeAllocating) {
   start();
-  const v1::RasterizeRequest good = service::raster_to_proto(input(64, 48));
+  const v1::RasterizeRequest good = wire::raster_to_proto(input(64, 48));
   struct Case {
     const char* name;
     std::function<void(v1::RasterizeRequest&)> spoil;
@@ -241,7 +229,7 @@ v1::RasterizeRequest slow_request() {
                          {4000.0 - 1.7 * i, 4090.0 - 3 * k});
     in.paths.push_back(std::move(p));
   }
-  return service::raster_to_proto(in);
+  return wire::raster_to_proto(in);
 }
 
 service::JobRecord wait_for_stop(const service::Server& server, double timeout_s) {

@@ -13,6 +13,8 @@
 #include "support/service_client.h"
 #include "support/test_meshes.h"
 #include "topovox/voxelize.h"
+#include "topovox/wire/content_hash.h"
+#include "topovox/wire/scene.h"
 
 namespace topovox {
 namespace {
@@ -31,7 +33,7 @@ ServerConfig test_config() {
 v1::VoxelizeRequest request_for(const Mesh& mesh, int64_t resolution,
                                 const std::string& target = "crosshair") {
   v1::VoxelizeRequest r;
-  *r.mutable_scene() = service::scene_to_proto({mesh});
+  *r.mutable_scene() = wire::scene_to_proto({mesh});
   r.mutable_grid()->set_resolution(resolution);
   r.set_target(target);
   return r;
@@ -126,12 +128,12 @@ TEST_F(Service, RemoteResultEqualsLocalTileByTileForSeveralMeshesTargetsAndResol
 
 TEST_F(Service, SceneUploadedInPiecesIsVoxelizedByIdAndCachedOnce) {
   const Mesh bunny = test::load_cgal_mesh("bunny00");
-  const std::string bytes = service::scene_to_proto({bunny}).SerializeAsString();
+  const std::string bytes = wire::scene_to_proto({bunny}).SerializeAsString();
   std::string id, again;
   ASSERT_TRUE(test::upload_scene(*stub_, bytes, 1000, &id).ok());
   ASSERT_TRUE(test::upload_scene(*stub_, bytes, 77777, &again).ok());
   EXPECT_EQ(id, again) << "the id is not a function of the content";
-  EXPECT_EQ(id, service::content_hash(bytes));
+  EXPECT_EQ(id, wire::content_hash(bytes));
   EXPECT_EQ(server_->stats().cached_scenes, 1u);
   for (const char* target : {"crosshair", "edges"}) {
     v1::VoxelizeRequest req;
@@ -279,7 +281,7 @@ TEST_F(Service, MalformedUploadBytesAndOversizedScenesAreRefused) {
   // Well-formed bytes of a bad scene are refused by the same gate as inline scenes.
   Mesh m = test::make_box({0, 0, 0}, {1, 1, 1});
   m.triangles[2] = 100;
-  s = test::upload_scene(*stub_, service::scene_to_proto({m}).SerializeAsString(), 50, &id);
+  s = test::upload_scene(*stub_, wire::scene_to_proto({m}).SerializeAsString(), 50, &id);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_NE(s.error_message().find("scene.meshes[0]"), std::string::npos) << s.error_message();
   EXPECT_EQ(server_->stats().cached_scenes, 0u);
@@ -294,8 +296,7 @@ TEST_F(Service, MalformedUploadBytesAndOversizedScenesAreRefused) {
   const test::RemoteResult big = test::voxelize_remote(*stub_, request_for(bunny, 32));
   EXPECT_EQ(big.status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED)
       << big.status.error_message();
-  s = test::upload_scene(*stub_, service::scene_to_proto({bunny}).SerializeAsString(), 32 << 10,
-                         &id);
+  s = test::upload_scene(*stub_, wire::scene_to_proto({bunny}).SerializeAsString(), 32 << 10, &id);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << s.error_message();
   EXPECT_NE(s.error_message().find("--max-scene-mib"), std::string::npos) << s.error_message();
   // Uploads in progress together are bounded by the cache size.
@@ -321,8 +322,7 @@ TEST_F(Service, MalformedUploadBytesAndOversizedScenesAreRefused) {
   c.cache_bytes = 64 << 20;
   start(c);
   const Mesh sphere = test::make_sphere(1, {0, 0, 0}, 96, 48);  // 9k triangles, ~100 KB
-  s = test::upload_scene(*stub_, service::scene_to_proto({sphere}).SerializeAsString(), 32 << 10,
-                         &id);
+  s = test::upload_scene(*stub_, wire::scene_to_proto({sphere}).SerializeAsString(), 32 << 10, &id);
   EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << s.error_message();
   EXPECT_NE(s.error_message().find("--max-triangles"), std::string::npos) << s.error_message();
   expect_still_serving();
@@ -458,7 +458,7 @@ TEST_F(Service, JobsOverTheLimitAreRefusedQuicklyWithResourceExhausted) {
   // scene goes by id: the requests are small, so a refusal costs no parsing of a 1 MB message.
   std::string id;
   ASSERT_TRUE(
-      test::upload_scene(*stub_, service::scene_to_proto({bunny}).SerializeAsString(), 1 << 20, &id)
+      test::upload_scene(*stub_, wire::scene_to_proto({bunny}).SerializeAsString(), 1 << 20, &id)
           .ok());
   v1::VoxelizeRequest req;
   req.set_scene_id(id);

@@ -1,10 +1,12 @@
 // The wire format in C++: chunks round-trip tile by tile within their byte bound, the decoder
 // refuses malformed chunks, the scene gate names fields, transforms, content hashes.
-#include "topovox/service/wire.h"
-
 #include <gtest/gtest.h>
 
 #include "support/test_meshes.h"
+#include "topovox/wire/chunks.h"
+#include "topovox/wire/content_hash.h"
+#include "topovox/wire/raster.h"
+#include "topovox/wire/scene.h"
 
 namespace topovox {
 namespace {
@@ -21,13 +23,13 @@ TEST(Chunks, RoundTripTileByTileWithinTheirByteBound) {
   const VoxelSet set = bunny_result(32);
   for (size_t bound : {size_t(1), size_t(76), size_t(1000), size_t(1) << 20}) {
     VoxelSet back(set.grid());
-    service::ChunkDecoder decoder(back);
+    wire::ChunkDecoder decoder(back);
     size_t chunks = 0;
     for (const TileBricks& t : set.tiles())
-      service::encode_tile(t, bound, [&](v1::BrickChunk&& c) {
+      wire::encode_tile(t, bound, [&](v1::BrickChunk&& c) {
         ++chunks;
         const size_t payload = c.masks().size() + 4 * size_t(c.brick_coords_size());
-        EXPECT_LE(payload, std::max(bound, service::kBrickWireBytes));
+        EXPECT_LE(payload, std::max(bound, wire::kBrickWireBytes));
         ASSERT_TRUE(decoder.add(c).ok());
       });
     ASSERT_TRUE(decoder.finish().ok());
@@ -49,7 +51,7 @@ TEST(Chunks, MaskBytesAreLittleEndianWordsOfLocalZ) {
   b.set(3, 5, 6);  // word 6, bit 3 + 8 * 5 = 43
   tile.bricks.push_back(b);
   v1::BrickChunk chunk;
-  service::encode_tile(tile, 1 << 10, [&](v1::BrickChunk&& c) { chunk = std::move(c); });
+  wire::encode_tile(tile, 1 << 10, [&](v1::BrickChunk&& c) { chunk = std::move(c); });
   ASSERT_EQ(chunk.masks().size(), 64u);
   for (size_t i = 0; i < 64; ++i)
     EXPECT_EQ(uint8_t(chunk.masks()[i]), i == 6 * 8 + 43 / 8 ? uint8_t(1u << (43 % 8)) : 0) << i;
@@ -62,7 +64,7 @@ TEST(Chunks, DecoderRefusesMalformedChunksNamingTheField) {
   Grid grid;
   grid.dims = {64, 64, 64};
   VoxelSet out(grid);
-  service::ChunkDecoder decoder(out);
+  wire::ChunkDecoder decoder(out);
   v1::BrickChunk c;
   EXPECT_NE(decoder.add(c).message().find("chunk.tile"), std::string::npos);
   for (int i = 0; i < 3; ++i) c.add_tile(0);
@@ -85,24 +87,24 @@ TEST(Chunks, DecoderRefusesMalformedChunksNamingTheField) {
 
 TEST(SceneGate, AppliesTransformsAndNamesTheMeshOfABadField) {
   Mesh box = test::make_box({0, 0, 0}, {1, 1, 1});
-  v1::Scene scene = service::scene_to_proto({box, box});
+  v1::Scene scene = wire::scene_to_proto({box, box});
   // Second mesh: x' = 2x + 10.
   v1::Transform* t = scene.mutable_meshes(1)->mutable_transform();
   for (double v : {2.0, 0.0, 0.0, 10.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0}) t->add_m(v);
-  service::SceneData data;
-  ASSERT_TRUE(service::scene_from_proto(scene, 1000, &data).ok());
+  wire::SceneData data;
+  ASSERT_TRUE(wire::scene_from_proto(scene, 1000, &data).ok());
   EXPECT_EQ(data.primitives, 24u);
-  const Box3d b = service::scene_bounds(data.scene.meshes);
+  const Box3d b = wire::scene_bounds(data.scene.meshes);
   EXPECT_EQ(b.hi.x, 12.0);
   EXPECT_EQ(b.lo.x, 0.0);
   EXPECT_EQ(data.scene.meshes[0].positions, box.positions)
       << "identity must keep positions bit for bit";
 
   scene.mutable_meshes(1)->mutable_transform()->set_m(5, std::numeric_limits<double>::infinity());
-  Status s = service::scene_from_proto(scene, 1000, &data);
+  Status s = wire::scene_from_proto(scene, 1000, &data);
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(s.message().find("scene.meshes[1].transform.m[5]"), std::string::npos) << s.message();
-  s = service::scene_from_proto(scene, 23, &data);
+  s = wire::scene_from_proto(scene, 23, &data);
   EXPECT_EQ(s.code(), StatusCode::kResourceExhausted) << s.message();
 }
 
@@ -149,11 +151,11 @@ TEST(SceneGate, EveryKindRoundTripsBitForBitThroughTheWire) {
     scene.subdivision.push_back(m);
   }
   ASSERT_TRUE(validate(scene).ok());
-  const v1::Scene wire = service::to_proto(scene);
+  const v1::Scene wire = wire::to_proto(scene);
   v1::Scene parsed;
   ASSERT_TRUE(parsed.ParseFromString(wire.SerializeAsString()));
-  service::SceneData data;
-  const Status s = service::scene_from_proto(parsed, 1000, &data);
+  wire::SceneData data;
+  const Status s = wire::scene_from_proto(parsed, 1000, &data);
   ASSERT_TRUE(s.ok()) << s.message();
   const Scene& got = data.scene;
   ASSERT_EQ(got.meshes.size(), scene.meshes.size());
@@ -199,13 +201,13 @@ TEST(SceneGate, EveryKindRoundTripsBitForBitThroughTheWire) {
   bare.clear_curves();
   bare.mutable_subdivision_surfaces(0)->clear_level_per_voxel();
   bare.mutable_subdivision_surfaces(0)->clear_boundary();
-  ASSERT_TRUE(service::scene_from_proto(bare, 1000, &data).ok());
+  ASSERT_TRUE(wire::scene_from_proto(bare, 1000, &data).ok());
   EXPECT_EQ(data.scene.subdivision[0].level_per_voxel, 1.0f);
   EXPECT_EQ(data.scene.subdivision[0].boundary, SubdivisionMesh::Boundary::kSmooth);
   // User primitives have no wire form.
   Scene user;
   user.primitives.push_back(make_primitive(scene.analytic[0]));
-  EXPECT_THROW(service::to_proto(user), Error);
+  EXPECT_THROW(wire::to_proto(user), Error);
 }
 
 TEST(RasterGate, PackedPathsRoundTripAndCountsAreCheckedFirst) {
@@ -226,9 +228,9 @@ TEST(RasterGate, PackedPathsRoundTripAndCountsAreCheckedFirst) {
   p.stroke_width = 2.5;
   p.cap = raster2d::LineCap::kSquare;
   in.paths.push_back(p);
-  const v1::RasterizeRequest wire = service::raster_to_proto(in);
-  service::RasterJob job;
-  ASSERT_TRUE(service::raster_from_proto(wire, {}, &job).ok());
+  const v1::RasterizeRequest wire = wire::raster_to_proto(in);
+  wire::RasterJob job;
+  ASSERT_TRUE(wire::raster_from_proto(wire, {}, &job).ok());
   ASSERT_EQ(job.input.paths.size(), 1u);
   const raster2d::Path& q = job.input.paths[0];
   ASSERT_EQ(q.contours.size(), p.contours.size());
@@ -253,15 +255,15 @@ TEST(RasterGate, PackedPathsRoundTripAndCountsAreCheckedFirst) {
   EXPECT_EQ(q.stroke_width, p.stroke_width);
   EXPECT_EQ(q.cap, p.cap);
   // Segment counts against the limit before any path is converted.
-  service::RasterLimits tight;
+  wire::RasterLimits tight;
   tight.max_segments = 3;
-  const Status s = service::raster_from_proto(wire, tight, &job);
+  const Status s = wire::raster_from_proto(wire, tight, &job);
   EXPECT_EQ(s.code(), StatusCode::kResourceExhausted) << s.message();
   EXPECT_NE(s.message().find("--max-raster-segments"), std::string::npos) << s.message();
 }
 
 TEST(ContentHash, IsSha256OfTheBytes) {
-  EXPECT_EQ(service::content_hash("abc"),
+  EXPECT_EQ(wire::content_hash("abc"),
             "sha256:ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
 }
 

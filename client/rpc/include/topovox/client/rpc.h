@@ -1,0 +1,83 @@
+// The client's side of the topovox.v1 calls, shared by the CLI (remote and sharded runs),
+// topovox-load, the tests and the service benchmark: channels, deadlines, the scene upload, and
+// Voxelize and Rasterize calls read through the wire library's stream readers.
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "topovox/v1/voxelizer.grpc.pb.h"
+#include "topovox/wire/raster.h"
+#include "topovox/wire/voxelize_stream.h"
+
+namespace topovox::client {
+
+// Scenes whose serialized size is over this go by id (UploadScene, then scene_id); smaller ones
+// inline in the request.
+inline constexpr size_t kInlineSceneLimit = size_t{1} << 20;
+// The pieces of an upload (each one UploadSceneRequest message).
+inline constexpr size_t kUploadPieceBytes = size_t{1} << 20;
+
+struct ChannelOptions {
+  // A connection of its own (grpc.use_local_subchannel_pool): not shared with other channels of
+  // the process to the same address, so that each client has its own HTTP/2 flow control.
+  bool own_connection = false;
+  std::string load_balancing;  // e.g. "round_robin"; empty: gRPC's default (pick_first)
+  // Channels with distinct tags are distinct channels (and connections) to the same target.
+  std::optional<int> tag;
+};
+
+// An insecure channel to `target` (HOST:PORT, or any gRPC target such as ipv4:A,B) taking
+// messages up to 64 MiB each way.
+std::shared_ptr<grpc::Channel> open_channel(const std::string& target,
+                                            const ChannelOptions& options = {});
+
+// Sets a deadline `seconds` from now (none when seconds <= 0).
+void set_deadline(grpc::ClientContext& ctx, double seconds);
+
+// Uploads `bytes` (a serialized Scene) in pieces of `piece_bytes`; returns the call's status (a
+// server that ends the call early says why in it) and sets *id to the server's scene id.
+grpc::Status upload_scene(v1::Voxelizer::StubInterface& stub, const std::string& bytes,
+                          double deadline_seconds, std::string* id,
+                          size_t piece_bytes = kUploadPieceBytes);
+
+// Called with each received message before the stream reader sees it (e.g. to time a chunk).
+using MessageObserver = std::function<void(const v1::VoxelizeResponse&)>;
+
+// Runs one Voxelize call on `ctx` and feeds every message to `stream`. A stream that breaks the
+// protocol is cancelled at once (stream.error() says how). Returns the call's status; for an OK
+// call, stream.finish() tells whether the result is complete.
+grpc::Status read_voxelize(v1::Voxelizer::StubInterface& stub, grpc::ClientContext& ctx,
+                           const v1::VoxelizeRequest& request, wire::VoxelizeStreamReader& stream,
+                           const MessageObserver& observe = {});
+
+// read_voxelize with a context of its own and `deadline_seconds` (<= 0: none). A request by
+// scene id that the server does not have (NOT_FOUND before any header, so nothing was read)
+// uploads `scene_bytes` and runs again; *uploaded (optional) says whether it did. Returns the
+// status of the last call, or of the upload when that failed.
+grpc::Status voxelize(v1::Voxelizer::StubInterface& stub, const v1::VoxelizeRequest& request,
+                      const std::string& scene_bytes, double deadline_seconds,
+                      wire::VoxelizeStreamReader& stream, bool* uploaded = nullptr);
+
+// How a request carries its scene: inline under kInlineSceneLimit unless `by_id`, else by its
+// content hash (the bytes kept for an upload).
+struct SceneSource {
+  SceneSource(const v1::Scene& scene, bool by_id);
+  void attach(v1::VoxelizeRequest* request) const;  // sets scene or scene_id
+  bool by_id = false;
+  std::string bytes;  // the serialized scene
+  std::string id;     // its content hash, when by id
+  v1::Scene scene;    // inline only
+};
+
+// Runs one Rasterize call on `ctx` and feeds every message to `stream`, as read_voxelize.
+grpc::Status read_rasterize(v1::Voxelizer::StubInterface& stub, grpc::ClientContext& ctx,
+                            const v1::RasterizeRequest& request,
+                            wire::RasterizeStreamReader& stream);
+
+}  // namespace topovox::client
