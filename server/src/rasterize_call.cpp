@@ -1,0 +1,107 @@
+// The Rasterize call: admitted like a Voxelize job (the same slots), validated, rasterized with
+// the call's token (deadline, cancel), then the pixels streamed chunk by chunk with backpressure:
+// a header, PixelChunks in the result's order, a summary.
+#include <algorithm>
+#include <memory>
+#include <string>
+
+#include "service.h"
+#include "streaming_call.h"
+#include "topovox/raster2d.h"
+#include "topovox/wire/raster.h"
+
+namespace topovox::service {
+
+namespace {
+
+using Call = StreamingCall<v1::RasterizeResponse>;
+
+class RasterizeJob final : public StreamingJob<v1::RasterizeResponse> {
+ public:
+  explicit RasterizeJob(const v1::RasterizeRequest* request) : request_(request) {}
+
+  std::string request_fields() const override {
+    return "size=" + std::to_string(request_->width()) + "x" + std::to_string(request_->height()) +
+           " paths=" + std::to_string(request_->paths_size());
+  }
+
+  JobReport run(Call& call) override {
+    uint64_t pixels_sent = 0;
+    const Status status = guarded([&] { return execute(call, &pixels_sent); });
+    return {status, "pixels=" + std::to_string(pixels_sent)};
+  }
+
+ private:
+  Status execute(Call& call, uint64_t* pixels_sent) const {
+    const ServerConfig& cfg = call.service().config();
+    wire::RasterLimits limits;
+    limits.max_pixels = cfg.max_raster_pixels;
+    limits.max_segments = cfg.max_raster_segments;
+    limits.threads = cfg.engine_threads;
+    wire::RasterJob job;
+    if (Status s = wire::raster_from_proto(*request_, limits, &job); !s.ok()) return s;
+    job.options.cancel = &call.token();
+    call.token().check();  // a request that expired in the queue does no work
+    const auto t0 = Clock::now();
+    const raster2d::RasterResult result = raster2d::rasterize(job.input, job.options);
+    const double engine_s = seconds_between(t0, Clock::now());
+    const size_t chunk_bytes =
+        job.max_chunk_bytes == 0 ? cfg.default_chunk_bytes
+                                 : std::clamp<size_t>(job.max_chunk_bytes, 15, cfg.max_chunk_bytes);
+    // The slot is held while streaming: a slow reader keeps its result and its slot, so the
+    // results held at once are bounded by --max-jobs.
+    stream(call, result, job.options, chunk_bytes);
+    *pixels_sent = result.pixels.size();
+    v1::RasterizeResponse sum;
+    v1::RasterizeSummary* s = sum.mutable_summary();
+    s->set_pixels(result.pixels.size());
+    s->set_segments(result.stats.segments);
+    s->set_crossings(result.stats.crossings);
+    s->set_chunks(call.chunks());
+    s->set_queue_seconds(seconds_between(call.arrived(), call.admitted()));
+    s->set_engine_seconds(engine_s);
+    s->set_total_seconds(seconds_between(call.arrived(), Clock::now()));
+    call.write(std::move(sum));
+    return Status::Ok();
+  }
+
+  // The header, then the pixels (and their path indices) in chunks of at most `chunk_bytes`.
+  static void stream(Call& call, const raster2d::RasterResult& result,
+                     const raster2d::RasterOptions& options, size_t chunk_bytes) {
+    v1::RasterizeResponse head;
+    v1::RasterizeHeader* h = head.mutable_header();
+    h->set_width(result.width);
+    h->set_height(result.height);
+    h->set_target(std::string(raster2d::target2d_info(options.target).name));
+    h->set_path_index(options.path_index);
+    call.write(std::move(head));
+    const size_t per = wire::pixels_per_chunk(chunk_bytes, options.path_index);
+    for (size_t at = 0; at < result.pixels.size(); at += per) {
+      call.token().check();
+      const size_t n = std::min(per, result.pixels.size() - at);
+      v1::RasterizeResponse r;
+      v1::PixelChunk* c = r.mutable_chunk();
+      c->mutable_xy()->Reserve(int(2 * n));
+      for (size_t i = at; i < at + n; ++i) {
+        c->add_xy(result.pixels[i].x);
+        c->add_xy(result.pixels[i].y);
+      }
+      if (options.path_index)
+        c->mutable_path_index()->Add(result.path_of_pixel.begin() + std::ptrdiff_t(at),
+                                     result.path_of_pixel.begin() + std::ptrdiff_t(at + n));
+      call.write(std::move(r));
+    }
+  }
+
+  const v1::RasterizeRequest* request_;
+};
+
+}  // namespace
+
+grpc::ServerWriteReactor<v1::RasterizeResponse>* VoxelizerService::Rasterize(
+    grpc::CallbackServerContext* context, const v1::RasterizeRequest* request) {
+  return new Call(this, context, "Rasterize", request->request_id(),
+                  std::make_unique<RasterizeJob>(request));
+}
+
+}  // namespace topovox::service

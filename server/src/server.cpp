@@ -1,0 +1,55 @@
+// The gRPC server hosting the Voxelizer service, grpc.health.v1 and reflection; drain on SIGTERM.
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+
+#include "service.h"
+#include "topovox/service/server.h"
+
+namespace topovox::service {
+
+Server::Server(const ServerConfig& config) : config_(config) {
+  service_ = std::make_unique<VoxelizerService>(config_);
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(config_.listen, grpc::InsecureServerCredentials(), &port_);
+  builder.SetMaxReceiveMessageSize(int(std::min<uint64_t>(config_.max_message_bytes, INT32_MAX)));
+  builder.SetMaxSendMessageSize(int(std::min<uint64_t>(
+      uint64_t(config_.max_chunk_bytes) + 4096 + config_.max_chunk_bytes / 8, INT32_MAX)));
+  builder.RegisterService(service_.get());
+  server_ = builder.BuildAndStart();
+  if (!server_ || port_ == 0)
+    throw Error(StatusCode::kInternal, "--listen " + config_.listen + ": cannot listen there");
+  server_->GetHealthCheckService()->SetServingStatus(true);
+  server_->GetHealthCheckService()->SetServingStatus("topovox.v1.Voxelizer", true);
+}
+
+Server::~Server() {
+  if (server_) {
+    service_->start_draining();
+    service_->cancel_all();
+    server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
+    server_->Wait();
+  }
+  service_->wait_workers(Clock::time_point::max());
+}
+
+ServiceStats Server::stats() const {
+  return service_->stats();
+}
+
+bool Server::drain() {
+  server_->GetHealthCheckService()->SetServingStatus(false);
+  service_->start_draining();
+  const bool finished = service_->wait_workers(Clock::now() + seconds(config_.drain_seconds));
+  if (!finished) service_->cancel_all();
+  server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  return finished;
+}
+
+void Server::wait() {
+  server_->Wait();
+}
+
+}  // namespace topovox::service

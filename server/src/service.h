@@ -1,0 +1,132 @@
+// The Voxelizer service as its calls share it: the configuration, the scene cache, the job slots,
+// the worker threads that drain and shutdown wait for, the job records and the request log. Each
+// call is a reactor of its own (streaming_call.h, upload_call.cpp).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <mutex>
+#include <new>
+#include <thread>
+#include <unordered_map>
+#include <utility>
+
+#include "job_slots.h"
+#include "request_log.h"
+#include "scene_cache.h"
+#include "topovox/service/server.h"
+#include "topovox/status.h"
+#include "topovox/v1/voxelizer.grpc.pb.h"
+#include "topovox/voxelize.h"
+
+namespace topovox::service {
+
+using Clock = std::chrono::steady_clock;
+
+inline double seconds_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+inline Clock::duration seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+// Runs `f` and turns whatever it throws into a Status.
+template <class F>
+Status guarded(F&& f) {
+  try {
+    return f();
+  } catch (const Error& e) {
+    return e.status();
+  } catch (const std::bad_alloc&) {
+    return {StatusCode::kResourceExhausted, "out of memory"};
+  } catch (const std::exception& e) {
+    return {StatusCode::kInternal, e.what()};
+  }
+}
+
+class VoxelizerService final : public v1::Voxelizer::CallbackService {
+ public:
+  explicit VoxelizerService(const ServerConfig& config);
+  ~VoxelizerService() override { wait_workers(Clock::time_point::max()); }
+
+  // Each returns a new call reactor (voxelize_call.cpp, upload_call.cpp, rasterize_call.cpp).
+  grpc::ServerWriteReactor<v1::VoxelizeResponse>* Voxelize(
+      grpc::CallbackServerContext* context, const v1::VoxelizeRequest* request) override;
+  grpc::ServerReadReactor<v1::UploadSceneRequest>* UploadScene(
+      grpc::CallbackServerContext* context, v1::UploadSceneResponse* response) override;
+  grpc::ServerUnaryReactor* ListTargets(grpc::CallbackServerContext* context,
+                                        const v1::ListTargetsRequest* request,
+                                        v1::ListTargetsResponse* response) override;
+  grpc::ServerWriteReactor<v1::RasterizeResponse>* Rasterize(
+      grpc::CallbackServerContext* context, const v1::RasterizeRequest* request) override;
+
+  void start_draining() { draining_.store(true); }
+  bool draining() const { return draining_.load(); }
+  // Cancels every running job and refuses queued ones (server shutdown).
+  void cancel_all();
+  // Waits until every worker thread has finished; false at `until`.
+  bool wait_workers(Clock::time_point until);
+  ServiceStats stats() const;
+
+  // --- used by the calls ---
+  const ServerConfig& config() const { return config_; }
+  SceneCache& cache() { return cache_; }
+  JobSlots& slots() { return slots_; }
+  Logger& log() { return log_; }
+  uint64_t next_id() { return ++next_id_; }
+  void count_refused() { ++refused_; }
+  void count_started() { ++started_; }
+  // Bytes buffered by all uploads in progress, bounded by the scene cache's size (every upload
+  // ends in the cache, so buffering more at once cannot succeed). False: over the bound.
+  bool reserve_upload(uint64_t bytes);
+  void release_upload(uint64_t bytes) { upload_bytes_ -= bytes; }
+
+  // Runs `f` on a new worker thread that drain and shutdown wait for.
+  template <class F>
+  void spawn(F&& f) {
+    {
+      std::lock_guard lock(workers_mutex_);
+      ++workers_;
+    }
+    std::thread([this, f = std::forward<F>(f)]() mutable {
+      f();
+      std::lock_guard lock(workers_mutex_);
+      if (--workers_ == 0) workers_cv_.notify_all();
+    }).detach();
+  }
+
+  // Job records: a running job's (its token cancelled by cancel_all), updated by its worker.
+  void register_job(uint64_t id, CancelToken* token);
+  template <class F>
+  void update_job(uint64_t id, F&& f) {
+    std::lock_guard lock(jobs_mutex_);
+    for (auto it = records_.rbegin(); it != records_.rend(); ++it)
+      if (it->id == id) {
+        f(*it);
+        return;
+      }
+  }
+  void unregister_job(uint64_t id);
+
+ private:
+  ServerConfig config_;
+  SceneCache cache_;
+  JobSlots slots_;
+  Logger log_;
+  std::atomic<bool> draining_{false};
+  std::atomic<uint64_t> next_id_{0}, started_{0}, refused_{0}, upload_bytes_{0};
+
+  std::mutex workers_mutex_;
+  std::condition_variable workers_cv_;
+  int workers_ = 0;
+
+  mutable std::mutex jobs_mutex_;
+  std::deque<JobRecord> records_;
+  std::unordered_map<uint64_t, CancelToken*> live_tokens_;
+};
+
+}  // namespace topovox::service
