@@ -7,6 +7,7 @@ target_link_libraries(topovox PRIVATE topovox::core topovox::io topovox::client_
   nlohmann_json::nlohmann_json topovox::warnings)
 
 # topovox-load: the load generator for topovox-server (client/load/).
-add_executable(topovox-load load/main.cpp cli_args.cpp)
-target_link_libraries(topovox-load PRIVATE topovox::core topovox::io topovox::wire gRPC::grpc++
+add_executable(topovox-load load/main.cpp load/options.cpp load/report.cpp load/runner.cpp
+  load/scenario.cpp cli_args.cpp)
+target_link_libraries(topovox-load PRIVATE topovox::core topovox::io topovox::client_rpc
   nlohmann_json::nlohmann_json topovox::warnings)
