@@ -19,6 +19,9 @@ add_library(topovox_io STATIC
   src/read_voxels.cpp
   src/scene_io.cpp
   src/path_import.cpp
+  src/path_data.cpp
+  src/svg_import.cpp
+  src/json_paths_import.cpp
   src/raster_export.cpp
 )
 add_library(topovox::io ALIAS topovox_io)
