@@ -18,6 +18,9 @@ add_library(topovox_io STATIC
   src/modules.cpp
   src/read_voxels.cpp
   src/scene_io.cpp
+  src/scene_fields.cpp
+  src/scene_meshes.cpp
+  src/scene_shapes.cpp
   src/path_import.cpp
   src/path_data.cpp
   src/svg_import.cpp

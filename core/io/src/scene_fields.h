@@ -1,0 +1,56 @@
+// The field layer of the JSON scene reader: typed access to a geometry's fields, each check
+// failing with a message that names the scene, the geometry and the field, as in
+// "scene.json: geometry[2] ('ring').minor_radius: must be positive".
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <set>
+#include <string>
+#include <vector>
+
+#include "topovox/scene.h"
+
+namespace topovox::io::scene_input {
+
+using nlohmann::json;
+
+// `where` in every call is the field's path below the scene ("geometry[2] ('ring').radius").
+// Every check throws Error(kInvalidArgument, "<what>: <where>: <message>").
+class Fields {
+ public:
+  // `what` names the scene in messages; `base` is the folder mesh paths are relative to.
+  Fields(std::string what, std::string base) : what_(std::move(what)), base_(std::move(base)) {}
+
+  [[noreturn]] void fail(const std::string& where, const std::string& msg) const;
+
+  // Rejects a field of `j` outside `allowed`, listing what it takes.
+  void check_keys(const json& j, const std::set<std::string>& allowed,
+                  const std::string& where) const;
+  const json& require(const json& g, const char* key, const std::string& where) const;
+
+  double number(const json& j, const std::string& where) const;    // finite
+  double positive(const json& j, const std::string& where) const;  // finite and > 0
+  Vec3d vec3(const json& j, const std::string& where) const;
+  // "transform": 12 numbers (row-major 3x4), or {"translate", "rotate" (degrees about x, then y,
+  // then z), "scale" (a number or 3)}: world = translate * rotate * scale * local.
+  Affine transform(const json& j, const std::string& where) const;
+  // "dimension" of geometry `g`: "auto", 1 or 2 (3 is the center target or --fill, not a
+  // per-geometry choice); absent is auto.
+  Dimension dimension(const json& g, const std::string& where) const;
+  // Points as [x, y, z, r] arrays or one flat array of 4 numbers per point.
+  std::vector<float> floats4(const json& j, const std::string& where) const;
+  // A rotation taking +z to the unit vector along n (which must not be zero).
+  Affine orient_z(const Vec3d& n, const std::string& where) const;
+
+  // The mesh file `file` (relative to the scene's folder unless absolute), read by load_mesh; its
+  // errors keep their code and are prefixed with "<what>: <where>.path: ".
+  Mesh load_mesh_file(const std::string& file, const std::string& where) const;
+
+  const std::string& what() const { return what_; }
+
+ private:
+  std::string what_, base_;
+};
+
+}  // namespace topovox::io::scene_input
