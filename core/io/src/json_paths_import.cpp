@@ -20,8 +20,6 @@ using path_input::Color;
 using path_input::fail;
 using path_input::Matrix;
 using path_input::Warnings;
-using raster2d::FillRule;
-using raster2d::LineCap;
 using raster2d::Path;
 
 double json_number(const json& j, const std::string& where) {
@@ -106,14 +104,13 @@ Matrix json_view(const json& doc, const std::string& display_name, int width, in
 void json_path_style(const json& p, const std::string& w, Warnings& warnings, Path& path) {
   if (p.contains("fill")) {
     const json& f = p["fill"];
+    const auto rule =
+        f.is_string() ? path_input::fill_rule_named(f.get<std::string>()) : std::nullopt;
     if (f.is_boolean() && !f.get<bool>()) {
       path.fill = false;
-    } else if (f == "nonzero") {
+    } else if (rule) {
       path.fill = true;
-      path.fill_rule = FillRule::kNonZero;
-    } else if (f == "evenodd") {
-      path.fill = true;
-      path.fill_rule = FillRule::kEvenOdd;
+      path.fill_rule = *rule;
     } else {
       fail(w + ".fill", "expected false, \"nonzero\" or \"evenodd\"");
     }
@@ -128,14 +125,10 @@ void json_path_style(const json& p, const std::string& w, Warnings& warnings, Pa
   }
   if (p.contains("cap")) {
     const json& c = p["cap"];
-    if (c == "butt")
-      path.cap = LineCap::kButt;
-    else if (c == "round")
-      path.cap = LineCap::kRound;
-    else if (c == "square")
-      path.cap = LineCap::kSquare;
-    else
-      fail(w + ".cap", "expected \"butt\", \"round\" or \"square\"");
+    const auto cap =
+        c.is_string() ? path_input::line_cap_named(c.get<std::string>()) : std::nullopt;
+    if (!cap) fail(w + ".cap", "expected \"butt\", \"round\" or \"square\"");
+    path.cap = *cap;
   }
   if (p.contains("color")) path.color = json_color(p["color"], w + ".color", warnings);
 }

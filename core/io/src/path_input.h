@@ -7,6 +7,7 @@
 #include <cctype>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -31,6 +32,19 @@ inline Matrix multiply(const Matrix& m, const Matrix& n) {  // m * n: n applied 
 inline Matrix fit_view_box(double min_x, double min_y, double w, double h, int width, int height) {
   const double s = std::min(width / w, height / h);
   return {s, 0, 0, s, -min_x * s + 0.5 * (width - w * s), -min_y * s + 0.5 * (height - h * s)};
+}
+
+// The fill rule and line cap names SVG and the JSON format share.
+inline std::optional<raster2d::FillRule> fill_rule_named(std::string_view name) {
+  if (name == "nonzero") return raster2d::FillRule::kNonZero;
+  if (name == "evenodd") return raster2d::FillRule::kEvenOdd;
+  return std::nullopt;
+}
+inline std::optional<raster2d::LineCap> line_cap_named(std::string_view name) {
+  if (name == "butt") return raster2d::LineCap::kButt;
+  if (name == "round") return raster2d::LineCap::kRound;
+  if (name == "square") return raster2d::LineCap::kSquare;
+  return std::nullopt;
 }
 
 [[noreturn]] inline void fail(const std::string& where, const std::string& what) {

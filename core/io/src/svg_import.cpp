@@ -88,12 +88,9 @@ struct SvgReader {
       st.stroke = c.has_value();
       if (c) st.stroke_color = *c;
     } else if (name == "fill-rule") {
-      if (v == "nonzero")
-        st.fill_rule = FillRule::kNonZero;
-      else if (v == "evenodd")
-        st.fill_rule = FillRule::kEvenOdd;
-      else
-        fail(w, "must be nonzero or evenodd, got '" + v + "'");
+      const auto rule = path_input::fill_rule_named(v);
+      if (!rule) fail(w, "must be nonzero or evenodd, got '" + v + "'");
+      st.fill_rule = *rule;
     } else if (name == "stroke-width") {
       std::string s = v;
       if (s.size() > 2 && s.substr(s.size() - 2) == "px") s.resize(s.size() - 2);
@@ -102,14 +99,9 @@ struct SvgReader {
       if (!sc.done()) fail(w, "expected one length, got '" + v + "'");
       if (st.stroke_width < 0) fail(w, "must be >= 0");
     } else if (name == "stroke-linecap") {
-      if (v == "butt")
-        st.cap = LineCap::kButt;
-      else if (v == "round")
-        st.cap = LineCap::kRound;
-      else if (v == "square")
-        st.cap = LineCap::kSquare;
-      else
-        fail(w, "must be butt, round or square, got '" + v + "'");
+      const auto cap = path_input::line_cap_named(v);
+      if (!cap) fail(w, "must be butt, round or square, got '" + v + "'");
+      st.cap = *cap;
     } else if (name == "stroke-linejoin") {
       if (v != "round") warnings.add("stroke-linejoin '" + v + "' not supported (round used)");
     } else if (name == "display") {
