@@ -23,7 +23,7 @@ if(NOT EXISTS ${TOPOVOX_TESTDATA_DIR}/bunny00.off)
   endif()
 endif()
 
-add_library(topovox_test_support STATIC support/test_meshes.cpp)
+add_library(topovox_test_support STATIC support/test_meshes.cpp support/voxelize_helpers.cpp)
 target_include_directories(topovox_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(topovox_test_support PUBLIC topovox::core topovox::io GTest::gtest
   PRIVATE topovox::warnings)

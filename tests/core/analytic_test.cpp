@@ -10,16 +10,13 @@
 
 #include "support/flood.h"
 #include "support/test_meshes.h"
+#include "support/voxelize_helpers.h"
 #include "topovox/scene.h"
 #include "topovox/verify.h"
 #include "topovox/voxelize.h"
 
 namespace topovox {
 namespace {
-
-const Target kSegmentTargets[] = {Target::kCrosshair,    Target::kDiagonals,
-                                  Target::kEdges,        Target::kSingleDiagonal,
-                                  Target::kTunnelFree18, Target::kTunnelFree26};
 
 // The local frame's inside test, independent of the library's intersectors.
 bool inside_local(const Analytic& s, double x, double y, double z) {
@@ -118,20 +115,6 @@ Affine random_transform(std::mt19937& rng, double stretch) {
   return a;
 }
 
-Grid grid_for_scene(const Scene& s, int res) {
-  GridSpec spec;
-  spec.resolution = res;
-  spec.padding = 2;
-  return make_grid(spec, scene_bounds(s));
-}
-
-VoxelSet run(const Scene& s, const Grid& g, Target t, EngineKind e = EngineKind::kAuto) {
-  VoxelizeOptions o;
-  o.target = t;
-  o.engine = e;
-  return voxelize(s, g, o);
-}
-
 TEST(Analytic, EveryKindAndTargetSeparatesInsideFromOutsideInRandomPoses) {
   std::mt19937 rng(2024);
   const Analytic::Kind kinds[] = {Analytic::Kind::kSphere, Analytic::Kind::kEllipsoid,
@@ -146,18 +129,18 @@ TEST(Analytic, EveryKindAndTargetSeparatesInsideFromOutsideInRandomPoses) {
     ASSERT_TRUE(validate(s).ok()) << validate(s).message();
     Scene scene;
     scene.analytic.push_back(s);
-    const Grid g = grid_for_scene(scene, 36);
-    for (Target t : kSegmentTargets) {
-      const VoxelSet v = run(scene, g, t);
+    const Grid g = test::grid_for(scene, 36);
+    for (Target t : test::kSegmentTargets) {
+      const VoxelSet v = test::voxelize_with(scene, g, t);
       ASSERT_GT(v.voxel_count(), 50u);
       const auto [leak, inner] = leaks(s, g, v, target_info(t).separation);
       EXPECT_EQ(leak, 0u) << analytic_kind_name(kind) << " " << target_info(t).name;
       EXPECT_GT(inner, 0u) << analytic_kind_name(kind) << " " << target_info(t).name;
     }
     // Foam (6-separating) and center (exactly the voxel centres inside).
-    const VoxelSet foam = run(scene, g, Target::kFoam);
+    const VoxelSet foam = test::voxelize_with(scene, g, Target::kFoam);
     EXPECT_EQ(leaks(s, g, foam, 6, true).first, 0u) << analytic_kind_name(kind) << " foam";
-    const VoxelSet center = run(scene, g, Target::kCenter);
+    const VoxelSet center = test::voxelize_with(scene, g, Target::kCenter);
     const VoxelLookup c(center);
     uint64_t wrong = 0, count = 0;
     for (int64_t k = 0; k < g.dims[2]; ++k)
@@ -186,19 +169,17 @@ TEST(Analytic, EmbreeUserGeometryEqualsProjection) {
     s.transform.m[3] += 2.5 * double(scene.analytic.size());
     scene.analytic.push_back(s);
   }
-  const Grid g = grid_for_scene(scene, 70);
+  const Grid g = test::grid_for(scene, 70);
   for (Target t : {Target::kCrosshair, Target::kDiagonals, Target::kSingleDiagonal,
                    Target::kTunnelFree26, Target::kFoam}) {
-    const auto a = run(scene, g, t, EngineKind::kEmbree).sorted_bricks();
-    const auto b = run(scene, g, t, EngineKind::kProjection).sorted_bricks();
+    const auto a = test::voxelize_with(scene, g, t, EngineKind::kEmbree).sorted_bricks();
+    const auto b = test::voxelize_with(scene, g, t, EngineKind::kProjection).sorted_bricks();
     EXPECT_FALSE(a.empty());
     EXPECT_TRUE(a == b) << target_info(t).name;
   }
-  VoxelizeOptions o;
-  o.engine = EngineKind::kEmbree;
-  o.rays = RayMode::kShort;
-  EXPECT_TRUE(voxelize(scene, g, o).sorted_bricks() ==
-              run(scene, g, Target::kCrosshair).sorted_bricks());
+  EXPECT_TRUE(
+      test::voxelize_with(scene, g, {.engine = EngineKind::kEmbree, .rays = RayMode::kShort})
+          .sorted_bricks() == test::voxelize_with(scene, g, Target::kCrosshair).sorted_bricks());
 }
 
 // Curved input with no tessellation against a fine tessellation of it: a voxel may differ only
@@ -208,9 +189,9 @@ TEST(Analytic, EmbreeUserGeometryEqualsProjection) {
 void expect_equal_but_for_tessellation_error(const Scene& analytic, const Scene& tess,
                                              const std::function<double(const Vec3d&)>& dist,
                                              double eps, const std::string& what) {
-  const Grid g = grid_for_scene(tess, 64);
+  const Grid g = test::grid_for(tess, 64);
   for (Target t : {Target::kCrosshair, Target::kDiagonals}) {
-    const VoxelSet va = run(analytic, g, t), vb = run(tess, g, t);
+    const VoxelSet va = test::voxelize_with(analytic, g, t), vb = test::voxelize_with(tess, g, t);
     const VoxelLookup la(va), lb(vb);
     uint64_t differ = 0, unexplained = 0;
     auto explained = [&](int64_t i, int64_t j, int64_t k) {
@@ -309,7 +290,7 @@ TEST(Analytic, SphereOnALatticePointIsSymmetricExceptAtTies) {
     s.transform = Affine::translation({cc, cc, cc});
     scene.analytic.push_back(s);
     for (Target t : {Target::kCrosshair, Target::kDiagonals, Target::kTunnelFree26}) {
-      const VoxelSet v = run(scene, g, t);
+      const VoxelSet v = test::voxelize_with(scene, g, t);
       const VoxelLookup in(v);
       uint64_t asym = 0, asym_untied = 0;
       // A voxel has a tie when a point of its segments' lattice (corners, edge midpoints, face
@@ -392,15 +373,13 @@ TEST(UserPrimitive, VoxelizesLikeTheAnalyticSphereWithEveryTarget) {
                    Target::kTunnelFree18, Target::kTunnelFree26, Target::kFoam, Target::kCenter}) {
     for (EngineKind e : {EngineKind::kAuto, EngineKind::kEmbree}) {
       if (t == Target::kCenter && e == EngineKind::kEmbree) continue;
-      const auto a = run(mine, g, t, e).sorted_bricks();
+      const auto a = test::voxelize_with(mine, g, t, e).sorted_bricks();
       EXPECT_FALSE(a.empty()) << target_info(t).name;
-      EXPECT_TRUE(a == run(analytic, g, t, e).sorted_bricks())
+      EXPECT_TRUE(a == test::voxelize_with(analytic, g, t, e).sorted_bricks())
           << target_info(t).name << " " << engine_name(e);
     }
   }
-  VoxelizeOptions o;
-  o.target = Target::kCover;
-  EXPECT_THROW(voxelize(mine, g, o), Error);
+  EXPECT_THROW(test::voxelize_with(mine, g, Target::kCover), Error);
 }
 
 // A disc is a flat surface: crosshair keeps one voxel per column along its dominant axis and one
@@ -414,8 +393,8 @@ TEST(Analytic, DiscIsThinAndConnectedAndHasNoInside) {
     d.transform = random_transform(rng, 0);
     Scene scene;
     scene.analytic.push_back(d);
-    const Grid g = grid_for_scene(scene, 48);
-    const VoxelSet v = run(scene, g, Target::kCrosshair);
+    const Grid g = test::grid_for(scene, 48);
+    const VoxelSet v = test::voxelize_with(scene, g, Target::kCrosshair);
     // The disc's normal: the transform's third column.
     const double n[3] = {d.transform.m[2], d.transform.m[6], d.transform.m[10]};
     int axis = 0;
@@ -424,7 +403,7 @@ TEST(Analytic, DiscIsThinAndConnectedAndHasNoInside) {
     ASSERT_GT(v.voxel_count(), 500u);
     EXPECT_EQ(max_voxels_per_column(v, axis), 1) << i;
     EXPECT_EQ(connected_components(v, 26), 1u) << i;
-    EXPECT_EQ(run(scene, g, Target::kCenter).voxel_count(), 0u);
+    EXPECT_EQ(test::voxelize_with(scene, g, Target::kCenter).voxel_count(), 0u);
   }
 }
 

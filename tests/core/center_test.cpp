@@ -10,6 +10,7 @@
 #include <set>
 
 #include "support/test_meshes.h"
+#include "support/voxelize_helpers.h"
 #include "topovox/verify.h"
 #include "topovox/voxelize.h"
 
@@ -18,16 +19,8 @@ namespace {
 
 using Voxel = std::array<int64_t, 3>;
 
-VoxelSet run(const std::vector<Mesh>& meshes, const Grid& grid, Target target = Target::kCenter,
-             bool fill = false, bool vote = false, int threads = 2, int tile = 128) {
-  VoxelizeOptions o;
-  o.target = target;
-  o.fill = fill;
-  o.solid_vote = vote;
-  o.threads = threads;
-  o.tile_size = tile;
-  return voxelize(meshes, grid, o);
-}
+// Every run on 2 threads unless a test varies them.
+const test::RunOptions kSolid{.target = Target::kCenter, .threads = 2};
 
 std::set<Voxel> voxels_of(const VoxelSet& v) {
   std::set<Voxel> out;
@@ -91,7 +84,7 @@ Vec3d local_centre(const Grid& g, int64_t i, int64_t j, int64_t k, const Rot& r,
 template <class F>
 void expect_matches_analytic(const Mesh& mesh, const Grid& g, const Rot& r, const Vec3d& c, F f,
                              double band, const char* what) {
-  const std::set<Voxel> got = voxels_of(run({mesh}, g));
+  const std::set<Voxel> got = voxels_of(test::voxelize_with({mesh}, g, kSolid));
   uint64_t checked = 0, wrong = 0;
   for (int64_t k = 0; k < g.dims[2]; ++k)
     for (int64_t j = 0; j < g.dims[1]; ++j)
@@ -142,7 +135,7 @@ TEST(Center, BoxWithFacesThroughCentresFollowsThePerturbation) {
   // the box keeps a centre p iff lo < p <= hi on every axis.
   const Vec3d lo{2.5, 3.5, 1.5}, hi{10.5, 9.5, 12.5};
   const Grid g = unit_grid(16);
-  const std::set<Voxel> got = voxels_of(run({test::make_box(lo, hi)}, g));
+  const std::set<Voxel> got = voxels_of(test::voxelize_with({test::make_box(lo, hi)}, g, kSolid));
   std::set<Voxel> want;
   for (int64_t k = 0; k < 16; ++k)
     for (int64_t j = 0; j < 16; ++j)
@@ -164,7 +157,8 @@ TEST(Center, OctahedronWithEdgesThroughCentresFollowsThePerturbation) {
   const Vec3d c{8.5, 8.5, 8.5};
   const int64_t r = 5;
   const Grid g = unit_grid(18);
-  const std::set<Voxel> got = voxels_of(run({test::make_octahedron(double(r), c)}, g));
+  const std::set<Voxel> got =
+      voxels_of(test::voxelize_with({test::make_octahedron(double(r), c)}, g, kSolid));
   std::set<Voxel> want;
   for (int64_t k = 0; k < 18; ++k)
     for (int64_t j = 0; j < 18; ++j)
@@ -180,20 +174,20 @@ TEST(Center, NestedShellsOfTheSameOrientationStayInside) {
   // Winding 2 inside the inner sphere: still non-zero, so the result is the outer ball.
   const Mesh outer = test::make_sphere(1.0, {0, 0, 0}), inner = test::make_sphere(0.5, {0.1, 0, 0});
   const Grid g = test::grid_for(outer, 40);
-  const VoxelSet nested = run({test::merge({outer, inner})}, g);
-  EXPECT_EQ(nested.sorted_bricks(), run({outer}, g).sorted_bricks());
+  const VoxelSet nested = test::voxelize_with({test::merge({outer, inner})}, g, kSolid);
+  EXPECT_EQ(nested.sorted_bricks(), test::voxelize_with({outer}, g, kSolid).sorted_bricks());
   // The even-odd rule of the verify checker would hollow the inner ball instead.
-  EXPECT_GT(voxels_of(run({inner}, g)).size(), 100u);
+  EXPECT_GT(voxels_of(test::voxelize_with({inner}, g, kSolid)).size(), 100u);
 }
 
 TEST(Center, OverlappingSpheresGiveTheirUnion) {
   const Mesh a = test::make_sphere(1.0, {0, 0, 0}), b = test::make_sphere(0.8, {0.9, 0.3, -0.2});
   const Mesh both = test::merge({a, b});
   const Grid g = test::grid_for(both, 48);
-  std::set<Voxel> want = voxels_of(run({a}, g));
-  const std::set<Voxel> vb = voxels_of(run({b}, g));
+  std::set<Voxel> want = voxels_of(test::voxelize_with({a}, g, kSolid));
+  const std::set<Voxel> vb = voxels_of(test::voxelize_with({b}, g, kSolid));
   want.insert(vb.begin(), vb.end());
-  EXPECT_EQ(voxels_of(run({both}, g)), want);
+  EXPECT_EQ(voxels_of(test::voxelize_with({both}, g, kSolid)), want);
 }
 
 TEST(Center, InvertedBoxInsideABoxIsAHollow) {
@@ -201,14 +195,14 @@ TEST(Center, InvertedBoxInsideABoxIsAHollow) {
   const Mesh outer = test::make_box({0.3, 0.2, 0.1}, {20.7, 19.6, 21.2});
   Mesh inner = test::make_box({5.2, 6.3, 4.9}, {12.1, 13.4, 15.8});
   const Grid g = unit_grid(24);
-  const std::set<Voxel> in_inner = voxels_of(run({inner}, g));
+  const std::set<Voxel> in_inner = voxels_of(test::voxelize_with({inner}, g, kSolid));
   invert(inner);
-  std::set<Voxel> want = voxels_of(run({outer}, g));
+  std::set<Voxel> want = voxels_of(test::voxelize_with({outer}, g, kSolid));
   for (const Voxel& v : in_inner) want.erase(v);
   EXPECT_GT(in_inner.size(), 100u);
-  EXPECT_EQ(voxels_of(run({test::merge({outer, inner})}, g)), want);
+  EXPECT_EQ(voxels_of(test::voxelize_with({test::merge({outer, inner})}, g, kSolid)), want);
   // The inverted box alone has winding -1 inside: non-zero, so it is still a solid.
-  EXPECT_EQ(voxels_of(run({inner}, g)), in_inner);
+  EXPECT_EQ(voxels_of(test::voxelize_with({inner}, g, kSolid)), in_inner);
 }
 
 TEST(Center, CrosshairWithFillIsTheUnionOfCrosshairAndCenter) {
@@ -216,18 +210,20 @@ TEST(Center, CrosshairWithFillIsTheUnionOfCrosshairAndCenter) {
   Mesh m = test::make_torus(1.0, 0.35, {0, 0, 0});
   test::random_pose(m, rng);
   const Grid g = test::grid_for(m, 64);
-  std::set<Voxel> want = voxels_of(run({m}, g, Target::kCrosshair));
-  const std::set<Voxel> center = voxels_of(run({m}, g));
+  std::set<Voxel> want =
+      voxels_of(test::voxelize_with({m}, g, {.target = Target::kCrosshair, .threads = 2}));
+  const std::set<Voxel> center = voxels_of(test::voxelize_with({m}, g, kSolid));
   const size_t shell = want.size();
   want.insert(center.begin(), center.end());
   EXPECT_GT(want.size(), shell + 1000);
-  EXPECT_EQ(voxels_of(run({m}, g, Target::kCrosshair, true)), want);
+  EXPECT_EQ(voxels_of(test::voxelize_with(
+                {m}, g, {.target = Target::kCrosshair, .threads = 2, .fill = true})),
+            want);
   // With Embree as the surface engine too.
-  VoxelizeOptions o;
-  o.target = Target::kCrosshair;
-  o.engine = EngineKind::kEmbree;
-  o.fill = true;
-  EXPECT_EQ(voxels_of(voxelize({m}, g, o)), want);
+  EXPECT_EQ(
+      voxels_of(test::voxelize_with(
+          {m}, g, {.target = Target::kCrosshair, .engine = EngineKind::kEmbree, .fill = true})),
+      want);
 }
 
 TEST(Center, ResultIsIndependentOfThreadsAndTileSize) {
@@ -236,11 +232,17 @@ TEST(Center, ResultIsIndependentOfThreadsAndTileSize) {
   test::random_pose(m, rng);
   const Grid g = test::grid_for(m, 160);
   for (bool vote : {false, true}) {
-    const auto ref = run({m}, g, Target::kCenter, false, vote, 1, 16).sorted_bricks();
+    auto solid = [&](int threads, int tile) {
+      return test::voxelize_with(
+                 {m}, g,
+                 {.target = Target::kCenter, .threads = threads, .tile = tile, .solid_vote = vote})
+          .sorted_bricks();
+    };
+    const auto ref = solid(1, 16);
     EXPECT_GT(ref.size(), 100u);
-    EXPECT_EQ(run({m}, g, Target::kCenter, false, vote, 2, 16).sorted_bricks(), ref) << vote;
-    EXPECT_EQ(run({m}, g, Target::kCenter, false, vote, 2, 128).sorted_bricks(), ref) << vote;
-    EXPECT_EQ(run({m}, g, Target::kCenter, false, vote, 1, 128).sorted_bricks(), ref) << vote;
+    EXPECT_EQ(solid(2, 16), ref) << vote;
+    EXPECT_EQ(solid(2, 128), ref) << vote;
+    EXPECT_EQ(solid(1, 128), ref) << vote;
   }
 }
 
@@ -267,14 +269,19 @@ TEST(Center, VoteOnASphereWithAHoleStaysCloseToTheClosedAnswer) {
   holed.triangles.erase(holed.triangles.begin() + std::ptrdiff_t(3 * best),
                         holed.triangles.begin() + std::ptrdiff_t(3 * best + 3));
   const Grid g = test::grid_for(closed, 64);
-  const std::set<Voxel> want = voxels_of(run({closed}, g));
-  const size_t z_only = difference(voxels_of(run({holed}, g)), want);
-  const size_t vote = difference(voxels_of(run({holed}, g, Target::kCenter, false, true)), want);
+  const std::set<Voxel> want = voxels_of(test::voxelize_with({closed}, g, kSolid));
+  const size_t z_only = difference(voxels_of(test::voxelize_with({holed}, g, kSolid)), want);
+  const size_t vote =
+      difference(voxels_of(test::voxelize_with(
+                     {holed}, g, {.target = Target::kCenter, .threads = 2, .solid_vote = true})),
+                 want);
   EXPECT_GT(z_only, 0u);
   EXPECT_LE(vote, z_only);
   EXPECT_LT(double(vote), 0.01 * double(want.size()));
   // On the closed sphere the vote agrees with z only.
-  EXPECT_EQ(voxels_of(run({closed}, g, Target::kCenter, false, true)), want);
+  EXPECT_EQ(voxels_of(test::voxelize_with(
+                {closed}, g, {.target = Target::kCenter, .threads = 2, .solid_vote = true})),
+            want);
 }
 
 TEST(Center, EveryVoxelOfAClosedMeshIsInsideByTheVerifyChecker) {
@@ -283,7 +290,7 @@ TEST(Center, EveryVoxelOfAClosedMeshIsInsideByTheVerifyChecker) {
     Mesh m = test::load_cgal_mesh(name);
     test::random_pose(m, rng);
     const Grid g = test::grid_for(m, 96);
-    const VoxelSet result = run({m}, g);
+    const VoxelSet result = test::voxelize_with({m}, g, kSolid);
     const std::set<Voxel> got = voxels_of(result);
     const VoxelClassification cls = classify_voxels({m}, g, {0, 0, 0}, g.dims);
     uint64_t missing = 0, stray = 0, inside = 0;

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "support/test_meshes.h"
+#include "support/voxelize_helpers.h"
 #include "topovox/verify.h"
 #include "topovox/voxelize.h"
 
@@ -15,14 +16,7 @@ namespace {
 
 using Tri = std::array<std::array<int64_t, 3>, 3>;  // vertices in quarter voxels
 
-VoxelSet run_cover(const std::vector<Mesh>& meshes, const Grid& grid, int threads = 2,
-                   int tile = 128) {
-  VoxelizeOptions o;
-  o.target = Target::kCover;
-  o.threads = threads;
-  o.tile_size = tile;
-  return voxelize(meshes, grid, o);
-}
+const test::RunOptions kCover{.target = Target::kCover, .threads = 2};
 
 using test::unit_grid;
 
@@ -88,7 +82,8 @@ std::vector<Tri> quarter_triangles(const Mesh& m) {
 
 // Number of voxels of the grid where cover and the reference disagree (first one reported).
 uint64_t mismatches_with_reference(const Mesh& m, const Grid& g, int tile = 128) {
-  const VoxelSet v = run_cover({m}, g, 2, tile);
+  const VoxelSet v =
+      test::voxelize_with({m}, g, {.target = Target::kCover, .threads = 2, .tile = tile});
   const VoxelLookup got(v);
   const std::vector<Tri> tris = quarter_triangles(m);
   uint64_t bad = 0;
@@ -188,13 +183,9 @@ TEST(Cover, ContainsTheResultOfEveryOtherTarget) {
   test::random_pose(sphere, rng);
   for (const auto& [mesh, res] : {std::pair<const Mesh&, int>{bunny, 64}, {sphere, 37}}) {
     const Grid g = test::grid_for(mesh, res);
-    const VoxelSet cover = run_cover({mesh}, g);
-    for (Target t : {Target::kCrosshair, Target::kDiagonals, Target::kEdges,
-                     Target::kSingleDiagonal, Target::kTunnelFree18, Target::kTunnelFree26}) {
-      VoxelizeOptions o;
-      o.target = t;
-      o.threads = 2;
-      const VoxelSet other = voxelize({mesh}, g, o);
+    const VoxelSet cover = test::voxelize_with({mesh}, g, kCover);
+    for (Target t : test::kSegmentTargets) {
+      const VoxelSet other = test::voxelize_with({mesh}, g, {.target = t, .threads = 2});
       ASSERT_GT(other.voxel_count(), 0u);
       EXPECT_EQ(missing_from(other, cover), 0u) << target_info(t).name << " at " << res;
       EXPECT_LE(other.voxel_count(), cover.voxel_count());
@@ -208,7 +199,7 @@ TEST(Cover, IsTwentySixSeparatingOnASphereAndOnBunny) {
   test::random_pose(sphere, rng);
   const Mesh bunny = test::load_cgal_mesh("bunny00");
   for (const auto& [mesh, res] : {std::pair<const Mesh&, int>{sphere, 40}, {bunny, 128}}) {
-    const VoxelSet v = run_cover({mesh}, test::grid_for(mesh, res));
+    const VoxelSet v = test::voxelize_with({mesh}, test::grid_for(mesh, res), kCover);
     const SeparationReport sep = check_separation({mesh}, v, 26);
     EXPECT_TRUE(sep.separating) << sep.message << " leak at " << sep.leak[0] << " " << sep.leak[1]
                                 << " " << sep.leak[2];
@@ -222,26 +213,24 @@ TEST(Cover, ResultsAreIdenticalWithOneAndTwoThreads) {
   Mesh bunny = test::load_cgal_mesh("bunny00");
   test::random_pose(bunny, rng);
   const Grid g = test::grid_for(bunny, 160);
-  const auto one = run_cover({bunny}, g, 1, 32).sorted_bricks();
-  const auto two = run_cover({bunny}, g, 2, 32).sorted_bricks();
-  const auto big_tiles = run_cover({bunny}, g, 2, 256).sorted_bricks();
+  const auto one =
+      test::voxelize_with({bunny}, g, {.target = Target::kCover, .threads = 1, .tile = 32})
+          .sorted_bricks();
+  const auto two =
+      test::voxelize_with({bunny}, g, {.target = Target::kCover, .threads = 2, .tile = 32})
+          .sorted_bricks();
+  const auto big_tiles =
+      test::voxelize_with({bunny}, g, {.target = Target::kCover, .threads = 2, .tile = 256})
+          .sorted_bricks();
   ASSERT_FALSE(one.empty());
   EXPECT_TRUE(one == two);
   EXPECT_TRUE(one == big_tiles);
 }
 
-Mesh triangle_mesh(const std::array<std::array<float, 3>, 3>& v) {
-  Mesh m;
-  m.name = "triangle";
-  for (const auto& p : v) m.positions.insert(m.positions.end(), p.begin(), p.end());
-  m.triangles = {0, 1, 2};
-  return m;
-}
-
 TEST(Cover, MarksAVoxelTouchedOnlyAtItsCorner) {
   // In the plane x + y + z = 6, which meets voxel (2,2,2) = [2,3]^3 only at its corner (2,2,2).
-  const Mesh m = triangle_mesh({{{2, 2, 2}, {3.5f, 2.5f, 0}, {0.5f, 3.5f, 2}}});
-  const VoxelLookup got(run_cover({m}, unit_grid(5)));
+  const Mesh m = test::make_triangle({2, 2, 2}, {3.5, 2.5, 0}, {0.5, 3.5, 2});
+  const VoxelLookup got(test::voxelize_with({m}, unit_grid(5), kCover));
   EXPECT_TRUE(got.contains(2, 2, 2));
   EXPECT_FALSE(got.contains(3, 2, 2));
   // All eight voxels sharing the corner hold the vertex.
@@ -252,13 +241,13 @@ TEST(Cover, MarksAVoxelTouchedOnlyAtItsCorner) {
 TEST(Cover, MarksAVoxelTouchedOnlyAlongAnEdgeAndNotOneMissedByATinyGap) {
   // x + y <= 0 on the triangle, equality only at (0,0,0.5) on voxel (0,0,0)'s edge x = y = 0: only
   // the edge axis (1,1,0) can tell. Moving the grid origin by 1e-300 opens a gap of 1e-300 there.
-  const Mesh m = triangle_mesh({{{0, 0, 0.5f}, {-3, 1, 0}, {1, -3, 1}}});
-  EXPECT_TRUE(VoxelLookup(run_cover({m}, unit_grid(3))).contains(0, 0, 0));
+  const Mesh m = test::make_triangle({0, 0, 0.5}, {-3, 1, 0}, {1, -3, 1});
+  EXPECT_TRUE(VoxelLookup(test::voxelize_with({m}, unit_grid(3), kCover)).contains(0, 0, 0));
   Grid shifted = unit_grid(3);
   shifted.origin = {1e-300, 1e-300, 0};
-  EXPECT_FALSE(VoxelLookup(run_cover({m}, shifted)).contains(0, 0, 0));
+  EXPECT_FALSE(VoxelLookup(test::voxelize_with({m}, shifted, kCover)).contains(0, 0, 0));
   shifted.origin = {-1e-300, -1e-300, 0};  // now it crosses the edge by 1e-300
-  EXPECT_TRUE(VoxelLookup(run_cover({m}, shifted)).contains(0, 0, 0));
+  EXPECT_TRUE(VoxelLookup(test::voxelize_with({m}, shifted, kCover)).contains(0, 0, 0));
 }
 
 TEST(Cover, IsInTheCatalogueAndRejectsEnginesAndShortRays) {

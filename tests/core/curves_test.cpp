@@ -6,6 +6,8 @@
 #include <cmath>
 #include <random>
 
+#include "support/test_meshes.h"
+#include "support/voxelize_helpers.h"
 #include "topovox/scene.h"
 #include "topovox/verify.h"
 #include "topovox/voxelize.h"
@@ -155,24 +157,6 @@ uint64_t voxel_count(const std::vector<Brick>& bricks) {
   return n;
 }
 
-VoxelSet run(const Curves& c, const Grid& g, Target t, int tile = 128) {
-  Scene s;
-  s.curves.push_back(c);
-  VoxelizeOptions o;
-  o.target = t;
-  o.tile_size = tile;
-  return voxelize(s, g, o);
-}
-
-Grid grid_for(const Curves& c, int res) {
-  Scene s;
-  s.curves.push_back(c);
-  GridSpec spec;
-  spec.resolution = res;
-  spec.padding = 2;
-  return make_grid(spec, scene_bounds(s));
-}
-
 TEST(Curves, SheetsAre26ConnectedAndFaces6ConnectedInEveryBasis) {
   std::mt19937 rng(99);
   const Curves::Basis bases[] = {Curves::Basis::kLinear, Curves::Basis::kBezier,
@@ -188,13 +172,13 @@ TEST(Curves, SheetsAre26ConnectedAndFaces6ConnectedInEveryBasis) {
       const Curves c = through(pts, basis);
       ASSERT_TRUE(validate(c).ok()) << validate(c).message();
       for (int res : {40, 150}) {
-        const Grid g = grid_for(c, res);
+        const Grid g = test::grid_for(test::scene_of(c), res);
         // Dense samples of the curve (world), for the distance check.
         std::vector<Vec3d> samples;
         for (size_t s = 0; s < c.segments.size(); ++s)
           for (int k = 0; k <= 400; ++k) samples.push_back(eval(c, s, k / 400.0));
         for (Target t : {Target::kSheets, Target::kFaces}) {
-          const VoxelSet v = run(c, g, t);
+          const VoxelSet v = test::voxelize_with(test::scene_of(c), g, t);
           const std::string what = std::string(curve_basis_name(basis)) + " shape " +
                                    std::to_string(shape) + " at " + std::to_string(res) + " " +
                                    std::string(target_info(t).name);
@@ -229,7 +213,7 @@ TEST(Curves, ThinTriangleTubesAreConnectedToo) {
                                           : random_walk(rng, 40);
     pose(pts, rng);
     const Curves c = through(pts, Curves::Basis::kCatmullRom);
-    const Grid g = grid_for(c, 120);
+    const Grid g = test::grid_for(test::scene_of(c), 120);
     // Samples of the centre line, then a 5-sided tube of radius 0.2 voxel around them.
     std::vector<Vec3d> line;
     for (size_t s = 0; s < c.segments.size(); ++s)
@@ -270,14 +254,12 @@ TEST(Curves, ThinTriangleTubesAreConnectedToo) {
     Scene s;
     s.meshes.push_back(tube);
     for (Target t : {Target::kSheets, Target::kFaces}) {
-      VoxelizeOptions o;
-      o.target = t;
-      const VoxelSet v = voxelize(s, g, o);
+      const VoxelSet v = test::voxelize_with(s, g, t);
       ASSERT_GT(v.voxel_count(), 50u);
       EXPECT_EQ(connected_components(v, target_info(t).curve_connectivity), 1u)
           << "shape " << shape << " " << target_info(t).name;
       // And it is about the curve's own voxelization: nearly the same voxels.
-      const VoxelSet cv = run(c, g, t);
+      const VoxelSet cv = test::voxelize_with(test::scene_of(c), g, t);
       const VoxelLookup lc(cv);
       uint64_t shared = 0;
       v.for_each_voxel([&](int64_t i, int64_t j, int64_t k) { shared += lc.contains(i, j, k); });
@@ -334,12 +316,12 @@ TEST(Curves, EffectiveDimensionMixesOneAndTwoDimensionalParts) {
 TEST(Curves, ResultDoesNotDependOnTiles) {
   std::mt19937 rng(5);
   std::vector<Vec3d> pts = random_walk(rng, 60);
-  const Curves c = through(pts, Curves::Basis::kBezier);
-  const Grid g = grid_for(c, 200);
+  const Scene s = test::scene_of(through(pts, Curves::Basis::kBezier));
+  const Grid g = test::grid_for(s, 200);
   for (Target t : {Target::kSheets, Target::kFaces}) {
-    const auto a = run(c, g, t).sorted_bricks();
-    EXPECT_TRUE(a == run(c, g, t, 16).sorted_bricks());
-    EXPECT_TRUE(a == run(c, g, t, 40).sorted_bricks());
+    const auto a = test::voxelize_with(s, g, t).sorted_bricks();
+    EXPECT_TRUE(a == test::voxelize_with(s, g, {.target = t, .tile = 16}).sorted_bricks());
+    EXPECT_TRUE(a == test::voxelize_with(s, g, {.target = t, .tile = 40}).sorted_bricks());
   }
 }
 
@@ -356,13 +338,13 @@ TEST(Curves, LinesOnLatticePlanesFollowThePerturbation) {
   add_point(c, {1.3, 5.5, 6.5});  // along x, in the mid-planes y = 5.5 and z = 6.5
   add_point(c, {9.3, 5.5, 6.5});
   c.segments = {0};
-  VoxelSet v = run(c, g, Target::kSheets);
+  VoxelSet v = test::voxelize_with(test::scene_of(c), g, Target::kSheets);
   EXPECT_EQ(v.voxel_count(), 8u);  // the x mid-planes 1.5 .. 8.5, each in voxel (m, 5, 6)
   const VoxelLookup l(v);
   for (int m = 1; m <= 8; ++m) EXPECT_TRUE(l.contains(m, 5, 6)) << m;
   // Along the lattice edge y = 5, z = 6: each x face crossing marks 2 x 4 voxels.
   c.points = {1.3f, 5, 6, 0, 9.3f, 5, 6, 0};
-  v = run(c, g, Target::kFaces);
+  v = test::voxelize_with(test::scene_of(c), g, Target::kFaces);
   EXPECT_EQ(v.voxel_count(), 9u * 4u);  // voxels 1..9 along x, 4 around the edge
   const VoxelLookup f(v);
   for (int x = 1; x <= 9; ++x)
@@ -392,7 +374,7 @@ TEST(Curves, BadCurvesAreRejectedNamingTheField) {
   c.basis = Curves::Basis::kBezier;
   Scene s;
   s.curves.push_back(c);
-  const Grid g = grid_for(c, 16);
+  const Grid g = test::grid_for(test::scene_of(c), 16);
   VoxelizeOptions o;
   EXPECT_GT(voxelize(s, g, o).voxel_count(), 0u);  // crosshair: the tube
   o.target = Target::kCenter;

@@ -8,6 +8,7 @@
 
 #include "support/flood.h"
 #include "support/test_meshes.h"
+#include "support/voxelize_helpers.h"
 #include "topovox/scene.h"
 #include "topovox/verify.h"
 #include "topovox/voxelize.h"
@@ -59,19 +60,6 @@ std::pair<uint64_t, uint64_t> leaks(const Grid& g, const VoxelSet& v, int k, Ins
   return test::flood_leaks(g, v, k, at, at);
 }
 
-Grid grid_for(const Scene& s, int res) {
-  GridSpec spec;
-  spec.resolution = res;
-  spec.padding = 2;
-  return make_grid(spec, scene_bounds(s));
-}
-
-VoxelSet run(const Scene& s, const Grid& g, Target t) {
-  VoxelizeOptions o;
-  o.target = t;
-  return voxelize(s, g, o);
-}
-
 // All edges infinitely sharp: the limit surface is the control cube itself, so the voxels are
 // those of its 12 triangles (exact, projection engine) up to Embree's float at piece ends.
 TEST(Subdivision, SharpCreasesGiveTheControlMeshBack) {
@@ -85,9 +73,9 @@ TEST(Subdivision, SharpCreasesGiveTheControlMeshBack) {
     Scene sub, tri;
     sub.subdivision.push_back(m);
     tri.meshes.push_back(as_triangles(m));
-    const Grid g = grid_for(tri, 48);
+    const Grid g = test::grid_for(tri, 48);
     for (Target t : {Target::kCrosshair, Target::kDiagonals}) {
-      const VoxelSet a = run(sub, g, t), b = run(tri, g, t);
+      const VoxelSet a = test::voxelize_with(sub, g, t), b = test::voxelize_with(tri, g, t);
       const VoxelLookup la(a), lb(b);
       uint64_t differ = 0;
       a.for_each_voxel([&](int64_t i, int64_t j, int64_t k) { differ += !lb.contains(i, j, k); });
@@ -105,12 +93,12 @@ TEST(Subdivision, SmoothLimitSurfaceIsSeparating) {
   SubdivisionMesh m = cube(0.4, c);
   Scene s;
   s.subdivision.push_back(m);
-  const Grid g = grid_for(s, 40);
+  const Grid g = test::grid_for(s, 40);
   auto inside = [&](const Vec3d& p) {  // well inside the limit surface (it passes |p - c| ~ 0.6)
     return std::hypot(p.x - c.x, p.y - c.y, p.z - c.z) < 0.35;
   };
   for (Target t : {Target::kCrosshair, Target::kDiagonals}) {
-    const VoxelSet v = run(s, g, t);
+    const VoxelSet v = test::voxelize_with(s, g, t);
     const auto [leak, inner] = leaks(g, v, target_info(t).separation, inside);
     EXPECT_EQ(leak, 0u) << target_info(t).name;
     EXPECT_GT(inner, 50u) << target_info(t).name;
@@ -152,16 +140,16 @@ TEST(Tubes, ABezierLoopIsATorus) {
   t.kind = Analytic::Kind::kTorus;
   t.a = R, t.b = r;
   torus.analytic.push_back(t);
-  const Grid g = grid_for(torus, 60);
+  const Grid g = test::grid_for(torus, 60);
   auto inside = [&](const Vec3d& p) { return std::hypot(std::hypot(p.x, p.y) - R, p.z) < 0.8 * r; };
   for (Target tg : {Target::kCrosshair, Target::kDiagonals, Target::kTunnelFree26}) {
-    const VoxelSet v = run(tube, g, tg);
+    const VoxelSet v = test::voxelize_with(tube, g, tg);
     if (tg == Target::kCrosshair) {
       const auto [leak, inner] = leaks(g, v, 6, inside);
       EXPECT_EQ(leak, 0u);
       EXPECT_GT(inner, 100u);
     }
-    const VoxelSet a = run(torus, g, tg);
+    const VoxelSet a = test::voxelize_with(torus, g, tg);
     const VoxelLookup la(a), lv(v);
     uint64_t missing = 0, extra = 0;
     a.for_each_voxel([&](int64_t i, int64_t j, int64_t l) { missing += !lv.contains(i, j, l); });
@@ -187,8 +175,8 @@ TEST(Tubes, ARibbonIsAFlatStrip) {
   ASSERT_TRUE(validate(c).ok()) << validate(c).message();
   Scene s;
   s.curves.push_back(c);
-  const Grid g = grid_for(s, 80);
-  const VoxelSet v = run(s, g, Target::kCrosshair);
+  const Grid g = test::grid_for(s, 80);
+  const VoxelSet v = test::voxelize_with(s, g, Target::kCrosshair);
   ASSERT_GT(v.voxel_count(), 200u);
   EXPECT_EQ(max_voxels_per_column(v, 2), 1);
   EXPECT_EQ(connected_components(v, 26), 1u);
@@ -218,7 +206,7 @@ TEST(Subdivision, BadMeshesAreRejectedNamingTheField) {
   // Cover, center and the projection engine cannot take them.
   Scene s;
   s.subdivision.push_back(cube(0, {0, 0, 0}));
-  const Grid g = grid_for(s, 16);
+  const Grid g = test::grid_for(s, 16);
   VoxelizeOptions o;
   o.target = Target::kCover;
   EXPECT_THROW(voxelize(s, g, o), Error);

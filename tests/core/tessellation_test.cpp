@@ -8,15 +8,12 @@
 #include <random>
 
 #include "support/test_meshes.h"
+#include "support/voxelize_helpers.h"
 #include "topovox/voxel_set.h"
 #include "topovox/voxelize.h"
 
 namespace topovox {
 namespace {
-
-const Target kSegmentTargets[] = {Target::kCrosshair,    Target::kDiagonals,
-                                  Target::kEdges,        Target::kSingleDiagonal,
-                                  Target::kTunnelFree18, Target::kTunnelFree26};
 
 Grid lattice_grid(int64_t n) {
   GridSpec spec;
@@ -24,13 +21,6 @@ Grid lattice_grid(int64_t n) {
   spec.voxel_size = 1.0;
   spec.dims = std::array<int64_t, 3>{n, n, n};
   return make_grid(spec, {});
-}
-
-std::vector<Brick> run(const Mesh& m, const Grid& g, Target t, EngineKind e) {
-  VoxelizeOptions o;
-  o.target = t;
-  o.engine = e;
-  return voxelize({m}, g, o).sorted_bricks();
 }
 
 // Splits every triangle into 4 at its edge midpoints (shared midpoints, so it stays watertight).
@@ -99,9 +89,10 @@ TEST(Tessellation, APlanarQuadSplitAlongEitherDiagonalGivesTheSameVoxels) {
     a.triangles = {0, 1, 2, 0, 2, 3};
     b.triangles = {0, 1, 3, 1, 2, 3};
     ++planar;
-    for (Target t : kSegmentTargets)
+    for (Target t : test::kSegmentTargets)
       for (EngineKind e : {EngineKind::kEmbree, EngineKind::kProjection})
-        EXPECT_TRUE(run(a, g, t, e) == run(b, g, t, e))
+        EXPECT_TRUE(test::voxelize_with({a}, g, t, e).sorted_bricks() ==
+                    test::voxelize_with({b}, g, t, e).sorted_bricks())
             << target_info(t).name << " " << engine_name(e) << " quad " << c;
   }
   EXPECT_EQ(planar, 60);
@@ -117,17 +108,29 @@ TEST(Tessellation, SplittingEveryTriangleIntoFourKeepsTheVoxels) {
     const Mesh& m = meshes[i];
     const Mesh m4 = split4(m), m16 = split4(m4);
     // The projection engine is exact (core/oracle_test.cpp): independent of the tessellation.
-    const auto p = run(m, g, Target::kCrosshair, EngineKind::kProjection);
-    EXPECT_TRUE(p == run(m4, g, Target::kCrosshair, EngineKind::kProjection)) << m.name << i;
-    EXPECT_TRUE(p == run(m16, g, Target::kCrosshair, EngineKind::kProjection)) << m.name << i;
-    for (Target t : kSegmentTargets)
+    const auto p =
+        test::voxelize_with({m}, g, Target::kCrosshair, EngineKind::kProjection).sorted_bricks();
+    EXPECT_TRUE(
+        p ==
+        test::voxelize_with({m4}, g, Target::kCrosshair, EngineKind::kProjection).sorted_bricks())
+        << m.name << i;
+    EXPECT_TRUE(
+        p ==
+        test::voxelize_with({m16}, g, Target::kCrosshair, EngineKind::kProjection).sorted_bricks())
+        << m.name << i;
+    for (Target t : test::kSegmentTargets)
       for (EngineKind e : {EngineKind::kEmbree, EngineKind::kProjection}) {
-        const auto base = run(m, g, t, e);
-        EXPECT_TRUE(base == run(m4, g, t, e)) << target_info(t).name << " " << m.name;
-        EXPECT_TRUE(base == run(m16, g, t, e)) << target_info(t).name << " " << m.name;
-        EXPECT_TRUE(base == run(m, g, t, EngineKind::kEmbree)) << target_info(t).name << m.name;
+        const auto base = test::voxelize_with({m}, g, t, e).sorted_bricks();
+        EXPECT_TRUE(base == test::voxelize_with({m4}, g, t, e).sorted_bricks())
+            << target_info(t).name << " " << m.name;
+        EXPECT_TRUE(base == test::voxelize_with({m16}, g, t, e).sorted_bricks())
+            << target_info(t).name << " " << m.name;
+        EXPECT_TRUE(base == test::voxelize_with({m}, g, t, EngineKind::kEmbree).sorted_bricks())
+            << target_info(t).name << m.name;
       }
-    EXPECT_TRUE(p == run(m, g, Target::kCrosshair, EngineKind::kEmbree)) << m.name;
+    EXPECT_TRUE(
+        p == test::voxelize_with({m}, g, Target::kCrosshair, EngineKind::kEmbree).sorted_bricks())
+        << m.name;
   }
 }
 
@@ -204,12 +207,10 @@ TEST(Tessellation, SphereRefinedInACapKeepsTheVoxelsWhereTheSurfacesCoincide) {
       return true;
     };
     uint64_t cap_differences = 0;
-    for (Target t : kSegmentTargets)
+    for (Target t : test::kSegmentTargets)
       for (EngineKind e : {EngineKind::kEmbree, EngineKind::kProjection}) {
-        VoxelizeOptions o;
-        o.target = t;
-        o.engine = e;
-        const VoxelSet va = voxelize({a}, g, o), vb = voxelize({b}, g, o);
+        const VoxelSet va = test::voxelize_with({a}, g, t, e),
+                       vb = test::voxelize_with({b}, g, t, e);
         const VoxelLookup la(va), lb(vb);
         uint64_t compared = 0, differ = 0, differ_in_cap = 0;
         auto check = [&](const VoxelLookup& other) {

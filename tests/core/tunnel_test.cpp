@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "support/test_meshes.h"
+#include "support/voxelize_helpers.h"
 #include "topovox/verify.h"
 #include "topovox/voxel_set.h"
 #include "topovox/voxelize.h"
@@ -23,13 +24,6 @@ namespace {
 using V3 = std::array<int64_t, 3>;
 
 using test::unit_grid;
-
-VoxelSet run(const Mesh& mesh, const Grid& grid, Target target, EngineKind engine) {
-  VoxelizeOptions o;
-  o.target = target;
-  o.engine = engine;
-  return voxelize({mesh}, grid, o);
-}
 
 std::string str(const V3& v) {
   return "(" + std::to_string(v[0]) + "," + std::to_string(v[1]) + "," + std::to_string(v[2]) + ")";
@@ -44,18 +38,6 @@ bool are_k_neighbours(const V3& a, const V3& b, int k) {
     nonzero += d != 0;
   }
   return nonzero >= 1 && ((k == 6 && nonzero == 1) || (k == 18 && nonzero <= 2) || k == 26);
-}
-
-Mesh one_triangle(Vec3d a, Vec3d b, Vec3d c) {
-  Mesh m;
-  m.name = "triangle";
-  for (const Vec3d& p : {a, b, c}) {
-    m.positions.push_back(float(p.x));
-    m.positions.push_back(float(p.y));
-    m.positions.push_back(float(p.z));
-  }
-  m.triangles = {0, 1, 2};
-  return m;
 }
 
 // Every voxel of the grid except `holes`.
@@ -95,7 +77,7 @@ TEST(TunnelFree, CrosshairResultsAreSixTunnelFreeOnProceduralMeshesInRandomPoses
       const Grid g = test::grid_for(m, res);
       for (const EngineKind e : {EngineKind::kAuto, EngineKind::kEmbree}) {
         expect_tunnel_free(
-            m, run(m, g, Target::kCrosshair, e), 6,
+            m, test::voxelize_with({m}, g, Target::kCrosshair, e), 6,
             m.name + " at " + std::to_string(res) + (e == EngineKind::kAuto ? " auto" : " embree"));
       }
     }
@@ -108,7 +90,7 @@ TEST(TunnelFree, TunnelFree18ResultsAreEighteenTunnelFreeOnProceduralMeshesInRan
     test::random_pose(m, rng);
     for (const int res : {24, 64}) {
       const Grid g = test::grid_for(m, res);
-      const VoxelSet v = run(m, g, Target::kTunnelFree18, EngineKind::kEmbree);
+      const VoxelSet v = test::voxelize_with({m}, g, Target::kTunnelFree18, EngineKind::kEmbree);
       expect_tunnel_free(m, v, 18, m.name + " at " + std::to_string(res));
       expect_tunnel_free(m, v, 6, m.name + " at " + std::to_string(res));
     }
@@ -121,7 +103,7 @@ TEST(TunnelFree, TunnelFree26ResultsAreTwentySixTunnelFreeOnProceduralMeshesInRa
     test::random_pose(m, rng);
     for (const int res : {24, 64}) {
       const Grid g = test::grid_for(m, res);
-      const VoxelSet v = run(m, g, Target::kTunnelFree26, EngineKind::kAuto);
+      const VoxelSet v = test::voxelize_with({m}, g, Target::kTunnelFree26, EngineKind::kAuto);
       for (const int k : {26, 18, 6})
         expect_tunnel_free(m, v, k, m.name + " at " + std::to_string(res));
     }
@@ -136,9 +118,12 @@ TEST(TunnelFree, EachTargetKeepsItsTunnelPromiseOnRealMeshesInRandomPoses) {
     for (const int res : {40, 96}) {
       const Grid g = test::grid_for(m, res);
       const std::string what = std::string(name) + " at " + std::to_string(res);
-      expect_tunnel_free(m, run(m, g, Target::kCrosshair, EngineKind::kAuto), 6, what);
-      expect_tunnel_free(m, run(m, g, Target::kTunnelFree18, EngineKind::kEmbree), 18, what);
-      expect_tunnel_free(m, run(m, g, Target::kTunnelFree26, EngineKind::kEmbree), 26, what);
+      expect_tunnel_free(m, test::voxelize_with({m}, g, Target::kCrosshair, EngineKind::kAuto), 6,
+                         what);
+      expect_tunnel_free(m, test::voxelize_with({m}, g, Target::kTunnelFree18, EngineKind::kEmbree),
+                         18, what);
+      expect_tunnel_free(m, test::voxelize_with({m}, g, Target::kTunnelFree26, EngineKind::kEmbree),
+                         26, what);
     }
   }
 }
@@ -161,7 +146,7 @@ void expect_real_pair(const TunnelReport& r, const VoxelSet& v, int k) {
 TEST(TunnelFree, CrosshairIsNotTwentySixTunnelFreeOnATiltedPlane) {
   const Mesh plane = test::make_plane({0.1, 0.2, 0.3}, {0.31, 0.47, 0.83}, 1.0);
   const Grid g = test::grid_for(plane, 32);
-  const VoxelSet v = run(plane, g, Target::kCrosshair, EngineKind::kAuto);
+  const VoxelSet v = test::voxelize_with({plane}, g, Target::kCrosshair, EngineKind::kAuto);
   expect_tunnel_free(plane, v, 6, "tilted plane");  // what crosshair does promise
   const TunnelReport r = check_tunnel_free({plane}, v, 26);
   ASSERT_FALSE(r.tunnel_free) << r.message;
@@ -184,7 +169,7 @@ TEST(TunnelFree, CrosshairIsNotTwentySixTunnelFreeOnASphere) {
   Mesh sphere = test::make_sphere(1.0, {0, 0, 0});
   test::random_pose(sphere, rng);
   const Grid g = test::grid_for(sphere, 24);
-  const VoxelSet v = run(sphere, g, Target::kCrosshair, EngineKind::kEmbree);
+  const VoxelSet v = test::voxelize_with({sphere}, g, Target::kCrosshair, EngineKind::kEmbree);
   const TunnelReport r = check_tunnel_free({sphere}, v, 26);
   ASSERT_FALSE(r.tunnel_free) << r.message;
   expect_real_pair(r, v, 26);
@@ -252,31 +237,35 @@ bool free_pair_has_tunnel(const Mesh& m) {
 }
 
 TEST(TunnelFree, SegmentTouchingATriangleVertexMeetsIt) {
-  EXPECT_TRUE(free_pair_has_tunnel(one_triangle({1, 0.5, 0.5}, {2.5, 0.2, 3}, {2.5, 3, 0.2})));
+  EXPECT_TRUE(
+      free_pair_has_tunnel(test::make_triangle({1, 0.5, 0.5}, {2.5, 0.2, 3}, {2.5, 3, 0.2})));
   // The vertex moved off the segment by 2^-20: no tunnel.
   EXPECT_FALSE(free_pair_has_tunnel(
-      one_triangle({1, 0.5 + 0x1p-20, 0.5}, {2.5, 0.2 + 0x1p-20, 3}, {2.5, 3, 0.2})));
+      test::make_triangle({1, 0.5 + 0x1p-20, 0.5}, {2.5, 0.2 + 0x1p-20, 3}, {2.5, 3, 0.2})));
 }
 
 TEST(TunnelFree, SegmentEndingOnATriangleMeetsIt) {
   // The triangle in the plane x = 1.5 through the end (1.5, 0.5, 0.5) of the segment.
   EXPECT_TRUE(
-      free_pair_has_tunnel(one_triangle({1.5, 0.25, 0.25}, {1.5, 3, 0.25}, {1.5, 0.25, 3})));
-  EXPECT_FALSE(
-      free_pair_has_tunnel(one_triangle({1.75, 0.25, 0.25}, {1.75, 3, 0.25}, {1.75, 0.25, 3})));
+      free_pair_has_tunnel(test::make_triangle({1.5, 0.25, 0.25}, {1.5, 3, 0.25}, {1.5, 0.25, 3})));
+  EXPECT_FALSE(free_pair_has_tunnel(
+      test::make_triangle({1.75, 0.25, 0.25}, {1.75, 3, 0.25}, {1.75, 0.25, 3})));
 }
 
 TEST(TunnelFree, CoplanarSegmentMeetsTriangleOnlyWhereTheyOverlap) {
   // Triangles in the plane z = 0.5 of the segment, with a vertex at x = 1.25 (on the segment) and
   // at x = 1.75 (past its end).
-  EXPECT_TRUE(free_pair_has_tunnel(one_triangle({1.25, 0.5, 0.5}, {3, 0.25, 0.5}, {3, 3, 0.5})));
-  EXPECT_FALSE(free_pair_has_tunnel(one_triangle({1.75, 0.5, 0.5}, {3, 0.25, 0.5}, {3, 3, 0.5})));
+  EXPECT_TRUE(
+      free_pair_has_tunnel(test::make_triangle({1.25, 0.5, 0.5}, {3, 0.25, 0.5}, {3, 3, 0.5})));
+  EXPECT_FALSE(
+      free_pair_has_tunnel(test::make_triangle({1.75, 0.5, 0.5}, {3, 0.25, 0.5}, {3, 3, 0.5})));
 }
 
 TEST(TunnelFree, ZeroAreaTriangleCrossingTheSegmentMeetsIt) {
   // All three vertices on the line x = 1, y = 0.5: the triangle is the segment z in [0, 1].
-  EXPECT_TRUE(free_pair_has_tunnel(one_triangle({1, 0.5, 0}, {1, 0.5, 1}, {1, 0.5, 0.25})));
-  EXPECT_FALSE(free_pair_has_tunnel(one_triangle({1, 0.5, 0.75}, {1, 0.5, 1}, {1, 0.5, 0.875})));
+  EXPECT_TRUE(free_pair_has_tunnel(test::make_triangle({1, 0.5, 0}, {1, 0.5, 1}, {1, 0.5, 0.25})));
+  EXPECT_FALSE(
+      free_pair_has_tunnel(test::make_triangle({1, 0.5, 0.75}, {1, 0.5, 1}, {1, 0.5, 0.875})));
 }
 
 // ---- Arguments and limits.

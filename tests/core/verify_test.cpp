@@ -21,16 +21,7 @@ namespace {
 
 using V3 = std::array<int64_t, 3>;
 
-Grid unit_grid(int64_t nx, int64_t ny, int64_t nz) {
-  Grid g;
-  g.origin = {0, 0, 0};
-  g.voxel_size = 1;
-  g.dims = {nx, ny, nz};
-  return g;
-}
-Grid unit_grid(int64_t n) {
-  return unit_grid(n, n, n);
-}
+using test::unit_grid;
 
 double mid(int64_t i) {
   return double(i) + 0.5;

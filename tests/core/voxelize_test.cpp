@@ -8,23 +8,13 @@
 #include <set>
 
 #include "support/test_meshes.h"
+#include "support/voxelize_helpers.h"
 #include "topovox/verify.h"
 
 namespace topovox {
 namespace {
 
 using test::grid_for;
-
-VoxelSet run(const Mesh& mesh, const Grid& grid, Target target, EngineKind engine,
-             RayMode rays = RayMode::kLong, int threads = 2, int tile = 128) {
-  VoxelizeOptions o;
-  o.target = target;
-  o.engine = engine;
-  o.rays = rays;
-  o.threads = threads;
-  o.tile_size = tile;
-  return voxelize({mesh}, grid, o);
-}
 
 struct Case {
   Target target;
@@ -54,7 +44,8 @@ std::string describe(const Case& c) {
 }
 
 void expect_guarantee(const Mesh& mesh, const Grid& grid, const Case& c, const std::string& what) {
-  const VoxelSet v = run(mesh, grid, c.target, c.engine);
+  const VoxelSet v =
+      test::voxelize_with({mesh}, grid, {.target = c.target, .engine = c.engine, .threads = 2});
   ASSERT_GT(v.voxel_count(), 0u) << what;
   const int k = target_info(c.target).separation;
   const SeparationReport sep = check_separation({mesh}, v, k);
@@ -119,7 +110,8 @@ TEST(Crosshair, IsThinOnTiltedPlanes) {
     for (int a = 1; a < 3; ++a)
       if (std::fabs(n[a]) > std::fabs(n[axis])) axis = a;
     for (EngineKind e : {EngineKind::kEmbree, EngineKind::kProjection}) {
-      const VoxelSet v = run(plane, g, Target::kCrosshair, e);
+      const VoxelSet v = test::voxelize_with(
+          {plane}, g, {.target = Target::kCrosshair, .engine = e, .threads = 2});
       ASSERT_GT(v.voxel_count(), 100u);
       EXPECT_EQ(max_voxels_per_column(v, axis), 1) << "plane " << i << " " << engine_name(e);
       // A thin plane voxelization is 26-connected... and its crosshair result is 6-separating
@@ -142,8 +134,12 @@ TEST(Projection, GivesTheSameVoxelsAsEmbree) {
            {Target::kCrosshair, Target::kDiagonals, Target::kEdges, Target::kSingleDiagonal,
             Target::kTunnelFree18, Target::kTunnelFree26, Target::kFoam}) {
         if (res > 100 && t != Target::kCrosshair && t != Target::kTunnelFree26) continue;
-        const auto a = run(m, g, t, EngineKind::kEmbree).sorted_bricks();
-        const auto b = run(m, g, t, EngineKind::kProjection).sorted_bricks();
+        const auto a =
+            test::voxelize_with({m}, g, {.target = t, .engine = EngineKind::kEmbree, .threads = 2})
+                .sorted_bricks();
+        const auto b = test::voxelize_with(
+                           {m}, g, {.target = t, .engine = EngineKind::kProjection, .threads = 2})
+                           .sorted_bricks();
         EXPECT_FALSE(a.empty());
         EXPECT_TRUE(a == b) << name << " at " << res << " " << target_info(t).name;
       }
@@ -156,8 +152,10 @@ TEST(Determinism, ResultIsIdenticalWithOneAndTwoThreads) {
   test::rotate(m, 1.0, 0.5, -0.3);
   const Grid g = grid_for(m, 200);
   for (const Case& c : kCases) {
-    const VoxelSet one = run(m, g, c.target, c.engine, RayMode::kLong, 1, 32);
-    const VoxelSet two = run(m, g, c.target, c.engine, RayMode::kLong, 2, 32);
+    const VoxelSet one = test::voxelize_with(
+        {m}, g, {.target = c.target, .engine = c.engine, .threads = 1, .tile = 32});
+    const VoxelSet two = test::voxelize_with(
+        {m}, g, {.target = c.target, .engine = c.engine, .threads = 2, .tile = 32});
     ASSERT_EQ(one.tiles().size(), two.tiles().size()) << describe(c);
     for (size_t t = 0; t < one.tiles().size(); ++t) {
       ASSERT_EQ(one.tiles()[t].tile, two.tiles()[t].tile) << describe(c);
@@ -172,9 +170,15 @@ TEST(Tiling, TileSizeDoesNotChangeTheVoxelSet) {
   test::random_pose(m, rng);
   const Grid g = grid_for(m, 100);
   for (const Case& c : kCases) {
-    const auto big = run(m, g, c.target, c.engine, RayMode::kLong, 2, 128).sorted_bricks();
+    const auto big =
+        test::voxelize_with({m}, g,
+                            {.target = c.target, .engine = c.engine, .threads = 2, .tile = 128})
+            .sorted_bricks();
     for (int tile : {8, 16, 40}) {
-      const auto small = run(m, g, c.target, c.engine, RayMode::kLong, 2, tile).sorted_bricks();
+      const auto small =
+          test::voxelize_with({m}, g,
+                              {.target = c.target, .engine = c.engine, .threads = 2, .tile = tile})
+              .sorted_bricks();
       EXPECT_TRUE(big == small) << describe(c) << " tile " << tile;
     }
   }
@@ -190,8 +194,16 @@ TEST(ShortRays, GiveTheSameVoxelsAsLongRays) {
     const Grid g = grid_for(*m, 48);
     for (Target t :
          {Target::kCrosshair, Target::kDiagonals, Target::kEdges, Target::kSingleDiagonal}) {
-      const auto lng = run(*m, g, t, EngineKind::kEmbree, RayMode::kLong).sorted_bricks();
-      const auto shrt = run(*m, g, t, EngineKind::kEmbree, RayMode::kShort).sorted_bricks();
+      const auto lng =
+          test::voxelize_with(
+              {*m}, g,
+              {.target = t, .engine = EngineKind::kEmbree, .rays = RayMode::kLong, .threads = 2})
+              .sorted_bricks();
+      const auto shrt =
+          test::voxelize_with(
+              {*m}, g,
+              {.target = t, .engine = EngineKind::kEmbree, .rays = RayMode::kShort, .threads = 2})
+              .sorted_bricks();
       EXPECT_FALSE(lng.empty());
       EXPECT_TRUE(lng == shrt) << m->name << " " << target_info(t).name;
     }
@@ -220,14 +232,19 @@ TEST(Degenerate, LatticeAlignedShapesHaveNoHolesForEveryTarget) {
   shapes.push_back({test::make_octahedron(7.5, {12, 12.5, 12}), "octahedron, mixed"});
   for (const Shape& s : shapes) {
     for (const Case& c : kCases) {
-      const VoxelSet v = run(s.mesh, g, c.target, c.engine);
+      const VoxelSet v =
+          test::voxelize_with({s.mesh}, g, {.target = c.target, .engine = c.engine, .threads = 2});
       const SeparationReport sep = check_separation({s.mesh}, v, target_info(c.target).separation);
       EXPECT_TRUE(sep.separating) << s.what << " " << describe(c) << ": " << sep.message
                                   << " leak at " << sep.leak[0] << " " << sep.leak[1] << " "
                                   << sep.leak[2];
       EXPECT_GT(sep.inside_voxels, 0u) << s.what;
       EXPECT_EQ(check_within_cover({s.mesh}, v).stray_voxels, 0u) << s.what << " " << describe(c);
-      const auto shrt = run(s.mesh, g, c.target, EngineKind::kEmbree, RayMode::kShort);
+      const auto shrt = test::voxelize_with({s.mesh}, g,
+                                            {.target = c.target,
+                                             .engine = EngineKind::kEmbree,
+                                             .rays = RayMode::kShort,
+                                             .threads = 2});
       if (c.engine == EngineKind::kEmbree) {
         EXPECT_TRUE(v.sorted_bricks() == shrt.sorted_bricks()) << s.what << " " << describe(c);
       }
@@ -367,7 +384,8 @@ TEST(Degenerate, LatticePlaneBoxesMatchTheExactPerturbationOracle) {
     const Mesh box = test::make_box(lo, hi);
     for (const Case& c : kCases) {
       if (c.target == Target::kFoam) continue;  // random points: no oracle here (separation is)
-      const VoxelSet v = run(box, g, c.target, c.engine);
+      const VoxelSet v =
+          test::voxelize_with({box}, g, {.target = c.target, .engine = c.engine, .threads = 2});
       const auto want = box_oracle(c.target, lo, hi, g);
       const VoxelLookup got(v);
       size_t missing = 0;
@@ -508,7 +526,9 @@ TEST(TunnelFree, ResultsContainThoseOfTheTargetsTheyContain) {
   Mesh m = test::load_cgal_mesh("fandisk");
   test::random_pose(m, rng);
   const Grid g = grid_for(m, 90);
-  auto get = [&](Target t) { return run(m, g, t, EngineKind::kEmbree); };
+  auto get = [&](Target t) {
+    return test::voxelize_with({m}, g, {.target = t, .engine = EngineKind::kEmbree, .threads = 2});
+  };
   const VoxelSet cross = get(Target::kCrosshair), diag = get(Target::kDiagonals),
                  tf18 = get(Target::kTunnelFree18), tf26 = get(Target::kTunnelFree26);
   auto subset = [](const VoxelSet& a, const VoxelSet& b) {

@@ -103,6 +103,18 @@ Mesh make_octahedron(double r, Vec3d c) {
   return m;
 }
 
+Mesh make_triangle(Vec3d a, Vec3d b, Vec3d c) {
+  Mesh m;
+  m.name = "triangle";
+  for (const Vec3d& p : {a, b, c}) {
+    m.positions.push_back(float(p.x));
+    m.positions.push_back(float(p.y));
+    m.positions.push_back(float(p.z));
+  }
+  m.triangles = {0, 1, 2};
+  return m;
+}
+
 Mesh make_plane(Vec3d centre, Vec3d n, double h) {
   const double len = std::sqrt(n.x * n.x + n.y * n.y + n.z * n.z);
   n = {n.x / len, n.y / len, n.z / len};
@@ -173,18 +185,34 @@ Mesh merge(const std::vector<Mesh>& parts) {
 }
 
 Grid unit_grid(int64_t n) {
+  return unit_grid(n, n, n);
+}
+
+Grid unit_grid(int64_t nx, int64_t ny, int64_t nz) {
   Grid g;
   g.origin = {0, 0, 0};
   g.voxel_size = 1;
-  g.dims = {n, n, n};
+  g.dims = {nx, ny, nz};
   return g;
 }
 
-Grid grid_for(const Mesh& mesh, int resolution, int padding) {
+namespace {
+
+Grid grid_around(const Box3d& bounds, int resolution, int padding) {
   GridSpec spec;
   spec.resolution = resolution;
   spec.padding = padding;
-  return make_grid(spec, referenced_bounds(mesh));
+  return make_grid(spec, bounds);
+}
+
+}  // namespace
+
+Grid grid_for(const Mesh& mesh, int resolution, int padding) {
+  return grid_around(referenced_bounds(mesh), resolution, padding);
+}
+
+Grid grid_for(const Scene& scene, int resolution, int padding) {
+  return grid_around(scene_bounds(scene), resolution, padding);
 }
 
 }  // namespace topovox::test

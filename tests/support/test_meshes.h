@@ -7,6 +7,7 @@
 
 #include "topovox/geometry.h"
 #include "topovox/grid.h"
+#include "topovox/scene.h"
 
 namespace topovox::test {
 
@@ -18,6 +19,8 @@ Mesh make_torus(double R, double r, Vec3d c, int major_segments = 64, int minor_
 Mesh make_box(Vec3d lo, Vec3d hi);
 // Octahedron |x-c|+|y-c|+|z-c| = r of 8 triangles.
 Mesh make_octahedron(double r, Vec3d c);
+// One triangle a, b, c (coordinates rounded to float), named "triangle".
+Mesh make_triangle(Vec3d a, Vec3d b, Vec3d c);
 // A planar quad (two triangles) through `centre` with normal n, half-size h.
 Mesh make_plane(Vec3d centre, Vec3d normal, double half_size);
 
@@ -33,10 +36,14 @@ void rotate(Mesh& mesh, double ax, double ay, double az);
 // Merges several meshes into one.
 Mesh merge(const std::vector<Mesh>& parts);
 
-// The grid whose lattice space is world space: origin 0, voxel size 1, n voxels per axis.
+// The grid whose lattice space is world space: origin 0, voxel size 1, n voxels per axis (or
+// nx x ny x nz).
 Grid unit_grid(int64_t n);
+Grid unit_grid(int64_t nx, int64_t ny, int64_t nz);
 
-// A grid spanning `resolution` voxels along the longest side, 2 voxels of padding.
+// A grid spanning `resolution` voxels along the longest side of the mesh's (or scene's) bounds,
+// `padding` voxels on every side.
 Grid grid_for(const Mesh& mesh, int resolution, int padding = 2);
+Grid grid_for(const Scene& scene, int resolution, int padding = 2);
 
 }  // namespace topovox::test
