@@ -277,11 +277,7 @@ TEST(Analytic, SphereAndTorusEqualAFineTessellationExceptWithinTheTessellationEr
 // lattice about that point, except at degenerate contacts (a piece end exactly on the sphere),
 // where the tie rule, which is not symmetric, decides.
 TEST(Analytic, SphereOnALatticePointIsSymmetricExceptAtTies) {
-  GridSpec spec;
-  spec.origin = Vec3d{0, 0, 0};
-  spec.voxel_size = 1.0;
-  spec.dims = std::array<int64_t, 3>{32, 32, 32};
-  const Grid g = make_grid(spec, {});
+  const Grid g = test::unit_grid(32);
   const double cc = 16;
   for (double r : {10.37, 10.0}) {
     Scene scene;

@@ -328,11 +328,7 @@ TEST(Curves, ResultDoesNotDependOnTiles) {
 // A straight line on lattice planes: the perturbation shifts it by +e, so a line exactly on a
 // mid-plane does not cross it, and a line along a lattice edge lies on its 4 faces.
 TEST(Curves, LinesOnLatticePlanesFollowThePerturbation) {
-  GridSpec spec;
-  spec.origin = Vec3d{0, 0, 0};
-  spec.voxel_size = 1;
-  spec.dims = std::array<int64_t, 3>{12, 12, 12};
-  const Grid g = make_grid(spec, {});
+  const Grid g = test::unit_grid(12);
   Curves c;
   c.basis = Curves::Basis::kLinear;
   add_point(c, {1.3, 5.5, 6.5});  // along x, in the mid-planes y = 5.5 and z = 6.5

@@ -15,14 +15,6 @@
 namespace topovox {
 namespace {
 
-Grid lattice_grid(int64_t n) {
-  GridSpec spec;
-  spec.origin = Vec3d{0, 0, 0};
-  spec.voxel_size = 1.0;
-  spec.dims = std::array<int64_t, 3>{n, n, n};
-  return make_grid(spec, {});
-}
-
 // Splits every triangle into 4 at its edge midpoints (shared midpoints, so it stays watertight).
 Mesh split4(const Mesh& in) {
   Mesh out;
@@ -68,7 +60,7 @@ Mesh random_tetrahedron(std::mt19937& rng, double lo, double hi) {
 }
 
 TEST(Tessellation, APlanarQuadSplitAlongEitherDiagonalGivesTheSameVoxels) {
-  const Grid g = lattice_grid(24);
+  const Grid g = test::unit_grid(24);
   std::mt19937 rng(3);
   std::uniform_int_distribution<int> q(8, 80);  // quarter-lattice coordinates in [2, 20]
   int planar = 0;
@@ -99,7 +91,7 @@ TEST(Tessellation, APlanarQuadSplitAlongEitherDiagonalGivesTheSameVoxels) {
 }
 
 TEST(Tessellation, SplittingEveryTriangleIntoFourKeepsTheVoxels) {
-  const Grid g = lattice_grid(24);
+  const Grid g = test::unit_grid(24);
   std::mt19937 rng(9);
   std::vector<Mesh> meshes = {test::make_box({4, 4.5, 5.25}, {17, 14.75, 19}),
                               test::make_octahedron(7.5, {12, 12.5, 12.25})};

@@ -218,11 +218,7 @@ TEST(Degenerate, LatticeAlignedShapesHaveNoHolesForEveryTarget) {
     const char* what;
   };
   // Lattice space equals world space with this explicit grid (origin 0, voxel size 1).
-  GridSpec spec;
-  spec.origin = Vec3d{0, 0, 0};
-  spec.voxel_size = 1.0;
-  spec.dims = std::array<int64_t, 3>{24, 24, 24};
-  const Grid g = make_grid(spec, {});
+  const Grid g = test::unit_grid(24);
   std::vector<Shape> shapes;
   shapes.push_back({test::make_box({4, 4, 4}, {18, 17, 16}), "box on integer planes"});
   shapes.push_back({test::make_box({4.5, 4.5, 4.5}, {17.5, 16.5, 15.5}), "box on centre planes"});
@@ -372,11 +368,7 @@ std::vector<std::array<int64_t, 3>> box_oracle(Target t, const Vec3d& lo, const 
 // leaves single-diagonal with holes; marking both sides of every tie doubles the walls. The
 // result must equal the exact perturbed answer for every target and engine.
 TEST(Degenerate, LatticePlaneBoxesMatchTheExactPerturbationOracle) {
-  GridSpec spec;
-  spec.origin = Vec3d{0, 0, 0};
-  spec.voxel_size = 1.0;
-  spec.dims = std::array<int64_t, 3>{20, 20, 20};
-  const Grid g = make_grid(spec, {});
+  const Grid g = test::unit_grid(20);
   const std::pair<Vec3d, Vec3d> boxes[] = {{{4, 4, 4}, {14, 15, 16}},
                                            {{4.5, 4.5, 4.5}, {14.5, 13.5, 15.5}},
                                            {{4, 4.5, 5}, {13.5, 15, 14.5}}};
