@@ -16,3 +16,8 @@ if(TOPOVOX_SANITIZE)
     -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(topovox_sanitize INTERFACE -fsanitize=address,undefined)
 endif()
+
+# Test sources: -O1 in Release (see tests/CMakeLists.txt); other build types keep their flags.
+add_library(topovox_test_flags INTERFACE)
+add_library(topovox::test_flags ALIAS topovox_test_flags)
+target_compile_options(topovox_test_flags INTERFACE $<$<CONFIG:Release>:-O1>)

@@ -31,47 +31,38 @@ target_compile_definitions(topovox_test_support PUBLIC
   TOPOVOX_TESTDATA_DIR="${TOPOVOX_TESTDATA_DIR}"
   TOPOVOX_CLI="$<TARGET_FILE:topovox>")
 
-file(GLOB TOPOVOX_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_test.cpp)
-foreach(src ${TOPOVOX_TEST_SOURCES})
-  get_filename_component(name ${src} NAME_WE)
-  get_filename_component(dir ${src} DIRECTORY)
-  get_filename_component(module ${dir} NAME)
-  set(target ${module}_${name})
-  add_executable(${target} ${src})
-  target_link_libraries(${target} PRIVATE topovox_test_support GTest::gtest_main topovox::warnings)
-  if(module STREQUAL "e2e")
-    add_dependencies(${target} topovox)
-  endif()
-  # The service tests: a real gRPC server (in the test process, or the topovox-server binary),
-  # the remote CLI and the Python client with its generated stubs.
-  if(module STREQUAL "server")
-    target_link_libraries(${target} PRIVATE topovox::server topovox::client_rpc
-      nlohmann_json::nlohmann_json)
-    add_dependencies(${target} topovox topovox-server topovox-load topovox_python_stubs)
-    target_compile_definitions(${target} PRIVATE
-      TOPOVOX_SERVER_BIN="$<TARGET_FILE:topovox-server>"
-      TOPOVOX_LOAD_BIN="$<TARGET_FILE:topovox-load>"
-      TOPOVOX_PYTHON_STUBS="${TOPOVOX_PYTHON_STUBS_DIR}"
-      TOPOVOX_PYTHON_CLIENT="${CMAKE_SOURCE_DIR}/client/python/topovox_client.py")
-  endif()
-  gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60
+# One GoogleTest executable per module (tests/<module>/*_test.cpp -> <module>_tests): four links
+# instead of one per file. CTest still runs every test on its own, as <module>.<Suite>.<Name>.
+# The test sources compile at -O1 in Release (topovox::test_flags): they are fixtures and
+# checkers, the code under test is the libraries at -O3, and -O3 doubled their compile time.
+set(TOPOVOX_TEST_MODULES core io e2e server)
+foreach(module ${TOPOVOX_TEST_MODULES})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
+  set(target ${module}_tests)
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE topovox_test_support GTest::gtest_main topovox::warnings
+    topovox::test_flags)
+  gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 120
     PROPERTIES LABELS ${module})
 endforeach()
+add_dependencies(e2e_tests topovox)
+# The service tests: a real gRPC server (in the test process, or the topovox-server binary),
+# the remote CLI and the Python client with its generated stubs.
+target_link_libraries(server_tests PRIVATE topovox::server topovox::client_rpc
+  nlohmann_json::nlohmann_json)
+add_dependencies(server_tests topovox topovox-server topovox-load topovox_python_stubs)
+target_compile_definitions(server_tests PRIVATE
+  TOPOVOX_SERVER_BIN="$<TARGET_FILE:topovox-server>"
+  TOPOVOX_LOAD_BIN="$<TARGET_FILE:topovox-load>"
+  TOPOVOX_PYTHON_STUBS="${TOPOVOX_PYTHON_STUBS_DIR}"
+  TOPOVOX_PYTHON_CLIENT="${CMAKE_SOURCE_DIR}/client/python/topovox_client.py")
 
-# The io tests that read results back with the libraries themselves (only those two link them).
-if(TARGET io_vdb_test)
-  list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
-  find_package(OpenVDB REQUIRED)  # sets BUILD_SHARED_LIBS=ON here: libraries above say STATIC
-  target_link_libraries(io_vdb_test PRIVATE OpenVDB::openvdb)
-endif()
-if(TARGET io_png_test)
-  find_package(PkgConfig REQUIRED)
-  pkg_check_modules(TOPOVOX_TEST_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
-  target_link_libraries(io_png_test PRIVATE PkgConfig::TOPOVOX_TEST_OIIO)
-  if(TARGET io_raster_image_test)
-    target_link_libraries(io_raster_image_test PRIVATE PkgConfig::TOPOVOX_TEST_OIIO)
-  endif()
-endif()
+# The io tests that read results back with the libraries themselves (OpenVDB, OpenImageIO).
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)  # sets BUILD_SHARED_LIBS=ON here: libraries above say STATIC
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOPOVOX_TEST_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+target_link_libraries(io_tests PRIVATE OpenVDB::openvdb PkgConfig::TOPOVOX_TEST_OIIO)
 
 # docker/: the Dockerfile, compose and Kubernetes files parsed and checked for consistency (image,
 # port, probes, server limits vs resources); the real server is started with the Deployment's env.
