@@ -1,6 +1,9 @@
 # topovox: topological voxelization (Laine's intersection targets) on Embree and oneTBB.
 cmake_minimum_required(VERSION 3.25)
-project(topovox VERSION 0.1.0 LANGUAGES CXX)
+# The version lives in VERSION only: CMake, topovox --version, topovox-server --version and the
+# image tags of docker/ (checked by the deploy test) all read it.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/VERSION TOPOVOX_VERSION LIMIT_COUNT 1)
+project(topovox VERSION ${TOPOVOX_VERSION} LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -15,6 +18,9 @@ option(TOPOVOX_WERROR "Treat warnings as errors" OFF)
 option(TOPOVOX_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TOPOVOX_BUILD_TESTS "Build the tests" ON)
 option(TOPOVOX_BUILD_BENCH "Build the benchmarks" ON)
+# OFF: core, io and the local CLI only, without gRPC, Protobuf or OpenSSL (no proto/, server/,
+# topovox-load, --server, or the service tests and benchmark).
+option(TOPOVOX_BUILD_SERVICE "Build the gRPC service, its wire library and the remote clients" ON)
 # x86-64-v2 (SSE4.2, POPCNT; every x86-64 CPU since about 2009) inlines floor/round/popcount.
 set(TOPOVOX_ARCH "x86-64-v2" CACHE STRING "Value of -march (empty: compiler default)")
 if(TOPOVOX_ARCH)
@@ -27,15 +33,25 @@ include(TopovoxFlags)
 find_package(embree 3.13 CONFIG REQUIRED)
 find_package(TBB CONFIG REQUIRED COMPONENTS tbb)
 find_package(Threads REQUIRED)
-# The service (proto/, server/, the client's --server): gRPC 1.51 and Protobuf 3.21 as Debian 12
-# ships them (see DEBIAN-NOTES), and OpenSSL's SHA-256 for content-hash scene ids.
-find_package(Protobuf REQUIRED)
-find_package(gRPC CONFIG REQUIRED)
-find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+include(TopovoxFind)
+# topovox/version.h (kVersion) for the programs that print it.
+configure_file(cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/topovox/version.h @ONLY)
+add_library(topovox_version INTERFACE)
+add_library(topovox::version ALIAS topovox_version)
+target_include_directories(topovox_version INTERFACE ${CMAKE_BINARY_DIR}/generated)
+if(TOPOVOX_BUILD_SERVICE)
+  # The service (proto/, server/, the client's --server): gRPC 1.51 and Protobuf 3.21 as Debian
+  # 12 ships them (see DEBIAN-NOTES), and OpenSSL's SHA-256 for content-hash scene ids.
+  find_package(Protobuf REQUIRED)
+  find_package(gRPC CONFIG REQUIRED)
+  find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+endif()
 
 add_subdirectory(core)
-add_subdirectory(proto)
-add_subdirectory(server)
+if(TOPOVOX_BUILD_SERVICE)
+  add_subdirectory(proto)
+  add_subdirectory(server)
+endif()
 add_subdirectory(client)
 
 if(TOPOVOX_BUILD_TESTS)

@@ -1,7 +1,6 @@
 # Benchmarks: whole-program scripts (bench/run.sh) and the OpenVDB baseline program.
 # The OpenVDB Find module sets BUILD_SHARED_LIBS=ON in this scope: any add_library here says STATIC.
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
-find_package(OpenVDB REQUIRED)
+topovox_find_openvdb()
 
 # OpenVDB's meshToVolume on the same mesh and voxel size: the reference narrow-band voxelizer.
 add_executable(topovox_openvdb_baseline openvdb_baseline.cpp)
@@ -12,11 +11,14 @@ target_link_libraries(topovox_openvdb_baseline PRIVATE topovox::io OpenVDB::open
 add_executable(topovox_split_mesh split_mesh.cpp)
 target_link_libraries(topovox_split_mesh PRIVATE topovox::io topovox::warnings)
 
-# The service benchmark (bench/service.sh): remote against in-process, first chunk, small requests.
-add_executable(topovox_service_bench service_bench.cpp)
-target_link_libraries(topovox_service_bench PRIVATE topovox::client_rpc topovox::io
-  topovox::warnings)
 
 # The rasterize floor: 10,000 random cubic Beziers on 4096^2 with crosshair-2d.
 add_executable(topovox_raster2d_bench raster2d_bench.cpp)
 target_link_libraries(topovox_raster2d_bench PRIVATE topovox::core topovox::warnings)
+
+# The service benchmark (bench/service.sh): remote against in-process, first chunk, small requests.
+if(TOPOVOX_BUILD_SERVICE)
+  add_executable(topovox_service_bench service_bench.cpp)
+  target_link_libraries(topovox_service_bench PRIVATE topovox::client_rpc topovox::io
+    topovox::warnings)
+endif()

@@ -16,6 +16,7 @@
 #include "topovox/io/scene_io.h"
 #include "topovox/io/voxel_io.h"
 #include "topovox/verify.h"
+#include "topovox/version.h"
 #include "topovox/voxelize.h"
 
 namespace {
@@ -227,7 +228,7 @@ int main(int argc, char** argv) {
     return args.empty() ? 2 : 0;
   }
   if (args[0] == "--version") {
-    std::puts("topovox 0.1.0");
+    std::printf("topovox %s\n", kVersion);
     return 0;
   }
   const std::string cmd = args[0];

@@ -12,9 +12,15 @@ endif()
 add_library(topovox_sanitize INTERFACE)
 add_library(topovox::sanitize ALIAS topovox_sanitize)
 if(TOPOVOX_SANITIZE)
+  # -O1 with line tables only, whatever the build type: a fifth of the compile time of -O2 -g
+  # under the sanitizers (clang: export_vdb.cpp 129 s -> 25 s), and stack traces keep file:line.
   target_compile_options(topovox_sanitize INTERFACE -fsanitize=address,undefined
-    -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+    -fno-omit-frame-pointer -fno-sanitize-recover=undefined -O1
+    $<IF:$<CXX_COMPILER_ID:Clang>,-gline-tables-only,-g1>)
   target_link_options(topovox_sanitize INTERFACE -fsanitize=address,undefined)
+  # For code that must know (GCC defines __SANITIZE_ADDRESS__, clang 14 does not): the tests
+  # run their slowest sweeps on a slice and skip address-space limits that ASan's shadow breaks.
+  target_compile_definitions(topovox_sanitize INTERFACE TOPOVOX_SANITIZED=1)
 endif()
 
 # Test sources: -O1 in Release (see tests/CMakeLists.txt); other build types keep their flags.

@@ -1,11 +1,9 @@
 # The wire contract: C++ messages and gRPC stubs generated from topovox/v1/*.proto (plus the
 # standard grpc.health.v1 proto from Debian's grpc-proto, for the client's health check) into
 # one library (topovox::proto) that the server, the client and the tests link.
-set(TOPOVOX_HEALTH_PROTO_DIR /usr/share/grpc-proto)
-if(NOT EXISTS ${TOPOVOX_HEALTH_PROTO_DIR}/grpc/health/v1/health.proto)
-  message(FATAL_ERROR "grpc/health/v1/health.proto is missing: run scripts/install-deps.sh "
-    "(package grpc-proto)")
-endif()
+topovox_find_under_prefixes(TOPOVOX_HEALTH_PROTO health.proto grpc-proto
+  share/grpc-proto/grpc/health/v1)
+get_filename_component(TOPOVOX_HEALTH_PROTO_DIR ${TOPOVOX_HEALTH_PROTO}/../../../.. ABSOLUTE)
 
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)
 set(py_dir ${CMAKE_BINARY_DIR}/python)

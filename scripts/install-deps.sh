@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake ninja-build pkg-config clang-format
+  build-essential cmake ninja-build pkg-config clang-format clang libclang-rt-14-dev
   libembree-dev libtbb-dev
   libassimp-dev libopenvdb-dev libboost-iostreams-dev nlohmann-json3-dev
   libopenimageio-dev

@@ -16,4 +16,4 @@ target_link_libraries(topovox_server_lib PUBLIC topovox::wire gRPC::grpc++
   PRIVATE gRPC::grpc++_reflection topovox::warnings)
 
 add_executable(topovox-server src/main.cpp)
-target_link_libraries(topovox-server PRIVATE topovox::server topovox::warnings)
+target_link_libraries(topovox-server PRIVATE topovox::server topovox::version topovox::warnings)

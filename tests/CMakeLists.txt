@@ -1,16 +1,14 @@
-# Tests: one GoogleTest executable per tests/<module>/<name>_test.cpp, registered with CTest.
+# Tests: GoogleTest executables per module (tests/<module>/*_test.cpp), registered with CTest.
 find_package(GTest REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)  # the load test reads topovox-load's JSON report
 include(GoogleTest)
 
 # Real closed meshes from Debian's libcgal-demo (data/meshes/*.off inside data.tar.gz).
 set(TOPOVOX_TESTDATA_DIR ${CMAKE_BINARY_DIR}/testdata)
-set(CGAL_DATA /usr/share/doc/libcgal-dev/data.tar.gz)
 set(CGAL_MESHES bunny00.off fandisk.off elephant.off femur.off)
 if(NOT EXISTS ${TOPOVOX_TESTDATA_DIR}/bunny00.off)
-  if(NOT EXISTS ${CGAL_DATA})
-    message(FATAL_ERROR "${CGAL_DATA} is missing: run scripts/install-deps.sh (package libcgal-demo)")
-  endif()
+  topovox_find_under_prefixes(TOPOVOX_CGAL_DATA data.tar.gz libcgal-demo share/doc/libcgal-dev)
+  set(CGAL_DATA ${TOPOVOX_CGAL_DATA})
   file(MAKE_DIRECTORY ${TOPOVOX_TESTDATA_DIR})
   set(members)
   foreach(m ${CGAL_MESHES})
@@ -35,7 +33,10 @@ target_compile_definitions(topovox_test_support PUBLIC
 # instead of one per file. CTest still runs every test on its own, as <module>.<Suite>.<Name>.
 # The test sources compile at -O1 in Release (topovox::test_flags): they are fixtures and
 # checkers, the code under test is the libraries at -O3, and -O3 doubled their compile time.
-set(TOPOVOX_TEST_MODULES core io e2e server)
+set(TOPOVOX_TEST_MODULES core io e2e)
+if(TOPOVOX_BUILD_SERVICE)
+  list(APPEND TOPOVOX_TEST_MODULES server)
+endif()
 foreach(module ${TOPOVOX_TEST_MODULES})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   set(target ${module}_tests)
@@ -46,6 +47,16 @@ foreach(module ${TOPOVOX_TEST_MODULES})
     PROPERTIES LABELS ${module})
 endforeach()
 add_dependencies(e2e_tests topovox)
+
+# The io tests that read results back with the libraries themselves (OpenVDB, OpenImageIO).
+topovox_find_openvdb()  # sets BUILD_SHARED_LIBS=ON here: libraries above say STATIC
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOPOVOX_TEST_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+target_link_libraries(io_tests PRIVATE OpenVDB::openvdb PkgConfig::TOPOVOX_TEST_OIIO)
+
+if(NOT TOPOVOX_BUILD_SERVICE)
+  return()
+endif()
 # The service tests: a real gRPC server (in the test process, or the topovox-server binary),
 # the remote CLI and the Python client with its generated stubs.
 target_link_libraries(server_tests PRIVATE topovox::server topovox::client_rpc
@@ -56,13 +67,6 @@ target_compile_definitions(server_tests PRIVATE
   TOPOVOX_LOAD_BIN="$<TARGET_FILE:topovox-load>"
   TOPOVOX_PYTHON_STUBS="${TOPOVOX_PYTHON_STUBS_DIR}"
   TOPOVOX_PYTHON_CLIENT="${CMAKE_SOURCE_DIR}/client/python/topovox_client.py")
-
-# The io tests that read results back with the libraries themselves (OpenVDB, OpenImageIO).
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
-find_package(OpenVDB REQUIRED)  # sets BUILD_SHARED_LIBS=ON here: libraries above say STATIC
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(TOPOVOX_TEST_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
-target_link_libraries(io_tests PRIVATE OpenVDB::openvdb PkgConfig::TOPOVOX_TEST_OIIO)
 
 # docker/: the Dockerfile, compose and Kubernetes files parsed and checked for consistency (image,
 # port, probes, server limits vs resources); the real server is started with the Deployment's env.

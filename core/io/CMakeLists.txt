@@ -1,7 +1,6 @@
 # topovox::io: mesh import (Assimp) and voxel export (.binvox .vdb .vox .ply .ijk .png).
 find_package(assimp CONFIG REQUIRED)
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
-find_package(OpenVDB REQUIRED)  # its Find module sets BUILD_SHARED_LIBS=ON: libraries say STATIC
+topovox_find_openvdb()  # sets BUILD_SHARED_LIBS=ON: libraries here say STATIC
 # OpenImageIO through pkg-config: Debian's CMake config needs openimageio-tools and names
 # /usr/include/opencv4, which need not exist.
 find_package(PkgConfig REQUIRED)
@@ -52,4 +51,10 @@ function(topovox_writer_module name source)
 endfunction()
 topovox_writer_module(png src/export_png.cpp PkgConfig::OIIO)
 topovox_writer_module(vdb src/export_vdb.cpp OpenVDB::openvdb)
+if(TOPOVOX_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # oneTBB's concurrent_hash_map (inside OpenVDB's accessor registry) static_casts its sentinel
+  # pointer 0x3 to a node type, which clang's -fsanitize=alignment reports; the cast is never
+  # dereferenced. Only this module's alignment check is off (source options follow the target's).
+  set_source_files_properties(src/export_vdb.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=alignment)
+endif()
 topovox_writer_module(image src/export_image.cpp PkgConfig::OIIO)

@@ -11,6 +11,7 @@
 
 #include "topovox/service/server.h"
 #include "topovox/status.h"
+#include "topovox/version.h"
 
 namespace {
 
@@ -20,7 +21,7 @@ using topovox::service::ServerConfig;
 
 constexpr const char* kUsage = R"(topovox-server: the topovox gRPC voxelization service
 
-usage: topovox-server [flags]
+usage: topovox-server [flags] | --help | --version
 
 Each flag can also come from the environment: --max-jobs N is TOPOVOX_SERVER_MAX_JOBS=N
 (a flag wins over the environment).
@@ -182,6 +183,9 @@ int main(int argc, char** argv) {
   for (const std::string& a : args)
     if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
+      return 0;
+    } else if (a == "--version") {
+      std::printf("topovox-server %s\n", topovox::kVersion);
       return 0;
     }
   try {

@@ -571,7 +571,7 @@ std::string tri_str(const Tri& t) {
 
 TEST(OracleAdversarial, EnginesEqualTheOracle) {
   const auto t_start = std::chrono::steady_clock::now();
-#ifdef __SANITIZE_ADDRESS__
+#ifdef TOPOVOX_SANITIZED
   // The sanitizer build checks memory and UB on a slice; the Release build runs all 10,240.
   const std::array<int64_t, 3> cells = {16, 16, 5};  // 1280 cases
 #else

@@ -30,7 +30,7 @@ def read(rel):
 
 
 # --- the repository's own facts
-version = re.search(r"project\(topovox VERSION (\S+)", read("CMakeLists.txt")).group(1)
+version = read("VERSION").strip()
 image = "topovox:" + version
 proto = read("proto/topovox/v1/voxelizer.proto")
 package = re.search(r"^package (\S+);", proto, re.M).group(1)

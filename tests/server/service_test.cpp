@@ -365,7 +365,7 @@ TEST_F(Service, ExpiredDeadlineStopsTheEngineWithinASecond) {
   EXPECT_EQ(r.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
   const service::JobRecord job = wait_for_job_end(*server_);
   EXPECT_TRUE(job.status == "DEADLINE_EXCEEDED" || job.status == "CANCELLED") << job.status;
-#ifndef __SANITIZE_ADDRESS__
+#ifndef TOPOVOX_SANITIZED
   EXPECT_GT(job.chunks, 0u) << "the job had not started streaming: the test proves nothing";
 #endif
   EXPECT_LT(std::chrono::duration<double>(job.engine_stopped - deadline).count(), 1.0);

@@ -32,7 +32,7 @@ inline CmdRun shell(const std::string& cmd) {
 // something absurd shows up as a failure instead of passing unnoticed (not under
 // AddressSanitizer, which reserves terabytes of shadow address space).
 inline CmdRun topovox(const std::string& args) {
-#ifdef __SANITIZE_ADDRESS__
+#ifdef TOPOVOX_SANITIZED
   const std::string limit;
 #else
   const std::string limit = "ulimit -v 2000000; ";
