@@ -1,24 +1,24 @@
 # topovox::core: the engine (Embree 3 + oneTBB only) and topovox::io (Assimp import, exporters).
 add_library(topovox_core STATIC
   src/status.cpp
-  src/geometry.cpp
-  src/analytic.cpp
-  src/curves.cpp
-  src/curve_engine.cpp
   src/grid.cpp
   src/targets.cpp
   src/voxel_set.cpp
-  src/voxelize.cpp
-  src/tiling.cpp
-  src/lattice_lines.cpp
-  src/exact.cpp
-  src/embree_engine.cpp
-  src/projection_engine.cpp
-  src/family_engine.cpp
-  src/cover_engine.cpp
-  src/center_engine.cpp
-  src/verify.cpp
-  src/raster2d/curve.cpp
+  src/geometry/mesh.cpp
+  src/geometry/analytic.cpp
+  src/geometry/curves.cpp
+  src/exact/expansion.cpp
+  src/exact/lattice_lines.cpp
+  src/pipeline/voxelize.cpp
+  src/pipeline/tiling.cpp
+  src/engines/embree/embree_engine.cpp
+  src/engines/projection/crosshair_engine.cpp
+  src/engines/projection/family_engine.cpp
+  src/engines/cover_engine.cpp
+  src/engines/center_engine.cpp
+  src/engines/sheet_engine.cpp
+  src/verify/verify.cpp
+  src/raster2d/segment_crossings.cpp
   src/raster2d/path.cpp
   src/raster2d/rasterize.cpp
 )

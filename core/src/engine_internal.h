@@ -30,7 +30,7 @@ struct LatticeShape {
   double Q[9], c[3];
 };
 
-// The world quadric of an analytic sphere or ellipsoid (analytic.cpp).
+// The world quadric of an analytic sphere or ellipsoid (geometry/analytic.cpp).
 bool analytic_quadric(const Primitive& p, double Q[9], double t[3]);
 
 // A curve segment's centre line in lattice space: q[axis][k] t^k, t in [0, 1].
@@ -379,18 +379,19 @@ class TileEngine {
 std::unique_ptr<TileEngine> make_embree_engine(const LatticeGeometry& g, Target target,
                                                uint64_t foam_seed, RayMode rays,
                                                uint64_t memory_budget);
-// The paper's single projection for crosshair on triangles (projection_engine.cpp).
-std::unique_ptr<TileEngine> make_projection_engine(const LatticeGeometry& g);
+// The paper's single projection for crosshair on triangles
+// (engines/projection/crosshair_engine.cpp).
+std::unique_ptr<TileEngine> make_crosshair_projection_engine(const LatticeGeometry& g);
 // Projection along each line family of any segment target, and foam, on triangles and quads
-// (family_engine.cpp).
-std::unique_ptr<TileEngine> make_family_engine(const LatticeGeometry& g, Target target,
-                                               uint64_t foam_seed);
+// (engines/projection/family_engine.cpp).
+std::unique_ptr<TileEngine> make_family_projection_engine(const LatticeGeometry& g, Target target,
+                                                          uint64_t foam_seed);
 // The cover target: exact closed triangle/box overlap for every candidate voxel of each primitive.
 std::unique_ptr<TileEngine> make_cover_engine(const LatticeGeometry& g);
 // The center target (voxel centres inside by non-zero winding) for the tile; marks `out`, which
 // may already hold a surface target's voxels (--fill: union). `tiles` must outlive the engine.
 // The 1D targets (sheets, faces) on curves: their crossings with the lattice planes.
-std::unique_ptr<TileEngine> make_curve_engine(const LatticeGeometry& g, Target target);
+std::unique_ptr<TileEngine> make_sheet_engine(const LatticeGeometry& g, Target target);
 std::unique_ptr<TileEngine> make_center_engine(const LatticeGeometry& g, const SolidTiles& tiles);
 
 }  // namespace topovox::detail

@@ -1,4 +1,4 @@
-// Tests of check_tunnel_free (core/src/verify.cpp): the targets that promise k-tunnel-freeness keep
+// Tests of check_tunnel_free (core/src/verify): the targets that promise k-tunnel-freeness keep
 // it on procedural and real meshes, the check finds real tunnels where a target promises none, and
 // the exact segment/triangle test decides single-point touches and coplanar cases by the closed
 // definition.

@@ -1,4 +1,4 @@
-// Tests of the independent judge (core/src/verify.cpp) against hand counts, analytic shapes and
+// Tests of the independent judge (core/src/verify) against hand counts, analytic shapes and
 // brute-force oracles written here (polygon clipping for overlap, byte-array BFS for the fill).
 #include "topovox/verify.h"
 

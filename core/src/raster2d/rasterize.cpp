@@ -13,8 +13,8 @@
 #include <cmath>
 #include <numbers>
 
-#include "exact.h"
-#include "raster2d/curve.h"
+#include "exact/expansion.h"
+#include "raster2d/segment_crossings.h"
 
 namespace topovox::raster2d {
 

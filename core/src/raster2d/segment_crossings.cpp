@@ -1,7 +1,7 @@
 // Path segments as polynomials, their points and tangents, and the exact side test.
-#include "raster2d/curve.h"
+#include "raster2d/segment_crossings.h"
 
-#include "exact.h"
+#include "exact/expansion.h"
 
 namespace topovox::raster2d::detail {
 

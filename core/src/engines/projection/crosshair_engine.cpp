@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "engine_internal.h"
-#include "lattice_lines.h"
+#include "exact/lattice_lines.h"
 
 namespace topovox::detail {
 namespace {
@@ -227,7 +227,7 @@ class ProjectionEngine final : public TileEngine {
 
 }  // namespace
 
-std::unique_ptr<TileEngine> make_projection_engine(const LatticeGeometry& g) {
+std::unique_ptr<TileEngine> make_crosshair_projection_engine(const LatticeGeometry& g) {
   return std::make_unique<ProjectionEngine>(g);
 }
 

@@ -10,8 +10,8 @@
 #include <cmath>
 #include <limits>
 
-#include "curve_internal.h"
 #include "engine_internal.h"
+#include "geometry/curve_cubics.h"
 
 namespace topovox::detail {
 namespace {
@@ -183,7 +183,7 @@ class CurveEngine final : public TileEngine {
 
 }  // namespace
 
-std::unique_ptr<TileEngine> make_curve_engine(const LatticeGeometry& g, Target target) {
+std::unique_ptr<TileEngine> make_sheet_engine(const LatticeGeometry& g, Target target) {
   return std::make_unique<CurveEngine>(g, target);
 }
 

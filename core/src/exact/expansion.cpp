@@ -1,6 +1,6 @@
 // Expansion arithmetic (Shewchuk's error-free transformations: two-sum and the fused
 // multiply-add two-product), written for the few exact decisions the engines make at ties.
-#include "exact.h"
+#include "exact/expansion.h"
 
 namespace topovox::detail::exact {
 

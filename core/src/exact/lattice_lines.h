@@ -103,8 +103,8 @@ Hit line_triangle(const double P[3], const double D[3], const double p0[3], cons
 
 namespace topovox::detail {
 
-// Exact predicates on the double lattice geometry (expansion arithmetic, see exact.h). X and
-// D must be exact (lattice points and directions with components in {-1, 0, 1}).
+// Exact predicates on the double lattice geometry (expansion arithmetic, see exact/expansion.h). X
+// and D must be exact (lattice points and directions with components in {-1, 0, 1}).
 
 // Where the line X + t*D crosses the plane of triangle (p0, p1, p2): sign of t (-1, 0, +1), or 2
 // when the line is parallel to the plane.

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <string>
 
-#include "curve_internal.h"
+#include "geometry/curve_cubics.h"
 #include "topovox/scene.h"
 
 namespace topovox {

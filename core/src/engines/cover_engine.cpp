@@ -6,7 +6,7 @@
 #include <limits>
 
 #include "engine_internal.h"
-#include "exact.h"
+#include "exact/expansion.h"
 
 namespace topovox::detail {
 namespace {

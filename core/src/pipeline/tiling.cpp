@@ -8,8 +8,8 @@
 #include <bit>
 #include <cstring>
 
-#include "curve_internal.h"
 #include "engine_internal.h"
+#include "geometry/curve_cubics.h"
 
 namespace topovox::detail {
 

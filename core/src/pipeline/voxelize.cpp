@@ -231,11 +231,12 @@ VoxelizeStats run(const std::vector<detail::MeshPlacement>& meshes,
     std::unique_ptr<detail::TileEngine> eng =
         center         ? nullptr
         : cover        ? detail::make_cover_engine(lattice)
-        : curve_target ? detail::make_curve_engine(lattice, options.target)
+        : curve_target ? detail::make_sheet_engine(lattice, options.target)
         : engine == EngineKind::kProjection
             ? (options.target == Target::kCrosshair && !has_quads && shapes.empty()
-                   ? detail::make_projection_engine(lattice)
-                   : detail::make_family_engine(lattice, options.target, options.foam_seed))
+                   ? detail::make_crosshair_projection_engine(lattice)
+                   : detail::make_family_projection_engine(lattice, options.target,
+                                                           options.foam_seed))
             : detail::make_embree_engine(lattice, options.target, options.foam_seed, options.rays,
                                          options.memory_budget - fixed);
     std::optional<detail::SolidTiles> solid_tiles;

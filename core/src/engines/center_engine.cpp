@@ -9,8 +9,8 @@
 #include <cmath>
 
 #include "engine_internal.h"
-#include "exact.h"
-#include "lattice_lines.h"
+#include "exact/expansion.h"
+#include "exact/lattice_lines.h"
 
 namespace topovox::detail {
 

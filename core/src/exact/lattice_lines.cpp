@@ -1,7 +1,7 @@
 // Line families of each target, and the double-precision line/triangle test used for ties.
-#include "lattice_lines.h"
+#include "exact/lattice_lines.h"
 
-#include "exact.h"
+#include "exact/expansion.h"
 
 namespace topovox::detail {
 
@@ -43,10 +43,10 @@ std::vector<LineFamily> line_families(Target target) {
         for (int da : {1, -1}) f.push_back({2, 0, 1, da, db, false, false, stride, false});
       break;
     }
-    case Target::kFoam:  // short per-voxel segments, not lines (embree_engine.cpp)
+    case Target::kFoam:  // short per-voxel segments, not lines (engines/embree)
     case Target::kCenter:
-    case Target::kCover:   // decided by box overlap (cover_engine.cpp), not by lines
-    case Target::kSheets:  // curves against planes (curve_engine.cpp)
+    case Target::kCover:   // decided by box overlap (engines/cover_engine.cpp), not by lines
+    case Target::kSheets:  // curves against planes (engines/sheet_engine.cpp)
     case Target::kFaces:
       break;
   }

@@ -71,4 +71,4 @@ uint64_t for_each_crossing(const Curve& c, double nx, double ny, double level_of
 
 }  // namespace topovox::raster2d::detail
 
-#include "curve_inl.h"
+#include "raster2d/segment_crossings_inl.h"

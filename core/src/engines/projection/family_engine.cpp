@@ -20,9 +20,9 @@
 #include <limits>
 
 #include "engine_internal.h"
-#include "exact.h"
-#include "foam_points.h"
-#include "lattice_lines.h"
+#include "exact/expansion.h"
+#include "exact/foam_points.h"
+#include "exact/lattice_lines.h"
 
 namespace topovox::detail {
 namespace {
@@ -557,8 +557,8 @@ class FamilyEngine final : public TileEngine {
 
 }  // namespace
 
-std::unique_ptr<TileEngine> make_family_engine(const LatticeGeometry& g, Target target,
-                                               uint64_t foam_seed) {
+std::unique_ptr<TileEngine> make_family_projection_engine(const LatticeGeometry& g, Target target,
+                                                          uint64_t foam_seed) {
   return std::make_unique<FamilyEngine>(g, target, foam_seed);
 }
 

@@ -11,8 +11,8 @@
 #include <string>
 
 #include "engine_internal.h"
-#include "foam_points.h"
-#include "lattice_lines.h"
+#include "exact/foam_points.h"
+#include "exact/lattice_lines.h"
 
 namespace topovox::detail {
 namespace {
