@@ -10,7 +10,10 @@ add_library(topovox_core STATIC
   src/exact/expansion.cpp
   src/exact/lattice_lines.cpp
   src/pipeline/voxelize.cpp
+  src/pipeline/lattice.cpp
   src/pipeline/tiling.cpp
+  src/pipeline/tile_grid.cpp
+  src/pipeline/solid_columns.cpp
   src/engines/embree/embree_engine.cpp
   src/engines/projection/crosshair_engine.cpp
   src/engines/projection/family_engine.cpp

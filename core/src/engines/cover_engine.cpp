@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "engine_internal.h"
+#include "engines/engine.h"
 #include "exact/expansion.h"
 
 namespace topovox::detail {

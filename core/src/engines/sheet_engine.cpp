@@ -10,7 +10,7 @@
 #include <cmath>
 #include <limits>
 
-#include "engine_internal.h"
+#include "engines/engine.h"
 #include "geometry/curve_cubics.h"
 
 namespace topovox::detail {

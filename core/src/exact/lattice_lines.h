@@ -6,7 +6,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "engine_internal.h"
+#include "exact/ties.h"
+#include "topovox/geometry.h"
+#include "topovox/targets.h"
 
 namespace topovox::detail {
 
@@ -69,28 +71,6 @@ inline PieceRange shape_piece(double w, const Vec3d& n, const double D[3]) {
   return first * nd > 0 ? PieceRange{k, k} : PieceRange{k - 1, k - 1};
 }
 
-// Marks the voxels owning pieces pr of line (ia, ib) of family f (ia, ib at plane W0).
-inline void mark_pieces(TileGrid& out, const LineFamily& f, int64_t ia, int64_t ib, int64_t W0,
-                        PieceRange pr) {
-  for (int64_t k = pr.first; k <= pr.last; ++k) {
-    int64_t v[3];
-    v[f.w] = k;
-    v[f.a] = f.voxel_a(ia, k, W0);
-    v[f.b] = f.voxel_b(ib, k, W0);
-    if (!f.four) {
-      out.mark(v[0], v[1], v[2]);
-      continue;
-    }
-    for (int oa = -1; oa <= 0; ++oa)
-      for (int ob = -1; ob <= 0; ++ob) {
-        int64_t u[3] = {v[0], v[1], v[2]};
-        u[f.a] += oa;
-        u[f.b] += ob;
-        out.mark(u[0], u[1], u[2]);
-      }
-  }
-}
-
 enum class Hit { kParallel, kOutside, kBoundary, kInside };
 
 // Intersection of the line P + s*D with the plane of triangle (p0, p1, p2), all in lattice
@@ -98,10 +78,6 @@ enum class Hit { kParallel, kOutside, kBoundary, kInside };
 // relative to the triangle (boundary within a relative tolerance). kParallel: no plane hit.
 Hit line_triangle(const double P[3], const double D[3], const double p0[3], const double p1[3],
                   const double p2[3], double& s, double n[3]);
-
-}  // namespace topovox::detail
-
-namespace topovox::detail {
 
 // Exact predicates on the double lattice geometry (expansion arithmetic, see exact/expansion.h). X
 // and D must be exact (lattice points and directions with components in {-1, 0, 1}).
@@ -122,19 +98,5 @@ bool perturbed_line_meets_triangle(const double X[3], const double D[3], const d
 // later piece iff s(n) * (n.D) > 0, s(n) the sign of n's first nonzero component (exact signs).
 PieceRange exact_tie_pieces(int64_t k, const double p0[3], const double p1[3], const double p2[3],
                             const double D[3]);
-
-// Whether lattice coordinate w is next to a piece end (TieKind::kNear: k is that end) or clearly
-// inside piece k = floor(w) (kNone).
-enum class TieKind { kNone, kNear };
-inline TieKind tie_kind(double w, int64_t& k) {
-  const double f = std::floor(w);
-  const double frac = w - f, tol = tie_tolerance(w);
-  if (frac > tol && frac < 1 - tol) {
-    k = int64_t(f);
-    return TieKind::kNone;
-  }
-  k = int64_t(frac <= tol ? f : f + 1);
-  return TieKind::kNear;
-}
 
 }  // namespace topovox::detail

@@ -11,7 +11,7 @@
 #include <chrono>
 #include <thread>
 
-#include "engine_internal.h"
+#include "engines/engine.h"
 
 namespace topovox {
 

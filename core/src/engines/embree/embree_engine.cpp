@@ -10,7 +10,9 @@
 #include <mutex>
 #include <string>
 
-#include "engine_internal.h"
+#include "engines/engine.h"
+#include "engines/piece_marks.h"
+#include "engines/voxels_near.h"
 #include "exact/foam_points.h"
 #include "exact/lattice_lines.h"
 

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "engine_internal.h"
+#include "engines/engine.h"
 #include "exact/lattice_lines.h"
 
 namespace topovox::detail {

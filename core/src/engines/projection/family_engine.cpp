@@ -19,7 +19,9 @@
 #include <cmath>
 #include <limits>
 
-#include "engine_internal.h"
+#include "engines/engine.h"
+#include "engines/piece_marks.h"
+#include "engines/voxels_near.h"
 #include "exact/expansion.h"
 #include "exact/foam_points.h"
 #include "exact/lattice_lines.h"
