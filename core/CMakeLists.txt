@@ -20,7 +20,11 @@ add_library(topovox_core STATIC
   src/engines/cover_engine.cpp
   src/engines/center_engine.cpp
   src/engines/sheet_engine.cpp
-  src/verify/verify.cpp
+  src/verify/predicates.cpp
+  src/verify/triangles.cpp
+  src/verify/separation.cpp
+  src/verify/tunnels.cpp
+  src/verify/properties.cpp
   src/raster2d/segment_crossings.cpp
   src/raster2d/path.cpp
   src/raster2d/rasterize.cpp

@@ -1,0 +1,196 @@
+// k-tunnel-freeness (Cohen-Or and Kaufman): no segment joining the centres of two k-neighbouring
+// voxels outside the result meets the surface, decided by an exact closed segment/triangle test.
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "topovox/grid.h"
+#include "topovox/status.h"
+#include "topovox/verify.h"
+#include "verify/predicates.h"
+#include "verify/triangles.h"
+#include "verify/voxel_keys.h"
+
+namespace topovox {
+
+using namespace verify_detail;
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Exact closed segment/triangle intersection for the tunnel check. Every decision is the sign of
+// an exact predicate, so "meets" is neither conservative nor optimistic: it is the truth for the
+// closed segment and the closed (possibly zero-area) triangle.
+
+// Closed segment [p, q] against closed segment [u, v] in the coordinate plane (a0, a1), either
+// possibly a single point; the four points are known to be collinear when all four signs are 0.
+bool segments_meet_2d(const Vec3d& p, const Vec3d& q, const Vec3d& u, const Vec3d& v, int a0,
+                      int a1) {
+  auto orient = [&](const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+    return orient2d(a[a0], a[a1], b[a0], b[a1], c[a0], c[a1]);
+  };
+  // x lies in the bounding box of [a, b] (exact; with x collinear, that is x on the segment).
+  auto within = [&](const Vec3d& a, const Vec3d& b, const Vec3d& x) {
+    return std::min(a[a0], b[a0]) <= x[a0] && x[a0] <= std::max(a[a0], b[a0]) &&
+           std::min(a[a1], b[a1]) <= x[a1] && x[a1] <= std::max(a[a1], b[a1]);
+  };
+  const int d1 = orient(u, v, p), d2 = orient(u, v, q), d3 = orient(p, q, u), d4 = orient(p, q, v);
+  if (d1 * d2 < 0 && d3 * d4 < 0) return true;
+  return (d1 == 0 && within(u, v, p)) || (d2 == 0 && within(u, v, q)) ||
+         (d3 == 0 && within(p, q, u)) || (d4 == 0 && within(p, q, v));
+}
+
+// Closed segment against closed triangle in the coordinate plane (a0, a1). A zero-area projected
+// triangle is the union of its edges, so only a positive-area one gets the point-inside test.
+bool segment_meets_triangle_2d(const Vec3d& p, const Vec3d& q, const Triangle& t, int a0, int a1) {
+  const Vec3d& a = t.v[0];
+  const Vec3d& b = t.v[1];
+  const Vec3d& c = t.v[2];
+  const int area = orient2d(a[a0], a[a1], b[a0], b[a1], c[a0], c[a1]);
+  if (area != 0) {
+    auto inside = [&](const Vec3d& x) {
+      return area * orient2d(a[a0], a[a1], b[a0], b[a1], x[a0], x[a1]) >= 0 &&
+             area * orient2d(b[a0], b[a1], c[a0], c[a1], x[a0], x[a1]) >= 0 &&
+             area * orient2d(c[a0], c[a1], a[a0], a[a1], x[a0], x[a1]) >= 0;
+    };
+    if (inside(p) || inside(q)) return true;
+  }
+  return segments_meet_2d(p, q, a, b, a0, a1) || segments_meet_2d(p, q, b, c, a0, a1) ||
+         segments_meet_2d(p, q, c, a, a0, a1);
+}
+
+// Whether the closed segment [p, q] (p != q) meets the closed triangle t. `side_p` and `side_q`
+// are orient3d(t, p) and orient3d(t, q), which the caller has at hand.
+bool segment_meets_triangle(const Vec3d& p, const Vec3d& q, int side_p, int side_q,
+                            const Triangle& t) {
+  if (side_p * side_q > 0) return false;  // both strictly on one side of the plane
+  const Vec3d& a = t.v[0];
+  const Vec3d& b = t.v[1];
+  const Vec3d& c = t.v[2];
+  const int e0 = orient3d(p, q, a, b), e1 = orient3d(p, q, b, c), e2 = orient3d(p, q, c, a);
+  if (side_p != 0 || side_q != 0) {
+    // The triangle has positive area (a zero-area one gives side 0 everywhere) and the line pq
+    // meets its plane in a single point, which lies on the segment. That point is in the closed
+    // triangle iff the line passes no edge on the wrong side: the three signs do not disagree.
+    return (e0 >= 0 && e1 >= 0 && e2 >= 0) || (e0 <= 0 && e1 <= 0 && e2 <= 0);
+  }
+  // Both ends on the plane, or a zero-area triangle. The edge signs all vanish iff the five points
+  // are coplanar (with a zero-area triangle, one of the three pairs spans its line unless it is a
+  // point, and a point is coplanar with any line). Coplanar sets meet iff their projections meet
+  // in every coordinate plane: each projection preserves a meeting, and at least one of them is
+  // injective on the common plane.
+  if (e0 != 0 || e1 != 0 || e2 != 0) return false;
+  return segment_meets_triangle_2d(p, q, t, 1, 2) && segment_meets_triangle_2d(p, q, t, 2, 0) &&
+         segment_meets_triangle_2d(p, q, t, 0, 1);
+}
+
+// Half of the k-neighbourhood (offsets later in z, y, x order), so each pair is visited once.
+std::vector<Index3> half_neighbourhood(int k) {
+  std::vector<Index3> offsets;
+  for (int64_t dz = -1; dz <= 1; ++dz)
+    for (int64_t dy = -1; dy <= 1; ++dy)
+      for (int64_t dx = -1; dx <= 1; ++dx) {
+        const int nonzero = (dx != 0) + (dy != 0) + (dz != 0);
+        const bool later = dz > 0 || (dz == 0 && (dy > 0 || (dy == 0 && dx > 0)));
+        if (!later) continue;
+        if ((k == 6 && nonzero == 1) || (k == 18 && nonzero <= 2) || k == 26)
+          offsets.push_back({dx, dy, dz});
+      }
+  return offsets;
+}
+
+// The voxels of the grid whose centres lie in t's bounding box grown by one voxel: every
+// neighbour pair whose segment can reach the triangle has both centres there. Empty: lo > hi.
+void tunnel_candidate_range(const Triangle& t, const Grid& grid, Index3& lo, Index3& hi) {
+  for (int a = 0; a < 3; ++a) {
+    // Centre i + 0.5 in [t.lo - 1, t.hi + 1]. Past 2^52 the +-1.5 may round, but the grid clip
+    // then decides anyway (grid indices are below 2^20).
+    lo[a] = clamp_index(std::ceil(t.lo[a] - 1.5), 0, grid.dims[a]);
+    hi[a] = clamp_index(std::floor(t.hi[a] + 0.5), -1, grid.dims[a] - 1);
+  }
+}
+
+}  // namespace
+
+TunnelReport check_tunnel_free(const std::vector<Mesh>& meshes, const VoxelSet& result, int k) {
+  if (!valid_k(k))
+    throw Error(StatusCode::kInvalidArgument,
+                "check_tunnel_free: k = " + std::to_string(k) + " is not 6, 18 or 26");
+  const Grid& grid = result.grid();
+  throw_if_error(validate(grid));
+  const std::vector<LatticeMesh> lattice = to_lattice(meshes, grid);
+  const std::vector<Index3> offsets = half_neighbourhood(k);
+
+  // Count the candidate (triangle, pair) checks first, so that an oversized job is refused
+  // before any work (a 2-triangle quad across a 2^11 grid already needs ~10^11).
+  constexpr uint64_t kMaxChecks = uint64_t{1} << 31;
+  uint64_t checks = 0;
+  for_each_triangle(lattice, [&](const Triangle& t) {
+    Index3 lo, hi;
+    tunnel_candidate_range(t, grid, lo, hi);
+    uint64_t n = offsets.size();
+    for (int a = 0; a < 3; ++a) n = hi[a] < lo[a] ? 0 : n * uint64_t(hi[a] - lo[a] + 1);
+    checks += n;  // n < 13 * 2^60 and checks <= 2^31 before: no overflow
+    if (checks > kMaxChecks)
+      throw Error(StatusCode::kResourceExhausted,
+                  "check_tunnel_free: over " + std::to_string(kMaxChecks) +
+                      " segment checks (triangles spanning many voxels); use a coarser grid");
+  });
+
+  const VoxelLookup in_result(result);
+  TunnelReport report;
+  report.k = k;
+  report.tunnel_free = true;
+  report.segments_checked = checks;
+  const std::string ks = std::to_string(k);
+  size_t mesh_index = 0;
+  for (const LatticeMesh& mesh : lattice) {
+    for (size_t ti = 0; ti < mesh.triangles.size(); ++ti) {
+      const auto& tri = mesh.triangles[ti];
+      const Triangle t =
+          make_triangle(mesh.vertices[tri[0]], mesh.vertices[tri[1]], mesh.vertices[tri[2]]);
+      Index3 lo, hi;
+      tunnel_candidate_range(t, grid, lo, hi);
+      auto centre = [](const Index3& v) {
+        return Vec3d{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
+      };
+      Index3 v;
+      for (v[2] = lo[2]; v[2] <= hi[2]; ++v[2]) {
+        for (v[1] = lo[1]; v[1] <= hi[1]; ++v[1]) {
+          for (v[0] = lo[0]; v[0] <= hi[0]; ++v[0]) {
+            const Vec3d p = centre(v);
+            const int side_p = orient3d(t.v[0], t.v[1], t.v[2], p);
+            for (const Index3& o : offsets) {
+              const Index3 n{v[0] + o[0], v[1] + o[1], v[2] + o[2]};
+              if (n[0] >= grid.dims[0] || n[1] >= grid.dims[1] || n[2] >= grid.dims[2] ||
+                  n[0] < 0 || n[1] < 0)
+                continue;  // pairs of grid voxels only (offsets never lower z)
+              // The geometry first: few segments meet a triangle, and only those need lookups.
+              const Vec3d q = centre(n);
+              const int side_q = orient3d(t.v[0], t.v[1], t.v[2], q);
+              if (!segment_meets_triangle(p, q, side_p, side_q, t)) continue;
+              if (in_result.contains(v[0], v[1], v[2]) || in_result.contains(n[0], n[1], n[2]))
+                continue;
+              report.tunnel_free = false;
+              report.a = v;
+              report.b = n;
+              report.message = "the segment joining the centres of " + voxel_string(v) + " and " +
+                               voxel_string(n) + ", both outside the result, meets triangle " +
+                               std::to_string(ti) + " of mesh " + std::to_string(mesh_index) +
+                               " ('" + meshes[mesh_index].name + "')";
+              return report;
+            }
+          }
+        }
+      }
+    }
+    ++mesh_index;
+  }
+  report.message = "no segment joining the centres of two " + ks +
+                   "-neighbouring voxels outside the result meets the surface; " +
+                   std::to_string(checks) + " segments checked";
+  return report;
+}
+
+}  // namespace topovox
