@@ -14,7 +14,9 @@ add_library(topovox_core STATIC
   src/pipeline/tiling.cpp
   src/pipeline/tile_grid.cpp
   src/pipeline/solid_columns.cpp
-  src/engines/embree/embree_engine.cpp
+  src/engines/embree/scene_build.cpp
+  src/engines/embree/tie_settlement.cpp
+  src/engines/embree/casting.cpp
   src/engines/projection/crosshair_engine.cpp
   src/engines/projection/family_engine.cpp
   src/engines/cover_engine.cpp

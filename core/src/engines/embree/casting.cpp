@@ -1,0 +1,447 @@
+// The Embree engine's rays: long lattice rays through a tile per line family (only the lines
+// whose path meets a primitive's bounds), the paper's short per-voxel segments, and foam's seeded
+// segments, cast in packets of 16; and the callbacks that pass every crossing to the filter.
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "engines/embree/embree_engine.h"
+#include "engines/piece_marks.h"
+#include "engines/voxels_near.h"
+
+namespace topovox::detail::embree {
+namespace {
+
+// Lane l of a packet: origin O, direction D (not normalized), t in [0, length].
+void set_ray(RTCRayHit16& rh, int l, const double O[3], const double D[3], double length) {
+  rh.ray.org_x[l] = float(O[0]);
+  rh.ray.org_y[l] = float(O[1]);
+  rh.ray.org_z[l] = float(O[2]);
+  rh.ray.dir_x[l] = float(D[0]);
+  rh.ray.dir_y[l] = float(D[1]);
+  rh.ray.dir_z[l] = float(D[2]);
+  rh.ray.tnear[l] = 0.0f;
+  rh.ray.tfar[l] = float(length);
+  rh.ray.time[l] = 0.0f;
+  rh.ray.mask[l] = 0xFFFFFFFFu;
+  rh.ray.id[l] = unsigned(l);
+  rh.ray.flags[l] = 0;
+  rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+}
+
+// Fills lane l of a packet with the span [ts, ts + length] (in w) of line (ia, ib) of family f,
+// and the lane data the filter reads.
+void set_lane(RTCRayHit16& rh, HitContext& ctx, int l, const LineFamily& f, int64_t ia, int64_t ib,
+              int64_t W0, double ts, double length) {
+  double P[3], D[3];
+  f.point(ia, ib, W0, P);
+  f.direction(D);
+  const double O[3] = {P[0] + ts * D[0], P[1] + ts * D[1], P[2] + ts * D[2]};
+  set_ray(rh, l, O, D, length);
+  ctx.ia[l] = ia;
+  ctx.ib[l] = ib;
+  ctx.va[l][f.a] = ia;
+  ctx.va[l][f.b] = ib;
+  ctx.wstart[l] = double(W0) + ts;
+}
+
+// Span of t (= w - W0) over which line (ia, ib) of family f is inside the tile's closed box.
+bool line_span(const LineFamily& f, const TileJob& job, int64_t ia, int64_t ib, double& t0,
+               double& t1) {
+  t0 = 0;
+  t1 = job.size[f.w];
+  auto clip = [&](int axis, int64_t i, int d) {
+    const double lo = double(job.origin[axis]), hi = lo + job.size[axis];
+    const double p = double(i) + f.offset(axis);
+    if (d == 0) return p >= lo && p <= hi;
+    // p + d*t in [lo, hi]
+    double ta = (lo - p) / d, tb = (hi - p) / d;
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+    return t0 <= t1;
+  };
+  return clip(f.a, ia, f.da) && clip(f.b, ib, f.db) && t0 <= t1;
+}
+
+LineRange line_range(const LineFamily& f, const TileJob& job, int axis, int d) {
+  const int64_t lo = job.origin[axis], size = job.size[axis], sw = job.size[f.w];
+  int64_t first, last;
+  if (d == 0) {
+    first = lo;
+    last = f.offset(axis) > 0 ? lo + size - 1 : lo + size;
+  } else if (d > 0) {
+    first = lo - sw;
+    last = lo + size;
+  } else {
+    first = lo;
+    last = lo + size + sw;
+  }
+  if (f.stride == 2) {
+    if (first & 1) ++first;
+    if (last & 1) --last;
+  }
+  return {first, last < first ? 0 : (last - first) / f.stride + 1};
+}
+
+// Calls f(voxel) for every voxel of the candidate bricks, checking `cancel` every 64 bricks.
+template <typename F>
+static void for_each_candidate(const TileBricks& cand, const CancelToken* cancel, F&& f) {
+  size_t done = 0;
+  for (const Brick& brick : cand.bricks) {
+    if (cancel && (++done & 63) == 0) cancel->check();
+    for (int lz = 0; lz < 8; ++lz)
+      for (int ly = 0; ly < 8; ++ly)
+        for (int lx = 0; lx < 8; ++lx) {
+          if (!brick.test(lx, ly, lz)) continue;
+          const int64_t v[3] = {int64_t(brick.coord.x) * 8 + lx, int64_t(brick.coord.y) * 8 + ly,
+                                int64_t(brick.coord.z) * 8 + lz};
+          f(v);
+        }
+  }
+}
+
+}  // namespace
+
+void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& counters,
+                           const CancelToken* cancel) const {
+  HitContext ctx;
+  rtcInitIntersectContext(&ctx.rtc);
+  ctx.engine = this;
+  ctx.out = &out;
+  ctx.prims = job.primitives;
+  if (target_ == Target::kFoam) {
+    cast_foam(job, ctx, counters, cancel);
+  } else if (short_rays_) {
+    cast_short(job, ctx, counters, cancel);
+  } else {
+    ctx.rtc.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    std::vector<std::array<double, 6>> bounds(job.primitives.size());
+    for (size_t i = 0; i < bounds.size(); ++i)
+      primitive_bounds(g_, job.primitives[i], &bounds[i][0], &bounds[i][3]);
+    for (const LineFamily& f : families_) cast_long(job, f, bounds, ctx, counters, cancel);
+  }
+  counters.hits += ctx.hits;
+}
+
+// The double-precision line of a lane: origin O (at the ray's t = 0) and direction D, lattice
+// space.
+void EmbreeEngine::lane_line(const HitContext& ctx, int lane, double O[3], double D[3]) const {
+  if (ctx.foam) {
+    for (int i = 0; i < 3; ++i) {
+      D[i] = ctx.seg_dir[lane][i];
+      O[i] = ctx.seg_start[lane][i] - kFoamExtend * D[i];
+    }
+    return;
+  }
+  double P[3];
+  ctx.family->point(ctx.ia[lane], ctx.ib[lane], ctx.W0, P);
+  ctx.family->direction(D);
+  const double ts = ctx.wstart[lane] - double(ctx.W0);
+  for (int i = 0; i < 3; ++i) O[i] = P[i] + ts * D[i];
+}
+
+void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
+                             const std::vector<std::array<double, 6>>& bounds, HitContext& ctx,
+                             TileCounters& counters, const CancelToken* cancel) const {
+  const LineRange ra = line_range(f, job, f.a, f.da), rb = line_range(f, job, f.b, f.db);
+  if (ra.count == 0 || rb.count == 0) return;
+  const int64_t W0 = job.origin[f.w];
+  const double wl_tile = double(W0), wh_tile = double(W0 + job.size[f.w]);
+  // Footprint: the lines whose path meets some primitive's bounds inside the tile.
+  std::vector<uint8_t> active(size_t(ra.count * rb.count), 0);
+  bool any = false;
+  for (const auto& bx : bounds) {
+    const double* lo = &bx[0];
+    const double* hi = &bx[3];
+    const double wl = std::max(double(lo[f.w]) - kBinMargin, wl_tile);
+    const double wh = std::min(double(hi[f.w]) + kBinMargin, wh_tile);
+    if (wl > wh) continue;
+    auto range = [&](int axis, int d, const LineRange& r, int64_t& i0, int64_t& i1) {
+      const double l = double(lo[axis]) - kBinMargin, h = double(hi[axis]) + kBinMargin;
+      double cl, ch;  // bounds on the line coordinate at W0
+      if (d == 0) {
+        cl = l - f.offset(axis), ch = h - f.offset(axis);
+      } else if (d > 0) {
+        cl = l - (wh - wl_tile), ch = h - (wl - wl_tile);
+      } else {
+        cl = l + (wl - wl_tile), ch = h + (wh - wl_tile);
+      }
+      i0 = std::max<int64_t>(0, int64_t(std::ceil((std::ceil(cl) - double(r.first)) / f.stride)));
+      i1 = std::min<int64_t>(r.count - 1,
+                             int64_t(std::floor((std::floor(ch) - double(r.first)) / f.stride)));
+      return i0 <= i1;
+    };
+    int64_t a0, a1, b0, b1;
+    if (!range(f.a, f.da, ra, a0, a1) || !range(f.b, f.db, rb, b0, b1)) continue;
+    for (int64_t ib = b0; ib <= b1; ++ib)
+      std::memset(&active[size_t(ib * ra.count + a0)], 1, size_t(a1 - a0 + 1));
+    any = true;
+  }
+  if (!any) return;
+  contacts_on_lines(job, f, ra, rb, *ctx.out);
+  ctx.family = &f;
+  ctx.W0 = W0;
+  ctx.short_rays = false;
+  ctx.axis_lane = f.through_centres() && !f.four;
+  alignas(64) RTCRayHit16 rh;
+  alignas(64) int valid[kPacket];
+  for (int64_t by = 0; by < rb.count; by += 4) {
+    if (cancel) cancel->check();
+    for (int64_t bx = 0; bx < ra.count; bx += 4) {
+      int lanes = 0;
+      for (int l = 0; l < kPacket; ++l) {
+        const int64_t x = bx + (l & 3), y = by + (l >> 2);
+        valid[l] = 0;
+        if (x >= ra.count || y >= rb.count || !active[size_t(y * ra.count + x)]) continue;
+        const int64_t ia = ra.first + x * f.stride, ib = rb.first + y * f.stride;
+        double t0 = 0, t1 = job.size[f.w];
+        if ((f.da | f.db) != 0 && !line_span(f, job, ia, ib, t0, t1)) continue;
+        set_lane(rh, ctx, l, f, ia, ib, W0, t0 - kRayMargin, t1 - t0 + 2 * kRayMargin);
+        valid[l] = -1;
+        ++lanes;
+      }
+      if (!lanes) continue;
+      counters.rays += uint64_t(lanes);
+      rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
+    }
+  }
+}
+
+// The tile's candidate voxels for short rays: those whose box meets a primitive's plane slab
+// and bounds (a superset of every voxel the surface passes through).
+TileBricks EmbreeEngine::candidates(const TileJob& job) const {
+  TileGrid grid;
+  grid.reset(job);
+  for (uint32_t p : job.primitives) mark_candidates(p, grid);
+  return grid.extract();
+}
+
+// The paper's literal test: for every candidate voxel (its box meets a primitive's plane slab
+// and bounds), each of its own target segments is cast as a short ray.
+void EmbreeEngine::cast_short(const TileJob& job, HitContext& ctx, TileCounters& counters,
+                              const CancelToken* cancel) const {
+  const TileBricks cand = candidates(job);
+  ctx.short_rays = true;
+  ctx.axis_lane = false;
+  alignas(64) RTCRayHit16 rh;
+  alignas(64) int valid[kPacket];
+  int lanes = 0;
+  const LineFamily* lane_family = nullptr;
+  auto flush = [&]() {
+    if (!lanes) return;
+    for (int l = lanes; l < kPacket; ++l) valid[l] = 0;
+    ctx.family = lane_family;
+    counters.rays += uint64_t(lanes);
+    rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
+    lanes = 0;
+  };
+  auto add_ray = [&](const LineFamily& f, int64_t ia, int64_t ib, int64_t W0, int64_t k,
+                     const int64_t voxel[3]) {
+    if (lane_family != &f) flush();
+    lane_family = &f;
+    ctx.W0 = W0;
+    const int l = lanes++;
+    set_lane(rh, ctx, l, f, ia, ib, W0, double(k - W0) - kRayMargin, 1 + 2 * kRayMargin);
+    ctx.own_piece[l] = k;
+    for (int a = 0; a < 3; ++a) ctx.own_voxel[l][a] = voxel[a];
+    valid[l] = -1;
+    if (lanes == kPacket) flush();
+  };
+  for_each_candidate(cand, cancel, [&](const int64_t v[3]) {
+    for (const LineFamily& f : families_) {
+      const int64_t W0 = job.origin[f.w], k = v[f.w];
+      if (f.da == 0 && f.db == 0) {
+        if (!f.four) {
+          add_ray(f, v[f.a], v[f.b], W0, k, v);
+        } else {
+          for (int oa = 0; oa <= 1; ++oa)
+            for (int ob = 0; ob <= 1; ++ob) add_ray(f, v[f.a] + oa, v[f.b] + ob, W0, k, v);
+        }
+        continue;
+      }
+      // Diagonal through the voxel in direction (da, db, 1): its corner at w = k.
+      const int64_t ak = v[f.a] + (f.da < 0 ? 1 : 0), bk = v[f.b] + (f.db < 0 ? 1 : 0);
+      if (f.stride == 2) {
+        // single-diagonal: the voxel's one diagonal runs through its all-even corner.
+        const int sa = (v[f.a] & 1) ? -1 : 1, sb = (v[f.b] & 1) ? -1 : 1,
+                  sw = (v[f.w] & 1) ? -1 : 1;
+        if (f.da != sa * sw || f.db != sb * sw) continue;
+      }
+      add_ray(f, ak - f.da * (k - W0), bk - f.db * (k - W0), W0, k, v);
+    }
+  });
+  flush();
+}
+
+void EmbreeEngine::cast_foam(const TileJob& job, HitContext& ctx, TileCounters& counters,
+                             const CancelToken* cancel) const {
+  const TileBricks cand = candidates(job);
+  ctx.foam = true;
+  ctx.short_rays = true;
+  ctx.axis_lane = false;
+  alignas(64) RTCRayHit16 rh;
+  alignas(64) int valid[kPacket];
+  int lanes = 0;
+  auto flush = [&]() {
+    if (!lanes) return;
+    for (int l = lanes; l < kPacket; ++l) valid[l] = 0;
+    counters.rays += uint64_t(lanes);
+    rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
+    lanes = 0;
+  };
+  for_each_candidate(cand, cancel, [&](const int64_t v[3]) {
+    double c[3];
+    foam_.centre(v, c);
+    for (int a = 0; a < 3; ++a)
+      for (int side = 0; side <= 1; ++side) {
+        double f[3], d[3];
+        foam_.face(v, a, side, f);
+        for (int i = 0; i < 3; ++i) d[i] = f[i] - c[i];
+        const int l = lanes++;
+        const double o[3] = {c[0] - kFoamExtend * d[0], c[1] - kFoamExtend * d[1],
+                             c[2] - kFoamExtend * d[2]};
+        set_ray(rh, l, o, d, 1 + 2 * kFoamExtend);
+        ctx.wstart[l] = 0;  // unused by foam lanes
+        for (int i = 0; i < 3; ++i) {
+          ctx.seg_start[l][i] = c[i];
+          ctx.seg_dir[l][i] = d[i];
+          ctx.own_voxel[l][i] = v[i];
+        }
+        valid[l] = -1;
+        if (lanes == kPacket) flush();
+      }
+  });
+  flush();
+}
+
+void EmbreeEngine::mark_candidates(uint32_t p, TileGrid& cand) const {
+  if (g_.is_embree_only(p)) {  // every voxel of its bounds
+    double lo[3], hi[3];
+    primitive_bounds(g_, p, lo, hi);
+    int64_t l[3], h[3];
+    for (int a = 0; a < 3; ++a) {
+      l[a] = std::max<int64_t>(cand.origin()[a], int64_t(std::floor(lo[a])));
+      h[a] = std::min<int64_t>(cand.origin()[a] + cand.size()[a] - 1, int64_t(std::floor(hi[a])));
+    }
+    for (int64_t z = l[2]; z <= h[2]; ++z)
+      for (int64_t y = l[1]; y <= h[1]; ++y)
+        for (int64_t x = l[0]; x <= h[0]; ++x) cand.mark(x, y, z);
+    return;
+  }
+  if (g_.is_shape(p)) {
+    for_each_voxel_near_shape(g_, g_.shape(p), cand.origin(), cand.size(),
+                              [&](int64_t x, int64_t y, int64_t z) { cand.mark(x, y, z); });
+    return;
+  }
+  uint32_t tri[2][3];
+  const int ntri = primitive_triangles(g_, p, tri);
+  for (int t = 0; t < ntri; ++t)
+    for_each_voxel_near_triangle(g_, tri[t], cand.origin(), cand.size(),
+                                 [&](int64_t x, int64_t y, int64_t z) { cand.mark(x, y, z); });
+}
+
+// Intersects the packet's lanes with one analytic or user primitive, in double on the lane's
+// exact line, and passes every crossing inside the ray's span to the filter (which records it
+// and rejects it, so the ray stays open for the next).
+void shape_intersect(const RTCIntersectFunctionNArguments* args) {
+  const auto* engine = static_cast<const EmbreeEngine*>(args->geometryUserPtr);
+  auto* ctx = reinterpret_cast<HitContext*>(args->context);
+  const LatticeGeometry& g = engine->geometry();
+  const LatticeShape& s = g.shapes[args->primID];
+  RTCRayN* rays = RTCRayHitN_RayN(args->rayhit, args->N);
+  struct Hits final : LineHits {
+    const RTCIntersectFunctionNArguments* args;
+    HitContext* ctx;
+    RTCRay ray;
+    int lane;
+    double wstart;  // w (foam: segment parameter) at the ray's t = 0
+    void hit(double t, const Vec3d& n) override {
+      ctx->shape_w[lane] = ctx->foam ? t - kFoamExtend : wstart + t;
+      ctx->shape_n[lane] = n;
+      RTCRay r = ray;
+      r.tfar = float(t);
+      RTCHit h{};
+      h.Ng_x = float(n.x), h.Ng_y = float(n.y), h.Ng_z = float(n.z);
+      h.u = h.v = 0.25f;
+      h.primID = args->primID;
+      h.geomID = args->geomID;
+      h.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      int valid = -1;
+      RTCFilterFunctionNArguments fa;
+      fa.valid = &valid;
+      fa.geometryUserPtr = args->geometryUserPtr;
+      fa.context = args->context;
+      fa.ray = reinterpret_cast<RTCRayN*>(&r);
+      fa.hit = reinterpret_cast<RTCHitN*>(&h);
+      fa.N = 1;
+      rtcFilterIntersection(args, &fa);
+    }
+  } hits;
+  hits.args = args;
+  hits.ctx = ctx;
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] == 0) continue;
+    const int lane = int(RTCRayN_id(rays, args->N, i));
+    double O[3], D[3];
+    engine->lane_line(*ctx, lane, O, D);
+    RTCRay& r = hits.ray;
+    r.org_x = RTCRayN_org_x(rays, args->N, i);
+    r.org_y = RTCRayN_org_y(rays, args->N, i);
+    r.org_z = RTCRayN_org_z(rays, args->N, i);
+    r.tnear = RTCRayN_tnear(rays, args->N, i);
+    r.dir_x = RTCRayN_dir_x(rays, args->N, i);
+    r.dir_y = RTCRayN_dir_y(rays, args->N, i);
+    r.dir_z = RTCRayN_dir_z(rays, args->N, i);
+    r.time = RTCRayN_time(rays, args->N, i);
+    r.tfar = RTCRayN_tfar(rays, args->N, i);
+    r.mask = RTCRayN_mask(rays, args->N, i);
+    r.id = RTCRayN_id(rays, args->N, i);
+    r.flags = RTCRayN_flags(rays, args->N, i);
+    hits.lane = lane;
+    hits.wstart = ctx->foam ? 0 : ctx->wstart[lane];
+    const Vec3d dir{g.voxel_size * D[0], g.voxel_size * D[1], g.voxel_size * D[2]};
+    s.prim->intersect(g.world(O), dir, double(r.tnear), double(r.tfar), hits);
+  }
+}
+
+void filter_hits(const RTCFilterFunctionNArguments* args) {
+  auto* ctx = reinterpret_cast<HitContext*>(args->context);
+  const unsigned N = args->N;
+  for (unsigned i = 0; i < N; ++i) {
+    if (args->valid[i] == 0) continue;
+    args->valid[i] = 0;  // reject, so that traversal goes on and delivers every hit
+    const unsigned lane = RTCRayN_id(args->ray, N, i);
+    const unsigned geom = RTCHitN_geomID(args->hit, N, i);
+    if (geom == ctx->engine->shape_geom()) {
+      ctx->engine->record_shape(*ctx, int(lane));
+      continue;
+    }
+    if (ctx->engine->float_geom(geom)) {
+      ctx->engine->record_float(*ctx, int(lane), RTCRayN_tfar(args->ray, N, i));
+      continue;
+    }
+    const double w = ctx->wstart[lane] + double(RTCRayN_tfar(args->ray, N, i));
+    // Near the primitive's boundary (a mesh edge or vertex, or a quad's diagonal) the
+    // perturbation decides which primitive the line crosses: settle it exactly.
+    const float u = RTCHitN_u(args->hit, N, i), v = RTCHitN_v(args->hit, N, i);
+    constexpr float kEdge = 1e-4f;
+    const bool boundary = std::min({u, v, 1 - u, 1 - v, std::fabs(1 - u - v)}) < kEdge;
+    ctx->engine->record(*ctx, int(lane), w, RTCHitN_geomID(args->hit, N, i),
+                        RTCHitN_primID(args->hit, N, i), boundary);
+  }
+}
+
+}  // namespace topovox::detail::embree
+
+namespace topovox::detail {
+
+std::unique_ptr<TileEngine> make_embree_engine(const LatticeGeometry& g, Target target,
+                                               uint64_t foam_seed, RayMode rays,
+                                               uint64_t memory_budget) {
+  return std::make_unique<embree::EmbreeEngine>(g, target, foam_seed, rays, memory_budget);
+}
+
+}  // namespace topovox::detail

@@ -1,0 +1,193 @@
+// The Embree engine: each target's segments are cast as rays along lattice lines (long rays
+// through a tile, or the paper's short per-voxel segments), collecting every hit in an
+// intersection filter and marking the voxels that own the hit piece. The engine's work is split
+// three ways: building the Embree scene (scene_build.cpp), settling each hit on the exact geometry
+// (tie_settlement.cpp), and casting the rays of a tile (casting.cpp).
+#pragma once
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "engines/engine.h"
+#include "exact/foam_points.h"
+#include "exact/lattice_lines.h"
+#include "exact/ties.h"
+
+namespace topovox::detail::embree {
+
+inline constexpr int kPacket = 16;
+inline constexpr double kRayMargin = 0.25;  // rays start/end this far outside their span (ties)
+// Foam rays reach this far past both ends of their segment; the filter decides.
+inline constexpr double kFoamExtend = 1e-3;
+
+// Float hits this close to a piece end are settled on the exact (double) geometry. It grows with
+// the coordinates: the BVH's float vertices are off by up to half an ulp of their magnitude.
+inline double near_tie_window(double max_coordinate) {
+  return std::max(1e-3, 8.0 * std::ldexp(max_coordinate + 1.0, -24));
+}
+
+class EmbreeEngine;
+
+// Per-packet state the intersection filter reads, behind the Embree context.
+struct HitContext {
+  RTCIntersectContext rtc;
+  const EmbreeEngine* engine = nullptr;
+  const LineFamily* family = nullptr;
+  TileGrid* out = nullptr;
+  std::span<const uint32_t> prims;  // the tile's primitives (owners of ties on mesh edges)
+  int64_t W0 = 0;
+  int64_t ia[kPacket], ib[kPacket];
+  double wstart[kPacket];         // w coordinate of each ray's origin
+  int64_t own_piece[kPacket];     // short rays: only this piece counts
+  int64_t own_voxel[kPacket][3];  // short rays: only this voxel is marked
+  bool short_rays = false;
+  bool foam = false;  // lanes are foam segments: seg_start + s * seg_dir, s in [0, 1]
+  double seg_start[kPacket][3], seg_dir[kPacket][3];
+  bool axis_lane = false;  // family along an axis through centres: va holds the column
+  int64_t va[kPacket][3];
+  // The crossing being passed to the filter by the user-geometry callback, in double: lattice w
+  // along the lane's line (foam: the parameter along its segment) and the surface normal.
+  double shape_w[kPacket];
+  Vec3d shape_n[kPacket];
+  uint64_t hits = 0;
+};
+
+// What the BVH build may still allocate (Embree's memory monitor draws on it).
+struct DeviceBudget {
+  std::atomic<int64_t> remaining{0};
+};
+
+// The lines of a family that can cross a tile along one axis.
+struct LineRange {
+  int64_t first = 0;  // first line coordinate
+  int64_t count = 0;  // number of lines (spaced by stride)
+};
+
+// The Embree callbacks (casting.cpp, scene_build.cpp).
+void filter_hits(const RTCFilterFunctionNArguments* args);
+void shape_bounds(const RTCBoundsFunctionArguments* args);
+void shape_intersect(const RTCIntersectFunctionNArguments* args);
+
+class EmbreeEngine final : public TileEngine {
+ public:
+  // Builds the BVH of every primitive of `g` within `budget` bytes (kResourceExhausted).
+  EmbreeEngine(const LatticeGeometry& g, Target target, uint64_t foam_seed, RayMode rays,
+               uint64_t budget);
+  ~EmbreeEngine() override;
+
+  void process(const TileJob& job, TileGrid& out, TileCounters& counters,
+               const CancelToken* cancel) const override;
+
+  const LatticeGeometry& geometry() const { return g_; }
+  bool float_geom(unsigned id) const { return id < float_geoms_.size() && float_geoms_[id]; }
+  unsigned shape_geom() const { return shape_geom_; }
+
+  // --- hits, as the filter delivers them (tie_settlement.cpp) ------------------------------------
+
+  // A hit on a subdivision surface or a curve tube: Embree's float t is all there is, so a hit
+  // within near_tie_ of a piece end marks both pieces (conservative: the guarantee holds, one
+  // voxel may be extra).
+  void record_float(HitContext& ctx, int lane, float t) const;
+
+  // A crossing of an analytic or user primitive, in double (see HitContext::shape_w).
+  void record_shape(HitContext& ctx, int lane) const;
+
+  // Called by the filter for every hit at lattice coordinate w along the family's axis.
+  void record(HitContext& ctx, int lane, double w, unsigned geom, unsigned prim,
+              bool boundary) const;
+
+  // The double-precision line of a lane: origin O (at the ray's t = 0) and direction D, lattice
+  // space.
+  void lane_line(const HitContext& ctx, int lane, double O[3], double D[3]) const;
+
+ private:
+  // --- the scene (scene_build.cpp) ------------------------------------------------------------
+
+  void new_device(uint64_t budget);
+  // Triangles or quads: one Embree geometry sharing the lattice's float vertices.
+  void add_mesh(RTCGeometryType type, const std::vector<uint32_t>& indices, int per_primitive,
+                RTCFormat format);
+  // Analytic and user primitives as one Embree user geometry.
+  void add_shapes();
+  // A subdivision surface or a curve tube as native Embree geometry (lattice space, float).
+  void add_embree_only(const LatticeEmbreeOnly& e);
+  RTCGeometry new_subdivision(const LatticeEmbreeOnly& e);
+  RTCGeometry new_tube(const LatticeEmbreeOnly& e);
+  // A new buffer of `count` items of `stride` bytes holding `data` (nothing when count is 0).
+  void fill_buffer(RTCGeometry geom, RTCBufferType type, unsigned slot, RTCFormat format,
+                   size_t stride, size_t count, const void* data);
+  [[noreturn]] void fail_build();
+
+  // The mesh primitive of an Embree hit (geometry and primitive ids).
+  uint32_t mesh_primitive(unsigned geom, unsigned prim) const;
+
+  // --- settling hits (tie_settlement.cpp) -------------------------------------------------------
+
+  // Settles a hit within near_tie_ of a piece end, or near its primitive's boundary, on the exact
+  // (double) lattice geometry.
+  PieceRange exact_pieces(const HitContext& ctx, int lane, unsigned geom, unsigned prim,
+                          double w_float) const;
+
+  // The pieces that the primitives around point H (of the line P + s*D) give the line under the
+  // perturbation: each primitive the shifted line crosses owns its crossing.
+  PieceRange owners_near(std::span<const uint32_t> prims, const double P[3], const double D[3],
+                         int64_t W0, const double H[3]) const;
+
+  // A line exactly through a mesh vertex or along no more than a point of a mesh edge: the float
+  // tracer may report none of the triangles there (Embree breaks such ties its own way, and a
+  // neighbour may be missing: an open boundary, or a face parallel to the ray). Every place where
+  // one of the tile's lines of family f passes exactly (or within rounding) through a primitive's
+  // vertex or edge is settled here directly by the perturbed owner test, which is exact and
+  // idempotent: a candidate that is not a real contact only re-marks the true owners' voxels.
+  void contacts_on_lines(const TileJob& job, const LineFamily& f, const LineRange& ra,
+                         const LineRange& rb, TileGrid& out) const;
+
+  // Whether the segment of the lane meets the hit primitive, settled on the exact geometry: the
+  // crossing's parameter along the segment, inclusive at both ends (a hit exactly at the shared
+  // face point is kept on both sides: conservative).
+  bool foam_segment_hit(const HitContext& ctx, int lane, unsigned geom, unsigned prim) const;
+
+  // --- casting (casting.cpp) --------------------------------------------------------------------
+
+  void cast_long(const TileJob& job, const LineFamily& f,
+                 const std::vector<std::array<double, 6>>& bounds, HitContext& ctx,
+                 TileCounters& counters, const CancelToken* cancel) const;
+
+  // The tile's candidate voxels for short rays: those whose box meets a primitive's plane slab
+  // and bounds (a superset of every voxel the surface passes through).
+  TileBricks candidates(const TileJob& job) const;
+  void mark_candidates(uint32_t p, TileGrid& cand) const;
+
+  // The paper's literal test: for every candidate voxel (its box meets a primitive's plane slab
+  // and bounds), each of its own target segments is cast as a short ray.
+  void cast_short(const TileJob& job, HitContext& ctx, TileCounters& counters,
+                  const CancelToken* cancel) const;
+
+  // Foam: each candidate voxel's six seeded segments as short rays.
+  void cast_foam(const TileJob& job, HitContext& ctx, TileCounters& counters,
+                 const CancelToken* cancel) const;
+
+  const LatticeGeometry& g_;
+  const double near_tie_ = near_tie_window(g_.max_coordinate);
+  std::vector<LineFamily> families_;
+  bool short_rays_;
+  Target target_;
+  FoamPoints foam_;
+  DeviceBudget budget_;
+  std::string error_;
+  RTCDevice device_ = nullptr;
+  RTCScene scene_ = nullptr;
+  unsigned tri_geom_ = RTC_INVALID_GEOMETRY_ID;
+  unsigned shape_geom_ = RTC_INVALID_GEOMETRY_ID;
+  std::vector<bool> float_geoms_;  // by geometry id: subdivision surfaces and curve tubes
+};
+
+}  // namespace topovox::detail::embree

@@ -1,0 +1,229 @@
+// The Embree engine's scene: a device with a memory monitor that can refuse, the triangles and
+// quads on the lattice's float vertices, analytic and user primitives as user geometry, and the
+// geometry only Embree intersects (subdivision surfaces, curve tubes).
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include "engines/embree/embree_engine.h"
+
+namespace topovox::detail::embree {
+namespace {
+
+bool memory_monitor(void* user, ssize_t bytes, bool /*post*/) {
+  auto* b = static_cast<DeviceBudget*>(user);
+  const int64_t left = b->remaining.fetch_sub(int64_t(bytes)) - int64_t(bytes);
+  if (bytes > 0 && left < 0) {
+    b->remaining.fetch_add(int64_t(bytes));
+    return false;
+  }
+  return true;
+}
+
+void error_callback(void* user, RTCError code, const char* message) {
+  auto* last = static_cast<std::string*>(user);
+  if (last->empty()) *last = "Embree error " + std::to_string(int(code)) + ": " + message;
+}
+
+// The tessellation level of each face edge: level_per_voxel per voxel of its length (the control
+// points in lattice space, xyz each).
+std::vector<float> edge_levels(const SubdivisionMesh& m, const std::vector<float>& points) {
+  std::vector<float> level(m.indices.size());
+  size_t base = 0;
+  for (uint32_t n : m.face_sizes) {
+    for (uint32_t k = 0; k < n; ++k) {
+      const uint32_t a = m.indices[base + k], b = m.indices[base + (k + 1) % n];
+      double len = 0;
+      for (int c = 0; c < 3; ++c) {
+        const double d = double(points[3 * a + size_t(c)]) - points[3 * b + size_t(c)];
+        len += d * d;
+      }
+      level[base + k] = float(std::clamp(std::sqrt(len) * m.level_per_voxel, 1.0, 256.0));
+    }
+    base += n;
+  }
+  return level;
+}
+
+}  // namespace
+
+EmbreeEngine::EmbreeEngine(const LatticeGeometry& g, Target target, uint64_t foam_seed,
+                           RayMode rays, uint64_t budget)
+    : g_(g),
+      families_(line_families(target)),
+      short_rays_(rays == RayMode::kShort),
+      target_(target),
+      foam_(foam_seed) {
+  new_device(budget);
+  add_mesh(RTC_GEOMETRY_TYPE_TRIANGLE, g.triangles, 3, RTC_FORMAT_UINT3);
+  add_mesh(RTC_GEOMETRY_TYPE_QUAD, g.quads, 4, RTC_FORMAT_UINT4);
+  for (const LatticeEmbreeOnly& e : g.embree_only) add_embree_only(e);
+  if (!g.shapes.empty()) add_shapes();
+  rtcCommitScene(scene_);
+  if (rtcGetDeviceError(device_) != RTC_ERROR_NONE || !error_.empty()) fail_build();
+}
+
+EmbreeEngine::~EmbreeEngine() {
+  if (scene_) rtcReleaseScene(scene_);
+  if (device_) rtcReleaseDevice(device_);
+}
+
+void EmbreeEngine::new_device(uint64_t budget) {
+  budget_.remaining = int64_t(std::min<uint64_t>(budget, uint64_t(1) << 62));
+  device_ = rtcNewDevice("verbose=0");
+  if (!device_) throw Error(StatusCode::kInternal, "Embree: could not create a device");
+  rtcSetDeviceErrorFunction(device_, error_callback, &error_);
+  rtcSetDeviceMemoryMonitorFunction(device_, memory_monitor, &budget_);
+  scene_ = rtcNewScene(device_);
+  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
+}
+
+void EmbreeEngine::add_mesh(RTCGeometryType type, const std::vector<uint32_t>& indices,
+                            int per_primitive, RTCFormat format) {
+  if (indices.empty()) return;
+  const size_t nv = g_.positions.size() / 3;
+  RTCGeometry geom = rtcNewGeometry(device_, type);
+  auto* v = static_cast<float*>(
+      rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 12, nv));
+  auto* i = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, format,
+                                                           size_t(per_primitive) * 4,
+                                                           indices.size() / size_t(per_primitive)));
+  if (!v || !i) {
+    rtcReleaseGeometry(geom);
+    fail_build();
+  }
+  std::memcpy(v, g_.positions.data(), g_.positions.size() * sizeof(float));
+  std::memcpy(i, indices.data(), indices.size() * sizeof(uint32_t));
+  rtcSetGeometryIntersectFilterFunction(geom, filter_hits);
+  rtcCommitGeometry(geom);
+  const unsigned id = rtcAttachGeometry(scene_, geom);
+  rtcReleaseGeometry(geom);
+  if (type == RTC_GEOMETRY_TYPE_TRIANGLE) tri_geom_ = id;
+}
+
+// The callback intersects each primitive in closed form (double precision) and passes every
+// crossing through the filter.
+void EmbreeEngine::add_shapes() {
+  RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
+  rtcSetGeometryUserPrimitiveCount(geom, unsigned(g_.shapes.size()));
+  rtcSetGeometryUserData(geom, this);
+  rtcSetGeometryBoundsFunction(geom, shape_bounds, this);
+  rtcSetGeometryIntersectFunction(geom, shape_intersect);
+  rtcSetGeometryIntersectFilterFunction(geom, filter_hits);
+  rtcCommitGeometry(geom);
+  shape_geom_ = rtcAttachGeometry(scene_, geom);
+  rtcReleaseGeometry(geom);
+}
+
+void EmbreeEngine::add_embree_only(const LatticeEmbreeOnly& e) {
+  RTCGeometry geom = e.subdivision ? new_subdivision(e) : new_tube(e);
+  rtcSetGeometryIntersectFilterFunction(geom, filter_hits);
+  rtcCommitGeometry(geom);
+  const unsigned id = rtcAttachGeometry(scene_, geom);
+  rtcReleaseGeometry(geom);
+  if (float_geoms_.size() <= id) float_geoms_.resize(id + 1, false);
+  float_geoms_[id] = true;
+}
+
+RTCGeometry EmbreeEngine::new_subdivision(const LatticeEmbreeOnly& e) {
+  const SubdivisionMesh& m = *e.subdivision;
+  RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_SUBDIVISION);
+  fill_buffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 12, e.points.size() / 3,
+              e.points.data());
+  fill_buffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT, 4, m.indices.size(),
+              m.indices.data());
+  fill_buffer(geom, RTC_BUFFER_TYPE_FACE, 0, RTC_FORMAT_UINT, 4, m.face_sizes.size(),
+              m.face_sizes.data());
+  const std::vector<float> level = edge_levels(m, e.points);
+  fill_buffer(geom, RTC_BUFFER_TYPE_LEVEL, 0, RTC_FORMAT_FLOAT, 4, level.size(), level.data());
+  fill_buffer(geom, RTC_BUFFER_TYPE_EDGE_CREASE_INDEX, 0, RTC_FORMAT_UINT2, 8,
+              m.crease_edges.size() / 2, m.crease_edges.data());
+  fill_buffer(geom, RTC_BUFFER_TYPE_EDGE_CREASE_WEIGHT, 0, RTC_FORMAT_FLOAT, 4,
+              m.crease_weights.size(), m.crease_weights.data());
+  fill_buffer(geom, RTC_BUFFER_TYPE_VERTEX_CREASE_INDEX, 0, RTC_FORMAT_UINT, 4,
+              m.crease_vertices.size(), m.crease_vertices.data());
+  fill_buffer(geom, RTC_BUFFER_TYPE_VERTEX_CREASE_WEIGHT, 0, RTC_FORMAT_FLOAT, 4,
+              m.vertex_crease_weights.size(), m.vertex_crease_weights.data());
+  const RTCSubdivisionMode modes[] = {
+      RTC_SUBDIVISION_MODE_NO_BOUNDARY, RTC_SUBDIVISION_MODE_SMOOTH_BOUNDARY,
+      RTC_SUBDIVISION_MODE_PIN_CORNERS, RTC_SUBDIVISION_MODE_PIN_BOUNDARY,
+      RTC_SUBDIVISION_MODE_PIN_ALL};
+  rtcSetGeometrySubdivisionMode(geom, 0, modes[int(m.boundary)]);
+  return geom;
+}
+
+RTCGeometry EmbreeEngine::new_tube(const LatticeEmbreeOnly& e) {
+  const Curves& c = *e.curves;
+  const RTCGeometryType round[] = {
+      RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE, RTC_GEOMETRY_TYPE_ROUND_BEZIER_CURVE,
+      RTC_GEOMETRY_TYPE_ROUND_BSPLINE_CURVE, RTC_GEOMETRY_TYPE_ROUND_CATMULL_ROM_CURVE,
+      RTC_GEOMETRY_TYPE_ROUND_HERMITE_CURVE};
+  // Ribbons (validated: Bezier, B-spline or Catmull-Rom).
+  const RTCGeometryType ribbon[] = {RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE,
+                                    RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_BEZIER_CURVE,
+                                    RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_BSPLINE_CURVE,
+                                    RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_CATMULL_ROM_CURVE,
+                                    RTC_GEOMETRY_TYPE_NORMAL_ORIENTED_HERMITE_CURVE};
+  const bool flat = c.shape == Curves::Shape::kRibbon;
+  RTCGeometry geom = rtcNewGeometry(device_, flat ? ribbon[int(c.basis)] : round[int(c.basis)]);
+  if (flat)  // a direction: the lattice transform scales it uniformly, so it stays valid
+    fill_buffer(geom, RTC_BUFFER_TYPE_NORMAL, 0, RTC_FORMAT_FLOAT3, 12, c.normals.size() / 3,
+                c.normals.data());
+  fill_buffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 16, e.points.size() / 4,
+              e.points.data());
+  fill_buffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT, 4, c.segments.size(),
+              c.segments.data());
+  fill_buffer(geom, RTC_BUFFER_TYPE_TANGENT, 0, RTC_FORMAT_FLOAT4, 16, e.tangents.size() / 4,
+              e.tangents.data());
+  return geom;
+}
+
+void EmbreeEngine::fill_buffer(RTCGeometry geom, RTCBufferType type, unsigned slot,
+                               RTCFormat format, size_t stride, size_t count, const void* data) {
+  if (count == 0) return;
+  void* p = rtcSetNewGeometryBuffer(geom, type, slot, format, stride, count);
+  if (!p) {
+    rtcReleaseGeometry(geom);
+    fail_build();
+  }
+  std::memcpy(p, data, stride * count);
+}
+
+void EmbreeEngine::fail_build() {
+  const bool oom =
+      budget_.remaining.load() < 0 || rtcGetDeviceError(device_) == RTC_ERROR_OUT_OF_MEMORY;
+  const std::string msg = error_.empty() ? std::string("Embree could not build the BVH") : error_;
+  if (scene_) rtcReleaseScene(scene_);
+  rtcReleaseDevice(device_);
+  scene_ = nullptr;
+  device_ = nullptr;
+  if (oom || msg.find("out of memory") != std::string::npos)
+    throw Error(StatusCode::kResourceExhausted,
+                "memory_budget: the BVH does not fit (" + msg + ")");
+  throw Error(StatusCode::kInternal, msg);
+}
+
+uint32_t EmbreeEngine::mesh_primitive(unsigned geom, unsigned prim) const {
+  return geom == tri_geom_ ? prim : uint32_t(g_.triangle_count()) + prim;
+}
+
+void shape_bounds(const RTCBoundsFunctionArguments* args) {
+  const auto* engine = static_cast<const EmbreeEngine*>(args->geometryUserPtr);
+  const LatticeShape& s = engine->geometry().shapes[args->primID];
+  // Float bounds that contain the double ones.
+  auto down = [](double v) { return std::nextafter(float(v), -std::numeric_limits<float>::max()); };
+  auto up = [](double v) { return std::nextafter(float(v), std::numeric_limits<float>::max()); };
+  args->bounds_o->lower_x = down(s.lo[0]);
+  args->bounds_o->lower_y = down(s.lo[1]);
+  args->bounds_o->lower_z = down(s.lo[2]);
+  args->bounds_o->upper_x = up(s.hi[0]);
+  args->bounds_o->upper_y = up(s.hi[1]);
+  args->bounds_o->upper_z = up(s.hi[2]);
+}
+
+}  // namespace topovox::detail::embree
