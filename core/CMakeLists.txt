@@ -29,6 +29,8 @@ add_library(topovox_core STATIC
   src/verify/properties.cpp
   src/raster2d/segment_crossings.cpp
   src/raster2d/path.cpp
+  src/raster2d/line_targets.cpp
+  src/raster2d/fills.cpp
   src/raster2d/rasterize.cpp
 )
 add_library(topovox::core ALIAS topovox_core)

@@ -22,6 +22,18 @@ struct Curve {
 
 Curve make_curve(const Segment& s);
 
+// Control points of a segment: 2 (line), 3 (quadratic, conic) or 4 (cubic).
+inline int control_point_count(const Segment& s) {
+  return s.kind == SegmentKind::kLine ? 2 : s.kind == SegmentKind::kCubic ? 4 : 3;
+}
+
+// Whether every control point of the segment is the same point (no centre line to follow).
+inline bool is_point(const Segment& s) {
+  for (int k = 1; k < control_point_count(s); ++k)
+    if (s.p[size_t(k)].x != s.p[0].x || s.p[size_t(k)].y != s.p[0].y) return false;
+  return true;
+}
+
 inline double eval(const double (&c)[4], int degree, double t) {
   double v = c[degree];
   for (int i = degree - 1; i >= 0; --i) v = v * t + c[i];
