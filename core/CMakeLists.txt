@@ -6,6 +6,7 @@ add_library(topovox_core STATIC
   src/voxel_set.cpp
   src/geometry/mesh.cpp
   src/geometry/analytic.cpp
+  src/geometry/scene.cpp
   src/geometry/curves.cpp
   src/exact/expansion.cpp
   src/exact/lattice_lines.cpp

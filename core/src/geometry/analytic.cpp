@@ -1,54 +1,15 @@
 // Analytic primitives: closed-form line crossings (quadrics and the torus's quartic) in the
 // primitive's local frame, every crossing reported; conservative box tests from lower bounds of
-// the distance to the surface; the scene's validation gate.
+// the distance to the surface; their validation gate.
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include "geometry/curve_cubics.h"
 #include "topovox/scene.h"
 
 namespace topovox {
 
 bool detail_quadric(const Primitive& p, double Q[9], double t[3]);
-
-Vec3d Affine::apply(const Vec3d& p) const {
-  return {m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3], m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7],
-          m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11]};
-}
-
-Vec3d Affine::apply_linear(const Vec3d& v) const {
-  return {m[0] * v.x + m[1] * v.y + m[2] * v.z, m[4] * v.x + m[5] * v.y + m[6] * v.z,
-          m[8] * v.x + m[9] * v.y + m[10] * v.z};
-}
-
-Affine Affine::translation(const Vec3d& t) {
-  Affine a;
-  a.m[3] = t.x, a.m[7] = t.y, a.m[11] = t.z;
-  return a;
-}
-
-Affine Affine::scaling(const Vec3d& s) {
-  Affine a;
-  a.m[0] = s.x, a.m[5] = s.y, a.m[10] = s.z;
-  return a;
-}
-
-Affine Affine::then(const Affine& next) const {
-  Affine r;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 4; ++j) {
-      double v = j == 3 ? next.m[4 * i + 3] : 0;
-      for (int k = 0; k < 3; ++k) v += next.m[4 * i + k] * m[4 * k + j];
-      r.m[4 * i + j] = v;
-    }
-  }
-  return r;
-}
-
-bool Primitive::may_meet(const Box3d& /*box*/) const {
-  return true;
-}
 
 namespace {
 
@@ -496,110 +457,6 @@ Status validate(const Analytic& s) {
 
 std::shared_ptr<const Primitive> make_primitive(const Analytic& analytic) {
   return std::make_shared<AnalyticPrimitive>(analytic);
-}
-
-Status validate(const Scene& scene, uint64_t max_primitives) {
-  if (scene.empty()) return {StatusCode::kInvalidArgument, "scene: it has no geometry"};
-  uint64_t total = 0;
-  for (const Mesh& m : scene.meshes) {
-    if (Status s = validate(m, max_primitives); !s.ok()) return s;
-    total += m.triangle_count() + m.quad_count();
-  }
-  for (const Mesh& m : scene.prototypes)
-    if (Status s = validate(m, max_primitives); !s.ok()) return s;
-  for (size_t i = 0; i < scene.instances.size(); ++i) {
-    const Instance& inst = scene.instances[i];
-    const std::string where = "scene.instances[" + std::to_string(i) + "]";
-    if (inst.prototype >= scene.prototypes.size())
-      return {StatusCode::kInvalidArgument,
-              where + ".prototype = " + std::to_string(inst.prototype) + " is out of range (" +
-                  std::to_string(scene.prototypes.size()) + " prototypes)"};
-    for (size_t k = 0; k < inst.transform.m.size(); ++k)
-      if (!std::isfinite(inst.transform.m[k]))
-        return {StatusCode::kInvalidArgument,
-                where + ".transform[" + std::to_string(k) + "] is not finite"};
-    const Mesh& p = scene.prototypes[inst.prototype];
-    total += p.triangle_count() + p.quad_count();
-    for (size_t v = 0; v < p.vertex_count(); ++v) {
-      const Vec3d w = inst.transform.apply(p.vertex(v));
-      if (!std::isfinite(w.x) || !std::isfinite(w.y) || !std::isfinite(w.z))
-        return {StatusCode::kInvalidArgument,
-                where + ".transform takes vertex " + std::to_string(v) + " out of range"};
-    }
-  }
-  for (const Analytic& a : scene.analytic)
-    if (Status s = validate(a); !s.ok()) return s;
-  total += scene.analytic.size() + scene.primitives.size();
-  for (const Curves& c : scene.curves) {
-    if (Status s = validate(c); !s.ok()) return s;
-    total += c.segments.size();
-  }
-  for (const SubdivisionMesh& m : scene.subdivision) {
-    if (Status s = validate(m); !s.ok()) return s;
-    total += m.face_sizes.size();
-  }
-  for (size_t i = 0; i < scene.primitives.size(); ++i) {
-    if (!scene.primitives[i])
-      return {StatusCode::kInvalidArgument, "scene.primitives[" + std::to_string(i) + "] is null"};
-    const Box3d b = scene.primitives[i]->bounds();
-    for (int a = 0; a < 3; ++a)
-      if (!std::isfinite(b.lo[a]) || !std::isfinite(b.hi[a]) || b.lo[a] > b.hi[a])
-        return {StatusCode::kInvalidArgument,
-                "scene.primitives[" + std::to_string(i) + "]: bounds() is empty or not finite"};
-  }
-  if (total > max_primitives)
-    return {StatusCode::kResourceExhausted, "scene: " + std::to_string(total) +
-                                                " primitives exceed the limit of " +
-                                                std::to_string(max_primitives)};
-  return Status::Ok();
-}
-
-std::vector<Mesh> scene_meshes(const Scene& scene) {
-  std::vector<Mesh> out = scene.meshes;
-  for (size_t i = 0; i < scene.instances.size(); ++i) {
-    const Instance& inst = scene.instances[i];
-    Mesh m = scene.prototypes[inst.prototype];
-    m.name += " #" + std::to_string(i);
-    for (size_t v = 0; v < m.vertex_count(); ++v) {
-      const Vec3d w = inst.transform.apply(m.vertex(v));
-      for (int c = 0; c < 3; ++c) m.positions[3 * v + size_t(c)] = float(w[c]);
-    }
-    out.push_back(std::move(m));
-  }
-  return out;
-}
-
-Box3d scene_bounds(const Scene& scene) {
-  Box3d b;
-  for (const Mesh& m : scene.meshes) {
-    const Box3d mb = referenced_bounds(m);
-    if (!mb.empty()) b.extend(mb.lo), b.extend(mb.hi);
-  }
-  for (const Instance& inst : scene.instances) {
-    const Mesh& p = scene.prototypes[inst.prototype];
-    for (uint32_t i : p.triangles) b.extend(inst.transform.apply(p.vertex(i)));
-    for (uint32_t i : p.quads) b.extend(inst.transform.apply(p.vertex(i)));
-  }
-  for (const Analytic& a : scene.analytic) {
-    const Box3d ab = make_primitive(a)->bounds();
-    b.extend(ab.lo), b.extend(ab.hi);
-  }
-  for (const auto& p : scene.primitives) {
-    const Box3d pb = p->bounds();
-    b.extend(pb.lo), b.extend(pb.hi);
-  }
-  for (const Curves& c : scene.curves) {
-    Box3d cb = curve_bounds(c);
-    double r = 0;  // tubes reach their radius past the centre line
-    for (size_t i = 3; i < c.points.size(); i += 4) r = std::max(r, double(c.points[i]));
-    cb.lo = {cb.lo.x - r, cb.lo.y - r, cb.lo.z - r};
-    cb.hi = {cb.hi.x + r, cb.hi.y + r, cb.hi.z + r};
-    b.extend(cb.lo), b.extend(cb.hi);
-  }
-  for (const SubdivisionMesh& m : scene.subdivision)
-    for (size_t v = 0; v < m.vertex_count(); ++v)
-      b.extend({m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]});
-  return b;
 }
 
 }  // namespace topovox

@@ -1,6 +1,9 @@
 // Curve segments as cubics in their parameter: shared by the bounds, the lattice transform and
-// the curve engine.
+// the sheet engine.
 #pragma once
+
+#include <algorithm>
+#include <cstddef>
 
 #include "topovox/scene.h"
 
@@ -8,6 +11,13 @@ namespace topovox {
 
 // Bounds of every segment's centre line (the cubics' extrema), world units.
 Box3d curve_bounds(const Curves& curves);
+
+// The largest radius of the curves' control points (0 for none), world units.
+inline double max_radius(const Curves& curves) {
+  double r = 0;
+  for (size_t i = 3; i < curves.points.size(); i += 4) r = std::max(r, double(curves.points[i]));
+  return r;
+}
 
 namespace detail {
 
