@@ -11,6 +11,9 @@ add_library(topovox_core STATIC
   src/exact/expansion.cpp
   src/exact/lattice_lines.cpp
   src/pipeline/voxelize.cpp
+  src/pipeline/job.cpp
+  src/pipeline/engine_choice.cpp
+  src/pipeline/tile_stream.cpp
   src/pipeline/lattice.cpp
   src/pipeline/tiling.cpp
   src/pipeline/tile_grid.cpp

@@ -3,9 +3,14 @@
 // a knot in every basis, in random poses; ties on lattice planes follow the perturbation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
+#include <string>
+#include <vector>
 
+#include "support/test_meshes.h"
 #include "topovox/scene.h"
 #include "topovox/verify.h"
 #include "topovox/voxelize.h"
@@ -329,6 +334,177 @@ TEST(Curves, EffectiveDimensionMixesOneAndTwoDimensionalParts) {
   VoxelizeStats st;
   voxelize(thick, g, VoxelizeOptions{}, &st);
   EXPECT_NE(st.dimensions.find("1 curve as tubes"), std::string::npos) << st.dimensions;
+}
+
+// A mixed-dimension scene: its surfaces (a sphere, a torus mesh and, with `tube`, a curve thick
+// enough to be a tube), and its 1D parts (a hair thinner than half a voxel and a strip mesh
+// marked 1D). `surfaces` and `lines` receive the two parts as scenes of their own.
+Scene mixed_scene(bool tube, Scene* surfaces = nullptr, Scene* lines = nullptr) {
+  std::mt19937 rng(21);
+  Scene surface, line;
+  Analytic ball;
+  ball.a = 0.5;
+  ball.transform = Affine::translation({0, 0, 2.5});
+  surface.analytic.push_back(ball);
+  surface.meshes.push_back(test::make_torus(0.8, 0.2, {0.5, -0.5, 0.5}));
+  if (tube) {
+    Curves thick = through(random_walk(rng, 12), Curves::Basis::kCatmullRom);
+    for (size_t i = 3; i < thick.points.size(); i += 4) thick.points[i] = 0.15f;
+    surface.curves.push_back(thick);
+  }
+  line.curves.push_back(through(helix(rng, 24), Curves::Basis::kBezier));  // radius 0.01
+  Mesh strip = test::make_plane({-1.2, 1, 1}, {0.3, 1, 0.2}, 0.6);
+  strip.dimension = Dimension::kCurve;
+  line.meshes.push_back(strip);
+  Scene mixed = surface;
+  mixed.curves.insert(mixed.curves.end(), line.curves.begin(), line.curves.end());
+  mixed.meshes.insert(mixed.meshes.end(), line.meshes.begin(), line.meshes.end());
+  if (surfaces) *surfaces = surface;
+  if (lines) *lines = line;
+  return mixed;
+}
+
+// The union of two results tile by tile: tiles in z-y-x order, bricks sorted, a brick in both
+// ORed (what voxelizing a scene's parts together must give).
+VoxelSet union_by_tiles(const VoxelSet& a, const VoxelSet& b) {
+  auto key = [](const TileBricks& t) {
+    return std::array<int32_t, 3>{t.tile[2], t.tile[1], t.tile[0]};
+  };
+  VoxelSet out(a.grid());
+  size_t i = 0, j = 0;
+  const auto &ta = a.tiles(), &tb = b.tiles();
+  while (i < ta.size() || j < tb.size()) {
+    const bool take_a = j >= tb.size() || (i < ta.size() && key(ta[i]) <= key(tb[j]));
+    const bool take_b = i >= ta.size() || (j < tb.size() && key(tb[j]) <= key(ta[i]));
+    TileBricks t;
+    t.tile = take_a ? ta[i].tile : tb[j].tile;
+    std::vector<Brick> bricks;
+    if (take_a) bricks = ta[i].bricks;
+    if (take_b) bricks.insert(bricks.end(), tb[j].bricks.begin(), tb[j].bricks.end());
+    std::sort(bricks.begin(), bricks.end(),
+              [](const Brick& x, const Brick& y) { return x.coord < y.coord; });
+    for (const Brick& br : bricks) {
+      if (!t.bricks.empty() && t.bricks.back().coord == br.coord) {
+        for (size_t w = 0; w < 8; ++w) t.bricks.back().mask[w] |= br.mask[w];
+      } else {
+        t.bricks.push_back(br);
+      }
+    }
+    i += take_a, j += take_b;
+    out.append(std::move(t));
+  }
+  return out;
+}
+
+void expect_same_tiles(const VoxelSet& got, const VoxelSet& want, const std::string& what) {
+  ASSERT_EQ(got.tiles().size(), want.tiles().size()) << what;
+  for (size_t t = 0; t < got.tiles().size(); ++t) {
+    ASSERT_EQ(got.tiles()[t].tile, want.tiles()[t].tile) << what << ", tile " << t;
+    ASSERT_TRUE(got.tiles()[t].bricks == want.tiles()[t].bricks) << what << ", tile " << t;
+  }
+}
+
+// One tile stream for the whole scene: the result, tile for tile and in the same order, is the
+// union of the surface part voxelized alone (with fill and the vote where asked) and the 1D part
+// voxelized alone, also within a region.
+TEST(Curves, MixedDimensionSceneIsTheUnionOfItsPartsTileByTile) {
+  struct Case {
+    bool tube;
+    Target target;
+    bool fill, vote, region;
+  };
+  const Case cases[] = {
+      {true, Target::kCrosshair, false, false, false},
+      {true, Target::kDiagonals, false, false, false},
+      {true, Target::kCrosshair, false, false, true},
+      {false, Target::kCrosshair, true, false, false},
+      {false, Target::kEdges, true, true, false},
+      {false, Target::kCenter, false, true, true},
+  };
+  for (const Case& c : cases) {
+    Scene surfaces, lines;
+    const Scene mixed = mixed_scene(c.tube, &surfaces, &lines);
+    GridSpec spec;
+    spec.resolution = 90;
+    const Grid g = make_grid(spec, scene_bounds(mixed));
+    VoxelizeOptions o;
+    o.target = c.target;
+    o.fill = c.fill;
+    o.solid_vote = c.vote;
+    o.tile_size = 16;
+    o.threads = 2;
+    if (c.region) o.region = VoxelRegion{{5, 10, 0}, {g.dims[0] - 7, g.dims[1], g.dims[2] - 20}};
+    const std::string what = std::string(target_info(c.target).name) + (c.fill ? " fill" : "") +
+                             (c.vote ? " vote" : "") + (c.region ? " region" : "") +
+                             (c.tube ? " with a tube" : "");
+    VoxelizeStats st;
+    const VoxelSet got = voxelize(mixed, g, o, &st);
+    const VoxelSet surface = voxelize(surfaces, g, o);
+    const VoxelSet line = voxelize(lines, g, o);  // the 1D part alone takes its 1D target
+    ASSERT_GT(surface.voxel_count(), 0u) << what;
+    ASSERT_GT(line.voxel_count(), 0u) << what;
+    expect_same_tiles(got, union_by_tiles(surface, line), what);
+    EXPECT_EQ(st.voxels, got.voxel_count()) << what;
+    EXPECT_NE(st.dimensions.find("1 curve and 1 mesh as 1D"), std::string::npos) << st.dimensions;
+  }
+}
+
+// Records, for every tile it receives, the job's progress reported before it.
+class ProgressRecordingSink final : public VoxelSink {
+ public:
+  void consume(TileBricks&& tile) override {
+    progress_at_tile.push_back(progress);
+    set.append(std::move(tile));
+  }
+  double progress = 0;  // the last fraction the job reported
+  std::vector<double> progress_at_tile;
+  VoxelSet set{Grid{}};
+};
+
+// A mixed-dimension scene streams like any other: the sink receives tiles while the job still
+// works (between its progress reports, not all at the end), and a job cancelled by the sink at
+// its first tile stops there instead of delivering the rest.
+TEST(Curves, MixedDimensionSceneStreamsItsTilesAsTheyFinish) {
+  const Scene mixed = mixed_scene(true);
+  GridSpec spec;
+  spec.resolution = 90;
+  const Grid g = make_grid(spec, scene_bounds(mixed));
+  VoxelizeOptions o;
+  o.tile_size = 16;
+  o.threads = 2;
+  ProgressRecordingSink sink;
+  sink.set = VoxelSet(g);
+  o.progress = [&](double f) { sink.progress = f; };
+  const VoxelizeStats st = voxelize(mixed, g, o, sink);
+  ASSERT_FALSE(st.dimensions.empty());
+  const size_t tiles = sink.progress_at_tile.size();
+  ASSERT_GT(tiles, size_t(2 * o.threads + 1)) << "too few tiles to tell streaming apart";
+  EXPECT_LT(sink.progress_at_tile.front(), 1.0) << "the first tile came after the job finished";
+  EXPECT_GT(sink.progress_at_tile.back(), 0.0) << "no progress before the last tile";
+  EXPECT_LT(sink.progress_at_tile.back(), 1.0) << "the last tile came after the job finished";
+  EXPECT_EQ(sink.progress, 1.0);
+  EXPECT_TRUE(sink.set.sorted_bricks() == voxelize(mixed, g, o).sorted_bricks());
+
+  // The sink stops the job at its first tile: the tiles already in flight (at most 2 * threads)
+  // may still arrive, the others are never computed.
+  struct CancellingSink final : VoxelSink {
+    CancelToken token;
+    size_t received = 0;
+    void consume(TileBricks&&) override {
+      ++received;
+      token.cancel();
+    }
+  } cancelling;
+  o.progress = nullptr;
+  o.cancel = &cancelling.token;
+  try {
+    voxelize(mixed, g, o, cancelling);
+    ADD_FAILURE() << "the cancelled job finished";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), StatusCode::kCancelled) << e.what();
+  }
+  EXPECT_GE(cancelling.received, 1u);
+  EXPECT_LE(cancelling.received, size_t(1 + 2 * o.threads)) << "of " << tiles << " tiles";
 }
 
 TEST(Curves, ResultDoesNotDependOnTiles) {

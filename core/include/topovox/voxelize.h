@@ -136,7 +136,8 @@ VoxelSet voxelize(const std::vector<Mesh>& meshes, const Grid& grid, const Voxel
 // Effective dimensions: with a surface target, 1D curves and meshes (see Dimension) are
 // voxelized with the 1D target of the matching topology (sheets, 26-connected, for a
 // 6-separating target; faces, 6-connected, for a 26-separating one) and the two results are
-// united; the mixed case collects both parts before the sink sees the merged tiles.
+// united tile by tile: one tile stream for the whole scene, each tile delivered once as it
+// finishes (streaming and backpressure as for any scene).
 VoxelizeStats voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& options,
                        VoxelSink& sink);
 VoxelSet voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& options,

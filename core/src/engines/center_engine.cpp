@@ -72,17 +72,16 @@ class CenterEngine final : public TileEngine {
       double lo[3], hi[3];
       primitive_bounds(g_, p, lo, hi);
       if (lo[w] > top) continue;
-      if (g_.is_shape(p)) {
+      if (g_.kind_of(p) == PrimitiveKind::kShape) {
         if (g_.shape(p).prim->closed()) shape(g_.shape(p), w, a, b, job, crossings);
-      } else if (p < g_.triangle_count()) {
-        const uint32_t* t = &g_.triangles[3 * size_t(p)];
-        triangle(g_.vertex(t[0]), g_.vertex(t[1]), g_.vertex(t[2]), w, a, b, job, crossings);
-      } else {
-        const uint32_t* q = &g_.quads[4 * (size_t(p) - g_.triangle_count())];
-        // As Embree splits quads: (v0, v1, v3) and (v2, v3, v1), sharing the edge v1-v3.
-        triangle(g_.vertex(q[0]), g_.vertex(q[1]), g_.vertex(q[3]), w, a, b, job, crossings);
-        triangle(g_.vertex(q[2]), g_.vertex(q[3]), g_.vertex(q[1]), w, a, b, job, crossings);
+        continue;
       }
+      // Quads as Embree splits them: (v0, v1, v3) and (v2, v3, v1), sharing the edge v1-v3.
+      uint32_t tri[2][3];
+      const int ntri = primitive_triangles(g_, p, tri);
+      for (int t = 0; t < ntri; ++t)
+        triangle(g_.vertex(tri[t][0]), g_.vertex(tri[t][1]), g_.vertex(tri[t][2]), w, a, b, job,
+                 crossings);
     }
     counters.hits += crossings.size();
     if (w == 2)

@@ -54,18 +54,11 @@ class CoverEngine final : public TileEngine {
   void process(const TileJob& job, TileGrid& out, TileCounters& /*counters*/,
                const CancelToken* cancel) const override {
     size_t n = 0;
-    const size_t tris = g_.triangle_count();
     for (uint32_t p : job.primitives) {
       if (cancel && (++n & 255) == 0) cancel->check();
-      if (p < tris) {
-        const uint32_t* t = &g_.triangles[3 * size_t(p)];
-        triangle(t[0], t[1], t[2], job, out);
-      } else {
-        // Embree's split of quad (v0, v1, v2, v3): (v0, v1, v3) and (v2, v3, v1).
-        const uint32_t* q = &g_.quads[4 * (size_t(p) - tris)];
-        triangle(q[0], q[1], q[3], job, out);
-        triangle(q[2], q[3], q[1], job, out);
-      }
+      uint32_t tri[2][3];  // a quad as Embree splits it
+      const int count = primitive_triangles(g_, p, tri);
+      for (int t = 0; t < count; ++t) triangle(tri[t][0], tri[t][1], tri[t][2], job, out);
     }
   }
 

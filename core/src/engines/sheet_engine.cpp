@@ -37,9 +37,9 @@ double solve(const double q[4], double p, double lo, double hi) {
   return t;
 }
 
-class CurveEngine final : public TileEngine {
+class SheetEngine final : public TileEngine {
  public:
-  CurveEngine(const LatticeGeometry& g, Target target) : g_(g), faces_(target == Target::kFaces) {}
+  SheetEngine(const LatticeGeometry& g, Target target) : g_(g), faces_(target == Target::kFaces) {}
 
   void process(const TileJob& job, TileGrid& out, TileCounters& counters,
                const CancelToken* cancel) const override {
@@ -51,11 +51,9 @@ class CurveEngine final : public TileEngine {
         const int nt = primitive_triangles(g_, p, tri);
         for (int t = 0; t < nt; ++t)
           for (int axis = 0; axis < 3; ++axis) triangle(tri[t], axis, job, out);
-        continue;
+      } else if (g_.kind_of(p) == PrimitiveKind::kCurve) {
+        for (int axis = 0; axis < 3; ++axis) segment(g_.curve(p), axis, job, out, counters);
       }
-      if (!g_.is_curve(p)) continue;
-      const LatticeCurve& c = g_.curve(p);
-      for (int axis = 0; axis < 3; ++axis) segment(c, axis, job, out, counters);
     }
   }
 
@@ -184,7 +182,7 @@ class CurveEngine final : public TileEngine {
 }  // namespace
 
 std::unique_ptr<TileEngine> make_sheet_engine(const LatticeGeometry& g, Target target) {
-  return std::make_unique<CurveEngine>(g, target);
+  return std::make_unique<SheetEngine>(g, target);
 }
 
 }  // namespace topovox::detail

@@ -12,15 +12,14 @@
 
 namespace topovox::detail {
 
-LatticeGeometry to_lattice(const std::vector<MeshPlacement>& meshes,
-                           const std::vector<const Primitive*>& shapes,
-                           const std::vector<Curves>& curves, const std::vector<Curves>& tubes,
-                           const std::vector<SubdivisionMesh>& subdivision, const Grid& grid) {
-  LatticeGeometry g;
-  g.origin = grid.origin;
-  g.voxel_size = grid.voxel_size;
+namespace {
+
+// The meshes' vertices in lattice space (instances transformed in double first), their
+// triangles and quads on the shared vertex array. Returns the largest |coordinate|.
+double add_meshes(const std::vector<MeshPlacement>& part_meshes, const Grid& grid,
+                  LatticeGeometry& g) {
   size_t verts = 0, tris = 0, quads = 0;
-  for (const MeshPlacement& mp : meshes) {
+  for (const MeshPlacement& mp : part_meshes) {
     verts += mp.mesh->positions.size();
     tris += mp.mesh->triangles.size();
     quads += mp.mesh->quads.size();
@@ -31,7 +30,7 @@ LatticeGeometry to_lattice(const std::vector<MeshPlacement>& meshes,
   g.quads.reserve(quads);
   size_t base = 0;
   double max_coordinate = 0;
-  for (const MeshPlacement& mp : meshes) {
+  for (const MeshPlacement& mp : part_meshes) {
     const Mesh& m = *mp.mesh;
     const Affine* T = mp.transform;
     const size_t n = m.positions.size();
@@ -60,79 +59,113 @@ LatticeGeometry to_lattice(const std::vector<MeshPlacement>& meshes,
     for (uint32_t i : m.quads) g.quads.push_back(i + offset);
     base += n;
   }
-  for (const Primitive* p : shapes) {
-    const Box3d b = p->bounds();
-    const Vec3d lo = grid.lattice_from_world(b.lo), hi = grid.lattice_from_world(b.hi);
-    LatticeShape s{p, {}, {}, false, {}, {}};
-    double Q[9], t[3];
-    if (analytic_quadric(*p, Q, t)) {
-      s.quadric = true;
-      for (int i = 0; i < 9; ++i) s.Q[i] = Q[i] * grid.voxel_size * grid.voxel_size;
-      const Vec3d lc = grid.lattice_from_world({t[0], t[1], t[2]});
-      s.c[0] = lc.x, s.c[1] = lc.y, s.c[2] = lc.z;
-    }
+  return max_coordinate;
+}
+
+// An analytic or user primitive: its lattice bounds, and a sphere's or ellipsoid's lattice
+// quadric. Returns the largest |coordinate| of its bounds.
+double add_shape(const Primitive* p, const Grid& grid, LatticeGeometry& g) {
+  double max_coordinate = 0;
+  const Box3d b = p->bounds();
+  const Vec3d lo = grid.lattice_from_world(b.lo), hi = grid.lattice_from_world(b.hi);
+  LatticeShape s{p, {}, {}, false, {}, {}};
+  double Q[9], t[3];
+  if (analytic_quadric(*p, Q, t)) {
+    s.quadric = true;
+    for (int i = 0; i < 9; ++i) s.Q[i] = Q[i] * grid.voxel_size * grid.voxel_size;
+    const Vec3d lc = grid.lattice_from_world({t[0], t[1], t[2]});
+    s.c[0] = lc.x, s.c[1] = lc.y, s.c[2] = lc.z;
+  }
+  for (int a = 0; a < 3; ++a) {
+    // Padded by a relative hair: the transform to lattice space rounds.
+    const double pad = 1e-9 * (1 + std::fabs(lo[a]) + std::fabs(hi[a]));
+    s.lo[a] = lo[a] - pad;
+    s.hi[a] = hi[a] + pad;
+    max_coordinate = std::max({max_coordinate, std::fabs(s.lo[a]), std::fabs(s.hi[a])});
+  }
+  g.shapes.push_back(s);
+  return max_coordinate;
+}
+
+// Every segment of the curves as a lattice cubic with its bounds. Returns the largest
+// |coordinate| of the bounds.
+double add_centre_lines(const Curves& c, const Grid& grid, LatticeGeometry& g) {
+  double max_coordinate = 0;
+  for (size_t seg = 0; seg < c.segments.size(); ++seg) {
+    double q[3][4];
+    segment_cubic(c, seg, q);
+    LatticeCurve lc{};
+    const double o[3] = {grid.origin.x, grid.origin.y, grid.origin.z};
     for (int a = 0; a < 3; ++a) {
-      // Padded by a relative hair: the transform to lattice space rounds.
-      const double pad = 1e-9 * (1 + std::fabs(lo[a]) + std::fabs(hi[a]));
-      s.lo[a] = lo[a] - pad;
-      s.hi[a] = hi[a] + pad;
-      max_coordinate = std::max({max_coordinate, std::fabs(s.lo[a]), std::fabs(s.hi[a])});
+      lc.q[a][0] = (q[a][0] - o[a]) / grid.voxel_size;
+      for (int k = 1; k < 4; ++k) lc.q[a][k] = q[a][k] / grid.voxel_size;
+      cubic_bounds(lc.q[a], lc.lo[a], lc.hi[a]);
+      const double pad = 1e-9 * (1 + std::fabs(lc.lo[a]) + std::fabs(lc.hi[a]));
+      lc.lo[a] -= pad, lc.hi[a] += pad;
+      max_coordinate = std::max({max_coordinate, std::fabs(lc.lo[a]), std::fabs(lc.hi[a])});
     }
-    g.shapes.push_back(s);
+    g.curves.push_back(lc);
   }
-  for (const Curves& c : curves)
-    for (size_t seg = 0; seg < c.segments.size(); ++seg) {
-      double q[3][4];
-      segment_cubic(c, seg, q);
-      LatticeCurve lc{};
-      const double o[3] = {grid.origin.x, grid.origin.y, grid.origin.z};
-      for (int a = 0; a < 3; ++a) {
-        lc.q[a][0] = (q[a][0] - o[a]) / grid.voxel_size;
-        for (int k = 1; k < 4; ++k) lc.q[a][k] = q[a][k] / grid.voxel_size;
-        cubic_bounds(lc.q[a], lc.lo[a], lc.hi[a]);
-        const double pad = 1e-9 * (1 + std::fabs(lc.lo[a]) + std::fabs(lc.hi[a]));
-        lc.lo[a] -= pad, lc.hi[a] += pad;
-        max_coordinate = std::max({max_coordinate, std::fabs(lc.lo[a]), std::fabs(lc.hi[a])});
-      }
-      g.curves.push_back(lc);
-    }
-  // Subdivision surfaces and tubes: float lattice copies for Embree, bounds from the control
-  // points (the limit surface lies in the control mesh's hull; a tube within its radius of the
-  // centre line's bounds).
-  auto to_float = [&](double v, int a) { return float((v - grid.origin[a]) / grid.voxel_size); };
-  for (const SubdivisionMesh& m : subdivision) {
-    LatticeEmbreeOnly e;
-    e.subdivision = &m;
-    e.points.resize(m.positions.size());
-    for (int a = 0; a < 3; ++a) e.lo[a] = 1e300, e.hi[a] = -1e300;
-    for (size_t i = 0; i < m.positions.size(); ++i) {
-      const int a = int(i % 3);
-      e.points[i] = to_float(m.positions[i], a);
-      e.lo[a] = std::min(e.lo[a], double(e.points[i]) - 1e-3);
-      e.hi[a] = std::max(e.hi[a], double(e.points[i]) + 1e-3);
-    }
-    g.embree_only.push_back(std::move(e));
+  return max_coordinate;
+}
+
+// Subdivision surfaces and tubes: float lattice copies for Embree, bounds from the control
+// points (the limit surface lies in the control mesh's hull; a tube within its radius of the
+// centre line's bounds).
+float to_float_lattice(double v, int a, const Grid& grid) {
+  return float((v - grid.origin[a]) / grid.voxel_size);
+}
+
+LatticeEmbreeOnly subdivision_surface(const SubdivisionMesh& m, const Grid& grid) {
+  LatticeEmbreeOnly e;
+  e.subdivision = &m;
+  e.points.resize(m.positions.size());
+  for (int a = 0; a < 3; ++a) e.lo[a] = 1e300, e.hi[a] = -1e300;
+  for (size_t i = 0; i < m.positions.size(); ++i) {
+    const int a = int(i % 3);
+    e.points[i] = to_float_lattice(m.positions[i], a, grid);
+    e.lo[a] = std::min(e.lo[a], double(e.points[i]) - 1e-3);
+    e.hi[a] = std::max(e.hi[a], double(e.points[i]) + 1e-3);
   }
-  for (const Curves& c : tubes) {
-    LatticeEmbreeOnly e;
-    e.curves = &c;
-    e.points.resize(c.points.size());
-    e.tangents.resize(c.tangents.size());
-    const Box3d b = curve_bounds(c);
-    double rmax = 0;
-    for (size_t i = 0; i < c.points.size(); ++i) {
-      const int a = int(i % 4);
-      e.points[i] = a < 3 ? to_float(c.points[i], a) : float(c.points[i] / grid.voxel_size);
-      if (a == 3) rmax = std::max(rmax, double(e.points[i]));
-    }
-    for (size_t i = 0; i < c.tangents.size(); ++i)
-      e.tangents[i] = float(c.tangents[i] / grid.voxel_size);
-    for (int a = 0; a < 3; ++a) {
-      e.lo[a] = (b.lo[a] - grid.origin[a]) / grid.voxel_size - rmax - 1e-3;
-      e.hi[a] = (b.hi[a] - grid.origin[a]) / grid.voxel_size + rmax + 1e-3;
-    }
-    g.embree_only.push_back(std::move(e));
+  return e;
+}
+
+LatticeEmbreeOnly tube(const Curves& c, const Grid& grid) {
+  LatticeEmbreeOnly e;
+  e.curves = &c;
+  e.points.resize(c.points.size());
+  e.tangents.resize(c.tangents.size());
+  const Box3d b = curve_bounds(c);
+  double rmax = 0;
+  for (size_t i = 0; i < c.points.size(); ++i) {
+    const int a = int(i % 4);
+    e.points[i] =
+        a < 3 ? to_float_lattice(c.points[i], a, grid) : float(c.points[i] / grid.voxel_size);
+    if (a == 3) rmax = std::max(rmax, double(e.points[i]));
   }
+  for (size_t i = 0; i < c.tangents.size(); ++i)
+    e.tangents[i] = float(c.tangents[i] / grid.voxel_size);
+  for (int a = 0; a < 3; ++a) {
+    e.lo[a] = (b.lo[a] - grid.origin[a]) / grid.voxel_size - rmax - 1e-3;
+    e.hi[a] = (b.hi[a] - grid.origin[a]) / grid.voxel_size + rmax + 1e-3;
+  }
+  return e;
+}
+
+}  // namespace
+
+LatticeGeometry to_lattice(const ScenePart& part, const Grid& grid) {
+  LatticeGeometry g;
+  g.origin = grid.origin;
+  g.voxel_size = grid.voxel_size;
+  double max_coordinate = add_meshes(part.meshes, grid, g);
+  for (const Primitive* p : part.shapes)
+    max_coordinate = std::max(max_coordinate, add_shape(p, grid, g));
+  for (const Curves* c : part.centre_lines)
+    max_coordinate = std::max(max_coordinate, add_centre_lines(*c, grid, g));
+  for (const SubdivisionMesh* m : part.subdivision)
+    g.embree_only.push_back(subdivision_surface(*m, grid));
+  for (const Curves* c : part.tubes) g.embree_only.push_back(tube(*c, grid));
   for (const LatticeEmbreeOnly& e : g.embree_only)
     for (int a = 0; a < 3; ++a)
       max_coordinate = std::max({max_coordinate, std::fabs(e.lo[a]), std::fabs(e.hi[a])});

@@ -151,13 +151,18 @@ TileBins bin_primitives(const LatticeGeometry& g, const Grid& grid, int tile_siz
   return bins;
 }
 
-TileJob TileBins::job(size_t t, const Grid& grid, int tile_size) const {
+TileJob tile_job(const std::array<int32_t, 3>& coord, const Grid& grid, int tile_size) {
   TileJob job;
-  job.coord = tiles[t];
-  for (int a = 0; a < 3; ++a) {
-    job.origin[a] = int64_t(tiles[t][a]) * tile_size;
+  job.coord = coord;
+  for (size_t a = 0; a < 3; ++a) {
+    job.origin[a] = int64_t(coord[a]) * tile_size;
     job.size[a] = int32_t(std::min<int64_t>(tile_size, grid.dims[a] - job.origin[a]));
   }
+  return job;
+}
+
+TileJob TileBins::job(size_t t, const Grid& grid, int tile_size) const {
+  TileJob job = tile_job(tiles[t], grid, tile_size);
   job.primitives =
       std::span<const uint32_t>(prims.data() + offsets[t], offsets[t + 1] - offsets[t]);
   return job;

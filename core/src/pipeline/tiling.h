@@ -19,12 +19,16 @@ struct TileJob {
   std::span<const uint32_t> primitives;  // primitives whose bounds meet the tile (+ epsilon)
 };
 
+// The job of tile `coord` with no primitives (the solid pass's tiles that no primitive meets).
+TileJob tile_job(const std::array<int32_t, 3>& coord, const Grid& grid, int tile_size);
+
 // Primitives binned into the tiles their bounds meet, tiles in deterministic z-y-x order.
 struct TileBins {
   std::vector<std::array<int32_t, 3>> tiles;
   std::vector<uint64_t> offsets;  // tiles.size() + 1 entries into prims
   std::vector<uint32_t> prims;
   size_t size() const { return tiles.size(); }
+  // The job of tile t of the bins, with its primitives.
   TileJob job(size_t t, const Grid& grid, int tile_size) const;
 };
 

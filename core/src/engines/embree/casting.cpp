@@ -318,7 +318,8 @@ void EmbreeEngine::cast_foam(const TileJob& job, HitContext& ctx, TileCounters& 
 }
 
 void EmbreeEngine::mark_candidates(uint32_t p, TileGrid& cand) const {
-  if (g_.is_embree_only(p)) {  // every voxel of its bounds
+  const PrimitiveKind kind = g_.kind_of(p);
+  if (kind == PrimitiveKind::kEmbreeOnly) {  // every voxel of its bounds
     double lo[3], hi[3];
     primitive_bounds(g_, p, lo, hi);
     int64_t l[3], h[3];
@@ -331,7 +332,7 @@ void EmbreeEngine::mark_candidates(uint32_t p, TileGrid& cand) const {
         for (int64_t x = l[0]; x <= h[0]; ++x) cand.mark(x, y, z);
     return;
   }
-  if (g_.is_shape(p)) {
+  if (kind == PrimitiveKind::kShape) {
     for_each_voxel_near_shape(g_, g_.shape(p), cand.origin(), cand.size(),
                               [&](int64_t x, int64_t y, int64_t z) { cand.mark(x, y, z); });
     return;

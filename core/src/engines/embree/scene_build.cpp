@@ -209,7 +209,7 @@ void EmbreeEngine::fail_build() {
 }
 
 uint32_t EmbreeEngine::mesh_primitive(unsigned geom, unsigned prim) const {
-  return geom == tri_geom_ ? prim : uint32_t(g_.triangle_count()) + prim;
+  return g_.primitive(geom == tri_geom_ ? PrimitiveKind::kTriangle : PrimitiveKind::kQuad, prim);
 }
 
 void shape_bounds(const RTCBoundsFunctionArguments* args) {

@@ -156,7 +156,7 @@ PieceRange EmbreeEngine::owners_near(std::span<const uint32_t> prims, const doub
                     (D[0] * D[0] + D[1] * D[1] + D[2] * D[2]);
   PieceRange out{0, -1};
   for (uint32_t q : prims) {
-    if (!g_.is_mesh(q)) break;  // shapes and curves come after the meshes' primitives
+    if (!g_.is_mesh(q)) break;  // a tile's primitives ascend: the meshes come first
     double lo[3], hi[3];
     primitive_bounds(g_, q, lo, hi);
     bool near = true;
@@ -214,7 +214,7 @@ void EmbreeEngine::contacts_on_lines(const TileJob& job, const LineFamily& f, co
     return std::fabs(x - r) <= 1e-9 * (1 + std::fabs(x));
   };
   for (uint32_t p : job.primitives) {
-    if (!g_.is_mesh(p)) break;  // shapes and curves come after the meshes' primitives
+    if (!g_.is_mesh(p)) break;  // a tile's primitives ascend: the meshes come first
     uint32_t tri[2][3];
     const int nt = primitive_triangles(g_, p, tri);
     for (int t = 0; t < nt; ++t)

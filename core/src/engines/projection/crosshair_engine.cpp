@@ -61,7 +61,7 @@ class ProjectionEngine final : public TileEngine {
 
  private:
   void triangle(uint32_t p, const TileJob& job, TileGrid& out) const {
-    const uint32_t* t = &g_.triangles[3 * size_t(p)];
+    const uint32_t* t = g_.triangle(p);
     const auto P0 = g_.vertex(t[0]), P1 = g_.vertex(t[1]), P2 = g_.vertex(t[2]);
     const double e1[3] = {P1[0] - P0[0], P1[1] - P0[1], P1[2] - P0[2]};
     const double e2[3] = {P2[0] - P0[0], P2[1] - P0[1], P2[2] - P0[2]};

@@ -79,7 +79,7 @@ class FamilyEngine final : public TileEngine {
     size_t n = 0;
     for (uint32_t p : job.primitives) {
       if (cancel && (++n & 255) == 0) cancel->check();
-      if (g_.is_shape(p)) {
+      if (g_.kind_of(p) == PrimitiveKind::kShape) {
         shape(g_.shape(p), job, out, cancel);
         continue;
       }

@@ -1,0 +1,355 @@
+// The voxelize job: checking each pass's scene part against its target, the fixed cost and memory
+// estimate, setting up each pass (lattice geometry, bins, engine, solid pass), and the tile
+// pipeline: tiles of the job's one stream computed in parallel and delivered to the sink in
+// z-y-x order with a bounded number of tiles in flight (backpressure from a blocking sink).
+#include "pipeline/job.h"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "engines/engine.h"
+#include "pipeline/engine_choice.h"
+#include "pipeline/solid_columns.h"
+#include "pipeline/tile_grid.h"
+#include "pipeline/tile_stream.h"
+#include "pipeline/tiling.h"
+
+namespace topovox::detail {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+bool solid_pass(const VoxelizeOptions& o) {
+  return o.target == Target::kCenter || o.fill;  // a center pass, alone or added to a surface
+}
+
+// --- Checking a pass against its target ----------------------------------------------------------
+
+// Refuses geometry the pass's target cannot take (kInvalidArgument, naming the option).
+void check_geometry(const ScenePart& part, const VoxelizeOptions& options) {
+  const std::string target(target_info(options.target).name);
+  if (is_curve_target(options.target) && (!part.shapes.empty() || !part.subdivision.empty()))
+    throw Error(StatusCode::kInvalidArgument,
+                "options.target = " + target +
+                    ": the 1D targets take curves and effectively 1D meshes (thin strips and "
+                    "tubes); the scene also has analytic, user or subdivision primitives");
+  // Subdivision surfaces and curve tubes exist only as Embree geometry.
+  const bool embree_only = part.has_embree_only();
+  if (embree_only &&
+      (options.target == Target::kCover || options.target == Target::kCenter || options.fill))
+    throw Error(StatusCode::kInvalidArgument,
+                "options.target = " + target + (options.fill ? " with fill" : "") +
+                    ": subdivision surfaces and curve tubes take the segment targets and foam "
+                    "(Embree engine)");
+  if (embree_only && options.engine == EngineKind::kProjection)
+    throw Error(StatusCode::kInvalidArgument,
+                "options.engine = projection: subdivision surfaces and curve tubes are "
+                "intersected by Embree; use engine auto or embree");
+  if (!part.shapes.empty() && options.target == Target::kCover)
+    throw Error(StatusCode::kInvalidArgument,
+                "options.target = cover: exact box overlap is defined for meshes only; the scene "
+                "has analytic or user primitives");
+}
+
+void check_region(const VoxelRegion& region, const Grid& grid) {
+  for (size_t a = 0; a < 3; ++a) {
+    const int64_t lo = region.lo[a], hi = region.hi[a];
+    if (lo < 0 || hi > grid.dims[a] || lo >= hi)
+      throw Error(StatusCode::kInvalidArgument,
+                  std::string("options.region: ") + "xyz"[a] + " range [" + std::to_string(lo) +
+                      ", " + std::to_string(hi) + ") must be non-empty and inside [0, " +
+                      std::to_string(grid.dims[a]) + ")");
+  }
+}
+
+void check_pass(const Pass& pass, const Grid& grid) {
+  throw_if_error(validate(pass.options));
+  throw_if_error(validate(grid));
+  check_geometry(pass.part, pass.options);
+  if (pass.options.region) check_region(*pass.options.region, grid);
+}
+
+// --- The fixed cost --------------------------------------------------------------------------
+
+uint64_t part_primitives(const ScenePart& part) {
+  uint64_t prims = part.shapes.size() + part.subdivision.size();
+  for (const MeshPlacement& m : part.meshes)
+    prims += m.mesh->triangle_count() + m.mesh->quad_count();
+  for (const Curves* c : part.centre_lines) prims += c->segments.size();
+  for (const Curves* c : part.tubes) prims += c->segments.size();
+  return prims;
+}
+
+// What the job holds whatever its tiles: every pass's lattice geometry (and BVH), and the tile
+// grids in flight (the vote keeps three more tiles per thread, one per axis). Checked before
+// anything large is allocated.
+uint64_t fixed_cost(const std::vector<Pass>& passes, const std::vector<EngineChoice>& engines,
+                    int threads, int tile_size) {
+  const uint64_t tile_bytes = uint64_t(tile_size) * tile_size * tile_size / 8;
+  uint64_t bytes = uint64_t(2 * threads + 2) * tile_bytes;
+  for (size_t i = 0; i < passes.size(); ++i) {
+    const ScenePart& part = passes[i].part;
+    const VoxelizeOptions& o = passes[i].options;
+    uint64_t verts = 0;
+    for (const MeshPlacement& m : part.meshes) verts += m.mesh->vertex_count();
+    const uint64_t prims = part_primitives(part);
+    bytes += verts * 12 + prims * 16 + (engines[i].kind == EngineKind::kEmbree ? prims * 128 : 0);
+    if (solid_pass(o) && o.solid_vote) bytes += uint64_t(3 * threads) * tile_bytes;
+  }
+  return bytes;
+}
+
+// --- Setting up the passes -------------------------------------------------------------------
+
+// One pass ready to voxelize tiles: its lattice geometry, its primitives binned into tiles, its
+// engine and its solid pass. Engines hold references into it: it does not move.
+struct PassSetup {
+  LatticeGeometry lattice;
+  TileBins bins;
+  std::unique_ptr<TileEngine> engine;  // null: the center target alone
+  std::optional<SolidTiles> solid;
+  std::unique_ptr<TileEngine> center;  // the solid pass (center target or fill)
+};
+
+uint64_t binned_bytes(const TileBins& bins) {
+  return bins.prims.size() * 4 + bins.tiles.size() * 20;
+}
+
+// Sets up every pass within `left` bytes: the binning and the solid columns take what the
+// bins before them left; the BVH's own monitor draws on `left`.
+std::vector<std::unique_ptr<PassSetup>> set_up(const std::vector<Pass>& passes,
+                                               const std::vector<EngineChoice>& engines,
+                                               const Grid& grid, int tile_size, uint64_t left) {
+  std::vector<std::unique_ptr<PassSetup>> setups;
+  uint64_t binned = 0;
+  for (size_t i = 0; i < passes.size(); ++i) {
+    auto s = std::make_unique<PassSetup>();
+    s->lattice = to_lattice(passes[i].part, grid);
+    // The center target alone needs no surface bins (its tiles come from its own columns).
+    if (engines[i].id != EngineId::kSolidOnly)
+      s->bins = bin_primitives(s->lattice, grid, tile_size, left - std::min(left, binned));
+    binned += binned_bytes(s->bins);
+    s->engine = make_engine(engines[i].id, s->lattice, passes[i].options, left);
+    setups.push_back(std::move(s));
+  }
+  for (size_t i = 0; i < passes.size(); ++i) {
+    if (!solid_pass(passes[i].options)) continue;
+    PassSetup& s = *setups[i];
+    s.solid.emplace(s.lattice, grid, tile_size, passes[i].options.solid_vote,
+                    left - std::min(left, binned));
+    s.center = make_center_engine(s.lattice, *s.solid);
+  }
+  return setups;
+}
+
+TileStream stream_of(const std::vector<std::unique_ptr<PassSetup>>& setups) {
+  std::vector<PassTileCursor> cursors;
+  for (const auto& s : setups) cursors.emplace_back(s->bins, s->solid ? &*s->solid : nullptr);
+  return TileStream(std::move(cursors));
+}
+
+// --- The tile pipeline -----------------------------------------------------------------------
+
+// Whether tile `coord` (tile_size voxels per edge) meets the region.
+bool tile_meets(const std::array<int32_t, 3>& coord, int tile_size, const VoxelRegion& region) {
+  for (size_t a = 0; a < 3; ++a) {
+    const int64_t lo = int64_t(coord[a]) * tile_size, hi = lo + tile_size;
+    if (hi <= region.lo[a] || lo >= region.hi[a]) return false;
+  }
+  return true;
+}
+
+// Clips the tile's bricks to the region and drops the bricks left empty.
+void clip_to(TileBricks& tile, const VoxelRegion& region) {
+  size_t kept = 0;
+  for (Brick& b : tile.bricks) {
+    const int64_t base[3] = {int64_t(b.coord.x) * kBrickSize, int64_t(b.coord.y) * kBrickSize,
+                             int64_t(b.coord.z) * kBrickSize};
+    int lo[3], hi[3];
+    bool whole = true, none = false;
+    for (size_t a = 0; a < 3; ++a) {
+      lo[a] = int(std::clamp<int64_t>(region.lo[a] - base[a], 0, kBrickSize));
+      hi[a] = int(std::clamp<int64_t>(region.hi[a] - base[a], 0, kBrickSize));
+      none = none || lo[a] >= hi[a];
+      whole = whole && lo[a] == 0 && hi[a] == kBrickSize;
+    }
+    if (none) continue;
+    if (!whole) {
+      const uint64_t row = ((uint64_t{1} << (hi[0] - lo[0])) - 1) << lo[0];
+      uint64_t plane = 0;
+      for (int y = lo[1]; y < hi[1]; ++y) plane |= row << (8 * y);
+      for (int z = 0; z < kBrickSize; ++z)
+        b.mask[size_t(z)] = (z >= lo[2] && z < hi[2]) ? b.mask[size_t(z)] & plane : 0;
+      if (b.empty()) continue;
+    }
+    tile.bricks[kept++] = b;
+  }
+  tile.bricks.resize(kept);
+}
+
+struct TileResult {
+  TileBricks bricks;
+  TileCounters counters;
+};
+
+// Every pass that has the tile marks the one tile grid: its engine where its primitives meet the
+// tile, its solid pass on every tile of its stream.
+void compute_tile(const TileRef& ref, const std::vector<std::unique_ptr<PassSetup>>& setups,
+                  const Grid& grid, const VoxelizeOptions& job, TileGrid& tg, TileResult& r) {
+  const TileJob tile = tile_job(ref.coord, grid, job.tile_size);
+  tg.reset(tile);
+  for (size_t i = 0; i < setups.size(); ++i) {
+    const PassTile& share = ref.passes[i];
+    if (!share.present) continue;
+    const PassSetup& s = *setups[i];
+    const TileJob pass_job =
+        share.bin >= 0 ? s.bins.job(size_t(share.bin), grid, job.tile_size) : tile;
+    if (s.engine && share.bin >= 0) s.engine->process(pass_job, tg, r.counters, job.cancel);
+    if (s.center) s.center->process(pass_job, tg, r.counters, job.cancel);
+  }
+  r.bricks = tg.extract();
+  if (job.region) clip_to(r.bricks, *job.region);
+}
+
+// The pipeline's last, serial stage: counts, the output limits, the sink, progress.
+class Delivery {
+ public:
+  Delivery(const VoxelizeOptions& job, VoxelSink& sink, VoxelizeStats& stats, size_t total_tiles,
+           uint64_t output_budget, const std::atomic<size_t>& skipped)
+      : job_(job),
+        sink_(sink),
+        stats_(stats),
+        total_(std::max<size_t>(1, total_tiles)),
+        output_budget_(output_budget),
+        skipped_(skipped) {}
+
+  void deliver(TileResult& r) {
+    stats_.rays += r.counters.rays;
+    stats_.hits += r.counters.hits;
+    ++delivered_;
+    if (!r.bricks.bricks.empty()) {
+      for (const Brick& b : r.bricks.bricks) stats_.voxels += uint64_t(b.count());
+      stats_.bricks += r.bricks.bricks.size();
+      if (stats_.bricks > job_.max_bricks)
+        throw Error(
+            StatusCode::kResourceExhausted,
+            "max_bricks: the result exceeds " + std::to_string(job_.max_bricks) + " bricks");
+      if (sink_.keeps_bricks() && stats_.bricks * sizeof(Brick) > output_budget_)
+        throw Error(StatusCode::kResourceExhausted,
+                    "memory_budget: the result exceeds the memory budget after " +
+                        std::to_string(stats_.bricks) + " bricks");
+      sink_.consume(std::move(r.bricks));
+    }
+    report_progress();
+  }
+
+ private:
+  // Tiles outside the region count as done.
+  void report_progress() {
+    if (!job_.progress) return;
+    const size_t done = std::min(total_, delivered_ + skipped_.load(std::memory_order_relaxed));
+    const int percent = int(100 * done / total_);
+    if (percent == last_percent_) return;
+    last_percent_ = percent;
+    job_.progress(double(done) / double(total_));
+  }
+
+  const VoxelizeOptions& job_;
+  VoxelSink& sink_;
+  VoxelizeStats& stats_;
+  size_t total_;
+  uint64_t output_budget_;
+  const std::atomic<size_t>& skipped_;
+  size_t delivered_ = 0;
+  int last_percent_ = -1;
+};
+
+// Runs the stream through the tile pipeline: tiles taken in order (those outside the region
+// skipped), computed in parallel with at most 2 * threads in flight, delivered in order.
+void run_tiles(TileStream& stream, const std::vector<std::unique_ptr<PassSetup>>& setups,
+               const Grid& grid, const VoxelizeOptions& job, int threads, Delivery& delivery,
+               std::atomic<size_t>& skipped) {
+  auto next_tile = [&](TileRef& ref) {
+    while (stream.next(ref)) {
+      if (!job.region || tile_meets(ref.coord, job.tile_size, *job.region)) return true;
+      skipped.fetch_add(1, std::memory_order_relaxed);
+    }
+    return false;
+  };
+  tbb::enumerable_thread_specific<TileGrid> grids;
+  tbb::parallel_pipeline(size_t(2 * threads),
+                         tbb::make_filter<void, TileRef>(tbb::filter_mode::serial_in_order,
+                                                         [&](tbb::flow_control& fc) -> TileRef {
+                                                           if (job.cancel) job.cancel->check();
+                                                           TileRef ref;
+                                                           if (!next_tile(ref)) {
+                                                             fc.stop();
+                                                             return {};
+                                                           }
+                                                           return ref;
+                                                         }) &
+                             tbb::make_filter<TileRef, std::shared_ptr<TileResult>>(
+                                 tbb::filter_mode::parallel,
+                                 [&](const TileRef& ref) {
+                                   auto r = std::make_shared<TileResult>();
+                                   compute_tile(ref, setups, grid, job, grids.local(), *r);
+                                   return r;
+                                 }) &
+                             tbb::make_filter<std::shared_ptr<TileResult>, void>(
+                                 tbb::filter_mode::serial_in_order,
+                                 [&](std::shared_ptr<TileResult> r) { delivery.deliver(*r); }));
+}
+
+}  // namespace
+
+VoxelizeStats run_job(const std::vector<Pass>& passes, const Grid& grid, const VoxelizeOptions& job,
+                      VoxelSink& sink) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (passes.empty() || passes.size() > kMaxPasses)
+    throw Error(StatusCode::kInternal, "voxelize: a job has one or two passes");
+  for (const Pass& pass : passes) check_pass(pass, grid);
+  std::vector<EngineChoice> engines;
+  for (const Pass& pass : passes) engines.push_back(choose_engine(pass.part, pass.options));
+
+  const int threads =
+      job.threads > 0 ? job.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  // Fixed costs first, so an impossible job is refused before anything large is allocated.
+  const uint64_t fixed = fixed_cost(passes, engines, threads, job.tile_size);
+  if (fixed > job.memory_budget)
+    throw Error(StatusCode::kResourceExhausted,
+                "memory_budget: " + std::to_string(job.memory_budget >> 20) +
+                    " MiB is less than the job's fixed cost of about " +
+                    std::to_string(fixed >> 20) + " MiB");
+  const uint64_t left = job.memory_budget - fixed;
+
+  VoxelizeStats stats;
+  stats.engine_used = engines.front().kind;
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    const std::vector<std::unique_ptr<PassSetup>> setups =
+        set_up(passes, engines, grid, job.tile_size, left);
+    stats.setup_seconds = seconds_since(t0);
+    TileStream stream = stream_of(setups);
+    const size_t total = stream.count();
+    std::atomic<size_t> skipped{0};
+    Delivery delivery(job, sink, stats, total, left, skipped);
+    run_tiles(stream, setups, grid, job, threads, delivery, skipped);
+    stats.tiles = total - skipped.load();
+  });
+  stats.seconds = seconds_since(t0);
+  return stats;
+}
+
+}  // namespace topovox::detail
