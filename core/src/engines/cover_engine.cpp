@@ -47,6 +47,25 @@ struct Axis {
   int kind;  // 0..8: edge (kind / 3) x unit vector (kind % 3); 9: the triangle's normal
 };
 
+// The candidate voxels of one triangle in a tile: [first, last] per axis.
+struct CandidateBox {
+  int64_t first[3], last[3];
+};
+
+// The separating axes of one triangle relative to the reference corner R (the first candidate
+// corner), with the bounds the candidate rows need: the normal n and its error, the sum of the
+// edges' 1-norms, and `reach`, a bound on |P_i - C|_1 and |C - R|_1 + 3 for every candidate
+// corner C.
+struct TriangleAxes {
+  double R[3];
+  double n[3];
+  double normal_error;
+  double edge_sum;
+  double reach;
+  Axis axes[10];
+  int count = 0;
+};
+
 class CoverEngine final : public TileEngine {
  public:
   explicit CoverEngine(const LatticeGeometry& g) : g_(g) {}
@@ -65,56 +84,66 @@ class CoverEngine final : public TileEngine {
  private:
   void triangle(uint32_t i0, uint32_t i1, uint32_t i2, const TileJob& job, TileGrid& out) const {
     const std::array<double, 3> P[3] = {g_.vertex(i0), g_.vertex(i1), g_.vertex(i2)};
+    CandidateBox box;
+    if (!candidate_box(P, job, box)) return;
+    const TriangleAxes axes = separating_axes(P, box);
+    mark_slab(P, box, axes, out);
+  }
 
-    // Voxel ranges of the closed bounding box, clipped to the tile: exact, so the three box axes
-    // of the separating axis test hold for every candidate below.
-    int64_t first[3], last[3];
-    double lo[3], hi[3];
+  // Voxel ranges of the closed bounding box, clipped to the tile: exact, so the three box axes
+  // of the separating axis test hold for every candidate. False when empty.
+  static bool candidate_box(const std::array<double, 3>* P, const TileJob& job, CandidateBox& box) {
     for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min({P[0][a], P[1][a], P[2][a]});
-      hi[a] = std::max({P[0][a], P[1][a], P[2][a]});
+      const double lo = std::min({P[0][a], P[1][a], P[2][a]});
+      const double hi = std::max({P[0][a], P[1][a], P[2][a]});
       const int64_t t0 = job.origin[a], t1 = job.origin[a] + job.size[a] - 1;
-      first[a] = clamped_first(lo[a], t0, t1 + 1);
-      last[a] = clamped_floor(hi[a], t0 - 1, t1);
-      if (first[a] > last[a] || lo[a] > double(t1 + 1) || hi[a] < double(t0)) return;
+      box.first[a] = clamped_first(lo, t0, t1 + 1);
+      box.last[a] = clamped_floor(hi, t0 - 1, t1);
+      if (box.first[a] > box.last[a] || lo > double(t1 + 1) || hi < double(t0)) return false;
     }
+    return true;
+  }
 
+  // The triangle's nine edge axes and its normal, each with its projections and error bound.
+  static TriangleAxes separating_axes(const std::array<double, 3>* P, const CandidateBox& box) {
+    TriangleAxes t;
     // Reference corner and the triangle relative to it. Candidate corners are R + D with small
     // integer D, so a projection of P_i - (R + D) is the precomputed projection of P_i - R minus
     // axis . D.
-    const double R[3] = {double(first[0]), double(first[1]), double(first[2])};
+    for (int a = 0; a < 3; ++a) t.R[a] = double(box.first[a]);
     double q[3][3];
     double qmax = 0;
     for (int i = 0; i < 3; ++i) {
       double s = 0;
       for (int a = 0; a < 3; ++a) {
-        q[i][a] = P[i][a] - R[a];
+        q[i][a] = P[i][a] - t.R[a];
         s += std::fabs(q[i][a]);
       }
       qmax = std::max(qmax, s);
     }
     // Bound on |P_i - C|_1 and |C - R|_1 + 3 for every candidate corner C.
-    const double reach = (qmax + double(last[0] - first[0]) + double(last[1] - first[1]) +
-                          double(last[2] - first[2]) + 6) *
-                         (1 + 4 * kEpsilon);
+    t.reach = (qmax + double(box.last[0] - box.first[0]) + double(box.last[1] - box.first[1]) +
+               double(box.last[2] - box.first[2]) + 6) *
+              (1 + 4 * kEpsilon);
 
     double e[3][3];  // e[k] = P[k+1] - P[k], rounded
     for (int k = 0; k < 3; ++k)
       for (int a = 0; a < 3; ++a) e[k][a] = P[(k + 1) % 3][a] - P[k][a];
-    const double n[3] = {e[0][1] * e[2][2] - e[0][2] * e[2][1],
-                         e[0][2] * e[2][0] - e[0][0] * e[2][2],
-                         e[0][0] * e[2][1] - e[0][1] * e[2][0]};
+    t.n[0] = e[0][1] * e[2][2] - e[0][2] * e[2][1];
+    t.n[1] = e[0][2] * e[2][0] - e[0][0] * e[2][2];
+    t.n[2] = e[0][0] * e[2][1] - e[0][1] * e[2][0];
     auto inf_norm = [](const double* x) {
       return std::max({std::fabs(x[0]), std::fabs(x[1]), std::fabs(x[2])});
     };
     // Each rounded edge component is within kEpsilon/2 of its exact value; the normal's
     // components, products of two of them, within 4 kEpsilon |e0| |e2| (over-estimated by 2).
-    const double normal_error = 8 * kEpsilon * inf_norm(e[0]) * inf_norm(e[2]) + kUnderflowSlack;
+    t.normal_error = 8 * kEpsilon * inf_norm(e[0]) * inf_norm(e[2]) + kUnderflowSlack;
+    t.edge_sum = 0;
+    for (int k = 0; k < 3; ++k)
+      t.edge_sum += std::fabs(e[k][0]) + std::fabs(e[k][1]) + std::fabs(e[k][2]);
 
-    Axis axes[10];
-    int count = 0;
     auto add_axis = [&](const double A[3], double axis_error, int kind) {
-      Axis& x = axes[count];
+      Axis& x = t.axes[t.count];
       double norm1 = 0;
       x.tri_lo = x.box_lo = 0;
       x.tri_hi = x.box_hi = 0;
@@ -129,9 +158,9 @@ class CoverEngine final : public TileEngine {
       x.tri_hi = std::max({p[0], p[1], p[2]});
       // Axis error times the reach, plus a dozen roundings of terms bounded by |A|_1 * reach
       // (q, the two dot products, the differences), doubled for safety.
-      x.error = 2 * (axis_error + 16 * kEpsilon * norm1) * reach + kUnderflowSlack;
+      x.error = 2 * (axis_error + 16 * kEpsilon * norm1) * t.reach + kUnderflowSlack;
       x.kind = kind;
-      ++count;
+      ++t.count;
     };
     for (int k = 0; k < 3; ++k)
       for (int c = 0; c < 3; ++c) {
@@ -143,21 +172,25 @@ class CoverEngine final : public TileEngine {
         if (A[c1] == 0 && A[c2] == 0) continue;  // exactly zero: such an axis never separates
         add_axis(A, kEpsilon * inf_norm(A), 3 * k + c);
       }
-    add_axis(n, normal_error, 9);
+    add_axis(t.n, t.normal_error, 9);
+    return t;
+  }
 
-    // Rows along the normal's dominant axis w: within one (u, v) column only the voxels whose w
-    // interval meets the plane slab can meet the triangle.
+  // Rows along the normal's dominant axis w: within one (u, v) column only the voxels whose w
+  // interval meets the plane slab can meet the triangle; each is decided by overlaps().
+  static void mark_slab(const std::array<double, 3>* P, const CandidateBox& box,
+                        const TriangleAxes& t, TileGrid& out) {
+    const double* n = t.n;
+    const int64_t* first = box.first;
+    const int64_t* last = box.last;
     int w = 0;
     if (std::fabs(n[1]) > std::fabs(n[w])) w = 1;
     if (std::fabs(n[2]) > std::fabs(n[w])) w = 2;
     const int u = w == 0 ? 1 : 0, v = w == 2 ? 1 : 2;
-    double edge_sum = 0;
-    for (int k = 0; k < 3; ++k)
-      edge_sum += std::fabs(e[k][0]) + std::fabs(e[k][1]) + std::fabs(e[k][2]);
     const double gu = n[w] != 0 ? -n[u] / n[w] : 0, gv = n[w] != 0 ? -n[v] / n[w] : 0;
     // Triangle points lie within normal_error * |x - P0|_1 of the computed plane through P0.
-    double slab_margin = 4 * normal_error * edge_sum / std::fabs(n[w]) +
-                         kRangeSlack * (1 + std::fabs(P[0][w]) + reach);
+    double slab_margin = 4 * t.normal_error * t.edge_sum / std::fabs(n[w]) +
+                         kRangeSlack * (1 + std::fabs(P[0][w]) + t.reach);
     const bool use_slab = n[w] != 0 && std::isfinite(slab_margin) && std::isfinite(gu) &&
                           std::isfinite(gv) && std::fabs(gu) <= 2 && std::fabs(gv) <= 2;
     if (!use_slab) slab_margin = 0;
@@ -196,7 +229,7 @@ class CoverEngine final : public TileEngine {
         for (int64_t c = c0; c <= c1; ++c) {
           int64_t x[3];
           x[u] = a, x[v] = b, x[w] = c;
-          if (overlaps(axes, count, P, R, x)) out.mark(x[0], x[1], x[2]);
+          if (overlaps(t.axes, t.count, P, t.R, x)) out.mark(x[0], x[1], x[2]);
         }
       }
     }

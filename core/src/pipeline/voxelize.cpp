@@ -164,6 +164,17 @@ ScenePasses split_scene(const Scene& scene, const Grid& grid, const VoxelizeOpti
   return out;
 }
 
+// Every tile of a voxelize call collected into a VoxelSet.
+template <typename Input>
+VoxelSet collect(const Input& input, const Grid& grid, const VoxelizeOptions& options,
+                 VoxelizeStats* stats) {
+  VoxelSet set(grid);
+  CollectingSink sink(set);
+  const VoxelizeStats s = voxelize(input, grid, options, sink);
+  if (stats) *stats = s;
+  return set;
+}
+
 }  // namespace
 
 VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
@@ -183,20 +194,12 @@ VoxelizeStats voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptio
 
 VoxelSet voxelize(const std::vector<Mesh>& meshes, const Grid& grid, const VoxelizeOptions& options,
                   VoxelizeStats* stats) {
-  VoxelSet set(grid);
-  CollectingSink sink(set);
-  const VoxelizeStats s = voxelize(meshes, grid, options, sink);
-  if (stats) *stats = s;
-  return set;
+  return collect(meshes, grid, options, stats);
 }
 
 VoxelSet voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& options,
                   VoxelizeStats* stats) {
-  VoxelSet set(grid);
-  CollectingSink sink(set);
-  const VoxelizeStats s = voxelize(scene, grid, options, sink);
-  if (stats) *stats = s;
-  return set;
+  return collect(scene, grid, options, stats);
 }
 
 }  // namespace topovox

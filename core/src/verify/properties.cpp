@@ -149,16 +149,7 @@ uint64_t count_components(const std::vector<Brick>& bricks, int k) {
   };
   uint64_t components = total;
   // Neighbours later in (z, y, x) order: half of the k-neighbourhood.
-  std::vector<std::array<int, 3>> offsets;
-  for (int dz = -1; dz <= 1; ++dz)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int nonzero = (dx != 0) + (dy != 0) + (dz != 0);
-        const bool later = dz > 0 || (dz == 0 && (dy > 0 || (dy == 0 && dx > 0)));
-        if (!later) continue;
-        if ((k == 6 && nonzero == 1) || (k == 18 && nonzero <= 2) || k == 26)
-          offsets.push_back({dx, dy, dz});
-      }
+  const std::vector<Index3> offsets = half_neighbourhood(k);
   auto rank = [&](size_t b, int lx, int ly, int lz) {
     const int bit = Brick::bit(lx, ly);
     const uint64_t below = bricks[b].mask[size_t(lz)] & ((uint64_t{1} << bit) - 1);
@@ -183,7 +174,7 @@ uint64_t count_components(const std::vector<Brick>& bricks, int k) {
         const int lx = bit & 7, ly = bit >> 3;
         const Index self = rank(b, lx, ly, lz);
         for (const auto& o : offsets) {
-          int nx = lx + o[0], ny = ly + o[1], nz = lz + o[2];
+          int nx = lx + int(o[0]), ny = ly + int(o[1]), nz = lz + int(o[2]);
           const int sx = nx < 0 ? -1 : (nx > 7 ? 1 : 0), sy = ny < 0 ? -1 : (ny > 7 ? 1 : 0),
                     sz = nz < 0 ? -1 : (nz > 7 ? 1 : 0);
           const int64_t nb = around[size_t((sz + 1) * 9 + (sy + 1) * 3 + (sx + 1))];

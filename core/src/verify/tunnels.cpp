@@ -85,21 +85,6 @@ bool segment_meets_triangle(const Vec3d& p, const Vec3d& q, int side_p, int side
          segment_meets_triangle_2d(p, q, t, 0, 1);
 }
 
-// Half of the k-neighbourhood (offsets later in z, y, x order), so each pair is visited once.
-std::vector<Index3> half_neighbourhood(int k) {
-  std::vector<Index3> offsets;
-  for (int64_t dz = -1; dz <= 1; ++dz)
-    for (int64_t dy = -1; dy <= 1; ++dy)
-      for (int64_t dx = -1; dx <= 1; ++dx) {
-        const int nonzero = (dx != 0) + (dy != 0) + (dz != 0);
-        const bool later = dz > 0 || (dz == 0 && (dy > 0 || (dy == 0 && dx > 0)));
-        if (!later) continue;
-        if ((k == 6 && nonzero == 1) || (k == 18 && nonzero <= 2) || k == 26)
-          offsets.push_back({dx, dy, dz});
-      }
-  return offsets;
-}
-
 // The voxels of the grid whose centres lie in t's bounding box grown by one voxel: every
 // neighbour pair whose segment can reach the triangle has both centres there. Empty: lo > hi.
 void tunnel_candidate_range(const Triangle& t, const Grid& grid, Index3& lo, Index3& hi) {

@@ -1,16 +1,32 @@
-// Shared by the checks: which k of k-connectivity they take, a voxel as text for messages, and
-// keys of bricks for sparse hash maps.
+// Shared by the checks: which k of k-connectivity they take and half of a k-neighbourhood, a voxel
+// as text for messages, and keys of bricks for sparse hash maps.
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace topovox::verify_detail {
 
 inline bool valid_k(int k) {
   return k == 6 || k == 18 || k == 26;
+}
+
+// Half of the k-neighbourhood (offsets later in z, y, x order), so each pair is visited once.
+inline std::vector<std::array<int64_t, 3>> half_neighbourhood(int k) {
+  std::vector<std::array<int64_t, 3>> offsets;
+  for (int64_t dz = -1; dz <= 1; ++dz)
+    for (int64_t dy = -1; dy <= 1; ++dy)
+      for (int64_t dx = -1; dx <= 1; ++dx) {
+        const int nonzero = (dx != 0) + (dy != 0) + (dz != 0);
+        const bool later = dz > 0 || (dz == 0 && (dy > 0 || (dy == 0 && dx > 0)));
+        if (!later) continue;
+        if ((k == 6 && nonzero == 1) || (k == 18 && nonzero <= 2) || k == 26)
+          offsets.push_back({dx, dy, dz});
+      }
+  return offsets;
 }
 
 inline std::string voxel_string(const std::array<int64_t, 3>& v) {

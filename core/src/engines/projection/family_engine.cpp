@@ -66,6 +66,29 @@ inline void clip_linear(double c0, double c1, double lo, double hi, double& xl, 
   xh = std::min(xh, b);
 }
 
+// A triangle projected along a line family (FamilyEngine::project): vertices in line
+// coordinates, the edge functions E_i(x, y) = A_i (x - qx_i) + B_i (y - qy_i) (> 0 inside) with
+// their tolerances, and the crossing depth w = (row_const + n_b (p0_b - offb - y) - n_a x) * inv
+// with its error bound errw (depth_ok: small enough for the double fast path) and piece-end
+// tolerance wtol.
+struct Projection {
+  double offa, offb;
+  double qx[3], qy[3];
+  double ymin, ymax, ext;
+  double A[3], B[3], tol[3], invA[3];
+  double inv, errw, wtol, row_const;
+  bool depth_ok;
+};
+
+// The rows of a projection that can mark voxels of a tile, and the tile's bounds to clip them to
+// (clip: the triangle reaches past the tile).
+struct RowWindow {
+  int64_t W0, W1, A0, A1, B0, B1;
+  bool clip;
+  double xl_tile, xh_tile;
+  int64_t y0, y1;
+};
+
 class FamilyEngine final : public TileEngine {
  public:
   FamilyEngine(const LatticeGeometry& g, Target target, uint64_t foam_seed)
@@ -100,19 +123,31 @@ class FamilyEngine final : public TileEngine {
   // --- segment targets ---------------------------------------------------------------------------
 
   void raster(const Triangle& T, const LineFamily& f, const TileJob& job, TileGrid& out) const {
+    Projection p;
+    if (!project(T, f, p)) return;
+    RowWindow win;
+    if (!tile_window(T, f, job, p, win)) return;
+    for (int64_t y = win.y0; y <= win.y1; y += f.stride) raster_row(T, f, p, win, y, out);
+  }
+
+  // The triangle projected along f onto the plane w = 0, in line coordinates: its edges as
+  // inside tests with tolerances, and the crossing depth along each line. False when the
+  // family's lines are parallel to the triangle (they never meet it).
+  bool project(const Triangle& T, const LineFamily& f, Projection& p) const {
     const double maxc = g_.max_coordinate;
     const int w = f.w, a = f.a, b = f.b;
-    const double offa = f.offset(a), offb = f.offset(b);
+    p.offa = f.offset(a), p.offb = f.offset(b);
     // Projected vertices in line coordinates: line (x, y) passes through (x + offa, y + offb) at
     // w = 0.
-    double qx[3], qy[3];
     for (int i = 0; i < 3; ++i) {
-      qx[i] = T.p[i][a] - f.da * T.p[i][w] - offa;
-      qy[i] = T.p[i][b] - f.db * T.p[i][w] - offb;
+      p.qx[i] = T.p[i][a] - f.da * T.p[i][w] - p.offa;
+      p.qy[i] = T.p[i][b] - f.db * T.p[i][w] - p.offb;
     }
+    const double* qx = p.qx;
+    const double* qy = p.qy;
     const double xmin = std::min({qx[0], qx[1], qx[2]}), xmax = std::max({qx[0], qx[1], qx[2]});
-    const double ymin = std::min({qy[0], qy[1], qy[2]}), ymax = std::max({qy[0], qy[1], qy[2]});
-    const double ext = (xmax - xmin) + (ymax - ymin) + 2;
+    p.ymin = std::min({qy[0], qy[1], qy[2]}), p.ymax = std::max({qy[0], qy[1], qy[2]});
+    p.ext = (xmax - xmin) + (p.ymax - p.ymin) + 2;
     // q is within about 2 ulp of (1 + maxc) of its exact value; every tolerance below is a
     // hundred times the error bound it covers.
     const double qerr = 1e-13 * (1 + maxc);
@@ -121,119 +156,140 @@ class FamilyEngine final : public TileEngine {
     // nonzero. Zero: the family's lines are parallel to the triangle and never meet it.
     const double area = (qx[1] - qx[0]) * (qy[2] - qy[0]) - (qy[1] - qy[0]) * (qx[2] - qx[0]);
     int sigma = area > 0 ? 1 : -1;
-    if (std::fabs(area) <= qerr * (ext + 1) * (ext + 1)) {
+    if (std::fabs(area) <= qerr * (p.ext + 1) * (p.ext + 1)) {
       sigma = exact_orientation(T, f);
-      if (sigma == 0) return;
+      if (sigma == 0) return false;
     }
-    double A[3], B[3], tol[3], invA[3];
     for (int i = 0; i < 3; ++i) {
       const int j = (i + 1) % 3;
-      A[i] = -sigma * (qy[j] - qy[i]);
-      B[i] = sigma * (qx[j] - qx[i]);
-      tol[i] = qerr * (std::fabs(A[i]) + std::fabs(B[i]) + ext);
-      invA[i] = A[i] != 0 ? 1 / A[i] : 0;
+      p.A[i] = -sigma * (qy[j] - qy[i]);
+      p.B[i] = sigma * (qx[j] - qx[i]);
+      p.tol[i] = qerr * (std::fabs(p.A[i]) + std::fabs(p.B[i]) + p.ext);
+      p.invA[i] = p.A[i] != 0 ? 1 / p.A[i] : 0;
     }
 
     // Depth along line (x, y): w = (n . (p0 - X)) / (n . D), X = (x + offa, y + offb, 0).
     const double* n = T.n;
     const double nD = n[w] + f.da * n[a] + f.db * n[b];
-    const double inv = nD != 0 ? 1 / nD : 0;
-    const double errw =
-        nD != 0 ? 1e-13 * (T.n1 + T.scale) * (2 + maxc + ext) / std::fabs(nD) : kInf;
-    const bool depth_ok = errw < 0.25;
-    const double wtol = std::max(1e-11 * (1 + maxc), errw);
+    p.inv = nD != 0 ? 1 / nD : 0;
+    p.errw = nD != 0 ? 1e-13 * (T.n1 + T.scale) * (2 + maxc + p.ext) / std::fabs(nD) : kInf;
+    p.depth_ok = p.errw < 0.25;
+    p.wtol = std::max(1e-11 * (1 + maxc), p.errw);
     const double* p0 = T.p[0].data();
-    const double row_const = n[a] * (p0[a] - offa) + n[w] * p0[w];
+    p.row_const = n[a] * (p0[a] - p.offa) + n[w] * p0[w];
+    return true;
+  }
 
-    // The part of the projection that can mark voxels of this tile (a superset, by two voxels).
-    const int64_t W0 = job.origin[w], W1 = W0 + job.size[w];
-    const int64_t A0 = job.origin[a], A1 = A0 + job.size[a];
-    const int64_t B0 = job.origin[b], B1 = B0 + job.size[b];
+  // The part of the projection that can mark voxels of this tile (a superset, by two voxels):
+  // the rows to visit and, when the triangle reaches past the tile, the clip of each row. False
+  // when the triangle's w range misses the tile.
+  bool tile_window(const Triangle& T, const LineFamily& f, const TileJob& job, const Projection& p,
+                   RowWindow& win) const {
+    const int w = f.w, a = f.a, b = f.b;
+    win.W0 = job.origin[w], win.W1 = win.W0 + job.size[w];
+    win.A0 = job.origin[a], win.A1 = win.A0 + job.size[a];
+    win.B0 = job.origin[b], win.B1 = win.B0 + job.size[b];
     const double pwmin = std::min({T.p[0][w], T.p[1][w], T.p[2][w]});
     const double pwmax = std::max({T.p[0][w], T.p[1][w], T.p[2][w]});
-    const double wl = std::max(pwmin, double(W0) - 2), wh = std::min(pwmax, double(W1) + 2);
-    if (wl > wh) return;
-    bool clip = false;
+    const double wl = std::max(pwmin, double(win.W0) - 2);
+    const double wh = std::min(pwmax, double(win.W1) + 2);
+    if (wl > wh) return false;
+    win.clip = false;
     for (int i = 0; i < 3; ++i) {
       const double lo = std::min({T.p[0][i], T.p[1][i], T.p[2][i]});
       const double hi = std::max({T.p[0][i], T.p[1][i], T.p[2][i]});
-      clip = clip || lo < double(job.origin[i]) - 1 || hi > double(job.origin[i] + job.size[i]) + 1;
+      win.clip = win.clip || lo < double(job.origin[i]) - 1 ||
+                 hi > double(job.origin[i] + job.size[i]) + 1;
     }
     auto range = [](double lo, double hi, double off, int d, double wlo, double whi, double& rl,
                     double& rh) {  // line coordinates whose crossing at w in [wlo, whi] is in range
       rl = lo - off - std::max(d * wlo, d * whi);
       rh = hi - off - std::min(d * wlo, d * whi);
     };
-    double xl_tile = -kInf, xh_tile = kInf, yl = ymin, yh = ymax;
-    if (clip) {
+    win.xl_tile = -kInf, win.xh_tile = kInf;
+    double yl = p.ymin, yh = p.ymax;
+    if (win.clip) {
       double r0, r1;
-      range(double(A0) - 2, double(A1) + 2, offa, f.da, wl, wh, xl_tile, xh_tile);
-      range(double(B0) - 2, double(B1) + 2, offb, f.db, wl, wh, r0, r1);
+      range(double(win.A0) - 2, double(win.A1) + 2, p.offa, f.da, wl, wh, win.xl_tile, win.xh_tile);
+      range(double(win.B0) - 2, double(win.B1) + 2, p.offb, f.db, wl, wh, r0, r1);
       yl = std::max(yl, r0);
       yh = std::min(yh, r1);
     }
-    const double slack = 1e-9 * (1 + maxc + ext);
-    int64_t y0 = int64_t(std::ceil(yl - slack)), y1 = int64_t(std::floor(yh + slack));
-    if (f.stride == 2 && (y0 & 1)) ++y0;
+    const double slack = 1e-9 * (1 + g_.max_coordinate + p.ext);
+    win.y0 = int64_t(std::ceil(yl - slack)), win.y1 = int64_t(std::floor(yh + slack));
+    if (f.stride == 2 && (win.y0 & 1)) ++win.y0;
+    return true;
+  }
 
-    for (int64_t y = y0; y <= y1; y += f.stride) {
-      const double yd = double(y);
-      // Edge i: E_i(x) = A_i (x - qx_i) + B_i (y - qy_i) > 0 inside. `lo..hi`: where E_i >= -tol
-      // for all i (lines to visit); `clo..chi`: where E_i > tol for all i (clearly inside).
-      double lo = xl_tile, hi = xh_tile, clo = -kInf, chi = kInf;
-      bool row_boundary = false, empty = false;
-      for (int i = 0; i < 3 && !empty; ++i) {
-        const double s = B[i] * (yd - qy[i]);
-        if (A[i] == 0) {
-          if (s < -tol[i]) empty = true;
-          row_boundary = row_boundary || s <= tol[i];
+  // The lines of row y inside the projection: each marks the piece its crossing lies in, decided
+  // in double when the line is clearly inside and the depth clearly inside a piece, else by
+  // resolve().
+  void raster_row(const Triangle& T, const LineFamily& f, const Projection& p, const RowWindow& win,
+                  int64_t y, TileGrid& out) const {
+    const int a = f.a, b = f.b;
+    const double* n = T.n;
+    const double* p0 = T.p[0].data();
+    const double* A = p.A;
+    const double* B = p.B;
+    const double* tol = p.tol;
+    const double yd = double(y);
+    // Edge i: E_i(x) = A_i (x - qx_i) + B_i (y - qy_i) > 0 inside. `lo..hi`: where E_i >= -tol
+    // for all i (lines to visit); `clo..chi`: where E_i > tol for all i (clearly inside).
+    double lo = win.xl_tile, hi = win.xh_tile, clo = -kInf, chi = kInf;
+    bool row_boundary = false;
+    for (int i = 0; i < 3; ++i) {
+      const double s = B[i] * (yd - p.qy[i]);
+      if (A[i] == 0) {
+        if (s < -tol[i]) return;
+        row_boundary = row_boundary || s <= tol[i];
+        continue;
+      }
+      // (The inverse is off by an ulp; e below is far larger.)
+      const double xi = p.qx[i] - (s + tol[i]) * p.invA[i];
+      const double xc = p.qx[i] + (tol[i] - s) * p.invA[i];
+      const double e = 1e-12 * (1 + std::fabs(xi) + std::fabs(xc));
+      if (A[i] > 0) {
+        lo = std::max(lo, xi - e);
+        clo = std::max(clo, xc + e);
+      } else {
+        hi = std::min(hi, xi + e);
+        chi = std::min(chi, xc - e);
+      }
+    }
+    const double cr = p.row_const + n[b] * (p0[b] - p.offb - yd);  // w = (cr - n_a x) / nD
+    if (win.clip && p.depth_ok) {
+      const double c0 = cr * p.inv, c1 = -n[a] * p.inv;
+      clip_linear(c0, c1, double(win.W0) - 2, double(win.W1) + 2, lo, hi);
+      clip_linear(p.offa + f.da * c0, 1 + f.da * c1, double(win.A0) - 2, double(win.A1) + 2, lo,
+                  hi);
+      clip_linear(yd + p.offb + f.db * c0, f.db * c1, double(win.B0) - 2, double(win.B1) + 2, lo,
+                  hi);
+    }
+    if (!(lo <= hi) || !std::isfinite(lo) || !std::isfinite(hi)) return;
+    int64_t x0 = int64_t(std::ceil(lo)), x1 = int64_t(std::floor(hi));
+    if (f.stride == 2 && (x0 & 1)) ++x0;
+    for (int64_t x = x0; x <= x1; x += f.stride) {
+      const double xd = double(x);
+      bool boundary = row_boundary || xd < clo || xd > chi;
+      if (boundary) {
+        bool outside = false, inside = true;
+        for (int i = 0; i < 3; ++i) {
+          const double E = A[i] * (xd - p.qx[i]) + B[i] * (yd - p.qy[i]);
+          outside = outside || E < -tol[i];
+          inside = inside && E > tol[i];
+        }
+        if (outside) continue;
+        boundary = !inside;
+      }
+      const double wd = (cr - n[a] * xd) * p.inv;
+      if (!boundary && p.depth_ok) {
+        const double fl = std::floor(wd), frac = wd - fl;
+        if (frac > p.wtol && frac < 1 - p.wtol) {  // the common case
+          mark_pieces(out, f, x, y, 0, {int64_t(fl), int64_t(fl)});
           continue;
         }
-        // (The inverse is off by an ulp; e below is far larger.)
-        const double xi = qx[i] - (s + tol[i]) * invA[i], xc = qx[i] + (tol[i] - s) * invA[i];
-        const double e = 1e-12 * (1 + std::fabs(xi) + std::fabs(xc));
-        if (A[i] > 0) {
-          lo = std::max(lo, xi - e);
-          clo = std::max(clo, xc + e);
-        } else {
-          hi = std::min(hi, xi + e);
-          chi = std::min(chi, xc - e);
-        }
       }
-      if (empty) continue;
-      const double cr = row_const + n[b] * (p0[b] - offb - yd);  // w = (cr - n_a x) / nD
-      if (clip && depth_ok) {
-        const double c0 = cr * inv, c1 = -n[a] * inv;
-        clip_linear(c0, c1, double(W0) - 2, double(W1) + 2, lo, hi);
-        clip_linear(offa + f.da * c0, 1 + f.da * c1, double(A0) - 2, double(A1) + 2, lo, hi);
-        clip_linear(yd + offb + f.db * c0, f.db * c1, double(B0) - 2, double(B1) + 2, lo, hi);
-      }
-      if (!(lo <= hi) || !std::isfinite(lo) || !std::isfinite(hi)) continue;
-      int64_t x0 = int64_t(std::ceil(lo)), x1 = int64_t(std::floor(hi));
-      if (f.stride == 2 && (x0 & 1)) ++x0;
-      for (int64_t x = x0; x <= x1; x += f.stride) {
-        const double xd = double(x);
-        bool boundary = row_boundary || xd < clo || xd > chi;
-        if (boundary) {
-          bool outside = false, inside = true;
-          for (int i = 0; i < 3; ++i) {
-            const double E = A[i] * (xd - qx[i]) + B[i] * (yd - qy[i]);
-            outside = outside || E < -tol[i];
-            inside = inside && E > tol[i];
-          }
-          if (outside) continue;
-          boundary = !inside;
-        }
-        const double wd = (cr - n[a] * xd) * inv;
-        if (!boundary && depth_ok) {
-          const double fl = std::floor(wd), frac = wd - fl;
-          if (frac > wtol && frac < 1 - wtol) {  // the common case
-            mark_pieces(out, f, x, y, 0, {int64_t(fl), int64_t(fl)});
-            continue;
-          }
-        }
-        mark_pieces(out, f, x, y, 0, resolve(T, f, x, y, wd, errw, wtol, boundary));
-      }
+      mark_pieces(out, f, x, y, 0, resolve(T, f, x, y, wd, p.errw, p.wtol, boundary));
     }
   }
 
