@@ -4,8 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <random>
 #include <set>
+#include <vector>
 
 #include "support/test_meshes.h"
 #include "topovox/verify.h"
@@ -176,6 +179,38 @@ TEST(Tiling, TileSizeDoesNotChangeTheVoxelSet) {
     for (int tile : {8, 16, 40}) {
       const auto small = run(m, g, c.target, c.engine, RayMode::kLong, 2, tile).sorted_bricks();
       EXPECT_TRUE(big == small) << describe(c) << " tile " << tile;
+    }
+  }
+}
+
+// A grid that cuts through the mesh (same origin and voxel size, fewer voxels) holds exactly the
+// whole grid's voxels inside it: primitives reaching past the grid are binned into its tiles, and
+// the center target still counts the crossings outside it.
+TEST(Tiling, AGridThatCutsThroughTheMeshKeepsTheWholeGridsVoxelsInside) {
+  std::mt19937 rng(12);
+  Mesh m = test::make_torus(1.0, 0.4, {0, 0, 0});
+  test::random_pose(m, rng);
+  const Grid whole = grid_for(m, 80);
+  Grid cut = whole;
+  cut.dims = {whole.dims[0] / 2, whole.dims[1] - 20, whole.dims[2] / 2 + 3};
+  for (const Case& c :
+       {Case{Target::kCrosshair, EngineKind::kProjection},
+        Case{Target::kEdges, EngineKind::kEmbree}, Case{Target::kCenter, EngineKind::kAuto},
+        Case{Target::kCover, EngineKind::kAuto}}) {
+    for (int tile : {16, 128}) {
+      std::vector<std::array<int64_t, 3>> inside, got;
+      run(m, whole, c.target, c.engine, RayMode::kLong, 2, tile)
+          .for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
+            if (i < cut.dims[0] && j < cut.dims[1] && k < cut.dims[2]) inside.push_back({i, j, k});
+          });
+      run(m, cut, c.target, c.engine, RayMode::kLong, 2, tile)
+          .for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
+            got.push_back({i, j, k});
+          });
+      std::sort(inside.begin(), inside.end());
+      std::sort(got.begin(), got.end());
+      ASSERT_FALSE(got.empty()) << describe(c);
+      EXPECT_TRUE(got == inside) << describe(c) << " tile " << tile;
     }
   }
 }

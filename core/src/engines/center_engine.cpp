@@ -197,6 +197,29 @@ class CenterEngine final : public TileEngine {
       }
   }
 
+  // Whether the line X + t D along w meets triangle V: its point (X[a], X[b]) against the
+  // projection onto (a, b) of orientation sigma (certain when `clear`), a double filter first,
+  // the exact perturbed test where the filter cannot decide.
+  static bool line_meets(const double* const V[3], int a, int b, const double X[3],
+                         const double D[3], double sigma, bool clear) {
+    const double qa = X[a], qb = X[b];
+    int verdict = clear ? 1 : 0;  // 1 inside, -1 outside, 0 undecided
+    for (int i = 0; i < 3 && verdict != 0; ++i) {
+      const double* E0 = V[i];
+      const double* E1 = V[(i + 1) % 3];
+      const double da = E1[a] - E0[a], db = E1[b] - E0[b];
+      const double ra = qa - E0[a], rb = qb - E0[b];
+      const double l = sigma * (da * rb - db * ra);
+      const double tol = 1e-13 * (std::fabs(da * rb) + std::fabs(db * ra)) + 1e-300;
+      if (l < -tol)
+        verdict = -1;
+      else if (l <= tol)
+        verdict = 0;
+      if (verdict == -1) return false;
+    }
+    return verdict == 1 || perturbed_line_meets_triangle(X, D, V[0], V[1], V[2]);
+  }
+
   // Crossings of triangle (p0, p1, p2) with the tile's lines along w.
   void triangle(const std::array<double, 3>& P0, const std::array<double, 3>& P1,
                 const std::array<double, 3>& P2, int w, int a, int b, const TileJob& job,
@@ -250,23 +273,7 @@ class CenterEngine final : public TileEngine {
         const double qa = double(ia) + 0.5, qb = double(ib) + 0.5;
         double X[3];
         X[a] = qa, X[b] = qb, X[w] = 0;
-        // Containment of the line's point in the projection: a double filter, then exact.
-        int verdict = clear_orient ? 1 : 0;  // 1 inside, -1 outside, 0 undecided
-        for (int i = 0; i < 3 && verdict != 0; ++i) {
-          const double* E0 = V[i];
-          const double* E1 = V[(i + 1) % 3];
-          const double da = E1[a] - E0[a], db = E1[b] - E0[b];
-          const double ra = qa - E0[a], rb = qb - E0[b];
-          const double l = sigma * (da * rb - db * ra);
-          const double tol = 1e-13 * (std::fabs(da * rb) + std::fabs(db * ra)) + 1e-300;
-          if (l < -tol)
-            verdict = -1;
-          else if (l <= tol)
-            verdict = 0;
-          if (verdict == -1) break;
-        }
-        if (verdict == -1) continue;
-        if (verdict == 0 && !perturbed_line_meets_triangle(X, D, V[0], V[1], V[2])) continue;
+        if (!line_meets(V, a, b, X, D, sigma, clear_orient)) continue;
         // Entering a solid along +w crosses a face whose normal points to -w: +1.
         const int32_t s = -normal_w();
         // The first voxel k whose centre k + 0.5 lies above the crossing.

@@ -166,128 +166,29 @@ class AnalyticPrimitive final : public Primitive {
 
   void intersect(const Vec3d& o, const Vec3d& d, double tmin, double tmax,
                  LineHits& hits) const override {
-    Vec3d ol = to_local(o), dl = to_local_linear(d);
+    LocalLine l{to_local(o), to_local_linear(d), 0, 0, 0};
     // Re-centre the line at its point closest to the local origin: the polynomials are then
     // well conditioned whatever the distance of o.
-    const double dd = dot(dl, dl);
+    const double dd = dot(l.d, l.d);
     if (!(dd > 0)) return;
-    const double t0 = -dot(ol, dl) / dd;
-    ol = {ol.x + t0 * dl.x, ol.y + t0 * dl.y, ol.z + t0 * dl.z};
-    const double lo = tmin - t0, hi = tmax - t0;
-    auto report = [&](double s, const Vec3d& nl) { hits.hit(s + t0, to_world_normal(nl)); };
-    auto at = [&](double s) { return Vec3d{ol.x + s * dl.x, ol.y + s * dl.y, ol.z + s * dl.z}; };
-    double r[4];
+    l.t0 = -dot(l.o, l.d) / dd;
+    l.o = {l.o.x + l.t0 * l.d.x, l.o.y + l.t0 * l.d.y, l.o.z + l.t0 * l.d.z};
+    l.lo = tmin - l.t0, l.hi = tmax - l.t0;
     switch (s_.kind) {
       case Analytic::Kind::kSphere:
-      case Analytic::Kind::kEllipsoid: {
-        const Vec3d k =
-            s_.kind == Analytic::Kind::kSphere ? Vec3d{s_.a, s_.a, s_.a} : Vec3d{s_.a, s_.b, s_.c};
-        const Vec3d os{ol.x / k.x, ol.y / k.y, ol.z / k.z}, ds{dl.x / k.x, dl.y / k.y, dl.z / k.z};
-        const int n = quadratic_roots(dot(ds, ds), 2 * dot(os, ds), dot(os, os) - 1, lo, hi, r);
-        for (int i = 0; i < n; ++i) {
-          const Vec3d p = at(r[i]);
-          report(r[i], {p.x / (k.x * k.x), p.y / (k.y * k.y), p.z / (k.z * k.z)});
-        }
-        break;
-      }
-      case Analytic::Kind::kBox: {
-        const double h[3] = {s_.a, s_.b, s_.c};
-        double enter = -1e300, leave = 1e300;
-        int ea = -1, la = -1;
-        for (int i = 0; i < 3; ++i) {
-          if (dl[i] == 0) {
-            if (!(std::fabs(ol[i]) < h[i])) return;
-            continue;
-          }
-          double t1 = (-h[i] - ol[i]) / dl[i], t2 = (h[i] - ol[i]) / dl[i];
-          if (t1 > t2) std::swap(t1, t2);
-          if (t1 > enter) enter = t1, ea = i;
-          if (t2 < leave) leave = t2, la = i;
-        }
-        if (!(enter < leave) || ea < 0) return;
-        Vec3d n1{}, n2{};
-        n1[ea] = dl[ea] > 0 ? -1 : 1;
-        n2[la] = dl[la] > 0 ? 1 : -1;
-        if (enter >= lo && enter <= hi) report(enter, n1);
-        if (leave >= lo && leave <= hi) report(leave, n2);
-        break;
-      }
+      case Analytic::Kind::kEllipsoid:
+        return quadric(l, hits);
+      case Analytic::Kind::kBox:
+        return box(l, hits);
       case Analytic::Kind::kCylinder:
-      case Analytic::Kind::kCapsule: {
-        const double a = s_.a, b = s_.b;
-        const int n = quadratic_roots(dl.x * dl.x + dl.y * dl.y, 2 * (ol.x * dl.x + ol.y * dl.y),
-                                      ol.x * ol.x + ol.y * ol.y - a * a, lo, hi, r);
-        for (int i = 0; i < n; ++i) {
-          const Vec3d p = at(r[i]);
-          if (std::fabs(p.z) <= b) report(r[i], {p.x, p.y, 0});
-        }
-        if (s_.kind == Analytic::Kind::kCylinder) {
-          if (dl.z == 0) break;
-          for (double zc : {-b, b}) {
-            const double s = (zc - ol.z) / dl.z;
-            const Vec3d p = at(s);
-            if (s >= lo && s <= hi && p.x * p.x + p.y * p.y < a * a) report(s, {0, 0, zc});
-          }
-          break;
-        }
-        for (double zc : {-b, b}) {  // the caps' half spheres
-          const Vec3d oc{ol.x, ol.y, ol.z - zc};
-          const int m =
-              quadratic_roots(dot(dl, dl), 2 * dot(oc, dl), dot(oc, oc) - a * a, lo, hi, r);
-          for (int i = 0; i < m; ++i) {
-            const Vec3d p = at(r[i]);
-            if ((zc > 0 && p.z > b) || (zc < 0 && p.z < -b)) report(r[i], {p.x, p.y, p.z - zc});
-          }
-        }
-        break;
-      }
-      case Analytic::Kind::kCone: {
-        const double a = s_.a, b = s_.b, k = a / (2 * b);
-        // x^2 + y^2 = k^2 (b - z)^2 for z in [-b, b].
-        const double wz = b - ol.z;
-        const int n = quadratic_roots(dl.x * dl.x + dl.y * dl.y - k * k * dl.z * dl.z,
-                                      2 * (ol.x * dl.x + ol.y * dl.y + k * k * wz * dl.z),
-                                      ol.x * ol.x + ol.y * ol.y - k * k * wz * wz, lo, hi, r);
-        for (int i = 0; i < n; ++i) {
-          const Vec3d p = at(r[i]);
-          if (p.z >= -b && p.z <= b) report(r[i], {p.x, p.y, k * k * (b - p.z)});
-        }
-        if (dl.z != 0) {
-          const double s = (-b - ol.z) / dl.z;
-          const Vec3d p = at(s);
-          if (s >= lo && s <= hi && p.x * p.x + p.y * p.y < a * a) report(s, {0, 0, -1});
-        }
-        break;
-      }
-      case Analytic::Kind::kDisc: {
-        if (dl.z == 0) break;  // a line in the disc's plane: no crossing, as perturbed
-        const double s = -ol.z / dl.z;
-        const Vec3d p = at(s);
-        if (s >= lo && s <= hi && p.x * p.x + p.y * p.y < s_.a * s_.a) report(s, {0, 0, 1});
-        break;
-      }
-      case Analytic::Kind::kTorus: {
-        // (|p|^2 + a^2 - b^2)^2 = 4 a^2 (x^2 + y^2)
-        const double a2 = s_.a * s_.a;
-        const double G = dot(dl, dl), H = 2 * dot(ol, dl), I = dot(ol, ol) + a2 - s_.b * s_.b;
-        const double c[5] = {I * I - 4 * a2 * (ol.x * ol.x + ol.y * ol.y),
-                             2 * H * I - 8 * a2 * (ol.x * dl.x + ol.y * dl.y),
-                             H * H + 2 * G * I - 4 * a2 * (dl.x * dl.x + dl.y * dl.y), 2 * G * H,
-                             G * G};
-        // Only where the line is near the torus (its bounding sphere) can roots lie.
-        const double R = s_.a + s_.b;
-        const double reach = std::sqrt(std::max(0.0, (R * R - dot(ol, ol)) / G));
-        const double l2 = std::max(lo, -reach * 1.0001), h2 = std::min(hi, reach * 1.0001);
-        if (l2 > h2) break;
-        const int n = poly_roots(c, 4, l2, h2, r);
-        for (int i = 0; i < n; ++i) {
-          const Vec3d p = at(r[i]);
-          const double q = std::sqrt(p.x * p.x + p.y * p.y);
-          const double f = q > 0 ? 1 - s_.a / q : 0;
-          report(r[i], {p.x * f, p.y * f, p.z});
-        }
-        break;
-      }
+      case Analytic::Kind::kCapsule:
+        return cylinder_or_capsule(l, hits);
+      case Analytic::Kind::kCone:
+        return cone(l, hits);
+      case Analytic::Kind::kDisc:
+        return disc(l, hits);
+      case Analytic::Kind::kTorus:
+        return torus(l, hits);
     }
   }
 
@@ -306,6 +207,139 @@ class AnalyticPrimitive final : public Primitive {
   }
 
  private:
+  // A line in the local frame, re-centred at its point closest to the local origin: parameter
+  // s = t - t0, over [lo, hi].
+  struct LocalLine {
+    Vec3d o, d;
+    double lo, hi, t0;
+    Vec3d at(double s) const { return {o.x + s * d.x, o.y + s * d.y, o.z + s * d.z}; }
+  };
+  void report(const LocalLine& l, LineHits& hits, double s, const Vec3d& local_normal) const {
+    hits.hit(s + l.t0, to_world_normal(local_normal));
+  }
+
+  // Spheres and ellipsoids: a quadratic in the line parameter.
+  void quadric(const LocalLine& l, LineHits& hits) const {
+    double r[4];  // the roots
+    const Vec3d k =
+        s_.kind == Analytic::Kind::kSphere ? Vec3d{s_.a, s_.a, s_.a} : Vec3d{s_.a, s_.b, s_.c};
+    const Vec3d os{l.o.x / k.x, l.o.y / k.y, l.o.z / k.z},
+        ds{l.d.x / k.x, l.d.y / k.y, l.d.z / k.z};
+    const int n = quadratic_roots(dot(ds, ds), 2 * dot(os, ds), dot(os, os) - 1, l.lo, l.hi, r);
+    for (int i = 0; i < n; ++i) {
+      const Vec3d p = l.at(r[i]);
+      report(l, hits, r[i], {p.x / (k.x * k.x), p.y / (k.y * k.y), p.z / (k.z * k.z)});
+    }
+  }
+
+  // Boxes: the slab intersection, entering and leaving crossings.
+  void box(const LocalLine& l, LineHits& hits) const {
+    const double h[3] = {s_.a, s_.b, s_.c};
+    double enter = -1e300, leave = 1e300;
+    int ea = -1, la = -1;
+    for (int i = 0; i < 3; ++i) {
+      if (l.d[i] == 0) {
+        if (!(std::fabs(l.o[i]) < h[i])) return;
+        continue;
+      }
+      double t1 = (-h[i] - l.o[i]) / l.d[i], t2 = (h[i] - l.o[i]) / l.d[i];
+      if (t1 > t2) std::swap(t1, t2);
+      if (t1 > enter) enter = t1, ea = i;
+      if (t2 < leave) leave = t2, la = i;
+    }
+    if (!(enter < leave) || ea < 0) return;
+    Vec3d n1{}, n2{};
+    n1[ea] = l.d[ea] > 0 ? -1 : 1;
+    n2[la] = l.d[la] > 0 ? 1 : -1;
+    if (enter >= l.lo && enter <= l.hi) report(l, hits, enter, n1);
+    if (leave >= l.lo && leave <= l.hi) report(l, hits, leave, n2);
+  }
+
+  // Cylinders (the side and the two caps) and capsules (the side and the two half spheres).
+  void cylinder_or_capsule(const LocalLine& l, LineHits& hits) const {
+    double r[4];  // the roots
+    const double a = s_.a, b = s_.b;
+    const int n =
+        quadratic_roots(l.d.x * l.d.x + l.d.y * l.d.y, 2 * (l.o.x * l.d.x + l.o.y * l.d.y),
+                        l.o.x * l.o.x + l.o.y * l.o.y - a * a, l.lo, l.hi, r);
+    for (int i = 0; i < n; ++i) {
+      const Vec3d p = l.at(r[i]);
+      if (std::fabs(p.z) <= b) report(l, hits, r[i], {p.x, p.y, 0});
+    }
+    if (s_.kind == Analytic::Kind::kCylinder) {
+      if (l.d.z == 0) return;
+      for (double zc : {-b, b}) {
+        const double s = (zc - l.o.z) / l.d.z;
+        const Vec3d p = l.at(s);
+        if (s >= l.lo && s <= l.hi && p.x * p.x + p.y * p.y < a * a) report(l, hits, s, {0, 0, zc});
+      }
+      return;
+    }
+    for (double zc : {-b, b}) {  // the caps' half spheres
+      const Vec3d oc{l.o.x, l.o.y, l.o.z - zc};
+      const int m =
+          quadratic_roots(dot(l.d, l.d), 2 * dot(oc, l.d), dot(oc, oc) - a * a, l.lo, l.hi, r);
+      for (int i = 0; i < m; ++i) {
+        const Vec3d p = l.at(r[i]);
+        if ((zc > 0 && p.z > b) || (zc < 0 && p.z < -b))
+          report(l, hits, r[i], {p.x, p.y, p.z - zc});
+      }
+    }
+  }
+
+  // Cones: the side, x^2 + y^2 = k^2 (b - z)^2 for z in [-b, b], and the base.
+  void cone(const LocalLine& l, LineHits& hits) const {
+    double r[4];  // the roots
+    const double a = s_.a, b = s_.b, k = a / (2 * b);
+    // x^2 + y^2 = k^2 (b - z)^2 for z in [-b, b].
+    const double wz = b - l.o.z;
+    const int n = quadratic_roots(l.d.x * l.d.x + l.d.y * l.d.y - k * k * l.d.z * l.d.z,
+                                  2 * (l.o.x * l.d.x + l.o.y * l.d.y + k * k * wz * l.d.z),
+                                  l.o.x * l.o.x + l.o.y * l.o.y - k * k * wz * wz, l.lo, l.hi, r);
+    for (int i = 0; i < n; ++i) {
+      const Vec3d p = l.at(r[i]);
+      if (p.z >= -b && p.z <= b) report(l, hits, r[i], {p.x, p.y, k * k * (b - p.z)});
+    }
+    if (l.d.z != 0) {
+      const double s = (-b - l.o.z) / l.d.z;
+      const Vec3d p = l.at(s);
+      if (s >= l.lo && s <= l.hi && p.x * p.x + p.y * p.y < a * a) report(l, hits, s, {0, 0, -1});
+    }
+  }
+
+  // Discs: the crossing of the plane z = 0 inside the radius.
+  void disc(const LocalLine& l, LineHits& hits) const {
+    if (l.d.z == 0) return;  // a line in the disc's plane: no crossing, as perturbed
+    const double s = -l.o.z / l.d.z;
+    const Vec3d p = l.at(s);
+    if (s >= l.lo && s <= l.hi && p.x * p.x + p.y * p.y < s_.a * s_.a)
+      report(l, hits, s, {0, 0, 1});
+  }
+
+  // Tori: the quartic (|p|^2 + a^2 - b^2)^2 = 4 a^2 (x^2 + y^2), solved near the torus only.
+  void torus(const LocalLine& l, LineHits& hits) const {
+    double r[4];  // the roots
+    // (|p|^2 + a^2 - b^2)^2 = 4 a^2 (x^2 + y^2)
+    const double a2 = s_.a * s_.a;
+    const double G = dot(l.d, l.d), H = 2 * dot(l.o, l.d), I = dot(l.o, l.o) + a2 - s_.b * s_.b;
+    const double c[5] = {I * I - 4 * a2 * (l.o.x * l.o.x + l.o.y * l.o.y),
+                         2 * H * I - 8 * a2 * (l.o.x * l.d.x + l.o.y * l.d.y),
+                         H * H + 2 * G * I - 4 * a2 * (l.d.x * l.d.x + l.d.y * l.d.y), 2 * G * H,
+                         G * G};
+    // Only where the line is near the torus (its bounding sphere) can roots lie.
+    const double R = s_.a + s_.b;
+    const double reach = std::sqrt(std::max(0.0, (R * R - dot(l.o, l.o)) / G));
+    const double l2 = std::max(l.lo, -reach * 1.0001), h2 = std::min(l.hi, reach * 1.0001);
+    if (l2 > h2) return;
+    const int n = poly_roots(c, 4, l2, h2, r);
+    for (int i = 0; i < n; ++i) {
+      const Vec3d p = l.at(r[i]);
+      const double q = std::sqrt(p.x * p.x + p.y * p.y);
+      const double f = q > 0 ? 1 - s_.a / q : 0;
+      report(l, hits, r[i], {p.x * f, p.y * f, p.z});
+    }
+  }
+
   Vec3d local_half_extents() const {
     switch (s_.kind) {
       case Analytic::Kind::kSphere:

@@ -36,88 +36,88 @@ uint64_t tile_key(int32_t x, int32_t y, int32_t z) {
   return uint64_t(z) << 42 | uint64_t(y) << 21 | uint64_t(x);
 }
 
-}  // namespace
+// Calls f(x, y, z) for every tile of the range, z-y-x (none when it is empty).
+template <typename F>
+void for_each_tile(const TileRange& t, F&& f) {
+  if (t.empty) return;
+  for (int32_t z = t.lo[2]; z <= t.hi[2]; ++z)
+    for (int32_t y = t.lo[1]; y <= t.hi[1]; ++y)
+      for (int32_t x = t.lo[0]; x <= t.hi[0]; ++x) f(x, y, z);
+}
 
-TileBins bin_primitives(const LatticeGeometry& g, const Grid& grid, int tile_size,
-                        uint64_t budget) {
-  const int64_t tiles[3] = {(grid.dims[0] + tile_size - 1) / tile_size,
-                            (grid.dims[1] + tile_size - 1) / tile_size,
-                            (grid.dims[2] + tile_size - 1) / tile_size};
+uint64_t tile_count(const TileRange& t) {
+  return t.empty ? 0
+                 : uint64_t(t.hi[0] - t.lo[0] + 1) * uint64_t(t.hi[1] - t.lo[1] + 1) *
+                       uint64_t(t.hi[2] - t.lo[2] + 1);
+}
+
+// The grid in tiles.
+struct TileLattice {
+  int64_t tiles[3];
+  int tile_size;
+  uint64_t total() const { return uint64_t(tiles[0]) * uint64_t(tiles[1]) * uint64_t(tiles[2]); }
+  uint64_t index(int32_t x, int32_t y, int32_t z) const {
+    return (uint64_t(z) * uint64_t(tiles[1]) + uint64_t(y)) * uint64_t(tiles[0]) + uint64_t(x);
+  }
+};
+
+// How many (tile, primitive) pairs the binning holds, so its memory is checked before it is taken.
+uint64_t count_pairs(const LatticeGeometry& g, const TileLattice& tl) {
   const size_t n = g.primitive_count();
-  // Pass 1: how many (tile, primitive) pairs, so the memory is checked before it is taken.
   std::vector<uint32_t> counts(n);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
-    for (size_t p = r.begin(); p < r.end(); ++p) {
-      const TileRange t = tile_range(g, uint32_t(p), tiles, tile_size);
-      counts[p] = t.empty ? 0
-                          : uint32_t(t.hi[0] - t.lo[0] + 1) * uint32_t(t.hi[1] - t.lo[1] + 1) *
-                                uint32_t(t.hi[2] - t.lo[2] + 1);
-    }
+    for (size_t p = r.begin(); p < r.end(); ++p)
+      counts[p] = uint32_t(tile_count(tile_range(g, uint32_t(p), tl.tiles, tl.tile_size)));
   });
   uint64_t pairs = 0;
   for (uint32_t c : counts) pairs += c;
-  const uint64_t tile_total = uint64_t(tiles[0]) * uint64_t(tiles[1]) * uint64_t(tiles[2]);
-  // A dense per-tile table when the grid has few enough tiles (the usual case): counting sort.
-  // Otherwise sort (tile key, primitive) pairs. Both give primitives in ascending order per tile.
-  const bool dense = tile_total <= (uint64_t(1) << 22);
-  const uint64_t bytes = dense ? pairs * sizeof(uint32_t) + tile_total * 2 * sizeof(uint64_t)
-                               : pairs * (sizeof(uint64_t) + 2 * sizeof(uint32_t));
-  if (bytes > budget)
-    throw Error(StatusCode::kResourceExhausted,
-                "memory_budget: binning " + std::to_string(pairs) + " primitive-tile pairs needs " +
-                    std::to_string(bytes >> 20) + " MiB; raise the budget or use larger tiles");
-  counts = {};
+  return pairs;
+}
+
+// A dense per-tile table (a counting sort), for grids with few enough tiles.
+TileBins dense_bins(const LatticeGeometry& g, const TileLattice& tl, uint64_t pairs) {
+  const size_t n = g.primitive_count();
   TileBins bins;
-  if (dense) {
-    auto index = [&](int32_t x, int32_t y, int32_t z) {
-      return (uint64_t(z) * uint64_t(tiles[1]) + uint64_t(y)) * uint64_t(tiles[0]) + uint64_t(x);
-    };
-    std::vector<std::atomic<uint32_t>> per_tile(tile_total);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
-      for (size_t p = r.begin(); p < r.end(); ++p) {
-        const TileRange t = tile_range(g, uint32_t(p), tiles, tile_size);
-        if (t.empty) continue;
-        for (int32_t z = t.lo[2]; z <= t.hi[2]; ++z)
-          for (int32_t y = t.lo[1]; y <= t.hi[1]; ++y)
-            for (int32_t x = t.lo[0]; x <= t.hi[0]; ++x)
-              per_tile[index(x, y, z)].fetch_add(1, std::memory_order_relaxed);
+  std::vector<std::atomic<uint32_t>> per_tile(tl.total());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
+    for (size_t p = r.begin(); p < r.end(); ++p)
+      for_each_tile(tile_range(g, uint32_t(p), tl.tiles, tl.tile_size),
+                    [&](int32_t x, int32_t y, int32_t z) {
+                      per_tile[tl.index(x, y, z)].fetch_add(1, std::memory_order_relaxed);
+                    });
+  });
+  std::vector<uint64_t> cursor(tl.total());
+  uint64_t at = 0;
+  for (int32_t z = 0; z < tl.tiles[2]; ++z)
+    for (int32_t y = 0; y < tl.tiles[1]; ++y)
+      for (int32_t x = 0; x < tl.tiles[0]; ++x) {
+        const uint64_t i = tl.index(x, y, z);
+        const uint32_t c = per_tile[i].load(std::memory_order_relaxed);
+        cursor[i] = at;
+        if (c == 0) continue;
+        bins.tiles.push_back({x, y, z});
+        bins.offsets.push_back(at);
+        at += c;
       }
-    });
-    std::vector<uint64_t> cursor(tile_total);
-    uint64_t at = 0;
-    for (int32_t z = 0; z < tiles[2]; ++z)
-      for (int32_t y = 0; y < tiles[1]; ++y)
-        for (int32_t x = 0; x < tiles[0]; ++x) {
-          const uint64_t i = index(x, y, z);
-          const uint32_t c = per_tile[i].load(std::memory_order_relaxed);
-          cursor[i] = at;
-          if (c == 0) continue;
-          bins.tiles.push_back({x, y, z});
-          bins.offsets.push_back(at);
-          at += c;
-        }
-    bins.offsets.push_back(at);
-    per_tile = std::vector<std::atomic<uint32_t>>();
-    bins.prims.resize(pairs);
-    // Sequential fill keeps primitives ascending within each tile (deterministic order).
-    for (size_t p = 0; p < n; ++p) {
-      const TileRange t = tile_range(g, uint32_t(p), tiles, tile_size);
-      if (t.empty) continue;
-      for (int32_t z = t.lo[2]; z <= t.hi[2]; ++z)
-        for (int32_t y = t.lo[1]; y <= t.hi[1]; ++y)
-          for (int32_t x = t.lo[0]; x <= t.hi[0]; ++x)
-            bins.prims[cursor[index(x, y, z)]++] = uint32_t(p);
-    }
-    return bins;
-  }
+  bins.offsets.push_back(at);
+  per_tile = std::vector<std::atomic<uint32_t>>();
+  bins.prims.resize(pairs);
+  // Sequential fill keeps primitives ascending within each tile (deterministic order).
+  for (size_t p = 0; p < n; ++p)
+    for_each_tile(tile_range(g, uint32_t(p), tl.tiles, tl.tile_size),
+                  [&](int32_t x, int32_t y, int32_t z) {
+                    bins.prims[cursor[tl.index(x, y, z)]++] = uint32_t(p);
+                  });
+  return bins;
+}
+
+// Sorted (tile key, primitive) pairs, for grids with too many tiles for a dense table.
+TileBins sparse_bins(const LatticeGeometry& g, const TileLattice& tl, uint64_t pairs) {
+  const size_t n = g.primitive_count();
+  TileBins bins;
   std::vector<uint64_t> start(n + 1, 0);
-  for (size_t p = 0; p < n; ++p) {
-    const TileRange t = tile_range(g, uint32_t(p), tiles, tile_size);
-    start[p + 1] =
-        start[p] + (t.empty ? 0
-                            : uint64_t(t.hi[0] - t.lo[0] + 1) * uint64_t(t.hi[1] - t.lo[1] + 1) *
-                                  uint64_t(t.hi[2] - t.lo[2] + 1));
-  }
+  for (size_t p = 0; p < n; ++p)
+    start[p + 1] = start[p] + tile_count(tile_range(g, uint32_t(p), tl.tiles, tl.tile_size));
   struct Pair {
     uint64_t key;
     uint32_t prim;
@@ -125,12 +125,11 @@ TileBins bin_primitives(const LatticeGeometry& g, const Grid& grid, int tile_siz
   std::vector<Pair> all(pairs);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
     for (size_t p = r.begin(); p < r.end(); ++p) {
-      const TileRange t = tile_range(g, uint32_t(p), tiles, tile_size);
-      if (t.empty) continue;
       uint64_t o = start[p];
-      for (int32_t z = t.lo[2]; z <= t.hi[2]; ++z)
-        for (int32_t y = t.lo[1]; y <= t.hi[1]; ++y)
-          for (int32_t x = t.lo[0]; x <= t.hi[0]; ++x) all[o++] = {tile_key(x, y, z), uint32_t(p)};
+      for_each_tile(tile_range(g, uint32_t(p), tl.tiles, tl.tile_size),
+                    [&](int32_t x, int32_t y, int32_t z) {
+                      all[o++] = {tile_key(x, y, z), uint32_t(p)};
+                    });
     }
   });
   start = {};
@@ -149,6 +148,27 @@ TileBins bin_primitives(const LatticeGeometry& g, const Grid& grid, int tile_siz
   }
   bins.offsets.push_back(pairs);
   return bins;
+}
+
+}  // namespace
+
+TileBins bin_primitives(const LatticeGeometry& g, const Grid& grid, int tile_size,
+                        uint64_t budget) {
+  const TileLattice tl{
+      {(grid.dims[0] + tile_size - 1) / tile_size, (grid.dims[1] + tile_size - 1) / tile_size,
+       (grid.dims[2] + tile_size - 1) / tile_size},
+      tile_size};
+  const uint64_t pairs = count_pairs(g, tl);
+  // A dense per-tile table when the grid has few enough tiles (the usual case): counting sort.
+  // Otherwise sort (tile key, primitive) pairs. Both give primitives in ascending order per tile.
+  const bool dense = tl.total() <= (uint64_t(1) << 22);
+  const uint64_t bytes = dense ? pairs * sizeof(uint32_t) + tl.total() * 2 * sizeof(uint64_t)
+                               : pairs * (sizeof(uint64_t) + 2 * sizeof(uint32_t));
+  if (bytes > budget)
+    throw Error(StatusCode::kResourceExhausted,
+                "memory_budget: binning " + std::to_string(pairs) + " primitive-tile pairs needs " +
+                    std::to_string(bytes >> 20) + " MiB; raise the budget or use larger tiles");
+  return dense ? dense_bins(g, tl, pairs) : sparse_bins(g, tl, pairs);
 }
 
 TileJob tile_job(const std::array<int32_t, 3>& coord, const Grid& grid, int tile_size) {
