@@ -11,23 +11,13 @@
 #include <vector>
 
 #include "support/test_meshes.h"
+#include "support/voxelize_helpers.h"
 #include "topovox/verify.h"
 
 namespace topovox {
 namespace {
 
 using test::grid_for;
-
-VoxelSet run(const Mesh& mesh, const Grid& grid, Target target, EngineKind engine,
-             RayMode rays = RayMode::kLong, int threads = 2, int tile = 128) {
-  VoxelizeOptions o;
-  o.target = target;
-  o.engine = engine;
-  o.rays = rays;
-  o.threads = threads;
-  o.tile_size = tile;
-  return voxelize({mesh}, grid, o);
-}
 
 struct Case {
   Target target;
@@ -57,7 +47,8 @@ std::string describe(const Case& c) {
 }
 
 void expect_guarantee(const Mesh& mesh, const Grid& grid, const Case& c, const std::string& what) {
-  const VoxelSet v = run(mesh, grid, c.target, c.engine);
+  const VoxelSet v =
+      test::voxelize_with({mesh}, grid, {.target = c.target, .engine = c.engine, .threads = 2});
   ASSERT_GT(v.voxel_count(), 0u) << what;
   const int k = target_info(c.target).separation;
   const SeparationReport sep = check_separation({mesh}, v, k);
@@ -122,7 +113,8 @@ TEST(Crosshair, IsThinOnTiltedPlanes) {
     for (int a = 1; a < 3; ++a)
       if (std::fabs(n[a]) > std::fabs(n[axis])) axis = a;
     for (EngineKind e : {EngineKind::kEmbree, EngineKind::kProjection}) {
-      const VoxelSet v = run(plane, g, Target::kCrosshair, e);
+      const VoxelSet v = test::voxelize_with(
+          {plane}, g, {.target = Target::kCrosshair, .engine = e, .threads = 2});
       ASSERT_GT(v.voxel_count(), 100u);
       EXPECT_EQ(max_voxels_per_column(v, axis), 1) << "plane " << i << " " << engine_name(e);
       // A thin plane voxelization is 26-connected... and its crosshair result is 6-separating
@@ -145,8 +137,12 @@ TEST(Projection, GivesTheSameVoxelsAsEmbree) {
            {Target::kCrosshair, Target::kDiagonals, Target::kEdges, Target::kSingleDiagonal,
             Target::kTunnelFree18, Target::kTunnelFree26, Target::kFoam}) {
         if (res > 100 && t != Target::kCrosshair && t != Target::kTunnelFree26) continue;
-        const auto a = run(m, g, t, EngineKind::kEmbree).sorted_bricks();
-        const auto b = run(m, g, t, EngineKind::kProjection).sorted_bricks();
+        const auto a =
+            test::voxelize_with({m}, g, {.target = t, .engine = EngineKind::kEmbree, .threads = 2})
+                .sorted_bricks();
+        const auto b = test::voxelize_with(
+                           {m}, g, {.target = t, .engine = EngineKind::kProjection, .threads = 2})
+                           .sorted_bricks();
         EXPECT_FALSE(a.empty());
         EXPECT_TRUE(a == b) << name << " at " << res << " " << target_info(t).name;
       }
@@ -159,8 +155,10 @@ TEST(Determinism, ResultIsIdenticalWithOneAndTwoThreads) {
   test::rotate(m, 1.0, 0.5, -0.3);
   const Grid g = grid_for(m, 200);
   for (const Case& c : kCases) {
-    const VoxelSet one = run(m, g, c.target, c.engine, RayMode::kLong, 1, 32);
-    const VoxelSet two = run(m, g, c.target, c.engine, RayMode::kLong, 2, 32);
+    const VoxelSet one = test::voxelize_with(
+        {m}, g, {.target = c.target, .engine = c.engine, .threads = 1, .tile = 32});
+    const VoxelSet two = test::voxelize_with(
+        {m}, g, {.target = c.target, .engine = c.engine, .threads = 2, .tile = 32});
     ASSERT_EQ(one.tiles().size(), two.tiles().size()) << describe(c);
     for (size_t t = 0; t < one.tiles().size(); ++t) {
       ASSERT_EQ(one.tiles()[t].tile, two.tiles()[t].tile) << describe(c);
@@ -175,9 +173,15 @@ TEST(Tiling, TileSizeDoesNotChangeTheVoxelSet) {
   test::random_pose(m, rng);
   const Grid g = grid_for(m, 100);
   for (const Case& c : kCases) {
-    const auto big = run(m, g, c.target, c.engine, RayMode::kLong, 2, 128).sorted_bricks();
+    const auto big =
+        test::voxelize_with({m}, g,
+                            {.target = c.target, .engine = c.engine, .threads = 2, .tile = 128})
+            .sorted_bricks();
     for (int tile : {8, 16, 40}) {
-      const auto small = run(m, g, c.target, c.engine, RayMode::kLong, 2, tile).sorted_bricks();
+      const auto small =
+          test::voxelize_with({m}, g,
+                              {.target = c.target, .engine = c.engine, .threads = 2, .tile = tile})
+              .sorted_bricks();
       EXPECT_TRUE(big == small) << describe(c) << " tile " << tile;
     }
   }
@@ -199,14 +203,13 @@ TEST(Tiling, AGridThatCutsThroughTheMeshKeepsTheWholeGridsVoxelsInside) {
         Case{Target::kCover, EngineKind::kAuto}}) {
     for (int tile : {16, 128}) {
       std::vector<std::array<int64_t, 3>> inside, got;
-      run(m, whole, c.target, c.engine, RayMode::kLong, 2, tile)
-          .for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
-            if (i < cut.dims[0] && j < cut.dims[1] && k < cut.dims[2]) inside.push_back({i, j, k});
-          });
-      run(m, cut, c.target, c.engine, RayMode::kLong, 2, tile)
-          .for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
-            got.push_back({i, j, k});
-          });
+      const test::RunOptions o{.target = c.target, .engine = c.engine, .threads = 2, .tile = tile};
+      test::voxelize_with({m}, whole, o).for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
+        if (i < cut.dims[0] && j < cut.dims[1] && k < cut.dims[2]) inside.push_back({i, j, k});
+      });
+      test::voxelize_with({m}, cut, o).for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
+        got.push_back({i, j, k});
+      });
       std::sort(inside.begin(), inside.end());
       std::sort(got.begin(), got.end());
       ASSERT_FALSE(got.empty()) << describe(c);
@@ -225,8 +228,16 @@ TEST(ShortRays, GiveTheSameVoxelsAsLongRays) {
     const Grid g = grid_for(*m, 48);
     for (Target t :
          {Target::kCrosshair, Target::kDiagonals, Target::kEdges, Target::kSingleDiagonal}) {
-      const auto lng = run(*m, g, t, EngineKind::kEmbree, RayMode::kLong).sorted_bricks();
-      const auto shrt = run(*m, g, t, EngineKind::kEmbree, RayMode::kShort).sorted_bricks();
+      const auto lng =
+          test::voxelize_with(
+              {*m}, g,
+              {.target = t, .engine = EngineKind::kEmbree, .rays = RayMode::kLong, .threads = 2})
+              .sorted_bricks();
+      const auto shrt =
+          test::voxelize_with(
+              {*m}, g,
+              {.target = t, .engine = EngineKind::kEmbree, .rays = RayMode::kShort, .threads = 2})
+              .sorted_bricks();
       EXPECT_FALSE(lng.empty());
       EXPECT_TRUE(lng == shrt) << m->name << " " << target_info(t).name;
     }
@@ -241,11 +252,7 @@ TEST(Degenerate, LatticeAlignedShapesHaveNoHolesForEveryTarget) {
     const char* what;
   };
   // Lattice space equals world space with this explicit grid (origin 0, voxel size 1).
-  GridSpec spec;
-  spec.origin = Vec3d{0, 0, 0};
-  spec.voxel_size = 1.0;
-  spec.dims = std::array<int64_t, 3>{24, 24, 24};
-  const Grid g = make_grid(spec, {});
+  const Grid g = test::unit_grid(24);
   std::vector<Shape> shapes;
   shapes.push_back({test::make_box({4, 4, 4}, {18, 17, 16}), "box on integer planes"});
   shapes.push_back({test::make_box({4.5, 4.5, 4.5}, {17.5, 16.5, 15.5}), "box on centre planes"});
@@ -255,14 +262,19 @@ TEST(Degenerate, LatticeAlignedShapesHaveNoHolesForEveryTarget) {
   shapes.push_back({test::make_octahedron(7.5, {12, 12.5, 12}), "octahedron, mixed"});
   for (const Shape& s : shapes) {
     for (const Case& c : kCases) {
-      const VoxelSet v = run(s.mesh, g, c.target, c.engine);
+      const VoxelSet v =
+          test::voxelize_with({s.mesh}, g, {.target = c.target, .engine = c.engine, .threads = 2});
       const SeparationReport sep = check_separation({s.mesh}, v, target_info(c.target).separation);
       EXPECT_TRUE(sep.separating) << s.what << " " << describe(c) << ": " << sep.message
                                   << " leak at " << sep.leak[0] << " " << sep.leak[1] << " "
                                   << sep.leak[2];
       EXPECT_GT(sep.inside_voxels, 0u) << s.what;
       EXPECT_EQ(check_within_cover({s.mesh}, v).stray_voxels, 0u) << s.what << " " << describe(c);
-      const auto shrt = run(s.mesh, g, c.target, EngineKind::kEmbree, RayMode::kShort);
+      const auto shrt = test::voxelize_with({s.mesh}, g,
+                                            {.target = c.target,
+                                             .engine = EngineKind::kEmbree,
+                                             .rays = RayMode::kShort,
+                                             .threads = 2});
       if (c.engine == EngineKind::kEmbree) {
         EXPECT_TRUE(v.sorted_bricks() == shrt.sorted_bricks()) << s.what << " " << describe(c);
       }
@@ -390,11 +402,7 @@ std::vector<std::array<int64_t, 3>> box_oracle(Target t, const Vec3d& lo, const 
 // leaves single-diagonal with holes; marking both sides of every tie doubles the walls. The
 // result must equal the exact perturbed answer for every target and engine.
 TEST(Degenerate, LatticePlaneBoxesMatchTheExactPerturbationOracle) {
-  GridSpec spec;
-  spec.origin = Vec3d{0, 0, 0};
-  spec.voxel_size = 1.0;
-  spec.dims = std::array<int64_t, 3>{20, 20, 20};
-  const Grid g = make_grid(spec, {});
+  const Grid g = test::unit_grid(20);
   const std::pair<Vec3d, Vec3d> boxes[] = {{{4, 4, 4}, {14, 15, 16}},
                                            {{4.5, 4.5, 4.5}, {14.5, 13.5, 15.5}},
                                            {{4, 4.5, 5}, {13.5, 15, 14.5}}};
@@ -402,7 +410,8 @@ TEST(Degenerate, LatticePlaneBoxesMatchTheExactPerturbationOracle) {
     const Mesh box = test::make_box(lo, hi);
     for (const Case& c : kCases) {
       if (c.target == Target::kFoam) continue;  // random points: no oracle here (separation is)
-      const VoxelSet v = run(box, g, c.target, c.engine);
+      const VoxelSet v =
+          test::voxelize_with({box}, g, {.target = c.target, .engine = c.engine, .threads = 2});
       const auto want = box_oracle(c.target, lo, hi, g);
       const VoxelLookup got(v);
       size_t missing = 0;
@@ -543,7 +552,9 @@ TEST(TunnelFree, ResultsContainThoseOfTheTargetsTheyContain) {
   Mesh m = test::load_cgal_mesh("fandisk");
   test::random_pose(m, rng);
   const Grid g = grid_for(m, 90);
-  auto get = [&](Target t) { return run(m, g, t, EngineKind::kEmbree); };
+  auto get = [&](Target t) {
+    return test::voxelize_with({m}, g, {.target = t, .engine = EngineKind::kEmbree, .threads = 2});
+  };
   const VoxelSet cross = get(Target::kCrosshair), diag = get(Target::kDiagonals),
                  tf18 = get(Target::kTunnelFree18), tf26 = get(Target::kTunnelFree26);
   auto subset = [](const VoxelSet& a, const VoxelSet& b) {
