@@ -1,25 +1,40 @@
 # topovox::core: the engine (Embree 3 + oneTBB only) and topovox::io (Assimp import, exporters).
 add_library(topovox_core STATIC
   src/status.cpp
-  src/geometry.cpp
-  src/analytic.cpp
-  src/curves.cpp
-  src/curve_engine.cpp
   src/grid.cpp
   src/targets.cpp
   src/voxel_set.cpp
-  src/voxelize.cpp
-  src/tiling.cpp
-  src/lattice_lines.cpp
-  src/exact.cpp
-  src/embree_engine.cpp
-  src/projection_engine.cpp
-  src/family_engine.cpp
-  src/cover_engine.cpp
-  src/center_engine.cpp
-  src/verify.cpp
-  src/raster2d/curve.cpp
+  src/geometry/mesh.cpp
+  src/geometry/analytic.cpp
+  src/geometry/scene.cpp
+  src/geometry/curves.cpp
+  src/exact/expansion.cpp
+  src/exact/lattice_lines.cpp
+  src/pipeline/voxelize.cpp
+  src/pipeline/job.cpp
+  src/pipeline/engine_choice.cpp
+  src/pipeline/tile_stream.cpp
+  src/pipeline/lattice.cpp
+  src/pipeline/tiling.cpp
+  src/pipeline/tile_grid.cpp
+  src/pipeline/solid_columns.cpp
+  src/engines/embree/scene_build.cpp
+  src/engines/embree/tie_settlement.cpp
+  src/engines/embree/casting.cpp
+  src/engines/projection/crosshair_engine.cpp
+  src/engines/projection/family_engine.cpp
+  src/engines/cover_engine.cpp
+  src/engines/center_engine.cpp
+  src/engines/sheet_engine.cpp
+  src/verify/predicates.cpp
+  src/verify/triangles.cpp
+  src/verify/separation.cpp
+  src/verify/tunnels.cpp
+  src/verify/properties.cpp
+  src/raster2d/segment_crossings.cpp
   src/raster2d/path.cpp
+  src/raster2d/line_targets.cpp
+  src/raster2d/fills.cpp
   src/raster2d/rasterize.cpp
 )
 add_library(topovox::core ALIAS topovox_core)
