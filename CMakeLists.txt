@@ -7,7 +7,7 @@ project(topovox VERSION ${TOPOVOX_VERSION} LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
-set(CMAKE_CXX_EXTENSIONS ON)  # __float128 in the exact predicates of verify
+set(CMAKE_CXX_EXTENSIONS OFF)  # strict C++20; the one __float128 is marked __extension__
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)  # the static core is also linked into a module
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
