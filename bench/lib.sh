@@ -1,13 +1,13 @@
 # Shared by the bench scripts (sourced): the paths, bunny00 from Debian's libcgal-demo, and the
 # best-of-$REPS engine time of one topovox configuration.
-ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+# shellcheck source=bench/common.sh
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 BUILD_DIR=${BUILD_DIR:-$ROOT/build-bench}
 REPS=${REPS:-3}
 TOPOVOX=$BUILD_DIR/client/topovox
 WORK=$ROOT/bench/work
 mkdir -p "$WORK"
-[ -f "$WORK/bunny00.off" ] ||
-  tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C "$WORK" --strip-components=2 data/meshes/bunny00.off
+cgal_mesh bunny00 "$WORK"
 [ -x "$TOPOVOX" ] || { echo "$(basename "$0"): build first (bench/run.sh builds $BUILD_DIR)" >&2; exit 2; }
 
 # best INPUT ARGS...: prints "seconds voxels engine" of the fastest of $REPS runs (2 threads) of

@@ -8,21 +8,16 @@
 #   server), SECONDS_EACH (5), REPS (2, sharding runs; best kept), RES_SHARD (2048)
 set -euo pipefail
 
-BENCH=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-ROOT=$(dirname "$BENCH")
+# shellcheck source=bench/common.sh
+source "$(dirname "$0")/common.sh"
 BUILD_DIR=${BUILD_DIR:-$ROOT/build}
-JOBS=${JOBS:-2}
-THREADS=${THREADS:-2}
 SECONDS_EACH=${SECONDS_EACH:-5}
 REPS=${REPS:-2}
 RES_SHARD=${RES_SHARD:-2048}
 WORK=$BENCH/work/load
-mkdir -p "$WORK" "$BENCH/results"
+mkdir -p "$WORK"
 cmake --build "$BUILD_DIR" -j "$JOBS" --target topovox topovox-server topovox-load >"$WORK/build.log"
-for m in bunny00 elephant; do
-  [ -f "$WORK/$m.off" ] || tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C "$WORK" \
-    --strip-components=2 "data/meshes/$m.off"
-done
+for m in bunny00 elephant; do cgal_mesh "$m" "$WORK"; done
 
 pids=()
 trap 'for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done' EXIT

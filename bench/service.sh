@@ -10,16 +10,14 @@
 #   SECONDS_SMALL (5)
 set -euo pipefail
 
-BENCH=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-ROOT=$(dirname "$BENCH")
+# shellcheck source=bench/common.sh
+source "$(dirname "$0")/common.sh"
 BUILD_DIR=${BUILD_DIR:-$ROOT/build}
-JOBS=${JOBS:-2}
-THREADS=${THREADS:-2}
 REPS=${REPS:-5}
 CLIENTS=${CLIENTS:-2}
 SECONDS_SMALL=${SECONDS_SMALL:-5}
 WORK=$BENCH/work/service
-mkdir -p "$WORK" "$BENCH/results"
+mkdir -p "$WORK"
 
 if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
   cmake -S "$ROOT" -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release >"$WORK/configure.log"
@@ -27,12 +25,7 @@ fi
 cmake --build "$BUILD_DIR" -j "$JOBS" --target topovox-server topovox_service_bench \
   >"$WORK/build.log"
 
-for m in bunny00 elephant; do
-  if [ ! -f "$WORK/$m.off" ]; then
-    tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C "$WORK" --strip-components=2 \
-      "data/meshes/$m.off"
-  fi
-done
+for m in bunny00 elephant; do cgal_mesh "$m" "$WORK"; done
 
 "$BUILD_DIR/server/topovox-server" --listen 127.0.0.1:0 --threads "$THREADS" --max-jobs 4 \
   --quiet >"$WORK/server.out" 2>"$WORK/server.log" &

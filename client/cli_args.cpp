@@ -2,8 +2,6 @@
 #include "cli_args.h"
 
 #include <algorithm>
-#include <charconv>
-#include <cmath>
 #include <cstdint>
 
 namespace topovox::cli {
@@ -36,26 +34,6 @@ std::string joined(const std::vector<std::string>& items) {
   std::string out;
   for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
   return out;
-}
-
-int64_t parse_int(const std::string& flag, const std::string& text, int64_t lo, int64_t hi) {
-  int64_t v = 0;
-  const char* end = text.data() + text.size();
-  auto [p, ec] = std::from_chars(text.data(), end, v);
-  if (ec != std::errc() || p != end) usage_error(flag + ": '" + text + "' is not an integer");
-  if (v < lo || v > hi)
-    usage_error(flag + ": " + text + " is outside [" + std::to_string(lo) + ", " +
-                std::to_string(hi) + "]");
-  return v;
-}
-
-double parse_double(const std::string& flag, const std::string& text) {
-  double v = 0;
-  const char* end = text.data() + text.size();
-  auto [p, ec] = std::from_chars(text.data(), end, v);
-  if (ec != std::errc() || p != end) usage_error(flag + ": '" + text + "' is not a number");
-  if (!std::isfinite(v)) usage_error(flag + ": " + text + " is not finite");
-  return v;
 }
 
 VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {

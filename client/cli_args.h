@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "topovox/grid.h"
+#include "topovox/parse.h"
 #include "topovox/voxelize.h"
 
 namespace topovox::cli {
@@ -45,8 +46,8 @@ VerifyArgs parse_verify(const std::vector<std::string>& args);
 // "a, b, c": the outputs as the summary lines list them.
 std::string joined(const std::vector<std::string>& items);
 
-// Parsers for one value; `flag` names it in errors.
-int64_t parse_int(const std::string& flag, const std::string& text, int64_t lo, int64_t hi);
-double parse_double(const std::string& flag, const std::string& text);
+// Parsers for one value (topovox/parse.h); the flag names it in errors.
+using topovox::parse_double;
+using topovox::parse_int;
 
 }  // namespace topovox::cli

@@ -1,6 +1,7 @@
 # topovox::core: the engine (Embree 3 + oneTBB only) and topovox::io (Assimp import, exporters).
 add_library(topovox_core STATIC
   src/status.cpp
+  src/parse.cpp
   src/grid.cpp
   src/targets.cpp
   src/voxel_set.cpp

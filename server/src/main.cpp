@@ -2,13 +2,12 @@
 // variables) set the address, threads and every limit; SIGTERM/SIGINT drain and exit 0.
 #include <signal.h>
 
-#include <charconv>
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <vector>
 
+#include "topovox/parse.h"
 #include "topovox/service/server.h"
 #include "topovox/status.h"
 #include "topovox/version.h"
@@ -16,6 +15,8 @@
 namespace {
 
 using topovox::Error;
+using topovox::parse_double;
+using topovox::parse_int;
 using topovox::StatusCode;
 using topovox::service::ServerConfig;
 
@@ -53,23 +54,9 @@ Each flag can also come from the environment: --max-jobs N is TOPOVOX_SERVER_MAX
   throw Error(StatusCode::kInvalidArgument, message);
 }
 
-int64_t to_int(const std::string& flag, const std::string& text, int64_t lo, int64_t hi) {
-  int64_t v = 0;
-  const char* end = text.data() + text.size();
-  auto [p, ec] = std::from_chars(text.data(), end, v);
-  if (ec != std::errc() || p != end) usage_error(flag + ": '" + text + "' is not an integer");
-  if (v < lo || v > hi)
-    usage_error(flag + ": " + text + " is outside [" + std::to_string(lo) + ", " +
-                std::to_string(hi) + "]");
-  return v;
-}
-
 double to_seconds(const std::string& flag, const std::string& text) {
-  double v = 0;
-  const char* end = text.data() + text.size();
-  auto [p, ec] = std::from_chars(text.data(), end, v);
-  if (ec != std::errc() || p != end || !std::isfinite(v) || v < 0 || v > 1e7)
-    usage_error(flag + ": '" + text + "' is not a number of seconds in [0, 1e7]");
+  const double v = parse_double(flag, text);
+  if (v < 0 || v > 1e7) usage_error(flag + ": " + text + " is not a number of seconds in [0, 1e7]");
   return v;
 }
 
@@ -80,37 +67,37 @@ bool apply(ServerConfig& c, const std::string& name, const std::string& value) {
   if (name == "listen") {
     c.listen = value;
   } else if (name == "port") {
-    c.listen = "0.0.0.0:" + std::to_string(to_int(flag, value, 0, 65535));
+    c.listen = "0.0.0.0:" + std::to_string(parse_int(flag, value, 0, 65535));
   } else if (name == "threads") {
-    c.engine_threads = int(to_int(flag, value, 0, 1024));
+    c.engine_threads = int(parse_int(flag, value, 0, 1024));
   } else if (name == "max-jobs") {
-    c.max_jobs = int(to_int(flag, value, 1, 4096));
+    c.max_jobs = int(parse_int(flag, value, 1, 4096));
   } else if (name == "max-queued") {
-    c.max_queued = int(to_int(flag, value, 0, 1 << 20));
+    c.max_queued = int(parse_int(flag, value, 0, 1 << 20));
   } else if (name == "queue-wait-ms") {
-    c.queue_wait_seconds = double(to_int(flag, value, 0, 3600000)) / 1e3;
+    c.queue_wait_seconds = double(parse_int(flag, value, 0, 3600000)) / 1e3;
   } else if (name == "max-triangles") {
-    c.max_triangles = uint64_t(to_int(flag, value, 1, kBig));
+    c.max_triangles = uint64_t(parse_int(flag, value, 1, kBig));
   } else if (name == "max-raster-pixels") {
-    c.max_raster_pixels = uint64_t(to_int(flag, value, 1, int64_t{1} << 32));
+    c.max_raster_pixels = uint64_t(parse_int(flag, value, 1, int64_t{1} << 32));
   } else if (name == "max-raster-segments") {
-    c.max_raster_segments = uint64_t(to_int(flag, value, 1, kBig));
+    c.max_raster_segments = uint64_t(parse_int(flag, value, 1, kBig));
   } else if (name == "max-grid-dim") {
-    c.max_grid_dim = to_int(flag, value, 1, int64_t{1} << 20);
+    c.max_grid_dim = parse_int(flag, value, 1, int64_t{1} << 20);
   } else if (name == "max-bricks") {
-    c.max_bricks = uint64_t(to_int(flag, value, 1, kBig));
+    c.max_bricks = uint64_t(parse_int(flag, value, 1, kBig));
   } else if (name == "memory-budget-mib") {
-    c.memory_budget = uint64_t(to_int(flag, value, 1, 1 << 24)) << 20;
+    c.memory_budget = uint64_t(parse_int(flag, value, 1, 1 << 24)) << 20;
   } else if (name == "max-job-seconds") {
     c.max_job_seconds = to_seconds(flag, value);
   } else if (name == "max-scene-mib") {
-    c.max_scene_bytes = uint64_t(to_int(flag, value, 1, 1 << 16)) << 20;
+    c.max_scene_bytes = uint64_t(parse_int(flag, value, 1, 1 << 16)) << 20;
   } else if (name == "max-message-mib") {
-    c.max_message_bytes = uint64_t(to_int(flag, value, 1, 2047)) << 20;
+    c.max_message_bytes = uint64_t(parse_int(flag, value, 1, 2047)) << 20;
   } else if (name == "cache-mib") {
-    c.cache_bytes = uint64_t(to_int(flag, value, 0, 1 << 24)) << 20;
+    c.cache_bytes = uint64_t(parse_int(flag, value, 0, 1 << 24)) << 20;
   } else if (name == "chunk-kib") {
-    c.default_chunk_bytes = uint32_t(to_int(flag, value, 1, 4096)) << 10;
+    c.default_chunk_bytes = uint32_t(parse_int(flag, value, 1, 4096)) << 10;
   } else if (name == "drain-seconds") {
     c.drain_seconds = to_seconds(flag, value);
   } else {
