@@ -36,80 +36,133 @@ std::string joined(const std::vector<std::string>& items) {
   return out;
 }
 
-VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {
-  VoxelizeArgs out;
-  ArgCursor c(args);
+namespace {
+
+// What `voxelize` collects for an explicit grid before it checks the flags together.
+struct ExplicitGrid {
   std::array<int64_t, 3> dims{};
   Vec3d origin;
   bool has_origin = false, has_dims = false;
+};
+
+// The grid flags (--resolution, --voxel-size, --origin, --dims, --padding); false if `a` is not
+// one of them.
+bool grid_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out, ExplicitGrid& g) {
+  if (a == "--resolution" || a == "-r") {
+    out.grid.resolution = parse_int(a, c.value(a), 1, kMaxGridDim);
+  } else if (a == "--voxel-size") {
+    const double s = parse_double(a, c.value(a));
+    if (!(s > 0)) usage_error(a + ": must be > 0");
+    out.grid.voxel_size = s;
+  } else if (a == "--origin") {
+    for (int i = 0; i < 3; ++i) g.origin[i] = parse_double(a, c.value(a));
+    g.has_origin = true;
+  } else if (a == "--dims") {
+    for (int i = 0; i < 3; ++i) g.dims[size_t(i)] = parse_int(a, c.value(a), 1, kMaxGridDim);
+    g.has_dims = true;
+  } else if (a == "--padding") {
+    out.grid.padding = parse_int(a, c.value(a), 0, 1024);
+  } else {
+    return false;
+  }
+  return true;
+}
+
+// The engine's options (target, engine, rays, threads, seed, tile, memory budget, fill, vote).
+bool option_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
+  if (a == "--target" || a == "-t") {
+    const std::string name = c.value(a);
+    const auto t = parse_target(name);
+    if (!t) usage_error(a + ": unknown target '" + name + "' (see `topovox targets`)");
+    out.options.target = *t;
+  } else if (a == "--engine") {
+    const std::string name = c.value(a);
+    const auto e = parse_engine(name);
+    if (!e) usage_error(a + ": '" + name + "' is not one of auto, embree, projection");
+    out.options.engine = *e;
+  } else if (a == "--rays") {
+    const std::string v = c.value(a);
+    if (v != "long" && v != "short") usage_error(a + ": '" + v + "' is not long or short");
+    out.options.rays = v == "long" ? RayMode::kLong : RayMode::kShort;
+  } else if (a == "--threads" || a == "-j") {
+    out.options.threads = int(parse_int(a, c.value(a), 0, 1024));
+  } else if (a == "--seed") {
+    out.options.foam_seed = uint64_t(parse_int(a, c.value(a), 0, INT64_MAX));
+  } else if (a == "--tile") {
+    out.options.tile_size = int(parse_int(a, c.value(a), 8, 1024));
+  } else if (a == "--memory-budget") {
+    out.memory_budget_mib = uint64_t(parse_int(a, c.value(a), 1, int64_t(1) << 30));
+    out.memory_budget_set = true;
+  } else if (a == "--fill") {
+    out.options.fill = true;
+  } else if (a == "--solid-vote") {
+    out.options.solid_vote = true;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+// The service flags (--server, --shards, --upload, --deadline).
+bool remote_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
+  if (a == "--server") {
+    out.server = c.value(a);
+    out.servers.clear();
+    for (size_t b = 0;;) {
+      const size_t e = std::min(out.server.find(',', b), out.server.size());
+      const std::string one = out.server.substr(b, e - b);
+      if (one.find(':') == std::string::npos)
+        usage_error(a + ": '" + one + "' is not HOST:PORT (give HOST:PORT[,HOST:PORT...])");
+      out.servers.push_back(one);
+      if (e == out.server.size()) break;
+      b = e + 1;
+    }
+  } else if (a == "--shards") {
+    out.shards = int(parse_int(a, c.value(a), 1, 4096));
+  } else if (a == "--upload") {
+    out.upload = true;
+  } else if (a == "--deadline") {
+    out.deadline_seconds = parse_double(a, c.value(a));
+    if (!(out.deadline_seconds > 0)) usage_error(a + ": must be > 0 seconds");
+  } else {
+    return false;
+  }
+  return true;
+}
+
+// The flags' combinations, and the defaults that depend on them.
+void check_voxelize(VoxelizeArgs& out, const ExplicitGrid& g) {
+  if (out.input.empty()) usage_error("voxelize: an input mesh file is required");
+  if (out.outputs.empty()) usage_error("voxelize: -o OUTPUT is required");
+  if (g.has_origin != g.has_dims)
+    usage_error("--origin and --dims go together (with --voxel-size) for an explicit grid");
+  if (g.has_origin) {
+    if (!out.grid.voxel_size) usage_error("--origin/--dims: an explicit grid needs --voxel-size");
+    if (out.grid.resolution) usage_error("--resolution: not with an explicit --origin/--dims grid");
+    out.grid.origin = g.origin;
+    out.grid.dims = g.dims;
+  }
+  if (out.shards > 1 && out.server.empty())
+    usage_error("--shards: only with --server (the regions go to the servers)");
+  if (out.grid.resolution && out.grid.voxel_size)
+    usage_error("--resolution and --voxel-size: give one of them");
+  if (!out.grid.resolution && !out.grid.voxel_size) out.grid.resolution = 256;
+  if (out.options.solid_vote && !out.options.fill && out.options.target != Target::kCenter)
+    usage_error("--solid-vote: only with --target center or --fill");
+  out.options.memory_budget = out.memory_budget_mib << 20;
+}
+
+}  // namespace
+
+VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {
+  VoxelizeArgs out;
+  ArgCursor c(args);
+  ExplicitGrid grid;
   while (!c.done()) {
     const std::string a = c.next();
+    if (grid_flag(a, c, out, grid) || option_flag(a, c, out) || remote_flag(a, c, out)) continue;
     if (a == "-o" || a == "--output") {
       out.outputs.push_back(c.value(a));
-    } else if (a == "--resolution" || a == "-r") {
-      out.grid.resolution = parse_int(a, c.value(a), 1, kMaxGridDim);
-    } else if (a == "--voxel-size") {
-      const double s = parse_double(a, c.value(a));
-      if (!(s > 0)) usage_error(a + ": must be > 0");
-      out.grid.voxel_size = s;
-    } else if (a == "--origin") {
-      for (int i = 0; i < 3; ++i) origin[i] = parse_double(a, c.value(a));
-      has_origin = true;
-    } else if (a == "--dims") {
-      for (int i = 0; i < 3; ++i) dims[size_t(i)] = parse_int(a, c.value(a), 1, kMaxGridDim);
-      has_dims = true;
-    } else if (a == "--padding") {
-      out.grid.padding = parse_int(a, c.value(a), 0, 1024);
-    } else if (a == "--target" || a == "-t") {
-      const std::string name = c.value(a);
-      const auto t = parse_target(name);
-      if (!t) usage_error(a + ": unknown target '" + name + "' (see `topovox targets`)");
-      out.options.target = *t;
-    } else if (a == "--engine") {
-      const std::string name = c.value(a);
-      const auto e = parse_engine(name);
-      if (!e) usage_error(a + ": '" + name + "' is not one of auto, embree, projection");
-      out.options.engine = *e;
-    } else if (a == "--rays") {
-      const std::string v = c.value(a);
-      if (v == "long")
-        out.options.rays = RayMode::kLong;
-      else if (v == "short")
-        out.options.rays = RayMode::kShort;
-      else
-        usage_error(a + ": '" + v + "' is not long or short");
-    } else if (a == "--threads" || a == "-j") {
-      out.options.threads = int(parse_int(a, c.value(a), 0, 1024));
-    } else if (a == "--seed") {
-      out.options.foam_seed = uint64_t(parse_int(a, c.value(a), 0, INT64_MAX));
-    } else if (a == "--tile") {
-      out.options.tile_size = int(parse_int(a, c.value(a), 8, 1024));
-    } else if (a == "--memory-budget") {
-      out.memory_budget_mib = uint64_t(parse_int(a, c.value(a), 1, int64_t(1) << 30));
-      out.memory_budget_set = true;
-    } else if (a == "--server") {
-      out.server = c.value(a);
-      out.servers.clear();
-      for (size_t b = 0;;) {
-        const size_t e = std::min(out.server.find(',', b), out.server.size());
-        const std::string one = out.server.substr(b, e - b);
-        if (one.find(':') == std::string::npos)
-          usage_error(a + ": '" + one + "' is not HOST:PORT (give HOST:PORT[,HOST:PORT...])");
-        out.servers.push_back(one);
-        if (e == out.server.size()) break;
-        b = e + 1;
-      }
-    } else if (a == "--shards") {
-      out.shards = int(parse_int(a, c.value(a), 1, 4096));
-    } else if (a == "--upload") {
-      out.upload = true;
-    } else if (a == "--deadline") {
-      out.deadline_seconds = parse_double(a, c.value(a));
-      if (!(out.deadline_seconds > 0)) usage_error(a + ": must be > 0 seconds");
-    } else if (a == "--fill") {
-      out.options.fill = true;
-    } else if (a == "--solid-vote") {
-      out.options.solid_vote = true;
     } else if (a == "--quiet" || a == "-q") {
       out.quiet = true;
     } else if (a == "--stats-json") {
@@ -122,24 +175,7 @@ VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {
       usage_error("unexpected argument '" + a + "': give one input file");
     }
   }
-  if (out.input.empty()) usage_error("voxelize: an input mesh file is required");
-  if (out.outputs.empty()) usage_error("voxelize: -o OUTPUT is required");
-  if (has_origin != has_dims)
-    usage_error("--origin and --dims go together (with --voxel-size) for an explicit grid");
-  if (has_origin) {
-    if (!out.grid.voxel_size) usage_error("--origin/--dims: an explicit grid needs --voxel-size");
-    if (out.grid.resolution) usage_error("--resolution: not with an explicit --origin/--dims grid");
-    out.grid.origin = origin;
-    out.grid.dims = dims;
-  }
-  if (out.shards > 1 && out.server.empty())
-    usage_error("--shards: only with --server (the regions go to the servers)");
-  if (out.grid.resolution && out.grid.voxel_size)
-    usage_error("--resolution and --voxel-size: give one of them");
-  if (!out.grid.resolution && !out.grid.voxel_size) out.grid.resolution = 256;
-  if (out.options.solid_vote && !out.options.fill && out.options.target != Target::kCenter)
-    usage_error("--solid-vote: only with --target center or --fill");
-  out.options.memory_budget = out.memory_budget_mib << 20;
+  check_voxelize(out, grid);
   return out;
 }
 
