@@ -17,6 +17,7 @@ add_library(topovox_core STATIC
   src/pipeline/tile_stream.cpp
   src/pipeline/lattice.cpp
   src/pipeline/tiling.cpp
+  src/pipeline/primitive_tiles.cpp
   src/pipeline/tile_grid.cpp
   src/pipeline/solid_columns.cpp
   src/engines/embree/scene_build.cpp

@@ -109,6 +109,10 @@ struct VoxelizeStats {
                        // target or fill, those between geometry along the centre lines
   uint64_t rays = 0;   // rays cast (Embree engine)
   uint64_t hits = 0;   // hits delivered to the filter (Embree engine)
+  // Lattice lines the projection engines tried against a primitive (one per line and primitive
+  // in each tile): what their work is proportional to, bounded by the lines each primitive
+  // really crosses near the tile, never by its bounds.
+  uint64_t lines = 0;
   // What the effective dimensions decided, when the scene has curves or 1D meshes, e.g. "2
   // curves as centre lines (sheets), 1 as tubes"; empty otherwise.
   std::string dimensions;

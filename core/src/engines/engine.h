@@ -18,6 +18,9 @@ namespace topovox::detail {
 struct TileCounters {
   uint64_t rays = 0;
   uint64_t hits = 0;
+  // Lattice lines the projection engines tried against a primitive (pixel centres and in-plane
+  // arms; a line per primitive it is tried on): bounded by the lines each primitive crosses.
+  uint64_t lines = 0;
 };
 
 // One engine instance per voxelize call; process() is called concurrently for distinct tiles.
@@ -28,13 +31,16 @@ class TileEngine {
   virtual ~TileEngine() = default;
   virtual void process(const TileJob& job, TileGrid& out, TileCounters& counters,
                        const CancelToken* cancel) const = 0;
+  // What the engine holds beside the lattice geometry (its BVH), counted against the budget.
+  virtual uint64_t bytes() const { return 0; }
 };
 
 // Every segment target and foam cast as rays against an Embree BVH (long lattice rays or the
-// paper's short ones), on every kind of primitive (engines/embree).
+// paper's short ones), on every kind of primitive (engines/embree). The BVH build allocates
+// within `memory_budget` and stops when `cancel` (may be null) fires.
 std::unique_ptr<TileEngine> make_embree_engine(const LatticeGeometry& g, Target target,
                                                uint64_t foam_seed, RayMode rays,
-                                               uint64_t memory_budget);
+                                               uint64_t memory_budget, const CancelToken* cancel);
 // The paper's single projection for crosshair on triangles
 // (engines/projection/crosshair_engine.cpp).
 std::unique_ptr<TileEngine> make_crosshair_projection_engine(const LatticeGeometry& g);

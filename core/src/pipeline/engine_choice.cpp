@@ -86,14 +86,16 @@ EngineChoice choose_engine(const ScenePart& part, const VoxelizeOptions& options
 }
 
 std::unique_ptr<TileEngine> make_engine(EngineId id, const LatticeGeometry& g,
-                                        const VoxelizeOptions& options, uint64_t budget) {
+                                        const VoxelizeOptions& options, uint64_t budget,
+                                        const CancelToken* cancel) {
   switch (id) {
     case EngineId::kCrosshairProjection:
       return make_crosshair_projection_engine(g);
     case EngineId::kFamilyProjection:
       return make_family_projection_engine(g, options.target, options.foam_seed);
     case EngineId::kEmbree:
-      return make_embree_engine(g, options.target, options.foam_seed, options.rays, budget);
+      return make_embree_engine(g, options.target, options.foam_seed, options.rays, budget,
+                                cancel);
     case EngineId::kCover:
       return make_cover_engine(g);
     case EngineId::kSheet:

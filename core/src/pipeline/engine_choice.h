@@ -32,6 +32,7 @@ EngineChoice choose_engine(const ScenePart& part, const VoxelizeOptions& options
 // The chosen engine on the part's lattice geometry (null for kSolidOnly); the Embree engine's
 // BVH is built within `budget` bytes.
 std::unique_ptr<TileEngine> make_engine(EngineId id, const LatticeGeometry& g,
-                                        const VoxelizeOptions& options, uint64_t budget);
+                                        const VoxelizeOptions& options, uint64_t budget,
+                                        const CancelToken* cancel);
 
 }  // namespace topovox::detail

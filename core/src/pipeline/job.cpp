@@ -18,6 +18,7 @@
 
 #include "engines/engine.h"
 #include "pipeline/engine_choice.h"
+#include "pipeline/saturating.h"
 #include "pipeline/solid_columns.h"
 #include "pipeline/tile_grid.h"
 #include "pipeline/tile_stream.h"
@@ -84,32 +85,56 @@ void check_pass(const Pass& pass, const Grid& grid) {
 // --- The fixed cost --------------------------------------------------------------------------
 
 uint64_t part_primitives(const ScenePart& part) {
-  uint64_t prims = part.shapes.size() + part.subdivision.size();
+  uint64_t prims = part.shapes.size() + part.subdivision.size() + part.tubes.size();
   for (const MeshPlacement& m : part.meshes)
-    prims += m.mesh->triangle_count() + m.mesh->quad_count();
-  for (const Curves* c : part.centre_lines) prims += c->segments.size();
-  for (const Curves* c : part.tubes) prims += c->segments.size();
+    prims = sat_add(prims, m.mesh->triangle_count() + m.mesh->quad_count());
+  for (const Curves* c : part.centre_lines) prims = sat_add(prims, c->segments.size());
   return prims;
 }
 
-// What the job holds whatever its tiles: every pass's lattice geometry (and BVH), and the tile
-// grids in flight (the vote keeps three more tiles per thread, one per axis). Checked before
-// anything large is allocated.
-uint64_t fixed_cost(const std::vector<Pass>& passes, const std::vector<EngineChoice>& engines,
-                    int threads, int tile_size) {
+uint64_t part_vertices(const ScenePart& part) {
+  uint64_t verts = 0;
+  for (const MeshPlacement& m : part.meshes) verts = sat_add(verts, m.mesh->vertex_count());
+  return verts;
+}
+
+// Primitives and vertices are named by 32-bit indices: a pass (instanced copies included) must
+// have fewer of each than 2^32.
+void check_index_limits(const ScenePart& part) {
+  constexpr uint64_t kLimit = UINT32_MAX;
+  const uint64_t prims = part_primitives(part), verts = part_vertices(part);
+  if (prims >= kLimit || verts >= kLimit)
+    throw Error(StatusCode::kResourceExhausted,
+                "geometry: " + std::to_string(prims) + " primitives and " + std::to_string(verts) +
+                    " vertices (instanced copies included); a job takes fewer than " +
+                    std::to_string(kLimit) + " of each");
+}
+
+// What the job holds whatever its tiles: every pass's lattice geometry (instances counted once
+// per placement), and the tile grids in flight (the vote keeps three more tiles per thread, one
+// per axis). Checked before anything that grows with the scene is allocated; the binning, the
+// BVH and the solid columns are checked where they are built, against what this leaves.
+uint64_t fixed_cost(const std::vector<Pass>& passes, int threads, int tile_size) {
   const uint64_t tile_bytes = uint64_t(tile_size) * tile_size * tile_size / 8;
   uint64_t bytes = uint64_t(2 * threads + 2) * tile_bytes;
-  for (size_t i = 0; i < passes.size(); ++i) {
-    const ScenePart& part = passes[i].part;
-    const VoxelizeOptions& o = passes[i].options;
-    uint64_t verts = 0;
-    for (const MeshPlacement& m : part.meshes) verts += m.mesh->vertex_count();
-    const uint64_t prims = part_primitives(part);
-    bytes += verts * 12 + prims * 16 + (engines[i].kind == EngineKind::kEmbree ? prims * 128 : 0);
-    if (solid_pass(o) && o.solid_vote) bytes += uint64_t(3 * threads) * tile_bytes;
+  for (const Pass& pass : passes) {
+    bytes = sat_add(bytes, lattice_bytes(pass.part));
+    if (solid_pass(pass.options) && pass.options.solid_vote)
+      bytes = sat_add(bytes, uint64_t(3 * threads) * tile_bytes);
   }
   return bytes;
 }
+
+// What the job may still allocate: the budget less what it holds so far.
+class MemoryLedger {
+ public:
+  explicit MemoryLedger(uint64_t left) : left_(left) {}
+  uint64_t left() const { return left_; }
+  void take(uint64_t bytes) { left_ -= std::min(left_, bytes); }
+
+ private:
+  uint64_t left_;
+};
 
 // --- Setting up the passes -------------------------------------------------------------------
 
@@ -123,32 +148,31 @@ struct PassSetup {
   std::unique_ptr<TileEngine> center;  // the solid pass (center target or fill)
 };
 
-uint64_t binned_bytes(const TileBins& bins) {
-  return bins.prims.size() * 4 + bins.tiles.size() * 20;
-}
-
-// Sets up every pass within `left` bytes: the binning and the solid columns take what the
-// bins before them left; the BVH's own monitor draws on `left`.
+// Sets up every pass within the ledger: the binning, the BVH and the solid columns each check
+// what they need against what is left before they allocate it, and take what they hold.
 std::vector<std::unique_ptr<PassSetup>> set_up(const std::vector<Pass>& passes,
                                                const std::vector<EngineChoice>& engines,
-                                               const Grid& grid, int tile_size, uint64_t left) {
+                                               const Grid& grid, const VoxelizeOptions& job,
+                                               MemoryLedger& ledger) {
   std::vector<std::unique_ptr<PassSetup>> setups;
-  uint64_t binned = 0;
   for (size_t i = 0; i < passes.size(); ++i) {
     auto s = std::make_unique<PassSetup>();
-    s->lattice = to_lattice(passes[i].part, grid);
+    s->lattice = to_lattice(passes[i].part, grid, job.cancel);
     // The center target alone needs no surface bins (its tiles come from its own columns).
-    if (engines[i].id != EngineId::kSolidOnly)
-      s->bins = bin_primitives(s->lattice, grid, tile_size, left - std::min(left, binned));
-    binned += binned_bytes(s->bins);
-    s->engine = make_engine(engines[i].id, s->lattice, passes[i].options, left);
+    if (engines[i].id != EngineId::kSolidOnly) {
+      s->bins = bin_primitives(s->lattice, grid, job.tile_size, ledger.left(), job.cancel);
+      ledger.take(s->bins.bytes());
+    }
+    s->engine = make_engine(engines[i].id, s->lattice, passes[i].options, ledger.left(), job.cancel);
+    if (s->engine) ledger.take(s->engine->bytes());
     setups.push_back(std::move(s));
   }
   for (size_t i = 0; i < passes.size(); ++i) {
     if (!solid_pass(passes[i].options)) continue;
     PassSetup& s = *setups[i];
-    s.solid.emplace(s.lattice, grid, tile_size, passes[i].options.solid_vote,
-                    left - std::min(left, binned));
+    s.solid.emplace(s.lattice, grid, job.tile_size, passes[i].options.solid_vote, ledger.left(),
+                    job.cancel);
+    ledger.take(s.solid->bytes());
     s.center = make_center_engine(s.lattice, *s.solid);
   }
   return setups;
@@ -238,6 +262,7 @@ class Delivery {
   void deliver(TileResult& r) {
     stats_.rays += r.counters.rays;
     stats_.hits += r.counters.hits;
+    stats_.lines += r.counters.lines;
     ++delivered_;
     if (!r.bricks.bricks.empty()) {
       for (const Brick& b : r.bricks.bricks) stats_.voxels += uint64_t(b.count());
@@ -326,25 +351,26 @@ VoxelizeStats run_job(const std::vector<Pass>& passes, const Grid& grid, const V
   const int threads =
       job.threads > 0 ? job.threads : int(std::max(1u, std::thread::hardware_concurrency()));
   // Fixed costs first, so an impossible job is refused before anything large is allocated.
-  const uint64_t fixed = fixed_cost(passes, engines, threads, job.tile_size);
+  for (const Pass& pass : passes) check_index_limits(pass.part);
+  const uint64_t fixed = fixed_cost(passes, threads, job.tile_size);
   if (fixed > job.memory_budget)
     throw Error(StatusCode::kResourceExhausted,
                 "memory_budget: " + std::to_string(job.memory_budget >> 20) +
                     " MiB is less than the job's fixed cost of about " +
                     std::to_string(fixed >> 20) + " MiB");
-  const uint64_t left = job.memory_budget - fixed;
+  MemoryLedger ledger(job.memory_budget - fixed);
 
   VoxelizeStats stats;
   stats.engine_used = engines.front().kind;
   tbb::task_arena arena(threads);
   arena.execute([&] {
     const std::vector<std::unique_ptr<PassSetup>> setups =
-        set_up(passes, engines, grid, job.tile_size, left);
+        set_up(passes, engines, grid, job, ledger);
     stats.setup_seconds = seconds_since(t0);
     TileStream stream = stream_of(setups);
-    const size_t total = stream.count();
+    const size_t total = stream.count(job.cancel);
     std::atomic<size_t> skipped{0};
-    Delivery delivery(job, sink, stats, total, left, skipped);
+    Delivery delivery(job, sink, stats, total, ledger.left(), skipped);
     run_tiles(stream, setups, grid, job, threads, delivery, skipped);
     stats.tiles = total - skipped.load();
   });

@@ -9,55 +9,60 @@
 #include <cmath>
 
 #include "geometry/curve_cubics.h"
+#include "pipeline/saturating.h"
 
 namespace topovox::detail {
 
 namespace {
 
 // The meshes' vertices in lattice space (instances transformed in double first), their
-// triangles and quads on the shared vertex array. Returns the largest |coordinate|.
+// triangles and quads on the shared vertex array. Returns the largest |coordinate|. Parallel over
+// every vertex of every placement at once, so a million small instances cost what one big mesh
+// of as many vertices does; checks `cancel` per chunk.
 double add_meshes(const std::vector<MeshPlacement>& part_meshes, const Grid& grid,
-                  LatticeGeometry& g) {
-  size_t verts = 0, tris = 0, quads = 0;
-  for (const MeshPlacement& mp : part_meshes) {
-    verts += mp.mesh->positions.size();
-    tris += mp.mesh->triangles.size();
-    quads += mp.mesh->quads.size();
+                  LatticeGeometry& g, const CancelToken* cancel) {
+  // first[i]: the first vertex of placement i in the shared array.
+  std::vector<size_t> first(part_meshes.size() + 1, 0);
+  size_t tris = 0, quads = 0;
+  for (size_t i = 0; i < part_meshes.size(); ++i) {
+    const Mesh& m = *part_meshes[i].mesh;
+    first[i + 1] = first[i] + m.vertex_count();
+    tris += m.triangles.size();
+    quads += m.quads.size();
   }
-  g.positions.resize(verts);
-  g.exact.resize(verts);
+  const size_t verts = first.back();
+  g.positions.resize(3 * verts);
+  g.exact.resize(3 * verts);
   g.triangles.reserve(tris);
   g.quads.reserve(quads);
-  size_t base = 0;
-  double max_coordinate = 0;
-  for (const MeshPlacement& mp : part_meshes) {
-    const Mesh& m = *mp.mesh;
-    const Affine* T = mp.transform;
-    const size_t n = m.positions.size();
-    float* dst = g.positions.data() + base;
-    double* exact = g.exact.data() + base;
-    max_coordinate = std::max(max_coordinate,
-                              tbb::parallel_reduce(
-                                  tbb::blocked_range<size_t>(0, n / 3, 1 << 14), 0.0,
-                                  [&](const auto& r, double mx) {
-                                    for (size_t v = r.begin(); v < r.end(); ++v) {
-                                      // Instances: the transform in double, then as
-                                      // Grid::lattice_from_world, bit for bit.
-                                      const Vec3d w = T ? T->apply(m.vertex(v)) : m.vertex(v);
-                                      for (int a = 0; a < 3; ++a) {
-                                        const double l = (w[a] - grid.origin[a]) / grid.voxel_size;
-                                        exact[3 * v + a] = l;
-                                        dst[3 * v + a] = float(l);
-                                        mx = std::max(mx, std::fabs(l));
-                                      }
-                                    }
-                                    return mx;
-                                  },
-                                  [](double x, double y) { return std::max(x, y); }));
-    const uint32_t offset = uint32_t(base / 3);
-    for (uint32_t i : m.triangles) g.triangles.push_back(i + offset);
-    for (uint32_t i : m.quads) g.quads.push_back(i + offset);
-    base += n;
+  const double max_coordinate = tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, verts, 1 << 14), 0.0,
+      [&](const auto& r, double mx) {
+        if (cancel) cancel->check();
+        // The placement holding vertex r.begin(), then on through the placements of the chunk.
+        size_t i = size_t(std::upper_bound(first.begin(), first.end(), r.begin()) - first.begin()) - 1;
+        for (size_t v = r.begin(); v < r.end(); ++v) {
+          while (v >= first[i + 1]) ++i;
+          const Mesh& m = *part_meshes[i].mesh;
+          const Affine* T = part_meshes[i].transform;
+          // Instances: the transform in double, then as Grid::lattice_from_world, bit for bit.
+          const Vec3d w = T ? T->apply(m.vertex(v - first[i])) : m.vertex(v - first[i]);
+          for (int a = 0; a < 3; ++a) {
+            const double l = (w[a] - grid.origin[a]) / grid.voxel_size;
+            g.exact[3 * v + size_t(a)] = l;
+            g.positions[3 * v + size_t(a)] = float(l);
+            mx = std::max(mx, std::fabs(l));
+          }
+        }
+        return mx;
+      },
+      [](double x, double y) { return std::max(x, y); });
+  for (size_t i = 0; i < part_meshes.size(); ++i) {
+    if (cancel && (i & 4095) == 0) cancel->check();
+    const Mesh& m = *part_meshes[i].mesh;
+    const uint32_t offset = uint32_t(first[i]);
+    for (uint32_t v : m.triangles) g.triangles.push_back(v + offset);
+    for (uint32_t v : m.quads) g.quads.push_back(v + offset);
   }
   return max_coordinate;
 }
@@ -154,15 +159,20 @@ LatticeEmbreeOnly tube(const Curves& c, const Grid& grid) {
 
 }  // namespace
 
-LatticeGeometry to_lattice(const ScenePart& part, const Grid& grid) {
+LatticeGeometry to_lattice(const ScenePart& part, const Grid& grid, const CancelToken* cancel) {
   LatticeGeometry g;
   g.origin = grid.origin;
   g.voxel_size = grid.voxel_size;
-  double max_coordinate = add_meshes(part.meshes, grid, g);
-  for (const Primitive* p : part.shapes)
+  double max_coordinate = add_meshes(part.meshes, grid, g, cancel);
+  for (const Primitive* p : part.shapes) {
+    if (cancel && (g.shapes.size() & 4095) == 0) cancel->check();
     max_coordinate = std::max(max_coordinate, add_shape(p, grid, g));
-  for (const Curves* c : part.centre_lines)
+  }
+  for (const Curves* c : part.centre_lines) {
+    if (cancel) cancel->check();
     max_coordinate = std::max(max_coordinate, add_centre_lines(*c, grid, g));
+  }
+  if (cancel) cancel->check();
   for (const SubdivisionMesh* m : part.subdivision)
     g.embree_only.push_back(subdivision_surface(*m, grid));
   for (const Curves* c : part.tubes) g.embree_only.push_back(tube(*c, grid));
@@ -171,6 +181,25 @@ LatticeGeometry to_lattice(const ScenePart& part, const Grid& grid) {
       max_coordinate = std::max({max_coordinate, std::fabs(e.lo[a]), std::fabs(e.hi[a])});
   g.max_coordinate = max_coordinate;
   return g;
+}
+
+uint64_t lattice_bytes(const ScenePart& part) {
+  uint64_t bytes = 0;
+  for (const MeshPlacement& m : part.meshes) {
+    // Double and float coordinates per vertex (and the placement's first vertex), the indices.
+    bytes = sat_add(bytes, sat_mul(m.mesh->vertex_count(), 3 * (sizeof(double) + sizeof(float))));
+    bytes = sat_add(bytes, sizeof(size_t) + sizeof(uint32_t) * (m.mesh->triangles.size() +
+                                                                m.mesh->quads.size()));
+  }
+  bytes = sat_add(bytes, sat_mul(part.shapes.size(), sizeof(LatticeShape)));
+  for (const Curves* c : part.centre_lines)
+    bytes = sat_add(bytes, sat_mul(c->segments.size(), sizeof(LatticeCurve)));
+  for (const Curves* c : part.tubes)
+    bytes = sat_add(bytes, sizeof(LatticeEmbreeOnly) +
+                               sizeof(float) * (c->points.size() + c->tangents.size()));
+  for (const SubdivisionMesh* m : part.subdivision)
+    bytes = sat_add(bytes, sizeof(LatticeEmbreeOnly) + sizeof(float) * m->positions.size());
+  return bytes;
 }
 
 }  // namespace topovox::detail

@@ -9,6 +9,7 @@
 
 #include "topovox/grid.h"
 #include "topovox/scene.h"
+#include "topovox/voxelize.h"
 
 namespace topovox::detail {
 
@@ -159,7 +160,11 @@ struct ScenePart {
 
 // The part in lattice space: meshes (instances transformed in double), shapes with their lattice
 // bounds, centre lines as lattice cubics, tubes and subdivision surfaces as Embree-only geometry.
-LatticeGeometry to_lattice(const ScenePart& part, const Grid& grid);
+// Checks `cancel` (may be null) as it goes. Holds lattice_bytes(part) bytes.
+LatticeGeometry to_lattice(const ScenePart& part, const Grid& grid, const CancelToken* cancel);
+
+// What to_lattice(part) allocates, from the part's sizes alone (saturating, never wrapping).
+uint64_t lattice_bytes(const ScenePart& part);
 
 // Closed lattice bounds of primitive p.
 inline void primitive_bounds(const LatticeGeometry& g, uint32_t p, double lo[3], double hi[3]) {

@@ -8,6 +8,7 @@
 
 #include "pipeline/lattice.h"
 #include "topovox/grid.h"
+#include "topovox/voxelize.h"
 
 namespace topovox::detail {
 
@@ -24,15 +25,21 @@ struct ColumnBins {
   std::vector<uint32_t> prims;       // ascending within a column
   // Index of column (ta, tb), or -1 when no primitive meets it.
   int64_t find(int32_t ta, int32_t tb) const;
+  uint64_t bytes() const;
 };
+
+// What a column holds beside its primitives: its coordinates, tile range and offset.
+inline constexpr uint64_t kColumnBytes = 2 * sizeof(int32_t) + 2 * sizeof(int32_t) + sizeof(uint64_t);
 
 // The tiles of a solid pass: along z only, or (vote) along all three axes. A tile belongs to the
 // pass iff it lies between the first and last tile of some column that contains it. Tiles are
 // produced one layer (tile z) at a time, never as a dense list of the grid's tiles.
 class SolidTiles {
  public:
-  // Checks the binning's memory against `budget` (Error kResourceExhausted).
-  SolidTiles(const LatticeGeometry& g, const Grid& grid, int tile_size, bool vote, uint64_t budget);
+  // Checks the binning's memory against `budget` before allocating it (Error
+  // kResourceExhausted), and `cancel` (may be null) as it goes.
+  SolidTiles(const LatticeGeometry& g, const Grid& grid, int tile_size, bool vote, uint64_t budget,
+             const CancelToken* cancel);
   int32_t layers() const { return layers_; }
   // Appends the pass's tiles of layer z, sorted by y, then x, without duplicates.
   void layer(int32_t z, std::vector<std::array<int32_t, 3>>& out) const;

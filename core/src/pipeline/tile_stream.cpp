@@ -77,11 +77,14 @@ bool TileStream::next(TileRef& ref) {
   return true;
 }
 
-size_t TileStream::count() const {
+size_t TileStream::count(const CancelToken* cancel) const {
   TileStream walk = *this;
   TileRef ref;
   size_t n = 0;
-  while (walk.next(ref)) ++n;
+  while (walk.next(ref)) {
+    ++n;
+    if (cancel && (n & 0xFFFF) == 0) cancel->check();
+  }
   return n;
 }
 

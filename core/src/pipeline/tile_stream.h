@@ -10,6 +10,7 @@
 
 #include "pipeline/solid_columns.h"
 #include "pipeline/tiling.h"
+#include "topovox/voxelize.h"
 
 namespace topovox::detail {
 
@@ -60,8 +61,9 @@ class TileStream {
   explicit TileStream(std::vector<PassTileCursor> passes) : passes_(std::move(passes)) {}
   // The next tile and every pass's share of it; false at the end.
   bool next(TileRef& ref);
-  // How many tiles the stream holds (it walks a copy of the stream).
-  size_t count() const;
+  // How many tiles the stream holds (it walks a copy of the stream, checking `cancel`, which may
+  // be null).
+  size_t count(const CancelToken* cancel) const;
 
  private:
   std::vector<PassTileCursor> passes_;

@@ -1,90 +1,97 @@
-// Binning of primitives into the tiles their bounds meet, and the job of one tile.
+// Binning of primitives into the tiles they meet, and the job of one tile. The pairs are counted
+// before anything is allocated for them, so a job whose binning cannot fit is refused first.
+#include "pipeline/tiling.h"
+
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <atomic>
-#include <cmath>
+#include <string>
 
-#include "pipeline/tiling.h"
+#include "pipeline/saturating.h"
 
 namespace topovox::detail {
 
 namespace {
 
-struct TileRange {
-  int32_t lo[3], hi[3];
-  bool empty;
-};
+constexpr size_t kGrain = 1024;  // primitives per parallel chunk (and per cancellation check)
 
-TileRange tile_range(const LatticeGeometry& g, uint32_t p, const int64_t tiles[3], int tile_size) {
-  double lo[3], hi[3];
-  primitive_bounds(g, p, lo, hi);
-  TileRange r{};
-  r.empty = false;
-  for (int a = 0; a < 3; ++a) {
-    const double l = std::floor((double(lo[a]) - kBinMargin) / tile_size);
-    const double h = std::floor((double(hi[a]) + kBinMargin) / tile_size);
-    if (h < 0 || l >= double(tiles[a])) r.empty = true;
-    r.lo[a] = int32_t(std::clamp(l, 0.0, double(tiles[a] - 1)));
-    r.hi[a] = int32_t(std::clamp(h, 0.0, double(tiles[a] - 1)));
-  }
-  return r;
+// Calls visit for every tile of primitive p, checking `cancel` every 2^16 tiles (a primitive
+// across a huge grid meets millions).
+template <typename F>
+void primitive_tiles(const LatticeGeometry& g, uint32_t p, const TileLattice& tl,
+                     const CancelToken* cancel, F&& visit) {
+  uint64_t n = 0;
+  for_each_primitive_tile(g, p, tl, [&](int32_t x, int32_t y, int32_t z) {
+    if (cancel && (++n & 0xFFFF) == 0) cancel->check();
+    visit(x, y, z);
+  });
 }
 
 uint64_t tile_key(int32_t x, int32_t y, int32_t z) {
   return uint64_t(z) << 42 | uint64_t(y) << 21 | uint64_t(x);
 }
 
-// Calls f(x, y, z) for every tile of the range, z-y-x (none when it is empty).
-template <typename F>
-void for_each_tile(const TileRange& t, F&& f) {
-  if (t.empty) return;
-  for (int32_t z = t.lo[2]; z <= t.hi[2]; ++z)
-    for (int32_t y = t.lo[1]; y <= t.hi[1]; ++y)
-      for (int32_t x = t.lo[0]; x <= t.hi[0]; ++x) f(x, y, z);
-}
+// Thrown by the counting to stop as soon as the count passes its cap.
+struct OverCap {};
 
-uint64_t tile_count(const TileRange& t) {
-  return t.empty ? 0
-                 : uint64_t(t.hi[0] - t.lo[0] + 1) * uint64_t(t.hi[1] - t.lo[1] + 1) *
-                       uint64_t(t.hi[2] - t.lo[2] + 1);
-}
-
-// The grid in tiles.
-struct TileLattice {
-  int64_t tiles[3];
-  int tile_size;
-  uint64_t total() const { return uint64_t(tiles[0]) * uint64_t(tiles[1]) * uint64_t(tiles[2]); }
-  uint64_t index(int32_t x, int32_t y, int32_t z) const {
-    return (uint64_t(z) * uint64_t(tiles[1]) + uint64_t(y)) * uint64_t(tiles[0]) + uint64_t(x);
-  }
-};
-
-// How many (tile, primitive) pairs the binning holds, so its memory is checked before it is taken.
-uint64_t count_pairs(const LatticeGeometry& g, const TileLattice& tl) {
+// How many (tile, primitive) pairs the binning holds, counted without allocating; the count
+// stops early (returning more than `cap`) once it passes `cap`, even inside one primitive.
+uint64_t count_pairs(const LatticeGeometry& g, const TileLattice& tl, uint64_t cap,
+                     const CancelToken* cancel) {
   const size_t n = g.primitive_count();
-  std::vector<uint32_t> counts(n);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
-    for (size_t p = r.begin(); p < r.end(); ++p)
-      counts[p] = uint32_t(tile_count(tile_range(g, uint32_t(p), tl.tiles, tl.tile_size)));
-  });
-  uint64_t pairs = 0;
-  for (uint32_t c : counts) pairs += c;
-  return pairs;
+  // A lower bound first, in constant time per primitive: a surely impossible job is refused
+  // without walking its tiles.
+  const uint64_t lower = tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, n, kGrain), uint64_t{0},
+      [&](const auto& r, uint64_t sum) {
+        if (cancel) cancel->check();
+        for (size_t p = r.begin(); p < r.end(); ++p)
+          sum = sat_add(sum, primitive_tile_lower_bound(g, uint32_t(p), tl));
+        return sum;
+      },
+      sat_add);
+  if (lower > cap) return lower;
+  std::atomic<uint64_t> total{0};
+  try {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, kGrain), [&](const auto& r) {
+      if (cancel) cancel->check();
+      uint64_t pairs = 0;
+      for (size_t p = r.begin(); p < r.end(); ++p)
+        primitive_tiles(g, uint32_t(p), tl, cancel, [&](int32_t, int32_t, int32_t) {
+          // Checked every 2^16 pairs against what the other chunks have counted so far.
+          if ((++pairs & 0xFFFF) == 0 && total.load(std::memory_order_relaxed) + pairs > cap)
+            throw OverCap{};
+        });
+      if (total.fetch_add(pairs, std::memory_order_relaxed) + pairs > cap) throw OverCap{};
+    });
+  } catch (const OverCap&) {
+    return sat_add(cap, 1);
+  }
+  return total.load();
 }
 
 // A dense per-tile table (a counting sort), for grids with few enough tiles.
-TileBins dense_bins(const LatticeGeometry& g, const TileLattice& tl, uint64_t pairs) {
+uint64_t dense_bytes(const TileLattice& tl, uint64_t pairs) {
+  const uint64_t tiles = tl.total();
+  return sat_add(sat_add(sat_mul(tiles, 12), sat_mul(std::min(tiles, pairs), 20)),
+                 sat_mul(pairs, 4));
+}
+
+TileBins dense_bins(const LatticeGeometry& g, const TileLattice& tl, uint64_t pairs,
+                    const CancelToken* cancel) {
   const size_t n = g.primitive_count();
   TileBins bins;
   std::vector<std::atomic<uint32_t>> per_tile(tl.total());
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, kGrain), [&](const auto& r) {
+    if (cancel) cancel->check();
     for (size_t p = r.begin(); p < r.end(); ++p)
-      for_each_tile(tile_range(g, uint32_t(p), tl.tiles, tl.tile_size),
-                    [&](int32_t x, int32_t y, int32_t z) {
-                      per_tile[tl.index(x, y, z)].fetch_add(1, std::memory_order_relaxed);
-                    });
+      primitive_tiles(g, uint32_t(p), tl, cancel, [&](int32_t x, int32_t y, int32_t z) {
+        per_tile[tl.index(x, y, z)].fetch_add(1, std::memory_order_relaxed);
+      });
   });
   std::vector<uint64_t> cursor(tl.total());
   uint64_t at = 0;
@@ -103,39 +110,56 @@ TileBins dense_bins(const LatticeGeometry& g, const TileLattice& tl, uint64_t pa
   per_tile = std::vector<std::atomic<uint32_t>>();
   bins.prims.resize(pairs);
   // Sequential fill keeps primitives ascending within each tile (deterministic order).
-  for (size_t p = 0; p < n; ++p)
-    for_each_tile(tile_range(g, uint32_t(p), tl.tiles, tl.tile_size),
-                  [&](int32_t x, int32_t y, int32_t z) {
-                    bins.prims[cursor[tl.index(x, y, z)]++] = uint32_t(p);
-                  });
+  for (size_t p = 0; p < n; ++p) {
+    if (cancel && (p & (kGrain - 1)) == 0) cancel->check();
+    primitive_tiles(g, uint32_t(p), tl, cancel, [&](int32_t x, int32_t y, int32_t z) {
+      bins.prims[cursor[tl.index(x, y, z)]++] = uint32_t(p);
+    });
+  }
   return bins;
 }
 
-// Sorted (tile key, primitive) pairs, for grids with too many tiles for a dense table.
-TileBins sparse_bins(const LatticeGeometry& g, const TileLattice& tl, uint64_t pairs) {
+// Sorted (tile key, primitive) pairs, for grids with too many tiles for a dense table. Peak: the
+// per-primitive offsets and the pairs, then the pairs with the bins made from them.
+struct Pair {
+  uint64_t key;
+  uint32_t prim;
+};
+
+uint64_t sparse_bytes(size_t primitives, uint64_t pairs) {
+  const uint64_t counting = sat_add(sat_mul(primitives + 1, 8), sat_mul(pairs, sizeof(Pair)));
+  const uint64_t sorted = sat_mul(pairs, sizeof(Pair) + sizeof(uint32_t) + 20);
+  return std::max(counting, sorted);
+}
+
+TileBins sparse_bins(const LatticeGeometry& g, const TileLattice& tl, uint64_t pairs,
+                     const CancelToken* cancel) {
   const size_t n = g.primitive_count();
   TileBins bins;
   std::vector<uint64_t> start(n + 1, 0);
-  for (size_t p = 0; p < n; ++p)
-    start[p + 1] = start[p] + tile_count(tile_range(g, uint32_t(p), tl.tiles, tl.tile_size));
-  struct Pair {
-    uint64_t key;
-    uint32_t prim;
-  };
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, kGrain), [&](const auto& r) {
+    if (cancel) cancel->check();
+    for (size_t p = r.begin(); p < r.end(); ++p)
+      primitive_tiles(g, uint32_t(p), tl, cancel,
+                      [&](int32_t, int32_t, int32_t) { ++start[p + 1]; });
+  });
+  for (size_t p = 0; p < n; ++p) start[p + 1] += start[p];
   std::vector<Pair> all(pairs);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, kGrain), [&](const auto& r) {
+    if (cancel) cancel->check();
     for (size_t p = r.begin(); p < r.end(); ++p) {
       uint64_t o = start[p];
-      for_each_tile(tile_range(g, uint32_t(p), tl.tiles, tl.tile_size),
-                    [&](int32_t x, int32_t y, int32_t z) {
-                      all[o++] = {tile_key(x, y, z), uint32_t(p)};
-                    });
+      primitive_tiles(g, uint32_t(p), tl, cancel, [&](int32_t x, int32_t y, int32_t z) {
+        all[o++] = {tile_key(x, y, z), uint32_t(p)};
+      });
     }
   });
   start = {};
+  if (cancel) cancel->check();
   tbb::parallel_sort(all.begin(), all.end(), [](const Pair& a, const Pair& b) {
     return a.key != b.key ? a.key < b.key : a.prim < b.prim;
   });
+  if (cancel) cancel->check();
   bins.prims.resize(pairs);
   for (uint64_t i = 0; i < pairs; ++i) {
     if (i == 0 || all[i].key != all[i - 1].key) {
@@ -152,23 +176,25 @@ TileBins sparse_bins(const LatticeGeometry& g, const TileLattice& tl, uint64_t p
 
 }  // namespace
 
-TileBins bin_primitives(const LatticeGeometry& g, const Grid& grid, int tile_size,
-                        uint64_t budget) {
-  const TileLattice tl{
-      {(grid.dims[0] + tile_size - 1) / tile_size, (grid.dims[1] + tile_size - 1) / tile_size,
-       (grid.dims[2] + tile_size - 1) / tile_size},
-      tile_size};
-  const uint64_t pairs = count_pairs(g, tl);
+TileBins bin_primitives(const LatticeGeometry& g, const Grid& grid, int tile_size, uint64_t budget,
+                        const CancelToken* cancel) {
+  const TileLattice tl = TileLattice::of(grid, tile_size);
+  // Every pair costs at least 4 bytes: counting stops once that is over the budget.
+  const uint64_t pairs = count_pairs(g, tl, budget / 4, cancel);
   // A dense per-tile table when the grid has few enough tiles (the usual case): counting sort.
   // Otherwise sort (tile key, primitive) pairs. Both give primitives in ascending order per tile.
   const bool dense = tl.total() <= (uint64_t(1) << 22);
-  const uint64_t bytes = dense ? pairs * sizeof(uint32_t) + tl.total() * 2 * sizeof(uint64_t)
-                               : pairs * (sizeof(uint64_t) + 2 * sizeof(uint32_t));
-  if (bytes > budget)
+  const uint64_t bytes =
+      dense ? dense_bytes(tl, pairs) : sparse_bytes(g.primitive_count(), pairs);
+  if (pairs > budget / 4 || bytes > budget) {
+    const std::string at_least = pairs > budget / 4 ? "at least " : "";
     throw Error(StatusCode::kResourceExhausted,
-                "memory_budget: binning " + std::to_string(pairs) + " primitive-tile pairs needs " +
-                    std::to_string(bytes >> 20) + " MiB; raise the budget or use larger tiles");
-  return dense ? dense_bins(g, tl, pairs) : sparse_bins(g, tl, pairs);
+                "memory_budget: binning " + at_least + std::to_string(pairs) +
+                    " primitive-tile pairs needs " + at_least + std::to_string(bytes >> 20) +
+                    " MiB, more than the " + std::to_string(budget >> 20) +
+                    " MiB left of the budget; raise the budget or use larger tiles");
+  }
+  return dense ? dense_bins(g, tl, pairs, cancel) : sparse_bins(g, tl, pairs, cancel);
 }
 
 TileJob tile_job(const std::array<int32_t, 3>& coord, const Grid& grid, int tile_size) {
@@ -186,6 +212,11 @@ TileJob TileBins::job(size_t t, const Grid& grid, int tile_size) const {
   job.primitives =
       std::span<const uint32_t>(prims.data() + offsets[t], offsets[t + 1] - offsets[t]);
   return job;
+}
+
+uint64_t TileBins::bytes() const {
+  return prims.size() * sizeof(uint32_t) +
+         tiles.size() * (sizeof(tiles[0]) + sizeof(offsets[0])) + sizeof(offsets[0]);
 }
 
 }  // namespace topovox::detail

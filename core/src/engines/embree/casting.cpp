@@ -112,6 +112,7 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
   ctx.engine = this;
   ctx.out = &out;
   ctx.prims = job.primitives;
+  ctx.cancel = cancel;
   if (target_ == Target::kFoam) {
     cast_foam(job, ctx, counters, cancel);
   } else if (short_rays_) {
@@ -181,7 +182,7 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
     any = true;
   }
   if (!any) return;
-  contacts_on_lines(job, f, ra, rb, *ctx.out);
+  contacts_on_lines(job, f, ra, rb, *ctx.out, cancel);
   ctx.family = &f;
   ctx.W0 = W0;
   ctx.short_rays = false;
@@ -206,6 +207,7 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
       if (!lanes) continue;
       counters.rays += uint64_t(lanes);
       rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
+      if (ctx.stopped) cancel->check();
     }
   }
 }
@@ -236,6 +238,7 @@ void EmbreeEngine::cast_short(const TileJob& job, HitContext& ctx, TileCounters&
     ctx.family = lane_family;
     counters.rays += uint64_t(lanes);
     rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
+    if (ctx.stopped) cancel->check();
     lanes = 0;
   };
   auto add_ray = [&](const LineFamily& f, int64_t ia, int64_t ib, int64_t W0, int64_t k,
@@ -290,6 +293,7 @@ void EmbreeEngine::cast_foam(const TileJob& job, HitContext& ctx, TileCounters& 
     for (int l = lanes; l < kPacket; ++l) valid[l] = 0;
     counters.rays += uint64_t(lanes);
     rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
+    if (ctx.stopped) cancel->check();
     lanes = 0;
   };
   for_each_candidate(cand, cancel, [&](const int64_t v[3]) {
@@ -411,6 +415,8 @@ void shape_intersect(const RTCIntersectFunctionNArguments* args) {
 void filter_hits(const RTCFilterFunctionNArguments* args) {
   auto* ctx = reinterpret_cast<HitContext*>(args->context);
   const unsigned N = args->N;
+  // Cancelled: the hits are accepted unrecorded, so that the rays end and the caster throws.
+  if (ctx->poll()) return;
   for (unsigned i = 0; i < N; ++i) {
     if (args->valid[i] == 0) continue;
     args->valid[i] = 0;  // reject, so that traversal goes on and delivers every hit
@@ -441,8 +447,9 @@ namespace topovox::detail {
 
 std::unique_ptr<TileEngine> make_embree_engine(const LatticeGeometry& g, Target target,
                                                uint64_t foam_seed, RayMode rays,
-                                               uint64_t memory_budget) {
-  return std::make_unique<embree::EmbreeEngine>(g, target, foam_seed, rays, memory_budget);
+                                               uint64_t memory_budget, const CancelToken* cancel) {
+  return std::make_unique<embree::EmbreeEngine>(g, target, foam_seed, rays, memory_budget,
+                                                cancel);
 }
 
 }  // namespace topovox::detail

@@ -58,6 +58,15 @@ struct HitContext {
   double shape_w[kPacket];
   Vec3d shape_n[kPacket];
   uint64_t hits = 0;
+  // Cancellation inside a packet: the callbacks cannot throw through Embree, so they poll the
+  // token every few hundred hits, stop working once it fires (accepting hits, so that the rays
+  // end), and the caster throws after the packet.
+  const CancelToken* cancel = nullptr;
+  bool stopped = false;
+  bool poll() {
+    if (cancel && !stopped && (hits & 255) == 0) stopped = cancel->stop_requested();
+    return stopped;
+  }
 };
 
 // What the BVH build may still allocate (Embree's memory monitor draws on it).
@@ -78,13 +87,16 @@ void shape_intersect(const RTCIntersectFunctionNArguments* args);
 
 class EmbreeEngine final : public TileEngine {
  public:
-  // Builds the BVH of every primitive of `g` within `budget` bytes (kResourceExhausted).
+  // Builds the BVH of every primitive of `g` within `budget` bytes (kResourceExhausted, through
+  // Embree's memory monitor), stopping when `cancel` (may be null) fires (its error, through
+  // Embree's build progress monitor).
   EmbreeEngine(const LatticeGeometry& g, Target target, uint64_t foam_seed, RayMode rays,
-               uint64_t budget);
+               uint64_t budget, const CancelToken* cancel);
   ~EmbreeEngine() override;
 
   void process(const TileJob& job, TileGrid& out, TileCounters& counters,
                const CancelToken* cancel) const override;
+  uint64_t bytes() const override;
 
   const LatticeGeometry& geometry() const { return g_; }
   bool float_geom(unsigned id) const { return id < float_geoms_.size() && float_geoms_[id]; }
@@ -111,7 +123,7 @@ class EmbreeEngine final : public TileEngine {
  private:
   // --- the scene (scene_build.cpp) ------------------------------------------------------------
 
-  void new_device(uint64_t budget);
+  void new_device(uint64_t budget, const CancelToken* cancel);
   // Triangles or quads: one Embree geometry sharing the lattice's float vertices.
   void add_mesh(RTCGeometryType type, const std::vector<uint32_t>& indices, int per_primitive,
                 RTCFormat format);
@@ -138,8 +150,9 @@ class EmbreeEngine final : public TileEngine {
 
   // The pieces that the primitives around point H (of the line P + s*D) give the line under the
   // perturbation: each primitive the shifted line crosses owns its crossing.
+  // Polls `cancel` (may be null) every few hundred primitives: once it fires, returns what it has.
   PieceRange owners_near(std::span<const uint32_t> prims, const double P[3], const double D[3],
-                         int64_t W0, const double H[3]) const;
+                         int64_t W0, const double H[3], const CancelToken* cancel) const;
 
   // A line exactly through a mesh vertex or along no more than a point of a mesh edge: the float
   // tracer may report none of the triangles there (Embree breaks such ties its own way, and a
@@ -147,8 +160,9 @@ class EmbreeEngine final : public TileEngine {
   // one of the tile's lines of family f passes exactly (or within rounding) through a primitive's
   // vertex or edge is settled here directly by the perturbed owner test, which is exact and
   // idempotent: a candidate that is not a real contact only re-marks the true owners' voxels.
+  // Checks `cancel` (may be null) every few hundred primitives.
   void contacts_on_lines(const TileJob& job, const LineFamily& f, const LineRange& ra,
-                         const LineRange& rb, TileGrid& out) const;
+                         const LineRange& rb, TileGrid& out, const CancelToken* cancel) const;
 
   // Whether the segment of the lane meets the hit primitive, settled on the exact geometry: the
   // crossing's parameter along the segment, inclusive at both ends (a hit exactly at the shared
@@ -182,6 +196,8 @@ class EmbreeEngine final : public TileEngine {
   Target target_;
   FoamPoints foam_;
   DeviceBudget budget_;
+  int64_t budget_start_ = 0;
+  const CancelToken* build_cancel_ = nullptr;
   std::string error_;
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;

@@ -24,6 +24,12 @@ bool memory_monitor(void* user, ssize_t bytes, bool /*post*/) {
   return true;
 }
 
+// Embree's build progress monitor: returning false cancels the build (RTC_ERROR_CANCELLED).
+bool build_progress(void* user, double /*fraction*/) {
+  const auto* cancel = static_cast<const CancelToken*>(user);
+  return !cancel->stop_requested();
+}
+
 void error_callback(void* user, RTCError code, const char* message) {
   auto* last = static_cast<std::string*>(user);
   if (last->empty()) *last = "Embree error " + std::to_string(int(code)) + ": " + message;
@@ -52,13 +58,14 @@ std::vector<float> edge_levels(const SubdivisionMesh& m, const std::vector<float
 }  // namespace
 
 EmbreeEngine::EmbreeEngine(const LatticeGeometry& g, Target target, uint64_t foam_seed,
-                           RayMode rays, uint64_t budget)
+                           RayMode rays, uint64_t budget, const CancelToken* cancel)
     : g_(g),
       families_(line_families(target)),
       short_rays_(rays == RayMode::kShort),
       target_(target),
-      foam_(foam_seed) {
-  new_device(budget);
+      foam_(foam_seed),
+      build_cancel_(cancel) {
+  new_device(budget, cancel);
   add_mesh(RTC_GEOMETRY_TYPE_TRIANGLE, g.triangles, 3, RTC_FORMAT_UINT3);
   add_mesh(RTC_GEOMETRY_TYPE_QUAD, g.quads, 4, RTC_FORMAT_UINT4);
   for (const LatticeEmbreeOnly& e : g.embree_only) add_embree_only(e);
@@ -72,13 +79,19 @@ EmbreeEngine::~EmbreeEngine() {
   if (device_) rtcReleaseDevice(device_);
 }
 
-void EmbreeEngine::new_device(uint64_t budget) {
-  budget_.remaining = int64_t(std::min<uint64_t>(budget, uint64_t(1) << 62));
+uint64_t EmbreeEngine::bytes() const {
+  return uint64_t(std::max<int64_t>(0, budget_start_ - budget_.remaining.load()));
+}
+
+void EmbreeEngine::new_device(uint64_t budget, const CancelToken* cancel) {
+  budget_start_ = int64_t(std::min<uint64_t>(budget, uint64_t(1) << 62));
+  budget_.remaining = budget_start_;
   device_ = rtcNewDevice("verbose=0");
   if (!device_) throw Error(StatusCode::kInternal, "Embree: could not create a device");
   rtcSetDeviceErrorFunction(device_, error_callback, &error_);
   rtcSetDeviceMemoryMonitorFunction(device_, memory_monitor, &budget_);
   scene_ = rtcNewScene(device_);
+  if (cancel) rtcSetSceneProgressMonitorFunction(scene_, build_progress, const_cast<CancelToken*>(cancel));
   rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
 }
@@ -195,13 +208,15 @@ void EmbreeEngine::fill_buffer(RTCGeometry geom, RTCBufferType type, unsigned sl
 }
 
 void EmbreeEngine::fail_build() {
-  const bool oom =
-      budget_.remaining.load() < 0 || rtcGetDeviceError(device_) == RTC_ERROR_OUT_OF_MEMORY;
+  const RTCError code = rtcGetDeviceError(device_);
+  const bool oom = budget_.remaining.load() < 0 || code == RTC_ERROR_OUT_OF_MEMORY;
   const std::string msg = error_.empty() ? std::string("Embree could not build the BVH") : error_;
   if (scene_) rtcReleaseScene(scene_);
   rtcReleaseDevice(device_);
   scene_ = nullptr;
   device_ = nullptr;
+  // A build cancelled by the progress monitor: the token's own error (cancelled, or deadline).
+  if (build_cancel_) build_cancel_->check();
   if (oom || msg.find("out of memory") != std::string::npos)
     throw Error(StatusCode::kResourceExhausted,
                 "memory_budget: the BVH does not fit (" + msg + ")");

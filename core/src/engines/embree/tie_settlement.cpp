@@ -145,18 +145,22 @@ PieceRange EmbreeEngine::exact_pieces(const HitContext& ctx, int lane, unsigned 
   // primitives around the point (or, grazing, none or two). Ask each of the tile's primitives
   // near it exactly, since the float tracer need not have reported the owner.
   const double H[3] = {P[0] + s * D[0], P[1] + s * D[1], P[2] + s * D[2]};
-  return owners_near(ctx.prims, P, D, ctx.W0, H);
+  return owners_near(ctx.prims, P, D, ctx.W0, H, ctx.cancel);
 }
 
 // The pieces that the primitives around point H (of the line P + s*D) give the line under the
 // perturbation: each primitive the shifted line crosses owns its crossing.
 PieceRange EmbreeEngine::owners_near(std::span<const uint32_t> prims, const double P[3],
-                                     const double D[3], int64_t W0, const double H[3]) const {
+                                     const double D[3], int64_t W0, const double H[3],
+                                     const CancelToken* cancel) const {
   const double sH = ((H[0] - P[0]) * D[0] + (H[1] - P[1]) * D[1] + (H[2] - P[2]) * D[2]) /
                     (D[0] * D[0] + D[1] * D[1] + D[2] * D[2]);
   PieceRange out{0, -1};
+  size_t asked = 0;
   for (uint32_t q : prims) {
     if (!g_.is_mesh(q)) break;  // a tile's primitives ascend: the meshes come first
+    // Cancelled: the caller throws once it is out of Embree's callbacks.
+    if (cancel && (++asked & 255) == 0 && cancel->stop_requested()) break;
     double lo[3], hi[3];
     primitive_bounds(g_, q, lo, hi);
     bool near = true;
@@ -187,7 +191,8 @@ PieceRange EmbreeEngine::owners_near(std::span<const uint32_t> prims, const doub
 // vertex or edge is settled here directly by the perturbed owner test, which is exact and
 // idempotent: a candidate that is not a real contact only re-marks the true owners' voxels.
 void EmbreeEngine::contacts_on_lines(const TileJob& job, const LineFamily& f, const LineRange& ra,
-                                     const LineRange& rb, TileGrid& out) const {
+                                     const LineRange& rb, TileGrid& out,
+                                     const CancelToken* cancel) const {
   const int64_t W0 = job.origin[f.w];
   const double wlo = double(W0) - 1, whi = double(W0 + job.size[f.w]) + 1;
   const double offa = f.offset(f.a), offb = f.offset(f.b);
@@ -206,15 +211,17 @@ void EmbreeEngine::contacts_on_lines(const TileJob& job, const LineFamily& f, co
     if (f.stride == 2 && ((ia | ib) & 1)) return;
     double P[3];
     f.point(ia, ib, W0, P);
-    mark_pieces(out, f, ia, ib, W0, owners_near(job.primitives, P, D, W0, H));
+    mark_pieces(out, f, ia, ib, W0, owners_near(job.primitives, P, D, W0, H, cancel));
   };
   auto near_int = [](double x, int64_t& i) {
     const double r = std::nearbyint(x);
     i = int64_t(r);
     return std::fabs(x - r) <= 1e-9 * (1 + std::fabs(x));
   };
+  size_t done = 0;
   for (uint32_t p : job.primitives) {
     if (!g_.is_mesh(p)) break;  // a tile's primitives ascend: the meshes come first
+    if (cancel && (++done & 255) == 0) cancel->check();
     uint32_t tri[2][3];
     const int nt = primitive_triangles(g_, p, tri);
     for (int t = 0; t < nt; ++t)
@@ -233,8 +240,14 @@ void EmbreeEngine::contacts_on_lines(const TileJob& job, const LineFamily& f, co
         const double lo = std::min(along_a ? q0[0] : q0[1], along_a ? q1[0] : q1[1]);
         const double hi = std::max(along_a ? q0[0] : q0[1], along_a ? q1[0] : q1[1]);
         const double off_major = along_a ? offa : offb, off_minor = along_a ? offb : offa;
-        const int64_t first = int64_t(std::ceil(lo - off_major - 1e-9 * (1 + std::fabs(lo))));
-        const int64_t last = int64_t(std::floor(hi - off_major + 1e-9 * (1 + std::fabs(hi))));
+        // Only the tile's lines: an edge may reach far past the tile (settle() ignores the rest).
+        const double major_first = double(along_a ? ra.first : rb.first);
+        const double major_last = double(along_a ? a_last : b_last);
+        const double fl = std::ceil(lo - off_major - 1e-9 * (1 + std::fabs(lo)));
+        const double la = std::floor(hi - off_major + 1e-9 * (1 + std::fabs(hi)));
+        if (!(fl <= major_last && la >= major_first)) continue;
+        const int64_t first = int64_t(std::max(fl, major_first));
+        const int64_t last = int64_t(std::min(la, major_last));
         for (int64_t m = first; m <= last; ++m) {
           const double x = double(m) + off_major;
           const double u = (x - (along_a ? q0[0] : q0[1])) / (along_a ? dx : dy);

@@ -60,8 +60,9 @@ bool near_end(double x, const Extent& e) {
 // axes of the projection.
 class CrosshairTriangle {
  public:
-  CrosshairTriangle(const LatticeGeometry& g, uint32_t p, const TileJob& job, TileGrid& tile_grid)
-      : out(tile_grid) {
+  CrosshairTriangle(const LatticeGeometry& g, uint32_t p, const TileJob& job, TileGrid& tile_grid,
+                    uint64_t& lines_visited)
+      : out(tile_grid), lines(lines_visited) {
     const uint32_t* t = g.triangle(p);
     P0 = g.vertex(t[0]), P1 = g.vertex(t[1]), P2 = g.vertex(t[2]);
     const double e1[3] = {P1[0] - P0[0], P1[1] - P0[1], P1[2] - P0[2]};
@@ -81,23 +82,29 @@ class CrosshairTriangle {
     dir_u[u] = dir_v[v] = dir_w[w] = 1;
     U0 = job.origin[u], U1 = U0 + job.size[u];
     V0 = job.origin[v], V1 = V0 + job.size[v];
+    W0 = job.origin[w], W1 = W0 + job.size[w];
   }
   // Zero area: met by no target under the perturbation.
   bool degenerate() const { return n[w] == 0; }
 
-  // Rows: pixel centres (the arm along w) and the u-arms at the row's end pixels.
-  void rows() const {
+  // Rows: pixel centres (the arm along w) and the u-arms at the row's end pixels. Checks `cancel`
+  // (may be null) every 16 rows: one big triangle can cross every line of a tile.
+  void rows(const CancelToken* cancel) const {
     int64_t b0, b1;
     centre_range(vs, V0, V1, b0, b1);
     for (int64_t b = b0; b <= b1; ++b) {
+      if (cancel && ((b - b0) & 15) == 15) cancel->check();
       const double vc = double(b) + 0.5;
       const Extent e = line_extent(us, vs, vc);
       if (!e.ok) continue;
       const double w_row = (d - n[v] * vc) / n[w];
       const bool edge_on_row = edge_on(vs, vc);
-      const int64_t a0 = std::max<int64_t>(U0, int64_t(std::ceil(e.lo - 0.5)));
-      const int64_t a1 = std::min<int64_t>(U1 - 1, int64_t(std::floor(e.hi - 0.5)));
-      for (int64_t a = a0; a <= a1; ++a) covered_pixel(a, b, e, w_row, edge_on_row);
+      double lo = std::max(double(U0), e.lo - 0.5), hi = std::min(double(U1 - 1), e.hi - 0.5);
+      depth_window(w_row, gu, lo, hi);
+      if (lo <= hi) {
+        const int64_t a0 = int64_t(std::ceil(lo)), a1 = int64_t(std::floor(hi));
+        for (int64_t a = a0; a <= a1; ++a) covered_pixel(a, b, e, w_row, edge_on_row);
+      }
       end_pixel_arms(u, e, U0, U1, w_row, gu, edge_on_row, dir_u, b);
     }
   }
@@ -115,6 +122,23 @@ class CrosshairTriangle {
   }
 
  private:
+  // Narrows pixel indices [lo, hi] of a row (centres at i + 1/2, depth w_at0 + g * (i + 1/2))
+  // to those whose depth is within two voxels of the tile's range along w: a pixel further out
+  // marks nothing in the tile, even through its in-plane arms (|g| <= 1 along the dominant
+  // axis). Without it every tile of a column would visit every pixel of the column.
+  void depth_window(double w_at0, double g, double& lo, double& hi) const {
+    const double wl = double(W0) - 2, wh = double(W1) + 2;
+    if (g == 0) {
+      if (w_at0 < wl || w_at0 > wh) lo = 1, hi = 0;
+      return;
+    }
+    double a = (wl - w_at0) / g - 0.5, b = (wh - w_at0) / g - 0.5;
+    if (a > b) std::swap(a, b);
+    const double slack = kEps * (1 + std::fabs(a) + std::fabs(b));
+    lo = std::max(lo, a - slack - 1);
+    hi = std::min(hi, b + slack + 1);
+  }
+
   // The pixels [first, last] of the tile's range [lo, hi) whose centre i + 1/2 may lie within the
   // vertices' coordinates c (padded by a relative kEps).
   static void centre_range(const double c[3], int64_t lo, int64_t hi, int64_t& first,
@@ -155,6 +179,7 @@ class CrosshairTriangle {
     const double vc = double(b) + 0.5;
     const double uc = double(a) + 0.5;
     const double wd = w_row + gu * uc;
+    ++lines;
     const int64_t kf = fast_floor(wd);
     const double frac = wd - double(kf);
     const double tol = tie_tolerance(wd);
@@ -210,9 +235,13 @@ class CrosshairTriangle {
     const double wl = w_at0 + g * sl, wr = w_at0 + g * sr;
     const double wmin = std::min(wl, wr), wmax = std::max(wl, wr);
     const double slack = kEps * (1 + std::fabs(wmax));
-    const int64_t c0 = int64_t(std::ceil(wmin - 0.5 - slack));
-    const int64_t c1 = int64_t(std::floor(wmax - 0.5 + slack));
+    // Only arms in the tile's layers (c is the voxel index along w): the rest mark nothing here.
+    const double first = std::max(std::ceil(wmin - 0.5 - slack), double(W0));
+    const double last = std::min(std::floor(wmax - 0.5 + slack), double(W1 - 1));
+    if (!(first <= last)) return;
+    const int64_t c0 = int64_t(first), c1 = int64_t(last);
     for (int64_t c = c0; c <= c1; ++c) {
+      ++lines;
       double P[3];
       P[along] = 0, P[other] = double(cross) + 0.5, P[w] = double(c) + 0.5;
       // Where the arm line meets the plane, from the plane equation (exact on lattice input).
@@ -230,6 +259,7 @@ class CrosshairTriangle {
   }
 
   TileGrid& out;
+  uint64_t& lines;  // TileCounters::lines
   std::array<double, 3> P0, P1, P2;
   double n[3];
   int w, u = 0, v = 0;
@@ -237,21 +267,22 @@ class CrosshairTriangle {
   double d = 0;                   // the plane n . x = d
   double gu = 0, gv = 0;          // depth slopes along u and v
   double dir_u[3] = {0, 0, 0}, dir_v[3] = {0, 0, 0}, dir_w[3] = {0, 0, 0};
-  int64_t U0 = 0, U1 = 0, V0 = 0, V1 = 0;  // the tile's voxel ranges [U0, U1), [V0, V1)
+  // The tile's voxel ranges [U0, U1), [V0, V1), [W0, W1).
+  int64_t U0 = 0, U1 = 0, V0 = 0, V1 = 0, W0 = 0, W1 = 0;
 };
 
 class CrosshairProjectionEngine final : public TileEngine {
  public:
   explicit CrosshairProjectionEngine(const LatticeGeometry& g) : g_(g) {}
 
-  void process(const TileJob& job, TileGrid& out, TileCounters& /*counters*/,
+  void process(const TileJob& job, TileGrid& out, TileCounters& counters,
                const CancelToken* cancel) const override {
     size_t n = 0;
     for (uint32_t p : job.primitives) {
       if (cancel && (++n & 1023) == 0) cancel->check();
-      const CrosshairTriangle t(g_, p, job, out);
+      const CrosshairTriangle t(g_, p, job, out, counters.lines);
       if (t.degenerate()) continue;
-      t.rows();
+      t.rows(cancel);
       t.columns();
     }
   }
