@@ -21,6 +21,7 @@ add_library(topovox_core STATIC
   src/pipeline/solid_columns.cpp
   src/engines/embree/scene_build.cpp
   src/engines/embree/tie_settlement.cpp
+  src/engines/embree/near_index.cpp
   src/engines/embree/casting.cpp
   src/engines/projection/crosshair_engine.cpp
   src/engines/projection/family_engine.cpp

@@ -1,6 +1,8 @@
 // Expansion arithmetic (Shewchuk's error-free transformations: two-sum and the fused
-// multiply-add two-product), written for the few exact decisions the engines make at ties.
+// multiply-add two-product), written for the exact decisions the engines make at ties.
 #include "exact/expansion.h"
+
+#include <algorithm>
 
 namespace topovox::detail::exact {
 
@@ -19,63 +21,99 @@ inline void two_product(double a, double b, double& x, double& y) {
 
 }  // namespace
 
+void Expansion::push(double v) {
+  if (heap_.empty() && n_ < kInline) {
+    inline_[n_++] = v;
+    return;
+  }
+  if (heap_.empty()) heap_.assign(inline_, inline_ + n_);
+  heap_.push_back(v);
+  ++n_;
+}
+
+void Expansion::assign(const Expansion& o) {
+  n_ = o.n_;
+  if (o.heap_.empty()) {
+    heap_.clear();
+    std::copy(o.inline_, o.inline_ + o.n_, inline_);
+  } else {
+    heap_ = o.heap_;
+  }
+}
+
 void Expansion::grow(double b) {
-  // Adds b to every term in order of increasing magnitude, keeping the rounding errors.
-  std::vector<double> out;
-  out.reserve(terms_.size() + 1);
+  // Adds b to every term in order of increasing magnitude, keeping the rounding errors. Each
+  // term gives at most one output, so the outputs overwrite the terms already read.
+  double* t = data();
+  size_t k = 0;
   double q = b;
-  for (double e : terms_) {
+  for (size_t i = 0; i < n_; ++i) {
     double x, y;
-    two_sum(q, e, x, y);
-    if (y != 0) out.push_back(y);
+    two_sum(q, t[i], x, y);
+    if (y != 0) t[k++] = y;
     q = x;
   }
-  if (q != 0) out.push_back(q);
-  terms_ = std::move(out);
+  n_ = k;
+  if (!heap_.empty()) heap_.resize(k);
+  if (q != 0) push(q);
+}
+
+void Expansion::add_scaled(const Expansion& e, double b) {
+  const double* t = e.data();
+  for (size_t i = 0; i < e.n_; ++i) {
+    double x, y;
+    two_product(t[i], b, x, y);
+    if (y != 0) grow(y);
+    if (x != 0) grow(x);
+  }
 }
 
 Expansion Expansion::difference(double a, double b) {
   double x, y;
   two_sum(a, -b, x, y);
   Expansion e;
-  if (y != 0) e.terms_.push_back(y);
-  if (x != 0) e.terms_.push_back(x);
+  if (y != 0) e.push(y);
+  if (x != 0) e.push(x);
   return e;
 }
 
 Expansion Expansion::operator+(const Expansion& o) const {
   Expansion r = *this;
-  for (double t : o.terms_) r.grow(t);
+  const double* t = o.data();
+  for (size_t i = 0; i < o.n_; ++i) r.grow(t[i]);
   return r;
 }
 
 Expansion Expansion::operator-(const Expansion& o) const {
   Expansion r = *this;
-  for (double t : o.terms_) r.grow(-t);
+  const double* t = o.data();
+  for (size_t i = 0; i < o.n_; ++i) r.grow(-t[i]);
   return r;
 }
 
 Expansion Expansion::operator*(double b) const {
   Expansion r;
-  for (double t : terms_) {
-    double x, y;
-    two_product(t, b, x, y);
-    if (y != 0) r.grow(y);
-    if (x != 0) r.grow(x);
-  }
+  r.add_scaled(*this, b);
   return r;
 }
 
 Expansion Expansion::operator*(const Expansion& o) const {
+  // The same sequence of exact additions as summing (*this * t) for each term t of o.
   Expansion r;
-  for (double t : o.terms_) r = r + (*this * t);
+  const double* t = o.data();
+  for (size_t i = 0; i < o.n_; ++i) {
+    const Expansion part = *this * t[i];
+    const double* p = part.data();
+    for (size_t j = 0; j < part.n_; ++j) r.grow(p[j]);
+  }
   return r;
 }
 
 int Expansion::sign() const {
   // grow() keeps the terms nonoverlapping and increasing in magnitude: the last one decides.
-  for (size_t i = terms_.size(); i-- > 0;)
-    if (terms_[i] != 0) return terms_[i] > 0 ? 1 : -1;
+  const double* t = data();
+  for (size_t i = n_; i-- > 0;)
+    if (t[i] != 0) return t[i] > 0 ? 1 : -1;
   return 0;
 }
 

@@ -112,6 +112,8 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
   ctx.engine = this;
   ctx.out = &out;
   ctx.prims = job.primitives;
+  NearIndex near(g_, job.primitives, job, near_index_slack());
+  ctx.near = &near;
   if (target_ == Target::kFoam) {
     cast_foam(job, ctx, counters, cancel);
   } else if (short_rays_) {
@@ -181,7 +183,7 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
     any = true;
   }
   if (!any) return;
-  contacts_on_lines(job, f, ra, rb, *ctx.out);
+  contacts_on_lines(job, f, ra, rb, *ctx.near, *ctx.out);
   ctx.family = &f;
   ctx.W0 = W0;
   ctx.short_rays = false;

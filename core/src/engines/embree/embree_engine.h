@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "engines/embree/near_index.h"
 #include "engines/engine.h"
 #include "exact/foam_points.h"
 #include "exact/lattice_lines.h"
@@ -43,6 +44,7 @@ struct HitContext {
   const LineFamily* family = nullptr;
   TileGrid* out = nullptr;
   std::span<const uint32_t> prims;  // the tile's primitives (owners of ties on mesh edges)
+  NearIndex* near = nullptr;        // the same, bucketed for the tie settlement's queries
   int64_t W0 = 0;
   int64_t ia[kPacket], ib[kPacket];
   double wstart[kPacket];         // w coordinate of each ray's origin
@@ -138,8 +140,10 @@ class EmbreeEngine final : public TileEngine {
 
   // The pieces that the primitives around point H (of the line P + s*D) give the line under the
   // perturbation: each primitive the shifted line crosses owns its crossing.
-  PieceRange owners_near(std::span<const uint32_t> prims, const double P[3], const double D[3],
-                         int64_t W0, const double H[3]) const;
+  PieceRange owners_near(NearIndex& near, const double P[3], const double D[3], int64_t W0,
+                         const double H[3]) const;
+  // The slack of owners_near's test, and what NearIndex grows bounds by to cover it.
+  double near_index_slack() const { return 2e-7 * (1 + g_.max_coordinate); }
 
   // A line exactly through a mesh vertex or along no more than a point of a mesh edge: the float
   // tracer may report none of the triangles there (Embree breaks such ties its own way, and a
@@ -148,7 +152,7 @@ class EmbreeEngine final : public TileEngine {
   // vertex or edge is settled here directly by the perturbed owner test, which is exact and
   // idempotent: a candidate that is not a real contact only re-marks the true owners' voxels.
   void contacts_on_lines(const TileJob& job, const LineFamily& f, const LineRange& ra,
-                         const LineRange& rb, TileGrid& out) const;
+                         const LineRange& rb, NearIndex& near, TileGrid& out) const;
 
   // Whether the segment of the lane meets the hit primitive, settled on the exact geometry: the
   // crossing's parameter along the segment, inclusive at both ends (a hit exactly at the shared

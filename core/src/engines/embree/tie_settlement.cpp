@@ -145,18 +145,20 @@ PieceRange EmbreeEngine::exact_pieces(const HitContext& ctx, int lane, unsigned 
   // primitives around the point (or, grazing, none or two). Ask each of the tile's primitives
   // near it exactly, since the float tracer need not have reported the owner.
   const double H[3] = {P[0] + s * D[0], P[1] + s * D[1], P[2] + s * D[2]};
-  return owners_near(ctx.prims, P, D, ctx.W0, H);
+  return owners_near(*ctx.near, P, D, ctx.W0, H);
 }
 
 // The pieces that the primitives around point H (of the line P + s*D) give the line under the
 // perturbation: each primitive the shifted line crosses owns its crossing.
-PieceRange EmbreeEngine::owners_near(std::span<const uint32_t> prims, const double P[3],
-                                     const double D[3], int64_t W0, const double H[3]) const {
+PieceRange EmbreeEngine::owners_near(NearIndex& index, const double P[3], const double D[3],
+                                     int64_t W0, const double H[3]) const {
   const double sH = ((H[0] - P[0]) * D[0] + (H[1] - P[1]) * D[1] + (H[2] - P[2]) * D[2]) /
                     (D[0] * D[0] + D[1] * D[1] + D[2] * D[2]);
   PieceRange out{0, -1};
-  for (uint32_t q : prims) {
-    if (!g_.is_mesh(q)) break;  // a tile's primitives ascend: the meshes come first
+  // Every primitive whose bounds are within `slack` of H is a candidate of the index (its
+  // slack covers this one's wherever a primitive can be near: |H| <= max_coordinate + slack);
+  // merge() is order-free, so the result is that of scanning the whole tile.
+  index.for_each_candidate(H, [&](uint32_t q) {
     double lo[3], hi[3];
     primitive_bounds(g_, q, lo, hi);
     bool near = true;
@@ -164,7 +166,7 @@ PieceRange EmbreeEngine::owners_near(std::span<const uint32_t> prims, const doub
       const double slack = 1e-7 * (1 + std::fabs(H[i]));
       near = near && H[i] >= lo[i] - slack && H[i] <= hi[i] + slack;
     }
-    if (!near) continue;
+    if (!near) return;
     uint32_t qt[2][3];
     const int nq = primitive_triangles(g_, q, qt);
     for (int t = 0; t < nq; ++t) {
@@ -176,7 +178,7 @@ PieceRange EmbreeEngine::owners_near(std::span<const uint32_t> prims, const doub
       if (std::fabs(st - sH) > 1e-6 * (1 + std::fabs(sH))) continue;
       out = merge(out, owner_pieces(qa.data(), qb.data(), qc.data(), P, D, W0));
     }
-  }
+  });
   return out;
 }
 
@@ -187,7 +189,7 @@ PieceRange EmbreeEngine::owners_near(std::span<const uint32_t> prims, const doub
 // vertex or edge is settled here directly by the perturbed owner test, which is exact and
 // idempotent: a candidate that is not a real contact only re-marks the true owners' voxels.
 void EmbreeEngine::contacts_on_lines(const TileJob& job, const LineFamily& f, const LineRange& ra,
-                                     const LineRange& rb, TileGrid& out) const {
+                                     const LineRange& rb, NearIndex& near, TileGrid& out) const {
   const int64_t W0 = job.origin[f.w];
   const double wlo = double(W0) - 1, whi = double(W0 + job.size[f.w]) + 1;
   const double offa = f.offset(f.a), offb = f.offset(f.b);
@@ -206,7 +208,7 @@ void EmbreeEngine::contacts_on_lines(const TileJob& job, const LineFamily& f, co
     if (f.stride == 2 && ((ia | ib) & 1)) return;
     double P[3];
     f.point(ia, ib, W0, P);
-    mark_pieces(out, f, ia, ib, W0, owners_near(job.primitives, P, D, W0, H));
+    mark_pieces(out, f, ia, ib, W0, owners_near(near, P, D, W0, H));
   };
   auto near_int = [](double x, int64_t& i) {
     const double r = std::nearbyint(x);

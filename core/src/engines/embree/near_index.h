@@ -1,0 +1,53 @@
+// The mesh primitives of one tile bucketed by their bounds, for the tie settlement's point
+// queries ("which primitives are around this crossing?"): without it each query scans the whole
+// tile, and lattice-aligned input (every vertex on a lattice line) makes that quadratic.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "pipeline/lattice.h"
+#include "pipeline/tiling.h"
+
+namespace topovox::detail::embree {
+
+class NearIndex {
+ public:
+  // The index of the mesh primitives of `prims` (meshes first, as in a tile; they must outlive
+  // the index) over the box of `job`, built on the first query: each primitive under every
+  // 4^3-voxel cell its bounds grown by `slack` meet; one that meets over 64 cells is a candidate
+  // of every query instead.
+  NearIndex(const LatticeGeometry& g, std::span<const uint32_t> prims, const TileJob& job,
+            double slack)
+      : g_(g), prims_(prims), job_(job), slack_(slack) {}
+  // Calls f(q) once for every mesh primitive q whose grown bounds may contain H (a superset of
+  // those that do), in no particular order.
+  template <class F>
+  void for_each_candidate(const double H[3], F&& f) {
+    if (!built_) build();
+    size_t c = 0;
+    for (int a = 2; a >= 0; --a) c = c * size_t(n_[a]) + size_t(cell(H[a], a));
+    for (uint32_t i = offsets_[c]; i < offsets_[c + 1]; ++i) f(items_[i]);
+    for (uint32_t q : big_) f(q);
+  }
+
+ private:
+  static constexpr int kCell = 4;       // voxels per cell edge
+  static constexpr uint64_t kBig = 64;  // cells beyond which a primitive is always a candidate
+  int cell(double x, int a) const;
+  void build();
+
+  const LatticeGeometry& g_;
+  std::span<const uint32_t> prims_;
+  const TileJob& job_;
+  double slack_;
+  bool built_ = false;
+  double origin_[3] = {0, 0, 0};
+  int n_[3] = {1, 1, 1};
+  std::vector<uint32_t> offsets_;  // n_[0] * n_[1] * n_[2] + 1 entries into items_
+  std::vector<uint32_t> items_;
+  std::vector<uint32_t> big_;
+};
+
+}  // namespace topovox::detail::embree
