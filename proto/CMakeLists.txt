@@ -48,7 +48,10 @@ add_library(topovox_proto STATIC ${gen_sources})
 add_library(topovox::proto ALIAS topovox_proto)
 # Generated code is not ours to warn about: its include directory is a system one.
 target_include_directories(topovox_proto SYSTEM PUBLIC ${gen_dir})
-target_link_libraries(topovox_proto PUBLIC protobuf::libprotobuf gRPC::grpc++ topovox::sanitize)
+# The sanitizers reach the code that uses the messages, not protoc's own output (uninstrumented,
+# like libprotobuf itself): a sixth of the sanitizer build's compile time for nothing of ours.
+target_link_libraries(topovox_proto PUBLIC protobuf::libprotobuf gRPC::grpc++
+  INTERFACE topovox::sanitize)
 
 # Python stubs of grpc.reflection.v1alpha for the tests' reflection check: generated from the
 # proto's own directory, so the module is `reflection_pb2` (a `grpc.*` module path would clash
