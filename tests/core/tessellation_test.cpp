@@ -95,7 +95,8 @@ TEST(Tessellation, SplittingEveryTriangleIntoFourKeepsTheVoxels) {
   std::mt19937 rng(9);
   std::vector<Mesh> meshes = {test::make_box({4, 4.5, 5.25}, {17, 14.75, 19}),
                               test::make_octahedron(7.5, {12, 12.5, 12.25})};
-  for (int i = 0; i < 12; ++i) meshes.push_back(random_tetrahedron(rng, 2, 21));
+  for (int i = 0; i < (test::kSanitizedBuild ? 4 : 12); ++i)
+    meshes.push_back(random_tetrahedron(rng, 2, 21));
   for (size_t i = 0; i < meshes.size(); ++i) {
     const Mesh& m = meshes[i];
     const Mesh m4 = split4(m), m16 = split4(m4);
@@ -176,7 +177,7 @@ TEST(Tessellation, SphereRefinedInACapKeepsTheVoxelsWhereTheSurfacesCoincide) {
       }
     }
     ASSERT_GT(changed.size(), 20u);
-    const Grid g = test::grid_for(a, round == 0 ? 90 : 40);
+    const Grid g = test::grid_for(a, round == 0 && !test::kSanitizedBuild ? 90 : 40);
     // Lattice bounds of the changed triangles, grown by one voxel.
     std::vector<std::array<double, 6>> boxes;
     for (const auto& t : changed) {

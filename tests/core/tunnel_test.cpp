@@ -115,7 +115,7 @@ TEST(TunnelFree, EachTargetKeepsItsTunnelPromiseOnRealMeshesInRandomPoses) {
   for (const char* name : {"bunny00", "fandisk"}) {
     Mesh m = test::load_cgal_mesh(name);
     test::random_pose(m, rng);
-    for (const int res : {40, 96}) {
+    for (const int res : test::sweep({40, 96}, 1)) {
       const Grid g = test::grid_for(m, res);
       const std::string what = std::string(name) + " at " + std::to_string(res);
       expect_tunnel_free(m, test::voxelize_with({m}, g, Target::kCrosshair, EngineKind::kAuto), 6,

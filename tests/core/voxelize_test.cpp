@@ -63,7 +63,7 @@ void expect_guarantee(const Mesh& mesh, const Grid& grid, const Case& c, const s
 
 TEST(Separation, EveryTargetKeepsItsGuaranteeOnProceduralMeshesInRandomPoses) {
   std::mt19937 rng(12345);
-  for (int res : {16, 23, 64, 128}) {
+  for (int res : test::sweep({16, 23, 64, 128}, 3)) {
     for (int shape = 0; shape < 2; ++shape) {
       Mesh m =
           shape == 0 ? test::make_sphere(1.0, {0, 0, 0}) : test::make_torus(1.0, 0.35, {0, 0, 0});
@@ -79,7 +79,7 @@ class RealMesh : public ::testing::TestWithParam<std::string> {};
 TEST_P(RealMesh, EveryTargetKeepsItsGuaranteeInRandomPoses) {
   const Mesh base = test::load_cgal_mesh(GetParam());
   std::mt19937 rng(777 + uint32_t(GetParam().size()));
-  for (int res : {16, 61, 160}) {
+  for (int res : test::sweep({16, 61, 160}, 2)) {
     Mesh m = base;
     test::random_pose(m, rng);
     const Grid g = grid_for(m, res);
@@ -129,7 +129,7 @@ TEST(Crosshair, IsThinOnTiltedPlanes) {
 TEST(Projection, GivesTheSameVoxelsAsEmbree) {
   std::mt19937 rng(4242);
   for (const char* name : {"bunny00", "fandisk", "femur"}) {
-    for (int res : {96, 300}) {
+    for (int res : test::sweep({96, 300}, 1)) {
       Mesh m = test::load_cgal_mesh(name);
       test::random_pose(m, rng);
       const Grid g = grid_for(m, res);
@@ -153,7 +153,7 @@ TEST(Projection, GivesTheSameVoxelsAsEmbree) {
 TEST(Determinism, ResultIsIdenticalWithOneAndTwoThreads) {
   Mesh m = test::load_cgal_mesh("bunny00");
   test::rotate(m, 1.0, 0.5, -0.3);
-  const Grid g = grid_for(m, 200);
+  const Grid g = grid_for(m, test::kSanitizedBuild ? 96 : 200);
   for (const Case& c : kCases) {
     const VoxelSet one = test::voxelize_with(
         {m}, g, {.target = c.target, .engine = c.engine, .threads = 1, .tile = 32});
@@ -270,12 +270,12 @@ TEST(Degenerate, LatticeAlignedShapesHaveNoHolesForEveryTarget) {
                                   << sep.leak[2];
       EXPECT_GT(sep.inside_voxels, 0u) << s.what;
       EXPECT_EQ(check_within_cover({s.mesh}, v).stray_voxels, 0u) << s.what << " " << describe(c);
-      const auto shrt = test::voxelize_with({s.mesh}, g,
-                                            {.target = c.target,
-                                             .engine = EngineKind::kEmbree,
-                                             .rays = RayMode::kShort,
-                                             .threads = 2});
       if (c.engine == EngineKind::kEmbree) {
+        const auto shrt = test::voxelize_with({s.mesh}, g,
+                                              {.target = c.target,
+                                               .engine = EngineKind::kEmbree,
+                                               .rays = RayMode::kShort,
+                                               .threads = 2});
         EXPECT_TRUE(v.sorted_bricks() == shrt.sorted_bricks()) << s.what << " " << describe(c);
       }
     }

@@ -1,6 +1,9 @@
 // voxelize for tests: the few options a test varies, named at the call site.
 #pragma once
 
+#include <algorithm>
+#include <cstddef>
+#include <initializer_list>
 #include <vector>
 
 #include "topovox/grid.h"
@@ -36,6 +39,26 @@ VoxelSet voxelize_with(const std::vector<Mesh>& meshes, const Grid& grid, Target
                        EngineKind engine = EngineKind::kAuto);
 VoxelSet voxelize_with(const Scene& scene, const Grid& grid, Target target,
                        EngineKind engine = EngineKind::kAuto);
+
+// The values a slow property sweep runs over: all of them, or in the sanitizer build only the first
+// `under_sanitizers`. That build is there to find memory errors and undefined behaviour, which the
+// small cases reach through the same code; the Release build of the same test runs the whole
+// sweep, so no property goes unchecked and CI's time goes to code that could be unsafe.
+template <class T>
+std::vector<T> sweep(std::initializer_list<T> values, size_t under_sanitizers) {
+#ifdef TOPOVOX_SANITIZED
+  return {values.begin(), values.begin() + std::min(under_sanitizers, values.size())};
+#else
+  (void)under_sanitizers;
+  return values;
+#endif
+}
+// Whether this is the sanitizer build (for a sweep that is not a list of values).
+#ifdef TOPOVOX_SANITIZED
+inline constexpr bool kSanitizedBuild = true;
+#else
+inline constexpr bool kSanitizedBuild = false;
+#endif
 
 // A scene of one part.
 Scene scene_of(const Curves& curves);
