@@ -113,6 +113,8 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
   ctx.out = &out;
   ctx.prims = job.primitives;
   ctx.cancel = cancel;
+  NearIndex near(g_, job.primitives, job, near_index_slack());
+  ctx.near = &near;
   if (target_ == Target::kFoam) {
     cast_foam(job, ctx, counters, cancel);
   } else if (short_rays_) {
@@ -125,6 +127,8 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
     for (const LineFamily& f : families_) cast_long(job, f, bounds, ctx, counters, cancel);
   }
   counters.hits += ctx.hits;
+  // A search cut short by cancellation (owners_near) leaves the tile incomplete: never deliver it.
+  if (cancel) cancel->check();
 }
 
 // The double-precision line of a lane: origin O (at the ray's t = 0) and direction D, lattice
@@ -182,7 +186,7 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
     any = true;
   }
   if (!any) return;
-  contacts_on_lines(job, f, ra, rb, *ctx.out, cancel);
+  contacts_on_lines(job, f, ra, rb, *ctx.near, *ctx.out, cancel);
   ctx.family = &f;
   ctx.W0 = W0;
   ctx.short_rays = false;
