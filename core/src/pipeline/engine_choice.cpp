@@ -94,8 +94,7 @@ std::unique_ptr<TileEngine> make_engine(EngineId id, const LatticeGeometry& g,
     case EngineId::kFamilyProjection:
       return make_family_projection_engine(g, options.target, options.foam_seed);
     case EngineId::kEmbree:
-      return make_embree_engine(g, options.target, options.foam_seed, options.rays, budget,
-                                cancel);
+      return make_embree_engine(g, options.target, options.foam_seed, options.rays, budget, cancel);
     case EngineId::kCover:
       return make_cover_engine(g);
     case EngineId::kSheet:

@@ -163,7 +163,8 @@ std::vector<std::unique_ptr<PassSetup>> set_up(const std::vector<Pass>& passes,
       s->bins = bin_primitives(s->lattice, grid, job.tile_size, ledger.left(), job.cancel);
       ledger.take(s->bins.bytes());
     }
-    s->engine = make_engine(engines[i].id, s->lattice, passes[i].options, ledger.left(), job.cancel);
+    s->engine =
+        make_engine(engines[i].id, s->lattice, passes[i].options, ledger.left(), job.cancel);
     if (s->engine) ledger.take(s->engine->bytes());
     setups.push_back(std::move(s));
   }

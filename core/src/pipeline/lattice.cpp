@@ -40,7 +40,8 @@ double add_meshes(const std::vector<MeshPlacement>& part_meshes, const Grid& gri
       [&](const auto& r, double mx) {
         if (cancel) cancel->check();
         // The placement holding vertex r.begin(), then on through the placements of the chunk.
-        size_t i = size_t(std::upper_bound(first.begin(), first.end(), r.begin()) - first.begin()) - 1;
+        size_t i =
+            size_t(std::upper_bound(first.begin(), first.end(), r.begin()) - first.begin()) - 1;
         for (size_t v = r.begin(); v < r.end(); ++v) {
           while (v >= first[i + 1]) ++i;
           const Mesh& m = *part_meshes[i].mesh;
@@ -188,15 +189,15 @@ uint64_t lattice_bytes(const ScenePart& part) {
   for (const MeshPlacement& m : part.meshes) {
     // Double and float coordinates per vertex (and the placement's first vertex), the indices.
     bytes = sat_add(bytes, sat_mul(m.mesh->vertex_count(), 3 * (sizeof(double) + sizeof(float))));
-    bytes = sat_add(bytes, sizeof(size_t) + sizeof(uint32_t) * (m.mesh->triangles.size() +
-                                                                m.mesh->quads.size()));
+    bytes = sat_add(bytes, sizeof(size_t) + sizeof(uint32_t) *
+                                                (m.mesh->triangles.size() + m.mesh->quads.size()));
   }
   bytes = sat_add(bytes, sat_mul(part.shapes.size(), sizeof(LatticeShape)));
   for (const Curves* c : part.centre_lines)
     bytes = sat_add(bytes, sat_mul(c->segments.size(), sizeof(LatticeCurve)));
   for (const Curves* c : part.tubes)
-    bytes = sat_add(bytes, sizeof(LatticeEmbreeOnly) +
-                               sizeof(float) * (c->points.size() + c->tangents.size()));
+    bytes = sat_add(
+        bytes, sizeof(LatticeEmbreeOnly) + sizeof(float) * (c->points.size() + c->tangents.size()));
   for (const SubdivisionMesh* m : part.subdivision)
     bytes = sat_add(bytes, sizeof(LatticeEmbreeOnly) + sizeof(float) * m->positions.size());
   return bytes;

@@ -76,7 +76,8 @@ void mesh_tiles(const LatticeGeometry& g, uint32_t p, const TileLattice& tl, con
   uint32_t tri[2][3];
   const int count = primitive_triangles(g, p, tri);
   Polygon poly[2];
-  double magnitude = double(tl.tile_size) * double(std::max({tl.tiles[0], tl.tiles[1], tl.tiles[2]}));
+  double magnitude =
+      double(tl.tile_size) * double(std::max({tl.tiles[0], tl.tiles[1], tl.tiles[2]}));
   for (int t = 0; t < count; ++t) {
     poly[t].n = 3;
     for (int c = 0; c < 3; ++c)
@@ -111,15 +112,15 @@ void mesh_tiles(const LatticeGeometry& g, uint32_t p, const TileLattice& tl, con
         if (column.n == 0) continue;
         double l, h;
         polygon_range(column, 2, l, h);
-        if (tile_span(l - slack, h + slack, tl, box.lo[2], box.hi[2], first[ranges],
-                      last[ranges]))
+        if (tile_span(l - slack, h + slack, tl, box.lo[2], box.hi[2], first[ranges], last[ranges]))
           ++ranges;
       }
       if (ranges == 2 && first[1] <= last[0] + 1 && first[0] <= last[1] + 1) {
         first[0] = std::min(first[0], first[1]), last[0] = std::max(last[0], last[1]);
         ranges = 1;
       }
-      if (ranges == 2 && first[1] < first[0]) std::swap(first[0], first[1]), std::swap(last[0], last[1]);
+      if (ranges == 2 && first[1] < first[0])
+        std::swap(first[0], first[1]), std::swap(last[0], last[1]);
       for (int r = 0; r < ranges; ++r)
         for (int32_t tz = first[r]; tz <= last[r]; ++tz) visit(tx, ty, tz);
     }
@@ -296,8 +297,7 @@ uint64_t primitive_tile_lower_bound(const LatticeGeometry& g, uint32_t p, const 
   uint32_t tri[2][3];
   const int count = primitive_triangles(g, p, tri);
   uint64_t bound = 0;
-  for (int t = 0; t < count; ++t)
-    bound = std::max(bound, triangle_tile_lower_bound(g, tri[t], tl));
+  for (int t = 0; t < count; ++t) bound = std::max(bound, triangle_tile_lower_bound(g, tri[t], tl));
   return bound;
 }
 

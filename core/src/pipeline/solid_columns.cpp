@@ -87,7 +87,8 @@ ColumnBins bin_columns(const LatticeGeometry& g, const Grid& grid, int tile_size
         return sum;
       },
       sat_add);
-  const uint64_t bytes = column_bytes(n, pairs, uint64_t(n_tiles[bins.a]) * uint64_t(n_tiles[bins.b]));
+  const uint64_t bytes =
+      column_bytes(n, pairs, uint64_t(n_tiles[bins.a]) * uint64_t(n_tiles[bins.b]));
   if (bytes > budget)
     throw Error(StatusCode::kResourceExhausted,
                 "memory_budget: binning " + std::to_string(pairs) +

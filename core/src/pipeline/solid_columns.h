@@ -29,7 +29,8 @@ struct ColumnBins {
 };
 
 // What a column holds beside its primitives: its coordinates, tile range and offset.
-inline constexpr uint64_t kColumnBytes = 2 * sizeof(int32_t) + 2 * sizeof(int32_t) + sizeof(uint64_t);
+inline constexpr uint64_t kColumnBytes =
+    2 * sizeof(int32_t) + 2 * sizeof(int32_t) + sizeof(uint64_t);
 
 // The tiles of a solid pass: along z only, or (vote) along all three axes. A tile belongs to the
 // pass iff it lies between the first and last tile of some column that contains it. Tiles are

@@ -184,8 +184,7 @@ TileBins bin_primitives(const LatticeGeometry& g, const Grid& grid, int tile_siz
   // A dense per-tile table when the grid has few enough tiles (the usual case): counting sort.
   // Otherwise sort (tile key, primitive) pairs. Both give primitives in ascending order per tile.
   const bool dense = tl.total() <= (uint64_t(1) << 22);
-  const uint64_t bytes =
-      dense ? dense_bytes(tl, pairs) : sparse_bytes(g.primitive_count(), pairs);
+  const uint64_t bytes = dense ? dense_bytes(tl, pairs) : sparse_bytes(g.primitive_count(), pairs);
   if (pairs > budget / 4 || bytes > budget) {
     const std::string at_least = pairs > budget / 4 ? "at least " : "";
     throw Error(StatusCode::kResourceExhausted,
@@ -215,8 +214,8 @@ TileJob TileBins::job(size_t t, const Grid& grid, int tile_size) const {
 }
 
 uint64_t TileBins::bytes() const {
-  return prims.size() * sizeof(uint32_t) +
-         tiles.size() * (sizeof(tiles[0]) + sizeof(offsets[0])) + sizeof(offsets[0]);
+  return prims.size() * sizeof(uint32_t) + tiles.size() * (sizeof(tiles[0]) + sizeof(offsets[0])) +
+         sizeof(offsets[0]);
 }
 
 }  // namespace topovox::detail

@@ -452,8 +452,7 @@ namespace topovox::detail {
 std::unique_ptr<TileEngine> make_embree_engine(const LatticeGeometry& g, Target target,
                                                uint64_t foam_seed, RayMode rays,
                                                uint64_t memory_budget, const CancelToken* cancel) {
-  return std::make_unique<embree::EmbreeEngine>(g, target, foam_seed, rays, memory_budget,
-                                                cancel);
+  return std::make_unique<embree::EmbreeEngine>(g, target, foam_seed, rays, memory_budget, cancel);
 }
 
 }  // namespace topovox::detail

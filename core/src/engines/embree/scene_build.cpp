@@ -91,7 +91,8 @@ void EmbreeEngine::new_device(uint64_t budget, const CancelToken* cancel) {
   rtcSetDeviceErrorFunction(device_, error_callback, &error_);
   rtcSetDeviceMemoryMonitorFunction(device_, memory_monitor, &budget_);
   scene_ = rtcNewScene(device_);
-  if (cancel) rtcSetSceneProgressMonitorFunction(scene_, build_progress, const_cast<CancelToken*>(cancel));
+  if (cancel)
+    rtcSetSceneProgressMonitorFunction(scene_, build_progress, const_cast<CancelToken*>(cancel));
   rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
 }
