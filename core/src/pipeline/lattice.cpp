@@ -161,6 +161,8 @@ LatticeEmbreeOnly tube(const Curves& c, const Grid& grid) {
 }  // namespace
 
 LatticeGeometry to_lattice(const ScenePart& part, const Grid& grid, const CancelToken* cancel) {
+  // Before the vertex arrays are allocated (instances can make them hundreds of megabytes).
+  if (cancel) cancel->check();
   LatticeGeometry g;
   g.origin = grid.origin;
   g.voxel_size = grid.voxel_size;
