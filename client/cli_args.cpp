@@ -103,7 +103,7 @@ bool option_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
   return true;
 }
 
-// The service flags (--server, --shards, --upload, --deadline).
+// The service flags (--server, --shards, --upload, --deadline, --stall-seconds).
 bool remote_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
   if (a == "--server") {
     out.server = c.value(a);
@@ -124,6 +124,10 @@ bool remote_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
   } else if (a == "--deadline") {
     out.deadline_seconds = parse_double(a, c.value(a));
     if (!(out.deadline_seconds > 0)) usage_error(a + ": must be > 0 seconds");
+  } else if (a == "--stall-seconds") {
+    out.stall_seconds = parse_double(a, c.value(a));
+    if (!(out.stall_seconds > 0) || out.stall_seconds > 1e7)
+      usage_error(a + ": must be in (0, 1e7] seconds");
   } else {
     return false;
   }

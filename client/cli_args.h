@@ -26,7 +26,9 @@ struct VoxelizeArgs {
   int shards = 1;                    // --shards K: regions of the grid (client/shard.cpp)
   bool upload = false;               // always send the scene with UploadScene, however small
   bool memory_budget_set = false;    // --memory-budget given (else the server's own budget)
-  double deadline_seconds = 0;       // the call's deadline; 0: none (the server's maximum applies)
+  double deadline_seconds = 0;  // the whole run's deadline; 0: none (the server's maximum applies)
+  // A server that sends nothing for this long is given up (a sharded run retries elsewhere).
+  double stall_seconds = 60;
 };
 
 struct VerifyArgs {

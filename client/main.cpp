@@ -63,6 +63,8 @@ options:
                             byte); scenes over 1 MiB are uploaded once and then sent by id
   --upload                  with --server: always send the scene by id (UploadScene)
   --deadline S              with --server: give up after S seconds
+  --stall-seconds S         with --server: give up on a server that sends nothing for S seconds
+                            (default 60; with --shards its region is retried elsewhere)
   --server A,B,C --shards K split the grid into K regions sent to the servers concurrently
                             (a failed region is retried on another server); same output files
 

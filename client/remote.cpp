@@ -80,8 +80,8 @@ int run_voxelize(const cli::VoxelizeArgs& args) {
   ProgressBar bar(!args.quiet);
   wire::VoxelizeStreamReader stream([&](double f) { bar.update(f); });
   bool uploaded = false;
-  const grpc::Status status =
-      client::voxelize(*stub, request, source.bytes, args.deadline_seconds, stream, &uploaded);
+  const grpc::Status status = client::voxelize(*stub, request, source.bytes, args.deadline_seconds,
+                                               stream, &uploaded, args.stall_seconds);
   if (!stream.error().ok() || (status.ok() && !stream.finish().ok()))
     throw malformed(stream.error());
   bar.finish();

@@ -25,7 +25,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Errors that the same request would get from every server: no point retrying elsewhere.
+// Errors that the same request would get from every server: no point retrying elsewhere. (The
+// deadline is the whole run's: once it has passed, no attempt can finish.)
 bool is_final(grpc::StatusCode c) {
   return c == grpc::StatusCode::INVALID_ARGUMENT || c == grpc::StatusCode::UNIMPLEMENTED ||
          c == grpc::StatusCode::DEADLINE_EXCEEDED;
@@ -48,12 +49,13 @@ struct Attempt {
   v1::Summary summary;
 };
 
-// One region on one server (the scene uploaded there first when it lacks it).
+// One region on one server (the scene uploaded there first when it lacks it), given up when the
+// server sends nothing for `stall_seconds` (it may have stopped without closing the connection).
 Attempt stream_region(v1::Voxelizer::Stub& stub, const v1::VoxelizeRequest& request,
-                      const std::string& scene_bytes, double deadline) {
+                      const std::string& scene_bytes, double deadline, double stall_seconds) {
   Attempt a;
   wire::VoxelizeStreamReader stream;
-  a.status = client::voxelize(stub, request, scene_bytes, deadline, stream);
+  a.status = client::voxelize(stub, request, scene_bytes, deadline, stream, nullptr, stall_seconds);
   if (!stream.error().ok() || (a.status.ok() && !stream.finish().ok()))
     a.malformed = stream.error().message();
   a.summary = stream.summary();
@@ -122,11 +124,19 @@ class Replicas {
   std::vector<bool> down_;
 };
 
+// Seconds left until the run's deadline (`until`; max(): none, given as 0 to the calls), or a
+// negative number once it has passed.
+double seconds_left(Clock::time_point until) {
+  if (until == Clock::time_point::max()) return 0;
+  const double left = std::chrono::duration<double>(until - Clock::now()).count();
+  return left > 0 ? left : -1;
+}
+
 // Runs region `i` until a replica gives its result, a final error, or every attempt failed;
-// *failure is then the last error ("" on success).
+// *failure is then the last error ("" on success). Every attempt shares the run's deadline.
 Attempt run_region(const cli::VoxelizeArgs& args, Replicas& replicas, const std::string& bytes,
                    v1::VoxelizeRequest request, size_t i, size_t regions, const Region& r,
-                   std::atomic<int>& retries, std::string* failure) {
+                   Clock::time_point until, std::atomic<int>& retries, std::string* failure) {
   request.set_request_id("shard-" + std::to_string(i) + "/" + std::to_string(regions));
   VoxelRegion box;
   box.lo = r.lo;
@@ -142,7 +152,15 @@ Attempt run_region(const cli::VoxelizeArgs& args, Replicas& replicas, const std:
       if (attempt >= replicas.size())
         std::this_thread::sleep_for(std::chrono::milliseconds(100 * (attempt / replicas.size())));
     }
-    Attempt a = stream_region(replicas.stub(pick), request, bytes, args.deadline_seconds);
+    const double left = seconds_left(until);
+    if (left < 0) {
+      *failure = (last.empty() ? "" : last + "; then ") + "--deadline " +
+                 std::to_string(args.deadline_seconds) + " s passed";
+      Attempt failed;
+      failed.status = grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED, *failure);
+      return failed;
+    }
+    Attempt a = stream_region(replicas.stub(pick), request, bytes, left, args.stall_seconds);
     if (a.malformed.empty() && a.status.ok()) {
       failure->clear();
       return a;
@@ -156,6 +174,7 @@ Attempt run_region(const cli::VoxelizeArgs& args, Replicas& replicas, const std:
       failed.status = a.status;
       return failed;
     }
+    // UNAVAILABLE: down, draining, or stopped answering (keepalive or the stall guard).
     if (a.status.error_code() == grpc::StatusCode::UNAVAILABLE) replicas.mark_down(pick);
     if (!args.quiet)
       std::fprintf(stderr,
@@ -211,11 +230,15 @@ int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene_in,
   std::vector<Attempt> results(regions.size());
   std::vector<std::string> failures(regions.size());
   std::atomic<int> retries{0};
+  const Clock::time_point until =
+      args.deadline_seconds > 0 ? t0 + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(args.deadline_seconds))
+                                : Clock::time_point::max();
   std::vector<std::thread> threads;
   for (size_t i = 0; i < regions.size(); ++i)
     threads.emplace_back([&, i] {
       results[i] = run_region(args, replicas, source.bytes, templ, i, regions.size(), regions[i],
-                              retries, &failures[i]);
+                              until, retries, &failures[i]);
     });
   for (std::thread& t : threads) t.join();
   for (size_t i = 0; i < regions.size(); ++i)

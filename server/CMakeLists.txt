@@ -3,12 +3,14 @@
 add_library(topovox_server_lib STATIC
   src/job_slots.cpp
   src/rasterize_call.cpp
+  src/raw_request.cpp
   src/request_log.cpp
   src/scene_cache.cpp
   src/server.cpp
   src/service.cpp
   src/streaming_call.cpp
   src/upload_call.cpp
+  src/upload_watch.cpp
   src/voxelize_call.cpp)
 add_library(topovox::server ALIAS topovox_server_lib)
 target_include_directories(topovox_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -4,9 +4,11 @@
 # calls (grpc_status.h uses gRPC's status types).
 add_library(topovox_wire STATIC
   src/chunk_codec.cpp
+  src/client_text.cpp
   src/content_hash.cpp
   src/grpc_status.cpp
   src/job_gate.cpp
+  src/parse.cpp
   src/raster_gate.cpp
   src/raster_messages.cpp
   src/scene_gate.cpp

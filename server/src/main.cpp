@@ -42,6 +42,8 @@ Each flag can also come from the environment: --max-jobs N is TOPOVOX_SERVER_MAX
   --max-bricks N            output bricks per job (default 67108864)
   --memory-budget-mib N     engine memory per job (default 4096)
   --max-job-seconds S       job time limit when the client sets no earlier deadline (default 600)
+  --max-stall-seconds S     a stream whose client reads nothing, or an upload that sends nothing,
+                            for S seconds is ended with RESOURCE_EXHAUSTED (default 20)
   --max-scene-mib N         UploadScene size (default 1024)
   --max-message-mib N       largest received message (default 64)
   --cache-mib N             scene cache, LRU (default 2048)
@@ -90,6 +92,9 @@ bool apply(ServerConfig& c, const std::string& name, const std::string& value) {
     c.memory_budget = uint64_t(parse_int(flag, value, 1, 1 << 24)) << 20;
   } else if (name == "max-job-seconds") {
     c.max_job_seconds = to_seconds(flag, value);
+  } else if (name == "max-stall-seconds") {
+    c.max_stall_seconds = to_seconds(flag, value);
+    if (!(c.max_stall_seconds > 0)) usage_error(flag + ": must be > 0 seconds");
   } else if (name == "max-scene-mib") {
     c.max_scene_bytes = uint64_t(parse_int(flag, value, 1, 1 << 16)) << 20;
   } else if (name == "max-message-mib") {
@@ -118,6 +123,7 @@ const std::vector<std::string>& flag_names() {
                                                  "max-bricks",
                                                  "memory-budget-mib",
                                                  "max-job-seconds",
+                                                 "max-stall-seconds",
                                                  "max-scene-mib",
                                                  "max-message-mib",
                                                  "cache-mib",

@@ -1,10 +1,12 @@
-// The Rasterize call: admitted like a Voxelize job (the same slots), validated, rasterized with
-// the call's token (deadline, cancel), then the pixels streamed chunk by chunk with backpressure:
-// a header, PixelChunks in the result's order, a summary.
+// The Rasterize call: admitted like a Voxelize job (the same slots), parsed within the job's
+// memory budget, validated, rasterized with the call's token (deadline, cancel) and the budget,
+// then the pixels streamed chunk by chunk with backpressure: a header, PixelChunks in the
+// result's order, a summary.
 #include <algorithm>
 #include <memory>
 #include <string>
 
+#include "raw_request.h"
 #include "service.h"
 #include "streaming_call.h"
 #include "topovox/raster2d.h"
@@ -16,13 +18,27 @@ namespace {
 
 using Call = StreamingCall<v1::RasterizeResponse>;
 
+// The rasterizer's memory budget, once raster2d has one (RasterOptions::memory_budget): the
+// job's budget less what the job holds besides.
+template <class Options>
+void set_memory_budget(Options& options, uint64_t bytes) {
+  if constexpr (requires { options.memory_budget = bytes; }) options.memory_budget = bytes;
+}
+
+// Memory a result holds while it is streamed: its pixels and their path indices.
+uint64_t result_bytes(const raster2d::RasterResult& r) {
+  return r.pixels.capacity() * sizeof(raster2d::Pixel) +
+         r.path_of_pixel.capacity() * sizeof(r.path_of_pixel[0]);
+}
+
 class RasterizeJob final : public StreamingJob<v1::RasterizeResponse> {
  public:
-  explicit RasterizeJob(const v1::RasterizeRequest* request) : request_(request) {}
+  explicit RasterizeJob(const grpc::ByteBuffer* request)
+      : raw_(request), request_id_(raw_.peek_string(v1::RasterizeRequest::kRequestIdFieldNumber)) {}
 
   std::string request_fields() const override {
-    return "size=" + std::to_string(request_->width()) + "x" + std::to_string(request_->height()) +
-           " paths=" + std::to_string(request_->paths_size());
+    return "request_id=" + quoted(request_id_) + " size=" + std::to_string(request_.width()) + "x" +
+           std::to_string(request_.height()) + " paths=" + std::to_string(request_.paths_size());
   }
 
   JobReport run(Call& call) override {
@@ -32,15 +48,20 @@ class RasterizeJob final : public StreamingJob<v1::RasterizeResponse> {
   }
 
  private:
-  Status execute(Call& call, uint64_t* pixels_sent) const {
+  Status execute(Call& call, uint64_t* pixels_sent) {
     const ServerConfig& cfg = call.service().config();
+    uint64_t request_bytes = 0;
+    if (Status s = raw_.parse(cfg.memory_budget, &request_, &request_bytes); !s.ok()) return s;
+    request_id_ = request_.request_id();
     wire::RasterLimits limits;
     limits.max_pixels = cfg.max_raster_pixels;
     limits.max_segments = cfg.max_raster_segments;
     limits.threads = cfg.engine_threads;
     wire::RasterJob job;
-    if (Status s = wire::raster_from_proto(*request_, limits, &job); !s.ok()) return s;
+    if (Status s = wire::raster_from_proto(request_, limits, &job); !s.ok()) return s;
     job.options.cancel = &call.token();
+    // The paths converted into job.input are about as large as their message.
+    set_memory_budget(job.options, cfg.memory_budget - std::min(cfg.memory_budget, request_bytes));
     call.token().check();  // a request that expired in the queue does no work
     const auto t0 = Clock::now();
     const raster2d::RasterResult result = raster2d::rasterize(job.input, job.options);
@@ -50,7 +71,7 @@ class RasterizeJob final : public StreamingJob<v1::RasterizeResponse> {
                                  : std::clamp<size_t>(job.max_chunk_bytes, 15, cfg.max_chunk_bytes);
     // The slot is held while streaming: a slow reader keeps its result and its slot, so the
     // results held at once are bounded by --max-jobs.
-    stream(call, result, job.options, chunk_bytes);
+    stream(call, result, job.options, chunk_bytes, result_bytes(result));
     *pixels_sent = result.pixels.size();
     v1::RasterizeResponse sum;
     v1::RasterizeSummary* s = sum.mutable_summary();
@@ -61,20 +82,21 @@ class RasterizeJob final : public StreamingJob<v1::RasterizeResponse> {
     s->set_queue_seconds(seconds_between(call.arrived(), call.admitted()));
     s->set_engine_seconds(engine_s);
     s->set_total_seconds(seconds_between(call.arrived(), Clock::now()));
-    call.write(std::move(sum));
+    call.write(sum);
     return Status::Ok();
   }
 
   // The header, then the pixels (and their path indices) in chunks of at most `chunk_bytes`.
+  // `held`: the result's memory, counted in the job record's peak while it is streamed.
   static void stream(Call& call, const raster2d::RasterResult& result,
-                     const raster2d::RasterOptions& options, size_t chunk_bytes) {
+                     const raster2d::RasterOptions& options, size_t chunk_bytes, uint64_t held) {
     v1::RasterizeResponse head;
     v1::RasterizeHeader* h = head.mutable_header();
     h->set_width(result.width);
     h->set_height(result.height);
     h->set_target(std::string(raster2d::target2d_info(options.target).name));
     h->set_path_index(options.path_index);
-    call.write(std::move(head));
+    call.write(head, held);
     const size_t per = wire::pixels_per_chunk(chunk_bytes, options.path_index);
     for (size_t at = 0; at < result.pixels.size(); at += per) {
       call.token().check();
@@ -89,19 +111,20 @@ class RasterizeJob final : public StreamingJob<v1::RasterizeResponse> {
       if (options.path_index)
         c->mutable_path_index()->Add(result.path_of_pixel.begin() + std::ptrdiff_t(at),
                                      result.path_of_pixel.begin() + std::ptrdiff_t(at + n));
-      call.write(std::move(r));
+      call.write(r, held);
     }
   }
 
-  const v1::RasterizeRequest* request_;
+  RawRequest raw_;
+  std::string request_id_;  // peeked from the bytes, then the parsed one
+  v1::RasterizeRequest request_;
 };
 
 }  // namespace
 
-grpc::ServerWriteReactor<v1::RasterizeResponse>* VoxelizerService::Rasterize(
-    grpc::CallbackServerContext* context, const v1::RasterizeRequest* request) {
-  return new Call(this, context, "Rasterize", request->request_id(),
-                  std::make_unique<RasterizeJob>(request));
+grpc::ServerWriteReactor<grpc::ByteBuffer>* VoxelizerService::Rasterize(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) {
+  return new Call(this, context, "Rasterize", std::make_unique<RasterizeJob>(request));
 }
 
 }  // namespace topovox::service

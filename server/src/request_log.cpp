@@ -3,6 +3,7 @@
 
 #include <cstdio>
 
+#include "topovox/wire/client_text.h"
 #include "topovox/wire/grpc_status.h"
 
 namespace topovox::service {
@@ -15,12 +16,7 @@ void Logger::line(const std::string& text) {
 }
 
 std::string quoted(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += (c == '\n') ? ' ' : c;
-  }
-  return out + "\"";
+  return wire::log_quoted(s);
 }
 
 std::string request_line(const char* rpc, uint64_t id, const std::string& fields,
@@ -31,7 +27,9 @@ std::string request_line(const char* rpc, uint64_t id, const std::string& fields
   return std::string("rpc=") + rpc + " id=" + std::to_string(id) + " " + fields +
          " ms=" + std::to_string(int64_t(ms.count())) +
          " status=" + wire::grpc_code_name(status.error_code()) +
-         (status.ok() ? "" : " msg=" + quoted(status.error_message()));
+         (status.ok()
+              ? ""
+              : " msg=" + wire::log_quoted(status.error_message(), wire::kMaxStatusMessage));
 }
 
 }  // namespace topovox::service

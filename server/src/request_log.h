@@ -21,7 +21,8 @@ class Logger {
   std::mutex mutex_;
 };
 
-// `s` in double quotes, quotes and backslashes escaped, newlines as spaces (one line per request).
+// A client's string (or a message that may contain one) as a log field value: in double quotes,
+// escaped and truncated (wire::log_quoted), so that no request can forge or flood a line.
 std::string quoted(const std::string& s);
 
 // "rpc=RPC id=ID FIELDS ms=MS status=CODE" and " msg=..." for a failure: the line of a request

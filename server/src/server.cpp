@@ -17,6 +17,12 @@ Server::Server(const ServerConfig& config) : config_(config) {
   builder.SetMaxReceiveMessageSize(int(std::min<uint64_t>(config_.max_message_bytes, INT32_MAX)));
   builder.SetMaxSendMessageSize(int(std::min<uint64_t>(
       uint64_t(config_.max_chunk_bytes) + 4096 + config_.max_chunk_bytes / 8, INT32_MAX)));
+  // Clients ping idle calls to find a replica that stopped answering (client::open_channel):
+  // allowed every 5 s. The server pings its clients too, so that a vanished one frees its calls.
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 5000);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, 60000);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20000);
   builder.RegisterService(service_.get());
   server_ = builder.BuildAndStart();
   if (!server_ || port_ == 0)

@@ -1,20 +1,51 @@
 // The Voxelizer service's shared state (see service.h) and its one unary call, ListTargets.
 #include "service.h"
 
+#include "raw_request.h"
 #include "topovox/targets.h"
+#include "topovox/wire/grpc_status.h"
 
 namespace topovox::service {
+
+Clock::time_point job_deadline(const grpc::CallbackServerContext& context,
+                               Clock::time_point arrived, double max_job_seconds) {
+  const auto client = context.deadline();
+  const auto sys_now = std::chrono::system_clock::now();
+  Clock::time_point d = arrived + seconds(max_job_seconds);
+  if (client < sys_now + std::chrono::hours(24 * 365))
+    d = std::min(d, arrived + std::chrono::duration_cast<Clock::duration>(client - sys_now));
+  return d;
+}
 
 VoxelizerService::VoxelizerService(const ServerConfig& config)
     : config_(config),
       cache_(config.cache_bytes),
       slots_(config.max_jobs, config.max_queued),
-      log_(config.log) {}
+      log_(config.log),
+      uploads_(config.max_stall_seconds) {}
 
 void VoxelizerService::cancel_all() {
   slots_.stop();
   std::lock_guard lock(jobs_mutex_);
-  for (auto& [id, token] : live_tokens_) token->cancel();
+  for (auto& [id, stop] : stops_) stop();
+}
+
+grpc::Status VoxelizerService::enqueue() {
+  if (draining()) return {grpc::StatusCode::UNAVAILABLE, "the server is draining (shutting down)"};
+  if (slots_.try_enqueue()) return grpc::Status::OK;
+  count_refused();
+  return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+          "max_jobs: " + std::to_string(config_.max_jobs) + " jobs running and " +
+              std::to_string(config_.max_queued) + " queued; retry later"};
+}
+
+grpc::Status VoxelizerService::acquire_slot(Clock::time_point arrived, Clock::time_point deadline) {
+  if (slots_.acquire(std::min(deadline, arrived + seconds(config_.queue_wait_seconds))))
+    return grpc::Status::OK;
+  count_refused();
+  return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+          "max_jobs: no job slot became free within " + std::to_string(config_.queue_wait_seconds) +
+              " s (" + std::to_string(config_.max_jobs) + " jobs running); retry later"};
 }
 
 bool VoxelizerService::wait_workers(Clock::time_point until) {
@@ -41,9 +72,19 @@ bool VoxelizerService::reserve_upload(uint64_t bytes) {
   return true;
 }
 
-void VoxelizerService::register_job(uint64_t id, CancelToken* token) {
+void VoxelizerService::register_stop(uint64_t id, std::function<void()> stop) {
   std::lock_guard lock(jobs_mutex_);
-  live_tokens_[id] = token;
+  stops_[id] = std::move(stop);
+}
+
+void VoxelizerService::unregister_stop(uint64_t id) {
+  std::lock_guard lock(jobs_mutex_);
+  stops_.erase(id);
+}
+
+void VoxelizerService::register_job(uint64_t id, std::function<void()> stop) {
+  std::lock_guard lock(jobs_mutex_);
+  stops_[id] = std::move(stop);
   JobRecord r;
   r.id = id;
   r.running = true;
@@ -53,25 +94,35 @@ void VoxelizerService::register_job(uint64_t id, CancelToken* token) {
 }
 
 void VoxelizerService::unregister_job(uint64_t id) {
-  std::lock_guard lock(jobs_mutex_);
-  live_tokens_.erase(id);
+  unregister_stop(id);
 }
 
 grpc::ServerUnaryReactor* VoxelizerService::ListTargets(grpc::CallbackServerContext* context,
-                                                        const v1::ListTargetsRequest*,
-                                                        v1::ListTargetsResponse* response) {
-  for (const TargetInfo& t : target_catalogue()) {
-    v1::TargetInfo* out = response->add_targets();
-    out->set_name(std::string(t.name));
-    out->set_guarantee(std::string(t.guarantee));
-    out->set_description(std::string(t.description));
-    out->set_separation(t.separation);
-    out->set_tunnel_free(t.tunnel_free);
-  }
-  log_.line("rpc=ListTargets id=" + std::to_string(next_id()) +
-            " targets=" + std::to_string(response->targets_size()) + " status=OK");
+                                                        const grpc::ByteBuffer* request,
+                                                        grpc::ByteBuffer* response) {
+  // The request has no fields: anything but a few bytes of unknown ones is not one.
+  constexpr uint64_t kListTargetsBudget = 64 << 10;
+  v1::ListTargetsRequest parsed;
+  uint64_t parsed_bytes = 0;
+  const Status s = RawRequest(request).parse(kListTargetsBudget, &parsed, &parsed_bytes);
+  v1::ListTargetsResponse out;
+  if (s.ok())
+    for (const TargetInfo& t : target_catalogue()) {
+      v1::TargetInfo* info = out.add_targets();
+      info->set_name(std::string(t.name));
+      info->set_guarantee(std::string(t.guarantee));
+      info->set_description(std::string(t.description));
+      info->set_separation(t.separation);
+      info->set_tunnel_free(t.tunnel_free);
+    }
+  bool own = false;
+  if (s.ok())
+    (void)grpc::SerializationTraits<v1::ListTargetsResponse>::Serialize(out, response, &own);
+  const grpc::Status status = wire::to_grpc(s);
+  log_.line(request_line("ListTargets", next_id(), "targets=" + std::to_string(out.targets_size()),
+                         Clock::now(), status));
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  reactor->Finish(grpc::Status::OK);
+  reactor->Finish(status);
   return reactor;
 }
 

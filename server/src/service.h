@@ -1,6 +1,8 @@
 // The Voxelizer service as its calls share it: the configuration, the scene cache, the job slots,
 // the worker threads that drain and shutdown wait for, the job records and the request log. Each
-// call is a reactor of its own (streaming_call.h, upload_call.cpp).
+// call is a reactor of its own (streaming_call.h, upload_call.cpp) on raw bytes: requests are
+// parsed by the calls' own gate on their worker threads, under a job slot and the memory budget,
+// so that malformed bytes are INVALID_ARGUMENT and parsing is bounded like the rest of a job.
 #pragma once
 
 #include <atomic>
@@ -8,6 +10,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <mutex>
 #include <new>
 #include <thread>
@@ -21,6 +24,7 @@
 #include "topovox/status.h"
 #include "topovox/v1/voxelizer.grpc.pb.h"
 #include "topovox/voxelize.h"
+#include "upload_watch.h"
 
 namespace topovox::service {
 
@@ -33,6 +37,10 @@ inline double seconds_between(Clock::time_point a, Clock::time_point b) {
 inline Clock::duration seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
 }
+
+// A call's deadline: the client's, or the server's maximum job time after arrival if earlier.
+Clock::time_point job_deadline(const grpc::CallbackServerContext& context,
+                               Clock::time_point arrived, double max_job_seconds);
 
 // Runs `f` and turns whatever it throws into a Status.
 template <class F>
@@ -48,25 +56,32 @@ Status guarded(F&& f) {
   }
 }
 
-class VoxelizerService final : public v1::Voxelizer::CallbackService {
+// Every method of topovox.v1.Voxelizer as a callback method on raw bytes.
+using RawVoxelizerService =
+    v1::Voxelizer::WithRawCallbackMethod_Voxelize<v1::Voxelizer::WithRawCallbackMethod_UploadScene<
+        v1::Voxelizer::WithRawCallbackMethod_ListTargets<
+            v1::Voxelizer::WithRawCallbackMethod_Rasterize<v1::Voxelizer::Service>>>>;
+
+class VoxelizerService final : public RawVoxelizerService {
  public:
   explicit VoxelizerService(const ServerConfig& config);
   ~VoxelizerService() override { wait_workers(Clock::time_point::max()); }
 
   // Each returns a new call reactor (voxelize_call.cpp, upload_call.cpp, rasterize_call.cpp).
-  grpc::ServerWriteReactor<v1::VoxelizeResponse>* Voxelize(
-      grpc::CallbackServerContext* context, const v1::VoxelizeRequest* request) override;
-  grpc::ServerReadReactor<v1::UploadSceneRequest>* UploadScene(
-      grpc::CallbackServerContext* context, v1::UploadSceneResponse* response) override;
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* Voxelize(grpc::CallbackServerContext* context,
+                                                       const grpc::ByteBuffer* request) override;
+  grpc::ServerReadReactor<grpc::ByteBuffer>* UploadScene(grpc::CallbackServerContext* context,
+                                                         grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* ListTargets(grpc::CallbackServerContext* context,
-                                        const v1::ListTargetsRequest* request,
-                                        v1::ListTargetsResponse* response) override;
-  grpc::ServerWriteReactor<v1::RasterizeResponse>* Rasterize(
-      grpc::CallbackServerContext* context, const v1::RasterizeRequest* request) override;
+                                        const grpc::ByteBuffer* request,
+                                        grpc::ByteBuffer* response) override;
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* Rasterize(grpc::CallbackServerContext* context,
+                                                        const grpc::ByteBuffer* request) override;
 
   void start_draining() { draining_.store(true); }
   bool draining() const { return draining_.load(); }
-  // Cancels every running job and refuses queued ones (server shutdown).
+  // Stops every running job (its token cancelled, a stream blocked on its client woken) and
+  // refuses queued ones (server shutdown).
   void cancel_all();
   // Waits until every worker thread has finished; false at `until`.
   bool wait_workers(Clock::time_point until);
@@ -78,8 +93,15 @@ class VoxelizerService final : public v1::Voxelizer::CallbackService {
   JobSlots& slots() { return slots_; }
   Logger& log() { return log_; }
   uint64_t next_id() { return ++next_id_; }
+  UploadWatch& uploads() { return uploads_; }
   void count_refused() { ++refused_; }
   void count_started() { ++started_; }
+  // Admission of a job (or an upload's parse) on the reactor: OK, or UNAVAILABLE while draining,
+  // or RESOURCE_EXHAUSTED when max_jobs run and max_queued wait (counted as refused).
+  grpc::Status enqueue();
+  // On the worker after enqueue(): waits for a slot until `deadline` or the queue wait after
+  // `arrived`, whichever is first; RESOURCE_EXHAUSTED (counted as refused) when none came.
+  grpc::Status acquire_slot(Clock::time_point arrived, Clock::time_point deadline);
   // Bytes buffered by all uploads in progress, bounded by the scene cache's size (every upload
   // ends in the cache, so buffering more at once cannot succeed). False: over the bound.
   bool reserve_upload(uint64_t bytes);
@@ -99,8 +121,13 @@ class VoxelizerService final : public v1::Voxelizer::CallbackService {
     }).detach();
   }
 
-  // Job records: a running job's (its token cancelled by cancel_all), updated by its worker.
-  void register_job(uint64_t id, CancelToken* token);
+  // Stoppable work (cancel_all calls `stop`, under a lock that unregister takes, so `stop` never
+  // runs after unregister returns). `stop` must not take a lock that is held while calling
+  // update_job.
+  void register_stop(uint64_t id, std::function<void()> stop);
+  void unregister_stop(uint64_t id);
+  // Job records: a running job's, updated by its worker (a job is also registered to stop).
+  void register_job(uint64_t id, std::function<void()> stop);
   template <class F>
   void update_job(uint64_t id, F&& f) {
     std::lock_guard lock(jobs_mutex_);
@@ -126,7 +153,8 @@ class VoxelizerService final : public v1::Voxelizer::CallbackService {
 
   mutable std::mutex jobs_mutex_;
   std::deque<JobRecord> records_;
-  std::unordered_map<uint64_t, CancelToken*> live_tokens_;
+  std::unordered_map<uint64_t, std::function<void()>> stops_;
+  UploadWatch uploads_;
 };
 
 }  // namespace topovox::service

@@ -2,6 +2,8 @@
 // Rasterize.
 #include "streaming_call.h"
 
+#include <grpcpp/support/proto_buffer_writer.h>
+
 #include <algorithm>
 #include <utility>
 
@@ -11,17 +13,6 @@
 namespace topovox::service {
 
 namespace {
-
-// A job's deadline: the client's, or the server's maximum job time after arrival if earlier.
-Clock::time_point job_deadline(const grpc::CallbackServerContext& context,
-                               Clock::time_point arrived, double max_job_seconds) {
-  const auto client = context.deadline();
-  const auto sys_now = std::chrono::system_clock::now();
-  Clock::time_point d = arrived + seconds(max_job_seconds);
-  if (client < sys_now + std::chrono::hours(24 * 365))
-    d = std::min(d, arrived + std::chrono::duration_cast<Clock::duration>(client - sys_now));
-  return d;
-}
 
 // The payload of a chunk message as the job record counts bytes written.
 size_t chunk_payload(const v1::VoxelizeResponse& r) {
@@ -36,25 +27,15 @@ size_t chunk_payload(const v1::RasterizeResponse& r) {
 template <class Response>
 StreamingCall<Response>::StreamingCall(VoxelizerService* service,
                                        grpc::CallbackServerContext* context, const char* rpc,
-                                       const std::string& request_id,
                                        std::unique_ptr<StreamingJob<Response>> job)
     : service_(service),
+      context_(context),
       rpc_(rpc),
-      request_id_(request_id),
       job_(std::move(job)),
       arrived_(Clock::now()) {
   id_ = service_->next_id();
-  if (service_->draining()) {
-    finish({grpc::StatusCode::UNAVAILABLE, "the server is draining (shutting down)"}, "");
-    return;
-  }
-  if (!service_->slots().try_enqueue()) {
-    service_->count_refused();
-    const ServerConfig& c = service_->config();
-    finish({grpc::StatusCode::RESOURCE_EXHAUSTED,
-            "max_jobs: " + std::to_string(c.max_jobs) + " jobs running and " +
-                std::to_string(c.max_queued) + " queued; retry later"},
-           "");
+  if (grpc::Status admitted = service_->enqueue(); !admitted.ok()) {
+    finish(admitted, "");
     return;
   }
   deadline_ = job_deadline(*context, arrived_, service_->config().max_job_seconds);
@@ -76,6 +57,11 @@ void StreamingCall<Response>::OnWriteDone(bool ok) {
 
 template <class Response>
 void StreamingCall<Response>::OnCancel() {
+  stop();
+}
+
+template <class Response>
+void StreamingCall<Response>::stop() {
   {
     std::lock_guard lock(mutex_);
     stop_locked();
@@ -93,21 +79,33 @@ void StreamingCall<Response>::stop_locked() {
 }
 
 template <class Response>
-void StreamingCall<Response>::write(Response&& message, size_t held_bytes) {
+void StreamingCall<Response>::write(const Response& message, size_t held_bytes) {
   std::unique_lock lock(mutex_);
-  if (!cv_.wait_until(lock, deadline_, [&] { return !in_flight_ || broken_; }))
-    throw Error(StatusCode::kDeadlineExceeded,
-                "the job's deadline passed while the client was not reading");
+  const Clock::duration stall = seconds(service_->config().max_stall_seconds);
+  const Clock::time_point stalled = write_started_ + stall;
+  if (!cv_.wait_until(lock, std::min(deadline_, stalled), [&] { return !in_flight_ || broken_; })) {
+    if (Clock::now() >= deadline_)
+      throw Error(StatusCode::kDeadlineExceeded,
+                  "the job's deadline passed while the client was not reading");
+    throw Error(StatusCode::kResourceExhausted,
+                "the client read nothing for " +
+                    std::to_string(int64_t(service_->config().max_stall_seconds)) +
+                    " s (--max-stall-seconds); the job was ended to free its slot");
+  }
   if (broken_) throw Error(StatusCode::kCancelled, "the client cancelled or went away");
-  current_ = std::move(message);
+  bool own_buffer = false;
+  current_.Clear();
+  if (!grpc::SerializationTraits<Response>::Serialize(message, &current_, &own_buffer).ok())
+    throw Error(StatusCode::kInternal, "a response message could not be serialized");
   in_flight_ = true;
-  in_flight_bytes_ = current_.ByteSizeLong();
+  write_started_ = Clock::now();
+  in_flight_bytes_ = current_.Length();
   buffered_ += in_flight_bytes_;
   peak_buffered_ = std::max(peak_buffered_, buffered_ + held_bytes);
-  const bool chunk = current_.has_chunk();
+  const bool chunk = message.has_chunk();
   if (chunk) {
     ++chunks_;
-    bytes_written_ += chunk_payload(current_);
+    bytes_written_ += chunk_payload(message);
   }
   lock.unlock();
   this->StartWrite(&current_);
@@ -121,10 +119,15 @@ uint64_t StreamingCall<Response>::chunks() const {
 }
 
 // The running job's record follows its stream (operators and tests watch a slow reader's job).
+// The call's lock is not held while the record is updated (cancel_all takes them the other
+// way round).
 template <class Response>
 void StreamingCall<Response>::publish_progress() {
-  std::lock_guard lock(mutex_);
-  const uint64_t chunks = chunks_, bytes = bytes_written_, peak = peak_buffered_;
+  uint64_t chunks, bytes, peak;
+  {
+    std::lock_guard lock(mutex_);
+    chunks = chunks_, bytes = bytes_written_, peak = peak_buffered_;
+  }
   service_->update_job(id_, [&](JobRecord& r) {
     r.chunks = chunks;
     r.bytes_written = bytes;
@@ -134,18 +137,13 @@ void StreamingCall<Response>::publish_progress() {
 
 template <class Response>
 void StreamingCall<Response>::run() {
-  const ServerConfig& cfg = service_->config();
-  if (!service_->slots().acquire(std::min(deadline_, arrived_ + seconds(cfg.queue_wait_seconds)))) {
-    service_->count_refused();
-    finish({grpc::StatusCode::RESOURCE_EXHAUSTED,
-            "max_jobs: no job slot became free within " + std::to_string(cfg.queue_wait_seconds) +
-                " s (" + std::to_string(cfg.max_jobs) + " jobs running); retry later"},
-           "");
+  if (grpc::Status slot = service_->acquire_slot(arrived_, deadline_); !slot.ok()) {
+    finish(slot, "");
     return;
   }
   admitted_ = Clock::now();
   service_->count_started();
-  service_->register_job(id_, &token_);
+  service_->register_job(id_, [this] { stop(); });
   const JobReport report = job_->run(*this);
   const Clock::time_point job_returned = Clock::now();
   service_->slots().release();
@@ -156,9 +154,13 @@ void StreamingCall<Response>::run() {
 
 template <class Response>
 void StreamingCall<Response>::record_end(const Status& status, Clock::time_point job_returned) {
-  std::lock_guard lock(mutex_);
-  const auto stop = stop_asked_;
-  const uint64_t chunks = chunks_, bytes = bytes_written_, peak = peak_buffered_;
+  Clock::time_point stop;
+  uint64_t chunks, bytes, peak;
+  {
+    std::lock_guard lock(mutex_);
+    stop = stop_asked_;
+    chunks = chunks_, bytes = bytes_written_, peak = peak_buffered_;
+  }
   const std::string code = wire::grpc_code_name(wire::to_grpc(status).error_code());
   service_->update_job(id_, [&](JobRecord& r) {
     r.running = false;
@@ -174,14 +176,18 @@ void StreamingCall<Response>::record_end(const Status& status, Clock::time_point
 template <class Response>
 void StreamingCall<Response>::finish(const grpc::Status& status, const std::string& job_fields) {
   uint64_t chunks = 0;
+  bool unread = false;
   {
     std::unique_lock lock(mutex_);
-    cv_.wait_for(lock, std::chrono::seconds(10), [&] { return !in_flight_; });
+    unread = !cv_.wait_for(lock, seconds(service_->config().max_stall_seconds),
+                           [&] { return !in_flight_; });
     chunks = chunks_;
   }
-  std::string fields = "request_id=" + quoted(request_id_);
-  for (const std::string& f : {job_->request_fields(), job_fields})
-    if (!f.empty()) fields += " " + f;
+  // A client that still reads nothing: the call is cancelled, so that gRPC does not keep its
+  // buffered message (and the call) for a reader that may never come.
+  if (unread) context_->TryCancel();
+  std::string fields = job_->request_fields();
+  if (!job_fields.empty()) fields += " " + job_fields;
   fields += " chunks=" + std::to_string(chunks);
   service_->log().line(request_line(rpc_, id_, fields, arrived_, status));
   this->Finish(status);

@@ -1,8 +1,9 @@
 // The base of the server's streaming calls (Voxelize, Rasterize): admission (draining, the
 // bounded queue for a job slot), the job's deadline, the wait for a slot, one write in flight with
-// backpressure, OnWriteDone/OnCancel, the job record, and the finish with its log line. Each
-// call supplies its job; the reactor only flips flags, the job's worker thread does the rest and
-// is the only one to start writes and to Finish.
+// backpressure and a bound on how long a write may wait for a client that reads nothing,
+// OnWriteDone/OnCancel, the job record, and the finish with its log line. Each call supplies its
+// job, which parses the request bytes itself; the reactor only flips flags, the job's worker
+// thread does the rest and is the only one to start writes and to Finish.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -33,8 +34,8 @@ template <class Response>
 class StreamingJob {
  public:
   virtual ~StreamingJob() = default;
-  // The log fields the request alone gives ("size=64x64 paths=3"; may be empty), also for a
-  // call refused before its job ran.
+  // The log fields the request gives ("request_id=\"x\" size=64x64 paths=3"), also for a call
+  // refused before its job ran (then from what is known without parsing).
   virtual std::string request_fields() const = 0;
   // Runs the job on the call's worker thread with a job slot held, writing its messages through
   // `call`. Does not throw: a failure is the report's status (see guarded()).
@@ -42,12 +43,12 @@ class StreamingJob {
 };
 
 template <class Response>
-class StreamingCall final : public grpc::ServerWriteReactor<Response> {
+class StreamingCall final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
  public:
   // Refuses the call at once (UNAVAILABLE while draining, RESOURCE_EXHAUSTED when max_jobs run
   // and max_queued wait) or starts its worker, which waits for a slot and runs `job`.
   StreamingCall(VoxelizerService* service, grpc::CallbackServerContext* context, const char* rpc,
-                const std::string& request_id, std::unique_ptr<StreamingJob<Response>> job);
+                std::unique_ptr<StreamingJob<Response>> job);
 
   void OnWriteDone(bool ok) override;
   void OnCancel() override;
@@ -56,9 +57,10 @@ class StreamingCall final : public grpc::ServerWriteReactor<Response> {
   // --- for the job, on the worker thread ---
   // Writes one message once the previous write has completed, so that a slow reader blocks the
   // job here (backpressure). `held_bytes`: what the job holds besides, counted in the job
-  // record's peak. Throws Error(kDeadlineExceeded) when the deadline passes first and
-  // Error(kCancelled) when the client has cancelled or gone.
-  void write(Response&& message, size_t held_bytes = 0);
+  // record's peak. Throws Error(kDeadlineExceeded) when the deadline passes first,
+  // Error(kResourceExhausted) when the previous write has waited --max-stall-seconds for the
+  // client to read, and Error(kCancelled) when the client has cancelled or gone.
+  void write(const Response& message, size_t held_bytes = 0);
   CancelToken& token() { return token_; }
   VoxelizerService& service() { return *service_; }
   Clock::time_point arrived() const { return arrived_; }
@@ -68,15 +70,17 @@ class StreamingCall final : public grpc::ServerWriteReactor<Response> {
  private:
   void run();  // the worker
   void stop_locked();
+  void stop();  // cancel_all's: as a client's cancel
   void publish_progress();
   void record_end(const Status& status, Clock::time_point job_returned);
-  // Waits for the last write (OnWriteDone comes even when the call is cancelled), logs the
-  // request and finishes; the reactor may be deleted from then on.
+  // Waits for the last write (OnWriteDone comes even when the call is cancelled; a client that
+  // reads nothing for --max-stall-seconds gets the call cancelled instead, so that gRPC does not
+  // keep it), logs the request and finishes; the reactor may be deleted from then on.
   void finish(const grpc::Status& status, const std::string& job_fields);
 
   VoxelizerService* service_;
+  grpc::CallbackServerContext* context_;
   const char* rpc_;
-  std::string request_id_;
   std::unique_ptr<StreamingJob<Response>> job_;
   uint64_t id_ = 0;
   Clock::time_point arrived_, admitted_, deadline_;
@@ -87,7 +91,8 @@ class StreamingCall final : public grpc::ServerWriteReactor<Response> {
   bool in_flight_ = false;
   bool broken_ = false;  // cancelled, or a write failed: nothing more can be sent
   Clock::time_point stop_asked_{};
-  Response current_;
+  Clock::time_point write_started_{};  // of the write in flight
+  grpc::ByteBuffer current_;
   size_t in_flight_bytes_ = 0, buffered_ = 0, peak_buffered_ = 0;
   uint64_t chunks_ = 0, bytes_written_ = 0;
 };

@@ -1,109 +1,183 @@
 // The UploadScene call: a serialized Scene received in pieces (bounded per scene and over all
-// uploads in progress), then parsed, validated and kept in the scene cache under its content
-// hash, off the reactor.
+// uploads in progress, and in how long it may send nothing), then, under a job slot and within
+// the job's memory budget, parsed, validated and kept in the scene cache under its content hash,
+// off the reactor.
 #include <memory>
 #include <string>
 
+#include "raw_request.h"
 #include "service.h"
 #include "topovox/wire/content_hash.h"
 #include "topovox/wire/grpc_status.h"
+#include "topovox/wire/parse.h"
 #include "topovox/wire/scene.h"
 
 namespace topovox::service {
 
 namespace {
 
-class UploadCall final : public grpc::ServerReadReactor<v1::UploadSceneRequest> {
+class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
  public:
-  UploadCall(VoxelizerService* service, v1::UploadSceneResponse* response)
-      : service_(service), response_(response), arrived_(Clock::now()) {
+  UploadCall(VoxelizerService* service, grpc::CallbackServerContext* context,
+             grpc::ByteBuffer* response)
+      : service_(service), context_(context), response_(response), arrived_(Clock::now()) {
     id_ = service_->next_id();
     if (service_->draining()) {
       done({grpc::StatusCode::UNAVAILABLE, "the server is draining"});
       return;
     }
+    service_->uploads().watch(id_, [this] {
+      stalled_ = true;
+      context_->TryCancel();
+    });
     StartRead(&part_);
   }
+
   void OnReadDone(bool ok) override {
     if (ok) {
-      const uint64_t part = part_.scene_part().size();
-      if (bytes_.size() + part > service_->config().max_scene_bytes) {
-        const Status s{StatusCode::kResourceExhausted,
-                       "scene_part: the scene exceeds the server's limit of " +
-                           std::to_string(service_->config().max_scene_bytes) +
-                           " bytes (--max-scene-mib)"};
+      service_->uploads().touch(id_);
+      if (Status s = add_part(); !s.ok()) {
+        service_->uploads().forget(id_);
         done(wire::to_grpc(s));
         return;
       }
-      if (!service_->reserve_upload(part)) {
-        const Status s{StatusCode::kResourceExhausted,
-                       "scene_part: the uploads in progress would exceed the server's scene "
-                       "cache (--cache-mib); retry later"};
-        done(wire::to_grpc(s));
-        return;
-      }
-      reserved_ += part;
-      bytes_ += part_.scene_part();
-      ++parts_;
       StartRead(&part_);
       return;
     }
-    // The client finished sending (or went away): parse and validate off the reactor.
-    service_->spawn([this] {
-      std::string id;
-      const Status s = guarded([&]() -> Status {
-        v1::Scene scene;
-        if (!scene.ParseFromString(bytes_))
-          return {StatusCode::kInvalidArgument, "scene_part: the " + std::to_string(bytes_.size()) +
-                                                    " bytes received in " + std::to_string(parts_) +
-                                                    " parts are not a serialized topovox.v1.Scene"};
-        auto data = std::make_shared<wire::SceneData>();
-        if (Status v = wire::scene_from_proto(scene, service_->config().max_triangles, data.get());
-            !v.ok())
-          return v;
-        id = wire::content_hash(bytes_);
-        if (!service_->cache().put(id, data))
-          return {StatusCode::kResourceExhausted,
-                  "scene: " + std::to_string(data->bytes) +
-                      " bytes of geometry exceed the server's scene cache (--cache-mib)"};
-        response_->set_scene_id(id);
-        response_->set_triangles(data->primitives);
-        response_->set_bytes(bytes_.size());
-        return Status::Ok();
-      });
-      done(wire::to_grpc(s));
-    });
+    // The client finished sending, or the call was cancelled (by the client or a stall).
+    service_->uploads().forget(id_);
+    if (stalled_) {
+      done(wire::to_grpc({StatusCode::kResourceExhausted,
+                          "scene_part: the client sent nothing for " +
+                              std::to_string(int64_t(service_->config().max_stall_seconds)) +
+                              " s (--max-stall-seconds); the upload was ended"}));
+      return;
+    }
+    if (context_->IsCancelled()) {
+      done({grpc::StatusCode::CANCELLED, "the upload was cancelled"});
+      return;
+    }
+    if (grpc::Status admitted = service_->enqueue(); !admitted.ok()) {
+      done(admitted);
+      return;
+    }
+    service_->spawn([this] { parse_and_keep(); });
   }
   void OnDone() override { delete this; }
 
  private:
+  // One received piece: a valid UploadSceneRequest within the scene's and the uploads' bounds.
+  Status add_part() {
+    v1::UploadSceneRequest piece;
+    uint64_t parsed = 0;
+    if (Status s = RawRequest(&part_).parse(service_->config().max_message_bytes * 2 + 4096, &piece,
+                                            &parsed);
+        !s.ok())
+      return s;
+    const uint64_t part = piece.scene_part().size();
+    if (bytes_.size() + part > service_->config().max_scene_bytes)
+      return {StatusCode::kResourceExhausted,
+              "scene_part: the scene exceeds the server's limit of " +
+                  std::to_string(service_->config().max_scene_bytes) + " bytes (--max-scene-mib)"};
+    if (!service_->reserve_upload(part))
+      return {StatusCode::kResourceExhausted,
+              "scene_part: the uploads in progress would exceed the server's scene cache "
+              "(--cache-mib); retry later"};
+    reserved_ += part;
+    bytes_ += piece.scene_part();
+    ++parts_;
+    return Status::Ok();
+  }
+
+  // On a worker: waits for a job slot (stoppable by drain and shutdown), then parses.
+  void parse_and_keep() {
+    const Clock::time_point deadline =
+        job_deadline(*context_, arrived_, service_->config().max_job_seconds);
+    token_.set_deadline(deadline);
+    service_->register_stop(id_, [this] { token_.cancel(); });
+    grpc::Status status = service_->acquire_slot(arrived_, deadline);
+    if (status.ok()) {
+      status = wire::to_grpc(guarded([&] { return parse_validate_cache(); }));
+      service_->slots().release();
+    }
+    service_->unregister_stop(id_);
+    done(status);
+  }
+
+  // The bytes as a Scene (the parse within the job's memory budget), through the scene gate
+  // (with the parsed message held meanwhile), into the cache.
+  Status parse_validate_cache() {
+    const ServerConfig& cfg = service_->config();
+    const std::string id = wire::content_hash(bytes_);
+    v1::Scene scene;
+    uint64_t parsed_bytes = 0;
+    Status s = wire::parse_within_budget(bytes_, cfg.memory_budget, "--memory-budget-mib", &scene,
+                                         &parsed_bytes);
+    received_ = bytes_.size();
+    std::string().swap(bytes_);  // parsed (or refused): the raw bytes are not needed any more
+    service_->release_upload(reserved_);
+    reserved_ = 0;
+    if (s.code() == StatusCode::kInvalidArgument)
+      return {StatusCode::kInvalidArgument, "scene_part: the " + std::to_string(received_) +
+                                                " bytes received in " + std::to_string(parts_) +
+                                                " parts are not a serialized topovox.v1.Scene"};
+    if (!s.ok()) return s;
+    wire::SceneLimits limits;
+    limits.max_primitives = cfg.max_triangles;
+    limits.memory_budget = cfg.memory_budget;
+    limits.held_bytes = parsed_bytes;
+    limits.cancel = &token_;
+    auto data = std::make_shared<wire::SceneData>();
+    if (Status v = wire::scene_from_proto(scene, limits, data.get()); !v.ok()) return v;
+    if (!service_->cache().put(id, data))
+      return {StatusCode::kResourceExhausted,
+              "scene: " + std::to_string(data->bytes) +
+                  " bytes of geometry exceed the server's scene cache (--cache-mib)"};
+    scene_id_ = id;
+    triangles_ = data->primitives;
+    return Status::Ok();
+  }
+
   void done(const grpc::Status& g) {
     service_->release_upload(reserved_);
     reserved_ = 0;
-    service_->log().line(
-        request_line("UploadScene", id_,
-                     "bytes=" + std::to_string(bytes_.size()) + " parts=" + std::to_string(parts_) +
-                         " scene=" + (response_->scene_id().empty() ? "-" : response_->scene_id()) +
-                         " primitives=" + std::to_string(response_->triangles()),
-                     arrived_, g));
+    if (received_ == 0) received_ = bytes_.size();
+    service_->log().line(request_line(
+        "UploadScene", id_,
+        "bytes=" + std::to_string(received_) + " parts=" + std::to_string(parts_) + " scene=" +
+            (scene_id_.empty() ? "-" : scene_id_) + " primitives=" + std::to_string(triangles_),
+        arrived_, g));
+    if (g.ok()) {
+      v1::UploadSceneResponse r;
+      r.set_scene_id(scene_id_);
+      r.set_triangles(triangles_);
+      r.set_bytes(received_);
+      bool own = false;
+      (void)grpc::SerializationTraits<v1::UploadSceneResponse>::Serialize(r, response_, &own);
+    }
     Finish(g);
   }
 
   VoxelizerService* service_;
-  v1::UploadSceneResponse* response_;
+  grpc::CallbackServerContext* context_;
+  grpc::ByteBuffer* response_;
   Clock::time_point arrived_;
   uint64_t id_ = 0;
-  v1::UploadSceneRequest part_;
+  grpc::ByteBuffer part_;
   std::string bytes_;
-  uint64_t parts_ = 0;
+  uint64_t parts_ = 0, received_ = 0;
   uint64_t reserved_ = 0;  // bytes counted in the service's upload bound
+  std::atomic<bool> stalled_{false};
+  CancelToken token_;
+  std::string scene_id_;
+  uint64_t triangles_ = 0;
 };
 
 }  // namespace
 
-grpc::ServerReadReactor<v1::UploadSceneRequest>* VoxelizerService::UploadScene(
-    grpc::CallbackServerContext*, v1::UploadSceneResponse* response) {
-  return new UploadCall(this, response);
+grpc::ServerReadReactor<grpc::ByteBuffer>* VoxelizerService::UploadScene(
+    grpc::CallbackServerContext* context, grpc::ByteBuffer* response) {
+  return new UploadCall(this, context, response);
 }
 
 }  // namespace topovox::service

@@ -1,14 +1,17 @@
-// The Voxelize call: the scene (inline or from the cache) and the request through the gates, then
-// the engine with a sink that encodes each finished tile into chunks written one at a time, so
-// that a slow reader stalls the engine; a header first and a summary last.
+// The Voxelize call: the request's bytes parsed within the job's memory budget, the scene (inline
+// or from the cache) and the request through the gates, then the engine with a sink that encodes
+// each finished tile into chunks written one at a time, so that a slow reader stalls the engine;
+// a header first and a summary last.
 #include <cstdio>
 #include <memory>
 #include <string>
 
+#include "raw_request.h"
 #include "service.h"
 #include "streaming_call.h"
 #include "topovox/targets.h"
 #include "topovox/wire/chunks.h"
+#include "topovox/wire/client_text.h"
 #include "topovox/wire/job.h"
 #include "topovox/wire/scene.h"
 
@@ -30,9 +33,9 @@ struct VoxelizeLog {
     if (grid.dims[0] > 0)
       std::snprintf(dims, sizeof dims, "%lldx%lldx%lld", static_cast<long long>(grid.dims[0]),
                     static_cast<long long>(grid.dims[1]), static_cast<long long>(grid.dims[2]));
-    return "scene=" + scene + " primitives=" + std::to_string(primitives) + " grid=" + dims +
-           " target=" + (target.empty() ? "-" : target) + " voxels=" + std::to_string(voxels) +
-           " bricks=" + std::to_string(bricks);
+    return "scene=" + quoted(scene) + " primitives=" + std::to_string(primitives) +
+           " grid=" + dims + " target=" + (target.empty() ? "-" : target) +
+           " voxels=" + std::to_string(voxels) + " bricks=" + std::to_string(bricks);
   }
 };
 
@@ -45,7 +48,7 @@ class StreamingSink final : public VoxelSink {
     wire::encode_tile(tile, chunk_bytes_, [&](v1::BrickChunk&& chunk) {
       v1::VoxelizeResponse r;
       *r.mutable_chunk() = std::move(chunk);
-      call_.write(std::move(r), held);
+      call_.write(r, held);
     });
   }
   bool keeps_bricks() const override { return false; }
@@ -57,9 +60,10 @@ class StreamingSink final : public VoxelSink {
 
 class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
  public:
-  explicit VoxelizeJob(const v1::VoxelizeRequest* request) : request_(request) {}
+  explicit VoxelizeJob(const grpc::ByteBuffer* request)
+      : raw_(request), request_id_(raw_.peek_string(v1::VoxelizeRequest::kRequestIdFieldNumber)) {}
 
-  std::string request_fields() const override { return ""; }
+  std::string request_fields() const override { return "request_id=" + quoted(request_id_); }
 
   JobReport run(Call& call) override {
     VoxelizeLog log;
@@ -68,42 +72,59 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
   }
 
  private:
-  // The request's scene: validated when inline, else from the cache by id.
-  Status find_scene(VoxelizerService& service, VoxelizeLog& log,
-                    std::shared_ptr<const wire::SceneData>* out) const {
-    if (request_->has_scene()) {
+  // The request's scene: validated when inline (with what the parsed request holds, within the
+  // job's budget), else from the cache by id. *job_bytes: what the job itself holds of it.
+  Status find_scene(VoxelizerService& service, CancelToken& token, uint64_t request_bytes,
+                    VoxelizeLog& log, std::shared_ptr<const wire::SceneData>* out,
+                    uint64_t* job_bytes) {
+    const ServerConfig& cfg = service.config();
+    *job_bytes = 0;
+    if (request_.has_scene()) {
+      wire::SceneLimits limits;
+      limits.max_primitives = cfg.max_triangles;
+      limits.memory_budget = cfg.memory_budget;
+      limits.held_bytes = request_bytes;
+      limits.cancel = &token;
       auto data = std::make_shared<wire::SceneData>();
-      if (Status s =
-              wire::scene_from_proto(request_->scene(), service.config().max_triangles, data.get());
-          !s.ok())
+      if (Status s = wire::scene_from_proto(request_.scene(), limits, data.get()); !s.ok())
         return s;
+      request_.clear_scene();  // the converted scene replaces it
       log.scene = "inline";
+      *job_bytes = data->bytes;
       *out = std::move(data);
       return Status::Ok();
     }
-    if (request_->scene_source_case() != v1::VoxelizeRequest::kSceneId)
+    if (request_.scene_source_case() != v1::VoxelizeRequest::kSceneId)
       return {StatusCode::kInvalidArgument, "scene: give scene or scene_id"};
-    log.scene = request_->scene_id();
-    *out = service.cache().get(request_->scene_id());
+    log.scene = request_.scene_id();
+    *out = service.cache().get(request_.scene_id());
     if (!*out)
-      return {StatusCode::kNotFound, "scene_id: '" + request_->scene_id() +
-                                         "' is not in the scene cache (upload it again)"};
+      return {StatusCode::kNotFound, "scene_id: " + wire::echoed(request_.scene_id()) +
+                                         " is not in the scene cache (upload it again)"};
     return Status::Ok();
   }
 
   Status execute(Call& call, VoxelizeLog& log) {
     const ServerConfig& cfg = call.service().config();
+    uint64_t request_bytes = 0;
+    if (Status s = raw_.parse(cfg.memory_budget, &request_, &request_bytes); !s.ok()) return s;
+    request_id_ = request_.request_id();
     std::shared_ptr<const wire::SceneData> scene;
-    if (Status s = find_scene(call.service(), log, &scene); !s.ok()) return s;
+    uint64_t scene_bytes = 0;
+    if (Status s =
+            find_scene(call.service(), call.token(), request_bytes, log, &scene, &scene_bytes);
+        !s.ok())
+      return s;
     log.primitives = scene->primitives;
     wire::RequestLimits limits;
     limits.max_grid_dim = cfg.max_grid_dim;
     limits.max_bricks = cfg.max_bricks;
-    limits.memory_budget = cfg.memory_budget;
+    // The engine gets what the job's budget leaves besides the inline scene the job holds.
+    limits.memory_budget = cfg.memory_budget - std::min(cfg.memory_budget, scene_bytes);
     limits.engine_threads = cfg.engine_threads;
     wire::JobSpec job;
     if (Status s =
-            wire::job_from_proto(*request_, topovox::scene_bounds(scene->scene), limits, &job);
+            wire::job_from_proto(request_, topovox::scene_bounds(scene->scene), limits, &job);
         !s.ok())
       return s;
     log.grid = job.grid;
@@ -119,7 +140,7 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
     h->set_target(log.target);
     *h->mutable_region() = wire::region_to_proto(job.region);
     if (log.scene != "inline") h->set_scene_id(log.scene);
-    call.write(std::move(head));
+    call.write(head);
 
     auto last_progress = Clock::now();
     job.options.progress = [&](double f) {
@@ -128,7 +149,7 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
       last_progress = now;
       v1::VoxelizeResponse p;
       p.mutable_progress()->set_fraction(f);
-      call.write(std::move(p));
+      call.write(p);
     };
     const size_t chunk_bytes =
         job.max_chunk_bytes == 0
@@ -162,15 +183,16 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
     return sum;
   }
 
-  const v1::VoxelizeRequest* request_;
+  RawRequest raw_;
+  std::string request_id_;  // peeked from the bytes, then the parsed one
+  v1::VoxelizeRequest request_;
 };
 
 }  // namespace
 
-grpc::ServerWriteReactor<v1::VoxelizeResponse>* VoxelizerService::Voxelize(
-    grpc::CallbackServerContext* context, const v1::VoxelizeRequest* request) {
-  return new Call(this, context, "Voxelize", request->request_id(),
-                  std::make_unique<VoxelizeJob>(request));
+grpc::ServerWriteReactor<grpc::ByteBuffer>* VoxelizerService::Voxelize(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) {
+  return new Call(this, context, "Voxelize", std::make_unique<VoxelizeJob>(request));
 }
 
 }  // namespace topovox::service

@@ -253,7 +253,8 @@ TEST_F(Raster, DeadlineAndCancellationStopTheRasterizer) {
     const service::JobRecord job = wait_for_stop(*server_, 3);
     EXPECT_FALSE(job.running) << "the rasterizer did not stop at the deadline";
     // gRPC cancels the call at its deadline, which may reach the token before its own clock.
-    EXPECT_TRUE(job.status == "DEADLINE_EXCEEDED" || job.status == "CANCELLED") << job.status;
+    EXPECT_TRUE(job.status == "DEADLINE_EXCEEDED" || job.status == "CANCELLED")
+        << job.status << r.status.error_message();
     EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 2.5);
   }
   {

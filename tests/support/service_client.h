@@ -1,14 +1,18 @@
 // Helpers of the service tests: a channel to a server on 127.0.0.1, a Voxelize call decoded into a
-// VoxelSet, an upload in pieces, and the exact comparison of two results tile by tile.
+// VoxelSet, an upload in pieces, the exact comparison of two results tile by tile, and waits on
+// an in-process server's own job records (never on the clock alone).
 #pragma once
 
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include "topovox/client/rpc.h"
+#include "topovox/service/server.h"
 #include "topovox/v1/voxelizer.grpc.pb.h"
 #include "topovox/wire/voxelize_stream.h"
 
@@ -73,6 +77,38 @@ inline void expect_same_result(const VoxelSet& expected, const VoxelSet& actual,
   EXPECT_EQ(expected.grid().dims, actual.grid().dims) << what;
   EXPECT_EQ(expected.grid().voxel_size, actual.grid().voxel_size) << what;
   EXPECT_EQ(expected.grid().origin.x, actual.grid().origin.x) << what;
+}
+
+// Polls the server's accounting until its latest job record satisfies `done` (at most
+// `timeout_s`, a generous bound: the wait ends as soon as the record says so). Returns that
+// record, or the latest one after a failure.
+inline service::JobRecord wait_for_job(const service::Server& server,
+                                       const std::function<bool(const service::JobRecord&)>& done,
+                                       double timeout_s = 60, const char* what = "the job") {
+  const auto until =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(int64_t(timeout_s * 1e3));
+  for (;;) {
+    const service::ServiceStats s = server.stats();
+    if (!s.recent.empty() && done(s.recent.back())) return s.recent.back();
+    if (std::chrono::steady_clock::now() > until) {
+      ADD_FAILURE() << what << ": not seen in the server's job record within " << timeout_s << " s";
+      return s.recent.empty() ? service::JobRecord{} : s.recent.back();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+// The latest job once it has stopped.
+inline service::JobRecord wait_for_job_end(const service::Server& server, double timeout_s = 60) {
+  return wait_for_job(
+      server, [](const service::JobRecord& r) { return !r.running; }, timeout_s, "the job's end");
+}
+
+// The latest job once it has sent at least one chunk (it is streaming, past every earlier stage).
+inline service::JobRecord wait_for_streaming(const service::Server& server, double timeout_s = 60) {
+  return wait_for_job(
+      server, [](const service::JobRecord& r) { return r.chunks > 0 || !r.running; }, timeout_s,
+      "a chunk");
 }
 
 }  // namespace topovox::test

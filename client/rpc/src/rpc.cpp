@@ -1,7 +1,12 @@
 // Channels, uploads and the read loops of the client's calls (see rpc.h).
 #include "topovox/client/rpc.h"
 
+#include <algorithm>
 #include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <mutex>
+#include <thread>
 
 #include "topovox/wire/content_hash.h"
 
@@ -15,7 +20,75 @@ std::shared_ptr<grpc::Channel> open_channel(const std::string& target,
   if (options.own_connection) args.SetInt("grpc.use_local_subchannel_pool", 1);
   if (!options.load_balancing.empty()) args.SetLoadBalancingPolicyName(options.load_balancing);
   if (options.tag) args.SetInt("topovox.connection", *options.tag);
+  // Keepalive during calls only; the server permits pings every 5 s (server/src/server.cpp).
+  args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 20000);
+  args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 10000);
+  args.SetInt(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0);  // a long setup sends no data
   return grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
+}
+
+struct StallGuard::State {
+  grpc::ClientContext& ctx;
+  std::chrono::steady_clock::duration limit;
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::chrono::steady_clock::time_point last = std::chrono::steady_clock::now();
+  bool done = false, stalled = false;
+  double seconds = 0;
+  std::thread watcher;
+
+  State(grpc::ClientContext& c, double s)
+      : ctx(c),
+        limit(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+            std::chrono::duration<double>(s))),
+        seconds(s) {}
+  void watch() {
+    std::unique_lock lock(mutex);
+    while (!done) {
+      if (cv.wait_until(lock, last + limit) == std::cv_status::timeout && !done &&
+          std::chrono::steady_clock::now() >= last + limit) {
+        stalled = true;
+        ctx.TryCancel();
+        return;
+      }
+    }
+  }
+};
+
+StallGuard::StallGuard(grpc::ClientContext& ctx, double seconds) {
+  if (seconds <= 0) return;
+  state_ = std::make_unique<State>(ctx, seconds);
+  state_->watcher = std::thread([s = state_.get()] { s->watch(); });
+}
+
+StallGuard::~StallGuard() {
+  if (!state_) return;
+  {
+    std::lock_guard lock(state_->mutex);
+    state_->done = true;
+  }
+  state_->cv.notify_all();
+  state_->watcher.join();
+}
+
+void StallGuard::progressed() {
+  if (!state_) return;
+  std::lock_guard lock(state_->mutex);
+  state_->last = std::chrono::steady_clock::now();
+}
+
+bool StallGuard::stalled() const {
+  if (!state_) return false;
+  std::lock_guard lock(state_->mutex);
+  return state_->stalled;
+}
+
+grpc::Status StallGuard::explain(const grpc::Status& status) const {
+  if (!stalled()) return status;
+  char seconds[32];
+  std::snprintf(seconds, sizeof seconds, "%g", state_->seconds);
+  return {grpc::StatusCode::UNAVAILABLE, std::string("the server sent nothing for ") + seconds +
+                                             " s (--stall-seconds); the call was given up"};
 }
 
 void set_deadline(grpc::ClientContext& ctx, double seconds) {
@@ -26,18 +99,21 @@ void set_deadline(grpc::ClientContext& ctx, double seconds) {
 }
 
 grpc::Status upload_scene(v1::Voxelizer::StubInterface& stub, const std::string& bytes,
-                          double deadline_seconds, std::string* id, size_t piece_bytes) {
+                          double deadline_seconds, std::string* id, size_t piece_bytes,
+                          double stall_seconds) {
   grpc::ClientContext ctx;
   set_deadline(ctx, deadline_seconds);
   v1::UploadSceneResponse response;
+  StallGuard guard(ctx, stall_seconds);
   auto writer = stub.UploadScene(&ctx, &response);
   v1::UploadSceneRequest part;
   for (size_t off = 0; off < bytes.size(); off += piece_bytes) {
     part.set_scene_part(bytes.substr(off, piece_bytes));
     if (!writer->Write(part)) break;
+    guard.progressed();
   }
   writer->WritesDone();
-  const grpc::Status status = writer->Finish();
+  const grpc::Status status = guard.explain(writer->Finish());
   if (id) *id = response.scene_id();
   return status;
 }
@@ -47,9 +123,11 @@ namespace {
 // Reads `reader` to its end into `stream`, cancelling the call at the first violation.
 template <class Response, class Stream>
 grpc::Status read_all(grpc::ClientReaderInterface<Response>& reader, grpc::ClientContext& ctx,
-                      Stream& stream, const std::function<void(const Response&)>& observe) {
+                      Stream& stream, const std::function<void(const Response&)>& observe,
+                      StallGuard* guard = nullptr) {
   Response message;
   while (reader.Read(&message)) {
+    if (guard) guard->progressed();
     if (observe) observe(message);
     if (!stream.add(message).ok()) {
       ctx.TryCancel();
@@ -65,25 +143,38 @@ grpc::Status read_all(grpc::ClientReaderInterface<Response>& reader, grpc::Clien
 
 grpc::Status read_voxelize(v1::Voxelizer::StubInterface& stub, grpc::ClientContext& ctx,
                            const v1::VoxelizeRequest& request, wire::VoxelizeStreamReader& stream,
-                           const MessageObserver& observe) {
+                           const MessageObserver& observe, double stall_seconds) {
+  StallGuard guard(ctx, stall_seconds);
   auto reader = stub.Voxelize(&ctx, request);
-  return read_all(*reader, ctx, stream, observe);
+  return guard.explain(read_all(*reader, ctx, stream, observe, &guard));
 }
 
 grpc::Status voxelize(v1::Voxelizer::StubInterface& stub, const v1::VoxelizeRequest& request,
                       const std::string& scene_bytes, double deadline_seconds,
-                      wire::VoxelizeStreamReader& stream, bool* uploaded) {
+                      wire::VoxelizeStreamReader& stream, bool* uploaded, double stall_seconds) {
   if (uploaded) *uploaded = false;
+  // Both calls and the upload between them share one deadline.
+  const auto until = std::chrono::steady_clock::now() +
+                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                         std::chrono::duration<double>(deadline_seconds));
+  auto left = [&] {
+    if (deadline_seconds <= 0) return 0.0;
+    // A passed deadline still gives the call one (already expired) rather than none.
+    return std::max(
+        1e-6, std::chrono::duration<double>(until - std::chrono::steady_clock::now()).count());
+  };
   auto call = [&] {
     grpc::ClientContext ctx;
-    set_deadline(ctx, deadline_seconds);
-    return read_voxelize(stub, ctx, request, stream);
+    set_deadline(ctx, left());
+    return read_voxelize(stub, ctx, request, stream, {}, stall_seconds);
   };
   grpc::Status status = call();
   if (request.scene_source_case() != v1::VoxelizeRequest::kSceneId ||
       status.error_code() != grpc::StatusCode::NOT_FOUND || stream.got_header())
     return status;
-  if (grpc::Status up = upload_scene(stub, scene_bytes, deadline_seconds, nullptr); !up.ok())
+  if (grpc::Status up =
+          upload_scene(stub, scene_bytes, left(), nullptr, kUploadPieceBytes, stall_seconds);
+      !up.ok())
     return up;
   if (uploaded) *uploaded = true;
   return call();

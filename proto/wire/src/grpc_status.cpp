@@ -1,6 +1,8 @@
 // The status table of grpc_status.h: one row per gRPC code.
 #include "topovox/wire/grpc_status.h"
 
+#include "topovox/wire/client_text.h"
+
 namespace topovox::wire {
 
 namespace {
@@ -65,7 +67,9 @@ grpc::Status to_grpc(const Status& status) {
       code = r.grpc;
       break;
     }
-  return {code, status.message()};
+  // Every message is bounded here, whatever client strings a core message may quote.
+  if (status.message().size() <= kMaxStatusMessage) return {code, status.message()};
+  return {code, status.message().substr(0, kMaxStatusMessage) + "..."};
 }
 
 StatusCode from_grpc(grpc::StatusCode code) {

@@ -9,6 +9,7 @@
 #include "enum_tables.h"
 #include "field_errors.h"
 #include "topovox/targets.h"
+#include "topovox/wire/client_text.h"
 
 namespace topovox::wire {
 
@@ -21,7 +22,7 @@ Status target_from_proto(const std::string& name, Target* out) {
     std::string names;
     for (const TargetInfo& t : target_catalogue())
       names += (names.empty() ? "" : ", ") + std::string(t.name);
-    return invalid("target: unknown target '" + target_name + "' (one of " + names + ")");
+    return invalid("target: unknown target " + echoed(target_name) + " (one of " + names + ")");
   }
   *out = *target;
   return Status::Ok();

@@ -6,6 +6,7 @@
 
 #include "field_errors.h"
 #include "segment_kinds.h"
+#include "topovox/wire/client_text.h"
 #include "topovox/wire/raster.h"
 
 namespace topovox::wire {
@@ -93,7 +94,7 @@ std::vector<raster2d::Contour> contours_from_proto(const v1::Path2D& p) {
 Status path_from_proto(const v1::Path2D& p, const std::string& where, raster2d::Path* out) {
   if (Status s = check_path(p, where); !s.ok()) return s;
   raster2d::Path path;
-  path.name = p.name().empty() ? where : p.name();
+  path.name = p.name().empty() ? where : printable(p.name());  // for messages: escaped and cut
   path.fill = p.fill();
   path.fill_rule = p.fill_rule() == v1::FILL_RULE_EVENODD ? raster2d::FillRule::kEvenOdd
                                                           : raster2d::FillRule::kNonZero;
@@ -135,7 +136,7 @@ Status raster_from_proto(const v1::RasterizeRequest& request, const RasterLimits
     std::string names;
     for (const raster2d::Target2DInfo& i : raster2d::target2d_catalogue())
       names += (names.empty() ? "" : ", ") + std::string(i.name);
-    return invalid("target: unknown 2D target '" + target + "' (one of " + names + ")");
+    return invalid("target: unknown 2D target " + echoed(target) + " (one of " + names + ")");
   }
   job.options.target = *t;
   job.options.threads = limits.threads;

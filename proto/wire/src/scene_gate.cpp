@@ -5,6 +5,7 @@
 
 #include "enum_tables.h"
 #include "field_errors.h"
+#include "topovox/wire/client_text.h"
 #include "topovox/wire/scene.h"
 
 namespace topovox::wire {
@@ -70,7 +71,7 @@ Status dimension_from_proto(v1::Dimension d, const std::string& where, Dimension
 Status mesh_from_proto(const v1::TriangleMesh& m, const std::string& where, uint64_t max_primitives,
                        Mesh* out) {
   Mesh mesh;
-  mesh.name = m.name();
+  mesh.name = printable(m.name());  // names are for messages: escaped and cut once, here
   if (Status s = dimension_from_proto(m.effective_dimension(), where, &mesh.dimension); !s.ok())
     return s;
   mesh.positions.assign(m.positions().begin(), m.positions().end());
@@ -99,7 +100,7 @@ Status analytic_from_proto(const v1::Analytic& p, const std::string& where, Anal
   if (Status s = transform_from_proto(p.transform(), where + ".transform", &t); !s.ok()) return s;
   if (t) a.transform = *t;
   if (Status s = validate(a); !s.ok()) return at_field(s, where);
-  a.name = p.name().empty() ? where : p.name();
+  a.name = p.name().empty() ? where : printable(p.name());
   *out = std::move(a);
   return Status::Ok();
 }
@@ -120,7 +121,7 @@ Status curves_from_proto(const v1::Curves& p, const std::string& where, Curves* 
   c.shape = p.ribbon() ? Curves::Shape::kRibbon : Curves::Shape::kRound;
   c.normals.assign(p.normals().begin(), p.normals().end());
   if (Status s = validate(c); !s.ok()) return at_field(s, where);
-  c.name = p.name().empty() ? where : p.name();
+  c.name = p.name().empty() ? where : printable(p.name());
   *out = std::move(c);
   return Status::Ok();
 }
@@ -147,7 +148,7 @@ Status subdivision_from_proto(const v1::SubdivisionMesh& p, const std::string& w
   if (Status s = validate(m); !s.ok()) return at_field(s, where);
   if (t)
     if (Status s = transform_positions(*t, where + ".transform", m.positions); !s.ok()) return s;
-  m.name = p.name().empty() ? where : p.name();
+  m.name = p.name().empty() ? where : printable(p.name());
   *out = std::move(m);
   return Status::Ok();
 }
@@ -178,12 +179,33 @@ Status check_instances(const v1::Scene& scene, std::vector<char>* prototype) {
   return Status::Ok();
 }
 
+// What a message's arrays become in memory: 4-byte elements, one object, its name.
+template <class Core, class Message>
+uint64_t arrays_bytes(const Message& m, uint64_t elements) {
+  return 4 * elements + sizeof(Core) + m.name().size();
+}
+
+// Memory of one placed copy of mesh `m` in lattice space: each vertex in float and in double
+// (the exact decisions need the double), its indices, and the placement itself.
+uint64_t placed_copy_bytes(const v1::TriangleMesh& m) {
+  return uint64_t(m.positions_size() / 3) * 3 * (sizeof(float) + sizeof(double)) +
+         4 * uint64_t(m.triangles_size() + m.quads_size()) + 2 * sizeof(void*);
+}
+
+// The scene as the array lengths give it, before anything is copied.
+struct SceneCounts {
+  uint64_t primitives = 0, points = 0;
+  uint64_t converted_bytes = sizeof(Scene);  // the core scene the gate builds
+  uint64_t expanded_bytes = 0;               // the instances' copies placed by a job
+};
+
 // The primitives and control points of the scene counted from the array lengths, so that an
 // oversized scene is refused before anything is copied. Each term is at most 2^31 * 2^31, and
 // the sum is checked after every step, so nothing overflows.
 Status count_primitives(const v1::Scene& scene, const std::vector<char>& prototype,
-                        uint64_t max_primitives, uint64_t* primitives_out) {
-  uint64_t primitives = 0, points = 0;
+                        uint64_t max_primitives, SceneCounts* counts) {
+  uint64_t& primitives = counts->primitives;
+  uint64_t& points = counts->points;
   auto add = [&](uint64_t& total, uint64_t n) {
     total += n;
     return total <= max_primitives;
@@ -215,15 +237,72 @@ Status count_primitives(const v1::Scene& scene, const std::vector<char>& prototy
     if (!add(points, uint64_t(m.positions_size() / 3)))
       return over_limit("control points", points, max_primitives);
   }
-  *primitives_out = primitives;
   return Status::Ok();
+}
+
+// The memory the gate's scene takes and what placing its instances adds, from the array
+// lengths (each at most 2^31 elements, so no sum overflows).
+void count_bytes(const v1::Scene& scene, SceneCounts* counts) {
+  uint64_t& bytes = counts->converted_bytes;
+  for (const v1::TriangleMesh& m : scene.meshes())
+    bytes +=
+        arrays_bytes<Mesh>(m, uint64_t(m.positions_size() + m.triangles_size() + m.quads_size()));
+  for (const v1::Instances& in : scene.instances()) {
+    bytes += uint64_t(in.transforms_size()) * sizeof(Instance);
+    counts->expanded_bytes +=
+        uint64_t(in.transforms_size()) * placed_copy_bytes(scene.meshes(int(in.mesh())));
+  }
+  for (const v1::Analytic& a : scene.analytic()) bytes += sizeof(Analytic) + a.name().size();
+  for (const v1::Curves& c : scene.curves())
+    bytes += arrays_bytes<Curves>(
+        c, uint64_t(c.points_size() + c.tangents_size() + c.normals_size() + c.segments_size()));
+  for (const v1::SubdivisionMesh& m : scene.subdivision_surfaces())
+    bytes += arrays_bytes<SubdivisionMesh>(
+        m, uint64_t(m.positions_size() + m.face_sizes_size() + m.indices_size() +
+                    m.crease_edges_size() + m.crease_weights_size() + m.crease_vertices_size() +
+                    m.vertex_crease_weights_size()));
+}
+
+std::string mib(uint64_t bytes) {
+  return std::to_string((bytes + (uint64_t{1} << 20) - 1) >> 20) + " MiB";
+}
+
+// The job's memory while the gate runs (what the caller holds and the converted scene) and
+// while the engine places the instances (the scene and their copies), against the budget.
+Status check_memory(const SceneCounts& counts, const SceneLimits& limits) {
+  const uint64_t budget = limits.memory_budget;
+  if (limits.held_bytes + counts.converted_bytes > budget)
+    return {StatusCode::kResourceExhausted,
+            "scene: converting it takes about " + mib(counts.converted_bytes) +
+                (limits.held_bytes > 0
+                     ? " besides the " + mib(limits.held_bytes) + " of the parsed request"
+                     : "") +
+                ", over the per-job memory budget of " + mib(budget) + " (--memory-budget-mib)"};
+  if (counts.converted_bytes + counts.expanded_bytes > budget)
+    return {StatusCode::kResourceExhausted,
+            "scene.instances: placing the instanced copies takes about " +
+                mib(counts.expanded_bytes) + " besides the scene's " + mib(counts.converted_bytes) +
+                ", over the per-job memory budget of " + mib(budget) + " (--memory-budget-mib)"};
+  return Status::Ok();
+}
+
+// kCancelled or kDeadlineExceeded once `cancel` fires (OK without a token).
+Status stop_requested(const CancelToken* cancel) {
+  if (!cancel || !cancel->stop_requested()) return Status::Ok();
+  try {
+    cancel->check();
+  } catch (const Error& e) {
+    return e.status();
+  }
+  return {StatusCode::kCancelled, "cancelled"};
 }
 
 // The meshes (transforms applied) and the instances: each prototype once, placed by each
 // transform without a copy (the engines transform its vertices straight into lattice space);
 // validate(Scene) checks every placement.
 Status meshes_from_proto(const v1::Scene& scene, const std::vector<char>& prototype,
-                         uint64_t max_primitives, Scene* out) {
+                         const SceneLimits& limits, Scene* out) {
+  const uint64_t max_primitives = limits.max_primitives;
   std::vector<Mesh> local(size_t(scene.meshes_size()));  // prototypes, in their own coordinates
   for (int i = 0; i < scene.meshes_size(); ++i) {
     const v1::TriangleMesh& m = scene.meshes(i);
@@ -242,6 +321,9 @@ Status meshes_from_proto(const v1::Scene& scene, const std::vector<char>& protot
     out->meshes.push_back(std::move(mesh));
   }
   std::vector<int64_t> proto_index(local.size(), -1);
+  size_t copies = 0;
+  for (const v1::Instances& in : scene.instances()) copies += size_t(in.transforms_size());
+  out->instances.reserve(copies);
   for (int i = 0; i < scene.instances_size(); ++i) {
     const v1::Instances& in = scene.instances(i);
     const std::string where = field("scene.instances", size_t(i));
@@ -250,6 +332,8 @@ Status meshes_from_proto(const v1::Scene& scene, const std::vector<char>& protot
       out->prototypes.push_back(std::move(local[in.mesh()]));
     }
     for (int k = 0; k < in.transforms_size(); ++k) {
+      if (k % 4096 == 0)
+        if (Status s = stop_requested(limits.cancel); !s.ok()) return s;
       const std::string tw = where + ".transforms[" + std::to_string(k) + "]";
       std::optional<Affine> t;
       if (Status s = transform_from_proto(in.transforms(k), tw, &t); !s.ok()) return s;
@@ -265,6 +349,7 @@ template <class Message, class Core>
 Status convert_all(const google::protobuf::RepeatedPtrField<Message>& in, const char* name,
                    Status (*convert)(const Message&, const std::string&, Core*),
                    std::vector<Core>& out) {
+  out.reserve(out.size() + size_t(in.size()));
   for (int i = 0; i < in.size(); ++i) {
     Core c;
     if (Status s = convert(in.Get(i), field(name, size_t(i)), &c); !s.ok()) return s;
@@ -273,37 +358,53 @@ Status convert_all(const google::protobuf::RepeatedPtrField<Message>& in, const 
   return Status::Ok();
 }
 
-// Memory held by the scene's geometry arrays (what the scene cache counts).
+// Bytes of a vector's storage (its capacity: what it holds, used or not).
+template <class T>
+uint64_t held(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
+
+uint64_t mesh_bytes(const Mesh& m) {
+  return sizeof(Mesh) + held(m.positions) + held(m.triangles) + held(m.quads) + m.name.capacity();
+}
+
+// Memory the scene holds (what the scene cache counts): every array by its capacity, every
+// object, names, prototypes and the instances' transforms.
 uint64_t geometry_bytes(const Scene& scene) {
-  uint64_t bytes = sizeof(Scene);
-  for (const Mesh& m : scene.meshes)
-    bytes += (m.positions.size() + m.triangles.size() + m.quads.size()) * 4 + sizeof(Mesh) +
-             m.name.size();
-  bytes += scene.analytic.size() * sizeof(Analytic);
+  uint64_t bytes = sizeof(Scene) + held(scene.meshes) + held(scene.prototypes) +
+                   held(scene.instances) + held(scene.analytic) + held(scene.curves) +
+                   held(scene.subdivision);
+  for (const Mesh& m : scene.meshes) bytes += mesh_bytes(m) - sizeof(Mesh);
+  for (const Mesh& m : scene.prototypes) bytes += mesh_bytes(m) - sizeof(Mesh);
+  for (const Analytic& a : scene.analytic) bytes += a.name.capacity();
   for (const Curves& c : scene.curves)
-    bytes += (c.points.size() + c.tangents.size() + c.segments.size()) * 4 + sizeof(Curves) +
-             c.name.size();
+    bytes +=
+        held(c.points) + held(c.tangents) + held(c.normals) + held(c.segments) + c.name.capacity();
   for (const SubdivisionMesh& m : scene.subdivision)
-    bytes += (m.positions.size() + m.face_sizes.size() + m.indices.size() + m.crease_edges.size() +
-              m.crease_weights.size() + m.crease_vertices.size() + m.vertex_crease_weights.size()) *
-                 4 +
-             sizeof(SubdivisionMesh) + m.name.size();
+    bytes += held(m.positions) + held(m.face_sizes) + held(m.indices) + held(m.crease_edges) +
+             held(m.crease_weights) + held(m.crease_vertices) + held(m.vertex_crease_weights) +
+             m.name.capacity();
   return bytes;
 }
 
 }  // namespace
 
-Status scene_from_proto(const v1::Scene& scene, uint64_t max_primitives, SceneData* out) {
+Status scene_from_proto(const v1::Scene& scene, const SceneLimits& limits, SceneData* out) {
   if (scene.meshes_size() == 0 && scene.subdivision_surfaces_size() == 0 &&
       scene.curves_size() == 0 && scene.analytic_size() == 0)
     return invalid("scene: has no geometry (no meshes, subdivision_surfaces, curves or analytic)");
   std::vector<char> prototype;
   if (Status s = check_instances(scene, &prototype); !s.ok()) return s;
-  SceneData data;
-  if (Status s = count_primitives(scene, prototype, max_primitives, &data.primitives); !s.ok())
+  SceneCounts counts;
+  if (Status s = count_primitives(scene, prototype, limits.max_primitives, &counts); !s.ok())
     return s;
+  count_bytes(scene, &counts);
+  if (Status s = check_memory(counts, limits); !s.ok()) return s;
+  SceneData data;
+  data.primitives = counts.primitives;
+  data.expanded_bytes = counts.expanded_bytes;
   Scene& converted = data.scene;
-  if (Status s = meshes_from_proto(scene, prototype, max_primitives, &converted); !s.ok()) return s;
+  if (Status s = meshes_from_proto(scene, prototype, limits, &converted); !s.ok()) return s;
   if (Status s =
           convert_all(scene.analytic(), "scene.analytic", analytic_from_proto, converted.analytic);
       !s.ok())
@@ -315,12 +416,19 @@ Status scene_from_proto(const v1::Scene& scene, uint64_t max_primitives, SceneDa
                              subdivision_from_proto, converted.subdivision);
       !s.ok())
     return s;
+  if (Status s = stop_requested(limits.cancel); !s.ok()) return s;
   // The core's gate over the whole scene (counts, emptiness): every part passed it above, so
   // this only fails for a scene whose parts are fine but whose whole is not.
-  if (Status s = validate(converted, max_primitives); !s.ok()) return s;  // "scene: ..."
+  if (Status s = validate(converted, limits.max_primitives); !s.ok()) return s;  // "scene: ..."
   data.bytes = geometry_bytes(converted);
   *out = std::move(data);
   return Status::Ok();
+}
+
+Status scene_from_proto(const v1::Scene& scene, uint64_t max_primitives, SceneData* out) {
+  SceneLimits limits;
+  limits.max_primitives = max_primitives;
+  return scene_from_proto(scene, limits, out);
 }
 
 }  // namespace topovox::wire

@@ -31,8 +31,11 @@ struct ServerConfig {
   uint64_t max_raster_segments = uint64_t{1} << 26;  // Rasterize: segments over all paths
   uint64_t max_bricks = uint64_t{1} << 26;           // output bricks per job
   uint64_t memory_budget = uint64_t{4} << 30;        // bytes per job (engine estimate)
-  double max_job_seconds = 600;                  // applied when the client sets no earlier deadline
-  uint64_t max_scene_bytes = uint64_t{1} << 30;  // UploadScene total
+  double max_job_seconds = 600;  // applied when the client sets no earlier deadline
+  // A stream whose client reads nothing (or an upload that sends nothing) for this long is ended
+  // with RESOURCE_EXHAUSTED, freeing its job slot and buffers.
+  double max_stall_seconds = 20;
+  uint64_t max_scene_bytes = uint64_t{1} << 30;     // UploadScene total
   uint64_t max_message_bytes = uint64_t{64} << 20;  // one received message
   uint64_t cache_bytes = uint64_t{2} << 30;         // scene cache (LRU)
   uint32_t default_chunk_bytes = 256 << 10;         // BrickChunk payload

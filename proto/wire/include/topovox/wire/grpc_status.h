@@ -9,7 +9,8 @@
 
 namespace topovox::wire {
 
-// The server's translation of a core status: each core code to its gRPC code, the message kept.
+// The server's translation of a core status: each core code to its gRPC code, the message kept
+// (cut at kMaxStatusMessage, client_text.h).
 grpc::Status to_grpc(const Status& status);
 
 // The client's: the core code a gRPC code stands for; codes without one (UNAVAILABLE,

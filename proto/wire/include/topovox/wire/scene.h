@@ -9,6 +9,7 @@
 #include "topovox/scene.h"
 #include "topovox/status.h"
 #include "topovox/v1/scene.pb.h"
+#include "topovox/voxelize.h"
 
 namespace topovox::wire {
 
@@ -18,16 +19,36 @@ struct SceneData {
   Scene scene;
   uint64_t primitives = 0;  // triangles + quads (instanced copies included) + analytic + curve
                             // segments + subdivision faces
-  uint64_t bytes = 0;       // memory held by the geometry's arrays
+  uint64_t bytes = 0;       // memory the scene holds: every array (by capacity) and object,
+                            // prototypes and instance transforms included
+  // What a job adds to place the instances' copies in lattice space (every copy's vertices in
+  // float and double, its indices), an estimate from the counts; 0 without instances.
+  uint64_t expanded_bytes = 0;
+};
+
+// What a scene is checked against besides its contents.
+struct SceneLimits {
+  // Primitives (all kinds together, instanced copies counted) and control points (instanced
+  // vertices counted): over it kResourceExhausted naming --max-triangles.
+  uint64_t max_primitives = uint64_t{1} << 32;
+  // Bytes per job (--memory-budget-mib): `held_bytes` (what the caller holds meanwhile, e.g. the
+  // parsed request) plus the converted scene, and the scene plus its expanded instances, must
+  // each fit, else kResourceExhausted before anything is copied.
+  uint64_t memory_budget = UINT64_MAX;
+  uint64_t held_bytes = 0;
+  // Checked while the instances are converted (a scene may hold millions): kCancelled or
+  // kDeadlineExceeded when it fires.
+  const CancelToken* cancel = nullptr;
 };
 
 // The gate for untrusted scenes (every kind: meshes, subdivision surfaces, curves, analytic
 // primitives, instances): every array length, number, enum value and index is checked, as are
-// the transforms, then the whole scene passes topovox::validate(Scene). Primitives over
-// `max_primitives` (all kinds together, instanced copies counted) or control points over it ->
-// kResourceExhausted before anything is copied. Messages name the proto field
-// ("scene.meshes[2].positions[7] is not finite", "scene.curves[0].segments[3] = 9 needs ...").
-// Thread-safe.
+// the transforms, then the whole scene passes topovox::validate(Scene). The counts and the
+// memory (see SceneLimits) are checked from the array lengths first -> kResourceExhausted
+// before anything is copied. Messages name the proto field ("scene.meshes[2].positions[7] is
+// not finite", "scene.curves[0].segments[3] = 9 needs ..."). Thread-safe.
+Status scene_from_proto(const v1::Scene& scene, const SceneLimits& limits, SceneData* out);
+// The same with only a primitive limit (no memory budget, no cancellation).
 Status scene_from_proto(const v1::Scene& scene, uint64_t max_primitives, SceneData* out);
 
 // The meshes as a Scene message (identity transforms), e.g. for the client to send.

@@ -1,0 +1,39 @@
+// Raw request bytes to messages (see raw_request.h).
+#include "raw_request.h"
+
+#include <grpcpp/support/proto_buffer_reader.h>
+
+#include "topovox/wire/parse.h"
+
+namespace topovox::service {
+
+RawRequest::RawRequest(const grpc::ByteBuffer* request) {
+  // gRPC owns the buffer object until the call ends; its slices are what the request holds.
+  bytes_.Swap(const_cast<grpc::ByteBuffer*>(request));
+  size_ = bytes_.Length();
+}
+
+std::string RawRequest::peek_string(int field_number) const {
+  grpc::ByteBuffer copy(bytes_);  // shares the slices
+  grpc::ProtoBufferReader reader(&copy);
+  return wire::peek_string_field(reader, size_, field_number);
+}
+
+Status RawRequest::parse(uint64_t budget, google::protobuf::Message* out, uint64_t* parsed_bytes) {
+  Status status;
+  {
+    grpc::ProtoBufferReader reader(&bytes_);
+    status = wire::parsed_size_bound(*out->GetDescriptor(), reader, size_, parsed_bytes);
+  }
+  if (status.ok())
+    status = wire::check_parse_budget(*out->GetDescriptor(), *parsed_bytes, size_, budget,
+                                      "--memory-budget-mib");
+  if (status.ok()) {
+    grpc::ProtoBufferReader reader(&bytes_);
+    status = wire::parse_message(reader, out);
+  }
+  bytes_.Clear();
+  return status;
+}
+
+}  // namespace topovox::service
