@@ -59,6 +59,7 @@ ServiceStats VoxelizerService::stats() const {
   std::tie(s.cached_scenes, s.cached_bytes) = cache_.usage();
   s.started_jobs = started_.load();
   s.refused_jobs = refused_.load();
+  s.upload_bytes = upload_bytes_.load();
   std::lock_guard lock(jobs_mutex_);
   s.recent.assign(records_.begin(), records_.end());
   return s;

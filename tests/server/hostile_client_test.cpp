@@ -220,12 +220,12 @@ TEST_F(HostileClients, ParsingAnUploadWaitsForAJobSlot) {
 
 TEST_F(HostileClients, RequestsThatGrowWhenParsedAreRefusedBeforeParsing) {
   ServerConfig c = test_config();
-  c.memory_budget = uint64_t(32) << 20;
+  c.memory_budget = uint64_t(16) << 20;
   start(c);
-  // One million empty transforms: 2 MB on the wire, some 70 MB as parsed messages.
-  const v1::Scene scene = instanced_scene(test::make_box({0, 0, 0}, {1, 1, 1}), 1 << 20, false);
+  // Half a million empty transforms: 1 MB on the wire, some 35 MB as parsed messages.
+  const v1::Scene scene = instanced_scene(test::make_box({0, 0, 0}, {1, 1, 1}), 1 << 19, false);
   const std::string bytes = scene.SerializeAsString();
-  ASSERT_LT(bytes.size(), size_t(3) << 20);
+  ASSERT_LT(bytes.size(), size_t(3) << 19);
   std::string id;
   const grpc::Status up = test::upload_scene(*stub_, bytes, 1 << 20, &id);
   EXPECT_EQ(up.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << up.error_message();

@@ -79,7 +79,9 @@ class Load : public ::testing::Test {
   std::vector<std::unique_ptr<test::ServerProcess>> servers_;
 };
 
-TEST_F(Load, ScenarioMixForOneSecondReportsConsistentCountsAndStatusCodes) {
+// A number of calls, not a duration: on a loaded machine (or under ASan) one second held too few
+// calls for every mode to occur.
+TEST_F(Load, ScenarioMixOfTwoHundredCallsReportsConsistentCountsAndStatusCodes) {
   start(1);
   const std::string scenario = dir_.file("scenario.json");
   std::ofstream(scenario) << R"({"meshes": [{"name": "tri", "builtin": "triangle"},
@@ -93,10 +95,10 @@ TEST_F(Load, ScenarioMixForOneSecondReportsConsistentCountsAndStatusCodes) {
     "invalid_fraction": 0.25, "cancel_fraction": 0.1, "slow_reader_fraction": 0.1,
     "slow_reader_ms": 1})";
   const json r = run("--server " + servers_[0]->address() + " --scenario " + scenario +
-                     " --duration 1 --concurrency 4 --warmup 0.2");
+                     " --total 200 --concurrency 4 --warmup 0.2");
   ASSERT_TRUE(r.contains("count")) << r.dump();
   const uint64_t count = r["count"];
-  EXPECT_GT(count, 20u);
+  EXPECT_EQ(count, 200u);
   uint64_t sum = 0;
   for (auto& [k, v] : r["statusCodeDistribution"].items()) sum += v.get<uint64_t>();
   EXPECT_EQ(sum, count);

@@ -278,7 +278,10 @@ TEST_F(Process, SigtermFinishesJobsInFlightRefusesNewOnesAndExitsZero) {
       grpc::CreateCustomChannel(server_->address(), grpc::InsecureChannelCredentials(), args));
   grpc::health::v1::HealthCheckResponse::ServingStatus status =
       grpc::health::v1::HealthCheckResponse::SERVING;
-  for (int i = 0; i < 200 && status == grpc::health::v1::HealthCheckResponse::SERVING; ++i) {
+  // Bounded generously: the server may get little CPU on a loaded machine.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (status == grpc::health::v1::HealthCheckResponse::SERVING &&
+         std::chrono::steady_clock::now() < until) {
     grpc::ClientContext ctx;
     grpc::health::v1::HealthCheckResponse resp;
     if (health->Check(&ctx, {}, &resp).ok()) status = resp.status();

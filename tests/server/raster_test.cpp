@@ -232,30 +232,30 @@ v1::RasterizeRequest slow_request() {
   return wire::raster_to_proto(in);
 }
 
-service::JobRecord wait_for_stop(const service::Server& server, double timeout_s) {
-  const auto until = Clock::now() + std::chrono::milliseconds(int64_t(timeout_s * 1e3));
-  for (;;) {
-    const service::ServiceStats s = server.stats();
-    if (!s.recent.empty() && !s.recent.back().running) return s.recent.back();
-    if (Clock::now() > until) return s.recent.empty() ? service::JobRecord{} : s.recent.back();
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
+// The server's record of the first job after job `after_id` once it has stopped (a generous
+// bound: the job may start late on a loaded machine, even after the client gave up).
+service::JobRecord wait_for_stop(const service::Server& server, uint64_t after_id) {
+  return test::wait_for_job(
+      server, [&](const service::JobRecord& r) { return r.id > after_id && !r.running; }, 60,
+      "the rasterizer's stop");
 }
 
 TEST_F(Raster, DeadlineAndCancellationStopTheRasterizer) {
   start();
   const v1::RasterizeRequest slow = slow_request();
+  uint64_t first_id = 0;
   {
     const auto t0 = Clock::now();
     const RasterRemote r = rasterize_remote(*stub_, slow, 0.5);
     EXPECT_EQ(r.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED)
         << r.status.error_message();
-    const service::JobRecord job = wait_for_stop(*server_, 3);
-    EXPECT_FALSE(job.running) << "the rasterizer did not stop at the deadline";
+    const service::JobRecord job = wait_for_stop(*server_, 0);
+    first_id = job.id;
     // gRPC cancels the call at its deadline, which may reach the token before its own clock.
     EXPECT_TRUE(job.status == "DEADLINE_EXCEEDED" || job.status == "CANCELLED")
         << job.status << r.status.error_message();
-    EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 2.5);
+    EXPECT_LT(std::chrono::duration<double>(job.engine_stopped - t0).count(), 2.5)
+        << "the rasterizer did not stop at the deadline";
   }
   {
     grpc::ClientContext ctx;
@@ -267,10 +267,10 @@ TEST_F(Raster, DeadlineAndCancellationStopTheRasterizer) {
     const RasterRemote r = rasterize_remote(*stub_, slow, 60, &ctx);
     canceller.join();
     EXPECT_EQ(r.status.error_code(), grpc::StatusCode::CANCELLED) << r.status.error_message();
-    const service::JobRecord job = wait_for_stop(*server_, 3);
-    EXPECT_FALSE(job.running) << "the rasterizer did not stop on cancel";
+    const service::JobRecord job = wait_for_stop(*server_, first_id);
     EXPECT_EQ(job.status, "CANCELLED");
-    EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 2.5);
+    EXPECT_LT(std::chrono::duration<double>(job.engine_stopped - t0).count(), 2.5)
+        << "the rasterizer did not stop on cancel";
   }
   expect_still_serving();
 }

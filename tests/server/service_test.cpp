@@ -51,19 +51,7 @@ VoxelSet local_result(const Mesh& mesh, int64_t resolution, Target target, bool 
   return voxelize({mesh}, make_grid(spec, referenced_bounds(mesh)), o);
 }
 
-// Polls the server's accounting until job `n` (1-based count of started jobs) has stopped.
-service::JobRecord wait_for_job_end(const service::Server& server, double timeout_s = 20) {
-  const auto until = Clock::now() + std::chrono::milliseconds(int64_t(timeout_s * 1e3));
-  for (;;) {
-    const service::ServiceStats s = server.stats();
-    if (!s.recent.empty() && !s.recent.back().running) return s.recent.back();
-    if (Clock::now() > until) {
-      ADD_FAILURE() << "the job did not stop";
-      return s.recent.empty() ? service::JobRecord{} : s.recent.back();
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-}
+using test::wait_for_job_end;
 
 // A job that runs for several seconds unless stopped (about 3 s on 2 cores in Release):
 // tunnel-free-26 with short per-voxel rays at 768.
@@ -311,7 +299,11 @@ TEST_F(Service, MalformedUploadBytesAndOversizedScenesAreRefused) {
     part.set_scene_part(std::string(50 << 10, '\0'));  // under --max-message-mib (64 KiB here)
     ASSERT_TRUE(first->Write(part));
     ASSERT_TRUE(first->Write(part));  // 100 KiB held by an upload that has not finished
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    // Until the server has received both parts (its own count; the writes only queued them).
+    const auto until = Clock::now() + std::chrono::seconds(60);
+    while (server_->stats().upload_bytes < (100 << 10) && Clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ASSERT_EQ(server_->stats().upload_bytes, uint64_t(100 << 10));
     s = test::upload_scene(*stub_, std::string(60 << 10, '\0'), 30 << 10, &id);
     EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << s.error_message();
     EXPECT_NE(s.error_message().find("--cache-mib"), std::string::npos) << s.error_message();
@@ -360,14 +352,20 @@ TEST_F(Service, CancellationMidStreamStopsTheEngineWithinASecond) {
 
 TEST_F(Service, ExpiredDeadlineStopsTheEngineWithinASecond) {
   const Mesh bunny = test::load_cgal_mesh("bunny00");
-  const auto deadline = Clock::now() + std::chrono::milliseconds(400);
-  const test::RemoteResult r = test::voxelize_remote(*stub_, long_request(bunny), 0.4);
-  EXPECT_EQ(r.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
-  const service::JobRecord job = wait_for_job_end(*server_);
+  // The deadline must pass while the engine streams, which on a loaded machine may take a while
+  // to begin: the deadline doubles until the server's record shows chunks sent before it.
+  service::JobRecord job;
+  Clock::time_point deadline;
+  for (double seconds = 0.4; seconds < 60; seconds *= 2) {
+    deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                  std::chrono::duration<double>(seconds));
+    const test::RemoteResult r = test::voxelize_remote(*stub_, long_request(bunny), seconds);
+    EXPECT_EQ(r.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+    job = wait_for_job_end(*server_, 60);
+    if (job.chunks > 0) break;
+  }
   EXPECT_TRUE(job.status == "DEADLINE_EXCEEDED" || job.status == "CANCELLED") << job.status;
-#ifndef TOPOVOX_SANITIZED
-  EXPECT_GT(job.chunks, 0u) << "the job had not started streaming: the test proves nothing";
-#endif
+  ASSERT_GT(job.chunks, 0u) << "the job had not started streaming: the test proves nothing";
   EXPECT_LT(std::chrono::duration<double>(job.engine_stopped - deadline).count(), 1.0);
 
   // The server's own maximum job time applies when the client sets no deadline.

@@ -1,15 +1,17 @@
 // `topovox voxelize --server A,B,C --shards K` against three real topovox-server processes on
 // loopback: the regions merge into files identical to the in-process run's, also when a server
-// is SIGKILLed while it holds a region.
+// is SIGKILLed while it holds a region or stops answering (SIGSTOP) in the middle of its stream.
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <functional>
 #include <memory>
 #include <thread>
 
 #include "support/run_cli.h"
 #include "support/scratch_dir.h"
 #include "support/server_process.h"
+#include "support/tcp_relay.h"
 #include "support/test_meshes.h"
 
 namespace topovox {
@@ -100,39 +102,78 @@ TEST_F(Shards, ARegionOnAKilledServerIsRetriedElsewhereAndTheResultIsExact) {
   EXPECT_NE(dead.output.find("failed on every server"), std::string::npos) << dead.output;
 }
 
-TEST_F(Shards, AServerKilledMidStreamLosesNoVoxelsAndAddsNone) {
-  // The victim streams small chunks on one thread, so its region takes a while; it is killed
-  // after a delay. Whatever it had sent is thrown away and the region recomputed elsewhere. A
-  // try counts when the CLI reports bricks received before the failure (a kill mid-stream);
-  // every try's result must be exact.
-  const std::string mesh = test::testdata_path("bunny00.off"),
-                    flags = " --resolution 1000 --tile 16 -o ";
-  const CmdRun local = cli("voxelize " + mesh + flags + path("local.ijk"));
-  ASSERT_EQ(local.code, 0) << local.output;
-  const std::string expected = read_text(path("local.ijk"));
-  int mid_stream = 0;
-  for (int delay_ms : {300, 150, 500, 80, 700}) {
+// The victim (server 1) sits behind a relay that passes its first 64 KiB to the CLI and then
+// holds the rest: when the victim is stopped or killed, its stream is certainly under way (the
+// CLI has decoded chunks of it) and certainly unfinished, however loaded the machine.
+class ShardsWithAVictim : public Shards {
+ protected:
+  static constexpr uint64_t kPassedBytes = 64 << 10;
+  void SetUp() override {
+    Shards::SetUp();
     servers_[1] = std::make_unique<test::ServerProcess>(
         TOPOVOX_SERVER_BIN, std::vector<std::string>{"--threads", "1", "--chunk-kib", "4"},
         path("victim.log"));
     ASSERT_GT(servers_[1]->port(), 0);
-    CmdRun remote{-1, {}};
-    std::thread job([&] {
-      remote = cli("voxelize " + mesh + flags + path("remote.ijk") + " --server " + list() +
-                   " --shards 3");
-    });
-    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
-    servers_[1]->signal(SIGKILL);
-    job.join();
-    ASSERT_EQ(remote.code, 0) << remote.output;
-    ASSERT_TRUE(read_text(path("remote.ijk")) == expected) << "kill after " << delay_ms << " ms";
-    const size_t at = remote.output.find(" bricks received");
-    if (at != std::string::npos && remote.output.find("after 0 bricks") == std::string::npos) {
-      ++mid_stream;
-      break;
-    }
+    relay_ = std::make_unique<test::TcpRelay>(servers_[1]->port(), kPassedBytes);
+    ASSERT_GT(relay_->port(), 0);
   }
-  EXPECT_EQ(mid_stream, 1) << "no try killed the server while it was streaming";
+  std::string list_through_relay() const {
+    return servers_[0]->address() + "," + relay_->address() + "," + servers_[2]->address();
+  }
+  // Runs the CLI on `flags` in the background, waits until the victim's stream is under way,
+  // does `attack` to the victim, lets the relay go on and returns the CLI's run. `timeout 120`:
+  // a CLI that hangs fails the test instead of the test hanging.
+  CmdRun run_and_attack(const std::string& flags, const std::function<void()>& attack) {
+    CmdRun remote{-1, {}};
+    std::thread job([&] { remote = shell("timeout 120 " + std::string(TOPOVOX_CLI) + flags); });
+    EXPECT_TRUE(relay_->wait_downstream(kPassedBytes, 60)) << "the victim never streamed";
+    attack();
+    relay_->release();
+    job.join();
+    return remote;
+  }
+  std::unique_ptr<test::TcpRelay> relay_;
+};
+
+TEST_F(ShardsWithAVictim, AServerKilledMidStreamLosesNoVoxelsAndAddsNone) {
+  // Whatever the victim had sent is thrown away and its region recomputed elsewhere.
+  const std::string mesh = test::testdata_path("bunny00.off"),
+                    flags = " --resolution 400 --tile 16 -o ";
+  const CmdRun local = cli("voxelize " + mesh + flags + path("local.ijk"));
+  ASSERT_EQ(local.code, 0) << local.output;
+  const CmdRun remote =
+      run_and_attack(" voxelize " + mesh + flags + path("remote.ijk") + " --server " +
+                         list_through_relay() + " --shards 3",
+                     [&] { servers_[1]->signal(SIGKILL); });
+  ASSERT_EQ(remote.code, 0) << remote.output;
+  EXPECT_TRUE(read_text(path("remote.ijk")) == read_text(path("local.ijk")));
+  EXPECT_NE(remote.output.find("retrying elsewhere"), std::string::npos) << remote.output;
+  EXPECT_EQ(remote.output.find("after 0 bricks"), std::string::npos)
+      << "the victim was killed before it streamed: " << remote.output;
+}
+
+TEST_F(ShardsWithAVictim, AServerStoppedMidStreamIsGivenUpAndItsRegionRetriedElsewhere) {
+  // SIGSTOP: the connection stays open and silent. The attempt is given up after
+  // --stall-seconds (the run's --deadline is far off) and the region recomputed elsewhere.
+  const std::string mesh = test::testdata_path("bunny00.off"),
+                    flags = " --resolution 400 --tile 16 -o ";
+  const CmdRun local = cli("voxelize " + mesh + flags + path("local.ijk"));
+  ASSERT_EQ(local.code, 0) << local.output;
+  const CmdRun remote =
+      run_and_attack(" voxelize " + mesh + flags + path("remote.ijk") + " --server " +
+                         list_through_relay() + " --shards 3 --stall-seconds 2 --deadline 100",
+                     [&] { servers_[1]->signal(SIGSTOP); });
+  ASSERT_EQ(remote.code, 0) << remote.output;
+  EXPECT_TRUE(read_text(path("remote.ijk")) == read_text(path("local.ijk")));
+  EXPECT_NE(remote.output.find("sent nothing for 2 s (--stall-seconds)"), std::string::npos)
+      << remote.output;
+  EXPECT_NE(remote.output.find("retrying elsewhere"), std::string::npos) << remote.output;
+  // The other servers still serve.
+  const CmdRun after = cli("voxelize " + mesh + " --resolution 40 -o " + path("after.ijk") +
+                           " --server " + servers_[0]->address() + "," + servers_[2]->address() +
+                           " --shards 2");
+  EXPECT_EQ(after.code, 0) << after.output;
+  servers_[1]->signal(SIGCONT);
 }
 
 TEST_F(Shards, BadServerListsAndShardCountsNameTheFlag) {
