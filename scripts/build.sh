@@ -11,4 +11,9 @@ if [ ! -f "$build_dir/CMakeCache.txt" ]; then
 else
   cmake -S . -B "$build_dir" "$@" >/dev/null
 fi
-cmake --build "$build_dir" -j "${TOPOVOX_JOBS:-2}"
+# One compile more than there are cores (at most 8 cores counted: a big TU takes 1.5 GB): a job
+# waiting on the disk leaves no core idle, and on a machine shared with other work the build
+# keeps its share. TOPOVOX_JOBS overrides.
+cores=$(nproc)
+[ "$cores" -gt 8 ] && cores=8
+cmake --build "$build_dir" -j "${TOPOVOX_JOBS:-$((cores + 1))}"

@@ -5,7 +5,7 @@
 # each stage at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-jobs=${TOPOVOX_JOBS:-2}
+jobs=${TOPOVOX_JOBS:-$(nproc)}  # tests at once (the builds run one more, scripts/build.sh)
 stages=()
 stage_start=$SECONDS
 script_start=$SECONDS

@@ -47,6 +47,8 @@ foreach(module ${TOPOVOX_TEST_MODULES})
     PROPERTIES LABELS ${module})
 endforeach()
 add_dependencies(e2e_tests topovox)
+# After the discovered tests: the slowest run first under `ctest -j` (see the file).
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/slow_tests.cmake)
 
 # The io tests that read results back with the libraries themselves (OpenVDB, OpenImageIO).
 topovox_find_openvdb()  # sets BUILD_SHARED_LIBS=ON here: libraries above say STATIC

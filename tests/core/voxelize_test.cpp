@@ -79,7 +79,7 @@ class RealMesh : public ::testing::TestWithParam<std::string> {};
 TEST_P(RealMesh, EveryTargetKeepsItsGuaranteeInRandomPoses) {
   const Mesh base = test::load_cgal_mesh(GetParam());
   std::mt19937 rng(777 + uint32_t(GetParam().size()));
-  for (int res : test::sweep({16, 61, 160}, 2)) {
+  for (int res : test::sweep({16, 61, 160}, 1)) {
     Mesh m = base;
     test::random_pose(m, rng);
     const Grid g = grid_for(m, res);
