@@ -112,6 +112,7 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
   ctx.engine = this;
   ctx.out = &out;
   ctx.prims = job.primitives;
+  ctx.cancel = cancel;
   NearIndex near(g_, job.primitives, job, near_index_slack());
   ctx.near = &near;
   if (target_ == Target::kFoam) {
@@ -126,6 +127,8 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
     for (const LineFamily& f : families_) cast_long(job, f, bounds, ctx, counters, cancel);
   }
   counters.hits += ctx.hits;
+  // A search cut short by cancellation (owners_near) leaves the tile incomplete: never deliver it.
+  if (cancel) cancel->check();
 }
 
 // The double-precision line of a lane: origin O (at the ray's t = 0) and direction D, lattice
@@ -183,7 +186,7 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
     any = true;
   }
   if (!any) return;
-  contacts_on_lines(job, f, ra, rb, *ctx.near, *ctx.out);
+  contacts_on_lines(job, f, ra, rb, *ctx.near, *ctx.out, cancel);
   ctx.family = &f;
   ctx.W0 = W0;
   ctx.short_rays = false;
@@ -208,6 +211,7 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
       if (!lanes) continue;
       counters.rays += uint64_t(lanes);
       rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
+      if (ctx.stopped) cancel->check();
     }
   }
 }
@@ -238,6 +242,7 @@ void EmbreeEngine::cast_short(const TileJob& job, HitContext& ctx, TileCounters&
     ctx.family = lane_family;
     counters.rays += uint64_t(lanes);
     rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
+    if (ctx.stopped) cancel->check();
     lanes = 0;
   };
   auto add_ray = [&](const LineFamily& f, int64_t ia, int64_t ib, int64_t W0, int64_t k,
@@ -292,6 +297,7 @@ void EmbreeEngine::cast_foam(const TileJob& job, HitContext& ctx, TileCounters& 
     for (int l = lanes; l < kPacket; ++l) valid[l] = 0;
     counters.rays += uint64_t(lanes);
     rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
+    if (ctx.stopped) cancel->check();
     lanes = 0;
   };
   for_each_candidate(cand, cancel, [&](const int64_t v[3]) {
@@ -413,6 +419,8 @@ void shape_intersect(const RTCIntersectFunctionNArguments* args) {
 void filter_hits(const RTCFilterFunctionNArguments* args) {
   auto* ctx = reinterpret_cast<HitContext*>(args->context);
   const unsigned N = args->N;
+  // Cancelled: the hits are accepted unrecorded, so that the rays end and the caster throws.
+  if (ctx->poll()) return;
   for (unsigned i = 0; i < N; ++i) {
     if (args->valid[i] == 0) continue;
     args->valid[i] = 0;  // reject, so that traversal goes on and delivers every hit
@@ -443,8 +451,8 @@ namespace topovox::detail {
 
 std::unique_ptr<TileEngine> make_embree_engine(const LatticeGeometry& g, Target target,
                                                uint64_t foam_seed, RayMode rays,
-                                               uint64_t memory_budget) {
-  return std::make_unique<embree::EmbreeEngine>(g, target, foam_seed, rays, memory_budget);
+                                               uint64_t memory_budget, const CancelToken* cancel) {
+  return std::make_unique<embree::EmbreeEngine>(g, target, foam_seed, rays, memory_budget, cancel);
 }
 
 }  // namespace topovox::detail
