@@ -36,6 +36,8 @@ add_library(topovox_core STATIC
   src/raster2d/path.cpp
   src/raster2d/line_targets.cpp
   src/raster2d/fills.cpp
+  src/raster2d/stroke_outline.cpp
+  src/raster2d/memory_estimate.cpp
   src/raster2d/rasterize.cpp
 )
 add_library(topovox::core ALIAS topovox_core)

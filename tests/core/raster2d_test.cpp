@@ -13,6 +13,7 @@
 #include <random>
 #include <set>
 
+#include "support/segment_points.h"
 #include "topovox/raster2d.h"
 
 namespace topovox::raster2d {
@@ -22,30 +23,10 @@ constexpr int kSize = 64;
 
 // ---------- the independent checker ----------
 
-Point lerp(Point a, Point b, double t) {
-  return {a.x + (b.x - a.x) * t, a.y + (b.y - a.y) * t};
-}
-
+using test::lerp;
 // A point of a segment by de Casteljau (and the rational form for conics).
 Point eval_segment(const Segment& s, double t) {
-  switch (s.kind) {
-    case SegmentKind::kLine:
-      return lerp(s.p[0], s.p[1], t);
-    case SegmentKind::kQuadratic:
-      return lerp(lerp(s.p[0], s.p[1], t), lerp(s.p[1], s.p[2], t), t);
-    case SegmentKind::kCubic: {
-      const Point a = lerp(s.p[0], s.p[1], t), b = lerp(s.p[1], s.p[2], t),
-                  c = lerp(s.p[2], s.p[3], t);
-      return lerp(lerp(a, b, t), lerp(b, c, t), t);
-    }
-    case SegmentKind::kConic: {
-      const double w0 = (1 - t) * (1 - t), w1 = 2 * s.weight * t * (1 - t), w2 = t * t;
-      const double w = w0 + w1 + w2;
-      return {(w0 * s.p[0].x + w1 * s.p[1].x + w2 * s.p[2].x) / w,
-              (w0 * s.p[0].y + w1 * s.p[1].y + w2 * s.p[2].y) / w};
-    }
-  }
-  return s.p[0];
+  return test::segment_point(s, t);
 }
 
 // Dense samples of every contour of `path` (consecutive samples at most `step` apart), one

@@ -92,6 +92,9 @@ void cubic_to(Path& path, Point c1, Point c2, Point p);
 // An elliptical arc of centre c, radii rx, ry (> 0), x-axis rotated by `rotation` radians, from
 // angle theta0 through dtheta (radians, either sign), as conics of at most 90 degrees each. Starts
 // with a line from the current point to the arc's start if they differ (none in a new contour).
+// Throws Error(kInvalidArgument) unless theta0 and dtheta are finite and |dtheta| is at most
+// kMaxArcTurns full turns (each turn is four conics).
+constexpr int kMaxArcTurns = 1024;
 void arc_to(Path& path, Point c, double rx, double ry, double rotation, double theta0,
             double dtheta);
 // SVG's endpoint arc ("A rx ry rotation large-arc sweep x y", rotation in degrees), with SVG's
@@ -133,6 +136,15 @@ std::optional<Target2D> parse_target2d(std::string_view name);
 // Limits checked by validate() before anything image-sized is allocated.
 constexpr int kMaxRasterSide = 65536;
 constexpr uint64_t kDefaultMaxRasterPixels = uint64_t{1} << 28;
+// Coordinates lie within this many pixels of the image, and stroke widths are at most this: a
+// stroke's outline then stays within 2^25 pixels of the image, where every conversion to a pixel
+// or line index is exact.
+constexpr double kMaxCoordinateOffset = double(1 << 24);
+constexpr double kMaxStrokeWidth = double(1 << 24);
+// Conic weights lie in [1 / kMaxConicWeight, kMaxConicWeight] (an elliptical arc of up to 90
+// degrees has a weight in [0.7, 1]); beyond, the conic is a polyline or a chord to double
+// precision, and its power-basis coefficients lose every digit.
+constexpr double kMaxConicWeight = double(1 << 20);
 
 struct RasterInput {
   int width = 0, height = 0;  // the image: pixels [0, width) x [0, height)
@@ -148,7 +160,13 @@ struct RasterOptions {
   bool path_index = false;
   uint64_t max_image_pixels = kDefaultMaxRasterPixels;  // width * height over this: rejected
   uint64_t max_segments = uint64_t{1} << 26;            // segments over all paths
-  const CancelToken* cancel = nullptr;                  // optional; checked per path
+  // Bytes the call may allocate (estimate_memory's bound, checked before anything image-sized is
+  // allocated): over it, rasterize throws Error(kResourceExhausted) naming memory_budget.
+  uint64_t memory_budget = uint64_t{8} << 30;
+  // Optional. Checked at coarse grain inside every long loop (per batch of crossings, rows,
+  // outline pieces or candidate pixels, and per block of rows while listing): the call stops
+  // within milliseconds of a cancel or of the token's deadline, whatever it is doing.
+  const CancelToken* cancel = nullptr;
 };
 
 struct Pixel {
@@ -172,15 +190,38 @@ struct RasterResult {
 };
 
 // The gate for untrusted input: image size (fields "width", "height", and their product against
-// options.max_image_pixels), every coordinate finite and within 2^24 of the image, conic weights
-// positive, stroke widths finite and >= 0, contours chained, and the options. The message names
-// the field: "paths[2].contours[0].segments[5].p[1].x: not finite".
+// options.max_image_pixels), every coordinate finite and within kMaxCoordinateOffset of the
+// image, conic weights within [1 / kMaxConicWeight, kMaxConicWeight], stroke widths finite and in
+// [0, kMaxStrokeWidth], contours chained, and the options. The message names the field:
+// "paths[2].contours[0].segments[5].p[1].x: not finite". It does not check the memory budget
+// (estimate_memory does). Thread-safe.
 Status validate(const RasterInput& input, const RasterOptions& options);
+
+// What rasterize(input, options) may allocate beyond the input itself, in bytes, by part.
+struct RasterMemoryEstimate {
+  uint64_t image = 0;    // the bitmap (width * height / 8), private bitmaps (at most 64 MiB in
+                         // all), and with path_index a rank table (another width * height / 8)
+  uint64_t pixels = 0;   // the result: 8 bytes per pixel (+ 4 with path_index) for at most
+                         // min(width * height, the pixels each path can reach) pixels
+  uint64_t working = 0;  // per worker thread: one band of a fill's crossings, a stroke's outline
+                         // pieces, foam candidates; and the list of work items
+  uint64_t total() const { return image + pixels + working; }
+};
+
+// A worst-case bound on rasterize's allocations for a validated input (call validate first),
+// from the image size, the options and each path's bounding box, in O(segments) without
+// allocating. The pixel bound of a path: filled and wide-stroked paths reach at most the pixels of
+// their bounding box (grown by the stroke's reach); a centre line at most ~24 pixels per pixel of
+// its box's clipped width plus height, and never more than its box. rasterize checks it against
+// options.memory_budget before anything image-sized is allocated; a server can check it against
+// its own per-job budget first. Thread-safe.
+RasterMemoryEstimate estimate_memory(const RasterInput& input, const RasterOptions& options);
 
 // Rasterizes `input` (validated here: throws Error(kInvalidArgument) with validate's message).
 // Thread-safe; runs on its own oneTBB arena of options.threads threads; deterministic for any
-// thread count. Memory: width * height / 8 bytes for the mask (+ 4 bytes per pixel with
-// path_index), plus per path its crossings. Throws kCancelled / kDeadlineExceeded from the token.
+// thread count. Memory: at most estimate_memory(input, options).total(); over
+// options.memory_budget it throws Error(kResourceExhausted) naming memory_budget before
+// allocating. Throws kCancelled / kDeadlineExceeded from the token.
 RasterResult rasterize(const RasterInput& input, const RasterOptions& options);
 
 }  // namespace topovox::raster2d

@@ -1,12 +1,9 @@
-// Fills by pixel-centre scanlines (the crossings of the contours with the rows' centre lines,
-// then the winding or even-odd rule), and wide strokes as outline pieces, each filled on its own
-// and united.
+// Fills by pixel-centre scanlines (the crossings of weighted edges with the rows' centre lines,
+// then the winding or even-odd rule), band by band when a path has many crossings.
 #include "raster2d/fills.h"
 
 #include <algorithm>
-#include <cmath>
-#include <initializer_list>
-#include <numbers>
+#include <utility>
 #include <vector>
 
 #include "raster2d/segment_crossings.h"
@@ -18,48 +15,81 @@ namespace {
 struct RowCrossing {
   int64_t row;
   double x;
-  int direction;
+  int winding;  // the edge's weight, signed by its direction through the row
   bool operator<(const RowCrossing& o) const { return row != o.row ? row < o.row : x < o.x; }
 };
+static_assert(sizeof(RowCrossing) == kFillCrossingBytes);
 
-// Collects the crossings of closed contours (open ones closed by a line) with the row centre
-// lines y = j + 1/2.
-void collect_rows(const std::vector<Contour>& contours, int height, std::vector<RowCrossing>& out) {
-  auto add_curve = [&](const Curve& c) {
-    for_each_crossing(c, 0, 1, 0.5, 1, 0, height - 1, [&](const Crossing& x) {
-      out.push_back({x.k, x.p.x, x.direction});
-    });
-  };
-  for (const Contour& contour : contours) {
-    if (contour.segments.empty()) continue;
-    for (const Segment& s : contour.segments)
-      if (!is_point(s)) add_curve(make_curve(s));
-    const Point a = contour.segments.back().end(), b = contour.segments.front().p[0];
-    if (a.x != b.x || a.y != b.y) {
-      Segment closing;
-      closing.p[0] = a;
-      closing.p[1] = b;
-      add_curve(make_curve(closing));
-    }
+// The rows [first, last] whose centre lines y = j + 1/2 the segment's control box reaches (the
+// curve lies in it), clipped to the image; first > last when none.
+std::pair<int64_t, int64_t> rows_reached(const Segment& s, int height) {
+  double lo = s.p[0].y, hi = s.p[0].y;
+  for (int k = 1; k < control_point_count(s); ++k) {
+    lo = std::min(lo, s.p[size_t(k)].y);
+    hi = std::max(hi, s.p[size_t(k)].y);
   }
+  return {std::max<int64_t>(floor_i(lo - 0.5), 0),
+          std::min<int64_t>(floor_i(hi - 0.5) + 1, height - 1)};
 }
 
-}  // namespace
+// Bands of rows [first, last] holding at most kFillBandCrossings crossings each by
+// row_crossing_bound (or one row that alone holds more): the whole image in one band unless the
+// edges have that many.
+std::vector<std::pair<int64_t, int64_t>> row_bands(const EdgeVisitor& edges, int height) {
+  uint64_t total = 0;
+  edges([&](const Segment& s, int) { total += row_crossing_bound(s, height); });
+  if (total <= kFillBandCrossings) return {{0, height - 1}};
+  // Crossings per row, as differences (a segment adds its pieces to each row it reaches).
+  std::vector<int64_t> per_row(size_t(height) + 1, 0);
+  edges([&](const Segment& s, int) {
+    const auto [first, last] = rows_reached(s, height);
+    if (first > last) return;
+    const int64_t pieces = int64_t(row_crossing_bound(s, height) / uint64_t(last - first + 1));
+    per_row[size_t(first)] += pieces;
+    per_row[size_t(last) + 1] -= pieces;
+  });
+  std::vector<std::pair<int64_t, int64_t>> bands;
+  int64_t start = 0, in_row = 0;
+  uint64_t in_band = 0;
+  for (int64_t y = 0; y < height; ++y) {
+    in_row += per_row[size_t(y)];
+    if (y > start && in_band + uint64_t(in_row) > kFillBandCrossings) {
+      bands.push_back({start, y - 1});
+      start = y;
+      in_band = 0;
+    }
+    in_band += uint64_t(in_row);
+  }
+  bands.push_back({start, height - 1});
+  return bands;
+}
 
-uint64_t fill_contours(const std::vector<Contour>& contours, FillRule rule, Marks& marks,
-                       uint32_t path) {
-  std::vector<RowCrossing> xs;
-  collect_rows(contours, marks.height(), xs);
-  std::sort(xs.begin(), xs.end());
-  // Crossings at x count as left of a centre c iff x < c (the shape shifted by +e in x), so the
-  // centres inside after crossing a and before crossing b are those in (x_a, x_b].
+// Collects the crossings of the edges with the centre lines of rows [first, last].
+void collect_rows(const EdgeVisitor& edges, int height, int64_t first, int64_t last,
+                  std::vector<RowCrossing>& out, WorkPoll& poll) {
+  edges([&](const Segment& s, int weight) {
+    const auto [reach_first, reach_last] = rows_reached(s, height);
+    if (reach_last < first || reach_first > last) return;
+    const uint64_t n =
+        for_each_crossing(make_curve(s), 0, 1, 0.5, 1, first, last, [&](const Crossing& x) {
+          out.push_back({x.k, x.p.x, x.direction * weight});
+        });
+    poll.add(n + 1);
+  });
+}
+
+// Marks the centres inside by `rule` from a band's sorted crossings. Crossings at x count as left
+// of a centre c iff x < c (the shape shifted by +e in x), so the centres inside after crossing a
+// and before crossing b are those in (x_a, x_b].
+void mark_inside(const std::vector<RowCrossing>& xs, FillRule rule, Marks& marks, uint32_t path,
+                 WorkPoll& poll) {
   size_t i = 0;
   while (i < xs.size()) {
     size_t j = i;
     int winding = 0;
     const int64_t row = xs[i].row;
     while (j < xs.size() && xs[j].row == row) {
-      winding += xs[j].direction;
+      winding += xs[j].winding;
       const bool inside = rule == FillRule::kNonZero ? winding != 0 : (winding & 1) != 0;
       if (inside && j + 1 < xs.size() && xs[j + 1].row == row) {
         const double xa = xs[j].x, xb = xs[j + 1].x;
@@ -68,110 +98,55 @@ uint64_t fill_contours(const std::vector<Contour>& contours, FillRule rule, Mark
       }
       ++j;
     }
+    poll.add(1 + uint64_t(marks.width()) / 512);  // a row: at most its words
     i = j;
   }
-  return xs.size();
-}
-
-namespace {
-
-// ---- wide strokes: outline pieces, each filled on its own and united ----
-
-Contour polygon(std::initializer_list<Point> pts) {
-  Path p;
-  bool first = true;
-  for (const Point& q : pts) {
-    if (first)
-      move_to(p, q);
-    else
-      line_to(p, q);
-    first = false;
-  }
-  close_contour(p);
-  return p.contours.back();
-}
-
-Contour disc(Point c, double r) {
-  Path p;
-  arc_to(p, c, r, r, 0, 0, 2 * std::numbers::pi);
-  close_contour(p);
-  return p.contours.back();
-}
-
-Point unit_normal(Point t) {
-  const double len = std::hypot(t.x, t.y);
-  if (len == 0) return {0, 0};
-  return {-t.y / len, t.x / len};
 }
 
 }  // namespace
 
-uint64_t stroke_outline(const Path& path, Marks& marks, uint32_t index) {
-  const double h = 0.5 * path.stroke_width;
+uint64_t row_crossing_bound(const Segment& s, int height) {
+  const auto [first, last] = rows_reached(s, height);
+  if (first > last) return 0;
+  // Pieces monotone in y: a quadratic Bezier's y' has one root, a cubic's and a conic's two.
+  const uint64_t pieces = s.kind == SegmentKind::kLine        ? 1
+                          : s.kind == SegmentKind::kQuadratic ? 2
+                                                              : 3;
+  return pieces * uint64_t(last - first + 1);
+}
+
+uint64_t fill_edges(const EdgeVisitor& edges, FillRule rule, Marks& marks, uint32_t path,
+                    WorkPoll& poll) {
+  std::vector<RowCrossing> xs;
   uint64_t crossings = 0;
-  auto fill_one = [&](const Contour& c) {
-    crossings += fill_contours({c}, FillRule::kNonZero, marks, index);
-  };
-  for (const Contour& contour : path.contours) {
-    std::vector<const Segment*> segs;
-    for (const Segment& s : contour.segments)
-      if (!is_point(s)) segs.push_back(&s);
-    if (segs.empty()) {
-      if (path.cap == LineCap::kRound && !contour.segments.empty())
-        fill_one(disc(contour.segments[0].p[0], h));
-      continue;
-    }
-    for (const Segment* s : segs) {
-      const Curve c = make_curve(*s);
-      // Samples about every pixel of the control polygon: the offset curve is approximated by
-      // the chords between offset samples; consecutive quads share their edge (same normal).
-      double poly = 0;
-      const int np = control_point_count(*s);
-      for (int k = 1; k < np; ++k)
-        poly += std::hypot(s->p[size_t(k)].x - s->p[size_t(k - 1)].x,
-                           s->p[size_t(k)].y - s->p[size_t(k - 1)].y);
-      const int n = s->kind == SegmentKind::kLine ? 1 : std::clamp(int(std::ceil(poly)), 4, 4096);
-      Point prev = c.p0, prev_n = unit_normal(tangent_at(c, 0));
-      for (int k = 1; k <= n; ++k) {
-        const double t = double(k) / n;
-        const Point q = k == n ? c.p1 : point_at(c, t);
-        const Point qn = unit_normal(tangent_at(c, t));
-        fill_one(polygon({{prev.x + h * prev_n.x, prev.y + h * prev_n.y},
-                          {q.x + h * qn.x, q.y + h * qn.y},
-                          {q.x - h * qn.x, q.y - h * qn.y},
-                          {prev.x - h * prev_n.x, prev.y - h * prev_n.y}}));
-        prev = q;
-        prev_n = qn;
-      }
-    }
-    // Round joins between segments (and at the start of a closed contour).
-    for (size_t k = 1; k < segs.size(); ++k) fill_one(disc(segs[k]->p[0], h));
-    if (contour.closed) {
-      fill_one(disc(segs[0]->p[0], h));
-      continue;
-    }
-    // Caps.
-    const Curve first = make_curve(*segs.front()), last = make_curve(*segs.back());
-    if (path.cap == LineCap::kRound) {
-      fill_one(disc(first.p0, h));
-      fill_one(disc(last.p1, h));
-    } else if (path.cap == LineCap::kSquare) {
-      for (int end = 0; end < 2; ++end) {
-        const Curve& c = end == 0 ? first : last;
-        const Point p = end == 0 ? c.p0 : c.p1;
-        Point t = tangent_at(c, end == 0 ? 0 : 1);
-        const double len = std::hypot(t.x, t.y);
-        if (len == 0) continue;
-        t = {t.x / len * h * (end == 0 ? -1 : 1), t.y / len * h * (end == 0 ? -1 : 1)};
-        const Point nrm{-t.y, t.x};
-        fill_one(polygon({{p.x + nrm.x, p.y + nrm.y},
-                          {p.x + nrm.x + t.x, p.y + nrm.y + t.y},
-                          {p.x - nrm.x + t.x, p.y - nrm.y + t.y},
-                          {p.x - nrm.x, p.y - nrm.y}}));
-      }
-    }
+  for (const auto& [first, last] : row_bands(edges, marks.height())) {
+    xs.clear();
+    collect_rows(edges, marks.height(), first, last, xs, poll);
+    std::sort(xs.begin(), xs.end());
+    mark_inside(xs, rule, marks, path, poll);
+    crossings += xs.size();
   }
   return crossings;
+}
+
+uint64_t fill_contours(std::span<const Contour> contours, FillRule rule, Marks& marks,
+                       uint32_t path, WorkPoll& poll) {
+  return fill_edges(
+      [&](const EdgeSink& f) {
+        for (const Contour& contour : contours) {
+          if (contour.segments.empty()) continue;
+          for (const Segment& s : contour.segments)
+            if (!is_point(s)) f(s, 1);
+          const Point a = contour.segments.back().end(), b = contour.segments.front().p[0];
+          if (a.x != b.x || a.y != b.y) {
+            Segment closing;
+            closing.p[0] = a;
+            closing.p[1] = b;
+            f(closing, 1);
+          }
+        }
+      },
+      rule, marks, path, poll);
 }
 
 }  // namespace topovox::raster2d::detail

@@ -176,7 +176,7 @@ uint64_t rasterize_family_as(const Family& f, const Curve& c, Marks& marks, uint
         const double nearest_d = std::floor(scaled + 0.5);
         const double b = nearest_d * f.spacing;
         if (std::abs(v - b) <= 1e-6 * std::max(1.0, std::abs(v))) [[unlikely]] {
-          const int64_t nearest = int64_t(nearest_d);
+          const int64_t nearest = floor_i(nearest_d);
           const int s = tie_side(f, c, x, b);
           if (s >= 0) mark_piece<kOwner>(x.k, nearest, marks, path);
           if (s <= 0) mark_piece<kOwner>(x.k, nearest - 1, marks, path);
@@ -317,7 +317,8 @@ FoamPixel foam_pixel(uint64_t seed, int64_t i, int64_t j) {
   return p;
 }
 
-uint64_t rasterize_foam(const Curve& c, uint64_t seed, Marks& marks, uint32_t path) {
+uint64_t rasterize_foam(const Curve& c, uint64_t seed, Marks& marks, uint32_t path,
+                        WorkPoll& poll) {
   // Candidates: the pixels the curve touches (crossings of pixel edges, both sides, both pieces
   // near a corner), plus those of its end points.
   std::vector<std::pair<int64_t, int64_t>> cand;
@@ -331,8 +332,7 @@ uint64_t rasterize_foam(const Curve& c, uint64_t seed, Marks& marks, uint32_t pa
       const double v = f->along == 0 ? x.p.x : x.p.y;
       const int64_t m = floor_i(v);
       const bool near_end = std::abs(v - std::round(v)) < 1e-6;
-      const int64_t m0 = near_end ? int64_t(std::floor(v + 0.5)) - 1 : m,
-                    m1 = near_end ? m0 + 1 : m;
+      const int64_t m0 = near_end ? floor_i(v + 0.5) - 1 : m, m1 = near_end ? m0 + 1 : m;
       for (int64_t mm = m0; mm <= m1; ++mm)
         for (int64_t kk = x.k - 1; kk <= x.k; ++kk) f->along == 0 ? add(mm, kk) : add(kk, mm);
     });
@@ -343,6 +343,7 @@ uint64_t rasterize_foam(const Curve& c, uint64_t seed, Marks& marks, uint32_t pa
   cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
   uint64_t crossings = 0;
   for (const auto& [i, j] : cand) {
+    poll.add(4);
     const FoamPixel fp = foam_pixel(seed, i, j);
     bool hit = false;
     for (int e = 0; e < 4 && !hit; ++e) {
@@ -369,8 +370,8 @@ uint64_t rasterize_foam(const Curve& c, uint64_t seed, Marks& marks, uint32_t pa
 }  // namespace
 
 uint64_t rasterize_centre_line(const Curve& c, Target2D target, uint64_t foam_seed, Marks& marks,
-                               uint32_t path) {
-  if (target == Target2D::kFoam) return rasterize_foam(c, foam_seed, marks, path);
+                               uint32_t path, WorkPoll& poll) {
+  if (target == Target2D::kFoam) return rasterize_foam(c, foam_seed, marks, path, poll);
   const FamilySet fams = families_of(target);
   uint64_t n = 0;
   int f0 = 0;
@@ -379,6 +380,7 @@ uint64_t rasterize_centre_line(const Curve& c, Target2D target, uint64_t foam_se
     f0 = 2;
   }
   for (int f = f0; f < fams.n; ++f) n += rasterize_family(*fams.f[f], c, marks, path);
+  poll.add(n + 1);
   return n;
 }
 

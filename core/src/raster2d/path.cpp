@@ -1,7 +1,9 @@
 // Building paths (lines, Beziers, arcs as exact conics), affine transforms, the 2D target
 // catalogue and the validation gate for untrusted input.
+#include <charconv>
 #include <cmath>
 #include <numbers>
+#include <string>
 
 #include "topovox/raster2d.h"
 
@@ -110,8 +112,11 @@ void arc_pieces(Path& path, Point c, double rx, double ry, double rotation, doub
     const double gap = std::hypot(from.x - start.x, from.y - start.y);
     if (gap > 1e-9 * std::max(1.0, std::max(rx, ry))) line_to(path, start);
   }
+  // Quarter turns, at most 4 * kMaxArcTurns from arc_to; from svg_arc_to a non-finite sweep
+  // (from non-finite radii or points, which validate refuses) gives one piece.
+  const double quarters = std::abs(dtheta) / (0.5 * std::numbers::pi);
   const int pieces =
-      std::max(1, int(std::ceil(std::abs(dtheta) / (0.5 * std::numbers::pi) - 1e-12)));
+      quarters <= 4.0 * kMaxArcTurns ? std::max(1, int(std::ceil(quarters - 1e-12))) : 1;
   const double step = dtheta / pieces;
   for (int i = 0; i < pieces; ++i) {
     const double a = theta0 + step * i, b = theta0 + step * (i + 1), m = 0.5 * (a + b);
@@ -129,6 +134,13 @@ void arc_pieces(Path& path, Point c, double rx, double ry, double rotation, doub
 
 void arc_to(Path& path, Point c, double rx, double ry, double rotation, double theta0,
             double dtheta) {
+  // The conic count comes from dtheta: an unbounded sweep would be an unbounded allocation (and
+  // an overflowing count).
+  if (!std::isfinite(theta0) || !std::isfinite(dtheta) ||
+      std::abs(dtheta) > kMaxArcTurns * 2 * std::numbers::pi)
+    throw Error(StatusCode::kInvalidArgument,
+                "arc_to: theta0 and dtheta must be finite and |dtheta| at most " +
+                    std::to_string(kMaxArcTurns) + " turns");
   arc_pieces(path, c, rx, ry, rotation, theta0, dtheta, nullptr);
 }
 
@@ -225,10 +237,14 @@ std::optional<Target2D> parse_target2d(std::string_view name) {
 
 namespace {
 
-constexpr double kMaxCoordinate = double(1 << 24);
-
 Status invalid(const std::string& field, const std::string& what) {
   return {StatusCode::kInvalidArgument, field + ": " + what};
+}
+
+// A double for a message, in its shortest round-trip form ("1e+300", "16777216").
+std::string number(double v) {
+  char buf[32];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
 }
 
 }  // namespace
@@ -247,7 +263,7 @@ Status validate(const RasterInput& input, const RasterOptions& options) {
                                                 std::to_string(options.max_image_pixels)};
   if (options.threads < 0 || options.threads > 4096)
     return invalid("threads", std::to_string(options.threads) + " is outside [0, 4096]");
-  const double limit = kMaxCoordinate + std::max(input.width, input.height);
+  const double limit = kMaxCoordinateOffset + std::max(input.width, input.height);
   uint64_t segments = 0;
   // Field names are built only for the message of a failure: validation is on every call's path.
   auto pf = [](size_t pi) { return "paths[" + std::to_string(pi) + "]"; };
@@ -259,6 +275,9 @@ Status validate(const RasterInput& input, const RasterOptions& options) {
     const Path& path = input.paths[pi];
     if (!std::isfinite(path.stroke_width) || path.stroke_width < 0)
       return invalid(pf(pi) + ".stroke_width", "must be finite and >= 0");
+    if (path.stroke_width > kMaxStrokeWidth)
+      return invalid(pf(pi) + ".stroke_width",
+                     number(path.stroke_width) + " is over " + number(kMaxStrokeWidth) + " pixels");
     for (size_t ci = 0; ci < path.contours.size(); ++ci) {
       const Contour& c = path.contours[ci];
       segments += c.segments.size();
@@ -280,8 +299,11 @@ Status validate(const RasterInput& input, const RasterOptions& options) {
           if (!std::isfinite(q.y)) return invalid(qf + ".y", "not finite");
           return invalid(qf, "coordinates beyond 2^24 pixels of the image");
         }
-        if (s.kind == SegmentKind::kConic && !(s.weight > 0 && std::isfinite(s.weight)))
-          return invalid(sf(pi, ci, si) + ".weight", "must be finite and > 0");
+        if (s.kind == SegmentKind::kConic &&
+            !(s.weight >= 1 / kMaxConicWeight && s.weight <= kMaxConicWeight))
+          return invalid(sf(pi, ci, si) + ".weight", number(s.weight) + " is outside [1/" +
+                                                         number(kMaxConicWeight) + ", " +
+                                                         number(kMaxConicWeight) + "]");
         if (si > 0) {
           const Point a = c.segments[si - 1].end(), b = s.p[0];
           if (a.x != b.x || a.y != b.y)

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "raster2d/marks.h"  // floor_i
+
 namespace topovox::raster2d::detail {
 
 // The roots of a t^2 + b t + c strictly inside (0, 1), ascending, into out; returns how many.
@@ -130,9 +132,11 @@ inline bool crossed_levels(const Curve& cv, const NormalProjection& pr, double l
   piece.k_step = k_step;
   const int lo_i = piece.rising ? piece.ia : piece.ib, hi_i = piece.rising ? piece.ib : piece.ia;
   const double lo = std::min(ua, ub), hi = std::max(ua, ub);
-  int64_t kf = int64_t(std::floor(lo - level_offset)) - 1;
+  // Validated input keeps u within 2^27 of the image; a non-finite u would never end the search.
+  if (!std::isfinite(lo) || !std::isfinite(hi)) return false;
+  int64_t kf = floor_i(lo - level_offset) - 1;
   while (!split_below(cv, pr, level_offset, lo_i, kf, lo)) ++kf;
-  int64_t kl = int64_t(std::floor(hi - level_offset)) + 2;
+  int64_t kl = floor_i(hi - level_offset) + 2;
   while (split_below(cv, pr, level_offset, hi_i, kl, hi)) --kl;
   kf = std::max(kf, k_min);
   kl = std::min(kl, k_max);
