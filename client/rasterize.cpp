@@ -35,6 +35,8 @@ options:
   --seed N              foam-2d's random points (default 1)
   --threads N           worker threads (default: all cores)
   --max-pixels N        refuse images over N pixels (default 268435456)
+  --memory-budget MIB   refuse a local job whose memory estimate is over MIB (default 8192;
+                        with --server the server's own budget applies)
   --server HOST:PORT    rasterize on a topovox-server (the Rasterize RPC); the same outputs
   --deadline S          with --server: give up after S seconds (default: none)
   --stats-json FILE     write counts and timings as JSON
@@ -102,6 +104,8 @@ RasterArgs parse_raster_args(const std::vector<std::string>& args) {
       r.options.threads = int(parse_int(a, value(), 0, 4096));
     } else if (a == "--max-pixels") {
       r.options.max_image_pixels = uint64_t(parse_int(a, value(), 1, INT64_MAX));
+    } else if (a == "--memory-budget") {
+      r.options.memory_budget = uint64_t(parse_int(a, value(), 1, int64_t{1} << 30)) << 20;
     } else if (a == "--server") {
       r.server = value();
     } else if (a == "--deadline") {

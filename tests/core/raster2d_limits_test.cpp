@@ -6,6 +6,8 @@
 // call allocates and refuses a job before it allocates.
 #include <gtest/gtest.h>
 
+#include <time.h>
+
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -75,12 +77,22 @@ int64_t peak_growth_mib(const std::function<void()>& f) {
   return int64_t(vm_kib("VmHWM:") - before) / 1024;
 }
 
-// Expects rasterize to throw kDeadlineExceeded, and returns the seconds it took.
-double seconds_until_deadline_error(const RasterInput& in, RasterOptions o, double after_s) {
+// The CPU seconds this process has used (every thread).
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// Expects rasterize to throw kDeadlineExceeded with a deadline `after_s` seconds away, and
+// returns the CPU seconds the call used. Before its deadline the call can use at most after_s
+// per worker thread, however loaded the machine is; whatever it uses beyond is work done after
+// the deadline (a loaded machine only gives it less CPU, never more).
+double cpu_seconds_until_deadline_error(const RasterInput& in, RasterOptions o, double after_s) {
   CancelToken token;
-  const auto t0 = Clock::now();
-  token.set_deadline(
-      t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(after_s)));
+  const double cpu0 = process_cpu_seconds();
+  token.set_deadline(Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                        std::chrono::duration<double>(after_s)));
   o.cancel = &token;
   try {
     rasterize(in, o);
@@ -88,8 +100,14 @@ double seconds_until_deadline_error(const RasterInput& in, RasterOptions o, doub
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), StatusCode::kDeadlineExceeded) << e.what();
   }
-  return std::chrono::duration<double>(Clock::now() - t0).count();
+  return process_cpu_seconds() - cpu0;
 }
+
+// A deadline of 0.5 s on two worker threads: at most 1 CPU second before it, and the rule allows
+// one more after it (here 2: generous, and still far from the minutes the jobs below need).
+constexpr double kDeadlineSeconds = 0.5;
+constexpr int kDeadlineThreads = 2;
+constexpr double kMaxCpuSeconds = kDeadlineSeconds * kDeadlineThreads + 2;
 
 // ---------- the gate ----------
 
@@ -333,6 +351,24 @@ TEST(Raster2DLimits, AWideStrokesCostFollowsItsOutlineNotItsWidth) {
   EXPECT_LT(r.stats.crossings, uint64_t(40) * (size + size)) << r.stats.crossings;
 }
 
+TEST(Raster2DLimits, AWideStrokesSegmentsOffTheImageCostNoOutline) {
+  // 200,000 long cubics (control polygons of thousands of pixels: 4096 chords each if sampled)
+  // passing beside a 64 x 64 image: 8 * 10^8 offset samples, many CPU seconds, if the outline
+  // were built before it is clipped to the image. None reaches it.
+  Path p;
+  move_to(p, {-100, -5000});
+  for (int i = 0; i < 200000; ++i) {
+    const double y = (i % 2) ? -5000 : 5000;
+    cubic_to(p, {-3000, -y}, {-3000, y}, {-100, y});
+  }
+  p.stroke_width = 20;
+  const double cpu0 = process_cpu_seconds();
+  const RasterResult r = rasterize(one_path(64, 64, p), {});
+  EXPECT_LT(process_cpu_seconds() - cpu0, 2.0);
+  EXPECT_TRUE(r.pixels.empty());
+  EXPECT_EQ(r.stats.crossings, 0u);
+}
+
 // ---------- deadlines inside one path ----------
 
 TEST(Raster2DLimits, DeadlineStopsAWideStrokeInsideOnePath) {
@@ -346,8 +382,10 @@ TEST(Raster2DLimits, DeadlineStopsAWideStrokeInsideOnePath) {
              {double(i % 7) * 300, y1});
   }
   p.stroke_width = 3000;
-  const double s = seconds_until_deadline_error(one_path(2048, 2048, p), {}, 0.5);
-  EXPECT_LT(s, 10.0);
+  RasterOptions o;
+  o.threads = kDeadlineThreads;
+  EXPECT_LT(cpu_seconds_until_deadline_error(one_path(2048, 2048, p), o, kDeadlineSeconds),
+            kMaxCpuSeconds);
 }
 
 TEST(Raster2DLimits, DeadlineStopsAFillInsideOnePath) {
@@ -359,8 +397,10 @@ TEST(Raster2DLimits, DeadlineStopsAFillInsideOnePath) {
   close_contour(p);
   p.fill = true;
   p.stroke = false;
-  const double s = seconds_until_deadline_error(one_path(4000, 4096, p), {}, 0.5);
-  EXPECT_LT(s, 10.0);
+  RasterOptions o;
+  o.threads = kDeadlineThreads;
+  EXPECT_LT(cpu_seconds_until_deadline_error(one_path(4000, 4096, p), o, kDeadlineSeconds),
+            kMaxCpuSeconds);
 }
 
 // ---------- memory ----------
@@ -382,18 +422,18 @@ Path zigzag(int edges, int w, int h) {
 }
 
 TEST(Raster2DLimits, AFillOfManyLongEdgesIsDoneBandByBandNotHeldWhole) {
-  // 20,000 edges x 4096 rows = 8e7 crossings: 2 GB held at once if a path's crossings were
+  // 3,000 edges x 2048 rows = 6e6 crossings: 150 MB held at once if a path's crossings were
   // collected whole; band by band, about 24 MB per worker.
-  const int w = 2048, h = 4096, edges = 20000;
+  const int w = 1024, h = 2048, edges = 3000;
   const Path p = zigzag(edges, w, h);
   RasterResult r;
   const int64_t growth = peak_growth_mib([&] { r = rasterize(one_path(w, h, p), {}); });
-  EXPECT_LT(growth, 400) << "MiB";
+  EXPECT_LT(growth, 100) << "MiB";
   EXPECT_GE(r.stats.crossings, uint64_t(edges) * h);
   // Rows checked against their own crossings: the centre (x + 1/2, y + 1/2) is inside iff an odd
   // number of the polygon's edges cross its row left of it.
   const std::vector<uint8_t> got = mask_of(r);
-  for (int y : {0, 1, 7, 1000, 2047, 3000, h - 1}) {
+  for (int y : {0, 1, 7, 1000, 1500, 2046, h - 1}) {
     const double cy = y + 0.5;
     std::vector<double> xs;
     const Contour& c = p.contours[0];

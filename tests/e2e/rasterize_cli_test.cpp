@@ -116,4 +116,28 @@ TEST_F(RasterizeCli, BadInputIsNamedAndAbsurdSizesAreRefusedBeforeAllocating) {
   EXPECT_NE(r.output.find("--target NAME"), std::string::npos);
 }
 
+TEST_F(RasterizeCli, TheMemoryBudgetRefusesAJobOverItsEstimateBeforeAllocating) {
+  // The request: a 16384^2 fill with the path index (--color), about 3 GiB of pixel list
+  // within the default --max-pixels; over --memory-budget 1024 it is refused (exit 3) up front.
+  const std::string fill = write("f.svg",
+                                 "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 16 16\">"
+                                 "<path d=\"M 0 0 H 16 V 16 H 0 Z\" fill=\"red\"/></svg>");
+  CliRun r = topovox("rasterize " + fill + " -o " + path("f.png") +
+                     " --size 16384 --color --memory-budget 1024");
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("memory_budget"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(path("f.png")));
+  // The same fill at 256^2 fits a 16 MiB budget.
+  r = topovox("rasterize " + fill + " -o " + path("f.txt") + " --size 256 --color --quiet " +
+              "--memory-budget 16");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string txt = read_text(path("f.txt"));
+  EXPECT_EQ(std::count(txt.begin(), txt.end(), '\n'), 256 * 256 + 1);
+  for (const char* bad : {"0", "-5", "lots", "1099511627777"}) {
+    r = topovox("rasterize " + fill + " -o " + path("g.png") + " --size 8 --memory-budget " + bad);
+    EXPECT_EQ(r.code, 2) << bad << ": " << r.output;
+    EXPECT_NE(r.output.find("--memory-budget"), std::string::npos) << r.output;
+  }
+}
+
 }  // namespace

@@ -1,6 +1,7 @@
 // estimate_memory: a bound on what rasterize() allocates, from the image size, the options and
 // each path's bounding box, computed before anything image-sized exists.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "raster2d/fills.h"
@@ -69,10 +70,42 @@ uint64_t pixel_reach(const Path& path, Target2D target, int w, int h) {
   return n;
 }
 
+// The crossings a fill of the path holds at once (fill_edges): one band (at most
+// kFillBandCrossings, or one row's, 3 per edge), and never more than the path's edges can have.
+uint64_t fill_crossings_held(const Path& path, int h) {
+  uint64_t edges = 0, total = 0;
+  for (const Contour& c : path.contours) {
+    edges += c.segments.size() + 1;
+    for (const Segment& s : c.segments) total += detail::row_crossing_bound(s, h);
+    total += uint64_t(h);  // the closing line
+  }
+  return std::min(total, std::max(detail::kFillBandCrossings, 3 * edges));
+}
+
+// What one work item of the path holds while it runs: a fill's crossings (a vector grown by
+// doubling: up to the next power of two) and its band plan; a wide stroke's offset samples, quads
+// and run edges (at most 4 per quad and the two end rungs, doubled) and a run's crossings (its
+// edges are lines, one crossing per row each, fewer than a band in any one row).
+uint64_t item_working(const Path& path, Target2D target, int h) {
+  const bool fill_all = target == Target2D::kCenter;
+  uint64_t bytes = 0;
+  const uint64_t band_plan = 24 * (uint64_t(h) + 1);
+  if (fill_all || path.fill)
+    bytes = std::bit_ceil(fill_crossings_held(path, h)) * detail::kFillCrossingBytes + band_plan;
+  if (!fill_all && detail::wide_stroke(path)) {
+    const uint64_t chords = detail::kMaxStrokeChords + 1;
+    const uint64_t run_crossings =
+        std::min(detail::kFillBandCrossings, (4 * chords + 2) * uint64_t(h));
+    const uint64_t stroke = chords * (16 + 16 + 24) + 2 * (4 * chords + 2) * 40 +
+                            std::bit_ceil(run_crossings) * detail::kFillCrossingBytes + band_plan;
+    bytes = std::max(bytes, stroke);
+  }
+  return bytes;
+}
+
 }  // namespace
 
 RasterMemoryEstimate estimate_memory(const RasterInput& input, const RasterOptions& options) {
-  using detail::kFillCrossingBytes;
   RasterMemoryEstimate e;
   const int w = input.width, h = input.height;
   const int threads = detail::worker_threads(options);
@@ -82,32 +115,19 @@ RasterMemoryEstimate estimate_memory(const RasterInput& input, const RasterOptio
             (detail::private_bitmaps(words, threads) ? words * 8 * uint64_t(threads) : 0) +
             (rank ? detail::PixelRanks::bytes(w, h) : 0);
 
-  uint64_t pixels = 0, items = 0, fill_edges = 0;
-  bool foam = options.target == Target2D::kFoam, fills = false;
+  uint64_t pixels = 0, items = 0, per_item = 0;
   detail::for_each_work_item(input, options.target, [&](const detail::WorkItem&) { ++items; });
   for (const Path& p : input.paths) {
     pixels += pixel_reach(p, options.target, w, h);
-    if (options.target == Target2D::kCenter || p.fill || detail::wide_stroke(p)) {
-      fills = true;
-      uint64_t edges = 0;
-      for (const Contour& c : p.contours) edges += c.segments.size() + 1;
-      fill_edges = std::max(fill_edges, edges);
-    }
+    per_item = std::max(per_item, item_working(p, options.target, h));
   }
+  if (options.target == Target2D::kFoam)  // 4 candidates per crossing of 3 lines per pixel edge
+    per_item = std::max(per_item, 16 * 4 * 3 * (uint64_t(w) + uint64_t(h) + 6));
   pixels = std::min(pixels, uint64_t(w) * uint64_t(h));
   e.pixels = pixels * (options.path_index ? 12 : 8);
-
-  // Per worker: a fill band's crossings (at most kFillBandCrossings, or one row's: 3 per edge),
-  // the band plan (per row), a stroke's offset samples, quads and run edges; foam's candidate
-  // pixels (4 per crossing of the pixel edges, 3 pieces per edge line the segment spans).
-  uint64_t per_thread = 0;
-  if (fills) {
-    const uint64_t band = std::max(detail::kFillBandCrossings, 3 * fill_edges);
-    const uint64_t stroke = (detail::kMaxStrokeChords + 1) * (16 + 16 + 24 + 5 * 40);
-    per_thread += band * kFillCrossingBytes + 24 * (uint64_t(h) + 1) + stroke;
-  }
-  if (foam) per_thread = std::max(per_thread, 16 * 4 * 3 * (uint64_t(w) + uint64_t(h) + 6));
-  e.working = per_thread * uint64_t(threads) + items * sizeof(detail::WorkItem) +
+  // At most one item per worker at a time; the item list (grown by doubling) and the listing's
+  // row-block offsets.
+  e.working = per_item * std::min(uint64_t(threads), items) + 2 * items * sizeof(detail::WorkItem) +
               (uint64_t(h) / 64 + 2) * sizeof(size_t) + (uint64_t{1} << 20);
   return e;
 }

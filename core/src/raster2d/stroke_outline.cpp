@@ -5,6 +5,7 @@
 #include <cmath>
 #include <initializer_list>
 #include <numbers>
+#include <span>
 #include <vector>
 
 #include "raster2d/fills.h"
@@ -142,6 +143,7 @@ class StrokeOutline {
   // approximated by chords; consecutive quads share their rung, same normal): consecutive quads
   // that sweep forward and meet the image are one run, filled as one chain; the others alone.
   void segment_body(const Segment& s) {
+    if (!segment_may_meet_image(s)) return;
     offset_samples(s);
     const int n = int(left_.size()) - 1;
     quads_.resize(size_t(n) + 1);
@@ -192,21 +194,29 @@ class StrokeOutline {
     poll_.add(uint64_t(n));
   }
 
+  // The curve lies in its control points' hull, its stroke within h_ of it: a segment whose
+  // grown control box misses the image costs no samples.
+  bool segment_may_meet_image(const Segment& s) const {
+    return points_meet_image({s.p.data(), size_t(control_point_count(s))}, h_);
+  }
+
   bool quad_meets_image(int k) const {
     const Point p[4] = {left_[size_t(k) - 1], left_[size_t(k)], right_[size_t(k)],
                         right_[size_t(k) - 1]};
-    double x0 = p[0].x, x1 = p[0].x, y0 = p[0].y, y1 = p[0].y;
-    for (const Point& q : p) {
+    return points_meet_image(p, 0);
+  }
+
+  // Whether the points' bounding box, grown by `grow`, meets the image.
+  bool points_meet_image(std::span<const Point> pts, double grow) const {
+    double x0 = pts[0].x, x1 = x0, y0 = pts[0].y, y1 = y0;
+    for (const Point& q : pts) {
       x0 = std::min(x0, q.x);
       x1 = std::max(x1, q.x);
       y0 = std::min(y0, q.y);
       y1 = std::max(y1, q.y);
     }
-    return box_meets_image(x0, y0, x1, y1);
-  }
-
-  bool box_meets_image(double x0, double y0, double x1, double y1) const {
-    return x1 >= 0 && y1 >= 0 && x0 <= marks_.width() && y0 <= marks_.height();
+    return x1 + grow >= 0 && y1 + grow >= 0 && x0 - grow <= marks_.width() &&
+           y0 - grow <= marks_.height();
   }
 
   // Quads a..b as one chain of weighted edges whose winding number is minus the count of quads
@@ -263,20 +273,13 @@ class StrokeOutline {
   }
 
   void fill_polygon(std::initializer_list<Point> pts) {
-    double x0 = pts.begin()->x, x1 = x0, y0 = pts.begin()->y, y1 = y0;
-    for (const Point& q : pts) {
-      x0 = std::min(x0, q.x);
-      x1 = std::max(x1, q.x);
-      y0 = std::min(y0, q.y);
-      y1 = std::max(y1, q.y);
-    }
-    if (!box_meets_image(x0, y0, x1, y1)) return;
+    if (!points_meet_image({pts.begin(), pts.size()}, 0)) return;
     const Contour c = polygon(pts);
     crossings_ += fill_contours({&c, 1}, FillRule::kNonZero, marks_, index_, poll_);
   }
 
   void fill_disc(Point c) {
-    if (!box_meets_image(c.x - h_, c.y - h_, c.x + h_, c.y + h_)) return;
+    if (!points_meet_image({&c, 1}, h_)) return;
     const Contour d = disc(c, h_);
     crossings_ += fill_contours({&d, 1}, FillRule::kNonZero, marks_, index_, poll_);
   }
