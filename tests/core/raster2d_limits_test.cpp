@@ -45,6 +45,17 @@ Path stroke_of(std::initializer_list<Point> cubic, double width, LineCap cap = L
   return p;
 }
 
+// One open conic segment a -> b -> c of weight w (no validation: the weight may be absurd).
+Path conic_path(Point a, Point b, Point c, double w) {
+  Segment s;
+  s.kind = SegmentKind::kConic;
+  s.p = {a, b, c, Point{}};
+  s.weight = w;
+  Path p;
+  p.contours.push_back({{s}, false});
+  return p;
+}
+
 std::vector<uint8_t> mask_of(const RasterResult& r) {
   std::vector<uint8_t> m(size_t(r.width) * size_t(r.height), 0);
   for (const Pixel& p : r.pixels) m[size_t(p.y) * size_t(r.width) + size_t(p.x)] = 1;
@@ -133,13 +144,7 @@ TEST(Raster2DLimits, StrokeWidthsOverTheLimitAreRefusedNamingTheField) {
 
 TEST(Raster2DLimits, ConicWeightsOutsideTheRangeAreRefusedNamingTheField) {
   for (double w : {1e300, 1e-300, 2 * kMaxConicWeight, 0.5 / kMaxConicWeight, 0.0, -1.0}) {
-    Segment s;
-    s.kind = SegmentKind::kConic;
-    s.p = {Point{1, 1}, Point{30, 60}, Point{60, 1}, Point{}};
-    s.weight = w;
-    Path p;
-    p.contours.push_back({{s}, false});
-    const Status st = validate(one_path(64, 64, p), {});
+    const Status st = validate(one_path(64, 64, conic_path({1, 1}, {30, 60}, {60, 1}, w)), {});
     EXPECT_EQ(st.code(), StatusCode::kInvalidArgument) << w;
     EXPECT_NE(st.message().find("paths[0].contours[0].segments[0].weight"), std::string::npos)
         << st.message();
@@ -149,12 +154,7 @@ TEST(Raster2DLimits, ConicWeightsOutsideTheRangeAreRefusedNamingTheField) {
 TEST(Raster2DLimits, ExtremeConicWeightsWithinTheRangeRasterizeInsideTheirHull) {
   for (double w : {kMaxConicWeight, 1 / kMaxConicWeight}) {
     for (int mode = 0; mode < 3; ++mode) {
-      Segment s;
-      s.kind = SegmentKind::kConic;
-      s.p = {Point{3.3, 5.1}, Point{30.2, 60.7}, Point{60.4, 2.9}, Point{}};
-      s.weight = w;
-      Path p;
-      p.contours.push_back({{s}, false});
+      Path p = conic_path({3.3, 5.1}, {30.2, 60.7}, {60.4, 2.9}, w);
       p.fill = mode == 1;
       p.stroke = mode != 1;
       p.stroke_width = mode == 2 ? 3 : 0;
