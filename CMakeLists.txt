@@ -21,6 +21,16 @@ option(TOPOVOX_BUILD_BENCH "Build the benchmarks" ON)
 # OFF: core, io and the local CLI only, without gRPC, Protobuf or OpenSSL (no proto/, server/,
 # topovox-load, --server, or the service tests and benchmark).
 option(TOPOVOX_BUILD_SERVICE "Build the gRPC service, its wire library and the remote clients" ON)
+# libFuzzer executables of tests/fuzz (bench/fuzz.sh runs them): every library compiled with
+# -fsanitize=fuzzer-no-link under ASan and UBSan, the targets linked with -fsanitize=fuzzer.
+# Needs clang. OFF: the same targets are replay programs over their committed inputs.
+option(TOPOVOX_FUZZ "Build the fuzz targets with libFuzzer (clang; implies TOPOVOX_SANITIZE)" OFF)
+if(TOPOVOX_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TOPOVOX_FUZZ needs clang: -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(TOPOVOX_SANITIZE ON)
+endif()
 # x86-64-v2 (SSE4.2, POPCNT; every x86-64 CPU since about 2009) inlines floor/round/popcount.
 set(TOPOVOX_ARCH "x86-64-v2" CACHE STRING "Value of -march (empty: compiler default)")
 if(TOPOVOX_ARCH)
@@ -29,6 +39,9 @@ endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TopovoxFlags)
+if(TOPOVOX_FUZZ)
+  target_compile_options(topovox_sanitize INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 
 find_package(embree 3.13 CONFIG REQUIRED)
 find_package(TBB CONFIG REQUIRED COMPONENTS tbb)

@@ -54,6 +54,9 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOPOVOX_TEST_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 target_link_libraries(io_tests PRIVATE OpenVDB::openvdb PkgConfig::TOPOVOX_TEST_OIIO)
 
+# The fuzz targets and the replay of their corpus and regression inputs (fuzz.<target>).
+add_subdirectory(fuzz)
+
 if(NOT TOPOVOX_BUILD_SERVICE)
   return()
 endif()
