@@ -29,7 +29,8 @@ function(topovox_fuzz_target name source)
   else()
     add_test(NAME fuzz.${name} COMMAND ${exe} ${inputs})
   endif()
-  set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz TIMEOUT 120)
+  set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz TIMEOUT 120
+    ENVIRONMENT LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp)
 endfunction()
 
 foreach(format off obj ply stl)

@@ -2,6 +2,7 @@
 // gate (scene_from_proto, job_from_proto) with small limits, then voxelize() into a sink that
 // checks the stream's contract (tiles in order, bricks sorted, non-empty, inside the grid and the
 // region, totals as the stats say).
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
