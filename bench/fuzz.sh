@@ -6,12 +6,15 @@
 # usage: bench/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]   (default 60 s, every target)
 # knobs (environment): BUILD_DIR (build-fuzz: clang, TOPOVOX_FUZZ=ON), JOBS (build jobs, 2),
 #   WORKERS (fuzzing processes per target, libFuzzer -fork, 2), TIMEOUT (seconds one input may
-#   take, 5), RSS_MB (2048; also the largest single allocation), SAVE_DIR (where findings go,
-#   tests/fuzz/regressions; CTest replays that folder, so point it at tests/fuzz/findings for
-#   findings not fixed yet), MINIMIZE_SECONDS (shrinking each crash input, 20; 0: off),
-#   MERGE (1: add the inputs that reach new coverage to the committed corpus, at most
-#   MERGE_MAX_FILES per target, 10; default 0), INTERNAL_IS_FINDING (1: Error(kInternal) counts
-#   as a finding too, see tests/fuzz/fuzz_support.h).
+#   take, 5; a timeout is saved if its replay also takes REPLAY_TIMEOUT, 15), RSS_MB (2048; also
+#   the largest single allocation), SAVE_DIR (where findings go, tests/fuzz/regressions; CTest
+#   replays that folder, so point it at tests/fuzz/findings for findings not fixed yet),
+#   MINIMIZE_SECONDS (shrinking each crash input, 20; 0: off), MERGE (1: add the inputs that
+#   reach new coverage to the committed corpus, at most MERGE_MAX_FILES per target, 10; default
+#   0), INTERNAL_IS_FINDING (1: Error(kInternal) counts as a finding too, see
+#   tests/fuzz/fuzz_support.h), DETECT_LEAKS (1; 0 skips LeakSanitizer's scan after each input
+#   that allocated more than it freed, which Assimp's own leak on bad files makes frequent: the
+#   mesh targets ran 15 times as many inputs without it on a loaded machine).
 set -euo pipefail
 # shellcheck source=bench/common.sh
 source "$(dirname "$0")/common.sh"
@@ -20,10 +23,12 @@ shift || true
 BUILD_DIR=${BUILD_DIR:-$ROOT/build-fuzz}
 WORKERS=${WORKERS:-2}
 TIMEOUT=${TIMEOUT:-5}
+REPLAY_TIMEOUT=${REPLAY_TIMEOUT:-$((TIMEOUT * 3))}
 RSS_MB=${RSS_MB:-2048}
 SAVE_DIR=${SAVE_DIR:-$ROOT/tests/fuzz/regressions}
 MINIMIZE_SECONDS=${MINIMIZE_SECONDS:-20}
 MERGE=${MERGE:-0}
+DETECT_LEAKS=${DETECT_LEAKS:-1}
 MERGE_MAX_FILES=${MERGE_MAX_FILES:-10}
 FUZZ_SRC=$ROOT/tests/fuzz
 WORK=$BUILD_DIR/fuzz-work
@@ -48,11 +53,13 @@ fi
 
 # --- naming a finding --------------------------------------------------------------------------
 # finding_name EXE INPUT KIND: KIND-<what the replay reports>-<sha1 prefix>, e.g.
-# crash-heap-buffer-overflow-read_voxels.cpp-212-1f2e3d4c; nothing when the replay passes (a
-# timeout that does not reproduce: the machine was busy).
+# crash-heap-buffer-overflow-read_voxels.cpp-212-1f2e3d4c; nothing when the replay passes. A
+# timeout is replayed with REPLAY_TIMEOUT (3 x TIMEOUT): on a machine loaded by other jobs an
+# input of a few hundred milliseconds can miss TIMEOUT once, a hang misses any bound.
 finding_name() {
-  local exe=$1 input=$2 kind=$3 report what
-  if report=$("$exe" -timeout="$TIMEOUT" -rss_limit_mb="$RSS_MB" "$input" 2>&1); then return; fi
+  local exe=$1 input=$2 kind=$3 report what timeout=$TIMEOUT
+  [ "$kind" = timeout ] && timeout=$REPLAY_TIMEOUT
+  if report=$("$exe" -timeout="$timeout" -rss_limit_mb="$RSS_MB" "$input" 2>&1); then return; fi
   what=$(printf '%s\n' "$report" | awk '
     /topovox fuzz finding:/ { sub(/.*topovox fuzz finding: /, ""); print; exit }
     /^SUMMARY: / {
@@ -66,33 +73,37 @@ finding_name() {
   echo "$kind${what:+-$what}-$(sha1sum "$input" | cut -c1-8)"
 }
 
-# save_findings TARGET EXE: every artifact of the run, shrunk and named, into SAVE_DIR/TARGET;
-# one per name (the same report at the same place is the same bug). Prints how many are new.
+# save_findings TARGET EXE: every artifact of the run, named, into SAVE_DIR/TARGET, shrunk if it
+# is a crash; one per name (the same report at the same place is the same bug), so an artifact
+# whose name is known already is neither shrunk nor saved. Prints how many are new.
 save_findings() {
-  local target=$1 exe=$2 artifact kind name new=0 small
+  local target=$1 exe=$2 artifact kind name new=0 small shrunk_name
   mkdir -p "$SAVE_DIR/$target"
   for artifact in "$WORK/$target/artifacts"/*; do
     [[ -f $artifact && $artifact != *.min ]] || continue
     kind=$(basename "$artifact" | cut -d- -f1)
     case $kind in crash | timeout | oom | leak) ;; *) continue ;; esac
-    small=$artifact
-    if [ "$kind" = crash ] && [ "$MINIMIZE_SECONDS" -gt 0 ]; then
-      "$exe" -minimize_crash=1 -max_total_time="$MINIMIZE_SECONDS" -timeout="$TIMEOUT" \
-        -rss_limit_mb="$RSS_MB" -exact_artifact_path="$artifact.min" "$artifact" \
-        >/dev/null 2>&1 || true
-      [ -s "$artifact.min" ] && small=$artifact.min
-    fi
-    name=$(finding_name "$exe" "$small" "$kind")
+    name=$(finding_name "$exe" "$artifact" "$kind")
     if [ -z "$name" ]; then
       echo "  $target: $(basename "$artifact") passes when replayed (load?); not saved" >&2
       continue
     fi
     local known=0 prefix=${name%-*}
     for old in "$SAVE_DIR/$target/$prefix"-*; do [ -e "$old" ] && known=1; done
-    if [ $known -eq 0 ]; then
-      cp "$small" "$SAVE_DIR/$target/$name"
-      new=$((new + 1))
+    [ $known -eq 1 ] && continue
+    small=$artifact
+    if [ "$kind" = crash ] && [ "$MINIMIZE_SECONDS" -gt 0 ]; then
+      "$exe" -minimize_crash=1 -max_total_time="$MINIMIZE_SECONDS" -timeout="$TIMEOUT" \
+        -rss_limit_mb="$RSS_MB" -exact_artifact_path="$artifact.min" "$artifact" \
+        >/dev/null 2>&1 || true
+      # The shrunk input only if it still fails the same way.
+      if [ -s "$artifact.min" ]; then
+        shrunk_name=$(finding_name "$exe" "$artifact.min" "$kind")
+        [ "${shrunk_name%-*}" = "$prefix" ] && small=$artifact.min name=$shrunk_name
+      fi
     fi
+    cp "$small" "$SAVE_DIR/$target/$name"
+    new=$((new + 1))
   done
   echo "$new"
 }
@@ -131,6 +142,7 @@ for target in "${targets[@]}"; do
   # -fork keeps fuzzing past a finding (-ignore_*), merging every worker's coverage.
   (cd "$dir" && "$exe" -fork="$WORKERS" -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1 \
     -max_total_time="$SECONDS_PER_TARGET" -timeout="$TIMEOUT" -rss_limit_mb="$RSS_MB" \
+    -detect_leaks="$DETECT_LEAKS" \
     -artifact_prefix="$dir/artifacts/" "${dict[@]}" corpus >"$dir/fuzz.log" 2>&1) || true
   # The last status line: "#RUNS: cov: C ft: F corp: N exec/s E oom/timeout/crash: a/b/c ...".
   stats=$(grep -E '^#[0-9]+: cov: ' "$dir/fuzz.log" | tail -1 || true)
