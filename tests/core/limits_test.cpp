@@ -235,4 +235,44 @@ TEST(MixedDimensions, FirstTileArrivesBeforeMostOfTheWork) {
 }
 
 }  // namespace
+// Geometry 1e24 voxels from the grid (the fuzzer's huge vertices) made the engines convert
+// out-of-range doubles to 64-bit indices (undefined behaviour). Past 2^40 voxels it is refused,
+// naming the kind of geometry, on every engine; within it a far vertex still voxelizes.
+TEST(Limits, GeometryFarFromTheGridIsRefusedNamingItsKind) {
+  const Grid g = test::unit_grid(16);
+  for (const EngineKind e : {EngineKind::kEmbree, EngineKind::kProjection}) {
+    VoxelizeOptions o;
+    o.engine = e;
+    Mesh far = test::make_triangle({1, 1, 1}, {14, 2, 3}, {3, 14, 12});
+    far.positions[3] = 1e24f;
+    const std::string m = expect_refused(scene_of(far), g, o, StatusCode::kInvalidArgument);
+    EXPECT_NE(m.find("meshes"), std::string::npos) << m;
+    EXPECT_NE(m.find("2^40"), std::string::npos) << m;
+
+    Scene sphere;
+    Analytic a;
+    a.transform = Affine::translation({1e20, 0, 0});
+    sphere.analytic.push_back(a);
+    const std::string ms = expect_refused(sphere, g, o, StatusCode::kInvalidArgument);
+    EXPECT_NE(ms.find("analytic"), std::string::npos) << ms;
+
+    // 2^39 voxels out is within the limit: the triangle's part inside the grid is voxelized.
+    Mesh near = test::make_triangle({1, 1, 1}, {14, 2, 3}, {3, 14, 12});
+    near.positions[3] = 549755813888.0f;
+    o.threads = 2;
+    CountingSink sink;
+    EXPECT_NO_THROW(voxelize(scene_of(near), g, o, sink)) << engine_name(e);
+    EXPECT_GT(sink.tiles, 0u) << engine_name(e);
+  }
+  Scene curve;
+  Curves c;
+  c.basis = Curves::Basis::kLinear;
+  c.points = {1, 1, 1, 0, 1e30f, 2, 2, 0};
+  c.segments = {0};
+  curve.curves.push_back(c);
+  const std::string mc =
+      expect_refused(curve, test::unit_grid(16), VoxelizeOptions{}, StatusCode::kInvalidArgument);
+  EXPECT_NE(mc.find("curves"), std::string::npos) << mc;
+}
+
 }  // namespace topovox

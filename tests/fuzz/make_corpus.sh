@@ -13,7 +13,7 @@ rm -rf "$CORPUS"
 # them into corpus/ once the fix has landed): the corpus must pass in every CI run.
 FINDINGS=$FUZZ/findings
 KNOWN_BUGS=(scene_json/bad-number-overflow.json paths_json/bad-number-overflow.json
-  paths_svg/bad-huge-stroke.svg rasterize_request/bad-huge-stroke.pb mesh_ply/bad-binary-counts-lie.ply)
+  mesh_ply/bad-binary-counts-lie.ply)
 destination() {  # TARGET NAME
   if [[ " ${KNOWN_BUGS[*]} " == *" $1/$2 "* ]]; then
     mkdir -p "$FINDINGS/$1" && echo "$FINDINGS/$1/$2"

@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "geometry/curve_cubics.h"
 #include "pipeline/saturating.h"
@@ -158,6 +160,18 @@ LatticeEmbreeOnly tube(const Curves& c, const Grid& grid) {
   return e;
 }
 
+// Refuses a part whose `what` reaches `max_coordinate` voxels from the grid's origin when that is
+// past kMaxLatticeCoordinate (NaN is refused by the scene's own gate before this).
+void check_range(double max_coordinate, const char* what) {
+  if (!(max_coordinate > kMaxLatticeCoordinate)) return;
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "%s: geometry lies %.3g voxels from the grid's origin; at most 2^40 (%.3g) are "
+                "supported (scale the scene, or choose a grid nearer to it)",
+                what, max_coordinate, kMaxLatticeCoordinate);
+  throw Error(StatusCode::kInvalidArgument, buf);
+}
+
 }  // namespace
 
 LatticeGeometry to_lattice(const ScenePart& part, const Grid& grid, const CancelToken* cancel) {
@@ -167,22 +181,29 @@ LatticeGeometry to_lattice(const ScenePart& part, const Grid& grid, const Cancel
   g.origin = grid.origin;
   g.voxel_size = grid.voxel_size;
   double max_coordinate = add_meshes(part.meshes, grid, g, cancel);
+  check_range(max_coordinate, "meshes");
+  double shapes = 0;
   for (const Primitive* p : part.shapes) {
     if (cancel && (g.shapes.size() & 4095) == 0) cancel->check();
-    max_coordinate = std::max(max_coordinate, add_shape(p, grid, g));
+    shapes = std::max(shapes, add_shape(p, grid, g));
   }
+  check_range(shapes, "analytic and user primitives");
+  double curves = 0;
   for (const Curves* c : part.centre_lines) {
     if (cancel) cancel->check();
-    max_coordinate = std::max(max_coordinate, add_centre_lines(*c, grid, g));
+    curves = std::max(curves, add_centre_lines(*c, grid, g));
   }
+  check_range(curves, "curves");
   if (cancel) cancel->check();
   for (const SubdivisionMesh* m : part.subdivision)
     g.embree_only.push_back(subdivision_surface(*m, grid));
   for (const Curves* c : part.tubes) g.embree_only.push_back(tube(*c, grid));
+  double embree_only = 0;
   for (const LatticeEmbreeOnly& e : g.embree_only)
     for (int a = 0; a < 3; ++a)
-      max_coordinate = std::max({max_coordinate, std::fabs(e.lo[a]), std::fabs(e.hi[a])});
-  g.max_coordinate = max_coordinate;
+      embree_only = std::max({embree_only, std::fabs(e.lo[a]), std::fabs(e.hi[a])});
+  check_range(embree_only, "subdivision surfaces and tubes");
+  g.max_coordinate = std::max({max_coordinate, shapes, curves, embree_only});
   return g;
 }
 

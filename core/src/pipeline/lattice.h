@@ -60,10 +60,17 @@ struct PrimitiveRange {
 // coordinates in double, computed as Grid::lattice_from_world does (so verify sees the same
 // geometry): every decision is made on them. `positions` rounds them to float for the BVH, which
 // only finds hits; hits near a piece end are settled on `exact`. Quads stay quads for Embree.
+// The farthest any geometry may lie from the grid's origin, in voxels (2^40): the engines turn
+// lattice coordinates into 64-bit line and tile indices, and Embree's float BVH has a spacing
+// of 2^16 voxels there already. Geometry beyond it is refused as invalid (naming the kind), not
+// voxelized with indices that overflow.
+inline constexpr double kMaxLatticeCoordinate = 1099511627776.0;
+
 struct LatticeGeometry {
   std::vector<double> exact;         // xyz per vertex, lattice space
   std::vector<float> positions;      // the same, rounded to float (Embree's vertex buffer)
   double max_coordinate = 0;         // largest |lattice coordinate| of any vertex or shape bound
+                                     // (at most kMaxLatticeCoordinate: to_lattice refuses more)
   std::vector<uint32_t> triangles;   // 3 per triangle
   std::vector<uint32_t> quads;       // 4 per quad
   std::vector<LatticeShape> shapes;  // analytic and user primitives
