@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cstdint>
 
+#include "topovox/io/output.h"
+
 namespace topovox::cli {
 
 namespace {
@@ -34,6 +36,14 @@ std::string joined(const std::vector<std::string>& items) {
   std::string out;
   for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
   return out;
+}
+
+void check_output_paths(const std::vector<std::string>& outputs, const std::string& stats_json) {
+  for (const std::string& out : outputs)
+    if (Status s = io::check_output_path(out); !s.ok()) usage_error("-o " + s.message());
+  if (!stats_json.empty())
+    if (Status s = io::check_output_path(stats_json); !s.ok())
+      usage_error("--stats-json " + s.message());
 }
 
 namespace {

@@ -43,6 +43,10 @@ struct VerifyArgs {
 VoxelizeArgs parse_voxelize(const std::vector<std::string>& args);
 VerifyArgs parse_verify(const std::vector<std::string>& args);
 
+// Refuses outputs that cannot be written (a missing or unwritable directory, a directory named as
+// the file) before any work: Error(kInvalidArgument) naming the flag and the path.
+void check_output_paths(const std::vector<std::string>& outputs, const std::string& stats_json);
+
 // "a, b, c": the outputs as the summary lines list them.
 std::string joined(const std::vector<std::string>& items);
 

@@ -74,7 +74,8 @@ verify reads .ijk or .binvox and checks the target's separation guarantee on a c
 that every voxel meets the surface, and optionally thinness, connectivity and k-tunnel-freeness
 (--tunnel-free K: no segment between the centres of two k-neighbouring voxels outside the result
 meets the surface; K is 6, 18 or 26).
-exit status: 0 ok, 1 a verified property fails, 2 bad usage or input, 3 over a limit, 4 internal
+exit status: 0 ok, 1 a verified property fails, 2 bad usage or input (an output path that cannot
+be written too), 3 over a limit (also a full disk, quota or file size limit), 4 internal error
 )";
 
 int exit_code(StatusCode code) {
@@ -110,6 +111,7 @@ int run_voxelize(const std::vector<std::string>& argv) {
     if (!io::is_voxel_output(out))
       throw Error(StatusCode::kInvalidArgument,
                   "-o " + out + ": unknown output format (use .binvox .vdb .vox .ply .ijk .png)");
+  cli::check_output_paths(args.outputs, args.stats_json);
   if (!args.server.empty()) return remote::run_voxelize(args);
   io::ImportStats import;
   Scene scene;

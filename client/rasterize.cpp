@@ -124,6 +124,7 @@ RasterArgs parse_raster_args(const std::vector<std::string>& args) {
   for (const std::string& o : r.outputs)
     if (!io::is_raster_output(o))
       usage("-o " + o + ": unknown output format (use .png .tif .tiff .exr .txt)");
+  check_output_paths(r.outputs, r.stats_json);
   if (uint64_t(r.width) * uint64_t(r.height) > r.options.max_image_pixels)
     throw Error(StatusCode::kResourceExhausted,
                 "--size: " + std::to_string(r.width) + "x" + std::to_string(r.height) +

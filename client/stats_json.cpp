@@ -1,9 +1,7 @@
 // The stats file of stats_json.h: nlohmann's escaping and numbers, on one line.
 #include "stats_json.h"
 
-#include <fstream>
-
-#include "topovox/status.h"
+#include "topovox/io/output.h"
 
 namespace topovox::cli {
 
@@ -14,9 +12,11 @@ void write_stats_json(const std::string& path, const StatsJson& stats) {
   for (const auto& [key, value] : stats.items())
     line += (line.size() > 1 ? ", " : "") + StatsJson(key).dump() + ": " + value.dump();
   line += "}\n";
-  std::ofstream out(path);
-  out << line;
-  if (!out) throw Error(StatusCode::kInternal, "--stats-json " + path + ": cannot write");
+  try {
+    io::write_file(path, line);
+  } catch (const Error& e) {
+    throw Error(e.code(), std::string("--stats-json ") + e.what());
+  }
 }
 
 }  // namespace topovox::cli

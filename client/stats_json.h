@@ -11,7 +11,8 @@ namespace topovox::cli {
 using StatsJson = nlohmann::ordered_json;
 
 // Writes `stats` to `path` as {"key": value, ...} and a newline (strings escaped, numbers in
-// their shortest exact form). Throws Error(kInternal) "--stats-json PATH: cannot write".
+// their shortest exact form), as every output is written (topovox/io/output.h). Throws Error
+// "--stats-json PATH: ..." with io::write_file's code.
 void write_stats_json(const std::string& path, const StatsJson& stats);
 
 }  // namespace topovox::cli

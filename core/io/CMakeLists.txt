@@ -15,6 +15,7 @@ add_library(topovox_io STATIC
   src/export_binvox.cpp
   src/export_vox.cpp
   src/modules.cpp
+  src/output_file.cpp
   src/read_voxels.cpp
   src/scene_io.cpp
   src/scene_fields.cpp

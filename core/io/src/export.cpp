@@ -1,8 +1,7 @@
-// write_voxels: extension dispatch, the temporary-file-then-rename protocol, the buffered output
-// file, and the two simplest formats (.ijk text and .ply points).
+// write_voxels: the gate on the voxel set, extension dispatch into one OutputFile (output_file.h:
+// unique temporary, checked writes, rename), and the two simplest formats (.ijk text, .ply points).
 #include <algorithm>
 #include <array>
-#include <cerrno>
 #include <charconv>
 #include <cstring>
 #include <new>
@@ -13,62 +12,6 @@
 namespace topovox::io {
 
 namespace detail {
-
-OutputFile::OutputFile(const std::string& file_path, const std::string& display_path)
-    : display_path_(display_path) {
-  file_ = std::fopen(file_path.c_str(), "wb");
-  if (!file_) fail("cannot create the file");
-  // Our own buffer does the batching; stdio's would only add a copy.
-  std::setvbuf(file_, nullptr, _IONBF, 0);
-  buffer_.resize(kBufferSize);
-}
-
-OutputFile::~OutputFile() {
-  if (file_) std::fclose(file_);
-}
-
-void OutputFile::fail(const char* what) const {
-  const int err = errno;
-  throw Error(StatusCode::kInternal,
-              display_path_ + ": " + what + (err ? std::string(": ") + std::strerror(err) : ""));
-}
-
-void OutputFile::flush() {
-  if (used_ == 0) return;
-  errno = 0;
-  if (std::fwrite(buffer_.data(), 1, used_, file_) != used_) fail("write failed");
-  used_ = 0;
-}
-
-void OutputFile::write(const void* data, size_t size) {
-  const char* bytes = static_cast<const char*>(data);
-  if (used_ + size <= kBufferSize) {
-    std::memcpy(buffer_.data() + used_, bytes, size);
-    used_ += size;
-    return;
-  }
-  flush();
-  if (size >= kBufferSize) {  // large blocks go straight to the file
-    errno = 0;
-    if (std::fwrite(bytes, 1, size, file_) != size) fail("write failed");
-    return;
-  }
-  std::memcpy(buffer_.data(), bytes, size);
-  used_ = size;
-}
-
-char* OutputFile::reserve(size_t size) {
-  if (used_ + size > kBufferSize) flush();
-  return buffer_.data() + used_;
-}
-
-void OutputFile::close() {
-  flush();
-  std::FILE* f = file_;
-  file_ = nullptr;
-  errno = 0;
-  if (std::fclose(f) != 0) fail("close failed");
-}
 
 std::string lower_extension(const std::string& path) {
   const size_t slash = path.find_last_of('/');
@@ -91,10 +34,8 @@ char* put_int(char* out, int64_t value, char terminator) {
 
 }  // namespace
 
-void write_ijk(const std::string& file_path, const std::string& display_path,
-               const VoxelSet& voxels) {
+void write_ijk(OutputFile& out, const VoxelSet& voxels) {
   const Grid& g = voxels.grid();
-  OutputFile out(file_path, display_path);
   // %.17g: every double prints with enough digits to read back bit-exactly.
   char header[256];
   const int n = std::snprintf(header, sizeof header,
@@ -116,15 +57,12 @@ void write_ijk(const std::string& file_path, const std::string& display_path,
     });
     out.commit(size_t(p - begin));
   });
-  out.close();
 }
 
-void write_ply(const std::string& file_path, const std::string& display_path,
-               const VoxelSet& voxels) {
+void write_ply(OutputFile& out, const VoxelSet& voxels) {
   static_assert(std::endian::native == std::endian::little,
                 "the .ply writer copies floats as little-endian bytes");
   const Grid& g = voxels.grid();
-  OutputFile out(file_path, display_path);
   out.write(
       "ply\nformat binary_little_endian 1.0\ncomment topovox voxel centres, world units\n"
       "element vertex " +
@@ -143,7 +81,6 @@ void write_ply(const std::string& file_path, const std::string& display_path,
     });
     out.commit(size_t(p - begin));
   });
-  out.close();
 }
 
 }  // namespace detail
@@ -205,37 +142,27 @@ void write_voxels(const std::string& path, const VoxelSet& voxels, const PngOpti
   if (Status s = check_voxels_inside_grid(voxels); !s.ok())
     throw Error(s.code(), path + ": " + s.message());
 
-  // OpenImageIO picks the image format from the file name, so the PNG's temporary file keeps
-  // ".png" at its end.
-  const std::string tmp = ext == ".png" ? path + ".tmp.png" : path + ".tmp";
+  detail::OutputFile out(path);
   try {
     if (ext == ".ijk") {
-      detail::write_ijk(tmp, path, voxels);
+      detail::write_ijk(out, voxels);
     } else if (ext == ".ply") {
-      detail::write_ply(tmp, path, voxels);
+      detail::write_ply(out, voxels);
     } else if (ext == ".binvox") {
-      detail::write_binvox(tmp, path, voxels);
+      detail::write_binvox(out, voxels);
     } else if (ext == ".vdb") {
-      detail::write_vdb(tmp, path, voxels);
+      detail::write_vdb(out, voxels);
     } else if (ext == ".vox") {
-      detail::write_vox(tmp, path, voxels);
+      detail::write_vox(out, voxels);
     } else {
-      detail::write_png(tmp, path, voxels, png);
+      detail::write_png(out, voxels, png);
     }
-    // rename() replaces `path` atomically: readers see the old file or the whole new one.
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-      const int err = errno;
-      throw Error(StatusCode::kInternal,
-                  path + ": cannot rename " + tmp + " into place: " + std::strerror(err));
-    }
+    out.close();
   } catch (const Error&) {
-    std::remove(tmp.c_str());
     throw;
   } catch (const std::bad_alloc&) {
-    std::remove(tmp.c_str());
     throw Error(StatusCode::kResourceExhausted, path + ": out of memory while writing");
   } catch (const std::exception& e) {  // OpenVDB and OpenImageIO report through exceptions
-    std::remove(tmp.c_str());
     throw Error(StatusCode::kInternal, path + ": " + e.what());
   }
 }

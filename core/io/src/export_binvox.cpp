@@ -74,17 +74,15 @@ class BinvoxRuns {
 
 }  // namespace
 
-void write_binvox(const std::string& file_path, const std::string& display_path,
-                  const VoxelSet& voxels) {
+void write_binvox(OutputFile& out, const VoxelSet& voxels) {
   const Grid& g = voxels.grid();
   const uint64_t dim = uint64_t(std::max({g.dims[0], g.dims[1], g.dims[2]}));
   // Even an empty grid costs 2 bytes per 255 voxels of D^3: refuse what would not finish.
   if (dim > kMaxBinvoxDim)
     throw Error(StatusCode::kResourceExhausted,
-                display_path + ": binvox grid of dim " + std::to_string(dim) + " exceeds " +
+                out.path() + ": binvox grid of dim " + std::to_string(dim) + " exceeds " +
                     std::to_string(kMaxBinvoxDim) + " (the format is dense: at least " +
                     std::to_string(dim * dim / 255 * dim * 2 >> 30) + " GiB)");
-  OutputFile out(file_path, display_path);
   char header[256];
   const int n =
       std::snprintf(header, sizeof header,
@@ -138,7 +136,6 @@ void write_binvox(const std::string& file_path, const std::string& display_path,
   }
   runs.add(0, dim * dim * dim - next);
   runs.flush();
-  out.close();
 }
 
 }  // namespace topovox::io::detail

@@ -1,48 +1,16 @@
-// Internals shared by the voxel writers: a buffered output file that reports errors as
-// topovox::Error naming the user's path, brick/voxel iteration, and one writer per format.
+// Internals shared by the voxel writers: brick/voxel iteration, and one writer per format, each
+// writing into an OutputFile (output_file.h).
 #pragma once
 
 #include <bit>
-#include <cstdio>
 #include <string>
-#include <string_view>
 #include <vector>
 
+#include "output_file.h"
 #include "topovox/io/voxel_io.h"
 #include "topovox/voxel_set.h"
 
 namespace topovox::io::detail {
-
-// A file opened for writing through a large user-space buffer. Every failure throws
-// Error(kInternal, "<display path>: ..."); `display_path` is the final path the user asked for,
-// while `file_path` is the temporary file actually written. Not thread-safe.
-class OutputFile {
- public:
-  OutputFile(const std::string& file_path, const std::string& display_path);
-  ~OutputFile();  // closes without reporting errors; call close() to learn about them
-  OutputFile(const OutputFile&) = delete;
-  OutputFile& operator=(const OutputFile&) = delete;
-
-  void write(const void* data, size_t size);
-  void write(std::string_view text) { write(text.data(), text.size()); }
-  // Room for at least `size` bytes (size <= kBufferSize) at the end of the buffer; commit() says
-  // how many were used. Lets formatters (std::to_chars) write in place without copies.
-  char* reserve(size_t size);
-  void commit(size_t used) { used_ += used; }
-  // Flushes and closes; throws if any write or the close failed (e.g. disk full).
-  void close();
-
-  static constexpr size_t kBufferSize = size_t{1} << 20;
-
- private:
-  void flush();
-  [[noreturn]] void fail(const char* what) const;
-
-  std::FILE* file_ = nullptr;
-  std::string display_path_;
-  std::vector<char> buffer_;
-  size_t used_ = 0;
-};
 
 // Visits every brick in the VoxelSet's iteration order (tiles in order, bricks in tile order).
 template <class F>
@@ -68,20 +36,15 @@ void for_each_voxel_of(const Brick& brick, F&& f) {
   }
 }
 
-// The format writers. Each writes `voxels` (whose grid is valid) to `file_path` and names
-// `display_path` in its errors; write_voxels owns the temporary file and the rename.
-void write_ijk(const std::string& file_path, const std::string& display_path,
-               const VoxelSet& voxels);
-void write_ply(const std::string& file_path, const std::string& display_path,
-               const VoxelSet& voxels);
-void write_binvox(const std::string& file_path, const std::string& display_path,
-                  const VoxelSet& voxels);
-void write_vdb(const std::string& file_path, const std::string& display_path,
-               const VoxelSet& voxels);
-void write_vox(const std::string& file_path, const std::string& display_path,
-               const VoxelSet& voxels);
-void write_png(const std::string& file_path, const std::string& display_path,
-               const VoxelSet& voxels, const PngOptions& options);
+// The format writers. Each writes `voxels` (whose grid is valid and holds every voxel) into `out`,
+// naming out.path() in its errors; write_voxels creates `out` and closes it. .vdb and .png are in
+// modules (modules.cpp), which write through the FileSink interface.
+void write_ijk(OutputFile& out, const VoxelSet& voxels);
+void write_ply(OutputFile& out, const VoxelSet& voxels);
+void write_binvox(OutputFile& out, const VoxelSet& voxels);
+void write_vox(OutputFile& out, const VoxelSet& voxels);
+void write_vdb(FileSink& out, const VoxelSet& voxels);
+void write_png(FileSink& out, const VoxelSet& voxels, const PngOptions& options);
 
 // Lower-case extension of the file name in `path`, with the dot ("" if none).
 std::string lower_extension(const std::string& path);

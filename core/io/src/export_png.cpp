@@ -7,8 +7,6 @@
 //   right = (-1, 1, 0) / sqrt(2),  up = (-1, -1, 2) / sqrt(6),  towards the camera = (1, 1, 1).
 // The depth towards the camera of a lattice point is x + y + z, so a face point at (u, v) in the
 // unit square of voxel (i,j,k)'s face has depth i + j + k + 1 + u + v for all three face kinds.
-#include <OpenImageIO/imageio.h>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -18,6 +16,7 @@
 #include <tbb/task_arena.h>
 
 #include "export_formats.h"
+#include "oiio_sink.h"
 
 namespace topovox::io::detail {
 
@@ -305,12 +304,11 @@ class Renderer {
 
 }  // namespace
 
-void write_png(const std::string& file_path, const std::string& display_path,
-               const VoxelSet& voxels, const PngOptions& options) {  // in the module
+void write_png(FileSink& out, const VoxelSet& voxels, const PngOptions& options) {  // in the module
   if (options.width < 1 || options.width > kMaxImageSide || options.height < 1 ||
       options.height > kMaxImageSide)
     throw Error(StatusCode::kInvalidArgument,
-                display_path + ": png size " + std::to_string(options.width) + "x" +
+                out.path() + ": png size " + std::to_string(options.width) + "x" +
                     std::to_string(options.height) + " is outside [1, " +
                     std::to_string(kMaxImageSide) + "] per side");
 
@@ -364,23 +362,17 @@ void write_png(const std::string& file_path, const std::string& display_path,
   }
   const std::vector<uint8_t> rgb = renderer.shade();
 
-  std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(file_path);
-  if (!out)
-    throw Error(StatusCode::kInternal,
-                display_path + ": OpenImageIO has no PNG writer: " + OIIO::geterror());
   OIIO::ImageSpec spec(options.width, options.height, 3, OIIO::TypeDesc::UINT8);
   // Flat-shaded pictures compress well at a low level; the default level costs ~100 ms at 800^2.
   spec.attribute("png:compressionLevel", kPngCompressionLevel);
-  if (!out->open(file_path, spec) || !out->write_image(OIIO::TypeDesc::UINT8, rgb.data()) ||
-      !out->close())
-    throw Error(StatusCode::kInternal, display_path + ": " + out->geterror());
+  write_oiio_image(out, spec, OIIO::TypeDesc::UINT8, rgb.data());
 }
 
 }  // namespace topovox::io::detail
 
 // Entry point of the libtopovox_png module (see modules.cpp for why it is one).
 extern "C" __attribute__((visibility("default"))) void topovox_png_write(
-    const std::string& file_path, const std::string& display_path, const topovox::VoxelSet& voxels,
+    topovox::io::detail::FileSink& out, const topovox::VoxelSet& voxels,
     const topovox::io::PngOptions& options) {
-  topovox::io::detail::write_png(file_path, display_path, voxels, options);
+  topovox::io::detail::write_png(out, voxels, options);
 }

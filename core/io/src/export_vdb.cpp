@@ -1,8 +1,10 @@
 // The .vdb writer: an OpenVDB BoolGrid "voxels" whose leaves are the topovox bricks, mask words
-// transposed from topovox's layout into OpenVDB's.
+// transposed from topovox's layout into OpenVDB's, written through our FileSink (not OpenVDB's
+// own std::ofstream, whose failed writes it does not report).
 #include <mutex>
+#include <streambuf>
 
-#include <openvdb/io/File.h>
+#include <openvdb/io/Archive.h>
 #include <openvdb/openvdb.h>
 
 #include "export_formats.h"
@@ -30,9 +32,61 @@ std::array<uint64_t, 8> vdb_words(const Brick& brick) {
   return words;
 }
 
+// A seekable output stream buffer over a FileSink. Failures are kept in the cursor (OpenVDB sees
+// a failing stream) and rethrown once OpenVDB has returned.
+class SinkStreamBuffer final : public std::streambuf {
+ public:
+  explicit SinkStreamBuffer(FileSink& sink) : cursor_(sink) {
+    setp(buffer_, buffer_ + sizeof buffer_);
+  }
+  const SinkCursor& cursor() const { return cursor_; }
+
+ protected:
+  int_type overflow(int_type c) override {
+    if (!drain()) return traits_type::eof();
+    if (!traits_type::eq_int_type(c, traits_type::eof())) {
+      *pptr() = traits_type::to_char_type(c);
+      pbump(1);
+    }
+    return traits_type::not_eof(c);
+  }
+  int sync() override { return drain() ? 0 : -1; }
+  pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override {
+    if (!drain()) return pos_type(off_type(-1));
+    const off_type base = dir == std::ios_base::beg   ? 0
+                          : dir == std::ios_base::cur ? off_type(cursor_.position())
+                                                      : off_type(cursor_.size());
+    if (base + off < 0) return pos_type(off_type(-1));
+    cursor_.seek(uint64_t(base + off));
+    return pos_type(base + off);
+  }
+  pos_type seekpos(pos_type pos, std::ios_base::openmode which) override {
+    return seekoff(off_type(pos), std::ios_base::beg, which);
+  }
+
+ private:
+  bool drain() {
+    const size_t n = size_t(pptr() - pbase());
+    setp(buffer_, buffer_ + sizeof buffer_);
+    return n == 0 || cursor_.write(buffer_, n);
+  }
+
+  char buffer_[1 << 16];
+  SinkCursor cursor_;
+};
+
+// io::File::write is an std::ofstream plus Archive::write(stream, grids, seekable = true); this
+// is the same call on our stream, so the bytes are those of io::File.
+class SinkArchive final : public openvdb::io::Archive {
+ public:
+  void write_to(std::ostream& out, const openvdb::GridCPtrVec& grids) const {
+    Archive::write(out, grids, /*seekable=*/true);
+  }
+};
+
 }  // namespace
 
-void write_vdb_grid(const std::string& file_path, const VoxelSet& voxels) {
+void write_vdb_grid(FileSink& sink, const VoxelSet& voxels) {
   static std::once_flag initialized;
   std::call_once(initialized, [] { openvdb::initialize(); });
 
@@ -69,16 +123,23 @@ void write_vdb_grid(const std::string& file_path, const VoxelSet& voxels) {
     }
   });
 
-  openvdb::io::File file(file_path);
-  file.write(openvdb::GridCPtrVec{grid});
-  file.close();
+  SinkStreamBuffer buffer(sink);
+  std::ostream out(&buffer);
+  try {
+    SinkArchive().write_to(out, openvdb::GridCPtrVec{grid});
+    out.flush();
+  } catch (...) {
+    buffer.cursor().rethrow_if_failed();  // the write that failed, not what OpenVDB made of it
+    throw;
+  }
+  buffer.cursor().rethrow_if_failed();
+  if (!out) throw Error(StatusCode::kInternal, sink.path() + ": OpenVDB could not write the grid");
 }
 
 }  // namespace topovox::io::detail
 
 // Entry point of the libtopovox_vdb module (see modules.cpp for why it is one).
 extern "C" __attribute__((visibility("default"))) void topovox_vdb_write(
-    const std::string& file_path, const std::string& /*display_path*/,
-    const topovox::VoxelSet& voxels) {
-  topovox::io::detail::write_vdb_grid(file_path, voxels);
+    topovox::io::detail::FileSink& sink, const topovox::VoxelSet& voxels) {
+  topovox::io::detail::write_vdb_grid(sink, voxels);
 }

@@ -79,8 +79,7 @@ bool block_less(const std::array<int32_t, 3>& a, const std::array<int32_t, 3>& b
 
 }  // namespace
 
-void write_vox(const std::string& file_path, const std::string& display_path,
-               const VoxelSet& voxels) {
+void write_vox(OutputFile& out, const VoxelSet& voxels) {
   const Grid& g = voxels.grid();
   std::vector<Brick> bricks = voxels.sorted_bricks();
   std::erase_if(bricks, [](const Brick& b) { return b.empty(); });
@@ -158,10 +157,9 @@ void write_vox(const std::string& file_path, const std::string& display_path,
   for (const Model& m : models) children += 12 + 12 + 12 + 4 + 4 * m.voxels;
   if (children > uint64_t{0x7FFFFFFF})
     throw Error(StatusCode::kResourceExhausted,
-                display_path + ": " + std::to_string(voxels.voxel_count()) +
+                out.path() + ": " + std::to_string(voxels.voxel_count()) +
                     " voxels are too many for a .vox file (chunks are limited to 2 GiB)");
 
-  OutputFile out(file_path, display_path);
   Bytes head;
   head.tag("VOX ");
   head.i32(150);
@@ -196,7 +194,6 @@ void write_vox(const std::string& file_path, const std::string& display_path,
     }
   }
   out.write(scene.data().data(), scene.data().size());
-  out.close();
 }
 
 }  // namespace topovox::io::detail

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <string>
 
+#include "output_file.h"
+
 namespace topovox::io::detail {
 
 // A dense 8-bit image, rows top to bottom, `channels` interleaved (1: mask, 4: RGBA).
@@ -13,9 +15,8 @@ struct ImageBuffer {
   const uint8_t* pixels = nullptr;
 };
 
-// Writes `image` to `file_path` in the format its extension names (.png .tif .tiff .exr; EXR as
-// half floats), naming `display_path` in errors. Throws Error(kInternal) on failure.
-void write_image(const std::string& file_path, const std::string& display_path,
-                 const ImageBuffer& image);
+// Writes `image` into `out` in the format the extension of out.path() names (.png .tif .tiff
+// .exr; EXR as half floats). Throws Error naming out.path() (output_file.h's codes for the writes).
+void write_image(FileSink& out, const ImageBuffer& image);
 
 }  // namespace topovox::io::detail

@@ -92,28 +92,25 @@ class ModuleFunction {
 
 }  // namespace
 
-void write_png(const std::string& file_path, const std::string& display_path,
-               const VoxelSet& voxels, const PngOptions& options) {
-  using Fn = void (*)(const std::string&, const std::string&, const VoxelSet&, const PngOptions&);
+void write_png(FileSink& out, const VoxelSet& voxels, const PngOptions& options) {
+  using Fn = void (*)(FileSink&, const VoxelSet&, const PngOptions&);
   static ModuleFunction<Fn> fn("libtopovox_png.so", TOPOVOX_PNG_MODULE_BUILD_PATH,
                                "topovox_png_write");
-  fn.get(display_path)(file_path, display_path, voxels, options);
+  fn.get(out.path())(out, voxels, options);
 }
 
-void write_vdb(const std::string& file_path, const std::string& display_path,
-               const VoxelSet& voxels) {
-  using Fn = void (*)(const std::string&, const std::string&, const VoxelSet&);
+void write_vdb(FileSink& out, const VoxelSet& voxels) {
+  using Fn = void (*)(FileSink&, const VoxelSet&);
   static ModuleFunction<Fn> fn("libtopovox_vdb.so", TOPOVOX_VDB_MODULE_BUILD_PATH,
                                "topovox_vdb_write");
-  fn.get(display_path)(file_path, display_path, voxels);
+  fn.get(out.path())(out, voxels);
 }
 
-void write_image(const std::string& file_path, const std::string& display_path,
-                 const ImageBuffer& image) {
-  using Fn = void (*)(const std::string&, const std::string&, const ImageBuffer&);
+void write_image(FileSink& out, const ImageBuffer& image) {
+  using Fn = void (*)(FileSink&, const ImageBuffer&);
   static ModuleFunction<Fn> fn("libtopovox_image.so", TOPOVOX_IMAGE_MODULE_BUILD_PATH,
                                "topovox_image_write");
-  fn.get(display_path)(file_path, display_path, image);
+  fn.get(out.path())(out, image);
 }
 
 }  // namespace topovox::io::detail

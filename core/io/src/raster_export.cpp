@@ -1,8 +1,6 @@
 // Outputs of topovox rasterize: the sparse pixel list as text, and dense images through the
-// OpenImageIO module; each written to a temporary file and renamed.
+// OpenImageIO module; each written through an OutputFile (unique temporary, checked, renamed).
 #include <charconv>
-#include <cstdio>
-#include <filesystem>
 
 #include "export_formats.h"
 #include "image_module.h"
@@ -12,9 +10,7 @@ namespace topovox::io {
 
 namespace {
 
-void write_text(const std::string& file_path, const std::string& display_path,
-                const raster2d::RasterResult& r, bool with_index) {
-  detail::OutputFile out(file_path, display_path);
+void write_text(detail::OutputFile& out, const raster2d::RasterResult& r, bool with_index) {
   out.write("# topovox raster " + std::to_string(r.width) + " " + std::to_string(r.height) +
             (with_index ? " (x y path)\n" : " (x y)\n"));
   constexpr size_t kMaxLine = 3 * 12;
@@ -31,7 +27,6 @@ void write_text(const std::string& file_path, const std::string& display_path,
     *p++ = '\n';
     out.commit(size_t(p - begin));
   }
-  out.close();
 }
 
 }  // namespace
@@ -50,39 +45,28 @@ void write_raster(const std::string& path, const raster2d::RasterResult& result,
   if (options.color && result.path_of_pixel.size() != result.pixels.size())
     throw Error(StatusCode::kInvalidArgument,
                 path + ": colour output needs the path index of every pixel (path_index)");
-  const std::string tmp = path + ".tmp" + ext;
-  try {
-    if (ext == ".txt") {
-      write_text(tmp, path, result, options.color);
-    } else {
-      const int channels = options.color ? 4 : 1;
-      std::vector<uint8_t> dense(size_t(result.width) * size_t(result.height) * size_t(channels),
-                                 0);
-      for (size_t i = 0; i < result.pixels.size(); ++i) {
-        const raster2d::Pixel px = result.pixels[i];
-        uint8_t* d =
-            &dense[(size_t(px.y) * size_t(result.width) + size_t(px.x)) * size_t(channels)];
-        if (!options.color) {
-          *d = 255;
-        } else {
-          const uint32_t p = result.path_of_pixel[i];
-          const std::array<uint8_t, 4> c = p < options.path_colors.size()
-                                               ? options.path_colors[p]
-                                               : std::array<uint8_t, 4>{255, 255, 255, 255};
-          std::copy(c.begin(), c.end(), d);
-        }
+  detail::OutputFile out(path);
+  if (ext == ".txt") {
+    write_text(out, result, options.color);
+  } else {
+    const int channels = options.color ? 4 : 1;
+    std::vector<uint8_t> dense(size_t(result.width) * size_t(result.height) * size_t(channels), 0);
+    for (size_t i = 0; i < result.pixels.size(); ++i) {
+      const raster2d::Pixel px = result.pixels[i];
+      uint8_t* d = &dense[(size_t(px.y) * size_t(result.width) + size_t(px.x)) * size_t(channels)];
+      if (!options.color) {
+        *d = 255;
+      } else {
+        const uint32_t p = result.path_of_pixel[i];
+        const std::array<uint8_t, 4> c = p < options.path_colors.size()
+                                             ? options.path_colors[p]
+                                             : std::array<uint8_t, 4>{255, 255, 255, 255};
+        std::copy(c.begin(), c.end(), d);
       }
-      detail::write_image(tmp, path, {result.width, result.height, channels, dense.data()});
     }
-    std::error_code ec;
-    std::filesystem::rename(tmp, path, ec);
-    if (ec)
-      throw Error(StatusCode::kInternal, path + ": cannot rename into place: " + ec.message());
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw;
+    detail::write_image(out, {result.width, result.height, channels, dense.data()});
   }
+  out.close();
 }
 
 }  // namespace topovox::io

@@ -54,9 +54,11 @@ struct RasterWriteOptions {
 // Writes `result` to `path` by its extension. .txt: "# topovox raster WIDTH HEIGHT", then one
 // "x y" line per pixel in the result's order (rows top to bottom, x ascending); with colour a
 // third column, the path index. Images go through OpenImageIO (a module loaded on first use);
-// EXR is written as half floats (mask: one channel Y; colour: RGBA). Writes a temporary file and
-// renames it. Throws Error naming the path (kInvalidArgument for an unknown extension, kInternal
-// for I/O failures). Memory: one dense image of width * height * channels bytes.
+// EXR is written as half floats (mask: one channel Y; colour: RGBA). Writes a unique temporary
+// file and renames it (topovox/io/output.h). Throws Error naming the path (kInvalidArgument for an
+// unknown extension or a path that cannot be written, kResourceExhausted for a full disk, quota or
+// file size limit, kInternal for other I/O failures). Memory: one dense image of
+// width * height * channels bytes.
 void write_raster(const std::string& path, const raster2d::RasterResult& result,
                   const RasterWriteOptions& options = {});
 

@@ -24,14 +24,15 @@ struct PngOptions {
   int height = 800;
 };
 
-// Writes `voxels` to `path` in the format its extension names (case-insensitive). Writes to
-// path + ".tmp" (".png": path + ".tmp.png") first and renames, so a failed write leaves no partial
+// Writes `voxels` to `path` in the format its extension names (case-insensitive), through a
+// unique temporary file renamed into place (topovox/io/output.h): a failed write leaves no partial
 // file and an existing file at `path` is either kept or wholly replaced. Throws Error naming the
 // path: kInvalidArgument (unknown extension, invalid grid, voxels outside the grid, png size
-// outside [1, 16384]), kResourceExhausted (a .binvox cube over 8192 per side, too many voxels
-// for .vox's 2 GiB chunks, out of memory), kInternal (I/O failure). Memory: at most about one copy
-// of the bricks (.vdb: OpenVDB's tree of them; .png: plus 9 bytes per pixel), never dense in the
-// grid. Thread-safe for distinct paths.
+// outside [1, 16384], a path that cannot be written), kResourceExhausted (a .binvox cube over 8192
+// per side, too many voxels for .vox's 2 GiB chunks, out of memory, disk full, quota, file size
+// limit), kInternal (any other I/O failure). Memory: at most about one copy of the bricks (.vdb:
+// OpenVDB's tree of them; .png: plus 9 bytes per pixel), never dense in the grid. Thread-safe,
+// also for the same path (each call writes its own temporary; the last rename wins).
 void write_voxels(const std::string& path, const VoxelSet& voxels, const PngOptions& png = {});
 
 // Reads a result back: .ijk (exact grid) and .binvox (grid from its header; cubic D^3). The file
