@@ -16,6 +16,7 @@ add_library(topovox_io STATIC
   src/export_vox.cpp
   src/modules.cpp
   src/output_file.cpp
+  src/voxel_order.cpp
   src/read_voxels.cpp
   src/scene_io.cpp
   src/scene_fields.cpp

@@ -1,8 +1,12 @@
 // Tests of the .ijk writer (core/io/src/export.cpp) and reader (core/io/src/read_voxels.cpp).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <filesystem>
+#include <map>
 #include <random>
 #include <string>
+#include <tuple>
 
 #include "support/scratch_dir.h"
 #include "topovox/io/voxel_io.h"
@@ -60,35 +64,82 @@ TEST(IjkRoundTrip, PreservesGridAndVoxels) {
   EXPECT_TRUE(back.sorted_bricks() == set.sorted_bricks());
 }
 
-TEST(Ijk, ListsVoxelsInTheSetsIterationOrder) {
+// The voxels of `voxels` cut into tiles of `tile` bricks per edge, the tiles in `tile_order`
+// (their z-y-x order, as the engine hands them over, or reversed), bricks sorted in each tile.
+enum class TileOrder { kEngine, kReversed };
+VoxelSet tiled(const Grid& g, const std::vector<std::array<int64_t, 3>>& voxels, int tile,
+               TileOrder tile_order) {
+  std::map<std::array<int32_t, 3>, std::map<BrickCoord, Brick>> tiles;  // keyed z, y, x
+  for (const auto& v : voxels) {
+    const BrickCoord c{int32_t(v[0] / kBrickSize), int32_t(v[1] / kBrickSize),
+                       int32_t(v[2] / kBrickSize)};
+    Brick& b = tiles[{c.z / tile, c.y / tile, c.x / tile}][c];
+    b.coord = c;
+    b.set(int(v[0] % kBrickSize), int(v[1] % kBrickSize), int(v[2] % kBrickSize));
+  }
+  std::vector<TileBricks> list;
+  for (const auto& [key, bricks] : tiles) {
+    TileBricks t;
+    t.tile = {key[2], key[1], key[0]};
+    for (const auto& [coord, brick] : bricks) t.bricks.push_back(brick);
+    list.push_back(std::move(t));
+  }
+  if (tile_order == TileOrder::kReversed) std::reverse(list.begin(), list.end());
+  VoxelSet set(g);
+  for (TileBricks& t : list) set.append(std::move(t));
+  return set;
+}
+
+// The .ijk body lists the voxels sorted by k, then j, then i, whatever tiles made the set and in
+// whatever order they came: the same bytes for every tiling.
+TEST(Ijk, ListsVoxelsSortedByKThenJThenIWhateverTheTiling) {
+  ScratchDir dir("io_ijk");
+  Grid g;
+  g.dims = {70, 45, 50};
+  std::vector<std::array<int64_t, 3>> voxels = random_voxels(g, 3000, 7);
+  std::sort(voxels.begin(), voxels.end(), [](const auto& a, const auto& b) {
+    return std::tie(a[2], a[1], a[0]) < std::tie(b[2], b[1], b[0]);
+  });
+  voxels.erase(std::unique(voxels.begin(), voxels.end()), voxels.end());
+  std::string expected = "# origin 0 0 0\n# voxel_size 1\n# dims 70 45 50\n";
+  for (const auto& v : voxels)
+    expected +=
+        std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]) + "\n";
+  for (const int tile : {1, 2, 4, 16})
+    for (const TileOrder order : {TileOrder::kEngine, TileOrder::kReversed}) {
+      const std::string path = dir.file("order.ijk");
+      io::write_voxels(path, tiled(g, voxels, tile, order));
+      EXPECT_TRUE(read_text(path) == expected) << "tile " << tile << " order " << int(order);
+    }
+}
+
+// A brick coordinate held twice (two tiles claiming one brick) would list its voxels twice: it
+// is refused, naming the file and the brick.
+TEST(Ijk, ABrickHeldTwiceIsRefusedNamingIt) {
   ScratchDir dir("io_ijk");
   Grid g;
   g.dims = {32, 32, 32};
-  // Two tiles, the second holding a brick that sorts before the first's: file order must follow
-  // the set's iteration order, not a sorted one.
   VoxelSet set(g);
-  TileBricks late, early;
-  Brick a;
-  a.coord = {2, 1, 3};
-  a.set(1, 2, 3);
-  a.set(7, 0, 3);
-  a.set(0, 0, 5);
-  late.bricks.push_back(a);
-  Brick b;
-  b.coord = {0, 0, 0};
-  b.set(4, 4, 4);
-  early.bricks.push_back(b);
-  set.append(std::move(late));
-  set.append(std::move(early));
-
-  std::string expected = "# origin 0 0 0\n# voxel_size 1\n# dims 32 32 32\n";
-  set.for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
-    expected += std::to_string(i) + " " + std::to_string(j) + " " + std::to_string(k) + "\n";
-  });
-  const std::string path = dir.file("order.ijk");
-  io::write_voxels(path, set);
-  EXPECT_EQ(read_text(path), expected);
-  EXPECT_NE(expected.find("23 8 27\n17 10 27\n16 8 29\n4 4 4\n"), std::string::npos);
+  for (int copy = 0; copy < 2; ++copy) {
+    TileBricks t;
+    t.tile = {copy, 0, 0};
+    Brick b;
+    b.coord = {1, 2, 3};
+    b.set(1, 1, 1);
+    t.bricks.push_back(b);
+    set.append(std::move(t));
+  }
+  const std::string path = dir.file("twice.ijk");
+  try {
+    io::write_voxels(path, set);
+    ADD_FAILURE() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), StatusCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find(path + ": the voxel set holds brick 1 2 3 twice"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(path));
 }
 
 TEST(Ijk, RejectsMalformedLinesNamingFileAndLine) {

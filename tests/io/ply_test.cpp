@@ -1,8 +1,10 @@
 // Tests of the .ply writer (core/io/src/export.cpp): binary little-endian voxel centres.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "support/scratch_dir.h"
 #include "topovox/io/voxel_io.h"
@@ -10,7 +12,7 @@
 namespace topovox {
 namespace {
 
-TEST(Ply, WritesVoxelCentresInWorldUnits) {
+TEST(Ply, WritesVoxelCentresInWorldUnitsSortedByKThenJThenI) {
   const test::ScratchDir dir("io_ply");
   const std::string path = dir.file("centres.ply");
   Grid g;
@@ -31,21 +33,22 @@ TEST(Ply, WritesVoxelCentresInWorldUnits) {
       << header;
   ASSERT_EQ(file.size() - header.size(), 4 * 3 * sizeof(float));
 
+  // The canonical order of the voxel files: sorted by k, then j, then i.
   std::vector<float> expected;
-  set.for_each_voxel([&](int64_t i, int64_t j, int64_t k) {
+  for (const auto& [i, j, k] :
+       std::vector<std::array<int64_t, 3>>{{0, 0, 0}, {1, 2, 3}, {8, 8, 8}, {63, 9, 40}}) {
     expected.push_back(float(g.origin.x + (double(i) + 0.5) * g.voxel_size));
     expected.push_back(float(g.origin.y + (double(j) + 0.5) * g.voxel_size));
     expected.push_back(float(g.origin.z + (double(k) + 0.5) * g.voxel_size));
-  });
+  }
   std::vector<float> got(12);
   std::memcpy(got.data(), file.data() + header.size(), 12 * sizeof(float));
   EXPECT_EQ(got, expected);
-  // Voxel (1,2,3) has its centre at (-1 + 1.5 * 0.25, 2 + 2.5 * 0.25, 10 + 3.5 * 0.25).
-  bool found = false;
-  for (size_t p = 0; p < 4; ++p)
-    found =
-        found || (got[3 * p] == -0.625f && got[3 * p + 1] == 2.625f && got[3 * p + 2] == 10.875f);
-  EXPECT_TRUE(found);
+  // Voxel (1,2,3), the second, has its centre at (-1 + 1.5 * 0.25, 2 + 2.5 * 0.25, 10 + 3.5 *
+  // 0.25).
+  EXPECT_EQ(got[3], -0.625f);
+  EXPECT_EQ(got[4], 2.625f);
+  EXPECT_EQ(got[5], 10.875f);
 }
 
 }  // namespace

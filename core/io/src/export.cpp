@@ -1,7 +1,9 @@
 // write_voxels: the gate on the voxel set, extension dispatch into one OutputFile (output_file.h:
-// unique temporary, checked writes, rename), and the two simplest formats (.ijk text, .ply points).
+// unique temporary, checked writes, rename), and the two simplest formats (.ijk text, .ply points),
+// both listing the voxels in the canonical order (sorted by k, then j, then i).
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <charconv>
 #include <cstring>
 #include <new>
@@ -47,16 +49,17 @@ void write_ijk(OutputFile& out, const VoxelSet& voxels) {
   out.write(header, size_t(n));
   // Room for three int64 numbers with their separators (indices are < 2^20: 7 digits).
   constexpr size_t kMaxLine = 3 * 24;
-  for_each_brick(voxels, [&](const Brick& brick) {
-    char* const begin = out.reserve(size_t(kBrickSize * kBrickSize * kBrickSize) * kMaxLine);
-    char* p = begin;
-    for_each_voxel_of(brick, [&](int64_t i, int64_t j, int64_t k) {
-      p = put_int(p, i, ' ');
-      p = put_int(p, j, ' ');
-      p = put_int(p, k, '\n');
-    });
-    out.commit(size_t(p - begin));
-  });
+  for_each_voxel_row_in_order(bricks_in_order(voxels, out.path()),
+                              [&](int64_t i0, int64_t j, int64_t k, uint8_t bits) {
+                                char* const begin = out.reserve(size_t(kBrickSize) * kMaxLine);
+                                char* p = begin;
+                                for (; bits; bits &= uint8_t(bits - 1)) {
+                                  p = put_int(p, i0 + std::countr_zero(bits), ' ');
+                                  p = put_int(p, j, ' ');
+                                  p = put_int(p, k, '\n');
+                                }
+                                out.commit(size_t(p - begin));
+                              });
 }
 
 void write_ply(OutputFile& out, const VoxelSet& voxels) {
@@ -69,18 +72,21 @@ void write_ply(OutputFile& out, const VoxelSet& voxels) {
       std::to_string(voxels.voxel_count()) +
       "\nproperty float x\nproperty float y\nproperty float z\nend_header\n");
   constexpr size_t kPointBytes = 3 * sizeof(float);
-  for_each_brick(voxels, [&](const Brick& brick) {
-    char* const begin = out.reserve(size_t(kBrickSize * kBrickSize * kBrickSize) * kPointBytes);
-    char* p = begin;
-    for_each_voxel_of(brick, [&](int64_t i, int64_t j, int64_t k) {
-      const float xyz[3] = {float(g.origin.x + (double(i) + 0.5) * g.voxel_size),
-                            float(g.origin.y + (double(j) + 0.5) * g.voxel_size),
-                            float(g.origin.z + (double(k) + 0.5) * g.voxel_size)};
-      std::memcpy(p, xyz, kPointBytes);
-      p += kPointBytes;
-    });
-    out.commit(size_t(p - begin));
-  });
+  const auto world = [&](int64_t index, double origin) {
+    return float(origin + (double(index) + 0.5) * g.voxel_size);
+  };
+  for_each_voxel_row_in_order(
+      bricks_in_order(voxels, out.path()), [&](int64_t i0, int64_t j, int64_t k, uint8_t bits) {
+        char* const begin = out.reserve(size_t(kBrickSize) * kPointBytes);
+        char* p = begin;
+        const float y = world(j, g.origin.y), z = world(k, g.origin.z);
+        for (; bits; bits &= uint8_t(bits - 1)) {
+          const float xyz[3] = {world(i0 + std::countr_zero(bits), g.origin.x), y, z};
+          std::memcpy(p, xyz, kPointBytes);
+          p += kPointBytes;
+        }
+        out.commit(size_t(p - begin));
+      });
 }
 
 }  // namespace detail
