@@ -25,6 +25,7 @@ add_library(topovox_io STATIC
   src/path_import.cpp
   src/path_data.cpp
   src/svg_import.cpp
+  src/json_document.cpp
   src/json_paths_import.cpp
   src/raster_export.cpp
 )

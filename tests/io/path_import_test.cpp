@@ -267,6 +267,16 @@ TEST(Json, MalformedInputNamesTheField) {
   ASSERT_EQ(r.warnings.size(), 2u);
 }
 
+// A number beyond the range of a double is an input error naming its field.
+TEST(Json, NumbersBeyondADoubleAreInputErrorsNamingTheField) {
+  EXPECT_NE(json_error(R"({"paths": [{"commands": [["M", 0, 0], ["L", 1, 1e400]]}]})")
+                .find("t.json: paths[0].commands[1][2]: the number 1e400 is beyond the range of "
+                      "a double"),
+            std::string::npos);
+  EXPECT_NE(json_error(R"({"viewBox": [0, 0, 10, -1e999], "paths": []})").find("viewBox[3]"),
+            std::string::npos);
+}
+
 TEST(LoadPaths, MissingFilesAndUnknownExtensions) {
   try {
     load_paths("/nonexistent/x.svg", 10, 10);

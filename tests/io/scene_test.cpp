@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "support/scratch_dir.h"
 #include "support/test_meshes.h"
@@ -119,6 +120,89 @@ TEST(Scene, MalformedScenesNameTheGeometryAndField) {
       EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
     }
   }
+}
+
+// Expects parse_scene(text) to fail with kInvalidArgument, the message holding every piece of
+// `parts`.
+void expect_refused(const std::string& text, const std::vector<std::string>& parts) {
+  try {
+    io::parse_scene(text, ".", "s.json");
+    ADD_FAILURE() << "accepted: " << text;
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), StatusCode::kInvalidArgument) << e.what();
+    for (const std::string& p : parts)
+      EXPECT_NE(std::string(e.what()).find(p), std::string::npos)
+          << text << "\n  -> " << e.what() << " lacks " << p;
+  }
+}
+
+// A number beyond the range of a double is an input error naming its field, wherever it is.
+TEST(Scene, NumbersBeyondADoubleAreInputErrorsNamingTheField) {
+  expect_refused(R"({"geometry": [{"type": "sphere", "radius": 1e400}]})",
+                 {"s.json: geometry[0].radius: the number 1e400 is beyond the range of a double"});
+  expect_refused(R"({"geometry": [{"type": "sphere", "radius": 1}, {"type": "box", "size": [1, 1,
+                 1], "transform": {"translate": [0, -2e999, 0]}}]})",
+                 {"geometry[1].transform.translate[1]", "-2e999"});
+  expect_refused(
+      R"({"geometry": [{"type": "curves", "points": [[0, 0, 0, 1], [1, 1, 1, 1e309]]}]})",
+      {"geometry[0].points[1][3]"});
+  expect_refused("1e400", {"s.json: (the document)"});
+}
+
+// Indices are refused beyond 32 bits, never wrapped: 2^32 + 1 is not vertex 1.
+TEST(Scene, IndicesBeyond32BitsAreRefusedNotWrapped) {
+  const std::string cage = R"("type": "subdivision", "positions": [[0, 0, 0], [1, 0, 0], [1, 1, 0],
+      [0, 1, 0]])";
+  for (const char* index : {"4294967297", "4294967296", "18446744073709551617", "-1", "1.5"}) {
+    const std::string i = index;
+    expect_refused(R"({"geometry": [{)" + cage + R"(, "faces": [[0, 1, 2, )" + i + "]]}]}",
+                   {"geometry[0].faces[0][3]", "must be an index"});
+    expect_refused(R"({"geometry": [{)" + cage + R"(, "faces": [[0, 1, 2, 3]], "creases": [[0, )" +
+                       i + ", 1]]}]}",
+                   {"geometry[0].creases[0][1]", "must be an index"});
+    expect_refused(R"({"geometry": [{)" + cage + R"(, "faces": [[0, 1, 2, 3]], "corners": [[)" + i +
+                       ", 1]]}]}",
+                   {"geometry[0].corners[0][0]", "must be an index"});
+    expect_refused(R"({"geometry": [{"type": "curves", "basis": "linear", "points": [[0, 0, 0, 1],
+                       [1, 0, 0, 1]], "segments": [0, )" +
+                       i + "]}]}",
+                   {"geometry[0].segments[1]", "must be an index"});
+  }
+  expect_refused(R"({"geometry": [{"type": "curves", "dimension": 4294967297, "points": [[0, 0, 0,
+                 1], [1, 0, 0, 1]]}]})",
+                 {"geometry[0].dimension"});
+}
+
+// Arithmetic on valid numbers that leaves the range (a centre of 1e300 under a scale of 1e300,
+// inf - inf = NaN, a point 1e300 away stored as a float, a float weight of 1e300) is refused
+// naming the field, never passed on as NaN or infinity.
+TEST(Scene, ComputedValuesOutOfRangeAreRefusedNamingTheField) {
+  expect_refused(R"({"geometry": [{"type": "sphere", "radius": 1, "center": [1e300, 0, 0],
+                 "transform": {"scale": 1e300}}]})",
+                 {"geometry[0].transform: gives a transform that is not finite"});
+  expect_refused(R"({"geometry": [{"type": "box", "size": [1, 1, 1], "center": [1e300, 1e300, 0],
+                 "transform": [1e300, -1e300, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]}]})",
+                 {"geometry[0].transform: gives a transform that is not finite"});
+  expect_refused(R"({"geometry": [{"type": "grid", "width": 2, "height": 2,
+                 "positions": [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 1e300]]}]})",
+                 {"geometry[0].positions[3]", "out of range"});
+  expect_refused(R"({"geometry": [{"type": "grid", "width": 2, "height": 2, "transform": {"scale":
+                 1e300}, "positions": [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 1]]}]})",
+                 {"geometry[0].positions[1]", "out of range"});
+  expect_refused(R"({"geometry": [{"type": "subdivision", "positions": [[0, 0, 0], [1, 0, 0],
+                 [1, 1, 0]], "faces": [[0, 1, 2]], "transform": {"scale": 1e300}}]})",
+                 {"geometry[0].transform: it takes vertex 1"});
+  expect_refused(R"({"geometry": [{"type": "curves", "points": [[0, 0, 0, 1], [1, 1, 1e39, 1]]}]})",
+                 {"geometry[0].points[1]", "float"});
+  expect_refused(R"({"geometry": [{"type": "subdivision", "positions": [[0, 0, 0], [1, 0, 0],
+                 [1, 1, 0]], "faces": [[0, 1, 2]], "creases": [[0, 1, 1e300]]}]})",
+                 {"geometry[0].creases[0]", "float"});
+  // A huge normal is a direction like any other.
+  const Scene disc = io::parse_scene(
+      R"({"geometry": [{"type": "disc", "radius": 1, "normal": [0, 1e300, 1e300]}]})", ".", "s");
+  ASSERT_EQ(disc.analytic.size(), 1u);
+  EXPECT_NEAR(disc.analytic[0].transform.m[6], std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(disc.analytic[0].transform.m[10], std::sqrt(0.5), 1e-12);
 }
 
 // A scene voxelizes like its parts: a mesh and an analytic sphere together give the union of

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "json_document.h"
 #include "path_data.h"
 #include "path_input.h"
 #include "topovox/io/path_io.h"
@@ -173,7 +174,7 @@ PathImport parse_path_json(const std::string& text, const std::string& display_n
                            int height) {
   json doc;
   try {
-    doc = json::parse(text);
+    doc = detail::parse_json_document(text, display_name);
   } catch (const json::parse_error& e) {
     fail(display_name, std::string("malformed JSON: ") + e.what());
   }

@@ -1,8 +1,10 @@
 // The field layer of the JSON scene reader (see scene_fields.h).
 #include "scene_fields.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "topovox/io/mesh_io.h"
 
@@ -44,6 +46,38 @@ double Fields::positive(const json& j, const std::string& where) const {
   return v;
 }
 
+float Fields::single(const json& j, const std::string& where) const {
+  const double v = number(j, where);
+  if (std::fabs(v) > double(std::numeric_limits<float>::max()))
+    fail(where, "is beyond the range of a float (" + std::to_string(v) + ")");
+  return float(v);
+}
+
+uint32_t Fields::index(const json& j, const std::string& where) const {
+  // nlohmann keeps integers beyond 64 bits as doubles: those are not is_number_integer().
+  if (!j.is_number_integer() || j < 0 || j > std::numeric_limits<uint32_t>::max())
+    fail(where, "must be an index: an integer in [0, 4294967295]");
+  return j.get<uint32_t>();
+}
+
+std::array<float, 3> Fields::floats3(const Vec3d& v, const std::string& where) const {
+  std::array<float, 3> out{};
+  for (int c = 0; c < 3; ++c) {
+    if (!(std::fabs(v[c]) <= double(std::numeric_limits<float>::max())))
+      fail(where, "is out of range (" + std::to_string(v.x) + ", " + std::to_string(v.y) + ", " +
+                      std::to_string(v.z) + ")");
+    out[size_t(c)] = float(v[c]);
+  }
+  return out;
+}
+
+const Affine& Fields::finite(const Affine& a, const std::string& where) const {
+  for (size_t i = 0; i < a.m.size(); ++i)
+    if (!std::isfinite(a.m[i]))
+      fail(where, "gives a transform that is not finite (entry " + std::to_string(i) + ")");
+  return a;
+}
+
 Vec3d Fields::vec3(const json& j, const std::string& where) const {
   if (!j.is_array() || j.size() != 3) fail(where, "must be an array of 3 numbers");
   return {number(j[0], where + "[0]"), number(j[1], where + "[1]"), number(j[2], where + "[2]")};
@@ -54,7 +88,7 @@ Affine Fields::transform(const json& j, const std::string& where) const {
   if (j.is_array()) {
     if (j.size() != 12) fail(where, "must be 12 numbers (a row-major 3x4 matrix) or an object");
     for (size_t i = 0; i < 12; ++i) a.m[i] = number(j[i], where + "[" + std::to_string(i) + "]");
-    return a;
+    return a;  // finite: each entry is
   }
   if (!j.is_object()) fail(where, "must be 12 numbers or an object");
   check_keys(j, {"translate", "rotate", "scale"}, where);
@@ -78,15 +112,16 @@ Affine Fields::transform(const json& j, const std::string& where) const {
   }
   if (j.contains("translate"))
     a = a.then(Affine::translation(vec3(j["translate"], where + ".translate")));
-  return a;
+  return finite(a, where);
 }
 
 Dimension Fields::dimension(const json& g, const std::string& where) const {
   if (!g.contains("dimension")) return Dimension::kAuto;
   const json& d = g["dimension"];
   if (d.is_string() && d.get<std::string>() == "auto") return Dimension::kAuto;
-  if (d.is_number_integer() && d.get<int>() == 1) return Dimension::kCurve;
-  if (d.is_number_integer() && d.get<int>() == 2) return Dimension::kSurface;
+  // Compared as JSON numbers, not narrowed: 4294967297 is not 1.
+  if (d.is_number_integer() && d == 1) return Dimension::kCurve;
+  if (d.is_number_integer() && d == 2) return Dimension::kSurface;
   fail(where + ".dimension", "must be \"auto\", 1 or 2 (solids: --target center or --fill)");
 }
 
@@ -98,9 +133,9 @@ std::vector<float> Fields::floats4(const json& j, const std::string& where) cons
       if (j[k].size() != 4)
         fail(where + "[" + std::to_string(k) + "]", "must be [x, y, z, radius]");
       for (size_t c = 0; c < 4; ++c)
-        out.push_back(float(number(j[k][c], where + "[" + std::to_string(k) + "]")));
+        out.push_back(single(j[k][c], where + "[" + std::to_string(k) + "]"));
     } else {
-      out.push_back(float(number(j[k], where + "[" + std::to_string(k) + "]")));
+      out.push_back(single(j[k], where + "[" + std::to_string(k) + "]"));
     }
   }
   if (out.size() % 4 != 0) fail(where, "must hold 4 numbers (x, y, z, radius) per point");
@@ -108,9 +143,13 @@ std::vector<float> Fields::floats4(const json& j, const std::string& where) cons
 }
 
 Affine Fields::orient_z(const Vec3d& n, const std::string& where) const {
-  const double l = std::sqrt(n.x * n.x + n.y * n.y + n.z * n.z);
-  if (!(l > 0)) fail(where, "must not be zero");
-  const Vec3d z{n.x / l, n.y / l, n.z / l};
+  // Scaled by its largest coordinate first, so that the length of (1e300, 1e300, 0) is no
+  // overflow and that of (1e-300, 0, 0) no underflow.
+  const double big = std::max({std::fabs(n.x), std::fabs(n.y), std::fabs(n.z)});
+  if (!(big > 0)) fail(where, "must not be zero");
+  const Vec3d s{n.x / big, n.y / big, n.z / big};
+  const double l = std::sqrt(s.x * s.x + s.y * s.y + s.z * s.z);
+  const Vec3d z{s.x / l, s.y / l, s.z / l};
   // Any unit x perpendicular to z, then y = z cross x.
   Vec3d x = std::fabs(z.x) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0};
   const double d = x.x * z.x + x.y * z.y + x.z * z.z;

@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
+#include <cstdint>
 #include <set>
 #include <string>
 #include <vector>
@@ -29,18 +31,29 @@ class Fields {
                   const std::string& where) const;
   const json& require(const json& g, const char* key, const std::string& where) const;
 
+  // Every number is range-checked here before it is narrowed: a value that does not fit the type
+  // it is stored in is refused, never wrapped, rounded to infinity or passed on as NaN.
   double number(const json& j, const std::string& where) const;    // finite
   double positive(const json& j, const std::string& where) const;  // finite and > 0
+  float single(const json& j, const std::string& where) const;     // finite as a float
+  // An index stored as uint32_t: an integer in [0, 2^32 - 1] (the range against the element count
+  // is checked by the geometry's validate()).
+  uint32_t index(const json& j, const std::string& where) const;
   Vec3d vec3(const json& j, const std::string& where) const;
+  // A computed point stored as floats (a transformed vertex): each coordinate finite as a float.
+  std::array<float, 3> floats3(const Vec3d& v, const std::string& where) const;
+  // A computed transform (a composition of the scene's): every entry finite.
+  const Affine& finite(const Affine& a, const std::string& where) const;
   // "transform": 12 numbers (row-major 3x4), or {"translate", "rotate" (degrees about x, then y,
-  // then z), "scale" (a number or 3)}: world = translate * rotate * scale * local.
+  // then z), "scale" (a number or 3)}: world = translate * rotate * scale * local. The result is
+  // finite (an angle of 1e300 degrees or a scale of 1e200 times 1e200 is refused).
   Affine transform(const json& j, const std::string& where) const;
   // "dimension" of geometry `g`: "auto", 1 or 2 (3 is the center target or --fill, not a
   // per-geometry choice); absent is auto.
   Dimension dimension(const json& g, const std::string& where) const;
   // Points as [x, y, z, r] arrays or one flat array of 4 numbers per point.
   std::vector<float> floats4(const json& j, const std::string& where) const;
-  // A rotation taking +z to the unit vector along n (which must not be zero).
+  // A rotation taking +z to the unit vector along n (which must not be zero; any finite size).
   Affine orient_z(const Vec3d& n, const std::string& where) const;
 
   // The mesh file `file` (relative to the scene's folder unless absolute), read by load_mesh; its

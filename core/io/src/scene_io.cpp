@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "json_document.h"
 #include "scene_fields.h"
 #include "scene_readers.h"
 
@@ -74,7 +75,7 @@ Scene parse_scene(const std::string& text, const std::string& base_dir, const st
                   size_t* triangles) {
   json root;
   try {
-    root = json::parse(text);
+    root = detail::parse_json_document(text, what);
   } catch (const json::parse_error& e) {
     throw Error(StatusCode::kInvalidArgument,
                 what + ": not valid JSON at byte " + std::to_string(e.byte) + ": " + e.what());

@@ -1,5 +1,7 @@
 // The scene readers of triangle and quad surfaces: "mesh" and "instances" (a mesh file), "grid"
 // (a W x H vertex grid) and "subdivision" (a cage inline or from a file, with creases).
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -44,8 +46,9 @@ void cage_inline(const Fields& f, const GeometryEntry& e, SubdivisionMesh& m) {
   const json& pos = f.require(e.g, "positions", e.where);
   if (!pos.is_array()) f.fail(e.where + ".positions", "must be an array of [x, y, z]");
   for (size_t k = 0; k < pos.size(); ++k) {
-    const Vec3d v = f.vec3(pos[k], e.where + ".positions[" + std::to_string(k) + "]");
-    m.positions.insert(m.positions.end(), {float(v.x), float(v.y), float(v.z)});
+    const std::string pw = e.where + ".positions[" + std::to_string(k) + "]";
+    const std::array<float, 3> v = f.floats3(f.vec3(pos[k], pw), pw);
+    m.positions.insert(m.positions.end(), v.begin(), v.end());
   }
   const json& faces = f.require(e.g, "faces", e.where);
   if (!faces.is_array()) f.fail(e.where + ".faces", "must be an array of vertex index lists");
@@ -53,17 +56,15 @@ void cage_inline(const Fields& f, const GeometryEntry& e, SubdivisionMesh& m) {
     const std::string fw = e.where + ".faces[" + std::to_string(i) + "]";
     if (!faces[i].is_array()) f.fail(fw, "must be an array of vertex indices");
     m.face_sizes.push_back(uint32_t(faces[i].size()));
-    for (size_t k = 0; k < faces[i].size(); ++k) {
-      if (!faces[i][k].is_number_unsigned()) f.fail(fw, "must hold indices >= 0");
-      m.indices.push_back(faces[i][k].get<uint32_t>());
-    }
+    for (size_t k = 0; k < faces[i].size(); ++k)
+      m.indices.push_back(f.index(faces[i][k], fw + "[" + std::to_string(k) + "]"));
   }
 }
 
 // A crease weight: a number or "inf" (infinitely sharp).
 float crease_weight(const Fields& f, const json& j, const std::string& where) {
   if (j.is_string() && j.get<std::string>() == "inf") return std::numeric_limits<float>::infinity();
-  return float(f.number(j, where));
+  return f.single(j, where);
 }
 
 // "creases" ([[v0, v1, weight], ...]) and "corners" ([[v, weight], ...]).
@@ -74,11 +75,9 @@ void read_creases(const Fields& f, const GeometryEntry& e, SubdivisionMesh& m) {
     if (!c.is_array()) f.fail(e.where + ".creases", "must be an array of [v0, v1, weight]");
     for (size_t k = 0; k < c.size(); ++k) {
       const std::string cw = e.where + ".creases[" + std::to_string(k) + "]";
-      if (!c[k].is_array() || c[k].size() != 3 || !c[k][0].is_number_unsigned() ||
-          !c[k][1].is_number_unsigned())
-        f.fail(cw, "must be [v0, v1, weight]");
-      m.crease_edges.push_back(c[k][0].get<uint32_t>());
-      m.crease_edges.push_back(c[k][1].get<uint32_t>());
+      if (!c[k].is_array() || c[k].size() != 3) f.fail(cw, "must be [v0, v1, weight]");
+      m.crease_edges.push_back(f.index(c[k][0], cw + "[0]"));
+      m.crease_edges.push_back(f.index(c[k][1], cw + "[1]"));
       m.crease_weights.push_back(crease_weight(f, c[k][2], cw));
     }
   }
@@ -87,9 +86,8 @@ void read_creases(const Fields& f, const GeometryEntry& e, SubdivisionMesh& m) {
     if (!c.is_array()) f.fail(e.where + ".corners", "must be an array of [v, weight]");
     for (size_t k = 0; k < c.size(); ++k) {
       const std::string cw = e.where + ".corners[" + std::to_string(k) + "]";
-      if (!c[k].is_array() || c[k].size() != 2 || !c[k][0].is_number_unsigned())
-        f.fail(cw, "must be [v, weight]");
-      m.crease_vertices.push_back(c[k][0].get<uint32_t>());
+      if (!c[k].is_array() || c[k].size() != 2) f.fail(cw, "must be [v, weight]");
+      m.crease_vertices.push_back(f.index(c[k][0], cw + "[0]"));
       m.vertex_crease_weights.push_back(crease_weight(f, c[k][1], cw));
     }
   }
@@ -115,12 +113,9 @@ size_t read_mesh(const Fields& f, const GeometryEntry& e, Scene& scene) {
   if (e.g.contains("transform")) {  // one placement: transformed in place
     const Affine a = f.transform(e.g["transform"], e.where + ".transform");
     for (size_t v = 0; v < mesh.vertex_count(); ++v) {
-      const Vec3d w = a.apply(mesh.vertex(v));
-      for (int c = 0; c < 3; ++c) {
-        mesh.positions[3 * v + size_t(c)] = float(w[c]);
-        if (!std::isfinite(mesh.positions[3 * v + size_t(c)]))
-          f.fail(e.where, "the transform takes vertex " + std::to_string(v) + " out of range");
-      }
+      const std::array<float, 3> w = f.floats3(
+          a.apply(mesh.vertex(v)), e.where + ".transform: it takes vertex " + std::to_string(v));
+      std::copy(w.begin(), w.end(), mesh.positions.begin() + long(3 * v));
     }
   }
   const size_t triangles = mesh.triangle_count();
@@ -169,8 +164,9 @@ size_t read_grid(const Fields& f, const GeometryEntry& e, Scene& scene) {
   const Affine a =
       g.contains("transform") ? f.transform(g["transform"], where + ".transform") : Affine{};
   for (size_t k = 0; k < pos.size(); ++k) {
-    const Vec3d v = a.apply(f.vec3(pos[k], where + ".positions[" + std::to_string(k) + "]"));
-    m.positions.insert(m.positions.end(), {float(v.x), float(v.y), float(v.z)});
+    const std::string pw = where + ".positions[" + std::to_string(k) + "]";
+    const std::array<float, 3> v = f.floats3(a.apply(f.vec3(pos[k], pw)), pw);
+    m.positions.insert(m.positions.end(), v.begin(), v.end());
   }
   for (uint32_t y = 0; y + 1 < H; ++y)
     for (uint32_t x = 0; x + 1 < W; ++x)
@@ -197,12 +193,14 @@ void read_subdivision(const Fields& f, const GeometryEntry& e, Scene& scene) {
   read_creases(f, e, m);
   if (g.contains("boundary")) m.boundary = boundary(f, e);
   if (g.contains("level_per_voxel"))
-    m.level_per_voxel = float(f.positive(g["level_per_voxel"], e.where + ".level_per_voxel"));
+    m.level_per_voxel = f.single(g["level_per_voxel"], e.where + ".level_per_voxel");
   if (g.contains("transform")) {
     const Affine a = f.transform(g["transform"], e.where + ".transform");
     for (size_t v = 0; v < m.vertex_count(); ++v) {
-      const Vec3d w = a.apply({m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]});
-      for (int c = 0; c < 3; ++c) m.positions[3 * v + size_t(c)] = float(w[c]);
+      const std::array<float, 3> w =
+          f.floats3(a.apply({m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]}),
+                    e.where + ".transform: it takes vertex " + std::to_string(v));
+      std::copy(w.begin(), w.end(), m.positions.begin() + long(3 * v));
     }
   }
   if (Status st = validate(m); !st.ok()) f.fail(e.where, st.message());

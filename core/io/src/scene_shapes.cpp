@@ -1,5 +1,7 @@
 // The scene readers of shapes without triangles: the analytic primitives, "points" (one sphere or
 // disc per point) and "curves" (1D curves, round tubes or ribbons).
+#include <array>
+
 #include "scene_readers.h"
 
 namespace topovox::io::scene_input {
@@ -58,9 +60,7 @@ void curve_segments(const Fields& f, const GeometryEntry& e, Curves& c) {
     const json& sg = e.g["segments"];
     if (!sg.is_array()) f.fail(e.where + ".segments", "must be an array of indices");
     for (size_t k = 0; k < sg.size(); ++k) {
-      if (!sg[k].is_number_unsigned())
-        f.fail(e.where + ".segments[" + std::to_string(k) + "]", "must be an index >= 0");
-      c.segments.push_back(sg[k].get<uint32_t>());
+      c.segments.push_back(f.index(sg[k], e.where + ".segments[" + std::to_string(k) + "]"));
     }
   } else {  // consecutive: Bezier chains share ends (0, 3, 6, ...), the others step by 1
     const size_t stride = c.basis == Curves::Basis::kBezier ? 3 : 1;
@@ -83,7 +83,8 @@ void read_analytic(const Fields& f, const GeometryEntry& e, Analytic::Kind kind,
     s.transform =
         f.orient_z(f.vec3(g["normal"], e.where + ".normal"), e.where + ".normal").then(s.transform);
   if (g.contains("transform"))
-    s.transform = s.transform.then(f.transform(g["transform"], e.where + ".transform"));
+    s.transform = f.finite(s.transform.then(f.transform(g["transform"], e.where + ".transform")),
+                           e.where + ".transform");
   if (Status st = validate(s); !st.ok()) f.fail(e.where, st.message());
   scene.analytic.push_back(s);
 }
@@ -137,8 +138,9 @@ void read_curves(const Fields& f, const GeometryEntry& e, Scene& scene) {
     const json& nj = g["normals"];
     if (!nj.is_array()) f.fail(where + ".normals", "must be an array of [nx, ny, nz]");
     for (size_t k = 0; k < nj.size(); ++k) {
-      const Vec3d n = f.vec3(nj[k], where + ".normals[" + std::to_string(k) + "]");
-      c.normals.insert(c.normals.end(), {float(n.x), float(n.y), float(n.z)});
+      const std::string nw = where + ".normals[" + std::to_string(k) + "]";
+      const std::array<float, 3> n = f.floats3(f.vec3(nj[k], nw), nw);
+      c.normals.insert(c.normals.end(), n.begin(), n.end());
     }
   }
   if (g.contains("basis")) {
