@@ -11,6 +11,7 @@ find_package(nlohmann_json 3 CONFIG REQUIRED)  # JSON scenes and the JSON path i
 add_library(topovox_io STATIC
   src/import.cpp
   src/import_off.cpp
+  src/import_ply.cpp
   src/export.cpp
   src/export_binvox.cpp
   src/export_vox.cpp

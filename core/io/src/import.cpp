@@ -1,5 +1,5 @@
-// load_mesh: every format Assimp reads (OFF through a strict reader of our own), flattened into one
-// world-space triangle Mesh.
+// load_mesh: every format Assimp reads (OFF and PLY through strict readers of our own), flattened
+// into one world-space triangle Mesh.
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
@@ -10,6 +10,7 @@
 
 #include "export_formats.h"
 #include "import_off.h"
+#include "import_ply.h"
 #include "topovox/io/mesh_io.h"
 
 namespace topovox::io {
@@ -93,10 +94,14 @@ Mesh load_mesh(const std::string& path, ImportStats* stats) {
     throw Error(StatusCode::kNotFound, path + ": no such file");
   if (std::filesystem::is_directory(path, ec)) invalid(path, "is a directory, not a mesh file");
 
-  // OFF has its own strict reader: Assimp's clamps bad face indices to the last vertex.
+  // OFF and PLY have their own strict readers: Assimp's OFF reader clamps bad face indices to the
+  // last vertex, and its PLY reader trusts the header's counts (gigabytes allocated for a lying
+  // header, faces with fewer indices than their count accepted).
   ImportStats counted;
-  Mesh mesh = detail::lower_extension(path) == ".off" ? detail::read_off(path, counted)
-                                                      : load_with_assimp(path, counted);
+  const std::string ext = detail::lower_extension(path);
+  Mesh mesh = ext == ".off"   ? detail::read_off(path, counted)
+              : ext == ".ply" ? detail::read_ply(path, counted)
+                              : load_with_assimp(path, counted);
   if (mesh.triangles.empty())
     invalid(path, "no triangles (" + std::to_string(counted.skipped_primitives) +
                       " point/line primitives skipped)");

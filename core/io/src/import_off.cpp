@@ -83,7 +83,9 @@ class OffParser {
   const char* end_ = nullptr;
 };
 
-std::string read_file(const std::string& path) {
+}  // namespace
+
+std::string read_whole_file(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw Error(StatusCode::kInvalidArgument, path + ": cannot open for reading");
   std::string text;
@@ -96,10 +98,8 @@ std::string read_file(const std::string& path) {
   return text;
 }
 
-}  // namespace
-
 Mesh read_off(const std::string& path, ImportStats& stats) {
-  OffParser in(path, read_file(path));
+  OffParser in(path, read_whole_file(path));
   if (!in.next_line()) in.fail_at_end("empty file, expected an OFF header");
 
   // Header keyword [ST][C][N]OFF, optionally followed by the counts on the same line.

@@ -15,4 +15,7 @@ namespace topovox::io::detail {
 // out of range; the result is not yet validated (non-finite coordinates are kept for validate()).
 Mesh read_off(const std::string& path, ImportStats& stats);
 
+// The whole file in one read (the OFF and PLY readers). Throws Error(kInvalidArgument) naming it.
+std::string read_whole_file(const std::string& path);
+
 }  // namespace topovox::io::detail

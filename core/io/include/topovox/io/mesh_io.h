@@ -17,8 +17,9 @@ struct ImportStats {
 // into one Mesh in world units. Throws Error: kNotFound (no such file), kInvalidArgument
 // (unreadable, no triangles, non-finite coordinates, face indices out of range; the message names
 // the file). The result is validated (validate(Mesh) is ok). The file may be untrusted.
-// ASCII .off goes through topovox's own strict reader (Assimp's clamps bad indices); everything
-// else through Assimp. Thread-safe: each call has its own importer.
+// ASCII .off and .ply (ASCII and binary) go through topovox's own strict readers (Assimp's clamp
+// bad indices and trust PLY counts); everything else through Assimp. Thread-safe: each call has its
+// own importer.
 Mesh load_mesh(const std::string& path, ImportStats* stats = nullptr);
 
 }  // namespace topovox::io

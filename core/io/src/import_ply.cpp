@@ -1,0 +1,475 @@
+// The PLY reader (import_ply.h): the header into elements and typed properties, the counts checked
+// against the bytes present, then one pass over the body (ASCII tokens or binary values of either
+// byte order) that keeps the vertex coordinates and the face index lists and skips the rest.
+#include "import_ply.h"
+
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+#include "import_off.h"
+
+namespace topovox::io::detail {
+
+namespace {
+
+enum class Type : uint8_t { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, kFloat64 };
+
+std::optional<Type> type_named(std::string_view name) {
+  static constexpr std::pair<std::string_view, Type> kNames[] = {
+      {"char", Type::kInt8},      {"int8", Type::kInt8},       {"uchar", Type::kUint8},
+      {"uint8", Type::kUint8},    {"short", Type::kInt16},     {"int16", Type::kInt16},
+      {"ushort", Type::kUint16},  {"uint16", Type::kUint16},   {"int", Type::kInt32},
+      {"int32", Type::kInt32},    {"uint", Type::kUint32},     {"uint32", Type::kUint32},
+      {"float", Type::kFloat32},  {"float32", Type::kFloat32}, {"double", Type::kFloat64},
+      {"float64", Type::kFloat64}};
+  for (const auto& [n, t] : kNames)
+    if (n == name) return t;
+  return std::nullopt;
+}
+
+size_t size_of(Type t) {
+  constexpr size_t kSizes[] = {1, 1, 2, 2, 4, 4, 4, 8};
+  return kSizes[size_t(t)];
+}
+
+bool is_integer(Type t) {
+  return t != Type::kFloat32 && t != Type::kFloat64;
+}
+
+struct Property {
+  std::string name;
+  Type type = Type::kFloat32;  // the value type; for a list, the type of its items
+  std::optional<Type> count;   // set for a list: the type of its length
+};
+
+struct Element {
+  std::string name;
+  uint64_t count = 0;
+  std::vector<Property> properties;
+  // The fewest bytes one item can take (lists empty): binary values, or for ASCII one character
+  // and a separator per value.
+  uint64_t least_bytes(bool ascii) const {
+    uint64_t n = 0;
+    for (const Property& p : properties) n += ascii ? 2 : size_of(p.count.value_or(p.type));
+    return n;
+  }
+};
+
+enum class Format { kAscii, kLittleEndian, kBigEndian };
+
+struct Header {
+  Format format = Format::kAscii;
+  std::vector<Element> elements;
+  size_t body = 0;    // offset of the first byte after "end_header\n"
+  int64_t lines = 0;  // lines of the header
+};
+
+// The words of `line` (split at spaces and tabs).
+std::vector<std::string_view> words_of(std::string_view line) {
+  std::vector<std::string_view> words;
+  size_t at = 0;
+  while (at < line.size()) {
+    const size_t start = line.find_first_not_of(" \t\r", at);
+    if (start == std::string_view::npos) break;
+    const size_t stop = std::min(line.find_first_of(" \t\r", start), line.size());
+    words.push_back(line.substr(start, stop - start));
+    at = stop;
+  }
+  return words;
+}
+
+template <class T>
+bool parse_number(std::string_view word, T& value) {
+  const char* begin = word.data();
+  if constexpr (std::is_floating_point_v<T>) {
+    if (!word.empty() && word[0] == '+') ++begin;  // from_chars takes no '+'
+  }
+  const auto [end, ec] = std::from_chars(begin, word.data() + word.size(), value);
+  return ec == std::errc() && end == word.data() + word.size();
+}
+
+class HeaderParser {
+ public:
+  HeaderParser(const std::string& path, std::string_view text) : path_(path), text_(text) {}
+
+  Header parse() {
+    if (next_line() != "ply") fail("not a PLY file (it does not start with 'ply')");
+    Header h;
+    bool format_seen = false;
+    for (;;) {
+      const std::string_view line = next_line();
+      const std::vector<std::string_view> w = words_of(line);
+      if (w.empty()) continue;
+      if (w[0] == "end_header") break;
+      if (w[0] == "comment" || w[0] == "obj_info") continue;
+      if (w[0] == "format") {
+        h.format = format(w);
+        format_seen = true;
+      } else if (w[0] == "element") {
+        h.elements.push_back(element(w));
+      } else if (w[0] == "property") {
+        if (h.elements.empty()) fail("a property before any element");
+        h.elements.back().properties.push_back(property(w));
+      } else {
+        fail("unknown header line '" + std::string(line.substr(0, 40)) + "'");
+      }
+    }
+    if (!format_seen) fail("the header has no 'format' line");
+    h.body = pos_;
+    h.lines = line_;
+    return h;
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const {
+    throw Error(StatusCode::kInvalidArgument,
+                path_ + ":" + std::to_string(line_) + ": PLY header: " + what);
+  }
+  std::string_view next_line() {
+    if (pos_ >= text_.size()) fail("the file ends before 'end_header'");
+    const size_t nl = text_.find('\n', pos_);
+    if (nl == std::string_view::npos) fail("the file ends before 'end_header'");
+    std::string_view line = text_.substr(pos_, nl - pos_);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    pos_ = nl + 1;
+    ++line_;
+    return line;
+  }
+  Format format(const std::vector<std::string_view>& w) const {
+    if (w.size() != 3 || w[2] != "1.0")
+      fail("expected 'format ascii|binary_little_endian|...' 1.0");
+    if (w[1] == "ascii") return Format::kAscii;
+    if (w[1] == "binary_little_endian") return Format::kLittleEndian;
+    if (w[1] == "binary_big_endian") return Format::kBigEndian;
+    fail("unknown format '" + std::string(w[1]) + "'");
+  }
+  Element element(const std::vector<std::string_view>& w) const {
+    Element e;
+    if (w.size() != 3 || !parse_number(w[2], e.count)) fail("expected 'element NAME COUNT'");
+    e.name = std::string(w[1]);
+    return e;
+  }
+  Type type(std::string_view name) const {
+    const std::optional<Type> t = type_named(name);
+    if (!t) fail("unknown property type '" + std::string(name) + "'");
+    return *t;
+  }
+  Property property(const std::vector<std::string_view>& w) const {
+    Property p;
+    if (w.size() == 5 && w[1] == "list") {
+      p.count = type(w[2]);
+      if (!is_integer(*p.count)) fail("a list's length type must be an integer type");
+      p.type = type(w[3]);
+      p.name = std::string(w[4]);
+    } else if (w.size() == 3) {
+      p.type = type(w[1]);
+      p.name = std::string(w[2]);
+    } else {
+      fail("expected 'property TYPE NAME' or 'property list COUNT_TYPE TYPE NAME'");
+    }
+    return p;
+  }
+
+  const std::string& path_;
+  std::string_view text_;
+  size_t pos_ = 0;
+  int64_t line_ = 0;
+};
+
+// The body's values, ASCII: one element item per line, exactly its values.
+class AsciiBody {
+ public:
+  AsciiBody(const std::string& path, std::string_view text, size_t pos, int64_t line)
+      : path_(path), text_(text), pos_(pos), line_(line) {}
+
+  void begin_item(const Element& e, uint64_t item) {
+    element_ = &e;
+    item_ = item;
+    do {
+      if (pos_ >= text_.size()) fail("the file ends before it");
+      const size_t nl = std::min(text_.find('\n', pos_), text_.size());
+      words_ = words_of(text_.substr(pos_, nl - pos_));
+      pos_ = nl + 1;
+      ++line_;
+    } while (words_.empty());
+    next_ = 0;
+  }
+  void end_item() const {
+    if (next_ != words_.size())
+      fail("the line holds " + std::to_string(words_.size()) + " values, more than the " +
+           std::to_string(next_) + " its properties declare");
+  }
+  double real(Type t, const char* what) {
+    const std::string_view w = word(what);
+    if (t == Type::kFloat32 || t == Type::kFloat64) {
+      float f = 0;
+      double d = 0;
+      if (t == Type::kFloat32 ? parse_number(w, f) : parse_number(w, d))
+        return t == Type::kFloat32 ? double(f) : d;
+      fail(std::string(what) + " '" + std::string(w) + "' is not a number of its type");
+    }
+    return double(checked_integer(w, t, what));
+  }
+  int64_t integer(Type t, const char* what) { return checked_integer(word(what), t, what); }
+  void skip(Type t, uint64_t n, const char* what) {
+    for (uint64_t k = 0; k < n; ++k) real(t, what);
+  }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw Error(StatusCode::kInvalidArgument, path_ + ":" + std::to_string(line_) + ": element '" +
+                                                  element_->name + "' " + std::to_string(item_) +
+                                                  ": " + what);
+  }
+
+ private:
+  std::string_view word(const char* what) {
+    if (next_ == words_.size())
+      fail("the line ends before its " + std::string(what) + " (it holds " +
+           std::to_string(words_.size()) + " values)");
+    return words_[next_++];
+  }
+  int64_t checked_integer(std::string_view w, Type t, const char* what) const {
+    int64_t v = 0;
+    constexpr int64_t kLow[] = {-128, 0, -32768, 0, INT32_MIN, 0};
+    constexpr int64_t kHigh[] = {127, 255, 32767, 65535, INT32_MAX, UINT32_MAX};
+    if (!parse_number(w, v) || v < kLow[size_t(t)] || v > kHigh[size_t(t)])
+      fail(std::string(what) + " '" + std::string(w) + "' is not an integer of its type");
+    return v;
+  }
+
+  const std::string& path_;
+  std::string_view text_;
+  size_t pos_;
+  int64_t line_;
+  const Element* element_ = nullptr;
+  uint64_t item_ = 0;
+  std::vector<std::string_view> words_;
+  size_t next_ = 0;
+};
+
+// The body's values, binary in either byte order; every read checked against the file's end.
+class BinaryBody {
+ public:
+  BinaryBody(const std::string& path, std::string_view text, size_t pos, bool big_endian)
+      : path_(path),
+        text_(text),
+        pos_(pos),
+        swap_(big_endian != (std::endian::native == std::endian::big)) {}
+
+  void begin_item(const Element& e, uint64_t item) {
+    element_ = &e;
+    item_ = item;
+    item_start_ = pos_;
+  }
+  void end_item() const {}
+  double real(Type t, const char* what) {
+    switch (t) {
+      case Type::kFloat32:
+        return double(value<float>(what));
+      case Type::kFloat64:
+        return value<double>(what);
+      default:
+        return double(integer(t, what));
+    }
+  }
+  int64_t integer(Type t, const char* what) {
+    switch (t) {
+      case Type::kInt8:
+        return value<int8_t>(what);
+      case Type::kUint8:
+        return value<uint8_t>(what);
+      case Type::kInt16:
+        return value<int16_t>(what);
+      case Type::kUint16:
+        return value<uint16_t>(what);
+      case Type::kInt32:
+        return value<int32_t>(what);
+      case Type::kUint32:
+        return value<uint32_t>(what);
+      default:
+        fail(std::string(what) + " must have an integer type");
+    }
+  }
+  void skip(Type t, uint64_t n, const char* what) {
+    if (n > (text_.size() - pos_) / size_of(t)) ends_inside(what);
+    pos_ += size_t(n) * size_of(t);
+  }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw Error(StatusCode::kInvalidArgument, path_ + ": element '" + element_->name + "' " +
+                                                  std::to_string(item_) + " (byte offset " +
+                                                  std::to_string(item_start_) + "): " + what);
+  }
+
+ private:
+  [[noreturn]] void ends_inside(const char* what) const {
+    fail("the file ends inside its " + std::string(what));
+  }
+  template <class T>
+  T value(const char* what) {
+    if (text_.size() - pos_ < sizeof(T)) ends_inside(what);
+    unsigned char bytes[sizeof(T)];
+    std::memcpy(bytes, text_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    if (swap_)
+      for (size_t b = 0; b < sizeof(T) / 2; ++b) std::swap(bytes[b], bytes[sizeof(T) - 1 - b]);
+    T v;
+    std::memcpy(&v, bytes, sizeof(T));
+    return v;
+  }
+
+  const std::string& path_;
+  std::string_view text_;
+  size_t pos_;
+  bool swap_;
+  const Element* element_ = nullptr;
+  uint64_t item_ = 0;
+  size_t item_start_ = 0;
+};
+
+// What the body pass keeps: the x, y, z of "vertex" and the index list of "face".
+struct Layout {
+  const Element* vertex = nullptr;
+  size_t xyz[3] = {0, 0, 0};
+  const Element* face = nullptr;
+  size_t indices = 0;
+};
+
+[[noreturn]] void refuse(const std::string& path, const std::string& what) {
+  throw Error(StatusCode::kInvalidArgument, path + ": " + what);
+}
+
+Layout layout_of(const std::string& path, const Header& h) {
+  Layout l;
+  for (const Element& e : h.elements) {
+    const auto named = [&](std::string_view name) -> std::optional<size_t> {
+      for (size_t p = 0; p < e.properties.size(); ++p)
+        if (e.properties[p].name == name) return p;
+      return std::nullopt;
+    };
+    if (e.name == "vertex") {
+      if (l.vertex) refuse(path, "two 'vertex' elements");
+      l.vertex = &e;
+      for (int a = 0; a < 3; ++a) {
+        const char name[2] = {char('x' + a), 0};
+        const std::optional<size_t> p = named(name);
+        if (!p || e.properties[*p].count)
+          refuse(path, "element 'vertex' has no scalar property '" + std::string(name) + "'");
+        l.xyz[a] = *p;
+      }
+    } else if (e.name == "face") {
+      if (l.face) refuse(path, "two 'face' elements");
+      l.face = &e;
+      const std::optional<size_t> p =
+          named("vertex_indices") ? named("vertex_indices") : named("vertex_index");
+      if (!p || !e.properties[*p].count || !is_integer(e.properties[*p].type))
+        refuse(path, "element 'face' has no integer list property 'vertex_indices'");
+      l.indices = *p;
+    }
+  }
+  if (!l.vertex) refuse(path, "no 'vertex' element");
+  return l;
+}
+
+// The counts against the bytes present, before anything is allocated: every item takes at least
+// least_bytes().
+void check_counts(const std::string& path, const Header& h, const Layout& l, size_t file_size) {
+  if (l.vertex->count > uint64_t{0xFFFFFFFF})
+    refuse(path, std::to_string(l.vertex->count) + " vertices exceed the 2^32-1 index range");
+  const bool ascii = h.format == Format::kAscii;
+  uint64_t left = file_size - h.body;
+  for (const Element& e : h.elements) {
+    const uint64_t least = e.least_bytes(ascii);
+    if (least == 0) continue;
+    if (e.count > left / least)
+      refuse(path, "the header's " + std::to_string(e.count) + " '" + e.name +
+                       "' elements (at least " + std::to_string(least) +
+                       " bytes each) do not fit in the " + std::to_string(left) +
+                       " bytes left in the file");
+    left -= e.count * least;
+  }
+}
+
+template <class Body>
+void read_body(Body& body, const Header& h, const Layout& l, Mesh& mesh, ImportStats& stats) {
+  const uint64_t vertices = l.vertex->count;
+  for (const Element& e : h.elements) {
+    if (e.properties.empty()) continue;  // items of no bytes: nothing to read
+    for (uint64_t item = 0; item < e.count; ++item) {
+      body.begin_item(e, item);
+      for (size_t p = 0; p < e.properties.size(); ++p) {
+        const Property& prop = e.properties[p];
+        const char* what = prop.name.c_str();
+        if (&e == l.face && p == l.indices) {
+          const int64_t n = body.integer(*prop.count, "vertex_indices length");
+          if (n < 0) body.fail("a negative vertex_indices length");
+          uint32_t first = 0, previous = 0;
+          for (int64_t c = 0; c < n; ++c) {
+            const int64_t index = body.integer(prop.type, "vertex_indices");
+            if (index < 0 || uint64_t(index) >= vertices)
+              body.fail("index " + std::to_string(index) + " is not below the " +
+                        std::to_string(vertices) + " vertices");
+            if (c == 0) first = uint32_t(index);
+            if (c >= 2)
+              mesh.triangles.insert(mesh.triangles.end(), {first, previous, uint32_t(index)});
+            previous = uint32_t(index);
+          }
+          if (n < 3)
+            ++stats.skipped_primitives;
+          else
+            stats.triangles += size_t(n - 2);
+        } else if (prop.count) {
+          const int64_t n = body.integer(*prop.count, what);
+          if (n < 0) body.fail("a negative length of list '" + prop.name + "'");
+          body.skip(prop.type, uint64_t(n), what);
+        } else if (&e == l.vertex && (p == l.xyz[0] || p == l.xyz[1] || p == l.xyz[2])) {
+          const double v = body.real(prop.type, what);
+          if (!(std::fabs(v) <= double(std::numeric_limits<float>::max())))
+            body.fail(prop.name + " " + std::to_string(v) + " is not a finite float");
+          const size_t axis = p == l.xyz[0] ? 0 : p == l.xyz[1] ? 1 : 2;
+          mesh.positions[3 * size_t(item) + axis] = float(v);
+        } else {
+          body.skip(prop.type, 1, what);
+        }
+      }
+      body.end_item();
+    }
+  }
+}
+
+}  // namespace
+
+Mesh read_ply(const std::string& path, ImportStats& stats) {
+  const std::string text = read_whole_file(path);
+  const Header header = HeaderParser(path, text).parse();
+  const Layout layout = layout_of(path, header);
+  check_counts(path, header, layout, text.size());
+
+  Mesh mesh;
+  mesh.name = std::filesystem::path(path).filename().string();
+  mesh.positions.resize(3 * size_t(layout.vertex->count));
+  if (layout.face) {
+    // Room for the triangles of faces of 3 indices, as many as the bytes left can hold.
+    const Property& list = layout.face->properties[layout.indices];
+    const uint64_t least_face =
+        header.format == Format::kAscii ? 8 : size_of(*list.count) + 3 * size_of(list.type);
+    mesh.triangles.reserve(
+        3 * size_t(std::min(layout.face->count, (text.size() - header.body) / least_face)));
+  }
+  if (header.format == Format::kAscii) {
+    AsciiBody body(path, text, header.body, header.lines);
+    read_body(body, header, layout, mesh, stats);
+  } else {
+    BinaryBody body(path, text, header.body, header.format == Format::kBigEndian);
+    read_body(body, header, layout, mesh, stats);
+  }
+  stats.meshes = 1;
+  return mesh;
+}
+
+}  // namespace topovox::io::detail
