@@ -9,12 +9,16 @@ PYTHONPATH.
   topovox_client.py --server 127.0.0.1:50051 mesh.off --resolution 128 --target crosshair \\
       -o out.ijk
 
-The .ijk output is the same text the C++ writer makes (header with %.17g numbers, then "i j k"
-per voxel in the stream's order), so the two can be compared byte for byte.
+The OFF file is read by the C++ reader's rules (load_off): the same variants are accepted and the
+same refused (exit 2). The .ijk output is the same text the C++ writer makes (header with %.17g
+numbers, then "i j k" per voxel sorted by k, then j, then i), so the two can be compared byte for
+byte.
 """
 
 import argparse
 import hashlib
+import math
+import re
 import struct
 import sys
 
@@ -22,30 +26,124 @@ UPLOAD_THRESHOLD = 1 << 20  # scenes bigger than this go by id (UploadScene)
 UPLOAD_PIECE = 1 << 20
 
 
+class OffError(ValueError):
+    """A refused OFF file; the message names the file (and the line, as the C++ reader does)."""
+
+
+# The OFF rules of the C++ reader (core/io/src/import_off.cpp), the same variants accepted and the
+# same refused: one line per vertex and per face, '#' comments and blank lines anywhere, an
+# optional [ST][C][N]OFF keyword (with the counts on its line or the next), the counts line
+# 'vertices faces [edges]', extra columns after x y z and after a face's indices (normals,
+# colours) ignored, faces fan-triangulated (fewer than 3 indices: skipped), and numbers spelled as
+# std::from_chars takes them.
+_SPACE = re.compile(r"[ \t\r\v\f]+")
+_FLOAT = re.compile(r"\+?-?(?:inf(?:inity)?|nan(?:\([0-9A-Za-z_]*\))?|"
+                    r"(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?)", re.IGNORECASE)
+_UINT = re.compile(r"[0-9]+")
+
+
+def _float32(token):
+    """The float std::from_chars reads from token, or None (not a number, out of float range)."""
+    if not _FLOAT.fullmatch(token):
+        return None
+    value = float(token.lstrip("+"))
+    if math.isnan(value) or math.isinf(value):
+        return value
+    try:
+        rounded = struct.unpack("<f", struct.pack("<f", value))[0]
+    except OverflowError:  # rounds beyond the largest float
+        return None
+    digits = token.lower().split("e", 1)[0]
+    if rounded == 0 and any(c in "123456789" for c in digits):
+        return None  # a nonzero number that underflows a float
+    return rounded
+
+
+def _uint(token, limit):
+    """The integer in token if it is digits only and at most limit, else None."""
+    if not _UINT.fullmatch(token):
+        return None
+    value = int(token)
+    return value if value <= limit else None
+
+
 def load_off(path):
     """Reads an ASCII OFF file: flat float positions and fan-triangulated faces."""
-    with open(path, "r", encoding="ascii") as f:
-        tokens = []
-        for line in f:
-            line = line.split("#", 1)[0].strip()
-            if line:
-                tokens.extend(line.split())
-    if not tokens or not tokens[0].endswith("OFF"):
-        raise ValueError(f"{path}: not an OFF file")
-    pos = 1
-    nv, nf = int(tokens[pos]), int(tokens[pos + 1])
-    pos += 3
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except OSError:
+        raise OffError(f"{path}: cannot open for reading") from None
+    size = len(data)
+    lines = []  # (line number, the words of a line that is not blank once its comment is cut)
+    for number, raw in enumerate(data.decode("latin-1").split("\n"), 1):
+        words = [w for w in _SPACE.split(raw.split("#", 1)[0]) if w]
+        if words:
+            lines.append((number, words))
+    if not lines:
+        raise OffError(f"{path}: empty file, expected an OFF header")
+    cursor = iter(lines)
+
+    def fail(line, message):
+        raise OffError(f"{path}:{line}: {message}")
+
+    line, words = next(cursor)
+    keyword = words[0]
+    if len(keyword) >= 3 and keyword.endswith("OFF"):
+        prefix = keyword[:-3]
+        if any(c in "4n" for c in prefix):
+            fail(line, f"'{keyword}' is not a 3D OFF file")
+        if any(c not in "STCN" for c in prefix):
+            fail(line, f"unknown OFF header keyword '{keyword}'")
+        words = words[1:]
+        if not words:
+            line, words = next(cursor, (None, None))
+            if words is None:
+                raise OffError(f"{path}: file ends before the vertex count")
+        if words[0] == "BINARY":
+            fail(line, "binary OFF is not supported")
+    counts = [_uint(w, (1 << 64) - 1) for w in words]
+    if len(counts) not in (2, 3) or None in counts:
+        fail(line, "expected the counts 'vertices faces [edges]'")
+    nv, nf = counts[0], counts[1]
+    # Refused before anything is read, as the C++ reader does: every vertex line takes at least 6
+    # bytes and every face line 2.
+    if nv > 0xFFFFFFFF or nv > size or nf > size or nv * 6 + nf * 2 > size + 8:
+        fail(line, f"the counts ({nv} vertices, {nf} faces) do not fit in the file's {size} bytes")
+
     positions = []
-    for _ in range(nv):
-        positions.extend(float(t) for t in tokens[pos:pos + 3])
-        pos += 3
+    for v in range(nv):
+        line, words = next(cursor, (None, None))
+        if words is None:
+            raise OffError(f"{path}: file ends after {v} of {nv} vertices")
+        xyz = [_float32(w) for w in words[:3]]
+        if len(xyz) < 3 or None in xyz:
+            fail(line, f"expected vertex {v} as 'x y z'")
+        positions.extend(xyz)
     triangles = []
-    for _ in range(nf):
-        n = int(tokens[pos])
-        idx = [int(t) for t in tokens[pos + 1:pos + 1 + n]]
-        pos += 1 + n
-        for c in range(2, n):
-            triangles.extend((idx[0], idx[c - 1], idx[c]))
+    for f in range(nf):
+        line, words = next(cursor, (None, None))
+        if words is None:
+            raise OffError(f"{path}: file ends after {f} of {nf} faces")
+        n = _uint(words[0], 0xFFFFFFFF)
+        if not n:
+            fail(line, f"expected face {f} as 'n i1 .. in'")
+        indices = []
+        for c in range(n):
+            index = _uint(words[1 + c], 0xFFFFFFFF) if 1 + c < len(words) else None
+            if index is None:
+                fail(line, f"face {f} has fewer than its {n} indices")
+            if index >= nv:
+                fail(line, f"face {f} index {index} is not below the {nv} vertices")
+            indices.append(index)
+        for c in range(2, n):  # a colour may follow the indices; it is ignored
+            triangles.extend((indices[0], indices[c - 1], indices[c]))
+    # What the C++ mesh validation refuses next (a NaN or infinite vertex, a mesh of no triangle).
+    for i, p in enumerate(positions):
+        if not math.isfinite(p):
+            raise OffError(f"{path}: vertex {i // 3} is not finite")
+    if not triangles:
+        raise OffError(f"{path}: the mesh has no triangles")
     return positions, triangles
 
 
@@ -74,12 +172,16 @@ def main(argv):
     ap.add_argument("--stubs", help="directory of the generated topovox/v1/*_pb2*.py")
     ap.add_argument("-o", "--output", required=True, help="an .ijk file")
     args = ap.parse_args(argv)
+    try:
+        positions, triangles = load_off(args.mesh)
+    except OffError as e:  # bad input: exit 2, as the C++ client
+        print(f"topovox_client: {e}", file=sys.stderr)
+        return 2
     if args.stubs:
         sys.path.insert(0, args.stubs)
     import grpc  # noqa: E402 (after the stubs directory is known)
     from topovox.v1 import scene_pb2, voxelizer_pb2, voxelizer_pb2_grpc  # noqa: E402
 
-    positions, triangles = load_off(args.mesh)
     scene = scene_pb2.Scene()
     mesh = scene.meshes.add()
     mesh.name = args.mesh.rsplit("/", 1)[-1]
@@ -104,7 +206,7 @@ def main(argv):
         request.scene.CopyFrom(scene)
 
     header = None
-    lines = []
+    voxels = []
     open_tile = None
     summary = None
     try:
@@ -118,7 +220,7 @@ def main(argv):
                 if open_tile is not None and open_tile != tile:
                     raise RuntimeError("chunks of two tiles interleave")
                 open_tile = None if chunk.tile_done else tile
-                lines.extend(f"{i} {j} {k}\n" for i, j, k in decode_chunk(chunk))
+                voxels.extend(decode_chunk(chunk))
             elif kind == "summary":
                 summary = message.summary
     except grpc.RpcError as e:
@@ -127,15 +229,16 @@ def main(argv):
     if header is None or summary is None:
         print("topovox_client: the stream had no header or no summary", file=sys.stderr)
         return 4
-    if len(lines) != summary.voxels:
-        print(f"topovox_client: decoded {len(lines)} voxels, summary says {summary.voxels}",
+    if len(voxels) != summary.voxels:
+        print(f"topovox_client: decoded {len(voxels)} voxels, summary says {summary.voxels}",
               file=sys.stderr)
         return 4
+    voxels.sort(key=lambda v: (v[2], v[1], v[0]))  # the canonical order: k, then j, then i
     g = header.grid
     with open(args.output, "w", encoding="ascii") as out:
         out.write("# origin %.17g %.17g %.17g\n# voxel_size %.17g\n# dims %d %d %d\n" % (
             g.origin.x, g.origin.y, g.origin.z, g.voxel_size, g.dims[0], g.dims[1], g.dims[2]))
-        out.writelines(lines)
+        out.writelines(f"{i} {j} {k}\n" for i, j, k in voxels)
     print(f"topovox_client: {summary.voxels} voxels in {summary.bricks} bricks, grid "
           f"{g.dims[0]}x{g.dims[1]}x{g.dims[2]}, target {header.target}")
     return 0
