@@ -3,11 +3,14 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "support/run_cli.h"
 #include "support/scratch_dir.h"
@@ -105,6 +108,58 @@ TEST_F(Cli, OutputIsTheSameWithOneAndTwoThreads) {
               0);
     EXPECT_EQ(read_text(path("one.ijk")), read_text(path("two.ijk"))) << engine;
   }
+}
+
+// OpenVDB writes a random UUID (36 characters, the first xxxxxxxx-xxxx-... in the file) into every
+// file: blanked so that two .vdb files of the same voxels compare equal.
+std::string without_uuid(std::string vdb) {
+  for (size_t at = 0; at + 36 <= vdb.size(); ++at)
+    if (vdb[at + 8] == '-' && vdb[at + 13] == '-' && vdb[at + 18] == '-' && vdb[at + 23] == '-' &&
+        std::all_of(vdb.begin() + long(at), vdb.begin() + long(at) + 8, ::isxdigit)) {
+      vdb.replace(at, 36, 36, 'U');
+      break;
+    }
+  return vdb;
+}
+
+// Every voxel format lists the voxels in an order of their own (.ijk and .ply: sorted by k, then
+// j, then i), never the tiles': the bytes do not depend on --tile or --threads.
+TEST_F(Cli, EveryVoxelFormatIsTheSameWhateverTheTileSizeAndThreadCount) {
+  const std::vector<std::string> exts = {".ijk", ".ply", ".binvox", ".vox", ".vdb"};
+  std::vector<std::string> first;
+  for (const char* tile : {"8", "32", "128"})
+    for (const char* threads : {"1", "2"}) {
+      std::string outs;
+      for (const std::string& ext : exts) outs += " -o " + path("out" + ext);
+      const CliRun r = topovox("voxelize " + bunny() + " -r 90 --quiet --tile " + tile +
+                               " --threads " + threads + outs);
+      ASSERT_EQ(r.code, 0) << r.output;
+      std::vector<std::string> files;
+      for (const std::string& ext : exts)
+        files.push_back(ext == ".vdb" ? without_uuid(read_text(path("out" + ext)))
+                                      : read_text(path("out" + ext)));
+      if (first.empty()) first = files;
+      for (size_t f = 0; f < exts.size(); ++f)
+        EXPECT_TRUE(files[f] == first[f])
+            << exts[f] << " differs with --tile " << tile << " --threads " << threads;
+    }
+  ASSERT_GT(first[0].size(), 1000u);
+}
+
+// A binary PLY whose header claims 900 million vertices and faces in a few bytes is refused from
+// its header, under the 2 GB address-space limit of topovox(): nothing the size of the claim is
+// allocated first.
+TEST_F(Cli, APlyHeaderThatLiesAboutCountsIsRefusedBeforeAllocating) {
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 900000000\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 900000000\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  ply += std::string(3 * 12 + 13, '\0');
+  const CliRun r = topovox("voxelize " + write("lie.ply", ply) + " -r 32 -o " + path("x.ijk"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("lie.ply: the header's 900000000 'vertex' elements"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("bad_alloc"), std::string::npos) << r.output;
 }
 
 TEST_F(Cli, RejectsANaNVertexNamingIt) {
