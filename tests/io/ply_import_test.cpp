@@ -79,7 +79,8 @@ std::string ply(Format f, const std::vector<Elem>& elems, const std::string& ext
       size_t v = 0;
       std::string line;
       for (const Prop& p : e.props) {
-        const size_t n = p.count.empty() ? 1 : size_t(item[v]);
+        // A negative length (a lie under test) is written as such, with no items after it.
+        const size_t n = p.count.empty() ? 1 : item[v] < 0 ? 0 : size_t(item[v]);
         if (!p.count.empty()) {
           if (f == Format::kAscii)
             line += std::to_string(int64_t(item[v])) + " ";
@@ -312,11 +313,12 @@ TEST(PlyImport, BinaryListsIndicesAndTruncationAreChecked) {
     e = load_error(write_text(dir.file("b.ply"), text));
     EXPECT_NE(e.find("the file ends inside its vertex_indices"), std::string::npos) << e;
     text = ply(f, {vertex, face("uchar", "int", {3, 0, 1, 2})});
-    text.resize(text.size() - 20);
+    text.resize(text.size() - 20);  // the counts no longer fit: refused from the header
     e = load_error(write_text(dir.file("b.ply"), text));
-    EXPECT_NE(e.find("element 'vertex' 2 (byte offset " + std::to_string(body + 24) +
-                     "): the file ends inside its y"),
-              std::string::npos)
+    EXPECT_NE(
+        e.find("the header's 3 'vertex' elements (at least 12 bytes each) do not fit in the 29 "
+               "bytes left"),
+        std::string::npos)
         << e;
     e = load_error(
         write_text(dir.file("b.ply"), ply(f, {vertex, face("uchar", "float", {3, 0, 1, 2})})));
@@ -350,7 +352,9 @@ TEST(PlyImport, MalformedHeadersNameTheLine) {
       {"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n"
        "0 0\n",
        "element 'vertex' has no scalar property 'z'"},
-      {"ply\nformat ascii 1.0\nelement face 0\nend_header\n", "no 'vertex' element"},
+      {"ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int "
+       "vertex_indices\nend_header\n",
+       "no 'vertex' element"},
       {"ply\nformat ascii 1.0\nbogus line\nend_header\n", "b.ply:3: PLY header: unknown header"},
   };
   for (const auto& b : bad) {
