@@ -11,10 +11,13 @@ find_package(nlohmann_json 3 CONFIG REQUIRED)  # JSON scenes and the JSON path i
 add_library(topovox_io STATIC
   src/import.cpp
   src/import_off.cpp
+  src/import_ply.cpp
   src/export.cpp
   src/export_binvox.cpp
   src/export_vox.cpp
   src/modules.cpp
+  src/output_file.cpp
+  src/voxel_order.cpp
   src/read_voxels.cpp
   src/scene_io.cpp
   src/scene_fields.cpp
@@ -23,6 +26,7 @@ add_library(topovox_io STATIC
   src/path_import.cpp
   src/path_data.cpp
   src/svg_import.cpp
+  src/json_document.cpp
   src/json_paths_import.cpp
   src/raster_export.cpp
 )
