@@ -12,8 +12,7 @@ rm -rf "$CORPUS"
 # Seeds that hit a bug not fixed yet go to findings/TARGET/ instead (not replayed by CTest; move
 # them into corpus/ once the fix has landed): the corpus must pass in every CI run.
 FINDINGS=$FUZZ/findings
-KNOWN_BUGS=(scene_json/bad-number-overflow.json paths_json/bad-number-overflow.json
-  mesh_ply/bad-binary-counts-lie.ply)
+KNOWN_BUGS=()
 destination() {  # TARGET NAME
   if [[ " ${KNOWN_BUGS[*]} " == *" $1/$2 "* ]]; then
     mkdir -p "$FINDINGS/$1" && echo "$FINDINGS/$1/$2"
