@@ -425,5 +425,70 @@ TEST(Analytic, BadParametersAreRejectedNamingTheField) {
   EXPECT_FALSE(validate(Scene{}).ok());
 }
 
+// A sphere of radius 1e160 or 1e-160 came out empty and was reported as a success: sizes past
+// [1e-100, 1e100] ([1e-60, 1e60] for the torus's quartic) are refused naming the field. Within
+// them the size does not matter: the same scene scaled by 2^300 or 2^-300 (2^180 for the torus;
+// exact in double), through its parameters or its transform,
+// gives the same voxels on a grid scaled alike.
+TEST(Analytic, HugeAndTinyPrimitivesVoxelizeLikeUnitOnesOrAreRefusedNamingTheField) {
+  for (const double far : {1e160, 1e-160}) {
+    Analytic s;
+    s.a = far;
+    EXPECT_NE(validate(s).message().find("a = "), std::string::npos) << far;
+    s.kind = Analytic::Kind::kTorus;  // a quartic: radii within [1e-60, 1e60]
+    s.a = far > 1 ? 1e70 : 1e-70;
+    s.b = s.a / 4;
+    EXPECT_NE(validate(s).message().find("outside [1e-60, 1e+60]"), std::string::npos)
+        << validate(s).message();
+    s = {};
+    s.transform = Affine::scaling({far, far, far});
+    const std::string m = validate(s).message();
+    EXPECT_TRUE(m.find("transform[0]") != std::string::npos ||
+                m.find("not invertible") != std::string::npos)
+        << m;
+  }
+  Grid unit;
+  unit.origin = {-2.1, -1.9, -1.7};  // Vec3d
+  unit.voxel_size = 0.13;
+  unit.dims = {32, 30, 28};
+  for (const Analytic::Kind kind :
+       {Analytic::Kind::kSphere, Analytic::Kind::kTorus, Analytic::Kind::kBox}) {
+    Analytic base;
+    base.kind = kind;
+    base.a = 1.5, base.b = 0.5, base.c = 1.1;
+    base.transform = Affine::translation({0.1, -0.2, 0.05});
+    Scene one;
+    one.analytic.push_back(base);
+    const auto expected =
+        test::voxelize_with(one, unit, Target::kCrosshair, EngineKind::kProjection).sorted_bricks();
+    ASSERT_FALSE(expected.empty());
+    const int scale = kind == Analytic::Kind::kTorus ? 180 : 300;  // within the kind's range
+    for (const int e : {scale, -scale}) {
+      const double k = std::ldexp(1.0, e);
+      Grid g = unit;
+      g.origin = {unit.origin.x * k, unit.origin.y * k, unit.origin.z * k};
+      g.voxel_size *= k;
+      Analytic by_size = base;  // the parameters scaled, the translation scaled
+      by_size.a *= k, by_size.b *= k, by_size.c *= k;
+      by_size.transform = Affine::translation({0.1 * k, -0.2 * k, 0.05 * k});
+      Analytic by_transform = base;  // unit parameters, the transform scales
+      by_transform.transform = Affine::translation({0.1 * k, -0.2 * k, 0.05 * k});
+      for (int a = 0; a < 3; ++a) by_transform.transform.m[size_t(5 * a)] = k;
+      for (const Analytic* ap : {&by_size, &by_transform}) {
+        const Analytic& a = *ap;
+        const char* how = ap == &by_size ? "parameters" : "transform";
+        ASSERT_TRUE(validate(a).ok()) << validate(a).message();
+        Scene scaled;
+        scaled.analytic.push_back(a);
+        for (const EngineKind engine : {EngineKind::kProjection, EngineKind::kEmbree})
+          EXPECT_TRUE(test::voxelize_with(scaled, g, Target::kCrosshair, engine).sorted_bricks() ==
+                      expected)
+              << analytic_kind_name(kind) << " scaled by 2^" << e << " through its " << how << " "
+              << engine_name(engine);
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace topovox

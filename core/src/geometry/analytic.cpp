@@ -3,6 +3,7 @@
 // the distance to the surface; their validation gate.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "topovox/scene.h"
@@ -463,6 +464,24 @@ std::optional<Analytic::Kind> parse_analytic_kind(std::string_view name) {
   return std::nullopt;
 }
 
+namespace {
+
+// The sizes an analytic primitive's parameters and transform may have: the intersection squares
+// lengths (the torus: fourth powers), so far past these a sphere of radius 1e160 or 1e-160 came out
+// empty (inf or 0 in double) and was reported as a success. Within them a scene scaled by a power
+// of two gives the same voxels (tests/core/analytic_test.cpp).
+constexpr double kMinAnalyticSize = 1e-100, kMaxAnalyticSize = 1e100;
+// The torus's quartic raises its radii to the fourth power.
+constexpr double kMinTorusSize = 1e-60, kMaxTorusSize = 1e60;
+
+std::string format_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+}  // namespace
+
 Status validate(const Analytic& s) {
   const std::string who = "analytic " + std::string(analytic_kind_name(s.kind)) +
                           (s.name.empty() ? std::string() : " '" + s.name + "'");
@@ -478,12 +497,24 @@ Status validate(const Analytic& s) {
     if (!std::isfinite(params[i].second) || !(params[i].second > 0))
       return bad(std::string(params[i].first) + " = " + std::to_string(params[i].second) +
                  " must be finite and positive");
+    const bool quartic = s.kind == Analytic::Kind::kTorus;
+    const double lo = quartic ? kMinTorusSize : kMinAnalyticSize,
+                 hi = quartic ? kMaxTorusSize : kMaxAnalyticSize;
+    if (!(params[i].second >= lo && params[i].second <= hi))
+      return bad(std::string(params[i].first) + " = " + format_number(params[i].second) +
+                 " is outside [" + format_number(lo) + ", " + format_number(hi) +
+                 "] (the intersection raises it to the power " + (quartic ? "4" : "2") +
+                 "; scale the scene)");
   }
   if (s.kind == Analytic::Kind::kTorus && !(s.b < s.a))
     return bad("b (tube radius) must be less than a (ring radius)");
-  for (size_t i = 0; i < s.transform.m.size(); ++i)
+  for (size_t i = 0; i < s.transform.m.size(); ++i) {
     if (!std::isfinite(s.transform.m[i]))
       return bad("transform[" + std::to_string(i) + "] is not finite");
+    if (std::fabs(s.transform.m[i]) > kMaxAnalyticSize)
+      return bad("transform[" + std::to_string(i) + "] = " + format_number(s.transform.m[i]) +
+                 " is beyond 1e100 in magnitude (scale the scene)");
+  }
   double inv[9], det;
   if (!invert(s.transform, inv, det)) return bad("transform is not invertible");
   return Status::Ok();
