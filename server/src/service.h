@@ -24,6 +24,7 @@
 #include "topovox/status.h"
 #include "topovox/v1/voxelizer.grpc.pb.h"
 #include "topovox/voxelize.h"
+#include "topovox/wire/scene.h"
 #include "upload_watch.h"
 
 namespace topovox::service {
@@ -36,6 +37,18 @@ inline double seconds_between(Clock::time_point a, Clock::time_point b) {
 
 inline Clock::duration seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+// The server's limits on converting a scene message (inline or uploaded) while the caller holds
+// `held_bytes` of the request; `cancel` stops the conversion.
+inline wire::SceneLimits scene_limits(const ServerConfig& cfg, uint64_t held_bytes,
+                                      const CancelToken* cancel) {
+  wire::SceneLimits limits;
+  limits.max_primitives = cfg.max_triangles;
+  limits.memory_budget = cfg.memory_budget;
+  limits.held_bytes = held_bytes;
+  limits.cancel = cancel;
+  return limits;
 }
 
 // A call's deadline: the client's, or the server's maximum job time after arrival if earlier.

@@ -122,13 +122,11 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
                                                 " bytes received in " + std::to_string(parts_) +
                                                 " parts are not a serialized topovox.v1.Scene"};
     if (!s.ok()) return s;
-    wire::SceneLimits limits;
-    limits.max_primitives = cfg.max_triangles;
-    limits.memory_budget = cfg.memory_budget;
-    limits.held_bytes = parsed_bytes;
-    limits.cancel = &token_;
     auto data = std::make_shared<wire::SceneData>();
-    if (Status v = wire::scene_from_proto(scene, limits, data.get()); !v.ok()) return v;
+    if (Status v =
+            wire::scene_from_proto(scene, scene_limits(cfg, parsed_bytes, &token_), data.get());
+        !v.ok())
+      return v;
     if (!service_->cache().put(id, data))
       return {StatusCode::kResourceExhausted,
               "scene: " + std::to_string(data->bytes) +

@@ -80,13 +80,10 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
     const ServerConfig& cfg = service.config();
     *job_bytes = 0;
     if (request_.has_scene()) {
-      wire::SceneLimits limits;
-      limits.max_primitives = cfg.max_triangles;
-      limits.memory_budget = cfg.memory_budget;
-      limits.held_bytes = request_bytes;
-      limits.cancel = &token;
       auto data = std::make_shared<wire::SceneData>();
-      if (Status s = wire::scene_from_proto(request_.scene(), limits, data.get()); !s.ok())
+      if (Status s = wire::scene_from_proto(request_.scene(),
+                                            scene_limits(cfg, request_bytes, &token), data.get());
+          !s.ok())
         return s;
       request_.clear_scene();  // the converted scene replaces it
       log.scene = "inline";
