@@ -357,8 +357,8 @@ TEST_F(Service, ExpiredDeadlineStopsTheEngineWithinASecond) {
   service::JobRecord job;
   Clock::time_point deadline;
   for (double seconds = 0.4; seconds < 60; seconds *= 2) {
-    deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                  std::chrono::duration<double>(seconds));
+    deadline = Clock::now() +
+               std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
     const test::RemoteResult r = test::voxelize_remote(*stub_, long_request(bunny), seconds);
     EXPECT_EQ(r.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
     job = wait_for_job_end(*server_, 60);

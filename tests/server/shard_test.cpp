@@ -141,10 +141,9 @@ TEST_F(ShardsWithAVictim, AServerKilledMidStreamLosesNoVoxelsAndAddsNone) {
                     flags = " --resolution 400 --tile 16 -o ";
   const CmdRun local = cli("voxelize " + mesh + flags + path("local.ijk"));
   ASSERT_EQ(local.code, 0) << local.output;
-  const CmdRun remote =
-      run_and_attack(" voxelize " + mesh + flags + path("remote.ijk") + " --server " +
-                         list_through_relay() + " --shards 3",
-                     [&] { servers_[1]->signal(SIGKILL); });
+  const CmdRun remote = run_and_attack(" voxelize " + mesh + flags + path("remote.ijk") +
+                                           " --server " + list_through_relay() + " --shards 3",
+                                       [&] { servers_[1]->signal(SIGKILL); });
   ASSERT_EQ(remote.code, 0) << remote.output;
   EXPECT_TRUE(read_text(path("remote.ijk")) == read_text(path("local.ijk")));
   EXPECT_NE(remote.output.find("retrying elsewhere"), std::string::npos) << remote.output;
@@ -169,9 +168,9 @@ TEST_F(ShardsWithAVictim, AServerStoppedMidStreamIsGivenUpAndItsRegionRetriedEls
       << remote.output;
   EXPECT_NE(remote.output.find("retrying elsewhere"), std::string::npos) << remote.output;
   // The other servers still serve.
-  const CmdRun after = cli("voxelize " + mesh + " --resolution 40 -o " + path("after.ijk") +
-                           " --server " + servers_[0]->address() + "," + servers_[2]->address() +
-                           " --shards 2");
+  const CmdRun after =
+      cli("voxelize " + mesh + " --resolution 40 -o " + path("after.ijk") + " --server " +
+          servers_[0]->address() + "," + servers_[2]->address() + " --shards 2");
   EXPECT_EQ(after.code, 0) << after.output;
   servers_[1]->signal(SIGCONT);
 }

@@ -64,7 +64,7 @@ struct ServiceStats {
   uint64_t refused_jobs = 0;  // RESOURCE_EXHAUSTED at admission
   uint64_t cached_scenes = 0;
   uint64_t cached_bytes = 0;
-  uint64_t upload_bytes = 0;  // received by uploads in progress (bounded by cache_bytes)
+  uint64_t upload_bytes = 0;      // received by uploads in progress (bounded by cache_bytes)
   std::vector<JobRecord> recent;  // the last 256 jobs, oldest first
 };
 
