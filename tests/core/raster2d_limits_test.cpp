@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "support/segment_points.h"
+#include "support/voxelize_helpers.h"
 #include "topovox/raster2d.h"
 
 namespace topovox::raster2d {
@@ -574,7 +575,10 @@ TEST(Raster2DLimits, TheEstimateBoundsWhatTheCallAllocates) {
   RasterOptions o;
   o.path_index = true;
   const int64_t growth = peak_growth_mib([&] { rasterize(big, o); });
-  EXPECT_LE(uint64_t(growth), (estimate_memory(big, o).total() >> 20) + 8);
+  // Under AddressSanitizer the resident size also holds its shadow memory and freed-memory
+  // quarantine (about 7% more here), which the estimate rightly does not count.
+  const uint64_t slack = test::kSanitizedBuild ? (estimate_memory(big, o).total() >> 22) : 0;
+  EXPECT_LE(uint64_t(growth), (estimate_memory(big, o).total() >> 20) + 8 + slack);
 }
 
 }  // namespace
