@@ -468,14 +468,7 @@ TEST(Curves, MixedDimensionSceneStreamsItsTilesAsTheyFinish) {
 
   // The sink stops the job at its first tile: the tiles already in flight (at most 2 * threads)
   // may still arrive, the others are never computed.
-  struct CancellingSink final : VoxelSink {
-    CancelToken token;
-    size_t received = 0;
-    void consume(TileBricks&&) override {
-      ++received;
-      token.cancel();
-    }
-  } cancelling;
+  test::CancelAtFirstTileSink cancelling;
   o.progress = nullptr;
   o.cancel = &cancelling.token;
   try {

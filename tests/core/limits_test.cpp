@@ -161,15 +161,7 @@ TEST(Cancellation, CancelledJobStopsInEveryEngineSetup) {
 TEST(Cancellation, EmbreeJobWithAFarVertexStopsAtCancellation) {
   Mesh m = test::make_sphere(20, {32, 32, 32}, 24, 12);
   m.positions[0] = 1e12f;
-  struct CancellingSink final : VoxelSink {
-    CancelToken token;
-    size_t received = 0;
-    void consume(TileBricks&&) override {
-      ++received;
-      token.cancel();
-    }
-    bool keeps_bricks() const override { return false; }
-  } sink;
+  test::CancelAtFirstTileSink sink;
   VoxelizeOptions o;
   o.engine = EngineKind::kEmbree;
   o.threads = 2;

@@ -21,14 +21,6 @@
 namespace topovox {
 namespace {
 
-service::ServerConfig test_config() {
-  service::ServerConfig c;
-  c.listen = "127.0.0.1:0";
-  c.engine_threads = 2;
-  c.log = false;
-  return c;
-}
-
 class Geometry : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -36,7 +28,7 @@ class Geometry : public ::testing::Test {
     test::write_text(dir_->file("tet.off"), test::kInstancedOff);
     scene_ = io::parse_scene(test::kMixedScene, dir_->path().string(), "mixed.json");
   }
-  void start(const service::ServerConfig& config = test_config()) {
+  void start(const service::ServerConfig& config = test::server_config()) {
     server_ = std::make_unique<service::Server>(config);
     stub_ = test::voxelizer_stub(server_->port());
   }
@@ -208,7 +200,7 @@ TEST_F(Geometry, InstancesArePlacedByTheServerAsTheJsonReaderDoes) {
   ASSERT_TRUE(r.status.ok()) << r.status.error_message();
   test::expect_same_result(local(json, 40, Target::kCrosshair), r.voxels, "instances");
   // Instanced copies count against the limit before they are made.
-  service::ServerConfig c = test_config();
+  service::ServerConfig c = test::server_config();
   c.max_triangles = 100;
   start(c);
   v1::Scene many = wire::scene_to_proto({tet});

@@ -22,14 +22,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using service::ServerConfig;
 
-ServerConfig test_config() {
-  ServerConfig c;
-  c.listen = "127.0.0.1:0";
-  c.engine_threads = 2;
-  c.log = false;
-  return c;
-}
-
 double seconds_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
@@ -102,7 +94,7 @@ class HostileClients : public ::testing::Test {
     server_ = std::make_unique<service::Server>(config);
     stub_ = test::voxelizer_stub(server_->port());
   }
-  void SetUp() override { start(test_config()); }
+  void SetUp() override { start(test::server_config()); }
   // A small request succeeds (the attack left the server serving, its slots free).
   void expect_still_serving() {
     v1::VoxelizeRequest r;
@@ -118,7 +110,7 @@ class HostileClients : public ::testing::Test {
 };
 
 TEST_F(HostileClients, AStreamNobodyReadsIsEndedAfterTheStallLimitAndFreesItsSlot) {
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.max_jobs = 1;
   c.max_stall_seconds = 1;
   start(c);
@@ -138,7 +130,7 @@ TEST_F(HostileClients, AStreamNobodyReadsIsEndedAfterTheStallLimitAndFreesItsSlo
 }
 
 TEST_F(HostileClients, ARasterResultNobodyReadsIsFreedAfterTheStallLimit) {
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.max_jobs = 1;
   c.max_stall_seconds = 1;
   start(c);
@@ -171,7 +163,7 @@ TEST_F(HostileClients, ARasterResultNobodyReadsIsFreedAfterTheStallLimit) {
 }
 
 TEST_F(HostileClients, AnUploadThatSendsNothingIsEndedAndItsBytesReleased) {
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.max_stall_seconds = 1;
   c.max_message_bytes = 64 << 10;
   c.cache_bytes = 150 << 10;  // also the bound of all uploads in progress together
@@ -197,7 +189,7 @@ TEST_F(HostileClients, AnUploadThatSendsNothingIsEndedAndItsBytesReleased) {
 }
 
 TEST_F(HostileClients, ParsingAnUploadWaitsForAJobSlot) {
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.max_jobs = 1;
   c.queue_wait_seconds = 0.2;
   start(c);
@@ -219,7 +211,7 @@ TEST_F(HostileClients, ParsingAnUploadWaitsForAJobSlot) {
 }
 
 TEST_F(HostileClients, RequestsThatGrowWhenParsedAreRefusedBeforeParsing) {
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.memory_budget = uint64_t(16) << 20;
   start(c);
   // Half a million empty transforms: 1 MB on the wire, some 35 MB as parsed messages.
@@ -245,7 +237,7 @@ TEST_F(HostileClients, RequestsThatGrowWhenParsedAreRefusedBeforeParsing) {
 }
 
 TEST_F(HostileClients, InstancedCopiesAreCountedAgainstTheBudgetAndLimitsBeforeExpanding) {
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.memory_budget = uint64_t(64) << 20;
   // A 20,000-vertex prototype placed 2,000 times: 40 M vertices, about 1.4 GB once placed in
   // lattice space, from a 300 KB request. Refused from the counts, at once.
@@ -276,7 +268,7 @@ TEST_F(HostileClients, InstancedCopiesAreCountedAgainstTheBudgetAndLimitsBeforeE
 }
 
 TEST_F(HostileClients, TheSceneCacheCountsWhatInstancedScenesHold) {
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.cache_bytes = 4 << 20;
   start(c);
   // Each scene: one box placed 20,000 times (~2.1 MB of transforms held by the server).
@@ -371,7 +363,7 @@ TEST_F(HostileClients, HugeClientStringsAreCutInErrorMessages) {
 }
 
 TEST_F(HostileClients, DrainStopsAStreamBlockedOnItsClientWithinASecondOfTheGrace) {
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.drain_seconds = 0.5;
   start(c);
   grpc::ClientContext ctx;
@@ -422,7 +414,7 @@ constexpr bool kRasterHasMemoryBudget = kHasMemoryBudget<raster2d::RasterOptions
 
 TEST_F(HostileClients, ARasterJobOverTheMemoryBudgetIsRefusedBeforeAllocating) {
   if (!kRasterHasMemoryBudget) GTEST_SKIP() << "raster2d has no RasterOptions::memory_budget yet";
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.memory_budget = uint64_t(256) << 20;
   start(c);
   raster2d::RasterInput in;

@@ -21,14 +21,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-service::ServerConfig test_config() {
-  service::ServerConfig c;
-  c.listen = "127.0.0.1:0";
-  c.engine_threads = 2;
-  c.log = false;
-  return c;
-}
-
 struct RasterRemote {
   grpc::Status status;
   v1::RasterizeHeader header;
@@ -74,7 +66,7 @@ const char* kPathsJson = R"({"paths": [
 
 class Raster : public ::testing::Test {
  protected:
-  void start(const service::ServerConfig& config = test_config()) {
+  void start(const service::ServerConfig& config = test::server_config()) {
     server_ = std::make_unique<service::Server>(config);
     stub_ = test::voxelizer_stub(server_->port());
   }
@@ -208,7 +200,7 @@ TEST_F(Raster, BadInputIsRefusedNamingTheFieldAndAbsurdSizesBeforeAllocating) {
     expect_still_serving();
   }
   // A server with a smaller pixel limit refuses what the default accepts.
-  service::ServerConfig cfg = test_config();
+  service::ServerConfig cfg = test::server_config();
   cfg.max_raster_pixels = 1000;
   start(cfg);
   const RasterRemote r = rasterize_remote(*stub_, good);

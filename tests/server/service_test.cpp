@@ -22,14 +22,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using service::ServerConfig;
 
-ServerConfig test_config() {
-  ServerConfig c;
-  c.listen = "127.0.0.1:0";
-  c.engine_threads = 2;
-  c.log = false;
-  return c;
-}
-
 v1::VoxelizeRequest request_for(const Mesh& mesh, int64_t resolution,
                                 const std::string& target = "crosshair") {
   v1::VoxelizeRequest r;
@@ -64,7 +56,7 @@ v1::VoxelizeRequest long_request(const Mesh& bunny) {
 
 class Service : public ::testing::Test {
  protected:
-  void start(const ServerConfig& config = test_config()) {
+  void start(const ServerConfig& config = test::server_config()) {
     server_ = std::make_unique<service::Server>(config);
     stub_ = test::voxelizer_stub(server_->port());
   }
@@ -275,7 +267,7 @@ TEST_F(Service, MalformedUploadBytesAndOversizedScenesAreRefused) {
   EXPECT_EQ(server_->stats().cached_scenes, 0u);
   expect_still_serving();
 
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.max_message_bytes = 64 << 10;
   c.max_scene_bytes = 200 << 10;
   c.max_triangles = 5000;
@@ -369,7 +361,7 @@ TEST_F(Service, ExpiredDeadlineStopsTheEngineWithinASecond) {
   EXPECT_LT(std::chrono::duration<double>(job.engine_stopped - deadline).count(), 1.0);
 
   // The server's own maximum job time applies when the client sets no deadline.
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.max_job_seconds = 0.3;
   start(c);
   const auto begun = Clock::now();
@@ -381,7 +373,7 @@ TEST_F(Service, ExpiredDeadlineStopsTheEngineWithinASecond) {
 }
 
 TEST_F(Service, SlowReaderPausesTheEngineWithBoundedServerMemory) {
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.default_chunk_bytes = 32 << 10;
   start(c);
   // A solid box filling a 640^3 grid: 512 k bricks, ~39 MB of chunks, far more than what
@@ -418,7 +410,7 @@ TEST_F(Service, SlowReaderPausesTheEngineWithBoundedServerMemory) {
 }
 
 TEST_F(Service, ThirtyTwoConcurrentClientsAllGetCorrectResults) {
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.max_jobs = 4;
   c.max_queued = 32;
   c.engine_threads = 1;
@@ -446,7 +438,7 @@ TEST_F(Service, ThirtyTwoConcurrentClientsAllGetCorrectResults) {
 }
 
 TEST_F(Service, JobsOverTheLimitAreRefusedQuicklyWithResourceExhausted) {
-  ServerConfig c = test_config();
+  ServerConfig c = test::server_config();
   c.max_jobs = 2;
   c.max_queued = 1;
   c.queue_wait_seconds = 0.2;

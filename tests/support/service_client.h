@@ -18,6 +18,16 @@
 
 namespace topovox::test {
 
+// The service tests' server: an ephemeral port on 127.0.0.1, 2 engine threads, no request log;
+// every other limit at its default (tests change the fields they exercise).
+inline service::ServerConfig server_config() {
+  service::ServerConfig c;
+  c.listen = "127.0.0.1:0";
+  c.engine_threads = 2;
+  c.log = false;
+  return c;
+}
+
 // A stub on a fresh connection (tests do not share HTTP/2 flow control); with `connect`, the
 // connection is made before it returns, so that calls measure the server, not the handshake.
 inline std::unique_ptr<v1::Voxelizer::Stub> voxelizer_stub(int port, bool connect = false) {

@@ -60,6 +60,18 @@ inline constexpr bool kSanitizedBuild = true;
 inline constexpr bool kSanitizedBuild = false;
 #endif
 
+// A sink that cancels its `token` at the first tile it receives and counts the tiles that still
+// arrive (those already in flight); keeps nothing. Give the job `&sink.token` as its cancel.
+struct CancelAtFirstTileSink final : VoxelSink {
+  CancelToken token;
+  size_t received = 0;
+  void consume(TileBricks&&) override {
+    ++received;
+    token.cancel();
+  }
+  bool keeps_bricks() const override { return false; }
+};
+
 // A scene of one part.
 Scene scene_of(const Curves& curves);
 
