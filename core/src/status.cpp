@@ -23,4 +23,8 @@ const char* status_code_name(StatusCode code) {
   return "UNKNOWN";
 }
 
+std::string mib_text(uint64_t bytes) {
+  return std::to_string((bytes >> 20) + ((bytes & ((uint64_t{1} << 20) - 1)) != 0)) + " MiB";
+}
+
 }  // namespace topovox

@@ -18,13 +18,6 @@ namespace {
 
 using Call = StreamingCall<v1::RasterizeResponse>;
 
-// The rasterizer's memory budget, once raster2d has one (RasterOptions::memory_budget): the
-// job's budget less what the job holds besides.
-template <class Options>
-void set_memory_budget(Options& options, uint64_t bytes) {
-  if constexpr (requires { options.memory_budget = bytes; }) options.memory_budget = bytes;
-}
-
 // Memory a result holds while it is streamed: its pixels and their path indices.
 uint64_t result_bytes(const raster2d::RasterResult& r) {
   return r.pixels.capacity() * sizeof(raster2d::Pixel) +
@@ -57,11 +50,12 @@ class RasterizeJob final : public StreamingJob<v1::RasterizeResponse> {
     limits.max_pixels = cfg.max_raster_pixels;
     limits.max_segments = cfg.max_raster_segments;
     limits.threads = cfg.engine_threads;
+    // The job's budget less the request it holds (the paths converted into job.input are about
+    // as large as their message).
+    limits.memory_budget = cfg.memory_budget - std::min(cfg.memory_budget, request_bytes);
     wire::RasterJob job;
     if (Status s = wire::raster_from_proto(request_, limits, &job); !s.ok()) return s;
     job.options.cancel = &call.token();
-    // The paths converted into job.input are about as large as their message.
-    set_memory_budget(job.options, cfg.memory_budget - std::min(cfg.memory_budget, request_bytes));
     call.token().check();  // a request that expired in the queue does no work
     const auto t0 = Clock::now();
     const raster2d::RasterResult result = raster2d::rasterize(job.input, job.options);

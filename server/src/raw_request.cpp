@@ -20,18 +20,9 @@ std::string RawRequest::peek_string(int field_number) const {
 }
 
 Status RawRequest::parse(uint64_t budget, google::protobuf::Message* out, uint64_t* parsed_bytes) {
-  Status status;
-  {
-    grpc::ProtoBufferReader reader(&bytes_);
-    status = wire::parsed_size_bound(*out->GetDescriptor(), reader, size_, parsed_bytes);
-  }
-  if (status.ok())
-    status = wire::check_parse_budget(*out->GetDescriptor(), *parsed_bytes, size_, budget,
-                                      "--memory-budget-mib");
-  if (status.ok()) {
-    grpc::ProtoBufferReader reader(&bytes_);
-    status = wire::parse_message(reader, out);
-  }
+  const Status status =
+      wire::parse_within_budget([this] { return grpc::ProtoBufferReader(&bytes_); }, size_, budget,
+                                "--memory-budget-mib", out, parsed_bytes);
   bytes_.Clear();
   return status;
 }

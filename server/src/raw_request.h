@@ -17,15 +17,14 @@ class RawRequest {
   // Takes the bytes over from gRPC's buffer (left empty), so that they can be freed once parsed.
   explicit RawRequest(const grpc::ByteBuffer* request);
 
-  size_t size() const { return size_; }
   // The request's string field `field_number` (e.g. its request_id) from its first fields, for
   // a call refused before parsing; "" when not there.
   std::string peek_string(int field_number) const;
   // Parses the bytes into `out` if the raw bytes and the parsed message fit in `budget` together
   // (kResourceExhausted naming --memory-budget-mib otherwise); kInvalidArgument for bytes that are
-  // not a valid message of its type. The raw bytes are freed either way. *parsed_bytes: the
-  // bound of the parsed message's memory.
-  Status parse(uint64_t budget, google::protobuf::Message* out, uint64_t* parsed_bytes);
+  // not a valid message of its type. The raw bytes are freed either way. *parsed_bytes
+  // (optional): the bound of the parsed message's memory.
+  Status parse(uint64_t budget, google::protobuf::Message* out, uint64_t* parsed_bytes = nullptr);
 
  private:
   grpc::ByteBuffer bytes_;

@@ -94,18 +94,13 @@ void VoxelizerService::register_job(uint64_t id, std::function<void()> stop) {
   while (records_.size() > 256) records_.pop_front();
 }
 
-void VoxelizerService::unregister_job(uint64_t id) {
-  unregister_stop(id);
-}
-
 grpc::ServerUnaryReactor* VoxelizerService::ListTargets(grpc::CallbackServerContext* context,
                                                         const grpc::ByteBuffer* request,
                                                         grpc::ByteBuffer* response) {
   // The request has no fields: anything but a few bytes of unknown ones is not one.
   constexpr uint64_t kListTargetsBudget = 64 << 10;
   v1::ListTargetsRequest parsed;
-  uint64_t parsed_bytes = 0;
-  const Status s = RawRequest(request).parse(kListTargetsBudget, &parsed, &parsed_bytes);
+  const Status s = RawRequest(request).parse(kListTargetsBudget, &parsed);
   v1::ListTargetsResponse out;
   if (s.ok())
     for (const TargetInfo& t : target_catalogue()) {

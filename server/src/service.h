@@ -139,7 +139,8 @@ class VoxelizerService final : public RawVoxelizerService {
   // update_job.
   void register_stop(uint64_t id, std::function<void()> stop);
   void unregister_stop(uint64_t id);
-  // Job records: a running job's, updated by its worker (a job is also registered to stop).
+  // Job records: a running job's, updated by its worker (a job is also registered to stop, under
+  // the same lock; unregister_stop ends that).
   void register_job(uint64_t id, std::function<void()> stop);
   template <class F>
   void update_job(uint64_t id, F&& f) {
@@ -150,7 +151,6 @@ class VoxelizerService final : public RawVoxelizerService {
         return;
       }
   }
-  void unregister_job(uint64_t id);
 
  private:
   ServerConfig config_;

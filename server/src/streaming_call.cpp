@@ -148,7 +148,7 @@ void StreamingCall<Response>::run() {
   const Clock::time_point job_returned = Clock::now();
   service_->slots().release();
   record_end(report.status, job_returned);
-  service_->unregister_job(id_);
+  service_->unregister_stop(id_);
   finish(wire::to_grpc(report.status), report.log_fields);
 }
 

@@ -69,9 +69,8 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
   // One received piece: a valid UploadSceneRequest within the scene's and the uploads' bounds.
   Status add_part() {
     v1::UploadSceneRequest piece;
-    uint64_t parsed = 0;
-    if (Status s = RawRequest(&part_).parse(service_->config().max_message_bytes * 2 + 4096, &piece,
-                                            &parsed);
+    if (Status s =
+            RawRequest(&part_).parse(service_->config().max_message_bytes * 2 + 4096, &piece);
         !s.ok())
       return s;
     const uint64_t part = piece.scene_part().size();
@@ -85,6 +84,7 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
               "(--cache-mib); retry later"};
     reserved_ += part;
     bytes_ += piece.scene_part();
+    received_ += part;
     ++parts_;
     return Status::Ok();
   }
@@ -108,12 +108,12 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
   // (with the parsed message held meanwhile), into the cache.
   Status parse_validate_cache() {
     const ServerConfig& cfg = service_->config();
-    const std::string id = wire::content_hash(bytes_);
     v1::Scene scene;
     uint64_t parsed_bytes = 0;
     Status s = wire::parse_within_budget(bytes_, cfg.memory_budget, "--memory-budget-mib", &scene,
                                          &parsed_bytes);
-    received_ = bytes_.size();
+    // The id only of bytes that are a scene (a refused upload costs no hash of up to 1 GiB).
+    const std::string id = s.ok() ? wire::content_hash(bytes_) : std::string();
     std::string().swap(bytes_);  // parsed (or refused): the raw bytes are not needed any more
     service_->release_upload(reserved_);
     reserved_ = 0;
@@ -139,7 +139,6 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
   void done(const grpc::Status& g) {
     service_->release_upload(reserved_);
     reserved_ = 0;
-    if (received_ == 0) received_ = bytes_.size();
     service_->log().line(request_line(
         "UploadScene", id_,
         "bytes=" + std::to_string(received_) + " parts=" + std::to_string(parts_) + " scene=" +

@@ -48,8 +48,6 @@ class TcpRelay {
 
   int port() const { return port_; }
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
-  // Bytes passed from the server to the clients so far.
-  uint64_t downstream_bytes() const { return downstream_.load(); }
   // Waits until at least `bytes` have passed to the clients; false after `timeout_s`.
   bool wait_downstream(uint64_t bytes, double timeout_s) {
     std::unique_lock lock(mutex_);

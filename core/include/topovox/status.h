@@ -2,6 +2,7 @@
 // field. Core code throws topovox::Error; each boundary (CLI, server) translates it once.
 #pragma once
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -19,6 +20,9 @@ enum class StatusCode {
 };
 
 const char* status_code_name(StatusCode code);
+
+// A size for messages: `bytes` in MiB, rounded up ("241 MiB").
+std::string mib_text(uint64_t bytes);
 
 // The result of a validation gate. Cheap to copy; ok() when code == kOk.
 class Status {

@@ -187,18 +187,15 @@ double seconds_between(std::chrono::steady_clock::time_point a,
   return std::chrono::duration<double>(b - a).count();
 }
 
-std::string mib(uint64_t bytes) {
-  return std::to_string((bytes + (uint64_t{1} << 20) - 1) >> 20) + " MiB";
-}
-
 void check_memory_budget(const RasterInput& input, const RasterOptions& options) {
   const RasterMemoryEstimate need = estimate_memory(input, options);
   if (need.total() <= options.memory_budget) return;
   throw Error(StatusCode::kResourceExhausted,
               "memory_budget: rasterizing " + std::to_string(input.width) + "x" +
-                  std::to_string(input.height) + " may need " + mib(need.total()) + " (image " +
-                  mib(need.image) + ", pixel list " + mib(need.pixels) + ", working " +
-                  mib(need.working) + "), over the budget of " + mib(options.memory_budget));
+                  std::to_string(input.height) + " may need " + mib_text(need.total()) +
+                  " (image " + mib_text(need.image) + ", pixel list " + mib_text(need.pixels) +
+                  ", working " + mib_text(need.working) + "), over the budget of " +
+                  mib_text(options.memory_budget));
 }
 
 }  // namespace

@@ -69,7 +69,7 @@ grpc::Status to_grpc(const Status& status) {
     }
   // Every message is bounded here, whatever client strings a core message may quote.
   if (status.message().size() <= kMaxStatusMessage) return {code, status.message()};
-  return {code, status.message().substr(0, kMaxStatusMessage) + "..."};
+  return {code, status.message().substr(0, kMaxStatusMessage - 3) + "..."};  // within the bound
 }
 
 StatusCode from_grpc(grpc::StatusCode code) {

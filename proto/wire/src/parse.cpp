@@ -174,10 +174,6 @@ class SizeScan {
   std::vector<std::pair<const Descriptor*, uint64_t>> object_sizes_;
 };
 
-std::string mib(uint64_t bytes) {
-  return std::to_string((bytes + (uint64_t{1} << 20) - 1) >> 20) + " MiB";
-}
-
 }  // namespace
 
 Status parsed_size_bound(const Descriptor& message_type,
@@ -200,9 +196,9 @@ Status check_parse_budget(const Descriptor& message_type, uint64_t bound, uint64
                           uint64_t budget, const char* budget_flag) {
   if (bound <= budget && held <= budget - bound) return Status::Ok();
   return {StatusCode::kResourceExhausted,
-          message_type.name() + ": parsing it takes up to " + mib(bound) +
-              (held > 0 ? " (besides " + mib(held) + " held)" : "") +
-              ", over the server's budget of " + mib(budget) + " (" + budget_flag + ")"};
+          message_type.name() + ": parsing it takes up to " + mib_text(bound) +
+              (held > 0 ? " (besides " + mib_text(held) + " held)" : "") +
+              ", over the server's budget of " + mib_text(budget) + " (" + budget_flag + ")"};
 }
 
 Status parse_message(google::protobuf::io::ZeroCopyInputStream& bytes, Message* out) {
@@ -214,18 +210,10 @@ Status parse_message(google::protobuf::io::ZeroCopyInputStream& bytes, Message* 
 
 Status parse_within_budget(std::string_view bytes, uint64_t budget, const char* budget_flag,
                            Message* out, uint64_t* parsed_bound) {
-  uint64_t bound = 0;
-  {
-    google::protobuf::io::ArrayInputStream in(bytes.data(),
-                                              int(std::min<size_t>(bytes.size(), INT32_MAX)));
-    if (Status s = parsed_size_bound(*out->GetDescriptor(), in, bytes.size(), &bound); !s.ok())
-      return s;
-  }
-  if (Status s = check_parse_budget(*out->GetDescriptor(), bound, 0, budget, budget_flag); !s.ok())
-    return s;
-  if (parsed_bound) *parsed_bound = bound;
-  google::protobuf::io::ArrayInputStream in(bytes.data(), int(bytes.size()));
-  return parse_message(in, out);
+  const int size = int(std::min<size_t>(bytes.size(), INT32_MAX));  // larger: refused by the bound
+  return parse_within_budget(
+      [&] { return google::protobuf::io::ArrayInputStream(bytes.data(), size); }, bytes.size(),
+      budget, budget_flag, out, parsed_bound);
 }
 
 std::string peek_string_field(google::protobuf::io::ZeroCopyInputStream& bytes, uint64_t size,

@@ -142,6 +142,7 @@ Status raster_from_proto(const v1::RasterizeRequest& request, const RasterLimits
   job.options.threads = limits.threads;
   job.options.max_image_pixels = limits.max_pixels;
   job.options.max_segments = limits.max_segments;
+  job.options.memory_budget = limits.memory_budget;
   job.options.path_index = request.options().path_index();
   if (request.options().has_seed()) job.options.foam_seed = request.options().seed();
   job.max_chunk_bytes = request.options().max_chunk_bytes();

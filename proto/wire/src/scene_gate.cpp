@@ -263,26 +263,24 @@ void count_bytes(const v1::Scene& scene, SceneCounts* counts) {
                     m.vertex_crease_weights_size()));
 }
 
-std::string mib(uint64_t bytes) {
-  return std::to_string((bytes + (uint64_t{1} << 20) - 1) >> 20) + " MiB";
-}
-
 // The job's memory while the gate runs (what the caller holds and the converted scene) and
 // while the engine places the instances (the scene and their copies), against the budget.
 Status check_memory(const SceneCounts& counts, const SceneLimits& limits) {
   const uint64_t budget = limits.memory_budget;
   if (limits.held_bytes + counts.converted_bytes > budget)
     return {StatusCode::kResourceExhausted,
-            "scene: converting it takes about " + mib(counts.converted_bytes) +
+            "scene: converting it takes about " + mib_text(counts.converted_bytes) +
                 (limits.held_bytes > 0
-                     ? " besides the " + mib(limits.held_bytes) + " of the parsed request"
+                     ? " besides the " + mib_text(limits.held_bytes) + " of the parsed request"
                      : "") +
-                ", over the per-job memory budget of " + mib(budget) + " (--memory-budget-mib)"};
+                ", over the per-job memory budget of " + mib_text(budget) +
+                " (--memory-budget-mib)"};
   if (counts.converted_bytes + counts.expanded_bytes > budget)
     return {StatusCode::kResourceExhausted,
             "scene.instances: placing the instanced copies takes about " +
-                mib(counts.expanded_bytes) + " besides the scene's " + mib(counts.converted_bytes) +
-                ", over the per-job memory budget of " + mib(budget) + " (--memory-budget-mib)"};
+                mib_text(counts.expanded_bytes) + " besides the scene's " +
+                mib_text(counts.converted_bytes) + ", over the per-job memory budget of " +
+                mib_text(budget) + " (--memory-budget-mib)"};
   return Status::Ok();
 }
 

@@ -34,8 +34,26 @@ Status check_parse_budget(const google::protobuf::Descriptor& message_type, uint
 Status parse_message(google::protobuf::io::ZeroCopyInputStream& bytes,
                      google::protobuf::Message* out);
 
-// The two steps on contiguous bytes: the bound against `budget` (see check_parse_budget), then
-// the parse. *parsed_bound (optional) receives the bound.
+// The two steps over the `size` bytes that `open()` streams (a fresh ZeroCopyInputStream per
+// call; it is called twice): the bound, with the raw bytes themselves counted as held, against
+// `budget` (see check_parse_budget), then the parse. *parsed_bound (optional) receives the bound.
+template <class OpenStream>
+Status parse_within_budget(OpenStream&& open, uint64_t size, uint64_t budget,
+                           const char* budget_flag, google::protobuf::Message* out,
+                           uint64_t* parsed_bound = nullptr) {
+  uint64_t bound = 0;
+  {
+    auto in = open();
+    if (Status s = parsed_size_bound(*out->GetDescriptor(), in, size, &bound); !s.ok()) return s;
+  }
+  if (Status s = check_parse_budget(*out->GetDescriptor(), bound, size, budget, budget_flag);
+      !s.ok())
+    return s;
+  if (parsed_bound) *parsed_bound = bound;
+  auto in = open();
+  return parse_message(in, out);
+}
+// The same on contiguous bytes.
 Status parse_within_budget(std::string_view bytes, uint64_t budget, const char* budget_flag,
                            google::protobuf::Message* out, uint64_t* parsed_bound = nullptr);
 

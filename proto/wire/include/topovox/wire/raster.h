@@ -15,6 +15,7 @@ struct RasterLimits {
   uint64_t max_pixels = raster2d::kDefaultMaxRasterPixels;  // width * height
   uint64_t max_segments = uint64_t{1} << 26;                // over all paths
   int threads = 0;
+  uint64_t memory_budget = raster2d::RasterOptions{}.memory_budget;  // the rasterizer's, bytes
 };
 
 struct RasterJob {
