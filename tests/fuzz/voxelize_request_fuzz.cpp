@@ -1,14 +1,18 @@
-// Fuzz target of the Voxelize call's path in the server: VoxelizeRequest bytes through the wire
-// gate (scene_from_proto, job_from_proto) with small limits, then voxelize() into a sink that
-// checks the stream's contract (tiles in order, bricks sorted, non-empty, inside the grid and the
-// region, totals as the stats say).
+// Fuzz target of the Voxelize call's path in the server: VoxelizeRequest bytes through the
+// bounded parse and the wire gates (scene_from_proto, job_from_proto) with small limits, then
+// voxelize() into a sink that checks the stream's contract (tiles in order, bricks sorted,
+// non-empty, inside the grid and the region, totals as the stats say).
 #include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
+
+#include <google/protobuf/io/zero_copy_stream_impl_lite.h>
 
 #include "fuzz_support.h"
 #include "topovox/wire/job.h"
+#include "topovox/wire/parse.h"
 #include "topovox/wire/scene.h"
 
 namespace {
@@ -87,15 +91,31 @@ class CheckingSink final : public topovox::VoxelSink {
   uint64_t voxels_ = 0, bricks_ = 0;
 };
 
-void voxelize_request(const topovox::v1::VoxelizeRequest& request) {
+// As the server's Voxelize job: the bytes parsed within the budget (their bound first), the
+// request id peeked as for a refused call's log line, the scene through the gate with its
+// memory limits and the token, the job through its gate, then the engine.
+void voxelize_request(std::string_view bytes) {
+  google::protobuf::io::ArrayInputStream peek(bytes.data(), int(bytes.size()));
+  (void)topovox::wire::peek_string_field(peek, bytes.size(),
+                                         topovox::v1::VoxelizeRequest::kRequestIdFieldNumber);
+  const topovox::wire::RequestLimits limits = small_limits();
+  topovox::v1::VoxelizeRequest request;
+  uint64_t request_bytes = 0;
+  topovox::throw_if_error(topovox::wire::parse_within_budget(
+      bytes, limits.memory_budget, "--memory-budget-mib", &request, &request_bytes));
   if (!request.has_scene()) return;  // by id: the scene cache's business, not the gates'
-  topovox::wire::SceneData scene;
-  topovox::throw_if_error(topovox::wire::scene_from_proto(request.scene(), kMaxPrimitives, &scene));
-  topovox::wire::JobSpec job;
-  topovox::throw_if_error(topovox::wire::job_from_proto(request, topovox::scene_bounds(scene.scene),
-                                                        small_limits(), &job));
   topovox::CancelToken token;
   topovox::fuzz::set_deadline_in(token, topovox::fuzz::kDeadlineSeconds);
+  topovox::wire::SceneLimits scene_limits;
+  scene_limits.max_primitives = kMaxPrimitives;
+  scene_limits.memory_budget = limits.memory_budget;
+  scene_limits.held_bytes = request_bytes;
+  scene_limits.cancel = &token;
+  topovox::wire::SceneData scene;
+  topovox::throw_if_error(topovox::wire::scene_from_proto(request.scene(), scene_limits, &scene));
+  topovox::wire::JobSpec job;
+  topovox::throw_if_error(
+      topovox::wire::job_from_proto(request, topovox::scene_bounds(scene.scene), limits, &job));
   job.options.cancel = &token;
   CheckingSink sink(job.region);
   sink.check_totals(topovox::voxelize(scene.scene, job.grid, job.options, sink));
@@ -104,8 +124,8 @@ void voxelize_request(const topovox::v1::VoxelizeRequest& request) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  topovox::v1::VoxelizeRequest request;
-  if (!request.ParseFromArray(data, int(size))) return 0;  // the server answers INVALID_ARGUMENT
-  topovox::fuzz::run_expecting_errors_only([&] { voxelize_request(request); });
+  topovox::fuzz::run_expecting_errors_only([&] {
+    voxelize_request({reinterpret_cast<const char*>(data), size});
+  });
   return 0;
 }
