@@ -116,10 +116,12 @@ class Marks {
       r += unsigned(std::popcount(row_bits(y, size_t(tx))));
     return r + unsigned(std::popcount(row_bits(y, size_t(x >> 3)) & ((1u << (x & 7)) - 1)));
   }
+  // The slot keeps the largest path that marks its pixel (slots start at 0, the first path: every
+  // listed pixel is marked by some path, so each slot ends as its last path).
   void set_path(uint64_t rank, uint32_t path) {
     std::atomic_ref<uint32_t> a(path_of_pixel_[rank]);
     uint32_t cur = a.load(std::memory_order_relaxed);
-    while (cur < path + 1 && !a.compare_exchange_weak(cur, path + 1, std::memory_order_relaxed)) {
+    while (cur < path && !a.compare_exchange_weak(cur, path, std::memory_order_relaxed)) {
     }
   }
   int w_, h_;

@@ -179,7 +179,6 @@ void index_paths(const RasterInput& input, const RasterOptions& options,
                                        result.path_of_pixel.data());
   mark_items(
       input, options, items, [&] { return view; }, arena);
-  for (uint32_t& p : result.path_of_pixel) --p;  // every listed pixel was marked: p >= 1
 }
 
 double seconds_between(std::chrono::steady_clock::time_point a,

@@ -111,9 +111,8 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
   rtcInitIntersectContext(&ctx.rtc);
   ctx.engine = this;
   ctx.out = &out;
-  ctx.prims = job.primitives;
   ctx.cancel = cancel;
-  NearIndex near(g_, job.primitives, job, near_index_slack());
+  NearIndex near(g_, job, near_index_slack());
   ctx.near = &near;
   if (target_ == Target::kFoam) {
     cast_foam(job, ctx, counters, cancel);

@@ -43,8 +43,7 @@ struct HitContext {
   const EmbreeEngine* engine = nullptr;
   const LineFamily* family = nullptr;
   TileGrid* out = nullptr;
-  std::span<const uint32_t> prims;  // the tile's primitives (owners of ties on mesh edges)
-  NearIndex* near = nullptr;        // the same, bucketed for the tie settlement's queries
+  NearIndex* near = nullptr;  // the tile's primitives, bucketed for the tie settlement's queries
   int64_t W0 = 0;
   int64_t ia[kPacket], ib[kPacket];
   double wstart[kPacket];         // w coordinate of each ray's origin
@@ -65,8 +64,12 @@ struct HitContext {
   // end), and the caster throws after the packet.
   const CancelToken* cancel = nullptr;
   bool stopped = false;
+  uint64_t next_poll = 0;  // `hits` grows by a packet's lanes at a time: a threshold, not a mask
   bool poll() {
-    if (cancel && !stopped && (hits & 255) == 0) stopped = cancel->stop_requested();
+    if (cancel && !stopped && hits >= next_poll) {
+      next_poll = hits + 256;
+      stopped = cancel->stop_requested();
+    }
     return stopped;
   }
 };
@@ -155,8 +158,10 @@ class EmbreeEngine final : public TileEngine {
   // Polls `cancel` (may be null) every few hundred candidates: once it fires, returns what it has.
   PieceRange owners_near(NearIndex& near, const double P[3], const double D[3], int64_t W0,
                          const double H[3], const CancelToken* cancel) const;
-  // The slack of owners_near's test, and what NearIndex grows bounds by to cover it.
-  double near_index_slack() const { return 2e-7 * (1 + g_.max_coordinate); }
+  // owners_near's test: a primitive is near H within kNearSlack * (1 + |H|) per axis; NearIndex
+  // grows bounds by twice that at the largest coordinate, so it covers the test everywhere.
+  static constexpr double kNearSlack = 1e-7;
+  double near_index_slack() const { return 2 * kNearSlack * (1 + g_.max_coordinate); }
 
   // A line exactly through a mesh vertex or along no more than a point of a mesh edge: the float
   // tracer may report none of the triangles there (Embree breaks such ties its own way, and a

@@ -35,7 +35,7 @@ void NearIndex::build() {
         for (int x = c.lo[0]; x <= c.hi[0]; ++x)
           f((size_t(z) * size_t(n_[1]) + size_t(y)) * size_t(n_[0]) + size_t(x));
   };
-  for (uint32_t q : prims_) {
+  for (uint32_t q : job_.primitives) {
     if (!g.is_mesh(q)) break;  // a tile's primitives ascend: the meshes come first
     double lo[3], hi[3];
     primitive_bounds(g, q, lo, hi);

@@ -4,7 +4,6 @@
 #pragma once
 
 #include <cstdint>
-#include <span>
 #include <vector>
 
 #include "pipeline/lattice.h"
@@ -14,13 +13,12 @@ namespace topovox::detail::embree {
 
 class NearIndex {
  public:
-  // The index of the mesh primitives of `prims` (meshes first, as in a tile; they must outlive
-  // the index) over the box of `job`, built on the first query: each primitive under every
+  // The index of the mesh primitives of `job` (meshes first, as in every tile; the job must
+  // outlive the index) over the job's box, built on the first query: each primitive under every
   // 4^3-voxel cell its bounds grown by `slack` meet; one that meets over 64 cells is a candidate
   // of every query instead.
-  NearIndex(const LatticeGeometry& g, std::span<const uint32_t> prims, const TileJob& job,
-            double slack)
-      : g_(g), prims_(prims), job_(job), slack_(slack) {}
+  NearIndex(const LatticeGeometry& g, const TileJob& job, double slack)
+      : g_(g), job_(job), slack_(slack) {}
   // Calls f(q) once for every mesh primitive q whose grown bounds may contain H (a superset of
   // those that do), in no particular order.
   template <class F>
@@ -39,7 +37,6 @@ class NearIndex {
   void build();
 
   const LatticeGeometry& g_;
-  std::span<const uint32_t> prims_;
   const TileJob& job_;
   double slack_;
   bool built_ = false;

@@ -169,7 +169,7 @@ PieceRange EmbreeEngine::owners_near(NearIndex& index, const double P[3], const 
     primitive_bounds(g_, q, lo, hi);
     bool near = true;
     for (int i = 0; i < 3; ++i) {
-      const double slack = 1e-7 * (1 + std::fabs(H[i]));
+      const double slack = kNearSlack * (1 + std::fabs(H[i]));
       near = near && H[i] >= lo[i] - slack && H[i] <= hi[i] + slack;
     }
     if (!near) return;

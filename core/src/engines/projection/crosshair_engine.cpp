@@ -103,6 +103,7 @@ class CrosshairTriangle {
       depth_window(w_row, gu, lo, hi);
       if (lo <= hi) {
         const int64_t a0 = int64_t(std::ceil(lo)), a1 = int64_t(std::floor(hi));
+        if (a1 >= a0) lines += uint64_t(a1 - a0 + 1);  // each pixel's arm along w
         for (int64_t a = a0; a <= a1; ++a) covered_pixel(a, b, e, w_row, edge_on_row);
       }
       end_pixel_arms(u, e, U0, U1, w_row, gu, edge_on_row, dir_u, b);
@@ -179,7 +180,6 @@ class CrosshairTriangle {
     const double vc = double(b) + 0.5;
     const double uc = double(a) + 0.5;
     const double wd = w_row + gu * uc;
-    ++lines;
     const int64_t kf = fast_floor(wd);
     const double frac = wd - double(kf);
     const double tol = tie_tolerance(wd);
@@ -240,8 +240,8 @@ class CrosshairTriangle {
     const double last = std::min(std::floor(wmax - 0.5 + slack), double(W1 - 1));
     if (!(first <= last)) return;
     const int64_t c0 = int64_t(first), c1 = int64_t(last);
+    lines += uint64_t(c1 - c0 + 1);
     for (int64_t c = c0; c <= c1; ++c) {
-      ++lines;
       double P[3];
       P[along] = 0, P[other] = double(cross) + 0.5, P[w] = double(c) + 0.5;
       // Where the arm line meets the plane, from the plane equation (exact on lattice input).
