@@ -71,9 +71,10 @@ struct Header {
   int64_t lines = 0;  // lines of the header
 };
 
-// The words of `line` (split at spaces and tabs).
-std::vector<std::string_view> words_of(std::string_view line) {
-  std::vector<std::string_view> words;
+// The words of `line` (split at spaces and tabs) into `words` (cleared first; its capacity is
+// kept, so a body of a million lines allocates once).
+void words_of(std::string_view line, std::vector<std::string_view>& words) {
+  words.clear();
   size_t at = 0;
   while (at < line.size()) {
     const size_t start = line.find_first_not_of(" \t\r", at);
@@ -82,7 +83,6 @@ std::vector<std::string_view> words_of(std::string_view line) {
     words.push_back(line.substr(start, stop - start));
     at = stop;
   }
-  return words;
 }
 
 template <class T>
@@ -105,7 +105,8 @@ class HeaderParser {
     bool format_seen = false;
     for (;;) {
       const std::string_view line = next_line();
-      const std::vector<std::string_view> w = words_of(line);
+      std::vector<std::string_view> w;
+      words_of(line, w);
       if (w.empty()) continue;
       if (w[0] == "end_header") break;
       if (w[0] == "comment" || w[0] == "obj_info") continue;
@@ -195,7 +196,7 @@ class AsciiBody {
     do {
       if (pos_ >= text_.size()) fail("the file ends before it");
       const size_t nl = std::min(text_.find('\n', pos_), text_.size());
-      words_ = words_of(text_.substr(pos_, nl - pos_));
+      words_of(text_.substr(pos_, nl - pos_), words_);
       pos_ = nl + 1;
       ++line_;
     } while (words_.empty());

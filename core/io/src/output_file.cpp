@@ -81,8 +81,8 @@ bool is_bad_path(int err) {
   }
 }
 
-}  // namespace
-
+// The error for an operation on `path` that failed with `err` (an errno value): its status code
+// as OutputFile documents, and a message naming the path and what to do.
 Error output_error(const std::string& path, const std::string& what, int err) {
   std::string message = path + ": " + what + ": " + std::strerror(err);
   if (err == ENOSPC || err == EDQUOT || err == EFBIG) {
@@ -91,6 +91,8 @@ Error output_error(const std::string& path, const std::string& what, int err) {
   }
   return Error(is_bad_path(err) ? StatusCode::kInvalidArgument : StatusCode::kInternal, message);
 }
+
+}  // namespace
 
 OutputFile::OutputFile(const std::string& path) : path_(path) {
   if (std::filesystem::path(path).filename().empty())

@@ -57,11 +57,9 @@ class SinkCursor {
   void seek(uint64_t position) { position_ = position; }
   uint64_t position() const { return position_; }
   uint64_t size() const { return sink_.size(); }
-  bool failed() const { return bool(error_); }
   void rethrow_if_failed() const {
     if (error_) std::rethrow_exception(error_);
   }
-  FileSink& sink() const { return sink_; }
 
  private:
   FileSink& sink_;
@@ -103,8 +101,6 @@ class OutputFile final : public FileSink {
   size_t read_at(void* data, size_t size, uint64_t offset) override;
   uint64_t size() const override { return end_ + used_; }
   const std::string& path() const override { return path_; }
-  // The temporary being written ("" when the destination is written directly).
-  const std::string& temporary_path() const { return temporary_; }
 
   static constexpr size_t kBufferSize = size_t{1} << 20;
 
@@ -119,9 +115,5 @@ class OutputFile final : public FileSink {
   size_t used_ = 0;   // bytes in buffer_, to be written at end_
   uint64_t end_ = 0;  // bytes written to the file so far
 };
-
-// The error for an operation on `path` that failed with `err` (an errno value): its status code
-// as OutputFile documents, and a message naming the path and what to do.
-Error output_error(const std::string& path, const std::string& what, int err);
 
 }  // namespace topovox::io::detail

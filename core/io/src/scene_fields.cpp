@@ -60,15 +60,9 @@ uint32_t Fields::index(const json& j, const std::string& where) const {
   return j.get<uint32_t>();
 }
 
-std::array<float, 3> Fields::floats3(const Vec3d& v, const std::string& where) const {
-  std::array<float, 3> out{};
-  for (int c = 0; c < 3; ++c) {
-    if (!(std::fabs(v[c]) <= double(std::numeric_limits<float>::max())))
-      fail(where, "is out of range (" + std::to_string(v.x) + ", " + std::to_string(v.y) + ", " +
-                      std::to_string(v.z) + ")");
-    out[size_t(c)] = float(v[c]);
-  }
-  return out;
+void Fields::out_of_float_range(const Vec3d& v, const std::string& where) const {
+  fail(where, "is out of range (" + std::to_string(v.x) + ", " + std::to_string(v.y) + ", " +
+                  std::to_string(v.z) + ")");
 }
 
 const Affine& Fields::finite(const Affine& a, const std::string& where) const {

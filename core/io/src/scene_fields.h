@@ -6,9 +6,12 @@
 #include <nlohmann/json.hpp>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "topovox/scene.h"
@@ -41,7 +44,20 @@ class Fields {
   uint32_t index(const json& j, const std::string& where) const;
   Vec3d vec3(const json& j, const std::string& where) const;
   // A computed point stored as floats (a transformed vertex): each coordinate finite as a float.
-  std::array<float, 3> floats3(const Vec3d& v, const std::string& where) const;
+  // `where` names it: a string, or a callable that makes the string (only if the point is
+  // refused: a transform's loop over a mesh's vertices builds no message per vertex).
+  template <class Where>
+  std::array<float, 3> floats3(const Vec3d& v, const Where& where) const {
+    for (int c = 0; c < 3; ++c)
+      if (!(std::fabs(v[c]) <= double(std::numeric_limits<float>::max()))) {
+        if constexpr (std::is_invocable_v<const Where&>)
+          out_of_float_range(v, where());
+        else
+          out_of_float_range(v, where);
+      }
+    return {float(v.x), float(v.y), float(v.z)};
+  }
+  [[noreturn]] void out_of_float_range(const Vec3d& v, const std::string& where) const;
   // A computed transform (a composition of the scene's): every entry finite.
   const Affine& finite(const Affine& a, const std::string& where) const;
   // "transform": 12 numbers (row-major 3x4), or {"translate", "rotate" (degrees about x, then y,

@@ -113,8 +113,9 @@ size_t read_mesh(const Fields& f, const GeometryEntry& e, Scene& scene) {
   if (e.g.contains("transform")) {  // one placement: transformed in place
     const Affine a = f.transform(e.g["transform"], e.where + ".transform");
     for (size_t v = 0; v < mesh.vertex_count(); ++v) {
-      const std::array<float, 3> w = f.floats3(
-          a.apply(mesh.vertex(v)), e.where + ".transform: it takes vertex " + std::to_string(v));
+      const std::array<float, 3> w = f.floats3(a.apply(mesh.vertex(v)), [&] {
+        return e.where + ".transform: it takes vertex " + std::to_string(v);
+      });
       std::copy(w.begin(), w.end(), mesh.positions.begin() + long(3 * v));
     }
   }
@@ -199,7 +200,7 @@ void read_subdivision(const Fields& f, const GeometryEntry& e, Scene& scene) {
     for (size_t v = 0; v < m.vertex_count(); ++v) {
       const std::array<float, 3> w =
           f.floats3(a.apply({m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]}),
-                    e.where + ".transform: it takes vertex " + std::to_string(v));
+                    [&] { return e.where + ".transform: it takes vertex " + std::to_string(v); });
       std::copy(w.begin(), w.end(), m.positions.begin() + long(3 * v));
     }
   }
