@@ -1,5 +1,6 @@
 # topovox::core: the engine (Embree 3 + oneTBB only) and topovox::io (Assimp import, exporters).
 add_library(topovox_core STATIC
+  src/attributes.cpp
   src/status.cpp
   src/parse.cpp
   src/grid.cpp

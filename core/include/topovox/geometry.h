@@ -40,6 +40,13 @@ struct Mesh {
   std::vector<uint32_t> triangles;  // 3 per triangle, indices into the vertices
   std::vector<uint32_t> quads;      // 4 per quad, indices into the vertices
   Dimension dimension = Dimension::kAuto;
+  // Attributes (see attributes.h), all optional: texture coordinates (2 per vertex), linear RGBA
+  // vertex colours (4 per vertex), a material per primitive (triangles first, then quads; an index
+  // into Scene::materials) and the material of every primitive when face_materials is empty.
+  std::vector<float> uvs;
+  std::vector<float> colors;
+  std::vector<uint32_t> face_materials;
+  uint32_t material = 0;
 
   size_t vertex_count() const { return positions.size() / 3; }
   size_t triangle_count() const { return triangles.size() / 3; }
@@ -51,7 +58,9 @@ struct Mesh {
 
 // The validation gate for untrusted meshes: array lengths are multiples of 3/4, every coordinate
 // is finite, every index is in range, the counts are within `max_primitives`, and there is at least
-// one primitive. The message names the mesh and the offending field and element.
+// one primitive; uvs, colors and face_materials are empty or of their exact size, uvs and colors
+// finite. The message names the mesh and the offending field and element. Material indices are
+// checked against the scene's materials by validate(Scene).
 Status validate(const Mesh& mesh, uint64_t max_primitives = uint64_t{1} << 32);
 
 // Bounds of the vertices that primitives reference (unreferenced vertices are ignored).

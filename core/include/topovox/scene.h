@@ -9,6 +9,7 @@
 #include <string_view>
 #include <vector>
 
+#include "topovox/attributes.h"
 #include "topovox/geometry.h"
 #include "topovox/status.h"
 
@@ -68,7 +69,8 @@ struct Analytic {
   Kind kind = Kind::kSphere;
   double a = 1, b = 1, c = 1;
   Affine transform;
-  std::string name;  // for messages
+  std::string name;       // for messages
+  uint32_t material = 0;  // index into Scene::materials
 };
 
 std::string_view analytic_kind_name(Analytic::Kind kind);
@@ -104,6 +106,8 @@ struct Curves {
   std::vector<uint32_t> segments;
   std::string name;
   Dimension dimension = Dimension::kAuto;
+  uint32_t material = 0;      // index into Scene::materials
+  std::vector<float> colors;  // optional: linear RGBA per control point (interpolated along t)
   size_t point_count() const { return points.size() / 4; }
 };
 
@@ -132,6 +136,7 @@ struct SubdivisionMesh {
   Boundary boundary = Boundary::kSmooth;
   float level_per_voxel = 1;
   std::string name;
+  uint32_t material = 0;  // index into Scene::materials
   size_t vertex_count() const { return positions.size() / 3; }
 };
 
@@ -144,6 +149,8 @@ Status validate(const SubdivisionMesh& mesh);
 struct Instance {
   uint32_t prototype = 0;
   Affine transform;
+  // Overrides the prototype's materials (every primitive of this placement), if set.
+  std::optional<uint32_t> material;
 };
 
 struct Scene {
@@ -156,11 +163,22 @@ struct Scene {
   // control points' radii (Embree round curves, Embree engine).
   std::vector<Curves> curves;
   std::vector<SubdivisionMesh> subdivision;
+  // What the material indices of the geometry name (attributes.h). Empty: every index must be 0
+  // and means the default material (label 0, white, untextured).
+  std::vector<Material> materials;
+  std::vector<uint32_t> primitive_materials;  // empty, or one per user primitive
   bool empty() const {
     return meshes.empty() && instances.empty() && analytic.empty() && primitives.empty() &&
            curves.empty() && subdivision.empty();
   }
 };
+
+// The scene's geometry order, which the geometry attribute (attributes.h) and messages use: the
+// meshes, then the instances, the analytic primitives, the user primitives, the curves and the
+// subdivision meshes, each in its vector's order. geometry_index(scene, kind, i) is the index of
+// the i-th geometry of that kind.
+enum class GeometryKind { kMesh, kInstance, kAnalytic, kUserPrimitive, kCurves, kSubdivision };
+uint32_t geometry_index(const Scene& scene, GeometryKind kind, size_t i);
 
 // The scene's meshes with every instance expanded into a transformed copy (for tools and checks
 // that take plain meshes, such as check_separation).

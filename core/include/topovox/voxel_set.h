@@ -8,6 +8,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "topovox/attributes.h"
 #include "topovox/grid.h"
 
 namespace topovox {
@@ -42,6 +43,7 @@ struct Brick {
 struct TileBricks {
   std::array<int32_t, 3> tile{};  // tile coordinate (units of tile_size voxels)
   std::vector<Brick> bricks;
+  TileAttributes attributes;  // empty unless the job asked for attributes (VoxelizeOptions)
 };
 
 // A whole result: the grid and the tiles in the engine's deterministic order (tiles by z, y, x).

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "topovox/attributes.h"
 #include "topovox/geometry.h"
 #include "topovox/grid.h"
 #include "topovox/scene.h"
@@ -75,6 +76,9 @@ struct VoxelizeOptions {
   // large openings still give wrong voxels. Closed meshes give the same answer either way except
   // where the shells intersect themselves.
   bool solid_vote = false;
+  // Attributes each set voxel carries (attributes.h), delivered in TileBricks::attributes. They
+  // never change which voxels are set. None by default: no attribute work at all.
+  AttributeSet attributes;
   // Bytes the call may hold: BVH, binning, tiles in flight and the output kept by the caller's
   // sink are estimated against it; over budget -> Error(kResourceExhausted), checked before the
   // allocation where the size is known up front and per tile for the output.

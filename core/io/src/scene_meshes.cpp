@@ -137,7 +137,7 @@ size_t read_instances(const Fields& f, const GeometryEntry& e, Scene& scene) {
   const size_t triangles = mesh.triangle_count() * xf.size();
   const uint32_t proto = uint32_t(scene.prototypes.size());
   scene.prototypes.push_back(std::move(mesh));
-  for (const Affine& a : xf) scene.instances.push_back({proto, a});
+  for (const Affine& a : xf) scene.instances.push_back({proto, a, std::nullopt});
   return triangles;
 }
 

@@ -335,7 +335,7 @@ Status meshes_from_proto(const v1::Scene& scene, const std::vector<char>& protot
       const std::string tw = where + ".transforms[" + std::to_string(k) + "]";
       std::optional<Affine> t;
       if (Status s = transform_from_proto(in.transforms(k), tw, &t); !s.ok()) return s;
-      out->instances.push_back({uint32_t(proto_index[in.mesh()]), t ? *t : Affine{}});
+      out->instances.push_back({uint32_t(proto_index[in.mesh()]), t ? *t : Affine{}, std::nullopt});
     }
   }
   return Status::Ok();

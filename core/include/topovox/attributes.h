@@ -1,0 +1,94 @@
+// What a voxel can carry beside its bit: colour, a material label, a normal and the primitive
+// that set it; the materials and textures they come from; their per-tile packed arrays.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace topovox {
+
+// Which attributes a job computes (--attributes color,material,normal,primitive). None by
+// default, and then the one-bit path does no attribute work at all.
+struct AttributeSet {
+  bool color = false;
+  bool material = false;
+  bool normal = false;
+  bool primitive = false;
+  bool any() const { return color || material || normal || primitive; }
+  bool operator==(const AttributeSet&) const = default;
+};
+
+// "color,material,normal,primitive" (any subset, any order, no repeats; "" or "none": none). The
+// message names the unknown or repeated word.
+std::optional<AttributeSet> parse_attributes(std::string_view text, std::string* error = nullptr);
+// The canonical text: the requested names in the order color, material, normal, primitive.
+std::string attributes_name(const AttributeSet& set);
+
+// No geometry or primitive (a voxel that no surface sets, e.g. an interior voxel with no
+// containing shell found).
+inline constexpr uint32_t kNoIndex = 0xFFFFFFFFu;
+
+// The values of one tile's set voxels: voxel n of the tile is the n-th set bit when its bricks
+// are walked in order (TileBricks::bricks), each brick's mask word by word (local z), each word
+// from bit 0 up (bit x + 8y). An array is empty unless its attribute was requested; otherwise it
+// holds one entry (three for normal) per set voxel.
+struct TileAttributes {
+  // sRGB-encoded RGBA8 packed as r | g << 8 | b << 16 | a << 24 (alpha linear).
+  std::vector<uint32_t> color;
+  std::vector<uint32_t> material;  // index into Scene::materials (0 when the scene has none)
+  std::vector<float> normal;       // xyz per voxel, unit length, world space; 0,0,0: none
+  // Which geometry (its index in the scene's geometry order, see scene.h geometry_index) and
+  // which primitive of it (triangles first, then quads, in the mesh's own order; 0 for an analytic
+  // or user primitive; the segment for curves; the face for a subdivision mesh).
+  std::vector<uint32_t> geometry;
+  std::vector<uint32_t> primitive;
+  bool empty() const {
+    return color.empty() && material.empty() && normal.empty() && geometry.empty() &&
+           primitive.empty();
+  }
+  uint64_t bytes() const {
+    return 4 *
+           (color.size() + material.size() + normal.size() + geometry.size() + primitive.size());
+  }
+};
+
+// A colour texture, sampled by the attribute pass from many threads at once (sample must be
+// thread-safe and must not throw). Implemented outside core (io/ decodes files with
+// OpenImageIO); a library user may supply their own.
+class Texture {
+ public:
+  virtual ~Texture() = default;
+  // Linear RGBA at texture coordinate (u, v) (v = 0 at the image's first row unless the
+  // implementation documents otherwise; wrap mode the texture's own), filtered over a footprint
+  // of (du, dv) texture units around it (0: the nearest texel's level-0 value, bilinear).
+  virtual std::array<float, 4> sample(float u, float v, float du, float dv) const = 0;
+  // Bytes it holds (counted against the job's memory budget).
+  virtual uint64_t bytes() const { return 0; }
+};
+
+// A material: the label a voxel carries (its index in Scene::materials) and what gives the
+// voxel's colour: base_color (linear RGBA) times the texture's value at the hit's UV, if any,
+// times the vertex colour, if the geometry has them.
+struct Material {
+  std::string name;                                   // for messages and output metadata
+  std::array<float, 4> base_color{1, 1, 1, 1};        // linear RGBA
+  std::shared_ptr<const Texture> base_color_texture;  // optional
+  // The UV transform applied before the lookup (glTF KHR_texture_transform): uv' = M (u, v, 1),
+  // M row-major 2x3; the identity by default.
+  std::array<float, 6> uv_transform{1, 0, 0, 0, 1, 0};
+  std::string texture_path;  // where the texture came from (messages, metadata); may be empty
+};
+
+// sRGB <-> linear for one channel in [0, 1] (the IEC 61966-2-1 curve), and RGBA8 packing of a
+// linear colour (sRGB-encoded rgb, linear alpha, clamped and rounded).
+float srgb_to_linear(float c);
+float linear_to_srgb(float c);
+uint32_t pack_rgba8(const std::array<float, 4>& linear_rgba);
+std::array<float, 4> unpack_rgba8(uint32_t rgba8);  // back to linear
+
+}  // namespace topovox
