@@ -16,6 +16,9 @@ endif()
 
 option(TOPOVOX_WERROR "Treat warnings as errors" OFF)
 option(TOPOVOX_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# ThreadSanitizer (clang), not with TOPOVOX_SANITIZE: scripts/tsan.sh builds the server tests
+# with it and runs them with the suppressions of tests/tsan.supp.
+option(TOPOVOX_TSAN "Build with ThreadSanitizer" OFF)
 option(TOPOVOX_BUILD_TESTS "Build the tests" ON)
 option(TOPOVOX_BUILD_BENCH "Build the benchmarks" ON)
 # OFF: core, io and the local CLI only, without gRPC, Protobuf or OpenSSL (no proto/, server/,

@@ -22,6 +22,16 @@ if(TOPOVOX_SANITIZE)
   # run their slowest sweeps on a slice and skip address-space limits that ASan's shadow breaks.
   target_compile_definitions(topovox_sanitize INTERFACE TOPOVOX_SANITIZED=1)
 endif()
+if(TOPOVOX_TSAN)
+  if(TOPOVOX_SANITIZE)
+    message(FATAL_ERROR "TOPOVOX_TSAN and TOPOVOX_SANITIZE exclude each other")
+  endif()
+  target_compile_options(topovox_sanitize INTERFACE -fsanitize=thread -fno-omit-frame-pointer -O1
+    $<IF:$<CXX_COMPILER_ID:Clang>,-gline-tables-only,-g1>)
+  target_link_options(topovox_sanitize INTERFACE -fsanitize=thread)
+  # The same test slices as under ASan (TSan is slower still).
+  target_compile_definitions(topovox_sanitize INTERFACE TOPOVOX_SANITIZED=1 TOPOVOX_TSAN=1)
+endif()
 
 # Test sources: -O1 in Release (see tests/CMakeLists.txt); other build types keep their flags.
 add_library(topovox_test_flags INTERFACE)
