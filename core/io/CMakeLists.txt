@@ -12,6 +12,8 @@ add_library(topovox_io STATIC
   src/import.cpp
   src/import_off.cpp
   src/import_ply.cpp
+  src/import_materials.cpp
+  src/texture.cpp
   src/export.cpp
   src/export_binvox.cpp
   src/export_vox.cpp
@@ -62,3 +64,5 @@ if(TOPOVOX_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   set_source_files_properties(src/export_vdb.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=alignment)
 endif()
 topovox_writer_module(image src/export_image.cpp PkgConfig::OIIO)
+# The texture decoder of mesh import shares the OpenImageIO module (texture_decode.h).
+target_sources(topovox_image PRIVATE src/texture_decode.cpp)

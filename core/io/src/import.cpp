@@ -3,15 +3,20 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <algorithm>
 #include <assimp/Importer.hpp>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <optional>
 #include <system_error>
 
 #include "export_formats.h"
+#include "import_materials.h"
 #include "import_off.h"
 #include "import_ply.h"
 #include "topovox/io/mesh_io.h"
+#include "topovox/io/texture_io.h"
 
 namespace topovox::io {
 
@@ -21,7 +26,53 @@ namespace {
   throw Error(StatusCode::kInvalidArgument, path + ": " + what);
 }
 
-Mesh load_with_assimp(const std::string& path, ImportStats& stats) {
+// UV channel 0 (v flipped: Assimp's v points up), colour set 0 and the material of each
+// triangle of every mesh, into `out` (sized for `vertices` and `triangles`); meshes without UVs
+// or colours get 0, 0 and opaque white where another mesh has them.
+void assimp_attributes(const aiScene& scene, uint64_t vertices, uint64_t triangles, Mesh& out) {
+  bool uvs = false, colors = false;
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    uvs = uvs || scene.mMeshes[m]->HasTextureCoords(0);
+    colors = colors || scene.mMeshes[m]->HasVertexColors(0);
+  }
+  if (uvs) out.uvs.assign(2 * vertices, 0.0f);
+  if (colors) out.colors.assign(4 * vertices, 1.0f);
+  out.face_materials.reserve(triangles);
+  size_t base = 0;
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    const aiMesh& mesh = *scene.mMeshes[m];
+    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+      if (uvs && mesh.HasTextureCoords(0)) {
+        out.uvs[2 * (base + v)] = mesh.mTextureCoords[0][v].x;
+        out.uvs[2 * (base + v) + 1] = 1.0f - mesh.mTextureCoords[0][v].y;
+      }
+      if (colors && mesh.HasVertexColors(0)) {
+        const aiColor4D& c = mesh.mColors[0][v];
+        std::copy(&c.r, &c.r + 4, out.colors.begin() + long(4 * (base + v)));
+      }
+    }
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f)
+      for (unsigned c = 2; c < mesh.mFaces[f].mNumIndices; ++c)
+        out.face_materials.push_back(mesh.mMaterialIndex);
+    base += mesh.mNumVertices;
+  }
+  // One material for every triangle: Mesh::material says it.
+  if (!out.face_materials.empty() &&
+      std::all_of(out.face_materials.begin(), out.face_materials.end(),
+                  [&](uint32_t k) { return k == out.face_materials[0]; })) {
+    out.material = out.face_materials[0];
+    out.face_materials.clear();
+  }
+}
+
+// Attributes: null for geometry only; else the mesh's attributes and the file's materials go
+// into it (textures through `cache` if not null).
+struct AssimpAttributes {
+  MeshImport* into = nullptr;
+  TextureCache* cache = nullptr;
+};
+
+Mesh load_with_assimp(const std::string& path, ImportStats& stats, AssimpAttributes attributes) {
   // Only the two steps we need: triangulation and baking the node transforms into the vertices.
   // No JoinIdenticalVertices (it dominates load time and the voxelizer does not need shared
   // vertices) and no FindInvalidData / ValidateDataStructure, which would hide or repair NaNs that
@@ -80,19 +131,57 @@ Mesh load_with_assimp(const std::string& path, ImportStats& stats) {
     }
     base += mesh->mNumVertices;
   }
+  if (attributes.into) {
+    assimp_attributes(*scene, vertices, triangles, out);
+    attributes.into->materials =
+        detail::assimp_materials(*scene, path, attributes.cache, attributes.into->warnings);
+  }
   stats.meshes = scene->mNumMeshes;
   stats.triangles = triangles;
   stats.skipped_primitives = skipped;
   return out;
 }
 
-}  // namespace
-
-Mesh load_mesh(const std::string& path, ImportStats* stats) {
+void check_file(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec))
     throw Error(StatusCode::kNotFound, path + ": no such file");
   if (std::filesystem::is_directory(path, ec)) invalid(path, "is a directory, not a mesh file");
+}
+
+void check_triangles(const std::string& path, const Mesh& mesh, const ImportStats& counted) {
+  if (mesh.triangles.empty())
+    invalid(path, "no triangles (" + std::to_string(counted.skipped_primitives) +
+                      " point/line primitives skipped)");
+}
+
+// The attributes the file gave, before validate(): finite texture coordinates and colours (a
+// NaN would otherwise reach the attribute pass), material indices within the file's materials.
+void check_attributes(const std::string& path, const MeshImport& in) {
+  const Mesh& m = in.mesh;
+  const auto finite = [&](const std::vector<float>& values, size_t per, const char* what) {
+    for (size_t i = 0; i < values.size(); ++i)
+      if (!std::isfinite(values[i]))
+        invalid(path, std::string("vertex ") + std::to_string(i / per) + " has a " + what +
+                          " that is not finite (" + std::to_string(values[i]) + ")");
+  };
+  finite(m.uvs, 2, "texture coordinate");
+  finite(m.colors, 4, "colour");
+  const size_t n = std::max<size_t>(1, in.materials.size());
+  for (size_t t = 0; t < m.face_materials.size(); ++t)
+    if (m.face_materials[t] >= n)
+      invalid(path, "triangle " + std::to_string(t) + " has material " +
+                        std::to_string(m.face_materials[t]) + ", not below the file's " +
+                        std::to_string(in.materials.size()) + " materials");
+  if (m.material >= n)
+    invalid(path, "material " + std::to_string(m.material) + " is not below the file's " +
+                      std::to_string(in.materials.size()) + " materials");
+}
+
+}  // namespace
+
+Mesh load_mesh(const std::string& path, ImportStats* stats) {
+  check_file(path);
 
   // OFF and PLY have their own strict readers: Assimp's OFF reader clamps bad face indices to the
   // last vertex, and its PLY reader trusts the header's counts (gigabytes allocated for a lying
@@ -101,13 +190,35 @@ Mesh load_mesh(const std::string& path, ImportStats* stats) {
   const std::string ext = detail::lower_extension(path);
   Mesh mesh = ext == ".off"   ? detail::read_off(path, counted)
               : ext == ".ply" ? detail::read_ply(path, counted)
-                              : load_with_assimp(path, counted);
-  if (mesh.triangles.empty())
-    invalid(path, "no triangles (" + std::to_string(counted.skipped_primitives) +
-                      " point/line primitives skipped)");
+                              : load_with_assimp(path, counted, {});
+  check_triangles(path, mesh, counted);
   if (Status s = validate(mesh); !s.ok()) throw Error(s.code(), path + ": " + s.message());
   if (stats) *stats = counted;
   return mesh;
+}
+
+MeshImport import_mesh(const std::string& path, const ImportOptions& options) {
+  check_file(path);
+  MeshImport out;
+  std::optional<TextureCache> own;
+  TextureCache* cache = options.texture_cache;
+  if (options.textures && !cache) cache = &own.emplace(options.texture_budget);
+  const std::string ext = detail::lower_extension(path);
+  if (ext == ".off") {
+    out.mesh = detail::read_off(path, out.stats);
+  } else if (ext == ".ply") {
+    detail::PlyAttributes attributes;
+    out.mesh = detail::read_ply(path, out.stats, &attributes);
+    out.materials.resize(attributes.materials);
+    for (uint32_t k = 0; k < attributes.materials; ++k)
+      out.materials[k].name = "material " + std::to_string(k);
+  } else {
+    out.mesh = load_with_assimp(path, out.stats, {&out, options.textures ? cache : nullptr});
+  }
+  check_triangles(path, out.mesh, out.stats);
+  check_attributes(path, out);
+  if (Status s = validate(out.mesh); !s.ok()) throw Error(s.code(), path + ": " + s.message());
+  return out;
 }
 
 }  // namespace topovox::io

@@ -3,6 +3,7 @@
 // byte order) that keeps the vertex coordinates and the face index lists and skips the rest.
 #include "import_ply.h"
 
+#include <algorithm>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "import_off.h"
+#include "topovox/attributes.h"
 
 namespace topovox::io::detail {
 
@@ -333,19 +335,65 @@ class BinaryBody {
   size_t item_start_ = 0;
 };
 
-// What the body pass keeps: the x, y, z of "vertex" and the index list of "face".
+// What the body pass keeps: the x, y, z of "vertex" and the index list of "face"; with the
+// attributes, the vertex colour and texture coordinate properties and the face's material.
+enum class Role : uint8_t { kSkip, kRed, kGreen, kBlue, kAlpha, kU, kV };
 struct Layout {
   const Element* vertex = nullptr;
   size_t xyz[3] = {0, 0, 0};
   const Element* face = nullptr;
   size_t indices = 0;
+  std::vector<Role> vertex_roles;  // per vertex property; empty without the attributes
+  bool colors = false, uvs = false;
+  std::optional<size_t> face_material;
 };
+
+constexpr uint32_t kMaxPlyMaterials = 65536;
+
+// The attribute properties of the vertex and face elements (scalars only; lists are skipped).
+void attribute_layout(const Element& e, Layout& l) {
+  static constexpr std::pair<std::string_view, Role> kNames[] = {
+      {"red", Role::kRed},     {"green", Role::kGreen}, {"blue", Role::kBlue},
+      {"alpha", Role::kAlpha}, {"s", Role::kU},         {"t", Role::kV},
+      {"u", Role::kU},         {"v", Role::kV},         {"texture_u", Role::kU},
+      {"texture_v", Role::kV}, {"texture_s", Role::kU}, {"texture_t", Role::kV}};
+  if (&e == l.vertex) {
+    l.vertex_roles.assign(e.properties.size(), Role::kSkip);
+    for (size_t p = 0; p < e.properties.size(); ++p)
+      for (const auto& [name, role] : kNames)
+        if (!e.properties[p].count && e.properties[p].name == name) l.vertex_roles[p] = role;
+    const auto has = [&](Role r) {
+      return std::find(l.vertex_roles.begin(), l.vertex_roles.end(), r) != l.vertex_roles.end();
+    };
+    l.colors = has(Role::kRed) && has(Role::kGreen) && has(Role::kBlue);
+    l.uvs = has(Role::kU) && has(Role::kV);
+    for (Role& r : l.vertex_roles)  // a lone "red" or "u" is no attribute
+      if ((!l.colors && r >= Role::kRed && r <= Role::kAlpha) || (!l.uvs && r >= Role::kU))
+        r = Role::kSkip;
+  } else if (&e == l.face) {
+    for (size_t p = 0; p < e.properties.size(); ++p) {
+      const Property& prop = e.properties[p];
+      if (!prop.count && is_integer(prop.type) &&
+          (prop.name == "material_index" || prop.name == "material"))
+        l.face_material = p;
+    }
+  }
+}
+
+// A colour channel as stored: integer types over their range (sRGB-encoded for red, green,
+// blue), float types as they are (linear).
+float channel(double value, Type t, bool alpha) {
+  constexpr double kMax[] = {127, 255, 32767, 65535, 2147483647.0, 4294967295.0};
+  if (!is_integer(t)) return float(value);
+  const float unit = float(std::clamp(value / kMax[size_t(t)], 0.0, 1.0));
+  return alpha ? unit : srgb_to_linear(unit);
+}
 
 [[noreturn]] void refuse(const std::string& path, const std::string& what) {
   throw Error(StatusCode::kInvalidArgument, path + ": " + what);
 }
 
-Layout layout_of(const std::string& path, const Header& h) {
+Layout layout_of(const std::string& path, const Header& h, bool attributes) {
   Layout l;
   for (const Element& e : h.elements) {
     const auto named = [&](std::string_view name) -> std::optional<size_t> {
@@ -374,6 +422,8 @@ Layout layout_of(const std::string& path, const Header& h) {
     }
   }
   if (!l.vertex) refuse(path, "no 'vertex' element");
+  if (attributes)
+    for (const Element& e : h.elements) attribute_layout(e, l);
   return l;
 }
 
@@ -396,9 +446,23 @@ void check_counts(const std::string& path, const Header& h, const Layout& l, siz
   }
 }
 
+// One vertex attribute value into the mesh's colours or texture coordinates.
+template <class Body>
+void read_vertex_attribute(Body& body, const Property& prop, Role role, uint64_t item, Mesh& mesh) {
+  const double v = body.real(prop.type, prop.name.c_str());
+  if (role == Role::kU || role == Role::kV) {
+    // v up in the file, down in topovox; a non-finite value is kept for import_mesh's message.
+    mesh.uvs[2 * size_t(item) + (role == Role::kV)] = role == Role::kV ? float(1.0 - v) : float(v);
+  } else {
+    const size_t c = size_t(role) - size_t(Role::kRed);
+    mesh.colors[4 * size_t(item) + c] = channel(v, prop.type, role == Role::kAlpha);
+  }
+}
+
 template <class Body>
 void read_body(Body& body, const Header& h, const Layout& l, Mesh& mesh, ImportStats& stats) {
   const uint64_t vertices = l.vertex->count;
+  uint32_t material = 0;  // the current face's (its material property may follow its indices)
   for (const Element& e : h.elements) {
     if (e.properties.empty()) continue;  // items of no bytes: nothing to read
     for (uint64_t item = 0; item < e.count; ++item) {
@@ -424,6 +488,12 @@ void read_body(Body& body, const Header& h, const Layout& l, Mesh& mesh, ImportS
             ++stats.skipped_primitives;
           else
             stats.triangles += size_t(n - 2);
+        } else if (&e == l.face && l.face_material && p == *l.face_material) {
+          const int64_t k = body.integer(prop.type, what);
+          if (k < 0 || k >= kMaxPlyMaterials)
+            body.fail(prop.name + " " + std::to_string(k) + " is not in [0, " +
+                      std::to_string(kMaxPlyMaterials - 1) + "]");
+          material = uint32_t(k);
         } else if (prop.count) {
           const int64_t n = body.integer(*prop.count, what);
           if (n < 0) body.fail("a negative length of list '" + prop.name + "'");
@@ -434,26 +504,32 @@ void read_body(Body& body, const Header& h, const Layout& l, Mesh& mesh, ImportS
             body.fail(prop.name + " " + std::to_string(v) + " is not a finite float");
           const size_t axis = p == l.xyz[0] ? 0 : p == l.xyz[1] ? 1 : 2;
           mesh.positions[3 * size_t(item) + axis] = float(v);
+        } else if (&e == l.vertex && !l.vertex_roles.empty() && l.vertex_roles[p] != Role::kSkip) {
+          read_vertex_attribute(body, prop, l.vertex_roles[p], item, mesh);
         } else {
           body.skip(prop.type, 1, what);
         }
       }
       body.end_item();
+      if (&e == l.face && l.face_material)
+        mesh.face_materials.resize(mesh.triangles.size() / 3, material);
     }
   }
 }
 
 }  // namespace
 
-Mesh read_ply(const std::string& path, ImportStats& stats) {
+Mesh read_ply(const std::string& path, ImportStats& stats, PlyAttributes* attributes) {
   const std::string text = read_whole_file(path);
   const Header header = HeaderParser(path, text).parse();
-  const Layout layout = layout_of(path, header);
+  const Layout layout = layout_of(path, header, attributes != nullptr);
   check_counts(path, header, layout, text.size());
 
   Mesh mesh;
   mesh.name = std::filesystem::path(path).filename().string();
   mesh.positions.resize(3 * size_t(layout.vertex->count));
+  if (layout.colors) mesh.colors.assign(4 * size_t(layout.vertex->count), 1.0f);
+  if (layout.uvs) mesh.uvs.assign(2 * size_t(layout.vertex->count), 0.0f);
   if (layout.face) {
     // Room for the triangles of faces of 3 indices, as many as the bytes left can hold.
     const Property& list = layout.face->properties[layout.indices];
@@ -470,6 +546,11 @@ Mesh read_ply(const std::string& path, ImportStats& stats) {
     read_body(body, header, layout, mesh, stats);
   }
   stats.meshes = 1;
+  if (attributes && layout.face_material) {
+    attributes->materials = 1;
+    for (uint32_t k : mesh.face_materials)
+      attributes->materials = std::max(attributes->materials, k + 1);
+  }
   return mesh;
 }
 

@@ -18,6 +18,15 @@ namespace topovox::io::detail {
 // declared type (one element per line, exactly its values). Throws Error(kInvalidArgument,
 // "<path>: ...") naming the element, the item and the line (ascii) or byte offset (binary). The
 // result is not yet validated (non-finite coordinates are kept for validate()).
-Mesh read_ply(const std::string& path, ImportStats& stats);
+//
+// With `attributes` (import_mesh), also the vertex colours (red, green, blue and optional alpha:
+// integer types sRGB-encoded over their range, float types linear), texture coordinates (s/t,
+// u/v, texture_u/texture_v or texture_s/texture_t; v up in the file, flipped to v down) and the
+// face's "material_index" (or "material") integer, below 65536, for each of its triangles;
+// attributes->materials is then one more than the largest index.
+struct PlyAttributes {
+  uint32_t materials = 0;
+};
+Mesh read_ply(const std::string& path, ImportStats& stats, PlyAttributes* attributes = nullptr);
 
 }  // namespace topovox::io::detail

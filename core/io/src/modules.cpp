@@ -1,7 +1,7 @@
-// Writers that live in modules loaded on first use. OpenImageIO drags in some 250 shared
-// libraries (~0.2 s of symbol binding at every process start) and OpenVDB's library alone is
-// ~27 MiB resident once loaded, so a run pays for them only when it writes a .png or a .vdb.
-// Search order: $TOPOVOX_MODULE_DIR, the build tree, the executable's directory, and
+// Writers (and the texture decoder) that live in modules loaded on first use. OpenImageIO drags in
+// some 250 shared libraries (~0.2 s of symbol binding at every process start) and OpenVDB's library
+// alone is ~27 MiB resident once loaded, so a run pays for them only when it writes a .png or a
+// .vdb. Search order: $TOPOVOX_MODULE_DIR, the build tree, the executable's directory, and
 // ../lib/topovox next to the executable (the installed layout).
 #include <dlfcn.h>
 #include <unistd.h>
@@ -13,6 +13,7 @@
 
 #include "export_formats.h"
 #include "image_module.h"
+#include "texture_decode.h"
 
 namespace topovox::io::detail {
 
@@ -111,6 +112,22 @@ void write_image(FileSink& out, const ImageBuffer& image) {
   static ModuleFunction<Fn> fn("libtopovox_image.so", TOPOVOX_IMAGE_MODULE_BUILD_PATH,
                                "topovox_image_write");
   fn.get(out.path())(out, image);
+}
+
+// A texture decode failure of any kind, the module's absence included, is the caller's warning.
+bool decode_texture(const EncodedImage& image, uint64_t max_texels, DecodedTexels& out,
+                    std::string& error) {
+  using Fn = bool (*)(const EncodedImage&, uint64_t, DecodedTexels&, std::string&);
+  static ModuleFunction<Fn> fn("libtopovox_image.so", TOPOVOX_IMAGE_MODULE_BUILD_PATH,
+                               "topovox_texture_decode");
+  Fn decode = nullptr;
+  try {
+    decode = fn.get(image.name);
+  } catch (const Error& e) {
+    error = e.what();
+    return false;
+  }
+  return decode(image, max_texels, out, error);
 }
 
 }  // namespace topovox::io::detail

@@ -2,7 +2,9 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
+#include "topovox/attributes.h"
 #include "topovox/geometry.h"
 
 namespace topovox::io {
@@ -21,5 +23,49 @@ struct ImportStats {
 // bad indices and trust PLY counts); everything else through Assimp. Thread-safe: each call has its
 // own importer.
 Mesh load_mesh(const std::string& path, ImportStats* stats = nullptr);
+
+class TextureCache;  // texture_io.h
+
+// What import_mesh reads beside the geometry.
+struct ImportOptions {
+  // Decode the materials' textures (through `textures` if given, else a cache of this call with
+  // `texture_budget` bytes). false: texture paths only (Material::texture_path).
+  bool textures = true;
+  TextureCache* texture_cache = nullptr;
+  uint64_t texture_budget = uint64_t{1} << 30;
+};
+
+// A mesh file with its attributes: mesh.uvs (v = 0 at the texture's top row, as glTF; Assimp's
+// and PLY's v-up coordinates are flipped), mesh.colors (linear RGBA), mesh.face_materials (one
+// per triangle, indices into `materials`; empty when the file has one material or none) and
+// mesh.material.
+struct MeshImport {
+  Mesh mesh;
+  // The file's materials, in its own order (index 0 first; the scene reader appends them to
+  // Scene::materials and offsets the indices). A file without materials has none.
+  std::vector<Material> materials;
+  // Not errors: a texture that is missing, broken or over the budget (its material keeps its base
+  // colour), each naming the file. The caller prints them.
+  std::vector<std::string> warnings;
+  ImportStats stats;
+};
+
+// load_mesh with the attributes:
+//  - Assimp (glTF2/glb, OBJ with mtllib/usemtl, Collada, ...): UV channel 0, vertex colour set 0,
+//    each mesh's material per triangle; per material its name, base colour (glTF's base colour
+//    factor, else the diffuse colour), the base colour or else diffuse texture (a path relative
+//    to the model file, Windows separators accepted; "*N" a glb's embedded texture N) and its
+//    UV transform (AI_MATKEY_UVTRANSFORM, converted to Material::uv_transform in our v-down
+//    coordinates).
+//  - PLY: vertex colours red, green, blue[, alpha] (integer types: sRGB-encoded over their
+//    type's range, e.g. uchar 0..255; float types: linear 0..1; alpha linear), texture
+//    coordinates (s, t / u, v / texture_u, texture_v / texture_s, texture_t; v up, flipped), and
+//    a face material index ("material_index" or "material", below 65536; one default material
+//    "material N" per index up to the largest).
+//  - OFF: geometry only.
+// Throws what load_mesh throws, and Error(kInvalidArgument) naming the file and the vertex for
+// non-finite texture coordinates or colours. Thread-safe as load_mesh (a shared texture cache
+// is itself thread-safe).
+MeshImport import_mesh(const std::string& path, const ImportOptions& options = {});
 
 }  // namespace topovox::io

@@ -1,0 +1,228 @@
+// make_texture and TextureCache (texture_io.h): the mip chain, the trilinear lookup with repeat
+// wrapping, and the per-job cache that decodes each image once within the texture budget.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <system_error>
+
+#include "texture_decode.h"
+#include "topovox/io/texture_io.h"
+#include "topovox/status.h"
+
+namespace topovox::io {
+
+namespace {
+
+struct Level {
+  int width = 0, height = 0;
+  std::vector<float> rgba;  // 4 per texel, rows top down
+  const float* texel(int x, int y) const {
+    return &rgba[4 * (size_t(y) * size_t(width) + size_t(x))];
+  }
+};
+
+// The source texels that output texel i of a halved axis of n texels averages: 2i and 2i + 1,
+// and 2i + 2 for the last output texel of an odd axis (so that no texel is dropped); all of them
+// for n == 1.
+struct Span {
+  int first, count;
+};
+Span halved_span(int i, int n, int out_n) {
+  if (n == 1) return {0, 1};
+  const int count = (i == out_n - 1 && n % 2 == 1) ? 3 : 2;
+  return {2 * i, count};
+}
+
+Level halve(const Level& in) {
+  Level out;
+  out.width = std::max(1, in.width / 2);
+  out.height = std::max(1, in.height / 2);
+  out.rgba.resize(4 * size_t(out.width) * size_t(out.height));
+  for (int y = 0; y < out.height; ++y) {
+    const Span sy = halved_span(y, in.height, out.height);
+    for (int x = 0; x < out.width; ++x) {
+      const Span sx = halved_span(x, in.width, out.width);
+      std::array<double, 4> sum{};
+      for (int j = sy.first; j < sy.first + sy.count; ++j)
+        for (int i = sx.first; i < sx.first + sx.count; ++i)
+          for (int c = 0; c < 4; ++c) sum[size_t(c)] += in.texel(i, j)[c];
+      float* o = &out.rgba[4 * (size_t(y) * size_t(out.width) + size_t(x))];
+      for (int c = 0; c < 4; ++c) o[c] = float(sum[size_t(c)] / (sx.count * sy.count));
+    }
+  }
+  return out;
+}
+
+class MipTexture final : public Texture {
+ public:
+  MipTexture(int width, int height, std::vector<float> rgba) {
+    levels_.push_back({width, height, std::move(rgba)});
+    while (levels_.back().width > 1 || levels_.back().height > 1)
+      levels_.push_back(halve(levels_.back()));
+    for (const Level& l : levels_) bytes_ += sizeof(float) * l.rgba.size();
+  }
+
+  std::array<float, 4> sample(float u, float v, float du, float dv) const override {
+    if (!std::isfinite(u) || !std::isfinite(v)) return average();
+    const Level& base = levels_.front();
+    const double footprint =
+        std::max(std::fabs(double(du)) * base.width, std::fabs(double(dv)) * base.height);
+    const double last = double(levels_.size() - 1);
+    // NaN footprints compare false: level 0.
+    const double lod = footprint > 1 ? std::min(std::log2(footprint), last) : 0.0;
+    const size_t lo = size_t(lod);
+    const double t = lod - double(lo);
+    std::array<double, 4> c = bilinear(levels_[lo], u, v);
+    if (t > 0 && lo + 1 < levels_.size()) {
+      const std::array<double, 4> d = bilinear(levels_[lo + 1], u, v);
+      for (size_t k = 0; k < 4; ++k) c[k] += t * (d[k] - c[k]);
+    }
+    return {float(c[0]), float(c[1]), float(c[2]), float(c[3])};
+  }
+
+  uint64_t bytes() const override { return bytes_; }
+
+ private:
+  std::array<float, 4> average() const {
+    const float* p = levels_.back().texel(0, 0);
+    return {p[0], p[1], p[2], p[3]};
+  }
+
+  // Repeat wrapping: the coordinate's fraction first (no integer overflow for huge u), then the
+  // neighbour texels modulo the size.
+  static std::array<double, 4> bilinear(const Level& l, float u, float v) {
+    const double x = (double(u) - std::floor(double(u))) * l.width - 0.5;
+    const double y = (double(v) - std::floor(double(v))) * l.height - 0.5;
+    const double fx = std::floor(x), fy = std::floor(y);
+    const double ax = x - fx, ay = y - fy;
+    const int x0 = (int(fx) + l.width) % l.width, y0 = (int(fy) + l.height) % l.height;
+    const int x1 = (x0 + 1) % l.width, y1 = (y0 + 1) % l.height;
+    std::array<double, 4> out{};
+    const float* p00 = l.texel(x0, y0);
+    const float* p10 = l.texel(x1, y0);
+    const float* p01 = l.texel(x0, y1);
+    const float* p11 = l.texel(x1, y1);
+    for (size_t c = 0; c < 4; ++c) {
+      const double top = p00[c] + ax * (p10[c] - p00[c]);
+      const double bottom = p01[c] + ax * (p11[c] - p01[c]);
+      out[c] = top + ay * (bottom - top);
+    }
+    return out;
+  }
+
+  std::vector<Level> levels_;
+  uint64_t bytes_ = 0;
+};
+
+// Enough room for a texture of `texels` level-0 texels, mip chain included (texture_bytes is
+// at most 16 * 4/3 * texels plus a few texels per level for the rounding).
+uint64_t texels_within(uint64_t bytes) {
+  return bytes / 22;
+}
+
+}  // namespace
+
+uint64_t texture_bytes(uint64_t width, uint64_t height) {
+  uint64_t total = 0;
+  for (;;) {
+    total += 16 * width * height;
+    if (width <= 1 && height <= 1) return total;
+    width = std::max<uint64_t>(1, width / 2);
+    height = std::max<uint64_t>(1, height / 2);
+  }
+}
+
+std::shared_ptr<const Texture> make_texture(int width, int height, std::vector<float> rgba) {
+  if (width < 1 || height < 1 || rgba.size() != 4 * size_t(width) * size_t(height))
+    throw Error(StatusCode::kInvalidArgument, "make_texture: " + std::to_string(rgba.size()) +
+                                                  " floats for a " + std::to_string(width) + " x " +
+                                                  std::to_string(height) + " RGBA texture");
+  return std::make_shared<MipTexture>(width, height, std::move(rgba));
+}
+
+struct TextureCache::Source {
+  std::string key;
+  detail::EncodedImage encoded;  // or, with raw set, width x height RGBA8 texels
+  const uint8_t* raw = nullptr;
+  uint32_t width = 0, height = 0;
+};
+
+std::shared_ptr<const Texture> TextureCache::file(const std::string& path,
+                                                  std::vector<std::string>& warnings) {
+  return load({path, {path, nullptr, 0}, nullptr, 0, 0}, warnings);
+}
+
+std::shared_ptr<const Texture> TextureCache::encoded(const std::string& key, const void* data,
+                                                     size_t size, const std::string& format,
+                                                     std::vector<std::string>& warnings) {
+  return load({key, {"embedded." + format, data, size}, nullptr, 0, 0}, warnings);
+}
+
+std::shared_ptr<const Texture> TextureCache::rgba8(const std::string& key, uint32_t width,
+                                                   uint32_t height, const uint8_t* texels,
+                                                   std::vector<std::string>& warnings) {
+  return load({key, {}, texels, width, height}, warnings);
+}
+
+uint64_t TextureCache::bytes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return bytes_;
+}
+
+namespace {
+
+// Raw sRGB RGBA8 texels into linear RGBA floats (the size already checked against the budget).
+bool decode_rgba8(const uint8_t* texels, uint32_t width, uint32_t height,
+                  detail::DecodedTexels& out, std::string& error) {
+  if (width == 0 || height == 0) {
+    error =
+        "the image has no pixels (" + std::to_string(width) + " x " + std::to_string(height) + ")";
+    return false;
+  }
+  std::array<float, 256> lut{};
+  for (int k = 0; k < 256; ++k) lut[size_t(k)] = srgb_to_linear(float(k) / 255.0f);
+  out.width = int(width);
+  out.height = int(height);
+  out.rgba.resize(4 * size_t(width) * size_t(height));
+  for (size_t i = 0; i < out.rgba.size(); ++i)
+    out.rgba[i] = i % 4 == 3 ? float(texels[i]) / 255.0f : lut[texels[i]];
+  return true;
+}
+
+}  // namespace
+
+std::shared_ptr<const Texture> TextureCache::load(const Source& source,
+                                                  std::vector<std::string>& warnings) {
+  // Held while decoding: a second request for the same image waits for the first, so that each
+  // image is decoded once.
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (auto it = loaded_.find(source.key); it != loaded_.end()) return it->second;
+  const auto refuse = [&](const std::string& why) -> std::shared_ptr<const Texture> {
+    warnings.push_back("texture " + source.key + ": " + why +
+                       "; the material's base colour is used");
+    loaded_[source.key] = nullptr;
+    return nullptr;
+  };
+  std::error_code ec;
+  if (!source.raw && !source.encoded.data && !std::filesystem::is_regular_file(source.key, ec))
+    return refuse("no such file");
+  const uint64_t left = budget_ - std::min(budget_, bytes_);
+  const uint64_t max_texels = texels_within(left);
+  detail::DecodedTexels texels;
+  std::string error;
+  if (source.raw) {
+    if (uint64_t(source.width) * source.height > max_texels)
+      return refuse("its " + std::to_string(source.width) + " x " + std::to_string(source.height) +
+                    " texels exceed the texture memory budget");
+    if (!decode_rgba8(source.raw, source.width, source.height, texels, error)) return refuse(error);
+  } else if (!detail::decode_texture(source.encoded, max_texels, texels, error)) {
+    return refuse(error);
+  }
+  auto texture = make_texture(texels.width, texels.height, std::move(texels.rgba));
+  bytes_ += texture->bytes();
+  loaded_[source.key] = texture;
+  return texture;
+}
+
+}  // namespace topovox::io
