@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -76,6 +77,12 @@ std::shared_ptr<const Texture> embedded(const aiTexture& tex, const std::string&
   return cache.rgba8(key, tex.mWidth, tex.mHeight, rgba.data(), warnings);
 }
 
+bool gltf_file(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".gltf" || ext == ".glb";
+}
+
 // The base colour (else diffuse) texture of `m`, its path and its UV transform.
 void read_texture(const aiScene& scene, const aiMaterial& m, const std::string& model_path,
                   TextureCache* cache, std::vector<std::string>& warnings, Material& out) {
@@ -84,8 +91,9 @@ void read_texture(const aiScene& scene, const aiMaterial& m, const std::string& 
     if (m.GetTextureCount(type) == 0 || m.GetTexture(type, 0, &written) != AI_SUCCESS) continue;
     aiUVTransform t;
     if (m.Get(AI_MATKEY_UVTRANSFORM(type, 0), t) == AI_SUCCESS)
-      out.uv_transform = uv_transform_from_assimp(t.mTranslation.x, t.mTranslation.y, t.mScaling.x,
-                                                  t.mScaling.y, t.mRotation);
+      out.uv_transform =
+          (gltf_file(model_path) ? uv_transform_from_gltf : uv_transform_from_assimp)(
+              t.mTranslation.x, t.mTranslation.y, t.mScaling.x, t.mScaling.y, t.mRotation);
     if (const aiTexture* tex = scene.GetEmbeddedTexture(written.C_Str())) {
       out.texture_path = model_path + written.C_Str();  // "model.glb*0"
       if (cache) out.base_color_texture = embedded(*tex, out.texture_path, *cache, warnings);
@@ -111,6 +119,20 @@ std::array<float, 6> uv_transform_from_assimp(float tx, float ty, float sx, floa
   const Mat3 flip_v{1, 0, 0, 0, -1, 1, 0, 0, 1};  // (u, v) -> (u, 1 - v), its own inverse
   const Mat3 m = multiply(flip_v, multiply(assimp, flip_v));
   return {float(m[0]), float(m[1]), float(m[2]), float(m[3]), float(m[4]), float(m[5])};
+}
+
+std::array<float, 6> uv_transform_from_gltf(float tx, float ty, float sx, float sy,
+                                            float rotation) {
+  // Assimp 5.2's glTF2 importer stores KHR_texture_transform's (offset, rotation, scale) as
+  // mScaling = scale, mRotation = -rotation, mTranslation.x = sx / 2 (1 - c + s) + offset.x and
+  // mTranslation.y = sy / 2 (s + c - 1) + 1 - sy - offset.y (c, s: cosine and sine of the
+  // rotation): a change of origin to its v-up space that TransformUVCoords' pivot at (0.5, 0.5)
+  // does not undo. Solved back for the extension's values, whose matrix T R S is then ours as it
+  // is (glTF's UV space is topovox's).
+  const double r = -double(rotation), c = std::cos(r), s = std::sin(r);
+  const double ox = double(tx) - 0.5 * sx * (1 - c + s);
+  const double oy = 0.5 * sy * (s + c - 1) + 1 - sy - double(ty);
+  return {float(c * sx), float(s * sy), float(ox), float(-s * sx), float(c * sy), float(oy)};
 }
 
 std::vector<Material> assimp_materials(const aiScene& scene, const std::string& model_path,

@@ -2,6 +2,7 @@
 // base colour textures (files beside the model or embedded in it) and their UV transforms.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -21,5 +22,9 @@ std::vector<Material> assimp_materials(const aiScene& scene, const std::string& 
 // its TransformUVCoords step applies it) as Material::uv_transform in topovox's v-down space.
 std::array<float, 6> uv_transform_from_assimp(float tx, float ty, float sx, float sy,
                                               float rotation);
+
+// The same for a glTF file: Assimp's glTF2 importer encodes KHR_texture_transform its own way
+// (see the definition); the result is the extension's matrix T(offset) R(rotation) S(scale).
+std::array<float, 6> uv_transform_from_gltf(float tx, float ty, float sx, float sy, float rotation);
 
 }  // namespace topovox::io::detail

@@ -57,6 +57,10 @@ bool decode(const EncodedImage& image, uint64_t max_texels, DecodedTexels& out,
   // and OIIO would otherwise premultiply PNG, TGA and TIFF colours in their 8 bits.
   OIIO::ImageSpec config;
   config.attribute("oiio:UnassociatedAlpha", 1);
+  if (memory) {  // OIIO's documented way to hand a reader its bytes: the proxy in the config
+    void* proxy = memory.get();
+    config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
+  }
   auto in = OIIO::ImageInput::open(image.name, &config, memory.get());
   if (!in) {
     error = "cannot read the image: " + OIIO::geterror();
