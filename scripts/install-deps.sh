@@ -13,6 +13,7 @@ packages=(
   python3 python3-grpcio python3-protobuf python3-yaml
   libgtest-dev libgmock-dev libbenchmark-dev
   libcgal-demo
+  assimp-testmodels  # textured models (glTF2 BoxTextured, TextureTransformTest, OBJ, Collada duck) of the attribute tests
 )
 
 missing=()

@@ -25,6 +25,7 @@ add_library(topovox_io STATIC
   src/scene_fields.cpp
   src/scene_meshes.cpp
   src/scene_shapes.cpp
+  src/scene_materials.cpp
   src/path_import.cpp
   src/path_data.cpp
   src/svg_import.cpp

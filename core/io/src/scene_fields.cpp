@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "scene_materials.h"
 #include "topovox/io/mesh_io.h"
 
 namespace topovox::io::scene_input {
@@ -156,11 +157,30 @@ Affine Fields::orient_z(const Vec3d& n, const std::string& where) const {
   return a;
 }
 
-Mesh Fields::load_mesh_file(const std::string& file, const std::string& where) const {
+std::string Fields::relative_to_scene(const std::string& file) const {
   std::filesystem::path p = file;
   if (p.is_relative()) p = std::filesystem::path(base_) / p;
+  return p.string();
+}
+
+Mesh Fields::load_mesh_file(const std::string& file, const std::string& where,
+                            FileAttributes keep) const {
+  const std::string path = relative_to_scene(file);
   try {
-    return load_mesh(p.string());
+    if (keep == FileAttributes::kNone || !materials_ || !materials_->attributes())
+      return load_mesh(path);
+    ImportOptions options = materials_->import_options();
+    if (keep == FileAttributes::kVertex) options.textures = false;  // its materials are unused
+    MeshImport in = import_mesh(path, options);
+    if (keep == FileAttributes::kVertex) {
+      in.materials.clear();
+      in.mesh.face_materials.clear();
+      in.mesh.material = 0;
+    }
+    for (const std::string& w : in.warnings)
+      materials_->warnings().push_back(what_ + ": " + where + ".path: " + w);
+    materials_->adopt(in);
+    return std::move(in.mesh);
   } catch (const Error& e) {
     throw Error(e.code(), what_ + ": " + where + ".path: " + e.what());
   }

@@ -20,6 +20,8 @@ namespace topovox::io::scene_input {
 
 using nlohmann::json;
 
+class SceneMaterials;  // scene_materials.h
+
 // `where` in every call is the field's path below the scene ("geometry[2] ('ring').radius").
 // Every check throws Error(kInvalidArgument, "<what>: <where>: <message>").
 class Fields {
@@ -74,12 +76,26 @@ class Fields {
 
   // The mesh file `file` (relative to the scene's folder unless absolute), read by load_mesh; its
   // errors keep their code and are prefixed with "<what>: <where>.path: ".
-  Mesh load_mesh_file(const std::string& file, const std::string& where) const;
+  // What of a mesh file's attributes load_mesh_file keeps: none (a subdivision cage), its UVs
+  // and colours (the scene names the material), or its materials too.
+  enum class FileAttributes { kNone, kVertex, kAll };
+  // With the materials set and their attributes asked for, through import_mesh: the file's
+  // materials (kAll) are appended to the scene's and its warnings kept, each prefixed the same
+  // way.
+  Mesh load_mesh_file(const std::string& file, const std::string& where,
+                      FileAttributes keep = FileAttributes::kAll) const;
+  // `file` relative to the scene's folder unless absolute.
+  std::string relative_to_scene(const std::string& file) const;
+
+  // The scene's materials (set by the scene reader; null: geometry only).
+  void set_materials(SceneMaterials* materials) { materials_ = materials; }
+  SceneMaterials* materials() const { return materials_; }
 
   const std::string& what() const { return what_; }
 
  private:
   std::string what_, base_;
+  SceneMaterials* materials_ = nullptr;
 };
 
 }  // namespace topovox::io::scene_input

@@ -9,6 +9,7 @@
 
 #include "json_document.h"
 #include "scene_fields.h"
+#include "scene_materials.h"
 #include "scene_readers.h"
 
 namespace topovox::io {
@@ -42,12 +43,16 @@ size_t read_geometry(const Fields& f, const std::string& type, const GeometryEnt
   return 0;
 }
 
-Scene read_scene(const Fields& f, const json& root, size_t* triangles) {
+Scene read_scene(Fields& f, const json& root, const SceneOptions& options, SceneReport* report) {
   if (!root.is_object()) f.fail("top level", "must be an object with a \"geometry\" array");
-  f.check_keys(root, {"geometry"}, "top level");
+  f.check_keys(root, {"geometry", "materials"}, "top level");
   if (!root.contains("geometry") || !root["geometry"].is_array())
     f.fail("geometry", "must be an array of geometries");
   Scene scene;
+  std::vector<std::string> warnings;
+  scene_input::SceneMaterials materials(f, options, scene, warnings);
+  f.set_materials(&materials);
+  materials.read_table(root);
   size_t tris = 0;
   const json& list = root["geometry"];
   for (size_t i = 0; i < list.size(); ++i) {
@@ -65,14 +70,17 @@ Scene read_scene(const Fields& f, const json& root, size_t* triangles) {
   }
   if (scene.empty()) f.fail("geometry", "the scene has no geometry");
   if (Status st = validate(scene); !st.ok()) throw Error(st.code(), f.what() + ": " + st.message());
-  if (triangles) *triangles = tris;
+  if (report) {
+    report->triangles = tris;
+    report->warnings = std::move(warnings);
+  }
   return scene;
 }
 
 }  // namespace
 
 Scene parse_scene(const std::string& text, const std::string& base_dir, const std::string& what,
-                  size_t* triangles) {
+                  const SceneOptions& options, SceneReport* report) {
   json root;
   try {
     root = detail::parse_json_document(text, what);
@@ -80,16 +88,32 @@ Scene parse_scene(const std::string& text, const std::string& base_dir, const st
     throw Error(StatusCode::kInvalidArgument,
                 what + ": not valid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
   }
-  return read_scene(Fields(what, base_dir), root, triangles);
+  Fields fields(what, base_dir);
+  return read_scene(fields, root, options, report);
+}
+
+Scene parse_scene(const std::string& text, const std::string& base_dir, const std::string& what,
+                  size_t* triangles) {
+  SceneReport report;
+  Scene scene = parse_scene(text, base_dir, what, SceneOptions{}, &report);
+  if (triangles) *triangles = report.triangles;
+  return scene;
 }
 
 Scene load_scene(const std::string& path, size_t* triangles) {
+  SceneReport report;
+  Scene scene = load_scene(path, SceneOptions{}, &report);
+  if (triangles) *triangles = report.triangles;
+  return scene;
+}
+
+Scene load_scene(const std::string& path, const SceneOptions& options, SceneReport* report) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(StatusCode::kNotFound, path + ": cannot open the scene file");
   std::ostringstream ss;
   ss << in.rdbuf();
   const std::string dir = std::filesystem::path(path).parent_path().string();
-  return parse_scene(ss.str(), dir.empty() ? "." : dir, path, triangles);
+  return parse_scene(ss.str(), dir.empty() ? "." : dir, path, options, report);
 }
 
 }  // namespace topovox::io

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "scene_materials.h"
 #include "scene_readers.h"
 
 namespace topovox::io::scene_input {
@@ -15,12 +16,23 @@ namespace {
 // field that places it ("transform" or "transforms").
 Mesh mesh_of_entry(const Fields& f, const GeometryEntry& e, const char* placement) {
   const json& g = e.g;
-  f.check_keys(g, {"type", "name", "path", "dimension", placement}, e.where);
+  f.check_keys(g, {"type", "name", "material", "color", "path", "dimension", placement}, e.where);
   if (!g.contains("path") || !g["path"].is_string()) f.fail(e.where + ".path", "is required");
-  Mesh mesh = f.load_mesh_file(g["path"].get<std::string>(), e.where);
+  // A material named in the scene replaces the file's: only their UVs and colours are kept.
+  const bool named = g.contains("material") || g.contains("color");
+  Mesh mesh =
+      f.load_mesh_file(g["path"].get<std::string>(), e.where,
+                       named ? Fields::FileAttributes::kVertex : Fields::FileAttributes::kAll);
   mesh.name = e.name;
   mesh.dimension = f.dimension(g, e.where);
   return mesh;
+}
+
+// A mesh whose scene entry names a material: every primitive takes it (the file's are replaced).
+void apply_material(const std::optional<uint32_t>& material, Mesh& mesh) {
+  if (!material) return;
+  mesh.material = *material;
+  mesh.face_materials.clear();
 }
 
 // A subdivision cage from the mesh file at "path": its triangles and quads as faces.
@@ -29,7 +41,8 @@ void cage_from_file(const Fields& f, const GeometryEntry& e, SubdivisionMesh& m)
   if (g.contains("positions") || g.contains("faces"))
     f.fail(e.where + ".path", "give either path or positions and faces");
   if (!g["path"].is_string()) f.fail(e.where + ".path", "must be a string");
-  const Mesh mesh = f.load_mesh_file(g["path"].get<std::string>(), e.where);
+  const Mesh mesh =
+      f.load_mesh_file(g["path"].get<std::string>(), e.where, Fields::FileAttributes::kNone);
   m.positions = mesh.positions;
   for (size_t t = 0; t < mesh.triangle_count(); ++t) {
     m.face_sizes.push_back(3);
@@ -108,8 +121,14 @@ SubdivisionMesh::Boundary boundary(const Fields& f, const GeometryEntry& e) {
 
 }  // namespace
 
+std::optional<uint32_t> material_of(const Fields& f, const GeometryEntry& e) {
+  if (!f.materials()) return std::nullopt;
+  return f.materials()->of_geometry(e.g, e.where, e.name);
+}
+
 size_t read_mesh(const Fields& f, const GeometryEntry& e, Scene& scene) {
   Mesh mesh = mesh_of_entry(f, e, "transform");
+  apply_material(material_of(f, e), mesh);
   if (e.g.contains("transform")) {  // one placement: transformed in place
     const Affine a = f.transform(e.g["transform"], e.where + ".transform");
     for (size_t v = 0; v < mesh.vertex_count(); ++v) {
@@ -127,6 +146,7 @@ size_t read_mesh(const Fields& f, const GeometryEntry& e, Scene& scene) {
 // One prototype, placed by each transform without a copy.
 size_t read_instances(const Fields& f, const GeometryEntry& e, Scene& scene) {
   Mesh mesh = mesh_of_entry(f, e, "transforms");
+  const std::optional<uint32_t> material = material_of(f, e);
   const json& g = e.g;
   if (!g.contains("transforms") || !g["transforms"].is_array() || g["transforms"].empty())
     f.fail(e.where + ".transforms", "must be a non-empty array of transforms");
@@ -137,7 +157,7 @@ size_t read_instances(const Fields& f, const GeometryEntry& e, Scene& scene) {
   const size_t triangles = mesh.triangle_count() * xf.size();
   const uint32_t proto = uint32_t(scene.prototypes.size());
   scene.prototypes.push_back(std::move(mesh));
-  for (const Affine& a : xf) scene.instances.push_back({proto, a, std::nullopt});
+  for (const Affine& a : xf) scene.instances.push_back({proto, a, material});
   return triangles;
 }
 
@@ -146,7 +166,9 @@ size_t read_instances(const Fields& f, const GeometryEntry& e, Scene& scene) {
 size_t read_grid(const Fields& f, const GeometryEntry& e, Scene& scene) {
   const json& g = e.g;
   const std::string& where = e.where;
-  f.check_keys(g, {"type", "name", "width", "height", "positions", "transform", "dimension"},
+  f.check_keys(g,
+               {"type", "name", "material", "color", "width", "height", "positions", "transform",
+                "dimension"},
                where);
   const json& wj = f.require(g, "width", where);
   const json& hj = f.require(g, "height", where);
@@ -162,6 +184,7 @@ size_t read_grid(const Fields& f, const GeometryEntry& e, Scene& scene) {
   Mesh m;
   m.name = e.name;
   m.dimension = f.dimension(g, where);
+  apply_material(material_of(f, e), m);
   const Affine a =
       g.contains("transform") ? f.transform(g["transform"], where + ".transform") : Affine{};
   for (size_t k = 0; k < pos.size(); ++k) {
@@ -182,11 +205,12 @@ size_t read_grid(const Fields& f, const GeometryEntry& e, Scene& scene) {
 void read_subdivision(const Fields& f, const GeometryEntry& e, Scene& scene) {
   const json& g = e.g;
   f.check_keys(g,
-               {"type", "name", "path", "positions", "faces", "creases", "corners", "boundary",
-                "level_per_voxel", "transform"},
+               {"type", "name", "material", "color", "path", "positions", "faces", "creases",
+                "corners", "boundary", "level_per_voxel", "transform"},
                e.where);
   SubdivisionMesh m;
   m.name = e.name;
+  if (const std::optional<uint32_t> material = material_of(f, e)) m.material = *material;
   if (g.contains("path"))
     cage_from_file(f, e, m);
   else

@@ -2,6 +2,8 @@
 // (through Fields, so messages name the geometry and the field) and appends to the scene.
 #pragma once
 
+#include <cstdint>
+#include <optional>
 #include <string>
 
 #include "scene_fields.h"
@@ -15,6 +17,9 @@ struct GeometryEntry {
   const std::string& where;
   const std::string& name;
 };
+
+// The geometry's "material" and "color" (scene_materials.h): the material it takes, if any.
+std::optional<uint32_t> material_of(const Fields& f, const GeometryEntry& e);
 
 // The readers of surfaces with triangles return how many triangles they add (for the scene's
 // triangle count; a quad counts as two).

@@ -14,38 +14,47 @@ void analytic_size(const Fields& f, const GeometryEntry& e, Analytic& s) {
   const std::string& where = e.where;
   switch (s.kind) {
     case Analytic::Kind::kSphere:
-      f.check_keys(g, {"type", "name", "radius", "center", "transform"}, where);
+      f.check_keys(g, {"type", "name", "material", "color", "radius", "center", "transform"},
+                   where);
       s.a = f.positive(f.require(g, "radius", where), where + ".radius");
       break;
     case Analytic::Kind::kEllipsoid: {
-      f.check_keys(g, {"type", "name", "radii", "center", "transform"}, where);
+      f.check_keys(g, {"type", "name", "material", "color", "radii", "center", "transform"}, where);
       const Vec3d r = f.vec3(f.require(g, "radii", where), where + ".radii");
       s.a = r.x, s.b = r.y, s.c = r.z;
       break;
     }
     case Analytic::Kind::kBox: {
-      f.check_keys(g, {"type", "name", "size", "center", "transform"}, where);
+      f.check_keys(g, {"type", "name", "material", "color", "size", "center", "transform"}, where);
       const Vec3d r = f.vec3(f.require(g, "size", where), where + ".size");
       s.a = r.x / 2, s.b = r.y / 2, s.c = r.z / 2;
       break;
     }
     case Analytic::Kind::kCylinder:
     case Analytic::Kind::kCone:
-      f.check_keys(g, {"type", "name", "radius", "height", "center", "transform"}, where);
+      f.check_keys(g,
+                   {"type", "name", "material", "color", "radius", "height", "center", "transform"},
+                   where);
       s.a = f.positive(f.require(g, "radius", where), where + ".radius");
       s.b = f.positive(f.require(g, "height", where), where + ".height") / 2;
       break;
     case Analytic::Kind::kCapsule:
-      f.check_keys(g, {"type", "name", "radius", "length", "center", "transform"}, where);
+      f.check_keys(g,
+                   {"type", "name", "material", "color", "radius", "length", "center", "transform"},
+                   where);
       s.a = f.positive(f.require(g, "radius", where), where + ".radius");
       s.b = f.positive(f.require(g, "length", where), where + ".length") / 2;
       break;
     case Analytic::Kind::kDisc:
-      f.check_keys(g, {"type", "name", "radius", "center", "normal", "transform"}, where);
+      f.check_keys(g,
+                   {"type", "name", "material", "color", "radius", "center", "normal", "transform"},
+                   where);
       s.a = f.positive(f.require(g, "radius", where), where + ".radius");
       break;
     case Analytic::Kind::kTorus:
-      f.check_keys(g, {"type", "name", "major_radius", "minor_radius", "center", "transform"},
+      f.check_keys(g,
+                   {"type", "name", "material", "color", "major_radius", "minor_radius", "center",
+                    "transform"},
                    where);
       s.a = f.positive(f.require(g, "major_radius", where), where + ".major_radius");
       s.b = f.positive(f.require(g, "minor_radius", where), where + ".minor_radius");
@@ -76,6 +85,7 @@ void read_analytic(const Fields& f, const GeometryEntry& e, Analytic::Kind kind,
   s.kind = kind;
   s.name = e.name;
   analytic_size(f, e, s);
+  if (const std::optional<uint32_t> material = material_of(f, e)) s.material = *material;
   Vec3d centre{0, 0, 0};
   if (g.contains("center")) centre = f.vec3(g["center"], e.where + ".center");
   s.transform = Affine::translation(centre);
@@ -93,13 +103,14 @@ void read_analytic(const Fields& f, const GeometryEntry& e, Analytic::Kind kind,
 void read_points(const Fields& f, const GeometryEntry& e, Scene& scene) {
   const json& g = e.g;
   const std::string& where = e.where;
-  f.check_keys(g, {"type", "name", "shape", "points", "normals"}, where);
+  f.check_keys(g, {"type", "name", "material", "color", "shape", "points", "normals"}, where);
   const std::string shape =
       g.contains("shape") && g["shape"].is_string() ? g["shape"].get<std::string>() : "sphere";
   if (shape != "sphere" && shape != "disc")
     f.fail(where + ".shape", "'" + shape + "' is not one of sphere, disc");
   const std::vector<float> p = f.floats4(f.require(g, "points", where), where + ".points");
   const bool disc = shape == "disc";
+  const uint32_t material = material_of(f, e).value_or(0);
   if (disc &&
       (!g.contains("normals") || !g["normals"].is_array() || g["normals"].size() != p.size() / 4))
     f.fail(where + ".normals", "discs need one [nx, ny, nz] normal per point");
@@ -108,6 +119,7 @@ void read_points(const Fields& f, const GeometryEntry& e, Scene& scene) {
     s.kind = disc ? Analytic::Kind::kDisc : Analytic::Kind::kSphere;
     s.name = e.name + " #" + std::to_string(k);
     s.a = p[4 * k + 3];
+    s.material = material;
     s.transform = Affine::translation({p[4 * k], p[4 * k + 1], p[4 * k + 2]});
     const std::string pw = where + ".points[" + std::to_string(k) + "]";
     if (disc) {
@@ -122,13 +134,14 @@ void read_points(const Fields& f, const GeometryEntry& e, Scene& scene) {
 void read_curves(const Fields& f, const GeometryEntry& e, Scene& scene) {
   const json& g = e.g;
   const std::string& where = e.where;
-  f.check_keys(
-      g,
-      {"type", "name", "basis", "shape", "points", "tangents", "normals", "segments", "dimension"},
-      where);
+  f.check_keys(g,
+               {"type", "name", "material", "color", "basis", "shape", "points", "tangents",
+                "normals", "segments", "dimension"},
+               where);
   Curves c;
   c.name = e.name;
   c.dimension = f.dimension(g, where);
+  if (const std::optional<uint32_t> material = material_of(f, e)) c.material = *material;
   if (g.contains("shape")) {
     const std::string sh = g["shape"].is_string() ? g["shape"].get<std::string>() : "";
     if (sh != "round" && sh != "ribbon") f.fail(where + ".shape", "must be round or ribbon");
