@@ -3,6 +3,7 @@
 // materials appended with an offset, instance overrides, and every error naming its field.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -129,6 +130,34 @@ TEST(SceneMaterials, MeshFilesMaterialsAreAppendedWithAnOffsetAndTheirTexturesWa
   const Scene plain = parse(text, dir.path().string());
   EXPECT_EQ(plain.materials.size(), 2u);
   EXPECT_TRUE(plain.meshes[0].face_materials.empty());
+}
+
+TEST(SceneMaterials, EachTextureIsDecodedOncePerSceneWhateverUsesIt) {
+  const std::string dir = "/usr/share/assimp/models/glTF2/BoxTextured-glTF";
+  if (!std::filesystem::exists(dir + "/BoxTextured.gltf"))
+    GTEST_SKIP() << dir << " is missing: install Debian's assimp-testmodels";
+  io::SceneReport report;
+  // The model twice and its texture once more from the table (a path relative to the scene).
+  const Scene s = parse(R"({"materials": [{"name": "logo", "texture": "CesiumLogoFlat.png"}],
+    "geometry": [{"type": "mesh", "path": "BoxTextured.gltf"},
+                 {"type": "instances", "path": "BoxTextured.gltf", "transforms": [{"scale": 2}]},
+                 {"type": "sphere", "radius": 1, "material": "logo"}]})",
+                        dir, true, &report);
+  EXPECT_TRUE(report.warnings.empty()) << report.warnings[0];
+  const Texture* texture = s.materials[0].base_color_texture.get();
+  ASSERT_TRUE(texture);
+  size_t users = 0;
+  for (const Material& m : s.materials)
+    if (m.base_color_texture) {
+      EXPECT_EQ(m.base_color_texture.get(), texture) << m.name;
+      ++users;
+    }
+  EXPECT_EQ(users, 3u);
+  // The files' materials follow the table: the mesh's and the prototype's point at their own.
+  EXPECT_EQ(s.materials[s.meshes[0].material].name, "Texture");
+  EXPECT_EQ(s.materials[s.prototypes[0].material].name, "Texture");
+  EXPECT_NE(s.meshes[0].material, s.prototypes[0].material);
+  EXPECT_EQ(s.meshes[0].uvs.size(), 48u);
 }
 
 TEST(SceneMaterials, BadMaterialsAreErrorsNamingTheField) {
