@@ -274,31 +274,35 @@ TEST(AttributeImport, PlyFloatColoursAreLinear) {
   EXPECT_TRUE(in.materials.empty());
 }
 
+// import_mesh(path) must fail with kInvalidArgument, its message naming the file and `why`.
+void expect_import_refused(const std::string& path, const std::string& why) {
+  try {
+    io::import_mesh(path);
+    ADD_FAILURE() << path << " accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), StatusCode::kInvalidArgument) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+  }
+}
+
 TEST(AttributeImport, NanUvsAndOutOfRangeMaterialsAreRefusedNamingTheFile) {
   ScratchDir dir("attr_import");
   const std::string nan_uv =
       write_text(dir.file("nan.ply"), ply_header("property float u\nproperty float v\n", "", 3, 1) +
                                           "0 0 0 0 0\n1 0 0 nan 0\n0 1 0 1 1\n3 0 1 2\n");
-  try {
-    io::import_mesh(nan_uv);
-    FAIL() << "NaN texture coordinates accepted";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), StatusCode::kInvalidArgument);
-    EXPECT_NE(std::string(e.what()).find(nan_uv), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("vertex 1 has a texture coordinate"), std::string::npos)
-        << e.what();
-  }
+  expect_import_refused(nan_uv, "vertex 1 has a texture coordinate that is not finite");
   // The geometry alone is fine: load_mesh (no attributes) is unchanged.
   EXPECT_EQ(io::load_mesh(nan_uv).triangle_count(), 1u);
+  const std::string nan_colour = write_text(
+      dir.file("nanc.ply"),
+      ply_header("property float red\nproperty float green\nproperty float blue\n", "", 3, 1) +
+          "0 0 0 0 0 0\n1 0 0 0 0 0\n0 1 0 1 -inf 1\n3 0 1 2\n");
+  expect_import_refused(nan_colour, "vertex 2 has a colour that is not finite");
   const std::string big =
       write_text(dir.file("big.ply"), ply_header("", "property int material_index\n", 3, 1) +
                                           "0 0 0\n1 0 0\n0 1 0\n3 0 1 2 70000\n");
-  try {
-    io::import_mesh(big);
-    FAIL() << "material 70000 accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("material_index 70000"), std::string::npos) << e.what();
-  }
+  expect_import_refused(big, "material_index 70000 is not in [0, 65535]");
 }
 
 }  // namespace

@@ -7,12 +7,14 @@
 #include <string>
 #include <vector>
 
+#include "scene_refusal.h"
 #include "support/scratch_dir.h"
 #include "topovox/io/scene_io.h"
 
 namespace topovox {
 namespace {
 
+using test::expect_refused;
 using test::ScratchDir;
 using test::write_text;
 
@@ -21,18 +23,6 @@ Scene parse(const std::string& text, const std::string& dir = ".", bool attribut
   io::SceneOptions options;
   options.attributes = attributes;
   return io::parse_scene(text, dir, "s.json", options, report);
-}
-
-void expect_refused(const std::string& text, const std::vector<std::string>& parts) {
-  try {
-    parse(text);
-    ADD_FAILURE() << "accepted: " << text;
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), StatusCode::kInvalidArgument) << e.what();
-    for (const std::string& p : parts)
-      EXPECT_NE(std::string(e.what()).find(p), std::string::npos)
-          << text << "\n  -> " << e.what() << " lacks " << p;
-  }
 }
 
 TEST(SceneMaterials, TheTableGivesLabelsByIndexOrNameAndColoursAreSrgb) {

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "scene_refusal.h"
 #include "support/scratch_dir.h"
 #include "support/test_meshes.h"
 #include "topovox/io/scene_io.h"
@@ -16,6 +17,7 @@
 namespace topovox {
 namespace {
 
+using test::expect_refused;
 using test::ScratchDir;
 using test::write_text;
 
@@ -119,20 +121,6 @@ TEST(Scene, MalformedScenesNameTheGeometryAndField) {
           << b.json << "\n  -> " << e.what();
       EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
     }
-  }
-}
-
-// Expects parse_scene(text) to fail with kInvalidArgument, the message holding every piece of
-// `parts`.
-void expect_refused(const std::string& text, const std::vector<std::string>& parts) {
-  try {
-    io::parse_scene(text, ".", "s.json");
-    ADD_FAILURE() << "accepted: " << text;
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), StatusCode::kInvalidArgument) << e.what();
-    for (const std::string& p : parts)
-      EXPECT_NE(std::string(e.what()).find(p), std::string::npos)
-          << text << "\n  -> " << e.what() << " lacks " << p;
   }
 }
 
