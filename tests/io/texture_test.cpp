@@ -165,7 +165,8 @@ TEST(Texture, MissingBrokenTruncatedAndEmptyImagesAreWarningsNotErrors) {
   expect_refused(dir.file("nowhere.png"), "no such file", uint64_t{1} << 30);
   expect_refused(write_text(dir.file("junk.png"), "this is not a PNG"), "cannot",
                  uint64_t{1} << 30);
-  expect_refused(write_text(dir.file("empty.tga"), tga(0, 0, "")), "", uint64_t{1} << 30);
+  expect_refused(write_text(dir.file("empty.tga"), tga(0, 0, "")),
+                 "the image has no pixels (0 x 0)", uint64_t{1} << 30);
   // A valid PNG cut in half.
   const std::vector<uint8_t> px = pattern(64, 64);
   write_image(dir.file("whole.png"), 64, 64, 4, OIIO::TypeDesc::UINT8, px.data());
