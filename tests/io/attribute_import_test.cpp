@@ -207,7 +207,8 @@ TEST(AttributeImport, ColladaDuckHasItsTextureAndUvsPerVertex) {
 
 TEST(AttributeImport, AMissingTextureIsAWarningAndTheMaterialKeepsItsColour) {
   ScratchDir dir("attr_import");
-  write_text(dir.file("m.mtl"), "newmtl red\nKd 0.5 0.25 0.125\nmap_Kd textures/gone.png\n");
+  write_text(dir.file("m.mtl"),
+             "newmtl red\nKd 0.5 0.25 0.125\nd 0.75\nmap_Kd textures/gone.png\n");
   write_text(dir.file("t.obj"),
              "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl red\n"
              "f 1/1 2/2 3/3\n");
@@ -219,7 +220,7 @@ TEST(AttributeImport, AMissingTextureIsAWarningAndTheMaterialKeepsItsColour) {
     if (m.name == "red") red = &m;
   ASSERT_TRUE(red);
   EXPECT_FALSE(red->base_color_texture);
-  EXPECT_EQ(red->base_color, (std::array<float, 4>{0.5f, 0.25f, 0.125f, 1.0f}));
+  EXPECT_EQ(red->base_color, (std::array<float, 4>{0.5f, 0.25f, 0.125f, 0.75f}));  // d: alpha
   // OBJ's vt are v-up: flipped.
   EXPECT_EQ(in.mesh.uvs, (std::vector<float>{0, 1, 1, 1, 0, 0}));
   // Without texture decoding the path is kept and nothing is warned.

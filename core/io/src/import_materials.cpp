@@ -34,11 +34,15 @@ Mat3 translate(double x, double y) {
   return {1, 0, x, 0, 1, y, 0, 0, 1};
 }
 
-// The material's base colour: glTF's base colour factor, else the diffuse colour (white when
-// neither is given).
+// The material's base colour: glTF's base colour factor, else the diffuse colour with the
+// opacity as alpha (OBJ's "d"); white when neither is given.
 std::array<float, 4> base_color(const aiMaterial& m) {
   aiColor4D c(1, 1, 1, 1);
-  if (m.Get(AI_MATKEY_BASE_COLOR, c) != AI_SUCCESS) m.Get(AI_MATKEY_COLOR_DIFFUSE, c);
+  if (m.Get(AI_MATKEY_BASE_COLOR, c) != AI_SUCCESS) {
+    m.Get(AI_MATKEY_COLOR_DIFFUSE, c);
+    float opacity = 1;
+    if (m.Get(AI_MATKEY_OPACITY, opacity) == AI_SUCCESS) c.a = opacity;
+  }
   return {c.r, c.g, c.b, c.a};
 }
 
