@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -263,6 +264,46 @@ TEST(AttributeImport, PlyColoursUvsAndFaceMaterialsAreReadInTheirConventions) {
   const Mesh plain = io::load_mesh(dir.file("c.ply"));
   EXPECT_TRUE(plain.uvs.empty() && plain.colors.empty() && plain.face_materials.empty());
   EXPECT_EQ(plain.triangles, in.mesh.triangles);
+}
+
+TEST(AttributeImport, BinaryPlyAttributesEqualTheAsciiOnesInEitherByteOrder) {
+  ScratchDir dir("attr_import");
+  const std::string props =
+      "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty float u\n"
+      "property float v\n";
+  const std::string ascii = ply_header(props, "property ushort material_index\n", 3, 1) +
+                            "0 0 0 200 100 50 0.25 0.5\n1 0 0 0 0 0 1 0\n0 1 0 255 255 255 0 1\n"
+                            "3 0 1 2 7\n";
+  const io::MeshImport want = io::import_mesh(write_text(dir.file("a.ply"), ascii));
+  for (const bool big : {false, true}) {
+    std::string body;
+    const auto put = [&](const void* p, size_t n) {
+      std::string b(static_cast<const char*>(p), n);
+      if (big) std::reverse(b.begin(), b.end());
+      body += b;
+    };
+    const float xyz[3][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    const uint8_t rgb[3][3] = {{200, 100, 50}, {0, 0, 0}, {255, 255, 255}};
+    const float uv[3][2] = {{0.25f, 0.5f}, {1, 0}, {0, 1}};
+    for (int k = 0; k < 3; ++k) {
+      for (float c : xyz[k]) put(&c, 4);
+      body.append(reinterpret_cast<const char*>(rgb[k]), 3);
+      for (float c : uv[k]) put(&c, 4);
+    }
+    body += '\3';
+    for (int32_t i : {0, 1, 2}) put(&i, 4);
+    const uint16_t material = 7;
+    put(&material, 2);
+    std::string header = ply_header(props, "property ushort material_index\n", 3, 1);
+    header.replace(header.find("ascii"), 5, big ? "binary_big_endian" : "binary_little_endian");
+    const io::MeshImport in = io::import_mesh(write_text(dir.file("b.ply"), header + body));
+    EXPECT_EQ(in.mesh.colors, want.mesh.colors) << big;
+    EXPECT_EQ(in.mesh.uvs, want.mesh.uvs) << big;
+    EXPECT_TRUE(in.mesh.face_materials.empty()) << big;  // one material for the whole mesh
+    EXPECT_EQ(in.mesh.material, 7u) << big;
+    EXPECT_EQ(in.materials.size(), 8u) << big;
+  }
+  EXPECT_EQ(want.mesh.material, 7u);
 }
 
 TEST(AttributeImport, PlyFloatColoursAreLinear) {

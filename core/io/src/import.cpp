@@ -56,13 +56,16 @@ void assimp_attributes(const aiScene& scene, uint64_t vertices, uint64_t triangl
         out.face_materials.push_back(mesh.mMaterialIndex);
     base += mesh.mNumVertices;
   }
-  // One material for every triangle: Mesh::material says it.
-  if (!out.face_materials.empty() &&
-      std::all_of(out.face_materials.begin(), out.face_materials.end(),
-                  [&](uint32_t k) { return k == out.face_materials[0]; })) {
-    out.material = out.face_materials[0];
-    out.face_materials.clear();
-  }
+}
+
+// One material for every triangle: Mesh::material says it, face_materials stays empty.
+void collapse_uniform_materials(Mesh& m) {
+  if (m.face_materials.empty() ||
+      !std::all_of(m.face_materials.begin(), m.face_materials.end(),
+                   [&](uint32_t k) { return k == m.face_materials[0]; }))
+    return;
+  m.material = m.face_materials[0];
+  m.face_materials.clear();
 }
 
 // Attributes: null for geometry only; else the mesh's attributes and the file's materials go
@@ -216,6 +219,7 @@ MeshImport import_mesh(const std::string& path, const ImportOptions& options) {
     out.mesh = load_with_assimp(path, out.stats, {&out, options.textures ? cache : nullptr});
   }
   check_triangles(path, out.mesh, out.stats);
+  collapse_uniform_materials(out.mesh);
   check_attributes(path, out);
   if (Status s = validate(out.mesh); !s.ok()) throw Error(s.code(), path + ": " + s.message());
   return out;

@@ -37,7 +37,8 @@ struct ImportOptions {
 
 // A mesh file with its attributes: mesh.uvs (v = 0 at the texture's top row, as glTF; Assimp's
 // and PLY's v-up coordinates are flipped), mesh.colors (linear RGBA), mesh.face_materials (one
-// per triangle, indices into `materials`; empty when the file has one material or none) and
+// per triangle, indices into `materials`; empty when every triangle has the same one, which
+// mesh.material then names) and
 // mesh.material.
 struct MeshImport {
   Mesh mesh;
