@@ -38,8 +38,7 @@ struct ImportOptions {
 // A mesh file with its attributes: mesh.uvs (v = 0 at the texture's top row, as glTF; Assimp's
 // and PLY's v-up coordinates are flipped), mesh.colors (linear RGBA), mesh.face_materials (one
 // per triangle, indices into `materials`; empty when every triangle has the same one, which
-// mesh.material then names) and
-// mesh.material.
+// mesh.material then names).
 struct MeshImport {
   Mesh mesh;
   // The file's materials, in its own order (index 0 first; the scene reader appends them to
