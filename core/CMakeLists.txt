@@ -1,6 +1,9 @@
 # topovox::core: the engine (Embree 3 + oneTBB only) and topovox::io (Assimp import, exporters).
 add_library(topovox_core STATIC
   src/attributes.cpp
+  src/attributes/sources.cpp
+  src/attributes/tile_attributes.cpp
+  src/attributes/interior.cpp
   src/status.cpp
   src/parse.cpp
   src/grid.cpp

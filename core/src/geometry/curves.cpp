@@ -65,6 +65,13 @@ Status validate(const Curves& c) {
   } else if (!c.normals.empty()) {
     return bad("normals are for ribbons only");
   }
+  if (!c.colors.empty() && c.colors.size() != 4 * c.point_count())
+    return bad("colors has " + std::to_string(c.colors.size()) +
+               " values; it must be empty or one RGBA per control point (" +
+               std::to_string(4 * c.point_count()) + ")");
+  for (size_t i = 0; i < c.colors.size(); ++i)
+    if (!std::isfinite(c.colors[i]))
+      return bad("colors[" + std::to_string(i / 4) + "] is not finite");
   if (c.segments.empty()) return bad("has no segments");
   const uint64_t need = uint64_t(points_per_segment(c.basis));
   for (size_t s = 0; s < c.segments.size(); ++s)

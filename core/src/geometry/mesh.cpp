@@ -32,6 +32,33 @@ Status check_indices(const Mesh& mesh, const std::vector<uint32_t>& indices, con
   return Status::Ok();
 }
 
+// An optional per-vertex array: empty, or `per` finite values per vertex.
+Status check_vertex_array(const Mesh& mesh, const std::vector<float>& values, size_t per,
+                          const char* field) {
+  if (values.empty()) return Status::Ok();
+  if (values.size() != per * mesh.vertex_count())
+    return invalid(mesh, std::string(field) + " has " + std::to_string(values.size()) +
+                             " floats; it must be empty or " + std::to_string(per) +
+                             " per vertex (" + std::to_string(per * mesh.vertex_count()) + ")");
+  for (size_t i = 0; i < values.size(); ++i)
+    if (!std::isfinite(values[i]))
+      return invalid(mesh, std::string(field) + "[" + std::to_string(i) + "] (vertex " +
+                               std::to_string(i / per) + ") is not finite");
+  return Status::Ok();
+}
+
+// uvs, colors and face_materials: empty or of their exact size, the floats finite.
+Status check_attributes(const Mesh& mesh) {
+  if (Status s = check_vertex_array(mesh, mesh.uvs, 2, "uvs"); !s.ok()) return s;
+  if (Status s = check_vertex_array(mesh, mesh.colors, 4, "colors"); !s.ok()) return s;
+  const size_t primitives = mesh.triangle_count() + mesh.quad_count();
+  if (!mesh.face_materials.empty() && mesh.face_materials.size() != primitives)
+    return invalid(mesh, "face_materials has " + std::to_string(mesh.face_materials.size()) +
+                             " entries; it must be empty or one per primitive (" +
+                             std::to_string(primitives) + ")");
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status validate(const Mesh& mesh, uint64_t max_primitives) {
@@ -60,7 +87,8 @@ Status validate(const Mesh& mesh, uint64_t max_primitives) {
     }
   }
   if (Status s = check_indices(mesh, mesh.triangles, "triangles"); !s.ok()) return s;
-  return check_indices(mesh, mesh.quads, "quads");
+  if (Status s = check_indices(mesh, mesh.quads, "quads"); !s.ok()) return s;
+  return check_attributes(mesh);
 }
 
 Box3d referenced_bounds(const Mesh& mesh) {

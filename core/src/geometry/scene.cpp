@@ -47,6 +47,70 @@ bool Primitive::may_meet(const Box3d& /*box*/) const {
   return true;
 }
 
+namespace {
+
+// Every material index names one of the scene's materials (index 0 only when it has none), and
+// the materials' numbers are finite. Messages name the geometry and the field.
+Status check_materials(const Scene& scene) {
+  const uint64_t count = std::max<uint64_t>(1, scene.materials.size());
+  auto out_of_range = [&](const std::string& field, uint64_t value) {
+    return Status{StatusCode::kInvalidArgument,
+                  field + " = " + std::to_string(value) + " is out of range (the scene has " +
+                      std::to_string(scene.materials.size()) + " materials)"};
+  };
+  auto check_mesh = [&](const Mesh& m, const std::string& where) {
+    const std::string who = where + (m.name.empty() ? "" : " ('" + m.name + "')");
+    if (m.material >= count) return out_of_range(who + ".material", m.material);
+    for (size_t f = 0; f < m.face_materials.size(); ++f)
+      if (m.face_materials[f] >= count)
+        return out_of_range(who + ".face_materials[" + std::to_string(f) + "]",
+                            m.face_materials[f]);
+    return Status::Ok();
+  };
+  auto indexed = [](const char* what, size_t i) {
+    return std::string("scene.") + what + "[" + std::to_string(i) + "]";
+  };
+  for (size_t i = 0; i < scene.meshes.size(); ++i)
+    if (Status s = check_mesh(scene.meshes[i], indexed("meshes", i)); !s.ok()) return s;
+  for (size_t i = 0; i < scene.prototypes.size(); ++i)
+    if (Status s = check_mesh(scene.prototypes[i], indexed("prototypes", i)); !s.ok()) return s;
+  for (size_t i = 0; i < scene.instances.size(); ++i)
+    if (scene.instances[i].material && *scene.instances[i].material >= count)
+      return out_of_range(indexed("instances", i) + ".material", *scene.instances[i].material);
+  for (size_t i = 0; i < scene.analytic.size(); ++i)
+    if (scene.analytic[i].material >= count)
+      return out_of_range(indexed("analytic", i) + ".material", scene.analytic[i].material);
+  for (size_t i = 0; i < scene.curves.size(); ++i)
+    if (scene.curves[i].material >= count)
+      return out_of_range(indexed("curves", i) + ".material", scene.curves[i].material);
+  for (size_t i = 0; i < scene.subdivision.size(); ++i)
+    if (scene.subdivision[i].material >= count)
+      return out_of_range(indexed("subdivision", i) + ".material", scene.subdivision[i].material);
+  if (!scene.primitive_materials.empty() &&
+      scene.primitive_materials.size() != scene.primitives.size())
+    return {StatusCode::kInvalidArgument,
+            "scene.primitive_materials has " + std::to_string(scene.primitive_materials.size()) +
+                " entries; it must be empty or one per user primitive (" +
+                std::to_string(scene.primitives.size()) + ")"};
+  for (size_t i = 0; i < scene.primitive_materials.size(); ++i)
+    if (scene.primitive_materials[i] >= count)
+      return out_of_range(indexed("primitive_materials", i), scene.primitive_materials[i]);
+  for (size_t i = 0; i < scene.materials.size(); ++i) {
+    const Material& m = scene.materials[i];
+    for (size_t k = 0; k < 4; ++k)
+      if (!std::isfinite(m.base_color[k]))
+        return {StatusCode::kInvalidArgument,
+                indexed("materials", i) + ".base_color[" + std::to_string(k) + "] is not finite"};
+    for (size_t k = 0; k < 6; ++k)
+      if (!std::isfinite(m.uv_transform[k]))
+        return {StatusCode::kInvalidArgument,
+                indexed("materials", i) + ".uv_transform[" + std::to_string(k) + "] is not finite"};
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
 Status validate(const Scene& scene, uint64_t max_primitives) {
   if (scene.empty()) return {StatusCode::kInvalidArgument, "scene: it has no geometry"};
   uint64_t total = 0;
@@ -100,7 +164,7 @@ Status validate(const Scene& scene, uint64_t max_primitives) {
     return {StatusCode::kResourceExhausted, "scene: " + std::to_string(total) +
                                                 " primitives exceed the limit of " +
                                                 std::to_string(max_primitives)};
-  return Status::Ok();
+  return check_materials(scene);
 }
 
 std::vector<Mesh> scene_meshes(const Scene& scene) {

@@ -16,6 +16,7 @@
 #include <string>
 #include <thread>
 
+#include "attributes/tile_attributes.h"
 #include "engines/engine.h"
 #include "pipeline/engine_choice.h"
 #include "pipeline/saturating.h"
@@ -145,8 +146,23 @@ struct PassSetup {
   TileBins bins;
   std::unique_ptr<TileEngine> engine;  // null: the center target alone
   std::optional<SolidTiles> solid;
-  std::unique_ptr<TileEngine> center;  // the solid pass (center target or fill)
+  std::unique_ptr<TileEngine> center;    // the solid pass (center target or fill)
+  std::unique_ptr<PassSources> sources;  // only when the job asks for attributes
 };
+
+// The job's attribute pass over every pass's geometry, or null when no attributes are asked for.
+std::unique_ptr<AttributePass> attribute_pass(const std::vector<Pass>& passes,
+                                              const std::vector<std::unique_ptr<PassSetup>>& setups,
+                                              const VoxelizeOptions& job) {
+  if (!job.attributes.any()) return nullptr;
+  std::vector<AttributePassInput> inputs;
+  for (size_t i = 0; i < setups.size(); ++i) {
+    PassSetup& s = *setups[i];
+    s.sources = std::make_unique<PassSources>(passes[i].part, s.lattice);
+    inputs.push_back({s.sources.get(), &s.bins, s.solid ? &*s.solid : nullptr});
+  }
+  return std::make_unique<AttributePass>(std::move(inputs), job.attributes);
+}
 
 // Sets up every pass within the ledger: the binning, the BVH and the solid columns each check
 // what they need against what is left before they allocate it, and take what they hold.
@@ -231,8 +247,10 @@ struct TileResult {
 
 // Every pass that has the tile marks the one tile grid: its engine where its primitives meet the
 // tile, its solid pass on every tile of its stream.
+// With attributes, the attribute pass then gives the set voxels of the clipped bricks theirs.
 void compute_tile(const TileRef& ref, const std::vector<std::unique_ptr<PassSetup>>& setups,
-                  const Grid& grid, const VoxelizeOptions& job, TileGrid& tg, TileResult& r) {
+                  const AttributePass* attributes, const Grid& grid, const VoxelizeOptions& job,
+                  TileGrid& tg, TileResult& r) {
   const TileJob tile = tile_job(ref.coord, grid, job.tile_size);
   tg.reset(tile);
   for (size_t i = 0; i < setups.size(); ++i) {
@@ -246,6 +264,7 @@ void compute_tile(const TileRef& ref, const std::vector<std::unique_ptr<PassSetu
   }
   r.bricks = tg.extract();
   if (job.region) clip_to(r.bricks, *job.region);
+  if (attributes) attributes->compute(tile, r.bricks, r.bricks.attributes);
 }
 
 // The pipeline's last, serial stage: counts, the output limits, the sink, progress.
@@ -268,11 +287,12 @@ class Delivery {
     if (!r.bricks.bricks.empty()) {
       for (const Brick& b : r.bricks.bricks) stats_.voxels += uint64_t(b.count());
       stats_.bricks += r.bricks.bricks.size();
+      attribute_bytes_ += r.bricks.attributes.bytes();
       if (stats_.bricks > job_.max_bricks)
         throw Error(
             StatusCode::kResourceExhausted,
             "max_bricks: the result exceeds " + std::to_string(job_.max_bricks) + " bricks");
-      if (sink_.keeps_bricks() && stats_.bricks * sizeof(Brick) > output_budget_)
+      if (sink_.keeps_bricks() && stats_.bricks * sizeof(Brick) + attribute_bytes_ > output_budget_)
         throw Error(StatusCode::kResourceExhausted,
                     "memory_budget: the result exceeds the memory budget after " +
                         std::to_string(stats_.bricks) + " bricks");
@@ -299,14 +319,15 @@ class Delivery {
   uint64_t output_budget_;
   const std::atomic<size_t>& skipped_;
   size_t delivered_ = 0;
+  uint64_t attribute_bytes_ = 0;  // kept beside the bricks, counted against the same budget
   int last_percent_ = -1;
 };
 
 // Runs the stream through the tile pipeline: tiles taken in order (those outside the region
 // skipped), computed in parallel with at most 2 * threads in flight, delivered in order.
 void run_tiles(TileStream& stream, const std::vector<std::unique_ptr<PassSetup>>& setups,
-               const Grid& grid, const VoxelizeOptions& job, int threads, Delivery& delivery,
-               std::atomic<size_t>& skipped) {
+               const AttributePass* attributes, const Grid& grid, const VoxelizeOptions& job,
+               int threads, Delivery& delivery, std::atomic<size_t>& skipped) {
   auto next_tile = [&](TileRef& ref) {
     while (stream.next(ref)) {
       if (!job.region || tile_meets(ref.coord, job.tile_size, *job.region)) return true;
@@ -330,7 +351,8 @@ void run_tiles(TileStream& stream, const std::vector<std::unique_ptr<PassSetup>>
                                  tbb::filter_mode::parallel,
                                  [&](const TileRef& ref) {
                                    auto r = std::make_shared<TileResult>();
-                                   compute_tile(ref, setups, grid, job, grids.local(), *r);
+                                   compute_tile(ref, setups, attributes, grid, job, grids.local(),
+                                                *r);
                                    return r;
                                  }) &
                              tbb::make_filter<std::shared_ptr<TileResult>, void>(
@@ -367,12 +389,13 @@ VoxelizeStats run_job(const std::vector<Pass>& passes, const Grid& grid, const V
   arena.execute([&] {
     const std::vector<std::unique_ptr<PassSetup>> setups =
         set_up(passes, engines, grid, job, ledger);
+    const std::unique_ptr<AttributePass> attributes = attribute_pass(passes, setups, job);
     stats.setup_seconds = seconds_since(t0);
     TileStream stream = stream_of(setups);
     const size_t total = stream.count(job.cancel);
     std::atomic<size_t> skipped{0};
     Delivery delivery(job, sink, stats, total, ledger.left(), skipped);
-    run_tiles(stream, setups, grid, job, threads, delivery, skipped);
+    run_tiles(stream, setups, attributes.get(), grid, job, threads, delivery, skipped);
     stats.tiles = total - skipped.load();
   });
   stats.seconds = seconds_since(t0);

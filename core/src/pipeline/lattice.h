@@ -5,6 +5,7 @@
 #include <array>
 #include <cassert>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "topovox/grid.h"
@@ -141,6 +142,18 @@ struct LatticeGeometry {
 struct MeshPlacement {
   const Mesh* mesh;
   const Affine* transform = nullptr;  // null: the identity
+  // For the attribute pass: the placement's index in the scene's geometry order (scene.h
+  // geometry_index) and an instance's material override.
+  uint32_t geometry = 0;
+  std::optional<uint32_t> material;
+};
+
+// Where a part's other geometry comes from, for the attribute pass: each item's index in the
+// scene's geometry order (parallel to the part's vectors; empty: the item's own position), the
+// shapes' materials (empty: 0) and the materials the indices name (null or empty: the default).
+struct PartSources {
+  const std::vector<Material>* materials = nullptr;
+  std::vector<uint32_t> shapes, shape_materials, centre_lines, tubes, subdivision;
 };
 
 // The part of a scene that one pass of a job voxelizes with one target (the scene outlives it).
@@ -151,6 +164,7 @@ struct ScenePart {
   std::vector<const Curves*> centre_lines;
   std::vector<const Curves*> tubes;
   std::vector<const SubdivisionMesh*> subdivision;
+  PartSources sources;
 
   bool has_quads() const {
     for (const MeshPlacement& m : meshes)

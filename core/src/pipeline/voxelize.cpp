@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -116,22 +117,50 @@ struct ScenePasses {
 ScenePasses split_scene(const Scene& scene, const Grid& grid, const VoxelizeOptions& options) {
   ScenePasses out;
   detail::ScenePart surface, lines;
+  const bool attributes = options.attributes.any();
+  surface.sources.materials = lines.sources.materials = &scene.materials;
   for (const Analytic& a : scene.analytic) out.analytic.push_back(make_primitive(a));
-  for (const auto& p : out.analytic) surface.shapes.push_back(p.get());
-  for (const auto& p : scene.primitives) surface.shapes.push_back(p.get());
+  for (size_t i = 0; i < out.analytic.size(); ++i) {
+    surface.shapes.push_back(out.analytic[i].get());
+    if (!attributes) continue;
+    surface.sources.shapes.push_back(geometry_index(scene, GeometryKind::kAnalytic, i));
+    surface.sources.shape_materials.push_back(scene.analytic[i].material);
+  }
+  for (size_t i = 0; i < scene.primitives.size(); ++i) {
+    surface.shapes.push_back(scene.primitives[i].get());
+    if (!attributes) continue;
+    surface.sources.shapes.push_back(geometry_index(scene, GeometryKind::kUserPrimitive, i));
+    surface.sources.shape_materials.push_back(
+        scene.primitive_materials.empty() ? 0 : scene.primitive_materials[i]);
+  }
   const bool line_target = is_curve_target(options.target);
-  for (const Curves& c : scene.curves) {
+  for (size_t i = 0; i < scene.curves.size(); ++i) {
+    const Curves& c = scene.curves[i];
     const bool one_d = line_target || c.dimension == Dimension::kCurve ||
                        (c.dimension == Dimension::kAuto && max_radius(c) < 0.5 * grid.voxel_size);
-    (one_d ? lines.centre_lines : surface.tubes).push_back(&c);
+    detail::ScenePart& part = one_d ? lines : surface;
+    (one_d ? part.centre_lines : part.tubes).push_back(&c);
+    if (attributes)
+      (one_d ? part.sources.centre_lines : part.sources.tubes)
+          .push_back(geometry_index(scene, GeometryKind::kCurves, i));
   }
-  auto place = [&](const Mesh& m, const Affine* t) {
-    (line_target || m.dimension == Dimension::kCurve ? lines : surface).meshes.push_back({&m, t});
+  auto place = [&](const Mesh& m, const Affine* t, uint32_t geometry,
+                   std::optional<uint32_t> material) {
+    (line_target || m.dimension == Dimension::kCurve ? lines : surface)
+        .meshes.push_back({&m, t, geometry, material});
   };
-  for (const Mesh& m : scene.meshes) place(m, nullptr);
-  for (const Instance& inst : scene.instances)
-    place(scene.prototypes[inst.prototype], &inst.transform);
-  for (const SubdivisionMesh& m : scene.subdivision) surface.subdivision.push_back(&m);
+  for (size_t i = 0; i < scene.meshes.size(); ++i)
+    place(scene.meshes[i], nullptr, geometry_index(scene, GeometryKind::kMesh, i), std::nullopt);
+  for (size_t i = 0; i < scene.instances.size(); ++i) {
+    const Instance& inst = scene.instances[i];
+    place(scene.prototypes[inst.prototype], &inst.transform,
+          geometry_index(scene, GeometryKind::kInstance, i), inst.material);
+  }
+  for (size_t i = 0; i < scene.subdivision.size(); ++i) {
+    surface.subdivision.push_back(&scene.subdivision[i]);
+    if (attributes)
+      surface.sources.subdivision.push_back(geometry_index(scene, GeometryKind::kSubdivision, i));
+  }
 
   const bool has_lines = !lines.centre_lines.empty() || !lines.meshes.empty();
   if (!scene.curves.empty() || !lines.meshes.empty()) {
@@ -148,6 +177,9 @@ ScenePasses split_scene(const Scene& scene, const Grid& grid, const VoxelizeOpti
     // With a 1D target everything is 1D (the job refuses the rest with a message).
     lines.shapes = std::move(surface.shapes);
     lines.subdivision = std::move(surface.subdivision);
+    lines.sources.shapes = std::move(surface.sources.shapes);
+    lines.sources.shape_materials = std::move(surface.sources.shape_materials);
+    lines.sources.subdivision = std::move(surface.sources.subdivision);
     out.passes.push_back({std::move(lines), options});
     return out;
   }
@@ -180,7 +212,8 @@ VoxelSet collect(const Input& input, const Grid& grid, const VoxelizeOptions& op
 VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
                        const VoxelizeOptions& options, VoxelSink& sink) {
   detail::Pass pass{{}, options};
-  for (const Mesh& m : meshes) pass.part.meshes.push_back({&m, nullptr});
+  for (size_t i = 0; i < meshes.size(); ++i)
+    pass.part.meshes.push_back({&meshes[i], nullptr, uint32_t(i), std::nullopt});
   return detail::run_job({pass}, grid, options, sink);
 }
 

@@ -1,0 +1,241 @@
+// The sources of a pass's lattice primitives and the attribute values at a point of one: the
+// mesh's material, its texture looked up at the interpolated uv, vertex colours, the normal.
+#include "attributes/sources.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace topovox::detail {
+
+namespace {
+
+double determinant(const Affine& t) {
+  const auto& m = t.m;
+  return m[0] * (m[5] * m[10] - m[6] * m[9]) - m[1] * (m[4] * m[10] - m[6] * m[8]) +
+         m[2] * (m[4] * m[9] - m[5] * m[8]);
+}
+
+using V3 = std::array<double, 3>;
+
+V3 sub(const V3& a, const V3& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+double dot(const V3& a, const V3& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+V3 cross(const V3& a, const V3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+// The unit vector along n (0 when n is 0), scaled by `sign`.
+std::array<float, 3> unit(const double n[3], double sign) {
+  const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  if (!(len > 0)) return {0, 0, 0};
+  return {float(sign * n[0] / len), float(sign * n[1] / len), float(sign * n[2] / len)};
+}
+
+// The gradient in the triangle's plane of a value that is d1, d2 more at e1, e2 than at the
+// first vertex (per lattice unit); 0 for a degenerate triangle.
+V3 plane_gradient(const V3& e1, const V3& e2, double d1, double d2) {
+  const double a = dot(e1, e1), b = dot(e1, e2), c = dot(e2, e2);
+  const double det = a * c - b * b;
+  if (!(det > 0)) return {0, 0, 0};
+  const double s = (d1 * c - d2 * b) / det, t = (d2 * a - d1 * b) / det;
+  return {s * e1[0] + t * e2[0], s * e1[1] + t * e2[1], s * e1[2] + t * e2[2]};
+}
+
+const Material& default_material() {
+  static const Material m;
+  return m;
+}
+
+}  // namespace
+
+PassSources::PassSources(const ScenePart& part, const LatticeGeometry& g)
+    : g_(g), materials_(part.sources.materials) {
+  triangle_first_.push_back(0), quad_first_.push_back(0), vertex_first_.push_back(0);
+  for (const MeshPlacement& m : part.meshes) {
+    const double det = m.transform ? determinant(*m.transform) : 1.0;
+    placements_.push_back({m.mesh, m.geometry, m.material, det < 0 ? -1.0 : 1.0});
+    triangle_first_.push_back(triangle_first_.back() + uint32_t(m.mesh->triangle_count()));
+    quad_first_.push_back(quad_first_.back() + uint32_t(m.mesh->quad_count()));
+    vertex_first_.push_back(vertex_first_.back() + uint32_t(m.mesh->vertex_count()));
+  }
+  const PartSources& s = part.sources;
+  auto source = [](const std::vector<uint32_t>& v, size_t i, uint32_t fallback) {
+    return i < v.size() ? v[i] : fallback;
+  };
+  for (size_t i = 0; i < part.shapes.size(); ++i) {
+    shape_geometry_.push_back(source(s.shapes, i, uint32_t(i)));
+    shape_material_.push_back(source(s.shape_materials, i, 0));
+  }
+  uint32_t segments = 0;
+  for (size_t i = 0; i < part.centre_lines.size(); ++i) {
+    curves_.push_back(part.centre_lines[i]);
+    curve_first_.push_back(segments);
+    curve_geometry_.push_back(source(s.centre_lines, i, uint32_t(i)));
+    segments += uint32_t(part.centre_lines[i]->segments.size());
+  }
+  curve_first_.push_back(segments);
+  // Embree-only geometry in to_lattice's order: the subdivision surfaces, then the tubes.
+  for (size_t i = 0; i < part.subdivision.size(); ++i) {
+    embree_geometry_.push_back(source(s.subdivision, i, uint32_t(i)));
+    embree_material_.push_back(part.subdivision[i]->material);
+  }
+  for (size_t i = 0; i < part.tubes.size(); ++i) {
+    embree_geometry_.push_back(source(s.tubes, i, uint32_t(i)));
+    embree_material_.push_back(part.tubes[i]->material);
+  }
+}
+
+size_t PassSources::placement_of(const std::vector<uint32_t>& first, uint32_t i) const {
+  return size_t(std::upper_bound(first.begin(), first.end(), i) - first.begin()) - 1;
+}
+
+uint32_t PassSources::mesh_primitive(uint32_t p, size_t& placement) const {
+  if (g_.kind_of(p) == PrimitiveKind::kTriangle) {
+    placement = placement_of(triangle_first_, p);
+    return p - triangle_first_[placement];
+  }
+  const uint32_t q = p - g_.range(PrimitiveKind::kQuad).first;
+  placement = placement_of(quad_first_, q);
+  return uint32_t(placements_[placement].mesh->triangle_count()) + (q - quad_first_[placement]);
+}
+
+uint32_t PassSources::geometry(uint32_t p) const {
+  switch (g_.kind_of(p)) {
+    case PrimitiveKind::kTriangle:
+    case PrimitiveKind::kQuad: {
+      size_t placement;
+      mesh_primitive(p, placement);
+      return placements_[placement].geometry;
+    }
+    case PrimitiveKind::kShape:
+      return shape_geometry_[p - g_.range(PrimitiveKind::kShape).first];
+    case PrimitiveKind::kCurve: {
+      const uint32_t seg = p - g_.range(PrimitiveKind::kCurve).first;
+      return curve_geometry_[placement_of(curve_first_, seg)];
+    }
+    case PrimitiveKind::kEmbreeOnly:
+      return embree_geometry_[p - g_.range(PrimitiveKind::kEmbreeOnly).first];
+  }
+  return kNoIndex;
+}
+
+uint32_t PassSources::primitive(uint32_t p) const {
+  switch (g_.kind_of(p)) {
+    case PrimitiveKind::kTriangle:
+    case PrimitiveKind::kQuad: {
+      size_t placement;
+      return mesh_primitive(p, placement);
+    }
+    case PrimitiveKind::kCurve: {
+      const uint32_t seg = p - g_.range(PrimitiveKind::kCurve).first;
+      return seg - curve_first_[placement_of(curve_first_, seg)];
+    }
+    case PrimitiveKind::kShape:
+    case PrimitiveKind::kEmbreeOnly:
+      break;
+  }
+  return 0;
+}
+
+const Material& PassSources::material(uint32_t index) const {
+  if (!materials_ || index >= materials_->size()) return default_material();
+  return (*materials_)[index];
+}
+
+uint32_t PassSources::default_color() const {
+  return pack_rgba8(material(0).base_color);
+}
+
+VoxelAttributes PassSources::with_material(uint32_t geometry, uint32_t primitive,
+                                           uint32_t material_index,
+                                           const std::array<float, 4>& tint) const {
+  const Material& mat = material(material_index);
+  std::array<float, 4> c;
+  for (size_t k = 0; k < 4; ++k) c[k] = mat.base_color[k] * tint[k];
+  VoxelAttributes out;
+  out.color = pack_rgba8(c);
+  out.material = material_index;
+  out.geometry = geometry;
+  out.primitive = primitive;
+  return out;
+}
+
+VoxelAttributes PassSources::at_mesh_point(const MeshPoint& m) const {
+  size_t pl;
+  const uint32_t local = mesh_primitive(m.p, pl);
+  const Placement& place = placements_[pl];
+  const Mesh& mesh = *place.mesh;
+  uint32_t tri[2][3];
+  primitive_triangles(g_, m.p, tri);
+  const uint32_t* t = tri[m.triangle];
+  const V3 A = g_.vertex(t[0]), B = g_.vertex(t[1]), C = g_.vertex(t[2]);
+  const V3 e1 = sub(B, A), e2 = sub(C, A);
+  const uint32_t base = vertex_first_[pl];
+  const uint32_t mv[3] = {t[0] - base, t[1] - base, t[2] - base};
+
+  const uint32_t material_index = place.material                ? *place.material
+                                  : mesh.face_materials.empty() ? mesh.material
+                                                                : mesh.face_materials[local];
+  const Material& mat = material(material_index);
+  std::array<float, 4> tint{1, 1, 1, 1};
+  if (mat.base_color_texture && !mesh.uvs.empty()) {
+    double uv[2] = {0, 0};
+    for (int k = 0; k < 3; ++k)
+      for (int c = 0; c < 2; ++c) uv[c] += m.weights[size_t(k)] * mesh.uvs[2 * size_t(mv[k]) + c];
+    const auto& M = mat.uv_transform;
+    const double u = M[0] * uv[0] + M[1] * uv[1] + M[2], v = M[3] * uv[0] + M[4] * uv[1] + M[5];
+    // The voxel's footprint: one lattice unit through the uv gradient (transformed).
+    auto delta = [&](int c, int k) {
+      return double(mesh.uvs[2 * size_t(mv[k]) + c]) - double(mesh.uvs[2 * size_t(mv[0]) + c]);
+    };
+    const V3 gu = plane_gradient(e1, e2, delta(0, 1), delta(0, 2));
+    const V3 gv = plane_gradient(e1, e2, delta(1, 1), delta(1, 2));
+    V3 gu2, gv2;
+    for (size_t a = 0; a < 3; ++a) gu2[a] = M[0] * gu[a] + M[1] * gv[a];
+    for (size_t a = 0; a < 3; ++a) gv2[a] = M[3] * gu[a] + M[4] * gv[a];
+    const std::array<float, 4> texel = mat.base_color_texture->sample(
+        float(u), float(v), float(std::sqrt(dot(gu2, gu2))), float(std::sqrt(dot(gv2, gv2))));
+    for (size_t c = 0; c < 4; ++c) tint[c] *= texel[c];
+  }
+  if (!mesh.colors.empty()) {
+    std::array<double, 4> vc{0, 0, 0, 0};
+    for (int k = 0; k < 3; ++k)
+      for (size_t c = 0; c < 4; ++c)
+        vc[c] += m.weights[size_t(k)] * mesh.colors[4 * size_t(mv[k]) + c];
+    for (size_t c = 0; c < 4; ++c) tint[c] *= float(vc[c]);
+  }
+  VoxelAttributes out = with_material(place.geometry, local, material_index, tint);
+  const V3 n = cross(e1, e2);
+  out.normal = unit(n.data(), place.orientation);
+  return out;
+}
+
+VoxelAttributes PassSources::at_shape(uint32_t p, const double normal[3]) const {
+  const bool shape = g_.kind_of(p) == PrimitiveKind::kShape;
+  const uint32_t i = p - g_.range(g_.kind_of(p)).first;
+  VoxelAttributes out =
+      with_material(shape ? shape_geometry_[i] : embree_geometry_[i], 0,
+                    shape ? shape_material_[i] : embree_material_[i], {1, 1, 1, 1});
+  out.normal = unit(normal, 1.0);
+  return out;
+}
+
+VoxelAttributes PassSources::at_curve(uint32_t p, double t) const {
+  const uint32_t seg = p - g_.range(PrimitiveKind::kCurve).first;
+  const size_t ci = placement_of(curve_first_, seg);
+  const Curves& c = *curves_[ci];
+  const uint32_t local = seg - curve_first_[ci];
+  std::array<float, 4> tint{1, 1, 1, 1};
+  if (!c.colors.empty()) {
+    const size_t first = c.segments[local];
+    const size_t last = first + size_t(points_per_segment(c.basis)) - 1;
+    for (size_t k = 0; k < 4; ++k)
+      tint[k] = float((1 - t) * c.colors[4 * first + k] + t * c.colors[4 * last + k]);
+  }
+  return with_material(curve_geometry_[ci], local, c.material, tint);
+}
+
+}  // namespace topovox::detail

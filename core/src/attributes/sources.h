@@ -1,0 +1,80 @@
+// Where a pass's lattice primitives came from (scene geometry, the mesh's own primitive, its
+// material) and the attribute values at a point of one of them: what the attribute pass reports.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "pipeline/lattice.h"
+#include "topovox/attributes.h"
+
+namespace topovox::detail {
+
+// One voxel's attributes before they are packed into TileAttributes.
+struct VoxelAttributes {
+  uint32_t color = 0;
+  uint32_t material = 0;
+  std::array<float, 3> normal{0, 0, 0};
+  uint32_t geometry = kNoIndex;
+  uint32_t primitive = kNoIndex;
+};
+
+// A point on a mesh triangle: lattice primitive p, which of its triangles (a quad has two), and
+// the barycentric weights of the triangle's vertices (as primitive_triangles lists them).
+struct MeshPoint {
+  uint32_t p = 0;
+  int triangle = 0;
+  std::array<double, 3> weights{1, 0, 0};
+};
+
+// The sources of one pass's lattice geometry: built once per job (only when attributes are
+// asked for), read by every tile.
+class PassSources {
+ public:
+  PassSources(const ScenePart& part, const LatticeGeometry& g);
+  const LatticeGeometry& lattice() const { return g_; }
+
+  // The scene geometry index and the primitive (the mesh's own index: triangles, then quads;
+  // the segment within its curves; 0 for the others) of lattice primitive p.
+  uint32_t geometry(uint32_t p) const;
+  uint32_t primitive(uint32_t p) const;
+
+  // Every attribute at a point of a mesh triangle (normal geometric, unit, world space).
+  VoxelAttributes at_mesh_point(const MeshPoint& m) const;
+  // A shape (analytic or user primitive) or Embree-only geometry: the material's colour and
+  // label; the normal as given (world space, any length; 0 for none).
+  VoxelAttributes at_shape(uint32_t p, const double normal[3]) const;
+  // A centre-line curve at segment parameter t: the material's colour times the curve's colour
+  // interpolated between the segment's first and last control points; no normal.
+  VoxelAttributes at_curve(uint32_t p, double t) const;
+  // The default material's colour (a voxel no geometry names).
+  uint32_t default_color() const;
+
+ private:
+  struct Placement {
+    const Mesh* mesh;
+    uint32_t geometry;
+    std::optional<uint32_t> material;
+    double orientation;  // sign of the transform's determinant (mirrors flip the winding)
+  };
+  // Index of the placement holding the i-th triangle (quad) of the lattice geometry.
+  size_t placement_of(const std::vector<uint32_t>& first, uint32_t i) const;
+  uint32_t mesh_primitive(uint32_t p, size_t& placement) const;
+  const Material& material(uint32_t index) const;
+  VoxelAttributes with_material(uint32_t geometry, uint32_t primitive, uint32_t material,
+                                const std::array<float, 4>& tint) const;
+
+  const LatticeGeometry& g_;
+  const std::vector<Material>* materials_;
+  std::vector<Placement> placements_;
+  // Prefix counts per placement (size + 1): first triangle, first quad, first vertex.
+  std::vector<uint32_t> triangle_first_, quad_first_, vertex_first_;
+  // Shapes, curves (per Curves: first segment) and Embree-only geometry, by local index.
+  std::vector<uint32_t> shape_geometry_, shape_material_;
+  std::vector<const Curves*> curves_;
+  std::vector<uint32_t> curve_first_, curve_geometry_;
+  std::vector<uint32_t> embree_geometry_, embree_material_;
+};
+
+}  // namespace topovox::detail

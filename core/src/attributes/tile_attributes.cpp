@@ -1,0 +1,439 @@
+// The attribute pass over one tile: candidate primitives gathered once per tile and binned into
+// its bricks, then per set voxel the nearest point of the geometry (cheap box and plane
+// rejections before the exact closest point on a triangle), the interior rule for the rest.
+#include "attributes/tile_attributes.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <tuple>
+
+namespace topovox::detail {
+
+namespace {
+
+using V3 = std::array<double, 3>;
+
+// The search radius around a voxel centre (lattice units): a set surface voxel always has
+// geometry within sqrt(3)/2 of its centre.
+constexpr double kRadius = 1.0;
+// Rejections compare lower bounds against the best distance plus this, so that rounding never
+// rejects a primitive that would win: the result does not depend on the order of the candidates.
+constexpr double kSlack = 1e-9;
+
+double dot(const V3& a, const V3& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+// One triangle of a mesh candidate, ready for the distance tests.
+struct TriangleCandidate {
+  V3 a, ab, ac;
+  V3 unit_normal;  // 0 for a degenerate triangle (no plane rejection)
+  double lo[3], hi[3];
+  uint32_t geometry, primitive;
+  uint32_t p;
+  uint16_t pass;
+  uint8_t sub;
+};
+
+// Any other candidate: an analytic or user primitive, a curve segment, Embree-only geometry.
+struct OtherCandidate {
+  PrimitiveKind kind;
+  double lo[3], hi[3];
+  uint32_t geometry, primitive, p;
+  uint16_t pass;
+  size_t samples_begin = 0, samples_end = 0;  // curves: sampled centre-line points (t, xyz)
+};
+
+// The best source found so far for one voxel: ordered by squared distance, then geometry, then
+// primitive.
+struct Best {
+  double d2 = kRadius * kRadius;
+  uint32_t geometry = kNoIndex, primitive = kNoIndex;
+  bool found = false;
+  // What gives the attributes.
+  const TriangleCandidate* triangle = nullptr;
+  std::array<double, 3> weights{};
+  const OtherCandidate* other = nullptr;
+  double normal[3] = {0, 0, 0};
+  double t = 0;
+
+  bool improves(double d2_new, uint32_t g, uint32_t p) const {
+    if (!(d2_new <= kRadius * kRadius)) return false;
+    if (!found) return true;
+    return std::tie(d2_new, g, p) < std::tie(d2, geometry, primitive);
+  }
+  double limit() const { return d2 + kSlack; }
+};
+
+// Squared distance from p to the triangle (a, a + ab, a + ac) and the barycentric weights of its
+// closest point, by the Voronoi region of p (vertex, edge or face).
+double closest_on_triangle(const V3& p, const V3& a, const V3& ab, const V3& ac,
+                           std::array<double, 3>& w) {
+  const V3 ap{p[0] - a[0], p[1] - a[1], p[2] - a[2]};
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  const V3 bp{ap[0] - ab[0], ap[1] - ab[1], ap[2] - ab[2]};
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  const V3 cp{ap[0] - ac[0], ap[1] - ac[1], ap[2] - ac[2]};
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  const double vc = d1 * d4 - d3 * d2, vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
+  if (d1 <= 0 && d2 <= 0) {
+    w = {1, 0, 0};
+  } else if (d3 >= 0 && d4 <= d3) {
+    w = {0, 1, 0};
+  } else if (d6 >= 0 && d5 <= d6) {
+    w = {0, 0, 1};
+  } else if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const double v = d1 / (d1 - d3);
+    w = {1 - v, v, 0};
+  } else if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const double v = d2 / (d2 - d6);
+    w = {1 - v, 0, v};
+  } else if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
+    const double v = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    w = {0, 1 - v, v};
+  } else {
+    const double sum = va + vb + vc;
+    const double v = vb / sum, u = vc / sum;
+    w = std::isfinite(v) && std::isfinite(u) ? std::array<double, 3>{1 - v - u, v, u}
+                                             : std::array<double, 3>{1, 0, 0};
+  }
+  double d = 0;
+  for (size_t k = 0; k < 3; ++k) {
+    const double q = a[k] + w[1] * ab[k] + w[2] * ac[k];
+    d += (p[k] - q) * (p[k] - q);
+  }
+  return d;
+}
+
+double box_distance2(const V3& c, const double lo[3], const double hi[3]) {
+  double d = 0;
+  for (size_t k = 0; k < 3; ++k) {
+    const double e = std::max({0.0, lo[k] - c[k], c[k] - hi[k]});
+    d += e * e;
+  }
+  return d;
+}
+
+void try_triangle(const TriangleCandidate& t, const V3& c, Best& best) {
+  if (box_distance2(c, t.lo, t.hi) > best.limit()) return;
+  const V3 ac{c[0] - t.a[0], c[1] - t.a[1], c[2] - t.a[2]};
+  const double plane = dot(t.unit_normal, ac);
+  if (plane * plane > best.limit()) return;
+  std::array<double, 3> w;
+  const double d2 = closest_on_triangle(c, t.a, t.ab, t.ac, w);
+  if (!best.improves(d2, t.geometry, t.primitive)) return;
+  best.d2 = d2, best.geometry = t.geometry, best.primitive = t.primitive, best.found = true;
+  best.triangle = &t, best.weights = w, best.other = nullptr;
+}
+
+// Analytic and user primitives: the nearest crossing of the three axis lines through the centre
+// within the radius (distance |t| along the line).
+void try_shape(const OtherCandidate& o, const LatticeGeometry& g, double voxel_size, const V3& c,
+               Best& best) {
+  if (box_distance2(c, o.lo, o.hi) > best.limit()) return;
+  struct Nearest final : LineHits {
+    double t2 = 1e300;
+    Vec3d n;
+    void hit(double t, const Vec3d& normal) override {
+      if (t * t < t2) t2 = t * t, n = normal;
+    }
+  };
+  const double centre[3] = {c[0], c[1], c[2]};
+  const Vec3d o_world = g.world(centre);
+  for (int axis = 0; axis < 3; ++axis) {
+    Vec3d d{0, 0, 0};
+    d[axis] = voxel_size;
+    Nearest hits;
+    g.shape(o.p).prim->intersect(o_world, d, -kRadius, kRadius, hits);
+    if (!best.improves(hits.t2, o.geometry, o.primitive)) continue;
+    best.d2 = hits.t2, best.geometry = o.geometry, best.primitive = o.primitive;
+    best.found = true, best.triangle = nullptr, best.other = &o;
+    best.normal[0] = hits.n.x, best.normal[1] = hits.n.y, best.normal[2] = hits.n.z;
+  }
+}
+
+// Curves: the nearest of the centre line's samples (at most 1/8 voxel apart).
+void try_curve(const OtherCandidate& o, const std::vector<std::array<double, 4>>& samples,
+               const V3& c, Best& best) {
+  if (box_distance2(c, o.lo, o.hi) > best.limit()) return;
+  for (size_t i = o.samples_begin; i < o.samples_end; ++i) {
+    const auto& s = samples[i];
+    const double d2 = (s[1] - c[0]) * (s[1] - c[0]) + (s[2] - c[1]) * (s[2] - c[1]) +
+                      (s[3] - c[2]) * (s[3] - c[2]);
+    if (!best.improves(d2, o.geometry, o.primitive)) continue;
+    best.d2 = d2, best.geometry = o.geometry, best.primitive = o.primitive, best.found = true;
+    best.triangle = nullptr, best.other = &o, best.t = s[0];
+    best.normal[0] = best.normal[1] = best.normal[2] = 0;
+  }
+}
+
+void sample_curve(const LatticeCurve& lc, std::vector<std::array<double, 4>>& out) {
+  double speed = 0;  // a bound on |dq/dt|
+  for (int a = 0; a < 3; ++a)
+    speed += std::fabs(lc.q[a][1]) + 2 * std::fabs(lc.q[a][2]) + 3 * std::fabs(lc.q[a][3]);
+  const int n = std::clamp(int(std::ceil(8 * speed)), 1, 1 << 16);
+  for (int i = 0; i <= n; ++i) {
+    const double t = double(i) / n;
+    std::array<double, 4> s{t, 0, 0, 0};
+    for (size_t a = 0; a < 3; ++a)
+      s[a + 1] = lc.q[a][0] + t * (lc.q[a][1] + t * (lc.q[a][2] + t * lc.q[a][3]));
+    out.push_back(s);
+  }
+}
+
+// What one thread reuses from tile to tile.
+struct Scratch {
+  std::vector<uint32_t> ids;
+  std::vector<TriangleCandidate> triangles;
+  std::vector<OtherCandidate> others;
+  std::vector<std::array<double, 4>> samples;
+  std::vector<int32_t> brick_slot;  // dense over the tile's bricks: index into the tile's bricks
+  std::vector<uint32_t> offsets, members;
+  std::vector<VoxelAttributes> values;
+  std::vector<InteriorVoxel> interior;
+};
+
+// The index of tile `coord` in the bins (z-y-x sorted), or -1.
+int64_t find_tile(const TileBins& bins, const std::array<int32_t, 3>& coord) {
+  auto less = [](const std::array<int32_t, 3>& a, const std::array<int32_t, 3>& b) {
+    return std::tie(a[2], a[1], a[0]) < std::tie(b[2], b[1], b[0]);
+  };
+  const auto it = std::lower_bound(bins.tiles.begin(), bins.tiles.end(), coord, less);
+  if (it == bins.tiles.end() || *it != coord) return -1;
+  return int64_t(it - bins.tiles.begin());
+}
+
+// The pass's primitives whose bounds come within the radius of a voxel centre of the tile: from
+// the bins of the tile and its neighbours (or the neighbouring solid columns), deduplicated.
+void gather(const AttributePassInput& in, const TileJob& tile, std::vector<uint32_t>& ids) {
+  ids.clear();
+  const std::array<int32_t, 3>& t = tile.coord;
+  if (in.bins && in.bins->size() > 0) {
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int64_t i = find_tile(*in.bins, {t[0] + dx, t[1] + dy, t[2] + dz});
+          if (i < 0) continue;
+          const auto& b = *in.bins;
+          ids.insert(ids.end(), b.prims.begin() + int64_t(b.offsets[size_t(i)]),
+                     b.prims.begin() + int64_t(b.offsets[size_t(i) + 1]));
+        }
+  } else if (in.solid) {
+    const ColumnBins& c = in.solid->axis(2);
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int64_t i = c.find(t[0] + dx, t[1] + dy);
+        if (i < 0) continue;
+        ids.insert(ids.end(), c.prims.begin() + int64_t(c.offsets[size_t(i)]),
+                   c.prims.begin() + int64_t(c.offsets[size_t(i) + 1]));
+      }
+  }
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  const LatticeGeometry& g = in.sources->lattice();
+  size_t kept = 0;
+  for (uint32_t p : ids) {
+    double lo[3], hi[3];
+    primitive_bounds(g, p, lo, hi);
+    bool near = true;
+    for (size_t a = 0; a < 3; ++a) {
+      const double first = double(tile.origin[a]) + 0.5, last = first + tile.size[a] - 1;
+      near = near && hi[a] >= first - kRadius && lo[a] <= last + kRadius;
+    }
+    if (near) ids[kept++] = p;
+  }
+  ids.resize(kept);
+}
+
+void add_candidates(const AttributePassInput& in, uint16_t pass, const std::vector<uint32_t>& ids,
+                    Scratch& s) {
+  const PassSources& src = *in.sources;
+  const LatticeGeometry& g = src.lattice();
+  for (uint32_t p : ids) {
+    const uint32_t geometry = src.geometry(p), primitive = src.primitive(p);
+    if (g.is_mesh(p)) {
+      uint32_t tri[2][3];
+      const int n = primitive_triangles(g, p, tri);
+      for (int k = 0; k < n; ++k) {
+        TriangleCandidate c{};
+        const V3 A = g.vertex(tri[k][0]), B = g.vertex(tri[k][1]), C = g.vertex(tri[k][2]);
+        c.a = A;
+        for (size_t a = 0; a < 3; ++a) {
+          c.ab[a] = B[a] - A[a], c.ac[a] = C[a] - A[a];
+          c.lo[a] = std::min({A[a], B[a], C[a]}), c.hi[a] = std::max({A[a], B[a], C[a]});
+        }
+        const V3 n3{c.ab[1] * c.ac[2] - c.ab[2] * c.ac[1], c.ab[2] * c.ac[0] - c.ab[0] * c.ac[2],
+                    c.ab[0] * c.ac[1] - c.ab[1] * c.ac[0]};
+        const double len = std::sqrt(dot(n3, n3));
+        // A near-degenerate plane is no reliable lower bound: skip that rejection.
+        const double scale = dot(c.ab, c.ab) + dot(c.ac, c.ac);
+        if (len > 1e-6 * scale) c.unit_normal = {n3[0] / len, n3[1] / len, n3[2] / len};
+        c.geometry = geometry, c.primitive = primitive, c.p = p, c.pass = pass;
+        c.sub = uint8_t(k);
+        s.triangles.push_back(c);
+      }
+      continue;
+    }
+    OtherCandidate o{};
+    o.kind = g.kind_of(p);
+    primitive_bounds(g, p, o.lo, o.hi);
+    o.geometry = geometry, o.primitive = primitive, o.p = p, o.pass = pass;
+    if (o.kind == PrimitiveKind::kCurve) {
+      o.samples_begin = s.samples.size();
+      sample_curve(g.curve(p), s.samples);
+      o.samples_end = s.samples.size();
+    }
+    s.others.push_back(o);
+  }
+}
+
+// Per present brick of the tile, the triangle candidates whose bounds come within the radius of
+// one of its voxel centres (CSR: offsets over the tile's bricks, members into s.triangles).
+void bin_into_bricks(const TileJob& tile, const TileBricks& bricks, Scratch& s) {
+  std::array<int64_t, 3> nb, b0;
+  for (size_t a = 0; a < 3; ++a) {
+    nb[a] = (tile.size[a] + 7) / 8;
+    b0[a] = tile.origin[a] / kBrickSize;
+  }
+  s.brick_slot.assign(size_t(nb[0] * nb[1] * nb[2]), -1);
+  auto dense = [&](int64_t x, int64_t y, int64_t z) { return size_t((z * nb[1] + y) * nb[0] + x); };
+  for (size_t i = 0; i < bricks.bricks.size(); ++i) {
+    const Brick& b = bricks.bricks[i];
+    s.brick_slot[dense(b.coord.x - b0[0], b.coord.y - b0[1], b.coord.z - b0[2])] = int32_t(i);
+  }
+  s.offsets.assign(bricks.bricks.size() + 1, 0);
+  // Twice: count, then fill.
+  for (int fill = 0; fill < 2; ++fill) {
+    std::vector<uint32_t> cursor;
+    if (fill) {
+      for (size_t i = 1; i < s.offsets.size(); ++i) s.offsets[i] += s.offsets[i - 1];
+      s.members.resize(s.offsets.back());
+      cursor.assign(s.offsets.begin(), s.offsets.end() - 1);
+    }
+    for (size_t t = 0; t < s.triangles.size(); ++t) {
+      const TriangleCandidate& c = s.triangles[t];
+      int64_t lo[3], hi[3];
+      bool none = false;
+      for (size_t a = 0; a < 3; ++a) {
+        const int64_t vlo = int64_t(std::ceil(c.lo[a] - kRadius - 0.5)) - tile.origin[a];
+        const int64_t vhi = int64_t(std::floor(c.hi[a] + kRadius - 0.5)) - tile.origin[a];
+        lo[a] = std::max<int64_t>(0, vlo) / 8;
+        hi[a] = std::min<int64_t>(tile.size[a] - 1, vhi);
+        none = none || vhi < 0 || hi[a] < 0;
+        hi[a] /= 8;
+      }
+      if (none) continue;
+      for (int64_t z = lo[2]; z <= hi[2]; ++z)
+        for (int64_t y = lo[1]; y <= hi[1]; ++y)
+          for (int64_t x = lo[0]; x <= hi[0]; ++x) {
+            const int32_t slot = s.brick_slot[dense(x, y, z)];
+            if (slot < 0) continue;
+            if (fill)
+              s.members[cursor[size_t(slot)]++] = uint32_t(t);
+            else
+              ++s.offsets[size_t(slot) + 1];
+          }
+    }
+  }
+}
+
+// The attributes a voxel's best source gives.
+VoxelAttributes attributes_of(const Best& best, const std::vector<AttributePassInput>& passes) {
+  if (best.triangle) {
+    const TriangleCandidate& t = *best.triangle;
+    return passes[t.pass].sources->at_mesh_point({t.p, t.sub, best.weights});
+  }
+  const OtherCandidate& o = *best.other;
+  const PassSources& src = *passes[o.pass].sources;
+  if (o.kind == PrimitiveKind::kCurve) return src.at_curve(o.p, best.t);
+  return src.at_shape(o.p, best.normal);
+}
+
+// A voxel no surface is near and no shell contains: the first Embree-only geometry (subdivision
+// surface, tube) whose bounds contain its centre, else none.
+void bounds_fallback(const Scratch& s, const std::vector<AttributePassInput>& passes, const V3& c,
+                     VoxelAttributes& out) {
+  const OtherCandidate* first = nullptr;
+  for (const OtherCandidate& o : s.others)
+    if (o.kind == PrimitiveKind::kEmbreeOnly && box_distance2(c, o.lo, o.hi) == 0 &&
+        (!first || o.geometry < first->geometry))
+      first = &o;
+  if (!first) return;
+  const double none[3] = {0, 0, 0};
+  out = passes[first->pass].sources->at_shape(first->p, none);
+}
+
+void pack(const std::vector<VoxelAttributes>& values, const AttributeSet& set,
+          TileAttributes& out) {
+  const size_t n = values.size();
+  if (set.color) out.color.resize(n);
+  if (set.material) out.material.resize(n);
+  if (set.normal) out.normal.resize(3 * n);
+  if (set.primitive) out.geometry.resize(n), out.primitive.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const VoxelAttributes& v = values[i];
+    if (set.color) out.color[i] = v.color;
+    if (set.material) out.material[i] = v.material;
+    if (set.normal)
+      for (size_t k = 0; k < 3; ++k) out.normal[3 * i + k] = v.normal[k];
+    if (set.primitive) out.geometry[i] = v.geometry, out.primitive[i] = v.primitive;
+  }
+}
+
+}  // namespace
+
+AttributePass::AttributePass(std::vector<AttributePassInput> passes, const AttributeSet& set)
+    : passes_(std::move(passes)), set_(set) {}
+
+void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
+                            TileAttributes& out) const {
+  if (bricks.bricks.empty()) return;
+  thread_local Scratch s;
+  s.triangles.clear(), s.others.clear(), s.samples.clear(), s.values.clear();
+  s.interior.clear();
+  for (size_t i = 0; i < passes_.size(); ++i) {
+    gather(passes_[i], tile, s.ids);
+    add_candidates(passes_[i], uint16_t(i), s.ids, s);
+  }
+  bin_into_bricks(tile, bricks, s);
+  const uint32_t default_color = passes_.front().sources->default_color();
+  const LatticeGeometry& g0 = passes_.front().sources->lattice();
+
+  for (size_t bi = 0; bi < bricks.bricks.size(); ++bi) {
+    const Brick& b = bricks.bricks[bi];
+    const int64_t base[3] = {int64_t(b.coord.x) * kBrickSize, int64_t(b.coord.y) * kBrickSize,
+                             int64_t(b.coord.z) * kBrickSize};
+    for (int z = 0; z < kBrickSize; ++z)
+      for (uint64_t word = b.mask[size_t(z)]; word; word &= word - 1) {
+        const int bit = __builtin_ctzll(word);
+        const int64_t v[3] = {base[0] + (bit & 7), base[1] + (bit >> 3), base[2] + z};
+        const V3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
+        Best best;
+        for (uint32_t m = s.offsets[bi]; m < s.offsets[bi + 1]; ++m)
+          try_triangle(s.triangles[s.members[m]], c, best);
+        for (const OtherCandidate& o : s.others) {
+          if (o.kind == PrimitiveKind::kShape)
+            try_shape(o, passes_[o.pass].sources->lattice(), g0.voxel_size, c, best);
+          else if (o.kind == PrimitiveKind::kCurve)
+            try_curve(o, s.samples, c, best);
+        }
+        VoxelAttributes value;
+        value.color = default_color;
+        if (best.found) {
+          value = attributes_of(best, passes_);
+        } else {
+          bounds_fallback(s, passes_, c, value);
+          s.interior.push_back({v[0], v[1], v[2], s.values.size()});
+        }
+        s.values.push_back(value);
+      }
+  }
+  // Voxels no surface is near: the innermost shell that contains them (the pass with a solid).
+  if (!s.interior.empty())
+    for (const AttributePassInput& p : passes_)
+      if (p.solid) interior_attributes(*p.sources, *p.solid, tile, s.interior, s.values);
+  pack(s.values, set_, out);
+}
+
+}  // namespace topovox::detail

@@ -1,0 +1,49 @@
+// The attribute pass: for every set voxel of a finished tile, the geometry that gives its
+// attributes (the rule is in topovox/attributes.h), computed only when attributes are asked for.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "attributes/sources.h"
+#include "pipeline/solid_columns.h"
+#include "pipeline/tiling.h"
+#include "topovox/attributes.h"
+#include "topovox/voxel_set.h"
+
+namespace topovox::detail {
+
+// A pass as the attribute pass sees it: its sources and where its primitives near a tile are
+// found (its surface bins, or for the center target alone its solid columns along z).
+struct AttributePassInput {
+  const PassSources* sources = nullptr;
+  const TileBins* bins = nullptr;     // null or empty: use the solid columns
+  const SolidTiles* solid = nullptr;  // the pass's solid pass (center, fill), if any
+};
+
+// A voxel that no surface is near, and where its attributes go.
+struct InteriorVoxel {
+  int64_t x, y, z;
+  size_t slot;
+};
+
+// The innermost containing shell's attributes for each voxel of `voxels` (all of one tile;
+// topovox/attributes.h states the rule), written to out[slot]; voxels no shell contains are left
+// as they are. The crossings of each line are computed once for all its voxels.
+void interior_attributes(const PassSources& sources, const SolidTiles& solid, const TileJob& tile,
+                         std::span<InteriorVoxel> voxels, std::vector<VoxelAttributes>& out);
+
+class AttributePass {
+ public:
+  AttributePass(std::vector<AttributePassInput> passes, const AttributeSet& set);
+  // The attributes of the set voxels of `bricks` (tile `tile`, clipped to the region if any).
+  void compute(const TileJob& tile, const TileBricks& bricks, TileAttributes& out) const;
+
+ private:
+  std::vector<AttributePassInput> passes_;
+  AttributeSet set_;
+};
+
+}  // namespace topovox::detail

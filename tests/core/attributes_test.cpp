@@ -1,0 +1,510 @@
+// The attribute pass: colour against a direct texture lookup at a brute-force nearest point,
+// material labels of nested and overlapping solids, identical attributes whatever the threads,
+// tile size, engine or region, the one-bit result unchanged, instances' overrides, bad input.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "support/test_meshes.h"
+#include "support/voxelize_helpers.h"
+#include "topovox/voxelize.h"
+
+namespace topovox {
+namespace {
+
+using Voxel = std::array<int64_t, 3>;
+using V3 = std::array<double, 3>;
+
+struct Value {
+  uint32_t color = 0, material = 0;
+  std::array<float, 3> normal{};
+  uint32_t geometry = 0, primitive = 0;
+  bool operator==(const Value&) const = default;
+};
+using Attributes = std::map<Voxel, Value>;
+
+const AttributeSet kAll{.color = true, .material = true, .normal = true, .primitive = true};
+
+// Collects every set voxel with its attributes (voxel n of a tile: its n-th set bit).
+class AttributeSink final : public VoxelSink {
+ public:
+  explicit AttributeSink(const AttributeSet& set) : set_(set) {}
+  void consume(TileBricks&& tile) override {
+    size_t n = 0;
+    for (const Brick& b : tile.bricks)
+      for (int z = 0; z < 8; ++z)
+        for (int bit = 0; bit < 64; ++bit)
+          if (b.mask[size_t(z)] >> bit & 1) {
+            const Voxel v{int64_t(b.coord.x) * 8 + (bit & 7), int64_t(b.coord.y) * 8 + (bit >> 3),
+                          int64_t(b.coord.z) * 8 + z};
+            Value value;
+            if (set_.color) value.color = tile.attributes.color.at(n);
+            if (set_.material) value.material = tile.attributes.material.at(n);
+            if (set_.normal)
+              for (size_t k = 0; k < 3; ++k) value.normal[k] = tile.attributes.normal.at(3 * n + k);
+            if (set_.primitive) {
+              value.geometry = tile.attributes.geometry.at(n);
+              value.primitive = tile.attributes.primitive.at(n);
+            }
+            result.emplace(v, value);
+            ++n;
+          }
+    // Exactly one entry per set voxel, nothing for what was not asked for.
+    EXPECT_EQ(tile.attributes.color.size(), set_.color ? n : 0);
+    EXPECT_EQ(tile.attributes.material.size(), set_.material ? n : 0);
+    EXPECT_EQ(tile.attributes.normal.size(), set_.normal ? 3 * n : 0);
+    EXPECT_EQ(tile.attributes.primitive.size(), set_.primitive ? n : 0);
+  }
+  Attributes result;
+
+ private:
+  AttributeSet set_;
+};
+
+Attributes attributes_with(const Scene& scene, const Grid& grid, VoxelizeOptions options,
+                           const AttributeSet& set = kAll) {
+  options.attributes = set;
+  if (options.threads == 0) options.threads = 2;
+  AttributeSink sink(set);
+  voxelize(scene, grid, options, sink);
+  return sink.result;
+}
+
+Attributes attributes_of(const Scene& scene, const Grid& grid, const test::RunOptions& run,
+                         const AttributeSet& set = kAll) {
+  return attributes_with(scene, grid, test::voxelize_options(run), set);
+}
+
+// A smooth texture (linear in u and v) and a checkerboard, procedural.
+class GradientTexture final : public Texture {
+ public:
+  std::array<float, 4> sample(float u, float v, float, float) const override {
+    const auto wrap = [](float t) { return t - std::floor(t); };
+    return {wrap(u), 0.25f + 0.5f * wrap(v), 0.5f, 1};
+  }
+};
+
+// A sphere mesh with spherical uvs and vertex colours from the position.
+Mesh textured_sphere(double r, Vec3d c) {
+  Mesh m = test::make_sphere(r, c, 24, 12);
+  m.name = "sphere";
+  for (size_t v = 0; v < m.vertex_count(); ++v) {
+    const Vec3d p = m.vertex(v);
+    const double dx = p.x - c.x, dy = p.y - c.y, dz = p.z - c.z;
+    m.uvs.push_back(float(0.5 + std::atan2(dy, dx) / (2 * M_PI)));
+    m.uvs.push_back(float(0.5 + std::asin(std::clamp(dz / r, -1.0, 1.0)) / M_PI));
+    m.colors.insert(m.colors.end(),
+                    {float(0.5 + 0.5 * dx / r), 1.0f, float(0.5 + 0.5 * dz / r), 1.0f});
+  }
+  return m;
+}
+
+V3 vertex(const Mesh& m, uint32_t i) {
+  return {m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]};
+}
+V3 minus(const V3& a, const V3& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+double dot(const V3& a, const V3& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+V3 cross(const V3& a, const V3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+// The nearest point of triangle (a, b, c) to p by a different construction than the engine's:
+// the projection onto the plane if it falls inside, else the nearest of the three edges.
+double nearest_on_triangle(const V3& p, const V3& a, const V3& b, const V3& c, V3& weights) {
+  const V3 n = cross(minus(b, a), minus(c, a));
+  const double nn = dot(n, n);
+  const double s = dot(minus(p, a), n) / nn;
+  const V3 q{p[0] - s * n[0], p[1] - s * n[1], p[2] - s * n[2]};
+  const double wa = dot(cross(minus(b, q), minus(c, q)), n) / nn;
+  const double wb = dot(cross(minus(c, q), minus(a, q)), n) / nn;
+  const double wc = 1 - wa - wb;
+  if (wa >= 0 && wb >= 0 && wc >= 0) {
+    weights = {wa, wb, wc};
+    return s * s * nn;
+  }
+  double best = 1e300;
+  const V3 corners[3] = {a, b, c};
+  for (int e = 0; e < 3; ++e) {
+    const V3& x = corners[e];
+    const V3& y = corners[(e + 1) % 3];
+    const V3 d = minus(y, x);
+    const double t = std::clamp(dot(minus(p, x), d) / dot(d, d), 0.0, 1.0);
+    const V3 r = minus(p, {x[0] + t * d[0], x[1] + t * d[1], x[2] + t * d[2]});
+    if (dot(r, r) < best) {
+      best = dot(r, r);
+      weights = {0, 0, 0};
+      weights[size_t(e)] = 1 - t;
+      weights[size_t((e + 1) % 3)] = t;
+    }
+  }
+  return best;
+}
+
+// Channels within one step of each other.
+bool close_rgba8(uint32_t a, uint32_t b) {
+  for (int k = 0; k < 4; ++k)
+    if (std::abs(int(a >> (8 * k) & 0xFF) - int(b >> (8 * k) & 0xFF)) > 1) return false;
+  return true;
+}
+
+TEST(Attributes, ColourIsTheTextureAtTheBruteForceNearestPoint) {
+  Scene scene;
+  scene.meshes.push_back(textured_sphere(9.3, {12.2, 11.7, 12.4}));
+  Material mat;
+  mat.name = "gradient";
+  mat.base_color = {0.9f, 0.8f, 1.0f, 1.0f};
+  mat.base_color_texture = std::make_shared<GradientTexture>();
+  mat.uv_transform = {0.5f, 0, 0.25f, 0, 1, 0};
+  scene.materials = {Material{}, mat};
+  scene.meshes[0].material = 1;
+  ASSERT_TRUE(validate(scene).ok());
+  const Grid grid = test::unit_grid(25);
+  const Attributes result = attributes_of(scene, grid, {.target = Target::kCrosshair});
+  ASSERT_GT(result.size(), 500u);
+  const Mesh& m = scene.meshes[0];
+  size_t checked = 0;
+  for (const auto& [voxel, value] : result) {
+    const V3 c{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
+    double best = 1e300, second = 1e300;
+    size_t best_t = 0;
+    V3 w{};
+    for (size_t t = 0; t < m.triangle_count(); ++t) {
+      V3 wt;
+      const double d2 =
+          nearest_on_triangle(c, vertex(m, m.triangles[3 * t]), vertex(m, m.triangles[3 * t + 1]),
+                              vertex(m, m.triangles[3 * t + 2]), wt);
+      if (d2 < best)
+        second = best, best = d2, best_t = t, w = wt;
+      else
+        second = std::min(second, d2);
+    }
+    ASSERT_LE(best, 0.75 + 1e-9);        // a set surface voxel has geometry within sqrt(3)/2
+    if (second - best < 1e-7) continue;  // a near tie between triangles: either is right
+    EXPECT_EQ(value.geometry, 0u);
+    ASSERT_EQ(value.primitive, best_t) << voxel[0] << " " << voxel[1] << " " << voxel[2];
+    EXPECT_EQ(value.material, 1u);
+    // The texture at the interpolated uv (transformed), times the base and vertex colours.
+    const uint32_t* tri = &m.triangles[3 * best_t];
+    double uv[2] = {0, 0}, vc[4] = {0, 0, 0, 0};
+    for (int k = 0; k < 3; ++k) {
+      for (int j = 0; j < 2; ++j) uv[j] += w[size_t(k)] * m.uvs[2 * tri[k] + size_t(j)];
+      for (int j = 0; j < 4; ++j) vc[j] += w[size_t(k)] * m.colors[4 * tri[k] + size_t(j)];
+    }
+    const std::array<float, 4> texel =
+        GradientTexture().sample(float(0.5 * uv[0] + 0.25), float(uv[1]), 0, 0);
+    std::array<float, 4> expected;
+    for (size_t j = 0; j < 4; ++j) expected[j] = float(mat.base_color[j] * texel[j] * vc[j]);
+    EXPECT_TRUE(close_rgba8(value.color, pack_rgba8(expected)))
+        << std::hex << value.color << " vs " << pack_rgba8(expected);
+    // The geometric normal of that triangle, unit, from its winding (outward).
+    V3 n = cross(minus(vertex(m, tri[1]), vertex(m, tri[0])),
+                 minus(vertex(m, tri[2]), vertex(m, tri[0])));
+    const double len = std::sqrt(dot(n, n));
+    for (size_t k = 0; k < 3; ++k) EXPECT_NEAR(value.normal[k], n[k] / len, 1e-5);
+    ++checked;
+  }
+  EXPECT_GT(checked, result.size() * 9 / 10);
+}
+
+// Boxes as separate meshes of the scene, each with its own material label (index + 1).
+Scene boxes(const std::vector<std::pair<Vec3d, Vec3d>>& extents) {
+  Scene scene;
+  scene.materials.resize(extents.size() + 1);
+  for (size_t i = 0; i < extents.size(); ++i) {
+    scene.meshes.push_back(test::make_box(extents[i].first, extents[i].second));
+    scene.meshes.back().material = uint32_t(i + 1);
+    scene.materials[i + 1].base_color = {float(i + 1) / 4, 0.5f, 0.25f, 1};
+  }
+  return scene;
+}
+
+// Distance from c to the surface of box [lo, hi].
+double box_surface_distance(const V3& c, const Vec3d& lo, const Vec3d& hi) {
+  double out2 = 0, in = 1e300;
+  bool inside = true;
+  for (int a = 0; a < 3; ++a) {
+    const double e = std::max({0.0, lo[a] - c[size_t(a)], c[size_t(a)] - hi[a]});
+    out2 += e * e;
+    inside = inside && e == 0;
+    in = std::min({in, c[size_t(a)] - lo[a], hi[a] - c[size_t(a)]});
+  }
+  return inside ? in : std::sqrt(out2);
+}
+
+// The documented rule for solids, for boxes: among the boxes containing the centre, the one whose
+// bottom face (the first crossing below along -z) is highest; ties by the lower geometry.
+void expect_solid_labels(const Scene& scene, const std::vector<std::pair<Vec3d, Vec3d>>& extents,
+                         int64_t n) {
+  for (int tile : {8, 32}) {
+    const Attributes result = attributes_of(
+        scene, test::unit_grid(n), {.target = Target::kCrosshair, .tile = tile, .fill = true});
+    size_t interior = 0;
+    for (const auto& [voxel, value] : result) {
+      const V3 c{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
+      bool near_surface = false;
+      int named = -1;
+      for (size_t i = 0; i < extents.size(); ++i) {
+        const auto& [lo, hi] = extents[i];
+        near_surface = near_surface || box_surface_distance(c, lo, hi) <= 1.0;
+        const bool inside =
+            c[0] > lo.x && c[0] < hi.x && c[1] > lo.y && c[1] < hi.y && c[2] > lo.z && c[2] < hi.z;
+        if (inside && (named < 0 || lo.z > extents[size_t(named)].first.z)) named = int(i);
+      }
+      if (near_surface) continue;
+      ASSERT_GE(named, 0);
+      EXPECT_EQ(value.material, uint32_t(named + 1))
+          << voxel[0] << " " << voxel[1] << " " << voxel[2] << " tile " << tile;
+      EXPECT_EQ(value.geometry, uint32_t(named));
+      EXPECT_EQ(value.normal, (std::array<float, 3>{0, 0, 0}));
+      EXPECT_EQ(value.color, pack_rgba8(scene.materials[size_t(named + 1)].base_color));
+      ++interior;
+    }
+    EXPECT_GT(interior, 100u);
+  }
+}
+
+TEST(Attributes, NestedSolidsWithFillTakeTheInnermostShellsLabel) {
+  const std::vector<std::pair<Vec3d, Vec3d>> extents = {{{2.2, 2.3, 2.1}, {29.6, 29.7, 29.4}},
+                                                        {{9.1, 9.3, 8.8}, {21.7, 20.6, 22.3}}};
+  expect_solid_labels(boxes(extents), extents, 32);
+}
+
+TEST(Attributes, OverlappingSolidsTakeTheNearestContainingShellBelow) {
+  const std::vector<std::pair<Vec3d, Vec3d>> extents = {{{2.2, 2.3, 2.1}, {18.6, 18.7, 20.4}},
+                                                        {{9.1, 9.3, 8.8}, {29.7, 28.6, 29.3}}};
+  expect_solid_labels(boxes(extents), extents, 32);
+}
+
+// A scene with a textured mesh, a box with per-face materials and a torus, on 40^3.
+Scene mixed_scene() {
+  Scene scene;
+  scene.meshes.push_back(textured_sphere(8.3, {12.2, 11.7, 12.4}));
+  Mesh box = test::make_box({22.5, 4.25, 6.5}, {35.5, 18.5, 30.25});
+  for (size_t f = 0; f < box.triangle_count(); ++f) box.face_materials.push_back(uint32_t(f % 3));
+  scene.meshes.push_back(box);
+  scene.meshes.push_back(test::make_torus(9, 3, {18.3, 28.1, 20.2}, 32, 16));
+  scene.meshes.back().material = 2;
+  scene.materials.resize(3);
+  scene.materials[1].base_color_texture = std::make_shared<GradientTexture>();
+  scene.materials[2].base_color = {0.2f, 0.4f, 0.8f, 1};
+  scene.meshes[0].material = 1;
+  return scene;
+}
+
+TEST(Attributes, IdenticalAcrossThreadsTileSizesAndEngines) {
+  const Scene scene = mixed_scene();
+  ASSERT_TRUE(validate(scene).ok());
+  const Grid grid = test::unit_grid(40);
+  for (bool fill : {false, true}) {
+    const Attributes reference = attributes_of(
+        scene, grid, {.engine = EngineKind::kEmbree, .threads = 1, .tile = 128, .fill = fill});
+    ASSERT_GT(reference.size(), 1000u);
+    for (EngineKind engine : {EngineKind::kEmbree, EngineKind::kProjection})
+      for (int threads : {1, 2})
+        for (int tile : {8, 32, 128}) {
+          const Attributes a = attributes_of(
+              scene, grid, {.engine = engine, .threads = threads, .tile = tile, .fill = fill});
+          EXPECT_TRUE(a == reference) << engine_name(engine) << " threads " << threads << " tile "
+                                      << tile << " fill " << fill;
+        }
+  }
+}
+
+TEST(Attributes, ARegionIsTheWholeResultRestricted) {
+  const Scene scene = mixed_scene();
+  const Grid grid = test::unit_grid(40);
+  const VoxelizeOptions whole = test::voxelize_options({.tile = 16, .fill = true});
+  const Attributes all = attributes_with(scene, grid, whole);
+  VoxelizeOptions part = whole;
+  part.region = VoxelRegion{{5, 9, 11}, {30, 27, 33}};
+  const Attributes some = attributes_with(scene, grid, part);
+  Attributes expected;
+  for (const auto& [v, value] : all)
+    if (v[0] >= 5 && v[0] < 30 && v[1] >= 9 && v[1] < 27 && v[2] >= 11 && v[2] < 33)
+      expected.emplace(v, value);
+  ASSERT_GT(expected.size(), 100u);
+  EXPECT_TRUE(some == expected);
+}
+
+// Without attributes the tiles carry none; with them the bits are the same.
+class BitsSink final : public VoxelSink {
+ public:
+  void consume(TileBricks&& tile) override {
+    if (tile.attributes.bytes() > 0) ++with_attributes;
+    for (const Brick& b : tile.bricks) bricks.push_back(b);
+  }
+  std::vector<Brick> bricks;
+  size_t with_attributes = 0;
+};
+
+TEST(Attributes, TheOneBitResultIsUnchangedByAttributes) {
+  const Scene scene = mixed_scene();
+  const Grid grid = test::unit_grid(40);
+  for (Target target : {Target::kCrosshair, Target::kCover, Target::kCenter, Target::kTunnelFree26})
+    for (bool fill : {false, true}) {
+      if (fill && target == Target::kCenter) continue;
+      VoxelizeOptions o =
+          test::voxelize_options({.target = target, .threads = 2, .tile = 16, .fill = fill});
+      BitsSink plain, attributed;
+      voxelize(scene, grid, o, plain);
+      o.attributes = kAll;
+      voxelize(scene, grid, o, attributed);
+      EXPECT_EQ(plain.with_attributes, 0u);
+      EXPECT_GT(attributed.with_attributes, 0u);
+      ASSERT_EQ(plain.bricks.size(), attributed.bricks.size()) << target_info(target).name;
+      for (size_t i = 0; i < plain.bricks.size(); ++i) {
+        EXPECT_EQ(plain.bricks[i].coord.x, attributed.bricks[i].coord.x);
+        EXPECT_EQ(plain.bricks[i].coord.y, attributed.bricks[i].coord.y);
+        EXPECT_EQ(plain.bricks[i].coord.z, attributed.bricks[i].coord.z);
+        EXPECT_EQ(plain.bricks[i].mask, attributed.bricks[i].mask);
+      }
+    }
+}
+
+TEST(Attributes, InstancesTakeTheirMaterialOverrideAndOutwardNormals) {
+  Scene scene;
+  Mesh box = test::make_box({-4, -4, -4}, {4, 4, 4});
+  for (size_t f = 0; f < box.triangle_count(); ++f) box.face_materials.push_back(1 + f % 2);
+  scene.prototypes.push_back(box);
+  scene.materials.resize(4);
+  Instance plain{0, Affine::translation({10.3, 10.2, 10.1}), std::nullopt};
+  // Mirrored along x: the winding flips, the normal still points out of the box.
+  Instance mirrored{0, Affine::scaling({-1, 1, 1}).then(Affine::translation({26.2, 10.4, 10.3})),
+                    3};
+  scene.instances = {plain, mirrored};
+  ASSERT_TRUE(validate(scene).ok());
+  const Attributes result = attributes_of(scene, test::unit_grid(36), {.tile = 16});
+  const Vec3d centres[2] = {{10.3, 10.2, 10.1}, {26.2, 10.4, 10.3}};
+  size_t seen[2] = {0, 0};
+  for (const auto& [v, value] : result) {
+    ASSERT_LT(value.geometry, 2u);
+    const Vec3d& ctr = centres[value.geometry];
+    const V3 d{double(v[0]) + 0.5 - ctr.x, double(v[1]) + 0.5 - ctr.y, double(v[2]) + 0.5 - ctr.z};
+    if (value.geometry == 1)
+      EXPECT_EQ(value.material, 3u);
+    else
+      EXPECT_EQ(value.material, 1 + value.primitive % 2);
+    EXPECT_LT(value.primitive, 12u);
+    // An axis-aligned unit normal pointing away from the box's centre.
+    const double along = value.normal[0] * d[0] + value.normal[1] * d[1] + value.normal[2] * d[2];
+    EXPECT_GT(along, 2.0) << v[0] << " " << v[1] << " " << v[2];
+    ++seen[value.geometry];
+  }
+  EXPECT_GT(seen[0], 100u);
+  EXPECT_GT(seen[1], 100u);
+}
+
+TEST(Attributes, AnalyticPrimitivesTakeTheirMaterialAndRadialNormals) {
+  Scene scene;
+  Analytic sphere;
+  sphere.a = 7.2;
+  sphere.transform = Affine::translation({12.3, 12.1, 11.8});
+  sphere.material = 1;
+  scene.analytic.push_back(sphere);
+  scene.materials.resize(2);
+  scene.materials[1].base_color = {0.3f, 0.6f, 0.9f, 1};
+  const Attributes result = attributes_of(scene, test::unit_grid(25), test::RunOptions{});
+  ASSERT_GT(result.size(), 200u);
+  for (const auto& [v, value] : result) {
+    EXPECT_EQ(value.geometry, 0u);
+    EXPECT_EQ(value.material, 1u);
+    EXPECT_EQ(value.color, pack_rgba8(scene.materials[1].base_color));
+    const V3 d{double(v[0]) + 0.5 - 12.3, double(v[1]) + 0.5 - 12.1, double(v[2]) + 0.5 - 11.8};
+    const double len = std::sqrt(dot(d, d));
+    const double along =
+        (value.normal[0] * d[0] + value.normal[1] * d[1] + value.normal[2] * d[2]) / len;
+    EXPECT_GT(along, 0.9);
+  }
+}
+
+// The message of a refused scene.
+std::string refusal(const Scene& scene) {
+  const Status s = validate(scene);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  return s.message();
+}
+
+TEST(Attributes, BadAttributeInputIsRefusedNamingTheField) {
+  Scene base;
+  base.meshes.push_back(test::make_box({1, 1, 1}, {5, 5, 5}));
+  base.meshes[0].name = "cube";
+  const size_t verts = base.meshes[0].vertex_count();
+  {
+    Scene s = base;
+    s.meshes[0].uvs.assign(2 * verts, 0.5f);
+    s.meshes[0].uvs[7] = std::nanf("");
+    const std::string m = refusal(s);
+    EXPECT_NE(m.find("cube"), std::string::npos) << m;
+    EXPECT_NE(m.find("uvs[7]"), std::string::npos) << m;
+    EXPECT_NE(m.find("vertex 3"), std::string::npos) << m;
+  }
+  {
+    Scene s = base;
+    s.meshes[0].colors.assign(3 * verts, 1.0f);
+    EXPECT_NE(refusal(s).find("colors"), std::string::npos);
+  }
+  {
+    Scene s = base;
+    s.meshes[0].face_materials = {0, 0};
+    EXPECT_NE(refusal(s).find("face_materials"), std::string::npos);
+  }
+  {
+    Scene s = base;
+    s.materials.resize(2);
+    s.meshes[0].face_materials.assign(12, 1);
+    s.meshes[0].face_materials[5] = 2;
+    const std::string m = refusal(s);
+    EXPECT_NE(m.find("scene.meshes[0]"), std::string::npos) << m;
+    EXPECT_NE(m.find("face_materials[5] = 2"), std::string::npos) << m;
+  }
+  {
+    Scene s = base;  // no materials: only index 0 is valid
+    s.meshes[0].material = 1;
+    EXPECT_NE(refusal(s).find("scene.meshes[0] ('cube').material = 1"), std::string::npos);
+  }
+  {
+    Scene s = base;
+    s.prototypes.push_back(base.meshes[0]);
+    s.instances.push_back({0, Affine{}, 4});
+    EXPECT_NE(refusal(s).find("scene.instances[0].material = 4"), std::string::npos);
+  }
+  {
+    Scene s = base;
+    s.materials.resize(1);
+    s.materials[0].base_color[2] = std::nanf("");
+    EXPECT_NE(refusal(s).find("scene.materials[0].base_color[2]"), std::string::npos);
+  }
+  {
+    Scene s = base;
+    Analytic a;
+    s.analytic.push_back(a);
+    s.primitives.push_back(make_primitive(a));
+    s.primitive_materials = {0, 0};
+    EXPECT_NE(refusal(s).find("primitive_materials"), std::string::npos);
+    s.primitive_materials = {0};
+    s.analytic[0].material = 9;
+    EXPECT_NE(refusal(s).find("scene.analytic[0].material = 9"), std::string::npos);
+  }
+  {
+    Scene s = base;
+    Curves c;
+    c.basis = Curves::Basis::kLinear;
+    c.points = {1, 1, 1, 0.1f, 2, 2, 2, 0.1f};
+    c.segments = {0};
+    c.colors = {1, 1, 1};
+    s.curves.push_back(c);
+    EXPECT_NE(refusal(s).find("colors"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace topovox
