@@ -16,6 +16,10 @@ target_link_libraries(topovox_split_mesh PRIVATE topovox::io topovox::warnings)
 add_executable(topovox_raster2d_bench raster2d_bench.cpp)
 target_link_libraries(topovox_raster2d_bench PRIVATE topovox::core topovox::warnings)
 
+# The attributes floor: bunny00 at 1024, --attributes material,normal against the one-bit run.
+add_executable(topovox_attributes_bench attributes_bench.cpp)
+target_link_libraries(topovox_attributes_bench PRIVATE topovox::io topovox::warnings)
+
 # The service benchmark (bench/service.sh): remote against in-process, first chunk, small requests.
 if(TOPOVOX_BUILD_SERVICE)
   add_executable(topovox_service_bench service_bench.cpp)

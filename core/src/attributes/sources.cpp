@@ -51,8 +51,8 @@ const Material& default_material() {
 
 }  // namespace
 
-PassSources::PassSources(const ScenePart& part, const LatticeGeometry& g)
-    : g_(g), materials_(part.sources.materials) {
+PassSources::PassSources(const ScenePart& part, const LatticeGeometry& g, const AttributeSet& set)
+    : g_(g), set_(set), materials_(part.sources.materials) {
   triangle_first_.push_back(0), quad_first_.push_back(0), vertex_first_.push_back(0);
   for (const MeshPlacement& m : part.meshes) {
     const double det = m.transform ? determinant(*m.transform) : 1.0;
@@ -152,11 +152,13 @@ uint32_t PassSources::default_color() const {
 VoxelAttributes PassSources::with_material(uint32_t geometry, uint32_t primitive,
                                            uint32_t material_index,
                                            const std::array<float, 4>& tint) const {
-  const Material& mat = material(material_index);
-  std::array<float, 4> c;
-  for (size_t k = 0; k < 4; ++k) c[k] = mat.base_color[k] * tint[k];
   VoxelAttributes out;
-  out.color = pack_rgba8(c);
+  if (set_.color) {
+    const Material& mat = material(material_index);
+    std::array<float, 4> c;
+    for (size_t k = 0; k < 4; ++k) c[k] = mat.base_color[k] * tint[k];
+    out.color = pack_rgba8(c);
+  }
   out.material = material_index;
   out.geometry = geometry;
   out.primitive = primitive;
@@ -181,7 +183,7 @@ VoxelAttributes PassSources::at_mesh_point(const MeshPoint& m) const {
                                                                 : mesh.face_materials[local];
   const Material& mat = material(material_index);
   std::array<float, 4> tint{1, 1, 1, 1};
-  if (mat.base_color_texture && !mesh.uvs.empty()) {
+  if (set_.color && mat.base_color_texture && !mesh.uvs.empty()) {
     double uv[2] = {0, 0};
     for (int k = 0; k < 3; ++k)
       for (int c = 0; c < 2; ++c) uv[c] += m.weights[size_t(k)] * mesh.uvs[2 * size_t(mv[k]) + c];
@@ -200,7 +202,7 @@ VoxelAttributes PassSources::at_mesh_point(const MeshPoint& m) const {
         float(u), float(v), float(std::sqrt(dot(gu2, gu2))), float(std::sqrt(dot(gv2, gv2))));
     for (size_t c = 0; c < 4; ++c) tint[c] *= texel[c];
   }
-  if (!mesh.colors.empty()) {
+  if (set_.color && !mesh.colors.empty()) {
     std::array<double, 4> vc{0, 0, 0, 0};
     for (int k = 0; k < 3; ++k)
       for (size_t c = 0; c < 4; ++c)
@@ -208,8 +210,10 @@ VoxelAttributes PassSources::at_mesh_point(const MeshPoint& m) const {
     for (size_t c = 0; c < 4; ++c) tint[c] *= float(vc[c]);
   }
   VoxelAttributes out = with_material(place.geometry, local, material_index, tint);
-  const V3 n = cross(e1, e2);
-  out.normal = unit(n.data(), place.orientation);
+  if (set_.normal) {
+    const V3 n = cross(e1, e2);
+    out.normal = unit(n.data(), place.orientation);
+  }
   return out;
 }
 
@@ -229,7 +233,7 @@ VoxelAttributes PassSources::at_curve(uint32_t p, double t) const {
   const Curves& c = *curves_[ci];
   const uint32_t local = seg - curve_first_[ci];
   std::array<float, 4> tint{1, 1, 1, 1};
-  if (!c.colors.empty()) {
+  if (set_.color && !c.colors.empty()) {
     const size_t first = c.segments[local];
     const size_t last = first + size_t(points_per_segment(c.basis)) - 1;
     for (size_t k = 0; k < 4; ++k)

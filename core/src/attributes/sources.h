@@ -29,10 +29,10 @@ struct MeshPoint {
 };
 
 // The sources of one pass's lattice geometry: built once per job (only when attributes are
-// asked for), read by every tile.
+// asked for), read by every tile. Only the attributes of `set` are computed (the others are 0).
 class PassSources {
  public:
-  PassSources(const ScenePart& part, const LatticeGeometry& g);
+  PassSources(const ScenePart& part, const LatticeGeometry& g, const AttributeSet& set);
   const LatticeGeometry& lattice() const { return g_; }
 
   // The scene geometry index and the primitive (the mesh's own index: triangles, then quads;
@@ -66,6 +66,7 @@ class PassSources {
                                 const std::array<float, 4>& tint) const;
 
   const LatticeGeometry& g_;
+  AttributeSet set_;
   const std::vector<Material>* materials_;
   std::vector<Placement> placements_;
   // Prefix counts per placement (size + 1): first triangle, first quad, first vertex.

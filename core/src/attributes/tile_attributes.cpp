@@ -28,7 +28,11 @@ double dot(const V3& a, const V3& b) {
 // One triangle of a mesh candidate, ready for the distance tests.
 struct TriangleCandidate {
   V3 a, ab, ac;
-  V3 unit_normal;  // 0 for a degenerate triangle (no plane rejection)
+  V3 unit_normal;  // 0 for a degenerate triangle (no plane or edge rejection)
+  // Per edge (a-b, b-c, c-a) its unit outward normal in the plane and offset: a point is at least
+  // max(0, edge_normal . p - edge_offset) from the triangle within the plane.
+  V3 edge_normal[3];
+  double edge_offset[3];
   double lo[3], hi[3];
   uint32_t geometry, primitive;
   uint32_t p;
@@ -115,16 +119,38 @@ double box_distance2(const V3& c, const double lo[3], const double hi[3]) {
   return d;
 }
 
-void try_triangle(const TriangleCandidate& t, const V3& c, Best& best) {
-  if (box_distance2(c, t.lo, t.hi) > best.limit()) return;
+// The nearest triangle candidate of one voxel so far (compact: the sweep keeps one per voxel).
+struct NearestTriangle {
+  double d2 = kRadius * kRadius;
+  uint32_t geometry = kNoIndex, primitive = kNoIndex;
+  uint32_t candidate = kNoIndex;
+};
+
+void try_triangle(const TriangleCandidate& t, uint32_t index, const V3& c, NearestTriangle& best) {
+  const double limit = best.d2 + kSlack;
   const V3 ac{c[0] - t.a[0], c[1] - t.a[1], c[2] - t.a[2]};
   const double plane = dot(t.unit_normal, ac);
-  if (plane * plane > best.limit()) return;
+  double outside = 0;
+  for (size_t e = 0; e < 3; ++e)
+    outside = std::max(outside, dot(t.edge_normal[e], c) - t.edge_offset[e]);
+  if (plane * plane + outside * outside > limit) return;
   std::array<double, 3> w;
   const double d2 = closest_on_triangle(c, t.a, t.ab, t.ac, w);
-  if (!best.improves(d2, t.geometry, t.primitive)) return;
-  best.d2 = d2, best.geometry = t.geometry, best.primitive = t.primitive, best.found = true;
-  best.triangle = &t, best.weights = w, best.other = nullptr;
+  if (!(d2 <= kRadius * kRadius)) return;
+  if (best.candidate != kNoIndex &&
+      !(std::tie(d2, t.geometry, t.primitive) < std::tie(best.d2, best.geometry, best.primitive)))
+    return;
+  best = {d2, t.geometry, t.primitive, index};
+}
+
+// The full record of a voxel's nearest triangle (its closest point computed again).
+void take_triangle(const NearestTriangle& n, const std::vector<TriangleCandidate>& triangles,
+                   const V3& c, Best& best) {
+  if (n.candidate == kNoIndex) return;
+  const TriangleCandidate& t = triangles[n.candidate];
+  closest_on_triangle(c, t.a, t.ab, t.ac, best.weights);
+  best.d2 = n.d2, best.geometry = n.geometry, best.primitive = n.primitive, best.found = true;
+  best.triangle = &t;
 }
 
 // Analytic and user primitives: the nearest crossing of the three axis lines through the centre
@@ -182,14 +208,102 @@ void sample_curve(const LatticeCurve& lc, std::vector<std::array<double, 4>>& ou
   }
 }
 
+// Where each set voxel of the tile is in the tile's voxel order: per brick (a dense map over the
+// tile's bricks) its first voxel, per layer of a brick the set voxels before it.
+struct VoxelSlots {
+  std::array<int64_t, 3> nb{}, b0{};
+  std::vector<int32_t> brick;        // dense brick -> index into the tile's bricks, or -1
+  std::vector<uint32_t> layer_base;  // 8 per brick: voxels before the brick's layer z
+
+  void build(const TileJob& tile, const TileBricks& bricks) {
+    for (size_t a = 0; a < 3; ++a) {
+      nb[a] = (tile.size[a] + 7) / 8;
+      b0[a] = tile.origin[a] / kBrickSize;
+    }
+    brick.assign(size_t(nb[0] * nb[1] * nb[2]), -1);
+    layer_base.resize(8 * bricks.bricks.size());
+    uint32_t n = 0;
+    for (size_t i = 0; i < bricks.bricks.size(); ++i) {
+      const Brick& b = bricks.bricks[i];
+      brick[dense(b.coord.x - b0[0], b.coord.y - b0[1], b.coord.z - b0[2])] = int32_t(i);
+      for (size_t z = 0; z < 8; ++z) {
+        layer_base[8 * i + z] = n;
+        n += uint32_t(__builtin_popcountll(b.mask[z]));
+      }
+    }
+  }
+  size_t dense(int64_t x, int64_t y, int64_t z) const {
+    return size_t((z * nb[1] + y) * nb[0] + x);
+  }
+};
+
+// The best source of every set voxel whose centre comes within the radius of a triangle's
+// bounds: triangle by triangle over the set voxels of its grown bounds, so that each voxel meets
+// only the triangles near it.
+void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelSlots& slots,
+                     const std::vector<TriangleCandidate>& triangles,
+                     std::vector<NearestTriangle>& best) {
+  // |plane distance| past this cannot be within the radius (a hair more, for rounding).
+  const double reach = kRadius + 1e-6;
+  for (uint32_t ti = 0; ti < triangles.size(); ++ti) {
+    const TriangleCandidate& t = triangles[ti];
+    int64_t lo[3], hi[3];
+    bool none = false;
+    for (size_t a = 0; a < 3; ++a) {
+      lo[a] = std::max<int64_t>(0, int64_t(std::ceil(t.lo[a] - kRadius - 0.5)) - tile.origin[a]);
+      hi[a] = std::min<int64_t>(tile.size[a] - 1,
+                                int64_t(std::floor(t.hi[a] + kRadius - 0.5)) - tile.origin[a]);
+      none = none || hi[a] < lo[a];
+    }
+    if (none) continue;
+    const V3& n = t.unit_normal;
+    const bool clip = std::fabs(n[0]) > 1e-3;
+    for (int64_t z = lo[2]; z <= hi[2]; ++z)
+      for (int64_t y = lo[1]; y <= hi[1]; ++y) {
+        // The row's voxels whose centres lie within reach of the plane (one more each side).
+        int64_t row_lo = lo[0], row_hi = hi[0];
+        if (clip) {
+          const double k = n[1] * (double(tile.origin[1] + y) + 0.5 - t.a[1]) +
+                           n[2] * (double(tile.origin[2] + z) + 0.5 - t.a[2]);
+          double x0 = t.a[0] + (-reach - k) / n[0], x1 = t.a[0] + (reach - k) / n[0];
+          if (x0 > x1) std::swap(x0, x1);
+          row_lo = std::max(row_lo, int64_t(std::floor(x0 - 0.5)) - tile.origin[0]);
+          row_hi = std::min(row_hi, int64_t(std::ceil(x1 - 0.5)) - tile.origin[0]);
+        }
+        for (int64_t bx = row_lo >> 3; row_lo <= row_hi && bx <= row_hi >> 3; ++bx) {
+          const int32_t bi = slots.brick[slots.dense(bx, y >> 3, z >> 3)];
+          if (bi < 0) continue;
+          const uint64_t layer = bricks.bricks[size_t(bi)].mask[size_t(z & 7)];
+          const int shift = int(8 * (y & 7));
+          const int64_t x0 = std::max(row_lo, bx * 8) - bx * 8;
+          const int64_t x1 = std::min(row_hi, bx * 8 + 7) - bx * 8;
+          const uint64_t in_row = (layer >> shift) & 0xFF;
+          uint64_t row = in_row & ((uint64_t{2} << x1) - 1) & ~((uint64_t{1} << x0) - 1);
+          if (!row) continue;
+          const uint32_t base =
+              slots.layer_base[8 * size_t(bi) + size_t(z & 7)] +
+              uint32_t(__builtin_popcountll(layer & ((uint64_t{1} << shift) - 1)));
+          for (; row; row &= row - 1) {
+            const int x = __builtin_ctzll(row);
+            const uint32_t slot =
+                base + uint32_t(__builtin_popcountll(in_row & ((uint64_t{1} << x) - 1)));
+            const V3 c{double(tile.origin[0] + bx * 8 + x) + 0.5, double(tile.origin[1] + y) + 0.5,
+                       double(tile.origin[2] + z) + 0.5};
+            try_triangle(t, ti, c, best[slot]);
+          }
+        }
+      }
+  }
+}
+
 // What one thread reuses from tile to tile.
 struct Scratch {
   std::vector<uint32_t> ids;
   std::vector<TriangleCandidate> triangles;
   std::vector<OtherCandidate> others;
   std::vector<std::array<double, 4>> samples;
-  std::vector<int32_t> brick_slot;  // dense over the tile's bricks: index into the tile's bricks
-  std::vector<uint32_t> offsets, members;
+  VoxelSlots slots;
+  std::vector<NearestTriangle> best;
   std::vector<VoxelAttributes> values;
   std::vector<InteriorVoxel> interior;
 };
@@ -204,46 +318,66 @@ int64_t find_tile(const TileBins& bins, const std::array<int32_t, 3>& coord) {
   return int64_t(it - bins.tiles.begin());
 }
 
+// Lattice bounds of primitive p, with the mesh kinds (nearly all candidates) read directly.
+struct FastBounds {
+  const LatticeGeometry& g;
+  uint32_t triangles_end, meshes_end;
+  explicit FastBounds(const LatticeGeometry& geometry)
+      : g(geometry),
+        triangles_end(geometry.range(PrimitiveKind::kTriangle).end),
+        meshes_end(geometry.meshes().end) {}
+  void operator()(uint32_t p, double lo[3], double hi[3]) const {
+    if (p >= meshes_end) return primitive_bounds(g, p, lo, hi);
+    const bool tri = p < triangles_end;
+    const uint32_t* idx =
+        tri ? &g.triangles[3 * size_t(p)] : &g.quads[4 * size_t(p - triangles_end)];
+    const double* v = &g.exact[3 * size_t(idx[0])];
+    for (int a = 0; a < 3; ++a) lo[a] = hi[a] = v[a];
+    for (int c = 1; c < (tri ? 3 : 4); ++c) {
+      v = &g.exact[3 * size_t(idx[c])];
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+    }
+  }
+};
+
 // The pass's primitives whose bounds come within the radius of a voxel centre of the tile: from
 // the bins of the tile and its neighbours (or the neighbouring solid columns), deduplicated.
 void gather(const AttributePassInput& in, const TileJob& tile, std::vector<uint32_t>& ids) {
   ids.clear();
+  const FastBounds bounds(in.sources->lattice());
+  double first[3], last[3];
+  for (size_t a = 0; a < 3; ++a) {
+    first[a] = double(tile.origin[a]) + 0.5 - kRadius;
+    last[a] = double(tile.origin[a]) + tile.size[a] - 0.5 + kRadius;
+  }
+  auto add_near = [&](const std::vector<uint32_t>& prims, uint64_t begin, uint64_t end) {
+    for (uint64_t i = begin; i < end; ++i) {
+      double lo[3], hi[3];
+      bounds(prims[i], lo, hi);
+      if (hi[0] >= first[0] && lo[0] <= last[0] && hi[1] >= first[1] && lo[1] <= last[1] &&
+          hi[2] >= first[2] && lo[2] <= last[2])
+        ids.push_back(prims[i]);
+    }
+  };
   const std::array<int32_t, 3>& t = tile.coord;
   if (in.bins && in.bins->size() > 0) {
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           const int64_t i = find_tile(*in.bins, {t[0] + dx, t[1] + dy, t[2] + dz});
-          if (i < 0) continue;
-          const auto& b = *in.bins;
-          ids.insert(ids.end(), b.prims.begin() + int64_t(b.offsets[size_t(i)]),
-                     b.prims.begin() + int64_t(b.offsets[size_t(i) + 1]));
+          if (i >= 0)
+            add_near(in.bins->prims, in.bins->offsets[size_t(i)], in.bins->offsets[size_t(i) + 1]);
         }
   } else if (in.solid) {
     const ColumnBins& c = in.solid->axis(2);
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
         const int64_t i = c.find(t[0] + dx, t[1] + dy);
-        if (i < 0) continue;
-        ids.insert(ids.end(), c.prims.begin() + int64_t(c.offsets[size_t(i)]),
-                   c.prims.begin() + int64_t(c.offsets[size_t(i) + 1]));
+        if (i >= 0) add_near(c.prims, c.offsets[size_t(i)], c.offsets[size_t(i) + 1]);
       }
   }
   std::sort(ids.begin(), ids.end());
   ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-  const LatticeGeometry& g = in.sources->lattice();
-  size_t kept = 0;
-  for (uint32_t p : ids) {
-    double lo[3], hi[3];
-    primitive_bounds(g, p, lo, hi);
-    bool near = true;
-    for (size_t a = 0; a < 3; ++a) {
-      const double first = double(tile.origin[a]) + 0.5, last = first + tile.size[a] - 1;
-      near = near && hi[a] >= first - kRadius && lo[a] <= last + kRadius;
-    }
-    if (near) ids[kept++] = p;
-  }
-  ids.resize(kept);
 }
 
 void add_candidates(const AttributePassInput& in, uint16_t pass, const std::vector<uint32_t>& ids,
@@ -268,7 +402,22 @@ void add_candidates(const AttributePassInput& in, uint16_t pass, const std::vect
         const double len = std::sqrt(dot(n3, n3));
         // A near-degenerate plane is no reliable lower bound: skip that rejection.
         const double scale = dot(c.ab, c.ab) + dot(c.ac, c.ac);
-        if (len > 1e-6 * scale) c.unit_normal = {n3[0] / len, n3[1] / len, n3[2] / len};
+        if (len > 1e-6 * scale) {
+          c.unit_normal = {n3[0] / len, n3[1] / len, n3[2] / len};
+          const V3* corner[3] = {&A, &B, &C};
+          for (size_t e = 0; e < 3; ++e) {
+            const V3& P = *corner[e];
+            const V3& Q = *corner[(e + 1) % 3];
+            const V3 d{Q[0] - P[0], Q[1] - P[1], Q[2] - P[2]};
+            const V3& u = c.unit_normal;
+            V3 m{d[1] * u[2] - d[2] * u[1], d[2] * u[0] - d[0] * u[2], d[0] * u[1] - d[1] * u[0]};
+            const double ml = std::sqrt(dot(m, m));
+            if (!(ml > 0)) continue;  // left 0: no bound from this edge
+            for (double& x : m) x /= ml;
+            c.edge_normal[e] = m;
+            c.edge_offset[e] = dot(m, P);
+          }
+        }
         c.geometry = geometry, c.primitive = primitive, c.p = p, c.pass = pass;
         c.sub = uint8_t(k);
         s.triangles.push_back(c);
@@ -285,56 +434,6 @@ void add_candidates(const AttributePassInput& in, uint16_t pass, const std::vect
       o.samples_end = s.samples.size();
     }
     s.others.push_back(o);
-  }
-}
-
-// Per present brick of the tile, the triangle candidates whose bounds come within the radius of
-// one of its voxel centres (CSR: offsets over the tile's bricks, members into s.triangles).
-void bin_into_bricks(const TileJob& tile, const TileBricks& bricks, Scratch& s) {
-  std::array<int64_t, 3> nb, b0;
-  for (size_t a = 0; a < 3; ++a) {
-    nb[a] = (tile.size[a] + 7) / 8;
-    b0[a] = tile.origin[a] / kBrickSize;
-  }
-  s.brick_slot.assign(size_t(nb[0] * nb[1] * nb[2]), -1);
-  auto dense = [&](int64_t x, int64_t y, int64_t z) { return size_t((z * nb[1] + y) * nb[0] + x); };
-  for (size_t i = 0; i < bricks.bricks.size(); ++i) {
-    const Brick& b = bricks.bricks[i];
-    s.brick_slot[dense(b.coord.x - b0[0], b.coord.y - b0[1], b.coord.z - b0[2])] = int32_t(i);
-  }
-  s.offsets.assign(bricks.bricks.size() + 1, 0);
-  // Twice: count, then fill.
-  for (int fill = 0; fill < 2; ++fill) {
-    std::vector<uint32_t> cursor;
-    if (fill) {
-      for (size_t i = 1; i < s.offsets.size(); ++i) s.offsets[i] += s.offsets[i - 1];
-      s.members.resize(s.offsets.back());
-      cursor.assign(s.offsets.begin(), s.offsets.end() - 1);
-    }
-    for (size_t t = 0; t < s.triangles.size(); ++t) {
-      const TriangleCandidate& c = s.triangles[t];
-      int64_t lo[3], hi[3];
-      bool none = false;
-      for (size_t a = 0; a < 3; ++a) {
-        const int64_t vlo = int64_t(std::ceil(c.lo[a] - kRadius - 0.5)) - tile.origin[a];
-        const int64_t vhi = int64_t(std::floor(c.hi[a] + kRadius - 0.5)) - tile.origin[a];
-        lo[a] = std::max<int64_t>(0, vlo) / 8;
-        hi[a] = std::min<int64_t>(tile.size[a] - 1, vhi);
-        none = none || vhi < 0 || hi[a] < 0;
-        hi[a] /= 8;
-      }
-      if (none) continue;
-      for (int64_t z = lo[2]; z <= hi[2]; ++z)
-        for (int64_t y = lo[1]; y <= hi[1]; ++y)
-          for (int64_t x = lo[0]; x <= hi[0]; ++x) {
-            const int32_t slot = s.brick_slot[dense(x, y, z)];
-            if (slot < 0) continue;
-            if (fill)
-              s.members[cursor[size_t(slot)]++] = uint32_t(t);
-            else
-              ++s.offsets[size_t(slot) + 1];
-          }
-    }
   }
 }
 
@@ -396,22 +495,24 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
     gather(passes_[i], tile, s.ids);
     add_candidates(passes_[i], uint16_t(i), s.ids, s);
   }
-  bin_into_bricks(tile, bricks, s);
+  s.slots.build(tile, bricks);
+  size_t count = 0;
+  for (const Brick& b : bricks.bricks) count += size_t(b.count());
+  s.best.assign(count, NearestTriangle{});
+  sweep_triangles(tile, bricks, s.slots, s.triangles, s.best);
   const uint32_t default_color = passes_.front().sources->default_color();
   const LatticeGeometry& g0 = passes_.front().sources->lattice();
-
-  for (size_t bi = 0; bi < bricks.bricks.size(); ++bi) {
-    const Brick& b = bricks.bricks[bi];
+  size_t n = 0;
+  for (const Brick& b : bricks.bricks) {
     const int64_t base[3] = {int64_t(b.coord.x) * kBrickSize, int64_t(b.coord.y) * kBrickSize,
                              int64_t(b.coord.z) * kBrickSize};
     for (int z = 0; z < kBrickSize; ++z)
-      for (uint64_t word = b.mask[size_t(z)]; word; word &= word - 1) {
+      for (uint64_t word = b.mask[size_t(z)]; word; word &= word - 1, ++n) {
         const int bit = __builtin_ctzll(word);
         const int64_t v[3] = {base[0] + (bit & 7), base[1] + (bit >> 3), base[2] + z};
         const V3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
         Best best;
-        for (uint32_t m = s.offsets[bi]; m < s.offsets[bi + 1]; ++m)
-          try_triangle(s.triangles[s.members[m]], c, best);
+        take_triangle(s.best[n], s.triangles, c, best);
         for (const OtherCandidate& o : s.others) {
           if (o.kind == PrimitiveKind::kShape)
             try_shape(o, passes_[o.pass].sources->lattice(), g0.voxel_size, c, best);

@@ -158,7 +158,7 @@ std::unique_ptr<AttributePass> attribute_pass(const std::vector<Pass>& passes,
   std::vector<AttributePassInput> inputs;
   for (size_t i = 0; i < setups.size(); ++i) {
     PassSetup& s = *setups[i];
-    s.sources = std::make_unique<PassSources>(passes[i].part, s.lattice);
+    s.sources = std::make_unique<PassSources>(passes[i].part, s.lattice, job.attributes);
     inputs.push_back({s.sources.get(), &s.bins, s.solid ? &*s.solid : nullptr});
   }
   return std::make_unique<AttributePass>(std::move(inputs), job.attributes);

@@ -1,0 +1,79 @@
+// The attributes floor: bunny00 at 1024 across on 2 threads, crosshair, engine time with
+// --attributes material,normal against the one-bit run in the same process (runs interleaved,
+// best of N each), reported as a ratio with the attribute bytes per set voxel.
+// Usage: topovox_attributes_bench [MESH] [RESOLUTION] [RUNS] [ATTRIBUTES]
+//   defaults: build/testdata/bunny00.off 1024 3 material,normal
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "topovox/io/mesh_io.h"
+#include "topovox/voxelize.h"
+
+using namespace topovox;
+
+namespace {
+
+// Counts what it is given and keeps nothing (a streaming sink, as the CLI's writers are).
+class CountingSink final : public VoxelSink {
+ public:
+  void consume(TileBricks&& tile) override {
+    for (const Brick& b : tile.bricks) voxels += uint64_t(b.count());
+    attribute_bytes += tile.attributes.bytes();
+  }
+  bool keeps_bricks() const override { return false; }
+  uint64_t voxels = 0, attribute_bytes = 0;
+};
+
+struct Run {
+  double seconds = 1e30;  // best engine (whole call) time
+  uint64_t voxels = 0, attribute_bytes = 0;
+};
+
+void run_once(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& o, Run& best) {
+  CountingSink sink;
+  const VoxelizeStats stats = voxelize(std::vector<Mesh>{mesh}, grid, o, sink);
+  best.seconds = std::min(best.seconds, stats.seconds);
+  best.voxels = sink.voxels;
+  best.attribute_bytes = sink.attribute_bytes;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string path = argc > 1 ? argv[1] : "build/testdata/bunny00.off";
+  const int64_t resolution = argc > 2 ? std::atoll(argv[2]) : 1024;
+  const int runs = argc > 3 ? std::atoi(argv[3]) : 3;
+  const std::string names = argc > 4 ? argv[4] : "material,normal";
+  std::string error;
+  const auto set = parse_attributes(names, &error);
+  if (!set || resolution <= 0 || runs <= 0) {
+    std::fprintf(stderr, "usage: %s [MESH] [RESOLUTION] [RUNS] [ATTRIBUTES] %s\n", argv[0],
+                 error.c_str());
+    return 2;
+  }
+  const Mesh mesh = io::load_mesh(path);
+  GridSpec spec;
+  spec.resolution = resolution;
+  const Grid grid = make_grid(spec, referenced_bounds(mesh));
+  VoxelizeOptions plain;
+  plain.threads = 2;
+  VoxelizeOptions attributed = plain;
+  attributed.attributes = *set;
+  Run one_bit, with;
+  for (int r = 0; r < runs; ++r) {  // interleaved: both see the same machine load
+    run_once(mesh, grid, plain, one_bit);
+    run_once(mesh, grid, attributed, with);
+  }
+  std::printf("%s at %lld, 2 threads, crosshair, best of %d\n", path.c_str(),
+              static_cast<long long>(resolution), runs);
+  std::printf("  one-bit:              %.3f s, %llu voxels\n", one_bit.seconds,
+              static_cast<unsigned long long>(one_bit.voxels));
+  std::printf("  --attributes %s: %.3f s, %.1f attribute bytes per set voxel\n",
+              attributes_name(*set).c_str(), with.seconds,
+              double(with.attribute_bytes) / double(std::max<uint64_t>(1, with.voxels)));
+  std::printf("  ratio: %.2fx (floor 1.5x for material,normal)\n", with.seconds / one_bit.seconds);
+  return with.voxels == one_bit.voxels ? 0 : 1;
+}
