@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <string>
 
 #include "topovox/io/mesh_io.h"
@@ -27,14 +28,24 @@ class CountingSink final : public VoxelSink {
   uint64_t voxels = 0, attribute_bytes = 0;
 };
 
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 struct Run {
   double seconds = 1e30;  // best engine (whole call) time
+  double cpu = 1e30;      // best CPU time of the call (on a shared machine: less waiting in it)
   uint64_t voxels = 0, attribute_bytes = 0;
 };
 
 void run_once(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& o, Run& best) {
   CountingSink sink;
-  const VoxelizeStats stats = voxelize(std::vector<Mesh>{mesh}, grid, o, sink);
+  const std::vector<Mesh> meshes{mesh};
+  const double c0 = cpu_seconds();
+  const VoxelizeStats stats = voxelize(meshes, grid, o, sink);
+  best.cpu = std::min(best.cpu, cpu_seconds() - c0);
   best.seconds = std::min(best.seconds, stats.seconds);
   best.voxels = sink.voxels;
   best.attribute_bytes = sink.attribute_bytes;
@@ -69,11 +80,12 @@ int main(int argc, char** argv) {
   }
   std::printf("%s at %lld, 2 threads, crosshair, best of %d\n", path.c_str(),
               static_cast<long long>(resolution), runs);
-  std::printf("  one-bit:              %.3f s, %llu voxels\n", one_bit.seconds,
+  std::printf("  one-bit: %.3f s engine (%.3f s cpu), %llu voxels\n", one_bit.seconds, one_bit.cpu,
               static_cast<unsigned long long>(one_bit.voxels));
-  std::printf("  --attributes %s: %.3f s, %.1f attribute bytes per set voxel\n",
-              attributes_name(*set).c_str(), with.seconds,
+  std::printf("  --attributes %s: %.3f s engine (%.3f s cpu), %.1f attribute bytes per set voxel\n",
+              attributes_name(*set).c_str(), with.seconds, with.cpu,
               double(with.attribute_bytes) / double(std::max<uint64_t>(1, with.voxels)));
-  std::printf("  ratio: %.2fx (floor 1.5x for material,normal)\n", with.seconds / one_bit.seconds);
+  std::printf("  ratio: %.2fx engine time, %.2fx cpu time (floor 1.5x for material,normal)\n",
+              with.seconds / one_bit.seconds, with.cpu / one_bit.cpu);
   return with.voxels == one_bit.voxels ? 0 : 1;
 }

@@ -426,6 +426,32 @@ TEST(Attributes, AnalyticPrimitivesTakeTheirMaterialAndRadialNormals) {
   }
 }
 
+// The smallest budget the one-bit job fits in: there the attributes' bytes must not fit.
+TEST(Attributes, AttributeBytesCountAgainstTheMemoryBudget) {
+  Scene scene;
+  scene.meshes.push_back(textured_sphere(9.3, {12.2, 11.7, 12.4}));
+  const Grid grid = test::unit_grid(25);
+  VoxelizeOptions o = test::voxelize_options({.threads = 1, .tile = 8});
+  auto fits = [&](uint64_t budget, const AttributeSet& set) {
+    o.memory_budget = budget;
+    try {
+      attributes_with(scene, grid, o, set);
+      return true;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), StatusCode::kResourceExhausted);
+      EXPECT_NE(std::string(e.what()).find("memory_budget"), std::string::npos) << e.what();
+      return false;
+    }
+  };
+  uint64_t lo = 0, hi = uint64_t{1} << 30;  // lo does not fit, hi does
+  while (hi - lo > 1) {
+    const uint64_t mid = lo + (hi - lo) / 2;
+    (fits(mid, {}) ? hi : lo) = mid;
+  }
+  EXPECT_FALSE(fits(hi, {.material = true}));
+  EXPECT_TRUE(fits(hi, {}));
+}
+
 // The message of a refused scene.
 std::string refusal(const Scene& scene) {
   const Status s = validate(scene);

@@ -33,6 +33,42 @@ std::string attributes_name(const AttributeSet& set);
 // containing shell found).
 inline constexpr uint32_t kNoIndex = 0xFFFFFFFFu;
 
+// Which geometry gives a set voxel its attributes (the core engine's rule; attributes never change
+// which voxels are set). Every decision is a function of the voxel and the geometry alone, so the
+// attributes are identical for any thread count, tile size, region and engine. Lattice space is
+// voxel (i, j, k) = [i, i+1]^3, centre (i, j, k) + 0.5.
+// - Surface: the point of the geometry nearest the voxel centre within 1 voxel (double
+//   arithmetic; a set surface voxel always has geometry within sqrt(3)/2), ties (equal squared
+//   distance) by the lower geometry, then the lower primitive. Meshes: the exact closest point on
+//   each triangle (a quad is its two triangles (0, 1, 3), (2, 3, 1)). Analytic and user
+//   primitives: the nearest crossing of the three axis lines through the centre within 1 voxel
+//   (distance |t| along the line, normal from Primitive::intersect). 1D curves (centre lines):
+//   the nearest of points sampled at most 1/8 voxel apart along the segment. Only primitives the
+//   grid's tiles hold are searched (geometry wholly outside the grid is not).
+// - From that point: geometry and primitive as in TileAttributes; material = an instance's
+//   override, else Mesh::face_materials[primitive], else Mesh::material (the geometry's material
+//   for the other kinds, Scene::primitive_materials for user primitives); normal = the triangle's
+//   geometric normal (from its winding, unit, world space; through an instance the inverse
+//   transpose of the prototype's, so a mirroring instance keeps outward normals outward), the
+//   intersector's normal for analytic and user primitives, 0 for curves; colour = the material's
+//   base_color x its texture at the interpolated uv (uv_transform applied; the footprint is one
+//   voxel edge through the triangle's uv gradient; no texture lookup on a mesh without uvs) x the
+//   interpolated vertex colour, packed with pack_rgba8. Analytic primitives have no uvs: their
+//   colour is the material's base_color. Curves: base_color x Curves::colors interpolated
+//   linearly between the segment's first and last control points.
+// - Interior (a voxel set by the center target or fill with no surface within 1 voxel): cast the
+//   -z line from the centre; the nearest crossing below the centre of a geometry whose own
+//   winding at the centre is non-zero names it (mesh crossings exact, as the center target decides
+//   them; closed analytic and user primitives through Primitive::intersect; equal heights by the
+//   lower geometry, then primitive). For nested solids that is the innermost; where solids overlap,
+//   the one whose surface is crossed nearest below the centre. Its material and colour at the
+//   crossing point (texture included), geometry and primitive; normal 0, 0, 0. No such crossing:
+//   geometry and primitive kNoIndex, material 0, the colour of material 0 (the default material:
+//   white).
+// - Any other voxel (e.g. of a subdivision surface or a curve tube, which only Embree
+//   intersects): the lowest subdivision surface or curve tube whose bounds contain the centre,
+//   its material and colour, primitive 0, normal 0; else as an interior voxel with no crossing.
+
 // The values of one tile's set voxels: voxel n of the tile is the n-th set bit when its bricks
 // are walked in order (TileBricks::bricks), each brick's mask word by word (local z), each word
 // from bit 0 up (bit x + 8y). An array is empty unless its attribute was requested; otherwise it

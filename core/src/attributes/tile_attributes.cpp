@@ -143,12 +143,13 @@ void try_triangle(const TriangleCandidate& t, uint32_t index, const V3& c, Neare
   best = {d2, t.geometry, t.primitive, index};
 }
 
-// The full record of a voxel's nearest triangle (its closest point computed again).
+// The full record of a voxel's nearest triangle (its closest point computed again when the
+// colour, the only attribute that varies over a triangle, needs it).
 void take_triangle(const NearestTriangle& n, const std::vector<TriangleCandidate>& triangles,
-                   const V3& c, Best& best) {
+                   const V3& c, bool weights, Best& best) {
   if (n.candidate == kNoIndex) return;
   const TriangleCandidate& t = triangles[n.candidate];
-  closest_on_triangle(c, t.a, t.ab, t.ac, best.weights);
+  if (weights) closest_on_triangle(c, t.a, t.ab, t.ac, best.weights);
   best.d2 = n.d2, best.geometry = n.geometry, best.primitive = n.primitive, best.found = true;
   best.triangle = &t;
 }
@@ -512,7 +513,7 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
         const int64_t v[3] = {base[0] + (bit & 7), base[1] + (bit >> 3), base[2] + z};
         const V3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
         Best best;
-        take_triangle(s.best[n], s.triangles, c, best);
+        take_triangle(s.best[n], s.triangles, c, set_.color, best);
         for (const OtherCandidate& o : s.others) {
           if (o.kind == PrimitiveKind::kShape)
             try_shape(o, passes_[o.pass].sources->lattice(), g0.voxel_size, c, best);
