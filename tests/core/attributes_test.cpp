@@ -243,10 +243,11 @@ double box_surface_distance(const V3& c, const Vec3d& lo, const Vec3d& hi) {
 // The documented rule for solids, for boxes: among the boxes containing the centre, the one whose
 // bottom face (the first crossing below along -z) is highest; ties by the lower geometry.
 void expect_solid_labels(const Scene& scene, const std::vector<std::pair<Vec3d, Vec3d>>& extents,
-                         int64_t n) {
+                         int64_t n, Target target = Target::kCrosshair) {
   for (int tile : {8, 32}) {
-    const Attributes result = attributes_of(
-        scene, test::unit_grid(n), {.target = Target::kCrosshair, .tile = tile, .fill = true});
+    const Attributes result =
+        attributes_of(scene, test::unit_grid(n),
+                      {.target = target, .tile = tile, .fill = target != Target::kCenter});
     size_t interior = 0;
     for (const auto& [voxel, value] : result) {
       const V3 c{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
@@ -276,6 +277,39 @@ TEST(Attributes, NestedSolidsWithFillTakeTheInnermostShellsLabel) {
   const std::vector<std::pair<Vec3d, Vec3d>> extents = {{{2.2, 2.3, 2.1}, {29.6, 29.7, 29.4}},
                                                         {{9.1, 9.3, 8.8}, {21.7, 20.6, 22.3}}};
   expect_solid_labels(boxes(extents), extents, 32);
+}
+
+TEST(Attributes, TheCenterTargetAloneLabelsNestedSolids) {
+  const std::vector<std::pair<Vec3d, Vec3d>> extents = {{{2.2, 2.3, 2.1}, {29.6, 29.7, 29.4}},
+                                                        {{9.1, 9.3, 8.8}, {21.7, 20.6, 22.3}}};
+  expect_solid_labels(boxes(extents), extents, 32, Target::kCenter);
+}
+
+TEST(Attributes, CurvesTakeTheirIndexAndInterpolatedColours) {
+  Scene scene;
+  scene.meshes.push_back(test::make_box({2.5, 12.5, 2.5}, {8.5, 18.5, 8.5}));
+  Curves c;
+  c.basis = Curves::Basis::kLinear;
+  c.points = {2.25f, 5.5f, 5.5f, 0.1f, 20.25f, 5.5f, 5.5f, 0.1f};
+  c.segments = {0};
+  c.colors = {1, 0, 0, 1, 0, 0, 1, 1};
+  scene.curves.push_back(c);
+  ASSERT_TRUE(validate(scene).ok());
+  const Attributes result = attributes_of(scene, test::unit_grid(24), test::RunOptions{});
+  size_t on_curve = 0;
+  for (const auto& [v, value] : result) {
+    if (value.geometry == 0) continue;  // the box
+    EXPECT_EQ(value.geometry, 1u);      // after the one mesh, in the scene's geometry order
+    EXPECT_EQ(value.primitive, 0u);
+    EXPECT_EQ(value.normal, (std::array<float, 3>{0, 0, 0}));
+    // The colour interpolated at the nearest point of the line (t from x), within sampling.
+    const double t = std::clamp((double(v[0]) + 0.5 - 2.25) / 18.0, 0.0, 1.0);
+    const std::array<float, 4> got = unpack_rgba8(value.color);
+    EXPECT_NEAR(got[0], 1 - t, 0.03) << v[0];
+    EXPECT_NEAR(got[2], t, 0.03) << v[0];
+    ++on_curve;
+  }
+  EXPECT_GE(on_curve, 18u);
 }
 
 TEST(Attributes, OverlappingSolidsTakeTheNearestContainingShellBelow) {
