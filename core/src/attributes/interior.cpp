@@ -140,10 +140,10 @@ void interior_attributes(const PassSources& src, const SolidTiles& solid, const 
                                [&](const Shell& s) { return s.geometry == x.geometry; });
         if (it == shells.end()) it = shells.insert(shells.end(), {x.geometry, 0, nullptr});
         it->winding += x.sign;
-        it->last = &x;
+        if (!it->last || x.z > it->last->z) it->last = &x;  // equal heights: the lower primitive
       }
-      // The nearest crossing below of a geometry that contains the centre (later in the sorted
-      // order: higher, or at the same height the larger geometry and primitive... the first wins).
+      // The nearest crossing below of a geometry that contains the centre; at equal heights the
+      // lower geometry, then primitive.
       const ZCrossing* named = nullptr;
       for (const Shell& s : shells) {
         if (s.winding == 0) continue;
