@@ -2,6 +2,7 @@
 #include "cli_args.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdint>
 
 #include "topovox/io/output.h"
@@ -103,6 +104,11 @@ bool option_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
   } else if (a == "--memory-budget") {
     out.memory_budget_mib = uint64_t(parse_int(a, c.value(a), 1, int64_t(1) << 30));
     out.memory_budget_set = true;
+  } else if (a == "--attributes") {
+    std::string why;
+    const std::optional<AttributeSet> set = parse_attributes(c.value(a), &why);
+    if (!set) usage_error(a + ": " + why);
+    out.options.attributes = *set;
   } else if (a == "--fill") {
     out.options.fill = true;
   } else if (a == "--solid-vote") {
@@ -144,6 +150,13 @@ bool remote_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
   return true;
 }
 
+bool is_binvox(const std::string& path) {
+  std::string lower = path;
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char ch) { return char(std::tolower(ch)); });
+  return lower.ends_with(".binvox");
+}
+
 // The flags' combinations, and the defaults that depend on them.
 void check_voxelize(VoxelizeArgs& out, const ExplicitGrid& g) {
   if (out.input.empty()) usage_error("voxelize: an input mesh file is required");
@@ -156,6 +169,17 @@ void check_voxelize(VoxelizeArgs& out, const ExplicitGrid& g) {
     out.grid.origin = g.origin;
     out.grid.dims = g.dims;
   }
+  // Attributes cross the wire once the service carries them (VoxelizeRequest, BrickChunk).
+  if (out.options.attributes.any() && !out.server.empty())
+    usage_error("--attributes: not supported remotely yet (--server/--shards); run locally");
+  for (const std::string& o : out.outputs)
+    if (out.options.attributes.any() && is_binvox(o))
+      usage_error("--attributes: -o " + o +
+                  ": binvox has no attributes (write .vdb, .vox, .ply or .ijk)");
+  if (out.png.slice >= 0 && out.png.slice_axis < 0)
+    usage_error("--slice: only with --preview-axis x|y|z");
+  if (out.png.slice_axis >= 0 && !out.server.empty())
+    usage_error("--preview-axis: not supported with --server yet; run locally");
   if (out.shards > 1 && out.server.empty())
     usage_error("--shards: only with --server (the regions go to the servers)");
   if (out.grid.resolution && out.grid.voxel_size)
@@ -181,6 +205,13 @@ VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {
       out.quiet = true;
     } else if (a == "--stats-json") {
       out.stats_json = c.value(a);
+    } else if (a == "--preview-axis") {
+      const std::string axis = c.value(a);
+      if (axis != "x" && axis != "y" && axis != "z")
+        usage_error(a + ": '" + axis + "' is not x, y or z");
+      out.png.slice_axis = axis[0] - 'x';
+    } else if (a == "--slice") {
+      out.png.slice = parse_int(a, c.value(a), 0, kMaxGridDim - 1);
     } else if (!a.empty() && a[0] == '-') {
       usage_error("unknown option '" + a + "' (see `topovox --help`)");
     } else if (out.input.empty()) {

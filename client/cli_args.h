@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "topovox/grid.h"
+#include "topovox/io/voxel_io.h"
 #include "topovox/parse.h"
 #include "topovox/voxelize.h"
 
@@ -20,6 +21,7 @@ struct VoxelizeArgs {
   uint64_t memory_budget_mib = 8192;
   bool quiet = false;
   std::string stats_json;  // write timings and counts as JSON to this file
+  io::PngOptions png;      // the .png outputs (--preview-axis, --slice)
   // Remote runs (client/remote.cpp): the engine runs on a topovox-server.
   std::string server;                // HOST:PORT[,HOST:PORT...] as given; empty: in-process engine
   std::vector<std::string> servers;  // --server split at commas (client/shard.cpp: several)

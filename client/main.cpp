@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,9 @@ options:
   --target NAME             crosshair (default), diagonals, edges, single-diagonal,
                             tunnel-free-18, tunnel-free-26, cover, center (solid: voxel
                             centres inside by non-zero winding; see `topovox targets`)
+  --attributes LIST         what each voxel carries besides its bit, any of
+                            color,material,normal,primitive (default none); written by
+                            .vdb .vox .ply .ijk (.png shows colour; .binvox has none)
   --fill                    add the center target's inside voxels to the target's result
                             (e.g. --target crosshair --fill: a solid voxelization)
   --solid-vote              center/--fill: inside iff 2 of the 3 axis windings are non-zero
@@ -57,6 +61,9 @@ options:
   --threads N               worker threads (default: all cores)
   --tile N                  tile edge in voxels, a multiple of 8 (default 128)
   --memory-budget MIB       refuse jobs that need more (default 8192)
+  --preview-axis x|y|z      the .png outputs show one layer of voxels across this axis, in
+                            their colours or material colours, instead of the 3D view
+  --slice N                 with --preview-axis: the layer (default the middle one)
   --stats-json FILE         write timings and counts as JSON
   --quiet                   no summary line
   --server HOST:PORT        run the engine on a topovox-server (same output files, byte for
@@ -106,6 +113,24 @@ double peak_rss_mib() {
 
 using cli::ProgressBar;
 
+// The attribute keys of the stats file, only for a run that asked for attributes (the one-bit
+// run's file keeps its keys): the names, the bytes the attributes took, and the .vox palette.
+void add_attribute_stats(cli::StatsJson& json, const AttributeSet& asked, const VoxelSet& voxels,
+                         const std::optional<io::VoxelWriteReport>& palette) {
+  if (!asked.any()) return;
+  uint64_t bytes = 0;
+  for (const TileBricks& tile : voxels.tiles()) bytes += tile.attributes.bytes();
+  json["attributes"] = attributes_name(asked);
+  json["attribute_bytes"] = bytes;
+  json["attribute_bytes_per_voxel"] =
+      voxels.voxel_count() ? double(bytes) / double(voxels.voxel_count()) : 0.0;
+  if (palette) {
+    json["palette_entries"] = palette->palette_entries;
+    json["palette_mean_error"] = palette->palette_mean_error;
+    json["palette_max_error"] = palette->palette_max_error;
+  }
+}
+
 int run_voxelize(const std::vector<std::string>& argv) {
   const auto t0 = Clock::now();
   cli::VoxelizeArgs args = cli::parse_voxelize(argv);
@@ -132,7 +157,11 @@ int run_voxelize(const std::vector<std::string>& argv) {
   bar.finish();
 
   const auto tw = Clock::now();
-  for (const std::string& out : args.outputs) io::write_voxels(out, voxels);
+  std::optional<io::VoxelWriteReport> palette;  // of the first .vox with a palette
+  for (const std::string& out : args.outputs) {
+    const io::VoxelWriteReport report = io::write_voxels(out, voxels, args.png);
+    if (report.palette_entries && !palette) palette = report;
+  }
   const double write_s = since(tw), total_s = since(t0);
 
   if (!args.quiet) {
@@ -148,9 +177,11 @@ int run_voxelize(const std::vector<std::string>& argv) {
   }
   if (!args.quiet && !stats.dimensions.empty())
     std::printf("topovox: effective dimensions: %s\n", stats.dimensions.c_str());
-  if (!args.stats_json.empty())
-    cli::write_stats_json(args.stats_json,
-                          {{"input", args.input},
+  if (!args.quiet && palette)
+    std::printf("topovox: .vox palette of %d colours, error in Oklab mean %.4f, max %.4f\n",
+                palette->palette_entries, palette->palette_mean_error, palette->palette_max_error);
+  if (!args.stats_json.empty()) {
+    cli::StatsJson json = {{"input", args.input},
                            {"triangles", import.triangles},
                            {"target", std::string(target_info(args.options.target).name)},
                            {"engine", engine_name(stats.engine_used)},
@@ -166,7 +197,10 @@ int run_voxelize(const std::vector<std::string>& argv) {
                            {"engine_seconds", stats.seconds},
                            {"write_seconds", write_s},
                            {"total_seconds", total_s},
-                           {"peak_rss_mib", peak_rss_mib()}});
+                           {"peak_rss_mib", peak_rss_mib()}};
+    add_attribute_stats(json, args.options.attributes, voxels, palette);
+    cli::write_stats_json(args.stats_json, json);
+  }
   return 0;
 }
 

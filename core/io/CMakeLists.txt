@@ -15,6 +15,7 @@ add_library(topovox_io STATIC
   src/export.cpp
   src/export_binvox.cpp
   src/export_vox.cpp
+  src/export_vox_palette.cpp
   src/modules.cpp
   src/output_file.cpp
   src/voxel_order.cpp

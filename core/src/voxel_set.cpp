@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <bit>
+#include <functional>
 #include <map>
+#include <string>
 
 namespace topovox {
 
@@ -17,6 +19,13 @@ bool Brick::empty() const {
   for (uint64_t w : mask)
     if (w) return false;
   return true;
+}
+
+int Brick::rank(int lx, int ly, int lz) const {
+  int n = 0;
+  for (int w = 0; w < lz; ++w) n += std::popcount(mask[size_t(w)]);
+  const int b = bit(lx, ly);
+  return n + std::popcount(b ? mask[size_t(lz)] & (~uint64_t{0} >> (64 - b)) : 0);
 }
 
 bool operator==(const Brick& a, const Brick& b) {
@@ -63,6 +72,85 @@ std::vector<Brick> VoxelSet::sorted_bricks() const {
     }
   }
   return merged;
+}
+
+namespace {
+
+// The attribute arrays of a tile with their names and values per voxel, in one table so that the
+// checks below name each the same way.
+struct AttributeArray {
+  const char* name;
+  size_t size;
+  size_t per_voxel;
+};
+std::array<AttributeArray, 5> arrays_of(const TileAttributes& a) {
+  return {{{"color", a.color.size(), 1},
+           {"material", a.material.size(), 1},
+           {"normal", a.normal.size(), 3},
+           {"geometry", a.geometry.size(), 1},
+           {"primitive", a.primitive.size(), 1}}};
+}
+
+}  // namespace
+
+AttributeSet carried_attributes(const VoxelSet& set) {
+  AttributeSet s;
+  for (const TileBricks& tile : set.tiles()) {
+    const TileAttributes& a = tile.attributes;
+    s.color = s.color || !a.color.empty();
+    s.material = s.material || !a.material.empty();
+    s.normal = s.normal || !a.normal.empty();
+    s.primitive = s.primitive || !a.geometry.empty() || !a.primitive.empty();
+  }
+  return s;
+}
+
+bool attributes_consistent(const VoxelSet& set, std::string* error) {
+  const AttributeSet carried = carried_attributes(set);
+  const bool wanted[5] = {carried.color, carried.material, carried.normal, carried.primitive,
+                          carried.primitive};
+  for (size_t t = 0; t < set.tiles().size(); ++t) {
+    const TileBricks& tile = set.tiles()[t];
+    uint64_t voxels = 0;
+    for (const Brick& b : tile.bricks) voxels += uint64_t(b.count());
+    const auto arrays = arrays_of(tile.attributes);
+    for (size_t i = 0; i < arrays.size(); ++i) {
+      const uint64_t expected = wanted[i] ? voxels * arrays[i].per_voxel : 0;
+      if (arrays[i].size == expected) continue;
+      if (error)
+        *error = "tile " + std::to_string(t) + " has " + std::to_string(arrays[i].size) + " " +
+                 arrays[i].name + " values for " + std::to_string(voxels) + " voxels (expected " +
+                 std::to_string(expected) + ")";
+      return false;
+    }
+  }
+  return true;
+}
+
+AttributeLocator::AttributeLocator(const VoxelSet& set) {
+  offsets_.reserve(set.brick_count());
+  for (const TileBricks& tile : set.tiles()) {
+    if (tile.bricks.empty()) continue;
+    tiles_.push_back({tile.bricks.data(), tile.bricks.data() + tile.bricks.size(), &tile.attributes,
+                      offsets_.size()});
+    uint64_t first = 0;
+    for (const Brick& b : tile.bricks) {
+      offsets_.push_back(first);
+      first += uint64_t(b.count());
+    }
+  }
+  std::sort(tiles_.begin(), tiles_.end(), [](const TileRange& a, const TileRange& b) {
+    return std::less<const Brick*>()(a.begin, b.begin);
+  });
+}
+
+AttributeLocator::Where AttributeLocator::find(const Brick& brick) const {
+  // The last tile that starts at or before the brick holds it.
+  auto it = std::upper_bound(
+      tiles_.begin(), tiles_.end(), &brick,
+      [](const Brick* p, const TileRange& t) { return std::less<const Brick*>()(p, t.begin); });
+  const TileRange& tile = *(it - 1);
+  return {tile.attributes, offsets_[tile.first_offset + size_t(&brick - tile.begin)]};
 }
 
 namespace {

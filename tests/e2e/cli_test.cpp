@@ -15,11 +15,13 @@
 #include "support/run_cli.h"
 #include "support/scratch_dir.h"
 #include "support/test_meshes.h"
+#include "vdb_bytes.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using topovox::test::read_text;
+using topovox::test::without_uuid;
 using topovox::test::write_text;
 
 using CliRun = topovox::test::CmdRun;
@@ -108,18 +110,6 @@ TEST_F(Cli, OutputIsTheSameWithOneAndTwoThreads) {
               0);
     EXPECT_EQ(read_text(path("one.ijk")), read_text(path("two.ijk"))) << engine;
   }
-}
-
-// OpenVDB writes a random UUID (36 characters, the first xxxxxxxx-xxxx-... in the file) into every
-// file: blanked so that two .vdb files of the same voxels compare equal.
-std::string without_uuid(std::string vdb) {
-  for (size_t at = 0; at + 36 <= vdb.size(); ++at)
-    if (vdb[at + 8] == '-' && vdb[at + 13] == '-' && vdb[at + 18] == '-' && vdb[at + 23] == '-' &&
-        std::all_of(vdb.begin() + long(at), vdb.begin() + long(at) + 8, ::isxdigit)) {
-      vdb.replace(at, 36, 36, 'U');
-      break;
-    }
-  return vdb;
 }
 
 // Every voxel format lists the voxels in an order of their own (.ijk and .ply: sorted by k, then

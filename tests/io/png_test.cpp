@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
+#include <set>
 #include <string>
 
+#include "io/attributed_set.h"
 #include "support/scratch_dir.h"
 #include "topovox/io/voxel_io.h"
 
@@ -152,6 +155,130 @@ TEST_F(PngTest, RejectsImpossibleSizes) {
                Error);
   EXPECT_FALSE(fs::exists(path));
   EXPECT_FALSE(fs::exists(path + ".tmp.png"));
+}
+
+// Colour: each pixel of a voxel face is that voxel's colour lit (only its brightness changes), and
+// the picture does not depend on how the set is tiled.
+TEST_F(PngTest, ShadesEachFaceInItsVoxelsColour) {
+  Grid g;
+  g.dims = {16, 16, 16};
+  std::set<Voxel> cube;
+  for (int64_t i = 0; i < 16; ++i)
+    for (int64_t j = 0; j < 16; ++j)
+      for (int64_t k = 0; k < 16; ++k) cube.insert({i, j, k});
+  const auto values = [](const Voxel& v) {
+    test::VoxelValues x = test::values_at(v);
+    x.color = v[0] < 8 ? 0xFF0000FFu : 0xFFFF0000u;  // red for i < 8, blue beyond
+    return x;
+  };
+  AttributeSet color;
+  color.color = true;
+  const Image image =
+      render("colour16.png", test::attributed_set(g, cube, color, 16, values), {160, 120});
+  const std::array<uint8_t, 3> background = image.at(0, 0);
+  int red = 0, blue = 0;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      const auto p = image.at(x, y);
+      if (p == background) continue;
+      const bool is_red = p[0] > 0 && p[1] == 0 && p[2] == 0;
+      const bool is_blue = p[0] == 0 && p[1] == 0 && p[2] > 0;
+      EXPECT_TRUE(is_red || is_blue)
+          << x << "," << y << ": " << int(p[0]) << " " << int(p[1]) << " " << int(p[2]);
+      red += is_red;
+      blue += is_blue;
+    }
+  EXPECT_GT(red, 100);
+  EXPECT_GT(blue, 100);
+  const Image tiled =
+      render("colour8.png", test::attributed_set(g, cube, color, 8, values), {160, 120});
+  EXPECT_EQ(tiled.pixels, image.pixels);
+}
+
+// A slice across z of a 20 x 10 grid drawn at 10 pixels per voxel: pixel (x, y) shows voxel
+// (x / 10, 9 - y / 10, slice), in its exact colour; empty voxels white.
+TEST_F(PngTest, SliceShowsEachVoxelOfTheLayerInItsColour) {
+  Grid g;
+  g.dims = {20, 10, 6};
+  std::set<Voxel> voxels;
+  for (int64_t i = 0; i < 20; ++i)
+    for (int64_t j = 0; j < 10; ++j)
+      for (int64_t k = 0; k < 6; ++k)
+        if ((i * 3 + j * 5 + k) % 4 != 0) voxels.insert({i, j, k});
+  AttributeSet color;
+  color.color = true;
+  const VoxelSet set = test::attributed_set(g, voxels, color, 8);
+  io::PngOptions options{200, 100};
+  options.slice_axis = 2;
+  options.slice = 4;
+  const Image image = render("slice.png", set, options);
+  for (int y = 5; y < 100; y += 10)
+    for (int x = 5; x < 200; x += 10) {
+      const Voxel v = {x / 10, 9 - y / 10, 4};
+      const auto p = image.at(x, y);
+      if (!voxels.count(v)) {
+        EXPECT_EQ(p, (std::array<uint8_t, 3>{255, 255, 255})) << x << "," << y;
+        continue;
+      }
+      const uint32_t c = test::values_at(v).color;
+      EXPECT_EQ(p, (std::array<uint8_t, 3>{uint8_t(c), uint8_t(c >> 8), uint8_t(c >> 16)}))
+          << x << "," << y;
+    }
+}
+
+// Labels: a slice through a solid of two materials (a core of material 1 in a shell of 2) shows
+// one colour per material, a different one for each.
+TEST_F(PngTest, SliceColoursVoxelsByMaterialWithoutColour) {
+  Grid g;
+  g.dims = {16, 16, 16};
+  std::set<Voxel> voxels;
+  for (int64_t i = 2; i < 14; ++i)
+    for (int64_t j = 2; j < 14; ++j)
+      for (int64_t k = 2; k < 14; ++k) voxels.insert({i, j, k});
+  const auto inner = [](const Voxel& v) {
+    return v[0] >= 5 && v[0] < 11 && v[1] >= 5 && v[1] < 11 && v[2] >= 5 && v[2] < 11;
+  };
+  const auto values = [&](const Voxel& v) {
+    test::VoxelValues x = test::values_at(v);
+    x.material = inner(v) ? 1 : 2;
+    return x;
+  };
+  AttributeSet material;
+  material.material = true;
+  io::PngOptions options{160, 160};
+  options.slice_axis = 0;  // across x: right is y, up is z
+  options.slice = 8;
+  const Image image =
+      render("labels.png", test::attributed_set(g, voxels, material, 16, values), options);
+  std::map<uint32_t, std::set<std::array<uint8_t, 3>>> colours;  // by material
+  for (int y = 5; y < 160; y += 10)
+    for (int x = 5; x < 160; x += 10) {
+      const Voxel v = {8, x / 10, 15 - y / 10};
+      if (voxels.count(v)) colours[values(v).material].insert(image.at(x, y));
+    }
+  ASSERT_EQ(colours.size(), 2u);
+  EXPECT_EQ(colours[1].size(), 1u);
+  EXPECT_EQ(colours[2].size(), 1u);
+  EXPECT_NE(*colours[1].begin(), *colours[2].begin());
+}
+
+TEST_F(PngTest, SliceOutsideTheGridIsRefusedNamingIt) {
+  Grid g;
+  g.dims = {4, 5, 6};
+  io::PngOptions options{32, 32};
+  options.slice_axis = 1;
+  options.slice = 5;
+  const std::string path = file("outside.png");
+  try {
+    io::write_voxels(path, voxel_set_from_indices(g, {{1, 1, 1}}), options);
+    ADD_FAILURE() << "written";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), StatusCode::kInvalidArgument);
+    EXPECT_NE(
+        std::string(e.what()).find(path + ": png slice 5 is outside the grid (0..4 across y)"),
+        std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -37,6 +38,9 @@ struct Brick {
   void set(int lx, int ly, int lz) { mask[lz] |= uint64_t{1} << bit(lx, ly); }
   int count() const;
   bool empty() const;
+  // How many set voxels precede local voxel (lx,ly,lz) in the brick's order (mask word by word,
+  // bit 0 up): its index among the brick's voxels when it is set.
+  int rank(int lx, int ly, int lz) const;
 };
 
 // A finished tile as the engine hands it to a sink: its bricks sorted by BrickCoord order.
@@ -74,6 +78,44 @@ class VoxelSet {
   std::vector<TileBricks> tiles_;
   uint64_t voxels_ = 0;
   uint64_t bricks_ = 0;
+};
+
+// Which attributes a set carries: those whose arrays are non-empty in some tile (primitive: the
+// geometry and primitive arrays). A set without voxels carries none, whatever was requested.
+AttributeSet carried_attributes(const VoxelSet& set);
+
+// Checks that every tile holds one value (three for normal) per set voxel for each attribute the
+// set carries, and none for the others: the writers assume it. The message names the first tile
+// that does not, and the array.
+bool attributes_consistent(const VoxelSet& set, std::string* error = nullptr);
+
+// Finds a voxel's attribute values while walking bricks in any order (TileAttributes: voxel n of
+// a tile is the n-th set bit of its bricks in order). Built in one pass over the set: 8 bytes per
+// brick, plus one entry per tile. Refers into `set`, which must outlive it and stay unchanged.
+// Thread-safe for concurrent lookups.
+class AttributeLocator {
+ public:
+  explicit AttributeLocator(const VoxelSet& set);
+  struct Where {
+    const TileAttributes* attributes = nullptr;  // the tile's arrays
+    uint64_t first = 0;                          // index of the brick's first set voxel in them
+  };
+  // `brick` must be one of the set's bricks (an address into its tiles).
+  Where find(const Brick& brick) const;
+  // The index of set voxel (lx,ly,lz) of `brick` in where.attributes.
+  uint64_t index(const Where& where, const Brick& brick, int lx, int ly, int lz) const {
+    return where.first + uint64_t(brick.rank(lx, ly, lz));
+  }
+
+ private:
+  struct TileRange {
+    const Brick* begin;
+    const Brick* end;
+    const TileAttributes* attributes;
+    size_t first_offset;  // index into offsets_ of the tile's first brick
+  };
+  std::vector<TileRange> tiles_;  // sorted by begin address
+  std::vector<uint64_t> offsets_;
 };
 
 // Random-access membership over a VoxelSet or a brick list (hash map of bricks).

@@ -1,5 +1,5 @@
-// The .png writer: an orthographic three-quarter view of the voxels, z-buffered and flat-shaded,
-// written with OpenImageIO.
+// The .png writer: an orthographic three-quarter view of the voxels, z-buffered and flat-shaded
+// (in the voxels' own colours when the set carries them), written with OpenImageIO.
 //
 // Camera: looks along (-1,-1,-1) from the +x+y+z side with z up, so only the +x, +y and +z faces
 // of a voxel can face it. A face is drawn only where the neighbouring voxel in its direction is
@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <unordered_map>
 
 #include <tbb/parallel_for.h>
@@ -132,9 +133,13 @@ void exposed_faces(const BrickRef& r, std::array<uint64_t, 8> (&exposed)[4]) {
 
 class Renderer {
  public:
-  Renderer(int width, int height) : width_(width), height_(height) {
+  // With `colors` (a set that carries colour), each pixel keeps the colour of the voxel whose
+  // face it shows and is shaded in it; otherwise in the one base colour.
+  Renderer(int width, int height, const AttributeLocator* colors)
+      : width_(width), height_(height), colors_(colors) {
     depth_.assign(size_t(width) * size_t(height), -std::numeric_limits<double>::infinity());
     face_.assign(size_t(width) * size_t(height), kNoFace);
+    if (colors_) color_.assign(face_.size(), 0);
   }
 
   // Fits the voxels' projection into the image, with a margin.
@@ -216,6 +221,13 @@ class Renderer {
         continue;
       }
       const double light = kFaceLight[face_[p]] * (0.7 + 0.3 * (depth_[p] - d_min) / d_range);
+      if (colors_) {
+        // The voxel's colour lit in linear light, encoded back to sRGB.
+        const std::array<float, 4> linear = unpack_rgba8(color_[p]);
+        for (int c = 0; c < 3; ++c)
+          px[c] = uint8_t(std::lround(255.0 * linear_to_srgb(float(linear[size_t(c)] * light))));
+        continue;
+      }
       for (int c = 0; c < 3; ++c) px[c] = uint8_t(std::lround(255.0 * kBase[c] * light));
     }
     return rgb;
@@ -241,6 +253,8 @@ class Renderer {
                   int x_max) {
     const int64_t bx = int64_t{brick.coord.x} * 8, by = int64_t{brick.coord.y} * 8,
                   bz = int64_t{brick.coord.z} * 8;
+    const AttributeLocator::Where where =
+        colors_ ? colors_->find(brick) : AttributeLocator::Where{};
     for (uint8_t kind = kFacePlusX; kind <= kFacePlusZ; ++kind) {
       const FaceShape& f = faces_[kind];
       for (int lz = 0; lz < kBrickSize; ++lz) {
@@ -251,14 +265,17 @@ class Renderer {
           const double i = double(bx + (bit & 7)), j = double(by + (bit >> 3)), k = double(bz + lz);
           const double px = origin_x_ + i * step_x_[0] + j * step_x_[1] + k * step_x_[2];
           const double py = origin_y_ + i * step_y_[0] + j * step_y_[1] + k * step_y_[2];
-          draw_face(f, kind, px + f.corner_x, py + f.corner_y, i + j + k + 1, x_min, x_max);
+          const uint32_t color =
+              colors_ ? where.attributes->color[colors_->index(where, brick, bit & 7, bit >> 3, lz)]
+                      : 0;
+          draw_face(f, kind, color, px + f.corner_x, py + f.corner_y, i + j + k + 1, x_min, x_max);
         }
       }
     }
   }
 
-  void draw_face(const FaceShape& f, uint8_t kind, double ox, double oy, double base_depth,
-                 int x_min, int x_max) {
+  void draw_face(const FaceShape& f, uint8_t kind, uint32_t color, double ox, double oy,
+                 double base_depth, int x_min, int x_max) {
     const int x0 = std::max(x_min, int(std::ceil(ox + f.min_x - 0.5 - jitter_)));
     const int x1 = std::min(x_max, int(std::floor(ox + f.max_x - 0.5 + jitter_)));
     const int y0 = std::max(0, int(std::ceil(oy + f.min_y - 0.5 - jitter_)));
@@ -266,6 +283,7 @@ class Renderer {
     for (int y = y0; y <= y1; ++y) {
       double* depth_row = &depth_[size_t(y) * size_t(width_)];
       uint8_t* face_row = &face_[size_t(y) * size_t(width_)];
+      uint32_t* color_row = colors_ ? &color_[size_t(y) * size_t(width_)] : nullptr;
       for (int x = x0; x <= x1; ++x) {
         double sx = x + 0.5, sy = y + 0.5;
         if (jitter_ > 0) sample_offset(x, y, sx, sy);
@@ -277,6 +295,7 @@ class Renderer {
                           (v <= 1 + kEdgeSlack) & (d > depth_row[x]);
         depth_row[x] = wins ? d : depth_row[x];
         face_row[x] = wins ? kind : face_row[x];
+        if (color_row) color_row[x] = wins ? color : color_row[x];
       }
     }
   }
@@ -296,11 +315,87 @@ class Renderer {
   int width_, height_;
   std::vector<double> depth_;
   std::vector<uint8_t> face_;
+  const AttributeLocator* colors_;
+  std::vector<uint32_t> color_;  // RGBA8 of the voxel shown, with colors_
   double scale_ = 1, origin_x_ = 0, origin_y_ = 0;
   double jitter_ = 0;  // sample offset range in pixels, 0 for pixel centres
   std::array<double, 3> step_x_{}, step_y_{};
   FaceShape faces_[4]{};
 };
+
+// The in-plane axes of a slice across `axis`: right and up in the picture, so that the picture is
+// seen from the axis' + side (a right-handed view).
+std::array<int, 2> slice_plane_axes(int axis) {
+  return axis == 0   ? std::array<int, 2>{1, 2}
+         : axis == 1 ? std::array<int, 2>{2, 0}
+                     : std::array<int, 2>{0, 1};
+}
+
+// The slice picture of PngOptions: each pixel centre looks up the voxel under it, so the cost is
+// one hash lookup per pixel, whatever the grid size.
+void write_slice_png(FileSink& out, const VoxelSet& voxels, const PngOptions& options) {
+  const Grid& g = voxels.grid();
+  if (options.slice_axis < 0 || options.slice_axis > 2)
+    throw Error(StatusCode::kInvalidArgument, out.path() + ": png slice axis " +
+                                                  std::to_string(options.slice_axis) +
+                                                  " is not 0, 1 or 2 (x, y or z)");
+  const size_t axis = size_t(options.slice_axis);
+  const int64_t layer = options.slice < 0 ? g.dims[axis] / 2 : options.slice;
+  if (layer >= g.dims[axis])
+    throw Error(StatusCode::kInvalidArgument,
+                out.path() + ": png slice " + std::to_string(layer) + " is outside the grid (0.." +
+                    std::to_string(g.dims[axis] - 1) + " across " + "xyz"[axis] + ")");
+  const std::array<int, 2> plane = slice_plane_axes(options.slice_axis);
+  const int64_t du = g.dims[size_t(plane[0])], dv = g.dims[size_t(plane[1])];
+
+  std::unordered_map<uint64_t, const Brick*> in_layer;  // bricks of the layer by coordinate
+  for_each_brick(voxels, [&](const Brick& b) {
+    const int64_t c[3] = {b.coord.x, b.coord.y, b.coord.z};
+    if (c[axis] == layer >> 3 && !b.empty()) in_layer.emplace(brick_key(c[0], c[1], c[2]), &b);
+  });
+  const AttributeSet carried = carried_attributes(voxels);
+  std::optional<AttributeLocator> locator;
+  if (carried.color || carried.material) locator.emplace(voxels);
+  const auto colour_of = [&](const Brick& b, int lx, int ly, int lz) -> uint32_t {
+    if (!locator) return 0xFF549EEDu;  // the view's base colour (kBase)
+    const AttributeLocator::Where where = locator->find(b);
+    const uint64_t n = locator->index(where, b, lx, ly, lz);
+    return carried.color ? where.attributes->color[n] : label_color(where.attributes->material[n]);
+  };
+
+  // Fit the grid's du x dv cells into the image, centred, square cells.
+  const double scale =
+      std::min(double(options.width) / double(du), double(options.height) / double(dv));
+  const double left = 0.5 * (double(options.width) - scale * double(du));
+  const double top = 0.5 * (double(options.height) - scale * double(dv));
+  static constexpr uint8_t kBackground[3] = {238, 240, 243};
+  std::vector<uint8_t> rgb(size_t(options.width) * size_t(options.height) * 3);
+  for (int y = 0; y < options.height; ++y)
+    for (int x = 0; x < options.width; ++x) {
+      uint8_t* px = &rgb[(size_t(y) * size_t(options.width) + size_t(x)) * 3];
+      const int64_t u = int64_t(std::floor((x + 0.5 - left) / scale));
+      const int64_t v = dv - 1 - int64_t(std::floor((y + 0.5 - top) / scale));
+      if (u < 0 || u >= du || v < 0 || v >= dv) {
+        std::copy(kBackground, kBackground + 3, px);
+        continue;
+      }
+      int64_t voxel[3];
+      voxel[axis] = layer;
+      voxel[plane[0]] = u;
+      voxel[plane[1]] = v;
+      const auto it = in_layer.find(brick_key(voxel[0] >> 3, voxel[1] >> 3, voxel[2] >> 3));
+      const int lx = int(voxel[0] & 7), ly = int(voxel[1] & 7), lz = int(voxel[2] & 7);
+      if (it == in_layer.end() || !it->second->test(lx, ly, lz)) {
+        std::fill(px, px + 3, uint8_t{255});
+        continue;
+      }
+      const uint32_t c = colour_of(*it->second, lx, ly, lz);
+      for (int ch = 0; ch < 3; ++ch) px[ch] = uint8_t(c >> (8 * ch));
+    }
+  OIIO::ImageSpec spec(options.width, options.height, 3, OIIO::TypeDesc::UINT8);
+  spec.attribute("png:compressionLevel", kPngCompressionLevel);
+  write_oiio_image(out, spec, OIIO::TypeDesc::UINT8, rgb.data());
+}
 
 }  // namespace
 
@@ -311,6 +406,10 @@ void write_png(FileSink& out, const VoxelSet& voxels, const PngOptions& options)
                 out.path() + ": png size " + std::to_string(options.width) + "x" +
                     std::to_string(options.height) + " is outside [1, " +
                     std::to_string(kMaxImageSide) + "] per side");
+  if (options.slice_axis != -1) {
+    write_slice_png(out, voxels, options);
+    return;
+  }
 
   // The set's bricks in place (a coordinate occurs once), with their neighbours found by hash once
   // per brick: exposure is then a few word operations per brick instead of three
@@ -341,7 +440,9 @@ void write_png(FileSink& out, const VoxelSet& voxels, const PngOptions& options)
     return a.brick->coord < b.brick->coord;
   });
 
-  Renderer renderer(options.width, options.height);
+  std::optional<AttributeLocator> colors;
+  if (carried_attributes(voxels).color) colors.emplace(voxels);
+  Renderer renderer(options.width, options.height, colors ? &*colors : nullptr);
   if (!bricks.empty()) {
     renderer.fit(screen_bounds(bricks));
     renderer.place(bricks);

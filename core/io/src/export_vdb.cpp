@@ -1,6 +1,7 @@
 // The .vdb writer: an OpenVDB BoolGrid "voxels" whose leaves are the topovox bricks, mask words
-// transposed from topovox's layout into OpenVDB's, written through our FileSink (not OpenVDB's
-// own std::ofstream, whose failed writes it does not report).
+// transposed from topovox's layout into OpenVDB's, and a grid per carried attribute with the same
+// active voxels (color, material, normal, geometry, primitive), written through our FileSink (not
+// OpenVDB's own std::ofstream, whose failed writes it does not report).
 #include <mutex>
 #include <streambuf>
 
@@ -84,6 +85,60 @@ class SinkArchive final : public openvdb::io::Archive {
   }
 };
 
+// A grid beside "voxels" with its transform and metadata and exactly its active voxels, valued
+// by value(index of the voxel in its tile's attribute arrays, those arrays).
+template <class GridT, class Value>
+typename GridT::Ptr attribute_grid(const char* name, const openvdb::GridBase& voxels_grid,
+                                   const VoxelSet& voxels, Value&& value) {
+  typename GridT::Ptr grid = GridT::create();
+  grid->setTransform(voxels_grid.transform().copy());
+  for (auto it = voxels_grid.beginMeta(); it != voxels_grid.endMeta(); ++it)
+    if (it->first.rfind("topovox_", 0) == 0) grid->insertMeta(it->first, *it->second);
+  grid->setName(name);
+  typename GridT::Accessor accessor = grid->getAccessor();
+  const AttributeLocator locator(voxels);
+  for_each_brick(voxels, [&](const Brick& brick) {
+    if (brick.empty()) return;
+    const AttributeLocator::Where where = locator.find(brick);
+    auto* leaf = accessor.touchLeaf(openvdb::Coord(
+        brick.coord.x * kBrickSize, brick.coord.y * kBrickSize, brick.coord.z * kBrickSize));
+    uint64_t n = where.first;  // voxels come in the brick's own order: the attributes' order
+    for_each_voxel_of(brick, [&](int64_t i, int64_t j, int64_t k) {
+      const openvdb::Index offset = openvdb::Index((i & 7) << 6 | (j & 7) << 3 | (k & 7));
+      leaf->setValueOn(offset, value(*where.attributes, n++));
+    });
+  });
+  return grid;
+}
+
+// The grids of the attributes `voxels` carries, named as in voxel_io.h.
+openvdb::GridCPtrVec attribute_grids(const openvdb::GridBase& voxels_grid, const VoxelSet& voxels) {
+  const AttributeSet carried = carried_attributes(voxels);
+  openvdb::GridCPtrVec grids;
+  const auto index_grid = [&](const char* name, auto array) {
+    grids.push_back(attribute_grid<openvdb::Int32Grid>(
+        name, voxels_grid, voxels,
+        [array](const TileAttributes& a, uint64_t n) { return int32_t((a.*array)[n]); }));
+  };
+  if (carried.color)
+    grids.push_back(attribute_grid<openvdb::Vec3SGrid>(
+        "color", voxels_grid, voxels, [](const TileAttributes& a, uint64_t n) {
+          const std::array<float, 4> linear = unpack_rgba8(a.color[n]);
+          return openvdb::Vec3s(linear[0], linear[1], linear[2]);
+        }));
+  if (carried.material) index_grid("material", &TileAttributes::material);
+  if (carried.normal)
+    grids.push_back(attribute_grid<openvdb::Vec3SGrid>(
+        "normal", voxels_grid, voxels, [](const TileAttributes& a, uint64_t n) {
+          return openvdb::Vec3s(a.normal[3 * n], a.normal[3 * n + 1], a.normal[3 * n + 2]);
+        }));
+  if (carried.primitive) {
+    index_grid("geometry", &TileAttributes::geometry);
+    index_grid("primitive", &TileAttributes::primitive);
+  }
+  return grids;
+}
+
 }  // namespace
 
 void write_vdb_grid(FileSink& sink, const VoxelSet& voxels) {
@@ -123,10 +178,14 @@ void write_vdb_grid(FileSink& sink, const VoxelSet& voxels) {
     }
   });
 
+  openvdb::GridCPtrVec grids{grid};
+  for (const openvdb::GridBase::ConstPtr& extra : attribute_grids(*grid, voxels))
+    grids.push_back(extra);
+
   SinkStreamBuffer buffer(sink);
   std::ostream out(&buffer);
   try {
-    SinkArchive().write_to(out, openvdb::GridCPtrVec{grid});
+    SinkArchive().write_to(out, grids);
     out.flush();
   } catch (...) {
     buffer.cursor().rethrow_if_failed();  // the write that failed, not what OpenVDB made of it

@@ -1,0 +1,103 @@
+// End-to-end tests of `topovox voxelize --attributes` (client/cli_args.cpp, client/main.cpp): the
+// flag's errors, the refusals made before any work (.binvox, remote runs), and that asking for
+// attributes leaves the voxels of every format unchanged.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "support/run_cli.h"
+#include "support/scratch_dir.h"
+#include "support/test_meshes.h"
+#include "vdb_bytes.h"
+
+namespace {
+
+using topovox::test::read_text;
+using topovox::test::topovox;
+using topovox::test::without_uuid;
+
+class AttributesCli : public ::testing::Test {
+ protected:
+  std::string path(const std::string& name) const { return dir_.file(name); }
+  static std::string bunny() { return topovox::test::testdata_path("bunny00.off"); }
+  topovox::test::ScratchDir dir_{"cli_attributes"};
+};
+
+TEST_F(AttributesCli, UnknownAndRepeatedWordsAreExit2NamingTheFlagAndTheWord) {
+  for (const auto& [list, word] : std::vector<std::pair<std::string, std::string>>{
+           {"colour", "'colour'"},
+           {"color,material,color", "repeated attribute 'color'"},
+           {"color,,normal", "''"}}) {
+    const auto r =
+        topovox("voxelize " + bunny() + " -r 16 --attributes " + list + " -o " + path("a.ply"));
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("--attributes"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(word), std::string::npos) << r.output;
+  }
+  const auto missing = topovox("voxelize " + bunny() + " -o " + path("a.ply") + " --attributes");
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.output.find("--attributes: needs a value"), std::string::npos)
+      << missing.output;
+}
+
+// Refused while the arguments are read: the input is not even opened (it does not exist here),
+// and no output is written, not even the ones beside the .binvox.
+TEST_F(AttributesCli, BinvoxWithAttributesIsRefusedBeforeAnyWork) {
+  const auto r = topovox("voxelize " + path("no-such-mesh.off") + " --attributes material -o " +
+                         path("a.ply") + " -o " + path("a.BINVOX"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("binvox has no attributes"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("a.BINVOX"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(path("a.ply")));
+  // Without attributes the same .binvox is fine.
+  const auto plain = topovox("voxelize " + bunny() + " -r 16 -q -o " + path("b.binvox"));
+  EXPECT_EQ(plain.code, 0) << plain.output;
+}
+
+TEST_F(AttributesCli, RemoteRunsRefuseAttributesForNow) {
+  for (const std::string& remote : {std::string("--server 127.0.0.1:1"),
+                                    std::string("--server 127.0.0.1:1,127.0.0.1:2 --shards 2")}) {
+    const auto r =
+        topovox("voxelize " + bunny() + " --attributes color " + remote + " -o " + path("a.ijk"));
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("--attributes: not supported remotely yet"), std::string::npos)
+        << r.output;
+  }
+}
+
+// "none" and "" ask for nothing: the files are those of a run without the flag, byte for byte.
+TEST_F(AttributesCli, NoneIsTheOneBitRunByteForByte) {
+  const std::string formats[] = {".ijk", ".ply", ".vox", ".vdb", ".binvox"};
+  std::string plain_outs, none_outs;
+  for (const std::string& ext : formats) {
+    plain_outs += " -o " + path("plain" + ext);
+    none_outs += " -o " + path("none" + ext);
+  }
+  ASSERT_EQ(topovox("voxelize " + bunny() + " -r 24 -q" + plain_outs).code, 0);
+  const auto r = topovox("voxelize " + bunny() + " -r 24 -q --attributes none" + none_outs);
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const std::string& ext : formats) {
+    const auto bytes = [&](const std::string& name) {
+      return ext == ".vdb" ? without_uuid(read_text(path(name + ext)))
+                           : read_text(path(name + ext));
+    };
+    EXPECT_TRUE(bytes("plain") == bytes("none")) << ext;  // not EXPECT_EQ: binary files
+  }
+}
+
+TEST_F(AttributesCli, StatsJsonNamesTheAttributesAndTheirBytesOnlyWhenAsked) {
+  ASSERT_EQ(topovox("voxelize " + bunny() + " -r 16 -q -o " + path("a.ply") + " --stats-json " +
+                    path("plain.json"))
+                .code,
+            0);
+  EXPECT_EQ(read_text(path("plain.json")).find("attribute"), std::string::npos);
+  const auto r = topovox("voxelize " + bunny() + " -r 16 -q --attributes normal,material -o " +
+                         path("a.ply") + " --stats-json " + path("with.json"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string json = read_text(path("with.json"));
+  EXPECT_NE(json.find("\"attributes\": \"material,normal\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"attribute_bytes\": "), std::string::npos) << json;
+}
+
+}  // namespace
