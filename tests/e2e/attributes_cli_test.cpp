@@ -100,4 +100,23 @@ TEST_F(AttributesCli, StatsJsonNamesTheAttributesAndTheirBytesOnlyWhenAsked) {
   EXPECT_NE(json.find("\"attribute_bytes\": "), std::string::npos) << json;
 }
 
+TEST_F(AttributesCli, PreviewAxisAndSliceAreCheckedAndNamed) {
+  const std::string out = " -o " + path("s.png");
+  const auto bad_axis = topovox("voxelize " + bunny() + " -r 16 --preview-axis w" + out);
+  EXPECT_EQ(bad_axis.code, 2);
+  EXPECT_NE(bad_axis.output.find("--preview-axis: 'w' is not x, y or z"), std::string::npos)
+      << bad_axis.output;
+  const auto lone_slice = topovox("voxelize " + bunny() + " -r 16 --slice 3" + out);
+  EXPECT_EQ(lone_slice.code, 2);
+  EXPECT_NE(lone_slice.output.find("--slice: only with --preview-axis"), std::string::npos)
+      << lone_slice.output;
+  const auto outside = topovox("voxelize " + bunny() + " -r 16 --preview-axis z --slice 900" + out);
+  EXPECT_EQ(outside.code, 2);
+  EXPECT_NE(outside.output.find("png slice 900 is outside the grid"), std::string::npos)
+      << outside.output;
+  const auto ok = topovox("voxelize " + bunny() + " -r 16 -q --preview-axis y" + out);
+  EXPECT_EQ(ok.code, 0) << ok.output;
+  EXPECT_TRUE(std::filesystem::exists(path("s.png")));
+}
+
 }  // namespace

@@ -128,9 +128,8 @@ TEST(PlyAttributes, PositionsAreThoseOfTheOneBitFileAndASubsetWritesOnlyItsPrope
   const Grid g = small_grid();
   const std::set<Voxel> voxels = test::scattered_voxels(g, 800, 5);
   const PlyFile plain = parse_ply(write_read(dir, "p.ply", attributed_set(g, voxels, {})));
-  AttributeSet normals_only;
-  normals_only.normal = true;
-  const PlyFile with = parse_ply(write_read(dir, "n.ply", attributed_set(g, voxels, normals_only)));
+  const PlyFile with =
+      parse_ply(write_read(dir, "n.ply", attributed_set(g, voxels, test::attributes("normal"))));
   EXPECT_EQ(plain.properties.size(), 3u);
   ASSERT_EQ(with.properties.size(), 6u);
   EXPECT_EQ(with.properties[3].second, "nx");
@@ -264,11 +263,10 @@ TEST(VdbAttributes, WithoutAttributesTheFileHoldsOnlyTheVoxelsGrid) {
 TEST(AttributeGate, BinvoxRefusesASetWithAttributesNamingThePath) {
   const test::ScratchDir dir("io_attr_gate");
   const Grid g = small_grid();
-  AttributeSet material;
-  material.material = true;
   const std::string path = dir.file("a.binvox");
   try {
-    io::write_voxels(path, attributed_set(g, test::scattered_voxels(g, 50, 1), material));
+    io::write_voxels(
+        path, attributed_set(g, test::scattered_voxels(g, 50, 1), test::attributes("material")));
     ADD_FAILURE() << "written";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), StatusCode::kInvalidArgument);

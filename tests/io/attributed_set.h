@@ -104,4 +104,28 @@ inline AttributeSet all_attributes() {
   return {true, true, true, true};
 }
 
+// The attributes named in `list` ("color", "material,normal", ...).
+inline AttributeSet attributes(const char* list) {
+  return parse_attributes(list).value();
+}
+
+// Every voxel of the box [lo, hi) per axis.
+inline std::set<Voxel> box_voxels(const Voxel& lo, const Voxel& hi) {
+  std::set<Voxel> out;
+  for (int64_t i = lo[0]; i < hi[0]; ++i)
+    for (int64_t j = lo[1]; j < hi[1]; ++j)
+      for (int64_t k = lo[2]; k < hi[2]; ++k) out.insert({i, j, k});
+  return out;
+}
+
+// values_at with the colour given by `colour`.
+inline std::function<VoxelValues(const Voxel&)> with_color(
+    std::function<uint32_t(const Voxel&)> colour) {
+  return [colour](const Voxel& v) {
+    VoxelValues x = values_at(v);
+    x.color = colour(v);
+    return x;
+  };
+}
+
 }  // namespace topovox::test

@@ -162,17 +162,10 @@ TEST_F(PngTest, RejectsImpossibleSizes) {
 TEST_F(PngTest, ShadesEachFaceInItsVoxelsColour) {
   Grid g;
   g.dims = {16, 16, 16};
-  std::set<Voxel> cube;
-  for (int64_t i = 0; i < 16; ++i)
-    for (int64_t j = 0; j < 16; ++j)
-      for (int64_t k = 0; k < 16; ++k) cube.insert({i, j, k});
-  const auto values = [](const Voxel& v) {
-    test::VoxelValues x = test::values_at(v);
-    x.color = v[0] < 8 ? 0xFF0000FFu : 0xFFFF0000u;  // red for i < 8, blue beyond
-    return x;
-  };
-  AttributeSet color;
-  color.color = true;
+  const std::set<Voxel> cube = test::box_voxels({0, 0, 0}, {16, 16, 16});
+  const auto values = test::with_color(  // red for i < 8, blue beyond
+      [](const Voxel& v) { return v[0] < 8 ? 0xFF0000FFu : 0xFFFF0000u; });
+  const AttributeSet color = test::attributes("color");
   const Image image =
       render("colour16.png", test::attributed_set(g, cube, color, 16, values), {160, 120});
   const std::array<uint8_t, 3> background = image.at(0, 0);
@@ -205,9 +198,7 @@ TEST_F(PngTest, SliceShowsEachVoxelOfTheLayerInItsColour) {
     for (int64_t j = 0; j < 10; ++j)
       for (int64_t k = 0; k < 6; ++k)
         if ((i * 3 + j * 5 + k) % 4 != 0) voxels.insert({i, j, k});
-  AttributeSet color;
-  color.color = true;
-  const VoxelSet set = test::attributed_set(g, voxels, color, 8);
+  const VoxelSet set = test::attributed_set(g, voxels, test::attributes("color"), 8);
   io::PngOptions options{200, 100};
   options.slice_axis = 2;
   options.slice = 4;
@@ -231,10 +222,7 @@ TEST_F(PngTest, SliceShowsEachVoxelOfTheLayerInItsColour) {
 TEST_F(PngTest, SliceColoursVoxelsByMaterialWithoutColour) {
   Grid g;
   g.dims = {16, 16, 16};
-  std::set<Voxel> voxels;
-  for (int64_t i = 2; i < 14; ++i)
-    for (int64_t j = 2; j < 14; ++j)
-      for (int64_t k = 2; k < 14; ++k) voxels.insert({i, j, k});
+  const std::set<Voxel> voxels = test::box_voxels({2, 2, 2}, {14, 14, 14});
   const auto inner = [](const Voxel& v) {
     return v[0] >= 5 && v[0] < 11 && v[1] >= 5 && v[1] < 11 && v[2] >= 5 && v[2] < 11;
   };
@@ -243,8 +231,7 @@ TEST_F(PngTest, SliceColoursVoxelsByMaterialWithoutColour) {
     x.material = inner(v) ? 1 : 2;
     return x;
   };
-  AttributeSet material;
-  material.material = true;
+  const AttributeSet material = test::attributes("material");
   io::PngOptions options{160, 160};
   options.slice_axis = 0;  // across x: right is y, up is z
   options.slice = 8;

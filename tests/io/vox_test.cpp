@@ -274,13 +274,8 @@ TEST(VoxPalette, AtMost255DistinctColoursAreExact) {
     const uint32_t n = uint32_t((v[0] * 7 + v[1] * 3 + v[2]) % 255);
     return (n * 37 & 0xFF) | (n * 101 & 0xFF) << 8 | (n * 13 & 0xFF) << 16 | 0xFFu << 24;
   };
-  AttributeSet color;
-  color.color = true;
-  const auto values = [&](const Voxel& v) {
-    test::VoxelValues x = test::values_at(v);
-    x.color = colour(v);
-    return x;
-  };
+  const AttributeSet color = test::attributes("color");
+  const auto values = test::with_color(colour);
   io::VoxelWriteReport report;
   const PaletteCheck check = check_palette(
       write_and_read("exact.vox", test::attributed_set(g, voxels, color, 16, values), &report),
@@ -305,13 +300,8 @@ TEST(VoxPalette, GradientErrorIsBoundedAndReportedAsMeasured) {
   const auto colour = [](const Voxel& v) {
     return uint32_t(v[0] * 4) | uint32_t(v[1] * 4) << 8 | uint32_t(v[2] * 16) << 16 | 0xFFu << 24;
   };
-  AttributeSet color;
-  color.color = true;
-  const auto values = [&](const Voxel& v) {
-    test::VoxelValues x = test::values_at(v);
-    x.color = colour(v);
-    return x;
-  };
+  const AttributeSet color = test::attributes("color");
+  const auto values = test::with_color(colour);
   io::VoxelWriteReport report;
   const std::string file =
       write_and_read("gradient.vox", test::attributed_set(g, voxels, color, 16, values), &report);
@@ -330,8 +320,7 @@ TEST(VoxPalette, MaterialWithoutColourGivesOneEntryPerMaterialAcrossModels) {
   Grid g;
   g.dims = {300, 20, 12};  // two models
   const std::set<Voxel> voxels = test::scattered_voxels(g, 4000, 13);
-  AttributeSet material;
-  material.material = true;
+  const AttributeSet material = test::attributes("material");
   const auto values = [](const Voxel& v) {
     test::VoxelValues x = test::values_at(v);
     x.material = uint32_t(v[0] % 7) * 10 + 3;  // 7 materials, ids not dense
