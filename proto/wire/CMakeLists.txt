@@ -11,6 +11,7 @@ add_library(topovox_wire STATIC
   src/parse.cpp
   src/raster_gate.cpp
   src/raster_messages.cpp
+  src/scene_attributes.cpp
   src/scene_gate.cpp
   src/scene_to_proto.cpp
   src/voxelize_stream.cpp)

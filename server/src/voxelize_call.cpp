@@ -42,10 +42,11 @@ struct VoxelizeLog {
 // The engine's sink: each finished tile becomes chunks, written one at a time.
 class StreamingSink final : public VoxelSink {
  public:
-  StreamingSink(Call& call, size_t chunk_bytes) : call_(call), chunk_bytes_(chunk_bytes) {}
+  StreamingSink(Call& call, size_t chunk_bytes, const AttributeSet& attributes)
+      : call_(call), chunk_bytes_(chunk_bytes), attributes_(attributes) {}
   void consume(TileBricks&& tile) override {
-    const size_t held = tile.bricks.size() * sizeof(Brick);
-    wire::encode_tile(tile, chunk_bytes_, [&](v1::BrickChunk&& chunk) {
+    const size_t held = tile.bricks.size() * sizeof(Brick) + tile.attributes.bytes();
+    wire::encode_tile(tile, chunk_bytes_, attributes_, [&](v1::BrickChunk&& chunk) {
       v1::VoxelizeResponse r;
       *r.mutable_chunk() = std::move(chunk);
       call_.write(r, held);
@@ -56,6 +57,7 @@ class StreamingSink final : public VoxelSink {
  private:
   Call& call_;
   size_t chunk_bytes_;
+  AttributeSet attributes_;
 };
 
 class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
@@ -137,6 +139,7 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
     h->set_target(log.target);
     *h->mutable_region() = wire::region_to_proto(job.region);
     if (log.scene != "inline") h->set_scene_id(log.scene);
+    wire::attributes_to_proto(job.options.attributes, h->mutable_attributes());
     call.write(head);
 
     auto last_progress = Clock::now();
@@ -152,7 +155,7 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
         job.max_chunk_bytes == 0
             ? cfg.default_chunk_bytes
             : std::clamp<size_t>(job.max_chunk_bytes, wire::kBrickWireBytes, cfg.max_chunk_bytes);
-    StreamingSink sink(call, chunk_bytes);
+    StreamingSink sink(call, chunk_bytes, job.options.attributes);
     const auto t_engine = Clock::now();
     const VoxelizeStats stats = voxelize(scene->scene, job.grid, job.options, sink);
     const auto engine_done = Clock::now();

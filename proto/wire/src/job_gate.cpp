@@ -9,6 +9,7 @@
 #include "enum_tables.h"
 #include "field_errors.h"
 #include "topovox/targets.h"
+#include "topovox/wire/chunks.h"
 #include "topovox/wire/client_text.h"
 
 namespace topovox::wire {
@@ -100,6 +101,9 @@ Status options_from_proto(const v1::VoxelizeOptions& po, const RequestLimits& li
   if (!rays)
     return invalid("options.rays = " + std::to_string(int(po.rays())) + " is not a known mode");
   o->rays = *rays;
+  if (Status s = attributes_from_proto(po.attributes(), "options.attributes", &o->attributes);
+      !s.ok())
+    return s;
   o->fill = po.fill();
   o->solid_vote = po.solid_vote();
   if (po.has_seed()) o->foam_seed = po.seed();
@@ -201,6 +205,7 @@ v1::VoxelizeRequest request_to_proto(const GridSpec& grid, const VoxelizeOptions
   po->set_solid_vote(options.solid_vote);
   po->set_seed(options.foam_seed);
   po->set_tile_size(options.tile_size);
+  attributes_to_proto(options.attributes, po->mutable_attributes());
   if (asks.memory_budget_mib != 0) po->set_memory_budget_mib(asks.memory_budget_mib);
   if (asks.max_chunk_bytes != 0) po->set_max_chunk_bytes(asks.max_chunk_bytes);
   return request;

@@ -5,6 +5,7 @@
 
 #include "enum_tables.h"
 #include "field_errors.h"
+#include "scene_attributes.h"
 #include "topovox/wire/client_text.h"
 #include "topovox/wire/scene.h"
 
@@ -77,6 +78,7 @@ Status mesh_from_proto(const v1::TriangleMesh& m, const std::string& where, uint
   mesh.positions.assign(m.positions().begin(), m.positions().end());
   mesh.triangles.assign(m.triangles().begin(), m.triangles().end());
   mesh.quads.assign(m.quads().begin(), m.quads().end());
+  if (Status s = mesh_attributes_from_proto(m, where, &mesh); !s.ok()) return s;
   if (Status s = validate(mesh, max_primitives); !s.ok())
     return {s.code(), where + ": " + s.message()};
   *out = std::move(mesh);
@@ -96,6 +98,7 @@ Status analytic_from_proto(const v1::Analytic& p, const std::string& where, Anal
   a.a = p.a();
   a.b = p.b();
   a.c = p.c();
+  a.material = p.material();
   std::optional<Affine> t;
   if (Status s = transform_from_proto(p.transform(), where + ".transform", &t); !s.ok()) return s;
   if (t) a.transform = *t;
@@ -120,6 +123,7 @@ Status curves_from_proto(const v1::Curves& p, const std::string& where, Curves* 
   c.segments.assign(p.segments().begin(), p.segments().end());
   c.shape = p.ribbon() ? Curves::Shape::kRibbon : Curves::Shape::kRound;
   c.normals.assign(p.normals().begin(), p.normals().end());
+  if (Status s = curve_attributes_from_proto(p, where, &c); !s.ok()) return s;
   if (Status s = validate(c); !s.ok()) return at_field(s, where);
   c.name = p.name().empty() ? where : printable(p.name());
   *out = std::move(c);
@@ -135,6 +139,7 @@ Status subdivision_from_proto(const v1::SubdivisionMesh& p, const std::string& w
                    " is not a known boundary rule");
   m.boundary = *boundary;
   m.level_per_voxel = p.has_level_per_voxel() ? p.level_per_voxel() : 1.0f;
+  m.material = p.material();
   std::optional<Affine> t;
   if (Status s = transform_from_proto(p.transform(), where + ".transform", &t); !s.ok()) return s;
   m.positions.assign(p.positions().begin(), p.positions().end());
@@ -261,6 +266,7 @@ void count_bytes(const v1::Scene& scene, SceneCounts* counts) {
         m, uint64_t(m.positions_size() + m.face_sizes_size() + m.indices_size() +
                     m.crease_edges_size() + m.crease_weights_size() + m.crease_vertices_size() +
                     m.vertex_crease_weights_size()));
+  bytes += attribute_message_bytes(scene);
 }
 
 // The job's memory while the gate runs (what the caller holds and the converted scene) and
@@ -335,7 +341,8 @@ Status meshes_from_proto(const v1::Scene& scene, const std::vector<char>& protot
       const std::string tw = where + ".transforms[" + std::to_string(k) + "]";
       std::optional<Affine> t;
       if (Status s = transform_from_proto(in.transforms(k), tw, &t); !s.ok()) return s;
-      out->instances.push_back({uint32_t(proto_index[in.mesh()]), t ? *t : Affine{}, std::nullopt});
+      out->instances.push_back({uint32_t(proto_index[in.mesh()]), t ? *t : Affine{},
+                                in.has_material() ? std::optional(in.material()) : std::nullopt});
     }
   }
   return Status::Ok();
@@ -363,7 +370,8 @@ uint64_t held(const std::vector<T>& v) {
 }
 
 uint64_t mesh_bytes(const Mesh& m) {
-  return sizeof(Mesh) + held(m.positions) + held(m.triangles) + held(m.quads) + m.name.capacity();
+  return sizeof(Mesh) + held(m.positions) + held(m.triangles) + held(m.quads) + held(m.uvs) +
+         held(m.colors) + held(m.face_materials) + m.name.capacity();
 }
 
 // Memory the scene holds (what the scene cache counts): every array by its capacity, every
@@ -376,13 +384,13 @@ uint64_t geometry_bytes(const Scene& scene) {
   for (const Mesh& m : scene.prototypes) bytes += mesh_bytes(m) - sizeof(Mesh);
   for (const Analytic& a : scene.analytic) bytes += a.name.capacity();
   for (const Curves& c : scene.curves)
-    bytes +=
-        held(c.points) + held(c.tangents) + held(c.normals) + held(c.segments) + c.name.capacity();
+    bytes += held(c.points) + held(c.tangents) + held(c.normals) + held(c.segments) +
+             held(c.colors) + c.name.capacity();
   for (const SubdivisionMesh& m : scene.subdivision)
     bytes += held(m.positions) + held(m.face_sizes) + held(m.indices) + held(m.crease_edges) +
              held(m.crease_weights) + held(m.crease_vertices) + held(m.vertex_crease_weights) +
              m.name.capacity();
-  return bytes;
+  return bytes + materials_bytes(scene.materials);
 }
 
 }  // namespace
@@ -393,6 +401,7 @@ Status scene_from_proto(const v1::Scene& scene, const SceneLimits& limits, Scene
     return invalid("scene: has no geometry (no meshes, subdivision_surfaces, curves or analytic)");
   std::vector<char> prototype;
   if (Status s = check_instances(scene, &prototype); !s.ok()) return s;
+  if (Status s = check_material_indices(scene); !s.ok()) return s;
   SceneCounts counts;
   if (Status s = count_primitives(scene, prototype, limits.max_primitives, &counts); !s.ok())
     return s;
@@ -402,6 +411,12 @@ Status scene_from_proto(const v1::Scene& scene, const SceneLimits& limits, Scene
   data.primitives = counts.primitives;
   data.expanded_bytes = counts.expanded_bytes;
   Scene& converted = data.scene;
+  // The textures get what the budget leaves besides the request and the converted geometry.
+  const uint64_t used = limits.held_bytes + counts.converted_bytes;
+  if (Status s =
+          materials_from_proto(scene, limits, limits.memory_budget - used, &converted.materials);
+      !s.ok())
+    return s;
   if (Status s = meshes_from_proto(scene, prototype, limits, &converted); !s.ok()) return s;
   if (Status s =
           convert_all(scene.analytic(), "scene.analytic", analytic_from_proto, converted.analytic);

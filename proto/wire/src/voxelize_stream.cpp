@@ -26,9 +26,14 @@ Status VoxelizeStreamReader::add(const v1::VoxelizeResponse& message) {
     if (got_header_) return fail(invalid("a second header"));
     Grid grid;
     if (Status s = grid_from_proto(message.header().grid(), &grid); !s.ok()) return fail(s);
+    AttributeSet attributes;
+    if (Status s =
+            attributes_from_proto(message.header().attributes(), "header.attributes", &attributes);
+        !s.ok())
+      return fail(s);
     header_ = message.header();
     voxels_ = VoxelSet(grid);
-    decoder_.emplace(voxels_);
+    decoder_.emplace(voxels_, attributes);
     got_header_ = true;
     return Status::Ok();
   }

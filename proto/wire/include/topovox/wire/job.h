@@ -40,7 +40,8 @@ struct RequestAsks {
 };
 
 // The inverse of job_from_proto: a request (without its scene) for `grid` and `options`: the
-// target by name, engine, rays, fill, solid vote, seed, tile size and options.region; the
+// target by name, engine, rays, fill, solid vote, seed, tile size, attributes and
+// options.region; the
 // thread count, cancel token, progress callback, memory budget and brick limit of `options` are
 // the server's business and not sent (`asks` says what the client asks of those instead).
 v1::VoxelizeRequest request_to_proto(const GridSpec& grid, const VoxelizeOptions& options,

@@ -3,8 +3,11 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <string_view>
 #include <vector>
 
+#include "topovox/attributes.h"
 #include "topovox/geometry.h"
 #include "topovox/scene.h"
 #include "topovox/status.h"
@@ -26,6 +29,32 @@ struct SceneData {
   uint64_t expanded_bytes = 0;
 };
 
+// Inline textures (scene.materials[i].base_color_texture): an image file's bytes to a Texture.
+// The gate asks for the image's size first and checks it (each side in [1, kMaxTextureSide],
+// the decoded texels within the job's budget) before anything image-sized is decoded. Implemented
+// outside wire (io decodes with OpenImageIO); must be thread-safe.
+inline constexpr uint32_t kMaxTextureSide = 16384;
+inline constexpr size_t kMaxMaterials = 65536;
+
+struct ImageSize {
+  uint32_t width = 0, height = 0;
+};
+
+class TextureDecoder {
+ public:
+  virtual ~TextureDecoder() = default;
+  // The image's size from its header alone; kInvalidArgument for bytes that are not a `format`
+  // image (the message need not name the field: the gate prefixes it).
+  virtual Status probe(std::string_view data, std::string_view format, ImageSize* out) const = 0;
+  // The whole image (probe passed on the same bytes).
+  virtual Status decode(std::string_view data, std::string_view format,
+                        std::shared_ptr<const Texture>* out) const = 0;
+};
+
+// Bytes the gate reserves for a decoded texture of `size` before decoding it: RGBA8 texels plus
+// a third for the mip levels.
+uint64_t texture_estimate_bytes(const ImageSize& size);
+
 // What a scene is checked against besides its contents.
 struct SceneLimits {
   // Primitives (all kinds together, instanced copies counted) and control points (instanced
@@ -39,14 +68,19 @@ struct SceneLimits {
   // Checked while the instances are converted (a scene may hold millions): kCancelled or
   // kDeadlineExceeded when it fires.
   const CancelToken* cancel = nullptr;
+  // Decodes inline textures; without one a scene with an inline texture is kInvalidArgument
+  // ("... does not decode inline textures yet (unimplemented ...)").
+  const TextureDecoder* textures = nullptr;
 };
 
 // The gate for untrusted scenes (every kind: meshes, subdivision surfaces, curves, analytic
-// primitives, instances): every array length, number, enum value and index is checked, as are
-// the transforms, then the whole scene passes topovox::validate(Scene). The counts and the
-// memory (see SceneLimits) are checked from the array lengths first -> kResourceExhausted
-// before anything is copied. Messages name the proto field ("scene.meshes[2].positions[7] is
-// not finite", "scene.curves[0].segments[3] = 9 needs ..."). Thread-safe.
+// primitives, instances) and their attributes (materials, uvs, colours, material indices in
+// range, inline textures through limits.textures): every array length, number, enum value and
+// index is checked, as are the transforms, then the whole scene passes topovox::validate(Scene).
+// The counts and the memory (see SceneLimits) are checked from the array lengths first ->
+// kResourceExhausted before anything is copied. Messages name the proto field
+// ("scene.meshes[2].positions[7] is not finite", "scene.curves[0].segments[3] = 9 needs ...").
+// Thread-safe.
 Status scene_from_proto(const v1::Scene& scene, const SceneLimits& limits, SceneData* out);
 // The same with only a primitive limit (no memory budget, no cancellation).
 Status scene_from_proto(const v1::Scene& scene, uint64_t max_primitives, SceneData* out);
@@ -55,9 +89,12 @@ Status scene_from_proto(const v1::Scene& scene, uint64_t max_primitives, SceneDa
 v1::Scene scene_to_proto(const std::vector<Mesh>& meshes);
 
 // A whole core scene as a Scene message (identity transforms; analytic transforms as their 12
-// doubles), so that scene_from_proto gives back the same geometry bit for bit. User primitives
-// have no wire form: kInvalidArgument (thrown as Error) if the scene has any.
-v1::Scene to_proto(const Scene& scene);
+// doubles), so that scene_from_proto gives back the same geometry bit for bit, attributes and
+// the instances' order included. User primitives have no wire form: kInvalidArgument (thrown as
+// Error) if the scene has any. Textures are sent only `with_textures` (a request for colour),
+// as the bytes of the material's texture_path file: kInvalidArgument if a textured material has
+// no readable file (an embedded texture).
+v1::Scene to_proto(const Scene& scene, bool with_textures = false);
 
 // Bounds of every referenced vertex of every mesh.
 Box3d scene_bounds(const std::vector<Mesh>& meshes);

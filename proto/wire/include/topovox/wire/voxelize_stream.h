@@ -15,7 +15,8 @@
 namespace topovox::wire {
 
 // Decodes one Voxelize stream message by message and checks the protocol as it goes: exactly one
-// header, first; then chunks (checked as ChunkDecoder checks them) and progress; a summary last,
+// header, first (its attributes decide which attribute arrays the chunks carry); then chunks
+// (checked as ChunkDecoder checks them) and progress; a summary last,
 // with nothing after it. The messages may be untrusted. One reader per stream; not thread-safe,
 // not movable (the decoder refers to the set it fills).
 class VoxelizeStreamReader {
@@ -38,7 +39,8 @@ class VoxelizeStreamReader {
   const v1::VoxelizeHeader& header() const { return header_; }
   bool got_summary() const { return got_summary_; }
   const v1::Summary& summary() const { return summary_; }
-  // The decoded result so far: the header's grid and every complete tile, in arrival order.
+  // The decoded result so far: the header's grid and every complete tile, in arrival order,
+  // with the attributes the header lists (TileBricks::attributes).
   const VoxelSet& voxels() const { return voxels_; }
   VoxelSet take_voxels() { return std::move(voxels_); }
 
