@@ -75,10 +75,13 @@ int run_voxelize(const cli::VoxelizeArgs& args) {
 
   auto stub = v1::Voxelizer::NewStub(client::open_channel(args.server));
   // By id, the server may have the scene already (same content, same hash); it is uploaded if not.
-  const client::SceneSource source(wire::to_proto(local), args.upload);
+  // Textures travel only when colour is asked for (the server then decodes them).
+  const client::SceneSource source(wire::to_proto(local, args.options.attributes.color),
+                                   args.upload);
   source.attach(&request);
   ProgressBar bar(!args.quiet);
   wire::VoxelizeStreamReader stream([&](double f) { bar.update(f); });
+  stream.expect_attributes(args.options.attributes);
   bool uploaded = false;
   const grpc::Status status = client::voxelize(*stub, request, source.bytes, args.deadline_seconds,
                                                stream, &uploaded, args.stall_seconds);

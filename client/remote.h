@@ -1,7 +1,8 @@
 // The remote side of the topovox CLI: `topovox voxelize ... --server HOST:PORT`,
 // `topovox rasterize ... --server HOST:PORT` and `topovox health --server HOST:PORT`. The engine
 // runs on a topovox-server; the result is decoded into the same VoxelSet (or RasterResult) the
-// local engine makes and written with the same writers.
+// local engine makes, attributes (args.options.attributes) included, and written with the same
+// writers.
 #pragma once
 
 #include <string>

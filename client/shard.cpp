@@ -52,9 +52,11 @@ struct Attempt {
 // One region on one server (the scene uploaded there first when it lacks it), given up when the
 // server sends nothing for `stall_seconds` (it may have stopped without closing the connection).
 Attempt stream_region(v1::Voxelizer::Stub& stub, const v1::VoxelizeRequest& request,
-                      const std::string& scene_bytes, double deadline, double stall_seconds) {
+                      const std::string& scene_bytes, const AttributeSet& attributes,
+                      double deadline, double stall_seconds) {
   Attempt a;
   wire::VoxelizeStreamReader stream;
+  stream.expect_attributes(attributes);
   a.status = client::voxelize(stub, request, scene_bytes, deadline, stream, nullptr, stall_seconds);
   if (!stream.error().ok() || (a.status.ok() && !stream.finish().ok()))
     a.malformed = stream.error().message();
@@ -160,7 +162,8 @@ Attempt run_region(const cli::VoxelizeArgs& args, Replicas& replicas, const std:
       failed.status = grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED, *failure);
       return failed;
     }
-    Attempt a = stream_region(replicas.stub(pick), request, bytes, left, args.stall_seconds);
+    Attempt a = stream_region(replicas.stub(pick), request, bytes, args.options.attributes, left,
+                              args.stall_seconds);
     if (a.malformed.empty() && a.status.ok()) {
       failure->clear();
       return a;
@@ -223,7 +226,8 @@ int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene_in,
   const int tile = spec.options.tile_size > 0 ? spec.options.tile_size : 128;
   const std::vector<Region> regions = split_grid(spec.grid.dims, tile, args.shards);
 
-  const client::SceneSource source(wire::to_proto(scene_in), args.upload);
+  const client::SceneSource source(wire::to_proto(scene_in, args.options.attributes.color),
+                                   args.upload);
   v1::VoxelizeRequest templ = base;
   source.attach(&templ);
   Replicas replicas(args.servers);

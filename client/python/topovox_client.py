@@ -7,12 +7,15 @@ puts them in build/python: `protoc --python_out --grpc_python_out`), found with 
 PYTHONPATH.
 
   topovox_client.py --server 127.0.0.1:50051 mesh.off --resolution 128 --target crosshair \\
-      -o out.ijk
+      -o out.ijk [--attributes material,normal]
 
 The OFF file is read by the C++ reader's rules (load_off): the same variants are accepted and the
 same refused (exit 2). The .ijk output is the same text the C++ writer makes (header with %.17g
 numbers, then "i j k" per voxel sorted by k, then j, then i), so the two can be compared byte for
-byte.
+byte. With --attributes (any of color, material, normal, primitive) each voxel's values are decoded
+from the chunk's attribute arrays (BrickChunk in voxelizer.proto) and written as extra columns
+after "i j k", named by a "# columns" header line: color as "r g b a" (0..255, sRGB), material,
+normal as "nx ny nz" (%.9g), primitive as "geometry primitive" (4294967295: none).
 """
 
 import argparse
@@ -147,6 +150,49 @@ def load_off(path):
     return positions, triangles
 
 
+# Attribute name -> (the proto's Attribute value, its .ijk columns, its BrickChunk arrays as
+# (field, values per voxel, struct format of one value)).
+ATTRIBUTES = {
+    "color": (1, ("r", "g", "b", "a"), (("colors", 4, "B"),)),
+    "material": (2, ("material",), (("materials", 1, "I"),)),
+    "normal": (3, ("nx", "ny", "nz"), (("normals", 3, "f"),)),
+    "primitive": (4, ("geometry", "primitive"), (("geometries", 1, "I"), ("primitives", 1, "I"))),
+}
+
+
+def parse_attributes(text):
+    """'color,normal' -> ["color", "normal"] in the canonical order; ValueError names a bad word."""
+    words = [w for w in text.split(",") if w] if text != "none" else []
+    for w in words:
+        if w not in ATTRIBUTES:
+            raise ValueError(f"--attributes: unknown attribute '{w}' (color, material, normal, "
+                             "primitive)")
+        if words.count(w) > 1:
+            raise ValueError(f"--attributes: '{w}' is repeated")
+    return [name for name in ATTRIBUTES if name in words]
+
+
+def decode_attributes(chunk, names):
+    """The values of each set voxel of a BrickChunk, in decode_chunk's order: one tuple per voxel
+    of the columns of `names` (ATTRIBUTES order), all little-endian. ValueError for an array that
+    does not hold exactly one entry per set voxel."""
+    words = struct.unpack(f"<{len(chunk.masks) // 8}Q", chunk.masks)
+    voxels = sum(bin(w).count("1") for w in words)
+    columns = []
+    for name in names:
+        for field, per, fmt in ATTRIBUTES[name][2]:
+            data = getattr(chunk, field)
+            if len(data) != struct.calcsize(f"<{per}{fmt}") * voxels:
+                raise ValueError(f"chunk.{field}: {len(data)} bytes for {voxels} set voxels")
+            values = struct.unpack(f"<{per * voxels}{fmt}", data)
+            columns.append([values[per * v:per * v + per] for v in range(voxels)])
+    return [sum((c[v] for c in columns), ()) for v in range(voxels)]
+
+
+def format_value(value):
+    return "%.9g" % value if isinstance(value, float) else str(value)
+
+
 def decode_chunk(chunk):
     """Yields (i, j, k) for every voxel of a BrickChunk, bricks in order, voxels z-y-x."""
     coords = chunk.brick_coords
@@ -169,12 +215,15 @@ def main(argv):
     ap.add_argument("--resolution", type=int, default=256)
     ap.add_argument("--target", default="crosshair")
     ap.add_argument("--upload", action="store_true", help="always send the scene by id")
+    ap.add_argument("--attributes", default="",
+                    help="color,material,normal,primitive (any subset): extra .ijk columns")
     ap.add_argument("--stubs", help="directory of the generated topovox/v1/*_pb2*.py")
     ap.add_argument("-o", "--output", required=True, help="an .ijk file")
     args = ap.parse_args(argv)
     try:
+        attributes = parse_attributes(args.attributes)
         positions, triangles = load_off(args.mesh)
-    except OffError as e:  # bad input: exit 2, as the C++ client
+    except (OffError, ValueError) as e:  # bad input: exit 2, as the C++ client
         print(f"topovox_client: {e}", file=sys.stderr)
         return 2
     if args.stubs:
@@ -195,6 +244,7 @@ def main(argv):
 
     request = voxelizer_pb2.VoxelizeRequest(target=args.target)
     request.grid.resolution = args.resolution
+    request.options.attributes.extend(ATTRIBUTES[name][0] for name in attributes)
     scene_bytes = scene.SerializeToString()
     if args.upload or len(scene_bytes) > UPLOAD_THRESHOLD:
         pieces = (voxelizer_pb2.UploadSceneRequest(scene_part=scene_bytes[i:i + UPLOAD_PIECE])
@@ -220,12 +270,17 @@ def main(argv):
                 if open_tile is not None and open_tile != tile:
                     raise RuntimeError("chunks of two tiles interleave")
                 open_tile = None if chunk.tile_done else tile
-                voxels.extend(decode_chunk(chunk))
+                ijk = list(decode_chunk(chunk))
+                values = decode_attributes(chunk, attributes) if attributes else [()] * len(ijk)
+                voxels.extend(v + a for v, a in zip(ijk, values))
             elif kind == "summary":
                 summary = message.summary
     except grpc.RpcError as e:
         print(f"topovox_client: {e.code().name}: {e.details()}", file=sys.stderr)
         return 2
+    except ValueError as e:  # a chunk whose arrays do not match its masks
+        print(f"topovox_client: the server's stream is malformed: {e}", file=sys.stderr)
+        return 4
     if header is None or summary is None:
         print("topovox_client: the stream had no header or no summary", file=sys.stderr)
         return 4
@@ -238,7 +293,10 @@ def main(argv):
     with open(args.output, "w", encoding="ascii") as out:
         out.write("# origin %.17g %.17g %.17g\n# voxel_size %.17g\n# dims %d %d %d\n" % (
             g.origin.x, g.origin.y, g.origin.z, g.voxel_size, g.dims[0], g.dims[1], g.dims[2]))
-        out.writelines(f"{i} {j} {k}\n" for i, j, k in voxels)
+        if attributes:
+            names = ["i", "j", "k"] + [c for name in attributes for c in ATTRIBUTES[name][1]]
+            out.write("# columns " + " ".join(names) + "\n")
+        out.writelines(" ".join(format_value(x) for x in v) + "\n" for v in voxels)
     print(f"topovox_client: {summary.voxels} voxels in {summary.bricks} bricks, grid "
           f"{g.dims[0]}x{g.dims[1]}x{g.dims[2]}, target {header.target}")
     return 0

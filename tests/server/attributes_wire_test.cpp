@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 
+#include "attribute_values.h"
 #include "support/test_meshes.h"
 #include "topovox/wire/chunks.h"
 #include "topovox/wire/job.h"
@@ -17,40 +18,12 @@
 namespace topovox {
 namespace {
 
-// The values the tests give voxel (i, j, k): every attribute a different function of it, so a
-// value decoded at the wrong voxel cannot pass.
-uint32_t color_of(int64_t i, int64_t j, int64_t k) {
-  return uint32_t(i * 2654435761u) ^ uint32_t(j * 40503u) ^ uint32_t(k << 20) ^ 0x80000000u;
-}
-std::array<float, 3> normal_of(int64_t i, int64_t j, int64_t k) {
-  return {float(i) + 0.25f, -float(j), float(k) * 0.5f};
-}
-
-// Fills each tile's TileAttributes by walking its set voxels in the order attributes.h defines.
-void fill_attributes(VoxelSet& set, const AttributeSet& want) {
-  std::vector<TileBricks> tiles = set.tiles();
-  VoxelSet out(set.grid());
-  for (TileBricks& t : tiles) {
-    TileAttributes& a = t.attributes;
-    for (const Brick& b : t.bricks)
-      for (int lz = 0; lz < 8; ++lz)
-        for (int bit = 0; bit < 64; ++bit) {
-          if (!((b.mask[size_t(lz)] >> bit) & 1)) continue;
-          const int64_t i = 8 * b.coord.x + (bit & 7), j = 8 * b.coord.y + (bit >> 3),
-                        k = 8 * b.coord.z + lz;
-          if (want.color) a.color.push_back(color_of(i, j, k));
-          if (want.material) a.material.push_back(uint32_t(i + 3 * j));
-          if (want.normal)
-            for (float c : normal_of(i, j, k)) a.normal.push_back(c);
-          if (want.primitive) {
-            a.geometry.push_back(uint32_t(k));
-            a.primitive.push_back(uint32_t(j * 1000 + i));
-          }
-        }
-    out.append(std::move(t));
-  }
-  set = std::move(out);
-}
+using test::color_of;
+using test::fill_attributes;
+using test::geometry_of;
+using test::material_of;
+using test::normal_of;
+using test::primitive_of;
 
 uint32_t le32(const std::string& bytes, size_t at) {
   uint32_t w = 0;
@@ -78,7 +51,7 @@ void expect_chunk_layout(const v1::BrickChunk& c, const AttributeSet& want) {
             ASSERT_EQ(uint8_t(c.colors()[4 * v + ch]), uint8_t(rgba >> (8 * ch))) << "R,G,B,A";
         }
         if (want.material) {
-          ASSERT_EQ(le32(c.materials(), 4 * v), uint32_t(i + 3 * j));
+          ASSERT_EQ(le32(c.materials(), 4 * v), material_of(i, j, k));
         }
         if (want.normal) {
           for (size_t a = 0; a < 3; ++a)
@@ -86,8 +59,8 @@ void expect_chunk_layout(const v1::BrickChunk& c, const AttributeSet& want) {
                       normal_of(i, j, k)[a]);
         }
         if (want.primitive) {
-          ASSERT_EQ(le32(c.geometries(), 4 * v), uint32_t(k));
-          ASSERT_EQ(le32(c.primitives(), 4 * v), uint32_t(j * 1000 + i));
+          ASSERT_EQ(le32(c.geometries(), 4 * v), geometry_of(i, j, k));
+          ASSERT_EQ(le32(c.primitives(), 4 * v), primitive_of(i, j, k));
         }
         ++v;
       }
@@ -282,6 +255,18 @@ TEST(AttributeRequest, StreamReaderDecodesTheArraysTheHeaderLists) {
     EXPECT_EQ(back.tiles()[i].attributes.primitive, set.tiles()[i].attributes.primitive);
     EXPECT_TRUE(back.tiles()[i].attributes.normal.empty());
   }
+
+  // A client that asked for attributes refuses a header without them (an older server).
+  wire::VoxelizeStreamReader asked;
+  asked.expect_attributes({false, true, false, false});
+  v1::VoxelizeResponse old_header;
+  *old_header.mutable_header()->mutable_grid() = wire::grid_to_proto(set.grid());
+  EXPECT_NE(
+      asked.add(old_header)
+          .message()
+          .find("header.attributes: the stream carries \"none\" but \"material\" was asked for"),
+      std::string::npos)
+      << asked.error().message();
 
   wire::VoxelizeStreamReader bad;
   *m.mutable_header()->mutable_grid() = wire::grid_to_proto(set.grid());

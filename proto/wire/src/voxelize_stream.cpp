@@ -26,14 +26,17 @@ Status VoxelizeStreamReader::add(const v1::VoxelizeResponse& message) {
     if (got_header_) return fail(invalid("a second header"));
     Grid grid;
     if (Status s = grid_from_proto(message.header().grid(), &grid); !s.ok()) return fail(s);
-    AttributeSet attributes;
     if (Status s =
-            attributes_from_proto(message.header().attributes(), "header.attributes", &attributes);
+            attributes_from_proto(message.header().attributes(), "header.attributes", &attributes_);
         !s.ok())
       return fail(s);
+    if (expected_ && *expected_ != attributes_)
+      return fail(invalid("header.attributes: the stream carries \"" +
+                          attributes_name(attributes_) + "\" but \"" + attributes_name(*expected_) +
+                          "\" was asked for (a server that predates attributes?)"));
     header_ = message.header();
     voxels_ = VoxelSet(grid);
-    decoder_.emplace(voxels_, attributes);
+    decoder_.emplace(voxels_, attributes_);
     got_header_ = true;
     return Status::Ok();
   }

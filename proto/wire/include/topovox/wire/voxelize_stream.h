@@ -37,6 +37,11 @@ class VoxelizeStreamReader {
   const Status& error() const { return error_; }  // the first violation so far (else OK)
   bool got_header() const { return got_header_; }
   const v1::VoxelizeHeader& header() const { return header_; }
+  // The attributes the header lists (what the chunks carry).
+  const AttributeSet& attributes() const { return attributes_; }
+  // The attributes the request asked for: a header that lists others is a violation (e.g. a
+  // server that predates attributes and ignored the request's). Without it any list is taken.
+  void expect_attributes(const AttributeSet& asked) { expected_ = asked; }
   bool got_summary() const { return got_summary_; }
   const v1::Summary& summary() const { return summary_; }
   // The decoded result so far: the header's grid and every complete tile, in arrival order,
@@ -56,6 +61,8 @@ class VoxelizeStreamReader {
   Status error_;
   bool got_header_ = false, got_summary_ = false;
   v1::VoxelizeHeader header_;
+  AttributeSet attributes_;
+  std::optional<AttributeSet> expected_;
   v1::Summary summary_;
   VoxelSet voxels_;
   std::optional<ChunkDecoder> decoder_;
