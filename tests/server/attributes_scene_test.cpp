@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstring>
 #include <limits>
+#include <tuple>
 
 #include "support/test_meshes.h"
 #include "topovox/wire/scene.h"
@@ -202,8 +203,9 @@ TEST(AttributeSceneGate, AttributeArraysCountAgainstTheMemoryBudgetBeforeTheyAre
   EXPECT_NE(s.message().find("--memory-budget-mib"), std::string::npos) << s.message();
 }
 
-// A decoder of a made-up header (8 bytes: width, height as little-endian uint32) that counts its
-// calls: the gate must size an image before asking for its texels.
+// A decoder of a made-up image format (8 bytes: width, height as little-endian uint32; texels
+// never stored) holding 16 bytes a texel, as io's textures do, that counts the images it
+// "allocates": the gate must give it the budget's remainder and it refuses from the header.
 class FakeDecoder final : public wire::TextureDecoder {
  public:
   class Flat final : public Texture {
@@ -217,20 +219,23 @@ class FakeDecoder final : public wire::TextureDecoder {
    private:
     uint64_t bytes_;
   };
-  Status probe(std::string_view data, std::string_view, wire::ImageSize* out) const override {
-    ++probes;
-    if (data.size() < 8) return {StatusCode::kInvalidArgument, "truncated header"};
-    std::memcpy(&out->width, data.data(), 4);
-    std::memcpy(&out->height, data.data() + 4, 4);
-    return Status::Ok();
-  }
-  Status decode(std::string_view, std::string_view,
+  Status decode(std::string_view data, std::string_view, uint64_t max_bytes,
                 std::shared_ptr<const Texture>* out) const override {
+    if (data.size() < 8) return {StatusCode::kInvalidArgument, "truncated header"};
+    uint32_t w = 0, h = 0;
+    std::memcpy(&w, data.data(), 4);
+    std::memcpy(&h, data.data() + 4, 4);
+    if (w == 0 || h == 0) return {StatusCode::kInvalidArgument, "the image is 0x0"};
+    const uint64_t bytes = uint64_t(w) * h * 16;
+    if (bytes > max_bytes)
+      return {StatusCode::kResourceExhausted, std::to_string(w) + "x" + std::to_string(h) +
+                                                  " texels exceed the " +
+                                                  std::to_string(max_bytes) + " bytes left"};
     ++decodes;
-    *out = std::make_shared<Flat>(12345);
+    *out = std::make_shared<Flat>(bytes);
     return Status::Ok();
   }
-  mutable std::atomic<int> probes{0}, decodes{0};
+  mutable std::atomic<int> decodes{0};
 };
 
 std::string fake_image(uint32_t w, uint32_t h) {
@@ -240,7 +245,7 @@ std::string fake_image(uint32_t w, uint32_t h) {
   return bytes;
 }
 
-TEST(AttributeSceneGate, InlineTexturesAreSizedBeforeDecodingAndCountedInTheBudget) {
+TEST(AttributeSceneGate, InlineTexturesAreDecodedWithinTheBudgetLeftAndCountedInTheScene) {
   v1::Scene message = wire::to_proto(attributed_scene());
   v1::Image* image = message.mutable_materials(1)->mutable_base_color_texture();
   image->set_format("png");
@@ -256,20 +261,23 @@ TEST(AttributeSceneGate, InlineTexturesAreSizedBeforeDecodingAndCountedInTheBudg
   FakeDecoder decoder;
   wire::SceneLimits limits;
   limits.textures = &decoder;
+  limits.memory_budget = 64u << 20;
   ASSERT_TRUE(gate(message, &data, limits).ok());
   ASSERT_TRUE(data.scene.materials[1].base_color_texture);
   EXPECT_EQ(data.scene.materials[1].base_color_texture->sample(0, 0, 0, 0)[1], 0.25f);
   wire::SceneData untextured;
   ASSERT_TRUE(gate(wire::to_proto(attributed_scene()), &untextured).ok());
-  EXPECT_EQ(data.bytes, untextured.bytes + 12345) << "the texture's bytes are the scene's";
+  EXPECT_EQ(data.bytes, untextured.bytes + 4 * 4 * 16) << "the texture's bytes are the scene's";
   EXPECT_EQ(decoder.decodes, 1);
 
-  for (auto [w, h] : {std::pair{65536u, 65536u}, std::pair{0u, 16u}, std::pair{16385u, 1u}}) {
+  // Absurd or broken images: refused naming the field, nothing decoded.
+  for (auto [w, h, code, text] :
+       {std::tuple{65536u, 65536u, StatusCode::kResourceExhausted, "65536x65536 texels exceed"},
+        std::tuple{0u, 16u, StatusCode::kInvalidArgument, "the image is 0x0"}}) {
     image->set_data(fake_image(w, h));
     s = gate(message, &data, limits);
-    EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
-    EXPECT_NE(s.message().find("scene.materials[1].base_color_texture.data: the image is " +
-                               std::to_string(w) + "x" + std::to_string(h) + " texels"),
+    EXPECT_EQ(s.code(), code) << s.message();
+    EXPECT_NE(s.message().find(std::string("scene.materials[1].base_color_texture.data: ") + text),
               std::string::npos)
         << s.message();
   }
@@ -278,15 +286,15 @@ TEST(AttributeSceneGate, InlineTexturesAreSizedBeforeDecodingAndCountedInTheBudg
   EXPECT_NE(s.message().find("scene.materials[1].base_color_texture.data: truncated header"),
             std::string::npos)
       << s.message();
-  // Within the side limit but over the budget: refused from the header, never decoded.
-  image->set_data(fake_image(16384, 16384));
-  limits.memory_budget = 256u << 20;
+  // Two textures share one budget: the second gets only what the first left.
+  image->set_data(fake_image(1024, 1024));  // 16 MiB
+  *message.mutable_materials(2)->mutable_base_color_texture() = *image;
+  limits.memory_budget = 24u << 20;
   s = gate(message, &data, limits);
-  EXPECT_EQ(s.code(), StatusCode::kResourceExhausted);
-  EXPECT_NE(s.message().find("scene.materials[1].base_color_texture: decoding the 16384x16384"),
-            std::string::npos)
+  EXPECT_EQ(s.code(), StatusCode::kResourceExhausted) << s.message();
+  EXPECT_NE(s.message().find("scene.materials[2].base_color_texture.data"), std::string::npos)
       << s.message();
-  EXPECT_EQ(decoder.decodes, 1) << "an oversized image must not be decoded";
+  EXPECT_EQ(decoder.decodes, 2) << "the first decoded, the second refused from its header";
 }
 
 }  // namespace

@@ -36,7 +36,8 @@ Status check_finite(const google::protobuf::RepeatedField<float>& values,
 constexpr std::array<std::string_view, 7> kImageFormats{"png", "jpeg", "jpg", "tga",
                                                         "exr", "tiff", "tif"};
 
-// One inline texture: its format and size checked, then decoded within `budget_left`.
+// One inline texture: its format checked, then decoded within `budget_left`, which shrinks by
+// what the texture holds.
 Status texture_from_proto(const v1::Image& image, const std::string& where,
                           const SceneLimits& limits, uint64_t* budget_left,
                           std::shared_ptr<const Texture>* out) {
@@ -49,26 +50,17 @@ Status texture_from_proto(const v1::Image& image, const std::string& where,
     return invalid(where +
                    ": this server does not decode inline textures yet (unimplemented; send the "
                    "material without base_color_texture)");
-  ImageSize size;
-  if (Status s = limits.textures->probe(image.data(), image.format(), &size); !s.ok())
-    return {s.code(), where + ".data: " + s.message()};
-  if (size.width < 1 || size.height < 1 || size.width > kMaxTextureSide ||
-      size.height > kMaxTextureSide)
-    return invalid(where + ".data: the image is " + std::to_string(size.width) + "x" +
-                   std::to_string(size.height) + " texels; each side must be in [1, " +
-                   std::to_string(kMaxTextureSide) + "]");
-  const uint64_t estimate = texture_estimate_bytes(size);
-  if (estimate > *budget_left)
-    return {StatusCode::kResourceExhausted, where + ": decoding the " + std::to_string(size.width) +
-                                                "x" + std::to_string(size.height) +
-                                                " image takes about " + mib_text(estimate) +
-                                                ", over what the per-job memory budget leaves (" +
-                                                mib_text(*budget_left) + ", --memory-budget-mib)"};
   std::shared_ptr<const Texture> texture;
-  if (Status s = limits.textures->decode(image.data(), image.format(), &texture); !s.ok())
+  if (Status s = limits.textures->decode(image.data(), image.format(), *budget_left, &texture);
+      !s.ok())
     return {s.code(), where + ".data: " + s.message()};
   if (!texture) return {StatusCode::kInternal, where + ": the decoder returned no texture"};
-  *budget_left -= std::min(*budget_left, std::max(estimate, texture->bytes()));
+  if (texture->bytes() > *budget_left)
+    return {StatusCode::kResourceExhausted, where + ": the decoded image takes " +
+                                                mib_text(texture->bytes()) +
+                                                ", over what the per-job memory budget leaves (" +
+                                                mib_text(*budget_left) + ", --memory-budget-mib)"};
+  *budget_left -= texture->bytes();
   *out = std::move(texture);
   return Status::Ok();
 }
@@ -103,10 +95,6 @@ Status material_from_proto(const v1::Material& m, const std::string& where,
 }
 
 }  // namespace
-
-uint64_t texture_estimate_bytes(const ImageSize& size) {
-  return uint64_t(size.width) * size.height * 4 * 4 / 3;
-}
 
 Status check_material_index(uint32_t index, size_t materials, const std::string& where) {
   if (index < std::max<size_t>(1, materials)) return Status::Ok();

@@ -30,30 +30,21 @@ struct SceneData {
 };
 
 // Inline textures (scene.materials[i].base_color_texture): an image file's bytes to a Texture.
-// The gate asks for the image's size first and checks it (each side in [1, kMaxTextureSide],
-// the decoded texels within the job's budget) before anything image-sized is decoded. Implemented
-// outside wire (io decodes with OpenImageIO); must be thread-safe.
-inline constexpr uint32_t kMaxTextureSide = 16384;
+// Implemented outside wire (io decodes with OpenImageIO: its TextureCache with `max_bytes` as its
+// budget does exactly this); must be thread-safe.
 inline constexpr size_t kMaxMaterials = 65536;
-
-struct ImageSize {
-  uint32_t width = 0, height = 0;
-};
 
 class TextureDecoder {
  public:
   virtual ~TextureDecoder() = default;
-  // The image's size from its header alone; kInvalidArgument for bytes that are not a `format`
-  // image (the message need not name the field: the gate prefixes it).
-  virtual Status probe(std::string_view data, std::string_view format, ImageSize* out) const = 0;
-  // The whole image (probe passed on the same bytes).
-  virtual Status decode(std::string_view data, std::string_view format,
+  // Decodes `data`, an image file of `format` ("png", "jpeg", ...), into a texture holding at
+  // most `max_bytes`. An image whose header says it needs more must be refused from the header,
+  // before its texels are allocated (kResourceExhausted, or kInvalidArgument for a size no image
+  // may have); bytes that are not such an image: kInvalidArgument. Messages need not name the
+  // field (the gate prefixes it).
+  virtual Status decode(std::string_view data, std::string_view format, uint64_t max_bytes,
                         std::shared_ptr<const Texture>* out) const = 0;
 };
-
-// Bytes the gate reserves for a decoded texture of `size` before decoding it: RGBA8 texels plus
-// a third for the mip levels.
-uint64_t texture_estimate_bytes(const ImageSize& size);
 
 // What a scene is checked against besides its contents.
 struct SceneLimits {
