@@ -48,27 +48,31 @@ AttributeSet every_attribute() {
   return {true, true, true, true};
 }
 
-v1::VoxelizeRequest request_for(const Scene& scene, int resolution, const AttributeSet& want) {
-  GridSpec spec;
-  spec.resolution = resolution;
+// The same job remotely and locally: Embree engine, 16-voxel tiles, the given attributes.
+VoxelizeOptions options_for(const AttributeSet& want) {
   VoxelizeOptions o;
   o.attributes = want;
   o.tile_size = 16;
   o.engine = EngineKind::kEmbree;
-  v1::VoxelizeRequest r = wire::request_to_proto(spec, o);
+  o.threads = 2;  // the server's own count; not sent
+  return o;
+}
+
+GridSpec resolution_spec(int resolution) {
+  GridSpec spec;
+  spec.resolution = resolution;
+  return spec;
+}
+
+v1::VoxelizeRequest request_for(const Scene& scene, int resolution, const AttributeSet& want) {
+  v1::VoxelizeRequest r = wire::request_to_proto(resolution_spec(resolution), options_for(want));
   *r.mutable_scene() = wire::to_proto(scene);
   return r;
 }
 
 VoxelSet local_result(const Scene& scene, int resolution, const AttributeSet& want) {
-  GridSpec spec;
-  spec.resolution = resolution;
-  VoxelizeOptions o;
-  o.attributes = want;
-  o.tile_size = 16;
-  o.engine = EngineKind::kEmbree;
-  o.threads = 2;
-  return voxelize(scene, make_grid(spec, scene_bounds(scene)), o);
+  return voxelize(scene, make_grid(resolution_spec(resolution), scene_bounds(scene)),
+                  options_for(want));
 }
 
 void expect_same_attributes(const VoxelSet& local, const VoxelSet& remote,

@@ -3,6 +3,7 @@
 // the same value at the same voxel; arrays of the wrong size and unknown --attributes are refused.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -11,7 +12,9 @@
 #include "attribute_values.h"
 #include "support/run_cli.h"
 #include "support/scratch_dir.h"
+#include "support/server_process.h"
 #include "support/test_meshes.h"
+#include "topovox/io/mesh_io.h"
 #include "topovox/voxelize.h"
 #include "topovox/wire/chunks.h"
 
@@ -133,6 +136,68 @@ TEST_F(PythonAttributes, PythonRefusesArraysOfTheWrongSizeNamingTheField) {
   EXPECT_NE(unknown.code, 0);
   EXPECT_NE(unknown.output.find("--attributes: unknown attribute 'texture'"), std::string::npos)
       << unknown.output;
+}
+
+// The client against a real topovox-server: its .ijk columns are a local voxelize's attributes.
+TEST(PythonAttributesServer, TheClientsIjkColumnsAreTheLocalAttributesOfEachVoxel) {
+  test::ScratchDir dir("python_attributes_server");
+  // A sphere as an OFF file; both sides read the same file.
+  const Mesh sphere = test::make_sphere(1, {0.1, 0.2, 0.3}, 24, 12);
+  std::string off = "OFF\n" + std::to_string(sphere.vertex_count()) + " " +
+                    std::to_string(sphere.triangle_count()) + " 0\n";
+  char buf[96];
+  for (size_t v = 0; v < sphere.vertex_count(); ++v) {
+    std::snprintf(buf, sizeof buf, "%.9g %.9g %.9g\n", double(sphere.positions[3 * v]),
+                  double(sphere.positions[3 * v + 1]), double(sphere.positions[3 * v + 2]));
+    off += buf;
+  }
+  for (size_t t = 0; t < sphere.triangle_count(); ++t)
+    off += "3 " + std::to_string(sphere.triangles[3 * t]) + " " +
+           std::to_string(sphere.triangles[3 * t + 1]) + " " +
+           std::to_string(sphere.triangles[3 * t + 2]) + "\n";
+  const std::string mesh_path = test::write_text(dir.file("sphere.off"), off);
+  const Mesh mesh = io::load_mesh(mesh_path);
+  GridSpec spec;
+  spec.resolution = 20;
+  VoxelizeOptions o;
+  o.attributes = {false, true, true, true};
+  o.threads = 2;
+  const VoxelSet local = voxelize({mesh}, make_grid(spec, referenced_bounds(mesh)), o);
+  if (local.tiles().empty() || local.tiles()[0].attributes.empty())
+    GTEST_SKIP() << "the core attribute pass is not on this branch yet (core13)";
+  std::vector<std::pair<std::array<int64_t, 3>, std::string>> rows;
+  for (const TileBricks& t : local.tiles()) {
+    size_t n = 0;
+    const TileAttributes& a = t.attributes;
+    test::for_each_set_voxel(t.bricks, [&](int64_t i, int64_t j, int64_t k) {
+      std::string row = std::to_string(i) + " " + std::to_string(j) + " " + std::to_string(k) +
+                        " " + std::to_string(a.material[n]);
+      for (size_t c = 0; c < 3; ++c) {
+        std::snprintf(buf, sizeof buf, " %.9g", double(a.normal[3 * n + c]));
+        row += buf;
+      }
+      rows.push_back({{k, j, i},
+                      row + " " + std::to_string(a.geometry[n]) + " " +
+                          std::to_string(a.primitive[n]) + "\n"});
+      ++n;
+    });
+  }
+  std::sort(rows.begin(), rows.end());
+  std::string expected = "# columns i j k material nx ny nz geometry primitive\n";
+  for (const auto& r : rows) expected += r.second;
+
+  test::ServerProcess server(TOPOVOX_SERVER_BIN, {"--threads", "2"}, dir.file("server.log"));
+  ASSERT_GT(server.port(), 0);
+  const CmdRun py = shell(std::string("/usr/bin/python3 ") + TOPOVOX_PYTHON_CLIENT + " --stubs " +
+                          TOPOVOX_PYTHON_STUBS + " --server " + server.address() + " " + mesh_path +
+                          " --resolution 20 --attributes normal,primitive,material" + " -o " +
+                          dir.file("py.ijk"));
+  ASSERT_EQ(py.code, 0) << py.output;
+  const std::string got = test::read_text(dir.file("py.ijk"));
+  const size_t columns = got.find("# columns");
+  ASSERT_NE(columns, std::string::npos) << got.substr(0, 300);
+  EXPECT_GT(rows.size(), 100u);
+  EXPECT_TRUE(got.substr(columns) == expected) << got.substr(columns, 400);
 }
 
 }  // namespace
