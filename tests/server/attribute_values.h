@@ -8,7 +8,9 @@
 #include <functional>
 #include <vector>
 
+#include "support/test_meshes.h"
 #include "topovox/voxel_set.h"
+#include "topovox/voxelize.h"
 
 namespace topovox::test {
 
@@ -57,6 +59,15 @@ inline void fill_attributes(VoxelSet& set, const AttributeSet& want) {
     out.append(std::move(t));
   }
   set = std::move(out);
+}
+
+// A real one-bit result to hang attributes on: bunny00 at `resolution`, `tile`-voxel tiles.
+inline VoxelSet bunny_voxels(int tile, int resolution) {
+  const Mesh bunny = load_cgal_mesh("bunny00");
+  VoxelizeOptions o;
+  o.threads = 2;
+  o.tile_size = tile;
+  return voxelize({bunny}, grid_for(bunny, resolution), o);
 }
 
 }  // namespace topovox::test

@@ -71,11 +71,7 @@ void expect_chunk_layout(const v1::BrickChunk& c, const AttributeSet& want) {
 }
 
 VoxelSet bunny_result(int tile) {
-  const Mesh bunny = test::load_cgal_mesh("bunny00");
-  VoxelizeOptions o;
-  o.threads = 2;
-  o.tile_size = tile;
-  return voxelize({bunny}, test::grid_for(bunny, 64), o);
+  return test::bunny_voxels(tile, 64);
 }
 
 AttributeSet all_attributes() {

@@ -93,11 +93,7 @@ class PythonAttributes : public ::testing::Test {
 };
 
 TEST_F(PythonAttributes, PythonDecodesEachVoxelsAttributesAsTheCppEncoderWroteThem) {
-  const Mesh bunny = test::load_cgal_mesh("bunny00");
-  VoxelizeOptions o;
-  o.threads = 2;
-  o.tile_size = 16;
-  const VoxelSet plain = voxelize({bunny}, test::grid_for(bunny, 24), o);
+  const VoxelSet plain = test::bunny_voxels(16, 24);
   for (auto [want, names] :
        {std::pair{AttributeSet{true, true, true, true},
                   std::string("primitive,normal,material,color")},

@@ -2,6 +2,7 @@
 // refuses malformed chunks, the scene gate names fields, transforms, content hashes.
 #include <gtest/gtest.h>
 
+#include "attribute_values.h"
 #include "support/test_meshes.h"
 #include "topovox/wire/chunks.h"
 #include "topovox/wire/content_hash.h"
@@ -12,11 +13,7 @@ namespace topovox {
 namespace {
 
 VoxelSet bunny_result(int tile) {
-  const Mesh bunny = test::load_cgal_mesh("bunny00");
-  VoxelizeOptions o;
-  o.threads = 2;
-  o.tile_size = tile;
-  return voxelize({bunny}, test::grid_for(bunny, 120), o);
+  return test::bunny_voxels(tile, 120);
 }
 
 TEST(Chunks, RoundTripTileByTileWithinTheirByteBound) {
