@@ -15,7 +15,8 @@
 namespace topovox::wire {
 
 // Decodes one Voxelize stream message by message and checks the protocol as it goes: exactly one
-// header, first; then chunks (checked as ChunkDecoder checks them) and progress; a summary last,
+// header, first (its attributes decide which attribute arrays the chunks carry); then chunks
+// (checked as ChunkDecoder checks them) and progress; a summary last,
 // with nothing after it. The messages may be untrusted. One reader per stream; not thread-safe,
 // not movable (the decoder refers to the set it fills).
 class VoxelizeStreamReader {
@@ -36,9 +37,15 @@ class VoxelizeStreamReader {
   const Status& error() const { return error_; }  // the first violation so far (else OK)
   bool got_header() const { return got_header_; }
   const v1::VoxelizeHeader& header() const { return header_; }
+  // The attributes the header lists (what the chunks carry).
+  const AttributeSet& attributes() const { return attributes_; }
+  // The attributes the request asked for: a header that lists others is a violation (e.g. a
+  // server that predates attributes and ignored the request's). Without it any list is taken.
+  void expect_attributes(const AttributeSet& asked) { expected_ = asked; }
   bool got_summary() const { return got_summary_; }
   const v1::Summary& summary() const { return summary_; }
-  // The decoded result so far: the header's grid and every complete tile, in arrival order.
+  // The decoded result so far: the header's grid and every complete tile, in arrival order,
+  // with the attributes the header lists (TileBricks::attributes).
   const VoxelSet& voxels() const { return voxels_; }
   VoxelSet take_voxels() { return std::move(voxels_); }
 
@@ -54,6 +61,8 @@ class VoxelizeStreamReader {
   Status error_;
   bool got_header_ = false, got_summary_ = false;
   v1::VoxelizeHeader header_;
+  AttributeSet attributes_;
+  std::optional<AttributeSet> expected_;
   v1::Summary summary_;
   VoxelSet voxels_;
   std::optional<ChunkDecoder> decoder_;
