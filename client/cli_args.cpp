@@ -169,9 +169,6 @@ void check_voxelize(VoxelizeArgs& out, const ExplicitGrid& g) {
     out.grid.origin = g.origin;
     out.grid.dims = g.dims;
   }
-  // Attributes cross the wire once the service carries them (VoxelizeRequest, BrickChunk).
-  if (out.options.attributes.any() && !out.server.empty())
-    usage_error("--attributes: not supported remotely yet (--server/--shards); run locally");
   for (const std::string& o : out.outputs)
     if (out.options.attributes.any() && is_binvox(o))
       usage_error("--attributes: -o " + o +

@@ -55,17 +55,6 @@ TEST_F(AttributesCli, BinvoxWithAttributesIsRefusedBeforeAnyWork) {
   EXPECT_EQ(plain.code, 0) << plain.output;
 }
 
-TEST_F(AttributesCli, RemoteRunsRefuseAttributesForNow) {
-  for (const std::string& remote : {std::string("--server 127.0.0.1:1"),
-                                    std::string("--server 127.0.0.1:1,127.0.0.1:2 --shards 2")}) {
-    const auto r =
-        topovox("voxelize " + bunny() + " --attributes color " + remote + " -o " + path("a.ijk"));
-    EXPECT_EQ(r.code, 2) << r.output;
-    EXPECT_NE(r.output.find("--attributes: not supported remotely yet"), std::string::npos)
-        << r.output;
-  }
-}
-
 // "none" and "" ask for nothing: the files are those of a run without the flag, byte for byte.
 TEST_F(AttributesCli, NoneIsTheOneBitRunByteForByte) {
   const std::string formats[] = {".ijk", ".ply", ".vox", ".vdb", ".binvox"};
