@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli_args.h"
+#include "load_input.h"
 #include "progress.h"
 #include "rasterize.h"
 #include "remote.h"
@@ -141,12 +142,8 @@ int run_voxelize(const std::vector<std::string>& argv) {
   cli::check_output_paths(args.outputs, args.stats_json);
   if (!args.server.empty()) return remote::run_voxelize(args);
   io::ImportStats import;
-  Scene scene;
-  const bool is_scene = args.input.size() > 5 && args.input.ends_with(".json");
-  if (is_scene)
-    scene = io::load_scene(args.input, &import.triangles);
-  else
-    scene.meshes.push_back(io::load_mesh(args.input, &import));
+  const Scene scene = cli::load_input(args.input, args.options.attributes,
+                                      args.options.memory_budget, args.quiet, &import);
   const double load_s = since(t0);
   const Grid grid = make_grid(args.grid, scene_bounds(scene));
 

@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "load_input.h"
 #include "progress.h"
 #include "shard.h"
 #include "stats_json.h"
@@ -62,11 +63,8 @@ void print_summary(const cli::VoxelizeArgs& args, const v1::VoxelizeRequest& req
 int run_voxelize(const cli::VoxelizeArgs& args) {
   const auto t0 = Clock::now();
   // The same loading as the local run (main.cpp): a .json scene with every kind, else one mesh.
-  Scene local;
-  if (args.input.size() > 5 && args.input.ends_with(".json"))
-    local = io::load_scene(args.input);
-  else
-    local.meshes.push_back(io::load_mesh(args.input));
+  const Scene local = cli::load_input(args.input, args.options.attributes,
+                                      args.options.memory_budget, args.quiet, nullptr);
 
   wire::RequestAsks asks;
   if (args.memory_budget_set) asks.memory_budget_mib = args.memory_budget_mib;

@@ -11,5 +11,10 @@ tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C out --strip-components=2 data
   -o out/bunny.vdb -o out/bunny.binvox -o out/bunny.vox -o out/bunny.ply -o out/bunny.ijk \
   -o out/bunny.png
 ./build/client/topovox verify out/bunny00.off out/bunny.ijk --target crosshair
+# Voxels that carry colour: the textured Collada duck of Debian's assimp-testmodels, its colours
+# from its texture (README "Attributes").
+./build/client/topovox voxelize /usr/share/assimp/models/Collada/duck.dae --resolution 256 \
+  --attributes color,material,normal -o out/duck.vox -o out/duck.ply -o out/duck.png
 echo
 echo "demo: the voxelized bunny is in $(pwd)/out/ (bunny.vdb .binvox .vox .ply .ijk, picture bunny.png)"
+echo "demo: the coloured duck is out/duck.vox (MagicaVoxel), out/duck.ply, picture out/duck.png"

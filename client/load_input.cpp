@@ -1,0 +1,53 @@
+#include "load_input.h"
+
+#include <cstdio>
+#include <utility>
+
+#include "topovox/io/scene_io.h"
+
+namespace topovox::cli {
+
+namespace {
+
+void print_warnings(const std::vector<std::string>& warnings, bool quiet) {
+  if (quiet) return;
+  for (const std::string& w : warnings) std::fprintf(stderr, "topovox: warning: %s\n", w.c_str());
+}
+
+}  // namespace
+
+Scene load_input(const std::string& path, const AttributeSet& attributes, uint64_t memory_budget,
+                 bool quiet, io::ImportStats* stats) {
+  io::ImportStats ignored;
+  io::ImportStats& st = stats ? *stats : ignored;
+  const bool is_scene = path.size() > 5 && path.ends_with(".json");
+  Scene scene;
+  if (!attributes.any()) {
+    if (is_scene)
+      scene = io::load_scene(path, &st.triangles);
+    else
+      scene.meshes.push_back(io::load_mesh(path, &st));
+    return scene;
+  }
+  io::ImportOptions import;
+  import.textures = attributes.color;
+  import.texture_budget = memory_budget / 4;
+  if (is_scene) {
+    io::SceneOptions options;
+    options.attributes = true;
+    options.import = import;
+    io::SceneReport report;
+    scene = io::load_scene(path, options, &report);
+    st.triangles = report.triangles;
+    print_warnings(report.warnings, quiet);
+    return scene;
+  }
+  io::MeshImport m = io::import_mesh(path, import);
+  print_warnings(m.warnings, quiet);
+  st = m.stats;
+  scene.meshes.push_back(std::move(m.mesh));
+  scene.materials = std::move(m.materials);
+  return scene;
+}
+
+}  // namespace topovox::cli
