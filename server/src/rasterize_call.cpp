@@ -8,6 +8,7 @@
 
 #include "raw_request.h"
 #include "service.h"
+#include "tsan_handoff.h"
 #include "streaming_call.h"
 #include "topovox/raster2d.h"
 #include "topovox/wire/raster.h"
@@ -118,6 +119,7 @@ class RasterizeJob final : public StreamingJob<v1::RasterizeResponse> {
 
 grpc::ServerWriteReactor<grpc::ByteBuffer>* VoxelizerService::Rasterize(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) {
+  received_from_grpc(this);
   return new Call(this, context, "Rasterize", std::make_unique<RasterizeJob>(request));
 }
 

@@ -1,5 +1,6 @@
 // The Voxelizer service's shared state (see service.h) and its one unary call, ListTargets.
 #include "service.h"
+#include "tsan_handoff.h"
 
 #include "raw_request.h"
 #include "topovox/targets.h"
@@ -22,7 +23,9 @@ VoxelizerService::VoxelizerService(const ServerConfig& config)
       cache_(config.cache_bytes),
       slots_(config.max_jobs, config.max_queued),
       log_(config.log),
-      uploads_(config.max_stall_seconds) {}
+      uploads_(config.max_stall_seconds) {
+  published_to_grpc(this);
+}
 
 void VoxelizerService::cancel_all() {
   slots_.stop();
@@ -97,6 +100,7 @@ void VoxelizerService::register_job(uint64_t id, std::function<void()> stop) {
 grpc::ServerUnaryReactor* VoxelizerService::ListTargets(grpc::CallbackServerContext* context,
                                                         const grpc::ByteBuffer* request,
                                                         grpc::ByteBuffer* response) {
+  received_from_grpc(this);
   // The request has no fields: anything but a few bytes of unknown ones is not one.
   constexpr uint64_t kListTargetsBudget = 64 << 10;
   v1::ListTargetsRequest parsed;

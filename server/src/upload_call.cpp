@@ -7,6 +7,7 @@
 
 #include "raw_request.h"
 #include "service.h"
+#include "tsan_handoff.h"
 #include "topovox/wire/content_hash.h"
 #include "topovox/wire/grpc_status.h"
 #include "topovox/wire/parse.h"
@@ -174,6 +175,7 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
 
 grpc::ServerReadReactor<grpc::ByteBuffer>* VoxelizerService::UploadScene(
     grpc::CallbackServerContext* context, grpc::ByteBuffer* response) {
+  received_from_grpc(this);
   return new UploadCall(this, context, response);
 }
 

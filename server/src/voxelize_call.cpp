@@ -8,6 +8,7 @@
 
 #include "raw_request.h"
 #include "service.h"
+#include "tsan_handoff.h"
 #include "streaming_call.h"
 #include "topovox/targets.h"
 #include "topovox/wire/chunks.h"
@@ -192,6 +193,7 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
 
 grpc::ServerWriteReactor<grpc::ByteBuffer>* VoxelizerService::Voxelize(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) {
+  received_from_grpc(this);
   return new Call(this, context, "Voxelize", std::make_unique<VoxelizeJob>(request));
 }
 
