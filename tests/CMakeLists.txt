@@ -64,7 +64,7 @@ if(NOT TOPOVOX_BUILD_SERVICE)
 endif()
 # The service tests: a real gRPC server (in the test process, or the topovox-server binary),
 # the remote CLI and the Python client with its generated stubs.
-target_link_libraries(server_tests PRIVATE topovox::server topovox::client_rpc
+target_link_libraries(server_tests PRIVATE topovox::server topovox::client_rpc topovox::io
   nlohmann_json::nlohmann_json)
 add_dependencies(server_tests topovox topovox-server topovox-load topovox_python_stubs)
 target_compile_definitions(server_tests PRIVATE

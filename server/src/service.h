@@ -20,6 +20,7 @@
 #include "job_slots.h"
 #include "request_log.h"
 #include "scene_cache.h"
+#include "texture_decoder.h"
 #include "topovox/service/server.h"
 #include "topovox/status.h"
 #include "topovox/v1/voxelizer.grpc.pb.h"
@@ -48,6 +49,7 @@ inline wire::SceneLimits scene_limits(const ServerConfig& cfg, uint64_t held_byt
   limits.memory_budget = cfg.memory_budget;
   limits.held_bytes = held_bytes;
   limits.cancel = cancel;
+  limits.textures = &texture_decoder();
   return limits;
 }
 

@@ -5,8 +5,12 @@
 // serving a small request afterwards.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <set>
+
 #include "support/service_client.h"
 #include "support/test_meshes.h"
+#include "topovox/io/mesh_io.h"
 #include "topovox/voxelize.h"
 #include "topovox/wire/content_hash.h"
 #include "topovox/wire/job.h"
@@ -102,8 +106,8 @@ class ServiceAttributes : public ::testing::Test {
 TEST_F(ServiceAttributes, RemoteAttributesEqualLocalVoxelForVoxelInlineAndById) {
   const Scene scene = labelled_scene();
   const VoxelSet local = local_result(scene, 40, every_attribute());
-  if (local.tiles().empty() || local.tiles()[0].attributes.empty())
-    GTEST_SKIP() << "the core attribute pass is not on this branch yet (core13)";
+  ASSERT_FALSE(local.tiles().empty());
+  ASSERT_FALSE(local.tiles()[0].attributes.empty());
   test::RemoteResult r = test::voxelize_remote(*stub_, request_for(scene, 40, every_attribute()));
   ASSERT_TRUE(r.status.ok()) << r.status.error_message();
   ASSERT_TRUE(r.decode_error.empty()) << r.decode_error;
@@ -120,6 +124,33 @@ TEST_F(ServiceAttributes, RemoteAttributesEqualLocalVoxelForVoxelInlineAndById) 
   r = test::voxelize_remote(*stub_, by_id);
   ASSERT_TRUE(r.status.ok()) << r.status.error_message();
   expect_same_attributes(local_result(scene, 40, {true, false, true, false}), r.voxels, "by id");
+}
+
+// A textured model: the client sends its texture inline (to_proto with textures), the server
+// decodes it within the job's budget, and every voxel's colour equals the local run's.
+TEST_F(ServiceAttributes, InlineTexturesAreDecodedByTheServerAndGiveTheLocalColours) {
+  const std::string model = "/usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf";
+  if (!std::filesystem::exists(model))
+    GTEST_SKIP() << "assimp-testmodels is not installed (scripts/install-deps.sh installs it)";
+  io::MeshImport imported = io::import_mesh(model);
+  Scene scene;
+  scene.meshes.push_back(std::move(imported.mesh));
+  scene.materials = std::move(imported.materials);
+  const AttributeSet color{true, false, false, false};
+  v1::VoxelizeRequest request = request_for(scene, 32, color);
+  *request.mutable_scene() = wire::to_proto(scene, true);
+  size_t inline_textures = 0;
+  for (const v1::Material& m : request.scene().materials())
+    inline_textures += m.base_color_texture().data().empty() ? 0 : 1;
+  ASSERT_GT(inline_textures, 0u) << "the texture was not sent";
+  const VoxelSet local = local_result(scene, 32, color);
+  const test::RemoteResult r = test::voxelize_remote(*stub_, request);
+  ASSERT_TRUE(r.status.ok()) << r.status.error_message();
+  expect_same_attributes(local, r.voxels, "textured");
+  std::set<uint32_t> colours;
+  for (const TileBricks& t : r.voxels.tiles())
+    colours.insert(t.attributes.color.begin(), t.attributes.color.end());
+  EXPECT_GT(colours.size(), 20u) << "the texture's colours did not reach the voxels";
 }
 
 TEST_F(ServiceAttributes, ARequestWithoutAttributesStreamsNoAttributeBytesAndTheSameVoxels) {
@@ -168,11 +199,11 @@ TEST_F(ServiceAttributes, BadAttributeInputIsInvalidArgumentNamingTheFieldAndThe
        [](v1::VoxelizeRequest& r) {
          r.mutable_scene()->mutable_materials(1)->set_base_color(3, -1);
        }},
-      {"scene.materials[0].base_color_texture: this server does not decode inline textures yet",
+      {"scene.materials[0].base_color_texture.data: cannot read the image",
        [](v1::VoxelizeRequest& r) {
          v1::Image* image = r.mutable_scene()->mutable_materials(0)->mutable_base_color_texture();
          image->set_format("png");
-         image->set_data(std::string(64, 'x'));  // what it holds is never looked at
+         image->set_data(std::string(64, 'x'));  // not a PNG: refused by the decoder
        }},
   };
   for (const Case& c : cases) {
