@@ -8,10 +8,10 @@
 
 #include "raw_request.h"
 #include "service.h"
-#include "tsan_handoff.h"
 #include "streaming_call.h"
 #include "topovox/raster2d.h"
 #include "topovox/wire/raster.h"
+#include "tsan_handoff.h"
 
 namespace topovox::service {
 
@@ -45,7 +45,14 @@ class RasterizeJob final : public StreamingJob<v1::RasterizeResponse> {
   Status execute(Call& call, uint64_t* pixels_sent) {
     const ServerConfig& cfg = call.service().config();
     uint64_t request_bytes = 0;
-    if (Status s = raw_.parse(cfg.memory_budget, &request_, &request_bytes); !s.ok()) return s;
+    if (Status s = raw_.parse(cfg.memory_budget, &request_, &request_bytes); !s.ok()) {
+      // A call whose deadline passed or that was cancelled while its request was still arriving
+      // may hand over bytes that are not the whole message: that is the call's end, not
+      // malformed input (the likely cause of a DEADLINE_EXCEEDED job recorded as INVALID_ARGUMENT
+      // in the ThreadSanitizer run, whose slowness let the deadline pass that early).
+      call.token().check();
+      return s;
+    }
     request_id_ = request_.request_id();
     wire::RasterLimits limits;
     limits.max_pixels = cfg.max_raster_pixels;

@@ -8,13 +8,13 @@
 
 #include "raw_request.h"
 #include "service.h"
-#include "tsan_handoff.h"
 #include "streaming_call.h"
 #include "topovox/targets.h"
 #include "topovox/wire/chunks.h"
 #include "topovox/wire/client_text.h"
 #include "topovox/wire/job.h"
 #include "topovox/wire/scene.h"
+#include "tsan_handoff.h"
 
 namespace topovox::service {
 
@@ -107,7 +107,14 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
   Status execute(Call& call, VoxelizeLog& log) {
     const ServerConfig& cfg = call.service().config();
     uint64_t request_bytes = 0;
-    if (Status s = raw_.parse(cfg.memory_budget, &request_, &request_bytes); !s.ok()) return s;
+    if (Status s = raw_.parse(cfg.memory_budget, &request_, &request_bytes); !s.ok()) {
+      // A call whose deadline passed or that was cancelled while its request was still arriving
+      // may hand over bytes that are not the whole message: that is the call's end, not
+      // malformed input (the likely cause of a DEADLINE_EXCEEDED job recorded as INVALID_ARGUMENT
+      // in the ThreadSanitizer run, whose slowness let the deadline pass that early).
+      call.token().check();
+      return s;
+    }
     request_id_ = request_.request_id();
     std::shared_ptr<const wire::SceneData> scene;
     uint64_t scene_bytes = 0;
