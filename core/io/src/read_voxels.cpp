@@ -1,8 +1,12 @@
-// read_voxels: the .ijk and .binvox readers. Both files may be untrusted: every field is checked,
-// the grid is validated before anything is built, and nothing dense in the grid is allocated.
+// read_voxels: the .ijk (with its attribute columns, if any) and .binvox readers. Both files may be
+// untrusted: every field is checked, the grid is validated before anything is built, and nothing
+// dense in the grid is allocated.
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <charconv>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -100,12 +104,20 @@ class InputFile {
   int64_t line_ = 0;
 };
 
+// One voxel's attribute columns as read, and where the voxel is (to lay them out in bit order).
+struct AttributedVoxel {
+  uint32_t color = 0, material = 0, geometry = 0, primitive = 0;
+  std::array<float, 3> normal{};
+  BrickCoord brick;
+  uint16_t bit = 0;  // z * 64 + y * 8 + x in the brick
+};
+
 // Collects voxels into bricks; the last brick is cached because both formats list voxels with
 // strong locality (ijk in brick order, binvox along y).
 class BrickBuilder {
  public:
   void add(int64_t i, int64_t j, int64_t k) {
-    const uint64_t key = uint64_t(k >> 3) << 42 | uint64_t(j >> 3) << 21 | uint64_t(i >> 3);
+    const uint64_t key = brick_key(i, j, k);
     if (key != last_key_ || bricks_.empty()) {
       auto [it, inserted] = index_.try_emplace(key, uint32_t(bricks_.size()));
       if (inserted) {
@@ -119,21 +131,62 @@ class BrickBuilder {
     bricks_[last_].set(int(i & 7), int(j & 7), int(k & 7));
   }
 
-  VoxelSet build(const Grid& grid) && {
+  // Whether voxel (i, j, k) is already set (a voxel listed twice).
+  bool has(int64_t i, int64_t j, int64_t k) const {
+    const auto it = index_.find(brick_key(i, j, k));
+    return it != index_.end() && bricks_[it->second].test(int(i & 7), int(j & 7), int(k & 7));
+  }
+
+  // The attribute values of voxel (i, j, k) (added once).
+  void set_attributes(int64_t i, int64_t j, int64_t k, const AttributedVoxel& values) {
+    AttributedVoxel v = values;
+    v.brick = {int32_t(i >> 3), int32_t(j >> 3), int32_t(k >> 3)};
+    v.bit = uint16_t((k & 7) << 6 | (j & 7) << 3 | (i & 7));
+    records_.push_back(v);
+  }
+
+  VoxelSet build(const Grid& grid, const AttributeSet& carried = {}) && {
     std::sort(bricks_.begin(), bricks_.end(),
               [](const Brick& a, const Brick& b) { return a.coord < b.coord; });
     VoxelSet set(grid);
     if (!bricks_.empty()) {
       TileBricks tile;
       tile.bricks = std::move(bricks_);
+      if (carried.any()) tile.attributes = attributes_in_bit_order(carried);
       set.append(std::move(tile));
     }
     return set;
   }
 
  private:
+  static uint64_t brick_key(int64_t i, int64_t j, int64_t k) {
+    return uint64_t(k >> 3) << 42 | uint64_t(j >> 3) << 21 | uint64_t(i >> 3);
+  }
+
+  // The records laid out by the TileAttributes rule: the one tile's bricks in order, each brick's
+  // voxels by local z, then y, then x (the mask's bit order).
+  TileAttributes attributes_in_bit_order(const AttributeSet& carried) {
+    std::sort(records_.begin(), records_.end(),
+              [](const AttributedVoxel& a, const AttributedVoxel& b) {
+                return a.brick < b.brick || (!(b.brick < a.brick) && a.bit < b.bit);
+              });
+    TileAttributes a;
+    for (const AttributedVoxel& v : records_) {
+      if (carried.color) a.color.push_back(v.color);
+      if (carried.material) a.material.push_back(v.material);
+      if (carried.normal) a.normal.insert(a.normal.end(), v.normal.begin(), v.normal.end());
+      if (carried.primitive) {
+        a.geometry.push_back(v.geometry);
+        a.primitive.push_back(v.primitive);
+      }
+    }
+    records_ = {};
+    return a;
+  }
+
   std::unordered_map<uint64_t, uint32_t> index_;
   std::vector<Brick> bricks_;
+  std::vector<AttributedVoxel> records_;
   uint64_t last_key_ = 0;
   uint32_t last_ = 0;
 };
@@ -181,10 +234,75 @@ void check_grid(const InputFile& in, const Grid& grid) {
     throw Error(StatusCode::kInvalidArgument, in.path() + ": " + s.message());
 }
 
+// The attribute columns a '# columns i j k ...' line names (after "columns"): whole groups in the
+// order the writer (export.cpp) puts them.
+AttributeSet parse_columns(const InputFile& in, Fields& f) {
+  struct Group {
+    bool AttributeSet::*member;
+    std::vector<std::string_view> names;
+  };
+  static const Group groups[] = {{&AttributeSet::color, {"r", "g", "b", "a"}},
+                                 {&AttributeSet::material, {"material"}},
+                                 {&AttributeSet::normal, {"nx", "ny", "nz"}},
+                                 {&AttributeSet::primitive, {"geometry", "primitive"}}};
+  if (f.word() != "i" || f.word() != "j" || f.word() != "k")
+    in.fail("expected '# columns i j k' followed by the attribute columns");
+  AttributeSet carried;
+  std::string_view word = f.word();
+  for (const Group& g : groups) {
+    if (word != g.names[0]) continue;
+    for (size_t n = 1; n < g.names.size(); ++n)
+      if (f.word() != g.names[n])
+        in.fail("column '" + std::string(g.names[0]) + "' is not followed by '" +
+                std::string(g.names[n]) + "'");
+    carried.*g.member = true;
+    word = f.word();
+  }
+  if (!word.empty())
+    in.fail("unknown or out-of-order column '" + std::string(word) +
+            "' (known, in this order: r g b a material nx ny nz geometry primitive)");
+  return carried;
+}
+
+// One voxel's attribute columns after i j k, as `carried` names them; a bad one fails naming it.
+AttributedVoxel parse_attribute_columns(const InputFile& in, Fields& f,
+                                        const AttributeSet& carried) {
+  const auto integer = [&](const char* name, int64_t low, int64_t high) {
+    int64_t v = 0;
+    if (!f.number(v) || v < low || v > high)
+      in.fail("column '" + std::string(name) + "': expected an integer in [" + std::to_string(low) +
+              ", " + std::to_string(high) + "]");
+    return v;
+  };
+  // Indices as the writer prints them (int32, -1 for kNoIndex), or their uint32 value.
+  const auto index = [&](const char* name) {
+    return uint32_t(integer(name, INT32_MIN, UINT32_MAX));
+  };
+  AttributedVoxel v;
+  if (carried.color) {
+    const char* names[] = {"r", "g", "b", "a"};
+    for (int c = 0; c < 4; ++c) v.color |= uint32_t(integer(names[c], 0, 255)) << (8 * c);
+  }
+  if (carried.material) v.material = index("material");
+  if (carried.normal) {
+    const char* names[] = {"nx", "ny", "nz"};
+    for (size_t c = 0; c < 3; ++c)
+      if (!f.number(v.normal[c]) || !std::isfinite(v.normal[c]))
+        in.fail("column '" + std::string(names[c]) + "': expected a finite float");
+  }
+  if (carried.primitive) {
+    v.geometry = index("geometry");
+    v.primitive = index("primitive");
+  }
+  if (!f.at_end()) in.fail("more columns than the '# columns' line names");
+  return v;
+}
+
 VoxelSet read_ijk(const std::string& path) {
   InputFile in(path);
   Grid grid;
   bool have_origin = false, have_size = false, have_dims = false, have_grid = false;
+  std::optional<AttributeSet> carried;  // from the '# columns' line, if any
   BrickBuilder builder;
   while (std::optional<std::string_view> line = in.next_line()) {
     const size_t first = line->find_first_not_of(" \t");
@@ -192,7 +310,8 @@ VoxelSet read_ijk(const std::string& path) {
     if ((*line)[first] == '#') {
       Fields k(line->substr(first + 1));
       const std::string_view name = k.word();
-      const bool known = name == "origin" || name == "voxel_size" || name == "dims";
+      const bool known =
+          name == "origin" || name == "voxel_size" || name == "dims" || name == "columns";
       if (known && have_grid) in.fail("'# " + std::string(name) + "' after the first voxel line");
       if (name == "origin") {
         if (!k.number(grid.origin.x) || !k.number(grid.origin.y) || !k.number(grid.origin.z) ||
@@ -207,6 +326,9 @@ VoxelSet read_ijk(const std::string& path) {
             !k.at_end())
           in.fail("expected '# dims NX NY NZ'");
         have_dims = true;
+      } else if (name == "columns") {
+        if (carried) in.fail("a second '# columns' line");
+        carried = parse_columns(in, k);
       }
       continue;  // other '#' lines are comments
     }
@@ -218,12 +340,22 @@ VoxelSet read_ijk(const std::string& path) {
     }
     Fields f(*line);
     int64_t v[3];
-    if (!f.number(v[0]) || !f.number(v[1]) || !f.number(v[2]) || !f.at_end())
+    if (!f.number(v[0]) || !f.number(v[1]) || !f.number(v[2]))
       in.fail("expected three integers 'i j k'");
+    const bool attributed = carried && carried->any();
+    if (!attributed && !f.at_end())
+      in.fail("expected three integers 'i j k' (attribute columns need a '# columns' line)");
     for (size_t a = 0; a < 3; ++a) {
       if (v[a] < 0 || v[a] >= grid.dims[a])
         in.fail("voxel " + std::to_string(v[0]) + " " + std::to_string(v[1]) + " " +
                 std::to_string(v[2]) + " is outside the grid of dims " + dims_text(grid));
+    }
+    if (attributed) {
+      const AttributedVoxel values = parse_attribute_columns(in, f, *carried);
+      if (builder.has(v[0], v[1], v[2]))
+        in.fail("voxel " + std::to_string(v[0]) + " " + std::to_string(v[1]) + " " +
+                std::to_string(v[2]) + " is listed twice (its attributes would be ambiguous)");
+      builder.set_attributes(v[0], v[1], v[2], values);
     }
     builder.add(v[0], v[1], v[2]);
   }
@@ -233,7 +365,7 @@ VoxelSet read_ijk(const std::string& path) {
                   path + ": missing '# origin', '# voxel_size' or '# dims' header line");
     check_grid(in, grid);
   }
-  return std::move(builder).build(grid);
+  return std::move(builder).build(grid, carried.value_or(AttributeSet{}));
 }
 
 // See export_binvox.cpp for the conventions: cubic dim D, index = x*D*D + z*D + y,
