@@ -15,7 +15,8 @@ numbers, then "i j k" per voxel sorted by k, then j, then i), so the two can be 
 byte. With --attributes (any of color, material, normal, primitive) each voxel's values are decoded
 from the chunk's attribute arrays (BrickChunk in voxelizer.proto) and written as extra columns
 after "i j k", named by a "# columns" header line: color as "r g b a" (0..255, sRGB), material,
-normal as "nx ny nz" (%.9g), primitive as "geometry primitive" (4294967295: none).
+normal as "nx ny nz" (the shortest decimal that reads back as the float32, as std::to_chars writes
+it), primitive as "geometry primitive" (-1: none; indices as int32), byte for byte the C++ file.
 """
 
 import argparse
@@ -24,6 +25,7 @@ import math
 import re
 import struct
 import sys
+from fractions import Fraction
 
 UPLOAD_THRESHOLD = 1 << 20  # scenes bigger than this go by id (UploadScene)
 UPLOAD_PIECE = 1 << 20
@@ -151,12 +153,13 @@ def load_off(path):
 
 
 # Attribute name -> (the proto's Attribute value, its .ijk columns, its BrickChunk arrays as
-# (field, values per voxel, struct format of one value)).
+# (field, values per voxel, struct format of one value)). The uint32 indices are read as int32, as
+# the C++ writer prints them (kNoIndex: -1).
 ATTRIBUTES = {
     "color": (1, ("r", "g", "b", "a"), (("colors", 4, "B"),)),
-    "material": (2, ("material",), (("materials", 1, "I"),)),
+    "material": (2, ("material",), (("materials", 1, "i"),)),
     "normal": (3, ("nx", "ny", "nz"), (("normals", 3, "f"),)),
-    "primitive": (4, ("geometry", "primitive"), (("geometries", 1, "I"), ("primitives", 1, "I"))),
+    "primitive": (4, ("geometry", "primitive"), (("geometries", 1, "i"), ("primitives", 1, "i"))),
 }
 
 
@@ -189,8 +192,77 @@ def decode_attributes(chunk, names):
     return [sum((c[v] for c in columns), ()) for v in range(voxels)]
 
 
+def _float32_bits(value):
+    return struct.unpack("<I", struct.pack("<f", value))[0]
+
+
+def _from_float32_bits(bits):
+    return struct.unpack("<f", struct.pack("<I", bits))[0]
+
+
+def _shortest_float32_digits(value):
+    """(digits, exponent) of the shortest decimal digits * 10**exponent that reads back as the
+    float32 `value` (finite, > 0), the one nearest to it among the shortest, as std::to_chars
+    picks it. Exact: the decimal must lie in the float32's rounding interval (ends included when
+    the float's significand is even, as round-half-even reads them back)."""
+    exact = Fraction(value)
+    bits = _float32_bits(value)
+    below = Fraction(_from_float32_bits(bits - 1)) if bits > 1 else Fraction(0)
+    above = Fraction(_from_float32_bits(bits + 1)) if bits < 0x7F7FFFFF else \
+        exact + (exact - Fraction(_from_float32_bits(bits - 1)))
+    low, high = (below + exact) / 2, (exact + above) / 2
+    inclusive = bits % 2 == 0
+
+    def reads_back(d):
+        return low <= d <= high if inclusive else low < d < high
+
+    for precision in range(1, 10):
+        mantissa, exponent = ("%.*e" % (precision - 1, value)).split("e")
+        scale = int(exponent) - (precision - 1)
+        nearest = int(mantissa.replace(".", ""))
+        unit = Fraction(10) ** scale
+        fits = [m for m in (nearest - 1, nearest, nearest + 1)
+                if m > 0 and reads_back(m * unit)]
+        if fits:
+            m = min(fits, key=lambda c: (abs(c * unit - exact), c % 2))
+            while m % 10 == 0:
+                m //= 10
+                scale += 1
+            return str(m), scale
+    raise AssertionError(f"no decimal of at most 9 digits reads back as {value!r}")
+
+
+def format_float32(value):
+    """A float32 as std::to_chars(float) writes it (the C++ .ijk writer): the shortest decimal that
+    reads back exactly, in fixed or exponent form (%e's: at least two exponent digits), whichever
+    is shorter, fixed on a tie; an integral value in fixed form with its exact digits (libstdc++,
+    as printf("%.0f") does)."""
+    if math.isnan(value):
+        return "-nan" if math.copysign(1, value) < 0 else "nan"
+    sign = "-" if math.copysign(1, value) < 0 else ""
+    value = abs(value)
+    if math.isinf(value):
+        return sign + "inf"
+    if value == 0:
+        return sign + "0"
+    digits, scale = _shortest_float32_digits(value)
+    n = len(digits)
+    if scale >= 0:  # an integer: libstdc++ writes its exact digits, not the shortest padded
+        fixed = str(int(value))
+    elif -scale < n:
+        fixed = digits[:n + scale] + "." + digits[n + scale:]
+    else:
+        fixed = "0." + "0" * (-scale - n) + digits
+    power = scale + n - 1
+    scientific = digits[0] + ("." + digits[1:] if n > 1 else "") + "e" + \
+        ("-" if power < 0 else "+") + "%02d" % abs(power)
+    return sign + (fixed if len(fixed) <= len(scientific) else scientific)
+
+
 def format_value(value):
-    return "%.9g" % value if isinstance(value, float) else str(value)
+    """One .ijk column as the C++ writer prints it: floats (normals) in std::to_chars' shortest
+    form, integers in decimal."""
+    return format_float32(value) if isinstance(value, float) else str(value)
 
 
 def decode_chunk(chunk):

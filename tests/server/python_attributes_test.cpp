@@ -1,12 +1,18 @@
 // The Python client's attribute decoding (client/python/topovox_client.py) against the C++
 // encoder: chunks with hand-built attribute arrays, written by the C++ codec, decode in Python to
-// the same value at the same voxel; arrays of the wrong size and unknown --attributes are refused.
+// the same value at the same voxel, printed as the C++ .ijk writer prints it (the client's .ijk is
+// the CLI's byte for byte); arrays of the wrong size and unknown --attributes are refused.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
+#include <sstream>
 #include <string>
 
 #include "attribute_values.h"
@@ -14,8 +20,6 @@
 #include "support/scratch_dir.h"
 #include "support/server_process.h"
 #include "support/test_meshes.h"
-#include "topovox/io/mesh_io.h"
-#include "topovox/voxelize.h"
 #include "topovox/wire/chunks.h"
 
 namespace topovox {
@@ -47,23 +51,38 @@ while at < len(data):
         print(" ".join(t.format_value(x) for x in ijk + v))
 )";
 
-std::string expected_line(int64_t i, int64_t j, int64_t k, const AttributeSet& want) {
-  std::string line = std::to_string(i) + " " + std::to_string(j) + " " + std::to_string(k);
-  char buf[64];
-  if (want.color) {
-    const uint32_t c = test::color_of(i, j, k);
-    for (int ch = 0; ch < 4; ++ch) line += " " + std::to_string((c >> (8 * ch)) & 0xFF);
+// A float as the C++ .ijk writer prints it (std::to_chars: shortest form that reads back).
+std::string shortest(float value) {
+  char buf[32];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, value).ptr);
+}
+
+// Voxel n of `a` as the C++ .ijk writer prints its columns after "i j k": indices as int32.
+std::string expected_columns(const TileAttributes& a, size_t n) {
+  std::string line;
+  for (int ch = 0; ch < 4 && !a.color.empty(); ++ch)
+    line += " " + std::to_string((a.color[n] >> (8 * ch)) & 0xFF);
+  if (!a.material.empty()) line += " " + std::to_string(int32_t(a.material[n]));
+  for (size_t c = 0; c < 3 && !a.normal.empty(); ++c) line += " " + shortest(a.normal[3 * n + c]);
+  if (!a.geometry.empty())
+    line += " " + std::to_string(int32_t(a.geometry[n])) + " " +
+            std::to_string(int32_t(a.primitive[n]));
+  return line;
+}
+
+// Every third voxel of each tile with no geometry or primitive (kNoIndex), and normals whose
+// shortest forms need exponents, nine digits or are integers.
+void add_hard_values(VoxelSet& set) {
+  VoxelSet out(set.grid());
+  for (const TileBricks& t : set.tiles()) {
+    TileBricks copy = t;
+    TileAttributes& a = copy.attributes;
+    for (size_t n = 0; n < a.geometry.size(); n += 3) a.geometry[n] = a.primitive[n] = kNoIndex;
+    const float hard[] = {1e-7f, -0.70710677f, 3.4028235e38f, 1.4e-45f, 123456792.f, -0.f};
+    for (size_t n = 0; n < a.normal.size(); n += 5) a.normal[n] = hard[n / 5 % 6];
+    out.append(std::move(copy));
   }
-  if (want.material) line += " " + std::to_string(test::material_of(i, j, k));
-  if (want.normal)
-    for (float n : test::normal_of(i, j, k)) {
-      std::snprintf(buf, sizeof buf, " %.9g", double(n));
-      line += buf;
-    }
-  if (want.primitive)
-    line += " " + std::to_string(test::geometry_of(i, j, k)) + " " +
-            std::to_string(test::primitive_of(i, j, k));
-  return line + "\n";
+  set = std::move(out);
 }
 
 class PythonAttributes : public ::testing::Test {
@@ -92,7 +111,7 @@ class PythonAttributes : public ::testing::Test {
   test::ScratchDir dir_{"python_attributes"};
 };
 
-TEST_F(PythonAttributes, PythonDecodesEachVoxelsAttributesAsTheCppEncoderWroteThem) {
+TEST_F(PythonAttributes, PythonDecodesEachVoxelsAttributesAsTheCppEncoderWroteAndCppPrintsThem) {
   const VoxelSet plain = test::bunny_voxels(16, 24);
   for (auto [want, names] :
        {std::pair{AttributeSet{true, true, true, true},
@@ -101,11 +120,15 @@ TEST_F(PythonAttributes, PythonDecodesEachVoxelsAttributesAsTheCppEncoderWroteTh
         std::pair{AttributeSet{true, false, true, false}, std::string("color,normal")}}) {
     VoxelSet set = plain;
     test::fill_attributes(set, want);
+    add_hard_values(set);
     std::string expected;
-    for (const TileBricks& t : set.tiles())
+    for (const TileBricks& t : set.tiles()) {
+      size_t n = 0;
       test::for_each_set_voxel(t.bricks, [&](int64_t i, int64_t j, int64_t k) {
-        expected += expected_line(i, j, k, want);
+        expected += std::to_string(i) + " " + std::to_string(j) + " " + std::to_string(k) +
+                    expected_columns(t.attributes, n++) + "\n";
       });
+    }
     const CmdRun r = decode(set, want, names);
     ASSERT_EQ(r.code, 0) << r.output;
     EXPECT_GT(expected.size(), 1000u);
@@ -134,8 +157,8 @@ TEST_F(PythonAttributes, PythonRefusesArraysOfTheWrongSizeNamingTheField) {
       << unknown.output;
 }
 
-// The client against a real topovox-server: its .ijk columns are a local voxelize's attributes.
-TEST(PythonAttributesServer, TheClientsIjkColumnsAreTheLocalAttributesOfEachVoxel) {
+// The client against a real topovox-server: its .ijk is the local CLI's, byte for byte.
+TEST(PythonAttributesServer, TheClientsIjkIsTheLocalCliIjkByteForByte) {
   test::ScratchDir dir("python_attributes_server");
   // A sphere as an OFF file; both sides read the same file.
   const Mesh sphere = test::make_sphere(1, {0.1, 0.2, 0.3}, 24, 12);
@@ -152,48 +175,69 @@ TEST(PythonAttributesServer, TheClientsIjkColumnsAreTheLocalAttributesOfEachVoxe
            std::to_string(sphere.triangles[3 * t + 1]) + " " +
            std::to_string(sphere.triangles[3 * t + 2]) + "\n";
   const std::string mesh_path = test::write_text(dir.file("sphere.off"), off);
-  const Mesh mesh = io::load_mesh(mesh_path);
-  GridSpec spec;
-  spec.resolution = 20;
-  VoxelizeOptions o;
-  o.attributes = {false, true, true, true};
-  o.threads = 2;
-  const VoxelSet local = voxelize({mesh}, make_grid(spec, referenced_bounds(mesh)), o);
-  if (local.tiles().empty() || local.tiles()[0].attributes.empty())
-    GTEST_SKIP() << "the core attribute pass is not on this branch yet (core13)";
-  std::vector<std::pair<std::array<int64_t, 3>, std::string>> rows;
-  for (const TileBricks& t : local.tiles()) {
-    size_t n = 0;
-    const TileAttributes& a = t.attributes;
-    test::for_each_set_voxel(t.bricks, [&](int64_t i, int64_t j, int64_t k) {
-      std::string row = std::to_string(i) + " " + std::to_string(j) + " " + std::to_string(k) +
-                        " " + std::to_string(a.material[n]);
-      for (size_t c = 0; c < 3; ++c) {
-        std::snprintf(buf, sizeof buf, " %.9g", double(a.normal[3 * n + c]));
-        row += buf;
-      }
-      rows.push_back({{k, j, i},
-                      row + " " + std::to_string(a.geometry[n]) + " " +
-                          std::to_string(a.primitive[n]) + "\n"});
-      ++n;
-    });
-  }
-  std::sort(rows.begin(), rows.end());
-  std::string expected = "# columns i j k material nx ny nz geometry primitive\n";
-  for (const auto& r : rows) expected += r.second;
-
   test::ServerProcess server(TOPOVOX_SERVER_BIN, {"--threads", "2"}, dir.file("server.log"));
   ASSERT_GT(server.port(), 0);
-  const CmdRun py = shell(std::string("/usr/bin/python3 ") + TOPOVOX_PYTHON_CLIENT + " --stubs " +
-                          TOPOVOX_PYTHON_STUBS + " --server " + server.address() + " " + mesh_path +
-                          " --resolution 20 --attributes normal,primitive,material" + " -o " +
-                          dir.file("py.ijk"));
-  ASSERT_EQ(py.code, 0) << py.output;
-  const std::string got = test::read_text(dir.file("py.ijk"));
-  const size_t columns = got.find("# columns");
-  ASSERT_NE(columns, std::string::npos) << got.substr(0, 300);
-  EXPECT_GT(rows.size(), 100u);
-  EXPECT_TRUE(got.substr(columns) == expected) << got.substr(columns, 400);
+  // The solid (center) run has interior voxels: normal 0, 0, 0.
+  for (const auto& [target, list] : {std::pair{"crosshair", "color,material,normal,primitive"},
+                                     std::pair{"center", "normal,primitive,material"}}) {
+    SCOPED_TRACE(std::string(target) + " " + list);
+    const std::string job =
+        mesh_path + " --resolution 20 --target " + target + " --attributes " + list + " -o ";
+    const CmdRun cli =
+        test::topovox("voxelize " + job + dir.file("cli.ijk") + " --threads 2 --quiet");
+    ASSERT_EQ(cli.code, 0) << cli.output;
+    const std::string local = test::read_text(dir.file("cli.ijk"));
+    ASSERT_NE(local.find("# columns"), std::string::npos) << local.substr(0, 300);
+    EXPECT_GT(std::count(local.begin(), local.end(), '\n'), 100);
+    const CmdRun py = shell(std::string("/usr/bin/python3 ") + TOPOVOX_PYTHON_CLIENT + " --stubs " +
+                            TOPOVOX_PYTHON_STUBS + " --server " + server.address() + " " + job +
+                            dir.file("py.ijk"));
+    ASSERT_EQ(py.code, 0) << py.output;
+    const std::string got = test::read_text(dir.file("py.ijk"));
+    EXPECT_TRUE(got == local) << "python:\n"
+                              << got.substr(0, 400) << "\nC++:\n"
+                              << local.substr(0, 400);
+  }
+}
+
+// format_float32 against std::to_chars on floats of every kind: random bit patterns (subnormals,
+// huge, tiny), unit-range normals, powers of two (their rounding intervals are lopsided).
+TEST(PythonFloats, TheClientsFloatFormIsStdToCharsShortestFloat) {
+  test::ScratchDir dir("python_floats");
+  std::mt19937_64 rng(13);
+  std::vector<float> values = {0.f, -0.f, 1.f, 0.1f, 1e-5f, 1e-4f, 1e-3f, 1e7f, 1e8f, 1e20f};
+  for (int n = 0; n < 3000; ++n) {
+    const float f = std::bit_cast<float>(uint32_t(rng()));
+    if (std::isfinite(f)) values.push_back(f);
+  }
+  std::uniform_real_distribution<float> unit(-1, 1);
+  for (int n = 0; n < 1000; ++n) values.push_back(unit(rng));
+  for (int e = -149; e < 128; ++e) values.push_back(std::ldexp(1.0f, e));
+  std::string bits, expected;
+  for (float f : values) {
+    bits += std::to_string(std::bit_cast<uint32_t>(f)) + "\n";
+    expected += shortest(f) + "\n";
+  }
+  test::write_text(dir.file("bits.txt"), bits);
+  test::write_text(dir.file("format.py"), R"(
+import struct, sys
+sys.path[:0] = [sys.argv[1]]
+import topovox_client as t
+for line in open(sys.argv[2]):
+    print(t.format_float32(struct.unpack("<f", struct.pack("<I", int(line)))[0]))
+)");
+  const std::string client_dir =
+      std::filesystem::path(TOPOVOX_PYTHON_CLIENT).parent_path().string();
+  const CmdRun r = shell("/usr/bin/python3 " + dir.file("format.py") + " " + client_dir + " " +
+                         dir.file("bits.txt"));
+  ASSERT_EQ(r.code, 0) << r.output.substr(0, 400);
+  std::istringstream got(r.output), want(expected);
+  size_t mismatches = 0;
+  for (std::string g, w; std::getline(want, w);) {
+    std::getline(got, g);
+    if (g != w && ++mismatches < 10) ADD_FAILURE() << "python " << g << ", C++ " << w;
+  }
+  EXPECT_EQ(mismatches, 0u);
 }
 
 }  // namespace
