@@ -1,14 +1,19 @@
 // End-to-end tests of `topovox voxelize --attributes` (client/cli_args.cpp, client/main.cpp): the
-// flag's errors, the refusals made before any work (.binvox, remote runs), and that asking for
-// attributes leaves the voxels of every format unchanged.
+// flag's errors, the refusals made before any work (.binvox), that asking for attributes leaves
+// the voxels of every format unchanged, that verify reads them back, and that remote runs write
+// the local files.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "support/run_cli.h"
 #include "support/scratch_dir.h"
+#include "support/server_process.h"
 #include "support/test_meshes.h"
+#include "topovox/io/voxel_io.h"
 #include "vdb_bytes.h"
 
 namespace {
@@ -16,6 +21,8 @@ namespace {
 using topovox::test::read_text;
 using topovox::test::topovox;
 using topovox::test::without_uuid;
+
+const char* const kAll = "color,material,normal,primitive";
 
 class AttributesCli : public ::testing::Test {
  protected:
@@ -106,6 +113,69 @@ TEST_F(AttributesCli, PreviewAxisAndSliceAreCheckedAndNamed) {
   const auto ok = topovox("voxelize " + bunny() + " -r 16 -q --preview-axis y" + out);
   EXPECT_EQ(ok.code, 0) << ok.output;
   EXPECT_TRUE(std::filesystem::exists(path("s.png")));
+}
+
+// `topovox verify` reads an .ijk written with attribute columns: it passes, as the one-bit file
+// does, and the reader returns the one-bit file's voxels.
+TEST_F(AttributesCli, VerifyReadsAnAttributedIjkAsTheOneBitVoxels) {
+  ASSERT_EQ(topovox("voxelize " + bunny() + " -r 24 -q -o " + path("plain.ijk")).code, 0);
+  const auto r =
+      topovox("voxelize " + bunny() + " -r 24 -q --attributes " + kAll + " -o " + path("all.ijk"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  ASSERT_NE(read_text(path("all.ijk")).find("# columns i j k r g b a"), std::string::npos);
+  const auto plain = topovox("verify " + bunny() + " " + path("plain.ijk"));
+  const auto all = topovox("verify " + bunny() + " " + path("all.ijk"));
+  EXPECT_EQ(plain.code, 0) << plain.output;
+  EXPECT_EQ(all.code, 0) << all.output;
+  const topovox::VoxelSet a = topovox::io::read_voxels(path("all.ijk"));
+  const topovox::VoxelSet p = topovox::io::read_voxels(path("plain.ijk"));
+  EXPECT_GT(p.voxel_count(), 100u);
+  EXPECT_EQ(a.voxel_count(), p.voxel_count());
+  EXPECT_TRUE(a.sorted_bricks() == p.sorted_bricks());
+  EXPECT_TRUE(topovox::carried_attributes(a) == topovox::AttributeSet({true, true, true, true}));
+}
+
+// The server binary beside the CLI in the build tree (e2e_tests is not given its path).
+std::string server_binary() {
+#ifdef TOPOVOX_SERVER_BIN
+  return TOPOVOX_SERVER_BIN;
+#else
+  return (std::filesystem::path(TOPOVOX_CLI).parent_path().parent_path() / "server" /
+          "topovox-server")
+      .string();
+#endif
+}
+
+// With --server (and with --shards over it) a real topovox-server computes the attributes: every
+// attribute-carrying format is the local run's, byte for byte, surface and filled interiors.
+TEST_F(AttributesCli, RemoteRunsWriteTheLocalAttributeFilesByteForByte) {
+  if (!std::filesystem::exists(server_binary()))
+    GTEST_SKIP() << "no topovox-server in this build (" << server_binary() << ")";
+  topovox::test::ServerProcess server(server_binary(), {"--threads", "2"}, path("server.log"));
+  ASSERT_GT(server.port(), 0);
+  const std::string formats[] = {".ijk", ".ply", ".vox", ".vdb"};
+  for (const std::string& job : {std::string(" --attributes ") + kAll,
+                                 std::string(" --fill --attributes material,normal,primitive")}) {
+    SCOPED_TRACE(job);
+    const std::string remote = " --server " + server.address();
+    const std::string sharded = remote + "," + server.address() + " --shards 2";
+    for (const auto& [name, where] : std::vector<std::pair<std::string, std::string>>{
+             {"local", ""}, {"remote", remote}, {"sharded", sharded}}) {
+      std::string outs;
+      for (const std::string& ext : formats) outs += " -o " + path(name + ext);
+      const auto r = topovox("voxelize " + bunny() + " -r 24 -q --threads 2" + job + where + outs);
+      ASSERT_EQ(r.code, 0) << name << ": " << r.output;
+    }
+    ASSERT_NE(read_text(path("local.ijk")).find("# columns"), std::string::npos);
+    for (const std::string& ext : formats) {
+      const auto bytes = [&](const std::string& name) {
+        return ext == ".vdb" ? without_uuid(read_text(path(name + ext)))
+                             : read_text(path(name + ext));
+      };
+      EXPECT_TRUE(bytes("remote") == bytes("local")) << ext;  // not EXPECT_EQ: binary files
+      EXPECT_TRUE(bytes("sharded") == bytes("local")) << ext;
+    }
+  }
 }
 
 }  // namespace
