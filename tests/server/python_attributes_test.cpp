@@ -113,11 +113,14 @@ class PythonAttributes : public ::testing::Test {
 
 TEST_F(PythonAttributes, PythonDecodesEachVoxelsAttributesAsTheCppEncoderWroteAndCppPrintsThem) {
   const VoxelSet plain = test::bunny_voxels(16, 24);
-  for (auto [want, names] :
+  for (const auto& asked :
        {std::pair{AttributeSet{true, true, true, true},
                   std::string("primitive,normal,material,color")},
         std::pair{AttributeSet{false, true, false, false}, std::string("material")},
         std::pair{AttributeSet{true, false, true, false}, std::string("color,normal")}}) {
+    // Not a structured binding: clang 14 cannot capture one in the lambdas below.
+    const AttributeSet want = asked.first;
+    const std::string& names = asked.second;
     VoxelSet set = plain;
     test::fill_attributes(set, want);
     add_hard_values(set);
