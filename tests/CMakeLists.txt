@@ -64,6 +64,9 @@ if(NOT TOPOVOX_BUILD_SERVICE)
 endif()
 # The service tests: a real gRPC server (in the test process, or the topovox-server binary),
 # the remote CLI and the Python client with its generated stubs.
+# The end-to-end tests start a real server for the remote CLI runs when the service is built.
+add_dependencies(e2e_tests topovox-server)
+target_compile_definitions(e2e_tests PRIVATE TOPOVOX_SERVER_BIN="$<TARGET_FILE:topovox-server>")
 target_link_libraries(server_tests PRIVATE topovox::server topovox::client_rpc topovox::io
   nlohmann_json::nlohmann_json)
 add_dependencies(server_tests topovox topovox-server topovox-load topovox_python_stubs)

@@ -135,7 +135,8 @@ TEST_F(AttributesCli, VerifyReadsAnAttributedIjkAsTheOneBitVoxels) {
   EXPECT_TRUE(topovox::carried_attributes(a) == topovox::AttributeSet({true, true, true, true}));
 }
 
-// The server binary beside the CLI in the build tree (e2e_tests is not given its path).
+// The server binary (TOPOVOX_SERVER_BIN when the service is built; else where it would be, and
+// the remote test skips when it is absent).
 std::string server_binary() {
 #ifdef TOPOVOX_SERVER_BIN
   return TOPOVOX_SERVER_BIN;
