@@ -1,6 +1,7 @@
 // The attributes floor: bunny00 at 1024 across on 2 threads, crosshair, engine time with
 // --attributes material,normal against the one-bit run in the same process (runs interleaved,
-// best of N each), reported as a ratio with the attribute bytes per set voxel.
+// best of N each), reported as a ratio with the attribute bytes per set voxel and a digest of the
+// attributes (independent of tile order), so that a faster pass can be checked to give the same.
 // Usage: topovox_attributes_bench [MESH] [RESOLUTION] [RUNS] [ATTRIBUTES]
 //   defaults: build/testdata/bunny00.off 1024 3 material,normal
 #include <algorithm>
@@ -20,12 +21,36 @@ namespace {
 // Counts what it is given and keeps nothing (a streaming sink, as the CLI's writers are).
 class CountingSink final : public VoxelSink {
  public:
+  explicit CountingSink(bool with_digest = false) : with_digest_(with_digest) {}
   void consume(TileBricks&& tile) override {
     for (const Brick& b : tile.bricks) voxels += uint64_t(b.count());
     attribute_bytes += tile.attributes.bytes();
+    if (with_digest_ && !tile.bricks.empty()) digest += tile_digest(tile);
   }
   bool keeps_bricks() const override { return false; }
   uint64_t voxels = 0, attribute_bytes = 0;
+  uint64_t digest = 0;  // a sum over tiles: the same whatever order they arrive in
+
+ private:
+  bool with_digest_;
+  // FNV-1a over the tile's first brick and every attribute array.
+  static uint64_t tile_digest(const TileBricks& tile) {
+    uint64_t h = 1469598103934665603ull;
+    auto mix = [&h](const void* data, size_t bytes) {
+      const auto* p = static_cast<const unsigned char*>(data);
+      for (size_t i = 0; i < bytes; ++i) h = (h ^ p[i]) * 1099511628211ull;
+    };
+    const Brick& b = tile.bricks.front();
+    const int32_t coord[3] = {b.coord.x, b.coord.y, b.coord.z};
+    mix(coord, sizeof coord);
+    const TileAttributes& a = tile.attributes;
+    mix(a.color.data(), a.color.size() * sizeof(a.color[0]));
+    mix(a.material.data(), a.material.size() * sizeof(a.material[0]));
+    mix(a.normal.data(), a.normal.size() * sizeof(a.normal[0]));
+    mix(a.geometry.data(), a.geometry.size() * sizeof(a.geometry[0]));
+    mix(a.primitive.data(), a.primitive.size() * sizeof(a.primitive[0]));
+    return h;
+  }
 };
 
 double cpu_seconds() {
@@ -49,6 +74,13 @@ void run_once(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& o, Run&
   best.seconds = std::min(best.seconds, stats.seconds);
   best.voxels = sink.voxels;
   best.attribute_bytes = sink.attribute_bytes;
+}
+
+// The attributes' digest, from a run of its own (hashing would cost time in the timed runs).
+uint64_t digest_of(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& o) {
+  CountingSink sink(true);
+  voxelize(std::vector<Mesh>{mesh}, grid, o, sink);
+  return sink.digest;
 }
 
 }  // namespace
@@ -85,6 +117,7 @@ int main(int argc, char** argv) {
   std::printf("  --attributes %s: %.3f s engine (%.3f s cpu), %.1f attribute bytes per set voxel\n",
               attributes_name(*set).c_str(), with.seconds, with.cpu,
               double(with.attribute_bytes) / double(std::max<uint64_t>(1, with.voxels)));
+  std::printf("  attribute digest: %016llx\n", static_cast<unsigned long long>(digest_of(mesh, grid, attributed)));
   std::printf("  ratio: %.2fx engine time, %.2fx cpu time (floor 1.5x for material,normal)\n",
               with.seconds / one_bit.seconds, with.cpu / one_bit.cpu);
   return with.voxels == one_bit.voxels ? 0 : 1;
