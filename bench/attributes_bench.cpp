@@ -117,7 +117,8 @@ int main(int argc, char** argv) {
   std::printf("  --attributes %s: %.3f s engine (%.3f s cpu), %.1f attribute bytes per set voxel\n",
               attributes_name(*set).c_str(), with.seconds, with.cpu,
               double(with.attribute_bytes) / double(std::max<uint64_t>(1, with.voxels)));
-  std::printf("  attribute digest: %016llx\n", static_cast<unsigned long long>(digest_of(mesh, grid, attributed)));
+  std::printf("  attribute digest: %016llx\n",
+              static_cast<unsigned long long>(digest_of(mesh, grid, attributed)));
   std::printf("  ratio: %.2fx engine time, %.2fx cpu time (floor 1.5x for material,normal)\n",
               with.seconds / one_bit.seconds, with.cpu / one_bit.cpu);
   return with.voxels == one_bit.voxels ? 0 : 1;

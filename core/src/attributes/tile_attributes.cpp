@@ -34,6 +34,11 @@ struct TriangleCandidate {
   V3 edge_normal[3];
   double edge_offset[3];
   double lo[3], hi[3];
+  double inverse_normal_x;  // 1 / unit_normal[0], 0 when that is under 1e-3 (no plane clip)
+  // A sphere around the triangle: the centre of its bounds and the squared radius within which a
+  // point is within reach of the triangle (rounded up).
+  V3 centre;
+  double reach2;
   uint32_t geometry, primitive;
   uint32_t p;
   uint16_t pass;
@@ -126,14 +131,51 @@ struct NearestTriangle {
   uint32_t candidate = kNoIndex;
 };
 
-void try_triangle(const TriangleCandidate& t, uint32_t index, const V3& c, NearestTriangle& best) {
-  const double limit = best.d2 + kSlack;
-  const V3 ac{c[0] - t.a[0], c[1] - t.a[1], c[2] - t.a[2]};
-  const double plane = dot(t.unit_normal, ac);
-  double outside = 0;
-  for (size_t e = 0; e < 3; ++e)
-    outside = std::max(outside, dot(t.edge_normal[e], c) - t.edge_offset[e]);
-  if (plane * plane + outside * outside > limit) return;
+// The lower bounds of try_triangle along one row of voxel centres (x varies, y and z fixed): the
+// plane distance and the three in-plane edge distances are each linear in x, value = at + slope x.
+struct RowBounds {
+  double at[4], slope[4];  // the plane, then the edges
+  double inverse_slope;    // of the plane; 0: do not clip by it
+
+  RowBounds(const TriangleCandidate& t, double y, double z) : inverse_slope(t.inverse_normal_x) {
+    const V3& n = t.unit_normal;
+    at[0] = n[1] * (y - t.a[1]) + n[2] * (z - t.a[2]) - n[0] * t.a[0], slope[0] = n[0];
+    for (size_t e = 0; e < 3; ++e) {
+      const V3& m = t.edge_normal[e];
+      at[e + 1] = m[1] * y + m[2] * z - t.edge_offset[e], slope[e + 1] = m[0];
+    }
+  }
+  // The squared lower bound on the distance from centre (x, y, z) to the triangle. Rounded
+  // differently from a direct evaluation by far less than kSlack, so a comparison against
+  // best + kSlack still only rejects a triangle that cannot win.
+  double lower_bound(double x) const {
+    const double plane = at[0] + slope[0] * x;
+    double outside = 0;
+    for (size_t e = 1; e < 4; ++e) outside = std::max(outside, at[e] + slope[e] * x);
+    return plane * plane + outside * outside;
+  }
+  // Narrows [lo, hi] (voxel indices, centre x = index + offset) to the voxels whose centres can
+  // be within `reach` (more than the radius) of the plane, widened by a voxel each side:
+  // the plane distance is linear along the row, so its ends decide.
+  void clip(double offset, double reach, int64_t& lo, int64_t& hi) const {
+    const double vl = at[0] + slope[0] * (double(lo) + offset);
+    const double vh = at[0] + slope[0] * (double(hi) + offset);
+    if ((vl > reach && vh > reach) || (vl < -reach && vh < -reach)) {
+      hi = lo - 1;
+      return;
+    }
+    if (inverse_slope == 0) return;  // nearly constant along the row
+    double x0 = (-reach - at[0]) * inverse_slope, x1 = (reach - at[0]) * inverse_slope;
+    if (x0 > x1) std::swap(x0, x1);
+    // Clamped to the row first: far crossings would overflow the conversion.
+    lo = std::max(lo, int64_t(std::floor(std::max(x0 - offset, double(lo) - 2))) - 1);
+    hi = std::min(hi, int64_t(std::ceil(std::min(x1 - offset, double(hi) + 2))) + 1);
+  }
+};
+
+void try_triangle(const TriangleCandidate& t, uint32_t index, const V3& c, double lower_bound,
+                  NearestTriangle& best) {
+  if (lower_bound > best.d2 + kSlack) return;
   std::array<double, 3> w;
   const double d2 = closest_on_triangle(c, t.a, t.ab, t.ac, w);
   if (!(d2 <= kRadius * kRadius)) return;
@@ -257,20 +299,17 @@ void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelS
       none = none || hi[a] < lo[a];
     }
     if (none) continue;
-    const V3& n = t.unit_normal;
-    const bool clip = std::fabs(n[0]) > 1e-3;
+    const double x_offset = double(tile.origin[0]) + 0.5;
     for (int64_t z = lo[2]; z <= hi[2]; ++z)
       for (int64_t y = lo[1]; y <= hi[1]; ++y) {
-        // The row's voxels whose centres lie within reach of the plane (one more each side).
+        const double cy = double(tile.origin[1] + y) + 0.5, cz = double(tile.origin[2] + z) + 0.5;
+        // A row that passes too far from the triangle's sphere has no voxel within reach.
+        const double dy = cy - t.centre[1], dz = cz - t.centre[2];
+        if (dy * dy + dz * dz > t.reach2) continue;
+        const RowBounds row_bounds(t, cy, cz);
+        // The row's voxels whose centres can lie within reach of the triangle.
         int64_t row_lo = lo[0], row_hi = hi[0];
-        if (clip) {
-          const double k = n[1] * (double(tile.origin[1] + y) + 0.5 - t.a[1]) +
-                           n[2] * (double(tile.origin[2] + z) + 0.5 - t.a[2]);
-          double x0 = t.a[0] + (-reach - k) / n[0], x1 = t.a[0] + (reach - k) / n[0];
-          if (x0 > x1) std::swap(x0, x1);
-          row_lo = std::max(row_lo, int64_t(std::floor(x0 - 0.5)) - tile.origin[0]);
-          row_hi = std::min(row_hi, int64_t(std::ceil(x1 - 0.5)) - tile.origin[0]);
-        }
+        row_bounds.clip(x_offset, reach, row_lo, row_hi);
         for (int64_t bx = row_lo >> 3; row_lo <= row_hi && bx <= row_hi >> 3; ++bx) {
           const int32_t bi = slots.brick[slots.dense(bx, y >> 3, z >> 3)];
           if (bi < 0) continue;
@@ -288,9 +327,8 @@ void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelS
             const int x = __builtin_ctzll(row);
             const uint32_t slot =
                 base + uint32_t(__builtin_popcountll(in_row & ((uint64_t{1} << x) - 1)));
-            const V3 c{double(tile.origin[0] + bx * 8 + x) + 0.5, double(tile.origin[1] + y) + 0.5,
-                       double(tile.origin[2] + z) + 0.5};
-            try_triangle(t, ti, c, best[slot]);
+            const double cx = double(tile.origin[0] + bx * 8 + x) + 0.5;
+            try_triangle(t, ti, {cx, cy, cz}, row_bounds.lower_bound(cx), best[slot]);
           }
         }
       }
@@ -305,6 +343,10 @@ struct Scratch {
   std::vector<std::array<double, 4>> samples;
   VoxelSlots slots;
   std::vector<NearestTriangle> best;
+  // Without colour a triangle gives every voxel the same attributes: computed once per triangle
+  // (when it first wins a voxel).
+  std::vector<VoxelAttributes> triangle_values;
+  std::vector<uint8_t> triangle_known;
   std::vector<VoxelAttributes> values;
   std::vector<InteriorVoxel> interior;
 };
@@ -419,6 +461,15 @@ void add_candidates(const AttributePassInput& in, uint16_t pass, const std::vect
             c.edge_offset[e] = dot(m, P);
           }
         }
+        c.inverse_normal_x = std::fabs(c.unit_normal[0]) > 1e-3 ? 1 / c.unit_normal[0] : 0;
+        double r2 = 0;
+        for (size_t a = 0; a < 3; ++a) {
+          c.centre[a] = 0.5 * (c.lo[a] + c.hi[a]);
+          r2 += (c.hi[a] - c.centre[a]) * (c.hi[a] - c.centre[a]);
+        }
+        // Every point of the triangle is within sqrt(r2) of the centre; the margins cover rounding.
+        const double r = std::sqrt(r2) * (1 + 1e-12) + kRadius + 1e-6;
+        c.reach2 = r * r;
         c.geometry = geometry, c.primitive = primitive, c.p = p, c.pass = pass;
         c.sub = uint8_t(k);
         s.triangles.push_back(c);
@@ -501,6 +552,9 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   for (const Brick& b : bricks.bricks) count += size_t(b.count());
   s.best.assign(count, NearestTriangle{});
   sweep_triangles(tile, bricks, s.slots, s.triangles, s.best);
+  const bool per_triangle = !set_.color;
+  if (per_triangle)
+    s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
   const uint32_t default_color = passes_.front().sources->default_color();
   const LatticeGeometry& g0 = passes_.front().sources->lattice();
   size_t n = 0;
@@ -522,7 +576,14 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
         }
         VoxelAttributes value;
         value.color = default_color;
-        if (best.found) {
+        if (per_triangle && best.triangle) {
+          const size_t ti = s.best[n].candidate;
+          if (!s.triangle_known[ti]) {
+            s.triangle_values[ti] = attributes_of(best, passes_);
+            s.triangle_known[ti] = 1;
+          }
+          value = s.triangle_values[ti];
+        } else if (best.found) {
           value = attributes_of(best, passes_);
         } else {
           bounds_fallback(s, passes_, c, value);
