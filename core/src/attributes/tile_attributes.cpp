@@ -34,11 +34,6 @@ struct TriangleCandidate {
   V3 edge_normal[3];
   double edge_offset[3];
   double lo[3], hi[3];
-  double inverse_normal_x;  // 1 / unit_normal[0], 0 when that is under 1e-3 (no plane clip)
-  // A sphere around the triangle: the centre of its bounds and the squared radius within which a
-  // point is within reach of the triangle (rounded up).
-  V3 centre;
-  double reach2;
   uint32_t geometry, primitive;
   uint32_t p;
   uint16_t pass;
@@ -135,9 +130,8 @@ struct NearestTriangle {
 // plane distance and the three in-plane edge distances are each linear in x, value = at + slope x.
 struct RowBounds {
   double at[4], slope[4];  // the plane, then the edges
-  double inverse_slope;    // of the plane; 0: do not clip by it
 
-  RowBounds(const TriangleCandidate& t, double y, double z) : inverse_slope(t.inverse_normal_x) {
+  RowBounds(const TriangleCandidate& t, double y, double z) {
     const V3& n = t.unit_normal;
     at[0] = n[1] * (y - t.a[1]) + n[2] * (z - t.a[2]) - n[0] * t.a[0], slope[0] = n[0];
     for (size_t e = 0; e < 3; ++e) {
@@ -153,23 +147,6 @@ struct RowBounds {
     double outside = 0;
     for (size_t e = 1; e < 4; ++e) outside = std::max(outside, at[e] + slope[e] * x);
     return plane * plane + outside * outside;
-  }
-  // Narrows [lo, hi] (voxel indices, centre x = index + offset) to the voxels whose centres can
-  // be within `reach` (more than the radius) of the plane, widened by a voxel each side:
-  // the plane distance is linear along the row, so its ends decide.
-  void clip(double offset, double reach, int64_t& lo, int64_t& hi) const {
-    const double vl = at[0] + slope[0] * (double(lo) + offset);
-    const double vh = at[0] + slope[0] * (double(hi) + offset);
-    if ((vl > reach && vh > reach) || (vl < -reach && vh < -reach)) {
-      hi = lo - 1;
-      return;
-    }
-    if (inverse_slope == 0) return;  // nearly constant along the row
-    double x0 = (-reach - at[0]) * inverse_slope, x1 = (reach - at[0]) * inverse_slope;
-    if (x0 > x1) std::swap(x0, x1);
-    // Clamped to the row first: far crossings would overflow the conversion.
-    lo = std::max(lo, int64_t(std::floor(std::max(x0 - offset, double(lo) - 2))) - 1);
-    hi = std::min(hi, int64_t(std::ceil(std::min(x1 - offset, double(hi) + 2))) + 1);
   }
 };
 
@@ -280,14 +257,55 @@ struct VoxelSlots {
   }
 };
 
+// The bits of an 8-voxel row from x0 to x1 (0..7), 0 when x0 > x1.
+uint64_t row_bits(int64_t x0, int64_t x1) {
+  if (x0 > x1) return 0;
+  return ((uint64_t{2} << x1) - 1) & ~((uint64_t{1} << x0) - 1);
+}
+
+// One triangle against the set voxels of one brick within [lo, hi] (tile voxel indices), row by
+// row, the mask tested before any arithmetic. No clipping of a row by the plane: rows are short,
+// and the per-voxel bound (four multiply-adds) costs less than the branches a clip takes.
+void sweep_brick(const TileJob& tile, const TileBricks& bricks, const VoxelSlots& slots,
+                 const TriangleCandidate& t, uint32_t ti, int32_t bi, const int64_t b[3],
+                 const int64_t lo[3], const int64_t hi[3], std::vector<NearestTriangle>& best) {
+  const Brick& brick = bricks.bricks[size_t(bi)];
+  int64_t first[3], last[3];
+  for (size_t a = 0; a < 3; ++a)
+    first[a] = std::max(lo[a], 8 * b[a]) - 8 * b[a],
+    last[a] = std::min(hi[a], 8 * b[a] + 7) - 8 * b[a];
+  const uint64_t x_bits = row_bits(first[0], last[0]);
+  for (int64_t z = first[2]; z <= last[2]; ++z) {
+    const uint64_t layer = brick.mask[size_t(z)];
+    if (!layer) continue;
+    const double cz = double(tile.origin[2] + 8 * b[2] + z) + 0.5;
+    const uint32_t layer_base = slots.layer_base[8 * size_t(bi) + size_t(z)];
+    for (int64_t y = first[1]; y <= last[1]; ++y) {
+      const int shift = int(8 * y);
+      const uint64_t in_row = (layer >> shift) & 0xFF;
+      uint64_t row = in_row & x_bits;
+      if (!row) continue;
+      const double cy = double(tile.origin[1] + 8 * b[1] + y) + 0.5;
+      const RowBounds row_bounds(t, cy, cz);
+      const uint32_t base =
+          layer_base + uint32_t(__builtin_popcountll(layer & ((uint64_t{1} << shift) - 1)));
+      for (; row; row &= row - 1) {
+        const int x = __builtin_ctzll(row);
+        const uint32_t slot =
+            base + uint32_t(__builtin_popcountll(in_row & ((uint64_t{1} << x) - 1)));
+        const double cx = double(tile.origin[0] + 8 * b[0] + x) + 0.5;
+        try_triangle(t, ti, {cx, cy, cz}, row_bounds.lower_bound(cx), best[slot]);
+      }
+    }
+  }
+}
+
 // The best source of every set voxel whose centre comes within the radius of a triangle's
-// bounds: triangle by triangle over the set voxels of its grown bounds, so that each voxel meets
-// only the triangles near it.
+// bounds: triangle by triangle over the set voxels of its grown bounds, brick by brick, so that
+// each voxel meets only the triangles near it.
 void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelSlots& slots,
                      const std::vector<TriangleCandidate>& triangles,
                      std::vector<NearestTriangle>& best) {
-  // |plane distance| past this cannot be within the radius (a hair more, for rounding).
-  const double reach = kRadius + 1e-6;
   for (uint32_t ti = 0; ti < triangles.size(); ++ti) {
     const TriangleCandidate& t = triangles[ti];
     int64_t lo[3], hi[3];
@@ -299,39 +317,13 @@ void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelS
       none = none || hi[a] < lo[a];
     }
     if (none) continue;
-    const double x_offset = double(tile.origin[0]) + 0.5;
-    for (int64_t z = lo[2]; z <= hi[2]; ++z)
-      for (int64_t y = lo[1]; y <= hi[1]; ++y) {
-        const double cy = double(tile.origin[1] + y) + 0.5, cz = double(tile.origin[2] + z) + 0.5;
-        // A row that passes too far from the triangle's sphere has no voxel within reach.
-        const double dy = cy - t.centre[1], dz = cz - t.centre[2];
-        if (dy * dy + dz * dz > t.reach2) continue;
-        const RowBounds row_bounds(t, cy, cz);
-        // The row's voxels whose centres can lie within reach of the triangle.
-        int64_t row_lo = lo[0], row_hi = hi[0];
-        row_bounds.clip(x_offset, reach, row_lo, row_hi);
-        for (int64_t bx = row_lo >> 3; row_lo <= row_hi && bx <= row_hi >> 3; ++bx) {
-          const int32_t bi = slots.brick[slots.dense(bx, y >> 3, z >> 3)];
-          if (bi < 0) continue;
-          const uint64_t layer = bricks.bricks[size_t(bi)].mask[size_t(z & 7)];
-          const int shift = int(8 * (y & 7));
-          const int64_t x0 = std::max(row_lo, bx * 8) - bx * 8;
-          const int64_t x1 = std::min(row_hi, bx * 8 + 7) - bx * 8;
-          const uint64_t in_row = (layer >> shift) & 0xFF;
-          uint64_t row = in_row & ((uint64_t{2} << x1) - 1) & ~((uint64_t{1} << x0) - 1);
-          if (!row) continue;
-          const uint32_t base =
-              slots.layer_base[8 * size_t(bi) + size_t(z & 7)] +
-              uint32_t(__builtin_popcountll(layer & ((uint64_t{1} << shift) - 1)));
-          for (; row; row &= row - 1) {
-            const int x = __builtin_ctzll(row);
-            const uint32_t slot =
-                base + uint32_t(__builtin_popcountll(in_row & ((uint64_t{1} << x) - 1)));
-            const double cx = double(tile.origin[0] + bx * 8 + x) + 0.5;
-            try_triangle(t, ti, {cx, cy, cz}, row_bounds.lower_bound(cx), best[slot]);
-          }
+    int64_t b[3];
+    for (b[2] = lo[2] >> 3; b[2] <= hi[2] >> 3; ++b[2])
+      for (b[1] = lo[1] >> 3; b[1] <= hi[1] >> 3; ++b[1])
+        for (b[0] = lo[0] >> 3; b[0] <= hi[0] >> 3; ++b[0]) {
+          const int32_t bi = slots.brick[slots.dense(b[0], b[1], b[2])];
+          if (bi >= 0) sweep_brick(tile, bricks, slots, t, ti, bi, b, lo, hi, best);
         }
-      }
   }
 }
 
@@ -461,15 +453,6 @@ void add_candidates(const AttributePassInput& in, uint16_t pass, const std::vect
             c.edge_offset[e] = dot(m, P);
           }
         }
-        c.inverse_normal_x = std::fabs(c.unit_normal[0]) > 1e-3 ? 1 / c.unit_normal[0] : 0;
-        double r2 = 0;
-        for (size_t a = 0; a < 3; ++a) {
-          c.centre[a] = 0.5 * (c.lo[a] + c.hi[a]);
-          r2 += (c.hi[a] - c.centre[a]) * (c.hi[a] - c.centre[a]);
-        }
-        // Every point of the triangle is within sqrt(r2) of the centre; the margins cover rounding.
-        const double r = std::sqrt(r2) * (1 + 1e-12) + kRadius + 1e-6;
-        c.reach2 = r * r;
         c.geometry = geometry, c.primitive = primitive, c.p = p, c.pass = pass;
         c.sub = uint8_t(k);
         s.triangles.push_back(c);
@@ -555,6 +538,17 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   const bool per_triangle = !set_.color;
   if (per_triangle)
     s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
+  // A triangle's value without colour (the same at every point of it), computed when first used.
+  auto triangle_value = [&](uint32_t ti) -> const VoxelAttributes& {
+    if (!s.triangle_known[ti]) {
+      const TriangleCandidate& t = s.triangles[ti];
+      s.triangle_values[ti] = passes_[t.pass].sources->at_mesh_point({t.p, t.sub, {1, 0, 0}});
+      s.triangle_known[ti] = 1;
+    }
+    return s.triangle_values[ti];
+  };
+  // Then with no other kind of candidate, a voxel a triangle is near takes its value directly.
+  const bool triangles_only = per_triangle && s.others.empty();
   const uint32_t default_color = passes_.front().sources->default_color();
   const LatticeGeometry& g0 = passes_.front().sources->lattice();
   size_t n = 0;
@@ -563,6 +557,11 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
                              int64_t(b.coord.z) * kBrickSize};
     for (int z = 0; z < kBrickSize; ++z)
       for (uint64_t word = b.mask[size_t(z)]; word; word &= word - 1, ++n) {
+        const uint32_t nearest = s.best[n].candidate;
+        if (triangles_only && nearest != kNoIndex) {
+          s.values.push_back(triangle_value(nearest));
+          continue;
+        }
         const int bit = __builtin_ctzll(word);
         const int64_t v[3] = {base[0] + (bit & 7), base[1] + (bit >> 3), base[2] + z};
         const V3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
@@ -577,12 +576,7 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
         VoxelAttributes value;
         value.color = default_color;
         if (per_triangle && best.triangle) {
-          const size_t ti = s.best[n].candidate;
-          if (!s.triangle_known[ti]) {
-            s.triangle_values[ti] = attributes_of(best, passes_);
-            s.triangle_known[ti] = 1;
-          }
-          value = s.triangle_values[ti];
+          value = triangle_value(nearest);
         } else if (best.found) {
           value = attributes_of(best, passes_);
         } else {
