@@ -353,6 +353,47 @@ TEST(Attributes, IdenticalAcrossThreadsTileSizesAndEngines) {
   }
 }
 
+// Without colour the pass takes a triangle's value once for all its voxels (a fast path): every
+// subset must give exactly the values the full set gives, with shapes mixed in or not.
+TEST(Attributes, EverySubsetHasTheFullSetsValues) {
+  Scene scene = mixed_scene();
+  Analytic sphere;
+  sphere.a = 4.6;
+  sphere.transform = Affine::translation({30.2, 30.4, 10.1});
+  sphere.material = 2;
+  scene.analytic.push_back(sphere);
+  ASSERT_TRUE(validate(scene).ok());
+  const Grid grid = test::unit_grid(40);
+  const AttributeSet subsets[] = {{.material = true}, {.normal = true, .primitive = true}};
+  for (bool fill : {false, true})
+    for (bool with_shapes : {false, true}) {
+      Scene s = scene;
+      if (!with_shapes) s.analytic.clear();
+      const test::RunOptions run{.fill = fill};
+      const Attributes full = attributes_of(s, grid, run);
+      ASSERT_GT(full.size(), 1000u);
+      for (const AttributeSet& set : subsets) {
+        const Attributes part = attributes_of(s, grid, run, set);
+        ASSERT_EQ(part.size(), full.size());
+        for (const auto& [voxel, value] : part) {
+          const Value& f = full.at(voxel);
+          const std::string where = attributes_name(set) + " fill " + std::to_string(fill) +
+                                    " shapes " + std::to_string(with_shapes);
+          if (set.material) {
+            ASSERT_EQ(value.material, f.material) << where;
+          }
+          if (set.normal) {
+            ASSERT_EQ(value.normal, f.normal) << where;
+          }
+          if (set.primitive) {
+            ASSERT_EQ(value.geometry, f.geometry) << where;
+            ASSERT_EQ(value.primitive, f.primitive) << where;
+          }
+        }
+      }
+    }
+}
+
 TEST(Attributes, ARegionIsTheWholeResultRestricted) {
   const Scene scene = mixed_scene();
   const Grid grid = test::unit_grid(40);
