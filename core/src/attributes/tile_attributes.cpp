@@ -72,8 +72,8 @@ struct Best {
 
 // Squared distance from p to the triangle (a, a + ab, a + ac) and the barycentric weights of its
 // closest point, by the Voronoi region of p (vertex, edge or face).
-double closest_on_triangle(const V3& p, const V3& a, const V3& ab, const V3& ac,
-                           std::array<double, 3>& w) {
+[[gnu::always_inline]] inline double closest_on_triangle(const V3& p, const V3& a, const V3& ab,
+                                                         const V3& ac, std::array<double, 3>& w) {
   const V3 ap{p[0] - a[0], p[1] - a[1], p[2] - a[2]};
   const double d1 = dot(ab, ap), d2 = dot(ac, ap);
   const V3 bp{ap[0] - ab[0], ap[1] - ab[1], ap[2] - ab[2]};
