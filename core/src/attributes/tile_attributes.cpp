@@ -72,8 +72,8 @@ struct Best {
 
 // Squared distance from p to the triangle (a, a + ab, a + ac) and the barycentric weights of its
 // closest point, by the Voronoi region of p (vertex, edge or face).
-double closest_on_triangle(const V3& p, const V3& a, const V3& ab, const V3& ac,
-                           std::array<double, 3>& w) {
+[[gnu::always_inline]] inline double closest_on_triangle(const V3& p, const V3& a, const V3& ab,
+                                                         const V3& ac, std::array<double, 3>& w) {
   const V3 ap{p[0] - a[0], p[1] - a[1], p[2] - a[2]};
   const double d1 = dot(ab, ap), d2 = dot(ac, ap);
   const V3 bp{ap[0] - ab[0], ap[1] - ab[1], ap[2] - ab[2]};
@@ -126,14 +126,33 @@ struct NearestTriangle {
   uint32_t candidate = kNoIndex;
 };
 
-void try_triangle(const TriangleCandidate& t, uint32_t index, const V3& c, NearestTriangle& best) {
-  const double limit = best.d2 + kSlack;
-  const V3 ac{c[0] - t.a[0], c[1] - t.a[1], c[2] - t.a[2]};
-  const double plane = dot(t.unit_normal, ac);
-  double outside = 0;
-  for (size_t e = 0; e < 3; ++e)
-    outside = std::max(outside, dot(t.edge_normal[e], c) - t.edge_offset[e]);
-  if (plane * plane + outside * outside > limit) return;
+// The lower bounds of try_triangle along one row of voxel centres (x varies, y and z fixed): the
+// plane distance and the three in-plane edge distances are each linear in x, value = at + slope x.
+struct RowBounds {
+  double at[4], slope[4];  // the plane, then the edges
+
+  RowBounds(const TriangleCandidate& t, double y, double z) {
+    const V3& n = t.unit_normal;
+    at[0] = n[1] * (y - t.a[1]) + n[2] * (z - t.a[2]) - n[0] * t.a[0], slope[0] = n[0];
+    for (size_t e = 0; e < 3; ++e) {
+      const V3& m = t.edge_normal[e];
+      at[e + 1] = m[1] * y + m[2] * z - t.edge_offset[e], slope[e + 1] = m[0];
+    }
+  }
+  // The squared lower bound on the distance from centre (x, y, z) to the triangle. Rounded
+  // differently from a direct evaluation by far less than kSlack, so a comparison against
+  // best + kSlack still only rejects a triangle that cannot win.
+  double lower_bound(double x) const {
+    const double plane = at[0] + slope[0] * x;
+    double outside = 0;
+    for (size_t e = 1; e < 4; ++e) outside = std::max(outside, at[e] + slope[e] * x);
+    return plane * plane + outside * outside;
+  }
+};
+
+void try_triangle(const TriangleCandidate& t, uint32_t index, const V3& c, double lower_bound,
+                  NearestTriangle& best) {
+  if (lower_bound > best.d2 + kSlack) return;
   std::array<double, 3> w;
   const double d2 = closest_on_triangle(c, t.a, t.ab, t.ac, w);
   if (!(d2 <= kRadius * kRadius)) return;
@@ -238,14 +257,55 @@ struct VoxelSlots {
   }
 };
 
+// The bits of an 8-voxel row from x0 to x1 (0..7), 0 when x0 > x1.
+uint64_t row_bits(int64_t x0, int64_t x1) {
+  if (x0 > x1) return 0;
+  return ((uint64_t{2} << x1) - 1) & ~((uint64_t{1} << x0) - 1);
+}
+
+// One triangle against the set voxels of one brick within [lo, hi] (tile voxel indices), row by
+// row, the mask tested before any arithmetic. No clipping of a row by the plane: rows are short,
+// and the per-voxel bound (four multiply-adds) costs less than the branches a clip takes.
+void sweep_brick(const TileJob& tile, const TileBricks& bricks, const VoxelSlots& slots,
+                 const TriangleCandidate& t, uint32_t ti, int32_t bi, const int64_t b[3],
+                 const int64_t lo[3], const int64_t hi[3], std::vector<NearestTriangle>& best) {
+  const Brick& brick = bricks.bricks[size_t(bi)];
+  int64_t first[3], last[3];
+  for (size_t a = 0; a < 3; ++a)
+    first[a] = std::max(lo[a], 8 * b[a]) - 8 * b[a],
+    last[a] = std::min(hi[a], 8 * b[a] + 7) - 8 * b[a];
+  const uint64_t x_bits = row_bits(first[0], last[0]);
+  for (int64_t z = first[2]; z <= last[2]; ++z) {
+    const uint64_t layer = brick.mask[size_t(z)];
+    if (!layer) continue;
+    const double cz = double(tile.origin[2] + 8 * b[2] + z) + 0.5;
+    const uint32_t layer_base = slots.layer_base[8 * size_t(bi) + size_t(z)];
+    for (int64_t y = first[1]; y <= last[1]; ++y) {
+      const int shift = int(8 * y);
+      const uint64_t in_row = (layer >> shift) & 0xFF;
+      uint64_t row = in_row & x_bits;
+      if (!row) continue;
+      const double cy = double(tile.origin[1] + 8 * b[1] + y) + 0.5;
+      const RowBounds row_bounds(t, cy, cz);
+      const uint32_t base =
+          layer_base + uint32_t(__builtin_popcountll(layer & ((uint64_t{1} << shift) - 1)));
+      for (; row; row &= row - 1) {
+        const int x = __builtin_ctzll(row);
+        const uint32_t slot =
+            base + uint32_t(__builtin_popcountll(in_row & ((uint64_t{1} << x) - 1)));
+        const double cx = double(tile.origin[0] + 8 * b[0] + x) + 0.5;
+        try_triangle(t, ti, {cx, cy, cz}, row_bounds.lower_bound(cx), best[slot]);
+      }
+    }
+  }
+}
+
 // The best source of every set voxel whose centre comes within the radius of a triangle's
-// bounds: triangle by triangle over the set voxels of its grown bounds, so that each voxel meets
-// only the triangles near it.
+// bounds: triangle by triangle over the set voxels of its grown bounds, brick by brick, so that
+// each voxel meets only the triangles near it.
 void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelSlots& slots,
                      const std::vector<TriangleCandidate>& triangles,
                      std::vector<NearestTriangle>& best) {
-  // |plane distance| past this cannot be within the radius (a hair more, for rounding).
-  const double reach = kRadius + 1e-6;
   for (uint32_t ti = 0; ti < triangles.size(); ++ti) {
     const TriangleCandidate& t = triangles[ti];
     int64_t lo[3], hi[3];
@@ -257,43 +317,13 @@ void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelS
       none = none || hi[a] < lo[a];
     }
     if (none) continue;
-    const V3& n = t.unit_normal;
-    const bool clip = std::fabs(n[0]) > 1e-3;
-    for (int64_t z = lo[2]; z <= hi[2]; ++z)
-      for (int64_t y = lo[1]; y <= hi[1]; ++y) {
-        // The row's voxels whose centres lie within reach of the plane (one more each side).
-        int64_t row_lo = lo[0], row_hi = hi[0];
-        if (clip) {
-          const double k = n[1] * (double(tile.origin[1] + y) + 0.5 - t.a[1]) +
-                           n[2] * (double(tile.origin[2] + z) + 0.5 - t.a[2]);
-          double x0 = t.a[0] + (-reach - k) / n[0], x1 = t.a[0] + (reach - k) / n[0];
-          if (x0 > x1) std::swap(x0, x1);
-          row_lo = std::max(row_lo, int64_t(std::floor(x0 - 0.5)) - tile.origin[0]);
-          row_hi = std::min(row_hi, int64_t(std::ceil(x1 - 0.5)) - tile.origin[0]);
+    int64_t b[3];
+    for (b[2] = lo[2] >> 3; b[2] <= hi[2] >> 3; ++b[2])
+      for (b[1] = lo[1] >> 3; b[1] <= hi[1] >> 3; ++b[1])
+        for (b[0] = lo[0] >> 3; b[0] <= hi[0] >> 3; ++b[0]) {
+          const int32_t bi = slots.brick[slots.dense(b[0], b[1], b[2])];
+          if (bi >= 0) sweep_brick(tile, bricks, slots, t, ti, bi, b, lo, hi, best);
         }
-        for (int64_t bx = row_lo >> 3; row_lo <= row_hi && bx <= row_hi >> 3; ++bx) {
-          const int32_t bi = slots.brick[slots.dense(bx, y >> 3, z >> 3)];
-          if (bi < 0) continue;
-          const uint64_t layer = bricks.bricks[size_t(bi)].mask[size_t(z & 7)];
-          const int shift = int(8 * (y & 7));
-          const int64_t x0 = std::max(row_lo, bx * 8) - bx * 8;
-          const int64_t x1 = std::min(row_hi, bx * 8 + 7) - bx * 8;
-          const uint64_t in_row = (layer >> shift) & 0xFF;
-          uint64_t row = in_row & ((uint64_t{2} << x1) - 1) & ~((uint64_t{1} << x0) - 1);
-          if (!row) continue;
-          const uint32_t base =
-              slots.layer_base[8 * size_t(bi) + size_t(z & 7)] +
-              uint32_t(__builtin_popcountll(layer & ((uint64_t{1} << shift) - 1)));
-          for (; row; row &= row - 1) {
-            const int x = __builtin_ctzll(row);
-            const uint32_t slot =
-                base + uint32_t(__builtin_popcountll(in_row & ((uint64_t{1} << x) - 1)));
-            const V3 c{double(tile.origin[0] + bx * 8 + x) + 0.5, double(tile.origin[1] + y) + 0.5,
-                       double(tile.origin[2] + z) + 0.5};
-            try_triangle(t, ti, c, best[slot]);
-          }
-        }
-      }
   }
 }
 
@@ -305,6 +335,10 @@ struct Scratch {
   std::vector<std::array<double, 4>> samples;
   VoxelSlots slots;
   std::vector<NearestTriangle> best;
+  // Without colour a triangle gives every voxel the same attributes: computed once per triangle
+  // (when it first wins a voxel).
+  std::vector<VoxelAttributes> triangle_values;
+  std::vector<uint8_t> triangle_known;
   std::vector<VoxelAttributes> values;
   std::vector<InteriorVoxel> interior;
 };
@@ -501,6 +535,20 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   for (const Brick& b : bricks.bricks) count += size_t(b.count());
   s.best.assign(count, NearestTriangle{});
   sweep_triangles(tile, bricks, s.slots, s.triangles, s.best);
+  const bool per_triangle = !set_.color;
+  if (per_triangle)
+    s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
+  // A triangle's value without colour (the same at every point of it), computed when first used.
+  auto triangle_value = [&](uint32_t ti) -> const VoxelAttributes& {
+    if (!s.triangle_known[ti]) {
+      const TriangleCandidate& t = s.triangles[ti];
+      s.triangle_values[ti] = passes_[t.pass].sources->at_mesh_point({t.p, t.sub, {1, 0, 0}});
+      s.triangle_known[ti] = 1;
+    }
+    return s.triangle_values[ti];
+  };
+  // Then with no other kind of candidate, a voxel a triangle is near takes its value directly.
+  const bool triangles_only = per_triangle && s.others.empty();
   const uint32_t default_color = passes_.front().sources->default_color();
   const LatticeGeometry& g0 = passes_.front().sources->lattice();
   size_t n = 0;
@@ -509,6 +557,11 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
                              int64_t(b.coord.z) * kBrickSize};
     for (int z = 0; z < kBrickSize; ++z)
       for (uint64_t word = b.mask[size_t(z)]; word; word &= word - 1, ++n) {
+        const uint32_t nearest = s.best[n].candidate;
+        if (triangles_only && nearest != kNoIndex) {
+          s.values.push_back(triangle_value(nearest));
+          continue;
+        }
         const int bit = __builtin_ctzll(word);
         const int64_t v[3] = {base[0] + (bit & 7), base[1] + (bit >> 3), base[2] + z};
         const V3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
@@ -522,7 +575,9 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
         }
         VoxelAttributes value;
         value.color = default_color;
-        if (best.found) {
+        if (per_triangle && best.triangle) {
+          value = triangle_value(nearest);
+        } else if (best.found) {
           value = attributes_of(best, passes_);
         } else {
           bounds_fallback(s, passes_, c, value);
