@@ -72,7 +72,9 @@ VoxelWriteReport write_voxels(const std::string& path, const VoxelSet& voxels,
 // may be untrusted. Throws Error naming the file (and the line, or the data byte for binvox):
 // kNotFound (no such file), kInvalidArgument (malformed input, voxels outside the grid, invalid
 // grid, dims over kMaxGridDim; rejected before anything is allocated). The result is one tile of
-// bricks sorted by BrickCoord, like voxel_set_from_indices.
+// bricks sorted by BrickCoord, like voxel_set_from_indices. An .ijk written with attributes (a
+// `# columns i j k ...` line, then the extra columns) gives them back in the tile's
+// TileAttributes, in the voxel order of attributes.h; a malformed column names line and column.
 VoxelSet read_voxels(const std::string& path);
 
 }  // namespace topovox::io
