@@ -20,16 +20,9 @@ namespace topovox {
 namespace {
 
 using test::attributed_set;
+using test::small_grid;
 using test::Voxel;
 using test::VoxelValues;
-
-Grid small_grid() {
-  Grid g;
-  g.origin = {-1, 2, 10};
-  g.voxel_size = 0.25;
-  g.dims = {40, 24, 33};
-  return g;
-}
 
 std::string write_read(const test::ScratchDir& dir, const std::string& name, const VoxelSet& set) {
   const std::string path = dir.file(name);

@@ -17,6 +17,15 @@
 
 namespace topovox::test {
 
+// A small grid off the origin with a fractional voxel size (the attribute format tests' grid).
+inline Grid small_grid() {
+  Grid g;
+  g.origin = {-1, 2, 10};
+  g.voxel_size = 0.25;
+  g.dims = {40, 24, 33};
+  return g;
+}
+
 using Voxel = std::array<int64_t, 3>;
 
 // The values a voxel carries in these sets.

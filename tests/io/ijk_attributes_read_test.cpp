@@ -14,16 +14,9 @@ namespace topovox {
 namespace {
 
 using test::attributed_set;
+using test::small_grid;
 using test::Voxel;
 using test::VoxelValues;
-
-Grid small_grid() {
-  Grid g;
-  g.origin = {-1, 2, 10};
-  g.voxel_size = 0.25;
-  g.dims = {40, 24, 33};
-  return g;
-}
 
 std::set<Voxel> voxels_of(const VoxelSet& set) {
   std::set<Voxel> out;
