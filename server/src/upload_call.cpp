@@ -7,11 +7,11 @@
 
 #include "raw_request.h"
 #include "service.h"
-#include "tsan_handoff.h"
 #include "topovox/wire/content_hash.h"
 #include "topovox/wire/grpc_status.h"
 #include "topovox/wire/parse.h"
 #include "topovox/wire/scene.h"
+#include "tsan_handoff.h"
 
 namespace topovox::service {
 
