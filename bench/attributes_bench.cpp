@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <string>
+#include <utility>
 
 #include "topovox/io/mesh_io.h"
 #include "topovox/voxelize.h"
@@ -65,11 +66,10 @@ struct Run {
   uint64_t voxels = 0, attribute_bytes = 0;
 };
 
-void run_once(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& o, Run& best) {
+void run_once(const Scene& scene, const Grid& grid, const VoxelizeOptions& o, Run& best) {
   CountingSink sink;
-  const std::vector<Mesh> meshes{mesh};
   const double c0 = cpu_seconds();
-  const VoxelizeStats stats = voxelize(meshes, grid, o, sink);
+  const VoxelizeStats stats = voxelize(scene, grid, o, sink);
   best.cpu = std::min(best.cpu, cpu_seconds() - c0);
   best.seconds = std::min(best.seconds, stats.seconds);
   best.voxels = sink.voxels;
@@ -77,9 +77,9 @@ void run_once(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& o, Run&
 }
 
 // The attributes' digest, from a run of its own (hashing would cost time in the timed runs).
-uint64_t digest_of(const Mesh& mesh, const Grid& grid, const VoxelizeOptions& o) {
+uint64_t digest_of(const Scene& scene, const Grid& grid, const VoxelizeOptions& o) {
   CountingSink sink(true);
-  voxelize(std::vector<Mesh>{mesh}, grid, o, sink);
+  voxelize(scene, grid, o, sink);
   return sink.digest;
 }
 
@@ -97,7 +97,13 @@ int main(int argc, char** argv) {
                  error.c_str());
     return 2;
   }
-  const Mesh mesh = io::load_mesh(path);
+  // With its materials, UVs and textures (decoded once, before the timed runs), as the CLI reads
+  // it with --attributes: a textured model measures the colour path.
+  io::MeshImport imported = io::import_mesh(path);
+  Scene scene;
+  scene.meshes.push_back(std::move(imported.mesh));
+  scene.materials = std::move(imported.materials);
+  const Mesh& mesh = scene.meshes[0];
   GridSpec spec;
   spec.resolution = resolution;
   const Grid grid = make_grid(spec, referenced_bounds(mesh));
@@ -107,8 +113,8 @@ int main(int argc, char** argv) {
   attributed.attributes = *set;
   Run one_bit, with;
   for (int r = 0; r < runs; ++r) {  // interleaved: both see the same machine load
-    run_once(mesh, grid, plain, one_bit);
-    run_once(mesh, grid, attributed, with);
+    run_once(scene, grid, plain, one_bit);
+    run_once(scene, grid, attributed, with);
   }
   std::printf("%s at %lld, 2 threads, crosshair, best of %d\n", path.c_str(),
               static_cast<long long>(resolution), runs);
@@ -118,7 +124,7 @@ int main(int argc, char** argv) {
               attributes_name(*set).c_str(), with.seconds, with.cpu,
               double(with.attribute_bytes) / double(std::max<uint64_t>(1, with.voxels)));
   std::printf("  attribute digest: %016llx\n",
-              static_cast<unsigned long long>(digest_of(mesh, grid, attributed)));
+              static_cast<unsigned long long>(digest_of(scene, grid, attributed)));
   std::printf("  ratio: %.2fx engine time, %.2fx cpu time (floor 1.5x for material,normal)\n",
               with.seconds / one_bit.seconds, with.cpu / one_bit.cpu);
   return with.voxels == one_bit.voxels ? 0 : 1;
