@@ -197,6 +197,42 @@ TEST(Texture, AHugeHeaderIsRefusedBeforeAnyPixelIsAllocated) {
   EXPECT_LE(roomy.bytes(), roomy.budget());
 }
 
+// The service's path (io::decode_texture): a bad image is a Status, the limit kResourceExhausted
+// and bad bytes kInvalidArgument, with the reason and without the cache's fallback wording.
+TEST(Texture, DecodeTextureRefusesWithALimitOrABadBytesStatus) {
+  ScratchDir dir("texture");
+  const std::vector<uint8_t> px = pattern(64, 64);
+  write_image(dir.file("p.png"), 64, 64, 4, OIIO::TypeDesc::UINT8, px.data());
+  const std::string png = test::read_text(dir.file("p.png"));
+  std::shared_ptr<const Texture> texture;
+  Status s = io::decode_texture(png.data(), png.size(), "png", 1 << 20, &texture);
+  ASSERT_TRUE(s.ok()) << s.message();
+  ASSERT_TRUE(texture);
+  // The same texels as the cache decodes from the file.
+  TextureCache cache(1 << 20);
+  std::vector<std::string> warnings;
+  const auto from_file = cache.file(dir.file("p.png"), warnings);
+  ASSERT_TRUE(from_file);
+  for (float u : {0.1f, 0.37f, 0.9f})
+    expect_near4(texture->sample(u, 1 - u, 0, 0), from_file->sample(u, 1 - u, 0, 0), "decoded");
+
+  const auto refused = [&](const std::string& bytes, const std::string& format, uint64_t budget,
+                           StatusCode code, const std::string& why) {
+    std::shared_ptr<const Texture> none;
+    const Status r = io::decode_texture(bytes.data(), bytes.size(), format, budget, &none);
+    EXPECT_EQ(r.code(), code) << why << ": " << r.message();
+    EXPECT_NE(r.message().find(why), std::string::npos) << r.message();
+    EXPECT_EQ(r.message().find("base colour"), std::string::npos) << r.message();
+    EXPECT_FALSE(none);
+  };
+  refused(png, "png", 64 << 10, StatusCode::kResourceExhausted, "exceed the texture memory budget");
+  refused(tga(65535, 65535, std::string(30, 'x')), "tga", uint64_t{1} << 30,
+          StatusCode::kResourceExhausted, "65535 x 65535 texels exceed");
+  refused(png.substr(0, png.size() / 2), "png", 1 << 20, StatusCode::kInvalidArgument, "cannot");
+  refused("", "png", 1 << 20, StatusCode::kInvalidArgument, "empty");
+  refused("not an image at all", "png", 1 << 20, StatusCode::kInvalidArgument, "cannot");
+}
+
 TEST(Texture, RawRgba8TexelsAreSrgbWithLinearAlpha) {
   const std::vector<uint8_t> px = pattern(2, 2);
   TextureCache cache;

@@ -151,6 +151,26 @@ TEST_F(ServiceAttributes, InlineTexturesAreDecodedByTheServerAndGiveTheLocalColo
   for (const TileBricks& t : r.voxels.tiles())
     colours.insert(t.attributes.color.begin(), t.attributes.color.end());
   EXPECT_GT(colours.size(), 20u) << "the texture's colours did not reach the voxels";
+
+  // The same texture cut short: a client's broken image is an error naming the field (with the
+  // decoder's reason, not the local fallback's wording), and the server goes on.
+  v1::VoxelizeRequest broken = request;
+  for (int i = 0; i < broken.scene().materials_size(); ++i) {
+    std::string* data =
+        broken.mutable_scene()->mutable_materials(i)->mutable_base_color_texture()->mutable_data();
+    if (data->empty()) continue;
+    data->resize(data->size() / 2);
+    const test::RemoteResult b = test::voxelize_remote(*stub_, broken);
+    EXPECT_EQ(b.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    const std::string field = "scene.materials[" + std::to_string(i) + "].base_color_texture";
+    EXPECT_NE(b.status.error_message().find(field), std::string::npos) << b.status.error_message();
+    EXPECT_NE(b.status.error_message().find("cannot"), std::string::npos)
+        << b.status.error_message();
+    EXPECT_EQ(b.status.error_message().find("base colour is used"), std::string::npos)
+        << b.status.error_message();
+    break;
+  }
+  EXPECT_TRUE(test::voxelize_remote(*stub_, request).status.ok());
 }
 
 TEST_F(ServiceAttributes, ARequestWithoutAttributesStreamsNoAttributeBytesAndTheSameVoxels) {

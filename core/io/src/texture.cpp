@@ -190,6 +190,38 @@ bool decode_rgba8(const uint8_t* texels, uint32_t width, uint32_t height,
   return true;
 }
 
+// Why a decode failed, as a Status: the size over what is left of the budget is a limit
+// (kResourceExhausted), anything else bad bytes (kInvalidArgument).
+Status failed(bool over_budget, const std::string& why) {
+  return {over_budget ? StatusCode::kResourceExhausted : StatusCode::kInvalidArgument, why};
+}
+
+Status decode_raw(const uint8_t* raw, uint32_t width, uint32_t height, uint64_t budget_bytes,
+                  std::shared_ptr<const Texture>* out) {
+  if (uint64_t(width) * height > texels_within(budget_bytes))
+    return failed(true, "its " + std::to_string(width) + " x " + std::to_string(height) +
+                            " texels exceed the texture memory budget");
+  detail::DecodedTexels texels;
+  std::string error;
+  if (!decode_rgba8(raw, width, height, texels, error)) return failed(false, error);
+  *out = make_texture(texels.width, texels.height, std::move(texels.rgba));
+  return {};
+}
+
+// An image file (`path`, when encoded.data is null) or encoded bytes in memory.
+Status decode_image(const std::string& path, const detail::EncodedImage& encoded,
+                    uint64_t budget_bytes, std::shared_ptr<const Texture>* out) {
+  std::error_code ec;
+  if (!encoded.data && !std::filesystem::is_regular_file(path, ec))
+    return failed(false, "no such file");
+  detail::DecodedTexels texels;
+  std::string error;
+  if (!detail::decode_texture(encoded, texels_within(budget_bytes), texels, error))
+    return failed(texels.over_budget, error);
+  *out = make_texture(texels.width, texels.height, std::move(texels.rgba));
+  return {};
+}
+
 }  // namespace
 
 std::shared_ptr<const Texture> TextureCache::load(const Source& source,
@@ -198,31 +230,26 @@ std::shared_ptr<const Texture> TextureCache::load(const Source& source,
   // image is decoded once.
   std::lock_guard<std::mutex> lock(mutex_);
   if (auto it = loaded_.find(source.key); it != loaded_.end()) return it->second;
-  const auto refuse = [&](const std::string& why) -> std::shared_ptr<const Texture> {
-    warnings.push_back("texture " + source.key + ": " + why +
+  std::shared_ptr<const Texture> texture;
+  const Status status = source.raw ? decode_raw(source.raw, source.width, source.height,
+                                                budget_ - std::min(budget_, bytes_), &texture)
+                                   : decode_image(source.key, source.encoded,
+                                                  budget_ - std::min(budget_, bytes_), &texture);
+  if (!status.ok()) {
+    warnings.push_back("texture " + source.key + ": " + status.message() +
                        "; the material's base colour is used");
     loaded_[source.key] = nullptr;
     return nullptr;
-  };
-  std::error_code ec;
-  if (!source.raw && !source.encoded.data && !std::filesystem::is_regular_file(source.key, ec))
-    return refuse("no such file");
-  const uint64_t left = budget_ - std::min(budget_, bytes_);
-  const uint64_t max_texels = texels_within(left);
-  detail::DecodedTexels texels;
-  std::string error;
-  if (source.raw) {
-    if (uint64_t(source.width) * source.height > max_texels)
-      return refuse("its " + std::to_string(source.width) + " x " + std::to_string(source.height) +
-                    " texels exceed the texture memory budget");
-    if (!decode_rgba8(source.raw, source.width, source.height, texels, error)) return refuse(error);
-  } else if (!detail::decode_texture(source.encoded, max_texels, texels, error)) {
-    return refuse(error);
   }
-  auto texture = make_texture(texels.width, texels.height, std::move(texels.rgba));
   bytes_ += texture->bytes();
   loaded_[source.key] = texture;
   return texture;
+}
+
+Status decode_texture(const void* data, size_t size, const std::string& format,
+                      uint64_t budget_bytes, std::shared_ptr<const Texture>* out) {
+  if (!data || size == 0) return failed(false, "the image is empty (0 bytes)");
+  return decode_image("", {"embedded." + format, data, size}, budget_bytes, out);
 }
 
 }  // namespace topovox::io

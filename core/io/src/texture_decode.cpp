@@ -82,6 +82,7 @@ bool decode(const EncodedImage& image, uint64_t max_texels, DecodedTexels& out,
     error = "its " + std::to_string(spec.width) + " x " + std::to_string(spec.height) +
             " texels exceed the texture memory budget (room for " + std::to_string(max_texels) +
             " texels)";
+    out.over_budget = true;
     return false;
   }
   const int channels = std::min(spec.nchannels, 4);

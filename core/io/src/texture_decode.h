@@ -22,6 +22,8 @@ struct EncodedImage {
 struct DecodedTexels {
   int width = 0, height = 0;
   std::vector<float> rgba;
+  // Set with a false return when the header's size is over max_texels (a limit, not bad bytes).
+  bool over_budget = false;
 };
 
 // Decodes subimage 0, level 0 of `image` into `out`. Integer pixel formats (8 and 16 bit) are

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "topovox/attributes.h"
+#include "topovox/status.h"
 
 namespace topovox::io {
 
@@ -28,6 +29,15 @@ uint64_t texture_bytes(uint64_t width, uint64_t height);
 // the value is bilinear within the two levels around it and linear between them (trilinear).
 // Deterministic and thread-safe.
 std::shared_ptr<const Texture> make_texture(int width, int height, std::vector<float> rgba);
+
+// One encoded image in memory (`format`: its file extension without the dot, "png", "jpg"),
+// decoded into a texture of at most `budget_bytes` (texture_bytes), for a caller to whom a bad
+// image is an error rather than a fallback (the service's inline textures). kInvalidArgument with
+// the reason (empty, unreadable, 0 x 0, not 2D, truncated, the image module missing);
+// kResourceExhausted when the header's size does not fit the budget (refused before any texel is
+// allocated). Messages do not name the image: the caller does. Thread-safe.
+Status decode_texture(const void* data, size_t size, const std::string& format,
+                      uint64_t budget_bytes, std::shared_ptr<const Texture>* out);
 
 // The textures of one job: each image decoded once, however many materials use it, and all of
 // them together held within `budget_bytes` (texture_bytes of each). An image that cannot be read,
