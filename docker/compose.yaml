@@ -10,6 +10,8 @@ x-server: &server
     TOPOVOX_SERVER_LISTEN: "0.0.0.0:50051"
     TOPOVOX_SERVER_THREADS: "2"
     TOPOVOX_SERVER_MAX_JOBS: "2"
+    TOPOVOX_SERVER_MAX_QUEUED: "4"
+    TOPOVOX_SERVER_MAX_MESSAGE_MIB: "64"
     TOPOVOX_SERVER_MEMORY_BUDGET_MIB: "1536"
     TOPOVOX_SERVER_CACHE_MIB: "512"
   expose:
@@ -20,6 +22,9 @@ x-server: &server
     timeout: 3s
     retries: 3
     start_period: 5s
+  # SIGTERM starts the server's drain (--drain-seconds, 30 s by default); Docker's own 10 s default
+  # would SIGKILL it mid-job (exit 137, clients see "Socket closed").
+  stop_grace_period: 45s
   restart: unless-stopped
 
 services:
@@ -34,6 +39,9 @@ services:
   load:
     image: topovox:0.1.0
     entrypoint: ["topovox-load"]
+    # The image's HEALTHCHECK asks a server on this container, and the load client is none.
+    healthcheck:
+      disable: true
     command:
       - "--server"
       - "server1:50051,server2:50051,server3:50051"

@@ -1,7 +1,12 @@
 # topovox-server replicas. Resources follow the server's own limits (the env below):
 #   cpu    = TOPOVOX_SERVER_THREADS engine threads
-#   memory = MAX_JOBS x MEMORY_BUDGET_MIB (running jobs) + CACHE_MIB (scene cache) + 512 Mi slack
-#          = 2 x 1536 + 512 + 512 = 4096 Mi
+#   memory = MAX_JOBS x MEMORY_BUDGET_MIB (running jobs) + CACHE_MIB (scene cache)
+#            + (MAX_QUEUED + MAX_JOBS) x MAX_MESSAGE_MIB (inline scenes of queued and running jobs)
+#            + 256 Mi for the process itself (libraries, gRPC buffers)
+#          = 2 x 1536 + 512 + (4 + 2) x 64 + 256 = 4224 Mi
+# The HorizontalPodAutoscaler (hpa.yaml) owns the replica count, so there is no `replicas:` here
+# (it would reset the HPA's choice at every apply). Replace `registry.example.com` with the
+# registry you push the image to (docker tag topovox:0.1.0 REGISTRY/topovox:0.1.0).
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -9,7 +14,6 @@ metadata:
   labels:
     app.kubernetes.io/name: topovox-server
 spec:
-  replicas: 3
   selector:
     matchLabels:
       app.kubernetes.io/name: topovox-server
@@ -18,14 +22,32 @@ spec:
       labels:
         app.kubernetes.io/name: topovox-server
     spec:
+      # Pod Security "restricted": non-root, no privilege escalation, every capability dropped,
+      # the runtime's default seccomp profile.
       securityContext:
         runAsNonRoot: true
         runAsUser: 10001
         runAsGroup: 10001
+        seccompProfile:
+          type: RuntimeDefault
+      # preStop (5 s, so that endpoints drop the pod first) + the server's drain (30 s) + margin.
       terminationGracePeriodSeconds: 60
+      topologySpreadConstraints:
+        - maxSkew: 1
+          topologyKey: kubernetes.io/hostname
+          whenUnsatisfiable: ScheduleAnyway
+          labelSelector:
+            matchLabels:
+              app.kubernetes.io/name: topovox-server
+        - maxSkew: 1
+          topologyKey: topology.kubernetes.io/zone
+          whenUnsatisfiable: ScheduleAnyway
+          labelSelector:
+            matchLabels:
+              app.kubernetes.io/name: topovox-server
       containers:
         - name: topovox-server
-          image: topovox:0.1.0
+          image: registry.example.com/topovox:0.1.0
           imagePullPolicy: IfNotPresent
           ports:
             - name: grpc
@@ -38,6 +60,10 @@ spec:
               value: "2"
             - name: TOPOVOX_SERVER_MAX_JOBS
               value: "2"
+            - name: TOPOVOX_SERVER_MAX_QUEUED
+              value: "4"
+            - name: TOPOVOX_SERVER_MAX_MESSAGE_MIB
+              value: "64"
             - name: TOPOVOX_SERVER_MEMORY_BUDGET_MIB
               value: "1536"
             - name: TOPOVOX_SERVER_CACHE_MIB
@@ -45,10 +71,16 @@ spec:
           resources:
             requests:
               cpu: "2"
-              memory: 4096Mi
+              memory: 4224Mi
             limits:
               cpu: "2"
-              memory: 4096Mi
+              memory: 4224Mi
+          lifecycle:
+            # Kubernetes removes the pod from the Service's endpoints while SIGTERM is already on
+            # its way: a short wait first, so that no new call arrives once the drain has begun.
+            preStop:
+              exec:
+                command: ["sleep", "5"]
           readinessProbe:
             grpc:
               port: 50051
@@ -65,3 +97,8 @@ spec:
           securityContext:
             allowPrivilegeEscalation: false
             readOnlyRootFilesystem: true
+            runAsNonRoot: true
+            capabilities:
+              drop: ["ALL"]
+            seccompProfile:
+              type: RuntimeDefault

@@ -66,12 +66,31 @@ for pkg in re.findall(r"\b(lib[a-z0-9.+-]+)", runtime_stage.split("rm -rf")[0]):
     if shutil.which("dpkg-query"):
         ok = subprocess.run(["dpkg-query", "-W", pkg], capture_output=True).returncode == 0
         check(ok, "Dockerfile: runtime package %s is a Debian 12 package (installed here)" % pkg)
-check(re.search(r"COPY --from=build /out/ /usr/local/bin/", docker), "Dockerfile: copies binaries")
+check(re.search(r"COPY --from=build /out/bin/ /usr/local/bin/", docker), "Dockerfile: copies binaries")
+check(re.search(r"COPY --from=build /out/lib/topovox/ /usr/local/lib/topovox/", docker),
+      "Dockerfile: copies the writer modules where the executables look (../lib/topovox)")
+for pkg in ("libopenvdb", "libopenimageio"):
+    check(pkg in runtime_stage, "Dockerfile: the runtime can install %s for the modules" % pkg)
+build_stage = docker.split("AS runtime")[0]
+check("-DTOPOVOX_BUILD_TESTS=OFF" in build_stage, "Dockerfile: the image build compiles no tests")
+check("apt-get clean" in runtime_stage and "/var/lib/apt/lists" in runtime_stage,
+      "Dockerfile: the runtime stage cleans apt's caches itself")
+gid = user[-1].split(":")[1] if user and ":" in user[-1] else ""
+check(re.search(r"groupadd [^&]*--gid %s\b" % re.escape(gid), runtime_stage) and
+      re.search(r"useradd [^&]*--uid %s [^&]*--gid %s\b" % (re.escape(uid), re.escape(gid)),
+                runtime_stage),
+      "Dockerfile: USER %s:%s has a group entry of that gid" % (uid, gid))
+drain_s = int(env.get("TOPOVOX_SERVER_DRAIN_SECONDS", "30"))
+
+
+def seconds(text):
+    m = re.fullmatch(r"(\d+)(s|m)?", str(text))
+    return int(m.group(1)) * (60 if m.group(2) == "m" else 1) if m else -1
 
 # --- compose
 compose = yaml.safe_load(read("docker/compose.yaml"))
 services = compose["services"]
-servers = {n: s for n, s in services.items() if s.get("healthcheck")}
+servers = {n: s for n, s in services.items() if s.get("healthcheck", {}).get("test")}
 check(len(servers) >= 2, "compose: several server replicas")
 for name, s in servers.items():
     check(s["image"] == image, "compose %s: image %s" % (name, image))
@@ -82,6 +101,9 @@ for name, s in servers.items():
     test = s["healthcheck"]["test"]
     check(test[1:4] == ["topovox", "health", "--server"] and test[4] == "127.0.0.1:%d" % port,
           "compose %s: healthcheck is topovox health on %d" % (name, port))
+    check(seconds(s.get("stop_grace_period", "10s")) >= drain_s + 5,
+          "compose %s: stop_grace_period covers the %d s drain (Docker's default is 10 s)" %
+          (name, drain_s))
 load = services.get("load")
 check(load is not None and load["image"] == image and load["entrypoint"] == ["topovox-load"],
       "compose: a topovox-load client on the same image")
@@ -93,6 +115,8 @@ if load:
     for n in servers:
         check(load["depends_on"][n]["condition"] == "service_healthy",
               "compose: load waits for %s to be healthy" % n)
+    check(load.get("healthcheck", {}).get("disable") is True,
+          "compose: the load client does not inherit the server's HEALTHCHECK")
 
 # --- Kubernetes
 docs = []
@@ -100,13 +124,15 @@ for f in sorted(os.listdir(os.path.join(root, "docker/k8s"))):
     if f.endswith(".yaml"):
         docs += [d for d in yaml.safe_load_all(read("docker/k8s/" + f)) if d]
 kinds = {d["kind"]: d for d in docs}
-for k in ("Deployment", "Service", "HorizontalPodAutoscaler"):
+for k in ("Deployment", "Service", "HorizontalPodAutoscaler", "PodDisruptionBudget"):
     check(k in kinds, "k8s: a " + k)
 dep, svc, hpa = kinds.get("Deployment"), kinds.get("Service"), kinds.get("HorizontalPodAutoscaler")
 if dep:
     pod = dep["spec"]["template"]
     c = pod["spec"]["containers"][0]
-    check(c["image"] == image, "k8s Deployment: image " + image)
+    registry = c["image"].split("/")[0] if "/" in c["image"] else ""
+    check(c["image"].endswith("/" + image) and ("." in registry or ":" in registry),
+          "k8s Deployment: image REGISTRY/%s (a registry host, not a bare local name)" % image)
     ports = {p["name"]: p["containerPort"] for p in c["ports"]}
     check(ports.get("grpc") == port, "k8s Deployment: containerPort grpc = %d" % port)
     kenv = {e["name"]: e["value"] for e in c["env"]}
@@ -120,16 +146,35 @@ if dep:
           "k8s Deployment: runs as the image's non-root user")
     res = c["resources"]
     threads = int(kenv.get("TOPOVOX_SERVER_THREADS", "0"))
-    need_mib = (int(kenv["TOPOVOX_SERVER_MAX_JOBS"]) * int(kenv["TOPOVOX_SERVER_MEMORY_BUDGET_MIB"]) +
-                int(kenv["TOPOVOX_SERVER_CACHE_MIB"]))
+    # Running jobs' budgets, the cache, and the inline scenes queued and running jobs can hold.
+    jobs, queued = int(kenv["TOPOVOX_SERVER_MAX_JOBS"]), int(kenv.get("TOPOVOX_SERVER_MAX_QUEUED", "16"))
+    need_mib = (jobs * int(kenv["TOPOVOX_SERVER_MEMORY_BUDGET_MIB"]) +
+                int(kenv["TOPOVOX_SERVER_CACHE_MIB"]) +
+                (jobs + queued) * int(kenv.get("TOPOVOX_SERVER_MAX_MESSAGE_MIB", "64")))
     for kind in ("requests", "limits"):
         check(str(res[kind]["cpu"]) == str(threads), "k8s resources.%s.cpu = engine threads" % kind)
         mem = res[kind]["memory"]
         check(mem.endswith("Mi") and int(mem[:-2]) >= need_mib,
-              "k8s resources.%s.memory >= jobs x budget + cache = %d Mi" % (kind, need_mib))
+              "k8s resources.%s.memory >= jobs x budget + cache + inline scenes = %d Mi" %
+              (kind, need_mib))
     labels = pod["metadata"]["labels"]
     check(all(labels.get(k) == v for k, v in dep["spec"]["selector"]["matchLabels"].items()),
           "k8s Deployment: selector matches the pod labels")
+    # Pod Security Standards, "restricted" profile.
+    psc, csc = pod["spec"].get("securityContext", {}), c.get("securityContext", {})
+    check(csc.get("allowPrivilegeEscalation") is False, "k8s restricted: allowPrivilegeEscalation false")
+    check(csc.get("capabilities", {}).get("drop") == ["ALL"], "k8s restricted: capabilities.drop [ALL]")
+    check(csc.get("runAsNonRoot", psc.get("runAsNonRoot")) is True, "k8s restricted: runAsNonRoot")
+    check(csc.get("seccompProfile", psc.get("seccompProfile", {})).get("type") in
+          ("RuntimeDefault", "Localhost"), "k8s restricted: seccompProfile RuntimeDefault")
+    check(not csc.get("privileged") and not pod["spec"].get("hostNetwork"),
+          "k8s restricted: not privileged, no host network")
+    check(pod["spec"].get("topologySpreadConstraints"), "k8s Deployment: replicas spread over nodes")
+    pre = c.get("lifecycle", {}).get("preStop", {}).get("exec", {}).get("command", [])
+    pre_s = int(pre[1]) if len(pre) == 2 and pre[0] == "sleep" else -1
+    check(pre_s > 0, "k8s Deployment: a preStop wait before the drain")
+    check(pod["spec"].get("terminationGracePeriodSeconds", 30) >= pre_s + drain_s + 5,
+          "k8s Deployment: terminationGracePeriodSeconds covers preStop + the %d s drain" % drain_s)
 if svc and dep:
     check(svc["spec"].get("clusterIP") == "None", "k8s Service: headless (clusterIP: None)")
     labels = dep["spec"]["template"]["metadata"]["labels"]
@@ -141,8 +186,17 @@ if hpa and dep:
     t = hpa["spec"]["scaleTargetRef"]
     check(t["kind"] == "Deployment" and t["name"] == dep["metadata"]["name"],
           "k8s HPA: scales the Deployment")
-    check(hpa["spec"]["minReplicas"] <= dep["spec"]["replicas"] <= hpa["spec"]["maxReplicas"],
-          "k8s HPA: the Deployment's replicas within [min, max]")
+    check("replicas" not in dep["spec"],
+          "k8s Deployment: no replicas (the HPA owns the count; apply would reset it)")
+    check(1 <= hpa["spec"]["minReplicas"] <= hpa["spec"]["maxReplicas"], "k8s HPA: min <= max")
+pdb = kinds.get("PodDisruptionBudget")
+if pdb and dep:
+    labels = dep["spec"]["template"]["metadata"]["labels"]
+    check(all(labels.get(k) == v for k, v in pdb["spec"]["selector"]["matchLabels"].items()),
+          "k8s PodDisruptionBudget: selects the Deployment's pods")
+    check(pdb["spec"].get("maxUnavailable") == 1 or
+          (hpa and 0 < pdb["spec"].get("minAvailable", 0) < hpa["spec"]["minReplicas"]),
+          "k8s PodDisruptionBudget: one pod at a time")
 
 # --- the environment is understood by the real server
 if len(sys.argv) >= 4 and dep:
