@@ -1,5 +1,5 @@
 // The .png writer: an orthographic three-quarter view of the voxels, z-buffered and flat-shaded
-// (in the voxels' own colours when the set carries them), written with OpenImageIO.
+// (in the voxels' own colours when the set carries them), encoded with zlib (export_png_encode.h).
 //
 // Camera: looks along (-1,-1,-1) from the +x+y+z side with z up, so only the +x, +y and +z faces
 // of a voxel can face it. A face is drawn only where the neighbouring voxel in its direction is
@@ -17,7 +17,7 @@
 #include <tbb/task_arena.h>
 
 #include "export_formats.h"
-#include "oiio_sink.h"
+#include "export_png_encode.h"
 
 namespace topovox::io::detail {
 
@@ -25,9 +25,12 @@ namespace {
 
 constexpr int kMaxImageSide = 16384;
 constexpr double kMarginFraction = 0.04;  // of the image size, on every side
-constexpr int kPngCompressionLevel = 2;   // zlib level, 0..9
-constexpr double kJitterBelow = 2.0;      // pixels per voxel edge below which samples jitter
-constexpr double kJitter = 0.5;           // by up to this many pixels: anywhere in the pixel
+// zlib level 0..9. Flat-shaded pictures compress well at a low level: at 800^2 (bunny00 at 1024)
+// level 2 takes 12 ms for 200 KB, level 6 45 ms for 147 KB; the Sub and Up filters compress these
+// pictures worse than none at every level (bench/results/issue14-preview.md).
+constexpr int kPngCompressionLevel = 2;
+constexpr double kJitterBelow = 2.0;  // pixels per voxel edge below which samples jitter
+constexpr double kJitter = 0.5;       // by up to this many pixels: anywhere in the pixel
 
 enum FaceKind : uint8_t { kNoFace = 0, kFacePlusX = 1, kFacePlusY = 2, kFacePlusZ = 3 };
 
@@ -392,9 +395,7 @@ void write_slice_png(FileSink& out, const VoxelSet& voxels, const PngOptions& op
       const uint32_t c = colour_of(*it->second, lx, ly, lz);
       for (int ch = 0; ch < 3; ++ch) px[ch] = uint8_t(c >> (8 * ch));
     }
-  OIIO::ImageSpec spec(options.width, options.height, 3, OIIO::TypeDesc::UINT8);
-  spec.attribute("png:compressionLevel", kPngCompressionLevel);
-  write_oiio_image(out, spec, OIIO::TypeDesc::UINT8, rgb.data());
+  write_rgb_png(out, options.width, options.height, rgb.data(), kPngCompressionLevel);
 }
 
 }  // namespace
@@ -463,10 +464,7 @@ void write_png(FileSink& out, const VoxelSet& voxels, const PngOptions& options)
   }
   const std::vector<uint8_t> rgb = renderer.shade();
 
-  OIIO::ImageSpec spec(options.width, options.height, 3, OIIO::TypeDesc::UINT8);
-  // Flat-shaded pictures compress well at a low level; the default level costs ~100 ms at 800^2.
-  spec.attribute("png:compressionLevel", kPngCompressionLevel);
-  write_oiio_image(out, spec, OIIO::TypeDesc::UINT8, rgb.data());
+  write_rgb_png(out, options.width, options.height, rgb.data(), kPngCompressionLevel);
 }
 
 }  // namespace topovox::io::detail
