@@ -60,7 +60,7 @@ endfunction()
 # The preview encodes its PNG with zlib alone: loading OpenImageIO would cost more than drawing.
 find_package(ZLIB REQUIRED)
 topovox_writer_module(png src/export_png.cpp ZLIB::ZLIB)
-target_sources(topovox_png PRIVATE src/export_png_encode.cpp)
+target_sources(topovox_png PRIVATE src/export_png_encode.cpp src/export_png_render.cpp)
 topovox_writer_module(vdb src/export_vdb.cpp OpenVDB::openvdb)
 if(TOPOVOX_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   # oneTBB's concurrent_hash_map (inside OpenVDB's accessor registry) static_casts its sentinel
