@@ -102,15 +102,16 @@ struct ScreenBounds {
   int64_t min_a = INT64_MAX, max_a = INT64_MIN, min_b = INT64_MAX, max_b = INT64_MIN;
 };
 
-// A brick, its +x, +y and +z neighbours (null when absent), its depth towards the camera, and
-// (once the view is fitted) the pixel centres its cube can cover, so that drawing never has to
-// touch bricks that are out of view.
+// A brick and (once the view is fitted) the pixel centres its cube can cover, so that drawing never
+// has to touch bricks that are out of view. 16 bytes: the list is as long as the set.
 struct BrickRef {
   const Brick* brick;
-  const Brick* next[3];
-  int64_t depth;  // bx + by + bz
-  int x0 = 0, x1 = -1, y0 = 0, y1 = -1;
+  int16_t x0 = 0, x1 = -1, y0 = 0, y1 = -1;  // image sides are at most 16384
 };
+
+int64_t brick_depth(const Brick& b) {  // towards the camera: bx + by + bz
+  return int64_t{b.coord.x} + b.coord.y + b.coord.z;
+}
 
 // Brick-level bounds of a and b: a brick's voxels have a in [a0 - 7, a0 + 7] and b in
 // [b0 - 14, b0 + 14] around these.
@@ -147,65 +148,87 @@ ScreenBounds screen_bounds(const std::vector<BrickRef>& bricks) {
   return s;
 }
 
-// The set's non-empty bricks with their neighbours, front to back (depth descending), ties by
-// coordinate so that the picture does not depend on how the set is split into tiles. The order is
-// a counting sort by depth, then a sort of each depth's few bricks.
-std::vector<BrickRef> bricks_front_to_back(const VoxelSet& voxels) {
-  BrickTable table(voxels.brick_count());
-  int64_t min_depth = INT64_MAX, max_depth = INT64_MIN;
-  size_t count = 0;
-  for_each_brick(voxels, [&](const Brick& b) {
-    if (b.empty()) return;
-    table.insert(b);
-    const int64_t d = int64_t{b.coord.x} + b.coord.y + b.coord.z;
-    min_depth = std::min(min_depth, d);
-    max_depth = std::max(max_depth, d);
-    ++count;
-  });
-  std::vector<BrickRef> bricks(count);
-  if (count == 0) return bricks;
-  // start[d]: the first slot of the bricks of depth max_depth - d.
-  std::vector<uint32_t> start(size_t(max_depth - min_depth) + 2, 0);
-  for_each_brick(voxels, [&](const Brick& b) {
-    if (!b.empty()) ++start[size_t(max_depth - (int64_t{b.coord.x} + b.coord.y + b.coord.z)) + 1];
-  });
-  for (size_t d = 1; d < start.size(); ++d) start[d] += start[d - 1];
-  std::vector<uint32_t> fill(start.begin(), start.end() - 1);
-  for_each_brick(voxels, [&](const Brick& b) {
-    if (b.empty()) return;
-    const int64_t depth = int64_t{b.coord.x} + b.coord.y + b.coord.z;
-    bricks[fill[size_t(max_depth - depth)]++] = {&b, {nullptr, nullptr, nullptr}, depth};
-  });
-  tbb::parallel_for(size_t(0), start.size() - 1, [&](size_t d) {
-    std::sort(bricks.begin() + start[d], bricks.begin() + start[d + 1],
-              [](const BrickRef& a, const BrickRef& b) { return a.brick->coord < b.brick->coord; });
-  });
-  tbb::parallel_for(size_t(0), bricks.size(), [&](size_t n) {
-    BrickRef& r = bricks[n];
-    const BrickCoord c = r.brick->coord;
-    r.next[0] = table.find(int64_t{c.x} + 1, c.y, c.z);
-    r.next[1] = table.find(c.x, int64_t{c.y} + 1, c.z);
-    r.next[2] = table.find(c.x, c.y, int64_t{c.z} + 1);
-  });
-  return bricks;
-}
+// The set's non-empty bricks front to back (depth descending), ties by coordinate so that the
+// picture does not depend on how the set is split into tiles: a counting sort by depth, then a
+// sort of each depth's few bricks. A brick's +x, +y and +z neighbours are one depth nearer, found
+// by binary search among those: no table beside the list.
+class FrontToBack {
+ public:
+  explicit FrontToBack(const VoxelSet& voxels) {
+    size_t count = 0;
+    for_each_brick(voxels, [&](const Brick& b) {
+      if (b.empty()) return;
+      min_depth_ = std::min(min_depth_, brick_depth(b));
+      max_depth_ = std::max(max_depth_, brick_depth(b));
+      ++count;
+    });
+    if (count == 0) return;
+    // start_[n]: the first brick of depth max_depth_ - n.
+    start_.assign(size_t(max_depth_ - min_depth_) + 2, 0);
+    for_each_brick(voxels, [&](const Brick& b) {
+      if (!b.empty()) ++start_[size_t(max_depth_ - brick_depth(b)) + 1];
+    });
+    for (size_t n = 1; n < start_.size(); ++n) start_[n] += start_[n - 1];
+    std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
+    bricks_.resize(count);
+    for_each_brick(voxels, [&](const Brick& b) {
+      if (!b.empty()) bricks_[fill[size_t(max_depth_ - brick_depth(b))]++].brick = &b;
+    });
+    tbb::parallel_for(size_t(0), start_.size() - 1, [&](size_t n) {
+      std::sort(
+          bricks_.begin() + start_[n], bricks_.begin() + start_[n + 1],
+          [](const BrickRef& a, const BrickRef& b) { return a.brick->coord < b.brick->coord; });
+    });
+  }
+
+  std::vector<BrickRef>& bricks() { return bricks_; }
+  const std::vector<BrickRef>& bricks() const { return bricks_; }
+
+  // The brick at brick coordinate c, null when the set has none there.
+  const Brick* find(const BrickCoord& c) const {
+    const int64_t n = max_depth_ - (int64_t{c.x} + c.y + c.z);
+    if (n < 0 || n >= int64_t(start_.size()) - 1) return nullptr;
+    const auto first = bricks_.begin() + start_[size_t(n)],
+               last = bricks_.begin() + start_[size_t(n) + 1];
+    const auto it = std::lower_bound(first, last, c, [](const BrickRef& r, const BrickCoord& key) {
+      return r.brick->coord < key;
+    });
+    return it != last && it->brick->coord == c ? it->brick : nullptr;
+  }
+
+  // The +x, +y and +z neighbours of `b` (null where absent).
+  std::array<const Brick*, 3> neighbours(const Brick& b) const {
+    const BrickCoord c = b.coord;
+    return {find({c.x + 1, c.y, c.z}), find({c.x, c.y + 1, c.z}), find({c.x, c.y, c.z + 1})};
+  }
+
+ private:
+  std::vector<BrickRef> bricks_;
+  std::vector<uint32_t> start_;
+  int64_t min_depth_ = INT64_MAX, max_depth_ = INT64_MIN;
+};
 
 // The faces of a brick that the camera can see: bit set where the voxel is occupied and its
 // neighbour in +x (index 1), +y (2) or +z (3) is empty. Index 0 is unused.
-void exposed_faces(const BrickRef& r, std::array<uint64_t, 8> (&exposed)[4]) {
+void exposed_faces(const Brick& b, const std::array<const Brick*, 3>& next,
+                   std::array<uint64_t, 8> (&exposed)[4]) {
   constexpr uint64_t kColumn0 = 0x0101010101010101ull;  // local x == 0
   constexpr uint64_t kColumn7 = kColumn0 << 7;          // local x == 7
   constexpr uint64_t kRow0 = 0xFFull;                   // local y == 0
-  const Brick& b = *r.brick;
+  constexpr uint64_t kRow7 = kRow0 << 56;               // local y == 7
   for (size_t lz = 0; lz < 8; ++lz) {
     const uint64_t m = b.mask[lz];
     const uint64_t next_x =
-        ((m >> 1) & ~kColumn7) | (r.next[0] ? (r.next[0]->mask[lz] & kColumn0) << 7 : 0);
-    const uint64_t next_y = (m >> 8) | (r.next[1] ? (r.next[1]->mask[lz] & kRow0) << 56 : 0);
-    const uint64_t next_z = lz < 7 ? b.mask[lz + 1] : (r.next[2] ? r.next[2]->mask[0] : 0);
-    exposed[kFacePlusX][lz] = m & ~next_x;
-    exposed[kFacePlusY][lz] = m & ~next_y;
-    exposed[kFacePlusZ][lz] = m & ~next_z;
+        ((m >> 1) & ~kColumn7) | (next[0] ? (next[0]->mask[lz] & kColumn0) << 7 : 0);
+    const uint64_t next_y = (m >> 8) | (next[1] ? (next[1]->mask[lz] & kRow0) << 56 : 0);
+    const uint64_t next_z = lz < 7 ? b.mask[lz + 1] : (next[2] ? next[2]->mask[0] : 0);
+    // A voxel whose diagonal neighbour (+1,+1,+1) is set shows nothing: that neighbour's cube
+    // projects onto the same hexagon, 3 nearer everywhere, and its surface or a nearer one is
+    // drawn all over it. Checked within the brick only (and the brick above for lz == 7).
+    const uint64_t diagonal = ((next_z >> 9) & ~kColumn7) & ~kRow7;
+    exposed[kFacePlusX][lz] = m & ~next_x & ~diagonal;
+    exposed[kFacePlusY][lz] = m & ~next_y & ~diagonal;
+    exposed[kFacePlusZ][lz] = m & ~next_z & ~diagonal;
   }
 }
 
@@ -261,25 +284,26 @@ class Renderer {
       const double top = c.origin_y - s6 * (b0 + 16);
       const double bottom = c.origin_y - s6 * (b0 - 16);
       // The fit keeps every voxel inside the image; the clamps only guard the conversions.
-      r.x0 = std::max(0, int(std::max(std::ceil(left - 0.5 - jitter), -1.0)));
-      r.x1 = std::min(width - 1, int(std::min(std::floor(right - 0.5 + jitter), double(width))));
-      r.y0 = std::max(0, int(std::max(std::ceil(top - 0.5 - jitter), -1.0)));
-      r.y1 = std::min(height - 1, int(std::min(std::floor(bottom - 0.5 + jitter), double(height))));
+      r.x0 = int16_t(std::max(0, int(std::max(std::ceil(left - 0.5 - jitter), -1.0))));
+      r.x1 = int16_t(
+          std::min(width - 1, int(std::min(std::floor(right - 0.5 + jitter), double(width)))));
+      r.y0 = int16_t(std::max(0, int(std::max(std::ceil(top - 0.5 - jitter), -1.0))));
+      r.y1 = int16_t(
+          std::min(height - 1, int(std::min(std::floor(bottom - 0.5 + jitter), double(height)))));
     });
   }
 
-  // Draws `order` (indices into the placed `bricks`, front to back) into image columns
+  // Draws `strip` (indices into the placed bricks of `order`, front to back) into image columns
   // [x_begin, x_end). Different column ranges touch disjoint pixels, so they may be drawn
   // concurrently.
-  void draw(const std::vector<BrickRef>& bricks, const std::vector<uint32_t>& order, int x_begin,
-            int x_end) {
-    for (uint32_t index : order) {
-      const BrickRef& r = bricks[index];
-      const int x0 = std::max(x_begin, r.x0), x1 = std::min(x_end - 1, r.x1);
+  void draw(const FrontToBack& order, const std::vector<uint32_t>& strip, int x_begin, int x_end) {
+    for (uint32_t index : strip) {
+      const BrickRef& r = order.bricks()[index];
+      const int x0 = std::max(x_begin, int{r.x0}), x1 = std::min(x_end - 1, int{r.x1});
       if (x0 > x1 || r.y0 > r.y1) continue;
-      if (hidden(x0, x1, r.y0, r.y1, double(8 * r.depth + 24))) continue;
+      if (hidden(x0, x1, r.y0, r.y1, double(8 * brick_depth(*r.brick) + 24))) continue;
       std::array<uint64_t, 8> exposed[4];
-      exposed_faces(r, exposed);
+      exposed_faces(*r.brick, order.neighbours(*r.brick), exposed);
       draw_faces(*r.brick, exposed, x0, x1);
     }
   }
@@ -391,7 +415,8 @@ PreviewPixels render_preview(const VoxelSet& voxels, int width, int height) {
   std::optional<AttributeLocator> colors;
   if (carried_attributes(voxels).color) colors.emplace(voxels);
   clear_pixels(out, colors.has_value());
-  std::vector<BrickRef> bricks = bricks_front_to_back(voxels);
+  FrontToBack order(voxels);
+  std::vector<BrickRef>& bricks = order.bricks();
   if (bricks.empty()) return out;
   out.camera = fit_camera(screen_bounds(bricks), width, height);
   Renderer renderer(out, colors ? &*colors : nullptr);
@@ -400,15 +425,15 @@ PreviewPixels render_preview(const VoxelSet& voxels, int width, int height) {
   const int strips =
       std::clamp(4 * tbb::this_task_arena::max_concurrency(), 1, std::max(1, width / 32));
   const auto strip_begin = [&](int s) { return int(int64_t{width} * s / strips); };
-  std::vector<std::vector<uint32_t>> order(static_cast<size_t>(strips));
+  std::vector<std::vector<uint32_t>> in_strip(static_cast<size_t>(strips));
   for (uint32_t i = 0; i < bricks.size(); ++i) {
     if (bricks[i].x0 > bricks[i].x1 || bricks[i].y0 > bricks[i].y1) continue;
     for (int s = 0; s < strips; ++s)
       if (bricks[i].x0 < strip_begin(s + 1) && bricks[i].x1 >= strip_begin(s))
-        order[size_t(s)].push_back(i);
+        in_strip[size_t(s)].push_back(i);
   }
   tbb::parallel_for(0, strips, [&](int s) {
-    renderer.draw(bricks, order[size_t(s)], strip_begin(s), strip_begin(s + 1));
+    renderer.draw(order, in_strip[size_t(s)], strip_begin(s), strip_begin(s + 1));
   });
   return out;
 }
