@@ -55,11 +55,14 @@ topovox_find_openvdb()  # sets BUILD_SHARED_LIBS=ON here: libraries above say ST
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOPOVOX_TEST_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 target_link_libraries(io_tests PRIVATE OpenVDB::openvdb PkgConfig::TOPOVOX_TEST_OIIO)
-# The .png preview's renderer, compiled in to be checked pixel by pixel (png_preview_test.cpp):
-# the module that ships it is loaded at run time and exports only its writer.
-target_sources(io_tests PRIVATE ${CMAKE_SOURCE_DIR}/core/io/src/export_png_render.cpp)
+# The .png preview's renderer and encoder, compiled in to be checked pixel by pixel and byte by
+# byte (png_preview_test.cpp, png_encode_test.cpp): the module that ships them is loaded at run
+# time and exports only its writer.
+target_sources(io_tests PRIVATE ${CMAKE_SOURCE_DIR}/core/io/src/export_png_render.cpp
+  ${CMAKE_SOURCE_DIR}/core/io/src/export_png_encode.cpp)
 target_include_directories(io_tests PRIVATE ${CMAKE_SOURCE_DIR}/core/io/src)
-target_link_libraries(io_tests PRIVATE TBB::tbb)
+find_package(ZLIB REQUIRED)
+target_link_libraries(io_tests PRIVATE TBB::tbb ZLIB::ZLIB)
 
 # The fuzz targets and the replay of their corpus and regression inputs (fuzz.<target>).
 add_subdirectory(fuzz)

@@ -83,51 +83,63 @@ struct Expected {
   Voxel voxel{};
 };
 
-Expected brute_force(const std::set<Voxel>& voxels, const PreviewCamera& c, double sx, double sy) {
+struct Face {
+  Voxel voxel;
+  uint8_t kind;  // 1 +x, 2 +y, 3 +z
+};
+
+// The faces the camera can see: +x, +y, +z faces whose neighbour in that direction is empty.
+std::vector<Face> exposed_faces(const std::set<Voxel>& voxels) {
+  std::vector<Face> out;
+  for (const Voxel& v : voxels)
+    for (uint8_t kind = 1; kind <= 3; ++kind) {
+      Voxel next = v;
+      ++next[size_t(kind - 1)];
+      if (!voxels.count(next)) out.push_back({v, kind});
+    }
+  return out;
+}
+
+Expected brute_force(const std::vector<Face>& faces, const PreviewCamera& c, double sx, double sy) {
   // The line of sight: a = y - x and b = 2z - x - y are fixed along it, x + y + z is the depth.
   const double a = (sx - c.origin_x) / (c.scale * PreviewCamera::kInvSqrt2);
   const double b = (c.origin_y - sy) / (c.scale * PreviewCamera::kInvSqrt6);
   Expected best;
   double second = -INFINITY;  // depth of the nearest other face the sample is in or near
-  for (const Voxel& v : voxels) {
+  for (const auto& [v, face] : faces) {
     const double i = double(v[0]), j = double(v[1]), k = double(v[2]);
-    for (uint8_t face = 1; face <= 3; ++face) {
-      Voxel next = v;
-      ++next[size_t(face - 1)];
-      if (voxels.count(next)) continue;  // not exposed
-      double x, y, z;
-      if (face == 1) {
-        x = i + 1;
-        y = a + x;
-        z = (b + x + y) / 2;
-      } else if (face == 2) {
-        y = j + 1;
-        x = y - a;
-        z = (b + x + y) / 2;
-      } else {
-        z = k + 1;
-        y = (2 * z - b + a) / 2;
-        x = (2 * z - b - a) / 2;
-      }
-      const double p[3] = {x, y, z}, lo[3] = {i, j, k};
-      double margin = INFINITY;  // how far inside the face's square (negative: outside)
-      for (int axis = 0; axis < 3; ++axis) {
-        if (axis == face - 1) continue;
-        margin = std::min({margin, p[axis] - lo[axis], lo[axis] + 1 - p[axis]});
-      }
-      if (margin < -kUnclear) continue;
-      const double depth = x + y + z;
-      const bool inside = margin > kUnclear;
-      if (!inside || depth <= best.depth) {
-        second = std::max(second, depth);
-        if (!inside && depth > best.depth - kUnclear) best.clear = false;
-        continue;
-      }
-      second = std::max(second, best.depth);
-      best.face = face;
-      best.depth = depth;
-      best.voxel = v;
+    double x, y, z;
+    if (face == 1) {
+      x = i + 1;
+      y = a + x;
+      z = (b + x + y) / 2;
+    } else if (face == 2) {
+      y = j + 1;
+      x = y - a;
+      z = (b + x + y) / 2;
+    } else {
+      z = k + 1;
+      y = (2 * z - b + a) / 2;
+      x = (2 * z - b - a) / 2;
     }
+    const double p[3] = {x, y, z}, lo[3] = {i, j, k};
+    double margin = INFINITY;  // how far inside the face's square (negative: outside)
+    for (int axis = 0; axis < 3; ++axis) {
+      if (axis == face - 1) continue;
+      margin = std::min({margin, p[axis] - lo[axis], lo[axis] + 1 - p[axis]});
+    }
+    if (margin < -kUnclear) continue;
+    const double depth = x + y + z;
+    const bool inside = margin > kUnclear;
+    if (!inside || depth <= best.depth) {
+      second = std::max(second, depth);
+      if (!inside && depth > best.depth - kUnclear) best.clear = false;
+      continue;
+    }
+    second = std::max(second, best.depth);
+    best.face = face;
+    best.depth = depth;
+    best.voxel = v;
   }
   if (best.face && best.depth - second <= kUnclear) best.clear = false;
   return best;
@@ -141,12 +153,13 @@ struct Case {
   std::array<int32_t, 3> shift;
 };
 
-// Renders the case and checks every clear pixel against the brute force; returns the count of
-// unclear ones.
+// Renders the case and checks every clear pixel against the brute force, and that at most 1% of
+// the pixels are unclear.
 void expect_view_matches_brute_force(const Case& c, bool colour) {
   SCOPED_TRACE("seed " + std::to_string(c.seed) + (colour ? " colour" : ""));
   const std::set<Voxel> local = random_voxels(c.seed, 3, 20, c.count, c.dense);
   const std::set<Voxel> voxels = moved_voxels(local, c.shift);
+  const std::vector<Face> faces = exposed_faces(voxels);
   const int width = c.size, height = c.size * 3 / 4;
   const PreviewPixels pixels =
       io::detail::render_preview(make_set(local, 8, colour, c.shift), width, height);
@@ -157,7 +170,7 @@ void expect_view_matches_brute_force(const Case& c, bool colour) {
     for (int x = 0; x < width; ++x) {
       double sx, sy;
       pixels.camera.sample(x, y, sx, sy);
-      const Expected e = brute_force(voxels, pixels.camera, sx, sy);
+      const Expected e = brute_force(faces, pixels.camera, sx, sy);
       const size_t p = size_t(y) * size_t(width) + size_t(x);
       if (!e.clear) {
         ++unclear;

@@ -1,6 +1,7 @@
 // The .png writer (module libtopovox_png.so): an orthographic three-quarter view of the voxels,
 // z-buffered and flat-shaded (in the voxels' own colours when the set carries them), or a slice
 // picture (export_png_render.h), encoded with zlib (export_png_encode.h).
+#include <algorithm>
 #include <string>
 
 #include "export_formats.h"
@@ -26,11 +27,25 @@ void write_png(FileSink& out, const VoxelSet& voxels, const PngOptions& options)
                 out.path() + ": png size " + std::to_string(options.width) + "x" +
                     std::to_string(options.height) + " is outside [1, " +
                     std::to_string(kMaxImageSide) + "] per side");
-  const BufferOf<uint8_t> rgb =
-      options.slice_axis != -1
-          ? render_slice(voxels, options, out.path())
-          : shade_preview(render_preview(voxels, options.width, options.height));
-  write_rgb_png(out, options.width, options.height, rgb.data(), kPngCompressionLevel);
+  const size_t row_bytes = size_t(options.width) * 3;
+  if (options.slice_axis != -1) {
+    const BufferOf<uint8_t> rgb = render_slice(voxels, options, out.path());
+    write_rgb_png(
+        out, options.width, options.height,
+        [&](int y_begin, int y_end, uint8_t* rows) {
+          std::copy(rgb.begin() + ptrdiff_t(size_t(y_begin) * row_bytes),
+                    rgb.begin() + ptrdiff_t(size_t(y_end) * row_bytes), rows);
+        },
+        kPngCompressionLevel);
+    return;
+  }
+  // Shaded band by band as the encoder compresses them: no whole RGB picture in memory.
+  const PreviewPixels pixels = render_preview(voxels, options.width, options.height);
+  const PreviewShading shading(pixels);
+  write_rgb_png(
+      out, options.width, options.height,
+      [&](int y_begin, int y_end, uint8_t* rows) { shading.rows(y_begin, y_end, rows); },
+      kPngCompressionLevel);
 }
 
 }  // namespace topovox::io::detail

@@ -438,11 +438,10 @@ PreviewPixels render_preview(const VoxelSet& voxels, int width, int height) {
   return out;
 }
 
-BufferOf<uint8_t> shade_preview(const PreviewPixels& pixels) {
-  using Range = std::pair<double, double>;  // nearest... farthest depth drawn
-  const size_t n = pixels.face.size();
+PreviewShading::PreviewShading(const PreviewPixels& pixels) : pixels_(pixels) {
+  using Range = std::pair<double, double>;  // nearest and farthest depth drawn
   const Range range = tbb::parallel_reduce(
-      tbb::blocked_range<size_t>(0, n),
+      tbb::blocked_range<size_t>(0, pixels.face.size()),
       Range{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()},
       [&](const tbb::blocked_range<size_t>& r, Range acc) {
         for (size_t p = r.begin(); p < r.end(); ++p) {
@@ -455,31 +454,40 @@ BufferOf<uint8_t> shade_preview(const PreviewPixels& pixels) {
       [](Range a, Range b) {
         return Range{std::min(a.first, b.first), std::max(a.second, b.second)};
       });
-  const double d_min = range.first, d_max = range.second;
-  const double d_range = d_max > d_min ? d_max - d_min : 1.0;
+  d_min_ = range.first;
+  d_range_ = range.second > range.first ? range.second - range.first : 1.0;
+}
+
+void PreviewShading::rows(int y_begin, int y_end, uint8_t* rgb) const {
   static constexpr double kFaceLight[4] = {0, 0.72, 0.52, 1.0};  // +x, +y, +z (top)
-  const bool with_color = !pixels.color.empty();
-  BufferOf<uint8_t> rgb(n * 3);
+  const bool with_color = !pixels_.color.empty();
+  const size_t first = size_t(y_begin) * size_t(pixels_.width);
+  const size_t last = size_t(y_end) * size_t(pixels_.width);
+  for (size_t p = first; p < last; ++p) {
+    uint8_t* px = rgb + 3 * (p - first);
+    if (pixels_.face[p] == kNoFace) {
+      std::copy(kBackground, kBackground + 3, px);
+      continue;
+    }
+    const double light =
+        kFaceLight[pixels_.face[p]] * (0.7 + 0.3 * (pixels_.depth[p] - d_min_) / d_range_);
+    if (with_color) {
+      // The voxel's colour lit in linear light, encoded back to sRGB.
+      const std::array<float, 4> linear = unpack_rgba8(pixels_.color[p]);
+      for (int c = 0; c < 3; ++c)
+        px[c] = uint8_t(std::lround(255.0 * linear_to_srgb(float(linear[size_t(c)] * light))));
+      continue;
+    }
+    for (int c = 0; c < 3; ++c) px[c] = uint8_t(std::lround(255.0 * kBase[c] * light));
+  }
+}
+
+BufferOf<uint8_t> shade_preview(const PreviewPixels& pixels) {
+  const PreviewShading shading(pixels);
+  BufferOf<uint8_t> rgb(pixels.face.size() * 3);
   tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t p = r.begin(); p < r.end(); ++p) {
-          uint8_t* px = &rgb[3 * p];
-          if (pixels.face[p] == kNoFace) {
-            std::copy(kBackground, kBackground + 3, px);
-            continue;
-          }
-          const double light =
-              kFaceLight[pixels.face[p]] * (0.7 + 0.3 * (pixels.depth[p] - d_min) / d_range);
-          if (with_color) {
-            // The voxel's colour lit in linear light, encoded back to sRGB.
-            const std::array<float, 4> linear = unpack_rgba8(pixels.color[p]);
-            for (int c = 0; c < 3; ++c)
-              px[c] =
-                  uint8_t(std::lround(255.0 * linear_to_srgb(float(linear[size_t(c)] * light))));
-            continue;
-          }
-          for (int c = 0; c < 3; ++c) px[c] = uint8_t(std::lround(255.0 * kBase[c] * light));
-        }
+      tbb::blocked_range<int>(0, pixels.height, 16), [&](const tbb::blocked_range<int>& r) {
+        shading.rows(r.begin(), r.end(), rgb.data() + size_t(r.begin()) * size_t(pixels.width) * 3);
       });
   return rgb;
 }

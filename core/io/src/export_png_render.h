@@ -92,8 +92,20 @@ struct PreviewPixels {
 // Memory: 9 bytes per pixel (13 with colour), plus about 100 bytes per brick.
 PreviewPixels render_preview(const VoxelSet& voxels, int width, int height);
 
-// RGB8, rows top to bottom: each face kind its own brightness, darker with distance from the
-// camera, in the voxel's colour when there is one; the background elsewhere.
+// The view's shading: each face kind its own brightness, darker with distance from the camera
+// (over the depth range drawn), in the voxel's colour when there is one; the background elsewhere.
+class PreviewShading {
+ public:
+  explicit PreviewShading(const PreviewPixels& pixels);  // finds the depth range, in parallel
+  // Rows [y_begin, y_end) as RGB8 into `rgb` (3 * width bytes per row). Thread-safe.
+  void rows(int y_begin, int y_end, uint8_t* rgb) const;
+
+ private:
+  const PreviewPixels& pixels_;
+  double d_min_ = 0, d_range_ = 1;
+};
+
+// The whole shaded picture: RGB8, rows top to bottom.
 BufferOf<uint8_t> shade_preview(const PreviewPixels& pixels);
 
 // The slice picture of PngOptions (options.slice_axis >= 0) as RGB8. Throws kInvalidArgument
