@@ -11,7 +11,7 @@ RESOLUTIONS=("$@")
 
 # run RES OUTPUT: prints "wall engine write rss_mib" of the run with the fastest wall time.
 run() {
-  local best= line
+  local best="" line
   for _ in $(seq "$REPS"); do
     /usr/bin/time -f '%e %M' -o "$WORK/preview.time" "$TOPOVOX" voxelize "$WORK/bunny00.off" \
       -r "$1" -t crosshair --threads "$THREADS" --quiet -o "$WORK/preview.$2" \

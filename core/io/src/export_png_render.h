@@ -89,7 +89,7 @@ struct PreviewPixels {
 // Renders the view of `voxels` (any brick coordinates, negative ones included) into width x
 // height pixels (each in [1, 16384], checked by the caller), fitted with a margin. Parallel over
 // image columns (oneTBB); the result does not depend on the thread count or the tiling of the set.
-// Memory: 9 bytes per pixel (13 with colour), plus about 100 bytes per brick.
+// Memory: 9 bytes per pixel (13 with colour), plus 16 bytes per brick.
 PreviewPixels render_preview(const VoxelSet& voxels, int width, int height);
 
 // The view's shading: each face kind its own brightness, darker with distance from the camera
