@@ -427,10 +427,12 @@ PreviewPixels render_preview(const VoxelSet& voxels, int width, int height) {
   const auto strip_begin = [&](int s) { return int(int64_t{width} * s / strips); };
   std::vector<std::vector<uint32_t>> in_strip(static_cast<size_t>(strips));
   for (uint32_t i = 0; i < bricks.size(); ++i) {
-    if (bricks[i].x0 > bricks[i].x1 || bricks[i].y0 > bricks[i].y1) continue;
-    for (int s = 0; s < strips; ++s)
-      if (bricks[i].x0 < strip_begin(s + 1) && bricks[i].x1 >= strip_begin(s))
-        in_strip[size_t(s)].push_back(i);
+    const int x0 = bricks[i].x0, x1 = bricks[i].x1;
+    if (x0 > x1 || bricks[i].y0 > bricks[i].y1) continue;
+    int s = int(int64_t{x0} * strips / width);  // the strip of x0, up to rounding
+    while (s > 0 && strip_begin(s) > x0) --s;
+    while (strip_begin(s + 1) <= x0) ++s;
+    for (; s < strips && strip_begin(s) <= x1; ++s) in_strip[size_t(s)].push_back(i);
   }
   tbb::parallel_for(0, strips, [&](int s) {
     renderer.draw(order, in_strip[size_t(s)], strip_begin(s), strip_begin(s + 1));
