@@ -5,6 +5,8 @@
 // starts with an empty window, which costs a little compression at band starts.
 #include "export_png_encode.h"
 
+#include "export_png_buffer.h"
+
 #include <tbb/parallel_for.h>
 #include <zlib.h>
 
@@ -68,7 +70,7 @@ class Deflater {
 
   // Compresses `size` bytes onto out[0, used), growing `out`, ending the stream (Z_FINISH), on a
   // byte boundary (Z_SYNC_FLUSH) or not at all (Z_NO_FLUSH).
-  void feed(const uint8_t* data, size_t size, int flush, std::vector<uint8_t>& out, size_t& used,
+  void feed(const uint8_t* data, size_t size, int flush, BufferOf<uint8_t>& out, size_t& used,
             const std::string& path) {
     z_.next_in = const_cast<Bytef*>(data);
     z_.avail_in = uInt(size);
@@ -92,7 +94,7 @@ class Deflater {
 
 struct Band {
   int y_begin = 0, y_end = 0;
-  std::vector<uint8_t> deflated;  // the first deflated_size bytes
+  BufferOf<uint8_t> deflated;  // the first deflated_size bytes
   size_t deflated_size = 0;
   uLong adler = 1;  // of the band's filtered rows
 };
@@ -108,7 +110,7 @@ void write_rgb_png(FileSink& out, int width, int height, const RgbRows& rows,
     Band& band = bands[n];
     band.y_begin = int(n) * band_rows;
     band.y_end = std::min(height, band.y_begin + band_rows);
-    std::vector<uint8_t> rgb(row_bytes * size_t(band.y_end - band.y_begin));
+    BufferOf<uint8_t> rgb(row_bytes * size_t(band.y_end - band.y_begin));
     rows(band.y_begin, band.y_end, rgb.data());
     Deflater deflater(out.path(), compression_level);
     band.deflated.resize(rgb.size() / 4 + 1024);

@@ -4,37 +4,14 @@
 #pragma once
 
 #include <cstdint>
-#include <memory>
-#include <new>
 #include <string>
-#include <utility>
 #include <vector>
 
+#include "export_png_buffer.h"
 #include "topovox/io/voxel_io.h"
 #include "topovox/voxel_set.h"
 
 namespace topovox::io::detail {
-
-// A vector whose elements start uninitialized, so that large buffers are first touched (and
-// their pages faulted in) by the parallel loops that fill them rather than by one thread.
-template <class T>
-struct DefaultInitAllocator : std::allocator<T> {
-  template <class U>
-  struct rebind {
-    using other = DefaultInitAllocator<U>;
-  };
-  using std::allocator<T>::allocator;
-  template <class U>
-  void construct(U* p) noexcept {
-    ::new (static_cast<void*>(p)) U;
-  }
-  template <class U, class... Args>
-  void construct(U* p, Args&&... args) {
-    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
-  }
-};
-template <class T>
-using BufferOf = std::vector<T, DefaultInitAllocator<T>>;
 
 // Which face of its voxel a pixel shows: the camera sees only the +x, +y and +z faces.
 enum PreviewFace : uint8_t { kNoFace = 0, kFacePlusX = 1, kFacePlusY = 2, kFacePlusZ = 3 };
