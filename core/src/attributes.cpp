@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
 
 #include "topovox/scene.h"
 
@@ -60,11 +62,77 @@ uint32_t to_byte(float c) {
   if (!(c > 0)) return 0;  // also NaN
   return uint32_t(std::lround(std::min(c, 1.0f) * 255.0f));
 }
+
+// to_byte(linear_to_srgb(c)) without the pow, the same for every input. The function is
+// non-decreasing in c (checked for every float in [0, 1]), and over a bucket of floats that share
+// their exponent and top 7 mantissa bits (1/128 relative width; a byte step is at least 1/112
+// relative) it rises by at most one: per bucket its byte at the start and the first float of the
+// next byte, found once by bisection on the float's bits (the bits of non-negative floats order
+// like their values) with linear_to_srgb itself. A bucket with a larger rise (none in practice)
+// is computed directly.
+class SrgbBytes {
+ public:
+  SrgbBytes() {
+    for (uint32_t i = 0; i < kBuckets; ++i) {
+      const uint32_t first = i << kShift, last = first + (1u << kShift) - 1;
+      const uint32_t at_first = byte(value(first)), at_last = byte(value(last));
+      Bucket& b = buckets_[i];
+      b.base = at_first;
+      b.next = std::numeric_limits<float>::infinity();
+      if (at_last == at_first) continue;
+      if (at_last != at_first + 1) {
+        b.base = kDirect;
+        continue;
+      }
+      uint32_t lo = first, hi = last;  // byte(lo) == base < byte(hi)
+      while (hi - lo > 1) {
+        const uint32_t mid = lo + (hi - lo) / 2;
+        (byte(value(mid)) > at_first ? hi : lo) = mid;
+      }
+      b.next = value(hi);
+    }
+  }
+  uint32_t operator()(float c) const {
+    if (!(c > 0)) return 0;  // also NaN
+    if (c >= 1) return 255;
+    const Bucket& b = buckets_[bits(c) >> kShift];
+    if (b.base == kDirect) [[unlikely]]
+      return byte(c);
+    return b.base + uint32_t(c >= b.next);
+  }
+  static uint32_t byte(float c) { return to_byte(linear_to_srgb(c)); }
+
+ private:
+  static constexpr uint32_t kShift = 16;                   // 1 sign, 8 exponent, 7 mantissa bits
+  static constexpr uint32_t kBuckets = 0x3F800000u >> 16;  // the floats in [0, 1)
+  static constexpr uint32_t kDirect = 0xFFFFFFFFu;
+  struct Bucket {
+    float next;
+    uint32_t base;
+  };
+  static uint32_t bits(float f) {
+    uint32_t b;
+    std::memcpy(&b, &f, sizeof b);
+    return b;
+  }
+  static float value(uint32_t b) {
+    float f;
+    std::memcpy(&f, &b, sizeof f);
+    return f;
+  }
+  std::vector<Bucket> buckets_ = std::vector<Bucket>(kBuckets);
+};
+
+const SrgbBytes& srgb_bytes() {
+  static const SrgbBytes table;
+  return table;
+}
+
 }  // namespace
 
 uint32_t pack_rgba8(const std::array<float, 4>& rgba) {
-  return to_byte(linear_to_srgb(rgba[0])) | to_byte(linear_to_srgb(rgba[1])) << 8 |
-         to_byte(linear_to_srgb(rgba[2])) << 16 | to_byte(rgba[3]) << 24;
+  const SrgbBytes& srgb = srgb_bytes();
+  return srgb(rgba[0]) | srgb(rgba[1]) << 8 | srgb(rgba[2]) << 16 | to_byte(rgba[3]) << 24;
 }
 
 std::array<float, 4> unpack_rgba8(uint32_t v) {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <string>
@@ -154,6 +155,42 @@ bool close_rgba8(uint32_t a, uint32_t b) {
   for (int k = 0; k < 4; ++k)
     if (std::abs(int(a >> (8 * k) & 0xFF) - int(b >> (8 * k) & 0xFF)) > 1) return false;
   return true;
+}
+
+// pack_rgba8 rounds through a table; it must give the IEC 61966-2-1 curve's byte computed
+// directly for every input: here every 251st float of [0, 1], the floats around each byte's
+// threshold, and the specials.
+uint32_t direct_srgb_byte(float linear) {
+  const float c = std::clamp(linear, 0.0f, 1.0f);
+  const float s = c <= 0.0031308f ? c * 12.92f : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+  if (!(s > 0)) return 0;
+  return uint32_t(std::lround(std::min(s, 1.0f) * 255.0f));
+}
+
+TEST(Attributes, PackRgba8GivesTheDirectSrgbFormulasBytes) {
+  auto check = [](float c) {
+    const uint32_t packed = pack_rgba8({c, c, c, 0.5f});
+    ASSERT_EQ(packed & 0xFF, direct_srgb_byte(c)) << std::hexfloat << c;
+    ASSERT_EQ(packed >> 8 & 0xFF, direct_srgb_byte(c));
+    ASSERT_EQ(packed >> 16 & 0xFF, direct_srgb_byte(c));
+  };
+  const float one = 1.0f;
+  uint32_t last;
+  std::memcpy(&last, &one, sizeof last);
+  for (uint32_t bits = 0; bits <= last + 64; bits += 251) {
+    float c;
+    std::memcpy(&c, &bits, sizeof c);
+    check(c);
+  }
+  for (int k = 0; k < 256; ++k) {
+    // The linear value where byte k + 1/2 lies, and its float neighbours.
+    float c = srgb_to_linear((float(k) + 0.5f) / 255.0f);
+    for (int i = 0; i < 8; ++i) c = std::nextafter(c, 0.0f);
+    for (int i = 0; i < 16; ++i, c = std::nextafter(c, 2.0f)) check(c);
+  }
+  for (float c : {-0.0f, -1e-30f, -1.0f, std::nanf(""), -std::nanf(""), INFINITY, -INFINITY, 1.5f,
+                  1e30f, 1e-45f})
+    check(c);
 }
 
 TEST(Attributes, ColourIsTheTextureAtTheBruteForceNearestPoint) {

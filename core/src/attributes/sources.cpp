@@ -165,14 +165,44 @@ VoxelAttributes PassSources::with_material(uint32_t geometry, uint32_t primitive
   return out;
 }
 
+uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
+  std::array<float, 4> tint{1, 1, 1, 1};
+  if (texture) {
+    double uv[2] = {0, 0};
+    for (size_t k = 0; k < 3; ++k)
+      for (size_t c = 0; c < 2; ++c) uv[c] += w[k] * uvs[k][c];
+    const auto& M = uv_transform;
+    const double u = M[0] * uv[0] + M[1] * uv[1] + M[2], v = M[3] * uv[0] + M[4] * uv[1] + M[5];
+    const std::array<float, 4> texel = texture->sample(float(u), float(v), du, dv);
+    for (size_t c = 0; c < 4; ++c) tint[c] *= texel[c];
+  }
+  if (vertex_colours) {
+    std::array<double, 4> vc{0, 0, 0, 0};
+    for (size_t k = 0; k < 3; ++k)
+      for (size_t c = 0; c < 4; ++c) vc[c] += w[k] * colours[k][c];
+    for (size_t c = 0; c < 4; ++c) tint[c] *= float(vc[c]);
+  }
+  std::array<float, 4> out;
+  for (size_t k = 0; k < 4; ++k) out[k] = base_color[k] * tint[k];
+  return pack_rgba8(out);
+}
+
 VoxelAttributes PassSources::at_mesh_point(const MeshPoint& m) const {
+  TriangleColour colour;
+  VoxelAttributes out = at_mesh_triangle(m.p, m.triangle, set_.color ? &colour : nullptr);
+  if (set_.color) out.color = colour.at(m.weights);
+  return out;
+}
+
+VoxelAttributes PassSources::at_mesh_triangle(uint32_t p, int triangle,
+                                              TriangleColour* colour) const {
   size_t pl;
-  const uint32_t local = mesh_primitive(m.p, pl);
+  const uint32_t local = mesh_primitive(p, pl);
   const Placement& place = placements_[pl];
   const Mesh& mesh = *place.mesh;
   uint32_t tri[2][3];
-  primitive_triangles(g_, m.p, tri);
-  const uint32_t* t = tri[m.triangle];
+  primitive_triangles(g_, p, tri);
+  const uint32_t* t = tri[triangle];
   const V3 A = g_.vertex(t[0]), B = g_.vertex(t[1]), C = g_.vertex(t[2]);
   const V3 e1 = sub(B, A), e2 = sub(C, A);
   const uint32_t base = vertex_first_[pl];
@@ -181,35 +211,36 @@ VoxelAttributes PassSources::at_mesh_point(const MeshPoint& m) const {
   const uint32_t material_index = place.material                ? *place.material
                                   : mesh.face_materials.empty() ? mesh.material
                                                                 : mesh.face_materials[local];
-  const Material& mat = material(material_index);
-  std::array<float, 4> tint{1, 1, 1, 1};
-  if (set_.color && mat.base_color_texture && !mesh.uvs.empty()) {
-    double uv[2] = {0, 0};
-    for (int k = 0; k < 3; ++k)
-      for (int c = 0; c < 2; ++c) uv[c] += m.weights[size_t(k)] * mesh.uvs[2 * size_t(mv[k]) + c];
-    const auto& M = mat.uv_transform;
-    const double u = M[0] * uv[0] + M[1] * uv[1] + M[2], v = M[3] * uv[0] + M[4] * uv[1] + M[5];
-    // The voxel's footprint: one lattice unit through the uv gradient (transformed).
-    auto delta = [&](int c, int k) {
-      return double(mesh.uvs[2 * size_t(mv[k]) + c]) - double(mesh.uvs[2 * size_t(mv[0]) + c]);
-    };
-    const V3 gu = plane_gradient(e1, e2, delta(0, 1), delta(0, 2));
-    const V3 gv = plane_gradient(e1, e2, delta(1, 1), delta(1, 2));
-    V3 gu2, gv2;
-    for (size_t a = 0; a < 3; ++a) gu2[a] = M[0] * gu[a] + M[1] * gv[a];
-    for (size_t a = 0; a < 3; ++a) gv2[a] = M[3] * gu[a] + M[4] * gv[a];
-    const std::array<float, 4> texel = mat.base_color_texture->sample(
-        float(u), float(v), float(std::sqrt(dot(gu2, gu2))), float(std::sqrt(dot(gv2, gv2))));
-    for (size_t c = 0; c < 4; ++c) tint[c] *= texel[c];
+  VoxelAttributes out;
+  out.material = material_index;
+  out.geometry = place.geometry;
+  out.primitive = local;
+  if (colour) {
+    const Material& mat = material(material_index);
+    *colour = TriangleColour{};
+    colour->base_color = mat.base_color;
+    if (mat.base_color_texture && !mesh.uvs.empty()) {
+      colour->texture = mat.base_color_texture.get();
+      const auto& M = colour->uv_transform = mat.uv_transform;
+      for (size_t k = 0; k < 3; ++k)
+        for (size_t c = 0; c < 2; ++c) colour->uvs[k][c] = mesh.uvs[2 * size_t(mv[k]) + c];
+      // The voxel's footprint: one lattice unit through the uv gradient (transformed).
+      auto delta = [&](size_t c, size_t k) { return colour->uvs[k][c] - colour->uvs[0][c]; };
+      const V3 gu = plane_gradient(e1, e2, delta(0, 1), delta(0, 2));
+      const V3 gv = plane_gradient(e1, e2, delta(1, 1), delta(1, 2));
+      V3 gu2, gv2;
+      for (size_t a = 0; a < 3; ++a) gu2[a] = M[0] * gu[a] + M[1] * gv[a];
+      for (size_t a = 0; a < 3; ++a) gv2[a] = M[3] * gu[a] + M[4] * gv[a];
+      colour->du = float(std::sqrt(dot(gu2, gu2)));
+      colour->dv = float(std::sqrt(dot(gv2, gv2)));
+    }
+    if (!mesh.colors.empty()) {
+      colour->vertex_colours = true;
+      for (size_t k = 0; k < 3; ++k)
+        for (size_t c = 0; c < 4; ++c) colour->colours[k][c] = mesh.colors[4 * size_t(mv[k]) + c];
+    }
+    if (colour->uniform()) colour->constant = colour->evaluate({1, 0, 0});
   }
-  if (set_.color && !mesh.colors.empty()) {
-    std::array<double, 4> vc{0, 0, 0, 0};
-    for (int k = 0; k < 3; ++k)
-      for (size_t c = 0; c < 4; ++c)
-        vc[c] += m.weights[size_t(k)] * mesh.colors[4 * size_t(mv[k]) + c];
-    for (size_t c = 0; c < 4; ++c) tint[c] *= float(vc[c]);
-  }
-  VoxelAttributes out = with_material(place.geometry, local, material_index, tint);
   if (set_.normal) {
     const V3 n = cross(e1, e2);
     out.normal = unit(n.data(), place.orientation);

@@ -28,6 +28,25 @@ struct MeshPoint {
   std::array<double, 3> weights{1, 0, 0};
 };
 
+// The colour of one mesh triangle as a function of the barycentric weights, with what is the same
+// at every point of the triangle (material, texture footprint, vertex values) looked up once.
+struct TriangleColour {
+  std::array<float, 4> base_color{1, 1, 1, 1};
+  const Texture* texture = nullptr;  // null: no lookup (no texture or no uvs)
+  std::array<float, 6> uv_transform{};
+  double uvs[3][2] = {};  // the vertices' uvs
+  float du = 0, dv = 0;   // the footprint of one voxel edge in the transformed uv
+  bool vertex_colours = false;
+  float colours[3][4] = {};
+  // The same at every point (no texture lookup and no vertex colours): `constant` is the colour.
+  bool uniform() const { return !texture && !vertex_colours; }
+  uint32_t constant = 0;
+  uint32_t at(const std::array<double, 3>& weights) const {
+    return uniform() ? constant : evaluate(weights);
+  }
+  uint32_t evaluate(const std::array<double, 3>& weights) const;  // uniform or not
+};
+
 // The sources of one pass's lattice geometry: built once per job (only when attributes are
 // asked for), read by every tile. Only the attributes of `set` are computed (the others are 0).
 class PassSources {
@@ -42,6 +61,9 @@ class PassSources {
 
   // Every attribute at a point of a mesh triangle (normal geometric, unit, world space).
   VoxelAttributes at_mesh_point(const MeshPoint& m) const;
+  // The same split in two (colour requested): what is the same over triangle `triangle` of
+  // lattice primitive p (its colour field unset) and its colour as a function of the weights.
+  VoxelAttributes at_mesh_triangle(uint32_t p, int triangle, TriangleColour* colour) const;
   // A shape (analytic or user primitive) or Embree-only geometry: the material's colour and
   // label; the normal as given (world space, any length; 0 for none).
   VoxelAttributes at_shape(uint32_t p, const double normal[3]) const;

@@ -335,9 +335,10 @@ struct Scratch {
   std::vector<std::array<double, 4>> samples;
   VoxelSlots slots;
   std::vector<NearestTriangle> best;
-  // Without colour a triangle gives every voxel the same attributes: computed once per triangle
-  // (when it first wins a voxel).
+  // A triangle gives every voxel the same attributes but the colour: computed once per triangle
+  // (when it first wins a voxel), with what its colour needs.
   std::vector<VoxelAttributes> triangle_values;
+  std::vector<TriangleColour> triangle_colours;
   std::vector<uint8_t> triangle_known;
   std::vector<VoxelAttributes> values;
   std::vector<InteriorVoxel> interior;
@@ -472,12 +473,8 @@ void add_candidates(const AttributePassInput& in, uint16_t pass, const std::vect
   }
 }
 
-// The attributes a voxel's best source gives.
+// The attributes a voxel's best source gives when that is not a triangle.
 VoxelAttributes attributes_of(const Best& best, const std::vector<AttributePassInput>& passes) {
-  if (best.triangle) {
-    const TriangleCandidate& t = *best.triangle;
-    return passes[t.pass].sources->at_mesh_point({t.p, t.sub, best.weights});
-  }
   const OtherCandidate& o = *best.other;
   const PassSources& src = *passes[o.pass].sources;
   if (o.kind == PrimitiveKind::kCurve) return src.at_curve(o.p, best.t);
@@ -535,20 +532,37 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   for (const Brick& b : bricks.bricks) count += size_t(b.count());
   s.best.assign(count, NearestTriangle{});
   sweep_triangles(tile, bricks, s.slots, s.triangles, s.best);
-  const bool per_triangle = !set_.color;
-  if (per_triangle)
-    s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
-  // A triangle's value without colour (the same at every point of it), computed when first used.
+  s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
+  if (set_.color) s.triangle_colours.resize(s.triangles.size());
+  // A triangle's values, the same at every point of it but the colour, computed when first used.
   auto triangle_value = [&](uint32_t ti) -> const VoxelAttributes& {
     if (!s.triangle_known[ti]) {
       const TriangleCandidate& t = s.triangles[ti];
-      s.triangle_values[ti] = passes_[t.pass].sources->at_mesh_point({t.p, t.sub, {1, 0, 0}});
+      s.triangle_values[ti] = passes_[t.pass].sources->at_mesh_triangle(
+          t.p, t.sub, set_.color ? &s.triangle_colours[ti] : nullptr);
       s.triangle_known[ti] = 1;
     }
     return s.triangle_values[ti];
   };
-  // Then with no other kind of candidate, a voxel a triangle is near takes its value directly.
-  const bool triangles_only = per_triangle && s.others.empty();
+  // The values of triangle ti at the closest point to centre c (weights: that point's, if known).
+  auto triangle_at = [&](uint32_t ti, const V3& c, const std::array<double, 3>* weights) {
+    VoxelAttributes value = triangle_value(ti);
+    if (!set_.color) return value;
+    const TriangleColour& colour = s.triangle_colours[ti];
+    if (colour.uniform()) {
+      value.color = colour.constant;
+    } else if (weights) {
+      value.color = colour.at(*weights);
+    } else {
+      const TriangleCandidate& t = s.triangles[ti];
+      std::array<double, 3> w;
+      closest_on_triangle(c, t.a, t.ab, t.ac, w);
+      value.color = colour.at(w);
+    }
+    return value;
+  };
+  // With no other kind of candidate, a voxel a triangle is near takes its values directly.
+  const bool triangles_only = s.others.empty();
   const uint32_t default_color = passes_.front().sources->default_color();
   const LatticeGeometry& g0 = passes_.front().sources->lattice();
   size_t n = 0;
@@ -558,13 +572,13 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
     for (int z = 0; z < kBrickSize; ++z)
       for (uint64_t word = b.mask[size_t(z)]; word; word &= word - 1, ++n) {
         const uint32_t nearest = s.best[n].candidate;
-        if (triangles_only && nearest != kNoIndex) {
-          s.values.push_back(triangle_value(nearest));
-          continue;
-        }
         const int bit = __builtin_ctzll(word);
         const int64_t v[3] = {base[0] + (bit & 7), base[1] + (bit >> 3), base[2] + z};
         const V3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
+        if (triangles_only && nearest != kNoIndex) {
+          s.values.push_back(triangle_at(nearest, c, nullptr));
+          continue;
+        }
         Best best;
         take_triangle(s.best[n], s.triangles, c, set_.color, best);
         for (const OtherCandidate& o : s.others) {
@@ -575,8 +589,8 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
         }
         VoxelAttributes value;
         value.color = default_color;
-        if (per_triangle && best.triangle) {
-          value = triangle_value(nearest);
+        if (best.triangle) {
+          value = triangle_at(nearest, c, &best.weights);
         } else if (best.found) {
           value = attributes_of(best, passes_);
         } else {
