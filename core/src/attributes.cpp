@@ -60,7 +60,8 @@ float linear_to_srgb(float c) {
 namespace {
 uint32_t to_byte(float c) {
   if (!(c > 0)) return 0;  // also NaN
-  return uint32_t(std::lround(std::min(c, 1.0f) * 255.0f));
+  // lround of a non-negative float: in double, + 0.5 is exact, and truncation rounds half up.
+  return uint32_t(double(std::min(c, 1.0f) * 255.0f) + 0.5);
 }
 
 // to_byte(linear_to_srgb(c)) without the pow, the same for every input. The function is

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <map>
 #include <memory>
+#include <random>
 #include <string>
 
 #include "support/test_meshes.h"
@@ -157,9 +158,9 @@ bool close_rgba8(uint32_t a, uint32_t b) {
   return true;
 }
 
-// pack_rgba8 rounds through a table; it must give the IEC 61966-2-1 curve's byte computed
-// directly for every input: here every 251st float of [0, 1], the floats around each byte's
-// threshold, and the specials.
+// pack_rgba8 rounds through a table; it must give the IEC 61966-2-1 curve's byte (and alpha's
+// rounded byte) computed directly for every input: here every 251st float of [0, 1], the floats
+// around each byte's threshold, and the specials.
 uint32_t direct_srgb_byte(float linear) {
   const float c = std::clamp(linear, 0.0f, 1.0f);
   const float s = c <= 0.0031308f ? c * 12.92f : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
@@ -173,6 +174,9 @@ TEST(Attributes, PackRgba8GivesTheDirectSrgbFormulasBytes) {
     ASSERT_EQ(packed & 0xFF, direct_srgb_byte(c)) << std::hexfloat << c;
     ASSERT_EQ(packed >> 8 & 0xFF, direct_srgb_byte(c));
     ASSERT_EQ(packed >> 16 & 0xFF, direct_srgb_byte(c));
+    // Alpha is linear: rounded to the nearest byte, halves up.
+    const uint32_t alpha = c > 0 ? uint32_t(std::lround(std::min(c, 1.0f) * 255.0f)) : 0;
+    ASSERT_EQ(pack_rgba8({0, 0, 0, c}) >> 24, alpha) << std::hexfloat << c;
   };
   const float one = 1.0f;
   uint32_t last;
@@ -320,6 +324,62 @@ TEST(Attributes, TheCenterTargetAloneLabelsNestedSolids) {
   const std::vector<std::pair<Vec3d, Vec3d>> extents = {{{2.2, 2.3, 2.1}, {29.6, 29.7, 29.4}},
                                                         {{9.1, 9.3, 8.8}, {21.7, 20.6, 22.3}}};
   expect_solid_labels(boxes(extents), extents, 32, Target::kCenter);
+}
+
+// The pass skips a triangle's bricks and layers its bounds put out of reach, and gathers its
+// candidates in any order: every voxel must still take the brute-force nearest triangle (all
+// triangles of the scene, no culling) when one is within reach, and the interior rule when none
+// is. Filled solids put voxel centres at every distance from the surface, also just inside and
+// just beyond the radius; coarse, randomly placed meshes give long triangles at every slant.
+TEST(Attributes, EveryVoxelTakesTheBruteForceNearestTriangleWithinReach) {
+  std::mt19937 random(1313);
+  std::uniform_real_distribution<double> unit(0, 1);
+  for (int round = 0; round < 3; ++round) {
+    Scene scene;
+    scene.meshes.push_back(test::make_sphere(
+        6 + 4 * unit(random), {11 + 2 * unit(random), 12 + 2 * unit(random), 11 + 2 * unit(random)},
+        10, 6));
+    scene.meshes.push_back(test::make_torus(7 + unit(random), 1.5 + unit(random),
+                                            {11.5 + unit(random), 12 + unit(random), 12.3}, 9, 5));
+    scene.meshes.push_back(
+        test::make_octahedron(4 + 3 * unit(random), {4 + unit(random), 5 + unit(random), 19.5}));
+    const Grid grid = test::unit_grid(25);
+    for (int tile : {8, 16}) {
+      const Attributes result =
+          attributes_of(scene, grid, {.target = Target::kCrosshair, .tile = tile, .fill = true},
+                        {.normal = true, .primitive = true});
+      size_t near = 0, beyond = 0;
+      for (const auto& [voxel, value] : result) {
+        const V3 c{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
+        double best = 1e300, second = 1e300;
+        uint32_t best_g = 0, best_t = 0;
+        for (uint32_t g = 0; g < scene.meshes.size(); ++g) {
+          const Mesh& m = scene.meshes[g];
+          for (uint32_t t = 0; t < m.triangle_count(); ++t) {
+            V3 w;
+            const double d2 = nearest_on_triangle(c, vertex(m, m.triangles[3 * t]),
+                                                  vertex(m, m.triangles[3 * t + 1]),
+                                                  vertex(m, m.triangles[3 * t + 2]), w);
+            if (d2 < best)
+              second = best, best = d2, best_g = g, best_t = t;
+            else
+              second = std::min(second, d2);
+          }
+        }
+        if (best < 1 - 1e-7 && second - best > 1e-7) {
+          EXPECT_EQ(value.geometry, best_g) << voxel[0] << " " << voxel[1] << " " << voxel[2];
+          EXPECT_EQ(value.primitive, best_t) << voxel[0] << " " << voxel[1] << " " << voxel[2];
+          ++near;
+        } else if (best > 1 + 1e-7) {
+          EXPECT_EQ(value.normal, (std::array<float, 3>{0, 0, 0}))
+              << voxel[0] << " " << voxel[1] << " " << voxel[2];
+          ++beyond;
+        }
+      }
+      EXPECT_GT(near, 1000u);
+      EXPECT_GT(beyond, 100u);
+    }
+  }
 }
 
 TEST(Attributes, CurvesTakeTheirIndexAndInterpolatedColours) {

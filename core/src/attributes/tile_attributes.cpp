@@ -263,6 +263,29 @@ uint64_t row_bits(int64_t x0, int64_t x1) {
   return ((uint64_t{2} << x1) - 1) & ~((uint64_t{1} << x0) - 1);
 }
 
+// Whether no voxel centre in the box [lo, hi] can be within the radius of triangle t by its lower
+// bounds: the plane distance or an in-plane edge distance exceeds it over the whole box (each is
+// linear: its range over the box is the value at the middle plus or minus the half extents through
+// the weights). The margin (1e-6) covers the rounding of this and of RowBounds many times over
+// for any lattice coordinate, so a box skipped here holds no voxel try_triangle would not reject.
+bool out_of_reach(const TriangleCandidate& t, const double lo[3], const double hi[3]) {
+  constexpr double kReach = kRadius + 1e-6;
+  double mid[3], half[3];
+  for (size_t a = 0; a < 3; ++a) mid[a] = 0.5 * (lo[a] + hi[a]), half[a] = 0.5 * (hi[a] - lo[a]);
+  auto spread = [&](const V3& w) {
+    return std::fabs(w[0]) * half[0] + std::fabs(w[1]) * half[1] + std::fabs(w[2]) * half[2];
+  };
+  const V3& n = t.unit_normal;
+  const double plane =
+      n[0] * (mid[0] - t.a[0]) + n[1] * (mid[1] - t.a[1]) + n[2] * (mid[2] - t.a[2]);
+  if (std::fabs(plane) - spread(n) > kReach) return true;
+  for (size_t e = 0; e < 3; ++e) {
+    const V3& m = t.edge_normal[e];
+    if (dot(m, {mid[0], mid[1], mid[2]}) - t.edge_offset[e] - spread(m) > kReach) return true;
+  }
+  return false;
+}
+
 // One triangle against the set voxels of one brick within [lo, hi] (tile voxel indices), row by
 // row, the mask tested before any arithmetic. No clipping of a row by the plane: rows are short,
 // and the per-voxel bound (four multiply-adds) costs less than the branches a clip takes.
@@ -274,11 +297,18 @@ void sweep_brick(const TileJob& tile, const TileBricks& bricks, const VoxelSlots
   for (size_t a = 0; a < 3; ++a)
     first[a] = std::max(lo[a], 8 * b[a]) - 8 * b[a],
     last[a] = std::min(hi[a], 8 * b[a] + 7) - 8 * b[a];
+  double box_lo[3], box_hi[3];
+  for (size_t a = 0; a < 3; ++a)
+    box_lo[a] = double(tile.origin[a] + 8 * b[a] + first[a]) + 0.5,
+    box_hi[a] = double(tile.origin[a] + 8 * b[a] + last[a]) + 0.5;
+  if (out_of_reach(t, box_lo, box_hi)) return;
   const uint64_t x_bits = row_bits(first[0], last[0]);
   for (int64_t z = first[2]; z <= last[2]; ++z) {
     const uint64_t layer = brick.mask[size_t(z)];
     if (!layer) continue;
     const double cz = double(tile.origin[2] + 8 * b[2] + z) + 0.5;
+    box_lo[2] = box_hi[2] = cz;
+    if (out_of_reach(t, box_lo, box_hi)) continue;
     const uint32_t layer_base = slots.layer_base[8 * size_t(bi) + size_t(z)];
     for (int64_t y = first[1]; y <= last[1]; ++y) {
       const int shift = int(8 * y);
@@ -327,9 +357,26 @@ void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelS
   }
 }
 
+// Which primitives a gather has met: primitive p was met in this gather if seen[p] == stamp (a
+// new stamp per gather, so nothing is cleared between tiles).
+struct SeenPrimitives {
+  std::vector<uint32_t> seen;
+  uint32_t stamp = 0;
+  void next(size_t primitives) {
+    if (seen.size() < primitives) seen.resize(primitives, 0);
+    if (++stamp == 0) std::fill(seen.begin(), seen.end(), 0), stamp = 1;
+  }
+  bool first_time(uint32_t p) {
+    if (seen[p] == stamp) return false;
+    seen[p] = stamp;
+    return true;
+  }
+};
+
 // What one thread reuses from tile to tile.
 struct Scratch {
   std::vector<uint32_t> ids;
+  SeenPrimitives seen;
   std::vector<TriangleCandidate> triangles;
   std::vector<OtherCandidate> others;
   std::vector<std::array<double, 4>> samples;
@@ -377,10 +424,16 @@ struct FastBounds {
 };
 
 // The pass's primitives whose bounds come within the radius of a voxel centre of the tile: from
-// the bins of the tile and its neighbours (or the neighbouring solid columns), deduplicated.
-void gather(const AttributePassInput& in, const TileJob& tile, std::vector<uint32_t>& ids) {
+// the bins of the tile and its neighbours (or the neighbouring solid columns), each once. Their
+// order does not matter (the nearest point rule is a total order on distance, geometry and
+// primitive; the two triangles of a quad stay in their order), except for the fallback among
+// Embree-only geometry: with any primitive but a mesh's they are sorted, as they always were.
+void gather(const AttributePassInput& in, const TileJob& tile, SeenPrimitives& seen,
+            std::vector<uint32_t>& ids) {
   ids.clear();
-  const FastBounds bounds(in.sources->lattice());
+  const LatticeGeometry& g = in.sources->lattice();
+  seen.next(g.primitive_count());
+  const FastBounds bounds(g);
   double first[3], last[3];
   for (size_t a = 0; a < 3; ++a) {
     first[a] = double(tile.origin[a]) + 0.5 - kRadius;
@@ -388,6 +441,7 @@ void gather(const AttributePassInput& in, const TileJob& tile, std::vector<uint3
   }
   auto add_near = [&](const std::vector<uint32_t>& prims, uint64_t begin, uint64_t end) {
     for (uint64_t i = begin; i < end; ++i) {
+      if (!seen.first_time(prims[i])) continue;
       double lo[3], hi[3];
       bounds(prims[i], lo, hi);
       if (hi[0] >= first[0] && lo[0] <= last[0] && hi[1] >= first[1] && lo[1] <= last[1] &&
@@ -412,8 +466,9 @@ void gather(const AttributePassInput& in, const TileJob& tile, std::vector<uint3
         if (i >= 0) add_near(c.prims, c.offsets[size_t(i)], c.offsets[size_t(i) + 1]);
       }
   }
-  std::sort(ids.begin(), ids.end());
-  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  const uint32_t meshes_end = g.meshes().end;
+  if (std::any_of(ids.begin(), ids.end(), [&](uint32_t p) { return p >= meshes_end; }))
+    std::sort(ids.begin(), ids.end());
 }
 
 void add_candidates(const AttributePassInput& in, uint16_t pass, const std::vector<uint32_t>& ids,
@@ -524,7 +579,7 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   s.triangles.clear(), s.others.clear(), s.samples.clear(), s.values.clear();
   s.interior.clear();
   for (size_t i = 0; i < passes_.size(); ++i) {
-    gather(passes_[i], tile, s.ids);
+    gather(passes_[i], tile, s.seen, s.ids);
     add_candidates(passes_[i], uint16_t(i), s.ids, s);
   }
   s.slots.build(tile, bricks);
