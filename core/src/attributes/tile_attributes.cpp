@@ -57,7 +57,6 @@ struct Best {
   bool found = false;
   // What gives the attributes.
   const TriangleCandidate* triangle = nullptr;
-  std::array<double, 3> weights{};
   const OtherCandidate* other = nullptr;
   double normal[3] = {0, 0, 0};
   double t = 0;
@@ -150,8 +149,9 @@ struct RowBounds {
   }
 };
 
+// `weights` (null: not wanted) takes the closest point's barycentric weights with each improvement.
 void try_triangle(const TriangleCandidate& t, uint32_t index, const V3& c, double lower_bound,
-                  NearestTriangle& best) {
+                  NearestTriangle& best, std::array<double, 3>* weights) {
   if (lower_bound > best.d2 + kSlack) return;
   std::array<double, 3> w;
   const double d2 = closest_on_triangle(c, t.a, t.ab, t.ac, w);
@@ -160,15 +160,14 @@ void try_triangle(const TriangleCandidate& t, uint32_t index, const V3& c, doubl
       !(std::tie(d2, t.geometry, t.primitive) < std::tie(best.d2, best.geometry, best.primitive)))
     return;
   best = {d2, t.geometry, t.primitive, index};
+  if (weights) *weights = w;
 }
 
-// The full record of a voxel's nearest triangle (its closest point computed again when the
-// colour, the only attribute that varies over a triangle, needs it).
+// The full record of a voxel's nearest triangle.
 void take_triangle(const NearestTriangle& n, const std::vector<TriangleCandidate>& triangles,
-                   const V3& c, bool weights, Best& best) {
+                   Best& best) {
   if (n.candidate == kNoIndex) return;
   const TriangleCandidate& t = triangles[n.candidate];
-  if (weights) closest_on_triangle(c, t.a, t.ab, t.ac, best.weights);
   best.d2 = n.d2, best.geometry = n.geometry, best.primitive = n.primitive, best.found = true;
   best.triangle = &t;
 }
@@ -263,6 +262,13 @@ uint64_t row_bits(int64_t x0, int64_t x1) {
   return ((uint64_t{2} << x1) - 1) & ~((uint64_t{1} << x0) - 1);
 }
 
+// Where the sweep puts each voxel's nearest triangle (by voxel slot) and, with colour, the weights
+// of its closest point (null without).
+struct SweepResults {
+  NearestTriangle* best;
+  std::array<double, 3>* weights;
+};
+
 // Whether no voxel centre in the box [lo, hi] can be within the radius of triangle t by its lower
 // bounds: the plane distance or an in-plane edge distance exceeds it over the whole box (each is
 // linear: its range over the box is the value at the middle plus or minus the half extents through
@@ -291,7 +297,7 @@ bool out_of_reach(const TriangleCandidate& t, const double lo[3], const double h
 // and the per-voxel bound (four multiply-adds) costs less than the branches a clip takes.
 void sweep_brick(const TileJob& tile, const TileBricks& bricks, const VoxelSlots& slots,
                  const TriangleCandidate& t, uint32_t ti, int32_t bi, const int64_t b[3],
-                 const int64_t lo[3], const int64_t hi[3], std::vector<NearestTriangle>& best) {
+                 const int64_t lo[3], const int64_t hi[3], const SweepResults& out) {
   const Brick& brick = bricks.bricks[size_t(bi)];
   int64_t first[3], last[3];
   for (size_t a = 0; a < 3; ++a)
@@ -324,7 +330,8 @@ void sweep_brick(const TileJob& tile, const TileBricks& bricks, const VoxelSlots
         const uint32_t slot =
             base + uint32_t(__builtin_popcountll(in_row & ((uint64_t{1} << x) - 1)));
         const double cx = double(tile.origin[0] + 8 * b[0] + x) + 0.5;
-        try_triangle(t, ti, {cx, cy, cz}, row_bounds.lower_bound(cx), best[slot]);
+        try_triangle(t, ti, {cx, cy, cz}, row_bounds.lower_bound(cx), out.best[slot],
+                     out.weights ? &out.weights[slot] : nullptr);
       }
     }
   }
@@ -334,8 +341,7 @@ void sweep_brick(const TileJob& tile, const TileBricks& bricks, const VoxelSlots
 // bounds: triangle by triangle over the set voxels of its grown bounds, brick by brick, so that
 // each voxel meets only the triangles near it.
 void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelSlots& slots,
-                     const std::vector<TriangleCandidate>& triangles,
-                     std::vector<NearestTriangle>& best) {
+                     const std::vector<TriangleCandidate>& triangles, const SweepResults& out) {
   for (uint32_t ti = 0; ti < triangles.size(); ++ti) {
     const TriangleCandidate& t = triangles[ti];
     int64_t lo[3], hi[3];
@@ -352,7 +358,7 @@ void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelS
       for (b[1] = lo[1] >> 3; b[1] <= hi[1] >> 3; ++b[1])
         for (b[0] = lo[0] >> 3; b[0] <= hi[0] >> 3; ++b[0]) {
           const int32_t bi = slots.brick[slots.dense(b[0], b[1], b[2])];
-          if (bi >= 0) sweep_brick(tile, bricks, slots, t, ti, bi, b, lo, hi, best);
+          if (bi >= 0) sweep_brick(tile, bricks, slots, t, ti, bi, b, lo, hi, out);
         }
   }
 }
@@ -382,6 +388,7 @@ struct Scratch {
   std::vector<std::array<double, 4>> samples;
   VoxelSlots slots;
   std::vector<NearestTriangle> best;
+  std::vector<std::array<double, 3>> weights;  // with colour: the closest point's, per voxel
   // A triangle gives every voxel the same attributes but the colour: computed once per triangle
   // (when it first wins a voxel), with what its colour needs.
   std::vector<VoxelAttributes> triangle_values;
@@ -586,7 +593,9 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   size_t count = 0;
   for (const Brick& b : bricks.bricks) count += size_t(b.count());
   s.best.assign(count, NearestTriangle{});
-  sweep_triangles(tile, bricks, s.slots, s.triangles, s.best);
+  if (set_.color) s.weights.resize(count);
+  sweep_triangles(tile, bricks, s.slots, s.triangles,
+                  {s.best.data(), set_.color ? s.weights.data() : nullptr});
   s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
   if (set_.color) s.triangle_colours.resize(s.triangles.size());
   // A triangle's values, the same at every point of it but the colour, computed when first used.
@@ -599,21 +608,10 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
     }
     return s.triangle_values[ti];
   };
-  // The values of triangle ti at the closest point to centre c (weights: that point's, if known).
-  auto triangle_at = [&](uint32_t ti, const V3& c, const std::array<double, 3>* weights) {
+  // The values of the nearest triangle of voxel n (its colour at the closest point's weights).
+  auto triangle_at = [&](uint32_t ti, size_t n) {
     VoxelAttributes value = triangle_value(ti);
-    if (!set_.color) return value;
-    const TriangleColour& colour = s.triangle_colours[ti];
-    if (colour.uniform()) {
-      value.color = colour.constant;
-    } else if (weights) {
-      value.color = colour.at(*weights);
-    } else {
-      const TriangleCandidate& t = s.triangles[ti];
-      std::array<double, 3> w;
-      closest_on_triangle(c, t.a, t.ab, t.ac, w);
-      value.color = colour.at(w);
-    }
+    if (set_.color) value.color = s.triangle_colours[ti].at(s.weights[n]);
     return value;
   };
   // With no other kind of candidate, a voxel a triangle is near takes its values directly.
@@ -631,11 +629,11 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
         const int64_t v[3] = {base[0] + (bit & 7), base[1] + (bit >> 3), base[2] + z};
         const V3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
         if (triangles_only && nearest != kNoIndex) {
-          s.values.push_back(triangle_at(nearest, c, nullptr));
+          s.values.push_back(triangle_at(nearest, n));
           continue;
         }
         Best best;
-        take_triangle(s.best[n], s.triangles, c, set_.color, best);
+        take_triangle(s.best[n], s.triangles, best);
         for (const OtherCandidate& o : s.others) {
           if (o.kind == PrimitiveKind::kShape)
             try_shape(o, passes_[o.pass].sources->lattice(), g0.voxel_size, c, best);
@@ -645,7 +643,7 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
         VoxelAttributes value;
         value.color = default_color;
         if (best.triangle) {
-          value = triangle_at(nearest, c, &best.weights);
+          value = triangle_at(nearest, n);
         } else if (best.found) {
           value = attributes_of(best, passes_);
         } else {
