@@ -326,11 +326,45 @@ TEST(Attributes, TheCenterTargetAloneLabelsNestedSolids) {
   expect_solid_labels(boxes(extents), extents, 32, Target::kCenter);
 }
 
+// Every voxel of `result` takes the brute-force nearest triangle of the scene (all triangles, no
+// culling) when one is within reach (no near tie), and the interior rule (normal 0) when none is.
+// Counts of the voxels checked either way.
+std::pair<size_t, size_t> expect_brute_force_nearest(const Scene& scene, const Attributes& result) {
+  size_t near = 0, beyond = 0;
+  for (const auto& [voxel, value] : result) {
+    const V3 c{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
+    double best = 1e300, second = 1e300;
+    uint32_t best_g = 0, best_t = 0;
+    for (uint32_t g = 0; g < scene.meshes.size(); ++g) {
+      const Mesh& m = scene.meshes[g];
+      for (uint32_t t = 0; t < m.triangle_count(); ++t) {
+        V3 w;
+        const double d2 =
+            nearest_on_triangle(c, vertex(m, m.triangles[3 * t]), vertex(m, m.triangles[3 * t + 1]),
+                                vertex(m, m.triangles[3 * t + 2]), w);
+        if (d2 < best)
+          second = best, best = d2, best_g = g, best_t = t;
+        else
+          second = std::min(second, d2);
+      }
+    }
+    if (best < 1 - 1e-7 && second - best > 1e-7) {
+      EXPECT_EQ(value.geometry, best_g) << voxel[0] << " " << voxel[1] << " " << voxel[2];
+      EXPECT_EQ(value.primitive, best_t) << voxel[0] << " " << voxel[1] << " " << voxel[2];
+      ++near;
+    } else if (best > 1 + 1e-7) {
+      EXPECT_EQ(value.normal, (std::array<float, 3>{0, 0, 0}))
+          << voxel[0] << " " << voxel[1] << " " << voxel[2];
+      ++beyond;
+    }
+  }
+  return {near, beyond};
+}
+
 // The pass skips a triangle's bricks and layers its bounds put out of reach, and gathers its
-// candidates in any order: every voxel must still take the brute-force nearest triangle (all
-// triangles of the scene, no culling) when one is within reach, and the interior rule when none
-// is. Filled solids put voxel centres at every distance from the surface, also just inside and
-// just beyond the radius; coarse, randomly placed meshes give long triangles at every slant.
+// candidates in any order: the brute-force nearest triangle still. Filled solids put voxel centres
+// at every distance from the surface, also just inside and just beyond the radius; coarse,
+// randomly placed meshes give long triangles at every slant, a box has faces on tile sides.
 TEST(Attributes, EveryVoxelTakesTheBruteForceNearestTriangleWithinReach) {
   std::mt19937 random(1313);
   std::uniform_real_distribution<double> unit(0, 1);
@@ -343,42 +377,63 @@ TEST(Attributes, EveryVoxelTakesTheBruteForceNearestTriangleWithinReach) {
                                             {11.5 + unit(random), 12 + unit(random), 12.3}, 9, 5));
     scene.meshes.push_back(
         test::make_octahedron(4 + 3 * unit(random), {4 + unit(random), 5 + unit(random), 19.5}));
-    const Grid grid = test::unit_grid(25);
+    // Faces on the tiles' sides (tile 8), where the binning decides by rounding.
+    scene.meshes.push_back(test::make_box({16, 8, 8}, {24, 16, 16.0 + round}));
     for (int tile : {8, 16}) {
-      const Attributes result =
-          attributes_of(scene, grid, {.target = Target::kCrosshair, .tile = tile, .fill = true},
-                        {.normal = true, .primitive = true});
-      size_t near = 0, beyond = 0;
-      for (const auto& [voxel, value] : result) {
-        const V3 c{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
-        double best = 1e300, second = 1e300;
-        uint32_t best_g = 0, best_t = 0;
-        for (uint32_t g = 0; g < scene.meshes.size(); ++g) {
-          const Mesh& m = scene.meshes[g];
-          for (uint32_t t = 0; t < m.triangle_count(); ++t) {
-            V3 w;
-            const double d2 = nearest_on_triangle(c, vertex(m, m.triangles[3 * t]),
-                                                  vertex(m, m.triangles[3 * t + 1]),
-                                                  vertex(m, m.triangles[3 * t + 2]), w);
-            if (d2 < best)
-              second = best, best = d2, best_g = g, best_t = t;
-            else
-              second = std::min(second, d2);
-          }
-        }
-        if (best < 1 - 1e-7 && second - best > 1e-7) {
-          EXPECT_EQ(value.geometry, best_g) << voxel[0] << " " << voxel[1] << " " << voxel[2];
-          EXPECT_EQ(value.primitive, best_t) << voxel[0] << " " << voxel[1] << " " << voxel[2];
-          ++near;
-        } else if (best > 1 + 1e-7) {
-          EXPECT_EQ(value.normal, (std::array<float, 3>{0, 0, 0}))
-              << voxel[0] << " " << voxel[1] << " " << voxel[2];
-          ++beyond;
-        }
-      }
+      const auto [near, beyond] = expect_brute_force_nearest(
+          scene, attributes_of(scene, test::unit_grid(25),
+                               {.target = Target::kCrosshair, .tile = tile, .fill = true},
+                               {.normal = true, .primitive = true}));
       EXPECT_GT(near, 1000u);
       EXPECT_GT(beyond, 100u);
     }
+  }
+}
+
+// A tiny triangle centred on c facing point q (its nearest point from q is c).
+Mesh tiny_triangle_facing(const V3& c, const V3& q) {
+  V3 n = minus(q, c);
+  const V3 u0 = std::fabs(n[0]) < 0.9 ? V3{1, 0, 0} : V3{0, 1, 0};
+  V3 u = cross(n, u0), v = cross(n, u);
+  const double lu = std::sqrt(dot(u, u)), lv = std::sqrt(dot(v, v));
+  auto at = [&](double a, double b) {
+    return Vec3d{c[0] + 0.02 * (a * u[0] / lu + b * v[0] / lv),
+                 c[1] + 0.02 * (a * u[1] / lu + b * v[1] / lv),
+                 c[2] + 0.02 * (a * u[2] / lu + b * v[2] / lv)};
+  };
+  return test::make_triangle(at(1, 0), at(-0.5, 0.87), at(-0.5, -0.87));
+}
+
+// The pass reads a neighbouring tile's bin only when the tile has set voxels in its outermost
+// layer across every side between them. Tiny triangles just across a tile corner or edge, beyond
+// the binning's margin (1/64) and so in no other tile's bin, are the nearest triangles of corner
+// and edge voxels of a big filled box.
+TEST(Attributes, TrianglesJustAcrossATileCornerOrEdgeAreFound) {
+  Scene scene;
+  scene.meshes.push_back(test::make_box({1.3, 1.2, 1.4}, {30.6, 30.7, 30.5}));
+  // The point and the voxel it is nearest: across corners of the tiles (8: both; 16: the second)
+  // and across their edges (along z, along x).
+  const std::pair<V3, Voxel> cases[] = {{{7.94, 7.94, 7.94}, {8, 8, 8}},
+                                        {{16.06, 16.06, 16.06}, {15, 15, 15}},
+                                        {{7.85, 7.85, 12.5}, {8, 8, 12}},
+                                        {{15.85, 15.85, 20.5}, {16, 16, 20}},
+                                        {{20.5, 16.15, 15.85}, {20, 15, 16}}};
+  for (const auto& [c, voxel] : cases) {
+    const V3 q{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
+    scene.meshes.push_back(tiny_triangle_facing(c, q));
+  }
+  ASSERT_TRUE(validate(scene).ok());
+  for (int tile : {8, 16}) {
+    const Attributes result = attributes_of(
+        scene, test::unit_grid(32), {.target = Target::kCrosshair, .tile = tile, .fill = true},
+        {.normal = true, .primitive = true});
+    for (size_t i = 0; i < std::size(cases); ++i) {
+      ASSERT_TRUE(result.count(cases[i].second)) << i;
+      EXPECT_EQ(result.at(cases[i].second).geometry, uint32_t(i + 1)) << i << " tile " << tile;
+    }
+    const auto [near, beyond] = expect_brute_force_nearest(scene, result);
+    EXPECT_GT(near, 1000u);
+    EXPECT_GT(beyond, 1000u);
   }
 }
 
