@@ -3,6 +3,7 @@ add_library(topovox_core STATIC
   src/attributes.cpp
   src/attributes/sources.cpp
   src/attributes/tile_attributes.cpp
+  src/attributes/gather.cpp
   src/attributes/interior.cpp
   src/status.cpp
   src/parse.cpp

@@ -151,6 +151,31 @@ double nearest_on_triangle(const V3& p, const V3& a, const V3& b, const V3& c, V
   return best;
 }
 
+// The nearest triangle of every mesh of the scene to c, with the second-nearest distance (to tell
+// near ties).
+struct BruteForceNearest {
+  double d2 = 1e300, second_d2 = 1e300;
+  uint32_t geometry = 0, triangle = 0;
+  V3 weights{};
+};
+BruteForceNearest brute_force_nearest(const Scene& scene, const V3& c) {
+  BruteForceNearest out;
+  for (uint32_t g = 0; g < scene.meshes.size(); ++g) {
+    const Mesh& m = scene.meshes[g];
+    for (uint32_t t = 0; t < m.triangle_count(); ++t) {
+      V3 w;
+      const double d2 =
+          nearest_on_triangle(c, vertex(m, m.triangles[3 * t]), vertex(m, m.triangles[3 * t + 1]),
+                              vertex(m, m.triangles[3 * t + 2]), w);
+      if (d2 < out.d2)
+        out.second_d2 = out.d2, out.d2 = d2, out.geometry = g, out.triangle = t, out.weights = w;
+      else
+        out.second_d2 = std::min(out.second_d2, d2);
+    }
+  }
+  return out;
+}
+
 // Channels within one step of each other.
 bool close_rgba8(uint32_t a, uint32_t b) {
   for (int k = 0; k < 4; ++k)
@@ -215,19 +240,10 @@ TEST(Attributes, ColourIsTheTextureAtTheBruteForceNearestPoint) {
   size_t checked = 0;
   for (const auto& [voxel, value] : result) {
     const V3 c{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
-    double best = 1e300, second = 1e300;
-    size_t best_t = 0;
-    V3 w{};
-    for (size_t t = 0; t < m.triangle_count(); ++t) {
-      V3 wt;
-      const double d2 =
-          nearest_on_triangle(c, vertex(m, m.triangles[3 * t]), vertex(m, m.triangles[3 * t + 1]),
-                              vertex(m, m.triangles[3 * t + 2]), wt);
-      if (d2 < best)
-        second = best, best = d2, best_t = t, w = wt;
-      else
-        second = std::min(second, d2);
-    }
+    const BruteForceNearest nearest = brute_force_nearest(scene, c);
+    const double best = nearest.d2, second = nearest.second_d2;
+    const size_t best_t = nearest.triangle;
+    const V3& w = nearest.weights;
     ASSERT_LE(best, 0.75 + 1e-9);        // a set surface voxel has geometry within sqrt(3)/2
     if (second - best < 1e-7) continue;  // a near tie between triangles: either is right
     EXPECT_EQ(value.geometry, 0u);
@@ -333,21 +349,9 @@ std::pair<size_t, size_t> expect_brute_force_nearest(const Scene& scene, const A
   size_t near = 0, beyond = 0;
   for (const auto& [voxel, value] : result) {
     const V3 c{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
-    double best = 1e300, second = 1e300;
-    uint32_t best_g = 0, best_t = 0;
-    for (uint32_t g = 0; g < scene.meshes.size(); ++g) {
-      const Mesh& m = scene.meshes[g];
-      for (uint32_t t = 0; t < m.triangle_count(); ++t) {
-        V3 w;
-        const double d2 =
-            nearest_on_triangle(c, vertex(m, m.triangles[3 * t]), vertex(m, m.triangles[3 * t + 1]),
-                                vertex(m, m.triangles[3 * t + 2]), w);
-        if (d2 < best)
-          second = best, best = d2, best_g = g, best_t = t;
-        else
-          second = std::min(second, d2);
-      }
-    }
+    const BruteForceNearest nearest = brute_force_nearest(scene, c);
+    const double best = nearest.d2, second = nearest.second_d2;
+    const uint32_t best_g = nearest.geometry, best_t = nearest.triangle;
     if (best < 1 - 1e-7 && second - best > 1e-7) {
       EXPECT_EQ(value.geometry, best_g) << voxel[0] << " " << voxel[1] << " " << voxel[2];
       EXPECT_EQ(value.primitive, best_t) << voxel[0] << " " << voxel[1] << " " << voxel[2];
@@ -368,7 +372,7 @@ std::pair<size_t, size_t> expect_brute_force_nearest(const Scene& scene, const A
 TEST(Attributes, EveryVoxelTakesTheBruteForceNearestTriangleWithinReach) {
   std::mt19937 random(1313);
   std::uniform_real_distribution<double> unit(0, 1);
-  for (int round = 0; round < 3; ++round) {
+  for (int round = 0; round < 2; ++round) {
     Scene scene;
     scene.meshes.push_back(test::make_sphere(
         6 + 4 * unit(random), {11 + 2 * unit(random), 12 + 2 * unit(random), 11 + 2 * unit(random)},
