@@ -125,7 +125,9 @@ int main(int argc, char** argv) {
               double(with.attribute_bytes) / double(std::max<uint64_t>(1, with.voxels)));
   std::printf("  attribute digest: %016llx\n",
               static_cast<unsigned long long>(digest_of(scene, grid, attributed)));
-  std::printf("  ratio: %.2fx engine time, %.2fx cpu time (floor 1.5x for material,normal)\n",
-              with.seconds / one_bit.seconds, with.cpu / one_bit.cpu);
+  // The floors: 1.5x for material,normal; 2.5x for colour on a textured model.
+  std::printf("  ratio: %.2fx engine time, %.2fx cpu time (floor %s)\n",
+              with.seconds / one_bit.seconds, with.cpu / one_bit.cpu,
+              set->color ? "2.5x for color on a textured model" : "1.5x for material,normal");
   return with.voxels == one_bit.voxels ? 0 : 1;
 }
