@@ -6,8 +6,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <memory>
+#include <random>
 #include <string>
 
 #include "support/test_meshes.h"
@@ -149,11 +151,75 @@ double nearest_on_triangle(const V3& p, const V3& a, const V3& b, const V3& c, V
   return best;
 }
 
+// The nearest triangle of every mesh of the scene to c, with the second-nearest distance (to tell
+// near ties).
+struct BruteForceNearest {
+  double d2 = 1e300, second_d2 = 1e300;
+  uint32_t geometry = 0, triangle = 0;
+  V3 weights{};
+};
+BruteForceNearest brute_force_nearest(const Scene& scene, const V3& c) {
+  BruteForceNearest out;
+  for (uint32_t g = 0; g < scene.meshes.size(); ++g) {
+    const Mesh& m = scene.meshes[g];
+    for (uint32_t t = 0; t < m.triangle_count(); ++t) {
+      V3 w;
+      const double d2 =
+          nearest_on_triangle(c, vertex(m, m.triangles[3 * t]), vertex(m, m.triangles[3 * t + 1]),
+                              vertex(m, m.triangles[3 * t + 2]), w);
+      if (d2 < out.d2)
+        out.second_d2 = out.d2, out.d2 = d2, out.geometry = g, out.triangle = t, out.weights = w;
+      else
+        out.second_d2 = std::min(out.second_d2, d2);
+    }
+  }
+  return out;
+}
+
 // Channels within one step of each other.
 bool close_rgba8(uint32_t a, uint32_t b) {
   for (int k = 0; k < 4; ++k)
     if (std::abs(int(a >> (8 * k) & 0xFF) - int(b >> (8 * k) & 0xFF)) > 1) return false;
   return true;
+}
+
+// pack_rgba8 rounds through a table; it must give the IEC 61966-2-1 curve's byte (and alpha's
+// rounded byte) computed directly for every input: here every 251st float of [0, 1], the floats
+// around each byte's threshold, and the specials.
+uint32_t direct_srgb_byte(float linear) {
+  const float c = std::clamp(linear, 0.0f, 1.0f);
+  const float s = c <= 0.0031308f ? c * 12.92f : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+  if (!(s > 0)) return 0;
+  return uint32_t(std::lround(std::min(s, 1.0f) * 255.0f));
+}
+
+TEST(Attributes, PackRgba8GivesTheDirectSrgbFormulasBytes) {
+  auto check = [](float c) {
+    const uint32_t packed = pack_rgba8({c, c, c, 0.5f});
+    ASSERT_EQ(packed & 0xFF, direct_srgb_byte(c)) << std::hexfloat << c;
+    ASSERT_EQ(packed >> 8 & 0xFF, direct_srgb_byte(c));
+    ASSERT_EQ(packed >> 16 & 0xFF, direct_srgb_byte(c));
+    // Alpha is linear: rounded to the nearest byte, halves up.
+    const uint32_t alpha = c > 0 ? uint32_t(std::lround(std::min(c, 1.0f) * 255.0f)) : 0;
+    ASSERT_EQ(pack_rgba8({0, 0, 0, c}) >> 24, alpha) << std::hexfloat << c;
+  };
+  const float one = 1.0f;
+  uint32_t last;
+  std::memcpy(&last, &one, sizeof last);
+  for (uint32_t bits = 0; bits <= last + 64; bits += 251) {
+    float c;
+    std::memcpy(&c, &bits, sizeof c);
+    check(c);
+  }
+  for (int k = 0; k < 256; ++k) {
+    // The linear value where byte k + 1/2 lies, and its float neighbours.
+    float c = srgb_to_linear((float(k) + 0.5f) / 255.0f);
+    for (int i = 0; i < 8; ++i) c = std::nextafter(c, 0.0f);
+    for (int i = 0; i < 16; ++i, c = std::nextafter(c, 2.0f)) check(c);
+  }
+  for (float c : {-0.0f, -1e-30f, -1.0f, std::nanf(""), -std::nanf(""), INFINITY, -INFINITY, 1.5f,
+                  1e30f, 1e-45f})
+    check(c);
 }
 
 TEST(Attributes, ColourIsTheTextureAtTheBruteForceNearestPoint) {
@@ -174,19 +240,10 @@ TEST(Attributes, ColourIsTheTextureAtTheBruteForceNearestPoint) {
   size_t checked = 0;
   for (const auto& [voxel, value] : result) {
     const V3 c{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
-    double best = 1e300, second = 1e300;
-    size_t best_t = 0;
-    V3 w{};
-    for (size_t t = 0; t < m.triangle_count(); ++t) {
-      V3 wt;
-      const double d2 =
-          nearest_on_triangle(c, vertex(m, m.triangles[3 * t]), vertex(m, m.triangles[3 * t + 1]),
-                              vertex(m, m.triangles[3 * t + 2]), wt);
-      if (d2 < best)
-        second = best, best = d2, best_t = t, w = wt;
-      else
-        second = std::min(second, d2);
-    }
+    const BruteForceNearest nearest = brute_force_nearest(scene, c);
+    const double best = nearest.d2, second = nearest.second_d2;
+    const size_t best_t = nearest.triangle;
+    const V3& w = nearest.weights;
     ASSERT_LE(best, 0.75 + 1e-9);        // a set surface voxel has geometry within sqrt(3)/2
     if (second - best < 1e-7) continue;  // a near tie between triangles: either is right
     EXPECT_EQ(value.geometry, 0u);
@@ -283,6 +340,105 @@ TEST(Attributes, TheCenterTargetAloneLabelsNestedSolids) {
   const std::vector<std::pair<Vec3d, Vec3d>> extents = {{{2.2, 2.3, 2.1}, {29.6, 29.7, 29.4}},
                                                         {{9.1, 9.3, 8.8}, {21.7, 20.6, 22.3}}};
   expect_solid_labels(boxes(extents), extents, 32, Target::kCenter);
+}
+
+// Every voxel of `result` takes the brute-force nearest triangle of the scene (all triangles, no
+// culling) when one is within reach (no near tie), and the interior rule (normal 0) when none is.
+// Counts of the voxels checked either way.
+std::pair<size_t, size_t> expect_brute_force_nearest(const Scene& scene, const Attributes& result) {
+  size_t near = 0, beyond = 0;
+  for (const auto& [voxel, value] : result) {
+    const V3 c{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
+    const BruteForceNearest nearest = brute_force_nearest(scene, c);
+    const double best = nearest.d2, second = nearest.second_d2;
+    const uint32_t best_g = nearest.geometry, best_t = nearest.triangle;
+    if (best < 1 - 1e-7 && second - best > 1e-7) {
+      EXPECT_EQ(value.geometry, best_g) << voxel[0] << " " << voxel[1] << " " << voxel[2];
+      EXPECT_EQ(value.primitive, best_t) << voxel[0] << " " << voxel[1] << " " << voxel[2];
+      ++near;
+    } else if (best > 1 + 1e-7) {
+      EXPECT_EQ(value.normal, (std::array<float, 3>{0, 0, 0}))
+          << voxel[0] << " " << voxel[1] << " " << voxel[2];
+      ++beyond;
+    }
+  }
+  return {near, beyond};
+}
+
+// The pass skips a triangle's bricks and layers its bounds put out of reach, and gathers its
+// candidates in any order: the brute-force nearest triangle still. Filled solids put voxel centres
+// at every distance from the surface, also just inside and just beyond the radius; coarse,
+// randomly placed meshes give long triangles at every slant, a box has faces on tile sides.
+TEST(Attributes, EveryVoxelTakesTheBruteForceNearestTriangleWithinReach) {
+  std::mt19937 random(1313);
+  std::uniform_real_distribution<double> unit(0, 1);
+  for (int round = 0; round < 2; ++round) {
+    Scene scene;
+    scene.meshes.push_back(test::make_sphere(
+        6 + 4 * unit(random), {11 + 2 * unit(random), 12 + 2 * unit(random), 11 + 2 * unit(random)},
+        10, 6));
+    scene.meshes.push_back(test::make_torus(7 + unit(random), 1.5 + unit(random),
+                                            {11.5 + unit(random), 12 + unit(random), 12.3}, 9, 5));
+    scene.meshes.push_back(
+        test::make_octahedron(4 + 3 * unit(random), {4 + unit(random), 5 + unit(random), 19.5}));
+    // Faces on the tiles' sides (tile 8), where the binning decides by rounding.
+    scene.meshes.push_back(test::make_box({16, 8, 8}, {24, 16, 16.0 + round}));
+    for (int tile : {8, 16}) {
+      const auto [near, beyond] = expect_brute_force_nearest(
+          scene, attributes_of(scene, test::unit_grid(25),
+                               {.target = Target::kCrosshair, .tile = tile, .fill = true},
+                               {.normal = true, .primitive = true}));
+      EXPECT_GT(near, 1000u);
+      EXPECT_GT(beyond, 100u);
+    }
+  }
+}
+
+// A tiny triangle centred on c facing point q (its nearest point from q is c).
+Mesh tiny_triangle_facing(const V3& c, const V3& q) {
+  V3 n = minus(q, c);
+  const V3 u0 = std::fabs(n[0]) < 0.9 ? V3{1, 0, 0} : V3{0, 1, 0};
+  V3 u = cross(n, u0), v = cross(n, u);
+  const double lu = std::sqrt(dot(u, u)), lv = std::sqrt(dot(v, v));
+  auto at = [&](double a, double b) {
+    return Vec3d{c[0] + 0.02 * (a * u[0] / lu + b * v[0] / lv),
+                 c[1] + 0.02 * (a * u[1] / lu + b * v[1] / lv),
+                 c[2] + 0.02 * (a * u[2] / lu + b * v[2] / lv)};
+  };
+  return test::make_triangle(at(1, 0), at(-0.5, 0.87), at(-0.5, -0.87));
+}
+
+// The pass reads a neighbouring tile's bin only when the tile has set voxels in its outermost
+// layer across every side between them. Tiny triangles just across a tile corner or edge, beyond
+// the binning's margin (1/64) and so in no other tile's bin, are the nearest triangles of corner
+// and edge voxels of a big filled box.
+TEST(Attributes, TrianglesJustAcrossATileCornerOrEdgeAreFound) {
+  Scene scene;
+  scene.meshes.push_back(test::make_box({1.3, 1.2, 1.4}, {30.6, 30.7, 30.5}));
+  // The point and the voxel it is nearest: across corners of the tiles (8: both; 16: the second)
+  // and across their edges (along z, along x).
+  const std::pair<V3, Voxel> cases[] = {{{7.94, 7.94, 7.94}, {8, 8, 8}},
+                                        {{16.06, 16.06, 16.06}, {15, 15, 15}},
+                                        {{7.85, 7.85, 12.5}, {8, 8, 12}},
+                                        {{15.85, 15.85, 20.5}, {16, 16, 20}},
+                                        {{20.5, 16.15, 15.85}, {20, 15, 16}}};
+  for (const auto& [c, voxel] : cases) {
+    const V3 q{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
+    scene.meshes.push_back(tiny_triangle_facing(c, q));
+  }
+  ASSERT_TRUE(validate(scene).ok());
+  for (int tile : {8, 16}) {
+    const Attributes result = attributes_of(
+        scene, test::unit_grid(32), {.target = Target::kCrosshair, .tile = tile, .fill = true},
+        {.normal = true, .primitive = true});
+    for (size_t i = 0; i < std::size(cases); ++i) {
+      ASSERT_TRUE(result.count(cases[i].second)) << i;
+      EXPECT_EQ(result.at(cases[i].second).geometry, uint32_t(i + 1)) << i << " tile " << tile;
+    }
+    const auto [near, beyond] = expect_brute_force_nearest(scene, result);
+    EXPECT_GT(near, 1000u);
+    EXPECT_GT(beyond, 1000u);
+  }
 }
 
 TEST(Attributes, CurvesTakeTheirIndexAndInterpolatedColours) {

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <tuple>
 
+#include "attributes/gather.h"
+
 namespace topovox::detail {
 
 namespace {
@@ -57,7 +59,6 @@ struct Best {
   bool found = false;
   // What gives the attributes.
   const TriangleCandidate* triangle = nullptr;
-  std::array<double, 3> weights{};
   const OtherCandidate* other = nullptr;
   double normal[3] = {0, 0, 0};
   double t = 0;
@@ -150,8 +151,9 @@ struct RowBounds {
   }
 };
 
+// `weights` (null: not wanted) takes the closest point's barycentric weights with each improvement.
 void try_triangle(const TriangleCandidate& t, uint32_t index, const V3& c, double lower_bound,
-                  NearestTriangle& best) {
+                  NearestTriangle& best, std::array<double, 3>* weights) {
   if (lower_bound > best.d2 + kSlack) return;
   std::array<double, 3> w;
   const double d2 = closest_on_triangle(c, t.a, t.ab, t.ac, w);
@@ -160,15 +162,14 @@ void try_triangle(const TriangleCandidate& t, uint32_t index, const V3& c, doubl
       !(std::tie(d2, t.geometry, t.primitive) < std::tie(best.d2, best.geometry, best.primitive)))
     return;
   best = {d2, t.geometry, t.primitive, index};
+  if (weights) *weights = w;
 }
 
-// The full record of a voxel's nearest triangle (its closest point computed again when the
-// colour, the only attribute that varies over a triangle, needs it).
+// The full record of a voxel's nearest triangle.
 void take_triangle(const NearestTriangle& n, const std::vector<TriangleCandidate>& triangles,
-                   const V3& c, bool weights, Best& best) {
+                   Best& best) {
   if (n.candidate == kNoIndex) return;
   const TriangleCandidate& t = triangles[n.candidate];
-  if (weights) closest_on_triangle(c, t.a, t.ab, t.ac, best.weights);
   best.d2 = n.d2, best.geometry = n.geometry, best.primitive = n.primitive, best.found = true;
   best.triangle = &t;
 }
@@ -263,22 +264,59 @@ uint64_t row_bits(int64_t x0, int64_t x1) {
   return ((uint64_t{2} << x1) - 1) & ~((uint64_t{1} << x0) - 1);
 }
 
+// Where the sweep puts each voxel's nearest triangle (by voxel slot) and, with colour, the weights
+// of its closest point (null without).
+struct SweepResults {
+  NearestTriangle* best;
+  std::array<double, 3>* weights;
+};
+
+// Whether no voxel centre in the box [lo, hi] can be within the radius of triangle t by its lower
+// bounds: the plane distance or an in-plane edge distance exceeds it over the whole box (each is
+// linear: its range over the box is the value at the middle plus or minus the half extents through
+// the weights). The margin (1e-6) covers the rounding of this and of RowBounds many times over
+// for any lattice coordinate, so a box skipped here holds no voxel try_triangle would not reject.
+bool out_of_reach(const TriangleCandidate& t, const double lo[3], const double hi[3]) {
+  constexpr double kReach = kRadius + 1e-6;
+  double mid[3], half[3];
+  for (size_t a = 0; a < 3; ++a) mid[a] = 0.5 * (lo[a] + hi[a]), half[a] = 0.5 * (hi[a] - lo[a]);
+  auto spread = [&](const V3& w) {
+    return std::fabs(w[0]) * half[0] + std::fabs(w[1]) * half[1] + std::fabs(w[2]) * half[2];
+  };
+  const V3& n = t.unit_normal;
+  const double plane =
+      n[0] * (mid[0] - t.a[0]) + n[1] * (mid[1] - t.a[1]) + n[2] * (mid[2] - t.a[2]);
+  if (std::fabs(plane) - spread(n) > kReach) return true;
+  for (size_t e = 0; e < 3; ++e) {
+    const V3& m = t.edge_normal[e];
+    if (dot(m, {mid[0], mid[1], mid[2]}) - t.edge_offset[e] - spread(m) > kReach) return true;
+  }
+  return false;
+}
+
 // One triangle against the set voxels of one brick within [lo, hi] (tile voxel indices), row by
 // row, the mask tested before any arithmetic. No clipping of a row by the plane: rows are short,
 // and the per-voxel bound (four multiply-adds) costs less than the branches a clip takes.
 void sweep_brick(const TileJob& tile, const TileBricks& bricks, const VoxelSlots& slots,
                  const TriangleCandidate& t, uint32_t ti, int32_t bi, const int64_t b[3],
-                 const int64_t lo[3], const int64_t hi[3], std::vector<NearestTriangle>& best) {
+                 const int64_t lo[3], const int64_t hi[3], const SweepResults& out) {
   const Brick& brick = bricks.bricks[size_t(bi)];
   int64_t first[3], last[3];
   for (size_t a = 0; a < 3; ++a)
     first[a] = std::max(lo[a], 8 * b[a]) - 8 * b[a],
     last[a] = std::min(hi[a], 8 * b[a] + 7) - 8 * b[a];
+  double box_lo[3], box_hi[3];
+  for (size_t a = 0; a < 3; ++a)
+    box_lo[a] = double(tile.origin[a] + 8 * b[a] + first[a]) + 0.5,
+    box_hi[a] = double(tile.origin[a] + 8 * b[a] + last[a]) + 0.5;
+  if (out_of_reach(t, box_lo, box_hi)) return;
   const uint64_t x_bits = row_bits(first[0], last[0]);
   for (int64_t z = first[2]; z <= last[2]; ++z) {
     const uint64_t layer = brick.mask[size_t(z)];
     if (!layer) continue;
     const double cz = double(tile.origin[2] + 8 * b[2] + z) + 0.5;
+    box_lo[2] = box_hi[2] = cz;
+    if (out_of_reach(t, box_lo, box_hi)) continue;
     const uint32_t layer_base = slots.layer_base[8 * size_t(bi) + size_t(z)];
     for (int64_t y = first[1]; y <= last[1]; ++y) {
       const int shift = int(8 * y);
@@ -294,7 +332,8 @@ void sweep_brick(const TileJob& tile, const TileBricks& bricks, const VoxelSlots
         const uint32_t slot =
             base + uint32_t(__builtin_popcountll(in_row & ((uint64_t{1} << x) - 1)));
         const double cx = double(tile.origin[0] + 8 * b[0] + x) + 0.5;
-        try_triangle(t, ti, {cx, cy, cz}, row_bounds.lower_bound(cx), best[slot]);
+        try_triangle(t, ti, {cx, cy, cz}, row_bounds.lower_bound(cx), out.best[slot],
+                     out.weights ? &out.weights[slot] : nullptr);
       }
     }
   }
@@ -304,8 +343,7 @@ void sweep_brick(const TileJob& tile, const TileBricks& bricks, const VoxelSlots
 // bounds: triangle by triangle over the set voxels of its grown bounds, brick by brick, so that
 // each voxel meets only the triangles near it.
 void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelSlots& slots,
-                     const std::vector<TriangleCandidate>& triangles,
-                     std::vector<NearestTriangle>& best) {
+                     const std::vector<TriangleCandidate>& triangles, const SweepResults& out) {
   for (uint32_t ti = 0; ti < triangles.size(); ++ti) {
     const TriangleCandidate& t = triangles[ti];
     int64_t lo[3], hi[3];
@@ -322,7 +360,7 @@ void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelS
       for (b[1] = lo[1] >> 3; b[1] <= hi[1] >> 3; ++b[1])
         for (b[0] = lo[0] >> 3; b[0] <= hi[0] >> 3; ++b[0]) {
           const int32_t bi = slots.brick[slots.dense(b[0], b[1], b[2])];
-          if (bi >= 0) sweep_brick(tile, bricks, slots, t, ti, bi, b, lo, hi, best);
+          if (bi >= 0) sweep_brick(tile, bricks, slots, t, ti, bi, b, lo, hi, out);
         }
   }
 }
@@ -330,90 +368,21 @@ void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelS
 // What one thread reuses from tile to tile.
 struct Scratch {
   std::vector<uint32_t> ids;
+  SeenPrimitives seen;
   std::vector<TriangleCandidate> triangles;
   std::vector<OtherCandidate> others;
   std::vector<std::array<double, 4>> samples;
   VoxelSlots slots;
   std::vector<NearestTriangle> best;
-  // Without colour a triangle gives every voxel the same attributes: computed once per triangle
-  // (when it first wins a voxel).
+  std::vector<std::array<double, 3>> weights;  // with colour: the closest point's, per voxel
+  // A triangle gives every voxel the same attributes but the colour: computed once per triangle
+  // (when it first wins a voxel), with what its colour needs.
   std::vector<VoxelAttributes> triangle_values;
+  std::vector<TriangleColour> triangle_colours;
   std::vector<uint8_t> triangle_known;
   std::vector<VoxelAttributes> values;
   std::vector<InteriorVoxel> interior;
 };
-
-// The index of tile `coord` in the bins (z-y-x sorted), or -1.
-int64_t find_tile(const TileBins& bins, const std::array<int32_t, 3>& coord) {
-  auto less = [](const std::array<int32_t, 3>& a, const std::array<int32_t, 3>& b) {
-    return std::tie(a[2], a[1], a[0]) < std::tie(b[2], b[1], b[0]);
-  };
-  const auto it = std::lower_bound(bins.tiles.begin(), bins.tiles.end(), coord, less);
-  if (it == bins.tiles.end() || *it != coord) return -1;
-  return int64_t(it - bins.tiles.begin());
-}
-
-// Lattice bounds of primitive p, with the mesh kinds (nearly all candidates) read directly.
-struct FastBounds {
-  const LatticeGeometry& g;
-  uint32_t triangles_end, meshes_end;
-  explicit FastBounds(const LatticeGeometry& geometry)
-      : g(geometry),
-        triangles_end(geometry.range(PrimitiveKind::kTriangle).end),
-        meshes_end(geometry.meshes().end) {}
-  void operator()(uint32_t p, double lo[3], double hi[3]) const {
-    if (p >= meshes_end) return primitive_bounds(g, p, lo, hi);
-    const bool tri = p < triangles_end;
-    const uint32_t* idx =
-        tri ? &g.triangles[3 * size_t(p)] : &g.quads[4 * size_t(p - triangles_end)];
-    const double* v = &g.exact[3 * size_t(idx[0])];
-    for (int a = 0; a < 3; ++a) lo[a] = hi[a] = v[a];
-    for (int c = 1; c < (tri ? 3 : 4); ++c) {
-      v = &g.exact[3 * size_t(idx[c])];
-      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
-    }
-  }
-};
-
-// The pass's primitives whose bounds come within the radius of a voxel centre of the tile: from
-// the bins of the tile and its neighbours (or the neighbouring solid columns), deduplicated.
-void gather(const AttributePassInput& in, const TileJob& tile, std::vector<uint32_t>& ids) {
-  ids.clear();
-  const FastBounds bounds(in.sources->lattice());
-  double first[3], last[3];
-  for (size_t a = 0; a < 3; ++a) {
-    first[a] = double(tile.origin[a]) + 0.5 - kRadius;
-    last[a] = double(tile.origin[a]) + tile.size[a] - 0.5 + kRadius;
-  }
-  auto add_near = [&](const std::vector<uint32_t>& prims, uint64_t begin, uint64_t end) {
-    for (uint64_t i = begin; i < end; ++i) {
-      double lo[3], hi[3];
-      bounds(prims[i], lo, hi);
-      if (hi[0] >= first[0] && lo[0] <= last[0] && hi[1] >= first[1] && lo[1] <= last[1] &&
-          hi[2] >= first[2] && lo[2] <= last[2])
-        ids.push_back(prims[i]);
-    }
-  };
-  const std::array<int32_t, 3>& t = tile.coord;
-  if (in.bins && in.bins->size() > 0) {
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int64_t i = find_tile(*in.bins, {t[0] + dx, t[1] + dy, t[2] + dz});
-          if (i >= 0)
-            add_near(in.bins->prims, in.bins->offsets[size_t(i)], in.bins->offsets[size_t(i) + 1]);
-        }
-  } else if (in.solid) {
-    const ColumnBins& c = in.solid->axis(2);
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int64_t i = c.find(t[0] + dx, t[1] + dy);
-        if (i >= 0) add_near(c.prims, c.offsets[size_t(i)], c.offsets[size_t(i) + 1]);
-      }
-  }
-  std::sort(ids.begin(), ids.end());
-  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-}
 
 void add_candidates(const AttributePassInput& in, uint16_t pass, const std::vector<uint32_t>& ids,
                     Scratch& s) {
@@ -472,12 +441,8 @@ void add_candidates(const AttributePassInput& in, uint16_t pass, const std::vect
   }
 }
 
-// The attributes a voxel's best source gives.
+// The attributes a voxel's best source gives when that is not a triangle.
 VoxelAttributes attributes_of(const Best& best, const std::vector<AttributePassInput>& passes) {
-  if (best.triangle) {
-    const TriangleCandidate& t = *best.triangle;
-    return passes[t.pass].sources->at_mesh_point({t.p, t.sub, best.weights});
-  }
   const OtherCandidate& o = *best.other;
   const PassSources& src = *passes[o.pass].sources;
   if (o.kind == PrimitiveKind::kCurve) return src.at_curve(o.p, best.t);
@@ -526,29 +491,38 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   thread_local Scratch s;
   s.triangles.clear(), s.others.clear(), s.samples.clear(), s.values.clear();
   s.interior.clear();
+  const std::array<bool, 27> needed = neighbours_in_reach(tile, bricks);
   for (size_t i = 0; i < passes_.size(); ++i) {
-    gather(passes_[i], tile, s.ids);
+    gather(passes_[i], tile, needed, kRadius, s.seen, s.ids);
     add_candidates(passes_[i], uint16_t(i), s.ids, s);
   }
   s.slots.build(tile, bricks);
   size_t count = 0;
   for (const Brick& b : bricks.bricks) count += size_t(b.count());
   s.best.assign(count, NearestTriangle{});
-  sweep_triangles(tile, bricks, s.slots, s.triangles, s.best);
-  const bool per_triangle = !set_.color;
-  if (per_triangle)
-    s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
-  // A triangle's value without colour (the same at every point of it), computed when first used.
+  if (set_.color) s.weights.resize(count);
+  sweep_triangles(tile, bricks, s.slots, s.triangles,
+                  {s.best.data(), set_.color ? s.weights.data() : nullptr});
+  s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
+  if (set_.color) s.triangle_colours.resize(s.triangles.size());
+  // A triangle's values, the same at every point of it but the colour, computed when first used.
   auto triangle_value = [&](uint32_t ti) -> const VoxelAttributes& {
     if (!s.triangle_known[ti]) {
       const TriangleCandidate& t = s.triangles[ti];
-      s.triangle_values[ti] = passes_[t.pass].sources->at_mesh_point({t.p, t.sub, {1, 0, 0}});
+      s.triangle_values[ti] = passes_[t.pass].sources->at_mesh_triangle(
+          t.p, t.sub, set_.color ? &s.triangle_colours[ti] : nullptr);
       s.triangle_known[ti] = 1;
     }
     return s.triangle_values[ti];
   };
-  // Then with no other kind of candidate, a voxel a triangle is near takes its value directly.
-  const bool triangles_only = per_triangle && s.others.empty();
+  // The values of the nearest triangle of voxel n (its colour at the closest point's weights).
+  auto triangle_at = [&](uint32_t ti, size_t n) {
+    VoxelAttributes value = triangle_value(ti);
+    if (set_.color) value.color = s.triangle_colours[ti].at(s.weights[n]);
+    return value;
+  };
+  // With no other kind of candidate, a voxel a triangle is near takes its values directly.
+  const bool triangles_only = s.others.empty();
   const uint32_t default_color = passes_.front().sources->default_color();
   const LatticeGeometry& g0 = passes_.front().sources->lattice();
   size_t n = 0;
@@ -558,15 +532,15 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
     for (int z = 0; z < kBrickSize; ++z)
       for (uint64_t word = b.mask[size_t(z)]; word; word &= word - 1, ++n) {
         const uint32_t nearest = s.best[n].candidate;
-        if (triangles_only && nearest != kNoIndex) {
-          s.values.push_back(triangle_value(nearest));
-          continue;
-        }
         const int bit = __builtin_ctzll(word);
         const int64_t v[3] = {base[0] + (bit & 7), base[1] + (bit >> 3), base[2] + z};
         const V3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
+        if (triangles_only && nearest != kNoIndex) {
+          s.values.push_back(triangle_at(nearest, n));
+          continue;
+        }
         Best best;
-        take_triangle(s.best[n], s.triangles, c, set_.color, best);
+        take_triangle(s.best[n], s.triangles, best);
         for (const OtherCandidate& o : s.others) {
           if (o.kind == PrimitiveKind::kShape)
             try_shape(o, passes_[o.pass].sources->lattice(), g0.voxel_size, c, best);
@@ -575,8 +549,8 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
         }
         VoxelAttributes value;
         value.color = default_color;
-        if (per_triangle && best.triangle) {
-          value = triangle_value(nearest);
+        if (best.triangle) {
+          value = triangle_at(nearest, n);
         } else if (best.found) {
           value = attributes_of(best, passes_);
         } else {
