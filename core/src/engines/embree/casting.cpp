@@ -4,8 +4,11 @@
 #include <embree3/rtcore.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <memory>
 
 #include "engines/embree/embree_engine.h"
 #include "engines/piece_marks.h"
@@ -14,15 +17,96 @@
 namespace topovox::detail::embree {
 namespace {
 
-// Lane l of a packet: origin O, direction D (not normalized), t in [0, length].
-void set_ray(RTCRayHit16& rh, int l, const double O[3], const double D[3], double length) {
+// A thread's scratch object of type T, reused from tile to tile. A nested use on the same thread
+// (a task TBB runs here while this one waits inside Embree) gets a fresh object of its own.
+template <class T>
+class ScratchLease {
+ public:
+  ScratchLease() {
+    if (busy()) {
+      own_ = std::make_unique<T>();
+      p_ = own_.get();
+    } else {
+      busy() = true;
+      p_ = &slot();
+    }
+  }
+  ~ScratchLease() {
+    if (!own_) busy() = false;
+  }
+  ScratchLease(const ScratchLease&) = delete;
+  ScratchLease& operator=(const ScratchLease&) = delete;
+  T& operator*() { return *p_; }
+  T* operator->() { return p_; }
+
+ private:
+  static T& slot() {
+    thread_local T t;
+    return t;
+  }
+  static bool& busy() {
+    thread_local bool b = false;
+    return b;
+  }
+  std::unique_ptr<T> own_;
+  T* p_ = nullptr;
+};
+
+// The w range (relative to the tile's first plane) over which the tile's primitives' bounds meet
+// a line; empty until a primitive covers it.
+struct LineSpan {
+  float lo = std::numeric_limits<float>::infinity();
+  float hi = -std::numeric_limits<float>::infinity();
+  bool empty() const { return lo > hi; }
+};
+
+// How far past the bounds' span a ray reaches: the float tracer's error on a hit's t, with room.
+constexpr double kSpanSlack = 1.0 / 16;
+
+// The footprint of a tile's primitives on one family's lines (na x nb of them): each line's span,
+// and which packets of 4 x 4 lines hold any covered line, so that empty packets cost one test.
+// One per thread, reused from tile to tile.
+class Footprint {
+ public:
+  void reset(int64_t na, int64_t nb) {
+    na_ = na;
+    pa_ = (na + 3) / 4;
+    spans_.assign(size_t(na * nb), LineSpan{});
+    packets_.assign(size_t(pa_ * ((nb + 3) / 4)), 0);
+  }
+  // Lines a0..a1 x b0..b1 meet bounds spanning [tl, th].
+  void cover(int64_t a0, int64_t a1, int64_t b0, int64_t b1, float tl, float th) {
+    for (int64_t b = b0; b <= b1; ++b) {
+      LineSpan* row = &spans_[size_t(b * na_)];
+      for (int64_t a = a0; a <= a1; ++a) {
+        row[a].lo = std::min(row[a].lo, tl);
+        row[a].hi = std::max(row[a].hi, th);
+      }
+      uint8_t* packets = &packets_[size_t((b >> 2) * pa_)];
+      std::memset(packets + (a0 >> 2), 1, size_t((a1 >> 2) - (a0 >> 2) + 1));
+    }
+  }
+  bool packet(int64_t bx, int64_t by) const {
+    return packets_[size_t((by >> 2) * pa_ + (bx >> 2))];
+  }
+  const LineSpan& span(int64_t a, int64_t b) const { return spans_[size_t(b * na_ + a)]; }
+
+ private:
+  int64_t na_ = 0, pa_ = 0;
+  std::vector<LineSpan> spans_;
+  std::vector<uint8_t> packets_;
+};
+
+// Lane l of a packet: origin O, direction D (not normalized), t in [tnear, length].
+void set_ray(RTCRayHit16& rh, int l, const double O[3], const double D[3], double length,
+             double tnear = 0) {
   rh.ray.org_x[l] = float(O[0]);
   rh.ray.org_y[l] = float(O[1]);
   rh.ray.org_z[l] = float(O[2]);
   rh.ray.dir_x[l] = float(D[0]);
   rh.ray.dir_y[l] = float(D[1]);
   rh.ray.dir_z[l] = float(D[2]);
-  rh.ray.tnear[l] = 0.0f;
+  rh.ray.tnear[l] = float(tnear);
   rh.ray.tfar[l] = float(length);
   rh.ray.time[l] = 0.0f;
   rh.ray.mask[l] = 0xFFFFFFFFu;
@@ -32,14 +116,15 @@ void set_ray(RTCRayHit16& rh, int l, const double O[3], const double D[3], doubl
 }
 
 // Fills lane l of a packet with the span [ts, ts + length] (in w) of line (ia, ib) of family f,
-// and the lane data the filter reads.
+// and the lane data the filter reads; only hits in [ts + skip, ts + length] count (the ray's
+// origin, and so every float hit, stays that of the whole span).
 void set_lane(RTCRayHit16& rh, HitContext& ctx, int l, const LineFamily& f, int64_t ia, int64_t ib,
-              int64_t W0, double ts, double length) {
+              int64_t W0, double ts, double length, double skip = 0) {
   double P[3], D[3];
   f.point(ia, ib, W0, P);
   f.direction(D);
   const double O[3] = {P[0] + ts * D[0], P[1] + ts * D[1], P[2] + ts * D[2]};
-  set_ray(rh, l, O, D, length);
+  set_ray(rh, l, O, D, length, skip);
   ctx.ia[l] = ia;
   ctx.ib[l] = ib;
   ctx.va[l][f.a] = ia;
@@ -120,10 +205,11 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
     cast_short(job, ctx, counters, cancel);
   } else {
     ctx.rtc.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    std::vector<std::array<double, 6>> bounds(job.primitives.size());
-    for (size_t i = 0; i < bounds.size(); ++i)
-      primitive_bounds(g_, job.primitives[i], &bounds[i][0], &bounds[i][3]);
-    for (const LineFamily& f : families_) cast_long(job, f, bounds, ctx, counters, cancel);
+    ScratchLease<std::vector<std::array<double, 6>>> bounds;
+    bounds->resize(job.primitives.size());
+    for (size_t i = 0; i < bounds->size(); ++i)
+      primitive_bounds(g_, job.primitives[i], &(*bounds)[i][0], &(*bounds)[i][3]);
+    for (const LineFamily& f : families_) cast_long(job, f, *bounds, ctx, counters, cancel);
   }
   counters.hits += ctx.hits;
   // A search cut short by cancellation (owners_near) leaves the tile incomplete: never deliver it.
@@ -154,8 +240,11 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
   if (ra.count == 0 || rb.count == 0) return;
   const int64_t W0 = job.origin[f.w];
   const double wl_tile = double(W0), wh_tile = double(W0 + job.size[f.w]);
-  // Footprint: the lines whose path meets some primitive's bounds inside the tile.
-  std::vector<uint8_t> active(size_t(ra.count * rb.count), 0);
+  // Footprint: the lines whose path meets some primitive's bounds inside the tile, each with the
+  // w range those bounds cover (a hit of one of the tile's primitives lies in its bounds; a hit
+  // of any other primitive lies outside the tile and marks none of its voxels).
+  ScratchLease<Footprint> footprint;
+  footprint->reset(ra.count, rb.count);
   bool any = false;
   for (const auto& bx : bounds) {
     const double* lo = &bx[0];
@@ -180,8 +269,7 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
     };
     int64_t a0, a1, b0, b1;
     if (!range(f.a, f.da, ra, a0, a1) || !range(f.b, f.db, rb, b0, b1)) continue;
-    for (int64_t ib = b0; ib <= b1; ++ib)
-      std::memset(&active[size_t(ib * ra.count + a0)], 1, size_t(a1 - a0 + 1));
+    footprint->cover(a0, a1, b0, b1, float(wl - wl_tile), float(wh - wl_tile));
     any = true;
   }
   if (!any) return;
@@ -195,15 +283,24 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
   for (int64_t by = 0; by < rb.count; by += 4) {
     if (cancel) cancel->check();
     for (int64_t bx = 0; bx < ra.count; bx += 4) {
+      if (!footprint->packet(bx, by)) continue;
       int lanes = 0;
       for (int l = 0; l < kPacket; ++l) {
         const int64_t x = bx + (l & 3), y = by + (l >> 2);
         valid[l] = 0;
-        if (x >= ra.count || y >= rb.count || !active[size_t(y * ra.count + x)]) continue;
+        if (x >= ra.count || y >= rb.count) continue;
+        const LineSpan& span = footprint->span(x, y);
+        if (span.empty()) continue;
         const int64_t ia = ra.first + x * f.stride, ib = rb.first + y * f.stride;
         double t0 = 0, t1 = job.size[f.w];
         if ((f.da | f.db) != 0 && !line_span(f, job, ia, ib, t0, t1)) continue;
-        set_lane(rh, ctx, l, f, ia, ib, W0, t0 - kRayMargin, t1 - t0 + 2 * kRayMargin);
+        // The ray: the line's span in the tile (with the tie margins), open only where the
+        // tile's primitives can be hit (their bounds, plus a float tracer's error on t).
+        const double ts = t0 - kRayMargin, te = t1 + kRayMargin;
+        const double r0 = std::max(ts, double(span.lo) - kSpanSlack);
+        const double r1 = std::min(te, double(span.hi) + kSpanSlack);
+        if (r0 > r1) continue;
+        set_lane(rh, ctx, l, f, ia, ib, W0, ts, r1 - ts, r0 - ts);
         valid[l] = -1;
         ++lanes;
       }
@@ -415,32 +512,49 @@ void shape_intersect(const RTCIntersectFunctionNArguments* args) {
   }
 }
 
+namespace {
+
+// One hit of a packet's lane i, passed on to the engine and rejected, so that traversal goes on
+// and delivers every hit.
+inline void filter_hit(const EmbreeEngine& engine, HitContext& ctx,
+                       const RTCFilterFunctionNArguments* args, unsigned i) {
+  const unsigned N = args->N;
+  args->valid[i] = 0;
+  const unsigned lane = RTCRayN_id(args->ray, N, i);
+  const unsigned geom = RTCHitN_geomID(args->hit, N, i);
+  if (!engine.mesh_geom(geom)) {
+    if (geom == engine.shape_geom())
+      engine.record_shape(ctx, int(lane));
+    else
+      engine.record_float(ctx, int(lane), RTCRayN_tfar(args->ray, N, i));
+    return;
+  }
+  const double w = ctx.wstart[lane] + double(RTCRayN_tfar(args->ray, N, i));
+  // Near the primitive's boundary (a mesh edge or vertex, or a quad's diagonal) the
+  // perturbation decides which primitive the line crosses: settle it exactly.
+  const float u = RTCHitN_u(args->hit, N, i), v = RTCHitN_v(args->hit, N, i);
+  constexpr float kEdge = 1e-4f;
+  const bool boundary = std::min({u, v, 1 - u, 1 - v, std::fabs(1 - u - v)}) < kEdge;
+  engine.record(ctx, int(lane), w, geom, RTCHitN_primID(args->hit, N, i), boundary);
+}
+
+}  // namespace
+
 void filter_hits(const RTCFilterFunctionNArguments* args) {
   auto* ctx = reinterpret_cast<HitContext*>(args->context);
   const unsigned N = args->N;
   // Cancelled: the hits are accepted unrecorded, so that the rays end and the caster throws.
   if (ctx->poll()) return;
-  for (unsigned i = 0; i < N; ++i) {
-    if (args->valid[i] == 0) continue;
-    args->valid[i] = 0;  // reject, so that traversal goes on and delivers every hit
-    const unsigned lane = RTCRayN_id(args->ray, N, i);
-    const unsigned geom = RTCHitN_geomID(args->hit, N, i);
-    if (geom == ctx->engine->shape_geom()) {
-      ctx->engine->record_shape(*ctx, int(lane));
-      continue;
-    }
-    if (ctx->engine->float_geom(geom)) {
-      ctx->engine->record_float(*ctx, int(lane), RTCRayN_tfar(args->ray, N, i));
-      continue;
-    }
-    const double w = ctx->wstart[lane] + double(RTCRayN_tfar(args->ray, N, i));
-    // Near the primitive's boundary (a mesh edge or vertex, or a quad's diagonal) the
-    // perturbation decides which primitive the line crosses: settle it exactly.
-    const float u = RTCHitN_u(args->hit, N, i), v = RTCHitN_v(args->hit, N, i);
-    constexpr float kEdge = 1e-4f;
-    const bool boundary = std::min({u, v, 1 - u, 1 - v, std::fabs(1 - u - v)}) < kEdge;
-    ctx->engine->record(*ctx, int(lane), w, RTCHitN_geomID(args->hit, N, i),
-                        RTCHitN_primID(args->hit, N, i), boundary);
+  const EmbreeEngine& engine = *ctx->engine;
+  int* const valid = args->valid;
+  // The valid lanes as a mask first (branch-free): a packet's hit on one primitive is usually a
+  // few of its 16 lanes.
+  for (unsigned base = 0; base < N; base += 32) {
+    const unsigned n = std::min(32u, N - base);
+    uint32_t lanes = 0;
+    for (unsigned j = 0; j < n; ++j) lanes |= uint32_t(valid[base + j] != 0) << j;
+    for (; lanes != 0; lanes &= lanes - 1)
+      filter_hit(engine, *ctx, args, base + unsigned(std::countr_zero(lanes)));
   }
 }
 

@@ -105,6 +105,8 @@ class EmbreeEngine final : public TileEngine {
 
   const LatticeGeometry& geometry() const { return g_; }
   bool float_geom(unsigned id) const { return id < float_geoms_.size() && float_geoms_[id]; }
+  // Triangles and quads are attached first: their geometry ids are those below mesh_geoms_.
+  bool mesh_geom(unsigned id) const { return id < mesh_geoms_; }
   unsigned shape_geom() const { return shape_geom_; }
 
   // --- hits, as the filter delivers them (tie_settlement.cpp) ------------------------------------
@@ -117,9 +119,27 @@ class EmbreeEngine final : public TileEngine {
   // A crossing of an analytic or user primitive, in double (see HitContext::shape_w).
   void record_shape(HitContext& ctx, int lane) const;
 
-  // Called by the filter for every hit at lattice coordinate w along the family's axis.
+  // Called by the filter for every mesh hit at lattice coordinate w along the family's axis.
+  // The common case inline: a long ray along an axis through voxel centres (crosshair), the hit
+  // well inside its primitive and its piece, marks the one voxel of its piece.
   void record(HitContext& ctx, int lane, double w, unsigned geom, unsigned prim,
-              bool boundary) const;
+              bool boundary) const {
+    if (ctx.axis_lane && !boundary) {
+      const int64_t kf = fast_floor(w);
+      const double frac = w - double(kf);
+      if (frac > near_tie_ && frac < 1 - near_tie_) {
+        ++ctx.hits;
+        int64_t v[3] = {ctx.va[lane][0], ctx.va[lane][1], ctx.va[lane][2]};
+        v[ctx.family->w] = kf;
+        ctx.out->mark(v[0], v[1], v[2]);
+        return;
+      }
+    }
+    record_settled(ctx, lane, w, geom, prim, boundary);
+  }
+  // Every other mesh hit (tie_settlement.cpp).
+  void record_settled(HitContext& ctx, int lane, double w, unsigned geom, unsigned prim,
+                      bool boundary) const;
 
   // The double-precision line of a lane: origin O (at the ray's t = 0) and direction D, lattice
   // space.
@@ -212,6 +232,7 @@ class EmbreeEngine final : public TileEngine {
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
   unsigned tri_geom_ = RTC_INVALID_GEOMETRY_ID;
+  unsigned mesh_geoms_ = 0;  // geometry ids 0 .. mesh_geoms_ - 1 are the triangles and quads
   unsigned shape_geom_ = RTC_INVALID_GEOMETRY_ID;
   std::vector<bool> float_geoms_;  // by geometry id: subdivision surfaces and curve tubes
 };

@@ -118,6 +118,7 @@ void EmbreeEngine::add_mesh(RTCGeometryType type, const std::vector<uint32_t>& i
   const unsigned id = rtcAttachGeometry(scene_, geom);
   rtcReleaseGeometry(geom);
   if (type == RTC_GEOMETRY_TYPE_TRIANGLE) tri_geom_ = id;
+  mesh_geoms_ = id + 1;  // meshes are attached before any other geometry
 }
 
 // The callback intersects each primitive in closed form (double precision) and passes every

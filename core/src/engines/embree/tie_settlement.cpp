@@ -75,9 +75,10 @@ void EmbreeEngine::record_shape(HitContext& ctx, int lane) const {
   mark_pieces(*ctx.out, f, ctx.ia[lane], ctx.ib[lane], ctx.W0, pr);
 }
 
-// Called by the filter for every hit at lattice coordinate w along the family's axis.
-void EmbreeEngine::record(HitContext& ctx, int lane, double w, unsigned geom, unsigned prim,
-                          bool boundary) const {
+// A mesh hit that record() does not settle inline: foam and short rays, the other line
+// families, and hits near a piece end or the primitive's boundary.
+void EmbreeEngine::record_settled(HitContext& ctx, int lane, double w, unsigned geom, unsigned prim,
+                                  bool boundary) const {
   ++ctx.hits;
   if (ctx.foam) {
     if (foam_segment_hit(ctx, lane, geom, prim))
