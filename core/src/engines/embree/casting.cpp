@@ -9,6 +9,7 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <optional>
 
 #include "engines/embree/embree_engine.h"
 #include "engines/piece_marks.h"
@@ -97,34 +98,37 @@ class Footprint {
   std::vector<uint8_t> packets_;
 };
 
-// Lane l of a packet: origin O, direction D (not normalized), t in [tnear, length].
-void set_ray(RTCRayHit16& rh, int l, const double O[3], const double D[3], double length,
-             double tnear = 0) {
-  rh.ray.org_x[l] = float(O[0]);
-  rh.ray.org_y[l] = float(O[1]);
-  rh.ray.org_z[l] = float(O[2]);
+// What lane l shares with every ray of its family: direction D (not normalized), time, mask, id.
+void set_shared(RTCRayHit16& rh, int l, const double D[3]) {
   rh.ray.dir_x[l] = float(D[0]);
   rh.ray.dir_y[l] = float(D[1]);
   rh.ray.dir_z[l] = float(D[2]);
-  rh.ray.tnear[l] = float(tnear);
-  rh.ray.tfar[l] = float(length);
   rh.ray.time[l] = 0.0f;
   rh.ray.mask[l] = 0xFFFFFFFFu;
   rh.ray.id[l] = unsigned(l);
   rh.ray.flags[l] = 0;
+}
+
+// Lane l's own part: origin O, t in [tnear, length], no hit yet.
+void set_span(RTCRayHit16& rh, int l, const double O[3], double length, double tnear) {
+  rh.ray.org_x[l] = float(O[0]);
+  rh.ray.org_y[l] = float(O[1]);
+  rh.ray.org_z[l] = float(O[2]);
+  rh.ray.tnear[l] = float(tnear);
+  rh.ray.tfar[l] = float(length);
   rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
 }
 
-// Fills lane l of a packet with the span [ts, ts + length] (in w) of line (ia, ib) of family f,
-// and the lane data the filter reads; only hits in [ts + skip, ts + length] count (the ray's
-// origin, and so every float hit, stays that of the whole span).
-void set_lane(RTCRayHit16& rh, HitContext& ctx, int l, const LineFamily& f, int64_t ia, int64_t ib,
-              int64_t W0, double ts, double length, double skip = 0) {
-  double P[3], D[3];
+// Fills lane l of a packet (its shared part set for family f, direction D) with the span
+// [ts, ts + length] (in w) of line (ia, ib), and the lane data the filter reads; only hits in
+// [ts + skip, ts + length] count (the ray's origin, and so every float hit, stays that of the
+// whole span).
+void set_lane(RTCRayHit16& rh, HitContext& ctx, int l, const LineFamily& f, const double D[3],
+              int64_t ia, int64_t ib, int64_t W0, double ts, double length, double skip = 0) {
+  double P[3];
   f.point(ia, ib, W0, P);
-  f.direction(D);
   const double O[3] = {P[0] + ts * D[0], P[1] + ts * D[1], P[2] + ts * D[2]};
-  set_ray(rh, l, O, D, length, skip);
+  set_span(rh, l, O, length, skip);
   ctx.ia[l] = ia;
   ctx.ib[l] = ib;
   ctx.va[l][f.a] = ia;
@@ -194,6 +198,7 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
                            const CancelToken* cancel) const {
   HitContext ctx;
   rtcInitIntersectContext(&ctx.rtc);
+  ctx.scene = scene_;
   ctx.engine = this;
   ctx.out = &out;
   ctx.cancel = cancel;
@@ -205,11 +210,20 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
     cast_short(job, ctx, counters, cancel);
   } else {
     ctx.rtc.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    std::optional<TileScene> tile_scene;
+    if (tile_scenes_) {
+      tile_scene.emplace(*this, job);
+      ctx.scene = tile_scene->scene();
+      ctx.tile_scene = &*tile_scene;
+    }
     ScratchLease<std::vector<std::array<double, 6>>> bounds;
     bounds->resize(job.primitives.size());
     for (size_t i = 0; i < bounds->size(); ++i)
       primitive_bounds(g_, job.primitives[i], &(*bounds)[i][0], &(*bounds)[i][3]);
-    for (const LineFamily& f : families_) cast_long(job, f, *bounds, ctx, counters, cancel);
+    ScratchLease<std::vector<TileTriangle>> triangles;
+    gather_triangles(job, *triangles);
+    for (const LineFamily& f : families_)
+      cast_long(job, f, *bounds, *triangles, ctx, counters, cancel);
   }
   counters.hits += ctx.hits;
   // A search cut short by cancellation (owners_near) leaves the tile incomplete: never deliver it.
@@ -234,7 +248,8 @@ void EmbreeEngine::lane_line(const HitContext& ctx, int lane, double O[3], doubl
 }
 
 void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
-                             const std::vector<std::array<double, 6>>& bounds, HitContext& ctx,
+                             const std::vector<std::array<double, 6>>& bounds,
+                             std::span<const TileTriangle> triangles, HitContext& ctx,
                              TileCounters& counters, const CancelToken* cancel) const {
   const LineRange ra = line_range(f, job, f.a, f.da), rb = line_range(f, job, f.b, f.db);
   if (ra.count == 0 || rb.count == 0) return;
@@ -273,13 +288,16 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
     any = true;
   }
   if (!any) return;
-  contacts_on_lines(job, f, ra, rb, *ctx.near, *ctx.out, cancel);
+  contacts_on_lines(job, f, ra, rb, triangles, *ctx.near, *ctx.out, cancel);
   ctx.family = &f;
   ctx.W0 = W0;
   ctx.short_rays = false;
   ctx.axis_lane = f.through_centres() && !f.four;
   alignas(64) RTCRayHit16 rh;
   alignas(64) int valid[kPacket];
+  double D[3];
+  f.direction(D);
+  for (int l = 0; l < kPacket; ++l) set_shared(rh, l, D);
   for (int64_t by = 0; by < rb.count; by += 4) {
     if (cancel) cancel->check();
     for (int64_t bx = 0; bx < ra.count; bx += 4) {
@@ -300,13 +318,13 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
         const double r0 = std::max(ts, double(span.lo) - kSpanSlack);
         const double r1 = std::min(te, double(span.hi) + kSpanSlack);
         if (r0 > r1) continue;
-        set_lane(rh, ctx, l, f, ia, ib, W0, ts, r1 - ts, r0 - ts);
+        set_lane(rh, ctx, l, f, D, ia, ib, W0, ts, r1 - ts, r0 - ts);
         valid[l] = -1;
         ++lanes;
       }
       if (!lanes) continue;
       counters.rays += uint64_t(lanes);
-      rtcIntersect16(valid, scene_, &ctx.rtc, &rh);
+      rtcIntersect16(valid, ctx.scene, &ctx.rtc, &rh);
       if (ctx.stopped) cancel->check();
     }
   }
@@ -347,7 +365,10 @@ void EmbreeEngine::cast_short(const TileJob& job, HitContext& ctx, TileCounters&
     lane_family = &f;
     ctx.W0 = W0;
     const int l = lanes++;
-    set_lane(rh, ctx, l, f, ia, ib, W0, double(k - W0) - kRayMargin, 1 + 2 * kRayMargin);
+    double D[3];
+    f.direction(D);
+    set_shared(rh, l, D);
+    set_lane(rh, ctx, l, f, D, ia, ib, W0, double(k - W0) - kRayMargin, 1 + 2 * kRayMargin);
     ctx.own_piece[l] = k;
     for (int a = 0; a < 3; ++a) ctx.own_voxel[l][a] = voxel[a];
     valid[l] = -1;
@@ -407,7 +428,8 @@ void EmbreeEngine::cast_foam(const TileJob& job, HitContext& ctx, TileCounters& 
         const int l = lanes++;
         const double o[3] = {c[0] - kFoamExtend * d[0], c[1] - kFoamExtend * d[1],
                              c[2] - kFoamExtend * d[2]};
-        set_ray(rh, l, o, d, 1 + 2 * kFoamExtend);
+        set_shared(rh, l, d);
+        set_span(rh, l, o, 1 + 2 * kFoamExtend, 0);
         ctx.wstart[l] = 0;  // unused by foam lanes
         for (int i = 0; i < 3; ++i) {
           ctx.seg_start[l][i] = c[i];

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <mutex>
 #include <span>
 #include <string>
 #include <vector>
@@ -38,12 +39,16 @@ inline double near_tie_window(double max_coordinate) {
 class EmbreeEngine;
 
 // Per-packet state the intersection filter reads, behind the Embree context.
+class TileScene;
+
 struct HitContext {
   RTCIntersectContext rtc;
   const EmbreeEngine* engine = nullptr;
   const LineFamily* family = nullptr;
   TileGrid* out = nullptr;
   NearIndex* near = nullptr;  // the tile's primitives, bucketed for the tie settlement's queries
+  RTCScene scene = nullptr;   // what the rays are cast into
+  const TileScene* tile_scene = nullptr;  // when that is the tile's own BVH: its primitive ids
   int64_t W0 = 0;
   int64_t ia[kPacket], ib[kPacket];
   double wstart[kPacket];         // w coordinate of each ray's origin
@@ -74,6 +79,22 @@ struct HitContext {
   }
 };
 
+// The first error Embree reported on the device (tiles build BVHs concurrently).
+struct DeviceErrors {
+  mutable std::mutex mutex;
+  std::string first;
+  std::string message() const {
+    const std::lock_guard<std::mutex> lock(mutex);
+    return first;
+  }
+};
+
+// A mesh triangle of a tile with its vertices (lattice space, double): gathered once per tile for
+// the contact search of every line family.
+struct TileTriangle {
+  std::array<double, 3> v[3];
+};
+
 // What the BVH build may still allocate (Embree's memory monitor draws on it).
 struct DeviceBudget {
   std::atomic<int64_t> remaining{0};
@@ -89,6 +110,26 @@ struct LineRange {
 void filter_hits(const RTCFilterFunctionNArguments* args);
 void shape_bounds(const RTCBoundsFunctionArguments* args);
 void shape_intersect(const RTCIntersectFunctionNArguments* args);
+
+// A tile's own BVH of its triangles and quads (tile_scene.cpp); Embree's primitive ids in it
+// are positions in the tile's primitive list.
+class TileScene {
+ public:
+  TileScene(const EmbreeEngine& engine, const TileJob& job);
+  ~TileScene();
+  TileScene(const TileScene&) = delete;
+  TileScene& operator=(const TileScene&) = delete;
+  RTCScene scene() const { return scene_; }
+  // The mesh primitive of a hit on the tile's geometry `slot` (0: triangles, 1: quads).
+  uint32_t primitive(int slot, unsigned prim) const { return prims_[first_[slot] + prim]; }
+
+ private:
+  RTCScene scene_ = nullptr;
+  const uint32_t* prims_ = nullptr;
+  size_t first_[2] = {0, 0};
+
+  [[noreturn]] void fail(const EmbreeEngine& engine);
+};
 
 class EmbreeEngine final : public TileEngine {
  public:
@@ -108,6 +149,16 @@ class EmbreeEngine final : public TileEngine {
   // Triangles and quads are attached first: their geometry ids are those below mesh_geoms_.
   bool mesh_geom(unsigned id) const { return id < mesh_geoms_; }
   unsigned shape_geom() const { return shape_geom_; }
+  unsigned triangle_geom() const { return tri_geom_; }
+  unsigned quad_geom() const { return quad_geom_; }
+  RTCDevice device() const { return device_; }
+  RTCBuffer vertices() const { return vertices_; }
+  // Mesh-only passes cast with long rays get one BVH per tile (TileScene) instead of one for the
+  // whole scene: a tile's rays start their traversal at its own root, and the builds run in
+  // parallel with the tiles.
+  bool tile_scenes() const { return tile_scenes_; }
+  // A tile's BVH could not be built: kResourceExhausted (the budget) or kInternal.
+  [[noreturn]] void fail_tile() const;
 
   // --- hits, as the filter delivers them (tie_settlement.cpp) ------------------------------------
 
@@ -164,7 +215,7 @@ class EmbreeEngine final : public TileEngine {
   [[noreturn]] void fail_build();
 
   // The mesh primitive of an Embree hit (geometry and primitive ids).
-  uint32_t mesh_primitive(unsigned geom, unsigned prim) const;
+  uint32_t mesh_primitive(const HitContext& ctx, unsigned geom, unsigned prim) const;
 
   // --- settling hits (tie_settlement.cpp) -------------------------------------------------------
 
@@ -191,8 +242,10 @@ class EmbreeEngine final : public TileEngine {
   // idempotent: a candidate that is not a real contact only re-marks the true owners' voxels.
   // Checks `cancel` (may be null) every few hundred primitives.
   void contacts_on_lines(const TileJob& job, const LineFamily& f, const LineRange& ra,
-                         const LineRange& rb, NearIndex& near, TileGrid& out,
-                         const CancelToken* cancel) const;
+                         const LineRange& rb, std::span<const TileTriangle> triangles,
+                         NearIndex& near, TileGrid& out, const CancelToken* cancel) const;
+  // The triangles of the job's mesh primitives (a quad's two), in the job's order.
+  void gather_triangles(const TileJob& job, std::vector<TileTriangle>& out) const;
 
   // Whether the segment of the lane meets the hit primitive, settled on the exact geometry: the
   // crossing's parameter along the segment, inclusive at both ends (a hit exactly at the shared
@@ -202,8 +255,9 @@ class EmbreeEngine final : public TileEngine {
   // --- casting (casting.cpp) --------------------------------------------------------------------
 
   void cast_long(const TileJob& job, const LineFamily& f,
-                 const std::vector<std::array<double, 6>>& bounds, HitContext& ctx,
-                 TileCounters& counters, const CancelToken* cancel) const;
+                 const std::vector<std::array<double, 6>>& bounds,
+                 std::span<const TileTriangle> triangles, HitContext& ctx, TileCounters& counters,
+                 const CancelToken* cancel) const;
 
   // The tile's candidate voxels for short rays: those whose box meets a primitive's plane slab
   // and bounds (a superset of every voxel the surface passes through).
@@ -225,14 +279,17 @@ class EmbreeEngine final : public TileEngine {
   bool short_rays_;
   Target target_;
   FoamPoints foam_;
+  bool tile_scenes_;
   DeviceBudget budget_;
   int64_t budget_start_ = 0;
   const CancelToken* build_cancel_ = nullptr;
-  std::string error_;
+  DeviceErrors error_;
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
   unsigned tri_geom_ = RTC_INVALID_GEOMETRY_ID;
-  unsigned mesh_geoms_ = 0;  // geometry ids 0 .. mesh_geoms_ - 1 are the triangles and quads
+  unsigned quad_geom_ = RTC_INVALID_GEOMETRY_ID;
+  RTCBuffer vertices_ = nullptr;  // the lattice's float vertices, shared by every mesh geometry
+  unsigned mesh_geoms_ = 0;       // geometry ids 0 .. mesh_geoms_ - 1 are the triangles and quads
   unsigned shape_geom_ = RTC_INVALID_GEOMETRY_ID;
   std::vector<bool> float_geoms_;  // by geometry id: subdivision surfaces and curve tubes
 };

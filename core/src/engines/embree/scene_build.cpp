@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <mutex>
 #include <string>
 
 #include "engines/embree/embree_engine.h"
@@ -30,9 +31,12 @@ bool build_progress(void* user, double /*fraction*/) {
   return !cancel->stop_requested();
 }
 
+// Tiles build their own BVHs concurrently: the first message is kept under a lock.
 void error_callback(void* user, RTCError code, const char* message) {
-  auto* last = static_cast<std::string*>(user);
-  if (last->empty()) *last = "Embree error " + std::to_string(int(code)) + ": " + message;
+  auto* errors = static_cast<DeviceErrors*>(user);
+  const std::lock_guard<std::mutex> lock(errors->mutex);
+  if (errors->first.empty())
+    errors->first = "Embree error " + std::to_string(int(code)) + ": " + message;
 }
 
 // The tessellation level of each face edge: level_per_voxel per voxel of its length (the control
@@ -64,6 +68,8 @@ EmbreeEngine::EmbreeEngine(const LatticeGeometry& g, Target target, uint64_t foa
       short_rays_(rays == RayMode::kShort),
       target_(target),
       foam_(foam_seed),
+      tile_scenes_(rays == RayMode::kLong && target != Target::kFoam && g.shapes.empty() &&
+                   g.embree_only.empty()),
       build_cancel_(cancel) {
   new_device(budget, cancel);
   add_mesh(RTC_GEOMETRY_TYPE_TRIANGLE, g.triangles, 3, RTC_FORMAT_UINT3);
@@ -71,11 +77,12 @@ EmbreeEngine::EmbreeEngine(const LatticeGeometry& g, Target target, uint64_t foa
   for (const LatticeEmbreeOnly& e : g.embree_only) add_embree_only(e);
   if (!g.shapes.empty()) add_shapes();
   rtcCommitScene(scene_);
-  if (rtcGetDeviceError(device_) != RTC_ERROR_NONE || !error_.empty()) fail_build();
+  if (rtcGetDeviceError(device_) != RTC_ERROR_NONE || !error_.message().empty()) fail_build();
 }
 
 EmbreeEngine::~EmbreeEngine() {
   if (scene_) rtcReleaseScene(scene_);
+  if (vertices_) rtcReleaseBuffer(vertices_);
   if (device_) rtcReleaseDevice(device_);
 }
 
@@ -101,23 +108,36 @@ void EmbreeEngine::add_mesh(RTCGeometryType type, const std::vector<uint32_t>& i
                             int per_primitive, RTCFormat format) {
   if (indices.empty()) return;
   const size_t nv = g_.positions.size() / 3;
+  if (!vertices_) {
+    // One float more than the vertices: Embree reads 16 bytes at the last one.
+    vertices_ = rtcNewBuffer(device_, (g_.positions.size() + 1) * sizeof(float));
+    if (!vertices_) fail_build();
+    auto* v = static_cast<float*>(rtcGetBufferData(vertices_));
+    std::memcpy(v, g_.positions.data(), g_.positions.size() * sizeof(float));
+    v[g_.positions.size()] = 0;
+  }
+  if (tile_scenes_) {  // each tile builds its own BVH on the shared vertices, with these ids
+    const unsigned id = mesh_geoms_++;
+    if (type == RTC_GEOMETRY_TYPE_TRIANGLE) tri_geom_ = id;
+    if (type == RTC_GEOMETRY_TYPE_QUAD) quad_geom_ = id;
+    return;
+  }
   RTCGeometry geom = rtcNewGeometry(device_, type);
-  auto* v = static_cast<float*>(
-      rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 12, nv));
+  rtcSetGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertices_, 0, 12, nv);
   auto* i = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, format,
                                                            size_t(per_primitive) * 4,
                                                            indices.size() / size_t(per_primitive)));
-  if (!v || !i) {
+  if (!i) {
     rtcReleaseGeometry(geom);
     fail_build();
   }
-  std::memcpy(v, g_.positions.data(), g_.positions.size() * sizeof(float));
   std::memcpy(i, indices.data(), indices.size() * sizeof(uint32_t));
   rtcSetGeometryIntersectFilterFunction(geom, filter_hits);
   rtcCommitGeometry(geom);
   const unsigned id = rtcAttachGeometry(scene_, geom);
   rtcReleaseGeometry(geom);
   if (type == RTC_GEOMETRY_TYPE_TRIANGLE) tri_geom_ = id;
+  if (type == RTC_GEOMETRY_TYPE_QUAD) quad_geom_ = id;
   mesh_geoms_ = id + 1;  // meshes are attached before any other geometry
 }
 
@@ -212,7 +232,8 @@ void EmbreeEngine::fill_buffer(RTCGeometry geom, RTCBufferType type, unsigned sl
 void EmbreeEngine::fail_build() {
   const RTCError code = rtcGetDeviceError(device_);
   const bool oom = budget_.remaining.load() < 0 || code == RTC_ERROR_OUT_OF_MEMORY;
-  const std::string msg = error_.empty() ? std::string("Embree could not build the BVH") : error_;
+  const std::string first = error_.message();
+  const std::string msg = first.empty() ? std::string("Embree could not build the BVH") : first;
   if (scene_) rtcReleaseScene(scene_);
   rtcReleaseDevice(device_);
   scene_ = nullptr;
@@ -225,8 +246,78 @@ void EmbreeEngine::fail_build() {
   throw Error(StatusCode::kInternal, msg);
 }
 
-uint32_t EmbreeEngine::mesh_primitive(unsigned geom, unsigned prim) const {
+void EmbreeEngine::fail_tile() const {
+  const std::string first = error_.message();
+  if (budget_.remaining.load() < 0 || first.find("out of memory") != std::string::npos)
+    throw Error(StatusCode::kResourceExhausted,
+                "memory_budget: a tile's BVH does not fit (" + first + ")");
+  throw Error(StatusCode::kInternal,
+              first.empty() ? std::string("Embree could not build a tile's BVH") : first);
+}
+
+uint32_t EmbreeEngine::mesh_primitive(const HitContext& ctx, unsigned geom, unsigned prim) const {
+  if (ctx.tile_scene) return ctx.tile_scene->primitive(geom == tri_geom_ ? 0 : 1, prim);
   return g_.primitive(geom == tri_geom_ ? PrimitiveKind::kTriangle : PrimitiveKind::kQuad, prim);
+}
+
+// --- a tile's own BVH ----------------------------------------------------------------------
+// Only the tile's triangles and quads, on the engine's shared float vertex buffer, so that every
+// ray-triangle test is the global BVH's.
+TileScene::TileScene(const EmbreeEngine& engine, const TileJob& job) {
+  const LatticeGeometry& g = engine.geometry();
+  const PrimitiveRange tris = g.range(PrimitiveKind::kTriangle);
+  const PrimitiveRange quads = g.range(PrimitiveKind::kQuad);
+  size_t ntri = 0, nquad = 0;
+  for (uint32_t p : job.primitives) {
+    if (tris.contains(p))
+      ++ntri;
+    else if (quads.contains(p))
+      ++nquad;
+    else
+      break;  // a tile's primitives ascend: the meshes come first
+  }
+  first_[0] = 0;
+  first_[1] = ntri;
+  prims_ = job.primitives.data();
+  scene_ = rtcNewScene(engine.device());
+  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
+  auto add = [&](RTCGeometryType type, unsigned id, size_t first, size_t count, int per,
+                 RTCFormat format) {
+    if (count == 0 || id == RTC_INVALID_GEOMETRY_ID) return;
+    RTCGeometry geom = rtcNewGeometry(engine.device(), type);
+    rtcSetGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, engine.vertices(), 0,
+                         12, g.positions.size() / 3);
+    auto* idx = static_cast<uint32_t*>(
+        rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, format, size_t(per) * 4, count));
+    if (!idx) {
+      rtcReleaseGeometry(geom);
+      fail(engine);
+    }
+    const std::vector<uint32_t>& src = per == 3 ? g.triangles : g.quads;
+    const uint32_t base = per == 3 ? tris.first : quads.first;
+    for (size_t i = 0; i < count; ++i)
+      std::memcpy(idx + i * size_t(per), &src[size_t(job.primitives[first + i] - base) * per],
+                  size_t(per) * 4);
+    rtcSetGeometryIntersectFilterFunction(geom, filter_hits);
+    rtcCommitGeometry(geom);
+    rtcAttachGeometryByID(scene_, geom, id);
+    rtcReleaseGeometry(geom);
+  };
+  add(RTC_GEOMETRY_TYPE_TRIANGLE, engine.triangle_geom(), 0, ntri, 3, RTC_FORMAT_UINT3);
+  add(RTC_GEOMETRY_TYPE_QUAD, engine.quad_geom(), ntri, nquad, 4, RTC_FORMAT_UINT4);
+  rtcCommitScene(scene_);
+  if (rtcGetDeviceError(engine.device()) != RTC_ERROR_NONE) fail(engine);
+}
+
+void TileScene::fail(const EmbreeEngine& engine) {
+  rtcReleaseScene(scene_);
+  scene_ = nullptr;
+  engine.fail_tile();
+}
+
+TileScene::~TileScene() {
+  if (scene_) rtcReleaseScene(scene_);
 }
 
 void shape_bounds(const RTCBoundsFunctionArguments* args) {

@@ -119,7 +119,7 @@ PieceRange EmbreeEngine::exact_pieces(const HitContext& ctx, int lane, unsigned 
   double P[3], D[3];
   f.point(ctx.ia[lane], ctx.ib[lane], ctx.W0, P);
   f.direction(D);
-  const uint32_t p = mesh_primitive(geom, prim);
+  const uint32_t p = mesh_primitive(ctx, geom, prim);
   uint32_t tri[2][3];
   const int ntri = primitive_triangles(g_, p, tri);
   // The float tracer found the hit on this primitive; in double it may fall just outside (onto
@@ -196,7 +196,8 @@ PieceRange EmbreeEngine::owners_near(NearIndex& index, const double P[3], const 
 // vertex or edge is settled here directly by the perturbed owner test, which is exact and
 // idempotent: a candidate that is not a real contact only re-marks the true owners' voxels.
 void EmbreeEngine::contacts_on_lines(const TileJob& job, const LineFamily& f, const LineRange& ra,
-                                     const LineRange& rb, NearIndex& near, TileGrid& out,
+                                     const LineRange& rb, std::span<const TileTriangle> triangles,
+                                     NearIndex& near, TileGrid& out,
                                      const CancelToken* cancel) const {
   const int64_t W0 = job.origin[f.w];
   const double wlo = double(W0) - 1, whi = double(W0 + job.size[f.w]) + 1;
@@ -224,49 +225,57 @@ void EmbreeEngine::contacts_on_lines(const TileJob& job, const LineFamily& f, co
     return std::fabs(x - r) <= 1e-9 * (1 + std::fabs(x));
   };
   size_t done = 0;
+  for (const TileTriangle& tri : triangles) {
+    if (cancel && (++done & 255) == 0) cancel->check();
+    for (int e = 0; e < 3; ++e) {
+      const std::array<double, 3>& v0 = tri.v[e];
+      const std::array<double, 3>& v1 = tri.v[(e + 1) % 3];
+      if (std::max(v0[f.w], v1[f.w]) < wlo || std::min(v0[f.w], v1[f.w]) > whi) continue;
+      double q0[2], q1[2];
+      project(v0, q0);
+      project(v1, q1);
+      int64_t ia, ib;
+      if (near_int(q0[0] - offa, ia) && near_int(q0[1] - offb, ib)) settle(ia, ib, v0.data());
+      const double dx = q1[0] - q0[0], dy = q1[1] - q0[1];
+      if (dx == 0 && dy == 0) continue;  // edge along the lines: no single contact point
+      // Walk the lattice of lines along the edge's longer projected axis.
+      const bool along_a = std::fabs(dx) >= std::fabs(dy);
+      const double lo = std::min(along_a ? q0[0] : q0[1], along_a ? q1[0] : q1[1]);
+      const double hi = std::max(along_a ? q0[0] : q0[1], along_a ? q1[0] : q1[1]);
+      const double off_major = along_a ? offa : offb, off_minor = along_a ? offb : offa;
+      // Only the tile's lines: an edge may reach far past the tile (settle() ignores the rest).
+      const double major_first = double(along_a ? ra.first : rb.first);
+      const double major_last = double(along_a ? a_last : b_last);
+      const double fl = std::ceil(lo - off_major - 1e-9 * (1 + std::fabs(lo)));
+      const double la = std::floor(hi - off_major + 1e-9 * (1 + std::fabs(hi)));
+      if (!(fl <= major_last && la >= major_first)) continue;
+      const int64_t first = int64_t(std::max(fl, major_first));
+      const int64_t last = int64_t(std::min(la, major_last));
+      for (int64_t m = first; m <= last; ++m) {
+        const double x = double(m) + off_major;
+        const double u = (x - (along_a ? q0[0] : q0[1])) / (along_a ? dx : dy);
+        const double y = (along_a ? q0[1] : q0[0]) + u * (along_a ? dy : dx);
+        int64_t n;
+        if (!near_int(y - off_minor, n)) continue;
+        const double H[3] = {v0[0] + u * (v1[0] - v0[0]), v0[1] + u * (v1[1] - v0[1]),
+                             v0[2] + u * (v1[2] - v0[2])};
+        if (along_a)
+          settle(m, n, H);
+        else
+          settle(n, m, H);
+      }
+    }
+  }
+}
+
+void EmbreeEngine::gather_triangles(const TileJob& job, std::vector<TileTriangle>& out) const {
+  out.clear();
   for (uint32_t p : job.primitives) {
     if (!g_.is_mesh(p)) break;  // a tile's primitives ascend: the meshes come first
-    if (cancel && (++done & 255) == 0) cancel->check();
     uint32_t tri[2][3];
     const int nt = primitive_triangles(g_, p, tri);
     for (int t = 0; t < nt; ++t)
-      for (int e = 0; e < 3; ++e) {
-        const auto v0 = g_.vertex(tri[t][e]), v1 = g_.vertex(tri[t][(e + 1) % 3]);
-        if (std::max(v0[f.w], v1[f.w]) < wlo || std::min(v0[f.w], v1[f.w]) > whi) continue;
-        double q0[2], q1[2];
-        project(v0, q0);
-        project(v1, q1);
-        int64_t ia, ib;
-        if (near_int(q0[0] - offa, ia) && near_int(q0[1] - offb, ib)) settle(ia, ib, v0.data());
-        const double dx = q1[0] - q0[0], dy = q1[1] - q0[1];
-        if (dx == 0 && dy == 0) continue;  // edge along the lines: no single contact point
-        // Walk the lattice of lines along the edge's longer projected axis.
-        const bool along_a = std::fabs(dx) >= std::fabs(dy);
-        const double lo = std::min(along_a ? q0[0] : q0[1], along_a ? q1[0] : q1[1]);
-        const double hi = std::max(along_a ? q0[0] : q0[1], along_a ? q1[0] : q1[1]);
-        const double off_major = along_a ? offa : offb, off_minor = along_a ? offb : offa;
-        // Only the tile's lines: an edge may reach far past the tile (settle() ignores the rest).
-        const double major_first = double(along_a ? ra.first : rb.first);
-        const double major_last = double(along_a ? a_last : b_last);
-        const double fl = std::ceil(lo - off_major - 1e-9 * (1 + std::fabs(lo)));
-        const double la = std::floor(hi - off_major + 1e-9 * (1 + std::fabs(hi)));
-        if (!(fl <= major_last && la >= major_first)) continue;
-        const int64_t first = int64_t(std::max(fl, major_first));
-        const int64_t last = int64_t(std::min(la, major_last));
-        for (int64_t m = first; m <= last; ++m) {
-          const double x = double(m) + off_major;
-          const double u = (x - (along_a ? q0[0] : q0[1])) / (along_a ? dx : dy);
-          const double y = (along_a ? q0[1] : q0[0]) + u * (along_a ? dy : dx);
-          int64_t n;
-          if (!near_int(y - off_minor, n)) continue;
-          const double H[3] = {v0[0] + u * (v1[0] - v0[0]), v0[1] + u * (v1[1] - v0[1]),
-                               v0[2] + u * (v1[2] - v0[2])};
-          if (along_a)
-            settle(m, n, H);
-          else
-            settle(n, m, H);
-        }
-      }
+      out.push_back({{g_.vertex(tri[t][0]), g_.vertex(tri[t][1]), g_.vertex(tri[t][2])}});
   }
 }
 
@@ -276,7 +285,7 @@ void EmbreeEngine::contacts_on_lines(const TileJob& job, const LineFamily& f, co
 // face point is kept on both sides: conservative).
 bool EmbreeEngine::foam_segment_hit(const HitContext& ctx, int lane, unsigned geom,
                                     unsigned prim) const {
-  const uint32_t p = mesh_primitive(geom, prim);
+  const uint32_t p = mesh_primitive(ctx, geom, prim);
   uint32_t tri[2][3];
   const int ntri = primitive_triangles(g_, p, tri);
   bool parallel_only = true;

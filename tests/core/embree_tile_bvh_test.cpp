@@ -1,0 +1,90 @@
+// The Embree engine's per-tile BVHs (mesh-only passes cast with long rays) against its BVH of the
+// whole scene (taken as soon as the pass holds anything but triangles and quads): the same
+// voxels for every segment target, tile size and thread count, on posed meshes and on meshes
+// whose vertices and edges lie exactly on lattice lines (where the ties are settled).
+#include <gtest/gtest.h>
+
+#include <map>
+#include <random>
+
+#include "support/test_meshes.h"
+#include "support/voxelize_helpers.h"
+#include "topovox/scene.h"
+#include "topovox/voxelize.h"
+
+namespace topovox {
+namespace {
+
+// The voxel set of a and b together, as sorted bricks.
+std::vector<Brick> unite(const std::vector<Brick>& a, const std::vector<Brick>& b) {
+  std::map<BrickCoord, Brick> all;
+  for (const std::vector<Brick>* set : {&a, &b})
+    for (const Brick& brick : *set) {
+      Brick& into = all.try_emplace(brick.coord, Brick{brick.coord, {}}).first->second;
+      for (size_t w = 0; w < into.mask.size(); ++w) into.mask[w] |= brick.mask[w];
+    }
+  std::vector<Brick> out;
+  for (const auto& [coord, brick] : all) out.push_back(brick);
+  return out;
+}
+
+// A sphere of radius 0.02 grid widths in the grid's far corner, away from the meshes: with it the
+// pass is no longer mesh-only, so the engine casts into its BVH of the whole scene.
+Analytic far_sphere(const Grid& g) {
+  Analytic s;
+  s.kind = Analytic::Kind::kSphere;
+  const double width = g.voxel_size * double(g.dims[0]);
+  s.a = 0.02 * width;
+  s.transform = Affine::translation(
+      {g.origin.x + 0.05 * width, g.origin.y + 0.05 * width, g.origin.z + 0.05 * width});
+  return s;
+}
+
+// Voxels of `meshes` cast into per-tile BVHs equal those of the whole-scene BVH: the scene with
+// the far sphere gives the meshes' voxels and the sphere's, nothing else.
+void expect_tile_bvhs_match(const std::vector<Mesh>& meshes, const Grid& g, const char* what) {
+  Scene with_sphere;
+  with_sphere.meshes = meshes;
+  with_sphere.analytic.push_back(far_sphere(g));
+  Scene sphere_only;
+  sphere_only.analytic.push_back(far_sphere(g));
+  for (Target t : test::kSegmentTargets) {
+    for (int tile : {8, 128}) {
+      const test::RunOptions run{
+          .target = t, .engine = EngineKind::kEmbree, .threads = 2, .tile = tile};
+      const auto tiles = test::voxelize_with(meshes, g, run).sorted_bricks();
+      const auto whole = test::voxelize_with(with_sphere, g, run).sorted_bricks();
+      const auto sphere = test::voxelize_with(sphere_only, g, run).sorted_bricks();
+      ASSERT_FALSE(tiles.empty()) << what;
+      EXPECT_TRUE(unite(tiles, sphere) == whole)
+          << what << " " << target_info(t).name << " tile " << tile;
+    }
+  }
+}
+
+TEST(EmbreeTileBvhs, PosedMeshesGiveTheWholeSceneBvhsVoxels) {
+  std::mt19937 rng(1414);
+  Mesh bunny = test::load_cgal_mesh("bunny00");
+  test::random_pose(bunny, rng);
+  expect_tile_bvhs_match({bunny}, test::grid_for(bunny, test::kSanitizedBuild ? 32 : 48),
+                         "bunny00");
+}
+
+// Quads and triangles with every vertex on a lattice point of a unit-voxel grid: lines of every
+// family run exactly through vertices and along edges, and crossings fall on tile boundaries.
+TEST(EmbreeTileBvhs, LatticeAlignedQuadsAndTrianglesGiveTheWholeSceneBvhsVoxels) {
+  Mesh box = test::make_box({3, 3, 3}, {13, 11, 9});  // a tile boundary at 8 cuts it
+  Mesh quads;
+  quads.name = "lattice quads";
+  quads.positions = {2, 2, 5, 14, 2, 5, 14, 12, 7, 2, 12, 7, 8, 7, 2, 8, 7, 12};
+  quads.quads = {0, 1, 2, 3};
+  quads.triangles = {0, 4, 5, 1, 4, 5};
+  Grid g;
+  g.origin = {0, 0, 0};
+  g.voxel_size = 1;
+  g.dims = {17, 16, 15};
+  expect_tile_bvhs_match({box, quads}, g, "lattice-aligned");
+}
+
+}  // namespace
+}  // namespace topovox
