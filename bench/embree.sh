@@ -5,8 +5,8 @@
 # same machine load; the ratio is embree / projection (issue 14 floor: at most 2x at 1024).
 # With BASE_BUILD_DIR (another build, say main's), also the geometry only Embree handles, before
 # (BASE_BUILD_DIR) and after (BUILD_DIR) in the same run: a Catmull-Clark surface on CGAL's
-# eight.off cage and 2,000 Bezier hairs as tubes, crosshair at SCENE_RES (default 512), and
-# bunny00 at 1024, each best of $REPS, runs interleaved.
+# eight.off cage and 400 closed Catmull-Rom loops as tubes, crosshair at SCENE_RES (default 512),
+# and bunny00 at 1024, each best of $REPS, runs interleaved.
 # Usage: [BUILD_DIR=build] [BASE_BUILD_DIR=...] [RESOLUTIONS="512 1024 2048"] bench/embree.sh
 set -euo pipefail
 # shellcheck source=bench/lib.sh
@@ -19,25 +19,29 @@ run_on() {
     --threads "$THREADS" --quiet --stats-json "$WORK/embree.json"
   /usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(d["engine_seconds"], d["setup_seconds"], d["voxels"])' "$WORK/embree.json"
 }
-run() { run_on "$TOPOVOX" "$WORK/bunny00.off" "$1" "$2"; }
 
-# faster A B: whether A < B.
-faster() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a < b) }'; }
+# best_pair INPUT RES CLI_A ENGINE_A CLI_B ENGINE_B: $REPS interleaved runs of A and B; prints
+# "A_seconds A_setup_seconds B_seconds voxels" (the fastest of each), and fails when A and B
+# disagree on the voxel count.
+best_pair() {
+  local a= as= b= va vb x s
+  for _ in $(seq "$REPS"); do
+    read -r x s va < <(run_on "$3" "$1" "$4" "$2")
+    if [ -z "$a" ] || awk -v p="$x" -v q="$a" 'BEGIN { exit !(p < q) }'; then a=$x as=$s; fi
+    read -r x _ vb < <(run_on "$5" "$1" "$6" "$2")
+    if [ -z "$b" ] || awk -v p="$x" -v q="$b" 'BEGIN { exit !(p < q) }'; then b=$x; fi
+  done
+  [ "$va" = "$vb" ] || { echo "embree.sh: $1 at $2: $va voxels, then $vb" >&2; exit 1; }
+  echo "$a $as $b $va"
+}
 
 echo "bunny00 crosshair, $THREADS threads, best of $REPS, load average $(cut -d' ' -f1-3 /proc/loadavg)"
 echo
 echo "| resolution | voxels | embree engine s | embree setup s | projection engine s | embree / projection |"
 echo "|---:|---:|---:|---:|---:|---:|"
 for res in $RESOLUTIONS; do
-  be= bs= bp= ve= vp=
-  for _ in $(seq "$REPS"); do
-    read -r e s ve < <(run embree "$res")
-    read -r p _ vp < <(run projection "$res")
-    if [ -z "$be" ] || faster "$e" "$be"; then be=$e bs=$s; fi
-    if [ -z "$bp" ] || faster "$p" "$bp"; then bp=$p; fi
-  done
-  [ "$ve" = "$vp" ] || { echo "embree.sh: $ve voxels with embree, $vp with projection at $res" >&2; exit 1; }
-  awk -v r="$res" -v v="$ve" -v e="$be" -v s="$bs" -v p="$bp" \
+  read -r e s p v < <(best_pair "$WORK/bunny00.off" "$res" "$TOPOVOX" embree "$TOPOVOX" projection)
+  awk -v r="$res" -v v="$v" -v e="$e" -v s="$s" -v p="$p" \
     'BEGIN { printf "| %d | %d | %.3f | %.3f | %.3f | %.2fx |\n", r, v, e, s, p, e / p }'
 done
 
@@ -58,26 +62,29 @@ for _ in range(nf):
     p += 1 + n
 json.dump({"geometry": [{"type": "subdivision", "level_per_voxel": 0.5, "positions": pos,
                          "faces": faces}]}, open(sys.argv[2], "w"))
-# 2,000 hairs of 4 Bezier segments, radius 0.004, as tubes (dimension 2).
-random.seed(7)
-pts = []
-for h in range(2000):
-    u, v = random.uniform(-1, 1), random.uniform(0, 2 * math.pi)
-    r = math.sqrt(1 - u * u)
-    p = [r * math.cos(v), r * math.sin(v), u]
-    d = list(p)
-    strand = [list(p)]
-    for k in range(12):
-        d = [d[0] + random.gauss(0, 0.25), d[1] + random.gauss(0, 0.25), d[2] - 0.15 + random.gauss(0, 0.25)]
-        n = math.sqrt(sum(x * x for x in d))
-        d = [x / n for x in d]
-        p = [p[i] + 0.05 * d[i] for i in range(3)]
-        strand.append(list(p))
-    pts.append(strand)
-json.dump({"geometry": [{"type": "curves", "basis": "bezier", "dimension": 2,
-                         "points": [c + [0.004] for s in pts for c in s],
-                         "segments": [13 * i + 3 * k for i in range(len(pts)) for k in range(4)]}]},
-          open(sys.argv[3], "w"))
+# 400 closed loops of 8 Catmull-Rom points each (radius 0.003) on random great circles of a wobbly
+# sphere: segment k of a loop starts at its point k and wraps around.
+random.seed(11)
+points, segments = [], []
+for loop in range(400):
+    axis = [random.gauss(0, 1) for _ in range(3)]
+    n = math.sqrt(sum(x * x for x in axis))
+    axis = [x / n for x in axis]
+    u = [axis[1], -axis[0], 0] if abs(axis[2]) < 0.9 else [0, axis[2], -axis[1]]
+    n = math.sqrt(sum(x * x for x in u))
+    u = [x / n for x in u]
+    v = [axis[1] * u[2] - axis[2] * u[1], axis[2] * u[0] - axis[0] * u[2],
+         axis[0] * u[1] - axis[1] * u[0]]
+    first = len(points)
+    ring = []
+    for k in range(8):
+        a = 2 * math.pi * k / 8
+        r = 1 + 0.1 * random.uniform(-1, 1)
+        ring.append([r * (math.cos(a) * u[i] + math.sin(a) * v[i]) for i in range(3)] + [0.003])
+    points += ring + ring[:3]  # the first three again, so that the last segments close the loop
+    segments += [first + k for k in range(8)]
+json.dump({"geometry": [{"type": "curves", "basis": "catmull-rom", "dimension": 2,
+                         "points": points, "segments": segments}]}, open(sys.argv[3], "w"))
 PY
 echo
 echo "Before ($BASE_BUILD_DIR) and after ($BUILD_DIR), --engine embree, crosshair, best of $REPS"
@@ -87,14 +94,7 @@ echo "|---|---:|---:|---:|---:|---:|"
 for case in "bunny00:$WORK/bunny00.off:1024" "subdivision:$WORK/subdivision.json:$SCENE_RES" \
   "tubes:$WORK/tubes.json:$SCENE_RES"; do
   IFS=: read -r name input res <<<"$case"
-  bb= ba= vb= va=
-  for _ in $(seq "$REPS"); do
-    read -r b _ vb < <(run_on "$BASE" "$input" embree "$res")
-    read -r a _ va < <(run_on "$TOPOVOX" "$input" embree "$res")
-    if [ -z "$bb" ] || faster "$b" "$bb"; then bb=$b; fi
-    if [ -z "$ba" ] || faster "$a" "$ba"; then ba=$a; fi
-  done
-  [ "$vb" = "$va" ] || { echo "embree.sh: $name: $vb voxels before, $va after" >&2; exit 1; }
-  awk -v n="$name" -v r="$res" -v v="$va" -v b="$bb" -v a="$ba" \
+  read -r b _ a v < <(best_pair "$input" "$res" "$BASE" embree "$TOPOVOX" embree)
+  awk -v n="$name" -v r="$res" -v v="$v" -v b="$b" -v a="$a" \
     'BEGIN { printf "| %s | %d | %d | %.3f | %.3f | %.2fx |\n", n, r, v, b, a, a / b }'
 done
