@@ -212,7 +212,7 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
     ctx.rtc.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     std::optional<TileScene> tile_scene;
     if (tile_scenes_) {
-      tile_scene.emplace(*this, job);
+      tile_scene.emplace(*this, job, cancel);
       ctx.scene = tile_scene->scene();
       ctx.tile_scene = &*tile_scene;
     }

@@ -115,7 +115,8 @@ void shape_intersect(const RTCIntersectFunctionNArguments* args);
 // are positions in the tile's primitive list.
 class TileScene {
  public:
-  TileScene(const EmbreeEngine& engine, const TileJob& job);
+  // Builds the BVH of the job's meshes, stopping when `cancel` (may be null) fires (its error).
+  TileScene(const EmbreeEngine& engine, const TileJob& job, const CancelToken* cancel);
   ~TileScene();
   TileScene(const TileScene&) = delete;
   TileScene& operator=(const TileScene&) = delete;
@@ -128,7 +129,7 @@ class TileScene {
   const uint32_t* prims_ = nullptr;
   size_t first_[2] = {0, 0};
 
-  [[noreturn]] void fail(const EmbreeEngine& engine);
+  [[noreturn]] void fail(const EmbreeEngine& engine, const CancelToken* cancel);
 };
 
 class EmbreeEngine final : public TileEngine {

@@ -263,7 +263,7 @@ uint32_t EmbreeEngine::mesh_primitive(const HitContext& ctx, unsigned geom, unsi
 // --- a tile's own BVH ----------------------------------------------------------------------
 // Only the tile's triangles and quads, on the engine's shared float vertex buffer, so that every
 // ray-triangle test is the global BVH's.
-TileScene::TileScene(const EmbreeEngine& engine, const TileJob& job) {
+TileScene::TileScene(const EmbreeEngine& engine, const TileJob& job, const CancelToken* cancel) {
   const LatticeGeometry& g = engine.geometry();
   const PrimitiveRange tris = g.range(PrimitiveKind::kTriangle);
   const PrimitiveRange quads = g.range(PrimitiveKind::kQuad);
@@ -280,6 +280,8 @@ TileScene::TileScene(const EmbreeEngine& engine, const TileJob& job) {
   first_[1] = ntri;
   prims_ = job.primitives.data();
   scene_ = rtcNewScene(engine.device());
+  if (cancel)  // a big tile's build stops when the job does
+    rtcSetSceneProgressMonitorFunction(scene_, build_progress, const_cast<CancelToken*>(cancel));
   rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
   auto add = [&](RTCGeometryType type, unsigned id, size_t first, size_t count, int per,
@@ -292,7 +294,7 @@ TileScene::TileScene(const EmbreeEngine& engine, const TileJob& job) {
         rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, format, size_t(per) * 4, count));
     if (!idx) {
       rtcReleaseGeometry(geom);
-      fail(engine);
+      fail(engine, cancel);
     }
     const std::vector<uint32_t>& src = per == 3 ? g.triangles : g.quads;
     const uint32_t base = per == 3 ? tris.first : quads.first;
@@ -307,12 +309,13 @@ TileScene::TileScene(const EmbreeEngine& engine, const TileJob& job) {
   add(RTC_GEOMETRY_TYPE_TRIANGLE, engine.triangle_geom(), 0, ntri, 3, RTC_FORMAT_UINT3);
   add(RTC_GEOMETRY_TYPE_QUAD, engine.quad_geom(), ntri, nquad, 4, RTC_FORMAT_UINT4);
   rtcCommitScene(scene_);
-  if (rtcGetDeviceError(engine.device()) != RTC_ERROR_NONE) fail(engine);
+  if (rtcGetDeviceError(engine.device()) != RTC_ERROR_NONE) fail(engine, cancel);
 }
 
-void TileScene::fail(const EmbreeEngine& engine) {
+void TileScene::fail(const EmbreeEngine& engine, const CancelToken* cancel) {
   rtcReleaseScene(scene_);
   scene_ = nullptr;
+  if (cancel) cancel->check();  // a build the progress monitor stopped: the token's own error
   engine.fail_tile();
 }
 
