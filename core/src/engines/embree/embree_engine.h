@@ -38,9 +38,9 @@ inline double near_tie_window(double max_coordinate) {
 
 class EmbreeEngine;
 
-// Per-packet state the intersection filter reads, behind the Embree context.
 class TileScene;
 
+// Per-packet state the intersection filter reads, behind the Embree context.
 struct HitContext {
   RTCIntersectContext rtc;
   const EmbreeEngine* engine = nullptr;
@@ -111,7 +111,7 @@ void filter_hits(const RTCFilterFunctionNArguments* args);
 void shape_bounds(const RTCBoundsFunctionArguments* args);
 void shape_intersect(const RTCIntersectFunctionNArguments* args);
 
-// A tile's own BVH of its triangles and quads (tile_scene.cpp); Embree's primitive ids in it
+// A tile's own BVH of its triangles and quads (scene_build.cpp); Embree's primitive ids in it
 // are positions in the tile's primitive list.
 class TileScene {
  public:
@@ -154,10 +154,6 @@ class EmbreeEngine final : public TileEngine {
   unsigned quad_geom() const { return quad_geom_; }
   RTCDevice device() const { return device_; }
   RTCBuffer vertices() const { return vertices_; }
-  // Mesh-only passes cast with long rays get one BVH per tile (TileScene) instead of one for the
-  // whole scene: a tile's rays start their traversal at its own root, and the builds run in
-  // parallel with the tiles.
-  bool tile_scenes() const { return tile_scenes_; }
   // A tile's BVH could not be built: kResourceExhausted (the budget) or kInternal.
   [[noreturn]] void fail_tile() const;
 
@@ -280,6 +276,9 @@ class EmbreeEngine final : public TileEngine {
   bool short_rays_;
   Target target_;
   FoamPoints foam_;
+  // Mesh-only passes cast with long rays get one BVH per tile (TileScene) instead of one for the
+  // whole scene: a tile's rays start their traversal at its own root, and the builds run in
+  // parallel with the tiles.
   bool tile_scenes_;
   DeviceBudget budget_;
   int64_t budget_start_ = 0;
