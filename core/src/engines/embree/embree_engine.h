@@ -12,6 +12,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <mutex>
 #include <span>
 #include <string>
 #include <vector>
@@ -37,6 +38,8 @@ inline double near_tie_window(double max_coordinate) {
 
 class EmbreeEngine;
 
+class TileScene;
+
 // Per-packet state the intersection filter reads, behind the Embree context.
 struct HitContext {
   RTCIntersectContext rtc;
@@ -44,6 +47,8 @@ struct HitContext {
   const LineFamily* family = nullptr;
   TileGrid* out = nullptr;
   NearIndex* near = nullptr;  // the tile's primitives, bucketed for the tie settlement's queries
+  RTCScene scene = nullptr;   // what the rays are cast into
+  const TileScene* tile_scene = nullptr;  // when that is the tile's own BVH: its primitive ids
   int64_t W0 = 0;
   int64_t ia[kPacket], ib[kPacket];
   double wstart[kPacket];         // w coordinate of each ray's origin
@@ -74,6 +79,22 @@ struct HitContext {
   }
 };
 
+// The first error Embree reported on the device (tiles build BVHs concurrently).
+struct DeviceErrors {
+  mutable std::mutex mutex;
+  std::string first;
+  std::string message() const {
+    const std::lock_guard<std::mutex> lock(mutex);
+    return first;
+  }
+};
+
+// A mesh triangle of a tile with its vertices (lattice space, double): gathered once per tile for
+// the contact search of every line family.
+struct TileTriangle {
+  std::array<double, 3> v[3];
+};
+
 // What the BVH build may still allocate (Embree's memory monitor draws on it).
 struct DeviceBudget {
   std::atomic<int64_t> remaining{0};
@@ -90,6 +111,27 @@ void filter_hits(const RTCFilterFunctionNArguments* args);
 void shape_bounds(const RTCBoundsFunctionArguments* args);
 void shape_intersect(const RTCIntersectFunctionNArguments* args);
 
+// A tile's own BVH of its triangles and quads (scene_build.cpp); Embree's primitive ids in it
+// are positions in the tile's primitive list.
+class TileScene {
+ public:
+  // Builds the BVH of the job's meshes, stopping when `cancel` (may be null) fires (its error).
+  TileScene(const EmbreeEngine& engine, const TileJob& job, const CancelToken* cancel);
+  ~TileScene();
+  TileScene(const TileScene&) = delete;
+  TileScene& operator=(const TileScene&) = delete;
+  RTCScene scene() const { return scene_; }
+  // The mesh primitive of a hit on the tile's geometry `slot` (0: triangles, 1: quads).
+  uint32_t primitive(int slot, unsigned prim) const { return prims_[first_[slot] + prim]; }
+
+ private:
+  RTCScene scene_ = nullptr;
+  const uint32_t* prims_ = nullptr;
+  size_t first_[2] = {0, 0};
+
+  [[noreturn]] void fail(const EmbreeEngine& engine, const CancelToken* cancel);
+};
+
 class EmbreeEngine final : public TileEngine {
  public:
   // Builds the BVH of every primitive of `g` within `budget` bytes (kResourceExhausted, through
@@ -105,7 +147,15 @@ class EmbreeEngine final : public TileEngine {
 
   const LatticeGeometry& geometry() const { return g_; }
   bool float_geom(unsigned id) const { return id < float_geoms_.size() && float_geoms_[id]; }
+  // Triangles and quads are attached first: their geometry ids are those below mesh_geoms_.
+  bool mesh_geom(unsigned id) const { return id < mesh_geoms_; }
   unsigned shape_geom() const { return shape_geom_; }
+  unsigned triangle_geom() const { return tri_geom_; }
+  unsigned quad_geom() const { return quad_geom_; }
+  RTCDevice device() const { return device_; }
+  RTCBuffer vertices() const { return vertices_; }
+  // A tile's BVH could not be built: kResourceExhausted (the budget) or kInternal.
+  [[noreturn]] void fail_tile() const;
 
   // --- hits, as the filter delivers them (tie_settlement.cpp) ------------------------------------
 
@@ -117,9 +167,27 @@ class EmbreeEngine final : public TileEngine {
   // A crossing of an analytic or user primitive, in double (see HitContext::shape_w).
   void record_shape(HitContext& ctx, int lane) const;
 
-  // Called by the filter for every hit at lattice coordinate w along the family's axis.
+  // Called by the filter for every mesh hit at lattice coordinate w along the family's axis.
+  // The common case inline: a long ray along an axis through voxel centres (crosshair), the hit
+  // well inside its primitive and its piece, marks the one voxel of its piece.
   void record(HitContext& ctx, int lane, double w, unsigned geom, unsigned prim,
-              bool boundary) const;
+              bool boundary) const {
+    if (ctx.axis_lane && !boundary) {
+      const int64_t kf = fast_floor(w);
+      const double frac = w - double(kf);
+      if (frac > near_tie_ && frac < 1 - near_tie_) {
+        ++ctx.hits;
+        int64_t v[3] = {ctx.va[lane][0], ctx.va[lane][1], ctx.va[lane][2]};
+        v[ctx.family->w] = kf;
+        ctx.out->mark(v[0], v[1], v[2]);
+        return;
+      }
+    }
+    record_settled(ctx, lane, w, geom, prim, boundary);
+  }
+  // Every other mesh hit (tie_settlement.cpp).
+  void record_settled(HitContext& ctx, int lane, double w, unsigned geom, unsigned prim,
+                      bool boundary) const;
 
   // The double-precision line of a lane: origin O (at the ray's t = 0) and direction D, lattice
   // space.
@@ -144,7 +212,7 @@ class EmbreeEngine final : public TileEngine {
   [[noreturn]] void fail_build();
 
   // The mesh primitive of an Embree hit (geometry and primitive ids).
-  uint32_t mesh_primitive(unsigned geom, unsigned prim) const;
+  uint32_t mesh_primitive(const HitContext& ctx, unsigned geom, unsigned prim) const;
 
   // --- settling hits (tie_settlement.cpp) -------------------------------------------------------
 
@@ -171,8 +239,10 @@ class EmbreeEngine final : public TileEngine {
   // idempotent: a candidate that is not a real contact only re-marks the true owners' voxels.
   // Checks `cancel` (may be null) every few hundred primitives.
   void contacts_on_lines(const TileJob& job, const LineFamily& f, const LineRange& ra,
-                         const LineRange& rb, NearIndex& near, TileGrid& out,
-                         const CancelToken* cancel) const;
+                         const LineRange& rb, std::span<const TileTriangle> triangles,
+                         NearIndex& near, TileGrid& out, const CancelToken* cancel) const;
+  // The triangles of the job's mesh primitives (a quad's two), in the job's order.
+  void gather_triangles(const TileJob& job, std::vector<TileTriangle>& out) const;
 
   // Whether the segment of the lane meets the hit primitive, settled on the exact geometry: the
   // crossing's parameter along the segment, inclusive at both ends (a hit exactly at the shared
@@ -182,8 +252,9 @@ class EmbreeEngine final : public TileEngine {
   // --- casting (casting.cpp) --------------------------------------------------------------------
 
   void cast_long(const TileJob& job, const LineFamily& f,
-                 const std::vector<std::array<double, 6>>& bounds, HitContext& ctx,
-                 TileCounters& counters, const CancelToken* cancel) const;
+                 const std::vector<std::array<double, 6>>& bounds,
+                 std::span<const TileTriangle> triangles, HitContext& ctx, TileCounters& counters,
+                 const CancelToken* cancel) const;
 
   // The tile's candidate voxels for short rays: those whose box meets a primitive's plane slab
   // and bounds (a superset of every voxel the surface passes through).
@@ -205,13 +276,20 @@ class EmbreeEngine final : public TileEngine {
   bool short_rays_;
   Target target_;
   FoamPoints foam_;
+  // Mesh-only passes cast with long rays get one BVH per tile (TileScene) instead of one for the
+  // whole scene: a tile's rays start their traversal at its own root, and the builds run in
+  // parallel with the tiles.
+  bool tile_scenes_;
   DeviceBudget budget_;
   int64_t budget_start_ = 0;
   const CancelToken* build_cancel_ = nullptr;
-  std::string error_;
+  DeviceErrors error_;
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
   unsigned tri_geom_ = RTC_INVALID_GEOMETRY_ID;
+  unsigned quad_geom_ = RTC_INVALID_GEOMETRY_ID;
+  RTCBuffer vertices_ = nullptr;  // the lattice's float vertices, shared by every mesh geometry
+  unsigned mesh_geoms_ = 0;       // geometry ids 0 .. mesh_geoms_ - 1 are the triangles and quads
   unsigned shape_geom_ = RTC_INVALID_GEOMETRY_ID;
   std::vector<bool> float_geoms_;  // by geometry id: subdivision surfaces and curve tubes
 };
