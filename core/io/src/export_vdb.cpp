@@ -2,8 +2,12 @@
 // transposed from topovox's layout into OpenVDB's, and a grid per carried attribute with the same
 // active voxels (color, material, normal, geometry, primitive), written through our FileSink (not
 // OpenVDB's own std::ofstream, whose failed writes it does not report).
+#include <memory>
 #include <mutex>
 #include <streambuf>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <openvdb/io/Archive.h>
 #include <openvdb/openvdb.h>
@@ -19,18 +23,76 @@ static_assert(BoolLeaf::DIM == kBrickSize, "a topovox brick must be exactly one 
 static_assert(BoolLeaf::NodeMaskType::WORD_COUNT == 8);
 
 // Topovox mask word lz holds bit (lx + 8 ly); an OpenVDB leaf's linear offset is
-// (lx << 6) | (ly << 3) | lz, so its word lx holds bit (8 ly + lz).
+// (lx << 6) | (ly << 3) | lz, so its word lx holds bit (8 ly + lz). Both keep ly in the byte, so
+// the change is, in each byte lane of the eight words at once, the 8x8 bit-matrix transpose
+// (word index <-> bit in the byte): three rounds of block swaps (4x4, 2x2, 1x1).
 std::array<uint64_t, 8> vdb_words(const Brick& brick) {
-  std::array<uint64_t, 8> words{};
-  for (int lz = 0; lz < kBrickSize; ++lz) {
-    uint64_t w = brick.mask[size_t(lz)];
-    while (w) {
-      const int bit = std::countr_zero(w);
-      w &= w - 1;
-      words[size_t(bit & 7)] |= uint64_t{1} << ((bit >> 3) * 8 + lz);
+  std::array<uint64_t, 8> w = brick.mask;
+  const auto swap_blocks = [&w](size_t r, size_t step, uint64_t low_bits) {
+    const uint64_t t = ((w[r] >> step) ^ w[r + step]) & low_bits;
+    w[r + step] ^= t;
+    w[r] ^= t << step;
+  };
+  for (size_t r : {0, 1, 2, 3}) swap_blocks(r, 4, 0x0F0F0F0F0F0F0F0Full);
+  for (size_t r : {0, 1, 4, 5}) swap_blocks(r, 2, 0x3333333333333333ull);
+  for (size_t r : {0, 2, 4, 6}) swap_blocks(r, 1, 0x5555555555555555ull);
+  return w;
+}
+
+// The linear offset in an OpenVDB leaf of voxel (i, j, k).
+openvdb::Index leaf_offset(int64_t i, int64_t j, int64_t k) {
+  return openvdb::Index((i & 7) << 6 | (j & 7) << 3 | (k & 7));
+}
+
+// The OpenVDB leaf holding brick `brick`: origin = brick coordinate * 8 on each axis (the gate in
+// write_voxels keeps every non-empty brick inside the grid, so the products fit in int32).
+openvdb::Coord leaf_origin(const Brick& brick) {
+  return openvdb::Coord(int32_t(int64_t{brick.coord.x} * kBrickSize),
+                        int32_t(int64_t{brick.coord.y} * kBrickSize),
+                        int32_t(int64_t{brick.coord.z} * kBrickSize));
+}
+
+// Fills `tree` with one leaf per non-empty brick, made by make_leaf(brick) (a unique_ptr to a new
+// leaf): the leaves of each tile in parallel (oneTBB over the tiles), then linked into the tree
+// in tile order through one accessor (a pointer insertion each, no per-voxel calls).
+template <class TreeT, class MakeLeaf>
+void add_brick_leaves(TreeT& tree, const VoxelSet& voxels, MakeLeaf&& make_leaf) {
+  using Leaf = typename TreeT::LeafNodeType;
+  const std::vector<TileBricks>& tiles = voxels.tiles();
+  std::vector<std::vector<std::unique_ptr<Leaf>>> leaves(tiles.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles.size()), [&](const auto& range) {
+    for (size_t t = range.begin(); t != range.end(); ++t) {
+      leaves[t].reserve(tiles[t].bricks.size());
+      for (const Brick& brick : tiles[t].bricks)
+        if (!brick.empty()) leaves[t].push_back(make_leaf(brick));
     }
+  });
+  openvdb::tree::ValueAccessor<TreeT> accessor(tree);
+  for (std::vector<std::unique_ptr<Leaf>>& tile : leaves) {
+    for (std::unique_ptr<Leaf>& leaf : tile) {
+      // A VoxelSet holds a brick coordinate at most once; should one come twice, its voxels are
+      // united, as setting them one by one would, rather than the first leaf replaced.
+      if (Leaf* existing = accessor.probeLeaf(leaf->origin())) {
+        for (auto it = leaf->cbeginValueOn(); it; ++it) existing->setValueOn(it.pos(), *it);
+        continue;
+      }
+      accessor.addLeaf(leaf.release());
+    }
+    std::vector<std::unique_ptr<Leaf>>().swap(tile);
   }
-  return words;
+}
+
+// The "voxels" leaf of one brick: active and true on exactly its voxels, set by whole words.
+std::unique_ptr<BoolLeaf> bool_leaf(const Brick& brick) {
+  auto leaf = std::make_unique<BoolLeaf>(leaf_origin(brick), false, false);
+  const std::array<uint64_t, 8> words = vdb_words(brick);
+  BoolLeaf::NodeMaskType& active = leaf->getValueMask();
+  uint64_t* values = leaf->buffer().data();
+  for (size_t w = 0; w < 8; ++w) {
+    active.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
+    values[w] = words[w];
+  }
+  return leaf;
 }
 
 // A seekable output stream buffer over a FileSink. Failures are kept in the cursor (OpenVDB sees
@@ -86,27 +148,31 @@ class SinkArchive final : public openvdb::io::Archive {
 };
 
 // A grid beside "voxels" with its transform and metadata and exactly its active voxels, valued
-// by value(index of the voxel in its tile's attribute arrays, those arrays).
+// by value(index of the voxel in its tile's attribute arrays, those arrays): a leaf per brick
+// with the brick's value mask, the values stored at the set bits in voxel order.
 template <class GridT, class Value>
 typename GridT::Ptr attribute_grid(const char* name, const openvdb::GridBase& voxels_grid,
-                                   const VoxelSet& voxels, Value&& value) {
+                                   const VoxelSet& voxels, const AttributeLocator& locator,
+                                   Value&& value) {
+  using Leaf = typename GridT::TreeType::LeafNodeType;
   typename GridT::Ptr grid = GridT::create();
   grid->setTransform(voxels_grid.transform().copy());
   for (auto it = voxels_grid.beginMeta(); it != voxels_grid.endMeta(); ++it)
     if (it->first.rfind("topovox_", 0) == 0) grid->insertMeta(it->first, *it->second);
   grid->setName(name);
-  typename GridT::Accessor accessor = grid->getAccessor();
-  const AttributeLocator locator(voxels);
-  for_each_brick(voxels, [&](const Brick& brick) {
-    if (brick.empty()) return;
+  add_brick_leaves(grid->tree(), voxels, [&](const Brick& brick) {
+    auto leaf = std::make_unique<Leaf>(leaf_origin(brick),
+                                       openvdb::zeroVal<typename Leaf::ValueType>(), false);
+    const std::array<uint64_t, 8> words = vdb_words(brick);
+    for (size_t w = 0; w < 8; ++w)
+      leaf->getValueMask().template getWord<uint64_t>(openvdb::Index(w)) = words[w];
+    typename Leaf::ValueType* values = leaf->buffer().data();
     const AttributeLocator::Where where = locator.find(brick);
-    auto* leaf = accessor.touchLeaf(openvdb::Coord(
-        brick.coord.x * kBrickSize, brick.coord.y * kBrickSize, brick.coord.z * kBrickSize));
     uint64_t n = where.first;  // voxels come in the brick's own order: the attributes' order
     for_each_voxel_of(brick, [&](int64_t i, int64_t j, int64_t k) {
-      const openvdb::Index offset = openvdb::Index((i & 7) << 6 | (j & 7) << 3 | (k & 7));
-      leaf->setValueOn(offset, value(*where.attributes, n++));
+      values[leaf_offset(i, j, k)] = value(*where.attributes, n++);
     });
+    return leaf;
   });
   return grid;
 }
@@ -115,21 +181,23 @@ typename GridT::Ptr attribute_grid(const char* name, const openvdb::GridBase& vo
 openvdb::GridCPtrVec attribute_grids(const openvdb::GridBase& voxels_grid, const VoxelSet& voxels) {
   const AttributeSet carried = carried_attributes(voxels);
   openvdb::GridCPtrVec grids;
+  if (!carried.any()) return grids;
+  const AttributeLocator locator(voxels);
   const auto index_grid = [&](const char* name, auto array) {
     grids.push_back(attribute_grid<openvdb::Int32Grid>(
-        name, voxels_grid, voxels,
+        name, voxels_grid, voxels, locator,
         [array](const TileAttributes& a, uint64_t n) { return int32_t((a.*array)[n]); }));
   };
   if (carried.color)
     grids.push_back(attribute_grid<openvdb::Vec3SGrid>(
-        "color", voxels_grid, voxels, [](const TileAttributes& a, uint64_t n) {
+        "color", voxels_grid, voxels, locator, [](const TileAttributes& a, uint64_t n) {
           const std::array<float, 4> linear = unpack_rgba8(a.color[n]);
           return openvdb::Vec3s(linear[0], linear[1], linear[2]);
         }));
   if (carried.material) index_grid("material", &TileAttributes::material);
   if (carried.normal)
     grids.push_back(attribute_grid<openvdb::Vec3SGrid>(
-        "normal", voxels_grid, voxels, [](const TileAttributes& a, uint64_t n) {
+        "normal", voxels_grid, voxels, locator, [](const TileAttributes& a, uint64_t n) {
           return openvdb::Vec3s(a.normal[3 * n], a.normal[3 * n + 1], a.normal[3 * n + 2]);
         }));
   if (carried.primitive) {
@@ -163,20 +231,7 @@ void write_vdb_grid(FileSink& sink, const VoxelSet& voxels) {
                    openvdb::Vec3IMetadata(
                        openvdb::Vec3i(int32_t(g.dims[0]), int32_t(g.dims[1]), int32_t(g.dims[2]))));
 
-  // One leaf per brick, filled by whole mask words: active and true on exactly the voxels.
-  openvdb::BoolGrid::Accessor accessor = grid->getAccessor();
-  for_each_brick(voxels, [&](const Brick& brick) {
-    if (brick.empty()) return;
-    const std::array<uint64_t, 8> words = vdb_words(brick);
-    BoolLeaf* leaf = accessor.touchLeaf(openvdb::Coord(
-        brick.coord.x * kBrickSize, brick.coord.y * kBrickSize, brick.coord.z * kBrickSize));
-    BoolLeaf::NodeMaskType& active = leaf->getValueMask();
-    uint64_t* values = leaf->buffer().data();
-    for (size_t w = 0; w < 8; ++w) {
-      active.getWord<uint64_t>(openvdb::Index(w)) |= words[w];
-      values[w] |= words[w];
-    }
-  });
+  add_brick_leaves(grid->tree(), voxels, bool_leaf);
 
   openvdb::GridCPtrVec grids{grid};
   for (const openvdb::GridBase::ConstPtr& extra : attribute_grids(*grid, voxels))
