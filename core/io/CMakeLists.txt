@@ -16,6 +16,7 @@ add_library(topovox_io STATIC
   src/texture.cpp
   src/export.cpp
   src/export_binvox.cpp
+  src/export_vdb_bits.cpp
   src/export_vox.cpp
   src/export_vox_palette.cpp
   src/modules.cpp

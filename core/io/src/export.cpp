@@ -251,7 +251,11 @@ VoxelWriteReport write_voxels(const std::string& path, const VoxelSet& voxels,
     } else if (ext == ".binvox") {
       detail::write_binvox(out, voxels);
     } else if (ext == ".vdb") {
-      detail::write_vdb(out, voxels);
+      // Without attributes the file is one BoolGrid, streamed from the bricks without OpenVDB.
+      if (carried_attributes(voxels).any())
+        detail::write_vdb(out, voxels);
+      else
+        detail::write_vdb_bits(out, voxels);
     } else if (ext == ".vox") {
       detail::write_vox(out, voxels, &report);
     } else {

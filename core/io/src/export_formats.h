@@ -40,6 +40,24 @@ void for_each_voxel_of(const Brick& brick, F&& f) {
   }
 }
 
+// The value mask of the OpenVDB leaf that is `brick`. Topovox mask word lz holds bit
+// (lx + 8 ly); a leaf's linear offset is (lx << 6) | (ly << 3) | lz, so its word lx holds bit
+// (8 ly + lz). Both keep ly in the byte, so the change is, in each byte lane of the eight words
+// at once, the 8x8 bit-matrix transpose (word index <-> bit in the byte): three rounds of block
+// swaps (4x4, 2x2, 1x1).
+inline std::array<uint64_t, 8> vdb_leaf_words(const Brick& brick) {
+  std::array<uint64_t, 8> w = brick.mask;
+  const auto swap_blocks = [&w](size_t r, size_t step, uint64_t low_bits) {
+    const uint64_t t = ((w[r] >> step) ^ w[r + step]) & low_bits;
+    w[r + step] ^= t;
+    w[r] ^= t << step;
+  };
+  for (size_t r : {0, 1, 2, 3}) swap_blocks(r, 4, 0x0F0F0F0F0F0F0F0Full);
+  for (size_t r : {0, 1, 4, 5}) swap_blocks(r, 2, 0x3333333333333333ull);
+  for (size_t r : {0, 2, 4, 6}) swap_blocks(r, 1, 0x5555555555555555ull);
+  return w;
+}
+
 // The bricks of `set` in BrickCoord order (z, then y, then x), as pointers into the set: no copy of
 // the bricks. The tiles of one tile layer (equal tile z, the engine's order) are merged by brick
 // coordinate, their bricks being sorted within each tile; a set laid out otherwise is sorted
@@ -109,7 +127,9 @@ void write_ijk(OutputFile& out, const VoxelSet& voxels);
 void write_ply(OutputFile& out, const VoxelSet& voxels);
 void write_binvox(OutputFile& out, const VoxelSet& voxels);
 void write_vox(OutputFile& out, const VoxelSet& voxels, VoxelWriteReport* report);
-void write_vdb(FileSink& out, const VoxelSet& voxels);
+void write_vdb(FileSink& out, const VoxelSet& voxels);  // through OpenVDB (the module)
+// The .vdb of a set without attributes, streamed from the bricks (export_vdb_bits.cpp).
+void write_vdb_bits(OutputFile& out, const VoxelSet& voxels);
 void write_png(FileSink& out, const VoxelSet& voxels, const PngOptions& options);
 
 // A colour as a point (L, a, b, alpha): Oklab (Ottosson 2020) of its linear sRGB, alpha in

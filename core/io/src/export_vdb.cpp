@@ -22,23 +22,6 @@ using BoolLeaf = openvdb::BoolTree::LeafNodeType;
 static_assert(BoolLeaf::DIM == kBrickSize, "a topovox brick must be exactly one OpenVDB leaf");
 static_assert(BoolLeaf::NodeMaskType::WORD_COUNT == 8);
 
-// Topovox mask word lz holds bit (lx + 8 ly); an OpenVDB leaf's linear offset is
-// (lx << 6) | (ly << 3) | lz, so its word lx holds bit (8 ly + lz). Both keep ly in the byte, so
-// the change is, in each byte lane of the eight words at once, the 8x8 bit-matrix transpose
-// (word index <-> bit in the byte): three rounds of block swaps (4x4, 2x2, 1x1).
-std::array<uint64_t, 8> vdb_words(const Brick& brick) {
-  std::array<uint64_t, 8> w = brick.mask;
-  const auto swap_blocks = [&w](size_t r, size_t step, uint64_t low_bits) {
-    const uint64_t t = ((w[r] >> step) ^ w[r + step]) & low_bits;
-    w[r + step] ^= t;
-    w[r] ^= t << step;
-  };
-  for (size_t r : {0, 1, 2, 3}) swap_blocks(r, 4, 0x0F0F0F0F0F0F0F0Full);
-  for (size_t r : {0, 1, 4, 5}) swap_blocks(r, 2, 0x3333333333333333ull);
-  for (size_t r : {0, 2, 4, 6}) swap_blocks(r, 1, 0x5555555555555555ull);
-  return w;
-}
-
 // The linear offset in an OpenVDB leaf of voxel (i, j, k).
 openvdb::Index leaf_offset(int64_t i, int64_t j, int64_t k) {
   return openvdb::Index((i & 7) << 6 | (j & 7) << 3 | (k & 7));
@@ -85,7 +68,7 @@ void add_brick_leaves(TreeT& tree, const VoxelSet& voxels, MakeLeaf&& make_leaf)
 // The "voxels" leaf of one brick: active and true on exactly its voxels, set by whole words.
 std::unique_ptr<BoolLeaf> bool_leaf(const Brick& brick) {
   auto leaf = std::make_unique<BoolLeaf>(leaf_origin(brick), false, false);
-  const std::array<uint64_t, 8> words = vdb_words(brick);
+  const std::array<uint64_t, 8> words = vdb_leaf_words(brick);
   BoolLeaf::NodeMaskType& active = leaf->getValueMask();
   uint64_t* values = leaf->buffer().data();
   for (size_t w = 0; w < 8; ++w) {
@@ -163,7 +146,7 @@ typename GridT::Ptr attribute_grid(const char* name, const openvdb::GridBase& vo
   add_brick_leaves(grid->tree(), voxels, [&](const Brick& brick) {
     auto leaf = std::make_unique<Leaf>(leaf_origin(brick),
                                        openvdb::zeroVal<typename Leaf::ValueType>(), false);
-    const std::array<uint64_t, 8> words = vdb_words(brick);
+    const std::array<uint64_t, 8> words = vdb_leaf_words(brick);
     for (size_t w = 0; w < 8; ++w)
       leaf->getValueMask().template getWord<uint64_t>(openvdb::Index(w)) = words[w];
     typename Leaf::ValueType* values = leaf->buffer().data();

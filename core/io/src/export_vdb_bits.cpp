@@ -1,0 +1,321 @@
+// The one-bit .vdb writer: the OpenVDB file (format 224, as OpenVDB 10's io::Archive writes it)
+// of the BoolGrid "voxels", streamed straight from the bricks, without OpenVDB: no library to load
+// (0.1-0.2 s of dynamic linking) and no tree in memory (160 bytes per leaf and 33 KiB per internal
+// node beside the VoxelSet). Sets with attributes go through OpenVDB (export_vdb.cpp).
+//
+// What OpenVDB writes for a BoolGrid whose leaves are the bricks, with the archive's compression
+// COMPRESS_ACTIVE_MASK (zip and blosc never apply to bool leaves; with the active-value mask the
+// internal nodes' all-inactive tiles cost one byte per node):
+//   header: int64 magic, uint32 file version, uint32 library major and minor, uint8 "has grid
+//     offsets" (1), the UUID as 36 ASCII characters; the file's metadata (count 0); int32 grids;
+//   descriptor: string name, string type "Tree_bool_5_4_3", string instance parent (""), int64
+//     grid, block and end positions (patched once known);
+//   grid: uint32 compression, metadata (count, then sorted by name: string name, string type,
+//     uint32 size, value), transform (string map type, six Vec3d), topology, buffers.
+//   topology: int32 buffer count 1; root: background (bool), uint32 tiles (0), uint32 children,
+//     then per child in Coord order its origin and, depth first, each internal node's child mask,
+//     value mask (none), the mask-compression byte 0 (no inactive values but the background) and
+//     its children; a leaf's topology is its value mask.
+//   buffers: per leaf in the same order: value mask, origin, value mask again (its values).
+// Strings are a uint32 length and the bytes; numbers little-endian.
+// Grid statistics as OpenVDB adds them (file_bbox_min/max, file_voxel_count, file_compression),
+// except file_mem_bytes, the size an OpenVDB tree would take in memory, which only OpenVDB can say.
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <bit>
+#include <climits>
+#include <cstring>
+#include <random>
+
+#include "export_formats.h"
+
+namespace topovox::io::detail {
+
+namespace {
+
+static_assert(std::endian::native == std::endian::little, "the .vdb file is little-endian");
+
+constexpr int64_t kMagic = 0x56444220;  // "VDB "
+constexpr uint32_t kFileVersion = 224, kLibraryMajor = 10, kLibraryMinor = 0;
+constexpr uint32_t kCompressActiveMask = 0x2;
+constexpr char kCompressionName[] = "active values";
+// Node sizes of the standard tree (5, 4, 3): log2 of the children per axis of each level and of
+// the voxels a node spans per axis.
+constexpr int kRootChildLog2 = 12, kUpperLog2 = 5, kLowerLog2 = 4, kLowerChildLog2 = 7;
+
+class VdbStream {
+ public:
+  explicit VdbStream(OutputFile& out) : out_(out) {}
+  template <class T>
+  void put(const T& value) {
+    out_.write(&value, sizeof value);
+  }
+  void bytes(const void* data, size_t size) { out_.write(data, size); }
+  void string(std::string_view s) {
+    put(uint32_t(s.size()));
+    out_.write(s.data(), s.size());
+  }
+  void vec3(const double (&v)[3]) { bytes(v, sizeof v); }
+  void zeros(size_t size) {
+    static constexpr char kZeros[4096] = {};
+    for (; size > 0; size -= std::min(size, sizeof kZeros))
+      out_.write(kZeros, std::min(size, sizeof kZeros));
+  }
+  uint64_t position() const { return out_.size(); }
+  OutputFile& file() { return out_; }
+
+ private:
+  OutputFile& out_;
+};
+
+// A leaf to write: its place in OpenVDB's depth-first order and its brick.
+struct LeafRef {
+  uint64_t order;
+  const Brick* brick;
+};
+
+// Depth-first order of the tree (5, 4, 3): root children by origin (x, y, z), then the upper
+// node's children and the lower node's leaves by their offset in the node (x-major): for brick
+// coordinates (nonnegative, < 2^17) the key of fields bx>>9, by>>9, bz>>9 (8 bits each), the
+// lower node in the upper (5 bits per axis), the leaf in the lower (4 bits per axis).
+uint64_t leaf_order(const BrickCoord& c) {
+  const auto x = uint64_t(c.x), y = uint64_t(c.y), z = uint64_t(c.z);
+  const auto upper = [](uint64_t v) { return (v >> 4) & 31; };
+  return (x >> 9) << 43 | (y >> 9) << 35 | (z >> 9) << 27 | upper(x) << 22 | upper(y) << 17 |
+         upper(z) << 12 | (x & 15) << 8 | (y & 15) << 4 | (z & 15);
+}
+uint64_t root_child_of(uint64_t order) {
+  return order >> 27;
+}
+uint64_t lower_node_of(uint64_t order) {
+  return order >> 12;
+}
+// Offsets of a leaf's lower node in its upper node and of the leaf in its lower node.
+uint32_t upper_offset(uint64_t order) {
+  return uint32_t((order >> 22 & 31) << (2 * kUpperLog2) | (order >> 17 & 31) << kUpperLog2 |
+                  (order >> 12 & 31));
+}
+uint32_t lower_offset(uint64_t order) {
+  return uint32_t((order >> 8 & 15) << (2 * kLowerLog2) | (order >> 4 & 15) << kLowerLog2 |
+                  (order & 15));
+}
+
+// The leaves in depth-first order, each brick coordinate once (a repeated one, which a VoxelSet
+// never holds, is united by the writer: consecutive refs with the same order).
+std::vector<LeafRef> leaves_in_order(const VoxelSet& voxels) {
+  std::vector<LeafRef> leaves;
+  leaves.reserve(voxels.brick_count());
+  for (const TileBricks& tile : voxels.tiles())
+    for (const Brick& brick : tile.bricks)
+      if (!brick.empty()) leaves.push_back({leaf_order(brick.coord), &brick});
+  tbb::parallel_sort(leaves.begin(), leaves.end(),
+                     [](const LeafRef& a, const LeafRef& b) { return a.order < b.order; });
+  return leaves;
+}
+
+// The OpenVDB words of the leaf at leaves[first..last) (one brick, or a repeated coordinate's).
+std::array<uint64_t, 8> leaf_words(const std::vector<LeafRef>& leaves, size_t first, size_t last) {
+  std::array<uint64_t, 8> words{};
+  for (size_t n = first; n < last; ++n) {
+    const std::array<uint64_t, 8> w = vdb_leaf_words(*leaves[n].brick);
+    for (size_t i = 0; i < 8; ++i) words[i] |= w[i];
+  }
+  return words;
+}
+
+// The end of the run of refs from `first` with the same f(order).
+template <class Key>
+size_t run_end(const std::vector<LeafRef>& leaves, size_t first, Key&& key) {
+  const uint64_t k = key(leaves[first].order);
+  size_t last = first + 1;
+  while (last < leaves.size() && key(leaves[last].order) == k) ++last;
+  return last;
+}
+
+void write_origin(VdbStream& s, const Brick& brick, int log2_span) {
+  const int32_t shift = log2_span - 3;  // brick coordinates are in units of 8 voxels
+  const int32_t origin[3] = {(brick.coord.x >> shift) << log2_span,
+                             (brick.coord.y >> shift) << log2_span,
+                             (brick.coord.z >> shift) << log2_span};
+  s.bytes(origin, sizeof origin);
+}
+
+// An internal node's topology before its children: child mask, an empty value mask, and the
+// mask-compression byte (all values inactive and equal to the background: none follow).
+void write_internal_node(VdbStream& s, const std::vector<uint64_t>& child_mask) {
+  s.bytes(child_mask.data(), child_mask.size() * sizeof(uint64_t));
+  s.zeros(child_mask.size() * sizeof(uint64_t));
+  s.put(uint8_t{0});
+}
+
+void write_topology(VdbStream& s, const std::vector<LeafRef>& leaves) {
+  s.put(int32_t{1});  // buffer count
+  s.put(uint8_t{0});  // background: false
+  size_t root_children = 0;
+  for (size_t n = 0; n < leaves.size(); n = run_end(leaves, n, root_child_of)) ++root_children;
+  s.put(uint32_t{0});
+  s.put(uint32_t(root_children));
+  std::vector<uint64_t> upper_mask(size_t{1} << (3 * kUpperLog2) >> 6);
+  std::vector<uint64_t> lower_mask(size_t{1} << (3 * kLowerLog2) >> 6);
+  for (size_t root = 0; root < leaves.size();) {
+    const size_t root_end = run_end(leaves, root, root_child_of);
+    write_origin(s, *leaves[root].brick, kRootChildLog2);
+    std::fill(upper_mask.begin(), upper_mask.end(), 0);
+    for (size_t n = root; n < root_end; ++n)
+      upper_mask[upper_offset(leaves[n].order) >> 6] |= uint64_t{1}
+                                                        << (upper_offset(leaves[n].order) & 63);
+    write_internal_node(s, upper_mask);
+    for (size_t lower = root; lower < root_end;) {
+      const size_t lower_end = run_end(leaves, lower, lower_node_of);
+      std::fill(lower_mask.begin(), lower_mask.end(), 0);
+      for (size_t n = lower; n < lower_end; ++n)
+        lower_mask[lower_offset(leaves[n].order) >> 6] |= uint64_t{1}
+                                                          << (lower_offset(leaves[n].order) & 63);
+      write_internal_node(s, lower_mask);
+      for (size_t leaf = lower; leaf < lower_end;) {
+        const size_t leaf_end = run_end(leaves, leaf, [](uint64_t o) { return o; });
+        const std::array<uint64_t, 8> words = leaf_words(leaves, leaf, leaf_end);
+        s.bytes(words.data(), sizeof words);
+        leaf = leaf_end;
+      }
+      lower = lower_end;
+    }
+    root = root_end;
+  }
+}
+
+void write_buffers(VdbStream& s, const std::vector<LeafRef>& leaves) {
+  constexpr size_t kLeafBytes = 64 + 12 + 64;
+  for (size_t leaf = 0; leaf < leaves.size();) {
+    const size_t leaf_end = run_end(leaves, leaf, [](uint64_t o) { return o; });
+    const std::array<uint64_t, 8> words = leaf_words(leaves, leaf, leaf_end);
+    char* p = s.file().reserve(kLeafBytes);
+    std::memcpy(p, words.data(), 64);
+    const Brick& b = *leaves[leaf].brick;
+    const int32_t origin[3] = {b.coord.x * kBrickSize, b.coord.y * kBrickSize,
+                               b.coord.z * kBrickSize};
+    std::memcpy(p + 64, origin, 12);
+    std::memcpy(p + 76, words.data(), 64);
+    s.file().commit(kLeafBytes);
+    leaf = leaf_end;
+  }
+}
+
+// The active voxels' bounding box, inclusive, as OpenVDB's evalActiveVoxelBoundingBox (an empty
+// set: min INT32_MAX, max INT32_MIN on every axis).
+std::array<int32_t, 6> active_bounds(const std::vector<LeafRef>& leaves) {
+  std::array<int32_t, 6> box = {INT32_MAX, INT32_MAX, INT32_MAX, INT32_MIN, INT32_MIN, INT32_MIN};
+  for (const LeafRef& leaf : leaves) {
+    const Brick& b = *leaf.brick;
+    uint64_t any = 0, z = 0;
+    for (size_t w = 0; w < 8; ++w) {
+      any |= b.mask[w];
+      z |= uint64_t(b.mask[w] != 0) << w;
+    }
+    uint64_t y = 0;
+    for (int r = 0; r < 8; ++r) y |= uint64_t((any >> (8 * r) & 0xFF) != 0) << r;
+    const uint64_t x = (any | any >> 32 | any >> 16 | any >> 8) & 0xFF;
+    const uint64_t axis_bits[3] = {x, y, z};
+    const int32_t origin[3] = {b.coord.x * kBrickSize, b.coord.y * kBrickSize,
+                               b.coord.z * kBrickSize};
+    for (size_t a = 0; a < 3; ++a) {
+      box[a] = std::min(box[a], origin[a] + std::countr_zero(axis_bits[a]));
+      box[a + 3] = std::max(box[a + 3], origin[a] + 63 - std::countl_zero(axis_bits[a]));
+    }
+  }
+  return box;
+}
+
+// A random (version 4) UUID in the 8-4-4-4-12 form OpenVDB writes and reads.
+std::string random_uuid() {
+  std::random_device device;
+  std::mt19937_64 random((uint64_t(device()) << 32) ^ device());
+  uint8_t b[16];
+  for (int i = 0; i < 16; i += 8) {
+    const uint64_t r = random();
+    std::memcpy(b + i, &r, 8);
+  }
+  b[6] = uint8_t((b[6] & 0x0F) | 0x40);
+  b[8] = uint8_t((b[8] & 0x3F) | 0x80);
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string s;
+  for (int i = 0; i < 16; ++i) {
+    if (i == 4 || i == 6 || i == 8 || i == 10) s += '-';
+    s += kHex[b[i] >> 4];
+    s += kHex[b[i] & 15];
+  }
+  return s;
+}
+
+// The grid's metadata, in OpenVDB's order (by name).
+void write_metadata(VdbStream& s, const Grid& g, const std::vector<LeafRef>& leaves,
+                    uint64_t voxel_count) {
+  const auto entry = [&](std::string_view name, std::string_view type, const void* value,
+                         size_t size) {
+    s.string(name);
+    s.string(type);
+    s.put(uint32_t(size));
+    s.bytes(value, size);
+  };
+  const std::array<int32_t, 6> box = active_bounds(leaves);
+  const int64_t count = int64_t(voxel_count);
+  const int32_t dims[3] = {int32_t(g.dims[0]), int32_t(g.dims[1]), int32_t(g.dims[2])};
+  const double origin[3] = {g.origin.x, g.origin.y, g.origin.z};
+  s.put(uint32_t{9});
+  entry("class", "string", "unknown", 7);
+  entry("file_bbox_max", "vec3i", box.data() + 3, 12);
+  entry("file_bbox_min", "vec3i", box.data(), 12);
+  entry("file_compression", "string", kCompressionName, sizeof kCompressionName - 1);
+  entry("file_voxel_count", "int64", &count, 8);
+  entry("name", "string", "voxels", 6);
+  entry("topovox_dims", "vec3i", dims, 12);
+  entry("topovox_origin", "vec3d", origin, 24);
+  entry("topovox_voxel_size", "double", &g.voxel_size, 8);
+}
+
+// A UniformScaleTranslateMap putting index (i,j,k) at the centre of voxel (i,j,k), its six
+// vectors computed as OpenVDB's ScaleTranslateMap constructor computes them.
+void write_transform(VdbStream& s, const Grid& g) {
+  const double v = g.voxel_size;
+  s.string("UniformScaleTranslateMap");
+  const double translation[3] = {g.origin.x + 0.5 * v, g.origin.y + 0.5 * v, g.origin.z + 0.5 * v};
+  const double inverse = 1.0 / v;
+  const double scale[3] = {v, v, v}, size[3] = {std::abs(v), std::abs(v), std::abs(v)};
+  const double inv[3] = {inverse, inverse, inverse};
+  const double inv_sqr[3] = {inverse * inverse, inverse * inverse, inverse * inverse};
+  const double inv_twice[3] = {inverse / 2, inverse / 2, inverse / 2};
+  for (const auto* vec : {&translation, &scale, &size, &inv, &inv_sqr, &inv_twice}) s.vec3(*vec);
+}
+
+}  // namespace
+
+void write_vdb_bits(OutputFile& out, const VoxelSet& voxels) {
+  const std::vector<LeafRef> leaves = leaves_in_order(voxels);
+  VdbStream s(out);
+  s.put(kMagic);
+  s.put(kFileVersion);
+  s.put(kLibraryMajor);
+  s.put(kLibraryMinor);
+  s.put(uint8_t{1});  // grid offsets follow each descriptor
+  const std::string uuid = random_uuid();
+  s.bytes(uuid.data(), uuid.size());
+  s.put(uint32_t{0});  // file metadata
+  s.put(int32_t{1});   // grids
+  s.string("voxels");
+  s.string("Tree_bool_5_4_3");
+  s.string("");
+  const uint64_t positions_at = s.position();
+  s.zeros(3 * sizeof(int64_t));
+  const int64_t grid_pos = int64_t(s.position());
+  s.put(kCompressActiveMask);
+  write_metadata(s, voxels.grid(), leaves, voxels.voxel_count());
+  write_transform(s, voxels.grid());
+  write_topology(s, leaves);
+  const int64_t block_pos = int64_t(s.position());
+  write_buffers(s, leaves);
+  const int64_t positions[3] = {grid_pos, block_pos, int64_t(s.position())};
+  out.write_at(positions, sizeof positions, positions_at);
+}
+
+}  // namespace topovox::io::detail
