@@ -1,7 +1,9 @@
-// The .vdb writer: an OpenVDB BoolGrid "voxels" whose leaves are the topovox bricks, mask words
-// transposed from topovox's layout into OpenVDB's, and a grid per carried attribute with the same
-// active voxels (color, material, normal, geometry, primitive), written through our FileSink (not
-// OpenVDB's own std::ofstream, whose failed writes it does not report).
+// The .vdb writer of sets with attributes (a set without is export_vdb_bits.cpp's): an OpenVDB
+// BoolGrid "voxels" whose leaves are the topovox bricks, and a grid per carried attribute with the
+// same active voxels (color, material, normal, geometry, primitive), each grid's leaves built from
+// the bricks in parallel just before it is written and freed after, written through our FileSink
+// (not OpenVDB's own std::ofstream, whose failed writes it does not report).
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <streambuf>
@@ -10,6 +12,7 @@
 #include <tbb/parallel_for.h>
 
 #include <openvdb/io/Archive.h>
+#include <openvdb/io/GridDescriptor.h>
 #include <openvdb/openvdb.h>
 
 #include "export_formats.h"
@@ -19,6 +22,15 @@ namespace topovox::io::detail {
 namespace {
 
 using BoolLeaf = openvdb::BoolTree::LeafNodeType;
+
+// Compression of the files with attributes: only the active values, by blosc when OpenVDB has it
+// (Debian's has). Measured on bunny00 at 1024 with normal,primitive (bench/results/
+// issue14-export.md): none 35.2 bytes per voxel, zip 19.2 at twice the write time, blosc 24.7 at
+// the time of none. Bool leaves are never compressed (OpenVDB writes their masks as they are).
+uint32_t attribute_compression() {
+  return openvdb::io::COMPRESS_ACTIVE_MASK |
+         (openvdb::io::Archive::hasBloscCompression() ? openvdb::io::COMPRESS_BLOSC : 0u);
+}
 static_assert(BoolLeaf::DIM == kBrickSize, "a topovox brick must be exactly one OpenVDB leaf");
 static_assert(BoolLeaf::NodeMaskType::WORD_COUNT == 8);
 
@@ -121,12 +133,31 @@ class SinkStreamBuffer final : public std::streambuf {
   SinkCursor cursor_;
 };
 
-// io::File::write is an std::ofstream plus Archive::write(stream, grids, seekable = true); this
-// is the same call on our stream, so the bytes are those of io::File.
+// A grid to write, made when its turn comes.
+using GridMaker = std::function<openvdb::GridBase::Ptr()>;
+
+// Writes what io::File::write writes (Archive::write(stream, grids, seekable = true)) but makes
+// each grid just before writing it and frees it after: one grid's tree in memory at a time, not
+// all of them (an attribute grid's leaves are dense: 512 values each).
 class SinkArchive final : public openvdb::io::Archive {
  public:
-  void write_to(std::ostream& out, const openvdb::GridCPtrVec& grids) const {
-    Archive::write(out, grids, /*seekable=*/true);
+  explicit SinkArchive(uint32_t compression) { setCompression(compression); }
+  void write_one_by_one(std::ostream& out, const std::vector<GridMaker>& makers) const {
+    openvdb::io::StreamMetadata::Ptr stream_metadata(new openvdb::io::StreamMetadata);
+    openvdb::io::setStreamMetadataPtr(out, stream_metadata, /*transfer=*/false);
+    openvdb::io::setDataCompression(out, compression());
+    openvdb::io::setWriteGridStatsMetadata(out, isGridStatsMetadataEnabled());
+    writeHeader(out, /*seekable=*/true);
+    openvdb::MetaMap().writeMeta(out);  // no file metadata
+    const int32_t count = int32_t(makers.size());
+    out.write(reinterpret_cast<const char*>(&count), sizeof count);
+    for (const GridMaker& make : makers) {
+      const openvdb::GridBase::ConstPtr grid = make();  // names are unique: no suffix needed
+      openvdb::io::GridDescriptor descriptor(grid->getName(), grid->type(),
+                                             grid->saveFloatAsHalf());
+      writeGrid(descriptor, grid, out, /*seekable=*/true);
+      openvdb::io::setDataCompression(out, compression());  // as Archive::write, per grid
+    }
   }
 };
 
@@ -160,34 +191,38 @@ typename GridT::Ptr attribute_grid(const char* name, const openvdb::GridBase& vo
   return grid;
 }
 
-// The grids of the attributes `voxels` carries, named as in voxel_io.h.
-openvdb::GridCPtrVec attribute_grids(const openvdb::GridBase& voxels_grid, const VoxelSet& voxels) {
+// The makers of the grids of the attributes `voxels` carries, named as in voxel_io.h, after
+// `header` (an empty grid with the voxels grid's transform and metadata).
+void add_attribute_grids(std::vector<GridMaker>& makers, const openvdb::GridBase& header,
+                         const VoxelSet& voxels, const AttributeLocator& locator) {
   const AttributeSet carried = carried_attributes(voxels);
-  openvdb::GridCPtrVec grids;
-  if (!carried.any()) return grids;
-  const AttributeLocator locator(voxels);
   const auto index_grid = [&](const char* name, auto array) {
-    grids.push_back(attribute_grid<openvdb::Int32Grid>(
-        name, voxels_grid, voxels, locator,
-        [array](const TileAttributes& a, uint64_t n) { return int32_t((a.*array)[n]); }));
+    makers.push_back([&, name, array] {
+      return attribute_grid<openvdb::Int32Grid>(
+          name, header, voxels, locator,
+          [array](const TileAttributes& a, uint64_t n) { return int32_t((a.*array)[n]); });
+    });
   };
   if (carried.color)
-    grids.push_back(attribute_grid<openvdb::Vec3SGrid>(
-        "color", voxels_grid, voxels, locator, [](const TileAttributes& a, uint64_t n) {
-          const std::array<float, 4> linear = unpack_rgba8(a.color[n]);
-          return openvdb::Vec3s(linear[0], linear[1], linear[2]);
-        }));
+    makers.push_back([&] {
+      return attribute_grid<openvdb::Vec3SGrid>(
+          "color", header, voxels, locator, [](const TileAttributes& a, uint64_t n) {
+            const std::array<float, 4> linear = unpack_rgba8(a.color[n]);
+            return openvdb::Vec3s(linear[0], linear[1], linear[2]);
+          });
+    });
   if (carried.material) index_grid("material", &TileAttributes::material);
   if (carried.normal)
-    grids.push_back(attribute_grid<openvdb::Vec3SGrid>(
-        "normal", voxels_grid, voxels, locator, [](const TileAttributes& a, uint64_t n) {
-          return openvdb::Vec3s(a.normal[3 * n], a.normal[3 * n + 1], a.normal[3 * n + 2]);
-        }));
+    makers.push_back([&] {
+      return attribute_grid<openvdb::Vec3SGrid>(
+          "normal", header, voxels, locator, [](const TileAttributes& a, uint64_t n) {
+            return openvdb::Vec3s(a.normal[3 * n], a.normal[3 * n + 1], a.normal[3 * n + 2]);
+          });
+    });
   if (carried.primitive) {
     index_grid("geometry", &TileAttributes::geometry);
     index_grid("primitive", &TileAttributes::primitive);
   }
-  return grids;
 }
 
 }  // namespace
@@ -214,16 +249,20 @@ void write_vdb_grid(FileSink& sink, const VoxelSet& voxels) {
                    openvdb::Vec3IMetadata(
                        openvdb::Vec3i(int32_t(g.dims[0]), int32_t(g.dims[1]), int32_t(g.dims[2]))));
 
-  add_brick_leaves(grid->tree(), voxels, bool_leaf);
-
-  openvdb::GridCPtrVec grids{grid};
-  for (const openvdb::GridBase::ConstPtr& extra : attribute_grids(*grid, voxels))
-    grids.push_back(extra);
+  // `grid` stays empty: the header of every grid; "voxels" is a copy filled when written.
+  const AttributeLocator locator(voxels);
+  std::vector<GridMaker> makers = {[&] {
+    openvdb::BoolGrid::Ptr bits =
+        openvdb::gridPtrCast<openvdb::BoolGrid>(grid->copyGridWithNewTree());
+    add_brick_leaves(bits->tree(), voxels, bool_leaf);
+    return bits;
+  }};
+  add_attribute_grids(makers, *grid, voxels, locator);
 
   SinkStreamBuffer buffer(sink);
   std::ostream out(&buffer);
   try {
-    SinkArchive().write_to(out, grids);
+    SinkArchive(attribute_compression()).write_one_by_one(out, makers);
     out.flush();
   } catch (...) {
     buffer.cursor().rethrow_if_failed();  // the write that failed, not what OpenVDB made of it
