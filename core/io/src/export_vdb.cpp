@@ -29,7 +29,7 @@ using BoolLeaf = openvdb::BoolTree::LeafNodeType;
 // the time of none. Bool leaves are never compressed (OpenVDB writes their masks as they are).
 uint32_t attribute_compression() {
   return openvdb::io::COMPRESS_ACTIVE_MASK |
-         (openvdb::io::Archive::hasBloscCompression() ? openvdb::io::COMPRESS_BLOSC : 0u);
+         (openvdb::io::Archive::hasBloscCompression() ? uint32_t{openvdb::io::COMPRESS_BLOSC} : 0u);
 }
 static_assert(BoolLeaf::DIM == kBrickSize, "a topovox brick must be exactly one OpenVDB leaf");
 static_assert(BoolLeaf::NodeMaskType::WORD_COUNT == 8);
