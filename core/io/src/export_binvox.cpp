@@ -95,31 +95,33 @@ void write_binvox(OutputFile& out, const VoxelSet& voxels) {
 
   // Bricks in binvox order: brick x, then brick z, then brick y. Within one brick-x slab, local x
   // is the slowest varying coordinate, then (brick z, local z), then (brick y, local y).
-  std::vector<Brick> bricks = voxels.sorted_bricks();
-  std::sort(bricks.begin(), bricks.end(), [](const Brick& a, const Brick& b) {
-    if (a.coord.x != b.coord.x) return a.coord.x < b.coord.x;
-    if (a.coord.z != b.coord.z) return a.coord.z < b.coord.z;
-    return a.coord.y < b.coord.y;
+  // Pointers into the set (no copy of the bricks); a repeated coordinate is refused.
+  std::vector<const Brick*> order = bricks_in_order(voxels, out.path());
+  std::sort(order.begin(), order.end(), [](const Brick* a, const Brick* b) {
+    if (a->coord.x != b->coord.x) return a->coord.x < b->coord.x;
+    if (a->coord.z != b->coord.z) return a->coord.z < b->coord.z;
+    return a->coord.y < b->coord.y;
   });
+  const auto bricks = [&order](size_t at) -> const Brick& { return *order[at]; };
 
   BinvoxRuns runs(out);
   uint64_t next = 0;                                   // first binvox index not yet encoded
   constexpr uint64_t kColumn = 0x0101010101010101ull;  // bits (0, ly) for ly = 0..7
-  for (size_t slab = 0; slab < bricks.size();) {
+  for (size_t slab = 0; slab < order.size();) {
     size_t slab_end = slab;
-    while (slab_end < bricks.size() && bricks[slab_end].coord.x == bricks[slab].coord.x) ++slab_end;
+    while (slab_end < order.size() && bricks(slab_end).coord.x == bricks(slab).coord.x) ++slab_end;
     for (int lx = 0; lx < kBrickSize; ++lx) {
-      const uint64_t x = uint64_t(bricks[slab].coord.x) * kBrickSize + uint64_t(lx);
+      const uint64_t x = uint64_t(bricks(slab).coord.x) * kBrickSize + uint64_t(lx);
       for (size_t column = slab; column < slab_end;) {
         size_t column_end = column;
-        while (column_end < slab_end && bricks[column_end].coord.z == bricks[column].coord.z)
+        while (column_end < slab_end && bricks(column_end).coord.z == bricks(column).coord.z)
           ++column_end;
         for (int lz = 0; lz < kBrickSize; ++lz) {
-          const uint64_t z = uint64_t(bricks[column].coord.z) * kBrickSize + uint64_t(lz);
+          const uint64_t z = uint64_t(bricks(column).coord.z) * kBrickSize + uint64_t(lz);
           const uint64_t row = (x * dim + z) * dim;
           for (size_t b = column; b < column_end; ++b) {
-            uint64_t bits = (bricks[b].mask[size_t(lz)] >> lx) & kColumn;
-            const uint64_t y0 = uint64_t(bricks[b].coord.y) * kBrickSize;
+            uint64_t bits = (bricks(b).mask[size_t(lz)] >> lx) & kColumn;
+            const uint64_t y0 = uint64_t(bricks(b).coord.y) * kBrickSize;
             while (bits) {
               const uint64_t index = row + y0 + uint64_t(std::countr_zero(bits) >> 3);
               bits &= bits - 1;
