@@ -210,5 +210,26 @@ TEST(Vdb, VoxelsGridWithAttributesIsTheOneBitGridAndEveryValueSitsOnItsVoxel) {
   }
 }
 
+TEST(Vdb, EmptyBricksAtNegativeCoordinatesAddNoLeafWithOrWithoutAttributes) {
+  openvdb::initialize();
+  const test::ScratchDir dir("io_vdb");
+  const Grid g = test::small_grid();
+  const std::set<test::Voxel> voxels = test::scattered_voxels(g, 200, 5);
+  for (const AttributeSet& which : {AttributeSet{}, test::attributes("material")}) {
+    VoxelSet set = test::attributed_set(g, voxels, which);
+    TileBricks stray;  // what a tile of the grid's -1 corner could hand over: empty bricks
+    stray.tile = {-1, -1, -1};
+    stray.bricks.push_back(Brick{BrickCoord{-1, -1, -1}, {}});
+    stray.bricks.push_back(Brick{BrickCoord{-1, 0, -3}, {}});
+    set.append(std::move(stray));
+    const std::string path = dir.file("negative.vdb");
+    io::write_voxels(path, set);
+    if (!which.any()) expect_same_but_uuid(file_bytes(path), ReferenceArchive().bytes(g, voxels));
+    const auto bits = active_values<openvdb::BoolGrid>(path, "voxels");
+    EXPECT_EQ(bits.size(), voxels.size());
+    for (const auto& [v, on] : bits) EXPECT_TRUE(voxels.count(v) && on);
+  }
+}
+
 }  // namespace
 }  // namespace topovox
