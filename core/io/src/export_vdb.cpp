@@ -1,11 +1,18 @@
-// The .vdb writer: an OpenVDB BoolGrid "voxels" whose leaves are the topovox bricks, mask words
-// transposed from topovox's layout into OpenVDB's, and a grid per carried attribute with the same
-// active voxels (color, material, normal, geometry, primitive), written through our FileSink (not
-// OpenVDB's own std::ofstream, whose failed writes it does not report).
+// The .vdb writer of sets with attributes (a set without is export_vdb_bits.cpp's): an OpenVDB
+// BoolGrid "voxels" whose leaves are the topovox bricks, and a grid per carried attribute with the
+// same active voxels (color, material, normal, geometry, primitive), each grid's leaves built from
+// the bricks in parallel just before it is written and freed after, written through our FileSink
+// (not OpenVDB's own std::ofstream, whose failed writes it does not report).
+#include <functional>
+#include <memory>
 #include <mutex>
 #include <streambuf>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <openvdb/io/Archive.h>
+#include <openvdb/io/GridDescriptor.h>
 #include <openvdb/openvdb.h>
 
 #include "export_formats.h"
@@ -15,22 +22,72 @@ namespace topovox::io::detail {
 namespace {
 
 using BoolLeaf = openvdb::BoolTree::LeafNodeType;
+
+// Compression of the files with attributes: only the active values, by blosc when OpenVDB has it
+// (Debian's has). Measured on bunny00 at 1024 with normal,primitive (bench/results/
+// issue14-export.md): none 35.2 bytes per voxel, zip 19.2 at twice the write time, blosc 24.7 at
+// the time of none. Bool leaves are never compressed (OpenVDB writes their masks as they are).
+uint32_t attribute_compression() {
+  return openvdb::io::COMPRESS_ACTIVE_MASK |
+         (openvdb::io::Archive::hasBloscCompression() ? uint32_t{openvdb::io::COMPRESS_BLOSC} : 0u);
+}
 static_assert(BoolLeaf::DIM == kBrickSize, "a topovox brick must be exactly one OpenVDB leaf");
 static_assert(BoolLeaf::NodeMaskType::WORD_COUNT == 8);
 
-// Topovox mask word lz holds bit (lx + 8 ly); an OpenVDB leaf's linear offset is
-// (lx << 6) | (ly << 3) | lz, so its word lx holds bit (8 ly + lz).
-std::array<uint64_t, 8> vdb_words(const Brick& brick) {
-  std::array<uint64_t, 8> words{};
-  for (int lz = 0; lz < kBrickSize; ++lz) {
-    uint64_t w = brick.mask[size_t(lz)];
-    while (w) {
-      const int bit = std::countr_zero(w);
-      w &= w - 1;
-      words[size_t(bit & 7)] |= uint64_t{1} << ((bit >> 3) * 8 + lz);
+// The linear offset in an OpenVDB leaf of voxel (i, j, k).
+openvdb::Index leaf_offset(int64_t i, int64_t j, int64_t k) {
+  return openvdb::Index((i & 7) << 6 | (j & 7) << 3 | (k & 7));
+}
+
+// The OpenVDB leaf holding brick `brick`: origin = brick coordinate * 8 on each axis (the gate in
+// write_voxels keeps every non-empty brick inside the grid, so the products fit in int32).
+openvdb::Coord leaf_origin(const Brick& brick) {
+  return openvdb::Coord(int32_t(int64_t{brick.coord.x} * kBrickSize),
+                        int32_t(int64_t{brick.coord.y} * kBrickSize),
+                        int32_t(int64_t{brick.coord.z} * kBrickSize));
+}
+
+// Fills `tree` with one leaf per non-empty brick, made by make_leaf(brick) (a unique_ptr to a new
+// leaf): the leaves of each tile in parallel (oneTBB over the tiles), then linked into the tree
+// in tile order through one accessor (a pointer insertion each, no per-voxel calls).
+template <class TreeT, class MakeLeaf>
+void add_brick_leaves(TreeT& tree, const VoxelSet& voxels, MakeLeaf&& make_leaf) {
+  using Leaf = typename TreeT::LeafNodeType;
+  const std::vector<TileBricks>& tiles = voxels.tiles();
+  std::vector<std::vector<std::unique_ptr<Leaf>>> leaves(tiles.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles.size()), [&](const auto& range) {
+    for (size_t t = range.begin(); t != range.end(); ++t) {
+      leaves[t].reserve(tiles[t].bricks.size());
+      for (const Brick& brick : tiles[t].bricks)
+        if (!brick.empty()) leaves[t].push_back(make_leaf(brick));
     }
+  });
+  openvdb::tree::ValueAccessor<TreeT> accessor(tree);
+  for (std::vector<std::unique_ptr<Leaf>>& tile : leaves) {
+    for (std::unique_ptr<Leaf>& leaf : tile) {
+      // A VoxelSet holds a brick coordinate at most once; should one come twice, its voxels are
+      // united, as setting them one by one would, rather than the first leaf replaced.
+      if (Leaf* existing = accessor.probeLeaf(leaf->origin())) {
+        for (auto it = leaf->cbeginValueOn(); it; ++it) existing->setValueOn(it.pos(), *it);
+        continue;
+      }
+      accessor.addLeaf(leaf.release());
+    }
+    std::vector<std::unique_ptr<Leaf>>().swap(tile);
   }
-  return words;
+}
+
+// The "voxels" leaf of one brick: active and true on exactly its voxels, set by whole words.
+std::unique_ptr<BoolLeaf> bool_leaf(const Brick& brick) {
+  auto leaf = std::make_unique<BoolLeaf>(leaf_origin(brick), false, false);
+  const std::array<uint64_t, 8> words = vdb_leaf_words(brick);
+  BoolLeaf::NodeMaskType& active = leaf->getValueMask();
+  uint64_t* values = leaf->buffer().data();
+  for (size_t w = 0; w < 8; ++w) {
+    active.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
+    values[w] = words[w];
+  }
+  return leaf;
 }
 
 // A seekable output stream buffer over a FileSink. Failures are kept in the cursor (OpenVDB sees
@@ -76,67 +133,96 @@ class SinkStreamBuffer final : public std::streambuf {
   SinkCursor cursor_;
 };
 
-// io::File::write is an std::ofstream plus Archive::write(stream, grids, seekable = true); this
-// is the same call on our stream, so the bytes are those of io::File.
+// A grid to write, made when its turn comes.
+using GridMaker = std::function<openvdb::GridBase::Ptr()>;
+
+// Writes what io::File::write writes (Archive::write(stream, grids, seekable = true)) but makes
+// each grid just before writing it and frees it after: one grid's tree in memory at a time, not
+// all of them (an attribute grid's leaves are dense: 512 values each).
 class SinkArchive final : public openvdb::io::Archive {
  public:
-  void write_to(std::ostream& out, const openvdb::GridCPtrVec& grids) const {
-    Archive::write(out, grids, /*seekable=*/true);
+  explicit SinkArchive(uint32_t compression) { setCompression(compression); }
+  void write_one_by_one(std::ostream& out, const std::vector<GridMaker>& makers) const {
+    openvdb::io::StreamMetadata::Ptr stream_metadata(new openvdb::io::StreamMetadata);
+    openvdb::io::setStreamMetadataPtr(out, stream_metadata, /*transfer=*/false);
+    openvdb::io::setDataCompression(out, compression());
+    openvdb::io::setWriteGridStatsMetadata(out, isGridStatsMetadataEnabled());
+    writeHeader(out, /*seekable=*/true);
+    openvdb::MetaMap().writeMeta(out);  // no file metadata
+    const int32_t count = int32_t(makers.size());
+    out.write(reinterpret_cast<const char*>(&count), sizeof count);
+    for (const GridMaker& make : makers) {
+      const openvdb::GridBase::ConstPtr grid = make();  // names are unique: no suffix needed
+      openvdb::io::GridDescriptor descriptor(grid->getName(), grid->type(),
+                                             grid->saveFloatAsHalf());
+      writeGrid(descriptor, grid, out, /*seekable=*/true);
+      openvdb::io::setDataCompression(out, compression());  // as Archive::write, per grid
+    }
   }
 };
 
 // A grid beside "voxels" with its transform and metadata and exactly its active voxels, valued
-// by value(index of the voxel in its tile's attribute arrays, those arrays).
+// by value(index of the voxel in its tile's attribute arrays, those arrays): a leaf per brick
+// with the brick's value mask, the values stored at the set bits in voxel order.
 template <class GridT, class Value>
 typename GridT::Ptr attribute_grid(const char* name, const openvdb::GridBase& voxels_grid,
-                                   const VoxelSet& voxels, Value&& value) {
+                                   const VoxelSet& voxels, const AttributeLocator& locator,
+                                   Value&& value) {
+  using Leaf = typename GridT::TreeType::LeafNodeType;
   typename GridT::Ptr grid = GridT::create();
   grid->setTransform(voxels_grid.transform().copy());
   for (auto it = voxels_grid.beginMeta(); it != voxels_grid.endMeta(); ++it)
     if (it->first.rfind("topovox_", 0) == 0) grid->insertMeta(it->first, *it->second);
   grid->setName(name);
-  typename GridT::Accessor accessor = grid->getAccessor();
-  const AttributeLocator locator(voxels);
-  for_each_brick(voxels, [&](const Brick& brick) {
-    if (brick.empty()) return;
+  add_brick_leaves(grid->tree(), voxels, [&](const Brick& brick) {
+    auto leaf = std::make_unique<Leaf>(leaf_origin(brick),
+                                       openvdb::zeroVal<typename Leaf::ValueType>(), false);
+    const std::array<uint64_t, 8> words = vdb_leaf_words(brick);
+    for (size_t w = 0; w < 8; ++w)
+      leaf->getValueMask().template getWord<uint64_t>(openvdb::Index(w)) = words[w];
+    typename Leaf::ValueType* values = leaf->buffer().data();
     const AttributeLocator::Where where = locator.find(brick);
-    auto* leaf = accessor.touchLeaf(openvdb::Coord(
-        brick.coord.x * kBrickSize, brick.coord.y * kBrickSize, brick.coord.z * kBrickSize));
     uint64_t n = where.first;  // voxels come in the brick's own order: the attributes' order
     for_each_voxel_of(brick, [&](int64_t i, int64_t j, int64_t k) {
-      const openvdb::Index offset = openvdb::Index((i & 7) << 6 | (j & 7) << 3 | (k & 7));
-      leaf->setValueOn(offset, value(*where.attributes, n++));
+      values[leaf_offset(i, j, k)] = value(*where.attributes, n++);
     });
+    return leaf;
   });
   return grid;
 }
 
-// The grids of the attributes `voxels` carries, named as in voxel_io.h.
-openvdb::GridCPtrVec attribute_grids(const openvdb::GridBase& voxels_grid, const VoxelSet& voxels) {
+// The makers of the grids of the attributes `voxels` carries, named as in voxel_io.h, after
+// `header` (an empty grid with the voxels grid's transform and metadata).
+void add_attribute_grids(std::vector<GridMaker>& makers, const openvdb::GridBase& header,
+                         const VoxelSet& voxels, const AttributeLocator& locator) {
   const AttributeSet carried = carried_attributes(voxels);
-  openvdb::GridCPtrVec grids;
   const auto index_grid = [&](const char* name, auto array) {
-    grids.push_back(attribute_grid<openvdb::Int32Grid>(
-        name, voxels_grid, voxels,
-        [array](const TileAttributes& a, uint64_t n) { return int32_t((a.*array)[n]); }));
+    makers.push_back([&, name, array] {
+      return attribute_grid<openvdb::Int32Grid>(
+          name, header, voxels, locator,
+          [array](const TileAttributes& a, uint64_t n) { return int32_t((a.*array)[n]); });
+    });
   };
   if (carried.color)
-    grids.push_back(attribute_grid<openvdb::Vec3SGrid>(
-        "color", voxels_grid, voxels, [](const TileAttributes& a, uint64_t n) {
-          const std::array<float, 4> linear = unpack_rgba8(a.color[n]);
-          return openvdb::Vec3s(linear[0], linear[1], linear[2]);
-        }));
+    makers.push_back([&] {
+      return attribute_grid<openvdb::Vec3SGrid>(
+          "color", header, voxels, locator, [](const TileAttributes& a, uint64_t n) {
+            const std::array<float, 4> linear = unpack_rgba8(a.color[n]);
+            return openvdb::Vec3s(linear[0], linear[1], linear[2]);
+          });
+    });
   if (carried.material) index_grid("material", &TileAttributes::material);
   if (carried.normal)
-    grids.push_back(attribute_grid<openvdb::Vec3SGrid>(
-        "normal", voxels_grid, voxels, [](const TileAttributes& a, uint64_t n) {
-          return openvdb::Vec3s(a.normal[3 * n], a.normal[3 * n + 1], a.normal[3 * n + 2]);
-        }));
+    makers.push_back([&] {
+      return attribute_grid<openvdb::Vec3SGrid>(
+          "normal", header, voxels, locator, [](const TileAttributes& a, uint64_t n) {
+            return openvdb::Vec3s(a.normal[3 * n], a.normal[3 * n + 1], a.normal[3 * n + 2]);
+          });
+    });
   if (carried.primitive) {
     index_grid("geometry", &TileAttributes::geometry);
     index_grid("primitive", &TileAttributes::primitive);
   }
-  return grids;
 }
 
 }  // namespace
@@ -163,29 +249,20 @@ void write_vdb_grid(FileSink& sink, const VoxelSet& voxels) {
                    openvdb::Vec3IMetadata(
                        openvdb::Vec3i(int32_t(g.dims[0]), int32_t(g.dims[1]), int32_t(g.dims[2]))));
 
-  // One leaf per brick, filled by whole mask words: active and true on exactly the voxels.
-  openvdb::BoolGrid::Accessor accessor = grid->getAccessor();
-  for_each_brick(voxels, [&](const Brick& brick) {
-    if (brick.empty()) return;
-    const std::array<uint64_t, 8> words = vdb_words(brick);
-    BoolLeaf* leaf = accessor.touchLeaf(openvdb::Coord(
-        brick.coord.x * kBrickSize, brick.coord.y * kBrickSize, brick.coord.z * kBrickSize));
-    BoolLeaf::NodeMaskType& active = leaf->getValueMask();
-    uint64_t* values = leaf->buffer().data();
-    for (size_t w = 0; w < 8; ++w) {
-      active.getWord<uint64_t>(openvdb::Index(w)) |= words[w];
-      values[w] |= words[w];
-    }
-  });
-
-  openvdb::GridCPtrVec grids{grid};
-  for (const openvdb::GridBase::ConstPtr& extra : attribute_grids(*grid, voxels))
-    grids.push_back(extra);
+  // `grid` stays empty: the header of every grid; "voxels" is a copy filled when written.
+  const AttributeLocator locator(voxels);
+  std::vector<GridMaker> makers = {[&] {
+    openvdb::BoolGrid::Ptr bits =
+        openvdb::gridPtrCast<openvdb::BoolGrid>(grid->copyGridWithNewTree());
+    add_brick_leaves(bits->tree(), voxels, bool_leaf);
+    return bits;
+  }};
+  add_attribute_grids(makers, *grid, voxels, locator);
 
   SinkStreamBuffer buffer(sink);
   std::ostream out(&buffer);
   try {
-    SinkArchive().write_to(out, grids);
+    SinkArchive(attribute_compression()).write_one_by_one(out, makers);
     out.flush();
   } catch (...) {
     buffer.cursor().rethrow_if_failed();  // the write that failed, not what OpenVDB made of it
