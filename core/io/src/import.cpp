@@ -15,6 +15,7 @@
 #include "import_materials.h"
 #include "import_off.h"
 #include "import_ply.h"
+#include "obj_reader.h"
 #include "topovox/io/mesh_io.h"
 #include "topovox/io/texture_io.h"
 
@@ -181,6 +182,36 @@ void check_attributes(const std::string& path, const MeshImport& in) {
                       std::to_string(in.materials.size()) + " materials");
 }
 
+// The fast reader's materials as Materials: base colour (Kd, d), the map_Kd texture beside the
+// model (decoded through `cache` if not null).
+std::vector<Material> obj_materials(const std::string& path, const detail::ObjAttributes& in,
+                                    TextureCache* cache, std::vector<std::string>& warnings) {
+  std::vector<Material> out;
+  out.reserve(in.materials.size());
+  for (const detail::ObjMaterial& m : in.materials) {
+    Material material;
+    material.name = m.name;
+    material.base_color = {m.diffuse[0], m.diffuse[1], m.diffuse[2], m.opacity};
+    if (!m.texture.empty()) {
+      material.texture_path = detail::resolve_texture(m.texture, path);
+      if (cache) material.base_color_texture = cache->file(material.texture_path, warnings);
+    }
+    out.push_back(std::move(material));
+  }
+  return out;
+}
+
+// An OBJ file through the fast reader into `out`; false if it needs Assimp.
+bool import_obj(const std::string& path, TextureCache* cache, MeshImport& out) {
+  detail::ObjAttributes obj;
+  std::optional<Mesh> mesh = detail::read_obj(path, out.stats, &obj);
+  if (!mesh) return false;
+  out.mesh = std::move(*mesh);
+  out.warnings = std::move(obj.warnings);
+  out.materials = obj_materials(path, obj, cache, out.warnings);
+  return true;
+}
+
 }  // namespace
 
 Mesh load_mesh(const std::string& path, ImportStats* stats) {
@@ -191,7 +222,10 @@ Mesh load_mesh(const std::string& path, ImportStats* stats) {
   // header, faces with fewer indices than their count accepted).
   ImportStats counted;
   const std::string ext = detail::lower_extension(path);
-  Mesh mesh = ext == ".off"   ? detail::read_off(path, counted)
+  std::optional<Mesh> fast;
+  if (ext == ".obj") fast = detail::read_obj(path, counted);
+  Mesh mesh = fast            ? std::move(*fast)
+              : ext == ".off" ? detail::read_off(path, counted)
               : ext == ".ply" ? detail::read_ply(path, counted)
                               : load_with_assimp(path, counted, {});
   check_triangles(path, mesh, counted);
@@ -215,7 +249,7 @@ MeshImport import_mesh(const std::string& path, const ImportOptions& options) {
     out.materials.resize(attributes.materials);
     for (uint32_t k = 0; k < attributes.materials; ++k)
       out.materials[k].name = "material " + std::to_string(k);
-  } else {
+  } else if (!(ext == ".obj" && import_obj(path, options.textures ? cache : nullptr, out))) {
     out.mesh = load_with_assimp(path, out.stats, {&out, options.textures ? cache : nullptr});
   }
   check_triangles(path, out.mesh, out.stats);

@@ -46,9 +46,8 @@ std::array<float, 4> base_color(const aiMaterial& m) {
   return {c.r, c.g, c.b, c.a};
 }
 
-// A texture path of the file as a path on disk: relative to the model's folder, with Windows
-// separators ("textures\\wood.jpg", common in OBJ material libraries) tried as '/' when the path
-// as written does not exist.
+}  // namespace
+
 std::string resolve_texture(const std::string& written, const std::string& model_path) {
   const std::filesystem::path dir = std::filesystem::path(model_path).parent_path();
   const auto beside = [&](const std::string& p) {
@@ -64,6 +63,8 @@ std::string resolve_texture(const std::string& written, const std::string& model
   }
   return path;
 }
+
+namespace {
 
 // The embedded texture `tex` (compressed bytes with a format hint, or raw ARGB8888 texels).
 std::shared_ptr<const Texture> embedded(const aiTexture& tex, const std::string& key,

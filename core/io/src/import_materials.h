@@ -18,6 +18,11 @@ namespace topovox::io::detail {
 std::vector<Material> assimp_materials(const aiScene& scene, const std::string& model_path,
                                        TextureCache* cache, std::vector<std::string>& warnings);
 
+// A texture path of the file as a path on disk: relative to the model's folder, with Windows
+// separators ("textures\\wood.jpg", common in OBJ material libraries) tried as '/' when the path
+// as written does not exist.
+std::string resolve_texture(const std::string& written, const std::string& model_path);
+
 // Assimp's UV transform (its v-up texture space: uv' = T(0.5) S R T(-0.5) T(translation) uv, as
 // its TransformUVCoords step applies it) as Material::uv_transform in topovox's v-down space.
 std::array<float, 6> uv_transform_from_assimp(float tx, float ty, float sx, float sy,
