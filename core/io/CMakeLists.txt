@@ -13,6 +13,7 @@ add_library(topovox_io STATIC
   src/import_off.cpp
   src/import_ply.cpp
   src/import_materials.cpp
+  src/import_mapped_file.cpp
   src/obj_parse.cpp
   src/obj_mtl.cpp
   src/texture.cpp

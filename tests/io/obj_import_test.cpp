@@ -6,6 +6,7 @@
 #include <assimp/scene.h>
 #include <gtest/gtest.h>
 
+#include <tbb/global_control.h>
 #include <algorithm>
 #include <array>
 #include <assimp/Importer.hpp>
@@ -134,22 +135,27 @@ Soup topovox_soup(const io::MeshImport& in, const Soup& reference) {
         in.mesh.face_materials.empty() ? in.mesh.material : in.mesh.face_materials[t];
     s.triangles.push_back(canonical(c, s.materials.at(k).name));
   }
-  // Where the reference has no texture coordinates for a triangle, neither is compared: erase
-  // ours for the triangles whose positions and material match such a reference triangle.
-  if (reference.uvs && s.uvs)
+  // Where the reference has no texture coordinates for a triangle, neither is compared: ours are
+  // erased for the triangles whose corners and material are those of such a reference triangle.
+  std::vector<Triangle> bare_reference;
+  for (const Triangle& r : reference.triangles)
+    if (std::isnan(r.corners[0][3])) bare_reference.push_back(r);
+  const auto bare_less = [](const Triangle& a, const Triangle& b) {
+    const auto positions = [](const Triangle& t) {
+      return std::tuple(t.material, t.corners[0][0], t.corners[0][1], t.corners[0][2],
+                        t.corners[1][0], t.corners[1][1], t.corners[1][2], t.corners[2][0],
+                        t.corners[2][1], t.corners[2][2]);
+    };
+    return positions(a) < positions(b);
+  };
+  std::sort(bare_reference.begin(), bare_reference.end(), bare_less);
+  if (s.uvs && !bare_reference.empty())
     for (Triangle& t : s.triangles) {
       Triangle bare = t;
       for (auto& corner : bare.corners) corner[3] = corner[4] = NAN;
       bare = canonical(bare.corners, bare.material);
-      const bool reference_bare = std::any_of(
-          reference.triangles.begin(), reference.triangles.end(), [&](const Triangle& r) {
-            return std::isnan(r.corners[0][3]) && r.material == bare.material &&
-                   std::equal(r.corners.begin(), r.corners.end(), bare.corners.begin(),
-                              [](const auto& a, const auto& b) {
-                                return std::equal(a.begin(), a.begin() + 3, b.begin());
-                              });
-          });
-      if (reference_bare) t = bare;
+      if (std::binary_search(bare_reference.begin(), bare_reference.end(), bare, bare_less))
+        t = bare;
     }
   std::sort(s.triangles.begin(), s.triangles.end());
   return s;
@@ -238,6 +244,180 @@ TEST(ObjImport, EveryAssimpTestModelGivesAssimpsTrianglesUvsAndMaterials) {
     ++compared;
   }
   EXPECT_GE(compared, 15u);
+}
+
+// A file of generated statements: quads and triangles over a grid, every form of corner, negative
+// indices, faces without vt among faces with them, materials switched every few faces (one that
+// no library defines), and a library with Kd, d, Tr and map_Kd with options.
+std::string generated_obj(size_t rows, bool uvs) {
+  std::string s = "# generated\nmtllib lib.mtl\n";
+  const size_t cols = 64;
+  for (size_t r = 0; r <= rows; ++r)
+    for (size_t c = 0; c <= cols; ++c) {
+      s += "v " + std::to_string(double(c) * 0.25) + " " + std::to_string(double(r) * 0.5) + " " +
+           std::to_string(double((r * 7 + c * 3) % 11) / 8) + "\n";
+      if (uvs)
+        s += "vt " + std::to_string(double(c) / cols) + " " + std::to_string(double(r) / 9) + "\n";
+    }
+  s += "vn 0 0 1\n";
+  const char* materials[] = {"wood", "stone", "undefined", "wood"};
+  for (size_t r = 0; r < rows; ++r) {
+    if (r % 3 == 0) s += std::string("usemtl ") + materials[(r / 3) % 4] + "\n";
+    if (r % 5 == 2) s += "g group" + std::to_string(r) + "\ns off\n";
+    for (size_t c = 0; c < cols; ++c) {
+      const size_t a = r * (cols + 1) + c + 1, b = a + 1, d = a + cols + 1, e = d + 1;
+      const auto corner = [&](size_t v, size_t form) {
+        const std::string i = std::to_string(v);
+        if (!uvs || form == 0) return form == 2 ? i + "//1" : i;
+        return form == 1 ? i + "/" + i : i + "/" + i + "/1";
+      };
+      const size_t form = (r + c) % 4;  // 3: no vt
+      if (c % 2 == 0) {
+        s += "f " + corner(a, form) + " " + corner(b, form) + " " + corner(e, form) + " " +
+             corner(d, form) + "\n";
+      } else {  // the same quad as two triangles, the second with negative (relative) indices
+        s += "f " + corner(a, form) + " " + corner(b, form) + " " + corner(e, form) + "\n";
+        const long total = long((rows + 1) * (cols + 1));
+        const auto rel = [&](size_t v) { return std::to_string(long(v) - total - 1); };
+        s += uvs && form != 3 ? "f " + rel(a) + "/" + rel(a) + " " + rel(e) + "/" + rel(e) + " " +
+                                    rel(d) + "/" + rel(d) + "\n"
+                              : "f " + rel(a) + " " + rel(e) + " " + rel(d) + "\n";
+      }
+    }
+  }
+  return s;
+}
+
+const char* const kGeneratedMtl =
+    "# library\nnewmtl wood\nKa 0 0 0\nKd 0.5 0.25 0.125\nd 0.75\n"
+    "map_Kd -o 0.5 0.5 -s 2 2 1 -bm 0.3 -clamp on textures\\wood grain.png\n"
+    "newmtl stone\nKd 0.2 0.3 0.4\nTr 0.25\n";
+
+TEST(ObjImport, GeneratedFilesGiveAssimpsTrianglesUvsAndMaterials) {
+  ScratchDir dir("io_obj");
+  write_text(dir.file("lib.mtl"), kGeneratedMtl);
+  for (bool uvs : {true, false}) {
+    const std::string path =
+        write_text(dir.file(uvs ? "uvs.obj" : "plain.obj"), generated_obj(9, uvs));
+    expect_same_as_assimp(path);
+  }
+  // A convex pentagon and hexagon (fanned: the same triangle count as Assimp's ear clipping).
+  expect_same_as_assimp(write_text(
+      dir.file("polygons.obj"),
+      "v 0 0 0\nv 2 0 0\nv 3 1 0\nv 1 3 0\nv -1 1 0\nv 0 0 1\nv 1 0 1\nv 2 1 1\nv 1 2 1\n"
+      "v 0 2 1\nv -1 1 1\nf 1 2 3 4 5\nf 6 7 8 9 10 11\n"));
+}
+
+TEST(ObjImport, FilesOfManyChunksGiveAssimpsMeshAtEveryThreadCount) {
+  ScratchDir dir("io_obj");
+  write_text(dir.file("lib.mtl"), kGeneratedMtl);
+  // About 3.7 MiB: four chunks, with relative indices and materials reaching across their ends.
+  const std::string path = write_text(dir.file("big.obj"), generated_obj(520, true));
+  ASSERT_GT(std::filesystem::file_size(path), size_t{3} << 20);
+  expect_same_as_assimp(path);
+  io::ImportOptions options;
+  options.textures = false;
+  const io::MeshImport parallel = io::import_mesh(path, options);
+  io::MeshImport serial;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    serial = io::import_mesh(path, options);
+  }
+  EXPECT_EQ(serial.mesh.positions, parallel.mesh.positions);
+  EXPECT_EQ(serial.mesh.triangles, parallel.mesh.triangles);
+  EXPECT_EQ(serial.mesh.uvs, parallel.mesh.uvs);
+  EXPECT_EQ(serial.mesh.face_materials, parallel.mesh.face_materials);
+}
+
+TEST(ObjImport, MalformedStatementsAreRefusedNamingTheFileAndLine) {
+  ScratchDir dir("io_obj");
+  const std::string tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";  // lines 1-3
+  const std::pair<std::string, std::string> cases[] = {
+      {tri + "f 1 2 0\n", ":4: vertex index 0"},
+      {tri + "f 1 2 9\n", ":4: vertex index 9 is beyond"},
+      {tri + "f 1 2 4294967300\n", ":4: vertex index 4294967300 is beyond"},
+      {tri + "f -4 1 2\n", ":4: vertex index -4 reaches before"},
+      {tri + "f 1 2 99999999999999999999\n", ":4: expected a vertex index"},
+      {tri + "f 1 2 x\n", ":4: expected a vertex index"},
+      {tri + "f 1/1 2/1 3/1\n", ":4: texture index 1 is beyond the file's 0"},
+      {tri + "vn 0 0 1\nf 1//1 2//2 3//1\n", ":5: normal index 2 is beyond"},
+      {tri + "f 1/ 2 3\n", ":4: expected a texture index"},
+      {tri + "f 1 2 3x\n", ":4: unexpected 'x'"},
+      {"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n", ":2: y is not finite"},
+      {"v 0 0 0\nv 1 0 1e39\nv 0 1 0\nf 1 2 3\n", ":2: z is not a finite float"},
+      {"v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n", ":2: expected z"},
+      {"v 0 0 0\nv 1 0 0 0\nv 0 1 0\nf 1 2 3\n", ":2: w is 0"},
+      {"v 0 0 0\nv 1 0 0 1 1\nv 0 1 0\nf 1 2 3\n", ":2: expected blue"},
+      {tri + "vt 0 inf\nf 1/1 2/1 3/1\n", ":4: v is not finite"},
+      {tri + "\n# comment\nf\n", ":6: a face without vertices"},
+  };
+  for (const auto& [text, expected] : cases) {
+    const std::string path = write_text(dir.file("bad.obj"), text);
+    for (bool attributes : {false, true}) {
+      try {
+        if (attributes)
+          io::import_mesh(path);
+        else
+          io::load_mesh(path);
+        ADD_FAILURE() << text << " was accepted";
+      } catch (const Error& e) {
+        EXPECT_EQ(e.code(), StatusCode::kInvalidArgument) << e.what();
+        EXPECT_NE(std::string(e.what()).find(path + expected), std::string::npos)
+            << e.what() << " does not say " << expected;
+      }
+    }
+  }
+  // A material library's non-finite colour names the library and its line.
+  write_text(dir.file("nan.mtl"), "newmtl m\nKd 1 nan 0\n");
+  const std::string path =
+      write_text(dir.file("m.obj"), "mtllib nan.mtl\nusemtl m\n" + tri + "f 1 2 3\n");
+  try {
+    io::import_mesh(path);
+    ADD_FAILURE() << "a NaN Kd was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(
+        std::string(e.what()).find(dir.file("nan.mtl") + ":2: Kd of material 'm' is not finite"),
+        std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(ObjImport, FreeFormGeometryAndUtf16GoToAssimp) {
+  ScratchDir dir("io_obj");
+  // A B-spline curve beside a triangle: Assimp reads the triangle (and ignores the curve).
+  const std::string curve =
+      write_text(dir.file("curve.obj"),
+                 "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\ncstype bspline\ndeg 2\ncurv 0 1 1 2 3 4\n"
+                 "parm u 0 0 0 1 1 1\nend\nf 1 2 3\n");
+  EXPECT_EQ(io::load_mesh(curve).triangle_count(), 1u);
+  // UTF-16 text: Assimp's error (its converted text holds no meshes it can read), not ours.
+  const std::string utf16 = kObjModels + "/box_UTF16BE.obj";
+  if (std::filesystem::exists(utf16)) {
+    try {
+      io::load_mesh(utf16);
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("scene has no meshes"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(ObjImport, GeometryOnlyKeepsSharedVerticesAndTheFilesTriangles) {
+  ScratchDir dir("io_obj");
+  write_text(dir.file("lib.mtl"), kGeneratedMtl);
+  const std::string path = write_text(dir.file("uvs.obj"), generated_obj(9, true));
+  const Mesh geometry = io::load_mesh(path);
+  io::ImportOptions options;
+  options.textures = false;
+  const io::MeshImport in = io::import_mesh(path, options);
+  // load_mesh indexes the file's vertices; import_mesh one vertex per corner (separate vt).
+  EXPECT_EQ(geometry.vertex_count(), 10u * 65u);
+  EXPECT_TRUE(geometry.uvs.empty() && geometry.face_materials.empty());
+  ASSERT_EQ(geometry.triangle_count(), in.mesh.triangle_count());
+  for (size_t t = 0; t < geometry.triangle_count(); ++t)
+    for (size_t j = 0; j < 3; ++j)
+      for (size_t a = 0; a < 3; ++a)
+        ASSERT_EQ(geometry.positions[3 * geometry.triangles[3 * t + j] + a],
+                  in.mesh.positions[3 * in.mesh.triangles[3 * t + j] + a]);
 }
 
 }  // namespace

@@ -4,14 +4,15 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <string_view>
 
+#include "import_mapped_file.h"
 #include "import_materials.h"
-#include "import_off.h"
 #include "obj_reader.h"
 
 namespace topovox::io::detail {
@@ -58,6 +59,7 @@ struct Chunk {
   std::vector<uint32_t> triangles;   // global vertex indices
   std::vector<uint32_t> uv_corners;  // per corner: global vt index or kNoUv (attributes only)
   std::vector<uint32_t> materials;   // per triangle: index into events, or kInherited
+  std::vector<uint32_t> quads;       // the first of the two triangles of each 4-corner face
   std::vector<MaterialEvent> events;
   std::vector<float> colors;  // 3 per vertex of this chunk once one has a colour
   uint64_t skipped = 0;
@@ -119,6 +121,9 @@ class ChunkParser {
       : c_(c), totals_(totals), attributes_(attributes), positions_(positions), uvs_(uvs) {}
 
   void run() {
+    // Room for the triangles of a chunk of "f a b c" lines of 8 bytes and more (a chunk of longer
+    // polygons grows as needed); pages never written are never made resident.
+    c_.triangles.reserve(size_t(c_.end - c_.begin) / 8 * 3);
     uint64_t line = c_.first_line;
     for_each_line(c_.begin, c_.end, [&](const char* p, const char* end) {
       ++line;
@@ -273,6 +278,7 @@ class ChunkParser {
     }
     if (n == 0) fail("a face without vertices");
     if (n < 3) ++c_.skipped;
+    if (n == 4) c_.quads.push_back(uint32_t(c_.triangles.size() / 3 - 2));
   }
 
   // Points ("p", one per index) and lines ("l", one per pair of consecutive indices).
@@ -367,6 +373,50 @@ std::vector<uint32_t> resolve_materials(const std::string& path, std::vector<Chu
   return per_triangle;
 }
 
+// The corner to fan a quad from, as Assimp's triangulation picks it: the one whose angles to its
+// neighbours across the diagonal sum to more than pi (the concave corner of a concave quad; for
+// a non-planar one, the corner where it folds), else the first.
+int quad_start(const float* positions, const uint32_t q[4]) {
+  const auto at = [&](int i) {
+    const float* p = positions + 3 * size_t(q[i & 3]);
+    return std::array<double, 3>{p[0], p[1], p[2]};
+  };
+  const auto unit_from = [](const std::array<double, 3>& from, const std::array<double, 3>& to) {
+    std::array<double, 3> d{to[0] - from[0], to[1] - from[1], to[2] - from[2]};
+    const double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    for (double& x : d) x = n > 0 ? x / n : 0;
+    return d;
+  };
+  const auto angle = [](const std::array<double, 3>& a, const std::array<double, 3>& b) {
+    return std::acos(std::clamp(a[0] * b[0] + a[1] * b[1] + a[2] * b[2], -1.0, 1.0));
+  };
+  for (int i = 0; i < 4; ++i) {
+    const std::array<double, 3> v = at(i);
+    const auto left = unit_from(v, at(i + 3)), diagonal = unit_from(v, at(i + 2)),
+               right = unit_from(v, at(i + 1));
+    if (angle(left, diagonal) + angle(right, diagonal) > M_PI) return i;
+  }
+  return 0;
+}
+
+// Each quad of the chunk fanned from its quad_start corner (parsed as a fan from its first).
+void fan_quads(Chunk& c, const float* positions) {
+  for (const uint32_t t : c.quads) {
+    uint32_t* tri = &c.triangles[3 * size_t(t)];
+    const uint32_t q[4] = {tri[0], tri[1], tri[2], tri[5]};
+    const int s = quad_start(positions, q);
+    if (s == 0) continue;
+    const auto refan = [&](uint32_t* corners) {
+      const uint32_t k[4] = {corners[0], corners[1], corners[2], corners[5]};
+      const int order[6] = {s, s + 1, s + 2, s, s + 2, s + 3};
+      for (int j = 0; j < 6; ++j) corners[j] = k[order[j] & 3];
+    };
+    refan(tri);
+    if (!c.uv_corners.empty()) refan(&c.uv_corners[3 * size_t(t)]);
+  }
+  c.quads = {};
+}
+
 // The vertex colours of all chunks, 4 per vertex (white where a chunk had none); empty if none.
 std::vector<float> vertex_colors(const std::vector<Chunk>& chunks, uint64_t vertices) {
   if (std::all_of(chunks.begin(), chunks.end(), [](const Chunk& c) { return c.colors.empty(); }))
@@ -390,11 +440,15 @@ void assemble(std::vector<Chunk>& chunks, const std::vector<float>& uvs, Mesh& m
   size_t corners = 0;
   for (const Chunk& c : chunks) corners += c.triangles.size();
   if (!corner_uvs) {
-    mesh.triangles.reserve(corners);
-    for (Chunk& c : chunks) {
-      mesh.triangles.insert(mesh.triangles.end(), c.triangles.begin(), c.triangles.end());
-      c.triangles = {};
-    }
+    mesh.triangles.resize(corners);
+    std::vector<size_t> offsets(chunks.size() + 1, 0);
+    for (size_t i = 0; i < chunks.size(); ++i)
+      offsets[i + 1] = offsets[i] + chunks[i].triangles.size();
+    tbb::parallel_for(size_t{0}, chunks.size(), [&](size_t i) {
+      std::copy(chunks[i].triangles.begin(), chunks[i].triangles.end(),
+                mesh.triangles.begin() + long(offsets[i]));
+      chunks[i].triangles = {};
+    });
     mesh.colors = colors;
     return;
   }
@@ -427,8 +481,8 @@ void assemble(std::vector<Chunk>& chunks, const std::vector<float>& uvs, Mesh& m
 
 std::optional<Mesh> read_obj(const std::string& path, ImportStats& stats,
                              ObjAttributes* attributes) {
-  const std::string text = read_whole_file(path);
-  std::string_view body = text;
+  const MappedFile file(path);
+  std::string_view body = file.text();
   if (body.size() >= 2 && ((uint8_t(body[0]) == 0xFE && uint8_t(body[1]) == 0xFF) ||
                            (uint8_t(body[0]) == 0xFF && uint8_t(body[1]) == 0xFE)))
     return std::nullopt;  // UTF-16: Assimp converts it
@@ -455,6 +509,8 @@ std::optional<Mesh> read_obj(const std::string& path, ImportStats& stats,
     if (!c.error.empty()) throw Error(StatusCode::kInvalidArgument, path + ":" + c.error);
   }
 
+  tbb::parallel_for(size_t{0}, chunks.size(),
+                    [&](size_t i) { fan_quads(chunks[i], mesh.positions.data()); });
   size_t triangles = 0;
   for (const Chunk& c : chunks) {
     triangles += c.triangles.size() / 3;

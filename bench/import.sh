@@ -1,0 +1,222 @@
+#!/usr/bin/env bash
+# Import benchmark (issue 14): bunny00 and its 1-to-16 split converted to OBJ and STL (binary and
+# ASCII) in a temporary directory, then `topovox voxelize X -r 1024` whole-process wall time and
+# peak RSS (/usr/bin/time -v), best of 3 on 2 threads, OFF/PLY against OBJ against STL in the same
+# run, with `-o out.vdb` and `-o out.ijk`; OpenVDB meshToVolume on the same OBJ (the
+# cuda_voxelizer stand-in: no CUDA toolchain here); and the in-process load time of Debian's
+# tinyobjloader on the same OBJ files against topovox's load_seconds. Prints a Markdown report.
+#
+# usage: bench/import.sh  (BUILD_DIR: a Release tree with topovox, topovox_split_mesh and
+#   topovox_openvdb_baseline built, default build; REPS 3; THREADS 2; RES 1024; KEEP_DIR: make
+#   the meshes there and keep them; MESHES_ONLY=1: stop after making them)
+set -euo pipefail
+BENCH=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+ROOT=$(dirname "$BENCH")
+BUILD_DIR=${BUILD_DIR:-$ROOT/build}
+REPS=${REPS:-3}
+THREADS=${THREADS:-2}
+RES=${RES:-1024}
+TOPOVOX=$BUILD_DIR/client/topovox
+SPLIT=$BUILD_DIR/bench/topovox_split_mesh
+BASELINE=$BUILD_DIR/bench/topovox_openvdb_baseline
+PY=/usr/bin/python3
+for tool in "$TOPOVOX" "$SPLIT" "$BASELINE"; do
+  [ -x "$tool" ] || { echo "import.sh: $tool is missing (build it in $BUILD_DIR)" >&2; exit 2; }
+done
+if [ -n "${KEEP_DIR:-}" ]; then  # keep the converted meshes there (and reuse them)
+  TMP=$KEEP_DIR
+  mkdir -p "$TMP"
+else
+  TMP=$(mktemp -d /tmp/topovox-import-bench.XXXXXX)
+  trap 'rm -rf "$TMP"' EXIT
+fi
+MESHES_ONLY=${MESHES_ONLY:-}
+
+# --- meshes ----------------------------------------------------------------------------------
+tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C "$TMP" --strip-components=2 \
+  data/meshes/bunny00.off
+"$SPLIT" "$TMP/bunny00.off" "$TMP/split.ply" --times 2 >/dev/null
+# OBJ ("%.6g" coordinates, as exporters write them), binary and ASCII STL of each.
+"$PY" - "$TMP" <<'EOF'
+import struct, sys
+tmp = sys.argv[1]
+
+def read_off(path):
+    words = open(path).read().split()
+    i = 1 if words[0] == "OFF" else 0
+    nv, nf = int(words[i]), int(words[i + 1])
+    i += 3
+    v = [tuple(map(float, words[i + 3 * k:i + 3 * k + 3])) for k in range(nv)]
+    i += 3 * nv
+    f = []
+    for _ in range(nf):
+        n = int(words[i])
+        f.append(tuple(map(int, words[i + 1:i + 1 + n])))
+        i += n + 1
+    return v, f
+
+def read_binary_ply(path):
+    data = open(path, "rb").read()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode().split("\n")
+    nv = next(int(l.split()[2]) for l in header if l.startswith("element vertex"))
+    nf = next(int(l.split()[2]) for l in header if l.startswith("element face"))
+    v = list(struct.iter_unpack("<3f", data[end:end + 12 * nv]))
+    f = [t[1:] for t in struct.iter_unpack("<B3i", data[end + 12 * nv:end + 12 * nv + 13 * nf])]
+    return v, f
+
+def write(name, v, f):
+    with open(f"{tmp}/{name}.obj", "w") as o:
+        o.write("".join("v %.6g %.6g %.6g\n" % p for p in v))
+        o.write("".join("f %d %d %d\n" % (a + 1, b + 1, c + 1) for a, b, c in f))
+    with open(f"{tmp}/{name}.stl", "wb") as o:
+        o.write(b"\0" * 80 + struct.pack("<I", len(f)))
+        o.write(b"".join(struct.pack("<12fH", 0, 0, 0, *v[a], *v[b], *v[c], 0) for a, b, c in f))
+    with open(f"{tmp}/{name}_ascii.stl", "w") as o:
+        o.write("solid %s\n" % name)
+        for a, b, c in f:
+            o.write(" facet normal 0 0 0\n  outer loop\n")
+            for p in (v[a], v[b], v[c]):
+                o.write("   vertex %.6g %.6g %.6g\n" % p)
+            o.write("  endloop\n endfacet\n")
+        o.write("endsolid %s\n" % name)
+
+write("bunny00", *read_off(f"{tmp}/bunny00.off"))
+write("split", *read_binary_ply(f"{tmp}/split.ply"))
+EOF
+
+[ -z "$MESHES_ONLY" ] || exit 0
+
+# --- tinyobjloader: its in-process load time on the same files -------------------------------
+TINYOBJ=
+if [ -f /usr/include/tiny_obj_loader.h ]; then
+  cat >"$TMP/tinyobj_time.cpp" <<'EOF'
+// Loads an OBJ with tinyobjloader (triangulated) into flat positions and triangle indices, as a
+// Mesh holds them; prints the best wall seconds of N loads.
+#include <tiny_obj_loader.h>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+int main(int argc, char** argv) {
+  double best = 1e9;
+  size_t triangles = 0;
+  for (int rep = 0; rep < std::atoi(argv[2]); ++rep) {
+    const auto t0 = std::chrono::steady_clock::now();
+    tinyobj::ObjReader reader;
+    tinyobj::ObjReaderConfig config;
+    config.mtl_search_path = "";
+    if (!reader.ParseFromFile(argv[1], config)) return 1;
+    std::vector<float> positions(reader.GetAttrib().vertices);
+    std::vector<unsigned> indices;
+    for (const auto& shape : reader.GetShapes())
+      for (const auto& i : shape.mesh.indices) indices.push_back(unsigned(i.vertex_index));
+    triangles = indices.size() / 3;
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::printf("%.4f %zu\n", best, triangles);
+}
+EOF
+  if g++ -std=c++20 -O3 -DNDEBUG "$TMP/tinyobj_time.cpp" -o "$TMP/tinyobj_time" -ltinyobjloader \
+    2>"$TMP/tinyobj_build.log"; then
+    TINYOBJ=$TMP/tinyobj_time
+  fi
+fi
+
+# --- measurement -----------------------------------------------------------------------------
+# run INPUT OUT-EXT: "wall_s peak_mib load_s engine_s" of the best (by wall time) of REPS runs.
+run() {
+  local input=$1 ext=$2 best= line
+  for _ in $(seq "$REPS"); do
+    /usr/bin/time -v "$TOPOVOX" voxelize "$input" -r "$RES" -o "$TMP/out.$ext" \
+      --threads "$THREADS" --quiet --stats-json "$TMP/stats.json" 2>"$TMP/time.txt"
+    line=$("$PY" - "$TMP/time.txt" "$TMP/stats.json" <<'EOF'
+import json, re, sys
+t = open(sys.argv[1]).read()
+m = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): (?:(\d+):)?(\d+):([\d.]+)", t)
+wall = int(m.group(1) or 0) * 3600 + int(m.group(2)) * 60 + float(m.group(3))
+rss = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", t).group(1)) / 1024
+s = json.load(open(sys.argv[2]))
+print("%.3f %.0f %.3f %.3f" % (wall, rss, s["load_seconds"], s["engine_seconds"]))
+EOF
+)
+    if [ -z "$best" ] || awk -v a="${line%% *}" -v b="${best%% *}" 'BEGIN { exit !(a < b) }'; then
+      best=$line
+    fi
+  done
+  echo "$best"
+}
+baseline() {  # INPUT: "wall_s peak_mib" of meshToVolume, best of REPS
+  local best= line
+  for _ in $(seq "$REPS"); do
+    /usr/bin/time -v "$BASELINE" "$1" --resolution "$RES" --threads "$THREADS" --quiet \
+      2>"$TMP/time.txt" >/dev/null
+    line=$("$PY" -c '
+import re, sys
+t = open(sys.argv[1]).read()
+m = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): (?:(\d+):)?(\d+):([\d.]+)", t)
+wall = int(m.group(1) or 0) * 3600 + int(m.group(2)) * 60 + float(m.group(3))
+print("%.3f %.0f" % (wall, int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", t).group(1)) / 1024))' "$TMP/time.txt")
+    if [ -z "$best" ] || awk -v a="${line%% *}" -v b="${best%% *}" 'BEGIN { exit !(a < b) }'; then
+      best=$line
+    fi
+  done
+  echo "$best"
+}
+
+echo "# Import benchmark ($(date -u '+%Y-%m-%d %H:%M UTC'), load $(cut -d' ' -f1-3 /proc/loadavg))"
+echo
+echo "\`bench/import.sh\`: \`topovox voxelize X -r $RES -o out.EXT --threads $THREADS\`, best of $REPS;"
+echo "ratios against the first row of each mesh (OFF for bunny00, binary PLY for the split)."
+echo
+for ext in vdb ijk; do
+  echo "## -o out.$ext"
+  echo
+  echo "| mesh | input | whole s | ratio | peak RSS MiB | load s | engine s |"
+  echo "|---|---|---:|---:|---:|---:|---:|"
+  for mesh in bunny00 split; do
+    first=$([ "$mesh" = bunny00 ] && echo off || echo ply)
+    ref=
+    for input in "$mesh.$first" "$mesh.obj" "$mesh.stl" "${mesh}_ascii.stl"; do
+      read -r wall rss load engine < <(run "$TMP/$input" "$ext")
+      [ -n "$ref" ] || ref=$wall
+      printf '| %s | %s | %s | %.2fx | %s | %s | %s |\n' "$mesh" "$input" "$wall" \
+        "$(awk -v a="$wall" -v b="$ref" 'BEGIN { print a / b }')" "$rss" "$load" "$engine"
+    done
+  done
+  echo
+done
+
+echo "## OpenVDB meshToVolume on the same OBJ (cuda_voxelizer stand-in; no CUDA toolchain here)"
+echo
+echo "| mesh | meshToVolume whole s | peak MiB | topovox OBJ .vdb whole s | meshToVolume / topovox |"
+echo "|---|---:|---:|---:|---:|"
+for mesh in bunny00 split; do
+  read -r bw brss < <(baseline "$TMP/$mesh.obj")
+  read -r tw _ < <(run "$TMP/$mesh.obj" vdb)
+  printf '| %s | %s | %s | %s | %.1fx |\n' "$mesh" "$bw" "$brss" "$tw" \
+    "$(awk -v a="$bw" -v b="$tw" 'BEGIN { print a / b }')"
+done
+echo
+
+if [ -n "$TINYOBJ" ]; then
+  echo "## OBJ load in process: tinyobjloader (Debian, 1 thread) against topovox's reader"
+  echo
+  echo "| mesh | tinyobjloader s | topovox load_seconds ($THREADS threads) | tinyobjloader / topovox |"
+  echo "|---|---:|---:|---:|"
+  for mesh in bunny00 split; do
+    read -r tiny _ < <("$TINYOBJ" "$TMP/$mesh.obj" "$REPS")
+    best=
+    for _ in $(seq "$REPS"); do
+      read -r _ _ load _ < <(REPS=1 run "$TMP/$mesh.obj" ijk)
+      if [ -z "$best" ] || awk -v a="$load" -v b="$best" 'BEGIN { exit !(a < b) }'; then best=$load; fi
+    done
+    printf '| %s | %s | %s | %.1fx |\n' "$mesh" "$tiny" "$best" \
+      "$(awk -v a="$tiny" -v b="$best" 'BEGIN { print a / b }')"
+  done
+else
+  echo "(tinyobjloader not installed: apt-get install libtinyobjloader-dev)"
+fi
+echo
+echo "Load at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
