@@ -16,6 +16,7 @@ add_library(topovox_io STATIC
   src/import_mapped_file.cpp
   src/obj_parse.cpp
   src/obj_mtl.cpp
+  src/stl_parse.cpp
   src/texture.cpp
   src/export.cpp
   src/export_binvox.cpp

@@ -16,6 +16,7 @@
 #include "import_off.h"
 #include "import_ply.h"
 #include "obj_reader.h"
+#include "stl_reader.h"
 #include "topovox/io/mesh_io.h"
 #include "topovox/io/texture_io.h"
 
@@ -201,6 +202,18 @@ std::vector<Material> obj_materials(const std::string& path, const detail::ObjAt
   return out;
 }
 
+// An STL file through the fast reader into `out`, with the one white material Assimp gives it;
+// false for a binary file with face colours, which only Assimp reads.
+bool import_stl(const std::string& path, MeshImport& out) {
+  bool colored = false;
+  std::optional<Mesh> mesh = detail::read_stl(path, out.stats, &colored);
+  if (!mesh) return false;
+  out.mesh = std::move(*mesh);
+  out.materials.resize(1);
+  out.materials[0].name = "DefaultMaterial";
+  return true;
+}
+
 // An OBJ file through the fast reader into `out`; false if it needs Assimp.
 bool import_obj(const std::string& path, TextureCache* cache, MeshImport& out) {
   detail::ObjAttributes obj;
@@ -224,6 +237,7 @@ Mesh load_mesh(const std::string& path, ImportStats* stats) {
   const std::string ext = detail::lower_extension(path);
   std::optional<Mesh> fast;
   if (ext == ".obj") fast = detail::read_obj(path, counted);
+  if (ext == ".stl") fast = detail::read_stl(path, counted);
   Mesh mesh = fast            ? std::move(*fast)
               : ext == ".off" ? detail::read_off(path, counted)
               : ext == ".ply" ? detail::read_ply(path, counted)
@@ -249,7 +263,8 @@ MeshImport import_mesh(const std::string& path, const ImportOptions& options) {
     out.materials.resize(attributes.materials);
     for (uint32_t k = 0; k < attributes.materials; ++k)
       out.materials[k].name = "material " + std::to_string(k);
-  } else if (!(ext == ".obj" && import_obj(path, options.textures ? cache : nullptr, out))) {
+  } else if (!(ext == ".obj" && import_obj(path, options.textures ? cache : nullptr, out)) &&
+             !(ext == ".stl" && import_stl(path, out))) {
     out.mesh = load_with_assimp(path, out.stats, {&out, options.textures ? cache : nullptr});
   }
   check_triangles(path, out.mesh, out.stats);

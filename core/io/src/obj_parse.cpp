@@ -13,6 +13,7 @@
 
 #include "import_mapped_file.h"
 #include "import_materials.h"
+#include "import_text_chunks.h"
 #include "obj_reader.h"
 
 namespace topovox::io::detail {
@@ -24,15 +25,11 @@ constexpr uint32_t kNoUv = 0xFFFFFFFF;         // a corner without vt
 constexpr uint32_t kInherited = 0xFFFFFFFF;    // the material of the chunk's start
 constexpr uint64_t kMaxVertices = 0xFFFFFFFF;  // Mesh indices are uint32
 
-bool is_space(char c) {
-  return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
-}
-
 // A statement's keyword: its first word, from `p` (after leading spaces) to the next space.
 std::string_view keyword_of(const char*& p, const char* end) {
-  while (p != end && is_space(*p)) ++p;
+  while (p != end && is_blank(*p)) ++p;
   const char* start = p;
-  while (p != end && !is_space(*p)) ++p;
+  while (p != end && !is_blank(*p)) ++p;
   return {start, size_t(p - start)};
 }
 
@@ -71,45 +68,26 @@ struct Totals {
   uint64_t v = 0, vt = 0, vn = 0;
 };
 
-// Chunks of about kChunkBytes, each ending after a '\n' (the last at the end of the text).
+// The chunks of `text` (import_text_chunks.h).
 std::vector<Chunk> split(std::string_view text) {
   std::vector<Chunk> chunks;
-  const char* p = text.data();
-  const char* const end = text.data() + text.size();
-  while (p != end) {
-    const char* stop = end;
-    if (size_t(end - p) > kChunkBytes) {
-      const void* nl = std::memchr(p + kChunkBytes, '\n', size_t(end - p) - kChunkBytes);
-      stop = nl ? static_cast<const char*>(nl) + 1 : end;
-    }
+  for (const std::string_view piece : split_at_lines(text, kChunkBytes)) {
     Chunk c;
-    c.begin = p;
-    c.end = stop;
+    c.begin = piece.data();
+    c.end = piece.data() + piece.size();
     chunks.push_back(std::move(c));
-    p = stop;
   }
   return chunks;
 }
 
-// Calls line(begin, end) for each line of [p, end), without its '\n'.
-template <class F>
-void for_each_line(const char* p, const char* end, F&& line) {
-  while (p != end) {
-    const void* nl = std::memchr(p, '\n', size_t(end - p));
-    const char* stop = nl ? static_cast<const char*>(nl) : end;
-    line(p, stop);
-    p = stop == end ? end : stop + 1;
-  }
-}
-
 void count(Chunk& c) {
-  for_each_line(c.begin, c.end, [&](const char* p, const char* end) {
+  for_each_line({c.begin, size_t(c.end - c.begin)}, [&](const char* p, const char* end) {
     ++c.lines;
-    while (p != end && is_space(*p)) ++p;
+    while (p != end && is_blank(*p)) ++p;
     if (end - p < 2 || p[0] != 'v') return;
-    if (is_space(p[1]))
+    if (is_blank(p[1]))
       ++c.v;
-    else if (end - p >= 3 && is_space(p[2]))
+    else if (end - p >= 3 && is_blank(p[2]))
       c.vt += p[1] == 't', c.vn += p[1] == 'n';
   });
 }
@@ -125,7 +103,7 @@ class ChunkParser {
     // polygons grows as needed); pages never written are never made resident.
     c_.triangles.reserve(size_t(c_.end - c_.begin) / 8 * 3);
     uint64_t line = c_.first_line;
-    for_each_line(c_.begin, c_.end, [&](const char* p, const char* end) {
+    for_each_line({c_.begin, size_t(c_.end - c_.begin)}, [&](const char* p, const char* end) {
       ++line;
       if (!c_.error.empty() || c_.needs_assimp) return;
       line_ = line;
@@ -170,7 +148,7 @@ class ChunkParser {
   }
 
   void skip_space() {
-    while (p_ != end_ && is_space(*p_)) ++p_;
+    while (p_ != end_ && is_blank(*p_)) ++p_;
   }
   bool at_end() {
     skip_space();
@@ -191,7 +169,7 @@ class ChunkParser {
            std::string(start, std::min<size_t>(size_t(end_ - start), 20)) + "'");
     if (!std::isfinite(value)) fail(std::string(what) + " is not finite");
     p_ = ptr;
-    while (p_ != end_ && !is_space(*p_)) ++p_;
+    while (p_ != end_ && !is_blank(*p_)) ++p_;
     return value;
   }
 
@@ -256,7 +234,7 @@ class ChunkParser {
         index(c_.first_vn + vn_, totals_.vn, "normal");
       }
     }
-    if (p_ != end_ && !is_space(*p_)) fail("unexpected '" + std::string(1, *p_) + "' in a face");
+    if (p_ != end_ && !is_blank(*p_)) fail("unexpected '" + std::string(1, *p_) + "' in a face");
     return c;
   }
 
@@ -285,7 +263,7 @@ class ChunkParser {
   uint64_t primitives(bool line) {
     uint64_t n = 0;
     while (!at_end()) {
-      while (p_ != end_ && !is_space(*p_)) ++p_;
+      while (p_ != end_ && !is_blank(*p_)) ++p_;
       ++n;
     }
     return line && n > 0 ? n - 1 : n;
@@ -295,7 +273,7 @@ class ChunkParser {
   void material_event(bool library) {
     skip_space();
     const char* stop = end_;
-    while (stop != p_ && is_space(stop[-1])) --stop;
+    while (stop != p_ && is_blank(stop[-1])) --stop;
     if (!attributes_) return;
     if (!library) material_ = uint32_t(c_.events.size());
     std::string name(p_, size_t(stop - p_));

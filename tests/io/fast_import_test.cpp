@@ -1,7 +1,8 @@
-// Tests of the fast OBJ reader (core/io/src/obj_parse.cpp, obj_mtl.cpp): on every OBJ of Debian's
-// assimp-testmodels and on generated files, the same triangles, texture coordinates and materials
-// as Assimp (read here directly, as the reference), the same mesh across chunk boundaries, every
-// malformed statement refused naming its line, and free-form files left to Assimp.
+// Tests of the fast OBJ and STL readers (core/io/src/obj_parse.cpp, obj_mtl.cpp, stl_parse.cpp):
+// on every OBJ and STL of Debian's assimp-testmodels and on generated files, the same triangles,
+// texture coordinates and materials as Assimp (read here directly, as the reference), the same
+// mesh across chunk boundaries, every malformed statement refused naming its line, and free-form
+// OBJ files left to Assimp.
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <gtest/gtest.h>
@@ -11,6 +12,7 @@
 #include <array>
 #include <assimp/Importer.hpp>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <optional>
 #include <sstream>
@@ -19,6 +21,7 @@
 #include <vector>
 
 #include "support/scratch_dir.h"
+#include "support/test_meshes.h"
 #include "topovox/io/mesh_io.h"
 
 namespace topovox {
@@ -418,6 +421,106 @@ TEST(ObjImport, GeometryOnlyKeepsSharedVerticesAndTheFilesTriangles) {
       for (size_t a = 0; a < 3; ++a)
         ASSERT_EQ(geometry.positions[3 * geometry.triangles[3 * t + j] + a],
                   in.mesh.positions[3 * in.mesh.triangles[3 * t + j] + a]);
+}
+
+const std::string kStlModels = "/usr/share/assimp/models/STL";
+
+TEST(StlImport, EveryAssimpTestModelGivesAssimpsTrianglesAndMaterial) {
+  if (!std::filesystem::exists(kStlModels)) GTEST_SKIP() << kStlModels << " is missing";
+  size_t compared = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(kStlModels)) {
+    const std::string path = entry.path().string();
+    if (!assimp_soup(path) || entry.path().filename() == "formatDetection") continue;
+    expect_same_as_assimp(path);
+    ++compared;
+  }
+  EXPECT_GE(compared, 6u);
+}
+
+// bunny00 as binary and ASCII STL, written here.
+std::pair<std::string, std::string> stl_of(const Mesh& m) {
+  std::string binary(80, ' ');
+  const uint32_t n = uint32_t(m.triangle_count());
+  binary.append(reinterpret_cast<const char*>(&n), 4);
+  std::string ascii = "solid bunny\n";
+  for (size_t t = 0; t < n; ++t) {
+    const float normal[3] = {0, 0, 1};
+    binary.append(reinterpret_cast<const char*>(normal), 12);
+    ascii += "  facet normal 0 0 1\n    outer loop\n";
+    for (size_t c = 0; c < 3; ++c) {
+      const float* p = &m.positions[3 * m.triangles[3 * t + c]];
+      binary.append(reinterpret_cast<const char*>(p), 12);
+      char line[160];
+      std::snprintf(line, sizeof line, "      vertex %.9g %.9g %.9g\n", double(p[0]), double(p[1]),
+                    double(p[2]));
+      ascii += line;
+    }
+    binary.append(2, '\0');
+    ascii += "    endloop\n  endfacet\n";
+  }
+  return {binary, ascii + "endsolid bunny\n"};
+}
+
+TEST(StlImport, BinaryAndAsciiGiveTheSourceTrianglesInOrderAtEveryThreadCount) {
+  ScratchDir dir("io_stl");
+  const Mesh source = io::load_mesh(test::testdata_path("bunny00.off"));
+  const auto [binary, ascii] = stl_of(source);  // the ASCII file is about 13 MiB: many chunks
+  for (const auto& [name, text] : {std::pair{"b.stl", binary}, {"a.stl", ascii}}) {
+    const std::string path = write_text(dir.file(name), text);
+    for (int threads : {2, 1}) {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+      const Mesh m = io::load_mesh(path);
+      ASSERT_EQ(m.triangle_count(), source.triangle_count()) << name;
+      ASSERT_EQ(m.vertex_count(), 3 * source.triangle_count()) << name << ": nothing merged";
+      for (size_t t = 0; t < m.triangle_count(); ++t)
+        for (size_t c = 0; c < 3; ++c)
+          for (size_t a = 0; a < 3; ++a)
+            ASSERT_EQ(m.positions[3 * m.triangles[3 * t + c] + a],
+                      source.positions[3 * source.triangles[3 * t + c] + a])
+                << name << " triangle " << t;
+    }
+  }
+}
+
+TEST(StlImport, MalformedFilesAreRefusedNamingTheFileAndPlace) {
+  ScratchDir dir("io_stl");
+  const std::string facet = " facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 0\n";
+  std::string nan_binary(80, ' ');
+  const uint32_t one = 1;
+  nan_binary.append(reinterpret_cast<const char*>(&one), 4);
+  const float record[12] = {0, 0, 1, 0, 0, 0, 1, NAN, 0, 0, 1, 0};
+  nan_binary.append(reinterpret_cast<const char*>(record), 48);
+  nan_binary.append(2, '\0');
+  std::string lying(80, ' ');  // claims 2^32-1 triangles in 84 bytes: neither format, no allocation
+  const uint32_t many = 0xFFFFFFFF;
+  lying.append(reinterpret_cast<const char*>(&many), 4);
+  const std::pair<std::string, std::string> cases[] = {
+      {"solid s\n" + facet + "  endloop\n endfacet\nendsolid s\n", ":6: a facet of 2 vertices"},
+      {"solid s\n" + facet + "   vertex 0 1 0\n   vertex 1 1 0\n  endloop\n", ":8: a facet of 4"},
+      {"solid s\n" + facet + "   vertex 0 nan 0\n  endloop\n",
+       ":6: a vertex coordinate that is not finite"},
+      {"solid s\n" + facet + "   vertex 0 1\n  endloop\n", ":6: expected 'vertex x y z'"},
+      {"solid s\n" + facet + "   vertex 0 1 0\n", ": the file ends inside a facet"},
+      {nan_binary, ": triangle 0 has a coordinate that is not finite"},
+      {lying, ": neither a binary STL"},
+      {"not an stl", ": too small for a binary STL"},
+  };
+  for (const auto& [text, expected] : cases) {
+    const std::string path = write_text(dir.file("bad.stl"), text);
+    for (bool attributes : {false, true}) {
+      try {
+        if (attributes)
+          io::import_mesh(path);
+        else
+          io::load_mesh(path);
+        ADD_FAILURE() << expected << ": accepted";
+      } catch (const Error& e) {
+        EXPECT_EQ(e.code(), StatusCode::kInvalidArgument) << e.what();
+        EXPECT_NE(std::string(e.what()).find(path + expected), std::string::npos)
+            << e.what() << " does not say " << expected;
+      }
+    }
+  }
 }
 
 }  // namespace
