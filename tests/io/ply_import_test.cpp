@@ -2,6 +2,7 @@
 // byte orders with any numeric types, unknown properties and elements skipped, and every lie of a
 // hostile file (counts, list lengths, indices, values, truncation) refused with a clear message.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <cmath>
@@ -212,6 +213,49 @@ TEST(PlyImport, BunnyAsPlyIsTheSameMeshAsItsOff) {
     EXPECT_TRUE(m.positions == off.positions) << int(f);
     EXPECT_TRUE(m.triangles == off.triangles) << int(f);
   }
+}
+
+// The parallel path of binary triangle files (extra scalar properties and elements skipped by
+// their size) gives the mesh the general path gives the same file as ASCII, in both byte orders,
+// at every thread count; a quad among the triangles (the general path then) too.
+TEST(PlyImport, BinaryTriangleFilesEqualTheirAsciiTwinsWithExtraPropertiesAndElements) {
+  ScratchDir dir("io_ply_import");
+  const Mesh off = io::load_mesh(test::testdata_path("bunny00.off"));
+  Elem vertex{"vertex",
+              {{"uchar", "flags", ""},
+               {"double", "x", ""},
+               {"float", "nx", ""},
+               {"float", "y", ""},
+               {"double", "z", ""}},
+              {}};
+  for (size_t v = 0; v < off.vertex_count(); ++v)
+    vertex.items.push_back({double(v % 7), off.positions[3 * v], 0.5, off.positions[3 * v + 1],
+                            off.positions[3 * v + 2]});
+  const Elem before{"camera", {{"float", "a", ""}, {"short", "b", ""}}, {{1, 2}, {3, 4}}};
+  const Elem after{"edge", {{"int", "v1", ""}, {"int", "v2", ""}}, {{0, 1}}};
+  for (const bool with_quad : {false, true}) {
+    Elem face{"face", {{"int", "vertex_indices", "short"}}, {}};
+    for (size_t t = 0; t < off.triangle_count(); ++t)
+      face.items.push_back({3, double(off.triangles[3 * t]), double(off.triangles[3 * t + 1]),
+                            double(off.triangles[3 * t + 2])});
+    if (with_quad) face.items.push_back({4, 0, 1, 2, 3});
+    const Mesh ascii = io::load_mesh(
+        write_text(dir.file("a.ply"), ply(Format::kAscii, {before, vertex, face, after})));
+    ASSERT_EQ(ascii.triangle_count(), off.triangle_count() + (with_quad ? 2 : 0));
+    for (const Format f : {Format::kLittle, Format::kBig})
+      for (const int threads : {2, 1}) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+        const Mesh m =
+            io::load_mesh(write_text(dir.file("b.ply"), ply(f, {before, vertex, face, after})));
+        EXPECT_TRUE(m.positions == ascii.positions) << int(f) << " " << with_quad;
+        EXPECT_TRUE(m.triangles == ascii.triangles) << int(f) << " " << with_quad;
+      }
+  }
+  // A trailing element cut short is refused as before (the general pass's message).
+  Elem face{"face", {{"int", "vertex_indices", "uchar"}}, {{3, 0, 1, 2}}};
+  std::string text = ply(Format::kLittle, {vertex, face, after});
+  text.resize(text.size() - 4);
+  EXPECT_NE(load_error(write_text(dir.file("c.ply"), text)).find("edge"), std::string::npos);
 }
 
 // Counts the file cannot hold are refused from the header, before anything is allocated.

@@ -3,7 +3,10 @@
 // byte order) that keeps the vertex coordinates and the face index lists and skips the rest.
 #include "import_ply.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -14,7 +17,7 @@
 #include <string_view>
 #include <vector>
 
-#include "import_off.h"
+#include "import_mapped_file.h"
 #include "topovox/attributes.h"
 
 namespace topovox::io::detail {
@@ -517,10 +520,107 @@ void read_body(Body& body, const Header& h, const Layout& l, Mesh& mesh, ImportS
   }
 }
 
+// The common binary layout read in parallel: every element before "face" (and "vertex" itself)
+// of scalar properties only, x, y, z float or double, and a face element of nothing but its index
+// list with 32-bit indices and every face a triangle. False (nothing kept) for anything else,
+// including every error, which the general pass then reports with its message.
+bool read_binary_triangles(std::string_view text, const Header& h, const Layout& l, Mesh& mesh) {
+  if (h.format == Format::kAscii || !l.face || l.face->properties.size() != 1) return false;
+  const bool swap = (h.format == Format::kBigEndian) != (std::endian::native == std::endian::big);
+  const Property& list = l.face->properties[0];
+  if (size_of(list.type) != 4) return false;
+  // Where each element starts; the vertex element's item size and x, y, z offsets.
+  size_t at = h.body, vertex_start = 0, vertex_size = 0, face_start = 0;
+  size_t offsets[3] = {0, 0, 0};
+  for (const Element& e : h.elements) {
+    if (&e == l.face) {
+      face_start = at;
+      break;
+    }
+    size_t size = 0;
+    for (size_t p = 0; p < e.properties.size(); ++p) {
+      if (e.properties[p].count) return false;
+      for (int a = 0; a < 3; ++a)
+        if (&e == l.vertex && p == l.xyz[a]) {
+          if (e.properties[p].type != Type::kFloat32 && e.properties[p].type != Type::kFloat64)
+            return false;
+          offsets[a] = size;
+        }
+      size += size_of(e.properties[p].type);
+    }
+    if (&e == l.vertex) vertex_start = at, vertex_size = size;
+    if (size != 0 && e.count > (text.size() - at) / size) return false;
+    at += size_t(e.count) * size;
+  }
+  if (face_start == 0 || vertex_size == 0) return false;  // no face, or it comes before "vertex"
+  const size_t count_size = size_of(*list.count), face_size = count_size + 12;
+  const uint64_t faces = l.face->count, vertices = l.vertex->count;
+  if (faces > (text.size() - face_start) / face_size) return false;
+  // The elements after the faces are skipped, but must be there, as the general pass checks.
+  uint64_t left = text.size() - face_start - faces * face_size;
+  for (auto e = std::find_if(h.elements.begin(), h.elements.end(),
+                             [&](const Element& x) { return &x == l.face; }) +
+                1;
+       e != h.elements.end(); ++e) {
+    uint64_t size = 0;
+    for (const Property& p : e->properties) {
+      if (p.count) return false;
+      size += size_of(p.type);
+    }
+    if (size != 0 && e->count > left / size) return false;
+    left -= e->count * size;
+  }
+
+  const auto load = [&](const char* p, size_t n, auto& value) {
+    unsigned char bytes[8];
+    std::memcpy(bytes, p, n);
+    if (swap) std::reverse(bytes, bytes + n);
+    std::memcpy(&value, bytes, n);
+  };
+  std::atomic<bool> fine{true};
+  mesh.triangles.resize(3 * size_t(faces));
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(faces), 8192), [&](const auto& r) {
+    for (size_t f = r.begin(); f != r.end(); ++f) {
+      const char* p = text.data() + face_start + f * face_size;
+      uint64_t n = 0;  // the list's length, of an integer type of count_size bytes
+      load(p, count_size, n);
+      if (n != 3) return fine.store(false);
+      for (size_t c = 0; c < 3; ++c) {
+        uint32_t index = 0;
+        load(p + count_size + 4 * c, 4, index);
+        if (index >= vertices) return fine.store(false);  // also a negative int32
+        mesh.triangles[3 * f + c] = index;
+      }
+    }
+  });
+  if (!fine) return false;
+  const Type types[3] = {l.vertex->properties[l.xyz[0]].type, l.vertex->properties[l.xyz[1]].type,
+                         l.vertex->properties[l.xyz[2]].type};
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(vertices), 8192), [&](const auto& r) {
+    for (size_t v = r.begin(); v != r.end(); ++v)
+      for (int a = 0; a < 3; ++a) {
+        const char* p = text.data() + vertex_start + v * vertex_size + offsets[a];
+        double value = 0;
+        if (types[a] == Type::kFloat32) {
+          float f = 0;
+          load(p, 4, f);
+          value = f;
+        } else {
+          load(p, 8, value);
+        }
+        if (!(std::fabs(value) <= double(std::numeric_limits<float>::max())))
+          return fine.store(false);
+        mesh.positions[3 * v + size_t(a)] = float(value);
+      }
+  });
+  return fine;
+}
+
 }  // namespace
 
 Mesh read_ply(const std::string& path, ImportStats& stats, PlyAttributes* attributes) {
-  const std::string text = read_whole_file(path);
+  const MappedFile file(path);
+  const std::string_view text = file.text();
   const Header header = HeaderParser(path, text).parse();
   const Layout layout = layout_of(path, header, attributes != nullptr);
   check_counts(path, header, layout, text.size());
@@ -538,10 +638,15 @@ Mesh read_ply(const std::string& path, ImportStats& stats, PlyAttributes* attrib
     mesh.triangles.reserve(
         3 * size_t(std::min(layout.face->count, (text.size() - header.body) / least_face)));
   }
-  if (header.format == Format::kAscii) {
+  const bool plain = !layout.colors && !layout.uvs && !layout.face_material;
+  if (plain && read_binary_triangles(text, header, layout, mesh)) {
+    stats.triangles = mesh.triangle_count();
+  } else if (header.format == Format::kAscii) {
+    mesh.triangles.clear();
     AsciiBody body(path, text, header.body, header.lines);
     read_body(body, header, layout, mesh, stats);
   } else {
+    mesh.triangles.clear();
     BinaryBody body(path, text, header.body, header.format == Format::kBigEndian);
     read_body(body, header, layout, mesh, stats);
   }

@@ -17,7 +17,9 @@ namespace topovox::io::detail {
 // allocated; every index is checked against the vertex count and every ASCII value against its
 // declared type (one element per line, exactly its values). Throws Error(kInvalidArgument,
 // "<path>: ...") naming the element, the item and the line (ascii) or byte offset (binary). The
-// result is not yet validated (non-finite coordinates are kept for validate()).
+// result is not yet validated (non-finite coordinates are kept for validate()). The file is mapped;
+// a binary file of triangles whose elements up to the faces hold scalars only (the common case) is
+// read in parallel, anything else (and every error) in one sequential pass.
 //
 // With `attributes` (import_mesh), also the vertex colours (red, green, blue and optional alpha:
 // integer types sRGB-encoded over their range, float types linear), texture coordinates (s/t,

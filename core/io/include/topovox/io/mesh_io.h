@@ -1,4 +1,5 @@
-// Mesh import through Assimp: OBJ, PLY, STL, OFF, glTF/GLB, FBX and every other format it reads.
+// Mesh import: OBJ, PLY, STL and OFF through readers of topovox's own, glTF/GLB, FBX and every
+// other format through Assimp.
 #pragma once
 
 #include <string>
@@ -20,8 +21,18 @@ struct ImportStats {
 // (unreadable, no triangles, non-finite coordinates, face indices out of range; the message names
 // the file). The result is validated (validate(Mesh) is ok). The file may be untrusted.
 // ASCII .off and .ply (ASCII and binary) go through topovox's own strict readers (Assimp's clamp
-// bad indices and trust PLY counts); everything else through Assimp. Thread-safe: each call has its
-// own importer.
+// bad indices and trust PLY counts), and so do .obj and .stl (faster: the file is mapped and
+// parsed in parallel chunks on oneTBB); everything else through Assimp. The OBJ reader's errors
+// name the file and line ("<path>:<line>: ..."): indices that are zero, out of range or reach
+// before the first vertex, non-finite or missing coordinates, malformed corners. It reads v (with
+// w, divided by it, or r g b), vt, vn, f, p and l (skipped primitives), usemtl and mtllib, and
+// ignores o, g, s and the other grouping and display statements; polygons are fanned from their
+// first corner (quads from the corner Assimp picks), so a concave polygon of more than 4 corners
+// is triangulated wrongly where Assimp clips ears. A file with free-form geometry (cstype, curv,
+// curv2, surf, ...), UTF-16 text or '\' line continuations falls back to Assimp. STL: binary (84 +
+// 50 bytes per triangle, as Assimp decides) or ASCII, three vertices per triangle as Assimp keeps
+// them; facets of other than 3 vertices and non-finite coordinates are errors. Thread-safe: each
+// call has its own state.
 Mesh load_mesh(const std::string& path, ImportStats* stats = nullptr);
 
 class TextureCache;  // texture_io.h
@@ -51,7 +62,16 @@ struct MeshImport {
 };
 
 // load_mesh with the attributes:
-//  - Assimp (glTF2/glb, OBJ with mtllib/usemtl, Collada, ...): UV channel 0, vertex colour set 0,
+//  - OBJ (topovox's reader, giving what Assimp gave): texture coordinates (then one vertex per
+//    triangle corner; a corner without vt gets (0, 1)), vertex colours ("v x y z r g b", opaque;
+//    white for vertices without), the material of each face: "DefaultMaterial" (Kd 0.6, the
+//    material before any usemtl) first, then the materials in the order the file's mtllib and
+//    usemtl lines meet them (a library not found: the model's own .mtl, else a warning; a name no
+//    library defines: Assimp's defaults), each with Kd and d (or 1 - Tr) as base colour and
+//    map_Kd (options skipped) as texture, beside the model (Windows separators accepted).
+//  - STL (topovox's reader): one white "DefaultMaterial"; binary STL with face colours ("COLOR="
+//    in the header) goes to Assimp for its colours.
+//  - Assimp (glTF2/glb, Collada, ...): UV channel 0, vertex colour set 0,
 //    each mesh's material per triangle; per material its name, base colour (glTF's base colour
 //    factor, else the diffuse colour), the base colour or else diffuse texture (a path relative
 //    to the model file, Windows separators accepted; "*N" a glb's embedded texture N) and its
