@@ -236,6 +236,24 @@ void expect_same_as_assimp(const std::string& path) {
   EXPECT_EQ(geometry.triangle_count(), in.mesh.triangle_count());
 }
 
+// load_mesh and import_mesh both refuse `path` with kInvalidArgument and a message holding the
+// path followed by `expected` (":<line>: ..." or ": ...").
+void expect_refused(const std::string& path, const std::string& expected) {
+  for (bool attributes : {false, true}) {
+    try {
+      if (attributes)
+        io::import_mesh(path);
+      else
+        io::load_mesh(path);
+      ADD_FAILURE() << path << " was accepted; expected " << expected;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), StatusCode::kInvalidArgument) << e.what();
+      EXPECT_NE(std::string(e.what()).find(path + expected), std::string::npos)
+          << e.what() << " does not say " << expected;
+    }
+  }
+}
+
 TEST(ObjImport, EveryAssimpTestModelGivesAssimpsTrianglesUvsAndMaterials) {
   if (!std::filesystem::exists(kObjModels)) GTEST_SKIP() << kObjModels << " is missing";
   size_t compared = 0;
@@ -353,23 +371,12 @@ TEST(ObjImport, MalformedStatementsAreRefusedNamingTheFileAndLine) {
       {"v 0 0 0\nv 1 0 0 1 1\nv 0 1 0\nf 1 2 3\n", ":2: expected blue"},
       {tri + "vt 0 inf\nf 1/1 2/1 3/1\n", ":4: v is not finite"},
       {tri + "\n# comment\nf\n", ":6: a face without vertices"},
+      {tri + "vn\nf 1//1 2//1 3//1\n", ":4: expected a normal"},
+      {tri + "vt\nf 1/1 2/1 3/1\n", ":4: expected u"},
+      {tri + "v\nf 1 2 3\n", ":4: expected x"},
   };
-  for (const auto& [text, expected] : cases) {
-    const std::string path = write_text(dir.file("bad.obj"), text);
-    for (bool attributes : {false, true}) {
-      try {
-        if (attributes)
-          io::import_mesh(path);
-        else
-          io::load_mesh(path);
-        ADD_FAILURE() << text << " was accepted";
-      } catch (const Error& e) {
-        EXPECT_EQ(e.code(), StatusCode::kInvalidArgument) << e.what();
-        EXPECT_NE(std::string(e.what()).find(path + expected), std::string::npos)
-            << e.what() << " does not say " << expected;
-      }
-    }
-  }
+  for (const auto& [text, expected] : cases)
+    expect_refused(write_text(dir.file("bad.obj"), text), expected);
   // A material library's non-finite colour names the library and its line.
   write_text(dir.file("nan.mtl"), "newmtl m\nKd 1 nan 0\n");
   const std::string path =
@@ -505,22 +512,8 @@ TEST(StlImport, MalformedFilesAreRefusedNamingTheFileAndPlace) {
       {lying, ": neither a binary STL"},
       {"not an stl", ": too small for a binary STL"},
   };
-  for (const auto& [text, expected] : cases) {
-    const std::string path = write_text(dir.file("bad.stl"), text);
-    for (bool attributes : {false, true}) {
-      try {
-        if (attributes)
-          io::import_mesh(path);
-        else
-          io::load_mesh(path);
-        ADD_FAILURE() << expected << ": accepted";
-      } catch (const Error& e) {
-        EXPECT_EQ(e.code(), StatusCode::kInvalidArgument) << e.what();
-        EXPECT_NE(std::string(e.what()).find(path + expected), std::string::npos)
-            << e.what() << " does not say " << expected;
-      }
-    }
-  }
+  for (const auto& [text, expected] : cases)
+    expect_refused(write_text(dir.file("bad.stl"), text), expected);
 }
 
 }  // namespace

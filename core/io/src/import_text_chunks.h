@@ -1,7 +1,10 @@
 // Text mesh formats parsed in parallel (OBJ, ASCII STL): the text split into chunks at line ends,
-// and the lines of a chunk.
+// the lines of a chunk, and the chunks' results joined.
 #pragma once
 
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
 #include <cstring>
 #include <string_view>
 #include <vector>
@@ -40,6 +43,19 @@ void for_each_line(std::string_view chunk, F&& line) {
     line(p, stop);
     p = stop == end ? end : stop + 1;
   }
+}
+
+// The `part` vectors of `chunks` one after the other into `out` (resized to their total),
+// copied in parallel; each emptied after its copy.
+template <class Chunk, class T>
+void concatenate(std::vector<Chunk>& chunks, std::vector<T> Chunk::*part, std::vector<T>& out) {
+  std::vector<size_t> offsets(chunks.size() + 1, 0);
+  for (size_t i = 0; i < chunks.size(); ++i) offsets[i + 1] = offsets[i] + (chunks[i].*part).size();
+  out.resize(offsets.back());
+  tbb::parallel_for(size_t{0}, chunks.size(), [&](size_t i) {
+    std::copy((chunks[i].*part).begin(), (chunks[i].*part).end(), out.begin() + long(offsets[i]));
+    chunks[i].*part = {};
+  });
 }
 
 }  // namespace topovox::io::detail

@@ -133,7 +133,7 @@ class ChunkParser {
       else if (k == "vt")
         texture_coordinate();
       else if (k == "vn")
-        ++vn_;
+        normal();
       else if (k == "f")
         face();
       else if (k == "p" || k == "l")
@@ -192,6 +192,13 @@ class ChunkParser {
       }
     }
     std::copy(xyz, xyz + 3, positions_ + 3 * (c_.first_v + local));
+  }
+
+  // Only counted (a Mesh has no normals), but it must have its values: the counting pass took a
+  // "vn" with a blank after it for one.
+  void normal() {
+    ++vn_;
+    if (at_end()) fail("expected a normal 'vn x y z'");
   }
 
   void texture_coordinate() {
@@ -418,15 +425,7 @@ void assemble(std::vector<Chunk>& chunks, const std::vector<float>& uvs, Mesh& m
   size_t corners = 0;
   for (const Chunk& c : chunks) corners += c.triangles.size();
   if (!corner_uvs) {
-    mesh.triangles.resize(corners);
-    std::vector<size_t> offsets(chunks.size() + 1, 0);
-    for (size_t i = 0; i < chunks.size(); ++i)
-      offsets[i + 1] = offsets[i] + chunks[i].triangles.size();
-    tbb::parallel_for(size_t{0}, chunks.size(), [&](size_t i) {
-      std::copy(chunks[i].triangles.begin(), chunks[i].triangles.end(),
-                mesh.triangles.begin() + long(offsets[i]));
-      chunks[i].triangles = {};
-    });
+    concatenate(chunks, &Chunk::triangles, mesh.triangles);
     mesh.colors = colors;
     return;
   }

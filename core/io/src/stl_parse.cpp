@@ -124,15 +124,7 @@ Mesh read_ascii(const std::string& path, std::string_view text) {
   if (vertices != previous_end) refuse(path, "the file ends inside a facet");
   if (vertices / 3 > kMaxTriangles) refuse(path, "too many triangles for the index range");
   Mesh mesh;
-  mesh.positions.resize(3 * vertices);
-  std::vector<size_t> offsets(chunks.size() + 1, 0);
-  for (size_t i = 0; i < chunks.size(); ++i)
-    offsets[i + 1] = offsets[i] + chunks[i].vertices.size();
-  tbb::parallel_for(size_t{0}, chunks.size(), [&](size_t i) {
-    std::copy(chunks[i].vertices.begin(), chunks[i].vertices.end(),
-              mesh.positions.begin() + long(offsets[i]));
-    chunks[i].vertices = {};
-  });
+  concatenate(chunks, &AsciiChunk::vertices, mesh.positions);
   mesh.triangles.resize(vertices);
   for (uint32_t v = 0; v < uint32_t(vertices); ++v) mesh.triangles[v] = v;
   return mesh;
