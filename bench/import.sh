@@ -3,8 +3,8 @@
 # ASCII) in a temporary directory, then `topovox voxelize X -r 1024` whole-process wall time and
 # peak RSS (/usr/bin/time -v), best of 3 on 2 threads, OFF/PLY against OBJ against STL in the same
 # run, with `-o out.vdb` and `-o out.ijk`; OpenVDB meshToVolume on the same OBJ (the
-# cuda_voxelizer stand-in: no CUDA toolchain here); and the in-process load time of Debian's
-# tinyobjloader on the same OBJ files against topovox's load_seconds. Prints a Markdown report.
+# cuda_voxelizer stand-in: no CUDA toolchain here); and the in-process load time of Assimp and
+# Debian's tinyobjloader on the same files against topovox's load_seconds. Prints a Markdown report.
 #
 # usage: bench/import.sh  (BUILD_DIR: a Release tree with topovox, topovox_split_mesh and
 #   topovox_openvdb_baseline built, default build; REPS 3; THREADS 2; RES 1024; KEEP_DIR: make
@@ -87,40 +87,70 @@ EOF
 
 [ -z "$MESHES_ONLY" ] || exit 0
 
-# --- tinyobjloader: its in-process load time on the same files -------------------------------
-TINYOBJ=
+# --- in-process load: Assimp (today's OBJ/STL path) and tinyobjloader on the same files ------
+LOADERS=
 if [ -f /usr/include/tiny_obj_loader.h ]; then
-  cat >"$TMP/tinyobj_time.cpp" <<'EOF'
-// Loads an OBJ with tinyobjloader (triangulated) into flat positions and triangle indices, as a
-// Mesh holds them; prints the best wall seconds of N loads.
+  cat >"$TMP/load_time.cpp" <<'EOF'
+// Best wall seconds of N loads of a mesh into flat positions and triangle indices, as a Mesh
+// holds them: with tinyobjloader (OBJ, triangulated) or with Assimp and the steps topovox used
+// before (triangulation, node transforms baked in). usage: load_time tinyobj|assimp FILE N
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
 #include <tiny_obj_loader.h>
+
 #include <algorithm>
+#include <assimp/Importer.hpp>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <vector>
+
+static size_t tinyobj_load(const char* path) {
+  tinyobj::ObjReader reader;
+  if (!reader.ParseFromFile(path, tinyobj::ObjReaderConfig())) std::exit(1);
+  std::vector<float> positions(reader.GetAttrib().vertices);
+  std::vector<unsigned> indices;
+  for (const auto& shape : reader.GetShapes())
+    for (const auto& i : shape.mesh.indices) indices.push_back(unsigned(i.vertex_index));
+  return indices.size() / 3;
+}
+
+static size_t assimp_load(const char* path) {
+  Assimp::Importer importer;
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_PreTransformVertices);
+  if (!scene) std::exit(1);
+  std::vector<float> positions;
+  std::vector<unsigned> indices;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* mesh = scene->mMeshes[m];
+    const unsigned base = unsigned(positions.size() / 3);
+    positions.insert(positions.end(), &mesh->mVertices[0].x,
+                     &mesh->mVertices[0].x + 3 * size_t(mesh->mNumVertices));
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f)
+      for (unsigned c = 0; c < mesh->mFaces[f].mNumIndices; ++c)
+        indices.push_back(base + mesh->mFaces[f].mIndices[c]);
+  }
+  return indices.size() / 3;
+}
+
 int main(int argc, char** argv) {
+  if (argc != 4) return 2;
+  const bool tiny = std::string(argv[1]) == "tinyobj";
   double best = 1e9;
   size_t triangles = 0;
-  for (int rep = 0; rep < std::atoi(argv[2]); ++rep) {
+  for (int rep = 0; rep < std::atoi(argv[3]); ++rep) {
     const auto t0 = std::chrono::steady_clock::now();
-    tinyobj::ObjReader reader;
-    tinyobj::ObjReaderConfig config;
-    config.mtl_search_path = "";
-    if (!reader.ParseFromFile(argv[1], config)) return 1;
-    std::vector<float> positions(reader.GetAttrib().vertices);
-    std::vector<unsigned> indices;
-    for (const auto& shape : reader.GetShapes())
-      for (const auto& i : shape.mesh.indices) indices.push_back(unsigned(i.vertex_index));
-    triangles = indices.size() / 3;
+    triangles = tiny ? tinyobj_load(argv[2]) : assimp_load(argv[2]);
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
   std::printf("%.4f %zu\n", best, triangles);
 }
 EOF
-  if g++ -std=c++20 -O3 -DNDEBUG "$TMP/tinyobj_time.cpp" -o "$TMP/tinyobj_time" -ltinyobjloader \
-    2>"$TMP/tinyobj_build.log"; then
-    TINYOBJ=$TMP/tinyobj_time
+  if g++ -std=c++20 -O3 -DNDEBUG "$TMP/load_time.cpp" -o "$TMP/load_time" -ltinyobjloader \
+    -lassimp 2>"$TMP/load_time_build.log"; then
+    LOADERS=$TMP/load_time
   fi
 fi
 
@@ -200,23 +230,33 @@ for mesh in bunny00 split; do
 done
 echo
 
-if [ -n "$TINYOBJ" ]; then
-  echo "## OBJ load in process: tinyobjloader (Debian, 1 thread) against topovox's reader"
+if [ -n "$LOADERS" ]; then
+  echo "## Load in process: Assimp (today's OBJ/STL path), tinyobjloader (1 thread), topovox"
   echo
-  echo "| mesh | tinyobjloader s | topovox load_seconds ($THREADS threads) | tinyobjloader / topovox |"
-  echo "|---|---:|---:|---:|"
-  for mesh in bunny00 split; do
-    read -r tiny _ < <("$TINYOBJ" "$TMP/$mesh.obj" "$REPS")
-    best=
-    for _ in $(seq "$REPS"); do
-      read -r _ _ load _ < <(REPS=1 run "$TMP/$mesh.obj" ijk)
-      if [ -z "$best" ] || awk -v a="$load" -v b="$best" 'BEGIN { exit !(a < b) }'; then best=$load; fi
+  echo "topovox: \`load_seconds\` of \`--stats-json\` (read and validated), best of $REPS, at 1 and"
+  echo "$THREADS threads. Assimp and tinyobjloader: into flat positions and indices, best of $REPS."
+  echo
+  echo "| file | Assimp s | tinyobjloader s | topovox s (1 thread) | topovox s ($THREADS threads) | Assimp / topovox | tinyobjloader / topovox |"
+  echo "|---|---:|---:|---:|---:|---:|---:|"
+  for input in bunny00.obj split.obj bunny00.stl split.stl; do
+    read -r assimp _ < <("$LOADERS" assimp "$TMP/$input" "$REPS")
+    tiny=-
+    case $input in *.obj) read -r tiny _ < <("$LOADERS" tinyobj "$TMP/$input" "$REPS") ;; esac
+    ours=()
+    for threads in 1 "$THREADS"; do
+      best=
+      for _ in $(seq "$REPS"); do
+        read -r _ _ load _ < <(REPS=1 THREADS=$threads run "$TMP/$input" ijk)
+        if [ -z "$best" ] || awk -v a="$load" -v b="$best" 'BEGIN { exit !(a < b) }'; then best=$load; fi
+      done
+      ours+=("$best")
     done
-    printf '| %s | %s | %s | %.1fx |\n' "$mesh" "$tiny" "$best" \
-      "$(awk -v a="$tiny" -v b="$best" 'BEGIN { print a / b }')"
+    printf '| %s | %s | %s | %s | %s | %.1fx | %s |\n' "$input" "$assimp" "$tiny" "${ours[0]}" \
+      "${ours[1]}" "$(awk -v a="$assimp" -v b="${ours[1]}" 'BEGIN { print a / b }')" \
+      "$([ "$tiny" = - ] && echo - || awk -v a="$tiny" -v b="${ours[1]}" 'BEGIN { printf "%.1fx", a / b }')"
   done
 else
-  echo "(tinyobjloader not installed: apt-get install libtinyobjloader-dev)"
+  echo "(tinyobjloader not installed: apt-get install libtinyobjloader-dev; see $TMP/load_time_build.log)"
 fi
 echo
 echo "Load at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
