@@ -81,21 +81,51 @@ def write(name, v, f):
             o.write("  endloop\n endfacet\n")
         o.write("endsolid %s\n" % name)
 
-write("bunny00", *read_off(f"{tmp}/bunny00.off"))
-write("split", *read_binary_ply(f"{tmp}/split.ply"))
+def write_glb(name, v, f):
+    import json
+    pos = b"".join(struct.pack("<3f", *p) for p in v)
+    idx = b"".join(struct.pack("<3I", *t) for t in f)
+    lo = [min(p[a] for p in v) for a in range(3)]
+    hi = [max(p[a] for p in v) for a in range(3)]
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+           "nodes": [{"mesh": 0}],
+           "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+           "accessors": [
+               {"bufferView": 0, "componentType": 5126, "count": len(v), "type": "VEC3",
+                "min": lo, "max": hi},
+               {"bufferView": 1, "componentType": 5125, "count": 3 * len(f), "type": "SCALAR"}],
+           "bufferViews": [{"buffer": 0, "byteLength": len(pos)},
+                           {"buffer": 0, "byteOffset": len(pos), "byteLength": len(idx)}],
+           "buffers": [{"byteLength": len(pos) + len(idx)}]}
+    j = json.dumps(doc).encode()
+    j += b" " * (-len(j) % 4)
+    b = pos + idx
+    with open(f"{tmp}/{name}.glb", "wb") as o:
+        o.write(struct.pack("<3I", 0x46546C67, 2, 12 + 8 + len(j) + 8 + len(b)))
+        o.write(struct.pack("<2I", len(j), 0x4E4F534A) + j)
+        o.write(struct.pack("<2I", len(b), 0x004E4942) + b)
+
+for name, mesh in (("bunny00", read_off(f"{tmp}/bunny00.off")),
+                   ("split", read_binary_ply(f"{tmp}/split.ply"))):
+    write(name, *mesh)
+    write_glb(name, *mesh)
+
 EOF
 
 [ -z "$MESHES_ONLY" ] || exit 0
 
 # --- in-process load: Assimp (today's OBJ/STL path) and tinyobjloader on the same files ------
 LOADERS=
-if [ -f /usr/include/tiny_obj_loader.h ]; then
+if [ -f /usr/include/tiny_obj_loader.h ] && [ -f /usr/include/tiny_gltf.h ]; then
   cat >"$TMP/load_time.cpp" <<'EOF'
 // Best wall seconds of N loads of a mesh into flat positions and triangle indices, as a Mesh
 // holds them: with tinyobjloader (OBJ, triangulated) or with Assimp and the steps topovox used
-// before (triangulation, node transforms baked in). usage: load_time tinyobj|assimp FILE N
+// before (triangulation, node transforms baked in), or tinygltf (GLB, its one position accessor
+// and uint32 indices, as the file made here has them). usage: load_time tinyobj|tinygltf|assimp
+// FILE N
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <tiny_gltf.h>
 #include <tiny_obj_loader.h>
 
 #include <algorithm>
@@ -113,6 +143,31 @@ static size_t tinyobj_load(const char* path) {
   std::vector<unsigned> indices;
   for (const auto& shape : reader.GetShapes())
     for (const auto& i : shape.mesh.indices) indices.push_back(unsigned(i.vertex_index));
+  return indices.size() / 3;
+}
+
+static size_t tinygltf_load(const char* path) {
+  tinygltf::TinyGLTF loader;
+  tinygltf::Model model;
+  std::string err, warn;
+  if (!loader.LoadBinaryFromFile(&model, &err, &warn, path)) std::exit(1);
+  std::vector<float> positions;
+  std::vector<unsigned> indices;
+  for (const auto& mesh : model.meshes)
+    for (const auto& prim : mesh.primitives) {
+      const auto view = [&](int accessor) {
+        const tinygltf::Accessor& a = model.accessors[size_t(accessor)];
+        const tinygltf::BufferView& v = model.bufferViews[size_t(a.bufferView)];
+        return std::pair(model.buffers[size_t(v.buffer)].data.data() + v.byteOffset + a.byteOffset,
+                         a.count);
+      };
+      const unsigned base = unsigned(positions.size() / 3);
+      const auto [p, n] = view(prim.attributes.at("POSITION"));
+      positions.insert(positions.end(), reinterpret_cast<const float*>(p),
+                       reinterpret_cast<const float*>(p) + 3 * n);
+      const auto [q, m] = view(prim.indices);
+      for (size_t i = 0; i < m; ++i) indices.push_back(base + reinterpret_cast<const unsigned*>(q)[i]);
+    }
   return indices.size() / 3;
 }
 
@@ -137,19 +192,21 @@ static size_t assimp_load(const char* path) {
 
 int main(int argc, char** argv) {
   if (argc != 4) return 2;
-  const bool tiny = std::string(argv[1]) == "tinyobj";
+  const std::string how = argv[1];
   double best = 1e9;
   size_t triangles = 0;
   for (int rep = 0; rep < std::atoi(argv[3]); ++rep) {
     const auto t0 = std::chrono::steady_clock::now();
-    triangles = tiny ? tinyobj_load(argv[2]) : assimp_load(argv[2]);
+    triangles = how == "tinyobj"    ? tinyobj_load(argv[2])
+                : how == "tinygltf" ? tinygltf_load(argv[2])
+                                    : assimp_load(argv[2]);
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
   std::printf("%.4f %zu\n", best, triangles);
 }
 EOF
   if g++ -std=c++20 -O3 -DNDEBUG "$TMP/load_time.cpp" -o "$TMP/load_time" -ltinyobjloader \
-    -lassimp 2>"$TMP/load_time_build.log"; then
+    -ltinygltf -lassimp 2>"$TMP/load_time_build.log"; then
     LOADERS=$TMP/load_time
   fi
 fi
@@ -231,17 +288,22 @@ done
 echo
 
 if [ -n "$LOADERS" ]; then
-  echo "## Load in process: Assimp (today's OBJ/STL path), tinyobjloader (1 thread), topovox"
+  echo "## Load in process: Assimp (today's OBJ/STL path), tinyobjloader / tinygltf (1 thread), topovox"
   echo
   echo "topovox: \`load_seconds\` of \`--stats-json\` (read and validated), best of $REPS, at 1 and"
   echo "$THREADS threads. Assimp and tinyobjloader: into flat positions and indices, best of $REPS."
   echo
-  echo "| file | Assimp s | tinyobjloader s | topovox s (1 thread) | topovox s ($THREADS threads) | Assimp / topovox | tinyobjloader / topovox |"
+  echo "(.glb: topovox reads it through Assimp today; the tiny* column is tinygltf there.)"
+  echo
+  echo "| file | Assimp s | tinyobjloader/tinygltf s | topovox s (1 thread) | topovox s ($THREADS threads) | Assimp / topovox | tiny* / topovox |"
   echo "|---|---:|---:|---:|---:|---:|---:|"
-  for input in bunny00.obj split.obj bunny00.stl split.stl; do
+  for input in bunny00.obj split.obj bunny00.stl split.stl bunny00.glb split.glb; do
     read -r assimp _ < <("$LOADERS" assimp "$TMP/$input" "$REPS")
     tiny=-
-    case $input in *.obj) read -r tiny _ < <("$LOADERS" tinyobj "$TMP/$input" "$REPS") ;; esac
+    case $input in
+      *.obj) read -r tiny _ < <("$LOADERS" tinyobj "$TMP/$input" "$REPS") ;;
+      *.glb) read -r tiny _ < <("$LOADERS" tinygltf "$TMP/$input" "$REPS") ;;
+    esac
     ours=()
     for threads in 1 "$THREADS"; do
       best=
@@ -256,7 +318,7 @@ if [ -n "$LOADERS" ]; then
       "$([ "$tiny" = - ] && echo - || awk -v a="$tiny" -v b="${ours[1]}" 'BEGIN { printf "%.1fx", a / b }')"
   done
 else
-  echo "(tinyobjloader not installed: apt-get install libtinyobjloader-dev; see $TMP/load_time_build.log)"
+  echo "(no in-process loaders: apt-get install libtinyobjloader-dev libtinygltf-dev; see $TMP/load_time_build.log)"
 fi
 echo
 echo "Load at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
