@@ -12,6 +12,7 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto libssl-dev
   python3 python3-grpcio python3-protobuf python3-yaml
   libgtest-dev libgmock-dev libbenchmark-dev
+  libtinyobjloader-dev libtinygltf-dev  # bench/import.sh's baselines only (the build does not use them)
   libcgal-demo
   assimp-testmodels  # textured models (glTF2 BoxTextured, TextureTransformTest, OBJ, Collada duck) of the attribute tests
 )
