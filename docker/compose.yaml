@@ -12,6 +12,7 @@ x-server: &server
     TOPOVOX_SERVER_MAX_JOBS: "2"
     TOPOVOX_SERVER_MEMORY_BUDGET_MIB: "1536"
     TOPOVOX_SERVER_CACHE_MIB: "512"
+    TOPOVOX_SERVER_INSECURE: "1"
   expose:
     - "50051"
   healthcheck:

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "tls.h"
 #include "topovox/parse.h"
 #include "topovox/service/server.h"
 #include "topovox/status.h"
@@ -19,6 +20,14 @@ using topovox::parse_double;
 using topovox::parse_int;
 using topovox::StatusCode;
 using topovox::service::ServerConfig;
+using topovox::service::TlsFiles;
+
+// The command line: the server's configuration, and what main() does with it before listening.
+struct Settings {
+  ServerConfig config;
+  TlsFiles tls;           // read and checked into config before the server starts
+  bool insecure = false;  // plaintext on a non-loopback address allowed
+};
 
 constexpr const char* kUsage = R"(topovox-server: the topovox gRPC voxelization service
 
@@ -49,6 +58,16 @@ Each flag can also come from the environment: --max-jobs N is TOPOVOX_SERVER_MAX
   --cache-mib N             scene cache, LRU (default 2048)
   --chunk-kib N             default BrickChunk payload (default 256)
   --drain-seconds S         SIGTERM grace for in-flight jobs (default 30)
+  --max-connection-age-seconds S
+                            close each connection after S seconds (its calls get
+                            --drain-seconds to finish), so clients of a headless Service
+                            reconnect and see new replicas (default 0: never)
+  --tls-cert FILE           TLS: the server's certificate chain (PEM); with --tls-key
+  --tls-key FILE            TLS: its private key (PEM, unencrypted)
+  --tls-client-ca FILE      mutual TLS: clients must present a certificate signed by this CA
+  --insecure                allow plaintext on a non-loopback address (refused otherwise:
+                            plaintext is for 127.0.0.0/8, ::1, localhost and unix: sockets)
+                            (environment: TOPOVOX_SERVER_INSECURE=1)
   --quiet                   no per-request log lines
 )";
 
@@ -62,8 +81,32 @@ double to_seconds(const std::string& flag, const std::string& text) {
   return v;
 }
 
+// The connection flags (TLS, --insecure's environment form, connection age); false if `name` is
+// not one of them.
+bool apply_connection(Settings& s, const std::string& name, const std::string& value) {
+  const std::string flag = "--" + name;
+  if (name == "tls-cert") {
+    s.tls.cert = value;
+  } else if (name == "tls-key") {
+    s.tls.key = value;
+  } else if (name == "tls-client-ca") {
+    s.tls.client_ca = value;
+  } else if (name == "insecure") {
+    if (value != "0" && value != "1" && value != "true" && value != "false")
+      usage_error(flag + ": '" + value + "' is not 1, 0, true or false");
+    s.insecure = value == "1" || value == "true";
+  } else if (name == "max-connection-age-seconds") {
+    s.config.max_connection_age_seconds = to_seconds(flag, value);
+  } else {
+    return false;
+  }
+  return true;
+}
+
 // Applies one flag; false if `name` is not a known flag.
-bool apply(ServerConfig& c, const std::string& name, const std::string& value) {
+bool apply(Settings& s, const std::string& name, const std::string& value) {
+  if (apply_connection(s, name, value)) return true;
+  ServerConfig& c = s.config;
   const std::string flag = "--" + name;
   constexpr int64_t kBig = int64_t{1} << 40;
   if (name == "listen") {
@@ -130,19 +173,25 @@ const std::vector<std::string>& flag_names() {
                                                  "chunk-kib",
                                                  "drain-seconds",
                                                  "max-raster-pixels",
-                                                 "max-raster-segments"};
+                                                 "max-raster-segments",
+                                                 "max-connection-age-seconds",
+                                                 "tls-cert",
+                                                 "tls-key",
+                                                 "tls-client-ca",
+                                                 "insecure"};
   return names;
 }
 
-ServerConfig parse(const std::vector<std::string>& args) {
-  ServerConfig c;
+Settings parse(const std::vector<std::string>& args) {
+  Settings settings;
+  ServerConfig& c = settings.config;
   for (const std::string& name : flag_names()) {
     std::string env = "TOPOVOX_SERVER_";
     for (char ch : name)
       env += ch == '-' ? '_' : char(std::toupper(static_cast<unsigned char>(ch)));
     if (const char* v = std::getenv(env.c_str())) {
       try {
-        apply(c, name, v);
+        apply(settings, name, v);
       } catch (const Error& e) {
         usage_error(env + " (" + e.what() + ")");
       }
@@ -154,6 +203,10 @@ ServerConfig parse(const std::vector<std::string>& args) {
       c.log = false;
       continue;
     }
+    if (a == "--insecure") {
+      settings.insecure = true;
+      continue;
+    }
     if (a.rfind("--", 0) != 0) usage_error("unexpected argument '" + a + "'");
     std::string name = a.substr(2), value;
     if (const size_t eq = name.find('='); eq != std::string::npos) {
@@ -163,10 +216,24 @@ ServerConfig parse(const std::vector<std::string>& args) {
       if (i + 1 >= args.size()) usage_error(a + ": needs a value");
       value = args[++i];
     }
-    if (!apply(c, name, value)) usage_error("unknown flag '" + a + "' (see --help)");
+    if (!apply(settings, name, value)) usage_error("unknown flag '" + a + "' (see --help)");
   }
   if (c.default_chunk_bytes > c.max_chunk_bytes) c.max_chunk_bytes = c.default_chunk_bytes;
-  return c;
+  return settings;
+}
+
+// Reads the TLS files and applies the loopback rule; returns how the server will speak, for the
+// start-up line ("plaintext", "TLS", "TLS (mutual)").
+std::string secure(Settings& s) {
+  topovox::service::load_tls_files(s.tls, s.config);
+  if (s.config.tls_cert_pem.empty() && !s.insecure &&
+      !topovox::service::is_loopback_listen(s.config.listen))
+    usage_error("--listen " + s.config.listen +
+                ": plaintext on a non-loopback address is refused; give --tls-cert and "
+                "--tls-key (TLS), or --insecure to serve plaintext anyway (e.g. behind a mesh "
+                "that encrypts)");
+  if (s.config.tls_cert_pem.empty()) return "plaintext";
+  return s.config.tls_client_ca_pem.empty() ? "TLS" : "TLS (mutual)";
 }
 
 }  // namespace
@@ -182,7 +249,9 @@ int main(int argc, char** argv) {
       return 0;
     }
   try {
-    const ServerConfig config = parse(args);
+    Settings settings = parse(args);
+    const std::string mode = secure(settings);
+    const ServerConfig& config = settings.config;
     // Signals are taken by sigwait below: block them before any thread exists.
     sigset_t signals;
     sigemptyset(&signals);
@@ -192,7 +261,9 @@ int main(int argc, char** argv) {
 
     topovox::service::Server server(config);
     const std::string host = config.listen.substr(0, config.listen.rfind(':'));
-    std::printf("topovox-server: listening on %s:%d\n", host.c_str(), server.port());
+    // "listening on HOST:PORT" ends the line: scripts take the address from there.
+    std::printf("topovox-server: %s, listening on %s:%d\n", mode.c_str(), host.c_str(),
+                server.port());
     std::fflush(stdout);
     int sig = 0;
     sigwait(&signals, &sig);

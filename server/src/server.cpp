@@ -4,16 +4,26 @@
 #include <grpcpp/health_check_service_interface.h>
 
 #include "service.h"
+#include "tls.h"
 #include "topovox/service/server.h"
 
 namespace topovox::service {
+
+namespace {
+
+// A channel argument in milliseconds (gRPC's ints) from seconds, at most INT32_MAX.
+int milliseconds_arg(double seconds) {
+  return int(std::min(seconds * 1e3, double(INT32_MAX)));
+}
+
+}  // namespace
 
 Server::Server(const ServerConfig& config) : config_(config) {
   service_ = std::make_unique<VoxelizerService>(config_);
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(config_.listen, grpc::InsecureServerCredentials(), &port_);
+  builder.AddListeningPort(config_.listen, server_credentials(config_), &port_);
   builder.SetMaxReceiveMessageSize(int(std::min<uint64_t>(config_.max_message_bytes, INT32_MAX)));
   builder.SetMaxSendMessageSize(int(std::min<uint64_t>(
       uint64_t(config_.max_chunk_bytes) + 4096 + config_.max_chunk_bytes / 8, INT32_MAX)));
@@ -23,6 +33,13 @@ Server::Server(const ServerConfig& config) : config_(config) {
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, 60000);
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20000);
+  if (config_.max_connection_age_seconds > 0) {
+    // The calls of an aged connection get as long to finish as a SIGTERM drain gives them.
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_MS,
+                               milliseconds_arg(config_.max_connection_age_seconds));
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS,
+                               milliseconds_arg(config_.drain_seconds));
+  }
   builder.RegisterService(service_.get());
   server_ = builder.BuildAndStart();
   if (!server_ || port_ == 0)

@@ -41,7 +41,13 @@ struct ServerConfig {
   uint32_t default_chunk_bytes = 256 << 10;         // BrickChunk payload
   uint32_t max_chunk_bytes = 4 << 20;
   double drain_seconds = 30;  // SIGTERM: grace for in-flight jobs
-  bool log = true;            // one structured line per request on stderr
+  // Connections are closed (GOAWAY, then drain_seconds of grace for their calls) after this long,
+  // so that clients of a headless Service reconnect and see new replicas; 0: never.
+  double max_connection_age_seconds = 0;
+  // TLS, as PEM text (server/src/tls.h reads and checks the files): an empty certificate means
+  // plaintext. With a client CA, clients must present a certificate it signed (mutual TLS).
+  std::string tls_cert_pem, tls_key_pem, tls_client_ca_pem;
+  bool log = true;  // one structured line per request on stderr
 };
 
 // The server's own accounting of jobs, for operators and tests.
