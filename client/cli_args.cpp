@@ -33,6 +33,21 @@ class ArgCursor {
 
 }  // namespace
 
+bool tls_flag(const std::string& a, const std::function<const std::string&()>& value,
+              TlsArgs& out) {
+  if (a == "--tls-ca")
+    out.ca = value();
+  else if (a == "--tls-cert")
+    out.cert = value();
+  else if (a == "--tls-key")
+    out.key = value();
+  else if (a == "--tls-server-name")
+    out.server_name = value();
+  else
+    return false;
+  return true;
+}
+
 std::string joined(const std::vector<std::string>& items) {
   std::string out;
   for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
@@ -119,8 +134,11 @@ bool option_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
   return true;
 }
 
-// The service flags (--server, --shards, --upload, --deadline, --stall-seconds).
+// The service flags (--server, --shards, --upload, --deadline, --stall-seconds, --tls-*).
 bool remote_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
+  if (tls_flag(
+          a, [&]() -> const std::string& { return c.value(a); }, out.tls))
+    return true;
   if (a == "--server") {
     out.server = c.value(a);
     out.servers.clear();
@@ -177,6 +195,8 @@ void check_voxelize(VoxelizeArgs& out, const ExplicitGrid& g) {
     usage_error("--slice: only with --preview-axis x|y|z");
   if (out.png.slice_axis >= 0 && !out.server.empty())
     usage_error("--preview-axis: not supported with --server yet; run locally");
+  if (out.tls.any() && out.server.empty())
+    usage_error("--tls-ca/--tls-cert/--tls-key/--tls-server-name: only with --server");
   if (out.shards > 1 && out.server.empty())
     usage_error("--shards: only with --server (the regions go to the servers)");
   if (out.grid.resolution && out.grid.voxel_size)

@@ -2,6 +2,7 @@
 // the flag it came from.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,6 +13,16 @@
 #include "topovox/voxelize.h"
 
 namespace topovox::cli {
+
+// The TLS flags of every remote command, as given (client/rpc's load_tls reads the files).
+struct TlsArgs {
+  std::string ca, cert, key, server_name;
+  bool any() const { return !ca.empty() || !cert.empty() || !key.empty() || !server_name.empty(); }
+};
+
+// Sets `a` (--tls-ca, --tls-cert, --tls-key, --tls-server-name) in `out` to value(); false if
+// `a` is not one of them.
+bool tls_flag(const std::string& a, const std::function<const std::string&()>& value, TlsArgs& out);
 
 struct VoxelizeArgs {
   std::string input;
@@ -28,6 +39,7 @@ struct VoxelizeArgs {
   int shards = 1;                    // --shards K: regions of the grid (client/shard.cpp)
   bool upload = false;               // always send the scene with UploadScene, however small
   bool memory_budget_set = false;    // --memory-budget given (else the server's own budget)
+  TlsArgs tls;                       // --tls-*: TLS to the servers (default plaintext)
   double deadline_seconds = 0;  // the whole run's deadline; 0: none (the server's maximum applies)
   // A server that sends nothing for this long is given up (a sharded run retries elsewhere).
   double stall_seconds = 60;

@@ -33,7 +33,9 @@ usage:
   topovox verify INPUT VOXELS [--target NAME] [--thin AXIS] [--connectivity K]
                  [--tunnel-free K] [--no-cover]
   topovox targets
-  topovox health --server HOST:PORT [--service NAME] [--timeout S]
+  topovox health [--server HOST:PORT] [--service NAME] [--timeout S] [--tls-ca FILE ...]
+                 (default server: where topovox-server listens in this environment,
+                 TOPOVOX_SERVER_PORT / TOPOVOX_SERVER_LISTEN, else 127.0.0.1:50051)
   topovox rasterize INPUT.svg|INPUT.json -o OUT.png|.tif|.exr|.txt --size W[xH] [--target NAME]
                  (2D paths; see `topovox rasterize --help`)
   topovox --help | --version
@@ -75,6 +77,12 @@ options:
                             (default 60; with --shards its region is retried elsewhere)
   --server A,B,C --shards K split the grid into K regions sent to the servers concurrently
                             (a failed region is retried on another server); same output files
+  --tls-ca FILE             with --server (and health): TLS, the server's certificate verified
+                            against this CA (PEM); without it the connection is plaintext
+  --tls-cert FILE --tls-key FILE
+                            mutual TLS: the client's certificate and key (PEM)
+  --tls-server-name NAME    TLS: check the certificate for NAME instead of the host of
+                            HOST:PORT (a certificate issued to a service name, reached by IP)
 
 INPUT: a mesh file (anything Assimp reads; .off by topovox's own reader) or a .json scene of
 meshes, instances and analytic primitives (sphere, ellipsoid, box, cylinder, cone, capsule,

@@ -39,6 +39,8 @@ options:
                         with --server the server's own budget applies)
   --server HOST:PORT    rasterize on a topovox-server (the Rasterize RPC); the same outputs
   --deadline S          with --server: give up after S seconds (default: none)
+  --tls-ca, --tls-cert, --tls-key, --tls-server-name
+                        with --server: TLS (as for `topovox voxelize`, see `topovox --help`)
   --stats-json FILE     write counts and timings as JSON
   --quiet               no summary line
 )";
@@ -51,6 +53,7 @@ options:
 struct RasterArgs {
   std::string input, stats_json, paint = "auto", fill_rule, server;
   double deadline = 0;
+  TlsArgs tls;
   std::vector<std::string> outputs;
   int width = 0, height = 0;
   bool color = false, quiet = false;
@@ -66,6 +69,7 @@ RasterArgs parse_raster_args(const std::vector<std::string>& args) {
       if (i + 1 >= args.size()) usage(a + ": needs a value");
       return args[++i];
     };
+    if (tls_flag(a, value, r.tls)) continue;
     if (a == "--help" || a == "-h") {
       r.help = true;
       return r;
@@ -123,6 +127,8 @@ RasterArgs parse_raster_args(const std::vector<std::string>& args) {
     }
   }
   if (r.input.empty()) usage("missing INPUT (see topovox rasterize --help)");
+  if (r.tls.any() && r.server.empty())
+    usage("--tls-ca/--tls-cert/--tls-key/--tls-server-name: only with --server");
   if (r.outputs.empty()) usage("-o: at least one output is needed");
   if (r.width == 0) usage("--size: missing (e.g. --size 512 or --size 640x480)");
   for (const std::string& o : r.outputs)
@@ -177,9 +183,9 @@ int run_rasterize(const std::vector<std::string>& args) {
   raster2d::RasterOptions options = r.options;
   const double load_s = std::chrono::duration<double>(Clock::now() - t0).count();
   options.path_index = r.color;
-  const raster2d::RasterResult result = r.server.empty()
-                                            ? raster2d::rasterize(in, options)
-                                            : remote::rasterize(r.server, in, options, r.deadline);
+  const raster2d::RasterResult result =
+      r.server.empty() ? raster2d::rasterize(in, options)
+                       : remote::rasterize(r.server, r.tls, in, options, r.deadline);
 
   const auto tw = Clock::now();
   io::RasterWriteOptions wo;

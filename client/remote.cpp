@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "load_input.h"
@@ -35,11 +36,25 @@ double since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-// The CLI's error for a failed call: the core code and what the gRPC code means to a client.
-Error remote_error(const std::string& server, const grpc::Status& s) {
+// The CLI's error for a failed call: the core code and what the gRPC code means to a client
+// (with a hint when the transport's security is the likely cause).
+Error remote_error(const std::string& server, const grpc::Status& s,
+                   const client::TlsCredentials& tls) {
   return Error(wire::from_grpc(s.error_code()), "--server " + server + ": " +
                                                     wire::grpc_code_meaning(s.error_code()) + ": " +
-                                                    s.error_message());
+                                                    client::explain_transport(s, tls));
+}
+
+// A channel to `server`, TLS as the --tls-* flags say (their files read here: errors name them).
+std::shared_ptr<grpc::Channel> open_channel(const std::string& server,
+                                            const client::TlsCredentials& tls) {
+  client::ChannelOptions options;
+  options.tls = tls;
+  return client::open_channel(server, options);
+}
+
+client::TlsCredentials load_tls(const cli::TlsArgs& a) {
+  return client::load_tls(a.ca, a.cert, a.key, a.server_name);
 }
 
 Error malformed(const Status& s) {
@@ -62,6 +77,7 @@ void print_summary(const cli::VoxelizeArgs& args, const v1::VoxelizeRequest& req
 
 int run_voxelize(const cli::VoxelizeArgs& args) {
   const auto t0 = Clock::now();
+  const client::TlsCredentials tls = load_tls(args.tls);
   // The same loading as the local run (main.cpp): a .json scene with every kind, else one mesh.
   const Scene local = cli::load_input(args.input, args.options.attributes,
                                       args.options.memory_budget, args.quiet, nullptr);
@@ -69,9 +85,10 @@ int run_voxelize(const cli::VoxelizeArgs& args) {
   wire::RequestAsks asks;
   if (args.memory_budget_set) asks.memory_budget_mib = args.memory_budget_mib;
   v1::VoxelizeRequest request = wire::request_to_proto(args.grid, args.options, asks);
-  if (args.servers.size() > 1 || args.shards > 1) return shard::run_sharded(args, local, request);
+  if (args.servers.size() > 1 || args.shards > 1)
+    return shard::run_sharded(args, local, request, tls);
 
-  auto stub = v1::Voxelizer::NewStub(client::open_channel(args.server));
+  auto stub = v1::Voxelizer::NewStub(open_channel(args.server, tls));
   // By id, the server may have the scene already (same content, same hash); it is uploaded if not.
   // Textures travel only when colour is asked for (the server then decodes them).
   const client::SceneSource source(wire::to_proto(local, args.options.attributes.color),
@@ -86,7 +103,7 @@ int run_voxelize(const cli::VoxelizeArgs& args) {
   if (!stream.error().ok() || (status.ok() && !stream.finish().ok()))
     throw malformed(stream.error());
   bar.finish();
-  if (!status.ok()) throw remote_error(args.server, status);
+  if (!status.ok()) throw remote_error(args.server, status, tls);
   const std::string how = !source.by_id ? "inline" : uploaded ? "uploaded" : "cached";
 
   const VoxelSet voxels = stream.take_voxels();
@@ -115,26 +132,43 @@ int run_voxelize(const cli::VoxelizeArgs& args) {
   return 0;
 }
 
-raster2d::RasterResult rasterize(const std::string& server, const raster2d::RasterInput& input,
+raster2d::RasterResult rasterize(const std::string& server, const cli::TlsArgs& tls_args,
+                                 const raster2d::RasterInput& input,
                                  const raster2d::RasterOptions& options, double deadline_seconds) {
+  const client::TlsCredentials tls = load_tls(tls_args);
   v1::RasterizeRequest request = wire::raster_to_proto(input);
   request.set_target(std::string(raster2d::target2d_info(options.target).name));
   request.mutable_options()->set_seed(options.foam_seed);
   request.mutable_options()->set_path_index(options.path_index);
-  auto stub = v1::Voxelizer::NewStub(client::open_channel(server));
+  auto stub = v1::Voxelizer::NewStub(open_channel(server, tls));
   grpc::ClientContext ctx;
   client::set_deadline(ctx, deadline_seconds);
   wire::RasterizeStreamReader stream(request);
   const grpc::Status s = client::read_rasterize(*stub, ctx, request, stream);
-  if (!s.ok()) throw remote_error(server, s);
+  if (!s.ok()) throw remote_error(server, s, tls);
   if (Status bad = stream.finish(); !bad.ok())
     throw Error(StatusCode::kInternal,
                 "--server " + server + ": the server's stream is malformed: " + bad.message());
   return stream.take_result();
 }
 
+std::string default_server_address() {
+  if (const char* port = std::getenv("TOPOVOX_SERVER_PORT"); port && *port)
+    return std::string("127.0.0.1:") + port;
+  const char* listen = std::getenv("TOPOVOX_SERVER_LISTEN");
+  if (!listen || !*listen) return "127.0.0.1:50051";
+  const std::string address = listen;
+  const size_t colon = address.rfind(':');
+  if (colon == std::string::npos) return address;
+  const std::string host = address.substr(0, colon), port = address.substr(colon);
+  if (host.empty() || host == "0.0.0.0") return "127.0.0.1" + port;
+  if (host == "[::]" || host == "[::0]") return "[::1]" + port;
+  return address;
+}
+
 int run_health(const std::vector<std::string>& argv) {
   std::string server, service_name;
+  cli::TlsArgs tls_args;
   double timeout = 5;
   for (size_t i = 0; i < argv.size(); ++i) {
     const std::string& a = argv[i];
@@ -142,6 +176,7 @@ int run_health(const std::vector<std::string>& argv) {
       if (i + 1 >= argv.size()) throw Error(StatusCode::kInvalidArgument, a + ": needs a value");
       return argv[++i];
     };
+    if (cli::tls_flag(a, value, tls_args)) continue;
     if (a == "--server")
       server = value();
     else if (a == "--service")
@@ -151,16 +186,16 @@ int run_health(const std::vector<std::string>& argv) {
     else
       throw Error(StatusCode::kInvalidArgument, "health: unexpected argument '" + a + "'");
   }
-  if (server.empty())
-    throw Error(StatusCode::kInvalidArgument, "health: --server HOST:PORT is required");
-  auto stub = grpc::health::v1::Health::NewStub(client::open_channel(server));
+  if (server.empty()) server = default_server_address();
+  const client::TlsCredentials tls = load_tls(tls_args);
+  auto stub = grpc::health::v1::Health::NewStub(open_channel(server, tls));
   grpc::ClientContext ctx;
   client::set_deadline(ctx, timeout);
   grpc::health::v1::HealthCheckRequest req;
   req.set_service(service_name);
   grpc::health::v1::HealthCheckResponse resp;
   const grpc::Status s = stub->Check(&ctx, req, &resp);
-  if (!s.ok()) throw remote_error(server, s);
+  if (!s.ok()) throw remote_error(server, s, tls);
   const bool serving = resp.status() == grpc::health::v1::HealthCheckResponse::SERVING;
   std::printf("%s: %s\n", server.c_str(),
               grpc::health::v1::HealthCheckResponse::ServingStatus_Name(resp.status()).c_str());

@@ -19,8 +19,9 @@ int run_voxelize(const cli::VoxelizeArgs&) {
   unavailable("voxelize --server");
 }
 
-raster2d::RasterResult rasterize(const std::string&, const raster2d::RasterInput&,
-                                 const raster2d::RasterOptions&, double) {
+raster2d::RasterResult rasterize(const std::string&, const cli::TlsArgs&,
+                                 const raster2d::RasterInput&, const raster2d::RasterOptions&,
+                                 double) {
   unavailable("rasterize --server");
 }
 

@@ -97,14 +97,18 @@ namespace {
 // The replicas as the regions' workers share them: a stub each, and which were seen down.
 class Replicas {
  public:
-  explicit Replicas(const std::vector<std::string>& servers) : servers_(servers) {
+  Replicas(const std::vector<std::string>& servers, const client::TlsCredentials& tls)
+      : servers_(servers), tls_(tls) {
+    client::ChannelOptions channel;
+    channel.tls = tls;
     for (const std::string& s : servers)
-      stubs_.push_back(v1::Voxelizer::NewStub(client::open_channel(s)));
+      stubs_.push_back(v1::Voxelizer::NewStub(client::open_channel(s, channel)));
     down_.assign(servers.size(), false);
   }
   size_t size() const { return servers_.size(); }
   const std::string& name(size_t i) const { return servers_[i]; }
   v1::Voxelizer::Stub& stub(size_t i) { return *stubs_[i]; }
+  const client::TlsCredentials& tls() const { return tls_; }
   // The replica for a region's attempt: round-robin from the region's own, skipping those seen
   // down (unless all are).
   size_t pick(size_t region, size_t attempt) {
@@ -121,6 +125,7 @@ class Replicas {
 
  private:
   const std::vector<std::string>& servers_;
+  const client::TlsCredentials& tls_;
   std::vector<std::unique_ptr<v1::Voxelizer::Stub>> stubs_;
   std::mutex mutex_;
   std::vector<bool> down_;
@@ -169,7 +174,7 @@ Attempt run_region(const cli::VoxelizeArgs& args, Replicas& replicas, const std:
       return a;
     }
     last = "--server " + replicas.name(pick) + ": " +
-           (a.malformed.empty() ? a.status.error_message()
+           (a.malformed.empty() ? client::explain_transport(a.status, replicas.tls())
                                 : "the server's stream is malformed: " + a.malformed);
     if (a.malformed.empty() && is_final(a.status.error_code())) {
       *failure = last;
@@ -217,7 +222,7 @@ VoxelSet merge(std::vector<Attempt>& results, v1::Summary* total) {
 }  // namespace
 
 int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene_in,
-                const v1::VoxelizeRequest& base) {
+                const v1::VoxelizeRequest& base, const client::TlsCredentials& tls) {
   const auto t0 = Clock::now();
   // The grid exactly as the servers decide it: the same gate on the same bounds.
   wire::JobSpec spec;
@@ -230,7 +235,7 @@ int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene_in,
                                    args.upload);
   v1::VoxelizeRequest templ = base;
   source.attach(&templ);
-  Replicas replicas(args.servers);
+  Replicas replicas(args.servers, tls);
   std::vector<Attempt> results(regions.size());
   std::vector<std::string> failures(regions.size());
   std::atomic<int> retries{0};

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cli_args.h"
+#include "topovox/client/tls.h"
 #include "topovox/geometry.h"
 #include "topovox/scene.h"
 #include "topovox/v1/voxelizer.pb.h"
@@ -23,8 +24,9 @@ struct Region {
 std::vector<Region> split_grid(const std::array<int64_t, 3>& dims, int tile, int k);
 
 // Runs `request` (grid, target, options; no scene) over args.servers in args.shards regions and
-// writes args.outputs. Throws Error naming the server and region that failed everywhere.
+// writes args.outputs, over TLS when `tls` is enabled. Throws Error naming the server and region
+// that failed everywhere.
 int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene,
-                const v1::VoxelizeRequest& request);
+                const v1::VoxelizeRequest& request, const client::TlsCredentials& tls);
 
 }  // namespace topovox::shard

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 
-#include "../cli_args.h"
 #include "topovox/status.h"
 
 namespace topovox::load {
@@ -29,6 +28,10 @@ usage: topovox-load --server HOST:PORT[,HOST:PORT...] [options]
   --seed N               random choices (1)
   --json                 print the report as JSON (ghz-like field names; durations in ns)
   --quiet                no live progress line
+  --tls-ca FILE          TLS: verify the servers' certificates against this CA (PEM)
+  --tls-cert FILE --tls-key FILE   mutual TLS: the client's certificate and key (PEM)
+  --tls-server-name N    TLS: check the certificates for name N (needed with several IPv4
+                         servers in one round_robin channel, whose authority is the list)
 
 scenario file:
   {"meshes": [{"name": "bunny", "path": "bunny00.off"}, {"name": "tri", "builtin": "triangle"}],
@@ -57,6 +60,7 @@ Options parse_options(const std::vector<std::string>& args) {
       if (!(v > 0)) usage_error(a + ": must be > 0");
       return v;
     };
+    if (cli::tls_flag(a, value, o.tls)) continue;
     if (a == "--server") {
       const std::string list = value();
       o.servers.clear();

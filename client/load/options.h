@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "../cli_args.h"
+
 namespace topovox::load {
 
 extern const char* const kUsage;
@@ -19,6 +21,7 @@ struct Options {
   int64_t resolution = 16;
   uint64_t seed = 1;
   bool json = false, quiet = false;
+  cli::TlsArgs tls;  // --tls-*: TLS to every server (default plaintext)
 };
 
 // Throws Error(kInvalidArgument) naming the flag.

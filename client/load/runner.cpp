@@ -20,10 +20,12 @@ namespace {
 using Clock = Runner::Clock;
 
 // A channel of its own per (target, connection): round_robin over what the target resolves to.
-std::shared_ptr<grpc::Channel> channel(const std::string& target, int connection) {
+std::shared_ptr<grpc::Channel> channel(const std::string& target, int connection,
+                                       const client::TlsCredentials& tls) {
   client::ChannelOptions options;
   options.load_balancing = "round_robin";
   options.tag = connection;
+  options.tls = tls;
   return client::open_channel(target, options);
 }
 
@@ -53,7 +55,8 @@ uint64_t ns_between(Clock::time_point a, Clock::time_point b) {
 
 }  // namespace
 
-Runner::Runner(const Options& o, const Scenario& sc) : o_(o), sc_(sc) {
+Runner::Runner(const Options& o, const Scenario& sc)
+    : o_(o), sc_(sc), tls_(client::load_tls(o.tls.ca, o.tls.cert, o.tls.key, o.tls.server_name)) {
   // Every listed IPv4 server behind one round_robin channel per connection; otherwise (names)
   // one channel per server and connection, each round_robin over what its name resolves to.
   bool all_ip = true;
@@ -67,20 +70,21 @@ Runner::Runner(const Options& o, const Scenario& sc) : o_(o), sc_(sc) {
     targets = o.servers;
   }
   for (int c = 0; c < o.connections; ++c)
-    for (const std::string& t : targets) stubs_.push_back(v1::Voxelizer::NewStub(channel(t, c)));
+    for (const std::string& t : targets)
+      stubs_.push_back(v1::Voxelizer::NewStub(channel(t, c, tls_)));
   for (const Kind& k : sc.kinds) total_weight_ += k.weight;
   stats_.resize(sc.kinds.size());
 }
 
 void Runner::upload() {
   for (const std::string& server : o_.servers) {
-    auto stub = v1::Voxelizer::NewStub(channel(server, -1));
+    auto stub = v1::Voxelizer::NewStub(channel(server, -1, tls_));
     for (const MeshSpec& m : sc_.meshes) {
       std::string id;
       const grpc::Status s = client::upload_scene(*stub, m.bytes, 60, &id);
       if (!s.ok())
         throw Error(StatusCode::kInternal, "--server " + server + ": uploading mesh '" + m.name +
-                                               "' failed: " + s.error_message());
+                                               "' failed: " + client::explain_transport(s, tls_));
       if (id != m.id)
         throw Error(StatusCode::kInternal, "--server " + server + ": unexpected scene id");
     }

@@ -13,6 +13,7 @@
 #include "options.h"
 #include "report.h"
 #include "scenario.h"
+#include "topovox/client/tls.h"
 #include "topovox/v1/voxelizer.grpc.pb.h"
 
 namespace topovox::load {
@@ -51,6 +52,7 @@ class Runner {
 
   const Options& o_;
   const Scenario& sc_;
+  const client::TlsCredentials tls_;
   std::vector<std::unique_ptr<v1::Voxelizer::Stub>> stubs_;
   double total_weight_ = 0;
   std::vector<Stats> stats_;

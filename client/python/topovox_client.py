@@ -7,7 +7,7 @@ puts them in build/python: `protoc --python_out --grpc_python_out`), found with 
 PYTHONPATH.
 
   topovox_client.py --server 127.0.0.1:50051 mesh.off --resolution 128 --target crosshair \\
-      -o out.ijk [--attributes material,normal]
+      -o out.ijk [--attributes material,normal] [--tls-ca ca.pem [--tls-cert c.pem --tls-key k.pem]]
 
 The OFF file is read by the C++ reader's rules (load_off): the same variants are accepted and the
 same refused (exit 2). The .ijk output is the same text the C++ writer makes (header with %.17g
@@ -17,6 +17,10 @@ from the chunk's attribute arrays (BrickChunk in voxelizer.proto) and written as
 after "i j k", named by a "# columns" header line: color as "r g b a" (0..255, sRGB), material,
 normal as "nx ny nz" (the shortest decimal that reads back as the float32, as std::to_chars writes
 it), primitive as "geometry primitive" (-1: none; indices as int32), byte for byte the C++ file.
+
+TLS as the C++ clients: --tls-ca verifies the server against a CA (without it, plaintext),
+--tls-cert/--tls-key present a client certificate (mutual TLS), --tls-server-name checks the
+certificate for another name than the host of --server.
 """
 
 import argparse
@@ -280,6 +284,34 @@ def decode_chunk(chunk):
                 yield 8 * bx + (bit & 7), 8 * by + (bit >> 3), 8 * bz + lz
 
 
+def read_pem(flag, path):
+    """The file's bytes; ValueError naming the flag when it cannot be read or holds no PEM."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except OSError as e:
+        raise ValueError(f"{flag} {path}: cannot read it ({e.strerror})") from None
+    if b"-----BEGIN " not in data:
+        raise ValueError(f"{flag} {path}: not a PEM file")
+    return data
+
+
+def tls_credentials(args):
+    """(credentials, channel options) for the --tls-* flags; credentials None: plaintext."""
+    if bool(args.tls_cert) != bool(args.tls_key):
+        raise ValueError("--tls-cert and --tls-key go together (the client's certificate and key)")
+    if not args.tls_ca:
+        if args.tls_cert or args.tls_server_name:
+            raise ValueError("--tls-cert/--tls-server-name: only with --tls-ca")
+        return None, []
+    ca = read_pem("--tls-ca", args.tls_ca)
+    cert = read_pem("--tls-cert", args.tls_cert) if args.tls_cert else None
+    key = read_pem("--tls-key", args.tls_key) if args.tls_key else None
+    options = [("grpc.ssl_target_name_override", args.tls_server_name)] if args.tls_server_name \
+        else []
+    return (ca, key, cert), options
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("mesh", help="an ASCII .off mesh")
@@ -291,8 +323,13 @@ def main(argv):
                     help="color,material,normal,primitive (any subset): extra .ijk columns")
     ap.add_argument("--stubs", help="directory of the generated topovox/v1/*_pb2*.py")
     ap.add_argument("-o", "--output", required=True, help="an .ijk file")
+    ap.add_argument("--tls-ca", help="TLS: verify the server against this CA (PEM)")
+    ap.add_argument("--tls-cert", help="mutual TLS: the client's certificate (PEM)")
+    ap.add_argument("--tls-key", help="mutual TLS: the client's private key (PEM)")
+    ap.add_argument("--tls-server-name", help="TLS: the name checked in the server's certificate")
     args = ap.parse_args(argv)
     try:
+        tls, tls_options = tls_credentials(args)
         attributes = parse_attributes(args.attributes)
         positions, triangles = load_off(args.mesh)
     except (OffError, ValueError) as e:  # bad input: exit 2, as the C++ client
@@ -309,29 +346,33 @@ def main(argv):
     mesh.positions.extend(positions)  # rounded to float32 by the message, as the C++ reader does
     mesh.triangles.extend(triangles)
 
-    channel = grpc.insecure_channel(args.server, options=[
-        ("grpc.max_receive_message_length", 64 << 20),
-        ("grpc.max_send_message_length", 64 << 20)])
+    options = [("grpc.max_receive_message_length", 64 << 20),
+               ("grpc.max_send_message_length", 64 << 20)] + tls_options
+    if tls:
+        credentials = grpc.ssl_channel_credentials(
+            root_certificates=tls[0], private_key=tls[1], certificate_chain=tls[2])
+        channel = grpc.secure_channel(args.server, credentials, options=options)
+    else:
+        channel = grpc.insecure_channel(args.server, options=options)
     stub = voxelizer_pb2_grpc.VoxelizerStub(channel)
 
     request = voxelizer_pb2.VoxelizeRequest(target=args.target)
     request.grid.resolution = args.resolution
     request.options.attributes.extend(ATTRIBUTES[name][0] for name in attributes)
     scene_bytes = scene.SerializeToString()
-    if args.upload or len(scene_bytes) > UPLOAD_THRESHOLD:
-        pieces = (voxelizer_pb2.UploadSceneRequest(scene_part=scene_bytes[i:i + UPLOAD_PIECE])
-                  for i in range(0, len(scene_bytes), UPLOAD_PIECE))
-        reply = stub.UploadScene(pieces)
-        assert reply.scene_id == "sha256:" + hashlib.sha256(scene_bytes).hexdigest()
-        request.scene_id = reply.scene_id
-    else:
-        request.scene.CopyFrom(scene)
-
     header = None
     voxels = []
     open_tile = None
     summary = None
     try:
+        if args.upload or len(scene_bytes) > UPLOAD_THRESHOLD:
+            pieces = (voxelizer_pb2.UploadSceneRequest(scene_part=scene_bytes[i:i + UPLOAD_PIECE])
+                      for i in range(0, len(scene_bytes), UPLOAD_PIECE))
+            reply = stub.UploadScene(pieces)
+            assert reply.scene_id == "sha256:" + hashlib.sha256(scene_bytes).hexdigest()
+            request.scene_id = reply.scene_id
+        else:
+            request.scene.CopyFrom(scene)
         for message in stub.Voxelize(request):
             kind = message.WhichOneof("kind")
             if kind == "header":

@@ -44,7 +44,8 @@ class ServerProcess {
     FILE* f = fdopen(out[0], "r");
     char line[256];
     if (f && std::fgets(line, sizeof line, f)) {
-      const std::string s(line);
+      first_line_ = line;
+      const std::string& s = first_line_;
       const size_t colon = s.rfind(':');
       if (colon != std::string::npos) port_ = std::atoi(s.c_str() + colon + 1);
     }
@@ -60,6 +61,8 @@ class ServerProcess {
   ServerProcess& operator=(const ServerProcess&) = delete;
 
   int port() const { return port_; }
+  // What the server printed first ("topovox-server: MODE, listening on HOST:PORT").
+  const std::string& first_line() const { return first_line_; }
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   void signal(int sig) const { kill(pid_, sig); }
   // The exit status (-1: killed by a signal or still running at the timeout).
@@ -80,6 +83,7 @@ class ServerProcess {
  private:
   pid_t pid_ = -1;
   int port_ = 0;
+  std::string first_line_;
   bool reaped_ = false;
 };
 

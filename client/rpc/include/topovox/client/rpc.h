@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "topovox/client/tls.h"
 #include "topovox/v1/voxelizer.grpc.pb.h"
 #include "topovox/wire/raster.h"
 #include "topovox/wire/voxelize_stream.h"
@@ -30,12 +31,13 @@ struct ChannelOptions {
   std::string load_balancing;  // e.g. "round_robin"; empty: gRPC's default (pick_first)
   // Channels with distinct tags are distinct channels (and connections) to the same target.
   std::optional<int> tag;
+  TlsCredentials tls;  // TLS when enabled (client/rpc/tls.h), else plaintext
 };
 
-// An insecure channel to `target` (HOST:PORT, or any gRPC target such as ipv4:A,B) taking
-// messages up to 64 MiB each way. It pings a server that has sent nothing for 20 s during a call
-// and drops the connection (the calls fail UNAVAILABLE) when no answer comes within 10 s: a
-// stopped or vanished server does not hang its calls.
+// A channel (plaintext, or TLS as options.tls says) to `target` (HOST:PORT, or any gRPC target such
+// as ipv4:A,B) taking messages up to 64 MiB each way. It pings a server that has sent nothing for
+// 20 s during a call and drops the connection (the calls fail UNAVAILABLE) when no answer comes
+// within 10 s: a stopped or vanished server does not hang its calls.
 std::shared_ptr<grpc::Channel> open_channel(const std::string& target,
                                             const ChannelOptions& options = {});
 
