@@ -136,9 +136,8 @@ bool option_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
 
 // The service flags (--server, --shards, --upload, --deadline, --stall-seconds, --tls-*).
 bool remote_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
-  if (tls_flag(
-          a, [&]() -> const std::string& { return c.value(a); }, out.tls))
-    return true;
+  const auto value = [&]() -> const std::string& { return c.value(a); };
+  if (tls_flag(a, value, out.tls)) return true;
   if (a == "--server") {
     out.server = c.value(a);
     out.servers.clear();

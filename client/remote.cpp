@@ -45,7 +45,7 @@ Error remote_error(const std::string& server, const grpc::Status& s,
                                                     client::explain_transport(s, tls));
 }
 
-// A channel to `server`, TLS as the --tls-* flags say (their files read here: errors name them).
+// A channel to `server`: TLS when `tls` is enabled, else plaintext.
 std::shared_ptr<grpc::Channel> open_channel(const std::string& server,
                                             const client::TlsCredentials& tls) {
   client::ChannelOptions options;
@@ -53,6 +53,7 @@ std::shared_ptr<grpc::Channel> open_channel(const std::string& server,
   return client::open_channel(server, options);
 }
 
+// The files of the --tls-* flags read (errors name the flag and the file).
 client::TlsCredentials load_tls(const cli::TlsArgs& a) {
   return client::load_tls(a.ca, a.cert, a.key, a.server_name);
 }

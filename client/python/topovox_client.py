@@ -7,7 +7,7 @@ puts them in build/python: `protoc --python_out --grpc_python_out`), found with 
 PYTHONPATH.
 
   topovox_client.py --server 127.0.0.1:50051 mesh.off --resolution 128 --target crosshair \\
-      -o out.ijk [--attributes material,normal] [--tls-ca ca.pem [--tls-cert c.pem --tls-key k.pem]]
+      -o out.ijk [--attributes material,normal] [--tls-ca ca.pem]
 
 The OFF file is read by the C++ reader's rules (load_off): the same variants are accepted and the
 same refused (exit 2). The .ijk output is the same text the C++ writer makes (header with %.17g
