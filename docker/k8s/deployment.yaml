@@ -68,6 +68,8 @@ spec:
               value: "1536"
             - name: TOPOVOX_SERVER_CACHE_MIB
               value: "512"
+            - name: TOPOVOX_SERVER_INSECURE
+              value: "1"
           resources:
             requests:
               cpu: "2"
