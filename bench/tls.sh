@@ -100,16 +100,17 @@ REPORT
 {
   echo "# Issue 15: what TLS costs ($(date -u +%Y-%m-%d), $(nproc) cores, loopback)"
   echo
-  echo "Command: \`bench/tls.sh\` (THREADS=$THREADS REPS=$REPS SECONDS_SMALL=$SECONDS_SMALL" \
-    "CLIENTS=$CLIENTS); load average at the end: $load. Two servers with the same flags, one"
-  echo "plaintext and one TLS (EC P-256 certificate, no client certificate), runs alternating;"
+  echo "Command: \`bench/tls.sh\` (THREADS=$THREADS REPS=$REPS SECONDS_SMALL=$SECONDS_SMALL"
+  echo "CLIENTS=$CLIENTS); load average at the end: $load (the machine is shared)."
+  echo "Two servers with the same flags, one plaintext and one TLS (EC P-256 certificate, no"
+  echo "client certificate), runs alternating;"
   echo "best of $REPS each. The big job's time is the CLI's total (scene cached on the server,"
   echo "output written to .vdb); small requests are topovox-load's rate (elephant by id, 128"
   echo "across, $CLIENTS concurrent calls, ${SECONDS_SMALL} s)."
   echo
   echo "| figure | plaintext | TLS | ratio | floor |"
   echo "|---|---|---|---|---|"
-  echo "| bunny00 at 1024, remote end to end | ${big_plain} s | ${big_tls} s | $big_ratio | <= 1.2 |"
+  echo "| bunny00 at 1024, remote end to end | $(printf %.3f "$big_plain") s | $(printf %.3f "$big_tls") s | $big_ratio | <= 1.2 |"
   echo "| small requests | $(printf %.0f "$small_plain") req/s | $(printf %.0f "$small_tls") req/s | $small_ratio | <= 1.5 |"
 } >"$BENCH/results/issue15-tls.md"
 echo "wrote $BENCH/results/issue15-tls.md"

@@ -31,6 +31,17 @@ CmdRun cli(const std::string& args) {
 
 class Tls : public ::testing::Test {
  protected:
+  // One set of certificates for the suite (openssl takes a while on a loaded machine).
+  static void SetUpTestSuite() {
+    cert_dir_ = new test::ScratchDir("tls_certs");
+    shared_certs_ = new test::TestCertificates(cert_dir_->path().string());
+  }
+  static void TearDownTestSuite() {
+    delete shared_certs_;
+    delete cert_dir_;
+    shared_certs_ = nullptr;
+    cert_dir_ = nullptr;
+  }
   void SetUp() override { ASSERT_TRUE(certs_.ok()) << certs_.log(); }
   // A server started with `flags` (its --listen is 127.0.0.1:0).
   test::ServerProcess& start(const std::vector<std::string>& flags) {
@@ -50,6 +61,11 @@ class Tls : public ::testing::Test {
     return " --tls-cert " + certs_.pem(name) + " --tls-key " + certs_.key(name);
   }
   std::string path(const std::string& name) const { return dir_.file(name); }
+  std::vector<std::string> mutual_flags() const {
+    std::vector<std::string> flags = certs_.server_flags();
+    flags.insert(flags.end(), {"--tls-client-ca", certs_.pem("ca")});
+    return flags;
+  }
   // A small closed mesh for the Python client (its exact OFF reader is slow on big meshes).
   std::string tetrahedron() const {
     return test::write_text(path("tetrahedron.off"),
@@ -57,11 +73,15 @@ class Tls : public ::testing::Test {
                             "3 0 3 2\n3 1 2 3\n");
   }
 
+  static test::ScratchDir* cert_dir_;
+  static test::TestCertificates* shared_certs_;
+  const test::TestCertificates& certs_ = *shared_certs_;
   test::ScratchDir dir_{"tls"};
-  test::ScratchDir cert_dir_{"tls_certs"};
-  test::TestCertificates certs_{cert_dir_.path().string()};
   std::vector<std::unique_ptr<test::ServerProcess>> servers_;
 };
+
+test::ScratchDir* Tls::cert_dir_ = nullptr;
+test::TestCertificates* Tls::shared_certs_ = nullptr;
 
 // Every output of each remote run (CLI `flags` + one of `remotes`) equals the local run's, byte
 // for byte (OpenVDB's random header UUID aside).
@@ -90,7 +110,7 @@ void expect_remote_files_equal_local(const std::string& dir, const std::string& 
 
 TEST_F(Tls, RemoteCliWithTheRightCaWritesTheLocalRunsBytesWithAttributes) {
   const test::ServerProcess& server = start(certs_.server_flags());
-  const std::string flags = test::testdata_path("bunny00.off") +
+  const std::string flags = test::testdata_path("fandisk.off") +
                             " --resolution 40 --attributes material,normal,primitive --quiet";
   // Inline, and by id (UploadScene over TLS).
   expect_remote_files_equal_local(dir_.path().string(), flags,
@@ -113,7 +133,7 @@ TEST_F(Tls, AWrongCaIsRefusedUnavailableSayingTheHandshakeFailed) {
   EXPECT_NE(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "UNAVAILABLE") || contains(r.output, "unavailable")) << r.output;
   EXPECT_TRUE(contains(r.output, "TLS handshake failed")) << r.output;
-  const CmdRun v = cli("voxelize " + test::testdata_path("bunny00.off") + " -r 16 -o " +
+  const CmdRun v = cli("voxelize " + test::testdata_path("elephant.off") + " -r 16 -o " +
                        path("x.ijk") + " --server " + server.address() + ca_flags("other-ca"));
   EXPECT_NE(v.code, 0) << v.output;
   EXPECT_TRUE(contains(v.output, "TLS handshake failed")) << v.output;
@@ -138,9 +158,7 @@ TEST_F(Tls, ATlsClientOfAPlaintextServerFailsSayingTheHandshakeFailed) {
 }
 
 TEST_F(Tls, MutualTlsRefusesClientsWithoutACertificateOfItsCaAndAcceptsOneWith) {
-  const test::ServerProcess& server =
-      start({"--tls-cert", certs_.pem("server"), "--tls-key", certs_.key("server"),
-             "--tls-client-ca", certs_.pem("ca")});
+  const test::ServerProcess& server = start(mutual_flags());
   const std::string health = "health --server " + server.address() + ca_flags();
   for (const std::string& refused : {health, health + client_cert_flags("stranger")}) {
     const CmdRun r = cli(refused);
@@ -154,8 +172,12 @@ TEST_F(Tls, MutualTlsRefusesClientsWithoutACertificateOfItsCaAndAcceptsOneWith) 
   const CmdRun ok = cli(health + client_cert_flags());
   EXPECT_EQ(ok.code, 0) << ok.output;
   EXPECT_TRUE(contains(ok.output, "SERVING")) << ok.output;
+}
+
+TEST_F(Tls, MutualTlsWithTheClientCertificateWritesTheLocalRunsBytes) {
+  const test::ServerProcess& server = start(mutual_flags());
   expect_remote_files_equal_local(
-      dir_.path().string(), test::testdata_path("bunny00.off") + " --resolution 32 --quiet",
+      dir_.path().string(), test::testdata_path("elephant.off") + " --resolution 32 --quiet",
       {" --server " + server.address() + ca_flags() + client_cert_flags()});
 }
 
@@ -164,9 +186,7 @@ TEST_F(Tls, TheStartUpLineNamesTheMode) {
       contains(start({}).first_line(), "topovox-server: plaintext, listening on 127.0.0.1:"));
   EXPECT_TRUE(contains(start(certs_.server_flags()).first_line(),
                        "topovox-server: TLS, listening on 127.0.0.1:"));
-  std::vector<std::string> mutual = certs_.server_flags();
-  mutual.insert(mutual.end(), {"--tls-client-ca", certs_.pem("ca")});
-  EXPECT_TRUE(contains(start(mutual).first_line(),
+  EXPECT_TRUE(contains(start(mutual_flags()).first_line(),
                        "topovox-server: TLS (mutual), listening on 127.0.0.1:"));
 }
 
@@ -198,7 +218,7 @@ TEST_F(Tls, PlaintextOnANonLoopbackAddressIsRefusedUnlessInsecure) {
   EXPECT_TRUE(contains(bad_env.output, "--insecure: 'maybe'")) << bad_env.output;
 }
 
-TEST_F(Tls, BadPemFilesAndFlagCombinationsExitTwoNamingTheFlagAndFile) {
+TEST_F(Tls, TheServerExitsTwoOnBadPemFilesAndCombinationsNamingTheFlagAndFile) {
   const std::string garbage = test::write_text(path("garbage.pem"), "not a certificate\n");
   const std::string cert = certs_.pem("server"), key = certs_.key("server");
   struct Case {
@@ -225,7 +245,14 @@ TEST_F(Tls, BadPemFilesAndFlagCombinationsExitTwoNamingTheFlagAndFile) {
     EXPECT_TRUE(contains(r.output, c.message)) << c.flags << ": " << r.output;
     EXPECT_FALSE(contains(r.output, "listening on")) << r.output;
   }
-  // The clients name their flags too.
+}
+
+TEST_F(Tls, TheClientsRefuseBadTlsFilesAndCombinationsNamingTheFlag) {
+  const std::string garbage = test::write_text(path("garbage.pem"), "not a certificate\n");
+  const std::string cert = certs_.pem("server"), key = certs_.key("server");
+  struct Case {
+    std::string flags, message;
+  };
   const std::string health = "health --server 127.0.0.1:1 ";
   const Case client_cases[] = {
       {"--tls-ca " + path("missing.pem"), "--tls-ca " + path("missing.pem") + ": cannot read it"},
@@ -240,7 +267,7 @@ TEST_F(Tls, BadPemFilesAndFlagCombinationsExitTwoNamingTheFlagAndFile) {
     EXPECT_EQ(r.code, 2) << c.flags << ": " << r.output;
     EXPECT_TRUE(contains(r.output, c.message)) << c.flags << ": " << r.output;
   }
-  const CmdRun local = cli("voxelize " + test::testdata_path("bunny00.off") + " -o " +
+  const CmdRun local = cli("voxelize " + test::testdata_path("elephant.off") + " -o " +
                            path("x.ijk") + " --tls-ca " + cert);
   EXPECT_EQ(local.code, 2);
   EXPECT_TRUE(contains(local.output, "only with --server")) << local.output;
@@ -304,9 +331,7 @@ TEST_F(Tls, ThePythonClientWithAnotherCaFailsUnavailable) {
 }
 
 TEST_F(Tls, TheLoadGeneratorRunsAShortScenarioOverMutualTls) {
-  const test::ServerProcess& server =
-      start({"--tls-cert", certs_.pem("server"), "--tls-key", certs_.key("server"),
-             "--tls-client-ca", certs_.pem("ca")});
+  const test::ServerProcess& server = start(mutual_flags());
   const std::string load = std::string(TOPOVOX_LOAD_BIN) + " --quiet --server " + server.address() +
                            " --total 20 --concurrency 2 --resolution 8";
   const CmdRun ok = shell(load + ca_flags() + client_cert_flags());
