@@ -53,7 +53,7 @@ class Tls : public ::testing::Test {
     return *servers_.back();
   }
   // `topovox-server flags...` run to its exit (for the refusals before listening).
-  CmdRun server_refusal(const std::string& flags) {
+  static CmdRun server_refusal(const std::string& flags) {
     return shell(std::string("timeout 20 ") + TOPOVOX_SERVER_BIN + " " + flags);
   }
   std::string ca_flags(const std::string& ca = "ca") const { return " --tls-ca " + certs_.pem(ca); }
@@ -190,13 +190,19 @@ TEST_F(Tls, TheStartUpLineNamesTheMode) {
                        "topovox-server: TLS (mutual), listening on 127.0.0.1:"));
 }
 
-TEST_F(Tls, PlaintextOnANonLoopbackAddressIsRefusedUnlessInsecure) {
+TEST_F(Tls, PlaintextOnANonLoopbackAddressIsRefused) {
   for (const char* listen : {"0.0.0.0:0", "[::]:0", "10.1.2.3:0", "myhost:0"}) {
     const CmdRun r = server_refusal(std::string("--listen ") + listen);
     EXPECT_EQ(r.code, 2) << listen << ": " << r.output;
     EXPECT_TRUE(contains(r.output, "plaintext on a non-loopback address is refused")) << r.output;
     EXPECT_TRUE(contains(r.output, "--tls-cert") && contains(r.output, "--insecure")) << r.output;
   }
+  const CmdRun bad_env = server_refusal("--listen 0.0.0.0:0 --insecure=maybe");
+  EXPECT_EQ(bad_env.code, 2);
+  EXPECT_TRUE(contains(bad_env.output, "--insecure: 'maybe'")) << bad_env.output;
+}
+
+TEST_F(Tls, PlaintextServesOnLoopbackAndOnAWildcardOnlyWithInsecureOrTls) {
   // Loopback addresses serve plaintext without --insecure; a wildcard does with it (flag or
   // environment) or with TLS.
   for (const char* listen : {"127.0.0.2:0", "localhost:0", "[::1]:0"}) {
@@ -213,64 +219,57 @@ TEST_F(Tls, PlaintextOnANonLoopbackAddressIsRefusedUnlessInsecure) {
   const test::ServerProcess& env = start({"--listen", "0.0.0.0:0"});
   unsetenv("TOPOVOX_SERVER_INSECURE");
   EXPECT_TRUE(contains(env.first_line(), "plaintext, listening on 0.0.0.0:")) << env.first_line();
-  const CmdRun bad_env = server_refusal("--listen 0.0.0.0:0 --insecure=maybe");
-  EXPECT_EQ(bad_env.code, 2);
-  EXPECT_TRUE(contains(bad_env.output, "--insecure: 'maybe'")) << bad_env.output;
+}
+
+// Flags that must be refused (exit 2) with a message containing `message`.
+struct Refusal {
+  std::string flags, message;
+};
+
+// Runs `command` + each refusal's flags: exit 2 and the message, nothing served.
+void expect_refusals(const std::string& command, const std::vector<Refusal>& refusals) {
+  for (const Refusal& c : refusals) {
+    const CmdRun r = shell(command + " " + c.flags);
+    EXPECT_EQ(r.code, 2) << c.flags << ": " << r.output;
+    EXPECT_TRUE(contains(r.output, c.message)) << c.flags << ": " << r.output;
+    EXPECT_FALSE(contains(r.output, "listening on") || contains(r.output, "SERVING")) << r.output;
+  }
 }
 
 TEST_F(Tls, TheServerExitsTwoOnBadPemFilesAndCombinationsNamingTheFlagAndFile) {
   const std::string garbage = test::write_text(path("garbage.pem"), "not a certificate\n");
   const std::string cert = certs_.pem("server"), key = certs_.key("server");
-  struct Case {
-    std::string flags, message;
-  };
-  const Case cases[] = {
-      {"--tls-cert " + path("missing.pem") + " --tls-key " + key,
-       "--tls-cert " + path("missing.pem") + ": cannot read it"},
-      {"--tls-cert " + cert + " --tls-key " + path("missing.key"),
-       "--tls-key " + path("missing.key") + ": cannot read it"},
-      {"--tls-cert " + garbage + " --tls-key " + key, "--tls-cert " + garbage + ": not a PEM"},
-      {"--tls-cert " + cert + " --tls-key " + garbage, "--tls-key " + garbage + ": not"},
-      {"--tls-cert " + cert + " --tls-key " + certs_.key("client"),
-       "--tls-key " + certs_.key("client") + ": is not the key of --tls-cert"},
-      {"--tls-cert " + cert + " --tls-key " + key + " --tls-client-ca " + garbage,
-       "--tls-client-ca " + garbage + ": not a PEM"},
-      {"--tls-cert " + cert, "--tls-cert and --tls-key go together"},
-      {"--tls-client-ca " + certs_.pem("ca"), "--tls-client-ca: only with --tls-cert"},
-      {"--max-connection-age-seconds -1", "--max-connection-age-seconds"},
-  };
-  for (const Case& c : cases) {
-    const CmdRun r = server_refusal("--listen 127.0.0.1:0 " + c.flags);
-    EXPECT_EQ(r.code, 2) << c.flags << ": " << r.output;
-    EXPECT_TRUE(contains(r.output, c.message)) << c.flags << ": " << r.output;
-    EXPECT_FALSE(contains(r.output, "listening on")) << r.output;
-  }
+  expect_refusals(
+      std::string("timeout 20 ") + TOPOVOX_SERVER_BIN + " --listen 127.0.0.1:0",
+      {{"--tls-cert " + path("missing.pem") + " --tls-key " + key,
+        "--tls-cert " + path("missing.pem") + ": cannot read it"},
+       {"--tls-cert " + cert + " --tls-key " + path("missing.key"),
+        "--tls-key " + path("missing.key") + ": cannot read it"},
+       {"--tls-cert " + garbage + " --tls-key " + key, "--tls-cert " + garbage + ": not a PEM"},
+       {"--tls-cert " + cert + " --tls-key " + garbage, "--tls-key " + garbage + ": not"},
+       {"--tls-cert " + cert + " --tls-key " + certs_.key("client"),
+        "--tls-key " + certs_.key("client") + ": is not the key of --tls-cert"},
+       {"--tls-cert " + cert + " --tls-key " + key + " --tls-client-ca " + garbage,
+        "--tls-client-ca " + garbage + ": not a PEM"},
+       {"--tls-cert " + cert, "--tls-cert and --tls-key go together"},
+       {"--tls-client-ca " + certs_.pem("ca"), "--tls-client-ca: only with --tls-cert"},
+       {"--max-connection-age-seconds -1", "--max-connection-age-seconds"}});
 }
 
 TEST_F(Tls, TheClientsRefuseBadTlsFilesAndCombinationsNamingTheFlag) {
   const std::string garbage = test::write_text(path("garbage.pem"), "not a certificate\n");
   const std::string cert = certs_.pem("server"), key = certs_.key("server");
-  struct Case {
-    std::string flags, message;
-  };
-  const std::string health = "health --server 127.0.0.1:1 ";
-  const Case client_cases[] = {
-      {"--tls-ca " + path("missing.pem"), "--tls-ca " + path("missing.pem") + ": cannot read it"},
-      {"--tls-ca " + garbage, "--tls-ca " + garbage + ": not a PEM certificate"},
-      {"--tls-ca " + cert + " --tls-cert " + cert, "--tls-cert and --tls-key go together"},
-      {"--tls-cert " + cert + " --tls-key " + key, "--tls-cert: only with --tls-ca"},
-      {"--tls-ca " + cert + " --tls-cert " + cert + " --tls-key " + garbage,
-       "--tls-key " + garbage + ": not a PEM private key"},
-  };
-  for (const Case& c : client_cases) {
-    const CmdRun r = cli(health + c.flags);
-    EXPECT_EQ(r.code, 2) << c.flags << ": " << r.output;
-    EXPECT_TRUE(contains(r.output, c.message)) << c.flags << ": " << r.output;
-  }
-  const CmdRun local = cli("voxelize " + test::testdata_path("elephant.off") + " -o " +
-                           path("x.ijk") + " --tls-ca " + cert);
-  EXPECT_EQ(local.code, 2);
-  EXPECT_TRUE(contains(local.output, "only with --server")) << local.output;
+  expect_refusals(
+      std::string(TOPOVOX_CLI) + " health --server 127.0.0.1:1",
+      {{"--tls-ca " + path("missing.pem"), "--tls-ca " + path("missing.pem") + ": cannot read it"},
+       {"--tls-ca " + garbage, "--tls-ca " + garbage + ": not a PEM certificate"},
+       {"--tls-ca " + cert + " --tls-cert " + cert, "--tls-cert and --tls-key go together"},
+       {"--tls-cert " + cert + " --tls-key " + key, "--tls-cert: only with --tls-ca"},
+       {"--tls-ca " + cert + " --tls-cert " + cert + " --tls-key " + garbage,
+        "--tls-key " + garbage + ": not a PEM private key"}});
+  expect_refusals(std::string(TOPOVOX_CLI) + " voxelize " + test::testdata_path("elephant.off") +
+                      " -o " + path("x.ijk"),
+                  {{"--tls-ca " + cert, "only with --server"}});
 }
 
 TEST_F(Tls, TheServerNameFlagChecksTheCertificateForThatName) {
