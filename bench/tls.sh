@@ -2,9 +2,10 @@
 # What TLS costs the service, measured in one run against a plaintext server with the same
 # flags: bunny00 at 1024 across, crosshair, remote end to end (topovox voxelize --server, scene
 # already uploaded, -o .vdb) and small requests per second (topovox-load, elephant by id at 128
-# across, 2 clients). Runs alternate between the two servers; best of REPS each. Certificates are
-# made in the work directory with the openssl CLI. Prints the figures and writes
-# bench/results/issue15-tls.md (floors: at most 1.2x end to end, 1.5x on small-request rate).
+# across, 2 clients). Runs alternate between the two servers (the pair's order swapped every
+# round); best of REPS each. Certificates are made in the work directory with the openssl CLI.
+# Prints the figures and writes bench/results/issue15-tls.md (floors: at most 1.2x end to end,
+# 1.5x on the small-request rate).
 #
 # usage: bench/tls.sh        (a few minutes on 2 cores)
 # knobs (environment): BUILD_DIR (default build), JOBS (2), THREADS (2), REPS (3),
@@ -78,11 +79,25 @@ small() {  # small ADDRESS [TLS flags]: requests per second
 big "$plain" >/dev/null
 big "$tls" "${TLS_FLAGS[@]}" >/dev/null
 big_plain= big_tls= small_plain= small_tls=
-for _ in $(seq "$REPS"); do
-  t=$(big "$plain"); smaller "$t" "$big_plain" && big_plain=$t
-  t=$(big "$tls" "${TLS_FLAGS[@]}"); smaller "$t" "$big_tls" && big_tls=$t
-  r=$(small "$plain"); larger "$r" "$small_plain" && small_plain=$r
-  r=$(small "$tls" "${TLS_FLAGS[@]}"); larger "$r" "$small_tls" && small_tls=$r
+# Each kind's runs back to back, the order of the pair swapped every round so that neither side
+# always follows the other (or the other kind's load).
+for i in $(seq "$REPS"); do
+  for side in $([ $((i % 2)) = 1 ] && echo plain tls || echo tls plain); do
+    if [ "$side" = plain ]; then
+      t=$(big "$plain"); smaller "$t" "$big_plain" && big_plain=$t
+    else
+      t=$(big "$tls" "${TLS_FLAGS[@]}"); smaller "$t" "$big_tls" && big_tls=$t
+    fi
+  done
+done
+for i in $(seq "$REPS"); do
+  for side in $([ $((i % 2)) = 1 ] && echo plain tls || echo tls plain); do
+    if [ "$side" = plain ]; then
+      r=$(small "$plain"); larger "$r" "$small_plain" && small_plain=$r
+    else
+      r=$(small "$tls" "${TLS_FLAGS[@]}"); larger "$r" "$small_tls" && small_tls=$r
+    fi
+  done
 done
 big_ratio=$(awk -v a="$big_tls" -v b="$big_plain" 'BEGIN { printf "%.3f", a / b }')
 small_ratio=$(awk -v a="$small_plain" -v b="$small_tls" 'BEGIN { printf "%.3f", a / b }')
@@ -103,8 +118,8 @@ REPORT
   echo "Command: \`bench/tls.sh\` (THREADS=$THREADS REPS=$REPS SECONDS_SMALL=$SECONDS_SMALL"
   echo "CLIENTS=$CLIENTS); load average at the end: $load (the machine is shared)."
   echo "Two servers with the same flags, one plaintext and one TLS (EC P-256 certificate, no"
-  echo "client certificate), runs alternating;"
-  echo "best of $REPS each. The big job's time is the CLI's total (scene cached on the server,"
+  echo "client certificate), runs alternating (the pair's order swapped every round); best of"
+  echo "$REPS each. The big job's time is the CLI's total (scene cached on the server,"
   echo "output written to .vdb); small requests are topovox-load's rate (elephant by id, 128"
   echo "across, $CLIENTS concurrent calls, ${SECONDS_SMALL} s)."
   echo
