@@ -111,7 +111,7 @@ void expect_remote_files_equal_local(const std::string& dir, const std::string& 
 TEST_F(Tls, RemoteCliWithTheRightCaWritesTheLocalRunsBytesWithAttributes) {
   const test::ServerProcess& server = start(certs_.server_flags());
   const std::string flags = test::testdata_path("fandisk.off") +
-                            " --resolution 40 --attributes material,normal,primitive --quiet";
+                            " --resolution 28 --attributes material,normal,primitive --quiet";
   // Inline, and by id (UploadScene over TLS).
   expect_remote_files_equal_local(dir_.path().string(), flags,
                                   {" --server " + server.address() + ca_flags(),
