@@ -14,6 +14,7 @@ x-server: &server
     TOPOVOX_SERVER_MAX_MESSAGE_MIB: "64"
     TOPOVOX_SERVER_MEMORY_BUDGET_MIB: "1536"
     TOPOVOX_SERVER_CACHE_MIB: "512"
+    TOPOVOX_SERVER_INSECURE: "1"
   expose:
     - "50051"
   healthcheck:
