@@ -44,7 +44,7 @@ target_include_directories(topovox_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(topovox_io PUBLIC topovox::core
   PRIVATE assimp::assimp nlohmann_json::nlohmann_json TBB::tbb topovox::warnings ${CMAKE_DL_LIBS}
-  tinyxml2::tinyxml2)
+  tinyxml2::tinyxml2 blosc)  # blosc: the .vdb attribute grids' compression, as OpenVDB's
 
 # The .png and .vdb writers are modules loaded on demand (see modules.cpp): OpenImageIO's ~250
 # shared libraries and OpenVDB's ~27 MiB of resident library pages are paid only when used.

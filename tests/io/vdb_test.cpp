@@ -4,6 +4,7 @@
 #include <openvdb/io/Archive.h>
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <set>
@@ -69,10 +70,13 @@ TEST(Vdb, ReadBackHasSameActiveVoxelsAndTransform) {
 
 // What OpenVDB's own io::Archive writes for `voxels` in `grid`: a BoolGrid made voxel by voxel
 // with setValueOn, the writer's transform and metadata, and the grid statistics the writer stores
-// (all but file_mem_bytes, which it leaves out), with compression "active values".
+// (all but file_mem_bytes, which it leaves out), with compression "active values"; with
+// attributes `which` also their grids (values test::values_at), compression "blosc + active
+// values".
 class ReferenceArchive final : public openvdb::io::Archive {
  public:
-  std::string bytes(const Grid& g, const std::set<test::Voxel>& voxels) const {
+  std::string bytes(const Grid& g, const std::set<test::Voxel>& voxels,
+                    const AttributeSet& which = {}) const {
     openvdb::BoolGrid::Ptr grid = openvdb::BoolGrid::create(false);
     grid->setName("voxels");
     grid->setGridClass(openvdb::GRID_UNKNOWN);
@@ -91,17 +95,77 @@ class ReferenceArchive final : public openvdb::io::Archive {
     openvdb::BoolGrid::Accessor accessor = grid->getAccessor();
     for (const test::Voxel& v : voxels)
       accessor.setValueOn(openvdb::Coord(int32_t(v[0]), int32_t(v[1]), int32_t(v[2])), true);
-    const openvdb::CoordBBox box = grid->evalActiveVoxelBoundingBox();
-    grid->insertMeta("file_bbox_min", openvdb::Vec3IMetadata(box.min().asVec3i()));
-    grid->insertMeta("file_bbox_max", openvdb::Vec3IMetadata(box.max().asVec3i()));
-    grid->insertMeta("file_voxel_count", openvdb::Int64Metadata(int64_t(grid->activeVoxelCount())));
-    grid->insertMeta("file_compression", openvdb::StringMetadata("active values"));
+    openvdb::GridCPtrVec grids{grid};
+    if (which.any()) add_attribute_grids(grids, *grid, voxels, which);
+    const uint32_t compression = openvdb::io::COMPRESS_ACTIVE_MASK |
+                                 (which.any() ? uint32_t{openvdb::io::COMPRESS_BLOSC} : 0u);
+    for (const openvdb::GridBase::ConstPtr& each : grids) add_file_stats(*each, compression);
     ReferenceArchive archive;
-    archive.setCompression(openvdb::io::COMPRESS_ACTIVE_MASK);
+    archive.setCompression(compression);
     archive.setGridStatsMetadataEnabled(false);
     std::ostringstream out;
-    archive.Archive::write(out, openvdb::GridCPtrVec{grid}, /*seekable=*/true);
+    archive.Archive::write(out, grids, /*seekable=*/true);
     return out.str();
+  }
+
+ private:
+  // The statistics the writer stores (not file_mem_bytes).
+  static void add_file_stats(const openvdb::GridBase& const_grid, uint32_t compression) {
+    auto& grid = const_cast<openvdb::GridBase&>(const_grid);
+    const openvdb::CoordBBox box = grid.evalActiveVoxelBoundingBox();
+    grid.insertMeta("file_bbox_min", openvdb::Vec3IMetadata(box.min().asVec3i()));
+    grid.insertMeta("file_bbox_max", openvdb::Vec3IMetadata(box.max().asVec3i()));
+    grid.insertMeta("file_voxel_count", openvdb::Int64Metadata(int64_t(grid.activeVoxelCount())));
+    grid.insertMeta("file_compression",
+                    openvdb::StringMetadata(openvdb::io::compressionToString(compression)));
+  }
+
+  // A grid `name` beside `voxels_grid` (its transform and topovox metadata), set voxel by voxel
+  // to value(values_at(voxel)).
+  template <class GridT, class Value>
+  static openvdb::GridBase::Ptr value_grid(const char* name, const openvdb::GridBase& voxels_grid,
+                                           const std::set<test::Voxel>& voxels, Value&& value) {
+    typename GridT::Ptr grid = GridT::create();
+    grid->setName(name);
+    // The voxels grid's own transform (UniformScaleTranslateMap; Transform::copy would make it
+    // a ScaleTranslateMap, as the OpenVDB writer's attribute grids had: the same six vectors).
+    grid->setTransform(
+        std::const_pointer_cast<openvdb::math::Transform>(voxels_grid.constTransformPtr()));
+    for (const char* meta : {"topovox_origin", "topovox_voxel_size", "topovox_dims"})
+      grid->insertMeta(meta, *voxels_grid[meta]);
+    typename GridT::Accessor accessor = grid->getAccessor();
+    for (const test::Voxel& v : voxels)
+      accessor.setValueOn(openvdb::Coord(int32_t(v[0]), int32_t(v[1]), int32_t(v[2])),
+                          value(test::values_at(v)));
+    return grid;
+  }
+
+  // The attribute grids in the writer's order: color, material, normal, geometry, primitive.
+  static void add_attribute_grids(openvdb::GridCPtrVec& grids, const openvdb::GridBase& voxels_grid,
+                                  const std::set<test::Voxel>& voxels, const AttributeSet& which) {
+    if (which.color)
+      grids.push_back(value_grid<openvdb::Vec3SGrid>(
+          "color", voxels_grid, voxels, [](const test::VoxelValues& x) {
+            const std::array<float, 4> linear = unpack_rgba8(x.color);
+            return openvdb::Vec3s(linear[0], linear[1], linear[2]);
+          }));
+    if (which.material)
+      grids.push_back(value_grid<openvdb::Int32Grid>(
+          "material", voxels_grid, voxels,
+          [](const test::VoxelValues& x) { return int32_t(x.material); }));
+    if (which.normal)
+      grids.push_back(value_grid<openvdb::Vec3SGrid>(
+          "normal", voxels_grid, voxels, [](const test::VoxelValues& x) {
+            return openvdb::Vec3s(x.normal[0], x.normal[1], x.normal[2]);
+          }));
+    if (which.primitive) {
+      grids.push_back(value_grid<openvdb::Int32Grid>(
+          "geometry", voxels_grid, voxels,
+          [](const test::VoxelValues& x) { return int32_t(x.geometry); }));
+      grids.push_back(value_grid<openvdb::Int32Grid>(
+          "primitive", voxels_grid, voxels,
+          [](const test::VoxelValues& x) { return int32_t(x.primitive); }));
+    }
   }
 };
 
@@ -112,11 +176,62 @@ std::string file_bytes(const std::string& path) {
 
 // Bytes [21, 57) are the random UUID (after magic, versions and the offsets flag).
 void expect_same_but_uuid(std::string a, std::string b) {
-  ASSERT_EQ(a.size(), b.size());
   ASSERT_GE(a.size(), 57u);
+  ASSERT_GE(b.size(), 57u);
   for (std::string* s : {&a, &b}) s->replace(21, 36, 36, '-');
-  EXPECT_TRUE(a == b) << "first difference at byte "
-                      << std::mismatch(a.begin(), a.end(), b.begin()).first - a.begin();
+  const size_t common = std::min(a.size(), b.size());
+  const auto first_difference = std::mismatch(a.begin(), a.begin() + ptrdiff_t(common), b.begin());
+  EXPECT_TRUE(a == b) << "sizes " << a.size() << " and " << b.size()
+                      << ", first difference at byte " << first_difference.first - a.begin();
+}
+
+// `file` (a seekable OpenVDB file as io::Archive writes it) without the grids' "file_delayed_load"
+// metadata (DelayedLoadMetadata, an optional index for delayed loading that our writer does not
+// store), with each grid's metadata count and stream positions adjusted to match.
+std::string without_delayed_load_metadata(const std::string& file) {
+  size_t at = 57;
+  const auto u32 = [&](size_t pos) {
+    uint32_t v;
+    std::memcpy(&v, file.data() + pos, 4);
+    return v;
+  };
+  const auto skip_string = [&](size_t& pos) { pos += 4 + u32(pos); };
+  at += 4 + 0;  // file metadata: none (count 0)
+  const uint32_t grids = u32(at);
+  at += 4;
+  std::string out = file.substr(0, at);
+  int64_t removed = 0;
+  for (uint32_t n = 0; n < grids; ++n) {
+    size_t pos = at;
+    for (int s = 0; s < 3; ++s) skip_string(pos);
+    out += file.substr(at, pos - at);
+    int64_t positions[3];
+    std::memcpy(positions, file.data() + pos, sizeof positions);
+    std::string grid = file.substr(size_t(positions[0]), size_t(positions[2] - positions[0]));
+    size_t meta = 8;  // after the compression flags and the metadata count
+    const uint32_t count = u32(size_t(positions[0]) + 4);
+    int64_t cut = 0;
+    for (uint32_t m = 0; m < count; ++m) {
+      const size_t entry = meta;
+      const std::string name = grid.substr(meta + 4, u32(size_t(positions[0]) + meta));
+      for (int s = 0; s < 2; ++s) meta += 4 + u32(size_t(positions[0]) + meta);
+      meta += 4 + u32(size_t(positions[0]) + meta);
+      if (name == "file_delayed_load") {
+        grid.erase(entry, meta - entry);
+        cut = int64_t(meta - entry);
+        const uint32_t fewer = count - 1;
+        std::memcpy(grid.data() + 4, &fewer, 4);
+        break;
+      }
+    }
+    const int64_t shifted[3] = {positions[0] - removed, positions[1] - removed - cut,
+                                positions[2] - removed - cut};
+    out.append(reinterpret_cast<const char*>(shifted), sizeof shifted);
+    out += grid;
+    removed += cut;
+    at = size_t(positions[2]);
+  }
+  return out;
 }
 
 // Voxels in several root children (x and z beyond 4096), lower nodes and leaves, a full brick,
@@ -148,6 +263,21 @@ TEST(Vdb, OneBitFileIsByteForByteWhatOpenVdbWritesForTheSameGrid) {
     io::write_voxels(path, test::attributed_set(g, voxels, {}, tile));
     expect_same_but_uuid(file_bytes(path), ReferenceArchive().bytes(g, voxels));
   }
+}
+
+TEST(Vdb, FileWithAttributesIsByteForByteWhatOpenVdbWritesButItsDelayedLoadIndex) {
+  openvdb::initialize();
+  const test::ScratchDir dir("io_vdb");
+  const Grid g = spread_grid();
+  const std::set<test::Voxel> voxels = spread_voxels(g);
+  for (const char* list : {"color,material,normal,primitive", "normal", "material", "primitive"})
+    for (const int64_t tile : {16, 1024}) {
+      const std::string path = dir.file("a" + std::to_string(tile) + ".vdb");
+      io::write_voxels(path, test::attributed_set(g, voxels, test::attributes(list), tile));
+      SCOPED_TRACE(std::string(list) + " tile " + std::to_string(tile));
+      expect_same_but_uuid(file_bytes(path), without_delayed_load_metadata(ReferenceArchive().bytes(
+                                                 g, voxels, test::attributes(list))));
+    }
 }
 
 TEST(Vdb, EmptySetIsByteForByteWhatOpenVdbWritesAndReadsBackEmpty) {
@@ -207,6 +337,27 @@ TEST(Vdb, VoxelsGridWithAttributesIsTheOneBitGridAndEveryValueSitsOnItsVoxel) {
     for (const auto& [v, value] : values)
       ASSERT_EQ(value, int32_t(test::values_at(v).*field))
           << name << " at " << v[0] << " " << v[1] << " " << v[2];
+  }
+}
+
+TEST(Vdb, EveryVec3ValueReadBackThroughOpenVdbIsTheVoxelsAttribute) {
+  const test::ScratchDir dir("io_vdb");
+  const Grid g = test::small_grid();
+  std::set<test::Voxel> voxels = test::scattered_voxels(g, 900, 8);
+  for (const test::Voxel& v : test::box_voxels({8, 8, 8}, {16, 16, 16})) voxels.insert(v);
+  const std::string path = dir.file("vec3.vdb");
+  io::write_voxels(path, test::attributed_set(g, voxels, test::attributes("color,normal"), 16));
+  const auto colors = active_values<openvdb::Vec3SGrid>(path, "color");
+  const auto normals = active_values<openvdb::Vec3SGrid>(path, "normal");
+  ASSERT_EQ(colors.size(), voxels.size());
+  ASSERT_EQ(normals.size(), voxels.size());
+  for (const test::Voxel& v : voxels) {
+    const test::VoxelValues x = test::values_at(v);
+    const std::array<float, 4> linear = unpack_rgba8(x.color);
+    ASSERT_EQ(colors.at(v), openvdb::Vec3s(linear[0], linear[1], linear[2]))
+        << v[0] << " " << v[1] << " " << v[2];
+    ASSERT_EQ(normals.at(v), openvdb::Vec3s(x.normal[0], x.normal[1], x.normal[2]))
+        << v[0] << " " << v[1] << " " << v[2];
   }
 }
 

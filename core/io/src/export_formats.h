@@ -127,8 +127,8 @@ void write_ijk(OutputFile& out, const VoxelSet& voxels);
 void write_ply(OutputFile& out, const VoxelSet& voxels);
 void write_binvox(OutputFile& out, const VoxelSet& voxels);
 void write_vox(OutputFile& out, const VoxelSet& voxels, VoxelWriteReport* report);
-void write_vdb(FileSink& out, const VoxelSet& voxels);  // through OpenVDB (the module)
-// The .vdb of a set without attributes, streamed from the bricks (export_vdb_bits.cpp).
+void write_vdb(FileSink& out, const VoxelSet& voxels);  // through OpenVDB (the module): a fallback
+// The .vdb (the voxels and the attribute grids), streamed from the bricks (export_vdb_bits.cpp).
 void write_vdb_bits(OutputFile& out, const VoxelSet& voxels);
 void write_png(FileSink& out, const VoxelSet& voxels, const PngOptions& options);
 

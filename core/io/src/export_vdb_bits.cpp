@@ -1,7 +1,7 @@
-// The one-bit .vdb writer: the OpenVDB file (format 224, as OpenVDB 10's io::Archive writes it)
-// of the BoolGrid "voxels", streamed straight from the bricks, without OpenVDB: no library to load
-// (0.1-0.2 s of dynamic linking) and no tree in memory (160 bytes per leaf and 33 KiB per internal
-// node beside the VoxelSet). Sets with attributes go through OpenVDB (export_vdb.cpp).
+// The .vdb writer: the OpenVDB file (format 224, as OpenVDB 10's io::Archive writes it) of the
+// BoolGrid "voxels" and of a grid per carried attribute, streamed straight from the bricks, without
+// OpenVDB: no library to load (0.1-0.2 s of dynamic linking) and no tree in memory (160 bytes per
+// leaf and 33 KiB per internal node beside the VoxelSet; an attribute leaf would hold 512 values).
 //
 // What OpenVDB writes for a BoolGrid whose leaves are the bricks, with the archive's compression
 // COMPRESS_ACTIVE_MASK (zip and blosc never apply to bool leaves; with the active-value mask the
@@ -17,9 +17,20 @@
 //     value mask (none), the mask-compression byte 0 (no inactive values but the background) and
 //     its children; a leaf's topology is its value mask.
 //   buffers: per leaf in the same order: value mask, origin, value mask again (its values).
+// A file with attributes has compression COMPRESS_ACTIVE_MASK | COMPRESS_BLOSC for every grid
+// (OpenVDB applies it per grid; bool leaves still ignore blosc) and, after "voxels", the attribute
+// grids (Tree_vec3s_5_4_3 color and normal, Tree_int32_5_4_3 material, geometry, primitive), each
+// with "voxels"' active voxels, background zero and no "class" metadata. What differs from a bool
+// tree: the root's background is a value, each internal node's (empty) list of active tile values
+// is a blosc chunk of no bytes, and a leaf's buffer is its value mask, the mask-compression byte 0
+// (inactive values all the background) and a blosc chunk of its active values in offset order.
+// A blosc chunk is int64 size and the bytes of blosc_compress_ctx(level 9, shuffle, type size 4,
+// LZ4, one block, one thread), or, where blosc fails, minus the raw size and the raw bytes.
 // Strings are a uint32 length and the bytes; numbers little-endian.
 // Grid statistics as OpenVDB adds them (file_bbox_min/max, file_voxel_count, file_compression),
 // except file_mem_bytes, the size an OpenVDB tree would take in memory, which only OpenVDB can say.
+#include <blosc.h>
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
@@ -38,8 +49,7 @@ static_assert(std::endian::native == std::endian::little, "the .vdb file is litt
 
 constexpr int64_t kMagic = 0x56444220;  // "VDB "
 constexpr uint32_t kFileVersion = 224, kLibraryMajor = 10, kLibraryMinor = 0;
-constexpr uint32_t kCompressActiveMask = 0x2;
-constexpr char kCompressionName[] = "active values";
+constexpr uint32_t kCompressActiveMask = 0x2, kCompressBlosc = 0x4;
 // Node sizes of the standard tree (5, 4, 3): log2 of the children per axis of each level and of
 // the voxels a node spans per axis.
 constexpr int kRootChildLog2 = 12, kUpperLog2 = 5, kLowerLog2 = 4, kLowerChildLog2 = 7;
@@ -141,17 +151,26 @@ void write_origin(VdbStream& s, const Brick& brick, int log2_span) {
   s.bytes(origin, sizeof origin);
 }
 
+// How a grid's values are stored: the root's background (zero) and the chunk of no active
+// values that follows each internal node's mask-compression byte (empty without blosc).
+struct TreeLayout {
+  size_t background_size;
+  std::string no_values;
+};
+
 // An internal node's topology before its children: child mask, an empty value mask, and the
 // mask-compression byte (all values inactive and equal to the background: none follow).
-void write_internal_node(VdbStream& s, const std::vector<uint64_t>& child_mask) {
+void write_internal_node(VdbStream& s, const std::vector<uint64_t>& child_mask,
+                         const TreeLayout& layout) {
   s.bytes(child_mask.data(), child_mask.size() * sizeof(uint64_t));
   s.zeros(child_mask.size() * sizeof(uint64_t));
   s.put(uint8_t{0});
+  s.bytes(layout.no_values.data(), layout.no_values.size());
 }
 
-void write_topology(VdbStream& s, const std::vector<LeafRef>& leaves) {
+void write_topology(VdbStream& s, const std::vector<LeafRef>& leaves, const TreeLayout& layout) {
   s.put(int32_t{1});  // buffer count
-  s.put(uint8_t{0});  // background: false
+  s.zeros(layout.background_size);
   size_t root_children = 0;
   for (size_t n = 0; n < leaves.size(); n = run_end(leaves, n, root_child_of)) ++root_children;
   s.put(uint32_t{0});
@@ -165,14 +184,14 @@ void write_topology(VdbStream& s, const std::vector<LeafRef>& leaves) {
     for (size_t n = root; n < root_end; ++n)
       upper_mask[upper_offset(leaves[n].order) >> 6] |= uint64_t{1}
                                                         << (upper_offset(leaves[n].order) & 63);
-    write_internal_node(s, upper_mask);
+    write_internal_node(s, upper_mask, layout);
     for (size_t lower = root; lower < root_end;) {
       const size_t lower_end = run_end(leaves, lower, lower_node_of);
       std::fill(lower_mask.begin(), lower_mask.end(), 0);
       for (size_t n = lower; n < lower_end; ++n)
         lower_mask[lower_offset(leaves[n].order) >> 6] |= uint64_t{1}
                                                           << (lower_offset(leaves[n].order) & 63);
-      write_internal_node(s, lower_mask);
+      write_internal_node(s, lower_mask, layout);
       for (size_t leaf = lower; leaf < lower_end;) {
         const size_t leaf_end = run_end(leaves, leaf, [](uint64_t o) { return o; });
         const std::array<uint64_t, 8> words = leaf_words(leaves, leaf, leaf_end);
@@ -248,12 +267,12 @@ std::string random_uuid() {
   return s;
 }
 
-// The grid's metadata, in OpenVDB's order (by name).
-void write_metadata(VdbStream& s, const Grid& g, const std::vector<LeafRef>& leaves,
-                    uint64_t voxel_count) {
-  const auto entry = [&](std::string_view name, std::string_view type, const void* value,
+// The grid's metadata, in OpenVDB's order (by name); "class" only on "voxels".
+void write_metadata(VdbStream& s, std::string_view name, std::string_view compression,
+                    const Grid& g, const std::vector<LeafRef>& leaves, uint64_t voxel_count) {
+  const auto entry = [&](std::string_view key, std::string_view type, const void* value,
                          size_t size) {
-    s.string(name);
+    s.string(key);
     s.string(type);
     s.put(uint32_t(size));
     s.bytes(value, size);
@@ -262,13 +281,14 @@ void write_metadata(VdbStream& s, const Grid& g, const std::vector<LeafRef>& lea
   const int64_t count = int64_t(voxel_count);
   const int32_t dims[3] = {int32_t(g.dims[0]), int32_t(g.dims[1]), int32_t(g.dims[2])};
   const double origin[3] = {g.origin.x, g.origin.y, g.origin.z};
-  s.put(uint32_t{9});
-  entry("class", "string", "unknown", 7);
+  const bool voxels_grid = name == "voxels";
+  s.put(uint32_t{voxels_grid ? 9u : 8u});
+  if (voxels_grid) entry("class", "string", "unknown", 7);
   entry("file_bbox_max", "vec3i", box.data() + 3, 12);
   entry("file_bbox_min", "vec3i", box.data(), 12);
-  entry("file_compression", "string", kCompressionName, sizeof kCompressionName - 1);
+  entry("file_compression", "string", compression.data(), compression.size());
   entry("file_voxel_count", "int64", &count, 8);
-  entry("name", "string", "voxels", 6);
+  entry("name", "string", name.data(), name.size());
   entry("topovox_dims", "vec3i", dims, 12);
   entry("topovox_origin", "vec3d", origin, 24);
   entry("topovox_voxel_size", "double", &g.voxel_size, 8);
@@ -288,10 +308,122 @@ void write_transform(VdbStream& s, const Grid& g) {
   for (const auto* vec : {&translation, &scale, &size, &inv, &inv_sqr, &inv_twice}) s.vec3(*vec);
 }
 
+// Appends to `out` the blosc chunk of `size` bytes at `data` (see the top of the file).
+void append_blosc_chunk(std::string& out, const void* data, size_t size) {
+  const size_t at = out.size();
+  out.resize(at + 8 + size + BLOSC_MAX_OVERHEAD);
+  const int packed =
+      blosc_compress_ctx(9, BLOSC_SHUFFLE, sizeof(float), size, data, out.data() + at + 8,
+                         size + BLOSC_MAX_OVERHEAD, BLOSC_LZ4_COMPNAME, size, 1);
+  int64_t header = packed > 0 ? int64_t(packed) : -int64_t(size);
+  std::memcpy(out.data() + at, &header, 8);
+  if (packed <= 0) std::memcpy(out.data() + at + 8, data, size);
+  out.resize(at + 8 + (packed > 0 ? size_t(packed) : size));
+}
+
+// An attribute grid's leaf buffers, from value(arrays, index) of each active voxel: leaves are
+// encoded in parallel in batches (bounded memory), then written in order.
+template <class T, class Value>
+void write_value_buffers(VdbStream& s, const std::vector<LeafRef>& leaves,
+                         const AttributeLocator& locator, Value&& value) {
+  std::vector<size_t> starts;  // of each leaf's run of refs (a repeated coordinate is united)
+  for (size_t n = 0; n < leaves.size(); n = run_end(
+                                            leaves, n, [](uint64_t o) { return o; }))
+    starts.push_back(n);
+  starts.push_back(leaves.size());
+  constexpr size_t kBatch = 4096;
+  std::vector<std::string> encoded(std::min(kBatch, starts.size() - 1));
+  for (size_t batch = 0; batch + 1 < starts.size(); batch += kBatch) {
+    const size_t count = std::min(kBatch, starts.size() - 1 - batch);
+    tbb::parallel_for(size_t{0}, count, [&](size_t e) {
+      const size_t first = starts[batch + e], last = starts[batch + e + 1];
+      std::array<T, 512> dense{};
+      for (size_t n = first; n < last; ++n) {
+        const Brick& brick = *leaves[n].brick;
+        const AttributeLocator::Where where = locator.find(brick);
+        uint64_t index = where.first;  // a brick's voxels in its own order: the arrays' order
+        for_each_voxel_of(brick, [&](int64_t i, int64_t j, int64_t k) {
+          dense[size_t((i & 7) << 6 | (j & 7) << 3 | (k & 7))] = value(*where.attributes, index++);
+        });
+      }
+      const std::array<uint64_t, 8> words = leaf_words(leaves, first, last);
+      std::array<T, 512> active;
+      size_t on = 0;
+      for (size_t w = 0; w < 8; ++w)
+        for (uint64_t bits = words[w]; bits; bits &= bits - 1)
+          active[on++] = dense[64 * w + size_t(std::countr_zero(bits))];
+      std::string& out = encoded[e];
+      out.assign(reinterpret_cast<const char*>(words.data()), sizeof words);
+      out.push_back('\0');  // mask compression: every inactive value is the background
+      append_blosc_chunk(out, active.data(), on * sizeof(T));
+    });
+    for (size_t e = 0; e < count; ++e) s.bytes(encoded[e].data(), encoded[e].size());
+  }
+}
+
+// One grid: its descriptor, header, metadata, transform, topology and buffers (write_buffers),
+// with the descriptor's stream positions patched once known.
+template <class WriteBuffers>
+void write_grid(VdbStream& s, std::string_view name, std::string_view tree_type,
+                uint32_t compression, const TreeLayout& layout, const VoxelSet& voxels,
+                const std::vector<LeafRef>& leaves, WriteBuffers&& write_buffers) {
+  s.string(name);
+  s.string(tree_type);
+  s.string("");
+  const uint64_t positions_at = s.position();
+  s.zeros(3 * sizeof(int64_t));
+  const int64_t grid_pos = int64_t(s.position());
+  s.put(compression);
+  const std::string_view compression_name =
+      compression & kCompressBlosc ? "blosc + active values" : "active values";
+  write_metadata(s, name, compression_name, voxels.grid(), leaves, voxels.voxel_count());
+  write_transform(s, voxels.grid());
+  write_topology(s, leaves, layout);
+  const int64_t block_pos = int64_t(s.position());
+  write_buffers();
+  const int64_t positions[3] = {grid_pos, block_pos, int64_t(s.position())};
+  s.file().write_at(positions, sizeof positions, positions_at);
+}
+
+// The attribute grids of the attributes `voxels` carries, named as in voxel_io.h.
+void write_attribute_grids(VdbStream& s, const VoxelSet& voxels, const std::vector<LeafRef>& leaves,
+                           const TreeLayout& int32_layout, const TreeLayout& vec3_layout) {
+  const AttributeSet carried = carried_attributes(voxels);
+  const AttributeLocator locator(voxels);
+  constexpr uint32_t kCompression = kCompressActiveMask | kCompressBlosc;
+  using Vec3 = std::array<float, 3>;
+  const auto vec3_grid = [&](std::string_view name, auto value) {
+    write_grid(s, name, "Tree_vec3s_5_4_3", kCompression, vec3_layout, voxels, leaves,
+               [&] { write_value_buffers<Vec3>(s, leaves, locator, value); });
+  };
+  const auto index_grid = [&](std::string_view name, auto array) {
+    write_grid(s, name, "Tree_int32_5_4_3", kCompression, int32_layout, voxels, leaves, [&] {
+      write_value_buffers<int32_t>(
+          s, leaves, locator,
+          [array](const TileAttributes& a, uint64_t n) { return int32_t((a.*array)[n]); });
+    });
+  };
+  if (carried.color)
+    vec3_grid("color", [](const TileAttributes& a, uint64_t n) {
+      const std::array<float, 4> linear = unpack_rgba8(a.color[n]);
+      return Vec3{linear[0], linear[1], linear[2]};
+    });
+  if (carried.material) index_grid("material", &TileAttributes::material);
+  if (carried.normal)
+    vec3_grid("normal", [](const TileAttributes& a, uint64_t n) {
+      return Vec3{a.normal[3 * n], a.normal[3 * n + 1], a.normal[3 * n + 2]};
+    });
+  if (carried.primitive) {
+    index_grid("geometry", &TileAttributes::geometry);
+    index_grid("primitive", &TileAttributes::primitive);
+  }
+}
+
 }  // namespace
 
 void write_vdb_bits(OutputFile& out, const VoxelSet& voxels) {
   const std::vector<LeafRef> leaves = leaves_in_order(voxels);
+  const AttributeSet carried = carried_attributes(voxels);
   VdbStream s(out);
   s.put(kMagic);
   s.put(kFileVersion);
@@ -301,21 +433,20 @@ void write_vdb_bits(OutputFile& out, const VoxelSet& voxels) {
   const std::string uuid = random_uuid();
   s.bytes(uuid.data(), uuid.size());
   s.put(uint32_t{0});  // file metadata
-  s.put(int32_t{1});   // grids
-  s.string("voxels");
-  s.string("Tree_bool_5_4_3");
-  s.string("");
-  const uint64_t positions_at = s.position();
-  s.zeros(3 * sizeof(int64_t));
-  const int64_t grid_pos = int64_t(s.position());
-  s.put(kCompressActiveMask);
-  write_metadata(s, voxels.grid(), leaves, voxels.voxel_count());
-  write_transform(s, voxels.grid());
-  write_topology(s, leaves);
-  const int64_t block_pos = int64_t(s.position());
-  write_buffers(s, leaves);
-  const int64_t positions[3] = {grid_pos, block_pos, int64_t(s.position())};
-  out.write_at(positions, sizeof positions, positions_at);
+  s.put(int32_t(1 + int(carried.color) + int(carried.material) + int(carried.normal) +
+                2 * int(carried.primitive)));
+  const auto write_bits = [&] { write_buffers(s, leaves); };
+  if (!carried.any()) {
+    write_grid(s, "voxels", "Tree_bool_5_4_3", kCompressActiveMask, TreeLayout{1, {}}, voxels,
+               leaves, write_bits);
+    return;
+  }
+  std::string no_values;
+  const char nothing = 0;
+  append_blosc_chunk(no_values, &nothing, 0);
+  write_grid(s, "voxels", "Tree_bool_5_4_3", kCompressActiveMask | kCompressBlosc,
+             TreeLayout{1, no_values}, voxels, leaves, write_bits);
+  write_attribute_grids(s, voxels, leaves, TreeLayout{4, no_values}, TreeLayout{12, no_values});
 }
 
 }  // namespace topovox::io::detail
