@@ -46,8 +46,11 @@ ENV TOPOVOX_SERVER_LISTEN=0.0.0.0:50051 \
     TOPOVOX_SERVER_MAX_MESSAGE_MIB=64 \
     TOPOVOX_SERVER_MEMORY_BUDGET_MIB=1536 \
     TOPOVOX_SERVER_CACHE_MIB=512 \
+    TOPOVOX_SERVER_MAX_CONNECTION_AGE_SECONDS=300 \
     TOPOVOX_SERVER_INSECURE=1
 EXPOSE 50051
+# `topovox health` without --server asks where the server listens in this environment
+# (TOPOVOX_SERVER_LISTEN / _PORT, a wildcard host as loopback), so another port stays healthy.
 HEALTHCHECK --interval=10s --timeout=3s --start-period=5s --retries=3 \
-  CMD ["topovox", "health", "--server", "127.0.0.1:50051", "--timeout", "2"]
+  CMD ["topovox", "health", "--timeout", "2"]
 ENTRYPOINT ["topovox-server"]

@@ -14,11 +14,12 @@ x-server: &server
     TOPOVOX_SERVER_MAX_MESSAGE_MIB: "64"
     TOPOVOX_SERVER_MEMORY_BUDGET_MIB: "1536"
     TOPOVOX_SERVER_CACHE_MIB: "512"
+    TOPOVOX_SERVER_MAX_CONNECTION_AGE_SECONDS: "300"
     TOPOVOX_SERVER_INSECURE: "1"
   expose:
     - "50051"
   healthcheck:
-    test: ["CMD", "topovox", "health", "--server", "127.0.0.1:50051", "--timeout", "2"]
+    test: ["CMD", "topovox", "health", "--timeout", "2"]
     interval: 10s
     timeout: 3s
     retries: 3

@@ -68,6 +68,10 @@ spec:
               value: "1536"
             - name: TOPOVOX_SERVER_CACHE_MIB
               value: "512"
+            # Connections end after 5 min (in-flight calls finish within the drain's grace), so
+            # clients of the headless Service reconnect and see replicas the HPA added.
+            - name: TOPOVOX_SERVER_MAX_CONNECTION_AGE_SECONDS
+              value: "300"
             - name: TOPOVOX_SERVER_INSECURE
               value: "1"
           resources:

@@ -6,6 +6,7 @@ Deployment's environment (listen moved to an ephemeral loopback port) and asks `
 
 usage: check_deploy.py REPO_ROOT [TOPOVOX_SERVER TOPOVOX_CLI]
 """
+import json
 import os
 import re
 import shutil
@@ -58,8 +59,12 @@ for l in lines:
             env[k] = v
 check(env.get("TOPOVOX_SERVER_LISTEN") == "0.0.0.0:%d" % port, "Dockerfile: listens on EXPOSE port")
 hc = [l for l in lines if l.startswith("HEALTHCHECK ")]
-check(hc and '"topovox", "health", "--server", "127.0.0.1:%d"' % port in hc[0],
-      "Dockerfile: HEALTHCHECK runs topovox health on the exposed port")
+# Without --server, `topovox health` follows TOPOVOX_SERVER_LISTEN (checked live below); a
+# hard-coded port would turn the container unhealthy when the listen address moves.
+check(hc and '"topovox", "health"' in hc[0] and "--server" not in hc[0],
+      "Dockerfile: HEALTHCHECK runs topovox health where the server listens (no fixed --server)")
+check(int(env.get("TOPOVOX_SERVER_MAX_CONNECTION_AGE_SECONDS", "0")) > 0,
+      "Dockerfile: a maximum connection age, so round_robin clients see new replicas")
 runtime_stage = docker.split("AS runtime")[-1]
 for pkg in re.findall(r"\b(lib[a-z0-9.+-]+)", runtime_stage.split("rm -rf")[0]):
     check(not pkg.endswith("-dev"), "Dockerfile: runtime has no -dev package (" + pkg + ")")
@@ -99,8 +104,8 @@ for name, s in servers.items():
     for k, v in env.items():
         check(str(s["environment"].get(k)) == v, "compose %s: %s=%s as the Dockerfile" % (name, k, v))
     test = s["healthcheck"]["test"]
-    check(test[1:4] == ["topovox", "health", "--server"] and test[4] == "127.0.0.1:%d" % port,
-          "compose %s: healthcheck is topovox health on %d" % (name, port))
+    check(test[1:3] == ["topovox", "health"] and "--server" not in test,
+          "compose %s: healthcheck is topovox health where the server listens" % name)
     check(seconds(s.get("stop_grace_period", "10s")) >= drain_s + 5,
           "compose %s: stop_grace_period covers the %d s drain (Docker's default is 10 s)" %
           (name, drain_s))
@@ -217,6 +222,17 @@ if len(sys.argv) >= 4 and dep:
                                     "--service", service], capture_output=True, text=True)
                 check(r.returncode == 0 and "SERVING" in r.stdout,
                       "topovox health --service '%s': %s%s" % (service, r.stdout, r.stderr))
+            # The image's HEALTHCHECK command as written, in a container whose listen address
+            # names another port (the wildcard host, as in the image): it must find the server.
+            cmd = json.loads(re.search(r"CMD (\[.*\])", hc[0]).group(1)) if hc else []
+            if cmd and cmd[0] == "topovox":
+                he = dict(e)
+                he.pop("TOPOVOX_SERVER_PORT", None)
+                he["TOPOVOX_SERVER_LISTEN"] = "0.0.0.0:" + m.group(1)
+                r = subprocess.run([cli_bin] + cmd[1:], env=he, capture_output=True, text=True)
+                check(r.returncode == 0 and "SERVING" in r.stdout,
+                      "the Dockerfile's HEALTHCHECK with TOPOVOX_SERVER_LISTEN=0.0.0.0:%s: %s%s" %
+                      (m.group(1), r.stdout, r.stderr))
     finally:
         p.kill()
         p.wait()
