@@ -42,7 +42,7 @@ constexpr uint32_t kCompressActiveMask = 0x2;
 constexpr char kCompressionName[] = "active values";
 // Node sizes of the standard tree (5, 4, 3): log2 of the children per axis of each level and of
 // the voxels a node spans per axis.
-constexpr int kRootChildLog2 = 12, kUpperLog2 = 5, kLowerLog2 = 4, kLowerChildLog2 = 7;
+constexpr int kRootChildLog2 = 12, kUpperLog2 = 5, kLowerLog2 = 4;
 
 class VdbStream {
  public:
