@@ -1,8 +1,8 @@
 // Tests of the fast OBJ and STL readers (core/io/src/obj_parse.cpp, obj_mtl.cpp, stl_parse.cpp):
 // on every OBJ and STL of Debian's assimp-testmodels and on generated files, the same triangles,
 // texture coordinates and materials as Assimp (read here directly, as the reference), the same
-// mesh across chunk boundaries, every malformed statement refused naming its line, and free-form
-// OBJ files left to Assimp.
+// mesh across chunk boundaries, every malformed statement refused naming its line, free-form
+// OBJ files left to Assimp, and concave polygons covered exactly by their triangles.
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <gtest/gtest.h>
@@ -23,6 +23,7 @@
 #include "support/scratch_dir.h"
 #include "support/test_meshes.h"
 #include "topovox/io/mesh_io.h"
+#include "topovox/voxelize.h"
 
 namespace topovox {
 namespace {
@@ -194,8 +195,8 @@ size_t unmatched(const std::vector<Triangle>& ours, const std::vector<Triangle>&
   return missing;
 }
 
-// True if every face of the file has at most 4 corners: Assimp fans those as the reader does
-// (it clips ears of larger polygons, the reader fans them).
+// True if every face of the file has at most 4 corners: Assimp splits those as the reader does
+// (both clip ears of concave larger polygons, not necessarily the same ones).
 bool at_most_quads(const std::string& path) {
   const std::string text = test::read_text(path);
   size_t at = 0;
@@ -428,6 +429,274 @@ TEST(ObjImport, GeometryOnlyKeepsSharedVerticesAndTheFilesTriangles) {
       for (size_t a = 0; a < 3; ++a)
         ASSERT_EQ(geometry.positions[3 * geometry.triangles[3 * t + j] + a],
                   in.mesh.positions[3 * in.mesh.triangles[3 * t + j] + a]);
+}
+
+// Concave polygons (more than 4 corners): ear-clipped in their plane, so that the triangles cover
+// exactly the polygon; convex, degenerate and self-intersecting ones keep the fan.
+using Point2 = std::array<double, 2>;
+
+std::vector<Point2> l_hexagon() {
+  return {{0, 0}, {3, 0}, {3, 1}, {1, 1}, {1, 3}, {0, 3}};
+}
+
+std::vector<Point2> u_octagon() {
+  return {{0, 0}, {3, 0}, {3, 3}, {2, 3}, {2, 1}, {1, 1}, {1, 3}, {0, 3}};
+}
+
+std::vector<Point2> star_decagon() {
+  std::vector<Point2> p;
+  for (int k = 0; k < 10; ++k) {
+    const double r = k % 2 ? 0.8 : 2.0, a = M_PI / 2 + k * M_PI / 5;
+    p.push_back({r * std::cos(a), r * std::sin(a)});
+  }
+  return p;
+}
+
+// Twice the signed area of a polygon (shoelace).
+double twice_area(const std::vector<Point2>& p) {
+  double s = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    const Point2 &a = p[i], &b = p[(i + 1) % p.size()];
+    s += a[0] * b[1] - a[1] * b[0];
+  }
+  return s;
+}
+
+// Even-odd test of a point against the polygon's boundary.
+bool inside_polygon(const std::vector<Point2>& p, const Point2& x) {
+  bool in = false;
+  for (size_t i = 0, j = p.size() - 1; i < p.size(); j = i++)
+    if ((p[i][1] > x[1]) != (p[j][1] > x[1]) &&
+        x[0] < p[j][0] + (p[i][0] - p[j][0]) * (x[1] - p[j][1]) / (p[i][1] - p[j][1]))
+      in = !in;
+  return in;
+}
+
+// The plane a 2D point is placed in, by isometries: z = 0.5, x = 0.25 (dominant axis x) and a
+// plane tilted about the x axis (dominant axis z or y by the tilt).
+std::array<double, 3> embed(int plane, const Point2& p) {
+  switch (plane) {
+    case 0:
+      return {p[0], p[1], 0.5};
+    case 1:
+      return {0.25, p[0], p[1]};
+    default:
+      return {p[0], 0.6 * p[1], 0.8 * p[1]};
+  }
+}
+
+// An OBJ of the polygon's corners as vertices (with vt = position / 10 if `uvs`) and one face
+// listing them from corner `start` on, forwards or backwards.
+std::string polygon_obj(const std::vector<Point2>& p, int plane, size_t start, bool backwards,
+                        bool uvs) {
+  std::ostringstream s;
+  s.precision(9);
+  for (const Point2& x : p) {
+    const auto q = embed(plane, x);
+    s << "v " << q[0] << " " << q[1] << " " << q[2] << "\n";
+    if (uvs) s << "vt " << x[0] / 10 << " " << x[1] / 10 << "\n";
+  }
+  s << "f";
+  const size_t n = p.size();
+  for (size_t k = 0; k < n; ++k) {
+    const size_t i = (backwards ? start + n - k : start + k) % n;
+    s << " " << i + 1;
+    if (uvs) s << "/" << i + 1;
+  }
+  s << "\n";
+  return s.str();
+}
+
+// The polygon corner at `position` (of a mesh vertex), found among the embedded corners.
+size_t corner_at(const std::vector<Point2>& p, int plane, const float* position) {
+  for (size_t i = 0; i < p.size(); ++i) {
+    const auto q = embed(plane, p[i]);
+    if (std::fabs(position[0] - q[0]) < 1e-5 && std::fabs(position[1] - q[1]) < 1e-5 &&
+        std::fabs(position[2] - q[2]) < 1e-5)
+      return i;
+  }
+  ADD_FAILURE() << "a vertex at no corner";
+  return 0;
+}
+
+// The triangles' corners as polygon corner numbers.
+std::vector<std::array<size_t, 3>> polygon_triangles(const Mesh& m, const std::vector<Point2>& p,
+                                                     int plane) {
+  std::vector<std::array<size_t, 3>> t(m.triangle_count());
+  for (size_t k = 0; k < t.size(); ++k)
+    for (size_t j = 0; j < 3; ++j)
+      t[k][j] = corner_at(p, plane, &m.positions[3 * size_t(m.triangles[3 * k + j])]);
+  return t;
+}
+
+// n - 2 triangles, each with the polygon's orientation and its centroid inside the polygon, their
+// areas summing to the polygon's.
+void expect_exact_cover(const std::vector<std::array<size_t, 3>>& triangles,
+                        const std::vector<Point2>& p, bool backwards) {
+  ASSERT_EQ(triangles.size(), p.size() - 2);
+  double sum = 0;
+  for (const auto& t : triangles) {
+    const std::vector<Point2> corners = {p[t[0]], p[t[1]], p[t[2]]};
+    const double a = twice_area(corners) * (backwards ? -1 : 1);
+    EXPECT_GT(a, 1e-9) << "a triangle " << t[0] << " " << t[1] << " " << t[2]
+                       << " against the polygon's orientation or without area";
+    sum += a;
+    const Point2 centroid{(corners[0][0] + corners[1][0] + corners[2][0]) / 3,
+                          (corners[0][1] + corners[1][1] + corners[2][1]) / 3};
+    EXPECT_TRUE(inside_polygon(p, centroid))
+        << "triangle " << t[0] << " " << t[1] << " " << t[2] << " lies outside";
+  }
+  EXPECT_NEAR(sum, twice_area(p), 1e-6 * std::fabs(twice_area(p)));
+}
+
+TEST(ObjImport, ConcavePolygonsAreCoveredExactlyInEveryCornerOrderPlaneAndOrientation) {
+  ScratchDir dir("io_obj");
+  const std::vector<std::vector<Point2>> shapes = {l_hexagon(), u_octagon(), star_decagon()};
+  for (size_t s = 0; s < shapes.size(); ++s)
+    for (int plane = 0; plane < 3; ++plane)
+      for (bool backwards : {false, true})
+        for (size_t start = 0; start < shapes[s].size(); ++start) {
+          SCOPED_TRACE("shape " + std::to_string(s) + " plane " + std::to_string(plane) +
+                       " start " + std::to_string(start) + (backwards ? " backwards" : ""));
+          const std::string path =
+              write_text(dir.file("p.obj"), polygon_obj(shapes[s], plane, start, backwards, false));
+          const Mesh m = io::load_mesh(path);
+          expect_exact_cover(polygon_triangles(m, shapes[s], plane), shapes[s], backwards);
+        }
+}
+
+TEST(ObjImport, ClippedPolygonsKeepEachCornersTextureCoordinate) {
+  ScratchDir dir("io_obj");
+  const std::vector<Point2> u = u_octagon();
+  for (size_t start = 0; start < u.size(); ++start) {
+    SCOPED_TRACE(start);
+    const std::string path = write_text(dir.file("p.obj"), polygon_obj(u, 2, start, false, true));
+    io::ImportOptions options;
+    options.textures = false;
+    const io::MeshImport in = io::import_mesh(path, options);
+    const std::vector<std::array<size_t, 3>> triangles = polygon_triangles(in.mesh, u, 2);
+    expect_exact_cover(triangles, u, false);
+    for (size_t k = 0; k < triangles.size(); ++k)
+      for (size_t j = 0; j < 3; ++j) {
+        const size_t v = in.mesh.triangles[3 * k + j];
+        const Point2& x = u[triangles[k][j]];
+        EXPECT_NEAR(in.mesh.uvs[2 * v], x[0] / 10, 1e-6);
+        EXPECT_NEAR(1 - in.mesh.uvs[2 * v + 1], x[1] / 10, 1e-6);
+      }
+  }
+}
+
+// The fan from the face's first corner, in corner numbers.
+std::vector<std::array<size_t, 3>> fan(const std::vector<size_t>& order) {
+  std::vector<std::array<size_t, 3>> t;
+  for (size_t i = 2; i < order.size(); ++i) t.push_back({order[0], order[i - 1], order[i]});
+  return t;
+}
+
+TEST(ObjImport, ConvexDegenerateAndSelfIntersectingPolygonsKeepTheFan) {
+  ScratchDir dir("io_obj");
+  std::vector<Point2> heptagon;  // convex, with a straight corner
+  for (int k = 0; k < 7; ++k) heptagon.push_back({std::cos(k * 0.8), std::sin(k * 0.8)});
+  heptagon.insert(heptagon.begin() + 1,
+                  {(heptagon[0][0] + heptagon[1][0]) / 2, (heptagon[0][1] + heptagon[1][1]) / 2});
+  const std::vector<Point2> bowtie = {{0, 0}, {2, 2}, {4, 0},
+                                      {4, 2}, {2, 0}, {0, 2}};                    // turns both ways
+  const std::vector<Point2> crossing = {{0, 0}, {2, 0}, {0, 2}, {2, 2}, {1, 3}};  // edges cross
+  const std::vector<Point2> doubled = {{0, 0}, {3, 0}, {3, 1}, {1, 1}, {3, 1}, {3, 3}, {0, 3}};
+  std::vector<Point2> comb;  // concave, of more corners than are clipped
+  for (int k = 0; k <= 256; ++k) comb.push_back({double(k), k % 2 ? 1.0 : 2.0});
+  comb.push_back({256, 0});
+  comb.push_back({0, 0});
+  ASSERT_GT(comb.size(), 256u);
+  for (const std::vector<Point2>& p : {heptagon, crossing, doubled, bowtie, comb})
+    for (size_t start = 0; start < p.size(); ++start) {
+      const std::string path =
+          write_text(dir.file("p.obj"), polygon_obj(p, 0, start, false, false));
+      const Mesh m = io::load_mesh(path);
+      std::vector<size_t> order;
+      for (size_t k = 0; k < p.size(); ++k) order.push_back((start + k) % p.size());
+      // A repeated position: the corner numbers of the file's vertices, not of positions.
+      std::vector<std::array<size_t, 3>> got(m.triangle_count());
+      for (size_t k = 0; k < got.size(); ++k)
+        for (size_t j = 0; j < 3; ++j) got[k][j] = m.triangles[3 * k + j];
+      EXPECT_EQ(got, fan(order)) << "start " << start << " of " << p.size();
+    }
+}
+
+// The U shape extruded along z (scaled and moved off the lattice): its caps as OBJ octagons, the
+// sides as quads.
+std::string u_prism_obj() {
+  const std::vector<Point2> u = u_octagon();
+  std::ostringstream s;
+  s.precision(9);
+  for (double z : {0.0, 1.3})
+    for (const Point2& x : u)
+      s << "v " << 0.123 + 0.37 * x[0] << " " << 0.071 + 0.41 * x[1] << " " << 0.033 + z << "\n";
+  const size_t n = u.size();
+  s << "f";
+  for (size_t i = n; i-- > 0;) s << " " << i + 1;  // bottom, facing down
+  s << "\nf";
+  for (size_t i = 2; i < n + 2; ++i) s << " " << n + 1 + i % n;  // top, from corner 2
+  s << "\n";
+  for (size_t i = 0; i < n; ++i) {
+    const size_t j = (i + 1) % n;
+    s << "f " << i + 1 << " " << j + 1 << " " << n + j + 1 << " " << n + i + 1 << "\n";
+  }
+  return s.str();
+}
+
+// The same prism as OFF triangles: the caps triangulated by hand (or as the fan the OBJ face
+// would give), the sides as the OBJ reader splits rectangles.
+std::string u_prism_off(bool fanned_caps) {
+  const std::string obj = u_prism_obj();
+  std::istringstream lines(obj);
+  std::string vertices, line;
+  while (std::getline(lines, line))
+    if (line.starts_with("v ")) vertices += line.substr(2) + "\n";
+  const size_t n = 8;
+  std::vector<std::array<size_t, 3>> top = {{0, 1, 4}, {1, 2, 3}, {1, 3, 4},
+                                            {0, 4, 5}, {0, 5, 6}, {0, 6, 7}};
+  if (fanned_caps) {
+    std::vector<size_t> order;
+    for (size_t i = 2; i < n + 2; ++i) order.push_back(i % n);
+    top = fan(order);
+  }
+  std::vector<std::array<size_t, 3>> t;
+  for (const auto& c : top) {
+    t.push_back({n + c[0], n + c[1], n + c[2]});
+    t.push_back({c[2], c[1], c[0]});
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const size_t j = (i + 1) % n;
+    t.push_back({i, j, n + j});
+    t.push_back({i, n + j, n + i});
+  }
+  std::string s =
+      "OFF\n" + std::to_string(2 * n) + " " + std::to_string(t.size()) + " 0\n" + vertices;
+  for (const auto& c : t)
+    s += "3 " + std::to_string(c[0]) + " " + std::to_string(c[1]) + " " + std::to_string(c[2]) +
+         "\n";
+  return s;
+}
+
+TEST(ObjImport, ConcavePrismVoxelizesAsTheSamePrismGivenAsTriangles) {
+  ScratchDir dir("io_obj");
+  const Mesh obj = io::load_mesh(write_text(dir.file("u.obj"), u_prism_obj()));
+  const Mesh off = io::load_mesh(write_text(dir.file("u.off"), u_prism_off(false)));
+  const Mesh fanned = io::load_mesh(write_text(dir.file("fan.off"), u_prism_off(true)));
+  ASSERT_EQ(obj.triangle_count(), off.triangle_count());
+  const Grid grid = test::grid_for(off, 24);
+  VoxelizeOptions options;
+  options.threads = 2;
+  for (bool fill : {false, true}) {
+    options.fill = fill;
+    const VoxelSet expected = voxelize({off}, grid, options);
+    EXPECT_GT(expected.voxel_count(), 0u);
+    EXPECT_TRUE(voxelize({obj}, grid, options).sorted_bricks() == expected.sorted_bricks())
+        << "fill " << fill;
+    // The fan's triangles outside the U give other voxels: the comparison can tell.
+    EXPECT_FALSE(voxelize({fanned}, grid, options).sorted_bricks() == expected.sorted_bricks());
+  }
 }
 
 const std::string kStlModels = "/usr/share/assimp/models/STL";

@@ -14,6 +14,7 @@
 #include "import_mapped_file.h"
 #include "import_materials.h"
 #include "import_text_chunks.h"
+#include "obj_polygon.h"
 #include "obj_reader.h"
 
 namespace topovox::io::detail {
@@ -46,6 +47,11 @@ struct MaterialEvent {
   std::string name;
 };
 
+// A face of more than 4 corners as parsed: fanned from its first corner.
+struct Polygon {
+  uint32_t first_triangle = 0, corners = 0;
+};
+
 struct Chunk {
   const char* begin = nullptr;
   const char* end = nullptr;
@@ -57,6 +63,7 @@ struct Chunk {
   std::vector<uint32_t> uv_corners;  // per corner: global vt index or kNoUv (attributes only)
   std::vector<uint32_t> materials;   // per triangle: index into events, or kInherited
   std::vector<uint32_t> quads;       // the first of the two triangles of each 4-corner face
+  std::vector<Polygon> polygons;     // the faces of 5 to kMaxClippedCorners corners
   std::vector<MaterialEvent> events;
   std::vector<float> colors;  // 3 per vertex of this chunk once one has a colour
   uint64_t skipped = 0;
@@ -264,6 +271,8 @@ class ChunkParser {
     if (n == 0) fail("a face without vertices");
     if (n < 3) ++c_.skipped;
     if (n == 4) c_.quads.push_back(uint32_t(c_.triangles.size() / 3 - 2));
+    if (n > 4 && n <= kMaxClippedCorners)
+      c_.polygons.push_back({uint32_t(c_.triangles.size() / 3 - (n - 2)), uint32_t(n)});
   }
 
   // Points ("p", one per index) and lines ("l", one per pair of consecutive indices).
@@ -402,6 +411,31 @@ void fan_quads(Chunk& c, const float* positions) {
   c.quads = {};
 }
 
+// The corners of a polygon from its fan (k0 k1 k2, k0 k2 k3, ...) into `corners`.
+void fan_corners(const uint32_t* fan, size_t n, std::vector<uint32_t>& corners) {
+  corners.resize(n);
+  corners[0] = fan[0], corners[1] = fan[1];
+  for (size_t i = 2; i < n; ++i) corners[i] = fan[3 * (i - 2) + 2];
+}
+
+// Each concave polygon of the chunk ear-clipped in place of its fan (obj_polygon.h); its
+// triangles keep their number and their material.
+void clip_polygons(Chunk& c, const float* positions) {
+  std::vector<uint32_t> corners, order;
+  for (const Polygon& polygon : c.polygons) {
+    uint32_t* tri = &c.triangles[3 * size_t(polygon.first_triangle)];
+    fan_corners(tri, polygon.corners, corners);
+    if (!clip_ears(positions, corners.data(), polygon.corners, order)) continue;
+    const auto refill = [&](uint32_t* fan) {
+      fan_corners(fan, polygon.corners, corners);
+      for (size_t j = 0; j < order.size(); ++j) fan[j] = corners[order[j]];
+    };
+    refill(tri);
+    if (!c.uv_corners.empty()) refill(&c.uv_corners[3 * size_t(polygon.first_triangle)]);
+  }
+  c.polygons = {};
+}
+
 // The vertex colours of all chunks, 4 per vertex (white where a chunk had none); empty if none.
 std::vector<float> vertex_colors(const std::vector<Chunk>& chunks, uint64_t vertices) {
   if (std::all_of(chunks.begin(), chunks.end(), [](const Chunk& c) { return c.colors.empty(); }))
@@ -486,8 +520,10 @@ std::optional<Mesh> read_obj(const std::string& path, ImportStats& stats,
     if (!c.error.empty()) throw Error(StatusCode::kInvalidArgument, path + ":" + c.error);
   }
 
-  tbb::parallel_for(size_t{0}, chunks.size(),
-                    [&](size_t i) { fan_quads(chunks[i], mesh.positions.data()); });
+  tbb::parallel_for(size_t{0}, chunks.size(), [&](size_t i) {
+    fan_quads(chunks[i], mesh.positions.data());
+    clip_polygons(chunks[i], mesh.positions.data());
+  });
   size_t triangles = 0;
   for (const Chunk& c : chunks) {
     triangles += c.triangles.size() / 3;

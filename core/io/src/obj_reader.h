@@ -31,7 +31,7 @@ struct ObjAttributes {
 };
 
 // Reads `path` as OBJ: v (x y z, x y z w divided by w, or x y z r g b), vt, vn, f (v, v/vt,
-// v//vn, v/vt/vn; positive and negative indices; polygons fanned from their first corner), p and
+// v//vn, v/vt/vn; positive and negative indices; polygons triangulated as mesh_io.h says), p and
 // l (counted as skipped primitives), usemtl and mtllib (with `attributes`); o, g, s and other
 // grouping or display statements are ignored. Throws Error(kInvalidArgument,
 // "<path>:<line>: ...") for indices that are zero or out of range, non-finite or missing

@@ -26,13 +26,17 @@ struct ImportStats {
 // name the file and line ("<path>:<line>: ..."): indices that are zero, out of range or reach
 // before the first vertex, non-finite or missing coordinates, malformed corners. It reads v (with
 // w, divided by it, or r g b), vt, vn, f, p and l (skipped primitives), usemtl and mtllib, and
-// ignores o, g, s and the other grouping and display statements; polygons are fanned from their
-// first corner (quads from the corner Assimp picks), so a concave polygon of more than 4 corners
-// is triangulated wrongly where Assimp clips ears. A file with free-form geometry (cstype, curv,
-// curv2, surf, ...), UTF-16 text or '\' line continuations falls back to Assimp. STL: binary (84 +
-// 50 bytes per triangle, as Assimp decides) or ASCII, three vertices per triangle as Assimp keeps
-// them; facets of other than 3 vertices and non-finite coordinates are errors. Thread-safe: each
-// call has its own state.
+// ignores o, g, s and the other grouping and display statements. A face of n corners gives n - 2
+// triangles: quads are split from the corner Assimp picks; a polygon of more corners that is
+// convex in its best-fit plane (no corner of it, projected along its Newell normal, turning
+// against the others beyond float rounding) is fanned from its first corner, as Assimp's output
+// for it; a concave one is ear-clipped in that plane, so that its triangles cover exactly the
+// polygon (not necessarily Assimp's triangles). A concave polygon without area, whose boundary
+// meets itself, or of more than 256 corners keeps the fan. A file with free-form geometry
+// (cstype, curv, curv2, surf, ...), UTF-16 text or '\' line continuations falls back to Assimp.
+// STL: binary (84 + 50 bytes per triangle, as Assimp decides) or ASCII, three vertices per triangle
+// as Assimp keeps them; facets of other than 3 vertices and non-finite coordinates are errors.
+// Thread-safe: each call has its own state.
 Mesh load_mesh(const std::string& path, ImportStats* stats = nullptr);
 
 class TextureCache;  // texture_io.h
