@@ -137,6 +137,93 @@ f -4//1 -3//1 -2//1
 l 1 2
 p 3
 EOF
+seed $target materials-colours-negative-polygons.obj <<'EOF'
+# materials (a library that is missing, a name no library defines), vertex colours, negative
+# indices, convex and concave polygons, a self-intersecting one
+mtllib missing.mtl
+o shapes
+v 0 0 0 1 0 0
+v 3 0 0 0 1 0
+v 3 3 0 0 0 1
+v 2 3 0 0.5 0.5 0.5
+v 2 1 0 1 1 0
+v 1 1 0 0 1 1
+v 1 3 0 1 0 1
+v 0 3 0 0.25 0.5 0.75
+vt 0 0
+vt 1 0
+vt 1 1
+vt 0 1
+vn 0 0 1
+usemtl red
+# the U as one concave octagon, from a corner a fan gets wrong
+f 3/3/1 4/4/1 5/1/1 6/2/1 7/3/1 8/4/1 1/1/1 2/2/1
+usemtl undefined material
+v 0 0 1
+v 2 0 1
+v 3 1 1
+v 1 3 1
+v -1 1 1
+# a convex pentagon with negative indices
+f -5//1 -4//1 -3//1 -2//1 -1//1
+usemtl
+v 4 0 0
+v 6 2 0
+v 8 0 0
+v 8 2 0
+v 6 0 0
+v 4 2 0
+# a bowtie hexagon (edges cross)
+f -6/1 -5/2 -4/3 -3/4 -2/1 -1/2
+# an L-shaped hexagon in the plane x = 5
+v 5 0 0
+v 5 3 0
+v 5 3 1
+v 5 1 1
+v 5 1 3
+v 5 0 3
+f -5 -4 -3 -2 -1 -6
+EOF
+seed $target star-and-u-prism.obj <<'EOF'
+# a ten-corner star (concave) and a U-shaped prism: caps as octagons, sides as quads
+v 0 2 0
+v -0.47 0.65 0
+v -1.9 0.62 0
+v -0.76 -0.25 0
+v -1.18 -1.62 0
+v 0 -0.8 0
+v 1.18 -1.62 0
+v 0.76 -0.25 0
+v 1.9 0.62 0
+v 0.47 0.65 0
+f 1 2 3 4 5 6 7 8 9 10
+v 0 0 5
+v 3 0 5
+v 3 3 5
+v 2 3 5
+v 2 1 5
+v 1 1 5
+v 1 3 5
+v 0 3 5
+v 0 0 6
+v 3 0 6
+v 3 3 6
+v 2 3 6
+v 2 1 6
+v 1 1 6
+v 1 3 6
+v 0 3 6
+f 18 17 16 15 14 13 12 11
+f 21 22 23 24 25 26 19 20
+f 11 12 20 19
+f 12 13 21 20
+f 13 14 22 21
+f 14 15 23 22
+f 15 16 24 23
+f 16 17 25 24
+f 17 18 26 25
+f 18 11 19 26
+EOF
 seed $target bad-index.obj <<'EOF'
 v 0 0 0
 v 1 0 0
@@ -258,6 +345,52 @@ stl_binary() {  # TRIANGLE_COUNT_BYTES (4, little endian): 80-byte header, the c
 }
 stl_binary '\x01\x00\x00\x00' | seed $target triangle-binary.stl
 stl_binary '\xff\xff\xff\x0f' | seed $target bad-binary-count-lies.stl
+seed $target tetra-ascii-named.stl <<'EOF'
+solid tetra made for the topovox fuzz corpus
+facet normal 0 0 -1
+ outer loop
+  vertex 0 0 0
+  vertex 0 1 0
+  vertex 1 0 0
+ endloop
+endfacet
+facet normal 0 -1 0
+ outer loop
+  vertex 0 0 0
+  vertex 1 0 0
+  vertex 0 0 1
+ endloop
+endfacet
+facet normal -1 0 0
+ outer loop
+  vertex 0 0 0
+  vertex 0 0 1
+  vertex 0 1 0
+ endloop
+endfacet
+facet normal 0.577 0.577 0.577
+ outer loop
+  vertex 1e0 0 0
+  vertex 0 +1.0 0
+  vertex 0 0 1.0E+00
+ endloop
+endfacet
+endsolid tetra made for the topovox fuzz corpus
+EOF
+# A tetrahedron, binary: the 4 facets packed little-endian (normal, three corners, attribute 0).
+python3 - <<'PY' | seed $target tetra-binary.stl
+import struct, sys
+corners = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)]
+faces = [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]
+out = bytearray(b"binary stl: a tetrahedron for the topovox fuzz corpus".ljust(80, b" "))
+out += struct.pack("<I", len(faces))
+for f in faces:
+    out += struct.pack("<3f", 0, 0, 0)
+    for c in f:
+        out += struct.pack("<3f", *corners[c])
+    out += struct.pack("<H", 0)
+sys.stdout.buffer.write(bytes(out))
+PY
 seed $target bad-ascii-truncated.stl <<'EOF'
 solid broken
   facet normal 0 0 1
