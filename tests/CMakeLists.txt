@@ -55,6 +55,14 @@ topovox_find_openvdb()  # sets BUILD_SHARED_LIBS=ON here: libraries above say ST
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOPOVOX_TEST_OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 target_link_libraries(io_tests PRIVATE OpenVDB::openvdb PkgConfig::TOPOVOX_TEST_OIIO)
+# Debian 12's oneTBB casts its tagged "rehash required" pointer (0x3) to a node pointer in
+# concurrent_hash_map's iterator (oneTBB issue #908, fixed upstream after 2021.8), which UBSan's
+# alignment check reports whenever an OpenVDB tree built in these files is destroyed. The header's
+# own defect, not ours: the two files that build OpenVDB trees go without that one check.
+if(TOPOVOX_SANITIZE)
+  set_source_files_properties(io/vdb_test.cpp io/attribute_export_test.cpp PROPERTIES
+    COMPILE_OPTIONS -fno-sanitize=alignment)
+endif()
 # The .png preview's renderer and encoder, compiled in to be checked pixel by pixel and byte by
 # byte (png_preview_test.cpp, png_encode_test.cpp): the module that ships them is loaded at run
 # time and exports only its writer.
