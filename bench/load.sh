@@ -19,18 +19,7 @@ mkdir -p "$WORK"
 cmake --build "$BUILD_DIR" -j "$JOBS" --target topovox topovox-server topovox-load >"$WORK/build.log"
 for m in bunny00 elephant; do cgal_mesh "$m" "$WORK"; done
 
-pids=()
-trap 'for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done' EXIT
-start_server() {  # start_server NAME -> prints the address
-  "$BUILD_DIR/server/topovox-server" --listen 127.0.0.1:0 --threads "$THREADS" --max-jobs 4 \
-    --max-queued 256 --quiet >"$WORK/$1.out" 2>"$WORK/$1.log" &
-  pids+=($!)
-  for _ in $(seq 100); do
-    grep -q "listening on" "$WORK/$1.out" 2>/dev/null && break
-    sleep 0.05
-  done
-  sed -n 's/.*listening on //p' "$WORK/$1.out"
-}
+trap stop_servers EXIT
 a=$(start_server s1)
 b=$(start_server s2)
 c=$(start_server s3)

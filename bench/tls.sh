@@ -34,20 +34,7 @@ for m in bunny00 elephant; do cgal_mesh "$m" "$WORK"; done
     -out server.pem -extfile server.ext 2>/dev/null
 )
 
-pids=()
-trap 'for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done' EXIT
-start_server() {  # start_server NAME FLAGS... -> prints the address
-  local name=$1
-  shift
-  "$BUILD_DIR/server/topovox-server" --listen 127.0.0.1:0 --threads "$THREADS" --max-jobs 4 \
-    --max-queued 256 --quiet "$@" >"$WORK/$name.out" 2>"$WORK/$name.log" &
-  pids+=($!)
-  for _ in $(seq 200); do
-    grep -q "listening on" "$WORK/$name.out" 2>/dev/null && break
-    sleep 0.05
-  done
-  sed -n 's/.*listening on //p' "$WORK/$name.out"
-}
+trap stop_servers EXIT
 plain=$(start_server plain)
 tls=$(start_server tls --tls-cert "$WORK/server.pem" --tls-key "$WORK/server.key")
 TLS_FLAGS=(--tls-ca "$WORK/ca.pem")
