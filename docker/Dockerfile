@@ -15,21 +15,21 @@ COPY . .
 RUN TOPOVOX_JOBS=4 ./scripts/build.sh build -DTOPOVOX_BUILD_TESTS=OFF -DTOPOVOX_BUILD_BENCH=OFF \
     && mkdir -p /out/bin /out/lib/topovox \
     && cp build/server/topovox-server build/client/topovox build/client/topovox-load /out/bin/ \
-    && cp build/core/io/libtopovox_vdb.so build/core/io/libtopovox_png.so \
-          build/core/io/libtopovox_image.so /out/lib/topovox/
+    && cp build/core/io/libtopovox_png.so build/core/io/libtopovox_image.so /out/lib/topovox/
 
-# Stage 2: only the runtime libraries the three executables link (ldd of the build), and those of
-# the writer modules (.vdb: OpenVDB; .png and the server's inline textures: OpenImageIO), which
-# the executables load from /usr/local/lib/topovox on first use. OpenImageIO brings some 250
-# libraries with it: --build-arg TOPOVOX_IMAGE_WRITERS=0 leaves the modules
-# and their libraries out (then .vdb/.png outputs and inline textures are refused, saying so).
+# Stage 2: only the runtime libraries the three executables link (ldd of the build; .vdb needs no
+# OpenVDB, only blosc), and those of the writer modules (the .png preview: zlib; 2D images and the
+# server's inline textures: OpenImageIO), which the executables load from /usr/local/lib/topovox
+# on first use. OpenImageIO brings some 250 libraries with it: --build-arg TOPOVOX_IMAGE_WRITERS=0
+# leaves the modules and their libraries out (then .png outputs and inline textures are refused,
+# saying so).
 FROM debian:bookworm-slim AS runtime
 ARG TOPOVOX_IMAGE_WRITERS=1
 RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends \
-      libabsl20220623 libassimp5 libc-ares2 libdraco7 libembree3-3 libgrpc++1.51 libgrpc29 \
+      libabsl20220623 libassimp5 libblosc1 libc-ares2 libdraco7 libembree3-3 libgrpc++1.51 libgrpc29 \
       libminizip1 libprotobuf32 libre2-9 libssl3 libtbb12 libtinyxml2-9 \
     && if [ "$TOPOVOX_IMAGE_WRITERS" = 1 ]; then \
-         apt-get install -y -qq --no-install-recommends libopenvdb10.0 libopenimageio2.4; fi \
+         apt-get install -y -qq --no-install-recommends libopenimageio2.4; fi \
     && apt-get clean && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb \
     && groupadd --system --gid 10001 topovox \
     && useradd --system --uid 10001 --gid 10001 --no-create-home --shell /usr/sbin/nologin topovox

@@ -1,6 +1,5 @@
 # topovox::io: mesh import (Assimp) and voxel export (.binvox .vdb .vox .ply .ijk .png).
 find_package(assimp CONFIG REQUIRED)
-topovox_find_openvdb()  # sets BUILD_SHARED_LIBS=ON: libraries here say STATIC
 # OpenImageIO through pkg-config: Debian's CMake config needs openimageio-tools and names
 # /usr/include/opencv4, which need not exist.
 find_package(PkgConfig REQUIRED)
@@ -20,7 +19,7 @@ add_library(topovox_io STATIC
   src/texture.cpp
   src/export.cpp
   src/export_binvox.cpp
-  src/export_vdb_bits.cpp
+  src/export_vdb.cpp
   src/export_vox.cpp
   src/export_vox_palette.cpp
   src/modules.cpp
@@ -46,15 +45,15 @@ target_link_libraries(topovox_io PUBLIC topovox::core
   PRIVATE assimp::assimp nlohmann_json::nlohmann_json TBB::tbb topovox::warnings ${CMAKE_DL_LIBS}
   tinyxml2::tinyxml2 blosc)  # blosc: the .vdb attribute grids' compression, as OpenVDB's
 
-# The .png and .vdb writers are modules loaded on demand (see modules.cpp): OpenImageIO's ~250
-# shared libraries and OpenVDB's ~27 MiB of resident library pages are paid only when used.
+# The .png preview and the OpenImageIO writer (2D images, texture decoding) are modules loaded on
+# demand (see modules.cpp): OpenImageIO's ~250 shared libraries are paid only when used. OpenVDB
+# is no dependency of the tools: .vdb files are written by our own serializer; the tests and the
+# benchmarks read them back with OpenVDB itself.
 function(topovox_writer_module name source)
   add_library(topovox_${name} MODULE ${source})
   target_include_directories(topovox_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include
     ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_link_libraries(topovox_${name} PRIVATE topovox::core TBB::tbb topovox::warnings ${ARGN})
-  # Default visibility: OpenVDB's grid registry needs the module's template instances to unify
-  # with the library's (hidden ones crash openvdb::initialize()).
   set_target_properties(topovox_${name} PROPERTIES PREFIX "lib")
   target_link_options(topovox_${name} PRIVATE -Wl,--exclude-libs,ALL)
   string(TOUPPER ${name} upper)
@@ -66,13 +65,6 @@ endfunction()
 find_package(ZLIB REQUIRED)
 topovox_writer_module(png src/export_png.cpp ZLIB::ZLIB)
 target_sources(topovox_png PRIVATE src/export_png_encode.cpp src/export_png_render.cpp)
-topovox_writer_module(vdb src/export_vdb.cpp OpenVDB::openvdb)
-if(TOPOVOX_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-  # oneTBB's concurrent_hash_map (inside OpenVDB's accessor registry) static_casts its sentinel
-  # pointer 0x3 to a node type, which clang's -fsanitize=alignment reports; the cast is never
-  # dereferenced. Only this module's alignment check is off (source options follow the target's).
-  set_source_files_properties(src/export_vdb.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=alignment)
-endif()
 topovox_writer_module(image src/export_image.cpp PkgConfig::OIIO)
 # The texture decoder of mesh import shares the OpenImageIO module (texture_decode.h).
 target_sources(topovox_image PRIVATE src/texture_decode.cpp)

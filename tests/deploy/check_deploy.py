@@ -74,8 +74,10 @@ for pkg in re.findall(r"\b(lib[a-z0-9.+-]+)", runtime_stage.split("rm -rf")[0]):
 check(re.search(r"COPY --from=build /out/bin/ /usr/local/bin/", docker), "Dockerfile: copies binaries")
 check(re.search(r"COPY --from=build /out/lib/topovox/ /usr/local/lib/topovox/", docker),
       "Dockerfile: copies the writer modules where the executables look (../lib/topovox)")
-for pkg in ("libopenvdb", "libopenimageio"):
-    check(pkg in runtime_stage, "Dockerfile: the runtime can install %s for the modules" % pkg)
+check("libopenimageio" in runtime_stage,
+      "Dockerfile: the runtime can install libopenimageio for the image module")
+check("libblosc1" in runtime_stage, "Dockerfile: the runtime has blosc (the .vdb writer's codec)")
+check("libopenvdb" not in runtime_stage, "Dockerfile: no OpenVDB in the runtime (nothing loads it)")
 build_stage = docker.split("AS runtime")[0]
 check("-DTOPOVOX_BUILD_TESTS=OFF" in build_stage, "Dockerfile: the image build compiles no tests")
 check("apt-get clean" in runtime_stage and "/var/lib/apt/lists" in runtime_stage,

@@ -251,8 +251,8 @@ VoxelWriteReport write_voxels(const std::string& path, const VoxelSet& voxels,
     } else if (ext == ".binvox") {
       detail::write_binvox(out, voxels);
     } else if (ext == ".vdb") {
-      // Streamed from the bricks without OpenVDB (write_vdb, through OpenVDB, is the fallback).
-      detail::write_vdb_bits(out, voxels);
+      // Streamed from the bricks by our own serializer, what OpenVDB 10 writes (vdb_test.cpp).
+      detail::write_vdb(out, voxels);
     } else if (ext == ".vox") {
       detail::write_vox(out, voxels, &report);
     } else {

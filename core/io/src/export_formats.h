@@ -121,15 +121,14 @@ class VoxelAttributes {
 };
 
 // The format writers. Each writes `voxels` (whose grid is valid and holds every voxel) into `out`,
-// naming out.path() in its errors; write_voxels creates `out` and closes it. .vdb and .png are in
-// modules (modules.cpp), which write through the FileSink interface.
+// naming out.path() in its errors; write_voxels creates `out` and closes it. .png is in a
+// module (modules.cpp), which writes through the FileSink interface.
 void write_ijk(OutputFile& out, const VoxelSet& voxels);
 void write_ply(OutputFile& out, const VoxelSet& voxels);
 void write_binvox(OutputFile& out, const VoxelSet& voxels);
 void write_vox(OutputFile& out, const VoxelSet& voxels, VoxelWriteReport* report);
-void write_vdb(FileSink& out, const VoxelSet& voxels);  // through OpenVDB (the module): a fallback
-// The .vdb (the voxels and the attribute grids), streamed from the bricks (export_vdb_bits.cpp).
-void write_vdb_bits(OutputFile& out, const VoxelSet& voxels);
+// The .vdb (the voxels and the attribute grids), streamed from the bricks (export_vdb.cpp).
+void write_vdb(OutputFile& out, const VoxelSet& voxels);
 void write_png(FileSink& out, const VoxelSet& voxels, const PngOptions& options);
 
 // A colour as a point (L, a, b, alpha): Oklab (Ottosson 2020) of its linear sRGB, alpha in

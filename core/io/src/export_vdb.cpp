@@ -1,19 +1,43 @@
-// The .vdb writer of sets with attributes (a set without is export_vdb_bits.cpp's): an OpenVDB
-// BoolGrid "voxels" whose leaves are the topovox bricks, and a grid per carried attribute with the
-// same active voxels (color, material, normal, geometry, primitive), each grid's leaves built from
-// the bricks in parallel just before it is written and freed after, written through our FileSink
-// (not OpenVDB's own std::ofstream, whose failed writes it does not report).
-#include <functional>
-#include <memory>
-#include <mutex>
-#include <streambuf>
-
-#include <tbb/blocked_range.h>
+// The .vdb writer: the OpenVDB file (format 224, as OpenVDB 10's io::Archive writes it) of the
+// BoolGrid "voxels" and of a grid per carried attribute, streamed straight from the bricks, without
+// OpenVDB: no library to load (0.1-0.2 s of dynamic linking) and no tree in memory (160 bytes per
+// leaf and 33 KiB per internal node beside the VoxelSet; an attribute leaf would hold 512 values).
+//
+// What OpenVDB writes for a BoolGrid whose leaves are the bricks, with the archive's compression
+// COMPRESS_ACTIVE_MASK (zip and blosc never apply to bool leaves; with the active-value mask the
+// internal nodes' all-inactive tiles cost one byte per node):
+//   header: int64 magic, uint32 file version, uint32 library major and minor, uint8 "has grid
+//     offsets" (1), the UUID as 36 ASCII characters; the file's metadata (count 0); int32 grids;
+//   descriptor: string name, string type "Tree_bool_5_4_3", string instance parent (""), int64
+//     grid, block and end positions (patched once known);
+//   grid: uint32 compression, metadata (count, then sorted by name: string name, string type,
+//     uint32 size, value), transform (string map type, six Vec3d), topology, buffers.
+//   topology: int32 buffer count 1; root: background (bool), uint32 tiles (0), uint32 children,
+//     then per child in Coord order its origin and, depth first, each internal node's child mask,
+//     value mask (none), the mask-compression byte 0 (no inactive values but the background) and
+//     its children; a leaf's topology is its value mask.
+//   buffers: per leaf in the same order: value mask, origin, value mask again (its values).
+// A file with attributes has compression COMPRESS_ACTIVE_MASK | COMPRESS_BLOSC for every grid
+// (OpenVDB applies it per grid; bool leaves still ignore blosc) and, after "voxels", the attribute
+// grids (Tree_vec3s_5_4_3 color and normal, Tree_int32_5_4_3 material, geometry, primitive), each
+// with "voxels"' active voxels, background zero and no "class" metadata. What differs from a bool
+// tree: the root's background is a value, each internal node's (empty) list of active tile values
+// is a blosc chunk of no bytes, and a leaf's buffer is its value mask, the mask-compression byte 0
+// (inactive values all the background) and a blosc chunk of its active values in offset order.
+// A blosc chunk is int64 size and the bytes of blosc_compress_ctx(level 9, shuffle, type size 4,
+// LZ4, one block, one thread), or, where blosc fails, minus the raw size and the raw bytes.
+// Strings are a uint32 length and the bytes; numbers little-endian.
+// Grid statistics as OpenVDB adds them (file_bbox_min/max, file_voxel_count, file_compression),
+// except file_mem_bytes, the size an OpenVDB tree would take in memory, which only OpenVDB can say.
+#include <blosc.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
-#include <openvdb/io/Archive.h>
-#include <openvdb/io/GridDescriptor.h>
-#include <openvdb/openvdb.h>
+#include <algorithm>
+#include <bit>
+#include <climits>
+#include <cstring>
+#include <random>
 
 #include "export_formats.h"
 
@@ -21,203 +45,373 @@ namespace topovox::io::detail {
 
 namespace {
 
-using BoolLeaf = openvdb::BoolTree::LeafNodeType;
+static_assert(std::endian::native == std::endian::little, "the .vdb file is little-endian");
 
-// Compression of the files with attributes: only the active values, by blosc when OpenVDB has it
-// (Debian's has). Measured on bunny00 at 1024 with normal,primitive (bench/results/
-// issue14-export.md): none 35.2 bytes per voxel, zip 19.2 at twice the write time, blosc 24.7 at
-// the time of none. Bool leaves are never compressed (OpenVDB writes their masks as they are).
-uint32_t attribute_compression() {
-  return openvdb::io::COMPRESS_ACTIVE_MASK |
-         (openvdb::io::Archive::hasBloscCompression() ? uint32_t{openvdb::io::COMPRESS_BLOSC} : 0u);
-}
-static_assert(BoolLeaf::DIM == kBrickSize, "a topovox brick must be exactly one OpenVDB leaf");
-static_assert(BoolLeaf::NodeMaskType::WORD_COUNT == 8);
+constexpr int64_t kMagic = 0x56444220;  // "VDB "
+constexpr uint32_t kFileVersion = 224, kLibraryMajor = 10, kLibraryMinor = 0;
+constexpr uint32_t kCompressActiveMask = 0x2, kCompressBlosc = 0x4;
+// Node sizes of the standard tree (5, 4, 3): log2 of the children per axis of each level and of
+// the voxels a node spans per axis.
+constexpr int kRootChildLog2 = 12, kUpperLog2 = 5, kLowerLog2 = 4;
 
-// The linear offset in an OpenVDB leaf of voxel (i, j, k).
-openvdb::Index leaf_offset(int64_t i, int64_t j, int64_t k) {
-  return openvdb::Index((i & 7) << 6 | (j & 7) << 3 | (k & 7));
-}
-
-// The OpenVDB leaf holding brick `brick`: origin = brick coordinate * 8 on each axis (the gate in
-// write_voxels keeps every non-empty brick inside the grid, so the products fit in int32).
-openvdb::Coord leaf_origin(const Brick& brick) {
-  return openvdb::Coord(int32_t(int64_t{brick.coord.x} * kBrickSize),
-                        int32_t(int64_t{brick.coord.y} * kBrickSize),
-                        int32_t(int64_t{brick.coord.z} * kBrickSize));
-}
-
-// Fills `tree` with one leaf per non-empty brick, made by make_leaf(brick) (a unique_ptr to a new
-// leaf): the leaves of each tile in parallel (oneTBB over the tiles), then linked into the tree
-// in tile order through one accessor (a pointer insertion each, no per-voxel calls).
-template <class TreeT, class MakeLeaf>
-void add_brick_leaves(TreeT& tree, const VoxelSet& voxels, MakeLeaf&& make_leaf) {
-  using Leaf = typename TreeT::LeafNodeType;
-  const std::vector<TileBricks>& tiles = voxels.tiles();
-  std::vector<std::vector<std::unique_ptr<Leaf>>> leaves(tiles.size());
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles.size()), [&](const auto& range) {
-    for (size_t t = range.begin(); t != range.end(); ++t) {
-      leaves[t].reserve(tiles[t].bricks.size());
-      for (const Brick& brick : tiles[t].bricks)
-        if (!brick.empty()) leaves[t].push_back(make_leaf(brick));
-    }
-  });
-  openvdb::tree::ValueAccessor<TreeT> accessor(tree);
-  for (std::vector<std::unique_ptr<Leaf>>& tile : leaves) {
-    for (std::unique_ptr<Leaf>& leaf : tile) {
-      // A VoxelSet holds a brick coordinate at most once; should one come twice, its voxels are
-      // united, as setting them one by one would, rather than the first leaf replaced.
-      if (Leaf* existing = accessor.probeLeaf(leaf->origin())) {
-        for (auto it = leaf->cbeginValueOn(); it; ++it) existing->setValueOn(it.pos(), *it);
-        continue;
-      }
-      accessor.addLeaf(leaf.release());
-    }
-    std::vector<std::unique_ptr<Leaf>>().swap(tile);
-  }
-}
-
-// The "voxels" leaf of one brick: active and true on exactly its voxels, set by whole words.
-std::unique_ptr<BoolLeaf> bool_leaf(const Brick& brick) {
-  auto leaf = std::make_unique<BoolLeaf>(leaf_origin(brick), false, false);
-  const std::array<uint64_t, 8> words = vdb_leaf_words(brick);
-  BoolLeaf::NodeMaskType& active = leaf->getValueMask();
-  uint64_t* values = leaf->buffer().data();
-  for (size_t w = 0; w < 8; ++w) {
-    active.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
-    values[w] = words[w];
-  }
-  return leaf;
-}
-
-// A seekable output stream buffer over a FileSink. Failures are kept in the cursor (OpenVDB sees
-// a failing stream) and rethrown once OpenVDB has returned.
-class SinkStreamBuffer final : public std::streambuf {
+class VdbStream {
  public:
-  explicit SinkStreamBuffer(FileSink& sink) : cursor_(sink) {
-    setp(buffer_, buffer_ + sizeof buffer_);
+  explicit VdbStream(OutputFile& out) : out_(out) {}
+  template <class T>
+  void put(const T& value) {
+    out_.write(&value, sizeof value);
   }
-  const SinkCursor& cursor() const { return cursor_; }
-
- protected:
-  int_type overflow(int_type c) override {
-    if (!drain()) return traits_type::eof();
-    if (!traits_type::eq_int_type(c, traits_type::eof())) {
-      *pptr() = traits_type::to_char_type(c);
-      pbump(1);
-    }
-    return traits_type::not_eof(c);
+  void bytes(const void* data, size_t size) { out_.write(data, size); }
+  void string(std::string_view s) {
+    put(uint32_t(s.size()));
+    out_.write(s.data(), s.size());
   }
-  int sync() override { return drain() ? 0 : -1; }
-  pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override {
-    if (!drain()) return pos_type(off_type(-1));
-    const off_type base = dir == std::ios_base::beg   ? 0
-                          : dir == std::ios_base::cur ? off_type(cursor_.position())
-                                                      : off_type(cursor_.size());
-    if (base + off < 0) return pos_type(off_type(-1));
-    cursor_.seek(uint64_t(base + off));
-    return pos_type(base + off);
+  void vec3(const double (&v)[3]) { bytes(v, sizeof v); }
+  void zeros(size_t size) {
+    static constexpr char kZeros[4096] = {};
+    for (; size > 0; size -= std::min(size, sizeof kZeros))
+      out_.write(kZeros, std::min(size, sizeof kZeros));
   }
-  pos_type seekpos(pos_type pos, std::ios_base::openmode which) override {
-    return seekoff(off_type(pos), std::ios_base::beg, which);
-  }
+  uint64_t position() const { return out_.size(); }
+  OutputFile& file() { return out_; }
 
  private:
-  bool drain() {
-    const size_t n = size_t(pptr() - pbase());
-    setp(buffer_, buffer_ + sizeof buffer_);
-    return n == 0 || cursor_.write(buffer_, n);
-  }
-
-  char buffer_[1 << 16];
-  SinkCursor cursor_;
+  OutputFile& out_;
 };
 
-// A grid to write, made when its turn comes.
-using GridMaker = std::function<openvdb::GridBase::Ptr()>;
-
-// Writes what io::File::write writes (Archive::write(stream, grids, seekable = true)) but makes
-// each grid just before writing it and frees it after: one grid's tree in memory at a time, not
-// all of them (an attribute grid's leaves are dense: 512 values each).
-class SinkArchive final : public openvdb::io::Archive {
- public:
-  explicit SinkArchive(uint32_t compression) { setCompression(compression); }
-  void write_one_by_one(std::ostream& out, const std::vector<GridMaker>& makers) const {
-    openvdb::io::StreamMetadata::Ptr stream_metadata(new openvdb::io::StreamMetadata);
-    openvdb::io::setStreamMetadataPtr(out, stream_metadata, /*transfer=*/false);
-    openvdb::io::setDataCompression(out, compression());
-    openvdb::io::setWriteGridStatsMetadata(out, isGridStatsMetadataEnabled());
-    writeHeader(out, /*seekable=*/true);
-    openvdb::MetaMap().writeMeta(out);  // no file metadata
-    const int32_t count = int32_t(makers.size());
-    out.write(reinterpret_cast<const char*>(&count), sizeof count);
-    for (const GridMaker& make : makers) {
-      const openvdb::GridBase::ConstPtr grid = make();  // names are unique: no suffix needed
-      openvdb::io::GridDescriptor descriptor(grid->getName(), grid->type(),
-                                             grid->saveFloatAsHalf());
-      writeGrid(descriptor, grid, out, /*seekable=*/true);
-      openvdb::io::setDataCompression(out, compression());  // as Archive::write, per grid
-    }
-  }
+// A leaf to write: its place in OpenVDB's depth-first order and its brick.
+struct LeafRef {
+  uint64_t order;
+  const Brick* brick;
 };
 
-// A grid beside "voxels" with its transform and metadata and exactly its active voxels, valued
-// by value(index of the voxel in its tile's attribute arrays, those arrays): a leaf per brick
-// with the brick's value mask, the values stored at the set bits in voxel order.
-template <class GridT, class Value>
-typename GridT::Ptr attribute_grid(const char* name, const openvdb::GridBase& voxels_grid,
-                                   const VoxelSet& voxels, const AttributeLocator& locator,
-                                   Value&& value) {
-  using Leaf = typename GridT::TreeType::LeafNodeType;
-  typename GridT::Ptr grid = GridT::create();
-  grid->setTransform(voxels_grid.transform().copy());
-  for (auto it = voxels_grid.beginMeta(); it != voxels_grid.endMeta(); ++it)
-    if (it->first.rfind("topovox_", 0) == 0) grid->insertMeta(it->first, *it->second);
-  grid->setName(name);
-  add_brick_leaves(grid->tree(), voxels, [&](const Brick& brick) {
-    auto leaf = std::make_unique<Leaf>(leaf_origin(brick),
-                                       openvdb::zeroVal<typename Leaf::ValueType>(), false);
-    const std::array<uint64_t, 8> words = vdb_leaf_words(brick);
-    for (size_t w = 0; w < 8; ++w)
-      leaf->getValueMask().template getWord<uint64_t>(openvdb::Index(w)) = words[w];
-    typename Leaf::ValueType* values = leaf->buffer().data();
-    const AttributeLocator::Where where = locator.find(brick);
-    uint64_t n = where.first;  // voxels come in the brick's own order: the attributes' order
-    for_each_voxel_of(brick, [&](int64_t i, int64_t j, int64_t k) {
-      values[leaf_offset(i, j, k)] = value(*where.attributes, n++);
-    });
-    return leaf;
-  });
-  return grid;
+// Depth-first order of the tree (5, 4, 3): root children by origin (x, y, z), then the upper
+// node's children and the lower node's leaves by their offset in the node (x-major): for brick
+// coordinates (nonnegative, < 2^17) the key of fields bx>>9, by>>9, bz>>9 (8 bits each), the
+// lower node in the upper (5 bits per axis), the leaf in the lower (4 bits per axis).
+uint64_t leaf_order(const BrickCoord& c) {
+  const auto x = uint64_t(c.x), y = uint64_t(c.y), z = uint64_t(c.z);
+  const auto upper = [](uint64_t v) { return (v >> 4) & 31; };
+  return (x >> 9) << 43 | (y >> 9) << 35 | (z >> 9) << 27 | upper(x) << 22 | upper(y) << 17 |
+         upper(z) << 12 | (x & 15) << 8 | (y & 15) << 4 | (z & 15);
+}
+uint64_t root_child_of(uint64_t order) {
+  return order >> 27;
+}
+uint64_t lower_node_of(uint64_t order) {
+  return order >> 12;
+}
+// Offsets of a leaf's lower node in its upper node and of the leaf in its lower node.
+uint32_t upper_offset(uint64_t order) {
+  return uint32_t((order >> 22 & 31) << (2 * kUpperLog2) | (order >> 17 & 31) << kUpperLog2 |
+                  (order >> 12 & 31));
+}
+uint32_t lower_offset(uint64_t order) {
+  return uint32_t((order >> 8 & 15) << (2 * kLowerLog2) | (order >> 4 & 15) << kLowerLog2 |
+                  (order & 15));
 }
 
-// The makers of the grids of the attributes `voxels` carries, named as in voxel_io.h, after
-// `header` (an empty grid with the voxels grid's transform and metadata).
-void add_attribute_grids(std::vector<GridMaker>& makers, const openvdb::GridBase& header,
-                         const VoxelSet& voxels, const AttributeLocator& locator) {
+// The leaves in depth-first order, each brick coordinate once (a repeated one, which a VoxelSet
+// never holds, is united by the writer: consecutive refs with the same order).
+std::vector<LeafRef> leaves_in_order(const VoxelSet& voxels) {
+  std::vector<LeafRef> leaves;
+  leaves.reserve(voxels.brick_count());
+  for (const TileBricks& tile : voxels.tiles())
+    for (const Brick& brick : tile.bricks)
+      if (!brick.empty()) leaves.push_back({leaf_order(brick.coord), &brick});
+  tbb::parallel_sort(leaves.begin(), leaves.end(),
+                     [](const LeafRef& a, const LeafRef& b) { return a.order < b.order; });
+  return leaves;
+}
+
+// The OpenVDB words of the leaf at leaves[first..last) (one brick, or a repeated coordinate's).
+std::array<uint64_t, 8> leaf_words(const std::vector<LeafRef>& leaves, size_t first, size_t last) {
+  std::array<uint64_t, 8> words{};
+  for (size_t n = first; n < last; ++n) {
+    const std::array<uint64_t, 8> w = vdb_leaf_words(*leaves[n].brick);
+    for (size_t i = 0; i < 8; ++i) words[i] |= w[i];
+  }
+  return words;
+}
+
+// The end of the run of refs from `first` with the same f(order).
+template <class Key>
+size_t run_end(const std::vector<LeafRef>& leaves, size_t first, Key&& key) {
+  const uint64_t k = key(leaves[first].order);
+  size_t last = first + 1;
+  while (last < leaves.size() && key(leaves[last].order) == k) ++last;
+  return last;
+}
+
+void write_origin(VdbStream& s, const Brick& brick, int log2_span) {
+  const int32_t shift = log2_span - 3;  // brick coordinates are in units of 8 voxels
+  const int32_t origin[3] = {(brick.coord.x >> shift) << log2_span,
+                             (brick.coord.y >> shift) << log2_span,
+                             (brick.coord.z >> shift) << log2_span};
+  s.bytes(origin, sizeof origin);
+}
+
+// How a grid's values are stored: the root's background (zero) and the chunk of no active
+// values that follows each internal node's mask-compression byte (empty without blosc).
+struct TreeLayout {
+  size_t background_size;
+  std::string no_values;
+};
+
+// An internal node's topology before its children: child mask, an empty value mask, and the
+// mask-compression byte (all values inactive and equal to the background: none follow).
+void write_internal_node(VdbStream& s, const std::vector<uint64_t>& child_mask,
+                         const TreeLayout& layout) {
+  s.bytes(child_mask.data(), child_mask.size() * sizeof(uint64_t));
+  s.zeros(child_mask.size() * sizeof(uint64_t));
+  s.put(uint8_t{0});
+  s.bytes(layout.no_values.data(), layout.no_values.size());
+}
+
+void write_topology(VdbStream& s, const std::vector<LeafRef>& leaves, const TreeLayout& layout) {
+  s.put(int32_t{1});  // buffer count
+  s.zeros(layout.background_size);
+  size_t root_children = 0;
+  for (size_t n = 0; n < leaves.size(); n = run_end(leaves, n, root_child_of)) ++root_children;
+  s.put(uint32_t{0});
+  s.put(uint32_t(root_children));
+  std::vector<uint64_t> upper_mask(size_t{1} << (3 * kUpperLog2) >> 6);
+  std::vector<uint64_t> lower_mask(size_t{1} << (3 * kLowerLog2) >> 6);
+  for (size_t root = 0; root < leaves.size();) {
+    const size_t root_end = run_end(leaves, root, root_child_of);
+    write_origin(s, *leaves[root].brick, kRootChildLog2);
+    std::fill(upper_mask.begin(), upper_mask.end(), 0);
+    for (size_t n = root; n < root_end; ++n)
+      upper_mask[upper_offset(leaves[n].order) >> 6] |= uint64_t{1}
+                                                        << (upper_offset(leaves[n].order) & 63);
+    write_internal_node(s, upper_mask, layout);
+    for (size_t lower = root; lower < root_end;) {
+      const size_t lower_end = run_end(leaves, lower, lower_node_of);
+      std::fill(lower_mask.begin(), lower_mask.end(), 0);
+      for (size_t n = lower; n < lower_end; ++n)
+        lower_mask[lower_offset(leaves[n].order) >> 6] |= uint64_t{1}
+                                                          << (lower_offset(leaves[n].order) & 63);
+      write_internal_node(s, lower_mask, layout);
+      for (size_t leaf = lower; leaf < lower_end;) {
+        const size_t leaf_end = run_end(leaves, leaf, [](uint64_t o) { return o; });
+        const std::array<uint64_t, 8> words = leaf_words(leaves, leaf, leaf_end);
+        s.bytes(words.data(), sizeof words);
+        leaf = leaf_end;
+      }
+      lower = lower_end;
+    }
+    root = root_end;
+  }
+}
+
+void write_buffers(VdbStream& s, const std::vector<LeafRef>& leaves) {
+  constexpr size_t kLeafBytes = 64 + 12 + 64;
+  for (size_t leaf = 0; leaf < leaves.size();) {
+    const size_t leaf_end = run_end(leaves, leaf, [](uint64_t o) { return o; });
+    const std::array<uint64_t, 8> words = leaf_words(leaves, leaf, leaf_end);
+    char* p = s.file().reserve(kLeafBytes);
+    std::memcpy(p, words.data(), 64);
+    const Brick& b = *leaves[leaf].brick;
+    const int32_t origin[3] = {b.coord.x * kBrickSize, b.coord.y * kBrickSize,
+                               b.coord.z * kBrickSize};
+    std::memcpy(p + 64, origin, 12);
+    std::memcpy(p + 76, words.data(), 64);
+    s.file().commit(kLeafBytes);
+    leaf = leaf_end;
+  }
+}
+
+// The active voxels' bounding box, inclusive, as OpenVDB's evalActiveVoxelBoundingBox (an empty
+// set: min INT32_MAX, max INT32_MIN on every axis).
+std::array<int32_t, 6> active_bounds(const std::vector<LeafRef>& leaves) {
+  std::array<int32_t, 6> box = {INT32_MAX, INT32_MAX, INT32_MAX, INT32_MIN, INT32_MIN, INT32_MIN};
+  for (const LeafRef& leaf : leaves) {
+    const Brick& b = *leaf.brick;
+    uint64_t any = 0, z = 0;
+    for (size_t w = 0; w < 8; ++w) {
+      any |= b.mask[w];
+      z |= uint64_t(b.mask[w] != 0) << w;
+    }
+    uint64_t y = 0;
+    for (int r = 0; r < 8; ++r) y |= uint64_t((any >> (8 * r) & 0xFF) != 0) << r;
+    const uint64_t x = (any | any >> 32 | any >> 16 | any >> 8) & 0xFF;
+    const uint64_t axis_bits[3] = {x, y, z};
+    const int32_t origin[3] = {b.coord.x * kBrickSize, b.coord.y * kBrickSize,
+                               b.coord.z * kBrickSize};
+    for (size_t a = 0; a < 3; ++a) {
+      box[a] = std::min(box[a], origin[a] + std::countr_zero(axis_bits[a]));
+      box[a + 3] = std::max(box[a + 3], origin[a] + 63 - std::countl_zero(axis_bits[a]));
+    }
+  }
+  return box;
+}
+
+// A random (version 4) UUID in the 8-4-4-4-12 form OpenVDB writes and reads.
+std::string random_uuid() {
+  std::random_device device;
+  std::mt19937_64 random((uint64_t(device()) << 32) ^ device());
+  uint8_t b[16];
+  for (int i = 0; i < 16; i += 8) {
+    const uint64_t r = random();
+    std::memcpy(b + i, &r, 8);
+  }
+  b[6] = uint8_t((b[6] & 0x0F) | 0x40);
+  b[8] = uint8_t((b[8] & 0x3F) | 0x80);
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string s;
+  for (int i = 0; i < 16; ++i) {
+    if (i == 4 || i == 6 || i == 8 || i == 10) s += '-';
+    s += kHex[b[i] >> 4];
+    s += kHex[b[i] & 15];
+  }
+  return s;
+}
+
+// The grid's metadata, in OpenVDB's order (by name); "class" only on "voxels".
+void write_metadata(VdbStream& s, std::string_view name, std::string_view compression,
+                    const Grid& g, const std::vector<LeafRef>& leaves, uint64_t voxel_count) {
+  const auto entry = [&](std::string_view key, std::string_view type, const void* value,
+                         size_t size) {
+    s.string(key);
+    s.string(type);
+    s.put(uint32_t(size));
+    s.bytes(value, size);
+  };
+  const std::array<int32_t, 6> box = active_bounds(leaves);
+  const int64_t count = int64_t(voxel_count);
+  const int32_t dims[3] = {int32_t(g.dims[0]), int32_t(g.dims[1]), int32_t(g.dims[2])};
+  const double origin[3] = {g.origin.x, g.origin.y, g.origin.z};
+  const bool voxels_grid = name == "voxels";
+  s.put(uint32_t{voxels_grid ? 9u : 8u});
+  if (voxels_grid) entry("class", "string", "unknown", 7);
+  entry("file_bbox_max", "vec3i", box.data() + 3, 12);
+  entry("file_bbox_min", "vec3i", box.data(), 12);
+  entry("file_compression", "string", compression.data(), compression.size());
+  entry("file_voxel_count", "int64", &count, 8);
+  entry("name", "string", name.data(), name.size());
+  entry("topovox_dims", "vec3i", dims, 12);
+  entry("topovox_origin", "vec3d", origin, 24);
+  entry("topovox_voxel_size", "double", &g.voxel_size, 8);
+}
+
+// A UniformScaleTranslateMap putting index (i,j,k) at the centre of voxel (i,j,k), its six
+// vectors computed as OpenVDB's ScaleTranslateMap constructor computes them.
+void write_transform(VdbStream& s, const Grid& g) {
+  const double v = g.voxel_size;
+  s.string("UniformScaleTranslateMap");
+  const double translation[3] = {g.origin.x + 0.5 * v, g.origin.y + 0.5 * v, g.origin.z + 0.5 * v};
+  const double inverse = 1.0 / v;
+  const double scale[3] = {v, v, v}, size[3] = {std::abs(v), std::abs(v), std::abs(v)};
+  const double inv[3] = {inverse, inverse, inverse};
+  const double inv_sqr[3] = {inverse * inverse, inverse * inverse, inverse * inverse};
+  const double inv_twice[3] = {inverse / 2, inverse / 2, inverse / 2};
+  for (const auto* vec : {&translation, &scale, &size, &inv, &inv_sqr, &inv_twice}) s.vec3(*vec);
+}
+
+// Appends to `out` the blosc chunk of `size` bytes at `data` (see the top of the file).
+void append_blosc_chunk(std::string& out, const void* data, size_t size) {
+  const size_t at = out.size();
+  out.resize(at + 8 + size + BLOSC_MAX_OVERHEAD);
+  const int packed =
+      blosc_compress_ctx(9, BLOSC_SHUFFLE, sizeof(float), size, data, out.data() + at + 8,
+                         size + BLOSC_MAX_OVERHEAD, BLOSC_LZ4_COMPNAME, size, 1);
+  int64_t header = packed > 0 ? int64_t(packed) : -int64_t(size);
+  std::memcpy(out.data() + at, &header, 8);
+  if (packed <= 0) std::memcpy(out.data() + at + 8, data, size);
+  out.resize(at + 8 + (packed > 0 ? size_t(packed) : size));
+}
+
+// An attribute grid's leaf buffers, from value(arrays, index) of each active voxel: leaves are
+// encoded in parallel in batches (bounded memory), then written in order.
+template <class T, class Value>
+void write_value_buffers(VdbStream& s, const std::vector<LeafRef>& leaves,
+                         const AttributeLocator& locator, Value&& value) {
+  std::vector<size_t> starts;  // of each leaf's run of refs (a repeated coordinate is united)
+  for (size_t n = 0; n < leaves.size(); n = run_end(
+                                            leaves, n, [](uint64_t o) { return o; }))
+    starts.push_back(n);
+  starts.push_back(leaves.size());
+  constexpr size_t kBatch = 4096;
+  std::vector<std::string> encoded(std::min(kBatch, starts.size() - 1));
+  for (size_t batch = 0; batch + 1 < starts.size(); batch += kBatch) {
+    const size_t count = std::min(kBatch, starts.size() - 1 - batch);
+    tbb::parallel_for(size_t{0}, count, [&](size_t e) {
+      const size_t first = starts[batch + e], last = starts[batch + e + 1];
+      std::array<T, 512> dense{};
+      for (size_t n = first; n < last; ++n) {
+        const Brick& brick = *leaves[n].brick;
+        const AttributeLocator::Where where = locator.find(brick);
+        uint64_t index = where.first;  // a brick's voxels in its own order: the arrays' order
+        for_each_voxel_of(brick, [&](int64_t i, int64_t j, int64_t k) {
+          dense[size_t((i & 7) << 6 | (j & 7) << 3 | (k & 7))] = value(*where.attributes, index++);
+        });
+      }
+      const std::array<uint64_t, 8> words = leaf_words(leaves, first, last);
+      std::array<T, 512> active;
+      size_t on = 0;
+      for (size_t w = 0; w < 8; ++w)
+        for (uint64_t bits = words[w]; bits; bits &= bits - 1)
+          active[on++] = dense[64 * w + size_t(std::countr_zero(bits))];
+      std::string& out = encoded[e];
+      out.assign(reinterpret_cast<const char*>(words.data()), sizeof words);
+      out.push_back('\0');  // mask compression: every inactive value is the background
+      append_blosc_chunk(out, active.data(), on * sizeof(T));
+    });
+    for (size_t e = 0; e < count; ++e) s.bytes(encoded[e].data(), encoded[e].size());
+  }
+}
+
+// One grid: its descriptor, header, metadata, transform, topology and buffers (write_buffers),
+// with the descriptor's stream positions patched once known.
+template <class WriteBuffers>
+void write_grid(VdbStream& s, std::string_view name, std::string_view tree_type,
+                uint32_t compression, const TreeLayout& layout, const VoxelSet& voxels,
+                const std::vector<LeafRef>& leaves, WriteBuffers&& write_buffers) {
+  s.string(name);
+  s.string(tree_type);
+  s.string("");
+  const uint64_t positions_at = s.position();
+  s.zeros(3 * sizeof(int64_t));
+  const int64_t grid_pos = int64_t(s.position());
+  s.put(compression);
+  const std::string_view compression_name =
+      compression & kCompressBlosc ? "blosc + active values" : "active values";
+  write_metadata(s, name, compression_name, voxels.grid(), leaves, voxels.voxel_count());
+  write_transform(s, voxels.grid());
+  write_topology(s, leaves, layout);
+  const int64_t block_pos = int64_t(s.position());
+  write_buffers();
+  const int64_t positions[3] = {grid_pos, block_pos, int64_t(s.position())};
+  s.file().write_at(positions, sizeof positions, positions_at);
+}
+
+// The attribute grids of the attributes `voxels` carries, named as in voxel_io.h.
+void write_attribute_grids(VdbStream& s, const VoxelSet& voxels, const std::vector<LeafRef>& leaves,
+                           const TreeLayout& int32_layout, const TreeLayout& vec3_layout) {
   const AttributeSet carried = carried_attributes(voxels);
-  const auto index_grid = [&](const char* name, auto array) {
-    makers.push_back([&, name, array] {
-      return attribute_grid<openvdb::Int32Grid>(
-          name, header, voxels, locator,
+  const AttributeLocator locator(voxels);
+  constexpr uint32_t kCompression = kCompressActiveMask | kCompressBlosc;
+  using Vec3 = std::array<float, 3>;
+  const auto vec3_grid = [&](std::string_view name, auto value) {
+    write_grid(s, name, "Tree_vec3s_5_4_3", kCompression, vec3_layout, voxels, leaves,
+               [&] { write_value_buffers<Vec3>(s, leaves, locator, value); });
+  };
+  const auto index_grid = [&](std::string_view name, auto array) {
+    write_grid(s, name, "Tree_int32_5_4_3", kCompression, int32_layout, voxels, leaves, [&] {
+      write_value_buffers<int32_t>(
+          s, leaves, locator,
           [array](const TileAttributes& a, uint64_t n) { return int32_t((a.*array)[n]); });
     });
   };
   if (carried.color)
-    makers.push_back([&] {
-      return attribute_grid<openvdb::Vec3SGrid>(
-          "color", header, voxels, locator, [](const TileAttributes& a, uint64_t n) {
-            const std::array<float, 4> linear = unpack_rgba8(a.color[n]);
-            return openvdb::Vec3s(linear[0], linear[1], linear[2]);
-          });
+    vec3_grid("color", [](const TileAttributes& a, uint64_t n) {
+      const std::array<float, 4> linear = unpack_rgba8(a.color[n]);
+      return Vec3{linear[0], linear[1], linear[2]};
     });
   if (carried.material) index_grid("material", &TileAttributes::material);
   if (carried.normal)
-    makers.push_back([&] {
-      return attribute_grid<openvdb::Vec3SGrid>(
-          "normal", header, voxels, locator, [](const TileAttributes& a, uint64_t n) {
-            return openvdb::Vec3s(a.normal[3 * n], a.normal[3 * n + 1], a.normal[3 * n + 2]);
-          });
+    vec3_grid("normal", [](const TileAttributes& a, uint64_t n) {
+      return Vec3{a.normal[3 * n], a.normal[3 * n + 1], a.normal[3 * n + 2]};
     });
   if (carried.primitive) {
     index_grid("geometry", &TileAttributes::geometry);
@@ -227,55 +421,32 @@ void add_attribute_grids(std::vector<GridMaker>& makers, const openvdb::GridBase
 
 }  // namespace
 
-void write_vdb_grid(FileSink& sink, const VoxelSet& voxels) {
-  static std::once_flag initialized;
-  std::call_once(initialized, [] { openvdb::initialize(); });
-
-  const Grid& g = voxels.grid();
-  openvdb::BoolGrid::Ptr grid = openvdb::BoolGrid::create(false);
-  grid->setName("voxels");
-  grid->setGridClass(openvdb::GRID_UNKNOWN);
-  // Index (i,j,k) is the centre of voxel (i,j,k): world = origin + (ijk + 0.5) * voxel_size.
-  openvdb::math::Transform::Ptr transform =
-      openvdb::math::Transform::createLinearTransform(g.voxel_size);
-  transform->postTranslate(openvdb::Vec3d(g.origin.x + 0.5 * g.voxel_size,
-                                          g.origin.y + 0.5 * g.voxel_size,
-                                          g.origin.z + 0.5 * g.voxel_size));
-  grid->setTransform(transform);
-  grid->insertMeta("topovox_origin",
-                   openvdb::Vec3DMetadata(openvdb::Vec3d(g.origin.x, g.origin.y, g.origin.z)));
-  grid->insertMeta("topovox_voxel_size", openvdb::DoubleMetadata(g.voxel_size));
-  grid->insertMeta("topovox_dims",
-                   openvdb::Vec3IMetadata(
-                       openvdb::Vec3i(int32_t(g.dims[0]), int32_t(g.dims[1]), int32_t(g.dims[2]))));
-
-  // `grid` stays empty: the header of every grid; "voxels" is a copy filled when written.
-  const AttributeLocator locator(voxels);
-  std::vector<GridMaker> makers = {[&] {
-    openvdb::BoolGrid::Ptr bits =
-        openvdb::gridPtrCast<openvdb::BoolGrid>(grid->copyGridWithNewTree());
-    add_brick_leaves(bits->tree(), voxels, bool_leaf);
-    return bits;
-  }};
-  add_attribute_grids(makers, *grid, voxels, locator);
-
-  SinkStreamBuffer buffer(sink);
-  std::ostream out(&buffer);
-  try {
-    SinkArchive(attribute_compression()).write_one_by_one(out, makers);
-    out.flush();
-  } catch (...) {
-    buffer.cursor().rethrow_if_failed();  // the write that failed, not what OpenVDB made of it
-    throw;
+void write_vdb(OutputFile& out, const VoxelSet& voxels) {
+  const std::vector<LeafRef> leaves = leaves_in_order(voxels);
+  const AttributeSet carried = carried_attributes(voxels);
+  VdbStream s(out);
+  s.put(kMagic);
+  s.put(kFileVersion);
+  s.put(kLibraryMajor);
+  s.put(kLibraryMinor);
+  s.put(uint8_t{1});  // grid offsets follow each descriptor
+  const std::string uuid = random_uuid();
+  s.bytes(uuid.data(), uuid.size());
+  s.put(uint32_t{0});  // file metadata
+  s.put(int32_t(1 + int(carried.color) + int(carried.material) + int(carried.normal) +
+                2 * int(carried.primitive)));
+  const auto write_bits = [&] { write_buffers(s, leaves); };
+  if (!carried.any()) {
+    write_grid(s, "voxels", "Tree_bool_5_4_3", kCompressActiveMask, TreeLayout{1, {}}, voxels,
+               leaves, write_bits);
+    return;
   }
-  buffer.cursor().rethrow_if_failed();
-  if (!out) throw Error(StatusCode::kInternal, sink.path() + ": OpenVDB could not write the grid");
+  std::string no_values;
+  const char nothing = 0;
+  append_blosc_chunk(no_values, &nothing, 0);
+  write_grid(s, "voxels", "Tree_bool_5_4_3", kCompressActiveMask | kCompressBlosc,
+             TreeLayout{1, no_values}, voxels, leaves, write_bits);
+  write_attribute_grids(s, voxels, leaves, TreeLayout{4, no_values}, TreeLayout{12, no_values});
 }
 
 }  // namespace topovox::io::detail
-
-// Entry point of the libtopovox_vdb module (see modules.cpp for why it is one).
-extern "C" __attribute__((visibility("default"))) void topovox_vdb_write(
-    topovox::io::detail::FileSink& sink, const topovox::VoxelSet& voxels) {
-  topovox::io::detail::write_vdb_grid(sink, voxels);
-}

@@ -1,7 +1,6 @@
 // Writers (and the texture decoder) that live in modules loaded on first use. OpenImageIO drags in
-// some 250 shared libraries (~0.2 s of symbol binding at every process start) and OpenVDB's library
-// alone is ~27 MiB resident once loaded, so a run pays for them only when it writes a .png or a
-// .vdb. Search order: $TOPOVOX_MODULE_DIR, the build tree, the executable's directory, and
+// some 250 shared libraries (~0.2 s of symbol binding at every process start), so a run pays for
+// them only when it writes an image or decodes a texture. Search order: $TOPOVOX_MODULE_DIR, the build tree, the executable's directory, and
 // ../lib/topovox next to the executable (the installed layout).
 #include <dlfcn.h>
 #include <unistd.h>
@@ -98,13 +97,6 @@ void write_png(FileSink& out, const VoxelSet& voxels, const PngOptions& options)
   static ModuleFunction<Fn> fn("libtopovox_png.so", TOPOVOX_PNG_MODULE_BUILD_PATH,
                                "topovox_png_write");
   fn.get(out.path())(out, voxels, options);
-}
-
-void write_vdb(FileSink& out, const VoxelSet& voxels) {
-  using Fn = void (*)(FileSink&, const VoxelSet&);
-  static ModuleFunction<Fn> fn("libtopovox_vdb.so", TOPOVOX_VDB_MODULE_BUILD_PATH,
-                               "topovox_vdb_write");
-  fn.get(out.path())(out, voxels);
 }
 
 void write_image(FileSink& out, const ImageBuffer& image) {

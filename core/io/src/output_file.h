@@ -12,8 +12,8 @@
 
 namespace topovox::io::detail {
 
-// Where the writers' bytes go. Abstract so that the writer modules (libtopovox_vdb.so,
-// libtopovox_png.so, libtopovox_image.so), which do not link topovox_io, can call it through the
+// Where the writers' bytes go. Abstract so that the writer modules (libtopovox_png.so,
+// libtopovox_image.so), which do not link topovox_io, can call it through the
 // vtable. Every method throws Error naming the destination on failure.
 class FileSink {
  public:
