@@ -37,8 +37,11 @@ add_library(topovox_core STATIC
   src/verify/predicates.cpp
   src/verify/triangles.cpp
   src/verify/separation.cpp
+  src/verify/segment_triangle.cpp
   src/verify/tunnels.cpp
   src/verify/properties.cpp
+  src/report/mesh_report.cpp
+  src/report/self_intersections.cpp
   src/raster2d/segment_crossings.cpp
   src/raster2d/path.cpp
   src/raster2d/line_targets.cpp
