@@ -1,7 +1,7 @@
 # topovox: the command-line client (in-process engine by default, --server for a topovox-server).
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 
-add_executable(topovox main.cpp cli_args.cpp load_input.cpp rasterize.cpp stats_json.cpp)
+add_executable(topovox main.cpp cli_args.cpp inspect.cpp load_input.cpp rasterize.cpp stats_json.cpp)
 target_link_libraries(topovox PRIVATE topovox::core topovox::io topovox::version
   nlohmann_json::nlohmann_json topovox::warnings)
 if(NOT TOPOVOX_BUILD_SERVICE)

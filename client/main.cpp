@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli_args.h"
+#include "inspect.h"
 #include "load_input.h"
 #include "progress.h"
 #include "rasterize.h"
@@ -33,6 +34,11 @@ usage:
   topovox verify INPUT VOXELS [--target NAME] [--thin AXIS] [--connectivity K]
                  [--tunnel-free K] [--no-cover]
   topovox targets
+  topovox inspect MESH [--json] [--examples N] [--threads N] [--memory-budget MIB]
+                 [--max-tests N]
+                 (why a mesh does or does not bound a solid: boundary, non-manifold and
+                 inconsistently oriented edges, degenerate and duplicate faces, shells,
+                 self-intersections; --max-tests caps the exact triangle-pair tests, 2^27)
   topovox health [--server HOST:PORT] [--service NAME] [--timeout S] [--tls-ca FILE ...]
                  (default server: where topovox-server listens in this environment,
                  TOPOVOX_SERVER_PORT / TOPOVOX_SERVER_LISTEN, else 127.0.0.1:50051)
@@ -280,6 +286,7 @@ int main(int argc, char** argv) {
     if (cmd == "voxelize") return run_voxelize(args);
     if (cmd == "verify") return run_verify(args);
     if (cmd == "targets") return run_targets();
+    if (cmd == "inspect") return cli::run_inspect(args);
     if (cmd == "health") return remote::run_health(args);
     if (cmd == "rasterize") return cli::run_rasterize(args);
     std::fprintf(stderr, "topovox: unknown command '%s' (see `topovox --help`)\n", cmd.c_str());

@@ -334,25 +334,35 @@ TEST(MeshReport, TheRealTestMeshesAreClosedAndOriented) {
   }
 }
 
+MeshReport report_with_threads(const Mesh& mesh, int threads, uint64_t max_tests) {
+  MeshReportOptions options;
+  options.threads = threads;
+  options.max_intersection_tests = max_tests;
+  return report_mesh(mesh, options);
+}
+
 TEST(MeshReport, TheReportIsTheSameForOneAndTwoThreadsEvenWhenCapped) {
-  Mesh bunny = test::load_cgal_mesh("bunny00");
-  // Damage: a few faces flipped and removed, and a moved copy that intersects the original.
-  for (size_t t = 0; t < bunny.triangle_count(); t += 997) flip(bunny, t);
-  Mesh copy = bunny;
-  for (size_t i = 0; i < copy.positions.size(); i += 3) copy.positions[i] += 0.01f;
-  Mesh damaged = test::merge({without_triangles(bunny, {5, 500, 5000}), copy});
-  MeshReportOptions one, two;
-  one.threads = 1, two.threads = 2;
-  const MeshReport a = report_mesh(damaged, one), b = report_mesh(damaged, two);
-  EXPECT_EQ(describe(a), describe(b));
+  // Damage: faces flipped and removed, and a moved copy that intersects the original; more faces
+  // than one chunk of the intersection search (4096), so that the cap stops it part way.
+  Mesh sphere = test::make_sphere(1, {0, 0, 0}, 96, 48);
+  for (size_t t = 0; t < sphere.triangle_count(); t += 97) flip(sphere, t);
+  Mesh copy = sphere;
+  for (size_t i = 0; i < copy.positions.size(); i += 3) copy.positions[i] += 0.3f;
+  const Mesh damaged = test::merge({without_triangles(sphere, {5, 500, 5000}), copy});
+  const MeshReport a = report_with_threads(damaged, 1, uint64_t{1} << 27);
+  EXPECT_EQ(describe(a), describe(report_with_threads(damaged, 2, uint64_t{1} << 27)));
   EXPECT_GT(a.self_intersections.count, 0u);
   EXPECT_EQ(a.boundary_edges.count, 9u);
-  one.max_intersection_tests = two.max_intersection_tests = 1000;
-  const MeshReport ca = report_mesh(damaged, one), cb = report_mesh(damaged, two);
-  EXPECT_TRUE(ca.self_intersections_capped);
-  EXPECT_LT(ca.faces_searched, damaged.triangle_count());
-  EXPECT_LE(ca.self_intersections.count, a.self_intersections.count);
-  EXPECT_EQ(describe(ca), describe(cb));
+  const MeshReport capped = report_with_threads(damaged, 1, 1000);
+  EXPECT_TRUE(capped.self_intersections_capped);
+  EXPECT_LT(capped.faces_searched, damaged.triangle_count());
+  EXPECT_LE(capped.self_intersections.count, a.self_intersections.count);
+  EXPECT_EQ(describe(capped), describe(report_with_threads(damaged, 2, 1000)));
+  // A real mesh with damage, whole.
+  Mesh bunny = test::load_cgal_mesh("bunny00");
+  for (size_t t = 0; t < bunny.triangle_count(); t += 997) flip(bunny, t);
+  EXPECT_EQ(describe(report_with_threads(bunny, 1, uint64_t{1} << 27)),
+            describe(report_with_threads(bunny, 2, uint64_t{1} << 27)));
 }
 
 TEST(MeshReport, ScenesReportEveryMeshAndInstanceAsPlaced) {
@@ -365,7 +375,7 @@ TEST(MeshReport, ScenesReportEveryMeshAndInstanceAsPlaced) {
   mirrored.transform = Affine::scaling({-1, 2, 1});
   scene.instances.push_back(mirrored);
   scene.analytic.push_back(Analytic{});
-  const SceneReport r = report_scene(scene);
+  const SceneMeshesReport r = report_scene(scene);
   ASSERT_EQ(r.meshes.size(), 2u);
   expect_sound(r.meshes[0]);
   EXPECT_EQ(r.meshes[1].name, "open #0");

@@ -85,7 +85,7 @@ struct MeshReportOptions {
 // Throws Error: kInvalidArgument, kResourceExhausted (budget), kCancelled, kDeadlineExceeded.
 MeshReport report_mesh(const Mesh& mesh, const MeshReportOptions& options = {});
 
-struct SceneReport {
+struct SceneMeshesReport {
   // One per mesh, then one per instance (the prototype placed by its transform, as the voxelizer
   // places it, named "name#instance"). Meshes of different entries are not checked against each
   // other: overlapping shells are fine for the winding solid.
@@ -95,7 +95,7 @@ struct SceneReport {
 };
 
 // Reports on every mesh of a scene (validate(Scene) first: kInvalidArgument naming the field).
-SceneReport report_scene(const Scene& scene, const MeshReportOptions& options = {});
+SceneMeshesReport report_scene(const Scene& scene, const MeshReportOptions& options = {});
 
 // One line saying what the report means for a solid voxelization, e.g. "closed and consistently
 // oriented: the z-winding solid (center, --fill) is exact".

@@ -291,9 +291,9 @@ MeshReport report_mesh(const Mesh& mesh, const MeshReportOptions& options) {
   return report;
 }
 
-SceneReport report_scene(const Scene& scene, const MeshReportOptions& options) {
+SceneMeshesReport report_scene(const Scene& scene, const MeshReportOptions& options) {
   throw_if_error(validate(scene));
-  SceneReport out;
+  SceneMeshesReport out;
   for (const Mesh& mesh : scene_meshes(scene)) out.meshes.push_back(report_mesh(mesh, options));
   out.other_geometries =
       scene.analytic.size() + scene.primitives.size() + scene.curves.size() + scene.subdivision.size();
