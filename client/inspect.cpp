@@ -50,8 +50,8 @@ InspectArgs parse_inspect(const std::vector<std::string>& args) {
     } else if (out.input.empty()) {
       out.input = a;
     } else {
-      throw Error(StatusCode::kInvalidArgument, "more than one input ('" + out.input + "', '" + a +
-                                                    "')\n" + kInspectUsage);
+      throw Error(StatusCode::kInvalidArgument,
+                  "more than one input ('" + out.input + "', '" + a + "')\n" + kInspectUsage);
     }
   }
   if (out.input.empty())
@@ -70,24 +70,23 @@ struct CountView {
 };
 
 std::vector<CountView> count_views(const MeshReport& r) {
-  return {{"non_finite_faces", "faces with non-finite coordinates", ExampleKind::kFace,
-           &r.non_finite_faces},
-          {"degenerate_faces", "degenerate (zero-area) faces", ExampleKind::kFace,
-           &r.degenerate_faces},
-          {"duplicate_faces", "duplicate faces", ExampleKind::kFacePair, &r.duplicate_faces},
-          {"boundary_edges", "boundary edges (one face)", ExampleKind::kEdge, &r.boundary_edges},
-          {"non_manifold_edges", "non-manifold edges (3+ faces)", ExampleKind::kEdge,
-           &r.non_manifold_edges},
-          {"inconsistent_edges", "inconsistently oriented edges", ExampleKind::kEdge,
-           &r.inconsistent_edges},
-          {"self_intersections", "self-intersecting face pairs", ExampleKind::kFacePair,
-           &r.self_intersections}};
+  return {
+      {"non_finite_faces", "faces with non-finite coordinates", ExampleKind::kFace,
+       &r.non_finite_faces},
+      {"degenerate_faces", "degenerate (zero-area) faces", ExampleKind::kFace, &r.degenerate_faces},
+      {"duplicate_faces", "duplicate faces", ExampleKind::kFacePair, &r.duplicate_faces},
+      {"boundary_edges", "boundary edges (one face)", ExampleKind::kEdge, &r.boundary_edges},
+      {"non_manifold_edges", "non-manifold edges (3+ faces)", ExampleKind::kEdge,
+       &r.non_manifold_edges},
+      {"inconsistent_edges", "inconsistently oriented edges", ExampleKind::kEdge,
+       &r.inconsistent_edges},
+      {"self_intersections", "self-intersecting face pairs", ExampleKind::kFacePair,
+       &r.self_intersections}};
 }
 
 std::string example_text(const DefectExample& e, ExampleKind kind) {
   char at[128];
-  std::snprintf(at, sizeof at, " at (%.9g, %.9g, %.9g)", e.position.x, e.position.y,
-                e.position.z);
+  std::snprintf(at, sizeof at, " at (%.9g, %.9g, %.9g)", e.position.x, e.position.y, e.position.z);
   switch (kind) {
     case ExampleKind::kFace:
       return "face " + std::to_string(e.a) + at;
@@ -122,7 +121,8 @@ nlohmann::ordered_json mesh_json(const MeshReport& r) {
                               {"unbalanced_edges", r.unbalanced_edges}};
   for (const CountView& v : count_views(r)) {
     nlohmann::ordered_json c = {{"count", v.count->count}, {"examples", nlohmann::json::array()}};
-    for (const DefectExample& e : v.count->examples) c["examples"].push_back(example_json(e, v.kind));
+    for (const DefectExample& e : v.count->examples)
+      c["examples"].push_back(example_json(e, v.kind));
     j[v.key] = std::move(c);
   }
   j["self_intersections"]["capped"] = r.self_intersections_capped;
@@ -134,14 +134,13 @@ nlohmann::ordered_json mesh_json(const MeshReport& r) {
 
 void print_mesh(const MeshReport& r) {
   std::printf("%s: %llu vertices (%llu distinct positions), %llu triangles, %llu quads\n",
-              r.name.empty() ? "mesh" : r.name.c_str(), ull(r.vertices),
-              ull(r.distinct_positions), ull(r.triangles),
-              ull(r.quads));
-  std::printf("  shells: %llu (%llu closed); closed: %s, consistently oriented: %s, "
-              "unbalanced edges: %llu\n",
-              ull(r.shells), ull(r.closed_shells),
-              r.closed ? "yes" : "no", r.consistently_oriented ? "yes" : "no",
-              ull(r.unbalanced_edges));
+              r.name.empty() ? "mesh" : r.name.c_str(), ull(r.vertices), ull(r.distinct_positions),
+              ull(r.triangles), ull(r.quads));
+  std::printf(
+      "  shells: %llu (%llu closed); closed: %s, consistently oriented: %s, "
+      "unbalanced edges: %llu\n",
+      ull(r.shells), ull(r.closed_shells), r.closed ? "yes" : "no",
+      r.consistently_oriented ? "yes" : "no", ull(r.unbalanced_edges));
   for (const CountView& v : count_views(r)) {
     std::printf("  %s: %llu", v.label, ull(v.count->count));
     if (v.count == &r.self_intersections)
@@ -185,9 +184,10 @@ int run_inspect(const std::vector<std::string>& args) {
   }
   for (const MeshReport& r : report.meshes) print_mesh(r);
   if (report.other_geometries)
-    std::printf("%llu other geometries (analytic, user primitives, curves, subdivision) not "
-                "inspected\n",
-                ull(report.other_geometries));
+    std::printf(
+        "%llu other geometries (analytic, user primitives, curves, subdivision) not "
+        "inspected\n",
+        ull(report.other_geometries));
   std::printf("%s\n", advice.c_str());
   return 0;
 }

@@ -44,7 +44,9 @@ Mesh without_triangles(const Mesh& m, const std::set<size_t>& drop) {
   return out;
 }
 
-void flip(Mesh& m, size_t t) { std::swap(m.triangles[3 * t + 1], m.triangles[3 * t + 2]); }
+void flip(Mesh& m, size_t t) {
+  std::swap(m.triangles[3 * t + 1], m.triangles[3 * t + 2]);
+}
 
 std::string describe(const DefectCount& d) {
   std::ostringstream s;
@@ -145,8 +147,8 @@ TEST(MeshReport, ThreeTrianglesOnOneEdgeMakeOneNonManifoldEdge) {
 }
 
 TEST(MeshReport, TwoCrossingTrianglesAreOneIntersectingPair) {
-  const MeshReport r = report_mesh(triangles({{{{0, 0, 0}, {2, 0, 0}, {1, 2, 0}}},
-                                              {{{1, 0.5, -1}, {1, 0.5, 1}, {1.2, 3, 0}}}}));
+  const MeshReport r = report_mesh(
+      triangles({{{{0, 0, 0}, {2, 0, 0}, {1, 2, 0}}}, {{{1, 0.5, -1}, {1, 0.5, 1}, {1.2, 3, 0}}}}));
   EXPECT_EQ(r.self_intersections.count, 1u) << describe(r);
   ASSERT_EQ(r.self_intersections.examples.size(), 1u);
   EXPECT_EQ(r.self_intersections.examples[0].a, 0u);
@@ -254,8 +256,8 @@ TEST(MeshReport, ShellsCountComponentsAndOverlappingShellsIntersect) {
   expect_sound(r);
   EXPECT_EQ(r.shells, 2u);
   EXPECT_EQ(r.self_intersections.count, 0u);
-  const Mesh overlapping = test::merge(
-      {make_box({0, 0, 0}, {1, 1, 1}), make_box({0.5, 0.6, 0.1}, {1.5, 0.9, 0.4})});
+  const Mesh overlapping =
+      test::merge({make_box({0, 0, 0}, {1, 1, 1}), make_box({0.5, 0.6, 0.1}, {1.5, 0.9, 0.4})});
   r = report_mesh(overlapping);
   expect_sound(r);  // overlapping shells still bound a winding solid
   EXPECT_EQ(r.shells, 2u);

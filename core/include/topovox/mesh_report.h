@@ -17,7 +17,7 @@ namespace topovox {
 // faces (primitive indices: the triangles, then the quads, as in Mesh::face_materials), or the two
 // vertices of an edge (vertex indices of the mesh, the lowest index among vertices at the same
 // position). `position` is a point of the defect in world units (a face's centroid, an edge's
-// midpoint).
+// midpoint, for two faces the midpoint of their centroids).
 struct DefectExample {
   uint32_t a = 0, b = 0;
   Vec3d position;
@@ -50,8 +50,8 @@ struct MeshReport {
   // odd non-manifold ones. None: the faces form a cycle, so the winding number of every point off
   // the surface is well defined and the z-winding solid is exact.
   uint64_t unbalanced_edges = 0;
-  uint64_t shells = 0;         // connected components of faces through shared positions
-  uint64_t closed_shells = 0;  // shells whose every edge has exactly two faces
+  uint64_t shells = 0;                 // connected components of faces through shared positions
+  uint64_t closed_shells = 0;          // shells whose every edge has exactly two faces
   bool closed = false;                 // no boundary and no non-manifold edge
   bool consistently_oriented = false;  // no inconsistent edge
   bool winding_exact = false;          // unbalanced_edges == 0 and no non-finite face

@@ -71,8 +71,9 @@ FaceKind classify_face(const ReportFaces& faces, size_t f) {
       if (c[size_t(i)] == c[size_t(j)]) return FaceKind::kRepeated;
   const Mesh& m = *faces.mesh;
   // A quad is zero-area when both of its triangles (0,1,3) and (2,3,1) are.
-  if (n == 3) return zero_area(m.vertex(c[0]), m.vertex(c[1]), m.vertex(c[2])) ? FaceKind::kZeroArea
-                                                                                : FaceKind::kGood;
+  if (n == 3)
+    return zero_area(m.vertex(c[0]), m.vertex(c[1]), m.vertex(c[2])) ? FaceKind::kZeroArea
+                                                                     : FaceKind::kGood;
   return zero_area(m.vertex(c[0]), m.vertex(c[1]), m.vertex(c[3])) &&
                  zero_area(m.vertex(c[2]), m.vertex(c[3]), m.vertex(c[1]))
              ? FaceKind::kZeroArea
@@ -262,8 +263,8 @@ MeshReport report_mesh(const Mesh& mesh, const MeshReportOptions& options) {
   if (bytes > options.memory_budget)
     throw Error(StatusCode::kResourceExhausted,
                 (mesh.name.empty() ? std::string("mesh") : "mesh '" + mesh.name + "'") +
-                    ": the report needs about " + mib_text(bytes) +
-                    ", over the memory budget of " + mib_text(options.memory_budget));
+                    ": the report needs about " + mib_text(bytes) + ", over the memory budget of " +
+                    mib_text(options.memory_budget));
   MeshReport report;
   report.name = mesh.name;
   report.vertices = mesh.vertex_count();
@@ -295,8 +296,8 @@ SceneMeshesReport report_scene(const Scene& scene, const MeshReportOptions& opti
   throw_if_error(validate(scene));
   SceneMeshesReport out;
   for (const Mesh& mesh : scene_meshes(scene)) out.meshes.push_back(report_mesh(mesh, options));
-  out.other_geometries =
-      scene.analytic.size() + scene.primitives.size() + scene.curves.size() + scene.subdivision.size();
+  out.other_geometries = scene.analytic.size() + scene.primitives.size() + scene.curves.size() +
+                         scene.subdivision.size();
   return out;
 }
 

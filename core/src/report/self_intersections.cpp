@@ -153,9 +153,9 @@ class TriangleBvh {
     rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
     RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
     const Mesh& m = *faces.mesh;
-    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
-        geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-        std::max<size_t>(m.vertex_count(), 1)));
+    auto* vertices = static_cast<float*>(
+        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                3 * sizeof(float), std::max<size_t>(m.vertex_count(), 1)));
     auto* indices = static_cast<uint32_t*>(
         rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                 3 * sizeof(uint32_t), std::max<size_t>(triangles.size(), 1)));
@@ -187,10 +187,10 @@ class TriangleBvh {
     const RTCError code = rtcGetDeviceError(device_);
     rtcReleaseScene(scene_);
     rtcReleaseDevice(device_);
-    throw Error(code == RTC_ERROR_OUT_OF_MEMORY ? StatusCode::kResourceExhausted
-                                                : StatusCode::kInternal,
-                "Embree: could not build the BVH of the self-intersection search (error " +
-                    std::to_string(int(code)) + ")");
+    throw Error(
+        code == RTC_ERROR_OUT_OF_MEMORY ? StatusCode::kResourceExhausted : StatusCode::kInternal,
+        "Embree: could not build the BVH of the self-intersection search (error " +
+            std::to_string(int(code)) + ")");
   }
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;

@@ -7,7 +7,6 @@
 
 namespace topovox::verify_detail {
 
-
 // Closed segment [p, q] against closed segment [u, v] in the coordinate plane (a0, a1), either
 // possibly a single point; the four points are known to be collinear when all four signs are 0.
 bool segments_meet_2d(const Vec3d& p, const Vec3d& q, const Vec3d& u, const Vec3d& v, int a0,
