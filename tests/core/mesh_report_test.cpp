@@ -323,6 +323,35 @@ TEST(MeshReport, IntersectingPairsDoNotDependOnFaceOrder) {
   EXPECT_EQ(s.self_intersections.count, r.self_intersections.count);
 }
 
+// The BVH misses no candidate: the exact tests made are exactly the pairs of different faces whose
+// closed bounding boxes overlap, counted here by brute force (random poses, so float rounding of
+// the Embree query does not line up with the mesh).
+TEST(MeshReport, TheSearchTestsEveryPairOfOverlappingBoxes) {
+  std::mt19937 rng(7);
+  for (int round = 0; round < 3; ++round) {
+    Mesh a = test::make_sphere(1, {0, 0, 0}, 16, 8),
+         b = test::make_torus(1, 0.3, {0.5, 0, 0}, 16, 8);
+    test::random_pose(a, rng);
+    test::random_pose(b, rng);
+    const Mesh two = test::merge({a, b});
+    const MeshReport r = report_mesh(two);
+    ASSERT_EQ(r.degenerate_faces.count, 0u);
+    std::vector<Box3d> boxes(two.triangle_count());
+    for (size_t t = 0; t < boxes.size(); ++t)
+      for (size_t k = 0; k < 3; ++k) boxes[t].extend(two.vertex(two.triangles[3 * t + k]));
+    uint64_t overlapping = 0;
+    for (size_t i = 0; i < boxes.size(); ++i)
+      for (size_t j = i + 1; j < boxes.size(); ++j) {
+        bool overlap = true;
+        for (int c = 0; c < 3; ++c)
+          overlap = overlap && boxes[i].lo[c] <= boxes[j].hi[c] && boxes[j].lo[c] <= boxes[i].hi[c];
+        overlapping += overlap;
+      }
+    EXPECT_EQ(r.intersection_tests, overlapping);
+    EXPECT_GT(r.self_intersections.count, 0u);
+  }
+}
+
 TEST(MeshReport, TheRealTestMeshesAreClosedAndOriented) {
   for (const char* name : {"bunny00", "fandisk", "femur", "elephant"}) {
     const MeshReport r = report_mesh(test::load_cgal_mesh(name));
