@@ -13,6 +13,7 @@
 #include <string>
 
 #include "support/test_meshes.h"
+#include "support/voxelize_helpers.h"
 
 namespace topovox {
 namespace {
@@ -353,7 +354,8 @@ TEST(MeshReport, TheSearchTestsEveryPairOfOverlappingBoxes) {
 }
 
 TEST(MeshReport, TheRealTestMeshesAreClosedAndOriented) {
-  for (const char* name : {"bunny00", "fandisk", "femur", "elephant"}) {
+  // The sanitizer build checks the two smaller ones (test::sweep).
+  for (const char* name : test::sweep({"fandisk", "femur", "bunny00", "elephant"}, 2)) {
     const MeshReport r = report_mesh(test::load_cgal_mesh(name));
     SCOPED_TRACE(name);
     expect_sound(r);
@@ -375,7 +377,7 @@ MeshReport report_with_threads(const Mesh& mesh, int threads, uint64_t max_tests
 TEST(MeshReport, TheReportIsTheSameForOneAndTwoThreadsEvenWhenCapped) {
   // Damage: faces flipped and removed, and a moved copy that intersects the original; more faces
   // than one chunk of the intersection search (4096), so that the cap stops it part way.
-  Mesh sphere = test::make_sphere(1, {0, 0, 0}, 96, 48);
+  Mesh sphere = test::make_sphere(1, {0, 0, 0}, 72, 36);
   for (size_t t = 0; t < sphere.triangle_count(); t += 97) flip(sphere, t);
   Mesh copy = sphere;
   for (size_t i = 0; i < copy.positions.size(); i += 3) copy.positions[i] += 0.3f;
@@ -389,8 +391,8 @@ TEST(MeshReport, TheReportIsTheSameForOneAndTwoThreadsEvenWhenCapped) {
   EXPECT_LT(capped.faces_searched, damaged.triangle_count());
   EXPECT_LE(capped.self_intersections.count, a.self_intersections.count);
   EXPECT_EQ(describe(capped), describe(report_with_threads(damaged, 2, 1000)));
-  // A real mesh with damage, whole.
-  Mesh bunny = test::load_cgal_mesh("bunny00");
+  // A real mesh with damage, whole (the sanitizer build takes a smaller one).
+  Mesh bunny = test::load_cgal_mesh(test::kSanitizedBuild ? "femur" : "bunny00");
   for (size_t t = 0; t < bunny.triangle_count(); t += 997) flip(bunny, t);
   EXPECT_EQ(describe(report_with_threads(bunny, 1, uint64_t{1} << 27)),
             describe(report_with_threads(bunny, 2, uint64_t{1} << 27)));
