@@ -28,10 +28,12 @@ using verify_detail::orient3d;
 // step boundaries do not depend on the thread count, so neither does a capped result.
 constexpr size_t kFacesPerChunk = 4096;
 
-bool segment_meets(const Vec3d& p, const Vec3d& q, const std::array<Vec3d, 3>& t) {
-  const verify_detail::Triangle tri = verify_detail::make_triangle(t[0], t[1], t[2]);
-  return verify_detail::segment_meets_triangle(p, q, orient3d(t[0], t[1], t[2], p),
-                                               orient3d(t[0], t[1], t[2], q), tri);
+// The closed segment [p, q] against the closed triangle t, given the sides of p and q of t's plane.
+bool segment_meets(const Vec3d& p, const Vec3d& q, int side_p, int side_q,
+                   const std::array<Vec3d, 3>& t) {
+  if (side_p * side_q > 0) return false;
+  return verify_detail::segment_meets_triangle(p, q, side_p, side_q,
+                                               verify_detail::make_triangle(t[0], t[1], t[2]));
 }
 
 // A coordinate plane (a0, a1) onto which the triangle (a, b, c) of positive area projects with
@@ -45,14 +47,27 @@ int projected_orientation(const Vec3d& a, const Vec3d& b, const Vec3d& c, int& a
   return 0;
 }
 
-// Whether the segment from the triangle's corner `apex` = (apex, e, f)[0] towards x starts inside
-// the closed triangle: x is in its plane and within the closed angle at the apex.
-bool points_into(const Vec3d& apex, const Vec3d& e, const Vec3d& f, const Vec3d& x) {
-  if (orient3d(apex, e, f, x) != 0) return false;
+// Projected onto a coordinate plane in which the triangles' common plane stays a plane.
+struct Plane2d {
   int a0 = 0, a1 = 1;
-  const int o = projected_orientation(apex, e, f, a0, a1);
-  return o * orient2d(apex[a0], apex[a1], e[a0], e[a1], x[a0], x[a1]) >= 0 &&
-         o * orient2d(apex[a0], apex[a1], x[a0], x[a1], f[a0], f[a1]) >= 0;
+  int orient(const Vec3d& a, const Vec3d& b, const Vec3d& c) const {
+    return orient2d(a[a0], a[a1], b[a0], b[a1], c[a0], c[a1]);
+  }
+  // Whether x (in the plane) lies within the closed angle of the triangle (apex, e, f) at apex.
+  bool in_angle(const Vec3d& apex, const Vec3d& e, const Vec3d& f, const Vec3d& x) const {
+    const int o = orient(apex, e, f);
+    return o * orient(apex, e, x) >= 0 && o * orient(apex, x, f) >= 0;
+  }
+};
+
+// Whether the segment from the triangle's corner `apex` = (apex, e, f)[0] towards x starts inside
+// the closed triangle: x is in its plane (`side_x` = orient3d(apex, e, f, x) is 0) and within the
+// closed angle at the apex.
+bool points_into(const Vec3d& apex, const Vec3d& e, const Vec3d& f, const Vec3d& x, int side_x) {
+  if (side_x != 0) return false;
+  Plane2d plane;
+  projected_orientation(apex, e, f, plane.a0, plane.a1);
+  return plane.in_angle(apex, e, f, x);
 }
 
 // Rotates t (and its ids) so that its corners shared with `other` come first, in other's order.
@@ -71,15 +86,34 @@ int shared_first(std::array<uint32_t, 3>& ids, std::array<Vec3d, 3>& t,
   return shared;
 }
 
+// Coplanar triangles sharing nothing: they meet iff an edge of p meets q (which finds q inside p
+// too) or a point of q is inside p (p inside q).
+bool coplanar_meet(const std::array<Vec3d, 3>& p, const std::array<Vec3d, 3>& q, int a0, int a1) {
+  const verify_detail::Triangle tq = verify_detail::make_triangle(q[0], q[1], q[2]);
+  for (size_t k = 0; k < 3; ++k)
+    if (verify_detail::segment_meets_triangle_2d(p[k], p[(k + 1) % 3], tq, a0, a1)) return true;
+  const verify_detail::Triangle tp = verify_detail::make_triangle(p[0], p[1], p[2]);
+  return verify_detail::segment_meets_triangle_2d(q[0], q[1], tp, a0, a1);
+}
+
+bool all_one_side(const std::array<int, 3>& sides, int from) {
+  bool positive = true, negative = true;
+  for (size_t k = size_t(from); k < 3; ++k) positive &= sides[k] > 0, negative &= sides[k] < 0;
+  return positive || negative;
+}
+
 }  // namespace
 
 // The intersection of two closed triangles is convex; if it is more than what they share, it has
 // a point off the shared part on an edge of one of them (a vertex of the intersection), which the
 // cases below look for:
 //  - nothing shared: some edge of one meets the other;
-//  - a corner A: an edge opposite A meets the other triangle, or an edge from A starts into it;
+//  - a corner A: an edge opposite A meets the other triangle, or an edge from A starts into it
+//    (coplanar: the angles at A overlap, so an edge from A of one lies in the other's angle);
 //  - an edge AB: the planes meet in AB's line unless the triangles are coplanar, so only coplanar
 //    triangles on the same side of AB overlap.
+// A triangle whose unshared corners lie strictly on one side of the other's plane meets it only in
+// what they share: the common, cheap answer (the exact predicates are fast away from zero).
 bool triangles_meet_beyond_shared(const std::array<uint32_t, 3>& ids1,
                                   const std::array<Vec3d, 3>& t1,
                                   const std::array<uint32_t, 3>& ids2,
@@ -88,22 +122,32 @@ bool triangles_meet_beyond_shared(const std::array<uint32_t, 3>& ids1,
   std::array<Vec3d, 3> p = t1, q = t2;
   const int shared = shared_first(i1, p, ids2);
   shared_first(i2, q, i1);
-  if (shared == 3) return false;  // the same triangle: a duplicate face, counted as such
-  if (shared == 2) {
-    if (orient3d(p[0], p[1], p[2], q[2]) != 0) return false;
-    int a0 = 0, a1 = 1;
-    const int side1 = projected_orientation(p[0], p[1], p[2], a0, a1);
-    const int side2 = orient2d(p[0][a0], p[0][a1], p[1][a0], p[1][a1], q[2][a0], q[2][a1]);
-    return side1 == side2;
-  }
+  if (shared == 3) return false;          // the same triangle: a duplicate face, counted as such
+  std::array<int, 3> q_side{}, p_side{};  // of p's plane, of q's plane; 0 for shared corners
+  for (int k = shared; k < 3; ++k) q_side[size_t(k)] = orient3d(p[0], p[1], p[2], q[size_t(k)]);
+  if (all_one_side(q_side, shared)) return false;
+  Plane2d plane;
+  const bool coplanar = q_side[0] == 0 && q_side[1] == 0 && q_side[2] == 0;
+  if (coplanar) projected_orientation(p[0], p[1], p[2], plane.a0, plane.a1);
+  if (shared == 2)
+    return coplanar && plane.orient(p[0], p[1], p[2]) == plane.orient(p[0], p[1], q[2]);
+  if (shared == 1 && coplanar)
+    return plane.in_angle(q[0], q[1], q[2], p[1]) || plane.in_angle(q[0], q[1], q[2], p[2]) ||
+           plane.in_angle(p[0], p[1], p[2], q[1]) || plane.in_angle(p[0], p[1], p[2], q[2]);
+  if (shared == 0 && coplanar) return coplanar_meet(p, q, plane.a0, plane.a1);
+  for (int k = shared; k < 3; ++k) p_side[size_t(k)] = orient3d(q[0], q[1], q[2], p[size_t(k)]);
+  if (all_one_side(p_side, shared)) return false;
   if (shared == 1) {
-    return segment_meets(p[1], p[2], q) || segment_meets(q[1], q[2], p) ||
-           points_into(q[0], q[1], q[2], p[1]) || points_into(q[0], q[1], q[2], p[2]) ||
-           points_into(p[0], p[1], p[2], q[1]) || points_into(p[0], p[1], p[2], q[2]);
+    return segment_meets(p[1], p[2], p_side[1], p_side[2], q) ||
+           segment_meets(q[1], q[2], q_side[1], q_side[2], p) ||
+           points_into(q[0], q[1], q[2], p[1], p_side[1]) ||
+           points_into(q[0], q[1], q[2], p[2], p_side[2]) ||
+           points_into(p[0], p[1], p[2], q[1], q_side[1]) ||
+           points_into(p[0], p[1], p[2], q[2], q_side[2]);
   }
-  for (int k = 0; k < 3; ++k) {
-    if (segment_meets(p[size_t(k)], p[size_t(k + 1) % 3], q)) return true;
-    if (segment_meets(q[size_t(k)], q[size_t(k + 1) % 3], p)) return true;
+  for (size_t k = 0; k < 3; ++k) {
+    if (segment_meets(p[k], p[(k + 1) % 3], p_side[k], p_side[(k + 1) % 3], q)) return true;
+    if (segment_meets(q[k], q[(k + 1) % 3], q_side[k], q_side[(k + 1) % 3], p)) return true;
   }
   return false;
 }
