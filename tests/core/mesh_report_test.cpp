@@ -193,6 +193,31 @@ TEST(MeshReport, TrianglesSharingAnEdgeOrCornerMeetOnlyThereUnlessTheyOverlap) {
             1u);
 }
 
+// Coplanar pairs are settled in one projection: containment, overlap and near misses, with and
+// without a shared corner, in a tilted plane (no coordinate plane is the triangles' own).
+TEST(MeshReport, CoplanarTrianglesMeetExactlyWhereTheyOverlap) {
+  // The plane z = x + 2y: every point (x, y) lifts to (x, y, x + 2y), exact in float here.
+  auto lift = [](double x, double y) { return Vec3d{x, y, x + 2 * y}; };
+  auto pair_count = [&](std::array<std::array<double, 2>, 3> a,
+                        std::array<std::array<double, 2>, 3> b) {
+    std::array<Vec3d, 3> ta, tb;
+    for (size_t k = 0; k < 3; ++k) ta[k] = lift(a[k][0], a[k][1]), tb[k] = lift(b[k][0], b[k][1]);
+    return report_mesh(triangles({ta, tb})).self_intersections.count;
+  };
+  // Nothing shared: one inside the other; crossing edges; apart although the boxes overlap;
+  // touching at one point (a corner on the other's edge).
+  EXPECT_EQ(pair_count({{{0, 0}, {8, 0}, {0, 8}}}, {{{1, 1}, {2, 1}, {1, 2}}}), 1u);
+  EXPECT_EQ(pair_count({{{1, 1}, {2, 1}, {1, 2}}}, {{{0, 0}, {8, 0}, {0, 8}}}), 1u);
+  EXPECT_EQ(pair_count({{{0, 0}, {4, 0}, {0, 4}}}, {{{1, -1}, {3, 3}, {1, 3}}}), 1u);
+  EXPECT_EQ(pair_count({{{0, 0}, {4, 0}, {0, 4}}}, {{{4, 4}, {1.5, 4}, {4, 1.5}}}), 0u);
+  EXPECT_EQ(pair_count({{{0, 0}, {4, 0}, {0, 4}}}, {{{2, 2}, {4, 4}, {2, 5}}}), 1u);
+  // A shared corner: angles apart, angles overlapping, one edge along the other's.
+  EXPECT_EQ(pair_count({{{0, 0}, {4, 0}, {4, 1}}}, {{{0, 0}, {1, 4}, {0, 4}}}), 0u);
+  EXPECT_EQ(pair_count({{{0, 0}, {4, 0}, {4, 3}}}, {{{0, 0}, {4, 1}, {1, 4}}}), 1u);
+  EXPECT_EQ(pair_count({{{0, 0}, {4, 0}, {4, 3}}}, {{{0, 0}, {2, 0}, {1, -3}}}), 1u);
+  EXPECT_EQ(pair_count({{{0, 0}, {4, 0}, {4, 3}}}, {{{0, 0}, {-4, 0}, {-4, 3}}}), 0u);
+}
+
 TEST(MeshReport, DegenerateAndDuplicateFacesAreCountedAndLeftOutOfTheTopology) {
   Mesh m = make_box({0, 0, 0}, {1, 1, 1});
   const uint32_t extra = uint32_t(m.vertex_count());
