@@ -85,6 +85,8 @@ add_dependencies(e2e_tests topovox-server)
 target_compile_definitions(e2e_tests PRIVATE TOPOVOX_SERVER_BIN="$<TARGET_FILE:topovox-server>")
 target_link_libraries(server_tests PRIVATE topovox::server topovox::client_rpc topovox::io
   nlohmann_json::nlohmann_json)
+# raw_request_test.cpp checks the server's own request buffer (server/src/raw_request.h).
+target_include_directories(server_tests PRIVATE ${CMAKE_SOURCE_DIR}/server/src)
 add_dependencies(server_tests topovox topovox-server topovox-load topovox_python_stubs)
 target_compile_definitions(server_tests PRIVATE
   TOPOVOX_SERVER_BIN="$<TARGET_FILE:topovox-server>"

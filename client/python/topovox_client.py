@@ -346,8 +346,14 @@ def main(argv):
     mesh.positions.extend(positions)  # rounded to float32 by the message, as the C++ reader does
     mesh.triangles.extend(triangles)
 
+    # The C++ clients' retry policy (client/rpc/src/rpc.cpp): a call that ends UNAVAILABLE before
+    # any response (a GOAWAY race at the server's connection age, a draining replica) is repeated.
+    retry = ('{"methodConfig": [{"name": [{"service": "topovox.v1.Voxelizer"}], "retryPolicy": '
+             '{"maxAttempts": 3, "initialBackoff": "0.05s", "maxBackoff": "0.5s", '
+             '"backoffMultiplier": 2, "retryableStatusCodes": ["UNAVAILABLE"]}}]}')
     options = [("grpc.max_receive_message_length", 64 << 20),
-               ("grpc.max_send_message_length", 64 << 20)] + tls_options
+               ("grpc.max_send_message_length", 64 << 20),
+               ("grpc.service_config", retry)] + tls_options
     if tls:
         credentials = grpc.ssl_channel_credentials(
             root_certificates=tls[0], private_key=tls[1], certificate_chain=tls[2])

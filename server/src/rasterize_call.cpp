@@ -46,10 +46,9 @@ class RasterizeJob final : public StreamingJob<v1::RasterizeResponse> {
     const ServerConfig& cfg = call.service().config();
     uint64_t request_bytes = 0;
     if (Status s = raw_.parse(cfg.memory_budget, &request_, &request_bytes); !s.ok()) {
-      // A call whose deadline passed or that was cancelled while its request was still arriving
-      // may hand over bytes that are not the whole message: that is the call's end, not
-      // malformed input (the likely cause of a DEADLINE_EXCEEDED job recorded as INVALID_ARGUMENT
-      // in the ThreadSanitizer run, whose slowness let the deadline pass that early).
+      // A call cancelled or past its deadline while its request was still arriving hands over no
+      // request (parse says kCancelled): that is the call's end, not malformed input. Such a call
+      // on a loaded machine once validated an empty request and was recorded INVALID_ARGUMENT.
       call.token().check();
       return s;
     }

@@ -9,6 +9,7 @@ namespace topovox::service {
 
 RawRequest::RawRequest(const grpc::ByteBuffer* request) {
   // gRPC owns the buffer object until the call ends; its slices are what the request holds.
+  arrived_ = request->Valid();
   bytes_.Swap(const_cast<grpc::ByteBuffer*>(request));
   size_ = bytes_.Length();
 }
@@ -20,6 +21,9 @@ std::string RawRequest::peek_string(int field_number) const {
 }
 
 Status RawRequest::parse(uint64_t budget, google::protobuf::Message* out, uint64_t* parsed_bytes) {
+  if (!arrived_)
+    return {StatusCode::kCancelled,
+            "the request never arrived (the client cancelled the call or its deadline passed)"};
   const Status status =
       wire::parse_within_budget([this] { return grpc::ProtoBufferReader(&bytes_); }, size_, budget,
                                 "--memory-budget-mib", out, parsed_bytes);

@@ -318,7 +318,13 @@ TEST_F(Process, SigtermFinishesJobsInFlightRefusesNewOnesAndExitsZero) {
   EXPECT_EQ(server_->wait_exit(30), 0) << read_text(dir_.file("log"));
   const std::string log = read_text(dir_.file("log"));
   EXPECT_NE(log.find("SIGTERM: draining"), std::string::npos) << log;
-  EXPECT_NE(log.find("status=UNAVAILABLE"), std::string::npos) << log;
+  // The late call went through client::open_channel, whose retry policy repeats a call refused
+  // UNAVAILABLE before any response twice: the server saw it three times.
+  size_t refusals = 0;
+  for (size_t at = log.find("status=UNAVAILABLE"); at != std::string::npos;
+       at = log.find("status=UNAVAILABLE", at + 1))
+    ++refusals;
+  EXPECT_EQ(refusals, 3u) << log;
 }
 
 }  // namespace

@@ -11,6 +11,20 @@
 #include "topovox/wire/content_hash.h"
 
 namespace topovox::client {
+namespace {
+
+// A call that ends UNAVAILABLE before any response arrived is tried again, up to twice, after a
+// short backoff. Every Voxelizer call is a pure function of its request, so a repeat is harmless.
+// This covers the race of a call started just as the server's GOAWAY (--max-connection-age-seconds)
+// is on the wire ("GOAWAY received"), and a replica that has begun draining when a load balancer
+// spreads the channel. gRPC stops retrying as soon as response headers arrive, so a call that was
+// streaming is never repeated. The health service is left out: a probe reports what it sees.
+constexpr const char* kRetryServiceConfig = R"({"methodConfig": [{
+  "name": [{"service": "topovox.v1.Voxelizer"}],
+  "retryPolicy": {"maxAttempts": 3, "initialBackoff": "0.05s", "maxBackoff": "0.5s",
+                  "backoffMultiplier": 2, "retryableStatusCodes": ["UNAVAILABLE"]}}]})";
+
+}  // namespace
 
 std::shared_ptr<grpc::Channel> open_channel(const std::string& target,
                                             const ChannelOptions& options) {
@@ -25,6 +39,7 @@ std::shared_ptr<grpc::Channel> open_channel(const std::string& target,
   args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 10000);
   args.SetInt(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0);  // a long setup sends no data
   if (!options.tls.server_name.empty()) args.SetSslTargetNameOverride(options.tls.server_name);
+  args.SetServiceConfigJSON(kRetryServiceConfig);
   return grpc::CreateCustomChannel(target, channel_credentials(options.tls), args);
 }
 
