@@ -11,6 +11,7 @@ add_library(topovox_server_lib STATIC
   src/streaming_call.cpp
   src/texture_decoder.cpp
   src/tls.cpp
+  src/tokens.cpp
   src/upload_call.cpp
   src/upload_watch.cpp
   src/voxelize_call.cpp)

@@ -1,5 +1,6 @@
 // topovox-server: the gRPC voxelization service. Flags (or TOPOVOX_SERVER_* environment
-// variables) set the address, threads and every limit; SIGTERM/SIGINT drain and exit 0.
+// variables) set the address, threads and every limit; SIGTERM/SIGINT drain and exit 0; SIGHUP
+// re-reads the token file.
 #include <signal.h>
 
 #include <cstdio>
@@ -68,6 +69,13 @@ Each flag can also come from the environment: --max-jobs N is TOPOVOX_SERVER_MAX
   --insecure                allow plaintext on a non-loopback address (refused otherwise:
                             plaintext is for 127.0.0.0/8, ::1, localhost and unix: sockets)
                             (environment: TOPOVOX_SERVER_INSECURE=1)
+  --token-file FILE         bearer tokens: every Voxelizer call must carry one whose SHA-256
+                            is on a line of FILE ("HASH NAME [max_jobs=N] [max_upload_mib=N]",
+                            see README "Service"); re-read on SIGHUP (default: none, no
+                            authentication)
+  --shared-scenes           with --token-file: a scene uploaded with one token may be used by
+                            the others (default: each token sees its own uploads only)
+  --no-reflection           no gRPC server reflection (health stays)
   --quiet                   no per-request log lines
 )";
 
@@ -81,6 +89,13 @@ double to_seconds(const std::string& flag, const std::string& text) {
   return v;
 }
 
+// A switch's value in the environment (TOPOVOX_SERVER_INSECURE=1) or as --flag=VALUE.
+bool parse_switch(const std::string& flag, const std::string& value) {
+  if (value != "0" && value != "1" && value != "true" && value != "false")
+    usage_error(flag + ": '" + value + "' is not 1, 0, true or false");
+  return value == "1" || value == "true";
+}
+
 // The connection flags (TLS, --insecure's environment form, connection age); false if `name` is
 // not one of them.
 bool apply_connection(Settings& s, const std::string& name, const std::string& value) {
@@ -92,9 +107,13 @@ bool apply_connection(Settings& s, const std::string& name, const std::string& v
   } else if (name == "tls-client-ca") {
     s.tls.client_ca = value;
   } else if (name == "insecure") {
-    if (value != "0" && value != "1" && value != "true" && value != "false")
-      usage_error(flag + ": '" + value + "' is not 1, 0, true or false");
-    s.insecure = value == "1" || value == "true";
+    s.insecure = parse_switch(flag, value);
+  } else if (name == "token-file") {
+    s.config.token_file = value;
+  } else if (name == "shared-scenes") {
+    s.config.shared_scenes = parse_switch(flag, value);
+  } else if (name == "no-reflection") {
+    s.config.reflection = !parse_switch(flag, value);
   } else if (name == "max-connection-age-seconds") {
     s.config.max_connection_age_seconds = to_seconds(flag, value);
   } else {
@@ -178,7 +197,10 @@ const std::vector<std::string>& flag_names() {
                                                  "tls-cert",
                                                  "tls-key",
                                                  "tls-client-ca",
-                                                 "insecure"};
+                                                 "insecure",
+                                                 "token-file",
+                                                 "shared-scenes",
+                                                 "no-reflection"};
   return names;
 }
 
@@ -203,8 +225,8 @@ Settings parse(const std::vector<std::string>& args) {
       c.log = false;
       continue;
     }
-    if (a == "--insecure") {
-      settings.insecure = true;
+    if (a == "--insecure" || a == "--shared-scenes" || a == "--no-reflection") {
+      apply(settings, a.substr(2), "1");
       continue;
     }
     if (a.rfind("--", 0) != 0) usage_error("unexpected argument '" + a + "'");
@@ -220,6 +242,13 @@ Settings parse(const std::vector<std::string>& args) {
   }
   if (c.default_chunk_bytes > c.max_chunk_bytes) c.max_chunk_bytes = c.default_chunk_bytes;
   return settings;
+}
+
+// The start-up line's word on authentication ("" without tokens: the line is as before).
+std::string auth_mode(const ServerConfig& config, size_t tokens) {
+  if (config.token_file.empty()) return "";
+  return std::string(", bearer tokens (") + std::to_string(tokens) + " accepted" +
+         (config.shared_scenes ? ", shared scenes" : "") + ")";
 }
 
 // Reads the TLS files and applies the loopback rule; returns how the server will speak, for the
@@ -257,16 +286,23 @@ int main(int argc, char** argv) {
     sigemptyset(&signals);
     sigaddset(&signals, SIGTERM);
     sigaddset(&signals, SIGINT);
+    sigaddset(&signals, SIGHUP);
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
     topovox::service::Server server(config);
     const std::string host = config.listen.substr(0, config.listen.rfind(':'));
     // "listening on HOST:PORT" ends the line: scripts take the address from there.
-    std::printf("topovox-server: %s, listening on %s:%d\n", mode.c_str(), host.c_str(),
+    std::printf("topovox-server: %s%s, listening on %s:%d\n", mode.c_str(),
+                auth_mode(config, server.stats().accepted_tokens).c_str(), host.c_str(),
                 server.port());
     std::fflush(stdout);
     int sig = 0;
-    sigwait(&signals, &sig);
+    while (sigwait(&signals, &sig) == 0 && sig == SIGHUP) {
+      const auto [ok, message] = server.reload_tokens();
+      std::fprintf(stderr, "topovox-server: SIGHUP: %s%s\n",
+                   ok ? "" : "refused: ", message.c_str());
+      std::fflush(stderr);
+    }
     std::fprintf(stderr, "topovox-server: %s: draining (grace %.0f s)\n",
                  sig == SIGTERM ? "SIGTERM" : "SIGINT", config.drain_seconds);
     const bool clean = server.drain();

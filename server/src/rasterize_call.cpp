@@ -127,7 +127,11 @@ class RasterizeJob final : public StreamingJob<v1::RasterizeResponse> {
 grpc::ServerWriteReactor<grpc::ByteBuffer>* VoxelizerService::Rasterize(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) {
   received_from_grpc(this);
-  return new Call(this, context, "Rasterize", std::make_unique<RasterizeJob>(request));
+  Caller caller;
+  if (grpc::Status refused = authenticate(*context, "Rasterize", &caller); !refused.ok())
+    return new RefusedCall<grpc::ServerWriteReactor<grpc::ByteBuffer>>(refused);
+  return new Call(this, context, "Rasterize", std::move(caller),
+                  std::make_unique<RasterizeJob>(request));
 }
 
 }  // namespace topovox::service

@@ -3,35 +3,54 @@
 
 namespace topovox::service {
 
-std::shared_ptr<const wire::SceneData> SceneCache::get(const std::string& id) {
+std::shared_ptr<const wire::SceneData> SceneCache::get(const std::string& key) {
   std::lock_guard lock(mutex_);
-  auto it = index_.find(id);
+  auto it = index_.find(key);
   if (it == index_.end()) return nullptr;
   lru_.splice(lru_.begin(), lru_, it->second);
-  return it->second->second;
+  return it->second->scene;
 }
 
-bool SceneCache::put(const std::string& id, std::shared_ptr<const wire::SceneData> scene) {
+void SceneCache::evict_locked(std::list<Entry>::iterator it) {
+  bytes_ -= it->scene->bytes;
+  if (uint64_t& owned = owner_bytes_[it->owner]; (owned -= it->scene->bytes) == 0)
+    owner_bytes_.erase(it->owner);
+  index_.erase(it->key);
+  lru_.erase(it);
+}
+
+bool SceneCache::put(const std::string& key, const std::string& owner,
+                     std::shared_ptr<const wire::SceneData> scene, uint64_t owner_limit) {
   std::lock_guard lock(mutex_);
-  if (scene->bytes > capacity_) return false;
-  if (auto it = index_.find(id); it != index_.end()) {
+  if (scene->bytes > capacity_ || scene->bytes > owner_limit) return false;
+  if (auto it = index_.find(key); it != index_.end()) {
     lru_.splice(lru_.begin(), lru_, it->second);
     return true;
   }
-  bytes_ += scene->bytes;
-  lru_.emplace_front(id, std::move(scene));
-  index_[id] = lru_.begin();
-  while (bytes_ > capacity_) {
-    bytes_ -= lru_.back().second->bytes;
-    index_.erase(lru_.back().first);
-    lru_.pop_back();
+  // The owner's oldest scenes make room for its new one; nobody else's are touched for it.
+  for (auto it = lru_.end();
+       it != lru_.begin() && owner_bytes_[owner] + scene->bytes > owner_limit;) {
+    --it;
+    if (it->owner != owner) continue;
+    evict_locked(it++);
   }
+  bytes_ += scene->bytes;
+  owner_bytes_[owner] += scene->bytes;
+  lru_.push_front(Entry{key, owner, std::move(scene)});
+  index_[key] = lru_.begin();
+  while (bytes_ > capacity_) evict_locked(std::prev(lru_.end()));
   return true;
 }
 
 std::pair<uint64_t, uint64_t> SceneCache::usage() const {
   std::lock_guard lock(mutex_);
   return {lru_.size(), bytes_};
+}
+
+uint64_t SceneCache::owner_bytes(const std::string& owner) const {
+  std::lock_guard lock(mutex_);
+  const auto it = owner_bytes_.find(owner);
+  return it == owner_bytes_.end() ? 0 : it->second;
 }
 
 }  // namespace topovox::service

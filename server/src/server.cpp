@@ -2,6 +2,7 @@
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/impl/server_builder_option.h>
 
 #include "service.h"
 #include "tls.h"
@@ -10,6 +11,18 @@
 namespace topovox::service {
 
 namespace {
+
+// Takes reflection off one builder: linking gRPC's reflection library registers its plugin for
+// every server of the process (a static initializer), so --no-reflection removes it here.
+class WithoutReflection final : public grpc::ServerBuilderOption {
+ public:
+  void UpdateArguments(grpc::ChannelArguments*) override {}
+  void UpdatePlugins(std::vector<std::unique_ptr<grpc::ServerBuilderPlugin>>* plugins) override {
+    std::erase_if(*plugins, [](const std::unique_ptr<grpc::ServerBuilderPlugin>& p) {
+      return dynamic_cast<const grpc::reflection::ProtoServerReflectionPlugin*>(p.get()) != nullptr;
+    });
+  }
+};
 
 // A channel argument in milliseconds (gRPC's ints) from seconds, at most INT32_MAX.
 int milliseconds_arg(double seconds) {
@@ -23,6 +36,7 @@ Server::Server(const ServerConfig& config) : config_(config) {
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
+  if (!config_.reflection) builder.SetOption(std::make_unique<WithoutReflection>());
   builder.AddListeningPort(config_.listen, server_credentials(config_), &port_);
   builder.SetMaxReceiveMessageSize(int(std::min<uint64_t>(config_.max_message_bytes, INT32_MAX)));
   builder.SetMaxSendMessageSize(int(std::min<uint64_t>(
@@ -60,6 +74,11 @@ Server::~Server() {
 
 ServiceStats Server::stats() const {
   return service_->stats();
+}
+
+std::pair<bool, std::string> Server::reload_tokens() {
+  const TokenReload r = service_->reload_tokens();
+  return {r.ok, r.message};
 }
 
 bool Server::drain() {

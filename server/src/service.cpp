@@ -23,6 +23,7 @@ VoxelizerService::VoxelizerService(const ServerConfig& config)
       cache_(config.cache_bytes),
       slots_(config.max_jobs, config.max_queued),
       log_(config.log),
+      tokens_(config.token_file),
       uploads_(config.max_stall_seconds) {
   published_to_grpc(this);
 }
@@ -63,9 +64,37 @@ ServiceStats VoxelizerService::stats() const {
   s.started_jobs = started_.load();
   s.refused_jobs = refused_.load();
   s.upload_bytes = upload_bytes_.load();
+  s.unauthenticated_calls = unauthenticated_.load();
+  s.permission_denied_calls = permission_denied_.load();
+  s.token_limited_calls = token_limited_.load();
+  s.token_reloads = token_reloads_.load();
+  s.token_reloads_refused = token_reloads_refused_.load();
+  s.accepted_tokens = tokens_.size();
   std::lock_guard lock(jobs_mutex_);
   s.recent.assign(records_.begin(), records_.end());
   return s;
+}
+
+grpc::Status VoxelizerService::authenticate(const grpc::CallbackServerContext& context,
+                                            const char* rpc, Caller* caller) {
+  const Clock::time_point arrived = Clock::now();
+  grpc::Status status = tokens_.check(context, caller);
+  if (status.ok()) return status;
+  ++unauthenticated_;
+  log_.line(request_line(rpc, next_id(), "token=-", arrived, status));
+  return status;
+}
+
+std::string VoxelizerService::scene_key(const Caller& caller, const std::string& id) const {
+  // Names have no newline: the key's first line is the owner, whatever the id holds.
+  if (!caller.usage || config_.shared_scenes) return id;
+  return caller.name + "\n" + id;
+}
+
+TokenReload VoxelizerService::reload_tokens() {
+  TokenReload r = tokens_.reload();
+  ++(r.ok ? token_reloads_ : token_reloads_refused_);
+  return r;
 }
 
 bool VoxelizerService::reserve_upload(uint64_t bytes) {
@@ -101,6 +130,12 @@ grpc::ServerUnaryReactor* VoxelizerService::ListTargets(grpc::CallbackServerCont
                                                         const grpc::ByteBuffer* request,
                                                         grpc::ByteBuffer* response) {
   received_from_grpc(this);
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  Caller caller;
+  if (grpc::Status refused = authenticate(*context, "ListTargets", &caller); !refused.ok()) {
+    reactor->Finish(refused);
+    return reactor;
+  }
   // The request has no fields: anything but a few bytes of unknown ones is not one.
   constexpr uint64_t kListTargetsBudget = 64 << 10;
   v1::ListTargetsRequest parsed;
@@ -119,9 +154,9 @@ grpc::ServerUnaryReactor* VoxelizerService::ListTargets(grpc::CallbackServerCont
   if (s.ok())
     (void)grpc::SerializationTraits<v1::ListTargetsResponse>::Serialize(out, response, &own);
   const grpc::Status status = wire::to_grpc(s);
-  log_.line(request_line("ListTargets", next_id(), "targets=" + std::to_string(out.targets_size()),
+  log_.line(request_line("ListTargets", next_id(),
+                         "targets=" + std::to_string(out.targets_size()) + caller.log_field(),
                          Clock::now(), status));
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   reactor->Finish(status);
   return reactor;
 }

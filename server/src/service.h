@@ -21,6 +21,7 @@
 #include "request_log.h"
 #include "scene_cache.h"
 #include "texture_decoder.h"
+#include "tokens.h"
 #include "topovox/service/server.h"
 #include "topovox/status.h"
 #include "topovox/v1/voxelizer.grpc.pb.h"
@@ -71,6 +72,14 @@ Status guarded(F&& f) {
   }
 }
 
+// A call refused before anything was done for it: finished at once with `status`.
+template <class Reactor>
+class RefusedCall final : public Reactor {
+ public:
+  explicit RefusedCall(const grpc::Status& status) { this->Finish(status); }
+  void OnDone() override { delete this; }
+};
+
 // Every method of topovox.v1.Voxelizer as a callback method on raw bytes.
 using RawVoxelizerService =
     v1::Voxelizer::WithRawCallbackMethod_Voxelize<v1::Voxelizer::WithRawCallbackMethod_UploadScene<
@@ -101,6 +110,8 @@ class VoxelizerService final : public RawVoxelizerService {
   // Waits until every worker thread has finished; false at `until`.
   bool wait_workers(Clock::time_point until);
   ServiceStats stats() const;
+  // SIGHUP (Server::reload_tokens): counted in the stats.
+  TokenReload reload_tokens();
 
   // --- used by the calls ---
   const ServerConfig& config() const { return config_; }
@@ -111,6 +122,17 @@ class VoxelizerService final : public RawVoxelizerService {
   UploadWatch& uploads() { return uploads_; }
   void count_refused() { ++refused_; }
   void count_started() { ++started_; }
+  void count_permission_denied() { ++permission_denied_; }
+  void count_token_limited() { ++token_limited_; }
+  // The token gate, the first thing every Voxelizer call does: OK and *caller, or the refusal
+  // (UNAUTHENTICATED, counted and logged under `rpc`) that the call finishes with at once.
+  grpc::Status authenticate(const grpc::CallbackServerContext& context, const char* rpc,
+                            Caller* caller);
+  TokenGate& tokens() { return tokens_; }
+  // The cache key of scene `id` for `caller`: the id itself when scenes are shared (or without
+  // tokens), else scoped by the token's name, so that another token's lookup misses exactly as
+  // for an id nobody uploaded.
+  std::string scene_key(const Caller& caller, const std::string& id) const;
   // Admission of a job (or an upload's parse) on the reactor: OK, or UNAVAILABLE while draining,
   // or RESOURCE_EXHAUSTED when max_jobs run and max_queued wait (counted as refused).
   grpc::Status enqueue();
@@ -160,7 +182,10 @@ class VoxelizerService final : public RawVoxelizerService {
   JobSlots slots_;
   Logger log_;
   std::atomic<bool> draining_{false};
+  std::atomic<uint64_t> token_reloads_{0}, token_reloads_refused_{0};
   std::atomic<uint64_t> next_id_{0}, started_{0}, refused_{0}, upload_bytes_{0};
+  std::atomic<uint64_t> unauthenticated_{0}, permission_denied_{0}, token_limited_{0};
+  TokenGate tokens_;
 
   std::mutex workers_mutex_;
   std::condition_variable workers_cv_;

@@ -27,13 +27,24 @@ size_t chunk_payload(const v1::RasterizeResponse& r) {
 template <class Response>
 StreamingCall<Response>::StreamingCall(VoxelizerService* service,
                                        grpc::CallbackServerContext* context, const char* rpc,
-                                       std::unique_ptr<StreamingJob<Response>> job)
+                                       Caller caller, std::unique_ptr<StreamingJob<Response>> job)
     : service_(service),
       context_(context),
       rpc_(rpc),
+      caller_(std::move(caller)),
       job_(std::move(job)),
       arrived_(Clock::now()) {
   id_ = service_->next_id();
+  if (!caller_.claim_job()) {
+    service_->count_token_limited();
+    finish({grpc::StatusCode::RESOURCE_EXHAUSTED,
+            "max_jobs: this token's limit of " + std::to_string(caller_.limits.max_jobs) +
+                " calls in progress (Voxelize and Rasterize, queued or running) is reached; "
+                "retry when one has ended"},
+           "");
+    return;
+  }
+  holds_token_job_ = true;
   if (grpc::Status admitted = service_->enqueue(); !admitted.ok()) {
     finish(admitted, "");
     return;
@@ -188,8 +199,10 @@ void StreamingCall<Response>::finish(const grpc::Status& status, const std::stri
   if (unread) context_->TryCancel();
   std::string fields = job_->request_fields();
   if (!job_fields.empty()) fields += " " + job_fields;
-  fields += " chunks=" + std::to_string(chunks);
+  fields += " chunks=" + std::to_string(chunks) + caller_.log_field();
   service_->log().line(request_line(rpc_, id_, fields, arrived_, status));
+  if (holds_token_job_) caller_.release_job();
+  holds_token_job_ = false;
   this->Finish(status);
 }
 

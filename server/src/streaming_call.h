@@ -45,10 +45,12 @@ class StreamingJob {
 template <class Response>
 class StreamingCall final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
  public:
-  // Refuses the call at once (UNAVAILABLE while draining, RESOURCE_EXHAUSTED when max_jobs run
-  // and max_queued wait) or starts its worker, which waits for a slot and runs `job`.
+  // Refuses the call at once (RESOURCE_EXHAUSTED when the caller's token has all its max_jobs
+  // in progress, UNAVAILABLE while draining, RESOURCE_EXHAUSTED when max_jobs run and max_queued
+  // wait) or starts its worker, which waits for a slot and runs `job`. `caller`: whom the token
+  // gate admitted.
   StreamingCall(VoxelizerService* service, grpc::CallbackServerContext* context, const char* rpc,
-                std::unique_ptr<StreamingJob<Response>> job);
+                Caller caller, std::unique_ptr<StreamingJob<Response>> job);
 
   void OnWriteDone(bool ok) override;
   void OnCancel() override;
@@ -62,6 +64,7 @@ class StreamingCall final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   // client to read, and Error(kCancelled) when the client has cancelled or gone.
   void write(const Response& message, size_t held_bytes = 0);
   CancelToken& token() { return token_; }
+  const Caller& caller() const { return caller_; }
   VoxelizerService& service() { return *service_; }
   Clock::time_point arrived() const { return arrived_; }
   Clock::time_point admitted() const { return admitted_; }
@@ -81,6 +84,8 @@ class StreamingCall final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   VoxelizerService* service_;
   grpc::CallbackServerContext* context_;
   const char* rpc_;
+  Caller caller_;
+  bool holds_token_job_ = false;  // one of the caller's max_jobs, given back by finish()
   std::unique_ptr<StreamingJob<Response>> job_;
   uint64_t id_ = 0;
   Clock::time_point arrived_, admitted_, deadline_;

@@ -22,7 +22,20 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
   UploadCall(VoxelizerService* service, grpc::CallbackServerContext* context,
              grpc::ByteBuffer* response)
       : service_(service), context_(context), response_(response), arrived_(Clock::now()) {
+    // The token gate first (it logs its refusals): nothing is read for a refused call.
+    if (grpc::Status refused = service_->authenticate(*context_, "UploadScene", &caller_);
+        !refused.ok()) {
+      Finish(refused);
+      return;
+    }
     id_ = service_->next_id();
+    if (caller_.limits.max_upload_bytes == 0) {
+      service_->count_permission_denied();
+      done({grpc::StatusCode::PERMISSION_DENIED,
+            "UploadScene: this token may not upload scenes (max_upload_mib=0); send the scene "
+            "inline in the request"});
+      return;
+    }
     if (service_->draining()) {
       done({grpc::StatusCode::UNAVAILABLE, "the server is draining"});
       return;
@@ -67,7 +80,8 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
   void OnDone() override { delete this; }
 
  private:
-  // One received piece: a valid UploadSceneRequest within the scene's and the uploads' bounds.
+  // One received piece: a valid UploadSceneRequest within the scene's, the token's and the
+  // uploads' bounds.
   Status add_part() {
     v1::UploadSceneRequest piece;
     if (Status s =
@@ -79,6 +93,7 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
       return {StatusCode::kResourceExhausted,
               "scene_part: the scene exceeds the server's limit of " +
                   std::to_string(service_->config().max_scene_bytes) + " bytes (--max-scene-mib)"};
+    if (Status s = reserve_for_token(part); !s.ok()) return s;
     if (!service_->reserve_upload(part))
       return {StatusCode::kResourceExhausted,
               "scene_part: the uploads in progress would exceed the server's scene cache "
@@ -88,6 +103,30 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
     received_ += part;
     ++parts_;
     return Status::Ok();
+  }
+
+  // The token's uploads in progress together stay within its max_upload_mib (its scenes already
+  // in the cache make room when a new one is kept, see SceneCache::put).
+  Status reserve_for_token(uint64_t part) {
+    if (!caller_.usage) return Status::Ok();
+    const uint64_t limit = caller_.limits.max_upload_bytes;
+    uint64_t now = caller_.usage->uploading.load();
+    do {
+      if (now + part > limit) {
+        service_->count_token_limited();
+        return {StatusCode::kResourceExhausted,
+                "scene_part: max_upload_mib: this token's uploads in progress would pass its limit "
+                "of " +
+                    std::to_string(limit >> 20) + " MiB"};
+      }
+    } while (!caller_.usage->uploading.compare_exchange_weak(now, now + part));
+    token_reserved_ += part;
+    return Status::Ok();
+  }
+
+  void release_token_reservation() {
+    if (caller_.usage) caller_.usage->uploading -= token_reserved_;
+    token_reserved_ = 0;
   }
 
   // On a worker: waits for a job slot (stoppable by drain and shutdown), then parses.
@@ -118,6 +157,7 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
     std::string().swap(bytes_);  // parsed (or refused): the raw bytes are not needed any more
     service_->release_upload(reserved_);
     reserved_ = 0;
+    release_token_reservation();
     if (s.code() == StatusCode::kInvalidArgument)
       return {StatusCode::kInvalidArgument, "scene_part: the " + std::to_string(received_) +
                                                 " bytes received in " + std::to_string(parts_) +
@@ -128,10 +168,18 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
             wire::scene_from_proto(scene, scene_limits(cfg, parsed_bytes, &token_), data.get());
         !v.ok())
       return v;
-    if (!service_->cache().put(id, data))
+    const uint64_t limit = caller_.limits.max_upload_bytes;
+    if (!service_->cache().put(service_->scene_key(caller_, id), caller_.name, data, limit)) {
+      if (data->bytes <= limit)
+        return {StatusCode::kResourceExhausted,
+                "scene: " + std::to_string(data->bytes) +
+                    " bytes of geometry exceed the server's scene cache (--cache-mib)"};
+      service_->count_token_limited();
       return {StatusCode::kResourceExhausted,
-              "scene: " + std::to_string(data->bytes) +
-                  " bytes of geometry exceed the server's scene cache (--cache-mib)"};
+              "scene: max_upload_mib: " + std::to_string(data->bytes) +
+                  " bytes of geometry exceed this token's limit of " + std::to_string(limit >> 20) +
+                  " MiB"};
+    }
     scene_id_ = id;
     triangles_ = data->primitives;
     return Status::Ok();
@@ -140,11 +188,13 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
   void done(const grpc::Status& g) {
     service_->release_upload(reserved_);
     reserved_ = 0;
-    service_->log().line(request_line(
-        "UploadScene", id_,
-        "bytes=" + std::to_string(received_) + " parts=" + std::to_string(parts_) + " scene=" +
-            (scene_id_.empty() ? "-" : scene_id_) + " primitives=" + std::to_string(triangles_),
-        arrived_, g));
+    release_token_reservation();
+    service_->log().line(
+        request_line("UploadScene", id_,
+                     "bytes=" + std::to_string(received_) + " parts=" + std::to_string(parts_) +
+                         " scene=" + (scene_id_.empty() ? "-" : scene_id_) +
+                         " primitives=" + std::to_string(triangles_) + caller_.log_field(),
+                     arrived_, g));
     if (g.ok()) {
       v1::UploadSceneResponse r;
       r.set_scene_id(scene_id_);
@@ -165,6 +215,8 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
   std::string bytes_;
   uint64_t parts_ = 0, received_ = 0;
   uint64_t reserved_ = 0;  // bytes counted in the service's upload bound
+  Caller caller_;
+  uint64_t token_reserved_ = 0;  // bytes counted in the token's uploads in progress
   std::atomic<bool> stalled_{false};
   CancelToken token_;
   std::string scene_id_;

@@ -77,9 +77,10 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
  private:
   // The request's scene: validated when inline (with what the parsed request holds, within the
   // job's budget), else from the cache by id. *job_bytes: what the job itself holds of it.
-  Status find_scene(VoxelizerService& service, CancelToken& token, uint64_t request_bytes,
-                    VoxelizeLog& log, std::shared_ptr<const wire::SceneData>* out,
-                    uint64_t* job_bytes) {
+  Status find_scene(Call& call, uint64_t request_bytes, VoxelizeLog& log,
+                    std::shared_ptr<const wire::SceneData>* out, uint64_t* job_bytes) {
+    VoxelizerService& service = call.service();
+    CancelToken& token = call.token();
     const ServerConfig& cfg = service.config();
     *job_bytes = 0;
     if (request_.has_scene()) {
@@ -97,7 +98,8 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
     if (request_.scene_source_case() != v1::VoxelizeRequest::kSceneId)
       return {StatusCode::kInvalidArgument, "scene: give scene or scene_id"};
     log.scene = request_.scene_id();
-    *out = service.cache().get(request_.scene_id());
+    // Another token's scene is not found, in the same words as an id nobody uploaded.
+    *out = service.cache().get(service.scene_key(call.caller(), request_.scene_id()));
     if (!*out)
       return {StatusCode::kNotFound, "scene_id: " + wire::echoed(request_.scene_id()) +
                                          " is not in the scene cache (upload it again)"};
@@ -118,10 +120,7 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
     request_id_ = request_.request_id();
     std::shared_ptr<const wire::SceneData> scene;
     uint64_t scene_bytes = 0;
-    if (Status s =
-            find_scene(call.service(), call.token(), request_bytes, log, &scene, &scene_bytes);
-        !s.ok())
-      return s;
+    if (Status s = find_scene(call, request_bytes, log, &scene, &scene_bytes); !s.ok()) return s;
     log.primitives = scene->primitives;
     wire::RequestLimits limits;
     limits.max_grid_dim = cfg.max_grid_dim;
@@ -201,7 +200,11 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
 grpc::ServerWriteReactor<grpc::ByteBuffer>* VoxelizerService::Voxelize(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) {
   received_from_grpc(this);
-  return new Call(this, context, "Voxelize", std::make_unique<VoxelizeJob>(request));
+  Caller caller;
+  if (grpc::Status refused = authenticate(*context, "Voxelize", &caller); !refused.ok())
+    return new RefusedCall<grpc::ServerWriteReactor<grpc::ByteBuffer>>(refused);
+  return new Call(this, context, "Voxelize", std::move(caller),
+                  std::make_unique<VoxelizeJob>(request));
 }
 
 }  // namespace topovox::service

@@ -28,8 +28,8 @@ constexpr CodeRow kRows[] = {
      "not found on the server"},
     {grpc::StatusCode::ALREADY_EXISTS, StatusCode::kInternal, "ALREADY_EXISTS", "AlreadyExists",
      "the server failed"},
-    {grpc::StatusCode::PERMISSION_DENIED, StatusCode::kInternal, "PERMISSION_DENIED",
-     "PermissionDenied", "the server failed"},
+    {grpc::StatusCode::PERMISSION_DENIED, StatusCode::kInvalidArgument, "PERMISSION_DENIED",
+     "PermissionDenied", "the token is not allowed this call"},
     {grpc::StatusCode::RESOURCE_EXHAUSTED, StatusCode::kResourceExhausted, "RESOURCE_EXHAUSTED",
      "ResourceExhausted", "over a server limit"},
     {grpc::StatusCode::FAILED_PRECONDITION, StatusCode::kInternal, "FAILED_PRECONDITION",
@@ -45,8 +45,8 @@ constexpr CodeRow kRows[] = {
      "the server is unavailable (not running, unreachable or draining)"},
     {grpc::StatusCode::DATA_LOSS, StatusCode::kInternal, "DATA_LOSS", "DataLoss",
      "the server failed"},
-    {grpc::StatusCode::UNAUTHENTICATED, StatusCode::kInternal, "UNAUTHENTICATED", "Unauthenticated",
-     "the server failed"},
+    {grpc::StatusCode::UNAUTHENTICATED, StatusCode::kInvalidArgument, "UNAUTHENTICATED",
+     "Unauthenticated", "the server did not accept the call's credentials (--token-file)"},
 };
 
 // The row of `code`; a code outside gRPC's list reads as UNKNOWN.
@@ -60,7 +60,8 @@ const CodeRow& row(grpc::StatusCode code) {
 
 grpc::Status to_grpc(const Status& status) {
   if (status.ok()) return grpc::Status::OK;
-  // Every core code but kInternal has one row; kInternal is INTERNAL (not one of its other rows).
+  // A core code's first row (INVALID_ARGUMENT before the credential codes that a client reads as
+  // bad input); kInternal is INTERNAL (not one of its other rows).
   grpc::StatusCode code = grpc::StatusCode::INTERNAL;
   for (const CodeRow& r : kRows)
     if (r.core == status.code() && r.core != StatusCode::kInternal) {

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "topovox/v1/voxelizer.grpc.pb.h"
@@ -47,7 +48,15 @@ struct ServerConfig {
   // TLS, as PEM text (server/src/tls.h reads and checks the files): an empty certificate means
   // plaintext. With a client CA, clients must present a certificate it signed (mutual TLS).
   std::string tls_cert_pem, tls_key_pem, tls_client_ca_pem;
-  bool log = true;  // one structured line per request on stderr
+  // Bearer tokens (server/src/tokens.h): the file of accepted token hashes; empty: every call is
+  // served without authentication. Read when the server starts (a malformed file throws
+  // Error(kInvalidArgument) naming the file and the line) and again by reload_tokens().
+  std::string token_file;
+  // With tokens, a scene uploaded with one token is invisible to the others (NOT_FOUND, as an
+  // unknown id) unless this is set.
+  bool shared_scenes = false;
+  bool reflection = true;  // grpc.reflection.v1alpha.ServerReflection (health is always on)
+  bool log = true;         // one structured line per request on stderr
 };
 
 // The server's own accounting of jobs, for operators and tests.
@@ -70,7 +79,15 @@ struct ServiceStats {
   uint64_t refused_jobs = 0;  // RESOURCE_EXHAUSTED at admission
   uint64_t cached_scenes = 0;
   uint64_t cached_bytes = 0;
-  uint64_t upload_bytes = 0;      // received by uploads in progress (bounded by cache_bytes)
+  uint64_t upload_bytes = 0;  // received by uploads in progress (bounded by cache_bytes)
+  // Authentication: calls refused by the token gate (before any work: such a call starts no job
+  // and receives no upload bytes), calls a known token may not make, and calls refused for a
+  // token's own limit (max_jobs, max_upload_mib).
+  uint64_t unauthenticated_calls = 0;
+  uint64_t permission_denied_calls = 0;
+  uint64_t token_limited_calls = 0;
+  uint64_t token_reloads = 0, token_reloads_refused = 0;
+  uint64_t accepted_tokens = 0;   // in the token file as last (re)loaded
   std::vector<JobRecord> recent;  // the last 256 jobs, oldest first
 };
 
@@ -86,6 +103,10 @@ class Server {
 
   int port() const { return port_; }
   ServiceStats stats() const;
+  // SIGHUP: re-reads config.token_file. A good file replaces the accepted tokens at once (calls
+  // in progress go on); a bad one is refused and the old set stays. Returns whether the new file
+  // was taken and the line to log.
+  std::pair<bool, std::string> reload_tokens();
   // SIGTERM behaviour: health NOT_SERVING, new calls UNAVAILABLE, waits up to drain_seconds for
   // in-flight jobs, then stops the server. Returns whether every job finished in time.
   bool drain();
