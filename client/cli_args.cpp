@@ -43,6 +43,8 @@ bool tls_flag(const std::string& a, const std::function<const std::string&()>& v
     out.key = value();
   else if (a == "--tls-server-name")
     out.server_name = value();
+  else if (a == "--token-file")
+    out.token_file = value();
   else
     return false;
   return true;
@@ -196,6 +198,8 @@ void check_voxelize(VoxelizeArgs& out, const ExplicitGrid& g) {
     usage_error("--preview-axis: not supported with --server yet; run locally");
   if (out.tls.any() && out.server.empty())
     usage_error("--tls-ca/--tls-cert/--tls-key/--tls-server-name: only with --server");
+  if (!out.tls.token_file.empty() && out.server.empty())
+    usage_error("--token-file: only with --server (the token is the server's)");
   if (out.shards > 1 && out.server.empty())
     usage_error("--shards: only with --server (the regions go to the servers)");
   if (out.grid.resolution && out.grid.voxel_size)

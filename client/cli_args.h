@@ -14,14 +14,16 @@
 
 namespace topovox::cli {
 
-// The TLS flags of every remote command, as given (client/rpc's load_tls reads the files).
+// The TLS flags of every remote command and its --token-file, as given (client/rpc's load_tls and
+// load_token read the files).
 struct TlsArgs {
   std::string ca, cert, key, server_name;
+  std::string token_file;  // the bearer token's file (else TOPOVOX_TOKEN, else none)
   bool any() const { return !ca.empty() || !cert.empty() || !key.empty() || !server_name.empty(); }
 };
 
-// Sets `a` (--tls-ca, --tls-cert, --tls-key, --tls-server-name) in `out` to value(); false if
-// `a` is not one of them.
+// Sets `a` (--tls-ca, --tls-cert, --tls-key, --tls-server-name, --token-file) in `out` to
+// value(); false if `a` is not one of them.
 bool tls_flag(const std::string& a, const std::function<const std::string&()>& value, TlsArgs& out);
 
 struct VoxelizeArgs {

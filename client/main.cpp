@@ -33,7 +33,7 @@ usage:
   topovox verify INPUT VOXELS [--target NAME] [--thin AXIS] [--connectivity K]
                  [--tunnel-free K] [--no-cover]
   topovox targets
-  topovox health [--server HOST:PORT] [--service NAME] [--timeout S] [--tls-ca FILE ...]
+  topovox health [--server HOST:PORT] [--service NAME] [--timeout S] [--tls-ca FILE ...] [--token-file FILE]
                  (default server: where topovox-server listens in this environment,
                  TOPOVOX_SERVER_PORT / TOPOVOX_SERVER_LISTEN, else 127.0.0.1:50051)
   topovox rasterize INPUT.svg|INPUT.json -o OUT.png|.tif|.exr|.txt --size W[xH] [--target NAME]
@@ -83,6 +83,9 @@ options:
                             mutual TLS: the client's certificate and key (PEM)
   --tls-server-name NAME    TLS: check the certificate for NAME instead of the host of
                             HOST:PORT (a certificate issued to a service name, reached by IP)
+  --token-file FILE         with --server (and health): the bearer token for a server that
+                            requires one (the file holds the token itself); default: the
+                            environment's TOPOVOX_TOKEN, else none
 
 INPUT: a mesh file (anything Assimp reads; .off by topovox's own reader) or a .json scene of
 meshes, instances and analytic primitives (sphere, ellipsoid, box, cylinder, cone, capsule,

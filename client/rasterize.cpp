@@ -41,6 +41,7 @@ options:
   --deadline S          with --server: give up after S seconds (default: none)
   --tls-ca, --tls-cert, --tls-key, --tls-server-name
                         with --server: TLS (as for `topovox voxelize`, see `topovox --help`)
+  --token-file FILE     with --server: the bearer token (default: TOPOVOX_TOKEN, else none)
   --stats-json FILE     write counts and timings as JSON
   --quiet               no summary line
 )";
@@ -129,6 +130,8 @@ RasterArgs parse_raster_args(const std::vector<std::string>& args) {
   if (r.input.empty()) usage("missing INPUT (see topovox rasterize --help)");
   if (r.tls.any() && r.server.empty())
     usage("--tls-ca/--tls-cert/--tls-key/--tls-server-name: only with --server");
+  if (!r.tls.token_file.empty() && r.server.empty())
+    usage("--token-file: only with --server (the token is the server's)");
   if (r.outputs.empty()) usage("-o: at least one output is needed");
   if (r.width == 0) usage("--size: missing (e.g. --size 512 or --size 640x480)");
   for (const std::string& o : r.outputs)

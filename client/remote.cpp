@@ -53,9 +53,10 @@ std::shared_ptr<grpc::Channel> open_channel(const std::string& server,
   return client::open_channel(server, options);
 }
 
-// The files of the --tls-* flags read (errors name the flag and the file).
+// The files of the --tls-* flags and the bearer token (--token-file or TOPOVOX_TOKEN) read
+// (errors name the flag and the file).
 client::TlsCredentials load_tls(const cli::TlsArgs& a) {
-  return client::load_tls(a.ca, a.cert, a.key, a.server_name);
+  return client::load_credentials(a.ca, a.cert, a.key, a.server_name, a.token_file);
 }
 
 Error malformed(const Status& s) {

@@ -26,10 +26,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 // Errors that the same request would get from every server: no point retrying elsewhere. (The
-// deadline is the whole run's: once it has passed, no attempt can finish.)
+// deadline is the whole run's: once it has passed, no attempt can finish; the replicas of a
+// deployment share their token file.)
 bool is_final(grpc::StatusCode c) {
   return c == grpc::StatusCode::INVALID_ARGUMENT || c == grpc::StatusCode::UNIMPLEMENTED ||
-         c == grpc::StatusCode::DEADLINE_EXCEEDED;
+         c == grpc::StatusCode::DEADLINE_EXCEEDED || c == grpc::StatusCode::UNAUTHENTICATED ||
+         c == grpc::StatusCode::PERMISSION_DENIED;
 }
 
 std::string region_name(const Region& r) {

@@ -32,6 +32,8 @@ usage: topovox-load --server HOST:PORT[,HOST:PORT...] [options]
   --tls-cert FILE --tls-key FILE   mutual TLS: the client's certificate and key (PEM)
   --tls-server-name N    TLS: check the certificates for name N (needed with several IPv4
                          servers in one round_robin channel, whose authority is the list)
+  --token-file FILE      the bearer token (the file holds the token) sent with every call;
+                         default: the environment's TOPOVOX_TOKEN, else none
 
 scenario file:
   {"meshes": [{"name": "bunny", "path": "bunny00.off"}, {"name": "tri", "builtin": "triangle"}],

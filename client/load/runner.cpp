@@ -56,7 +56,10 @@ uint64_t ns_between(Clock::time_point a, Clock::time_point b) {
 }  // namespace
 
 Runner::Runner(const Options& o, const Scenario& sc)
-    : o_(o), sc_(sc), tls_(client::load_tls(o.tls.ca, o.tls.cert, o.tls.key, o.tls.server_name)) {
+    : o_(o),
+      sc_(sc),
+      tls_(client::load_credentials(o.tls.ca, o.tls.cert, o.tls.key, o.tls.server_name,
+                                    o.tls.token_file)) {
   // Every listed IPv4 server behind one round_robin channel per connection; otherwise (names)
   // one channel per server and connection, each round_robin over what its name resolves to.
   bool all_ip = true;

@@ -20,12 +20,15 @@ it), primitive as "geometry primitive" (-1: none; indices as int32), byte for by
 
 TLS as the C++ clients: --tls-ca verifies the server against a CA (without it, plaintext),
 --tls-cert/--tls-key present a client certificate (mutual TLS), --tls-server-name checks the
-certificate for another name than the host of --server.
+certificate for another name than the host of --server. --token-file FILE (the file holds the
+token; default: the environment's TOPOVOX_TOKEN) sends `authorization: Bearer TOKEN` with every
+call, for a server started with --token-file.
 """
 
 import argparse
 import hashlib
 import math
+import os
 import re
 import struct
 import sys
@@ -312,6 +315,28 @@ def tls_credentials(args):
     return (ca, key, cert), options
 
 
+def load_token(path):
+    """The bearer token of --token-file (else TOPOVOX_TOKEN, else None); never printed."""
+    source = "TOPOVOX_TOKEN"
+    if path:
+        source = f"--token-file {path}"
+        try:
+            with open(path, "rb") as f:
+                token = f.read().decode("ascii", "replace")
+        except OSError as e:
+            raise ValueError(f"{source}: cannot read it ({e.strerror})") from None
+    elif "TOPOVOX_TOKEN" in os.environ:
+        token = os.environ["TOPOVOX_TOKEN"]
+    else:
+        return None
+    token = token.strip(" \t\r\n")
+    if not token:
+        raise ValueError(f"{source}: holds no token")
+    if any(c <= " " or c > "~" for c in token) or len(token) > 4096:
+        raise ValueError(f"{source}: the token may only hold printable ASCII without spaces")
+    return token
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("mesh", help="an ASCII .off mesh")
@@ -327,9 +352,11 @@ def main(argv):
     ap.add_argument("--tls-cert", help="mutual TLS: the client's certificate (PEM)")
     ap.add_argument("--tls-key", help="mutual TLS: the client's private key (PEM)")
     ap.add_argument("--tls-server-name", help="TLS: the name checked in the server's certificate")
+    ap.add_argument("--token-file", help="the bearer token (default: TOPOVOX_TOKEN, else none)")
     args = ap.parse_args(argv)
     try:
         tls, tls_options = tls_credentials(args)
+        token = load_token(args.token_file)
         attributes = parse_attributes(args.attributes)
         positions, triangles = load_off(args.mesh)
     except (OffError, ValueError) as e:  # bad input: exit 2, as the C++ client
@@ -355,6 +382,8 @@ def main(argv):
     else:
         channel = grpc.insecure_channel(args.server, options=options)
     stub = voxelizer_pb2_grpc.VoxelizerStub(channel)
+    # Metadata per call rather than call credentials, which grpc sends over TLS only.
+    metadata = [("authorization", "Bearer " + token)] if token else None
 
     request = voxelizer_pb2.VoxelizeRequest(target=args.target)
     request.grid.resolution = args.resolution
@@ -368,12 +397,12 @@ def main(argv):
         if args.upload or len(scene_bytes) > UPLOAD_THRESHOLD:
             pieces = (voxelizer_pb2.UploadSceneRequest(scene_part=scene_bytes[i:i + UPLOAD_PIECE])
                       for i in range(0, len(scene_bytes), UPLOAD_PIECE))
-            reply = stub.UploadScene(pieces)
+            reply = stub.UploadScene(pieces, metadata=metadata)
             assert reply.scene_id == "sha256:" + hashlib.sha256(scene_bytes).hexdigest()
             request.scene_id = reply.scene_id
         else:
             request.scene.CopyFrom(scene)
-        for message in stub.Voxelize(request):
+        for message in stub.Voxelize(request, metadata=metadata):
             kind = message.WhichOneof("kind")
             if kind == "header":
                 header = message.header

@@ -5,12 +5,49 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <memory>
 #include <mutex>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "topovox/wire/content_hash.h"
 
 namespace topovox::client {
+
+namespace {
+
+// Adds `authorization: Bearer TOKEN` to every call's initial metadata. (Call credentials would do
+// it too, but gRPC sends them over TLS only; the server also takes tokens in plaintext on
+// loopback.)
+class BearerInterceptor final : public grpc::experimental::Interceptor {
+ public:
+  explicit BearerInterceptor(std::string header) : header_(std::move(header)) {}
+  void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
+    if (methods->QueryInterceptionHookPoint(
+            grpc::experimental::InterceptionHookPoints::PRE_SEND_INITIAL_METADATA))
+      methods->GetSendInitialMetadata()->insert({"authorization", header_});
+    methods->Proceed();
+  }
+
+ private:
+  const std::string header_;
+};
+
+class BearerInterceptorFactory final
+    : public grpc::experimental::ClientInterceptorFactoryInterface {
+ public:
+  explicit BearerInterceptorFactory(const std::string& token) : header_("Bearer " + token) {}
+  grpc::experimental::Interceptor* CreateClientInterceptor(
+      grpc::experimental::ClientRpcInfo*) override {
+    return new BearerInterceptor(header_);
+  }
+
+ private:
+  std::string header_;
+};
+
+}  // namespace
 
 std::shared_ptr<grpc::Channel> open_channel(const std::string& target,
                                             const ChannelOptions& options) {
@@ -25,7 +62,12 @@ std::shared_ptr<grpc::Channel> open_channel(const std::string& target,
   args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 10000);
   args.SetInt(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0);  // a long setup sends no data
   if (!options.tls.server_name.empty()) args.SetSslTargetNameOverride(options.tls.server_name);
-  return grpc::CreateCustomChannel(target, channel_credentials(options.tls), args);
+  if (options.tls.token.empty())
+    return grpc::CreateCustomChannel(target, channel_credentials(options.tls), args);
+  std::vector<std::unique_ptr<grpc::experimental::ClientInterceptorFactoryInterface>> bearer;
+  bearer.push_back(std::make_unique<BearerInterceptorFactory>(options.tls.token));
+  return grpc::experimental::CreateCustomChannelWithInterceptors(
+      target, channel_credentials(options.tls), args, std::move(bearer));
 }
 
 struct StallGuard::State {

@@ -2,6 +2,7 @@
 #include "topovox/client/tls.h"
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -49,6 +50,41 @@ TlsCredentials load_tls(const std::string& ca_file, const std::string& cert_file
   }
   tls.server_name = server_name;
   return tls;
+}
+
+std::string load_token(const std::string& token_file) {
+  std::string token, source = "TOPOVOX_TOKEN";
+  if (!token_file.empty()) {
+    source = "--token-file " + token_file;
+    std::ifstream in(token_file, std::ios::binary);
+    if (!in) usage_error(source + ": cannot read it (" + std::strerror(errno) + ")");
+    std::stringstream text;
+    text << in.rdbuf();
+    token = text.str();
+  } else if (const char* env = std::getenv("TOPOVOX_TOKEN")) {
+    token = env;
+  } else {
+    return {};
+  }
+  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
+  while (!token.empty() && space(token.back())) token.pop_back();
+  size_t begin = 0;
+  while (begin < token.size() && space(token[begin])) ++begin;
+  token.erase(0, begin);
+  if (token.empty()) usage_error(source + ": holds no token");
+  for (const char c : token)
+    if (c <= ' ' || c > '~')
+      usage_error(source + ": the token may only hold printable ASCII without spaces");
+  if (token.size() > 4096) usage_error(source + ": the token is longer than 4096 characters");
+  return token;
+}
+
+TlsCredentials load_credentials(const std::string& ca_file, const std::string& cert_file,
+                                const std::string& key_file, const std::string& server_name,
+                                const std::string& token_file) {
+  TlsCredentials credentials = load_tls(ca_file, cert_file, key_file, server_name);
+  credentials.token = load_token(token_file);
+  return credentials;
 }
 
 std::shared_ptr<grpc::ChannelCredentials> channel_credentials(const TlsCredentials& tls) {
