@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "support/remote_files.h"
 #include "support/run_cli.h"
 #include "support/scratch_dir.h"
 #include "support/server_process.h"
@@ -83,30 +84,7 @@ class Tls : public ::testing::Test {
 test::ScratchDir* Tls::cert_dir_ = nullptr;
 test::TestCertificates* Tls::shared_certs_ = nullptr;
 
-// Every output of each remote run (CLI `flags` + one of `remotes`) equals the local run's, byte
-// for byte (OpenVDB's random header UUID aside).
-void expect_remote_files_equal_local(const std::string& dir, const std::string& flags,
-                                     const std::vector<std::string>& remotes) {
-  const std::vector<std::string> exts = {".ply", ".ijk", ".vox", ".vdb"};
-  auto outputs = [&](const std::string& stem) {
-    std::string outs;
-    for (const std::string& ext : exts) outs += " -o " + dir + "/" + stem + ext;
-    return outs;
-  };
-  const CmdRun local = cli("voxelize " + flags + outputs("local"));
-  ASSERT_EQ(local.code, 0) << local.output;
-  for (const std::string& remote : remotes) {
-    const CmdRun r = cli("voxelize " + flags + outputs("remote") + remote);
-    ASSERT_EQ(r.code, 0) << r.output;
-    for (const std::string& ext : exts) {
-      std::string a = read_text(dir + "/local" + ext), b = read_text(dir + "/remote" + ext);
-      if (ext == ".vdb" && a.size() > 57 && b.size() > 57)
-        for (size_t i = 21; i < 57; ++i) a[i] = b[i] = '-';
-      EXPECT_FALSE(a.empty()) << ext;
-      EXPECT_TRUE(a == b) << remote << ": " << ext << " differs from the local run's";
-    }
-  }
-}
+using test::expect_remote_files_equal_local;
 
 TEST_F(Tls, RemoteCliWithTheRightCaWritesTheLocalRunsBytesWithAttributes) {
   const test::ServerProcess& server = start(certs_.server_flags());
