@@ -109,6 +109,8 @@ bool apply_connection(Settings& s, const std::string& name, const std::string& v
   } else if (name == "insecure") {
     s.insecure = parse_switch(flag, value);
   } else if (name == "token-file") {
+    // An empty value would silently mean "no authentication".
+    if (value.empty()) usage_error(flag + ": needs a file (omit the flag to serve without tokens)");
     s.config.token_file = value;
   } else if (name == "shared-scenes") {
     s.config.shared_scenes = parse_switch(flag, value);

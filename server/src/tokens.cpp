@@ -54,8 +54,9 @@ bool valid_name(const std::string& name) {
   return true;
 }
 
-// One `key=value` limit of a token line into `limits`; throws naming the key.
-void parse_limit(const std::string& word, TokenLimits& limits) {
+// One `key=value` limit of a token line (its word `number`) into `limits`; throws naming the key
+// or the word's place, never echoing a word that may be a misplaced token.
+void parse_limit(const std::string& word, int number, TokenLimits& limits) {
   const size_t eq = word.find('=');
   const std::string key = word.substr(0, eq);
   const std::string value = eq == std::string::npos ? "" : word.substr(eq + 1);
@@ -64,8 +65,9 @@ void parse_limit(const std::string& word, TokenLimits& limits) {
   } else if (key == "max_upload_mib") {
     limits.max_upload_bytes = uint64_t(parse_int(key, value, 0, 1 << 24)) << 20;
   } else {
-    throw Error(StatusCode::kInvalidArgument,
-                "'" + word + "' is not a limit (max_jobs=N or max_upload_mib=N)");
+    throw Error(StatusCode::kInvalidArgument, "word " + std::to_string(number) +
+                                                  " is not a limit (max_jobs=N or "
+                                                  "max_upload_mib=N)");
   }
 }
 
@@ -82,8 +84,9 @@ bool parse_line(const std::string& line, Token* token) {
     throw Error(StatusCode::kInvalidArgument, "a name must follow the hash");
   if (!valid_name(token->name))
     throw Error(StatusCode::kInvalidArgument,
-                "name '" + token->name + "' is not 1-64 characters of A-Z a-z 0-9 . _ -");
-  for (std::string word; words >> word;) parse_limit(word, token->limits);
+                "the name (word 2) is not 1-64 characters of A-Z a-z 0-9 . _ -");
+  int number = 2;
+  for (std::string word; words >> word;) parse_limit(word, ++number, token->limits);
   return true;
 }
 

@@ -229,6 +229,12 @@ TEST_F(Auth, ATokenAtItsJobLimitIsRefusedWhileAnotherTokenIsServed) {
 TEST_F(Auth, AReloadAddsAndRevokesTokensAtOnceAndABadFileKeepsTheOldSet) {
   start();
   EXPECT_TRUE(voxelize(kTokenA, small_request()).ok());
+  // A call of studio-a in progress when studio-a is revoked.
+  auto running_stub = stub(kTokenA);
+  grpc::ClientContext running;
+  auto reader = running_stub->Voxelize(&running, stalling_request());
+  v1::VoxelizeResponse streamed;
+  ASSERT_TRUE(reader->Read(&streamed));
   const std::string charlie = "charlie-0d9e8f7a6b";
   EXPECT_EQ(voxelize(charlie, small_request()).error_code(), grpc::StatusCode::UNAUTHENTICATED);
   // studio-a revoked, studio-c added.
@@ -238,6 +244,12 @@ TEST_F(Auth, AReloadAddsAndRevokesTokensAtOnceAndABadFileKeepsTheOldSet) {
   EXPECT_TRUE(contains(message, "2 tokens")) << message;
   EXPECT_EQ(voxelize(kTokenA, small_request()).error_code(), grpc::StatusCode::UNAUTHENTICATED);
   EXPECT_TRUE(voxelize(charlie, small_request()).ok());
+  // The revoked token's running call goes on streaming.
+  for (int i = 0; i < 20; ++i) ASSERT_TRUE(reader->Read(&streamed)) << i;
+  running.TryCancel();
+  while (reader->Read(&streamed)) {
+  }
+  EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::CANCELLED);
   // A bad file is refused naming its line; the set stays as it was.
   write_tokens(token_line(kTokenA, "studio-a") + "not-a-hash studio-x\n");
   const auto [bad_ok, bad_message] = server_->reload_tokens();
@@ -385,11 +397,11 @@ TEST_F(Auth, AMalformedTokenFileStopsTheServerNamingTheFileAndTheLine) {
       {good + "abc studio-b\n", ":line 2: the first word is not 64 hex digits"},
       {good + token_line(kTokenB, ""), ":line 2: a name must follow the hash"},
       {good + token_line(kTokenB, "studio a"), ":line 2:"},
-      {good + token_line(kTokenB, "studio/b"), ":line 2: name 'studio/b'"},
+      {good + token_line(kTokenB, "studio/b"), ":line 2: the name (word 2) is not"},
       {"\n# c\n" + good + token_line(kTokenA, "studio-b"), ":line 4: this hash is already"},
       {good + token_line(kTokenB, "studio-a"), ":line 2: name 'studio-a' is already"},
       {token_line(kTokenA, "studio-a", "max_jobs=0"), ":line 1: max_jobs"},
-      {token_line(kTokenA, "studio-a", "max_cpus=2"), ":line 1: 'max_cpus=2' is not a limit"},
+      {token_line(kTokenA, "studio-a", "max_jobs=1 max_cpus=2"), ":line 1: word 4 is not a limit"},
   };
   int n = 0;
   for (const auto& c : cases) {
@@ -401,7 +413,12 @@ TEST_F(Auth, AMalformedTokenFileStopsTheServerNamingTheFileAndTheLine) {
     expected.replace(0, 1, "--token-file " + file + ": ");
     EXPECT_TRUE(contains(r.output, expected)) << expected << "\n" << r.output;
     EXPECT_FALSE(contains(r.output, "listening on")) << r.output;
+    EXPECT_FALSE(contains(r.output, "studio/b") || contains(r.output, "max_cpus")) << r.output;
   }
+  const CmdRun empty_flag = shell(std::string("TOPOVOX_SERVER_TOKEN_FILE= timeout 20 ") +
+                                  TOPOVOX_SERVER_BIN + " --listen 127.0.0.1:0");
+  EXPECT_EQ(empty_flag.code, 2) << empty_flag.output;
+  EXPECT_TRUE(contains(empty_flag.output, "TOPOVOX_SERVER_TOKEN_FILE")) << empty_flag.output;
   const CmdRun missing = shell(std::string("timeout 20 ") + TOPOVOX_SERVER_BIN +
                                " --listen 127.0.0.1:0 --token-file " + path("none"));
   EXPECT_EQ(missing.code, 2);
