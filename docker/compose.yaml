@@ -32,8 +32,9 @@ x-server: &server
 services:
   server1:
     <<: *server
+    # The host port (TOPOVOX_HOST_PORT, e.g. 127.0.0.1:50151 to keep it off the network).
     ports:
-      - "50051:50051"
+      - "${TOPOVOX_HOST_PORT:-50051}:50051"
   server2:
     <<: *server
   server3:
