@@ -93,7 +93,8 @@ target_compile_definitions(server_tests PRIVATE
   TOPOVOX_PYTHON_CLIENT="${CMAKE_SOURCE_DIR}/client/python/topovox_client.py")
 
 # docker/: the Dockerfile, compose and Kubernetes files parsed and checked for consistency (image,
-# port, probes, server limits vs resources); the real server is started with the Deployment's env.
+# port, probes, server limits vs resources, the TLS wiring); the real server is started with the
+# Deployment's env, and with the TLS settings of compose.tls.yaml and the Deployment (openssl).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME deploy.files_are_consistent
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_deploy.py

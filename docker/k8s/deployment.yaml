@@ -4,6 +4,12 @@
 #            + (MAX_QUEUED + MAX_JOBS) x MAX_MESSAGE_MIB (inline scenes of queued and running jobs)
 #            + 256 Mi for the process itself (libraries, gRPC buffers)
 #          = 2 x 1536 + 512 + (4 + 2) x 64 + 256 = 4224 Mi
+# TLS: the servers' certificate and key come from the Secret `topovox-server-tls` (the keys
+# tls.crt, tls.key and ca.crt, as cert-manager writes them; or
+#   kubectl create secret generic topovox-server-tls --from-file=tls.crt=server.pem \
+#     --from-file=tls.key=server.key --from-file=ca.crt=ca.pem
+# ). The certificate names `topovox-server` (clients check that name with --tls-server-name, see
+# service.yaml) and whatever DNS names clients dial.
 # The HorizontalPodAutoscaler (hpa.yaml) owns the replica count, so there is no `replicas:` here
 # (it would reset the HPA's choice at every apply). Replace `registry.example.com` with the
 # registry you push the image to (docker tag topovox:0.1.0 REGISTRY/topovox:0.1.0).
@@ -30,6 +36,20 @@ spec:
         runAsGroup: 10001
         seccompProfile:
           type: RuntimeDefault
+        # The Secret's files belong to this group (mode 0440 below), so the server can read its key.
+        fsGroup: 10001
+      volumes:
+        - name: tls
+          secret:
+            secretName: topovox-server-tls
+            defaultMode: 0440
+            items:
+              - key: tls.crt
+                path: tls.crt
+              - key: tls.key
+                path: tls.key
+              - key: ca.crt
+                path: ca.crt
       # preStop (5 s, so that endpoints drop the pod first) + the server's drain (30 s) + margin.
       terminationGracePeriodSeconds: 60
       topologySpreadConstraints:
@@ -72,8 +92,18 @@ spec:
             # clients of the headless Service reconnect and see replicas the HPA added.
             - name: TOPOVOX_SERVER_MAX_CONNECTION_AGE_SECONDS
               value: "300"
+            # TLS (plaintext on the pod's address is refused without TOPOVOX_SERVER_INSECURE=1).
+            - name: TOPOVOX_SERVER_TLS_CERT
+              value: /etc/topovox/tls/tls.crt
+            - name: TOPOVOX_SERVER_TLS_KEY
+              value: /etc/topovox/tls/tls.key
             - name: TOPOVOX_SERVER_INSECURE
-              value: "1"
+              value: "0"
+            # Bearer tokens (TOPOVOX_SERVER_TOKEN_FILE, in the works) would come from a Secret too.
+          volumeMounts:
+            - name: tls
+              mountPath: /etc/topovox/tls
+              readOnly: true
           resources:
             requests:
               cpu: "2"
@@ -87,18 +117,22 @@ spec:
             preStop:
               exec:
                 command: ["sleep", "5"]
+          # The kubelet's own grpc probes speak plaintext only, so the probes are `topovox health`
+          # in the container, checking the server's certificate against the Secret's CA.
           readinessProbe:
-            grpc:
-              port: 50051
-              service: topovox.v1.Voxelizer
+            exec:
+              command: ["topovox", "health", "--timeout", "2", "--tls-ca", "/etc/topovox/tls/ca.crt",
+                        "--tls-server-name", "topovox-server", "--service", "topovox.v1.Voxelizer"]
             periodSeconds: 5
+            timeoutSeconds: 3
             failureThreshold: 2
           livenessProbe:
-            grpc:
-              port: 50051
-              service: ""
+            exec:
+              command: ["topovox", "health", "--timeout", "2", "--tls-ca", "/etc/topovox/tls/ca.crt",
+                        "--tls-server-name", "topovox-server"]
             initialDelaySeconds: 5
             periodSeconds: 10
+            timeoutSeconds: 3
             failureThreshold: 3
           securityContext:
             allowPrivilegeEscalation: false
