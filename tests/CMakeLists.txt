@@ -100,3 +100,10 @@ add_test(NAME deploy.files_are_consistent
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_deploy.py
     ${CMAKE_SOURCE_DIR} $<TARGET_FILE:topovox-server> $<TARGET_FILE:topovox>)
 set_tests_properties(deploy.files_are_consistent PROPERTIES LABELS deploy TIMEOUT 60)
+# The Kubernetes manifests against the API's JSON schemas (npm kubernetes-models, installed into the
+# build tree on the first run; skipped without node or offline).
+add_test(NAME deploy.k8s_manifests_match_api_schemas
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/k8s_schema.py
+    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/deploy-npm)
+set_tests_properties(deploy.k8s_manifests_match_api_schemas PROPERTIES LABELS deploy TIMEOUT 200
+  SKIP_RETURN_CODE 77)

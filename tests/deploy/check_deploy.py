@@ -326,7 +326,8 @@ for name in servers:
     check("--server" not in test, where + " healthcheck: where the server listens (no --server)")
     check(checked_name(test, "127.0.0.1") in san_names,
           where + " healthcheck: checks a name of check.sh's certificate")
-    tls_setups.append((where, tenv, [test[1:]], list(mounts)))
+    if not any(t[1:] == (tenv, [test[1:]], list(mounts)) for t in tls_setups):  # one per setup
+        tls_setups.append((where, tenv, [test[1:]], list(mounts)))
 if load and "load" in tls_compose:
     t = tls_compose["load"]
     where = "compose.tls.yaml load"
