@@ -3,13 +3,14 @@
 # servers, voxelizes from the host and from the load client's container, compares the bytes with a
 # local run, stops a server with a job in flight (the drain finishes, exit 0) and prints a summary.
 #
-# usage: docker/check.sh [--offline-base] [--build-dir DIR] [--keep] [--image-only]
+# usage: docker/check.sh [--offline-base] [--build-dir DIR] [--keep] [--image-only | --no-build]
 #   --offline-base  make debian:bookworm and debian:bookworm-slim with debootstrap (minbase, from
 #                   the Debian mirror this host's apt uses) when they are not there; without it
 #                   missing base images are pulled
 #   --build-dir DIR the repository's build with the host client (default build; scripts/build.sh)
 #   --keep          keep the work directory (certificates, outputs, logs) and print its path
 #   --image-only    stop after building the image
+#   --no-build      use the image topovox:VERSION as it is (to rerun the later steps)
 # Needs a running Docker daemon, docker-compose (v1) and openssl. Takes ~25 min when the image is
 # not cached (2 cores); not part of scripts/test.sh. Exit status: 0 when every step passed.
 set -euo pipefail
@@ -21,13 +22,15 @@ BUILD_DIR=$ROOT/build
 OFFLINE_BASE=0
 KEEP=0
 IMAGE_ONLY=0
+NO_BUILD=0
 while [ $# -gt 0 ]; do
   case $1 in
     --offline-base) OFFLINE_BASE=1 ;;
     --build-dir) BUILD_DIR=$(cd "$2" && pwd); shift ;;
     --keep) KEEP=1 ;;
     --image-only) IMAGE_ONLY=1 ;;
-    -h | --help) sed -n '2,15p' "$0"; exit 0 ;;
+    --no-build) NO_BUILD=1 ;;
+    -h | --help) sed -n '2,16p' "$0"; exit 0 ;;
     *) echo "check.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
@@ -302,9 +305,13 @@ step_drain() {  # SIGTERM (docker-compose stop) while a job runs: it completes, 
   note "job at $DRAIN_RESOLUTION finished during the drain, bytes equal local's; server1 exit 0"
 }
 
-run_step "base images" step_base
-must
-run_step "image build" step_build
+if [ "$NO_BUILD" = 1 ]; then
+  run_step "image (--no-build)" docker image inspect -f '{{.Id}}' "$IMAGE"
+else
+  run_step "base images" step_base
+  must
+  run_step "image build" step_build
+fi
 must
 [ "$IMAGE_ONLY" = 1 ] && finish
 run_step "certificates" step_certs
