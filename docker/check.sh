@@ -54,7 +54,9 @@ HOST_PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0
 export TOPOVOX_HOST_PORT=127.0.0.1:$HOST_PORT
 MODEL=bunny00.off
 RESOLUTION=256
-DRAIN_RESOLUTION=2048  # a job of several seconds, so that SIGTERM reaches it in flight
+# A job of several seconds on the server (the per-voxel short rays of the embree engine), so that
+# SIGTERM reaches it in flight and the drain (30 s) still covers it on a loaded machine.
+DRAIN_JOB=(--resolution 1024 --rays short)
 
 cleanup() {
   "${COMPOSE[@]}" down --volumes --remove-orphans --timeout 5 >"$WORK/logs/down.log" 2>&1 || true
@@ -203,9 +205,8 @@ step_local() {
   chmod 644 "$WORK/data/$MODEL"
   "$TOPOVOX" voxelize "$WORK/data/$MODEL" --resolution "$RESOLUTION" -o "$WORK/out/local.binvox" \
     -o "$WORK/out/local.ijk" --quiet
-  "$TOPOVOX" voxelize "$WORK/data/$MODEL" --resolution "$DRAIN_RESOLUTION" \
-    -o "$WORK/out/local-big.binvox" --quiet
-  note "$MODEL at $RESOLUTION and $DRAIN_RESOLUTION, in process (the reference bytes)"
+  "$TOPOVOX" voxelize "$WORK/data/$MODEL" "${DRAIN_JOB[@]}" -o "$WORK/out/local-big.binvox" --quiet
+  note "$MODEL at $RESOLUTION and ${DRAIN_JOB[*]}, in process (the reference bytes)"
 }
 same_as_local() {  # same_as_local PREFIX: PREFIX.binvox and PREFIX.ijk equal local's
   cmp "$WORK/out/local.binvox" "$WORK/out/$1.binvox"
@@ -249,11 +250,12 @@ step_container_shards() {  # the load client's container (the image's topovox), 
 requests_logged() {  # requests_logged SERVICE: Voxelize lines in its log
   docker logs "$(container "$1")" 2>&1 | grep -c "rpc=Voxelize" || true
 }
-step_load() {
+step_load() {  # 6 calls in flight: what one replica admits (max-jobs 2 + max-queued 4), so that
+  # round_robin's spread cannot overfill one and every call must succeed
   local before=() s i=0
   for s in server1 server2 server3; do before+=("$(requests_logged "$s")"); done
   "${COMPOSE[@]}" run --rm -T --no-deps load --server server1:50051,server2:50051,server3:50051 \
-    --tls-ca /etc/topovox/tls/ca.pem --tls-server-name topovox-server --concurrency 8 \
+    --tls-ca /etc/topovox/tls/ca.pem --tls-server-name topovox-server --concurrency 6 \
     --duration 10 --warmup 1 --resolution 64 --json --quiet >"$WORK/load.json"
   python3 - "$WORK/load.json" <<'EOF'
 import json, sys
@@ -268,7 +270,7 @@ EOF
     spread+="$s $n, "
     [ "$n" -gt 0 ] || { echo "$s served none of the load's calls"; return 1; }
   done
-  note "$(python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print("%d calls, %.0f/s, no errors" % (d["count"], d["rps"]))' "$WORK/load.json"); ${spread%, }"
+  note "$(python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print("%d calls, %.0f/s, no errors" % (d["count"], d["rps"]))' "$WORK/load.json"); calls logged (with warm-up): ${spread%, }"
 }
 cpu_ticks() {  # cpu_ticks PID: user + system clock ticks of a host process
   awk '{ print $14 + $15 }' "/proc/$1/stat"
@@ -278,9 +280,8 @@ step_drain() {  # SIGTERM (docker-compose stop) while a job runs: it completes, 
   c=$(container server1)
   pid=$(docker inspect -f '{{.State.Pid}}' "$c")
   base=$(cpu_ticks "$pid")
-  "$TOPOVOX" voxelize "$WORK/data/$MODEL" --resolution "$DRAIN_RESOLUTION" \
-    -o "$WORK/out/drain.binvox" --quiet --server "127.0.0.1:$HOST_PORT" \
-    --tls-ca "$WORK/certs/ca.pem" >"$log" 2>&1 &
+  "$TOPOVOX" voxelize "$WORK/data/$MODEL" "${DRAIN_JOB[@]}" -o "$WORK/out/drain.binvox" --quiet \
+    --server "127.0.0.1:$HOST_PORT" --tls-ca "$WORK/certs/ca.pem" >"$log" 2>&1 &
   local client=$! tick
   tick=$(getconf CLK_TCK)
   # In flight: the server has spent a second of CPU since the call was sent (the engine at work).
@@ -302,7 +303,7 @@ step_drain() {  # SIGTERM (docker-compose stop) while a job runs: it completes, 
   # The proof that the job was in flight: the server logged it (at its end) after SIGTERM.
   docker logs "$c" 2>&1 | awk '/: draining/ { d = 1 } d && /rpc=Voxelize/ && /status=OK/ { ok = 1 }
     END { exit !ok }' || { echo "the job did not finish after SIGTERM (not in flight?)"; return 1; }
-  note "job at $DRAIN_RESOLUTION finished during the drain, bytes equal local's; server1 exit 0"
+  note "job (${DRAIN_JOB[*]}) finished during the drain, bytes equal local's; server1 exit 0"
 }
 
 if [ "$NO_BUILD" = 1 ]; then
