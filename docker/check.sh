@@ -11,7 +11,7 @@
 #   --keep          keep the work directory (certificates, outputs, logs) and print its path
 #   --image-only    stop after building the image
 #   --no-build      use the image topovox:VERSION as it is (to rerun the later steps)
-# Needs a running Docker daemon, docker-compose (v1) and openssl. Takes ~25 min when the image is
+# Needs a running Docker daemon, docker-compose (v1) and openssl. Takes ~35 min when the image is
 # not cached (2 cores); not part of scripts/test.sh. Exit status: 0 when every step passed.
 set -euo pipefail
 
