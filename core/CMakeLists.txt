@@ -14,6 +14,7 @@ add_library(topovox_core STATIC
   src/geometry/analytic.cpp
   src/geometry/scene.cpp
   src/geometry/curves.cpp
+  src/geometry/winding_number.cpp
   src/exact/expansion.cpp
   src/exact/lattice_lines.cpp
   src/pipeline/voxelize.cpp
