@@ -34,6 +34,7 @@ add_library(topovox_core STATIC
   src/engines/projection/family_engine.cpp
   src/engines/cover_engine.cpp
   src/engines/center_engine.cpp
+  src/engines/generalized_solid.cpp
   src/engines/sheet_engine.cpp
   src/verify/predicates.cpp
   src/verify/triangles.cpp

@@ -12,6 +12,7 @@ VoxelizeOptions voxelize_options(const RunOptions& run) {
   o.tile_size = run.tile;
   o.fill = run.fill;
   o.solid_vote = run.solid_vote;
+  o.inside = run.inside;
   return o;
 }
 

@@ -27,6 +27,7 @@ struct RunOptions {
   int tile = VoxelizeOptions{}.tile_size;
   bool fill = VoxelizeOptions{}.fill;
   bool solid_vote = VoxelizeOptions{}.solid_vote;
+  InsideRule inside = VoxelizeOptions{}.inside;
 };
 
 VoxelizeOptions voxelize_options(const RunOptions& run);

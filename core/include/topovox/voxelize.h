@@ -54,6 +54,20 @@ struct VoxelRegion {
   std::array<int64_t, 3> lo{}, hi{};
 };
 
+// How the center target and fill decide that a voxel centre is inside (VoxelizeOptions::inside).
+enum class InsideRule {
+  kWinding,  // non-zero winding along the z line through the centre: exact for closed meshes
+  kVote,     // at least 2 of the x, y and z line windings non-zero (= solid_vote)
+  // |generalized winding number| >= 1/2 (Jacobson et al. 2013; hierarchical, Barill et al. 2018):
+  // exactly kWinding's result on closed meshes (a closed 2-cycle by exact vertex positions: nested,
+  // overlapping and self-intersecting shells, either orientation), and robust to holes, missing
+  // caps, flipped faces and duplicated shells, which make kWinding streak. See
+  // engines/generalized_solid.h for how it is evaluated (once per run of voxels between the
+  // crossings of each z line) and topovox/winding.h for the far field's error bound. Analytic and
+  // user primitives add their exact inside test (their winding).
+  kGeneralized,
+};
+
 struct VoxelizeOptions {
   Target target = Target::kCrosshair;
   EngineKind engine = EngineKind::kAuto;
@@ -76,6 +90,11 @@ struct VoxelizeOptions {
   // large openings still give wrong voxels. Closed meshes give the same answer either way except
   // where the shells intersect themselves.
   bool solid_vote = false;
+  // The inside rule of the center target / fill (else, unless kWinding, kInvalidArgument).
+  // solid_vote = true is the same as kVote (and conflicts with kGeneralized: kInvalidArgument).
+  // kGeneralized on open meshes: voxels outside the tiles the solid pass visits (those between
+  // the geometry's first and last tile along each z column of tiles) stay outside.
+  InsideRule inside = InsideRule::kWinding;
   // Attributes each set voxel carries (attributes.h), delivered in TileBricks::attributes. They
   // never change which voxels are set. None by default: no attribute work at all.
   AttributeSet attributes;
@@ -117,6 +136,9 @@ struct VoxelizeStats {
   // in each tile): what their work is proportional to, bounded by the lines each primitive
   // really crosses near the tile, never by its bounds.
   uint64_t lines = 0;
+  // Generalized winding numbers evaluated (InsideRule::kGeneralized on an open mesh; a closed one
+  // needs none): at most a few per run of voxels between crossings, far fewer than voxels.
+  uint64_t winding_evaluations = 0;
   // What the effective dimensions decided, when the scene has curves or 1D meshes, e.g. "2
   // curves as centre lines (sheets), 1 as tubes"; empty otherwise.
   std::string dimensions;
@@ -152,6 +174,10 @@ VoxelSet voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& o
                   VoxelizeStats* stats = nullptr);
 
 Status validate(const VoxelizeOptions& options);
+// The rule in effect: kVote when solid_vote is set, else options.inside.
+InsideRule inside_rule(const VoxelizeOptions& options);
+const char* inside_name(InsideRule rule);  // "winding", "vote", "generalized"
+std::optional<InsideRule> parse_inside(std::string_view name);
 const char* engine_name(EngineKind engine);
 std::optional<EngineKind> parse_engine(std::string_view name);
 

@@ -35,6 +35,10 @@ struct WindingValue {
 // The exact winding number w(q) of one triangle (a, b, c) seen from q: its signed solid angle
 // over 4 pi, positive when q is behind the triangle's counter-clockwise side. In double.
 double triangle_winding(const double a[3], const double b[3], const double c[3], const double q[3]);
+// The same, and whether q lies on the triangle (in its plane within 1e-12 relative, inside or on
+// its edges), where the angle jumps by 2 pi: then it returns 0.
+double triangle_winding(const double a[3], const double b[3], const double c[3], const double q[3],
+                        bool& on_triangle);
 
 class WindingNumber {
  public:

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "engines/engine.h"
+#include "engines/generalized_solid.h"
 #include "exact/expansion.h"
 #include "exact/lattice_lines.h"
 
@@ -26,16 +27,11 @@ int normal_sign(const double p0[3], const double p1[3], const double p2[3], int 
   return (e1u * e2v - e1v * e2u).sign();
 }
 
-// One crossing of a line with the geometry: from voxel k (local) on, the winding changes by s.
-struct Crossing {
-  uint32_t line;
-  int32_t k;
-  int32_t s;
-};
-
 class CenterEngine final : public TileEngine {
  public:
-  CenterEngine(const LatticeGeometry& g, const SolidTiles& tiles) : g_(g), tiles_(tiles) {}
+  CenterEngine(const LatticeGeometry& g, const SolidTiles& tiles,
+               const GeneralizedSolid* generalized)
+      : g_(g), tiles_(tiles), generalized_(generalized) {}
 
   void process(const TileJob& job, TileGrid& out, TileCounters& counters,
                const CancelToken* cancel) const override {
@@ -84,7 +80,9 @@ class CenterEngine final : public TileEngine {
                  crossings);
     }
     counters.hits += crossings.size();
-    if (w == 2)
+    if (generalized_ && !generalized_->closed())
+      generalized_->fill(job, crossings, out, counters, cancel);
+    else if (w == 2)
       fill_layers(job, crossings, out);
     else
       fill_lines(w, a, b, job, crossings, out);
@@ -182,9 +180,9 @@ class CenterEngine final : public TileEngine {
         const int64_t k = int64_t(std::floor(t - 0.5)) + 1;
         const int32_t s = n[w] < 0 ? 1 : -1;
         if (k <= W0)
-          out->push_back({line, 0, s});
+          out->push_back({line, 0, s, 1});
         else if (k < W0 + NW)
-          out->push_back({line, int32_t(k - W0), s});
+          out->push_back({line, int32_t(k - W0), s, 1});
       }
     } hits;
     hits.out = &out, hits.w = w, hits.W0 = W0, hits.NW = NW;
@@ -312,13 +310,15 @@ class CenterEngine final : public TileEngine {
 
   const LatticeGeometry& g_;
   const SolidTiles& tiles_;
+  const GeneralizedSolid* generalized_;  // null: the winding rule (or the vote)
   mutable tbb::enumerable_thread_specific<std::array<TileGrid, 3>> local_;
 };
 
 }  // namespace
 
-std::unique_ptr<TileEngine> make_center_engine(const LatticeGeometry& g, const SolidTiles& tiles) {
-  return std::make_unique<CenterEngine>(g, tiles);
+std::unique_ptr<TileEngine> make_center_engine(const LatticeGeometry& g, const SolidTiles& tiles,
+                                               const GeneralizedSolid* generalized) {
+  return std::make_unique<CenterEngine>(g, tiles, generalized);
 }
 
 }  // namespace topovox::detail

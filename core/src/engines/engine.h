@@ -21,6 +21,7 @@ struct TileCounters {
   // Lattice lines the projection engines tried against a primitive (pixel centres and in-plane
   // arms; a line per primitive it is tried on): bounded by the lines each primitive crosses.
   uint64_t lines = 0;
+  uint64_t evaluations = 0;  // generalized winding numbers evaluated (--inside generalized)
 };
 
 // One engine instance per voxelize call; process() is called concurrently for distinct tiles.
@@ -55,6 +56,9 @@ std::unique_ptr<TileEngine> make_cover_engine(const LatticeGeometry& g);
 std::unique_ptr<TileEngine> make_sheet_engine(const LatticeGeometry& g, Target target);
 // The center target (voxel centres inside by non-zero winding) for the tile; marks `out`, which
 // may already hold a surface target's voxels (--fill: union). `tiles` must outlive the engine.
-std::unique_ptr<TileEngine> make_center_engine(const LatticeGeometry& g, const SolidTiles& tiles);
+// With `generalized` (which must outlive it too) the inside is the generalized winding rule.
+class GeneralizedSolid;
+std::unique_ptr<TileEngine> make_center_engine(const LatticeGeometry& g, const SolidTiles& tiles,
+                                               const GeneralizedSolid* generalized = nullptr);
 
 }  // namespace topovox::detail

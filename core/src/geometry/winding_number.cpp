@@ -309,6 +309,11 @@ double triangle_winding(const double a[3], const double b[3], const double c[3],
   return solid_angle_winding(a, b, c, q, on_surface);
 }
 
+double triangle_winding(const double a[3], const double b[3], const double c[3], const double q[3],
+                        bool& on_triangle) {
+  return solid_angle_winding(a, b, c, q, on_triangle);
+}
+
 double WindingNumber::brute_force(const double q[3]) const {
   double w = 0;
   bool on_surface = false;

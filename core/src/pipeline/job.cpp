@@ -18,6 +18,7 @@
 
 #include "attributes/tile_attributes.h"
 #include "engines/engine.h"
+#include "engines/generalized_solid.h"
 #include "pipeline/engine_choice.h"
 #include "pipeline/saturating.h"
 #include "pipeline/solid_columns.h"
@@ -120,7 +121,7 @@ uint64_t fixed_cost(const std::vector<Pass>& passes, int threads, int tile_size)
   uint64_t bytes = uint64_t(2 * threads + 2) * tile_bytes;
   for (const Pass& pass : passes) {
     bytes = sat_add(bytes, lattice_bytes(pass.part));
-    if (solid_pass(pass.options) && pass.options.solid_vote)
+    if (solid_pass(pass.options) && inside_rule(pass.options) == InsideRule::kVote)
       bytes = sat_add(bytes, uint64_t(3 * threads) * tile_bytes);
   }
   return bytes;
@@ -146,8 +147,9 @@ struct PassSetup {
   TileBins bins;
   std::unique_ptr<TileEngine> engine;  // null: the center target alone
   std::optional<SolidTiles> solid;
-  std::unique_ptr<TileEngine> center;    // the solid pass (center target or fill)
-  std::unique_ptr<PassSources> sources;  // only when the job asks for attributes
+  std::unique_ptr<GeneralizedSolid> generalized;  // --inside generalized
+  std::unique_ptr<TileEngine> center;             // the solid pass (center target or fill)
+  std::unique_ptr<PassSources> sources;           // only when the job asks for attributes
 };
 
 // The job's attribute pass over every pass's geometry, or null when no attributes are asked for.
@@ -187,10 +189,15 @@ std::vector<std::unique_ptr<PassSetup>> set_up(const std::vector<Pass>& passes,
   for (size_t i = 0; i < passes.size(); ++i) {
     if (!solid_pass(passes[i].options)) continue;
     PassSetup& s = *setups[i];
-    s.solid.emplace(s.lattice, grid, job.tile_size, passes[i].options.solid_vote, ledger.left(),
+    const InsideRule rule = inside_rule(passes[i].options);
+    s.solid.emplace(s.lattice, grid, job.tile_size, rule == InsideRule::kVote, ledger.left(),
                     job.cancel);
     ledger.take(s.solid->bytes());
-    s.center = make_center_engine(s.lattice, *s.solid);
+    if (rule == InsideRule::kGeneralized) {
+      s.generalized = std::make_unique<GeneralizedSolid>(s.lattice, ledger.left(), job.cancel);
+      ledger.take(s.generalized->bytes());
+    }
+    s.center = make_center_engine(s.lattice, *s.solid, s.generalized.get());
   }
   return setups;
 }
@@ -283,6 +290,7 @@ class Delivery {
     stats_.rays += r.counters.rays;
     stats_.hits += r.counters.hits;
     stats_.lines += r.counters.lines;
+    stats_.winding_evaluations += r.counters.evaluations;
     ++delivered_;
     if (!r.bricks.bricks.empty()) {
       for (const Brick& b : r.bricks.bricks) stats_.voxels += uint64_t(b.count());

@@ -44,6 +44,28 @@ std::optional<EngineKind> parse_engine(std::string_view name) {
   return std::nullopt;
 }
 
+const char* inside_name(InsideRule rule) {
+  switch (rule) {
+    case InsideRule::kWinding:
+      return "winding";
+    case InsideRule::kVote:
+      return "vote";
+    case InsideRule::kGeneralized:
+      return "generalized";
+  }
+  return "?";
+}
+
+std::optional<InsideRule> parse_inside(std::string_view name) {
+  for (InsideRule r : {InsideRule::kWinding, InsideRule::kVote, InsideRule::kGeneralized})
+    if (name == inside_name(r)) return r;
+  return std::nullopt;
+}
+
+InsideRule inside_rule(const VoxelizeOptions& o) {
+  return o.solid_vote ? InsideRule::kVote : o.inside;
+}
+
 Status validate(const VoxelizeOptions& o) {
   if (o.threads < 0 || o.threads > 1024)
     return {StatusCode::kInvalidArgument,
@@ -76,6 +98,16 @@ Status validate(const VoxelizeOptions& o) {
   if (o.solid_vote && !o.fill && o.target != Target::kCenter)
     return {StatusCode::kInvalidArgument,
             "options.solid_vote: applies only to the center target or with options.fill"};
+  if (o.inside != InsideRule::kWinding && o.inside != InsideRule::kVote &&
+      o.inside != InsideRule::kGeneralized)
+    return {StatusCode::kInvalidArgument, "options.inside: not one of winding, vote, generalized"};
+  if (o.inside != InsideRule::kWinding && !o.fill && o.target != Target::kCenter)
+    return {StatusCode::kInvalidArgument,
+            std::string("options.inside = ") + inside_name(o.inside) +
+                ": applies only to the center target or with options.fill"};
+  if (o.solid_vote && o.inside == InsideRule::kGeneralized)
+    return {StatusCode::kInvalidArgument,
+            "options.solid_vote: is inside = vote, which conflicts with inside = generalized"};
   if (o.engine == EngineKind::kProjection && o.rays == RayMode::kShort)
     return {StatusCode::kInvalidArgument,
             "options.rays: short rays belong to the embree engine, not projection"};
@@ -191,6 +223,7 @@ ScenePasses split_scene(const Scene& scene, const Grid& grid, const VoxelizeOpti
     lo.rays = RayMode::kLong;
     lo.fill = false;
     lo.solid_vote = false;
+    lo.inside = InsideRule::kWinding;
     out.passes.push_back({std::move(lines), lo});
   }
   return out;
