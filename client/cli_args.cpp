@@ -127,7 +127,12 @@ bool option_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
   } else if (a == "--fill") {
     out.options.fill = true;
   } else if (a == "--solid-vote") {
-    out.options.solid_vote = true;
+    out.options.solid_vote = true;  // the same as --inside vote
+  } else if (a == "--inside") {
+    const std::string& name = c.value(a);
+    const std::optional<InsideRule> rule = parse_inside(name);
+    if (!rule) usage_error(a + " " + name + ": must be winding, vote or generalized");
+    out.options.inside = *rule;
   } else {
     return false;
   }
@@ -203,6 +208,11 @@ void check_voxelize(VoxelizeArgs& out, const ExplicitGrid& g) {
   if (!out.grid.resolution && !out.grid.voxel_size) out.grid.resolution = 256;
   if (out.options.solid_vote && !out.options.fill && out.options.target != Target::kCenter)
     usage_error("--solid-vote: only with --target center or --fill");
+  if (out.options.inside != InsideRule::kWinding && !out.options.fill &&
+      out.options.target != Target::kCenter)
+    usage_error("--inside: only with --target center or --fill");
+  if (out.options.solid_vote && out.options.inside == InsideRule::kGeneralized)
+    usage_error("--solid-vote: is --inside vote, which conflicts with --inside generalized");
   out.options.memory_budget = out.memory_budget_mib << 20;
 }
 

@@ -55,8 +55,11 @@ options:
                             .vdb .vox .ply .ijk (.png shows colour; .binvox has none)
   --fill                    add the center target's inside voxels to the target's result
                             (e.g. --target crosshair --fill: a solid voxelization)
-  --solid-vote              center/--fill: inside iff 2 of the 3 axis windings are non-zero
-                            (for open meshes; z only by default, which streaks at holes)
+  --inside RULE             center/--fill: winding (default: non-zero winding along z,
+                            exact for closed meshes, streaks at holes), vote (2 of the 3
+                            axis windings non-zero), generalized (generalized winding
+                            number >= 1/2: for open, broken and overlapping meshes)
+  --solid-vote              the same as --inside vote
   --engine E                auto (default: projection), embree, projection
   --rays long|short         embree: long lattice rays (default) or the paper's per-voxel
                             segments as short rays (short makes auto pick embree)

@@ -218,3 +218,53 @@ TEST_F(Cli, TargetsListsTheCatalogueWithGuarantees) {
 }
 
 }  // namespace
+
+namespace {
+
+using topovox::test::topovox;
+
+// An OFF file of the mesh.
+std::string off_text(const topovox::Mesh& m) {
+  std::string s = "OFF\n" + std::to_string(m.vertex_count()) + " " +
+                  std::to_string(m.triangle_count()) + " 0\n";
+  for (size_t v = 0; v < m.vertex_count(); ++v)
+    s += std::to_string(m.positions[3 * v]) + " " + std::to_string(m.positions[3 * v + 1]) + " " +
+         std::to_string(m.positions[3 * v + 2]) + "\n";
+  for (size_t t = 0; t < m.triangle_count(); ++t)
+    s += "3 " + std::to_string(m.triangles[3 * t]) + " " + std::to_string(m.triangles[3 * t + 1]) +
+         " " + std::to_string(m.triangles[3 * t + 2]) + "\n";
+  return s;
+}
+
+TEST_F(Cli, InsideRulesGeneralizedEqualsWindingWhenClosedAndVoteIsTheSolidVoteAlias) {
+  const topovox::Mesh closed = topovox::test::make_sphere(1, {0, 0, 0}, 32, 16);
+  topovox::Mesh holed = closed;
+  holed.triangles.erase(holed.triangles.begin(), holed.triangles.begin() + 3 * 32);  // a cap
+  const std::string closed_off = write("closed.off", off_text(closed));
+  const std::string holed_off = write("holed.off", off_text(holed));
+  auto run = [&](const std::string& input, const std::string& flags, const std::string& out) {
+    const CliRun r = topovox("voxelize " + input + " --resolution 32 --target center " + flags +
+                             " -o " + path(out));
+    EXPECT_EQ(r.code, 0) << flags << ": " << r.output;
+    return read_text(path(out));
+  };
+  EXPECT_EQ(run(closed_off, "--inside generalized", "g.ijk"), run(closed_off, "", "w.ijk"));
+  EXPECT_EQ(run(holed_off, "--inside vote", "v.ijk"), run(holed_off, "--solid-vote", "s.ijk"));
+  EXPECT_NE(run(holed_off, "--inside generalized", "hg.ijk"), run(holed_off, "", "hw.ijk"));
+  EXPECT_EQ(run(holed_off, "--inside generalized --threads 1", "hg1.ijk"),
+            read_text(path("hg.ijk")));
+}
+
+TEST_F(Cli, BadInsideRulesAreRefusedNamingTheFlag) {
+  for (const std::string flags : {"--target center --inside nonzero", "--inside generalized",
+                                  "--target center --inside generalized --solid-vote"}) {
+    const CliRun r =
+        topovox("voxelize " + bunny() + " --resolution 16 " + flags + " -o " + path("x.ijk"));
+    EXPECT_EQ(r.code, 2) << flags << ": " << r.output;
+    EXPECT_TRUE(r.output.find("--inside") != std::string::npos ||
+                r.output.find("--solid-vote") != std::string::npos)
+        << flags << ": " << r.output;
+  }
+}
+
+}  // namespace

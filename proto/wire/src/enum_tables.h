@@ -33,6 +33,11 @@ inline constexpr std::pair<v1::Rays, RayMode> kRayModes[] = {
     {v1::RAYS_LONG, RayMode::kLong},
     {v1::RAYS_SHORT, RayMode::kShort},
 };
+inline constexpr std::pair<v1::Inside, InsideRule> kInsideRules[] = {
+    {v1::INSIDE_WINDING, InsideRule::kWinding},
+    {v1::INSIDE_VOTE, InsideRule::kVote},
+    {v1::INSIDE_GENERALIZED, InsideRule::kGeneralized},
+};
 
 // The core value of wire value `v` in `table`, or nullopt (an untrusted value outside the enum).
 template <class Wire, class Core, size_t N>

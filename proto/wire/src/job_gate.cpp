@@ -106,6 +106,11 @@ Status options_from_proto(const v1::VoxelizeOptions& po, const RequestLimits& li
     return s;
   o->fill = po.fill();
   o->solid_vote = po.solid_vote();
+  const std::optional<InsideRule> inside = to_core(kInsideRules, po.inside());
+  if (!inside)
+    return invalid("options.inside = " + std::to_string(int(po.inside())) +
+                   " is not a known inside rule");
+  o->inside = *inside;
   if (po.has_seed()) o->foam_seed = po.seed();
   o->tile_size = po.tile_size() == 0 ? 128 : po.tile_size();
   o->threads = limits.engine_threads;
@@ -203,6 +208,7 @@ v1::VoxelizeRequest request_to_proto(const GridSpec& grid, const VoxelizeOptions
   po->set_rays(to_wire(kRayModes, options.rays));
   po->set_fill(options.fill);
   po->set_solid_vote(options.solid_vote);
+  po->set_inside(to_wire(kInsideRules, options.inside));
   po->set_seed(options.foam_seed);
   po->set_tile_size(options.tile_size);
   attributes_to_proto(options.attributes, po->mutable_attributes());
