@@ -206,6 +206,8 @@ int run_voxelize(const std::vector<std::string>& argv) {
                            {"write_seconds", write_s},
                            {"total_seconds", total_s},
                            {"peak_rss_mib", peak_rss_mib()}};
+    if (inside_rule(args.options) == InsideRule::kGeneralized)
+      json["winding_evaluations"] = stats.winding_evaluations;
     add_attribute_stats(json, args.options.attributes, voxels, palette);
     cli::write_stats_json(args.stats_json, json);
   }

@@ -60,8 +60,20 @@ class GeneralizedSolid {
   // That is continuous across the faces, so the perturbation's side decides centres on them.
   // Otherwise from the tree (topovox/winding.h, beta 2, order 2), plus the shapes' windings, a
   // centre on a face taking the exact winding's decision.
+  // Lines whose crossings all lie below the tile are taken in blocks (a box of voxels no surface
+  // crosses): decided at the box's 8 corners, split in four where those disagree.
   void fill(const TileJob& job, std::vector<Crossing>& crossings, TileGrid& out,
             TileCounters& counters, const CancelToken* cancel) const;
+
+  // Whether centre q (lattice space) is inside, in a run of z winding `winding` of which
+  // `shape_winding` comes from analytic and user primitives.
+  struct Evaluator {
+    const std::vector<BoundaryEdge>* boundary;
+    const WindingNumber* field;
+    bool inside(const double q[3], int64_t winding, int64_t shape_winding) const;
+    // w at q; false (w unset) on a face, where the tree's value is not defined.
+    bool value(const double q[3], int64_t winding, int64_t shape_winding, double& w) const;
+  };
 
  private:
   std::vector<BoundaryEdge> boundary_;
