@@ -106,6 +106,35 @@ TEST_F(Service, RemoteResultEqualsLocalTileByTileForSeveralMeshesTargetsAndResol
   }
 }
 
+TEST_F(Service, GeneralizedInsideOnAnOpenMeshIsTheLocalResult) {
+  // The bunny with a tenth of its faces gone (the first ones: a patch of the scan), so the
+  // boundary is long and w comes from the tree, and a sphere with one face gone (w from the
+  // boundary).
+  Mesh bunny = test::load_cgal_mesh("bunny00");
+  bunny.triangles.erase(
+      bunny.triangles.begin(),
+      bunny.triangles.begin() + std::ptrdiff_t(3 * (bunny.triangle_count() / 10)));
+  Mesh sphere = test::make_sphere(1, {0, 0, 0});
+  sphere.triangles.resize(sphere.triangles.size() - 3);
+  for (const Mesh* mesh : {&bunny, &sphere}) {
+    v1::VoxelizeRequest req = request_for(*mesh, 48, "center");
+    req.mutable_options()->set_inside(v1::INSIDE_GENERALIZED);
+    req.mutable_options()->set_tile_size(16);
+    const test::RemoteResult r = test::voxelize_remote(*stub_, req);
+    ASSERT_TRUE(r.status.ok()) << r.status.error_message();
+    GridSpec spec;
+    spec.resolution = 48;
+    VoxelizeOptions o;
+    o.target = Target::kCenter;
+    o.inside = InsideRule::kGeneralized;
+    o.threads = 1;
+    o.tile_size = 16;
+    const VoxelSet local = voxelize({*mesh}, make_grid(spec, referenced_bounds(*mesh)), o);
+    EXPECT_GT(local.voxel_count(), 1000u);
+    test::expect_same_result(local, r.voxels, "generalized");
+  }
+}
+
 TEST_F(Service, SceneUploadedInPiecesIsVoxelizedByIdAndCachedOnce) {
   const Mesh bunny = test::load_cgal_mesh("bunny00");
   const std::string bytes = wire::scene_to_proto({bunny}).SerializeAsString();
@@ -237,6 +266,22 @@ TEST_F(Service, BadRequestsAreRefusedNamingTheFieldAndTheServerGoesOn) {
        grpc::StatusCode::RESOURCE_EXHAUSTED, "max_bricks"},
       {"solid vote without a solid",
        [](v1::VoxelizeRequest& r) { r.mutable_options()->set_solid_vote(true); },
+       grpc::StatusCode::INVALID_ARGUMENT, "options.solid_vote"},
+      {"inside rule without a solid",
+       [](v1::VoxelizeRequest& r) { r.mutable_options()->set_inside(v1::INSIDE_GENERALIZED); },
+       grpc::StatusCode::INVALID_ARGUMENT, "options.inside"},
+      {"unknown inside rule",
+       [](v1::VoxelizeRequest& r) {
+         r.mutable_options()->set_fill(true);
+         r.mutable_options()->set_inside(v1::Inside(7));
+       },
+       grpc::StatusCode::INVALID_ARGUMENT, "options.inside = 7"},
+      {"solid vote with the generalized rule",
+       [](v1::VoxelizeRequest& r) {
+         r.mutable_options()->set_fill(true);
+         r.mutable_options()->set_solid_vote(true);
+         r.mutable_options()->set_inside(v1::INSIDE_GENERALIZED);
+       },
        grpc::StatusCode::INVALID_ARGUMENT, "options.solid_vote"},
   };
   const Mesh sphere = test::make_sphere(1, {0, 0, 0});
