@@ -11,6 +11,9 @@ target_link_libraries(topovox_openvdb_baseline PRIVATE topovox::io OpenVDB::open
 add_executable(topovox_split_mesh split_mesh.cpp)
 target_link_libraries(topovox_split_mesh PRIVATE topovox::io topovox::warnings)
 
+# --inside generalized against the brute-force winding number on a small grid (bench/winding.sh).
+add_executable(topovox_winding_reference winding_reference.cpp)
+target_link_libraries(topovox_winding_reference PRIVATE topovox::io topovox::warnings)
 
 # The rasterize floor: 10,000 random cubic Beziers on 4096^2 with crosshair-2d.
 add_executable(topovox_raster2d_bench raster2d_bench.cpp)
