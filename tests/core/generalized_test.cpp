@@ -329,3 +329,38 @@ TEST(Generalized, OptionsAreValidated) {
 
 }  // namespace
 }  // namespace topovox
+
+namespace topovox {
+namespace {
+
+TEST(Generalized, InstancesGiveTheResultOfTheirPlacedCopies) {
+  Scene scene;
+  scene.prototypes.push_back(
+      without_patch(test::make_sphere(1, {0, 0, 0}, 48, 24), {0, 0, -1}, 0.4));
+  for (double x : {0.0, 2.5}) {
+    Instance inst;
+    inst.prototype = 0;
+    inst.transform = Affine::translation({x, 0.3 * x, 0});
+    scene.instances.push_back(inst);
+  }
+  const Grid g = test::grid_for(scene, 48);
+  test::RunOptions run{.target = Target::kCenter, .threads = 2, .tile = 32};
+  run.inside = InsideRule::kGeneralized;
+  const std::set<Voxel> want = voxels_of(test::voxelize_with(scene_meshes(scene), g, run));
+  EXPECT_GT(want.size(), 5000u);
+  EXPECT_EQ(voxels_of(test::voxelize_with(scene, g, run)), want);
+}
+
+TEST(Generalized, OnAnOpenMeshTheTileSizeMovesOnlyAFewVoxelsNearTheDamage) {
+  const Mesh closed = test::make_sphere(1, {0, 0, 0}, 96, 48);
+  const Mesh holed = without_patch(closed, {0, 0, -1}, 0.3);
+  const Grid g = test::grid_for(closed, 48);
+  const Vec3d pole = g.lattice_from_world({0, 0, -1});
+  const auto diff = symmetric_difference(solid({holed}, g, InsideRule::kGeneralized, 2, 16),
+                                         solid({holed}, g, InsideRule::kGeneralized, 2, 128));
+  for (const Voxel& v : diff) EXPECT_LE(distance(v, pole), 0.3 / g.voxel_size + 2);
+  EXPECT_LE(diff.size(), 50u);
+}
+
+}  // namespace
+}  // namespace topovox

@@ -152,7 +152,9 @@ struct VoxelizeStats {
 // Worst-case memory: BVH (~100 bytes per primitive) + binning (~16 bytes per primitive-tile pair)
 // + 2 * threads tiles of tile_size^3 / 8 bytes, plus what the sink keeps. The center target and
 // fill add ~12 bytes per primitive-column pair (per axis with the vote, which also keeps 3 more
-// tiles per thread) and a list of crossings per tile in flight.
+// tiles per thread) and a list of crossings per tile in flight. InsideRule::kGeneralized adds,
+// while it is set up, ~100 bytes per triangle (boundary search), and keeps ~170 bytes per
+// triangle for the winding number tree when the meshes have more than 256 boundary edges.
 VoxelizeStats voxelize(const std::vector<Mesh>& meshes, const Grid& grid,
                        const VoxelizeOptions& options, VoxelSink& sink);
 
