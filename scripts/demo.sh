@@ -4,7 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
-./scripts/build.sh build
+# The tools only (as the Docker image builds them): the tests and benchmarks are test.sh's, which
+# builds them in build-ci.
+./scripts/build.sh build -DTOPOVOX_BUILD_TESTS=OFF -DTOPOVOX_BUILD_BENCH=OFF
 mkdir -p out
 tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C out --strip-components=2 data/meshes/bunny00.off
 ./build/client/topovox voxelize out/bunny00.off --resolution 256 --target crosshair \
