@@ -6,7 +6,9 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <numeric>
 
+#include "geometry/weld.h"
 #include "pipeline/saturating.h"
 
 namespace topovox::detail {
@@ -44,18 +46,11 @@ bool zero_area(const LatticeGeometry& g, const uint32_t* t) {
 std::vector<BoundaryEdge> boundary_of(const LatticeGeometry& g, const std::vector<uint32_t>& tris,
                                       const CancelToken* cancel) {
   const size_t nv = g.exact.size() / 3;
-  std::vector<uint32_t> by_position(nv);
-  for (uint32_t v = 0; v < nv; ++v) by_position[v] = v;
-  std::sort(by_position.begin(), by_position.end(), [&](uint32_t x, uint32_t y) {
-    return g.vertex(x) != g.vertex(y) ? g.vertex(x) < g.vertex(y) : x < y;
-  });
-  // weld[v]: the first vertex (in position order) at v's position.
-  std::vector<uint32_t> weld(nv);
-  for (size_t i = 0; i < nv; ++i)
-    weld[by_position[i]] = i > 0 && g.vertex(by_position[i]) == g.vertex(by_position[i - 1])
-                               ? weld[by_position[i - 1]]
-                               : by_position[i];
-  by_position = {};
+  std::vector<uint32_t> all(nv);
+  std::iota(all.begin(), all.end(), 0u);
+  // weld[v]: the lowest vertex at v's position.
+  const std::vector<uint32_t> weld = weld_by_position(
+      std::move(all), nv, [&](uint32_t v) { return g.vertex(v); }, 0u);
   struct Edge {
     uint64_t key;  // lower vertex, then higher vertex
     int32_t sign;  // +1 from lower to higher

@@ -14,6 +14,7 @@
 #include <string>
 #include <tuple>
 
+#include "geometry/weld.h"
 #include "report/report_faces.h"
 #include "topovox/verify.h"
 
@@ -28,28 +29,18 @@ bool finite_vertex(const Mesh& mesh, size_t v) {
          std::isfinite(mesh.positions[3 * v + 2]);
 }
 
-// Vertices sorted by position, then index: each run of equal positions welds to its first index.
+// The finite vertices welded by position (geometry/weld.h); non-finite ones are kNoVertex.
 std::vector<uint32_t> weld_positions(const Mesh& mesh, uint64_t& distinct) {
   const size_t n = mesh.vertex_count();
-  std::vector<uint32_t> order;
-  order.reserve(n);
+  std::vector<uint32_t> finite;
+  finite.reserve(n);
   for (size_t v = 0; v < n; ++v)
-    if (finite_vertex(mesh, v)) order.push_back(uint32_t(v));
+    if (finite_vertex(mesh, v)) finite.push_back(uint32_t(v));
   auto position = [&](uint32_t v) {
     return std::make_tuple(mesh.positions[3 * size_t(v)], mesh.positions[3 * size_t(v) + 1],
                            mesh.positions[3 * size_t(v) + 2]);
   };
-  tbb::parallel_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-    return std::make_tuple(position(a), a) < std::make_tuple(position(b), b);
-  });
-  std::vector<uint32_t> weld(n, kNoVertex);
-  distinct = 0;
-  for (size_t i = 0; i < order.size(); ++i) {
-    const bool same = i > 0 && position(order[i]) == position(order[i - 1]);
-    weld[order[i]] = same ? weld[order[i - 1]] : order[i];
-    distinct += same ? 0 : 1;
-  }
-  return weld;
+  return detail::weld_by_position(std::move(finite), n, position, kNoVertex, &distinct);
 }
 
 // Zero area, exactly: the three corners are collinear in every coordinate plane.
