@@ -43,6 +43,8 @@ bool tls_flag(const std::string& a, const std::function<const std::string&()>& v
     out.key = value();
   else if (a == "--tls-server-name")
     out.server_name = value();
+  else if (a == "--token-file")
+    out.token_file = value();
   else
     return false;
   return true;
@@ -127,7 +129,12 @@ bool option_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
   } else if (a == "--fill") {
     out.options.fill = true;
   } else if (a == "--solid-vote") {
-    out.options.solid_vote = true;
+    out.options.solid_vote = true;  // the same as --inside vote
+  } else if (a == "--inside") {
+    const std::string& name = c.value(a);
+    const std::optional<InsideRule> rule = parse_inside(name);
+    if (!rule) usage_error(a + " " + name + ": must be winding, vote or generalized");
+    out.options.inside = *rule;
   } else {
     return false;
   }
@@ -196,6 +203,8 @@ void check_voxelize(VoxelizeArgs& out, const ExplicitGrid& g) {
     usage_error("--preview-axis: not supported with --server yet; run locally");
   if (out.tls.any() && out.server.empty())
     usage_error("--tls-ca/--tls-cert/--tls-key/--tls-server-name: only with --server");
+  if (!out.tls.token_file.empty() && out.server.empty())
+    usage_error("--token-file: only with --server (the token is the server's)");
   if (out.shards > 1 && out.server.empty())
     usage_error("--shards: only with --server (the regions go to the servers)");
   if (out.grid.resolution && out.grid.voxel_size)
@@ -203,6 +212,11 @@ void check_voxelize(VoxelizeArgs& out, const ExplicitGrid& g) {
   if (!out.grid.resolution && !out.grid.voxel_size) out.grid.resolution = 256;
   if (out.options.solid_vote && !out.options.fill && out.options.target != Target::kCenter)
     usage_error("--solid-vote: only with --target center or --fill");
+  if (out.options.inside != InsideRule::kWinding && !out.options.fill &&
+      out.options.target != Target::kCenter)
+    usage_error("--inside: only with --target center or --fill");
+  if (out.options.solid_vote && out.options.inside == InsideRule::kGeneralized)
+    usage_error("--solid-vote: is --inside vote, which conflicts with --inside generalized");
   out.options.memory_budget = out.memory_budget_mib << 20;
 }
 

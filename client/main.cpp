@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli_args.h"
+#include "inspect.h"
 #include "load_input.h"
 #include "progress.h"
 #include "rasterize.h"
@@ -33,7 +34,12 @@ usage:
   topovox verify INPUT VOXELS [--target NAME] [--thin AXIS] [--connectivity K]
                  [--tunnel-free K] [--no-cover]
   topovox targets
-  topovox health [--server HOST:PORT] [--service NAME] [--timeout S] [--tls-ca FILE ...]
+  topovox inspect MESH [--json] [--examples N] [--threads N] [--memory-budget MIB]
+                 [--max-tests N]
+                 (why a mesh does or does not bound a solid: boundary, non-manifold and
+                 inconsistently oriented edges, degenerate and duplicate faces, shells,
+                 self-intersections; --max-tests caps the exact triangle-pair tests, 2^27)
+  topovox health [--server HOST:PORT] [--service NAME] [--timeout S] [--tls-ca FILE ...] [--token-file FILE]
                  (default server: where topovox-server listens in this environment,
                  TOPOVOX_SERVER_PORT / TOPOVOX_SERVER_LISTEN, else 127.0.0.1:50051)
   topovox rasterize INPUT.svg|INPUT.json -o OUT.png|.tif|.exr|.txt --size W[xH] [--target NAME]
@@ -55,8 +61,11 @@ options:
                             .vdb .vox .ply .ijk (.png shows colour; .binvox has none)
   --fill                    add the center target's inside voxels to the target's result
                             (e.g. --target crosshair --fill: a solid voxelization)
-  --solid-vote              center/--fill: inside iff 2 of the 3 axis windings are non-zero
-                            (for open meshes; z only by default, which streaks at holes)
+  --inside RULE             center/--fill: winding (default: non-zero winding along z,
+                            exact for closed meshes, streaks at holes), vote (2 of the 3
+                            axis windings non-zero), generalized (generalized winding
+                            number >= 1/2: for open, broken and overlapping meshes)
+  --solid-vote              the same as --inside vote
   --engine E                auto (default: projection), embree, projection
   --rays long|short         embree: long lattice rays (default) or the paper's per-voxel
                             segments as short rays (short makes auto pick embree)
@@ -83,6 +92,9 @@ options:
                             mutual TLS: the client's certificate and key (PEM)
   --tls-server-name NAME    TLS: check the certificate for NAME instead of the host of
                             HOST:PORT (a certificate issued to a service name, reached by IP)
+  --token-file FILE         with --server (and health): the bearer token for a server that
+                            requires one (the file holds the token itself); default: the
+                            environment's TOPOVOX_TOKEN, else none
 
 INPUT: a mesh file (anything Assimp reads; .off by topovox's own reader) or a .json scene of
 meshes, instances and analytic primitives (sphere, ellipsoid, box, cylinder, cone, capsule,
@@ -203,6 +215,8 @@ int run_voxelize(const std::vector<std::string>& argv) {
                            {"write_seconds", write_s},
                            {"total_seconds", total_s},
                            {"peak_rss_mib", peak_rss_mib()}};
+    if (inside_rule(args.options) == InsideRule::kGeneralized)
+      json["winding_evaluations"] = stats.winding_evaluations;
     add_attribute_stats(json, args.options.attributes, voxels, palette);
     cli::write_stats_json(args.stats_json, json);
   }
@@ -280,6 +294,7 @@ int main(int argc, char** argv) {
     if (cmd == "voxelize") return run_voxelize(args);
     if (cmd == "verify") return run_verify(args);
     if (cmd == "targets") return run_targets();
+    if (cmd == "inspect") return cli::run_inspect(args);
     if (cmd == "health") return remote::run_health(args);
     if (cmd == "rasterize") return cli::run_rasterize(args);
     std::fprintf(stderr, "topovox: unknown command '%s' (see `topovox --help`)\n", cmd.c_str());
