@@ -4,6 +4,9 @@ find_package(nlohmann_json 3 CONFIG REQUIRED)
 add_executable(topovox main.cpp cli_args.cpp inspect.cpp load_input.cpp rasterize.cpp stats_json.cpp)
 target_link_libraries(topovox PRIVATE topovox::core topovox::io topovox::version
   nlohmann_json::nlohmann_json topovox::warnings)
+# `cmake --install`: the programs in bin/, the writer modules in lib/topovox/ (core/io), where
+# the executables look for them (../lib/topovox next to the executable).
+install(TARGETS topovox RUNTIME DESTINATION bin)
 if(NOT TOPOVOX_BUILD_SERVICE)
   target_sources(topovox PRIVATE remote_unavailable.cpp)
   return()
@@ -17,3 +20,4 @@ add_executable(topovox-load load/main.cpp load/options.cpp load/report.cpp load/
   load/scenario.cpp cli_args.cpp)
 target_link_libraries(topovox-load PRIVATE topovox::core topovox::io topovox::client_rpc
   nlohmann_json::nlohmann_json topovox::warnings)
+install(TARGETS topovox-load RUNTIME DESTINATION bin)

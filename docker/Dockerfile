@@ -22,7 +22,8 @@ RUN TOPOVOX_JOBS=4 ./scripts/build.sh build -DTOPOVOX_BUILD_TESTS=OFF -DTOPOVOX_
 # server's inline textures: OpenImageIO), which the executables load from /usr/local/lib/topovox
 # on first use. OpenImageIO brings some 250 libraries with it: --build-arg TOPOVOX_IMAGE_WRITERS=0
 # leaves the modules and their libraries out (then .png outputs and inline textures are refused,
-# saying so).
+# saying so; .vdb is still written). Debian's libopenimageio2.4 depends on libopenvdb10.0 (its own
+# .vdb reader), so with the modules OpenVDB's library is still installed, for OpenImageIO only.
 FROM debian:bookworm-slim AS runtime
 ARG TOPOVOX_IMAGE_WRITERS=1
 RUN apt-get update -qq && apt-get install -y -qq --no-install-recommends \

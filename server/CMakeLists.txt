@@ -22,3 +22,4 @@ target_link_libraries(topovox_server_lib PUBLIC topovox::wire gRPC::grpc++
 
 add_executable(topovox-server src/main.cpp)
 target_link_libraries(topovox-server PRIVATE topovox::server topovox::version topovox::warnings)
+install(TARGETS topovox-server RUNTIME DESTINATION bin)

@@ -60,6 +60,7 @@ function(topovox_writer_module name source)
   target_compile_definitions(topovox_io PRIVATE
     TOPOVOX_${upper}_MODULE_BUILD_PATH="$<TARGET_FILE:topovox_${name}>")
   add_dependencies(topovox_io topovox_${name})
+  install(TARGETS topovox_${name} LIBRARY DESTINATION lib/topovox)  # modules.cpp's installed layout
 endfunction()
 # The preview encodes its PNG with zlib alone: loading OpenImageIO would cost more than drawing.
 find_package(ZLIB REQUIRED)

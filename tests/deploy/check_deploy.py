@@ -83,7 +83,8 @@ check(re.search(r"COPY --from=build /out/lib/topovox/ /usr/local/lib/topovox/", 
 check("libopenimageio" in runtime_stage,
       "Dockerfile: the runtime can install libopenimageio for the image module")
 check("libblosc1" in runtime_stage, "Dockerfile: the runtime has blosc (the .vdb writer's codec)")
-check("libopenvdb" not in runtime_stage, "Dockerfile: no OpenVDB in the runtime (nothing loads it)")
+check("libopenvdb" not in runtime_stage,
+      "Dockerfile: the runtime installs no OpenVDB itself (only as OpenImageIO's dependency)")
 build_stage = docker.split("AS runtime")[0]
 check("-DTOPOVOX_BUILD_TESTS=OFF" in build_stage, "Dockerfile: the image build compiles no tests")
 check("apt-get clean" in runtime_stage and "/var/lib/apt/lists" in runtime_stage,

@@ -1,6 +1,7 @@
 // Writers (and the texture decoder) that live in modules loaded on first use. OpenImageIO drags in
-// some 250 shared libraries (~0.2 s of symbol binding at every process start), so a run pays for
-// them only when it writes an image or decodes a texture. Search order: $TOPOVOX_MODULE_DIR, the build tree, the executable's directory, and
+// some 250 shared libraries (~0.2 s of symbol binding at every process start; Debian's brings
+// OpenVDB's with it), so a run pays for them only when it writes an image or decodes a texture.
+// Search order: $TOPOVOX_MODULE_DIR, the build tree, the executable's directory, and
 // ../lib/topovox next to the executable (the installed layout).
 #include <dlfcn.h>
 #include <unistd.h>
@@ -82,9 +83,6 @@ class ModuleFunction {
 
 #ifndef TOPOVOX_PNG_MODULE_BUILD_PATH
 #define TOPOVOX_PNG_MODULE_BUILD_PATH nullptr
-#endif
-#ifndef TOPOVOX_VDB_MODULE_BUILD_PATH
-#define TOPOVOX_VDB_MODULE_BUILD_PATH nullptr
 #endif
 #ifndef TOPOVOX_IMAGE_MODULE_BUILD_PATH
 #define TOPOVOX_IMAGE_MODULE_BUILD_PATH nullptr
