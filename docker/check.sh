@@ -292,6 +292,11 @@ step_drain() {  # SIGTERM (docker-compose stop) while a job runs: it completes, 
     sleep 0.2
   done
   kill -0 "$client" 2>/dev/null || { echo "the job ended before the stop"; return 1; }
+  # SIGTERM at once through the Docker CLI: docker-compose (v1, Python) took seconds to start on
+  # a loaded machine (load ~20), and the job had ended before its SIGTERM arrived. compose stop
+  # then waits for the exit within stop_grace_period (its second SIGTERM is ignored: the server
+  # blocks the signal once it drains).
+  docker kill --signal TERM "$c" >/dev/null
   "${COMPOSE[@]}" stop server1
   wait "$client" || { echo "the client failed during the drain:"; cat "$log"; return 1; }
   cmp "$WORK/out/local-big.binvox" "$WORK/out/drain.binvox"
