@@ -14,6 +14,8 @@ target_link_libraries(topovox_split_mesh PRIVATE topovox::io topovox::warnings)
 # --inside generalized against the brute-force winding number on a small grid (bench/winding.sh).
 add_executable(topovox_winding_reference winding_reference.cpp)
 target_link_libraries(topovox_winding_reference PRIVATE topovox::io topovox::warnings)
+add_executable(topovox_winding_tree_bench winding_tree_bench.cpp)
+target_link_libraries(topovox_winding_tree_bench PRIVATE topovox::io topovox::warnings)
 
 # The rasterize floor: 10,000 random cubic Beziers on 4096^2 with crosshair-2d.
 add_executable(topovox_raster2d_bench raster2d_bench.cpp)

@@ -2,6 +2,9 @@
 // the tile fill that evaluates w once per run of voxels between crossings.
 #include "engines/generalized_solid.h"
 
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -53,20 +56,24 @@ std::vector<BoundaryEdge> boundary_of(const LatticeGeometry& g, const std::vecto
       std::move(all), nv, [&](uint32_t v) { return g.vertex(v); }, 0u);
   struct Edge {
     uint64_t key;  // lower vertex, then higher vertex
-    int32_t sign;  // +1 from lower to higher
+    int32_t sign;  // +1 from lower to higher; 0 for an edge of a zero-area triangle or a welded one
   };
-  std::vector<Edge> edges;
-  edges.reserve(tris.size());
-  for (size_t t = 0; t < tris.size(); t += 3) {
-    if (cancel && (t & 0xFFFF) == 0) cancel->check();
-    if (zero_area(g, &tris[t])) continue;
-    for (size_t e = 0; e < 3; ++e) {
-      const uint32_t u = weld[tris[t + e]], v = weld[tris[t + (e + 1) % 3]];
-      if (u == v) continue;
-      edges.push_back({uint64_t(std::min(u, v)) << 32 | std::max(u, v), u < v ? 1 : -1});
+  // Three slots per triangle, filled in parallel; the sum over a key does not depend on the
+  // order of its edges, so neither does the result.
+  std::vector<Edge> edges(tris.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, tris.size() / 3, 16384), [&](const auto& r) {
+    if (cancel) cancel->check();
+    for (size_t t = 3 * r.begin(); t < 3 * r.end(); t += 3) {
+      const bool dropped = zero_area(g, &tris[t]);
+      for (size_t e = 0; e < 3; ++e) {
+        const uint32_t u = weld[tris[t + e]], v = weld[tris[t + (e + 1) % 3]];
+        const int32_t sign = dropped || u == v ? 0 : u < v ? 1 : -1;
+        edges[t + e] = {uint64_t(std::min(u, v)) << 32 | std::max(u, v), sign};
+      }
     }
-  }
-  std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) { return x.key < y.key; });
+  });
+  tbb::parallel_sort(edges.begin(), edges.end(),
+                     [](const Edge& x, const Edge& y) { return x.key < y.key; });
   std::vector<BoundaryEdge> out;
   for (size_t i = 0; i < edges.size();) {
     int32_t sum = 0;

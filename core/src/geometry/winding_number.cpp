@@ -59,17 +59,25 @@ double solid_angle_winding(const double* A, const double* B, const double* C, co
 // for j <= k: pairs (0,0) (0,1) (0,2) (1,1) (1,2) (2,2).
 constexpr int kPair[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
 
-struct Node {
-  Vec p{};                        // expansion centre: area-weighted centroid
-  double radius = 0;              // every triangle of the node lies within radius of p
-  Vec area{};                     // sum of area vectors a = area * unit normal
-  double abs_area = 0;            // sum of areas
-  double m1[3][3]{};              // m1[j][i] = sum (centroid - p)_j * a_i
-  double m2[3][6]{};              // m2[i][pair(j,k)] = N_ijk
-  uint32_t first = 0, count = 0;  // the node's triangles [first, first + count)
-  uint32_t right = 0;             // inner nodes: the right child (the left one follows the node)
+// A node in two parts, each in its own array (same index): what the traversal reads at every node
+// it visits, and the moments, read only where the node is replaced by its expansion. Most visited
+// nodes are opened, so the traversal streams through 48 bytes a node rather than 296. Both are
+// trivial types, allocated uninitialized: each node is set where it is built, on the thread that
+// builds it (the first touch of its pages is parallel too).
+struct NodeBounds {
+  Vec p;                  // expansion centre: area-weighted centroid
+  double radius;          // every triangle of the node lies within radius of p
+  uint32_t first, count;  // the node's triangles [first, first + count)
+  uint32_t right;         // inner nodes: the right child (the left one follows the node)
   bool leaf() const { return right == 0; }
 };
+struct NodeMoments {
+  Vec area;         // sum of area vectors a = area * unit normal
+  double abs_area;  // sum of areas
+  double m1[3][3];  // m1[j][i] = sum (centroid - p)_j * a_i
+  double m2[3][6];  // m2[i][pair(j,k)] = N_ijk
+};
+constexpr size_t kNodeBytes = sizeof(NodeBounds) + sizeof(NodeMoments);
 
 // Nodes of the subtree over m triangles: fixed by m, so every subtree's place in the preorder
 // array is known before it is built and parallel building needs no allocation order.
@@ -82,8 +90,10 @@ uint64_t subtree_nodes(uint64_t m) {
 
 struct WindingNumber::Tree {
   WindingNumberOptions options;
-  std::vector<double> corners;  // 9 doubles per triangle, in tree order
-  std::vector<Node> nodes;
+  size_t triangle_count = 0, node_count = 0;
+  std::unique_ptr<double[]> corners;  // 9 doubles per triangle, in tree order
+  std::unique_ptr<NodeBounds[]> bounds;
+  std::unique_ptr<NodeMoments[]> moments;
 
   const double* corner(uint32_t t, int v) const { return &corners[9 * size_t(t) + 3 * size_t(v)]; }
   // The input being sorted into the tree: triangle order[i] (an index into kept) goes to
@@ -96,31 +106,33 @@ struct WindingNumber::Tree {
     const CancelToken* cancel;
   };
   void build(uint32_t node, uint32_t first, uint32_t count, Input& in);
-  void leaf_moments(Node& n) const;
-  void merge_moments(Node& n, const Node& l, const Node& r) const;
-  double far_field(const Node& n, const double* q, double& bound) const;
+  void leaf_moments(NodeBounds& b, NodeMoments& n) const;
+  void merge_moments(uint32_t node) const;
+  double farthest_corner(uint32_t node, const double* p, double best) const;
+  double far_field(const NodeBounds& b, const NodeMoments& n, const Vec& R, double D2,
+                   double& bound) const;
 };
 
-void WindingNumber::Tree::leaf_moments(Node& n) const {
+void WindingNumber::Tree::leaf_moments(NodeBounds& b, NodeMoments& n) const {
   double total = 0;
   Vec weighted{};
-  for (uint32_t t = n.first; t < n.first + n.count; ++t) {
+  for (uint32_t t = b.first; t < b.first + b.count; ++t) {
     const Vec e1 = sub(corner(t, 1), corner(t, 0)), e2 = sub(corner(t, 2), corner(t, 0));
     const double area = 0.5 * norm(cross(e1, e2));
     for (int ax = 0; ax < 3; ++ax)
       weighted[ax] += area * (corner(t, 0)[ax] + corner(t, 1)[ax] + corner(t, 2)[ax]) / 3;
     total += area;
   }
-  for (int ax = 0; ax < 3; ++ax) n.p[ax] = weighted[ax] / total;
+  for (int ax = 0; ax < 3; ++ax) b.p[ax] = weighted[ax] / total;
   n.abs_area = total;
-  for (uint32_t t = n.first; t < n.first + n.count; ++t) {
+  for (uint32_t t = b.first; t < b.first + b.count; ++t) {
     const Vec e1 = sub(corner(t, 1), corner(t, 0)), e2 = sub(corner(t, 2), corner(t, 0));
     const Vec nv = cross(e1, e2);
     const Vec a = {0.5 * nv[0], 0.5 * nv[1], 0.5 * nv[2]};
     Vec v[3], c{};
     for (int k = 0; k < 3; ++k) {
-      v[k] = sub(corner(t, k), n.p.data());
-      n.radius = std::max(n.radius, norm(v[k]));
+      v[k] = sub(corner(t, k), b.p.data());
+      b.radius = std::max(b.radius, norm(v[k]));
       for (int ax = 0; ax < 3; ++ax) c[ax] += v[k][ax] / 3;
     }
     for (int ax = 0; ax < 3; ++ax) n.area[ax] += a[ax];
@@ -136,19 +148,42 @@ void WindingNumber::Tree::leaf_moments(Node& n) const {
   }
 }
 
+// The largest of `best` and the distances from p to the corners of the subtree at `node`. A
+// subtree whose sphere lies within `best` of p is skipped: the result is the maximum over every
+// corner, bit for bit, without visiting most of them. The margin covers the rounding of the
+// sphere's own distances (relative 1e-15 at most; the margin is far larger).
+double WindingNumber::Tree::farthest_corner(uint32_t node, const double* p, double best) const {
+  const NodeBounds& b = bounds[node];
+  const double reach = norm(sub(b.p.data(), p)) + b.radius;
+  if (reach * (1 + 1e-9) + 1e-9 < best) return best;
+  if (b.leaf()) {
+    for (uint32_t t = b.first; t < b.first + b.count; ++t)
+      for (int v = 0; v < 3; ++v) best = std::max(best, norm(sub(corner(t, v), p)));
+    return best;
+  }
+  best = farthest_corner(node + 1, p, best);
+  return farthest_corner(b.right, p, best);
+}
+
 // The parent's moments from its children's, moved from their centres to the parent's:
 // with s = p_child - p, d' = d + s.
-void WindingNumber::Tree::merge_moments(Node& n, const Node& l, const Node& r) const {
+void WindingNumber::Tree::merge_moments(uint32_t node) const {
+  NodeBounds& b = bounds[node];
+  NodeMoments& n = moments[node];
+  const NodeBounds& lb = bounds[node + 1];
+  const NodeBounds& rb = bounds[b.right];
+  const NodeMoments& l = moments[node + 1];
+  const NodeMoments& r = moments[b.right];
   n.abs_area = l.abs_area + r.abs_area;
   for (int ax = 0; ax < 3; ++ax)
-    n.p[ax] = n.abs_area > 0 ? (l.abs_area * l.p[ax] + r.abs_area * r.p[ax]) / n.abs_area
-                             : 0.5 * (l.p[ax] + r.p[ax]);
+    b.p[ax] = n.abs_area > 0 ? (l.abs_area * lb.p[ax] + r.abs_area * rb.p[ax]) / n.abs_area
+                             : 0.5 * (lb.p[ax] + rb.p[ax]);
   // The radius over the node's own corners: tighter than the children's spheres grown by their
   // offsets (which compound up the tree and open far nodes needlessly).
-  for (uint32_t t = n.first; t < n.first + n.count; ++t)
-    for (int v = 0; v < 3; ++v) n.radius = std::max(n.radius, norm(sub(corner(t, v), n.p.data())));
-  for (const Node* child : {&l, &r}) {
-    const Vec s = sub(child->p.data(), n.p.data());
+  b.radius = farthest_corner(b.right, b.p.data(), farthest_corner(node + 1, b.p.data(), 0));
+  for (const auto& [child_bounds, child] :
+       {std::pair<const NodeBounds*, const NodeMoments*>{&lb, &l}, {&rb, &r}}) {
+    const Vec s = sub(child_bounds->p.data(), b.p.data());
     for (int i = 0; i < 3; ++i) n.area[i] += child->area[i];
     for (int j = 0; j < 3; ++j)
       for (int i = 0; i < 3; ++i) n.m1[j][i] += child->m1[j][i] + s[j] * child->area[i];
@@ -161,7 +196,9 @@ void WindingNumber::Tree::merge_moments(Node& n, const Node& l, const Node& r) c
 }
 
 void WindingNumber::Tree::build(uint32_t node, uint32_t first, uint32_t count, Input& in) {
-  Node& n = nodes[node];
+  bounds[node] = NodeBounds{};
+  moments[node] = NodeMoments{};
+  NodeBounds& n = bounds[node];
   n.first = first, n.count = count;
   if (count <= kLeafTriangles) {
     // The leaf's range is final: no other subtree moves these entries of `order`.
@@ -172,7 +209,7 @@ void WindingNumber::Tree::build(uint32_t node, uint32_t first, uint32_t count, I
           corners[9 * size_t(i) + 3 * size_t(v) + size_t(ax)] =
               in.xyz[3 * size_t(in.triangles[3 * size_t(t) + size_t(v)]) + size_t(ax)];
     }
-    leaf_moments(n);
+    leaf_moments(n, moments[node]);
     return;
   }
   if (in.cancel && count >= kSerialBuild) in.cancel->check();
@@ -202,13 +239,14 @@ void WindingNumber::Tree::build(uint32_t node, uint32_t first, uint32_t count, I
     tbb::parallel_invoke(build_left, build_right);
   else
     build_left(), build_right();
-  merge_moments(n, nodes[left], nodes[n.right]);
+  merge_moments(node);
 }
 
-// The node's expansion at q (as a solid angle over 4 pi) and its truncation bound.
-double WindingNumber::Tree::far_field(const Node& n, const double* q, double& bound) const {
-  const Vec R = sub(n.p.data(), q);
-  const double D2 = dot(R, R), D = std::sqrt(D2);
+// The node's expansion at q (as a solid angle over 4 pi, R = p - q, D2 = |R|^2) and its
+// truncation bound.
+double WindingNumber::Tree::far_field(const NodeBounds& b, const NodeMoments& n, const Vec& R,
+                                      double D2, double& bound) const {
+  const double D = std::sqrt(D2);
   const double inv3 = 1 / (D2 * D), inv5 = inv3 / D2;
   double omega = dot(n.area, R) * inv3;
   double trace = 0, rmr = 0;
@@ -232,16 +270,16 @@ double WindingNumber::Tree::far_field(const Node& n, const double* q, double& bo
     }
     omega += 0.5 * (-3 * (2 * diag + contracted) * inv5 + 15 * cubic * inv7);
   }
-  const double gap = D - n.radius, ratio = n.radius / gap;
+  const double inv_gap = 1 / (D - b.radius), ratio = b.radius * inv_gap;
   const double ratio_power = options.order == 1 ? ratio * ratio : ratio * ratio * ratio;
-  bound += n.abs_area * (options.order + 2) * ratio_power / (gap * gap) * kInvFourPi;
+  bound += n.abs_area * (options.order + 2) * ratio_power * (inv_gap * inv_gap) * kInvFourPi;
   return omega * kInvFourPi;
 }
 
 uint64_t WindingNumber::bytes_for(uint64_t triangles) {
   return detail::sat_add(
-      detail::sat_mul(triangles, 9 * sizeof(double) + sizeof(uint32_t) + 3 * sizeof(double)),
-      detail::sat_mul(subtree_nodes(std::max<uint64_t>(triangles, 1)), sizeof(Node)));
+      detail::sat_mul(triangles, 9 * sizeof(double) + 2 * sizeof(uint32_t) + 3 * sizeof(double)),
+      detail::sat_mul(subtree_nodes(std::max<uint64_t>(triangles, 1)), kNodeBytes));
 }
 
 WindingNumber::WindingNumber(std::span<const double> xyz, std::span<const uint32_t> triangles,
@@ -286,8 +324,11 @@ WindingNumber::WindingNumber(std::span<const double> xyz, std::span<const uint32
   });
   in.order.resize(n);
   for (uint32_t i = 0; i < n; ++i) in.order[i] = i;
-  tree_->nodes.resize(subtree_nodes(n));
-  tree_->corners.resize(9 * size_t(n));
+  tree_->node_count = subtree_nodes(n);
+  tree_->triangle_count = n;
+  tree_->bounds = std::make_unique_for_overwrite<NodeBounds[]>(tree_->node_count);
+  tree_->moments = std::make_unique_for_overwrite<NodeMoments[]>(tree_->node_count);
+  tree_->corners = std::make_unique_for_overwrite<double[]>(9 * size_t(n));
   tree_->build(0, 0, n, in);
 }
 
@@ -296,11 +337,11 @@ WindingNumber::WindingNumber(WindingNumber&&) noexcept = default;
 WindingNumber& WindingNumber::operator=(WindingNumber&&) noexcept = default;
 
 size_t WindingNumber::triangle_count() const {
-  return tree_->corners.size() / 9;
+  return tree_->triangle_count;
 }
 
 uint64_t WindingNumber::bytes() const {
-  return tree_->corners.size() * sizeof(double) + tree_->nodes.size() * sizeof(Node);
+  return 9 * tree_->triangle_count * sizeof(double) + tree_->node_count * kNodeBytes;
 }
 
 double triangle_winding(const double a[3], const double b[3], const double c[3],
@@ -326,17 +367,19 @@ double WindingNumber::brute_force(const double q[3]) const {
 WindingValue WindingNumber::operator()(const double q[3]) const {
   WindingValue out;
   const Tree& tree = *tree_;
-  if (tree.nodes.empty() || tree.corners.empty()) return out;
+  if (tree.node_count == 0 || tree.triangle_count == 0) return out;
   const double beta2 = tree.options.beta * tree.options.beta;
   // Depth is at most log2(2^32 / 4) + 1 < 32: a node pushes at most one entry beyond its own.
   uint32_t stack[64];
   int top = 0;
   stack[top++] = 0;
   while (top > 0) {
-    const Node& n = tree.nodes[stack[--top]];
+    const uint32_t self = stack[--top];
+    const NodeBounds& n = tree.bounds[self];
     const Vec R = sub(n.p.data(), q);
-    if (dot(R, R) > beta2 * n.radius * n.radius) {
-      out.value += tree.far_field(n, q, out.error_bound);
+    const double D2 = dot(R, R);
+    if (D2 > beta2 * n.radius * n.radius) {
+      out.value += tree.far_field(n, tree.moments[self], R, D2, out.error_bound);
       continue;
     }
     if (n.leaf()) {
@@ -345,7 +388,6 @@ WindingValue WindingNumber::operator()(const double q[3]) const {
                                          out.on_surface);
       continue;
     }
-    const uint32_t self = uint32_t(&n - tree.nodes.data());
     stack[top++] = n.right;
     stack[top++] = self + 1;
   }
