@@ -3,6 +3,8 @@
 // where the z winding streaks.
 #include <gtest/gtest.h>
 
+#include <malloc.h>
+
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -307,6 +309,58 @@ TEST(Generalized, CancellationAndTheMemoryBudgetStopTheJob) {
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), StatusCode::kResourceExhausted);
     EXPECT_NE(std::string(e.what()).find("memory_budget"), std::string::npos) << e.what();
+  }
+}
+
+// What the allocator holds (glibc: every arena, and the mmapped blocks).
+size_t heap_in_use() {
+  const struct mallinfo2 m = mallinfo2();
+  return m.uordblks + m.hblkhd;
+}
+
+// Records the heap in use when the first tile arrives: the setup (lattice, columns, winding tree)
+// is then all allocated and the tiles in flight with it.
+struct HeapAtFirstTileSink final : VoxelSink {
+  size_t heap = 0;
+  uint64_t voxels = 0;
+  void consume(TileBricks&& tile) override {
+    if (heap == 0) heap = heap_in_use();
+    for (const Brick& b : tile.bricks) voxels += uint64_t(b.count());
+  }
+  bool keeps_bricks() const override { return false; }
+};
+
+// Issue 16's "10M tiny triangles stay within the memory budget", at a size for CI: an open mesh of
+// 236k tiny triangles (w from the tree) runs within a budget of a few bytes over its estimate per
+// triangle, the heap it holds (the allocator's count, not the job's) within that budget, and the
+// same voxels as without a budget; a budget the tree does not fit is refused before the tree is
+// built, naming memory_budget. (bench/winding.sh runs 12M triangles with the CLI.)
+TEST(Generalized, TinyTrianglesStayWithinTheMemoryBudgetAndATooSmallOneIsRefused) {
+  const Mesh fine = without_patch(test::make_sphere(1, {0, 0, 0}, 512, 256), {0, 0, -1}, 0.3);
+  ASSERT_GT(fine.triangle_count(), 200'000u);
+  const Grid g = test::grid_for(fine, 40);
+  test::RunOptions run{.target = Target::kCenter, .threads = 2, .tile = 16};
+  run.inside = InsideRule::kGeneralized;
+  VoxelizeOptions o = test::voxelize_options(run);
+  HeapAtFirstTileSink unbounded;
+  (void)voxelize({fine}, g, o, unbounded);
+  o.memory_budget = uint64_t{160} << 20;
+  const size_t before = heap_in_use();
+  HeapAtFirstTileSink bounded;
+  const VoxelizeStats stats = voxelize({fine}, g, o, bounded);
+  EXPECT_GT(stats.winding_evaluations, 0u);
+  EXPECT_EQ(bounded.voxels, unbounded.voxels);
+  EXPECT_GT(bounded.voxels, 0u);
+  EXPECT_LE(bounded.heap > before ? bounded.heap - before : 0, o.memory_budget);
+  o.memory_budget = uint64_t{40} << 20;  // the lattice fits, the tree over 236k triangles does not
+  try {
+    (void)voxelize({fine}, g, o, bounded);
+    FAIL() << "not refused";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), StatusCode::kResourceExhausted);
+    EXPECT_NE(std::string(e.what()).find("memory_budget"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("generalized winding number"), std::string::npos)
+        << e.what();
   }
 }
 

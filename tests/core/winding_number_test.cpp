@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "support/test_meshes.h"
+#include "topovox/voxelize.h"
 
 namespace topovox {
 namespace {
@@ -151,6 +152,32 @@ TEST(WindingNumber, BadOptionsAndBudgetAreRefusedNamingTheField) {
     EXPECT_EQ(e.code(), StatusCode::kResourceExhausted);
   }
   EXPECT_LE(WindingNumber(box.xyz, box.triangles).bytes(), WindingNumber::bytes_for(12));
+}
+
+// The estimate is what the job's ledger checks before anything of the tree is allocated: for 10M
+// tiny triangles (issue 16) it fits the default budget with room for the rest of the job, and a
+// real tree over 260k tiny triangles holds no more than it; a byte less of budget is refused.
+TEST(WindingNumber, TreeMemoryStaysWithinItsEstimateAndTenMillionTrianglesFitTheDefaultBudget) {
+  constexpr uint64_t kTenMillion = 10'000'000;
+  EXPECT_LE(WindingNumber::bytes_for(kTenMillion), VoxelizeOptions{}.memory_budget / 2);
+  EXPECT_LE(WindingNumber::bytes_for(kTenMillion) / kTenMillion, 256u);
+  const DoubleMesh fine = doubles(test::make_sphere(1, {0, 0, 0}, 512, 256));
+  const uint64_t n = fine.triangles.size() / 3;
+  ASSERT_GT(n, 250'000u);
+  const WindingNumber tree(fine.xyz, fine.triangles, {}, WindingNumber::bytes_for(n));
+  EXPECT_GT(tree.triangle_count(), n - 2 * 512);  // the poles' zero-area triangles may go
+  EXPECT_LE(tree.bytes(), WindingNumber::bytes_for(n));
+  EXPECT_GE(tree.bytes(), WindingNumber::bytes_for(n) / 2);  // an estimate, not a wild guess
+  const double centre[3] = {0.01, 0.02, 0.03};
+  const WindingValue inside = tree(centre);
+  EXPECT_NEAR(inside.value, 1, inside.error_bound + 1e-9);
+  try {
+    WindingNumber refused(fine.xyz, fine.triangles, {}, WindingNumber::bytes_for(n) - 1);
+    FAIL() << "not refused";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), StatusCode::kResourceExhausted);
+    EXPECT_NE(std::string(e.what()).find("memory_budget"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
