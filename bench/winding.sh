@@ -5,7 +5,12 @@
 #  3. the perforated bunny split 1-to-16 (1.2M triangles, open): generalized time (floor 10 s)
 #     and peak memory against the budget;
 #  4. a brute-force reference (every triangle's solid angle at every centre) on small grids: the
-#     voxels that differ.
+#     voxels that differ;
+#  5. 12M tiny triangles (the diplodocus perforated and split 1-to-256) at $BIG_RES (256): time,
+#     peak memory against the default 8 GiB budget, and what a too-small budget (2 GiB) says (exit
+#     3 naming memory_budget, refused before the tree is allocated: see the refused run's peak);
+#  6. the winding tree alone on the 1.2M-triangle mesh (topovox_winding_tree_bench): build CPU
+#     seconds and microseconds per evaluation.
 # Debian 12 has no libigl-dev (`apt-cache show libigl-dev`: no package), so there is no libigl
 # fast_winding_number to compare against; the reference is the brute force.
 # Usage: bench/winding.sh [RES] (after a build in $BUILD_DIR, default build-bench).
@@ -14,7 +19,9 @@ RES=${1:-1024}
 # shellcheck source=bench/lib.sh
 source "$(dirname "$0")/lib.sh"
 BEST_OUTPUT=best.vdb  # a solid at 1024 is 2.5 GB of .ijk text
+BIG_RES=${BIG_RES:-256}
 SPLIT=$BUILD_DIR/bench/topovox_split_mesh
+TREE_BENCH=$BUILD_DIR/bench/topovox_winding_tree_bench
 REFERENCE=$BUILD_DIR/bench/topovox_winding_reference
 
 # perforate IN OUT HOLES RADIUS SEED: OFF without the faces whose centroid lies within RADIUS (a
@@ -53,9 +60,21 @@ subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL)
 print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss // 1024)' "$TOPOVOX" voxelize "$@"
 }
 
+# refused ARGS...: runs topovox voxelize ARGS expecting a refusal; prints "exit peak_MiB message".
+refused() {
+  /usr/bin/python3 -c 'import resource, subprocess, sys
+r = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+print(r.returncode, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss // 1024, r.stderr.strip())' "$TOPOVOX" voxelize "$@"
+}
+
 removed=$(perforate "$WORK/bunny00.off" "$WORK/bunny_holes.off" 8 0.02 16)
 [ -f "$WORK/bunny_holes_1m.ply" ] ||
   "$SPLIT" "$WORK/bunny_holes.off" "$WORK/bunny_holes_1m.ply" --times 2 >/dev/null
+cgal_mesh diplodocus "$WORK"
+if [ ! -f "$WORK/diplodocus_holes_12m.ply" ]; then
+  perforate "$WORK/diplodocus.off" "$WORK/diplodocus_holes.off" 8 0.02 16 >/dev/null
+  "$SPLIT" "$WORK/diplodocus_holes.off" "$WORK/diplodocus_holes_12m.ply" --times 4 >/dev/null
+fi
 
 echo "load average: $(cut -d' ' -f1-3 /proc/loadavg); $RES across, 2 threads, best of $REPS"
 echo
@@ -84,3 +103,17 @@ for case in "bunny_holes.off 32" "bunny_holes.off 48"; do
   read -r fv bv dv fs bs < <("$REFERENCE" "$WORK/$file" "$res")
   echo "| $file | $res | $fv | $bv | $dv | $fs | $bs |"
 done
+echo
+big_triangles=$(sed -n 's/^element face //p' "$WORK/diplodocus_holes_12m.ply" | head -1)
+read -r bs bv _ < <(REPS=1 best "$WORK/diplodocus_holes_12m.ply" -r "$BIG_RES" -t center --inside generalized)
+big_mib=$(peak_mib "$WORK/diplodocus_holes_12m.ply" -o "$WORK/best.vdb" -r "$BIG_RES" -t center \
+  --inside generalized --threads 2 --quiet --memory-budget 8192)
+read -r code small_mib message < <(refused "$WORK/diplodocus_holes_12m.ply" -o "$WORK/best.vdb" \
+  -r "$BIG_RES" -t center --inside generalized --threads 2 --quiet --memory-budget 2048)
+echo "| tiny triangles | triangles | grid | generalized s (engine) | voxels | peak RSS MiB (budget 8192) | budget 2048: exit, peak RSS MiB |"
+echo "|---|---:|---:|---:|---:|---:|---|"
+echo "| diplodocus perforated, split 1-to-256 | $big_triangles | $BIG_RES | $bs | $bv | $big_mib | $code, $small_mib |"
+echo
+echo "budget 2048: $message"
+echo
+echo "winding tree alone (1.2M triangles, 1024, 100000 queries on one thread): $("$TREE_BENCH" "$WORK/bunny_holes_1m.ply" 1024 100000)"

@@ -11,9 +11,8 @@
 #include <thread>
 #include <vector>
 
-#include "topovox/io/mesh_io.h"
-#include "topovox/voxelize.h"
 #include "topovox/winding.h"
+#include "winding_lattice.h"
 
 namespace {
 
@@ -21,21 +20,6 @@ using namespace topovox;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// The mesh's triangles (quads split as Embree does) in the grid's lattice space.
-WindingNumber lattice_field(const Mesh& m, const Grid& grid) {
-  std::vector<double> xyz;
-  for (size_t v = 0; v < m.vertex_count(); ++v) {
-    const Vec3d p = grid.lattice_from_world(m.vertex(v));
-    xyz.insert(xyz.end(), {p.x, p.y, p.z});
-  }
-  std::vector<uint32_t> tris = m.triangles;
-  for (size_t q = 0; q < m.quad_count(); ++q) {
-    const uint32_t* v = &m.quads[4 * q];
-    tris.insert(tris.end(), {v[0], v[1], v[3], v[2], v[3], v[1]});
-  }
-  return WindingNumber(xyz, tris);
 }
 
 }  // namespace
@@ -46,10 +30,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const Mesh mesh = io::load_mesh(argv[1]);
-    GridSpec spec;
-    spec.resolution = std::stoll(argv[2]);
-    const Grid grid = make_grid(spec, referenced_bounds(mesh));
+    const bench::LatticeMesh lattice = bench::load_lattice_mesh(argv[1], argv[2]);
+    const Mesh& mesh = lattice.mesh;
+    const Grid& grid = lattice.grid;
     VoxelizeOptions o;
     o.target = Target::kCenter;
     o.inside = InsideRule::kGeneralized;
@@ -58,7 +41,7 @@ int main(int argc, char** argv) {
     const VoxelSet fast = voxelize({mesh}, grid, o);
     const double fast_seconds = seconds_since(t0);
     t0 = std::chrono::steady_clock::now();
-    const WindingNumber field = lattice_field(mesh, grid);
+    const WindingNumber field(lattice.xyz, lattice.triangles);
     const VoxelLookup fast_voxels(fast);
     std::atomic<int64_t> next_z{0};
     std::atomic<uint64_t> inside{0}, differ{0};

@@ -12,9 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "topovox/io/mesh_io.h"
-#include "topovox/voxelize.h"
 #include "topovox/winding.h"
+#include "winding_lattice.h"
 
 namespace {
 
@@ -35,18 +34,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const Mesh mesh = io::load_mesh(argv[1]);
-    GridSpec spec;
-    spec.resolution = std::stoll(argv[2]);
-    const Grid grid = make_grid(spec, referenced_bounds(mesh));
-    std::vector<double> xyz;
-    for (size_t v = 0; v < mesh.vertex_count(); ++v) {
-      const Vec3d p = grid.lattice_from_world(mesh.vertex(v));
-      xyz.insert(xyz.end(), {p.x, p.y, p.z});
-    }
-    std::vector<uint32_t> tris = mesh.triangles;
+    const bench::LatticeMesh lattice = bench::load_lattice_mesh(argv[1], argv[2]);
+    const Grid& grid = lattice.grid;
+    const std::vector<double>& xyz = lattice.xyz;
     double t0 = cpu_seconds(CLOCK_PROCESS_CPUTIME_ID);
-    const WindingNumber field(xyz, tris);
+    const WindingNumber field(xyz, lattice.triangles);
     const double build = cpu_seconds(CLOCK_PROCESS_CPUTIME_ID) - t0;
     // Half the queries at the voxel centres next to random vertices (the near field), half
     // anywhere in the grid.
@@ -56,7 +48,7 @@ int main(int argc, char** argv) {
     for (long i = 0; i < queries; ++i) {
       std::array<double, 3> q{};
       if (i % 2 == 0) {
-        const size_t v = rng() % mesh.vertex_count();
+        const size_t v = rng() % (xyz.size() / 3);
         for (int a = 0; a < 3; ++a)
           q[a] = std::floor(xyz[3 * v + size_t(a)]) + 0.5 + double(int(rng() % 5) - 2);
       } else {
