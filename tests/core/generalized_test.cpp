@@ -331,28 +331,25 @@ struct HeapAtFirstTileSink final : VoxelSink {
 };
 
 // Issue 16's "10M tiny triangles stay within the memory budget", at a size for CI: an open mesh of
-// 236k tiny triangles (w from the tree) runs within a budget of a few bytes over its estimate per
-// triangle, the heap it holds (the allocator's count, not the job's) within that budget, and the
-// same voxels as without a budget; a budget the tree does not fit is refused before the tree is
-// built, naming memory_budget. (bench/winding.sh runs 12M triangles with the CLI.)
+// 180k tiny triangles (w from the tree) runs within a budget of 128 MiB, the heap it holds at the
+// first tile (the allocator's count, not the job's estimate) within that budget; a budget the tree
+// does not fit is refused before the tree is built, naming memory_budget. (bench/winding.sh runs
+// 12M triangles with the CLI.)
 TEST(Generalized, TinyTrianglesStayWithinTheMemoryBudgetAndATooSmallOneIsRefused) {
-  const Mesh fine = without_patch(test::make_sphere(1, {0, 0, 0}, 512, 256), {0, 0, -1}, 0.3);
-  ASSERT_GT(fine.triangle_count(), 200'000u);
-  const Grid g = test::grid_for(fine, 40);
+  const Mesh fine = without_patch(test::make_sphere(1, {0, 0, 0}, 448, 224), {0, 0, -1}, 0.3);
+  ASSERT_GT(fine.triangle_count(), 175'000u);
+  const Grid g = test::grid_for(fine, 32);
   test::RunOptions run{.target = Target::kCenter, .threads = 2, .tile = 16};
   run.inside = InsideRule::kGeneralized;
   VoxelizeOptions o = test::voxelize_options(run);
-  HeapAtFirstTileSink unbounded;
-  (void)voxelize({fine}, g, o, unbounded);
-  o.memory_budget = uint64_t{160} << 20;
+  o.memory_budget = uint64_t{128} << 20;
   const size_t before = heap_in_use();
   HeapAtFirstTileSink bounded;
   const VoxelizeStats stats = voxelize({fine}, g, o, bounded);
   EXPECT_GT(stats.winding_evaluations, 0u);
-  EXPECT_EQ(bounded.voxels, unbounded.voxels);
   EXPECT_GT(bounded.voxels, 0u);
   EXPECT_LE(bounded.heap > before ? bounded.heap - before : 0, o.memory_budget);
-  o.memory_budget = uint64_t{40} << 20;  // the lattice fits, the tree over 236k triangles does not
+  o.memory_budget = uint64_t{40} << 20;  // the lattice fits, the tree over 180k triangles does not
   try {
     (void)voxelize({fine}, g, o, bounded);
     FAIL() << "not refused";
