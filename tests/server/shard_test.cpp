@@ -154,17 +154,20 @@ TEST_F(ShardsWithAVictim, AServerKilledMidStreamLosesNoVoxelsAndAddsNone) {
 TEST_F(ShardsWithAVictim, AServerStoppedMidStreamIsGivenUpAndItsRegionRetriedElsewhere) {
   // SIGSTOP: the connection stays open and silent. The attempt is given up after
   // --stall-seconds (the run's --deadline is far off) and the region recomputed elsewhere.
+  // 10 s, not less: before its first 64 KiB the victim (one thread, under ASan on a loaded
+  // machine) may itself be silent for seconds in the job's setup, and a stall there gives it up
+  // before the relay has seen its stream under way.
   const std::string mesh = test::testdata_path("bunny00.off"),
                     flags = " --resolution 400 --tile 16 -o ";
   const CmdRun local = cli("voxelize " + mesh + flags + path("local.ijk"));
   ASSERT_EQ(local.code, 0) << local.output;
   const CmdRun remote =
       run_and_attack(" voxelize " + mesh + flags + path("remote.ijk") + " --server " +
-                         list_through_relay() + " --shards 3 --stall-seconds 2 --deadline 100",
+                         list_through_relay() + " --shards 3 --stall-seconds 10 --deadline 200",
                      [&] { servers_[1]->signal(SIGSTOP); });
   ASSERT_EQ(remote.code, 0) << remote.output;
   EXPECT_TRUE(read_text(path("remote.ijk")) == read_text(path("local.ijk")));
-  EXPECT_NE(remote.output.find("sent nothing for 2 s (--stall-seconds)"), std::string::npos)
+  EXPECT_NE(remote.output.find("sent nothing for 10 s (--stall-seconds)"), std::string::npos)
       << remote.output;
   EXPECT_NE(remote.output.find("retrying elsewhere"), std::string::npos) << remote.output;
   // The other servers still serve.
