@@ -5,6 +5,7 @@ add_library(topovox_core STATIC
   src/attributes/tile_attributes.cpp
   src/attributes/gather.cpp
   src/attributes/interior.cpp
+  src/attributes/geometry_windings.cpp
   src/status.cpp
   src/parse.cpp
   src/grid.cpp

@@ -65,6 +65,18 @@ inline constexpr uint32_t kNoIndex = 0xFFFFFFFFu;
 //   crossing point (texture included), geometry and primitive; normal 0, 0, 0. No such crossing:
 //   geometry and primitive kNoIndex, material 0, the colour of material 0 (the default material:
 //   white).
+//   Under InsideRule::kGeneralized (or kAuto choosing it) on open meshes, a geometry contains the
+//   centre when its own generalized winding number w there is at least 1/2 in magnitude (its own
+//   boundary, welded by exact position, and above 256 boundary edges its own winding number tree;
+//   a closed geometry, analytic or user primitive: its winding, as above, since w is that there).
+//   The -z line names the innermost as above, the nearest crossing below of a containing
+//   geometry, unless it leaves a containing geometry through a hole (one that contains the centre
+//   with no winding from below): then the +z line names it, the nearest crossing above of a
+//   containing geometry (equal heights as above), else the nearest below. Nested solids with a
+//   hole in either get the inner one's label above the hole too. A function of the voxel and the
+//   geometry alone, so the same for any thread count and tile size (only which voxels are set may
+//   move at the damage with the tile size, see InsideRule). When the pass's meshes together are
+//   closed the generalized rule is the winding rule, attributes included.
 // - Any other voxel (e.g. of a subdivision surface or a curve tube, which only Embree
 //   intersects): the lowest subdivision surface or curve tube whose bounds contain the centre,
 //   its material and colour, primitive 0, normal 0; else as an interior voxel with no crossing.

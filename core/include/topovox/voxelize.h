@@ -66,6 +66,12 @@ enum class InsideRule {
   // crossings of each z line) and topovox/winding.h for the far field's error bound. Analytic and
   // user primitives add their exact inside test (their winding).
   kGeneralized,
+  // kGeneralized when the solid pass's meshes are open (some edge, welded by exact position, is
+  // not used as often in each direction: GeneralizedSolid's own test), else kWinding; the choice
+  // is reported in VoxelizeStats::inside_used. Not the default: kWinding stays the default so that
+  // open meshes' solids are unchanged for existing callers. It needs kGeneralized's setup memory
+  // (the boundary search, and its budget check) even when it picks kWinding.
+  kAuto,
 };
 
 struct VoxelizeOptions {
@@ -91,7 +97,8 @@ struct VoxelizeOptions {
   // where the shells intersect themselves.
   bool solid_vote = false;
   // The inside rule of the center target / fill (else, unless kWinding, kInvalidArgument).
-  // solid_vote = true is the same as kVote (and conflicts with kGeneralized: kInvalidArgument).
+  // solid_vote = true is the same as kVote (and conflicts with kGeneralized and kAuto:
+  // kInvalidArgument).
   // kGeneralized on open meshes: voxels outside the tiles the solid pass visits (those between
   // the geometry's first and last tile along each z column of tiles) stay outside.
   InsideRule inside = InsideRule::kWinding;
@@ -139,6 +146,12 @@ struct VoxelizeStats {
   // Generalized winding numbers evaluated (InsideRule::kGeneralized on an open mesh; a closed one
   // needs none): at most a few per run of voxels between crossings, far fewer than voxels.
   uint64_t winding_evaluations = 0;
+  // The inside rule the solid pass ran (InsideRule::kAuto resolved to kWinding or kGeneralized;
+  // kVote for solid_vote); kWinding when the job has no solid pass.
+  InsideRule inside_used = InsideRule::kWinding;
+  // With kAuto or kGeneralized: the solid pass's boundary edges (welded by exact position, the
+  // edges whose uses in the two directions do not cancel; 0: the meshes are closed).
+  uint64_t boundary_edges = 0;
   // What the effective dimensions decided, when the scene has curves or 1D meshes, e.g. "2
   // curves as centre lines (sheets), 1 as tubes"; empty otherwise.
   std::string dimensions;
@@ -178,7 +191,7 @@ VoxelSet voxelize(const Scene& scene, const Grid& grid, const VoxelizeOptions& o
 Status validate(const VoxelizeOptions& options);
 // The rule in effect: kVote when solid_vote is set, else options.inside.
 InsideRule inside_rule(const VoxelizeOptions& options);
-const char* inside_name(InsideRule rule);  // "winding", "vote", "generalized"
+const char* inside_name(InsideRule rule);  // "winding", "vote", "generalized", "auto"
 std::optional<InsideRule> parse_inside(std::string_view name);
 const char* engine_name(EngineKind engine);
 std::optional<EngineKind> parse_engine(std::string_view name);

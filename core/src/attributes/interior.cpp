@@ -1,8 +1,13 @@
 // The interior rule of the attribute pass: a voxel no surface is near takes the attributes of the
-// first crossing below its centre (along -z) of a geometry whose own winding there is non-zero.
+// first crossing below its centre (along -z) of a geometry that contains it (its own winding there
+// non-zero; under the generalized rule its own generalized winding at least 1/2, else the first
+// such crossing above).
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <span>
 #include <tuple>
+#include <utility>
 
 #include "attributes/tile_attributes.h"
 #include "exact/lattice_lines.h"
@@ -91,14 +96,73 @@ void column_crossings(const PassSources& src, const ColumnBins& bins, int64_t co
         } hits;
         hits.c = c, hits.top = top, hits.out = &out;
         const double X[3] = {double(x) + 0.5, double(y) + 0.5, 0};
-        g.shape(p).prim->intersect(g.world(X), {0, 0, g.voxel_size}, lo[2] - 1, top, hits);
+        g.shape(p).prim->intersect(g.world(X), {0, 0, g.voxel_size}, lo[2] - 1,
+                                   std::min(top, hi[2] + 1), hits);
       }
   }
 }
 
+// Per geometry met so far on a line: its winding from below and its last crossing.
+struct Shell {
+  uint32_t geometry;
+  int64_t winding;
+  const ZCrossing* last;
+};
+
+// Whether crossing x is nearer below the centre than `named` (higher; at equal heights the lower
+// geometry, then primitive).
+bool nearer_below(const ZCrossing& x, const ZCrossing* named) {
+  return !named || x.z > named->z ||
+         (x.z == named->z &&
+          std::tie(x.geometry, x.primitive) < std::tie(named->geometry, named->primitive));
+}
+
+// The crossing that names the voxel at lattice centre q. The winding rule (no `windings`): the
+// nearest below of a geometry whose winding from below is non-zero. The generalized rule: the
+// containing geometries (|own w| >= 1/2) are those met below (`shells`) and those met only above
+// (in `above`, the line's crossings above q by height) that contain q. The -z line finds the
+// innermost of them unless it leaves one of them through a hole (a containing geometry with no
+// winding from below): then the +z line decides, the nearest crossing above of a containing
+// geometry; else (or with no such crossing above) the nearest below of a containing geometry.
+// Null: none. `scratch` is reused between voxels.
+const ZCrossing* naming_crossing(const std::vector<Shell>& shells, const GeometryWindings* windings,
+                                 const double q[3], std::span<const ZCrossing> above,
+                                 std::vector<std::pair<uint32_t, bool>>& scratch) {
+  const ZCrossing* below = nullptr;
+  if (!windings) {
+    for (const Shell& s : shells)
+      if (s.winding != 0 && nearer_below(*s.last, below)) below = s.last;
+    return below;
+  }
+  // scratch: each geometry on the line once, and whether it contains q.
+  scratch.clear();
+  bool leaves_through_a_hole = false;
+  for (const Shell& s : shells) {
+    const bool in = windings->contains(s.geometry, q, s.winding);
+    scratch.push_back({s.geometry, in});
+    if (!in) continue;
+    if (s.winding == 0) leaves_through_a_hole = true;
+    if (nearer_below(*s.last, below)) below = s.last;
+  }
+  auto contains = [&](uint32_t geometry) {
+    for (const auto& [g, in] : scratch)
+      if (g == geometry) return in;
+    const bool in = windings->contains(geometry, q, 0);  // met above only: no winding from below
+    scratch.push_back({geometry, in});
+    leaves_through_a_hole = leaves_through_a_hole || in;
+    return in;
+  };
+  for (const ZCrossing& x : above) contains(x.geometry);
+  if (leaves_through_a_hole)
+    for (const ZCrossing& x : above)  // by height, then geometry, then primitive
+      if (contains(x.geometry)) return &x;
+  return below;
+}
+
 }  // namespace
 
-void interior_attributes(const PassSources& src, const SolidTiles& solid, const TileJob& tile,
+void interior_attributes(const PassSources& src, const SolidTiles& solid,
+                         const GeometryWindings* windings, const TileJob& tile,
                          std::span<InteriorVoxel> voxels, std::vector<VoxelAttributes>& out) {
   const ColumnBins& bins = solid.axis(2);
   const int64_t column = bins.find(tile.coord[0], tile.coord[1]);
@@ -111,6 +175,8 @@ void interior_attributes(const PassSources& src, const SolidTiles& solid, const 
     wanted[line_of(v)] = 1;
     top = std::max(top, double(v.z) + 0.5);
   }
+  // The generalized rule may name a crossing above the centre: every crossing of the line.
+  if (windings) top = std::numeric_limits<double>::infinity();
   std::vector<ZCrossing> crossings;
   column_crossings(src, bins, column, tile, wanted, top, crossings);
   std::sort(crossings.begin(), crossings.end(), [](const ZCrossing& a, const ZCrossing& b) {
@@ -120,21 +186,18 @@ void interior_attributes(const PassSources& src, const SolidTiles& solid, const 
   std::sort(voxels.begin(), voxels.end(), [&](const InteriorVoxel& a, const InteriorVoxel& b) {
     return std::make_pair(line_of(a), a.z) < std::make_pair(line_of(b), b.z);
   });
-  // Per geometry met so far on the line: its winding and its last crossing.
-  struct Shell {
-    uint32_t geometry;
-    int64_t winding;
-    const ZCrossing* last;
-  };
   std::vector<Shell> shells;
+  std::vector<std::pair<uint32_t, bool>> scratch;
   size_t c = 0;
   for (size_t i = 0; i < voxels.size();) {
     const uint32_t line = line_of(voxels[i]);
     while (c < crossings.size() && crossings[c].line < line) ++c;
+    size_t line_end = c;
+    while (line_end < crossings.size() && crossings[line_end].line == line) ++line_end;
     shells.clear();
     for (; i < voxels.size() && line_of(voxels[i]) == line; ++i) {
       const double centre = double(voxels[i].z) + 0.5;
-      for (; c < crossings.size() && crossings[c].line == line && crossings[c].z < centre; ++c) {
+      for (; c < line_end && crossings[c].z < centre; ++c) {
         const ZCrossing& x = crossings[c];
         auto it = std::find_if(shells.begin(), shells.end(),
                                [&](const Shell& s) { return s.geometry == x.geometry; });
@@ -142,17 +205,10 @@ void interior_attributes(const PassSources& src, const SolidTiles& solid, const 
         it->winding += x.sign;
         if (!it->last || x.z > it->last->z) it->last = &x;  // equal heights: the lower primitive
       }
-      // The nearest crossing below of a geometry that contains the centre; at equal heights the
-      // lower geometry, then primitive.
-      const ZCrossing* named = nullptr;
-      for (const Shell& s : shells) {
-        if (s.winding == 0) continue;
-        const ZCrossing* x = s.last;
-        if (!named || x->z > named->z ||
-            (x->z == named->z &&
-             std::tie(x->geometry, x->primitive) < std::tie(named->geometry, named->primitive)))
-          named = x;
-      }
+      const double q[3] = {double(voxels[i].x) + 0.5, double(voxels[i].y) + 0.5, centre};
+      const ZCrossing* named =
+          naming_crossing(shells, windings, q,
+                          std::span<const ZCrossing>(crossings.data() + c, line_end - c), scratch);
       if (!named) continue;
       VoxelAttributes& v = out[voxels[i].slot];
       const double none[3] = {0, 0, 0};

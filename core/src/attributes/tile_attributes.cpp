@@ -563,7 +563,8 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   // Voxels no surface is near: the innermost shell that contains them (the pass with a solid).
   if (!s.interior.empty())
     for (const AttributePassInput& p : passes_)
-      if (p.solid) interior_attributes(*p.sources, *p.solid, tile, s.interior, s.values);
+      if (p.solid)
+        interior_attributes(*p.sources, *p.solid, p.windings, tile, s.interior, s.values);
   pack(s.values, set_, out);
 }
 

@@ -7,6 +7,7 @@
 #include <span>
 #include <vector>
 
+#include "attributes/geometry_windings.h"
 #include "attributes/sources.h"
 #include "pipeline/solid_columns.h"
 #include "pipeline/tiling.h"
@@ -21,6 +22,9 @@ struct AttributePassInput {
   const PassSources* sources = nullptr;
   const TileBins* bins = nullptr;     // null or empty: use the solid columns
   const SolidTiles* solid = nullptr;  // the pass's solid pass (center, fill), if any
+  // Under the generalized rule: which geometry contains a point by its own generalized winding
+  // number (null: by its z winding, the winding rule's test).
+  const GeometryWindings* windings = nullptr;
 };
 
 // A voxel that no surface is near, and where its attributes go.
@@ -31,8 +35,10 @@ struct InteriorVoxel {
 
 // The innermost containing shell's attributes for each voxel of `voxels` (all of one tile;
 // topovox/attributes.h states the rule), written to out[slot]; voxels no shell contains are left
-// as they are. The crossings of each line are computed once for all its voxels.
-void interior_attributes(const PassSources& sources, const SolidTiles& solid, const TileJob& tile,
+// as they are. The crossings of each line are computed once for all its voxels. `windings`
+// (null: the winding rule) decides containment under the generalized rule.
+void interior_attributes(const PassSources& sources, const SolidTiles& solid,
+                         const GeometryWindings* windings, const TileJob& tile,
                          std::span<InteriorVoxel> voxels, std::vector<VoxelAttributes>& out);
 
 class AttributePass {

@@ -8,7 +8,6 @@
 #include <functional>
 #include <numeric>
 
-#include "geometry/weld.h"
 #include "pipeline/saturating.h"
 
 namespace topovox::detail {
@@ -24,56 +23,6 @@ std::vector<uint32_t> mesh_triangles(const LatticeGeometry& g) {
     uint32_t tri[2][3];
     const int n = primitive_triangles(g, p, tri);
     for (int t = 0; t < n; ++t) out.insert(out.end(), tri[t], tri[t] + 3);
-  }
-  return out;
-}
-
-bool zero_area(const LatticeGeometry& g, const uint32_t* t) {
-  const auto& a = g.vertex(t[0]);
-  const auto& b = g.vertex(t[1]);
-  const auto& c = g.vertex(t[2]);
-  const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-  const double e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-  return e1[1] * e2[2] - e1[2] * e2[1] == 0 && e1[2] * e2[0] - e1[0] * e2[2] == 0 &&
-         e1[0] * e2[1] - e1[1] * e2[0] == 0;
-}
-
-// The boundary of the triangles of non-zero area as a 1-chain: vertices welded by exact lattice
-// position (a triangle soup welds to its indexed mesh), each undirected edge with the number of
-// its uses in one direction less those in the other. Empty iff the triangles form a closed
-// 2-cycle: the generalized winding number is then the degree, an integer equal to the z winding
-// off the surface (self-intersections, nested and overlapping shells included).
-std::vector<BoundaryEdge> boundary_of(const LatticeGeometry& g, const std::vector<uint32_t>& tris,
-                                      const CancelToken* cancel) {
-  const size_t nv = g.exact.size() / 3;
-  std::vector<uint32_t> all(nv);
-  std::iota(all.begin(), all.end(), 0u);
-  // weld[v]: the lowest vertex at v's position.
-  const std::vector<uint32_t> weld = weld_by_position(
-      std::move(all), nv, [&](uint32_t v) { return g.vertex(v); }, 0u);
-  struct Edge {
-    uint64_t key;  // lower vertex, then higher vertex
-    int32_t sign;  // +1 from lower to higher
-  };
-  std::vector<Edge> edges;
-  edges.reserve(tris.size());
-  for (size_t t = 0; t < tris.size(); t += 3) {
-    if (cancel && (t & 0xFFFF) == 0) cancel->check();
-    if (zero_area(g, &tris[t])) continue;
-    for (size_t e = 0; e < 3; ++e) {
-      const uint32_t u = weld[tris[t + e]], v = weld[tris[t + (e + 1) % 3]];
-      if (u == v) continue;
-      edges.push_back({uint64_t(std::min(u, v)) << 32 | std::max(u, v), u < v ? 1 : -1});
-    }
-  }
-  std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) { return x.key < y.key; });
-  std::vector<BoundaryEdge> out;
-  for (size_t i = 0; i < edges.size();) {
-    int32_t sum = 0;
-    const uint64_t key = edges[i].key;
-    for (; i < edges.size() && edges[i].key == key; ++i) sum += edges[i].sign;
-    if (sum != 0)
-      out.push_back({g.vertex(uint32_t(key >> 32)), g.vertex(uint32_t(key & 0xFFFFFFFFu)), sum});
   }
   return out;
 }
@@ -101,7 +50,8 @@ GeneralizedSolid::GeneralizedSolid(const LatticeGeometry& g, uint64_t budget,
                     " triangles needs " + mib_text(bytes_for(n)) + ", more than the " +
                     mib_text(budget) + " left of the budget");
   const std::vector<uint32_t> tris = mesh_triangles(g);
-  boundary_ = boundary_of(g, tris, cancel);
+  boundary_ = boundary_of(
+      tris, g.exact.size() / 3, [&](uint32_t v) { return g.vertex(v); }, cancel);
   if (boundary_.size() > kBoundaryEvaluationLimit)
     field_.emplace(std::span<const double>(g.exact), std::span<const uint32_t>(tris),
                    WindingNumberOptions{}, budget, cancel);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "engines/engine.h"
+#include "geometry/boundary.h"
 #include "topovox/winding.h"
 
 namespace topovox::detail {
@@ -20,13 +21,6 @@ struct Crossing {
   int32_t k;
   int32_t s;
   int32_t shape = 0;
-};
-
-// A boundary edge of the meshes (a -> b, `multiplicity` times, in lattice space): where the
-// directed edges of the triangles, welded by exact position, do not cancel.
-struct BoundaryEdge {
-  std::array<double, 3> a, b;
-  int32_t multiplicity;
 };
 
 class GeneralizedSolid {
@@ -42,6 +36,7 @@ class GeneralizedSolid {
   // everywhere off the surface and the tile is filled from the crossings alone, exactly as the
   // winding rule does.
   bool closed() const { return boundary_.empty(); }
+  size_t boundary_edges() const { return boundary_.size(); }  // what --inside auto reports
   uint64_t bytes() const;
   // Worst-case bytes for a pass of `triangles` triangles (quads counted twice).
   static uint64_t bytes_for(uint64_t triangles);

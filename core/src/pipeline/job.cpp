@@ -147,21 +147,30 @@ struct PassSetup {
   TileBins bins;
   std::unique_ptr<TileEngine> engine;  // null: the center target alone
   std::optional<SolidTiles> solid;
-  std::unique_ptr<GeneralizedSolid> generalized;  // --inside generalized
+  std::unique_ptr<GeneralizedSolid> generalized;  // --inside generalized (or auto on open meshes)
+  InsideRule inside = InsideRule::kWinding;       // the solid pass's rule, auto resolved
   std::unique_ptr<TileEngine> center;             // the solid pass (center target or fill)
   std::unique_ptr<PassSources> sources;           // only when the job asks for attributes
+  std::unique_ptr<GeometryWindings> windings;     // attributes under the generalized rule
 };
 
 // The job's attribute pass over every pass's geometry, or null when no attributes are asked for.
+// Under the generalized rule (on open meshes) interior voxels are named by each geometry's own
+// generalized winding number.
 std::unique_ptr<AttributePass> attribute_pass(const std::vector<Pass>& passes,
                                               const std::vector<std::unique_ptr<PassSetup>>& setups,
-                                              const VoxelizeOptions& job) {
+                                              const VoxelizeOptions& job, MemoryLedger& ledger) {
   if (!job.attributes.any()) return nullptr;
   std::vector<AttributePassInput> inputs;
   for (size_t i = 0; i < setups.size(); ++i) {
     PassSetup& s = *setups[i];
     s.sources = std::make_unique<PassSources>(passes[i].part, s.lattice, job.attributes);
-    inputs.push_back({s.sources.get(), &s.bins, s.solid ? &*s.solid : nullptr});
+    if (s.solid && s.inside == InsideRule::kGeneralized && s.generalized &&
+        !s.generalized->closed()) {
+      s.windings = std::make_unique<GeometryWindings>(*s.sources, ledger.left(), job.cancel);
+      ledger.take(s.windings->bytes());
+    }
+    inputs.push_back({s.sources.get(), &s.bins, s.solid ? &*s.solid : nullptr, s.windings.get()});
   }
   return std::make_unique<AttributePass>(std::move(inputs), job.attributes);
 }
@@ -189,17 +198,32 @@ std::vector<std::unique_ptr<PassSetup>> set_up(const std::vector<Pass>& passes,
   for (size_t i = 0; i < passes.size(); ++i) {
     if (!solid_pass(passes[i].options)) continue;
     PassSetup& s = *setups[i];
-    const InsideRule rule = inside_rule(passes[i].options);
-    s.solid.emplace(s.lattice, grid, job.tile_size, rule == InsideRule::kVote, ledger.left(),
+    s.inside = inside_rule(passes[i].options);
+    s.solid.emplace(s.lattice, grid, job.tile_size, s.inside == InsideRule::kVote, ledger.left(),
                     job.cancel);
     ledger.take(s.solid->bytes());
-    if (rule == InsideRule::kGeneralized) {
+    if (s.inside == InsideRule::kGeneralized || s.inside == InsideRule::kAuto) {
       s.generalized = std::make_unique<GeneralizedSolid>(s.lattice, ledger.left(), job.cancel);
       ledger.take(s.generalized->bytes());
+      // auto: the winding rule on closed meshes (where the generalized rule gives its result).
+      if (s.inside == InsideRule::kAuto) {
+        s.inside = s.generalized->closed() ? InsideRule::kWinding : InsideRule::kGeneralized;
+        if (s.inside == InsideRule::kWinding) s.generalized.reset();
+      }
     }
     s.center = make_center_engine(s.lattice, *s.solid, s.generalized.get());
   }
   return setups;
+}
+
+// The solid pass's rule as it ran, and the boundary it measured (a job has one solid pass: the
+// 1D pass of a mixed scene has none).
+void record_inside(const std::vector<std::unique_ptr<PassSetup>>& setups, VoxelizeStats& stats) {
+  for (const auto& s : setups) {
+    if (!s->solid) continue;
+    stats.inside_used = s->inside;
+    if (s->generalized) stats.boundary_edges = s->generalized->boundary_edges();
+  }
 }
 
 TileStream stream_of(const std::vector<std::unique_ptr<PassSetup>>& setups) {
@@ -397,7 +421,8 @@ VoxelizeStats run_job(const std::vector<Pass>& passes, const Grid& grid, const V
   arena.execute([&] {
     const std::vector<std::unique_ptr<PassSetup>> setups =
         set_up(passes, engines, grid, job, ledger);
-    const std::unique_ptr<AttributePass> attributes = attribute_pass(passes, setups, job);
+    const std::unique_ptr<AttributePass> attributes = attribute_pass(passes, setups, job, ledger);
+    record_inside(setups, stats);
     stats.setup_seconds = seconds_since(t0);
     TileStream stream = stream_of(setups);
     const size_t total = stream.count(job.cancel);

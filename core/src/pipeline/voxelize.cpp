@@ -52,12 +52,15 @@ const char* inside_name(InsideRule rule) {
       return "vote";
     case InsideRule::kGeneralized:
       return "generalized";
+    case InsideRule::kAuto:
+      return "auto";
   }
   return "?";
 }
 
 std::optional<InsideRule> parse_inside(std::string_view name) {
-  for (InsideRule r : {InsideRule::kWinding, InsideRule::kVote, InsideRule::kGeneralized})
+  for (InsideRule r :
+       {InsideRule::kWinding, InsideRule::kVote, InsideRule::kGeneralized, InsideRule::kAuto})
     if (name == inside_name(r)) return r;
   return std::nullopt;
 }
@@ -99,15 +102,17 @@ Status validate(const VoxelizeOptions& o) {
     return {StatusCode::kInvalidArgument,
             "options.solid_vote: applies only to the center target or with options.fill"};
   if (o.inside != InsideRule::kWinding && o.inside != InsideRule::kVote &&
-      o.inside != InsideRule::kGeneralized)
-    return {StatusCode::kInvalidArgument, "options.inside: not one of winding, vote, generalized"};
+      o.inside != InsideRule::kGeneralized && o.inside != InsideRule::kAuto)
+    return {StatusCode::kInvalidArgument,
+            "options.inside: not one of winding, vote, generalized, auto"};
   if (o.inside != InsideRule::kWinding && !o.fill && o.target != Target::kCenter)
     return {StatusCode::kInvalidArgument,
             std::string("options.inside = ") + inside_name(o.inside) +
                 ": applies only to the center target or with options.fill"};
-  if (o.solid_vote && o.inside == InsideRule::kGeneralized)
+  if (o.solid_vote && (o.inside == InsideRule::kGeneralized || o.inside == InsideRule::kAuto))
     return {StatusCode::kInvalidArgument,
-            "options.solid_vote: is inside = vote, which conflicts with inside = generalized"};
+            std::string("options.solid_vote: is inside = vote, which conflicts with inside = ") +
+                inside_name(o.inside)};
   if (o.engine == EngineKind::kProjection && o.rays == RayMode::kShort)
     return {StatusCode::kInvalidArgument,
             "options.rays: short rays belong to the embree engine, not projection"};
