@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cstdint>
 
+#include "load_input.h"
 #include "topovox/io/output.h"
 
 namespace topovox::cli {
@@ -103,6 +104,7 @@ bool option_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
     const auto t = parse_target(name);
     if (!t) usage_error(a + ": unknown target '" + name + "' (see `topovox targets`)");
     out.options.target = *t;
+    out.target_given = true;
   } else if (a == "--engine") {
     const std::string name = c.value(a);
     const auto e = parse_engine(name);
@@ -130,11 +132,13 @@ bool option_flag(const std::string& a, ArgCursor& c, VoxelizeArgs& out) {
     out.options.fill = true;
   } else if (a == "--solid-vote") {
     out.options.solid_vote = true;  // the same as --inside vote
+    out.inside_given = true;
   } else if (a == "--inside") {
     const std::string& name = c.value(a);
     const std::optional<InsideRule> rule = parse_inside(name);
-    if (!rule) usage_error(a + " " + name + ": must be winding, vote or generalized");
+    if (!rule) usage_error(a + " " + name + ": must be winding, vote, generalized or auto");
     out.options.inside = *rule;
+    out.inside_given = true;
   } else {
     return false;
   }
@@ -210,17 +214,33 @@ void check_voxelize(VoxelizeArgs& out, const ExplicitGrid& g) {
   if (out.grid.resolution && out.grid.voxel_size)
     usage_error("--resolution and --voxel-size: give one of them");
   if (!out.grid.resolution && !out.grid.voxel_size) out.grid.resolution = 256;
-  if (out.options.solid_vote && !out.options.fill && out.options.target != Target::kCenter)
+  // A scene file may give the target, fill and inside rule itself: the combination is checked
+  // once its options are applied (apply_scene_options).
+  const bool scene_may_add = is_scene_path(out.input);
+  if (out.options.solid_vote && !out.options.fill && out.options.target != Target::kCenter &&
+      !scene_may_add)
     usage_error("--solid-vote: only with --target center or --fill");
   if (out.options.inside != InsideRule::kWinding && !out.options.fill &&
-      out.options.target != Target::kCenter)
+      out.options.target != Target::kCenter && !scene_may_add)
     usage_error("--inside: only with --target center or --fill");
-  if (out.options.solid_vote && out.options.inside == InsideRule::kGeneralized)
-    usage_error("--solid-vote: is --inside vote, which conflicts with --inside generalized");
+  if (out.options.solid_vote &&
+      (out.options.inside == InsideRule::kGeneralized || out.options.inside == InsideRule::kAuto))
+    usage_error(std::string("--solid-vote: is --inside vote, which conflicts with --inside ") +
+                inside_name(out.options.inside));
   out.options.memory_budget = out.memory_budget_mib << 20;
 }
 
 }  // namespace
+
+void apply_scene_options(VoxelizeArgs& args, const io::SceneFileOptions& file) {
+  if (!file.any()) return;
+  if (file.target && !args.target_given) args.options.target = *file.target;
+  if (file.fill && !args.options.fill) args.options.fill = *file.fill;
+  if (file.inside && !args.inside_given) args.options.inside = *file.inside;
+  if (Status s = validate(args.options); !s.ok())
+    throw Error(StatusCode::kInvalidArgument,
+                args.input + ": " + s.message() + " (the scene's options with the command line's)");
+}
 
 VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {
   VoxelizeArgs out;

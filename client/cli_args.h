@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "topovox/grid.h"
+#include "topovox/io/scene_io.h"
 #include "topovox/io/voxel_io.h"
 #include "topovox/parse.h"
 #include "topovox/voxelize.h"
@@ -45,6 +46,8 @@ struct VoxelizeArgs {
   double deadline_seconds = 0;  // the whole run's deadline; 0: none (the server's maximum applies)
   // A server that sends nothing for this long is given up (a sharded run retries elsewhere).
   double stall_seconds = 60;
+  // Which of the options a scene file may also give were on the command line (they win).
+  bool target_given = false, inside_given = false;
 };
 
 struct VerifyArgs {
@@ -60,6 +63,12 @@ struct VerifyArgs {
 // Throws Error(kInvalidArgument) with a message naming the flag.
 VoxelizeArgs parse_voxelize(const std::vector<std::string>& args);
 VerifyArgs parse_verify(const std::vector<std::string>& args);
+
+// A scene file's "options" under the command line's: each option the file gives is taken unless
+// its flag was given (--target; --inside or --solid-vote; --fill only turns fill on, so the
+// file's "fill": true holds and a flag adds it). The result is checked as the engine checks it
+// (validate(VoxelizeOptions)): Error(kInvalidArgument) "<scene>: options.inside = ...".
+void apply_scene_options(VoxelizeArgs& args, const io::SceneFileOptions& file);
 
 // Refuses outputs that cannot be written (a missing or unwritable directory, a directory named as
 // the file) before any work: Error(kInvalidArgument) naming the flag and the path.

@@ -17,29 +17,28 @@ void print_warnings(const std::vector<std::string>& warnings, bool quiet) {
 }  // namespace
 
 Scene load_input(const std::string& path, const AttributeSet& attributes, uint64_t memory_budget,
-                 bool quiet, io::ImportStats* stats) {
+                 bool quiet, io::ImportStats* stats, io::SceneFileOptions* file_options) {
   io::ImportStats ignored;
   io::ImportStats& st = stats ? *stats : ignored;
-  const bool is_scene = path.size() > 5 && path.ends_with(".json");
+  const bool is_scene = is_scene_path(path);
   Scene scene;
-  if (!attributes.any()) {
-    if (is_scene)
-      scene = io::load_scene(path, &st.triangles);
-    else
-      scene.meshes.push_back(io::load_mesh(path, &st));
-    return scene;
-  }
   io::ImportOptions import;
   import.textures = attributes.color;
   import.texture_budget = memory_budget / 4;
   if (is_scene) {
+    // Without attributes: the geometry only (SceneOptions' default), as before.
     io::SceneOptions options;
-    options.attributes = true;
+    options.attributes = attributes.any();
     options.import = import;
     io::SceneReport report;
     scene = io::load_scene(path, options, &report);
     st.triangles = report.triangles;
     print_warnings(report.warnings, quiet);
+    if (file_options) *file_options = report.options;
+    return scene;
+  }
+  if (!attributes.any()) {
+    scene.meshes.push_back(io::load_mesh(path, &st));
     return scene;
   }
   io::MeshImport m = io::import_mesh(path, import);

@@ -7,17 +7,24 @@
 
 #include "topovox/attributes.h"
 #include "topovox/io/mesh_io.h"
+#include "topovox/io/scene_io.h"
 #include "topovox/scene.h"
 
 namespace topovox::cli {
+
+// Whether `path` names a JSON scene (by its extension), else a mesh file.
+inline bool is_scene_path(const std::string& path) {
+  return path.size() > 5 && path.ends_with(".json");
+}
 
 // Reads `path`. Without attributes: the geometry only (load_scene / load_mesh, as before). With
 // attributes: import_mesh's materials, UVs and vertex colours (scenes: SceneOptions::attributes),
 // textures decoded only when colour is asked for, once per run, within a quarter of
 // `memory_budget` (a texture over it is a warning, and its material keeps its base colour).
 // Warnings (missing or broken textures) are printed to stderr unless `quiet`. `stats` (may be
-// null) gets the triangle count and, for meshes, the import statistics.
+// null) gets the triangle count and, for meshes, the import statistics. `file_options` (may be
+// null) gets a scene file's "options" (none for a mesh file).
 Scene load_input(const std::string& path, const AttributeSet& attributes, uint64_t memory_budget,
-                 bool quiet, io::ImportStats* stats);
+                 bool quiet, io::ImportStats* stats, io::SceneFileOptions* file_options = nullptr);
 
 }  // namespace topovox::cli

@@ -64,7 +64,9 @@ options:
   --inside RULE             center/--fill: winding (default: non-zero winding along z,
                             exact for closed meshes, streaks at holes), vote (2 of the 3
                             axis windings non-zero), generalized (generalized winding
-                            number >= 1/2: for open, broken and overlapping meshes)
+                            number >= 1/2: for open, broken and overlapping meshes),
+                            auto (generalized when the meshes are open, else winding;
+                            says which on stderr)
   --solid-vote              the same as --inside vote
   --engine E                auto (default: projection), embree, projection
   --rays long|short         embree: long lattice rays (default) or the paper's per-voxel
@@ -162,8 +164,11 @@ int run_voxelize(const std::vector<std::string>& argv) {
   cli::check_output_paths(args.outputs, args.stats_json);
   if (!args.server.empty()) return remote::run_voxelize(args);
   io::ImportStats import;
-  const Scene scene = cli::load_input(args.input, args.options.attributes,
-                                      args.options.memory_budget, args.quiet, &import);
+  io::SceneFileOptions file_options;
+  const Scene scene =
+      cli::load_input(args.input, args.options.attributes, args.options.memory_budget, args.quiet,
+                      &import, &file_options);
+  cli::apply_scene_options(args, file_options);
   const double load_s = since(t0);
   const Grid grid = make_grid(args.grid, scene_bounds(scene));
 
@@ -192,6 +197,9 @@ int run_voxelize(const std::vector<std::string>& argv) {
         stats.seconds, double(stats.voxels) / std::max(1e-9, stats.seconds) / 1e6, total_s,
         cli::joined(args.outputs).c_str());
   }
+  const std::string choice =
+      cli::inside_choice(args.options, stats.inside_used, stats.boundary_edges);
+  if (!args.quiet && !choice.empty()) std::fprintf(stderr, "topovox: %s\n", choice.c_str());
   if (!args.quiet && !stats.dimensions.empty())
     std::printf("topovox: effective dimensions: %s\n", stats.dimensions.c_str());
   if (!args.quiet && palette)
@@ -215,7 +223,8 @@ int run_voxelize(const std::vector<std::string>& argv) {
                            {"write_seconds", write_s},
                            {"total_seconds", total_s},
                            {"peak_rss_mib", peak_rss_mib()}};
-    if (inside_rule(args.options) == InsideRule::kGeneralized)
+    cli::add_inside_stats(json, args.options, stats.inside_used, stats.boundary_edges);
+    if (stats.inside_used == InsideRule::kGeneralized)
       json["winding_evaluations"] = stats.winding_evaluations;
     add_attribute_stats(json, args.options.attributes, voxels, palette);
     cli::write_stats_json(args.stats_json, json);

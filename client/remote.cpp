@@ -77,12 +77,17 @@ void print_summary(const cli::VoxelizeArgs& args, const v1::VoxelizeRequest& req
 
 }  // namespace
 
-int run_voxelize(const cli::VoxelizeArgs& args) {
+int run_voxelize(const cli::VoxelizeArgs& given) {
   const auto t0 = Clock::now();
+  cli::VoxelizeArgs args = given;
   const client::TlsCredentials tls = load_tls(args.tls);
-  // The same loading as the local run (main.cpp): a .json scene with every kind, else one mesh.
-  const Scene local = cli::load_input(args.input, args.options.attributes,
-                                      args.options.memory_budget, args.quiet, nullptr);
+  // The same loading as the local run (main.cpp): a .json scene with every kind, else one mesh,
+  // and the scene's options under the command line's.
+  io::SceneFileOptions file_options;
+  const Scene local =
+      cli::load_input(args.input, args.options.attributes, args.options.memory_budget, args.quiet,
+                      nullptr, &file_options);
+  cli::apply_scene_options(args, file_options);
 
   wire::RequestAsks asks;
   if (args.memory_budget_set) asks.memory_budget_mib = args.memory_budget_mib;
@@ -114,23 +119,27 @@ int run_voxelize(const cli::VoxelizeArgs& args) {
   const Grid& grid = voxels.grid();
   const v1::Summary& s = stream.summary();
   if (!args.quiet) print_summary(args, request, grid, s, how, total_s);
-  if (!args.stats_json.empty())
-    cli::write_stats_json(args.stats_json, {{"input", args.input},
-                                            {"server", args.server},
-                                            {"scene", how},
-                                            {"target", request.target()},
-                                            {"engine", s.engine_used()},
-                                            {"dims", grid.dims},
-                                            {"voxel_size", grid.voxel_size},
-                                            {"voxels", s.voxels()},
-                                            {"bricks", s.bricks()},
-                                            {"tiles", s.tiles()},
-                                            {"chunks", s.chunks()},
-                                            {"queue_seconds", s.queue_seconds()},
-                                            {"setup_seconds", s.setup_seconds()},
-                                            {"engine_seconds", s.engine_seconds()},
-                                            {"server_seconds", s.total_seconds()},
-                                            {"total_seconds", since(t0)}});
+  shard::report_inside(args, s);
+  if (!args.stats_json.empty()) {
+    cli::StatsJson json = {{"input", args.input},
+                           {"server", args.server},
+                           {"scene", how},
+                           {"target", request.target()},
+                           {"engine", s.engine_used()},
+                           {"dims", grid.dims},
+                           {"voxel_size", grid.voxel_size},
+                           {"voxels", s.voxels()},
+                           {"bricks", s.bricks()},
+                           {"tiles", s.tiles()},
+                           {"chunks", s.chunks()},
+                           {"queue_seconds", s.queue_seconds()},
+                           {"setup_seconds", s.setup_seconds()},
+                           {"engine_seconds", s.engine_seconds()},
+                           {"server_seconds", s.total_seconds()},
+                           {"total_seconds", since(t0)}};
+    cli::add_inside_stats(json, args.options, shard::inside_used(s), s.boundary_edges());
+    cli::write_stats_json(args.stats_json, json);
+  }
   return 0;
 }
 

@@ -212,6 +212,9 @@ VoxelSet merge(std::vector<Attempt>& results, v1::Summary* total) {
     total->set_bricks(total->bricks() + a.summary.bricks());
     total->set_chunks(total->chunks() + a.summary.chunks());
     total->set_total_seconds(std::max(total->total_seconds(), a.summary.total_seconds()));
+    // Every region sees the whole scene: the same inside rule and boundary.
+    total->set_inside_used(a.summary.inside_used());
+    total->set_boundary_edges(a.summary.boundary_edges());
     a.voxels = VoxelSet();
   }
   std::sort(tiles.begin(), tiles.end(), [](const TileBricks& x, const TileBricks& y) {
@@ -273,17 +276,35 @@ int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene_in,
         regions.size(), replicas.size(), retries.load(), total.total_seconds(), total_s,
         cli::joined(args.outputs).c_str());
   }
-  if (!args.stats_json.empty())
-    cli::write_stats_json(args.stats_json, {{"input", args.input},
-                                            {"servers", replicas.size()},
-                                            {"regions", regions.size()},
-                                            {"retries", retries.load()},
-                                            {"voxels", merged.voxel_count()},
-                                            {"bricks", merged.brick_count()},
-                                            {"chunks", total.chunks()},
-                                            {"server_seconds", total.total_seconds()},
-                                            {"total_seconds", total_s}});
+  report_inside(args, total);
+  if (!args.stats_json.empty()) {
+    cli::StatsJson json = {{"input", args.input},
+                           {"servers", replicas.size()},
+                           {"regions", regions.size()},
+                           {"retries", retries.load()},
+                           {"voxels", merged.voxel_count()},
+                           {"bricks", merged.brick_count()},
+                           {"chunks", total.chunks()},
+                           {"server_seconds", total.total_seconds()},
+                           {"total_seconds", total_s}};
+    cli::add_inside_stats(json, args.options, inside_used(total), total.boundary_edges());
+    cli::write_stats_json(args.stats_json, json);
+  }
   return 0;
+}
+
+InsideRule inside_used(const v1::Summary& s) {
+  const std::optional<InsideRule> rule = wire::inside_from_proto(s.inside_used());
+  if (!rule)
+    throw Error(StatusCode::kInternal, "the server's stream is malformed: Summary.inside_used = " +
+                                           std::to_string(int(s.inside_used())) +
+                                           " is not a known inside rule");
+  return *rule;
+}
+
+void report_inside(const cli::VoxelizeArgs& args, const v1::Summary& s) {
+  const std::string choice = cli::inside_choice(args.options, inside_used(s), s.boundary_edges());
+  if (!args.quiet && !choice.empty()) std::fprintf(stderr, "topovox: %s\n", choice.c_str());
 }
 
 }  // namespace topovox::shard

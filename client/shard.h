@@ -29,4 +29,10 @@ std::vector<Region> split_grid(const std::array<int64_t, 3>& dims, int tile, int
 int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene,
                 const v1::VoxelizeRequest& request, const client::TlsCredentials& tls);
 
+// The summary's inside rule (Summary.inside_used; a value outside the enum is a malformed stream,
+// kInternal), and the line the CLI prints on stderr for --inside auto (shared by the single-request
+// run, remote.cpp, and the sharded one).
+InsideRule inside_used(const v1::Summary& summary);
+void report_inside(const cli::VoxelizeArgs& args, const v1::Summary& summary);
+
 }  // namespace topovox::shard

@@ -181,6 +181,8 @@ class VoxelizeJob final : public StreamingJob<v1::VoxelizeResponse> {
     s->set_tiles(stats.tiles);
     s->set_engine_used(engine_name(stats.engine_used));
     s->set_dimensions(stats.dimensions);
+    s->set_inside_used(wire::inside_to_proto(stats.inside_used));
+    s->set_boundary_edges(stats.boundary_edges);
     s->set_queue_seconds(seconds_between(call.arrived(), call.admitted()));
     s->set_setup_seconds(seconds_between(call.admitted(), t_engine) + stats.setup_seconds);
     s->set_engine_seconds(seconds_between(t_engine, engine_done));

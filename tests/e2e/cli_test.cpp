@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "support/off_text.h"
 #include "support/run_cli.h"
 #include "support/scratch_dir.h"
 #include "support/test_meshes.h"
@@ -223,18 +224,7 @@ namespace {
 
 using topovox::test::topovox;
 
-// An OFF file of the mesh.
-std::string off_text(const topovox::Mesh& m) {
-  std::string s = "OFF\n" + std::to_string(m.vertex_count()) + " " +
-                  std::to_string(m.triangle_count()) + " 0\n";
-  for (size_t v = 0; v < m.vertex_count(); ++v)
-    s += std::to_string(m.positions[3 * v]) + " " + std::to_string(m.positions[3 * v + 1]) + " " +
-         std::to_string(m.positions[3 * v + 2]) + "\n";
-  for (size_t t = 0; t < m.triangle_count(); ++t)
-    s += "3 " + std::to_string(m.triangles[3 * t]) + " " + std::to_string(m.triangles[3 * t + 1]) +
-         " " + std::to_string(m.triangles[3 * t + 2]) + "\n";
-  return s;
-}
+using topovox::test::off_text;
 
 TEST_F(Cli, InsideRulesGeneralizedEqualsWindingWhenClosedAndVoteIsTheSolidVoteAlias) {
   const topovox::Mesh closed = topovox::test::make_sphere(1, {0, 0, 0}, 32, 16);

@@ -248,5 +248,36 @@ TEST_F(ServiceAttributes, BadAttributeInputIsInvalidArgumentNamingTheFieldAndThe
   }
 }
 
+// Nested spheres, the outer one opened at the bottom: under the generalized rule (and auto) the
+// interior labels come from each sphere's own generalized winding number, the same remotely.
+TEST_F(ServiceAttributes, GeneralizedInteriorLabelsAreTheLocalOnes) {
+  Scene scene;
+  scene.materials.resize(3);
+  const Mesh outer = test::make_sphere(1, {0, 0, 0}, 32, 16);
+  Mesh opened = outer;
+  opened.triangles.resize(opened.triangles.size() - 3 * 32);  // the bottom cap
+  opened.material = 1;
+  scene.meshes = {opened, test::make_sphere(0.5, {0, 0, 0.1}, 32, 16)};
+  scene.meshes[1].material = 2;
+  for (InsideRule rule : {InsideRule::kGeneralized, InsideRule::kAuto}) {
+    VoxelizeOptions o = options_for(every_attribute());
+    o.engine = EngineKind::kAuto;
+    o.target = Target::kCenter;
+    o.inside = rule;
+    const VoxelSet local = voxelize(scene, make_grid(resolution_spec(40), scene_bounds(scene)), o);
+    ASSERT_GT(local.voxel_count(), 10000u);
+    v1::VoxelizeRequest req = wire::request_to_proto(resolution_spec(40), o);
+    *req.mutable_scene() = wire::to_proto(scene);
+    const test::RemoteResult r = test::voxelize_remote(*stub_, req);
+    ASSERT_TRUE(r.status.ok()) << r.status.error_message();
+    expect_same_attributes(local, r.voxels, inside_name(rule));
+    // Both materials label interior voxels.
+    std::set<uint32_t> materials;
+    for (const TileBricks& t : local.tiles())
+      materials.insert(t.attributes.material.begin(), t.attributes.material.end());
+    EXPECT_TRUE(materials.count(1) && materials.count(2));
+  }
+}
+
 }  // namespace
 }  // namespace topovox

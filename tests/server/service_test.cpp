@@ -14,6 +14,7 @@
 #include "support/test_meshes.h"
 #include "topovox/voxelize.h"
 #include "topovox/wire/content_hash.h"
+#include "topovox/wire/job.h"
 #include "topovox/wire/scene.h"
 
 namespace topovox {
@@ -133,6 +134,47 @@ TEST_F(Service, GeneralizedInsideOnAnOpenMeshIsTheLocalResult) {
     EXPECT_GT(local.voxel_count(), 1000u);
     test::expect_same_result(local, r.voxels, "generalized");
   }
+}
+
+TEST_F(Service, AutoInsideIsTheLocalResultAndTheSummarySaysWhichRuleRan) {
+  Mesh open = test::make_sphere(1, {0, 0, 0}, 32, 16);
+  open.triangles.erase(open.triangles.begin(), open.triangles.begin() + 3 * 32);  // a cap
+  const Mesh closed = test::make_sphere(1, {0, 0, 0}, 32, 16);
+  const struct {
+    const Mesh* mesh;
+    v1::Inside used;
+    uint64_t boundary_edges;
+  } cases[] = {{&open, v1::INSIDE_GENERALIZED, 32}, {&closed, v1::INSIDE_WINDING, 0}};
+  for (const auto& c : cases) {
+    for (bool fill : {false, true}) {
+      v1::VoxelizeRequest req = request_for(*c.mesh, 40, fill ? "crosshair" : "center");
+      req.mutable_options()->set_fill(fill);
+      req.mutable_options()->set_inside(v1::INSIDE_AUTO);
+      req.mutable_options()->set_tile_size(16);
+      const test::RemoteResult r = test::voxelize_remote(*stub_, req);
+      ASSERT_TRUE(r.status.ok()) << r.status.error_message();
+      GridSpec spec;
+      spec.resolution = 40;
+      VoxelizeOptions o;
+      o.target = fill ? Target::kCrosshair : Target::kCenter;
+      o.fill = fill;
+      o.inside = InsideRule::kAuto;
+      o.threads = 1;
+      o.tile_size = 16;
+      VoxelizeStats stats;
+      const VoxelSet local =
+          voxelize({*c.mesh}, make_grid(spec, referenced_bounds(*c.mesh)), o, &stats);
+      test::expect_same_result(local, r.voxels, "auto");
+      EXPECT_EQ(r.summary.inside_used(), c.used);
+      EXPECT_EQ(r.summary.boundary_edges(), c.boundary_edges);
+      EXPECT_EQ(wire::inside_to_proto(stats.inside_used), c.used);
+    }
+  }
+  // Without a solid pass: the default rule, nothing measured.
+  const test::RemoteResult r = test::voxelize_remote(*stub_, request_for(open, 16));
+  ASSERT_TRUE(r.status.ok());
+  EXPECT_EQ(r.summary.inside_used(), v1::INSIDE_WINDING);
+  EXPECT_EQ(r.summary.boundary_edges(), 0u);
 }
 
 TEST_F(Service, SceneUploadedInPiecesIsVoxelizedByIdAndCachedOnce) {
@@ -283,6 +325,16 @@ TEST_F(Service, BadRequestsAreRefusedNamingTheFieldAndTheServerGoesOn) {
          r.mutable_options()->set_inside(v1::INSIDE_GENERALIZED);
        },
        grpc::StatusCode::INVALID_ARGUMENT, "options.solid_vote"},
+      {"solid vote with the auto rule",
+       [](v1::VoxelizeRequest& r) {
+         r.mutable_options()->set_fill(true);
+         r.mutable_options()->set_solid_vote(true);
+         r.mutable_options()->set_inside(v1::INSIDE_AUTO);
+       },
+       grpc::StatusCode::INVALID_ARGUMENT, "conflicts with inside = auto"},
+      {"auto rule without a solid",
+       [](v1::VoxelizeRequest& r) { r.mutable_options()->set_inside(v1::INSIDE_AUTO); },
+       grpc::StatusCode::INVALID_ARGUMENT, "options.inside = auto"},
   };
   const Mesh sphere = test::make_sphere(1, {0, 0, 0});
   for (const BadCase& c : cases) {

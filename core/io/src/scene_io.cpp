@@ -43,9 +43,43 @@ size_t read_geometry(const Fields& f, const std::string& type, const GeometryEnt
   return 0;
 }
 
+// The file's "options" object (SceneFileOptions).
+SceneFileOptions read_options(const Fields& f, const json& root) {
+  SceneFileOptions out;
+  if (!root.contains("options")) return out;
+  const json& o = root["options"];
+  if (!o.is_object()) f.fail("options", "must be an object of voxelize options");
+  f.check_keys(o, {"target", "fill", "inside"}, "options");
+  auto name = [&](const char* key, const char* choices) {
+    const json& v = o[key];
+    if (!v.is_string())
+      f.fail(std::string("options.") + key, std::string("must be a string: ") + choices);
+    return v.get<std::string>();
+  };
+  if (o.contains("target")) {
+    const std::string t = name("target", "a target name from `topovox targets`");
+    out.target = parse_target(t);
+    if (!out.target)
+      f.fail("options.target", "unknown value \"" + t + "\" (see `topovox targets`)");
+  }
+  if (o.contains("fill")) {
+    if (!o["fill"].is_boolean()) f.fail("options.fill", "must be true or false");
+    out.fill = o["fill"].get<bool>();
+  }
+  if (o.contains("inside")) {
+    const std::string r = name("inside", "winding, vote, generalized or auto");
+    out.inside = parse_inside(r);
+    if (!out.inside)
+      f.fail("options.inside",
+             "unknown value \"" + r + "\" (one of winding, vote, generalized, auto)");
+  }
+  return out;
+}
+
 Scene read_scene(Fields& f, const json& root, const SceneOptions& options, SceneReport* report) {
   if (!root.is_object()) f.fail("top level", "must be an object with a \"geometry\" array");
-  f.check_keys(root, {"geometry", "materials"}, "top level");
+  f.check_keys(root, {"geometry", "materials", "options"}, "top level");
+  const SceneFileOptions file_options = read_options(f, root);
   if (!root.contains("geometry") || !root["geometry"].is_array())
     f.fail("geometry", "must be an array of geometries");
   Scene scene;
@@ -73,6 +107,7 @@ Scene read_scene(Fields& f, const json& root, const SceneOptions& options, Scene
   if (report) {
     report->triangles = tris;
     report->warnings = std::move(warnings);
+    report->options = file_options;
   }
   return scene;
 }

@@ -37,6 +37,7 @@ inline constexpr std::pair<v1::Inside, InsideRule> kInsideRules[] = {
     {v1::INSIDE_WINDING, InsideRule::kWinding},
     {v1::INSIDE_VOTE, InsideRule::kVote},
     {v1::INSIDE_GENERALIZED, InsideRule::kGeneralized},
+    {v1::INSIDE_AUTO, InsideRule::kAuto},
 };
 
 // The core value of wire value `v` in `table`, or nullopt (an untrusted value outside the enum).

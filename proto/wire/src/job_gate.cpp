@@ -159,6 +159,14 @@ Status grid_from_proto(const v1::Grid& message, Grid* out) {
   return Status::Ok();
 }
 
+v1::Inside inside_to_proto(InsideRule rule) {
+  return to_wire(kInsideRules, rule);
+}
+
+std::optional<InsideRule> inside_from_proto(v1::Inside rule) {
+  return to_core(kInsideRules, rule);
+}
+
 v1::VoxelBox region_to_proto(const VoxelRegion& r) {
   v1::VoxelBox b;
   b.set_lo_x(r.lo[0]);

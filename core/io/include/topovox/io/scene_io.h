@@ -2,11 +2,14 @@
 // primitives, each with a transform. The format is documented in README.md (Scenes).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "topovox/io/mesh_io.h"
 #include "topovox/scene.h"
+#include "topovox/targets.h"
+#include "topovox/voxelize.h"
 
 namespace topovox::io {
 
@@ -47,10 +50,26 @@ struct SceneOptions {
   ImportOptions import;
 };
 
+// The top-level "options" of a scene file: how the scene asks to be voxelized,
+//   "options": {"target": "center", "fill": true, "inside": "generalized"}
+// (every key optional; "target" a name from `topovox targets`, "fill" a boolean, "inside" one of
+// winding, vote, generalized, auto). A caller applies them under its own settings: the CLI's
+// flags override the file (cli::apply_scene_options). Unknown keys, wrong types and unknown
+// values are errors naming the field ("scene.json: options.inside: unknown value \"x\" ...");
+// whether the combination is valid (inside needs the center target or fill) is checked once they
+// are applied, by validate(VoxelizeOptions).
+struct SceneFileOptions {
+  std::optional<Target> target;
+  std::optional<bool> fill;
+  std::optional<InsideRule> inside;
+  bool any() const { return target || fill || inside; }
+};
+
 // What reading a scene reports besides errors.
 struct SceneReport {
   size_t triangles = 0;
   std::vector<std::string> warnings;  // missing or broken textures, each naming the field
+  SceneFileOptions options;           // the file's "options" (read whatever SceneOptions says)
 };
 
 Scene load_scene(const std::string& path, const SceneOptions& options,

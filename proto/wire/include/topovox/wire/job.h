@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 
 #include "topovox/geometry.h"
 #include "topovox/grid.h"
@@ -51,5 +52,9 @@ v1::Grid grid_to_proto(const Grid& grid);
 // kInvalidArgument (naming the field) unless `message` is a usable grid.
 Status grid_from_proto(const v1::Grid& message, Grid* out);
 v1::VoxelBox region_to_proto(const VoxelRegion& region);
+// The inside rules on the wire (Summary.inside_used, VoxelizeOptions.inside); nullopt for a value
+// outside the enum.
+v1::Inside inside_to_proto(InsideRule rule);
+std::optional<InsideRule> inside_from_proto(v1::Inside rule);
 
 }  // namespace topovox::wire
