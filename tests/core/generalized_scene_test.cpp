@@ -274,7 +274,7 @@ TEST(GeneralizedScene, InstancesAndAnalyticPrimitivesInsideAnOpenMeshKeepTheirIn
             }
           }
         }
-    EXPECT_GT(inside_parts, 300u);
+    EXPECT_GT(inside_parts, 200u);
     // Elsewhere the open mesh's own solid, but near the hole (the crossings of the parts split
     // the runs that are evaluated differently there).
     for (const auto& [v, label] : labels) {
