@@ -19,6 +19,15 @@ option(TOPOVOX_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 # ThreadSanitizer (clang), not with TOPOVOX_SANITIZE: scripts/tsan.sh builds the server tests
 # with it and runs them with the suppressions of tests/tsan.supp.
 option(TOPOVOX_TSAN "Build with ThreadSanitizer" OFF)
+# Unity builds (batches of 8 sources per compile): the sources of a target share the parsing of
+# their headers and the code of their inline functions, about half the compile time of a clean
+# build (scripts/test.sh builds twice from scratch). A file that cannot share a compile with its
+# neighbours says so with SKIP_UNITY_BUILD_INCLUSION where its target lists it.
+option(TOPOVOX_UNITY_BUILD "Compile each target's sources in batches (CMAKE_UNITY_BUILD)" ON)
+if(TOPOVOX_UNITY_BUILD AND NOT DEFINED CMAKE_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+endif()
 option(TOPOVOX_BUILD_TESTS "Build the tests" ON)
 option(TOPOVOX_BUILD_BENCH "Build the benchmarks" ON)
 # OFF: core, io and the local CLI only, without gRPC, Protobuf or OpenSSL (no proto/, server/,

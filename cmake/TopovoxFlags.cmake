@@ -4,7 +4,10 @@ add_library(topovox::warnings ALIAS topovox_warnings)
 target_compile_options(topovox_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
   -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual
   # GCC 12 reports -Wrestrict falsely inside std::string concatenation at -O3 (GCC bug 105329).
-  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
+  # GCC takes a unity batch's included sources for headers and warns when a class of one uses a
+  # type of its own anonymous namespace, which is right in a source file.
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<BOOL:${CMAKE_UNITY_BUILD}>>:-Wno-subobject-linkage>)
 if(TOPOVOX_WERROR)
   target_compile_options(topovox_warnings INTERFACE -Werror)
 endif()

@@ -53,6 +53,9 @@ add_library(topovox_core STATIC
   src/raster2d/rasterize.cpp
 )
 add_library(topovox::core ALIAS topovox_core)
+# Sources with a file-local name that another source of the target also defines.
+set_source_files_properties(src/attributes/tile_attributes.cpp PROPERTIES
+  SKIP_UNITY_BUILD_INCLUSION ON)
 target_include_directories(topovox_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(topovox_core PRIVATE embree TBB::tbb topovox::warnings

@@ -46,6 +46,8 @@ topovox_protoc(${TOPOVOX_HEALTH_PROTO_DIR} grpc/health/v1/health.proto)
 
 add_library(topovox_proto STATIC ${gen_sources})
 add_library(topovox::proto ALIAS topovox_proto)
+# protoc's files each define the same file-local tables (schemas, file_default_instances).
+set_target_properties(topovox_proto PROPERTIES UNITY_BUILD OFF)
 # Generated code is not ours to warn about: its include directory is a system one.
 target_include_directories(topovox_proto SYSTEM PUBLIC ${gen_dir})
 # The sanitizers reach the code that uses the messages, not protoc's own output (uninstrumented,

@@ -1,5 +1,9 @@
 # Tests: GoogleTest executables per module (tests/<module>/*_test.cpp), registered with CTest.
 find_package(GTest REQUIRED)
+# No unity batches here (see TOPOVOX_UNITY_BUILD): test files keep many small file-local helpers
+# of the same names, and a call that quietly bound to a neighbour's overload would weaken a test
+# without a compile error. The libraries under test are built in batches and tested as built.
+set(CMAKE_UNITY_BUILD OFF)
 find_package(nlohmann_json 3 CONFIG REQUIRED)  # the load test reads topovox-load's JSON report
 include(GoogleTest)
 

@@ -40,6 +40,9 @@ add_library(topovox_io STATIC
   src/raster_export.cpp
 )
 add_library(topovox::io ALIAS topovox_io)
+# Sources with a file-local name that another source of the target also defines.
+set_source_files_properties(src/scene_io.cpp src/stl_parse.cpp PROPERTIES
+  SKIP_UNITY_BUILD_INCLUSION ON)
 target_include_directories(topovox_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(topovox_io PUBLIC topovox::core
