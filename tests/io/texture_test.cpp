@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -119,6 +120,53 @@ TEST(Texture, FloatImagesAreLinearAndOddSizesAverageEveryTexel) {
   for (size_t t = 0; t < 3; ++t)
     for (size_t c = 0; c < 4; ++c) mean[c] += px[4 * t + c] / 3;
   expect_near4(tex->sample(0.2f, 0.5f, 1.0f, 0), mean, "the mean");
+}
+
+// The attribute pass chooses a triangle's mip level once (filter) and looks up many points with
+// it (sample_filtered): bit for bit what sample gives, at wrapped, negative, huge and non-finite
+// coordinates, on an odd-sized chain, for footprints within and between levels.
+TEST(Texture, APreparedFilterSamplesBitForBitWhatSampleGives) {
+  const int w = 5, h = 3;
+  std::vector<float> texels;
+  for (int t = 0; t < w * h; ++t)
+    texels.insert(texels.end(),
+                  {0.01f * float(t), 1.0f - 0.03f * float(t), 0.5f, 0.2f * float(t % 4)});
+  const auto tex = io::make_texture(w, h, texels);
+  uint32_t state = 12345;
+  auto next = [&state] {
+    state = state * 1664525u + 1013904223u;
+    return float(state >> 8) / float(1 << 24);
+  };
+  const float specials[] = {0.0f, 1.0f, -1.0f, 0.999999f, -0.0000001f, 1e9f, -3.5f, NAN, INFINITY};
+  const float footprints[] = {0.0f, 0.1f, 0.2f, 0.37f, 0.6f, 1.0f, 7.0f, NAN};
+  for (int i = 0; i < 400; ++i) {
+    const float u = i < 81 ? specials[i % 9] : 8 * next() - 4;
+    const float v = i < 81 ? specials[i / 9] : 8 * next() - 4;
+    const float du = footprints[i % 8], dv = footprints[(i / 8) % 8] * 0.5f;
+    const std::array<float, 4> direct = tex->sample(u, v, du, dv);
+    const std::array<float, 4> prepared = tex->sample_filtered(u, v, tex->filter(du, dv));
+    for (size_t c = 0; c < 4; ++c) {
+      uint32_t a, b;
+      std::memcpy(&a, &direct[c], 4), std::memcpy(&b, &prepared[c], 4);
+      EXPECT_EQ(a, b) << "u " << u << " v " << v << " du " << du << " dv " << dv << " channel "
+                      << c;
+    }
+  }
+}
+
+// Repeat wrapping at the seams: a lookup on the image's edge blends the last texel of the row
+// (column) with the first, as the texels wrap around.
+TEST(Texture, LookupsOnTheSeamBlendTheLastAndFirstTexels) {
+  const int w = 4, h = 2;
+  std::vector<float> texels;
+  for (int t = 0; t < w * h; ++t) texels.insert(texels.end(), {float(t), 0, 0, 1});
+  const auto tex = io::make_texture(w, h, texels);
+  // u = 0 at row 0's centre (v = 1/4): half texel 3, half texel 0.
+  EXPECT_FLOAT_EQ(tex->sample(0.0f, 0.25f, 0, 0)[0], 0.5f * (3 + 0));
+  // v = 0 at column 1's centre (u = 3/8): half row 1 (texel 5), half row 0 (texel 1).
+  EXPECT_FLOAT_EQ(tex->sample(0.375f, 0.0f, 0, 0)[0], 0.5f * (5 + 1));
+  // The corner: the four corner texels 0, 3, 4, 7 equally.
+  EXPECT_FLOAT_EQ(tex->sample(1.0f, -2.0f, 0, 0)[0], 0.25f * (0 + 3 + 4 + 7));
 }
 
 TEST(Texture, EachImageIsDecodedOncePerCache) {

@@ -103,6 +103,19 @@ class Texture {
   // implementation documents otherwise; wrap mode the texture's own), filtered over a footprint
   // of (du, dv) texture units around it (0: the nearest texel's level-0 value, bilinear).
   virtual std::array<float, 4> sample(float u, float v, float du, float dv) const = 0;
+  // The same lookup for many points that share one footprint (the attribute pass: one per
+  // triangle): what the footprint selects, computed once by `filter`, then `sample_filtered`,
+  // which must equal sample(u, v, f.du, f.dv) bit for bit. By default filter keeps the footprint
+  // and sample_filtered forwards to sample; an implementation may fill `level` (its mip level,
+  // fraction included) to skip choosing it per lookup.
+  struct Filter {
+    float du = 0, dv = 0;
+    double level = 0;
+  };
+  virtual Filter filter(float du, float dv) const { return {du, dv, 0}; }
+  virtual std::array<float, 4> sample_filtered(float u, float v, const Filter& f) const {
+    return sample(u, v, f.du, f.dv);
+  }
   // Bytes it holds (counted against the job's memory budget).
   virtual uint64_t bytes() const { return 0; }
 };

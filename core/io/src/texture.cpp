@@ -64,15 +64,25 @@ class MipTexture final : public Texture {
   }
 
   std::array<float, 4> sample(float u, float v, float du, float dv) const override {
-    if (!std::isfinite(u) || !std::isfinite(v)) return average();
+    return sample_filtered(u, v, filter(du, dv));
+  }
+
+  // The mip level of a footprint: log2 of its larger extent in level-0 texels, clamped to the
+  // chain (0 for a footprint under one texel).
+  Filter filter(float du, float dv) const override {
     const Level& base = levels_.front();
     const double footprint =
         std::max(std::fabs(double(du)) * base.width, std::fabs(double(dv)) * base.height);
     const double last = double(levels_.size() - 1);
     // NaN footprints compare false: level 0.
-    const double lod = footprint > 1 ? std::min(std::log2(footprint), last) : 0.0;
-    const size_t lo = size_t(lod);
-    const double t = lod - double(lo);
+    return {du, dv, footprint > 1 ? std::min(std::log2(footprint), last) : 0.0};
+  }
+
+  // Bilinear in the two levels around f.level, blended linearly by its fraction.
+  std::array<float, 4> sample_filtered(float u, float v, const Filter& f) const override {
+    if (!std::isfinite(u) || !std::isfinite(v)) return average();
+    const size_t lo = size_t(f.level);
+    const double t = f.level - double(lo);
     std::array<double, 4> c = bilinear(levels_[lo], u, v);
     if (t > 0 && lo + 1 < levels_.size()) {
       const std::array<double, 4> d = bilinear(levels_[lo + 1], u, v);
@@ -90,14 +100,16 @@ class MipTexture final : public Texture {
   }
 
   // Repeat wrapping: the coordinate's fraction first (no integer overflow for huge u), then the
-  // neighbour texels modulo the size.
+  // neighbour texels modulo the size. The fraction of a float is exact in double and below 1, so
+  // x is in [-0.5, width - 0.5) and its floor in [-1, width - 1]: one wrap at each end, no
+  // division.
   static std::array<double, 4> bilinear(const Level& l, float u, float v) {
     const double x = (double(u) - std::floor(double(u))) * l.width - 0.5;
     const double y = (double(v) - std::floor(double(v))) * l.height - 0.5;
     const double fx = std::floor(x), fy = std::floor(y);
     const double ax = x - fx, ay = y - fy;
-    const int x0 = (int(fx) + l.width) % l.width, y0 = (int(fy) + l.height) % l.height;
-    const int x1 = (x0 + 1) % l.width, y1 = (y0 + 1) % l.height;
+    const int x0 = fx < 0 ? l.width - 1 : int(fx), y0 = fy < 0 ? l.height - 1 : int(fy);
+    const int x1 = x0 + 1 == l.width ? 0 : x0 + 1, y1 = y0 + 1 == l.height ? 0 : y0 + 1;
     std::array<double, 4> out{};
     const float* p00 = l.texel(x0, y0);
     const float* p10 = l.texel(x1, y0);

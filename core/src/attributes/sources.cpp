@@ -173,7 +173,7 @@ uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
       for (size_t c = 0; c < 2; ++c) uv[c] += w[k] * uvs[k][c];
     const auto& M = uv_transform;
     const double u = M[0] * uv[0] + M[1] * uv[1] + M[2], v = M[3] * uv[0] + M[4] * uv[1] + M[5];
-    const std::array<float, 4> texel = texture->sample(float(u), float(v), du, dv);
+    const std::array<float, 4> texel = texture->sample_filtered(float(u), float(v), filter);
     for (size_t c = 0; c < 4; ++c) tint[c] *= texel[c];
   }
   if (vertex_colours) {
@@ -231,8 +231,8 @@ VoxelAttributes PassSources::at_mesh_triangle(uint32_t p, int triangle,
       V3 gu2, gv2;
       for (size_t a = 0; a < 3; ++a) gu2[a] = M[0] * gu[a] + M[1] * gv[a];
       for (size_t a = 0; a < 3; ++a) gv2[a] = M[3] * gu[a] + M[4] * gv[a];
-      colour->du = float(std::sqrt(dot(gu2, gu2)));
-      colour->dv = float(std::sqrt(dot(gv2, gv2)));
+      colour->filter =
+          colour->texture->filter(float(std::sqrt(dot(gu2, gu2))), float(std::sqrt(dot(gv2, gv2))));
     }
     if (!mesh.colors.empty()) {
       colour->vertex_colours = true;

@@ -34,8 +34,8 @@ struct TriangleColour {
   std::array<float, 4> base_color{1, 1, 1, 1};
   const Texture* texture = nullptr;  // null: no lookup (no texture or no uvs)
   std::array<float, 6> uv_transform{};
-  double uvs[3][2] = {};  // the vertices' uvs
-  float du = 0, dv = 0;   // the footprint of one voxel edge in the transformed uv
+  double uvs[3][2] = {};   // the vertices' uvs
+  Texture::Filter filter;  // the footprint of one voxel edge in the transformed uv, prepared
   bool vertex_colours = false;
   float colours[3][4] = {};
   // The same at every point (no texture lookup and no vertex colours): `constant` is the colour.

@@ -480,6 +480,30 @@ void pack(const std::vector<VoxelAttributes>& values, const AttributeSet& set,
   }
 }
 
+// Every voxel's values from its nearest triangle (each voxel has one), written to the packed
+// arrays as pack does: what compute's general path gives, without the per-voxel record.
+template <typename TriangleValue>
+void pack_nearest_triangles(const std::vector<NearestTriangle>& best, const AttributeSet& set,
+                            TriangleValue& triangle_value,
+                            const std::vector<TriangleColour>& colours,
+                            const std::vector<std::array<double, 3>>& weights,
+                            TileAttributes& out) {
+  const size_t n = best.size();
+  if (set.color) out.color.resize(n);
+  if (set.material) out.material.resize(n);
+  if (set.normal) out.normal.resize(3 * n);
+  if (set.primitive) out.geometry.resize(n), out.primitive.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t ti = best[i].candidate;
+    const VoxelAttributes& v = triangle_value(ti);
+    if (set.color) out.color[i] = colours[ti].at(weights[i]);
+    if (set.material) out.material[i] = v.material;
+    if (set.normal)
+      for (size_t k = 0; k < 3; ++k) out.normal[3 * i + k] = v.normal[k];
+    if (set.primitive) out.geometry[i] = v.geometry, out.primitive[i] = v.primitive;
+  }
+}
+
 }  // namespace
 
 AttributePass::AttributePass(std::vector<AttributePassInput> passes, const AttributeSet& set)
@@ -521,8 +545,15 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
     if (set_.color) value.color = s.triangle_colours[ti].at(s.weights[n]);
     return value;
   };
-  // With no other kind of candidate, a voxel a triangle is near takes its values directly.
+  // With no other kind of candidate, a voxel a triangle is near takes its values directly; when
+  // that is every voxel (a surface target), straight into the packed arrays.
   const bool triangles_only = s.others.empty();
+  if (triangles_only && std::all_of(s.best.begin(), s.best.end(), [](const NearestTriangle& b) {
+        return b.candidate != kNoIndex;
+      })) {
+    pack_nearest_triangles(s.best, set_, triangle_value, s.triangle_colours, s.weights, out);
+    return;
+  }
   const uint32_t default_color = passes_.front().sources->default_color();
   const LatticeGeometry& g0 = passes_.front().sources->lattice();
   size_t n = 0;
