@@ -463,20 +463,30 @@ void bounds_fallback(const Scratch& s, const std::vector<AttributePassInput>& pa
   out = passes[first->pass].sources->at_shape(first->p, none);
 }
 
-void pack(const std::vector<VoxelAttributes>& values, const AttributeSet& set,
-          TileAttributes& out) {
-  const size_t n = values.size();
+// The packed arrays of the requested attributes, sized for n voxels.
+void size_arrays(const AttributeSet& set, size_t n, TileAttributes& out) {
   if (set.color) out.color.resize(n);
   if (set.material) out.material.resize(n);
   if (set.normal) out.normal.resize(3 * n);
   if (set.primitive) out.geometry.resize(n), out.primitive.resize(n);
+}
+
+// Voxel i's requested attributes into the sized arrays (its colour given apart).
+void store(const AttributeSet& set, size_t i, const VoxelAttributes& v, uint32_t color,
+           TileAttributes& out) {
+  if (set.color) out.color[i] = color;
+  if (set.material) out.material[i] = v.material;
+  if (set.normal)
+    for (size_t k = 0; k < 3; ++k) out.normal[3 * i + k] = v.normal[k];
+  if (set.primitive) out.geometry[i] = v.geometry, out.primitive[i] = v.primitive;
+}
+
+void pack(const std::vector<VoxelAttributes>& values, const AttributeSet& set,
+          TileAttributes& out) {
+  const size_t n = values.size();
+  size_arrays(set, n, out);
   for (size_t i = 0; i < n; ++i) {
-    const VoxelAttributes& v = values[i];
-    if (set.color) out.color[i] = v.color;
-    if (set.material) out.material[i] = v.material;
-    if (set.normal)
-      for (size_t k = 0; k < 3; ++k) out.normal[3 * i + k] = v.normal[k];
-    if (set.primitive) out.geometry[i] = v.geometry, out.primitive[i] = v.primitive;
+    store(set, i, values[i], values[i].color, out);
   }
 }
 
@@ -489,18 +499,10 @@ void pack_nearest_triangles(const std::vector<NearestTriangle>& best, const Attr
                             const std::vector<std::array<double, 3>>& weights,
                             TileAttributes& out) {
   const size_t n = best.size();
-  if (set.color) out.color.resize(n);
-  if (set.material) out.material.resize(n);
-  if (set.normal) out.normal.resize(3 * n);
-  if (set.primitive) out.geometry.resize(n), out.primitive.resize(n);
+  size_arrays(set, n, out);
   for (size_t i = 0; i < n; ++i) {
     const uint32_t ti = best[i].candidate;
-    const VoxelAttributes& v = triangle_value(ti);
-    if (set.color) out.color[i] = colours[ti].at(weights[i]);
-    if (set.material) out.material[i] = v.material;
-    if (set.normal)
-      for (size_t k = 0; k < 3; ++k) out.normal[3 * i + k] = v.normal[k];
-    if (set.primitive) out.geometry[i] = v.geometry, out.primitive[i] = v.primitive;
+    store(set, i, triangle_value(ti), set.color ? colours[ti].at(weights[i]) : 0, out);
   }
 }
 
