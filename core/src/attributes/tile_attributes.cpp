@@ -502,7 +502,8 @@ void pack_nearest_triangles(const std::vector<NearestTriangle>& best, const Attr
   size_arrays(set, n, out);
   for (size_t i = 0; i < n; ++i) {
     const uint32_t ti = best[i].candidate;
-    store(set, i, triangle_value(ti), set.color ? colours[ti].at(weights[i]) : 0, out);
+    const VoxelAttributes& v = triangle_value(ti);  // first: it prepares colours[ti]
+    store(set, i, v, set.color ? colours[ti].at(weights[i]) : 0, out);
   }
 }
 
