@@ -463,20 +463,47 @@ void bounds_fallback(const Scratch& s, const std::vector<AttributePassInput>& pa
   out = passes[first->pass].sources->at_shape(first->p, none);
 }
 
-void pack(const std::vector<VoxelAttributes>& values, const AttributeSet& set,
-          TileAttributes& out) {
-  const size_t n = values.size();
+// The packed arrays of the requested attributes, sized for n voxels.
+void size_arrays(const AttributeSet& set, size_t n, TileAttributes& out) {
   if (set.color) out.color.resize(n);
   if (set.material) out.material.resize(n);
   if (set.normal) out.normal.resize(3 * n);
   if (set.primitive) out.geometry.resize(n), out.primitive.resize(n);
+}
+
+// Voxel i's requested attributes into the sized arrays (its colour given apart).
+void store(const AttributeSet& set, size_t i, const VoxelAttributes& v, uint32_t color,
+           TileAttributes& out) {
+  if (set.color) out.color[i] = color;
+  if (set.material) out.material[i] = v.material;
+  if (set.normal)
+    for (size_t k = 0; k < 3; ++k) out.normal[3 * i + k] = v.normal[k];
+  if (set.primitive) out.geometry[i] = v.geometry, out.primitive[i] = v.primitive;
+}
+
+void pack(const std::vector<VoxelAttributes>& values, const AttributeSet& set,
+          TileAttributes& out) {
+  const size_t n = values.size();
+  size_arrays(set, n, out);
   for (size_t i = 0; i < n; ++i) {
-    const VoxelAttributes& v = values[i];
-    if (set.color) out.color[i] = v.color;
-    if (set.material) out.material[i] = v.material;
-    if (set.normal)
-      for (size_t k = 0; k < 3; ++k) out.normal[3 * i + k] = v.normal[k];
-    if (set.primitive) out.geometry[i] = v.geometry, out.primitive[i] = v.primitive;
+    store(set, i, values[i], values[i].color, out);
+  }
+}
+
+// Every voxel's values from its nearest triangle (each voxel has one), written to the packed
+// arrays as pack does: what compute's general path gives, without the per-voxel record.
+template <typename TriangleValue>
+void pack_nearest_triangles(const std::vector<NearestTriangle>& best, const AttributeSet& set,
+                            TriangleValue& triangle_value,
+                            const std::vector<TriangleColour>& colours,
+                            const std::vector<std::array<double, 3>>& weights,
+                            TileAttributes& out) {
+  const size_t n = best.size();
+  size_arrays(set, n, out);
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t ti = best[i].candidate;
+    const VoxelAttributes& v = triangle_value(ti);  // first: it prepares colours[ti]
+    store(set, i, v, set.color ? colours[ti].at(weights[i]) : 0, out);
   }
 }
 
@@ -521,8 +548,15 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
     if (set_.color) value.color = s.triangle_colours[ti].at(s.weights[n]);
     return value;
   };
-  // With no other kind of candidate, a voxel a triangle is near takes its values directly.
+  // With no other kind of candidate, a voxel a triangle is near takes its values directly; when
+  // that is every voxel (a surface target), straight into the packed arrays.
   const bool triangles_only = s.others.empty();
+  if (triangles_only && std::all_of(s.best.begin(), s.best.end(), [](const NearestTriangle& b) {
+        return b.candidate != kNoIndex;
+      })) {
+    pack_nearest_triangles(s.best, set_, triangle_value, s.triangle_colours, s.weights, out);
+    return;
+  }
   const uint32_t default_color = passes_.front().sources->default_color();
   const LatticeGeometry& g0 = passes_.front().sources->lattice();
   size_t n = 0;
