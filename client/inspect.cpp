@@ -28,7 +28,6 @@ struct InspectArgs {
 
 InspectArgs parse_inspect(const std::vector<std::string>& args) {
   InspectArgs out;
-  out.options.memory_budget = uint64_t{8192} << 20;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> const std::string& {

@@ -47,10 +47,4 @@ std::pair<uint64_t, uint64_t> SceneCache::usage() const {
   return {lru_.size(), bytes_};
 }
 
-uint64_t SceneCache::owner_bytes(const std::string& owner) const {
-  std::lock_guard lock(mutex_);
-  const auto it = owner_bytes_.find(owner);
-  return it == owner_bytes_.end() ? 0 : it->second;
-}
-
 }  // namespace topovox::service

@@ -28,7 +28,6 @@ class SceneCache {
   bool put(const std::string& key, const std::string& owner,
            std::shared_ptr<const wire::SceneData> scene, uint64_t owner_limit = UINT64_MAX);
   std::pair<uint64_t, uint64_t> usage() const;  // scenes, bytes
-  uint64_t owner_bytes(const std::string& owner) const;
 
  private:
   struct Entry {

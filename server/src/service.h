@@ -128,7 +128,6 @@ class VoxelizerService final : public RawVoxelizerService {
   // (UNAUTHENTICATED, counted and logged under `rpc`) that the call finishes with at once.
   grpc::Status authenticate(const grpc::CallbackServerContext& context, const char* rpc,
                             Caller* caller);
-  TokenGate& tokens() { return tokens_; }
   // The cache key of scene `id` for `caller`: the id itself when scenes are shared (or without
   // tokens), else scoped by the token's name, so that another token's lookup misses exactly as
   // for an id nobody uploaded.

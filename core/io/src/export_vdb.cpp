@@ -267,9 +267,10 @@ std::string random_uuid() {
   return s;
 }
 
-// The grid's metadata, in OpenVDB's order (by name); "class" only on "voxels".
+// The grid's metadata, in OpenVDB's order (by name); "class" only on "voxels". `box`: the active
+// voxels' bounds (active_bounds), the same for every grid of the file.
 void write_metadata(VdbStream& s, std::string_view name, std::string_view compression,
-                    const Grid& g, const std::vector<LeafRef>& leaves, uint64_t voxel_count) {
+                    const Grid& g, const std::array<int32_t, 6>& box, uint64_t voxel_count) {
   const auto entry = [&](std::string_view key, std::string_view type, const void* value,
                          size_t size) {
     s.string(key);
@@ -277,7 +278,6 @@ void write_metadata(VdbStream& s, std::string_view name, std::string_view compre
     s.put(uint32_t(size));
     s.bytes(value, size);
   };
-  const std::array<int32_t, 6> box = active_bounds(leaves);
   const int64_t count = int64_t(voxel_count);
   const int32_t dims[3] = {int32_t(g.dims[0]), int32_t(g.dims[1]), int32_t(g.dims[2])};
   const double origin[3] = {g.origin.x, g.origin.y, g.origin.z};
@@ -361,12 +361,20 @@ void write_value_buffers(VdbStream& s, const std::vector<LeafRef>& leaves,
   }
 }
 
+// What every grid of the file shares: the voxels, their leaves in file order and their bounds.
+struct FileLeaves {
+  const VoxelSet& voxels;
+  const std::vector<LeafRef>& leaves;
+  std::array<int32_t, 6> box;
+};
+
 // One grid: its descriptor, header, metadata, transform, topology and buffers (write_buffers),
 // with the descriptor's stream positions patched once known.
 template <class WriteBuffers>
 void write_grid(VdbStream& s, std::string_view name, std::string_view tree_type,
-                uint32_t compression, const TreeLayout& layout, const VoxelSet& voxels,
-                const std::vector<LeafRef>& leaves, WriteBuffers&& write_buffers) {
+                uint32_t compression, const TreeLayout& layout, const FileLeaves& file,
+                WriteBuffers&& write_buffers) {
+  const VoxelSet& voxels = file.voxels;
   s.string(name);
   s.string(tree_type);
   s.string("");
@@ -376,28 +384,28 @@ void write_grid(VdbStream& s, std::string_view name, std::string_view tree_type,
   s.put(compression);
   const std::string_view compression_name =
       compression & kCompressBlosc ? "blosc + active values" : "active values";
-  write_metadata(s, name, compression_name, voxels.grid(), leaves, voxels.voxel_count());
+  write_metadata(s, name, compression_name, voxels.grid(), file.box, voxels.voxel_count());
   write_transform(s, voxels.grid());
-  write_topology(s, leaves, layout);
+  write_topology(s, file.leaves, layout);
   const int64_t block_pos = int64_t(s.position());
   write_buffers();
   const int64_t positions[3] = {grid_pos, block_pos, int64_t(s.position())};
   s.file().write_at(positions, sizeof positions, positions_at);
 }
 
-// The attribute grids of the attributes `voxels` carries, named as in voxel_io.h.
-void write_attribute_grids(VdbStream& s, const VoxelSet& voxels, const std::vector<LeafRef>& leaves,
+// The attribute grids of the attributes the voxels carry (`carried`), named as in voxel_io.h.
+void write_attribute_grids(VdbStream& s, const FileLeaves& file, const AttributeSet& carried,
                            const TreeLayout& int32_layout, const TreeLayout& vec3_layout) {
-  const AttributeSet carried = carried_attributes(voxels);
-  const AttributeLocator locator(voxels);
+  const std::vector<LeafRef>& leaves = file.leaves;
+  const AttributeLocator locator(file.voxels);
   constexpr uint32_t kCompression = kCompressActiveMask | kCompressBlosc;
   using Vec3 = std::array<float, 3>;
   const auto vec3_grid = [&](std::string_view name, auto value) {
-    write_grid(s, name, "Tree_vec3s_5_4_3", kCompression, vec3_layout, voxels, leaves,
+    write_grid(s, name, "Tree_vec3s_5_4_3", kCompression, vec3_layout, file,
                [&] { write_value_buffers<Vec3>(s, leaves, locator, value); });
   };
   const auto index_grid = [&](std::string_view name, auto array) {
-    write_grid(s, name, "Tree_int32_5_4_3", kCompression, int32_layout, voxels, leaves, [&] {
+    write_grid(s, name, "Tree_int32_5_4_3", kCompression, int32_layout, file, [&] {
       write_value_buffers<int32_t>(
           s, leaves, locator,
           [array](const TileAttributes& a, uint64_t n) { return int32_t((a.*array)[n]); });
@@ -423,6 +431,7 @@ void write_attribute_grids(VdbStream& s, const VoxelSet& voxels, const std::vect
 
 void write_vdb(OutputFile& out, const VoxelSet& voxels) {
   const std::vector<LeafRef> leaves = leaves_in_order(voxels);
+  const FileLeaves file{voxels, leaves, active_bounds(leaves)};
   const AttributeSet carried = carried_attributes(voxels);
   VdbStream s(out);
   s.put(kMagic);
@@ -437,16 +446,16 @@ void write_vdb(OutputFile& out, const VoxelSet& voxels) {
                 2 * int(carried.primitive)));
   const auto write_bits = [&] { write_buffers(s, leaves); };
   if (!carried.any()) {
-    write_grid(s, "voxels", "Tree_bool_5_4_3", kCompressActiveMask, TreeLayout{1, {}}, voxels,
-               leaves, write_bits);
+    write_grid(s, "voxels", "Tree_bool_5_4_3", kCompressActiveMask, TreeLayout{1, {}}, file,
+               write_bits);
     return;
   }
   std::string no_values;
   const char nothing = 0;
   append_blosc_chunk(no_values, &nothing, 0);
   write_grid(s, "voxels", "Tree_bool_5_4_3", kCompressActiveMask | kCompressBlosc,
-             TreeLayout{1, no_values}, voxels, leaves, write_bits);
-  write_attribute_grids(s, voxels, leaves, TreeLayout{4, no_values}, TreeLayout{12, no_values});
+             TreeLayout{1, no_values}, file, write_bits);
+  write_attribute_grids(s, file, carried, TreeLayout{4, no_values}, TreeLayout{12, no_values});
 }
 
 }  // namespace topovox::io::detail

@@ -140,7 +140,7 @@ void count_duplicates(const ReportFaces& faces, size_t max_examples, MeshReport&
   std::vector<Corners> keys;
   keys.reserve(faces.face_count());
   for (size_t f = 0; f < faces.face_count(); ++f) {
-    if (faces.kinds[f] != FaceKind::kGood && faces.kinds[f] != FaceKind::kZeroArea) continue;
+    if (!faces.in_edge_topology(f)) continue;
     Corners c{{kNoVertex, kNoVertex, kNoVertex, kNoVertex}, uint32_t(f)};
     for (int k = 0; k < faces.corner_count(f); ++k) c.sorted[size_t(k)] = faces.corner(f, k);
     std::sort(c.sorted.begin(), c.sorted.end());

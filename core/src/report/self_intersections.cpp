@@ -14,8 +14,8 @@
 
 #include "report/report_faces.h"
 #include "topovox/verify.h"
+#include "verify/predicates.h"
 #include "verify/segment_triangle.h"
-#include "verify/triangles.h"
 
 namespace topovox::report_detail {
 
@@ -31,9 +31,7 @@ constexpr size_t kFacesPerChunk = 4096;
 // The closed segment [p, q] against the closed triangle t, given the sides of p and q of t's plane.
 bool segment_meets(const Vec3d& p, const Vec3d& q, int side_p, int side_q,
                    const std::array<Vec3d, 3>& t) {
-  if (side_p * side_q > 0) return false;
-  return verify_detail::segment_meets_triangle(p, q, side_p, side_q,
-                                               verify_detail::make_triangle(t[0], t[1], t[2]));
+  return verify_detail::segment_meets_triangle(p, q, side_p, side_q, t[0], t[1], t[2]);
 }
 
 // A coordinate plane (a0, a1) onto which the triangle (a, b, c) of positive area projects with
@@ -89,11 +87,10 @@ int shared_first(std::array<uint32_t, 3>& ids, std::array<Vec3d, 3>& t,
 // Coplanar triangles sharing nothing: they meet iff an edge of p meets q (which finds q inside p
 // too) or a point of q is inside p (p inside q).
 bool coplanar_meet(const std::array<Vec3d, 3>& p, const std::array<Vec3d, 3>& q, int a0, int a1) {
-  const verify_detail::Triangle tq = verify_detail::make_triangle(q[0], q[1], q[2]);
   for (size_t k = 0; k < 3; ++k)
-    if (verify_detail::segment_meets_triangle_2d(p[k], p[(k + 1) % 3], tq, a0, a1)) return true;
-  const verify_detail::Triangle tp = verify_detail::make_triangle(p[0], p[1], p[2]);
-  return verify_detail::segment_meets_triangle_2d(q[0], q[1], tp, a0, a1);
+    if (verify_detail::segment_meets_triangle_2d(p[k], p[(k + 1) % 3], q[0], q[1], q[2], a0, a1))
+      return true;
+  return verify_detail::segment_meets_triangle_2d(q[0], q[1], p[0], p[1], p[2], a0, a1);
 }
 
 bool all_one_side(const std::array<int, 3>& sides, int from) {

@@ -6,6 +6,7 @@
 #include "verify/predicates.h"
 
 namespace topovox::verify_detail {
+namespace {
 
 // Closed segment [p, q] against closed segment [u, v] in the coordinate plane (a0, a1), either
 // possibly a single point; the four points are known to be collinear when all four signs are 0.
@@ -25,12 +26,12 @@ bool segments_meet_2d(const Vec3d& p, const Vec3d& q, const Vec3d& u, const Vec3
          (d3 == 0 && within(p, q, u)) || (d4 == 0 && within(p, q, v));
 }
 
+}  // namespace
+
 // Closed segment against closed triangle in the coordinate plane (a0, a1). A zero-area projected
 // triangle is the union of its edges, so only a positive-area one gets the point-inside test.
-bool segment_meets_triangle_2d(const Vec3d& p, const Vec3d& q, const Triangle& t, int a0, int a1) {
-  const Vec3d& a = t.v[0];
-  const Vec3d& b = t.v[1];
-  const Vec3d& c = t.v[2];
+bool segment_meets_triangle_2d(const Vec3d& p, const Vec3d& q, const Vec3d& a, const Vec3d& b,
+                               const Vec3d& c, int a0, int a1) {
   const int area = orient2d(a[a0], a[a1], b[a0], b[a1], c[a0], c[a1]);
   if (area != 0) {
     auto inside = [&](const Vec3d& x) {
@@ -44,14 +45,11 @@ bool segment_meets_triangle_2d(const Vec3d& p, const Vec3d& q, const Triangle& t
          segments_meet_2d(p, q, c, a, a0, a1);
 }
 
-// Whether the closed segment [p, q] (p != q) meets the closed triangle t. `side_p` and `side_q`
-// are orient3d(t, p) and orient3d(t, q), which the caller has at hand.
-bool segment_meets_triangle(const Vec3d& p, const Vec3d& q, int side_p, int side_q,
-                            const Triangle& t) {
+// Whether the closed segment [p, q] (p != q) meets the closed triangle (a, b, c). `side_p` and
+// `side_q` are orient3d(a, b, c, p) and orient3d(a, b, c, q), which the caller has at hand.
+bool segment_meets_triangle(const Vec3d& p, const Vec3d& q, int side_p, int side_q, const Vec3d& a,
+                            const Vec3d& b, const Vec3d& c) {
   if (side_p * side_q > 0) return false;  // both strictly on one side of the plane
-  const Vec3d& a = t.v[0];
-  const Vec3d& b = t.v[1];
-  const Vec3d& c = t.v[2];
   const int e0 = orient3d(p, q, a, b), e1 = orient3d(p, q, b, c), e2 = orient3d(p, q, c, a);
   if (side_p != 0 || side_q != 0) {
     // The triangle has positive area (a zero-area one gives side 0 everywhere) and the line pq
@@ -65,8 +63,9 @@ bool segment_meets_triangle(const Vec3d& p, const Vec3d& q, int side_p, int side
   // in every coordinate plane: each projection preserves a meeting, and at least one of them is
   // injective on the common plane.
   if (e0 != 0 || e1 != 0 || e2 != 0) return false;
-  return segment_meets_triangle_2d(p, q, t, 1, 2) && segment_meets_triangle_2d(p, q, t, 2, 0) &&
-         segment_meets_triangle_2d(p, q, t, 0, 1);
+  return segment_meets_triangle_2d(p, q, a, b, c, 1, 2) &&
+         segment_meets_triangle_2d(p, q, a, b, c, 2, 0) &&
+         segment_meets_triangle_2d(p, q, a, b, c, 0, 1);
 }
 
 }  // namespace topovox::verify_detail

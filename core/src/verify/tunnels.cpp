@@ -88,7 +88,7 @@ TunnelReport check_tunnel_free(const std::vector<Mesh>& meshes, const VoxelSet& 
               // The geometry first: few segments meet a triangle, and only those need lookups.
               const Vec3d q = centre(n);
               const int side_q = orient3d(t.v[0], t.v[1], t.v[2], q);
-              if (!segment_meets_triangle(p, q, side_p, side_q, t)) continue;
+              if (!segment_meets_triangle(p, q, side_p, side_q, t.v[0], t.v[1], t.v[2])) continue;
               if (in_result.contains(v[0], v[1], v[2]) || in_result.contains(n[0], n[1], n[2]))
                 continue;
               report.tunnel_free = false;
