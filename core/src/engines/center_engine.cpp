@@ -178,7 +178,7 @@ class CenterEngine final : public TileEngine {
       void hit(double t, const Vec3d& n) override {
         // The first voxel whose centre lies above the crossing.
         const int64_t k = int64_t(std::floor(t - 0.5)) + 1;
-        const int32_t s = n[w] < 0 ? 1 : -1;
+        const int16_t s = n[w] < 0 ? 1 : -1;
         if (k <= W0)
           out->push_back({line, 0, s, 1});
         else if (k < W0 + NW)
@@ -273,7 +273,7 @@ class CenterEngine final : public TileEngine {
         X[a] = qa, X[b] = qb, X[w] = 0;
         if (!line_meets(V, a, b, X, D, sigma, clear_orient)) continue;
         // Entering a solid along +w crosses a face whose normal points to -w: +1.
-        const int32_t s = -normal_w();
+        const auto s = int16_t(-normal_w());  // +1 or -1
         // The first voxel k whose centre k + 0.5 lies above the crossing.
         int64_t lo_k = W0, hi_k = W0 + NW;  // the answer is searched in [lo_k, hi_k]
         if (depth_ok) {

@@ -155,10 +155,15 @@ class TileRuns {
     const LineCrossings& l = at(x0, y0);
     const int64_t top = job_.size[2] - 1;
     const bool first = inside(x0, y0, 0, l);
-    for (int64_t x : {x0, x1 - 1})
-      for (int64_t y : {y0, y1 - 1})
-        for (int64_t z : {int64_t{0}, top})
-          if (inside(x, y, z, l) != first) return split(x0, x1, y0, y1);
+    // The other distinct corners (a block one voxel wide or tall has fewer than 8).
+    const int64_t xs[2] = {x0, x1 - 1}, ys[2] = {y0, y1 - 1}, zs[2] = {0, top};
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j)
+        for (int k = 0; k < 2; ++k) {
+          const bool repeated = (i && xs[1] == xs[0]) || (j && ys[1] == ys[0]) ||
+                                (k && zs[1] == zs[0]) || (!i && !j && !k);
+          if (!repeated && inside(xs[i], ys[j], zs[k], l) != first) return split(x0, x1, y0, y1);
+        }
     if (first) fill_box(out_, job_, x0, x1, y0, y1, 0, top);
   }
 

@@ -19,8 +19,8 @@ namespace topovox::detail {
 struct Crossing {
   uint32_t line;
   int32_t k;
-  int32_t s;
-  int32_t shape = 0;
+  int16_t s;          // +1 or -1
+  int16_t shape = 0;  // 12 bytes with it, as the winding rule's crossings were before it
 };
 
 class GeneralizedSolid {
