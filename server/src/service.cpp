@@ -98,11 +98,7 @@ TokenReload VoxelizerService::reload_tokens() {
 }
 
 bool VoxelizerService::reserve_upload(uint64_t bytes) {
-  uint64_t now = upload_bytes_.load();
-  do {
-    if (now + bytes > config_.cache_bytes) return false;
-  } while (!upload_bytes_.compare_exchange_weak(now, now + bytes));
-  return true;
+  return add_within(upload_bytes_, bytes, config_.cache_bytes);
 }
 
 void VoxelizerService::register_stop(uint64_t id, std::function<void()> stop) {

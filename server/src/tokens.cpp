@@ -6,6 +6,7 @@
 
 #include <cctype>
 #include <cerrno>
+#include <climits>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -152,12 +153,7 @@ std::string Caller::log_field() const {
 }
 
 bool Caller::claim_job() const {
-  if (!usage) return true;
-  int now = usage->jobs.load();
-  do {
-    if (limits.max_jobs > 0 && now >= limits.max_jobs) return false;
-  } while (!usage->jobs.compare_exchange_weak(now, now + 1));
-  return true;
+  return !usage || add_within(usage->jobs, 1, limits.max_jobs > 0 ? limits.max_jobs : INT_MAX);
 }
 
 void Caller::release_job() const {

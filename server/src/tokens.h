@@ -15,6 +15,17 @@
 
 namespace topovox::service {
 
+// Adds `add` to `counter` unless the sum would pass `limit`; whether it was added (lock-free: the
+// counters of uploads and jobs in progress, service-wide and per token).
+template <class T>
+bool add_within(std::atomic<T>& counter, T add, T limit) {
+  T now = counter.load();
+  do {
+    if (now > limit || add > limit - now) return false;
+  } while (!counter.compare_exchange_weak(now, now + add));
+  return true;
+}
+
 // What one token may use at once; a limit not given in the file is unbounded.
 struct TokenLimits {
   int max_jobs = 0;  // Voxelize + Rasterize calls in progress (queued or running); 0: no limit

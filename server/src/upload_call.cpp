@@ -110,16 +110,13 @@ class UploadCall final : public grpc::ServerReadReactor<grpc::ByteBuffer> {
   Status reserve_for_token(uint64_t part) {
     if (!caller_.usage) return Status::Ok();
     const uint64_t limit = caller_.limits.max_upload_bytes;
-    uint64_t now = caller_.usage->uploading.load();
-    do {
-      if (now + part > limit) {
-        service_->count_token_limited();
-        return {StatusCode::kResourceExhausted,
-                "scene_part: max_upload_mib: this token's uploads in progress would pass its limit "
-                "of " +
-                    std::to_string(limit >> 20) + " MiB"};
-      }
-    } while (!caller_.usage->uploading.compare_exchange_weak(now, now + part));
+    if (!add_within(caller_.usage->uploading, part, limit)) {
+      service_->count_token_limited();
+      return {StatusCode::kResourceExhausted,
+              "scene_part: max_upload_mib: this token's uploads in progress would pass its limit "
+              "of " +
+                  std::to_string(limit >> 20) + " MiB"};
+    }
     token_reserved_ += part;
     return Status::Ok();
   }

@@ -17,15 +17,20 @@ namespace {
   throw Error(StatusCode::kInvalidArgument, message);
 }
 
-// The file's text; it must hold a "-----BEGIN <marker>" block (the full parse is gRPC's, at the
-// handshake; this catches a wrong or empty file with a message naming the flag).
-std::string read_pem(const std::string& flag, const std::string& path, const std::string& marker,
-                     const std::string& what) {
+// The whole text of the file given by `flag`; an unreadable file is an error naming both.
+std::string read_text(const std::string& flag, const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) usage_error(flag + " " + path + ": cannot read it (" + std::strerror(errno) + ")");
   std::stringstream text;
   text << in.rdbuf();
-  const std::string pem = text.str();
+  return text.str();
+}
+
+// The file's text; it must hold a "-----BEGIN <marker>" block (the full parse is gRPC's, at the
+// handshake; this catches a wrong or empty file with a message naming the flag).
+std::string read_pem(const std::string& flag, const std::string& path, const std::string& marker,
+                     const std::string& what) {
+  const std::string pem = read_text(flag, path);
   const size_t begin = pem.find("-----BEGIN ");
   if (begin == std::string::npos || pem.find(marker, begin) == std::string::npos)
     usage_error(flag + " " + path + ": not a PEM " + what);
@@ -56,21 +61,15 @@ std::string load_token(const std::string& token_file) {
   std::string token, source = "TOPOVOX_TOKEN";
   if (!token_file.empty()) {
     source = "--token-file " + token_file;
-    std::ifstream in(token_file, std::ios::binary);
-    if (!in) usage_error(source + ": cannot read it (" + std::strerror(errno) + ")");
-    std::stringstream text;
-    text << in.rdbuf();
-    token = text.str();
+    token = read_text("--token-file", token_file);
   } else if (const char* env = std::getenv("TOPOVOX_TOKEN")) {
     token = env;
   } else {
     return {};
   }
-  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
-  while (!token.empty() && space(token.back())) token.pop_back();
-  size_t begin = 0;
-  while (begin < token.size() && space(token[begin])) ++begin;
-  token.erase(0, begin);
+  const char* const kSpace = " \t\n\r";
+  token.erase(token.find_last_not_of(kSpace) + 1);  // npos + 1 == 0: all space
+  token.erase(0, token.find_first_not_of(kSpace));
   if (token.empty()) usage_error(source + ": holds no token");
   for (const char c : token)
     if (c <= ' ' || c > '~')
