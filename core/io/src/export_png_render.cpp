@@ -1,13 +1,22 @@
-// The .png preview's pictures (export_png_render.h): the three-quarter view z-buffered and
-// flat-shaded from the bricks, front to back in parallel image strips, and the slice picture.
+// The .png preview's pictures (export_png_render.h): the three-quarter view cast pixel by pixel
+// from the bricks in parallel bands of rows, flat-shaded, and the slice picture.
 //
-// A face point at (u, v) in the unit square of voxel (i,j,k)'s face has depth i + j + k + 1 + u + v
-// for all three face kinds, so a brick's nearest point has depth 8 (bx + by + bz) + 24.
+// Screen coordinates in lattice units: a = y - x across and b = 2z - x - y up are constant along a
+// line of sight, t = x + y + z grows towards the camera. Voxel (i,j,k) covers the hexagon
+// |a - (j - i)| <= 1, |a - (j - i)| + |b - (2k - i - j)| <= 2, and so do all voxels (i,j,k) +
+// n (1,1,1): a voxel column. A line of sight meets the three columns whose hexagons contain its
+// point, and sees the occupied voxel of those with the largest i + j + k (no two voxels it meets
+// share that sum): the face of it whose third of the hexagon holds the point, an exposed face,
+// since the next voxel on the line is nearer and empty. A face point at (u, v) in the unit square
+// of voxel (i,j,k)'s face has depth i + j + k + 1 + u + v. Bricks differing by n (1,1,1) likewise
+// cover one hexagon 8 times larger: a brick column.
 #include "export_png_render.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -25,75 +34,23 @@ namespace {
 constexpr double kMarginFraction = 0.04;  // of the image size, on every side
 constexpr double kJitterBelow = 2.0;      // pixels per voxel edge below which samples jitter
 constexpr double kJitter = 0.5;           // by up to this many pixels: anywhere in the pixel
-// Slack in face coordinates so that pixel centres on a shared edge are not lost to rounding.
-constexpr double kEdgeSlack = 1e-9;
 constexpr uint8_t kBackground[3] = {238, 240, 243};
 constexpr double kBase[3] = {0.93, 0.62, 0.33};  // the view's colour without voxel colours
 constexpr uint32_t kBaseRgba8 = 0xFF549EEDu;     // kBase as RGBA8, for the slice picture
+// A band's table of column tops stays about this small (in cache), else the view walks bricks.
+constexpr size_t kBandTableBytes = 512 << 10;
 
 // A face kind as a parallelogram in pixel space: corner offset from the projection of the voxel's
-// min corner, edge vectors a and b (u along a, v along b), their inverse, and the bounding box of
-// the parallelogram relative to its corner.
+// min corner and the inverse of its edge vectors a and b (u along a, v along b).
 struct FaceShape {
   double corner_x, corner_y;
-  double ax, ay, bx, by;
   double inv00, inv01, inv10, inv11;
-  double min_x, max_x, min_y, max_y;
 };
 
 FaceShape make_face(double cx, double cy, double ax, double ay, double bx, double by) {
-  FaceShape f{cx, cy, ax, ay, bx, by, 0, 0, 0, 0, 0, 0, 0, 0};
   const double det = ax * by - ay * bx;
-  f.inv00 = by / det;
-  f.inv01 = -bx / det;
-  f.inv10 = -ay / det;
-  f.inv11 = ax / det;
-  f.min_x = std::min({0.0, ax, bx, ax + bx});
-  f.max_x = std::max({0.0, ax, bx, ax + bx});
-  f.min_y = std::min({0.0, ay, by, ay + by});
-  f.max_y = std::max({0.0, ay, by, ay + by});
-  return f;
+  return {cx, cy, by / det, -bx / det, -ay / det, ax / det};
 }
-
-// 21 bits per coordinate (two's complement, so negative bricks have keys too); never ~0.
-uint64_t brick_key(int64_t bx, int64_t by, int64_t bz) {
-  return (uint64_t(bz) & 0x1FFFFF) << 42 | (uint64_t(by) & 0x1FFFFF) << 21 |
-         (uint64_t(bx) & 0x1FFFFF);
-}
-
-// The set's bricks by coordinate: open addressing in two flat arrays, one allocation each instead
-// of a node per brick.
-class BrickTable {
- public:
-  explicit BrickTable(size_t bricks) {
-    size_t capacity = 16;
-    while (capacity < 2 * bricks) capacity *= 2;
-    mask_ = capacity - 1;
-    keys_.assign(capacity, kEmpty);
-    bricks_.assign(capacity, nullptr);
-  }
-  void insert(const Brick& b) {
-    const uint64_t key = brick_key(b.coord.x, b.coord.y, b.coord.z);
-    size_t slot = home(key);
-    while (keys_[slot] != kEmpty && keys_[slot] != key) slot = (slot + 1) & mask_;
-    keys_[slot] = key;
-    bricks_[slot] = &b;
-  }
-  const Brick* find(int64_t bx, int64_t by, int64_t bz) const {
-    const uint64_t key = brick_key(bx, by, bz);
-    for (size_t slot = home(key);; slot = (slot + 1) & mask_) {
-      if (keys_[slot] == key) return bricks_[slot];
-      if (keys_[slot] == kEmpty) return nullptr;
-    }
-  }
-
- private:
-  static constexpr uint64_t kEmpty = ~uint64_t{0};
-  size_t home(uint64_t key) const { return size_t(key * 0x9E3779B97F4A7C15ull >> 20) & mask_; }
-  size_t mask_ = 0;
-  std::vector<uint64_t> keys_;
-  std::vector<const Brick*> bricks_;
-};
 
 // Extents of the voxels in the screen plane, in lattice units along the screen axes: voxel (i,j,k)
 // covers a = j - i in [a - 1, a + 1] (times 1/sqrt(2)) across and b = 2k - i - j in [b - 2, b + 2]
@@ -102,19 +59,12 @@ struct ScreenBounds {
   int64_t min_a = INT64_MAX, max_a = INT64_MIN, min_b = INT64_MAX, max_b = INT64_MIN;
 };
 
-// A brick and (once the view is fitted) the pixel centres its cube can cover, so that drawing never
-// has to touch bricks that are out of view. 16 bytes: the list is as long as the set.
-struct BrickRef {
-  const Brick* brick;
-  int16_t x0 = 0, x1 = -1, y0 = 0, y1 = -1;  // image sides are at most 16384
-};
-
 int64_t brick_depth(const Brick& b) {  // towards the camera: bx + by + bz
   return int64_t{b.coord.x} + b.coord.y + b.coord.z;
 }
 
 // Brick-level bounds of a and b: a brick's voxels have a in [a0 - 7, a0 + 7] and b in
-// [b0 - 14, b0 + 14] around these.
+// [b0 - 14, b0 + 14] around these (8 times the brick's column).
 int64_t brick_a(const Brick& b) {
   return 8 * (int64_t{b.coord.y} - b.coord.x);
 }
@@ -122,23 +72,126 @@ int64_t brick_b(const Brick& b) {
   return 8 * (2 * int64_t{b.coord.z} - b.coord.x - b.coord.y);
 }
 
+// The three voxel columns (ca, cb) = (j - i, 2k - i - j) a line of sight through (a, b) meets.
+// Column centres form a triangular lattice, (ca, cb) = (m + n, m - n) for integers m and n, and a
+// point lies in the hexagons of the corners of the lattice triangle around it; on a triangle's
+// edge (a projected voxel edge) only in those two of its hexagons that the rounding picks.
+struct LineColumns {
+  int64_t ca[3], cb[3];
+};
+
+LineColumns line_columns(double a, double b) {
+  const double m = 0.5 * (a + b), n = 0.5 * (a - b);
+  const double m0 = std::floor(m), n0 = std::floor(n);
+  const int64_t im = int64_t(m0), in = int64_t(n0);
+  // Corners (m0 + 1, n0) and (m0, n0 + 1), and (m0, n0) below the diagonal, else (m0+1, n0+1).
+  const int64_t far = (m - m0) + (n - n0) >= 1 ? 2 : 0;
+  return {{im + in + 1, im + in + 1, im + in + far}, {im - in + 1, im - in - 1, im - in}};
+}
+
+// Voxel (i,j,k) of column (ca, cb) with i + j + k = t.
+std::array<int64_t, 3> column_voxel(int64_t ca, int64_t cb, int64_t t) {
+  const int64_t half = (ca + cb) / 2;  // k - i
+  const int64_t i = (t - ca - half) / 3;
+  return {i, i + ca, i + half};
+}
+
+// The voxels of a brick that have an occupied voxel n (1,1,1) (n >= 1) nearer in the same brick:
+// all but the nearest of each voxel column's voxels in the brick. Doubling: steps 1, 2, 4.
+std::array<uint64_t, 8> shadowed_in_brick(const Brick& b) {
+  const auto nearer = [](const std::array<uint64_t, 8>& m, int n) {  // voxel + n (1,1,1) in m
+    // Local x and y below 8 - n: the voxels whose diagonal n steps on stays in the brick.
+    const uint64_t row = (uint64_t{1} << (8 - n)) - 1;
+    uint64_t keep = 0;
+    for (int y = 0; y < 8 - n; ++y) keep |= row << (8 * y);
+    std::array<uint64_t, 8> r{};
+    for (int lz = 0; lz + n < 8; ++lz) r[size_t(lz)] = (m[size_t(lz + n)] >> (9 * n)) & keep;
+    return r;
+  };
+  std::array<uint64_t, 8> out = nearer(b.mask, 1);
+  for (int n : {1, 2, 4}) {
+    const std::array<uint64_t, 8> more = nearer(out, n);
+    for (size_t lz = 0; lz < 8; ++lz) out[lz] |= more[lz];
+  }
+  return out;
+}
+
+// The set's non-empty bricks by brick column, each column's front to back, and a table from
+// column to its first brick. Brick coordinates must lie within +-2^30 (the key holds y - x and
+// z - y in 32 bits each). Memory: 16 bytes per brick and at most 16 per column.
+class BrickColumns {
+ public:
+  struct Entry {
+    uint64_t column;
+    const Brick* brick;
+  };
+
+  explicit BrickColumns(const std::vector<const Brick*>& bricks) {
+    entries_.reserve(bricks.size());
+    for (const Brick* b : bricks) entries_.push_back({key(b->coord), b});
+    // Within a column a larger x is a nearer brick.
+    tbb::parallel_sort(entries_.begin(), entries_.end(), [](const Entry& p, const Entry& q) {
+      return p.column != q.column ? p.column < q.column : p.brick->coord.x > q.brick->coord.x;
+    });
+    size_t columns = 0;
+    for (size_t n = 0; n < entries_.size(); ++n)
+      columns += n == 0 || entries_[n].column != entries_[n - 1].column;
+    size_t capacity = 16;
+    while (capacity < 2 * columns) capacity *= 2;
+    mask_ = capacity - 1;
+    shift_ = 64 - std::countr_zero(capacity);
+    first_.assign(capacity, kNone);
+    for (size_t n = 0; n < entries_.size(); ++n) {
+      if (n > 0 && entries_[n].column == entries_[n - 1].column) continue;
+      size_t slot = home(entries_[n].column);
+      while (first_[slot] != kNone) slot = (slot + 1) & mask_;
+      first_[slot] = uint32_t(n);
+    }
+  }
+
+  // The first (nearest) brick of brick column (ca, cb) (of equal parity), the column's others
+  // after it with the same `column`; null when the set has none there.
+  const Entry* find(int64_t ca, int64_t cb) const {
+    const uint64_t k = key(ca, (cb - ca) / 2);
+    for (size_t slot = home(k);; slot = (slot + 1) & mask_) {
+      if (first_[slot] == kNone) return nullptr;
+      if (entries_[first_[slot]].column == k) return &entries_[first_[slot]];
+    }
+  }
+  const Entry* end() const { return entries_.data() + entries_.size(); }
+
+ private:
+  static constexpr uint32_t kNone = ~uint32_t{0};
+  // Brick column (y - x, 2z - x - y) as y - x and z - y.
+  static uint64_t key(int64_t y_minus_x, int64_t z_minus_y) {
+    return uint64_t(uint32_t(y_minus_x)) << 32 | uint32_t(z_minus_y);
+  }
+  static uint64_t key(const BrickCoord& c) { return key(int64_t{c.y} - c.x, int64_t{c.z} - c.y); }
+  size_t home(uint64_t k) const { return size_t((k * 0x9E3779B97F4A7C15ull) >> shift_); }
+
+  std::vector<Entry> entries_;
+  std::vector<uint32_t> first_;  // open addressing: index of a column's first entry, or kNone
+  size_t mask_ = 0;
+  int shift_ = 60;
+};
+
 // Exact bounds, visiting voxel by voxel only the bricks that can hold an extreme.
-ScreenBounds screen_bounds(const std::vector<BrickRef>& bricks) {
+ScreenBounds screen_bounds(const std::vector<const Brick*>& bricks) {
   int64_t lowest_a_hi = INT64_MAX, highest_a_lo = INT64_MIN;
   int64_t lowest_b_hi = INT64_MAX, highest_b_lo = INT64_MIN;
-  for (const BrickRef& r : bricks) {
-    lowest_a_hi = std::min(lowest_a_hi, brick_a(*r.brick) + 7);
-    highest_a_lo = std::max(highest_a_lo, brick_a(*r.brick) - 7);
-    lowest_b_hi = std::min(lowest_b_hi, brick_b(*r.brick) + 14);
-    highest_b_lo = std::max(highest_b_lo, brick_b(*r.brick) - 14);
+  for (const Brick* b : bricks) {
+    lowest_a_hi = std::min(lowest_a_hi, brick_a(*b) + 7);
+    highest_a_lo = std::max(highest_a_lo, brick_a(*b) - 7);
+    lowest_b_hi = std::min(lowest_b_hi, brick_b(*b) + 14);
+    highest_b_lo = std::max(highest_b_lo, brick_b(*b) - 14);
   }
   ScreenBounds s;
-  for (const BrickRef& r : bricks) {
-    const int64_t a0 = brick_a(*r.brick), b0 = brick_b(*r.brick);
+  for (const Brick* b : bricks) {
+    const int64_t a0 = brick_a(*b), b0 = brick_b(*b);
     if (a0 - 7 > lowest_a_hi && a0 + 7 < highest_a_lo && b0 - 14 > lowest_b_hi &&
         b0 + 14 < highest_b_lo)
       continue;  // strictly inside: cannot hold an extreme
-    for_each_voxel_of(*r.brick, [&](int64_t i, int64_t j, int64_t k) {
+    for_each_voxel_of(*b, [&](int64_t i, int64_t j, int64_t k) {
       s.min_a = std::min(s.min_a, j - i);
       s.max_a = std::max(s.max_a, j - i);
       s.min_b = std::min(s.min_b, 2 * k - i - j);
@@ -146,90 +199,6 @@ ScreenBounds screen_bounds(const std::vector<BrickRef>& bricks) {
     });
   }
   return s;
-}
-
-// The set's non-empty bricks front to back (depth descending), ties by coordinate so that the
-// picture does not depend on how the set is split into tiles: a counting sort by depth, then a
-// sort of each depth's few bricks. A brick's +x, +y and +z neighbours are one depth nearer, found
-// by binary search among those: no table beside the list.
-class FrontToBack {
- public:
-  explicit FrontToBack(const VoxelSet& voxels) {
-    size_t count = 0;
-    for_each_brick(voxels, [&](const Brick& b) {
-      if (b.empty()) return;
-      min_depth_ = std::min(min_depth_, brick_depth(b));
-      max_depth_ = std::max(max_depth_, brick_depth(b));
-      ++count;
-    });
-    if (count == 0) return;
-    // start_[n]: the first brick of depth max_depth_ - n.
-    start_.assign(size_t(max_depth_ - min_depth_) + 2, 0);
-    for_each_brick(voxels, [&](const Brick& b) {
-      if (!b.empty()) ++start_[size_t(max_depth_ - brick_depth(b)) + 1];
-    });
-    for (size_t n = 1; n < start_.size(); ++n) start_[n] += start_[n - 1];
-    std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
-    bricks_.resize(count);
-    for_each_brick(voxels, [&](const Brick& b) {
-      if (!b.empty()) bricks_[fill[size_t(max_depth_ - brick_depth(b))]++].brick = &b;
-    });
-    tbb::parallel_for(size_t(0), start_.size() - 1, [&](size_t n) {
-      std::sort(
-          bricks_.begin() + start_[n], bricks_.begin() + start_[n + 1],
-          [](const BrickRef& a, const BrickRef& b) { return a.brick->coord < b.brick->coord; });
-    });
-  }
-
-  std::vector<BrickRef>& bricks() { return bricks_; }
-  const std::vector<BrickRef>& bricks() const { return bricks_; }
-
-  // The brick at brick coordinate c, null when the set has none there.
-  const Brick* find(const BrickCoord& c) const {
-    const int64_t n = max_depth_ - (int64_t{c.x} + c.y + c.z);
-    if (n < 0 || n >= int64_t(start_.size()) - 1) return nullptr;
-    const auto first = bricks_.begin() + start_[size_t(n)],
-               last = bricks_.begin() + start_[size_t(n) + 1];
-    const auto it = std::lower_bound(first, last, c, [](const BrickRef& r, const BrickCoord& key) {
-      return r.brick->coord < key;
-    });
-    return it != last && it->brick->coord == c ? it->brick : nullptr;
-  }
-
-  // The +x, +y and +z neighbours of `b` (null where absent).
-  std::array<const Brick*, 3> neighbours(const Brick& b) const {
-    const BrickCoord c = b.coord;
-    return {find({c.x + 1, c.y, c.z}), find({c.x, c.y + 1, c.z}), find({c.x, c.y, c.z + 1})};
-  }
-
- private:
-  std::vector<BrickRef> bricks_;
-  std::vector<uint32_t> start_;
-  int64_t min_depth_ = INT64_MAX, max_depth_ = INT64_MIN;
-};
-
-// The faces of a brick that the camera can see: bit set where the voxel is occupied and its
-// neighbour in +x (index 1), +y (2) or +z (3) is empty. Index 0 is unused.
-void exposed_faces(const Brick& b, const std::array<const Brick*, 3>& next,
-                   std::array<uint64_t, 8> (&exposed)[4]) {
-  constexpr uint64_t kColumn0 = 0x0101010101010101ull;  // local x == 0
-  constexpr uint64_t kColumn7 = kColumn0 << 7;          // local x == 7
-  constexpr uint64_t kRow0 = 0xFFull;                   // local y == 0
-  constexpr uint64_t kRow7 = kRow0 << 56;               // local y == 7
-  for (size_t lz = 0; lz < 8; ++lz) {
-    const uint64_t m = b.mask[lz];
-    const uint64_t next_x =
-        ((m >> 1) & ~kColumn7) | (next[0] ? (next[0]->mask[lz] & kColumn0) << 7 : 0);
-    const uint64_t next_y = (m >> 8) | (next[1] ? (next[1]->mask[lz] & kRow0) << 56 : 0);
-    const uint64_t next_z = lz < 7 ? b.mask[lz + 1] : (next[2] ? next[2]->mask[0] : 0);
-    // A voxel whose diagonal neighbour (+1,+1,+1) is set shows nothing: that neighbour's cube
-    // projects onto the same hexagon, 3 nearer everywhere, and its surface or a nearer one is
-    // drawn all over it. Checked within the brick only (and the brick above for lz == 7).
-    const uint64_t diagonal = ((next_z >> 9) & ~kColumn7) & ~kRow7;
-    exposed[kFacePlusX][lz] = m & ~next_x & ~diagonal;
-    exposed[kFacePlusY][lz] = m & ~next_y & ~diagonal;
-    exposed[kFacePlusZ][lz] = m & ~next_z & ~diagonal;
-  }
 }
 
 // Fits the voxels' projection into the image, with a margin.
@@ -256,11 +225,12 @@ PreviewCamera fit_camera(const ScreenBounds& bounds, int width, int height) {
   return c;
 }
 
-class Renderer {
+// Writes what a pixel shows: the background, or the face of voxel (i,j,k) whose third of the
+// voxel's hexagon holds the pixel's point (a, b), with that face point's depth and the voxel's
+// colour.
+class PixelWriter {
  public:
-  // With `colors` (a set that carries colour), each pixel keeps the colour of the voxel whose
-  // face it shows; `out` is fitted and sized.
-  Renderer(PreviewPixels& out, const AttributeLocator* colors) : out_(out), colors_(colors) {
+  PixelWriter(PreviewPixels& out, const AttributeLocator* colors) : out_(out), colors_(colors) {
     const PreviewCamera& c = out.camera;
     faces_[kFacePlusX] = make_face(c.step_x[0], c.step_y[0], c.step_x[1], c.step_y[1], c.step_x[2],
                                    c.step_y[2]);  // (i+1, j+u, k+v)
@@ -270,133 +240,277 @@ class Renderer {
                                    c.step_y[1]);  // (i+u, j+v, k+1)
   }
 
-  // Sets the pixel box of every brick: the pixel centres its cube can cover.
-  void place(std::vector<BrickRef>& bricks) const {
-    const PreviewCamera& c = out_.camera;
-    const double s2 = c.scale * PreviewCamera::kInvSqrt2, s6 = c.scale * PreviewCamera::kInvSqrt6;
-    const double jitter = c.jitter;
-    const int width = out_.width, height = out_.height;
-    tbb::parallel_for(size_t(0), bricks.size(), [&](size_t n) {
-      BrickRef& r = bricks[n];
-      const double a0 = double(brick_a(*r.brick)), b0 = double(brick_b(*r.brick));
-      const double left = c.origin_x + s2 * (a0 - 8);
-      const double right = c.origin_x + s2 * (a0 + 8);
-      const double top = c.origin_y - s6 * (b0 + 16);
-      const double bottom = c.origin_y - s6 * (b0 - 16);
-      // The fit keeps every voxel inside the image; the clamps only guard the conversions.
-      r.x0 = int16_t(std::max(0, int(std::max(std::ceil(left - 0.5 - jitter), -1.0))));
-      r.x1 = int16_t(
-          std::min(width - 1, int(std::min(std::floor(right - 0.5 + jitter), double(width)))));
-      r.y0 = int16_t(std::max(0, int(std::max(std::ceil(top - 0.5 - jitter), -1.0))));
-      r.y1 = int16_t(
-          std::min(height - 1, int(std::min(std::floor(bottom - 0.5 + jitter), double(height)))));
-    });
+  void background(size_t p) const {
+    out_.face[p] = kNoFace;
+    out_.depth[p] = -std::numeric_limits<double>::infinity();
+    if (colors_) out_.color[p] = 0;
   }
 
-  // Draws `strip` (indices into the placed bricks of `order`, front to back) into image columns
-  // [x_begin, x_end). Different column ranges touch disjoint pixels, so they may be drawn
-  // concurrently.
-  void draw(const FrontToBack& order, const std::vector<uint32_t>& strip, int x_begin, int x_end) {
-    for (uint32_t index : strip) {
-      const BrickRef& r = order.bricks()[index];
-      const int x0 = std::max(x_begin, int{r.x0}), x1 = std::min(x_end - 1, int{r.x1});
-      if (x0 > x1 || r.y0 > r.y1) continue;
-      if (hidden(x0, x1, r.y0, r.y1, double(8 * brick_depth(*r.brick) + 24))) continue;
-      std::array<uint64_t, 8> exposed[4];
-      exposed_faces(*r.brick, order.neighbours(*r.brick), exposed);
-      draw_faces(*r.brick, exposed, x0, x1);
+  void voxel(size_t p, double sx, double sy, double a, double b, const Brick& brick,
+             const std::array<int64_t, 3>& v) const {
+    const int64_t i = v[0], j = v[1], k = v[2];
+    const double da = a - double(j - i), db = b - double(2 * k - i - j);
+    const uint8_t kind = db > std::abs(da) ? kFacePlusZ : da < 0 ? kFacePlusX : kFacePlusY;
+    const PreviewCamera& c = out_.camera;
+    const FaceShape& f = faces_[kind];
+    const double fi = double(i), fj = double(j), fk = double(k);
+    const double dx = sx - (c.pixel_x(fi, fj, fk) + f.corner_x);
+    const double dy = sy - (c.pixel_y(fi, fj, fk) + f.corner_y);
+    const double u = f.inv00 * dx + f.inv01 * dy, w = f.inv10 * dx + f.inv11 * dy;
+    out_.face[p] = kind;
+    out_.depth[p] = fi + fj + fk + 1 + u + w;
+    if (colors_) {
+      const AttributeLocator::Where where = colors_->find(brick);
+      out_.color[p] = where.attributes->color[colors_->index(
+          where, brick, int(i - int64_t{brick.coord.x} * 8), int(j - int64_t{brick.coord.y} * 8),
+          int(k - int64_t{brick.coord.z} * 8))];
     }
   }
 
  private:
-  // True when every pixel of the box is already nearer than `nearest`, the brick's nearest depth.
-  bool hidden(int x0, int x1, int y0, int y1, double nearest) const {
-    for (int y = y0; y <= y1; ++y) {
-      const double* row = &out_.depth[size_t(y) * size_t(out_.width)];
-      for (int x = x0; x <= x1; ++x)
-        if (row[x] < nearest) return false;
-    }
-    return true;
-  }
-
-  void draw_faces(const Brick& brick, const std::array<uint64_t, 8> (&exposed)[4], int x_min,
-                  int x_max) {
-    const PreviewCamera& c = out_.camera;
-    const int64_t bx = int64_t{brick.coord.x} * 8, by = int64_t{brick.coord.y} * 8,
-                  bz = int64_t{brick.coord.z} * 8;
-    const AttributeLocator::Where where =
-        colors_ ? colors_->find(brick) : AttributeLocator::Where{};
-    for (uint8_t kind = kFacePlusX; kind <= kFacePlusZ; ++kind) {
-      const FaceShape& f = faces_[kind];
-      for (int lz = 0; lz < kBrickSize; ++lz) {
-        uint64_t w = exposed[kind][size_t(lz)];
-        while (w) {
-          const int bit = std::countr_zero(w);
-          w &= w - 1;
-          const double i = double(bx + (bit & 7)), j = double(by + (bit >> 3)), k = double(bz + lz);
-          const double px = c.pixel_x(i, j, k), py = c.pixel_y(i, j, k);
-          const uint32_t color =
-              colors_ ? where.attributes->color[colors_->index(where, brick, bit & 7, bit >> 3, lz)]
-                      : 0;
-          draw_face(f, kind, color, px + f.corner_x, py + f.corner_y, i + j + k + 1, x_min, x_max);
-        }
-      }
-    }
-  }
-
-  void draw_face(const FaceShape& f, uint8_t kind, uint32_t color, double ox, double oy,
-                 double base_depth, int x_min, int x_max) {
-    const PreviewCamera& c = out_.camera;
-    const double jitter = c.jitter;
-    const size_t width = size_t(out_.width);
-    const int x0 = std::max(x_min, int(std::ceil(ox + f.min_x - 0.5 - jitter)));
-    const int x1 = std::min(x_max, int(std::floor(ox + f.max_x - 0.5 + jitter)));
-    const int y0 = std::max(0, int(std::ceil(oy + f.min_y - 0.5 - jitter)));
-    const int y1 = std::min(out_.height - 1, int(std::floor(oy + f.max_y - 0.5 + jitter)));
-    for (int y = y0; y <= y1; ++y) {
-      double* depth_row = &out_.depth[size_t(y) * width];
-      uint8_t* face_row = &out_.face[size_t(y) * width];
-      uint32_t* color_row = colors_ ? &out_.color[size_t(y) * width] : nullptr;
-      for (int x = x0; x <= x1; ++x) {
-        double sx, sy;
-        c.sample(x, y, sx, sy);
-        const double dx = sx - ox, dy = sy - oy;
-        const double u = f.inv00 * dx + f.inv01 * dy, v = f.inv10 * dx + f.inv11 * dy;
-        const double d = base_depth + u + v;
-        // Branch-free: with jittered samples the inside test is a coin toss for the predictor.
-        const bool wins = (u >= -kEdgeSlack) & (u <= 1 + kEdgeSlack) & (v >= -kEdgeSlack) &
-                          (v <= 1 + kEdgeSlack) & (d > depth_row[x]);
-        depth_row[x] = wins ? d : depth_row[x];
-        face_row[x] = wins ? kind : face_row[x];
-        if (color_row) color_row[x] = wins ? color : color_row[x];
-      }
-    }
-  }
-
   PreviewPixels& out_;
   const AttributeLocator* colors_;
   FaceShape faces_[4]{};
 };
 
-// The image, cleared, its rows first touched in parallel.
-void clear_pixels(PreviewPixels& out, bool with_color) {
-  const size_t n = size_t(out.width) * size_t(out.height);
-  out.depth.resize(n);
-  out.face.resize(n);
-  if (with_color) out.color.resize(n);
-  tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, size_t(out.height)),
-      [&](const tbb::blocked_range<size_t>& rows) {
-        const size_t begin = rows.begin() * size_t(out.width);
-        const size_t end = rows.end() * size_t(out.width);
-        std::fill(out.depth.begin() + ptrdiff_t(begin), out.depth.begin() + ptrdiff_t(end),
-                  -std::numeric_limits<double>::infinity());
-        std::fill(out.face.begin() + ptrdiff_t(begin), out.face.begin() + ptrdiff_t(end),
-                  uint8_t{kNoFace});
-        if (with_color)
-          std::fill(out.color.begin() + ptrdiff_t(begin), out.color.begin() + ptrdiff_t(end), 0u);
-      });
+// Calls f(p, sx, sy, a, b) for each pixel p of rows [y_begin, y_end) with its sample point in
+// pixels and in screen lattice units.
+template <class F>
+void for_each_sample(const PreviewPixels& out, int y_begin, int y_end, F&& f) {
+  const PreviewCamera& c = out.camera;
+  const double per_a = 1 / (c.scale * PreviewCamera::kInvSqrt2);
+  const double per_b = 1 / (c.scale * PreviewCamera::kInvSqrt6);
+  for (int y = y_begin; y < y_end; ++y)
+    for (int x = 0; x < out.width; ++x) {
+      double sx, sy;
+      c.sample(x, y, sx, sy);
+      f(size_t(y) * size_t(out.width) + size_t(x), sx, sy, (sx - c.origin_x) * per_a,
+        (c.origin_y - sy) * per_b);
+    }
 }
+
+// The view by column tops, for voxels up to a few pixels wide: per band of image rows, a table of
+// the nearest voxel of every voxel column the band's lines of sight can meet, scattered from each
+// brick's nearest voxel per column (shadowed_in_brick); then three table reads per pixel.
+class ColumnTopView {
+ public:
+  // Rows per band for tables of at most kBandTableBytes, 0 when even one row's is larger or the
+  // set is too deep for 32-bit relative depths: then the view walks bricks instead.
+  static int rows_per_band(const PreviewPixels& out, const ScreenBounds& bounds,
+                           const std::vector<const Brick*>& bricks) {
+    int64_t min_depth = INT64_MAX, max_depth = INT64_MIN;
+    for (const Brick* b : bricks) {
+      min_depth = std::min(min_depth, brick_depth(*b));
+      max_depth = std::max(max_depth, brick_depth(*b));
+    }
+    if (max_depth - min_depth > (int64_t{1} << 26)) return 0;
+    const double per_b = 1 / (out.camera.scale * PreviewCamera::kInvSqrt6);
+    const double max_rows = double(kBandTableBytes) / double(sizeof(Top) * row_length(bounds));
+    const double rows = (max_rows - kPadRows) / per_b + 1 - 2 * out.camera.jitter;
+    if (rows < 1) return 0;
+    const int bands_wanted = 4 * tbb::this_task_arena::max_concurrency();
+    return int(std::min(rows, std::max(1.0, std::ceil(double(out.height) / bands_wanted))));
+  }
+
+  ColumnTopView(const PixelWriter& writer, const PreviewPixels& out, const ScreenBounds& bounds,
+                const std::vector<const Brick*>& bricks)
+      : writer_(writer), out_(out), bounds_(bounds) {
+    min_depth8_ = INT64_MAX;
+    by_b_.reserve(bricks.size());
+    for (const Brick* b : bricks) {
+      by_b_.push_back({brick_b(*b), b});
+      min_depth8_ = std::min(min_depth8_, 8 * brick_depth(*b));
+    }
+    tbb::parallel_sort(by_b_.begin(), by_b_.end(), [](const ByB& p, const ByB& q) {
+      return p.b0 != q.b0 ? p.b0 < q.b0 : p.brick->coord < q.brick->coord;
+    });
+  }
+
+  // Writes every pixel of rows [y_begin, y_end). Bands may run concurrently.
+  void band(int y_begin, int y_end) const {
+    const PreviewCamera& c = out_.camera;
+    const double per_b = 1 / (c.scale * PreviewCamera::kInvSqrt6);
+    // The band's lines of sight have b within these, their columns cb within 2 more.
+    const double b_top = (c.origin_y - (y_begin + 0.5 - c.jitter)) * per_b;
+    const double b_bottom = (c.origin_y - (y_end - 0.5 + c.jitter)) * per_b;
+    const int64_t cb_first = std::max(bounds_.min_b, int64_t(std::floor(b_bottom)) - kPadColumns);
+    const int64_t cb_last = std::min(bounds_.max_b, int64_t(std::ceil(b_top)) + kPadColumns);
+    if (cb_first > cb_last) {
+      for_each_sample(out_, y_begin, y_end,
+                      [&](size_t p, double, double, double, double) { writer_.background(p); });
+      return;
+    }
+    const size_t row_len = row_length(bounds_);
+    BufferOf<Top>& table = tables_.local();
+    table.resize(std::max(table.size(), size_t(cb_last - cb_first + 1) * row_len));
+    std::fill(table.begin(), table.begin() + ptrdiff_t(size_t(cb_last - cb_first + 1) * row_len),
+              Top{kNoTop, 0});
+    const auto first = std::lower_bound(by_b_.begin(), by_b_.end(), cb_first - 14,
+                                        [](const ByB& e, int64_t v) { return e.b0 < v; });
+    for (auto it = first; it != by_b_.end() && it->b0 - 14 <= cb_last; ++it)
+      scatter(*it->brick, uint32_t(it - by_b_.begin()), cb_first, cb_last, table.data());
+
+    const int64_t ca_first = bounds_.min_a - 1, ca_last = bounds_.max_a + 1;
+    for_each_sample(out_, y_begin, y_end, [&](size_t p, double sx, double sy, double a, double b) {
+      const LineColumns line = line_columns(a, b);
+      Top best{kNoTop, 0};
+      int best_column = 0;
+      for (int n = 0; n < 3; ++n) {
+        if (line.cb[n] < cb_first || line.cb[n] > cb_last || line.ca[n] < ca_first ||
+            line.ca[n] > ca_last)
+          continue;
+        const Top top =
+            table[size_t(line.cb[n] - cb_first) * row_len + size_t((line.ca[n] - ca_first) >> 1)];
+        if (top.t > best.t) {
+          best = top;
+          best_column = n;
+        }
+      }
+      if (best.t == kNoTop) return writer_.background(p);
+      writer_.voxel(p, sx, sy, a, b, *by_b_[best.brick].brick,
+                    column_voxel(line.ca[best_column], line.cb[best_column], min_depth8_ + best.t));
+    });
+  }
+
+ private:
+  struct Top {
+    int32_t t;       // i + j + k - min_depth8_, kNoTop for no voxel
+    uint32_t brick;  // index into by_b_
+  };
+  struct ByB {
+    int64_t b0;
+    const Brick* brick;
+  };
+  static constexpr int32_t kNoTop = INT32_MIN;
+  static constexpr int64_t kPadColumns = 3;  // hexagons reach 2 beyond b, and 1 for rounding
+  static constexpr double kPadRows = 2 * kPadColumns + 3;
+
+  // A table row holds the columns of one cb, which share ca's parity: two ca per slot.
+  static size_t row_length(const ScreenBounds& bounds) {
+    return size_t((bounds.max_a - bounds.min_a + 2) >> 1) + 1;
+  }
+
+  // Each voxel column's nearest voxel of `brick` into the table rows cb_first..cb_last.
+  void scatter(const Brick& brick, uint32_t index, int64_t cb_first, int64_t cb_last,
+               Top* table) const {
+    const std::array<uint64_t, 8> shadowed = shadowed_in_brick(brick);
+    const int64_t a0 = brick_a(brick), b0 = brick_b(brick), ca_first = bounds_.min_a - 1;
+    const int32_t t0 = int32_t(8 * brick_depth(brick) - min_depth8_);
+    const size_t row_len = row_length(bounds_);
+    for (int lz = 0; lz < 8; ++lz) {
+      // Plane lz's voxels have cb = b0 + 2 lz - lx - ly in [b0 + 2 lz - 14, b0 + 2 lz].
+      if (b0 + 2 * lz < cb_first || b0 + 2 * lz - 14 > cb_last) continue;
+      uint64_t w = brick.mask[size_t(lz)] & ~shadowed[size_t(lz)];
+      while (w) {
+        const int bit = std::countr_zero(w);
+        w &= w - 1;
+        const int lx = bit & 7, ly = bit >> 3;
+        const int64_t cb = b0 + 2 * lz - lx - ly;
+        if (cb < cb_first || cb > cb_last) continue;
+        Top& top = table[size_t(cb - cb_first) * row_len + size_t((a0 + ly - lx - ca_first) >> 1)];
+        const int32_t t = t0 + lx + ly + lz;
+        if (t > top.t) top = {t, index};
+      }
+    }
+  }
+
+  const PixelWriter& writer_;
+  const PreviewPixels& out_;
+  const ScreenBounds& bounds_;
+  std::vector<ByB> by_b_;  // by b0, ties by coordinate
+  int64_t min_depth8_ = 0;
+  mutable tbb::enumerable_thread_specific<BufferOf<Top>> tables_;
+};
+
+// The cells of a line of sight in the bricks of one brick column: per local z-plane, the bits of
+// the line's voxel columns' voxels there.
+struct LineCells {
+  uint64_t plane[8] = {};
+  int64_t min_column_b = INT64_MAX;  // the nearest cell in plane lz has local sum <= 3 lz - this
+  bool empty() const { return min_column_b == INT64_MAX; }
+};
+
+// Voxel column (ca, cb) relative to brick column (ba, bb)'s centre, (ca - 8 ba, cb - 8 bb), holds
+// the local voxels (lz - p, lz - q, lz), p = (ca + cb) / 2 and q = (cb - ca) / 2, of local sum
+// 3 lz - cb.
+LineCells line_cells(const LineColumns& line, int64_t ba, int64_t bb) {
+  LineCells cells;
+  for (int n = 0; n < 3; ++n) {
+    const int64_t ca = line.ca[n] - 8 * ba, cb = line.cb[n] - 8 * bb;
+    const int64_t p = (ca + cb) / 2, q = (cb - ca) / 2;
+    const int64_t lz_first = std::max({int64_t{0}, p, q});
+    const int64_t lz_last = std::min({int64_t{7}, 7 + p, 7 + q});
+    for (int64_t lz = lz_first; lz <= lz_last; ++lz)
+      cells.plane[lz] |= uint64_t{1} << (9 * lz - p - 8 * q);
+    if (lz_first <= lz_last) cells.min_column_b = std::min(cells.min_column_b, cb);
+  }
+  return cells;
+}
+
+// The nearest occupied voxel found so far on a line of sight: t = i + j + k.
+struct Hit {
+  int64_t t = INT64_MIN;
+  const Brick* brick = nullptr;
+  int bit = 0, lz = 0;  // local voxel (bit & 7, bit >> 3, lz)
+};
+
+// Updates `hit` with the nearest voxel of `brick` among `cells`; true when it has any (every brick
+// farther in its column is then farther than that voxel).
+bool nearest_in_brick(const Brick& brick, const LineCells& cells, Hit& hit) {
+  const int64_t t0 = 8 * brick_depth(brick);
+  bool any = false;
+  for (int lz = 7; lz >= 0; --lz) {
+    if (t0 + 3 * lz - cells.min_column_b <= hit.t) break;  // this plane and those below lose
+    uint64_t w = brick.mask[size_t(lz)] & cells.plane[lz];
+    any |= w != 0;
+    while (w) {
+      const int bit = std::countr_zero(w);
+      w &= w - 1;
+      const int64_t t = t0 + (bit & 7) + (bit >> 3) + lz;
+      if (t > hit.t) hit = {t, &brick, bit, lz};
+    }
+  }
+  return any;
+}
+
+// The view by walking bricks, for voxels much smaller than pixels (where column-top tables would
+// outgrow the pixels): each line of sight looks up its three brick columns and tests its voxels
+// in their bricks front to back, up to the first occupied one.
+class BrickWalkView {
+ public:
+  BrickWalkView(const PixelWriter& writer, const PreviewPixels& out,
+                const std::vector<const Brick*>& bricks)
+      : writer_(writer), out_(out), columns_(bricks) {}
+
+  // Writes every pixel of rows [y_begin, y_end). Bands may run concurrently.
+  void band(int y_begin, int y_end) const {
+    for_each_sample(out_, y_begin, y_end, [&](size_t p, double sx, double sy, double a, double b) {
+      const LineColumns line = line_columns(a, b);
+      const LineColumns brick_columns = line_columns(a / 8, b / 8);
+      Hit hit;
+      for (int n = 0; n < 3; ++n) {
+        const BrickColumns::Entry* e = columns_.find(brick_columns.ca[n], brick_columns.cb[n]);
+        if (!e) continue;
+        const LineCells cells = line_cells(line, brick_columns.ca[n], brick_columns.cb[n]);
+        if (cells.empty()) continue;
+        for (const uint64_t column = e->column; e != columns_.end() && e->column == column; ++e) {
+          if (8 * brick_depth(*e->brick) + 21 <= hit.t) break;  // its nearest voxel loses
+          if (nearest_in_brick(*e->brick, cells, hit)) break;
+        }
+      }
+      if (!hit.brick) return writer_.background(p);
+      const BrickCoord& c = hit.brick->coord;
+      writer_.voxel(p, sx, sy, a, b, *hit.brick,
+                    {int64_t{c.x} * 8 + (hit.bit & 7), int64_t{c.y} * 8 + (hit.bit >> 3),
+                     int64_t{c.z} * 8 + hit.lz});
+    });
+  }
+
+ private:
+  const PixelWriter& writer_;
+  const PreviewPixels& out_;
+  BrickColumns columns_;
+};
 
 // The in-plane axes of a slice across `axis`: right and up in the picture, so that the picture is
 // seen from the axis' + side (a right-handed view).
@@ -408,35 +522,40 @@ std::array<int, 2> slice_plane_axes(int axis) {
 
 }  // namespace
 
-PreviewPixels render_preview(const VoxelSet& voxels, int width, int height) {
+PreviewPixels render_preview(const VoxelSet& voxels, int width, int height,
+                             PreviewCasting casting) {
   PreviewPixels out;
   out.width = width;
   out.height = height;
   std::optional<AttributeLocator> colors;
   if (carried_attributes(voxels).color) colors.emplace(voxels);
-  clear_pixels(out, colors.has_value());
-  FrontToBack order(voxels);
-  std::vector<BrickRef>& bricks = order.bricks();
-  if (bricks.empty()) return out;
-  out.camera = fit_camera(screen_bounds(bricks), width, height);
-  Renderer renderer(out, colors ? &*colors : nullptr);
-  renderer.place(bricks);
-  // Column strips, drawn in parallel; each owns its pixels and lists its bricks in order.
-  const int strips =
-      std::clamp(4 * tbb::this_task_arena::max_concurrency(), 1, std::max(1, width / 32));
-  const auto strip_begin = [&](int s) { return int(int64_t{width} * s / strips); };
-  std::vector<std::vector<uint32_t>> in_strip(static_cast<size_t>(strips));
-  for (uint32_t i = 0; i < bricks.size(); ++i) {
-    const int x0 = bricks[i].x0, x1 = bricks[i].x1;
-    if (x0 > x1 || bricks[i].y0 > bricks[i].y1) continue;
-    int s = int(int64_t{x0} * strips / width);  // the strip of x0, up to rounding
-    while (s > 0 && strip_begin(s) > x0) --s;
-    while (strip_begin(s + 1) <= x0) ++s;
-    for (; s < strips && strip_begin(s) <= x1; ++s) in_strip[size_t(s)].push_back(i);
-  }
-  tbb::parallel_for(0, strips, [&](int s) {
-    renderer.draw(order, in_strip[size_t(s)], strip_begin(s), strip_begin(s + 1));
+  // Every pixel is written once, by the band that casts it: the buffers need no clearing.
+  const size_t n = size_t(width) * size_t(height);
+  out.depth.resize(n);
+  out.face.resize(n);
+  if (colors) out.color.resize(n);
+  std::vector<const Brick*> bricks;
+  for_each_brick(voxels, [&](const Brick& b) {
+    if (!b.empty()) bricks.push_back(&b);
   });
+  ScreenBounds bounds;
+  if (!bricks.empty()) {
+    bounds = screen_bounds(bricks);
+    out.camera = fit_camera(bounds, width, height);
+  }
+  const PixelWriter writer(out, colors ? &*colors : nullptr);
+  const int rows = bricks.empty() ? 0 : ColumnTopView::rows_per_band(out, bounds, bricks);
+  const auto in_bands = [&](int rows_per_band, const auto& view) {
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, height, size_t(rows_per_band)),
+        [&](const tbb::blocked_range<int>& r) { view.band(r.begin(), r.end()); },
+        tbb::simple_partitioner());
+  };
+  if (!bricks.empty() &&
+      (casting == PreviewCasting::kColumnTops || (casting == PreviewCasting::kAuto && rows > 0)))
+    in_bands(std::max(rows, 1), ColumnTopView(writer, out, bounds, bricks));
+  else
+    in_bands(4, BrickWalkView(writer, out, bricks));
   return out;
 }
 
@@ -512,16 +631,13 @@ BufferOf<uint8_t> render_slice(const VoxelSet& voxels, const PngOptions& options
   const std::array<int, 2> plane = slice_plane_axes(options.slice_axis);
   const int64_t du = g.dims[size_t(plane[0])], dv = g.dims[size_t(plane[1])];
 
-  size_t in_layer_count = 0;
-  const auto in_layer = [&](const Brick& b) {
-    const int64_t c[3] = {b.coord.x, b.coord.y, b.coord.z};
-    return c[axis] == layer >> 3 && !b.empty();
-  };
-  for_each_brick(voxels, [&](const Brick& b) { in_layer_count += in_layer(b); });
-  BrickTable layer_bricks(in_layer_count);
+  std::vector<const Brick*> in_layer;
   for_each_brick(voxels, [&](const Brick& b) {
-    if (in_layer(b)) layer_bricks.insert(b);
+    const int64_t c[3] = {b.coord.x, b.coord.y, b.coord.z};
+    if (c[axis] == layer >> 3 && !b.empty()) in_layer.push_back(&b);
   });
+  // A brick column crosses a layer of bricks once: its first brick there is the only one.
+  const BrickColumns layer_bricks(in_layer);
   const AttributeSet carried = carried_attributes(voxels);
   std::optional<AttributeLocator> locator;
   if (carried.color || carried.material) locator.emplace(voxels);
@@ -551,7 +667,9 @@ BufferOf<uint8_t> render_slice(const VoxelSet& voxels, const PngOptions& options
       voxel[axis] = layer;
       voxel[plane[0]] = u;
       voxel[plane[1]] = v;
-      const Brick* b = layer_bricks.find(voxel[0] >> 3, voxel[1] >> 3, voxel[2] >> 3);
+      const int64_t bx = voxel[0] >> 3, by = voxel[1] >> 3, bz = voxel[2] >> 3;
+      const BrickColumns::Entry* column = layer_bricks.find(by - bx, 2 * bz - bx - by);
+      const Brick* b = column ? column->brick : nullptr;
       const int lx = int(voxel[0] & 7), ly = int(voxel[1] & 7), lz = int(voxel[2] & 7);
       if (!b || !b->test(lx, ly, lz)) {
         std::fill(px, px + 3, uint8_t{255});

@@ -63,11 +63,19 @@ struct PreviewPixels {
   BufferOf<uint32_t> color;  // empty unless the set carries colour
 };
 
-// Renders the view of `voxels` (any brick coordinates, negative ones included) into width x
-// height pixels (each in [1, 16384], checked by the caller), fitted with a margin. Parallel over
-// image columns (oneTBB); the result does not depend on the thread count or the tiling of the set.
-// Memory: 9 bytes per pixel (13 with colour), plus 16 bytes per brick.
-PreviewPixels render_preview(const VoxelSet& voxels, int width, int height);
+// How render_preview finds what each pixel shows (the same picture either way): tables of the
+// nearest voxel per voxel column, band by band (voxels down to a few per pixel), or walking each
+// line of sight's bricks front to back (voxels much smaller than pixels). kAuto picks by the
+// tables' size.
+enum class PreviewCasting { kAuto, kColumnTops, kBrickWalk };
+
+// Renders the view of `voxels` (any brick coordinates within +-2^30, negative ones included) into
+// width x height pixels (each in [1, 16384], checked by the caller), fitted with a margin.
+// Parallel over bands of image rows (oneTBB); the result does not depend on the thread count or
+// the tiling of the set. Memory: 9 bytes per pixel (13 with colour), plus 16 bytes per brick and
+// a table of at most 512 KiB per thread (column tops) or at most 32 bytes per brick (walk).
+PreviewPixels render_preview(const VoxelSet& voxels, int width, int height,
+                             PreviewCasting casting = PreviewCasting::kAuto);
 
 // The view's shading: each face kind its own brightness, darker with distance from the camera
 // (over the depth range drawn), in the voxel's colour when there is one; the background elsewhere.
