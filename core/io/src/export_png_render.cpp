@@ -97,23 +97,13 @@ std::array<int64_t, 3> column_voxel(int64_t ca, int64_t cb, int64_t t) {
 }
 
 // The voxels of a brick that have an occupied voxel n (1,1,1) (n >= 1) nearer in the same brick:
-// all but the nearest of each voxel column's voxels in the brick. Doubling: steps 1, 2, 4.
+// all but the nearest of each voxel column's voxels in the brick. From the top plane down, a voxel
+// is shadowed when its (+1,+1,+1) neighbour is occupied or shadowed.
 std::array<uint64_t, 8> shadowed_in_brick(const Brick& b) {
-  const auto nearer = [](const std::array<uint64_t, 8>& m, int n) {  // voxel + n (1,1,1) in m
-    // Local x and y below 8 - n: the voxels whose diagonal n steps on stays in the brick.
-    const uint64_t row = (uint64_t{1} << (8 - n)) - 1;
-    uint64_t keep = 0;
-    for (int y = 0; y < 8 - n; ++y) keep |= row << (8 * y);
-    std::array<uint64_t, 8> r{};
-    for (int lz = 0; lz + n < 8; ++lz) r[size_t(lz)] = (m[size_t(lz + n)] >> (9 * n)) & keep;
-    return r;
-  };
-  std::array<uint64_t, 8> out = nearer(b.mask, 1);
-  for (int n : {1, 2, 4}) {
-    const std::array<uint64_t, 8> more = nearer(out, n);
-    for (size_t lz = 0; lz < 8; ++lz) out[lz] |= more[lz];
-  }
-  return out;
+  static constexpr uint64_t kBelowSeven = 0x007F7F7F7F7F7F7Full;  // local x and y below 7
+  std::array<uint64_t, 8> s{};
+  for (size_t lz = 7; lz-- > 0;) s[lz] = ((b.mask[lz + 1] | s[lz + 1]) >> 9) & kBelowSeven;
+  return s;
 }
 
 // The set's non-empty bricks by brick column, each column's front to back, and a table from
@@ -295,15 +285,18 @@ void for_each_sample(const PreviewPixels& out, int y_begin, int y_end, F&& f) {
 class ColumnTopView {
  public:
   // Rows per band for tables of at most kBandTableBytes, 0 when even one row's is larger or the
-  // set is too deep for 32-bit relative depths: then the view walks bricks instead.
+  // set spans too far for 32-bit relative depths: then the view walks bricks instead.
   static int rows_per_band(const PreviewPixels& out, const ScreenBounds& bounds,
                            const std::vector<const Brick*>& bricks) {
-    int64_t min_depth = INT64_MAX, max_depth = INT64_MIN;
+    int64_t min_depth = INT64_MAX, max_depth = INT64_MIN, min_b = INT64_MAX, max_b = INT64_MIN;
     for (const Brick* b : bricks) {
       min_depth = std::min(min_depth, brick_depth(*b));
       max_depth = std::max(max_depth, brick_depth(*b));
+      min_b = std::min(min_b, brick_b(*b));
+      max_b = std::max(max_b, brick_b(*b));
     }
-    if (max_depth - min_depth > (int64_t{1} << 26)) return 0;
+    // The counting sort's and the depths' ranges, far beyond any grid's (2^17 bricks a side).
+    if (max_depth - min_depth > (int64_t{1} << 26) || max_b - min_b > (int64_t{1} << 29)) return 0;
     const double per_b = 1 / (out.camera.scale * PreviewCamera::kInvSqrt6);
     const double max_rows = double(kBandTableBytes) / double(sizeof(Top) * row_length(bounds));
     const double rows = (max_rows - kPadRows) / per_b + 1 - 2 * out.camera.jitter;
@@ -315,15 +308,20 @@ class ColumnTopView {
   ColumnTopView(const PixelWriter& writer, const PreviewPixels& out, const ScreenBounds& bounds,
                 const std::vector<const Brick*>& bricks)
       : writer_(writer), out_(out), bounds_(bounds) {
+    // By b0 / 8 = 2z - x - y, a counting sort: the order within one b0 does not matter.
+    int64_t min_b8 = INT64_MAX, max_b8 = INT64_MIN;
     min_depth8_ = INT64_MAX;
-    by_b_.reserve(bricks.size());
     for (const Brick* b : bricks) {
-      by_b_.push_back({brick_b(*b), b});
+      min_b8 = std::min(min_b8, brick_b(*b) / 8);
+      max_b8 = std::max(max_b8, brick_b(*b) / 8);
       min_depth8_ = std::min(min_depth8_, 8 * brick_depth(*b));
     }
-    tbb::parallel_sort(by_b_.begin(), by_b_.end(), [](const ByB& p, const ByB& q) {
-      return p.b0 != q.b0 ? p.b0 < q.b0 : p.brick->coord < q.brick->coord;
-    });
+    std::vector<uint32_t> start(size_t(max_b8 - min_b8) + 2, 0);
+    for (const Brick* b : bricks) ++start[size_t(brick_b(*b) / 8 - min_b8) + 1];
+    for (size_t n = 1; n < start.size(); ++n) start[n] += start[n - 1];
+    by_b_.resize(bricks.size());
+    for (const Brick* b : bricks)
+      by_b_[start[size_t(brick_b(*b) / 8 - min_b8)]++] = {brick_b(*b), b};
   }
 
   // Writes every pixel of rows [y_begin, y_end). Bands may run concurrently.
@@ -347,8 +345,14 @@ class ColumnTopView {
               Top{kNoTop, 0});
     const auto first = std::lower_bound(by_b_.begin(), by_b_.end(), cb_first - 14,
                                         [](const ByB& e, int64_t v) { return e.b0 < v; });
-    for (auto it = first; it != by_b_.end() && it->b0 - 14 <= cb_last; ++it)
+    for (auto it = first; it != by_b_.end() && it->b0 - 14 <= cb_last; ++it) {
+      // The bricks lie in tile order, not in this one: fetch ahead of the cache misses.
+      if (by_b_.end() - it > kPrefetchAhead) {
+        __builtin_prefetch(it[kPrefetchAhead].brick);
+        __builtin_prefetch(&it[kPrefetchAhead].brick->mask[4]);
+      }
       scatter(*it->brick, uint32_t(it - by_b_.begin()), cb_first, cb_last, table.data());
+    }
 
     const int64_t ca_first = bounds_.min_a - 1, ca_last = bounds_.max_a + 1;
     for_each_sample(out_, y_begin, y_end, [&](size_t p, double sx, double sy, double a, double b) {
@@ -382,6 +386,7 @@ class ColumnTopView {
     const Brick* brick;
   };
   static constexpr int32_t kNoTop = INT32_MIN;
+  static constexpr ptrdiff_t kPrefetchAhead = 8;
   static constexpr int64_t kPadColumns = 3;  // hexagons reach 2 beyond b, and 1 for rounding
   static constexpr double kPadRows = 2 * kPadColumns + 3;
 
