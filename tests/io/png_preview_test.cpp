@@ -1,10 +1,12 @@
 // Properties of the .png preview's pictures (core/io/src/export_png_render.cpp), pixel by pixel:
 // the three-quarter view shows at each pixel's sample point the nearest exposed voxel face, as a
-// brute-force ray through every voxel of small random sets finds it, and the slice picture shows
-// the voxel under each pixel centre.
+// brute-force ray through every voxel of small random sets finds it, whichever way it is cast
+// (column-top tables or brick walk, which agree to the bit), and the slice picture shows the voxel
+// under each pixel centre.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
@@ -153,16 +155,25 @@ struct Case {
   std::array<int32_t, 3> shift;
 };
 
-// Renders the case and checks every clear pixel against the brute force, and that at most 1% of
-// the pixels are unclear.
-void expect_view_matches_brute_force(const Case& c, bool colour) {
-  SCOPED_TRACE("seed " + std::to_string(c.seed) + (colour ? " colour" : ""));
-  const std::set<Voxel> local = random_voxels(c.seed, 3, 20, c.count, c.dense);
-  const std::set<Voxel> voxels = moved_voxels(local, c.shift);
+constexpr io::detail::PreviewCasting kCastings[] = {io::detail::PreviewCasting::kColumnTops,
+                                                    io::detail::PreviewCasting::kBrickWalk};
+
+std::string casting_name(io::detail::PreviewCasting casting) {
+  return casting == io::detail::PreviewCasting::kColumnTops ? "column tops" : "brick walk";
+}
+
+// Renders `local` moved by `shift` bricks with `casting` into a width x (3/4 width) picture and
+// checks every clear pixel against the brute force, that at most 1% of the pixels are unclear and
+// that more than `min_drawn` (default 1% of them) show a voxel.
+void expect_view_matches_brute_force(const std::set<Voxel>& local,
+                                     const std::array<int32_t, 3>& shift, int width, bool colour,
+                                     io::detail::PreviewCasting casting, int min_drawn = -1) {
+  SCOPED_TRACE(casting_name(casting) + (colour ? ", colour" : ""));
+  const std::set<Voxel> voxels = moved_voxels(local, shift);
   const std::vector<Face> faces = exposed_faces(voxels);
-  const int width = c.size, height = c.size * 3 / 4;
+  const int height = width * 3 / 4;
   const PreviewPixels pixels =
-      io::detail::render_preview(make_set(local, 8, colour, c.shift), width, height);
+      io::detail::render_preview(make_set(local, 8, colour, shift), width, height, casting);
   ASSERT_EQ(pixels.face.size(), size_t(width) * size_t(height));
   ASSERT_EQ(pixels.color.empty(), !colour);
   int unclear = 0, drawn = 0, mismatches = 0;
@@ -187,8 +198,15 @@ void expect_view_matches_brute_force(const Case& c, bool colour) {
                       << e.voxel[2];
     }
   EXPECT_EQ(mismatches, 0);
-  EXPECT_GT(drawn, width * height / 100);  // the picture is not empty
+  EXPECT_GT(drawn, min_drawn >= 0 ? min_drawn : width * height / 100);
   EXPECT_LE(unclear * 100, width * height) << unclear << " unclear pixels";
+}
+
+void expect_view_matches_brute_force(const Case& c, bool colour) {
+  SCOPED_TRACE("seed " + std::to_string(c.seed));
+  for (const io::detail::PreviewCasting casting : kCastings)
+    expect_view_matches_brute_force(random_voxels(c.seed, 3, 20, c.count, c.dense), c.shift, c.size,
+                                    colour, casting);
 }
 
 const Case kCases[] = {
@@ -205,6 +223,70 @@ TEST(PngPreview, EachPixelShowsTheNearestExposedFaceAsABruteForceRayFindsIt) {
 
 TEST(PngPreview, EachPixelShowsTheColourOfTheVoxelWhoseFaceItShows) {
   for (const Case& c : kCases) expect_view_matches_brute_force(c, true);
+}
+
+// Walls across each axis, several bricks apart and holed at random, behind one another: a line of
+// sight crosses many bricks, of several brick columns, before and after the voxel it sees; the
+// holes let farther walls show through. Then a hollow box spanning bricks (its far inner walls
+// hidden) and voxels scattered so far apart that each is much smaller than a pixel.
+TEST(PngPreview, NearerVoxelsHideFartherOnesAcrossBricksAlongEveryAxis) {
+  for (int axis = 0; axis < 3; ++axis) {
+    SCOPED_TRACE("walls across " + std::string(1, "xyz"[axis]));
+    std::set<Voxel> walls;
+    uint64_t s = 77 + uint64_t(axis);
+    for (const int64_t at : {3, 13, 22, 31})
+      for (int64_t u = 1; u < 21; ++u)
+        for (int64_t v = 1; v < 21; ++v) {
+          s = s * 6364136223846793005ull + 1442695040888963407ull;
+          if ((s >> 61) == 0) continue;  // a hole in one of 8
+          Voxel w;
+          w[size_t(axis)] = at;
+          w[size_t((axis + 1) % 3)] = u;
+          w[size_t((axis + 2) % 3)] = v;
+          walls.insert(w);
+        }
+    for (const auto casting : kCastings) {
+      expect_view_matches_brute_force(walls, {-1, 0, -2}, 64, true, casting);
+      expect_view_matches_brute_force(walls, {0, 0, 0}, 20, false, casting);
+    }
+  }
+  std::set<Voxel> box;
+  for (const Voxel& v : test::box_voxels({2, 3, 1}, {22, 19, 25}))
+    if (v[0] == 2 || v[0] == 21 || v[1] == 3 || v[1] == 18 || v[2] == 1 || v[2] == 24)
+      box.insert(v);
+  const std::set<Voxel> scattered = random_voxels(21, 0, 250, 400, false);
+  for (const auto casting : kCastings) {
+    expect_view_matches_brute_force(box, {1, -1, 0}, 72, true, casting);
+    expect_view_matches_brute_force(scattered, {0, 0, 0}, 100, true, casting, 20);
+  }
+}
+
+// The two ways of casting see the same voxel at every pixel, to the bit, on sets with voxels from
+// several pixels wide to far under a pixel (the brute force checks each against the geometry).
+TEST(PngPreview, ColumnTopsAndBrickWalkShowTheSamePicture) {
+  const struct {
+    uint32_t seed;
+    int64_t extent;
+    int count;
+    int width;
+  } cases[] = {{31, 40, 3000, 300}, {32, 120, 20000, 200}, {33, 250, 4000, 60}, {34, 16, 300, 500}};
+  for (const auto& c : cases) {
+    SCOPED_TRACE("seed " + std::to_string(c.seed));
+    const VoxelSet set =
+        make_set(random_voxels(c.seed, 0, c.extent, c.count, true), 16, true, {-1, 2, 0});
+    const PreviewPixels tops = io::detail::render_preview(set, c.width, c.width * 2 / 3,
+                                                          io::detail::PreviewCasting::kColumnTops);
+    const PreviewPixels walk = io::detail::render_preview(set, c.width, c.width * 2 / 3,
+                                                          io::detail::PreviewCasting::kBrickWalk);
+    const PreviewPixels chosen = io::detail::render_preview(set, c.width, c.width * 2 / 3);
+    EXPECT_TRUE(tops.face == walk.face);
+    EXPECT_TRUE(tops.depth == walk.depth);
+    EXPECT_TRUE(tops.color == walk.color);
+    EXPECT_TRUE(tops.face == chosen.face);
+    EXPECT_TRUE(tops.depth == chosen.depth);
+    EXPECT_GT(std::count(tops.face.begin(), tops.face.end(), 0), 0);
+    EXPECT_LT(std::count(tops.face.begin(), tops.face.end(), 0), ptrdiff_t(tops.face.size()));
+  }
 }
 
 TEST(PngPreview, ViewIsTheSameForAnyTilingAndThreadCount) {
