@@ -74,8 +74,9 @@ int64_t brick_b(const Brick& b) {
 
 // The three voxel columns (ca, cb) = (j - i, 2k - i - j) a line of sight through (a, b) meets.
 // Column centres form a triangular lattice, (ca, cb) = (m + n, m - n) for integers m and n, and a
-// point lies in the hexagons of the corners of the lattice triangle around it; on a triangle's
-// edge (a projected voxel edge) only in those two of its hexagons that the rounding picks.
+// point lies in the hexagons of the corners of the lattice triangle around it. A point exactly on
+// a triangle's edge (a projected voxel edge) also touches a fourth hexagon, left out here: such a
+// sample shows one of the two faces meeting there, which one the rounding decides.
 struct LineColumns {
   int64_t ca[3], cb[3];
 };
@@ -279,9 +280,9 @@ void for_each_sample(const PreviewPixels& out, int y_begin, int y_end, F&& f) {
     }
 }
 
-// The view by column tops, for voxels up to a few pixels wide: per band of image rows, a table of
-// the nearest voxel of every voxel column the band's lines of sight can meet, scattered from each
-// brick's nearest voxel per column (shadowed_in_brick); then three table reads per pixel.
+// The view by column tops, unless voxels are much smaller than pixels: per band of image rows, a
+// table of the nearest voxel of every voxel column the band's lines of sight can meet, scattered
+// from each brick's nearest voxel per column (shadowed_in_brick); then three table reads per pixel.
 class ColumnTopView {
  public:
   // Rows per band for tables of at most kBandTableBytes, 0 when even one row's is larger or the

@@ -72,8 +72,8 @@ enum class PreviewCasting { kAuto, kColumnTops, kBrickWalk };
 // Renders the view of `voxels` (any brick coordinates within +-2^30, negative ones included) into
 // width x height pixels (each in [1, 16384], checked by the caller), fitted with a margin.
 // Parallel over bands of image rows (oneTBB); the result does not depend on the thread count or
-// the tiling of the set. Memory: 9 bytes per pixel (13 with colour), plus 16 bytes per brick and
-// a table of at most 512 KiB per thread (column tops) or at most 32 bytes per brick (walk).
+// the tiling of the set. Memory: 9 bytes per pixel (13 with colour), plus 24 bytes per brick and
+// a table of at most 512 KiB per thread (column tops), or at most 40 bytes per brick (brick walk).
 PreviewPixels render_preview(const VoxelSet& voxels, int width, int height,
                              PreviewCasting casting = PreviewCasting::kAuto);
 
