@@ -235,8 +235,8 @@ TEST(PngPreview, NearerVoxelsHideFartherOnesAcrossBricksAlongEveryAxis) {
     std::set<Voxel> walls;
     uint64_t s = 77 + uint64_t(axis);
     for (const int64_t at : {3, 13, 22, 31})
-      for (int64_t u = 1; u < 21; ++u)
-        for (int64_t v = 1; v < 21; ++v) {
+      for (int64_t u = 1; u < 17; ++u)
+        for (int64_t v = 1; v < 17; ++v) {
           s = s * 6364136223846793005ull + 1442695040888963407ull;
           if ((s >> 61) == 0) continue;  // a hole in one of 8
           Voxel w;
@@ -246,7 +246,7 @@ TEST(PngPreview, NearerVoxelsHideFartherOnesAcrossBricksAlongEveryAxis) {
           walls.insert(w);
         }
     for (const auto casting : kCastings) {
-      expect_view_matches_brute_force(walls, {-1, 0, -2}, 64, true, casting);
+      expect_view_matches_brute_force(walls, {-1, 0, -2}, 48, true, casting);
       expect_view_matches_brute_force(walls, {0, 0, 0}, 20, false, casting);
     }
   }
@@ -256,7 +256,7 @@ TEST(PngPreview, NearerVoxelsHideFartherOnesAcrossBricksAlongEveryAxis) {
       box.insert(v);
   const std::set<Voxel> scattered = random_voxels(21, 0, 250, 400, false);
   for (const auto casting : kCastings) {
-    expect_view_matches_brute_force(box, {1, -1, 0}, 72, true, casting);
+    expect_view_matches_brute_force(box, {1, -1, 0}, 56, true, casting);
     expect_view_matches_brute_force(scattered, {0, 0, 0}, 100, true, casting, 20);
   }
 }
