@@ -203,8 +203,6 @@ void check_voxelize(VoxelizeArgs& out, const ExplicitGrid& g) {
                   ": binvox has no attributes (write .vdb, .vox, .ply or .ijk)");
   if (out.png.slice >= 0 && out.png.slice_axis < 0)
     usage_error("--slice: only with --preview-axis x|y|z");
-  if (out.png.slice_axis >= 0 && !out.server.empty())
-    usage_error("--preview-axis: not supported with --server yet; run locally");
   if (out.tls.any() && out.server.empty())
     usage_error("--tls-ca/--tls-cert/--tls-key/--tls-server-name: only with --server");
   if (!out.tls.token_file.empty() && out.server.empty())
@@ -255,6 +253,8 @@ VoxelizeArgs parse_voxelize(const std::vector<std::string>& args) {
       out.quiet = true;
     } else if (a == "--stats-json") {
       out.stats_json = c.value(a);
+    } else if (a == "--sync") {
+      out.output.sync = true;
     } else if (a == "--preview-axis") {
       const std::string axis = c.value(a);
       if (axis != "x" && axis != "y" && axis != "z")

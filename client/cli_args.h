@@ -34,8 +34,9 @@ struct VoxelizeArgs {
   VoxelizeOptions options;
   uint64_t memory_budget_mib = 8192;
   bool quiet = false;
-  std::string stats_json;  // write timings and counts as JSON to this file
-  io::PngOptions png;      // the .png outputs (--preview-axis, --slice)
+  std::string stats_json;    // write timings and counts as JSON to this file
+  io::PngOptions png;        // the .png outputs (--preview-axis, --slice)
+  io::OutputOptions output;  // --sync: every output file fsync()ed before its rename
   // Remote runs (client/remote.cpp): the engine runs on a topovox-server.
   std::string server;                // HOST:PORT[,HOST:PORT...] as given; empty: in-process engine
   std::vector<std::string> servers;  // --server split at commas (client/shard.cpp: several)

@@ -79,6 +79,8 @@ options:
                             their colours or material colours, instead of the 3D view
   --slice N                 with --preview-axis: the layer (default the middle one)
   --stats-json FILE         write timings and counts as JSON
+  --sync                    fsync every output before renaming it into place (survives a
+                            power loss; off by default: see topovox/io/output.h)
   --quiet                   no summary line
   --server HOST:PORT        run the engine on a topovox-server (same output files, byte for
                             byte); scenes over 1 MiB are uploaded once and then sent by id
@@ -181,7 +183,7 @@ int run_voxelize(const std::vector<std::string>& argv) {
   const auto tw = Clock::now();
   std::optional<io::VoxelWriteReport> palette;  // of the first .vox with a palette
   for (const std::string& out : args.outputs) {
-    const io::VoxelWriteReport report = io::write_voxels(out, voxels, args.png);
+    const io::VoxelWriteReport report = io::write_voxels(out, voxels, args.png, args.output);
     if (report.palette_entries && !palette) palette = report;
   }
   const double write_s = since(tw), total_s = since(t0);
@@ -227,7 +229,7 @@ int run_voxelize(const std::vector<std::string>& argv) {
     if (stats.inside_used == InsideRule::kGeneralized)
       json["winding_evaluations"] = stats.winding_evaluations;
     add_attribute_stats(json, args.options.attributes, voxels, palette);
-    cli::write_stats_json(args.stats_json, json);
+    cli::write_stats_json(args.stats_json, json, args.output);
   }
   return 0;
 }

@@ -43,6 +43,7 @@ options:
                         with --server: TLS (as for `topovox voxelize`, see `topovox --help`)
   --token-file FILE     with --server: the bearer token (default: TOPOVOX_TOKEN, else none)
   --stats-json FILE     write counts and timings as JSON
+  --sync                fsync every output before renaming it into place (survives a power loss)
   --quiet               no summary line
 )";
 
@@ -58,7 +59,8 @@ struct RasterArgs {
   std::vector<std::string> outputs;
   int width = 0, height = 0;
   bool color = false, quiet = false;
-  bool help = false;  // --help came before anything wrong: print the usage, nothing else
+  io::OutputOptions output;  // --sync
+  bool help = false;         // --help came before anything wrong: print the usage, nothing else
   raster2d::RasterOptions options;
 };
 
@@ -117,6 +119,8 @@ RasterArgs parse_raster_args(const std::vector<std::string>& args) {
       r.deadline = parse_double(a, value());
     } else if (a == "--stats-json") {
       r.stats_json = value();
+    } else if (a == "--sync") {
+      r.output.sync = true;
     } else if (a == "--quiet") {
       r.quiet = true;
     } else if (!a.empty() && a[0] == '-') {
@@ -193,6 +197,7 @@ int run_rasterize(const std::vector<std::string>& args) {
   const auto tw = Clock::now();
   io::RasterWriteOptions wo;
   wo.color = r.color;
+  wo.output = r.output;
   for (const raster2d::Path& p : in.paths) wo.path_colors.push_back(p.color);
   for (const std::string& o : r.outputs) io::write_raster(o, result, wo);
   const double write_s = std::chrono::duration<double>(Clock::now() - tw).count();
@@ -207,18 +212,20 @@ int run_rasterize(const std::vector<std::string>& args) {
         static_cast<unsigned long long>(result.stats.crossings), r.width, r.height, target.c_str(),
         result.stats.seconds, write_s, total_s);
   if (!r.stats_json.empty())
-    write_stats_json(r.stats_json, {{"input", r.input},
-                                    {"width", r.width},
-                                    {"height", r.height},
-                                    {"target", target},
-                                    {"paths", in.paths.size()},
-                                    {"segments", result.stats.segments},
-                                    {"crossings", result.stats.crossings},
-                                    {"pixels", result.pixels.size()},
-                                    {"load_seconds", load_s},
-                                    {"raster_seconds", result.stats.seconds},
-                                    {"write_seconds", write_s},
-                                    {"total_seconds", total_s}});
+    write_stats_json(r.stats_json,
+                     {{"input", r.input},
+                      {"width", r.width},
+                      {"height", r.height},
+                      {"target", target},
+                      {"paths", in.paths.size()},
+                      {"segments", result.stats.segments},
+                      {"crossings", result.stats.crossings},
+                      {"pixels", result.pixels.size()},
+                      {"load_seconds", load_s},
+                      {"raster_seconds", result.stats.seconds},
+                      {"write_seconds", write_s},
+                      {"total_seconds", total_s}},
+                     r.output);
   return 0;
 }
 

@@ -114,7 +114,7 @@ int run_voxelize(const cli::VoxelizeArgs& given) {
   const std::string how = !source.by_id ? "inline" : uploaded ? "uploaded" : "cached";
 
   const VoxelSet voxels = stream.take_voxels();
-  for (const std::string& out : args.outputs) io::write_voxels(out, voxels);
+  for (const std::string& out : args.outputs) io::write_voxels(out, voxels, args.png, args.output);
   const double total_s = since(t0);
   const Grid& grid = voxels.grid();
   const v1::Summary& s = stream.summary();
@@ -138,7 +138,7 @@ int run_voxelize(const cli::VoxelizeArgs& given) {
                            {"server_seconds", s.total_seconds()},
                            {"total_seconds", since(t0)}};
     cli::add_inside_stats(json, args.options, shard::inside_used(s), s.boundary_edges());
-    cli::write_stats_json(args.stats_json, json);
+    cli::write_stats_json(args.stats_json, json, args.output);
   }
   return 0;
 }

@@ -263,7 +263,7 @@ int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene_in,
 
   v1::Summary total;
   const VoxelSet merged = merge(results, &total);
-  for (const std::string& out : args.outputs) io::write_voxels(out, merged);
+  for (const std::string& out : args.outputs) io::write_voxels(out, merged, args.png, args.output);
   const double total_s = std::chrono::duration<double>(Clock::now() - t0).count();
   if (!args.quiet) {
     const Grid& g = merged.grid();
@@ -288,7 +288,7 @@ int run_sharded(const cli::VoxelizeArgs& args, const Scene& scene_in,
                            {"server_seconds", total.total_seconds()},
                            {"total_seconds", total_s}};
     cli::add_inside_stats(json, args.options, inside_used(total), total.boundary_edges());
-    cli::write_stats_json(args.stats_json, json);
+    cli::write_stats_json(args.stats_json, json, args.output);
   }
   return 0;
 }

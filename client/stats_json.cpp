@@ -5,7 +5,8 @@
 
 namespace topovox::cli {
 
-void write_stats_json(const std::string& path, const StatsJson& stats) {
+void write_stats_json(const std::string& path, const StatsJson& stats,
+                      const io::OutputOptions& output) {
   // dump() has no one-line form with spaces; the items are joined here so that the file stays
   // one line of "key": value pairs, as readers of these files grep them.
   std::string line = "{";
@@ -13,7 +14,7 @@ void write_stats_json(const std::string& path, const StatsJson& stats) {
     line += (line.size() > 1 ? ", " : "") + StatsJson(key).dump() + ": " + value.dump();
   line += "}\n";
   try {
-    io::write_file(path, line);
+    io::write_file(path, line, output);
   } catch (const Error& e) {
     throw Error(e.code(), std::string("--stats-json ") + e.what());
   }

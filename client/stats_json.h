@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "topovox/io/output.h"
 #include "topovox/voxelize.h"
 
 namespace topovox::cli {
@@ -15,7 +16,8 @@ using StatsJson = nlohmann::ordered_json;
 // Writes `stats` to `path` as {"key": value, ...} and a newline (strings escaped, numbers in
 // their shortest exact form), as every output is written (topovox/io/output.h). Throws Error
 // "--stats-json PATH: ..." with io::write_file's code.
-void write_stats_json(const std::string& path, const StatsJson& stats);
+void write_stats_json(const std::string& path, const StatsJson& stats,
+                      const io::OutputOptions& output = {});
 
 // The inside rule's keys, only for a run with a solid pass (center target or --fill; other runs
 // keep their keys): "inside", the rule that ran (auto resolved), and with --inside auto or

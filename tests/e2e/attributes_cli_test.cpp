@@ -148,15 +148,17 @@ std::string server_binary() {
 }
 
 // With --server (and with --shards over it) a real topovox-server computes the attributes: every
-// attribute-carrying format is the local run's, byte for byte, surface and filled interiors.
+// attribute-carrying format is the local run's, byte for byte, surface and filled interiors, and
+// so is the .png preview with the picture options (a slice with --preview-axis).
 TEST_F(AttributesCli, RemoteRunsWriteTheLocalAttributeFilesByteForByte) {
   if (!std::filesystem::exists(server_binary()))
     GTEST_SKIP() << "no topovox-server in this build (" << server_binary() << ")";
   topovox::test::ServerProcess server(server_binary(), {"--threads", "2"}, path("server.log"));
   ASSERT_GT(server.port(), 0);
-  const std::string formats[] = {".ijk", ".ply", ".vox", ".vdb"};
-  for (const std::string& job : {std::string(" --attributes ") + kAll,
-                                 std::string(" --fill --attributes material,normal,primitive")}) {
+  const std::string formats[] = {".ijk", ".ply", ".vox", ".vdb", ".png"};
+  for (const std::string& job :
+       {std::string(" --attributes ") + kAll,
+        std::string(" --fill --attributes material,normal,primitive --preview-axis x")}) {
     SCOPED_TRACE(job);
     const std::string remote = " --server " + server.address();
     const std::string sharded = remote + "," + server.address() + " --shards 2";

@@ -99,6 +99,19 @@ TEST_F(Cli, VoxelizesAJsonSceneAndNamesItsErrors) {
   EXPECT_NE(bad.output.find("geometry[0] ('ring').minor_radius"), std::string::npos) << bad.output;
 }
 
+// --sync (fsync before each rename; io's AtomicWrite tests count the syncs) writes the same files.
+TEST_F(Cli, SyncWritesTheSameFiles) {
+  for (const char* sync : {"", " --sync"}) {
+    const std::string tag = *sync ? "s" : "p";
+    const CliRun r = topovox("voxelize " + bunny() + " -r 64" + sync + " -o " + path(tag + ".ijk") +
+                             " -o " + path(tag + ".vdb") + " --stats-json " + path(tag + ".json"));
+    ASSERT_EQ(r.code, 0) << r.output;
+  }
+  EXPECT_EQ(read_text(path("s.ijk")), read_text(path("p.ijk")));
+  EXPECT_EQ(without_uuid(read_text(path("s.vdb"))), without_uuid(read_text(path("p.vdb"))));
+  EXPECT_NE(read_text(path("s.json")).find("\"voxels\""), std::string::npos);
+}
+
 TEST_F(Cli, OutputIsTheSameWithOneAndTwoThreads) {
   for (const char* engine : {"embree", "projection"}) {
     ASSERT_EQ(topovox("voxelize " + bunny() + " -r 100 --threads 1 --engine " + engine + " -o " +

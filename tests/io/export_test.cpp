@@ -10,6 +10,7 @@
 #include <string>
 #include <thread>
 
+#include "output_file.h"
 #include "support/scratch_dir.h"
 #include "topovox/io/output.h"
 #include "topovox/io/path_io.h"
@@ -93,6 +94,40 @@ TEST(AtomicWrite, SuccessReplacesTheFileAndLeavesNoTemporary) {
     EXPECT_NE(read_text(path), "stale") << ext;
   }
   EXPECT_EQ(dir.entries(), io::voxel_output_extensions().size());
+}
+
+// fsync is what OutputOptions::sync asks for and nothing else: every writer (voxels in each format,
+// rasters, write_file) syncs its file exactly once with it and never without it, and the bytes
+// are the same either way.
+TEST(AtomicWrite, EveryWriterSyncsExactlyWhenAskedAndWritesTheSameBytes) {
+  ScratchDir dir("io_export");
+  const io::OutputOptions synced{.sync = true};
+  const auto syncs_of = [](const auto& write) {
+    const uint64_t before = io::detail::OutputFile::syncs();
+    write();
+    return io::detail::OutputFile::syncs() - before;
+  };
+  for (const std::string& ext : io::voxel_output_extensions()) {
+    const std::string plain = dir.file("plain" + ext), sync = dir.file("sync" + ext);
+    EXPECT_EQ(syncs_of([&] { io::write_voxels(plain, small_set(), {64, 64}); }), 0u) << ext;
+    EXPECT_EQ(syncs_of([&] { io::write_voxels(sync, small_set(), {64, 64}, synced); }), 1u) << ext;
+    if (ext != ".vdb")  // a .vdb holds a random UUID
+      EXPECT_EQ(read_text(plain), read_text(sync)) << ext;
+    else
+      EXPECT_EQ(fs::file_size(plain), fs::file_size(sync));
+  }
+  raster2d::RasterResult raster;
+  raster.width = 4;
+  raster.height = 3;
+  raster.pixels = {{3, 0}, {1, 2}};
+  io::RasterWriteOptions raster_sync;
+  raster_sync.output = synced;
+  EXPECT_EQ(syncs_of([&] { io::write_raster(dir.file("r.txt"), raster); }), 0u);
+  EXPECT_EQ(syncs_of([&] { io::write_raster(dir.file("rs.txt"), raster, raster_sync); }), 1u);
+  EXPECT_EQ(read_text(dir.file("r.txt")), read_text(dir.file("rs.txt")));
+  EXPECT_EQ(syncs_of([&] { io::write_file(dir.file("f"), "text"); }), 0u);
+  EXPECT_EQ(syncs_of([&] { io::write_file(dir.file("fs"), "text", synced); }), 1u);
+  EXPECT_EQ(read_text(dir.file("fs")), "text");
 }
 
 // Limits the files this process writes to `bytes` (RLIMIT_FSIZE) while in scope, with SIGXFSZ

@@ -5,6 +5,7 @@
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <set>
@@ -278,6 +279,47 @@ TEST(Vdb, FileWithAttributesIsByteForByteWhatOpenVdbWritesButItsDelayedLoadIndex
       expect_same_but_uuid(file_bytes(path), without_delayed_load_metadata(ReferenceArchive().bytes(
                                                  g, voxels, test::attributes(list))));
     }
+}
+
+// More leaves than the writer encodes in one parallel batch (8192): the batches meet in the middle
+// of internal nodes, and the file is still byte for byte OpenVDB's.
+TEST(Vdb, ManyBatchesOfLeavesAreByteForByteWhatOpenVdbWrites) {
+  openvdb::initialize();
+  const test::ScratchDir dir("io_vdb");
+  const Grid g = spread_grid();
+  std::set<test::Voxel> voxels = test::scattered_voxels(g, 20000, 33);
+  for (const test::Voxel& v : spread_voxels(g)) voxels.insert(v);
+  const std::string path = dir.file("batches.vdb");
+  io::write_voxels(path, test::attributed_set(g, voxels, {}, 256));
+  expect_same_but_uuid(file_bytes(path), ReferenceArchive().bytes(g, voxels));
+}
+
+// A brick coordinate held twice (two tiles claiming one brick) is refused naming it, as every
+// writer refuses it, and nothing is written.
+TEST(Vdb, ABrickHeldTwiceIsRefusedNamingIt) {
+  const test::ScratchDir dir("io_vdb");
+  const Grid g = test::small_grid();
+  VoxelSet set(g);
+  for (int copy = 0; copy < 2; ++copy) {
+    TileBricks t;
+    t.tile = {copy, 0, 0};
+    Brick b;
+    b.coord = {1, 2, 3};
+    b.set(1, 1, copy);
+    t.bricks.push_back(b);
+    set.append(std::move(t));
+  }
+  const std::string path = dir.file("twice.vdb");
+  try {
+    io::write_voxels(path, set);
+    ADD_FAILURE() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), StatusCode::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find(path + ": the voxel set holds brick 1 2 3 twice"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(path));
 }
 
 TEST(Vdb, EmptySetIsByteForByteWhatOpenVdbWritesAndReadsBackEmpty) {

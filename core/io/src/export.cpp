@@ -219,7 +219,7 @@ bool is_voxel_output(const std::string& path) {
 }
 
 VoxelWriteReport write_voxels(const std::string& path, const VoxelSet& voxels,
-                              const PngOptions& png) {
+                              const PngOptions& png, const OutputOptions& output) {
   const std::string ext = detail::lower_extension(path);
   if (!is_voxel_output(path)) {
     std::string known;
@@ -242,7 +242,7 @@ VoxelWriteReport write_voxels(const std::string& path, const VoxelSet& voxels,
                     attributes_name(carried_attributes(voxels)) + ")");
 
   VoxelWriteReport report;
-  detail::OutputFile out(path);
+  detail::OutputFile out(path, output);
   try {
     if (ext == ".ijk") {
       detail::write_ijk(out, voxels);

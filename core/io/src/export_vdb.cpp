@@ -30,7 +30,9 @@
 // Grid statistics as OpenVDB adds them (file_bbox_min/max, file_voxel_count, file_compression),
 // except file_mem_bytes, the size an OpenVDB tree would take in memory, which only OpenVDB can say.
 #include <blosc.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
@@ -111,9 +113,9 @@ uint32_t lower_offset(uint64_t order) {
                   (order & 15));
 }
 
-// The leaves in depth-first order, each brick coordinate once (a repeated one, which a VoxelSet
-// never holds, is united by the writer: consecutive refs with the same order).
-std::vector<LeafRef> leaves_in_order(const VoxelSet& voxels) {
+// The leaves in depth-first order. A brick coordinate held twice (two tiles claiming one brick,
+// which a VoxelSet never holds) is refused as every writer refuses it (voxel_order.cpp).
+std::vector<LeafRef> leaves_in_order(const VoxelSet& voxels, const std::string& path) {
   std::vector<LeafRef> leaves;
   leaves.reserve(voxels.brick_count());
   for (const TileBricks& tile : voxels.tiles())
@@ -121,20 +123,63 @@ std::vector<LeafRef> leaves_in_order(const VoxelSet& voxels) {
       if (!brick.empty()) leaves.push_back({leaf_order(brick.coord), &brick});
   tbb::parallel_sort(leaves.begin(), leaves.end(),
                      [](const LeafRef& a, const LeafRef& b) { return a.order < b.order; });
+  const auto twice =
+      std::adjacent_find(leaves.begin(), leaves.end(),
+                         [](const LeafRef& a, const LeafRef& b) { return a.order == b.order; });
+  if (twice != leaves.end()) {
+    const BrickCoord& c = twice->brick->coord;
+    throw Error(StatusCode::kInvalidArgument, path + ": the voxel set holds brick " +
+                                                  std::to_string(c.x) + " " + std::to_string(c.y) +
+                                                  " " + std::to_string(c.z) + " twice");
+  }
   return leaves;
 }
 
-// The OpenVDB words of the leaf at leaves[first..last) (one brick, or a repeated coordinate's).
-std::array<uint64_t, 8> leaf_words(const std::vector<LeafRef>& leaves, size_t first, size_t last) {
-  std::array<uint64_t, 8> words{};
-  for (size_t n = first; n < last; ++n) {
-    const std::array<uint64_t, 8> w = vdb_leaf_words(*leaves[n].brick);
-    for (size_t i = 0; i < 8; ++i) words[i] |= w[i];
-  }
-  return words;
+// Leaves are encoded in batches, each in parallel: the bricks' masks lie scattered in memory (the
+// file's order is not the engine's), so reading them is most of the cost; a batch bounds the
+// memory.
+constexpr size_t kLeafBatch = 8192;
+
+// f(i, brick) for leaves[first + i], i < count, in parallel, each thread's range in order with the
+// masks a few leaves ahead already on their way into the cache.
+template <class F>
+void for_each_in_batch(const std::vector<LeafRef>& leaves, size_t first, size_t count, F&& f) {
+  constexpr size_t kAhead = 8;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 256),
+                    [&](const tbb::blocked_range<size_t>& range) {
+                      for (size_t i = range.begin(); i != range.end(); ++i) {
+                        if (i + kAhead < range.end())
+                          __builtin_prefetch(leaves[first + i + kAhead].brick->mask.data());
+                        f(i, *leaves[first + i].brick);
+                      }
+                    });
 }
 
-// The end of the run of refs from `first` with the same f(order).
+// The OpenVDB value-mask words of each leaf, for a writer that walks the leaves in order: the
+// batch holding leaf n is computed, in parallel, when the walk reaches it.
+class LeafWords {
+ public:
+  explicit LeafWords(const std::vector<LeafRef>& leaves) : leaves_(leaves) {}
+  // Leaf n's words; n must not decrease from one call to the next.
+  const std::array<uint64_t, 8>& operator[](size_t n) {
+    if (n >= first_ + words_.size()) fill(n);
+    return words_[n - first_];
+  }
+
+ private:
+  void fill(size_t first) {
+    first_ = first;
+    words_.resize(std::min(kLeafBatch, leaves_.size() - first));
+    for_each_in_batch(leaves_, first, words_.size(),
+                      [&](size_t i, const Brick& brick) { words_[i] = vdb_leaf_words(brick); });
+  }
+
+  const std::vector<LeafRef>& leaves_;
+  size_t first_ = 0;
+  std::vector<std::array<uint64_t, 8>> words_;
+};
+
+// The end of the run of leaves from `first` with the same f(order) (one internal node's).
 template <class Key>
 size_t run_end(const std::vector<LeafRef>& leaves, size_t first, Key&& key) {
   const uint64_t k = key(leaves[first].order);
@@ -177,6 +222,7 @@ void write_topology(VdbStream& s, const std::vector<LeafRef>& leaves, const Tree
   s.put(uint32_t(root_children));
   std::vector<uint64_t> upper_mask(size_t{1} << (3 * kUpperLog2) >> 6);
   std::vector<uint64_t> lower_mask(size_t{1} << (3 * kLowerLog2) >> 6);
+  LeafWords words(leaves);
   for (size_t root = 0; root < leaves.size();) {
     const size_t root_end = run_end(leaves, root, root_child_of);
     write_origin(s, *leaves[root].brick, kRootChildLog2);
@@ -192,58 +238,72 @@ void write_topology(VdbStream& s, const std::vector<LeafRef>& leaves, const Tree
         lower_mask[lower_offset(leaves[n].order) >> 6] |= uint64_t{1}
                                                           << (lower_offset(leaves[n].order) & 63);
       write_internal_node(s, lower_mask, layout);
-      for (size_t leaf = lower; leaf < lower_end;) {
-        const size_t leaf_end = run_end(leaves, leaf, [](uint64_t o) { return o; });
-        const std::array<uint64_t, 8> words = leaf_words(leaves, leaf, leaf_end);
-        s.bytes(words.data(), sizeof words);
-        leaf = leaf_end;
-      }
+      for (size_t leaf = lower; leaf < lower_end; ++leaf) s.bytes(words[leaf].data(), 64);
       lower = lower_end;
     }
     root = root_end;
   }
 }
 
+// The bool leaves' buffers: per leaf its value mask, origin and value mask again (140 bytes), a
+// batch of leaves encoded in parallel into one block.
 void write_buffers(VdbStream& s, const std::vector<LeafRef>& leaves) {
   constexpr size_t kLeafBytes = 64 + 12 + 64;
-  for (size_t leaf = 0; leaf < leaves.size();) {
-    const size_t leaf_end = run_end(leaves, leaf, [](uint64_t o) { return o; });
-    const std::array<uint64_t, 8> words = leaf_words(leaves, leaf, leaf_end);
-    char* p = s.file().reserve(kLeafBytes);
-    std::memcpy(p, words.data(), 64);
-    const Brick& b = *leaves[leaf].brick;
-    const int32_t origin[3] = {b.coord.x * kBrickSize, b.coord.y * kBrickSize,
-                               b.coord.z * kBrickSize};
-    std::memcpy(p + 64, origin, 12);
-    std::memcpy(p + 76, words.data(), 64);
-    s.file().commit(kLeafBytes);
-    leaf = leaf_end;
+  std::vector<char> block(std::min(kLeafBatch, leaves.size()) * kLeafBytes);
+  for (size_t batch = 0; batch < leaves.size(); batch += kLeafBatch) {
+    const size_t count = std::min(kLeafBatch, leaves.size() - batch);
+    for_each_in_batch(leaves, batch, count, [&](size_t i, const Brick& b) {
+      const std::array<uint64_t, 8> words = vdb_leaf_words(b);
+      const int32_t origin[3] = {b.coord.x * kBrickSize, b.coord.y * kBrickSize,
+                                 b.coord.z * kBrickSize};
+      char* p = block.data() + i * kLeafBytes;
+      std::memcpy(p, words.data(), 64);
+      std::memcpy(p + 64, origin, 12);
+      std::memcpy(p + 76, words.data(), 64);
+    });
+    s.bytes(block.data(), count * kLeafBytes);
   }
 }
 
 // The active voxels' bounding box, inclusive, as OpenVDB's evalActiveVoxelBoundingBox (an empty
-// set: min INT32_MAX, max INT32_MIN on every axis).
-std::array<int32_t, 6> active_bounds(const std::vector<LeafRef>& leaves) {
-  std::array<int32_t, 6> box = {INT32_MAX, INT32_MAX, INT32_MAX, INT32_MIN, INT32_MIN, INT32_MIN};
-  for (const LeafRef& leaf : leaves) {
-    const Brick& b = *leaf.brick;
-    uint64_t any = 0, z = 0;
-    for (size_t w = 0; w < 8; ++w) {
-      any |= b.mask[w];
-      z |= uint64_t(b.mask[w] != 0) << w;
+// set: min INT32_MAX, max INT32_MIN on every axis). Walks the bricks where they lie in memory,
+// tile by tile (the file's order would visit them at random).
+std::array<int32_t, 6> active_bounds(const VoxelSet& voxels) {
+  using Box = std::array<int32_t, 6>;
+  const Box none = {INT32_MAX, INT32_MAX, INT32_MAX, INT32_MIN, INT32_MIN, INT32_MIN};
+  const auto unite = [](Box a, const Box& b) {
+    for (size_t i = 0; i < 3; ++i) {
+      a[i] = std::min(a[i], b[i]);
+      a[i + 3] = std::max(a[i + 3], b[i + 3]);
     }
-    uint64_t y = 0;
-    for (int r = 0; r < 8; ++r) y |= uint64_t((any >> (8 * r) & 0xFF) != 0) << r;
-    const uint64_t x = (any | any >> 32 | any >> 16 | any >> 8) & 0xFF;
-    const uint64_t axis_bits[3] = {x, y, z};
-    const int32_t origin[3] = {b.coord.x * kBrickSize, b.coord.y * kBrickSize,
-                               b.coord.z * kBrickSize};
-    for (size_t a = 0; a < 3; ++a) {
-      box[a] = std::min(box[a], origin[a] + std::countr_zero(axis_bits[a]));
-      box[a + 3] = std::max(box[a + 3], origin[a] + 63 - std::countl_zero(axis_bits[a]));
-    }
-  }
-  return box;
+    return a;
+  };
+  const auto& tiles = voxels.tiles();
+  return tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, tiles.size()), none,
+      [&](const tbb::blocked_range<size_t>& range, Box box) {
+        for (size_t t = range.begin(); t != range.end(); ++t)
+          for (const Brick& b : tiles[t].bricks) {
+            uint64_t any = 0, z = 0;
+            for (size_t w = 0; w < 8; ++w) {
+              any |= b.mask[w];
+              z |= uint64_t(b.mask[w] != 0) << w;
+            }
+            if (!any) continue;
+            uint64_t y = 0;
+            for (int r = 0; r < 8; ++r) y |= uint64_t((any >> (8 * r) & 0xFF) != 0) << r;
+            const uint64_t x = (any | any >> 32 | any >> 16 | any >> 8) & 0xFF;
+            const uint64_t axis_bits[3] = {x, y, z};
+            const int32_t origin[3] = {b.coord.x * kBrickSize, b.coord.y * kBrickSize,
+                                       b.coord.z * kBrickSize};
+            for (size_t a = 0; a < 3; ++a) {
+              box[a] = std::min(box[a], origin[a] + std::countr_zero(axis_bits[a]));
+              box[a + 3] = std::max(box[a + 3], origin[a] + 63 - std::countl_zero(axis_bits[a]));
+            }
+          }
+        return box;
+      },
+      unite);
 }
 
 // A random (version 4) UUID in the 8-4-4-4-12 form OpenVDB writes and reads.
@@ -321,32 +381,23 @@ void append_blosc_chunk(std::string& out, const void* data, size_t size) {
   out.resize(at + 8 + (packed > 0 ? size_t(packed) : size));
 }
 
-// An attribute grid's leaf buffers, from value(arrays, index) of each active voxel: leaves are
-// encoded in parallel in batches (bounded memory), then written in order.
+// An attribute grid's leaf buffers, from value(arrays, index) of each active voxel: a batch of
+// leaves encoded in parallel, then written in order.
 template <class T, class Value>
 void write_value_buffers(VdbStream& s, const std::vector<LeafRef>& leaves,
                          const AttributeLocator& locator, Value&& value) {
-  std::vector<size_t> starts;  // of each leaf's run of refs (a repeated coordinate is united)
-  for (size_t n = 0; n < leaves.size(); n = run_end(
-                                            leaves, n, [](uint64_t o) { return o; }))
-    starts.push_back(n);
-  starts.push_back(leaves.size());
-  constexpr size_t kBatch = 4096;
-  std::vector<std::string> encoded(std::min(kBatch, starts.size() - 1));
-  for (size_t batch = 0; batch + 1 < starts.size(); batch += kBatch) {
-    const size_t count = std::min(kBatch, starts.size() - 1 - batch);
+  std::vector<std::string> encoded(std::min(kLeafBatch, leaves.size()));
+  for (size_t batch = 0; batch < leaves.size(); batch += kLeafBatch) {
+    const size_t count = std::min(kLeafBatch, leaves.size() - batch);
     tbb::parallel_for(size_t{0}, count, [&](size_t e) {
-      const size_t first = starts[batch + e], last = starts[batch + e + 1];
+      const Brick& brick = *leaves[batch + e].brick;
       std::array<T, 512> dense{};
-      for (size_t n = first; n < last; ++n) {
-        const Brick& brick = *leaves[n].brick;
-        const AttributeLocator::Where where = locator.find(brick);
-        uint64_t index = where.first;  // a brick's voxels in its own order: the arrays' order
-        for_each_voxel_of(brick, [&](int64_t i, int64_t j, int64_t k) {
-          dense[size_t((i & 7) << 6 | (j & 7) << 3 | (k & 7))] = value(*where.attributes, index++);
-        });
-      }
-      const std::array<uint64_t, 8> words = leaf_words(leaves, first, last);
+      const AttributeLocator::Where where = locator.find(brick);
+      uint64_t index = where.first;  // a brick's voxels in its own order: the arrays' order
+      for_each_voxel_of(brick, [&](int64_t i, int64_t j, int64_t k) {
+        dense[size_t((i & 7) << 6 | (j & 7) << 3 | (k & 7))] = value(*where.attributes, index++);
+      });
+      const std::array<uint64_t, 8> words = vdb_leaf_words(brick);
       std::array<T, 512> active;
       size_t on = 0;
       for (size_t w = 0; w < 8; ++w)
@@ -430,8 +481,8 @@ void write_attribute_grids(VdbStream& s, const FileLeaves& file, const Attribute
 }  // namespace
 
 void write_vdb(OutputFile& out, const VoxelSet& voxels) {
-  const std::vector<LeafRef> leaves = leaves_in_order(voxels);
-  const FileLeaves file{voxels, leaves, active_bounds(leaves)};
+  const std::vector<LeafRef> leaves = leaves_in_order(voxels, out.path());
+  const FileLeaves file{voxels, leaves, active_bounds(voxels)};
   const AttributeSet carried = carried_attributes(voxels);
   VdbStream s(out);
   s.put(kMagic);

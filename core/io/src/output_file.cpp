@@ -1,5 +1,5 @@
-// OutputFile (output_file.h): the unique temporary, checked writes, fsync and rename of every
-// topovox output; write_file and check_output_path (topovox/io/output.h) on top of it.
+// OutputFile (output_file.h): the unique temporary, checked writes, fsync if asked and rename of
+// every topovox output; write_file and check_output_path (topovox/io/output.h) on top of it.
 #include "output_file.h"
 
 #include <fcntl.h>
@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <climits>
 #include <cstdlib>
@@ -26,6 +27,8 @@ namespace {
 // characters it stays under NAME_MAX (255).
 constexpr size_t kMaxNameInTemporary = 200;
 constexpr int kCreateAttempts = 64;
+
+std::atomic<uint64_t> files_synced{0};
 
 std::string directory_of(const std::string& path) {
   const std::string dir = std::filesystem::path(path).parent_path().string();
@@ -94,7 +97,8 @@ Error output_error(const std::string& path, const std::string& what, int err) {
 
 }  // namespace
 
-OutputFile::OutputFile(const std::string& path) : path_(path) {
+OutputFile::OutputFile(const std::string& path, const OutputOptions& options)
+    : path_(path), options_(options) {
   if (std::filesystem::path(path).filename().empty())
     throw Error(StatusCode::kInvalidArgument, path + ": names a directory, not a file");
   struct stat st {};
@@ -129,6 +133,10 @@ void OutputFile::fail(const std::string& what, int err) const {
   if (!temporary_.empty() && e.code() != StatusCode::kInvalidArgument)
     throw Error(e.code(), e.what() + std::string("; ") + path_ + " was not changed");
   throw e;
+}
+
+uint64_t OutputFile::syncs() {
+  return files_synced.load(std::memory_order_relaxed);
 }
 
 void OutputFile::write_fully(const void* data, size_t size, uint64_t offset) {
@@ -200,8 +208,12 @@ size_t OutputFile::read_at(void* data, size_t size, uint64_t offset) {
 
 void OutputFile::close() {
   flush();
-  // fsync before the rename: after a crash the destination is the old file or the whole new one.
-  if (!temporary_.empty() && ::fsync(fd_) != 0) fail("cannot write", errno);
+  // fsync before the rename: after a power loss the destination is the old file or the whole new
+  // one. Asked for (output.h): a run would otherwise wait for the disk longer than it writes.
+  if (options_.sync && !temporary_.empty()) {
+    if (::fsync(fd_) != 0) fail("cannot write", errno);
+    files_synced.fetch_add(1, std::memory_order_relaxed);
+  }
   const int fd = fd_;
   fd_ = -1;
   if (::close(fd) != 0) fail("cannot write", errno);
@@ -236,8 +248,8 @@ Status check_output_path(const std::string& path) {
   return Status::Ok();
 }
 
-void write_file(const std::string& path, std::string_view contents) {
-  detail::OutputFile out(path);
+void write_file(const std::string& path, std::string_view contents, const OutputOptions& options) {
+  detail::OutputFile out(path, options);
   out.write(contents);
   out.close();
 }

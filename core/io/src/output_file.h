@@ -1,5 +1,6 @@
 // How every topovox output file is written: into a unique temporary beside the destination, every
-// write and the close checked, synced to disk, then renamed over the destination (see output.h).
+// write and the close checked, synced to disk if asked, then renamed over the destination (see
+// output.h).
 #pragma once
 
 #include <cstdint>
@@ -8,6 +9,7 @@
 #include <string_view>
 #include <vector>
 
+#include "topovox/io/output.h"
 #include "topovox/status.h"
 
 namespace topovox::io::detail {
@@ -69,7 +71,8 @@ class SinkCursor {
 
 // One output being written. The constructor creates ".NAME.topovox-XXXXXX.tmp" in the
 // destination's directory (O_EXCL | O_NOFOLLOW: never an existing file, never through a link;
-// mode 0666 less the umask, as a plain create). close() flushes, fsyncs, closes and renames it
+// mode 0666 less the umask, as a plain create). close() flushes, fsyncs (OutputOptions::sync),
+// closes and renames it
 // over the destination; if close() is not reached (an error, an exception) the destructor
 // removes the temporary and the destination is untouched. A destination that exists and is not a
 // regular file (a device, a FIFO), or one in /dev or /proc (/dev/stdout, /proc/self/fd/N), is
@@ -81,7 +84,7 @@ class SinkCursor {
 // the file is always one whole output).
 class OutputFile final : public FileSink {
  public:
-  explicit OutputFile(const std::string& path);
+  explicit OutputFile(const std::string& path, const OutputOptions& options = {});
   ~OutputFile() override;
   OutputFile(const OutputFile&) = delete;
   OutputFile& operator=(const OutputFile&) = delete;
@@ -93,8 +96,8 @@ class OutputFile final : public FileSink {
   // how many were used. Lets formatters (std::to_chars) write in place without copies.
   char* reserve(size_t size);
   void commit(size_t used) { used_ += used; }
-  // Flushes, syncs to disk, closes and moves the file into place; throws on any failure, and then
-  // the destination is untouched.
+  // Flushes, syncs to disk if asked, closes and moves the file into place; throws on any failure,
+  // and then the destination is untouched.
   void close();
 
   void write_at(const void* data, size_t size, uint64_t offset) override;
@@ -103,6 +106,8 @@ class OutputFile final : public FileSink {
   const std::string& path() const override { return path_; }
 
   static constexpr size_t kBufferSize = size_t{1} << 20;
+  // How many files this process has fsync()ed (OutputOptions::sync): what the tests observe.
+  static uint64_t syncs();
 
  private:
   void flush();
@@ -110,6 +115,7 @@ class OutputFile final : public FileSink {
   [[noreturn]] void fail(const std::string& what, int err) const;
 
   std::string path_, temporary_;
+  OutputOptions options_;
   int fd_ = -1;
   std::vector<char> buffer_;
   size_t used_ = 0;   // bytes in buffer_, to be written at end_

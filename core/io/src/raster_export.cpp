@@ -45,7 +45,7 @@ void write_raster(const std::string& path, const raster2d::RasterResult& result,
   if (options.color && result.path_of_pixel.size() != result.pixels.size())
     throw Error(StatusCode::kInvalidArgument,
                 path + ": colour output needs the path index of every pixel (path_index)");
-  detail::OutputFile out(path);
+  detail::OutputFile out(path, options.output);
   if (ext == ".txt") {
     write_text(out, result, options.color);
   } else {

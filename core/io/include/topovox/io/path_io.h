@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "topovox/io/output.h"
 #include "topovox/raster2d.h"
 
 namespace topovox::io {
@@ -49,6 +50,7 @@ struct RasterWriteOptions {
   // last path that set it (needs result.path_of_pixel), transparent elsewhere.
   bool color = false;
   std::vector<std::array<uint8_t, 4>> path_colors;  // by path index, with color
+  OutputOptions output;                             // sync (topovox/io/output.h)
 };
 
 // Writes `result` to `path` by its extension. .txt: "# topovox raster WIDTH HEIGHT", then one

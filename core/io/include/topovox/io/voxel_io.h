@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "topovox/io/output.h"
 #include "topovox/voxel_set.h"
 
 namespace topovox::io {
@@ -66,7 +67,7 @@ struct VoxelWriteReport {
 // per brick), never dense in the grid. Thread-safe, also for the same path (each call writes its
 // own temporary; the last rename wins).
 VoxelWriteReport write_voxels(const std::string& path, const VoxelSet& voxels,
-                              const PngOptions& png = {});
+                              const PngOptions& png = {}, const OutputOptions& output = {});
 
 // Reads a result back: .ijk (exact grid) and .binvox (grid from its header; cubic D^3). The file
 // may be untrusted. Throws Error naming the file (and the line, or the data byte for binvox):
