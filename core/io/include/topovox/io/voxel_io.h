@@ -63,8 +63,9 @@ struct VoxelWriteReport {
 // that do not match the voxels (attributes_consistent), attributes for .binvox), kResourceExhausted
 // (a .binvox cube over 8192 per side, too many voxels for .vox's 2 GiB chunks, out of memory, disk
 // full, quota, file size limit), kInternal (any other I/O failure). Memory: at most about one copy
-// of the bricks (.vdb: OpenVDB's tree of them; .png: plus 9 bytes per pixel, 13 with colour, and 16
-// per brick), never dense in the grid. Thread-safe, also for the same path (each call writes its
+// of the bricks (.vdb: 16 bytes per brick and a batch of 8192 encoded leaves; .png: plus 9 bytes
+// per pixel, 13 with colour, 24 per brick and up to 512 KiB per thread, or at most 40 bytes per
+// brick when voxels are far smaller than pixels), never dense in the grid. Thread-safe, also for the same path (each call writes its
 // own temporary; the last rename wins).
 VoxelWriteReport write_voxels(const std::string& path, const VoxelSet& voxels,
                               const PngOptions& png = {}, const OutputOptions& output = {});
