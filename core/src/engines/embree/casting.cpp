@@ -202,7 +202,8 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
   ctx.engine = this;
   ctx.out = &out;
   ctx.cancel = cancel;
-  NearIndex near(g_, job, near_index_slack());
+  ScratchLease<NearIndex::Storage> near_storage;
+  NearIndex near(g_, job, near_index_slack(), *near_storage);
   ctx.near = &near;
   if (target_ == Target::kFoam) {
     cast_foam(job, ctx, counters, cancel);

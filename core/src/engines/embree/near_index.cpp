@@ -22,43 +22,46 @@ void NearIndex::build() {
     origin_[a] = double(job.origin[size_t(a)]);
     n_[a] = std::max(1, (job.size[size_t(a)] + kCell - 1) / kCell);
   }
-  struct Cells {
-    int lo[3], hi[3];
-  };
-  std::vector<Cells> cells;
-  std::vector<uint32_t> bucketed;
+  // Cell ranges: lo x, y, z, then hi x, y, z.
+  std::vector<std::array<int, 6>>& cells = s_.cells;
+  std::vector<uint32_t>& bucketed = s_.bucketed;
+  cells.clear();
+  bucketed.clear();
+  s_.big.clear();
   const size_t total = size_t(n_[0]) * size_t(n_[1]) * size_t(n_[2]);
-  std::vector<uint32_t> count(total + 1, 0);
-  auto each_cell = [&](const Cells& c, auto&& f) {
-    for (int z = c.lo[2]; z <= c.hi[2]; ++z)
-      for (int y = c.lo[1]; y <= c.hi[1]; ++y)
-        for (int x = c.lo[0]; x <= c.hi[0]; ++x)
+  // Counted one slot up, so that the prefix sum leaves each cell's first item in its own slot.
+  std::vector<uint32_t>& count = s_.offsets;
+  count.assign(total + 2, 0);
+  auto each_cell = [&](const std::array<int, 6>& c, auto&& f) {
+    for (int z = c[2]; z <= c[5]; ++z)
+      for (int y = c[1]; y <= c[4]; ++y)
+        for (int x = c[0]; x <= c[3]; ++x)
           f((size_t(z) * size_t(n_[1]) + size_t(y)) * size_t(n_[0]) + size_t(x));
   };
   for (uint32_t q : job_.primitives) {
     if (!g.is_mesh(q)) break;  // a tile's primitives ascend: the meshes come first
     double lo[3], hi[3];
     primitive_bounds(g, q, lo, hi);
-    Cells c;
+    std::array<int, 6> c;
     uint64_t n = 1;
     for (int a = 0; a < 3; ++a) {
-      c.lo[a] = cell(lo[a] - slack, a);
-      c.hi[a] = cell(hi[a] + slack, a);
-      n *= uint64_t(c.hi[a] - c.lo[a] + 1);
+      c[size_t(a)] = cell(lo[a] - slack, a);
+      c[size_t(a) + 3] = cell(hi[a] + slack, a);
+      n *= uint64_t(c[size_t(a) + 3] - c[size_t(a)] + 1);
     }
     if (n > kBig) {
-      big_.push_back(q);
+      s_.big.push_back(q);
       continue;
     }
     cells.push_back(c);
     bucketed.push_back(q);
-    each_cell(c, [&](size_t i) { ++count[i + 1]; });
+    each_cell(c, [&](size_t i) { ++count[i + 2]; });
   }
-  for (size_t i = 0; i < total; ++i) count[i + 1] += count[i];
-  offsets_ = count;
-  items_.resize(offsets_[total]);
+  for (size_t i = 0; i < total; ++i) count[i + 2] += count[i + 1];
+  s_.items.resize(count[total + 1]);
+  // Filling moves each cell's slot i + 1 from its first item to its end: offsets as find reads.
   for (size_t k = 0; k < bucketed.size(); ++k)
-    each_cell(cells[k], [&](size_t i) { items_[count[i]++] = bucketed[k]; });
+    each_cell(cells[k], [&](size_t i) { s_.items[count[i + 1]++] = bucketed[k]; });
 }
 
 }  // namespace topovox::detail::embree

@@ -3,6 +3,7 @@
 // tile, and lattice-aligned input (every vertex on a lattice line) makes that quadratic.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -13,12 +14,21 @@ namespace topovox::detail::embree {
 
 class NearIndex {
  public:
-  // The index of the mesh primitives of `job` (meshes first, as in every tile; the job must
-  // outlive the index) over the job's box, built on the first query: each primitive under every
-  // 4^3-voxel cell its bounds grown by `slack` meet; one that meets over 64 cells is a candidate
-  // of every query instead.
-  NearIndex(const LatticeGeometry& g, const TileJob& job, double slack)
-      : g_(g), job_(job), slack_(slack) {}
+  // The index's arrays: a thread reuses one set from tile to tile (a tile's are ~100 KiB, fresh
+  // pages every time otherwise).
+  struct Storage {
+    std::vector<uint32_t> offsets;  // n_[0] * n_[1] * n_[2] + 1 entries into items
+    std::vector<uint32_t> items;
+    std::vector<uint32_t> big;
+    std::vector<uint32_t> bucketed;  // build's scratch: the primitives under cells, their cells
+    std::vector<std::array<int, 6>> cells;
+  };
+  // The index of the mesh primitives of `job` (meshes first, as in every tile; the job and
+  // `storage` must outlive the index) over the job's box, built on the first query: each
+  // primitive under every 4^3-voxel cell its bounds grown by `slack` meet; one that meets over 64
+  // cells is a candidate of every query instead.
+  NearIndex(const LatticeGeometry& g, const TileJob& job, double slack, Storage& storage)
+      : g_(g), job_(job), slack_(slack), s_(storage) {}
   // Calls f(q) once for every mesh primitive q whose grown bounds may contain H (a superset of
   // those that do), in no particular order.
   template <class F>
@@ -26,8 +36,8 @@ class NearIndex {
     if (!built_) build();
     size_t c = 0;
     for (int a = 2; a >= 0; --a) c = c * size_t(n_[a]) + size_t(cell(H[a], a));
-    for (uint32_t i = offsets_[c]; i < offsets_[c + 1]; ++i) f(items_[i]);
-    for (uint32_t q : big_) f(q);
+    for (uint32_t i = s_.offsets[c]; i < s_.offsets[c + 1]; ++i) f(s_.items[i]);
+    for (uint32_t q : s_.big) f(q);
   }
 
  private:
@@ -39,12 +49,10 @@ class NearIndex {
   const LatticeGeometry& g_;
   const TileJob& job_;
   double slack_;
+  Storage& s_;
   bool built_ = false;
   double origin_[3] = {0, 0, 0};
   int n_[3] = {1, 1, 1};
-  std::vector<uint32_t> offsets_;  // n_[0] * n_[1] * n_[2] + 1 entries into items_
-  std::vector<uint32_t> items_;
-  std::vector<uint32_t> big_;
 };
 
 }  // namespace topovox::detail::embree
