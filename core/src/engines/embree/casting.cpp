@@ -299,6 +299,17 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
   double D[3];
   f.direction(D);
   for (int l = 0; l < kPacket; ++l) set_shared(rh, l, D);
+  // A family along an axis: every ray starts at w = W0 - kRayMargin, on its line's a and b
+  // (set_lane's origin, P + ts * D, is exactly that: D has 0 along a and b), so the w origin is
+  // set once and a lane sets only its line's a and b, its t range and its line.
+  const bool along_axis = f.da == 0 && f.db == 0;
+  float* const org[3] = {rh.ray.org_x, rh.ray.org_y, rh.ray.org_z};
+  const double offa = f.offset(f.a), offb = f.offset(f.b);
+  if (along_axis)
+    for (int l = 0; l < kPacket; ++l) {
+      org[f.w][l] = float(double(W0) + -kRayMargin);
+      ctx.wstart[l] = double(W0) + -kRayMargin;
+    }
   for (int64_t by = 0; by < rb.count; by += 4) {
     if (cancel) cancel->check();
     for (int64_t bx = 0; bx < ra.count; bx += 4) {
@@ -319,7 +330,17 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
         const double r0 = std::max(ts, double(span.lo) - kSpanSlack);
         const double r1 = std::min(te, double(span.hi) + kSpanSlack);
         if (r0 > r1) continue;
-        set_lane(rh, ctx, l, f, D, ia, ib, W0, ts, r1 - ts, r0 - ts);
+        if (along_axis) {
+          org[f.a][l] = float(double(ia) + offa);
+          org[f.b][l] = float(double(ib) + offb);
+          rh.ray.tnear[l] = float(r0 - ts);
+          rh.ray.tfar[l] = float(r1 - ts);
+          rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+          ctx.ia[l] = ctx.va[l][f.a] = ia;
+          ctx.ib[l] = ctx.va[l][f.b] = ib;
+        } else {
+          set_lane(rh, ctx, l, f, D, ia, ib, W0, ts, r1 - ts, r0 - ts);
+        }
         valid[l] = -1;
         ++lanes;
       }
