@@ -86,5 +86,43 @@ TEST(EmbreeTileBvhs, LatticeAlignedQuadsAndTrianglesGiveTheWholeSceneBvhsVoxels)
   expect_tile_bvhs_match({box, quads}, g, "lattice-aligned");
 }
 
+// The engine's per-thread arrays (the tie settlement's near index, the footprint) are reused from
+// tile to tile: on one thread with small tiles (edge tiles of other sizes) on lattice-aligned
+// meshes, where the near index answers many queries per tile, and on a posed mesh, every segment
+// target gives the projection engine's voxels (an implementation that shares none of them).
+TEST(EmbreeScratch, ArraysReusedAcrossTilesOfEverySizeGiveTheProjectionEnginesVoxels) {
+  Mesh box = test::make_box({3, 3, 3}, {13, 11, 9});
+  Mesh octahedron = test::make_octahedron(5, {10, 8.5, 8});
+  Grid g;
+  g.origin = {0, 0, 0};
+  g.voxel_size = 1;
+  g.dims = {17, 16, 15};
+  std::mt19937 rng(1818);
+  Mesh bunny = test::load_cgal_mesh("bunny00");
+  test::random_pose(bunny, rng);
+  const Grid bunny_grid = test::grid_for(bunny, 40);
+  struct Input {
+    std::vector<Mesh> meshes;
+    Grid grid;
+    const char* what;
+  };
+  for (const Input& in :
+       {Input{{box, octahedron}, g, "lattice-aligned"}, Input{{bunny}, bunny_grid, "bunny00"}}) {
+    for (Target t : test::kSegmentTargets) {
+      const auto projection =
+          test::voxelize_with(in.meshes, in.grid,
+                              {.target = t, .engine = EngineKind::kProjection, .threads = 1})
+              .sorted_bricks();
+      ASSERT_FALSE(projection.empty()) << in.what;
+      for (int tile : {8, 16}) {
+        const test::RunOptions run{
+            .target = t, .engine = EngineKind::kEmbree, .threads = 1, .tile = tile};
+        EXPECT_TRUE(test::voxelize_with(in.meshes, in.grid, run).sorted_bricks() == projection)
+            << in.what << " " << target_info(t).name << " tile " << tile;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace topovox
