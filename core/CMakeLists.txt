@@ -3,6 +3,7 @@ add_library(topovox_core STATIC
   src/attributes.cpp
   src/attributes/sources.cpp
   src/attributes/tile_attributes.cpp
+  src/attributes/triangle_sweep.cpp
   src/attributes/gather.cpp
   src/attributes/interior.cpp
   src/attributes/geometry_windings.cpp
@@ -55,7 +56,8 @@ add_library(topovox_core STATIC
 )
 add_library(topovox::core ALIAS topovox_core)
 # Sources with a file-local name that another source of the target also defines.
-set_source_files_properties(src/attributes/tile_attributes.cpp PROPERTIES
+set_source_files_properties(src/attributes/tile_attributes.cpp src/attributes/triangle_sweep.cpp
+  PROPERTIES
   SKIP_UNITY_BUILD_INCLUSION ON)
 target_include_directories(topovox_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -9,38 +9,15 @@
 #include <tuple>
 
 #include "attributes/gather.h"
+#include "attributes/triangle_sweep.h"
 
 namespace topovox::detail {
 
 namespace {
 
-using V3 = std::array<double, 3>;
-
-// The search radius around a voxel centre (lattice units): a set surface voxel always has
-// geometry within sqrt(3)/2 of its centre.
-constexpr double kRadius = 1.0;
-// Rejections compare lower bounds against the best distance plus this, so that rounding never
-// rejects a primitive that would win: the result does not depend on the order of the candidates.
-constexpr double kSlack = 1e-9;
-
-double dot(const V3& a, const V3& b) {
-  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-// One triangle of a mesh candidate, ready for the distance tests.
-struct TriangleCandidate {
-  V3 a, ab, ac;
-  V3 unit_normal;  // 0 for a degenerate triangle (no plane or edge rejection)
-  // Per edge (a-b, b-c, c-a) its unit outward normal in the plane and offset: a point is at least
-  // max(0, edge_normal . p - edge_offset) from the triangle within the plane.
-  V3 edge_normal[3];
-  double edge_offset[3];
-  double lo[3], hi[3];
-  uint32_t geometry, primitive;
-  uint32_t p;
-  uint16_t pass;
-  uint8_t sub;
-};
+using V3 = Vec3;
+constexpr double kRadius = kNearRadius;
+constexpr double kSlack = kNearSlack;
 
 // Any other candidate: an analytic or user primitive, a curve segment, Embree-only geometry.
 struct OtherCandidate {
@@ -71,46 +48,6 @@ struct Best {
   double limit() const { return d2 + kSlack; }
 };
 
-// Squared distance from p to the triangle (a, a + ab, a + ac) and the barycentric weights of its
-// closest point, by the Voronoi region of p (vertex, edge or face).
-[[gnu::always_inline]] inline double closest_on_triangle(const V3& p, const V3& a, const V3& ab,
-                                                         const V3& ac, std::array<double, 3>& w) {
-  const V3 ap{p[0] - a[0], p[1] - a[1], p[2] - a[2]};
-  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
-  const V3 bp{ap[0] - ab[0], ap[1] - ab[1], ap[2] - ab[2]};
-  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
-  const V3 cp{ap[0] - ac[0], ap[1] - ac[1], ap[2] - ac[2]};
-  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
-  const double vc = d1 * d4 - d3 * d2, vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
-  if (d1 <= 0 && d2 <= 0) {
-    w = {1, 0, 0};
-  } else if (d3 >= 0 && d4 <= d3) {
-    w = {0, 1, 0};
-  } else if (d6 >= 0 && d5 <= d6) {
-    w = {0, 0, 1};
-  } else if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    const double v = d1 / (d1 - d3);
-    w = {1 - v, v, 0};
-  } else if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    const double v = d2 / (d2 - d6);
-    w = {1 - v, 0, v};
-  } else if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
-    const double v = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    w = {0, 1 - v, v};
-  } else {
-    const double sum = va + vb + vc;
-    const double v = vb / sum, u = vc / sum;
-    w = std::isfinite(v) && std::isfinite(u) ? std::array<double, 3>{1 - v - u, v, u}
-                                             : std::array<double, 3>{1, 0, 0};
-  }
-  double d = 0;
-  for (size_t k = 0; k < 3; ++k) {
-    const double q = a[k] + w[1] * ab[k] + w[2] * ac[k];
-    d += (p[k] - q) * (p[k] - q);
-  }
-  return d;
-}
-
 double box_distance2(const V3& c, const double lo[3], const double hi[3]) {
   double d = 0;
   for (size_t k = 0; k < 3; ++k) {
@@ -118,51 +55,6 @@ double box_distance2(const V3& c, const double lo[3], const double hi[3]) {
     d += e * e;
   }
   return d;
-}
-
-// The nearest triangle candidate of one voxel so far (compact: the sweep keeps one per voxel).
-struct NearestTriangle {
-  double d2 = kRadius * kRadius;
-  uint32_t geometry = kNoIndex, primitive = kNoIndex;
-  uint32_t candidate = kNoIndex;
-};
-
-// The lower bounds of try_triangle along one row of voxel centres (x varies, y and z fixed): the
-// plane distance and the three in-plane edge distances are each linear in x, value = at + slope x.
-struct RowBounds {
-  double at[4], slope[4];  // the plane, then the edges
-
-  RowBounds(const TriangleCandidate& t, double y, double z) {
-    const V3& n = t.unit_normal;
-    at[0] = n[1] * (y - t.a[1]) + n[2] * (z - t.a[2]) - n[0] * t.a[0], slope[0] = n[0];
-    for (size_t e = 0; e < 3; ++e) {
-      const V3& m = t.edge_normal[e];
-      at[e + 1] = m[1] * y + m[2] * z - t.edge_offset[e], slope[e + 1] = m[0];
-    }
-  }
-  // The squared lower bound on the distance from centre (x, y, z) to the triangle. Rounded
-  // differently from a direct evaluation by far less than kSlack, so a comparison against
-  // best + kSlack still only rejects a triangle that cannot win.
-  double lower_bound(double x) const {
-    const double plane = at[0] + slope[0] * x;
-    double outside = 0;
-    for (size_t e = 1; e < 4; ++e) outside = std::max(outside, at[e] + slope[e] * x);
-    return plane * plane + outside * outside;
-  }
-};
-
-// `weights` (null: not wanted) takes the closest point's barycentric weights with each improvement.
-void try_triangle(const TriangleCandidate& t, uint32_t index, const V3& c, double lower_bound,
-                  NearestTriangle& best, std::array<double, 3>* weights) {
-  if (lower_bound > best.d2 + kSlack) return;
-  std::array<double, 3> w;
-  const double d2 = closest_on_triangle(c, t.a, t.ab, t.ac, w);
-  if (!(d2 <= kRadius * kRadius)) return;
-  if (best.candidate != kNoIndex &&
-      !(std::tie(d2, t.geometry, t.primitive) < std::tie(best.d2, best.geometry, best.primitive)))
-    return;
-  best = {d2, t.geometry, t.primitive, index};
-  if (weights) *weights = w;
 }
 
 // The full record of a voxel's nearest triangle.
@@ -229,142 +121,6 @@ void sample_curve(const LatticeCurve& lc, std::vector<std::array<double, 4>>& ou
   }
 }
 
-// Where each set voxel of the tile is in the tile's voxel order: per brick (a dense map over the
-// tile's bricks) its first voxel, per layer of a brick the set voxels before it.
-struct VoxelSlots {
-  std::array<int64_t, 3> nb{}, b0{};
-  std::vector<int32_t> brick;        // dense brick -> index into the tile's bricks, or -1
-  std::vector<uint32_t> layer_base;  // 8 per brick: voxels before the brick's layer z
-
-  void build(const TileJob& tile, const TileBricks& bricks) {
-    for (size_t a = 0; a < 3; ++a) {
-      nb[a] = (tile.size[a] + 7) / 8;
-      b0[a] = tile.origin[a] / kBrickSize;
-    }
-    brick.assign(size_t(nb[0] * nb[1] * nb[2]), -1);
-    layer_base.resize(8 * bricks.bricks.size());
-    uint32_t n = 0;
-    for (size_t i = 0; i < bricks.bricks.size(); ++i) {
-      const Brick& b = bricks.bricks[i];
-      brick[dense(b.coord.x - b0[0], b.coord.y - b0[1], b.coord.z - b0[2])] = int32_t(i);
-      for (size_t z = 0; z < 8; ++z) {
-        layer_base[8 * i + z] = n;
-        n += uint32_t(__builtin_popcountll(b.mask[z]));
-      }
-    }
-  }
-  size_t dense(int64_t x, int64_t y, int64_t z) const {
-    return size_t((z * nb[1] + y) * nb[0] + x);
-  }
-};
-
-// The bits of an 8-voxel row from x0 to x1 (0..7), 0 when x0 > x1.
-uint64_t row_bits(int64_t x0, int64_t x1) {
-  if (x0 > x1) return 0;
-  return ((uint64_t{2} << x1) - 1) & ~((uint64_t{1} << x0) - 1);
-}
-
-// Where the sweep puts each voxel's nearest triangle (by voxel slot) and, with colour, the weights
-// of its closest point (null without).
-struct SweepResults {
-  NearestTriangle* best;
-  std::array<double, 3>* weights;
-};
-
-// Whether no voxel centre in the box [lo, hi] can be within the radius of triangle t by its lower
-// bounds: the plane distance or an in-plane edge distance exceeds it over the whole box (each is
-// linear: its range over the box is the value at the middle plus or minus the half extents through
-// the weights). The margin (1e-6) covers the rounding of this and of RowBounds many times over
-// for any lattice coordinate, so a box skipped here holds no voxel try_triangle would not reject.
-bool out_of_reach(const TriangleCandidate& t, const double lo[3], const double hi[3]) {
-  constexpr double kReach = kRadius + 1e-6;
-  double mid[3], half[3];
-  for (size_t a = 0; a < 3; ++a) mid[a] = 0.5 * (lo[a] + hi[a]), half[a] = 0.5 * (hi[a] - lo[a]);
-  auto spread = [&](const V3& w) {
-    return std::fabs(w[0]) * half[0] + std::fabs(w[1]) * half[1] + std::fabs(w[2]) * half[2];
-  };
-  const V3& n = t.unit_normal;
-  const double plane =
-      n[0] * (mid[0] - t.a[0]) + n[1] * (mid[1] - t.a[1]) + n[2] * (mid[2] - t.a[2]);
-  if (std::fabs(plane) - spread(n) > kReach) return true;
-  for (size_t e = 0; e < 3; ++e) {
-    const V3& m = t.edge_normal[e];
-    if (dot(m, {mid[0], mid[1], mid[2]}) - t.edge_offset[e] - spread(m) > kReach) return true;
-  }
-  return false;
-}
-
-// One triangle against the set voxels of one brick within [lo, hi] (tile voxel indices), row by
-// row, the mask tested before any arithmetic. No clipping of a row by the plane: rows are short,
-// and the per-voxel bound (four multiply-adds) costs less than the branches a clip takes.
-void sweep_brick(const TileJob& tile, const TileBricks& bricks, const VoxelSlots& slots,
-                 const TriangleCandidate& t, uint32_t ti, int32_t bi, const int64_t b[3],
-                 const int64_t lo[3], const int64_t hi[3], const SweepResults& out) {
-  const Brick& brick = bricks.bricks[size_t(bi)];
-  int64_t first[3], last[3];
-  for (size_t a = 0; a < 3; ++a)
-    first[a] = std::max(lo[a], 8 * b[a]) - 8 * b[a],
-    last[a] = std::min(hi[a], 8 * b[a] + 7) - 8 * b[a];
-  double box_lo[3], box_hi[3];
-  for (size_t a = 0; a < 3; ++a)
-    box_lo[a] = double(tile.origin[a] + 8 * b[a] + first[a]) + 0.5,
-    box_hi[a] = double(tile.origin[a] + 8 * b[a] + last[a]) + 0.5;
-  if (out_of_reach(t, box_lo, box_hi)) return;
-  const uint64_t x_bits = row_bits(first[0], last[0]);
-  for (int64_t z = first[2]; z <= last[2]; ++z) {
-    const uint64_t layer = brick.mask[size_t(z)];
-    if (!layer) continue;
-    const double cz = double(tile.origin[2] + 8 * b[2] + z) + 0.5;
-    box_lo[2] = box_hi[2] = cz;
-    if (out_of_reach(t, box_lo, box_hi)) continue;
-    const uint32_t layer_base = slots.layer_base[8 * size_t(bi) + size_t(z)];
-    for (int64_t y = first[1]; y <= last[1]; ++y) {
-      const int shift = int(8 * y);
-      const uint64_t in_row = (layer >> shift) & 0xFF;
-      uint64_t row = in_row & x_bits;
-      if (!row) continue;
-      const double cy = double(tile.origin[1] + 8 * b[1] + y) + 0.5;
-      const RowBounds row_bounds(t, cy, cz);
-      const uint32_t base =
-          layer_base + uint32_t(__builtin_popcountll(layer & ((uint64_t{1} << shift) - 1)));
-      for (; row; row &= row - 1) {
-        const int x = __builtin_ctzll(row);
-        const uint32_t slot =
-            base + uint32_t(__builtin_popcountll(in_row & ((uint64_t{1} << x) - 1)));
-        const double cx = double(tile.origin[0] + 8 * b[0] + x) + 0.5;
-        try_triangle(t, ti, {cx, cy, cz}, row_bounds.lower_bound(cx), out.best[slot],
-                     out.weights ? &out.weights[slot] : nullptr);
-      }
-    }
-  }
-}
-
-// The best source of every set voxel whose centre comes within the radius of a triangle's
-// bounds: triangle by triangle over the set voxels of its grown bounds, brick by brick, so that
-// each voxel meets only the triangles near it.
-void sweep_triangles(const TileJob& tile, const TileBricks& bricks, const VoxelSlots& slots,
-                     const std::vector<TriangleCandidate>& triangles, const SweepResults& out) {
-  for (uint32_t ti = 0; ti < triangles.size(); ++ti) {
-    const TriangleCandidate& t = triangles[ti];
-    int64_t lo[3], hi[3];
-    bool none = false;
-    for (size_t a = 0; a < 3; ++a) {
-      lo[a] = std::max<int64_t>(0, int64_t(std::ceil(t.lo[a] - kRadius - 0.5)) - tile.origin[a]);
-      hi[a] = std::min<int64_t>(tile.size[a] - 1,
-                                int64_t(std::floor(t.hi[a] + kRadius - 0.5)) - tile.origin[a]);
-      none = none || hi[a] < lo[a];
-    }
-    if (none) continue;
-    int64_t b[3];
-    for (b[2] = lo[2] >> 3; b[2] <= hi[2] >> 3; ++b[2])
-      for (b[1] = lo[1] >> 3; b[1] <= hi[1] >> 3; ++b[1])
-        for (b[0] = lo[0] >> 3; b[0] <= hi[0] >> 3; ++b[0]) {
-          const int32_t bi = slots.brick[slots.dense(b[0], b[1], b[2])];
-          if (bi >= 0) sweep_brick(tile, bricks, slots, t, ti, bi, b, lo, hi, out);
-        }
-  }
-}
-
 // What one thread reuses from tile to tile.
 struct Scratch {
   std::vector<uint32_t> ids;
@@ -372,7 +128,7 @@ struct Scratch {
   std::vector<TriangleCandidate> triangles;
   std::vector<OtherCandidate> others;
   std::vector<std::array<double, 4>> samples;
-  VoxelSlots slots;
+  TriangleSweep sweep;
   std::vector<NearestTriangle> best;
   std::vector<std::array<double, 3>> weights;  // with colour: the closest point's, per voxel
   // A triangle gives every voxel the same attributes but the colour: computed once per triangle
@@ -394,34 +150,8 @@ void add_candidates(const AttributePassInput& in, uint16_t pass, const std::vect
       uint32_t tri[2][3];
       const int n = primitive_triangles(g, p, tri);
       for (int k = 0; k < n; ++k) {
-        TriangleCandidate c{};
-        const V3 A = g.vertex(tri[k][0]), B = g.vertex(tri[k][1]), C = g.vertex(tri[k][2]);
-        c.a = A;
-        for (size_t a = 0; a < 3; ++a) {
-          c.ab[a] = B[a] - A[a], c.ac[a] = C[a] - A[a];
-          c.lo[a] = std::min({A[a], B[a], C[a]}), c.hi[a] = std::max({A[a], B[a], C[a]});
-        }
-        const V3 n3{c.ab[1] * c.ac[2] - c.ab[2] * c.ac[1], c.ab[2] * c.ac[0] - c.ab[0] * c.ac[2],
-                    c.ab[0] * c.ac[1] - c.ab[1] * c.ac[0]};
-        const double len = std::sqrt(dot(n3, n3));
-        // A near-degenerate plane is no reliable lower bound: skip that rejection.
-        const double scale = dot(c.ab, c.ab) + dot(c.ac, c.ac);
-        if (len > 1e-6 * scale) {
-          c.unit_normal = {n3[0] / len, n3[1] / len, n3[2] / len};
-          const V3* corner[3] = {&A, &B, &C};
-          for (size_t e = 0; e < 3; ++e) {
-            const V3& P = *corner[e];
-            const V3& Q = *corner[(e + 1) % 3];
-            const V3 d{Q[0] - P[0], Q[1] - P[1], Q[2] - P[2]};
-            const V3& u = c.unit_normal;
-            V3 m{d[1] * u[2] - d[2] * u[1], d[2] * u[0] - d[0] * u[2], d[0] * u[1] - d[1] * u[0]};
-            const double ml = std::sqrt(dot(m, m));
-            if (!(ml > 0)) continue;  // left 0: no bound from this edge
-            for (double& x : m) x /= ml;
-            c.edge_normal[e] = m;
-            c.edge_offset[e] = dot(m, P);
-          }
-        }
+        TriangleCandidate c =
+            triangle_candidate(g.vertex(tri[k][0]), g.vertex(tri[k][1]), g.vertex(tri[k][2]));
         c.geometry = geometry, c.primitive = primitive, c.p = p, c.pass = pass;
         c.sub = uint8_t(k);
         s.triangles.push_back(c);
@@ -523,13 +253,11 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
     gather(passes_[i], tile, needed, kRadius, s.seen, s.ids);
     add_candidates(passes_[i], uint16_t(i), s.ids, s);
   }
-  s.slots.build(tile, bricks);
   size_t count = 0;
   for (const Brick& b : bricks.bricks) count += size_t(b.count());
   s.best.assign(count, NearestTriangle{});
   if (set_.color) s.weights.resize(count);
-  sweep_triangles(tile, bricks, s.slots, s.triangles,
-                  {s.best.data(), set_.color ? s.weights.data() : nullptr});
+  s.sweep.run(tile, bricks, s.triangles, s.best.data(), set_.color ? s.weights.data() : nullptr);
   s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
   if (set_.color) s.triangle_colours.resize(s.triangles.size());
   // A triangle's values, the same at every point of it but the colour, computed when first used.

@@ -1,0 +1,292 @@
+// The brick-major nearest-triangle sweep of the attribute pass: the tile's triangles binned into
+// the bricks they can reach, then per set voxel a four-wide float lower bound over the brick's
+// triangles and the exact closest point (double) in the order of those bounds.
+#include "attributes/triangle_sweep.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <tuple>
+
+namespace topovox::detail {
+
+namespace {
+
+using Int32Lanes = int32_t __attribute__((vector_size(16)));
+
+double dot3(const Vec3& a, const Vec3& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+FloatLanes max_lanes(FloatLanes a, FloatLanes b) {
+  const Int32Lanes a_wins = a > b;
+  return std::bit_cast<FloatLanes>((a_wins & std::bit_cast<Int32Lanes>(a)) |
+                                   (~a_wins & std::bit_cast<Int32Lanes>(b)));
+}
+
+// The float bounds lose this much (lattice units) off every plane and edge distance: far more
+// than their rounding (brick-local coordinates below 16, constants rounded from double where
+// they matter, i.e. below the radius plus the brick's extent), so a float bound never exceeds the
+// exact distance the double closest point gives.
+constexpr float kFloatMargin = 1e-3f;
+// A padding lane's plane constant: its bound is far beyond any radius.
+constexpr float kFarAway = 1e18f;
+constexpr int kFrameLanes = 16;  // per group: plane, three edges; each x, y, z, constant
+
+// Squared distance from p to the triangle (a, a + ab, a + ac) and the barycentric weights of its
+// closest point, by the Voronoi region of p (vertex, edge or face).
+double closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& ab, const Vec3& ac,
+                           std::array<double, 3>& w) {
+  const Vec3 ap{p[0] - a[0], p[1] - a[1], p[2] - a[2]};
+  const double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
+  const Vec3 bp{ap[0] - ab[0], ap[1] - ab[1], ap[2] - ab[2]};
+  const double d3 = dot3(ab, bp), d4 = dot3(ac, bp);
+  const Vec3 cp{ap[0] - ac[0], ap[1] - ac[1], ap[2] - ac[2]};
+  const double d5 = dot3(ab, cp), d6 = dot3(ac, cp);
+  const double vc = d1 * d4 - d3 * d2, vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
+  if (d1 <= 0 && d2 <= 0) {
+    w = {1, 0, 0};
+  } else if (d3 >= 0 && d4 <= d3) {
+    w = {0, 1, 0};
+  } else if (d6 >= 0 && d5 <= d6) {
+    w = {0, 0, 1};
+  } else if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const double v = d1 / (d1 - d3);
+    w = {1 - v, v, 0};
+  } else if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const double v = d2 / (d2 - d6);
+    w = {1 - v, 0, v};
+  } else if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
+    const double v = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    w = {0, 1 - v, v};
+  } else {
+    const double sum = va + vb + vc;
+    const double v = vb / sum, u = vc / sum;
+    w = std::isfinite(v) && std::isfinite(u) ? std::array<double, 3>{1 - v - u, v, u}
+                                             : std::array<double, 3>{1, 0, 0};
+  }
+  double d = 0;
+  for (size_t k = 0; k < 3; ++k) {
+    const double q = a[k] + w[1] * ab[k] + w[2] * ac[k];
+    d += (p[k] - q) * (p[k] - q);
+  }
+  return d;
+}
+
+// Whether no voxel centre in the box [lo, hi] can be within the radius of triangle t by its lower
+// bounds: the plane distance or an in-plane edge distance exceeds it over the whole box (each is
+// linear: its range over the box is the value at the middle plus or minus the half extents through
+// the weights). The margin (1e-6) covers the rounding of this many times over for any lattice
+// coordinate, so a box skipped here holds no voxel the exact closest point would accept.
+bool out_of_reach(const TriangleCandidate& t, const double lo[3], const double hi[3]) {
+  constexpr double kReach = kNearRadius + 1e-6;
+  double mid[3], half[3];
+  for (size_t a = 0; a < 3; ++a) mid[a] = 0.5 * (lo[a] + hi[a]), half[a] = 0.5 * (hi[a] - lo[a]);
+  auto spread = [&](const Vec3& w) {
+    return std::fabs(w[0]) * half[0] + std::fabs(w[1]) * half[1] + std::fabs(w[2]) * half[2];
+  };
+  const Vec3& n = t.unit_normal;
+  const double plane =
+      n[0] * (mid[0] - t.a[0]) + n[1] * (mid[1] - t.a[1]) + n[2] * (mid[2] - t.a[2]);
+  if (std::fabs(plane) - spread(n) > kReach) return true;
+  for (size_t e = 0; e < 3; ++e) {
+    const Vec3& m = t.edge_normal[e];
+    if (dot3(m, {mid[0], mid[1], mid[2]}) - t.edge_offset[e] - spread(m) > kReach) return true;
+  }
+  return false;
+}
+
+// Lane `lane` of group `frame` (16 lanes): the float frame of triangle t over the local voxel
+// centres of the brick whose first voxel's corner is `origin` (local centre l: plane n.l + the
+// plane's value at the origin; edges likewise). The margin is taken off the constants of the
+// edges here and off the plane's magnitude per voxel.
+void put_frame(const TriangleCandidate& t, const double origin[3], FloatLanes* frame, int lane) {
+  const Vec3& n = t.unit_normal;
+  const Vec3 o{origin[0], origin[1], origin[2]};
+  const Vec3 to_origin{o[0] - t.a[0], o[1] - t.a[1], o[2] - t.a[2]};
+  const double constants[4] = {dot3(n, to_origin), dot3(t.edge_normal[0], o) - t.edge_offset[0],
+                               dot3(t.edge_normal[1], o) - t.edge_offset[1],
+                               dot3(t.edge_normal[2], o) - t.edge_offset[2]};
+  for (int f = 0; f < 4; ++f) {
+    const Vec3& w = f == 0 ? n : t.edge_normal[f - 1];
+    for (int a = 0; a < 3; ++a) frame[4 * f + a][lane] = float(w[size_t(a)]);
+    frame[4 * f + 3][lane] = float(constants[f]) - (f == 0 ? 0.0f : kFloatMargin);
+  }
+}
+
+void put_padding(FloatLanes* frame, int lane) {
+  for (int f = 0; f < 4; ++f) {
+    for (int a = 0; a < 3; ++a) frame[4 * f + a][lane] = 0;
+    frame[4 * f + 3][lane] = f == 0 ? kFarAway : 0.0f;
+  }
+}
+
+// The four triangles' squared lower bounds at local centre (x, y, z).
+FloatLanes lower_bounds(const FloatLanes* frame, float x, float y, float z) {
+  const FloatLanes zero{0, 0, 0, 0};
+  auto linear = [&](int f) {
+    return frame[4 * f] * x + frame[4 * f + 1] * y + frame[4 * f + 2] * z + frame[4 * f + 3];
+  };
+  const FloatLanes plane = linear(0);
+  const FloatLanes plane_out = max_lanes(max_lanes(plane, -plane) - kFloatMargin, zero);
+  const FloatLanes edge_out =
+      max_lanes(max_lanes(linear(1), linear(2)), max_lanes(linear(3), zero));
+  return plane_out * plane_out + edge_out * edge_out;
+}
+
+}  // namespace
+
+TriangleCandidate triangle_candidate(const Vec3& A, const Vec3& B, const Vec3& C) {
+  TriangleCandidate c{};
+  c.a = A;
+  for (size_t a = 0; a < 3; ++a) {
+    c.ab[a] = B[a] - A[a], c.ac[a] = C[a] - A[a];
+    c.lo[a] = std::min({A[a], B[a], C[a]}), c.hi[a] = std::max({A[a], B[a], C[a]});
+  }
+  const Vec3 n3{c.ab[1] * c.ac[2] - c.ab[2] * c.ac[1], c.ab[2] * c.ac[0] - c.ab[0] * c.ac[2],
+                c.ab[0] * c.ac[1] - c.ab[1] * c.ac[0]};
+  const double len = std::sqrt(dot3(n3, n3));
+  // A near-degenerate plane is no reliable lower bound: skip that rejection.
+  const double scale = dot3(c.ab, c.ab) + dot3(c.ac, c.ac);
+  if (len > 1e-6 * scale) {
+    c.unit_normal = {n3[0] / len, n3[1] / len, n3[2] / len};
+    const Vec3* corner[3] = {&A, &B, &C};
+    for (size_t e = 0; e < 3; ++e) {
+      const Vec3& P = *corner[e];
+      const Vec3& Q = *corner[(e + 1) % 3];
+      const Vec3 d{Q[0] - P[0], Q[1] - P[1], Q[2] - P[2]};
+      const Vec3& u = c.unit_normal;
+      Vec3 m{d[1] * u[2] - d[2] * u[1], d[2] * u[0] - d[0] * u[2], d[0] * u[1] - d[1] * u[0]};
+      const double ml = std::sqrt(dot3(m, m));
+      if (!(ml > 0)) continue;  // left 0: no bound from this edge
+      for (double& x : m) x /= ml;
+      c.edge_normal[e] = m;
+      c.edge_offset[e] = dot3(m, P);
+    }
+  }
+  return c;
+}
+
+// Each triangle into the bricks of its reach (its bounds grown by the radius) that hold set voxels
+// and are not out of reach of its plane and edges; per brick its triangles in candidate order.
+void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
+                        const std::vector<TriangleCandidate>& triangles) {
+  int64_t nb[3], b0[3];
+  for (size_t a = 0; a < 3; ++a) nb[a] = (tile.size[a] + 7) / 8, b0[a] = tile.origin[a] / 8;
+  brick_of_cell_.assign(size_t(nb[0] * nb[1] * nb[2]), -1);
+  auto cell = [&](int64_t x, int64_t y, int64_t z) { return size_t((z * nb[1] + y) * nb[0] + x); };
+  for (size_t i = 0; i < bricks.bricks.size(); ++i) {
+    const Brick& b = bricks.bricks[i];
+    brick_of_cell_[cell(b.coord.x - b0[0], b.coord.y - b0[1], b.coord.z - b0[2])] = int32_t(i);
+  }
+  pairs_.clear();
+  reach_.resize(triangles.size());
+  for (uint32_t ti = 0; ti < triangles.size(); ++ti) {
+    const TriangleCandidate& t = triangles[ti];
+    int64_t lo[3], hi[3];  // tile voxel indices
+    bool none = false;
+    for (size_t a = 0; a < 3; ++a) {
+      const int64_t first = int64_t(std::ceil(t.lo[a] - kNearRadius - 0.5));
+      const int64_t last = int64_t(std::floor(t.hi[a] + kNearRadius - 0.5));
+      reach_[ti][a] = first, reach_[ti][a + 3] = last;
+      lo[a] = std::max<int64_t>(0, first - tile.origin[a]);
+      hi[a] = std::min<int64_t>(tile.size[a] - 1, last - tile.origin[a]);
+      none = none || hi[a] < lo[a];
+    }
+    if (none) continue;
+    int64_t b[3];
+    for (b[2] = lo[2] >> 3; b[2] <= hi[2] >> 3; ++b[2])
+      for (b[1] = lo[1] >> 3; b[1] <= hi[1] >> 3; ++b[1])
+        for (b[0] = lo[0] >> 3; b[0] <= hi[0] >> 3; ++b[0]) {
+          const int32_t bi = brick_of_cell_[cell(b[0], b[1], b[2])];
+          if (bi < 0) continue;
+          double box_lo[3], box_hi[3];
+          for (size_t a = 0; a < 3; ++a) {
+            box_lo[a] = double(tile.origin[a] + std::max(lo[a], 8 * b[a])) + 0.5;
+            box_hi[a] = double(tile.origin[a] + std::min(hi[a], 8 * b[a] + 7)) + 0.5;
+          }
+          if (!out_of_reach(t, box_lo, box_hi)) pairs_.push_back(uint64_t(bi) << 32 | ti);
+        }
+  }
+  // Counting sort by brick, candidate order kept within a brick.
+  brick_begin_.assign(bricks.bricks.size() + 1, 0);
+  for (uint64_t pair : pairs_) ++brick_begin_[size_t(pair >> 32) + 1];
+  for (size_t i = 1; i < brick_begin_.size(); ++i) brick_begin_[i] += brick_begin_[i - 1];
+  brick_triangles_.resize(pairs_.size());
+  brick_next_.assign(brick_begin_.begin(), brick_begin_.end() - 1);
+  for (uint64_t pair : pairs_) brick_triangles_[brick_next_[size_t(pair >> 32)]++] = uint32_t(pair);
+}
+
+void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
+                        const std::vector<TriangleCandidate>& triangles, NearestTriangle* best,
+                        std::array<double, 3>* weights) {
+  bin(tile, bricks, triangles);
+  uint32_t slot = 0;
+  for (size_t bi = 0; bi < bricks.bricks.size(); ++bi) {
+    const Brick& brick = bricks.bricks[bi];
+    const uint32_t* list = brick_triangles_.data() + brick_begin_[bi];
+    const uint32_t count = brick_begin_[bi + 1] - brick_begin_[bi];
+    const int64_t corner[3] = {int64_t(brick.coord.x) * kBrickSize,
+                               int64_t(brick.coord.y) * kBrickSize,
+                               int64_t(brick.coord.z) * kBrickSize};
+    if (count == 0) {
+      slot += uint32_t(brick.count());
+      continue;
+    }
+    const uint32_t groups = (count + 3) / 4;
+    frames_.resize(size_t(groups) * kFrameLanes);
+    bounds_.resize(size_t(groups) * 4);
+    const double origin[3] = {double(corner[0]), double(corner[1]), double(corner[2])};
+    for (uint32_t k = 0; k < 4 * groups; ++k) {
+      FloatLanes* frame = &frames_[size_t(k / 4) * kFrameLanes];
+      if (k < count)
+        put_frame(triangles[list[k]], origin, frame, int(k % 4));
+      else
+        put_padding(frame, int(k % 4));
+    }
+    for (int z = 0; z < kBrickSize; ++z)
+      for (uint64_t word = brick.mask[size_t(z)]; word; word &= word - 1, ++slot) {
+        const int bit = __builtin_ctzll(word);
+        const int x = bit & 7, y = bit >> 3;
+        // The lower bounds of all the brick's triangles, and the least.
+        float least = kFarAway;
+        for (uint32_t g = 0; g < groups; ++g) {
+          const FloatLanes lb = lower_bounds(&frames_[size_t(g) * kFrameLanes], float(x) + 0.5f,
+                                             float(y) + 0.5f, float(z) + 0.5f);
+          for (int l = 0; l < 4; ++l) bounds_[4 * g + uint32_t(l)] = lb[l], least = std::min(least, lb[l]);
+        }
+        if (double(least) > kNearRadius * kNearRadius + kNearSlack) continue;
+        const int64_t v[3] = {corner[0] + x, corner[1] + y, corner[2] + z};
+        const Vec3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
+        NearestTriangle nearest;
+        std::array<double, 3> nearest_weights{};
+        auto consider = [&](uint32_t k) {
+          const uint32_t ti = list[k];
+          const std::array<int64_t, 6>& r = reach_[ti];
+          if (v[0] < r[0] || v[1] < r[1] || v[2] < r[2] || v[0] > r[3] || v[1] > r[4] ||
+              v[2] > r[5])
+            return;
+          const TriangleCandidate& t = triangles[ti];
+          std::array<double, 3> w;
+          const double d2 = closest_on_triangle(c, t.a, t.ab, t.ac, w);
+          if (!(d2 <= kNearRadius * kNearRadius)) return;
+          if (nearest.candidate != kNoIndex &&
+              !(std::tie(d2, t.geometry, t.primitive, ti) <
+                std::tie(nearest.d2, nearest.geometry, nearest.primitive, nearest.candidate)))
+            return;
+          nearest = {d2, t.geometry, t.primitive, ti};
+          nearest_weights = w;
+        };
+        // The least bound first: usually the winner, and then its distance rejects the others.
+        const uint32_t first = uint32_t(std::find(bounds_.begin(), bounds_.end(), least) -
+                                        bounds_.begin());
+        consider(first);
+        for (uint32_t k = 0; k < count; ++k)
+          if (k != first && double(bounds_[k]) <= nearest.d2 + kNearSlack) consider(k);
+        best[slot] = nearest;
+        if (weights) weights[slot] = nearest_weights;
+      }
+  }
+}
+
+}  // namespace topovox::detail

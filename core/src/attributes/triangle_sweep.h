@@ -1,0 +1,82 @@
+// The nearest mesh triangle of every set voxel of a tile (the surface rule of topovox/attributes.h
+// for meshes): brick by brick, a float lower bound against all the brick's triangles at once,
+// then the exact closest point in double only for the triangles that bound cannot rule out.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "pipeline/tiling.h"
+#include "topovox/voxel_set.h"
+
+namespace topovox::detail {
+
+// The search radius around a voxel centre (lattice units): a set surface voxel always has
+// geometry within sqrt(3)/2 of its centre.
+constexpr double kNearRadius = 1.0;
+// Rejections compare lower bounds against the best distance plus this, so that rounding never
+// rejects a primitive that would win: the result does not depend on the order of the candidates.
+constexpr double kNearSlack = 1e-9;
+
+using Vec3 = std::array<double, 3>;
+// Four floats, one per triangle of a group (GCC and Clang vector extension: SSE on x86-64).
+using FloatLanes = float __attribute__((vector_size(16)));
+
+// One triangle of a mesh candidate, ready for the distance tests.
+struct TriangleCandidate {
+  Vec3 a, ab, ac;
+  Vec3 unit_normal;  // 0 for a degenerate triangle (no plane or edge rejection)
+  // Per edge (a-b, b-c, c-a) its unit outward normal in the plane and offset: a point is at least
+  // max(0, edge_normal . p - edge_offset) from the triangle within the plane.
+  Vec3 edge_normal[3];
+  double edge_offset[3];
+  double lo[3], hi[3];
+  uint32_t geometry, primitive;
+  uint32_t p;
+  uint16_t pass;
+  uint8_t sub;
+};
+
+// The candidate for the triangle a, b, c (lattice space) with its bounds and rejection frame;
+// the caller fills in where it came from.
+TriangleCandidate triangle_candidate(const Vec3& a, const Vec3& b, const Vec3& c);
+
+// The nearest triangle candidate of one voxel: ordered by squared distance, then geometry, then
+// primitive, then candidate index (the two triangles of a quad share their primitive: the first
+// wins a tie, whatever order they are met in).
+struct NearestTriangle {
+  double d2 = kNearRadius * kNearRadius;
+  uint32_t geometry = kNoIndex, primitive = kNoIndex;
+  uint32_t candidate = kNoIndex;
+};
+
+// The nearest triangle of every set voxel of `bricks` (tile `tile`) among `triangles`, written to
+// best[slot] (slot: the voxel's index in the tile's voxel order, see TileAttributes; `best` holds
+// one default entry per set voxel) and, if `weights` is not null, the barycentric weights of its
+// closest point to weights[slot]. Keeps its buffers from call to call: one per thread.
+class TriangleSweep {
+ public:
+  void run(const TileJob& tile, const TileBricks& bricks,
+           const std::vector<TriangleCandidate>& triangles, NearestTriangle* best,
+           std::array<double, 3>* weights);
+
+ private:
+  void bin(const TileJob& tile, const TileBricks& bricks,
+           const std::vector<TriangleCandidate>& triangles);
+
+  std::vector<int32_t> brick_of_cell_;  // dense brick coordinate -> index into the tile's bricks
+  std::vector<uint64_t> pairs_;         // brick << 32 | triangle, for every pair within reach
+  std::vector<uint32_t> brick_begin_;   // per brick: its first triangle in brick_triangles_
+  std::vector<uint32_t> brick_next_;    // the counting sort's cursor per brick
+  std::vector<uint32_t> brick_triangles_;
+  // Per triangle its voxel range (global voxel indices): the voxels whose centre is within the
+  // radius of its bounds, the only ones it may give attributes to.
+  std::vector<std::array<int64_t, 6>> reach_;
+  // One brick's triangles, four at a time: 16 lanes per group (the plane, then the three edges,
+  // each x, y, z, constant over the brick's local voxel centres).
+  std::vector<FloatLanes> frames_;
+  std::vector<float> bounds_;  // one voxel's lower bounds, one per triangle of the brick
+};
+
+}  // namespace topovox::detail
