@@ -257,7 +257,9 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   for (const Brick& b : bricks.bricks) count += size_t(b.count());
   s.best.assign(count, NearestTriangle{});
   if (set_.color) s.weights.resize(count);
-  s.sweep.run(tile, bricks, s.triangles, s.best.data(), set_.color ? s.weights.data() : nullptr);
+  // Without other candidates a voxel's distance to its nearest triangle is compared with no other.
+  s.sweep.run(tile, bricks, s.triangles, !s.others.empty(), s.best.data(),
+              set_.color ? s.weights.data() : nullptr);
   s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
   if (set_.color) s.triangle_colours.resize(s.triangles.size());
   // A triangle's values, the same at every point of it but the colour, computed when first used.

@@ -7,6 +7,9 @@
 #include <bit>
 #include <cmath>
 #include <tuple>
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 namespace topovox::detail {
 
@@ -18,11 +21,12 @@ double dot3(const Vec3& a, const Vec3& b) {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
-FloatLanes max_lanes(FloatLanes a, FloatLanes b) {
-  const Int32Lanes a_wins = a > b;
-  return std::bit_cast<FloatLanes>((a_wins & std::bit_cast<Int32Lanes>(a)) |
-                                   (~a_wins & std::bit_cast<Int32Lanes>(b)));
+FloatLanes select_lanes(Int32Lanes mask, FloatLanes a, FloatLanes b) {
+  return std::bit_cast<FloatLanes>((mask & std::bit_cast<Int32Lanes>(a)) |
+                                   (~mask & std::bit_cast<Int32Lanes>(b)));
 }
+FloatLanes max_lanes(FloatLanes a, FloatLanes b) { return select_lanes(a > b, a, b); }
+FloatLanes min_lanes(FloatLanes a, FloatLanes b) { return select_lanes(a < b, a, b); }
 
 // The float bounds lose this much (lattice units) off every plane and edge distance: far more
 // than their rounding (brick-local coordinates below 16, constants rounded from double where
@@ -31,7 +35,15 @@ FloatLanes max_lanes(FloatLanes a, FloatLanes b) {
 constexpr float kFloatMargin = 1e-3f;
 // A padding lane's plane constant: its bound is far beyond any radius.
 constexpr float kFarAway = 1e18f;
-constexpr int kFrameLanes = 16;  // per group: plane, three edges; each x, y, z, constant
+// Per group: plane, three edges (each x, y, z, constant), then whether the lane may decide a voxel
+// by its bounds (0: yes; far away: no).
+constexpr int kDecidesLane = 16;
+constexpr int kFrameLanes = 17;
+// A voxel is decided by the bounds alone when one triangle's upper bound is below this (well
+// inside the radius, so the voxel is in its reach) and every other's lower bound exceeds it by
+// kDecisiveGap (far beyond the double closest point's rounding at any lattice coordinate).
+constexpr float kDecisiveReach = 0.9f;
+constexpr float kDecisiveGap = 1e-6f;
 
 // Squared distance from p to the triangle (a, a + ab, a + ac) and the barycentric weights of its
 // closest point, by the Voronoi region of p (vertex, edge or face).
@@ -96,10 +108,11 @@ bool out_of_reach(const TriangleCandidate& t, const double lo[3], const double h
   return false;
 }
 
-// Lane `lane` of group `frame` (16 lanes): the float frame of triangle t over the local voxel
-// centres of the brick whose first voxel's corner is `origin` (local centre l: plane n.l + the
-// plane's value at the origin; edges likewise). The margin is taken off the constants of the
-// edges here and off the plane's magnitude per voxel.
+// Lane `lane` of group `frame` (kFrameLanes vectors): the float frame of triangle t over the local
+// voxel centres of the brick whose first voxel's corner is `origin` (local centre l: plane n.l +
+// the plane's value at the origin; edges likewise). The margin is taken off the constants of the
+// edges here and off the plane's magnitude per voxel. A triangle with a degenerate plane or edge
+// never decides a voxel by its bounds alone (its "decides" lane is far away).
 void put_frame(const TriangleCandidate& t, const double origin[3], FloatLanes* frame, int lane) {
   const Vec3& n = t.unit_normal;
   const Vec3 o{origin[0], origin[1], origin[2]};
@@ -107,11 +120,14 @@ void put_frame(const TriangleCandidate& t, const double origin[3], FloatLanes* f
   const double constants[4] = {dot3(n, to_origin), dot3(t.edge_normal[0], o) - t.edge_offset[0],
                                dot3(t.edge_normal[1], o) - t.edge_offset[1],
                                dot3(t.edge_normal[2], o) - t.edge_offset[2]};
+  bool frame_complete = true;
   for (int f = 0; f < 4; ++f) {
     const Vec3& w = f == 0 ? n : t.edge_normal[f - 1];
+    frame_complete = frame_complete && dot3(w, w) > 0.5;
     for (int a = 0; a < 3; ++a) frame[4 * f + a][lane] = float(w[size_t(a)]);
     frame[4 * f + 3][lane] = float(constants[f]) - (f == 0 ? 0.0f : kFloatMargin);
   }
+  frame[kDecidesLane][lane] = frame_complete ? 0.0f : kFarAway;
 }
 
 void put_padding(FloatLanes* frame, int lane) {
@@ -119,19 +135,40 @@ void put_padding(FloatLanes* frame, int lane) {
     for (int a = 0; a < 3; ++a) frame[4 * f + a][lane] = 0;
     frame[4 * f + 3][lane] = f == 0 ? kFarAway : 0.0f;
   }
+  frame[kDecidesLane][lane] = kFarAway;
 }
 
-// The four triangles' squared lower bounds at local centre (x, y, z).
-FloatLanes lower_bounds(const FloatLanes* frame, float x, float y, float z) {
+// Bit l set where lane l of the mask is.
+unsigned lane_bits(Int32Lanes mask) {
+#if defined(__SSE2__)
+  return unsigned(_mm_movemask_ps(std::bit_cast<__m128>(mask)));
+#else
+  return unsigned(mask[0] & 1) | unsigned(mask[1] & 2) | unsigned(mask[2] & 4) |
+         unsigned(mask[3] & 8);
+#endif
+}
+
+// The four triangles' bounds on the squared distance from local centre (x, y, z): `lower`
+// always, and `upper` where the centre's projection is inside the triangle by more than the
+// margins (the distance is then the plane's), else far away.
+struct Bounds {
+  FloatLanes lower, upper;
+};
+Bounds distance_bounds(const FloatLanes* frame, float x, float y, float z) {
   const FloatLanes zero{0, 0, 0, 0};
+  const FloatLanes far{kFarAway, kFarAway, kFarAway, kFarAway};
   auto linear = [&](int f) {
     return frame[4 * f] * x + frame[4 * f + 1] * y + frame[4 * f + 2] * z + frame[4 * f + 3];
   };
   const FloatLanes plane = linear(0);
-  const FloatLanes plane_out = max_lanes(max_lanes(plane, -plane) - kFloatMargin, zero);
-  const FloatLanes edge_out =
-      max_lanes(max_lanes(linear(1), linear(2)), max_lanes(linear(3), zero));
-  return plane_out * plane_out + edge_out * edge_out;
+  const FloatLanes plane_abs = max_lanes(plane, -plane);
+  const FloatLanes plane_out = max_lanes(plane_abs - kFloatMargin, zero);
+  const FloatLanes edge_max = max_lanes(max_lanes(linear(1), linear(2)), linear(3));
+  const FloatLanes edge_out = max_lanes(edge_max, zero);
+  const FloatLanes plane_in = plane_abs + kFloatMargin;
+  const Int32Lanes inside = edge_max <= -2 * kFloatMargin;
+  return {plane_out * plane_out + edge_out * edge_out,
+          select_lanes(inside, plane_in * plane_in, far) + frame[kDecidesLane]};
 }
 
 }  // namespace
@@ -217,11 +254,75 @@ void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
   for (uint64_t pair : pairs_) brick_triangles_[brick_next_[size_t(pair >> 32)]++] = uint32_t(pair);
 }
 
+// The nearest triangle of the voxel at local (x, y, z) of the brick with corner `corner` among
+// the brick's `count` triangles `list`, their bounds there given (`lower`, `upper`: groups of four).
+NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& triangles,
+                                       const uint32_t* list, uint32_t count, const int64_t corner[3],
+                                       int x, int y, int z, bool exact,
+                                       std::array<double, 3>& weights) const {
+  const uint32_t groups = (count + 3) / 4;
+  FloatLanes least_upper = upper_[0], least_lower = lower_[0];
+  for (uint32_t g = 1; g < groups; ++g)
+    least_upper = min_lanes(least_upper, upper_[g]), least_lower = min_lanes(least_lower, lower_[g]);
+  const float upper = std::min(std::min(least_upper[0], least_upper[1]),
+                               std::min(least_upper[2], least_upper[3]));
+  const float lower = std::min(std::min(least_lower[0], least_lower[1]),
+                               std::min(least_lower[2], least_lower[3]));
+  NearestTriangle found;
+  if (double(lower) > kNearRadius * kNearRadius + kNearSlack) return found;
+  // Decided by the bounds: one triangle's distance is below every other's lower bound.
+  uint32_t decided = kNoIndex;
+  if (upper <= kDecisiveReach) {
+    const float limit = upper + kDecisiveGap;
+    unsigned near = 0;
+    for (uint32_t g = 0; g < groups; ++g) near += unsigned(std::popcount(lane_bits(lower_[g] <= limit)));
+    if (near == 1)
+      for (uint32_t g = 0; g < groups && decided == kNoIndex; ++g)
+        if (const unsigned bits = lane_bits(upper_[g] == upper))
+          decided = 4 * g + uint32_t(std::countr_zero(bits));
+  }
+  if (decided != kNoIndex && !exact) {
+    const TriangleCandidate& t = triangles[list[decided]];
+    return {double(upper), t.geometry, t.primitive, list[decided]};
+  }
+  const int64_t v[3] = {corner[0] + x, corner[1] + y, corner[2] + z};
+  const Vec3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
+  auto consider = [&](uint32_t k) {
+    const uint32_t ti = list[k];
+    const std::array<int64_t, 6>& r = reach_[ti];
+    if (v[0] < r[0] || v[1] < r[1] || v[2] < r[2] || v[0] > r[3] || v[1] > r[4] || v[2] > r[5])
+      return;
+    const TriangleCandidate& t = triangles[ti];
+    std::array<double, 3> w;
+    const double d2 = closest_on_triangle(c, t.a, t.ab, t.ac, w);
+    if (!(d2 <= kNearRadius * kNearRadius)) return;
+    if (found.candidate != kNoIndex &&
+        !(std::tie(d2, t.geometry, t.primitive, ti) <
+          std::tie(found.d2, found.geometry, found.primitive, found.candidate)))
+      return;
+    found = {d2, t.geometry, t.primitive, ti};
+    weights = w;
+  };
+  if (decided != kNoIndex) {
+    consider(decided);
+    return found;
+  }
+  // The least lower bound first: usually the winner, and then its distance rejects the others.
+  const float* bounds = reinterpret_cast<const float*>(lower_.data());
+  const uint32_t first = uint32_t(std::find(bounds, bounds + count, lower) - bounds);
+  consider(first);
+  for (uint32_t k = 0; k < count; ++k)
+    if (k != first && double(bounds[k]) <= found.d2 + kNearSlack) consider(k);
+  return found;
+}
+
 void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
-                        const std::vector<TriangleCandidate>& triangles, NearestTriangle* best,
-                        std::array<double, 3>* weights) {
+                        const std::vector<TriangleCandidate>& triangles, bool exact,
+                        NearestTriangle* best, std::array<double, 3>* weights) {
   bin(tile, bricks, triangles);
+  exact = exact || weights;
   uint32_t slot = 0;
+  std::array<double, 3> unused;
   for (size_t bi = 0; bi < bricks.bricks.size(); ++bi) {
     const Brick& brick = bricks.bricks[bi];
     const uint32_t* list = brick_triangles_.data() + brick_begin_[bi];
@@ -235,7 +336,7 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
     }
     const uint32_t groups = (count + 3) / 4;
     frames_.resize(size_t(groups) * kFrameLanes);
-    bounds_.resize(size_t(groups) * 4);
+    lower_.resize(groups), upper_.resize(groups);
     const double origin[3] = {double(corner[0]), double(corner[1]), double(corner[2])};
     for (uint32_t k = 0; k < 4 * groups; ++k) {
       FloatLanes* frame = &frames_[size_t(k / 4) * kFrameLanes];
@@ -248,43 +349,13 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
       for (uint64_t word = brick.mask[size_t(z)]; word; word &= word - 1, ++slot) {
         const int bit = __builtin_ctzll(word);
         const int x = bit & 7, y = bit >> 3;
-        // The lower bounds of all the brick's triangles, and the least.
-        float least = kFarAway;
         for (uint32_t g = 0; g < groups; ++g) {
-          const FloatLanes lb = lower_bounds(&frames_[size_t(g) * kFrameLanes], float(x) + 0.5f,
-                                             float(y) + 0.5f, float(z) + 0.5f);
-          for (int l = 0; l < 4; ++l) bounds_[4 * g + uint32_t(l)] = lb[l], least = std::min(least, lb[l]);
+          const Bounds b = distance_bounds(&frames_[size_t(g) * kFrameLanes], float(x) + 0.5f,
+                                           float(y) + 0.5f, float(z) + 0.5f);
+          lower_[g] = b.lower, upper_[g] = b.upper;
         }
-        if (double(least) > kNearRadius * kNearRadius + kNearSlack) continue;
-        const int64_t v[3] = {corner[0] + x, corner[1] + y, corner[2] + z};
-        const Vec3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
-        NearestTriangle nearest;
-        std::array<double, 3> nearest_weights{};
-        auto consider = [&](uint32_t k) {
-          const uint32_t ti = list[k];
-          const std::array<int64_t, 6>& r = reach_[ti];
-          if (v[0] < r[0] || v[1] < r[1] || v[2] < r[2] || v[0] > r[3] || v[1] > r[4] ||
-              v[2] > r[5])
-            return;
-          const TriangleCandidate& t = triangles[ti];
-          std::array<double, 3> w;
-          const double d2 = closest_on_triangle(c, t.a, t.ab, t.ac, w);
-          if (!(d2 <= kNearRadius * kNearRadius)) return;
-          if (nearest.candidate != kNoIndex &&
-              !(std::tie(d2, t.geometry, t.primitive, ti) <
-                std::tie(nearest.d2, nearest.geometry, nearest.primitive, nearest.candidate)))
-            return;
-          nearest = {d2, t.geometry, t.primitive, ti};
-          nearest_weights = w;
-        };
-        // The least bound first: usually the winner, and then its distance rejects the others.
-        const uint32_t first = uint32_t(std::find(bounds_.begin(), bounds_.end(), least) -
-                                        bounds_.begin());
-        consider(first);
-        for (uint32_t k = 0; k < count; ++k)
-          if (k != first && double(bounds_[k]) <= nearest.d2 + kNearSlack) consider(k);
-        best[slot] = nearest;
-        if (weights) weights[slot] = nearest_weights;
+        best[slot] = nearest(triangles, list, count, corner, x, y, z, exact,
+                             weights ? weights[slot] : unused);
       }
   }
 }

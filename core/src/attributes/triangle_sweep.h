@@ -54,14 +54,19 @@ struct NearestTriangle {
 // The nearest triangle of every set voxel of `bricks` (tile `tile`) among `triangles`, written to
 // best[slot] (slot: the voxel's index in the tile's voxel order, see TileAttributes; `best` holds
 // one default entry per set voxel) and, if `weights` is not null, the barycentric weights of its
-// closest point to weights[slot]. Keeps its buffers from call to call: one per thread.
+// closest point to weights[slot]. Its d2 is the exact (double) squared distance if `exact` or
+// `weights`; otherwise, where float bounds alone decide the voxel, an upper bound. Keeps its
+// buffers from call to call: one per thread.
 class TriangleSweep {
  public:
   void run(const TileJob& tile, const TileBricks& bricks,
-           const std::vector<TriangleCandidate>& triangles, NearestTriangle* best,
+           const std::vector<TriangleCandidate>& triangles, bool exact, NearestTriangle* best,
            std::array<double, 3>* weights);
 
  private:
+  NearestTriangle nearest(const std::vector<TriangleCandidate>& triangles, const uint32_t* list,
+                          uint32_t count, const int64_t corner[3], int x, int y, int z, bool exact,
+                          std::array<double, 3>& weights) const;
   void bin(const TileJob& tile, const TileBricks& bricks,
            const std::vector<TriangleCandidate>& triangles);
 
@@ -76,7 +81,8 @@ class TriangleSweep {
   // One brick's triangles, four at a time: 16 lanes per group (the plane, then the three edges,
   // each x, y, z, constant over the brick's local voxel centres).
   std::vector<FloatLanes> frames_;
-  std::vector<float> bounds_;  // one voxel's lower bounds, one per triangle of the brick
+  // One voxel's bounds on the squared distance to each of the brick's triangles.
+  std::vector<FloatLanes> lower_, upper_;
 };
 
 }  // namespace topovox::detail
