@@ -25,8 +25,13 @@ FloatLanes select_lanes(Int32Lanes mask, FloatLanes a, FloatLanes b) {
   return std::bit_cast<FloatLanes>((mask & std::bit_cast<Int32Lanes>(a)) |
                                    (~mask & std::bit_cast<Int32Lanes>(b)));
 }
+#if defined(__SSE2__)
+FloatLanes max_lanes(FloatLanes a, FloatLanes b) { return FloatLanes(_mm_max_ps(a, b)); }
+FloatLanes min_lanes(FloatLanes a, FloatLanes b) { return FloatLanes(_mm_min_ps(a, b)); }
+#else
 FloatLanes max_lanes(FloatLanes a, FloatLanes b) { return select_lanes(a > b, a, b); }
 FloatLanes min_lanes(FloatLanes a, FloatLanes b) { return select_lanes(a < b, a, b); }
+#endif
 
 // The float bounds lose this much (lattice units) off every plane and edge distance: far more
 // than their rounding (brick-local coordinates below 16, constants rounded from double where
@@ -154,12 +159,11 @@ unsigned lane_bits(Int32Lanes mask) {
 struct Bounds {
   FloatLanes lower, upper;
 };
-Bounds distance_bounds(const FloatLanes* frame, float x, float y, float z) {
+// `layer`: the four constants of the group's plane and edges with the layer's z folded in.
+Bounds distance_bounds(const FloatLanes* frame, const FloatLanes* layer, float x, float y) {
   const FloatLanes zero{0, 0, 0, 0};
   const FloatLanes far{kFarAway, kFarAway, kFarAway, kFarAway};
-  auto linear = [&](int f) {
-    return frame[4 * f] * x + frame[4 * f + 1] * y + frame[4 * f + 2] * z + frame[4 * f + 3];
-  };
+  auto linear = [&](int f) { return frame[4 * f] * x + frame[4 * f + 1] * y + layer[f]; };
   const FloatLanes plane = linear(0);
   const FloatLanes plane_abs = max_lanes(plane, -plane);
   const FloatLanes plane_out = max_lanes(plane_abs - kFloatMargin, zero);
@@ -169,6 +173,10 @@ Bounds distance_bounds(const FloatLanes* frame, float x, float y, float z) {
   const Int32Lanes inside = edge_max <= -2 * kFloatMargin;
   return {plane_out * plane_out + edge_out * edge_out,
           select_lanes(inside, plane_in * plane_in, far) + frame[kDecidesLane]};
+}
+
+float least_lane(FloatLanes v) {
+  return std::min(std::min(v[0], v[1]), std::min(v[2], v[3]));
 }
 
 }  // namespace
@@ -255,36 +263,14 @@ void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
 }
 
 // The nearest triangle of the voxel at local (x, y, z) of the brick with corner `corner` among
-// the brick's `count` triangles `list`, their bounds there given (`lower`, `upper`: groups of four).
+// the brick's `count` triangles `list` by their exact closest points, tested in the order of
+// their lower bounds (lower_, groups of four) and only where that bound can still win; or only
+// triangle `decided`'s, when the bounds have singled it out.
 NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& triangles,
                                        const uint32_t* list, uint32_t count, const int64_t corner[3],
-                                       int x, int y, int z, bool exact,
+                                       int x, int y, int z, uint32_t decided, float least_lower,
                                        std::array<double, 3>& weights) const {
-  const uint32_t groups = (count + 3) / 4;
-  FloatLanes least_upper = upper_[0], least_lower = lower_[0];
-  for (uint32_t g = 1; g < groups; ++g)
-    least_upper = min_lanes(least_upper, upper_[g]), least_lower = min_lanes(least_lower, lower_[g]);
-  const float upper = std::min(std::min(least_upper[0], least_upper[1]),
-                               std::min(least_upper[2], least_upper[3]));
-  const float lower = std::min(std::min(least_lower[0], least_lower[1]),
-                               std::min(least_lower[2], least_lower[3]));
   NearestTriangle found;
-  if (double(lower) > kNearRadius * kNearRadius + kNearSlack) return found;
-  // Decided by the bounds: one triangle's distance is below every other's lower bound.
-  uint32_t decided = kNoIndex;
-  if (upper <= kDecisiveReach) {
-    const float limit = upper + kDecisiveGap;
-    unsigned near = 0;
-    for (uint32_t g = 0; g < groups; ++g) near += unsigned(std::popcount(lane_bits(lower_[g] <= limit)));
-    if (near == 1)
-      for (uint32_t g = 0; g < groups && decided == kNoIndex; ++g)
-        if (const unsigned bits = lane_bits(upper_[g] == upper))
-          decided = 4 * g + uint32_t(std::countr_zero(bits));
-  }
-  if (decided != kNoIndex && !exact) {
-    const TriangleCandidate& t = triangles[list[decided]];
-    return {double(upper), t.geometry, t.primitive, list[decided]};
-  }
   const int64_t v[3] = {corner[0] + x, corner[1] + y, corner[2] + z};
   const Vec3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
   auto consider = [&](uint32_t k) {
@@ -309,7 +295,7 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
   }
   // The least lower bound first: usually the winner, and then its distance rejects the others.
   const float* bounds = reinterpret_cast<const float*>(lower_.data());
-  const uint32_t first = uint32_t(std::find(bounds, bounds + count, lower) - bounds);
+  const uint32_t first = uint32_t(std::find(bounds, bounds + count, least_lower) - bounds);
   consider(first);
   for (uint32_t k = 0; k < count; ++k)
     if (k != first && double(bounds[k]) <= found.d2 + kNearSlack) consider(k);
@@ -336,7 +322,7 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
     }
     const uint32_t groups = (count + 3) / 4;
     frames_.resize(size_t(groups) * kFrameLanes);
-    lower_.resize(groups), upper_.resize(groups);
+    lower_.resize(groups);
     const double origin[3] = {double(corner[0]), double(corner[1]), double(corner[2])};
     for (uint32_t k = 0; k < 4 * groups; ++k) {
       FloatLanes* frame = &frames_[size_t(k / 4) * kFrameLanes];
@@ -345,18 +331,57 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
       else
         put_padding(frame, int(k % 4));
     }
-    for (int z = 0; z < kBrickSize; ++z)
+    layer_.resize(size_t(groups) * 4);
+    for (int z = 0; z < kBrickSize; ++z) {
+      if (!brick.mask[size_t(z)]) continue;
+      const float cz = float(z) + 0.5f;
+      for (uint32_t g = 0; g < groups; ++g)
+        for (int f = 0; f < 4; ++f) {
+          const FloatLanes* frame = &frames_[size_t(g) * kFrameLanes];
+          layer_[4 * g + uint32_t(f)] = frame[4 * f + 2] * cz + frame[4 * f + 3];
+        }
       for (uint64_t word = brick.mask[size_t(z)]; word; word &= word - 1, ++slot) {
         const int bit = __builtin_ctzll(word);
         const int x = bit & 7, y = bit >> 3;
-        for (uint32_t g = 0; g < groups; ++g) {
-          const Bounds b = distance_bounds(&frames_[size_t(g) * kFrameLanes], float(x) + 0.5f,
-                                           float(y) + 0.5f, float(z) + 0.5f);
-          lower_[g] = b.lower, upper_[g] = b.upper;
+        // Per lane the least upper bound (and its triangle) and the two least lower bounds.
+        const FloatLanes far{kFarAway, kFarAway, kFarAway, kFarAway};
+        FloatLanes upper = far, lower1 = far, lower2 = far;
+        Int32Lanes upper_at{0, 1, 2, 3}, at{0, 1, 2, 3};
+        for (uint32_t g = 0; g < groups; ++g, at += 4) {
+          const Bounds b = distance_bounds(&frames_[size_t(g) * kFrameLanes], &layer_[4 * g],
+                                           float(x) + 0.5f, float(y) + 0.5f);
+          lower_[g] = b.lower;
+          const Int32Lanes better = b.upper < upper;
+          upper = select_lanes(better, b.upper, upper);
+          upper_at = (better & at) | (~better & upper_at);
+          lower2 = min_lanes(lower2, max_lanes(lower1, b.lower));
+          lower1 = min_lanes(lower1, b.lower);
         }
-        best[slot] = nearest(triangles, list, count, corner, x, y, z, exact,
+        const float least_upper = least_lane(upper);
+        // The second least lower bound over all lanes.
+        const float a0 = std::min(lower1[0], lower1[1]), a1 = std::max(lower1[0], lower1[1]);
+        const float b0 = std::min(lower1[2], lower1[3]), b1 = std::max(lower1[2], lower1[3]);
+        const float least_lower = std::min(a0, b0);
+        const float second_lower =
+            std::min({std::max(a0, b0), a1, b1, least_lane(lower2)});
+        // Decided by the bounds: one triangle's distance is below every other's lower bound (so
+        // that one is the triangle of the least upper bound).
+        uint32_t decided = kNoIndex;
+        if (least_upper <= kDecisiveReach && second_lower > least_upper + kDecisiveGap) {
+          const unsigned bits = lane_bits(upper == least_upper);
+          decided = uint32_t(upper_at[std::countr_zero(bits)]);
+          if (!exact) {
+            const TriangleCandidate& t = triangles[list[decided]];
+            best[slot] = {double(least_upper), t.geometry, t.primitive, list[decided]};
+            continue;
+          }
+        } else if (double(least_lower) > kNearRadius * kNearRadius + kNearSlack) {
+          continue;
+        }
+        best[slot] = nearest(triangles, list, count, corner, x, y, z, decided, least_lower,
                              weights ? weights[slot] : unused);
       }
+    }
   }
 }
 

@@ -64,9 +64,11 @@ class TriangleSweep {
            std::array<double, 3>* weights);
 
  private:
-  NearestTriangle nearest(const std::vector<TriangleCandidate>& triangles, const uint32_t* list,
-                          uint32_t count, const int64_t corner[3], int x, int y, int z, bool exact,
-                          std::array<double, 3>& weights) const;
+  [[gnu::noinline]] NearestTriangle nearest(const std::vector<TriangleCandidate>& triangles,
+                                            const uint32_t* list, uint32_t count,
+                                            const int64_t corner[3], int x, int y, int z,
+                                            uint32_t decided, float least_lower,
+                                            std::array<double, 3>& weights) const;
   void bin(const TileJob& tile, const TileBricks& bricks,
            const std::vector<TriangleCandidate>& triangles);
 
@@ -81,8 +83,9 @@ class TriangleSweep {
   // One brick's triangles, four at a time: 16 lanes per group (the plane, then the three edges,
   // each x, y, z, constant over the brick's local voxel centres).
   std::vector<FloatLanes> frames_;
-  // One voxel's bounds on the squared distance to each of the brick's triangles.
-  std::vector<FloatLanes> lower_, upper_;
+  // One voxel's lower bounds on the squared distance to each of the brick's triangles.
+  std::vector<FloatLanes> lower_;
+  std::vector<FloatLanes> layer_;  // per group the frame's four constants at one layer's z
 };
 
 }  // namespace topovox::detail
