@@ -3,6 +3,7 @@
 #include "attributes/gather.h"
 
 #include <algorithm>
+#include <cmath>
 #include <tuple>
 
 namespace topovox::detail {
@@ -42,6 +43,20 @@ struct FastBounds {
 };
 
 }  // namespace
+
+PrimitiveBoxes::PrimitiveBoxes(const LatticeGeometry& g) : boxes(g.primitive_count()) {
+  const FastBounds bounds(g);
+  for (uint32_t p = 0; p < boxes.size(); ++p) {
+    double lo[3], hi[3];
+    bounds(p, lo, hi);
+    // Grown by far more than float's rounding (half a unit in the last place): the float box
+    // holds the double one.
+    for (size_t a = 0; a < 3; ++a) {
+      boxes[p][a] = float(lo[a] - (std::fabs(lo[a]) * 1e-6 + 1e-6));
+      boxes[p][a + 3] = float(hi[a] + (std::fabs(hi[a]) * 1e-6 + 1e-6));
+    }
+  }
+}
 
 // Which of the 26 neighbouring tiles (index (dz + 1) * 9 + (dy + 1) * 3 + dx + 1; 13 is the tile)
 // can hold a primitive that matters here and is not in the tile's own bin. Such a primitive has a
@@ -94,24 +109,25 @@ std::array<bool, 27> neighbours_in_reach(const TileJob& tile, const TileBricks& 
 // order does not matter (the nearest point rule is a total order on distance, geometry and
 // primitive; the two triangles of a quad stay in their order), except for the fallback among
 // Embree-only geometry: with any primitive but a mesh's they are sorted, as they always were.
-void gather(const AttributePassInput& in, const TileJob& tile, const std::array<bool, 27>& needed,
-            double radius, SeenPrimitives& seen, std::vector<uint32_t>& ids) {
+void gather(const AttributePassInput& in, const PrimitiveBoxes& boxes, const TileJob& tile,
+            const std::array<bool, 27>& needed, double radius, SeenPrimitives& seen,
+            std::vector<uint32_t>& ids) {
   ids.clear();
   const LatticeGeometry& g = in.sources->lattice();
   seen.next(g.primitive_count());
-  const FastBounds bounds(g);
-  double first[3], last[3];
+  // The box the primitives' bounds must meet, rounded outward to float.
+  float first[3], last[3];
   for (size_t a = 0; a < 3; ++a) {
-    first[a] = double(tile.origin[a]) + 0.5 - radius;
-    last[a] = double(tile.origin[a]) + tile.size[a] - 0.5 + radius;
+    const double lo = double(tile.origin[a]) + 0.5 - radius;
+    const double hi = double(tile.origin[a]) + tile.size[a] - 0.5 + radius;
+    first[a] = float(lo - (std::fabs(lo) * 1e-6 + 1e-6));
+    last[a] = float(hi + (std::fabs(hi) * 1e-6 + 1e-6));
   }
   auto add_near = [&](const std::vector<uint32_t>& prims, uint64_t begin, uint64_t end) {
     for (uint64_t i = begin; i < end; ++i) {
-      if (!seen.first_time(prims[i])) continue;
-      double lo[3], hi[3];
-      bounds(prims[i], lo, hi);
-      if (hi[0] >= first[0] && lo[0] <= last[0] && hi[1] >= first[1] && lo[1] <= last[1] &&
-          hi[2] >= first[2] && lo[2] <= last[2])
+      const std::array<float, 6>& b = boxes.boxes[prims[i]];
+      if (b[3] >= first[0] && b[0] <= last[0] && b[4] >= first[1] && b[1] <= last[1] &&
+          b[5] >= first[2] && b[2] <= last[2] && seen.first_time(prims[i]))
         ids.push_back(prims[i]);
     }
   };

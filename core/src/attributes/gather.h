@@ -26,13 +26,22 @@ struct SeenPrimitives {
   }
 };
 
+// Every primitive's lattice bounds in float, rounded outward (lo x, y, z, hi x, y, z): what the
+// gather tests, one read per primitive instead of its vertices'.
+struct PrimitiveBoxes {
+  std::vector<std::array<float, 6>> boxes;
+  explicit PrimitiveBoxes(const LatticeGeometry& g);
+  uint64_t bytes() const { return boxes.size() * sizeof(boxes[0]); }
+};
+
 // Which of the 26 neighbouring tiles (index (dz + 1) * 9 + (dy + 1) * 3 + dx + 1; 13 is the tile)
 // can hold a primitive within one voxel of a set voxel's centre that is not in the tile's own bin.
 std::array<bool, 27> neighbours_in_reach(const TileJob& tile, const TileBricks& bricks);
 
 // The pass's primitives whose bounds come within `radius` (at most 1) of a voxel centre of the
 // tile, each once, from the bins `needed` marks (or the neighbouring solid columns).
-void gather(const AttributePassInput& in, const TileJob& tile, const std::array<bool, 27>& needed,
-            double radius, SeenPrimitives& seen, std::vector<uint32_t>& ids);
+void gather(const AttributePassInput& in, const PrimitiveBoxes& boxes, const TileJob& tile,
+            const std::array<bool, 27>& needed, double radius, SeenPrimitives& seen,
+            std::vector<uint32_t>& ids);
 
 }  // namespace topovox::detail

@@ -240,7 +240,18 @@ void pack_nearest_triangles(const std::vector<NearestTriangle>& best, const Attr
 }  // namespace
 
 AttributePass::AttributePass(std::vector<AttributePassInput> passes, const AttributeSet& set)
-    : passes_(std::move(passes)), set_(set) {}
+    : passes_(std::move(passes)), set_(set) {
+  for (const AttributePassInput& in : passes_)
+    boxes_.push_back(std::make_unique<PrimitiveBoxes>(in.sources->lattice()));
+}
+
+AttributePass::~AttributePass() = default;
+
+uint64_t AttributePass::bytes() const {
+  uint64_t total = 0;
+  for (const auto& b : boxes_) total += b->bytes();
+  return total;
+}
 
 void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
                             TileAttributes& out) const {
@@ -250,7 +261,7 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   s.interior.clear();
   const std::array<bool, 27> needed = neighbours_in_reach(tile, bricks);
   for (size_t i = 0; i < passes_.size(); ++i) {
-    gather(passes_[i], tile, needed, kRadius, s.seen, s.ids);
+    gather(passes_[i], *boxes_[i], tile, needed, kRadius, s.seen, s.ids);
     add_candidates(passes_[i], uint16_t(i), s.ids, s);
   }
   size_t count = 0;

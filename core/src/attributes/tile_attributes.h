@@ -41,14 +41,20 @@ void interior_attributes(const PassSources& sources, const SolidTiles& solid,
                          const GeometryWindings* windings, const TileJob& tile,
                          std::span<InteriorVoxel> voxels, std::vector<VoxelAttributes>& out);
 
+struct PrimitiveBoxes;
+
 class AttributePass {
  public:
   AttributePass(std::vector<AttributePassInput> passes, const AttributeSet& set);
+  ~AttributePass();
+  // What it holds beside its inputs: every pass's primitive boxes (24 bytes per primitive).
+  uint64_t bytes() const;
   // The attributes of the set voxels of `bricks` (tile `tile`, clipped to the region if any).
   void compute(const TileJob& tile, const TileBricks& bricks, TileAttributes& out) const;
 
  private:
   std::vector<AttributePassInput> passes_;
+  std::vector<std::unique_ptr<const PrimitiveBoxes>> boxes_;  // per pass
   AttributeSet set_;
 };
 
