@@ -57,12 +57,12 @@ double box_distance2(const V3& c, const double lo[3], const double hi[3]) {
   return d;
 }
 
-// The full record of a voxel's nearest triangle.
-void take_triangle(const NearestTriangle& n, const std::vector<TriangleCandidate>& triangles,
+// The full record of a voxel's nearest triangle (`candidate`, at squared distance d2).
+void take_triangle(uint32_t candidate, double d2, const std::vector<TriangleCandidate>& triangles,
                    Best& best) {
-  if (n.candidate == kNoIndex) return;
-  const TriangleCandidate& t = triangles[n.candidate];
-  best.d2 = n.d2, best.geometry = n.geometry, best.primitive = n.primitive, best.found = true;
+  if (candidate == kNoIndex) return;
+  const TriangleCandidate& t = triangles[candidate];
+  best.d2 = d2, best.geometry = t.geometry, best.primitive = t.primitive, best.found = true;
   best.triangle = &t;
 }
 
@@ -129,7 +129,8 @@ struct Scratch {
   std::vector<OtherCandidate> others;
   std::vector<std::array<double, 4>> samples;
   TriangleSweep sweep;
-  std::vector<NearestTriangle> best;
+  std::vector<uint32_t> nearest;  // per voxel its nearest triangle candidate, or kNoIndex
+  std::vector<double> d2;          // with other candidates: that triangle's squared distance
   std::vector<std::array<double, 3>> weights;  // with colour: the closest point's, per voxel
   // A triangle gives every voxel the same attributes but the colour: computed once per triangle
   // (when it first wins a voxel), with what its colour needs.
@@ -223,15 +224,15 @@ void pack(const std::vector<VoxelAttributes>& values, const AttributeSet& set,
 // Every voxel's values from its nearest triangle (each voxel has one), written to the packed
 // arrays as pack does: what compute's general path gives, without the per-voxel record.
 template <typename TriangleValue>
-void pack_nearest_triangles(const std::vector<NearestTriangle>& best, const AttributeSet& set,
+void pack_nearest_triangles(const std::vector<uint32_t>& nearest, const AttributeSet& set,
                             TriangleValue& triangle_value,
                             const std::vector<TriangleColour>& colours,
                             const std::vector<std::array<double, 3>>& weights,
                             TileAttributes& out) {
-  const size_t n = best.size();
+  const size_t n = nearest.size();
   size_arrays(set, n, out);
   for (size_t i = 0; i < n; ++i) {
-    const uint32_t ti = best[i].candidate;
+    const uint32_t ti = nearest[i];
     const VoxelAttributes& v = triangle_value(ti);  // first: it prepares colours[ti]
     store(set, i, v, set.color ? colours[ti].at(weights[i]) : 0, out);
   }
@@ -266,11 +267,14 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   }
   size_t count = 0;
   for (const Brick& b : bricks.bricks) count += size_t(b.count());
-  s.best.assign(count, NearestTriangle{});
+  s.nearest.resize(count);
   if (set_.color) s.weights.resize(count);
   // Without other candidates a voxel's distance to its nearest triangle is compared with no other.
-  s.sweep.run(tile, bricks, s.triangles, !s.others.empty(), s.best.data(),
-              set_.color ? s.weights.data() : nullptr);
+  const bool triangles_only = s.others.empty();
+  if (!triangles_only) s.d2.resize(count);
+  s.sweep.run(tile, bricks, s.triangles,
+              {s.nearest.data(), triangles_only ? nullptr : s.d2.data(),
+               set_.color ? s.weights.data() : nullptr});
   s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
   if (set_.color) s.triangle_colours.resize(s.triangles.size());
   // A triangle's values, the same at every point of it but the colour, computed when first used.
@@ -291,11 +295,8 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   };
   // With no other kind of candidate, a voxel a triangle is near takes its values directly; when
   // that is every voxel (a surface target), straight into the packed arrays.
-  const bool triangles_only = s.others.empty();
-  if (triangles_only && std::all_of(s.best.begin(), s.best.end(), [](const NearestTriangle& b) {
-        return b.candidate != kNoIndex;
-      })) {
-    pack_nearest_triangles(s.best, set_, triangle_value, s.triangle_colours, s.weights, out);
+  if (triangles_only && std::find(s.nearest.begin(), s.nearest.end(), kNoIndex) == s.nearest.end()) {
+    pack_nearest_triangles(s.nearest, set_, triangle_value, s.triangle_colours, s.weights, out);
     return;
   }
   const uint32_t default_color = passes_.front().sources->default_color();
@@ -306,7 +307,7 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
                              int64_t(b.coord.z) * kBrickSize};
     for (int z = 0; z < kBrickSize; ++z)
       for (uint64_t word = b.mask[size_t(z)]; word; word &= word - 1, ++n) {
-        const uint32_t nearest = s.best[n].candidate;
+        const uint32_t nearest = s.nearest[n];
         const int bit = __builtin_ctzll(word);
         const int64_t v[3] = {base[0] + (bit & 7), base[1] + (bit >> 3), base[2] + z};
         const V3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
@@ -315,7 +316,7 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
           continue;
         }
         Best best;
-        take_triangle(s.best[n], s.triangles, best);
+        take_triangle(nearest, triangles_only ? 0.0 : s.d2[n], s.triangles, best);
         for (const OtherCandidate& o : s.others) {
           if (o.kind == PrimitiveKind::kShape)
             try_shape(o, passes_[o.pass].sources->lattice(), g0.voxel_size, c, best);

@@ -303,12 +303,15 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
 }
 
 void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
-                        const std::vector<TriangleCandidate>& triangles, bool exact,
-                        NearestTriangle* best, std::array<double, 3>* weights) {
+                        const std::vector<TriangleCandidate>& triangles, const SweepOutput& out) {
   bin(tile, bricks, triangles);
-  exact = exact || weights;
+  const bool exact = out.d2 || out.weights;
   uint32_t slot = 0;
   std::array<double, 3> unused;
+  auto put = [&](uint32_t at, const NearestTriangle& n) {
+    out.candidate[at] = n.candidate;
+    if (out.d2) out.d2[at] = n.d2;
+  };
   for (size_t bi = 0; bi < bricks.bricks.size(); ++bi) {
     const Brick& brick = bricks.bricks[bi];
     const uint32_t* list = brick_triangles_.data() + brick_begin_[bi];
@@ -317,7 +320,8 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
                                int64_t(brick.coord.y) * kBrickSize,
                                int64_t(brick.coord.z) * kBrickSize};
     if (count == 0) {
-      slot += uint32_t(brick.count());
+      for (const uint32_t end = slot + uint32_t(brick.count()); slot < end; ++slot)
+        put(slot, NearestTriangle{});
       continue;
     }
     const uint32_t groups = (count + 3) / 4;
@@ -371,15 +375,15 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
           const unsigned bits = lane_bits(upper == least_upper);
           decided = uint32_t(upper_at[std::countr_zero(bits)]);
           if (!exact) {
-            const TriangleCandidate& t = triangles[list[decided]];
-            best[slot] = {double(least_upper), t.geometry, t.primitive, list[decided]};
+            out.candidate[slot] = list[decided];
             continue;
           }
         } else if (double(least_lower) > kNearRadius * kNearRadius + kNearSlack) {
+          put(slot, NearestTriangle{});
           continue;
         }
-        best[slot] = nearest(triangles, list, count, corner, x, y, z, decided, least_lower,
-                             weights ? weights[slot] : unused);
+        put(slot, nearest(triangles, list, count, corner, x, y, z, decided, least_lower,
+                          out.weights ? out.weights[slot] : unused));
       }
     }
   }

@@ -51,17 +51,21 @@ struct NearestTriangle {
   uint32_t candidate = kNoIndex;
 };
 
-// The nearest triangle of every set voxel of `bricks` (tile `tile`) among `triangles`, written to
-// best[slot] (slot: the voxel's index in the tile's voxel order, see TileAttributes; `best` holds
-// one default entry per set voxel) and, if `weights` is not null, the barycentric weights of its
-// closest point to weights[slot]. Its d2 is the exact (double) squared distance if `exact` or
-// `weights`; otherwise, where float bounds alone decide the voxel, an upper bound. Keeps its
-// buffers from call to call: one per thread.
+// Where the sweep writes, per slot (the voxel's index in the tile's voxel order, see
+// TileAttributes): each array holds one entry per set voxel of the tile.
+struct SweepOutput {
+  uint32_t* candidate;                      // the nearest triangle's index, or kNoIndex: none
+  double* d2 = nullptr;                     // if not null: its exact squared distance
+  std::array<double, 3>* weights = nullptr;  // if not null: its closest point's weights
+};
+
+// The nearest triangle of every set voxel of `bricks` (tile `tile`) among `triangles`. Without
+// distances or weights asked for, most voxels are decided by float bounds alone (no closest
+// point). Keeps its buffers from call to call: one per thread.
 class TriangleSweep {
  public:
   void run(const TileJob& tile, const TileBricks& bricks,
-           const std::vector<TriangleCandidate>& triangles, bool exact, NearestTriangle* best,
-           std::array<double, 3>* weights);
+           const std::vector<TriangleCandidate>& triangles, const SweepOutput& out);
 
  private:
   [[gnu::noinline]] NearestTriangle nearest(const std::vector<TriangleCandidate>& triangles,
