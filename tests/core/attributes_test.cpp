@@ -345,10 +345,12 @@ TEST(Attributes, TheCenterTargetAloneLabelsNestedSolids) {
 // Every voxel of `result` takes the brute-force nearest triangle of the scene (all triangles, no
 // culling) when one is within reach (no near tie), and the interior rule (normal 0) when none is.
 // Counts of the voxels checked either way.
-std::pair<size_t, size_t> expect_brute_force_nearest(const Scene& scene, const Attributes& result) {
+std::pair<size_t, size_t> expect_brute_force_nearest(const Scene& scene, const Attributes& result,
+                                                     const V3& grid_origin = {0, 0, 0}) {
   size_t near = 0, beyond = 0;
   for (const auto& [voxel, value] : result) {
-    const V3 c{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
+    const V3 c{grid_origin[0] + double(voxel[0]) + 0.5, grid_origin[1] + double(voxel[1]) + 0.5,
+               grid_origin[2] + double(voxel[2]) + 0.5};
     const BruteForceNearest nearest = brute_force_nearest(scene, c);
     const double best = nearest.d2, second = nearest.second_d2;
     const uint32_t best_g = nearest.geometry, best_t = nearest.triangle;
@@ -392,6 +394,73 @@ TEST(Attributes, EveryVoxelTakesTheBruteForceNearestTriangleWithinReach) {
       EXPECT_GT(beyond, 100u);
     }
   }
+}
+
+// A sheet of non-planar quads over [x0, x0 + n step] x [y0, y0 + n step], heights alternating
+// between z and z + fold.
+Mesh folded_quad_sheet(double x0, double y0, double z, double step, double fold, int n) {
+  Mesh m;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i)
+      m.positions.insert(m.positions.end(),
+                         {float(x0 + step * i), float(y0 + step * j),
+                          float(z + fold * double((i + j) % 2))});
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const uint32_t a = uint32_t(j * (n + 1) + i);
+      m.quads.insert(m.quads.end(), {a, a + 1, a + uint32_t(n) + 2, a + uint32_t(n) + 1});
+    }
+  return m;
+}
+
+// Without colour the sweep decides most voxels by float bounds alone (one triangle's projection
+// inside it, every other's lower bound beyond its distance); with colour it takes exact closest
+// points for every voxel. Both name the same triangle everywhere, and it is the brute-force
+// nearest where that is unambiguous: on a fine mesh (many triangles to a brick), with zero-area
+// triangles beside it, with non-planar quads (two triangles of one primitive), and far from the
+// lattice's origin (lattice coordinates near 65000, where float rounding is coarsest).
+TEST(Attributes, BoundDecidedVoxelsTakeTheExactNearestTriangle) {
+  Scene scene;
+  scene.meshes.push_back(test::make_sphere(7.3, {12.2, 12.4, 11.9}, 56, 28));
+  Mesh zero_area = test::make_triangle({3.2, 20.1, 20.3}, {3.2, 20.1, 20.3}, {6.7, 21.4, 20.9});
+  const Mesh collinear = test::make_triangle({3.1, 3.3, 20.2}, {5.1, 4.3, 21.2}, {7.1, 5.3, 22.2});
+  zero_area = test::merge({zero_area, collinear, test::make_triangle({20, 3, 3}, {23, 4, 3.5}, {21, 6, 4})});
+  scene.meshes.push_back(zero_area);
+  Scene with_quads = scene;
+  with_quads.meshes.push_back(folded_quad_sheet(1.3, 1.1, 22.4, 2.1, 0.7, 11));
+  ASSERT_TRUE(validate(scene).ok());
+  ASSERT_TRUE(validate(with_quads).ok());
+  const AttributeSet no_colour{.material = true, .normal = true, .primitive = true};
+  // The same scene at lattice coordinates near 65000 in x and 30000 in y (a region of a long grid).
+  const V3 far_origin{-65000, -30000, 0};
+  Grid far_grid = test::unit_grid(65030, 30030, 26);
+  far_grid.origin = {far_origin[0], far_origin[1], far_origin[2]};
+  for (bool far : {false, true})
+    for (int tile : {8, 16}) {
+      const Grid grid = far ? far_grid : test::unit_grid(26);
+      VoxelizeOptions options =
+          test::voxelize_options({.target = Target::kCrosshair, .tile = tile, .fill = true});
+      if (far) options.region = VoxelRegion{{65000, 30000, 0}, {65026, 30026, 26}};
+      for (const Scene* s : {&scene, &with_quads}) {
+        const Attributes decided = attributes_with(*s, grid, options, no_colour);
+        const Attributes exact = attributes_with(*s, grid, options, kAll);
+        ASSERT_EQ(decided.size(), exact.size());
+        ASSERT_GT(decided.size(), 2000u);
+        for (const auto& [voxel, value] : decided) {
+          const Value& e = exact.at(voxel);
+          ASSERT_EQ(value.geometry, e.geometry) << voxel[0] << " " << voxel[1] << " " << voxel[2];
+          ASSERT_EQ(value.primitive, e.primitive) << voxel[0] << " " << voxel[1] << " " << voxel[2];
+          ASSERT_EQ(value.normal, e.normal) << voxel[0] << " " << voxel[1] << " " << voxel[2];
+          ASSERT_EQ(value.material, e.material);
+        }
+        if (s == &scene && tile == 8) {  // the brute force knows triangles only
+          const auto [near, beyond] =
+              expect_brute_force_nearest(*s, decided, far ? far_origin : V3{0, 0, 0});
+          EXPECT_GT(near, 500u);
+          EXPECT_GT(beyond, 100u);
+        }
+      }
+    }
 }
 
 // A tiny triangle centred on c facing point q (its nearest point from q is c).
