@@ -402,9 +402,8 @@ Mesh folded_quad_sheet(double x0, double y0, double z, double step, double fold,
   Mesh m;
   for (int j = 0; j <= n; ++j)
     for (int i = 0; i <= n; ++i)
-      m.positions.insert(m.positions.end(),
-                         {float(x0 + step * i), float(y0 + step * j),
-                          float(z + fold * double((i + j) % 2))});
+      m.positions.insert(m.positions.end(), {float(x0 + step * i), float(y0 + step * j),
+                                             float(z + fold * double((i + j) % 2))});
   for (int j = 0; j < n; ++j)
     for (int i = 0; i < n; ++i) {
       const uint32_t a = uint32_t(j * (n + 1) + i);
@@ -424,7 +423,8 @@ TEST(Attributes, BoundDecidedVoxelsTakeTheExactNearestTriangle) {
   scene.meshes.push_back(test::make_sphere(7.3, {12.2, 12.4, 11.9}, 56, 28));
   Mesh zero_area = test::make_triangle({3.2, 20.1, 20.3}, {3.2, 20.1, 20.3}, {6.7, 21.4, 20.9});
   const Mesh collinear = test::make_triangle({3.1, 3.3, 20.2}, {5.1, 4.3, 21.2}, {7.1, 5.3, 22.2});
-  zero_area = test::merge({zero_area, collinear, test::make_triangle({20, 3, 3}, {23, 4, 3.5}, {21, 6, 4})});
+  zero_area = test::merge(
+      {zero_area, collinear, test::make_triangle({20, 3, 3}, {23, 4, 3.5}, {21, 6, 4})});
   scene.meshes.push_back(zero_area);
   Scene with_quads = scene;
   with_quads.meshes.push_back(folded_quad_sheet(1.3, 1.1, 22.4, 2.1, 0.7, 11));

@@ -130,7 +130,7 @@ struct Scratch {
   std::vector<std::array<double, 4>> samples;
   TriangleSweep sweep;
   std::vector<uint32_t> nearest;  // per voxel its nearest triangle candidate, or kNoIndex
-  std::vector<double> d2;          // with other candidates: that triangle's squared distance
+  std::vector<double> d2;         // with other candidates: that triangle's squared distance
   std::vector<std::array<double, 3>> weights;  // with colour: the closest point's, per voxel
   // A triangle gives every voxel the same attributes but the colour: computed once per triangle
   // (when it first wins a voxel), with what its colour needs.
@@ -295,7 +295,8 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   };
   // With no other kind of candidate, a voxel a triangle is near takes its values directly; when
   // that is every voxel (a surface target), straight into the packed arrays.
-  if (triangles_only && std::find(s.nearest.begin(), s.nearest.end(), kNoIndex) == s.nearest.end()) {
+  if (triangles_only &&
+      std::find(s.nearest.begin(), s.nearest.end(), kNoIndex) == s.nearest.end()) {
     pack_nearest_triangles(s.nearest, set_, triangle_value, s.triangle_colours, s.weights, out);
     return;
   }

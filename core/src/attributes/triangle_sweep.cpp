@@ -26,11 +26,19 @@ FloatLanes select_lanes(Int32Lanes mask, FloatLanes a, FloatLanes b) {
                                    (~mask & std::bit_cast<Int32Lanes>(b)));
 }
 #if defined(__SSE2__)
-FloatLanes max_lanes(FloatLanes a, FloatLanes b) { return FloatLanes(_mm_max_ps(a, b)); }
-FloatLanes min_lanes(FloatLanes a, FloatLanes b) { return FloatLanes(_mm_min_ps(a, b)); }
+FloatLanes max_lanes(FloatLanes a, FloatLanes b) {
+  return FloatLanes(_mm_max_ps(a, b));
+}
+FloatLanes min_lanes(FloatLanes a, FloatLanes b) {
+  return FloatLanes(_mm_min_ps(a, b));
+}
 #else
-FloatLanes max_lanes(FloatLanes a, FloatLanes b) { return select_lanes(a > b, a, b); }
-FloatLanes min_lanes(FloatLanes a, FloatLanes b) { return select_lanes(a < b, a, b); }
+FloatLanes max_lanes(FloatLanes a, FloatLanes b) {
+  return select_lanes(a > b, a, b);
+}
+FloatLanes min_lanes(FloatLanes a, FloatLanes b) {
+  return select_lanes(a < b, a, b);
+}
 #endif
 
 // The float bounds lose this much (lattice units) off every plane and edge distance: far more
@@ -267,8 +275,9 @@ void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
 // their lower bounds (lower_, groups of four) and only where that bound can still win; or only
 // triangle `decided`'s, when the bounds have singled it out.
 NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& triangles,
-                                       const uint32_t* list, uint32_t count, const int64_t corner[3],
-                                       int x, int y, int z, uint32_t decided, float least_lower,
+                                       const uint32_t* list, uint32_t count,
+                                       const int64_t corner[3], int x, int y, int z,
+                                       uint32_t decided, float least_lower,
                                        std::array<double, 3>& weights) const {
   NearestTriangle found;
   const int64_t v[3] = {corner[0] + x, corner[1] + y, corner[2] + z};
@@ -366,8 +375,7 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
         const float a0 = std::min(lower1[0], lower1[1]), a1 = std::max(lower1[0], lower1[1]);
         const float b0 = std::min(lower1[2], lower1[3]), b1 = std::max(lower1[2], lower1[3]);
         const float least_lower = std::min(a0, b0);
-        const float second_lower =
-            std::min({std::max(a0, b0), a1, b1, least_lane(lower2)});
+        const float second_lower = std::min({std::max(a0, b0), a1, b1, least_lane(lower2)});
         // Decided by the bounds: one triangle's distance is below every other's lower bound (so
         // that one is the triangle of the least upper bound).
         uint32_t decided = kNoIndex;

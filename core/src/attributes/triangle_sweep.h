@@ -54,8 +54,8 @@ struct NearestTriangle {
 // Where the sweep writes, per slot (the voxel's index in the tile's voxel order, see
 // TileAttributes): each array holds one entry per set voxel of the tile.
 struct SweepOutput {
-  uint32_t* candidate;                      // the nearest triangle's index, or kNoIndex: none
-  double* d2 = nullptr;                     // if not null: its exact squared distance
+  uint32_t* candidate;                       // the nearest triangle's index, or kNoIndex: none
+  double* d2 = nullptr;                      // if not null: its exact squared distance
   std::array<double, 3>* weights = nullptr;  // if not null: its closest point's weights
 };
 
