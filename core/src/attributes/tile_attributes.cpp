@@ -1,6 +1,6 @@
-// The attribute pass over one tile: candidate primitives gathered once per tile and binned into
-// its bricks, then per set voxel the nearest point of the geometry (cheap box and plane
-// rejections before the exact closest point on a triangle), the interior rule for the rest.
+// The attribute pass over one tile: candidate primitives gathered once per tile, the nearest
+// triangle of every set voxel by the brick sweep (triangle_sweep.h), then per voxel the other
+// candidates (analytic primitives, curves) and the interior rule for the rest.
 #include "attributes/tile_attributes.h"
 
 #include <algorithm>

@@ -46,7 +46,7 @@ FloatLanes min_lanes(FloatLanes a, FloatLanes b) {
 // they matter, i.e. below the radius plus the brick's extent), so a float bound never exceeds the
 // exact distance the double closest point gives.
 constexpr float kFloatMargin = 1e-3f;
-// A padding lane's plane constant: its bound is far beyond any radius.
+// Beyond any bound: a padding lane's plane constant, a lane whose bounds decide nothing.
 constexpr float kFarAway = 1e18f;
 // Per group: plane, three edges (each x, y, z, constant), then whether the lane may decide a voxel
 // by its bounds (0: yes; far away: no).

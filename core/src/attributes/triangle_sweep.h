@@ -84,8 +84,9 @@ class TriangleSweep {
   // Per triangle its voxel range (global voxel indices): the voxels whose centre is within the
   // radius of its bounds, the only ones it may give attributes to.
   std::vector<std::array<int64_t, 6>> reach_;
-  // One brick's triangles, four at a time: 16 lanes per group (the plane, then the three edges,
-  // each x, y, z, constant over the brick's local voxel centres).
+  // One brick's triangles, four at a time: 17 vectors per group (the plane, then the three edges,
+  // each x, y, z, constant over the brick's local voxel centres; then whether each may decide a
+  // voxel by its bounds: 0, or far away for a degenerate plane or edge).
   std::vector<FloatLanes> frames_;
   // One voxel's lower bounds on the squared distance to each of the brick's triangles.
   std::vector<FloatLanes> lower_;
