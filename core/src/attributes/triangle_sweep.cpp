@@ -303,11 +303,12 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
     return found;
   }
   // The least lower bound first: usually the winner, and then its distance rejects the others.
-  const float* bounds = reinterpret_cast<const float*>(lower_.data());
-  const uint32_t first = uint32_t(std::find(bounds, bounds + count, least_lower) - bounds);
+  auto bound = [&](uint32_t k) { return lower_[k / 4][k % 4]; };
+  uint32_t first = 0;
+  while (first + 1 < count && bound(first) != least_lower) ++first;
   consider(first);
   for (uint32_t k = 0; k < count; ++k)
-    if (k != first && double(bounds[k]) <= found.d2 + kNearSlack) consider(k);
+    if (k != first && double(bound(k)) <= found.d2 + kNearSlack) consider(k);
   return found;
 }
 
