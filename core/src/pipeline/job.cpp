@@ -172,7 +172,9 @@ std::unique_ptr<AttributePass> attribute_pass(const std::vector<Pass>& passes,
     }
     inputs.push_back({s.sources.get(), &s.bins, s.solid ? &*s.solid : nullptr, s.windings.get()});
   }
-  return std::make_unique<AttributePass>(std::move(inputs), job.attributes);
+  auto pass = std::make_unique<AttributePass>(std::move(inputs), job.attributes);
+  ledger.take(pass->bytes());  // its primitives' boxes, for the gather
+  return pass;
 }
 
 // Sets up every pass within the ledger: the binning, the BVH and the solid columns each check
