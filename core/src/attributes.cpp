@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 
+#include "attributes/srgb_bytes.h"
 #include "topovox/scene.h"
 
 namespace topovox {
@@ -57,83 +58,43 @@ float linear_to_srgb(float c) {
   return c <= 0.0031308f ? c * 12.92f : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
 }
 
-namespace {
-uint32_t to_byte(float c) {
-  if (!(c > 0)) return 0;  // also NaN
-  // lround of a non-negative float: in double, + 0.5 is exact, and truncation rounds half up.
-  return uint32_t(double(std::min(c, 1.0f) * 255.0f) + 0.5);
+namespace detail {
+
+SrgbBytes::SrgbBytes() {
+  while (byte(value(((first_ + 1) << kShift) - 1)) == 0) ++first_;
+  buckets_.push_back({kNever, 0});  // every float below bucket first_
+  for (uint32_t i = first_; i < kBuckets; ++i) {
+    const uint32_t first = i << kShift, last = first + (1u << kShift) - 1;
+    const uint32_t at_first = byte(value(first)), at_last = byte(value(last));
+    Bucket& b = buckets_.emplace_back(Bucket{kNever, at_first});
+    if (at_last == at_first) continue;
+    if (at_last != at_first + 1) {
+      b.base = kDirect;
+      continue;
+    }
+    uint32_t lo = first, hi = last;  // byte(lo) == base < byte(hi)
+    while (hi - lo > 1) {
+      const uint32_t mid = lo + (hi - lo) / 2;
+      (byte(value(mid)) > at_first ? hi : lo) = mid;
+    }
+    b.next = value(hi);
+  }
+  buckets_.push_back({kNever, 255});  // 1
 }
 
-// to_byte(linear_to_srgb(c)) without the pow, the same for every input. The function is
-// non-decreasing in c (checked for every float in [0, 1]), and over a bucket of floats that share
-// their exponent and top 7 mantissa bits (1/128 relative width; a byte step is at least 1/112
-// relative) it rises by at most one: per bucket its byte at the start and the first float of the
-// next byte, found once by bisection on the float's bits (the bits of non-negative floats order
-// like their values) with linear_to_srgb itself. A bucket with a larger rise (none in practice)
-// is computed directly.
-class SrgbBytes {
- public:
-  SrgbBytes() {
-    for (uint32_t i = 0; i < kBuckets; ++i) {
-      const uint32_t first = i << kShift, last = first + (1u << kShift) - 1;
-      const uint32_t at_first = byte(value(first)), at_last = byte(value(last));
-      Bucket& b = buckets_[i];
-      b.base = at_first;
-      b.next = std::numeric_limits<float>::infinity();
-      if (at_last == at_first) continue;
-      if (at_last != at_first + 1) {
-        b.base = kDirect;
-        continue;
-      }
-      uint32_t lo = first, hi = last;  // byte(lo) == base < byte(hi)
-      while (hi - lo > 1) {
-        const uint32_t mid = lo + (hi - lo) / 2;
-        (byte(value(mid)) > at_first ? hi : lo) = mid;
-      }
-      b.next = value(hi);
-    }
-  }
-  uint32_t operator()(float c) const {
-    if (!(c > 0)) return 0;  // also NaN
-    if (c >= 1) return 255;
-    const Bucket& b = buckets_[bits(c) >> kShift];
-    if (b.base == kDirect) [[unlikely]]
-      return byte(c);
-    return b.base + uint32_t(c >= b.next);
-  }
-  static uint32_t byte(float c) { return to_byte(linear_to_srgb(c)); }
-
- private:
-  static constexpr uint32_t kShift = 16;                   // 1 sign, 8 exponent, 7 mantissa bits
-  static constexpr uint32_t kBuckets = 0x3F800000u >> 16;  // the floats in [0, 1)
-  static constexpr uint32_t kDirect = 0xFFFFFFFFu;
-  struct Bucket {
-    float next;
-    uint32_t base;
-  };
-  static uint32_t bits(float f) {
-    uint32_t b;
-    std::memcpy(&b, &f, sizeof b);
-    return b;
-  }
-  static float value(uint32_t b) {
-    float f;
-    std::memcpy(&f, &b, sizeof f);
-    return f;
-  }
-  std::vector<Bucket> buckets_ = std::vector<Bucket>(kBuckets);
-};
+uint32_t SrgbBytes::byte(float c) {
+  return linear_byte(linear_to_srgb(c));
+}
 
 const SrgbBytes& srgb_bytes() {
   static const SrgbBytes table;
   return table;
 }
 
-}  // namespace
+}  // namespace detail
 
 uint32_t pack_rgba8(const std::array<float, 4>& rgba) {
-  const SrgbBytes& srgb = srgb_bytes();
-  return srgb(rgba[0]) | srgb(rgba[1]) << 8 | srgb(rgba[2]) << 16 | to_byte(rgba[3]) << 24;
+  return detail::packed_rgba8(detail::srgb_bytes(), rgba[0], rgba[1], rgba[2], rgba[3]);
 }
 
 std::array<float, 4> unpack_rgba8(uint32_t v) {

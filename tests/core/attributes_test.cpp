@@ -14,6 +14,7 @@
 
 #include "support/test_meshes.h"
 #include "support/voxelize_helpers.h"
+#include "topovox/io/texture_io.h"
 #include "topovox/voxelize.h"
 
 namespace topovox {
@@ -222,14 +223,25 @@ TEST(Attributes, PackRgba8GivesTheDirectSrgbFormulasBytes) {
     check(c);
 }
 
-TEST(Attributes, ColourIsTheTextureAtTheBruteForceNearestPoint) {
+// The footprint of one lattice unit in texture space over triangle (a, b, c) with texture
+// coordinates ta, tb, tc (one coordinate): the length of that coordinate's gradient in the plane,
+// g = (d1 (e2 x n) + d2 (n x e1)) / |n|^2 (a construction unlike the engine's normal equations).
+double footprint(const V3& a, const V3& b, const V3& c, double ta, double tb, double tc) {
+  const V3 e1 = minus(b, a), e2 = minus(c, a), n = cross(e1, e2);
+  const V3 p = cross(e2, n), q = cross(n, e1);
+  const double nn = dot(n, n), d1 = tb - ta, d2 = tc - ta;
+  const V3 g{(d1 * p[0] + d2 * q[0]) / nn, (d1 * p[1] + d2 * q[1]) / nn,
+             (d1 * p[2] + d2 * q[2]) / nn};
+  return std::sqrt(dot(g, g));
+}
+
+// Every voxel of the textured sphere (material 1 = mat) with one nearest triangle has the
+// material's texture looked up directly at the interpolated, transformed uv with the footprint of
+// one voxel edge, times the base and vertex colours, within one step per channel; its normal the
+// triangle's geometric normal.
+void expect_colours_are_direct_lookups(const Material& mat) {
   Scene scene;
   scene.meshes.push_back(textured_sphere(9.3, {12.2, 11.7, 12.4}));
-  Material mat;
-  mat.name = "gradient";
-  mat.base_color = {0.9f, 0.8f, 1.0f, 1.0f};
-  mat.base_color_texture = std::make_shared<GradientTexture>();
-  mat.uv_transform = {0.5f, 0, 0.25f, 0, 1, 0};
   scene.materials = {Material{}, mat};
   scene.meshes[0].material = 1;
   ASSERT_TRUE(validate(scene).ok());
@@ -237,6 +249,7 @@ TEST(Attributes, ColourIsTheTextureAtTheBruteForceNearestPoint) {
   const Attributes result = attributes_of(scene, grid, {.target = Target::kCrosshair});
   ASSERT_GT(result.size(), 500u);
   const Mesh& m = scene.meshes[0];
+  const auto& M = mat.uv_transform;
   size_t checked = 0;
   for (const auto& [voxel, value] : result) {
     const V3 c{double(voxel[0]) + 0.5, double(voxel[1]) + 0.5, double(voxel[2]) + 0.5};
@@ -251,25 +264,97 @@ TEST(Attributes, ColourIsTheTextureAtTheBruteForceNearestPoint) {
     EXPECT_EQ(value.material, 1u);
     // The texture at the interpolated uv (transformed), times the base and vertex colours.
     const uint32_t* tri = &m.triangles[3 * best_t];
-    double uv[2] = {0, 0}, vc[4] = {0, 0, 0, 0};
+    double uv[2] = {0, 0}, vc[4] = {0, 0, 0, 0}, tu[3], tv[3];
     for (int k = 0; k < 3; ++k) {
       for (int j = 0; j < 2; ++j) uv[j] += w[size_t(k)] * m.uvs[2 * tri[k] + size_t(j)];
       for (int j = 0; j < 4; ++j) vc[j] += w[size_t(k)] * m.colors[4 * tri[k] + size_t(j)];
+      const double u0 = m.uvs[2 * tri[k]], v0 = m.uvs[2 * tri[k] + 1];
+      tu[k] = M[0] * u0 + M[1] * v0, tv[k] = M[3] * u0 + M[4] * v0;
     }
-    const std::array<float, 4> texel =
-        GradientTexture().sample(float(0.5 * uv[0] + 0.25), float(uv[1]), 0, 0);
+    const V3 A = vertex(m, tri[0]), B = vertex(m, tri[1]), C = vertex(m, tri[2]);
+    const std::array<float, 4> texel = mat.base_color_texture->sample(
+        float(M[0] * uv[0] + M[1] * uv[1] + M[2]), float(M[3] * uv[0] + M[4] * uv[1] + M[5]),
+        float(footprint(A, B, C, tu[0], tu[1], tu[2])),
+        float(footprint(A, B, C, tv[0], tv[1], tv[2])));
     std::array<float, 4> expected;
     for (size_t j = 0; j < 4; ++j) expected[j] = float(mat.base_color[j] * texel[j] * vc[j]);
     EXPECT_TRUE(close_rgba8(value.color, pack_rgba8(expected)))
         << std::hex << value.color << " vs " << pack_rgba8(expected);
     // The geometric normal of that triangle, unit, from its winding (outward).
-    V3 n = cross(minus(vertex(m, tri[1]), vertex(m, tri[0])),
-                 minus(vertex(m, tri[2]), vertex(m, tri[0])));
+    V3 n = cross(minus(B, A), minus(C, A));
     const double len = std::sqrt(dot(n, n));
     for (size_t k = 0; k < 3; ++k) EXPECT_NEAR(value.normal[k], n[k] / len, 1e-5);
     ++checked;
   }
   EXPECT_GT(checked, result.size() * 9 / 10);
+}
+
+TEST(Attributes, ColourIsTheTextureAtTheBruteForceNearestPoint) {
+  Material mat;
+  mat.name = "gradient";
+  mat.base_color = {0.9f, 0.8f, 1.0f, 1.0f};
+  mat.base_color_texture = std::make_shared<GradientTexture>();
+  mat.uv_transform = {0.5f, 0, 0.25f, 0, 1, 0};
+  expect_colours_are_direct_lookups(mat);
+}
+
+// An odd-sized texture of unrelated texels (io's mip chain, which the pass looks up itself).
+std::shared_ptr<const Texture> noise_texture(int w, int h) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::vector<float> texels(4 * size_t(w) * size_t(h));
+  for (float& t : texels) t = unit(rng);
+  return io::make_texture(w, h, std::move(texels));
+}
+
+// The same with a mip-mapped texture: the uv scale puts the footprint between levels 1 and 2 in
+// u and about level 0 in v, and the lookups wrap around.
+TEST(Attributes, MipMappedColourIsTheTexturesFilteredLookupAtTheBruteForceNearestPoint) {
+  Material mat;
+  mat.name = "noise";
+  mat.base_color = {1.0f, 0.7f, 0.9f, 0.8f};
+  mat.base_color_texture = noise_texture(37, 23);
+  mat.uv_transform = {3.7f, 0.2f, 0.25f, -0.1f, 1.3f, -0.1f};
+  expect_colours_are_direct_lookups(mat);
+}
+
+// A texture that hides its mip levels: the pass then calls its sample_filtered per voxel.
+class VirtualOnly final : public Texture {
+ public:
+  explicit VirtualOnly(std::shared_ptr<const Texture> t) : t_(std::move(t)) {}
+  std::array<float, 4> sample(float u, float v, float du, float dv) const override {
+    return t_->sample(u, v, du, dv);
+  }
+  Filter filter(float du, float dv) const override { return t_->filter(du, dv); }
+  std::array<float, 4> sample_filtered(float u, float v, const Filter& f) const override {
+    return t_->sample_filtered(u, v, f);
+  }
+
+ private:
+  std::shared_ptr<const Texture> t_;
+};
+
+// The pass looks a texture's shown mip levels up itself (no virtual call per voxel): bit for bit
+// the colours the texture's own sample_filtered gives, at several uv scales (levels 0 to 3 and
+// fractions between).
+TEST(Attributes, ColoursFromShownMipLevelsEqualTheTexturesOwnLookup) {
+  Scene scene;
+  scene.meshes.push_back(textured_sphere(9.3, {12.2, 11.7, 12.4}));
+  scene.meshes[0].material = 1;
+  for (float scale : {0.3f, 1.0f, 2.9f, 7.0f, 19.0f}) {
+    Material mat;
+    mat.base_color = {0.9f, 1.0f, 0.6f, 1.0f};
+    mat.base_color_texture = noise_texture(41, 30);
+    mat.uv_transform = {scale, 0, 0.1f, 0, 0.7f * scale, 0.3f};
+    scene.materials = {Material{}, mat};
+    const Attributes shown =
+        attributes_of(scene, test::unit_grid(25), {.target = Target::kCrosshair});
+    scene.materials[1].base_color_texture = std::make_shared<VirtualOnly>(mat.base_color_texture);
+    const Attributes hidden =
+        attributes_of(scene, test::unit_grid(25), {.target = Target::kCrosshair});
+    ASSERT_GT(shown.size(), 500u);
+    EXPECT_TRUE(shown == hidden) << "uv scale " << scale;
+  }
 }
 
 // Boxes as separate meshes of the scene, each with its own material label (index + 1).

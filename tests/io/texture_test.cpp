@@ -123,8 +123,9 @@ TEST(Texture, FloatImagesAreLinearAndOddSizesAverageEveryTexel) {
 }
 
 // The attribute pass chooses a triangle's mip level once (filter) and looks up many points with
-// it (sample_filtered): bit for bit what sample gives, at wrapped, negative, huge and non-finite
-// coordinates, on an odd-sized chain, for footprints within and between levels.
+// it (sample_filtered, or sample_mip_levels on the shown levels): bit for bit what sample gives,
+// at wrapped, negative, huge and non-finite coordinates, on an odd-sized chain, for footprints
+// within and between levels.
 TEST(Texture, APreparedFilterSamplesBitForBitWhatSampleGives) {
   const int w = 5, h = 3;
   std::vector<float> texels;
@@ -144,11 +145,17 @@ TEST(Texture, APreparedFilterSamplesBitForBitWhatSampleGives) {
     const float v = i < 81 ? specials[i / 9] : 8 * next() - 4;
     const float du = footprints[i % 8], dv = footprints[(i / 8) % 8] * 0.5f;
     const std::array<float, 4> direct = tex->sample(u, v, du, dv);
-    const std::array<float, 4> prepared = tex->sample_filtered(u, v, tex->filter(du, dv));
+    const Texture::Filter filter = tex->filter(du, dv);
+    const std::array<float, 4> prepared = tex->sample_filtered(u, v, filter);
+    // What the attribute pass computes from the shown levels (no virtual call).
+    const std::array<float, 4> levels = sample_mip_levels(tex->mip_levels(), u, v, filter.level);
     for (size_t c = 0; c < 4; ++c) {
-      uint32_t a, b;
+      uint32_t a, b, l;
       std::memcpy(&a, &direct[c], 4), std::memcpy(&b, &prepared[c], 4);
+      std::memcpy(&l, &levels[c], 4);
       EXPECT_EQ(a, b) << "u " << u << " v " << v << " du " << du << " dv " << dv << " channel "
+                      << c;
+      EXPECT_EQ(a, l) << "u " << u << " v " << v << " du " << du << " dv " << dv << " channel "
                       << c;
     }
   }

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -128,6 +129,16 @@ class Texture {
   virtual std::array<float, 4> sample_filtered(float u, float v, const Filter& f) const {
     return sample(u, v, f.du, f.dv);
   }
+  // A texture held as plain float mip levels may show them (level 0 first, each the next one's
+  // source; linear RGBA, 4 floats a texel, rows from v = 0 on; repeat wrapped). It must then
+  // sample as sample_mip_levels does, with the level its filter chooses: the attribute pass looks
+  // them up itself, one prepared lookup per triangle and no virtual call per voxel. None by
+  // default (the pass calls sample_filtered).
+  struct MipLevel {
+    const float* rgba = nullptr;
+    int width = 0, height = 0;
+  };
+  virtual std::span<const MipLevel> mip_levels() const { return {}; }
   // Bytes it holds (counted against the job's memory budget).
   virtual uint64_t bytes() const { return 0; }
 };
@@ -151,5 +162,13 @@ float srgb_to_linear(float c);
 float linear_to_srgb(float c);
 uint32_t pack_rgba8(const std::array<float, 4>& linear_rgba);
 std::array<float, 4> unpack_rgba8(uint32_t rgba8);  // back to linear
+
+// The lookup of mip levels (Texture::mip_levels, at least one) at (u, v) and `level` (from 0,
+// fraction included): bilinear within the two levels around it, texel centres at
+// ((i + 0.5) / width, (j + 0.5) / height), repeat wrapped, then linear between them, in double
+// arithmetic; a non-finite u or v gives the last level's first texel (the average of a full
+// chain). Textures made by topovox::io sample this way.
+std::array<float, 4> sample_mip_levels(std::span<const Texture::MipLevel> levels, float u, float v,
+                                       double level);
 
 }  // namespace topovox

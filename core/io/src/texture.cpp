@@ -1,5 +1,6 @@
-// make_texture and TextureCache (texture_io.h): the mip chain, the trilinear lookup with repeat
-// wrapping, and the per-job cache that decodes each image once within the texture budget.
+// make_texture and TextureCache (texture_io.h): the mip chain and its level of detail (the
+// trilinear lookup itself is core's sample_mip_levels), and the per-job cache that decodes each
+// image once within the texture budget.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -60,8 +61,13 @@ class MipTexture final : public Texture {
     levels_.push_back({width, height, std::move(rgba)});
     while (levels_.back().width > 1 || levels_.back().height > 1)
       levels_.push_back(halve(levels_.back()));
-    for (const Level& l : levels_) bytes_ += sizeof(float) * l.rgba.size();
+    for (const Level& l : levels_) {
+      bytes_ += sizeof(float) * l.rgba.size();
+      views_.push_back({l.rgba.data(), l.width, l.height});
+    }
   }
+  MipTexture(const MipTexture&) = delete;  // views_ point into levels_
+  MipTexture& operator=(const MipTexture&) = delete;
 
   std::array<float, 4> sample(float u, float v, float du, float dv) const override {
     return sample_filtered(u, v, filter(du, dv));
@@ -78,52 +84,19 @@ class MipTexture final : public Texture {
     return {du, dv, footprint > 1 ? std::min(std::log2(footprint), last) : 0.0};
   }
 
-  // Bilinear in the two levels around f.level, blended linearly by its fraction.
+  // Bilinear in the two levels around f.level, blended linearly by its fraction: core's lookup
+  // of the levels, which the attribute pass also makes itself.
   std::array<float, 4> sample_filtered(float u, float v, const Filter& f) const override {
-    if (!std::isfinite(u) || !std::isfinite(v)) return average();
-    const size_t lo = size_t(f.level);
-    const double t = f.level - double(lo);
-    std::array<double, 4> c = bilinear(levels_[lo], u, v);
-    if (t > 0 && lo + 1 < levels_.size()) {
-      const std::array<double, 4> d = bilinear(levels_[lo + 1], u, v);
-      for (size_t k = 0; k < 4; ++k) c[k] += t * (d[k] - c[k]);
-    }
-    return {float(c[0]), float(c[1]), float(c[2]), float(c[3])};
+    return sample_mip_levels(views_, u, v, f.level);
   }
+
+  std::span<const MipLevel> mip_levels() const override { return views_; }
 
   uint64_t bytes() const override { return bytes_; }
 
  private:
-  std::array<float, 4> average() const {
-    const float* p = levels_.back().texel(0, 0);
-    return {p[0], p[1], p[2], p[3]};
-  }
-
-  // Repeat wrapping: the coordinate's fraction first (no integer overflow for huge u), then the
-  // neighbour texels modulo the size. The fraction of a float is exact in double and below 1, so
-  // x is in [-0.5, width - 0.5) and its floor in [-1, width - 1]: one wrap at each end, no
-  // division.
-  static std::array<double, 4> bilinear(const Level& l, float u, float v) {
-    const double x = (double(u) - std::floor(double(u))) * l.width - 0.5;
-    const double y = (double(v) - std::floor(double(v))) * l.height - 0.5;
-    const double fx = std::floor(x), fy = std::floor(y);
-    const double ax = x - fx, ay = y - fy;
-    const int x0 = fx < 0 ? l.width - 1 : int(fx), y0 = fy < 0 ? l.height - 1 : int(fy);
-    const int x1 = x0 + 1 == l.width ? 0 : x0 + 1, y1 = y0 + 1 == l.height ? 0 : y0 + 1;
-    std::array<double, 4> out{};
-    const float* p00 = l.texel(x0, y0);
-    const float* p10 = l.texel(x1, y0);
-    const float* p01 = l.texel(x0, y1);
-    const float* p11 = l.texel(x1, y1);
-    for (size_t c = 0; c < 4; ++c) {
-      const double top = p00[c] + ax * (p10[c] - p00[c]);
-      const double bottom = p01[c] + ax * (p11[c] - p01[c]);
-      out[c] = top + ay * (bottom - top);
-    }
-    return out;
-  }
-
   std::vector<Level> levels_;
+  std::vector<MipLevel> views_;  // of levels_
   uint64_t bytes_ = 0;
 };
 

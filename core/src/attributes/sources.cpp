@@ -2,6 +2,8 @@
 // mesh's material, its texture looked up at the interpolated uv, vertex colours, the normal.
 #include "attributes/sources.h"
 
+#include "attributes/srgb_bytes.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -165,6 +167,59 @@ VoxelAttributes PassSources::with_material(uint32_t geometry, uint32_t primitive
   return out;
 }
 
+MipLookup::MipLookup(std::span<const Texture::MipLevel> levels, double level) {
+  const double last = double(levels.size() - 1);
+  level = level > 0 ? std::min(level, last) : 0.0;  // NaN compares false: level 0
+  const size_t first = size_t(level);
+  t = level - double(first);
+  auto view = [&](size_t i) { return View{levels[i].rgba, levels[i].width, levels[i].height}; };
+  lo = view(first);
+  if (t > 0 && first + 1 < levels.size()) hi = view(first + 1);
+  average = levels.back().rgba;
+}
+
+namespace {
+
+using Rgba = std::array<double, 4>;
+
+// Bilinear in one level at the coordinates' fractions fu, fv in [0, 1) (exact in double): the
+// texel grid's position is in [-0.5, size - 0.5), so its floor is in [-1, size - 1] and the
+// repeat wrap is one compare at each end. Inlined into the per-voxel colour (as MipLookup::at):
+// its values stay in registers (returned through memory they stall on the store forwarding).
+[[gnu::always_inline]] inline Rgba bilinear(const MipLookup::View& l, double fu, double fv) {
+  const double x = fu * l.width - 0.5, y = fv * l.height - 0.5;
+  const double fx = std::floor(x), fy = std::floor(y);
+  const double ax = x - fx, ay = y - fy;
+  const int x0 = fx < 0 ? l.width - 1 : int(fx), y0 = fy < 0 ? l.height - 1 : int(fy);
+  const int x1 = x0 + 1 == l.width ? 0 : x0 + 1, y1 = y0 + 1 == l.height ? 0 : y0 + 1;
+  auto texel = [&l](int tx, int ty) {
+    return l.rgba + 4 * (size_t(ty) * size_t(l.width) + size_t(tx));
+  };
+  const float *p00 = texel(x0, y0), *p10 = texel(x1, y0);
+  const float *p01 = texel(x0, y1), *p11 = texel(x1, y1);
+  Rgba out;
+  for (size_t c = 0; c < 4; ++c) {
+    const double top = p00[c] + ax * (p10[c] - p00[c]);
+    const double bottom = p01[c] + ax * (p11[c] - p01[c]);
+    out[c] = top + ay * (bottom - top);
+  }
+  return out;
+}
+
+}  // namespace
+
+[[gnu::always_inline]] inline std::array<float, 4> MipLookup::at(float u, float v) const {
+  if (!std::isfinite(u) || !std::isfinite(v))
+    return {average[0], average[1], average[2], average[3]};
+  const double fu = double(u) - std::floor(double(u)), fv = double(v) - std::floor(double(v));
+  Rgba c = bilinear(lo, fu, fv);
+  if (hi.rgba) {
+    const Rgba d = bilinear(hi, fu, fv);
+    for (size_t k = 0; k < 4; ++k) c[k] += t * (d[k] - c[k]);
+  }
+  return {float(c[0]), float(c[1]), float(c[2]), float(c[3])};
+}
+
 uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
   std::array<float, 4> tint{1, 1, 1, 1};
   if (texture) {
@@ -173,7 +228,9 @@ uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
       for (size_t c = 0; c < 2; ++c) uv[c] += w[k] * uvs[k][c];
     const auto& M = uv_transform;
     const double u = M[0] * uv[0] + M[1] * uv[1] + M[2], v = M[3] * uv[0] + M[4] * uv[1] + M[5];
-    const std::array<float, 4> texel = texture->sample_filtered(float(u), float(v), filter);
+    const std::array<float, 4> texel = lookup.lo.rgba
+                                           ? lookup.at(float(u), float(v))
+                                           : texture->sample_filtered(float(u), float(v), filter);
     for (size_t c = 0; c < 4; ++c) tint[c] *= texel[c];
   }
   if (vertex_colours) {
@@ -182,9 +239,9 @@ uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
       for (size_t c = 0; c < 4; ++c) vc[c] += w[k] * colours[k][c];
     for (size_t c = 0; c < 4; ++c) tint[c] *= float(vc[c]);
   }
-  std::array<float, 4> out;
-  for (size_t k = 0; k < 4; ++k) out[k] = base_color[k] * tint[k];
-  return pack_rgba8(out);
+  static const SrgbBytes& srgb = srgb_bytes();
+  return packed_rgba8(srgb, base_color[0] * tint[0], base_color[1] * tint[1],
+                      base_color[2] * tint[2], base_color[3] * tint[3]);
 }
 
 VoxelAttributes PassSources::at_mesh_point(const MeshPoint& m) const {
@@ -233,6 +290,8 @@ VoxelAttributes PassSources::at_mesh_triangle(uint32_t p, int triangle,
       for (size_t a = 0; a < 3; ++a) gv2[a] = M[3] * gu[a] + M[4] * gv[a];
       colour->filter =
           colour->texture->filter(float(std::sqrt(dot(gu2, gu2))), float(std::sqrt(dot(gv2, gv2))));
+      if (const auto levels = colour->texture->mip_levels(); !levels.empty())
+        colour->lookup = MipLookup(levels, colour->filter.level);
     }
     if (!mesh.colors.empty()) {
       colour->vertex_colours = true;
@@ -274,3 +333,12 @@ VoxelAttributes PassSources::at_curve(uint32_t p, double t) const {
 }
 
 }  // namespace topovox::detail
+
+namespace topovox {
+
+std::array<float, 4> sample_mip_levels(std::span<const Texture::MipLevel> levels, float u, float v,
+                                       double level) {
+  return detail::MipLookup(levels, level).at(u, v);
+}
+
+}  // namespace topovox

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "pipeline/lattice.h"
@@ -28,6 +29,21 @@ struct MeshPoint {
   std::array<double, 3> weights{1, 0, 0};
 };
 
+// A texture's mip levels prepared for many lookups at one level of detail (a triangle's): the
+// two levels around it and the blend between them. at(u, v) is sample_mip_levels bit for bit.
+struct MipLookup {
+  struct View {
+    const float* rgba = nullptr;
+    int width = 0, height = 0;
+  };
+  View lo, hi;  // hi.rgba null: no blend (an integral level, or the last)
+  double t = 0;
+  const float* average = nullptr;  // the last level's texel: for non-finite coordinates
+  MipLookup() = default;
+  MipLookup(std::span<const Texture::MipLevel> levels, double level);
+  std::array<float, 4> at(float u, float v) const;
+};
+
 // The colour of one mesh triangle as a function of the barycentric weights, with what is the same
 // at every point of the triangle (material, texture footprint, vertex values) looked up once.
 struct TriangleColour {
@@ -36,6 +52,9 @@ struct TriangleColour {
   std::array<float, 6> uv_transform{};
   double uvs[3][2] = {};   // the vertices' uvs
   Texture::Filter filter;  // the footprint of one voxel edge in the transformed uv, prepared
+  // The texture's own mip levels at the filter's level (lookup.lo.rgba null: the texture shows
+  // none, and evaluate calls sample_filtered).
+  MipLookup lookup;
   bool vertex_colours = false;
   float colours[3][4] = {};
   // The same at every point (no texture lookup and no vertex colours): `constant` is the colour.
