@@ -132,8 +132,9 @@ class Texture {
   // A texture held as plain float mip levels may show them (level 0 first, each the next one's
   // source; linear RGBA, 4 floats a texel, rows from v = 0 on; repeat wrapped). It must then
   // sample as sample_mip_levels does, with the level its filter chooses: the attribute pass looks
-  // them up itself, one prepared lookup per triangle and no virtual call per voxel. None by
-  // default (the pass calls sample_filtered).
+  // them up itself, one prepared lookup per triangle and no virtual call per voxel. Every level
+  // shown must be at least 1x1 and its rgba hold width * height texels. None by default (the
+  // pass calls sample_filtered).
   struct MipLevel {
     const float* rgba = nullptr;
     int width = 0, height = 0;
