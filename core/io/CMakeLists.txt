@@ -13,6 +13,10 @@ add_library(topovox_io STATIC
   src/import_ply.cpp
   src/import_materials.cpp
   src/import_mapped_file.cpp
+  src/gltf_document.cpp
+  src/gltf_geometry.cpp
+  src/gltf_import.cpp
+  src/gltf_materials.cpp
   src/obj_parse.cpp
   src/obj_mtl.cpp
   src/stl_parse.cpp

@@ -6,12 +6,14 @@
 #include <algorithm>
 #include <assimp/Importer.hpp>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <optional>
 #include <system_error>
 
 #include "export_formats.h"
+#include "gltf_reader.h"
 #include "import_materials.h"
 #include "import_off.h"
 #include "import_ply.h"
@@ -225,6 +227,16 @@ bool import_obj(const std::string& path, TextureCache* cache, MeshImport& out) {
   return true;
 }
 
+// TOPOVOX_ASSIMP=1: every format through Assimp (the fast readers' comparisons and benchmarks).
+bool assimp_forced() {
+  const char* env = std::getenv("TOPOVOX_ASSIMP");
+  return env && std::string(env) == "1";
+}
+
+bool gltf_extension(const std::string& ext) {
+  return ext == ".gltf" || ext == ".glb";
+}
+
 }  // namespace
 
 Mesh load_mesh(const std::string& path, ImportStats* stats) {
@@ -236,8 +248,14 @@ Mesh load_mesh(const std::string& path, ImportStats* stats) {
   ImportStats counted;
   const std::string ext = detail::lower_extension(path);
   std::optional<Mesh> fast;
-  if (ext == ".obj") fast = detail::read_obj(path, counted);
-  if (ext == ".stl") fast = detail::read_stl(path, counted);
+  const bool forced = assimp_forced();
+  if (ext == ".obj" && !forced) fast = detail::read_obj(path, counted);
+  if (ext == ".stl" && !forced) fast = detail::read_stl(path, counted);
+  if (MeshImport gltf;
+      gltf_extension(ext) && !forced && detail::read_gltf(path, false, nullptr, gltf)) {
+    fast = std::move(gltf.mesh);
+    counted = gltf.stats;
+  }
   Mesh mesh = fast            ? std::move(*fast)
               : ext == ".off" ? detail::read_off(path, counted)
               : ext == ".ply" ? detail::read_ply(path, counted)
@@ -263,8 +281,12 @@ MeshImport import_mesh(const std::string& path, const ImportOptions& options) {
     out.materials.resize(attributes.materials);
     for (uint32_t k = 0; k < attributes.materials; ++k)
       out.materials[k].name = "material " + std::to_string(k);
-  } else if (!(ext == ".obj" && import_obj(path, options.textures ? cache : nullptr, out)) &&
-             !(ext == ".stl" && import_stl(path, out))) {
+  } else if (const bool fast = !options.assimp && !assimp_forced();
+             !(fast && ext == ".obj" &&
+               import_obj(path, options.textures ? cache : nullptr, out)) &&
+             !(fast && ext == ".stl" && import_stl(path, out)) &&
+             !(fast && gltf_extension(ext) &&
+               detail::read_gltf(path, true, options.textures ? cache : nullptr, out))) {
     out.mesh = load_with_assimp(path, out.stats, {&out, options.textures ? cache : nullptr});
   }
   check_triangles(path, out.mesh, out.stats);

@@ -48,6 +48,9 @@ struct ImportOptions {
   bool textures = true;
   TextureCache* texture_cache = nullptr;
   uint64_t texture_budget = uint64_t{1} << 30;
+  // Read OBJ, STL and glTF/GLB through Assimp, not topovox's readers (comparisons, benchmarks;
+  // the environment variable TOPOVOX_ASSIMP=1 does the same for load_mesh and import_mesh).
+  bool assimp = false;
 };
 
 // A mesh file with its attributes: mesh.uvs (v = 0 at the texture's top row, as glTF; Assimp's
