@@ -8,7 +8,13 @@
 #
 # usage: bench/import.sh  (BUILD_DIR: a Release tree with topovox, topovox_split_mesh and
 #   topovox_openvdb_baseline built, default build; REPS 3; THREADS 2; RES 1024; KEEP_DIR: make
-#   the meshes there and keep them; MESHES_ONLY=1: stop after making them)
+#   the meshes there and keep them; MESHES_ONLY=1: stop after making them; BEFORE_DIR: a
+#   Release tree of the commit to compare with, default /work/main/build, for the GLB rows;
+#   GLB_ONLY=1: only the GLB rows and the GLB loads in process)
+#
+# GLB rows: `topovox voxelize X.glb` whole process and load_seconds with BEFORE_DIR's topovox
+# (Assimp's glTF reader before gltf18), this tree's (topovox's glTF reader) and this tree's with
+# TOPOVOX_ASSIMP=1 (Assimp in the same binary), one after the other in the same run.
 set -euo pipefail
 BENCH=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 ROOT=$(dirname "$BENCH")
@@ -31,6 +37,8 @@ else
   trap 'rm -rf "$TMP"' EXIT
 fi
 MESHES_ONLY=${MESHES_ONLY:-}
+GLB_ONLY=${GLB_ONLY:-}
+BEFORE_DIR=${BEFORE_DIR:-/work/main/build}
 
 # --- meshes ----------------------------------------------------------------------------------
 tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C "$TMP" --strip-components=2 \
@@ -216,7 +224,7 @@ fi
 run() {
   local input=$1 ext=$2 best= line
   for _ in $(seq "$REPS"); do
-    /usr/bin/time -v "$TOPOVOX" voxelize "$input" -r "$RES" -o "$TMP/out.$ext" \
+    /usr/bin/time -v "${TOOL:-$TOPOVOX}" voxelize "$input" -r "$RES" -o "$TMP/out.$ext" \
       --threads "$THREADS" --quiet --stats-json "$TMP/stats.json" 2>"$TMP/time.txt"
     line=$("$PY" - "$TMP/time.txt" "$TMP/stats.json" <<'EOF'
 import json, re, sys
@@ -257,7 +265,40 @@ echo
 echo "\`bench/import.sh\`: \`topovox voxelize X -r $RES -o out.EXT --threads $THREADS\`, best of $REPS;"
 echo "ratios against the first row of each mesh (OFF for bunny00, binary PLY for the split)."
 echo
+# glb_row MESH LABEL TOOL [VAR=VALUE]: one row of the GLB table, best of REPS; the ratios are
+# against the mesh's first row (GLB_REF_WALL, GLB_REF_LOAD: set by it).
+glb_row() {
+  local mesh=$1 label=$2 tool=$3 wall rss load engine
+  read -r wall rss load engine < <(
+    [ -z "${4:-}" ] || export "${4?}"
+    TOOL=$tool run "$TMP/$mesh.glb" ijk
+  )
+  [ -n "$GLB_REF_WALL" ] || { GLB_REF_WALL=$wall; GLB_REF_LOAD=$load; }
+  printf '| %s.glb | %s | %s | %.2fx | %s | %s | %.2fx | %s |\n' "$mesh" "$label" "$wall" \
+    "$(awk -v a="$wall" -v b="$GLB_REF_WALL" 'BEGIN { print a / b }')" "$rss" "$load" \
+    "$(awk -v a="$load" -v b="$GLB_REF_LOAD" 'BEGIN { print (b > 0 ? a / b : 0) }')" "$engine"
+}
+if [ -x "$BEFORE_DIR/client/topovox" ]; then
+  before=$(git -C "$BEFORE_DIR" rev-parse --short HEAD 2>/dev/null || echo "?")
+  echo "## GLB: before ($BEFORE_DIR, $before: Assimp) and after (topovox's glTF reader), -o out.ijk"
+  echo
+  echo "Each row best of $REPS, the rows one after the other; ratios against the mesh's *before* row."
+  echo
+  echo "| mesh | reader | whole s | ratio | peak RSS MiB | load s | load ratio | engine s |"
+  echo "|---|---|---:|---:|---:|---:|---:|---:|"
+  for mesh in bunny00 split; do
+    GLB_REF_WALL=
+    glb_row "$mesh" "before ($before, Assimp)" "$BEFORE_DIR/client/topovox"
+    glb_row "$mesh" "after: topovox's reader" "$TOPOVOX"
+    glb_row "$mesh" "after, TOPOVOX_ASSIMP=1" "$TOPOVOX" TOPOVOX_ASSIMP=1
+  done
+  echo
+  echo "Load after the GLB rows: $(cut -d' ' -f1-3 /proc/loadavg)"
+  echo
+fi
+
 for ext in vdb ijk; do
+  [ -z "$GLB_ONLY" ] || break
   echo "## -o out.$ext"
   echo
   echo "| mesh | input | whole s | ratio | peak RSS MiB | load s | engine s |"
@@ -275,6 +316,7 @@ for ext in vdb ijk; do
   echo
 done
 
+if [ -z "$GLB_ONLY" ]; then
 echo "## OpenVDB meshToVolume on the same OBJ (cuda_voxelizer stand-in; no CUDA toolchain here)"
 echo
 echo "| mesh | meshToVolume whole s | peak MiB | topovox OBJ .vdb whole s | meshToVolume / topovox |"
@@ -287,17 +329,21 @@ for mesh in bunny00 split; do
 done
 echo
 
+fi
+
 if [ -n "$LOADERS" ]; then
   echo "## Load in process: Assimp (today's OBJ/STL path), tinyobjloader / tinygltf (1 thread), topovox"
   echo
   echo "topovox: \`load_seconds\` of \`--stats-json\` (read and validated), best of $REPS, at 1 and"
   echo "$THREADS threads. Assimp and tinyobjloader: into flat positions and indices, best of $REPS."
   echo
-  echo "(.glb: topovox reads it through Assimp today; the tiny* column is tinygltf there.)"
+  echo "(.glb: topovox's own glTF reader since gltf18; the tiny* column is tinygltf there.)"
   echo
   echo "| file | Assimp s | tinyobjloader/tinygltf s | topovox s (1 thread) | topovox s ($THREADS threads) | Assimp / topovox | tiny* / topovox |"
   echo "|---|---:|---:|---:|---:|---:|---:|"
-  for input in bunny00.obj split.obj bunny00.stl split.stl bunny00.glb split.glb; do
+  inputs="bunny00.obj split.obj bunny00.stl split.stl bunny00.glb split.glb"
+  [ -z "$GLB_ONLY" ] || inputs="bunny00.glb split.glb"
+  for input in $inputs; do
     read -r assimp _ < <("$LOADERS" assimp "$TMP/$input" "$REPS")
     tiny=-
     case $input in
@@ -319,6 +365,55 @@ if [ -n "$LOADERS" ]; then
   done
 else
   echo "(no in-process loaders: apt-get install libtinyobjloader-dev libtinygltf-dev; see $TMP/load_time_build.log)"
+fi
+
+# --- in process, warm: topovox's load_mesh on the GLB files against Assimp and tinygltf ------
+cat >"$TMP/load_topovox.cpp" <<'EOF'
+// Best wall seconds of N io::load_mesh calls (read and validated; TOPOVOX_ASSIMP=1: through
+// Assimp), in one process, on THREADS oneTBB threads. usage: load_topovox FILE N THREADS
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+
+#include "topovox/io/mesh_io.h"
+
+int main(int argc, char** argv) {
+  if (argc != 4) return 2;
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, std::atoi(argv[3]));
+  double best = 1e9;
+  size_t triangles = 0;
+  for (int rep = 0; rep < std::atoi(argv[2]); ++rep) {
+    const auto t0 = std::chrono::steady_clock::now();
+    triangles = topovox::io::load_mesh(argv[1]).triangle_count();
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::printf("%.4f %zu\n", best, triangles);
+}
+EOF
+if [ -n "$LOADERS" ] && g++ -std=c++20 -O3 -DNDEBUG -I"$ROOT/core/include" -I"$ROOT/core/io/include" \
+  "$TMP/load_topovox.cpp" -o "$TMP/load_topovox" "$BUILD_DIR/core/io/libtopovox_io.a" \
+  "$BUILD_DIR/core/libtopovox_core.a" -lassimp -ltbb -ltinyxml2 -lblosc -lembree3 -ldl \
+  2>"$TMP/load_topovox_build.log"; then
+  echo
+  echo "## GLB load in process, warm (best of $REPS in one process): Assimp, tinygltf, topovox"
+  echo
+  echo "topovox: \`io::load_mesh\` (read and validated) at $THREADS threads, and the same call with"
+  echo "TOPOVOX_ASSIMP=1; Assimp and tinygltf as in the table above (1 thread, no validation)."
+  echo
+  echo "| file | Assimp s | tinygltf s | topovox load_mesh s | load_mesh, TOPOVOX_ASSIMP=1 s | Assimp / topovox | tinygltf / topovox |"
+  echo "|---|---:|---:|---:|---:|---:|---:|"
+  for input in bunny00.glb split.glb; do
+    read -r assimp _ < <("$LOADERS" assimp "$TMP/$input" "$REPS")
+    read -r tiny _ < <("$LOADERS" tinygltf "$TMP/$input" "$REPS")
+    read -r ours _ < <("$TMP/load_topovox" "$TMP/$input" "$REPS" "$THREADS")
+    read -r forced _ < <(TOPOVOX_ASSIMP=1 "$TMP/load_topovox" "$TMP/$input" "$REPS" "$THREADS")
+    printf '| %s | %s | %s | %s | %s | %.1fx | %.1fx |\n' "$input" "$assimp" "$tiny" "$ours" \
+      "$forced" "$(awk -v a="$assimp" -v b="$ours" 'BEGIN { print a / b }')" \
+      "$(awk -v a="$tiny" -v b="$ours" 'BEGIN { print a / b }')"
+  done
 fi
 echo
 echo "Load at the end: $(cut -d' ' -f1-3 /proc/loadavg)"

@@ -1,5 +1,5 @@
-// Mesh import: OBJ, PLY, STL and OFF through readers of topovox's own, glTF/GLB, FBX and every
-// other format through Assimp.
+// Mesh import: OBJ, PLY, STL, OFF and glTF/GLB through readers of topovox's own, FBX, Collada
+// and every other format (and the glTF files outside the reader's subset) through Assimp.
 #pragma once
 
 #include <string>
@@ -36,6 +36,16 @@ struct ImportStats {
 // (cstype, curv, curv2, surf, ...), UTF-16 text or '\' line continuations falls back to Assimp.
 // STL: binary (84 + 50 bytes per triangle, as Assimp decides) or ASCII, three vertices per triangle
 // as Assimp keeps them; facets of other than 3 vertices and non-finite coordinates are errors.
+// glTF 2.0 (.gltf with .bin files or data: URIs, .glb): the file mapped, the default scene's node
+// tree (matrix or TRS, composed in double) applied to every primitive of mode 4, 5 or 6 (strips
+// and fans as Assimp triangulates them; points and lines counted as skipped), indices u8/u16/u32
+// or none, float VEC3 positions at any byteStride. Every count, offset, stride and index is
+// checked against the bytes there before anything is allocated; errors name the file and the
+// JSON field ("accessors[3].count: ..."). Nodes must form a tree (a node reached twice is an
+// error). Morph targets and skins are ignored (the base mesh, as Assimp's PreTransformVertices
+// gives it). What the reader does not implement goes to Assimp: glTF 1.0, extensions required
+// but KHR_texture_transform and KHR_materials_unlit, Draco, meshopt, KHR_mesh_quantization,
+// KHR_materials_pbrSpecularGlossiness, sparse accessors, accessors without a buffer view.
 // Thread-safe: each call has its own state.
 Mesh load_mesh(const std::string& path, ImportStats* stats = nullptr);
 
@@ -78,7 +88,15 @@ struct MeshImport {
 //    map_Kd (options skipped) as texture, beside the model (Windows separators accepted).
 //  - STL (topovox's reader): one white "DefaultMaterial"; binary STL with face colours ("COLOR="
 //    in the header) goes to Assimp for its colours.
-//  - Assimp (glTF2/glb, Collada, ...): UV channel 0, vertex colour set 0,
+//  - glTF/GLB (topovox's reader, giving what Assimp gives): TEXCOORD_0 (float, or normalized
+//    u8/u16), COLOR_0 (VEC3, opaque, or VEC4; float or normalized u8/u16; linear), the material
+//    of each primitive: the file's materials in its order (a material without a name is
+//    "material N"), then Assimp's default material "material N" for primitives without one, each
+//    with pbrMetallicRoughness's baseColorFactor and baseColorTexture (texCoord 0;
+//    KHR_texture_transform when extensionsUsed lists it): an image beside the model, or a data:
+//    URI or buffer view decoded from memory through the texture cache as "<path>*K" (K counting
+//    the embedded images, as Assimp names them).
+//  - Assimp (Collada, FBX, glTF outside the subset, ...): UV channel 0, vertex colour set 0,
 //    each mesh's material per triangle; per material its name, base colour (glTF's base colour
 //    factor, else the diffuse colour), the base colour or else diffuse texture (a path relative
 //    to the model file, Windows separators accepted; "*N" a glb's embedded texture N) and its
