@@ -388,7 +388,7 @@ TEST(GltfImport, LyingCountsOffsetsStridesAndIndicesAreRefusedNamingTheField) {
       {"count beyond any buffer",
        [](Square& s) { s.doc["accessors"][0]["count"] = uint64_t{1} << 40; }, "accessors[0].count"},
       {"accessor offset past the view",
-       [](Square& s) { s.doc["accessors"][0]["byteOffset"] = 400; }, "accessors[0]"},
+       [](Square& s) { s.doc["accessors"][0]["byteOffset"] = 400; }, "accessors[0].byteOffset"},
       {"view offset past the buffer", [](Square& s) { s.doc["bufferViews"][1]["byteOffset"] = 56; },
        "bufferViews[1]"},
       {"view longer than the buffer",
@@ -584,6 +584,66 @@ TEST(GltfImport, InterleavedNormalizedAttributesAndNodeTransformsDecodeAsTheSpec
   EXPECT_EQ(in.materials[0].name, "red");
   EXPECT_EQ(in.materials[0].base_color, (std::array<float, 4>{1, 0, 0, 0.5f}));
   EXPECT_EQ(in.materials[1].name, "material 1");  // the default one, as Assimp appends it
+}
+
+// Every number of `j` (below `at`), as a JSON pointer.
+void number_fields(const json& j, const json::json_pointer& at,
+                   std::vector<json::json_pointer>& out) {
+  if (j.is_number()) out.push_back(at);
+  if (j.is_object())
+    for (const auto& [key, value] : j.items()) number_fields(value, at / key, out);
+  if (j.is_array())
+    for (size_t i = 0; i < j.size(); ++i) number_fields(j[i], at / i, out);
+}
+
+// Seeded, structured corruption: one to three numbers of the document set to extremes (and
+// the BIN chunk's bytes flipped now and then). Whatever the reader makes of it: a valid mesh
+// or an Error, nothing else, never a crash (run under ASan in CI).
+TEST(GltfImport, CorruptedNumbersAndBytesGiveAValidMeshOrAnError) {
+  ScratchDir dir("gltf");
+  const Square base = square();
+  std::vector<json::json_pointer> fields;
+  number_fields(base.doc, json::json_pointer(), fields);
+  const json extremes[] = {0,
+                           1,
+                           -1,
+                           3,
+                           255,
+                           65535,
+                           uint64_t{1} << 31,
+                           uint64_t{1} << 32,
+                           uint64_t{1} << 63,
+                           0.5,
+                           1e300,
+                           "x",
+                           nullptr,
+                           json::array(),
+                           5126,
+                           5121};
+  uint64_t state = 12345;
+  const auto next = [&] {
+    state = state * 6364136223846793005u + 1442695040888963407u;
+    return state >> 33;
+  };
+  const std::string path = dir.file("corrupt.glb");
+  size_t read = 0, refused = 0;
+  for (int round = 0; round < (test::kSanitizedBuild ? 100 : 400); ++round) {
+    Square s = base;
+    for (uint64_t k = 0, n = 1 + next() % 3; k < n; ++k)
+      s.doc[fields[next() % fields.size()]] = extremes[next() % std::size(extremes)];
+    if (next() % 4 == 0) s.bin[next() % s.bin.size()] = char(next());
+    write_file(path, glb(s.doc, s.bin));
+    try {
+      const io::MeshImport in = io::import_mesh(path);
+      EXPECT_TRUE(validate(in.mesh).ok()) << s.doc.dump();
+      ++read;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+      ++refused;
+    }
+  }
+  EXPECT_GT(read, 0u);
+  EXPECT_GT(refused, 0u);
 }
 
 // A .gltf whose buffer is a data: URI and whose image is a buffer view: the texture decoded

@@ -306,8 +306,12 @@ GltfAccessor GltfDocument::accessor(uint64_t index, const std::string& where) co
                 std::to_string(out.stride) + " is less than the " + std::to_string(element_bytes) +
                     " bytes of an element of " + at);
   const uint64_t offset = gltf_uint(path_, a, "byteOffset", at, 0);
-  // count <= 2^31 and stride < 2^63 / 2^31 keep the product exact.
-  if (out.stride > (uint64_t{1} << 31) || offset > view.size() ||
+  if (offset > view.size())
+    gltf_refuse(path_, at + ".byteOffset",
+                std::to_string(offset) + " is past the end of bufferViews[" +
+                    std::to_string(view_index) + "] (" + std::to_string(view.size()) + " bytes)");
+  // count <= 2^31 and stride <= 2^31 keep the product exact.
+  if (out.stride > (uint64_t{1} << 31) ||
       (out.count - 1) * out.stride + element_bytes > view.size() - offset)
     gltf_refuse(path_, at + ".count",
                 std::to_string(out.count) + " elements of " + std::to_string(element_bytes) +

@@ -123,7 +123,7 @@ std::vector<Draw> scene_draws(const GltfDocument& doc) {
   return draws;
 }
 
-// An attribute accessor of the primitive, checked to be of one of `allowed` types.
+// The accessor of attribute `name` of the primitive at `where`, if it has one.
 std::optional<GltfAccessor> attribute(const GltfDocument& doc, const json& attributes,
                                       const char* name, const std::string& where) {
   const auto it = attributes.find(name);
