@@ -198,6 +198,9 @@ TEST(GltfImport, EveryAcceptedTestModelGivesAssimpsTrianglesAttributesAndMateria
   std::string listing;
   for (const std::string& path : gltf_files()) {
     const std::string name = path.substr(kGltfModels.size() + 1);
+    // Under the sanitizers the 1.8 MB engine (Assimp's read of it alone takes seconds there) is
+    // left to the Release run; its smaller files reach the same code.
+    if (test::kSanitizedBuild && std::filesystem::file_size(path) > (1u << 20)) continue;
     const Outcome fast = read_fast(path);
     if (fast.kind != Outcome::kAccepted) {
       listing += "  " + name + (fast.kind == Outcome::kDeclined ? ": declined: " : ": refused: ") +
@@ -238,7 +241,7 @@ TEST(GltfImport, EveryAcceptedTestModelGivesAssimpsTrianglesAttributesAndMateria
   // Debian 12's assimp-testmodels: 20 compared (the boxes, the engine, the clear-coat spheres,
   // the texture transforms, the strip and fan modes, ...), 8 point/line files and the box with
   // infinities refused alike.
-  EXPECT_GE(compared, 20u) << listing;
+  EXPECT_GE(compared, test::kSanitizedBuild ? 19u : 20u) << listing;
   EXPECT_GE(refused_alike, 9u) << listing;
 }
 
@@ -274,6 +277,7 @@ TEST(GltfImport, MalformedTestModelsAreClearErrorsNamingTheFileAndField) {
   // not read (normalTexture.scale, scenes[0].name). Every file of the folder, through import_mesh
   // and load_mesh: a result or an Error.
   for (const std::string& path : gltf_files()) {
+    if (test::kSanitizedBuild && std::filesystem::file_size(path) > (1u << 20)) continue;
     io::MeshImport out;
     import_with(path, false, out);
     try {
@@ -702,13 +706,13 @@ TEST(GltfImport, DataUriBuffersAndBufferViewImagesDecodeThroughTheCache) {
 TEST(GltfImport, VoxelizeWithColoursGivesTheSameVoxelsAndColoursThroughBothReaders) {
   REQUIRE_MODELS();
   if (!std::filesystem::exists(TOPOVOX_CLI)) GTEST_SKIP() << TOPOVOX_CLI << " is not built";
+  // Two CLI runs per model, each loading the image module: seconds under the sanitizers, where
+  // the in-process tests above already reach the reader's code.
+  if (test::kSanitizedBuild) GTEST_SKIP() << "left to the Release build";
   ScratchDir dir("gltf");
   size_t compared = 0;
-  // Each run loads the image module (~0.7 s): two models, one under the sanitizers.
   for (const std::string name :
-       test::sweep<const char*>({"BoxTextured-glTF-Binary/BoxTextured.glb",
-                                 "textureTransform/TextureTransformTest.gltf"},
-                                1)) {
+       {"BoxTextured-glTF-Binary/BoxTextured.glb", "textureTransform/TextureTransformTest.gltf"}) {
     const std::string model = kGltfModels + "/" + name;
     if (!std::filesystem::exists(model)) continue;
     const std::string args = "voxelize " + model + " -r 48 -q --attributes color -o ";
@@ -722,7 +726,7 @@ TEST(GltfImport, VoxelizeWithColoursGivesTheSameVoxelsAndColoursThroughBothReade
     EXPECT_TRUE(a == test::read_text(dir.file("assimp.ijk"))) << name;
     ++compared;
   }
-  EXPECT_GE(compared, test::kSanitizedBuild ? 1u : 2u);
+  EXPECT_GE(compared, 2u);
 }
 
 }  // namespace
