@@ -65,8 +65,8 @@ struct VoxelWriteReport {
 // full, quota, file size limit), kInternal (any other I/O failure). Memory: at most about one copy
 // of the bricks (.vdb: 16 bytes per brick and a batch of 8192 encoded leaves; .png: plus 9 bytes
 // per pixel, 13 with colour, 24 per brick and up to 512 KiB per thread, or at most 40 bytes per
-// brick when voxels are far smaller than pixels), never dense in the grid. Thread-safe, also for the same path (each call writes its
-// own temporary; the last rename wins).
+// brick when voxels are far smaller than pixels), never dense in the grid. Thread-safe, also for
+// the same path (each call writes its own temporary; the last rename wins).
 VoxelWriteReport write_voxels(const std::string& path, const VoxelSet& voxels,
                               const PngOptions& png = {}, const OutputOptions& output = {});
 
