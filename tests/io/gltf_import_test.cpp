@@ -294,9 +294,9 @@ void append(std::string& bytes, const std::vector<T>& values) {
   bytes.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
 }
 
-// A .glb of `doc` with `bin` as its BIN chunk (both padded to 4 bytes as the format says).
-std::string glb(const json& doc, std::string bin) {
-  std::string text = doc.dump();
+// A .glb of the JSON `text` with `bin` as its BIN chunk (both padded to 4 bytes as the format
+// says).
+std::string glb_of_text(std::string text, std::string bin) {
   text.append((4 - text.size() % 4) % 4, ' ');
   bin.append((4 - bin.size() % 4) % 4, '\0');
   std::string out;
@@ -313,6 +313,10 @@ std::string glb(const json& doc, std::string bin) {
     out += bin;
   }
   return out;
+}
+
+std::string glb(const json& doc, std::string bin) {
+  return glb_of_text(doc.dump(), std::move(bin));
 }
 
 void write_file(const std::string& path, const std::string& bytes) {
@@ -455,6 +459,67 @@ TEST(GltfImport, LyingCountsOffsetsStridesAndIndicesAreRefusedNamingTheField) {
     EXPECT_NE(error.find(path), std::string::npos) << c.name << ": " << error;
     EXPECT_NE(error.find(c.field), std::string::npos) << c.name << ": " << error;
   }
+}
+
+// One mesh drawn by many nodes is not bounded by the file's bytes: a 3 MB file asking for 80
+// copies of a million triangles (1.3 GiB of mesh) is refused before the mesh is allocated.
+TEST(GltfImport, ANodeTreeDrawingAMeshTooOftenIsRefusedBeforeAllocating) {
+  ScratchDir dir("gltf");
+  Square s = square();
+  constexpr uint32_t kTriangles = 1'000'000;
+  std::string bin;
+  append(bin, std::vector<float>{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0});
+  std::vector<uint8_t> indices(3 * kTriangles);
+  for (size_t i = 0; i < indices.size(); ++i) indices[i] = uint8_t(i % 3);
+  append(bin, indices);
+  s.doc["accessors"][1] = {
+      {"bufferView", 1}, {"componentType", 5121}, {"count", 3 * kTriangles}, {"type", "SCALAR"}};
+  s.doc["bufferViews"][1] = {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 3 * kTriangles}};
+  s.doc["buffers"][0]["byteLength"] = bin.size();
+  json nodes = json::array(), roots = json::array();
+  for (int n = 0; n < 80; ++n) {
+    nodes.push_back({{"mesh", 0}, {"translation", {n, 0, 0}}});
+    roots.push_back(n);
+  }
+  s.doc["nodes"] = nodes;
+  s.doc["scenes"][0]["nodes"] = roots;
+  const std::string path = dir.file("copies.glb");
+  write_file(path, glb(s.doc, bin));
+  const long before = peak_rss_kib();
+  for (const bool through_import_mesh : {false, true}) {
+    io::MeshImport out;
+    try {
+      if (through_import_mesh)
+        out = io::import_mesh(path);
+      else
+        io::detail::read_gltf(path, true, nullptr, out);
+      ADD_FAILURE() << "accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), StatusCode::kResourceExhausted) << e.what();
+      EXPECT_NE(std::string(e.what()).find("draws 80000000 triangles"), std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_LT(peak_rss_kib() - before, 64 * 1024);
+}
+
+// A value of the wrong type nested as deep as the parser allows is named by its type: the message
+// does not print it (printing is recursive).
+TEST(GltfImport, ADeeplyNestedValueOfTheWrongTypeIsRefusedNamingItsType) {
+  ScratchDir dir("gltf");
+  const Square s = square();
+  std::string text = s.doc.dump();
+  const std::string count = "\"count\":4";
+  const size_t at = text.find(count);
+  ASSERT_NE(at, std::string::npos);
+  constexpr size_t kDepth = 100000;
+  text.replace(at, count.size(),
+               "\"count\":" + std::string(kDepth, '[') + std::string(kDepth, ']'));
+  const std::string path = dir.file("nested.glb");
+  write_file(path, glb_of_text(text, s.bin));
+  const std::string why = refusal(path);
+  EXPECT_NE(why.find("accessors[0].count"), std::string::npos) << why.substr(0, 300);
+  EXPECT_NE(why.find("a JSON array"), std::string::npos) << why.substr(0, 300);
 }
 
 TEST(GltfImport, BrokenGlbContainersAreRefused) {

@@ -61,6 +61,16 @@ void gltf_refuse(const std::string& path, const std::string& where, const std::s
   throw Error(StatusCode::kInvalidArgument, path + ": " + where + ": " + what);
 }
 
+namespace {
+
+// What a value of the wrong type is, for a message: a scalar as written, else its JSON type
+// (dump() of a deeply nested array or object would recurse as deep as the file nests).
+std::string value_text(const json& value) {
+  return value.is_primitive() ? value.dump() : std::string("a JSON ") + value.type_name();
+}
+
+}  // namespace
+
 uint64_t gltf_uint(const std::string& path, const json& object, const char* key,
                    const std::string& where, std::optional<uint64_t> fallback) {
   const auto it = object.find(key);
@@ -69,7 +79,7 @@ uint64_t gltf_uint(const std::string& path, const json& object, const char* key,
     gltf_refuse(path, where + "." + key, "is missing");
   }
   if (!it->is_number_unsigned())
-    gltf_refuse(path, where + "." + key, "must be a non-negative integer, not " + it->dump());
+    gltf_refuse(path, where + "." + key, "must be a non-negative integer, not " + value_text(*it));
   return it->get<uint64_t>();
 }
 
@@ -77,7 +87,8 @@ double gltf_number(const std::string& path, const json& object, const char* key,
                    const std::string& where, double fallback) {
   const auto it = object.find(key);
   if (it == object.end()) return fallback;
-  if (!it->is_number()) gltf_refuse(path, where + "." + key, "must be a number, not " + it->dump());
+  if (!it->is_number())
+    gltf_refuse(path, where + "." + key, "must be a number, not " + value_text(*it));
   return it->get<double>();
 }
 
@@ -267,6 +278,12 @@ std::span<const uint8_t> GltfDocument::buffer_view(uint64_t index, const std::st
   return bytes.subspan(offset, length);
 }
 
+uint64_t GltfDocument::input_bytes() const {
+  uint64_t bytes = file_ ? file_->text().size() : 0;
+  for (const std::span<const uint8_t>& b : buffers_) bytes += b.size();
+  return bytes;
+}
+
 GltfAccessor GltfDocument::accessor(uint64_t index, const std::string& where) const {
   const json& a = element("accessors", index, where);
   const std::string at = index_string("accessors", index);
@@ -275,8 +292,8 @@ GltfAccessor GltfDocument::accessor(uint64_t index, const std::string& where) co
   GltfAccessor out;
   out.index = index;
   const uint64_t component = gltf_uint(path_, a, "componentType", at);
-  out.component = GltfComponent(component);
-  const uint32_t size = component_bytes(out.component);
+  out.component = GltfComponent(uint32_t(std::min<uint64_t>(component, UINT32_MAX)));
+  const uint32_t size = component > UINT32_MAX ? 0 : component_bytes(out.component);
   if (size == 0)
     gltf_refuse(path_, at + ".componentType",
                 std::to_string(component) + " is not a glTF component type");

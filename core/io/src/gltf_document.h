@@ -58,6 +58,8 @@ class GltfDocument {
   GltfDocument& operator=(const GltfDocument&) = delete;
 
   const std::string& path() const { return path_; }
+  // The bytes of the file and of every buffer it names (bounds what the scene may draw).
+  uint64_t input_bytes() const;
   const nlohmann::json& root() const { return json_; }
 
   // The checked view of accessors[index]; `where` names the field that referenced it.

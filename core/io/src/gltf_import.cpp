@@ -1,6 +1,7 @@
 // read_gltf (gltf_reader.h): what the file uses checked against what the reader implements, the
 // default scene's node tree flattened into draws, every primitive checked and counted, then the
 // Mesh allocated once and written in parallel.
+#include <algorithm>
 #include <filesystem>
 #include <map>
 
@@ -250,6 +251,25 @@ void write_mesh(const GltfDocument& doc, const std::vector<Piece>& pieces, uint6
   }
 }
 
+// Nodes may draw one mesh, and primitives one accessor, any number of times, so the mesh is not
+// bounded by the file's bytes as every other reader's is. Refused before anything is allocated
+// (kResourceExhausted): a mesh over 64 times the bytes of the file and its buffers and over
+// kMaxDrawnMeshBytes, or more than 2^32-1 triangles.
+constexpr uint64_t kMaxDrawnMeshBytes = uint64_t{1} << 30;
+
+void check_output_size(const GltfDocument& doc, uint64_t vertices, uint64_t triangles,
+                       bool attributes) {
+  // Positions, uvs and colours per vertex; corners and a material per triangle (at most).
+  const uint64_t bytes = vertices * (attributes ? 12 + 8 + 16 : 12) + triangles * (12 + 4);
+  const uint64_t allowed = std::max(kMaxDrawnMeshBytes, 64 * doc.input_bytes());
+  if (triangles > uint64_t{0xFFFFFFFF} || bytes > allowed)
+    throw Error(StatusCode::kResourceExhausted,
+                doc.path() + ": the scene draws " + std::to_string(triangles) + " triangles and " +
+                    std::to_string(vertices) + " vertices (" + std::to_string(bytes >> 20) +
+                    " MiB), over " + std::to_string(allowed >> 20) +
+                    " MiB (nodes drawing a mesh many times)");
+}
+
 void read_into(const GltfDocument& doc, bool attributes, TextureCache* cache, MeshImport& out) {
   check_extensions(doc);
   const std::vector<Draw> draws = scene_draws(doc);
@@ -269,6 +289,7 @@ void read_into(const GltfDocument& doc, bool attributes, TextureCache* cache, Me
             doc.path(), p.where,
             "the scene draws more than 2^32-1 vertices (" + std::to_string(vertices) + " so far)");
     }
+  check_output_size(doc, vertices, triangles, attributes);
   out.stats.triangles = triangles;
   if (attributes) out.materials = gltf_materials(doc, cache, out.warnings);
   out.mesh.name = std::filesystem::path(doc.path()).filename().string();

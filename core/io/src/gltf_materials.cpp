@@ -1,6 +1,7 @@
 // gltf_materials (gltf_parts.h): a glTF file's materials as import_mesh's Materials, read as
 // Assimp's glTF2 importer and import_materials.cpp read them, textures through the TextureCache.
 #include <cmath>
+#include <limits>
 
 #include "gltf_parts.h"
 #include "import_materials.h"
@@ -66,8 +67,10 @@ void read_image(const GltfDocument& doc, uint64_t index, int64_t embedded_number
   out.texture_path = path + "*" + std::to_string(embedded_number);  // as Assimp names it
   if (!cache) return;
   if (uri != image.end()) {
+    std::string uri_mime;
     const std::vector<uint8_t> bytes =
-        gltf_data_uri(path, uri->get<std::string>(), at + ".uri", &mime);
+        gltf_data_uri(path, uri->get<std::string>(), at + ".uri", &uri_mime);
+    if (!uri_mime.empty()) mime = uri_mime;  // "data:;base64,..." keeps the image's mimeType
     out.base_color_texture =
         cache->encoded(out.texture_path, bytes.data(), bytes.size(), format_hint(mime), warnings);
   } else {
@@ -88,8 +91,15 @@ std::array<float, 6> texture_transform(const std::string& path, const json& t,
   const std::vector<double> scale = gltf_numbers(path, t, "scale", where, 2, {1, 1});
   const double r = gltf_number(path, t, "rotation", where, 0);
   const double c = std::cos(r), s = std::sin(r);
-  return {float(c * scale[0]),  float(s * scale[1]), float(offset[0]),
-          float(-s * scale[0]), float(c * scale[1]), float(offset[1])};
+  const double m[6] = {c * scale[0],  s * scale[1], offset[0],
+                       -s * scale[0], c * scale[1], offset[1]};
+  std::array<float, 6> out;
+  for (size_t i = 0; i < 6; ++i) {
+    if (!(std::fabs(m[i]) <= double(std::numeric_limits<float>::max())))
+      gltf_refuse(path, where, "offset, rotation and scale give a transform that is not finite");
+    out[i] = float(m[i]);
+  }
+  return out;
 }
 
 // The base colour texture info `info` (at `where`) into `out`.
@@ -137,7 +147,11 @@ std::vector<Material> gltf_materials(const GltfDocument& doc, TextureCache* cach
     const std::string at = where + ".pbrMetallicRoughness";
     const std::vector<double> color =
         gltf_numbers(path, *pbr, "baseColorFactor", at, 4, {1, 1, 1, 1});
-    for (size_t c = 0; c < 4; ++c) material.base_color[c] = float(color[c]);
+    for (size_t c = 0; c < 4; ++c) {
+      if (!(std::fabs(color[c]) <= double(std::numeric_limits<float>::max())))
+        gltf_refuse(path, at + ".baseColorFactor", "must be finite");
+      material.base_color[c] = float(color[c]);
+    }
     if (const json* info = gltf_object(path, *pbr, "baseColorTexture", at))
       read_base_color_texture(doc, *info, at + ".baseColorTexture", embedded, transforms, cache,
                               warnings, material);
