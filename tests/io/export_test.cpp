@@ -260,6 +260,37 @@ TEST(AtomicWrite, ConcurrentWritersOfOneFileLeaveOneWholeResult) {
   EXPECT_TRUE(temporaries_in(dir).empty());
 }
 
+// A brick coordinate held twice (two tiles claiming one brick) would list its voxels twice: every
+// writer that orders the bricks refuses it, naming the file and the brick, and writes nothing.
+TEST(Export, ABrickHeldTwiceIsRefusedNamingIt) {
+  ScratchDir dir("io_export");
+  Grid g;
+  g.dims = {32, 32, 32};
+  VoxelSet set(g);
+  for (int copy = 0; copy < 2; ++copy) {
+    TileBricks t;
+    t.tile = {copy, 0, 0};
+    Brick b;
+    b.coord = {1, 2, 3};
+    b.set(1, 1, copy);
+    t.bricks.push_back(b);
+    set.append(std::move(t));
+  }
+  for (const char* ext : {".ijk", ".vdb"}) {
+    const std::string path = dir.file(std::string("twice") + ext);
+    try {
+      io::write_voxels(path, set);
+      ADD_FAILURE() << ext << " accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), StatusCode::kInvalidArgument);
+      EXPECT_NE(std::string(e.what()).find(path + ": the voxel set holds brick 1 2 3 twice"),
+                std::string::npos)
+          << e.what();
+    }
+    EXPECT_FALSE(fs::exists(path)) << ext;
+  }
+}
+
 TEST(Export, ExtensionsAreCaseInsensitive) {
   ScratchDir dir("io_export");
   EXPECT_TRUE(io::is_voxel_output("a/b.BinVox"));

@@ -113,35 +113,6 @@ TEST(Ijk, ListsVoxelsSortedByKThenJThenIWhateverTheTiling) {
     }
 }
 
-// A brick coordinate held twice (two tiles claiming one brick) would list its voxels twice: it
-// is refused, naming the file and the brick.
-TEST(Ijk, ABrickHeldTwiceIsRefusedNamingIt) {
-  ScratchDir dir("io_ijk");
-  Grid g;
-  g.dims = {32, 32, 32};
-  VoxelSet set(g);
-  for (int copy = 0; copy < 2; ++copy) {
-    TileBricks t;
-    t.tile = {copy, 0, 0};
-    Brick b;
-    b.coord = {1, 2, 3};
-    b.set(1, 1, 1);
-    t.bricks.push_back(b);
-    set.append(std::move(t));
-  }
-  const std::string path = dir.file("twice.ijk");
-  try {
-    io::write_voxels(path, set);
-    ADD_FAILURE() << "accepted";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), StatusCode::kInvalidArgument);
-    EXPECT_NE(std::string(e.what()).find(path + ": the voxel set holds brick 1 2 3 twice"),
-              std::string::npos)
-        << e.what();
-  }
-  EXPECT_FALSE(std::filesystem::exists(path));
-}
-
 TEST(Ijk, RejectsMalformedLinesNamingFileAndLine) {
   ScratchDir dir("io_ijk");
   const std::string header = "# origin 0 0 0\n# voxel_size 1\n# dims 10 10 10\n";

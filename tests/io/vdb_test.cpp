@@ -294,34 +294,6 @@ TEST(Vdb, ManyBatchesOfLeavesAreByteForByteWhatOpenVdbWrites) {
   expect_same_but_uuid(file_bytes(path), ReferenceArchive().bytes(g, voxels));
 }
 
-// A brick coordinate held twice (two tiles claiming one brick) is refused naming it, as every
-// writer refuses it, and nothing is written.
-TEST(Vdb, ABrickHeldTwiceIsRefusedNamingIt) {
-  const test::ScratchDir dir("io_vdb");
-  const Grid g = test::small_grid();
-  VoxelSet set(g);
-  for (int copy = 0; copy < 2; ++copy) {
-    TileBricks t;
-    t.tile = {copy, 0, 0};
-    Brick b;
-    b.coord = {1, 2, 3};
-    b.set(1, 1, copy);
-    t.bricks.push_back(b);
-    set.append(std::move(t));
-  }
-  const std::string path = dir.file("twice.vdb");
-  try {
-    io::write_voxels(path, set);
-    ADD_FAILURE() << "accepted";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), StatusCode::kInvalidArgument);
-    EXPECT_NE(std::string(e.what()).find(path + ": the voxel set holds brick 1 2 3 twice"),
-              std::string::npos)
-        << e.what();
-  }
-  EXPECT_FALSE(std::filesystem::exists(path));
-}
-
 TEST(Vdb, EmptySetIsByteForByteWhatOpenVdbWritesAndReadsBackEmpty) {
   openvdb::initialize();
   const test::ScratchDir dir("io_vdb");
