@@ -5,7 +5,6 @@
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <random>
 #include <set>
