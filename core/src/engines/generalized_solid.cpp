@@ -157,13 +157,11 @@ class TileRuns {
     const bool first = inside(x0, y0, 0, l);
     // The other distinct corners (a block one voxel wide or tall has fewer than 8).
     const int64_t xs[2] = {x0, x1 - 1}, ys[2] = {y0, y1 - 1}, zs[2] = {0, top};
-    for (int i = 0; i < 2; ++i)
-      for (int j = 0; j < 2; ++j)
-        for (int k = 0; k < 2; ++k) {
-          const bool repeated = (i && xs[1] == xs[0]) || (j && ys[1] == ys[0]) ||
-                                (k && zs[1] == zs[0]) || (!i && !j && !k);
-          if (!repeated && inside(xs[i], ys[j], zs[k], l) != first) return split(x0, x1, y0, y1);
-        }
+    const int nx = x1 - x0 > 1 ? 2 : 1, ny = y1 - y0 > 1 ? 2 : 1, nz = top > 0 ? 2 : 1;
+    for (int i = 0; i < nx; ++i)
+      for (int j = 0; j < ny; ++j)
+        for (int k = 0; k < nz; ++k)
+          if ((i | j | k) && inside(xs[i], ys[j], zs[k], l) != first) return split(x0, x1, y0, y1);
     if (first) fill_box(out_, job_, x0, x1, y0, y1, 0, top);
   }
 

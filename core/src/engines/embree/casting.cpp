@@ -323,7 +323,7 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
         if (span.empty()) continue;
         const int64_t ia = ra.first + x * f.stride, ib = rb.first + y * f.stride;
         double t0 = 0, t1 = job.size[f.w];
-        if ((f.da | f.db) != 0 && !line_span(f, job, ia, ib, t0, t1)) continue;
+        if (!along_axis && !line_span(f, job, ia, ib, t0, t1)) continue;
         // The ray: the line's span in the tile (with the tie margins), open only where the
         // tile's primitives can be hit (their bounds, plus a float tracer's error on t).
         const double ts = t0 - kRayMargin, te = t1 + kRayMargin;

@@ -17,7 +17,8 @@ class NearIndex {
   // The index's arrays: a thread reuses one set from tile to tile (a tile's are ~100 KiB, fresh
   // pages every time otherwise).
   struct Storage {
-    std::vector<uint32_t> offsets;  // n_[0] * n_[1] * n_[2] + 1 entries into items
+    // n_[0] * n_[1] * n_[2] + 2 entries into items (find reads [c] and [c + 1]; the last unused)
+    std::vector<uint32_t> offsets;
     std::vector<uint32_t> items;
     std::vector<uint32_t> big;
     std::vector<uint32_t> bucketed;  // build's scratch: the primitives under cells, their cells
