@@ -20,40 +20,24 @@ int64_t find_tile(const TileBins& bins, const std::array<int32_t, 3>& coord) {
   return int64_t(it - bins.tiles.begin());
 }
 
-// Lattice bounds of primitive p, with the mesh kinds (nearly all candidates) read directly.
-struct FastBounds {
-  const LatticeGeometry& g;
-  uint32_t triangles_end, meshes_end;
-  explicit FastBounds(const LatticeGeometry& geometry)
-      : g(geometry),
-        triangles_end(geometry.range(PrimitiveKind::kTriangle).end),
-        meshes_end(geometry.meshes().end) {}
-  void operator()(uint32_t p, double lo[3], double hi[3]) const {
-    if (p >= meshes_end) return primitive_bounds(g, p, lo, hi);
-    const bool tri = p < triangles_end;
-    const uint32_t* idx =
-        tri ? &g.triangles[3 * size_t(p)] : &g.quads[4 * size_t(p - triangles_end)];
-    const double* v = &g.exact[3 * size_t(idx[0])];
-    for (int a = 0; a < 3; ++a) lo[a] = hi[a] = v[a];
-    for (int c = 1; c < (tri ? 3 : 4); ++c) {
-      v = &g.exact[3 * size_t(idx[c])];
-      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
-    }
-  }
-};
+// Rounded outward to float by far more than float's rounding (half a unit in the last place): a
+// float box of these holds the double one.
+float float_below(double x) {
+  return float(x - (std::fabs(x) * 1e-6 + 1e-6));
+}
+float float_above(double x) {
+  return float(x + (std::fabs(x) * 1e-6 + 1e-6));
+}
 
 }  // namespace
 
 PrimitiveBoxes::PrimitiveBoxes(const LatticeGeometry& g) : boxes(g.primitive_count()) {
-  const FastBounds bounds(g);
   for (uint32_t p = 0; p < boxes.size(); ++p) {
     double lo[3], hi[3];
-    bounds(p, lo, hi);
-    // Grown by far more than float's rounding (half a unit in the last place): the float box
-    // holds the double one.
+    primitive_bounds(g, p, lo, hi);
     for (size_t a = 0; a < 3; ++a) {
-      boxes[p][a] = float(lo[a] - (std::fabs(lo[a]) * 1e-6 + 1e-6));
-      boxes[p][a + 3] = float(hi[a] + (std::fabs(hi[a]) * 1e-6 + 1e-6));
+      boxes[p][a] = float_below(lo[a]);
+      boxes[p][a + 3] = float_above(hi[a]);
     }
   }
 }
@@ -118,10 +102,8 @@ void gather(const AttributePassInput& in, const PrimitiveBoxes& boxes, const Til
   // The box the primitives' bounds must meet, rounded outward to float.
   float first[3], last[3];
   for (size_t a = 0; a < 3; ++a) {
-    const double lo = double(tile.origin[a]) + 0.5 - radius;
-    const double hi = double(tile.origin[a]) + tile.size[a] - 0.5 + radius;
-    first[a] = float(lo - (std::fabs(lo) * 1e-6 + 1e-6));
-    last[a] = float(hi + (std::fabs(hi) * 1e-6 + 1e-6));
+    first[a] = float_below(double(tile.origin[a]) + 0.5 - radius);
+    last[a] = float_above(double(tile.origin[a]) + tile.size[a] - 0.5 + radius);
   }
   auto add_near = [&](const std::vector<uint32_t>& prims, uint64_t begin, uint64_t end) {
     for (uint64_t i = begin; i < end; ++i) {

@@ -172,9 +172,8 @@ MipLookup::MipLookup(std::span<const Texture::MipLevel> levels, double level) {
   level = level > 0 ? std::min(level, last) : 0.0;  // NaN compares false: level 0
   const size_t first = size_t(level);
   t = level - double(first);
-  auto view = [&](size_t i) { return View{levels[i].rgba, levels[i].width, levels[i].height}; };
-  lo = view(first);
-  if (t > 0 && first + 1 < levels.size()) hi = view(first + 1);
+  lo = levels[first];
+  if (t > 0 && first + 1 < levels.size()) hi = levels[first + 1];
   average = levels.back().rgba;
 }
 

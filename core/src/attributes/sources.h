@@ -32,10 +32,7 @@ struct MeshPoint {
 // A texture's mip levels prepared for many lookups at one level of detail (a triangle's): the
 // two levels around it and the blend between them. at(u, v) is sample_mip_levels bit for bit.
 struct MipLookup {
-  struct View {
-    const float* rgba = nullptr;
-    int width = 0, height = 0;
-  };
+  using View = Texture::MipLevel;
   View lo, hi;  // hi.rgba null: no blend (an integral level, or the last)
   double t = 0;
   const float* average = nullptr;  // the last level's texel: for non-finite coordinates
