@@ -64,6 +64,8 @@ inline std::array<uint64_t, 8> vdb_leaf_words(const Brick& brick) {
 // whole. Throws Error(kInvalidArgument, "<path>: ...") for a brick coordinate that occurs twice (a
 // VoxelSet holds each at most once; writing it would list voxels twice).
 std::vector<const Brick*> bricks_in_order(const VoxelSet& set, const std::string& path);
+// Error(kInvalidArgument, "<path>: the voxel set holds brick X Y Z twice"): every writer's refusal.
+[[noreturn]] void refuse_repeated_brick(const std::string& path, const BrickCoord& c);
 
 // Visits the voxels of `bricks` (from bricks_in_order) in the canonical order of the voxel files:
 // sorted by k, then j, then i, whatever the tiling that produced them. f(brick, i0, j, k, bits)

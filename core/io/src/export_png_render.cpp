@@ -423,7 +423,7 @@ class ColumnTopView {
   const PixelWriter& writer_;
   const PreviewPixels& out_;
   const ScreenBounds& bounds_;
-  std::vector<ByB> by_b_;  // by b0, ties by coordinate
+  std::vector<ByB> by_b_;  // by b0 (a counting sort: ties in tile order)
   int64_t min_depth8_ = 0;
   mutable tbb::enumerable_thread_specific<BufferOf<Top>> tables_;
 };

@@ -126,12 +126,7 @@ std::vector<LeafRef> leaves_in_order(const VoxelSet& voxels, const std::string& 
   const auto twice =
       std::adjacent_find(leaves.begin(), leaves.end(),
                          [](const LeafRef& a, const LeafRef& b) { return a.order == b.order; });
-  if (twice != leaves.end()) {
-    const BrickCoord& c = twice->brick->coord;
-    throw Error(StatusCode::kInvalidArgument, path + ": the voxel set holds brick " +
-                                                  std::to_string(c.x) + " " + std::to_string(c.y) +
-                                                  " " + std::to_string(c.z) + " twice");
-  }
+  if (twice != leaves.end()) refuse_repeated_brick(path, twice->brick->coord);
   return leaves;
 }
 

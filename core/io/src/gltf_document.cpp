@@ -158,7 +158,7 @@ GltfDocument::GltfDocument(const std::string& path) : path_(path) {
     read_glb(bytes);
   } else {
     try {
-      json_ = parse_json_document(std::string(bytes), path);
+      json_ = parse_json_document(bytes, path);
     } catch (const json::parse_error& e) {
       gltf_refuse(path, "(the document)", std::string("not valid JSON: ") + e.what());
     }
@@ -195,7 +195,7 @@ void GltfDocument::read_glb(std::string_view bytes) {
     if (chunk == 0) {
       if (type != kChunkJson) gltf_refuse(path_, where, "the first chunk must be JSON");
       try {
-        json_ = parse_json_document(std::string(body), path_);
+        json_ = parse_json_document(body, path_);
       } catch (const json::parse_error& e) {
         gltf_refuse(path_, where, std::string("not valid JSON: ") + e.what());
       }

@@ -2,6 +2,7 @@
 // Assimp's glTF2 importer and import_materials.cpp read them, textures through the TextureCache.
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "gltf_parts.h"
 #include "import_materials.h"
@@ -102,11 +103,12 @@ std::array<float, 6> texture_transform(const std::string& path, const json& t,
   return out;
 }
 
-// The base colour texture info `info` (at `where`) into `out`.
+// The base colour texture info `info` (at `where`) into `out`. `images` holds each image read so
+// far (its path and texture): an image several materials use is decoded once.
 void read_base_color_texture(const GltfDocument& doc, const json& info, const std::string& where,
                              const std::vector<int64_t>& embedded, bool transforms,
                              TextureCache* cache, std::vector<std::string>& warnings,
-                             Material& out) {
+                             std::vector<std::optional<Material>>& images, Material& out) {
   const std::string& path = doc.path();
   if (gltf_uint(path, info, "texCoord", where, 0) != 0)
     throw GltfDecline{where + ".texCoord: another UV set than 0"};
@@ -121,7 +123,11 @@ void read_base_color_texture(const GltfDocument& doc, const json& info, const st
   if (!t.contains("source")) return;  // e.g. only an extension's source: no texture, as Assimp
   const uint64_t image = gltf_uint(path, t, "source", at);
   doc.element("images", image, at + ".source");
-  read_image(doc, image, embedded[image], at + ".source", cache, warnings, out);
+  std::optional<Material>& read = images[image];
+  if (!read)
+    read_image(doc, image, embedded[image], at + ".source", cache, warnings, read.emplace());
+  out.texture_path = read->texture_path;
+  out.base_color_texture = read->base_color_texture;
 }
 
 }  // namespace
@@ -131,6 +137,7 @@ std::vector<Material> gltf_materials(const GltfDocument& doc, TextureCache* cach
   const std::string& path = doc.path();
   const bool transforms = listed(doc.root(), "extensionsUsed", "KHR_texture_transform");
   const std::vector<int64_t> embedded = embedded_numbers(doc);
+  std::vector<std::optional<Material>> images(embedded.size());
   const uint64_t n = doc.count("materials");
   std::vector<Material> out(n + 1);
   for (uint64_t i = 0; i < n; ++i) {
@@ -154,7 +161,7 @@ std::vector<Material> gltf_materials(const GltfDocument& doc, TextureCache* cach
     }
     if (const json* info = gltf_object(path, *pbr, "baseColorTexture", at))
       read_base_color_texture(doc, *info, at + ".baseColorTexture", embedded, transforms, cache,
-                              warnings, material);
+                              warnings, images, material);
   }
   out[n].name = "material " + std::to_string(n);  // Assimp's default material has no name
   return out;

@@ -73,7 +73,7 @@ std::string overflowing_token(const json::out_of_range& e) {
 
 }  // namespace
 
-json parse_json_document(const std::string& text, const std::string& what) {
+json parse_json_document(std::string_view text, const std::string& what) {
   try {
     return json::parse(text);
   } catch (const json::out_of_range& e) {

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <string_view>
 
 namespace topovox::io::detail {
 
@@ -12,6 +13,6 @@ namespace topovox::io::detail {
 // Error(kInvalidArgument, "<what>: <field>: the number <token> is beyond the range of a double"),
 // the field named as the readers name it ("geometry[2].radius"; "(the document)" at the top).
 // Syntax errors are left to the caller as json::parse_error (its byte offset words them best).
-nlohmann::json parse_json_document(const std::string& text, const std::string& what);
+nlohmann::json parse_json_document(std::string_view text, const std::string& what);
 
 }  // namespace topovox::io::detail

@@ -80,12 +80,14 @@ std::vector<const Brick*> bricks_in_order(const VoxelSet& set, const std::string
   }
   const auto twice = std::adjacent_find(
       out.begin(), out.end(), [](const Brick* a, const Brick* b) { return a->coord == b->coord; });
-  if (twice != out.end())
-    throw Error(StatusCode::kInvalidArgument, path + ": the voxel set holds brick " +
-                                                  std::to_string((*twice)->coord.x) + " " +
-                                                  std::to_string((*twice)->coord.y) + " " +
-                                                  std::to_string((*twice)->coord.z) + " twice");
+  if (twice != out.end()) refuse_repeated_brick(path, (*twice)->coord);
   return out;
+}
+
+void refuse_repeated_brick(const std::string& path, const BrickCoord& c) {
+  throw Error(StatusCode::kInvalidArgument, path + ": the voxel set holds brick " +
+                                                std::to_string(c.x) + " " + std::to_string(c.y) +
+                                                " " + std::to_string(c.z) + " twice");
 }
 
 }  // namespace topovox::io::detail
