@@ -187,6 +187,17 @@ float least_lane(FloatLanes v) {
   return std::min(std::min(v[0], v[1]), std::min(v[2], v[3]));
 }
 
+// The closest point's weights on triangle t of a voxel centre the bounds decided (its projection
+// is inside t by more than the margins, so the closest point is the projection): affine in the
+// centre, no Voronoi regions. Equal to closest_on_triangle's up to rounding.
+std::array<double, 3> projection_weights(const TriangleCandidate& t, const int64_t corner[3], int x,
+                                         int y, int z) {
+  const Vec3 ap{double(corner[0] + x) + 0.5 - t.a[0], double(corner[1] + y) + 0.5 - t.a[1],
+                double(corner[2] + z) + 0.5 - t.a[2]};
+  const double wb = dot3(t.plane_dual[0], ap), wc = dot3(t.plane_dual[1], ap);
+  return {1 - wb - wc, wb, wc};
+}
+
 }  // namespace
 
 TriangleCandidate triangle_candidate(const Vec3& A, const Vec3& B, const Vec3& C) {
@@ -203,6 +214,12 @@ TriangleCandidate triangle_candidate(const Vec3& A, const Vec3& B, const Vec3& C
   const double scale = dot3(c.ab, c.ab) + dot3(c.ac, c.ac);
   if (len > 1e-6 * scale) {
     c.unit_normal = {n3[0] / len, n3[1] / len, n3[2] / len};
+    const double bb = dot3(c.ab, c.ab), bc = dot3(c.ab, c.ac), cc = dot3(c.ac, c.ac);
+    const double gram = bb * cc - bc * bc;
+    for (size_t a = 0; a < 3; ++a) {
+      c.plane_dual[0][a] = (cc * c.ab[a] - bc * c.ac[a]) / gram;
+      c.plane_dual[1][a] = (bb * c.ac[a] - bc * c.ab[a]) / gram;
+    }
     const Vec3* corner[3] = {&A, &B, &C};
     for (size_t e = 0; e < 3; ++e) {
       const Vec3& P = *corner[e];
@@ -315,7 +332,6 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
 void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
                         const std::vector<TriangleCandidate>& triangles, const SweepOutput& out) {
   bin(tile, bricks, triangles);
-  const bool exact = out.d2 || out.weights;
   uint32_t slot = 0;
   std::array<double, 3> unused;
   auto put = [&](uint32_t at, const NearestTriangle& n) {
@@ -383,8 +399,10 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
         if (least_upper <= kDecisiveReach && second_lower > least_upper + kDecisiveGap) {
           const unsigned bits = lane_bits(upper == least_upper);
           decided = uint32_t(upper_at[std::countr_zero(bits)]);
-          if (!exact) {
+          if (!out.d2) {
             out.candidate[slot] = list[decided];
+            if (out.weights)
+              out.weights[slot] = projection_weights(triangles[list[decided]], corner, x, y, z);
             continue;
           }
         } else if (double(least_lower) > kNearRadius * kNearRadius + kNearSlack) {

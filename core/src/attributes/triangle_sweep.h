@@ -31,6 +31,10 @@ struct TriangleCandidate {
   // max(0, edge_normal . p - edge_offset) from the triangle within the plane.
   Vec3 edge_normal[3];
   double edge_offset[3];
+  // The in-plane dual of ab, ac: the weights of b and c at the plane projection of p are
+  // plane_dual[0] . (p - a) and plane_dual[1] . (p - a) (0 for a degenerate triangle): a voxel
+  // whose projection the bounds put inside the triangle has them as its closest point's weights.
+  Vec3 plane_dual[2];
   double lo[3], hi[3];
   uint32_t geometry, primitive;
   uint32_t p;
@@ -60,8 +64,9 @@ struct SweepOutput {
 };
 
 // The nearest triangle of every set voxel of `bricks` (tile `tile`) among `triangles`. Without
-// distances or weights asked for, most voxels are decided by float bounds alone (no closest
-// point). Keeps its buffers from call to call: one per thread.
+// distances asked for, most voxels are decided by float bounds alone (no closest point; their
+// weights, if asked for, are the plane projection's, affine in the centre). Keeps its buffers from
+// call to call: one per thread.
 class TriangleSweep {
  public:
   void run(const TileJob& tile, const TileBricks& bricks,
