@@ -222,11 +222,8 @@ using Rgba = std::array<double, 4>;
 uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
   std::array<float, 4> tint{1, 1, 1, 1};
   if (texture) {
-    double uv[2] = {0, 0};
-    for (size_t k = 0; k < 3; ++k)
-      for (size_t c = 0; c < 2; ++c) uv[c] += w[k] * uvs[k][c];
-    const auto& M = uv_transform;
-    const double u = M[0] * uv[0] + M[1] * uv[1] + M[2], v = M[3] * uv[0] + M[4] * uv[1] + M[5];
+    const double u = uv_first[0] + w[1] * uv_along[0][0] + w[2] * uv_along[1][0];
+    const double v = uv_first[1] + w[1] * uv_along[0][1] + w[2] * uv_along[1][1];
     const std::array<float, 4> texel = lookup.lo.rgba
                                            ? lookup.at(float(u), float(v))
                                            : texture->sample_filtered(float(u), float(v), filter);
@@ -277,11 +274,22 @@ VoxelAttributes PassSources::at_mesh_triangle(uint32_t p, int triangle,
     colour->base_color = mat.base_color;
     if (mat.base_color_texture && !mesh.uvs.empty()) {
       colour->texture = mat.base_color_texture.get();
-      const auto& M = colour->uv_transform = mat.uv_transform;
+      const auto& M = mat.uv_transform;
+      double uvs[3][2];  // the vertices' uvs, transformed below
       for (size_t k = 0; k < 3; ++k)
-        for (size_t c = 0; c < 2; ++c) colour->uvs[k][c] = mesh.uvs[2 * size_t(mv[k]) + c];
+        for (size_t c = 0; c < 2; ++c) uvs[k][c] = mesh.uvs[2 * size_t(mv[k]) + c];
+      double transformed[3][2];
+      for (size_t k = 0; k < 3; ++k) {
+        transformed[k][0] = M[0] * uvs[k][0] + M[1] * uvs[k][1] + M[2];
+        transformed[k][1] = M[3] * uvs[k][0] + M[4] * uvs[k][1] + M[5];
+      }
+      for (size_t c = 0; c < 2; ++c) {
+        colour->uv_first[c] = transformed[0][c];
+        colour->uv_along[0][c] = transformed[1][c] - transformed[0][c];
+        colour->uv_along[1][c] = transformed[2][c] - transformed[0][c];
+      }
       // The voxel's footprint: one lattice unit through the uv gradient (transformed).
-      auto delta = [&](size_t c, size_t k) { return colour->uvs[k][c] - colour->uvs[0][c]; };
+      auto delta = [&](size_t c, size_t k) { return uvs[k][c] - uvs[0][c]; };
       const V3 gu = plane_gradient(e1, e2, delta(0, 1), delta(0, 2));
       const V3 gv = plane_gradient(e1, e2, delta(1, 1), delta(1, 2));
       V3 gu2, gv2;

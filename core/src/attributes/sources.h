@@ -46,8 +46,10 @@ struct MipLookup {
 struct TriangleColour {
   std::array<float, 4> base_color{1, 1, 1, 1};
   const Texture* texture = nullptr;  // null: no lookup (no texture or no uvs)
-  std::array<float, 6> uv_transform{};
-  double uvs[3][2] = {};   // the vertices' uvs
+  // The transformed uv (uv_transform applied) at the first vertex and its change per unit weight
+  // of the second and of the third: uv = uv_first + w1 uv_along[0] + w2 uv_along[1].
+  double uv_first[2] = {};
+  double uv_along[2][2] = {};
   Texture::Filter filter;  // the footprint of one voxel edge in the transformed uv, prepared
   // The texture's own mip levels at the filter's level (lookup.lo.rgba null: the texture shows
   // none, and evaluate calls sample_filtered).
