@@ -94,7 +94,9 @@ const SrgbBytes& srgb_bytes() {
 }  // namespace detail
 
 uint32_t pack_rgba8(const std::array<float, 4>& rgba) {
-  return detail::packed_rgba8(detail::srgb_bytes(), rgba[0], rgba[1], rgba[2], rgba[3]);
+  detail::RgbaLanes c;
+  std::memcpy(&c, rgba.data(), sizeof c);
+  return detail::srgb_bytes().rgba8(c);
 }
 
 std::array<float, 4> unpack_rgba8(uint32_t v) {

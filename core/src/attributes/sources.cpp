@@ -2,10 +2,9 @@
 // mesh's material, its texture looked up at the interpolated uv, vertex colours, the normal.
 #include "attributes/sources.h"
 
-#include "attributes/srgb_bytes.h"
-
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace topovox::detail {
 
@@ -171,7 +170,7 @@ MipLookup::MipLookup(std::span<const Texture::MipLevel> levels, double level) {
   const double last = double(levels.size() - 1);
   level = level > 0 ? std::min(level, last) : 0.0;  // NaN compares false: level 0
   const size_t first = size_t(level);
-  t = level - double(first);
+  t = float(level - double(first));
   lo = levels[first];
   if (t > 0 && first + 1 < levels.size()) hi = levels[first + 1];
   average = levels.back().rgba;
@@ -179,65 +178,68 @@ MipLookup::MipLookup(std::span<const Texture::MipLevel> levels, double level) {
 
 namespace {
 
-using Rgba = std::array<double, 4>;
+[[gnu::always_inline]] inline RgbaLanes load_rgba(const float* texel) {
+  RgbaLanes out;
+  std::memcpy(&out, texel, sizeof out);
+  return out;
+}
 
-// Bilinear in one level at the coordinates' fractions fu, fv in [0, 1) (exact in double): the
-// texel grid's position is in [-0.5, size - 0.5), so its floor is in [-1, size - 1] and the
-// repeat wrap is one compare at each end. Inlined into the per-voxel colour (as MipLookup::at):
-// its values stay in registers (returned through memory they stall on the store forwarding).
-[[gnu::always_inline]] inline Rgba bilinear(const MipLookup::View& l, double fu, double fv) {
-  const double x = fu * l.width - 0.5, y = fv * l.height - 0.5;
-  const double fx = std::floor(x), fy = std::floor(y);
-  const double ax = x - fx, ay = y - fy;
+// Bilinear in one level at the coordinates' fractions fu, fv in [0, 1] (float, the four channels
+// at once): the texel grid's position is in [-0.5, size - 0.5], so its floor is in [-1, size - 1]
+// and the repeat wrap is one compare at each end. Inlined into the per-voxel colour (as
+// MipLookup::at): its values stay in registers (returned through memory they stall on the store
+// forwarding).
+[[gnu::always_inline]] inline RgbaLanes bilinear(const MipLookup::View& l, float fu, float fv) {
+  const float x = fu * float(l.width) - 0.5f, y = fv * float(l.height) - 0.5f;
+  const float fx = std::floor(x), fy = std::floor(y);
+  const float ax = x - fx, ay = y - fy;
   const int x0 = fx < 0 ? l.width - 1 : int(fx), y0 = fy < 0 ? l.height - 1 : int(fy);
   const int x1 = x0 + 1 == l.width ? 0 : x0 + 1, y1 = y0 + 1 == l.height ? 0 : y0 + 1;
   auto texel = [&l](int tx, int ty) {
-    return l.rgba + 4 * (size_t(ty) * size_t(l.width) + size_t(tx));
+    return load_rgba(l.rgba + 4 * (size_t(ty) * size_t(l.width) + size_t(tx)));
   };
-  const float *p00 = texel(x0, y0), *p10 = texel(x1, y0);
-  const float *p01 = texel(x0, y1), *p11 = texel(x1, y1);
-  Rgba out;
-  for (size_t c = 0; c < 4; ++c) {
-    const double top = p00[c] + ax * (p10[c] - p00[c]);
-    const double bottom = p01[c] + ax * (p11[c] - p01[c]);
-    out[c] = top + ay * (bottom - top);
-  }
-  return out;
+  const RgbaLanes p00 = texel(x0, y0), p10 = texel(x1, y0);
+  const RgbaLanes p01 = texel(x0, y1), p11 = texel(x1, y1);
+  const RgbaLanes top = p00 + ax * (p10 - p00);
+  const RgbaLanes bottom = p01 + ax * (p11 - p01);
+  return top + ay * (bottom - top);
 }
 
 }  // namespace
 
-[[gnu::always_inline]] inline std::array<float, 4> MipLookup::at(float u, float v) const {
-  if (!std::isfinite(u) || !std::isfinite(v))
-    return {average[0], average[1], average[2], average[3]};
-  const double fu = double(u) - std::floor(double(u)), fv = double(v) - std::floor(double(v));
-  Rgba c = bilinear(lo, fu, fv);
-  if (hi.rgba) {
-    const Rgba d = bilinear(hi, fu, fv);
-    for (size_t k = 0; k < 4; ++k) c[k] += t * (d[k] - c[k]);
-  }
-  return {float(c[0]), float(c[1]), float(c[2]), float(c[3])};
+[[gnu::always_inline]] inline RgbaLanes MipLookup::at(float u, float v) const {
+  if (!std::isfinite(u) || !std::isfinite(v)) return load_rgba(average);
+  // Exact in float but for a tiny negative coordinate, whose fraction rounds up to 1 (the wrap
+  // then lands on the right texels).
+  const float fu = u - std::floor(u), fv = v - std::floor(v);
+  RgbaLanes c = bilinear(lo, fu, fv);
+  if (hi.rgba) c += t * (bilinear(hi, fu, fv) - c);
+  return c;
+}
+
+// Out of line: its call would keep the inline lookup's result in memory.
+[[gnu::noinline]] RgbaLanes TriangleColour::texel_filtered(float u, float v) const {
+  return load_rgba(texture->sample_filtered(u, v, filter).data());
+}
+
+[[gnu::always_inline]] inline RgbaLanes TriangleColour::texel(
+    const std::array<double, 3>& w) const {
+  const double u = uv_first[0] + w[1] * uv_along[0][0] + w[2] * uv_along[1][0];
+  const double v = uv_first[1] + w[1] * uv_along[0][1] + w[2] * uv_along[1][1];
+  return lookup.lo.rgba ? lookup.at(float(u), float(v)) : texel_filtered(float(u), float(v));
 }
 
 uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
-  std::array<float, 4> tint{1, 1, 1, 1};
-  if (texture) {
-    const double u = uv_first[0] + w[1] * uv_along[0][0] + w[2] * uv_along[1][0];
-    const double v = uv_first[1] + w[1] * uv_along[0][1] + w[2] * uv_along[1][1];
-    const std::array<float, 4> texel = lookup.lo.rgba
-                                           ? lookup.at(float(u), float(v))
-                                           : texture->sample_filtered(float(u), float(v), filter);
-    for (size_t c = 0; c < 4; ++c) tint[c] *= texel[c];
-  }
+  RgbaLanes c = load_rgba(base_color.data());
+  if (texture) c *= texel(w);
   if (vertex_colours) {
     std::array<double, 4> vc{0, 0, 0, 0};
     for (size_t k = 0; k < 3; ++k)
-      for (size_t c = 0; c < 4; ++c) vc[c] += w[k] * colours[k][c];
-    for (size_t c = 0; c < 4; ++c) tint[c] *= float(vc[c]);
+      for (size_t j = 0; j < 4; ++j) vc[j] += w[k] * colours[k][j];
+    c *= RgbaLanes{float(vc[0]), float(vc[1]), float(vc[2]), float(vc[3])};
   }
   static const SrgbBytes& srgb = srgb_bytes();
-  return packed_rgba8(srgb, base_color[0] * tint[0], base_color[1] * tint[1],
-                      base_color[2] * tint[2], base_color[3] * tint[3]);
+  return srgb.rgba8(c);
 }
 
 VoxelAttributes PassSources::at_mesh_point(const MeshPoint& m) const {
@@ -345,7 +347,8 @@ namespace topovox {
 
 std::array<float, 4> sample_mip_levels(std::span<const Texture::MipLevel> levels, float u, float v,
                                        double level) {
-  return detail::MipLookup(levels, level).at(u, v);
+  const detail::RgbaLanes c = detail::MipLookup(levels, level).at(u, v);
+  return {c[0], c[1], c[2], c[3]};
 }
 
 }  // namespace topovox

@@ -7,6 +7,7 @@
 #include <span>
 #include <vector>
 
+#include "attributes/srgb_bytes.h"
 #include "pipeline/lattice.h"
 #include "topovox/attributes.h"
 
@@ -30,15 +31,16 @@ struct MeshPoint {
 };
 
 // A texture's mip levels prepared for many lookups at one level of detail (a triangle's): the
-// two levels around it and the blend between them. at(u, v) is sample_mip_levels bit for bit.
+// two levels around it and the blend between them. at(u, v) is sample_mip_levels bit for bit
+// (float arithmetic, the four channels at once).
 struct MipLookup {
   using View = Texture::MipLevel;
   View lo, hi;  // hi.rgba null: no blend (an integral level, or the last)
-  double t = 0;
+  float t = 0;
   const float* average = nullptr;  // the last level's texel: for non-finite coordinates
   MipLookup() = default;
   MipLookup(std::span<const Texture::MipLevel> levels, double level);
-  std::array<float, 4> at(float u, float v) const;
+  RgbaLanes at(float u, float v) const;
 };
 
 // The colour of one mesh triangle as a function of the barycentric weights, with what is the same
@@ -63,6 +65,10 @@ struct TriangleColour {
     return uniform() ? constant : evaluate(weights);
   }
   uint32_t evaluate(const std::array<double, 3>& weights) const;  // uniform or not
+
+ private:
+  RgbaLanes texel(const std::array<double, 3>& weights) const;
+  RgbaLanes texel_filtered(float u, float v) const;  // the texture's own sample_filtered
 };
 
 // The sources of one pass's lattice geometry: built once per job (only when attributes are

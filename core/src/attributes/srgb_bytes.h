@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -10,8 +11,11 @@
 
 namespace topovox::detail {
 
-// A linear channel in [0, 1] as its rounded byte, halves up (alpha's; NaN and below 0: 0, above
-// 1: 255).
+// A linear colour r, g, b, a in one SSE register (GCC and Clang vector extension): the per-voxel
+// colour stays in registers from the texel loads to the packing.
+using RgbaLanes = float __attribute__((vector_size(16)));
+
+// A linear channel in [0, 1] as its rounded byte, halves up (NaN and below 0: 0, above 1: 255).
 inline uint32_t linear_byte(float c) {
   const float x = std::min(c > 0 ? c : 0.0f, 1.0f);
   // lround of a non-negative float: in double, + 0.5 is exact, and truncation rounds half up.
@@ -25,19 +29,37 @@ inline uint32_t linear_byte(float c) {
 // next byte, found once by bisection on the float's bits (the bits of non-negative floats order
 // like their values) with linear_to_srgb itself. A bucket with a larger rise (none in practice)
 // is computed directly. The buckets below the first that reaches byte 1 (about 1.5e-4) all give
-// 0 and share one entry, 1 has its own: 13 KB, not 130, and no branch on the value.
+// 0 and share one entry, 1 has its own: 13 KB, not 130, and no branch on the value (rgba8: the
+// clamp and the indices of all four channels at once, in one SSE register).
 class SrgbBytes {
  public:
   SrgbBytes();
-  uint32_t operator()(float c) const {
-    const float x = std::min(c > 0 ? c : 0.0f, 1.0f);  // NaN and below 0: 0
-    const uint32_t below = first_ - 1;                 // bucket 0 (denormals) gives 0: first_ > 0
-    const Bucket& b = buckets_[std::max(bits(x) >> kShift, below) - below];
-    if (b.base == kDirect) [[unlikely]]
-      return byte(x);
-    return b.base + uint32_t(x >= b.next);
-  }
   static uint32_t byte(float c);  // directly, with linear_to_srgb
+  // pack_rgba8 of a linear colour: the clamp (NaN and below 0: 0, above 1: 1) and the bucket
+  // indices four wide, then one bucket per colour channel; alpha as linear_byte.
+  uint32_t rgba8(RgbaLanes c) const {
+    using Int32Lanes = int32_t __attribute__((vector_size(16)));
+    auto select = [](Int32Lanes mask, Int32Lanes a, Int32Lanes b) {
+      return (mask & a) | (~mask & b);
+    };
+    auto as_ints = [](RgbaLanes v) { return std::bit_cast<Int32Lanes>(v); };
+    const RgbaLanes zero{0, 0, 0, 0}, one{1, 1, 1, 1};
+    const RgbaLanes positive =
+        std::bit_cast<RgbaLanes>(select(c > zero, as_ints(c), as_ints(zero)));
+    const RgbaLanes x =
+        std::bit_cast<RgbaLanes>(select(positive < one, as_ints(positive), as_ints(one)));
+    // Bucket 0 (denormals) and every other below first_ give 0: they share entry 0 (first_ > 0).
+    const Int32Lanes below = Int32Lanes{} + int32_t(first_ - 1);
+    const Int32Lanes top = as_ints(x) >> int32_t(kShift);
+    const Int32Lanes index = select(top > below, top, below) - below;
+    auto channel = [&](int k) {
+      const Bucket& b = buckets_[size_t(index[k])];
+      if (b.base == kDirect) [[unlikely]]
+        return byte(x[k]);
+      return b.base + uint32_t(x[k] >= b.next);
+    };
+    return channel(0) | channel(1) << 8 | channel(2) << 16 | linear_byte(x[3]) << 24;
+  }
 
  private:
   static constexpr uint32_t kShift = 16;                   // 1 sign, 8 exponent, 7 mantissa bits
@@ -63,10 +85,5 @@ class SrgbBytes {
 };
 
 const SrgbBytes& srgb_bytes();  // built on first use
-
-// pack_rgba8 with the table given.
-inline uint32_t packed_rgba8(const SrgbBytes& srgb, float r, float g, float b, float a) {
-  return srgb(r) | srgb(g) << 8 | srgb(b) << 16 | linear_byte(a) << 24;
-}
 
 }  // namespace topovox::detail
