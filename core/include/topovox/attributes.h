@@ -166,7 +166,7 @@ std::array<float, 4> unpack_rgba8(uint32_t rgba8);  // back to linear
 
 // The lookup of mip levels (Texture::mip_levels, at least one) at (u, v) and `level` (from 0,
 // fraction included): bilinear within the two levels around it, texel centres at
-// ((i + 0.5) / width, (j + 0.5) / height), repeat wrapped, then linear between them, in double
+// ((i + 0.5) / width, (j + 0.5) / height), repeat wrapped, then linear between them, in float
 // arithmetic; a non-finite u or v gives the last level's first texel (the average of a full
 // chain). Textures made by topovox::io sample this way.
 std::array<float, 4> sample_mip_levels(std::span<const Texture::MipLevel> levels, float u, float v,
