@@ -188,13 +188,19 @@ float least_lane(FloatLanes v) {
 }
 
 // The closest point's weights on triangle t of a voxel centre the bounds decided (its projection
-// is inside t by more than the margins, so the closest point is the projection): affine in the
-// centre, no Voronoi regions. Equal to closest_on_triangle's up to rounding.
-std::array<double, 3> projection_weights(const TriangleCandidate& t, const int64_t corner[3], int x,
-                                         int y, int z) {
-  const Vec3 ap{double(corner[0] + x) + 0.5 - t.a[0], double(corner[1] + y) + 0.5 - t.a[1],
-                double(corner[2] + z) + 0.5 - t.a[2]};
-  const double wb = dot3(t.plane_dual[0], ap), wc = dot3(t.plane_dual[1], ap);
+// is inside t by more than the margins, so the closest point is the projection) are affine in the
+// local centre l: b's weight at + along . l over the brick whose first voxel's corner is
+// `origin`, likewise c's. Equal to closest_on_triangle's up to rounding.
+ProjectionFrame projection_frame(const TriangleCandidate& t, const double origin[3]) {
+  const Vec3 to_first{origin[0] + 0.5 - t.a[0], origin[1] + 0.5 - t.a[1], origin[2] + 0.5 - t.a[2]};
+  const Vec3 &b = t.plane_dual[0], &c = t.plane_dual[1];
+  return {{b[0], b[1], b[2]}, dot3(b, to_first), {c[0], c[1], c[2]}, dot3(c, to_first)};
+}
+
+std::array<double, 3> projection_weights(const ProjectionFrame& f, int x, int y, int z) {
+  const double l[3] = {double(x), double(y), double(z)};
+  const double wb = f.at_b + f.along_b[0] * l[0] + f.along_b[1] * l[1] + f.along_b[2] * l[2];
+  const double wc = f.at_c + f.along_c[0] * l[0] + f.along_c[1] * l[1] + f.along_c[2] * l[2];
   return {1 - wb - wc, wb, wc};
 }
 
@@ -361,6 +367,11 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
       else
         put_padding(frame, int(k % 4));
     }
+    if (out.weights && !out.d2) {
+      projection_.resize(count);
+      for (uint32_t k = 0; k < count; ++k)
+        projection_[k] = projection_frame(triangles[list[k]], origin);
+    }
     layer_.resize(size_t(groups) * 4);
     for (int z = 0; z < kBrickSize; ++z) {
       if (!brick.mask[size_t(z)]) continue;
@@ -401,8 +412,7 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
           decided = uint32_t(upper_at[std::countr_zero(bits)]);
           if (!out.d2) {
             out.candidate[slot] = list[decided];
-            if (out.weights)
-              out.weights[slot] = projection_weights(triangles[list[decided]], corner, x, y, z);
+            if (out.weights) out.weights[slot] = projection_weights(projection_[decided], x, y, z);
             continue;
           }
         } else if (double(least_lower) > kNearRadius * kNearRadius + kNearSlack) {

@@ -63,6 +63,12 @@ struct SweepOutput {
   std::array<double, 3>* weights = nullptr;  // if not null: its closest point's weights
 };
 
+// The weights of a triangle's b and c at the plane projection of a brick's local voxel centre l,
+// affine in l (double): at_b + along_b . l, at_c + along_c . l.
+struct ProjectionFrame {
+  double along_b[3], at_b, along_c[3], at_c;
+};
+
 // The nearest triangle of every set voxel of `bricks` (tile `tile`) among `triangles`. Without
 // distances asked for, most voxels are decided by float bounds alone (no closest point; their
 // weights, if asked for, are the plane projection's, affine in the centre). Keeps its buffers from
@@ -96,6 +102,9 @@ class TriangleSweep {
   // One voxel's lower bounds on the squared distance to each of the brick's triangles.
   std::vector<FloatLanes> lower_;
   std::vector<FloatLanes> layer_;  // per group the frame's four constants at one layer's z
+  // With weights asked for: per brick triangle its projection frame (what a voxel the bounds
+  // decide takes as its weights).
+  std::vector<ProjectionFrame> projection_;
 };
 
 }  // namespace topovox::detail
