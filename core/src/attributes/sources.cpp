@@ -217,29 +217,38 @@ namespace {
   return c;
 }
 
-// Out of line: its call would keep the inline lookup's result in memory.
-[[gnu::noinline]] RgbaLanes TriangleColour::texel_filtered(float u, float v) const {
-  return load_rgba(texture->sample_filtered(u, v, filter).data());
-}
-
-[[gnu::always_inline]] inline RgbaLanes TriangleColour::texel(
+[[gnu::always_inline]] inline std::array<float, 2> TriangleColour::uv(
     const std::array<double, 3>& w) const {
-  const double u = uv_first[0] + w[1] * uv_along[0][0] + w[2] * uv_along[1][0];
-  const double v = uv_first[1] + w[1] * uv_along[0][1] + w[2] * uv_along[1][1];
-  return lookup.lo.rgba ? lookup.at(float(u), float(v)) : texel_filtered(float(u), float(v));
+  return {float(uv_first[0] + w[1] * uv_along[0][0] + w[2] * uv_along[1][0]),
+          float(uv_first[1] + w[1] * uv_along[0][1] + w[2] * uv_along[1][1])};
 }
 
+// The common case (a texture that shows its levels, no vertex colours) is one straight line with
+// the colour in registers; everything else goes out of line, where a call (the texture's virtual
+// lookup) would otherwise keep the colour in memory.
 uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
+  static const SrgbBytes& srgb = srgb_bytes();
+  if (texture && lookup.lo.rgba && !vertex_colours) [[likely]] {
+    const auto [u, v] = uv(w);
+    return srgb.rgba8(load_rgba(base_color.data()) * lookup.at(u, v));
+  }
+  return srgb.rgba8(general(w));
+}
+
+[[gnu::noinline]] RgbaLanes TriangleColour::general(const std::array<double, 3>& w) const {
   RgbaLanes c = load_rgba(base_color.data());
-  if (texture) c *= texel(w);
+  if (texture) {
+    const auto [u, v] = uv(w);
+    c *=
+        lookup.lo.rgba ? lookup.at(u, v) : load_rgba(texture->sample_filtered(u, v, filter).data());
+  }
   if (vertex_colours) {
     std::array<double, 4> vc{0, 0, 0, 0};
     for (size_t k = 0; k < 3; ++k)
       for (size_t j = 0; j < 4; ++j) vc[j] += w[k] * colours[k][j];
     c *= RgbaLanes{float(vc[0]), float(vc[1]), float(vc[2]), float(vc[3])};
   }
-  static const SrgbBytes& srgb = srgb_bytes();
-  return srgb.rgba8(c);
+  return c;
 }
 
 VoxelAttributes PassSources::at_mesh_point(const MeshPoint& m) const {

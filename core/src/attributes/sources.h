@@ -67,8 +67,8 @@ struct TriangleColour {
   uint32_t evaluate(const std::array<double, 3>& weights) const;  // uniform or not
 
  private:
-  RgbaLanes texel(const std::array<double, 3>& weights) const;
-  RgbaLanes texel_filtered(float u, float v) const;  // the texture's own sample_filtered
+  std::array<float, 2> uv(const std::array<double, 3>& weights) const;  // transformed
+  RgbaLanes general(const std::array<double, 3>& weights) const;        // any case, linear
 };
 
 // The sources of one pass's lattice geometry: built once per job (only when attributes are
