@@ -37,6 +37,9 @@ foreach(format off obj ply stl)
   topovox_fuzz_target(mesh_${format} mesh_file_fuzz.cpp LIBS topovox::io
     DEFINES TOPOVOX_FUZZ_EXTENSION=".${format}")
 endforeach()
+# Our glTF reader itself (not through load_mesh: Assimp, its fallback, is not ours to fuzz).
+topovox_fuzz_target(mesh_glb gltf_file_fuzz.cpp LIBS topovox::io)
+target_include_directories(fuzz_mesh_glb PRIVATE ${CMAKE_SOURCE_DIR}/core/io/src)
 topovox_fuzz_target(scene_json scene_json_fuzz.cpp LIBS topovox::io nlohmann_json::nlohmann_json)
 topovox_fuzz_target(paths_svg path_file_fuzz.cpp LIBS topovox::io
   DEFINES TOPOVOX_FUZZ_PATH_FORMAT_SVG)

@@ -703,4 +703,73 @@ width: 64 height: 64
 paths { contour_segments: [1] kinds: [SEGMENT_KIND_CUBIC] points: [1, 1, 60, 1, 1, 60, 60, 60] stroke_width: 1e20 }
 EOF
 
+# --- mesh_glb ----------------------------------------------------------------------------------
+# Binary containers, written by python3 (a JSON chunk and a BIN chunk, each padded to 4 bytes).
+target=mesh_glb
+mkdir -p "$CORPUS/$target"
+python3 - "$CORPUS/$target" <<'PYTHON'
+import json, os, struct, sys
+out = sys.argv[1]
+def glb(doc, bin_bytes):
+    text = json.dumps(doc).encode()
+    text += b' ' * ((4 - len(text) % 4) % 4)
+    bin_bytes += b'\0' * ((4 - len(bin_bytes) % 4) % 4)
+    body = struct.pack('<II', len(text), 0x4E4F534A) + text
+    if bin_bytes:
+        body += struct.pack('<II', len(bin_bytes), 0x004E4942) + bin_bytes
+    return struct.pack('<III', 0x46546C67, 2, 12 + len(body)) + body
+positions = struct.pack('<12f', 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0)
+indices = struct.pack('<6H', 0, 1, 2, 0, 2, 3)
+uvs = struct.pack('<8f', 0, 0, 1, 0, 1, 1, 0, 1)
+colors = struct.pack('<16B', 255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 255, 255)
+data = positions + indices + uvs + colors
+def square(extra_attributes=None, mode=None, node=None):
+    prim = {'attributes': {'POSITION': 0}, 'indices': 1}
+    if extra_attributes:
+        prim['attributes'].update(extra_attributes)
+    if mode is not None:
+        prim['mode'] = mode
+    return {
+        'asset': {'version': '2.0'}, 'scene': 0, 'scenes': [{'nodes': [0]}],
+        'nodes': [node or {'mesh': 0}], 'meshes': [{'primitives': [prim]}],
+        'accessors': [
+            {'bufferView': 0, 'componentType': 5126, 'count': 4, 'type': 'VEC3',
+             'min': [0, 0, 0], 'max': [1, 1, 0]},
+            {'bufferView': 1, 'componentType': 5123, 'count': 6, 'type': 'SCALAR'},
+            {'bufferView': 2, 'componentType': 5126, 'count': 4, 'type': 'VEC2'},
+            {'bufferView': 3, 'componentType': 5121, 'normalized': True, 'count': 4,
+             'type': 'VEC4'}],
+        'bufferViews': [{'buffer': 0, 'byteLength': 48},
+                        {'buffer': 0, 'byteOffset': 48, 'byteLength': 12},
+                        {'buffer': 0, 'byteOffset': 60, 'byteLength': 32},
+                        {'buffer': 0, 'byteOffset': 92, 'byteLength': 16}],
+        'buffers': [{'byteLength': len(data)}]}
+def write(name, doc, bin_bytes=data):
+    with open(os.path.join(out, name), 'wb') as f:
+        f.write(glb(doc, bin_bytes))
+write('square.glb', square())
+textured = square({'TEXCOORD_0': 2, 'COLOR_0': 3})
+textured['meshes'][0]['primitives'][0]['material'] = 0
+textured['materials'] = [{'name': 'red', 'pbrMetallicRoughness': {
+    'baseColorFactor': [1, 0.2, 0.2, 1], 'baseColorTexture': {'index': 0, 'extensions': {
+        'KHR_texture_transform': {'offset': [0.5, 0], 'scale': [2, 2], 'rotation': 0.3}}}}}]
+textured['textures'] = [{'source': 0}]
+textured['images'] = [{'uri': 'missing.png'}]
+write('square-uvs-colours-material.glb', textured)
+write('square-strip-in-a-scaled-node.glb',
+      square(mode=5, node={'mesh': 0, 'scale': [2, 3, 4], 'translation': [1, 0, 0]}))
+tree = square()
+tree['nodes'] = [{'children': [1], 'rotation': [0, 0, 0.7071068, 0.7071068]},
+                 {'mesh': 0, 'matrix': [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 5, 0, 0, 1]}]
+write('square-node-tree.glb', tree)
+lying = square()
+lying['accessors'][0]['count'] = 4000000000
+write('bad-count-lies.glb', lying)
+write('bad-index-out-of-range.glb', square(),
+      positions + struct.pack('<6H', 0, 1, 9, 0, 2, 3) + uvs + colors)
+cycle = square()
+cycle['nodes'] = [{'children': [1]}, {'children': [0], 'mesh': 0}]
+write('bad-node-cycle.glb', cycle)
+PYTHON
+
 echo "$(find "$CORPUS" -type f | wc -l) seed inputs, $(find "$CORPUS" -type f -exec cat {} + | wc -c) bytes in $CORPUS"

@@ -766,6 +766,48 @@ TEST(GltfImport, DataUriBuffersAndBufferViewImagesDecodeThroughTheCache) {
   EXPECT_EQ(refused.warnings.size(), 1u);
 }
 
+// File URIs are RFC 3986: "%XX" escapes name the file with that byte ("my%20box.bin" is
+// "my box.bin", "tex%231.png" is "tex#1.png"); a '%' that starts no escape is kept, and a name
+// that only exists as written (an exporter that did not escape its '%') is read as written.
+TEST(GltfImport, PercentEscapedFileUrisNameTheFilesTheyEscape) {
+  const std::string png = kGltfModels + "/BoxTextured-glTF/CesiumLogoFlat.png";
+  if (!std::filesystem::exists(png)) GTEST_SKIP() << png << " is missing";
+  ScratchDir dir("gltf");
+  const Square s = square();
+  io::TextureCache cache;
+  io::ImportOptions options;
+  options.texture_cache = &cache;
+  struct Case {
+    std::string bin_uri, bin_file, image_uri, image_file;
+  };
+  for (const Case& c : {Case{"my%20box.bin", "my box.bin", "tex%231.png", "tex#1.png"},
+                        Case{"100%.bin", "100%.bin", "50%zz.png", "50%zz.png"},
+                        Case{"a%41.bin", "a%41.bin", "b%2542.png", "b%42.png"}}) {
+    write_file(dir.file(c.bin_file), s.bin);
+    std::filesystem::copy_file(png, dir.file(c.image_file),
+                               std::filesystem::copy_options::overwrite_existing);
+    json doc = s.doc;
+    doc["buffers"][0]["uri"] = c.bin_uri;
+    doc["images"] = {{{"uri", c.image_uri}}};
+    doc["textures"] = {{{"source", 0}}};
+    doc["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
+    doc["meshes"][0]["primitives"][0]["material"] = 0;
+    test::write_text(dir.file("escaped.gltf"), doc.dump());
+    const io::MeshImport in = io::import_mesh(dir.file("escaped.gltf"), options);
+    EXPECT_EQ(in.mesh.triangle_count(), 2u) << c.bin_uri;
+    ASSERT_GE(in.materials.size(), 1u);
+    EXPECT_EQ(in.materials[0].texture_path, dir.file(c.image_file)) << c.image_uri;
+    EXPECT_TRUE(in.materials[0].base_color_texture) << c.image_uri;
+    EXPECT_TRUE(in.warnings.empty()) << in.warnings[0];
+    std::filesystem::remove(dir.file(c.bin_file));
+  }
+  // An escape naming a file that is not there is refused naming the field, as any missing file.
+  json doc = s.doc;
+  doc["buffers"][0]["uri"] = "gone%20away.bin";
+  test::write_text(dir.file("missing.gltf"), doc.dump());
+  EXPECT_NE(refusal(dir.file("missing.gltf")).find("buffers[0].uri"), std::string::npos);
+}
+
 // `topovox voxelize --attributes color` on the textured boxes: the .ijk (voxels and their RGBA)
 // is byte for byte the same through our reader and through Assimp (TOPOVOX_ASSIMP=1).
 TEST(GltfImport, VoxelizeWithColoursGivesTheSameVoxelsAndColoursThroughBothReaders) {

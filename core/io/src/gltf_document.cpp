@@ -116,6 +116,31 @@ const json* gltf_object(const std::string& path, const json& object, const char*
   return &*it;
 }
 
+std::string gltf_uri_file(const std::string& model_path, const std::string& uri) {
+  auto hex = [](char c) {
+    return c >= '0' && c <= '9'   ? c - '0'
+           : c >= 'a' && c <= 'f' ? c - 'a' + 10
+           : c >= 'A' && c <= 'F' ? c - 'A' + 10
+                                  : -1;
+  };
+  std::string decoded;
+  decoded.reserve(uri.size());
+  for (size_t i = 0; i < uri.size(); ++i) {
+    if (uri[i] == '%' && i + 2 < uri.size() && hex(uri[i + 1]) >= 0 && hex(uri[i + 2]) >= 0) {
+      decoded += char(hex(uri[i + 1]) * 16 + hex(uri[i + 2]));
+      i += 2;
+    } else {
+      decoded += uri[i];
+    }
+  }
+  if (decoded == uri) return uri;
+  const std::filesystem::path dir = std::filesystem::path(model_path).parent_path();
+  std::error_code ec;
+  if (!std::filesystem::exists(dir / decoded, ec) && std::filesystem::exists(dir / uri, ec))
+    return uri;
+  return decoded;
+}
+
 std::vector<uint8_t> gltf_data_uri(const std::string& path, const std::string& uri,
                                    const std::string& where, std::string* media_type) {
   const size_t comma = uri.find(',');
@@ -226,7 +251,8 @@ void GltfDocument::read_buffers() {
       decoded_.push_back(gltf_data_uri(path_, uri->get<std::string>(), where + ".uri", nullptr));
       bytes = {decoded_.back().data(), decoded_.back().size()};
     } else {
-      const std::string file = (dir / uri->get<std::string>()).lexically_normal().string();
+      const std::string file =
+          (dir / gltf_uri_file(path_, uri->get<std::string>())).lexically_normal().string();
       try {
         external_.push_back(std::make_unique<MappedFile>(file));
       } catch (const Error& e) {

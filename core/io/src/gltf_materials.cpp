@@ -61,7 +61,7 @@ void read_image(const GltfDocument& doc, uint64_t index, int64_t embedded_number
   const auto uri = image.find("uri");
   if (uri != image.end() && !uri->is_string()) gltf_refuse(path, at + ".uri", "must be a string");
   if (embedded_number < 0) {
-    out.texture_path = resolve_texture(uri->get<std::string>(), path);
+    out.texture_path = resolve_texture(gltf_uri_file(path, uri->get<std::string>()), path);
     if (cache) out.base_color_texture = cache->file(out.texture_path, warnings);
     return;
   }
