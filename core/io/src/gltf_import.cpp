@@ -254,7 +254,7 @@ void write_mesh(const GltfDocument& doc, const std::vector<Piece>& pieces, uint6
 // Nodes may draw one mesh, and primitives one accessor, any number of times, so the mesh is not
 // bounded by the file's bytes as every other reader's is. Refused before anything is allocated
 // (kResourceExhausted): a mesh over 64 times the bytes of the file and its buffers and over
-// kMaxDrawnMeshBytes, or more than 2^32-1 triangles.
+// kMaxDrawnMeshBytes, or more than 2^32-1 triangles or vertices (a corner is a 32-bit index).
 constexpr uint64_t kMaxDrawnMeshBytes = uint64_t{1} << 30;
 
 void check_output_size(const GltfDocument& doc, uint64_t vertices, uint64_t triangles,
@@ -262,7 +262,7 @@ void check_output_size(const GltfDocument& doc, uint64_t vertices, uint64_t tria
   // Positions, uvs and colours per vertex; corners and a material per triangle (at most).
   const uint64_t bytes = vertices * (attributes ? 12 + 8 + 16 : 12) + triangles * (12 + 4);
   const uint64_t allowed = std::max(kMaxDrawnMeshBytes, 64 * doc.input_bytes());
-  if (triangles > uint64_t{0xFFFFFFFF} || bytes > allowed)
+  if (triangles > uint64_t{0xFFFFFFFF} || vertices > uint64_t{0xFFFFFFFF} || bytes > allowed)
     throw Error(StatusCode::kResourceExhausted,
                 doc.path() + ": the scene draws " + std::to_string(triangles) + " triangles and " +
                     std::to_string(vertices) + " vertices (" + std::to_string(bytes >> 20) +
