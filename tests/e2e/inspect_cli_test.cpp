@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <tuple>
 
 #include "support/run_cli.h"
 #include "support/scratch_dir.h"
@@ -91,6 +92,40 @@ TEST_F(InspectCli, TheOutputIsTheSameForOneAndTwoThreads) {
       ASSERT_EQ(one.code, 0) << one.output;
       EXPECT_EQ(one.output, two.output);
     }
+  }
+}
+
+// A mesh file with a NaN or infinite coordinate is a report, not an error: the faces that use the
+// vertex are counted as non-finite, the rest is reported as usual, and the advice says voxelize
+// refuses it; whatever the file's format. voxelize itself still refuses it (exit 2).
+TEST_F(InspectCli, NonFiniteCoordinatesAreCountedNotRefusedInEveryMeshFormat) {
+  // A tetrahedron whose vertex 3 is not finite: faces 1, 2 and 3 use it.
+  const std::string off =
+      "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\nnan 0 1\n"
+      "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 2 0 3\n";
+  const std::string obj =
+      "v 0 0 0\nv 1 0 0\nv 0 1 0\nv inf 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n";
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n0 nan 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 2 0 3\n";
+  const std::string stl =
+      "solid t\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 0 1 0\nvertex 1 0 0\n"
+      "endloop\nendfacet\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+      "vertex 0 0 nan\nendloop\nendfacet\nendsolid t\n";
+  for (const auto& [name, text, faces] :
+       {std::tuple<std::string, std::string, int>{"nan.off", off, 3},
+        {"inf.obj", obj, 3},
+        {"nan.ply", ply, 3},
+        {"nan.stl", stl, 1}}) {
+    const std::string path = write(name, text);
+    const CmdRun r = json_query(path, "d['meshes'][0]['non_finite_faces']['count'], d['advice']");
+    ASSERT_EQ(r.code, 0) << name << ": " << r.output;
+    EXPECT_EQ(r.output.substr(0, r.output.find(' ')), std::to_string(faces)) << name << r.output;
+    EXPECT_NE(r.output.find("non-finite coordinates"), std::string::npos) << name << r.output;
+    const CmdRun v = topovox("voxelize " + path + " -r 8 -o " + dir_.file("out.ijk"));
+    EXPECT_EQ(v.code, 2) << name << ": " << v.output;
+    EXPECT_NE(v.output.find("finite"), std::string::npos) << name << ": " << v.output;
   }
 }
 

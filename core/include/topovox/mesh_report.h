@@ -85,6 +85,10 @@ struct MeshReportOptions {
 // Throws Error: kInvalidArgument, kResourceExhausted (budget), kCancelled, kDeadlineExceeded.
 MeshReport report_mesh(const Mesh& mesh, const MeshReportOptions& options = {});
 
+// What report_mesh accepts: validate(Mesh), except that non-finite coordinates pass (the report
+// counts the faces that use them). Readers that feed a report use it in place of validate().
+Status validate_for_report(const Mesh& mesh);
+
 struct SceneMeshesReport {
   // One per mesh, then one per instance (the prototype placed by its transform, as the voxelizer
   // places it, named "name#instance"). Meshes of different entries are not checked against each
@@ -94,7 +98,8 @@ struct SceneMeshesReport {
   uint64_t other_geometries = 0;
 };
 
-// Reports on every mesh of a scene (validate(Scene) first: kInvalidArgument naming the field).
+// Reports on every mesh of a scene (validate(Scene) first, non-finite mesh coordinates allowed as
+// report_mesh allows them: kInvalidArgument naming the field).
 SceneMeshesReport report_scene(const Scene& scene, const MeshReportOptions& options = {});
 
 // One line saying what the report means for a solid voxelization, e.g. "closed and consistently

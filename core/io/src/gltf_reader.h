@@ -27,9 +27,9 @@ namespace topovox::io::detail {
 // indices out of range, types the specification does not allow, node cycles, missing buffers.
 // Throws Error(kResourceExhausted) before allocating the mesh when the node tree draws more than
 // 2^32-1 triangles or vertices, or a mesh over 64 times the bytes of the file and its buffers
-// and over 1 GiB (a mesh may be drawn by any number of nodes). Non-finite positions are left for validate();
-// base colour factors and texture transforms must be finite as floats. Thread-safe: each call
-// has its own state.
+// and over 1 GiB (a mesh may be drawn by any number of nodes). Non-finite positions are left for
+// validate(); base colour factors and texture transforms must be finite as floats. Thread-safe:
+// each call has its own state.
 bool read_gltf(const std::string& path, bool attributes, TextureCache* cache, MeshImport& out,
                std::string* declined = nullptr);
 

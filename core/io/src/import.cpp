@@ -21,6 +21,7 @@
 #include "stl_reader.h"
 #include "topovox/io/mesh_io.h"
 #include "topovox/io/texture_io.h"
+#include "topovox/mesh_report.h"
 
 namespace topovox::io {
 
@@ -206,9 +207,9 @@ std::vector<Material> obj_materials(const std::string& path, const detail::ObjAt
 
 // An STL file through the fast reader into `out`, with the one white material Assimp gives it;
 // false for a binary file with face colours, which only Assimp reads.
-bool import_stl(const std::string& path, MeshImport& out) {
+bool import_stl(const std::string& path, bool non_finite_positions, MeshImport& out) {
   bool colored = false;
-  std::optional<Mesh> mesh = detail::read_stl(path, out.stats, &colored);
+  std::optional<Mesh> mesh = detail::read_stl(path, out.stats, &colored, non_finite_positions);
   if (!mesh) return false;
   out.mesh = std::move(*mesh);
   out.materials.resize(1);
@@ -217,9 +218,10 @@ bool import_stl(const std::string& path, MeshImport& out) {
 }
 
 // An OBJ file through the fast reader into `out`; false if it needs Assimp.
-bool import_obj(const std::string& path, TextureCache* cache, MeshImport& out) {
+bool import_obj(const std::string& path, TextureCache* cache, bool non_finite_positions,
+                MeshImport& out) {
   detail::ObjAttributes obj;
-  std::optional<Mesh> mesh = detail::read_obj(path, out.stats, &obj);
+  std::optional<Mesh> mesh = detail::read_obj(path, out.stats, &obj, non_finite_positions);
   if (!mesh) return false;
   out.mesh = std::move(*mesh);
   out.warnings = std::move(obj.warnings);
@@ -237,9 +239,20 @@ bool gltf_extension(const std::string& ext) {
   return ext == ".gltf" || ext == ".glb";
 }
 
+// validate(), or with ImportOptions::non_finite_positions validate_for_report(); an error names
+// the file.
+void check_mesh(const std::string& path, const Mesh& mesh, const ImportOptions& options) {
+  const Status s = options.non_finite_positions ? validate_for_report(mesh) : validate(mesh);
+  if (!s.ok()) throw Error(s.code(), path + ": " + s.message());
+}
+
 }  // namespace
 
 Mesh load_mesh(const std::string& path, ImportStats* stats) {
+  return load_mesh(path, ImportOptions{}, stats);
+}
+
+Mesh load_mesh(const std::string& path, const ImportOptions& options, ImportStats* stats) {
   check_file(path);
 
   // OFF and PLY have their own strict readers: Assimp's OFF reader clamps bad face indices to the
@@ -248,9 +261,10 @@ Mesh load_mesh(const std::string& path, ImportStats* stats) {
   ImportStats counted;
   const std::string ext = detail::lower_extension(path);
   std::optional<Mesh> fast;
-  const bool forced = assimp_forced();
-  if (ext == ".obj" && !forced) fast = detail::read_obj(path, counted);
-  if (ext == ".stl" && !forced) fast = detail::read_stl(path, counted);
+  const bool forced = options.assimp || assimp_forced();
+  const bool keep = options.non_finite_positions;
+  if (ext == ".obj" && !forced) fast = detail::read_obj(path, counted, nullptr, keep);
+  if (ext == ".stl" && !forced) fast = detail::read_stl(path, counted, nullptr, keep);
   if (MeshImport gltf;
       gltf_extension(ext) && !forced && detail::read_gltf(path, false, nullptr, gltf)) {
     fast = std::move(gltf.mesh);
@@ -258,10 +272,10 @@ Mesh load_mesh(const std::string& path, ImportStats* stats) {
   }
   Mesh mesh = fast            ? std::move(*fast)
               : ext == ".off" ? detail::read_off(path, counted)
-              : ext == ".ply" ? detail::read_ply(path, counted)
+              : ext == ".ply" ? detail::read_ply(path, counted, nullptr, keep)
                               : load_with_assimp(path, counted, {});
   check_triangles(path, mesh, counted);
-  if (Status s = validate(mesh); !s.ok()) throw Error(s.code(), path + ": " + s.message());
+  check_mesh(path, mesh, options);
   if (stats) *stats = counted;
   return mesh;
 }
@@ -277,14 +291,15 @@ MeshImport import_mesh(const std::string& path, const ImportOptions& options) {
     out.mesh = detail::read_off(path, out.stats);
   } else if (ext == ".ply") {
     detail::PlyAttributes attributes;
-    out.mesh = detail::read_ply(path, out.stats, &attributes);
+    out.mesh = detail::read_ply(path, out.stats, &attributes, options.non_finite_positions);
     out.materials.resize(attributes.materials);
     for (uint32_t k = 0; k < attributes.materials; ++k)
       out.materials[k].name = "material " + std::to_string(k);
   } else if (const bool fast = !options.assimp && !assimp_forced();
              !(fast && ext == ".obj" &&
-               import_obj(path, options.textures ? cache : nullptr, out)) &&
-             !(fast && ext == ".stl" && import_stl(path, out)) &&
+               import_obj(path, options.textures ? cache : nullptr, options.non_finite_positions,
+                          out)) &&
+             !(fast && ext == ".stl" && import_stl(path, options.non_finite_positions, out)) &&
              !(fast && gltf_extension(ext) &&
                detail::read_gltf(path, true, options.textures ? cache : nullptr, out))) {
     out.mesh = load_with_assimp(path, out.stats, {&out, options.textures ? cache : nullptr});
@@ -292,7 +307,7 @@ MeshImport import_mesh(const std::string& path, const ImportOptions& options) {
   check_triangles(path, out.mesh, out.stats);
   collapse_uniform_materials(out.mesh);
   check_attributes(path, out);
-  if (Status s = validate(out.mesh); !s.ok()) throw Error(s.code(), path + ": " + s.message());
+  check_mesh(path, out.mesh, options);
   return out;
 }
 

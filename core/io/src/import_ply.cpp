@@ -463,7 +463,8 @@ void read_vertex_attribute(Body& body, const Property& prop, Role role, uint64_t
 }
 
 template <class Body>
-void read_body(Body& body, const Header& h, const Layout& l, Mesh& mesh, ImportStats& stats) {
+void read_body(Body& body, const Header& h, const Layout& l, Mesh& mesh, ImportStats& stats,
+               bool non_finite_positions) {
   const uint64_t vertices = l.vertex->count;
   uint32_t material = 0;  // the current face's (its material property may follow its indices)
   for (const Element& e : h.elements) {
@@ -503,7 +504,10 @@ void read_body(Body& body, const Header& h, const Layout& l, Mesh& mesh, ImportS
           body.skip(prop.type, uint64_t(n), what);
         } else if (&e == l.vertex && (p == l.xyz[0] || p == l.xyz[1] || p == l.xyz[2])) {
           const double v = body.real(prop.type, what);
-          if (!(std::fabs(v) <= double(std::numeric_limits<float>::max())))
+          // With non_finite_positions NaN and infinities are kept (a mesh report counts them);
+          // a finite value a float cannot hold is refused either way.
+          const bool kept = non_finite_positions && !std::isfinite(v);
+          if (!kept && !(std::fabs(v) <= double(std::numeric_limits<float>::max())))
             body.fail(prop.name + " " + std::to_string(v) + " is not a finite float");
           const size_t axis = p == l.xyz[0] ? 0 : p == l.xyz[1] ? 1 : 2;
           mesh.positions[3 * size_t(item) + axis] = float(v);
@@ -618,7 +622,8 @@ bool read_binary_triangles(std::string_view text, const Header& h, const Layout&
 
 }  // namespace
 
-Mesh read_ply(const std::string& path, ImportStats& stats, PlyAttributes* attributes) {
+Mesh read_ply(const std::string& path, ImportStats& stats, PlyAttributes* attributes,
+              bool non_finite_positions) {
   const MappedFile file(path);
   const std::string_view text = file.text();
   const Header header = HeaderParser(path, text).parse();
@@ -644,11 +649,11 @@ Mesh read_ply(const std::string& path, ImportStats& stats, PlyAttributes* attrib
   } else if (header.format == Format::kAscii) {
     mesh.triangles.clear();
     AsciiBody body(path, text, header.body, header.lines);
-    read_body(body, header, layout, mesh, stats);
+    read_body(body, header, layout, mesh, stats, non_finite_positions);
   } else {
     mesh.triangles.clear();
     BinaryBody body(path, text, header.body, header.format == Format::kBigEndian);
-    read_body(body, header, layout, mesh, stats);
+    read_body(body, header, layout, mesh, stats, non_finite_positions);
   }
   stats.meshes = 1;
   if (attributes && layout.face_material) {

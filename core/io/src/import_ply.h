@@ -29,6 +29,9 @@ namespace topovox::io::detail {
 struct PlyAttributes {
   uint32_t materials = 0;
 };
-Mesh read_ply(const std::string& path, ImportStats& stats, PlyAttributes* attributes = nullptr);
+// With `non_finite_positions` an ASCII file's nan and inf coordinates are kept too (a mesh report
+// counts them; ImportOptions::non_finite_positions), not refused naming the line.
+Mesh read_ply(const std::string& path, ImportStats& stats, PlyAttributes* attributes = nullptr,
+              bool non_finite_positions = false);
 
 }  // namespace topovox::io::detail

@@ -102,8 +102,14 @@ void count(Chunk& c) {
 // The statements of one chunk into its arrays and the mesh's positions and texture coordinates.
 class ChunkParser {
  public:
-  ChunkParser(Chunk& c, const Totals& totals, bool attributes, float* positions, float* uvs)
-      : c_(c), totals_(totals), attributes_(attributes), positions_(positions), uvs_(uvs) {}
+  ChunkParser(Chunk& c, const Totals& totals, bool attributes, bool non_finite_positions,
+              float* positions, float* uvs)
+      : c_(c),
+        totals_(totals),
+        attributes_(attributes),
+        non_finite_positions_(non_finite_positions),
+        positions_(positions),
+        uvs_(uvs) {}
 
   void run() {
     // Room for the triangles of a chunk of "f a b c" lines of 8 bytes and more (a chunk of longer
@@ -164,7 +170,7 @@ class ChunkParser {
 
   // A coordinate as Assimp's fast_atof reads it: the longest number at the start of the word
   // (its rest, as in "3.1+e2", ignored); it must be finite.
-  float coordinate(const char* what) {
+  float coordinate(const char* what, bool finite = true) {
     skip_space();
     const char* start = p_;
     if (p_ != end_ && *p_ == '+') ++p_;  // from_chars takes no '+'
@@ -174,7 +180,7 @@ class ChunkParser {
     if (ec != std::errc() || ptr == p_)
       fail("expected " + std::string(what) + ", found '" +
            std::string(start, std::min<size_t>(size_t(end_ - start), 20)) + "'");
-    if (!std::isfinite(value)) fail(std::string(what) + " is not finite");
+    if (finite && !std::isfinite(value)) fail(std::string(what) + " is not finite");
     p_ = ptr;
     while (p_ != end_ && !is_blank(*p_)) ++p_;
     return value;
@@ -183,7 +189,9 @@ class ChunkParser {
   void vertex() {
     const uint64_t local = v_++;
     float xyz[3];
-    xyz[0] = coordinate("x"), xyz[1] = coordinate("y"), xyz[2] = coordinate("z");
+    const bool finite = !non_finite_positions_;
+    xyz[0] = coordinate("x", finite), xyz[1] = coordinate("y", finite);
+    xyz[2] = coordinate("z", finite);
     if (!at_end()) {
       const float fourth = coordinate("w or red");
       if (at_end()) {  // homogeneous: divided by w, as Assimp does
@@ -300,6 +308,7 @@ class ChunkParser {
   Chunk& c_;
   const Totals& totals_;
   const bool attributes_;
+  const bool non_finite_positions_;
   float* const positions_;
   float* const uvs_;
   uint64_t line_ = 0, v_ = 0, vt_ = 0, vn_ = 0;
@@ -490,8 +499,8 @@ void assemble(std::vector<Chunk>& chunks, const std::vector<float>& uvs, Mesh& m
 
 }  // namespace
 
-std::optional<Mesh> read_obj(const std::string& path, ImportStats& stats,
-                             ObjAttributes* attributes) {
+std::optional<Mesh> read_obj(const std::string& path, ImportStats& stats, ObjAttributes* attributes,
+                             bool non_finite_positions) {
   const MappedFile file(path);
   std::string_view body = file.text();
   if (body.size() >= 2 && ((uint8_t(body[0]) == 0xFE && uint8_t(body[1]) == 0xFF) ||
@@ -511,8 +520,8 @@ std::optional<Mesh> read_obj(const std::string& path, ImportStats& stats,
   mesh.positions.resize(3 * size_t(totals.v));  // each 'v' line holds at least 7 bytes
   std::vector<float> uvs(attributes ? 2 * size_t(totals.vt) : 0);
   tbb::parallel_for(size_t{0}, chunks.size(), [&](size_t i) {
-    ChunkParser(chunks[i], totals, attributes != nullptr, mesh.positions.data(),
-                attributes ? uvs.data() : nullptr)
+    ChunkParser(chunks[i], totals, attributes != nullptr, non_finite_positions,
+                mesh.positions.data(), attributes ? uvs.data() : nullptr)
         .run();
   });
   for (const Chunk& c : chunks) {  // the first problem in file order

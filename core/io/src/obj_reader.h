@@ -37,9 +37,11 @@ struct ObjAttributes {
 // "<path>:<line>: ...") for indices that are zero or out of range, non-finite or missing
 // coordinates, and unreadable statements. Returns nullopt when the file needs Assimp: free-form
 // geometry (cstype, curv, curv2, surf and their body statements), UTF-16 text or '\' line
-// continuations.
+// continuations. With `non_finite_positions` a vertex's "nan" or "inf" coordinates are kept (a
+// mesh report counts them; ImportOptions::non_finite_positions).
 std::optional<Mesh> read_obj(const std::string& path, ImportStats& stats,
-                             ObjAttributes* attributes = nullptr);
+                             ObjAttributes* attributes = nullptr,
+                             bool non_finite_positions = false);
 
 // Reads the .mtl file `mtl_path` into `materials`: newmtl, Kd, d, Tr and map_Kd (its options
 // skipped); a material the list already holds is updated, a new one appended. Throws

@@ -36,7 +36,7 @@ bool is_binary(std::string_view text) {
          kHeaderBytes + uint64_t(binary_count(text)) * kRecordBytes == text.size();
 }
 
-Mesh read_binary(const std::string& path, std::string_view text) {
+Mesh read_binary(const std::string& path, std::string_view text, bool non_finite_positions) {
   const size_t n = binary_count(text);
   if (n > kMaxTriangles) refuse(path, std::to_string(n) + " triangles exceed the index range");
   Mesh mesh;
@@ -51,7 +51,8 @@ Mesh read_binary(const std::string& path, std::string_view text) {
       for (uint32_t c = 0; c < 3; ++c) mesh.triangles[3 * t + c] = uint32_t(3 * t + c);
     }
   });
-  if (const auto it = std::find(bad.begin(), bad.end(), 1); it != bad.end())
+  if (const auto it = std::find(bad.begin(), bad.end(), 1);
+      it != bad.end() && !non_finite_positions)
     refuse(path, "triangle " + std::to_string(it - bad.begin()) +
                      " has a coordinate that is not finite (binary STL, byte offset " +
                      std::to_string(kHeaderBytes + size_t(it - bad.begin()) * kRecordBytes) + ")");
@@ -69,7 +70,7 @@ struct AsciiChunk {
   uint64_t error_line = 0;
 };
 
-void parse_ascii_chunk(AsciiChunk& c) {
+void parse_ascii_chunk(AsciiChunk& c, bool non_finite_positions) {
   c.vertices.reserve(c.text.size() / 16 * 3);  // "vertex 0 0 0\n" is at least 13 bytes
   for_each_line(c.text, [&](const char* p, const char* end) {
     ++c.lines;
@@ -89,7 +90,8 @@ void parse_ascii_chunk(AsciiChunk& c) {
       if (p != end && *p == '+') ++p;
       float v = 0;
       const auto [ptr, ec] = std::from_chars(p, end, v);
-      if (ec != std::errc() || (ptr != end && !is_blank(*ptr)) || !std::isfinite(v)) {
+      if (ec != std::errc() || (ptr != end && !is_blank(*ptr)) ||
+          (!non_finite_positions && !std::isfinite(v))) {
         c.error = ec == std::errc() || ec == std::errc::result_out_of_range
                       ? "a vertex coordinate that is not finite"
                       : "expected 'vertex x y z'";
@@ -102,11 +104,12 @@ void parse_ascii_chunk(AsciiChunk& c) {
   });
 }
 
-Mesh read_ascii(const std::string& path, std::string_view text) {
+Mesh read_ascii(const std::string& path, std::string_view text, bool non_finite_positions) {
   std::vector<AsciiChunk> chunks;
   for (const std::string_view piece : split_at_lines(text, size_t{1} << 20))
     chunks.push_back({piece, {}, {}, {}, 0, {}, 0});
-  tbb::parallel_for(size_t{0}, chunks.size(), [&](size_t i) { parse_ascii_chunk(chunks[i]); });
+  tbb::parallel_for(size_t{0}, chunks.size(),
+                    [&](size_t i) { parse_ascii_chunk(chunks[i], non_finite_positions); });
   // Facets: every endloop three vertices after the one before; no vertex after the last.
   uint64_t line = 0, vertices = 0, previous_end = 0;
   for (const AsciiChunk& c : chunks) {
@@ -137,7 +140,8 @@ bool starts_with_solid(std::string_view text) {
 
 }  // namespace
 
-std::optional<Mesh> read_stl(const std::string& path, ImportStats& stats, bool* colored_binary) {
+std::optional<Mesh> read_stl(const std::string& path, ImportStats& stats, bool* colored_binary,
+                             bool non_finite_positions) {
   const MappedFile file(path);
   const std::string_view text = file.text();
   Mesh mesh;
@@ -146,9 +150,9 @@ std::optional<Mesh> read_stl(const std::string& path, ImportStats& stats, bool* 
       *colored_binary = true;
       return std::nullopt;
     }
-    mesh = read_binary(path, text);
+    mesh = read_binary(path, text, non_finite_positions);
   } else if (starts_with_solid(text)) {
-    mesh = read_ascii(path, text);
+    mesh = read_ascii(path, text, non_finite_positions);
   } else {
     refuse(path, text.size() < kHeaderBytes
                      ? "too small for a binary STL and not an ASCII one (no 'solid')"

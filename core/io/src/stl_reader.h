@@ -16,8 +16,10 @@ namespace topovox::io::detail {
 // a file that is neither, non-finite coordinates ("<path>: triangle N" or "<path>:<line>"), a
 // facet without exactly three vertices, or an unreadable vertex line. With `colored_binary` not
 // null, a binary file whose header declares face colours ("COLOR=", which only Assimp reads)
-// returns nullopt and sets it.
+// returns nullopt and sets it. With `non_finite_positions` "nan" and "inf" coordinates (and
+// binary NaN and infinities) are kept (a mesh report counts them;
+// ImportOptions::non_finite_positions).
 std::optional<Mesh> read_stl(const std::string& path, ImportStats& stats,
-                             bool* colored_binary = nullptr);
+                             bool* colored_binary = nullptr, bool non_finite_positions = false);
 
 }  // namespace topovox::io::detail

@@ -196,14 +196,17 @@ void count_edges_and_shells(const ReportFaces& faces, size_t max_examples, MeshR
 
 // Non-finite coordinates are counted, not refused: validate the rest on a copy that has them
 // replaced (only a mesh that has some pays for the copy).
-Status validate_for_report(const Mesh& mesh) {
-  const bool all_finite = std::all_of(mesh.positions.begin(), mesh.positions.end(),
-                                      [](float x) { return std::isfinite(x); });
-  if (all_finite) return validate(mesh);
+bool all_finite(const Mesh& mesh) {
+  return std::all_of(mesh.positions.begin(), mesh.positions.end(),
+                     [](float x) { return std::isfinite(x); });
+}
+
+// The mesh with every non-finite coordinate replaced by 0 (what validate then checks is the rest).
+Mesh with_finite_positions(const Mesh& mesh) {
   Mesh finite = mesh;
   for (float& x : finite.positions)
     if (!std::isfinite(x)) x = 0;
-  return validate(finite);
+  return finite;
 }
 
 uint64_t report_bytes(const Mesh& mesh) {
@@ -245,6 +248,10 @@ void note_defect(DefectCount& count, size_t max_examples, uint32_t a, uint32_t b
 
 using namespace report_detail;
 
+Status validate_for_report(const Mesh& mesh) {
+  return all_finite(mesh) ? validate(mesh) : validate(with_finite_positions(mesh));
+}
+
 MeshReport report_mesh(const Mesh& mesh, const MeshReportOptions& options) {
   throw_if_error(validate_for_report(mesh));
   if (options.threads < 0)
@@ -284,7 +291,19 @@ MeshReport report_mesh(const Mesh& mesh, const MeshReportOptions& options) {
 }
 
 SceneMeshesReport report_scene(const Scene& scene, const MeshReportOptions& options) {
-  throw_if_error(validate(scene));
+  // validate(Scene), non-finite mesh coordinates allowed as report_mesh allows them: on a copy
+  // with them replaced, made only when there are any.
+  const auto finite = [](const std::vector<Mesh>& meshes) {
+    return std::all_of(meshes.begin(), meshes.end(), [](const Mesh& m) { return all_finite(m); });
+  };
+  if (finite(scene.meshes) && finite(scene.prototypes)) {
+    throw_if_error(validate(scene));
+  } else {
+    Scene checked = scene;
+    for (Mesh& m : checked.meshes) m = with_finite_positions(m);
+    for (Mesh& m : checked.prototypes) m = with_finite_positions(m);
+    throw_if_error(validate(checked));
+  }
   SceneMeshesReport out;
   for (const Mesh& mesh : scene_meshes(scene)) out.meshes.push_back(report_mesh(mesh, options));
   out.other_geometries = scene.analytic.size() + scene.primitives.size() + scene.curves.size() +

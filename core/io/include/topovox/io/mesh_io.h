@@ -61,7 +61,14 @@ struct ImportOptions {
   // Read OBJ, STL and glTF/GLB through Assimp, not topovox's readers (comparisons, benchmarks;
   // the environment variable TOPOVOX_ASSIMP=1 does the same for load_mesh and import_mesh).
   bool assimp = false;
+  // Keep non-finite coordinates instead of refusing them: for a mesh report (topovox inspect
+  // counts the faces that use them), never for voxelize. Everything else is validated as always
+  // (validate_for_report in topovox/mesh_report.h).
+  bool non_finite_positions = false;
 };
+
+// load_mesh with options: of ImportOptions only `assimp` and `non_finite_positions` apply.
+Mesh load_mesh(const std::string& path, const ImportOptions& options, ImportStats* stats = nullptr);
 
 // A mesh file with its attributes: mesh.uvs (v = 0 at the texture's top row, as glTF; Assimp's
 // and PLY's v-up coordinates are flipped), mesh.colors (linear RGBA), mesh.face_materials (one
