@@ -238,10 +238,12 @@ double footprint(const V3& a, const V3& b, const V3& c, double ta, double tb, do
 // Every voxel of the textured sphere (material 1 = mat) with one nearest triangle has the
 // material's texture looked up directly at the interpolated, transformed uv with the footprint of
 // one voxel edge, times the base and vertex colours, within one step per channel; its normal the
-// triangle's geometric normal.
-void expect_colours_are_direct_lookups(const Material& mat) {
+// triangle's geometric normal. Without vertex colours too (the pass's common case, the one a
+// textured model usually takes).
+void expect_colours_are_direct_lookups(const Material& mat, bool vertex_colours) {
   Scene scene;
   scene.meshes.push_back(textured_sphere(9.3, {12.2, 11.7, 12.4}));
+  if (!vertex_colours) scene.meshes[0].colors.clear();
   scene.materials = {Material{}, mat};
   scene.meshes[0].material = 1;
   ASSERT_TRUE(validate(scene).ok());
@@ -267,7 +269,8 @@ void expect_colours_are_direct_lookups(const Material& mat) {
     double uv[2] = {0, 0}, vc[4] = {0, 0, 0, 0}, tu[3], tv[3];
     for (int k = 0; k < 3; ++k) {
       for (int j = 0; j < 2; ++j) uv[j] += w[size_t(k)] * m.uvs[2 * tri[k] + size_t(j)];
-      for (int j = 0; j < 4; ++j) vc[j] += w[size_t(k)] * m.colors[4 * tri[k] + size_t(j)];
+      for (int j = 0; j < 4; ++j)
+        vc[j] += w[size_t(k)] * (vertex_colours ? m.colors[4 * tri[k] + size_t(j)] : 1.0);
       const double u0 = m.uvs[2 * tri[k]], v0 = m.uvs[2 * tri[k] + 1];
       tu[k] = M[0] * u0 + M[1] * v0, tv[k] = M[3] * u0 + M[4] * v0;
     }
@@ -295,7 +298,7 @@ TEST(Attributes, ColourIsTheTextureAtTheBruteForceNearestPoint) {
   mat.base_color = {0.9f, 0.8f, 1.0f, 1.0f};
   mat.base_color_texture = std::make_shared<GradientTexture>();
   mat.uv_transform = {0.5f, 0, 0.25f, 0, 1, 0};
-  expect_colours_are_direct_lookups(mat);
+  for (bool vertex_colours : {true, false}) expect_colours_are_direct_lookups(mat, vertex_colours);
 }
 
 // An odd-sized texture of unrelated texels (io's mip chain, which the pass looks up itself).
@@ -315,7 +318,7 @@ TEST(Attributes, MipMappedColourIsTheTexturesFilteredLookupAtTheBruteForceNeares
   mat.base_color = {1.0f, 0.7f, 0.9f, 0.8f};
   mat.base_color_texture = noise_texture(37, 23);
   mat.uv_transform = {3.7f, 0.2f, 0.25f, -0.1f, 1.3f, -0.1f};
-  expect_colours_are_direct_lookups(mat);
+  for (bool vertex_colours : {true, false}) expect_colours_are_direct_lookups(mat, vertex_colours);
 }
 
 // A texture that hides its mip levels: the pass then calls its sample_filtered per voxel.
@@ -341,6 +344,10 @@ TEST(Attributes, ColoursFromShownMipLevelsEqualTheTexturesOwnLookup) {
   Scene scene;
   scene.meshes.push_back(textured_sphere(9.3, {12.2, 11.7, 12.4}));
   scene.meshes[0].material = 1;
+  // Inside it, one without vertex colours (the pass's common case).
+  scene.meshes.push_back(textured_sphere(5.7, {12.5, 12.1, 11.9}));
+  scene.meshes[1].colors.clear();
+  scene.meshes[1].material = 1;
   for (float scale : {0.3f, 1.0f, 2.9f, 7.0f, 19.0f}) {
     Material mat;
     mat.base_color = {0.9f, 1.0f, 0.6f, 1.0f};
@@ -497,9 +504,9 @@ Mesh folded_quad_sheet(double x0, double y0, double z, double step, double fold,
   return m;
 }
 
-// Without colour the sweep decides most voxels by float bounds alone (one triangle's projection
-// inside it, every other's lower bound beyond its distance); with colour it takes exact closest
-// points for every voxel. Both name the same triangle everywhere, and it is the brute-force
+// The sweep decides most voxels by float bounds alone (one triangle's projection inside it, every
+// other's lower bound beyond its distance); with colour it also takes their weights from that
+// projection. Both name the same triangle everywhere, and it is the brute-force
 // nearest where that is unambiguous: on a fine mesh (many triangles to a brick), with zero-area
 // triangles beside it, with non-planar quads (two triangles of one primitive), and far from the
 // lattice's origin (lattice coordinates near 65000, where float rounding is coarsest).
@@ -661,6 +668,36 @@ TEST(Attributes, IdenticalAcrossThreadsTileSizesAndEngines) {
                                       << tile << " fill " << fill;
         }
   }
+}
+
+// Texture colours from shown mip levels (io's textures, which the pass looks up itself), with and
+// without vertex colours, on a mesh fine enough that bricks hold several triangles and coarse
+// enough that most voxels are decided by the sweep's bounds (weights from the plane projection)
+// while some are not (the exact closest point): the same for any thread count, tile size and
+// engine.
+TEST(Attributes, TextureColoursAreIdenticalAcrossThreadsTileSizesAndEngines) {
+  Scene scene;
+  scene.meshes.push_back(textured_sphere(13.1, {17.2, 16.7, 17.4}));
+  scene.meshes.push_back(textured_sphere(7.7, {17.5, 17.1, 16.9}));
+  scene.meshes[1].colors.clear();
+  Material mat;
+  mat.base_color_texture = noise_texture(37, 23);
+  mat.uv_transform = {2.3f, 0.1f, 0.2f, -0.1f, 1.7f, 0.1f};
+  scene.materials = {Material{}, mat};
+  scene.meshes[0].material = scene.meshes[1].material = 1;
+  ASSERT_TRUE(validate(scene).ok());
+  const Grid grid = test::unit_grid(35);
+  const Attributes reference =
+      attributes_of(scene, grid, {.engine = EngineKind::kEmbree, .threads = 1, .tile = 128});
+  ASSERT_GT(reference.size(), 2000u);
+  for (EngineKind engine : {EngineKind::kEmbree, EngineKind::kProjection})
+    for (int threads : {1, 2})
+      for (int tile : {8, 16, 128}) {
+        const Attributes a =
+            attributes_of(scene, grid, {.engine = engine, .threads = threads, .tile = tile});
+        EXPECT_TRUE(a == reference)
+            << engine_name(engine) << " threads " << threads << " tile " << tile;
+      }
 }
 
 // Without colour the pass takes a triangle's value once for all its voxels (a fast path): every
