@@ -31,7 +31,8 @@ float float_above(double x) {
 
 }  // namespace
 
-PrimitiveBoxes::PrimitiveBoxes(const LatticeGeometry& g) : boxes(g.primitive_count()) {
+PrimitiveBoxes::PrimitiveBoxes(const LatticeGeometry& g, const TileBins* bins)
+    : boxes(g.primitive_count()) {
   for (uint32_t p = 0; p < boxes.size(); ++p) {
     double lo[3], hi[3];
     primitive_bounds(g, p, lo, hi);
@@ -39,6 +40,10 @@ PrimitiveBoxes::PrimitiveBoxes(const LatticeGeometry& g) : boxes(g.primitive_cou
       boxes[p][a] = float_below(lo[a]);
       boxes[p][a + 3] = float_above(hi[a]);
     }
+  }
+  if (bins) {
+    binned.resize(bins->prims.size());
+    for (size_t i = 0; i < binned.size(); ++i) binned[i] = boxes[bins->prims[i]];
   }
 }
 
@@ -105,9 +110,11 @@ void gather(const AttributePassInput& in, const PrimitiveBoxes& boxes, const Til
     first[a] = float_below(double(tile.origin[a]) + 0.5 - radius);
     last[a] = float_above(double(tile.origin[a]) + tile.size[a] - 0.5 + radius);
   }
-  auto add_near = [&](const std::vector<uint32_t>& prims, uint64_t begin, uint64_t end) {
+  // `box_of` gives entry i's box: from the binned boxes in sequence where there are any.
+  auto add_near = [&](const std::vector<uint32_t>& prims, uint64_t begin, uint64_t end,
+                      auto box_of) {
     for (uint64_t i = begin; i < end; ++i) {
-      const std::array<float, 6>& b = boxes.boxes[prims[i]];
+      const std::array<float, 6>& b = box_of(i);
       if (b[3] >= first[0] && b[0] <= last[0] && b[4] >= first[1] && b[1] <= last[1] &&
           b[5] >= first[2] && b[2] <= last[2] && seen.first_time(prims[i]))
         ids.push_back(prims[i]);
@@ -115,13 +122,15 @@ void gather(const AttributePassInput& in, const PrimitiveBoxes& boxes, const Til
   };
   const std::array<int32_t, 3>& t = tile.coord;
   if (in.bins && in.bins->size() > 0) {
+    const std::vector<std::array<float, 6>>& binned = boxes.binned;
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           if (!needed[size_t((dz + 1) * 9 + (dy + 1) * 3 + dx + 1)]) continue;
           const int64_t i = find_tile(*in.bins, {t[0] + dx, t[1] + dy, t[2] + dz});
           if (i >= 0)
-            add_near(in.bins->prims, in.bins->offsets[size_t(i)], in.bins->offsets[size_t(i) + 1]);
+            add_near(in.bins->prims, in.bins->offsets[size_t(i)], in.bins->offsets[size_t(i) + 1],
+                     [&](uint64_t e) -> const std::array<float, 6>& { return binned[e]; });
         }
   } else if (in.solid) {
     const ColumnBins& c = in.solid->axis(2);
@@ -129,7 +138,10 @@ void gather(const AttributePassInput& in, const PrimitiveBoxes& boxes, const Til
       for (int dx = -1; dx <= 1; ++dx) {
         if (!needed[size_t(9 + (dy + 1) * 3 + dx + 1)]) continue;  // columns: no z side
         const int64_t i = c.find(t[0] + dx, t[1] + dy);
-        if (i >= 0) add_near(c.prims, c.offsets[size_t(i)], c.offsets[size_t(i) + 1]);
+        if (i >= 0)
+          add_near(
+              c.prims, c.offsets[size_t(i)], c.offsets[size_t(i) + 1],
+              [&](uint64_t e) -> const std::array<float, 6>& { return boxes.boxes[c.prims[e]]; });
       }
   }
   const uint32_t meshes_end = g.meshes().end;

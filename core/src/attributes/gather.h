@@ -27,11 +27,14 @@ struct SeenPrimitives {
 };
 
 // Every primitive's lattice bounds in float, rounded outward (lo x, y, z, hi x, y, z): what the
-// gather tests, one read per primitive instead of its vertices'.
+// gather tests, one read per primitive instead of its vertices'. With surface bins, also each
+// binned entry's box in the bins' order: a tile reads its neighbours' bins through, and most of
+// those primitives are far from it, so the boxes are read in sequence, not from all over the mesh.
 struct PrimitiveBoxes {
   std::vector<std::array<float, 6>> boxes;
-  explicit PrimitiveBoxes(const LatticeGeometry& g);
-  uint64_t bytes() const { return boxes.size() * sizeof(boxes[0]); }
+  std::vector<std::array<float, 6>> binned;  // per entry of bins->prims
+  PrimitiveBoxes(const LatticeGeometry& g, const TileBins* bins);
+  uint64_t bytes() const { return (boxes.size() + binned.size()) * sizeof(boxes[0]); }
 };
 
 // Which of the 26 neighbouring tiles (index (dz + 1) * 9 + (dy + 1) * 3 + dx + 1; 13 is the tile)

@@ -243,7 +243,7 @@ void pack_nearest_triangles(const std::vector<uint32_t>& nearest, const Attribut
 AttributePass::AttributePass(std::vector<AttributePassInput> passes, const AttributeSet& set)
     : passes_(std::move(passes)), set_(set) {
   for (const AttributePassInput& in : passes_)
-    boxes_.push_back(std::make_unique<PrimitiveBoxes>(in.sources->lattice()));
+    boxes_.push_back(std::make_unique<PrimitiveBoxes>(in.sources->lattice(), in.bins));
 }
 
 AttributePass::~AttributePass() = default;
