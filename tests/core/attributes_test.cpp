@@ -548,6 +548,34 @@ TEST(Attributes, BoundDecidedVoxelsTakeTheExactNearestTriangle) {
     }
 }
 
+// The sweep evaluates four voxels at once against only the brick's triangles whose reach (bounds
+// grown by the radius) holds one of them, unless the brick has at most 4 or more than 64
+// triangles (then against all). A box (two triangles to a face) and spheres from coarse to fine
+// put every count of triangles in a brick; each voxel takes the brute-force nearest triangle, and
+// bound-decided voxels (no colour) the same triangle as exact closest points (colour asked for).
+TEST(Attributes, CulledAndUnculledBricksTakeTheBruteForceNearestTriangle) {
+  const AttributeSet no_colour{.normal = true, .primitive = true};
+  const int segments[][2] = {{0, 0}, {12, 6}, {24, 12}, {64, 32}};
+  for (const auto& [around, along] : segments) {
+    Scene scene;
+    scene.meshes.push_back(around == 0 ? test::make_box({2.3, 2.6, 2.2}, {18.6, 18.3, 18.7})
+                                       : test::make_sphere(6.6, {10.3, 10.6, 10.2}, around, along));
+    ASSERT_TRUE(validate(scene).ok());
+    const Grid grid = test::unit_grid(21);
+    const VoxelizeOptions options =
+        test::voxelize_options({.target = Target::kCrosshair, .tile = 8, .fill = true});
+    const Attributes decided = attributes_with(scene, grid, options, no_colour);
+    const Attributes exact = attributes_with(scene, grid, options, kAll);
+    ASSERT_EQ(decided.size(), exact.size());
+    for (const auto& [voxel, value] : decided)
+      ASSERT_EQ(value.primitive, exact.at(voxel).primitive)
+          << voxel[0] << " " << voxel[1] << " " << voxel[2] << " segments " << around;
+    const auto [near, beyond] = expect_brute_force_nearest(scene, decided);
+    EXPECT_GT(near, 500u) << around;
+    EXPECT_GT(beyond, 100u) << around;
+  }
+}
+
 // A tiny triangle centred on c facing point q (its nearest point from q is c).
 Mesh tiny_triangle_facing(const V3& c, const V3& q) {
   V3 n = minus(q, c);

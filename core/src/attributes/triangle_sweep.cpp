@@ -1,11 +1,12 @@
 // The brick-major nearest-triangle sweep of the attribute pass: the tile's triangles binned into
-// the bricks they can reach, then per set voxel a four-wide float lower bound over the brick's
-// triangles and the exact closest point (double) in the order of those bounds.
+// the bricks they can reach, then per four set voxels of a brick their float bounds against each
+// triangle that reaches them, and the exact closest point (double) where the bounds do not decide.
 #include "attributes/triangle_sweep.h"
 
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstring>
 #include <tuple>
 #if defined(__SSE2__)
 #include <immintrin.h>
@@ -14,8 +15,6 @@
 namespace topovox::detail {
 
 namespace {
-
-using Int32Lanes = int32_t __attribute__((vector_size(16)));
 
 double dot3(const Vec3& a, const Vec3& b) {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
@@ -46,12 +45,13 @@ FloatLanes min_lanes(FloatLanes a, FloatLanes b) {
 // they matter, i.e. below the radius plus the brick's extent), so a float bound never exceeds the
 // exact distance the double closest point gives.
 constexpr float kFloatMargin = 1e-3f;
-// Beyond any bound: a padding lane's plane constant, a lane whose bounds decide nothing.
+// Beyond any bound: the upper bound of a triangle that decides nothing by its bounds, the lower
+// bound of one that does not reach the voxel.
 constexpr float kFarAway = 1e18f;
-// Per group: plane, three edges (each x, y, z, constant), then whether the lane may decide a voxel
-// by its bounds (0: yes; far away: no).
-constexpr int kDecidesLane = 16;
-constexpr int kFrameLanes = 17;
+// Per triangle its slopes (plane, three edges, each x, y, z), then whether it may decide a voxel by
+// its bounds (0: yes; far away: no).
+constexpr int kDecidesSlope = 12;
+constexpr int kSlopes = 13;
 // A voxel is decided by the bounds alone when one triangle's upper bound is below this (well
 // inside the radius, so the voxel is in its reach) and every other's lower bound exceeds it by
 // kDecisiveGap (far beyond the double closest point's rounding at any lattice coordinate).
@@ -121,34 +121,34 @@ bool out_of_reach(const TriangleCandidate& t, const double lo[3], const double h
   return false;
 }
 
-// Lane `lane` of group `frame` (kFrameLanes vectors): the float frame of triangle t over the local
-// voxel centres of the brick whose first voxel's corner is `origin` (local centre l: plane n.l +
-// the plane's value at the origin; edges likewise). The margin is taken off the constants of the
-// edges here and off the plane's magnitude per voxel. A triangle with a degenerate plane or edge
-// never decides a voxel by its bounds alone (its "decides" lane is far away).
-void put_frame(const TriangleCandidate& t, const double origin[3], FloatLanes* frame, int lane) {
-  const Vec3& n = t.unit_normal;
-  const Vec3 o{origin[0], origin[1], origin[2]};
-  const Vec3 to_origin{o[0] - t.a[0], o[1] - t.a[1], o[2] - t.a[2]};
-  const double constants[4] = {dot3(n, to_origin), dot3(t.edge_normal[0], o) - t.edge_offset[0],
-                               dot3(t.edge_normal[1], o) - t.edge_offset[1],
-                               dot3(t.edge_normal[2], o) - t.edge_offset[2]};
-  bool frame_complete = true;
-  for (int f = 0; f < 4; ++f) {
-    const Vec3& w = f == 0 ? n : t.edge_normal[f - 1];
-    frame_complete = frame_complete && dot3(w, w) > 0.5;
-    for (int a = 0; a < 3; ++a) frame[4 * f + a][lane] = float(w[size_t(a)]);
-    frame[4 * f + 3][lane] = float(constants[f]) - (f == 0 ? 0.0f : kFloatMargin);
-  }
-  frame[kDecidesLane][lane] = frame_complete ? 0.0f : kFarAway;
+// The float frame of triangle t over local voxel centres l of a brick (each value in all four
+// lanes): the plane's distance n.l + its value at the brick's first corner; each edge's likewise.
+// Its slopes (kSlopes vectors: plane, then the three edges, each x, y, z; then whether it may
+// decide a voxel by its bounds) are the same for every brick, and only its offsets (the four values
+// at the corner) are the brick's. A triangle with a degenerate plane or edge never decides a voxel
+// by its bounds alone (its "decides" vector is far away).
+FloatLanes broadcast(float v) {
+  return FloatLanes{v, v, v, v};
 }
 
-void put_padding(FloatLanes* frame, int lane) {
+void put_slopes(const TriangleCandidate& t, FloatLanes* slopes) {
+  bool frame_complete = true;
   for (int f = 0; f < 4; ++f) {
-    for (int a = 0; a < 3; ++a) frame[4 * f + a][lane] = 0;
-    frame[4 * f + 3][lane] = f == 0 ? kFarAway : 0.0f;
+    const Vec3& w = f == 0 ? t.unit_normal : t.edge_normal[f - 1];
+    frame_complete = frame_complete && dot3(w, w) > 0.5;
+    for (int a = 0; a < 3; ++a) slopes[3 * f + a] = broadcast(float(w[size_t(a)]));
   }
-  frame[kDecidesLane][lane] = kFarAway;
+  slopes[kDecidesSlope] = broadcast(frame_complete ? 0.0f : kFarAway);
+}
+
+// The offsets at `corner` (double, then rounded): the margin is taken off the edges' here and off
+// the plane's magnitude per voxel.
+void put_offsets(const TriangleCandidate& t, const double corner[3], FloatLanes* offsets) {
+  const Vec3 o{corner[0], corner[1], corner[2]};
+  const Vec3 to_corner{o[0] - t.a[0], o[1] - t.a[1], o[2] - t.a[2]};
+  offsets[0] = broadcast(float(dot3(t.unit_normal, to_corner)));
+  for (size_t e = 0; e < 3; ++e)
+    offsets[e + 1] = broadcast(float(dot3(t.edge_normal[e], o) - t.edge_offset[e]) - kFloatMargin);
 }
 
 // Bit l set where lane l of the mask is.
@@ -161,17 +161,19 @@ unsigned lane_bits(Int32Lanes mask) {
 #endif
 }
 
-// The four triangles' bounds on the squared distance from local centre (x, y, z): `lower`
+// One triangle's bounds on the squared distance from four local voxel centres (x, y, z): `lower`
 // always, and `upper` where the centre's projection is inside the triangle by more than the
 // margins (the distance is then the plane's), else far away.
 struct Bounds {
   FloatLanes lower, upper;
 };
-// `layer`: the four constants of the group's plane and edges with the layer's z folded in.
-Bounds distance_bounds(const FloatLanes* frame, const FloatLanes* layer, float x, float y) {
+Bounds distance_bounds(const FloatLanes* slopes, const FloatLanes* offsets, FloatLanes x,
+                       FloatLanes y, FloatLanes z) {
   const FloatLanes zero{0, 0, 0, 0};
   const FloatLanes far{kFarAway, kFarAway, kFarAway, kFarAway};
-  auto linear = [&](int f) { return frame[4 * f] * x + frame[4 * f + 1] * y + layer[f]; };
+  auto linear = [&](int f) {
+    return slopes[3 * f] * x + slopes[3 * f + 1] * y + slopes[3 * f + 2] * z + offsets[f];
+  };
   const FloatLanes plane = linear(0);
   const FloatLanes plane_abs = max_lanes(plane, -plane);
   const FloatLanes plane_out = max_lanes(plane_abs - kFloatMargin, zero);
@@ -180,11 +182,7 @@ Bounds distance_bounds(const FloatLanes* frame, const FloatLanes* layer, float x
   const FloatLanes plane_in = plane_abs + kFloatMargin;
   const Int32Lanes inside = edge_max <= -2 * kFloatMargin;
   return {plane_out * plane_out + edge_out * edge_out,
-          select_lanes(inside, plane_in * plane_in, far) + frame[kDecidesLane]};
-}
-
-float least_lane(FloatLanes v) {
-  return std::min(std::min(v[0], v[1]), std::min(v[2], v[3]));
+          select_lanes(inside, plane_in * plane_in, far) + slopes[kDecidesSlope]};
 }
 
 }  // namespace
@@ -272,12 +270,12 @@ void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
 
 // The nearest triangle of the voxel at local (x, y, z) of the brick with corner `corner` among
 // the brick's `count` triangles `list` by their exact closest points, tested in the order of
-// their lower bounds (lower_, groups of four) and only where that bound can still win; or only
+// their lower bounds (lower_, lane `lane`) and only where that bound can still win; or only
 // triangle `decided`'s, when the bounds have singled it out.
 NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& triangles,
                                        const uint32_t* list, uint32_t count,
                                        const int64_t corner[3], int x, int y, int z,
-                                       uint32_t decided, float least_lower,
+                                       uint32_t decided, float least_lower, int lane,
                                        std::array<double, 3>& weights) const {
   NearestTriangle found;
   const int64_t v[3] = {corner[0] + x, corner[1] + y, corner[2] + z};
@@ -303,13 +301,81 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
     return found;
   }
   // The least lower bound first: usually the winner, and then its distance rejects the others.
-  auto bound = [&](uint32_t k) { return lower_[k / 4][k % 4]; };
+  auto bound = [&](uint32_t k) { return lower_[k][lane]; };
   uint32_t first = 0;
   while (first + 1 < count && bound(first) != least_lower) ++first;
   consider(first);
   for (uint32_t k = 0; k < count; ++k)
     if (k != first && double(bound(k)) <= found.d2 + kNearSlack) consider(k);
   return found;
+}
+
+void TriangleSweep::reach_masks(const uint32_t* list, uint32_t count, const int64_t corner[3]) {
+  std::array<uint64_t, kBrickSize> from, to;
+  for (size_t a = 0; a < 3; ++a) {
+    from.fill(0), to.fill(0);
+    for (uint32_t k = 0; k < count; ++k) {
+      const std::array<int64_t, 6>& r = reach_[list[k]];
+      // Binned here, the reach meets the brick: its local range is clamped to [0, 7].
+      from[size_t(std::max<int64_t>(0, r[a] - corner[a]))] |= uint64_t{1} << k;
+      to[size_t(std::min<int64_t>(kBrickSize - 1, r[a + 3] - corner[a]))] |= uint64_t{1} << k;
+    }
+    for (size_t c = 1; c < kBrickSize; ++c) {
+      from[c] |= from[c - 1];
+      to[kBrickSize - 1 - c] |= to[kBrickSize - c];
+    }
+    for (size_t c = 0; c < kBrickSize; ++c) reach_at_[a][c] = from[c] & to[c];
+  }
+}
+
+uint32_t TriangleSweep::brick_voxels(const Brick& brick, bool culled) {
+  uint32_t n = 0;
+  for (int z = 0; z < kBrickSize; ++z)
+    for (uint64_t word = brick.mask[size_t(z)]; word; word &= word - 1, ++n) {
+      const int bit = __builtin_ctzll(word);
+      const int x = bit & 7, y = bit >> 3;
+      local_[n] = uint16_t(z << 6 | bit);
+      centre_[0][n] = float(x) + 0.5f, centre_[1][n] = float(y) + 0.5f;
+      centre_[2][n] = float(z) + 0.5f;
+      reaching_[n] =
+          culled ? reach_at_[0][size_t(x)] & reach_at_[1][size_t(y)] & reach_at_[2][size_t(z)]
+                 : ~uint64_t{0};
+    }
+  for (uint32_t pad = n; pad % 4; ++pad) {
+    local_[pad] = local_[n - 1], reaching_[pad] = reaching_[n - 1];
+    for (size_t a = 0; a < 3; ++a) centre_[a][pad] = centre_[a][n - 1];
+  }
+  return n;
+}
+
+TriangleSweep::QuadBounds TriangleSweep::quad_bounds(const uint32_t* list, uint32_t count,
+                                                     bool culled, uint32_t first) {
+  FloatLanes x, y, z;
+  std::memcpy(&x, &centre_[0][first], sizeof x);
+  std::memcpy(&y, &centre_[1][first], sizeof y);
+  std::memcpy(&z, &centre_[2][first], sizeof z);
+  const FloatLanes far = broadcast(kFarAway);
+  QuadBounds q{
+      far,
+      far,
+      far,
+      {0, 0, 0, 0},
+      reaching_[first] | reaching_[first + 1] | reaching_[first + 2] | reaching_[first + 3]};
+  auto add = [&](uint32_t k) {
+    const Bounds b =
+        distance_bounds(&slopes_[size_t(list[k]) * kSlopes], &offsets_[4 * k], x, y, z);
+    lower_[k] = b.lower;
+    const Int32Lanes better = b.upper < q.upper;
+    q.upper = select_lanes(better, b.upper, q.upper);
+    q.upper_at = (better & int32_t(k)) | (~better & q.upper_at);
+    q.lower2 = min_lanes(q.lower2, max_lanes(q.lower1, b.lower));
+    q.lower1 = min_lanes(q.lower1, b.lower);
+  };
+  if (culled)
+    for (uint64_t m = q.reaching; m; m &= m - 1) add(uint32_t(std::countr_zero(m)));
+  else
+    for (uint32_t k = 0; k < count; ++k) add(k);
+  return q;
 }
 
 void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
@@ -322,77 +388,65 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
     out.candidate[at] = n.candidate;
     if (out.d2) out.d2[at] = n.d2;
   };
+  slopes_.resize(triangles.size() * kSlopes);
+  for (size_t ti = 0; ti < triangles.size(); ++ti)
+    put_slopes(triangles[ti], &slopes_[ti * kSlopes]);
+  const FloatLanes far = broadcast(kFarAway), reach = broadcast(kDecisiveReach);
   for (size_t bi = 0; bi < bricks.bricks.size(); ++bi) {
     const Brick& brick = bricks.bricks[bi];
     const uint32_t* list = brick_triangles_.data() + brick_begin_[bi];
     const uint32_t count = brick_begin_[bi + 1] - brick_begin_[bi];
-    const int64_t corner[3] = {int64_t(brick.coord.x) * kBrickSize,
-                               int64_t(brick.coord.y) * kBrickSize,
-                               int64_t(brick.coord.z) * kBrickSize};
     if (count == 0) {
       for (const uint32_t end = slot + uint32_t(brick.count()); slot < end; ++slot)
         put(slot, NearestTriangle{});
       continue;
     }
-    const uint32_t groups = (count + 3) / 4;
-    frames_.resize(size_t(groups) * kFrameLanes);
-    lower_.resize(groups);
+    const int64_t corner[3] = {int64_t(brick.coord.x) * kBrickSize,
+                               int64_t(brick.coord.y) * kBrickSize,
+                               int64_t(brick.coord.z) * kBrickSize};
+    offsets_.resize(size_t(count) * 4);
+    lower_.resize(count);
     const double origin[3] = {double(corner[0]), double(corner[1]), double(corner[2])};
-    for (uint32_t k = 0; k < 4 * groups; ++k) {
-      FloatLanes* frame = &frames_[size_t(k / 4) * kFrameLanes];
-      if (k < count)
-        put_frame(triangles[list[k]], origin, frame, int(k % 4));
-      else
-        put_padding(frame, int(k % 4));
-    }
-    layer_.resize(size_t(groups) * 4);
-    for (int z = 0; z < kBrickSize; ++z) {
-      if (!brick.mask[size_t(z)]) continue;
-      const float cz = float(z) + 0.5f;
-      for (uint32_t g = 0; g < groups; ++g)
-        for (int f = 0; f < 4; ++f) {
-          const FloatLanes* frame = &frames_[size_t(g) * kFrameLanes];
-          layer_[4 * g + uint32_t(f)] = frame[4 * f + 2] * cz + frame[4 * f + 3];
-        }
-      for (uint64_t word = brick.mask[size_t(z)]; word; word &= word - 1, ++slot) {
-        const int bit = __builtin_ctzll(word);
-        const int x = bit & 7, y = bit >> 3;
-        // Per lane the least upper bound (and its triangle) and the two least lower bounds.
-        const FloatLanes far{kFarAway, kFarAway, kFarAway, kFarAway};
-        FloatLanes upper = far, lower1 = far, lower2 = far;
-        Int32Lanes upper_at{0, 1, 2, 3}, at{0, 1, 2, 3};
-        for (uint32_t g = 0; g < groups; ++g, at += 4) {
-          const Bounds b = distance_bounds(&frames_[size_t(g) * kFrameLanes], &layer_[4 * g],
-                                           float(x) + 0.5f, float(y) + 0.5f);
-          lower_[g] = b.lower;
-          const Int32Lanes better = b.upper < upper;
-          upper = select_lanes(better, b.upper, upper);
-          upper_at = (better & at) | (~better & upper_at);
-          lower2 = min_lanes(lower2, max_lanes(lower1, b.lower));
-          lower1 = min_lanes(lower1, b.lower);
-        }
-        const float least_upper = least_lane(upper);
-        // The second least lower bound over all lanes.
-        const float a0 = std::min(lower1[0], lower1[1]), a1 = std::max(lower1[0], lower1[1]);
-        const float b0 = std::min(lower1[2], lower1[3]), b1 = std::max(lower1[2], lower1[3]);
-        const float least_lower = std::min(a0, b0);
-        const float second_lower = std::min({std::max(a0, b0), a1, b1, least_lane(lower2)});
-        // Decided by the bounds: one triangle's distance is below every other's lower bound (so
-        // that one is the triangle of the least upper bound).
+    for (uint32_t k = 0; k < count; ++k) put_offsets(triangles[list[k]], origin, &offsets_[4 * k]);
+    // With at most 64 triangles, each voxel's are those whose reach holds it: any other is more
+    // than the radius away along some axis, and its bounds could neither decide the voxel nor
+    // name a nearest triangle.
+    const bool culled = count > 4 && count <= 64;
+    if (culled) reach_masks(list, count, corner);
+    const uint32_t voxels = brick_voxels(brick, culled);
+    for (uint32_t first = 0; first < voxels; first += 4) {
+      const QuadBounds q = quad_bounds(list, count, culled, first);
+      // Decided by the bounds: one triangle's distance is below every other's lower bound (so
+      // that one is the triangle of the least upper bound).
+      const unsigned decided_lanes =
+          lane_bits((q.upper <= reach) & (q.lower2 > q.upper + kDecisiveGap));
+      const uint32_t lanes = std::min<uint32_t>(4, voxels - first);
+      if (!exact && decided_lanes == 15 && lanes == 4) {
+        for (uint32_t l = 0; l < 4; ++l) out.candidate[slot + l] = list[q.upper_at[l]];
+        slot += 4;
+        continue;
+      }
+      bool lower_complete = !culled;  // nearest reads every triangle's lower bound
+      for (uint32_t l = 0; l < lanes; ++l, ++slot) {
         uint32_t decided = kNoIndex;
-        if (least_upper <= kDecisiveReach && second_lower > least_upper + kDecisiveGap) {
-          const unsigned bits = lane_bits(upper == least_upper);
-          decided = uint32_t(upper_at[std::countr_zero(bits)]);
+        if (decided_lanes >> l & 1) {
+          decided = uint32_t(q.upper_at[l]);
           if (!exact) {
             out.candidate[slot] = list[decided];
             continue;
           }
-        } else if (double(least_lower) > kNearRadius * kNearRadius + kNearSlack) {
+        } else if (double(q.lower1[l]) > kNearRadius * kNearRadius + kNearSlack) {
           put(slot, NearestTriangle{});
           continue;
         }
-        put(slot, nearest(triangles, list, count, corner, x, y, z, decided, least_lower,
-                          out.weights ? out.weights[slot] : unused));
+        if (!lower_complete) {
+          for (uint32_t k = 0; k < count; ++k)
+            if (!(q.reaching >> k & 1)) lower_[k] = far;
+          lower_complete = true;
+        }
+        const uint16_t v = local_[first + l];
+        put(slot, nearest(triangles, list, count, corner, v & 7, (v >> 3) & 7, v >> 6, decided,
+                          q.lower1[l], int(l), out.weights ? out.weights[slot] : unused));
       }
     }
   }

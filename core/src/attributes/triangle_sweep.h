@@ -1,6 +1,7 @@
 // The nearest mesh triangle of every set voxel of a tile (the surface rule of topovox/attributes.h
-// for meshes): brick by brick, a float lower bound against all the brick's triangles at once,
-// then the exact closest point in double only for the triangles that bound cannot rule out.
+// for meshes): brick by brick, float lower bounds for four voxels at once against each of the
+// brick's triangles that reach them, then the exact closest point in double only where those
+// bounds cannot decide.
 #pragma once
 
 #include <array>
@@ -20,8 +21,9 @@ constexpr double kNearRadius = 1.0;
 constexpr double kNearSlack = 1e-9;
 
 using Vec3 = std::array<double, 3>;
-// Four floats, one per triangle of a group (GCC and Clang vector extension: SSE on x86-64).
+// Four floats, one per voxel of a group (GCC and Clang vector extension: SSE on x86-64).
 using FloatLanes = float __attribute__((vector_size(16)));
+using Int32Lanes = int32_t __attribute__((vector_size(16)));
 
 // One triangle of a mesh candidate, ready for the distance tests.
 struct TriangleCandidate {
@@ -71,10 +73,25 @@ class TriangleSweep {
   [[gnu::noinline]] NearestTriangle nearest(const std::vector<TriangleCandidate>& triangles,
                                             const uint32_t* list, uint32_t count,
                                             const int64_t corner[3], int x, int y, int z,
-                                            uint32_t decided, float least_lower,
+                                            uint32_t decided, float least_lower, int lane,
                                             std::array<double, 3>& weights) const;
   void bin(const TileJob& tile, const TileBricks& bricks,
            const std::vector<TriangleCandidate>& triangles);
+  // Voxels first .. first + 3 of the brick (brick_voxels) against the brick's `count` triangles
+  // `list` (only those reaching them if `culled`): per voxel (lane) the least upper bound and its
+  // triangle (the index into list), and the two least lower bounds; each triangle's lower bounds
+  // into lower_.
+  struct QuadBounds {
+    FloatLanes upper, lower1, lower2;
+    Int32Lanes upper_at;
+    uint64_t reaching;  // the triangles that reach any of the four (when culled)
+  };
+  QuadBounds quad_bounds(const uint32_t* list, uint32_t count, bool culled, uint32_t first);
+  // reach_at_ for a brick's `count` (at most 64) triangles `list`.
+  void reach_masks(const uint32_t* list, uint32_t count, const int64_t corner[3]);
+  // The brick's set voxels into local_, centre_ and reaching_ (every triangle unless `culled`);
+  // returns how many.
+  uint32_t brick_voxels(const Brick& brick, bool culled);
 
   std::vector<int32_t> brick_of_cell_;  // dense brick coordinate -> index into the tile's bricks
   std::vector<uint64_t> pairs_;         // brick << 32 | triangle, for every pair within reach
@@ -84,13 +101,23 @@ class TriangleSweep {
   // Per triangle its voxel range (global voxel indices): the voxels whose centre is within the
   // radius of its bounds, the only ones it may give attributes to.
   std::vector<std::array<int64_t, 6>> reach_;
-  // One brick's triangles, four at a time: 17 vectors per group (the plane, then the three edges,
-  // each x, y, z, constant over the brick's local voxel centres; then whether each may decide a
-  // voxel by its bounds: 0, or far away for a degenerate plane or edge).
-  std::vector<FloatLanes> frames_;
-  // One voxel's lower bounds on the squared distance to each of the brick's triangles.
+  // The float frames of the distance bounds (every value in all four lanes): per triangle of the
+  // tile its slopes (the plane, then the three edges, each x, y, z; then whether it may decide a
+  // voxel by its bounds: 0, or far away for a degenerate plane or edge), per triangle of a brick
+  // its offsets (the plane and the edges at the brick's first corner).
+  std::vector<FloatLanes> slopes_;
+  std::vector<FloatLanes> offsets_;
+  // Per triangle of the brick its lower bounds on the squared distance to four voxels' centres.
   std::vector<FloatLanes> lower_;
-  std::vector<FloatLanes> layer_;  // per group the frame's four constants at one layer's z
+  // The brick's set voxels in slot order, padded to a multiple of four with repeats of the last:
+  // local coordinates (z << 6 | y << 3 | x), centres per axis, and the triangles reaching each.
+  static constexpr size_t kPaddedVoxels = kBrickSize * kBrickSize * kBrickSize + 4;
+  std::array<uint16_t, kPaddedVoxels> local_;
+  std::array<std::array<float, kPaddedVoxels>, 3> centre_;
+  std::array<uint64_t, kPaddedVoxels> reaching_;
+  // Per axis and brick-local coordinate c, bit k: whether the reach of the brick's triangle k
+  // holds c.
+  std::array<std::array<uint64_t, kBrickSize>, 3> reach_at_;
 };
 
 }  // namespace topovox::detail
