@@ -6,10 +6,13 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <memory>
 #include <optional>
+
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 #include "engines/embree/embree_engine.h"
 #include "engines/piece_marks.h"
@@ -53,12 +56,17 @@ class ScratchLease {
   T* p_ = nullptr;
 };
 
-// The w range (relative to the tile's first plane) over which the tile's primitives' bounds meet
-// a line; empty until a primitive covers it.
-struct LineSpan {
-  float lo = std::numeric_limits<float>::infinity();
-  float hi = -std::numeric_limits<float>::infinity();
-  bool empty() const { return lo > hi; }
+// The w ranges (relative to the tile's first plane) over which the tile's primitives' bounds
+// meet the 16 lines of a packet (lane l: line (l & 3, l >> 2) of the packet); a line's range is
+// empty (lo > hi) until a primitive covers it.
+struct PacketSpans {
+  alignas(64) float lo[kPacket];
+  alignas(64) float hi[kPacket];
+  void clear() {
+    std::fill_n(lo, kPacket, std::numeric_limits<float>::infinity());
+    std::fill_n(hi, kPacket, -std::numeric_limits<float>::infinity());
+  }
+  bool empty(int l) const { return lo[l] > hi[l]; }
 };
 
 // How far past the bounds' span a ray reaches: the float tracer's error on a hit's t, with room.
@@ -66,36 +74,72 @@ constexpr double kSpanSlack = 1.0 / 16;
 
 // The footprint of a tile's primitives on one family's lines (na x nb of them): each line's span,
 // and which packets of 4 x 4 lines hold any covered line, so that empty packets cost one test.
-// One per thread, reused from tile to tile.
+// A packet's spans are emptied when it is first covered (a reset clears only the flags), and a
+// cover updates a packet's rows of 4 lines at once (with SSE: the lines outside the cover take a
+// neutral value). One per thread, reused from tile to tile.
 class Footprint {
  public:
   void reset(int64_t na, int64_t nb) {
-    na_ = na;
     pa_ = (na + 3) / 4;
-    spans_.assign(size_t(na * nb), LineSpan{});
-    packets_.assign(size_t(pa_ * ((nb + 3) / 4)), 0);
+    const size_t packets = size_t(pa_ * ((nb + 3) / 4));
+    covered_.assign(packets, 0);
+    if (spans_.size() < packets) spans_.resize(packets);
   }
   // Lines a0..a1 x b0..b1 meet bounds spanning [tl, th].
   void cover(int64_t a0, int64_t a1, int64_t b0, int64_t b1, float tl, float th) {
-    for (int64_t b = b0; b <= b1; ++b) {
-      LineSpan* row = &spans_[size_t(b * na_)];
-      for (int64_t a = a0; a <= a1; ++a) {
-        row[a].lo = std::min(row[a].lo, tl);
-        row[a].hi = std::max(row[a].hi, th);
+    for (int64_t pb = b0 >> 2; pb <= b1 >> 2; ++pb) {
+      const int y0 = int(std::max(b0, pb * 4) - pb * 4),
+                y1 = int(std::min(b1, pb * 4 + 3) - pb * 4);
+      for (int64_t pa = a0 >> 2; pa <= a1 >> 2; ++pa) {
+        const int x0 = int(std::max(a0, pa * 4) - pa * 4),
+                  x1 = int(std::min(a1, pa * 4 + 3) - pa * 4);
+        const size_t p = size_t(pb * pa_ + pa);
+        PacketSpans& spans = spans_[p];
+        if (!covered_[p]) {
+          covered_[p] = 1;
+          spans.clear();
+        }
+        cover_rows(spans, x0, x1, y0, y1, tl, th);
       }
-      uint8_t* packets = &packets_[size_t((b >> 2) * pa_)];
-      std::memset(packets + (a0 >> 2), 1, size_t((a1 >> 2) - (a0 >> 2) + 1));
     }
   }
-  bool packet(int64_t bx, int64_t by) const {
-    return packets_[size_t((by >> 2) * pa_ + (bx >> 2))];
+  // The spans of the packet whose first line is (bx, by) (multiples of 4), or null when the
+  // packet holds no covered line (lines past the family's last stay empty).
+  const PacketSpans* packet(int64_t bx, int64_t by) const {
+    const size_t p = size_t((by >> 2) * pa_ + (bx >> 2));
+    return covered_[p] ? &spans_[p] : nullptr;
   }
-  const LineSpan& span(int64_t a, int64_t b) const { return spans_[size_t(b * na_ + a)]; }
 
  private:
-  int64_t na_ = 0, pa_ = 0;
-  std::vector<LineSpan> spans_;
-  std::vector<uint8_t> packets_;
+  // Lanes x0..x1 of rows y0..y1 of a packet (0..3 each) meet [tl, th].
+  static void cover_rows(PacketSpans& spans, int x0, int x1, int y0, int y1, float tl, float th) {
+#if defined(__SSE2__)
+    constexpr float inf = std::numeric_limits<float>::infinity();
+    const __m128 lane = _mm_setr_ps(0, 1, 2, 3);
+    const __m128 in = _mm_and_ps(_mm_cmpge_ps(lane, _mm_set1_ps(float(x0))),
+                                 _mm_cmple_ps(lane, _mm_set1_ps(float(x1))));
+    const __m128 lo =
+        _mm_or_ps(_mm_and_ps(in, _mm_set1_ps(tl)), _mm_andnot_ps(in, _mm_set1_ps(inf)));
+    const __m128 hi =
+        _mm_or_ps(_mm_and_ps(in, _mm_set1_ps(th)), _mm_andnot_ps(in, _mm_set1_ps(-inf)));
+    for (int y = y0; y <= y1; ++y) {
+      float* l = &spans.lo[4 * y];
+      float* h = &spans.hi[4 * y];
+      _mm_store_ps(l, _mm_min_ps(_mm_load_ps(l), lo));
+      _mm_store_ps(h, _mm_max_ps(_mm_load_ps(h), hi));
+    }
+#else
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        spans.lo[4 * y + x] = std::min(spans.lo[4 * y + x], tl);
+        spans.hi[4 * y + x] = std::max(spans.hi[4 * y + x], th);
+      }
+#endif
+  }
+
+  int64_t pa_ = 0;
+  std::vector<PacketSpans> spans_;
+  std::vector<uint8_t> covered_;
 };
 
 // What lane l shares with every ray of its family: direction D (not normalized), time, mask, id.
@@ -278,9 +322,10 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
       } else {
         cl = l + (wl - wl_tile), ch = h + (wh - wl_tile);
       }
-      i0 = std::max<int64_t>(0, int64_t(std::ceil((std::ceil(cl) - double(r.first)) / f.stride)));
-      i1 = std::min<int64_t>(r.count - 1,
-                             int64_t(std::floor((std::floor(ch) - double(r.first)) / f.stride)));
+      // Line numbers (the division only for a stride: x / 1 is x exactly).
+      const double l0 = std::ceil(cl) - double(r.first), l1 = std::floor(ch) - double(r.first);
+      i0 = std::max<int64_t>(0, int64_t(f.stride == 1 ? l0 : std::ceil(l0 / f.stride)));
+      i1 = std::min<int64_t>(r.count - 1, int64_t(f.stride == 1 ? l1 : std::floor(l1 / f.stride)));
       return i0 <= i1;
     };
     int64_t a0, a1, b0, b1;
@@ -313,22 +358,21 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
   for (int64_t by = 0; by < rb.count; by += 4) {
     if (cancel) cancel->check();
     for (int64_t bx = 0; bx < ra.count; bx += 4) {
-      if (!footprint->packet(bx, by)) continue;
+      const PacketSpans* spans = footprint->packet(bx, by);
+      if (!spans) continue;
       int lanes = 0;
       for (int l = 0; l < kPacket; ++l) {
         const int64_t x = bx + (l & 3), y = by + (l >> 2);
         valid[l] = 0;
-        if (x >= ra.count || y >= rb.count) continue;
-        const LineSpan& span = footprint->span(x, y);
-        if (span.empty()) continue;
+        if (spans->empty(l)) continue;
         const int64_t ia = ra.first + x * f.stride, ib = rb.first + y * f.stride;
         double t0 = 0, t1 = job.size[f.w];
         if (!along_axis && !line_span(f, job, ia, ib, t0, t1)) continue;
         // The ray: the line's span in the tile (with the tie margins), open only where the
         // tile's primitives can be hit (their bounds, plus a float tracer's error on t).
         const double ts = t0 - kRayMargin, te = t1 + kRayMargin;
-        const double r0 = std::max(ts, double(span.lo) - kSpanSlack);
-        const double r1 = std::min(te, double(span.hi) + kSpanSlack);
+        const double r0 = std::max(ts, double(spans->lo[l]) - kSpanSlack);
+        const double r1 = std::min(te, double(spans->hi[l]) + kSpanSlack);
         if (r0 > r1) continue;
         if (along_axis) {
           org[f.a][l] = float(double(ia) + offa);
