@@ -355,39 +355,59 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
       org[f.w][l] = float(double(W0) + -kRayMargin);
       ctx.wstart[l] = double(W0) + -kRayMargin;
     }
+  // Along an axis every line's span in the tile is [0, size]: the lanes are filled without a
+  // branch (an empty span gives r0 = inf > r1 = -inf: an invalid lane), 16 at a time.
+  const double ts_axis = -kRayMargin, te_axis = double(job.size[f.w]) + kRayMargin;
+  auto fill_along_axis = [&](const PacketSpans& spans, int64_t bx, int64_t by) {
+    int lanes = 0;
+    for (int l = 0; l < kPacket; ++l) {
+      // The ray: the line's span in the tile (with the tie margins), open only where the
+      // tile's primitives can be hit (their bounds, plus a float tracer's error on t).
+      const double lo = double(spans.lo[l]) - kSpanSlack, hi = double(spans.hi[l]) + kSpanSlack;
+      const double r0 = ts_axis < lo ? lo : ts_axis;  // std::max(ts, lo), std::min(te, hi)
+      const double r1 = hi < te_axis ? hi : te_axis;
+      rh.ray.tnear[l] = float(r0 - ts_axis);
+      rh.ray.tfar[l] = float(r1 - ts_axis);
+      rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
+      valid[l] = r0 <= r1 ? -1 : 0;
+      lanes += r0 <= r1 ? 1 : 0;
+    }
+    for (int l = 0; l < kPacket; ++l) {
+      const int64_t ia = ra.first + (bx + (l & 3)) * f.stride;
+      const int64_t ib = rb.first + (by + (l >> 2)) * f.stride;
+      org[f.a][l] = float(double(ia) + offa);
+      org[f.b][l] = float(double(ib) + offb);
+      ctx.ia[l] = ctx.va[l][f.a] = ia;
+      ctx.ib[l] = ctx.va[l][f.b] = ib;
+    }
+    return lanes;
+  };
+  // Any other family: each lane clipped to the tile on its own.
+  auto fill_lanes = [&](const PacketSpans& spans, int64_t bx, int64_t by) {
+    int lanes = 0;
+    for (int l = 0; l < kPacket; ++l) {
+      valid[l] = 0;
+      if (spans.empty(l)) continue;
+      const int64_t ia = ra.first + (bx + (l & 3)) * f.stride;
+      const int64_t ib = rb.first + (by + (l >> 2)) * f.stride;
+      double t0, t1;
+      if (!line_span(f, job, ia, ib, t0, t1)) continue;
+      const double ts = t0 - kRayMargin, te = t1 + kRayMargin;
+      const double r0 = std::max(ts, double(spans.lo[l]) - kSpanSlack);
+      const double r1 = std::min(te, double(spans.hi[l]) + kSpanSlack);
+      if (r0 > r1) continue;
+      set_lane(rh, ctx, l, f, D, ia, ib, W0, ts, r1 - ts, r0 - ts);
+      valid[l] = -1;
+      ++lanes;
+    }
+    return lanes;
+  };
   for (int64_t by = 0; by < rb.count; by += 4) {
     if (cancel) cancel->check();
     for (int64_t bx = 0; bx < ra.count; bx += 4) {
       const PacketSpans* spans = footprint->packet(bx, by);
       if (!spans) continue;
-      int lanes = 0;
-      for (int l = 0; l < kPacket; ++l) {
-        const int64_t x = bx + (l & 3), y = by + (l >> 2);
-        valid[l] = 0;
-        if (spans->empty(l)) continue;
-        const int64_t ia = ra.first + x * f.stride, ib = rb.first + y * f.stride;
-        double t0 = 0, t1 = job.size[f.w];
-        if (!along_axis && !line_span(f, job, ia, ib, t0, t1)) continue;
-        // The ray: the line's span in the tile (with the tie margins), open only where the
-        // tile's primitives can be hit (their bounds, plus a float tracer's error on t).
-        const double ts = t0 - kRayMargin, te = t1 + kRayMargin;
-        const double r0 = std::max(ts, double(spans->lo[l]) - kSpanSlack);
-        const double r1 = std::min(te, double(spans->hi[l]) + kSpanSlack);
-        if (r0 > r1) continue;
-        if (along_axis) {
-          org[f.a][l] = float(double(ia) + offa);
-          org[f.b][l] = float(double(ib) + offb);
-          rh.ray.tnear[l] = float(r0 - ts);
-          rh.ray.tfar[l] = float(r1 - ts);
-          rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
-          ctx.ia[l] = ctx.va[l][f.a] = ia;
-          ctx.ib[l] = ctx.va[l][f.b] = ib;
-        } else {
-          set_lane(rh, ctx, l, f, D, ia, ib, W0, ts, r1 - ts, r0 - ts);
-        }
-        valid[l] = -1;
-        ++lanes;
-      }
+      const int lanes = along_axis ? fill_along_axis(*spans, bx, by) : fill_lanes(*spans, bx, by);
       if (!lanes) continue;
       counters.rays += uint64_t(lanes);
       rtcIntersect16(valid, ctx.scene, &ctx.rtc, &rh);
