@@ -124,5 +124,58 @@ TEST(EmbreeScratch, ArraysReusedAcrossTilesOfEverySizeGiveTheProjectionEnginesVo
   }
 }
 
+// A tile's contact search looks at each shared vertex and edge once, however many of its
+// triangles share it, and walks an edge one way only: on fans whose centre and edges lie exactly
+// on lattice lines (centre lines for half-integer coordinates, corner lines for integer ones),
+// open at one side and with every other triangle flipped (so that a shared edge runs the same way
+// in both of its triangles), every segment target gives the projection engine's voxels, for tiles
+// that cut the fans and for one tile that holds them whole.
+TEST(EmbreeContacts, SharedEdgesOfFlippedAndOpenFansGiveTheProjectionEnginesVoxels) {
+  auto fan = [](double c) {
+    Mesh m;
+    m.name = "fan";
+    const double ring[8][3] = {{3, 0, 1},  {3, 3, 0},   {0, 3, -1},  {-3, 3, 0},
+                               {-3, 0, 1}, {-3, -3, 0}, {0, -3, -1}, {3, -3, 0}};
+    const double centre[3] = {c + 8, c + 7, c + 6};
+    for (int a = 0; a < 3; ++a) m.positions.push_back(float(centre[a]));
+    for (const auto& r : ring)
+      for (int a = 0; a < 3; ++a) m.positions.push_back(float(centre[a] + r[a]));
+    // An open triangle in the plane z = c + 6 (parallel to the x and y lines there), two of its
+    // edges through lattice points every other voxel.
+    const double wall[3][3] = {
+        {c + 2, c + 2, c + 6}, {c + 12, c + 7, c + 6}, {c + 4, c + 11, c + 6}};
+    for (const auto& v : wall)
+      for (int a = 0; a < 3; ++a) m.positions.push_back(float(v[a]));
+    m.triangles.insert(m.triangles.end(), {9, 10, 11});
+    for (uint32_t i = 0; i < 7; ++i) {  // the ring left open between its last and first point
+      const uint32_t b = i + 1, d = i + 2;
+      if (i % 2 == 0)
+        m.triangles.insert(m.triangles.end(), {0, b, d});
+      else
+        m.triangles.insert(m.triangles.end(), {0, d, b});
+    }
+    return m;
+  };
+  Grid g;
+  g.origin = {0, 0, 0};
+  g.voxel_size = 1;
+  g.dims = {17, 16, 15};
+  for (double c : {0.5, 0.0}) {
+    const std::vector<Mesh> meshes = {fan(c)};
+    for (Target t : test::kSegmentTargets) {
+      const auto projection =
+          test::voxelize_with(meshes, g, {.target = t, .engine = EngineKind::kProjection})
+              .sorted_bricks();
+      ASSERT_FALSE(projection.empty()) << c;
+      for (int tile : {8, 16, 128}) {
+        const test::RunOptions run{
+            .target = t, .engine = EngineKind::kEmbree, .threads = 2, .tile = tile};
+        EXPECT_TRUE(test::voxelize_with(meshes, g, run).sorted_bricks() == projection)
+            << "fan at " << c << " " << target_info(t).name << " tile " << tile;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace topovox

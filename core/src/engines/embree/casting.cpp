@@ -265,10 +265,9 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
     bounds->resize(job.primitives.size());
     for (size_t i = 0; i < bounds->size(); ++i)
       primitive_bounds(g_, job.primitives[i], &(*bounds)[i][0], &(*bounds)[i][3]);
-    ScratchLease<std::vector<TileTriangle>> triangles;
-    gather_triangles(job, *triangles);
-    for (const LineFamily& f : families_)
-      cast_long(job, f, *bounds, *triangles, ctx, counters, cancel);
+    ScratchLease<TileEdges> mesh;
+    gather_edges(job, *mesh);
+    for (const LineFamily& f : families_) cast_long(job, f, *bounds, *mesh, ctx, counters, cancel);
   }
   counters.hits += ctx.hits;
   // A search cut short by cancellation (owners_near) leaves the tile incomplete: never deliver it.
@@ -294,8 +293,8 @@ void EmbreeEngine::lane_line(const HitContext& ctx, int lane, double O[3], doubl
 
 void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
                              const std::vector<std::array<double, 6>>& bounds,
-                             std::span<const TileTriangle> triangles, HitContext& ctx,
-                             TileCounters& counters, const CancelToken* cancel) const {
+                             const TileEdges& mesh, HitContext& ctx, TileCounters& counters,
+                             const CancelToken* cancel) const {
   const LineRange ra = line_range(f, job, f.a, f.da), rb = line_range(f, job, f.b, f.db);
   if (ra.count == 0 || rb.count == 0) return;
   const int64_t W0 = job.origin[f.w];
@@ -334,7 +333,7 @@ void EmbreeEngine::cast_long(const TileJob& job, const LineFamily& f,
     any = true;
   }
   if (!any) return;
-  contacts_on_lines(job, f, ra, rb, triangles, *ctx.near, *ctx.out, cancel);
+  contacts_on_lines(job, f, ra, rb, mesh, *ctx.near, *ctx.out, cancel);
   ctx.family = &f;
   ctx.W0 = W0;
   ctx.short_rays = false;

@@ -89,10 +89,16 @@ struct DeviceErrors {
   }
 };
 
-// A mesh triangle of a tile with its vertices (lattice space, double): gathered once per tile for
-// the contact search of every line family.
-struct TileTriangle {
-  std::array<double, 3> v[3];
+// The distinct vertices (lattice space, double) and edges of a tile's mesh primitives (a quad's two
+// triangles), each once however many of the tile's triangles share it: gathered once per tile for
+// the contact search of every line family. One per thread, reused from tile to tile.
+struct TileEdges {
+  std::vector<std::array<double, 3>> vertices;
+  std::vector<std::array<uint32_t, 2>> edges;  // positions in `vertices`
+  // Open-addressing tables of the gather (0: an empty slot): vertex id + 1 with its position,
+  // and an edge's two positions (smaller first) + 1 as one key.
+  std::vector<uint32_t> vertex_keys, vertex_positions;
+  std::vector<uint64_t> edge_keys;
 };
 
 // What the BVH build may still allocate (Embree's memory monitor draws on it).
@@ -239,10 +245,10 @@ class EmbreeEngine final : public TileEngine {
   // idempotent: a candidate that is not a real contact only re-marks the true owners' voxels.
   // Checks `cancel` (may be null) every few hundred primitives.
   void contacts_on_lines(const TileJob& job, const LineFamily& f, const LineRange& ra,
-                         const LineRange& rb, std::span<const TileTriangle> triangles,
-                         NearIndex& near, TileGrid& out, const CancelToken* cancel) const;
-  // The triangles of the job's mesh primitives (a quad's two), in the job's order.
-  void gather_triangles(const TileJob& job, std::vector<TileTriangle>& out) const;
+                         const LineRange& rb, const TileEdges& mesh, NearIndex& near, TileGrid& out,
+                         const CancelToken* cancel) const;
+  // The distinct vertices and edges of the job's mesh primitives.
+  void gather_edges(const TileJob& job, TileEdges& out) const;
 
   // Whether the segment of the lane meets the hit primitive, settled on the exact geometry: the
   // crossing's parameter along the segment, inclusive at both ends (a hit exactly at the shared
@@ -252,9 +258,8 @@ class EmbreeEngine final : public TileEngine {
   // --- casting (casting.cpp) --------------------------------------------------------------------
 
   void cast_long(const TileJob& job, const LineFamily& f,
-                 const std::vector<std::array<double, 6>>& bounds,
-                 std::span<const TileTriangle> triangles, HitContext& ctx, TileCounters& counters,
-                 const CancelToken* cancel) const;
+                 const std::vector<std::array<double, 6>>& bounds, const TileEdges& mesh,
+                 HitContext& ctx, TileCounters& counters, const CancelToken* cancel) const;
 
   // The tile's candidate voxels for short rays: those whose box meets a primitive's plane slab
   // and bounds (a superset of every voxel the surface passes through).

@@ -2,6 +2,7 @@
 // primitive's boundary is decided by the exact predicates under the perturbation, and every place
 // where a line passes exactly through a mesh vertex or edge is settled directly.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "engines/embree/embree_engine.h"
@@ -196,9 +197,8 @@ PieceRange EmbreeEngine::owners_near(NearIndex& index, const double P[3], const 
 // vertex or edge is settled here directly by the perturbed owner test, which is exact and
 // idempotent: a candidate that is not a real contact only re-marks the true owners' voxels.
 void EmbreeEngine::contacts_on_lines(const TileJob& job, const LineFamily& f, const LineRange& ra,
-                                     const LineRange& rb, std::span<const TileTriangle> triangles,
-                                     NearIndex& near, TileGrid& out,
-                                     const CancelToken* cancel) const {
+                                     const LineRange& rb, const TileEdges& mesh, NearIndex& near,
+                                     TileGrid& out, const CancelToken* cancel) const {
   const int64_t W0 = job.origin[f.w];
   const double wlo = double(W0) - 1, whi = double(W0 + job.size[f.w]) + 1;
   const double offa = f.offset(f.a), offb = f.offset(f.b);
@@ -224,58 +224,101 @@ void EmbreeEngine::contacts_on_lines(const TileJob& job, const LineFamily& f, co
     i = int64_t(r);
     return std::fabs(x - r) <= 1e-9 * (1 + std::fabs(x));
   };
+  // Settling is idempotent, so each vertex and edge is looked at once, however many triangles
+  // share it (a contact's exact position does not depend on which way its edge is walked).
+  for (const std::array<double, 3>& v : mesh.vertices) {
+    if (v[f.w] < wlo || v[f.w] > whi) continue;  // its pieces are none of the tile's
+    double q[2];
+    project(v, q);
+    int64_t ia, ib;
+    if (near_int(q[0] - offa, ia) && near_int(q[1] - offb, ib)) settle(ia, ib, v.data());
+  }
   size_t done = 0;
-  for (const TileTriangle& tri : triangles) {
+  for (const std::array<uint32_t, 2>& edge : mesh.edges) {
     if (cancel && (++done & 255) == 0) cancel->check();
-    for (int e = 0; e < 3; ++e) {
-      const std::array<double, 3>& v0 = tri.v[e];
-      const std::array<double, 3>& v1 = tri.v[(e + 1) % 3];
-      if (std::max(v0[f.w], v1[f.w]) < wlo || std::min(v0[f.w], v1[f.w]) > whi) continue;
-      double q0[2], q1[2];
-      project(v0, q0);
-      project(v1, q1);
-      int64_t ia, ib;
-      if (near_int(q0[0] - offa, ia) && near_int(q0[1] - offb, ib)) settle(ia, ib, v0.data());
-      const double dx = q1[0] - q0[0], dy = q1[1] - q0[1];
-      if (dx == 0 && dy == 0) continue;  // edge along the lines: no single contact point
-      // Walk the lattice of lines along the edge's longer projected axis.
-      const bool along_a = std::fabs(dx) >= std::fabs(dy);
-      const double lo = std::min(along_a ? q0[0] : q0[1], along_a ? q1[0] : q1[1]);
-      const double hi = std::max(along_a ? q0[0] : q0[1], along_a ? q1[0] : q1[1]);
-      const double off_major = along_a ? offa : offb, off_minor = along_a ? offb : offa;
-      // Only the tile's lines: an edge may reach far past the tile (settle() ignores the rest).
-      const double major_first = double(along_a ? ra.first : rb.first);
-      const double major_last = double(along_a ? a_last : b_last);
-      const double fl = std::ceil(lo - off_major - 1e-9 * (1 + std::fabs(lo)));
-      const double la = std::floor(hi - off_major + 1e-9 * (1 + std::fabs(hi)));
-      if (!(fl <= major_last && la >= major_first)) continue;
-      const int64_t first = int64_t(std::max(fl, major_first));
-      const int64_t last = int64_t(std::min(la, major_last));
-      for (int64_t m = first; m <= last; ++m) {
-        const double x = double(m) + off_major;
-        const double u = (x - (along_a ? q0[0] : q0[1])) / (along_a ? dx : dy);
-        const double y = (along_a ? q0[1] : q0[0]) + u * (along_a ? dy : dx);
-        int64_t n;
-        if (!near_int(y - off_minor, n)) continue;
-        const double H[3] = {v0[0] + u * (v1[0] - v0[0]), v0[1] + u * (v1[1] - v0[1]),
-                             v0[2] + u * (v1[2] - v0[2])};
-        if (along_a)
-          settle(m, n, H);
-        else
-          settle(n, m, H);
-      }
+    const std::array<double, 3>& v0 = mesh.vertices[edge[0]];
+    const std::array<double, 3>& v1 = mesh.vertices[edge[1]];
+    if (std::max(v0[f.w], v1[f.w]) < wlo || std::min(v0[f.w], v1[f.w]) > whi) continue;
+    double q0[2], q1[2];
+    project(v0, q0);
+    project(v1, q1);
+    const double dx = q1[0] - q0[0], dy = q1[1] - q0[1];
+    if (dx == 0 && dy == 0) continue;  // edge along the lines: no single contact point
+    // Walk the lattice of lines along the edge's longer projected axis.
+    const bool along_a = std::fabs(dx) >= std::fabs(dy);
+    const double lo = std::min(along_a ? q0[0] : q0[1], along_a ? q1[0] : q1[1]);
+    const double hi = std::max(along_a ? q0[0] : q0[1], along_a ? q1[0] : q1[1]);
+    const double off_major = along_a ? offa : offb, off_minor = along_a ? offb : offa;
+    // Only the tile's lines: an edge may reach far past the tile (settle() ignores the rest).
+    const double major_first = double(along_a ? ra.first : rb.first);
+    const double major_last = double(along_a ? a_last : b_last);
+    const double fl = std::ceil(lo - off_major - 1e-9 * (1 + std::fabs(lo)));
+    const double la = std::floor(hi - off_major + 1e-9 * (1 + std::fabs(hi)));
+    if (!(fl <= major_last && la >= major_first)) continue;
+    const int64_t first = int64_t(std::max(fl, major_first));
+    const int64_t last = int64_t(std::min(la, major_last));
+    for (int64_t m = first; m <= last; ++m) {
+      const double x = double(m) + off_major;
+      const double u = (x - (along_a ? q0[0] : q0[1])) / (along_a ? dx : dy);
+      const double y = (along_a ? q0[1] : q0[0]) + u * (along_a ? dy : dx);
+      int64_t n;
+      if (!near_int(y - off_minor, n)) continue;
+      const double H[3] = {v0[0] + u * (v1[0] - v0[0]), v0[1] + u * (v1[1] - v0[1]),
+                           v0[2] + u * (v1[2] - v0[2])};
+      if (along_a)
+        settle(m, n, H);
+      else
+        settle(n, m, H);
     }
   }
 }
 
-void EmbreeEngine::gather_triangles(const TileJob& job, std::vector<TileTriangle>& out) const {
-  out.clear();
+void EmbreeEngine::gather_edges(const TileJob& job, TileEdges& out) const {
+  out.vertices.clear();
+  out.edges.clear();
+  size_t triangles = 0;
   for (uint32_t p : job.primitives) {
     if (!g_.is_mesh(p)) break;  // a tile's primitives ascend: the meshes come first
+    triangles += g_.kind_of(p) == PrimitiveKind::kTriangle ? 1 : 2;
+  }
+  // Tables at most half full: 3 vertices and 3 edges per triangle at most.
+  const size_t slots = std::bit_ceil(std::max<size_t>(16, 6 * triangles));
+  out.vertex_keys.assign(slots, 0);
+  out.vertex_positions.resize(slots);
+  out.edge_keys.assign(slots, 0);
+  const size_t mask = slots - 1;
+  auto hash = [mask](uint64_t key) { return size_t((key * 0x9E3779B97F4A7C15ull) >> 32) & mask; };
+  auto vertex = [&](uint32_t id) {
+    for (size_t i = hash(id);; i = (i + 1) & mask) {
+      if (out.vertex_keys[i] == id + 1) return out.vertex_positions[i];
+      if (out.vertex_keys[i] == 0) {
+        out.vertex_keys[i] = id + 1;
+        out.vertex_positions[i] = uint32_t(out.vertices.size());
+        out.vertices.push_back(g_.vertex(id));
+        return out.vertex_positions[i];
+      }
+    }
+  };
+  auto edge = [&](uint32_t a, uint32_t b) {
+    if (a > b) std::swap(a, b);
+    const uint64_t key = ((uint64_t(a) << 32) | b) + 1;
+    for (size_t i = hash(key);; i = (i + 1) & mask) {
+      if (out.edge_keys[i] == key) return;
+      if (out.edge_keys[i] == 0) {
+        out.edge_keys[i] = key;
+        out.edges.push_back({a, b});
+        return;
+      }
+    }
+  };
+  for (uint32_t p : job.primitives) {
+    if (!g_.is_mesh(p)) break;
     uint32_t tri[2][3];
     const int nt = primitive_triangles(g_, p, tri);
-    for (int t = 0; t < nt; ++t)
-      out.push_back({{g_.vertex(tri[t][0]), g_.vertex(tri[t][1]), g_.vertex(tri[t][2])}});
+    for (int t = 0; t < nt; ++t) {
+      const uint32_t v[3] = {vertex(tri[t][0]), vertex(tri[t][1]), vertex(tri[t][2])};
+      for (int e = 0; e < 3; ++e) edge(v[e], v[(e + 1) % 3]);
+    }
   }
 }
 
