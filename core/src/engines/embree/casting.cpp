@@ -621,6 +621,22 @@ void shape_intersect(const RTCIntersectFunctionNArguments* args) {
 
 namespace {
 
+// Bit l set for each non-zero valid[l] of a packet (with SSE: four lanes per compare).
+inline uint32_t packet_mask(const int* valid) {
+  uint32_t lanes = 0;
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
+  for (int k = 0; k < kPacket / 4; ++k) {
+    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(valid + 4 * k));
+    const int none = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(v, zero)));
+    lanes |= uint32_t(~none & 0xF) << (4 * k);
+  }
+#else
+  for (int l = 0; l < kPacket; ++l) lanes |= uint32_t(valid[l] != 0) << l;
+#endif
+  return lanes;
+}
+
 // One hit of a packet's lane i, passed on to the engine and rejected, so that traversal goes on
 // and delivers every hit.
 inline void filter_hit(const EmbreeEngine& engine, HitContext& ctx,
@@ -658,8 +674,9 @@ void filter_hits(const RTCFilterFunctionNArguments* args) {
   // few of its 16 lanes.
   for (unsigned base = 0; base < N; base += 32) {
     const unsigned n = std::min(32u, N - base);
-    uint32_t lanes = 0;
-    for (unsigned j = 0; j < n; ++j) lanes |= uint32_t(valid[base + j] != 0) << j;
+    uint32_t lanes = n == kPacket ? packet_mask(valid + base) : 0;
+    if (n != kPacket)
+      for (unsigned j = 0; j < n; ++j) lanes |= uint32_t(valid[base + j] != 0) << j;
     for (; lanes != 0; lanes &= lanes - 1)
       filter_hit(engine, *ctx, args, base + unsigned(std::countr_zero(lanes)));
   }
