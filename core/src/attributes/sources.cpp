@@ -226,13 +226,42 @@ namespace {
 // The common case (a texture that shows its levels, no vertex colours) is one straight line with
 // the colour in registers; everything else goes out of line, where a call (the texture's virtual
 // lookup) would otherwise keep the colour in memory.
-uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
+[[gnu::always_inline]] inline uint32_t TriangleColour::shown_levels(float u, float v) const {
   static const SrgbBytes& srgb = srgb_bytes();
+  return srgb.rgba8(load_rgba(base_color.data()) * lookup.at(u, v));
+}
+
+uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
   if (texture && lookup.lo.rgba && !vertex_colours) [[likely]] {
     const auto [u, v] = uv(w);
-    return srgb.rgba8(load_rgba(base_color.data()) * lookup.at(u, v));
+    return shown_levels(u, v);
   }
-  return srgb.rgba8(general(w));
+  return srgb_bytes().rgba8(general(w));
+}
+
+void TriangleColour::set_projection(const std::array<double, 3>& a,
+                                    const std::array<double, 3> (&dual)[2]) {
+  for (size_t k = 0; k < 2; ++k) {
+    for (size_t x = 0; x < 3; ++x) weight_frame[k][x] = dual[k][x];
+    weight_frame[k][3] = -dot(dual[k], a);
+  }
+  for (size_t c = 0; c < 2; ++c) {
+    std::array<double, 3> slope;
+    for (size_t x = 0; x < 3; ++x)
+      slope[x] = uv_along[0][c] * dual[0][x] + uv_along[1][c] * dual[1][x];
+    for (size_t x = 0; x < 3; ++x) uv_frame[c][x] = slope[x];
+    uv_frame[c][3] = uv_first[c] - dot(slope, a);
+  }
+}
+
+uint32_t TriangleColour::evaluate_projection(const std::array<double, 3>& c) const {
+  auto affine = [&c](const double(&f)[4]) {
+    return f[3] + f[0] * c[0] + f[1] * c[1] + f[2] * c[2];
+  };
+  if (texture && lookup.lo.rgba && !vertex_colours) [[likely]]
+    return shown_levels(float(affine(uv_frame[0])), float(affine(uv_frame[1])));
+  const double wb = affine(weight_frame[0]), wc = affine(weight_frame[1]);
+  return evaluate({1 - wb - wc, wb, wc});
 }
 
 [[gnu::noinline]] RgbaLanes TriangleColour::general(const std::array<double, 3>& w) const {

@@ -66,7 +66,21 @@ struct TriangleColour {
   }
   uint32_t evaluate(const std::array<double, 3>& weights) const;  // uniform or not
 
+  // Where the closest point of a lattice point c is its projection onto the triangle's plane (a,
+  // plane duals as TriangleCandidate's), its weights and so its transformed uv are affine in c:
+  // set_projection folds the uv transform into those frames, at_projection is `at` there.
+  void set_projection(const std::array<double, 3>& a, const std::array<double, 3> (&dual)[2]);
+  uint32_t at_projection(const std::array<double, 3>& c) const {
+    return uniform() ? constant : evaluate_projection(c);
+  }
+
  private:
+  uint32_t evaluate_projection(const std::array<double, 3>& c) const;
+  uint32_t shown_levels(float u, float v) const;  // the common case at transformed uv
+  // Per weight (of b, then c) and per transformed uv coordinate: the slopes along x, y, z and the
+  // value at the lattice origin.
+  double weight_frame[2][4] = {};
+  double uv_frame[2][4] = {};
   std::array<float, 2> uv(const std::array<double, 3>& weights) const;  // transformed
   RgbaLanes general(const std::array<double, 3>& weights) const;        // any case, linear
 };

@@ -131,7 +131,10 @@ struct Scratch {
   TriangleSweep sweep;
   std::vector<uint32_t> nearest;  // per voxel its nearest triangle candidate, or kNoIndex
   std::vector<double> d2;         // with other candidates: that triangle's squared distance
-  std::vector<std::array<double, 3>> weights;  // with colour: the closest point's, per voxel
+  // With colour, per voxel: whether its closest point is its centre's projection, else its
+  // closest point's weights (SweepOutput).
+  std::vector<uint8_t> projected;
+  std::vector<std::array<double, 3>> weights;
   // A triangle gives every voxel the same attributes but the colour: computed once per triangle
   // (when it first wins a voxel), with what its colour needs.
   std::vector<VoxelAttributes> triangle_values;
@@ -221,21 +224,43 @@ void pack(const std::vector<VoxelAttributes>& values, const AttributeSet& set,
   }
 }
 
+// f(n, v) for every set voxel of `bricks` in slot order: n its slot, v its lattice coordinates.
+template <typename PerVoxel>
+void for_each_voxel(const TileBricks& bricks, PerVoxel&& f) {
+  size_t n = 0;
+  for (const Brick& b : bricks.bricks) {
+    const int64_t base[3] = {int64_t(b.coord.x) * kBrickSize, int64_t(b.coord.y) * kBrickSize,
+                             int64_t(b.coord.z) * kBrickSize};
+    for (int z = 0; z < kBrickSize; ++z)
+      for (uint64_t word = b.mask[size_t(z)]; word; word &= word - 1, ++n) {
+        const int bit = __builtin_ctzll(word);
+        const int64_t v[3] = {base[0] + (bit & 7), base[1] + (bit >> 3), base[2] + z};
+        f(n, v);
+      }
+  }
+}
+
+V3 centre_of(const int64_t v[3]) {
+  return {double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
+}
+
+// The colour of voxel n (centre c) on its nearest triangle, whose colour is `colour`.
+uint32_t colour_at(const Scratch& s, const TriangleColour& colour, size_t n, const V3& c) {
+  return s.projected[n] ? colour.at_projection(c) : colour.at(s.weights[n]);
+}
+
 // Every voxel's values from its nearest triangle (each voxel has one), written to the packed
 // arrays as pack does: what compute's general path gives, without the per-voxel record.
 template <typename TriangleValue>
-void pack_nearest_triangles(const std::vector<uint32_t>& nearest, const AttributeSet& set,
-                            TriangleValue& triangle_value,
-                            const std::vector<TriangleColour>& colours,
-                            const std::vector<std::array<double, 3>>& weights,
-                            TileAttributes& out) {
-  const size_t n = nearest.size();
-  size_arrays(set, n, out);
-  for (size_t i = 0; i < n; ++i) {
-    const uint32_t ti = nearest[i];
-    const VoxelAttributes& v = triangle_value(ti);  // first: it prepares colours[ti]
-    store(set, i, v, set.color ? colours[ti].at(weights[i]) : 0, out);
-  }
+void pack_nearest_triangles(const TileBricks& bricks, const Scratch& s, const AttributeSet& set,
+                            TriangleValue& triangle_value, TileAttributes& out) {
+  size_arrays(set, s.nearest.size(), out);
+  for_each_voxel(bricks, [&](size_t i, const int64_t v[3]) {
+    const uint32_t ti = s.nearest[i];
+    const VoxelAttributes& value = triangle_value(ti);  // first: it prepares the colour
+    store(set, i, value, set.color ? colour_at(s, s.triangle_colours[ti], i, centre_of(v)) : 0,
+          out);
+  });
 }
 
 }  // namespace
@@ -268,13 +293,13 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   size_t count = 0;
   for (const Brick& b : bricks.bricks) count += size_t(b.count());
   s.nearest.resize(count);
-  if (set_.color) s.weights.resize(count);
+  if (set_.color) s.weights.resize(count), s.projected.resize(count);
   // Without other candidates a voxel's distance to its nearest triangle is compared with no other.
   const bool triangles_only = s.others.empty();
   if (!triangles_only) s.d2.resize(count);
   s.sweep.run(tile, bricks, s.triangles,
               {s.nearest.data(), triangles_only ? nullptr : s.d2.data(),
-               set_.color ? s.weights.data() : nullptr});
+               set_.color ? s.weights.data() : nullptr, set_.color ? s.projected.data() : nullptr});
   s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
   if (set_.color) s.triangle_colours.resize(s.triangles.size());
   // A triangle's values, the same at every point of it but the colour, computed when first used.
@@ -283,60 +308,53 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
       const TriangleCandidate& t = s.triangles[ti];
       s.triangle_values[ti] = passes_[t.pass].sources->at_mesh_triangle(
           t.p, t.sub, set_.color ? &s.triangle_colours[ti] : nullptr);
+      if (set_.color) s.triangle_colours[ti].set_projection(t.a, t.plane_dual);
       s.triangle_known[ti] = 1;
     }
     return s.triangle_values[ti];
   };
-  // The values of the nearest triangle of voxel n (its colour at the closest point's weights).
-  auto triangle_at = [&](uint32_t ti, size_t n) {
+  // The values of the nearest triangle of voxel n (centre c; its colour at the closest point).
+  auto triangle_at = [&](uint32_t ti, size_t n, const V3& c) {
     VoxelAttributes value = triangle_value(ti);
-    if (set_.color) value.color = s.triangle_colours[ti].at(s.weights[n]);
+    if (set_.color) value.color = colour_at(s, s.triangle_colours[ti], n, c);
     return value;
   };
   // With no other kind of candidate, a voxel a triangle is near takes its values directly; when
   // that is every voxel (a surface target), straight into the packed arrays.
   if (triangles_only &&
       std::find(s.nearest.begin(), s.nearest.end(), kNoIndex) == s.nearest.end()) {
-    pack_nearest_triangles(s.nearest, set_, triangle_value, s.triangle_colours, s.weights, out);
+    pack_nearest_triangles(bricks, s, set_, triangle_value, out);
     return;
   }
   const uint32_t default_color = passes_.front().sources->default_color();
   const LatticeGeometry& g0 = passes_.front().sources->lattice();
-  size_t n = 0;
-  for (const Brick& b : bricks.bricks) {
-    const int64_t base[3] = {int64_t(b.coord.x) * kBrickSize, int64_t(b.coord.y) * kBrickSize,
-                             int64_t(b.coord.z) * kBrickSize};
-    for (int z = 0; z < kBrickSize; ++z)
-      for (uint64_t word = b.mask[size_t(z)]; word; word &= word - 1, ++n) {
-        const uint32_t nearest = s.nearest[n];
-        const int bit = __builtin_ctzll(word);
-        const int64_t v[3] = {base[0] + (bit & 7), base[1] + (bit >> 3), base[2] + z};
-        const V3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
-        if (triangles_only && nearest != kNoIndex) {
-          s.values.push_back(triangle_at(nearest, n));
-          continue;
-        }
-        Best best;
-        take_triangle(nearest, triangles_only ? 0.0 : s.d2[n], s.triangles, best);
-        for (const OtherCandidate& o : s.others) {
-          if (o.kind == PrimitiveKind::kShape)
-            try_shape(o, passes_[o.pass].sources->lattice(), g0.voxel_size, c, best);
-          else if (o.kind == PrimitiveKind::kCurve)
-            try_curve(o, s.samples, c, best);
-        }
-        VoxelAttributes value;
-        value.color = default_color;
-        if (best.triangle) {
-          value = triangle_at(nearest, n);
-        } else if (best.found) {
-          value = attributes_of(best, passes_);
-        } else {
-          bounds_fallback(s, passes_, c, value);
-          s.interior.push_back({v[0], v[1], v[2], s.values.size()});
-        }
-        s.values.push_back(value);
-      }
-  }
+  for_each_voxel(bricks, [&](size_t n, const int64_t v[3]) {
+    const uint32_t nearest = s.nearest[n];
+    const V3 c = centre_of(v);
+    if (triangles_only && nearest != kNoIndex) {
+      s.values.push_back(triangle_at(nearest, n, c));
+      return;
+    }
+    Best best;
+    take_triangle(nearest, triangles_only ? 0.0 : s.d2[n], s.triangles, best);
+    for (const OtherCandidate& o : s.others) {
+      if (o.kind == PrimitiveKind::kShape)
+        try_shape(o, passes_[o.pass].sources->lattice(), g0.voxel_size, c, best);
+      else if (o.kind == PrimitiveKind::kCurve)
+        try_curve(o, s.samples, c, best);
+    }
+    VoxelAttributes value;
+    value.color = default_color;
+    if (best.triangle) {
+      value = triangle_at(nearest, n, c);
+    } else if (best.found) {
+      value = attributes_of(best, passes_);
+    } else {
+      bounds_fallback(s, passes_, c, value);
+      s.interior.push_back({v[0], v[1], v[2], s.values.size()});
+    }
+    s.values.push_back(value);
+  });
   // Voxels no surface is near: the innermost shell that contains them (the pass with a solid).
   if (!s.interior.empty())
     for (const AttributePassInput& p : passes_)

@@ -185,23 +185,6 @@ Bounds distance_bounds(const FloatLanes* slopes, const FloatLanes* offsets, Floa
           select_lanes(inside, plane_in * plane_in, far) + slopes[kDecidesSlope]};
 }
 
-// The closest point's weights on triangle t of a voxel centre the bounds decided (its projection
-// is inside t by more than the margins, so the closest point is the projection) are affine in the
-// local centre l: b's weight at + along . l over the brick whose first voxel's corner is
-// `origin`, likewise c's. Equal to closest_on_triangle's up to rounding.
-ProjectionFrame projection_frame(const TriangleCandidate& t, const double origin[3]) {
-  const Vec3 to_first{origin[0] + 0.5 - t.a[0], origin[1] + 0.5 - t.a[1], origin[2] + 0.5 - t.a[2]};
-  const Vec3 &b = t.plane_dual[0], &c = t.plane_dual[1];
-  return {{b[0], b[1], b[2]}, dot3(b, to_first), {c[0], c[1], c[2]}, dot3(c, to_first)};
-}
-
-std::array<double, 3> projection_weights(const ProjectionFrame& f, int x, int y, int z) {
-  const double l[3] = {double(x), double(y), double(z)};
-  const double wb = f.at_b + f.along_b[0] * l[0] + f.along_b[1] * l[1] + f.along_b[2] * l[2];
-  const double wc = f.at_c + f.along_c[0] * l[0] + f.along_c[1] * l[1] + f.along_c[2] * l[2];
-  return {1 - wb - wc, wb, wc};
-}
-
 }  // namespace
 
 TriangleCandidate triangle_candidate(const Vec3& A, const Vec3& B, const Vec3& C) {
@@ -409,6 +392,7 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
   auto put = [&](uint32_t at, const NearestTriangle& n) {
     out.candidate[at] = n.candidate;
     if (out.d2) out.d2[at] = n.d2;
+    if (out.projected) out.projected[at] = 0;
   };
   slopes_.resize(triangles.size() * kSlopes);
   for (size_t ti = 0; ti < triangles.size(); ++ti)
@@ -430,18 +414,11 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
     lower_.resize(count);
     const double origin[3] = {double(corner[0]), double(corner[1]), double(corner[2])};
     for (uint32_t k = 0; k < count; ++k) put_offsets(triangles[list[k]], origin, &offsets_[4 * k]);
-    if (out.weights && !out.d2) {
-      projection_.resize(count);
-      for (uint32_t k = 0; k < count; ++k)
-        projection_[k] = projection_frame(triangles[list[k]], origin);
-    }
-    // A voxel (the brick's voxel-th) the bounds decide for the brick's triangle k: no closest
-    // point, and with weights asked for those of its projection.
-    auto decide = [&](uint32_t at, uint32_t k, uint32_t voxel) {
+    // A voxel the bounds decide for the brick's triangle k: no closest point (its weights, if
+    // asked for, are its projection's, which the caller computes).
+    auto decide = [&](uint32_t at, uint32_t k) {
       out.candidate[at] = list[k];
-      if (!out.weights) return;
-      const uint16_t v = local_[voxel];
-      out.weights[at] = projection_weights(projection_[k], v & 7, (v >> 3) & 7, v >> 6);
+      if (out.projected) out.projected[at] = 1;
     };
     // With at most 64 triangles, each voxel's are those whose reach holds it: any other is more
     // than the radius away along some axis, and its bounds could neither decide the voxel nor
@@ -457,7 +434,7 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
           lane_bits((q.upper <= reach) & (q.lower2 > q.upper + kDecisiveGap));
       const uint32_t lanes = std::min<uint32_t>(4, voxels - first);
       if (!out.d2 && decided_lanes == 15 && lanes == 4) {
-        for (uint32_t l = 0; l < 4; ++l) decide(slot + l, uint32_t(q.upper_at[l]), first + l);
+        for (uint32_t l = 0; l < 4; ++l) decide(slot + l, uint32_t(q.upper_at[l]));
         slot += 4;
         continue;
       }
@@ -467,7 +444,7 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
         if (decided_lanes >> l & 1) {
           decided = uint32_t(q.upper_at[l]);
           if (!out.d2) {
-            decide(slot, decided, first + l);
+            decide(slot, decided);
             continue;
           }
         } else if (double(q.lower1[l]) > kNearRadius * kNearRadius + kNearSlack) {

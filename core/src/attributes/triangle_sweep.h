@@ -63,18 +63,16 @@ struct SweepOutput {
   uint32_t* candidate;                       // the nearest triangle's index, or kNoIndex: none
   double* d2 = nullptr;                      // if not null: its exact squared distance
   std::array<double, 3>* weights = nullptr;  // if not null: its closest point's weights
-};
-
-// The weights of a triangle's b and c at the plane projection of a brick's local voxel centre l,
-// affine in l (double): at_b + along_b . l, at_c + along_c . l.
-struct ProjectionFrame {
-  double along_b[3], at_b, along_c[3], at_c;
+  // With weights: 1 where the bounds decided the voxel, so that its closest point is its centre's
+  // projection onto the triangle's plane (weights plane_dual . (centre - a), affine in the centre:
+  // the caller computes them, the sweep writes none), else 0.
+  uint8_t* projected = nullptr;
 };
 
 // The nearest triangle of every set voxel of `bricks` (tile `tile`) among `triangles`. Without
 // distances asked for, most voxels are decided by float bounds alone (no closest point; their
-// weights, if asked for, are the plane projection's, affine in the centre). Keeps its buffers from
-// call to call: one per thread.
+// weights, if asked for, are the plane projection's: see SweepOutput::projected). Keeps its buffers
+// from call to call: one per thread.
 class TriangleSweep {
  public:
   void run(const TileJob& tile, const TileBricks& bricks,
@@ -129,9 +127,6 @@ class TriangleSweep {
   // Per axis and brick-local coordinate c, bit k: whether the reach of the brick's triangle k
   // holds c.
   std::array<std::array<uint64_t, kBrickSize>, 3> reach_at_;
-  // With weights asked for: per brick triangle its projection frame (what a voxel the bounds
-  // decide takes as its weights).
-  std::vector<ProjectionFrame> projection_;
 };
 
 }  // namespace topovox::detail
