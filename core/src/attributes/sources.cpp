@@ -226,15 +226,14 @@ namespace {
 // The common case (a texture that shows its levels, no vertex colours) is one straight line with
 // the colour in registers; everything else goes out of line, where a call (the texture's virtual
 // lookup) would otherwise keep the colour in memory.
-[[gnu::always_inline]] inline uint32_t TriangleColour::shown_levels(float u, float v) const {
-  static const SrgbBytes& srgb = srgb_bytes();
-  return srgb.rgba8(load_rgba(base_color.data()) * lookup.at(u, v));
+[[gnu::always_inline]] inline RgbaLanes TriangleColour::shown_levels(float u, float v) const {
+  return load_rgba(base_color.data()) * lookup.at(u, v);
 }
 
 uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
   if (texture && lookup.lo.rgba && !vertex_colours) [[likely]] {
     const auto [u, v] = uv(w);
-    return shown_levels(u, v);
+    return srgb_bytes().rgba8(shown_levels(u, v));
   }
   return srgb_bytes().rgba8(general(w));
 }
@@ -254,12 +253,13 @@ void TriangleColour::set_projection(const std::array<double, 3>& a,
   }
 }
 
-uint32_t TriangleColour::evaluate_projection(const std::array<double, 3>& c) const {
+uint32_t TriangleColour::evaluate_projection(const std::array<double, 3>& c,
+                                             LastRgba8& last) const {
   auto affine = [&c](const double(&f)[4]) {
     return f[3] + f[0] * c[0] + f[1] * c[1] + f[2] * c[2];
   };
   if (texture && lookup.lo.rgba && !vertex_colours) [[likely]]
-    return shown_levels(float(affine(uv_frame[0])), float(affine(uv_frame[1])));
+    return last(shown_levels(float(affine(uv_frame[0])), float(affine(uv_frame[1]))));
   const double wb = affine(weight_frame[0]), wc = affine(weight_frame[1]);
   return evaluate({1 - wb - wc, wb, wc});
 }

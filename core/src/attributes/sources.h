@@ -70,13 +70,14 @@ struct TriangleColour {
   // plane duals as TriangleCandidate's), its weights and so its transformed uv are affine in c:
   // set_projection folds the uv transform into those frames, at_projection is `at` there.
   void set_projection(const std::array<double, 3>& a, const std::array<double, 3> (&dual)[2]);
-  uint32_t at_projection(const std::array<double, 3>& c) const {
-    return uniform() ? constant : evaluate_projection(c);
+  // (packed through `last`).
+  uint32_t at_projection(const std::array<double, 3>& c, LastRgba8& last) const {
+    return uniform() ? constant : evaluate_projection(c, last);
   }
 
  private:
-  uint32_t evaluate_projection(const std::array<double, 3>& c) const;
-  uint32_t shown_levels(float u, float v) const;  // the common case at transformed uv
+  uint32_t evaluate_projection(const std::array<double, 3>& c, LastRgba8& last) const;
+  RgbaLanes shown_levels(float u, float v) const;  // the common case at transformed uv, linear
   // Per weight (of b, then c) and per transformed uv coordinate: the slopes along x, y, z and the
   // value at the lattice origin.
   double weight_frame[2][4] = {};

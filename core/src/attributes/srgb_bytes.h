@@ -86,4 +86,21 @@ class SrgbBytes {
 
 const SrgbBytes& srgb_bytes();  // built on first use
 
+// rgba8 remembering its last input: neighbouring voxels often have the very same linear colour
+// (a flat stretch of texture), and then the packing is one compare. Exact: rgba8 depends only on
+// the bits of its input.
+class LastRgba8 {
+ public:
+  explicit LastRgba8(const SrgbBytes& srgb) : srgb_(srgb), packed_(srgb.rgba8(last_)) {}
+  uint32_t operator()(RgbaLanes c) {
+    if (std::memcmp(&c, &last_, sizeof c) != 0) last_ = c, packed_ = srgb_.rgba8(c);
+    return packed_;
+  }
+
+ private:
+  const SrgbBytes& srgb_;
+  RgbaLanes last_{0, 0, 0, 0};
+  uint32_t packed_;
+};
+
 }  // namespace topovox::detail

@@ -245,8 +245,9 @@ V3 centre_of(const int64_t v[3]) {
 }
 
 // The colour of voxel n (centre c) on its nearest triangle, whose colour is `colour`.
-uint32_t colour_at(const Scratch& s, const TriangleColour& colour, size_t n, const V3& c) {
-  return s.projected[n] ? colour.at_projection(c) : colour.at(s.weights[n]);
+uint32_t colour_at(const Scratch& s, const TriangleColour& colour, size_t n, const V3& c,
+                   LastRgba8& last) {
+  return s.projected[n] ? colour.at_projection(c, last) : colour.at(s.weights[n]);
 }
 
 // Every voxel's values from its nearest triangle (each voxel has one), written to the packed
@@ -255,11 +256,12 @@ template <typename TriangleValue>
 void pack_nearest_triangles(const TileBricks& bricks, const Scratch& s, const AttributeSet& set,
                             TriangleValue& triangle_value, TileAttributes& out) {
   size_arrays(set, s.nearest.size(), out);
+  LastRgba8 last(srgb_bytes());
   for_each_voxel(bricks, [&](size_t i, const int64_t v[3]) {
     const uint32_t ti = s.nearest[i];
     const VoxelAttributes& value = triangle_value(ti);  // first: it prepares the colour
-    store(set, i, value, set.color ? colour_at(s, s.triangle_colours[ti], i, centre_of(v)) : 0,
-          out);
+    store(set, i, value,
+          set.color ? colour_at(s, s.triangle_colours[ti], i, centre_of(v), last) : 0, out);
   });
 }
 
@@ -314,9 +316,10 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
     return s.triangle_values[ti];
   };
   // The values of the nearest triangle of voxel n (centre c; its colour at the closest point).
+  LastRgba8 last(srgb_bytes());
   auto triangle_at = [&](uint32_t ti, size_t n, const V3& c) {
     VoxelAttributes value = triangle_value(ti);
-    if (set_.color) value.color = colour_at(s, s.triangle_colours[ti], n, c);
+    if (set_.color) value.color = colour_at(s, s.triangle_colours[ti], n, c, last);
     return value;
   };
   // With no other kind of candidate, a voxel a triangle is near takes its values directly; when
