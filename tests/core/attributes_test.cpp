@@ -321,6 +321,26 @@ TEST(Attributes, MipMappedColourIsTheTexturesFilteredLookupAtTheBruteForceNeares
   for (bool vertex_colours : {true, false}) expect_colours_are_direct_lookups(mat, vertex_colours);
 }
 
+// Blocks of one colour: neighbouring voxels repeat a
+// linear colour exactly, whose packed bytes the pass then reuses, and change it at the borders;
+// every voxel still has the lookup at its own nearest point.
+TEST(Attributes, FlatTextureBlocksGiveEveryVoxelItsOwnLookup) {
+  constexpr int kSize = 16;
+  std::vector<float> texels(4 * kSize * kSize);
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x) {
+      const int block = x / 4 + 4 * (y / 4);
+      // Red and green tell only two blocks apart, blue and alpha all sixteen.
+      const int level[4] = {block % 2, 1 - block % 2, block, 15 - block};
+      for (size_t k = 0; k < 4; ++k)
+        texels[4 * size_t(y * kSize + x) + k] = float(level[k]) / 15.0f;
+    }
+  Material mat;
+  mat.name = "blocks";
+  mat.base_color_texture = io::make_texture(kSize, kSize, std::move(texels));
+  expect_colours_are_direct_lookups(mat, false);
+}
+
 // A texture that hides its mip levels: the pass then calls its sample_filtered per voxel.
 class VirtualOnly final : public Texture {
  public:
