@@ -801,11 +801,15 @@ TEST(GltfImport, PercentEscapedFileUrisNameTheFilesTheyEscape) {
     EXPECT_TRUE(in.warnings.empty()) << in.warnings[0];
     std::filesystem::remove(dir.file(c.bin_file));
   }
-  // An escape naming a file that is not there is refused naming the field, as any missing file.
-  json doc = s.doc;
-  doc["buffers"][0]["uri"] = "gone%20away.bin";
-  test::write_text(dir.file("missing.gltf"), doc.dump());
-  EXPECT_NE(refusal(dir.file("missing.gltf")).find("buffers[0].uri"), std::string::npos);
+  // An escape naming a file that is not there is refused naming the field, as any missing file;
+  // so is "%00", which must not cut the name short at "box.bin".
+  write_file(dir.file("box.bin"), s.bin);
+  for (const char* uri : {"gone%20away.bin", "box.bin%00x"}) {
+    json doc = s.doc;
+    doc["buffers"][0]["uri"] = uri;
+    test::write_text(dir.file("missing.gltf"), doc.dump());
+    EXPECT_NE(refusal(dir.file("missing.gltf")).find("buffers[0].uri"), std::string::npos) << uri;
+  }
 }
 
 // `topovox voxelize --attributes color` on the textured boxes: the .ijk (voxels and their RGBA)

@@ -126,7 +126,9 @@ std::string gltf_uri_file(const std::string& model_path, const std::string& uri)
   std::string decoded;
   decoded.reserve(uri.size());
   for (size_t i = 0; i < uri.size(); ++i) {
-    if (uri[i] == '%' && i + 2 < uri.size() && hex(uri[i + 1]) >= 0 && hex(uri[i + 2]) >= 0) {
+    // "%00" stays as written: a NUL would cut the path short and name another file.
+    if (uri[i] == '%' && i + 2 < uri.size() && hex(uri[i + 1]) >= 0 && hex(uri[i + 2]) >= 0 &&
+        (hex(uri[i + 1]) | hex(uri[i + 2])) != 0) {
       decoded += char(hex(uri[i + 1]) * 16 + hex(uri[i + 2]));
       i += 2;
     } else {

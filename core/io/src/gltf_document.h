@@ -107,9 +107,9 @@ std::vector<uint8_t> gltf_data_uri(const std::string& path, const std::string& u
 
 // A relative file reference (a buffer's or an image's "uri" that is not a data: URI) as the file
 // name it stands for: glTF URIs are RFC 3986, so "%XX" escapes are decoded ("My%20Box.bin" is
-// "My Box.bin"); a '%' not followed by two hex digits is kept as written. When the decoded name
-// does not exist beside the model but the name as written does (an exporter that did not escape
-// a '%'), the name as written is taken.
+// "My Box.bin"); a '%' not followed by two hex digits, and "%00", are kept as written. When the
+// decoded name does not exist beside the model but the name as written does (an exporter that did
+// not escape a '%'), the name as written is taken.
 std::string gltf_uri_file(const std::string& model_path, const std::string& uri);
 
 }  // namespace topovox::io::detail

@@ -29,7 +29,7 @@ namespace topovox::io::detail {
 struct PlyAttributes {
   uint32_t materials = 0;
 };
-// With `non_finite_positions` an ASCII file's nan and inf coordinates are kept too (a mesh report
+// With `non_finite_positions` nan and inf coordinates (ASCII or binary) are kept (a mesh report
 // counts them; ImportOptions::non_finite_positions), not refused naming the line.
 Mesh read_ply(const std::string& path, ImportStats& stats, PlyAttributes* attributes = nullptr,
               bool non_finite_positions = false);

@@ -231,11 +231,12 @@ namespace {
 }
 
 uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
+  static const SrgbBytes& srgb = srgb_bytes();  // not a guarded call per voxel
   if (texture && lookup.lo.rgba && !vertex_colours) [[likely]] {
     const auto [u, v] = uv(w);
-    return srgb_bytes().rgba8(shown_levels(u, v));
+    return srgb.rgba8(shown_levels(u, v));
   }
-  return srgb_bytes().rgba8(general(w));
+  return srgb.rgba8(general(w));
 }
 
 void TriangleColour::set_projection(const std::array<double, 3>& a,

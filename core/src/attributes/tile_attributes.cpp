@@ -310,7 +310,8 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
       const TriangleCandidate& t = s.triangles[ti];
       s.triangle_values[ti] = passes_[t.pass].sources->at_mesh_triangle(
           t.p, t.sub, set_.color ? &s.triangle_colours[ti] : nullptr);
-      if (set_.color) s.triangle_colours[ti].set_projection(t.a, t.plane_dual);
+      if (set_.color && !s.triangle_colours[ti].uniform())  // a uniform one never reads it
+        s.triangle_colours[ti].set_projection(t.a, t.plane_dual);
       s.triangle_known[ti] = 1;
     }
     return s.triangle_values[ti];

@@ -459,6 +459,10 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
         const uint16_t v = local_[first + l];
         put(slot, nearest(triangles, list, count, corner, v & 7, (v >> 3) & 7, v >> 6, decided,
                           q.lower1[l], int(l), out.weights ? out.weights[slot] : unused));
+        // A decided voxel takes its colour from the projection with distances asked for too (a
+        // tile that gathered shapes or curves), so that it does not depend on the tile.
+        if (decided != kNoIndex && out.projected && out.candidate[slot] != kNoIndex)
+          out.projected[slot] = 1;
       }
     }
   }

@@ -201,12 +201,10 @@ bool all_finite(const Mesh& mesh) {
                      [](float x) { return std::isfinite(x); });
 }
 
-// The mesh with every non-finite coordinate replaced by 0 (what validate then checks is the rest).
-Mesh with_finite_positions(const Mesh& mesh) {
-  Mesh finite = mesh;
-  for (float& x : finite.positions)
+// Every non-finite coordinate replaced by 0 (what validate then checks is the rest).
+void zero_non_finite(Mesh& mesh) {
+  for (float& x : mesh.positions)
     if (!std::isfinite(x)) x = 0;
-  return finite;
 }
 
 uint64_t report_bytes(const Mesh& mesh) {
@@ -249,7 +247,10 @@ void note_defect(DefectCount& count, size_t max_examples, uint32_t a, uint32_t b
 using namespace report_detail;
 
 Status validate_for_report(const Mesh& mesh) {
-  return all_finite(mesh) ? validate(mesh) : validate(with_finite_positions(mesh));
+  if (all_finite(mesh)) return validate(mesh);
+  Mesh finite = mesh;
+  zero_non_finite(finite);
+  return validate(finite);
 }
 
 MeshReport report_mesh(const Mesh& mesh, const MeshReportOptions& options) {
@@ -300,8 +301,8 @@ SceneMeshesReport report_scene(const Scene& scene, const MeshReportOptions& opti
     throw_if_error(validate(scene));
   } else {
     Scene checked = scene;
-    for (Mesh& m : checked.meshes) m = with_finite_positions(m);
-    for (Mesh& m : checked.prototypes) m = with_finite_positions(m);
+    for (Mesh& m : checked.meshes) zero_non_finite(m);
+    for (Mesh& m : checked.prototypes) zero_non_finite(m);
     throw_if_error(validate(checked));
   }
   SceneMeshesReport out;
