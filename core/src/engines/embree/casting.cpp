@@ -265,6 +265,7 @@ void EmbreeEngine::process(const TileJob& job, TileGrid& out, TileCounters& coun
     bounds->resize(job.primitives.size());
     for (size_t i = 0; i < bounds->size(); ++i)
       primitive_bounds(g_, job.primitives[i], &(*bounds)[i][0], &(*bounds)[i][3]);
+    near.use_bounds(bounds->data());
     ScratchLease<TileEdges> mesh;
     gather_edges(job, *mesh);
     for (const LineFamily& f : families_) cast_long(job, f, *bounds, *mesh, ctx, counters, cancel);

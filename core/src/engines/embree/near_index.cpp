@@ -38,10 +38,13 @@ void NearIndex::build() {
         for (int x = c[0]; x <= c[3]; ++x)
           f((size_t(z) * size_t(n_[1]) + size_t(y)) * size_t(n_[0]) + size_t(x));
   };
-  for (uint32_t q : job_.primitives) {
+  for (size_t k = 0; k < job_.primitives.size(); ++k) {
+    const uint32_t q = job_.primitives[k];
     if (!g.is_mesh(q)) break;  // a tile's primitives ascend: the meshes come first
-    double lo[3], hi[3];
-    primitive_bounds(g, q, lo, hi);
+    double computed[6];
+    if (!bounds_) primitive_bounds(g, q, &computed[0], &computed[3]);
+    const double* lo = bounds_ ? &bounds_[k][0] : &computed[0];
+    const double* hi = bounds_ ? &bounds_[k][3] : &computed[3];
     std::array<int, 6> c;
     uint64_t n = 1;
     for (int a = 0; a < 3; ++a) {

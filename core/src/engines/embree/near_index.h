@@ -30,6 +30,9 @@ class NearIndex {
   // cells is a candidate of every query instead.
   NearIndex(const LatticeGeometry& g, const TileJob& job, double slack, Storage& storage)
       : g_(g), job_(job), slack_(slack), s_(storage) {}
+  // The bounds of the job's primitives, in the job's order (lo xyz, hi xyz; they must outlive the
+  // index), when the caller has them already: the build reads them instead of computing them.
+  void use_bounds(const std::array<double, 6>* bounds) { bounds_ = bounds; }
   // Calls f(q) once for every mesh primitive q whose grown bounds may contain H (a superset of
   // those that do), in no particular order.
   template <class F>
@@ -51,6 +54,7 @@ class NearIndex {
   const TileJob& job_;
   double slack_;
   Storage& s_;
+  const std::array<double, 6>* bounds_ = nullptr;
   bool built_ = false;
   double origin_[3] = {0, 0, 0};
   int n_[3] = {1, 1, 1};
