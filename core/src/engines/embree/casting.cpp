@@ -622,19 +622,19 @@ void shape_intersect(const RTCIntersectFunctionNArguments* args) {
 
 namespace {
 
-// Bit l set for each non-zero valid[l] of a packet (with SSE: four lanes per compare).
-inline uint32_t packet_mask(const int* valid) {
+// Bit l set for each non-zero valid[l] of a packet's n lanes (with SSE: four lanes per compare).
+inline uint32_t packet_mask(const int* valid, unsigned n) {
   uint32_t lanes = 0;
+  unsigned j = 0;
 #if defined(__SSE2__)
   const __m128i zero = _mm_setzero_si128();
-  for (int k = 0; k < kPacket / 4; ++k) {
-    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(valid + 4 * k));
+  for (; j + 4 <= n; j += 4) {
+    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(valid + j));
     const int none = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(v, zero)));
-    lanes |= uint32_t(~none & 0xF) << (4 * k);
+    lanes |= uint32_t(~none & 0xF) << j;
   }
-#else
-  for (int l = 0; l < kPacket; ++l) lanes |= uint32_t(valid[l] != 0) << l;
 #endif
+  for (; j < n; ++j) lanes |= uint32_t(valid[j] != 0) << j;
   return lanes;
 }
 
@@ -675,9 +675,7 @@ void filter_hits(const RTCFilterFunctionNArguments* args) {
   // few of its 16 lanes.
   for (unsigned base = 0; base < N; base += 32) {
     const unsigned n = std::min(32u, N - base);
-    uint32_t lanes = n == kPacket ? packet_mask(valid + base) : 0;
-    if (n != kPacket)
-      for (unsigned j = 0; j < n; ++j) lanes |= uint32_t(valid[base + j] != 0) << j;
+    uint32_t lanes = packet_mask(valid + base, n);
     for (; lanes != 0; lanes &= lanes - 1)
       filter_hit(engine, *ctx, args, base + unsigned(std::countr_zero(lanes)));
   }
