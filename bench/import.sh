@@ -343,6 +343,7 @@ if [ -n "$LOADERS" ]; then
   echo "|---|---:|---:|---:|---:|---:|---:|"
   inputs="bunny00.obj split.obj bunny00.stl split.stl bunny00.glb split.glb"
   [ -z "$GLB_ONLY" ] || inputs="bunny00.glb split.glb"
+  declare -A assimp_of tiny_of  # the GLB rows again in the warm table below
   for input in $inputs; do
     read -r assimp _ < <("$LOADERS" assimp "$TMP/$input" "$REPS")
     tiny=-
@@ -350,6 +351,7 @@ if [ -n "$LOADERS" ]; then
       *.obj) read -r tiny _ < <("$LOADERS" tinyobj "$TMP/$input" "$REPS") ;;
       *.glb) read -r tiny _ < <("$LOADERS" tinygltf "$TMP/$input" "$REPS") ;;
     esac
+    assimp_of[$input]=$assimp tiny_of[$input]=$tiny
     ours=()
     for threads in 1 "$THREADS"; do
       best=
@@ -406,8 +408,7 @@ if [ -n "$LOADERS" ] && g++ -std=c++20 -O3 -DNDEBUG -I"$ROOT/core/include" -I"$R
   echo "| file | Assimp s | tinygltf s | topovox load_mesh s | load_mesh, TOPOVOX_ASSIMP=1 s | Assimp / topovox | tinygltf / topovox |"
   echo "|---|---:|---:|---:|---:|---:|---:|"
   for input in bunny00.glb split.glb; do
-    read -r assimp _ < <("$LOADERS" assimp "$TMP/$input" "$REPS")
-    read -r tiny _ < <("$LOADERS" tinygltf "$TMP/$input" "$REPS")
+    assimp=${assimp_of[$input]} tiny=${tiny_of[$input]}
     read -r ours _ < <("$TMP/load_topovox" "$TMP/$input" "$REPS" "$THREADS")
     read -r forced _ < <(TOPOVOX_ASSIMP=1 "$TMP/load_topovox" "$TMP/$input" "$REPS" "$THREADS")
     printf '| %s | %s | %s | %s | %s | %.1fx | %.1fx |\n' "$input" "$assimp" "$tiny" "$ours" \

@@ -171,15 +171,8 @@ int run_inspect(const std::vector<std::string>& args) {
   const InspectArgs parsed = parse_inspect(args);
   // A mesh file keeps its non-finite coordinates, for the report to count (a scene file's are
   // refused by its reader, naming the field).
-  Scene scene;
-  if (is_scene_path(parsed.input)) {
-    scene = load_input(parsed.input, AttributeSet{}, parsed.options.memory_budget,
-                       /*quiet=*/false, nullptr);
-  } else {
-    io::ImportOptions keep;
-    keep.non_finite_positions = true;
-    scene.meshes.push_back(io::load_mesh(parsed.input, keep));
-  }
+  const Scene scene = load_input(parsed.input, AttributeSet{}, parsed.options.memory_budget,
+                                 /*quiet=*/false, nullptr, nullptr, /*non_finite_positions=*/true);
   const SceneMeshesReport report = report_scene(scene, parsed.options);
   const std::string advice = scene_advice(report);
   if (parsed.json) {

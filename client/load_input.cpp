@@ -17,7 +17,8 @@ void print_warnings(const std::vector<std::string>& warnings, bool quiet) {
 }  // namespace
 
 Scene load_input(const std::string& path, const AttributeSet& attributes, uint64_t memory_budget,
-                 bool quiet, io::ImportStats* stats, io::SceneFileOptions* file_options) {
+                 bool quiet, io::ImportStats* stats, io::SceneFileOptions* file_options,
+                 bool non_finite_positions) {
   io::ImportStats ignored;
   io::ImportStats& st = stats ? *stats : ignored;
   const bool is_scene = is_scene_path(path);
@@ -25,6 +26,7 @@ Scene load_input(const std::string& path, const AttributeSet& attributes, uint64
   io::ImportOptions import;
   import.textures = attributes.color;
   import.texture_budget = memory_budget / 4;
+  import.non_finite_positions = non_finite_positions;
   if (is_scene) {
     // Without attributes: the geometry only (SceneOptions' default), as before.
     io::SceneOptions options;
@@ -38,7 +40,7 @@ Scene load_input(const std::string& path, const AttributeSet& attributes, uint64
     return scene;
   }
   if (!attributes.any()) {
-    scene.meshes.push_back(io::load_mesh(path, &st));
+    scene.meshes.push_back(io::load_mesh(path, import, &st));
     return scene;
   }
   io::MeshImport m = io::import_mesh(path, import);

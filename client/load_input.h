@@ -23,8 +23,10 @@ inline bool is_scene_path(const std::string& path) {
 // `memory_budget` (a texture over it is a warning, and its material keeps its base colour).
 // Warnings (missing or broken textures) are printed to stderr unless `quiet`. `stats` (may be
 // null) gets the triangle count and, for meshes, the import statistics. `file_options` (may be
-// null) gets a scene file's "options" (none for a mesh file).
+// null) gets a scene file's "options" (none for a mesh file). `non_finite_positions`: a mesh
+// file's NaN and infinite coordinates are kept (topovox inspect counts them), not refused.
 Scene load_input(const std::string& path, const AttributeSet& attributes, uint64_t memory_budget,
-                 bool quiet, io::ImportStats* stats, io::SceneFileOptions* file_options = nullptr);
+                 bool quiet, io::ImportStats* stats, io::SceneFileOptions* file_options = nullptr,
+                 bool non_finite_positions = false);
 
 }  // namespace topovox::cli

@@ -527,8 +527,10 @@ void read_body(Body& body, const Header& h, const Layout& l, Mesh& mesh, ImportS
 // The common binary layout read in parallel: every element before "face" (and "vertex" itself)
 // of scalar properties only, x, y, z float or double, and a face element of nothing but its index
 // list with 32-bit indices and every face a triangle. False (nothing kept) for anything else,
-// including every error, which the general pass then reports with its message.
-bool read_binary_triangles(std::string_view text, const Header& h, const Layout& l, Mesh& mesh) {
+// including every error, which the general pass then reports with its message. Non-finite
+// coordinates as read_body takes them (kept only with `non_finite_positions`).
+bool read_binary_triangles(std::string_view text, const Header& h, const Layout& l, Mesh& mesh,
+                           bool non_finite_positions) {
   if (h.format == Format::kAscii || !l.face || l.face->properties.size() != 1) return false;
   const bool swap = (h.format == Format::kBigEndian) != (std::endian::native == std::endian::big);
   const Property& list = l.face->properties[0];
@@ -612,7 +614,8 @@ bool read_binary_triangles(std::string_view text, const Header& h, const Layout&
         } else {
           load(p, 8, value);
         }
-        if (!(std::fabs(value) <= double(std::numeric_limits<float>::max())))
+        const bool kept = non_finite_positions && !std::isfinite(value);
+        if (!kept && !(std::fabs(value) <= double(std::numeric_limits<float>::max())))
           return fine.store(false);
         mesh.positions[3 * v + size_t(a)] = float(value);
       }
@@ -644,7 +647,7 @@ Mesh read_ply(const std::string& path, ImportStats& stats, PlyAttributes* attrib
         3 * size_t(std::min(layout.face->count, (text.size() - header.body) / least_face)));
   }
   const bool plain = !layout.colors && !layout.uvs && !layout.face_material;
-  if (plain && read_binary_triangles(text, header, layout, mesh)) {
+  if (plain && read_binary_triangles(text, header, layout, mesh, non_finite_positions)) {
     stats.triangles = mesh.triangle_count();
   } else if (header.format == Format::kAscii) {
     mesh.triangles.clear();
