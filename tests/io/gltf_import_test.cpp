@@ -503,6 +503,74 @@ TEST(GltfImport, ANodeTreeDrawingAMeshTooOftenIsRefusedBeforeAllocating) {
   EXPECT_LT(peak_rss_kib() - before, 64 * 1024);
 }
 
+// Thousands of nodes drawing a mesh of thousands of tiny primitives (a 600 KB file drawing 9 M
+// pieces), and one buffer file named by thousands of buffers (which must not lift the bound by
+// counting the file once per buffer): both refused before the mesh, or any per-piece list, is
+// allocated.
+TEST(GltfImport, ManyTinyPrimitivesAndOneFileNamedByManyBuffersAreRefusedBeforeAllocating) {
+  ScratchDir dir("gltf");
+  const long before = peak_rss_kib();
+  {
+    Square s = square();
+    json primitives = json::array(), nodes = json::array(), roots = json::array();
+    for (int k = 0; k < 3000; ++k)
+      primitives.push_back({{"attributes", {{"POSITION", 0}}}, {"indices", 1}});
+    for (int n = 0; n < 3000; ++n) {
+      nodes.push_back({{"mesh", 0}});
+      roots.push_back(n);
+    }
+    s.doc["meshes"][0]["primitives"] = primitives;
+    s.doc["nodes"] = nodes;
+    s.doc["scenes"][0]["nodes"] = roots;
+    const std::string path = dir.file("pieces.glb");
+    write_file(path, glb(s.doc, s.bin));
+    io::MeshImport out;
+    try {
+      io::detail::read_gltf(path, true, nullptr, out);
+      ADD_FAILURE() << "accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), StatusCode::kResourceExhausted) << e.what();
+      EXPECT_NE(std::string(e.what()).find("draws 18000000 triangles"), std::string::npos)
+          << e.what();
+    }
+  }
+  {
+    // 200 nodes drawing a 1 M-triangle mesh from copies.bin (3 MB): 200 M triangles, over the
+    // bound of a 3 MB input; 2000 buffers naming the file must not make that 6 GB of input.
+    Square s = square();
+    constexpr uint32_t kTriangles = 1'000'000;
+    std::string bin;
+    append(bin, std::vector<float>{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0});
+    std::vector<uint8_t> indices(3 * kTriangles);
+    for (size_t i = 0; i < indices.size(); ++i) indices[i] = uint8_t(i % 3);
+    append(bin, indices);
+    write_file(dir.file("copies.bin"), bin);
+    s.doc["accessors"][1] = {
+        {"bufferView", 1}, {"componentType", 5121}, {"count", 3 * kTriangles}, {"type", "SCALAR"}};
+    s.doc["bufferViews"][1] = {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 3 * kTriangles}};
+    s.doc["buffers"] = json::array();
+    for (int b = 0; b < 2000; ++b)
+      s.doc["buffers"].push_back({{"uri", "copies.bin"}, {"byteLength", bin.size()}});
+    json nodes = json::array(), roots = json::array();
+    for (int n = 0; n < 200; ++n) {
+      nodes.push_back({{"mesh", 0}});
+      roots.push_back(n);
+    }
+    s.doc["nodes"] = nodes;
+    s.doc["scenes"][0]["nodes"] = roots;
+    const std::string path = dir.file("buffers.gltf");
+    test::write_text(path, s.doc.dump());
+    io::MeshImport out;
+    try {
+      io::detail::read_gltf(path, true, nullptr, out);
+      ADD_FAILURE() << "accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), StatusCode::kResourceExhausted) << e.what();
+    }
+  }
+  EXPECT_LT(peak_rss_kib() - before, 64 * 1024);
+}
+
 // A value of the wrong type nested as deep as the parser allows is named by its type: the message
 // does not print it (printing is recursive).
 TEST(GltfImport, ADeeplyNestedValueOfTheWrongTypeIsRefusedNamingItsType) {

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <string_view>
 
 #include "json_document.h"
@@ -237,6 +238,7 @@ void GltfDocument::read_glb(std::string_view bytes) {
 void GltfDocument::read_buffers() {
   const uint64_t n = count("buffers");
   const std::filesystem::path dir = std::filesystem::path(path_).parent_path();
+  std::map<std::string, const MappedFile*> mapped_by_name;
   for (uint64_t i = 0; i < n; ++i) {
     const std::string where = index_string("buffers", i);
     const json& b = element("buffers", i, where);
@@ -255,12 +257,16 @@ void GltfDocument::read_buffers() {
     } else {
       const std::string file =
           (dir / gltf_uri_file(path_, uri->get<std::string>())).lexically_normal().string();
-      try {
-        external_.push_back(std::make_unique<MappedFile>(file));
-      } catch (const Error& e) {
-        gltf_refuse(path_, where + ".uri", e.what());
+      const MappedFile*& mapped = mapped_by_name[file];  // once, however many buffers name it
+      if (!mapped) {
+        try {
+          external_.push_back(std::make_unique<MappedFile>(file));
+        } catch (const Error& e) {
+          gltf_refuse(path_, where + ".uri", e.what());
+        }
+        mapped = external_.back().get();
       }
-      const std::string_view text = external_.back()->text();
+      const std::string_view text = mapped->text();
       bytes = {reinterpret_cast<const uint8_t*>(text.data()), text.size()};
     }
     if (length > bytes.size())
@@ -307,8 +313,11 @@ std::span<const uint8_t> GltfDocument::buffer_view(uint64_t index, const std::st
 }
 
 uint64_t GltfDocument::input_bytes() const {
-  uint64_t bytes = file_ ? file_->text().size() : 0;
-  for (const std::span<const uint8_t>& b : buffers_) bytes += b.size();
+  // Each byte once: the file (with a .glb's BIN chunk), each buffer file, each decoded data: URI
+  // (not the buffers that view them: many may name one file).
+  uint64_t bytes = file_->text().size();
+  for (const auto& f : external_) bytes += f->text().size();
+  for (const auto& d : decoded_) bytes += d.size();
   return bytes;
 }
 

@@ -58,7 +58,8 @@ class GltfDocument {
   GltfDocument& operator=(const GltfDocument&) = delete;
 
   const std::string& path() const { return path_; }
-  // The bytes of the file and of every buffer it names (bounds what the scene may draw).
+  // The bytes of the file, of each buffer file and of each data: URI, each counted once however
+  // many buffers name it (bounds what the scene may draw).
   uint64_t input_bytes() const;
   const nlohmann::json& root() const { return json_; }
 

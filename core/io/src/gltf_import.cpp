@@ -254,7 +254,8 @@ void write_mesh(const GltfDocument& doc, const std::vector<Piece>& pieces, uint6
 // Nodes may draw one mesh, and primitives one accessor, any number of times, so the mesh is not
 // bounded by the file's bytes as every other reader's is. Refused before anything is allocated
 // (kResourceExhausted): a mesh over 64 times the bytes of the file and its buffers and over
-// kMaxDrawnMeshBytes, or more than 2^32-1 triangles or vertices (a corner is a 32-bit index).
+// kMaxDrawnMeshBytes, or more than 2^32-1 triangles (more than 2^32-1 vertices are refused while
+// they are counted, naming the primitive: a corner is a 32-bit index).
 constexpr uint64_t kMaxDrawnMeshBytes = uint64_t{1} << 30;
 
 void check_output_size(const GltfDocument& doc, uint64_t vertices, uint64_t triangles,
@@ -262,7 +263,7 @@ void check_output_size(const GltfDocument& doc, uint64_t vertices, uint64_t tria
   // Positions, uvs and colours per vertex; corners and a material per triangle (at most).
   const uint64_t bytes = vertices * (attributes ? 12 + 8 + 16 : 12) + triangles * (12 + 4);
   const uint64_t allowed = std::max(kMaxDrawnMeshBytes, 64 * doc.input_bytes());
-  if (triangles > uint64_t{0xFFFFFFFF} || vertices > uint64_t{0xFFFFFFFF} || bytes > allowed)
+  if (triangles > uint64_t{0xFFFFFFFF} || bytes > allowed)
     throw Error(StatusCode::kResourceExhausted,
                 doc.path() + ": the scene draws " + std::to_string(triangles) + " triangles and " +
                     std::to_string(vertices) + " vertices (" + std::to_string(bytes >> 20) +
@@ -274,14 +275,14 @@ void read_into(const GltfDocument& doc, bool attributes, TextureCache* cache, Me
   check_extensions(doc);
   const std::vector<Draw> draws = scene_draws(doc);
   std::map<uint64_t, std::vector<GltfPrimitive>> read;
-  std::vector<Piece> pieces;
+  // The totals first, and the pieces (one per drawn primitive) only once the mesh they make is
+  // within its bound: many nodes drawing many tiny primitives would otherwise fill the list first.
   uint64_t vertices = 0, triangles = 0;
   for (const Draw& d : draws)
     for (const GltfPrimitive& p : mesh_primitives(doc, d.mesh, attributes, read)) {
       ++out.stats.meshes;
       out.stats.skipped_primitives += p.skipped;
       if (p.triangles == 0) continue;  // points and lines: counted, not kept
-      pieces.push_back({&p, &d.world, vertices, triangles});
       vertices += p.positions.count;
       triangles += p.triangles;
       if (vertices > uint64_t{0xFFFFFFFF})
@@ -290,6 +291,15 @@ void read_into(const GltfDocument& doc, bool attributes, TextureCache* cache, Me
             "the scene draws more than 2^32-1 vertices (" + std::to_string(vertices) + " so far)");
     }
   check_output_size(doc, vertices, triangles, attributes);
+  std::vector<Piece> pieces;
+  uint64_t first_vertex = 0, first_triangle = 0;
+  for (const Draw& d : draws)
+    for (const GltfPrimitive& p : read.at(d.mesh)) {
+      if (p.triangles == 0) continue;
+      pieces.push_back({&p, &d.world, first_vertex, first_triangle});
+      first_vertex += p.positions.count;
+      first_triangle += p.triangles;
+    }
   out.stats.triangles = triangles;
   if (attributes) out.materials = gltf_materials(doc, cache, out.warnings);
   out.mesh.name = std::filesystem::path(doc.path()).filename().string();
