@@ -59,9 +59,10 @@ constexpr float kDecisiveReach = 0.9f;
 constexpr float kDecisiveGap = 1e-6f;
 
 // Squared distance from p to the triangle (a, a + ab, a + ac) and the barycentric weights of its
-// closest point, by the Voronoi region of p (vertex, edge or face).
+// closest point, by the Voronoi region of p (vertex, edge or face: `face` says which).
 double closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& ab, const Vec3& ac,
-                           std::array<double, 3>& w) {
+                           std::array<double, 3>& w, bool& face) {
+  face = false;
   const Vec3 ap{p[0] - a[0], p[1] - a[1], p[2] - a[2]};
   const double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
   const Vec3 bp{ap[0] - ab[0], ap[1] - ab[1], ap[2] - ab[2]};
@@ -85,6 +86,7 @@ double closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& ab, const V
     const double v = (d4 - d3) / ((d4 - d3) + (d5 - d6));
     w = {0, 1 - v, v};
   } else {
+    face = true;
     const double sum = va + vb + vc;
     const double v = vb / sum, u = vc / sum;
     w = std::isfinite(v) && std::isfinite(u) ? std::array<double, 3>{1 - v - u, v, u}
@@ -293,13 +295,16 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
       return;
     const TriangleCandidate& t = triangles[ti];
     std::array<double, 3> w;
-    const double d2 = closest_on_triangle(c, t.a, t.ab, t.ac, w);
+    bool face;
+    const double d2 = closest_on_triangle(c, t.a, t.ab, t.ac, w, face);
     if (!(d2 <= kNearRadius * kNearRadius)) return;
     if (found.candidate != kNoIndex &&
         !(std::tie(d2, t.geometry, t.primitive, ti) <
           std::tie(found.d2, found.geometry, found.primitive, found.candidate)))
       return;
-    found = {d2, t.geometry, t.primitive, ti};
+    // In the face region of a triangle with a plane the closest point is the projection.
+    const bool plane = t.unit_normal[0] != 0 || t.unit_normal[1] != 0 || t.unit_normal[2] != 0;
+    found = {d2, t.geometry, t.primitive, ti, face && plane};
     weights = w;
   };
   if (decided != kNoIndex) {
@@ -392,7 +397,7 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
   auto put = [&](uint32_t at, const NearestTriangle& n) {
     out.candidate[at] = n.candidate;
     if (out.d2) out.d2[at] = n.d2;
-    if (out.projected) out.projected[at] = 0;
+    if (out.projected) out.projected[at] = n.projected;
   };
   slopes_.resize(triangles.size() * kSlopes);
   for (size_t ti = 0; ti < triangles.size(); ++ti)
@@ -459,10 +464,6 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
         const uint16_t v = local_[first + l];
         put(slot, nearest(triangles, list, count, corner, v & 7, (v >> 3) & 7, v >> 6, decided,
                           q.lower1[l], int(l), out.weights ? out.weights[slot] : unused));
-        // A decided voxel takes its colour from the projection with distances asked for too (a
-        // tile that gathered shapes or curves), so that it does not depend on the tile.
-        if (decided != kNoIndex && out.projected && out.candidate[slot] != kNoIndex)
-          out.projected[slot] = 1;
       }
     }
   }

@@ -55,6 +55,7 @@ struct NearestTriangle {
   double d2 = kNearRadius * kNearRadius;
   uint32_t geometry = kNoIndex, primitive = kNoIndex;
   uint32_t candidate = kNoIndex;
+  bool projected = false;  // its closest point is the projection onto its plane (the face region)
 };
 
 // Where the sweep writes, per slot (the voxel's index in the tile's voxel order, see
@@ -63,9 +64,11 @@ struct SweepOutput {
   uint32_t* candidate;                       // the nearest triangle's index, or kNoIndex: none
   double* d2 = nullptr;                      // if not null: its exact squared distance
   std::array<double, 3>* weights = nullptr;  // if not null: its closest point's weights
-  // With weights: 1 where the bounds decided the voxel, so that its closest point is its centre's
-  // projection onto the triangle's plane (weights plane_dual . (centre - a), affine in the centre:
-  // the caller computes them, the sweep writes none), else 0.
+  // With weights: 1 where the nearest triangle's closest point is the centre's projection onto its
+  // plane (the face region of a triangle with a plane; always so where the bounds decided the
+  // voxel, and then the sweep writes no weights): its weights are plane_dual . (centre - a),
+  // affine in the centre, for the caller to compute, whatever decided the voxel (so the colour does
+  // not depend on which other triangles the tile gathered); else 0.
   uint8_t* projected = nullptr;
 };
 
