@@ -463,42 +463,59 @@ TEST(GltfImport, LyingCountsOffsetsStridesAndIndicesAreRefusedNamingTheField) {
 
 // One mesh drawn by many nodes is not bounded by the file's bytes: a 3 MB file asking for 80
 // copies of a million triangles (1.3 GiB of mesh) is refused before the mesh is allocated.
-TEST(GltfImport, ANodeTreeDrawingAMeshTooOftenIsRefusedBeforeAllocating) {
-  ScratchDir dir("gltf");
+// The square's mesh as a million triangles (3 MB of u8 indices), the bytes in s.bin.
+Square million_triangle_square() {
   Square s = square();
   constexpr uint32_t kTriangles = 1'000'000;
-  std::string bin;
-  append(bin, std::vector<float>{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0});
+  s.bin.clear();
+  append(s.bin, std::vector<float>{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0});
   std::vector<uint8_t> indices(3 * kTriangles);
   for (size_t i = 0; i < indices.size(); ++i) indices[i] = uint8_t(i % 3);
-  append(bin, indices);
+  append(s.bin, indices);
   s.doc["accessors"][1] = {
       {"bufferView", 1}, {"componentType", 5121}, {"count", 3 * kTriangles}, {"type", "SCALAR"}};
   s.doc["bufferViews"][1] = {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 3 * kTriangles}};
-  s.doc["buffers"][0]["byteLength"] = bin.size();
+  s.doc["buffers"][0]["byteLength"] = s.bin.size();
+  return s;
+}
+
+// `count` root nodes, node n drawing mesh 0 moved by n along x.
+void draw_by_nodes(json& doc, int count) {
   json nodes = json::array(), roots = json::array();
-  for (int n = 0; n < 80; ++n) {
+  for (int n = 0; n < count; ++n) {
     nodes.push_back({{"mesh", 0}, {"translation", {n, 0, 0}}});
     roots.push_back(n);
   }
-  s.doc["nodes"] = nodes;
-  s.doc["scenes"][0]["nodes"] = roots;
+  doc["nodes"] = nodes;
+  doc["scenes"][0]["nodes"] = roots;
+}
+
+// The message of the kResourceExhausted refusal of `path` (through import_mesh, or read_gltf).
+std::string size_refusal(const std::string& path, bool through_import_mesh = false) {
+  io::MeshImport out;
+  try {
+    if (through_import_mesh)
+      out = io::import_mesh(path);
+    else
+      io::detail::read_gltf(path, true, nullptr, out);
+    ADD_FAILURE() << path << " accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), StatusCode::kResourceExhausted) << e.what();
+    return e.what();
+  }
+  return "";
+}
+
+TEST(GltfImport, ANodeTreeDrawingAMeshTooOftenIsRefusedBeforeAllocating) {
+  ScratchDir dir("gltf");
+  Square s = million_triangle_square();
+  draw_by_nodes(s.doc, 80);
   const std::string path = dir.file("copies.glb");
-  write_file(path, glb(s.doc, bin));
+  write_file(path, glb(s.doc, s.bin));
   const long before = peak_rss_kib();
   for (const bool through_import_mesh : {false, true}) {
-    io::MeshImport out;
-    try {
-      if (through_import_mesh)
-        out = io::import_mesh(path);
-      else
-        io::detail::read_gltf(path, true, nullptr, out);
-      ADD_FAILURE() << "accepted";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), StatusCode::kResourceExhausted) << e.what();
-      EXPECT_NE(std::string(e.what()).find("draws 80000000 triangles"), std::string::npos)
-          << e.what();
-    }
+    const std::string what = size_refusal(path, through_import_mesh);
+    EXPECT_NE(what.find("draws 80000000 triangles"), std::string::npos) << what;
   }
   EXPECT_LT(peak_rss_kib() - before, 64 * 1024);
 }
@@ -512,61 +529,28 @@ TEST(GltfImport, ManyTinyPrimitivesAndOneFileNamedByManyBuffersAreRefusedBeforeA
   const long before = peak_rss_kib();
   {
     Square s = square();
-    json primitives = json::array(), nodes = json::array(), roots = json::array();
+    json primitives = json::array();
     for (int k = 0; k < 3000; ++k)
       primitives.push_back({{"attributes", {{"POSITION", 0}}}, {"indices", 1}});
-    for (int n = 0; n < 3000; ++n) {
-      nodes.push_back({{"mesh", 0}});
-      roots.push_back(n);
-    }
     s.doc["meshes"][0]["primitives"] = primitives;
-    s.doc["nodes"] = nodes;
-    s.doc["scenes"][0]["nodes"] = roots;
+    draw_by_nodes(s.doc, 3000);
     const std::string path = dir.file("pieces.glb");
     write_file(path, glb(s.doc, s.bin));
-    io::MeshImport out;
-    try {
-      io::detail::read_gltf(path, true, nullptr, out);
-      ADD_FAILURE() << "accepted";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), StatusCode::kResourceExhausted) << e.what();
-      EXPECT_NE(std::string(e.what()).find("draws 18000000 triangles"), std::string::npos)
-          << e.what();
-    }
+    const std::string what = size_refusal(path);
+    EXPECT_NE(what.find("draws 18000000 triangles"), std::string::npos) << what;
   }
   {
     // 200 nodes drawing a 1 M-triangle mesh from copies.bin (3 MB): 200 M triangles, over the
     // bound of a 3 MB input; 2000 buffers naming the file must not make that 6 GB of input.
-    Square s = square();
-    constexpr uint32_t kTriangles = 1'000'000;
-    std::string bin;
-    append(bin, std::vector<float>{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0});
-    std::vector<uint8_t> indices(3 * kTriangles);
-    for (size_t i = 0; i < indices.size(); ++i) indices[i] = uint8_t(i % 3);
-    append(bin, indices);
-    write_file(dir.file("copies.bin"), bin);
-    s.doc["accessors"][1] = {
-        {"bufferView", 1}, {"componentType", 5121}, {"count", 3 * kTriangles}, {"type", "SCALAR"}};
-    s.doc["bufferViews"][1] = {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 3 * kTriangles}};
+    Square s = million_triangle_square();
+    write_file(dir.file("copies.bin"), s.bin);
     s.doc["buffers"] = json::array();
     for (int b = 0; b < 2000; ++b)
-      s.doc["buffers"].push_back({{"uri", "copies.bin"}, {"byteLength", bin.size()}});
-    json nodes = json::array(), roots = json::array();
-    for (int n = 0; n < 200; ++n) {
-      nodes.push_back({{"mesh", 0}});
-      roots.push_back(n);
-    }
-    s.doc["nodes"] = nodes;
-    s.doc["scenes"][0]["nodes"] = roots;
+      s.doc["buffers"].push_back({{"uri", "copies.bin"}, {"byteLength", s.bin.size()}});
+    draw_by_nodes(s.doc, 200);
     const std::string path = dir.file("buffers.gltf");
     test::write_text(path, s.doc.dump());
-    io::MeshImport out;
-    try {
-      io::detail::read_gltf(path, true, nullptr, out);
-      ADD_FAILURE() << "accepted";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), StatusCode::kResourceExhausted) << e.what();
-    }
+    size_refusal(path);
   }
   EXPECT_LT(peak_rss_kib() - before, 64 * 1024);
 }
