@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <tuple>
 
 #include "attributes/gather.h"
@@ -250,19 +251,44 @@ uint32_t colour_at(const Scratch& s, const TriangleColour& colour, size_t n, con
   return s.projected[n] ? colour.at_projection(c, last) : colour.at(s.weights[n]);
 }
 
+// Array `a` holding f(i) for i in [0, n), written once (no zero fill first).
+template <typename T, typename F>
+void fill_array(std::vector<T>& a, size_t n, F&& f) {
+  a.clear();
+  a.reserve(n);
+  for (size_t i = 0; i < n; ++i) a.push_back(f(i));
+}
+
 // Every voxel's values from its nearest triangle (each voxel has one), written to the packed
-// arrays as pack does: what compute's general path gives, without the per-voxel record.
+// arrays as pack does: what compute's general path gives, without the per-voxel record. Each
+// triangle's values are prepared once, then every array is written in a loop of its own.
 template <typename TriangleValue>
 void pack_nearest_triangles(const TileBricks& bricks, const Scratch& s, const AttributeSet& set,
                             TriangleValue& triangle_value, TileAttributes& out) {
-  size_arrays(set, s.nearest.size(), out);
-  LastRgba8 last(srgb_bytes());
-  for_each_voxel(bricks, [&](size_t i, const int64_t v[3]) {
-    const uint32_t ti = s.nearest[i];
-    const VoxelAttributes& value = triangle_value(ti);  // first: it prepares the colour
-    store(set, i, value,
-          set.color ? colour_at(s, s.triangle_colours[ti], i, centre_of(v), last) : 0, out);
-  });
+  const size_t n = s.nearest.size();
+  const uint32_t* nearest = s.nearest.data();
+  for (size_t i = 0; i < n; ++i) triangle_value(nearest[i]);  // prepares the colour too
+  const VoxelAttributes* values = s.triangle_values.data();
+  if (set.material)
+    fill_array(out.material, n, [&](size_t i) { return values[nearest[i]].material; });
+  if (set.normal) {
+    out.normal.resize(3 * n);
+    float* normal = out.normal.data();
+    for (size_t i = 0; i < n; ++i)
+      std::memcpy(normal + 3 * i, values[nearest[i]].normal.data(), 12);
+  }
+  if (set.primitive) {
+    fill_array(out.geometry, n, [&](size_t i) { return values[nearest[i]].geometry; });
+    fill_array(out.primitive, n, [&](size_t i) { return values[nearest[i]].primitive; });
+  }
+  if (set.color) {
+    out.color.resize(n);
+    uint32_t* color = out.color.data();
+    LastRgba8 last(srgb_bytes());
+    for_each_voxel(bricks, [&](size_t i, const int64_t v[3]) {
+      color[i] = colour_at(s, s.triangle_colours[nearest[i]], i, centre_of(v), last);
+    });
+  }
 }
 
 }  // namespace
