@@ -6,6 +6,9 @@
 #include <cmath>
 #include <tuple>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 namespace topovox::detail {
 
 namespace {
@@ -33,17 +36,22 @@ float float_above(double x) {
 
 PrimitiveBoxes::PrimitiveBoxes(const LatticeGeometry& g, const TileBins* bins)
     : boxes(g.primitive_count()) {
-  for (uint32_t p = 0; p < boxes.size(); ++p) {
-    double lo[3], hi[3];
-    primitive_bounds(g, p, lo, hi);
-    for (size_t a = 0; a < 3; ++a) {
-      boxes[p][a] = float_below(lo[a]);
-      boxes[p][a + 3] = float_above(hi[a]);
+  // In parallel: the job's set-up waits for it (each entry is written by one range only).
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, boxes.size(), 4096), [&](const auto& range) {
+    for (size_t p = range.begin(); p < range.end(); ++p) {
+      double lo[3], hi[3];
+      primitive_bounds(g, uint32_t(p), lo, hi);
+      for (size_t a = 0; a < 3; ++a) {
+        boxes[p][a] = float_below(lo[a]);
+        boxes[p][a + 3] = float_above(hi[a]);
+      }
     }
-  }
+  });
   if (bins) {
     binned.resize(bins->prims.size());
-    for (size_t i = 0; i < binned.size(); ++i) binned[i] = boxes[bins->prims[i]];
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, binned.size(), 16384), [&](const auto& range) {
+      for (size_t i = range.begin(); i < range.end(); ++i) binned[i] = boxes[bins->prims[i]];
+    });
   }
 }
 
@@ -144,6 +152,7 @@ void gather(const AttributePassInput& in, const PrimitiveBoxes& boxes, const Til
               [&](uint64_t e) -> const std::array<float, 6>& { return boxes.boxes[c.prims[e]]; });
       }
   }
+  seen.clear(ids);
   const uint32_t meshes_end = g.meshes().end;
   if (std::any_of(ids.begin(), ids.end(), [&](uint32_t p) { return p >= meshes_end; }))
     std::sort(ids.begin(), ids.end());

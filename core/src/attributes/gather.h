@@ -10,19 +10,23 @@
 
 namespace topovox::detail {
 
-// Which primitives a gather has met: primitive p was met in this gather if seen[p] == stamp (a
-// new stamp per gather, so nothing is cleared between tiles).
+// Which primitives a gather has met: one bit per primitive (a mesh of a million primitives in
+// 125 KB, so the test stays in cache), cleared after each gather by the ids it collected.
 struct SeenPrimitives {
-  std::vector<uint32_t> seen;
-  uint32_t stamp = 0;
+  std::vector<uint64_t> bits;
   void next(size_t primitives) {
-    if (seen.size() < primitives) seen.resize(primitives, 0);
-    if (++stamp == 0) std::fill(seen.begin(), seen.end(), 0), stamp = 1;
+    if (bits.size() < (primitives + 63) / 64) bits.resize((primitives + 63) / 64, 0);
   }
   bool first_time(uint32_t p) {
-    if (seen[p] == stamp) return false;
-    seen[p] = stamp;
+    uint64_t& word = bits[p >> 6];
+    const uint64_t bit = uint64_t{1} << (p & 63);
+    if (word & bit) return false;
+    word |= bit;
     return true;
+  }
+  // Every bit set since the last clear is one of `met` (what first_time returned true for).
+  void clear(const std::vector<uint32_t>& met) {
+    for (uint32_t p : met) bits[p >> 6] = 0;
   }
 };
 
