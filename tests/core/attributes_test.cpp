@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <memory>
 #include <random>
@@ -377,6 +378,43 @@ TEST(Attributes, ColoursFromShownMipLevelsEqualTheTexturesOwnLookup) {
     const Attributes shown =
         attributes_of(scene, test::unit_grid(25), {.target = Target::kCrosshair});
     scene.materials[1].base_color_texture = std::make_shared<VirtualOnly>(mat.base_color_texture);
+    const Attributes hidden =
+        attributes_of(scene, test::unit_grid(25), {.target = Target::kCrosshair});
+    ASSERT_GT(shown.size(), 500u);
+    EXPECT_TRUE(shown == hidden) << "uv scale " << scale;
+  }
+}
+
+// Flat texel cells (four equal texels) are looked up as their one texel: bit for bit the
+// texture's own lookup, also where the cells wrap at the edges, at the borders of the flat blocks
+// and where the flat texels hold -0, infinity or NaN (those are never taken as flat).
+TEST(Attributes, FlatCellShortcutsEqualTheTexturesOwnLookup) {
+  constexpr int kSize = 24;
+  std::vector<float> texels(4 * kSize * kSize);
+  const float special[] = {-0.0f, std::numeric_limits<float>::infinity(),
+                           std::numeric_limits<float>::quiet_NaN(), 0.0f};
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x) {
+      // Blocks of 5 texels (not a divisor of the size: some straddle the wrap), one lane of some
+      // blocks special.
+      const int block = ((x + 2) % kSize) / 5 + 5 * (((y + 3) % kSize) / 5);
+      for (size_t k = 0; k < 4; ++k) texels[4 * size_t(y * kSize + x) + k] = float(block % 7) / 6;
+      if (block % 4 == 1)  // -0, infinity, NaN or 0 in one lane
+        texels[4 * size_t(y * kSize + x) + size_t(block % 3)] = special[(block / 4) % 4];
+    }
+  Scene scene;
+  scene.meshes.push_back(textured_sphere(9.3, {12.2, 11.7, 12.4}));
+  scene.meshes[0].colors.clear();
+  scene.meshes[0].material = 1;
+  const std::shared_ptr<const Texture> texture = io::make_texture(kSize, kSize, std::move(texels));
+  for (float scale : {0.3f, 1.0f, 2.9f, 7.0f}) {
+    Material mat;
+    mat.base_color_texture = texture;
+    mat.uv_transform = {scale, 0, 0.1f, 0, 0.7f * scale, 0.3f};
+    scene.materials = {Material{}, mat};
+    const Attributes shown =
+        attributes_of(scene, test::unit_grid(25), {.target = Target::kCrosshair});
+    scene.materials[1].base_color_texture = std::make_shared<VirtualOnly>(texture);
     const Attributes hidden =
         attributes_of(scene, test::unit_grid(25), {.target = Target::kCrosshair});
     ASSERT_GT(shown.size(), 500u);
