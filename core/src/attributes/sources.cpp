@@ -324,7 +324,7 @@ void FlatCells::attach(std::span<const Texture::MipLevel> levels, MipLookup& loo
 
 uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
   static const SrgbBytes& srgb = srgb_bytes();  // not a guarded call per voxel
-  if (texture && lookup.lo.rgba && !vertex_colours) [[likely]] {
+  if (shown) [[likely]] {
     const auto [u, v] = uv(w);
     return srgb.rgba8(shown_levels(u, v));
   }
@@ -346,14 +346,20 @@ void TriangleColour::set_projection(const std::array<double, 3>& a,
   }
 }
 
-uint32_t TriangleColour::evaluate_projection(const std::array<double, 3>& c,
-                                             LastRgba8& last) const {
-  auto affine = [&c](const double(&f)[4]) {
-    return f[3] + f[0] * c[0] + f[1] * c[1] + f[2] * c[2];
-  };
-  if (texture && lookup.lo.rgba && !vertex_colours) [[likely]]
-    return last(shown_levels(float(affine(uv_frame[0])), float(affine(uv_frame[1]))));
-  const double wb = affine(weight_frame[0]), wc = affine(weight_frame[1]);
+namespace {
+
+[[gnu::always_inline]] inline double affine(const double (&f)[4], const std::array<double, 3>& c) {
+  return f[3] + f[0] * c[0] + f[1] * c[1] + f[2] * c[2];
+}
+
+}  // namespace
+
+uint32_t TriangleColour::shown_projection(const std::array<double, 3>& c, LastRgba8& last) const {
+  return last(shown_levels(float(affine(uv_frame[0], c)), float(affine(uv_frame[1], c))));
+}
+
+uint32_t TriangleColour::evaluate_projection(const std::array<double, 3>& c) const {
+  const double wb = affine(weight_frame[0], c), wc = affine(weight_frame[1], c);
   return evaluate({1 - wb - wc, wb, wc});
 }
 
@@ -442,6 +448,7 @@ VoxelAttributes PassSources::at_mesh_triangle(uint32_t p, int triangle,
         for (size_t c = 0; c < 4; ++c) colour->colours[k][c] = mesh.colors[4 * size_t(mv[k]) + c];
     }
     if (colour->uniform()) colour->constant = colour->evaluate({1, 0, 0});
+    colour->shown = colour->texture && colour->lookup.lo.rgba && !colour->vertex_colours;
   }
   if (set_.normal) {
     const V3 n = cross(e1, e2);

@@ -90,11 +90,17 @@ struct TriangleColour {
   void set_projection(const std::array<double, 3>& a, const std::array<double, 3> (&dual)[2]);
   // (packed through `last`).
   uint32_t at_projection(const std::array<double, 3>& c, LastRgba8& last) const {
-    return uniform() ? constant : evaluate_projection(c, last);
+    if (shown) [[likely]]
+      return shown_projection(c, last);
+    return uniform() ? constant : evaluate_projection(c);
   }
+  // The common case, decided once (at_mesh_triangle sets it last): a texture that shows its mip
+  // levels (lookup.lo.rgba set) and no vertex colours.
+  bool shown = false;
 
  private:
-  uint32_t evaluate_projection(const std::array<double, 3>& c, LastRgba8& last) const;
+  uint32_t shown_projection(const std::array<double, 3>& c, LastRgba8& last) const;
+  uint32_t evaluate_projection(const std::array<double, 3>& c) const;  // not shown
   RgbaLanes shown_levels(float u, float v) const;  // the common case at transformed uv, linear
   // Per weight (of b, then c) and per transformed uv coordinate: the slopes along x, y, z and the
   // value at the lattice origin.
