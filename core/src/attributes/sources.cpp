@@ -343,6 +343,7 @@ void TriangleColour::set_projection(const std::array<double, 3>& a,
       slope[x] = uv_along[0][c] * dual[0][x] + uv_along[1][c] * dual[1][x];
     for (size_t x = 0; x < 3; ++x) uv_frame[c][x] = slope[x];
     uv_frame[c][3] = uv_first[c] - dot(slope, a);
+    for (size_t x = 0; x < 4; ++x) uv_pairs[x][c] = uv_frame[c][x];
   }
 }
 
@@ -355,7 +356,15 @@ namespace {
 }  // namespace
 
 uint32_t TriangleColour::shown_projection(const std::array<double, 3>& c, LastRgba8& last) const {
-  return last(shown_levels(float(affine(uv_frame[0], c)), float(affine(uv_frame[1], c))));
+  using Pair = double __attribute__((vector_size(16)));
+  auto pair = [this](size_t x) {
+    Pair p;
+    std::memcpy(&p, uv_pairs[x], sizeof p);
+    return p;
+  };
+  // affine(uv_frame[k], c) for k = 0, 1 at once: (origin + x c0) + y c1, then + z c2.
+  const Pair uv = pair(3) + pair(0) * c[0] + pair(1) * c[1] + pair(2) * c[2];
+  return last(shown_levels(float(uv[0]), float(uv[1])));
 }
 
 uint32_t TriangleColour::evaluate_projection(const std::array<double, 3>& c) const {

@@ -106,6 +106,9 @@ struct TriangleColour {
   // value at the lattice origin.
   double weight_frame[2][4] = {};
   double uv_frame[2][4] = {};
+  // The same per term (x, y, z slope, origin) with u and v side by side: both coordinates in one
+  // SSE register, the same operations in the same order as scalars.
+  alignas(16) double uv_pairs[4][2] = {};
   std::array<float, 2> uv(const std::array<double, 3>& weights) const;  // transformed
   RgbaLanes general(const std::array<double, 3>& weights) const;        // any case, linear
 };
