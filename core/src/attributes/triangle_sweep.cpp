@@ -100,27 +100,74 @@ double closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& ab, const V
   return d;
 }
 
-// Whether no voxel centre in the box [lo, hi] can be within the radius of triangle t by its lower
-// bounds: the plane distance or an in-plane edge distance exceeds it over the whole box (each is
-// linear: its range over the box is the value at the middle plus or minus the half extents through
-// the weights). The margin (1e-6) covers the rounding of this many times over for any lattice
-// coordinate, so a box skipped here holds no voxel the exact closest point would accept.
-bool out_of_reach(const TriangleCandidate& t, const double lo[3], const double hi[3]) {
-  constexpr double kReach = kNearRadius + 1e-6;
-  double mid[3], half[3];
-  for (size_t a = 0; a < 3; ++a) mid[a] = 0.5 * (lo[a] + hi[a]), half[a] = 0.5 * (hi[a] - lo[a]);
-  auto spread = [&](const Vec3& w) {
-    return std::fabs(w[0]) * half[0] + std::fabs(w[1]) * half[1] + std::fabs(w[2]) * half[2];
-  };
-  const Vec3& n = t.unit_normal;
-  const double plane =
-      n[0] * (mid[0] - t.a[0]) + n[1] * (mid[1] - t.a[1]) + n[2] * (mid[2] - t.a[2]);
-  if (std::fabs(plane) - spread(n) > kReach) return true;
-  for (size_t e = 0; e < 3; ++e) {
-    const Vec3& m = t.edge_normal[e];
-    if (dot3(m, {mid[0], mid[1], mid[2]}) - t.edge_offset[e] - spread(m) > kReach) return true;
+FloatLanes broadcast(float v) {
+  return FloatLanes{v, v, v, v};
+}
+
+// Two doubles (GCC and Clang vector extension: an SSE2 register on x86-64); four of them, the
+// plane and the three edges of a triangle, as two of these (lanes 0, 1 and 2, 3).
+using Double2 = double __attribute__((vector_size(16)));
+using Int64x2 = int64_t __attribute__((vector_size(16)));
+
+// A triangle's plane and edge functions side by side (lane 0 the plane, lanes 1 to 3 the edges):
+// per axis their weights and the weights' magnitudes; `shift` (a's coordinates in lane 0, else 0)
+// and `constant` (0 in lane 0, else the edge offsets) so that the value at a point o is
+// sum_axes weight * (o - shift) - constant: in lane 0 n . (o - a), in lane e + 1
+// edge_normal[e] . o - edge_offset[e], each rounded as the scalar expression would be.
+struct TriangleFrame {
+  Double2 weight[3][2], magnitude[3][2], shift[3][2];
+  Double2 constant[2];
+};
+
+TriangleFrame triangle_frame(const TriangleCandidate& t) {
+  TriangleFrame f;
+  for (size_t a = 0; a < 3; ++a) {
+    f.weight[a][0] = Double2{t.unit_normal[a], t.edge_normal[0][a]};
+    f.weight[a][1] = Double2{t.edge_normal[1][a], t.edge_normal[2][a]};
+    for (size_t h = 0; h < 2; ++h)
+      f.magnitude[a][h] = Double2{std::fabs(f.weight[a][h][0]), std::fabs(f.weight[a][h][1])};
+    f.shift[a][0] = Double2{t.a[a], 0}, f.shift[a][1] = Double2{0, 0};
   }
-  return false;
+  f.constant[0] = Double2{0, t.edge_offset[0]};
+  f.constant[1] = Double2{t.edge_offset[1], t.edge_offset[2]};
+  return f;
+}
+
+// The plane and edge functions at the point o (lanes as in TriangleFrame): the same sums in the
+// same order as n . (o - a) and edge_normal . o - edge_offset (x + y + z left to right), so
+// bit-identical to them.
+void frame_at(const TriangleFrame& f, const double o[3], Double2 at[2]) {
+  for (size_t h = 0; h < 2; ++h)
+    at[h] = f.weight[0][h] * (o[0] - f.shift[0][h]) + f.weight[1][h] * (o[1] - f.shift[1][h]) +
+            f.weight[2][h] * (o[2] - f.shift[2][h]) - f.constant[h];
+}
+
+// Whether no voxel centre of a box can be within the radius of the triangle by its lower bounds,
+// given the plane and edge functions `at` at a point o and the box's middle minus o (`mid`) and
+// half extents (`half`): the plane distance or an in-plane edge distance exceeds the radius over
+// the whole box (each is linear: its range over the box is the value at the middle plus or minus
+// the half extents through the weights' magnitudes). The value at the middle is at + weight . mid,
+// its rounding (at any lattice coordinate) far below the margin (1e-6), so a box skipped here holds
+// no voxel the exact closest point would accept.
+bool out_of_reach(const TriangleFrame& f, const Double2 at[2], const double mid[3],
+                  const double half[3]) {
+  constexpr double kReach = kNearRadius + 1e-6;
+  Int64x2 out{0, 0};
+  for (size_t h = 0; h < 2; ++h) {
+    Double2 value =
+        at[h] + f.weight[0][h] * mid[0] + f.weight[1][h] * mid[1] + f.weight[2][h] * mid[2];
+    const Double2 spread =
+        f.magnitude[0][h] * half[0] + f.magnitude[1][h] * half[1] + f.magnitude[2][h] * half[2];
+    // The plane's distance either side: lane 0's sign bit cleared.
+    if (h == 0)
+      value = std::bit_cast<Double2>(std::bit_cast<Int64x2>(value) & Int64x2{INT64_MAX, -1});
+    out |= value - spread > kReach;
+  }
+#if defined(__SSE2__)
+  return _mm_movemask_pd(std::bit_cast<__m128d>(out)) != 0;
+#else
+  return (out[0] | out[1]) != 0;
+#endif
 }
 
 // The float frame of triangle t over local voxel centres l of a brick (each value in all four
@@ -129,10 +176,6 @@ bool out_of_reach(const TriangleCandidate& t, const double lo[3], const double h
 // decide a voxel by its bounds) are the same for every brick, and only its offsets (the four values
 // at the corner) are the brick's. A triangle with a degenerate plane or edge never decides a voxel
 // by its bounds alone (its "decides" vector is far away).
-FloatLanes broadcast(float v) {
-  return FloatLanes{v, v, v, v};
-}
-
 void put_slopes(const TriangleCandidate& t, FloatLanes* slopes) {
   bool frame_complete = true;
   for (int f = 0; f < 4; ++f) {
@@ -143,14 +186,11 @@ void put_slopes(const TriangleCandidate& t, FloatLanes* slopes) {
   slopes[kDecidesSlope] = broadcast(frame_complete ? 0.0f : kFarAway);
 }
 
-// The offsets at `corner` (double, then rounded): the margin is taken off the edges' here and off
-// the plane's magnitude per voxel.
-void put_offsets(const TriangleCandidate& t, const double corner[3], FloatLanes* offsets) {
-  const Vec3 o{corner[0], corner[1], corner[2]};
-  const Vec3 to_corner{o[0] - t.a[0], o[1] - t.a[1], o[2] - t.a[2]};
-  offsets[0] = broadcast(float(dot3(t.unit_normal, to_corner)));
-  for (size_t e = 0; e < 3; ++e)
-    offsets[e + 1] = broadcast(float(dot3(t.edge_normal[e], o) - t.edge_offset[e]) - kFloatMargin);
+// The float offsets from the frame at a brick's corner (double, then rounded): the margin is taken
+// off the edges' here and off the plane's magnitude per voxel.
+std::array<float, 4> corner_offsets(const Double2 at[2]) {
+  return {float(at[0][0]), float(at[0][1]) - kFloatMargin, float(at[1][0]) - kFloatMargin,
+          float(at[1][1]) - kFloatMargin};
 }
 
 // Bit l set where lane l of the mask is.
@@ -238,7 +278,7 @@ void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
     const Brick& b = bricks.bricks[i];
     brick_of_cell_[cell(b.coord.x - b0[0], b.coord.y - b0[1], b.coord.z - b0[2])] = int32_t(i);
   }
-  pairs_.clear();
+  pairs_.clear(), pair_offsets_.clear();
   reach_.resize(triangles.size());
   for (uint32_t ti = 0; ti < triangles.size(); ++ti) {
     const TriangleCandidate& t = triangles[ti];
@@ -253,27 +293,47 @@ void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
       none = none || hi[a] < lo[a];
     }
     if (none) continue;
+    const TriangleFrame frame = triangle_frame(t);
+    // Per axis and brick (b tile-relative, tiles start at bricks): the box of the reach within the
+    // brick, as its middle and half extents relative to the brick's first corner (voxel centres at
+    // local c + 0.5), and that corner.
+    auto box = [&](size_t a, int64_t b, double& mid, double& half, double& corner) {
+      const double from = double(std::max(lo[a], 8 * b) - 8 * b) + 0.5;
+      const double to = double(std::min(hi[a], 8 * b + 7) - 8 * b) + 0.5;
+      mid = 0.5 * (from + to), half = 0.5 * (to - from);
+      corner = double(8 * (b0[a] + b));
+    };
     int64_t b[3];
-    for (b[2] = lo[2] >> 3; b[2] <= hi[2] >> 3; ++b[2])
-      for (b[1] = lo[1] >> 3; b[1] <= hi[1] >> 3; ++b[1])
+    double mid[3], half[3], corner[3];
+    for (b[2] = lo[2] >> 3; b[2] <= hi[2] >> 3; ++b[2]) {
+      box(2, b[2], mid[2], half[2], corner[2]);
+      for (b[1] = lo[1] >> 3; b[1] <= hi[1] >> 3; ++b[1]) {
+        box(1, b[1], mid[1], half[1], corner[1]);
         for (b[0] = lo[0] >> 3; b[0] <= hi[0] >> 3; ++b[0]) {
           const int32_t bi = brick_of_cell_[cell(b[0], b[1], b[2])];
           if (bi < 0) continue;
-          double box_lo[3], box_hi[3];
-          for (size_t a = 0; a < 3; ++a) {
-            box_lo[a] = double(tile.origin[a] + std::max(lo[a], 8 * b[a])) + 0.5;
-            box_hi[a] = double(tile.origin[a] + std::min(hi[a], 8 * b[a] + 7)) + 0.5;
-          }
-          if (!out_of_reach(t, box_lo, box_hi)) pairs_.push_back(uint64_t(bi) << 32 | ti);
+          box(0, b[0], mid[0], half[0], corner[0]);
+          Double2 at[2];
+          frame_at(frame, corner, at);
+          if (out_of_reach(frame, at, mid, half)) continue;
+          pairs_.push_back(uint64_t(bi) << 32 | ti);
+          pair_offsets_.push_back(corner_offsets(at));
         }
+      }
+    }
   }
-  // Counting sort by brick, candidate order kept within a brick.
+  // Counting sort by brick, candidate order kept within a brick; the offsets go with the pairs.
   brick_begin_.assign(bricks.bricks.size() + 1, 0);
   for (uint64_t pair : pairs_) ++brick_begin_[size_t(pair >> 32) + 1];
   for (size_t i = 1; i < brick_begin_.size(); ++i) brick_begin_[i] += brick_begin_[i - 1];
   brick_triangles_.resize(pairs_.size());
+  brick_offsets_.resize(pairs_.size());
   brick_next_.assign(brick_begin_.begin(), brick_begin_.end() - 1);
-  for (uint64_t pair : pairs_) brick_triangles_[brick_next_[size_t(pair >> 32)]++] = uint32_t(pair);
+  for (size_t i = 0; i < pairs_.size(); ++i) {
+    const uint32_t at = brick_next_[size_t(pairs_[i] >> 32)]++;
+    brick_triangles_[at] = uint32_t(pairs_[i]);
+    brick_offsets_[at] = pair_offsets_[i];
+  }
 }
 
 // The nearest triangle of the voxel at local (x, y, z) of the brick with corner `corner` among
@@ -283,8 +343,8 @@ void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
 NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& triangles,
                                        const uint32_t* list, uint32_t count,
                                        const int64_t corner[3], int x, int y, int z,
-                                       uint32_t decided, float least_lower, int lane,
-                                       std::array<double, 3>& weights) const {
+                                       uint32_t decided, float least_lower, int lane, bool culled,
+                                       uint64_t reaching, std::array<double, 3>& weights) const {
   NearestTriangle found;
   const int64_t v[3] = {corner[0] + x, corner[1] + y, corner[2] + z};
   const Vec3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
@@ -312,7 +372,22 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
     return found;
   }
   // The least lower bound first: usually the winner, and then its distance rejects the others.
+  // Only the triangles `reaching` the voxel's group (all when not culled) have lower bounds.
   auto bound = [&](uint32_t k) { return lower_[k][lane]; };
+  if (culled) {
+    uint32_t first = uint32_t(std::countr_zero(reaching));
+    for (uint64_t m = reaching; m; m &= m - 1)
+      if (bound(uint32_t(std::countr_zero(m))) == least_lower) {
+        first = uint32_t(std::countr_zero(m));
+        break;
+      }
+    consider(first);
+    for (uint64_t m = reaching & ~(uint64_t{1} << first); m; m &= m - 1) {
+      const uint32_t k = uint32_t(std::countr_zero(m));
+      if (double(bound(k)) <= found.d2 + kNearSlack) consider(k);
+    }
+    return found;
+  }
   uint32_t first = 0;
   while (first + 1 < count && bound(first) != least_lower) ++first;
   consider(first);
@@ -402,7 +477,7 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
   slopes_.resize(triangles.size() * kSlopes);
   for (size_t ti = 0; ti < triangles.size(); ++ti)
     put_slopes(triangles[ti], &slopes_[ti * kSlopes]);
-  const FloatLanes far = broadcast(kFarAway), reach = broadcast(kDecisiveReach);
+  const FloatLanes reach = broadcast(kDecisiveReach);
   for (size_t bi = 0; bi < bricks.bricks.size(); ++bi) {
     const Brick& brick = bricks.bricks[bi];
     const uint32_t* list = brick_triangles_.data() + brick_begin_[bi];
@@ -417,8 +492,9 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
                                int64_t(brick.coord.z) * kBrickSize};
     offsets_.resize(size_t(count) * 4);
     lower_.resize(count);
-    const double origin[3] = {double(corner[0]), double(corner[1]), double(corner[2])};
-    for (uint32_t k = 0; k < count; ++k) put_offsets(triangles[list[k]], origin, &offsets_[4 * k]);
+    const std::array<float, 4>* corner_offsets = brick_offsets_.data() + brick_begin_[bi];
+    for (uint32_t k = 0; k < count; ++k)
+      for (size_t f = 0; f < 4; ++f) offsets_[4 * k + f] = broadcast(corner_offsets[k][f]);
     // A voxel the bounds decide for the brick's triangle k: no closest point (its weights, if
     // asked for, are its projection's, which the caller computes).
     auto decide = [&](uint32_t at, uint32_t k) {
@@ -443,7 +519,6 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
         slot += 4;
         continue;
       }
-      bool lower_complete = !culled;  // nearest reads every triangle's lower bound
       for (uint32_t l = 0; l < lanes; ++l, ++slot) {
         uint32_t decided = kNoIndex;
         if (decided_lanes >> l & 1) {
@@ -456,14 +531,10 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
           put(slot, NearestTriangle{});
           continue;
         }
-        if (!lower_complete) {
-          for (uint32_t k = 0; k < count; ++k)
-            if (!(q.reaching >> k & 1)) lower_[k] = far;
-          lower_complete = true;
-        }
         const uint16_t v = local_[first + l];
         put(slot, nearest(triangles, list, count, corner, v & 7, (v >> 3) & 7, v >> 6, decided,
-                          q.lower1[l], int(l), out.weights ? out.weights[slot] : unused));
+                          q.lower1[l], int(l), culled, q.reaching,
+                          out.weights ? out.weights[slot] : unused));
       }
     }
   }

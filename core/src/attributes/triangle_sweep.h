@@ -86,6 +86,7 @@ class TriangleSweep {
                                             const uint32_t* list, uint32_t count,
                                             const int64_t corner[3], int x, int y, int z,
                                             uint32_t decided, float least_lower, int lane,
+                                            bool culled, uint64_t reaching,
                                             std::array<double, 3>& weights) const;
   void bin(const TileJob& tile, const TileBricks& bricks,
            const std::vector<TriangleCandidate>& triangles);
@@ -107,8 +108,12 @@ class TriangleSweep {
 
   std::vector<int32_t> brick_of_cell_;  // dense brick coordinate -> index into the tile's bricks
   std::vector<uint64_t> pairs_;         // brick << 32 | triangle, for every pair within reach
-  std::vector<uint32_t> brick_begin_;   // per brick: its first triangle in brick_triangles_
-  std::vector<uint32_t> brick_next_;    // the counting sort's cursor per brick
+  // Per pair the float offsets of its triangle's plane and edges at its brick's first corner (see
+  // slopes_), computed with the reach test; then sorted with the pairs into brick_offsets_.
+  std::vector<std::array<float, 4>> pair_offsets_;
+  std::vector<std::array<float, 4>> brick_offsets_;
+  std::vector<uint32_t> brick_begin_;  // per brick: its first triangle in brick_triangles_
+  std::vector<uint32_t> brick_next_;   // the counting sort's cursor per brick
   std::vector<uint32_t> brick_triangles_;
   // Per triangle its voxel range (global voxel indices): the voxels whose centre is within the
   // radius of its bounds, the only ones it may give attributes to.
