@@ -311,7 +311,7 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
       s.triangle_values[ti] = passes_[t.pass].sources->at_mesh_triangle(
           t.p, t.sub, set_.color ? &s.triangle_colours[ti] : nullptr);
       if (set_.color && !s.triangle_colours[ti].uniform())  // a uniform one never reads it
-        s.triangle_colours[ti].set_projection(t.a, t.plane_dual);
+        s.triangle_colours[ti].set_projection(t.a, plane_dual(t).weights);
       s.triangle_known[ti] = 1;
     }
     return s.triangle_values[ti];

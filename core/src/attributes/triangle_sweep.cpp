@@ -243,12 +243,6 @@ TriangleCandidate triangle_candidate(const Vec3& A, const Vec3& B, const Vec3& C
   const double scale = dot3(c.ab, c.ab) + dot3(c.ac, c.ac);
   if (len > 1e-6 * scale) {
     c.unit_normal = {n3[0] / len, n3[1] / len, n3[2] / len};
-    const double bb = dot3(c.ab, c.ab), bc = dot3(c.ab, c.ac), cc = dot3(c.ac, c.ac);
-    const double gram = bb * cc - bc * bc;
-    for (size_t a = 0; a < 3; ++a) {
-      c.plane_dual[0][a] = (cc * c.ab[a] - bc * c.ac[a]) / gram;
-      c.plane_dual[1][a] = (bb * c.ac[a] - bc * c.ab[a]) / gram;
-    }
     const Vec3* corner[3] = {&A, &B, &C};
     for (size_t e = 0; e < 3; ++e) {
       const Vec3& P = *corner[e];
@@ -264,6 +258,20 @@ TriangleCandidate triangle_candidate(const Vec3& A, const Vec3& B, const Vec3& C
     }
   }
   return c;
+}
+
+PlaneDual plane_dual(const TriangleCandidate& t) {
+  PlaneDual d{};
+  // triangle_candidate gives a unit normal (never 0 in every component) exactly to the triangles
+  // with a plane.
+  if (t.unit_normal[0] == 0 && t.unit_normal[1] == 0 && t.unit_normal[2] == 0) return d;
+  const double bb = dot3(t.ab, t.ab), bc = dot3(t.ab, t.ac), cc = dot3(t.ac, t.ac);
+  const double gram = bb * cc - bc * bc;
+  for (size_t a = 0; a < 3; ++a) {
+    d.weights[0][a] = (cc * t.ab[a] - bc * t.ac[a]) / gram;
+    d.weights[1][a] = (bb * t.ac[a] - bc * t.ab[a]) / gram;
+  }
+  return d;
 }
 
 // Each triangle into the bricks of its reach (its bounds grown by the radius) that hold set voxels
@@ -434,8 +442,9 @@ uint32_t TriangleSweep::brick_voxels(const Brick& brick, bool culled) {
   return n;
 }
 
-TriangleSweep::QuadBounds TriangleSweep::quad_bounds(const uint32_t* list, uint32_t count,
-                                                     bool culled, uint32_t first) {
+// Inlined into run: its bounds stay in registers.
+[[gnu::always_inline]] inline TriangleSweep::QuadBounds TriangleSweep::quad_bounds(
+    const uint32_t* list, uint32_t count, bool culled, uint32_t first) {
   FloatLanes x, y, z;
   std::memcpy(&x, &centre_[0][first], sizeof x);
   std::memcpy(&y, &centre_[1][first], sizeof y);

@@ -33,10 +33,6 @@ struct TriangleCandidate {
   // max(0, edge_normal . p - edge_offset) from the triangle within the plane.
   Vec3 edge_normal[3];
   double edge_offset[3];
-  // The in-plane dual of ab, ac: the weights of b and c at the plane projection of p are
-  // plane_dual[0] . (p - a) and plane_dual[1] . (p - a) (0 for a degenerate triangle): a voxel
-  // whose projection the bounds put inside the triangle has them as its closest point's weights.
-  Vec3 plane_dual[2];
   double lo[3], hi[3];
   uint32_t geometry, primitive;
   uint32_t p;
@@ -47,6 +43,15 @@ struct TriangleCandidate {
 // The candidate for the triangle a, b, c (lattice space) with its bounds and rejection frame;
 // the caller fills in where it came from.
 TriangleCandidate triangle_candidate(const Vec3& a, const Vec3& b, const Vec3& c);
+
+// The in-plane dual of t's ab, ac: the weights of b and c at the plane projection of p are
+// weights[0] . (p - a) and weights[1] . (p - a) (0 for a degenerate triangle, one without
+// unit_normal): a voxel whose projection the bounds put inside the triangle has them as its
+// closest point's weights. Computed on demand (only the colour reads it).
+struct PlaneDual {
+  Vec3 weights[2];
+};
+PlaneDual plane_dual(const TriangleCandidate& t);
 
 // The nearest triangle candidate of one voxel: ordered by squared distance, then geometry, then
 // primitive, then candidate index (the two triangles of a quad share their primitive: the first
@@ -66,7 +71,7 @@ struct SweepOutput {
   std::array<double, 3>* weights = nullptr;  // if not null: its closest point's weights
   // With weights: 1 where the nearest triangle's closest point is the centre's projection onto its
   // plane (the face region of a triangle with a plane; always so where the bounds decided the
-  // voxel, and then the sweep writes no weights): its weights are plane_dual . (centre - a),
+  // voxel, and then the sweep writes no weights): its weights are plane_dual(t) . (centre - a),
   // affine in the centre, for the caller to compute, whatever decided the voxel (so the colour does
   // not depend on which other triangles the tile gathered); else 0.
   uint8_t* projected = nullptr;
