@@ -286,7 +286,7 @@ void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
     const Brick& b = bricks.bricks[i];
     brick_of_cell_[cell(b.coord.x - b0[0], b.coord.y - b0[1], b.coord.z - b0[2])] = int32_t(i);
   }
-  pairs_.clear(), pair_offsets_.clear();
+  pairs_.clear(), pair_frames_.clear();
   reach_.resize(triangles.size());
   for (uint32_t ti = 0; ti < triangles.size(); ++ti) {
     const TriangleCandidate& t = triangles[ti];
@@ -305,27 +305,35 @@ void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
     // Per axis and brick (b tile-relative, tiles start at bricks): the box of the reach within the
     // brick, as its middle and half extents relative to the brick's first corner (voxel centres at
     // local c + 0.5), and that corner.
-    auto box = [&](size_t a, int64_t b, double& mid, double& half, double& corner) {
+    // With it the reach's local range in the brick as bits of a byte (the reach meets the brick:
+    // its range clamped to [0, 7] is not empty).
+    auto box = [&](size_t a, int64_t b, double& mid, double& half, double& corner, uint8_t& reach) {
       const double from = double(std::max(lo[a], 8 * b) - 8 * b) + 0.5;
       const double to = double(std::min(hi[a], 8 * b + 7) - 8 * b) + 0.5;
       mid = 0.5 * (from + to), half = 0.5 * (to - from);
-      corner = double(8 * (b0[a] + b));
+      const int64_t c = 8 * (b0[a] + b);
+      corner = double(c);
+      const int64_t reach_from = std::max<int64_t>(0, reach_[ti][a] - c);
+      const int64_t reach_to = std::min<int64_t>(kBrickSize - 1, reach_[ti][a + 3] - c);
+      reach = uint8_t((0xffu << reach_from) & (0xffu >> (kBrickSize - 1 - reach_to)));
     };
     int64_t b[3];
     double mid[3], half[3], corner[3];
+    PairFrame pair;
     for (b[2] = lo[2] >> 3; b[2] <= hi[2] >> 3; ++b[2]) {
-      box(2, b[2], mid[2], half[2], corner[2]);
+      box(2, b[2], mid[2], half[2], corner[2], pair.reach[2]);
       for (b[1] = lo[1] >> 3; b[1] <= hi[1] >> 3; ++b[1]) {
-        box(1, b[1], mid[1], half[1], corner[1]);
+        box(1, b[1], mid[1], half[1], corner[1], pair.reach[1]);
         for (b[0] = lo[0] >> 3; b[0] <= hi[0] >> 3; ++b[0]) {
           const int32_t bi = brick_of_cell_[cell(b[0], b[1], b[2])];
           if (bi < 0) continue;
-          box(0, b[0], mid[0], half[0], corner[0]);
+          box(0, b[0], mid[0], half[0], corner[0], pair.reach[0]);
           Double2 at[2];
           frame_at(frame, corner, at);
           if (out_of_reach(frame, at, mid, half)) continue;
           pairs_.push_back(uint64_t(bi) << 32 | ti);
-          pair_offsets_.push_back(corner_offsets(at));
+          pair.offsets = corner_offsets(at);
+          pair_frames_.push_back(pair);
         }
       }
     }
@@ -335,12 +343,12 @@ void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
   for (uint64_t pair : pairs_) ++brick_begin_[size_t(pair >> 32) + 1];
   for (size_t i = 1; i < brick_begin_.size(); ++i) brick_begin_[i] += brick_begin_[i - 1];
   brick_triangles_.resize(pairs_.size());
-  brick_offsets_.resize(pairs_.size());
+  brick_frames_.resize(pairs_.size());
   brick_next_.assign(brick_begin_.begin(), brick_begin_.end() - 1);
   for (size_t i = 0; i < pairs_.size(); ++i) {
     const uint32_t at = brick_next_[size_t(pairs_[i] >> 32)]++;
     brick_triangles_[at] = uint32_t(pairs_[i]);
-    brick_offsets_[at] = pair_offsets_[i];
+    brick_frames_[at] = pair_frames_[i];
   }
 }
 
@@ -404,21 +412,26 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
   return found;
 }
 
-void TriangleSweep::reach_masks(const uint32_t* list, uint32_t count, const int64_t corner[3]) {
-  std::array<uint64_t, kBrickSize> from, to;
+void TriangleSweep::reach_masks(const PairFrame* frames, uint32_t count) {
+  // Per axis the triangles' reach bytes side by side (zero past count), transposed: bit c of
+  // triangle k's byte is bit k of reach_at_[a][c].
+  alignas(16) std::array<std::array<uint8_t, 64>, 3> bytes;
+  const uint32_t padded = (count + 15) & ~15u;
   for (size_t a = 0; a < 3; ++a) {
-    from.fill(0), to.fill(0);
-    for (uint32_t k = 0; k < count; ++k) {
-      const std::array<int64_t, 6>& r = reach_[list[k]];
-      // Binned here, the reach meets the brick: its local range is clamped to [0, 7].
-      from[size_t(std::max<int64_t>(0, r[a] - corner[a]))] |= uint64_t{1} << k;
-      to[size_t(std::min<int64_t>(kBrickSize - 1, r[a + 3] - corner[a]))] |= uint64_t{1} << k;
+    for (uint32_t k = 0; k < count; ++k) bytes[a][k] = frames[k].reach[a];
+    for (uint32_t k = count; k < padded; ++k) bytes[a][k] = 0;
+    reach_at_[a].fill(0);
+#if defined(__SSE2__)
+    for (uint32_t from = 0; from < padded; from += 16) {
+      __m128i v = _mm_load_si128(reinterpret_cast<const __m128i*>(&bytes[a][from]));
+      for (size_t c = kBrickSize; c-- > 0; v = _mm_add_epi8(v, v))  // bit c to the top bit
+        reach_at_[a][c] |= uint64_t(unsigned(_mm_movemask_epi8(v))) << from;
     }
-    for (size_t c = 1; c < kBrickSize; ++c) {
-      from[c] |= from[c - 1];
-      to[kBrickSize - 1 - c] |= to[kBrickSize - c];
-    }
-    for (size_t c = 0; c < kBrickSize; ++c) reach_at_[a][c] = from[c] & to[c];
+#else
+    for (uint32_t k = 0; k < count; ++k)
+      for (size_t c = 0; c < kBrickSize; ++c)
+        reach_at_[a][c] |= uint64_t(bytes[a][k] >> c & 1) << k;
+#endif
   }
 }
 
@@ -429,15 +442,12 @@ uint32_t TriangleSweep::brick_voxels(const Brick& brick, bool culled) {
       const int bit = __builtin_ctzll(word);
       const int x = bit & 7, y = bit >> 3;
       local_[n] = uint16_t(z << 6 | bit);
-      centre_[0][n] = float(x) + 0.5f, centre_[1][n] = float(y) + 0.5f;
-      centre_[2][n] = float(z) + 0.5f;
       reaching_[n] =
           culled ? reach_at_[0][size_t(x)] & reach_at_[1][size_t(y)] & reach_at_[2][size_t(z)]
                  : ~uint64_t{0};
     }
   for (uint32_t pad = n; pad % 4; ++pad) {
     local_[pad] = local_[n - 1], reaching_[pad] = reaching_[n - 1];
-    for (size_t a = 0; a < 3; ++a) centre_[a][pad] = centre_[a][n - 1];
   }
   return n;
 }
@@ -445,10 +455,15 @@ uint32_t TriangleSweep::brick_voxels(const Brick& brick, bool culled) {
 // Inlined into run: its bounds stay in registers.
 [[gnu::always_inline]] inline TriangleSweep::QuadBounds TriangleSweep::quad_bounds(
     const uint32_t* list, uint32_t count, bool culled, uint32_t first) {
-  FloatLanes x, y, z;
-  std::memcpy(&x, &centre_[0][first], sizeof x);
-  std::memcpy(&y, &centre_[1][first], sizeof y);
-  std::memcpy(&z, &centre_[2][first], sizeof z);
+  // The four centres from their local codes (the same floats as float(c) + 0.5f).
+  using Uint16Lanes = uint16_t __attribute__((vector_size(8)));
+  Uint16Lanes codes;
+  std::memcpy(&codes, &local_[first], sizeof codes);
+  const Int32Lanes local = __builtin_convertvector(codes, Int32Lanes);
+  const FloatLanes half = broadcast(0.5f);
+  const FloatLanes x = __builtin_convertvector(local & 7, FloatLanes) + half;
+  const FloatLanes y = __builtin_convertvector((local >> 3) & 7, FloatLanes) + half;
+  const FloatLanes z = __builtin_convertvector(local >> 6, FloatLanes) + half;
   const FloatLanes far = broadcast(kFarAway);
   QuadBounds q{
       far,
@@ -501,9 +516,9 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
                                int64_t(brick.coord.z) * kBrickSize};
     offsets_.resize(size_t(count) * 4);
     lower_.resize(count);
-    const std::array<float, 4>* corner_offsets = brick_offsets_.data() + brick_begin_[bi];
+    const PairFrame* frames = brick_frames_.data() + brick_begin_[bi];
     for (uint32_t k = 0; k < count; ++k)
-      for (size_t f = 0; f < 4; ++f) offsets_[4 * k + f] = broadcast(corner_offsets[k][f]);
+      for (size_t f = 0; f < 4; ++f) offsets_[4 * k + f] = broadcast(frames[k].offsets[f]);
     // A voxel the bounds decide for the brick's triangle k: no closest point (its weights, if
     // asked for, are its projection's, which the caller computes).
     auto decide = [&](uint32_t at, uint32_t k) {
@@ -514,7 +529,7 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
     // than the radius away along some axis, and its bounds could neither decide the voxel nor
     // name a nearest triangle.
     const bool culled = count > 4 && count <= 64;
-    if (culled) reach_masks(list, count, corner);
+    if (culled) reach_masks(frames, count);
     const uint32_t voxels = brick_voxels(brick, culled);
     for (uint32_t first = 0; first < voxels; first += 4) {
       const QuadBounds q = quad_bounds(list, count, culled, first);

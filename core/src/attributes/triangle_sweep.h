@@ -105,18 +105,24 @@ class TriangleSweep {
     uint64_t reaching;  // the triangles that reach any of the four (when culled)
   };
   QuadBounds quad_bounds(const uint32_t* list, uint32_t count, bool culled, uint32_t first);
-  // reach_at_ for a brick's `count` (at most 64) triangles `list`.
-  void reach_masks(const uint32_t* list, uint32_t count, const int64_t corner[3]);
-  // The brick's set voxels into local_, centre_ and reaching_ (every triangle unless `culled`);
+  struct PairFrame;
+  // reach_at_ for a brick's `count` (at most 64) triangles (their frames).
+  void reach_masks(const PairFrame* frames, uint32_t count);
+  // The brick's set voxels into local_ and reaching_ (every triangle unless `culled`);
   // returns how many.
   uint32_t brick_voxels(const Brick& brick, bool culled);
 
   std::vector<int32_t> brick_of_cell_;  // dense brick coordinate -> index into the tile's bricks
   std::vector<uint64_t> pairs_;         // brick << 32 | triangle, for every pair within reach
   // Per pair the float offsets of its triangle's plane and edges at its brick's first corner (see
-  // slopes_), computed with the reach test; then sorted with the pairs into brick_offsets_.
-  std::vector<std::array<float, 4>> pair_offsets_;
-  std::vector<std::array<float, 4>> brick_offsets_;
+  // slopes_), computed with the reach test, and per axis the brick-local coordinates its reach
+  // holds (bit c: c); sorted with the pairs into brick_frames_.
+  struct PairFrame {
+    std::array<float, 4> offsets;
+    std::array<uint8_t, 4> reach;
+  };
+  std::vector<PairFrame> pair_frames_;
+  std::vector<PairFrame> brick_frames_;
   std::vector<uint32_t> brick_begin_;  // per brick: its first triangle in brick_triangles_
   std::vector<uint32_t> brick_next_;   // the counting sort's cursor per brick
   std::vector<uint32_t> brick_triangles_;
@@ -132,10 +138,9 @@ class TriangleSweep {
   // Per triangle of the brick its lower bounds on the squared distance to four voxels' centres.
   std::vector<FloatLanes> lower_;
   // The brick's set voxels in slot order, padded to a multiple of four with repeats of the last:
-  // local coordinates (z << 6 | y << 3 | x), centres per axis, and the triangles reaching each.
+  // local coordinates (z << 6 | y << 3 | x) and the triangles reaching each.
   static constexpr size_t kPaddedVoxels = kBrickSize * kBrickSize * kBrickSize + 4;
   std::array<uint16_t, kPaddedVoxels> local_;
-  std::array<std::array<float, kPaddedVoxels>, 3> centre_;
   std::array<uint64_t, kPaddedVoxels> reaching_;
   // Per axis and brick-local coordinate c, bit k: whether the reach of the brick's triangle k
   // holds c.
