@@ -48,9 +48,10 @@ constexpr float kFloatMargin = 1e-3f;
 // Beyond any bound: the upper bound of a triangle that decides nothing by its bounds, the lower
 // bound of one that does not reach the voxel.
 constexpr float kFarAway = 1e18f;
-// Per triangle its slopes (plane, three edges, each x, y, z), then whether it may decide a voxel by
-// its bounds (0: yes; far away: no).
-constexpr int kDecidesSlope = 12;
+// Per triangle its slopes (plane, three edges, each x, y, z), then the most its greatest edge value
+// may be for its upper bound to be the plane's: -2 * kFloatMargin (the margins off each side), or
+// far below any value for a triangle that may not decide a voxel by its bounds.
+constexpr int kInsideSlope = 12;
 constexpr int kSlopes = 13;
 // A voxel is decided by the bounds alone when one triangle's upper bound is below this (well
 // inside the radius, so the voxel is in its reach) and every other's lower bound exceeds it by
@@ -175,7 +176,8 @@ bool out_of_reach(const TriangleFrame& f, const Double2 at[2], const double mid[
 // Its slopes (kSlopes vectors: plane, then the three edges, each x, y, z; then whether it may
 // decide a voxel by its bounds) are the same for every brick, and only its offsets (the four values
 // at the corner) are the brick's. A triangle with a degenerate plane or edge never decides a voxel
-// by its bounds alone (its "decides" vector is far away).
+// by its bounds alone (its "inside" threshold is far below any edge value: its upper bound is
+// always far away).
 void put_slopes(const TriangleCandidate& t, FloatLanes* slopes) {
   bool frame_complete = true;
   for (int f = 0; f < 4; ++f) {
@@ -183,7 +185,7 @@ void put_slopes(const TriangleCandidate& t, FloatLanes* slopes) {
     frame_complete = frame_complete && dot3(w, w) > 0.5;
     for (int a = 0; a < 3; ++a) slopes[3 * f + a] = broadcast(float(w[size_t(a)]));
   }
-  slopes[kDecidesSlope] = broadcast(frame_complete ? 0.0f : kFarAway);
+  slopes[kInsideSlope] = broadcast(frame_complete ? -2 * kFloatMargin : -kFarAway);
 }
 
 // The float offsets from the frame at a brick's corner (double, then rounded): the margin is taken
@@ -192,6 +194,13 @@ std::array<float, 4> corner_offsets(const Double2 at[2]) {
   return {float(at[0][0]), float(at[0][1]) - kFloatMargin, float(at[1][0]) - kFloatMargin,
           float(at[1][1]) - kFloatMargin};
 }
+
+// Per triangle index k of a culled brick (at most 64) k in every lane.
+constexpr std::array<Int32Lanes, 64> kLaneIndex = [] {
+  std::array<Int32Lanes, 64> lanes{};
+  for (int32_t k = 0; k < 64; ++k) lanes[size_t(k)] = Int32Lanes{k, k, k, k};
+  return lanes;
+}();
 
 // Bit l set where lane l of the mask is.
 unsigned lane_bits(Int32Lanes mask) {
@@ -222,9 +231,9 @@ Bounds distance_bounds(const FloatLanes* slopes, const FloatLanes* offsets, Floa
   const FloatLanes edge_max = max_lanes(max_lanes(linear(1), linear(2)), linear(3));
   const FloatLanes edge_out = max_lanes(edge_max, zero);
   const FloatLanes plane_in = plane_abs + kFloatMargin;
-  const Int32Lanes inside = edge_max <= -2 * kFloatMargin;
+  const Int32Lanes inside = edge_max <= slopes[kInsideSlope];
   return {plane_out * plane_out + edge_out * edge_out,
-          select_lanes(inside, plane_in * plane_in, far) + slopes[kDecidesSlope]};
+          select_lanes(inside, plane_in * plane_in, far)};
 }
 
 }  // namespace
@@ -471,20 +480,26 @@ uint32_t TriangleSweep::brick_voxels(const Brick& brick, bool culled) {
       far,
       {0, 0, 0, 0},
       reaching_[first] | reaching_[first + 1] | reaching_[first + 2] | reaching_[first + 3]};
-  auto add = [&](uint32_t k) {
+  // Triangle k (`index`: k in every lane).
+  auto add = [&](uint32_t k, Int32Lanes index) {
     const Bounds b =
         distance_bounds(&slopes_[size_t(list[k]) * kSlopes], &offsets_[4 * k], x, y, z);
     lower_[k] = b.lower;
     const Int32Lanes better = b.upper < q.upper;
     q.upper = select_lanes(better, b.upper, q.upper);
-    q.upper_at = (better & int32_t(k)) | (~better & q.upper_at);
+    q.upper_at = (better & index) | (~better & q.upper_at);
     q.lower2 = min_lanes(q.lower2, max_lanes(q.lower1, b.lower));
     q.lower1 = min_lanes(q.lower1, b.lower);
   };
-  if (culled)
-    for (uint64_t m = q.reaching; m; m &= m - 1) add(uint32_t(std::countr_zero(m)));
-  else
-    for (uint32_t k = 0; k < count; ++k) add(k);
+  if (culled) {
+    for (uint64_t m = q.reaching; m; m &= m - 1) {
+      const uint32_t k = uint32_t(std::countr_zero(m));
+      add(k, kLaneIndex[k]);
+    }
+  } else {
+    Int32Lanes index{0, 0, 0, 0};
+    for (uint32_t k = 0; k < count; ++k, index += 1) add(k, index);
+  }
   return q;
 }
 
