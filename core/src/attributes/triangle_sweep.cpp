@@ -295,7 +295,7 @@ void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
     const Brick& b = bricks.bricks[i];
     brick_of_cell_[cell(b.coord.x - b0[0], b.coord.y - b0[1], b.coord.z - b0[2])] = int32_t(i);
   }
-  pairs_.clear(), pair_frames_.clear();
+  pairs_.clear();
   reach_.resize(triangles.size());
   for (uint32_t ti = 0; ti < triangles.size(); ++ti) {
     const TriangleCandidate& t = triangles[ti];
@@ -340,24 +340,23 @@ void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
           Double2 at[2];
           frame_at(frame, corner, at);
           if (out_of_reach(frame, at, mid, half)) continue;
-          pairs_.push_back(uint64_t(bi) << 32 | ti);
           pair.offsets = corner_offsets(at);
-          pair_frames_.push_back(pair);
+          pairs_.push_back({uint32_t(bi), ti, pair});
         }
       }
     }
   }
   // Counting sort by brick, candidate order kept within a brick; the offsets go with the pairs.
   brick_begin_.assign(bricks.bricks.size() + 1, 0);
-  for (uint64_t pair : pairs_) ++brick_begin_[size_t(pair >> 32) + 1];
+  for (const Pair& pair : pairs_) ++brick_begin_[size_t(pair.brick) + 1];
   for (size_t i = 1; i < brick_begin_.size(); ++i) brick_begin_[i] += brick_begin_[i - 1];
   brick_triangles_.resize(pairs_.size());
   brick_frames_.resize(pairs_.size());
   brick_next_.assign(brick_begin_.begin(), brick_begin_.end() - 1);
-  for (size_t i = 0; i < pairs_.size(); ++i) {
-    const uint32_t at = brick_next_[size_t(pairs_[i] >> 32)]++;
-    brick_triangles_[at] = uint32_t(pairs_[i]);
-    brick_frames_[at] = pair_frames_[i];
+  for (const Pair& pair : pairs_) {
+    const uint32_t at = brick_next_[size_t(pair.brick)]++;
+    brick_triangles_[at] = pair.triangle;
+    brick_frames_[at] = pair.frame;
   }
 }
 

@@ -113,15 +113,18 @@ class TriangleSweep {
   uint32_t brick_voxels(const Brick& brick, bool culled);
 
   std::vector<int32_t> brick_of_cell_;  // dense brick coordinate -> index into the tile's bricks
-  std::vector<uint64_t> pairs_;         // brick << 32 | triangle, for every pair within reach
-  // Per pair the float offsets of its triangle's plane and edges at its brick's first corner (see
-  // slopes_), computed with the reach test, and per axis the brick-local coordinates its reach
-  // holds (bit c: c); sorted with the pairs into brick_frames_.
+  // Per (brick, triangle) pair within reach the float offsets of the triangle's plane and edges at
+  // the brick's first corner (see slopes_), computed with the reach test, and per axis the
+  // brick-local coordinates its reach holds (bit c: c); sorted with the pairs into brick_frames_.
   struct PairFrame {
     std::array<float, 4> offsets;
     std::array<uint8_t, 4> reach;
   };
-  std::vector<PairFrame> pair_frames_;
+  struct Pair {
+    uint32_t brick, triangle;
+    PairFrame frame;
+  };
+  std::vector<Pair> pairs_;
   std::vector<PairFrame> brick_frames_;
   std::vector<uint32_t> brick_begin_;  // per brick: its first triangle in brick_triangles_
   std::vector<uint32_t> brick_next_;   // the counting sort's cursor per brick
@@ -130,9 +133,9 @@ class TriangleSweep {
   // radius of its bounds, the only ones it may give attributes to.
   std::vector<std::array<int64_t, 6>> reach_;
   // The float frames of the distance bounds (every value in all four lanes): per triangle of the
-  // tile its slopes (the plane, then the three edges, each x, y, z; then whether it may decide a
-  // voxel by its bounds: 0, or far away for a degenerate plane or edge), per triangle of a brick
-  // its offsets (the plane and the edges at the brick's first corner).
+  // tile its slopes (the plane, then the three edges, each x, y, z; then the greatest edge value at
+  // which its upper bound is the plane's: far below any for a degenerate plane or edge), per
+  // triangle of a brick its offsets (the plane and the edges at the brick's first corner).
   std::vector<FloatLanes> slopes_;
   std::vector<FloatLanes> offsets_;
   // Per triangle of the brick its lower bounds on the squared distance to four voxels' centres.
