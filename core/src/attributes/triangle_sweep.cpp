@@ -362,7 +362,8 @@ void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
 
 // The nearest triangle of the voxel at local (x, y, z) of the brick with corner `corner` among
 // the brick's `count` triangles `list` by their exact closest points, tested in the order of
-// their lower bounds (lower_, lane `lane`) and only where that bound can still win; or only
+// their lower bounds (lower_, lane `lane`) and only where that bound can still win (when
+// `culled`, only the group's `reaching` triangles: any other is beyond the radius); or only
 // triangle `decided`'s, when the bounds have singled it out.
 NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& triangles,
                                        const uint32_t* list, uint32_t count,
@@ -396,7 +397,8 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
     return found;
   }
   // The least lower bound first: usually the winner, and then its distance rejects the others.
-  // Only the triangles `reaching` the voxel's group (all when not culled) have lower bounds.
+  // Only the triangles `reaching` the voxel's group (all when not culled) have lower bounds; run
+  // asks only for voxels whose least lower bound is within the radius, so some triangle reaches.
   auto bound = [&](uint32_t k) { return lower_[k][lane]; };
   if (culled) {
     uint32_t first = uint32_t(std::countr_zero(reaching));
