@@ -33,10 +33,6 @@ struct TriangleCandidate {
   // max(0, edge_normal . p - edge_offset) from the triangle within the plane.
   Vec3 edge_normal[3];
   double edge_offset[3];
-  // The in-plane dual of ab, ac: the weights of b and c at the plane projection of p are
-  // plane_dual[0] . (p - a) and plane_dual[1] . (p - a) (0 for a degenerate triangle): a voxel
-  // whose projection the bounds put inside the triangle has them as its closest point's weights.
-  Vec3 plane_dual[2];
   double lo[3], hi[3];
   uint32_t geometry, primitive;
   uint32_t p;
@@ -47,6 +43,15 @@ struct TriangleCandidate {
 // The candidate for the triangle a, b, c (lattice space) with its bounds and rejection frame;
 // the caller fills in where it came from.
 TriangleCandidate triangle_candidate(const Vec3& a, const Vec3& b, const Vec3& c);
+
+// The in-plane dual of t's ab, ac: the weights of b and c at the plane projection of p are
+// weights[0] . (p - a) and weights[1] . (p - a) (0 for a degenerate triangle, one without
+// unit_normal): a voxel whose projection the bounds put inside the triangle has them as its
+// closest point's weights. Computed on demand (only the colour reads it).
+struct PlaneDual {
+  Vec3 weights[2];
+};
+PlaneDual plane_dual(const TriangleCandidate& t);
 
 // The nearest triangle candidate of one voxel: ordered by squared distance, then geometry, then
 // primitive, then candidate index (the two triangles of a quad share their primitive: the first
@@ -66,7 +71,7 @@ struct SweepOutput {
   std::array<double, 3>* weights = nullptr;  // if not null: its closest point's weights
   // With weights: 1 where the nearest triangle's closest point is the centre's projection onto its
   // plane (the face region of a triangle with a plane; always so where the bounds decided the
-  // voxel, and then the sweep writes no weights): its weights are plane_dual . (centre - a),
+  // voxel, and then the sweep writes no weights): its weights are plane_dual(t) . (centre - a),
   // affine in the centre, for the caller to compute, whatever decided the voxel (so the colour does
   // not depend on which other triangles the tile gathered); else 0.
   uint8_t* projected = nullptr;
@@ -86,6 +91,7 @@ class TriangleSweep {
                                             const uint32_t* list, uint32_t count,
                                             const int64_t corner[3], int x, int y, int z,
                                             uint32_t decided, float least_lower, int lane,
+                                            bool culled, uint64_t reaching,
                                             std::array<double, 3>& weights) const;
   void bin(const TileJob& tile, const TileBricks& bricks,
            const std::vector<TriangleCandidate>& triangles);
@@ -99,33 +105,45 @@ class TriangleSweep {
     uint64_t reaching;  // the triangles that reach any of the four (when culled)
   };
   QuadBounds quad_bounds(const uint32_t* list, uint32_t count, bool culled, uint32_t first);
-  // reach_at_ for a brick's `count` (at most 64) triangles `list`.
-  void reach_masks(const uint32_t* list, uint32_t count, const int64_t corner[3]);
-  // The brick's set voxels into local_, centre_ and reaching_ (every triangle unless `culled`);
+  struct PairFrame;
+  // reach_at_ for a brick's `count` (at most 64) triangles (their frames).
+  void reach_masks(const PairFrame* frames, uint32_t count);
+  // The brick's set voxels into local_ and reaching_ (every triangle unless `culled`);
   // returns how many.
   uint32_t brick_voxels(const Brick& brick, bool culled);
 
   std::vector<int32_t> brick_of_cell_;  // dense brick coordinate -> index into the tile's bricks
-  std::vector<uint64_t> pairs_;         // brick << 32 | triangle, for every pair within reach
-  std::vector<uint32_t> brick_begin_;   // per brick: its first triangle in brick_triangles_
-  std::vector<uint32_t> brick_next_;    // the counting sort's cursor per brick
+  // Per (brick, triangle) pair within reach the float offsets of the triangle's plane and edges at
+  // the brick's first corner (see slopes_), computed with the reach test, and per axis the
+  // brick-local coordinates its reach holds (bit c: c); sorted with the pairs into brick_frames_.
+  struct PairFrame {
+    std::array<float, 4> offsets;
+    std::array<uint8_t, 4> reach;
+  };
+  struct Pair {
+    uint32_t brick, triangle;
+    PairFrame frame;
+  };
+  std::vector<Pair> pairs_;
+  std::vector<PairFrame> brick_frames_;
+  std::vector<uint32_t> brick_begin_;  // per brick: its first triangle in brick_triangles_
+  std::vector<uint32_t> brick_next_;   // the counting sort's cursor per brick
   std::vector<uint32_t> brick_triangles_;
   // Per triangle its voxel range (global voxel indices): the voxels whose centre is within the
   // radius of its bounds, the only ones it may give attributes to.
   std::vector<std::array<int64_t, 6>> reach_;
   // The float frames of the distance bounds (every value in all four lanes): per triangle of the
-  // tile its slopes (the plane, then the three edges, each x, y, z; then whether it may decide a
-  // voxel by its bounds: 0, or far away for a degenerate plane or edge), per triangle of a brick
-  // its offsets (the plane and the edges at the brick's first corner).
+  // tile its slopes (the plane, then the three edges, each x, y, z; then the greatest edge value at
+  // which its upper bound is the plane's: far below any for a degenerate plane or edge), per
+  // triangle of a brick its offsets (the plane and the edges at the brick's first corner).
   std::vector<FloatLanes> slopes_;
   std::vector<FloatLanes> offsets_;
   // Per triangle of the brick its lower bounds on the squared distance to four voxels' centres.
   std::vector<FloatLanes> lower_;
   // The brick's set voxels in slot order, padded to a multiple of four with repeats of the last:
-  // local coordinates (z << 6 | y << 3 | x), centres per axis, and the triangles reaching each.
+  // local coordinates (z << 6 | y << 3 | x) and the triangles reaching each.
   static constexpr size_t kPaddedVoxels = kBrickSize * kBrickSize * kBrickSize + 4;
   std::array<uint16_t, kPaddedVoxels> local_;
-  std::array<std::array<float, kPaddedVoxels>, 3> centre_;
   std::array<uint64_t, kPaddedVoxels> reaching_;
   // Per axis and brick-local coordinate c, bit k: whether the reach of the brick's triangle k
   // holds c.
