@@ -145,21 +145,40 @@ struct Scratch {
   std::vector<InteriorVoxel> interior;
 };
 
+// triangle_candidate of a lattice triangle, as an initializer: emplace_back constructs the
+// candidate in the vector from it, without a copy.
+struct Built {
+  const LatticeGeometry& g;
+  const uint32_t* v;
+  operator TriangleCandidate() const {
+    return triangle_candidate(g.vertex(v[0]), g.vertex(v[1]), g.vertex(v[2]));
+  }
+};
+
 void add_candidates(const AttributePassInput& in, uint16_t pass, const std::vector<uint32_t>& ids,
                     Scratch& s) {
   const PassSources& src = *in.sources;
   const LatticeGeometry& g = src.lattice();
-  for (uint32_t p : ids) {
+  // The vertices of a mesh primitive a few ahead are asked for early: the gathered primitives
+  // are spread over the mesh, and their vertex loads were most of the candidates' cost.
+  constexpr size_t kAhead = 8;
+  auto prefetch = [&](uint32_t p) {
+    if (!g.is_mesh(p)) return;
+    const uint32_t* v = g.kind_of(p) == PrimitiveKind::kTriangle ? g.triangle(p) : g.quad(p);
+    for (int k = 0; k < 3; ++k) __builtin_prefetch(&g.exact[3 * size_t(v[k])]);
+  };
+  for (size_t i = 0; i < ids.size(); ++i) {
+    if (i + kAhead < ids.size()) prefetch(ids[i + kAhead]);
+    const uint32_t p = ids[i];
     const uint32_t geometry = src.geometry(p), primitive = src.primitive(p);
     if (g.is_mesh(p)) {
       uint32_t tri[2][3];
       const int n = primitive_triangles(g, p, tri);
       for (int k = 0; k < n; ++k) {
-        TriangleCandidate c =
-            triangle_candidate(g.vertex(tri[k][0]), g.vertex(tri[k][1]), g.vertex(tri[k][2]));
+        // Built in place (the candidate is a quarter of a kilobyte).
+        TriangleCandidate& c = s.triangles.emplace_back(Built{g, tri[k]});
         c.geometry = geometry, c.primitive = primitive, c.p = p, c.pass = pass;
         c.sub = uint8_t(k);
-        s.triangles.push_back(c);
       }
       continue;
     }

@@ -12,6 +12,17 @@
 #include <immintrin.h>
 #endif
 
+// The sweep's hot loops (bin, run) are also compiled for x86-64-v3 (AVX2, FMA), chosen at load
+// time where the CPU has it (GCC's function multiversioning). Only bounds are computed there:
+// their rounding, contracted or not, is far inside the margins (kFloatMargin, out-of-reach's
+// 1e-6), and the exact closest point (nearest(), never inlined into them) stays on the baseline
+// target, so the result is the same bits on every machine.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define TOPOVOX_SWEEP_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define TOPOVOX_SWEEP_CLONES
+#endif
+
 namespace topovox::detail {
 
 namespace {
@@ -285,8 +296,8 @@ PlaneDual plane_dual(const TriangleCandidate& t) {
 
 // Each triangle into the bricks of its reach (its bounds grown by the radius) that hold set voxels
 // and are not out of reach of its plane and edges; per brick its triangles in candidate order.
-void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
-                        const std::vector<TriangleCandidate>& triangles) {
+TOPOVOX_SWEEP_CLONES void TriangleSweep::bin(const TileJob& tile, const TileBricks& bricks,
+                                             const std::vector<TriangleCandidate>& triangles) {
   int64_t nb[3], b0[3];
   for (size_t a = 0; a < 3; ++a) nb[a] = (tile.size[a] + 7) / 8, b0[a] = tile.origin[a] / 8;
   brick_of_cell_.assign(size_t(nb[0] * nb[1] * nb[2]), -1);
@@ -504,8 +515,9 @@ uint32_t TriangleSweep::brick_voxels(const Brick& brick, bool culled) {
   return q;
 }
 
-void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
-                        const std::vector<TriangleCandidate>& triangles, const SweepOutput& out) {
+TOPOVOX_SWEEP_CLONES void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
+                                             const std::vector<TriangleCandidate>& triangles,
+                                             const SweepOutput& out) {
   bin(tile, bricks, triangles);
   uint32_t slot = 0;
   std::array<double, 3> unused;
