@@ -34,25 +34,26 @@ float float_above(double x) {
 
 }  // namespace
 
-PrimitiveBoxes::PrimitiveBoxes(const LatticeGeometry& g, const TileBins* bins)
-    : boxes(g.primitive_count()) {
-  // In parallel: the job's set-up waits for it (each entry is written by one range only).
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, boxes.size(), 4096), [&](const auto& range) {
-    for (size_t p = range.begin(); p < range.end(); ++p) {
-      double lo[3], hi[3];
-      primitive_bounds(g, uint32_t(p), lo, hi);
-      for (size_t a = 0; a < 3; ++a) {
-        boxes[p][a] = float_below(lo[a]);
-        boxes[p][a + 3] = float_above(hi[a]);
-      }
-    }
-  });
-  if (bins) {
-    binned.resize(bins->prims.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, binned.size(), 16384), [&](const auto& range) {
-      for (size_t i = range.begin(); i < range.end(); ++i) binned[i] = boxes[bins->prims[i]];
+PrimitiveBoxes::PrimitiveBoxes(const LatticeGeometry& g, const TileBins* bins) {
+  auto box = [&g](uint32_t p) {
+    double lo[3], hi[3];
+    primitive_bounds(g, p, lo, hi);
+    std::array<float, 6> b;
+    for (size_t a = 0; a < 3; ++a) b[a] = float_below(lo[a]), b[a + 3] = float_above(hi[a]);
+    return b;
+  };
+  // In parallel (the job's set-up waits for it), each entry written by one range only. The gather
+  // reads the binned boxes where there are bins, else the per-primitive ones: only one is built.
+  auto build = [](std::vector<std::array<float, 6>>& out, size_t n, auto&& box_of) {
+    out.resize(n);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& range) {
+      for (size_t i = range.begin(); i < range.end(); ++i) out[i] = box_of(i);
     });
-  }
+  };
+  if (bins && bins->size() > 0)
+    build(binned, bins->prims.size(), [&](size_t i) { return box(bins->prims[i]); });
+  else
+    build(boxes, g.primitive_count(), [&](size_t p) { return box(uint32_t(p)); });
 }
 
 // Which of the 26 neighbouring tiles (index (dz + 1) * 9 + (dy + 1) * 3 + dx + 1; 13 is the tile)

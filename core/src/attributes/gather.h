@@ -30,13 +30,14 @@ struct SeenPrimitives {
   }
 };
 
-// Every primitive's lattice bounds in float, rounded outward (lo x, y, z, hi x, y, z): what the
-// gather tests, one read per primitive instead of its vertices'. With surface bins, also each
-// binned entry's box in the bins' order: a tile reads its neighbours' bins through, and most of
-// those primitives are far from it, so the boxes are read in sequence, not from all over the mesh.
+// The primitives' lattice bounds in float, rounded outward (lo x, y, z, hi x, y, z): what the
+// gather tests, one read per primitive instead of its vertices'. With surface bins, each binned
+// entry's box in the bins' order (a tile reads its neighbours' bins through, and most of those
+// primitives are far from it, so the boxes are read in sequence, not from all over the mesh);
+// without, each primitive's (the solid columns' entries name them).
 struct PrimitiveBoxes {
-  std::vector<std::array<float, 6>> boxes;
-  std::vector<std::array<float, 6>> binned;  // per entry of bins->prims
+  std::vector<std::array<float, 6>> boxes;   // per primitive, without surface bins
+  std::vector<std::array<float, 6>> binned;  // per entry of bins->prims, with surface bins
   PrimitiveBoxes(const LatticeGeometry& g, const TileBins* bins);
   uint64_t bytes() const { return (boxes.size() + binned.size()) * sizeof(boxes[0]); }
 };

@@ -159,17 +159,7 @@ void add_candidates(const AttributePassInput& in, uint16_t pass, const std::vect
                     Scratch& s) {
   const PassSources& src = *in.sources;
   const LatticeGeometry& g = src.lattice();
-  // The vertices of a mesh primitive a few ahead are asked for early: the gathered primitives
-  // are spread over the mesh, and their vertex loads were most of the candidates' cost.
-  constexpr size_t kAhead = 8;
-  auto prefetch = [&](uint32_t p) {
-    if (!g.is_mesh(p)) return;
-    const uint32_t* v = g.kind_of(p) == PrimitiveKind::kTriangle ? g.triangle(p) : g.quad(p);
-    for (int k = 0; k < 3; ++k) __builtin_prefetch(&g.exact[3 * size_t(v[k])]);
-  };
-  for (size_t i = 0; i < ids.size(); ++i) {
-    if (i + kAhead < ids.size()) prefetch(ids[i + kAhead]);
-    const uint32_t p = ids[i];
+  for (const uint32_t p : ids) {
     const uint32_t geometry = src.geometry(p), primitive = src.primitive(p);
     if (g.is_mesh(p)) {
       uint32_t tri[2][3];

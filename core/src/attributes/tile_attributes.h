@@ -47,8 +47,8 @@ class AttributePass {
  public:
   AttributePass(std::vector<AttributePassInput> passes, const AttributeSet& set);
   ~AttributePass();
-  // What it holds beside its inputs: every pass's primitive boxes (24 bytes per primitive and
-  // per entry of its surface bins).
+  // What it holds beside its inputs: every pass's primitive boxes (24 bytes per entry of its
+  // surface bins, or without bins per primitive).
   uint64_t bytes() const;
   // The attributes of the set voxels of `bricks` (tile `tile`, clipped to the region if any).
   void compute(const TileJob& tile, const TileBricks& bricks, TileAttributes& out) const;
