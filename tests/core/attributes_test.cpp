@@ -422,6 +422,44 @@ TEST(Attributes, FlatCellShortcutsEqualTheTexturesOwnLookup) {
   }
 }
 
+// A triangle whose every lookup reads one texel per mip level takes that colour once for all its
+// voxels: bit for bit the texture's own lookup at each voxel, also for triangles near a block's
+// border (the texels checked reach past the cells the triangle's uvs fall in), across the wrap,
+// and where the flat texels hold -0, infinity or NaN.
+TEST(Attributes, TrianglesOnOneTexelEqualTheTexturesOwnLookup) {
+  constexpr int kSize = 64;
+  std::vector<float> texels(4 * kSize * kSize);
+  const float special[] = {-0.0f, std::numeric_limits<float>::infinity(),
+                           std::numeric_limits<float>::quiet_NaN(), 0.0f};
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x) {
+      // Blocks of 13 texels (some straddle the wrap), one lane of some blocks special.
+      const int block = ((x + 5) % kSize) / 13 + 5 * (((y + 7) % kSize) / 13);
+      for (size_t k = 0; k < 4; ++k)
+        texels[4 * size_t(y * kSize + x) + k] = float((block * (k + 2)) % 11) / 10;
+      if (block % 6 == 1)  // -0, infinity, NaN or 0 in one lane
+        texels[4 * size_t(y * kSize + x) + size_t(block % 3)] = special[(block / 6) % 4];
+    }
+  Scene scene;
+  scene.meshes.push_back(textured_sphere(13.3, {16.2, 15.7, 16.4}));
+  scene.meshes[0].colors.clear();
+  scene.meshes[0].material = 1;
+  const std::shared_ptr<const Texture> texture = io::make_texture(kSize, kSize, std::move(texels));
+  for (float scale : {0.6f, 1.0f, 1.7f, 3.1f}) {
+    Material mat;
+    mat.base_color_texture = texture;
+    mat.uv_transform = {scale, 0, -0.45f, 0, 0.8f * scale, 0.6f};
+    scene.materials = {Material{}, mat};
+    const Attributes shown =
+        attributes_of(scene, test::unit_grid(33), {.target = Target::kCrosshair});
+    scene.materials[1].base_color_texture = std::make_shared<VirtualOnly>(texture);
+    const Attributes hidden =
+        attributes_of(scene, test::unit_grid(33), {.target = Target::kCrosshair});
+    ASSERT_GT(shown.size(), 1000u);
+    EXPECT_TRUE(shown == hidden) << "uv scale " << scale;
+  }
+}
+
 // Boxes as separate meshes of the scene, each with its own material label (index + 1).
 Scene boxes(const std::vector<std::pair<Vec3d, Vec3d>>& extents) {
   Scene scene;

@@ -331,8 +331,41 @@ uint32_t TriangleColour::evaluate(const std::array<double, 3>& w) const {
   return srgb.rgba8(general(w));
 }
 
+namespace {
+
+// Whether every lookup of level l at a uv within [lo, hi] (per coordinate) reads texels of one
+// finite value, bit for bit: then each such lookup gives the same (p + a (p - p) is p, or +0 for a
+// channel -0, whatever the weight a; non-finite texels are left to the per-voxel lookup). The
+// texels checked reach two past the cells of the box's corners on every side, far more than the
+// rounding of a uv to float and of its texel position (under a thousandth of a texel for
+// coordinates below 1000); a box of more than 4096 texels is not checked (not flat).
+bool one_texel_over(const MipLookup::View& l, const double lo[2], const double hi[2]) {
+  constexpr double kLargestCoordinate = 1000, kMostTexels = 4096;
+  for (size_t c = 0; c < 2; ++c)
+    if (!(std::fabs(lo[c]) <= kLargestCoordinate && std::fabs(hi[c]) <= kLargestCoordinate))
+      return false;
+  const double x0 = std::floor(lo[0] * l.width - 0.5) - 2,
+               x1 = std::floor(hi[0] * l.width - 0.5) + 3;
+  const double y0 = std::floor(lo[1] * l.height - 0.5) - 2,
+               y1 = std::floor(hi[1] * l.height - 0.5) + 3;
+  if ((x1 - x0 + 1) * (y1 - y0 + 1) > kMostTexels) return false;
+  auto wrap = [](double i, int n) { return size_t(((int64_t(i) % n) + n) % n); };
+  auto texel = [&](double x, double y) {
+    return l.rgba + 4 * (wrap(y, l.height) * size_t(l.width) + wrap(x, l.width));
+  };
+  const float* first = texel(x0, y0);
+  for (size_t k = 0; k < 4; ++k)
+    if (!std::isfinite(first[k])) return false;
+  for (double y = y0; y <= y1; ++y)
+    for (double x = x0; x <= x1; ++x)
+      if (std::memcmp(texel(x, y), first, 4 * sizeof(float)) != 0) return false;
+  return true;
+}
+
+}  // namespace
+
 void TriangleColour::set_projection(const std::array<double, 3>& a,
-                                    const std::array<double, 3> (&dual)[2]) {
+                                    const std::array<double, 3> (&dual)[2], double reach) {
   for (size_t k = 0; k < 2; ++k) {
     for (size_t x = 0; x < 3; ++x) weight_frame[k][x] = dual[k][x];
     weight_frame[k][3] = -dot(dual[k], a);
@@ -345,6 +378,25 @@ void TriangleColour::set_projection(const std::array<double, 3>& a,
     uv_frame[c][3] = uv_first[c] - dot(slope, a);
     for (size_t x = 0; x < 4; ++x) uv_pairs[x][c] = uv_frame[c][x];
   }
+  // A triangle whose every lookup reads one texel per level has one colour: its uvs (at the
+  // projection of a centre in its face region, or at a closest point's weights) are in the hull
+  // of its vertices' uvs, but for the rounding of the frames (below a thousandth of a texel, or
+  // not taken) and of the lookup's float steps (one_texel_over's padding).
+  if (!shown) return;
+  double lo[2], hi[2], rounding = 0;
+  for (size_t c = 0; c < 2; ++c) {
+    const double v[3] = {uv_first[c], uv_first[c] + uv_along[0][c], uv_first[c] + uv_along[1][c]};
+    lo[c] = std::min({v[0], v[1], v[2]}), hi[c] = std::max({v[0], v[1], v[2]});
+    double terms = std::fabs(uv_frame[c][3]);
+    for (size_t x = 0; x < 3; ++x) terms += std::fabs(uv_frame[c][x]) * (std::fabs(a[x]) + reach);
+    rounding = std::max(rounding, 1e-15 * terms);  // 4 roundings of at most 2^-53 each, and more
+  }
+  const MipLookup& m = lookup;
+  auto texels = [](const MipLookup::View& l) { return double(std::max(l.width, l.height)); };
+  if (!(rounding * texels(m.lo) < 1e-3) || (m.hi.rgba && !(rounding * texels(m.hi) < 1e-3))) return;
+  if (!one_texel_over(m.lo, lo, hi) || (m.hi.rgba && !one_texel_over(m.hi, lo, hi))) return;
+  constant = evaluate({1, 0, 0});  // at the first vertex: the one texel of each level, blended
+  flat = true, shown = false;
 }
 
 namespace {

@@ -76,8 +76,12 @@ struct TriangleColour {
   MipLookup lookup;
   bool vertex_colours = false;
   float colours[3][4] = {};
-  // The same at every point (no texture lookup and no vertex colours): `constant` is the colour.
-  bool uniform() const { return !texture && !vertex_colours; }
+  // The same at every point (no texture lookup and no vertex colours, or `flat`): `constant` is
+  // the colour.
+  bool uniform() const { return flat || (!texture && !vertex_colours); }
+  // Shown mip levels of which every lookup this triangle can make reads one texel per level
+  // (set_projection decides it): the colour is the same at every point, bit for bit.
+  bool flat = false;
   uint32_t constant = 0;
   uint32_t at(const std::array<double, 3>& weights) const {
     return uniform() ? constant : evaluate(weights);
@@ -86,8 +90,10 @@ struct TriangleColour {
 
   // Where the closest point of a lattice point c is its projection onto the triangle's plane (a,
   // plane duals as TriangleCandidate's), its weights and so its transformed uv are affine in c:
-  // set_projection folds the uv transform into those frames, at_projection is `at` there.
-  void set_projection(const std::array<double, 3>& a, const std::array<double, 3> (&dual)[2]);
+  // set_projection folds the uv transform into those frames, at_projection is `at` there. Every
+  // centre it is asked for is within `reach` of a (for the rounding of its uv).
+  void set_projection(const std::array<double, 3>& a, const std::array<double, 3> (&dual)[2],
+                      double reach);
   // (packed through `last`).
   uint32_t at_projection(const std::array<double, 3>& c, LastRgba8& last) const {
     if (shown) [[likely]]

@@ -268,6 +268,13 @@ void fill_array(std::vector<T>& a, size_t n, F&& f) {
   for (size_t i = 0; i < n; ++i) a.push_back(f(i));
 }
 
+// A bound on the distance from triangle t's first vertex of any centre it gives a colour to (one
+// within the radius of the triangle).
+double colour_reach(const TriangleCandidate& t) {
+  auto length = [](const Vec3& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); };
+  return std::max(length(t.ab), length(t.ac)) + kRadius + 1;
+}
+
 // Every voxel's values from its nearest triangle (each voxel has one), written to the packed
 // arrays as pack does: what compute's general path gives, without the per-voxel record. Each
 // triangle's values are prepared once, then every array is written in a loop of its own.
@@ -346,7 +353,7 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
       s.triangle_values[ti] = passes_[t.pass].sources->at_mesh_triangle(
           t.p, t.sub, set_.color ? &s.triangle_colours[ti] : nullptr);
       if (set_.color && !s.triangle_colours[ti].uniform())  // a uniform one never reads it
-        s.triangle_colours[ti].set_projection(t.a, plane_dual(t).weights);
+        s.triangle_colours[ti].set_projection(t.a, plane_dual(t).weights, colour_reach(t));
       s.triangle_known[ti] = 1;
     }
     return s.triangle_values[ti];
