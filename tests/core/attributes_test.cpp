@@ -7,7 +7,6 @@
 #include <array>
 #include <cmath>
 #include <cstring>
-#include <limits>
 #include <map>
 #include <memory>
 #include <random>
@@ -385,10 +384,10 @@ TEST(Attributes, ColoursFromShownMipLevelsEqualTheTexturesOwnLookup) {
   }
 }
 
-// Flat texel cells (four equal texels) are looked up as their one texel: bit for bit the
-// texture's own lookup, also where the cells wrap at the edges, at the borders of the flat blocks
-// and where the flat texels hold -0, infinity or NaN (those are never taken as flat).
-TEST(Attributes, FlatCellShortcutsEqualTheTexturesOwnLookup) {
+// Blocks of equal texels smaller than a triangle's uvs: bit for bit the texture's own lookup, also
+// where the cells wrap at the edges, at the borders of the blocks and where the texels hold -0,
+// infinity or NaN.
+TEST(Attributes, BlockyTexturesGiveTheTexturesOwnLookup) {
   constexpr int kSize = 24;
   std::vector<float> texels(4 * kSize * kSize);
   const float special[] = {-0.0f, std::numeric_limits<float>::infinity(),

@@ -6,9 +6,6 @@
 #include <cmath>
 #include <cstring>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 namespace topovox::detail {
 
 namespace {
@@ -90,41 +87,6 @@ PassSources::PassSources(const ScenePart& part, const LatticeGeometry& g, const 
     embree_geometry_.push_back(source(s.tubes, i, uint32_t(i)));
     embree_material_.push_back(part.tubes[i]->material);
   }
-  if (!set_.color || !materials_) return;
-  // The materials a textured mesh here may name, then the flat cells of their textures (each
-  // texture once).
-  std::vector<char> used(materials_->size(), 0);
-  auto use = [&used](uint32_t m) {
-    if (m < used.size()) used[m] = 1;
-  };
-  for (const Placement& place : placements_) {
-    if (place.mesh->uvs.empty()) continue;
-    if (place.material) {
-      use(*place.material);
-    } else if (place.mesh->face_materials.empty()) {
-      use(place.mesh->material);
-    } else {
-      for (uint32_t m : place.mesh->face_materials) use(m);
-    }
-  }
-  material_flat_.assign(materials_->size(), -1);
-  std::vector<const Texture*> textures;  // of flat_
-  for (size_t m = 0; m < used.size(); ++m) {
-    const Texture* texture = (*materials_)[m].base_color_texture.get();
-    if (!used[m] || !texture || texture->mip_levels().empty()) continue;
-    const auto known = std::find(textures.begin(), textures.end(), texture);
-    material_flat_[m] = int(known - textures.begin());
-    if (known == textures.end()) {
-      textures.push_back(texture);
-      flat_.emplace_back(texture->mip_levels());
-    }
-  }
-}
-
-uint64_t PassSources::bytes() const {
-  uint64_t total = material_flat_.size() * sizeof(int);
-  for (const FlatCells& f : flat_) total += f.bytes();
-  return total;
 }
 
 size_t PassSources::placement_of(const std::vector<uint32_t>& first, uint32_t i) const {
@@ -227,16 +189,12 @@ namespace {
 // and the repeat wrap is one compare at each end. Inlined into the per-voxel colour (as
 // MipLookup::at): its values stay in registers (returned through memory they stall on the store
 // forwarding).
-// With the level's flat cells (FlatCells), a flat cell is its one texel: the same result.
-[[gnu::always_inline]] inline RgbaLanes bilinear(const MipLookup::View& l, const uint64_t* flat,
-                                                 size_t words, float fu, float fv) {
+[[gnu::always_inline]] inline RgbaLanes bilinear(const MipLookup::View& l, float fu, float fv) {
   const float x = fu * float(l.width) - 0.5f, y = fv * float(l.height) - 0.5f;
   const float fx = std::floor(x), fy = std::floor(y);
   const float ax = x - fx, ay = y - fy;
   const int x0 = fx < 0 ? l.width - 1 : int(fx), y0 = fy < 0 ? l.height - 1 : int(fy);
   const int x1 = x0 + 1 == l.width ? 0 : x0 + 1, y1 = y0 + 1 == l.height ? 0 : y0 + 1;
-  if (flat && (flat[size_t(y0) * words + size_t(x0 >> 6)] >> (x0 & 63) & 1))
-    return load_rgba(l.rgba + 4 * (size_t(y0) * size_t(l.width) + size_t(x0)));
   auto texel = [&l](int tx, int ty) {
     return load_rgba(l.rgba + 4 * (size_t(ty) * size_t(l.width) + size_t(tx)));
   };
@@ -254,59 +212,9 @@ namespace {
   // Exact in float but for a tiny negative coordinate, whose fraction rounds up to 1 (the wrap
   // then lands on the right texels).
   const float fu = u - std::floor(u), fv = v - std::floor(v);
-  RgbaLanes c = bilinear(lo, lo_flat, lo_words, fu, fv);
-  if (hi.rgba) c += t * (bilinear(hi, hi_flat, hi_words, fu, fv) - c);
+  RgbaLanes c = bilinear(lo, fu, fv);
+  if (hi.rgba) c += t * (bilinear(hi, fu, fv) - c);
   return c;
-}
-
-FlatCells::FlatCells(std::span<const Texture::MipLevel> levels) {
-  using Int32Lanes = int32_t __attribute__((vector_size(16)));
-  using Uint64Lanes = uint64_t __attribute__((vector_size(16)));
-  for (const Texture::MipLevel& l : levels) {
-    const size_t w = size_t(l.width), h = size_t(l.height), words = (w + 63) / 64;
-    row_words.push_back(words);
-    bits.emplace_back(words * h, 0);
-    uint64_t* level = bits.back().data();
-    auto texel = [&l, w](size_t x, size_t y) {
-      Int32Lanes t;
-      std::memcpy(&t, l.rgba + 4 * (y * w + x), sizeof t);
-      return t;
-    };
-    // Rows in parallel (each has its own words); per cell, in one register: the differences of
-    // the texels from the first, and the lanes that are not finite (exponent all ones) or -0.
-    const Int32Lanes exponent = Int32Lanes{} + 0x7F800000, negative_zero = Int32Lanes{} + INT32_MIN;
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, h, 16), [&](const tbb::blocked_range<size_t>& r) {
-          for (size_t y = r.begin(); y < r.end(); ++y) {
-            const size_t y1 = y + 1 == h ? 0 : y + 1;
-            for (size_t x = 0; x < w; ++x) {
-              const size_t x1 = x + 1 == w ? 0 : x + 1;
-              const Int32Lanes a = texel(x, y), b = texel(x1, y);
-              const Int32Lanes bad = ((a & exponent) == exponent) | (a == negative_zero);
-              const Uint64Lanes e = std::bit_cast<Uint64Lanes>((a ^ b) | (a ^ texel(x, y1)) |
-                                                               (b ^ texel(x1, y1)) | bad);
-              level[y * words + (x >> 6)] |= uint64_t((e[0] | e[1]) == 0) << (x & 63);
-            }
-          }
-        });
-  }
-}
-
-uint64_t FlatCells::bytes() const {
-  uint64_t total = 0;
-  for (const auto& level : bits) total += level.size() * sizeof(uint64_t);
-  return total + row_words.size() * sizeof(size_t);
-}
-
-void FlatCells::attach(std::span<const Texture::MipLevel> levels, MipLookup& lookup) const {
-  for (size_t i = 0; i < levels.size() && i < bits.size(); ++i) {
-    auto same = [&levels, i](const MipLookup::View& v) {
-      return v.rgba == levels[i].rgba && v.width == levels[i].width && v.height == levels[i].height;
-    };
-    if (same(lookup.lo)) lookup.lo_flat = bits[i].data(), lookup.lo_words = row_words[i];
-    if (lookup.hi.rgba && same(lookup.hi))
-      lookup.hi_flat = bits[i].data(), lookup.hi_words = row_words[i];
-  }
 }
 
 [[gnu::always_inline]] inline std::array<float, 2> TriangleColour::uv(
@@ -497,11 +405,8 @@ VoxelAttributes PassSources::at_mesh_triangle(uint32_t p, int triangle,
       for (size_t a = 0; a < 3; ++a) gv2[a] = M[3] * gu[a] + M[4] * gv[a];
       colour->filter =
           colour->texture->filter(float(std::sqrt(dot(gu2, gu2))), float(std::sqrt(dot(gv2, gv2))));
-      if (const auto levels = colour->texture->mip_levels(); !levels.empty()) {
+      if (const auto levels = colour->texture->mip_levels(); !levels.empty())
         colour->lookup = MipLookup(levels, colour->filter.level);
-        if (material_index < material_flat_.size() && material_flat_[material_index] >= 0)
-          flat_[size_t(material_flat_[material_index])].attach(levels, colour->lookup);
-      }
     }
     if (!mesh.colors.empty()) {
       colour->vertex_colours = true;

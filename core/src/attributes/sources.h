@@ -38,27 +38,9 @@ struct MipLookup {
   View lo, hi;  // hi.rgba null: no blend (an integral level, or the last)
   float t = 0;
   const float* average = nullptr;  // the last level's texel: for non-finite coordinates
-  // The levels' flat cells (FlatCells::bits), or null: a shortcut with the same result.
-  const uint64_t *lo_flat = nullptr, *hi_flat = nullptr;
-  size_t lo_words = 0, hi_words = 0;  // their words per texel row
   MipLookup() = default;
   MipLookup(std::span<const Texture::MipLevel> levels, double level);
   RgbaLanes at(float u, float v) const;
-};
-
-// The cells of a texture's shown mip levels whose bilinear is one texel bit for bit: cell (x, y)
-// of a level is the texels x, x + 1 and y, y + 1 (repeat wrapped) that a lookup with that floor
-// blends, and it is flat when the four are the same bits and every channel is finite and not -0.
-// Then p + a (p - p) is p (p - p is +0, a is in [0, 1], and p + 0 is p but for p = -0) and the
-// lookup may load the one texel. One bit per cell, each texel row in its own words (about 1/128
-// of the texels' bytes).
-struct FlatCells {
-  std::vector<std::vector<uint64_t>> bits;  // per level
-  std::vector<size_t> row_words;            // per level
-  explicit FlatCells(std::span<const Texture::MipLevel> levels);
-  uint64_t bytes() const;
-  // `lookup`'s levels' bits (those of `levels`, the texture's shown levels).
-  void attach(std::span<const Texture::MipLevel> levels, MipLookup& lookup) const;
 };
 
 // The colour of one mesh triangle as a function of the barycentric weights, with what is the same
@@ -125,7 +107,6 @@ class PassSources {
  public:
   PassSources(const ScenePart& part, const LatticeGeometry& g, const AttributeSet& set);
   const LatticeGeometry& lattice() const { return g_; }
-  uint64_t bytes() const;  // what it holds beyond the scene: the textures' flat cells
 
   // The scene geometry index and the primitive (the mesh's own index: triangles, then quads;
   // the segment within its curves; 0 for the others) of lattice primitive p.
@@ -163,10 +144,6 @@ class PassSources {
   const LatticeGeometry& g_;
   AttributeSet set_;
   const std::vector<Material>* materials_;
-  // The flat cells of each texture with shown mip levels that a mesh here may look up (color
-  // asked for), and per material the index of its texture's (or -1).
-  std::vector<FlatCells> flat_;
-  std::vector<int> material_flat_;
   std::vector<Placement> placements_;
   // Prefix counts per placement (size + 1): first triangle, first quad, first vertex.
   std::vector<uint32_t> triangle_first_, quad_first_, vertex_first_;

@@ -93,11 +93,7 @@ class LastRgba8 {
  public:
   explicit LastRgba8(const SrgbBytes& srgb) : srgb_(srgb), packed_(srgb.rgba8(last_)) {}
   uint32_t operator()(RgbaLanes c) {
-    // The bits compared in the SSE register (the memcmp went through memory and stalled on the
-    // store forwarding): the two halves' differences, or'ed.
-    using Uint64Lanes = uint64_t __attribute__((vector_size(16)));
-    const Uint64Lanes d = std::bit_cast<Uint64Lanes>(c) ^ std::bit_cast<Uint64Lanes>(last_);
-    if ((d[0] | d[1]) != 0) last_ = c, packed_ = srgb_.rgba8(c);
+    if (std::memcmp(&c, &last_, sizeof c) != 0) last_ = c, packed_ = srgb_.rgba8(c);
     return packed_;
   }
 

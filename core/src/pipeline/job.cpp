@@ -165,7 +165,6 @@ std::unique_ptr<AttributePass> attribute_pass(const std::vector<Pass>& passes,
   for (size_t i = 0; i < setups.size(); ++i) {
     PassSetup& s = *setups[i];
     s.sources = std::make_unique<PassSources>(passes[i].part, s.lattice, job.attributes);
-    ledger.take(s.sources->bytes());  // its textures' flat cells
     if (s.solid && s.inside == InsideRule::kGeneralized && s.generalized &&
         !s.generalized->closed()) {
       s.windings = std::make_unique<GeometryWindings>(*s.sources, ledger.left(), job.cancel);
