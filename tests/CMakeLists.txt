@@ -51,6 +51,8 @@ foreach(module ${TOPOVOX_TEST_MODULES})
     PROPERTIES LABELS ${module})
 endforeach()
 add_dependencies(e2e_tests topovox)
+# exact_predicates_test.cpp checks internal predicates of core (the static library's own).
+target_include_directories(core_tests PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 # After the discovered tests: the slowest run first under `ctest -j` (see the file).
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/slow_tests.cmake)
 

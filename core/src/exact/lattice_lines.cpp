@@ -99,6 +99,33 @@ namespace {
 
 using exact::Expansion;
 
+// The fast path of the exact predicates below: where every input coordinate is a multiple of 1/16
+// below 2^30 in magnitude (a mesh placed on the lattice's own grid: an axis-aligned box at a
+// round resolution ties at every voxel), their differences are exact in double, and where those
+// are below 2^12 (2^21 for the two-by-two determinants), every product and sum of the
+// determinants is a multiple of 2^-12 below 2^51 (2^-8 below 2^48): exact in double too, so the
+// double determinant has the exact sign. Elsewhere the expansions decide.
+bool on_grid(double x) {
+  const double s = x * 16;
+  return std::fabs(s) < 0x1p34 && std::floor(s) == s;
+}
+bool on_grid(const double p[3]) {
+  return on_grid(p[0]) && on_grid(p[1]) && on_grid(p[2]);
+}
+// a - b into d (exact for values on the grid); false if a component reaches `bound`.
+bool small_difference(const double a[3], const double b[3], double bound, double d[3]) {
+  for (int i = 0; i < 3; ++i) d[i] = a[i] - b[i];
+  return std::fabs(d[0]) < bound && std::fabs(d[1]) < bound && std::fabs(d[2]) < bound;
+}
+constexpr double kDet3Bound = 0x1p12, kDet2Bound = 0x1p21;
+double det3(const double a[3], const double b[3], const double c[3]) {
+  return a[0] * (b[1] * c[2] - b[2] * c[1]) + a[1] * (b[2] * c[0] - b[0] * c[2]) +
+         a[2] * (b[0] * c[1] - b[1] * c[0]);
+}
+int sign_of(double x) {
+  return (x > 0) - (x < 0);
+}
+
 void edges(const double p0[3], const double p1[3], const double p2[3], exact::Vec& a,
            exact::Vec& b) {
   for (int i = 0; i < 3; ++i) {
@@ -111,6 +138,14 @@ void edges(const double p0[3], const double p1[3], const double p2[3], exact::Ve
 
 int crossing_side(const double p0[3], const double p1[3], const double p2[3], const double X[3],
                   const double D[3]) {
+  if (double e1[3], e2[3], x[3]; on_grid(p0) && on_grid(p1) && on_grid(p2) && on_grid(X) &&
+                                 small_difference(p1, p0, kDet3Bound, e1) &&
+                                 small_difference(p2, p0, kDet3Bound, e2) &&
+                                 small_difference(X, p0, kDet3Bound, x)) {
+    const int nd = sign_of(det3(e1, e2, D));
+    if (nd == 0) return 2;
+    return -sign_of(det3(e1, e2, x)) * nd;
+  }
   exact::Vec a, b, c, d;
   edges(p0, p1, p2, a, b);
   for (int i = 0; i < 3; ++i) {
@@ -125,6 +160,18 @@ int crossing_side(const double p0[3], const double p1[3], const double p2[3], co
 
 PieceRange exact_tie_pieces(int64_t k, const double p0[3], const double p1[3], const double p2[3],
                             const double D[3]) {
+  if (double e1[3], e2[3]; on_grid(p0) && on_grid(p1) && on_grid(p2) &&
+                           small_difference(p1, p0, kDet3Bound, e1) &&
+                           small_difference(p2, p0, kDet3Bound, e2)) {
+    const int nd = sign_of(det3(e1, e2, D));
+    int s = 0;
+    for (int i = 0; i < 3 && s == 0; ++i) {
+      const int j = (i + 1) % 3, l = (i + 2) % 3;
+      s = sign_of(e1[j] * e2[l] - e1[l] * e2[j]);  // n_i
+    }
+    if (s == 0 || nd == 0) return {k - 1, k};
+    return s * nd > 0 ? PieceRange{k, k} : PieceRange{k - 1, k - 1};
+  }
   exact::Vec a, b, d;
   edges(p0, p1, p2, a, b);
   for (int i = 0; i < 3; ++i) d[i] = Expansion(D[i]);
@@ -146,6 +193,38 @@ bool perturbed_line_meets_triangle(const double X[3], const double D[3], const d
   if (std::fabs(D[2]) > std::fabs(D[w])) w = 2;
   const int a = w == 0 ? 1 : 0, b = w == 2 ? 1 : 2;
   const double ka = D[a] / D[w], kb = D[b] / D[w];  // exact: components are -1, 0 or 1
+  // Shifting the input by d moves the line by -d relative to it; its projection by -M(d), with
+  // coefficients of (e, e^2, e^3):
+  double du[3] = {0, 0, 0}, dv[3] = {0, 0, 0};
+  du[a] += 1, du[w] -= ka;
+  dv[b] += 1, dv[w] -= kb;
+  if (on_grid(p0) && on_grid(p1) && on_grid(p2) && on_grid(X)) {
+    // The projections are on the grid too (|k| <= 1); their differences below kDet2Bound keep
+    // the two-by-two determinants exact.
+    const double* in[4] = {p0, p1, p2, X};
+    double m[4][2];
+    bool small = true;
+    for (int i = 0; i < 4; ++i) {
+      m[i][0] = in[i][a] - ka * in[i][w], m[i][1] = in[i][b] - kb * in[i][w];
+      small = small && std::fabs(m[i][0]) < 0x1p20 && std::fabs(m[i][1]) < 0x1p20;
+    }
+    if (small) {  // every difference of two is below 2^21
+      auto orient = [](const double* o, double eu, double ev, const double* q) {
+        return sign_of(eu * (q[1] - o[1]) - ev * (q[0] - o[0]));
+      };
+      const int sigma = orient(m[0], m[1][0] - m[0][0], m[1][1] - m[0][1], m[2]);
+      if (sigma == 0) return false;
+      for (int i = 0; i < 3; ++i) {
+        const double* E0 = m[i];
+        const double* E1 = m[(i + 1) % 3];
+        const double eu = E1[0] - E0[0], ev = E1[1] - E0[1];
+        int sign = orient(E0, eu, ev, m[3]);
+        for (int p = 0; p < 3 && sign == 0; ++p) sign = -sign_of(eu * dv[p] - ev * du[p]);
+        if (sign == 0 || sign != sigma) return false;
+      }
+      return true;
+    }
+  }
   auto project = [&](const double p[3], Expansion q[2]) {
     q[0] = Expansion::difference(p[a], ka * p[w]);
     q[1] = Expansion::difference(p[b], kb * p[w]);
@@ -155,11 +234,6 @@ bool perturbed_line_meets_triangle(const double X[3], const double D[3], const d
   project(p1, B);
   project(p2, C);
   project(X, Q);
-  // Shifting the input by d moves the line by -d relative to it; its projection by -M(d), with
-  // coefficients of (e, e^2, e^3):
-  double du[3] = {0, 0, 0}, dv[3] = {0, 0, 0};
-  du[a] += 1, du[w] -= ka;
-  dv[b] += 1, dv[w] -= kb;
   const int sigma = ((B[0] - A[0]) * (C[1] - A[1]) - (B[1] - A[1]) * (C[0] - A[0])).sign();
   if (sigma == 0) return false;  // the line is parallel to the triangle's plane
   const Expansion* pts[3] = {A, B, C};
