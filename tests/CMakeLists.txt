@@ -50,6 +50,8 @@ foreach(module ${TOPOVOX_TEST_MODULES})
   gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 120
     PROPERTIES LABELS ${module})
 endforeach()
+# The core tests reach a few internal switches (attributes/triangle_sweep.h's test-only width).
+target_include_directories(core_tests PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 add_dependencies(e2e_tests topovox)
 # After the discovered tests: the slowest run first under `ctest -j` (see the file).
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/slow_tests.cmake)

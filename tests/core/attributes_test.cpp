@@ -12,7 +12,9 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <vector>
 
+#include "attributes/triangle_sweep.h"
 #include "support/test_meshes.h"
 #include "support/voxelize_helpers.h"
 #include "topovox/io/texture_io.h"
@@ -638,6 +640,61 @@ TEST(Attributes, CulledAndUnculledBricksTakeTheBruteForceNearestTriangle) {
     const auto [near, beyond] = expect_brute_force_nearest(scene, decided);
     EXPECT_GT(near, 500u) << around;
     EXPECT_GT(beyond, 100u) << around;
+  }
+}
+
+// The sweep groups eight voxels where the CPU has AVX2 (x86-64-v3), else four; the test-only switch
+// forces four. Both widths give every voxel the same values (so the same triangle, weights and
+// colour), the brute-force nearest triangle where unambiguous: culled and unculled bricks (box,
+// coarse to fine spheres), zero-area triangles and non-planar quads, tiles of 8 and 16, with and
+// without colour (bound-decided voxels, exact closest points). On a machine without AVX2 both runs
+// take the four-voxel path.
+TEST(Attributes, EightAndFourVoxelGroupsGiveTheSameNearestTriangles) {
+  struct FourLanes {
+    FourLanes() { detail::allow_eight_lane_sweep(false); }
+    ~FourLanes() { detail::allow_eight_lane_sweep(true); }
+  };
+  std::vector<Scene> scenes;
+  const int segments[][2] = {{0, 0}, {12, 6}, {24, 12}, {64, 32}};
+  for (const auto& [around, along] : segments) {
+    Scene scene;
+    scene.meshes.push_back(around == 0 ? test::make_box({2.3, 2.6, 2.2}, {18.6, 18.3, 18.7})
+                                       : test::make_sphere(6.6, {10.3, 10.6, 10.2}, around, along));
+    scenes.push_back(scene);
+  }
+  Scene mixed;
+  mixed.meshes.push_back(test::make_sphere(7.3, {12.2, 12.4, 11.9}, 56, 28));
+  mixed.meshes.push_back(
+      test::merge({test::make_triangle({3.2, 20.1, 20.3}, {3.2, 20.1, 20.3}, {6.7, 21.4, 20.9}),
+                   test::make_triangle({3.1, 3.3, 20.2}, {5.1, 4.3, 21.2}, {7.1, 5.3, 22.2})}));
+  mixed.meshes.push_back(folded_quad_sheet(1.3, 1.1, 22.4, 2.1, 0.7, 11));
+  scenes.push_back(mixed);
+  const AttributeSet no_colour{.material = true, .normal = true, .primitive = true};
+  for (size_t i = 0; i < scenes.size(); ++i) {
+    const Scene& scene = scenes[i];
+    ASSERT_TRUE(validate(scene).ok());
+    for (int tile : {8, 16})
+      for (const AttributeSet* set : {&no_colour, &kAll}) {
+        const VoxelizeOptions options =
+            test::voxelize_options({.target = Target::kCrosshair, .tile = tile, .fill = true});
+        const Grid grid = test::unit_grid(26);
+        const Attributes eight = attributes_with(scene, grid, options, *set);
+        Attributes four;
+        {
+          const FourLanes forced;
+          four = attributes_with(scene, grid, options, *set);
+        }
+        ASSERT_EQ(eight.size(), four.size());
+        ASSERT_GT(eight.size(), 1000u);
+        for (const auto& [voxel, value] : eight)
+          ASSERT_EQ(value, four.at(voxel)) << voxel[0] << " " << voxel[1] << " " << voxel[2]
+                                           << " scene " << i << " tile " << tile;
+        if (i + 1 < scenes.size()) {  // the brute force knows triangles only
+          const auto [near, beyond] = expect_brute_force_nearest(scene, eight);
+          EXPECT_GT(near, 500u) << i;
+          EXPECT_GT(beyond, 100u) << i;
+        }
+      }
   }
 }
 

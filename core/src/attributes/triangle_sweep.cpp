@@ -1,26 +1,37 @@
 // The brick-major nearest-triangle sweep of the attribute pass: the tile's triangles binned into
-// the bricks they can reach, then per four set voxels of a brick their float bounds against each
-// triangle that reaches them, and the exact closest point (double) where the bounds do not decide.
+// the bricks they can reach, then per group of set voxels of a brick (four, or eight on AVX2
+// machines) their float bounds against each triangle that reaches them, and the exact closest point
+// (double) where the bounds do not decide.
 #include "attributes/triangle_sweep.h"
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <cstring>
 #include <tuple>
+#include <type_traits>
 #if defined(__SSE2__)
 #include <immintrin.h>
 #endif
 
-// The sweep's hot loops (bin, run) are also compiled for x86-64-v3 (AVX2, FMA), chosen at load
-// time where the CPU has it (GCC's function multiversioning). Only bounds are computed there:
-// their rounding, contracted or not, is far inside the margins (kFloatMargin, out-of-reach's
-// 1e-6), and the exact closest point (nearest(), never inlined into them) stays on the baseline
-// target, so the result is the same bits on every machine.
+// The sweep's hot loops are also compiled for x86-64-v3 (AVX2, FMA) where GCC builds for x86-64:
+// bin as a function version chosen at load time, the bricks' voxels in groups of eight
+// (sweep_eight, 32-byte vectors) chosen per run where the CPU has it; elsewhere, and in Clang
+// builds, groups of four on the baseline target. Only bounds are computed there: their rounding,
+// contracted or not, is far inside the margins (kFloatMargin, out-of-reach's 1e-6), and the exact
+// closest point (nearest(), never inlined into them) stays on the baseline target, so the result is
+// the same bits on every machine and at either width.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define TOPOVOX_SWEEP_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#define TOPOVOX_SWEEP_EIGHT 1
+// The eight-lane helpers pass and return 32-byte vectors by value, whose ABI GCC warns differs
+// without AVX: they are all file-local and always inlined into sweep_eight (x86-64-v3), never
+// called out of line. (GCC reports it at the end of the file: no push/pop around them.)
+#pragma GCC diagnostic ignored "-Wpsabi"
 #else
 #define TOPOVOX_SWEEP_CLONES
+#define TOPOVOX_SWEEP_EIGHT 0
 #endif
 
 namespace topovox::detail {
@@ -31,25 +42,41 @@ double dot3(const Vec3& a, const Vec3& b) {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
-FloatLanes select_lanes(Int32Lanes mask, FloatLanes a, FloatLanes b) {
-  return std::bit_cast<FloatLanes>((mask & std::bit_cast<Int32Lanes>(a)) |
-                                   (~mask & std::bit_cast<Int32Lanes>(b)));
+std::atomic<bool> eight_lanes_allowed{true};
+
+template <int W>
+using FloatsOf = typename Lanes<W>::Float;
+template <int W>
+using Int32sOf = typename Lanes<W>::Int32;
+
+template <int W>
+[[gnu::always_inline]] inline FloatsOf<W> select_lanes(Int32sOf<W> mask, FloatsOf<W> a,
+                                                       FloatsOf<W> b) {
+  return std::bit_cast<FloatsOf<W>>((mask & std::bit_cast<Int32sOf<W>>(a)) |
+                                    (~mask & std::bit_cast<Int32sOf<W>>(b)));
 }
+// maxps and minps: the second operand where either is NaN or both equal. Eight lanes (GCC only)
+// by the same comparison, which GCC compiles to them.
+template <int W>
+[[gnu::always_inline]] inline FloatsOf<W> max_lanes(FloatsOf<W> a, FloatsOf<W> b) {
 #if defined(__SSE2__)
-FloatLanes max_lanes(FloatLanes a, FloatLanes b) {
-  return FloatLanes(_mm_max_ps(a, b));
-}
-FloatLanes min_lanes(FloatLanes a, FloatLanes b) {
-  return FloatLanes(_mm_min_ps(a, b));
-}
-#else
-FloatLanes max_lanes(FloatLanes a, FloatLanes b) {
-  return select_lanes(a > b, a, b);
-}
-FloatLanes min_lanes(FloatLanes a, FloatLanes b) {
-  return select_lanes(a < b, a, b);
-}
+  if constexpr (W == 4) return FloatsOf<W>(_mm_max_ps(a, b));
 #endif
+#if TOPOVOX_SWEEP_EIGHT
+  if constexpr (W == 8) return a > b ? a : b;
+#endif
+  return select_lanes<W>(a > b, a, b);
+}
+template <int W>
+[[gnu::always_inline]] inline FloatsOf<W> min_lanes(FloatsOf<W> a, FloatsOf<W> b) {
+#if defined(__SSE2__)
+  if constexpr (W == 4) return FloatsOf<W>(_mm_min_ps(a, b));
+#endif
+#if TOPOVOX_SWEEP_EIGHT
+  if constexpr (W == 8) return a < b ? a : b;
+#endif
+  return select_lanes<W>(a < b, a, b);
+}
 
 // The float bounds lose this much (lattice units) off every plane and edge distance: far more
 // than their rounding (brick-local coordinates below 16, constants rounded from double where
@@ -112,8 +139,25 @@ double closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& ab, const V
   return d;
 }
 
-FloatLanes broadcast(float v) {
-  return FloatLanes{v, v, v, v};
+template <int W = 4>
+[[gnu::always_inline]] inline FloatsOf<W> broadcast(float v) {
+  if constexpr (W == 4)
+    return FloatsOf<W>{v, v, v, v};
+  else
+    return FloatsOf<W>{v, v, v, v, v, v, v, v};
+}
+// A frame value stored in all four lanes (slopes_, offsets_) in all W. Eight lanes from lane 0 as
+// s - 0 (exactly s, for every float), the form GCC loads with one broadcast (the vector's own
+// elements it gathers lane by lane).
+template <int W>
+[[gnu::always_inline]] inline FloatsOf<W> widen(const FloatLanes& v) {
+  if constexpr (W == 4) {
+    return v;
+  } else {
+    float s;
+    std::memcpy(&s, &v, sizeof s);
+    return s - FloatsOf<W>{};
+  }
 }
 
 // Two doubles (GCC and Clang vector extension: an SSE2 register on x86-64); four of them, the
@@ -206,15 +250,16 @@ std::array<float, 4> corner_offsets(const Double2 at[2]) {
           float(at[1][1]) - kFloatMargin};
 }
 
-// Per triangle index k of a culled brick (at most 64) k in every lane.
-constexpr std::array<Int32Lanes, 64> kLaneIndex = [] {
-  std::array<Int32Lanes, 64> lanes{};
-  for (int32_t k = 0; k < 64; ++k) lanes[size_t(k)] = Int32Lanes{k, k, k, k};
+// Per triangle index k of a culled brick (at most 64) k in every lane of W.
+template <int W>
+constexpr std::array<Int32sOf<W>, 64> kLaneIndex = [] {
+  std::array<Int32sOf<W>, 64> lanes{};
+  for (int32_t k = 0; k < 64; ++k) lanes[size_t(k)] = Int32sOf<W>{} + k;
   return lanes;
 }();
 
 // Bit l set where lane l of the mask is.
-unsigned lane_bits(Int32Lanes mask) {
+inline unsigned lane_bits(Int32Lanes mask) {
 #if defined(__SSE2__)
   return unsigned(_mm_movemask_ps(std::bit_cast<__m128>(mask)));
 #else
@@ -222,32 +267,50 @@ unsigned lane_bits(Int32Lanes mask) {
          unsigned(mask[3] & 8);
 #endif
 }
+template <int W>
+[[gnu::always_inline]] inline unsigned lane_bits(Int32sOf<W> mask) {
+  if constexpr (W == 4)
+    return lane_bits(mask);
+  else
+    return lane_bits(Int32Lanes(__builtin_shufflevector(mask, mask, 0, 1, 2, 3))) |
+           lane_bits(Int32Lanes(__builtin_shufflevector(mask, mask, 4, 5, 6, 7))) << 4;
+}
 
-// One triangle's bounds on the squared distance from four local voxel centres (x, y, z): `lower`
+// One triangle's bounds on the squared distance from W local voxel centres (x, y, z): `lower`
 // always, and `upper` where the centre's projection is inside the triangle by more than the
-// margins (the distance is then the plane's), else far away.
+// margins (the distance is then the plane's), else far away. The same expressions at either width
+// (lane by lane the same bounds, up to the contraction of x86-64-v3's FMA).
+template <int W>
 struct Bounds {
-  FloatLanes lower, upper;
+  FloatsOf<W> lower, upper;
 };
-Bounds distance_bounds(const FloatLanes* slopes, const FloatLanes* offsets, FloatLanes x,
-                       FloatLanes y, FloatLanes z) {
-  const FloatLanes zero{0, 0, 0, 0};
-  const FloatLanes far{kFarAway, kFarAway, kFarAway, kFarAway};
-  auto linear = [&](int f) {
-    return slopes[3 * f] * x + slopes[3 * f + 1] * y + slopes[3 * f + 2] * z + offsets[f];
+template <int W>
+[[gnu::always_inline]] inline Bounds<W> distance_bounds(const FloatLanes* slopes,
+                                                        const FloatLanes* offsets, FloatsOf<W> x,
+                                                        FloatsOf<W> y, FloatsOf<W> z) {
+  using F = FloatsOf<W>;
+  const F zero = broadcast<W>(0);
+  const F far = broadcast<W>(kFarAway);
+  const auto linear = [&](int f) __attribute__((always_inline)) {
+    return widen<W>(slopes[3 * f]) * x + widen<W>(slopes[3 * f + 1]) * y +
+           widen<W>(slopes[3 * f + 2]) * z + widen<W>(offsets[f]);
   };
-  const FloatLanes plane = linear(0);
-  const FloatLanes plane_abs = max_lanes(plane, -plane);
-  const FloatLanes plane_out = max_lanes(plane_abs - kFloatMargin, zero);
-  const FloatLanes edge_max = max_lanes(max_lanes(linear(1), linear(2)), linear(3));
-  const FloatLanes edge_out = max_lanes(edge_max, zero);
-  const FloatLanes plane_in = plane_abs + kFloatMargin;
-  const Int32Lanes inside = edge_max <= slopes[kInsideSlope];
+  const F plane = linear(0);
+  const F plane_abs = max_lanes<W>(plane, -plane);
+  const F plane_out = max_lanes<W>(plane_abs - kFloatMargin, zero);
+  const F edge_max = max_lanes<W>(max_lanes<W>(linear(1), linear(2)), linear(3));
+  const F edge_out = max_lanes<W>(edge_max, zero);
+  const F plane_in = plane_abs + kFloatMargin;
+  const Int32sOf<W> inside = edge_max <= widen<W>(slopes[kInsideSlope]);
   return {plane_out * plane_out + edge_out * edge_out,
-          select_lanes(inside, plane_in * plane_in, far)};
+          select_lanes<W>(inside, plane_in * plane_in, far)};
 }
 
 }  // namespace
+
+void allow_eight_lane_sweep(bool allowed) {
+  eight_lanes_allowed.store(allowed, std::memory_order_relaxed);
+}
 
 TriangleCandidate triangle_candidate(const Vec3& A, const Vec3& B, const Vec3& C) {
   TriangleCandidate c{};
@@ -373,14 +436,15 @@ TOPOVOX_SWEEP_CLONES void TriangleSweep::bin(const TileJob& tile, const TileBric
 
 // The nearest triangle of the voxel at local (x, y, z) of the brick with corner `corner` among
 // the brick's `count` triangles `list` by their exact closest points, tested in the order of
-// their lower bounds (lower_, lane `lane`) and only where that bound can still win (when
-// `culled`, only the group's `reaching` triangles: any other is beyond the radius); or only
-// triangle `decided`'s, when the bounds have singled it out.
+// their lower bounds (lower_, lane `lane` of groups of `width`) and only where that bound can still
+// win (when `culled`, only the group's `reaching` triangles: any other is beyond the radius); or
+// only triangle `decided`'s, when the bounds have singled it out.
 NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& triangles,
                                        const uint32_t* list, uint32_t count,
                                        const int64_t corner[3], int x, int y, int z,
-                                       uint32_t decided, float least_lower, int lane, bool culled,
-                                       uint64_t reaching, std::array<double, 3>& weights) const {
+                                       uint32_t decided, float least_lower, int lane, int width,
+                                       bool culled, uint64_t reaching,
+                                       std::array<double, 3>& weights) const {
   NearestTriangle found;
   const int64_t v[3] = {corner[0] + x, corner[1] + y, corner[2] + z};
   const Vec3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
@@ -410,7 +474,7 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
   // The least lower bound first: usually the winner, and then its distance rejects the others.
   // Only the triangles `reaching` the voxel's group (all when not culled) have lower bounds; run
   // asks only for voxels whose least lower bound is within the radius, so some triangle reaches.
-  auto bound = [&](uint32_t k) { return lower_[k][lane]; };
+  auto bound = [&](uint32_t k) { return lower_[size_t(k) * size_t(width) + size_t(lane)]; };
   if (culled) {
     uint32_t first = uint32_t(std::countr_zero(reaching));
     for (uint64_t m = reaching; m; m &= m - 1)
@@ -456,7 +520,7 @@ void TriangleSweep::reach_masks(const PairFrame* frames, uint32_t count) {
   }
 }
 
-uint32_t TriangleSweep::brick_voxels(const Brick& brick, bool culled) {
+uint32_t TriangleSweep::brick_voxels(const Brick& brick, bool culled, uint32_t group) {
   uint32_t n = 0;
   for (int z = 0; z < kBrickSize; ++z)
     for (uint64_t word = brick.mask[size_t(z)]; word; word &= word - 1, ++n) {
@@ -467,58 +531,61 @@ uint32_t TriangleSweep::brick_voxels(const Brick& brick, bool culled) {
           culled ? reach_at_[0][size_t(x)] & reach_at_[1][size_t(y)] & reach_at_[2][size_t(z)]
                  : ~uint64_t{0};
     }
-  for (uint32_t pad = n; pad % 4; ++pad) {
+  for (uint32_t pad = n; pad % group; ++pad) {
     local_[pad] = local_[n - 1], reaching_[pad] = reaching_[n - 1];
   }
   return n;
 }
 
-// Inlined into run: its bounds stay in registers.
-[[gnu::always_inline]] inline TriangleSweep::QuadBounds TriangleSweep::quad_bounds(
+// Inlined into sweep: its bounds stay in registers.
+template <int W>
+[[gnu::always_inline]] inline TriangleSweep::GroupBounds<W> TriangleSweep::group_bounds(
     const uint32_t* list, uint32_t count, bool culled, uint32_t first) {
-  // The four centres from their local codes (the same floats as float(c) + 0.5f).
-  using Uint16Lanes = uint16_t __attribute__((vector_size(8)));
+  using F = FloatsOf<W>;
+  using I = Int32sOf<W>;
+  // The W centres from their local codes (the same floats as float(c) + 0.5f).
+  using Uint16x4 = uint16_t __attribute__((vector_size(8)));
+  using Uint16x8 = uint16_t __attribute__((vector_size(16)));
+  using Uint16Lanes = std::conditional_t<W == 4, Uint16x4, Uint16x8>;
   Uint16Lanes codes;
   std::memcpy(&codes, &local_[first], sizeof codes);
-  const Int32Lanes local = __builtin_convertvector(codes, Int32Lanes);
-  const FloatLanes half = broadcast(0.5f);
-  const FloatLanes x = __builtin_convertvector(local & 7, FloatLanes) + half;
-  const FloatLanes y = __builtin_convertvector((local >> 3) & 7, FloatLanes) + half;
-  const FloatLanes z = __builtin_convertvector(local >> 6, FloatLanes) + half;
-  const FloatLanes far = broadcast(kFarAway);
-  QuadBounds q{
-      far,
-      far,
-      far,
-      {0, 0, 0, 0},
-      reaching_[first] | reaching_[first + 1] | reaching_[first + 2] | reaching_[first + 3]};
+  const I local = __builtin_convertvector(codes, I);
+  const F half = broadcast<W>(0.5f);
+  const F x = __builtin_convertvector(local & 7, F) + half;
+  const F y = __builtin_convertvector((local >> 3) & 7, F) + half;
+  const F z = __builtin_convertvector(local >> 6, F) + half;
+  const F far = broadcast<W>(kFarAway);
+  uint64_t reaching = 0;
+  for (uint32_t l = 0; l < uint32_t(W); ++l) reaching |= reaching_[first + l];
+  GroupBounds<W> q{far, far, far, I{}, reaching};
   // Triangle k (`index`: k in every lane).
-  auto add = [&](uint32_t k, Int32Lanes index) {
-    const Bounds b =
-        distance_bounds(&slopes_[size_t(list[k]) * kSlopes], &offsets_[4 * k], x, y, z);
-    lower_[k] = b.lower;
-    const Int32Lanes better = b.upper < q.upper;
-    q.upper = select_lanes(better, b.upper, q.upper);
+  const auto add = [&](uint32_t k, I index) __attribute__((always_inline)) {
+    const Bounds<W> b =
+        distance_bounds<W>(&slopes_[size_t(list[k]) * kSlopes], &offsets_[4 * k], x, y, z);
+    std::memcpy(&lower_[size_t(k) * W], &b.lower, sizeof b.lower);
+    const I better = b.upper < q.upper;
+    q.upper = select_lanes<W>(better, b.upper, q.upper);
     q.upper_at = (better & index) | (~better & q.upper_at);
-    q.lower2 = min_lanes(q.lower2, max_lanes(q.lower1, b.lower));
-    q.lower1 = min_lanes(q.lower1, b.lower);
+    q.lower2 = min_lanes<W>(q.lower2, max_lanes<W>(q.lower1, b.lower));
+    q.lower1 = min_lanes<W>(q.lower1, b.lower);
   };
   if (culled) {
     for (uint64_t m = q.reaching; m; m &= m - 1) {
       const uint32_t k = uint32_t(std::countr_zero(m));
-      add(k, kLaneIndex[k]);
+      add(k, kLaneIndex<W>[k]);
     }
   } else {
-    Int32Lanes index{0, 0, 0, 0};
+    I index{};
     for (uint32_t k = 0; k < count; ++k, index += 1) add(k, index);
   }
   return q;
 }
 
-TOPOVOX_SWEEP_CLONES void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
-                                             const std::vector<TriangleCandidate>& triangles,
-                                             const SweepOutput& out) {
-  bin(tile, bricks, triangles);
+template <int W>
+[[gnu::always_inline]] inline void TriangleSweep::sweep(
+    const TileBricks& bricks, const std::vector<TriangleCandidate>& triangles,
+    const SweepOutput& out) {
+  constexpr unsigned kAllLanes = (1u << W) - 1;
   uint32_t slot = 0;
   std::array<double, 3> unused;
   auto put = [&](uint32_t at, const NearestTriangle& n) {
@@ -526,10 +593,7 @@ TOPOVOX_SWEEP_CLONES void TriangleSweep::run(const TileJob& tile, const TileBric
     if (out.d2) out.d2[at] = n.d2;
     if (out.projected) out.projected[at] = n.projected;
   };
-  slopes_.resize(triangles.size() * kSlopes);
-  for (size_t ti = 0; ti < triangles.size(); ++ti)
-    put_slopes(triangles[ti], &slopes_[ti * kSlopes]);
-  const FloatLanes reach = broadcast(kDecisiveReach);
+  const FloatsOf<W> reach = broadcast<W>(kDecisiveReach);
   for (size_t bi = 0; bi < bricks.bricks.size(); ++bi) {
     const Brick& brick = bricks.bricks[bi];
     const uint32_t* list = brick_triangles_.data() + brick_begin_[bi];
@@ -543,7 +607,7 @@ TOPOVOX_SWEEP_CLONES void TriangleSweep::run(const TileJob& tile, const TileBric
                                int64_t(brick.coord.y) * kBrickSize,
                                int64_t(brick.coord.z) * kBrickSize};
     offsets_.resize(size_t(count) * 4);
-    lower_.resize(count);
+    lower_.resize(size_t(count) * W);
     const PairFrame* frames = brick_frames_.data() + brick_begin_[bi];
     for (uint32_t k = 0; k < count; ++k)
       for (size_t f = 0; f < 4; ++f) offsets_[4 * k + f] = broadcast(frames[k].offsets[f]);
@@ -558,17 +622,17 @@ TOPOVOX_SWEEP_CLONES void TriangleSweep::run(const TileJob& tile, const TileBric
     // name a nearest triangle.
     const bool culled = count > 4 && count <= 64;
     if (culled) reach_masks(frames, count);
-    const uint32_t voxels = brick_voxels(brick, culled);
-    for (uint32_t first = 0; first < voxels; first += 4) {
-      const QuadBounds q = quad_bounds(list, count, culled, first);
+    const uint32_t voxels = brick_voxels(brick, culled, W);
+    for (uint32_t first = 0; first < voxels; first += W) {
+      const GroupBounds<W> q = group_bounds<W>(list, count, culled, first);
       // Decided by the bounds: one triangle's distance is below every other's lower bound (so
       // that one is the triangle of the least upper bound).
       const unsigned decided_lanes =
-          lane_bits((q.upper <= reach) & (q.lower2 > q.upper + kDecisiveGap));
-      const uint32_t lanes = std::min<uint32_t>(4, voxels - first);
-      if (!out.d2 && decided_lanes == 15 && lanes == 4) {
-        for (uint32_t l = 0; l < 4; ++l) decide(slot + l, uint32_t(q.upper_at[l]));
-        slot += 4;
+          lane_bits<W>((q.upper <= reach) & (q.lower2 > q.upper + kDecisiveGap));
+      const uint32_t lanes = std::min<uint32_t>(W, voxels - first);
+      if (!out.d2 && decided_lanes == kAllLanes && lanes == W) {
+        for (uint32_t l = 0; l < W; ++l) decide(slot + l, uint32_t(q.upper_at[l]));
+        slot += W;
         continue;
       }
       for (uint32_t l = 0; l < lanes; ++l, ++slot) {
@@ -585,11 +649,36 @@ TOPOVOX_SWEEP_CLONES void TriangleSweep::run(const TileJob& tile, const TileBric
         }
         const uint16_t v = local_[first + l];
         put(slot, nearest(triangles, list, count, corner, v & 7, (v >> 3) & 7, v >> 6, decided,
-                          q.lower1[l], int(l), culled, q.reaching,
+                          q.lower1[l], int(l), W, culled, q.reaching,
                           out.weights ? out.weights[slot] : unused));
       }
     }
   }
+}
+
+#if TOPOVOX_SWEEP_EIGHT
+[[gnu::target("arch=x86-64-v3")]] void TriangleSweep::sweep_eight(
+    const TileBricks& bricks, const std::vector<TriangleCandidate>& triangles,
+    const SweepOutput& out) {
+  sweep<8>(bricks, triangles, out);
+}
+#endif
+
+void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
+                        const std::vector<TriangleCandidate>& triangles, const SweepOutput& out) {
+  bin(tile, bricks, triangles);
+  slopes_.resize(triangles.size() * kSlopes);
+  for (size_t ti = 0; ti < triangles.size(); ++ti)
+    put_slopes(triangles[ti], &slopes_[ti * kSlopes]);
+#if TOPOVOX_SWEEP_EIGHT
+  // Eight voxels a group where the CPU has x86-64-v3 (AVX2, FMA): about as many triangles reach
+  // eight neighbouring voxels as four, so about half the bound evaluations.
+  if (eight_lanes_allowed.load(std::memory_order_relaxed) && __builtin_cpu_supports("x86-64-v3")) {
+    sweep_eight(bricks, triangles, out);
+    return;
+  }
+#endif
+  sweep<4>(bricks, triangles, out);
 }
 
 }  // namespace topovox::detail

@@ -21,9 +21,26 @@ constexpr double kNearRadius = 1.0;
 constexpr double kNearSlack = 1e-9;
 
 using Vec3 = std::array<double, 3>;
-// Four floats, one per voxel of a group (GCC and Clang vector extension: SSE on x86-64).
-using FloatLanes = float __attribute__((vector_size(16)));
-using Int32Lanes = int32_t __attribute__((vector_size(16)));
+// Floats and int32s, one per voxel of a group of W (GCC and Clang vector extension): four in an
+// SSE register, eight in an AVX one (only in code compiled for x86-64-v3).
+template <int W>
+struct Lanes;
+template <>
+struct Lanes<4> {
+  using Float = float __attribute__((vector_size(16)));
+  using Int32 = int32_t __attribute__((vector_size(16)));
+};
+template <>
+struct Lanes<8> {
+  using Float = float __attribute__((vector_size(32)));
+  using Int32 = int32_t __attribute__((vector_size(32)));
+};
+using FloatLanes = Lanes<4>::Float;
+using Int32Lanes = Lanes<4>::Int32;
+
+// Test-only: whether the sweep may take its eight-voxel path where the CPU has AVX2 (the default);
+// false forces the four-voxel path every machine has. Not for concurrent use with running sweeps.
+void allow_eight_lane_sweep(bool allowed);
 
 // One triangle of a mesh candidate, ready for the distance tests.
 struct TriangleCandidate {
@@ -91,26 +108,39 @@ class TriangleSweep {
                                             const uint32_t* list, uint32_t count,
                                             const int64_t corner[3], int x, int y, int z,
                                             uint32_t decided, float least_lower, int lane,
-                                            bool culled, uint64_t reaching,
+                                            int width, bool culled, uint64_t reaching,
                                             std::array<double, 3>& weights) const;
   void bin(const TileJob& tile, const TileBricks& bricks,
            const std::vector<TriangleCandidate>& triangles);
-  // Voxels first .. first + 3 of the brick (brick_voxels) against the brick's `count` triangles
-  // `list` (only those reaching them if `culled`): per voxel (lane) the least upper bound and its
-  // triangle (the index into list), and the two least lower bounds; each triangle's lower bounds
-  // into lower_.
-  struct QuadBounds {
-    FloatLanes upper, lower1, lower2;
-    Int32Lanes upper_at;
-    uint64_t reaching;  // the triangles that reach any of the four (when culled)
+  // Voxels first .. first + W - 1 of the brick (brick_voxels) against the brick's `count`
+  // triangles `list` (only those reaching them if `culled`): per voxel (lane) the least upper bound
+  // and its triangle (the index into list), and the two least lower bounds; each triangle's lower
+  // bounds into lower_ (W floats per triangle).
+  template <int W>
+  struct GroupBounds {
+    typename Lanes<W>::Float upper, lower1, lower2;
+    typename Lanes<W>::Int32 upper_at;
+    uint64_t reaching;  // the triangles that reach any of the W (when culled)
   };
-  QuadBounds quad_bounds(const uint32_t* list, uint32_t count, bool culled, uint32_t first);
+  template <int W>
+  GroupBounds<W> group_bounds(const uint32_t* list, uint32_t count, bool culled, uint32_t first);
+  // The bricks' voxels in groups of W (after bin and the slopes).
+  template <int W>
+  void sweep(const TileBricks& bricks, const std::vector<TriangleCandidate>& triangles,
+             const SweepOutput& out);
+  // sweep<8>, compiled for x86-64-v3 (only in GCC builds for x86-64).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+  [[gnu::target("arch=x86-64-v3")]]
+#endif
+  void
+  sweep_eight(const TileBricks& bricks, const std::vector<TriangleCandidate>& triangles,
+              const SweepOutput& out);
   struct PairFrame;
   // reach_at_ for a brick's `count` (at most 64) triangles (their frames).
   void reach_masks(const PairFrame* frames, uint32_t count);
-  // The brick's set voxels into local_ and reaching_ (every triangle unless `culled`);
-  // returns how many.
-  uint32_t brick_voxels(const Brick& brick, bool culled);
+  // The brick's set voxels into local_ and reaching_ (every triangle unless `culled`), padded to
+  // a multiple of `group`; returns how many.
+  uint32_t brick_voxels(const Brick& brick, bool culled, uint32_t group);
 
   std::vector<int32_t> brick_of_cell_;  // dense brick coordinate -> index into the tile's bricks
   // Per (brick, triangle) pair within reach the float offsets of the triangle's plane and edges at
@@ -138,11 +168,12 @@ class TriangleSweep {
   // triangle of a brick its offsets (the plane and the edges at the brick's first corner).
   std::vector<FloatLanes> slopes_;
   std::vector<FloatLanes> offsets_;
-  // Per triangle of the brick its lower bounds on the squared distance to four voxels' centres.
-  std::vector<FloatLanes> lower_;
-  // The brick's set voxels in slot order, padded to a multiple of four with repeats of the last:
-  // local coordinates (z << 6 | y << 3 | x) and the triangles reaching each.
-  static constexpr size_t kPaddedVoxels = kBrickSize * kBrickSize * kBrickSize + 4;
+  // Per triangle of the brick its lower bounds on the squared distance to the centres of the
+  // group's W voxels (W floats each).
+  std::vector<float> lower_;
+  // The brick's set voxels in slot order, padded to a multiple of the group (four or eight) with
+  // repeats of the last: local coordinates (z << 6 | y << 3 | x) and the triangles reaching each.
+  static constexpr size_t kPaddedVoxels = kBrickSize * kBrickSize * kBrickSize + 8;
   std::array<uint16_t, kPaddedVoxels> local_;
   std::array<uint64_t, kPaddedVoxels> reaching_;
   // Per axis and brick-local coordinate c, bit k: whether the reach of the brick's triangle k
