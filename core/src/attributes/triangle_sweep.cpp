@@ -159,6 +159,14 @@ template <int W>
     return s - FloatsOf<W>{};
   }
 }
+// A single float in all eight lanes (the pairs' own offsets, read by the eight-lane bounds).
+template <int W>
+[[gnu::always_inline]] inline FloatsOf<W> widen(const float& v) {
+  static_assert(W == 8);
+  float s;
+  std::memcpy(&s, &v, sizeof s);
+  return s - FloatsOf<W>{};
+}
 
 // Two doubles (GCC and Clang vector extension: an SSE2 register on x86-64); four of them, the
 // plane and the three edges of a triangle, as two of these (lanes 0, 1 and 2, 3).
@@ -250,13 +258,11 @@ std::array<float, 4> corner_offsets(const Double2 at[2]) {
           float(at[1][1]) - kFloatMargin};
 }
 
-// Per triangle index k of a culled brick (at most 64) k in every lane of W.
+// A candidate index in all W lanes (s | 0: the form GCC loads with one broadcast).
 template <int W>
-constexpr std::array<Int32sOf<W>, 64> kLaneIndex = [] {
-  std::array<Int32sOf<W>, 64> lanes{};
-  for (int32_t k = 0; k < 64; ++k) lanes[size_t(k)] = Int32sOf<W>{} + k;
-  return lanes;
-}();
+[[gnu::always_inline]] inline Int32sOf<W> broadcast_index(const uint32_t& v) {
+  return int32_t(v) | Int32sOf<W>{};
+}
 
 // Bit l set where lane l of the mask is.
 inline unsigned lane_bits(Int32Lanes mask) {
@@ -284,9 +290,9 @@ template <int W>
 struct Bounds {
   FloatsOf<W> lower, upper;
 };
-template <int W>
+template <int W, typename Offset>
 [[gnu::always_inline]] inline Bounds<W> distance_bounds(const FloatLanes* slopes,
-                                                        const FloatLanes* offsets, FloatsOf<W> x,
+                                                        const Offset* offsets, FloatsOf<W> x,
                                                         FloatsOf<W> y, FloatsOf<W> z) {
   using F = FloatsOf<W>;
   const F zero = broadcast<W>(0);
@@ -438,7 +444,7 @@ TOPOVOX_SWEEP_CLONES void TriangleSweep::bin(const TileJob& tile, const TileBric
 // the brick's `count` triangles `list` by their exact closest points, tested in the order of
 // their lower bounds (lower_, lane `lane` of groups of `width`) and only where that bound can still
 // win (when `culled`, only the group's `reaching` triangles: any other is beyond the radius); or
-// only triangle `decided`'s, when the bounds have singled it out.
+// only candidate `decided`'s (an index into triangles), when the bounds have singled it out.
 NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& triangles,
                                        const uint32_t* list, uint32_t count,
                                        const int64_t corner[3], int x, int y, int z,
@@ -448,8 +454,7 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
   NearestTriangle found;
   const int64_t v[3] = {corner[0] + x, corner[1] + y, corner[2] + z};
   const Vec3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
-  auto consider = [&](uint32_t k) {
-    const uint32_t ti = list[k];
+  auto consider_candidate = [&](uint32_t ti) {
     const std::array<int64_t, 6>& r = reach_[ti];
     if (v[0] < r[0] || v[1] < r[1] || v[2] < r[2] || v[0] > r[3] || v[1] > r[4] || v[2] > r[5])
       return;
@@ -467,8 +472,9 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
     found = {d2, t.geometry, t.primitive, ti, face && plane};
     weights = w;
   };
+  auto consider = [&](uint32_t k) { consider_candidate(list[k]); };
   if (decided != kNoIndex) {
-    consider(decided);
+    consider_candidate(decided);
     return found;
   }
   // The least lower bound first: usually the winner, and then its distance rejects the others.
@@ -531,7 +537,7 @@ uint32_t TriangleSweep::brick_voxels(const Brick& brick, bool culled, uint32_t g
           culled ? reach_at_[0][size_t(x)] & reach_at_[1][size_t(y)] & reach_at_[2][size_t(z)]
                  : ~uint64_t{0};
     }
-  for (uint32_t pad = n; pad % group; ++pad) {
+  for (uint32_t pad = n; pad & (group - 1); ++pad) {  // group: 4 or 8
     local_[pad] = local_[n - 1], reaching_[pad] = reaching_[n - 1];
   }
   return n;
@@ -540,7 +546,7 @@ uint32_t TriangleSweep::brick_voxels(const Brick& brick, bool culled, uint32_t g
 // Inlined into sweep: its bounds stay in registers.
 template <int W>
 [[gnu::always_inline]] inline TriangleSweep::GroupBounds<W> TriangleSweep::group_bounds(
-    const uint32_t* list, uint32_t count, bool culled, uint32_t first) {
+    const uint32_t* list, const PairFrame* frames, uint32_t count, bool culled, uint32_t first) {
   using F = FloatsOf<W>;
   using I = Int32sOf<W>;
   // The W centres from their local codes (the same floats as float(c) + 0.5f).
@@ -558,25 +564,29 @@ template <int W>
   uint64_t reaching = 0;
   for (uint32_t l = 0; l < uint32_t(W); ++l) reaching |= reaching_[first + l];
   GroupBounds<W> q{far, far, far, I{}, reaching};
-  // Triangle k (`index`: k in every lane).
-  const auto add = [&](uint32_t k, I index) __attribute__((always_inline)) {
-    const Bounds<W> b =
-        distance_bounds<W>(&slopes_[size_t(list[k]) * kSlopes], &offsets_[4 * k], x, y, z);
+  // The brick's triangle k.
+  const auto add = [&](uint32_t k) __attribute__((always_inline)) {
+    // Four lanes read the offsets broadcast into offsets_, eight the pairs' floats.
+    const FloatLanes* slopes = &slopes_[size_t(list[k]) * kSlopes];
+    Bounds<W> b;
+    if constexpr (W == 4)
+      b = distance_bounds<W>(slopes, &offsets_[4 * k], x, y, z);
+    else
+      b = distance_bounds<W>(slopes, frames[k].offsets.data(), x, y, z);
     std::memcpy(&lower_[size_t(k) * W], &b.lower, sizeof b.lower);
     const I better = b.upper < q.upper;
     q.upper = select_lanes<W>(better, b.upper, q.upper);
-    q.upper_at = (better & index) | (~better & q.upper_at);
+    q.upper_at = (better & broadcast_index<W>(list[k])) | (~better & q.upper_at);
     q.lower2 = min_lanes<W>(q.lower2, max_lanes<W>(q.lower1, b.lower));
     q.lower1 = min_lanes<W>(q.lower1, b.lower);
   };
   if (culled) {
     for (uint64_t m = q.reaching; m; m &= m - 1) {
       const uint32_t k = uint32_t(std::countr_zero(m));
-      add(k, kLaneIndex<W>[k]);
+      add(k);
     }
   } else {
-    I index{};
-    for (uint32_t k = 0; k < count; ++k, index += 1) add(k, index);
+    for (uint32_t k = 0; k < count; ++k) add(k);
   }
   return q;
 }
@@ -606,15 +616,17 @@ template <int W>
     const int64_t corner[3] = {int64_t(brick.coord.x) * kBrickSize,
                                int64_t(brick.coord.y) * kBrickSize,
                                int64_t(brick.coord.z) * kBrickSize};
-    offsets_.resize(size_t(count) * 4);
     lower_.resize(size_t(count) * W);
     const PairFrame* frames = brick_frames_.data() + brick_begin_[bi];
-    for (uint32_t k = 0; k < count; ++k)
-      for (size_t f = 0; f < 4; ++f) offsets_[4 * k + f] = broadcast(frames[k].offsets[f]);
-    // A voxel the bounds decide for the brick's triangle k: no closest point (its weights, if
-    // asked for, are its projection's, which the caller computes).
-    auto decide = [&](uint32_t at, uint32_t k) {
-      out.candidate[at] = list[k];
+    if constexpr (W == 4) {
+      offsets_.resize(size_t(count) * 4);
+      for (uint32_t k = 0; k < count; ++k)
+        for (size_t f = 0; f < 4; ++f) offsets_[4 * k + f] = broadcast(frames[k].offsets[f]);
+    }
+    // A voxel the bounds decide for candidate ti: no closest point (its weights, if asked for,
+    // are its projection's, which the caller computes).
+    auto decide = [&](uint32_t at, uint32_t ti) {
+      out.candidate[at] = ti;
       if (out.projected) out.projected[at] = 1;
     };
     // With at most 64 triangles, each voxel's are those whose reach holds it: any other is more
@@ -624,18 +636,26 @@ template <int W>
     if (culled) reach_masks(frames, count);
     const uint32_t voxels = brick_voxels(brick, culled, W);
     for (uint32_t first = 0; first < voxels; first += W) {
-      const GroupBounds<W> q = group_bounds<W>(list, count, culled, first);
+      const GroupBounds<W> q = group_bounds<W>(list, frames, count, culled, first);
       // Decided by the bounds: one triangle's distance is below every other's lower bound (so
       // that one is the triangle of the least upper bound).
       const unsigned decided_lanes =
           lane_bits<W>((q.upper <= reach) & (q.lower2 > q.upper + kDecisiveGap));
       const uint32_t lanes = std::min<uint32_t>(W, voxels - first);
-      if (!out.d2 && decided_lanes == kAllLanes && lanes == W) {
-        for (uint32_t l = 0; l < W; ++l) decide(slot + l, uint32_t(q.upper_at[l]));
-        slot += W;
-        continue;
+      // A whole group without distances: every lane as if decided (one pass without branches), then
+      // the undecided ones overwritten (usually none).
+      unsigned undecided = kAllLanes;
+      if (!out.d2 && lanes == W) {
+        std::memcpy(&out.candidate[slot], &q.upper_at, sizeof q.upper_at);
+        if (out.projected) std::memset(&out.projected[slot], 1, W);
+        undecided = ~decided_lanes & kAllLanes;
+        if (undecided == 0) {
+          slot += W;
+          continue;
+        }
       }
       for (uint32_t l = 0; l < lanes; ++l, ++slot) {
+        if (!(undecided >> l & 1)) continue;
         uint32_t decided = kNoIndex;
         if (decided_lanes >> l & 1) {
           decided = uint32_t(q.upper_at[l]);

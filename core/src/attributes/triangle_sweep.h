@@ -112,10 +112,11 @@ class TriangleSweep {
                                             std::array<double, 3>& weights) const;
   void bin(const TileJob& tile, const TileBricks& bricks,
            const std::vector<TriangleCandidate>& triangles);
+  struct PairFrame;
   // Voxels first .. first + W - 1 of the brick (brick_voxels) against the brick's `count`
-  // triangles `list` (only those reaching them if `culled`): per voxel (lane) the least upper bound
-  // and its triangle (the index into list), and the two least lower bounds; each triangle's lower
-  // bounds into lower_ (W floats per triangle).
+  // triangles `list` with their `frames` (only those reaching them if `culled`): per voxel (lane)
+  // the least upper bound and its triangle (its candidate index, list's entry), and the two least
+  // lower bounds; each triangle's lower bounds into lower_ (W floats per triangle).
   template <int W>
   struct GroupBounds {
     typename Lanes<W>::Float upper, lower1, lower2;
@@ -123,7 +124,8 @@ class TriangleSweep {
     uint64_t reaching;  // the triangles that reach any of the W (when culled)
   };
   template <int W>
-  GroupBounds<W> group_bounds(const uint32_t* list, uint32_t count, bool culled, uint32_t first);
+  GroupBounds<W> group_bounds(const uint32_t* list, const PairFrame* frames, uint32_t count,
+                              bool culled, uint32_t first);
   // The bricks' voxels in groups of W (after bin and the slopes).
   template <int W>
   void sweep(const TileBricks& bricks, const std::vector<TriangleCandidate>& triangles,
@@ -135,7 +137,6 @@ class TriangleSweep {
   void
   sweep_eight(const TileBricks& bricks, const std::vector<TriangleCandidate>& triangles,
               const SweepOutput& out);
-  struct PairFrame;
   // reach_at_ for a brick's `count` (at most 64) triangles (their frames).
   void reach_masks(const PairFrame* frames, uint32_t count);
   // The brick's set voxels into local_ and reaching_ (every triangle unless `culled`), padded to
