@@ -527,19 +527,29 @@ void TriangleSweep::reach_masks(const PairFrame* frames, uint32_t count) {
 }
 
 uint32_t TriangleSweep::brick_voxels(const Brick& brick, bool culled, uint32_t group) {
+  // group is 4 or 8: masks and shifts instead of divisions.
+  const uint32_t last_lane = group - 1, shift = group == 8 ? 3 : 2;
   uint32_t n = 0;
-  for (int z = 0; z < kBrickSize; ++z)
-    for (uint64_t word = brick.mask[size_t(z)]; word; word &= word - 1, ++n) {
-      const int bit = __builtin_ctzll(word);
-      const int x = bit & 7, y = bit >> 3;
-      local_[n] = uint16_t(z << 6 | bit);
-      reaching_[n] =
-          culled ? reach_at_[0][size_t(x)] & reach_at_[1][size_t(y)] & reach_at_[2][size_t(z)]
-                 : ~uint64_t{0};
+  if (!culled) {
+    for (int z = 0; z < kBrickSize; ++z)
+      for (uint64_t word = brick.mask[size_t(z)]; word; word &= word - 1, ++n)
+        local_[n] = uint16_t(z << 6 | __builtin_ctzll(word));
+  } else {
+    // The per-axis masks copied (the stores below could otherwise alias them).
+    const std::array<std::array<uint64_t, kBrickSize>, 3> at = reach_at_;
+    uint64_t reaching = 0;  // the group's so far
+    for (int z = 0; z < kBrickSize; ++z) {
+      const uint64_t at_z = at[2][size_t(z)];
+      for (uint64_t word = brick.mask[size_t(z)]; word; word &= word - 1, ++n) {
+        const int bit = __builtin_ctzll(word);
+        local_[n] = uint16_t(z << 6 | bit);
+        reaching |= at[0][size_t(bit & 7)] & at[1][size_t(bit >> 3)] & at_z;
+        if ((n & last_lane) == last_lane) group_reaching_[n >> shift] = reaching, reaching = 0;
+      }
     }
-  for (uint32_t pad = n; pad & (group - 1); ++pad) {  // group: 4 or 8
-    local_[pad] = local_[n - 1], reaching_[pad] = reaching_[n - 1];
+    if ((n & last_lane) != 0) group_reaching_[n >> shift] = reaching;
   }
+  for (uint32_t pad = n; pad & last_lane; ++pad) local_[pad] = local_[n - 1];
   return n;
 }
 
@@ -561,8 +571,7 @@ template <int W>
   const F y = __builtin_convertvector((local >> 3) & 7, F) + half;
   const F z = __builtin_convertvector(local >> 6, F) + half;
   const F far = broadcast<W>(kFarAway);
-  uint64_t reaching = 0;
-  for (uint32_t l = 0; l < uint32_t(W); ++l) reaching |= reaching_[first + l];
+  const uint64_t reaching = culled ? group_reaching_[first / W] : ~uint64_t{0};
   GroupBounds<W> q{far, far, far, I{}, reaching};
   // The brick's triangle k.
   const auto add = [&](uint32_t k) __attribute__((always_inline)) {

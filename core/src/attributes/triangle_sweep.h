@@ -139,8 +139,8 @@ class TriangleSweep {
               const SweepOutput& out);
   // reach_at_ for a brick's `count` (at most 64) triangles (their frames).
   void reach_masks(const PairFrame* frames, uint32_t count);
-  // The brick's set voxels into local_ and reaching_ (every triangle unless `culled`), padded to
-  // a multiple of `group`; returns how many.
+  // The brick's set voxels into local_, padded to a multiple of `group` (4 or 8), and if `culled`
+  // per group the triangles reaching any of its voxels into group_reaching_; returns how many.
   uint32_t brick_voxels(const Brick& brick, bool culled, uint32_t group);
 
   std::vector<int32_t> brick_of_cell_;  // dense brick coordinate -> index into the tile's bricks
@@ -173,10 +173,11 @@ class TriangleSweep {
   // group's W voxels (W floats each).
   std::vector<float> lower_;
   // The brick's set voxels in slot order, padded to a multiple of the group (four or eight) with
-  // repeats of the last: local coordinates (z << 6 | y << 3 | x) and the triangles reaching each.
+  // repeats of the last: local coordinates (z << 6 | y << 3 | x); per group of them (culled bricks)
+  // the triangles reaching any.
   static constexpr size_t kPaddedVoxels = kBrickSize * kBrickSize * kBrickSize + 8;
   std::array<uint16_t, kPaddedVoxels> local_;
-  std::array<uint64_t, kPaddedVoxels> reaching_;
+  std::array<uint64_t, kPaddedVoxels / 4> group_reaching_;
   // Per axis and brick-local coordinate c, bit k: whether the reach of the brick's triangle k
   // holds c.
   std::array<std::array<uint64_t, kBrickSize>, 3> reach_at_;
