@@ -651,15 +651,20 @@ template <int W>
       const unsigned decided_lanes =
           lane_bits<W>((q.upper <= reach) & (q.lower2 > q.upper + kDecisiveGap));
       const uint32_t lanes = std::min<uint32_t>(W, voxels - first);
-      // A whole group without distances: every lane as if decided (one pass without branches), then
-      // the undecided ones overwritten (usually none).
-      unsigned undecided = kAllLanes;
-      if (!out.d2 && lanes == W) {
-        std::memcpy(&out.candidate[slot], &q.upper_at, sizeof q.upper_at);
-        if (out.projected) std::memset(&out.projected[slot], 1, W);
-        undecided = ~decided_lanes & kAllLanes;
+      // A group without distances: every lane as if decided (one vector store for a whole group,
+      // the brick's last lane by lane), then the undecided ones overwritten (usually none).
+      const unsigned group_lanes = lanes == W ? kAllLanes : (1u << lanes) - 1;
+      unsigned undecided = group_lanes;
+      if (!out.d2) {
+        if (lanes == W) {
+          std::memcpy(&out.candidate[slot], &q.upper_at, sizeof q.upper_at);
+          if (out.projected) std::memset(&out.projected[slot], 1, W);
+        } else {
+          for (uint32_t l = 0; l < lanes; ++l) decide(slot + l, uint32_t(q.upper_at[l]));
+        }
+        undecided = ~decided_lanes & group_lanes;
         if (undecided == 0) {
-          slot += W;
+          slot += lanes;
           continue;
         }
       }
