@@ -166,7 +166,8 @@ class TriangleSweep {
   // The float frames of the distance bounds (every value in all four lanes): per triangle of the
   // tile its slopes (the plane, then the three edges, each x, y, z; then the greatest edge value at
   // which its upper bound is the plane's: far below any for a degenerate plane or edge), per
-  // triangle of a brick its offsets (the plane and the edges at the brick's first corner).
+  // triangle of a brick its offsets (the plane and the edges at the brick's first corner; four
+  // lanes only, eight broadcast them from brick_frames_).
   std::vector<FloatLanes> slopes_;
   std::vector<FloatLanes> offsets_;
   // Per triangle of the brick its lower bounds on the squared distance to the centres of the
