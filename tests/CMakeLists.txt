@@ -50,6 +50,8 @@ foreach(module ${TOPOVOX_TEST_MODULES})
   gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 120
     PROPERTIES LABELS ${module})
 endforeach()
+# The core tests reach a few internal switches (attributes/triangle_sweep.h's test-only width).
+target_include_directories(core_tests PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 add_dependencies(e2e_tests topovox)
 # exact_predicates_test.cpp checks internal predicates of core (the static library's own).
 target_include_directories(core_tests PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
