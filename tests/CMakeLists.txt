@@ -50,11 +50,10 @@ foreach(module ${TOPOVOX_TEST_MODULES})
   gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 120
     PROPERTIES LABELS ${module})
 endforeach()
-# The core tests reach a few internal switches (attributes/triangle_sweep.h's test-only width).
+# The core tests reach a few internals of core (the static library's own): the exact tie
+# predicates (exact_predicates_test.cpp) and attributes/triangle_sweep.h's test-only width.
 target_include_directories(core_tests PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 add_dependencies(e2e_tests topovox)
-# exact_predicates_test.cpp checks internal predicates of core (the static library's own).
-target_include_directories(core_tests PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 # After the discovered tests: the slowest run first under `ctest -j` (see the file).
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/slow_tests.cmake)
 
