@@ -62,6 +62,7 @@ double cpu_seconds() {
 
 struct Run {
   double seconds = 1e30;  // best engine (whole call) time
+  double setup = 1e30;    // best set-up part of it (binning, and the attribute pass's own)
   double cpu = 1e30;      // best CPU time of the call (on a shared machine: less waiting in it)
   uint64_t voxels = 0, attribute_bytes = 0;
 };
@@ -72,6 +73,7 @@ void run_once(const Scene& scene, const Grid& grid, const VoxelizeOptions& o, Ru
   const VoxelizeStats stats = voxelize(scene, grid, o, sink);
   best.cpu = std::min(best.cpu, cpu_seconds() - c0);
   best.seconds = std::min(best.seconds, stats.seconds);
+  best.setup = std::min(best.setup, stats.setup_seconds);
   best.voxels = sink.voxels;
   best.attribute_bytes = sink.attribute_bytes;
 }
@@ -118,11 +120,14 @@ int main(int argc, char** argv) {
   }
   std::printf("%s at %lld, 2 threads, crosshair, best of %d\n", path.c_str(),
               static_cast<long long>(resolution), runs);
-  std::printf("  one-bit: %.3f s engine (%.3f s cpu), %llu voxels\n", one_bit.seconds, one_bit.cpu,
+  std::printf("  one-bit: %.3f s engine (%.3f s cpu, %.4f s set-up), %llu voxels\n",
+              one_bit.seconds, one_bit.cpu, one_bit.setup,
               static_cast<unsigned long long>(one_bit.voxels));
-  std::printf("  --attributes %s: %.3f s engine (%.3f s cpu), %.1f attribute bytes per set voxel\n",
-              attributes_name(*set).c_str(), with.seconds, with.cpu,
-              double(with.attribute_bytes) / double(std::max<uint64_t>(1, with.voxels)));
+  std::printf(
+      "  --attributes %s: %.3f s engine (%.3f s cpu, %.4f s set-up), %.1f attribute bytes per set "
+      "voxel\n",
+      attributes_name(*set).c_str(), with.seconds, with.cpu, with.setup,
+      double(with.attribute_bytes) / double(std::max<uint64_t>(1, with.voxels)));
   std::printf("  attribute digest: %016llx\n",
               static_cast<unsigned long long>(digest_of(scene, grid, attributed)));
   // The floors: 1.5x for material,normal; 2.5x for colour on a textured model.

@@ -355,8 +355,8 @@ VoxelAttributes PassSources::at_mesh_point(const MeshPoint& m) const {
   return out;
 }
 
-VoxelAttributes PassSources::at_mesh_triangle(uint32_t p, int triangle,
-                                              TriangleColour* colour) const {
+VoxelAttributes PassSources::at_mesh_triangle(uint32_t p, int triangle, TriangleColour* colour,
+                                              const V3* edges) const {
   size_t pl;
   const uint32_t local = mesh_primitive(p, pl);
   const Placement& place = placements_[pl];
@@ -364,8 +364,13 @@ VoxelAttributes PassSources::at_mesh_triangle(uint32_t p, int triangle,
   uint32_t tri[2][3];
   primitive_triangles(g_, p, tri);
   const uint32_t* t = tri[triangle];
-  const V3 A = g_.vertex(t[0]), B = g_.vertex(t[1]), C = g_.vertex(t[2]);
-  const V3 e1 = sub(B, A), e2 = sub(C, A);
+  V3 e1, e2;
+  if (edges) {
+    e1 = edges[0], e2 = edges[1];
+  } else {
+    const V3 A = g_.vertex(t[0]), B = g_.vertex(t[1]), C = g_.vertex(t[2]);
+    e1 = sub(B, A), e2 = sub(C, A);
+  }
   const uint32_t base = vertex_first_[pl];
   const uint32_t mv[3] = {t[0] - base, t[1] - base, t[2] - base};
 

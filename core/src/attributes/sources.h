@@ -117,7 +117,10 @@ class PassSources {
   VoxelAttributes at_mesh_point(const MeshPoint& m) const;
   // The same split in two (colour requested): what is the same over triangle `triangle` of
   // lattice primitive p (its colour field unset) and its colour as a function of the weights.
-  VoxelAttributes at_mesh_triangle(uint32_t p, int triangle, TriangleColour* colour) const;
+  // `edges`, if given, are the triangle's lattice edges B - A and C - A as the caller has them
+  // (the same differences of the same vertices: the same bits), saving the vertex loads.
+  VoxelAttributes at_mesh_triangle(uint32_t p, int triangle, TriangleColour* colour,
+                                   const std::array<double, 3>* edges = nullptr) const;
   // A shape (analytic or user primitive) or Embree-only geometry: the material's colour and
   // label; the normal as given (world space, any length; 0 for none).
   VoxelAttributes at_shape(uint32_t p, const double normal[3]) const;

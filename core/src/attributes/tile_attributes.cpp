@@ -350,8 +350,9 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   auto triangle_value = [&](uint32_t ti) -> const VoxelAttributes& {
     if (!s.triangle_known[ti]) {
       const TriangleCandidate& t = s.triangles[ti];
+      const Vec3 edges[2] = {t.ab, t.ac};  // B - A, C - A of the same vertices
       s.triangle_values[ti] = passes_[t.pass].sources->at_mesh_triangle(
-          t.p, t.sub, set_.color ? &s.triangle_colours[ti] : nullptr);
+          t.p, t.sub, set_.color ? &s.triangle_colours[ti] : nullptr, edges);
       if (set_.color && !s.triangle_colours[ti].uniform())  // a uniform one never reads it
         s.triangle_colours[ti].set_projection(t.a, plane_dual(t).weights, colour_reach(t));
       s.triangle_known[ti] = 1;
