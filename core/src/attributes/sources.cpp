@@ -3,8 +3,13 @@
 #include "attributes/sources.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#ifdef __SSE4_1__
+#include <smmintrin.h>
+#endif
 
 namespace topovox::detail {
 
@@ -174,6 +179,11 @@ MipLookup::MipLookup(std::span<const Texture::MipLevel> levels, double level) {
   lo = levels[first];
   if (t > 0 && first + 1 < levels.size()) hi = levels[first + 1];
   average = levels.back().rgba;
+  auto fits = [](const View& l) {
+    return l.width > 0 && l.height > 0 &&
+           uint64_t(l.width) * uint64_t(l.height) <= uint64_t(INT32_MAX);
+  };
+  indexable = lo.rgba && fits(lo) && (!hi.rgba || fits(hi));
 }
 
 namespace {
@@ -205,7 +215,60 @@ namespace {
   return top + ay * (bottom - top);
 }
 
+using Int32Lanes = int32_t __attribute__((vector_size(16)));
+
+[[gnu::always_inline]] inline Int32Lanes select(Int32Lanes mask, Int32Lanes a, Int32Lanes b) {
+  return (mask & a) | (~mask & b);
+}
+
+// std::floor of every lane (exact, as the scalar floor).
+[[gnu::always_inline]] inline RgbaLanes floor4(RgbaLanes x) {
+#ifdef __SSE4_1__
+  return _mm_floor_ps(x);
+#else
+  return RgbaLanes{std::floor(x[0]), std::floor(x[1]), std::floor(x[2]), std::floor(x[3])};
+#endif
+}
+
+// bilinear for four coordinate pairs (lanes): the same float operations lane by lane, the texel
+// positions, weights and wrapped indices four wide (indices in 32 bits: the level's texels number
+// at most INT32_MAX, MipLookup::indexable), the loads and blends per lane.
+[[gnu::always_inline]] inline void bilinear4(const MipLookup::View& l, RgbaLanes fu, RgbaLanes fv,
+                                             RgbaLanes (&out)[4]) {
+  const RgbaLanes x = fu * float(l.width) - 0.5f, y = fv * float(l.height) - 0.5f;
+  const RgbaLanes fx = floor4(x), fy = floor4(y);
+  const RgbaLanes ax = x - fx, ay = y - fy;
+  const RgbaLanes zero{0, 0, 0, 0};
+  const Int32Lanes w = Int32Lanes{} + l.width, h = Int32Lanes{} + l.height;
+  // fx, fy are integers in [-1, size - 1]: their conversions are exact.
+  const Int32Lanes x0 = select(fx < zero, w - 1, __builtin_convertvector(fx, Int32Lanes));
+  const Int32Lanes y0 = select(fy < zero, h - 1, __builtin_convertvector(fy, Int32Lanes));
+  const Int32Lanes x1 = select(x0 + 1 == w, Int32Lanes{}, x0 + 1);
+  const Int32Lanes y1 = select(y0 + 1 == h, Int32Lanes{}, y0 + 1);
+  const Int32Lanes r0 = y0 * w, r1 = y1 * w;
+  const Int32Lanes i00 = r0 + x0, i10 = r0 + x1, i01 = r1 + x0, i11 = r1 + x1;
+  for (int k = 0; k < 4; ++k) {
+    auto texel = [&l](int32_t i) { return load_rgba(l.rgba + 4 * size_t(i)); };
+    const RgbaLanes p00 = texel(i00[k]), p10 = texel(i10[k]);
+    const RgbaLanes p01 = texel(i01[k]), p11 = texel(i11[k]);
+    const RgbaLanes top = p00 + ax[k] * (p10 - p00);
+    const RgbaLanes bottom = p01 + ax[k] * (p11 - p01);
+    out[k] = top + ay[k] * (bottom - top);
+  }
+}
+
 }  // namespace
+
+[[gnu::always_inline]] inline void MipLookup::at4(RgbaLanes u, RgbaLanes v,
+                                                  RgbaLanes (&out)[4]) const {
+  const RgbaLanes fu = u - floor4(u), fv = v - floor4(v);
+  bilinear4(lo, fu, fv, out);
+  if (hi.rgba) {
+    RgbaLanes upper[4];
+    bilinear4(hi, fu, fv, upper);
+    for (size_t k = 0; k < 4; ++k) out[k] += t * (upper[k] - out[k]);
+  }
+}
 
 [[gnu::always_inline]] inline RgbaLanes MipLookup::at(float u, float v) const {
   if (!std::isfinite(u) || !std::isfinite(v)) return load_rgba(average);
@@ -325,6 +388,36 @@ uint32_t TriangleColour::shown_projection(const std::array<double, 3>& c, LastRg
   // affine(uv_frame[k], c) for k = 0, 1 at once: (origin + x c0) + y c1, then + z c2.
   const Pair uv = pair(3) + pair(0) * c[0] + pair(1) * c[1] + pair(2) * c[2];
   return last(shown_levels(float(uv[0]), float(uv[1])));
+}
+
+void TriangleColour::shown_projection4(const std::array<double, 3> (&c)[4], LastRgba8& last,
+                                       uint32_t* out) const {
+  using Pair = double __attribute__((vector_size(16)));
+  auto pair = [this](size_t x) {
+    Pair p;
+    std::memcpy(&p, uv_pairs[x], sizeof p);
+    return p;
+  };
+  // Each centre's uv as shown_projection computes it (the same operations in the same order).
+  RgbaLanes u, v;
+  for (size_t k = 0; k < 4; ++k) {
+    const Pair uv = pair(3) + pair(0) * c[k][0] + pair(1) * c[k][1] + pair(2) * c[k][2];
+    u[k] = float(uv[0]), v[k] = float(uv[1]);
+  }
+  // A non-finite coordinate (MipLookup::at's average) is left to the per-voxel lookup.
+  const RgbaLanes largest = RgbaLanes{} + std::numeric_limits<float>::max();
+  auto magnitude = [](RgbaLanes x) {
+    return std::bit_cast<RgbaLanes>(std::bit_cast<Int32Lanes>(x) & 0x7FFFFFFF);
+  };
+  const Int32Lanes finite = (magnitude(u) <= largest) & (magnitude(v) <= largest);
+  if ((finite[0] & finite[1] & finite[2] & finite[3]) != -1) [[unlikely]] {
+    for (size_t k = 0; k < 4; ++k) out[k] = shown_projection(c[k], last);
+    return;
+  }
+  RgbaLanes looked_up[4];
+  lookup.at4(u, v, looked_up);
+  const RgbaLanes base = load_rgba(base_color.data());
+  for (size_t k = 0; k < 4; ++k) out[k] = last(base * looked_up[k]);
 }
 
 uint32_t TriangleColour::evaluate_projection(const std::array<double, 3>& c) const {

@@ -41,6 +41,11 @@ struct MipLookup {
   MipLookup() = default;
   MipLookup(std::span<const Texture::MipLevel> levels, double level);
   RgbaLanes at(float u, float v) const;
+  // at for four coordinate pairs at once (lanes of u and v), bit for bit: the texel positions,
+  // weights and indices four wide, the loads and blends per lookup. Only for levels whose texel
+  // indices fit in 32 bits (`indexable`) and finite coordinates.
+  void at4(RgbaLanes u, RgbaLanes v, RgbaLanes (&out)[4]) const;
+  bool indexable = false;
 };
 
 // The colour of one mesh triangle as a function of the barycentric weights, with what is the same
@@ -82,12 +87,20 @@ struct TriangleColour {
       return shown_projection(c, last);
     return uniform() ? constant : evaluate_projection(c);
   }
+  // at_projection of four centres in a row (out[k] the colour at c[k], packed through `last` in
+  // that order), bit for bit: in the common case four at a time (shown_projection4).
+  void at_projection4(const std::array<double, 3> (&c)[4], LastRgba8& last, uint32_t* out) const {
+    if (shown && lookup.indexable) [[likely]]
+      return shown_projection4(c, last, out);
+    for (size_t k = 0; k < 4; ++k) out[k] = at_projection(c[k], last);
+  }
   // The common case, decided once (at_mesh_triangle sets it last): a texture that shows its mip
   // levels (lookup.lo.rgba set) and no vertex colours.
   bool shown = false;
 
  private:
   uint32_t shown_projection(const std::array<double, 3>& c, LastRgba8& last) const;
+  void shown_projection4(const std::array<double, 3> (&c)[4], LastRgba8& last, uint32_t* out) const;
   uint32_t evaluate_projection(const std::array<double, 3>& c) const;  // not shown
   RgbaLanes shown_levels(float u, float v) const;  // the common case at transformed uv, linear
   // Per weight (of b, then c) and per transformed uv coordinate: the slopes along x, y, z and the

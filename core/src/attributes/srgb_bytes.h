@@ -52,13 +52,26 @@ class SrgbBytes {
     const Int32Lanes below = Int32Lanes{} + int32_t(first_ - 1);
     const Int32Lanes top = as_ints(x) >> int32_t(kShift);
     const Int32Lanes index = select(top > below, top, below) - below;
-    auto channel = [&](int k) {
-      const Bucket& b = buckets_[size_t(index[k])];
-      if (b.base == kDirect) [[unlikely]]
-        return byte(x[k]);
-      return b.base + uint32_t(x[k] >= b.next);
-    };
-    return channel(0) | channel(1) << 8 | channel(2) << 16 | linear_byte(x[3]) << 24;
+    // The three colour buckets side by side: the byte is base + (x >= next), four wide, alpha
+    // in lane 3 (next never: its compare is false). A direct bucket (none in practice) takes the
+    // scalar way.
+    const Bucket& r = buckets_[size_t(index[0])];
+    const Bucket& g = buckets_[size_t(index[1])];
+    const Bucket& b = buckets_[size_t(index[2])];
+    if ((r.base == kDirect) | (g.base == kDirect) | (b.base == kDirect)) [[unlikely]]
+      return direct(x);
+    const RgbaLanes next{r.next, g.next, b.next, kNever};
+    const Int32Lanes base{int32_t(r.base), int32_t(g.base), int32_t(b.base),
+                          int32_t(double(x[3] * 255.0f) + 0.5)};  // linear_byte (x is clamped)
+    // A true compare is -1: subtracting it adds one.
+    const Int32Lanes bytes = base - (x >= next);
+    using ByteLanes = uint8_t __attribute__((vector_size(16)));
+    const ByteLanes low =
+        __builtin_shuffle(std::bit_cast<ByteLanes>(bytes),
+                          ByteLanes{0, 4, 8, 12, 0, 4, 8, 12, 0, 4, 8, 12, 0, 4, 8, 12});
+    uint32_t out;
+    std::memcpy(&out, &low, sizeof out);
+    return out;
   }
 
  private:
@@ -70,6 +83,19 @@ class SrgbBytes {
     float next;
     uint32_t base;
   };
+  // rgba8 of a clamped colour bucket by bucket, with byte for a direct bucket (out of line).
+  [[gnu::noinline]] uint32_t direct(RgbaLanes x) const {
+    using Int32Lanes = int32_t __attribute__((vector_size(16)));
+    const Int32Lanes below = Int32Lanes{} + int32_t(first_ - 1);
+    const Int32Lanes top = std::bit_cast<Int32Lanes>(x) >> int32_t(kShift);
+    auto channel = [&](int k) {
+      const int32_t i = std::max(top[k], below[k]) - below[k];
+      const Bucket& b = buckets_[size_t(i)];
+      if (b.base == kDirect) return byte(x[k]);
+      return b.base + uint32_t(x[k] >= b.next);
+    };
+    return channel(0) | channel(1) << 8 | channel(2) << 16 | linear_byte(x[3]) << 24;
+  }
   static uint32_t bits(float f) {
     uint32_t b;
     std::memcpy(&b, &f, sizeof b);
@@ -93,7 +119,10 @@ class LastRgba8 {
  public:
   explicit LastRgba8(const SrgbBytes& srgb) : srgb_(srgb), packed_(srgb.rgba8(last_)) {}
   uint32_t operator()(RgbaLanes c) {
-    if (std::memcmp(&c, &last_, sizeof c) != 0) last_ = c, packed_ = srgb_.rgba8(c);
+    // The bits compared in registers (a compare through memory stalls on the store forwarding).
+    using Int32Lanes = int32_t __attribute__((vector_size(16)));
+    const Int32Lanes same = std::bit_cast<Int32Lanes>(c) == std::bit_cast<Int32Lanes>(last_);
+    if ((same[0] & same[1] & same[2] & same[3]) != -1) last_ = c, packed_ = srgb_.rgba8(c);
     return packed_;
   }
 

@@ -301,9 +301,31 @@ void pack_nearest_triangles(const TileBricks& bricks, const Scratch& s, const At
     out.color.resize(n);
     uint32_t* color = out.color.data();
     LastRgba8 last(srgb_bytes());
+    // Voxels in slot order mostly come in runs of one nearest triangle whose closest points are
+    // the centres' projections: those go four at a time (at_projection4, bit for bit the colours
+    // one at a time), the rest of a run and the other voxels one by one.
+    std::array<double, 3> centres[4];
+    size_t pending = 0, first = 0;
+    uint32_t run = kNoIndex;
+    auto flush = [&] {
+      for (size_t k = 0; k < pending; ++k)
+        color[first + k] = s.triangle_colours[run].at_projection(centres[k], last);
+      pending = 0;
+    };
     for_each_voxel(bricks, [&](size_t i, const int64_t v[3]) {
-      color[i] = colour_at(s, s.triangle_colours[nearest[i]], i, centre_of(v), last);
+      const uint32_t t = nearest[i];
+      if (!s.projected[i]) {
+        flush();
+        color[i] = s.triangle_colours[t].at(s.weights[i]);
+        return;
+      }
+      if (pending && t != run) flush();
+      if (!pending) run = t, first = i;
+      centres[pending++] = centre_of(v);
+      if (pending == 4)
+        s.triangle_colours[run].at_projection4(centres, last, color + first), pending = 0;
     });
+    flush();
   }
 }
 
