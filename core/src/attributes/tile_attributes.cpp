@@ -275,6 +275,60 @@ double colour_reach(const TriangleCandidate& t) {
   return std::max(length(t.ab), length(t.ac)) + kRadius + 1;
 }
 
+// Voxels whose closest point is their centre's projection, gathered by nearest triangle into
+// fours that take their colour at once (at_projection4, bit for bit the colours one at a time):
+// a few triangles at a time (voxels in slot order come in runs of one triangle, interleaved
+// where triangles meet in a brick), the least recently started group going when a new triangle
+// needs its place.
+class Quads {
+ public:
+  void add(uint32_t triangle, uint32_t slot, const V3& c, const TriangleColour* colours,
+           LastRgba8& last, uint32_t* color) {
+    size_t k = 0;
+    while (k < kGroups && groups_[k].triangle != triangle) ++k;
+    if (k == kGroups) {  // a new triangle: the oldest group's voxels go as they are
+      k = oldest_, oldest_ = (oldest_ + 1) % kGroups;
+      finish(groups_[k], colours, last, color);
+      groups_[k].triangle = triangle;
+    }
+    Group& g = groups_[k];
+    g.slots[g.count] = slot, g.centres[g.count] = c;
+    if (++g.count == 4) {
+      uint32_t out[4];
+      colours[triangle].at_projection4(g.centres, last, out);
+      for (size_t j = 0; j < 4; ++j) color[g.slots[j]] = out[j];
+      g.count = 0;
+    }
+  }
+  void flush(const TriangleColour* colours, LastRgba8& last, uint32_t* color) {
+    for (Group& g : groups_) finish(g, colours, last, color);
+  }
+
+ private:
+  static constexpr size_t kGroups = 4;
+  struct Group {
+    uint32_t triangle = kNoIndex;
+    size_t count = 0;
+    uint32_t slots[4];
+    std::array<double, 3> centres[4];
+  };
+  // A group's voxels short of four: three as a four (the last centre twice), fewer one by one.
+  static void finish(Group& g, const TriangleColour* colours, LastRgba8& last, uint32_t* color) {
+    if (g.count == 3) {
+      g.centres[3] = g.centres[2];
+      uint32_t out[4];
+      colours[g.triangle].at_projection4(g.centres, last, out);
+      for (size_t j = 0; j < 3; ++j) color[g.slots[j]] = out[j];
+    } else {
+      for (size_t j = 0; j < g.count; ++j)
+        color[g.slots[j]] = colours[g.triangle].at_projection(g.centres[j], last);
+    }
+    g.count = 0;
+  }
+  Group groups_[kGroups];
+  size_t oldest_ = 0;
+};
+
 // Every voxel's values from its nearest triangle (each voxel has one), written to the packed
 // arrays as pack does: what compute's general path gives, without the per-voxel record. Each
 // triangle's values are prepared once, then every array is written in a loop of its own.
@@ -301,31 +355,15 @@ void pack_nearest_triangles(const TileBricks& bricks, const Scratch& s, const At
     out.color.resize(n);
     uint32_t* color = out.color.data();
     LastRgba8 last(srgb_bytes());
-    // Voxels in slot order mostly come in runs of one nearest triangle whose closest points are
-    // the centres' projections: those go four at a time (at_projection4, bit for bit the colours
-    // one at a time), the rest of a run and the other voxels one by one.
-    std::array<double, 3> centres[4];
-    size_t pending = 0, first = 0;
-    uint32_t run = kNoIndex;
-    auto flush = [&] {
-      for (size_t k = 0; k < pending; ++k)
-        color[first + k] = s.triangle_colours[run].at_projection(centres[k], last);
-      pending = 0;
-    };
+    Quads quads;
     for_each_voxel(bricks, [&](size_t i, const int64_t v[3]) {
       const uint32_t t = nearest[i];
-      if (!s.projected[i]) {
-        flush();
+      if (s.projected[i])
+        quads.add(t, uint32_t(i), centre_of(v), s.triangle_colours.data(), last, color);
+      else
         color[i] = s.triangle_colours[t].at(s.weights[i]);
-        return;
-      }
-      if (pending && t != run) flush();
-      if (!pending) run = t, first = i;
-      centres[pending++] = centre_of(v);
-      if (pending == 4)
-        s.triangle_colours[run].at_projection4(centres, last, color + first), pending = 0;
     });
-    flush();
+    quads.flush(s.triangle_colours.data(), last, color);
   }
 }
 
