@@ -384,6 +384,57 @@ TEST(Attributes, ColoursFromShownMipLevelsEqualTheTexturesOwnLookup) {
   }
 }
 
+// Strips of every width from 1 to 9 voxels along x, each two triangles, on a tilted plane: the
+// voxels of one triangle come in runs of every length, broken by the next triangle (of the same
+// textured material, of another, or untextured), by voxels whose closest point is on the mesh's
+// border (not their centre's projection) and by the tile's bricks. The pass colours runs four
+// voxels at a time: bit for bit the texture's own lookup one voxel at a time, for one mip level
+// and for blends of two, whatever the tile size.
+TEST(Attributes, RunsOfOneTriangleEqualTheTexturesOwnLookup) {
+  Mesh m;
+  m.name = "strips";
+  std::vector<double> xs{1.3};
+  for (int w = 1; xs.back() < 28; w = w % 9 + 1) xs.push_back(xs.back() + w + 0.07 * w);
+  const double ys[] = {1.4, 9.7, 17.2, 27.6};
+  auto z = [](double x, double y) { return 9.3 + 0.11 * x + 0.23 * y; };
+  for (const double y : ys)
+    for (const double x : xs) {
+      m.positions.insert(m.positions.end(), {float(x), float(y), float(z(x, y))});
+      m.uvs.push_back(float(0.031 * x + 0.004 * y));
+      m.uvs.push_back(float(0.027 * y - 0.003 * x));
+    }
+  const uint32_t row = uint32_t(xs.size());
+  for (uint32_t j = 0; j + 1 < std::size(ys); ++j)
+    for (uint32_t i = 0; i + 1 < row; ++i) {
+      const uint32_t a = j * row + i, b = a + 1, c = a + row, d = c + 1;
+      m.triangles.insert(m.triangles.end(), {a, b, d, a, d, c});
+      // Mostly the first textured material, some strips the second, some untextured.
+      const uint32_t material = i % 5 == 3 ? 2 : i % 7 == 5 ? 0 : 1;
+      m.face_materials.insert(m.face_materials.end(), {material, material});
+    }
+  Scene scene;
+  scene.meshes.push_back(m);
+  const std::shared_ptr<const Texture> texture = noise_texture(37, 29);
+  for (float scale : {0.5f, 1.0f, 2.3f, 6.1f}) {
+    Material first, second;
+    first.base_color = {0.9f, 1.0f, 0.6f, 1.0f};
+    first.base_color_texture = texture;
+    first.uv_transform = {scale, 0, 0.1f, 0, 0.8f * scale, -0.3f};
+    second.base_color_texture = texture;
+    second.uv_transform = {0, 1.7f * scale, 0.4f, -1.3f * scale, 0, 0.2f};
+    for (int tile : {8, 32}) {
+      scene.materials = {Material{}, first, second};
+      const test::RunOptions run{.target = Target::kCrosshair, .tile = tile};
+      const Attributes shown = attributes_of(scene, test::unit_grid(32), run);
+      for (size_t k : {1, 2})
+        scene.materials[k].base_color_texture = std::make_shared<VirtualOnly>(texture);
+      const Attributes hidden = attributes_of(scene, test::unit_grid(32), run);
+      ASSERT_GT(shown.size(), 700u);
+      EXPECT_TRUE(shown == hidden) << "uv scale " << scale << ", tile " << tile;
+    }
+  }
+}
+
 // Blocks of equal texels smaller than a triangle's uvs: bit for bit the texture's own lookup, also
 // where the cells wrap at the edges, at the borders of the blocks and where the texels hold -0,
 // infinity or NaN.

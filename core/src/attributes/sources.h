@@ -90,10 +90,12 @@ struct TriangleColour {
   // at_projection of four centres in a row (out[k] the colour at c[k], packed through `last` in
   // that order), bit for bit: in the common case four at a time (shown_projection4).
   void at_projection4(const std::array<double, 3> (&c)[4], LastRgba8& last, uint32_t* out) const {
-    if (shown && lookup.indexable) [[likely]]
+    if (batched()) [[likely]]
       return shown_projection4(c, last, out);
     for (size_t k = 0; k < 4; ++k) out[k] = at_projection(c[k], last);
   }
+  // Whether at_projection4 is more than four at_projection (else a caller takes them one by one).
+  bool batched() const { return shown && lookup.indexable; }
   // The common case, decided once (at_mesh_triangle sets it last): a texture that shows its mip
   // levels (lookup.lo.rgba set) and no vertex colours.
   bool shown = false;

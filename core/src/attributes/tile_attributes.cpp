@@ -141,6 +141,10 @@ struct Scratch {
   std::vector<VoxelAttributes> triangle_values;
   std::vector<TriangleColour> triangle_colours;
   std::vector<uint8_t> triangle_known;
+  // pack_nearest_triangles, per triangle: how its colour goes (kOwnColour and the rest) and its
+  // colour when that is the same at every point; small, beside the large TriangleColour.
+  std::vector<uint8_t> colour_ways;
+  std::vector<uint32_t> uniform_colours;
   std::vector<VoxelAttributes> values;
   std::vector<InteriorVoxel> interior;
 };
@@ -284,12 +288,16 @@ class Quads {
  public:
   void add(uint32_t triangle, uint32_t slot, const V3& c, const TriangleColour* colours,
            LastRgba8& last, uint32_t* color) {
-    size_t k = 0;
-    while (k < kGroups && groups_[k].triangle != triangle) ++k;
-    if (k == kGroups) {  // a new triangle: the oldest group's voxels go as they are
-      k = oldest_, oldest_ = (oldest_ + 1) % kGroups;
-      finish(groups_[k], colours, last, color);
-      groups_[k].triangle = triangle;
+    size_t k = latest_;  // mostly the triangle of the voxel before
+    if (groups_[k].triangle != triangle) {
+      k = 0;
+      while (k < kGroups && groups_[k].triangle != triangle) ++k;
+      if (k == kGroups) {  // a new triangle: the oldest group's voxels go as they are
+        k = oldest_, oldest_ = (oldest_ + 1) % kGroups;
+        finish(groups_[k], colours, last, color);
+        groups_[k].triangle = triangle;
+      }
+      latest_ = k;
     }
     Group& g = groups_[k];
     g.slots[g.count] = slot, g.centres[g.count] = c;
@@ -326,14 +334,14 @@ class Quads {
     g.count = 0;
   }
   Group groups_[kGroups];
-  size_t oldest_ = 0;
+  size_t oldest_ = 0, latest_ = 0;
 };
 
 // Every voxel's values from its nearest triangle (each voxel has one), written to the packed
 // arrays as pack does: what compute's general path gives, without the per-voxel record. Each
 // triangle's values are prepared once, then every array is written in a loop of its own.
 template <typename TriangleValue>
-void pack_nearest_triangles(const TileBricks& bricks, const Scratch& s, const AttributeSet& set,
+void pack_nearest_triangles(const TileBricks& bricks, Scratch& s, const AttributeSet& set,
                             TriangleValue& triangle_value, TileAttributes& out) {
   const size_t n = s.nearest.size();
   const uint32_t* nearest = s.nearest.data();
@@ -354,14 +362,32 @@ void pack_nearest_triangles(const TileBricks& bricks, const Scratch& s, const At
   if (set.color) {
     out.color.resize(n);
     uint32_t* color = out.color.data();
+    // Per triangle (every one a voxel names is prepared above): one colour, four at a time where
+    // the centres project, or each voxel on its own.
+    enum Way : uint8_t { kUniform, kBatched, kEach };
+    const size_t triangles = s.triangles.size();
+    s.colour_ways.assign(triangles, kEach), s.uniform_colours.resize(triangles);
+    for (size_t t = 0; t < triangles; ++t) {
+      if (!s.triangle_known[t]) continue;
+      const TriangleColour& c = s.triangle_colours[t];
+      if (c.uniform())
+        s.colour_ways[t] = kUniform, s.uniform_colours[t] = c.constant;
+      else if (c.batched())
+        s.colour_ways[t] = kBatched;
+    }
+    const uint8_t* ways = s.colour_ways.data();
+    const uint32_t* uniform = s.uniform_colours.data();
     LastRgba8 last(srgb_bytes());
     Quads quads;
     for_each_voxel(bricks, [&](size_t i, const int64_t v[3]) {
       const uint32_t t = nearest[i];
-      if (s.projected[i])
+      const uint8_t way = ways[t];
+      if (way == kUniform)  // at and at_projection give the constant
+        color[i] = uniform[t];
+      else if (way == kBatched && s.projected[i])
         quads.add(t, uint32_t(i), centre_of(v), s.triangle_colours.data(), last, color);
       else
-        color[i] = s.triangle_colours[t].at(s.weights[i]);
+        color[i] = colour_at(s, s.triangle_colours[t], i, centre_of(v), last);
     });
     quads.flush(s.triangle_colours.data(), last, color);
   }
