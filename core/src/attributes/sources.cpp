@@ -9,6 +9,8 @@
 #include <limits>
 #ifdef __SSE4_1__
 #include <smmintrin.h>
+#elif defined(__SSE2__)
+#include <emmintrin.h>
 #endif
 
 namespace topovox::detail {
@@ -230,6 +232,15 @@ using Int32Lanes = int32_t __attribute__((vector_size(16)));
 #endif
 }
 
+// Whether every lane of a compare's mask is true.
+[[gnu::always_inline]] inline bool all_lanes(Int32Lanes mask) {
+#ifdef __SSE2__
+  return _mm_movemask_epi8(__m128i(mask)) == 0xFFFF;
+#else
+  return (mask[0] & mask[1] & mask[2] & mask[3]) == -1;
+#endif
+}
+
 // bilinear for four coordinate pairs (lanes): the same float operations lane by lane, the texel
 // positions, weights and wrapped indices four wide (indices in 32 bits: the level's texels number
 // at most INT32_MAX, MipLookup::indexable), the loads and blends per lane.
@@ -241,8 +252,26 @@ using Int32Lanes = int32_t __attribute__((vector_size(16)));
   const RgbaLanes zero{0, 0, 0, 0};
   const Int32Lanes w = Int32Lanes{} + l.width, h = Int32Lanes{} + l.height;
   // fx, fy are integers in [-1, size - 1]: their conversions are exact.
-  const Int32Lanes x0 = select(fx < zero, w - 1, __builtin_convertvector(fx, Int32Lanes));
-  const Int32Lanes y0 = select(fy < zero, h - 1, __builtin_convertvector(fy, Int32Lanes));
+  const Int32Lanes ix = __builtin_convertvector(fx, Int32Lanes);
+  const Int32Lanes iy = __builtin_convertvector(fy, Int32Lanes);
+  // Mostly no lane wraps (each cell's four texels are the first, the next, the first's below and
+  // its next): one index per lane, the other three texels at fixed offsets from it.
+  const Int32Lanes none{};
+  if (all_lanes((ix >= none) & (ix < w - 1) & (iy >= none) & (iy < h - 1))) [[likely]] {
+    const Int32Lanes i00 = iy * w + ix;
+    const size_t below = 4 * size_t(l.width);
+    for (int k = 0; k < 4; ++k) {
+      const float* p = l.rgba + 4 * size_t(i00[k]);
+      const RgbaLanes p00 = load_rgba(p), p10 = load_rgba(p + 4);
+      const RgbaLanes p01 = load_rgba(p + below), p11 = load_rgba(p + below + 4);
+      const RgbaLanes top = p00 + ax[k] * (p10 - p00);
+      const RgbaLanes bottom = p01 + ax[k] * (p11 - p01);
+      out[k] = top + ay[k] * (bottom - top);
+    }
+    return;
+  }
+  const Int32Lanes x0 = select(fx < zero, w - 1, ix);
+  const Int32Lanes y0 = select(fy < zero, h - 1, iy);
   const Int32Lanes x1 = select(x0 + 1 == w, Int32Lanes{}, x0 + 1);
   const Int32Lanes y1 = select(y0 + 1 == h, Int32Lanes{}, y0 + 1);
   const Int32Lanes r0 = y0 * w, r1 = y1 * w;
