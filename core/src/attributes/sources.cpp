@@ -9,8 +9,6 @@
 #include <limits>
 #ifdef __SSE4_1__
 #include <smmintrin.h>
-#elif defined(__SSE2__)
-#include <emmintrin.h>
 #endif
 
 namespace topovox::detail {
@@ -217,8 +215,6 @@ namespace {
   return top + ay * (bottom - top);
 }
 
-using Int32Lanes = int32_t __attribute__((vector_size(16)));
-
 [[gnu::always_inline]] inline Int32Lanes select(Int32Lanes mask, Int32Lanes a, Int32Lanes b) {
   return (mask & a) | (~mask & b);
 }
@@ -229,15 +225,6 @@ using Int32Lanes = int32_t __attribute__((vector_size(16)));
   return _mm_floor_ps(x);
 #else
   return RgbaLanes{std::floor(x[0]), std::floor(x[1]), std::floor(x[2]), std::floor(x[3])};
-#endif
-}
-
-// Whether every lane of a compare's mask is true.
-[[gnu::always_inline]] inline bool all_lanes(Int32Lanes mask) {
-#ifdef __SSE2__
-  return _mm_movemask_epi8(__m128i(mask)) == 0xFFFF;
-#else
-  return (mask[0] & mask[1] & mask[2] & mask[3]) == -1;
 #endif
 }
 
@@ -439,7 +426,7 @@ void TriangleColour::shown_projection4(const std::array<double, 3> (&c)[4], Last
     return std::bit_cast<RgbaLanes>(std::bit_cast<Int32Lanes>(x) & 0x7FFFFFFF);
   };
   const Int32Lanes finite = (magnitude(u) <= largest) & (magnitude(v) <= largest);
-  if ((finite[0] & finite[1] & finite[2] & finite[3]) != -1) [[unlikely]] {
+  if (!all_lanes(finite)) [[unlikely]] {
     for (size_t k = 0; k < 4; ++k) out[k] = shown_projection(c[k], last);
     return;
   }

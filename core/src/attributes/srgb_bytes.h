@@ -14,6 +14,17 @@ namespace topovox::detail {
 // A linear colour r, g, b, a in one SSE register (GCC and Clang vector extension): the per-voxel
 // colour stays in registers from the texel loads to the packing.
 using RgbaLanes = float __attribute__((vector_size(16)));
+using Int32Lanes = int32_t __attribute__((vector_size(16)));
+
+// Whether every lane of a compare's mask is true (one movemask where there is SSE2).
+[[gnu::always_inline]] inline bool all_lanes(Int32Lanes mask) {
+#ifdef __SSE2__
+  return __builtin_ia32_pmovmskb128(std::bit_cast<char __attribute__((vector_size(16)))>(mask)) ==
+         0xFFFF;
+#else
+  return (mask[0] & mask[1] & mask[2] & mask[3]) == -1;
+#endif
+}
 
 // A linear channel in [0, 1] as its rounded byte, halves up (NaN and below 0: 0, above 1: 255).
 inline uint32_t linear_byte(float c) {
@@ -38,7 +49,6 @@ class SrgbBytes {
   // pack_rgba8 of a linear colour: the clamp (NaN and below 0: 0, above 1: 1) and the bucket
   // indices four wide, then one bucket per colour channel; alpha as linear_byte.
   uint32_t rgba8(RgbaLanes c) const {
-    using Int32Lanes = int32_t __attribute__((vector_size(16)));
     auto select = [](Int32Lanes mask, Int32Lanes a, Int32Lanes b) {
       return (mask & a) | (~mask & b);
     };
@@ -85,7 +95,6 @@ class SrgbBytes {
   };
   // rgba8 of a clamped colour bucket by bucket, with byte for a direct bucket (out of line).
   [[gnu::noinline]] uint32_t direct(RgbaLanes x) const {
-    using Int32Lanes = int32_t __attribute__((vector_size(16)));
     const Int32Lanes below = Int32Lanes{} + int32_t(first_ - 1);
     const Int32Lanes top = std::bit_cast<Int32Lanes>(x) >> int32_t(kShift);
     auto channel = [&](int k) {
@@ -120,9 +129,8 @@ class LastRgba8 {
   explicit LastRgba8(const SrgbBytes& srgb) : srgb_(srgb), packed_(srgb.rgba8(last_)) {}
   uint32_t operator()(RgbaLanes c) {
     // The bits compared in registers (a compare through memory stalls on the store forwarding).
-    using Int32Lanes = int32_t __attribute__((vector_size(16)));
-    const Int32Lanes same = std::bit_cast<Int32Lanes>(c) == std::bit_cast<Int32Lanes>(last_);
-    if ((same[0] & same[1] & same[2] & same[3]) != -1) last_ = c, packed_ = srgb_.rgba8(c);
+    if (!all_lanes(std::bit_cast<Int32Lanes>(c) == std::bit_cast<Int32Lanes>(last_)))
+      last_ = c, packed_ = srgb_.rgba8(c);
     return packed_;
   }
 
