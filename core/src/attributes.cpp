@@ -80,6 +80,7 @@ SrgbBytes::SrgbBytes() {
     b.next = value(hi);
   }
   buckets_.push_back({kNever, 255});  // 1
+  for (const Bucket& b : buckets_) has_direct_ = has_direct_ || b.base == kDirect;
 }
 
 uint32_t SrgbBytes::byte(float c) {

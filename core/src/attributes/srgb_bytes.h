@@ -63,13 +63,13 @@ class SrgbBytes {
     const Int32Lanes top = as_ints(x) >> int32_t(kShift);
     const Int32Lanes index = select(top > below, top, below) - below;
     // The three colour buckets side by side: the byte is base + (x >= next), four wide, alpha
-    // in lane 3 (next never: its compare is false). A direct bucket (none in practice) takes the
-    // scalar way.
+    // in lane 3 (next never: its compare is false). A table with a direct bucket (none in
+    // practice) takes the scalar way.
+    if (has_direct_) [[unlikely]]
+      return direct(x);
     const Bucket& r = buckets_[size_t(index[0])];
     const Bucket& g = buckets_[size_t(index[1])];
     const Bucket& b = buckets_[size_t(index[2])];
-    if ((r.base == kDirect) | (g.base == kDirect) | (b.base == kDirect)) [[unlikely]]
-      return direct(x);
     const RgbaLanes next{r.next, g.next, b.next, kNever};
     const Int32Lanes base{int32_t(r.base), int32_t(g.base), int32_t(b.base),
                           int32_t(double(x[3] * 255.0f) + 0.5)};  // linear_byte (x is clamped)
@@ -115,7 +115,8 @@ class SrgbBytes {
     std::memcpy(&f, &b, sizeof f);
     return f;
   }
-  uint32_t first_ = 0;  // the first bucket of its own: every float below it gives byte 0
+  bool has_direct_ = false;  // some bucket is kDirect
+  uint32_t first_ = 0;       // the first bucket of its own: every float below it gives byte 0
   std::vector<Bucket> buckets_;
 };
 
