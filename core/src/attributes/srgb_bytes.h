@@ -14,6 +14,17 @@ namespace topovox::detail {
 // A linear colour r, g, b, a in one SSE register (GCC and Clang vector extension): the per-voxel
 // colour stays in registers from the texel loads to the packing.
 using RgbaLanes = float __attribute__((vector_size(16)));
+using Int32Lanes = int32_t __attribute__((vector_size(16)));
+
+// Whether every lane of a compare's mask is true (one movemask where there is SSE2).
+[[gnu::always_inline]] inline bool all_lanes(Int32Lanes mask) {
+#ifdef __SSE2__
+  return __builtin_ia32_pmovmskb128(std::bit_cast<char __attribute__((vector_size(16)))>(mask)) ==
+         0xFFFF;
+#else
+  return (mask[0] & mask[1] & mask[2] & mask[3]) == -1;
+#endif
+}
 
 // A linear channel in [0, 1] as its rounded byte, halves up (NaN and below 0: 0, above 1: 255).
 inline uint32_t linear_byte(float c) {
@@ -38,7 +49,6 @@ class SrgbBytes {
   // pack_rgba8 of a linear colour: the clamp (NaN and below 0: 0, above 1: 1) and the bucket
   // indices four wide, then one bucket per colour channel; alpha as linear_byte.
   uint32_t rgba8(RgbaLanes c) const {
-    using Int32Lanes = int32_t __attribute__((vector_size(16)));
     auto select = [](Int32Lanes mask, Int32Lanes a, Int32Lanes b) {
       return (mask & a) | (~mask & b);
     };
@@ -52,13 +62,26 @@ class SrgbBytes {
     const Int32Lanes below = Int32Lanes{} + int32_t(first_ - 1);
     const Int32Lanes top = as_ints(x) >> int32_t(kShift);
     const Int32Lanes index = select(top > below, top, below) - below;
-    auto channel = [&](int k) {
-      const Bucket& b = buckets_[size_t(index[k])];
-      if (b.base == kDirect) [[unlikely]]
-        return byte(x[k]);
-      return b.base + uint32_t(x[k] >= b.next);
-    };
-    return channel(0) | channel(1) << 8 | channel(2) << 16 | linear_byte(x[3]) << 24;
+    // The three colour buckets side by side: the byte is base + (x >= next), four wide, alpha
+    // in lane 3 (next never: its compare is false). A table with a direct bucket (none in
+    // practice) takes the scalar way.
+    if (has_direct_) [[unlikely]]
+      return direct(x);
+    const Bucket& r = buckets_[size_t(index[0])];
+    const Bucket& g = buckets_[size_t(index[1])];
+    const Bucket& b = buckets_[size_t(index[2])];
+    const RgbaLanes next{r.next, g.next, b.next, kNever};
+    const Int32Lanes base{int32_t(r.base), int32_t(g.base), int32_t(b.base),
+                          int32_t(double(x[3] * 255.0f) + 0.5)};  // linear_byte (x is clamped)
+    // A true compare is -1: subtracting it adds one.
+    const Int32Lanes bytes = base - (x >= next);
+    using ByteLanes = uint8_t __attribute__((vector_size(16)));
+    const ByteLanes low =
+        __builtin_shuffle(std::bit_cast<ByteLanes>(bytes),
+                          ByteLanes{0, 4, 8, 12, 0, 4, 8, 12, 0, 4, 8, 12, 0, 4, 8, 12});
+    uint32_t out;
+    std::memcpy(&out, &low, sizeof out);
+    return out;
   }
 
  private:
@@ -70,6 +93,18 @@ class SrgbBytes {
     float next;
     uint32_t base;
   };
+  // rgba8 of a clamped colour bucket by bucket, with byte for a direct bucket (out of line).
+  [[gnu::noinline]] uint32_t direct(RgbaLanes x) const {
+    const Int32Lanes below = Int32Lanes{} + int32_t(first_ - 1);
+    const Int32Lanes top = std::bit_cast<Int32Lanes>(x) >> int32_t(kShift);
+    auto channel = [&](int k) {
+      const int32_t i = std::max(top[k], below[k]) - below[k];
+      const Bucket& b = buckets_[size_t(i)];
+      if (b.base == kDirect) return byte(x[k]);
+      return b.base + uint32_t(x[k] >= b.next);
+    };
+    return channel(0) | channel(1) << 8 | channel(2) << 16 | linear_byte(x[3]) << 24;
+  }
   static uint32_t bits(float f) {
     uint32_t b;
     std::memcpy(&b, &f, sizeof b);
@@ -80,7 +115,8 @@ class SrgbBytes {
     std::memcpy(&f, &b, sizeof f);
     return f;
   }
-  uint32_t first_ = 0;  // the first bucket of its own: every float below it gives byte 0
+  bool has_direct_ = false;  // some bucket is kDirect
+  uint32_t first_ = 0;       // the first bucket of its own: every float below it gives byte 0
   std::vector<Bucket> buckets_;
 };
 
@@ -93,7 +129,9 @@ class LastRgba8 {
  public:
   explicit LastRgba8(const SrgbBytes& srgb) : srgb_(srgb), packed_(srgb.rgba8(last_)) {}
   uint32_t operator()(RgbaLanes c) {
-    if (std::memcmp(&c, &last_, sizeof c) != 0) last_ = c, packed_ = srgb_.rgba8(c);
+    // The bits compared in registers (a compare through memory stalls on the store forwarding).
+    if (!all_lanes(std::bit_cast<Int32Lanes>(c) == std::bit_cast<Int32Lanes>(last_)))
+      last_ = c, packed_ = srgb_.rgba8(c);
     return packed_;
   }
 
