@@ -395,8 +395,34 @@ void pack_nearest_triangles(const TileBricks& bricks, Scratch& s, const Attribut
 
 }  // namespace
 
-AttributePass::AttributePass(std::vector<AttributePassInput> passes, const AttributeSet& set)
-    : passes_(std::move(passes)), set_(set) {
+double surface_search_radius(const std::vector<Target>& pass_targets, bool meshes_only,
+                             bool any_solid) {
+  if (!meshes_only || any_solid || pass_targets.empty()) return kNearRadius;
+  double reach = 0;
+  for (Target t : pass_targets) {
+    switch (t) {
+      case Target::kCrosshair:
+        reach = std::max(reach, 0.5);
+        break;
+      case Target::kDiagonals:
+      case Target::kEdges:
+      case Target::kSingleDiagonal:
+      case Target::kTunnelFree18:
+      case Target::kTunnelFree26:
+      case Target::kFoam:
+      case Target::kCover:
+        reach = std::max(reach, std::sqrt(3.0) / 2);
+        break;
+      default:  // solids and the rest: the rule's own radius
+        return kNearRadius;
+    }
+  }
+  return std::min(kNearRadius, reach + 1e-3);
+}
+
+AttributePass::AttributePass(std::vector<AttributePassInput> passes, const AttributeSet& set,
+                             double radius)
+    : passes_(std::move(passes)), set_(set), radius_(radius) {
   for (const AttributePassInput& in : passes_)
     boxes_.push_back(std::make_unique<PrimitiveBoxes>(in.sources->lattice(), in.bins));
 }
@@ -417,7 +443,7 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   s.interior.clear();
   const std::array<bool, 27> needed = neighbours_in_reach(tile, bricks);
   for (size_t i = 0; i < passes_.size(); ++i) {
-    gather(passes_[i], *boxes_[i], tile, needed, kRadius, s.seen, s.ids);
+    gather(passes_[i], *boxes_[i], tile, needed, radius_, s.seen, s.ids);
     add_candidates(passes_[i], uint16_t(i), s.ids, s);
   }
   size_t count = 0;
@@ -429,7 +455,8 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
   if (!triangles_only) s.d2.resize(count);
   s.sweep.run(tile, bricks, s.triangles,
               {s.nearest.data(), triangles_only ? nullptr : s.d2.data(),
-               set_.color ? s.weights.data() : nullptr, set_.color ? s.projected.data() : nullptr});
+               set_.color ? s.weights.data() : nullptr, set_.color ? s.projected.data() : nullptr},
+              radius_);  // less than kRadius only for meshes (no other candidate)
   s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
   if (set_.color) s.triangle_colours.resize(s.triangles.size());
   // A triangle's values, the same at every point of it but the colour, computed when first used.

@@ -9,9 +9,11 @@
 
 #include "attributes/geometry_windings.h"
 #include "attributes/sources.h"
+#include "attributes/triangle_sweep.h"
 #include "pipeline/solid_columns.h"
 #include "pipeline/tiling.h"
 #include "topovox/attributes.h"
+#include "topovox/targets.h"
 #include "topovox/voxel_set.h"
 
 namespace topovox::detail {
@@ -43,9 +45,20 @@ void interior_attributes(const PassSources& sources, const SolidTiles& solid,
 
 struct PrimitiveBoxes;
 
+// How near a voxel centre its geometry must be to give it attributes (the rule's radius,
+// kNearRadius) may be searched with a smaller radius where that finds the same: when every pass
+// is a surface pass (no solid, no interior voxels) of meshes only (triangles and quads: one
+// distance, exact) with a segment or box target, every set voxel has its geometry within that
+// target's reach of the centre (crosshair: its arms, at most 1/2 from it; the others: the voxel's
+// box, at most sqrt(3)/2), so nothing farther can be the nearest. The radius returned adds 1e-3
+// for the rounding of the closest points; kNearRadius where the argument does not apply.
+double surface_search_radius(const std::vector<Target>& pass_targets, bool meshes_only,
+                             bool any_solid);
+
 class AttributePass {
  public:
-  AttributePass(std::vector<AttributePassInput> passes, const AttributeSet& set);
+  AttributePass(std::vector<AttributePassInput> passes, const AttributeSet& set,
+                double radius = kNearRadius);
   ~AttributePass();
   // What it holds beside its inputs: every pass's primitive boxes (24 bytes per entry of its
   // surface bins, or without bins per primitive).
@@ -57,6 +70,7 @@ class AttributePass {
   std::vector<AttributePassInput> passes_;
   std::vector<std::unique_ptr<const PrimitiveBoxes>> boxes_;  // per pass
   AttributeSet set_;
+  double radius_;  // of the search for the nearest triangle (surface_search_radius)
 };
 
 }  // namespace topovox::detail

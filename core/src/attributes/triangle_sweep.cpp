@@ -91,9 +91,10 @@ constexpr float kFarAway = 1e18f;
 // far below any value for a triangle that may not decide a voxel by its bounds.
 constexpr int kInsideSlope = 12;
 constexpr int kSlopes = 13;
-// A voxel is decided by the bounds alone when one triangle's upper bound is below this (well
-// inside the radius, so the voxel is in its reach) and every other's lower bound exceeds it by
-// kDecisiveGap (far beyond the double closest point's rounding at any lattice coordinate).
+// A voxel is decided by the bounds alone when one triangle's upper bound (a squared distance) is
+// below this (well inside the radius, so the voxel is in its reach) and every other's lower bound
+// exceeds it by kDecisiveGap (far beyond the double closest point's rounding at any lattice
+// coordinate). For a smaller radius r: (r - 5e-4)^2, if less.
 constexpr float kDecisiveReach = 0.9f;
 constexpr float kDecisiveGap = 1e-6f;
 
@@ -183,7 +184,7 @@ struct TriangleFrame {
   Double2 constant[2];
 };
 
-TriangleFrame triangle_frame(const TriangleCandidate& t) {
+[[gnu::always_inline]] inline TriangleFrame triangle_frame(const TriangleCandidate& t) {
   TriangleFrame f;
   for (size_t a = 0; a < 3; ++a) {
     f.weight[a][0] = Double2{t.unit_normal[a], t.edge_normal[0][a]};
@@ -200,7 +201,8 @@ TriangleFrame triangle_frame(const TriangleCandidate& t) {
 // The plane and edge functions at the point o (lanes as in TriangleFrame): the same sums in the
 // same order as n . (o - a) and edge_normal . o - edge_offset (x + y + z left to right), so
 // bit-identical to them.
-void frame_at(const TriangleFrame& f, const double o[3], Double2 at[2]) {
+[[gnu::always_inline]] inline void frame_at(const TriangleFrame& f, const double o[3],
+                                            Double2 at[2]) {
   for (size_t h = 0; h < 2; ++h)
     at[h] = f.weight[0][h] * (o[0] - f.shift[0][h]) + f.weight[1][h] * (o[1] - f.shift[1][h]) +
             f.weight[2][h] * (o[2] - f.shift[2][h]) - f.constant[h];
@@ -213,9 +215,10 @@ void frame_at(const TriangleFrame& f, const double o[3], Double2 at[2]) {
 // the half extents through the weights' magnitudes). The value at the middle is at + weight . mid,
 // its rounding (at any lattice coordinate) far below the margin (1e-6), so a box skipped here holds
 // no voxel the exact closest point would accept.
-bool out_of_reach(const TriangleFrame& f, const Double2 at[2], const double mid[3],
-                  const double half[3]) {
-  constexpr double kReach = kNearRadius + 1e-6;
+[[gnu::always_inline]] inline bool out_of_reach(const TriangleFrame& f, const Double2 at[2],
+                                                const double mid[3], const double half[3],
+                                                double radius) {
+  const double kReach = radius + 1e-6;
   Int64x2 out{0, 0};
   for (size_t h = 0; h < 2; ++h) {
     Double2 value =
@@ -253,7 +256,7 @@ void put_slopes(const TriangleCandidate& t, FloatLanes* slopes) {
 
 // The float offsets from the frame at a brick's corner (double, then rounded): the margin is taken
 // off the edges' here and off the plane's magnitude per voxel.
-std::array<float, 4> corner_offsets(const Double2 at[2]) {
+[[gnu::always_inline]] inline std::array<float, 4> corner_offsets(const Double2 at[2]) {
   return {float(at[0][0]), float(at[0][1]) - kFloatMargin, float(at[1][0]) - kFloatMargin,
           float(at[1][1]) - kFloatMargin};
 }
@@ -382,8 +385,8 @@ TOPOVOX_SWEEP_CLONES void TriangleSweep::bin(const TileJob& tile, const TileBric
     int64_t lo[3], hi[3];  // tile voxel indices
     bool none = false;
     for (size_t a = 0; a < 3; ++a) {
-      const int64_t first = int64_t(std::ceil(t.lo[a] - kNearRadius - 0.5));
-      const int64_t last = int64_t(std::floor(t.hi[a] + kNearRadius - 0.5));
+      const int64_t first = int64_t(std::ceil(t.lo[a] - radius_ - 0.5));
+      const int64_t last = int64_t(std::floor(t.hi[a] + radius_ - 0.5));
       reach_[ti][a] = first, reach_[ti][a + 3] = last;
       lo[a] = std::max<int64_t>(0, first - tile.origin[a]);
       hi[a] = std::min<int64_t>(tile.size[a] - 1, last - tile.origin[a]);
@@ -419,7 +422,7 @@ TOPOVOX_SWEEP_CLONES void TriangleSweep::bin(const TileJob& tile, const TileBric
           box(0, b[0], mid[0], half[0], corner[0], pair.reach[0]);
           Double2 at[2];
           frame_at(frame, corner, at);
-          if (out_of_reach(frame, at, mid, half)) continue;
+          if (out_of_reach(frame, at, mid, half, radius_)) continue;
           pair.offsets = corner_offsets(at);
           pairs_.push_back({uint32_t(bi), ti, pair});
         }
@@ -452,6 +455,7 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
                                        bool culled, uint64_t reaching,
                                        std::array<double, 3>& weights) const {
   NearestTriangle found;
+  found.d2 = radius_ * radius_;
   const int64_t v[3] = {corner[0] + x, corner[1] + y, corner[2] + z};
   const Vec3 c{double(v[0]) + 0.5, double(v[1]) + 0.5, double(v[2]) + 0.5};
   auto consider_candidate = [&](uint32_t ti) {
@@ -462,7 +466,7 @@ NearestTriangle TriangleSweep::nearest(const std::vector<TriangleCandidate>& tri
     std::array<double, 3> w;
     bool face;
     const double d2 = closest_on_triangle(c, t.a, t.ab, t.ac, w, face);
-    if (!(d2 <= kNearRadius * kNearRadius)) return;
+    if (!(d2 <= radius_ * radius_)) return;
     if (found.candidate != kNoIndex &&
         !(std::tie(d2, t.geometry, t.primitive, ti) <
           std::tie(found.d2, found.geometry, found.primitive, found.candidate)))
@@ -612,7 +616,7 @@ template <int W>
     if (out.d2) out.d2[at] = n.d2;
     if (out.projected) out.projected[at] = n.projected;
   };
-  const FloatsOf<W> reach = broadcast<W>(kDecisiveReach);
+  const FloatsOf<W> reach = broadcast<W>(decisive_);
   for (size_t bi = 0; bi < bricks.bricks.size(); ++bi) {
     const Brick& brick = bricks.bricks[bi];
     const uint32_t* list = brick_triangles_.data() + brick_begin_[bi];
@@ -677,7 +681,7 @@ template <int W>
             decide(slot, decided);
             continue;
           }
-        } else if (double(q.lower1[l]) > kNearRadius * kNearRadius + kNearSlack) {
+        } else if (double(q.lower1[l]) > radius_ * radius_ + kNearSlack) {
           put(slot, NearestTriangle{});
           continue;
         }
@@ -699,7 +703,10 @@ template <int W>
 #endif
 
 void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
-                        const std::vector<TriangleCandidate>& triangles, const SweepOutput& out) {
+                        const std::vector<TriangleCandidate>& triangles, const SweepOutput& out,
+                        double radius) {
+  radius_ = radius;
+  decisive_ = std::min(kDecisiveReach, float((radius - 5e-4) * (radius - 5e-4)));
   bin(tile, bricks, triangles);
   slopes_.resize(triangles.size() * kSlopes);
   for (size_t ti = 0; ti < triangles.size(); ++ti)

@@ -172,7 +172,17 @@ std::unique_ptr<AttributePass> attribute_pass(const std::vector<Pass>& passes,
     }
     inputs.push_back({s.sources.get(), &s.bins, s.solid ? &*s.solid : nullptr, s.windings.get()});
   }
-  auto pass = std::make_unique<AttributePass>(std::move(inputs), job.attributes);
+  // The nearest triangle's search radius: smaller for surface passes of meshes alone.
+  std::vector<Target> targets;
+  bool meshes_only = true, any_solid = false;
+  for (size_t i = 0; i < setups.size(); ++i) {
+    const PassSetup& s = *setups[i];
+    targets.push_back(passes[i].options.target);
+    meshes_only = meshes_only && s.lattice.meshes().end == s.lattice.primitive_count();
+    any_solid = any_solid || s.solid || s.center || passes[i].options.fill;
+  }
+  auto pass = std::make_unique<AttributePass>(
+      std::move(inputs), job.attributes, surface_search_radius(targets, meshes_only, any_solid));
   ledger.take(pass->bytes());  // its primitives' boxes, for the gather
   return pass;
 }
