@@ -636,6 +636,29 @@ TEST(Attributes, EveryVoxelTakesTheBruteForceNearestTriangleWithinReach) {
   }
 }
 
+// A surface target's set voxels have their nearest geometry within the target's reach (crosshair:
+// 1/2; the other segment and box targets: sqrt(3)/2), and for meshes alone the pass searches only
+// that far: the same as the rule's radius of 1. Stacks of tilted planes 0.37 apart put triangles at
+// every distance up to the radius of most voxels, a fine and a coarse sphere and a box add curved
+// and axis-aligned surfaces; each voxel takes the brute-force nearest triangle of all (radius 1).
+TEST(Attributes, SurfaceTargetsSearchTheirReachAndFindTheBruteForceNearestTriangle) {
+  Scene scene;
+  for (int k = 0; k < 4; ++k)
+    scene.meshes.push_back(
+        test::make_plane({10.3 + 0.37 * k, 11.1, 10.7}, {1, 0.31, 0.17 + 0.05 * k}, 6.5));
+  scene.meshes.push_back(test::make_sphere(4.6, {17.2, 16.9, 17.4}, 30, 15));
+  scene.meshes.push_back(test::make_sphere(3.3, {6.4, 17.5, 16.1}, 7, 4));
+  scene.meshes.push_back(test::make_box({15, 4, 4}, {20, 9, 8.5}));
+  for (Target target : {Target::kCrosshair, Target::kDiagonals, Target::kTunnelFree26,
+                        Target::kEdges, Target::kCover}) {
+    const auto [near, beyond] = expect_brute_force_nearest(
+        scene, attributes_of(scene, test::unit_grid(24), {.target = target, .tile = 8},
+                             {.normal = true, .primitive = true}));
+    EXPECT_GT(near, 600u) << int(target);
+    EXPECT_EQ(beyond, 0u) << int(target);  // a surface target: every voxel has a surface near
+  }
+}
+
 // A sheet of non-planar quads over [x0, x0 + n step] x [y0, y0 + n step], heights alternating
 // between z and z + fold.
 Mesh folded_quad_sheet(double x0, double y0, double z, double step, double fold, int n) {

@@ -146,8 +146,8 @@ class TriangleSweep {
   // per group the triangles reaching any of its voxels into group_reaching_; returns how many.
   uint32_t brick_voxels(const Brick& brick, bool culled, uint32_t group);
 
-  double radius_ = kNearRadius;   // this run's
-  float decisive_ = 0.9f;         // kDecisiveReach for it
+  double radius_ = kNearRadius;         // this run's
+  float decisive_ = 0.9f;               // kDecisiveReach for it
   std::vector<int32_t> brick_of_cell_;  // dense brick coordinate -> index into the tile's bricks
   // Per (brick, triangle) pair within reach the float offsets of the triangle's plane and edges at
   // the brick's first corner (see slopes_), computed with the reach test, and per axis the
