@@ -48,6 +48,10 @@ set(TOPOVOX_ARCH "x86-64-v2" CACHE STRING "Value of -march (empty: compiler defa
 if(TOPOVOX_ARCH)
   add_compile_options(-march=${TOPOVOX_ARCH})
 endif()
+# No fused multiply-adds unless the code asks: the exact predicates' expansions (two-product
+# splits) and the attribute pass's bit-identical closest points and lookups depend on every
+# product being rounded, whatever -march (FMA from x86-64-v3 up) allows.
+add_compile_options(-ffp-contract=off)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TopovoxFlags)

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "attributes/tile_attributes.h"
 #include "attributes/triangle_sweep.h"
 #include "support/test_meshes.h"
 #include "support/voxelize_helpers.h"
@@ -649,14 +650,37 @@ TEST(Attributes, SurfaceTargetsSearchTheirReachAndFindTheBruteForceNearestTriang
   scene.meshes.push_back(test::make_sphere(4.6, {17.2, 16.9, 17.4}, 30, 15));
   scene.meshes.push_back(test::make_sphere(3.3, {6.4, 17.5, 16.1}, 7, 4));
   scene.meshes.push_back(test::make_box({15, 4, 4}, {20, 9, 8.5}));
-  for (Target target : {Target::kCrosshair, Target::kDiagonals, Target::kTunnelFree26,
-                        Target::kEdges, Target::kCover}) {
+  EXPECT_EQ(detail::surface_search_radius({Target::kCrosshair}, true, false), 0.501);
+  EXPECT_NEAR(detail::surface_search_radius({Target::kCrosshair, Target::kCover}, true, false),
+              0.867, 1e-3);
+  EXPECT_EQ(detail::surface_search_radius({Target::kCrosshair}, false, false), 1.0);
+  EXPECT_EQ(detail::surface_search_radius({Target::kCrosshair}, true, true), 1.0);
+  EXPECT_EQ(detail::surface_search_radius({Target::kCenter}, true, false), 1.0);
+  const EngineKind automatic = EngineKind::kAuto, embree = EngineKind::kEmbree;
+  for (const auto& [target, engine] :
+       {std::pair{Target::kCrosshair, automatic}, std::pair{Target::kCrosshair, embree},
+        std::pair{Target::kDiagonals, automatic}, std::pair{Target::kSingleDiagonal, automatic},
+        std::pair{Target::kTunnelFree18, automatic}, std::pair{Target::kTunnelFree26, automatic},
+        std::pair{Target::kEdges, automatic}, std::pair{Target::kCover, automatic},
+        std::pair{Target::kFoam, embree}}) {
+    const test::RunOptions run{.target = target, .engine = engine, .tile = 8};
     const auto [near, beyond] = expect_brute_force_nearest(
-        scene, attributes_of(scene, test::unit_grid(24), {.target = target, .tile = 8},
-                             {.normal = true, .primitive = true}));
-    EXPECT_GT(near, 600u) << int(target);
-    EXPECT_EQ(beyond, 0u) << int(target);  // a surface target: every voxel has a surface near
+        scene, attributes_of(scene, test::unit_grid(24), run, {.normal = true, .primitive = true}));
+    EXPECT_GT(near, 600u) << int(run.target);
+    EXPECT_EQ(beyond, 0u) << int(run.target);  // a surface target: every voxel has a surface near
   }
+  // A radius too small for its voxels (forced): the tiles with voxels it leaves without a triangle
+  // are searched again with the rule's radius, so the result is radius 1's still.
+  struct Forced {
+    Forced() { detail::override_surface_search_radius(0.3); }
+    ~Forced() { detail::override_surface_search_radius(0); }
+  };
+  const Forced forced;
+  const auto [near, beyond] = expect_brute_force_nearest(
+      scene, attributes_of(scene, test::unit_grid(24), {.target = Target::kCrosshair, .tile = 8},
+                           {.normal = true, .primitive = true}));
+  EXPECT_GT(near, 600u);
+  EXPECT_EQ(beyond, 0u);
 }
 
 // A sheet of non-planar quads over [x0, x0 + n step] x [y0, y0 + n step], heights alternating
@@ -761,6 +785,8 @@ TEST(Attributes, CulledAndUnculledBricksTakeTheBruteForceNearestTriangle) {
 // without colour (bound-decided voxels, exact closest points). On a machine without AVX2 both runs
 // take the four-voxel path.
 TEST(Attributes, EightAndFourVoxelGroupsGiveTheSameNearestTriangles) {
+  if (!detail::eight_lane_sweep_available())
+    GTEST_SKIP() << "no eight-voxel path in this build or on this CPU: both runs would be four";
   struct FourLanes {
     FourLanes() { detail::allow_eight_lane_sweep(false); }
     ~FourLanes() { detail::allow_eight_lane_sweep(true); }
@@ -784,10 +810,11 @@ TEST(Attributes, EightAndFourVoxelGroupsGiveTheSameNearestTriangles) {
   for (size_t i = 0; i < scenes.size(); ++i) {
     const Scene& scene = scenes[i];
     ASSERT_TRUE(validate(scene).ok());
-    for (int tile : {8, 16})
+    // Filled (the rule's radius) and surface only (the crosshair's smaller search radius).
+    for (const auto& [tile, fill] : {std::pair{8, true}, std::pair{16, true}, std::pair{8, false}})
       for (const AttributeSet* set : {&no_colour, &kAll}) {
         const VoxelizeOptions options =
-            test::voxelize_options({.target = Target::kCrosshair, .tile = tile, .fill = true});
+            test::voxelize_options({.target = Target::kCrosshair, .tile = tile, .fill = fill});
         const Grid grid = test::unit_grid(26);
         const Attributes eight = attributes_with(scene, grid, options, *set);
         Attributes four;
@@ -796,14 +823,16 @@ TEST(Attributes, EightAndFourVoxelGroupsGiveTheSameNearestTriangles) {
           four = attributes_with(scene, grid, options, *set);
         }
         ASSERT_EQ(eight.size(), four.size());
-        ASSERT_GT(eight.size(), 1000u);
+        ASSERT_GT(eight.size(), fill ? 1000u : 300u);
         for (const auto& [voxel, value] : eight)
           ASSERT_EQ(value, four.at(voxel)) << voxel[0] << " " << voxel[1] << " " << voxel[2]
                                            << " scene " << i << " tile " << tile;
         if (i + 1 < scenes.size()) {  // the brute force knows triangles only
           const auto [near, beyond] = expect_brute_force_nearest(scene, eight);
-          EXPECT_GT(near, 500u) << i;
-          EXPECT_GT(beyond, 100u) << i;
+          EXPECT_GT(near, fill ? 500u : 250u) << i;
+          if (fill) {
+            EXPECT_GT(beyond, 100u) << i;
+          }
         }
       }
   }

@@ -58,8 +58,8 @@ PrimitiveBoxes::PrimitiveBoxes(const LatticeGeometry& g, const TileBins* bins) {
 
 // Which of the 26 neighbouring tiles (index (dz + 1) * 9 + (dy + 1) * 3 + dx + 1; 13 is the tile)
 // can hold a primitive that matters here and is not in the tile's own bin. Such a primitive has a
-// point within the radius (1) of a set voxel's centre outside the tile (else it would meet the
-// tile), in the neighbour across the sides that point is beyond; the binning holds it there (a
+// point within the radius (at most 1) of a set voxel's centre outside the tile (else it would meet
+// the tile), in the neighbour across the sides that point is beyond; the binning holds it there (a
 // point within rounding of another tile's side may be binned there instead: that tile is across a
 // side as near). Only set voxels in the tile's outermost layer have a centre within the radius
 // (plus any rounding below half a voxel) of a side, so a neighbour is needed only if one set voxel

@@ -323,9 +323,9 @@ namespace {
 // Whether every lookup of level l at a uv within [lo, hi] (per coordinate) reads texels of one
 // finite value, bit for bit: then each such lookup gives the same (p + a (p - p) is p, or +0 for a
 // channel -0, whatever the weight a; non-finite texels are left to the per-voxel lookup). The
-// texels checked reach two past the cells of the box's corners on every side, far more than the
-// rounding of a uv to float and of its texel position (under a thousandth of a texel for
-// coordinates below 1000); a box of more than 4096 texels is not checked (not flat).
+// texels checked reach two past the cells of the box's corners on every side: the caller makes
+// sure the uvs it looks up are within a quarter of a texel of the box (set_projection). A box of
+// more than 4096 texels, or beyond 1000 in uv, is not checked (not flat).
 bool one_texel_over(const MipLookup::View& l, const double lo[2], const double hi[2]) {
   constexpr double kLargestCoordinate = 1000, kMostTexels = 4096;
   for (size_t c = 0; c < 2; ++c)
@@ -367,8 +367,8 @@ void TriangleColour::set_projection(const std::array<double, 3>& a,
   }
   // A triangle whose every lookup reads one texel per level has one colour: its uvs (at the
   // projection of a centre in its face region, or at a closest point's weights) are in the hull
-  // of its vertices' uvs, but for the rounding of the frames (below a thousandth of a texel, or
-  // not taken) and of the lookup's float steps (one_texel_over's padding).
+  // of its vertices' uvs, but for the rounding of the frames and of the lookup's float steps
+  // (below a quarter of a texel, or not taken; one_texel_over pads by two).
   if (!shown) return;
   double lo[2], hi[2], rounding = 0;
   for (size_t c = 0; c < 2; ++c) {
@@ -377,10 +377,15 @@ void TriangleColour::set_projection(const std::array<double, 3>& a,
     double terms = std::fabs(uv_frame[c][3]);
     for (size_t x = 0; x < 3; ++x) terms += std::fabs(uv_frame[c][x]) * (std::fabs(a[x]) + reach);
     rounding = std::max(rounding, 1e-15 * terms);  // 4 roundings of at most 2^-53 each, and more
+    // The lookup's float steps: the uv to float, its fraction, its texel position (each at most
+    // 2^-24 relative).
+    rounding =
+        std::max(rounding, std::ldexp(std::max(std::fabs(lo[c]), std::fabs(hi[c])) + 1, -21));
   }
   const MipLookup& m = lookup;
+  // In texels, far inside one_texel_over's padding of two.
   auto texels = [](const MipLookup::View& l) { return double(std::max(l.width, l.height)); };
-  if (!(rounding * texels(m.lo) < 1e-3) || (m.hi.rgba && !(rounding * texels(m.hi) < 1e-3))) return;
+  if (!(rounding * texels(m.lo) < 0.25) || (m.hi.rgba && !(rounding * texels(m.hi) < 0.25))) return;
   if (!one_texel_over(m.lo, lo, hi) || (m.hi.rgba && !one_texel_over(m.hi, lo, hi))) return;
   constant = evaluate({1, 0, 0});  // at the first vertex: the one texel of each level, blended
   flat = true, shown = false;

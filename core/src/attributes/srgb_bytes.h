@@ -76,9 +76,10 @@ class SrgbBytes {
     // A true compare is -1: subtracting it adds one.
     const Int32Lanes bytes = base - (x >= next);
     using ByteLanes = uint8_t __attribute__((vector_size(16)));
+    const ByteLanes all = std::bit_cast<ByteLanes>(bytes);
+    // The low byte of each lane into the first four (GCC 12 and Clang both have this builtin).
     const ByteLanes low =
-        __builtin_shuffle(std::bit_cast<ByteLanes>(bytes),
-                          ByteLanes{0, 4, 8, 12, 0, 4, 8, 12, 0, 4, 8, 12, 0, 4, 8, 12});
+        __builtin_shufflevector(all, all, 0, 4, 8, 12, 0, 4, 8, 12, 0, 4, 8, 12, 0, 4, 8, 12);
     uint32_t out;
     std::memcpy(&out, &low, sizeof out);
     return out;

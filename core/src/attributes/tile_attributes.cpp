@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <tuple>
@@ -395,9 +396,18 @@ void pack_nearest_triangles(const TileBricks& bricks, Scratch& s, const Attribut
 
 }  // namespace
 
+namespace {
+std::atomic<double> radius_override{0};
+}  // namespace
+
+void override_surface_search_radius(double radius) {
+  radius_override.store(radius, std::memory_order_relaxed);
+}
+
 double surface_search_radius(const std::vector<Target>& pass_targets, bool meshes_only,
                              bool any_solid) {
   if (!meshes_only || any_solid || pass_targets.empty()) return kNearRadius;
+  if (const double r = radius_override.load(std::memory_order_relaxed); r > 0) return r;
   double reach = 0;
   for (Target t : pass_targets) {
     switch (t) {
@@ -439,24 +449,37 @@ void AttributePass::compute(const TileJob& tile, const TileBricks& bricks,
                             TileAttributes& out) const {
   if (bricks.bricks.empty()) return;
   thread_local Scratch s;
-  s.triangles.clear(), s.others.clear(), s.samples.clear(), s.values.clear();
-  s.interior.clear();
+  s.values.clear(), s.interior.clear();
   const std::array<bool, 27> needed = neighbours_in_reach(tile, bricks);
-  for (size_t i = 0; i < passes_.size(); ++i) {
-    gather(passes_[i], *boxes_[i], tile, needed, radius_, s.seen, s.ids);
-    add_candidates(passes_[i], uint16_t(i), s.ids, s);
-  }
   size_t count = 0;
   for (const Brick& b : bricks.bricks) count += size_t(b.count());
   s.nearest.resize(count);
   if (set_.color) s.weights.resize(count), s.projected.resize(count);
-  // Without other candidates a voxel's distance to its nearest triangle is compared with no other.
+  // The candidates within `radius` of the tile's centres and each voxel's nearest among them.
+  auto search = [&](double radius) {
+    s.triangles.clear(), s.others.clear(), s.samples.clear();
+    for (size_t i = 0; i < passes_.size(); ++i) {
+      gather(passes_[i], *boxes_[i], tile, needed, radius, s.seen, s.ids);
+      add_candidates(passes_[i], uint16_t(i), s.ids, s);
+    }
+    // Without other candidates a voxel's distance to its nearest triangle is compared with no
+    // other.
+    if (!s.others.empty()) s.d2.resize(count);
+    s.sweep.run(
+        tile, bricks, s.triangles,
+        {s.nearest.data(), s.others.empty() ? nullptr : s.d2.data(),
+         set_.color ? s.weights.data() : nullptr, set_.color ? s.projected.data() : nullptr},
+        radius);
+  };
+  search(radius_);
+  // The smaller radius finds the same where every voxel has a triangle within it, as it must
+  // (surface_search_radius); a voxel without one (a closest point rounded past the margin on a
+  // sliver, say) has the tile searched again with the rule's radius, so the result is always
+  // radius 1's.
+  if (radius_ < kRadius &&
+      std::find(s.nearest.begin(), s.nearest.end(), kNoIndex) != s.nearest.end())
+    search(kRadius);
   const bool triangles_only = s.others.empty();
-  if (!triangles_only) s.d2.resize(count);
-  s.sweep.run(tile, bricks, s.triangles,
-              {s.nearest.data(), triangles_only ? nullptr : s.d2.data(),
-               set_.color ? s.weights.data() : nullptr, set_.color ? s.projected.data() : nullptr},
-              radius_);  // less than kRadius only for meshes (no other candidate)
   s.triangle_values.resize(s.triangles.size()), s.triangle_known.assign(s.triangles.size(), 0);
   if (set_.color) s.triangle_colours.resize(s.triangles.size());
   // A triangle's values, the same at every point of it but the colour, computed when first used.

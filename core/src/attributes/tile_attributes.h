@@ -54,6 +54,10 @@ struct PrimitiveBoxes;
 // for the rounding of the closest points; kNearRadius where the argument does not apply.
 double surface_search_radius(const std::vector<Target>& pass_targets, bool meshes_only,
                              bool any_solid);
+// Test-only: where surface_search_radius would give less than kNearRadius, give `radius` instead
+// (0: no override), to make the pass search again with the rule's radius. Not for concurrent use
+// with running jobs.
+void override_surface_search_radius(double radius);
 
 class AttributePass {
  public:

@@ -21,9 +21,13 @@
 // builds, groups of four on the baseline target. Only bounds are computed there: their rounding,
 // contracted or not, is far inside the margins (kFloatMargin, out-of-reach's 1e-6), and the exact
 // closest point (nearest(), never inlined into them) stays on the baseline target, so the result is
-// the same bits on every machine and at either width.
+// the same bits on every machine and at either width. The project compiles with
+// -ffp-contract=off (CMakeLists.txt); these bound loops alone take multiply-adds back.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define TOPOVOX_SWEEP_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#define TOPOVOX_SWEEP_CLONES \
+  __attribute__((target_clones("arch=x86-64-v3", "default"), optimize("fp-contract=fast")))
+#define TOPOVOX_SWEEP_EIGHT_TARGET \
+  __attribute__((target("arch=x86-64-v3"), optimize("fp-contract=fast")))
 #define TOPOVOX_SWEEP_EIGHT 1
 // The eight-lane helpers pass and return 32-byte vectors by value, whose ABI GCC warns differs
 // without AVX: they are all file-local and always inlined into sweep_eight (x86-64-v3), never
@@ -200,7 +204,8 @@ struct TriangleFrame {
 
 // The plane and edge functions at the point o (lanes as in TriangleFrame): the same sums in the
 // same order as n . (o - a) and edge_normal . o - edge_offset (x + y + z left to right), so
-// bit-identical to them.
+// bit-identical to them on the baseline target (bin's x86-64-v3 version fuses multiply-adds: a
+// rounding far inside the bounds' margins, which is all these values feed).
 [[gnu::always_inline]] inline void frame_at(const TriangleFrame& f, const double o[3],
                                             Double2 at[2]) {
   for (size_t h = 0; h < 2; ++h)
@@ -319,6 +324,14 @@ template <int W, typename Offset>
 
 void allow_eight_lane_sweep(bool allowed) {
   eight_lanes_allowed.store(allowed, std::memory_order_relaxed);
+}
+
+bool eight_lane_sweep_available() {
+#if TOPOVOX_SWEEP_EIGHT
+  return __builtin_cpu_supports("x86-64-v3");
+#else
+  return false;
+#endif
 }
 
 TriangleCandidate triangle_candidate(const Vec3& A, const Vec3& B, const Vec3& C) {
@@ -681,7 +694,7 @@ template <int W>
             decide(slot, decided);
             continue;
           }
-        } else if (double(q.lower1[l]) > radius_ * radius_ + kNearSlack) {
+        } else if (double(q.lower1[l]) > none_beyond_) {
           put(slot, NearestTriangle{});
           continue;
         }
@@ -695,7 +708,7 @@ template <int W>
 }
 
 #if TOPOVOX_SWEEP_EIGHT
-[[gnu::target("arch=x86-64-v3")]] void TriangleSweep::sweep_eight(
+TOPOVOX_SWEEP_EIGHT_TARGET void TriangleSweep::sweep_eight(
     const TileBricks& bricks, const std::vector<TriangleCandidate>& triangles,
     const SweepOutput& out) {
   sweep<8>(bricks, triangles, out);
@@ -706,6 +719,7 @@ void TriangleSweep::run(const TileJob& tile, const TileBricks& bricks,
                         const std::vector<TriangleCandidate>& triangles, const SweepOutput& out,
                         double radius) {
   radius_ = radius;
+  none_beyond_ = radius * radius + kNearSlack;  // once, the same at either width
   decisive_ = std::min(kDecisiveReach, float((radius - 5e-4) * (radius - 5e-4)));
   bin(tile, bricks, triangles);
   slopes_.resize(triangles.size() * kSlopes);

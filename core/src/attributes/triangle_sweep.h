@@ -41,6 +41,8 @@ using Int32Lanes = Lanes<4>::Int32;
 // Test-only: whether the sweep may take its eight-voxel path where the CPU has AVX2 (the default);
 // false forces the four-voxel path every machine has. Not for concurrent use with running sweeps.
 void allow_eight_lane_sweep(bool allowed);
+// Whether this build and CPU have the eight-voxel path at all.
+bool eight_lane_sweep_available();
 
 // One triangle of a mesh candidate, ready for the distance tests.
 struct TriangleCandidate {
@@ -101,7 +103,7 @@ struct SweepOutput {
 class TriangleSweep {
  public:
   // `radius` (at most kNearRadius): how far from a centre a triangle may be to give it attributes
-  // (SurfaceRadius in tile_attributes.h says when less than kNearRadius gives the same).
+  // (surface_search_radius in tile_attributes.h says when less than kNearRadius gives the same).
   void run(const TileJob& tile, const TileBricks& bricks,
            const std::vector<TriangleCandidate>& triangles, const SweepOutput& out,
            double radius = kNearRadius);
@@ -146,8 +148,9 @@ class TriangleSweep {
   // per group the triangles reaching any of its voxels into group_reaching_; returns how many.
   uint32_t brick_voxels(const Brick& brick, bool culled, uint32_t group);
 
-  double radius_ = kNearRadius;         // this run's
-  float decisive_ = 0.9f;               // kDecisiveReach for it
+  double radius_ = kNearRadius;                                  // this run's
+  float decisive_ = 0.9f;                                        // kDecisiveReach for it
+  double none_beyond_ = kNearRadius * kNearRadius + kNearSlack;  // a lower bound beyond: none
   std::vector<int32_t> brick_of_cell_;  // dense brick coordinate -> index into the tile's bricks
   // Per (brick, triangle) pair within reach the float offsets of the triangle's plane and edges at
   // the brick's first corner (see slopes_), computed with the reach test, and per axis the

@@ -103,8 +103,9 @@ using exact::Expansion;
 // below 2^30 in magnitude (a mesh placed on the lattice's own grid: an axis-aligned box at a
 // round resolution ties at every voxel), their differences are exact in double, and where those
 // are below 2^12 (2^21 for the two-by-two determinants), every product and sum of the
-// determinants is a multiple of 2^-12 below 2^51 (2^-8 below 2^48): exact in double too, so the
-// double determinant has the exact sign. Elsewhere the expansions decide.
+// determinants is a multiple of 2^-12 below 2^39 (2^-8 below 2^43): 51 bits at most, exact in
+// double too, so the double determinant has the exact sign. Elsewhere the expansions decide.
+// Directions have components in {-1, 0, 1} (the header's contract).
 bool on_grid(double x) {
   const double s = x * 16;
   return std::fabs(s) < 0x1p34 && std::floor(s) == s;

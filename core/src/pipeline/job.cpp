@@ -172,7 +172,9 @@ std::unique_ptr<AttributePass> attribute_pass(const std::vector<Pass>& passes,
     }
     inputs.push_back({s.sources.get(), &s.bins, s.solid ? &*s.solid : nullptr, s.windings.get()});
   }
-  // The nearest triangle's search radius: smaller for surface passes of meshes alone.
+  // The nearest triangle's search radius: smaller for surface passes of meshes alone (each pass
+  // voxelizes its own options' target; AttributePass::compute searches again with the rule's
+  // radius wherever the smaller one leaves a voxel without a triangle).
   std::vector<Target> targets;
   bool meshes_only = true, any_solid = false;
   for (size_t i = 0; i < setups.size(); ++i) {
