@@ -43,17 +43,20 @@ PrimitiveBoxes::PrimitiveBoxes(const LatticeGeometry& g, const TileBins* bins) {
     return b;
   };
   // In parallel (the job's set-up waits for it), each entry written by one range only. The gather
-  // reads the binned boxes where there are bins, else the per-primitive ones: only one is built.
+  // reads the binned boxes where there are bins, else the per-primitive ones: only those are kept.
   auto build = [](std::vector<std::array<float, 6>>& out, size_t n, auto&& box_of) {
     out.resize(n);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& range) {
       for (size_t i = range.begin(); i < range.end(); ++i) out[i] = box_of(i);
     });
   };
-  if (bins && bins->size() > 0)
-    build(binned, bins->prims.size(), [&](size_t i) { return box(bins->prims[i]); });
-  else
-    build(boxes, g.primitive_count(), [&](size_t p) { return box(uint32_t(p)); });
+  build(boxes, g.primitive_count(), [&](size_t p) { return box(uint32_t(p)); });
+  if (bins && bins->size() > 0) {
+    // Copied from the per-primitive boxes (each computed once, its vertices read in order), which
+    // the gather then no longer needs.
+    build(binned, bins->prims.size(), [&](size_t i) { return boxes[bins->prims[i]]; });
+    std::vector<std::array<float, 6>>().swap(boxes);
+  }
 }
 
 // Which of the 26 neighbouring tiles (index (dz + 1) * 9 + (dy + 1) * 3 + dx + 1; 13 is the tile)
