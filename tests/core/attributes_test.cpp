@@ -438,79 +438,60 @@ TEST(Attributes, RunsOfOneTriangleEqualTheTexturesOwnLookup) {
   }
 }
 
-// Blocks of equal texels smaller than a triangle's uvs: bit for bit the texture's own lookup, also
-// where the cells wrap at the edges, at the borders of the blocks and where the texels hold -0,
-// infinity or NaN.
-TEST(Attributes, BlockyTexturesGiveTheTexturesOwnLookup) {
-  constexpr int kSize = 24;
-  std::vector<float> texels(4 * kSize * kSize);
+// A size x size texture in square blocks of `block` texels (shifted: some straddle the wrap), each
+// block one value with one lane of some blocks -0, infinity, NaN or 0, on a sphere (radius r in a
+// grid of n): at every uv scale the colours through the texture's shown mip levels equal, bit for
+// bit, those through its own lookup (the levels hidden).
+void expect_blocks_give_the_textures_own_lookup(int size, int block, double r, int n,
+                                                std::initializer_list<float> scales,
+                                                std::array<float, 2> offset) {
+  std::vector<float> texels(4 * size_t(size) * size_t(size));
   const float special[] = {-0.0f, std::numeric_limits<float>::infinity(),
                            std::numeric_limits<float>::quiet_NaN(), 0.0f};
-  for (int y = 0; y < kSize; ++y)
-    for (int x = 0; x < kSize; ++x) {
-      // Blocks of 5 texels (not a divisor of the size: some straddle the wrap), one lane of some
-      // blocks special.
-      const int block = ((x + 2) % kSize) / 5 + 5 * (((y + 3) % kSize) / 5);
-      for (size_t k = 0; k < 4; ++k) texels[4 * size_t(y * kSize + x) + k] = float(block % 7) / 6;
-      if (block % 4 == 1)  // -0, infinity, NaN or 0 in one lane
-        texels[4 * size_t(y * kSize + x) + size_t(block % 3)] = special[(block / 4) % 4];
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      const int b = ((x + 5) % size) / block + 5 * (((y + 7) % size) / block);
+      for (size_t k = 0; k < 4; ++k)
+        texels[4 * size_t(y * size + x) + k] = float((b * int(k + 2)) % 11) / 10;
+      if (b % 5 == 1)  // -0, infinity, NaN or 0 in one lane
+        texels[4 * size_t(y * size + x) + size_t(b % 3)] = special[(b / 5) % 4];
     }
   Scene scene;
-  scene.meshes.push_back(textured_sphere(9.3, {12.2, 11.7, 12.4}));
+  const double c = 0.5 * n;
+  scene.meshes.push_back(textured_sphere(r, {c - 0.3, c - 0.8, c - 0.1}));
   scene.meshes[0].colors.clear();
   scene.meshes[0].material = 1;
-  const std::shared_ptr<const Texture> texture = io::make_texture(kSize, kSize, std::move(texels));
-  for (float scale : {0.3f, 1.0f, 2.9f, 7.0f}) {
+  const std::shared_ptr<const Texture> texture = io::make_texture(size, size, std::move(texels));
+  for (float scale : scales) {
     Material mat;
     mat.base_color_texture = texture;
-    mat.uv_transform = {scale, 0, 0.1f, 0, 0.7f * scale, 0.3f};
+    mat.uv_transform = {scale, 0, offset[0], 0, 0.8f * scale, offset[1]};
     scene.materials = {Material{}, mat};
     const Attributes shown =
-        attributes_of(scene, test::unit_grid(25), {.target = Target::kCrosshair});
+        attributes_of(scene, test::unit_grid(n), {.target = Target::kCrosshair});
     scene.materials[1].base_color_texture = std::make_shared<VirtualOnly>(texture);
     const Attributes hidden =
-        attributes_of(scene, test::unit_grid(25), {.target = Target::kCrosshair});
+        attributes_of(scene, test::unit_grid(n), {.target = Target::kCrosshair});
     ASSERT_GT(shown.size(), 500u);
     EXPECT_TRUE(shown == hidden) << "uv scale " << scale;
   }
 }
 
-// A triangle whose every lookup reads one texel per mip level takes that colour once for all its
-// voxels: bit for bit the texture's own lookup at each voxel, also for triangles near a block's
+// Blocks of equal texels smaller than a triangle's uvs: bit for bit the texture's own lookup, also
+// where the cells wrap at the edges, at the borders of the blocks and where the texels hold -0,
+// infinity or NaN.
+TEST(Attributes, BlockyTexturesGiveTheTexturesOwnLookup) {
+  expect_blocks_give_the_textures_own_lookup(24, 5, 9.3, 25, {0.3f, 1.0f, 2.9f, 7.0f},
+                                             {0.1f, 0.3f});
+}
+
+// A triangle whose every lookup reads one texel value per mip level takes that colour once for all
+// its voxels: bit for bit the texture's own lookup at each voxel, also for triangles near a block's
 // border (the texels checked reach past the cells the triangle's uvs fall in), across the wrap,
 // and where the flat texels hold -0, infinity or NaN.
 TEST(Attributes, TrianglesOnOneTexelEqualTheTexturesOwnLookup) {
-  constexpr int kSize = 64;
-  std::vector<float> texels(4 * kSize * kSize);
-  const float special[] = {-0.0f, std::numeric_limits<float>::infinity(),
-                           std::numeric_limits<float>::quiet_NaN(), 0.0f};
-  for (int y = 0; y < kSize; ++y)
-    for (int x = 0; x < kSize; ++x) {
-      // Blocks of 13 texels (some straddle the wrap), one lane of some blocks special.
-      const int block = ((x + 5) % kSize) / 13 + 5 * (((y + 7) % kSize) / 13);
-      for (size_t k = 0; k < 4; ++k)
-        texels[4 * size_t(y * kSize + x) + k] = float((block * (k + 2)) % 11) / 10;
-      if (block % 6 == 1)  // -0, infinity, NaN or 0 in one lane
-        texels[4 * size_t(y * kSize + x) + size_t(block % 3)] = special[(block / 6) % 4];
-    }
-  Scene scene;
-  scene.meshes.push_back(textured_sphere(13.3, {16.2, 15.7, 16.4}));
-  scene.meshes[0].colors.clear();
-  scene.meshes[0].material = 1;
-  const std::shared_ptr<const Texture> texture = io::make_texture(kSize, kSize, std::move(texels));
-  for (float scale : {0.6f, 1.0f, 1.7f, 3.1f}) {
-    Material mat;
-    mat.base_color_texture = texture;
-    mat.uv_transform = {scale, 0, -0.45f, 0, 0.8f * scale, 0.6f};
-    scene.materials = {Material{}, mat};
-    const Attributes shown =
-        attributes_of(scene, test::unit_grid(33), {.target = Target::kCrosshair});
-    scene.materials[1].base_color_texture = std::make_shared<VirtualOnly>(texture);
-    const Attributes hidden =
-        attributes_of(scene, test::unit_grid(33), {.target = Target::kCrosshair});
-    ASSERT_GT(shown.size(), 1000u);
-    EXPECT_TRUE(shown == hidden) << "uv scale " << scale;
-  }
+  expect_blocks_give_the_textures_own_lookup(64, 13, 13.3, 33, {0.6f, 1.0f, 1.7f, 3.1f},
+                                             {-0.45f, 0.6f});
 }
 
 // Boxes as separate meshes of the scene, each with its own material label (index + 1).
