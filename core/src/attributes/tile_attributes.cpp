@@ -142,8 +142,9 @@ struct Scratch {
   std::vector<VoxelAttributes> triangle_values;
   std::vector<TriangleColour> triangle_colours;
   std::vector<uint8_t> triangle_known;
-  // pack_nearest_triangles, per triangle: how its colour goes (kOwnColour and the rest) and its
-  // colour when that is the same at every point; small, beside the large TriangleColour.
+  // pack_nearest_triangles, per triangle: how its colour goes (its Way: uniform, four at a time or
+  // each voxel on its own) and its colour when that is the same at every point; small, beside the
+  // large TriangleColour.
   std::vector<uint8_t> colour_ways;
   std::vector<uint32_t> uniform_colours;
   std::vector<VoxelAttributes> values;
