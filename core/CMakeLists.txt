@@ -4,6 +4,7 @@ add_library(topovox_core STATIC
   src/attributes/sources.cpp
   src/attributes/tile_attributes.cpp
   src/attributes/triangle_sweep.cpp
+  src/attributes/triangle_bins.cpp
   src/attributes/gather.cpp
   src/attributes/interior.cpp
   src/attributes/geometry_windings.cpp

@@ -11,6 +11,26 @@
 #include "pipeline/tiling.h"
 #include "topovox/voxel_set.h"
 
+// The sweep's hot loops are also compiled for x86-64-v3 (AVX2, FMA) where GCC builds for x86-64:
+// bin (triangle_bins.cpp) as a function version chosen at load time, the bricks' voxels in groups
+// of eight (sweep_eight, 32-byte vectors) chosen per run where the CPU has it; elsewhere, and in
+// Clang builds, groups of four on the baseline target. Only bounds are computed there: their
+// rounding, contracted or not, is far inside the margins (kFloatMargin, out-of-reach's 1e-6), and
+// the exact closest point (nearest(), never inlined into them) stays on the baseline target, so
+// the result is the same bits on every machine and at either width. The project compiles with
+// -ffp-contract=off (CMakeLists.txt); these bound loops alone take multiply-adds back.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define TOPOVOX_SWEEP_CLONES \
+  __attribute__((target_clones("arch=x86-64-v3", "default"), optimize("fp-contract=fast")))
+#define TOPOVOX_SWEEP_EIGHT_TARGET \
+  __attribute__((target("arch=x86-64-v3"), optimize("fp-contract=fast")))
+#define TOPOVOX_SWEEP_EIGHT 1
+#else
+#define TOPOVOX_SWEEP_CLONES
+#define TOPOVOX_SWEEP_EIGHT_TARGET
+#define TOPOVOX_SWEEP_EIGHT 0
+#endif
+
 namespace topovox::detail {
 
 // The search radius around a voxel centre (lattice units): a set surface voxel always has
@@ -21,6 +41,14 @@ constexpr double kNearRadius = 1.0;
 constexpr double kNearSlack = 1e-9;
 
 using Vec3 = std::array<double, 3>;
+inline double dot3(const Vec3& a, const Vec3& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+// The float bounds lose this much (lattice units) off every plane and edge distance: far more
+// than their rounding (brick-local coordinates below 16, constants rounded from double where
+// they matter, i.e. below the radius plus the brick's extent), so a float bound never exceeds the
+// exact distance the double closest point gives.
+constexpr float kFloatMargin = 1e-3f;
 // Floats and int32s, one per voxel of a group of W (GCC and Clang vector extension): four in an
 // SSE register, eight in an AVX one (only in code compiled for x86-64-v3).
 template <int W>
@@ -136,12 +164,9 @@ class TriangleSweep {
   void sweep(const TileBricks& bricks, const std::vector<TriangleCandidate>& triangles,
              const SweepOutput& out);
   // sweep<8>, compiled for x86-64-v3 (only in GCC builds for x86-64).
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-  [[gnu::target("arch=x86-64-v3")]]
-#endif
-  void
-  sweep_eight(const TileBricks& bricks, const std::vector<TriangleCandidate>& triangles,
-              const SweepOutput& out);
+  TOPOVOX_SWEEP_EIGHT_TARGET void sweep_eight(const TileBricks& bricks,
+                                              const std::vector<TriangleCandidate>& triangles,
+                                              const SweepOutput& out);
   // reach_at_ for a brick's `count` (at most 64) triangles (their frames).
   void reach_masks(const PairFrame* frames, uint32_t count);
   // The brick's set voxels into local_, padded to a multiple of `group` (4 or 8), and if `culled`
