@@ -399,31 +399,32 @@ namespace {
 
 }  // namespace
 
-uint32_t TriangleColour::shown_projection(const std::array<double, 3>& c, LastRgba8& last) const {
+// affine(uv_frame[k], c) for k = 0, 1 at once, in one SSE register of doubles: (origin + x c0) +
+// y c1, then + z c2; then each to float.
+[[gnu::always_inline]] inline std::array<float, 2> TriangleColour::projected_uv(
+    const std::array<double, 3>& c) const {
   using Pair = double __attribute__((vector_size(16)));
   auto pair = [this](size_t x) {
     Pair p;
     std::memcpy(&p, uv_pairs[x], sizeof p);
     return p;
   };
-  // affine(uv_frame[k], c) for k = 0, 1 at once: (origin + x c0) + y c1, then + z c2.
   const Pair uv = pair(3) + pair(0) * c[0] + pair(1) * c[1] + pair(2) * c[2];
-  return last(shown_levels(float(uv[0]), float(uv[1])));
+  return {float(uv[0]), float(uv[1])};
+}
+
+uint32_t TriangleColour::shown_projection(const std::array<double, 3>& c, LastRgba8& last) const {
+  const auto [u, v] = projected_uv(c);
+  return last(shown_levels(u, v));
 }
 
 void TriangleColour::shown_projection4(const std::array<double, 3> (&c)[4], LastRgba8& last,
                                        uint32_t* out) const {
-  using Pair = double __attribute__((vector_size(16)));
-  auto pair = [this](size_t x) {
-    Pair p;
-    std::memcpy(&p, uv_pairs[x], sizeof p);
-    return p;
-  };
-  // Each centre's uv as shown_projection computes it (the same operations in the same order).
+  // Each centre's uv as shown_projection computes it.
   RgbaLanes u, v;
   for (size_t k = 0; k < 4; ++k) {
-    const Pair uv = pair(3) + pair(0) * c[k][0] + pair(1) * c[k][1] + pair(2) * c[k][2];
-    u[k] = float(uv[0]), v[k] = float(uv[1]);
+    const std::array<float, 2> uv = projected_uv(c[k]);
+    u[k] = uv[0], v[k] = uv[1];
   }
   // A non-finite coordinate (MipLookup::at's average) is left to the per-voxel lookup.
   const RgbaLanes largest = RgbaLanes{} + std::numeric_limits<float>::max();

@@ -112,8 +112,9 @@ struct TriangleColour {
   // The same per term (x, y, z slope, origin) with u and v side by side: both coordinates in one
   // SSE register, the same operations in the same order as scalars.
   alignas(16) double uv_pairs[4][2] = {};
-  std::array<float, 2> uv(const std::array<double, 3>& weights) const;  // transformed
-  RgbaLanes general(const std::array<double, 3>& weights) const;        // any case, linear
+  std::array<float, 2> projected_uv(const std::array<double, 3>& c) const;  // transformed
+  std::array<float, 2> uv(const std::array<double, 3>& weights) const;      // transformed
+  RgbaLanes general(const std::array<double, 3>& weights) const;            // any case, linear
 };
 
 // The sources of one pass's lattice geometry: built once per job (only when attributes are
